@@ -1,0 +1,3 @@
+"""wigwag: command a robot with hand and arm gestures."""
+
+__version__ = "0.1.0"

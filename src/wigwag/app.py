@@ -1,0 +1,104 @@
+"""Builds pipelines from the names and paths a user gives: the glue behind the CLI."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from wigwag.config import load_document, load_model, resolve_config, shipped_configs
+from wigwag.control.teleop import TeleopController, TeleopProfile
+from wigwag.errors import ConfigError
+from wigwag.estimators import Estimator, create_estimator
+from wigwag.filter import FilterConfig, StabilityFilter
+from wigwag.pipeline import FrameSink, Pipeline
+from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
+from wigwag.robots import Robot, create_robot
+from wigwag.sources import Source
+from wigwag.sources.openpose import OpenPoseSource
+from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.tracking import OperatorTracker
+
+__all__ = ["build_pipeline", "check_file", "load_gestures", "load_teleop"]
+
+logger = logging.getLogger(__name__)
+
+
+def load_gestures(name_or_path: str | Path) -> AngleTemplates:
+    """A shipped gesture set by name (``marshalling``) or a gesture YAML by path."""
+    return AngleTemplates.load(resolve_config("gestures", name_or_path))
+
+
+def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> TeleopProfile:
+    """The teleop profile given, else the one shipped under the gesture set's name, else ``default``."""
+    if name_or_path is None:
+        name_or_path = str(gestures) if str(gestures) in shipped_configs("teleop") else "default"
+        logger.info("teleop profile: %s", name_or_path)
+    return TeleopProfile.load(resolve_config("teleop", name_or_path))
+
+
+def _default_estimator(source: Source) -> Estimator:
+    # Keypoint sources need no model; images go through MediaPipe Pose.
+    if isinstance(source, OpenPoseSource | SyntheticOperator):
+        return create_estimator("passthrough")
+    return create_estimator("pose")
+
+
+def build_pipeline(
+    source: Source,
+    *,
+    gestures: str | Path,
+    teleop: str | Path | None = None,
+    robot: str | Robot = "sim",
+    estimator: str = "auto",
+    filter_config: FilterConfig | None = None,
+    sinks: Sequence[FrameSink] = (),
+    log_path: Path | None = None,
+    banner: str | None = None,
+) -> Pipeline:
+    """The arm-gesture teleop pipeline over ``source``, with every stage built from names."""
+    templates = load_gestures(gestures)
+    profile = load_teleop(teleop, gestures=gestures)
+    unmapped = sorted(set(templates.classes_) - set(profile.mappings))
+    if unmapped:
+        logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
+    robot_backend = create_robot(robot) if isinstance(robot, str) else robot
+    minimap = getattr(robot_backend, "minimap", None)
+    return Pipeline(
+        source=source,
+        estimator=_default_estimator(source) if estimator == "auto" else create_estimator(estimator),
+        tracker=OperatorTracker(),
+        recognizer=ArmPoseRecognizer(templates),
+        stability=StabilityFilter(filter_config or profile.filter),
+        controller=TeleopController(profile),
+        robot=robot_backend,
+        sinks=sinks,
+        log_path=log_path,
+        banner=banner,
+        minimap=minimap if callable(minimap) else None,
+    )
+
+
+_KINDS: dict[str, type[Any]] = {"gestures": GestureSetFile, "teleop": TeleopProfile}
+
+
+def check_file(path: Path) -> str:
+    """Validate a configuration file, guessing its kind from its keys; returns the kind.
+
+    Raises ConfigError naming file, line and field.
+    """
+    data, lines = load_document(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}:1: expected a mapping at the top level, got {type(data).__name__}")
+    if "gestures" in data:
+        kind = "gestures"
+    elif "mappings" in data:
+        kind = "teleop"
+    else:
+        raise ConfigError(
+            f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
+            "a teleop profile has 'mappings'"
+        )
+    load_model(_KINDS[kind], path, data, lines)
+    return kind

@@ -1,0 +1,8 @@
+"""Pose estimators: frames in, skeletons out."""
+
+from __future__ import annotations
+
+from wigwag.estimators.base import ESTIMATORS, Estimator, PassThrough, create_estimator
+from wigwag.estimators.mediapipe_solutions import MediaPipeHands, MediaPipePose
+
+__all__ = ["ESTIMATORS", "Estimator", "MediaPipeHands", "MediaPipePose", "PassThrough", "create_estimator"]

@@ -1,0 +1,162 @@
+"""MediaPipe Pose (33 points) and Hands (21 points) through the Solutions API.
+
+The models come from inside the ``mediapipe==0.10.21`` wheel; nothing is downloaded.
+``mediapipe`` is imported when an estimator is built, so importing wigwag stays light.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.skeletons import MP_HAND21, MP_POSE33
+from wigwag.types import Frame, Skeleton
+
+__all__ = ["MediaPipeHands", "MediaPipePose"]
+
+logger = logging.getLogger(__name__)
+
+_POSE_MODELS = {0: "lite", 1: "full", 2: "heavy"}
+
+
+def _rgb(frame: Frame) -> np.ndarray | None:
+    if frame.image is None:
+        logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
+        return None
+    return np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+
+
+def _xyz(landmarks: Any) -> np.ndarray:
+    return np.array([(p.x, p.y, p.z) for p in landmarks.landmark], dtype=float)
+
+
+class MediaPipePose:
+    """One person's 33-point pose per frame (MediaPipe detects a single person).
+
+    ``estimate`` returns [] or one :class:`Skeleton` in ``MP_POSE33``: points are
+    normalised (x, y, z), scores are MediaPipe's visibility, world is metric (metres,
+    origin between the hips), image_size is the frame's (width, height). Use
+    ``static_image_mode=True`` for unrelated photos; the default tracks across video frames.
+    Only ``model_complexity=1`` ships in the wheel; 0 and 2 raise :class:`ConfigError`
+    rather than download their models.
+    """
+
+    def __init__(
+        self,
+        *,
+        model_complexity: int = 1,
+        min_detection_confidence: float = 0.5,
+        min_tracking_confidence: float = 0.5,
+        static_image_mode: bool = False,
+    ) -> None:
+        import mediapipe as mp
+
+        if model_complexity not in _POSE_MODELS:
+            raise ConfigError(f"pose model_complexity must be 0, 1 or 2, got {model_complexity!r}")
+        model = f"pose_landmark_{_POSE_MODELS[model_complexity]}.tflite"
+        # mediapipe would fetch a missing model from the network; refuse instead.
+        if not (Path(mp.__file__).parent / "modules" / "pose_landmark" / model).exists():
+            raise ConfigError(
+                f"pose model_complexity={model_complexity} needs {model}, which the installed "
+                "mediapipe wheel does not ship (only model_complexity=1 does); wigwag never downloads models"
+            )
+        self._pose: Any = mp.solutions.pose.Pose(
+            static_image_mode=static_image_mode,
+            model_complexity=model_complexity,
+            min_detection_confidence=min_detection_confidence,
+            min_tracking_confidence=min_tracking_confidence,
+        )
+
+    def estimate(self, frame: Frame) -> list[Skeleton]:
+        rgb = _rgb(frame)
+        if rgb is None:
+            return []
+        result = self._pose.process(rgb)
+        if result.pose_landmarks is None:
+            return []
+        return [
+            Skeleton(
+                layout=MP_POSE33,
+                points=_xyz(result.pose_landmarks),
+                scores=np.array([p.visibility for p in result.pose_landmarks.landmark], dtype=float),
+                world=None if result.pose_world_landmarks is None else _xyz(result.pose_world_landmarks),
+                image_size=frame.size,
+            )
+        ]
+
+    def close(self) -> None:
+        self._pose.close()
+
+
+class MediaPipeHands:
+    """Up to ``max_num_hands`` 21-point hands per frame, in ``MP_HAND21``.
+
+    ``handedness`` is "left" or "right" for the person's own hand. MediaPipe labels hands
+    as if the image were a mirrored selfie view; so with ``mirrored=False`` (a plain,
+    unflipped camera image, the default) its labels are swapped, and with
+    ``mirrored=True`` (the image was flipped horizontally, as selfie previews do) they
+    are kept. Hand landmarks have no per-point confidence, so every joint's score is the
+    handedness score. world is metric (metres, origin at the hand's centre).
+    """
+
+    def __init__(
+        self,
+        *,
+        max_num_hands: int = 2,
+        model_complexity: int = 1,
+        min_detection_confidence: float = 0.5,
+        min_tracking_confidence: float = 0.5,
+        static_image_mode: bool = False,
+        mirrored: bool = False,
+    ) -> None:
+        import mediapipe as mp
+
+        if model_complexity not in (0, 1):
+            raise ConfigError(f"hands model_complexity must be 0 or 1, got {model_complexity!r}")
+        self._mirrored = mirrored
+        self._hands: Any = mp.solutions.hands.Hands(
+            static_image_mode=static_image_mode,
+            max_num_hands=max_num_hands,
+            model_complexity=model_complexity,
+            min_detection_confidence=min_detection_confidence,
+            min_tracking_confidence=min_tracking_confidence,
+        )
+
+    def _handedness(self, label: str) -> str:
+        side = label.lower()
+        if self._mirrored:
+            return side
+        return "left" if side == "right" else "right"
+
+    def estimate(self, frame: Frame) -> list[Skeleton]:
+        rgb = _rgb(frame)
+        if rgb is None:
+            return []
+        result = self._hands.process(rgb)
+        if not result.multi_hand_landmarks:
+            return []
+        worlds = result.multi_hand_world_landmarks or [None] * len(result.multi_hand_landmarks)
+        skeletons = []
+        for landmarks, world, handedness in zip(
+            result.multi_hand_landmarks, worlds, result.multi_handedness, strict=True
+        ):
+            best = handedness.classification[0]
+            skeletons.append(
+                Skeleton(
+                    layout=MP_HAND21,
+                    points=_xyz(landmarks),
+                    scores=np.full(len(MP_HAND21), float(best.score)),
+                    world=None if world is None else _xyz(world),
+                    handedness=self._handedness(best.label),
+                    image_size=frame.size,
+                )
+            )
+        return skeletons
+
+    def close(self) -> None:
+        self._hands.close()

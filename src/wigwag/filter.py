@@ -1,0 +1,101 @@
+"""Temporal filter: noisy per-frame gestures in, stable events out.
+
+A gesture becomes an event only when it is the top answer in at least ``k`` of the last
+``n`` frames and has stayed so for ``min_hold`` seconds. Answers below ``min_score`` count
+as "nothing". Gestures in ``immediate`` (``stop`` by default) need only ``immediate_k``
+votes and no hold time, because stopping late is the failure that hurts people. When
+several gestures pass, the one earlier in ``priority`` wins, then the most frequent. While an event holds, the filter repeats it
+every frame (``Event.since`` tells when it began), so a controller can tell "still shown"
+from "gone".
+"""
+
+from __future__ import annotations
+
+from collections import Counter, deque
+from collections.abc import Sequence
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wigwag.types import NOTHING, Event, Gesture
+
+__all__ = ["FilterConfig", "StabilityFilter"]
+
+
+class FilterConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    k: int = Field(default=4, ge=1, description="Frames out of the last n that must agree.")
+    n: int = Field(default=6, ge=1, description="Length of the voting window in frames.")
+    min_hold: float = Field(default=0.3, ge=0.0, description="Seconds a gesture must hold before it fires.")
+    min_score: float = Field(
+        default=0.0, ge=0.0, le=1.0, description="Answers scored lower count as nothing."
+    )
+    immediate: list[str] = Field(
+        default_factory=lambda: ["stop"],
+        description="Gestures that skip min_hold and need only immediate_k votes.",
+    )
+    immediate_k: int = Field(default=2, ge=1, description="Votes an immediate gesture needs in the window.")
+    priority: list[str] = Field(default_factory=lambda: ["stop"], description="Tie-break order, first wins.")
+
+    @model_validator(mode="after")
+    def _k_fits_window(self) -> FilterConfig:
+        for name in ("k", "immediate_k"):
+            if getattr(self, name) > self.n:
+                raise ValueError(f"{name} ({getattr(self, name)}) cannot exceed the window n ({self.n})")
+        return self
+
+
+class StabilityFilter:
+    """k-of-n voting with a minimum hold time. ``update`` once per frame, in time order."""
+
+    def __init__(self, config: FilterConfig | None = None) -> None:
+        self.config = config or FilterConfig()
+        self._votes: deque[str] = deque(maxlen=self.config.n)
+        self._candidate: str | None = None
+        self._candidate_since = 0.0
+        self._fired_at: float | None = None
+        self._scores: dict[str, float] = {}
+
+    def reset(self) -> None:
+        self._votes.clear()
+        self._candidate, self._fired_at = None, None
+
+    def _vote(self, gestures: Sequence[Gesture]) -> str:
+        valid = [g for g in gestures if g.name != NOTHING and g.score >= self.config.min_score]
+        if not valid:
+            return NOTHING
+        best = max(valid, key=lambda g: g.score)
+        self._scores[best.name] = best.score
+        return best.name
+
+    def _winner(self) -> str | None:
+        counts = Counter(v for v in self._votes if v != NOTHING)
+        config = self.config
+        passing = [
+            name
+            for name, count in counts.items()
+            if count >= (config.immediate_k if name in config.immediate else config.k)
+        ]
+        if not passing:
+            return None
+        order = self.config.priority
+
+        def rank(name: str) -> tuple[int, int]:
+            return (order.index(name) if name in order else len(order), -counts[name])
+
+        return min(passing, key=rank)
+
+    def update(self, gestures: Sequence[Gesture], t: float) -> Event | None:
+        """The stable event at time ``t``, or None when no gesture is stable."""
+        self._votes.append(self._vote(gestures))
+        winner = self._winner()
+        if winner != self._candidate:
+            self._candidate, self._candidate_since, self._fired_at = winner, t, None
+        if winner is None:
+            return None
+        held = t - self._candidate_since
+        if winner not in self.config.immediate and held < self.config.min_hold:
+            return None
+        if self._fired_at is None:
+            self._fired_at = t
+        return Event(name=winner, t=t, since=self._fired_at, score=self._scores.get(winner, 1.0))

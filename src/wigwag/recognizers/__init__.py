@@ -1,0 +1,6 @@
+"""Recognizers: features in, gestures out, each with a confidence and the answer "nothing"."""
+
+from wigwag.recognizers.angle_templates import AngleTemplates, GestureSetFile, literal_figure20_classify
+from wigwag.recognizers.arm_pose import ArmPoseRecognizer
+
+__all__ = ["AngleTemplates", "ArmPoseRecognizer", "GestureSetFile", "literal_figure20_classify"]

@@ -1,0 +1,210 @@
+"""Joint-angle templates from YAML: seed 000's classifier (its Figure 20), vectorised.
+
+Each template gives, per arm joint, a reference angle and a tolerance. A measured angle
+further from its reference than the tolerance (differences wrap around 360) rejects the
+template; a tolerance above 180 ignores the joint; among the templates left, the one with
+the lowest mean error over its checked joints wins; if none is left the answer is
+"nothing". Seed 000's own ``gestures.yaml`` loads unchanged; our files may add a
+``description`` per set and a ``meaning`` per gesture. Several templates may share a name
+(two ways of showing the same signal).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wigwag.config import load_model
+from wigwag.features.arm_angles import ARM_ANGLE_NAMES
+from wigwag.types import NOTHING
+
+__all__ = [
+    "AngleTemplates",
+    "GestureSetFile",
+    "GestureTemplate",
+    "JointTolerance",
+    "literal_figure20_classify",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Tolerances above this ignore the joint (seed 000: "anything bigger than 180").
+IGNORE_ABOVE = 180.0
+
+
+class JointTolerance(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    angle: float = Field(ge=0.0, le=360.0, description="Reference angle in degrees, 0..360.")
+    error: float = Field(ge=0.0, description="Tolerance in degrees; above 180 ignores the joint.")
+
+
+_IGNORED = JointTolerance(angle=0.0, error=360.0)
+
+
+class GestureTemplate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    gesture_name: str = Field(min_length=1)
+    meaning: str | None = Field(default=None, description="What the robot does, for people.")
+    right_shoulder: JointTolerance = _IGNORED
+    right_elbow: JointTolerance = _IGNORED
+    left_shoulder: JointTolerance = _IGNORED
+    left_elbow: JointTolerance = _IGNORED
+
+    @model_validator(mode="after")
+    def _checks_a_joint(self) -> GestureTemplate:
+        if all(getattr(self, joint).error > IGNORE_ABOVE for joint in ARM_ANGLE_NAMES):
+            raise ValueError(f"gesture {self.gesture_name!r} ignores every joint, so it would match anything")
+        if self.gesture_name == NOTHING:
+            raise ValueError(f"{NOTHING!r} is the answer when no gesture matches; name the gesture otherwise")
+        return self
+
+
+class GestureSetFile(BaseModel):
+    """A gesture-set file: seed 000's format plus optional descriptions."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    description: str | None = None
+    gestures: list[GestureTemplate] = Field(min_length=1)
+
+
+class AngleTemplates:
+    """Seed 000's template classifier over the four arm angles, in ARM_ANGLE_NAMES order.
+
+    ``classify`` and ``classify_batch`` answer names; ``predict_with_score`` also gives a
+    score in [0, 1]: 1 when every checked joint is exact, 0 at the tolerance.
+    """
+
+    name = "angle_templates"
+
+    def __init__(
+        self,
+        names: Sequence[str],
+        angles: np.ndarray,
+        errors: np.ndarray,
+        *,
+        meanings: Sequence[str | None] | None = None,
+        source: str | None = None,
+    ) -> None:
+        self.names = list(names)
+        self.angles = np.asarray(angles, dtype=float).reshape(len(self.names), len(ARM_ANGLE_NAMES))
+        self.errors = np.asarray(errors, dtype=float).reshape(self.angles.shape)
+        self.meanings = list(meanings) if meanings is not None else [None] * len(self.names)
+        self.source = source
+        self._checked = self.errors <= IGNORE_ABOVE
+
+    @classmethod
+    def from_file_model(cls, model: GestureSetFile, *, source: str | None = None) -> AngleTemplates:
+        joints = [[getattr(g, joint) for joint in ARM_ANGLE_NAMES] for g in model.gestures]
+        return cls(
+            [g.gesture_name for g in model.gestures],
+            np.array([[j.angle for j in row] for row in joints]),
+            np.array([[j.error for j in row] for row in joints]),
+            meanings=[g.meaning for g in model.gestures],
+            source=source,
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> AngleTemplates:
+        """Load a gesture-set YAML (seed 000's format); raises ConfigError naming file:line."""
+        path = Path(path)
+        return cls.from_file_model(load_model(GestureSetFile, path), source=str(path))
+
+    @property
+    def classes_(self) -> list[str]:
+        """Distinct gesture names, in file order."""
+        return list(dict.fromkeys(self.names))
+
+    def predict_with_score(self, angles: np.ndarray) -> tuple[list[str], np.ndarray]:
+        """Names and scores for angles (N, 4); rows with NaN in a checked joint never match it."""
+        x = np.mod(np.atleast_2d(np.asarray(angles, dtype=float)), 360.0)
+        diff = np.abs(x[:, None, :] - self.angles[None, :, :])
+        diff = np.where(diff > 180.0, 360.0 - diff, diff)
+        checked = np.broadcast_to(self._checked, diff.shape)
+        rejected = (checked & ~(diff <= self.errors)).any(axis=2)  # NaN compares False: rejected
+        counts = self._checked.sum(axis=1)
+        mean_error = np.where(checked, diff, 0.0).sum(axis=2) / counts
+        mean_error = np.where(rejected, np.inf, mean_error)
+        # Seed 000 starts its best error at 180 and keeps the first of equal errors.
+        best = np.argmin(mean_error, axis=1)
+        best_error = mean_error[np.arange(len(x)), best]
+        found = best_error < 180.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            relative = np.where(self.errors > 0, diff / self.errors, np.where(diff > 0, np.inf, 0.0))
+        relative = np.where(checked, np.clip(relative, 0.0, 1.0), 0.0).sum(axis=2) / counts
+        scores = np.where(found, 1.0 - relative[np.arange(len(x)), best], 0.0)
+        names = [self.names[b] if ok else NOTHING for b, ok in zip(best, found, strict=True)]
+        return names, scores
+
+    def classify_batch(self, angles: np.ndarray) -> list[str]:
+        """Gesture names for angles (N, 4) in ARM_ANGLE_NAMES column order."""
+        return self.predict_with_score(angles)[0]
+
+    def classify(self, angles: Mapping[str, float]) -> str:
+        """The gesture for one set of named angles; a joint left out counts as missing."""
+        return self.classify_with_score(angles)[0]
+
+    def classify_with_score(self, angles: Mapping[str, float]) -> tuple[str, float]:
+        unknown = set(angles) - set(ARM_ANGLE_NAMES)
+        if unknown:
+            raise KeyError(f"unknown joints {sorted(unknown)}; expected {', '.join(ARM_ANGLE_NAMES)}")
+        row = np.array([angles.get(joint, np.nan) for joint in ARM_ANGLE_NAMES], dtype=float)
+        names, scores = self.predict_with_score(row)
+        return names[0], float(scores[0])
+
+    def predict(self, angles: np.ndarray) -> np.ndarray:
+        """scikit-learn style: an array of names (``"nothing"`` included) for (N, 4)."""
+        return np.array(self.classify_batch(angles), dtype=object)
+
+    def score(self, angles: np.ndarray, labels: Sequence[str]) -> float:
+        """Mean accuracy against expected names."""
+        return float(np.mean(self.predict(angles) == np.asarray(labels, dtype=object)))
+
+
+def literal_figure20_classify(
+    gestures_name: Sequence[str],
+    gesture_values: Sequence[Sequence[float]],
+    gesture_errors: Sequence[Sequence[float]],
+    angle_values: Sequence[float],
+) -> str:
+    """Seed 000's Figure 20 transcribed literally in pure Python: the benchmark's baseline.
+
+    Kept as the reference the vectorised classifier is tested against.
+    """
+    s2 = 180.0
+    detected_gest = NOTHING
+    for i in range(len(gestures_name)):
+        s1 = 0.0
+        reference_angles = gesture_values[i]
+        error_values = gesture_errors[i]
+        ignored_angles = 0
+        rejected = False
+        for j in range(len(reference_angles)):
+            m_angle = angle_values[j]
+            ref_angle = reference_angles[j]
+            ref_error = error_values[j]
+            if ref_error > 180:
+                ignored_angles += 1
+                continue
+            error = abs(m_angle - ref_angle)
+            if error > 180:
+                error = 360 - error
+            if error > ref_error:
+                s1 = 0.0
+                rejected = True
+                break
+            s1 += error
+        if rejected:
+            continue
+        checked_angles = len(reference_angles) - ignored_angles
+        average_error = s1 / checked_angles
+        if average_error < s2:
+            s2 = average_error
+            detected_gest = gestures_name[i]
+    return detected_gest

@@ -1,0 +1,27 @@
+"""The arm-gesture stage: operator skeleton → seed 000 arm angles → angle templates."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles
+from wigwag.recognizers.angle_templates import AngleTemplates
+from wigwag.types import NOTHING, Gesture, Skeleton
+
+__all__ = ["ArmPoseRecognizer"]
+
+
+class ArmPoseRecognizer:
+    """Classifies one skeleton per frame; missing joints (NaN) can only give "nothing"."""
+
+    def __init__(self, templates: AngleTemplates) -> None:
+        self.templates = templates
+        self.name = templates.name
+
+    def recognize(self, skeleton: Skeleton | None, t: float) -> list[Gesture]:
+        """One gesture (possibly ``nothing``) with the four angles in its payload."""
+        angles = np.full(len(ARM_ANGLE_NAMES), np.nan) if skeleton is None else arm_angles(skeleton)
+        names, scores = self.templates.predict_with_score(angles)
+        payload = {"angles": dict(zip(ARM_ANGLE_NAMES, (float(a) for a in angles), strict=True))}
+        score = float(scores[0]) if names[0] != NOTHING else 0.0
+        return [Gesture(name=names[0], score=score, t=t, recognizer=self.name, payload=payload)]

@@ -1,0 +1,63 @@
+"""A dry-run robot that records the commands it is given and never moves."""
+
+from __future__ import annotations
+
+import logging
+import math
+
+from wigwag.robots.base import RobotState, register_robot
+from wigwag.types import Command, Stop, Task, Velocity
+
+__all__ = ["LogRobot"]
+
+logger = logging.getLogger(__name__)
+
+
+@register_robot("log")
+class LogRobot:
+    """Records every executed ``(t, command)`` in ``commands`` and logs it at INFO.
+
+    The pose stays at the origin; ``state`` reports the last commanded velocity (zero after
+    Stop, a non-finite Velocity, or close) as if the robot obeyed instantly.
+    """
+
+    def __init__(self) -> None:
+        self.name = "log"
+        self.commands: list[tuple[float, Command]] = []
+        self._t = 0.0
+        self._linear = self._angular = 0.0
+        self._closed = False
+
+    @property
+    def state(self) -> RobotState:
+        return RobotState(t=self._t, x=0.0, y=0.0, yaw=0.0, linear=self._linear, angular=self._angular)
+
+    def execute(self, command: Command, t: float) -> Task | None:
+        """Record ``command``; ignored (not recorded) once the robot is closed. Returns None."""
+        self.update(t)
+        if self._closed:
+            logger.warning("log: robot is closed; ignoring %r at t=%.3f", command, t)
+            return None
+        logger.info("log: t=%.3f %r", t, command)
+        self.commands.append((t, command))
+        if isinstance(command, Velocity):
+            if math.isfinite(command.linear) and math.isfinite(command.angular):
+                self._linear, self._angular = command.linear, command.angular
+            else:
+                logger.warning("log: non-finite %r at t=%.3f; stopping instead", command, t)
+                self._linear = self._angular = 0.0
+        elif isinstance(command, Stop):
+            self._linear = self._angular = 0.0
+        return None
+
+    def update(self, t: float) -> None:
+        """Move the clock to ``t``; earlier or non-finite times are ignored."""
+        if math.isfinite(t) and t > self._t:
+            self._t = t
+
+    def close(self, t: float) -> None:
+        if self._closed:
+            return
+        self.update(t)
+        self._linear = self._angular = 0.0
+        self._closed = True

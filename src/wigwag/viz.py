@@ -1,0 +1,402 @@
+"""Video overlay: the operator's skeleton, joint angles, gestures, event and commands on a frame.
+
+Images are BGR ``uint8`` arrays (a grey ``(H, W)`` or BGRA image is converted). Drawing
+never modifies the caller's array: :func:`draw_overlay` returns a new image. Fonts, lines
+and dots scale with the image height, so one overlay reads at 320x240 and at 1280x720.
+Colours: the person's left side is blue, the right side orange, other people grey.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from wigwag.errors import WigwagError
+from wigwag.types import Cancel, Command, Event, Gesture, NavigateTo, Skeleton, Stop, Velocity
+
+__all__ = ["OverlayInfo", "VideoSink", "WindowSink", "blank_canvas", "describe_command", "draw_overlay"]
+
+log = logging.getLogger(__name__)
+
+Colour = tuple[int, int, int]
+Image = npt.NDArray[np.uint8]
+LEFT: Colour = (235, 150, 40)
+RIGHT: Colour = (40, 140, 255)
+CENTRE: Colour = (225, 225, 225)
+OTHER: Colour = (150, 150, 150)
+WHITE: Colour = (255, 255, 255)
+MUTED: Colour = (170, 170, 170)
+ALERT: Colour = (60, 60, 255)
+STATUS: Colour = (80, 220, 255)
+EVENT_FILL: Colour = (40, 140, 40)
+BANNER_FILL: Colour = (0, 0, 170)
+BACKGROUND: Colour = (32, 30, 28)
+
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
+_TOP_GESTURES = 3
+_ESC = 27
+
+
+@dataclass(frozen=True)
+class OverlayInfo:
+    """Everything :func:`draw_overlay` can show; leave a field at its default to hide it.
+
+    ``angles`` maps joint names to degrees and is drawn next to those joints of
+    ``skeleton`` (NaN as ``--``); angles whose joint cannot be placed go in the text panel.
+    ``gestures`` are this frame's recognizer answers (the best few are listed); ``event``
+    is the stable one, shown large ("no event" when None). ``banner`` stays visible on top
+    of everything else.
+    """
+
+    skeleton: Skeleton | None
+    others: tuple[Skeleton, ...] = ()
+    angles: dict[str, float] | None = None
+    gestures: tuple[Gesture, ...] = ()
+    event: Event | None = None
+    commands: tuple[Command, ...] = ()
+    fps: float | None = None
+    minimap: Image | None = None
+    banner: str | None = None
+    status: str | None = None
+
+
+@dataclass(frozen=True)
+class _Line:
+    text: str
+    colour: Colour = WHITE
+    size: float = 1.0  # relative to the base font scale
+    fill: Colour | None = None
+
+
+@dataclass(frozen=True)
+class _Style:
+    """Sizes for one image height; ``unit`` is 1 at 480 pixels."""
+
+    unit: float
+    scale: float
+    thickness: int
+    pad: int
+
+    @classmethod
+    def for_height(cls, height: int) -> _Style:
+        unit = height / 480
+        return cls(unit, max(0.4, 0.55 * unit), max(1, round(1.3 * unit)), max(3, round(6 * unit)))
+
+    def font(self, size: float = 1.0) -> tuple[float, int]:
+        return self.scale * size, max(1, round(self.thickness * size))
+
+
+def describe_command(command: Command) -> str:
+    """A short human-readable form, e.g. ``v=0.30 m/s  w=0.00 rad/s`` or ``STOP``."""
+    if isinstance(command, Velocity):
+        return f"v={command.linear:.2f} m/s  w={command.angular:.2f} rad/s"
+    if isinstance(command, Stop):
+        return "STOP"
+    if isinstance(command, Cancel):
+        return "CANCEL"
+    if isinstance(command, NavigateTo):
+        if command.waypoint is not None:
+            return f"go to {command.waypoint}"
+        coords = (("x", command.x), ("y", command.y), ("yaw", command.yaw))
+        return "go to " + " ".join(f"{k}={v:.2f}" for k, v in coords if v is not None)
+    return f"publish {command.topic} ({command.type})"
+
+
+def blank_canvas(width: int, height: int) -> Image:
+    """A dark BGR image to draw on when a source has no images (e.g. OpenPose JSON)."""
+    if width <= 0 or height <= 0:
+        raise ValueError(f"canvas size must be positive, got {width}x{height}")
+    return np.full((height, width, 3), BACKGROUND, dtype=np.uint8)
+
+
+def draw_overlay(image: Image, info: OverlayInfo) -> Image:
+    """A copy of ``image`` with ``info`` drawn on it; ``image`` itself is left untouched."""
+    out = _as_bgr(image, "image")
+    style = _Style.for_height(out.shape[0])
+    for other in info.others:
+        _draw_skeleton(out, other, style, thin=True)
+    if info.skeleton is not None:
+        _draw_skeleton(out, info.skeleton, style, thin=False)
+    unplaced = _draw_angles(out, info.skeleton, info.angles or {}, style)
+
+    top = _draw_banner(out, info.banner, style) if info.banner else 0
+    margin = style.pad
+    _draw_panel(out, _info_lines(info, unplaced), margin, top + margin, style)
+    if info.fps is not None:
+        _draw_panel(out, [_Line(f"{info.fps:.1f} fps", MUTED)], out.shape[1] - margin, top + margin, style,
+                    right=True)
+    if info.minimap is not None:
+        _paste_minimap(out, info.minimap, style)
+    if info.banner:
+        _draw_banner(out, info.banner, style)  # again, so nothing covers it
+    return out
+
+
+def _as_bgr(image: Image, what: str) -> Image:
+    """A new contiguous 3-channel uint8 copy of ``image``."""
+    if image.dtype != np.uint8 or image.size == 0:
+        raise ValueError(f"{what} must be a non-empty uint8 image, got {image.dtype} {image.shape}")
+    if image.ndim == 2:
+        return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
+    if image.ndim == 3 and image.shape[2] == 4:
+        return np.asarray(cv2.cvtColor(image, cv2.COLOR_BGRA2BGR), dtype=np.uint8)
+    if image.ndim == 3 and image.shape[2] == 3:
+        return np.ascontiguousarray(image).copy()
+    raise ValueError(f"{what} must be (H, W), (H, W, 3) or (H, W, 4), got {image.shape}")
+
+
+def _pixels(skeleton: Skeleton, width: int, height: int) -> npt.NDArray[np.float64]:
+    """(J, 2) pixel coordinates; NaN rows for missing joints."""
+    xy = np.asarray(skeleton.points[:, :2], dtype=float) * (width, height)
+    xy[~np.isfinite(xy).all(axis=1)] = np.nan
+    limit = 4.0 * max(width, height)  # far-off points would overflow OpenCV's int coordinates
+    return np.clip(xy, -limit, limit)
+
+
+def _point(p: npt.NDArray[np.float64]) -> tuple[int, int]:
+    return round(float(p[0])), round(float(p[1]))
+
+
+def _side_colour(joint: str, default: Colour) -> Colour:
+    if joint.startswith("left_"):
+        return LEFT
+    if joint.startswith("right_"):
+        return RIGHT
+    return default
+
+
+def _draw_skeleton(out: Image, skeleton: Skeleton, style: _Style, *, thin: bool) -> None:
+    xy = _pixels(skeleton, out.shape[1], out.shape[0])
+    index = {name: i for i, name in enumerate(skeleton.layout.joints)}
+    # A hand's joints carry no side in their names; its handedness gives the colour.
+    hand = (skeleton.handedness or "").lower()
+    default = LEFT if hand == "left" else RIGHT if hand == "right" else CENTRE
+    u = style.unit
+    thickness = max(1, round(u)) if thin else max(2, round(3 * u))
+    radius = max(2, round(2 * u)) if thin else max(3, round(4 * u))
+    for a, b in skeleton.layout.bones:
+        pa, pb = xy[index[a]], xy[index[b]]
+        if np.isnan(pa).any() or np.isnan(pb).any():
+            continue
+        ca, cb = _side_colour(a, default), _side_colour(b, default)
+        colour = OTHER if thin else ca if ca == cb else default
+        cv2.line(out, _point(pa), _point(pb), colour, thickness, cv2.LINE_AA)
+    for name, p in zip(skeleton.layout.joints, xy, strict=True):
+        if np.isnan(p).any():
+            continue
+        cv2.circle(out, _point(p), radius, OTHER if thin else _side_colour(name, default), -1, cv2.LINE_AA)
+        if not thin:
+            cv2.circle(out, _point(p), radius, (0, 0, 0), 1, cv2.LINE_AA)
+
+
+def _shade(out: Image, x0: int, y0: int, x1: int, y1: int, colour: Colour = (0, 0, 0),
+           alpha: float = 0.6) -> None:
+    """Blend a filled rectangle into ``out`` (clipped to the image)."""
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, out.shape[1]), min(y1, out.shape[0])
+    if x1 > x0 and y1 > y0:
+        roi = out[y0:y1, x0:x1]
+        roi[:] = (roi * (1.0 - alpha) + np.asarray(colour, dtype=float) * alpha).astype(np.uint8)
+
+
+def _draw_angles(out: Image, skeleton: Skeleton | None, angles: dict[str, float],
+                 style: _Style) -> list[_Line]:
+    """Label each angle next to its joint; return panel lines for those that cannot be placed."""
+    where: dict[str, npt.NDArray[np.float64]] = {}
+    if skeleton is not None and angles:
+        xy = _pixels(skeleton, out.shape[1], out.shape[0])
+        where = {name: p for name, p in zip(skeleton.layout.joints, xy, strict=True) if not np.isnan(p).any()}
+    # Labels go on the outer side of each joint, away from the body's middle.
+    centre = float(np.mean([p[0] for p in where.values()])) if where else 0.0
+    scale, thickness = style.font(0.9)
+    pad = max(2, style.pad // 2)
+    unplaced: list[_Line] = []
+    for joint, value in angles.items():
+        text = "--" if math.isnan(value) else f"{value:.0f}"
+        if joint not in where:
+            unplaced.append(_Line(f"{joint} {text}", MUTED, 0.9))
+            continue
+        (tw, th), base = cv2.getTextSize(text, _FONT, scale, thickness)
+        px, py = _point(where[joint])
+        x = px + 2 * style.pad if px >= centre else px - 2 * style.pad - tw - pad
+        y = py + th // 2
+        _shade(out, x - pad, y - th - pad, x + tw + 2 * pad, y + base + pad)
+        colour = _side_colour(joint, CENTRE)
+        cv2.putText(out, text, (x, y), _FONT, scale, colour, thickness, cv2.LINE_AA)
+        if text != "--":  # Hershey fonts have no degree sign
+            cv2.circle(out, (x + tw + pad, y - th), max(1, pad // 2), colour, 1, cv2.LINE_AA)
+    return unplaced
+
+
+def _info_lines(info: OverlayInfo, unplaced: list[_Line]) -> list[_Line]:
+    if info.event is None:
+        lines = [_Line("no event", MUTED, 1.6)]
+    else:
+        held = info.event.t - info.event.since
+        lines = [_Line(info.event.name, WHITE, 2.0, EVENT_FILL),
+                 _Line(f"score {info.event.score:.2f}  held {held:.1f} s", MUTED, 0.8)]
+    for g in sorted(info.gestures, key=lambda g: g.score, reverse=True)[:_TOP_GESTURES]:
+        lines.append(_Line(f"{g.name} {g.score:.2f}  [{g.recognizer}]", CENTRE, 0.85))
+    for c in info.commands:
+        lines.append(_Line(describe_command(c), ALERT if isinstance(c, Stop) else WHITE))
+    if info.status:
+        lines.append(_Line(info.status, STATUS))
+    return lines + unplaced
+
+
+def _draw_panel(out: Image, lines: list[_Line], x: int, y: int, style: _Style, *,
+                right: bool = False) -> None:
+    """Lines of text on a translucent dark panel whose top-left (or top-right) is (x, y)."""
+    pad = style.pad
+    sizes = [cv2.getTextSize(line.text, _FONT, *style.font(line.size)) for line in lines]
+    width = max(tw for (tw, _), _ in sizes) + 2 * pad
+    height = sum(th + base + pad for (_, th), base in sizes) + pad
+    if right:
+        x -= width
+    _shade(out, x, y, x + width, y + height)
+    cy = y + pad
+    for line, ((tw, th), base) in zip(lines, sizes, strict=True):
+        if line.fill is not None:
+            half = pad // 2
+            cv2.rectangle(out, (x + half, cy - half), (x + pad + tw + half, cy + th + base), line.fill, -1)
+        scale, thickness = style.font(line.size)
+        cv2.putText(out, line.text, (x + pad, cy + th), _FONT, scale, line.colour, thickness, cv2.LINE_AA)
+        cy += th + base + pad
+
+
+def _draw_banner(out: Image, text: str, style: _Style) -> int:
+    """A full-width strip across the top; returns its height. Long text shrinks to fit."""
+    scale, thickness = style.font(1.2)
+    (tw, _), _ = cv2.getTextSize(text, _FONT, scale, thickness)
+    room = out.shape[1] - 2 * style.pad
+    if tw > room:
+        scale *= room / tw
+    (tw, th), base = cv2.getTextSize(text, _FONT, scale, thickness)
+    height = th + base + 2 * style.pad
+    _shade(out, 0, 0, out.shape[1], height, BANNER_FILL, 0.8)
+    org = ((out.shape[1] - tw) // 2, style.pad + th)
+    cv2.putText(out, text, org, _FONT, scale, WHITE, thickness, cv2.LINE_AA)
+    return height
+
+
+def _paste_minimap(out: Image, minimap: Image, style: _Style) -> None:
+    """Paste ``minimap`` in the bottom-right corner with a light border, shrunk to at most a third
+    of the image in each direction (never enlarged)."""
+    small = _as_bgr(minimap, "minimap")
+    height, width = out.shape[:2]
+    factor = min(1.0, width / 3 / small.shape[1], height / 3 / small.shape[0])
+    if factor < 1.0:
+        size = (max(1, int(small.shape[1] * factor)), max(1, int(small.shape[0] * factor)))
+        small = np.asarray(cv2.resize(small, size, interpolation=cv2.INTER_AREA), dtype=np.uint8)
+    mh, mw = small.shape[:2]
+    border = max(1, round(2 * style.unit))
+    x0, y0 = width - style.pad - mw, height - style.pad - mh
+    if x0 < border or y0 < border:
+        log.debug("image %dx%d too small for a %dx%d minimap", width, height, mw, mh)
+        return
+    out[y0 - border:y0 + mh + border, x0 - border:x0 + mw + border] = CENTRE
+    out[y0:y0 + mh, x0:x0 + mw] = small
+
+
+class VideoSink:
+    """Writes BGR frames to a video file with OpenCV's ``mp4v`` codec (use an ``.mp4`` path).
+
+    The file opens on the first :meth:`write` and takes that frame's size; later frames of
+    another size are resized to it. Use as a context manager or call :meth:`close`, without
+    which the file may be unreadable. Raises :class:`WigwagError` when the file cannot be
+    opened (missing folder, no permission, no codec).
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, fps: float = 30.0) -> None:
+        if not (math.isfinite(fps) and fps > 0):
+            raise ValueError(f"fps must be a positive number, got {fps}")
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise WigwagError(f"Could not write video {self.path}: folder {self.path.parent} does not exist")
+        self.fps = fps
+        self.frames_written = 0
+        self._writer: cv2.VideoWriter | None = None
+        self._size: tuple[int, int] | None = None
+        self._closed = False
+
+    def write(self, image: Image) -> None:
+        if self._closed:
+            raise WigwagError(f"video {self.path} is already closed")
+        frame = _as_bgr(image, "frame")
+        size = (frame.shape[1], frame.shape[0])
+        if self._writer is None:
+            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, size)
+            if not self._writer.isOpened():
+                self._writer = None
+                raise WigwagError(f"Could not open video {self.path} for writing ({size[0]}x{size[1]}, "
+                                  f"mp4v, {self.fps} fps)")
+            self._size = size
+            log.debug("writing %s at %dx%d, %.1f fps", self.path, size[0], size[1], self.fps)
+        if size != self._size:
+            frame = np.asarray(cv2.resize(frame, self._size, interpolation=cv2.INTER_AREA), dtype=np.uint8)
+        self._writer.write(frame)
+        self.frames_written += 1
+
+    def close(self) -> None:
+        """Finish the file; calling it again does nothing."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+        self._closed = True
+
+    def __enter__(self) -> VideoSink:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
+class WindowSink:
+    """Shows frames in a named OpenCV window (needs a display).
+
+    :meth:`write` returns False once the user presses ``q`` or Esc or closes the window: the
+    caller should stop. Each write waits ``delay_ms`` for a key press. Raises
+    :class:`WigwagError` when no window can be shown.
+    """
+
+    def __init__(self, name: str = "wigwag", *, delay_ms: int = 1) -> None:
+        if delay_ms < 1:
+            raise ValueError(f"delay_ms must be at least 1 (0 would wait forever), got {delay_ms}")
+        self.name = name
+        self.delay_ms = delay_ms
+        self._shown = False
+
+    def write(self, image: Image) -> bool:
+        try:
+            cv2.imshow(self.name, _as_bgr(image, "frame"))
+            self._shown = True
+            key = cv2.waitKey(self.delay_ms) & 0xFF
+            visible = cv2.getWindowProperty(self.name, cv2.WND_PROP_VISIBLE)
+        except cv2.error as err:
+            message = f"Could not show window {self.name!r} (is a display available?): {err}"
+            raise WigwagError(message) from err
+        return key not in (ord("q"), ord("Q"), _ESC) and visible >= 1
+
+    def close(self) -> None:
+        if self._shown:
+            try:
+                cv2.destroyWindow(self.name)
+                cv2.waitKey(1)  # lets the GUI loop actually remove the window
+            except cv2.error as err:
+                log.debug("closing window %r: %s", self.name, err)
+            self._shown = False
+
+    def __enter__(self) -> WindowSink:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
