@@ -5,7 +5,8 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+
+from pydantic import BaseModel
 
 from wigwag.config import load_document, load_model, resolve_config, shipped_configs
 from wigwag.control.teleop import TeleopController, TeleopProfile
@@ -20,7 +21,7 @@ from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.tracking import OperatorTracker
 
-__all__ = ["build_pipeline", "check_file", "load_gestures", "load_teleop"]
+__all__ = ["CONFIG_KINDS", "build_pipeline", "check_file", "load_gestures", "load_teleop"]
 
 logger = logging.getLogger(__name__)
 
@@ -80,7 +81,8 @@ def build_pipeline(
     )
 
 
-_KINDS: dict[str, type[Any]] = {"gestures": GestureSetFile, "teleop": TeleopProfile}
+#: The configuration models ``wigwag check`` knows, by kind.
+CONFIG_KINDS: dict[str, type[BaseModel]] = {"gestures": GestureSetFile, "teleop": TeleopProfile}
 
 
 def check_file(path: Path) -> str:
@@ -100,5 +102,5 @@ def check_file(path: Path) -> str:
             f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
             "a teleop profile has 'mappings'"
         )
-    load_model(_KINDS[kind], path, data, lines)
+    load_model(CONFIG_KINDS[kind], path, data, lines)
     return kind

@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from wigwag.app import build_pipeline, check_file
+from wigwag.app import CONFIG_KINDS, build_pipeline, check_file
 from wigwag.errors import WigwagError
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.sources import open_source
@@ -32,19 +32,23 @@ app = typer.Typer(
 
 
 def _command(func: Callable[..., int]) -> Callable[..., int]:
-    """Register ``func`` as a command: WigwagError becomes a message and exit code 2."""
+    """Register ``func`` as a command; the returned function turns WigwagError into a
+    message on stderr and exit code 2, for the CLI and for tests alike."""
 
     @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> int:
+    def safe(*args: Any, **kwargs: Any) -> int:
         try:
-            code = func(*args, **kwargs)
+            return func(*args, **kwargs)
         except WigwagError as err:
             errors.print(f"[red]error:[/red] {err}", highlight=False)
-            code = 2
-        raise typer.Exit(code)
+            return 2
 
-    app.command(func.__name__)(wrapper)
-    return func
+    @functools.wraps(func)
+    def entry(*args: Any, **kwargs: Any) -> None:
+        raise typer.Exit(safe(*args, **kwargs))
+
+    app.command(func.__name__)(entry)
+    return safe
 
 
 def _print_summary(summary: RunSummary, *, title: str) -> None:
@@ -164,9 +168,21 @@ def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> 
 
 @_command
 def check(
-    files: Annotated[list[Path], typer.Argument(help="Gesture-set and teleop files to validate.")],
+    files: Annotated[
+        list[Path] | None, typer.Argument(help="Gesture-set and teleop files to validate.")
+    ] = None,
+    schema: Annotated[
+        str | None, typer.Option(help="Print the JSON Schema of 'gestures' or 'teleop' files.")
+    ] = None,
 ) -> int:
     """Validate configuration files; errors name file, line and field."""
+    if schema is not None:
+        if schema not in CONFIG_KINDS:
+            raise WigwagError(f"--schema must be one of {', '.join(CONFIG_KINDS)}, got {schema!r}")
+        console.print_json(json.dumps(CONFIG_KINDS[schema].model_json_schema()))
+        return 0
+    if not files:
+        raise WigwagError("give the files to check, or --schema gestures|teleop")
     failed = 0
     for path in files:
         try:

@@ -4,9 +4,9 @@ A gesture becomes an event only when it is the top answer in at least ``k`` of t
 ``n`` frames and has stayed so for ``min_hold`` seconds. Answers below ``min_score`` count
 as "nothing". Gestures in ``immediate`` (``stop`` by default) need only ``immediate_k``
 votes and no hold time, because stopping late is the failure that hurts people. When
-several gestures pass, the one earlier in ``priority`` wins, then the most frequent. While an event holds, the filter repeats it
-every frame (``Event.since`` tells when it began), so a controller can tell "still shown"
-from "gone".
+several gestures pass, the one earlier in ``priority`` wins, then the most frequent. While
+an event holds, the filter repeats it every frame (``Event.since`` tells when it began),
+so a controller can tell "still shown" from "gone".
 """
 
 from __future__ import annotations

@@ -37,11 +37,12 @@ gestures:
     left_elbow: {angle: 330, error: 40}
   - gesture_name: stop
     meaning: stop now
-    # Forearms crossed above the head.
+    # Forearms crossed above the head. The elbows must bend past the point where the
+    # hands would merely meet, or hands joined overhead (a yoga "tree") would count.
     right_shoulder: {angle: 30, error: 30}
-    right_elbow: {angle: 355, error: 40}
+    right_elbow: {angle: 335, error: 30}
     left_shoulder: {angle: 150, error: 30}
-    left_elbow: {angle: 185, error: 40}
+    left_elbow: {angle: 205, error: 30}
   - gesture_name: slow_down
     meaning: back up slowly
     # Both arms straight, down and out at about 45 degrees, palms down.

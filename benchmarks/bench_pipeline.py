@@ -1,0 +1,155 @@
+"""End-to-end cost of ``wigwag run``: per-stage latency, frame rate, CPU and peak memory.
+
+Each case runs in a fresh child process (this script with ``--worker``) that builds the
+pipeline exactly as ``wigwag run`` does (``open_source`` + ``build_pipeline``, robot sim,
+gestures marshalling, no sinks) and reports its own ``getrusage(RUSAGE_SELF)`` at the end:
+peak RSS and CPU time of the whole process, interpreter, MediaPipe's models and threads
+included. (``RUSAGE_CHILDREN`` in the parent would give the maximum over all cases so far.)
+
+Exits 1 if a case peaks above the RSS limit or the street video (nobody gestures) makes
+the robot move; exits 0 with "skipped" when the shared data folder is absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from wigwag.app import build_pipeline
+from wigwag.sources import open_source
+from wigwag.sources.synthetic import SyntheticOperator
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+VIDEOS = DATA / "media" / "videos"
+#: case name -> (source spec, estimator); "synthetic" is the scripted stick figure.
+CASES = {
+    "street": (str(VIDEOS / "street_multi_person.avi"), "pose"),
+    "thumbs_up": (str(VIDEOS / "thumbs_up.mp4"), "pose"),
+    "synthetic": ("synthetic", "passthrough"),
+}
+RSS_LIMIT_MB = 400.0
+
+console = Console()
+
+
+def worker(case: str, frames: int | None) -> None:
+    """Run one case in this process and print its figures as one JSON object."""
+    spec, estimator = CASES[case]
+    with SyntheticOperator() if spec == "synthetic" else open_source(spec) as source:
+        pipeline = build_pipeline(source, gestures="marshalling", robot="sim", estimator=estimator)
+        cpu, wall = time.process_time(), time.perf_counter()
+        summary = pipeline.run(max_frames=frames)
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+        pipeline.estimator.close()
+        fps = source.fps
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    result = summary.as_dict()
+    result.update(
+        run_cpu_s=cpu,
+        run_wall_s=wall,
+        media_fps=fps,
+        media_s=summary.frames / (fps or 1.0),
+        peak_rss_mb=usage.ru_maxrss / 1024,  # Linux reports KiB
+        process_cpu_s=usage.ru_utime + usage.ru_stime,
+    )
+    print(json.dumps(result))
+
+
+def measure(case: str, frames: int | None) -> dict[str, Any]:
+    command = [sys.executable, __file__, "--worker", case]
+    if frames is not None:
+        command += ["--frames", str(frames)]
+    started = time.perf_counter()
+    child = subprocess.run(command, capture_output=True, text=True, check=False)
+    process_wall = time.perf_counter() - started
+    if child.returncode != 0:
+        raise SystemExit(f"case {case}: worker exited {child.returncode}\n{child.stderr}")
+    result: dict[str, Any] = json.loads(child.stdout)
+    cores = os.cpu_count() or 1
+    cpu_pct = 100.0 * result["run_cpu_s"] / result["run_wall_s"]
+    result.update(
+        process_wall_s=process_wall,
+        cpu_pct_one_core=cpu_pct,
+        cpu_pct_all_cores=cpu_pct / cores,
+        cores=cores,
+        # Share of one core needed to keep up with the input at its own frame rate.
+        realtime_load_pct=100.0 * result["run_cpu_s"] / result["media_s"],
+        velocity_commands=result["commands"].get("velocity", 0),
+    )
+    return result
+
+
+def _table(title: str, cases: list[str]) -> Table:
+    table = Table(title=title)
+    table.add_column("")
+    for case in cases:
+        table.add_column(case, justify="right")
+    return table
+
+
+def print_tables(results: dict[str, dict[str, Any]]) -> None:
+    cases = list(results)
+    cores = results[cases[0]]["cores"]
+    rows = {
+        "frames": lambda r: str(r["frames"]),
+        "frames / s": lambda r: f"{r['fps']:.1f}",
+        "input frame rate": lambda r: f"{r['media_fps']:.0f}",
+        "CPU % of 1 core": lambda r: f"{r['cpu_pct_one_core']:.0f}",
+        f"CPU % of {cores} cores": lambda r: f"{r['cpu_pct_all_cores']:.0f}",
+        "real-time load % (1 core)": lambda r: f"{r['realtime_load_pct']:.0f}",
+        "start-up s": lambda r: f"{r['process_wall_s'] - r['run_wall_s']:.2f}",
+        "peak RSS MB": lambda r: f"{r['peak_rss_mb']:.0f}",
+        "velocity commands": lambda r: str(r["velocity_commands"]),
+        "commands": lambda r: ", ".join(f"{k} {v}" for k, v in sorted(r["commands"].items())),
+    }
+    overview = _table("wigwag run: marshalling gestures, sim robot", cases)
+    for label, cell in rows.items():
+        overview.add_row(label, *(cell(results[c]) for c in cases))
+    console.print(overview)
+    stages = _table("stage latency ms, p50 / p95", cases)
+    for stage in dict.fromkeys(stage for r in results.values() for stage in r["stages_ms"]):
+        cells = [results[c]["stages_ms"].get(stage) for c in cases]
+        stages.add_row(stage, *(f"{s['p50']:.3f} / {s['p95']:.3f}" if s else "-" for s in cells))
+    console.print(stages)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=None, help="Stop each run after N frames.")
+    parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
+    parser.add_argument("--worker", choices=CASES, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        worker(args.worker, args.frames)
+        return 0
+    missing = [spec for spec, _ in CASES.values() if spec != "synthetic" and not Path(spec).exists()]
+    if missing:
+        console.print(f"skipped: {', '.join(missing)} absent", highlight=False)
+        return 0
+
+    results = {case: measure(case, args.frames) for case in CASES}
+    print_tables(results)
+    over = {case: r["peak_rss_mb"] for case, r in results.items() if r["peak_rss_mb"] > RSS_LIMIT_MB}
+    street_moves = results["street"]["velocity_commands"]
+    rss_verdict = "PASS" if not over else f"FAIL ({', '.join(over)})"
+    console.print(f"peak RSS under {RSS_LIMIT_MB:.0f} MB: {rss_verdict}", highlight=False)
+    moves_verdict = "PASS" if not street_moves else "FAIL"
+    console.print(f"street video velocity commands: {street_moves} ({moves_verdict})", highlight=False)
+    if args.json is not None:
+        figures = {"rss_limit_mb": RSS_LIMIT_MB, "rss_pass": not over, "cases": results}
+        args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+    return 1 if over or street_moves else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,3 @@
+from wigwag.cli import main
+
+main()

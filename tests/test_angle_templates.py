@@ -1,0 +1,144 @@
+"""Seed 000's template classifier: its own file, its Figure 20 rules, our shipped sets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wigwag.app import load_gestures
+from wigwag.config import shipped_configs
+from wigwag.errors import ConfigError
+from wigwag.features.arm_angles import ARM_ANGLE_NAMES
+from wigwag.recognizers import AngleTemplates, literal_figure20_classify
+from wigwag.types import NOTHING
+
+TWO = """\
+gestures:
+  - gesture_name: "out"
+    right_shoulder: {angle: 90.0, error: 20.0}
+    right_elbow: {angle: 90.0, error: 20.0}
+    left_shoulder: {angle: 0.0, error: 360.0}
+    left_elbow: {angle: 0.0, error: 360.0}
+  - gesture_name: "up"
+    right_shoulder: {angle: 355.0, error: 20.0}
+    right_elbow: {angle: 0.0, error: 181.0}
+    left_shoulder: {angle: 0.0, error: 360.0}
+    left_elbow: {angle: 0.0, error: 360.0}
+"""
+
+
+@pytest.fixture
+def two(tmp_path: Path) -> AngleTemplates:
+    path = tmp_path / "two.yaml"
+    path.write_text(TWO)
+    return AngleTemplates.load(path)
+
+
+@pytest.fixture
+def seed_file(shared_data: Path) -> Path:
+    return shared_data / "body_poses" / "openpose_gesture_control" / "gestures.yaml"
+
+
+def test_seed_000_gestures_yaml_loads_unchanged(seed_file: Path) -> None:
+    templates = AngleTemplates.load(seed_file)
+    assert templates.names == ["right", "left", "forward", "stop"]
+    assert templates.angles[0].tolist() == [90.0, 0.0, 0.0, 0.0]
+    assert templates.errors[2].tolist() == [45.0, 360.0, 45.0, 360.0]
+
+
+# Golden table for the seed's own file: angles (rs, re, ls, le) -> gesture.
+SEED_GOLDEN = [
+    ((90, 0, 123, 321), "right"),  # right arm out, forearm up; left arm anything
+    ((70, 20, 0, 0), "right"),  # both right joints exactly at their tolerance
+    ((69.5, 0, 0, 0), NOTHING),  # shoulder half a degree over its tolerance
+    ((12, 211, 270, 0), "left"),
+    ((0, 150, 350, 10), "forward"),
+    ((0, 90, 340, 10), "stop"),  # matches forward too; stop has the lower mean error (0 vs 5)
+    ((0, 90, 350, 10), "forward"),  # equal mean errors (0): the first in the file wins
+    ((180, 90, 0, 90), NOTHING),  # arms down
+]
+
+
+@pytest.mark.parametrize(("angles", "expected"), SEED_GOLDEN)
+def test_seed_file_classifies_as_figure_20(seed_file: Path, angles: tuple[float, ...], expected: str) -> None:
+    templates = AngleTemplates.load(seed_file)
+    named = dict(zip(ARM_ANGLE_NAMES, angles, strict=True))
+    assert templates.classify(named) == expected
+    assert literal_figure20_classify(templates.names, templates.angles, templates.errors, angles) == expected
+
+
+def test_angle_differences_wrap_around_360(two: AngleTemplates) -> None:
+    assert two.classify({"right_shoulder": 10.0, "right_elbow": 0.0}) == "up"
+    assert two.classify({"right_shoulder": 340.0, "right_elbow": 0.0}) == "up"
+    assert two.classify({"right_shoulder": 370.0, "right_elbow": 0.0}) == "up"
+
+
+def test_a_tolerance_above_180_ignores_the_joint_even_when_it_is_missing(two: AngleTemplates) -> None:
+    assert two.classify({"right_shoulder": 0.0}) == "up"
+
+
+def test_a_missing_checked_joint_gives_nothing(two: AngleTemplates) -> None:
+    assert two.classify({"right_shoulder": 90.0, "right_elbow": float("nan")}) == NOTHING
+    assert two.classify({}) == NOTHING
+
+
+def test_unknown_joint_names_are_refused(two: AngleTemplates) -> None:
+    with pytest.raises(KeyError, match="right_knee"):
+        two.classify({"right_knee": 10.0})
+
+
+def test_score_is_one_at_the_reference_and_falls_towards_the_tolerance(two: AngleTemplates) -> None:
+    assert two.classify_with_score({"right_shoulder": 90.0, "right_elbow": 90.0}) == ("out", 1.0)
+    name, score = two.classify_with_score({"right_shoulder": 100.0, "right_elbow": 90.0})
+    assert name == "out"
+    assert score == pytest.approx(1 - (10 / 20) / 2)
+    assert two.classify_with_score({"right_shoulder": 180.0, "right_elbow": 90.0}) == (NOTHING, 0.0)
+
+
+def test_vectorised_batch_agrees_with_the_literal_figure_20_loop_on_random_angles(
+    two: AngleTemplates,
+) -> None:
+    rng = np.random.default_rng(7)
+    angles = rng.uniform(0, 360, size=(3000, 4))
+    angles[:1000, 0] = rng.normal(90, 15, 1000) % 360
+    angles[:1000, 1] = rng.normal(90, 15, 1000) % 360
+    angles[1000:2000, 0] = rng.normal(0, 15, 1000) % 360
+    batch = two.classify_batch(angles)
+    literal = [literal_figure20_classify(two.names, two.angles, two.errors, row) for row in angles]
+    assert batch == literal
+    assert {"out", "up", NOTHING} <= set(batch)
+
+
+def test_predict_and_score_follow_the_scikit_learn_shape(two: AngleTemplates) -> None:
+    x = np.array([[90, 90, 0, 0], [0, 0, 0, 0], [200, 0, 0, 0]], dtype=float)
+    assert two.predict(x).tolist() == ["out", "up", NOTHING]
+    assert two.score(x, ["out", "up", "up"]) == pytest.approx(2 / 3)
+
+
+@pytest.mark.parametrize("name", ["marshalling", "cycling", "custom"])
+def test_shipped_sets_load_by_name_and_have_their_robot_meanings(name: str) -> None:
+    templates = load_gestures(name)
+    assert all(meaning for meaning in templates.meanings)
+    expected = {
+        "marshalling": {"forward", "left", "right", "stop", "slow_down"},
+        "cycling": {"left", "left_alt", "right", "right_alt", "stop"},
+        "custom": {"left", "right", "stop", "forward", "backward"},
+    }[name]
+    assert set(templates.classes_) == expected
+
+
+def test_every_shipped_gesture_set_has_a_teleop_profile_mapping_all_its_gestures() -> None:
+    from wigwag.app import load_teleop
+
+    for name in shipped_configs("gestures"):
+        profile = load_teleop(None, gestures=name)
+        assert set(load_gestures(name).classes_) <= set(profile.mappings), name
+
+
+def test_a_gesture_ignoring_every_joint_is_a_config_error_with_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "g.yaml"
+    path.write_text("gestures:\n  - gesture_name: any\n    right_shoulder: {angle: 0, error: 200}\n")
+    with pytest.raises(ConfigError, match=r"g\.yaml:2: gestures\[0\]: .*ignores every joint"):
+        AngleTemplates.load(path)

@@ -1,0 +1,54 @@
+"""The temporal filter: k of n, hold time, immediate stop, priority."""
+
+from __future__ import annotations
+
+from wigwag.filter import FilterConfig, StabilityFilter
+from wigwag.types import NOTHING, Event, Gesture
+
+FPS = 10.0
+
+
+def _feed(filt: StabilityFilter, names: list[str], score: float = 0.9) -> list[Event | None]:
+    events = []
+    for i, name in enumerate(names):
+        t = i / FPS
+        events.append(filt.update([Gesture(name, score, t, "test")], t))
+    return events
+
+
+def test_a_gesture_fires_only_after_k_of_n_frames_and_the_hold_time() -> None:
+    filt = StabilityFilter(FilterConfig(k=3, n=5, min_hold=0.2))
+    events = _feed(filt, ["forward"] * 8)
+    fired = [e is not None for e in events]
+    # Third vote at t=0.2 makes it a candidate; 0.2 s later (t=0.4) it fires.
+    assert fired == [False, False, False, False, True, True, True, True]
+    first = events[4]
+    assert first is not None and first.is_onset and first.name == "forward"
+    later = events[6]
+    assert later is not None and not later.is_onset and later.since == first.t
+
+
+def test_single_frame_flicker_never_fires() -> None:
+    filt = StabilityFilter(FilterConfig(k=3, n=5, min_hold=0.0))
+    assert all(e is None for e in _feed(filt, ["left", NOTHING, "right", NOTHING, "left", NOTHING, "right"]))
+
+
+def test_stop_needs_only_immediate_k_votes_and_no_hold() -> None:
+    filt = StabilityFilter(FilterConfig(k=4, n=6, min_hold=0.5, immediate_k=2))
+    events = _feed(filt, ["forward"] * 10 + ["stop", "stop"])
+    assert events[-2] is not None and events[-2].name == "forward"
+    last = events[-1]
+    assert last is not None and last.name == "stop" and last.is_onset
+
+
+def test_low_scores_count_as_nothing() -> None:
+    filt = StabilityFilter(FilterConfig(k=2, n=3, min_hold=0.0, min_score=0.5))
+    assert all(e is None for e in _feed(filt, ["forward"] * 5, score=0.3))
+
+
+def test_a_gesture_that_goes_away_stops_firing_and_a_new_one_starts_its_own_hold() -> None:
+    filt = StabilityFilter(FilterConfig(k=2, n=3, min_hold=0.15))
+    events = _feed(filt, ["forward"] * 4 + [NOTHING] * 3 + ["left"] * 4)
+    names = [e.name if e else None for e in events]
+    # forward is a candidate from t=0.1 (2 of 3 votes) and fires at 0.3; left from 0.8, fires at 1.0.
+    assert names == [None, None, None, "forward", "forward", None, None, None, None, None, "left"]

@@ -1,0 +1,80 @@
+"""Every row of the real BODY_25 pose dataset through seed 000's features and our templates."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from wigwag.app import load_gestures
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.skeletons import joints
+from wigwag.sources.datasets import KeypointDataset, read_body_pose_csv
+from wigwag.types import NOTHING
+
+from .conftest import SHARED_DATA
+
+pytestmark = pytest.mark.realdata
+
+#: Dataset classes whose arm shape is one of our gestures (by the shape, not the name):
+#: (gesture set, dataset class) -> gesture, and the least per-class accuracy we accept.
+MATCHING = {
+    ("marshalling", "Traffic_AllStop"): ("forward", 0.85),  # both forearms raised
+    ("marshalling", "Traffic_BackFrontStop"): ("left", 0.75),  # left arm out, right forearm up
+    ("cycling", "Traffic_FrontStop"): ("left_alt", 0.70),  # right forearm up, left arm down
+    ("cycling", "Traffic_RightTurn"): ("left_alt", 0.85),
+    ("cycling", "Traffic_LeftTurn"): ("right_alt", 0.85),  # left forearm up, right arm down
+    ("custom", "T"): ("stop", 0.65),  # both arms straight out
+}
+NEGATIVES = ("Stand", "Seated", "Yoga_Tree_left", "Yoga_Tree_right", "Yoga_UpwardSalute",
+             "Yoga_Warrior2_left", "Yoga_Warrior2_right")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def dataset() -> KeypointDataset:
+    path = SHARED_DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
+    if not path.exists():
+        pytest.skip(f"real data not found at {path} (tests read ../shared/data beside the repository)")
+    return read_body_pose_csv(path)
+
+
+@pytest.fixture(scope="module")
+def angles(dataset: KeypointDataset) -> np.ndarray:
+    return arm_angles_from_joints(joints(dataset.layout, dataset.points, ARM_JOINT_NAMES))
+
+
+def test_the_dataset_has_its_published_counts(dataset: KeypointDataset) -> None:
+    assert len(dataset.labels) == 10681
+    assert len(set(dataset.labels)) == 20
+    assert np.isnan(dataset.points).any()  # undetected points are NaN, never 0
+
+
+@pytest.mark.parametrize("gestures", ["marshalling", "cycling", "custom"])
+def test_every_row_gets_a_known_gesture_or_nothing(gestures: str, angles: np.ndarray) -> None:
+    templates = load_gestures(gestures)
+    predicted = templates.classify_batch(angles)
+    assert len(predicted) == len(angles)
+    assert set(predicted) <= {*templates.classes_, NOTHING}
+
+
+@pytest.mark.parametrize(("key", "expectation"), list(MATCHING.items()), ids=lambda v: str(v))
+def test_dataset_classes_with_a_matching_shape_are_recognised(
+    key: tuple[str, str], expectation: tuple[str, float], dataset: KeypointDataset, angles: np.ndarray
+) -> None:
+    gestures, label = key
+    expected, least = expectation
+    rows = dataset.labels == label
+    predicted = np.array(load_gestures(gestures).classify_batch(angles[rows]), dtype=object)
+    accuracy = float(np.mean(predicted == expected))
+    print(f"{gestures}: {label} -> {expected}: {accuracy:.3f} ({Counter(predicted).most_common(3)})")
+    assert accuracy >= least
+
+
+@pytest.mark.parametrize("label", NEGATIVES)
+def test_standing_seated_and_yoga_poses_give_nothing_in_marshalling(
+    label: str, dataset: KeypointDataset, angles: np.ndarray
+) -> None:
+    rows = dataset.labels == label
+    predicted = np.array(load_gestures("marshalling").classify_batch(angles[rows]), dtype=object)
+    assert float(np.mean(predicted == NOTHING)) >= 0.95, Counter(predicted)
