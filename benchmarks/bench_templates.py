@@ -23,27 +23,24 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.app import load_gestures
-from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles_from_joints
+from wigwag.features.arm_angles import ARM_ANGLE_NAMES, ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.recognizers import AngleTemplates, literal_figure20_classify
+from wigwag.skeletons import joints
+from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.types import NOTHING
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 POSES_CSV = DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
 SEED_GESTURES = DATA / "body_poses" / "openpose_gesture_control" / "gestures.yaml"
-#: BODY_25 indices of neck, right shoulder/elbow/wrist, left shoulder/elbow/wrist (ARM_JOINT_NAMES).
-BODY25_ARM_JOINTS = [1, 2, 3, 4, 5, 6, 7]
 REPEATS = 5
 
 console = Console()
 
 
 def load_angles(path: Path) -> np.ndarray:
-    """Arm angles (N, 4) of every row; a joint at exactly (0, 0) was not detected."""
-    values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=range(2, 52))
-    xy = values.reshape(len(values), 25, 2)[:, BODY25_ARM_JOINTS].copy()
-    xy[(xy == 0.0).all(axis=2)] = np.nan
-    xy[..., 1] *= -1.0  # the dataset's y points up; the angles assume y down
-    return arm_angles_from_joints(xy)
+    """Arm angles (N, 4) of every row of the dataset."""
+    data = read_body_pose_csv(path)
+    return arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
 
 
 def median_seconds(run: Callable[[], object]) -> float:

@@ -23,7 +23,7 @@ from .logcheck import assert_commands_follow_events, read_log
 
 def test_demo_recognises_the_scripted_signals_and_drives_the_simulator(tmp_path: Path) -> None:
     assert demo(out=tmp_path, robot="sim") == 0
-    for name in ("demo.mp4", "trajectory.png", "commands.jsonl", "summary.json"):
+    for name in ("demo.mp4", "events.png", "trajectory.png", "commands.jsonl", "summary.json"):
         assert (tmp_path / name).stat().st_size > 1000, name
     summary = json.loads((tmp_path / "summary.json").read_text())
     names = [e["name"] for e in summary["events"]]

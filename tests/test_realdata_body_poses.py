@@ -7,6 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from benchmarks.eval_body_poses import MATCHING, NEGATIVES
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.skeletons import joints
@@ -16,19 +17,6 @@ from wigwag.types import NOTHING
 from .conftest import SHARED_DATA
 
 pytestmark = pytest.mark.realdata
-
-#: Dataset classes whose arm shape is one of our gestures (by the shape, not the name):
-#: (gesture set, dataset class) -> gesture, and the least per-class accuracy we accept.
-MATCHING = {
-    ("marshalling", "Traffic_AllStop"): ("forward", 0.85),  # both forearms raised
-    ("marshalling", "Traffic_BackFrontStop"): ("left", 0.75),  # left arm out, right forearm up
-    ("cycling", "Traffic_FrontStop"): ("left_alt", 0.70),  # right forearm up, left arm down
-    ("cycling", "Traffic_RightTurn"): ("left_alt", 0.85),
-    ("cycling", "Traffic_LeftTurn"): ("right_alt", 0.85),  # left forearm up, right arm down
-    ("custom", "T"): ("stop", 0.65),  # both arms straight out
-}
-NEGATIVES = ("Stand", "Seated", "Yoga_Tree_left", "Yoga_Tree_right", "Yoga_UpwardSalute",
-             "Yoga_Warrior2_left", "Yoga_Warrior2_right")  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -14,17 +14,29 @@ from wigwag.viz import OverlayInfo, VideoSink, WindowSink, blank_canvas, describ
 
 # A person facing the camera with the right arm raised sideways and the left arm down.
 _POSE = {
-    "nose": (0.50, 0.22), "left_eye": (0.52, 0.20), "right_eye": (0.48, 0.20),
-    "left_ear": (0.54, 0.21), "right_ear": (0.46, 0.21),
-    "left_shoulder": (0.58, 0.33), "right_shoulder": (0.42, 0.33),
-    "left_elbow": (0.62, 0.47), "right_elbow": (0.30, 0.30),
-    "left_wrist": (0.63, 0.60), "right_wrist": (0.20, 0.18),
-    "left_index": (0.63, 0.64), "right_index": (0.18, 0.14),
-    "left_hip": (0.56, 0.60), "right_hip": (0.44, 0.60),
-    "left_knee": (0.57, 0.75), "right_knee": (0.43, 0.75),
-    "left_ankle": (0.58, 0.90), "right_ankle": (0.42, 0.90),
-    "left_heel": (0.57, 0.92), "right_heel": (0.43, 0.92),
-    "left_foot_index": (0.61, 0.93), "right_foot_index": (0.39, 0.93),
+    "nose": (0.50, 0.22),
+    "left_eye": (0.52, 0.20),
+    "right_eye": (0.48, 0.20),
+    "left_ear": (0.54, 0.21),
+    "right_ear": (0.46, 0.21),
+    "left_shoulder": (0.58, 0.33),
+    "right_shoulder": (0.42, 0.33),
+    "left_elbow": (0.62, 0.47),
+    "right_elbow": (0.30, 0.30),
+    "left_wrist": (0.63, 0.60),
+    "right_wrist": (0.20, 0.18),
+    "left_index": (0.63, 0.64),
+    "right_index": (0.18, 0.14),
+    "left_hip": (0.56, 0.60),
+    "right_hip": (0.44, 0.60),
+    "left_knee": (0.57, 0.75),
+    "right_knee": (0.43, 0.75),
+    "left_ankle": (0.58, 0.90),
+    "right_ankle": (0.42, 0.90),
+    "left_heel": (0.57, 0.92),
+    "right_heel": (0.43, 0.92),
+    "left_foot_index": (0.61, 0.93),
+    "right_foot_index": (0.39, 0.93),
 }
 
 
@@ -43,17 +55,24 @@ def _pixel(name: str, width: int = 640, height: int = 480) -> tuple[int, int]:
 
 def _patch(image: np.ndarray, centre: tuple[int, int], half: int = 4) -> np.ndarray:
     x, y = centre
-    return image[y - half:y + half + 1, x - half:x + half + 1]
+    return image[y - half : y + half + 1, x - half : x + half + 1]
 
 
 def _full_info() -> OverlayInfo:
     return OverlayInfo(
         skeleton=_skeleton(),
         others=(_skeleton(shift=0.3),),
-        angles={"right_shoulder": 92.3, "right_elbow": 171.0, "left_shoulder": 12.0,
-                "left_elbow": float("nan")},
-        gestures=(Gesture("turn_left", 0.12, 1.0, "templates"), Gesture("forward", 0.91, 1.0, "templates"),
-                  Gesture("stop", 0.35, 1.0, "fingers")),
+        angles={
+            "right_shoulder": 92.3,
+            "right_elbow": 171.0,
+            "left_shoulder": 12.0,
+            "left_elbow": float("nan"),
+        },
+        gestures=(
+            Gesture("turn_left", 0.12, 1.0, "templates"),
+            Gesture("forward", 0.91, 1.0, "templates"),
+            Gesture("stop", 0.35, 1.0, "fingers"),
+        ),
         event=Event("forward", t=1.0, since=0.4, score=0.91),
         commands=(Velocity(0.3, 0.0),),
         fps=29.7,
@@ -103,15 +122,17 @@ def test_nan_joints_do_not_crash_and_draw_nothing_there() -> None:
     all_missing = _skeleton(missing=tuple(_POSE))
     angles = {"left_knee": 90.0}
     nobody = OverlayInfo(skeleton=all_missing, others=(all_missing,), angles=angles)
-    np.testing.assert_array_equal(draw_overlay(canvas, nobody),
-                                  draw_overlay(canvas, OverlayInfo(skeleton=None, angles=angles)))
+    np.testing.assert_array_equal(
+        draw_overlay(canvas, nobody), draw_overlay(canvas, OverlayInfo(skeleton=None, angles=angles))
+    )
 
 
 def test_angles_are_drawn_next_to_their_joints_even_when_nan() -> None:
     canvas = blank_canvas(640, 480)
     plain = draw_overlay(canvas, OverlayInfo(skeleton=_skeleton()))
-    labelled = draw_overlay(canvas, OverlayInfo(skeleton=_skeleton(),
-                                                angles={"left_knee": 170.0, "right_knee": float("nan")}))
+    labelled = draw_overlay(
+        canvas, OverlayInfo(skeleton=_skeleton(), angles={"left_knee": 170.0, "right_knee": float("nan")})
+    )
     for joint in ("left_knee", "right_knee"):
         x, y = _pixel(joint)
         near = (slice(y - 20, y + 20), slice(x - 80, x + 80))
@@ -126,7 +147,7 @@ def test_minimap_is_pasted_in_a_corner() -> None:
     best, _, (x, y), _ = cv2.minMaxLoc(scores)
     assert best == 0
     assert x > 640 / 2 and y > 480 / 2
-    pasted = out[y:y + 60, x:x + 80]
+    pasted = out[y : y + 60, x : x + 80]
     for corner in ((0, 0), (0, -1), (-1, 0), (-1, -1)):
         np.testing.assert_array_equal(pasted[corner], minimap[corner])
 
@@ -141,8 +162,9 @@ def test_large_minimap_is_shrunk_to_fit() -> None:
 
 def test_banner_text_region_differs_from_background() -> None:
     canvas = blank_canvas(320, 240)
-    info = OverlayInfo(skeleton=None, banner="SYNTHETIC OPERATOR",
-                       minimap=np.zeros((240, 320, 3), dtype=np.uint8))
+    info = OverlayInfo(
+        skeleton=None, banner="SYNTHETIC OPERATOR", minimap=np.zeros((240, 320, 3), dtype=np.uint8)
+    )
     out = draw_overlay(canvas, info)
     strip = out[:15]
     assert not np.array_equal(strip, canvas[:15])

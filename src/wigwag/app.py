@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import logging
 from collections.abc import Sequence
 from pathlib import Path
 
+import cv2
+import numpy as np
 from pydantic import BaseModel
 
 from wigwag.config import load_document, load_model, resolve_config, shipped_configs
@@ -20,8 +23,16 @@ from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.tracking import OperatorTracker
+from wigwag.viz import contact_sheet
 
-__all__ = ["CONFIG_KINDS", "build_pipeline", "check_file", "load_gestures", "load_teleop"]
+__all__ = [
+    "CONFIG_KINDS",
+    "build_pipeline",
+    "check_file",
+    "event_contact_sheet",
+    "load_gestures",
+    "load_teleop",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -104,3 +115,31 @@ def check_file(path: Path) -> str:
         )
     load_model(CONFIG_KINDS[kind], path, data, lines)
     return kind
+
+
+def event_contact_sheet(video: Path, log: Path, out: Path) -> int:
+    """A grid of the annotated frames where each event began, from a run's video and log.
+
+    Returns the number of events shown.
+    """
+    onsets: dict[int, str] = {}
+    for line in log.read_text(encoding="utf-8").splitlines():
+        record = json.loads(line)
+        event = record.get("event")
+        if event and event["since"] == record["t"] and record["frame"] is not None:
+            onsets[record["frame"]] = f"{record['t']:.1f} s  {event['name']}"
+    images: list[np.ndarray] = []
+    captions: list[str] = []
+    capture = cv2.VideoCapture(str(video))
+    index = 0
+    while onsets and index <= max(onsets):
+        ok, image = capture.read()
+        if not ok:
+            break
+        if index in onsets:
+            images.append(image)
+            captions.append(onsets[index])
+        index += 1
+    capture.release()
+    cv2.imwrite(str(out), contact_sheet(images, captions))
+    return len(images)

@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from wigwag.app import CONFIG_KINDS, build_pipeline, check_file
+from wigwag.app import CONFIG_KINDS, build_pipeline, check_file, event_contact_sheet
 from wigwag.errors import WigwagError
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.sources import open_source
@@ -217,9 +217,12 @@ def demo(
     finally:
         video.close()
     _write_trajectory(pipeline.robot, out / "trajectory.png", summary)
+    event_contact_sheet(out / "demo.mp4", out / "commands.jsonl", out / "events.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
     _print_summary(summary, title="wigwag demo (synthetic operator, marshalling signals, simulator)")
-    console.print(f"wrote {out}/demo.mp4, trajectory.png, commands.jsonl, summary.json", highlight=False)
+    console.print(
+        f"wrote {out}/: demo.mp4, events.png, trajectory.png, commands.jsonl, summary.json", highlight=False
+    )
     return 0
 
 

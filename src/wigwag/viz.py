@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -303,6 +304,28 @@ def _paste_minimap(out: Image, minimap: Image, style: _Style) -> None:
         return
     out[y0 - border:y0 + mh + border, x0 - border:x0 + mw + border] = CENTRE
     out[y0:y0 + mh, x0:x0 + mw] = small
+
+
+def contact_sheet(
+    images: Sequence[Image], captions: Sequence[str], *, columns: int = 4, width: int = 320
+) -> Image:
+    """Thumbnails in a grid, each captioned underneath: one picture of a whole run."""
+    if not images:
+        return blank_canvas(width, width * 3 // 4)
+    thumbs = []
+    for image, caption in zip(images, captions, strict=True):
+        height = round(image.shape[0] * width / image.shape[1])
+        thumb = cv2.copyMakeBorder(cv2.resize(_as_bgr(image, "image"), (width, height)), 0, 28, 0, 0,
+                                   cv2.BORDER_CONSTANT, value=(32, 30, 28))  # fmt: skip
+        cv2.putText(thumb, caption, (6, height + 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (235, 235, 235), 1,
+                    cv2.LINE_AA)  # fmt: skip
+        thumbs.append(thumb)
+    tallest = max(t.shape[0] for t in thumbs)
+    thumbs = [cv2.copyMakeBorder(t, 0, tallest - t.shape[0], 0, 0, cv2.BORDER_CONSTANT, value=(32, 30, 28))
+              for t in thumbs]  # fmt: skip
+    thumbs += [np.full_like(thumbs[0], 32)] * (-len(thumbs) % columns)
+    rows = [np.hstack(thumbs[i : i + columns]) for i in range(0, len(thumbs), columns)]
+    return np.vstack(rows)
 
 
 class VideoSink:

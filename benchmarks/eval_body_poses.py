@@ -1,0 +1,83 @@
+"""Per-class results of the shipped gesture sets on every row of the real BODY_25 dataset.
+
+pose-classification-kit's BodyPose_Dataset.csv has 20 classes of recorded poses. None was
+made for our gestures, so each class is matched by its arm shape: a class whose arms make
+one of our gestures should be recognised as it; standing, seated and yoga poses should give
+"nothing". Prints a Markdown table (what the README shows) and optionally writes JSON.
+
+    .venv/bin/python benchmarks/eval_body_poses.py [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from wigwag.app import load_gestures
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.skeletons import joints
+from wigwag.sources.datasets import read_body_pose_csv
+from wigwag.types import NOTHING
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+POSES_CSV = DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
+GESTURE_SETS = ("marshalling", "cycling", "custom")
+
+#: (gesture set, dataset class) -> (gesture with the same arm shape, least accuracy accepted).
+MATCHING: dict[tuple[str, str], tuple[str, float]] = {
+    ("marshalling", "Traffic_AllStop"): ("forward", 0.85),  # both upper arms out, forearms raised
+    ("marshalling", "Traffic_BackFrontStop"): ("left", 0.75),  # left arm out straight, right forearm up
+    ("cycling", "Traffic_FrontStop"): ("left_alt", 0.70),  # right forearm up, left arm down
+    ("cycling", "Traffic_RightTurn"): ("left_alt", 0.85),
+    ("cycling", "Traffic_LeftTurn"): ("right_alt", 0.85),  # left forearm up, right arm down
+    ("custom", "T"): ("stop", 0.65),  # both arms straight out
+}
+#: Classes that must give "nothing" in at least 95% of rows for the marshalling set.
+NEGATIVES = ("Stand", "Seated", "Yoga_Tree_left", "Yoga_Tree_right", "Yoga_UpwardSalute",
+             "Yoga_Warrior2_left", "Yoga_Warrior2_right")  # fmt: skip
+
+
+def predictions(path: Path = POSES_CSV) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Dataset labels and, per shipped gesture set, the gesture of every row."""
+    data = read_body_pose_csv(path)
+    angles = arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
+    return data.labels, {
+        name: np.array(load_gestures(name).classify_batch(angles), dtype=object) for name in GESTURE_SETS
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    args = parser.parse_args()
+    if not POSES_CSV.exists():
+        print(f"skipped: {POSES_CSV} absent (the shared data folder sits beside the repository)")
+        return 0
+    labels, predicted = predictions()
+    report: dict[str, dict[str, object]] = {}
+    print("| dataset class | rows | " + " | ".join(GESTURE_SETS) + " |")
+    print("|---|---:|" + "---|" * len(GESTURE_SETS))
+    for label in sorted(set(labels)):
+        rows = labels == label
+        cells, report[label] = [], {"rows": int(rows.sum())}
+        for name in GESTURE_SETS:
+            counts = Counter(predicted[name][rows])
+            top = ", ".join(f"{g} {n / rows.sum():.2f}" for g, n in counts.most_common(2))
+            expected = MATCHING.get((name, label))
+            accuracy = float(np.mean(predicted[name][rows] == (expected[0] if expected else NOTHING)))
+            cells.append(f"**{expected[0]} {accuracy:.2f}**" if expected else top)
+            report[label][name] = {"distribution": dict(counts), "expected": expected and expected[0],
+                                   "accuracy": accuracy}  # fmt: skip
+        print(f"| {label} | {rows.sum()} | " + " | ".join(cells) + " |")
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
