@@ -42,6 +42,10 @@ def _command(func: Callable[..., int]) -> Callable[..., int]:
         except WigwagError as err:
             errors.print(f"[red]error:[/red] {err}", highlight=False)
             return 2
+        except KeyboardInterrupt:
+            # The pipeline has already sent its final zero command on the way out.
+            errors.print("interrupted; the robot was sent a stop", highlight=False)
+            return 130
 
     @functools.wraps(func)
     def entry(*args: Any, **kwargs: Any) -> None:
@@ -119,7 +123,7 @@ def run(
         Path | None, typer.Option(help="Write the robot's trajectory as PNG here (sim).")
     ] = None,
     fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
-    image_size: Annotated[str | None, typer.Option(help="WIDTHxHEIGHT of OpenPose JSON frames.")] = None,
+    image_size: Annotated[str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")] = None,
     max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
@@ -143,7 +147,7 @@ def run(
             summary = _run_with_progress(pipeline.run, max_frames)
         finally:
             for sink in sinks:
-                sink.close()  # type: ignore[attr-defined]
+                sink.close()
         _write_trajectory(pipeline.robot, trajectory, summary)
     if json_summary:
         console.print_json(json.dumps(summary.as_dict()))

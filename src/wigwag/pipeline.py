@@ -53,6 +53,8 @@ class FrameSink(Protocol):
 
     def write(self, image: np.ndarray) -> bool | None: ...
 
+    def close(self) -> None: ...
+
 
 @dataclass
 class StageTimes:
