@@ -123,7 +123,9 @@ def run(
         Path | None, typer.Option(help="Write the robot's trajectory as PNG here (sim).")
     ] = None,
     fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
-    image_size: Annotated[str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")] = None,
+    image_size: Annotated[
+        str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")
+    ] = None,
     max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
