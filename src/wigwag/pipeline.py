@@ -212,6 +212,7 @@ class Pipeline:
                 final = self.controller.close()
                 self._send(final, last_t)
                 self.robot.close(last_t)
+                self.estimator.close()
                 summary.command_counts.update(command_as_dict(c)["type"] for c in final)
                 if log is not None:
                     line = {
