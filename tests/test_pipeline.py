@@ -47,7 +47,7 @@ def test_per_frame_recognition_matches_the_synthetic_script() -> None:
         if truth in (None, ABSENT, "rest") or person is None:
             continue
         total += 1
-        hits += pipeline.recognizer.recognize(person, frame.t)[0].name == truth
+        hits += pipeline.recognizer.recognize(skeletons, person, frame.t)[0].name == truth
     assert total > 250
     assert hits / total >= 0.85
 

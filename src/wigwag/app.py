@@ -18,6 +18,8 @@ from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import FrameSink, Pipeline
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
+from wigwag.recognizers.base import Recognizer
+from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
 from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
@@ -45,22 +47,24 @@ def load_gestures(name_or_path: str | Path) -> AngleTemplates:
 def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> TeleopProfile:
     """The teleop profile given, else the one shipped under the gesture set's name, else ``default``."""
     if name_or_path is None:
-        name_or_path = str(gestures) if str(gestures) in shipped_configs("teleop") else "default"
+        name = Path(str(gestures)).stem if str(gestures).endswith(".npz") else str(gestures)
+        name_or_path = name if name in shipped_configs("teleop") else "default"
         logger.info("teleop profile: %s", name_or_path)
     return TeleopProfile.load(resolve_config("teleop", name_or_path))
 
 
-def _default_estimator(source: Source) -> Estimator:
-    # Keypoint sources need no model; images go through MediaPipe Pose.
+def _default_estimator(source: Source, *, hands: bool) -> Estimator:
+    # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
     if isinstance(source, OpenPoseSource | SyntheticOperator):
         return create_estimator("passthrough")
-    return create_estimator("pose")
+    return create_estimator("hands" if hands else "pose")
 
 
 def build_pipeline(
     source: Source,
     *,
-    gestures: str | Path,
+    gestures: str | Path = "marshalling",
+    hands: str | Path | None = None,
     teleop: str | Path | None = None,
     robot: str | Robot = "sim",
     estimator: str = "auto",
@@ -69,19 +73,32 @@ def build_pipeline(
     log_path: Path | None = None,
     banner: str | None = None,
 ) -> Pipeline:
-    """The arm-gesture teleop pipeline over ``source``, with every stage built from names."""
-    templates = load_gestures(gestures)
-    profile = load_teleop(teleop, gestures=gestures)
-    unmapped = sorted(set(templates.classes_) - set(profile.mappings))
+    """The teleop pipeline over ``source``, with every stage built from names.
+
+    Arm gestures (``gestures``) by default; with ``hands`` (a finger-code table or a trained
+    model) every hand is classified instead, through MediaPipe Hands.
+    """
+    recognizer: Recognizer
+    if hands is None:
+        templates = load_gestures(gestures)
+        recognizer, classes = ArmPoseRecognizer(templates), templates.classes_
+        profile = load_teleop(teleop, gestures=gestures)
+    else:
+        hand_recognizer = HandGestureRecognizer.from_spec(hands)
+        recognizer, classes = hand_recognizer, hand_recognizer.classes()
+        profile = load_teleop(teleop, gestures=hands)
+    unmapped = sorted(set(classes) - set(profile.mappings))
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
     robot_backend = create_robot(robot) if isinstance(robot, str) else robot
     minimap = getattr(robot_backend, "minimap", None)
     return Pipeline(
         source=source,
-        estimator=_default_estimator(source) if estimator == "auto" else create_estimator(estimator),
+        estimator=_default_estimator(source, hands=hands is not None)
+        if estimator == "auto"
+        else create_estimator(estimator),
         tracker=OperatorTracker(),
-        recognizer=ArmPoseRecognizer(templates),
+        recognizer=recognizer,
         stability=StabilityFilter(filter_config or profile.filter),
         controller=TeleopController(profile),
         robot=robot_backend,

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -17,12 +18,21 @@ from rich.table import Table
 
 from wigwag.app import CONFIG_KINDS, build_pipeline, check_file, event_contact_sheet
 from wigwag.errors import WigwagError
+from wigwag.estimators import create_estimator
+from wigwag.features.hand import takahashi_features
+from wigwag.learn.datasets import append_takahashi_rows, read_landmark_dataset
+from wigwag.learn.metrics import Evaluation
+from wigwag.learn.report import write_report
+from wigwag.learn.training import evaluate_model, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.recognizers.hands import canonical_hand_points
+from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
-from wigwag.viz import VideoSink, WindowSink
+from wigwag.types import Skeleton
+from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
-__all__ = ["app", "check", "demo", "main", "run"]
+__all__ = ["app", "check", "demo", "eval_", "main", "record", "run", "train"]
 
 console = Console()
 errors = Console(stderr=True)
@@ -51,7 +61,7 @@ def _command(func: Callable[..., int]) -> Callable[..., int]:
     def entry(*args: Any, **kwargs: Any) -> None:
         raise typer.Exit(safe(*args, **kwargs))
 
-    app.command(func.__name__)(entry)
+    app.command(func.__name__.rstrip("_"))(entry)
     return safe
 
 
@@ -107,8 +117,12 @@ def run(
         str, typer.Option(help="Camera index (0), video file, image folder, GIF or OpenPose JSON folder.")
     ],
     gestures: Annotated[
-        str, typer.Option(help="Gesture set: a shipped name or a YAML path.")
+        str, typer.Option(help="Arm gesture set: a shipped name or a YAML path.")
     ] = "marshalling",
+    hands: Annotated[
+        str | None,
+        typer.Option(help="Hand gestures instead: a finger-code table (seed002) or a model (.npz)."),
+    ] = None,
     teleop: Annotated[
         str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
     ] = None,
@@ -139,6 +153,7 @@ def run(
         pipeline = build_pipeline(
             frames,
             gestures=gestures,
+            hands=hands,
             teleop=teleop,
             robot=robot,
             estimator=estimator,
@@ -229,6 +244,160 @@ def demo(
     console.print(
         f"wrote {out}/: demo.mp4, events.png, trajectory.png, commands.jsonl, summary.json", highlight=False
     )
+    return 0
+
+
+@_command
+def record(
+    label: Annotated[str, typer.Option(help="Name of the gesture being shown.")],
+    source: Annotated[str, typer.Option(help="Camera index, video file or image folder.")],
+    out: Annotated[
+        Path, typer.Option(help="Dataset CSV to create or extend (names go in <stem>_label.csv).")
+    ],
+    kind: Annotated[str, typer.Option(help="static (one pose per sample).")] = "static",
+    max_samples: Annotated[int | None, typer.Option(help="Stop after this many samples.")] = None,
+    every: Annotated[
+        int, typer.Option(help="Keep every n-th frame (consecutive frames are near-copies).")
+    ] = 1,
+    side: Annotated[str, typer.Option(help="Which hand to record: any, left or right.")] = "any",
+    mirrored: Annotated[
+        bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")
+    ] = False,
+    show: Annotated[bool, typer.Option("--show", help="Show what is being recorded (q stops).")] = False,
+) -> int:
+    """Learning mode: capture landmark samples of one gesture and append them to a dataset."""
+    if kind != "static":
+        raise WigwagError(f"--kind {kind!r} is not supported yet; record static gestures with --kind static")
+    if side not in ("any", "left", "right") or every < 1:
+        raise WigwagError("--side must be any, left or right, and --every at least 1")
+    estimator = create_estimator("hands", mirrored=mirrored)
+    window = WindowSink() if show else None
+    rows: list[np.ndarray] = []
+    frames_seen = 0
+    try:
+        with open_source(source) as frames, _progress(max_samples) as progress:
+            task = progress.add_task("samples", total=max_samples)
+            for frame in frames:
+                frames_seen += 1
+                hand = _recording_hand(estimator.estimate(frame), side)
+                if hand is not None and frames_seen % every == 0:
+                    rows.append(takahashi_features(canonical_hand_points(hand)))
+                    progress.update(task, completed=len(rows), description=f"{label}: {len(rows)} samples")
+                if window is not None and frame.image is not None:
+                    status = f"recording {label}: {len(rows)} samples" + ("" if hand else " (no hand)")
+                    info = OverlayInfo(skeleton=hand, banner="LEARNING MODE", status=status)
+                    if window.write(draw_overlay(frame.image, info)) is False:
+                        break
+                if max_samples is not None and len(rows) >= max_samples:
+                    break
+    finally:
+        estimator.close()
+        if window is not None:
+            window.close()
+    if not rows:
+        raise WigwagError(f"no hand found in {frames_seen} frames of {source}; nothing was recorded")
+    label_id = append_takahashi_rows(out, label, np.stack(rows))
+    message = f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {frames_seen} frames"
+    console.print(f"{message} into {out}", highlight=False)
+    return 0
+
+
+def _recording_hand(hands: list[Skeleton], side: str) -> Skeleton | None:
+    """The largest hand on the wanted side."""
+    candidates = [h for h in hands if side == "any" or h.handedness == side]
+
+    def area(hand: Skeleton) -> float:
+        box = hand.bbox()
+        return 0.0 if box is None else (box[2] - box[0]) * (box[3] - box[1])
+
+    return max(candidates, key=area, default=None)
+
+
+def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
+    table = Table(title=title)
+    for column in ("class", "precision", "recall", "support"):
+        table.add_column(column, justify="left" if column == "class" else "right")
+    for name, row in evaluation.per_class.items():
+        table.add_row(name, f"{row['precision']:.3f}", f"{row['recall']:.3f}", str(int(row["support"])))
+    console.print(table)
+    far = evaluation.false_accept_rate
+    far_text = "n/a (no unknown rows)" if far is None else f"{far:.3f} of {evaluation.open_set_rows} rows"
+    console.print(f"accuracy {evaluation.accuracy:.4f} on {evaluation.n} rows; false accepts {far_text}")
+
+
+@_command
+def train(
+    data: Annotated[Path, typer.Argument(help="Landmark dataset: Takahashi-style CSV or pose-kit hand CSV.")],
+    out: Annotated[Path, typer.Option(help="Where to write the model (.npz).")],
+    labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
+    recognizer: Annotated[str, typer.Option(help="mlp or knn.")] = "mlp",
+    features: Annotated[str, typer.Option(help="Comma-separated feature sets: shape, takahashi.")] = "shape",
+    split: Annotated[
+        str, typer.Option(help="blocked (default), random, or all (train on every row).")
+    ] = "blocked",
+    threshold: Annotated[float, typer.Option(help="Below this top probability the answer is nothing.")] = 0.5,
+    undersample: Annotated[
+        bool, typer.Option("--undersample", help="Trim every class to the smallest.")
+    ] = False,
+    json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> int:
+    """Train a static hand-gesture model and report its accuracy on the held-out rows."""
+    dataset = read_landmark_dataset(data, labels)
+    result = train_model(
+        dataset,
+        split=split,
+        recognizer=recognizer,
+        features=[f.strip() for f in features.split(",") if f.strip()],
+        threshold=threshold,
+        undersample=undersample,
+    )
+    summary = result.summary(dataset, split)
+    path = result.model.save(out, trained_on=summary)
+    if json_summary:
+        console.print_json(json.dumps({**summary, "model": str(path)}))
+        return 0
+    counts = ", ".join(f"{k} {v}" for k, v in summary["train_counts"].items())
+    console.print(
+        f"[bold]{len(summary['classes'])} classes[/bold] (training rows: {counts})", highlight=False
+    )
+    console.print(f"split {split}: {summary['train_rows']} train / {summary['test_rows']} test rows; "
+                  f"fit in {summary['fit_seconds']:.2f} s", highlight=False)  # fmt: skip
+    if result.evaluation is not None and result.top1 is not None:
+        _print_evaluation(result.evaluation, title=f"held-out rows ({split} split)")
+        console.print(f"top-1 accuracy without the open-set threshold: {result.top1.accuracy:.4f}")
+    console.print(f"wrote {path}", highlight=False)
+    return 0
+
+
+@_command
+def eval_(
+    data: Annotated[Path, typer.Argument(help="Landmark dataset to score.")],
+    model: Annotated[Path, typer.Option(help="A model written by wigwag train (.npz).")],
+    labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
+    split: Annotated[
+        str, typer.Option(help="blocked: score the test rows; random; all: every row.")
+    ] = "blocked",
+    report: Annotated[
+        Path | None, typer.Option(help="Folder for report.html, confusion.png, report.json.")
+    ] = None,
+    json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> int:
+    """Score a model on a dataset: per-class precision/recall, confusion, false accepts."""
+    classifier = StaticHandClassifier.load(model)
+    dataset = read_landmark_dataset(data, labels)
+    _, rows = split_rows(dataset, split)
+    evaluation = evaluate_model(classifier, dataset, rows=rows)
+    top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
+    if report is not None:
+        meta = {"dataset": str(data), "model": str(model), "split": split, "rows": len(rows)}
+        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta)
+    if json_output:
+        console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
+    else:
+        _print_evaluation(evaluation, title=f"{model.name} on {data.name} ({split})")
+        console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
+        if report is not None:
+            console.print(f"wrote {report}/report.html", highlight=False)
     return 0
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from wigwag.control.teleop import TeleopController
 from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
-from wigwag.recognizers.arm_pose import ArmPoseRecognizer
+from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
 from wigwag.sources import Source
 from wigwag.tracking import OperatorTracker
@@ -158,7 +158,7 @@ class Pipeline:
         source: Source,
         estimator: Estimator,
         tracker: OperatorTracker,
-        recognizer: ArmPoseRecognizer,
+        recognizer: Recognizer,
         stability: StabilityFilter,
         controller: TeleopController,
         robot: Robot,
@@ -243,7 +243,7 @@ class Pipeline:
         clock.lap("estimator")
         operator = self.tracker.update(skeletons, t)
         clock.lap("tracking")
-        gestures = self.recognizer.recognize(operator, t) if operator is not None else []
+        gestures = self.recognizer.recognize(skeletons, operator, t)
         clock.lap("recognizer")
         event = self.stability.update(gestures, t)
         clock.lap("filter")
@@ -305,5 +305,6 @@ class Pipeline:
             minimap=self.minimap() if self.minimap is not None else None,
             banner=self.banner,
             status=None if operator is not None else "no operator",
+            notes=tuple(g.payload["note"] for g in gestures if "note" in g.payload),
         )
         return draw_overlay(image, info)

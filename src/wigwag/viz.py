@@ -67,6 +67,7 @@ class OverlayInfo:
     minimap: Image | None = None
     banner: str | None = None
     status: str | None = None
+    notes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -132,8 +133,9 @@ def draw_overlay(image: Image, info: OverlayInfo) -> Image:
     margin = style.pad
     _draw_panel(out, _info_lines(info, unplaced), margin, top + margin, style)
     if info.fps is not None:
-        _draw_panel(out, [_Line(f"{info.fps:.1f} fps", MUTED)], out.shape[1] - margin, top + margin, style,
-                    right=True)
+        _draw_panel(
+            out, [_Line(f"{info.fps:.1f} fps", MUTED)], out.shape[1] - margin, top + margin, style, right=True
+        )
     if info.minimap is not None:
         _paste_minimap(out, info.minimap, style)
     if info.banner:
@@ -198,8 +200,9 @@ def _draw_skeleton(out: Image, skeleton: Skeleton, style: _Style, *, thin: bool)
             cv2.circle(out, _point(p), radius, (0, 0, 0), 1, cv2.LINE_AA)
 
 
-def _shade(out: Image, x0: int, y0: int, x1: int, y1: int, colour: Colour = (0, 0, 0),
-           alpha: float = 0.6) -> None:
+def _shade(
+    out: Image, x0: int, y0: int, x1: int, y1: int, colour: Colour = (0, 0, 0), alpha: float = 0.6
+) -> None:
     """Blend a filled rectangle into ``out`` (clipped to the image)."""
     x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, out.shape[1]), min(y1, out.shape[0])
     if x1 > x0 and y1 > y0:
@@ -207,8 +210,9 @@ def _shade(out: Image, x0: int, y0: int, x1: int, y1: int, colour: Colour = (0, 
         roi[:] = (roi * (1.0 - alpha) + np.asarray(colour, dtype=float) * alpha).astype(np.uint8)
 
 
-def _draw_angles(out: Image, skeleton: Skeleton | None, angles: dict[str, float],
-                 style: _Style) -> list[_Line]:
+def _draw_angles(
+    out: Image, skeleton: Skeleton | None, angles: dict[str, float], style: _Style
+) -> list[_Line]:
     """Label each angle next to its joint; return panel lines for those that cannot be placed."""
     where: dict[str, npt.NDArray[np.float64]] = {}
     if skeleton is not None and angles:
@@ -241,10 +245,13 @@ def _info_lines(info: OverlayInfo, unplaced: list[_Line]) -> list[_Line]:
         lines = [_Line("no event", MUTED, 1.6)]
     else:
         held = info.event.t - info.event.since
-        lines = [_Line(info.event.name, WHITE, 2.0, EVENT_FILL),
-                 _Line(f"score {info.event.score:.2f}  held {held:.1f} s", MUTED, 0.8)]
+        lines = [
+            _Line(info.event.name, WHITE, 2.0, EVENT_FILL),
+            _Line(f"score {info.event.score:.2f}  held {held:.1f} s", MUTED, 0.8),
+        ]
     for g in sorted(info.gestures, key=lambda g: g.score, reverse=True)[:_TOP_GESTURES]:
         lines.append(_Line(f"{g.name} {g.score:.2f}  [{g.recognizer}]", CENTRE, 0.85))
+    lines += [_Line(note, CENTRE, 0.8) for note in info.notes]
     for c in info.commands:
         lines.append(_Line(describe_command(c), ALERT if isinstance(c, Stop) else WHITE))
     if info.status:
@@ -252,8 +259,9 @@ def _info_lines(info: OverlayInfo, unplaced: list[_Line]) -> list[_Line]:
     return lines + unplaced
 
 
-def _draw_panel(out: Image, lines: list[_Line], x: int, y: int, style: _Style, *,
-                right: bool = False) -> None:
+def _draw_panel(
+    out: Image, lines: list[_Line], x: int, y: int, style: _Style, *, right: bool = False
+) -> None:
     """Lines of text on a translucent dark panel whose top-left (or top-right) is (x, y)."""
     pad = style.pad
     sizes = [cv2.getTextSize(line.text, _FONT, *style.font(line.size)) for line in lines]
@@ -302,8 +310,8 @@ def _paste_minimap(out: Image, minimap: Image, style: _Style) -> None:
     if x0 < border or y0 < border:
         log.debug("image %dx%d too small for a %dx%d minimap", width, height, mw, mh)
         return
-    out[y0 - border:y0 + mh + border, x0 - border:x0 + mw + border] = CENTRE
-    out[y0:y0 + mh, x0:x0 + mw] = small
+    out[y0 - border : y0 + mh + border, x0 - border : x0 + mw + border] = CENTRE
+    out[y0 : y0 + mh, x0 : x0 + mw] = small
 
 
 def contact_sheet(
@@ -358,8 +366,10 @@ class VideoSink:
             self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, size)
             if not self._writer.isOpened():
                 self._writer = None
-                raise WigwagError(f"Could not open video {self.path} for writing ({size[0]}x{size[1]}, "
-                                  f"mp4v, {self.fps} fps)")
+                raise WigwagError(
+                    f"Could not open video {self.path} for writing ({size[0]}x{size[1]}, "
+                    f"mp4v, {self.fps} fps)"
+                )
             self._size = size
             log.debug("writing %s at %dx%d, %.1f fps", self.path, size[0], size[1], self.fps)
         if size != self._size:
@@ -377,8 +387,9 @@ class VideoSink:
     def __enter__(self) -> VideoSink:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.close()
 
 
@@ -420,6 +431,7 @@ class WindowSink:
     def __enter__(self) -> WindowSink:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.close()

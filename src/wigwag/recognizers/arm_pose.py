@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Sequence
 
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles
 from wigwag.recognizers.angle_templates import AngleTemplates
@@ -18,9 +18,11 @@ class ArmPoseRecognizer:
         self.templates = templates
         self.name = templates.name
 
-    def recognize(self, skeleton: Skeleton | None, t: float) -> list[Gesture]:
-        """One gesture (possibly ``nothing``) with the four angles in its payload."""
-        angles = np.full(len(ARM_ANGLE_NAMES), np.nan) if skeleton is None else arm_angles(skeleton)
+    def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
+        """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
+        if operator is None:
+            return []
+        angles = arm_angles(operator)
         names, scores = self.templates.predict_with_score(angles)
         payload = {"angles": dict(zip(ARM_ANGLE_NAMES, (float(a) for a in angles), strict=True))}
         score = float(scores[0]) if names[0] != NOTHING else 0.0

@@ -1,0 +1,34 @@
+# Seed 002's finger codes (Kapanzha et al., section 3.3). A code is five digits, one per
+# finger in the order thumb, index, middle, ring, pinky; 1 is open, 0 closed, so "10000"
+# is a thumb up and "01100" two fingers. Quote every code: YAML reads an unquoted 01000 as
+# a number. Codes not listed (a fist, 00000, among them) answer "nothing".
+# rule: seed002 decides open/closed by the seed's distances (tip to wrist against the hand
+# width; the thumb by its own rule); angles by joint bend angles, sturdier on fists.
+# sides: true turns the gesture into <name>_left / <name>_right when the index fingertip
+# is the hand's extreme point sideways; left and right are the operator's own.
+description: >-
+  Seed 002's static hand gestures from open/closed finger codes.
+rule: seed002
+codes:
+  - code: "11111"
+    gesture: stop
+    meaning: all fingers open
+  - code: "10000"
+    gesture: ok_go
+    meaning: thumb up ("Ok, go!")
+  - code: "11000"
+    gesture: scroll
+    meaning: thumb and index open
+  - code: "10001"
+    gesture: phone
+    meaning: thumb and little finger open
+  - code: "01000"
+    gesture: attention
+    meaning: index open; pointing sideways gives attention_left / attention_right (the seed's Left, Right)
+    sides: true
+  - code: "01100"
+    gesture: peace
+    meaning: index and middle open
+  - code: "01001"
+    gesture: rock
+    meaning: index and little finger open

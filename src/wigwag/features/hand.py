@@ -1,0 +1,338 @@
+"""Hand features from 21 MediaPipe landmarks (MP_HAND21): arrays (..., 21, D) in, arrays out.
+
+Every function takes x, y (and ignores z), vectorises over leading dimensions, and wants
+coordinates that share one scale on both axes (:func:`hand_points` makes them so from a
+skeleton); y points down, as in images. A NaN landmark makes the values that use it NaN
+(or "unknown"), never an exception.
+
+Two families:
+
+- descriptors for classifiers: seed 001's Takahashi vector and a scale- and
+  rotation-free shape vector, combined by name through :data:`FEATURE_SETS`;
+- finger states for seed 002's finger codes ("10000" is thumb open, the rest closed),
+  by the seed's own distance rules or by joint bend angles.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from typing import Literal, Protocol
+
+import numpy as np
+
+from wigwag.skeletons import MP_HAND21
+from wigwag.types import Skeleton
+
+__all__ = [
+    "ANGLE_THRESHOLDS",
+    "FEATURE_SETS",
+    "FINGERS",
+    "SHAPE_FEATURE_NAMES",
+    "FeatureSet",
+    "feature_vector",
+    "finger_code",
+    "finger_margins",
+    "finger_states",
+    "finger_states_from_angles",
+    "hand_points",
+    "hand_shape_features",
+    "palm_facing",
+    "palm_size",
+    "pointing_side",
+    "states_from_margins",
+    "takahashi_features",
+]
+
+#: Order of every per-finger array (states, margins, codes).
+FINGERS = ("thumb", "index_finger", "middle_finger", "ring_finger", "pinky")
+
+# Each finger's chain from the wrist out; bends are measured at the three inner joints.
+_CHAIN_JOINTS = {
+    "thumb": ("cmc", "mcp", "ip", "tip"),
+    **{finger: ("mcp", "pip", "dip", "tip") for finger in FINGERS[1:]},
+}
+_CHAINS = tuple(
+    (MP_HAND21.index("wrist"), *(MP_HAND21.index(f"{finger}_{j}") for j in _CHAIN_JOINTS[finger]))
+    for finger in FINGERS
+)
+_WRIST = MP_HAND21.index("wrist")
+_TIPS = tuple(chain[-1] for chain in _CHAINS)
+_INDEX_MCP = MP_HAND21.index("index_finger_mcp")
+_INDEX_PIP = MP_HAND21.index("index_finger_pip")
+_MIDDLE_MCP = MP_HAND21.index("middle_finger_mcp")
+_MIDDLE_PIP = MP_HAND21.index("middle_finger_pip")
+_PINKY_MCP = MP_HAND21.index("pinky_mcp")
+_PINKY_PIP = MP_HAND21.index("pinky_pip")
+_THUMB_MCP = MP_HAND21.index("thumb_mcp")
+
+#: Column order of :func:`hand_shape_features` (25 columns).
+SHAPE_FEATURE_NAMES: tuple[str, ...] = (
+    *(f"bend_{finger}_{joint}" for finger in FINGERS for joint in _CHAIN_JOINTS[finger][:3]),
+    *(f"{finger}_tip_to_wrist" for finger in FINGERS),
+    *(f"{a}_tip_to_{b}_tip" for a, b in itertools.pairwise(FINGERS)),
+    "thumb_tip_to_index_finger_mcp",
+)
+
+#: The angle rule's limits: a finger is open when its PIP + DIP bend is below ``finger_bend``
+#: (radians); the thumb when its MCP + IP bend is below ``thumb_bend`` and its tip is at
+#: least ``thumb_reach`` palm sizes from the index MCP (a straight thumb laid along the
+#: index finger is closed).
+ANGLE_THRESHOLDS: dict[str, float] = {
+    "finger_bend": math.radians(60.0),
+    "thumb_bend": math.radians(60.0),
+    "thumb_reach": 0.25,
+}
+
+
+class FeatureSet(Protocol):
+    """A named hand descriptor: (..., 21, D) landmarks to (..., F) features."""
+
+    def __call__(self, points: np.ndarray, *, handedness: str | None, mirror_left: bool) -> np.ndarray: ...
+
+
+def _xy(points: np.ndarray) -> np.ndarray:
+    xy = np.asarray(points, dtype=float)
+    if xy.ndim < 2 or xy.shape[-2] != len(MP_HAND21) or xy.shape[-1] not in (2, 3):
+        raise ValueError(f"hand landmarks must be (..., {len(MP_HAND21)}, 2 or 3), got {xy.shape}")
+    return xy[..., :2]
+
+
+def _mirrored(xy: np.ndarray, handedness: str | None, mirror_left: bool) -> np.ndarray:
+    side = None if handedness is None else handedness.lower()
+    if side not in (None, "left", "right"):
+        raise ValueError(f"handedness must be 'left', 'right' or None, got {handedness!r}")
+    if mirror_left and side == "left":
+        flipped: np.ndarray = xy * np.array([-1.0, 1.0])
+        return flipped
+    return xy
+
+
+def _distance(xy: np.ndarray, a: int, b: int) -> np.ndarray:
+    d: np.ndarray = np.linalg.norm(xy[..., a, :] - xy[..., b, :], axis=-1)
+    return d
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    c: np.ndarray = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return c
+
+
+def _bends(xy: np.ndarray) -> np.ndarray:
+    """(..., 5, 3) bend at each finger's three inner joints, radians; 0 is straight."""
+    chains = xy[..., np.array(_CHAINS), :]  # (..., 5, 5, 2)
+    segments = np.diff(chains, axis=-2)  # (..., 5, 4, 2)
+    u, v = segments[..., :-1, :], segments[..., 1:, :]
+    dot = (u * v).sum(axis=-1)
+    bend = np.arctan2(np.abs(_cross(u, v)), dot)
+    # Two landmarks on one pixel (small fingers often are) make a zero-length segment:
+    # no bend can be seen there, so it counts as straight. Missing landmarks stay NaN.
+    degenerate = (np.linalg.norm(u, axis=-1) == 0) | (np.linalg.norm(v, axis=-1) == 0)
+    return np.where(degenerate, 0.0, bend)
+
+
+def palm_size(points: np.ndarray) -> np.ndarray:
+    """Wrist to middle-finger MCP distance (...,), the unit of every scale-free length here."""
+    return _distance(_xy(points), _WRIST, _MIDDLE_MCP)
+
+
+def _per_palm(length: np.ndarray, palm: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio: np.ndarray = np.where(palm > 0, length / palm, np.nan)
+    return ratio
+
+
+def takahashi_features(points: np.ndarray) -> np.ndarray:
+    """Seed 001's (Kazuhito Takahashi's) 42 values (..., 42): x0, y0, x1, y1, ... of each
+    landmark relative to the wrist, divided by the largest absolute value of the row.
+
+    Rows of Takahashi's ``keypoint.csv`` reshaped to (21, 2) come back unchanged. A row
+    with any missing landmark, or with every landmark on the wrist, is all NaN.
+    """
+    xy = _xy(points)
+    flat = (xy - xy[..., _WRIST : _WRIST + 1, :]).reshape(*xy.shape[:-2], 2 * len(MP_HAND21))
+    scale = np.abs(flat).max(axis=-1, keepdims=True)  # NaN anywhere makes it NaN
+    with np.errstate(divide="ignore", invalid="ignore"):
+        result: np.ndarray = np.where(scale > 0, flat / scale, np.nan)
+    return result
+
+
+def hand_shape_features(
+    points: np.ndarray, *, handedness: str | None = None, mirror_left: bool = True
+) -> np.ndarray:
+    """A 25-column descriptor (..., 25) free of scale, translation, in-plane rotation and
+    mirroring (so the same for either hand, and for data of unknown handedness).
+
+    Columns, in :data:`SHAPE_FEATURE_NAMES` order:
+
+    - 0..14: bend angles in radians (0 straight, pi folded back) at the thumb's CMC, MCP,
+      IP, then each finger's MCP, PIP, DIP (index, middle, ring, pinky);
+    - 15..19: each fingertip's distance to the wrist, thumb first;
+    - 20..23: distances between neighbouring fingertips (thumb-index ... ring-pinky);
+    - 24: thumb tip to index MCP.
+
+    Lengths are over :func:`palm_size`. ``handedness`` and ``mirror_left`` are accepted
+    for the :data:`FEATURE_SETS` signature; mirroring changes nothing here.
+    """
+    xy = _xy(points)
+    palm = _distance(xy, _WRIST, _MIDDLE_MCP)
+    tips = np.array(_TIPS)
+    tip_to_wrist = np.linalg.norm(xy[..., tips, :] - xy[..., _WRIST : _WRIST + 1, :], axis=-1)
+    between_tips = np.linalg.norm(np.diff(xy[..., tips, :], axis=-2), axis=-1)
+    thumb_reach = _distance(xy, _TIPS[0], _INDEX_MCP)[..., None]
+    bends = _bends(xy).reshape(*xy.shape[:-2], 3 * len(FINGERS))
+    lengths = np.concatenate([tip_to_wrist, between_tips, thumb_reach], axis=-1)
+    return np.concatenate([bends, _per_palm(lengths, palm[..., None])], axis=-1)
+
+
+def palm_facing(points: np.ndarray, *, handedness: str | None = None, mirror_left: bool = True) -> np.ndarray:
+    """(..., 1): cross(wrist→index MCP, wrist→pinky MCP) over palm size², y down.
+
+    Positive when a right hand (or a mirrored left one) shows its palm to an unmirrored
+    camera, negative for its back. It means something only when the hand's side is known:
+    on data that mixes unlabelled left and right hands its sign is noise, so it is a
+    feature set of its own (``palm``), not part of ``shape``.
+    """
+    xy = _mirrored(_xy(points), handedness, mirror_left)
+    wrist = xy[..., _WRIST, :]
+    cross = _cross(xy[..., _INDEX_MCP, :] - wrist, xy[..., _PINKY_MCP, :] - wrist)[..., None]
+    return _per_palm(cross, _distance(xy, _WRIST, _MIDDLE_MCP)[..., None] ** 2)
+
+
+def _takahashi_set(points: np.ndarray, *, handedness: str | None, mirror_left: bool) -> np.ndarray:
+    return takahashi_features(_mirrored(_xy(points), handedness, mirror_left))
+
+
+#: Named descriptors for :func:`feature_vector`: ``takahashi`` (42), ``shape`` (25), ``palm`` (1).
+FEATURE_SETS: dict[str, FeatureSet] = {
+    "takahashi": _takahashi_set,
+    "shape": hand_shape_features,
+    "palm": palm_facing,
+}
+
+
+def feature_vector(
+    points: np.ndarray, names: Sequence[str], *, handedness: str | None = None, mirror_left: bool = True
+) -> np.ndarray:
+    """The named :data:`FEATURE_SETS` concatenated in order (..., sum F).
+
+    Left hands are mirrored onto right ones for every set when ``mirror_left``; raises
+    KeyError listing the known sets for an unknown name.
+    """
+    unknown = [name for name in names if name not in FEATURE_SETS]
+    if unknown or not names:
+        raise KeyError(f"unknown hand feature sets {unknown}; known: {', '.join(FEATURE_SETS)}")
+    parts = [FEATURE_SETS[name](points, handedness=handedness, mirror_left=mirror_left) for name in names]
+    return np.concatenate(parts, axis=-1)
+
+
+def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "seed002") -> np.ndarray:
+    """How clearly each finger is open (..., 5), thumb first: > 0 open, < 0 closed, NaN unknown.
+
+    Margins are dimensionless, so that 0.2 means "20 % past the threshold" for every finger.
+
+    ``seed002`` (its section 3.3): a finger (index..pinky) is open when its tip is further
+    from the wrist than the hand width, the index PIP to pinky PIP distance (the seed's
+    "middle-base" joints); margin = tip distance / width − 1. The thumb is open when its
+    tip is further from the middle finger's PIP than from its own MCP; margin = the ratio
+    of those distances − 1. Distances alone make the rule rotation-free, but a fist seen
+    from the front has its curled tips about a hand width from the wrist, so it often reads
+    as open fingers.
+
+    ``angles``: a finger is open when nearly straight, its PIP + DIP bend below
+    ``ANGLE_THRESHOLDS["finger_bend"]``; margin = 1 − bend / threshold. The thumb is open
+    when its MCP + IP bend is below ``thumb_bend`` and its tip reaches ``thumb_reach`` palm
+    sizes from the index MCP; margin = the smaller of the two relative margins.
+    """
+    xy = _xy(points)
+    if rule == "seed002":
+        width = _distance(xy, _INDEX_PIP, _PINKY_PIP)[..., None]
+        tips = np.array(_TIPS[1:])
+        tip_to_wrist = np.linalg.norm(xy[..., tips, :] - xy[..., _WRIST : _WRIST + 1, :], axis=-1)
+        to_middle = _distance(xy, _TIPS[0], _MIDDLE_PIP)
+        to_own_mcp = _distance(xy, _TIPS[0], _THUMB_MCP)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fingers = np.where(width > 0, tip_to_wrist / width - 1.0, np.nan)
+            thumb = np.where(to_own_mcp > 0, to_middle / to_own_mcp - 1.0, np.nan)
+        return np.concatenate([thumb[..., None], fingers], axis=-1)
+    if rule == "angles":
+        bends = _bends(xy)
+        fingers = 1.0 - bends[..., 1:, 1:].sum(axis=-1) / ANGLE_THRESHOLDS["finger_bend"]
+        thumb_bend = 1.0 - bends[..., 0, 1:].sum(axis=-1) / ANGLE_THRESHOLDS["thumb_bend"]
+        reach = _per_palm(_distance(xy, _TIPS[0], _INDEX_MCP), _distance(xy, _WRIST, _MIDDLE_MCP))
+        thumb = np.minimum(thumb_bend, reach / ANGLE_THRESHOLDS["thumb_reach"] - 1.0)  # NaN propagates
+        return np.concatenate([thumb[..., None], fingers], axis=-1)
+    raise ValueError(f"unknown finger-state rule {rule!r}; known: seed002, angles")
+
+
+def states_from_margins(margins: np.ndarray) -> np.ndarray:
+    """Finger states from :func:`finger_margins`: 1.0 open, 0.0 closed, NaN unknown."""
+    return np.where(np.isnan(margins), np.nan, (margins > 0).astype(float))
+
+
+def finger_states(points: np.ndarray) -> np.ndarray:
+    """Seed 002's finger states (..., 5), thumb first: 1.0 open, 0.0 closed, NaN unknown.
+
+    See :func:`finger_margins` (``rule="seed002"``) for the rules and where they fail.
+    """
+    return states_from_margins(finger_margins(points, rule="seed002"))
+
+
+def finger_states_from_angles(points: np.ndarray) -> np.ndarray:
+    """Finger states (..., 5) from joint bend angles: 1.0 open, 0.0 closed, NaN unknown.
+
+    Sturdier than :func:`finger_states` on fists and foreshortened hands; see
+    :func:`finger_margins` (``rule="angles"``).
+    """
+    return states_from_margins(finger_margins(points, rule="angles"))
+
+
+def finger_code(states: np.ndarray) -> str | None:
+    """One hand's states (5,) as seed 002's bit string, thumb first ("10000": thumb only).
+
+    None when any state is unknown (NaN): a partial code would name the wrong gesture.
+    """
+    row = np.asarray(states, dtype=float)
+    if row.shape != (len(FINGERS),):
+        raise ValueError(f"finger states must be ({len(FINGERS)},), got {row.shape}")
+    if np.isnan(row).any():
+        return None
+    return "".join("1" if state > 0 else "0" for state in row)
+
+
+def pointing_side(points: np.ndarray, *, mirrored: bool = False) -> Literal["left", "right"] | None:
+    """Which way one hand (21, D) points when its index tip is its extreme point sideways.
+
+    Seed 002 calls the hand "Left" when the index tip has the smallest x of all 21
+    landmarks and "Right" when it has the largest. The answer is the person's own side
+    (the operator facing the camera): in a plain camera image the person's left is the
+    image's right, so the smallest x means "right"; with ``mirrored`` (a selfie view
+    flipped horizontally, as seed 002's MediaPipe demo shows it) it means "left". None
+    when the index tip is not the extreme point or any landmark is missing.
+    """
+    xy = _xy(points)
+    if xy.shape != (len(MP_HAND21), 2):
+        raise ValueError(f"pointing_side takes one hand ({len(MP_HAND21)}, D), got {np.shape(points)}")
+    if np.isnan(xy).any():
+        return None
+    x = xy[:, 0]
+    tip = x[_TIPS[1]]
+    if tip == x.min():
+        return "left" if mirrored else "right"
+    if tip == x.max():
+        return "right" if mirrored else "left"
+    return None
+
+
+def hand_points(skeleton: Skeleton) -> np.ndarray:
+    """An MP_HAND21 skeleton's points (21, 3) in isotropic, pixel-proportional units.
+
+    x and y are scaled by the image size (:meth:`Skeleton.pixel_scale`); z by the width,
+    the scale MediaPipe gives relative depth in. Raises ValueError for other layouts.
+    """
+    if skeleton.layout != MP_HAND21:
+        raise ValueError(f"hand_points needs an {MP_HAND21.name} skeleton, got {skeleton.layout.name}")
+    scale = skeleton.pixel_scale()
+    result: np.ndarray = skeleton.points * np.array([scale[0], scale[1], scale[0]])
+    return result

@@ -1,0 +1,33 @@
+"""Learning from labelled landmarks: dataset readers and writer, honest splits, open-set
+metrics and human-readable reports."""
+
+from __future__ import annotations
+
+from wigwag.learn.datasets import (
+    LandmarkDataset,
+    append_takahashi_rows,
+    default_label_path,
+    read_landmark_dataset,
+    read_pose_kit_hand_csv,
+    read_takahashi_csv,
+)
+from wigwag.learn.metrics import Evaluation, evaluate
+from wigwag.learn.report import confusion_png, write_report
+from wigwag.learn.splits import blocked_split, grouped_kfold, random_split, stratified_kfold
+
+__all__ = [
+    "Evaluation",
+    "LandmarkDataset",
+    "append_takahashi_rows",
+    "blocked_split",
+    "confusion_png",
+    "default_label_path",
+    "evaluate",
+    "grouped_kfold",
+    "random_split",
+    "read_landmark_dataset",
+    "read_pose_kit_hand_csv",
+    "read_takahashi_csv",
+    "stratified_kfold",
+    "write_report",
+]

@@ -1,0 +1,105 @@
+"""Train and evaluate static hand classifiers on landmark datasets: what ``wigwag train``
+and ``wigwag eval`` run.
+
+The default split is blocked (each class's first 75% of rows train, the rest test): rows
+are consecutive video frames, and a random split puts near-copies on both sides.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.learn.datasets import LandmarkDataset
+from wigwag.learn.metrics import Evaluation, evaluate
+from wigwag.learn.splits import blocked_split, random_split
+from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.types import NOTHING
+
+__all__ = ["SPLITS", "TrainResult", "evaluate_model", "split_rows", "train_model"]
+
+SPLITS = ("blocked", "random", "all")
+
+
+def split_rows(dataset: LandmarkDataset, split: str) -> tuple[np.ndarray, np.ndarray]:
+    """(train rows, test rows); ``all`` trains and tests on every row."""
+    if split == "blocked":
+        return blocked_split(dataset.labels)
+    if split == "random":
+        return random_split(dataset.labels)
+    if split == "all":
+        every = np.arange(len(dataset.labels))
+        return every, every
+    raise ConfigError(f"unknown split {split!r}; choose from {', '.join(SPLITS)}")
+
+
+def _handedness(dataset: LandmarkDataset, rows: np.ndarray) -> list[str | None] | None:
+    return None if dataset.handedness is None else list(dataset.handedness[rows])
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    model: StaticHandClassifier
+    train_rows: np.ndarray
+    test_rows: np.ndarray
+    evaluation: Evaluation | None
+    top1: Evaluation | None
+    fit_seconds: float
+
+    def summary(self, dataset: LandmarkDataset, split: str) -> dict[str, Any]:
+        counts = dict(zip(*np.unique(dataset.labels[self.train_rows], return_counts=True), strict=True))
+        return {
+            "dataset": dataset.source,
+            "recognizer": self.model.recognizer,
+            "features": list(self.model.features),
+            "classes": self.model.classes_.tolist(),
+            "train_counts": {str(k): int(v) for k, v in counts.items()},
+            "split": split,
+            "train_rows": len(self.train_rows),
+            "test_rows": 0 if self.evaluation is None else len(self.test_rows),
+            "accuracy": None if self.evaluation is None else self.evaluation.accuracy,
+            "top1_accuracy": None if self.top1 is None else self.top1.accuracy,
+            "fit_seconds": round(self.fit_seconds, 3),
+        }
+
+
+def train_model(dataset: LandmarkDataset, *, split: str = "blocked", **options: Any) -> TrainResult:
+    """Fit a :class:`StaticHandClassifier` on the split's train rows, score its test rows.
+
+    With ``split="all"`` every row trains and no test score is given.
+    """
+    train, test = split_rows(dataset, split)
+    model = StaticHandClassifier(**options)
+    started = time.perf_counter()
+    model.fit(dataset.points[train], dataset.labels[train], _handedness(dataset, train))
+    seconds = time.perf_counter() - started
+    if split == "all":
+        return TrainResult(model, train, test, None, None, seconds)
+    evaluation = evaluate_model(model, dataset, rows=test)
+    top1 = evaluate_model(model, dataset, rows=test, open_set=False)
+    return TrainResult(model, train, test, evaluation, top1, seconds)
+
+
+def evaluate_model(
+    model: StaticHandClassifier, dataset: LandmarkDataset, *, rows: np.ndarray, open_set: bool = True
+) -> Evaluation:
+    """Score ``rows``; labels the model does not know count as correct only when it says nothing.
+
+    ``open_set=False`` scores the plain top class instead (no threshold): the closed-set
+    accuracy that published baselines report.
+    """
+    if open_set:
+        predicted = model.predict(dataset.points[rows], _handedness(dataset, rows))
+    else:
+        proba = model.predict_proba(dataset.points[rows], _handedness(dataset, rows))
+        predicted = np.where(proba.max(axis=1) > 0, model.classes_[proba.argmax(axis=1)], NOTHING)
+    return evaluate(
+        dataset.labels[rows].tolist(),
+        predicted.tolist(),
+        known=[c for c in model.classes_.tolist() if c not in model.none_labels],
+        none_labels=model.none_labels,
+    )

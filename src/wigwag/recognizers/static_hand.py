@@ -1,0 +1,297 @@
+"""A trainable static hand-gesture classifier (seed 001's "static gestures"), scikit-learn style.
+
+Landmarks (N, 21, 2|3) go through a configurable feature pipeline (``takahashi``,
+``shape`` or both, from :mod:`wigwag.features.hand`), are standardised, and are
+classified by a small MLP (default) or a 1-nearest-neighbour baseline. An unknown pose
+answers ``nothing``: when the top probability is under ``threshold``, or when the top class
+is one of ``none_labels`` (an explicit "no gesture" class in the data).
+
+Models are saved as one ``.npz`` holding arrays and a JSON metadata string, and are loaded
+with ``allow_pickle=False``: a shared model file cannot run code. Prediction is a numpy
+forward pass over the saved weights, so loading needs no scikit-learn object at all.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.features.hand import feature_vector
+from wigwag.types import NOTHING
+
+__all__ = ["RECOGNIZERS", "StaticHandClassifier"]
+
+logger = logging.getLogger(__name__)
+
+#: The kinds of classifier ``fit`` can train.
+RECOGNIZERS = ("mlp", "knn")
+_FORMAT = "wigwag.static_hand/1"
+
+
+def _softmax(z: np.ndarray) -> np.ndarray:
+    z = z - z.max(axis=1, keepdims=True)
+    e = np.exp(z)
+    result: np.ndarray = e / e.sum(axis=1, keepdims=True)
+    return result
+
+
+class StaticHandClassifier:
+    """Hand pose → gesture name, with a probability and the answer ``nothing``.
+
+    ``__init__`` only stores options; ``fit`` learns ``classes_`` and the weights.
+    ``hidden``, ``alpha`` (L2), ``noise`` (std of Gaussian jitter added to copies of the
+    training features, a dropout-like regulariser) and ``early_stopping`` shape the MLP;
+    ``undersample`` trims every class to the smallest one's count, as seed 001 offers.
+    ``n_models`` MLPs from different seeds are averaged: on consecutive-frame data a single
+    net's held-out accuracy swings by a few points with its seed, and the average does not.
+    """
+
+    # Learned by fit (or read by load).
+    classes_: np.ndarray
+    mean_: np.ndarray
+    scale_: np.ndarray
+    n_features_in_: int
+    coefs_: list[list[np.ndarray]]  # per ensemble member, per layer
+    intercepts_: list[list[np.ndarray]]
+    n_iter_: int
+    templates_: np.ndarray
+    template_labels_: np.ndarray
+    meta_: dict[str, Any]
+
+    def __init__(
+        self,
+        *,
+        recognizer: str = "mlp",
+        features: Sequence[str] = ("shape",),
+        hidden: Sequence[int] = (128,),
+        alpha: float = 0.1,
+        n_models: int = 3,
+        noise: float = 0.1,
+        copies: int = 1,
+        early_stopping: bool = True,
+        max_iter: int = 300,
+        undersample: bool = False,
+        threshold: float = 0.5,
+        none_labels: Sequence[str] = ("none",),
+        mirror_left: bool = True,
+        random_state: int = 0,
+    ) -> None:
+        self.recognizer = recognizer
+        self.features = tuple(features)
+        self.hidden = tuple(hidden)
+        self.alpha = alpha
+        self.n_models = n_models
+        self.noise = noise
+        self.copies = copies
+        self.early_stopping = early_stopping
+        self.max_iter = max_iter
+        self.undersample = undersample
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+        self.mirror_left = mirror_left
+        self.random_state = random_state
+
+    # -- features ---------------------------------------------------------------------------
+
+    def transform(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        """Feature rows (N, F) for landmarks (N, 21, D); rows with NaN stay NaN."""
+        points = np.asarray(points, dtype=float)
+        if handedness is None:
+            return feature_vector(points, self.features, mirror_left=self.mirror_left)
+        sides = np.asarray(handedness, dtype=object)
+        rows = np.empty((len(points), 0))
+        for side in dict.fromkeys(sides.tolist()):
+            mask = sides == side
+            block = feature_vector(points[mask], self.features, handedness=side, mirror_left=self.mirror_left)
+            if rows.shape[1] == 0:
+                rows = np.full((len(points), block.shape[1]), np.nan)
+            rows[mask] = block
+        return rows
+
+    # -- training ---------------------------------------------------------------------------
+
+    def fit(
+        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+    ) -> StaticHandClassifier:
+        """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped."""
+        if self.recognizer not in RECOGNIZERS:
+            raise ConfigError(f"unknown recognizer {self.recognizer!r}; choose from {', '.join(RECOGNIZERS)}")
+        x = self.transform(points, handedness)
+        y = np.asarray(labels, dtype=object)
+        if len(x) != len(y):
+            raise ValueError(f"{len(x)} samples but {len(y)} labels")
+        keep = np.isfinite(x).all(axis=1)
+        if not keep.all():
+            logger.warning("dropping %d of %d samples with missing landmarks", (~keep).sum(), len(x))
+        x, y = x[keep], y[keep]
+        rng = np.random.default_rng(self.random_state)
+        if self.undersample:
+            x, y = _undersample(x, y, rng)
+        self.classes_ = np.array(sorted(set(y.tolist())), dtype=object)
+        if len(self.classes_) < 2:
+            raise ValueError(f"need at least two classes to train, got {self.classes_.tolist()}")
+        self.mean_ = x.mean(axis=0)
+        self.scale_ = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
+        z = (x - self.mean_) / self.scale_
+        self.n_features_in_ = x.shape[1]
+        if self.recognizer == "knn":
+            self.templates_, self.template_labels_ = z, np.searchsorted(self.classes_, y)
+            return self
+        from sklearn.neural_network import MLPClassifier
+
+        if self.noise > 0 and self.copies > 0:
+            jitter = [z + rng.normal(0.0, self.noise, z.shape) for _ in range(self.copies)]
+            z, y = np.vstack([z, *jitter]), np.concatenate([y] * (self.copies + 1))
+        self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
+        for member in range(max(1, self.n_models)):
+            mlp = MLPClassifier(
+                hidden_layer_sizes=self.hidden,
+                alpha=self.alpha,
+                early_stopping=self.early_stopping,
+                max_iter=self.max_iter,
+                random_state=self.random_state + member,
+            )
+            mlp.fit(z, y)
+            if list(mlp.classes_) != list(self.classes_):
+                raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
+            self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
+            self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
+            self.n_iter_ = max(self.n_iter_, int(mlp.n_iter_))
+        return self
+
+    # -- prediction -------------------------------------------------------------------------
+
+    def _proba_from_features(self, x: np.ndarray) -> np.ndarray:
+        z = (x - self.mean_) / self.scale_
+        if self.recognizer == "knn":
+            d = ((z[:, None, :] - self.templates_[None, :, :]) ** 2).sum(axis=2)
+            proba = np.zeros((len(z), len(self.classes_)))
+            proba[np.arange(len(z)), self.template_labels_[np.argmin(d, axis=1)]] = 1.0
+            return proba
+        total = np.zeros((len(z), len(self.classes_)))
+        for coefs, intercepts in zip(self.coefs_, self.intercepts_, strict=True):
+            h = z
+            for w, b in zip(coefs[:-1], intercepts[:-1], strict=True):
+                h = np.maximum(h @ w + b, 0.0)
+            out = h @ coefs[-1] + intercepts[-1]
+            if out.shape[1] == 1:  # scikit-learn's binary MLP has one logistic output
+                p = 1.0 / (1.0 + np.exp(-out[:, 0]))
+                total += np.stack([1.0 - p, p], axis=1)
+            else:
+                total += _softmax(out)
+        result: np.ndarray = total / len(self.coefs_)
+        return result
+
+    def predict_proba(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        """Class probabilities (N, len(classes_)); rows with missing landmarks are all zero."""
+        x = self.transform(points, handedness)
+        proba = np.zeros((len(x), len(self.classes_)))
+        ok = np.isfinite(x).all(axis=1)
+        if ok.any():
+            proba[ok] = self._proba_from_features(x[ok])
+        return proba
+
+    def predict_with_score(
+        self, points: np.ndarray, handedness: Sequence[str | None] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Names (``nothing`` for unknown or unsure poses) and the top probability."""
+        proba = self.predict_proba(points, handedness)
+        best = proba.argmax(axis=1)
+        score = proba[np.arange(len(proba)), best]
+        names = self.classes_[best].copy()
+        unsure = (score < self.threshold) | np.isin(names, self.none_labels)
+        names[unsure] = NOTHING
+        return names, score
+
+    def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        return self.predict_with_score(points, handedness)[0]
+
+    def score(
+        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+    ) -> float:
+        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
+        truth = np.array([NOTHING if label in self.none_labels else label for label in labels], dtype=object)
+        return float(np.mean(self.predict(points, handedness) == truth))
+
+    # -- persistence ------------------------------------------------------------------------
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "recognizer": self.recognizer,
+            "features": list(self.features),
+            "hidden": list(self.hidden),
+            "alpha": self.alpha,
+            "n_models": self.n_models,
+            "noise": self.noise,
+            "copies": self.copies,
+            "early_stopping": self.early_stopping,
+            "max_iter": self.max_iter,
+            "undersample": self.undersample,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+            "mirror_left": self.mirror_left,
+            "random_state": self.random_state,
+        }
+
+    def save(self, path: str | Path, **extra: Any) -> Path:
+        """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        meta = {"format": _FORMAT, "options": self._options(), "classes": self.classes_.tolist(), **extra}
+        arrays: dict[str, np.ndarray] = {"mean": self.mean_, "scale": self.scale_}
+        if self.recognizer == "knn":
+            arrays |= {"templates": self.templates_, "template_labels": self.template_labels_}
+        else:
+            for m, (coefs, intercepts) in enumerate(zip(self.coefs_, self.intercepts_, strict=True)):
+                arrays |= {f"coef_{m}_{i}": c for i, c in enumerate(coefs)}
+                arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
+        arrays["meta"] = np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> StaticHandClassifier:
+        """Read a model written by :meth:`save`; never unpickles anything."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: data[name] for name in data.files}
+            meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
+        except (OSError, ValueError, KeyError) as err:
+            raise ConfigError(f"Could not load the hand model {path}: {err}") from err
+        if meta.get("format") != _FORMAT:
+            raise ConfigError(f"{path}: not a wigwag static hand model (format {meta.get('format')!r})")
+        model = cls(**meta["options"])
+        model.meta_ = meta
+        model.classes_ = np.array(meta["classes"], dtype=object)
+        model.mean_, model.scale_ = arrays["mean"], arrays["scale"]
+        model.n_features_in_ = len(model.mean_)
+        if model.recognizer == "knn":
+            model.templates_, model.template_labels_ = arrays["templates"], arrays["template_labels"]
+        else:
+            keys = [tuple(int(n) for n in name.split("_")[1:]) for name in arrays if name.startswith("coef_")]
+            members = 1 + max(m for m, _ in keys)
+            layers = 1 + max(i for _, i in keys)
+            model.coefs_ = [[arrays[f"coef_{m}_{i}"] for i in range(layers)] for m in range(members)]
+            model.intercepts_ = [
+                [arrays[f"intercept_{m}_{i}"] for i in range(layers)] for m in range(members)
+            ]
+        return model
+
+
+def _undersample(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Every class trimmed, at random, to the size of the smallest."""
+    names, counts = np.unique(y, return_counts=True)
+    keep = np.concatenate(
+        [rng.choice(np.flatnonzero(y == name), counts.min(), replace=False) for name in names]
+    )
+    keep.sort()
+    return x[keep], y[keep]
