@@ -65,8 +65,12 @@ def unseen_classes() -> dict[str, Any]:
     sides = None if data.handedness is None else data.handedness[seen]
     model = StaticHandClassifier().fit(data.points[seen], data.labels[seen], sides)
     evaluation = evaluate_model(model, data, rows=test)
-    return {"unseen": list(UNSEEN), "accuracy": evaluation.accuracy,
-            "false_accept_rate": evaluation.false_accept_rate, "unseen_rows": evaluation.open_set_rows}  # fmt: skip
+    return {
+        "unseen": list(UNSEEN),
+        "accuracy": evaluation.accuracy,
+        "false_accept_rate": evaluation.false_accept_rate,
+        "unseen_rows": evaluation.open_set_rows,
+    }
 
 
 def hagrid_model() -> StaticHandClassifier:
