@@ -105,7 +105,7 @@ def hagrid_photos(model: StaticHandClassifier) -> dict[str, Any]:
     }
 
 
-def video_rate(video: Path, spec: str | Path, expected: str) -> dict[str, Any]:
+def video_rate(video: Path, spec: str | Path | HandGestureRecognizer, expected: str) -> dict[str, Any]:
     """Share of frames with a hand in which ``expected`` is the answer of the best hand."""
     recognizer = (
         HandGestureRecognizer.from_spec(spec) if not isinstance(spec, HandGestureRecognizer) else spec
