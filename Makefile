@@ -29,6 +29,7 @@ test: lint typecheck pytest
 bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) benchmarks/bench_templates.py
+	$(PY) benchmarks/bench_hands.py
 	$(PY) benchmarks/eval_body_poses.py
 
 clean:

@@ -117,7 +117,7 @@ def test_a_saved_model_loads_without_pickle_and_predicts_the_same(
 def test_a_file_that_is_not_a_model_is_a_config_error(tmp_path: Path) -> None:
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip file at all")
-    with pytest.raises(ConfigError, match="junk.npz"):
+    with pytest.raises(ConfigError, match=r"junk\.npz"):
         StaticHandClassifier.load(junk)
     other = tmp_path / "other.npz"
     np.savez(other, meta=np.frombuffer(b'{"format": "something else"}', dtype=np.uint8))
