@@ -5,12 +5,14 @@ classes, grouped by class in the file). The default ``StaticHandClassifier()`` i
 on 5,000 rows spread evenly over the file (every 2.24th row, so every class and both sides
 are in) with their handedness; training is the median of 3 fits. Latencies are per hand on
 the live path: one real row turned into an MP_HAND21 ``Skeleton`` (normalised 0..1 points
-in a 640x480 image) and passed to ``HandGestureRecognizer.recognize``, then the parts of
-that call on their own; each is the median of 5 repeats of 2,000 calls. Batch throughput
-is ``predict`` over every row, median of 5.
+in a 640x480 image) and passed to ``HandGestureRecognizer.recognize`` as a headless run
+builds it (``describe=False``: the classification alone), and as a run with a display
+builds it (``describe=True``: also the finger code and top classes the overlay shows),
+then the parts of that call on their own; each is the median of 5 repeats of 2,000 calls.
+Batch throughput is ``predict`` over every row, median of 5.
 
-Exits 1 if training takes 10 s or more or a hand takes 100 µs or more through
-``recognize``; exits 0 with "skipped" when the shared data folder is absent.
+Exits 1 if training takes 10 s or more or classifying a hand (headless ``recognize``)
+takes 100 µs or more; exits 0 with "skipped" when the shared data folder is absent.
 """
 
 from __future__ import annotations
@@ -111,15 +113,17 @@ def bench_latency(model: StaticHandClassifier, data: LandmarkDataset) -> dict[st
     complete = np.flatnonzero(~np.isnan(data.points).any(axis=(1, 2)))
     row = int(complete[len(complete) // 2])
     skeleton = live_skeleton(data.points[row], str(data.handedness[row]))
-    static = HandGestureRecognizer(model)
+    static = HandGestureRecognizer(model, describe=False)
+    described = HandGestureRecognizer(model, describe=True)
     codes = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002"))
-    finger = HandGestureRecognizer(codes)
+    finger = HandGestureRecognizer(codes, describe=False)
     points = canonical_hand_points(skeleton)
     stacked = points[None]
     features = feature_vector(stacked, model.features, mirror_left=model.mirror_left)
     raw = hand_points(skeleton)
     return {
         "recognize_us": per_call_us(lambda: static.recognize([skeleton], skeleton, 0.0)),
+        "recognize_described_us": per_call_us(lambda: described.recognize([skeleton], skeleton, 0.0)),
         "canonical_points_us": per_call_us(lambda: canonical_hand_points(skeleton)),
         "finger_code_label_us": per_call_us(lambda: finger_code(finger_states_from_angles(points))),
         "predict_proba_us": per_call_us(lambda: model.predict_proba(stacked)),
@@ -184,7 +188,8 @@ def main() -> int:
     table.add_column("µs", justify="right")
     table.add_column("of recognize", justify="right")
     labels = {
-        "recognize_us": "HandGestureRecognizer(model).recognize",
+        "recognize_us": "HandGestureRecognizer(model).recognize, headless",
+        "recognize_described_us": "  the same with the overlay's code and top classes",
         "canonical_points_us": "  canonical_hand_points",
         "finger_code_label_us": "  finger_code(finger_states_from_angles) (overlay code)",
         "predict_proba_us": "  predict_proba(points[None])",
@@ -192,7 +197,7 @@ def main() -> int:
         "points_and_predict_with_score_us": "canonical_hand_points + predict_with_score",
         "features_us": "  of which feature_vector('shape')",
         "mlp_forward_us": f"  of which scaling + {training['n_models']} MLP forward passes",
-        "finger_codes_recognize_us": "HandGestureRecognizer(finger codes seed002).recognize",
+        "finger_codes_recognize_us": "HandGestureRecognizer(finger codes seed002).recognize, headless",
         "finger_codes_classify_points_us": "  FingerCodeRecognizer.classify_points",
     }
     for key, label in labels.items():
@@ -205,7 +210,7 @@ def main() -> int:
         highlight=False,
     )
     console.print(f"training under {TRAIN_TARGET_S:g} s: {verdict(train_ok)}")
-    console.print(f"recognize under {RECOGNIZE_TARGET_US:g} µs per hand: {verdict(latency_ok)}")
+    console.print(f"classifying a hand under {RECOGNIZE_TARGET_US:g} µs: {verdict(latency_ok)}")
     if args.json is not None:
         results = {"training": training, "latency_us": latency, "batch": batch}
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")

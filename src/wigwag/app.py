@@ -84,7 +84,7 @@ def build_pipeline(
         recognizer, classes = ArmPoseRecognizer(templates), templates.classes_
         profile = load_teleop(teleop, gestures=gestures)
     else:
-        hand_recognizer = HandGestureRecognizer.from_spec(hands)
+        hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks))
         recognizer, classes = hand_recognizer, hand_recognizer.classes()
         profile = load_teleop(teleop, gestures=hands)
     unmapped = sorted(set(classes) - set(profile.mappings))

@@ -31,6 +31,7 @@ __all__ = [
     "FINGERS",
     "SHAPE_FEATURE_NAMES",
     "FeatureSet",
+    "angle_margins_from_shape",
     "feature_vector",
     "finger_code",
     "finger_margins",
@@ -66,6 +67,13 @@ _MIDDLE_PIP = MP_HAND21.index("middle_finger_pip")
 _PINKY_MCP = MP_HAND21.index("pinky_mcp")
 _PINKY_PIP = MP_HAND21.index("pinky_pip")
 _THUMB_MCP = MP_HAND21.index("thumb_mcp")
+
+# Landmark pairs of hand_shape_features' lengths, in column order, then the palm (the unit).
+_LENGTH_PAIRS = np.array(
+    [(tip, _WRIST) for tip in _TIPS]
+    + list(itertools.pairwise(_TIPS))
+    + [(_TIPS[0], _INDEX_MCP), (_WRIST, _MIDDLE_MCP)]
+)
 
 #: Column order of :func:`hand_shape_features` (25 columns).
 SHAPE_FEATURE_NAMES: tuple[str, ...] = (
@@ -109,9 +117,14 @@ def _mirrored(xy: np.ndarray, handedness: str | None, mirror_left: bool) -> np.n
     return xy
 
 
+def _norm(v: np.ndarray) -> np.ndarray:
+    # sqrt of a sum is several times cheaper than np.linalg.norm on one small hand.
+    n: np.ndarray = np.sqrt((v * v).sum(axis=-1))
+    return n
+
+
 def _distance(xy: np.ndarray, a: int, b: int) -> np.ndarray:
-    d: np.ndarray = np.linalg.norm(xy[..., a, :] - xy[..., b, :], axis=-1)
-    return d
+    return _norm(xy[..., a, :] - xy[..., b, :])
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -122,14 +135,12 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _bends(xy: np.ndarray) -> np.ndarray:
     """(..., 5, 3) bend at each finger's three inner joints, radians; 0 is straight."""
     chains = xy[..., np.array(_CHAINS), :]  # (..., 5, 5, 2)
-    segments = np.diff(chains, axis=-2)  # (..., 5, 4, 2)
+    segments = chains[..., 1:, :] - chains[..., :-1, :]  # (..., 5, 4, 2)
     u, v = segments[..., :-1, :], segments[..., 1:, :]
-    dot = (u * v).sum(axis=-1)
-    bend = np.arctan2(np.abs(_cross(u, v)), dot)
     # Two landmarks on one pixel (small fingers often are) make a zero-length segment:
-    # no bend can be seen there, so it counts as straight. Missing landmarks stay NaN.
-    degenerate = (np.linalg.norm(u, axis=-1) == 0) | (np.linalg.norm(v, axis=-1) == 0)
-    return np.where(degenerate, 0.0, bend)
+    # atan2(0, 0) is 0, so no visible bend counts as straight. Missing landmarks stay NaN.
+    bend: np.ndarray = np.arctan2(np.abs(_cross(u, v)), (u * v).sum(axis=-1))
+    return bend
 
 
 def palm_size(points: np.ndarray) -> np.ndarray:
@@ -138,8 +149,8 @@ def palm_size(points: np.ndarray) -> np.ndarray:
 
 
 def _per_palm(length: np.ndarray, palm: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio: np.ndarray = np.where(palm > 0, length / palm, np.nan)
+    out = np.full(np.broadcast(length, palm).shape, np.nan)
+    ratio: np.ndarray = np.divide(length, palm, out=out, where=palm > 0)
     return ratio
 
 
@@ -176,14 +187,11 @@ def hand_shape_features(
     for the :data:`FEATURE_SETS` signature; mirroring changes nothing here.
     """
     xy = _xy(points)
-    palm = _distance(xy, _WRIST, _MIDDLE_MCP)
-    tips = np.array(_TIPS)
-    tip_to_wrist = np.linalg.norm(xy[..., tips, :] - xy[..., _WRIST : _WRIST + 1, :], axis=-1)
-    between_tips = np.linalg.norm(np.diff(xy[..., tips, :], axis=-2), axis=-1)
-    thumb_reach = _distance(xy, _TIPS[0], _INDEX_MCP)[..., None]
+    # Every length in one gather: the live path classifies one hand at a time, where
+    # numpy's per-call cost, not arithmetic, is the price.
+    lengths = _norm(xy[..., _LENGTH_PAIRS[:, 0], :] - xy[..., _LENGTH_PAIRS[:, 1], :])
     bends = _bends(xy).reshape(*xy.shape[:-2], 3 * len(FINGERS))
-    lengths = np.concatenate([tip_to_wrist, between_tips, thumb_reach], axis=-1)
-    return np.concatenate([bends, _per_palm(lengths, palm[..., None])], axis=-1)
+    return np.concatenate([bends, _per_palm(lengths[..., :-1], lengths[..., -1:])], axis=-1)
 
 
 def palm_facing(points: np.ndarray, *, handedness: str | None = None, mirror_left: bool = True) -> np.ndarray:
@@ -249,7 +257,7 @@ def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "
     if rule == "seed002":
         width = _distance(xy, _INDEX_PIP, _PINKY_PIP)[..., None]
         tips = np.array(_TIPS[1:])
-        tip_to_wrist = np.linalg.norm(xy[..., tips, :] - xy[..., _WRIST : _WRIST + 1, :], axis=-1)
+        tip_to_wrist = _norm(xy[..., tips, :] - xy[..., _WRIST : _WRIST + 1, :])
         to_middle = _distance(xy, _TIPS[0], _MIDDLE_PIP)
         to_own_mcp = _distance(xy, _TIPS[0], _THUMB_MCP)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -257,13 +265,27 @@ def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "
             thumb = np.where(to_own_mcp > 0, to_middle / to_own_mcp - 1.0, np.nan)
         return np.concatenate([thumb[..., None], fingers], axis=-1)
     if rule == "angles":
-        bends = _bends(xy)
-        fingers = 1.0 - bends[..., 1:, 1:].sum(axis=-1) / ANGLE_THRESHOLDS["finger_bend"]
-        thumb_bend = 1.0 - bends[..., 0, 1:].sum(axis=-1) / ANGLE_THRESHOLDS["thumb_bend"]
-        reach = _per_palm(_distance(xy, _TIPS[0], _INDEX_MCP), _distance(xy, _WRIST, _MIDDLE_MCP))
-        thumb = np.minimum(thumb_bend, reach / ANGLE_THRESHOLDS["thumb_reach"] - 1.0)  # NaN propagates
-        return np.concatenate([thumb[..., None], fingers], axis=-1)
+        return angle_margins_from_shape(hand_shape_features(xy))
     raise ValueError(f"unknown finger-state rule {rule!r}; known: seed002, angles")
+
+
+def angle_margins_from_shape(shape: np.ndarray) -> np.ndarray:
+    """The ``angles`` rule's margins (..., 5) from :func:`hand_shape_features` (..., 25).
+
+    The shape features already hold every bend and the thumb's reach, so a caller that has
+    them gets the finger code without computing the geometry again.
+    """
+    bends = shape[..., : 3 * len(FINGERS)].reshape(*shape.shape[:-1], len(FINGERS), 3)
+    margins: np.ndarray = 1.0 - (bends[..., 1] + bends[..., 2]) / _BEND_LIMITS
+    reach = shape[..., SHAPE_FEATURE_NAMES.index("thumb_tip_to_index_finger_mcp")]
+    margins[..., 0] = np.minimum(margins[..., 0], reach / ANGLE_THRESHOLDS["thumb_reach"] - 1.0)  # NaN stays
+    return margins
+
+
+# Per finger, the bend its two outer joints may add up to while it still counts as open.
+_BEND_LIMITS = np.array(
+    [ANGLE_THRESHOLDS["thumb_bend"]] + [ANGLE_THRESHOLDS["finger_bend"]] * (len(FINGERS) - 1)
+)
 
 
 def states_from_margins(margins: np.ndarray) -> np.ndarray:

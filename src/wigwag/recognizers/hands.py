@@ -13,7 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from wigwag.config import resolve_config
-from wigwag.features.hand import finger_code, finger_states_from_angles, hand_points
+from wigwag.features.hand import (
+    angle_margins_from_shape,
+    finger_code,
+    hand_points,
+    hand_shape_features,
+    states_from_margins,
+)
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
@@ -37,17 +43,26 @@ def canonical_hand_points(skeleton: Skeleton, *, mirror_left: bool = True) -> np
 class HandGestureRecognizer:
     """Classifies each MP_HAND21 skeleton of a frame with a finger-code table or a trained model."""
 
-    def __init__(self, classifier: StaticHandClassifier | FingerCodeRecognizer, *, top_k: int = 3) -> None:
+    def __init__(
+        self,
+        classifier: StaticHandClassifier | FingerCodeRecognizer,
+        *,
+        top_k: int = 3,
+        describe: bool = True,
+    ) -> None:
         self.classifier = classifier
         self.top_k = top_k
+        # The finger code and the top classes are for people watching the overlay; a
+        # headless run skips them and pays for the classification alone.
+        self.describe = describe
         self.name = "finger_code" if isinstance(classifier, FingerCodeRecognizer) else "static_hand"
 
     @classmethod
-    def from_spec(cls, spec: str | Path) -> HandGestureRecognizer:
+    def from_spec(cls, spec: str | Path, *, describe: bool = True) -> HandGestureRecognizer:
         """A trained model (``.npz``) or a finger-code table (shipped name or YAML path)."""
         if str(spec).endswith(".npz"):
-            return cls(StaticHandClassifier.load(spec))
-        return cls(FingerCodeRecognizer.load(resolve_config("finger_codes", spec)))
+            return cls(StaticHandClassifier.load(spec), describe=describe)
+        return cls(FingerCodeRecognizer.load(resolve_config("finger_codes", spec)), describe=describe)
 
     def classes(self) -> list[str]:
         """The gesture names this recognizer can answer."""
@@ -56,24 +71,53 @@ class HandGestureRecognizer:
         return [str(c) for c in self.classifier.classes_ if c not in self.classifier.none_labels]
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
-        return [self._one(hand, t) for hand in skeletons if hand.layout == MP_HAND21]
-
-    def _one(self, hand: Skeleton, t: float) -> Gesture:
-        points = canonical_hand_points(hand)
-        codes = finger_code(finger_states_from_angles(points))
-        code = codes if isinstance(codes, str) else "?????"
-        side = hand.handedness or "?"
-        if isinstance(self.classifier, FingerCodeRecognizer):
-            name, score = self.classifier.classify_points(hand_points(hand), handedness=hand.handedness)
-            top = [(name, score)]
-        else:
-            proba = self.classifier.predict_proba(points[None])[0]
-            order = np.argsort(proba)[::-1][: self.top_k]
-            top = [(str(self.classifier.classes_[i]), float(proba[i])) for i in order]
-            names, scores = self.classifier.predict_with_score(points[None])
-            name, score = str(names[0]), float(scores[0])
-        ranked = ", ".join(f"{n} {p:.2f}" for n, p in top)
-        payload = {"side": side, "code": code, "top": top, "note": f"{side} hand {code}: {ranked}"}
-        return Gesture(
-            name=name, score=score if name != NOTHING else 0.0, t=t, recognizer=self.name, payload=payload
+        """One gesture per hand in ``skeletons``, all hands of the frame in one batch."""
+        hands = [hand for hand in skeletons if hand.layout == MP_HAND21]
+        if not hands:
+            return []
+        points = np.stack([canonical_hand_points(hand) for hand in hands])
+        needs_shape = self.describe or (
+            isinstance(self.classifier, StaticHandClassifier)
+            and tuple(self.classifier.features) == ("shape",)
         )
+        shape = hand_shape_features(points) if needs_shape else None  # once, for the code and the model
+        gestures = []
+        for i, (hand, (name, score, top)) in enumerate(
+            zip(hands, self._classify(hands, points, shape), strict=True)
+        ):
+            side = hand.handedness or "?"
+            payload: dict[str, object] = {"side": side}
+            if self.describe and shape is not None:
+                code = finger_code(states_from_margins(angle_margins_from_shape(shape[i])))
+                ranked = ", ".join(f"{n} {p:.2f}" for n, p in top)
+                payload |= {"code": code or "?????", "top": top, "note": f"{side} hand {code}: {ranked}"}
+            score = score if name != NOTHING else 0.0
+            gestures.append(Gesture(name=name, score=score, t=t, recognizer=self.name, payload=payload))
+        return gestures
+
+    def _classify(
+        self, hands: list[Skeleton], points: np.ndarray, shape: np.ndarray | None
+    ) -> list[tuple[str, float, list[tuple[str, float]]]]:
+        """(name, score, top classes) per hand."""
+        if isinstance(self.classifier, FingerCodeRecognizer):
+            results = []
+            for hand in hands:
+                name, score = self.classifier.classify_points(hand_points(hand), handedness=hand.handedness)
+                results.append((name, score, [(name, score)]))
+            return results
+        model = self.classifier
+        features = (
+            shape if shape is not None and tuple(model.features) == ("shape",) else model.transform(points)
+        )
+        proba = model.proba_from_features(features)
+        names, scores = model.decide(proba)
+        classes = model.classes_.tolist()
+        results = []
+        for name, score, row in zip(names.tolist(), scores.tolist(), proba.tolist(), strict=True):
+            best = (
+                sorted(range(len(row)), key=row.__getitem__, reverse=True)[: self.top_k]
+                if self.describe
+                else []
+            )
+            results.append((name, score, [(classes[i], row[i]) for i in best]))
+        return results

@@ -34,13 +34,6 @@ RECOGNIZERS = ("mlp", "knn")
 _FORMAT = "wigwag.static_hand/1"
 
 
-def _softmax(z: np.ndarray) -> np.ndarray:
-    z = z - z.max(axis=1, keepdims=True)
-    e = np.exp(z)
-    result: np.ndarray = e / e.sum(axis=1, keepdims=True)
-    return result
-
-
 class StaticHandClassifier:
     """Hand pose → gesture name, with a probability and the answer ``nothing``.
 
@@ -63,6 +56,7 @@ class StaticHandClassifier:
     templates_: np.ndarray
     template_labels_: np.ndarray
     meta_: dict[str, Any]
+    _stack: tuple[list[np.ndarray], list[np.ndarray]] | None = None
 
     def __init__(
         self,
@@ -149,6 +143,7 @@ class StaticHandClassifier:
             jitter = [z + rng.normal(0.0, self.noise, z.shape) for _ in range(self.copies)]
             z, y = np.vstack([z, *jitter]), np.concatenate([y] * (self.copies + 1))
         self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
+        self._stack = None
         for member in range(max(1, self.n_models)):
             mlp = MLPClassifier(
                 hidden_layer_sizes=self.hidden,
@@ -168,46 +163,69 @@ class StaticHandClassifier:
     # -- prediction -------------------------------------------------------------------------
 
     def _proba_from_features(self, x: np.ndarray) -> np.ndarray:
-        z = (x - self.mean_) / self.scale_
         if self.recognizer == "knn":
+            z = (x - self.mean_) / self.scale_
             d = ((z[:, None, :] - self.templates_[None, :, :]) ** 2).sum(axis=2)
             proba = np.zeros((len(z), len(self.classes_)))
             proba[np.arange(len(z)), self.template_labels_[np.argmin(d, axis=1)]] = 1.0
             return proba
-        total = np.zeros((len(z), len(self.classes_)))
-        for coefs, intercepts in zip(self.coefs_, self.intercepts_, strict=True):
-            h = z
-            for w, b in zip(coefs[:-1], intercepts[:-1], strict=True):
-                h = np.maximum(h @ w + b, 0.0)
-            out = h @ coefs[-1] + intercepts[-1]
-            if out.shape[1] == 1:  # scikit-learn's binary MLP has one logistic output
-                p = 1.0 / (1.0 + np.exp(-out[:, 0]))
-                total += np.stack([1.0 - p, p], axis=1)
-            else:
-                total += _softmax(out)
-        result: np.ndarray = total / len(self.coefs_)
+        # All ensemble members at once: weights stacked (members, in, out), one matmul a
+        # layer, the standardisation folded into the first layer.
+        weights, biases = self._stacked()
+        h = x  # (n, in) @ (members, in, out) broadcasts to (members, n, out)
+        for w, b in zip(weights[:-1], biases[:-1], strict=True):
+            h = np.maximum(h @ w + b, 0.0)
+        out = h @ weights[-1] + biases[-1]  # (members, n, outputs)
+        if out.shape[2] == 1:  # scikit-learn's binary MLP has one logistic output
+            p = (1.0 / (1.0 + np.exp(-out[..., 0]))).mean(axis=0)
+            return np.stack([1.0 - p, p], axis=1)
+        out = np.exp(out - out.max(axis=2, keepdims=True))
+        result: np.ndarray = (out / out.sum(axis=2, keepdims=True)).sum(axis=0) / len(out)
         return result
+
+    def _stacked(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        if self._stack is None:
+            layers = range(len(self.coefs_[0]))
+            weights = [np.stack([member[i] for member in self.coefs_]) for i in layers]
+            biases = [np.stack([member[i] for member in self.intercepts_])[:, None, :] for i in layers]
+            # ((x - mean) / scale) @ W + b  ==  x @ (W / scale) + (b - (mean / scale) @ W)
+            biases[0] = biases[0] - ((self.mean_ / self.scale_) @ weights[0])[:, None, :]
+            weights[0] = weights[0] / self.scale_[:, None]
+            self._stack = (weights, biases)
+        stack: tuple[list[np.ndarray], list[np.ndarray]] = self._stack
+        return stack
+
+    def proba_from_features(self, features: np.ndarray) -> np.ndarray:
+        """Class probabilities for rows of :meth:`transform` output; rows with NaN are all zero.
+
+        For callers that already hold the features (the live hand stage computes the
+        ``shape`` set once for the model and the finger code).
+        """
+        ok = np.isfinite(features).all(axis=1)
+        if ok.all():
+            return self._proba_from_features(features)
+        proba = np.zeros((len(features), len(self.classes_)))
+        if ok.any():
+            proba[ok] = self._proba_from_features(features[ok])
+        return proba
 
     def predict_proba(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         """Class probabilities (N, len(classes_)); rows with missing landmarks are all zero."""
-        x = self.transform(points, handedness)
-        proba = np.zeros((len(x), len(self.classes_)))
-        ok = np.isfinite(x).all(axis=1)
-        if ok.any():
-            proba[ok] = self._proba_from_features(x[ok])
-        return proba
+        return self.proba_from_features(self.transform(points, handedness))
 
     def predict_with_score(
         self, points: np.ndarray, handedness: Sequence[str | None] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown or unsure poses) and the top probability."""
-        proba = self.predict_proba(points, handedness)
+        return self.decide(self.predict_proba(points, handedness))
+
+    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Names and top probabilities from class probabilities, with the open-set rule."""
         best = proba.argmax(axis=1)
-        score = proba[np.arange(len(proba)), best]
-        names = self.classes_[best].copy()
-        unsure = (score < self.threshold) | np.isin(names, self.none_labels)
-        names[unsure] = NOTHING
-        return names, score
+        score = proba.max(axis=1)
+        names = self.classes_[best]
+        unsure = (score < self.threshold) | np.array([name in self.none_labels for name in names], dtype=bool)
+        return np.where(unsure, NOTHING, names).astype(object), score
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         return self.predict_with_score(points, handedness)[0]
