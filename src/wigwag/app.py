@@ -53,11 +53,11 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
     return TeleopProfile.load(resolve_config("teleop", name_or_path))
 
 
-def _default_estimator(source: Source, *, hands: bool) -> Estimator:
+def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
     # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
     if isinstance(source, OpenPoseSource | SyntheticOperator):
         return create_estimator("passthrough")
-    return create_estimator("hands" if hands else "pose")
+    return create_estimator("hands", mirrored=mirrored) if hands else create_estimator("pose")
 
 
 def build_pipeline(
@@ -68,6 +68,7 @@ def build_pipeline(
     teleop: str | Path | None = None,
     robot: str | Robot = "sim",
     estimator: str = "auto",
+    mirrored: bool = False,
     filter_config: FilterConfig | None = None,
     sinks: Sequence[FrameSink] = (),
     log_path: Path | None = None,
@@ -76,7 +77,8 @@ def build_pipeline(
     """The teleop pipeline over ``source``, with every stage built from names.
 
     Arm gestures (``gestures``) by default; with ``hands`` (a finger-code table or a trained
-    model) every hand is classified instead, through MediaPipe Hands.
+    model) every hand is classified instead, through MediaPipe Hands. ``mirrored`` says the
+    camera image is flipped like a selfie preview, so that hands keep their true sides.
     """
     recognizer: Recognizer
     if hands is None:
@@ -84,7 +86,7 @@ def build_pipeline(
         recognizer, classes = ArmPoseRecognizer(templates), templates.classes_
         profile = load_teleop(teleop, gestures=gestures)
     else:
-        hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks))
+        hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
         recognizer, classes = hand_recognizer, hand_recognizer.classes()
         profile = load_teleop(teleop, gestures=hands)
     unmapped = sorted(set(classes) - set(profile.mappings))
@@ -94,7 +96,7 @@ def build_pipeline(
     minimap = getattr(robot_backend, "minimap", None)
     return Pipeline(
         source=source,
-        estimator=_default_estimator(source, hands=hands is not None)
+        estimator=_default_estimator(source, hands=hands is not None, mirrored=mirrored)
         if estimator == "auto"
         else create_estimator(estimator),
         tracker=OperatorTracker(),

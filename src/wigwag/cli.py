@@ -128,6 +128,9 @@ def run(
     ] = None,
     robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
     estimator: Annotated[str, typer.Option(help="auto, pose, hands or passthrough.")] = "auto",
+    mirrored: Annotated[
+        bool, typer.Option("--mirrored", help="The camera image is flipped like a selfie view.")
+    ] = False,
     show: Annotated[
         bool, typer.Option("--show", help="Show the annotated frames in a window (q quits).")
     ] = False,
@@ -154,6 +157,7 @@ def run(
             frames,
             gestures=gestures,
             hands=hands,
+            mirrored=mirrored,
             teleop=teleop,
             robot=robot,
             estimator=estimator,

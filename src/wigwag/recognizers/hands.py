@@ -58,11 +58,18 @@ class HandGestureRecognizer:
         self.name = "finger_code" if isinstance(classifier, FingerCodeRecognizer) else "static_hand"
 
     @classmethod
-    def from_spec(cls, spec: str | Path, *, describe: bool = True) -> HandGestureRecognizer:
-        """A trained model (``.npz``) or a finger-code table (shipped name or YAML path)."""
+    def from_spec(
+        cls, spec: str | Path, *, describe: bool = True, mirrored: bool = False
+    ) -> HandGestureRecognizer:
+        """A trained model (``.npz``) or a finger-code table (shipped name or YAML path).
+
+        ``mirrored`` says the camera image is flipped (a selfie view), which decides what
+        "pointing left" means for the finger codes.
+        """
         if str(spec).endswith(".npz"):
             return cls(StaticHandClassifier.load(spec), describe=describe)
-        return cls(FingerCodeRecognizer.load(resolve_config("finger_codes", spec)), describe=describe)
+        table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
+        return cls(table, describe=describe)
 
     def classes(self) -> list[str]:
         """The gesture names this recognizer can answer."""
