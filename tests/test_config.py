@@ -96,8 +96,9 @@ def test_shipped_configs_resolve_by_name_and_unknown_names_get_a_hint() -> None:
 
 
 def test_check_validates_every_shipped_file() -> None:
-    kinds = {check_file(path) for kind in ("gestures", "teleop") for path in shipped_configs(kind).values()}
-    assert kinds == {"gestures", "teleop"}
+    shipped = ("gestures", "teleop", "finger_codes")
+    kinds = {check_file(path) for kind in shipped for path in shipped_configs(kind).values()}
+    assert kinds == set(shipped)
 
 
 def test_check_command_returns_1_and_names_the_bad_file(

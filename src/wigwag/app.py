@@ -19,6 +19,7 @@ from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import FrameSink, Pipeline
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
 from wigwag.recognizers.base import Recognizer
+from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
 from wigwag.sources import Source
@@ -112,7 +113,11 @@ def build_pipeline(
 
 
 #: The configuration models ``wigwag check`` knows, by kind.
-CONFIG_KINDS: dict[str, type[BaseModel]] = {"gestures": GestureSetFile, "teleop": TeleopProfile}
+CONFIG_KINDS: dict[str, type[BaseModel]] = {
+    "gestures": GestureSetFile,
+    "teleop": TeleopProfile,
+    "finger_codes": FingerCodeFile,
+}
 
 
 def check_file(path: Path) -> str:
@@ -127,10 +132,12 @@ def check_file(path: Path) -> str:
         kind = "gestures"
     elif "mappings" in data:
         kind = "teleop"
+    elif "codes" in data:
+        kind = "finger_codes"
     else:
         raise ConfigError(
             f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
-            "a teleop profile has 'mappings'"
+            "a teleop profile has 'mappings', a finger-code table has 'codes'"
         )
     load_model(CONFIG_KINDS[kind], path, data, lines)
     return kind

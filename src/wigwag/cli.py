@@ -197,7 +197,7 @@ def check(
         list[Path] | None, typer.Argument(help="Gesture-set and teleop files to validate.")
     ] = None,
     schema: Annotated[
-        str | None, typer.Option(help="Print the JSON Schema of 'gestures' or 'teleop' files.")
+        str | None, typer.Option(help="Print the JSON Schema of gestures, teleop or finger_codes files.")
     ] = None,
 ) -> int:
     """Validate configuration files; errors name file, line and field."""
@@ -207,7 +207,7 @@ def check(
         console.print_json(json.dumps(CONFIG_KINDS[schema].model_json_schema()))
         return 0
     if not files:
-        raise WigwagError("give the files to check, or --schema gestures|teleop")
+        raise WigwagError("give the files to check, or --schema gestures|teleop|finger_codes")
     failed = 0
     for path in files:
         try:
