@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import json
 import logging
+from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -20,19 +21,30 @@ from wigwag.app import CONFIG_KINDS, build_pipeline, check_file, event_contact_s
 from wigwag.errors import WigwagError
 from wigwag.estimators import create_estimator
 from wigwag.features.hand import takahashi_features
-from wigwag.learn.datasets import append_takahashi_rows, read_landmark_dataset
+from wigwag.features.sequence import history_features
+from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
 from wigwag.learn.metrics import Evaluation
 from wigwag.learn.report import write_report
-from wigwag.learn.training import evaluate_model, split_rows, train_model
+from wigwag.learn.sequence_training import (
+    evaluate_sequences,
+    is_sequence_dataset,
+    load_recognizer_options,
+    train_sequences,
+)
+from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
+from wigwag.learn.training import evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.recognizers.hands import canonical_hand_points
+from wigwag.recognizers.sequence import load_sequence_model
+from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
-__all__ = ["app", "check", "demo", "eval_", "main", "record", "run", "train"]
+__all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
 console = Console()
 errors = Console(stderr=True)
@@ -258,7 +270,10 @@ def record(
     out: Annotated[
         Path, typer.Option(help="Dataset CSV to create or extend (names go in <stem>_label.csv).")
     ],
-    kind: Annotated[str, typer.Option(help="static (one pose per sample).")] = "static",
+    kind: Annotated[
+        str, typer.Option(help="static (one pose per sample) or dynamic (the index tip's last frames).")
+    ] = "static",
+    history: Annotated[int, typer.Option(help="Frames per dynamic sample (seed 001 uses 16).")] = 16,
     max_samples: Annotated[int | None, typer.Option(help="Stop after this many samples.")] = None,
     every: Annotated[
         int, typer.Option(help="Keep every n-th frame (consecutive frames are near-copies).")
@@ -269,11 +284,16 @@ def record(
     ] = False,
     show: Annotated[bool, typer.Option("--show", help="Show what is being recorded (q stops).")] = False,
 ) -> int:
-    """Learning mode: capture landmark samples of one gesture and append them to a dataset."""
-    if kind != "static":
-        raise WigwagError(f"--kind {kind!r} is not supported yet; record static gestures with --kind static")
-    if side not in ("any", "left", "right") or every < 1:
-        raise WigwagError("--side must be any, left or right, and --every at least 1")
+    """Learning mode: capture samples of one gesture and append them to a dataset.
+
+    Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
+    history (the index fingertip over the last ``history`` frames, relative to the first).
+    """
+    if kind not in ("static", "dynamic"):
+        raise WigwagError(f"--kind must be static or dynamic, got {kind!r}")
+    if side not in ("any", "left", "right") or every < 1 or history < 2:
+        raise WigwagError("--side must be any, left or right, --every at least 1 and --history at least 2")
+    tips: deque[np.ndarray] = deque(maxlen=history)
     estimator = create_estimator("hands", mirrored=mirrored)
     window = WindowSink() if show else None
     rows: list[np.ndarray] = []
@@ -284,8 +304,11 @@ def record(
             for frame in frames:
                 frames_seen += 1
                 hand = _recording_hand(estimator.estimate(frame), side)
-                if hand is not None and frames_seen % every == 0:
-                    rows.append(takahashi_features(canonical_hand_points(hand)))
+                sample = None if hand is None else _sample(hand, kind, tips)
+                if hand is None:
+                    tips.clear()  # a gap breaks the motion
+                if sample is not None and frames_seen % every == 0:
+                    rows.append(sample)
                     progress.update(task, completed=len(rows), description=f"{label}: {len(rows)} samples")
                 if window is not None and frame.image is not None:
                     status = f"recording {label}: {len(rows)} samples" + ("" if hand else " (no hand)")
@@ -300,10 +323,45 @@ def record(
             window.close()
     if not rows:
         raise WigwagError(f"no hand found in {frames_seen} frames of {source}; nothing was recorded")
-    label_id = append_takahashi_rows(out, label, np.stack(rows))
+    label_id = append_labelled_rows(out, label, np.stack(rows))
     message = f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {frames_seen} frames"
     console.print(f"{message} into {out}", highlight=False)
     return 0
+
+
+def _sample(hand: Skeleton, kind: str, tips: deque[np.ndarray]) -> np.ndarray | None:
+    """One learning-mode sample, or None while a dynamic history is still filling."""
+    if kind == "static":
+        return takahashi_features(canonical_hand_points(hand))
+    tips.append(hand.points[MP_HAND21.index("index_finger_tip"), :2])
+    if len(tips) < (tips.maxlen or 0):
+        return None
+    return history_features(np.stack(tips)[:, None, :]).reshape(-1)
+
+
+def read_recording(path: Path) -> np.ndarray:
+    """Frames (T, D) of a recording: an SFINGE3D sequence file, or a CSV with one row of
+    feature values per frame (a header line is skipped)."""
+    if path.suffix.lower() == ".txt":
+        return read_sfinge3d_sequence(path)
+    try:
+        rows = [line.split(",") for line in path.read_text(encoding="utf-8-sig").splitlines() if line.strip()]
+        if rows and not _is_number(rows[0][0]):
+            rows = rows[1:]
+        frames = np.array([[float(v) for v in row] for row in rows], dtype=float)
+    except (OSError, ValueError) as err:
+        raise WigwagError(f"Could not read the recording {path}: {err}") from err
+    if frames.ndim != 2 or not len(frames):
+        raise WigwagError(f"{path}: no frames (expected one row of numbers per frame)")
+    return frames
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _recording_hand(hands: list[Skeleton], side: str) -> Skeleton | None:
@@ -315,6 +373,37 @@ def _recording_hand(hands: list[Skeleton], side: str) -> Skeleton | None:
         return 0.0 if box is None else (box[2] - box[0]) * (box[3] - box[1])
 
     return max(candidates, key=area, default=None)
+
+
+@_command
+def spot(
+    recording: Annotated[
+        Path, typer.Argument(help="SFINGE3D sequence (.txt) or a CSV of one feature row per frame.")
+    ],
+    model: Annotated[Path, typer.Option(help="A sequence model written by wigwag train (.npz).")],
+    windows: Annotated[str, typer.Option(help="Comma-separated window lengths in frames.")] = "24,36,48",
+    step: Annotated[int, typer.Option(help="Classify every n-th frame.")] = 2,
+    threshold: Annotated[float, typer.Option(help="Least probability for a detection.")] = 0.6,
+    json_output: Annotated[bool, typer.Option("--json", help="Print a JSON list of detections.")] = False,
+) -> int:
+    """List the dynamic gestures performed in a long recording: name, start, end, score."""
+    frames = read_recording(recording)
+    try:
+        sizes = [int(w) for w in windows.split(",") if w.strip()]
+    except ValueError:
+        raise WigwagError(f"--windows must be comma-separated frame counts, got {windows!r}") from None
+    spotter = GestureSpotter(load_sequence_model(model), windows=sizes, step=step, threshold=threshold)
+    detections = spotter.spot(frames)
+    if json_output:
+        console.print_json(json.dumps([d.as_dict() for d in detections]))
+        return 0
+    table = Table(title=f"{len(detections)} gestures in {recording.name} ({len(frames)} frames)")
+    for column in ("gesture", "start", "end", "score"):
+        table.add_column(column, justify="left" if column == "gesture" else "right")
+    for d in detections:
+        table.add_row(d.name, str(d.start), str(d.end), f"{d.score:.2f}")
+    console.print(table)
+    return 0
 
 
 def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
@@ -331,10 +420,20 @@ def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
 
 @_command
 def train(
-    data: Annotated[Path, typer.Argument(help="Landmark dataset: Takahashi-style CSV or pose-kit hand CSV.")],
+    data: Annotated[
+        Path,
+        typer.Argument(
+            help="Landmark CSV (Takahashi, pose-kit) or sequences (.ts, SFINGE3D folder, history CSV)."
+        ),
+    ],
     out: Annotated[Path, typer.Option(help="Where to write the model (.npz).")],
     labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
-    recognizer: Annotated[str, typer.Option(help="mlp or knn.")] = "mlp",
+    recognizer: Annotated[
+        str, typer.Option(help="Static: mlp or knn. Sequences: hmm, dtw, mlp or lstm.")
+    ] = "mlp",
+    options: Annotated[
+        Path | None, typer.Option(help="YAML of recognizer options, e.g. n_states: 9.")
+    ] = None,
     features: Annotated[str, typer.Option(help="Comma-separated feature sets: shape, takahashi.")] = "shape",
     split: Annotated[
         str, typer.Option(help="blocked (default), random, or all (train on every row).")
@@ -345,7 +444,10 @@ def train(
     ] = False,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Train a static hand-gesture model and report its accuracy on the held-out rows."""
+    """Train a gesture model (static hand poses or dynamic sequences) and report its accuracy
+    on the held-out rows."""
+    if is_sequence_dataset(data):
+        return _train_sequences(data, out, labels, recognizer, options, split, json_summary)
     dataset = read_landmark_dataset(data, labels)
     result = train_model(
         dataset,
@@ -373,6 +475,37 @@ def train(
     return 0
 
 
+def _train_sequences(
+    data: Path,
+    out: Path,
+    labels: Path | None,
+    recognizer: str,
+    options: Path | None,
+    split: str,
+    as_json: bool,
+) -> int:
+    dataset = read_sequence_dataset(data, labels)
+    result = train_sequences(dataset, recognizer=recognizer, split=split, **load_recognizer_options(options))
+    summary = result.summary(dataset, split)
+    path = result.model.save(out)
+    if as_json:
+        console.print_json(json.dumps({**summary, "model": str(path)}))
+        return 0
+    counts = ", ".join(f"{k} {v}" for k, v in summary["train_counts"].items())
+    console.print(
+        f"[bold]{len(summary['classes'])} classes[/bold] (training sequences: {counts})", highlight=False
+    )
+    console.print(
+        f"{recognizer}, split {split}: {summary['train_rows']} train / {summary['test_rows']} "
+        f"test sequences; fit in {summary['fit_seconds']:.2f} s",
+        highlight=False,
+    )
+    if result.evaluation is not None:
+        _print_evaluation(result.evaluation, title=f"held-out sequences ({split} split)")
+    console.print(f"wrote {path}", highlight=False)
+    return 0
+
+
 @_command
 def eval_(
     data: Annotated[Path, typer.Argument(help="Landmark dataset to score.")],
@@ -387,11 +520,17 @@ def eval_(
     json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> int:
     """Score a model on a dataset: per-class precision/recall, confusion, false accepts."""
-    classifier = StaticHandClassifier.load(model)
-    dataset = read_landmark_dataset(data, labels)
-    _, rows = split_rows(dataset, split)
-    evaluation = evaluate_model(classifier, dataset, rows=rows)
-    top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
+    top1: float | None = None
+    if is_sequence_dataset(data):
+        sequences = read_sequence_dataset(data, labels)
+        _, rows = split_labels(sequences.labels, split)
+        evaluation = evaluate_sequences(load_sequence_model(model), sequences, rows=rows)
+    else:
+        classifier = StaticHandClassifier.load(model)
+        dataset = read_landmark_dataset(data, labels)
+        _, rows = split_rows(dataset, split)
+        evaluation = evaluate_model(classifier, dataset, rows=rows)
+        top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
     if report is not None:
         meta = {"dataset": str(data), "model": str(model), "split": split, "rows": len(rows)}
         write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta)
@@ -399,7 +538,8 @@ def eval_(
         console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
     else:
         _print_evaluation(evaluation, title=f"{model.name} on {data.name} ({split})")
-        console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
+        if top1 is not None:
+            console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
         if report is not None:
             console.print(f"wrote {report}/report.html", highlight=False)
     return 0

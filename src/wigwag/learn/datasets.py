@@ -20,6 +20,7 @@ from wigwag.errors import SourceError
 
 __all__ = [
     "LandmarkDataset",
+    "append_labelled_rows",
     "append_takahashi_rows",
     "default_label_path",
     "read_landmark_dataset",
@@ -204,11 +205,18 @@ def append_takahashi_rows(path: Path, label: str, rows: np.ndarray) -> int:
     the next id and is appended there as a UTF-8 line. Both files and their folder are
     created when absent. Values are written exactly (``repr``), NaN as ``nan``.
     """
-    if not label or label != label.strip() or "\n" in label or "\r" in label:
-        raise ValueError(f"label {label!r} must be non-empty, one line, without surrounding spaces")
     flat = np.asarray(rows, dtype=float).reshape(len(rows), -1)
     if flat.shape[1] != 2 * _JOINTS:
         raise ValueError(f"rows must be (N, {2 * _JOINTS}), got {np.shape(rows)}")
+    return append_labelled_rows(path, label, flat)
+
+
+def append_labelled_rows(path: Path, label: str, rows: np.ndarray) -> int:
+    """Append rows (N, any width) under ``label`` to a label-id CSV (Takahashi's layout, also
+    used by point-history files) and return the label's id; see :func:`append_takahashi_rows`."""
+    if not label or label != label.strip() or "\n" in label or "\r" in label:
+        raise ValueError(f"label {label!r} must be non-empty, one line, without surrounding spaces")
+    flat = np.asarray(rows, dtype=float).reshape(len(rows), -1)
     label_path = default_label_path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -20,21 +20,26 @@ from wigwag.learn.splits import blocked_split, random_split
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
-__all__ = ["SPLITS", "TrainResult", "evaluate_model", "split_rows", "train_model"]
+__all__ = ["SPLITS", "TrainResult", "evaluate_model", "split_labels", "split_rows", "train_model"]
 
 SPLITS = ("blocked", "random", "all")
 
 
-def split_rows(dataset: LandmarkDataset, split: str) -> tuple[np.ndarray, np.ndarray]:
-    """(train rows, test rows); ``all`` trains and tests on every row."""
+def split_labels(labels: np.ndarray, split: str) -> tuple[np.ndarray, np.ndarray]:
+    """(train rows, test rows) of a dataset with these labels; ``all`` trains and tests on every row."""
     if split == "blocked":
-        return blocked_split(dataset.labels)
+        return blocked_split(labels)
     if split == "random":
-        return random_split(dataset.labels)
+        return random_split(labels)
     if split == "all":
-        every = np.arange(len(dataset.labels))
+        every = np.arange(len(labels))
         return every, every
     raise ConfigError(f"unknown split {split!r}; choose from {', '.join(SPLITS)}")
+
+
+def split_rows(dataset: LandmarkDataset, split: str) -> tuple[np.ndarray, np.ndarray]:
+    """(train rows, test rows) of a landmark dataset, see :func:`split_labels`."""
+    return split_labels(dataset.labels, split)
 
 
 def _handedness(dataset: LandmarkDataset, rows: np.ndarray) -> list[str | None] | None:

@@ -1,0 +1,176 @@
+"""Dynamic gestures on real data: every sequence recognizer on every sequence dataset, and
+spotting gestures in a stream.
+
+    .venv/bin/python benchmarks/eval_sequences.py [--json out.json]
+
+tests/test_realdata_sequences.py asserts the same figures against their targets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
+
+from wigwag.features.sequence import leap_hand_features
+from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset
+from wigwag.learn.splits import blocked_split
+from wigwag.recognizers.sequence import create_sequence_recognizer
+from wigwag.recognizers.spotting import GestureSpotter, match_detections
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+SEQUENCES = DATA / "sequences"
+HISTORY = DATA / "hand_landmarks"
+#: Seed 004's configuration, and the others at their defaults.
+RECOGNIZERS: dict[str, dict[str, Any]] = {
+    "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
+    "hmm (gaussian)": {"name": "hmm", "emission": "gaussian"},
+    "dtw (1-NN)": {"name": "dtw"},
+    "mlp (history)": {"name": "mlp"},
+    "mlp (history, sizes kept)": {"name": "mlp", "rescale": False},
+}
+#: SFINGE3D classes that are motions (the first five are held poses).
+SFINGE3D_DYNAMIC = ("pinch", "grab", "expand", "tap", "swipe_left", "swipe_right", "swipe_V", "swipe_O")
+
+
+def _accuracy(spec: dict[str, Any], train: SequenceDataset, test: SequenceDataset) -> float:
+    options = {k: v for k, v in spec.items() if k != "name"}
+    model = create_sequence_recognizer(spec["name"], **options)
+    model.fit(train.X, train.labels.tolist(), train.lengths.tolist())
+    return model.score(test.X, test.labels.tolist(), test.lengths.tolist())
+
+
+def _folds(data: SequenceDataset, grouped: bool) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    rows = np.arange(len(data.labels))
+    if grouped:
+        yield from StratifiedGroupKFold(5).split(rows, data.labels, data.groups)
+    else:
+        yield from StratifiedKFold(5, shuffle=True, random_state=0).split(rows, data.labels)
+
+
+def _chosen(only: tuple[str, ...] | None) -> dict[str, dict[str, Any]]:
+    return {label: spec for label, spec in RECOGNIZERS.items() if only is None or label in only}
+
+
+def cross_validate(
+    data: SequenceDataset, *, grouped: bool = False, only: tuple[str, ...] | None = None
+) -> dict[str, float]:
+    """5-fold accuracy of every recognizer, or of ``only`` (grouped by performer when asked)."""
+    folds = list(_folds(data, grouped))
+    return {
+        label: float(np.mean([_accuracy(spec, data.subset(a), data.subset(b)) for a, b in folds]))
+        for label, spec in _chosen(only).items()
+    }
+
+
+def blocked(data: SequenceDataset, *, only: tuple[str, ...] | None = None) -> dict[str, float]:
+    """Blocked-split accuracy of every recognizer (rows are consecutive windows of video)."""
+    train, test = blocked_split(data.labels)
+    return {
+        label: _accuracy(spec, data.subset(train), data.subset(test)) for label, spec in _chosen(only).items()
+    }
+
+
+def sfinge3d() -> SequenceDataset:
+    """The dictionary with per-frame Leap features (fingertips from the palm, palm pose)."""
+    raw = read_sequence_dataset(SEQUENCES / "sfinge3d" / "Dictionary")
+    features = [leap_hand_features(seq) for seq in raw.sequences()]
+    return SequenceDataset.from_sequences(features, raw.labels, groups=raw.groups, source=raw.source)
+
+
+def gunpoint() -> dict[str, float]:
+    train = read_sequence_dataset(SEQUENCES / "ucr" / "GunPoint" / "GunPoint_TRAIN.ts")
+    test = read_sequence_dataset(SEQUENCES / "ucr" / "GunPoint" / "GunPoint_TEST.ts")
+    return {
+        "dtw_full_window_error": 1.0 - _accuracy({"name": "dtw"}, train, test),
+        "dtw_10pct_window_error": 1.0 - _accuracy({"name": "dtw", "window": 15}, train, test),
+    }
+
+
+def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed: int = 0) -> dict[str, Any]:
+    """Spot the held-apart performances of one group, played back to back with pauses.
+
+    The spotter's detector (an MLP over 24-frame windows, motion sizes kept) learns the
+    other groups' dynamic gestures plus a ``static`` class of still hands (a frame held with
+    sensor noise); its labeller (1-NN DTW) names each whole performance. The stream is the
+    test group's dynamic gestures in a shuffled order, each followed by ``pause`` frames of
+    the hand held still.
+    """
+    rng = np.random.default_rng(seed)
+    dynamic = np.isin(data.labels, SFINGE3D_DYNAMIC)
+    train_rows = np.flatnonzero(dynamic & (data.groups != test_group))
+    test_rows = rng.permutation(np.flatnonzero(dynamic & (data.groups == test_group)))
+    sequences = data.sequences()
+    noise = float(np.std(np.concatenate([np.diff(sequences[i], axis=0) for i in train_rows]))) * 0.05
+
+    def still(frame: np.ndarray, length: int) -> np.ndarray:
+        return frame + rng.normal(0.0, noise, (length, frame.size))
+
+    statics = [still(sequences[i][int(rng.integers(len(sequences[i])))], int(rng.integers(24, 49)))
+               for i in rng.choice(train_rows, 60)]  # fmt: skip
+    train = SequenceDataset.from_sequences(
+        [sequences[i] for i in train_rows] + statics, [*data.labels[train_rows], *["static"] * len(statics)]
+    )
+    model = create_sequence_recognizer("mlp", rescale=False)
+    model.fit(train.X, train.labels.tolist(), train.lengths.tolist())
+    gestures = data.subset(train_rows)
+    labeller = create_sequence_recognizer("dtw")
+    labeller.fit(gestures.X, gestures.labels.tolist(), gestures.lengths.tolist())
+    parts, truth, at = [still(sequences[test_rows[0]][0], pause)], [], pause
+    for i in test_rows:
+        parts += [sequences[i], still(sequences[i][-1], pause)]
+        truth.append((str(data.labels[i]), at, at + len(sequences[i]) - 1))
+        at += len(sequences[i]) + pause
+    frames = np.concatenate(parts)
+    started = time.perf_counter()
+    detections = GestureSpotter(model, labeller=labeller).spot(frames)
+    seconds = time.perf_counter() - started
+    in_pauses = sum(not any(s - 20 <= d.start <= e for _, s, e in truth) for d in detections)
+    return {
+        **match_detections(detections, truth),
+        "frames": len(frames),
+        "detections_in_pauses": in_pauses,
+        "spot_ms_per_frame": seconds / len(frames) * 1e3,
+        "truth": [t[0] for t in truth],
+        "found": [d.name for d in detections],
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    args = parser.parse_args()
+    if not SEQUENCES.is_dir():
+        print(f"skipped: {SEQUENCES} absent (the shared data folder sits beside the repository)")
+        return 0
+    leap = sfinge3d()
+    report: dict[str, Any] = {
+        "gunpoint": gunpoint(),
+        "natops_5fold": cross_validate(read_sequence_dataset(SEQUENCES / "natops" / "NATOPS_TRAIN.ts")),
+        "sfinge3d_grouped_5fold": cross_validate(leap, grouped=True),
+        "kazuhito_point_history_blocked": blocked(
+            read_sequence_dataset(HISTORY / "kazuhito" / "point_history.csv")
+        ),
+        "asl_five_fingers_blocked": blocked(
+            read_sequence_dataset(HISTORY / "asl_jjocram" / "dynamic" / "point_history.csv")
+        ),
+        "asl_one_finger_blocked": blocked(
+            read_sequence_dataset(HISTORY / "asl_jjocram" / "dynamic" / "point_history_one_finger.csv")
+        ),
+        "sfinge3d_stream": stream(leap),
+    }
+    print(json.dumps(report, indent=2))
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,113 @@
+"""Train and evaluate sequence (dynamic-gesture) models: the sequence side of
+``wigwag train`` and ``wigwag eval``, with the same splits and the same report."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from wigwag.errors import ConfigError
+from wigwag.learn.metrics import Evaluation, evaluate
+from wigwag.learn.sequences import SequenceDataset
+from wigwag.learn.training import split_labels
+from wigwag.recognizers.sequence import SequenceClassifier, create_sequence_recognizer
+from wigwag.types import NOTHING
+
+__all__ = [
+    "SequenceTrainResult",
+    "evaluate_sequences",
+    "is_sequence_dataset",
+    "load_recognizer_options",
+    "train_sequences",
+]
+
+
+def load_recognizer_options(path: Path | None) -> dict[str, Any]:
+    """A small YAML mapping of recognizer options (``n_states: 9``), or none."""
+    if path is None:
+        return {}
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as err:
+        raise ConfigError(f"Could not load recognizer options from {path}: {err}") from err
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}:1: recognizer options must be a mapping of option: value")
+    return data
+
+
+def _stack(dataset: SequenceDataset, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    part = dataset.subset(rows)
+    return part.X, part.lengths, part.labels
+
+
+@dataclass(frozen=True)
+class SequenceTrainResult:
+    model: SequenceClassifier
+    train_rows: np.ndarray
+    test_rows: np.ndarray
+    evaluation: Evaluation | None
+    fit_seconds: float
+
+    def summary(self, dataset: SequenceDataset, split: str) -> dict[str, Any]:
+        names, counts = np.unique(dataset.labels[self.train_rows], return_counts=True)
+        return {
+            "dataset": dataset.source,
+            "recognizer": self.model.name,
+            "classes": [str(c) for c in self.model.classes_],
+            "train_counts": {str(k): int(v) for k, v in zip(names, counts, strict=True)},
+            "split": split,
+            "train_rows": len(self.train_rows),
+            "test_rows": 0 if self.evaluation is None else len(self.test_rows),
+            "accuracy": None if self.evaluation is None else self.evaluation.accuracy,
+            "fit_seconds": round(self.fit_seconds, 3),
+        }
+
+
+def train_sequences(
+    dataset: SequenceDataset, *, recognizer: str, split: str = "blocked", **options: Any
+) -> SequenceTrainResult:
+    """Fit a sequence recognizer on the split's train rows and score its test rows."""
+    train, test = split_labels(dataset.labels, split)
+    model = create_sequence_recognizer(recognizer, **options)
+    X, lengths, labels = _stack(dataset, train)
+    started = time.perf_counter()
+    model.fit(X, labels.tolist(), lengths.tolist())
+    seconds = time.perf_counter() - started
+    evaluation = None if split == "all" else evaluate_sequences(model, dataset, rows=test)
+    return SequenceTrainResult(model, train, test, evaluation, seconds)
+
+
+def evaluate_sequences(
+    model: SequenceClassifier, dataset: SequenceDataset, *, rows: np.ndarray
+) -> Evaluation:
+    """Score ``rows``; labels the model does not know count as correct only when it says nothing."""
+    X, lengths, labels = _stack(dataset, rows)
+    predicted = model.predict(X, lengths.tolist()) if len(rows) else np.array([], dtype=object)
+    none_labels = tuple(getattr(model, "none_labels", ("none", "static")))
+    known = [str(c) for c in model.classes_ if c not in none_labels]
+    return evaluate(
+        labels.tolist(),
+        [str(p) for p in predicted],
+        known=known,
+        nothing=NOTHING,
+        none_labels=none_labels,
+    )
+
+
+def is_sequence_dataset(path: Path) -> bool:
+    """Whether ``path`` holds sequences (.ts, an SFINGE3D dictionary folder, a point-history
+    CSV) rather than static landmark rows. Point-history rows have 32 or 160 values after
+    the label; Takahashi landmark rows have 42."""
+    if path.is_dir() or path.suffix.lower() == ".ts":
+        return True
+    try:
+        with path.open(encoding="utf-8-sig") as handle:
+            first = handle.readline()
+    except OSError as err:
+        raise ConfigError(f"Could not read {path}: {err.strerror or err}") from err
+    return len(first.strip().split(",")) - 1 in (32, 160)

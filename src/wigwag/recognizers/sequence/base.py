@@ -1,0 +1,194 @@
+"""What every sequence classifier shares: the scikit-learn contract, the open-set rule and
+the ``.npz`` persistence.
+
+Sequences come as hmmlearn takes them: ``X`` (sum(lengths), D) stacks the frames of every
+sequence and ``lengths`` (N,) says how many frames each has; a 1-D ``X`` is one channel.
+"""
+
+from __future__ import annotations
+
+import json
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.types import NOTHING
+
+if TYPE_CHECKING:
+    from typing import Self
+
+__all__ = ["SequenceClassifier", "read_model_file", "softmax", "split_sequences"]
+
+
+def split_sequences(X: np.ndarray, lengths: Sequence[int]) -> list[np.ndarray]:
+    """The sequences of stacked ``X`` as float64 (length, D) arrays; raises ValueError on bad input."""
+    x = np.asarray(X, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.ndim != 2:
+        raise ValueError(f"X must be (frames, features), got shape {x.shape}")
+    counts = np.asarray(lengths, dtype=np.int64).ravel()
+    if counts.size == 0 or (counts < 1).any():
+        raise ValueError("lengths must hold at least one sequence, each of at least one frame")
+    if counts.sum() != len(x):
+        raise ValueError(f"lengths sum to {counts.sum()} but X has {len(x)} frames")
+    if not np.isfinite(x).all():
+        raise ValueError("X holds NaN or infinite values; fill or drop missing frames first")
+    return np.split(x, np.cumsum(counts)[:-1])
+
+
+def softmax(scores: np.ndarray) -> np.ndarray:
+    """Row-wise softmax of (N, C) scores (log-likelihoods or negative scaled distances)."""
+    z = np.exp(scores - scores.max(axis=1, keepdims=True))
+    result: np.ndarray = z / z.sum(axis=1, keepdims=True)
+    return result
+
+
+def read_model_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The JSON metadata and the arrays of a saved model; never unpickles anything."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in data.files}
+        meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
+    except (OSError, ValueError, KeyError) as err:
+        raise ConfigError(f"Could not load the sequence model {path}: {err}") from err
+    if not isinstance(meta, dict) or "format" not in meta:
+        raise ConfigError(f"{path}: no format tag in the model metadata")
+    return meta, arrays
+
+
+class SequenceClassifier(ABC):
+    """A whole sequence → gesture name, with a probability and the answer ``nothing``.
+
+    ``__init__`` only stores options; :meth:`validate` checks them (raising ConfigError) and
+    runs at the start of ``fit``. ``predict`` answers ``nothing`` when the top probability is
+    under ``threshold`` (0.0 keeps the set closed) or when the top class is one of
+    ``none_labels`` (an explicit "no gesture" class in the data).
+    """
+
+    #: Registry name and the format tag written into saved files.
+    name: ClassVar[str]
+    format: ClassVar[str]
+
+    threshold: float
+    none_labels: tuple[str, ...]
+    # Learned by fit (or read by load).
+    classes_: np.ndarray
+    n_features_in_: int
+
+    # -- subclass hooks -----------------------------------------------------------------------
+
+    @abstractmethod
+    def _options(self) -> dict[str, Any]:
+        """The constructor keywords as JSON values; ``cls(**options)`` rebuilds the model."""
+
+    @abstractmethod
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        """Learn from validated sequences; ``classes_`` and ``n_features_in_`` are already set."""
+
+    @abstractmethod
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        """Class probabilities (N, len(classes_)) for validated sequences."""
+
+    @abstractmethod
+    def _arrays(self) -> dict[str, np.ndarray]:
+        """The learned state as named arrays (names must not be ``meta``)."""
+
+    @abstractmethod
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        """Set the learned state from :meth:`_arrays` output; ``classes_`` is already set."""
+
+    def validate(self) -> None:
+        """Raise ConfigError when an option is out of range; subclasses extend this."""
+        if not 0.0 <= self.threshold <= 1.0:
+            raise ConfigError(f"{self.name}: threshold must be within [0, 1], got {self.threshold}")
+
+    # -- the scikit-learn contract --------------------------------------------------------------
+
+    def fit(self, X: np.ndarray, y: Sequence[str], lengths: Sequence[int]) -> Self:
+        """Learn from stacked sequences and one label name per sequence."""
+        self.validate()
+        sequences = split_sequences(X, lengths)
+        labels = np.asarray(y, dtype=object)
+        if len(labels) != len(sequences):
+            raise ValueError(f"{len(sequences)} sequences but {len(labels)} labels")
+        self.classes_ = np.array(sorted(set(labels.tolist())), dtype=object)
+        if len(self.classes_) < 2:
+            raise ValueError(f"need at least two classes to train, got {self.classes_.tolist()}")
+        self.n_features_in_ = sequences[0].shape[1]
+        self._fit(sequences, labels)
+        return self
+
+    def predict_proba(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
+        """Class probabilities (N, len(classes_)); every row sums to 1."""
+        sequences = split_sequences(X, lengths)
+        if sequences[0].shape[1] != self.n_features_in_:
+            raise ValueError(
+                f"{self.name}: trained on {self.n_features_in_} features, got {sequences[0].shape[1]}"
+            )
+        return self._proba(sequences)
+
+    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Names and top probabilities from class probabilities, with the open-set rule."""
+        best = proba.argmax(axis=1)
+        score = proba.max(axis=1)
+        names = self.classes_[best]
+        unsure = (score < self.threshold) | np.array([n in self.none_labels for n in names], dtype=bool)
+        return np.where(unsure, NOTHING, names).astype(object), score
+
+    def predict_with_score(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
+        return self.decide(self.predict_proba(X, lengths))
+
+    def predict(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
+        return self.predict_with_score(X, lengths)[0]
+
+    def score(self, X: np.ndarray, y: Sequence[str], lengths: Sequence[int]) -> float:
+        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
+        truth = np.array([NOTHING if label in self.none_labels else label for label in y], dtype=object)
+        return float(np.mean(self.predict(X, lengths) == truth))
+
+    # -- persistence --------------------------------------------------------------------------
+
+    def save(self, path: str | Path, **extra: Any) -> Path:
+        """Write the model to one ``.npz`` (arrays + JSON metadata with a format tag; no pickle)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        meta = {
+            "format": self.format,
+            "options": self._options(),
+            "classes": self.classes_.tolist(),
+            "n_features_in": self.n_features_in_,
+            **extra,
+        }
+        arrays = self._arrays()
+        arrays["meta"] = np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Self:
+        """Read a model this class saved; ConfigError for another format or a broken file."""
+        meta, arrays = read_model_file(path)
+        if meta["format"] != cls.format:
+            raise ConfigError(f"{path}: not a {cls.__name__} model (format {meta['format']!r})")
+        return cls.from_saved(meta, arrays, source=str(path))
+
+    @classmethod
+    def from_saved(cls, meta: dict[str, Any], arrays: dict[str, np.ndarray], *, source: str = "") -> Self:
+        """Rebuild a model from :func:`read_model_file` output."""
+        try:
+            model = cls(**meta["options"])
+            model.classes_ = np.array(meta["classes"], dtype=object)
+            model.n_features_in_ = int(meta["n_features_in"])
+            model._restore(arrays)
+        except (TypeError, KeyError, ValueError) as err:
+            raise ConfigError(f"{source}: broken {cls.__name__} model: {err!r}") from err
+        return model

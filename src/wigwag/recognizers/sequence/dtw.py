@@ -1,0 +1,174 @@
+"""k-nearest-neighbour classification under dynamic time warping (dtaidistance's C code).
+
+The standard baseline of time-series classification (1-NN DTW is the UCR archive's
+reference). Distances are dtaidistance's: the square root of the summed squared frame
+differences along the best warping path; multivariate sequences use dependent DTW (one
+path for all channels, ``dtw_ndim``) or, with ``dependent=False``, independent DTW (one
+path per channel; the per-channel squared distances are summed before the root).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.recognizers.sequence.base import SequenceClassifier, softmax
+
+__all__ = ["NORMALIZATIONS", "DTWNearestNeighbor", "dtw_distance_matrix"]
+
+#: Per-sequence normalisations ``DTWNearestNeighbor`` offers.
+NORMALIZATIONS = ("none", "zscore")
+
+
+def dtw_distance_matrix(
+    a: Sequence[np.ndarray], b: Sequence[np.ndarray], *, window: int | None = None, dependent: bool = True
+) -> np.ndarray:
+    """DTW distances (len(a), len(b)) between two lists of (length, D) or (length,) sequences.
+
+    ``window`` is the Sakoe-Chiba band half-width in frames (a frame i may match frames
+    j with |i − j| <= window; dtaidistance widens it by the length difference of the pair);
+    ``None`` allows any warping. Computed by dtaidistance's C library, in parallel.
+    """
+    from dtaidistance import dtw, dtw_ndim
+
+    seqs = [np.ascontiguousarray(s, dtype=np.float64) for s in [*a, *b]]
+    seqs = [s[:, None] if s.ndim == 1 else s for s in seqs]
+    n_a = len(a)
+    if n_a == 0 or len(b) == 0:
+        return np.zeros((n_a, len(b)))
+    # dtaidistance's window w allows |i - j| < w, so a half-width r is w = r + 1.
+    options: dict[str, Any] = {"block": ((0, n_a), (n_a, len(seqs)))}
+    if window is not None:
+        options["window"] = window + 1
+    width = seqs[0].shape[1]
+    if dependent and width > 1:
+        full = dtw_ndim.distance_matrix_fast(seqs, ndim=width, **options)
+    else:
+        # One path per channel (for D == 1 the same thing as dependent DTW).
+        full = sum(
+            dtw.distance_matrix_fast([np.ascontiguousarray(s[:, j]) for s in seqs], **options) ** 2
+            for j in range(width)
+        )
+        full = np.sqrt(full)
+    result: np.ndarray = np.asarray(full)[:n_a, n_a:]
+    return result
+
+
+def _zscore(seq: np.ndarray) -> np.ndarray:
+    std = seq.std(axis=0)
+    result: np.ndarray = (seq - seq.mean(axis=0)) / np.where(std > 1e-12, std, 1.0)
+    return result
+
+
+class DTWNearestNeighbor(SequenceClassifier):
+    """k-NN vote over DTW distances to the stored training sequences.
+
+    ``fit`` stores the (normalised) training sequences; prediction costs one DTW per
+    training sequence, so keep the training set small (tens to a few hundred).
+    ``normalize="zscore"`` standardises every sequence per channel (UCR practice);
+    ``"none"`` keeps positions. ``predict_proba``: with ``k=1``, the softmax over classes of
+    −(distance to the class's nearest training sequence) / ``scale_``, where ``scale_`` is
+    the median nearest-neighbour distance within the training set — so a query as far from
+    everything as a typical neighbour is unsure, and the top class is the 1-NN answer. With
+    ``k > 1``, the vote fractions among the k nearest, ties going to the class whose nearest
+    sequence is closer.
+    """
+
+    name: ClassVar[str] = "dtw"
+    format: ClassVar[str] = "wigwag.sequence.dtw/1"
+
+    # Learned by fit (or read by load).
+    templates_: list[np.ndarray]
+    template_labels_: np.ndarray  # index into classes_
+    scale_: float
+
+    def __init__(
+        self,
+        *,
+        k: int = 1,
+        window: int | None = None,
+        dependent: bool = True,
+        normalize: str = "none",
+        threshold: float = 0.0,
+        none_labels: Sequence[str] = ("none", "static"),
+    ) -> None:
+        self.k = k
+        self.window = window
+        self.dependent = dependent
+        self.normalize = normalize
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+
+    def validate(self) -> None:
+        super().validate()
+        if self.k < 1 or (self.window is not None and self.window < 0):
+            raise ConfigError(
+                f"dtw: need k >= 1 and window >= 0 or None, got k={self.k}, window={self.window}"
+            )
+        if self.normalize not in NORMALIZATIONS:
+            raise ConfigError(
+                f"dtw: normalize must be one of {', '.join(NORMALIZATIONS)}, got {self.normalize!r}"
+            )
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "k": self.k,
+            "window": self.window,
+            "dependent": self.dependent,
+            "normalize": self.normalize,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+        }
+
+    def _prepared(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
+        return [_zscore(s) for s in sequences] if self.normalize == "zscore" else sequences
+
+    def _distances(self, sequences: list[np.ndarray]) -> np.ndarray:
+        """DTW distances (N, n_templates) from (length, D) sequences to the training sequences."""
+        return dtw_distance_matrix(
+            self._prepared(sequences), self.templates_, window=self.window, dependent=self.dependent
+        )
+
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        self.templates_ = self._prepared(sequences)
+        self.template_labels_ = np.searchsorted(self.classes_, labels)
+        self._set_scale()
+
+    def _set_scale(self) -> None:
+        within = dtw_distance_matrix(
+            self.templates_, self.templates_, window=self.window, dependent=self.dependent
+        )
+        np.fill_diagonal(within, np.inf)
+        scale = float(np.median(within.min(axis=1)))
+        self.scale_ = scale if scale > 1e-12 else 1.0
+
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        d = self._distances(sequences)
+        n_classes = len(self.classes_)
+        # Every class has at least one template: classes_ come from the training labels.
+        per_class = np.stack([d[:, self.template_labels_ == c].min(axis=1) for c in range(n_classes)], axis=1)
+        soft = softmax(-per_class / self.scale_)
+        if self.k == 1:
+            return soft
+        nearest = np.argsort(d, axis=1, kind="stable")[:, : self.k]
+        votes = np.zeros((len(d), n_classes))
+        np.add.at(votes, (np.arange(len(d))[:, None], self.template_labels_[nearest]), 1.0)
+        votes = votes / votes.sum(axis=1, keepdims=True) + 1e-6 * soft  # the soft term only breaks ties
+        result: np.ndarray = votes / votes.sum(axis=1, keepdims=True)
+        return result
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "X": np.vstack(self.templates_),
+            "lengths": np.array([len(t) for t in self.templates_]),
+            "labels": self.template_labels_,
+            "scale": np.array(self.scale_),
+        }
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        self.templates_ = np.split(arrays["X"].astype(np.float64), np.cumsum(arrays["lengths"])[:-1])
+        self.template_labels_ = arrays["labels"]
+        self.scale_ = float(arrays["scale"])

@@ -1,0 +1,290 @@
+"""Seed 001's history classifiers: a network over a short, normalised history of frames.
+
+Every sequence is resampled to ``frames`` frames, made relative to its first frame and
+divided by its largest absolute value (seed 001: "coordinates relative to the zeroth
+landmark and normalized"), so position and size of the motion drop out and only its shape
+is left. :class:`HistoryMLP` (seed 001's best) flattens that history into one vector for a
+feed-forward net; :class:`HistoryLSTM` reads it frame by frame (optional extra
+``wigwag[lstm]``, torch).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import warnings
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.features.sequence import resample
+from wigwag.recognizers.sequence.base import SequenceClassifier, softmax
+
+__all__ = ["HistoryLSTM", "HistoryMLP", "history"]
+
+_NEEDS_TORCH = (
+    "the LSTM needs the optional extra: pip install 'wigwag[lstm]' "
+    "(on these machines: pip install torch==2.13.0)"
+)
+
+
+def history(sequences: list[np.ndarray], frames: int, *, rescale: bool = True) -> np.ndarray:
+    """(N, frames, D): each sequence resampled and made relative to its first frame; with
+    ``rescale``, also scaled to max |value| 1 (size-free, but a still hand's jitter then
+    looks as big as a swipe: turn it off when the size of a motion tells gestures apart)."""
+    out = np.empty((len(sequences), frames, sequences[0].shape[1]))
+    for i, seq in enumerate(sequences):
+        h = resample(seq, frames)
+        h = h - h[0]
+        peak = np.abs(h).max()
+        out[i] = h / peak if rescale and peak > 1e-12 else h
+    return out
+
+
+def _check_common(model: HistoryMLP | HistoryLSTM) -> None:
+    if model.frames < 2:
+        raise ConfigError(f"{model.name}: frames must be at least 2, got {model.frames}")
+
+
+class HistoryMLP(SequenceClassifier):
+    """A feed-forward net over the flattened ``frames`` × D history.
+
+    Trained with scikit-learn's MLPClassifier (inputs standardised over the training set);
+    prediction is a numpy forward pass over the saved weights, so a loaded model needs no
+    scikit-learn object. ``n_models`` nets from different seeds are averaged. The defaults
+    (strong L2, no early stopping) suit gesture sets of a few hundred sequences, where an
+    early-stopping hold-out is too small to judge by: NATOPS' 5-fold CV gives 0.91 with
+    them and 0.71 with ``early_stopping=True, alpha=1e-3``.
+    ``predict_proba`` is the nets' softmax output.
+    """
+
+    name: ClassVar[str] = "mlp"
+    format: ClassVar[str] = "wigwag.sequence.mlp/1"
+
+    # Learned by fit (or read by load).
+    mean_: np.ndarray
+    scale_: np.ndarray
+    coefs_: list[list[np.ndarray]]  # per ensemble member, per layer
+    intercepts_: list[list[np.ndarray]]
+
+    def __init__(
+        self,
+        *,
+        frames: int = 16,
+        hidden: Sequence[int] = (64, 32),
+        alpha: float = 1.0,
+        early_stopping: bool = False,
+        max_iter: int = 500,
+        n_models: int = 1,
+        rescale: bool = True,
+        threshold: float = 0.0,
+        none_labels: Sequence[str] = ("none", "static"),
+        random_state: int = 0,
+    ) -> None:
+        self.frames = frames
+        self.rescale = rescale
+        self.hidden = tuple(hidden)
+        self.alpha = alpha
+        self.early_stopping = early_stopping
+        self.max_iter = max_iter
+        self.n_models = n_models
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+        self.random_state = random_state
+
+    def validate(self) -> None:
+        super().validate()
+        _check_common(self)
+        if self.n_models < 1 or self.max_iter < 1 or any(h < 1 for h in self.hidden):
+            raise ConfigError("mlp: need n_models >= 1, max_iter >= 1 and positive hidden sizes")
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "frames": self.frames,
+            "rescale": self.rescale,
+            "hidden": list(self.hidden),
+            "alpha": self.alpha,
+            "early_stopping": self.early_stopping,
+            "max_iter": self.max_iter,
+            "n_models": self.n_models,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+            "random_state": self.random_state,
+        }
+
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        from sklearn.exceptions import ConvergenceWarning
+        from sklearn.neural_network import MLPClassifier
+
+        x = history(sequences, self.frames, rescale=self.rescale).reshape(len(sequences), -1)
+        self.mean_ = x.mean(axis=0)
+        std = x.std(axis=0)
+        self.scale_ = np.where(std > 1e-9, std, 1.0)
+        z = (x - self.mean_) / self.scale_
+        self.coefs_, self.intercepts_ = [], []
+        for member in range(self.n_models):
+            mlp = MLPClassifier(
+                hidden_layer_sizes=self.hidden,
+                alpha=self.alpha,
+                early_stopping=self.early_stopping,
+                max_iter=self.max_iter,
+                random_state=self.random_state + member,
+            )
+            with warnings.catch_warnings():
+                # Without early stopping max_iter is the stopping rule; not converging is expected.
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                mlp.fit(z, labels)
+            if list(mlp.classes_) != list(self.classes_):
+                raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
+            self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
+            self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
+
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        z = (
+            history(sequences, self.frames, rescale=self.rescale).reshape(len(sequences), -1) - self.mean_
+        ) / self.scale_
+        total = np.zeros((len(z), len(self.classes_)))
+        for coefs, intercepts in zip(self.coefs_, self.intercepts_, strict=True):
+            h = z
+            for w, b in zip(coefs[:-1], intercepts[:-1], strict=True):
+                h = np.maximum(h @ w + b, 0.0)
+            out = h @ coefs[-1] + intercepts[-1]
+            if out.shape[1] == 1:  # scikit-learn's binary MLP has one logistic output
+                p = 1.0 / (1.0 + np.exp(-out[:, 0]))
+                total += np.stack([1.0 - p, p], axis=1)
+            else:
+                total += softmax(out)
+        result: np.ndarray = total / len(self.coefs_)
+        return result
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        arrays: dict[str, np.ndarray] = {"mean": self.mean_, "scale": self.scale_}
+        for m, (coefs, intercepts) in enumerate(zip(self.coefs_, self.intercepts_, strict=True)):
+            arrays |= {f"coef_{m}_{i}": c for i, c in enumerate(coefs)}
+            arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
+        return arrays
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
+        layers = len(self.hidden) + 1
+        self.coefs_ = [[arrays[f"coef_{m}_{i}"] for i in range(layers)] for m in range(self.n_models)]
+        self.intercepts_ = [
+            [arrays[f"intercept_{m}_{i}"] for i in range(layers)] for m in range(self.n_models)
+        ]
+
+
+class HistoryLSTM(SequenceClassifier):
+    """One LSTM layer over the ``frames`` × D history, its last output into a linear layer.
+
+    Needs torch (the optional extra ``wigwag[lstm]``): constructing the model without it
+    raises ConfigError. Trained full-batch with Adam for a fixed ``epochs``, seeded with
+    ``random_state`` so a run repeats; inputs standardised per channel over the training
+    set. ``predict_proba`` is the softmax output. The saved file holds the state_dict
+    tensors as numpy arrays.
+    """
+
+    name: ClassVar[str] = "lstm"
+    format: ClassVar[str] = "wigwag.sequence.lstm/1"
+
+    # Learned by fit (or read by load).
+    mean_: np.ndarray
+    scale_: np.ndarray
+    state_: dict[str, np.ndarray]
+
+    def __init__(
+        self,
+        *,
+        frames: int = 16,
+        hidden: int = 64,
+        epochs: int = 200,
+        lr: float = 1e-2,
+        threshold: float = 0.0,
+        none_labels: Sequence[str] = ("none", "static"),
+        random_state: int = 0,
+    ) -> None:
+        if importlib.util.find_spec("torch") is None:
+            raise ConfigError(_NEEDS_TORCH)
+        self.frames = frames
+        self.hidden = hidden
+        self.epochs = epochs
+        self.lr = lr
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+        self.random_state = random_state
+
+    def validate(self) -> None:
+        super().validate()
+        _check_common(self)
+        if self.hidden < 1 or self.epochs < 1 or self.lr <= 0:
+            raise ConfigError("lstm: need hidden >= 1, epochs >= 1 and lr > 0")
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "frames": self.frames,
+            "hidden": self.hidden,
+            "epochs": self.epochs,
+            "lr": self.lr,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+            "random_state": self.random_state,
+        }
+
+    def _network(self) -> Any:
+        import torch
+
+        return torch.nn.ModuleDict(
+            {
+                "lstm": torch.nn.LSTM(self.n_features_in_, self.hidden, batch_first=True),
+                "head": torch.nn.Linear(self.hidden, len(self.classes_)),
+            }
+        )
+
+    def _inputs(self, sequences: list[np.ndarray]) -> Any:
+        import torch
+
+        x = (history(sequences, self.frames) - self.mean_) / self.scale_
+        return torch.as_tensor(x, dtype=torch.float32)
+
+    @staticmethod
+    def _logits(net: Any, x: Any) -> Any:
+        out, _ = net["lstm"](x)
+        return net["head"](out[:, -1])
+
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        import torch
+
+        frames = history(sequences, self.frames).reshape(-1, self.n_features_in_)
+        self.mean_ = frames.mean(axis=0)
+        std = frames.std(axis=0)
+        self.scale_ = np.where(std > 1e-9, std, 1.0)
+        torch.manual_seed(self.random_state)
+        net = self._network()
+        x = self._inputs(sequences)
+        y = torch.as_tensor(np.searchsorted(self.classes_, labels), dtype=torch.long)
+        optimiser = torch.optim.Adam(net.parameters(), lr=self.lr)
+        loss_fn = torch.nn.CrossEntropyLoss()
+        net.train()
+        for _ in range(self.epochs):
+            optimiser.zero_grad()
+            loss = loss_fn(self._logits(net, x), y)
+            loss.backward()
+            optimiser.step()
+        self.state_ = {k: v.detach().cpu().numpy() for k, v in net.state_dict().items()}
+
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        import torch
+
+        net = self._network()
+        net.load_state_dict({k: torch.as_tensor(v) for k, v in self.state_.items()})
+        net.eval()
+        with torch.no_grad():
+            logits = self._logits(net, self._inputs(sequences)).double().numpy()
+        return softmax(logits)
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {"mean": self.mean_, "scale": self.scale_} | {f"state.{k}": v for k, v in self.state_.items()}
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
+        self.state_ = {k.removeprefix("state."): v for k, v in arrays.items() if k.startswith("state.")}

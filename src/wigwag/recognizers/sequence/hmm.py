@@ -1,0 +1,362 @@
+"""Seed 004's dynamic-gesture recognizer: one left-right banded HMM per class.
+
+Every sequence is first discretised to ``resample_to`` frames (seed 004: drop frames closer
+than ``epsilon`` to the previous one, then resample to T = 60). Each class gets an HMM with
+``n_states`` states whose only transitions are i → i and i → i+1, started in the first
+state with a_ii = 1 − N/T, and trained by Baum-Welch (hmmlearn). A sequence goes to the
+class whose HMM gives it the highest forward log-likelihood.
+
+``emission="discrete"`` is seed 004's model: frames are vector-quantised into
+``n_symbols`` (K = 12) symbols by k-means over every training frame, and emissions start
+uniform. ``emission="gaussian"`` keeps the frames and fits Gaussian emissions (features
+standardised over the training frames; states initialised from N equal time segments).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, ClassVar
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.features.sequence import VectorQuantizer, discretise
+from wigwag.recognizers.sequence.base import SequenceClassifier, softmax, split_sequences
+
+__all__ = ["EMISSIONS", "FusedHMMClassifier", "HMMSequenceClassifier", "banded_transmat"]
+
+#: The emission models ``HMMSequenceClassifier`` offers.
+EMISSIONS = ("discrete", "gaussian")
+_COVARIANCES = ("diag", "full")
+
+
+def banded_transmat(n_states: int, T: int) -> np.ndarray:
+    """Seed 004's left-right banded transition matrix: a_ii = 1 − N/T, a_i,i+1 = N/T, last state absorbing."""
+    stay = 1.0 - n_states / T
+    transmat: np.ndarray = np.diag(np.full(n_states, stay)) + np.diag(np.full(n_states - 1, 1.0 - stay), k=1)
+    transmat[-1, -1] = 1.0
+    return transmat
+
+
+@contextmanager
+def _quiet_hmmlearn() -> Iterator[None]:
+    # hmmlearn logs "Model is not converging" at WARNING for every small likelihood dip;
+    # with a fixed n_iter that is expected, so hide it during fit only.
+    hmm_logger = logging.getLogger("hmmlearn")
+    level = hmm_logger.level
+    hmm_logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        hmm_logger.setLevel(level)
+
+
+class HMMSequenceClassifier(SequenceClassifier):
+    """One left-right banded HMM per class; the highest forward log-likelihood wins.
+
+    ``predict_proba`` is the softmax of the per-class log-likelihoods. Log-likelihoods of
+    a 60-frame sequence differ between classes by tens of nats, so the probabilities are
+    nearly one-hot: a ``threshold`` rarely bites; ``log_likelihood`` gives the raw scores.
+    ``emission_floor`` is added to every discrete emission probability after training (then
+    rows renormalised) so a symbol a class never emitted in training costs a finite amount
+    instead of making the sequence impossible; Gaussian emissions get ``min_covar``.
+    ``n_iter`` caps Baum-Welch iterations (``tol`` in log-likelihood stops it earlier).
+    """
+
+    name: ClassVar[str] = "hmm"
+    format: ClassVar[str] = "wigwag.sequence.hmm/1"
+
+    # Learned by fit (or read by load).
+    models_: list[Any]  # one hmmlearn CategoricalHMM / GaussianHMM per class
+    quantizer_: VectorQuantizer
+    mean_: np.ndarray
+    scale_: np.ndarray
+
+    def __init__(
+        self,
+        *,
+        emission: str = "discrete",
+        n_states: int = 9,
+        resample_to: int = 60,
+        n_symbols: int = 12,
+        epsilon: float = 0.0,
+        n_iter: int = 20,
+        tol: float = 1e-2,
+        covariance_type: str = "diag",
+        min_covar: float = 1e-3,
+        emission_floor: float = 1e-3,
+        threshold: float = 0.0,
+        none_labels: Sequence[str] = ("none", "static"),
+        random_state: int = 0,
+    ) -> None:
+        self.emission = emission
+        self.n_states = n_states
+        self.resample_to = resample_to
+        self.n_symbols = n_symbols
+        self.epsilon = epsilon
+        self.n_iter = n_iter
+        self.tol = tol
+        self.covariance_type = covariance_type
+        self.min_covar = min_covar
+        self.emission_floor = emission_floor
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+        self.random_state = random_state
+
+    def validate(self) -> None:
+        super().validate()
+        if self.emission not in EMISSIONS:
+            raise ConfigError(f"hmm: emission must be one of {', '.join(EMISSIONS)}, got {self.emission!r}")
+        if self.covariance_type not in _COVARIANCES:
+            raise ConfigError(f"hmm: covariance_type must be one of {', '.join(_COVARIANCES)}")
+        if not 1 <= self.n_states <= self.resample_to:
+            raise ConfigError(
+                f"hmm: need 1 <= n_states <= resample_to (a_ii = 1 - N/T), "
+                f"got {self.n_states} and {self.resample_to}"
+            )
+        if self.n_symbols < 2 or self.n_iter < 1 or self.epsilon < 0 or self.emission_floor < 0:
+            raise ConfigError("hmm: need n_symbols >= 2, n_iter >= 1, epsilon >= 0 and emission_floor >= 0")
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "emission": self.emission,
+            "n_states": self.n_states,
+            "resample_to": self.resample_to,
+            "n_symbols": self.n_symbols,
+            "epsilon": self.epsilon,
+            "n_iter": self.n_iter,
+            "tol": self.tol,
+            "covariance_type": self.covariance_type,
+            "min_covar": self.min_covar,
+            "emission_floor": self.emission_floor,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+            "random_state": self.random_state,
+        }
+
+    # -- observations -------------------------------------------------------------------------
+
+    def _discretised(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
+        return [discretise(seq, epsilon=self.epsilon, T=self.resample_to) for seq in sequences]
+
+    def _observations(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
+        """Each sequence as the HMM sees it: (T, 1) symbols or (T, D) standardised frames."""
+        frames = self._discretised(sequences)
+        if self.emission == "discrete":
+            return [self.quantizer_.transform(f).astype(np.int64)[:, None] for f in frames]
+        return [(f - self.mean_) / self.scale_ for f in frames]
+
+    # -- training -----------------------------------------------------------------------------
+
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        frames = np.vstack(self._discretised(sequences))
+        if self.emission == "discrete":
+            self.quantizer_ = VectorQuantizer(self.n_symbols, random_state=self.random_state).fit(frames)
+        else:
+            self.mean_ = frames.mean(axis=0)
+            std = frames.std(axis=0)
+            self.scale_ = np.where(std > 1e-9, std, 1.0)
+        observations = self._observations(sequences)
+        self.models_ = []
+        with _quiet_hmmlearn():
+            for name in self.classes_:
+                mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
+                self.models_.append(self._train_one(mine))
+
+    def _new_model(self) -> Any:
+        from hmmlearn import hmm
+
+        # init_params="" keeps our start, topology and emissions; "s" is not re-estimated so
+        # every path starts in the first state. Zero transitions stay zero under Baum-Welch.
+        common = {"n_components": self.n_states, "n_iter": self.n_iter, "tol": self.tol, "init_params": ""}
+        if self.emission == "discrete":
+            return hmm.CategoricalHMM(
+                n_features=self.n_symbols, params="te", random_state=self.random_state, **common
+            )
+        return hmm.GaussianHMM(
+            covariance_type=self.covariance_type,
+            min_covar=self.min_covar,
+            params="tmc",
+            random_state=self.random_state,
+            **common,
+        )
+
+    def _train_one(self, observations: list[np.ndarray]) -> Any:
+        model = self._new_model()
+        model.startprob_ = np.eye(self.n_states)[0]
+        model.transmat_ = banded_transmat(self.n_states, self.resample_to)
+        if self.emission == "discrete":
+            model.emissionprob_ = np.full((self.n_states, self.n_symbols), 1.0 / self.n_symbols)
+        else:
+            # Segmental start: state j models the j-th of N equal time slices, which is where
+            # a left-right model spends its time; k-means over all frames would ignore order.
+            slices = [np.array_split(obs, self.n_states) for obs in observations]
+            parts = [np.vstack([s[j] for s in slices]) for j in range(self.n_states)]
+            model.means_ = np.stack([p.mean(axis=0) for p in parts])
+            variances = np.stack([p.var(axis=0) for p in parts]) + self.min_covar
+            model.covars_ = (
+                variances if self.covariance_type == "diag" else np.stack([np.diag(v) for v in variances])
+            )
+        model.fit(np.vstack(observations), [len(obs) for obs in observations])
+        self._repair(model)
+        return model
+
+    def _repair(self, model: Any) -> None:
+        # A state Baum-Welch never visits keeps an all-zero row, which hmmlearn refuses to
+        # score with; make it absorbing. The floor keeps unseen symbols possible.
+        transmat = model.transmat_.copy()
+        dead = transmat.sum(axis=1) <= 0
+        transmat[dead, dead] = 1.0
+        model.transmat_ = transmat
+        if self.emission == "discrete":
+            emission = model.emissionprob_ + self.emission_floor
+            model.emissionprob_ = emission / emission.sum(axis=1, keepdims=True)
+
+    # -- prediction ---------------------------------------------------------------------------
+
+    def log_likelihood(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
+        """Forward log-likelihoods (N, len(classes_)) of each resampled sequence under each class's HMM."""
+        return self._log_likelihood(split_sequences(X, lengths))
+
+    def _log_likelihood(self, sequences: list[np.ndarray]) -> np.ndarray:
+        observations = self._observations(sequences)
+        return np.array([[model.score(obs) for model in self.models_] for obs in observations])
+
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        return softmax(self._log_likelihood(sequences))
+
+    # -- persistence --------------------------------------------------------------------------
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        arrays: dict[str, np.ndarray] = {}
+        for c, model in enumerate(self.models_):
+            arrays[f"c{c}.startprob"] = model.startprob_
+            arrays[f"c{c}.transmat"] = model.transmat_
+            if self.emission == "discrete":
+                arrays[f"c{c}.emissionprob"] = model.emissionprob_
+            else:
+                covars = model.covars_  # hmmlearn always returns full (N, D, D) matrices
+                diag = self.covariance_type == "diag"
+                arrays[f"c{c}.means"] = model.means_
+                arrays[f"c{c}.covars"] = np.diagonal(covars, axis1=1, axis2=2).copy() if diag else covars
+        if self.emission == "discrete":
+            arrays |= {f"vq.{k}": v for k, v in self.quantizer_.to_arrays().items()}
+        else:
+            arrays |= {"mean": self.mean_, "scale": self.scale_}
+        return arrays
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        self.models_ = []
+        for c in range(len(self.classes_)):
+            model = self._new_model()
+            model.startprob_ = arrays[f"c{c}.startprob"]
+            model.transmat_ = arrays[f"c{c}.transmat"]
+            if self.emission == "discrete":
+                model.emissionprob_ = arrays[f"c{c}.emissionprob"]
+            else:
+                model.means_ = arrays[f"c{c}.means"]
+                model.covars_ = arrays[f"c{c}.covars"]
+            self.models_.append(model)
+        if self.emission == "discrete":
+            codebook = {k.removeprefix("vq."): v for k, v in arrays.items() if k.startswith("vq.")}
+            self.quantizer_ = VectorQuantizer.from_arrays(codebook)
+        else:
+            self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
+
+
+class FusedHMMClassifier(SequenceClassifier):
+    """Seed 004's third experiment: one HMM set per feature set, the more confident one decides.
+
+    ``feature_sets`` lists column groups of X (lists of column indices; slices are turned
+    into lists at construction). Each group trains its own :class:`HMMSequenceClassifier`
+    (every other keyword goes to each). For a sequence, each class's score is the maximum
+    of its log-likelihoods over the groups, and the class with the highest score wins: the
+    answer of whichever (group, class) HMM explains the sequence best. Log-likelihoods are
+    only comparable across groups when the emission models are alike — discrete emissions
+    with the same ``n_symbols`` and ``resample_to``, as in seed 004 — so that is what this
+    is for. ``predict_proba`` is the softmax of the fused scores.
+    """
+
+    name: ClassVar[str] = "fused_hmm"
+    format: ClassVar[str] = "wigwag.sequence.fused_hmm/1"
+
+    members_: list[HMMSequenceClassifier]
+
+    def __init__(
+        self,
+        *,
+        feature_sets: Sequence[Sequence[int] | slice],
+        threshold: float = 0.0,
+        none_labels: Sequence[str] = ("none", "static"),
+        **hmm_options: Any,
+    ) -> None:
+        self.feature_sets = [list(s) if not isinstance(s, slice) else _slice_columns(s) for s in feature_sets]
+        self.threshold = threshold
+        self.none_labels = tuple(none_labels)
+        self.hmm_options = hmm_options
+
+    def _member(self) -> HMMSequenceClassifier:
+        return HMMSequenceClassifier(threshold=0.0, none_labels=self.none_labels, **self.hmm_options)
+
+    def validate(self) -> None:
+        super().validate()
+        if len(self.feature_sets) < 1 or any(len(cols) < 1 for cols in self.feature_sets):
+            raise ConfigError("fused_hmm: feature_sets must be one or more non-empty column lists")
+        try:
+            self._member().validate()
+        except TypeError as err:
+            raise ConfigError(f"fused_hmm: bad HMM option: {err}") from err
+
+    def _options(self) -> dict[str, Any]:
+        return {
+            "feature_sets": self.feature_sets,
+            "threshold": self.threshold,
+            "none_labels": list(self.none_labels),
+            **self.hmm_options,
+        }
+
+    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        if max(max(cols) for cols in self.feature_sets) >= self.n_features_in_:
+            raise ValueError(f"fused_hmm: a feature set names a column beyond {self.n_features_in_}")
+        self.members_ = []
+        for cols in self.feature_sets:
+            X, lengths = _stack([seq[:, cols] for seq in sequences])
+            member = self._member()
+            member.fit(X, labels.tolist(), lengths)
+            self.members_.append(member)
+
+    def _log_likelihood(self, sequences: list[np.ndarray]) -> np.ndarray:
+        per_set = [
+            member._log_likelihood([seq[:, cols] for seq in sequences])
+            for member, cols in zip(self.members_, self.feature_sets, strict=True)
+        ]
+        result: np.ndarray = np.max(per_set, axis=0)
+        return result
+
+    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        return softmax(self._log_likelihood(sequences))
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {f"m{g}.{k}": v for g, member in enumerate(self.members_) for k, v in member._arrays().items()}
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        self.members_ = []
+        for g, cols in enumerate(self.feature_sets):
+            member = self._member()
+            member.classes_, member.n_features_in_ = self.classes_, len(cols)
+            prefix = f"m{g}."
+            member._restore({k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)})
+            self.members_.append(member)
+
+
+def _slice_columns(columns: slice) -> list[int]:
+    if columns.stop is None or columns.stop < 0 or (columns.start or 0) < 0:
+        raise ConfigError(f"fused_hmm: a feature-set slice needs explicit non-negative bounds, got {columns}")
+    return list(range(columns.stop))[columns]
+
+
+def _stack(sequences: list[np.ndarray]) -> tuple[np.ndarray, list[int]]:
+    """Sequences back to stacked ``X`` and ``lengths``."""
+    return np.vstack(sequences), [len(seq) for seq in sequences]

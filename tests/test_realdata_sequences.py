@@ -1,0 +1,62 @@
+"""Dynamic gestures on real recordings (figures in the README, from benchmarks/eval_sequences.py)."""
+
+from __future__ import annotations
+
+import pytest
+
+from benchmarks import eval_sequences as evaluation
+from wigwag.learn.sequences import read_sequence_dataset
+
+from .conftest import SHARED_DATA
+
+pytestmark = pytest.mark.realdata
+
+if not (SHARED_DATA / "sequences").is_dir():
+    pytest.skip(f"real data not found at {SHARED_DATA} (tests read ../shared/data)", allow_module_level=True)
+
+DTW, MLP, MLP_SIZES = "dtw (1-NN)", "mlp (history)", "mlp (history, sizes kept)"
+
+
+@pytest.fixture(scope="module")
+def sfinge3d() -> evaluation.SequenceDataset:
+    return evaluation.sfinge3d()
+
+
+def test_gunpoint_1nn_dtw_is_no_worse_than_the_published_error() -> None:
+    result = evaluation.gunpoint()
+    print(result)
+    assert round(result["dtw_full_window_error"] * 150) <= 14  # the published 0.0933 is 14 of 150 series
+    assert result["dtw_10pct_window_error"] <= result["dtw_full_window_error"]
+
+
+def test_natops_5_fold_accuracy_of_seed_004s_hmm_dtw_and_the_best() -> None:
+    results = evaluation.cross_validate(
+        read_sequence_dataset(evaluation.SEQUENCES / "natops" / "NATOPS_TRAIN.ts")
+    )
+    print(results)
+    assert set(results) == set(evaluation.RECOGNIZERS)
+    assert max(results.values()) >= 0.90
+    assert min(results.values()) > 0.6  # every recognizer learns the signals
+
+
+def test_sfinge3d_grouped_5_fold_accuracy_of_the_best(sfinge3d: evaluation.SequenceDataset) -> None:
+    results = evaluation.cross_validate(sfinge3d, grouped=True, only=(DTW, MLP))
+    print(results)
+    assert max(results.values()) >= 0.90
+
+
+def test_kazuhito_point_history_blocked_split_best_reaches_0_93() -> None:
+    data = read_sequence_dataset(SHARED_DATA / "hand_landmarks" / "kazuhito" / "point_history.csv")
+    results = evaluation.blocked(data, only=(DTW, MLP_SIZES))
+    print(results)
+    assert max(results.values()) >= 0.93
+
+
+def test_a_stream_of_held_apart_gestures_with_pauses_is_spotted_in_order(
+    sfinge3d: evaluation.SequenceDataset,
+) -> None:
+    result = evaluation.stream(sfinge3d)
+    print({k: v for k, v in result.items() if k not in ("truth", "found")})
+    assert result["detections_in_pauses"] == 0
+    assert result["recall"] >= 0.75
+    assert result["detections"] <= result["gestures"] + 4  # each performance fires about once

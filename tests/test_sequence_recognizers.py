@@ -1,0 +1,201 @@
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wigwag.errors import ConfigError
+from wigwag.recognizers.sequence import (
+    SEQUENCE_RECOGNIZERS,
+    DTWNearestNeighbor,
+    FusedHMMClassifier,
+    HistoryMLP,
+    HMMSequenceClassifier,
+    SequenceClassifier,
+    create_sequence_recognizer,
+    dtw_distance_matrix,
+    load_sequence_model,
+)
+from wigwag.recognizers.sequence.base import softmax
+from wigwag.types import NOTHING
+
+HAS_TORCH = importlib.util.find_spec("torch") is not None
+SHAPES = ("sine", "ramp", "step")
+# 36 training sequences: early stopping would hold out 4 to judge by (see HistoryMLP).
+SMALL_SET_MLP = {"early_stopping": False, "alpha": 1.0}
+
+
+def _shape(name: str, u: np.ndarray) -> np.ndarray:
+    if name == "sine":
+        return np.stack([np.sin(2 * np.pi * u), np.cos(2 * np.pi * u)], axis=1)
+    if name == "ramp":
+        return np.stack([2 * u - 1, 1 - 2 * u], axis=1)
+    return np.stack([np.where(u < 0.5, -1.0, 1.0), np.where(u < 0.5, 0.5, -0.5)], axis=1)
+
+
+def synthetic(n_per_class: int, seed: int) -> tuple[np.ndarray, list[str], list[int]]:
+    """Three 2-channel shapes, 30-80 frames, a random monotone time warp and noise each."""
+    rng = np.random.default_rng(seed)
+    seqs, labels = [], []
+    for name in SHAPES:
+        for _ in range(n_per_class):
+            t = np.linspace(0.0, 1.0, int(rng.integers(30, 81)))
+            u = t ** rng.uniform(0.7, 1.4)  # time warp
+            seqs.append(_shape(name, u) + rng.normal(0.0, 0.1, (len(t), 2)))
+            labels.append(name)
+    return np.vstack(seqs), labels, [len(s) for s in seqs]
+
+
+def _fast(name: str) -> SequenceClassifier:
+    if name == "hmm-gaussian":
+        return create_sequence_recognizer("hmm", emission="gaussian", n_iter=5)
+    options = {
+        "hmm": {"n_iter": 5},
+        "fused_hmm": {"feature_sets": [[0], [1]], "n_iter": 5},
+        "mlp": SMALL_SET_MLP,
+    }
+    return create_sequence_recognizer(name, **options.get(name, {}))
+
+
+Data = tuple[tuple[np.ndarray, list[str], list[int]], tuple[np.ndarray, list[str], list[int]]]
+
+
+@pytest.fixture(scope="module")
+def data() -> Data:
+    return synthetic(12, seed=0), synthetic(10, seed=1)
+
+
+def _learns_three_shapes_and_round_trips(name: str, data: Data, tmp_path: Path) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    model = _fast(name).fit(X, y, lengths)
+    assert model.score(Xt, yt, lt) > 0.9
+    proba = model.predict_proba(Xt, lt)
+    assert proba.shape == (len(lt), 3)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    loaded = load_sequence_model(model.save(tmp_path / "model"))
+    assert type(loaded) is type(model)
+    np.testing.assert_array_equal(loaded.predict(Xt, lt), model.predict(Xt, lt))
+    np.testing.assert_allclose(loaded.predict_proba(Xt, lt), proba)
+    assert type(model).load(tmp_path / "model.npz").classes_.tolist() == sorted(SHAPES)
+
+
+@pytest.mark.parametrize("name", [*(name for name in SEQUENCE_RECOGNIZERS if name != "lstm"), "hmm-gaussian"])
+def test_recognizer_learns_three_shapes_and_round_trips(name: str, data: Data, tmp_path: Path) -> None:
+    _learns_three_shapes_and_round_trips(name, data, tmp_path)
+
+
+@pytest.mark.parametrize("emission", ["discrete", "gaussian"])
+def test_hmm_keeps_left_right_band_through_training(emission: str, data: Data) -> None:
+    X, y, lengths = data[0]
+    model = HMMSequenceClassifier(emission=emission, n_iter=10).fit(X, y, lengths)
+    band = np.eye(9) + np.eye(9, k=1)
+    for hmm in model.models_:
+        assert np.all(hmm.transmat_[band == 0] == 0.0)
+        np.testing.assert_array_equal(hmm.startprob_, np.eye(9)[0])
+        np.testing.assert_allclose(hmm.transmat_.sum(axis=1), 1.0)
+
+
+@pytest.mark.parametrize("emission", ["discrete", "gaussian"])
+def test_hmm_log_likelihood_is_finite_on_odd_sequences(emission: str, data: Data) -> None:
+    X, y, lengths = data[0]
+    model = HMMSequenceClassifier(emission=emission, n_iter=5).fit(X, y, lengths)
+    rng = np.random.default_rng(2)
+    odd = [
+        rng.normal(size=(4, 2)),  # shorter than n_states
+        np.full((1, 2), 0.3),  # one frame
+        np.full((50, 2), 7.0),  # constant, far from the training data
+        rng.normal(size=(5000, 2)),  # very long
+    ]
+    ll = model.log_likelihood(np.vstack(odd), [len(s) for s in odd])
+    assert np.isfinite(ll).all()
+    assert np.isfinite(model.predict_proba(np.vstack(odd), [len(s) for s in odd])).all()
+
+
+def test_fused_hmm_takes_the_more_confident_feature_set(
+    data: Data,
+) -> None:
+    (X, y, lengths), (Xt, _, lt) = data
+    fused = FusedHMMClassifier(feature_sets=[slice(0, 1), [1]], n_iter=5).fit(X, y, lengths)
+    assert fused.feature_sets == [[0], [1]]
+    per_set = [
+        m.log_likelihood(Xt[:, cols], lt) for m, cols in zip(fused.members_, fused.feature_sets, strict=True)
+    ]
+    fused_proba = fused.predict_proba(Xt, lt)
+    np.testing.assert_allclose(fused_proba, softmax(np.maximum(per_set[0], per_set[1])))
+
+
+def test_dtw_window_matches_dtaidistance_semantics() -> None:
+    a = np.array([0.0, 0, 1, 2, 1, 0, 0, 0])
+    b = np.array([0.0, 0, 0, 1, 2, 1, 0, 0])
+    assert dtw_distance_matrix([a], [b], window=0)[0, 0] == pytest.approx(np.linalg.norm(a - b))
+    assert dtw_distance_matrix([a], [b], window=1)[0, 0] == pytest.approx(0.0)
+    assert dtw_distance_matrix([a], [b])[0, 0] == pytest.approx(0.0)
+
+
+def test_dtw_matrix_is_rectangular_and_independent_dtw_sums_channels() -> None:
+    rng = np.random.default_rng(3)
+    a = [rng.normal(size=(n, 2)) for n in (10, 12, 7)]
+    b = [rng.normal(size=(n, 2)) for n in (9, 11)]
+    dependent = dtw_distance_matrix(a, b)
+    independent = dtw_distance_matrix(a, b, dependent=False)
+    assert dependent.shape == independent.shape == (3, 2)
+    per_channel = [dtw_distance_matrix([s[:, j] for s in a], [s[:, j] for s in b]) for j in range(2)]
+    np.testing.assert_allclose(independent, np.sqrt(per_channel[0] ** 2 + per_channel[1] ** 2))
+    assert np.all(independent <= dependent + 1e-9)  # one path per channel can only fit better
+
+
+def test_dtw_knn_votes_and_open_set_answers_nothing(
+    data: Data,
+) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    assert DTWNearestNeighbor(k=3, window=10).fit(X, y, lengths).score(Xt, yt, lt) > 0.9
+    unsure = DTWNearestNeighbor(threshold=0.99).fit(X, y, lengths)
+    far = np.full((40, 2), 50.0)
+    assert unsure.predict(far, [40]).tolist() == [NOTHING]
+
+
+def test_a_none_label_is_answered_as_nothing(data: Data) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    renamed = ["static" if label == "step" else label for label in y]
+    model = HistoryMLP(**SMALL_SET_MLP).fit(X, renamed, lengths)
+    truth = ["static" if label == "step" else label for label in yt]
+    predicted = model.predict(Xt, lt)
+    assert NOTHING in predicted.tolist() and "static" not in predicted.tolist()
+    assert model.score(Xt, truth, lt) > 0.9
+
+
+def test_registry_errors_are_config_errors(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="known: hmm"):
+        create_sequence_recognizer("hmmm")
+    with pytest.raises(ConfigError, match="n_states"):
+        create_sequence_recognizer("hmm", n_state=9)
+    with pytest.raises(ConfigError, match="emission"):
+        create_sequence_recognizer("hmm", emission="poisson")
+    with pytest.raises(ConfigError, match="n_states"):
+        create_sequence_recognizer("hmm", n_states=90, resample_to=60)
+    with pytest.raises(ConfigError, match="normalize"):
+        create_sequence_recognizer("dtw", normalize="minmax")
+    bogus = tmp_path / "bogus.npz"
+    bogus.write_bytes(b"not a zip")
+    with pytest.raises(ConfigError, match="bogus"):
+        load_sequence_model(bogus)
+
+
+def test_load_refuses_another_recognizers_file(data: Data, tmp_path: Path) -> None:
+    X, y, lengths = data[0]
+    path = DTWNearestNeighbor().fit(X, y, lengths).save(tmp_path / "dtw.npz")
+    with pytest.raises(ConfigError, match="not a HistoryMLP model"):
+        HistoryMLP.load(path)
+
+
+@pytest.mark.skipif(HAS_TORCH, reason="torch is installed")
+def test_lstm_without_torch_names_the_extra() -> None:
+    with pytest.raises(ConfigError, match=r"wigwag\[lstm\]"):
+        create_sequence_recognizer("lstm")
+
+
+def test_lstm_learns_three_shapes_and_round_trips(data: Data, tmp_path: Path) -> None:
+    pytest.importorskip("torch")
+    _learns_three_shapes_and_round_trips("lstm", data, tmp_path)
