@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest bench clean
+.PHONY: demo test lint typecheck pytest bench evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,7 +30,13 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) benchmarks/bench_templates.py
 	$(PY) benchmarks/bench_hands.py
+	$(PY) benchmarks/bench_sequences.py
+
+# Accuracy on the real datasets in ../shared/data (the README's tables).
+evaluate: $(STAMP)
 	$(PY) benchmarks/eval_body_poses.py
+	$(PY) benchmarks/eval_hands.py
+	$(PY) benchmarks/eval_sequences.py
 
 clean:
 	rm -rf $(VENV) out build src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -18,7 +18,7 @@ from wigwag.recognizers.sequence import (
     dtw_distance_matrix,
     load_sequence_model,
 )
-from wigwag.recognizers.sequence.base import softmax
+from wigwag.recognizers.sequence.base import softmax, split_sequences
 from wigwag.types import NOTHING
 
 HAS_TORCH = importlib.util.find_spec("torch") is not None
@@ -199,3 +199,12 @@ def test_lstm_without_torch_names_the_extra() -> None:
 def test_lstm_learns_three_shapes_and_round_trips(data: Data, tmp_path: Path) -> None:
     pytest.importorskip("torch")
     _learns_three_shapes_and_round_trips("lstm", data, tmp_path)
+
+
+def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) -> None:
+    X, y, lengths = data[0]
+    model = create_sequence_recognizer("hmm", emission="discrete", n_iter=5).fit(X, y, lengths)
+    observations = model._observations(split_sequences(X, lengths)[:8])
+    ours = np.array([model._discrete_forward(obs.ravel()) for obs in observations])
+    theirs = np.array([[hmm.score(obs) for hmm in model.models_] for obs in observations])
+    np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)

@@ -74,6 +74,8 @@ class HMMSequenceClassifier(SequenceClassifier):
     mean_: np.ndarray
     scale_: np.ndarray
 
+    _stacked: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # class models, stacked
+
     def __init__(
         self,
         *,
@@ -160,6 +162,7 @@ class HMMSequenceClassifier(SequenceClassifier):
             self.scale_ = np.where(std > 1e-9, std, 1.0)
         observations = self._observations(sequences)
         self.models_ = []
+        self._stacked = None
         with _quiet_hmmlearn():
             for name in self.classes_:
                 mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
@@ -222,7 +225,35 @@ class HMMSequenceClassifier(SequenceClassifier):
 
     def _log_likelihood(self, sequences: list[np.ndarray]) -> np.ndarray:
         observations = self._observations(sequences)
+        if self.emission == "discrete":
+            return np.array([self._discrete_forward(obs.ravel()) for obs in observations])
         return np.array([[model.score(obs) for model in self.models_] for obs in observations])
+
+    def _discrete_forward(self, symbols: np.ndarray) -> np.ndarray:
+        """Scaled forward log-likelihood of one symbol sequence under every class at once.
+
+        The same recursion as hmmlearn's ``score``, with the class models stacked so one
+        sequence costs one numpy call per frame instead of one hmmlearn call per class
+        (which dominated a live check: 6 classes cost over a millisecond).
+        """
+        if self._stacked is None:
+            self._stacked = (
+                np.stack([m.startprob_ for m in self.models_]),
+                np.stack([m.transmat_ for m in self.models_]),
+                np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1),  # (K, C, N)
+            )
+        start, transmat, emission = self._stacked
+        alpha = start * emission[symbols[0]]
+        scale = alpha.sum(axis=1)
+        total = np.log(scale)
+        alpha = alpha / scale[:, None]
+        for symbol in symbols[1:]:
+            alpha = np.einsum("cn,cnm->cm", alpha, transmat) * emission[symbol]
+            scale = alpha.sum(axis=1)
+            total += np.log(scale)
+            alpha = alpha / scale[:, None]
+        result: np.ndarray = total
+        return result
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
         return softmax(self._log_likelihood(sequences))
@@ -249,6 +280,7 @@ class HMMSequenceClassifier(SequenceClassifier):
 
     def _restore(self, arrays: dict[str, np.ndarray]) -> None:
         self.models_ = []
+        self._stacked = None
         for c in range(len(self.classes_)):
             model = self._new_model()
             model.startprob_ = arrays[f"c{c}.startprob"]
