@@ -103,3 +103,23 @@ def test_run_with_finger_codes_drives_forward_on_a_thumbs_up(tmp_path: Path) -> 
     assert any(c["type"] == "velocity" and c["linear"] > 0 for line in lines for c in line["commands"])
     first_hand = next(line for line in lines if line["gestures"])
     assert first_hand["gestures"][0]["recognizer"] == "finger_code"
+
+
+@pytest.mark.realdata
+def test_record_dynamic_writes_point_history_rows_that_train_reads_as_sequences(tmp_path: Path) -> None:
+    video = VIDEOS / "open_hand.mp4"
+    _needs(video)
+    dataset = tmp_path / "history.csv"
+    assert record(label="hold", source=str(video), out=dataset, kind="dynamic", max_samples=12) == 0
+    assert (
+        record(
+            label="hold2", source=str(VIDEOS / "thumbs_up.mp4"), out=dataset, kind="dynamic", max_samples=12
+        )
+        == 0
+    )
+    from wigwag.learn.sequences import read_sequence_dataset
+
+    data = read_sequence_dataset(dataset)
+    assert data.lengths.tolist() == [16] * 24 and data.X.shape[1] == 2
+    assert np.allclose(data.X[0], 0.0)  # each history is relative to its first point
+    assert train(dataset, out=tmp_path / "m.npz", recognizer="dtw") == 0
