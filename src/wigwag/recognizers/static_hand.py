@@ -13,7 +13,6 @@ forward pass over the saved weights, so loading needs no scikit-learn object at 
 
 from __future__ import annotations
 
-import json
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.features.hand import feature_vector
+from wigwag.modelfile import read_model_file, write_model_file
 from wigwag.types import NOTHING
 
 __all__ = ["RECOGNIZERS", "StaticHandClassifier"]
@@ -259,9 +259,6 @@ class StaticHandClassifier:
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_suffix(".npz")
         meta = {"format": _FORMAT, "options": self._options(), "classes": self.classes_.tolist(), **extra}
         arrays: dict[str, np.ndarray] = {"mean": self.mean_, "scale": self.scale_}
         if self.recognizer == "knn":
@@ -270,21 +267,12 @@ class StaticHandClassifier:
             for m, (coefs, intercepts) in enumerate(zip(self.coefs_, self.intercepts_, strict=True)):
                 arrays |= {f"coef_{m}_{i}": c for i, c in enumerate(coefs)}
                 arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
-        arrays["meta"] = np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **arrays)
-        return path
+        return write_model_file(path, meta, arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> StaticHandClassifier:
         """Read a model written by :meth:`save`; never unpickles anything."""
-        path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {name: data[name] for name in data.files}
-            meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
-        except (OSError, ValueError, KeyError) as err:
-            raise ConfigError(f"Could not load the hand model {path}: {err}") from err
+        meta, arrays = read_model_file(path, what="hand model")
         if meta.get("format") != _FORMAT:
             raise ConfigError(f"{path}: not a wigwag static hand model (format {meta.get('format')!r})")
         model = cls(**meta["options"])

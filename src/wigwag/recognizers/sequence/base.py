@@ -7,7 +7,6 @@ sequence and ``lengths`` (N,) says how many frames each has; a 1-D ``X`` is one 
 
 from __future__ import annotations
 
-import json
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from wigwag import modelfile
 from wigwag.errors import ConfigError
 from wigwag.types import NOTHING
 
@@ -49,17 +49,8 @@ def softmax(scores: np.ndarray) -> np.ndarray:
 
 
 def read_model_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The JSON metadata and the arrays of a saved model; never unpickles anything."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {name: data[name] for name in data.files}
-        meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
-    except (OSError, ValueError, KeyError) as err:
-        raise ConfigError(f"Could not load the sequence model {path}: {err}") from err
-    if not isinstance(meta, dict) or "format" not in meta:
-        raise ConfigError(f"{path}: no format tag in the model metadata")
-    return meta, arrays
+    """The JSON metadata and the arrays of a saved sequence model; never unpickles anything."""
+    return modelfile.read_model_file(path, what="sequence model")
 
 
 class SequenceClassifier(ABC):
@@ -157,9 +148,6 @@ class SequenceClassifier(ABC):
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata with a format tag; no pickle)."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_suffix(".npz")
         meta = {
             "format": self.format,
             "options": self._options(),
@@ -167,11 +155,7 @@ class SequenceClassifier(ABC):
             "n_features_in": self.n_features_in_,
             **extra,
         }
-        arrays = self._arrays()
-        arrays["meta"] = np.frombuffer(json.dumps(meta).encode("utf-8"), dtype=np.uint8)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **arrays)
-        return path
+        return modelfile.write_model_file(path, meta, self._arrays())
 
     @classmethod
     def load(cls, path: str | Path) -> Self:
