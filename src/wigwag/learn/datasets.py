@@ -86,6 +86,16 @@ def _read_label_names(path: Path, data: Path) -> list[str]:
     return names
 
 
+def _label_id(text: str, names: list[str], path: Path, line: int, label_path: Path) -> int:
+    """A row's label id, checked against the names of its label file."""
+    label_id = int(text)
+    if label_id >= len(names):
+        raise SourceError(
+            f"{path}, line {line}: label id {label_id} has no name in {label_path} ({len(names)} names)"
+        )
+    return label_id
+
+
 def _parse_values(values: list[str], path: Path, line: int) -> list[float]:
     try:
         return [float(v) for v in values]
@@ -118,12 +128,7 @@ def read_takahashi_csv(path: Path, labels: Path | None = None) -> LandmarkDatase
             continue
         if len(row) != 1 + 2 * _JOINTS or not row[0].strip().isdigit():
             raise SourceError(f"{path}, line {line}: expected a label id and {2 * _JOINTS} values")
-        label_id = int(row[0])
-        if label_id >= len(names):
-            raise SourceError(
-                f"{path}, line {line}: label id {label_id} has no name in {label_path} ({len(names)} names)"
-            )
-        ids.append(label_id)
+        ids.append(_label_id(row[0], names, path, line, label_path))
         values.append(_parse_values(row[1:], path, line))
     return LandmarkDataset(
         points=_as_points(values) if values else np.empty((0, _JOINTS, 2)),

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from wigwag.errors import SourceError
-from wigwag.learn.datasets import _read_label_names, _read_rows, default_label_path
+from wigwag.learn.datasets import _label_id, _read_label_names, _read_rows, default_label_path
 
 __all__ = [
     "POINT_HISTORY_FRAMES",
@@ -351,12 +351,7 @@ def read_point_history_csv(
                 f"{path}, line {line}: expected a label id and {frames} x K x 2 values"
                 + (f" ({width} values, as in the first row)" if values else "")
             )
-        label_id = int(row[0])
-        if label_id >= len(names):
-            raise SourceError(
-                f"{path}, line {line}: label id {label_id} has no name in {label_path} ({len(names)} names)"
-            )
-        ids.append(label_id)
+        ids.append(_label_id(row[0], names, path, line, label_path))
         values.append(_floats(row[1:], path, line))
     points = len(values[0]) // (2 * frames) if values else 1
     tips = _HISTORY_POINTS.get(points, tuple(f"point{k}" for k in range(points)))
