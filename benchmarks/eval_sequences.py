@@ -17,11 +17,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rich.progress import track
 from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
 from wigwag.features.sequence import leap_hand_features
 from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset
 from wigwag.learn.splits import blocked_split
+from wigwag.learn.spotting import pause_stream, spotting_windows, still_jitter
 from wigwag.recognizers.sequence import create_sequence_recognizer
 from wigwag.recognizers.spotting import GestureSpotter, match_detections
 
@@ -97,49 +99,73 @@ def gunpoint() -> dict[str, float]:
 def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed: int = 0) -> dict[str, Any]:
     """Spot the held-apart performances of one group, played back to back with pauses.
 
-    The spotter's detector (an MLP over 24-frame windows, motion sizes kept) learns the
-    other groups' dynamic gestures plus a ``static`` class of still hands (a frame held with
-    sensor noise); its labeller (1-NN DTW) names each whole performance. The stream is the
-    test group's dynamic gestures in a shuffled order, each followed by ``pause`` frames of
-    the hand held still.
+    The detector (an MLP over 16-frame windows, motion sizes kept) learns from the other
+    groups' dynamic gestures played as streams with 0.75-3 s pauses of a held hand, cut
+    into windows (:mod:`wigwag.learn.spotting`); the labeller (1-NN DTW) learns their whole
+    gestures and names each performance. The test stream is the test group's dynamic
+    gestures in a shuffled order, each followed by ``pause`` frames (20 fps) of the hand
+    held still.
     """
     rng = np.random.default_rng(seed)
     dynamic = np.isin(data.labels, SFINGE3D_DYNAMIC)
     train_rows = np.flatnonzero(dynamic & (data.groups != test_group))
     test_rows = rng.permutation(np.flatnonzero(dynamic & (data.groups == test_group)))
     sequences = data.sequences()
-    noise = float(np.std(np.concatenate([np.diff(sequences[i], axis=0) for i in train_rows]))) * 0.05
-
-    def still(frame: np.ndarray, length: int) -> np.ndarray:
-        return frame + rng.normal(0.0, noise, (length, frame.size))
-
-    statics = [still(sequences[i][int(rng.integers(len(sequences[i])))], int(rng.integers(24, 49)))
-               for i in rng.choice(train_rows, 60)]  # fmt: skip
-    train = SequenceDataset.from_sequences(
-        [sequences[i] for i in train_rows] + statics, [*data.labels[train_rows], *["static"] * len(statics)]
-    )
-    model = create_sequence_recognizer("mlp", rescale=False)
-    model.fit(train.X, train.labels.tolist(), train.lengths.tolist())
+    jitter = still_jitter([sequences[i] for i in train_rows])
+    windows: list[SequenceDataset] = []
+    for _ in range(2):  # two shuffles: every gesture meets two different neighbours
+        order = rng.permutation(train_rows)
+        played, played_truth = pause_stream(
+            [sequences[i] for i in order], list(data.labels[order]), pause=(15, 60), jitter=jitter, rng=rng
+        )
+        windows.append(spotting_windows(played, played_truth, window=16))
+    X = np.concatenate([w.X for w in windows])
+    detector = create_sequence_recognizer("mlp", rescale=False)
+    detector.fit(X, [str(v) for w in windows for v in w.labels], [n for w in windows for n in w.lengths])
     gestures = data.subset(train_rows)
     labeller = create_sequence_recognizer("dtw")
     labeller.fit(gestures.X, gestures.labels.tolist(), gestures.lengths.tolist())
-    parts, truth, at = [still(sequences[test_rows[0]][0], pause)], [], pause
-    for i in test_rows:
-        parts += [sequences[i], still(sequences[i][-1], pause)]
-        truth.append((str(data.labels[i]), at, at + len(sequences[i]) - 1))
-        at += len(sequences[i]) + pause
-    frames = np.concatenate(parts)
+    frames, truth = pause_stream(
+        [sequences[i] for i in test_rows], list(data.labels[test_rows]), pause=(pause, pause),
+        jitter=jitter, rng=rng,
+    )  # fmt: skip
     started = time.perf_counter()
-    detections = GestureSpotter(model, labeller=labeller).spot(frames)
+    detections = GestureSpotter(detector, labeller=labeller).spot(frames)
     seconds = time.perf_counter() - started
     in_pauses = sum(not any(s - 20 <= d.start <= e for _, s, e in truth) for d in detections)
+    found = [d.name for d in detections]
+    expected = [t[0] for t in truth]
     return {
         **match_detections(detections, truth),
         "frames": len(frames),
         "detections_in_pauses": in_pauses,
+        "sequence_exact": found == expected,
         "spot_ms_per_frame": seconds / len(frames) * 1e3,
-        "truth": [t[0] for t in truth],
-        "found": [d.name for d in detections],
+        "truth": expected,
+        "found": found,
+    }
+
+
+def streams(data: SequenceDataset, *, pause: int = 30) -> dict[str, Any]:
+    """:func:`stream` with each of the 12 groups held apart in turn, and the totals."""
+    groups = sorted({int(g) for g in data.groups})
+    progress = track(groups, description=f"streams, {pause}-frame pauses", transient=True)
+    runs = {g: stream(data, test_group=g, pause=pause) for g in progress}
+    correct = sum(r["correct"] for r in runs.values())
+    gestures = sum(r["gestures"] for r in runs.values())
+    detections = sum(r["detections"] for r in runs.values())
+    return {
+        "pause_frames": pause,
+        "groups": len(runs),
+        "gestures": gestures,
+        "detections": detections,
+        "correct": correct,
+        "recall": correct / gestures,
+        "precision": correct / detections if detections else 1.0,
+        "detections_in_pauses": sum(r["detections_in_pauses"] for r in runs.values()),
+        "streams_exactly_right": sum(r["sequence_exact"] for r in runs.values()),
+        "spot_ms_per_frame": float(np.median([r["spot_ms_per_frame"] for r in runs.values()])),
+        "per_group": {g: {k: r[k] for k in ("correct", "gestures", "detections")} for g, r in runs.items()},
     }
 
 
@@ -164,7 +190,8 @@ def main() -> int:
         "asl_one_finger_blocked": blocked(
             read_sequence_dataset(HISTORY / "asl_jjocram" / "dynamic" / "point_history_one_finger.csv")
         ),
-        "sfinge3d_stream": stream(leap),
+        "sfinge3d_streams_30": streams(leap, pause=30),
+        "sfinge3d_streams_40": streams(leap, pause=40),
     }
     print(json.dumps(report, indent=2))
     if args.json:

@@ -10,6 +10,7 @@ import pytest
 
 from wigwag.cli import eval_, spot, train
 from wigwag.learn.sequences import SequenceDataset
+from wigwag.learn.spotting import pause_stream, spotting_windows
 from wigwag.recognizers.sequence import create_sequence_recognizer
 from wigwag.recognizers.spotting import Detection, GestureSpotter, match_detections
 
@@ -28,38 +29,61 @@ def _still(rng: np.random.Generator, length: int) -> np.ndarray:
     return np.zeros((length, 2)) + rng.normal(0, 0.005, (length, 2))
 
 
-def _model(rng: np.random.Generator):  # type: ignore[no-untyped-def]
+def _models(rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    """A detector trained as the spotter uses it: on windows cut from streams with pauses."""
     sequences, labels = [], []
     for kind in ("circle", "swipe", "zigzag"):
         for _ in range(20):
             sequences.append(_gesture(kind, rng, int(rng.integers(30, 50))))
             labels.append(kind)
-    for _ in range(30):
-        sequences.append(_still(rng, int(rng.integers(24, 48))))
-        labels.append("static")
-    data = SequenceDataset.from_sequences(sequences, labels)
-    model = create_sequence_recognizer("mlp", rescale=False)
-    return model.fit(data.X, data.labels.tolist(), data.lengths.tolist())
+    order = rng.permutation(len(sequences))
+    stream, truth = pause_stream(
+        [sequences[i] for i in order], [labels[i] for i in order], pause=(20, 60), jitter=0.005, rng=rng
+    )
+    windows = spotting_windows(stream, truth, window=16)
+    detector = create_sequence_recognizer("mlp", rescale=False)
+    detector.fit(windows.X, windows.labels.tolist(), windows.lengths.tolist())
+    whole = SequenceDataset.from_sequences(sequences, labels)
+    labeller = create_sequence_recognizer("dtw")
+    labeller.fit(whole.X, whole.labels.tolist(), whole.lengths.tolist())
+    return detector, labeller
 
 
 def test_a_stream_with_pauses_gives_each_gesture_once_in_order_and_nothing_in_the_pauses() -> None:
     rng = np.random.default_rng(0)
-    model = _model(rng)
+    detector, labeller = _models(rng)
     order = ["swipe", "circle", "zigzag", "circle"]
-    parts, truth, at = [_still(rng, 40)], [], 40
-    for kind in order:
-        gesture = _gesture(kind, rng)
-        parts += [gesture, _still(rng, 40) + gesture[-1]]
-        truth.append((kind, at, at + len(gesture) - 1))
-        at += len(gesture) + 40
-    detections = GestureSpotter(model).spot(np.concatenate(parts))
+    stream, truth = pause_stream([_gesture(kind, rng) for kind in order], order, pause=(40, 40),
+                                 jitter=0.005, rng=rng)  # fmt: skip
+    detections = GestureSpotter(detector, labeller=labeller).spot(stream)
     assert [d.name for d in detections] == order
     assert match_detections(detections, truth)["correct"] == len(order)
+    # Trimmed to the motion, performances start nearer the truth than their first windows do.
+    untrimmed = GestureSpotter(detector, labeller=labeller, still_factor=0).spot(stream)
+
+    def start_error(found: list[Detection]) -> float:
+        return float(np.mean([abs(d.start - t[1]) for d, t in zip(found, truth, strict=True)]))
+
+    assert start_error(detections) < start_error(untrimmed) / 2
+
+
+def test_spotting_windows_are_labelled_by_the_gesture_they_mostly_hold() -> None:
+    stream = np.zeros((40, 1))
+    data = spotting_windows(stream, [("swipe", 10, 19)], window=8, step=1)
+    labels = data.labels.tolist()
+    # Windows end at frames 7..39: all-still before 10, mostly swipe once 4 of 8 frames are.
+    assert labels[0] == "static"
+    assert labels[labels.index("swipe") - 1] == "static" or "swipe" in labels
+    ends = list(range(7, 40))
+    kept = [e for e in ends if not (0 < len(set(range(e - 7, e + 1)) & set(range(10, 20))) < 4)]
+    assert len(labels) == len(kept)
+    assert labels[-1] == "static"
 
 
 def test_stillness_alone_fires_nothing() -> None:
     rng = np.random.default_rng(1)
-    assert GestureSpotter(_model(rng)).spot(_still(rng, 300)) == []
+    detector, labeller = _models(rng)
+    assert GestureSpotter(detector, labeller=labeller).spot(_still(rng, 300)) == []
 
 
 def test_match_detections_follows_the_sfinge3d_rule() -> None:
@@ -94,12 +118,13 @@ def test_spot_lists_the_gestures_of_a_recording_as_json(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     rng = np.random.default_rng(2)
-    model = _model(rng)
-    path = model.save(tmp_path / "spotter.npz")
+    detector, labeller = _models(rng)
+    path = detector.save(tmp_path / "spotter.npz")
+    names = labeller.save(tmp_path / "labeller.npz")
     frames = np.concatenate([_still(rng, 40), _gesture("swipe", rng), _still(rng, 40) + 3.0])
     recording = tmp_path / "recording.csv"
     np.savetxt(recording, frames, delimiter=",", header="x,y", comments="")
-    assert spot(recording, model=path, json_output=True) == 0
+    assert spot(recording, model=path, labeller=names, json_output=True) == 0
     found = json.loads(capsys.readouterr().out)
     assert [d["name"] for d in found] == ["swipe"]
     assert 20 <= found[0]["start"] <= 60 and found[0]["end"] > found[0]["start"]
@@ -110,6 +135,6 @@ def test_spot_refuses_a_recording_that_is_not_numbers(
 ) -> None:
     bad = tmp_path / "bad.csv"
     bad.write_text("x,y\n1,2\nthree,4\n")
-    model = _model(np.random.default_rng(3)).save(tmp_path / "m.npz")
+    model = _models(np.random.default_rng(3))[0].save(tmp_path / "m.npz")
     assert spot(bad, model=model) == 2
     assert "bad.csv" in capsys.readouterr().err

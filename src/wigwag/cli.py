@@ -380,8 +380,14 @@ def spot(
     recording: Annotated[
         Path, typer.Argument(help="SFINGE3D sequence (.txt) or a CSV of one feature row per frame.")
     ],
-    model: Annotated[Path, typer.Option(help="A sequence model written by wigwag train (.npz).")],
-    windows: Annotated[str, typer.Option(help="Comma-separated window lengths in frames.")] = "24,36,48",
+    model: Annotated[
+        Path, typer.Option(help="Detector: a sequence model with a static class (wigwag train, .npz).")
+    ],
+    labeller: Annotated[
+        Path | None,
+        typer.Option(help="A model of whole gestures that names each performance (default: --model)."),
+    ] = None,
+    windows: Annotated[str, typer.Option(help="Comma-separated window lengths in frames.")] = "16",
     step: Annotated[int, typer.Option(help="Classify every n-th frame.")] = 2,
     threshold: Annotated[float, typer.Option(help="Least probability for a detection.")] = 0.6,
     json_output: Annotated[bool, typer.Option("--json", help="Print a JSON list of detections.")] = False,
@@ -392,7 +398,13 @@ def spot(
         sizes = [int(w) for w in windows.split(",") if w.strip()]
     except ValueError:
         raise WigwagError(f"--windows must be comma-separated frame counts, got {windows!r}") from None
-    spotter = GestureSpotter(load_sequence_model(model), windows=sizes, step=step, threshold=threshold)
+    spotter = GestureSpotter(
+        load_sequence_model(model),
+        labeller=None if labeller is None else load_sequence_model(labeller),
+        windows=sizes,
+        step=step,
+        threshold=threshold,
+    )
     detections = spotter.spot(frames)
     if json_output:
         console.print_json(json.dumps([d.as_dict() for d in detections]))

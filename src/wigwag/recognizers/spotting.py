@@ -49,16 +49,25 @@ class GestureSpotter:
     ``labeller`` (the same model unless given), as its most probable dynamic class: windows
     that see part of a gesture are good at telling motion from stillness but poor at naming
     it. Windows should be shorter than the pauses between gestures, and ``patience`` checks
-    shorter still, or neighbouring performances merge; a still phase inside a gesture that
-    lasts longer than ``patience`` checks splits it. Runs of fewer than ``min_checks``
+    shorter still, or neighbouring performances merge. Runs of fewer than ``min_checks``
     motion checks are noise and are dropped.
+
+    The spotter also learns how fast features drift when the hand is still: the median
+    frame-to-frame speed inside windows the detector calls still. With ``still_factor`` > 0
+    (the default) two things use it. A performance stays open while its newest frames move
+    faster than ``still_factor`` times that level, so a slow phase of a gesture does not
+    split it; and a closed performance is trimmed to the frames that move faster than that,
+    since its first window starts before the motion does and the labeller names a gesture
+    better without a still lead-in. Until the spotter has seen stillness, neither applies.
+    A detector trained on windows cut from streams (see
+    :func:`wigwag.learn.spotting.spotting_windows`) matches what the spotter asks it.
     """
 
     def __init__(
         self,
         model: _SequenceModel,
         *,
-        windows: Sequence[int] = (24,),
+        windows: Sequence[int] = (16,),
         step: int = 2,
         threshold: float = 0.6,
         static_labels: Sequence[str] = ("static", "none"),
@@ -66,6 +75,7 @@ class GestureSpotter:
         min_checks: int = 3,
         labeller: _SequenceModel | None = None,
         longest: int = 200,
+        still_factor: float = 2.0,
     ) -> None:
         self.model = model
         self.labeller = labeller or model
@@ -75,12 +85,15 @@ class GestureSpotter:
         self.static_labels = tuple(static_labels)
         self.patience = patience
         self.min_checks = min_checks
+        self.still_factor = still_factor
         # Long enough to hold a whole performance for the labeller (``longest`` frames).
         self._buffer: deque[np.ndarray] = deque(maxlen=max(longest, self.windows[-1]))
         self._index = -1  # index of the newest frame in the buffer
         self._start = self._end = 0
         self._checks = self._still = 0
         self._last_end = -1
+        # Frame-to-frame speeds seen inside windows the detector called still.
+        self._still_speeds: deque[float] = deque(maxlen=400)
 
     def _best(self, model: _SequenceModel, segments: list[np.ndarray]) -> list[tuple[str, float] | None]:
         """Per segment, its most probable dynamic gesture at or above the threshold, or None."""
@@ -102,7 +115,24 @@ class GestureSpotter:
             return None
         answers = self._best(self.model, [np.asarray(frames[-w:]) for w in usable])
         found = [(a[1], index - w + 1) for w, a in zip(usable, answers, strict=True) if a is not None]
+        if not found and len(frames) > self.step:
+            self._still_speeds.extend(_speeds(np.asarray(frames[-self.step - 1 :])).tolist())
         return max(found, default=(0.0, None))[1]
+
+    def _still_level(self) -> float | None:
+        """``still_factor`` times the still hand's median speed, once it has been seen."""
+        if self.still_factor <= 0 or len(self._still_speeds) < 10:
+            return None
+        # The median, not a high percentile: windows called still may hold a gesture's tail.
+        return self.still_factor * float(np.median(self._still_speeds))
+
+    def _moving_now(self) -> bool:
+        """Whether the newest frames move clearly faster than a still hand."""
+        level = self._still_level()
+        recent = min(len(self._buffer), 9)
+        if level is None or recent < 3:
+            return False
+        return float(np.median(_speeds(np.asarray(list(self._buffer)[-recent:])))) > level
 
     def update(self, features: np.ndarray, index: int) -> Detection | None:
         """Feed one frame's features; returns a performance when one has just ended."""
@@ -111,6 +141,8 @@ class GestureSpotter:
         if index % self.step:
             return None
         start = self._motion(index)
+        if start is None and self._checks and self._moving_now():
+            start = self._start  # a slow phase of an open performance, not a pause
         if start is not None:
             if not self._checks:
                 # A window may reach back into the previous performance; never before its end.
@@ -127,16 +159,27 @@ class GestureSpotter:
         self._checks, self._still = 0, 0
         self._last_end = self._end
         first = self._index - len(self._buffer) + 1
-        start = max(self._start, first)
-        if checks < self.min_checks or self._end - start + 1 < 2:
+        start, end = max(self._start, first), self._end
+        if checks < self.min_checks or end - start + 1 < 2:
             return None
-        segment = np.asarray(list(self._buffer)[start - first : self._end - first + 1])
+        frames = list(self._buffer)
+        level = self._still_level()
+        if level is not None:
+            speeds = _speeds(np.asarray(frames[start - first : end - first + 1]))
+            # Two of three neighbouring speeds above the level: one jittery frame is not motion.
+            padded = np.concatenate([speeds[:1], speeds, speeds[-1:]])
+            smooth = np.median(np.stack([padded[:-2], padded[1:-1], padded[2:]]), axis=0)
+            moving = np.flatnonzero(smooth > level)
+            if len(moving) < 2:
+                return None  # the detector saw motion the speeds do not bear out
+            start, end = start + int(moving[0]), start + int(moving[-1]) + 1
+        segment = np.asarray(frames[start - first : end - first + 1])
         # The detector has already seen motion: name it by the labeller's best dynamic class.
         row = self.labeller.predict_proba(segment, [len(segment)])[0]
         classes = [str(c) for c in self.labeller.classes_]
         dynamic = [i for i, name in enumerate(classes) if name not in self.static_labels]
         best = max(dynamic, key=lambda i: row[i])
-        return Detection(classes[best], start, self._end, float(row[best]))
+        return Detection(classes[best], start, end, float(row[best]))
 
     def finish(self) -> Detection | None:
         """Close a performance still open when the stream ends."""
@@ -147,6 +190,11 @@ class GestureSpotter:
         found = [d for i, row in enumerate(frames) if (d := self.update(row, i)) is not None]
         last = self.finish()
         return found + ([last] if last is not None else [])
+
+
+def _speeds(frames: np.ndarray) -> np.ndarray:
+    """Frame-to-frame distances of a (T, D) run: T - 1 values."""
+    return np.asarray(np.linalg.norm(np.diff(frames, axis=0), axis=1))
 
 
 def match_detections(
