@@ -40,7 +40,7 @@ def pause_stream(
 
     def held(frame: np.ndarray) -> np.ndarray:
         length = int(rng.integers(pause[0], pause[1] + 1))
-        return frame + rng.normal(0.0, jitter, (length, frame.size))
+        return np.asarray(frame + rng.normal(0.0, jitter, (length, frame.size)))
 
     parts = [held(sequences[0][0])]
     truth: list[tuple[str, int, int]] = []
