@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 from pydantic import BaseModel
 
 from wigwag.config import load_document, load_model, resolve_config, shipped_configs
+from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, load_automaton
+from wigwag.control.macros import MacroRecorder, validate_macro_file
+from wigwag.control.sequencer import Sequencer
 from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError
 from wigwag.estimators import Estimator, create_estimator
@@ -22,19 +26,24 @@ from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
+from wigwag.robots.world import World, WorldFile
 from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.tracking import OperatorTracker
+from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
 
 __all__ = [
     "CONFIG_KINDS",
+    "automaton_complexity",
     "build_pipeline",
+    "build_robot",
     "check_file",
     "event_contact_sheet",
     "load_gestures",
     "load_teleop",
+    "run_macro",
 ]
 
 logger = logging.getLogger(__name__)
@@ -74,12 +83,19 @@ def build_pipeline(
     sinks: Sequence[FrameSink] = (),
     log_path: Path | None = None,
     banner: str | None = None,
+    automaton: str | Path | None = None,
+    world: str | Path | None = None,
+    recorder: MacroRecorder | None = None,
 ) -> Pipeline:
     """The teleop pipeline over ``source``, with every stage built from names.
 
     Arm gestures (``gestures``) by default; with ``hands`` (a finger-code table or a trained
     model) every hand is classified instead, through MediaPipe Hands. ``mirrored`` says the
     camera image is flipped like a selfie preview, so that hands keep their true sides.
+    With ``automaton`` the gestures drive a gesture-sequence automaton instead of teleop
+    (its onsets are symbols; the teleop profile still gives the filter); ``world`` puts the
+    simulator in a map. ``recorder`` collects the accepted symbols on a dry-run automaton
+    (nothing waits for the robot), for ``wigwag macro record``.
     """
     recognizer: Recognizer
     if hands is None:
@@ -90,11 +106,19 @@ def build_pipeline(
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
         recognizer, classes = hand_recognizer, hand_recognizer.classes()
         profile = load_teleop(teleop, gestures=hands)
-    unmapped = sorted(set(classes) - set(profile.mappings))
-    if unmapped:
-        logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
-    robot_backend = create_robot(robot) if isinstance(robot, str) else robot
-    minimap = getattr(robot_backend, "minimap", None)
+    controller: TeleopController | Sequencer
+    if automaton is None:
+        unmapped = sorted(set(classes) - set(profile.mappings))
+        if unmapped:
+            logger.warning(
+                "gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped)
+            )
+        controller = TeleopController(profile)
+    else:
+        machine = load_automaton(automaton)
+        controller = Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
+    robot_backend = build_robot(robot, world=world)
+    minimap = _minimap(robot_backend, controller)
     return Pipeline(
         source=source,
         estimator=_default_estimator(source, hands=hands is not None, mirrored=mirrored)
@@ -103,13 +127,88 @@ def build_pipeline(
         tracker=OperatorTracker(),
         recognizer=recognizer,
         stability=StabilityFilter(filter_config or profile.filter),
-        controller=TeleopController(profile),
+        controller=controller,
         robot=robot_backend,
         sinks=sinks,
         log_path=log_path,
         banner=banner,
-        minimap=minimap if callable(minimap) else None,
+        minimap=minimap,
     )
+
+
+def build_robot(robot: str | Robot, *, world: str | Path | None = None) -> Robot:
+    """A robot back end by name; ``world`` (a shipped name or a file) goes to the simulator."""
+    if not isinstance(robot, str):
+        return robot
+    if world is None:
+        return create_robot(robot)
+    if robot != "sim":
+        raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
+    return create_robot("sim", world=world)
+
+
+def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:
+    draw = getattr(robot, "minimap", None)
+    if not callable(draw):
+        return None
+    if isinstance(controller, Sequencer):
+        return lambda: np.asarray(draw(status_text=f"state {controller.state}"))
+    return lambda: np.asarray(draw())
+
+
+def run_macro(
+    macro: Path,
+    *,
+    automaton: str | Path,
+    robot: Robot,
+    dt: float = 0.1,
+    timeout: float = 600.0,
+) -> dict[str, Any]:
+    """Validate a macro file against the automaton, then execute it on ``robot``.
+
+    The whole macro is checked before anything moves (a ConfigError names the macro's
+    file:line and why); then its symbols are fed one by one in simulated time, each after
+    the previous action's Task has ended. Returns the commands sent (with their times), the
+    task results, the final automaton state, and whether every symbol was taken.
+    """
+    machine = load_automaton(automaton)
+    symbols = validate_macro_file(machine, macro)
+    sequencer = Sequencer(Automaton(machine))
+    step = sequencer.automaton.run_macro(symbols, 0.0, name=macro.stem)
+    if not step.accepted:
+        raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
+    log: list[dict[str, Any]] = []
+    t = 0.0
+    pending = list(step.commands)
+    try:
+        while t <= timeout:
+            robot.update(t)
+            for command in pending:
+                sequencer.started(command, robot.execute(command, t))
+                log.append({"t": round(t, 3), "command": command_as_dict(command)})
+            pending = sequencer.step(None, t)
+            log += [{"t": round(t, 3), "result": r} for r in sequencer.report.results]
+            state = sequencer.automaton.state
+            if not pending and state.pending is None and state.macro is None:
+                break
+            t += dt
+    finally:
+        for command in sequencer.close():
+            robot.execute(command, t)
+        robot.close(t)
+    state = sequencer.automaton.state
+    finished = state.macro is None and state.pending is None and t <= timeout
+    results = [entry["result"] for entry in log if "result" in entry]
+    failed = [r for r in results if r["status"] != "succeeded"]
+    return {
+        "macro": str(macro),
+        "symbols": symbols,
+        "completed": finished and not failed,
+        "state": state.current,
+        "seconds": round(t, 3),
+        "log": log,
+        "failed": failed,
+    }
 
 
 #: The configuration models ``wigwag check`` knows, by kind.
@@ -117,14 +216,32 @@ CONFIG_KINDS: dict[str, type[BaseModel]] = {
     "gestures": GestureSetFile,
     "teleop": TeleopProfile,
     "finger_codes": FingerCodeFile,
+    "automata": AutomatonSpec,
+    "worlds": WorldFile,
 }
 
 
 def check_file(path: Path) -> str:
     """Validate a configuration file, guessing its kind from its keys; returns the kind.
 
-    Raises ConfigError naming file, line and field.
+    Automata get their graph checked too (unreachable states, undefined symbols, a missing
+    initial state); worlds their map. Raises ConfigError naming file, line and field.
     """
+    kind = _config_kind(path)
+    if kind == "automata":
+        load_automaton(path)
+    elif kind == "worlds":
+        World.load(path)
+    return kind
+
+
+def automaton_complexity(path: Path) -> float:
+    """Seed 001's JSON complexity score (its appendix A.1) of an automaton file."""
+    data, _ = load_document(path)
+    return json_complexity(data)
+
+
+def _config_kind(path: Path) -> str:
     data, lines = load_document(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: expected a mapping at the top level, got {type(data).__name__}")
@@ -134,10 +251,15 @@ def check_file(path: Path) -> str:
         kind = "teleop"
     elif "codes" in data:
         kind = "finger_codes"
+    elif "transitions" in data or "initial_state" in data:
+        kind = "automata"
+    elif "rows" in data or "image" in data:
+        kind = "worlds"
     else:
         raise ConfigError(
             f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
-            "a teleop profile has 'mappings', a finger-code table has 'codes'"
+            "a teleop profile has 'mappings', a finger-code table has 'codes', an automaton "
+            "has 'transitions', a world has 'rows' or 'image'"
         )
     load_model(CONFIG_KINDS[kind], path, data, lines)
     return kind

@@ -17,7 +17,16 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from wigwag.app import CONFIG_KINDS, build_pipeline, check_file, event_contact_sheet
+from wigwag.app import (
+    CONFIG_KINDS,
+    automaton_complexity,
+    build_pipeline,
+    build_robot,
+    check_file,
+    event_contact_sheet,
+    run_macro,
+)
+from wigwag.control.macros import MacroRecorder
 from wigwag.errors import WigwagError
 from wigwag.estimators import create_estimator
 from wigwag.features.hand import takahashi_features
@@ -53,9 +62,14 @@ app = typer.Typer(
 )
 
 
-def _command(func: Callable[..., int]) -> Callable[..., int]:
-    """Register ``func`` as a command; the returned function turns WigwagError into a
-    message on stderr and exit code 2, for the CLI and for tests alike."""
+macro_app = typer.Typer(no_args_is_help=True, help="Record and run macros: gesture sequences in a text file.")
+app.add_typer(macro_app, name="macro")
+
+
+def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Callable[..., int]:
+    """Register ``func`` as a command (of ``on``, else of the top level); the returned
+    function turns WigwagError into a message on stderr and exit code 2, for the CLI and
+    for tests alike."""
 
     @functools.wraps(func)
     def safe(*args: Any, **kwargs: Any) -> int:
@@ -73,8 +87,13 @@ def _command(func: Callable[..., int]) -> Callable[..., int]:
     def entry(*args: Any, **kwargs: Any) -> None:
         raise typer.Exit(safe(*args, **kwargs))
 
-    app.command(func.__name__.rstrip("_"))(entry)
+    name = func.__name__.rstrip("_")
+    (on or app).command(name.removeprefix("macro_") if on is macro_app else name)(entry)
     return safe
+
+
+def _macro_command(func: Callable[..., int]) -> Callable[..., int]:
+    return _command(func, on=macro_app)
 
 
 def _print_summary(summary: RunSummary, *, title: str) -> None:
@@ -139,6 +158,11 @@ def run(
         str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
     ] = None,
     robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
+    automaton: Annotated[
+        str | None,
+        typer.Option(help="Drive a gesture-sequence automaton instead of teleop: name (warehouse) or file."),
+    ] = None,
+    world: Annotated[str | None, typer.Option(help="Simulator map: name (warehouse) or YAML.")] = None,
     estimator: Annotated[str, typer.Option(help="auto, pose, hands or passthrough.")] = "auto",
     mirrored: Annotated[
         bool, typer.Option("--mirrored", help="The camera image is flipped like a selfie view.")
@@ -175,6 +199,8 @@ def run(
             estimator=estimator,
             sinks=sinks,
             log_path=log,
+            automaton=automaton,
+            world=world,
         )
         try:
             summary = _run_with_progress(pipeline.run, max_frames)
@@ -206,10 +232,11 @@ def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> 
 @_command
 def check(
     files: Annotated[
-        list[Path] | None, typer.Argument(help="Gesture-set and teleop files to validate.")
+        list[Path] | None,
+        typer.Argument(help="Gesture sets, teleop profiles, finger-code tables, automata, worlds."),
     ] = None,
     schema: Annotated[
-        str | None, typer.Option(help="Print the JSON Schema of gestures, teleop or finger_codes files.")
+        str | None, typer.Option(help=f"Print the JSON Schema of one kind: {', '.join(CONFIG_KINDS)}.")
     ] = None,
 ) -> int:
     """Validate configuration files; errors name file, line and field."""
@@ -219,7 +246,7 @@ def check(
         console.print_json(json.dumps(CONFIG_KINDS[schema].model_json_schema()))
         return 0
     if not files:
-        raise WigwagError("give the files to check, or --schema gestures|teleop|finger_codes")
+        raise WigwagError(f"give the files to check, or --schema {'|'.join(CONFIG_KINDS)}")
     failed = 0
     for path in files:
         try:
@@ -228,8 +255,71 @@ def check(
             failed += 1
             errors.print(f"[red]✗[/red] {err}", highlight=False)
         else:
-            console.print(f"[green]✓[/green] {path}: valid {kind} file", highlight=False)
+            score = automaton_complexity(path) if kind == "automata" else None
+            extra = "" if score is None else f" (seed 001 JSON complexity {score:.2f})"
+            console.print(f"[green]✓[/green] {path}: valid {kind} file{extra}", highlight=False)
     return 1 if failed else 0
+
+
+@_macro_command
+def macro_record(
+    source: Annotated[str, typer.Option(help="Camera index, video file, image or OpenPose JSON folder.")],
+    out: Annotated[Path, typer.Option(help="Macro file to write: one symbol per line.")],
+    hands: Annotated[
+        str | None, typer.Option(help="Hand gestures: a finger-code table or a model (.npz).")
+    ] = None,
+    gestures: Annotated[str, typer.Option(help="Arm gesture set (without --hands).")] = "marshalling",
+    automaton: Annotated[str, typer.Option(help="The automaton the macro is for.")] = "warehouse",
+    mirrored: Annotated[bool, typer.Option("--mirrored", help="Selfie-view camera.")] = False,
+    fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
+    max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
+) -> int:
+    """Save the gesture sequence the automaton accepts in SOURCE as a macro; nothing moves."""
+    recorder = MacroRecorder()
+    with open_source(source, fps=fps) as frames:
+        pipeline = build_pipeline(
+            frames, gestures=gestures, hands=hands, mirrored=mirrored, robot="log",
+            automaton=automaton, recorder=recorder,
+        )  # fmt: skip
+        _run_with_progress(pipeline.run, max_frames)
+    if not recorder.symbols:
+        raise WigwagError(f"the automaton accepted no gesture in {source}; nothing written")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    recorder.save(out, header=f"recorded by wigwag macro record from {source} for {automaton}")
+    console.print(f"wrote {out}: {' '.join(recorder.symbols)}", highlight=False)
+    return 0
+
+
+@_macro_command
+def macro_run(
+    macro: Annotated[Path, typer.Argument(help="Macro file: one symbol per line (# comments).")],
+    automaton: Annotated[str, typer.Option(help="Automaton: name (warehouse) or file.")] = "warehouse",
+    robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
+    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML.")] = "warehouse",
+    trajectory: Annotated[Path | None, typer.Option(help="Write the map and path here (PNG).")] = None,
+    json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
+) -> int:
+    """Check a macro against the automaton as a whole, then execute it on the robot."""
+    backend = build_robot(robot, world=world if robot == "sim" else None)
+    result = run_macro(macro, automaton=automaton, robot=backend)
+    render = getattr(backend, "render_trajectory_png", None)
+    if trajectory is not None and callable(render):
+        trajectory.parent.mkdir(parents=True, exist_ok=True)
+        render(trajectory, title=f"macro {macro.name}: {' '.join(result['symbols'])}",
+               status_text=f"state {result['state']}")  # fmt: skip
+    if json_output:
+        console.print_json(json.dumps(result))
+    else:
+        outcome = "completed" if result["completed"] else "failed"
+        table = Table(title=f"macro {macro.name} on {robot}: {outcome}")
+        for column in ("t [s]", "what"):
+            table.add_column(column, justify="right" if column.startswith("t") else "left")
+        for entry in result["log"]:
+            what = entry.get("command") or entry.get("result")
+            table.add_row(f"{entry['t']:.1f}", json.dumps(what))
+        console.print(table)
+        console.print(f"final state {result['state']} after {result['seconds']:.1f} s", highlight=False)
+    return 0 if result["completed"] else 1
 
 
 @_command

@@ -21,7 +21,6 @@ from typing import IO, Any, Protocol
 
 import numpy as np
 
-from wigwag.control.teleop import TeleopController
 from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
@@ -149,6 +148,14 @@ def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[S
     return tuple(s for i, s in enumerate(skeletons) if i != closest)
 
 
+class Controller(Protocol):
+    """Events in, commands out: teleop, or a sequencer over an automaton."""
+
+    def step(self, event: Event | None, t: float, *, operator_present: bool = True) -> list[Command]: ...
+
+    def close(self) -> list[Command]: ...
+
+
 class Pipeline:
     """One run of the arm-gesture teleoperation pipeline over one source."""
 
@@ -160,7 +167,7 @@ class Pipeline:
         tracker: OperatorTracker,
         recognizer: Recognizer,
         stability: StabilityFilter,
-        controller: TeleopController,
+        controller: Controller,
         robot: Robot,
         sinks: Sequence[FrameSink] = (),
         log_path: Path | None = None,
@@ -215,7 +222,7 @@ class Pipeline:
                 self.estimator.close()
                 summary.command_counts.update(command_as_dict(c)["type"] for c in final)
                 if log is not None:
-                    line = {
+                    line: dict[str, Any] = {
                         "t": last_t,
                         "frame": None,
                         "gestures": [],
@@ -223,6 +230,9 @@ class Pipeline:
                         "commands": [command_as_dict(c) for c in final],
                         "reason": "exit",
                     }
+                    report = getattr(self.controller, "report", None)
+                    if report is not None:
+                        line["automaton"] = {"state": report.state}
                     log.write(json.dumps(line) + "\n")
         summary.wall_seconds = time.perf_counter() - wall_start
         summary.media_seconds = last_t
@@ -233,8 +243,11 @@ class Pipeline:
         return summary
 
     def _send(self, commands: Sequence[Command], t: float) -> None:
+        started = getattr(self.controller, "started", None)
         for command in commands:
-            self.robot.execute(command, t)
+            task = self.robot.execute(command, t)
+            if callable(started):
+                started(command, task)  # a sequencer watches the Tasks of long actions
 
     def _step(self, frame: Frame, summary: RunSummary, log: IO[str] | None) -> bool:
         t = frame.t
@@ -268,6 +281,9 @@ class Pipeline:
                 "event": _event_json(event),
                 "commands": [command_as_dict(c) for c in commands],
             }
+            report = getattr(self.controller, "report", None)
+            if report is not None:
+                line["automaton"] = report.as_dict()
             log.write(json.dumps(line) + "\n")
         if not self.sinks:
             return True
@@ -276,6 +292,16 @@ class Pipeline:
         results = [sink.write(image) for sink in self.sinks]
         clock.lap("sinks")
         return all(result is not False for result in results)
+
+    def _controller_notes(self) -> tuple[str, ...]:
+        report = getattr(self.controller, "report", None)
+        if report is None:
+            return ()
+        lines = [f"automaton: {report.state}"]
+        if report.rejected:
+            lines.append(f"refused: {report.rejected}")
+        lines += [f"{r['task']}: {r['status']}" for r in report.results]
+        return tuple(lines)
 
     def _overlay(
         self,
@@ -305,6 +331,6 @@ class Pipeline:
             minimap=self.minimap() if self.minimap is not None else None,
             banner=self.banner,
             status=None if operator is not None else "no operator",
-            notes=tuple(g.payload["note"] for g in gestures if "note" in g.payload),
+            notes=(*(g.payload["note"] for g in gestures if "note" in g.payload), *self._controller_notes()),
         )
         return draw_overlay(image, info)

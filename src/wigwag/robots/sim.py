@@ -1,24 +1,40 @@
-"""The built-in simulator: a 2D unicycle with velocity and acceleration limits."""
+"""The built-in simulator: a 2D unicycle with velocity and acceleration limits, optionally
+in a world with walls, waypoints and parcels (see :mod:`wigwag.robots.world`)."""
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import os
-from collections.abc import Sequence
+import unicodedata
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import cv2
+import imageio.v3 as iio
 import numpy as np
 import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 
 from wigwag.robots.base import RobotState, register_robot
-from wigwag.types import Command, Stop, Task, Velocity
+from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
+from wigwag.robots.navigation import (
+    FollowerSettings,
+    FollowState,
+    follow_path,
+    line_of_sight,
+    path_length,
+    plan_path,
+)
+from wigwag.robots.world import World
+from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
 
-__all__ = ["SimRobot"]
+__all__ = ["NavigationTask", "SimRobot", "SimTask", "write_frames"]
 
 logger = logging.getLogger(__name__)
 
@@ -26,23 +42,133 @@ logger = logging.getLogger(__name__)
 _SUBSTEP = 0.01
 #: How many seconds of trail the minimap shows.
 _TRAIL_S = 10.0
+#: Consecutive bumps into a wall after which a navigation gives up.
+_MAX_BUMPS = 3
+#: A heading error (rad) above which a replanned path starts by turning on the spot.
+_REPLAN_TURN = 0.1
+_DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED)
+
+
+class SimTask:
+    """The handle of a simulated action: ``status``, ``reason`` (why it failed or was
+    cancelled, else ""), ``feedback`` and ``cancel()`` (which only affects pending ones)."""
+
+    def __init__(self, action: str, *, status: TaskStatus = TaskStatus.PENDING) -> None:
+        self.action = action
+        self._status = status
+        self.reason = ""
+        self._feedback: dict[str, Any] = {}
+
+    @property
+    def status(self) -> TaskStatus:
+        return self._status
+
+    @property
+    def feedback(self) -> dict[str, Any]:
+        return dict(self._feedback)
+
+    @property
+    def done(self) -> bool:
+        """Whether the task has finished: succeeded, failed or cancelled."""
+        return self._status in _DONE
+
+    def cancel(self) -> None:
+        """Cancel the task if it has not finished; the robot brakes at its next update."""
+        if not self.done:
+            self._finish(TaskStatus.CANCELLED, "cancelled")
+
+    def _finish(self, status: TaskStatus, reason: str = "") -> None:
+        self._status = status
+        self.reason = reason
+        if status is TaskStatus.FAILED:
+            logger.info("sim: %s failed: %s", self.action, reason)
+
+    def __repr__(self) -> str:
+        reason = f", reason={self.reason!r}" if self.reason else ""
+        return f"{type(self).__name__}({self.action!r}, {self._status.value}{reason})"
+
+
+class NavigationTask(SimTask):
+    """A drive to ``goal`` (x, y, yaw or None), named ``waypoint`` when it is one.
+
+    ``feedback`` holds ``distance_remaining`` (metres along the path), ``goal``,
+    ``navigation_time`` (simulated seconds) and ``replans``; ``path`` is the polyline being
+    followed (empty when planning failed).
+    """
+
+    def __init__(self, goal: tuple[float, float, float | None], waypoint: str | None, started: float) -> None:
+        #: The waypoint's name, or the goal's coordinates as text.
+        self.target = waypoint if waypoint is not None else f"({goal[0]:.2f}, {goal[1]:.2f})"
+        super().__init__(f"navigate to {self.target}", status=TaskStatus.ACTIVE)
+        self.goal = goal
+        self.waypoint = waypoint
+        self.started = started
+        self.path: list[tuple[float, float]] = []
+        self.replans = 0
+        self.follow = FollowState()
+        self.checked_version = -1
+        self.bumps = 0
+        self._feedback = {"distance_remaining": math.nan, "goal": self._goal_dict()}
+
+    def _goal_dict(self) -> dict[str, Any]:
+        x, y, yaw = self.goal
+        return {"x": x, "y": y, "yaw": yaw, "waypoint": self.waypoint}
+
+    def _report(self, x: float, y: float, t: float) -> None:
+        if self.path and not self.done:
+            index = min(self.follow.index, len(self.path) - 1)
+            remaining = math.dist((x, y), self.path[index]) + path_length(self.path[index:])
+        elif self._status is TaskStatus.SUCCEEDED:
+            remaining = 0.0
+        else:
+            remaining = self._feedback["distance_remaining"]
+        self._feedback = {
+            "distance_remaining": remaining,
+            "goal": self._goal_dict(),
+            "navigation_time": t - self.started,
+            "replans": self.replans,
+        }
 
 
 @register_robot("sim")
 class SimRobot:
-    """A differential-drive base on an empty plane: x, y in metres, yaw in radians
-    (0 = +x, counter-clockwise positive, wrapped to [-pi, pi]).
+    """A differential-drive base: x, y in metres, yaw in radians (0 = +x, counter-clockwise
+    positive, wrapped to [-pi, pi]).
 
     ``execute(Velocity)`` sets a target clamped to ``max_linear`` / ``max_angular``; actual
     velocities ramp toward it at ``max_linear_accel`` / ``max_angular_accel``. ``Stop``, a
     non-finite Velocity, and ``command_timeout`` seconds without a Velocity (as on a real
     base) all set the target to zero and brake at ``stop_decel`` / ``stop_angular_decel``.
-    Other command types are not supported yet: they are logged and ignored.
+
+    Without a world the plane is empty and NavigateTo, Publish and Cancel are logged and
+    ignored. With a ``world`` (a :class:`World`, a world file, or a shipped world's name):
+
+    - the robot starts at the world's start unless x, y, yaw are given, and stops against
+      walls instead of passing through them (it may still turn, or back away);
+    - ``NavigateTo`` (a waypoint, or x, y and an optional yaw) plans with A* on what the
+      robot knows of the map and returns a :class:`NavigationTask` that is ACTIVE while the
+      robot drives itself (the command timeout does not apply), then SUCCEEDED, or FAILED
+      with a ``reason``. A new goal replaces the current one; the robot replans when its
+      laser reveals a wall across the path. ``plan_through_unknown`` treats unexplored
+      cells as free (optimistic exploration) rather than as walls;
+    - ``Cancel`` cancels the navigation (CANCELLED) and brakes; ``Stop`` brakes and cancels
+      it too; a ``Velocity`` pre-empts it (CANCELLED) and the operator drives again;
+    - ``Publish`` on ``arm_topic`` with ``"pick_up D"`` or ``"drop_down"`` (a plain string or
+      ``{"data": ...}``) picks up a parcel within the world's ``reach`` or drops the carried
+      one where the robot stands. While a navigation is active the arm waits (PENDING) and
+      acts once the robot has arrived; when that navigation fails or is cancelled, so is
+      the arm action. Every Publish is recorded in ``published``; other topics SUCCEED.
+
+    A :class:`World` instance is used as is, and changed (parcels move, ``known`` grows);
+    a name or path loads a fresh one.
+
+    ``status_text`` is a free line (e.g. the automaton's state) the renderings show.
     """
 
     def __init__(
         self,
         *,
+        world: World | str | os.PathLike[str] | None = None,
         max_linear: float = 0.5,
         max_angular: float = 1.5,
         max_linear_accel: float = 1.0,
@@ -50,9 +176,13 @@ class SimRobot:
         stop_decel: float = 2.0,
         stop_angular_decel: float = 6.0,
         command_timeout: float = 1.0,
-        x: float = 0.0,
-        y: float = 0.0,
-        yaw: float = 0.0,
+        x: float | None = None,
+        y: float | None = None,
+        yaw: float | None = None,
+        arm_topic: str = "/control_arm",
+        plan_through_unknown: bool = True,
+        goal_tolerance: float = 0.05,
+        yaw_tolerance: float = 0.05,
     ) -> None:
         limits = {
             "max_linear": max_linear,
@@ -62,13 +192,24 @@ class SimRobot:
             "stop_decel": stop_decel,
             "stop_angular_decel": stop_angular_decel,
             "command_timeout": command_timeout,
+            "goal_tolerance": goal_tolerance,
+            "yaw_tolerance": yaw_tolerance,
         }
         for key, value in limits.items():
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{key} must be a positive finite number, got {value!r}")
-        for key, value in {"x": x, "y": y, "yaw": yaw}.items():
-            if not math.isfinite(value):
-                raise ValueError(f"{key} must be finite, got {value!r}")
+        for key, given in {"x": x, "y": y, "yaw": yaw}.items():
+            if given is not None and not math.isfinite(given):
+                raise ValueError(f"{key} must be finite, got {given!r}")
+        self.world: World | None = world if isinstance(world, World) or world is None else World.load(world)
+        start = self.world.start if self.world is not None else (0.0, 0.0, 0.0)
+        x = start[0] if x is None else x
+        y = start[1] if y is None else y
+        yaw = start[2] if yaw is None else yaw
+        if self.world is not None and self.world.collides(x, y):
+            raise ValueError(
+                f"the robot at ({x:g}, {y:g}) would be inside a wall of world {self.world.name!r}"
+            )
         self.name = "sim"
         self.max_linear = max_linear
         self.max_angular = max_angular
@@ -77,6 +218,19 @@ class SimRobot:
         self.stop_decel = stop_decel
         self.stop_angular_decel = stop_angular_decel
         self.command_timeout = command_timeout
+        self.arm_topic = arm_topic
+        self.plan_through_unknown = plan_through_unknown
+        self.follower = FollowerSettings(
+            max_linear=max_linear,
+            max_angular=max_angular,
+            max_linear_accel=max_linear_accel,
+            max_angular_accel=max_angular_accel,
+            goal_tolerance=goal_tolerance,
+            yaw_tolerance=yaw_tolerance,
+        )
+        self.status_text: str | None = None
+        #: Every Publish executed, with its time.
+        self.published: list[tuple[float, Publish]] = []
         self._x, self._y, self._yaw = x, y, math.remainder(yaw, math.tau)
         self._linear = self._angular = 0.0
         self._target_linear = self._target_angular = 0.0
@@ -87,6 +241,15 @@ class SimRobot:
         self._distance = 0.0
         self._closed = False
         self._trajectory: list[RobotState] = []
+        self._nav: NavigationTask | None = None
+        self._last_nav: NavigationTask | None = None
+        self._waiting: list[SimTask] = []  # arm actions waiting for the navigation to end
+        self._arm: dict[SimTask, tuple[str, ...]] = {}
+        self._in_contact = False
+        self._bumped = False
+        self._seen_from = (x, y)
+        if self.world is not None:
+            self.world.reveal(x, y)
 
     @property
     def state(self) -> RobotState:
@@ -105,15 +268,29 @@ class SimRobot:
         """One state per distinct time the robot was advanced to, oldest first."""
         return list(self._trajectory)
 
+    @property
+    def navigation(self) -> NavigationTask | None:
+        """The active navigation, or None."""
+        return self._nav
+
+    @property
+    def carrying(self) -> str | None:
+        """The name of the parcel on the robot, if any."""
+        return self.world.carried if self.world is not None else None
+
     def distance_travelled(self) -> float:
         """Path length in metres since creation; reversing counts as distance too."""
         return self._distance
 
     def execute(self, command: Command, t: float) -> Task | None:
-        """Advance to ``t``, then act on ``command``. Always returns None for now."""
+        """Advance to ``t``, then act on ``command``.
+
+        Returns a Task for NavigateTo and Publish in a world, None otherwise.
+        """
         if not math.isfinite(t):
             logger.warning("sim: %r arrived with non-finite time %r; stopping instead", command, t)
             self._stop()
+            self._end_navigation(TaskStatus.CANCELLED, "stopped: a command came with a non-finite time")
             return None
         self.update(t)
         if self._closed:
@@ -125,14 +302,28 @@ class SimRobot:
             logger.warning("sim: non-finite %r at t=%.3f; stopping instead", command, t)
             command = Stop()
         if isinstance(command, Velocity):
+            self._end_navigation(TaskStatus.CANCELLED, "pre-empted by a Velocity command")
             self._target_linear = _limit(command.linear, self.max_linear)
             self._target_angular = _limit(command.angular, self.max_angular)
             self._braking = False
             self._last_velocity_t = self.state.t
         elif isinstance(command, Stop):
             self._stop()
-        else:
-            logger.warning("sim: %s is not supported yet; ignoring it", type(command).__name__)
+            self._end_navigation(TaskStatus.CANCELLED, "stopped")
+        elif self.world is None:
+            logger.warning("sim: %s is not supported without a world; ignoring it", type(command).__name__)
+        elif isinstance(command, NavigateTo):
+            return self._navigate(command, self.world)
+        elif isinstance(command, Publish):
+            return self._publish(command, self.world)
+        elif isinstance(command, Cancel):
+            if self._nav is None and not self._waiting:
+                logger.info("sim: nothing to cancel at t=%.3f", self.state.t)
+            self._end_navigation(TaskStatus.CANCELLED, "cancelled")
+            for task in self._waiting:
+                task.cancel()
+                self._arm.pop(task, None)
+            self._waiting.clear()
         return None
 
     def update(self, t: float) -> None:
@@ -147,11 +338,13 @@ class SimRobot:
             return
         else:
             self._integrate(self._t, t)
+        if self._nav is not None:
+            self._nav._report(self._x, self._y, t)
         if not self._trajectory or self._trajectory[-1].t != t:
             self._trajectory.append(self.state)
 
     def close(self, t: float) -> None:
-        """Brake to rest and ignore motion commands from then on.
+        """Brake to rest and ignore motion commands from then on; a navigation is cancelled.
 
         The sim brakes physically, so afterwards ``state.t`` is the moment it came to rest,
         which is later than ``t`` when it was moving.
@@ -160,12 +353,15 @@ class SimRobot:
             return
         self.update(t)
         self._stop()
+        self._end_navigation(TaskStatus.CANCELLED, "the robot was closed")
         self._closed = True
         now = self.state.t
         braking_time = max(abs(self._linear) / self.stop_decel, abs(self._angular) / self.stop_angular_decel)
         if braking_time > 0:
             # One sub-step of slack absorbs rounding in the ramp; integration ends at rest.
             self.update(now + braking_time + _SUBSTEP)
+
+    # --- Motion ------------------------------------------------------------------------
 
     def _stop(self) -> None:
         self._target_linear = self._target_angular = 0.0
@@ -176,12 +372,16 @@ class SimRobot:
         h = (t - start) / steps
         for i in range(steps):
             now = start + i * h
-            if not self._braking and now - self._last_velocity_t >= self.command_timeout:
+            if self._nav is not None:
+                self._drive(now)
+            elif not self._braking and now - self._last_velocity_t >= self.command_timeout:
                 logger.info("sim: no Velocity for %.2f s at t=%.3f; stopping", self.command_timeout, now)
                 self._stop()
-            if (self._linear, self._angular, self._target_linear, self._target_angular) == (0, 0, 0, 0):
+            at_rest = (self._linear, self._angular, self._target_linear, self._target_angular) == (0, 0, 0, 0)
+            if at_rest and self._nav is None:
                 break  # at rest with nothing to do: skip ahead, however long the gap
             self._step(h)
+            self._sense()
         self._t = t
 
     def _step(self, h: float) -> None:
@@ -195,10 +395,278 @@ class SimRobot:
         v = (v0 + self._linear) / 2
         w = (w0 + self._angular) / 2
         heading = self._yaw + w * h / 2
-        self._x += v * h * math.cos(heading)
-        self._y += v * h * math.sin(heading)
+        x = self._x + v * h * math.cos(heading)
+        y = self._y + v * h * math.sin(heading)
         self._yaw = math.remainder(self._yaw + w * h, math.tau)
+        if self.world is not None and v != 0 and self._hits_wall(self.world, x, y):
+            self._linear = 0.0  # a bump: the base stops; turning in place stays possible
+            self._bumped = True
+            if not self._in_contact:
+                logger.info("sim: bumped into a wall at (%.2f, %.2f)", self._x, self._y)
+            self._in_contact = True
+            return
+        self._in_contact = False
+        self._x, self._y = x, y
         self._distance += abs(v) * h
+
+    def _hits_wall(self, world: World, x: float, y: float) -> bool:
+        """Whether moving to (x, y) overlaps a wall and gets closer to it (so a robot in
+        contact can still back away)."""
+        if not world.collides(x, y):
+            return False
+        return world.clearance(x, y) <= world.clearance(self._x, self._y)
+
+    def _sense(self) -> None:
+        world = self.world
+        if world is None:
+            return
+        carried = world.carried
+        if carried is not None:
+            parcel = world.parcels[carried]
+            parcel.x, parcel.y = self._x, self._y
+        # A 360-degree laser: only moving, not turning, changes what it sees.
+        if not world.fully_known and math.dist(self._seen_from, (self._x, self._y)) >= world.grid.resolution:
+            world.reveal(self._x, self._y)
+            self._seen_from = (self._x, self._y)
+
+    # --- Navigation --------------------------------------------------------------------
+
+    def _navigate(self, command: NavigateTo, world: World) -> NavigationTask:
+        now = self.state.t
+        self._end_navigation(TaskStatus.CANCELLED, "replaced by a new goal")
+        # A new goal ends whatever motion it replaces, even when it cannot be planned.
+        self._stop()
+        if command.waypoint is not None:
+            waypoint = world.waypoints.get(command.waypoint)
+            if waypoint is None:
+                task = NavigationTask((math.nan, math.nan, None), command.waypoint, now)
+                known = ", ".join(sorted(world.waypoints)) or "none"
+                task._finish(TaskStatus.FAILED, f"unknown waypoint {command.waypoint!r}; waypoints: {known}")
+                return self._remember(task)
+            goal = (waypoint.x, waypoint.y, command.yaw if command.yaw is not None else waypoint.yaw)
+        elif command.x is None or command.y is None:
+            task = NavigationTask((math.nan, math.nan, None), None, now)
+            task._finish(TaskStatus.FAILED, "a goal needs a waypoint, or both x and y")
+            return self._remember(task)
+        else:
+            goal = (command.x, command.y, command.yaw)
+        task = NavigationTask(goal, command.waypoint, now)
+        values = [goal[0], goal[1]] + ([] if goal[2] is None else [goal[2]])
+        if not all(math.isfinite(v) for v in values):
+            task._finish(TaskStatus.FAILED, f"the goal {values} is not finite")
+            return self._remember(task)
+        problem = self._goal_problem(world, goal[0], goal[1])
+        if problem:
+            task._finish(TaskStatus.FAILED, problem)
+            return self._remember(task)
+        if not self._plan(task, world):
+            return self._remember(task)
+        self._nav = task
+        self._bumped = False  # a bump while driving by hand is not this navigation's
+        task.checked_version = world.known_version
+        task._report(self._x, self._y, now)
+        segments, length = len(task.path) - 1, path_length(task.path)
+        logger.info("sim: navigating to %s along %d segments, %.2f m", task.target, segments, length)
+        return task
+
+    def _remember(self, task: NavigationTask) -> NavigationTask:
+        self._last_nav = task
+        return task
+
+    def _goal_problem(self, world: World, x: float, y: float) -> str:
+        """Why the robot cannot stand at (x, y) as far as it knows, or ""."""
+        where = f"({x:.2f}, {y:.2f})"
+        x0, x1, y0, y1 = world.extent
+        if not (x0 <= x < x1 and y0 <= y < y1):
+            return f"the goal {where} is outside the map (x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m)"
+        value = world.known.value_at(x, y)
+        if value == OCCUPIED:
+            return f"the goal {where} is inside a wall"
+        if value == UNKNOWN and not self.plan_through_unknown:
+            return f"the goal {where} is unexplored and plan_through_unknown is off"
+        row, col = world.grid.to_cell(x, y)
+        if world.blocked(unknown_is_free=self.plan_through_unknown)[row, col]:
+            return f"the goal {where} is too close to a wall for the robot (radius {world.robot_radius:g} m)"
+        return ""
+
+    def _plan(self, task: NavigationTask, world: World) -> bool:
+        """Plan from the current pose to the task's goal; on failure, fail the task."""
+        blocked = world.blocked(unknown_is_free=self.plan_through_unknown)
+        start = (self._x, self._y)
+        prefix: list[tuple[float, float]] = []
+        row, col = world.grid.to_cell(*start)
+        if not world.grid.contains(row, col) or blocked[row, col]:
+            # Closer to a wall than planned paths go (a revealed wall, a teleop drive): head
+            # first for the nearest cell the planner accepts.
+            escape = _nearest_free(
+                blocked, row, col, math.ceil(2 * world.robot_radius / world.grid.resolution) + 2
+            )
+            if escape is not None:
+                prefix = [start]
+                start = world.grid.to_world(*escape)
+        path = plan_path(world.grid, start, (task.goal[0], task.goal[1]), robot_radius=world.robot_radius,
+                         blocked=blocked)  # fmt: skip
+        if path is None:
+            goal = task.waypoint or f"({task.goal[0]:.2f}, {task.goal[1]:.2f})"
+            task._finish(
+                TaskStatus.FAILED, f"no path from ({self._x:.2f}, {self._y:.2f}) to {goal}: unreachable"
+            )
+            return False
+        task.path = prefix + path
+        bearing = math.atan2(task.path[1][1] - self._y, task.path[1][0] - self._x)
+        turning = task.replans == 0 or abs(math.remainder(bearing - self._yaw, math.tau)) > _REPLAN_TURN
+        task.follow = FollowState(index=1, turning=turning)
+        return True
+
+    def _drive(self, now: float) -> None:
+        task, world = self._nav, self.world
+        assert task is not None and world is not None  # only called while navigating
+        if task.done:  # cancelled through its handle
+            self._end_navigation(task.status, task.reason)
+            return
+        if world.known_version != task.checked_version:
+            task.checked_version = world.known_version
+            problem = self._goal_problem(world, task.goal[0], task.goal[1])
+            if problem:
+                self._end_navigation(TaskStatus.FAILED, problem)
+                return
+            if not self._path_clear(task, world) and not self._replan(task, world, "a wall across the path"):
+                return
+        if self._bumped:
+            self._bumped = False
+            task.bumps += 1
+            if task.bumps > _MAX_BUMPS:
+                self._end_navigation(
+                    TaskStatus.FAILED, f"blocked by a wall at ({self._x:.2f}, {self._y:.2f})"
+                )
+                return
+            if not self._replan(task, world, "a bump"):
+                return
+        linear, angular, task.follow = follow_path(
+            (self._x, self._y, self._yaw), task.path, task.follow, self.follower, goal_yaw=task.goal[2]
+        )
+        self._target_linear, self._target_angular = linear, angular
+        self._braking = False
+        # Arrived: the task succeeds once the base has come to rest (within the tolerance,
+        # since the approach slows down enough to stop on the goal).
+        if task.follow.done and abs(self._linear) < 1e-6 and abs(self._angular) < 1e-6:
+            self._end_navigation(TaskStatus.SUCCEEDED)
+
+    def _path_clear(self, task: NavigationTask, world: World) -> bool:
+        blocked = world.blocked(unknown_is_free=self.plan_through_unknown)
+        index = min(task.follow.index, len(task.path) - 1)
+        points = [(self._x, self._y), *task.path[index:]]
+        cells = [world.grid.to_cell(x, y) for x, y in points]
+        return all(line_of_sight(blocked, a, b) for a, b in itertools.pairwise(cells))
+
+    def _replan(self, task: NavigationTask, world: World, why: str) -> bool:
+        task.replans += 1
+        logger.info("sim: replanning to %s after %s", task.target, why)
+        if self._plan(task, world):
+            return True
+        self._end_navigation(task.status, task.reason)
+        return False
+
+    def _end_navigation(self, status: TaskStatus, reason: str = "") -> None:
+        """Finish the active navigation (if any) and let waiting arm actions run."""
+        task = self._nav
+        if task is None:
+            return
+        self._nav = None
+        self._last_nav = task
+        if not task.done:
+            task._finish(status, reason)
+        if status is not TaskStatus.SUCCEEDED:
+            self._stop()
+        else:
+            self._target_linear = self._target_angular = 0.0
+            self._braking = False
+        task._report(self._x, self._y, self.state.t)
+        waiting, self._waiting = self._waiting, []
+        for arm in waiting:
+            if arm.done or self.world is None:
+                self._arm.pop(arm, None)
+            elif status is TaskStatus.SUCCEEDED:
+                self._run_arm(arm, self.world)
+            else:
+                self._arm.pop(arm, None)
+                arm._finish(status, f"the {task.action} it waited for was {status.value}: {task.reason}")
+
+    # --- Parcels and topics ------------------------------------------------------------
+
+    def _publish(self, command: Publish, world: World) -> SimTask:
+        self.published.append((self.state.t, command))
+        if command.topic.lstrip("/") != self.arm_topic.lstrip("/"):
+            logger.info("sim: published on %s (%s): %r", command.topic, command.type, command.data)
+            return SimTask(f"publish on {command.topic}", status=TaskStatus.SUCCEEDED)
+        data = command.data
+        if isinstance(data, Mapping):
+            data = data.get("data")
+        task = SimTask(f"arm: {data}")
+        if not isinstance(data, str) or not data.split():
+            task._finish(
+                TaskStatus.FAILED, f"an arm command is a string such as 'pick_up D', got {command.data!r}"
+            )
+            return task
+        self._arm[task] = tuple(data.split())
+        if self._nav is not None:
+            self._waiting.append(task)  # the arm acts once the base has arrived
+            return task
+        self._run_arm(task, world)
+        return task
+
+    def _run_arm(self, task: SimTask, world: World) -> None:
+        words = self._arm.pop(task)
+        verb = words[0].lower().replace("-", "_")
+        carried = world.carried
+        here = (self._x, self._y)
+        if verb == "pick_up" and len(words) == 2:
+            name = words[1]
+            parcel = world.parcels.get(name)
+            if parcel is None:
+                known = ", ".join(sorted(world.parcels)) or "none"
+                task._finish(TaskStatus.FAILED, f"no parcel {name!r}; parcels: {known}")
+            elif carried is not None:
+                task._finish(TaskStatus.FAILED, f"already carrying {carried}")
+            else:
+                distance = math.dist(here, (parcel.x, parcel.y))
+                at = world.parcel_at(name)
+                where = at if at is not None else f"({parcel.x:.2f}, {parcel.y:.2f})"
+                if distance > world.reach:
+                    task._finish(TaskStatus.FAILED, f"parcel {name} is {distance:.1f} m away at {where}")
+                else:
+                    parcel.carried = True
+                    parcel.x, parcel.y = here
+                    task._feedback = {"parcel": name, "from": at}
+                    task._finish(TaskStatus.SUCCEEDED)
+                    logger.info("sim: picked up parcel %s at %s", name, where)
+        elif verb == "drop_down" and len(words) <= 2:
+            if carried is None:
+                task._finish(TaskStatus.FAILED, "not carrying a parcel")
+            elif len(words) == 2 and words[1] != carried:
+                task._finish(TaskStatus.FAILED, f"carrying {carried}, not {words[1]}")
+            else:
+                parcel = world.parcels[carried]
+                parcel.carried = False
+                parcel.x, parcel.y = here
+                at = world.parcel_at(carried)
+                task._feedback = {"parcel": carried, "at": at, "x": here[0], "y": here[1]}
+                task._finish(TaskStatus.SUCCEEDED)
+                logger.info("sim: dropped parcel %s at %s", carried, at or f"({here[0]:.2f}, {here[1]:.2f})")
+        else:
+            task._finish(
+                TaskStatus.FAILED,
+                f"unknown arm command {' '.join(words)!r}; expected 'pick_up <parcel>' or 'drop_down'",
+            )
+
+    # --- Rendering ---------------------------------------------------------------------
+
+    def _shown_path(self) -> list[tuple[float, float]]:
+        task = self._nav
+        if task is None or not task.path:
+            return []
+        index = min(task.follow.index, len(task.path) - 1)
+        return [(self._x, self._y), *task.path[index:]]
 
     def render_trajectory_png(
         self,
@@ -206,29 +674,44 @@ class SimRobot:
         *,
         title: str | None = None,
         events: Sequence[tuple[float, str]] | None = None,
+        status_text: str | None = None,
     ) -> Path:
         """Write a top-down plot of the trajectory to ``path`` and return the path.
 
         Heading arrows mark every second (sparser on long drives); ``events`` are
-        (t, label) pairs annotated where the robot was at that time.
+        (t, label) pairs annotated where the robot was at that time. In a world the plot
+        shows the map (what the robot knows; unexplored cells grey, with the walls it has
+        not seen yet fainter), waypoints, parcels (a carried one rides on the robot), the
+        planned path and the robot; ``status_text`` (default ``self.status_text``) is
+        written under the title.
         """
         states = self._trajectory or [self.state]
         ts = np.array([s.t for s in states])
         xs = np.array([s.x for s in states])
         ys = np.array([s.y for s in states])
         yaws = np.array([s.yaw for s in states])
-        # A view of at least 2 m keeps whole-metre grid lines visible for short drives.
-        half = max(float(np.ptp(xs)), float(np.ptp(ys)), 2.0) / 2 * 1.15
-        cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
+        world = self.world
+        if world is None:
+            # A view of at least 2 m keeps whole-metre grid lines visible for short drives.
+            half = max(float(np.ptp(xs)), float(np.ptp(ys)), 2.0) / 2 * 1.15
+            cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
+            limits = (cx - half, cx + half, cy - half, cy + half)
+        else:
+            limits = world.extent
+            half = max(limits[1] - limits[0], limits[3] - limits[2]) / 2
 
-        fig = Figure(figsize=(7, 7), dpi=110)
+        width_m, height_m = limits[1] - limits[0], limits[3] - limits[2]
+        tall = 7.0 if world is None else max(3.5, min(10.0, 7 * height_m / width_m + 0.8))
+        fig = Figure(figsize=(7, tall), dpi=110)
         FigureCanvasAgg(fig)
         ax = fig.add_subplot()
+        if world is not None:
+            self._draw_world(ax, world)
         ax.plot(xs, ys, color="tab:blue", lw=2, label="path")
         # Every second, or sparser on long drives so the arrows never hide the path.
         every = max(1, math.ceil((ts[-1] - ts[0]) / 25))
         marks = np.unique(np.searchsorted(ts, np.arange(ts[0], ts[-1] + 1e-9, every)).clip(0, len(ts) - 1))
-        arrow = 0.07 * half
+        arrow = 0.07 * half if world is None else 0.03 * half
         ax.quiver(
             xs[marks], ys[marks], np.cos(yaws[marks]) * arrow, np.sin(yaws[marks]) * arrow,
             angles="xy", scale_units="xy", scale=1.0, color="0.2", width=0.005, zorder=3,
@@ -246,8 +729,8 @@ class SimRobot:
                 arrowprops={"arrowstyle": "-", "color": "tab:orange", "lw": 0.8},
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "tab:orange", "alpha": 0.9},
             )  # fmt: skip
-        ax.set_xlim(cx - half, cx + half)
-        ax.set_ylim(cy - half, cy + half)
+        ax.set_xlim(limits[0], limits[1])
+        ax.set_ylim(limits[2], limits[3])
         ax.set_aspect("equal")
         for axis in (ax.xaxis, ax.yaxis):
             axis.set_major_locator(MaxNLocator(steps=[1, 2, 5, 10], integer=True))
@@ -256,22 +739,57 @@ class SimRobot:
         ax.grid(True, which="minor", alpha=0.15)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(title or f"{self.name}: {self._distance:.2f} m in {ts[-1] - ts[0]:.1f} s")
-        ax.legend(loc="best", fontsize=8)
+        heading = title or f"{self.name}: {self._distance:.2f} m in {ts[-1] - ts[0]:.1f} s"
+        status = status_text if status_text is not None else self.status_text
+        ax.set_title(heading if not status else f"{heading}\n{status}", fontsize=10)
+        ax.legend(loc="best", fontsize=7, framealpha=0.85)
         fig.tight_layout()
         out = Path(path)
         fig.savefig(out)
         return out
 
-    def minimap(self, size_px: int = 200, *, span_m: float = 5.0) -> npt.NDArray[np.uint8]:
+    def _draw_world(self, ax: Any, world: World) -> None:
+        x0, x1, y0, y1 = world.extent
+        ax.imshow(_map_rgb(world), extent=(x0, x1, y0, y1), origin="lower", interpolation="nearest", zorder=0)
+        shown = self._shown_path()
+        if shown:
+            px, py = zip(*shown, strict=True)
+            ax.plot(px, py, "--", color="tab:green", lw=1.5, label="planned path", zorder=2)
+        for w in world.waypoints.values():
+            ax.annotate(w.name, (w.x, w.y), xytext=(-7, 5), textcoords="offset points", ha="right",
+                        fontsize=9, fontweight="bold", color="tab:purple", zorder=6)  # fmt: skip
+        parcels = [p for p in world.parcels.values() if not p.carried]
+        if parcels:
+            ax.scatter([p.x for p in parcels], [p.y for p in parcels], marker="s", s=90, color="tab:brown",
+                       edgecolors="black", zorder=4, label="parcels")  # fmt: skip
+            for p in parcels:
+                ax.annotate(f"parcel {p.name}", (p.x, p.y), xytext=(7, -12), textcoords="offset points",
+                            fontsize=7, color="tab:brown", zorder=5)  # fmt: skip
+        ax.add_patch(Circle((self._x, self._y), world.robot_radius, color="tab:orange", alpha=0.6, zorder=5))
+        carried = world.carried
+        if carried is not None:
+            ax.plot(self._x, self._y, "s", color="tab:brown", ms=7, mec="black", zorder=6)
+            ax.annotate(f"carrying {carried}", (self._x, self._y), xytext=(8, 8), textcoords="offset points",
+                        fontsize=8, color="tab:brown", zorder=6)  # fmt: skip
+
+    def minimap(
+        self, size_px: int = 200, *, span_m: float = 5.0, status_text: str | None = None
+    ) -> npt.NDArray[np.uint8]:
         """A north-up BGR uint8 image (size_px, size_px, 3) centred on the robot, showing
         ``span_m`` metres across: metre grid, the last 10 s of trail, start point, the robot
-        as a triangle pointing along its heading, and its velocities."""
+        as a triangle pointing along its heading, and its velocities. In a world it also
+        shows the map as the robot knows it (walls light, unexplored mid grey), waypoint
+        letters, parcels, the planned path and ``status_text`` (default ``self.status_text``)."""
         if size_px < 32:
             raise ValueError(f"size_px must be at least 32, got {size_px}")
         img = np.full((size_px, size_px, 3), 32, np.uint8)
         scale = size_px / span_m
         shift = 4  # cv2 sub-pixel drawing: coordinates carry 4 fractional bits
+        world = self.world
+        if world is not None:
+            centres = (np.arange(size_px) + 0.5 - size_px / 2) / scale
+            gx, gy = np.meshgrid(self._x + centres, self._y - centres)
+            img[:] = _map_bgr(world, gx, gy)
 
         def pixel(x: float, y: float) -> tuple[int, int]:
             u = size_px / 2 + (x - self._x) * scale
@@ -287,6 +805,20 @@ class SimRobot:
         for k in range(math.floor(self._y - half), math.ceil(self._y + half) + 1):
             line((self._x - half, k), (self._x + half, k), (110, 110, 110) if k == 0 else (64, 64, 64))
 
+        font_scale = size_px / 600
+        if world is not None:
+            shown = self._shown_path()
+            if shown:
+                cv2.polylines(img, [np.array([pixel(*p) for p in shown], np.int32)], False, (80, 220, 80), 1,
+                              cv2.LINE_AA, shift)  # fmt: skip
+            for w in world.waypoints.values():
+                u, v = (c >> shift for c in pixel(w.x, w.y))
+                if 0 <= u < size_px and 0 <= v < size_px:
+                    _text(img, w.name, (u - 4, v + 4), font_scale * 1.2, (255, 120, 220))
+            for p in world.parcels.values():
+                if not p.carried:
+                    _parcel(img, pixel(p.x, p.y), max(3, size_px // 40), shift)
+
         now = self.state.t
         trail = [pixel(p.x, p.y) for p in self._trajectory if p.t >= now - _TRAIL_S]
         if self._trajectory:  # its last state is the current pose, so the trail ends at the robot
@@ -301,18 +833,178 @@ class SimRobot:
         triangle = np.array(points, np.int32)
         cv2.fillPoly(img, [triangle], (0, 165, 255), cv2.LINE_AA, shift)
         cv2.polylines(img, [triangle], True, (255, 255, 255), 1, cv2.LINE_AA, shift)
+        if world is not None and world.carried is not None:
+            _parcel(
+                img, pixel(self._x - c * 0.3 * body, self._y - s * 0.3 * body), max(2, size_px // 60), shift
+            )
 
-        font_scale = size_px / 600
         text = f"{self._linear:+.2f} m/s {self._angular:+.2f} rad/s"
-        cv2.putText(img, text, (4, round(size_px * 0.07)), cv2.FONT_HERSHEY_SIMPLEX, font_scale,
-                    (230, 230, 230), 1, cv2.LINE_AA)  # fmt: skip
+        _text(img, text, (4, round(size_px * 0.07)), font_scale, (230, 230, 230))
+        status = status_text if status_text is not None else self.status_text
+        if status:
+            _text(img, status, (4, round(size_px * 0.14)), font_scale, (80, 220, 255))
         bar_y = size_px - 8
         cv2.line(img, (8, bar_y), (8 + round(scale), bar_y), (230, 230, 230), 2)
-        cv2.putText(img, "1 m", (12 + round(scale), bar_y + 4), cv2.FONT_HERSHEY_SIMPLEX, font_scale,
-                    (230, 230, 230), 1, cv2.LINE_AA)  # fmt: skip
+        _text(img, "1 m", (12 + round(scale), bar_y + 4), font_scale, (230, 230, 230))
         cv2.rectangle(img, (0, 0), (size_px - 1, size_px - 1), (150, 150, 150), 1)
         return img
+
+    def map_image(self, width_px: int = 640, *, status_text: str | None = None) -> npt.NDArray[np.uint8]:
+        """The whole world top-down as a BGR uint8 image ``width_px`` wide, north up: the
+        map as the robot knows it, waypoints, parcels, planned path, trail, robot and
+        ``status_text`` (default ``self.status_text``): a video frame. Needs a world."""
+        world = self.world
+        if world is None:
+            raise ValueError("map_image needs a world; use minimap() on an empty plane")
+        x0, x1, y0, y1 = world.extent
+        scale = width_px / (x1 - x0)
+        banner = 22
+        height_px = max(32, round((y1 - y0) * scale))
+        xs = x0 + (np.arange(width_px) + 0.5) / scale
+        ys = y1 - (np.arange(height_px) + 0.5) / scale
+        gx, gy = np.meshgrid(xs, ys)
+        img = np.zeros((height_px + banner, width_px, 3), np.uint8)
+        img[banner:] = _map_bgr(world, gx, gy)
+        shift = 4
+
+        def pixel(x: float, y: float) -> tuple[int, int]:
+            return round((x - x0) * scale * (1 << shift)), round(((y1 - y) * scale + banner) * (1 << shift))
+
+        shown = self._shown_path()
+        if shown:
+            cv2.polylines(img, [np.array([pixel(*p) for p in shown], np.int32)], False, (80, 220, 80), 2,
+                          cv2.LINE_AA, shift)  # fmt: skip
+        trail = [pixel(p.x, p.y) for p in self._trajectory]
+        if len(trail) > 1:
+            cv2.polylines(img, [np.array(trail, np.int32)], False, (255, 191, 0), 1, cv2.LINE_AA, shift)
+        font = max(0.35, width_px / 1600)
+        for w in world.waypoints.values():
+            u, v = (c >> shift for c in pixel(w.x, w.y))
+            _text(img, w.name, (u - 5, v + 5), font * 1.3, (200, 60, 170))
+        size = max(3, round(0.12 * scale))
+        for p in world.parcels.values():
+            if not p.carried:
+                _parcel(img, pixel(p.x, p.y), size, shift)
+        radius = max(3.0, world.robot_radius * scale)
+        c, s = math.cos(self._yaw), math.sin(self._yaw)
+        cv2.circle(
+            img, pixel(self._x, self._y), round(radius * (1 << shift)), (0, 165, 255), -1, cv2.LINE_AA, shift
+        )
+        tip = (self._x + c * radius / scale, self._y + s * radius / scale)
+        cv2.line(img, pixel(self._x, self._y), pixel(*tip), (255, 255, 255), 2, cv2.LINE_AA, shift)
+        if world.carried is not None:
+            _parcel(img, pixel(self._x, self._y), max(2, size - 1), shift)
+        status = status_text if status_text is not None else self.status_text
+        line = f"t={self.state.t:6.1f} s"
+        if self._nav is not None:
+            line += f"  -> {self._nav.target}  {self._nav.feedback['distance_remaining']:.1f} m"
+        if world.carried is not None:
+            line += f"  carrying {world.carried}"
+        if status:
+            line += f"  |  {status}"
+        _text(img, line, (6, 16), font, (230, 230, 230))
+        return img
+
+
+def write_frames(
+    frames: Iterable[npt.NDArray[np.uint8]], path: str | os.PathLike[str], *, fps: float = 10.0
+) -> Path:
+    """Write BGR frames (e.g. from :meth:`SimRobot.map_image`) as an animated GIF (``.gif``)
+    or an MP4 video (any other suffix, mp4v codec). Frames of other sizes are resized to
+    the first one. Returns the path."""
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps}")
+    out = Path(path)
+    images = [np.asarray(f, dtype=np.uint8) for f in frames]
+    if not images:
+        raise ValueError("no frames to write")
+    size = (images[0].shape[1], images[0].shape[0])
+    images = [
+        f if (f.shape[1], f.shape[0]) == size else np.asarray(cv2.resize(f, size), np.uint8) for f in images
+    ]
+    if out.suffix.lower() == ".gif":
+        iio.imwrite(out, np.stack([f[:, :, ::-1] for f in images]), duration=1000.0 / fps, loop=0)
+        return out
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter.fourcc(*"mp4v"), fps, size)
+    if not writer.isOpened():
+        raise OSError(f"Could not open video {out} for writing ({size[0]}x{size[1]}, mp4v)")
+    try:
+        for frame in images:
+            writer.write(frame)
+    finally:
+        writer.release()
+    return out
 
 
 def _limit(value: float, bound: float) -> float:
     return min(max(value, -bound), bound)
+
+
+def _nearest_free(blocked: np.ndarray, row: int, col: int, radius: int) -> tuple[int, int] | None:
+    rows, cols = blocked.shape
+    r0, r1 = max(0, row - radius), min(rows, row + radius + 1)
+    c0, c1 = max(0, col - radius), min(cols, col + radius + 1)
+    free = np.argwhere(~blocked[r0:r1, c0:c1])
+    if free.size == 0:
+        return None
+    best = free[np.argmin(np.hypot(free[:, 0] + r0 - row, free[:, 1] + c0 - col))]
+    return int(best[0] + r0), int(best[1] + c0)
+
+
+# Map colours: RGB floats for matplotlib, BGR bytes for the cv2 images.
+_RGB = {"free": (1.0, 1.0, 1.0), "wall": (0.15, 0.15, 0.15), "unknown": (0.78, 0.78, 0.78),
+        "hidden wall": (0.6, 0.6, 0.6), "unmapped": (0.45, 0.45, 0.45)}  # fmt: skip
+_BGR = {"free": (40, 40, 40), "wall": (190, 190, 190), "unknown": (78, 78, 78),
+        "hidden wall": (105, 105, 105), "unmapped": (60, 60, 60)}  # fmt: skip
+
+
+def _classes(known: np.ndarray, truth: np.ndarray) -> dict[str, np.ndarray]:
+    return {
+        "free": known == FREE,
+        "wall": (known == OCCUPIED) & (truth != UNKNOWN),
+        "unmapped": truth == UNKNOWN,
+        "unknown": (known == UNKNOWN) & (truth == FREE),
+        "hidden wall": (known == UNKNOWN) & (truth == OCCUPIED),
+    }
+
+
+def _map_rgb(world: World) -> np.ndarray:
+    rgb = np.ones((*world.grid.shape, 3))
+    for name, mask in _classes(world.known.data, world.grid.data).items():
+        rgb[mask] = _RGB[name]
+    return rgb
+
+
+def _map_bgr(world: World, gx: np.ndarray, gy: np.ndarray) -> npt.NDArray[np.uint8]:
+    """The map colour at each of the points (gx, gy); off the map is unmapped."""
+    res = world.grid.resolution
+    rr = np.floor((gy - world.grid.origin[1]) / res).astype(np.int64)
+    cc = np.floor((gx - world.grid.origin[0]) / res).astype(np.int64)
+    rows, cols = world.grid.shape
+    inside = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+    known = np.full(gx.shape, UNKNOWN, np.int8)
+    truth = np.full(gx.shape, UNKNOWN, np.int8)
+    known[inside] = world.known.data[rr[inside], cc[inside]]
+    truth[inside] = world.grid.data[rr[inside], cc[inside]]
+    img = np.zeros((*gx.shape, 3), np.uint8)
+    for name, mask in _classes(known, truth).items():
+        img[mask] = _BGR[name]
+    return img
+
+
+def _parcel(img: npt.NDArray[np.uint8], centre: tuple[int, int], half_px: int, shift: int) -> None:
+    u, v = centre[0] >> shift, centre[1] >> shift
+    cv2.rectangle(img, (u - half_px, v - half_px), (u + half_px, v + half_px), (40, 90, 160), -1)
+    cv2.rectangle(img, (u - half_px, v - half_px), (u + half_px, v + half_px), (0, 0, 0), 1)
+
+
+def _text(img: npt.NDArray[np.uint8], text: str, origin: tuple[int, int], scale: float,
+          colour: tuple[int, int, int]) -> None:  # fmt: skip
+    cv2.putText(img, _ascii(text), origin, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
+
+
+def _ascii(text: str) -> str:
+    """cv2's fonts draw ASCII only: dashes become '-', accents drop, the rest '?'."""
+    text = text.replace("\u2014", "-").replace("\u2013", "-").replace("\u2192", "->")
+    text = "".join(c for c in unicodedata.normalize("NFKD", text) if not unicodedata.combining(c))
+    return text.encode("ascii", "replace").decode("ascii")
