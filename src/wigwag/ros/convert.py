@@ -1,0 +1,184 @@
+"""wigwag's commands and skeletons as ROS 2 messages, and back.
+
+Times are frame timestamps in seconds passed in by the caller (never the wall clock), so a
+recording replays to the same messages. Missing joints stay NaN on the wire, never 0.
+
+Importing this module needs the ``cyclonedds`` package (through ``wigwag.ros.messages``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wigwag.ros.messages import (
+    ColorRGBA,
+    Duration,
+    Header,
+    Marker,
+    MarkerArray,
+    Point,
+    Pose,
+    PoseArray,
+    PoseStamped,
+    Quaternion,
+    Time,
+    Twist,
+    Vector3,
+)
+from wigwag.types import NavigateTo, Skeleton, Stop, Velocity
+
+__all__ = [
+    "header",
+    "marker_array_from_skeleton",
+    "points_from_pose_array",
+    "pose_array_from_skeleton",
+    "pose_stamped_from_navigate",
+    "quaternion_from_yaw",
+    "seconds_from_time",
+    "time_from_seconds",
+    "twist_from_command",
+    "yaw_from_quaternion",
+]
+
+_INT32 = 2**31
+
+
+def time_from_seconds(t: float) -> Time:
+    """A ``builtin_interfaces/Time`` for ``t`` seconds, to the nearest nanosecond."""
+    if not math.isfinite(t):
+        raise ValueError(f"time must be finite, got {t}")
+    total_ns = round(t * 1e9)
+    sec, nanosec = divmod(total_ns, 1_000_000_000)
+    if not -_INT32 <= sec < _INT32:
+        raise ValueError(f"time {t} s does not fit builtin_interfaces/Time (int32 seconds)")
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def seconds_from_time(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _duration_from_seconds(t: float) -> Duration:
+    stamp = time_from_seconds(t)
+    return Duration(sec=stamp.sec, nanosec=stamp.nanosec)
+
+
+def header(t: float, frame_id: str) -> Header:
+    return Header(stamp=time_from_seconds(t), frame_id=frame_id)
+
+
+def quaternion_from_yaw(yaw: float) -> Quaternion:
+    """The rotation by ``yaw`` radians about +z (counter-clockwise seen from above)."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+
+
+def yaw_from_quaternion(q: Quaternion) -> float:
+    """The heading (rotation about z) of ``q`` in (-pi, pi]; roll and pitch are ignored."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def twist_from_command(command: Velocity | Stop) -> Twist:
+    """``cmd_vel`` for a command: forward speed (m/s) on linear.x, turn rate (rad/s, CCW
+    positive) on angular.z; Stop is the all-zero Twist. Non-finite speeds raise ValueError,
+    so a NaN never reaches a robot."""
+    if isinstance(command, Stop):
+        return Twist()
+    if not (math.isfinite(command.linear) and math.isfinite(command.angular)):
+        raise ValueError(f"velocity must be finite, got {command}")
+    return Twist(linear=Vector3(x=float(command.linear)), angular=Vector3(z=float(command.angular)))
+
+
+def pose_stamped_from_navigate(command: NavigateTo, t: float, *, frame_id: str = "map") -> PoseStamped:
+    """``goal_pose`` for a NavigateTo with coordinates (metres in ``frame_id``); no yaw means
+    heading 0. A waypoint name must be resolved to x, y by the caller first."""
+    if command.x is None or command.y is None:
+        what = f"waypoint {command.waypoint!r}" if command.waypoint is not None else "no coordinates"
+        raise ValueError(f"NavigateTo with {what} needs x and y to become a PoseStamped")
+    yaw = 0.0 if command.yaw is None else command.yaw
+    if not all(math.isfinite(v) for v in (command.x, command.y, yaw)):
+        raise ValueError(f"goal must be finite, got {command}")
+    pose = Pose(position=Point(x=float(command.x), y=float(command.y)), orientation=quaternion_from_yaw(yaw))
+    return PoseStamped(header=header(t, frame_id), pose=pose)
+
+
+def _positions(skeleton: Skeleton, use_world: bool) -> np.ndarray:
+    if use_world and skeleton.world is not None:
+        return np.asarray(skeleton.world, dtype=float)
+    return np.asarray(skeleton.points, dtype=float)
+
+
+def pose_array_from_skeleton(
+    skeleton: Skeleton, t: float, *, frame_id: str = "camera", use_world: bool = True
+) -> PoseArray:
+    """One pose per joint, in layout order, orientation identity (as seed 002's
+    ``/hand_joints``). Positions are the metric ``world`` points when the skeleton has them
+    and ``use_world`` is set, else the image-normalised ``points`` (x right, y down, relative
+    depth). Missing joints are NaN."""
+    xyz = _positions(skeleton, use_world)
+    poses = [Pose(position=Point(x=float(x), y=float(y), z=float(z))) for x, y, z in xyz]
+    return PoseArray(header=header(t, frame_id), poses=poses)
+
+
+def points_from_pose_array(message: PoseArray) -> np.ndarray:
+    """The (J, 3) positions of a PoseArray, in order; the inverse of ``pose_array_from_skeleton``."""
+    if not message.poses:
+        return np.empty((0, 3))
+    return np.array([(p.position.x, p.position.y, p.position.z) for p in message.poses], dtype=float)
+
+
+def marker_array_from_skeleton(
+    skeleton: Skeleton,
+    t: float,
+    *,
+    frame_id: str = "camera",
+    use_world: bool = True,
+    ns: str = "wigwag",
+    joint_size: float = 0.02,
+    bone_width: float = 0.01,
+    joint_color: tuple[float, float, float, float] = (1.0, 0.5, 0.0, 1.0),
+    bone_color: tuple[float, float, float, float] = (0.0, 0.75, 1.0, 1.0),
+    lifetime: float = 0.5,
+) -> MarkerArray:
+    """RViz markers for a skeleton: a SPHERE_LIST of the present joints and a LINE_LIST of
+    the layout's bones whose two ends are present. Positions as in
+    ``pose_array_from_skeleton``; sizes in the same units. Marker ids are ``2 * track_id``
+    and ``2 * track_id + 1`` so several tracked people do not overwrite each other; the
+    markers vanish after ``lifetime`` seconds unless refreshed, so a lost operator leaves no
+    stale skeleton behind."""
+    xyz = _positions(skeleton, use_world)
+    present = np.isfinite(xyz).all(axis=1)
+    base_id = 2 * (skeleton.track_id or 0)
+
+    def point(i: int) -> Point:
+        return Point(x=float(xyz[i, 0]), y=float(xyz[i, 1]), z=float(xyz[i, 2]))
+
+    joints = Marker(
+        header=header(t, frame_id),
+        ns=ns,
+        id=base_id,
+        type=Marker.SPHERE_LIST,
+        action=Marker.ADD,
+        scale=Vector3(x=joint_size, y=joint_size, z=joint_size),
+        color=ColorRGBA(*joint_color),
+        lifetime=_duration_from_seconds(lifetime),
+        points=[point(i) for i in np.flatnonzero(present)],
+    )
+    bone_points: list[Point] = []
+    for a, b in skeleton.layout.bones:
+        i, j = skeleton.layout.index(a), skeleton.layout.index(b)
+        if present[i] and present[j]:
+            bone_points += [point(i), point(j)]
+    bones = Marker(
+        header=header(t, frame_id),
+        ns=ns,
+        id=base_id + 1,
+        type=Marker.LINE_LIST,
+        action=Marker.ADD,
+        scale=Vector3(x=bone_width),
+        color=ColorRGBA(*bone_color),
+        lifetime=_duration_from_seconds(lifetime),
+        points=bone_points,
+    )
+    return MarkerArray(markers=[joints, bones])
