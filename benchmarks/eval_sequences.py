@@ -190,8 +190,7 @@ def main() -> int:
         "asl_one_finger_blocked": blocked(
             read_sequence_dataset(HISTORY / "asl_jjocram" / "dynamic" / "point_history_one_finger.csv")
         ),
-        "sfinge3d_streams_30": streams(leap, pause=30),
-        "sfinge3d_streams_40": streams(leap, pause=40),
+        "sfinge3d_streams": streams(leap, pause=30),
     }
     print(json.dumps(report, indent=2))
     if args.json:
