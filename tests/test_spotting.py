@@ -138,3 +138,21 @@ def test_spot_refuses_a_recording_that_is_not_numbers(
     model = _models(np.random.default_rng(3))[0].save(tmp_path / "m.npz")
     assert spot(bad, model=model) == 2
     assert "bad.csv" in capsys.readouterr().err
+
+
+def test_train_with_a_spotting_window_gives_a_detector_the_spotter_can_use(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rng = np.random.default_rng(4)
+    kinds = ("circle", "swipe", "zigzag")
+    rows = [f"{i}," + ",".join(f"{v:.5f}" for v in _gesture(kind, rng, 16).ravel())
+            for i, kind in enumerate(kinds) for _ in range(30)]  # fmt: skip
+    data = tmp_path / "point_history.csv"
+    data.write_text("\n".join(rows) + "\n")
+    labels = tmp_path / "point_history_classifier_label.csv"
+    labels.write_text("\n".join(kinds) + "\n")
+    detector = tmp_path / "detector.npz"
+    code = train(data, out=detector, labels=labels, recognizer="mlp", spotting_window=8, json_summary=True)
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert "static" in summary["classes"] and summary["accuracy"] > 0.8

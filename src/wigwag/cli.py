@@ -544,12 +544,16 @@ def train(
     undersample: Annotated[
         bool, typer.Option("--undersample", help="Trim every class to the smallest.")
     ] = False,
+    spotting_window: Annotated[
+        int,
+        typer.Option(help="Sequences: train a spotting detector on windows of this many frames (0: off)."),
+    ] = 0,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
     """Train a gesture model (static hand poses or dynamic sequences) and report its accuracy
     on the held-out rows."""
     if is_sequence_dataset(data):
-        return _train_sequences(data, out, labels, recognizer, options, split, json_summary)
+        return _train_sequences(data, out, labels, recognizer, options, split, json_summary, spotting_window)
     dataset = read_landmark_dataset(data, labels)
     result = train_model(
         dataset,
@@ -585,9 +589,16 @@ def _train_sequences(
     options: Path | None,
     split: str,
     as_json: bool,
+    spotting_window: int = 0,
 ) -> int:
     dataset = read_sequence_dataset(data, labels)
-    result = train_sequences(dataset, recognizer=recognizer, split=split, **load_recognizer_options(options))
+    result = train_sequences(
+        dataset,
+        recognizer=recognizer,
+        split=split,
+        spotting_window=spotting_window,
+        **load_recognizer_options(options),
+    )
     summary = result.summary(dataset, split)
     path = result.model.save(out)
     if as_json:

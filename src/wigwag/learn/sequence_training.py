@@ -14,6 +14,7 @@ import yaml
 from wigwag.errors import ConfigError
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.sequences import SequenceDataset
+from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels
 from wigwag.recognizers.sequence import SequenceClassifier, create_sequence_recognizer
 from wigwag.types import NOTHING
@@ -69,16 +70,31 @@ class SequenceTrainResult:
 
 
 def train_sequences(
-    dataset: SequenceDataset, *, recognizer: str, split: str = "blocked", **options: Any
+    dataset: SequenceDataset,
+    *,
+    recognizer: str,
+    split: str = "blocked",
+    spotting_window: int = 0,
+    **options: Any,
 ) -> SequenceTrainResult:
-    """Fit a sequence recognizer on the split's train rows and score its test rows."""
+    """Fit a sequence recognizer on the split's train rows and score its test rows.
+
+    With ``spotting_window`` > 0 the model is a spotting detector instead: it learns
+    windows of that many frames cut from the train rows played as streams with pauses
+    (plus a ``static`` class), and is scored on windows cut the same way from the test
+    rows, so the figure says how well it tells motion, and which, from a still hand.
+    """
     train, test = split_labels(dataset.labels, split)
     model = create_sequence_recognizer(recognizer, **options)
-    X, lengths, labels = _stack(dataset, train)
+    fit_on, test_on = dataset.subset(train), dataset.subset(test)
+    if spotting_window > 0:
+        fit_on = spotting_dataset(fit_on, window=spotting_window)
+        test_on = spotting_dataset(test_on, window=spotting_window, shuffles=1, seed=1)
     started = time.perf_counter()
-    model.fit(X, labels.tolist(), lengths.tolist())
+    model.fit(fit_on.X, fit_on.labels.tolist(), fit_on.lengths.tolist())
     seconds = time.perf_counter() - started
-    evaluation = None if split == "all" else evaluate_sequences(model, dataset, rows=test)
+    every = np.arange(len(test_on.labels))
+    evaluation = None if split == "all" else evaluate_sequences(model, test_on, rows=every)
     return SequenceTrainResult(model, train, test, evaluation, seconds)
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from wigwag.learn.sequences import SequenceDataset
 
-__all__ = ["pause_stream", "spotting_windows", "still_jitter"]
+__all__ = ["pause_stream", "spotting_dataset", "spotting_windows", "still_jitter"]
 
 
 def still_jitter(sequences: Sequence[np.ndarray], fraction: float = 0.05) -> float:
@@ -79,3 +79,29 @@ def spotting_windows(
             continue
         windows.append(stream[end - window + 1 : end + 1])
     return SequenceDataset.from_sequences(windows, labels)
+
+
+def spotting_dataset(
+    dataset: SequenceDataset,
+    *,
+    window: int = 16,
+    shuffles: int = 2,
+    pause: tuple[int, int] = (15, 60),
+    seed: int = 0,
+) -> SequenceDataset:
+    """A spotting detector's training windows from isolated gestures: the dataset's
+    sequences played ``shuffles`` times in random orders with pauses, cut into windows."""
+    rng = np.random.default_rng(seed)
+    sequences = dataset.sequences()
+    jitter = still_jitter(sequences)
+    parts = []
+    for _ in range(shuffles):
+        order = rng.permutation(len(sequences))
+        stream, truth = pause_stream(
+            [sequences[i] for i in order], [str(dataset.labels[i]) for i in order],
+            pause=pause, jitter=jitter, rng=rng,
+        )  # fmt: skip
+        parts.append(spotting_windows(stream, truth, window=window))
+    return SequenceDataset.from_sequences(
+        [w for part in parts for w in part.sequences()], [str(v) for part in parts for v in part.labels]
+    )
