@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_templates.py
 	$(PY) benchmarks/bench_hands.py
 	$(PY) benchmarks/bench_sequences.py
+	$(PY) benchmarks/explore_world.py --out out/explore.png
 
 # Accuracy on the real datasets in ../shared/data (the README's tables).
 evaluate: $(STAMP)

@@ -202,6 +202,17 @@ def test_a_goal_behind_the_half_plane_is_never_chosen_even_on_the_line_and_neare
     assert "pointed side" in only_behind.reason
 
 
+def test_a_goal_on_the_half_planes_boundary_is_outside_even_when_the_angle_rounds() -> None:
+    # Pointing left as the angle pi/2: its cosine is 6e-17, not 0. The goal straight ahead
+    # lies on the boundary and must not count as "on the pointed side".
+    ahead = FrontierGoal(3.5, 0.0)
+    left = FrontierGoal(0.3, 3.5)
+    v = (math.cos(math.pi / 2), math.sin(math.pi / 2))
+    choice = choose_goal([ahead, left], v, (1.5, 0.0))
+    assert choice.goal is left
+    assert not choice.scores[0].in_half_plane
+
+
 def test_the_half_plane_is_bounded_at_the_robot_or_at_the_operator() -> None:
     # The operator stands front-left and points left; the goal is left of the robot but
     # behind the operator's hand (λ = -1).

@@ -286,7 +286,11 @@ def choose_goal(
     robot = _point("robot_xy", robot_xy)
     points = np.array([(goal.x, goal.y) for goal in goals], dtype=float).reshape(-1, 2)
     lam, d_line, d_robot = pointing_line_terms(points, direction, operator_xy, robot)
-    inside = (points - robot) @ direction > 0.0 if half_plane == "robot" else lam > 0.0
+    # Strictly inside, by a margin: a goal on the boundary (cos 90° is 6e-17, not 0) is not
+    # "where the gesture pointed", and grid-aligned maps put many goals exactly there.
+    offsets = points - robot
+    margin = 1e-6 * np.linalg.norm(direction) * np.maximum(np.linalg.norm(offsets, axis=1), 1.0)
+    inside = offsets @ direction > margin if half_plane == "robot" else lam > 1e-9
     weights = np.where(inside, np.exp(-d_line / line_scale - d_robot / robot_scale), 0.0)
     scores = tuple(
         GoalScore(goal, bool(ok), float(la), float(dl), float(dr), float(w))
