@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from wigwag.app import build_pipeline, build_robot, run_macro
-from wigwag.cli import macro_run, run
+from wigwag.cli import check, macro_run, run
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model
@@ -156,3 +156,16 @@ def test_the_asl_recording_leaves_parcel_d_at_c(asl_recording: tuple[Path, Path]
     robot = pipeline.robot
     assert isinstance(robot, SimRobot) and robot.world is not None
     assert robot.world.parcel_at("D") == "C"
+
+
+@pytest.mark.realdata
+def test_check_knows_which_symbols_the_asl_model_can_give(
+    asl_recording: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, model = asl_recording
+    shipped = Path(__file__).resolve().parents[1] / "src" / "wigwag" / "configs" / "automata"
+    # The ASL form aliases Y, L, W to the commands: every symbol is a gesture of the model.
+    assert check([shipped / "warehouse_asl.yaml"], gestures=str(model)) == 0
+    # The seed's form wants dynamic gestures (go_to, ...) that the letter model cannot give.
+    assert check([shipped / "warehouse.yaml"], gestures=str(model)) == 1
+    assert "'go_to' is not a gesture of the vocabulary" in capsys.readouterr().err

@@ -17,7 +17,7 @@ from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, 
 from wigwag.control.macros import MacroRecorder, validate_macro_file
 from wigwag.control.sequencer import Sequencer
 from wigwag.control.teleop import TeleopController, TeleopProfile
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import FrameSink, Pipeline
@@ -41,6 +41,7 @@ __all__ = [
     "build_robot",
     "check_file",
     "event_contact_sheet",
+    "gesture_vocabulary",
     "load_gestures",
     "load_teleop",
     "run_macro",
@@ -221,18 +222,37 @@ CONFIG_KINDS: dict[str, type[BaseModel]] = {
 }
 
 
-def check_file(path: Path) -> str:
+def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
     """Validate a configuration file, guessing its kind from its keys; returns the kind.
 
-    Automata get their graph checked too (unreachable states, undefined symbols, a missing
-    initial state); worlds their map. Raises ConfigError naming file, line and field.
+    Automata get their graph checked too (unreachable states, a missing initial state and,
+    given the gestures a recognizer can answer, symbols nothing can produce); worlds their
+    map. Raises ConfigError naming file, line and field.
     """
     kind = _config_kind(path)
     if kind == "automata":
-        load_automaton(path)
+        load_automaton(path, vocabulary=vocabulary)
     elif kind == "worlds":
         World.load(path)
     return kind
+
+
+def gesture_vocabulary(name_or_path: str) -> list[str]:
+    """The gestures a recognizer can answer: an arm gesture set, a finger-code table or a
+    trained hand or sequence model, by name or path."""
+    if name_or_path.endswith(".npz"):
+        try:
+            return HandGestureRecognizer.from_spec(name_or_path).classes()
+        except WigwagError:
+            from wigwag.recognizers.sequence import load_sequence_model
+
+            return [str(c) for c in load_sequence_model(Path(name_or_path)).classes_]
+    is_code_table = name_or_path in shipped_configs("finger_codes") or (
+        Path(name_or_path).is_file() and _config_kind(Path(name_or_path)) == "finger_codes"
+    )
+    if is_code_table:
+        return HandGestureRecognizer.from_spec(name_or_path).classes()
+    return [str(c) for c in load_gestures(name_or_path).classes_]
 
 
 def automaton_complexity(path: Path) -> float:

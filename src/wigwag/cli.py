@@ -24,6 +24,7 @@ from wigwag.app import (
     build_robot,
     check_file,
     event_contact_sheet,
+    gesture_vocabulary,
     run_macro,
 )
 from wigwag.control.macros import MacroRecorder
@@ -238,6 +239,12 @@ def check(
     schema: Annotated[
         str | None, typer.Option(help=f"Print the JSON Schema of one kind: {', '.join(CONFIG_KINDS)}.")
     ] = None,
+    gestures: Annotated[
+        str | None,
+        typer.Option(
+            help="Automata: the recognizer's gestures (a set, code table or .npz) the symbols must be."
+        ),
+    ] = None,
 ) -> int:
     """Validate configuration files; errors name file, line and field."""
     if schema is not None:
@@ -248,9 +255,10 @@ def check(
     if not files:
         raise WigwagError(f"give the files to check, or --schema {'|'.join(CONFIG_KINDS)}")
     failed = 0
+    vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in files:
         try:
-            kind = check_file(path)
+            kind = check_file(path, vocabulary=vocabulary)
         except WigwagError as err:
             failed += 1
             errors.print(f"[red]✗[/red] {err}", highlight=False)

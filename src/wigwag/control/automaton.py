@@ -1168,7 +1168,13 @@ def _check(
     checker.check_symbols()
     checker.check_graph()
     if vocabulary is not None:
-        checker.check_vocabulary(vocabulary)
+        # A gesture with an alias provides the symbol it stands for, and no longer itself.
+        shown = {v.casefold(): v for v in vocabulary}
+        aliased = {name.casefold() for name in spec.aliases if name.casefold() in shown}
+        provided = [v for key, v in shown.items() if key not in aliased]
+        checker.check_vocabulary(
+            [*provided, *(spec.aliases[n] for n in spec.aliases if n.casefold() in aliased)]
+        )
     checker.load_macros()
     checker.check_macros()
     return checker.problems, checker.macros
