@@ -30,7 +30,16 @@ from wigwag.tracking import OperatorTracker
 from wigwag.types import Command, Event, Frame, Gesture, Skeleton, command_as_dict
 from wigwag.viz import OverlayInfo, blank_canvas, draw_overlay
 
-__all__ = ["STAGES", "FrameSink", "Pipeline", "RunSummary", "StageTimes"]
+__all__ = [
+    "STAGES",
+    "Controller",
+    "FrameSink",
+    "Pipeline",
+    "RunSummary",
+    "StageRecord",
+    "StageTap",
+    "StageTimes",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -42,6 +51,7 @@ STAGES = (
     "filter",
     "controller",
     "robot",
+    "taps",
     "overlay",
     "sinks",
 )
@@ -148,6 +158,34 @@ def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[S
     return tuple(s for i, s in enumerate(skeletons) if i != closest)
 
 
+@dataclass(frozen=True, eq=False)
+class StageRecord:
+    """What every stage produced for one frame, as taps (a bag recorder, a publisher) see it.
+
+    ``commands`` are those sent this frame; ``automaton`` the sequencer's report (state,
+    accepted or refused input, ended tasks) when the controller is one, else None. On the
+    final record of a run (``final``) the frame is None and the commands are the exit stop.
+    """
+
+    t: float
+    frame: Frame | None
+    skeletons: tuple[Skeleton, ...]
+    operator: Skeleton | None
+    gestures: tuple[Gesture, ...]
+    event: Event | None
+    commands: tuple[Command, ...]
+    automaton: dict[str, Any] | None = None
+    final: bool = False
+
+
+class StageTap(Protocol):
+    """Receives a :class:`StageRecord` per frame (and one final record); closed at the end."""
+
+    def write(self, record: StageRecord) -> None: ...
+
+    def close(self) -> None: ...
+
+
 class Controller(Protocol):
     """Events in, commands out: teleop, or a sequencer over an automaton."""
 
@@ -173,6 +211,7 @@ class Pipeline:
         log_path: Path | None = None,
         banner: str | None = None,
         minimap: Callable[[], np.ndarray] | None = None,
+        taps: Sequence[StageTap] = (),
     ) -> None:
         self.source = source
         self.estimator = estimator
@@ -185,6 +224,7 @@ class Pipeline:
         self.log_path = log_path
         self.banner = banner
         self.minimap = minimap
+        self.taps = list(taps)
         self._run_started = time.perf_counter()
 
     def run(
@@ -234,6 +274,11 @@ class Pipeline:
                     if report is not None:
                         line["automaton"] = {"state": report.state}
                     log.write(json.dumps(line) + "\n")
+                report = getattr(self.controller, "report", None)
+                automaton = None if report is None else {"state": report.state}
+                for tap in self.taps:
+                    tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True))
+                    tap.close()
         summary.wall_seconds = time.perf_counter() - wall_start
         summary.media_seconds = last_t
         state = self.robot.state
@@ -285,6 +330,15 @@ class Pipeline:
             if report is not None:
                 line["automaton"] = report.as_dict()
             log.write(json.dumps(line) + "\n")
+        if self.taps:
+            report = getattr(self.controller, "report", None)
+            record = StageRecord(
+                t, frame, tuple(skeletons), operator, tuple(gestures), event, tuple(commands),
+                None if report is None else report.as_dict(),
+            )  # fmt: skip
+            for tap in self.taps:
+                tap.write(record)
+            clock.lap("taps")
         if not self.sinks:
             return True
         image = self._overlay(frame, skeletons, operator, gestures, event, commands, summary)
