@@ -20,7 +20,7 @@ from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
-from wigwag.pipeline import FrameSink, Pipeline
+from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
@@ -87,6 +87,7 @@ def build_pipeline(
     automaton: str | Path | None = None,
     world: str | Path | None = None,
     recorder: MacroRecorder | None = None,
+    taps: Sequence[StageTap] = (),
 ) -> Pipeline:
     """The teleop pipeline over ``source``, with every stage built from names.
 
@@ -134,6 +135,7 @@ def build_pipeline(
         log_path=log_path,
         banner=banner,
         minimap=minimap,
+        taps=taps,
     )
 
 
