@@ -8,11 +8,13 @@ import itertools
 import json
 import math
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from wigwag.cli import explore as explore_command
 from wigwag.control.explore import ExploreConfig, ExploreState, PointingDirection
 from wigwag.control.explore_session import (
     Direction,
@@ -304,3 +306,15 @@ def test_the_session_fed_from_a_skeleton_explores_to_the_robots_left() -> None:
     _, result = explore("explore_rooms", [pointing], max_time=30.0)
     assert result.goals[0].in_robot_frame()[1] > 1.0
     assert result.goals[0].in_robot_frame() == pytest.approx(first_goal_in_robot_frame("left"))
+
+
+def test_the_explore_command_maps_the_rooms_and_refuses_an_unknown_pointing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    picture = tmp_path / "explore.png"
+    assert explore_command(world="explore_rooms", out=picture, json_output=True) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["finished"] and summary["final_coverage"] >= 0.95
+    assert picture.stat().st_size > 10_000
+    assert explore_command(script="left,sideways") == 2
+    assert "sideways" in capsys.readouterr().err

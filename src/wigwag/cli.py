@@ -4,6 +4,7 @@ and returns an exit code (0 fine, 1 failed check, 2 bad input); tests call them 
 from __future__ import annotations
 
 import functools
+import itertools
 import json
 import logging
 from collections import deque
@@ -27,6 +28,7 @@ from wigwag.app import (
     gesture_vocabulary,
     run_macro,
 )
+from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import WigwagError
 from wigwag.estimators import create_estimator
@@ -48,6 +50,7 @@ from wigwag.recognizers.hands import canonical_hand_points
 from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
@@ -328,6 +331,60 @@ def macro_run(
         console.print(table)
         console.print(f"final state {result['state']} after {result['seconds']:.1f} s", highlight=False)
     return 0 if result["completed"] else 1
+
+
+@_command
+def explore(
+    world: Annotated[
+        str, typer.Option(help="An unknown world: name (explore_rooms) or YAML.")
+    ] = "explore_rooms",
+    script: Annotated[
+        str,
+        typer.Option(help="The operator's pointings, repeated: left, right, ahead, back or angles [rad]."),
+    ] = "left,ahead,right,ahead",
+    max_time: Annotated[float, typer.Option(help="Simulated seconds at most.")] = 900.0,
+    out: Annotated[Path | None, typer.Option(help="Write the map with the robot's path here (PNG).")] = None,
+    gif: Annotated[Path | None, typer.Option(help="Write an animation of the run here (.gif).")] = None,
+    json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
+) -> int:
+    """Seed 003's demo in the simulator: the robot asks, the operator points, the robot
+    explores the frontier that pointing picks, until the map has no frontier left."""
+    robot = build_robot("sim", world=world)
+    if not isinstance(robot, SimRobot):
+        raise WigwagError("explore runs in the simulator")
+    steps: list[Any] = []
+    for item in (part.strip() for part in script.split(",")):
+        try:
+            steps.append(float(item))
+        except ValueError:
+            steps.append(item)
+    frames: list[np.ndarray] = []
+
+    def keep(frame: SessionFrame) -> None:
+        if gif is not None and round(frame.t * 10) % 20 == 0:  # one picture per 2 simulated s
+            frames.append(frame.robot.map_image(360))
+
+    try:
+        result = run_exploration(robot, itertools.cycle(steps), max_time=max_time, on_frame=keep)
+    except ValueError as err:
+        raise WigwagError(f"explore: {err}") from err
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        robot.render_trajectory_png(out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known",
+                                    status_text=result.reason)  # fmt: skip
+    if gif is not None and frames:
+        write_frames(frames, gif, fps=10)
+    summary = result.as_dict()
+    if json_output:
+        console.print_json(json.dumps(summary))
+    else:
+        console.print(
+            f"{world}: {100 * result.final_coverage:.1f}% of the reachable floor known after "
+            f"{result.duration:.0f} s, {result.distance:.1f} m, "
+            f"{result.pointing_requests} pointing requests; {result.reason}",
+            highlight=False,
+        )
+    return 0 if result.finished else 1
 
 
 @_command
