@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar, runtime_checkable
+from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 from wigwag.errors import BackendError
-from wigwag.types import Command, Task
+from wigwag.types import Command, Task, TaskStatus
 
-__all__ = ["Robot", "RobotState", "create_robot", "register_robot", "robot_names"]
+__all__ = ["Robot", "RobotState", "RobotTask", "create_robot", "register_robot", "robot_names"]
+
+logger = logging.getLogger(__name__)
+
+#: The statuses a task ends in.
+FINISHED = frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED})
 
 
 @dataclass(frozen=True)
@@ -23,6 +29,47 @@ class RobotState:
     yaw: float
     linear: float
     angular: float
+
+
+class RobotTask:
+    """The handle of one long action, as back ends return it: ``status``, ``reason`` (why
+    it failed or was cancelled, else ""), ``feedback`` and ``cancel()`` (no effect once it
+    has finished). Back ends subclass it and finish it with ``_finish``."""
+
+    backend: ClassVar[str] = "robot"
+
+    def __init__(self, action: str, *, status: TaskStatus = TaskStatus.PENDING) -> None:
+        self.action = action
+        self._status = status
+        self.reason = ""
+        self._feedback: dict[str, Any] = {}
+
+    @property
+    def status(self) -> TaskStatus:
+        return self._status
+
+    @property
+    def feedback(self) -> dict[str, Any]:
+        return dict(self._feedback)
+
+    @property
+    def done(self) -> bool:
+        """Whether the task has finished: succeeded, failed or cancelled."""
+        return self._status in FINISHED
+
+    def cancel(self) -> None:
+        if not self.done:
+            self._finish(TaskStatus.CANCELLED, "cancelled")
+
+    def _finish(self, status: TaskStatus, reason: str = "") -> None:
+        self._status = status
+        self.reason = reason
+        if status is TaskStatus.FAILED:
+            logger.info("%s: %s failed: %s", self.backend, self.action, reason)
+
+    def __repr__(self) -> str:
+        reason = f", reason={self.reason!r}" if self.reason else ""
+        return f"{type(self).__name__}({self.action!r}, {self._status.value}{reason})"
 
 
 @runtime_checkable

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 
-from wigwag.robots.base import RobotState, register_robot
+from wigwag.robots.base import RobotState, RobotTask, register_robot
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.navigation import (
     FollowerSettings,
@@ -46,46 +46,12 @@ _TRAIL_S = 10.0
 _MAX_BUMPS = 3
 #: A heading error (rad) above which a replanned path starts by turning on the spot.
 _REPLAN_TURN = 0.1
-_DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED)
 
 
-class SimTask:
-    """The handle of a simulated action: ``status``, ``reason`` (why it failed or was
-    cancelled, else ""), ``feedback`` and ``cancel()`` (which only affects pending ones)."""
+class SimTask(RobotTask):
+    """The handle of a simulated action; ``cancel()`` takes effect at the next update."""
 
-    def __init__(self, action: str, *, status: TaskStatus = TaskStatus.PENDING) -> None:
-        self.action = action
-        self._status = status
-        self.reason = ""
-        self._feedback: dict[str, Any] = {}
-
-    @property
-    def status(self) -> TaskStatus:
-        return self._status
-
-    @property
-    def feedback(self) -> dict[str, Any]:
-        return dict(self._feedback)
-
-    @property
-    def done(self) -> bool:
-        """Whether the task has finished: succeeded, failed or cancelled."""
-        return self._status in _DONE
-
-    def cancel(self) -> None:
-        """Cancel the task if it has not finished; the robot brakes at its next update."""
-        if not self.done:
-            self._finish(TaskStatus.CANCELLED, "cancelled")
-
-    def _finish(self, status: TaskStatus, reason: str = "") -> None:
-        self._status = status
-        self.reason = reason
-        if status is TaskStatus.FAILED:
-            logger.info("sim: %s failed: %s", self.action, reason)
-
-    def __repr__(self) -> str:
-        reason = f", reason={self.reason!r}" if self.reason else ""
-        return f"{type(self).__name__}({self.action!r}, {self._status.value}{reason})"
+    backend = "sim"
 
 
 class NavigationTask(SimTask):

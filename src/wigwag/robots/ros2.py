@@ -1,0 +1,833 @@
+"""The ROS 2 robot back end: commands on the robot's own topics, state from its odometry.
+
+``Ros2Robot`` (registered as ``"ros2"``) speaks to any ROS 2 base on the same
+``ROS_DOMAIN_ID``:
+
+- ``Velocity`` → ``geometry_msgs/Twist`` on ``cmd_vel`` (``TwistStamped`` with
+  ``stamped=True``), clamped to ``max_linear`` / ``max_angular`` and at most ``rate_limit``
+  per second; ``Stop``, ``Cancel``, a zero or non-finite ``Velocity`` and ``close`` send one
+  zero Twist at once, never delayed by the rate limit.
+- ``NavigateTo`` → ``geometry_msgs/PoseStamped`` on ``goal_pose`` in ``map_frame`` (the
+  topic Nav2's bt_navigator follows) and a Task; ``waypoint=`` names resolve through the
+  ``waypoints`` option.
+- ``Publish`` → any message type of :mod:`wigwag.ros.messages` on any topic.
+- ``state`` ← ``nav_msgs/Odometry`` on ``odom``: pose and twist of the latest message.
+
+Two links carry this, chosen once at start (``backend``): plain DDS through Cyclone DDS
+(no ROS install; ``wigwag.ros.transport``), or rclpy with Nav2's ``navigate_to_pose``
+action when a sourced ROS 2 is importable (:mod:`wigwag.ros.rclpy_backend`).
+
+Over the DDS link a navigation's outcome is an approximation: the ``goal_pose`` topic
+gives no result, so the Task SUCCEEDS when odometry comes within ``goal_tolerance`` (and
+``yaw_tolerance``) of the goal, FAILS after ``goal_timeout`` seconds if one is set, and is
+CANCELLED by ``Cancel``, ``Stop``, a ``Velocity`` or a new goal. Cancelling sends a zero
+Twist but cannot cancel Nav2's own goal (that needs the action): Nav2's controller keeps
+publishing until it arrives or fails. Where the operator must be able to stop Nav2
+without rclpy, put a twist_mux before the base and use one of its ``locks`` (a
+``std_msgs/Bool`` topic) to shut Nav2's input out. Odometry is compared with the
+goal as if ``odom`` and ``map_frame`` coincided; where a localiser separates them, a
+warning says so once.
+
+Every time is the caller's frame time in seconds: it stamps the headers and drives the
+rate limit, timeouts and tasks; nothing here reads the wall clock (DDS itself delivers
+asynchronously: ``state`` reflects what has arrived by the last ``update``). ROS 2 nodes
+read stamps as ROS time (the system clock, seconds since 1970), so a live pipeline should
+pass such times; with recorded or synthetic times, a node that looks a stamp up in TF may
+reject the message as too old.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib.util
+import logging
+import math
+import time
+import typing
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
+
+from cyclonedds.idl import IdlStruct
+
+from wigwag.errors import BackendError, ConfigError
+from wigwag.robots.base import RobotState, RobotTask, register_robot
+from wigwag.ros.convert import pose_stamped_from_navigate, time_from_seconds, yaw_from_quaternion
+from wigwag.ros.messages import (
+    Header,
+    Odometry,
+    PoseStamped,
+    Time,
+    Twist,
+    TwistStamped,
+    Vector3,
+    message_type,
+)
+from wigwag.ros.names import resolve_topic
+from wigwag.ros.network import MAX_DOMAIN_ID
+from wigwag.ros.qos import COMMANDS, SENSOR_DATA
+from wigwag.ros.transport import DdsTransport
+from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
+
+__all__ = [
+    "BACKENDS",
+    "GoalHandle",
+    "RobotLink",
+    "Ros2NavigationTask",
+    "Ros2Robot",
+    "Ros2Task",
+    "TopicWriter",
+    "message_from_data",
+    "rclpy_available",
+]
+
+logger = logging.getLogger(__name__)
+
+#: The values of ``Ros2Robot(backend=...)``: rclpy when importable ("auto"), or forced.
+BACKENDS = ("auto", "dds", "rclpy")
+
+#: Slack when comparing caller times, so 1/rate steps of a frame clock are not missed.
+_EPS = 1e-9
+
+
+# --- Links: how messages reach the robot ----------------------------------------------------
+
+
+class TopicWriter(Protocol):
+    """One topic's writer, as a link gives it."""
+
+    @property
+    def subscriber_count(self) -> int: ...
+
+    def publish(self, message: Any) -> None: ...
+
+
+class GoalHandle(Protocol):
+    """A navigation goal as the link knows it: ``result`` is None while running or unknown."""
+
+    @property
+    def result(self) -> tuple[TaskStatus, str] | None: ...
+
+    def cancel(self) -> None: ...
+
+
+class RobotLink(Protocol):
+    """What ``Ros2Robot`` needs from a middleware: writers, odometry, goals."""
+
+    kind: str
+
+    def writer(self, topic: str, msg_type: type[IdlStruct]) -> TopicWriter: ...
+
+    def take_odometry(self) -> list[Odometry]: ...
+
+    @property
+    def odometry_publisher_count(self) -> int: ...
+
+    def navigate(self, goal: PoseStamped) -> GoalHandle: ...
+
+    def poll(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class _TopicGoal:
+    """A goal sent on ``goal_pose``: the topic reports nothing back, and cannot cancel."""
+
+    result: tuple[TaskStatus, str] | None = None
+
+    def cancel(self) -> None:
+        pass
+
+
+class _DdsLink:
+    """ROS 2 topics over Cyclone DDS (``wigwag.ros.transport``), no ROS install needed."""
+
+    kind = "dds"
+
+    def __init__(self, *, namespace: str, domain_id: int | None, goal_topic: str, odom_topic: str) -> None:
+        self._dds = DdsTransport(domain_id=domain_id, namespace=namespace)
+        try:
+            # Made now, so discovery is done by the time the first goal goes out.
+            self._goal = self._dds.publisher(goal_topic, PoseStamped, qos=COMMANDS)
+            # Best effort hears reliable and best-effort odometry publishers alike.
+            self._odom = self._dds.subscription(odom_topic, Odometry, qos=SENSOR_DATA)
+        except BaseException:
+            self._dds.close()
+            raise
+
+    def writer(self, topic: str, msg_type: type[IdlStruct]) -> TopicWriter:
+        return self._dds.publisher(topic, msg_type, qos=COMMANDS)
+
+    def take_odometry(self) -> list[Odometry]:
+        return self._odom.take()
+
+    @property
+    def odometry_publisher_count(self) -> int:
+        return self._odom.publisher_count
+
+    def navigate(self, goal: PoseStamped) -> GoalHandle:
+        if self._goal.subscriber_count == 0:
+            logger.warning("ros2: nobody subscribes to %s; the goal may be lost", self._goal.topic)
+        self._goal.publish(goal)
+        return _TopicGoal()
+
+    def poll(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._dds.close()
+
+
+def rclpy_available() -> bool:
+    """Whether ``rclpy`` (a sourced ROS 2) can be imported."""
+    return importlib.util.find_spec("rclpy") is not None
+
+
+# --- Tasks -------------------------------------------------------------------------------
+
+
+class Ros2Task(RobotTask):
+    """The handle of one action sent over ROS 2."""
+
+    backend = "ros2"
+
+
+class Ros2NavigationTask(Ros2Task):
+    """A goal sent to the robot's navigation. ``feedback`` holds ``goal``,
+    ``distance_remaining`` (metres, straight line from the latest odometry; NaN before
+    any), ``navigation_time`` (caller seconds) and ``judged_by`` (``"odometry"`` or
+    ``"action"``). Cancelling it sends a zero Twist."""
+
+    def __init__(
+        self,
+        goal: tuple[float, float, float | None],
+        waypoint: str | None,
+        started: float,
+        handle: GoalHandle | None = None,
+        on_cancel: Callable[[Ros2NavigationTask], None] | None = None,
+    ) -> None:
+        self.target = waypoint if waypoint is not None else f"({goal[0]:.2f}, {goal[1]:.2f})"
+        super().__init__(f"navigate to {self.target}", status=TaskStatus.ACTIVE)
+        self.goal = goal
+        self.waypoint = waypoint
+        self.started = started
+        self.handle = handle
+        self._on_cancel = on_cancel
+        x, y, yaw = goal
+        self._feedback = {
+            "goal": {"x": x, "y": y, "yaw": yaw, "waypoint": waypoint},
+            "distance_remaining": math.nan,
+            "navigation_time": 0.0,
+            "judged_by": "odometry",
+        }
+
+    def cancel(self) -> None:
+        if self.done:
+            return
+        self._finish(TaskStatus.CANCELLED, "cancelled")
+        if self.handle is not None:
+            self.handle.cancel()
+        if self._on_cancel is not None:
+            self._on_cancel(self)
+
+
+class _PendingPublish:
+    def __init__(self, task: Ros2Task, writer: TopicWriter, topic: str, message: IdlStruct, since: float):
+        self.task = task
+        self.writer = writer
+        self.topic = topic
+        self.message = message
+        self.since = since
+
+
+# --- Messages from data ------------------------------------------------------------------
+
+
+def _ros_type_name(name: str) -> str:
+    """``std_msgs.msg.String`` (seed 001's spelling) → ``std_msgs/msg/String``."""
+    name = name.strip()
+    if "/" not in name and "." in name:
+        name = name.replace(".", "/")
+    return name
+
+
+def _struct_type(hint: Any) -> type[IdlStruct] | None:
+    return hint if isinstance(hint, type) and issubclass(hint, IdlStruct) else None
+
+
+def _sequence_struct(hint: Any) -> type[IdlStruct] | None:
+    """The element type of a sequence (or array) of structs, else None."""
+    if typing.get_origin(hint) is not typing.Annotated:
+        return None
+    args = typing.get_args(typing.get_args(hint)[0])
+    return _struct_type(args[0]) if args else None
+
+
+def _build(msg_type: type[IdlStruct], data: Any, path: str) -> IdlStruct:
+    hints = typing.get_type_hints(msg_type, include_extras=True)
+    if data is None:
+        return msg_type()
+    if isinstance(data, str):
+        if set(hints) == {"data"} and hints["data"] is str:
+            return msg_type(**{"data": data})
+        raise ValueError(f"{path} takes a mapping of its fields ({', '.join(hints)}), not {data!r}")
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{path} takes a mapping of its fields ({', '.join(hints)}), not {data!r}")
+    values: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in hints:
+            close = difflib.get_close_matches(str(key), hints, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"{path} has no field {key!r}{hint} (fields: {', '.join(hints)})")
+        struct, element = _struct_type(hints[key]), _sequence_struct(hints[key])
+        if struct is not None:
+            values[key] = _build(struct, value, f"{path}.{key}")
+        elif element is not None and isinstance(value, Sequence) and not isinstance(value, str):
+            values[key] = [_build(element, item, f"{path}.{key}[{i}]") for i, item in enumerate(value)]
+        else:
+            values[key] = value
+    return msg_type(**values)
+
+
+def message_from_data(type_name: str, data: Any) -> IdlStruct:
+    """A message of ``type_name`` (``"std_msgs/msg/String"``, ``"std_msgs/String"`` or
+    ``"std_msgs.msg.String"``) from ``data``: a mapping of fields (nested mappings for
+    nested messages, lists of mappings for sequences of them), a plain string for a type
+    whose only field is ``data`` (``std_msgs/String``), or None for the defaults.
+
+    Raises ConfigError for an unknown type and ValueError, naming the field, for data
+    that does not fit (an unknown field, or a value of the wrong kind)."""
+    msg_type = message_type(_ros_type_name(type_name))
+    message = _build(msg_type, data, _ros_type_name(type_name))
+    try:
+        message.serialize()  # the only complete check of every field's type and range
+    except Exception as err:  # cyclonedds raises struct.error, TypeError, ... per field
+        raise ValueError(f"{type_name} cannot hold {data!r}: {err}") from err
+    return message
+
+
+# --- The robot ---------------------------------------------------------------------------
+
+
+def _positive(name: str, value: Any) -> float:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise BackendError(f"ros2 robot: {name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def _optional_positive(name: str, value: Any) -> float | None:
+    return None if value is None else _positive(name, value)
+
+
+def _limit(value: float, bound: float) -> float:
+    return max(-bound, min(bound, value))
+
+
+@register_robot("ros2")
+class Ros2Robot:
+    """A ROS 2 robot on the network: see the module docstring for what goes where.
+
+    Options (keyword-only; a bad one raises BackendError naming it):
+
+    - ``namespace``: ROS namespace of the robot's topics (``"/robot1"``); relative topic
+      names below, and in Publish commands, resolve in it; absolute ones (``"/led"``) do not.
+    - ``cmd_vel_topic``, ``goal_topic``, ``odom_topic``: the topics (``cmd_vel``,
+      ``goal_pose``, ``odom``); ``stamped``: TwistStamped (header: caller time,
+      ``base_frame``) instead of Twist on ``cmd_vel``.
+    - ``map_frame`` (goals' frame, ``"map"``), ``base_frame`` (``"base_link"``).
+    - ``max_linear`` (m/s), ``max_angular`` (rad/s): clamps on every Twist sent.
+    - ``rate_limit``: at most this many Twists per second (None: every Velocity). A
+      Velocity arriving sooner is held and the latest held one goes out when the interval
+      has passed (at a later ``execute`` or ``update``), so the last command is never lost.
+    - ``waypoints``: names → ``(x, y)`` or ``(x, y, yaw)`` in ``map_frame`` for
+      ``NavigateTo(waypoint=...)``.
+    - ``goal_tolerance`` (m), ``yaw_tolerance`` (rad): when odometry counts as arrived;
+      ``goal_timeout`` (s, None: never): when a navigation not yet arrived FAILS.
+    - ``publishers``: topics → type names to open at start, so that subscribers have
+      discovered them before the first Publish (seed 001's ``/control_arm``).
+    - ``publish_wait``: seconds a Publish on a topic nobody subscribes to yet waits (PENDING)
+      for a subscriber; then it is written anyway and FAILS, saying nobody listened.
+    - ``domain_id``: DDS domain (default ``ROS_DOMAIN_ID``, else 0).
+    - ``backend``: ``"dds"``, ``"rclpy"`` or ``"auto"`` (rclpy when importable).
+
+    ``close(t)`` sends a zero Twist, cancels the navigation, fails Publishes still waiting,
+    and releases the link; ``state`` then stays at the last odometry received (the base
+    may still be braking: nothing is listening any more).
+    """
+
+    def __init__(
+        self,
+        *,
+        namespace: str = "/",
+        cmd_vel_topic: str = "cmd_vel",
+        stamped: bool = False,
+        goal_topic: str = "goal_pose",
+        odom_topic: str = "odom",
+        map_frame: str = "map",
+        base_frame: str = "base_link",
+        max_linear: float = 0.5,
+        max_angular: float = 1.5,
+        rate_limit: float | None = None,
+        waypoints: Mapping[str, Sequence[float]] | None = None,
+        goal_tolerance: float = 0.25,
+        yaw_tolerance: float = 0.25,
+        goal_timeout: float | None = None,
+        publishers: Mapping[str, str] | None = None,
+        publish_wait: float = 1.0,
+        domain_id: int | None = None,
+        backend: str = "auto",
+    ) -> None:
+        self.name = "ros2"
+        if not isinstance(stamped, bool):
+            raise BackendError(f"ros2 robot: stamped must be true or false, got {stamped!r}")
+        if backend not in BACKENDS:
+            close = difflib.get_close_matches(str(backend), BACKENDS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise BackendError(
+                f"ros2 robot: unknown backend {backend!r}{hint} (one of {', '.join(BACKENDS)})"
+            )
+        if domain_id is not None and (
+            isinstance(domain_id, bool)
+            or not isinstance(domain_id, int)
+            or not 0 <= domain_id <= MAX_DOMAIN_ID
+        ):
+            raise BackendError(
+                f"ros2 robot: domain_id must be an integer 0..{MAX_DOMAIN_ID}, got {domain_id!r}"
+            )
+        topics = {"cmd_vel_topic": cmd_vel_topic, "goal_topic": goal_topic, "odom_topic": odom_topic}
+        try:
+            resolve_topic("x", namespace=namespace)
+            self.topics = {key: resolve_topic(value, namespace=namespace) for key, value in topics.items()}
+        except ConfigError as err:
+            raise BackendError(f"ros2 robot: {err}") from err
+        for key, frame in {"map_frame": map_frame, "base_frame": base_frame}.items():
+            if not isinstance(frame, str) or not frame:
+                raise BackendError(f"ros2 robot: {key} must be a non-empty frame id, got {frame!r}")
+        self.max_linear = _positive("max_linear", max_linear)
+        self.max_angular = _positive("max_angular", max_angular)
+        self.rate_limit = _optional_positive("rate_limit", rate_limit)
+        self.goal_tolerance = _positive("goal_tolerance", goal_tolerance)
+        self.yaw_tolerance = _positive("yaw_tolerance", yaw_tolerance)
+        self.goal_timeout = _optional_positive("goal_timeout", goal_timeout)
+        self.publish_wait = _positive("publish_wait", publish_wait)
+        self.waypoints = self._check_waypoints(waypoints)
+        self.namespace = namespace
+        self.stamped = stamped
+        self.map_frame = map_frame
+        self.base_frame = base_frame
+        if publishers is not None and not isinstance(publishers, Mapping):
+            raise BackendError(f"ros2 robot: publishers must map topics to type names, got {publishers!r}")
+        opened: dict[str, IdlStruct] = {}
+        for topic, type_name in (publishers or {}).items():
+            try:
+                opened[topic] = message_from_data(type_name, None)
+                if resolve_topic(topic, namespace=namespace) == self.topics["cmd_vel_topic"]:
+                    raise ConfigError("that is cmd_vel, which only Velocity commands drive")
+            except ConfigError as err:
+                raise BackendError(f"ros2 robot: publishers[{topic!r}]: {err}") from err
+
+        self._link = self._open_link(backend, namespace, domain_id, goal_topic, odom_topic)
+        self.backend = self._link.kind
+        try:
+            self._cmd_vel = self._link.writer(cmd_vel_topic, TwistStamped if stamped else Twist)
+            self._writers: dict[str, tuple[type[IdlStruct], TopicWriter]] = {}
+            for topic, example in opened.items():
+                self._writer(topic, type(example))
+        except (BackendError, ConfigError) as err:
+            self._link.close()
+            raise BackendError(f"ros2 robot: {err}") from err
+
+        self._t: float | None = None
+        self._closed = False
+        self._odometry: Odometry | None = None
+        self._warned_frame = False
+        self._nav: Ros2NavigationTask | None = None
+        self._publishes: list[_PendingPublish] = []
+        self._pending: tuple[float, float] | None = None  # a Velocity held by the rate limit
+        self._last_sent_t = -math.inf
+        self._last_cmd_vel: Twist | TwistStamped | None = None
+        self._moving = False  # whether the last Twist sent was not zero
+        logger.info(
+            "ros2: %s link, cmd_vel %s (%s), goals %s, odometry %s",
+            self.backend,
+            self.topics["cmd_vel_topic"],
+            "TwistStamped" if stamped else "Twist",
+            self.topics["goal_topic"],
+            self.topics["odom_topic"],
+        )
+
+    @staticmethod
+    def _check_waypoints(
+        waypoints: Mapping[str, Sequence[float]] | None,
+    ) -> dict[str, tuple[float, float, float | None]]:
+        checked: dict[str, tuple[float, float, float | None]] = {}
+        if waypoints is None:
+            return checked
+        if not isinstance(waypoints, Mapping):
+            raise BackendError(f"ros2 robot: waypoints must map names to (x, y[, yaw]), got {waypoints!r}")
+        for name, pose in waypoints.items():
+            values = list(pose) if isinstance(pose, Sequence) and not isinstance(pose, str) else None
+            if (
+                values is None
+                or len(values) not in (2, 3)
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+                or not all(math.isfinite(v) for v in values)
+            ):
+                raise BackendError(
+                    f"ros2 robot: waypoints[{name!r}] must be finite (x, y[, yaw]), got {pose!r}"
+                )
+            checked[str(name)] = (
+                float(values[0]),
+                float(values[1]),
+                float(values[2]) if len(values) == 3 else None,
+            )
+        return checked
+
+    @staticmethod
+    def _open_link(
+        backend: str, namespace: str, domain_id: int | None, goal_topic: str, odom_topic: str
+    ) -> RobotLink:
+        if backend == "rclpy" or (backend == "auto" and rclpy_available()):
+            if not rclpy_available():
+                raise BackendError(
+                    "ros2 robot: backend 'rclpy' needs a sourced ROS 2 (rclpy is not importable)"
+                )
+            from wigwag.ros.rclpy_backend import RclpyLink
+
+            link: RobotLink = RclpyLink(
+                namespace=namespace, domain_id=domain_id, goal_topic=goal_topic, odom_topic=odom_topic
+            )
+            return link
+        return _DdsLink(
+            namespace=namespace, domain_id=domain_id, goal_topic=goal_topic, odom_topic=odom_topic
+        )
+
+    # --- What the pipeline sees ----------------------------------------------------------
+
+    @property
+    def state(self) -> RobotState:
+        """Pose and velocity of the latest odometry (the origin at rest before any); ``t``
+        is the robot's clock, the latest time it was given (0.0 before any)."""
+        t = 0.0 if self._t is None else self._t
+        odom = self._odometry
+        if odom is None:
+            return RobotState(t=t, x=0.0, y=0.0, yaw=0.0, linear=0.0, angular=0.0)
+        pose, twist = odom.pose.pose, odom.twist.twist
+        return RobotState(
+            t=t,
+            x=pose.position.x,
+            y=pose.position.y,
+            yaw=yaw_from_quaternion(pose.orientation),
+            linear=twist.linear.x,
+            angular=twist.angular.z,
+        )
+
+    @property
+    def odometry(self) -> Odometry | None:
+        """The latest ``nav_msgs/Odometry`` received, or None."""
+        return self._odometry
+
+    @property
+    def last_cmd_vel(self) -> Twist | TwistStamped | None:
+        """The last message sent on ``cmd_vel``, or None."""
+        return self._last_cmd_vel
+
+    @property
+    def navigation(self) -> Ros2NavigationTask | None:
+        """The active navigation, or None."""
+        return self._nav
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def wait_for_connection(self, *, timeout: float, odometry: bool = True) -> bool:
+        """Block until something subscribes to ``cmd_vel`` (and, with ``odometry``, publishes
+        ``odom``), or ``timeout`` wall-clock seconds pass; True when connected. For start-up
+        and tests, not for the frame loop."""
+        deadline = time.monotonic() + timeout
+        while not self._closed:
+            self._link.poll()
+            if self._cmd_vel.subscriber_count > 0 and (
+                not odometry or self._link.odometry_publisher_count > 0
+            ):
+                return True
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+        return False
+
+    # --- Robot protocol ------------------------------------------------------------------
+
+    def execute(self, command: Command, t: float) -> Task | None:
+        """Advance to ``t`` and act on ``command``. Returns a Task for NavigateTo and
+        Publish, None otherwise; None, and nothing sent, once the robot is closed."""
+        if not math.isfinite(t):
+            logger.warning("ros2: %r arrived with non-finite time %r; stopping instead", command, t)
+            if not self._closed:
+                self._end_navigation(TaskStatus.CANCELLED, "stopped: a command came with a non-finite time")
+                self._send_zero(self._now())
+            return None
+        # A held Velocity goes out first only when this command leaves motion alone.
+        self._advance(t, flush=isinstance(command, Publish))
+        if self._closed:
+            logger.warning("ros2: robot is closed; ignoring %r at t=%.3f", command, t)
+            return None
+        now = self._now()
+        if isinstance(command, Velocity):
+            self._end_navigation(TaskStatus.CANCELLED, "pre-empted by a Velocity command")
+            self._velocity(command, now)
+        elif isinstance(command, Stop):
+            self._end_navigation(TaskStatus.CANCELLED, "stopped")
+            self._send_zero(now)
+        elif isinstance(command, Cancel):
+            if self._nav is None:
+                logger.info("ros2: no navigation to cancel at t=%.3f", now)
+            self._end_navigation(TaskStatus.CANCELLED, "cancelled")
+            self._send_zero(now)
+        elif isinstance(command, NavigateTo):
+            return self._navigate(command, now)
+        elif isinstance(command, Publish):
+            return self._publish(command, now)
+        return None
+
+    def update(self, t: float) -> None:
+        """Move the clock to ``t`` (earlier or non-finite times are ignored), take the
+        odometry that has arrived, send a Velocity the rate limit held if it is due, and
+        settle navigations and Publishes."""
+        self._advance(t, flush=True)
+
+    def _advance(self, t: float, *, flush: bool) -> None:
+        if not math.isfinite(t):
+            logger.warning("ros2: ignoring update to non-finite time %r", t)
+            return
+        if self._t is None or t > self._t:
+            self._t = t
+        if self._closed:
+            return
+        now = self._now()
+        self._link.poll()
+        messages = self._link.take_odometry()
+        if messages:
+            self._odometry = messages[-1]
+        if flush and self._pending is not None and self._due(now):
+            linear, angular = self._pending
+            self._send(linear, angular, now)
+        self._judge_navigation(now)
+        self._settle_publishes(now)
+
+    def close(self, t: float) -> None:
+        """Send a zero Twist, cancel the navigation, fail waiting Publishes and release
+        the link; later commands are ignored. Idempotent."""
+        if self._closed:
+            return
+        self.update(t)
+        now = self._now()
+        self._end_navigation(TaskStatus.CANCELLED, "the robot was closed")
+        for pending in self._publishes:
+            pending.task._finish(
+                TaskStatus.FAILED, f"the robot was closed before anyone subscribed to {pending.topic}"
+            )
+        self._publishes.clear()
+        try:
+            self._send_zero(now)
+        finally:
+            self._closed = True
+            self._link.close()
+
+    # --- Velocity ------------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return 0.0 if self._t is None else self._t
+
+    def _due(self, now: float) -> bool:
+        return self.rate_limit is None or now - self._last_sent_t >= 1.0 / self.rate_limit - _EPS
+
+    def _velocity(self, command: Velocity, now: float) -> None:
+        if not (math.isfinite(command.linear) and math.isfinite(command.angular)):
+            logger.warning("ros2: non-finite %r at t=%.3f; sending zero instead", command, now)
+            self._send_zero(now)
+            return
+        linear, angular = _limit(command.linear, self.max_linear), _limit(command.angular, self.max_angular)
+        if linear == 0 and angular == 0:
+            self._send_zero(now)
+        elif self._due(now):
+            self._send(linear, angular, now)
+        else:
+            self._pending = (linear, angular)
+
+    def _send_zero(self, now: float) -> None:
+        self._send(0.0, 0.0, now)
+
+    def _send(self, linear: float, angular: float, now: float) -> None:
+        twist = Twist(linear=Vector3(x=float(linear)), angular=Vector3(z=float(angular)))
+        message: Twist | TwistStamped = (
+            TwistStamped(header=Header(stamp=_stamp(now), frame_id=self.base_frame), twist=twist)
+            if self.stamped
+            else twist
+        )
+        self._pending = None
+        self._cmd_vel.publish(message)
+        self._last_sent_t = now
+        self._last_cmd_vel = message
+        self._moving = linear != 0 or angular != 0
+
+    # --- Navigation ----------------------------------------------------------------------
+
+    def _navigate(self, command: NavigateTo, now: float) -> Ros2NavigationTask:
+        self._end_navigation(TaskStatus.CANCELLED, "replaced by a new goal")
+        self._pending = None
+        if self._moving:
+            self._send_zero(now)  # the operator's last Velocity must not outlive the goal
+        if command.waypoint is not None:
+            waypoint = self.waypoints.get(command.waypoint)
+            if waypoint is None:
+                task = Ros2NavigationTask((math.nan, math.nan, None), command.waypoint, now)
+                known = ", ".join(sorted(self.waypoints)) or "none (set the waypoints option)"
+                task._finish(TaskStatus.FAILED, f"unknown waypoint {command.waypoint!r}; waypoints: {known}")
+                return task
+            x, y, yaw = waypoint[0], waypoint[1], command.yaw if command.yaw is not None else waypoint[2]
+        elif command.x is None or command.y is None:
+            task = Ros2NavigationTask((math.nan, math.nan, None), None, now)
+            task._finish(TaskStatus.FAILED, "a goal needs a waypoint, or both x and y")
+            return task
+        else:
+            x, y, yaw = command.x, command.y, command.yaw
+        values = [x, y] + ([] if yaw is None else [yaw])
+        if not all(math.isfinite(v) for v in values):
+            task = Ros2NavigationTask((x, y, yaw), command.waypoint, now)
+            task._finish(TaskStatus.FAILED, f"the goal {values} is not finite")
+            return task
+        goal = pose_stamped_from_navigate(NavigateTo(x=x, y=y, yaw=yaw), 0.0, frame_id=self.map_frame)
+        goal.header.stamp = _stamp(now)
+        handle = self._link.navigate(goal)
+        task = Ros2NavigationTask((x, y, yaw), command.waypoint, now, handle, self._navigation_cancelled)
+        self._nav = task
+        logger.info("ros2: goal %s sent on %s at t=%.3f", task.target, self.topics["goal_topic"], now)
+        self._judge_navigation(now)
+        return task
+
+    def _navigation_cancelled(self, task: Ros2NavigationTask) -> None:
+        """A caller cancelled the task itself (``task.cancel()``): stop the base."""
+        if task is self._nav:
+            self._nav = None
+            if not self._closed:
+                self._send_zero(self._now())
+
+    def _end_navigation(self, status: TaskStatus, reason: str) -> None:
+        task, self._nav = self._nav, None
+        if task is not None and not task.done:
+            task._finish(status, reason)
+            if task.handle is not None:
+                task.handle.cancel()
+
+    def _judge_navigation(self, now: float) -> None:
+        task = self._nav
+        if task is None:
+            return
+        if task.done:  # cancelled through the handle between updates
+            self._nav = None
+            return
+        task._feedback["navigation_time"] = now - task.started
+        result = task.handle.result if task.handle is not None else None
+        if result is not None:
+            task._feedback["judged_by"] = "action"
+            self._nav = None
+            task._finish(*result)
+            return
+        odom = self._odometry
+        if odom is not None:
+            if odom.header.frame_id and odom.header.frame_id != self.map_frame and not self._warned_frame:
+                self._warned_frame = True
+                logger.warning(
+                    "ros2: judging arrival at goals in %r by odometry in %r, as if the frames coincided",
+                    self.map_frame,
+                    odom.header.frame_id,
+                )
+            pose = odom.pose.pose
+            x, y, yaw = task.goal
+            distance = math.hypot(pose.position.x - x, pose.position.y - y)
+            task._feedback["distance_remaining"] = distance
+            heading_ok = yaw is None or (
+                abs(math.remainder(yaw_from_quaternion(pose.orientation) - yaw, math.tau))
+                <= self.yaw_tolerance
+            )
+            if distance <= self.goal_tolerance and heading_ok:
+                self._nav = None
+                task._finish(TaskStatus.SUCCEEDED)
+                logger.info("ros2: arrived at %s (odometry %.2f m from the goal)", task.target, distance)
+                return
+        if self.goal_timeout is not None and now - task.started >= self.goal_timeout - _EPS:
+            self._end_navigation(
+                TaskStatus.FAILED, f"not at the goal {self.goal_timeout:g} s after it was sent"
+            )
+
+    # --- Publish -------------------------------------------------------------------------
+
+    def _writer(self, topic: str, msg_type: type[IdlStruct]) -> TopicWriter:
+        name = resolve_topic(topic, namespace=self.namespace)
+        known = self._writers.get(name)
+        if known is not None:
+            if known[0] is not msg_type:
+                raise BackendError(f"{name} already carries {known[0].__idl_typename__}")
+            return known[1]
+        writer = self._link.writer(topic, msg_type)
+        self._writers[name] = (msg_type, writer)
+        return writer
+
+    def _publish(self, command: Publish, now: float) -> Ros2Task:
+        task = Ros2Task(f"publish on {command.topic}")
+        try:
+            name = resolve_topic(command.topic, namespace=self.namespace)
+            if name == self.topics["cmd_vel_topic"]:
+                raise ValueError(
+                    f"{name} is the robot's cmd_vel: send Velocity, which is clamped and rate limited"
+                )
+            message = message_from_data(command.type, command.data)
+            writer = self._writer(command.topic, type(message))
+        except (ConfigError, BackendError, ValueError) as err:
+            task._finish(TaskStatus.FAILED, str(err))
+            return task
+        pending = _PendingPublish(task, writer, name, message, now)
+        if writer.subscriber_count > 0:
+            self._write(pending)
+        else:
+            self._publishes.append(pending)
+        return task
+
+    def _write(self, pending: _PendingPublish) -> None:
+        try:
+            pending.writer.publish(pending.message)
+        except BackendError as err:
+            pending.task._finish(TaskStatus.FAILED, str(err))
+            return
+        if pending.writer.subscriber_count > 0:
+            pending.task._finish(TaskStatus.SUCCEEDED)
+        else:
+            pending.task._finish(
+                TaskStatus.FAILED,
+                f"nobody subscribed to {pending.topic} within {self.publish_wait:g} s; written anyway",
+            )
+
+    def _settle_publishes(self, now: float) -> None:
+        waiting: list[_PendingPublish] = []
+        for pending in self._publishes:
+            if pending.task.done:
+                continue  # cancelled by the caller
+            if pending.writer.subscriber_count > 0 or now - pending.since >= self.publish_wait - _EPS:
+                self._write(pending)
+            else:
+                waiting.append(pending)
+        self._publishes = waiting
+
+
+def _stamp(t: float) -> Time:
+    try:
+        return time_from_seconds(t)
+    except ValueError:
+        logger.warning("ros2: time %r does not fit a ROS stamp; sending 0", t)
+        return Time()

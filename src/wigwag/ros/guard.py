@@ -1,0 +1,331 @@
+"""The guard node: a relay between whatever commands the robot and its ``cmd_vel``.
+
+Like twist_mux's timeout, it subscribes an input topic (``cmd_vel_in``), relays each
+Twist (or TwistStamped) to the output (``cmd_vel``), optionally clamped and at most
+``max_rate`` per second, and when the input has been silent for ``watchdog`` seconds
+(0.5 by default) it publishes exactly one zero Twist; the next zero comes only after input
+has resumed and stopped again. A controller that crashes, hangs or is killed with
+SIGKILL therefore cannot leave the robot driving on its last command.
+
+- Decisions are made by :class:`TwistGuard`, a pure class whose every method takes the
+  time: table-testable without DDS.
+- :func:`run_guard` is the loop on DDS; it reads a monotonic clock (the process boundary
+  is where time enters), measures silence by when messages arrive, not by their stamps
+  (an upstream clock may differ), and publishes a zero Twist whenever it ends.
+- :func:`guard_main` is what ``wigwag node guard --input cmd_vel_in --output cmd_vel
+  --watchdog 0.5`` calls: SIGTERM and SIGINT make it publish a zero Twist and return 0.
+
+If the guard itself dies without a chance to clean up (SIGKILL, power loss, a crashed
+machine), nothing publishes the final zero: ``cmd_vel`` simply goes quiet, with the last
+relayed command the robot's latest. The robot's own command timeout (e.g.
+ros2_control's diff_drive_controller ``cmd_vel_timeout``, a base driver's watchdog, or the
+simulator's ``command_timeout``) is then the last line of defence: configure one on every
+real base. SIGTERM and SIGINT are handled (one zero, exit 0).
+
+Importing this module needs the ``cyclonedds`` package.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import FrameType
+
+from wigwag.errors import BackendError, ConfigError
+from wigwag.ros.convert import time_from_seconds
+from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
+from wigwag.ros.names import resolve_topic
+from wigwag.ros.network import MAX_DOMAIN_ID
+from wigwag.ros.qos import COMMANDS
+from wigwag.ros.transport import DdsTransport, Publisher, Subscription
+
+__all__ = ["GuardOptions", "TwistGuard", "guard_main", "is_zero", "run_guard"]
+
+logger = logging.getLogger(__name__)
+
+#: Slack when comparing times, so a deadline computed from the same floats is not missed.
+_EPS = 1e-9
+#: Longest the loop blocks in DDS, so a stop request is seen promptly.
+_MAX_WAIT_S = 0.05
+
+
+def is_zero(twist: Twist) -> bool:
+    """Whether every component of ``twist`` is zero."""
+    return all(
+        v == 0
+        for v in (
+            twist.linear.x,
+            twist.linear.y,
+            twist.linear.z,
+            twist.angular.x,
+            twist.angular.y,
+            twist.angular.z,
+        )
+    )
+
+
+def _clamp(vector: Vector3, bound: float | None) -> Vector3:
+    if bound is None:
+        return Vector3(x=vector.x, y=vector.y, z=vector.z)
+    return Vector3(*(max(-bound, min(bound, v)) for v in (vector.x, vector.y, vector.z)))
+
+
+def _check_positive(name: str, value: float | None, *, optional: bool) -> None:
+    if value is None and optional:
+        return
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise ConfigError(f"guard: {name} must be a positive finite number, got {value!r}")
+
+
+class TwistGuard:
+    """The guard's decisions; each method gets the time in seconds and returns the Twist
+    to publish now, or None.
+
+    - ``on_input(twist, t)``: a message arrived. It comes back clamped (each component of
+      ``linear`` to ±``max_linear``, of ``angular`` to ±``max_angular``); a non-finite one
+      comes back as zero. A zero Twist is relayed at once; any other waits while the
+      previous publication is less than ``1 / max_rate`` seconds old (the latest waiting
+      one goes out at the first ``on_tick`` after that).
+    - ``on_tick(t)``: time passed. Returns the zero Twist once ``watchdog`` seconds after
+      the last input (once per silence), or a held Twist that is now due.
+    - ``next_deadline()``: when ``on_tick`` next has something to decide (None: nothing
+      until the next input), so a loop can sleep until then.
+
+    Time that goes backwards is treated as the latest time seen.
+    """
+
+    def __init__(
+        self,
+        *,
+        watchdog: float = 0.5,
+        max_rate: float | None = None,
+        max_linear: float | None = None,
+        max_angular: float | None = None,
+    ) -> None:
+        _check_positive("watchdog", watchdog, optional=False)
+        _check_positive("max_rate", max_rate, optional=True)
+        _check_positive("max_linear", max_linear, optional=True)
+        _check_positive("max_angular", max_angular, optional=True)
+        self.watchdog = float(watchdog)
+        self.max_rate = max_rate
+        self.max_linear = max_linear
+        self.max_angular = max_angular
+        self._now = -math.inf
+        self._last_input = -math.inf
+        self._armed = False  # input came since the last watchdog zero
+        self._last_published = -math.inf
+        self._held: Twist | None = None
+
+    @property
+    def armed(self) -> bool:
+        """Whether input has arrived since the last watchdog zero (so one is still due)."""
+        return self._armed
+
+    def _clock(self, t: float) -> float:
+        if t > self._now:
+            self._now = t
+        return self._now
+
+    def _rate_allows(self, t: float) -> bool:
+        return self.max_rate is None or t - self._last_published >= 1.0 / self.max_rate - _EPS
+
+    def _emit(self, twist: Twist, t: float) -> Twist:
+        self._held = None
+        self._last_published = t
+        return twist
+
+    def on_input(self, twist: Twist, t: float) -> Twist | None:
+        t = self._clock(t)
+        self._last_input = t
+        if not self._armed:
+            logger.info("guard: input at t=%.3f", t)
+        self._armed = True
+        values = (
+            twist.linear.x,
+            twist.linear.y,
+            twist.linear.z,
+            twist.angular.x,
+            twist.angular.y,
+            twist.angular.z,
+        )
+        if not all(math.isfinite(v) for v in values):
+            logger.warning("guard: non-finite Twist at t=%.3f; relaying zero instead", t)
+            return self._emit(Twist(), t)
+        safe = Twist(
+            linear=_clamp(twist.linear, self.max_linear), angular=_clamp(twist.angular, self.max_angular)
+        )
+        if is_zero(safe) or self._rate_allows(t):
+            return self._emit(safe, t)
+        self._held = safe
+        return None
+
+    def on_tick(self, t: float) -> Twist | None:
+        t = self._clock(t)
+        if self._armed and t - self._last_input >= self.watchdog - _EPS:
+            self._armed = False
+            logger.warning("guard: no input for %.3f s (t=%.3f); sending zero", t - self._last_input, t)
+            return self._emit(Twist(), t)
+        if self._held is not None and self._rate_allows(t):
+            return self._emit(self._held, t)
+        return None
+
+    def next_deadline(self) -> float | None:
+        deadlines = []
+        if self._armed:
+            deadlines.append(self._last_input + self.watchdog)
+        if self._held is not None and self.max_rate is not None:
+            deadlines.append(self._last_published + 1.0 / self.max_rate)
+        return min(deadlines) if deadlines else None
+
+
+@dataclass(frozen=True)
+class GuardOptions:
+    """What ``wigwag node guard`` takes: topics (resolved in ``namespace``), the watchdog
+    in seconds, an optional rate limit in Hz and clamps in m/s and rad/s, TwistStamped
+    instead of Twist on both topics (``stamped``), and the DDS domain (default
+    ``ROS_DOMAIN_ID``). Invalid values raise ConfigError naming the option."""
+
+    input: str = "cmd_vel_in"
+    output: str = "cmd_vel"
+    watchdog: float = 0.5
+    max_rate: float | None = None
+    max_linear: float | None = None
+    max_angular: float | None = None
+    stamped: bool = False
+    namespace: str = "/"
+    domain_id: int | None = None
+
+    def __post_init__(self) -> None:
+        TwistGuard(
+            watchdog=self.watchdog,
+            max_rate=self.max_rate,
+            max_linear=self.max_linear,
+            max_angular=self.max_angular,
+        )
+        if not isinstance(self.stamped, bool):
+            raise ConfigError(f"guard: stamped must be true or false, got {self.stamped!r}")
+        if self.domain_id is not None and (
+            isinstance(self.domain_id, bool)
+            or not isinstance(self.domain_id, int)
+            or not 0 <= self.domain_id <= MAX_DOMAIN_ID
+        ):
+            raise ConfigError(
+                f"guard: domain_id must be an integer 0..{MAX_DOMAIN_ID}, got {self.domain_id!r}"
+            )
+        inp = resolve_topic(self.input, namespace=self.namespace)
+        out = resolve_topic(self.output, namespace=self.namespace)
+        if inp == out:
+            raise ConfigError(
+                f"guard: input and output are the same topic {inp}; the guard would hear itself"
+            )
+
+
+def run_guard(
+    options: GuardOptions,
+    *,
+    should_stop: Callable[[], bool],
+    clock: Callable[[], float] = time.monotonic,
+) -> None:
+    """Relay ``options.input`` to ``options.output`` through a :class:`TwistGuard` until
+    ``should_stop()`` is true (checked at least every 50 ms), then publish a zero Twist.
+    The zero goes out however the loop ends, an exception included. Raises BackendError
+    when DDS fails."""
+    guard = TwistGuard(
+        watchdog=options.watchdog,
+        max_rate=options.max_rate,
+        max_linear=options.max_linear,
+        max_angular=options.max_angular,
+    )
+    msg_type: type[Twist] | type[TwistStamped] = TwistStamped if options.stamped else Twist
+    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
+        _relay(guard, dds, options, msg_type, should_stop, clock)
+
+
+def _relay(
+    guard: TwistGuard,
+    dds: DdsTransport,
+    options: GuardOptions,
+    msg_type: type[Twist] | type[TwistStamped],
+    should_stop: Callable[[], bool],
+    clock: Callable[[], float],
+) -> None:
+    sub: Subscription[Twist | TwistStamped] = dds.subscription(options.input, msg_type, qos=COMMANDS)
+    pub: Publisher[Twist | TwistStamped] = dds.publisher(options.output, msg_type, qos=COMMANDS)
+    last_header = Header()
+
+    def publish(twist: Twist) -> None:
+        if msg_type is Twist:
+            pub.publish(twist)
+            return
+        # A relayed command keeps its sender's header (a held one is the latest input, so
+        # that header is its own); a zero, the watchdog's or the last one, is stamped now
+        # in ROS time, which is the system clock.
+        head = last_header
+        if is_zero(twist):
+            head = Header(stamp=time_from_seconds(time.time()), frame_id=last_header.frame_id)
+        pub.publish(TwistStamped(header=head, twist=twist))
+
+    logger.info(
+        "guard: %s -> %s, watchdog %.3f s, rate %s",
+        sub.topic,
+        pub.topic,
+        guard.watchdog,
+        guard.max_rate or "any",
+    )
+    try:
+        while not should_stop():
+            deadline = guard.next_deadline()
+            wait = _MAX_WAIT_S if deadline is None else min(_MAX_WAIT_S, max(0.0, deadline - clock()))
+            if wait > 0:
+                sub.wait(timeout=wait)
+            for message in sub.take():
+                if isinstance(message, TwistStamped):
+                    last_header, twist = message.header, message.twist
+                else:
+                    twist = message
+                out = guard.on_input(twist, clock())
+                if out is not None:
+                    publish(out)
+            out = guard.on_tick(clock())
+            if out is not None:
+                publish(out)
+    finally:
+        publish(Twist())
+        logger.info("guard: stopped; sent zero on %s", pub.topic)
+
+
+def guard_main(options: GuardOptions) -> int:
+    """Run the guard until SIGTERM or SIGINT, then publish a zero Twist and return 0.
+    Returns 1 when DDS fails (logged). Signal handlers are installed only when called from
+    the main thread, and the previous ones are restored on return."""
+    stop = False
+
+    def request_stop(signum: int, frame: FrameType | None) -> None:
+        nonlocal stop
+        stop = True
+        logger.info("guard: %s received", signal.Signals(signum).name)
+
+    previous: dict[signal.Signals, object] = {}
+    try:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            previous[sig] = signal.signal(sig, request_stop)
+    except ValueError:  # not the main thread: the caller handles signals
+        logger.warning("guard: not in the main thread; SIGTERM and SIGINT are not handled here")
+    try:
+        run_guard(options, should_stop=lambda: stop)
+    except BackendError as err:
+        logger.error("guard: %s", err)
+        return 1
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)  # type: ignore[arg-type]  # what signal.signal returned
+    return 0
