@@ -88,6 +88,7 @@ def build_pipeline(
     world: str | Path | None = None,
     recorder: MacroRecorder | None = None,
     taps: Sequence[StageTap] = (),
+    robot_options: Path | None = None,
 ) -> Pipeline:
     """The teleop pipeline over ``source``, with every stage built from names.
 
@@ -119,7 +120,7 @@ def build_pipeline(
     else:
         machine = load_automaton(automaton)
         controller = Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
-    robot_backend = build_robot(robot, world=world)
+    robot_backend = build_robot(robot, world=world, options=robot_options)
     minimap = _minimap(robot_backend, controller)
     return Pipeline(
         source=source,
@@ -139,15 +140,34 @@ def build_pipeline(
     )
 
 
-def build_robot(robot: str | Robot, *, world: str | Path | None = None) -> Robot:
-    """A robot back end by name; ``world`` (a shipped name or a file) goes to the simulator."""
+def build_robot(robot: str | Robot, *, world: str | Path | None = None, options: Path | None = None) -> Robot:
+    """A robot back end by name: ``sim``, ``log`` or ``ros2`` (ROS 2 over DDS).
+
+    ``world`` (a shipped name or a file) goes to the simulator; ``options`` is a YAML
+    mapping of the back end's keyword options (for ``ros2``: namespace, cmd_vel_topic,
+    stamped, goal_topic, odom_topic, waypoints, ...).
+    """
     if not isinstance(robot, str):
         return robot
-    if world is None:
-        return create_robot(robot)
-    if robot != "sim":
-        raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
-    return create_robot("sim", world=world)
+    kwargs: dict[str, Any] = {}
+    if options is not None:
+        data, _ = load_document(options)
+        if not isinstance(data, dict):
+            raise ConfigError(f"{options}:1: robot options must be a mapping of option: value")
+        kwargs = {str(k): v for k, v in data.items()}
+    if world is not None:
+        if robot != "sim":
+            raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
+        kwargs["world"] = world
+    if robot == "ros2":
+        # Imported only when asked for: it needs cyclonedds and opens DDS participants.
+        from wigwag.robots.ros2 import Ros2Robot
+
+        try:
+            return Ros2Robot(**kwargs)
+        except TypeError as err:
+            raise ConfigError(f"robot ros2: {err}") from err
+    return create_robot(robot, **kwargs)
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:

@@ -161,7 +161,10 @@ def run(
     teleop: Annotated[
         str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
     ] = None,
-    robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
+    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
+    robot_options: Annotated[
+        Path | None, typer.Option(help="YAML of the robot's options (ros2: namespace, topics, ...).")
+    ] = None,
     automaton: Annotated[
         str | None,
         typer.Option(help="Drive a gesture-sequence automaton instead of teleop: name (warehouse) or file."),
@@ -205,6 +208,7 @@ def run(
             log_path=log,
             automaton=automaton,
             world=world,
+            robot_options=robot_options,
         )
         try:
             summary = _run_with_progress(pipeline.run, max_frames)
@@ -305,13 +309,14 @@ def macro_record(
 def macro_run(
     macro: Annotated[Path, typer.Argument(help="Macro file: one symbol per line (# comments).")],
     automaton: Annotated[str, typer.Option(help="Automaton: name (warehouse) or file.")] = "warehouse",
-    robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
-    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML.")] = "warehouse",
+    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
+    robot_options: Annotated[Path | None, typer.Option(help="YAML of the robot's options.")] = None,
+    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML (sim).")] = "warehouse",
     trajectory: Annotated[Path | None, typer.Option(help="Write the map and path here (PNG).")] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
     """Check a macro against the automaton as a whole, then execute it on the robot."""
-    backend = build_robot(robot, world=world if robot == "sim" else None)
+    backend = build_robot(robot, world=world if robot == "sim" else None, options=robot_options)
     result = run_macro(macro, automaton=automaton, robot=backend)
     render = getattr(backend, "render_trajectory_png", None)
     if trajectory is not None and callable(render):
@@ -390,9 +395,11 @@ def explore(
 @_command
 def demo(
     out: Annotated[Path, typer.Option(help="Folder for the video, trajectory and log.")] = Path("out/demo"),
-    robot: Annotated[str, typer.Option(help="Robot back end: sim or log.")] = "sim",
+    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
+    robot_options: Annotated[Path | None, typer.Option(help="YAML of the robot's options.")] = None,
 ) -> int:
-    """The embedded default: a synthetic operator signals, wigwag drives the simulator."""
+    """The embedded default: a synthetic operator signals, wigwag drives the simulator
+    (or, with ``--robot ros2``, a ROS 2 robot)."""
     out.mkdir(parents=True, exist_ok=True)
     operator = SyntheticOperator()
     video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
@@ -400,6 +407,7 @@ def demo(
         operator,
         gestures="marshalling",
         robot=robot,
+        robot_options=robot_options,
         sinks=[video],
         log_path=out / "commands.jsonl",
         banner="SYNTHETIC OPERATOR - embedded demo",
