@@ -122,7 +122,8 @@ def test_robot_accepts_every_command_type(name: str) -> None:
 
 
 def test_create_robot_with_an_unknown_name_lists_the_known_ones() -> None:
-    with pytest.raises(BackendError, match=r"'warp_drive'.*log, sim"):
+    # (ros2 joins the list once something has imported it.)
+    with pytest.raises(BackendError, match=r"'warp_drive'; known robots: log, (ros2, )?sim"):
         create_robot("warp_drive")
 
 
