@@ -1,8 +1,15 @@
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+from wigwag.ros.network import loopback_config
+
+# Every DDS participant a test creates, in this process or its children, stays on the
+# loopback interface with multicast off (tests may set a stricter value of their own).
+os.environ["CYCLONEDDS_URI"] = loopback_config()
 
 #: Real data shared between projects, outside the repository (see its SOURCES.md).
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
