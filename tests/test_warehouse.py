@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from wigwag.app import build_pipeline, build_robot, run_macro
-from wigwag.cli import check, macro_run, run
+from wigwag.cli import check, eval_, macro_run, replay, run
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model
@@ -169,3 +169,23 @@ def test_check_knows_which_symbols_the_asl_model_can_give(
     # The seed's form wants dynamic gestures (go_to, ...) that the letter model cannot give.
     assert check([shipped / "warehouse.yaml"], gestures=str(model)) == 1
     assert "'go_to' is not a gesture of the vocabulary" in capsys.readouterr().err
+
+
+@pytest.mark.realdata
+def test_record_then_replay_gives_the_same_commands_and_eval_reads_the_bag(
+    asl_recording: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    frames, model = asl_recording
+    bag = tmp_path / "session.mcap"
+    setup = {"hands": str(model), "automaton": "warehouse_asl", "world": "warehouse"}
+    assert run(str(frames), fps=FPS, record=bag, json_summary=True, **setup) == 0
+    capsys.readouterr()
+    # Recognition and control re-run on the recorded keypoints: the same commands, times too.
+    assert replay(bag, robot="sim", check=True, json_summary=True, **setup) == 0
+    replayed = json.loads(capsys.readouterr().out)
+    assert replayed["differences"] == [] and replayed["replayed_commands"] == replayed["recorded_commands"]
+    # The model agrees with the recording frame by frame (it is the model that recorded it).
+    assert eval_(bag, model=model, json_output=True) == 0
+    assert json.loads(capsys.readouterr().out)["accuracy"] == 1.0
+    # A different automaton replays to different commands, and --check says so.
+    assert replay(bag, hands=str(model), check=True, json_summary=True) == 1

@@ -27,6 +27,7 @@ from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
 from wigwag.robots.world import World, WorldFile
+from wigwag.ros.bag import BagSource
 from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.synthetic import SyntheticOperator
@@ -66,7 +67,7 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
 
 def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
     # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
-    if isinstance(source, OpenPoseSource | SyntheticOperator):
+    if isinstance(source, OpenPoseSource | SyntheticOperator | BagSource):
         return create_estimator("passthrough")
     return create_estimator("hands", mirrored=mirrored) if hands else create_estimator("pose")
 

@@ -7,8 +7,9 @@ import functools
 import itertools
 import json
 import logging
+import tempfile
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sized
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -46,11 +47,20 @@ from wigwag.learn.sequence_training import (
 from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
 from wigwag.learn.training import evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
-from wigwag.recognizers.hands import canonical_hand_points
+from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.robots.sim import SimRobot, write_frames
+from wigwag.ros.bag import (
+    BagRecorder,
+    BagSource,
+    commands_from_log,
+    compare_commands,
+    is_bag,
+    read_session,
+    score_session,
+)
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
@@ -187,9 +197,18 @@ def run(
         str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")
     ] = None,
     max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option(help="Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."),
+    ] = None,
+    record_images: Annotated[
+        bool, typer.Option("--record-images", help="Also record the frames (CompressedImage, JPEG).")
+    ] = False,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
     """Recognise arm gestures in SOURCE and drive a robot with them."""
+    # Made first, so that an existing bag is refused before anything runs.
+    taps = [] if record is None else [BagRecorder(record, images=record_images)]
     with open_source(source, fps=fps, image_size=_parse_size(image_size)) as frames:
         sinks: list[FrameSink] = []
         if save is not None:
@@ -209,6 +228,7 @@ def run(
             automaton=automaton,
             world=world,
             robot_options=robot_options,
+            taps=taps,
         )
         try:
             summary = _run_with_progress(pipeline.run, max_frames)
@@ -336,6 +356,47 @@ def macro_run(
         console.print(table)
         console.print(f"final state {result['state']} after {result['seconds']:.1f} s", highlight=False)
     return 0 if result["completed"] else 1
+
+
+@_command
+def replay(
+    bag: Annotated[Path, typer.Argument(help="A session recorded with wigwag run --record.")],
+    gestures: Annotated[str, typer.Option(help="Arm gesture set: name or YAML.")] = "marshalling",
+    hands: Annotated[str | None, typer.Option(help="Hand gestures: a code table or a model.")] = None,
+    teleop: Annotated[str | None, typer.Option(help="Teleop profile: name or path.")] = None,
+    automaton: Annotated[str | None, typer.Option(help="Automaton: name or file.")] = None,
+    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML.")] = None,
+    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "log",
+    log: Annotated[Path | None, typer.Option(help="Write one JSON line per frame here.")] = None,
+    check: Annotated[
+        bool,
+        typer.Option("--check", help="Compare the commands with the recorded ones; exit 1 on a difference."),
+    ] = False,
+    json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> int:
+    """Re-run recognition and control on a recorded session's keypoints."""
+    session = read_session(bag)
+    with tempfile.TemporaryDirectory() as scratch:
+        log_path = log or Path(scratch) / "replay.jsonl"
+        pipeline = build_pipeline(
+            BagSource(bag), gestures=gestures, hands=hands, teleop=teleop, robot=robot,
+            estimator="passthrough", log_path=log_path, automaton=automaton, world=world,
+        )  # fmt: skip
+        summary = _run_with_progress(pipeline.run, None)
+        replayed = commands_from_log(log_path)
+    differences = compare_commands(session.commands, replayed)
+    if json_summary:
+        counts = {"recorded_commands": len(session.commands), "replayed_commands": len(replayed)}
+        console.print_json(json.dumps({**summary.as_dict(), **counts, "differences": differences}))
+    else:
+        _print_summary(summary, title=f"wigwag replay: {bag}")
+        if differences:
+            console.print(f"[yellow]{len(differences)} differences from the recording:[/yellow]")
+            for line in differences:
+                console.print(f"  {line}", highlight=False)
+        else:
+            console.print(f"the {len(replayed)} commands equal the {len(session.commands)} recorded ones")
+    return 1 if check and differences else 0
 
 
 @_command
@@ -694,7 +755,7 @@ def _train_sequences(
 
 @_command
 def eval_(
-    data: Annotated[Path, typer.Argument(help="Landmark dataset to score.")],
+    data: Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")],
     model: Annotated[Path, typer.Option(help="A model written by wigwag train (.npz).")],
     labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
     split: Annotated[
@@ -705,9 +766,18 @@ def eval_(
     ] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> int:
-    """Score a model on a dataset: per-class precision/recall, confusion, false accepts."""
+    """Score a model on a dataset: per-class precision/recall, confusion, false accepts.
+
+    On a recorded session (a bag) the model's gesture per frame is compared with the one the
+    recording recognised: agreement with that run, not accuracy against ground truth."""
     top1: float | None = None
-    if is_sequence_dataset(data):
+    rows: Sized
+    if is_bag(data):
+        session = read_session(data)
+        recognizer = HandGestureRecognizer.from_spec(str(model))
+        evaluation = score_session(session, recognizer, known=recognizer.classes())
+        rows = range(len(session.frames))
+    elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
         _, rows = split_labels(sequences.labels, split)
         evaluation = evaluate_sequences(load_sequence_model(model), sequences, rows=rows)

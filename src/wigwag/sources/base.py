@@ -96,7 +96,9 @@ def open_source(spec: str, *, fps: float | None = None, image_size: tuple[int, i
     - a folder holding ``*_keypoints.json``: OpenPose ``--write_json`` output (frames
       carry skeletons, no image; ``image_size`` is the size the keypoints were measured
       in, guessed when not given; ``fps`` default 30);
-    - a folder of images (or one image file): sorted by name, t = index / fps (default 10).
+    - a folder of images (or one image file): sorted by name, t = index / fps (default 10);
+    - a wigwag session bag (``--record``: a rosbag2 folder, or its ``.mcap``): the recorded
+      skeletons at the recorded times (``fps`` re-times them).
 
     Images are BGR uint8, resized to ``image_size`` (width, height) when it is given.
     Raises :class:`~wigwag.errors.SourceError` naming the path when it cannot be opened.
@@ -113,6 +115,10 @@ def open_source(spec: str, *, fps: float | None = None, image_size: tuple[int, i
     path = Path(spec).expanduser()
     if not path.exists():
         raise SourceError(f"{path}: no such file or directory")
+    from wigwag.ros.bag import BagSource, is_bag
+
+    if is_bag(path):
+        return BagSource(path, fps=fps)
     if path.is_dir():
         if any(path.glob("*_keypoints.json")):
             return OpenPoseSource(path, fps=fps or 30.0, image_size=image_size)
