@@ -23,6 +23,7 @@ from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
 from wigwag.recognizers.base import Recognizer
+from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
@@ -90,6 +91,9 @@ def build_pipeline(
     recorder: MacroRecorder | None = None,
     taps: Sequence[StageTap] = (),
     robot_options: Path | None = None,
+    dynamic: str | Path | None = None,
+    labeller: str | Path | None = None,
+    still_labels: Sequence[str] = (),
 ) -> Pipeline:
     """The teleop pipeline over ``source``, with every stage built from names.
 
@@ -99,16 +103,31 @@ def build_pipeline(
     With ``automaton`` the gestures drive a gesture-sequence automaton instead of teleop
     (its onsets are symbols; the teleop profile still gives the filter); ``world`` puts the
     simulator in a map. ``recorder`` collects the accepted symbols on a dry-run automaton
-    (nothing waits for the robot), for ``wigwag macro record``.
+    (nothing waits for the robot), for ``wigwag macro record``. ``dynamic`` (a spotting
+    detector, with ``labeller`` naming whole performances) adds dynamic hand gestures,
+    which take priority over the static ones; ``still_labels`` are its classes that mean
+    "no motion" besides ``static`` and ``none``.
     """
     recognizer: Recognizer
+    if dynamic is not None and hands is None:
+        raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
     if hands is None:
         templates = load_gestures(gestures)
         recognizer, classes = ArmPoseRecognizer(templates), templates.classes_
         profile = load_teleop(teleop, gestures=gestures)
-    else:
+    elif dynamic is None:
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
         recognizer, classes = hand_recognizer, hand_recognizer.classes()
+    else:
+        both = DynamicHandRecognizer.from_specs(
+            hands,
+            dynamic,
+            labeller,
+            describe=bool(sinks),
+            mirrored=mirrored,
+            static_labels=tuple(still_labels),
+        )
+        recognizer, classes = both, both.classes()
         profile = load_teleop(teleop, gestures=hands)
     controller: TeleopController | Sequencer
     if automaton is None:

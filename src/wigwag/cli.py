@@ -171,6 +171,15 @@ def run(
     teleop: Annotated[
         str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
     ] = None,
+    dynamic: Annotated[
+        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
+    ] = None,
+    labeller: Annotated[
+        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
+    ] = None,
+    still_label: Annotated[
+        str, typer.Option(help="With --dynamic: the detector's no-motion classes, comma-separated (Stop).")
+    ] = "",
     robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
     robot_options: Annotated[
         Path | None, typer.Option(help="YAML of the robot's options (ros2: namespace, topics, ...).")
@@ -229,6 +238,9 @@ def run(
             world=world,
             robot_options=robot_options,
             taps=taps,
+            dynamic=dynamic,
+            labeller=labeller,
+            still_labels=[label.strip() for label in still_label.split(",") if label.strip()],
         )
         try:
             summary = _run_with_progress(pipeline.run, max_frames)

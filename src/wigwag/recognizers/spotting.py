@@ -59,6 +59,7 @@ class GestureSpotter:
     split it; and a closed performance is trimmed to the frames that move faster than that,
     since its first window starts before the motion does and the labeller names a gesture
     better without a still lead-in. Until the spotter has seen stillness, neither applies.
+    ``min_still_speed`` is a floor under that level.
     A detector trained on windows cut from streams (see
     :func:`wigwag.learn.spotting.spotting_windows`) matches what the spotter asks it.
     """
@@ -76,6 +77,7 @@ class GestureSpotter:
         labeller: _SequenceModel | None = None,
         longest: int = 200,
         still_factor: float = 2.0,
+        min_still_speed: float = 0.0,
     ) -> None:
         self.model = model
         self.labeller = labeller or model
@@ -86,6 +88,7 @@ class GestureSpotter:
         self.patience = patience
         self.min_checks = min_checks
         self.still_factor = still_factor
+        self.min_still_speed = min_still_speed
         # Long enough to hold a whole performance for the labeller (``longest`` frames).
         self._buffer: deque[np.ndarray] = deque(maxlen=max(longest, self.windows[-1]))
         self._index = -1  # index of the newest frame in the buffer
@@ -124,7 +127,14 @@ class GestureSpotter:
         if self.still_factor <= 0 or len(self._still_speeds) < 10:
             return None
         # The median, not a high percentile: windows called still may hold a gesture's tail.
-        return self.still_factor * float(np.median(self._still_speeds))
+        # The floor: features quantised to whole pixels do not move at all on most still
+        # frames, and a zero level would count any jitter as motion.
+        return max(self.still_factor * float(np.median(self._still_speeds)), self.min_still_speed)
+
+    @property
+    def performing(self) -> bool:
+        """Whether a performance is open: the detector has seen motion that has not closed."""
+        return self._checks > 0
 
     def _moving_now(self) -> bool:
         """Whether the newest frames move clearly faster than a still hand."""
