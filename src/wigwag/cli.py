@@ -61,6 +61,7 @@ from wigwag.ros.bag import (
     read_session,
     score_session,
 )
+from wigwag.ros.cli_nodes import launch, node_app
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
@@ -78,6 +79,10 @@ app = typer.Typer(
 
 macro_app = typer.Typer(no_args_is_help=True, help="Record and run macros: gesture sequences in a text file.")
 app.add_typer(macro_app, name="macro")
+# Each stage as its own ROS 2 node, and a split pipeline started at once (cyclonedds loads
+# only when a node runs).
+app.add_typer(node_app, name="node")
+app.command("launch")(launch)
 
 
 def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Callable[..., int]:
@@ -425,8 +430,10 @@ def explore(
     gif: Annotated[Path | None, typer.Option(help="Write an animation of the run here (.gif).")] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
-    """Seed 003's demo in the simulator: the robot asks, the operator points, the robot
-    explores the frontier that pointing picks, until the map has no frontier left."""
+    """Seed 003's demo in the simulator: the operator points, the robot explores that way.
+
+    The robot asks, the operator points, the robot explores the frontier that pointing
+    picks, until the map has no frontier left."""
     robot = build_robot("sim", world=world)
     if not isinstance(robot, SimRobot):
         raise WigwagError("explore runs in the simulator")
@@ -471,8 +478,9 @@ def demo(
     robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
     robot_options: Annotated[Path | None, typer.Option(help="YAML of the robot's options.")] = None,
 ) -> int:
-    """The embedded default: a synthetic operator signals, wigwag drives the simulator
-    (or, with ``--robot ros2``, a ROS 2 robot)."""
+    """The embedded default: a synthetic operator signals, wigwag drives the simulator.
+
+    With ``--robot ros2`` it drives a ROS 2 robot instead."""
     out.mkdir(parents=True, exist_ok=True)
     operator = SyntheticOperator()
     video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
@@ -696,8 +704,7 @@ def train(
     ] = 0,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Train a gesture model (static hand poses or dynamic sequences) and report its accuracy
-    on the held-out rows."""
+    """Train a gesture model (hand poses or sequences); report held-out accuracy."""
     if is_sequence_dataset(data):
         return _train_sequences(data, out, labels, recognizer, options, split, json_summary, spotting_window)
     dataset = read_landmark_dataset(data, labels)
