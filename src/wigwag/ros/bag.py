@@ -77,7 +77,7 @@ import numpy as np
 from wigwag import __version__
 from wigwag.errors import ConfigError, SourceError, WigwagError
 from wigwag.ros.names import resolve_topic
-from wigwag.skeletons import LAYOUTS
+from wigwag.ros.skeleton_msgs import skeleton_from_json, skeleton_json
 from wigwag.sources.base import SourceBase
 from wigwag.types import (
     NOTHING,
@@ -86,7 +86,6 @@ from wigwag.types import (
     Event,
     Frame,
     Gesture,
-    Layout,
     NavigateTo,
     Publish,
     Skeleton,
@@ -185,13 +184,6 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _rows(array: np.ndarray) -> list[Any]:
-    """An array as nested lists, NaN (and any non-finite value) as None: strict JSON."""
-    if array.ndim == 1:
-        return [_finite(v) for v in array]
-    return [_rows(row) for row in array]
-
-
 def _canonical_type(name: str) -> str:
     """``std_msgs.msg.String``, ``std_msgs/String``, ``std_msgs::msg::String`` → ``std_msgs/msg/String``."""
     parts = [p for p in name.strip().replace("::", "/").replace(".", "/").split("/") if p]
@@ -201,49 +193,6 @@ def _canonical_type(name: str) -> str:
 
 
 # --- Skeletons as JSON and back ----------------------------------------------------------
-
-
-def _skeleton_json(skeleton: Skeleton) -> dict[str, Any]:
-    layout = skeleton.layout
-    data: dict[str, Any] = {"layout": layout.name}
-    if LAYOUTS.get(layout.name) != layout:
-        # Not one of wigwag's registered layouts: carry it along so the reader can rebuild it.
-        data["joints"] = list(layout.joints)
-        data["bones"] = [list(bone) for bone in layout.bones]
-    data["points"] = _rows(np.asarray(skeleton.points, dtype=float))
-    data["scores"] = _rows(np.asarray(skeleton.scores, dtype=float))
-    data["world"] = None if skeleton.world is None else _rows(np.asarray(skeleton.world, dtype=float))
-    data["handedness"] = skeleton.handedness
-    data["track_id"] = None if skeleton.track_id is None else int(skeleton.track_id)
-    data["image_size"] = None if skeleton.image_size is None else [int(v) for v in skeleton.image_size]
-    return data
-
-
-def _skeleton_from_json(data: dict[str, Any]) -> Skeleton:
-    name = data["layout"]
-    if "joints" in data:
-        layout = Layout(
-            name=name,
-            joints=tuple(data["joints"]),
-            bones=tuple((a, b) for a, b in data.get("bones", [])),
-        )
-    elif name in LAYOUTS:
-        layout = LAYOUTS[name]
-    else:
-        raise ValueError(f"unknown layout {name!r} (known: {', '.join(LAYOUTS)})")
-    # None becomes NaN in a float array, which is what a missing joint is.
-    world = data.get("world")
-    size = data.get("image_size")
-    track_id = data.get("track_id")
-    return Skeleton(
-        layout=layout,
-        points=np.array(data["points"], dtype=float).reshape(-1, 3),
-        scores=np.array(data["scores"], dtype=float).reshape(-1),
-        world=None if world is None else np.array(world, dtype=float).reshape(-1, 3),
-        handedness=data.get("handedness"),
-        track_id=None if track_id is None else int(track_id),
-        image_size=None if size is None else (int(size[0]), int(size[1])),
-    )
 
 
 def _operator_index(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> int | None:
@@ -538,7 +487,7 @@ class BagRecorder:
                 "t": record.t,
                 "frame": frame.index,
                 "operator": operator,
-                "skeletons": [_skeleton_json(s) for s in skeletons],
+                "skeletons": [skeleton_json(s) for s in skeletons],
             },
         )
         order = list(range(len(skeletons)))
@@ -815,7 +764,7 @@ def _parsed(
 
 
 def _frame_from_json(stamp: int, value: dict[str, Any]) -> RecordedFrame:
-    skeletons = tuple(_skeleton_from_json(s) for s in value["skeletons"])
+    skeletons = tuple(skeleton_from_json(s) for s in value["skeletons"])
     operator = value.get("operator")
     if operator is not None and not 0 <= int(operator) < len(skeletons):
         raise ValueError(f"operator {operator} but {len(skeletons)} skeletons")
