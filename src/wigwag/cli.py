@@ -64,6 +64,7 @@ from wigwag.ros.bag import (
 from wigwag.ros.cli_nodes import launch, node_app
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
+from wigwag.sources.base import parse_image_size
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
@@ -151,16 +152,6 @@ def _progress(total: int | None) -> Progress:
     )
 
 
-def _parse_size(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise WigwagError(f"--image-size must look like 1280x720, got {text!r}") from None
-    return width, height
-
-
 @_command
 def run(
     source: Annotated[
@@ -223,7 +214,7 @@ def run(
     """Recognise arm gestures in SOURCE and drive a robot with them."""
     # Made first, so that an existing bag is refused before anything runs.
     taps = [] if record is None else [BagRecorder(record, images=record_images)]
-    with open_source(source, fps=fps, image_size=_parse_size(image_size)) as frames:
+    with open_source(source, fps=fps, image_size=parse_image_size(image_size)) as frames:
         sinks: list[FrameSink] = []
         if save is not None:
             sinks.append(VideoSink(save, fps=frames.fps or 25.0))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
@@ -19,7 +20,7 @@ from pydantic import BaseModel, ValidationError
 
 from wigwag.errors import ConfigError
 
-__all__ = ["LineMap", "load_document", "load_model", "resolve_config", "shipped_configs"]
+__all__ = ["LineMap", "load_document", "load_model", "positive_option", "resolve_config", "shipped_configs"]
 
 Model = TypeVar("Model", bound=BaseModel)
 #: Location path (keys and list indices) → 1-based line number.
@@ -163,3 +164,20 @@ def resolve_config(kind: str, name_or_path: str | Path) -> Path:
         f"No {kind} configuration {str(name_or_path)!r}{hint}: not a file, and not one of the shipped "
         f"{kind} sets: {', '.join(shipped) or 'none'}"
     )
+
+
+def positive_option(
+    owner: str, name: str, value: Any, *, optional: bool = False, error: type[Exception] = ConfigError
+) -> float | None:
+    """``value`` as a float when it is a positive finite number (None too when ``optional``);
+    else raises ``error`` saying "<owner>: <name> must be a positive finite number"."""
+    if value is None and optional:
+        return None
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise error(f"{owner}: {name} must be a positive finite number, got {value!r}")
+    return float(value)

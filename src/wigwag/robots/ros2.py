@@ -49,6 +49,7 @@ from typing import Any, Protocol
 
 from cyclonedds.idl import IdlStruct
 
+from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.robots.base import RobotState, RobotTask, register_robot
 from wigwag.ros.convert import pose_stamped_from_navigate, time_from_seconds, yaw_from_quaternion
@@ -309,18 +310,11 @@ def message_from_data(type_name: str, data: Any) -> IdlStruct:
 
 
 def _positive(name: str, value: Any) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise BackendError(f"ros2 robot: {name} must be a positive finite number, got {value!r}")
-    return float(value)
+    return float(positive_option("ros2 robot", name, value, error=BackendError) or 0.0)
 
 
 def _optional_positive(name: str, value: Any) -> float | None:
-    return None if value is None else _positive(name, value)
+    return positive_option("ros2 robot", name, value, optional=True, error=BackendError)
 
 
 def _limit(value: float, bound: float) -> float:

@@ -25,6 +25,7 @@ import typer
 from rich.console import Console
 
 from wigwag.errors import WigwagError
+from wigwag.sources.base import parse_image_size
 
 __all__ = ["controller", "estimator", "guard", "launch", "main", "node_app", "recognizer", "standalone_app"]
 
@@ -72,16 +73,6 @@ def _exit(run: Callable[[], int]) -> None:
     raise typer.Exit(code)
 
 
-def _parse_size(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise WigwagError(f"--image-size must look like 1280x720, got {text!r}") from None
-    return width, height
-
-
 def estimator(
     source: Annotated[
         str, typer.Option(help="Camera index (0), video file, image folder, GIF or OpenPose JSON folder.")
@@ -121,7 +112,7 @@ def estimator(
                 hands=hands,
                 mirrored=mirrored,
                 fps=fps,
-                image_size=_parse_size(image_size),
+                image_size=parse_image_size(image_size),
                 max_frames=max_frames,
                 realtime=realtime,
                 frame_id=frame_id,

@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from types import FrameType
 
+from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.ros.convert import time_from_seconds
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
@@ -74,18 +75,6 @@ def _clamp(vector: Vector3, bound: float | None) -> Vector3:
     return Vector3(*(max(-bound, min(bound, v)) for v in (vector.x, vector.y, vector.z)))
 
 
-def _check_positive(name: str, value: float | None, *, optional: bool) -> None:
-    if value is None and optional:
-        return
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise ConfigError(f"guard: {name} must be a positive finite number, got {value!r}")
-
-
 class TwistGuard:
     """The guard's decisions; each method gets the time in seconds and returns the Twist
     to publish now, or None.
@@ -111,10 +100,10 @@ class TwistGuard:
         max_linear: float | None = None,
         max_angular: float | None = None,
     ) -> None:
-        _check_positive("watchdog", watchdog, optional=False)
-        _check_positive("max_rate", max_rate, optional=True)
-        _check_positive("max_linear", max_linear, optional=True)
-        _check_positive("max_angular", max_angular, optional=True)
+        positive_option("guard", "watchdog", watchdog, optional=False)
+        positive_option("guard", "max_rate", max_rate, optional=True)
+        positive_option("guard", "max_linear", max_linear, optional=True)
+        positive_option("guard", "max_angular", max_angular, optional=True)
         self.watchdog = float(watchdog)
         self.max_rate = max_rate
         self.max_linear = max_linear

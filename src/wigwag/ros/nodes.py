@@ -95,7 +95,6 @@ import ctypes
 import dataclasses
 import json
 import logging
-import math
 import signal
 import subprocess
 import sys
@@ -108,6 +107,7 @@ from types import FrameType
 from typing import IO, Any
 
 from wigwag.app import _default_estimator, build_pipeline, build_robot
+from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.estimators import ESTIMATORS, Estimator, create_estimator
 from wigwag.pipeline import Controller, Pipeline
@@ -195,18 +195,6 @@ _CHILD_EXIT_S = 10.0
 # --- Options ---------------------------------------------------------------------------------
 
 
-def _positive(node: str, name: str, value: Any, *, optional: bool = False) -> None:
-    if value is None and optional:
-        return
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise ConfigError(f"{node}: {name} must be a positive finite number, got {value!r}")
-
-
 def _common(node: str, namespace: str, domain_id: int | None, wait_for: Sequence[str] = ()) -> None:
     try:
         resolve_topic("x", namespace=namespace)
@@ -261,8 +249,8 @@ class EstimatorOptions:
             raise ConfigError(
                 f"estimator: unknown estimator {self.estimator!r} (auto, {', '.join(ESTIMATORS)})"
             )
-        _positive("estimator", "fps", self.fps, optional=True)
-        _positive("estimator", "wait_timeout", self.wait_timeout)
+        positive_option("estimator", "fps", self.fps, optional=True)
+        positive_option("estimator", "wait_timeout", self.wait_timeout)
         if self.max_frames is not None and (isinstance(self.max_frames, bool) or self.max_frames < 1):
             raise ConfigError(f"estimator: max_frames must be at least 1, got {self.max_frames!r}")
         if not self.frame_id:
@@ -293,7 +281,7 @@ class RecognizerOptions:
 
     def __post_init__(self) -> None:
         _common("recognizer", self.namespace, self.domain_id, self.wait_for)
-        _positive("recognizer", "drain", self.drain)
+        positive_option("recognizer", "drain", self.drain)
 
 
 ROBOTS = ("ros2", "sim", "log")
@@ -340,8 +328,8 @@ class ControllerOptions:
             raise ConfigError(f"controller: {err}") from None
         if self.world is not None and self.robot != "sim":
             raise ConfigError(f"controller: world is a simulator map; robot {self.robot!r} has none")
-        _positive("controller", "input_timeout", self.input_timeout)
-        _positive("controller", "drain", self.drain)
+        positive_option("controller", "input_timeout", self.input_timeout)
+        positive_option("controller", "drain", self.drain)
 
 
 # --- Plumbing shared by the nodes ----------------------------------------------------------------

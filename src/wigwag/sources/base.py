@@ -19,7 +19,7 @@ import numpy as np
 from wigwag.errors import SourceError
 from wigwag.types import Frame
 
-__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "Source", "SourceBase", "fit_image", "open_source"]
+__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "Source", "SourceBase", "fit_image", "open_source", "parse_image_size"]
 
 logger = logging.getLogger(__name__)
 
@@ -76,6 +76,17 @@ class SourceBase:
     def __iter__(self) -> Iterator[Frame]:
         while (frame := self.read()) is not None:
             yield frame
+
+
+def parse_image_size(text: str | None) -> tuple[int, int] | None:
+    """``"1280x720"`` as (1280, 720); None stays None. Raises SourceError for anything else."""
+    if text is None:
+        return None
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise SourceError(f"--image-size must look like 1280x720, got {text!r}") from None
+    return width, height
 
 
 def fit_image(image: np.ndarray, image_size: tuple[int, int] | None) -> np.ndarray:
