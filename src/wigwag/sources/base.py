@@ -19,7 +19,15 @@ import numpy as np
 from wigwag.errors import SourceError
 from wigwag.types import Frame
 
-__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "Source", "SourceBase", "fit_image", "open_source", "parse_image_size"]
+__all__ = [
+    "IMAGE_SUFFIXES",
+    "VIDEO_SUFFIXES",
+    "Source",
+    "SourceBase",
+    "fit_image",
+    "open_source",
+    "parse_image_size",
+]
 
 logger = logging.getLogger(__name__)
 
