@@ -118,6 +118,7 @@ def build_pipeline(
     elif dynamic is None:
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
         recognizer, classes = hand_recognizer, hand_recognizer.classes()
+        profile = load_teleop(teleop, gestures=hands)
     else:
         both = DynamicHandRecognizer.from_specs(
             hands,
