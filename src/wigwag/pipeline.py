@@ -39,6 +39,8 @@ __all__ = [
     "StageRecord",
     "StageTap",
     "StageTimes",
+    "exit_log_line",
+    "log_line",
 ]
 
 logger = logging.getLogger(__name__)
@@ -141,6 +143,47 @@ def _event_json(event: Event | None) -> dict[str, Any] | None:
     if event is None:
         return None
     return {"name": event.name, "since": round(event.since, 4), "score": round(event.score, 4)}
+
+
+def log_line(
+    t: float,
+    frame: int | None,
+    *,
+    operator: bool,
+    gestures: Sequence[Gesture],
+    event: Event | None,
+    commands: Sequence[Command],
+    automaton: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """One ``--log`` line: what a frame's stages produced, as JSON-ready values."""
+    line: dict[str, Any] = {
+        "t": round(t, 4),
+        "frame": frame,
+        "operator": operator,
+        "gestures": [_gesture_json(g) for g in gestures],
+        "event": _event_json(event),
+        "commands": [command_as_dict(c) for c in commands],
+    }
+    if automaton is not None:
+        line["automaton"] = automaton
+    return line
+
+
+def exit_log_line(
+    t: float, commands: Sequence[Command], automaton_state: str | None = None
+) -> dict[str, Any]:
+    """The last ``--log`` line of a run: the commands that left the robot stopped."""
+    line: dict[str, Any] = {
+        "t": t,
+        "frame": None,
+        "gestures": [],
+        "event": None,
+        "commands": [command_as_dict(c) for c in commands],
+        "reason": "exit",
+    }
+    if automaton_state is not None:
+        line["automaton"] = {"state": automaton_state}
+    return line
 
 
 def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[Skeleton, ...]:
@@ -261,21 +304,11 @@ class Pipeline:
                 self.robot.close(last_t)
                 self.estimator.close()
                 summary.command_counts.update(command_as_dict(c)["type"] for c in final)
-                if log is not None:
-                    line: dict[str, Any] = {
-                        "t": last_t,
-                        "frame": None,
-                        "gestures": [],
-                        "event": None,
-                        "commands": [command_as_dict(c) for c in final],
-                        "reason": "exit",
-                    }
-                    report = getattr(self.controller, "report", None)
-                    if report is not None:
-                        line["automaton"] = {"state": report.state}
-                    log.write(json.dumps(line) + "\n")
                 report = getattr(self.controller, "report", None)
-                automaton = None if report is None else {"state": report.state}
+                automaton_state = None if report is None else str(report.state)
+                if log is not None:
+                    log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
+                automaton = None if automaton_state is None else {"state": automaton_state}
                 for tap in self.taps:
                     tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True))
                     tap.close()
@@ -318,17 +351,11 @@ class Pipeline:
             summary.events.append((t, event.name))
         summary.command_counts.update(command_as_dict(c)["type"] for c in commands)
         if log is not None:
-            line = {
-                "t": round(t, 4),
-                "frame": frame.index,
-                "operator": operator is not None,
-                "gestures": [_gesture_json(g) for g in gestures],
-                "event": _event_json(event),
-                "commands": [command_as_dict(c) for c in commands],
-            }
             report = getattr(self.controller, "report", None)
-            if report is not None:
-                line["automaton"] = report.as_dict()
+            line = log_line(
+                t, frame.index, operator=operator is not None, gestures=gestures, event=event,
+                commands=commands, automaton=None if report is None else report.as_dict(),
+            )  # fmt: skip
             log.write(json.dumps(line) + "\n")
         if self.taps:
             report = getattr(self.controller, "report", None)

@@ -110,7 +110,7 @@ from wigwag.app import _default_estimator, build_pipeline, build_robot
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.estimators import ESTIMATORS, Estimator, create_estimator
-from wigwag.pipeline import Controller, Pipeline
+from wigwag.pipeline import Controller, Pipeline, exit_log_line, log_line
 from wigwag.robots import LogRobot, Robot
 from wigwag.ros.convert import marker_array_from_skeleton, pose_array_from_skeleton
 from wigwag.ros.guard import GuardOptions, guard_main
@@ -689,22 +689,10 @@ def _round(value: float) -> float:
 
 def _log_line(message: EventsMessage, commands: Sequence[Command], report: Any) -> dict[str, Any]:
     """The ``--log`` line :class:`~wigwag.pipeline.Pipeline` writes for this frame."""
-    event = message.event
-    line: dict[str, Any] = {
-        "t": _round(message.t),
-        "frame": message.index,
-        "operator": message.operator,
-        "gestures": [
-            {"name": g.name, "score": _round(g.score), "recognizer": g.recognizer} for g in message.gestures
-        ],
-        "event": None
-        if event is None
-        else {"name": event.name, "since": _round(event.since), "score": _round(event.score)},
-        "commands": [command_as_dict(c) for c in commands],
-    }
-    if report is not None:
-        line["automaton"] = report.as_dict()
-    return line
+    return log_line(
+        message.t, message.index, operator=message.operator, gestures=message.gestures,
+        event=message.event, commands=commands, automaton=None if report is None else report.as_dict(),
+    )  # fmt: skip
 
 
 class _ControllerRun:
@@ -780,18 +768,8 @@ class _ControllerRun:
             self.send(final, self.t)
         finally:
             self.robot.close(self.t)
-        line: dict[str, Any] = {
-            "t": self.t,
-            "frame": None,
-            "gestures": [],
-            "event": None,
-            "commands": [command_as_dict(c) for c in final],
-            "reason": "exit",
-        }
         report = getattr(self.controller, "report", None)
-        if report is not None:
-            line["automaton"] = {"state": report.state}
-        self.write(line)
+        self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
         try:
             self.announce(None, self.t, final, reason="exit")
         except BackendError as err:
