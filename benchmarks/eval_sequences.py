@@ -9,6 +9,7 @@ tests/test_realdata_sequences.py asserts the same figures against their targets.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 import time
@@ -38,6 +39,8 @@ RECOGNIZERS: dict[str, dict[str, Any]] = {
     "mlp (history)": {"name": "mlp"},
     "mlp (history, sizes kept)": {"name": "mlp", "rescale": False},
 }
+if importlib.util.find_spec("torch") is not None:  # the optional extra wigwag[lstm]
+    RECOGNIZERS["lstm (history, optional extra)"] = {"name": "lstm"}
 #: SFINGE3D classes that are motions (the first five are held poses).
 SFINGE3D_DYNAMIC = ("pinch", "grab", "expand", "tap", "swipe_left", "swipe_right", "swipe_V", "swipe_O")
 
