@@ -36,6 +36,7 @@ RECOGNIZERS: dict[str, dict[str, Any]] = {
     "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
     "hmm (gaussian)": {"name": "hmm", "emission": "gaussian"},
     "dtw (1-NN)": {"name": "dtw"},
+    "dtw (1-NN, channels scaled)": {"name": "dtw", "normalize": "channels"},
     "mlp (history)": {"name": "mlp"},
     "mlp (history, sizes kept)": {"name": "mlp", "rescale": False},
 }
@@ -104,8 +105,8 @@ def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed
 
     The detector (an MLP over 16-frame windows, motion sizes kept) learns from the other
     groups' dynamic gestures played as streams with 0.75-3 s pauses of a held hand, cut
-    into windows (:mod:`wigwag.learn.spotting`); the labeller (1-NN DTW) learns their whole
-    gestures and names each performance. The test stream is the test group's dynamic
+    into windows (:mod:`wigwag.learn.spotting`); the labeller (1-NN DTW, channels scaled)
+    learns their whole gestures and names each performance. The test stream is the test group's dynamic
     gestures in a shuffled order, each followed by ``pause`` frames (20 fps) of the hand
     held still.
     """
@@ -126,7 +127,7 @@ def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed
     detector = create_sequence_recognizer("mlp", rescale=False)
     detector.fit(X, [str(v) for w in windows for v in w.labels], [n for w in windows for n in w.lengths])
     gestures = data.subset(train_rows)
-    labeller = create_sequence_recognizer("dtw")
+    labeller = create_sequence_recognizer("dtw", normalize="channels")
     labeller.fit(gestures.X, gestures.labels.tolist(), gestures.lengths.tolist())
     frames, truth = pause_stream(
         [sequences[i] for i in test_rows], list(data.labels[test_rows]), pause=(pause, pause),

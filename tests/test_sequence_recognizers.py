@@ -208,3 +208,32 @@ def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) ->
     ours = np.array([model._discrete_forward(obs.ravel()) for obs in observations])
     theirs = np.array([[hmm.score(obs) for hmm in model.models_] for obs in observations])
     np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+
+
+def test_dtw_channel_scaling_lets_a_small_unit_channel_count_and_survives_saving(tmp_path: Path) -> None:
+    # Channel 0 (metres) tells the classes apart by 0.01; channel 1 (a big-unit nuisance)
+    # varies by 10 at random. Raw DTW follows the nuisance; per-channel scaling does not.
+    rng = np.random.default_rng(0)
+    sequences, labels = [], []
+    for label, level in (("low", 0.0), ("high", 0.01)):
+        for _ in range(20):
+            t = np.linspace(0, 1, 30)
+            signal = level + 0.001 * rng.normal(size=30)
+            nuisance = 10 * rng.normal() * np.sin(2 * np.pi * t)
+            sequences.append(np.column_stack([signal, nuisance]))
+            labels.append(label)
+    train = [i for i in range(40) if i % 4]
+    test = [i for i in range(40) if not i % 4]
+
+    def accuracy(normalize: str, path: Path | None = None) -> float:
+        model = create_sequence_recognizer("dtw", normalize=normalize)
+        X = np.concatenate([sequences[i] for i in train])
+        model.fit(X, [labels[i] for i in train], [30] * len(train))
+        if path is not None:
+            model = load_sequence_model(model.save(path))
+        return model.score(np.concatenate([sequences[i] for i in test]), [labels[i] for i in test],
+                           [30] * len(test))  # fmt: skip
+
+    assert accuracy("channels") == 1.0
+    assert accuracy("none") < 0.8
+    assert accuracy("channels", tmp_path / "dtw.npz") == 1.0

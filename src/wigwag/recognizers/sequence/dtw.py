@@ -19,8 +19,9 @@ from wigwag.recognizers.sequence.base import SequenceClassifier, softmax
 
 __all__ = ["NORMALIZATIONS", "DTWNearestNeighbor", "dtw_distance_matrix"]
 
-#: Per-sequence normalisations ``DTWNearestNeighbor`` offers.
-NORMALIZATIONS = ("none", "zscore")
+#: Normalisations ``DTWNearestNeighbor`` offers: per sequence (``zscore``) or per channel
+#: over the whole training set (``channels``).
+NORMALIZATIONS = ("none", "zscore", "channels")
 
 
 def dtw_distance_matrix(
@@ -69,7 +70,9 @@ class DTWNearestNeighbor(SequenceClassifier):
     ``fit`` stores the (normalised) training sequences; prediction costs one DTW per
     training sequence, so keep the training set small (tens to a few hundred).
     ``normalize="zscore"`` standardises every sequence per channel (UCR practice);
-    ``"none"`` keeps positions. ``predict_proba``: with ``k=1``, the softmax over classes of
+    ``"channels"`` scales every channel by its mean and spread over all training frames, so
+    that channels in different units (metres, quaternions) weigh alike and positions are
+    kept; ``"none"`` keeps the raw values. ``predict_proba``: with ``k=1``, the softmax over classes of
     −(distance to the class's nearest training sequence) / ``scale_``, where ``scale_`` is
     the median nearest-neighbour distance within the training set — so a query as far from
     everything as a typical neighbour is unsure, and the top class is the 1-NN answer. With
@@ -82,6 +85,8 @@ class DTWNearestNeighbor(SequenceClassifier):
 
     # Learned by fit (or read by load).
     templates_: list[np.ndarray]
+    channel_mean_: np.ndarray  # per channel, over the training frames
+    channel_scale_: np.ndarray
     template_labels_: np.ndarray  # index into classes_
     scale_: float
 
@@ -124,7 +129,11 @@ class DTWNearestNeighbor(SequenceClassifier):
         }
 
     def _prepared(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
-        return [_zscore(s) for s in sequences] if self.normalize == "zscore" else sequences
+        if self.normalize == "zscore":
+            return [_zscore(s) for s in sequences]
+        if self.normalize == "channels":
+            return [(s - self.channel_mean_) / self.channel_scale_ for s in sequences]
+        return sequences
 
     def _distances(self, sequences: list[np.ndarray]) -> np.ndarray:
         """DTW distances (N, n_templates) from (length, D) sequences to the training sequences."""
@@ -133,6 +142,10 @@ class DTWNearestNeighbor(SequenceClassifier):
         )
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
+        frames = np.concatenate([np.reshape(s, (len(s), -1)) for s in sequences])
+        spread = frames.std(axis=0)
+        self.channel_mean_ = frames.mean(axis=0)
+        self.channel_scale_ = np.where(spread > 1e-12, spread, 1.0)
         self.templates_ = self._prepared(sequences)
         self.template_labels_ = np.searchsorted(self.classes_, labels)
         self._set_scale()
@@ -166,9 +179,15 @@ class DTWNearestNeighbor(SequenceClassifier):
             "lengths": np.array([len(t) for t in self.templates_]),
             "labels": self.template_labels_,
             "scale": np.array(self.scale_),
+            "channel_mean": self.channel_mean_,
+            "channel_scale": self.channel_scale_,
         }
 
     def _restore(self, arrays: dict[str, np.ndarray]) -> None:
         self.templates_ = np.split(arrays["X"].astype(np.float64), np.cumsum(arrays["lengths"])[:-1])
         self.template_labels_ = arrays["labels"]
         self.scale_ = float(arrays["scale"])
+        # Models saved before channel scaling existed hold raw templates.
+        width = self.templates_[0].shape[1] if self.templates_ and self.templates_[0].ndim == 2 else 1
+        self.channel_mean_ = arrays.get("channel_mean", np.zeros(width))
+        self.channel_scale_ = arrays.get("channel_scale", np.ones(width))
