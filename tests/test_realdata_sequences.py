@@ -58,5 +58,5 @@ def test_a_stream_of_held_apart_gestures_with_pauses_is_spotted_in_order(
     result = evaluation.stream(sfinge3d)
     print({k: v for k, v in result.items() if k not in ("truth", "found")})
     assert result["detections_in_pauses"] == 0
-    assert result["recall"] >= 0.9
-    assert result["detections"] <= result["gestures"] + 2  # each performance fires about once
+    assert result["recall"] >= 0.95
+    assert result["detections"] <= result["gestures"] + 1  # each performance fires once, or nearly
