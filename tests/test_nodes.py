@@ -579,3 +579,10 @@ def test_an_operator_who_walks_off_is_stopped_by_the_split_pipeline_as_in_proces
     assert kinds.count("stop") >= 2 and "velocity" in kinds
     assert split.lines == expected
     assert split.twists == twists_of(expected)
+
+
+def test_the_recognizer_node_refuses_dynamic_gestures_without_a_static_side() -> None:
+    from wigwag.ros.nodes import recognizer_main
+
+    with pytest.raises(ConfigError, match="dynamic gestures need --hands"):
+        recognizer_main(RecognizerOptions(dynamic="detector.npz"))

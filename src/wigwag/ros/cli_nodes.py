@@ -140,6 +140,15 @@ def recognizer(
     drain: Annotated[
         float, typer.Option(help="Seconds of silence after the estimator's end before ending.")
     ] = 0.5,
+    dynamic: Annotated[
+        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
+    ] = None,
+    labeller: Annotated[
+        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
+    ] = None,
+    still_label: Annotated[
+        str, typer.Option(help="With --dynamic: the detector's no-motion classes, comma-separated.")
+    ] = "",
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
 ) -> None:
@@ -158,6 +167,9 @@ def recognizer(
                 drain=drain,
                 namespace=namespace,
                 domain_id=domain_id,
+                dynamic=dynamic,
+                labeller=labeller,
+                still_labels=tuple(x.strip() for x in still_label.split(",") if x.strip()),
             )
         )
     )

@@ -263,7 +263,8 @@ class RecognizerOptions:
 
     ``gestures`` (an arm gesture set) or ``hands`` (a finger-code table or a trained
     model), ``teleop`` (whose ``filter`` section configures the stability filter) and
-    ``mirrored``, as :func:`wigwag.app.build_pipeline` takes them; ``reliable`` for
+    ``mirrored``, and ``dynamic`` / ``labeller`` / ``still_labels`` for dynamic hand
+    gestures, as :func:`wigwag.app.build_pipeline` takes them; ``reliable`` for
     lossless ``skeletons`` and ``events``; ``wait_for`` (``controller``) must be ready
     before this node says it is; ``drain``: seconds of silence after the estimator's
     status says it ended before this node ends too (when the in-band marker was lost).
@@ -278,6 +279,9 @@ class RecognizerOptions:
     drain: float = 0.5
     namespace: str = "/wigwag"
     domain_id: int | None = None
+    dynamic: str | None = None
+    labeller: str | None = None
+    still_labels: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         _common("recognizer", self.namespace, self.domain_id, self.wait_for)
@@ -450,6 +454,9 @@ def _in_process_stages(
     mirrored: bool,
     automaton: str | None = None,
     robot: Robot | None = None,
+    dynamic: str | None = None,
+    labeller: str | None = None,
+    still_labels: tuple[str, ...] = (),
 ) -> Pipeline:
     """The stages exactly as :func:`wigwag.app.build_pipeline` configures them for ``wigwag
     run``, so a split run cannot drift from the in-process one."""
@@ -462,6 +469,9 @@ def _in_process_stages(
         estimator="passthrough",
         mirrored=mirrored,
         automaton=automaton,
+        dynamic=dynamic,
+        labeller=labeller,
+        still_labels=still_labels,
     )
 
 
@@ -583,8 +593,9 @@ def recognizer_main(options: RecognizerOptions) -> int:
     end marker (forwarded) or SIGTERM/SIGINT; returns 0, or 1 when DDS fails (logged).
     Unknown gesture sets, models or profiles raise ConfigError before anything runs."""
     stages = _in_process_stages(
-        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored
-    )
+        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored,
+        dynamic=options.dynamic, labeller=options.labeller, still_labels=options.still_labels,
+    )  # fmt: skip
     with _stop_on_signals("recognizer") as stop:
         try:
             with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
