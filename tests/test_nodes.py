@@ -586,3 +586,12 @@ def test_the_recognizer_node_refuses_dynamic_gestures_without_a_static_side() ->
 
     with pytest.raises(ConfigError, match="dynamic gestures need --hands"):
         recognizer_main(RecognizerOptions(dynamic="detector.npz"))
+
+
+def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:
+    options = LaunchOptions(source="v.mp4", hands="a.npz", dynamic="d.npz", still_labels=("Stop",))
+    commands = launch_commands(options, program=("wigwag", "node"))
+    recognizer = commands["recognizer"]
+    assert recognizer[recognizer.index("--dynamic") + 1] == "d.npz"
+    assert recognizer[recognizer.index("--still-labels") + 1] == "Stop"
+    assert "--dynamic" not in commands["controller"] and "--dynamic" not in commands["estimator"]

@@ -146,9 +146,9 @@ def recognizer(
     labeller: Annotated[
         str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
     ] = None,
-    still_label: Annotated[
-        str, typer.Option(help="With --dynamic: the detector's no-motion classes, comma-separated.")
-    ] = "",
+    still_labels: Annotated[
+        list[str] | None, typer.Option(help="With --dynamic: a no-motion class of the detector; repeatable.")
+    ] = None,
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
 ) -> None:
@@ -169,7 +169,7 @@ def recognizer(
                 domain_id=domain_id,
                 dynamic=dynamic,
                 labeller=labeller,
-                still_labels=tuple(x.strip() for x in still_label.split(",") if x.strip()),
+                still_labels=tuple(still_labels or ()),
             )
         )
     )
@@ -268,6 +268,15 @@ def launch(
     ],
     gestures: Gestures = "marshalling",
     hands: Hands = None,
+    dynamic: Annotated[
+        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
+    ] = None,
+    labeller: Annotated[
+        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
+    ] = None,
+    still_labels: Annotated[
+        list[str] | None, typer.Option(help="With --dynamic: a no-motion class of the detector; repeatable.")
+    ] = None,
     teleop: Teleop = None,
     automaton: Annotated[
         str | None, typer.Option(help="Drive a gesture-sequence automaton instead of teleop.")
@@ -299,6 +308,9 @@ def launch(
             source=source,
             gestures=gestures,
             hands=hands,
+            dynamic=dynamic,
+            labeller=labeller,
+            still_labels=tuple(still_labels or ()),
             teleop=teleop,
             automaton=automaton,
             mirrored=mirrored,

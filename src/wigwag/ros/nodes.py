@@ -911,7 +911,8 @@ class LaunchOptions:
 
     Estimator: ``source``, ``fps``, ``max_frames``, ``realtime``, ``mirrored``; ``hands``
     (a finger-code table or model) also makes the estimator MediaPipe Hands. Recognizer
-    and controller: ``gestures``, ``hands``, ``teleop``, ``automaton``. Robot: ``robot``
+    and controller: ``gestures``, ``hands``, ``teleop``, ``automaton``; the recognizer also
+    ``dynamic``, ``labeller``, ``still_labels``. Robot: ``robot``
     (``ros2``: the controller publishes on ``robot_namespace``/``cmd_vel_in`` and a guard
     relays it to ``cmd_vel`` with a ``watchdog``; ``sim`` or ``log``: no guard);
     ``stamped`` for TwistStamped. ``log`` is the controller's JSONL; ``reliable``,
@@ -920,6 +921,9 @@ class LaunchOptions:
     source: str
     gestures: str = "marshalling"
     hands: str | None = None
+    dynamic: str | None = None
+    labeller: str | None = None
+    still_labels: tuple[str, ...] = ()
     teleop: str | None = None
     automaton: str | None = None
     mirrored: bool = False
@@ -971,6 +975,9 @@ class LaunchOptions:
             reliable=self.reliable,
             wait_for=("controller",),
             namespace=self.namespace,
+            dynamic=self.dynamic,
+            labeller=self.labeller,
+            still_labels=self.still_labels,
         )
         nodes["estimator"] = EstimatorOptions(
             source=self.source,
