@@ -61,7 +61,7 @@ from wigwag.ros.bag import (
     read_session,
     score_session,
 )
-from wigwag.ros.cli_nodes import launch, node_app
+from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
 from wigwag.sources.base import parse_image_size
@@ -167,12 +167,8 @@ def run(
     teleop: Annotated[
         str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
     ] = None,
-    dynamic: Annotated[
-        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
-    ] = None,
-    labeller: Annotated[
-        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
-    ] = None,
+    dynamic: Dynamic = None,
+    labeller: Labeller = None,
     still_label: Annotated[
         str, typer.Option(help="With --dynamic: the detector's no-motion classes, comma-separated (Stop).")
     ] = "",

@@ -55,6 +55,15 @@ Hands = Annotated[
 Teleop = Annotated[
     str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
 ]
+Dynamic = Annotated[
+    str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
+]
+Labeller = Annotated[
+    str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
+]
+StillLabels = Annotated[
+    list[str] | None, typer.Option(help="With --dynamic: a no-motion class of the detector; repeatable.")
+]
 Mirrored = Annotated[bool, typer.Option("--mirrored", help="The camera image is flipped like a selfie view.")]
 
 
@@ -140,15 +149,9 @@ def recognizer(
     drain: Annotated[
         float, typer.Option(help="Seconds of silence after the estimator's end before ending.")
     ] = 0.5,
-    dynamic: Annotated[
-        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
-    ] = None,
-    labeller: Annotated[
-        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
-    ] = None,
-    still_labels: Annotated[
-        list[str] | None, typer.Option(help="With --dynamic: a no-motion class of the detector; repeatable.")
-    ] = None,
+    dynamic: Dynamic = None,
+    labeller: Labeller = None,
+    still_labels: StillLabels = None,
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
 ) -> None:
@@ -268,15 +271,9 @@ def launch(
     ],
     gestures: Gestures = "marshalling",
     hands: Hands = None,
-    dynamic: Annotated[
-        str | None, typer.Option(help="With --hands: a spotting detector (.npz) for dynamic gestures.")
-    ] = None,
-    labeller: Annotated[
-        str | None, typer.Option(help="With --dynamic: a model naming whole performances (.npz).")
-    ] = None,
-    still_labels: Annotated[
-        list[str] | None, typer.Option(help="With --dynamic: a no-motion class of the detector; repeatable.")
-    ] = None,
+    dynamic: Dynamic = None,
+    labeller: Labeller = None,
+    still_labels: StillLabels = None,
     teleop: Teleop = None,
     automaton: Annotated[
         str | None, typer.Option(help="Drive a gesture-sequence automaton instead of teleop.")
