@@ -6,7 +6,7 @@ import json
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -29,7 +29,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot, create_robot
 from wigwag.robots.world import World, WorldFile
 from wigwag.ros.bag import BagSource
-from wigwag.sources import Source
+from wigwag.sources import PacedSource, Source
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.tracking import OperatorTracker
@@ -68,6 +68,8 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
 
 def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
     # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
+    if isinstance(source, PacedSource):
+        source = source.source
     if isinstance(source, OpenPoseSource | SyntheticOperator | BagSource):
         return create_estimator("passthrough")
     return create_estimator("hands", mirrored=mirrored) if hands else create_estimator("pose")
@@ -94,6 +96,7 @@ def build_pipeline(
     dynamic: str | Path | None = None,
     labeller: str | Path | None = None,
     still_labels: Sequence[str] = (),
+    watchdog: float | Literal["auto"] | None = "auto",
 ) -> Pipeline:
     """The teleop pipeline over ``source``, with every stage built from names.
 
@@ -106,7 +109,11 @@ def build_pipeline(
     (nothing waits for the robot), for ``wigwag macro record``. ``dynamic`` (a spotting
     detector, with ``labeller`` naming whole performances) adds dynamic hand gestures,
     which take priority over the static ones; ``still_labels`` are its classes that mean
-    "no motion" besides ``static`` and ``none``.
+    "no motion" besides ``static`` and ``none``. ``watchdog`` is how long (wall seconds)
+    the loop may go without a frame before the robot is sent a stop; ``"auto"`` uses the
+    teleop profile's deadman timeout when the source is live or the robot moves in real
+    time (a ROS 2 robot), and none for a recording played into the simulator, whose
+    clock is the recording's.
     """
     recognizer: Recognizer
     if dynamic is not None and hands is None:
@@ -143,6 +150,9 @@ def build_pipeline(
         controller = Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
     robot_backend = build_robot(robot, world=world, options=robot_options)
     minimap = _minimap(robot_backend, controller)
+    if watchdog == "auto":
+        realtime = getattr(source, "live", False) or getattr(robot_backend, "realtime", False)
+        watchdog = profile.deadman_timeout if realtime else None
     return Pipeline(
         source=source,
         estimator=_default_estimator(source, hands=hands is not None, mirrored=mirrored)
@@ -158,6 +168,7 @@ def build_pipeline(
         banner=banner,
         minimap=minimap,
         taps=taps,
+        watchdog=watchdog,
     )
 
 

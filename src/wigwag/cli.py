@@ -1,5 +1,9 @@
 """The ``wigwag`` command. Thin: each command parses options, calls the library, prints,
-and returns an exit code (0 fine, 1 failed check, 2 bad input); tests call them directly."""
+and returns an exit code; tests call them directly.
+
+Exit codes: 0 fine, 1 a failed check, 2 bad input (the message names the file), 3 a bug in
+wigwag (one line; ``WIGWAG_DEBUG=1`` shows the traceback), 128 + N ended by signal N
+(130 Ctrl-C, 143 SIGTERM, 129 SIGHUP), the robot stopped first in every case."""
 
 from __future__ import annotations
 
@@ -7,6 +11,7 @@ import functools
 import itertools
 import json
 import logging
+import os
 import tempfile
 from collections import deque
 from collections.abc import Callable, Sized
@@ -62,8 +67,9 @@ from wigwag.ros.bag import (
     score_session,
 )
 from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
+from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.skeletons import MP_HAND21
-from wigwag.sources import open_source
+from wigwag.sources import PacedSource, Source, open_source
 from wigwag.sources.base import parse_image_size
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Skeleton
@@ -71,6 +77,7 @@ from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
+logger = logging.getLogger(__name__)
 console = Console()
 errors = Console(stderr=True)
 app = typer.Typer(
@@ -98,10 +105,24 @@ def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Call
         except WigwagError as err:
             errors.print(f"[red]error:[/red] {err}", highlight=False)
             return 2
+        except TerminationRequest as err:
+            # SIGTERM or SIGHUP: the pipeline has sent its final zero command on the way out.
+            errors.print(f"{err}; the robot was sent a stop", highlight=False)
+            return err.exit_code
         except KeyboardInterrupt:
-            # The pipeline has already sent its final zero command on the way out.
             errors.print("interrupted; the robot was sent a stop", highlight=False)
             return 130
+        except Exception as err:
+            # Not bad input but a bug: one line for the user, the traceback when asked for.
+            if os.environ.get("WIGWAG_DEBUG"):
+                raise
+            logger.debug("internal error", exc_info=True)
+            errors.print(
+                f"[red]internal error:[/red] {type(err).__name__}: {err} (a bug in wigwag; "
+                "WIGWAG_DEBUG=1 shows the traceback)",
+                highlight=False,
+            )
+            return 3
 
     @functools.wraps(func)
     def entry(*args: Any, **kwargs: Any) -> None:
@@ -198,6 +219,16 @@ def run(
         str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")
     ] = None,
     max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
+    realtime: Annotated[
+        bool, typer.Option("--realtime", help="Play a file at its own speed, as a camera would.")
+    ] = False,
+    watchdog: Annotated[
+        float | None,
+        typer.Option(
+            help="Stop the robot after this many seconds without a frame (0: off; "
+            "default: the deadman timeout for live sources and ROS 2 robots)."
+        ),
+    ] = None,
     record: Annotated[
         Path | None,
         typer.Option(help="Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."),
@@ -208,9 +239,13 @@ def run(
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
     """Recognise arm gestures in SOURCE and drive a robot with them."""
+    if watchdog is not None and (watchdog < 0 or not np.isfinite(watchdog)):
+        raise WigwagError(f"--watchdog must be 0 (off) or a positive number of seconds, got {watchdog}")
     # Made first, so that an existing bag is refused before anything runs.
     taps = [] if record is None else [BagRecorder(record, images=record_images)]
-    with open_source(source, fps=fps, image_size=parse_image_size(image_size)) as frames:
+    opened = open_source(source, fps=fps, image_size=parse_image_size(image_size))
+    paced: Source = PacedSource(opened) if realtime and not getattr(opened, "live", False) else opened
+    with paced as frames:
         sinks: list[FrameSink] = []
         if save is not None:
             sinks.append(VideoSink(save, fps=frames.fps or 25.0))
@@ -233,6 +268,7 @@ def run(
             dynamic=dynamic,
             labeller=labeller,
             still_labels=[label.strip() for label in still_label.split(",") if label.strip()],
+            watchdog="auto" if watchdog is None else (watchdog or None),
         )
         try:
             summary = _run_with_progress(pipeline.run, max_frames)
@@ -809,4 +845,7 @@ def eval_(
 
 def main() -> None:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    app()
+    # SIGTERM and SIGHUP (systemd, docker stop, kill, a closed terminal) end a command as
+    # Ctrl-C does, through the code that stops the robot.
+    with stop_on_signals():
+        app()

@@ -3,16 +3,28 @@
 ``Pipeline.run`` reads frames until the source ends (or ``max_frames``), and per frame:
 estimator → operator tracker → recognizer → filter → controller → robot, then draws the
 overlay for any sinks and writes one JSON line to the log. However the loop ends (end of
-input, a closed window, an exception, Ctrl-C), the controller's final zero command is sent
-to the robot and logged: the robot is always left stopped.
+input, a closed window, an exception, Ctrl-C, SIGTERM or SIGHUP through the CLI), the
+controller's final zero command is sent to the robot and logged: the robot is always left
+stopped.
+
+With ``watchdog`` seconds set (the CLI sets it for live sources and robots that move in
+real time), a :class:`~wigwag.watchdog.FrameWatchdog` sends the robot one stop when no frame
+has gone through the stages for that long, whatever the source or a stage is doing; the
+log gets a ``"reason": "stall"`` line and the controller starts again from rest.
+
+Memory stays flat however long a run lasts: the summary keeps running statistics (stage
+durations in a fixed histogram, counts) and the latest events only.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import logging
+import math
+import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -25,10 +37,12 @@ from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
+from wigwag.shutdown import signals_deferred
 from wigwag.sources import Source
 from wigwag.tracking import OperatorTracker
-from wigwag.types import Command, Event, Frame, Gesture, Skeleton, command_as_dict
+from wigwag.types import Command, Event, Frame, Gesture, Skeleton, Stop, command_as_dict
 from wigwag.viz import OverlayInfo, blank_canvas, draw_overlay
+from wigwag.watchdog import FrameWatchdog
 
 __all__ = [
     "STAGES",
@@ -41,6 +55,7 @@ __all__ = [
     "StageTimes",
     "exit_log_line",
     "log_line",
+    "stall_log_line",
 ]
 
 logger = logging.getLogger(__name__)
@@ -67,26 +82,62 @@ class FrameSink(Protocol):
     def close(self) -> None: ...
 
 
+#: Upper edges of the stage-duration bins: 1 µs to 100 s, 100 bins a decade (each 2.3 %
+#: wide), so percentiles are good to about 1 % in constant memory however long a run is.
+_BIN_EDGES_S: tuple[float, ...] = tuple(10.0 ** (k / 100) for k in range(-600, 201))
+
+
 @dataclass
 class StageTimes:
-    """Per-stage durations in seconds, one entry per frame that ran the stage."""
+    """Per-stage durations as running statistics: a count per log-spaced bin, and the sum.
 
-    samples: dict[str, list[float]] = field(default_factory=lambda: {stage: [] for stage in STAGES})
+    A run of a week costs the same memory as a run of a second.
+    """
+
+    counts: dict[str, list[int]] = field(
+        default_factory=lambda: {stage: [0] * (len(_BIN_EDGES_S) + 1) for stage in STAGES}
+    )
+    totals: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
 
     def add(self, stage: str, seconds: float) -> None:
-        self.samples[stage].append(seconds)
+        self.counts[stage][bisect.bisect_left(_BIN_EDGES_S, seconds)] += 1
+        self.totals[stage] += seconds
+
+    def count(self, stage: str) -> int:
+        return sum(self.counts[stage])
+
+    def percentile(self, stage: str, q: float) -> float:
+        """The ``q``-th percentile (0–100) of a stage's durations in seconds, interpolated
+        geometrically inside its bin; NaN when the stage never ran."""
+        bins = self.counts[stage]
+        n = sum(bins)
+        if n == 0:
+            return math.nan
+        rank = q / 100 * n
+        seen = 0
+        for index, count in enumerate(bins):
+            if count and seen + count >= rank:
+                low = _BIN_EDGES_S[index - 1] if index > 0 else _BIN_EDGES_S[0] / 10**0.01
+                high = _BIN_EDGES_S[index] if index < len(_BIN_EDGES_S) else low
+                return float(low * (high / low) ** ((rank - seen) / count))
+            seen += count
+        return _BIN_EDGES_S[-1]
 
     def percentiles_ms(self) -> dict[str, dict[str, float]]:
         """``{stage: {"p50": ms, "p95": ms, "n": count}}`` for the stages that ran."""
         return {
             stage: {
-                "p50": float(np.percentile(values, 50) * 1e3),
-                "p95": float(np.percentile(values, 95) * 1e3),
-                "n": len(values),
+                "p50": self.percentile(stage, 50) * 1e3,
+                "p95": self.percentile(stage, 95) * 1e3,
+                "n": self.count(stage),
             }
-            for stage, values in self.samples.items()
-            if values
+            for stage in self.counts
+            if self.count(stage)
         }
+
+
+#: How many event onsets a summary lists (the latest); ``event_count`` counts them all.
+SUMMARY_EVENTS = 1000
 
 
 @dataclass
@@ -96,7 +147,11 @@ class RunSummary:
     wall_seconds: float = 0.0
     operator_frames: int = 0
     gesture_frames: Counter[str] = field(default_factory=Counter)
-    events: list[tuple[float, str]] = field(default_factory=list)
+    #: The latest event onsets (t, name), at most SUMMARY_EVENTS of them.
+    events: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=SUMMARY_EVENTS))
+    event_count: int = 0
+    #: Times the frame watchdog stopped the robot because frames stopped coming.
+    stalls: int = 0
     command_counts: Counter[str] = field(default_factory=Counter)
     final_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
     distance: float = 0.0
@@ -115,6 +170,8 @@ class RunSummary:
             "operator_frames": self.operator_frames,
             "gesture_frames": dict(self.gesture_frames),
             "events": [{"t": round(t, 3), "name": name} for t, name in self.events],
+            "event_count": self.event_count,
+            "stalls": self.stalls,
             "commands": dict(self.command_counts),
             "final_pose": {"x": self.final_pose[0], "y": self.final_pose[1], "yaw": self.final_pose[2]},
             "distance_m": round(self.distance, 3),
@@ -186,6 +243,20 @@ def exit_log_line(
     return line
 
 
+def stall_log_line(t: float, stalled_seconds: float, commands: Sequence[Command]) -> dict[str, Any]:
+    """The ``--log`` line for a stall: ``stalled_seconds`` (wall time) after the frame at
+    ``t`` no other frame had come, so the frame watchdog sent ``commands`` (a stop)."""
+    return {
+        "t": round(t, 4),
+        "frame": None,
+        "gestures": [],
+        "event": None,
+        "commands": [command_as_dict(c) for c in commands],
+        "reason": "stall",
+        "stalled_s": round(stalled_seconds, 3),
+    }
+
+
 def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[Skeleton, ...]:
     """Everyone but the operator (the tracker returns a masked copy, so match by position)."""
     if operator is None or not skeletons:
@@ -255,6 +326,7 @@ class Pipeline:
         banner: str | None = None,
         minimap: Callable[[], np.ndarray] | None = None,
         taps: Sequence[StageTap] = (),
+        watchdog: float | None = None,
     ) -> None:
         self.source = source
         self.estimator = estimator
@@ -268,7 +340,13 @@ class Pipeline:
         self.banner = banner
         self.minimap = minimap
         self.taps = list(taps)
+        self.watchdog = watchdog
         self._run_started = time.perf_counter()
+        # The robot is driven from the loop and, during a stall, from the watchdog's thread.
+        self._robot_lock = threading.Lock()
+        self._last_t = 0.0
+        self._running = False
+        self._stall: tuple[float, float] | None = None  # (t of the stop, seconds without a frame)
 
     def run(
         self, *, max_frames: int | None = None, on_frame: Callable[[int], None] | None = None
@@ -276,49 +354,102 @@ class Pipeline:
         summary = RunSummary()
         times = summary.stage_times
         wall_start = self._run_started = time.perf_counter()
-        last_t = 0.0
+        self._last_t = 0.0
+        self._running = True
         with ExitStack() as stack:
             log: IO[str] | None = None
             if self.log_path is not None:
                 self.log_path.parent.mkdir(parents=True, exist_ok=True)
-                log = stack.enter_context(self.log_path.open("w", encoding="utf-8"))
+                # Line-buffered: a run that is killed keeps every line up to its last frame.
+                log = stack.enter_context(self.log_path.open("w", encoding="utf-8", buffering=1))
+            watchdog = None
+            if self.watchdog is not None:
+                watchdog = stack.enter_context(FrameWatchdog(self.watchdog, self._stalled))
             try:
                 while max_frames is None or summary.frames < max_frames:
                     started = time.perf_counter()
                     frame = self.source.read()
                     times.add("source", time.perf_counter() - started)
+                    self._after_stall(summary, log)
                     if frame is None:
                         break
-                    last_t = frame.t
-                    keep_going = self._step(frame, summary, log)
+                    # A frame is done whole or not at all: a signal during it is acted on
+                    # after it, so the log and a recording agree on the last frame.
+                    with signals_deferred():
+                        keep_going = self._step(frame, summary, log)
                     summary.frames += 1
+                    if watchdog is not None:
+                        watchdog.frame_done()
                     if on_frame is not None:
                         on_frame(summary.frames)
                     if not keep_going:
                         logger.info("stopped by the viewer at frame %d", frame.index)
                         break
             finally:
-                # Whatever ended the loop, the robot is left stopped.
-                final = self.controller.close()
-                self._send(final, last_t)
-                self.robot.close(last_t)
-                self.estimator.close()
-                summary.command_counts.update(command_as_dict(c)["type"] for c in final)
-                report = getattr(self.controller, "report", None)
-                automaton_state = None if report is None else str(report.state)
-                if log is not None:
-                    log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
-                automaton = None if automaton_state is None else {"state": automaton_state}
-                for tap in self.taps:
-                    tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True))
-                    tap.close()
+                # Whatever ended the loop, the robot is left stopped; a signal arriving
+                # now waits until it is.
+                with signals_deferred():
+                    if watchdog is not None:
+                        watchdog.stop()
+                    self._after_stall(summary, log)
+                    self._finish(summary, log)
         summary.wall_seconds = time.perf_counter() - wall_start
-        summary.media_seconds = last_t
+        summary.media_seconds = self._last_t
         state = self.robot.state
         summary.final_pose = (state.x, state.y, state.yaw)
         distance = getattr(self.robot, "distance_travelled", None)
         summary.distance = float(distance()) if callable(distance) else 0.0
         return summary
+
+    def _finish(self, summary: RunSummary, log: IO[str] | None) -> None:
+        last_t = self._last_t
+        with self._robot_lock:
+            self._running = False
+            final = self.controller.close()
+            self._send(final, last_t)
+            self.robot.close(last_t)
+        self.estimator.close()
+        summary.command_counts.update(command_as_dict(c)["type"] for c in final)
+        report = getattr(self.controller, "report", None)
+        automaton_state = None if report is None else str(report.state)
+        if log is not None:
+            log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
+            log.flush()
+        automaton = None if automaton_state is None else {"state": automaton_state}
+        for tap in self.taps:
+            tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True))
+            tap.close()
+
+    def _stalled(self, seconds: float) -> None:
+        """The watchdog's callback (its own thread): no frame for ``seconds``, so stop the
+        robot now; the loop logs it and resets the controller when it runs again."""
+        with self._robot_lock:
+            if not self._running:
+                return
+            # Stamped with the last frame's time: the robot's clock is the frames' clock, and
+            # a recording's media time has not moved on during the stall.
+            t = self._last_t
+            self.robot.execute(Stop(), t)
+            self._stall = (t, seconds)
+        logger.warning("no frame for %.2f s: the robot was sent a stop", seconds)
+
+    def _after_stall(self, summary: RunSummary, log: IO[str] | None) -> None:
+        """On the loop's thread after a stall: log the stop and make the controller start
+        from rest, since the robot is no longer doing what the controller last asked."""
+        with self._robot_lock:
+            stall, self._stall = self._stall, None
+            if stall is None:
+                return
+            reset = getattr(self.controller, "reset", None)
+            if callable(reset):
+                reset()
+        t, seconds = stall
+        summary.stalls += 1
+        summary.command_counts["stop"] += 1
+        if log is not None:
+            log.write(json.dumps(stall_log_line(t, seconds, [Stop()])) + "\n")
+        for tap in self.taps:
+            tap.write(StageRecord(t, None, (), None, (), None, (Stop(),)))
 
     def _send(self, commands: Sequence[Command], t: float) -> None:
         started = getattr(self.controller, "started", None)
@@ -338,10 +469,12 @@ class Pipeline:
         clock.lap("recognizer")
         event = self.stability.update(gestures, t)
         clock.lap("filter")
-        commands = self.controller.step(event, t, operator_present=operator is not None)
-        clock.lap("controller")
-        self.robot.update(t)
-        self._send(commands, t)
+        with self._robot_lock:
+            commands = self.controller.step(event, t, operator_present=operator is not None)
+            clock.lap("controller")
+            self._last_t = max(self._last_t, t)
+            self.robot.update(t)
+            self._send(commands, t)
         clock.lap("robot")
 
         if operator is not None:
@@ -349,6 +482,7 @@ class Pipeline:
         summary.gesture_frames.update(g.name for g in gestures)
         if event is not None and event.is_onset:
             summary.events.append((t, event.name))
+            summary.event_count += 1
         summary.command_counts.update(command_as_dict(c)["type"] for c in commands)
         if log is not None:
             report = getattr(self.controller, "report", None)

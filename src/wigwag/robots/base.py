@@ -10,7 +10,15 @@ from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 from wigwag.errors import BackendError
 from wigwag.types import Command, Task, TaskStatus
 
-__all__ = ["Robot", "RobotState", "RobotTask", "create_robot", "register_robot", "robot_names"]
+__all__ = [
+    "Robot",
+    "RobotState",
+    "RobotTask",
+    "Trail",
+    "create_robot",
+    "register_robot",
+    "robot_names",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -29,6 +37,63 @@ class RobotState:
     yaw: float
     linear: float
     angular: float
+
+
+class Trail:
+    """The states a robot went through, oldest first, in bounded memory.
+
+    Every state is kept until ``capacity`` are held; then every other one is dropped and,
+    from then on, only every second new state is kept (every fourth after the next
+    halving, and so on). A run of hours thus keeps its whole path, at a coarser time step,
+    in at most ``capacity`` states; the latest state is always the last one.
+    """
+
+    def __init__(self, capacity: int = 20_000) -> None:
+        if capacity < 4:
+            raise ValueError(f"a trail needs a capacity of at least 4 states, got {capacity}")
+        self.capacity = capacity
+        self._kept: list[RobotState] = []
+        self._latest: RobotState | None = None  # newer than the kept ones, not kept yet
+        self._stride = 1
+        self._seen = 0
+
+    def append(self, state: RobotState) -> None:
+        if self._seen % self._stride == 0:
+            self._kept.append(state)
+            self._latest = None
+            if len(self._kept) >= self.capacity:
+                self._kept = self._kept[::2]
+                self._stride *= 2
+                self._seen = 0
+        else:
+            self._latest = state
+        self._seen += 1
+
+    def states(self) -> list[RobotState]:
+        return [*self._kept] if self._latest is None else [*self._kept, self._latest]
+
+    def since(self, t: float) -> list[RobotState]:
+        """The states from time ``t`` on, found from the newest end (the minimap's trail)."""
+        recent = [] if self._latest is None else [self._latest]
+        for state in reversed(self._kept):
+            if state.t < t:
+                break
+            recent.append(state)
+        return recent[::-1]
+
+    @property
+    def first(self) -> RobotState | None:
+        return self._kept[0] if self._kept else self._latest
+
+    @property
+    def last(self) -> RobotState | None:
+        return self._latest or (self._kept[-1] if self._kept else None)
+
+    def __len__(self) -> int:
+        return len(self._kept) + (self._latest is not None)
+
+    def __bool__(self) -> bool:
+        return bool(self._kept) or self._latest is not None
 
 
 class RobotTask:

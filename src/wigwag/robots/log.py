@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import Counter, deque
 
 from wigwag.robots.base import RobotState, register_robot
 from wigwag.types import Command, Stop, Task, Velocity
@@ -15,15 +16,18 @@ logger = logging.getLogger(__name__)
 
 @register_robot("log")
 class LogRobot:
-    """Records every executed ``(t, command)`` in ``commands`` and logs it at INFO.
+    """Records the latest ``history`` executed ``(t, command)`` in ``commands``, counts every
+    one by type in ``counts``, and logs each at INFO.
 
     The pose stays at the origin; ``state`` reports the last commanded velocity (zero after
     Stop, a non-finite Velocity, or close) as if the robot obeyed instantly.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, history: int = 10_000) -> None:
         self.name = "log"
-        self.commands: list[tuple[float, Command]] = []
+        # Bounded: a dry run of days must not grow without end.
+        self.commands: deque[tuple[float, Command]] = deque(maxlen=history)
+        self.counts: Counter[str] = Counter()
         self._t = 0.0
         self._linear = self._angular = 0.0
         self._closed = False
@@ -40,6 +44,7 @@ class LogRobot:
             return None
         logger.info("log: t=%.3f %r", t, command)
         self.commands.append((t, command))
+        self.counts[type(command).__name__] += 1
         if isinstance(command, Velocity):
             if math.isfinite(command.linear) and math.isfinite(command.angular):
                 self._linear, self._angular = command.linear, command.angular

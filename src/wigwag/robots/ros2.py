@@ -376,6 +376,8 @@ class Ros2Robot:
         backend: str = "auto",
     ) -> None:
         self.name = "ros2"
+        #: A real robot keeps moving between frames, so a stalled pipeline must stop it.
+        self.realtime = True
         if not isinstance(stamped, bool):
             raise BackendError(f"ros2 robot: stamped must be true or false, got {stamped!r}")
         if backend not in BACKENDS:

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 
-from wigwag.robots.base import RobotState, RobotTask, register_robot
+from wigwag.robots.base import RobotState, RobotTask, Trail, register_robot
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.navigation import (
     FollowerSettings,
@@ -149,6 +149,7 @@ class SimRobot:
         plan_through_unknown: bool = True,
         goal_tolerance: float = 0.05,
         yaw_tolerance: float = 0.05,
+        trail_capacity: int = 20_000,
     ) -> None:
         limits = {
             "max_linear": max_linear,
@@ -206,7 +207,7 @@ class SimRobot:
         self._last_velocity_t = -math.inf
         self._distance = 0.0
         self._closed = False
-        self._trajectory: list[RobotState] = []
+        self._trajectory = Trail(trail_capacity)
         self._nav: NavigationTask | None = None
         self._last_nav: NavigationTask | None = None
         self._waiting: list[SimTask] = []  # arm actions waiting for the navigation to end
@@ -231,8 +232,9 @@ class SimRobot:
 
     @property
     def trajectory(self) -> list[RobotState]:
-        """One state per distinct time the robot was advanced to, oldest first."""
-        return list(self._trajectory)
+        """One state per distinct time the robot was advanced to, oldest first; on runs of
+        more than 20,000 such times, every 2nd (4th, ...) of the older ones (see Trail)."""
+        return list(self._trajectory.states())
 
     @property
     def navigation(self) -> NavigationTask | None:
@@ -306,7 +308,8 @@ class SimRobot:
             self._integrate(self._t, t)
         if self._nav is not None:
             self._nav._report(self._x, self._y, t)
-        if not self._trajectory or self._trajectory[-1].t != t:
+        last = self._trajectory.last
+        if last is None or last.t != t:
             self._trajectory.append(self.state)
 
     def close(self, t: float) -> None:
@@ -651,7 +654,7 @@ class SimRobot:
         planned path and the robot; ``status_text`` (default ``self.status_text``) is
         written under the title.
         """
-        states = self._trajectory or [self.state]
+        states = self._trajectory.states() or [self.state]
         ts = np.array([s.t for s in states])
         xs = np.array([s.x for s in states])
         ys = np.array([s.y for s in states])
@@ -786,10 +789,10 @@ class SimRobot:
                     _parcel(img, pixel(p.x, p.y), max(3, size_px // 40), shift)
 
         now = self.state.t
-        trail = [pixel(p.x, p.y) for p in self._trajectory if p.t >= now - _TRAIL_S]
-        if self._trajectory:  # its last state is the current pose, so the trail ends at the robot
+        trail = [pixel(p.x, p.y) for p in self._trajectory.since(now - _TRAIL_S)]
+        start = self._trajectory.first
+        if trail and start is not None:  # its last state is the current pose: the trail ends at the robot
             cv2.polylines(img, [np.array(trail, np.int32)], False, (255, 191, 0), 2, cv2.LINE_AA, shift)
-            start = self._trajectory[0]
             cv2.circle(img, pixel(start.x, start.y), 4 << shift, (80, 200, 80), -1, cv2.LINE_AA, shift)
 
         body = max(6.0, size_px / 16) / scale  # robot drawn at a fixed pixel size, in metres
@@ -840,7 +843,7 @@ class SimRobot:
         if shown:
             cv2.polylines(img, [np.array([pixel(*p) for p in shown], np.int32)], False, (80, 220, 80), 2,
                           cv2.LINE_AA, shift)  # fmt: skip
-        trail = [pixel(p.x, p.y) for p in self._trajectory]
+        trail = [pixel(p.x, p.y) for p in self._trajectory.states()]
         if len(trail) > 1:
             cv2.polylines(img, [np.array(trail, np.int32)], False, (255, 191, 0), 1, cv2.LINE_AA, shift)
         font = max(0.35, width_px / 1600)

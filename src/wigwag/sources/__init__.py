@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from wigwag.sources.base import IMAGE_SUFFIXES, VIDEO_SUFFIXES, Source, SourceBase, open_source
+from wigwag.sources.base import IMAGE_SUFFIXES, VIDEO_SUFFIXES, PacedSource, Source, SourceBase, open_source
 from wigwag.sources.images import GifSource, ImageFolderSource
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.sources.video import CameraSource, VideoFileSource
@@ -14,6 +14,7 @@ __all__ = [
     "GifSource",
     "ImageFolderSource",
     "OpenPoseSource",
+    "PacedSource",
     "Source",
     "SourceBase",
     "VideoFileSource",

@@ -8,7 +8,8 @@ timestamps every time. Only a live camera reads the wall clock.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import Protocol, TypeVar, runtime_checkable
@@ -22,6 +23,7 @@ from wigwag.types import Frame
 __all__ = [
     "IMAGE_SUFFIXES",
     "VIDEO_SUFFIXES",
+    "PacedSource",
     "Source",
     "SourceBase",
     "fit_image",
@@ -42,11 +44,14 @@ class Source(Protocol):
     """Anything that yields frames: ``read()`` until it returns None, then ``close()``.
 
     ``fps`` is the nominal frame rate, or None when the source has none (a GIF's frames
-    carry their own durations). Sources are context managers and iterables of frames.
+    carry their own durations). ``live`` says frames arrive in real time (a camera, a
+    paced file), which is when a stalled pipeline must stop a robot itself. Sources are
+    context managers and iterables of frames.
     """
 
     name: str
     fps: float | None
+    live: bool
 
     def read(self) -> Frame | None: ...
 
@@ -66,6 +71,7 @@ class SourceBase:
 
     name: str
     fps: float | None
+    live: bool = False
 
     def read(self) -> Frame | None:
         raise NotImplementedError
@@ -84,6 +90,49 @@ class SourceBase:
     def __iter__(self) -> Iterator[Frame]:
         while (frame := self.read()) is not None:
             yield frame
+
+
+class PacedSource(SourceBase):
+    """Plays a recorded source at its own speed, as a camera would deliver it.
+
+    Each frame is handed out once as much wall time has passed since the first frame as
+    media time has; a frame already late is handed out at once. Frame times stay the media
+    times, so the decisions are those of an unpaced run; only when they are made changes.
+    For driving a real robot from a recording (``wigwag run --realtime``).
+    """
+
+    live = True
+
+    def __init__(
+        self,
+        source: Source,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.name = source.name
+        self.fps = source.fps
+        #: The source being paced.
+        self.source = source
+        self._clock = clock
+        self._sleep = sleep
+        self._origin: tuple[float, float] | None = None  # (wall, media) time of the first frame
+
+    def read(self) -> Frame | None:
+        frame = self.source.read()
+        if frame is None:
+            return None
+        if self._origin is None:
+            self._origin = (self._clock(), frame.t)
+        else:
+            wall0, media0 = self._origin
+            delay = (frame.t - media0) - (self._clock() - wall0)
+            if delay > 0:
+                self._sleep(delay)
+        return frame
+
+    def close(self) -> None:
+        self.source.close()
 
 
 def parse_image_size(text: str | None) -> tuple[int, int] | None:

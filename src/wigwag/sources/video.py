@@ -98,6 +98,8 @@ class CameraSource(SourceBase):
     unplugged) ends the stream with a warning.
     """
 
+    live = True
+
     def __init__(
         self, index: int, *, fps: float | None = None, image_size: tuple[int, int] | None = None
     ) -> None:
