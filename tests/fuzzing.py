@@ -7,11 +7,13 @@ raised whose message names the file. Anything else (another exception, which the
 show as a traceback, or a hang) fails the test with the case that caused it.
 
 The number of cases per kind is ``WIGWAG_FUZZ_CASES`` (200 by default, as in CI);
-``benchmarks/fuzz_inputs.py`` runs the same tests with thousands.
+``benchmarks/fuzz_inputs.py`` runs the same tests with thousands, and collects the
+outcomes each ``fuzz_file`` call appends to ``WIGWAG_FUZZ_REPORT`` (a JSON-lines file).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import random
 import signal
@@ -252,4 +254,10 @@ def fuzz_file(
     for case in cases:
         path.write_bytes(case.data)
         outcomes[check_case(lambda: read(path), path=path, case=case)] += 1
+    report = os.environ.get("WIGWAG_FUZZ_REPORT")
+    if report:
+        with open(report, "a", encoding="utf-8") as out:
+            out.write(
+                json.dumps({"input": name, "reader": getattr(read, "__name__", str(read)), **outcomes}) + "\n"
+            )
     return outcomes
