@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest bench evaluate clean
+.PHONY: demo test lint typecheck pytest bench soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,15 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_hands.py
 	$(PY) benchmarks/bench_sequences.py
 	$(PY) benchmarks/explore_world.py --out out/explore.png
+	$(PY) benchmarks/soak.py --minutes 60 --plot out/soak.png
+
+# Memory over an hour of input (the README's soak figure and docs/soak.png).
+soak: $(STAMP)
+	$(PY) benchmarks/soak.py --minutes 60 --plot docs/soak.png --compare docs/soak_before.json
+
+# The suite's fuzz tests with thousands of malformed inputs per kind (CI runs 200).
+fuzz: $(STAMP)
+	$(PY) benchmarks/fuzz_inputs.py --cases 2000
 
 # Accuracy on the real datasets in ../shared/data (the README's tables).
 evaluate: $(STAMP)

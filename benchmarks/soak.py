@@ -192,7 +192,7 @@ def soak(
     return result
 
 
-def _plot(result: SoakResult, path: Path) -> None:
+def _plot(result: SoakResult, path: Path, compare: Path | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -200,13 +200,19 @@ def _plot(result: SoakResult, path: Path) -> None:
 
     minutes, mb = zip(*result.rss_mb, strict=True)
     figure, axes = plt.subplots(figsize=(7, 3.2))
-    axes.plot(minutes, mb, marker=".", color="tab:blue")
+    top = max(mb)
+    if compare is not None:
+        earlier = json.loads(compare.read_text(encoding="utf-8"))
+        old_minutes, old_mb = zip(*earlier["rss_mb"], strict=True)
+        top = max(top, *old_mb)
+        axes.plot(old_minutes, old_mb, marker=".", color="tab:red", label=earlier.get("label", "before"))
+    axes.plot(minutes, mb, marker=".", color="tab:blue", label="now")
     figures = result.figures()
     warm = figures["rss_warm_mb"]
     axes.axhspan(warm, warm * (1 + GROWTH_LIMIT), color="tab:green", alpha=0.15, label="warm-up RSS + 5 %")
     axes.set_xlabel("input time [min] (30 fps, OpenPose JSON of a real marshaller)")
     axes.set_ylabel("RSS [MB]")
-    axes.set_ylim(0, max(mb) * 1.15)
+    axes.set_ylim(0, top * 1.15)
     growth = 100 * figures["growth"]
     axes.set_title(f"wigwag run, {figures['frames']} frames: RSS {growth:+.1f} % after warm-up")
     axes.legend(loc="lower right")
@@ -222,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--synthetic", action="store_true", help="The synthetic operator, not real poses.")
     parser.add_argument("--plot", type=Path, help="Write RSS over input time here (PNG).")
     parser.add_argument("--json", type=Path, help="Write the figures here.")
+    parser.add_argument("--compare", type=Path, help="Also plot an earlier run's --json (e.g. before a fix).")
     args = parser.parse_args(argv)
     if not args.synthetic and not BODY_POSES.exists():
         print(f"skipped: real data absent ({BODY_POSES})")
@@ -242,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     figures = result.figures()
     print(json.dumps(figures, indent=2))
     if args.plot is not None:
-        _plot(result, args.plot)
+        _plot(result, args.plot, args.compare)
         print(f"wrote {args.plot}")
     if args.json is not None:
         args.json.write_text(json.dumps({**figures, "rss_mb": result.rss_mb}, indent=2) + "\n")
