@@ -49,6 +49,8 @@ MARGIN = 0.3
 def loopback_dds() -> Iterator[None]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
+        for variable in ("ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+            mp.delenv(variable, raising=False)  # the scope every child shares: loopback_config's
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
 

@@ -87,6 +87,8 @@ BODY_POSES = SHARED_DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv
 def loopback_dds() -> Iterator[None]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
+        for variable in ("ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+            mp.delenv(variable, raising=False)  # the scope every child shares: loopback_config's
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
 

@@ -9,6 +9,7 @@ a separate ROS 2 node would; every wait has a timeout so a broken DDS fails, nev
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import random
@@ -45,7 +46,7 @@ from wigwag.ros.convert import (
 )
 from wigwag.ros.messages import Marker, PoseArray, String, Twist, Vector3
 from wigwag.ros.names import dds_topic_name, resolve_topic
-from wigwag.ros.network import domain_id_from_env
+from wigwag.ros.network import DiscoveryScope, domain_id_from_env
 from wigwag.ros.transport import DdsTransport
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NavigateTo, Skeleton, Stop, Velocity
@@ -62,6 +63,8 @@ def loopback_dds() -> Iterator[None]:
     here, before any, and in the environment children inherit, keeps all traffic on lo."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
+        for variable in ("ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+            mp.delenv(variable, raising=False)  # the scope every child shares: loopback_config's
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
 
@@ -225,6 +228,26 @@ def test_loopback_config_keeps_dds_on_lo_without_multicast() -> None:
 def test_transport_reads_domain_from_environment() -> None:
     with DdsTransport() as dds:
         assert dds.domain_id == DOMAIN_ID
+
+
+def test_transports_of_one_process_share_a_domain_only_with_one_scope(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    topic = unique_topic("scope")
+    local = DiscoveryScope("localhost", source="test")
+    with caplog.at_level(logging.INFO, logger="wigwag.ros.transport"), DdsTransport(discovery=local) as a:
+        with pytest.raises(BackendError, match="is open in this process with localhost only"):
+            DdsTransport()
+        with DdsTransport(discovery=local) as b:
+            sub = b.subscription(topic, String)
+            pub = a.publisher(topic, String)
+            assert pub.wait_for_subscribers(timeout=TIMEOUT)
+            pub.publish(String(data="shared"))
+            assert sub.take_one(timeout=TIMEOUT) == String(data="shared")
+    with DdsTransport() as c:  # the last one closed the domain: another scope may open it
+        assert c.discovery.range == "subnet"
+
+    assert f"DDS domain {DOMAIN_ID}: localhost only (test) + CYCLONEDDS_URI" in caplog.text
 
 
 # --- conversions ---------------------------------------------------------------------------

@@ -8,9 +8,15 @@ same domain see them as ordinary topics::
         cmd_vel = dds.publisher("/cmd_vel", Twist)
         cmd_vel.publish(twist_from_command(Velocity(0.2, 0.0)))
 
-Cyclone reads its network configuration from ``CYCLONEDDS_URI`` when the process creates
-its first participant; tests use ``wigwag.ros.loopback_config()`` to stay on ``lo``. Reads
-never block unless asked to, and every blocking call takes a timeout in seconds.
+How far discovery reaches follows ROS 2's variables (``ROS_AUTOMATIC_DISCOVERY_RANGE``,
+``ROS_STATIC_PEERS``, ``ROS_LOCALHOST_ONLY``) or an explicit
+:class:`~wigwag.ros.network.DiscoveryScope`: the transports of one process share one
+Cyclone domain per domain id, configured when the first of them opens it (the scope's
+fragment, then the user's ``CYCLONEDDS_URI``; see :func:`wigwag.ros.network.cyclone_config`)
+and logged at INFO; a transport asking the same domain for another scope is refused, as
+rmw_cyclonedds_cpp refuses nodes with different discovery options. Tests use
+``wigwag.ros.loopback_config()`` as ``CYCLONEDDS_URI`` to stay on ``lo``. Reads never
+block unless asked to, and every blocking call takes a timeout in seconds.
 
 Importing this module needs the ``cyclonedds`` package.
 """
@@ -18,8 +24,11 @@ Importing this module needs the ``cyclonedds`` package.
 from __future__ import annotations
 
 import logging
+import os
+import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from types import TracebackType
 from typing import Generic, TypeVar
 
@@ -39,7 +48,7 @@ from cyclonedds.core import (
     ViewState,
     WaitSet,
 )
-from cyclonedds.domain import DomainParticipant
+from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
@@ -48,7 +57,14 @@ from cyclonedds.util import duration
 
 from wigwag.errors import BackendError
 from wigwag.ros.names import dds_topic_name, resolve_topic, ros_type_name
-from wigwag.ros.network import MAX_DOMAIN_ID, domain_id_from_env
+from wigwag.ros.network import (
+    MAX_DOMAIN_ID,
+    DiscoveryScope,
+    cyclone_config,
+    discovery_scope,
+    domain_id_from_env,
+    lan_interface_up,
+)
 from wigwag.ros.qos import COMMANDS, QosProfile
 
 __all__ = ["DdsTransport", "Publisher", "Subscription", "dds_qos"]
@@ -60,6 +76,8 @@ M = TypeVar("M", bound=IdlStruct)
 #: How long a reliable writer may block when a reader's history is full (ROS 2's default).
 _MAX_BLOCKING = duration(milliseconds=100)
 _POLL_S = 0.005
+#: DDS_RETCODE_PRECONDITION_NOT_MET: dds_create_domain on a domain that already exists.
+_PRECONDITION_NOT_MET = -4
 
 
 def dds_qos(profile: QosProfile) -> Qos:
@@ -72,6 +90,72 @@ def dds_qos(profile: QosProfile) -> Qos:
         Policy.History.KeepLast(depth=profile.depth),
         Policy.DataRepresentation(use_cdrv0_representation=True),
     )
+
+
+@dataclass
+class _SharedDomain:
+    """A Cyclone domain this process's transports share; ``domain`` is None when it was
+    made outside wigwag (a bare DomainParticipant), whose configuration then stands."""
+
+    domain: Domain | None
+    scope: DiscoveryScope
+    users: int = 0
+
+
+_domains: dict[int, _SharedDomain] = {}
+_domains_lock = threading.Lock()
+
+
+def _create_domain(domain_id: int, scope: DiscoveryScope) -> Domain | None:
+    user_uri = os.environ.get("CYCLONEDDS_URI", "").strip()
+    lan = scope.range == "localhost" and not user_uri and lan_interface_up()
+    config = cyclone_config(scope, user_uri=user_uri, pid=os.getpid(), lan=lan)
+    where = f"DDS domain {domain_id}: {scope.describe()}" + (" + CYCLONEDDS_URI" if user_uri else "")
+    try:
+        domain = Domain(domain_id, config)
+    except DDSException as err:
+        if err.code == _PRECONDITION_NOT_MET:
+            log.warning(
+                "DDS domain %d was opened in this process outside wigwag; its configuration stands, not %s",
+                domain_id,
+                scope.describe(),
+            )
+            return None
+        raise BackendError(
+            f"Could not open {where} (check CYCLONEDDS_URI): {err}; configuration: {config}"
+        ) from err
+    except UnicodeEncodeError as err:
+        raise BackendError(f"Could not open {where}: CYCLONEDDS_URI must be ASCII ({err})") from err
+    log.info("%s", where)
+    return domain
+
+
+def _acquire_domain(domain_id: int, scope: DiscoveryScope) -> None:
+    with _domains_lock:
+        shared = _domains.get(domain_id)
+        if shared is None:
+            shared = _SharedDomain(_create_domain(domain_id, scope), scope)
+            _domains[domain_id] = shared
+        elif (shared.scope.range, shared.scope.static_peers) != (scope.range, scope.static_peers):
+            raise BackendError(
+                f"DDS domain {domain_id} is open in this process with {shared.scope.describe()}; "
+                f"a transport cannot join it with {scope.describe()}"
+            )
+        shared.users += 1
+
+
+def _release_domain(domain_id: int) -> None:
+    with _domains_lock:
+        shared = _domains.get(domain_id)
+        if shared is None:
+            return
+        shared.users -= 1
+        if shared.users > 0:
+            return
+        del _domains[domain_id]
+        # Participants made outside wigwag would go with the domain, so it stays for them.
+        if shared.domain is not None and not shared.domain.get_participants():
+            shared.domain.__del__()
 
 
 def _nanoseconds(timeout: float) -> int:
@@ -209,12 +293,17 @@ class Subscription(Generic[M]):
 class DdsTransport:
     """One DDS participant speaking ROS 2 on one domain; a context manager.
 
-    ``domain_id`` defaults to ``ROS_DOMAIN_ID`` (0 when unset). Relative topic names are
-    resolved in ``namespace`` (``"cmd_vel"`` in ``"/robot1"`` → ``/robot1/cmd_vel``).
+    ``domain_id`` defaults to ``ROS_DOMAIN_ID`` (0 when unset), ``discovery`` to the scope
+    ROS 2's variables give (:func:`~wigwag.ros.network.discovery_scope`). Relative topic
+    names are resolved in ``namespace`` (``"cmd_vel"`` in ``"/robot1"`` → ``/robot1/cmd_vel``).
     ``close()`` (or leaving the ``with`` block) deletes every reader and writer it made.
+    Raises BackendError when the domain cannot be opened, or is open in this process with
+    another scope.
     """
 
-    def __init__(self, *, domain_id: int | None = None, namespace: str = "/") -> None:
+    def __init__(
+        self, *, domain_id: int | None = None, namespace: str = "/", discovery: DiscoveryScope | None = None
+    ) -> None:
         self.domain_id = domain_id_from_env() if domain_id is None else domain_id
         if not 0 <= self.domain_id <= MAX_DOMAIN_ID:
             raise ValueError(f"domain_id must be 0..{MAX_DOMAIN_ID}, got {self.domain_id}")
@@ -223,9 +312,12 @@ class DdsTransport:
         self._closed = False
         self._entities: list[Entity] = []
         self._topics: dict[str, Topic[IdlStruct]] = {}
+        self.discovery = discovery_scope() if discovery is None else discovery
+        _acquire_domain(self.domain_id, self.discovery)
         try:
             self._participant = DomainParticipant(self.domain_id)
         except DDSException as err:
+            _release_domain(self.domain_id)
             raise BackendError(
                 f"Could not create a DDS participant on domain {self.domain_id} (check CYCLONEDDS_URI): {err}"
             ) from err
@@ -307,3 +399,4 @@ class DdsTransport:
             entity.__del__()
         self._entities.clear()
         self._topics.clear()
+        _release_domain(self.domain_id)
