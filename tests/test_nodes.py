@@ -201,6 +201,9 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: ControllerOptions(robot="ros2", world="warehouse"), "simulator map"),
         (lambda: ControllerOptions(input_timeout=math.inf), "input_timeout"),
         (lambda: LaunchOptions(source="0", watchdog=-1.0), "watchdog"),
+        (lambda: LaunchOptions(source="0", discovery="lan"), "discovery must be one of"),
+        (lambda: ControllerOptions(discovery="Localhost"), "controller: .*did you mean 'localhost'"),
+        (lambda: RecognizerOptions(static_peers=("a;b",)), "recognizer: static peer 'a;b'"),
     ],
 )
 def test_bad_node_options_raise_config_error_naming_the_option(
@@ -225,6 +228,20 @@ def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
     assert commands["estimator"][3:5] == ["--source", "video.mp4"]
     assert "--wait-for" in commands["estimator"] and "recognizer" in commands["estimator"]
     assert "guard" not in launch_commands(LaunchOptions(source="0", robot="sim"))
+
+
+def test_launch_gives_every_node_the_discovery_scope() -> None:
+    options = LaunchOptions(source="video.mp4", discovery="localhost", static_peers=("10.0.0.5", "robot"))
+
+    commands = launch_commands(options, program=("wigwag", "node"))
+
+    scope = ["--discovery", "localhost", "--static-peers", "10.0.0.5", "--static-peers", "robot"]
+    for argv in commands.values():
+        assert argv[-len(scope) :] == scope
+    parsed = CliRunner().invoke(
+        standalone_app, ["launch", "--source", "v.mp4", "--discovery", "of", "--dry-run"]
+    )
+    assert parsed.exit_code == 2 and "did you mean 'off'" in parsed.output
 
 
 def test_launch_dry_run_prints_the_commands_and_bad_input_exits_2() -> None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import json
+import logging
 import math
 import os
 import queue
@@ -30,6 +31,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pytest
@@ -40,7 +42,7 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
 from cyclonedds.core import Policy
 from cyclonedds.domain import DomainParticipant
 
-from wigwag.errors import BackendError
+from wigwag.errors import BackendError, ConfigError
 from wigwag.robots import Robot, base
 from wigwag.ros import COMMANDS, QosProfile, loopback_config
 from wigwag.ros.convert import quaternion_from_yaw, time_from_seconds, yaw_from_quaternion
@@ -475,6 +477,40 @@ def test_ros2_robot_keeps_the_robot_contract(
 
 
 # --- Options -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"discovery": "lan"}, "ros2 robot: discovery must be one of subnet, localhost, off, system_default"),
+        ({"discovery": False}, "write 'off' in quotes"),
+        ({"static_peers": "10.0.0.5"}, "static_peers must be a list"),
+        ({"discovery": "localhost", "backend": "rclpy"}, "for the dds backend"),
+    ],
+)
+def test_a_bad_discovery_option_is_a_config_error(options: dict[str, Any], message: str) -> None:
+    from wigwag.robots.ros2 import Ros2Robot
+
+    with pytest.raises(ConfigError, match=message):
+        Ros2Robot(namespace=unique_namespace(), **{"backend": "dds", **options})
+
+
+def test_the_robot_options_yaml_chooses_localhost_discovery(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    from wigwag.app import build_robot
+
+    domain = DOMAIN_ID + 1  # a domain of its own: this module's others use the environment's scope
+    path = tmp_path / "robot.yaml"
+    path.write_text(
+        f"namespace: {unique_namespace()}\nbackend: dds\ndiscovery: localhost\ndomain_id: {domain}\n"
+    )
+    with caplog.at_level(logging.INFO, logger="wigwag.ros.transport"):
+        robot = build_robot("ros2", options=path)
+    try:
+        assert f"DDS domain {domain}: localhost only (discovery option 'localhost')" in caplog.text
+    finally:
+        robot.close(0.0)
 
 
 def test_ros2_robot_is_registered_and_built_by_name(make_robot: Callable[..., Ros2Robot]) -> None:

@@ -64,7 +64,7 @@ from wigwag.ros.messages import (
     message_type,
 )
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID
+from wigwag.ros.network import MAX_DOMAIN_ID, DiscoveryScope, check_discovery, discovery_scope
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
@@ -144,8 +144,16 @@ class _DdsLink:
 
     kind = "dds"
 
-    def __init__(self, *, namespace: str, domain_id: int | None, goal_topic: str, odom_topic: str) -> None:
-        self._dds = DdsTransport(domain_id=domain_id, namespace=namespace)
+    def __init__(
+        self,
+        *,
+        namespace: str,
+        domain_id: int | None,
+        goal_topic: str,
+        odom_topic: str,
+        discovery: DiscoveryScope | None = None,
+    ) -> None:
+        self._dds = DdsTransport(domain_id=domain_id, namespace=namespace, discovery=discovery)
         try:
             # Made now, so discovery is done by the time the first goal goes out.
             self._goal = self._dds.publisher(goal_topic, PoseStamped, qos=COMMANDS)
@@ -346,6 +354,14 @@ class Ros2Robot:
     - ``publish_wait``: seconds a Publish on a topic nobody subscribes to yet waits (PENDING)
       for a subscriber; then it is written anyway and FAILS, saying nobody listened.
     - ``domain_id``: DDS domain (default ``ROS_DOMAIN_ID``, else 0).
+    - ``discovery``: how far DDS discovery reaches, named as ROS 2's
+      ``ROS_AUTOMATIC_DISCOVERY_RANGE``: ``"localhost"`` (this machine only), ``"subnet"``
+      (multicast on the LAN), ``"off"`` or ``"system_default"`` (Cyclone's own
+      configuration); ``static_peers``: addresses also to discover nodes on. Unset, they
+      come from ``ROS_AUTOMATIC_DISCOVERY_RANGE`` and ``ROS_STATIC_PEERS``;
+      ``ROS_LOCALHOST_ONLY=1`` overrides both either way, as in ROS 2 (see
+      :mod:`wigwag.ros.network`). A bad value raises ConfigError. DDS link only: rclpy
+      reads ROS 2's variables itself.
     - ``backend``: ``"dds"``, ``"rclpy"`` or ``"auto"`` (rclpy when importable).
 
     ``close(t)`` sends a zero Twist, cancels the navigation, fails Publishes still waiting,
@@ -373,9 +389,12 @@ class Ros2Robot:
         publishers: Mapping[str, str] | None = None,
         publish_wait: float = 1.0,
         domain_id: int | None = None,
+        discovery: str | None = None,
+        static_peers: Sequence[str] = (),
         backend: str = "auto",
     ) -> None:
         self.name = "ros2"
+        check_discovery("ros2 robot", discovery, static_peers)
         if not isinstance(stamped, bool):
             raise BackendError(f"ros2 robot: stamped must be true or false, got {stamped!r}")
         if backend not in BACKENDS:
@@ -424,7 +443,15 @@ class Ros2Robot:
             except ConfigError as err:
                 raise BackendError(f"ros2 robot: publishers[{topic!r}]: {err}") from err
 
-        self._link = self._open_link(backend, namespace, domain_id, goal_topic, odom_topic)
+        scope = None
+        if discovery is not None or static_peers:
+            if backend == "rclpy" or (backend == "auto" and rclpy_available()):
+                raise ConfigError(
+                    "ros2 robot: discovery and static_peers are for the dds backend; rclpy reads "
+                    "ROS_AUTOMATIC_DISCOVERY_RANGE and ROS_STATIC_PEERS itself"
+                )
+            scope = discovery_scope(range=discovery, static_peers=static_peers)
+        self._link = self._open_link(backend, namespace, domain_id, goal_topic, odom_topic, scope)
         self.backend = self._link.kind
         try:
             self._cmd_vel = self._link.writer(cmd_vel_topic, TwistStamped if stamped else Twist)
@@ -483,7 +510,12 @@ class Ros2Robot:
 
     @staticmethod
     def _open_link(
-        backend: str, namespace: str, domain_id: int | None, goal_topic: str, odom_topic: str
+        backend: str,
+        namespace: str,
+        domain_id: int | None,
+        goal_topic: str,
+        odom_topic: str,
+        discovery: DiscoveryScope | None,
     ) -> RobotLink:
         if backend == "rclpy" or (backend == "auto" and rclpy_available()):
             if not rclpy_available():
@@ -497,7 +529,11 @@ class Ros2Robot:
             )
             return link
         return _DdsLink(
-            namespace=namespace, domain_id=domain_id, goal_topic=goal_topic, odom_topic=odom_topic
+            namespace=namespace,
+            domain_id=domain_id,
+            goal_topic=goal_topic,
+            odom_topic=odom_topic,
+            discovery=discovery,
         )
 
     # --- What the pipeline sees ----------------------------------------------------------

@@ -44,6 +44,17 @@ standalone_app = typer.Typer(
 
 Namespace = Annotated[str, typer.Option(help="ROS namespace of the pipeline's topics.")]
 DomainId = Annotated[int | None, typer.Option(help="DDS domain (default: ROS_DOMAIN_ID, else 0).")]
+Discovery = Annotated[
+    str | None,
+    typer.Option(
+        help="DDS discovery: localhost, subnet, off or system_default "
+        "(default: ROS_AUTOMATIC_DISCOVERY_RANGE; ROS_LOCALHOST_ONLY=1 overrides)."
+    ),
+]
+StaticPeers = Annotated[
+    list[str] | None,
+    typer.Option(help="Also discover nodes at this address (default: ROS_STATIC_PEERS); repeatable."),
+]
 Reliable = Annotated[
     bool,
     typer.Option("--reliable", help="Lossless skeletons and events (reliable, keep last 1000); both ends."),
@@ -109,6 +120,8 @@ def estimator(
     wait_timeout: Annotated[float, typer.Option(help="Seconds to wait for --wait-for nodes.")] = 30.0,
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
+    discovery: Discovery = None,
+    static_peers: StaticPeers = None,
 ) -> None:
     """Read a source, estimate keypoints, publish skeletons, keypoints and markers per frame."""
     from wigwag.ros.nodes import EstimatorOptions, estimator_main
@@ -131,6 +144,8 @@ def estimator(
                 wait_timeout=wait_timeout,
                 namespace=namespace,
                 domain_id=domain_id,
+                discovery=discovery,
+                static_peers=tuple(static_peers or ()),
             )
         )
     )
@@ -154,6 +169,8 @@ def recognizer(
     still_labels: StillLabels = None,
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
+    discovery: Discovery = None,
+    static_peers: StaticPeers = None,
 ) -> None:
     """Track the operator, recognize gestures, filter them: skeletons in, gestures and events out."""
     from wigwag.ros.nodes import RecognizerOptions, recognizer_main
@@ -173,6 +190,8 @@ def recognizer(
                 dynamic=dynamic,
                 labeller=labeller,
                 still_labels=tuple(still_labels or ()),
+                discovery=discovery,
+                static_peers=tuple(static_peers or ()),
             )
         )
     )
@@ -206,6 +225,8 @@ def controller(
     ] = 0.5,
     namespace: Namespace = "/wigwag",
     domain_id: DomainId = None,
+    discovery: Discovery = None,
+    static_peers: StaticPeers = None,
 ) -> None:
     """Turn events into robot commands (teleop or automaton) and drive the robot; always leaves it stopped."""
     from wigwag.ros.nodes import ControllerOptions, controller_main
@@ -229,6 +250,8 @@ def controller(
                 drain=drain,
                 namespace=namespace,
                 domain_id=domain_id,
+                discovery=discovery,
+                static_peers=tuple(static_peers or ()),
             )
         )
     )
@@ -244,6 +267,8 @@ def guard(
     stamped: Annotated[bool, typer.Option("--stamped", help="TwistStamped on both topics.")] = False,
     namespace: Annotated[str, typer.Option(help="ROS namespace of the robot's topics.")] = "/",
     domain_id: DomainId = None,
+    discovery: Discovery = None,
+    static_peers: StaticPeers = None,
 ) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
     from wigwag.ros.guard import GuardOptions, guard_main
@@ -260,6 +285,8 @@ def guard(
                 stamped=stamped,
                 namespace=namespace,
                 domain_id=domain_id,
+                discovery=discovery,
+                static_peers=tuple(static_peers or ()),
             )
         )
     )
@@ -293,6 +320,8 @@ def launch(
     ] = None,
     reliable: Reliable = False,
     namespace: Namespace = "/wigwag",
+    discovery: Discovery = None,
+    static_peers: StaticPeers = None,
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Print the four equivalent commands and exit.")
     ] = False,
@@ -321,6 +350,8 @@ def launch(
             log=log,
             reliable=reliable,
             namespace=namespace,
+            discovery=discovery,
+            static_peers=tuple(static_peers or ()),
         )
         if dry_run:
             for argv in launch_commands(options, program=("wigwag", "node")).values():

@@ -40,7 +40,7 @@ from wigwag.errors import BackendError, ConfigError
 from wigwag.ros.convert import time_from_seconds
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID
+from wigwag.ros.network import MAX_DOMAIN_ID, check_discovery, discovery_scope
 from wigwag.ros.qos import COMMANDS
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 
@@ -181,7 +181,9 @@ class GuardOptions:
     """What ``wigwag node guard`` takes: topics (resolved in ``namespace``), the watchdog
     in seconds, an optional rate limit in Hz and clamps in m/s and rad/s, TwistStamped
     instead of Twist on both topics (``stamped``), and the DDS domain (default
-    ``ROS_DOMAIN_ID``). Invalid values raise ConfigError naming the option."""
+    ``ROS_DOMAIN_ID``) and its ``discovery`` and ``static_peers`` (default ROS 2's
+    variables; see :mod:`wigwag.ros.network`). Invalid values raise ConfigError naming the
+    option."""
 
     input: str = "cmd_vel_in"
     output: str = "cmd_vel"
@@ -192,8 +194,11 @@ class GuardOptions:
     stamped: bool = False
     namespace: str = "/"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        check_discovery("guard", self.discovery, self.static_peers)
         TwistGuard(
             watchdog=self.watchdog,
             max_rate=self.max_rate,
@@ -235,7 +240,8 @@ def run_guard(
         max_angular=options.max_angular,
     )
     msg_type: type[Twist] | type[TwistStamped] = TwistStamped if options.stamped else Twist
-    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
+    scope = discovery_scope(range=options.discovery, static_peers=options.static_peers)
+    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace, discovery=scope) as dds:
         _relay(guard, dds, options, msg_type, should_stop, clock)
 
 

@@ -111,12 +111,14 @@ class DiscoveryScope:
         return f"{what} ({self.source})"
 
 
-def check_discovery(owner: str, range: str | None, static_peers: Sequence[str] = ()) -> None:
+def check_discovery(owner: str, range: object, static_peers: object = ()) -> None:
     """Raise ConfigError naming ``owner`` unless ``range`` is None or one of
     :data:`DISCOVERY_RANGES` and every static peer is a non-empty address without ``;``."""
     if range is not None and range not in DISCOVERY_RANGES:
         close = difflib.get_close_matches(str(range).lower(), DISCOVERY_RANGES, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
+        if range is False:
+            hint = "; YAML reads a bare off as false: write 'off' in quotes"
         raise ConfigError(
             f"{owner}: discovery must be one of {', '.join(DISCOVERY_RANGES)}, got {range!r}{hint}"
         )

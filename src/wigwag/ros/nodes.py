@@ -116,7 +116,13 @@ from wigwag.ros.convert import marker_array_from_skeleton, pose_array_from_skele
 from wigwag.ros.guard import GuardOptions, guard_main
 from wigwag.ros.messages import Marker, MarkerArray, PoseArray, String
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID, domain_id_from_env
+from wigwag.ros.network import (
+    MAX_DOMAIN_ID,
+    DiscoveryScope,
+    check_discovery,
+    discovery_scope,
+    domain_id_from_env,
+)
 from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
 from wigwag.ros.skeleton_msgs import (
     EndOfStream,
@@ -195,7 +201,15 @@ _CHILD_EXIT_S = 10.0
 # --- Options ---------------------------------------------------------------------------------
 
 
-def _common(node: str, namespace: str, domain_id: int | None, wait_for: Sequence[str] = ()) -> None:
+def _common(
+    node: str,
+    namespace: str,
+    domain_id: int | None,
+    wait_for: Sequence[str] = (),
+    discovery: str | None = None,
+    static_peers: Sequence[str] = (),
+) -> None:
+    check_discovery(node, discovery, static_peers)
     try:
         resolve_topic("x", namespace=namespace)
     except ConfigError as err:
@@ -224,7 +238,9 @@ class EstimatorOptions:
     ``reliable`` the lossless ``skeletons`` QoS; ``wait_for`` the nodes downstream that
     must be ready before the first frame (``launch``: the recognizer), waiting at most
     ``wait_timeout`` seconds; ``namespace`` and ``domain_id`` (default ``ROS_DOMAIN_ID``)
-    where the topics live. Invalid values raise ConfigError naming the option.
+    where the topics live, and ``discovery`` / ``static_peers`` how far DDS discovery
+    reaches (default: ROS 2's variables; see :mod:`wigwag.ros.network`). Invalid values
+    raise ConfigError naming the option.
     """
 
     source: str
@@ -242,9 +258,11 @@ class EstimatorOptions:
     wait_timeout: float = 30.0
     namespace: str = "/wigwag"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("estimator", self.namespace, self.domain_id, self.wait_for)
+        _common("estimator", self.namespace, self.domain_id, self.wait_for, self.discovery, self.static_peers)
         if self.estimator != "auto" and self.estimator not in ESTIMATORS:
             raise ConfigError(
                 f"estimator: unknown estimator {self.estimator!r} (auto, {', '.join(ESTIMATORS)})"
@@ -282,9 +300,13 @@ class RecognizerOptions:
     dynamic: str | None = None
     labeller: str | None = None
     still_labels: tuple[str, ...] = ()
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("recognizer", self.namespace, self.domain_id, self.wait_for)
+        _common(
+            "recognizer", self.namespace, self.domain_id, self.wait_for, self.discovery, self.static_peers
+        )
         positive_option("recognizer", "drain", self.drain)
 
 
@@ -302,7 +324,8 @@ class ControllerOptions:
     ``input_timeout``: seconds without ``events`` after which the robot is stopped as if
     the operator were lost; ``wait_robot``: say ready only once the robot's ``cmd_vel``
     has a subscriber (the guard); ``reliable``, ``drain``, ``namespace``, ``domain_id`` as
-    for the recognizer.
+    for the recognizer; ``discovery`` and ``static_peers`` as for the estimator (the ros2
+    robot shares them: one scope per domain and process).
     """
 
     gestures: str = "marshalling"
@@ -321,9 +344,11 @@ class ControllerOptions:
     drain: float = 0.5
     namespace: str = "/wigwag"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("controller", self.namespace, self.domain_id)
+        _common("controller", self.namespace, self.domain_id, (), self.discovery, self.static_peers)
         if self.robot not in ROBOTS:
             raise ConfigError(f"controller: robot must be one of {', '.join(ROBOTS)}, got {self.robot!r}")
         try:
@@ -423,6 +448,10 @@ def _publish_json(pub: Publisher[String], message: dict[str, Any]) -> None:
     pub.publish(String(data=encode(message)))
 
 
+def _scope(options: EstimatorOptions | RecognizerOptions | ControllerOptions) -> DiscoveryScope:
+    return discovery_scope(range=options.discovery, static_peers=options.static_peers)
+
+
 def _stream_qos(reliable: bool, default: QosProfile) -> QosProfile:
     return RELIABLE_STREAM if reliable else default
 
@@ -505,7 +534,9 @@ def estimator_main(options: EstimatorOptions) -> int:
         try:
             with (
                 _stop_on_signals("estimator") as stop,
-                DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds,
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+                ) as dds,
             ):
                 return _estimate(options, source, estimator, dds, stop)
         except BackendError as err:
@@ -598,7 +629,9 @@ def recognizer_main(options: RecognizerOptions) -> int:
     )  # fmt: skip
     with _stop_on_signals("recognizer") as stop:
         try:
-            with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
+            with DdsTransport(
+                domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+            ) as dds:
                 _recognize(options, stages, dds, stop)
         except BackendError as err:
             logger.error("recognizer: %s", err)
@@ -690,6 +723,8 @@ def _build_controller_robot(options: ControllerOptions) -> Robot:
             cmd_vel_topic=options.cmd_vel_topic,
             stamped=options.stamped,
             domain_id=options.domain_id,
+            discovery=options.discovery,
+            static_peers=options.static_peers,
         )
     return build_robot(options.robot, world=options.world)
 
@@ -834,7 +869,11 @@ def controller_main(options: ControllerOptions) -> int:
             if options.log is not None:
                 options.log.parent.mkdir(parents=True, exist_ok=True)
                 log = stack.enter_context(options.log.open("w", encoding="utf-8"))
-            dds = stack.enter_context(DdsTransport(domain_id=options.domain_id, namespace=options.namespace))
+            dds = stack.enter_context(
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+                )
+            )
             run = _ControllerRun(options, stages.controller, robot, dds, log)
         except BaseException as err:
             robot.close(0.0)
@@ -916,7 +955,8 @@ class LaunchOptions:
     (``ros2``: the controller publishes on ``robot_namespace``/``cmd_vel_in`` and a guard
     relays it to ``cmd_vel`` with a ``watchdog``; ``sim`` or ``log``: no guard);
     ``stamped`` for TwistStamped. ``log`` is the controller's JSONL; ``reliable``,
-    ``namespace`` as for the nodes."""
+    ``namespace``, ``discovery`` and ``static_peers`` as for the nodes (given to all).
+    A guard that dies is started again (see :func:`launch_main`)."""
 
     source: str
     gestures: str = "marshalling"
@@ -937,6 +977,8 @@ class LaunchOptions:
     log: Path | None = None
     reliable: bool = False
     namespace: str = "/wigwag"
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # Each node checks its own options; building them here reports mistakes up front.
@@ -945,6 +987,7 @@ class LaunchOptions:
     def node_options(self) -> dict[str, Any]:
         """The options of each node, in start order (downstream first)."""
         nodes: dict[str, Any] = {}
+        scope: dict[str, Any] = {"discovery": self.discovery, "static_peers": self.static_peers}
         if self.robot == "ros2":
             nodes["guard"] = GuardOptions(
                 input="cmd_vel_in",
@@ -952,6 +995,7 @@ class LaunchOptions:
                 watchdog=self.watchdog,
                 stamped=self.stamped,
                 namespace=self.robot_namespace,
+                **scope,
             )
         nodes["controller"] = ControllerOptions(
             gestures=self.gestures,
@@ -966,6 +1010,7 @@ class LaunchOptions:
             wait_robot=self.robot == "ros2",
             reliable=self.reliable,
             namespace=self.namespace,
+            **scope,
         )
         nodes["recognizer"] = RecognizerOptions(
             gestures=self.gestures,
@@ -978,6 +1023,7 @@ class LaunchOptions:
             dynamic=self.dynamic,
             labeller=self.labeller,
             still_labels=self.still_labels,
+            **scope,
         )
         nodes["estimator"] = EstimatorOptions(
             source=self.source,
@@ -989,6 +1035,7 @@ class LaunchOptions:
             reliable=self.reliable,
             wait_for=("recognizer",),
             namespace=self.namespace,
+            **scope,
         )
         return nodes
 
