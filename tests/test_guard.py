@@ -6,14 +6,18 @@ upstream controller process publishing at 20 Hz into the guard's input, the guar
 (``guard_main``, as ``wigwag node guard`` will call it), and this process as the robot,
 subscribing ``cmd_vel``. Every child is killed in teardown, whatever happened.
 
-Killing the guard itself (SIGKILL) leaves ``cmd_vel`` silent with the last relayed command
-the robot's latest; the robot's own command timeout is then the last line of defence (see
-``wigwag.ros.guard``). That case needs no test: there is nothing left to publish a zero.
+Killing the guard itself (SIGKILL) under ``wigwag launch`` gets a new guard started, whose
+first word is a zero Twist: the last test runs a launch whose guard is the real one and
+whose other nodes are stand-ins, and kills that guard while commands flow. A guard that
+dies for good leaves ``cmd_vel`` silent; the robot's own command timeout is then the last
+line of defence (see ``wigwag.ros.guard``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import math
 import os
 import random
@@ -25,6 +29,7 @@ import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -36,6 +41,7 @@ from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.convert import time_from_seconds
 from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
+from wigwag.ros.nodes import LaunchOptions, launch_main
 from wigwag.ros.transport import DdsTransport
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
@@ -239,18 +245,43 @@ def test_run_guard_relays_twist_stamped_with_its_header_and_ends_with_a_zero() -
             assert into.wait_for_subscribers(timeout=TIMEOUT) and out.wait_for_publishers(timeout=TIMEOUT)
             head = Header(stamp=time_from_seconds(12.5), frame_id="base_footprint")
             into.publish(TwistStamped(header=head, twist=tw(0.9, 0.1)))
-            [relayed] = out.receive(timeout=TIMEOUT)
+            got: list[TwistStamped] = []
+            deadline = time.monotonic() + TIMEOUT
+            while not got or is_zero(got[-1].twist):  # the guard's first word is a zero
+                assert time.monotonic() < deadline, f"nothing relayed: {got}"
+                got += out.receive(timeout=0.1)
+            *first, relayed = got
         finally:
             stop.set()
             guard.join(timeout=TIMEOUT)
         rest = out.receive(timeout=TIMEOUT)  # the final zero (and the watchdog's, if slow here)
 
     assert not errors and not guard.is_alive()
+    assert first and all(is_zero(m.twist) for m in first)
     assert relayed == TwistStamped(header=head, twist=tw(0.5, 0.1))
     assert rest and all(is_zero(m.twist) for m in rest)
     last = rest[-1]
     assert last.header.frame_id == "base_footprint"
     assert abs(last.header.stamp.sec - time.time()) < 60  # ROS time: the system clock
+
+
+def test_a_starting_guard_sends_the_robot_a_zero_before_any_input() -> None:
+    namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
+    options = GuardOptions(input=f"{namespace}/in", output=f"{namespace}/out")
+    stop = threading.Event()
+    with DdsTransport() as dds:
+        out = dds.subscription(options.output, Twist, qos=QosProfile(depth=100))
+        guard = threading.Thread(target=run_guard, args=(options,), kwargs={"should_stop": stop.is_set})
+        guard.start()
+        try:
+            first = out.take_one(timeout=TIMEOUT)  # no input was ever sent
+            more = out.receive(timeout=0.3)
+        finally:
+            stop.set()
+            guard.join(timeout=TIMEOUT)
+
+    assert first == ZERO
+    assert all(is_zero(m) for m in more)
 
 
 # --- Three processes on loopback ---------------------------------------------------------------
@@ -387,3 +418,119 @@ def test_stopping_the_guard_sends_zero_and_exits_0(
     assert got, "nothing came after the signal"
     assert is_zero(got[-1][1])
     assert got[-1][0] - stopped < 0.5
+
+
+# --- A launch whose guard is killed ---------------------------------------------------------
+
+# ``launch``'s program for this test: the real guard (the CLI command), a controller that
+# publishes Twists at 20 Hz on the robot's cmd_vel_in until SIGINT, and an estimator and a
+# recognizer that have nothing to do. Each start leaves ``<stage>.<pid>`` in WIGWAG_TEST_PIDS.
+STAND_INS = textwrap.dedent(
+    """
+    import os, pathlib, signal, sys, threading, time
+
+    stage, flags = sys.argv[1], sys.argv[2:]
+    pathlib.Path(os.environ["WIGWAG_TEST_PIDS"], f"{stage}.{os.getpid()}").touch()
+    timer = threading.Timer(60.0, lambda: os._exit(3))  # in case the test dies
+    timer.daemon = True
+    timer.start()
+    if stage == "guard":
+        from wigwag.ros.cli_nodes import standalone_app
+
+        standalone_app(["guard", *flags])
+    elif stage == "controller":
+        from wigwag.ros.messages import Twist, Vector3
+        from wigwag.ros.names import resolve_topic
+        from wigwag.ros.transport import DdsTransport
+
+        stop = threading.Event()
+        signal.signal(signal.SIGINT, lambda *_: stop.set())
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+        namespace = flags[flags.index("--robot-namespace") + 1]
+        with DdsTransport() as dds:
+            pub = dds.publisher(resolve_topic("cmd_vel_in", namespace=namespace), Twist)
+            while not stop.wait(0.05):
+                pub.publish(Twist(linear=Vector3(x=0.3), angular=Vector3(z=0.2)))
+    """
+)
+
+
+def pid_of(directory: Path, stage: str, *, not_in: frozenset[int] = frozenset()) -> int:
+    """The pid of the latest ``stage`` started (other than ``not_in``), waiting for it."""
+    deadline = time.monotonic() + TIMEOUT
+    while time.monotonic() < deadline:
+        pids = {int(p.suffix[1:]) for p in directory.glob(f"{stage}.*")} - not_in
+        if pids:
+            return max(pids)
+        time.sleep(0.02)
+    raise AssertionError(f"no {stage} started")
+
+
+def test_a_guard_killed_under_launch_is_replaced_and_its_replacement_stops_the_robot_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    monkeypatch.setenv("WIGWAG_TEST_PIDS", str(tmp_path))
+    namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
+    options = LaunchOptions(source="unused.mp4", robot_namespace=namespace, watchdog=WATCHDOG)
+    codes: list[int] = []
+    with DdsTransport() as dds, caplog.at_level(logging.INFO, logger="wigwag.ros.nodes"):
+        cmd_vel = dds.subscription(f"{namespace}/cmd_vel", Twist, qos=QosProfile(depth=1000))
+        # Not the main thread: launch_main leaves signals alone and is stopped through its
+        # controller, as when a stream ends.
+        launch = threading.Thread(
+            target=lambda: codes.append(launch_main(options, program=(sys.executable, "-c", STAND_INS)))
+        )
+        launch.start()
+        try:
+            before = arrivals_until(cmd_vel, lambda got: sum(not is_zero(m) for _, m in got) >= 5)
+            first_guard = pid_of(tmp_path, "guard")
+            old_writers = {writer(m) for _, m in before}
+
+            os.kill(first_guard, signal.SIGKILL)
+            killed = time.monotonic()
+            # What the killed guard relayed may still be arriving; only a new writer counts.
+            after = arrivals_until(cmd_vel, lambda got: any(writer(m) not in old_writers for _, m in got))
+            new = [(t, m) for t, m in after if writer(m) not in old_writers]
+            resumed = arrivals_until(cmd_vel, lambda got: sum(not is_zero(m) for _, m in got) >= 5)
+        finally:
+            with contextlib.suppress(ProcessLookupError):  # a launch that gave up has ended it
+                os.kill(pid_of(tmp_path, "controller"), signal.SIGINT)
+            launch.join(timeout=3 * TIMEOUT)
+
+    assert not launch.is_alive() and codes == [0]
+    second_guard = pid_of(tmp_path, "guard", not_in=frozenset({first_guard}))
+    zero_at, first = new[0]
+    relayed_at = next(t for t, m in [*new, *resumed] if not is_zero(m))
+    assert is_zero(first), f"the new guard's first word was {first}, not a zero"
+    print(
+        f"SIGKILL to the respawned guard's zero: {(zero_at - killed) * 1000:.0f} ms; "
+        f"to commands relayed again: {(relayed_at - killed) * 1000:.0f} ms"
+    )
+    assert zero_at - killed < RESPAWN_BOUND
+    assert resumed[-1][1] == tw(0.3, 0.2)
+    assert "the guard exited with code -9; starting it again in 0.2 s (1 of 5)" in caplog.text
+    assert second_guard != first_guard
+
+
+#: From SIGKILL to the new guard's zero: poll (0.1 s) + delay (0.2 s) + a Python start
+#: and DDS discovery, on two cores shared with other work.
+RESPAWN_BOUND = 8.0
+
+
+def writer(message: Twist) -> int:
+    """Which writer (which guard) sent ``message``."""
+    return int(message.sample_info.publication_handle)  # type: ignore[attr-defined]
+
+
+def arrivals_until(
+    cmd_vel: Any, done: Callable[[list[tuple[float, Twist]]], bool]
+) -> list[tuple[float, Twist]]:
+    """Twists with their arrival times until ``done`` says enough (or TIMEOUT fails)."""
+    got: list[tuple[float, Twist]] = []
+    deadline = time.monotonic() + TIMEOUT
+    while not done(got):
+        assert time.monotonic() < deadline, f"not enough Twists: {got}"
+        messages = cmd_vel.receive(timeout=0.05)
+        now = time.monotonic()
+        got += [(now, m) for m in messages]
+    return got

@@ -11,16 +11,26 @@ SIGKILL therefore cannot leave the robot driving on its last command.
   time: table-testable without DDS.
 - :func:`run_guard` is the loop on DDS; it reads a monotonic clock (the process boundary
   is where time enters), measures silence by when messages arrive, not by their stamps
-  (an upstream clock may differ), and publishes a zero Twist whenever it ends.
+  (an upstream clock may differ), publishes a zero Twist as soon as it starts and
+  whenever it ends.
 - :func:`guard_main` is what ``wigwag node guard --input cmd_vel_in --output cmd_vel
   --watchdog 0.5`` calls: SIGTERM and SIGINT make it publish a zero Twist and return 0.
 
-If the guard itself dies without a chance to clean up (SIGKILL, power loss, a crashed
-machine), nothing publishes the final zero: ``cmd_vel`` simply goes quiet, with the last
-relayed command the robot's latest. The robot's own command timeout (e.g.
-ros2_control's diff_drive_controller ``cmd_vel_timeout``, a base driver's watchdog, or the
-simulator's ``command_timeout``) is then the last line of defence: configure one on every
-real base. SIGTERM and SIGINT are handled (one zero, exit 0).
+**A guard that starts says stop first.** It cannot know what the base is doing: it may
+be replacing a guard that was killed mid-command, whose last Twist the base still obeys.
+So its first message is a zero Twist, sent to every ``cmd_vel`` reader that matches
+before the first input arrives (a new writer reaches only readers already matched, and
+matching takes a moment). ``wigwag launch`` starts a guard that dies again (see
+:func:`wigwag.ros.nodes.launch_main`), so a killed guard costs the base the time to
+start a new one, about a second, before that zero.
+
+**When the guard dies for good** (SIGKILL outside a launch, the launch killed too, power
+loss, a crashed machine), nothing publishes a zero: ``cmd_vel`` simply goes quiet, with
+the last relayed command the base's latest. The base's own command timeout is then the
+last line of defence and must be configured on every real base: ros2_control's
+diff_drive_controller ``cmd_vel_timeout`` (0.5 s by default), twist_mux's per-input
+``timeout``, a base driver's watchdog, or the simulator's ``command_timeout``. SIGTERM
+and SIGINT are handled (one zero, exit 0).
 
 Importing this module needs the ``cyclonedds`` package.
 """
@@ -276,13 +286,26 @@ def _relay(
         guard.watchdog,
         guard.max_rate or "any",
     )
+    # A starting guard may be the replacement of one killed mid-command, whose last Twist
+    # the base still obeys; it knows nothing of the base, so it stops it. A writer reaches
+    # only readers matched when it writes, and matching takes a moment, so the zero is
+    # sent again to each cmd_vel reader that matches before the first input.
+    publish(Twist())
+    readers = pub.subscriber_count
+    heard = False
     try:
         while not should_stop():
+            if not heard and (matched := pub.subscriber_count) != readers:
+                if matched > readers:
+                    publish(Twist())
+                    logger.info("guard: zero Twist on %s for %d new reader(s)", pub.topic, matched - readers)
+                readers = matched
             deadline = guard.next_deadline()
             wait = _MAX_WAIT_S if deadline is None else min(_MAX_WAIT_S, max(0.0, deadline - clock()))
             if wait > 0:
                 sub.wait(timeout=wait)
             for message in sub.take():
+                heard = True
                 if isinstance(message, TwistStamped):
                     last_header, twist = message.header, message.twist
                 else:

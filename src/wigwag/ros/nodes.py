@@ -68,7 +68,10 @@ controller, which (ros2 robot) waits for the guard.
 **Stopping.** SIGTERM and SIGINT end every node cleanly with exit code 0; a controller
 always leaves the robot stopped (its robot's ``close`` sends a zero Twist), also when the
 run fails. An estimator or recognizer stopped by a signal writes no end marker: the
-controller's watchdog stops the robot and it waits for input to come back.
+controller's watchdog stops the robot and it waits for input to come back. Under
+``launch``, a guard that dies is started again, and a starting guard sends the base a
+zero Twist first (see :mod:`wigwag.ros.guard` for what the base itself must do when no
+guard is left).
 
 **Latency stamps.** Messages carry ``time.monotonic_ns()`` fields (``read_ns``,
 ``received_ns``, ``execute_ns``, ``sent_ns``); on one machine they give each hop's latency
@@ -196,6 +199,11 @@ _LINGER_S = 5.0
 _PR_SET_PDEATHSIG = 1
 #: How long ``launch`` gives a child to exit after a signal before killing it.
 _CHILD_EXIT_S = 10.0
+#: A guard that dies is started again after this delay (ROS 2 launch's ``respawn_delay``),
+#: short because the base gets no zero until a guard runs, at most this many times per
+#: launch (its ``respawn_max_retries``), so a guard that cannot start ends the launch.
+_GUARD_RESPAWN_DELAY_S = 0.2
+_GUARD_RESPAWNS = 5
 
 
 # --- Options ---------------------------------------------------------------------------------
@@ -1086,19 +1094,20 @@ def launch_commands(
 def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None) -> int:
     """Start the split pipeline's nodes as child processes and wait until the controller
     has finished the stream; then stop the guard (its zero Twist is the last word).
-    SIGTERM or SIGINT stops every child (each stops cleanly; any still running after
-    10 s is killed) and returns 130. Returns the first failing child's exit code, else 0."""
+
+    A guard that exits while the controller runs (killed, crashed) is started again after
+    0.2 s, as ROS 2 launch's ``respawn=True``, at most 5 times; each start is logged, and
+    the new guard's first word is a zero Twist. SIGTERM or SIGINT stops every child (each
+    stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
+    first failing child's exit code (the guard's, once it may not start again), else 0."""
     commands = launch_commands(options) if program is None else launch_commands(options, program=program)
     children: dict[str, subprocess.Popen[bytes]] = {}
     code = 0
     with _stop_on_signals("launch") as stop:
         try:
             for name, argv in commands.items():
-                logger.info("launch: %s", " ".join(argv))
-                children[name] = subprocess.Popen(
-                    argv, stdin=subprocess.DEVNULL, preexec_fn=_terminate_with_parent
-                )
-            code = _supervise(children, stop)
+                children[name] = _start(name, argv)
+            code = _supervise(children, commands, stop)
         finally:
             _stop_children(children)
     if stop.requested:
@@ -1113,13 +1122,36 @@ def _terminate_with_parent() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def _supervise(children: dict[str, subprocess.Popen[bytes]], stop: _StopRequest) -> int:
+def _start(name: str, argv: Sequence[str]) -> subprocess.Popen[bytes]:
+    logger.info("launch: %s", " ".join(argv))
+    return subprocess.Popen(argv, stdin=subprocess.DEVNULL, preexec_fn=_terminate_with_parent)
+
+
+def _supervise(
+    children: dict[str, subprocess.Popen[bytes]], commands: dict[str, list[str]], stop: _StopRequest
+) -> int:
     controller = children["controller"]
+    respawns = 0
     while not stop.requested:
-        for name, child in children.items():
+        for name, child in list(children.items()):
             code = child.poll()
-            if code is not None and (code != 0 or name == "guard"):
-                logger.error("launch: %s exited with code %s; stopping the others", name, code)
+            if code is None:
+                continue
+            if name == "guard" and controller.poll() is None and respawns < _GUARD_RESPAWNS:
+                respawns += 1
+                logger.error(
+                    "launch: the guard exited with code %s; starting it again in %g s (%d of %d)",
+                    code,
+                    _GUARD_RESPAWN_DELAY_S,
+                    respawns,
+                    _GUARD_RESPAWNS,
+                )
+                if stop.sleep(_GUARD_RESPAWN_DELAY_S):
+                    return 130
+                children[name] = _start(name, commands[name])
+            elif code != 0 or name == "guard":
+                again = f" after {respawns} restarts" if name == "guard" and respawns else ""
+                logger.error("launch: %s exited with code %s%s; stopping the others", name, code, again)
                 return code or 1
         if controller.poll() is not None:
             # The stream is over; the estimator and recognizer end by themselves.
