@@ -51,6 +51,7 @@ from wigwag.ros.nodes import (
     LaunchOptions,
     RecognizerOptions,
     launch_commands,
+    launch_main,
 )
 from wigwag.ros.skeleton_msgs import (
     EndOfStream,
@@ -202,6 +203,7 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: ControllerOptions(input_timeout=math.inf), "input_timeout"),
         (lambda: LaunchOptions(source="0", watchdog=-1.0), "watchdog"),
         (lambda: LaunchOptions(source="0", discovery="lan"), "discovery must be one of"),
+        (lambda: LaunchOptions(source="0", discovery="off"), "no node can find another"),
         (lambda: ControllerOptions(discovery="Localhost"), "controller: .*did you mean 'localhost'"),
         (lambda: RecognizerOptions(static_peers=("a;b",)), "recognizer: static peer 'a;b'"),
     ],
@@ -242,6 +244,15 @@ def test_launch_gives_every_node_the_discovery_scope() -> None:
         standalone_app, ["launch", "--source", "v.mp4", "--discovery", "of", "--dry-run"]
     )
     assert parsed.exit_code == 2 and "did you mean 'off'" in parsed.output
+
+
+def test_launch_refuses_to_start_nodes_that_could_not_discover_each_other(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
+
+    with pytest.raises(ConfigError, match="no node can find another"):
+        launch_main(LaunchOptions(source="video.mp4"), program=("/no/such/program",))
 
 
 def test_launch_dry_run_prints_the_commands_and_bad_input_exits_2() -> None:

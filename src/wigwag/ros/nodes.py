@@ -991,6 +991,8 @@ class LaunchOptions:
     def __post_init__(self) -> None:
         # Each node checks its own options; building them here reports mistakes up front.
         self.node_options()
+        if self.discovery == "off":
+            raise ConfigError(_OFF_LAUNCH)
 
     def node_options(self) -> dict[str, Any]:
         """The options of each node, in start order (downstream first)."""
@@ -1048,6 +1050,9 @@ class LaunchOptions:
         return nodes
 
 
+_OFF_LAUNCH = "launch: with discovery off no node can find another, so the launched nodes could not talk"
+
+
 def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
@@ -1099,7 +1104,10 @@ def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None)
     0.2 s, as ROS 2 launch's ``respawn=True``, at most 5 times; each start is logged, and
     the new guard's first word is a zero Twist. SIGTERM or SIGINT stops every child (each
     stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
-    first failing child's exit code (the guard's, once it may not start again), else 0."""
+    first failing child's exit code (the guard's, once it may not start again), else 0.
+    Raises ConfigError when discovery is off, which would leave every node alone."""
+    if discovery_scope(range=options.discovery, static_peers=options.static_peers).range == "off":
+        raise ConfigError(_OFF_LAUNCH + " (ROS_AUTOMATIC_DISCOVERY_RANGE=OFF)")
     commands = launch_commands(options) if program is None else launch_commands(options, program=program)
     children: dict[str, subprocess.Popen[bytes]] = {}
     code = 0
