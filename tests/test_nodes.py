@@ -51,6 +51,7 @@ from wigwag.ros.nodes import (
     LaunchOptions,
     RecognizerOptions,
     launch_commands,
+    launch_main,
 )
 from wigwag.ros.skeleton_msgs import (
     EndOfStream,
@@ -87,6 +88,8 @@ BODY_POSES = SHARED_DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv
 def loopback_dds() -> Iterator[None]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
+        for variable in ("ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+            mp.delenv(variable, raising=False)  # the scope every child shares: loopback_config's
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
 
@@ -199,6 +202,10 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: ControllerOptions(robot="ros2", world="warehouse"), "simulator map"),
         (lambda: ControllerOptions(input_timeout=math.inf), "input_timeout"),
         (lambda: LaunchOptions(source="0", watchdog=-1.0), "watchdog"),
+        (lambda: LaunchOptions(source="0", discovery="lan"), "discovery must be one of"),
+        (lambda: LaunchOptions(source="0", discovery="off"), "no node can find another"),
+        (lambda: ControllerOptions(discovery="Localhost"), "controller: .*did you mean 'localhost'"),
+        (lambda: RecognizerOptions(static_peers=("a;b",)), "recognizer: static peer 'a;b'"),
     ],
 )
 def test_bad_node_options_raise_config_error_naming_the_option(
@@ -223,6 +230,29 @@ def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
     assert commands["estimator"][3:5] == ["--source", "video.mp4"]
     assert "--wait-for" in commands["estimator"] and "recognizer" in commands["estimator"]
     assert "guard" not in launch_commands(LaunchOptions(source="0", robot="sim"))
+
+
+def test_launch_gives_every_node_the_discovery_scope() -> None:
+    options = LaunchOptions(source="video.mp4", discovery="localhost", static_peers=("10.0.0.5", "robot"))
+
+    commands = launch_commands(options, program=("wigwag", "node"))
+
+    scope = ["--discovery", "localhost", "--static-peers", "10.0.0.5", "--static-peers", "robot"]
+    for argv in commands.values():
+        assert argv[-len(scope) :] == scope
+    parsed = CliRunner().invoke(
+        standalone_app, ["launch", "--source", "v.mp4", "--discovery", "of", "--dry-run"]
+    )
+    assert parsed.exit_code == 2 and "did you mean 'off'" in parsed.output
+
+
+def test_launch_refuses_to_start_nodes_that_could_not_discover_each_other(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
+
+    with pytest.raises(ConfigError, match="no node can find another"):
+        launch_main(LaunchOptions(source="video.mp4"), program=("/no/such/program",))
 
 
 def test_launch_dry_run_prints_the_commands_and_bad_input_exits_2() -> None:

@@ -11,16 +11,27 @@ SIGKILL therefore cannot leave the robot driving on its last command.
   time: table-testable without DDS.
 - :func:`run_guard` is the loop on DDS; it reads a monotonic clock (the process boundary
   is where time enters), measures silence by when messages arrive, not by their stamps
-  (an upstream clock may differ), and publishes a zero Twist whenever it ends.
+  (an upstream clock may differ), publishes a zero Twist as soon as it starts and
+  whenever it ends.
 - :func:`guard_main` is what ``wigwag node guard --input cmd_vel_in --output cmd_vel
   --watchdog 0.5`` calls: SIGTERM and SIGINT make it publish a zero Twist and return 0.
 
-If the guard itself dies without a chance to clean up (SIGKILL, power loss, a crashed
-machine), nothing publishes the final zero: ``cmd_vel`` simply goes quiet, with the last
-relayed command the robot's latest. The robot's own command timeout (e.g.
-ros2_control's diff_drive_controller ``cmd_vel_timeout``, a base driver's watchdog, or the
-simulator's ``command_timeout``) is then the last line of defence: configure one on every
-real base. SIGTERM and SIGINT are handled (one zero, exit 0).
+**A guard that starts says stop first.** It cannot know what the base is doing: it may
+be replacing a guard that was killed mid-command, whose last Twist the base still obeys.
+So its first message is a zero Twist, sent to every ``cmd_vel`` reader that matches
+before the first input arrives (a new writer reaches only readers already matched, and
+matching takes a moment). ``wigwag launch`` starts a guard that dies again (see
+:func:`wigwag.ros.nodes.launch_main`), so a killed guard leaves the base on its last
+command only while a new one starts (1 to 2 s measured on a loaded two-core machine),
+unless the base's own timeout stops it sooner.
+
+**When the guard dies for good** (SIGKILL outside a launch, the launch killed too, power
+loss, a crashed machine), nothing publishes a zero: ``cmd_vel`` simply goes quiet, with
+the last relayed command the base's latest. The base's own command timeout is then the
+last line of defence and must be configured on every real base: ros2_control's
+diff_drive_controller ``cmd_vel_timeout`` (0.5 s by default), twist_mux's per-input
+``timeout``, a base driver's watchdog, or the simulator's ``command_timeout``. SIGTERM
+and SIGINT are handled (one zero, exit 0).
 
 Importing this module needs the ``cyclonedds`` package.
 """
@@ -40,7 +51,7 @@ from wigwag.errors import BackendError, ConfigError
 from wigwag.ros.convert import time_from_seconds
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID
+from wigwag.ros.network import MAX_DOMAIN_ID, check_discovery, discovery_scope
 from wigwag.ros.qos import COMMANDS
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 
@@ -181,7 +192,9 @@ class GuardOptions:
     """What ``wigwag node guard`` takes: topics (resolved in ``namespace``), the watchdog
     in seconds, an optional rate limit in Hz and clamps in m/s and rad/s, TwistStamped
     instead of Twist on both topics (``stamped``), and the DDS domain (default
-    ``ROS_DOMAIN_ID``). Invalid values raise ConfigError naming the option."""
+    ``ROS_DOMAIN_ID``) and its ``discovery`` and ``static_peers`` (default ROS 2's
+    variables; see :mod:`wigwag.ros.network`). Invalid values raise ConfigError naming the
+    option."""
 
     input: str = "cmd_vel_in"
     output: str = "cmd_vel"
@@ -192,8 +205,11 @@ class GuardOptions:
     stamped: bool = False
     namespace: str = "/"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        check_discovery("guard", self.discovery, self.static_peers)
         TwistGuard(
             watchdog=self.watchdog,
             max_rate=self.max_rate,
@@ -235,7 +251,8 @@ def run_guard(
         max_angular=options.max_angular,
     )
     msg_type: type[Twist] | type[TwistStamped] = TwistStamped if options.stamped else Twist
-    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
+    scope = discovery_scope(range=options.discovery, static_peers=options.static_peers)
+    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace, discovery=scope) as dds:
         _relay(guard, dds, options, msg_type, should_stop, clock)
 
 
@@ -270,13 +287,26 @@ def _relay(
         guard.watchdog,
         guard.max_rate or "any",
     )
+    # A starting guard may be the replacement of one killed mid-command, whose last Twist
+    # the base still obeys; it knows nothing of the base, so it stops it. A writer reaches
+    # only readers matched when it writes, and matching takes a moment, so the zero is
+    # sent again to each cmd_vel reader that matches before the first input.
+    publish(Twist())
+    readers = pub.subscriber_count
+    heard = False
     try:
         while not should_stop():
+            if not heard and (matched := pub.subscriber_count) != readers:
+                if matched > readers:
+                    publish(Twist())
+                    logger.info("guard: zero Twist on %s for %d new reader(s)", pub.topic, matched - readers)
+                readers = matched
             deadline = guard.next_deadline()
             wait = _MAX_WAIT_S if deadline is None else min(_MAX_WAIT_S, max(0.0, deadline - clock()))
             if wait > 0:
                 sub.wait(timeout=wait)
             for message in sub.take():
+                heard = True
                 if isinstance(message, TwistStamped):
                     last_header, twist = message.header, message.twist
                 else:

@@ -68,7 +68,10 @@ controller, which (ros2 robot) waits for the guard.
 **Stopping.** SIGTERM and SIGINT end every node cleanly with exit code 0; a controller
 always leaves the robot stopped (its robot's ``close`` sends a zero Twist), also when the
 run fails. An estimator or recognizer stopped by a signal writes no end marker: the
-controller's watchdog stops the robot and it waits for input to come back.
+controller's watchdog stops the robot and it waits for input to come back. Under
+``launch``, a guard that dies is started again, and a starting guard sends the base a
+zero Twist first (see :mod:`wigwag.ros.guard` for what the base itself must do when no
+guard is left).
 
 **Latency stamps.** Messages carry ``time.monotonic_ns()`` fields (``read_ns``,
 ``received_ns``, ``execute_ns``, ``sent_ns``); on one machine they give each hop's latency
@@ -116,7 +119,13 @@ from wigwag.ros.convert import marker_array_from_skeleton, pose_array_from_skele
 from wigwag.ros.guard import GuardOptions, guard_main
 from wigwag.ros.messages import Marker, MarkerArray, PoseArray, String
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID, domain_id_from_env
+from wigwag.ros.network import (
+    MAX_DOMAIN_ID,
+    DiscoveryScope,
+    check_discovery,
+    discovery_scope,
+    domain_id_from_env,
+)
 from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
 from wigwag.ros.skeleton_msgs import (
     EndOfStream,
@@ -190,12 +199,25 @@ _LINGER_S = 5.0
 _PR_SET_PDEATHSIG = 1
 #: How long ``launch`` gives a child to exit after a signal before killing it.
 _CHILD_EXIT_S = 10.0
+#: A guard that dies is started again after this delay (ROS 2 launch's ``respawn_delay``),
+#: short because the base gets no zero until a guard runs, at most this many times per
+#: launch (its ``respawn_max_retries``), so a guard that cannot start ends the launch.
+_GUARD_RESPAWN_DELAY_S = 0.2
+_GUARD_RESPAWNS = 5
 
 
 # --- Options ---------------------------------------------------------------------------------
 
 
-def _common(node: str, namespace: str, domain_id: int | None, wait_for: Sequence[str] = ()) -> None:
+def _common(
+    node: str,
+    namespace: str,
+    domain_id: int | None,
+    wait_for: Sequence[str] = (),
+    discovery: str | None = None,
+    static_peers: Sequence[str] = (),
+) -> None:
+    check_discovery(node, discovery, static_peers)
     try:
         resolve_topic("x", namespace=namespace)
     except ConfigError as err:
@@ -224,7 +246,9 @@ class EstimatorOptions:
     ``reliable`` the lossless ``skeletons`` QoS; ``wait_for`` the nodes downstream that
     must be ready before the first frame (``launch``: the recognizer), waiting at most
     ``wait_timeout`` seconds; ``namespace`` and ``domain_id`` (default ``ROS_DOMAIN_ID``)
-    where the topics live. Invalid values raise ConfigError naming the option.
+    where the topics live, and ``discovery`` / ``static_peers`` how far DDS discovery
+    reaches (default: ROS 2's variables; see :mod:`wigwag.ros.network`). Invalid values
+    raise ConfigError naming the option.
     """
 
     source: str
@@ -242,9 +266,11 @@ class EstimatorOptions:
     wait_timeout: float = 30.0
     namespace: str = "/wigwag"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("estimator", self.namespace, self.domain_id, self.wait_for)
+        _common("estimator", self.namespace, self.domain_id, self.wait_for, self.discovery, self.static_peers)
         if self.estimator != "auto" and self.estimator not in ESTIMATORS:
             raise ConfigError(
                 f"estimator: unknown estimator {self.estimator!r} (auto, {', '.join(ESTIMATORS)})"
@@ -282,9 +308,13 @@ class RecognizerOptions:
     dynamic: str | None = None
     labeller: str | None = None
     still_labels: tuple[str, ...] = ()
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("recognizer", self.namespace, self.domain_id, self.wait_for)
+        _common(
+            "recognizer", self.namespace, self.domain_id, self.wait_for, self.discovery, self.static_peers
+        )
         positive_option("recognizer", "drain", self.drain)
 
 
@@ -302,7 +332,8 @@ class ControllerOptions:
     ``input_timeout``: seconds without ``events`` after which the robot is stopped as if
     the operator were lost; ``wait_robot``: say ready only once the robot's ``cmd_vel``
     has a subscriber (the guard); ``reliable``, ``drain``, ``namespace``, ``domain_id`` as
-    for the recognizer.
+    for the recognizer; ``discovery`` and ``static_peers`` as for the estimator (the ros2
+    robot shares them: one scope per domain and process).
     """
 
     gestures: str = "marshalling"
@@ -321,9 +352,11 @@ class ControllerOptions:
     drain: float = 0.5
     namespace: str = "/wigwag"
     domain_id: int | None = None
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _common("controller", self.namespace, self.domain_id)
+        _common("controller", self.namespace, self.domain_id, (), self.discovery, self.static_peers)
         if self.robot not in ROBOTS:
             raise ConfigError(f"controller: robot must be one of {', '.join(ROBOTS)}, got {self.robot!r}")
         try:
@@ -423,6 +456,10 @@ def _publish_json(pub: Publisher[String], message: dict[str, Any]) -> None:
     pub.publish(String(data=encode(message)))
 
 
+def _scope(options: EstimatorOptions | RecognizerOptions | ControllerOptions) -> DiscoveryScope:
+    return discovery_scope(range=options.discovery, static_peers=options.static_peers)
+
+
 def _stream_qos(reliable: bool, default: QosProfile) -> QosProfile:
     return RELIABLE_STREAM if reliable else default
 
@@ -505,7 +542,9 @@ def estimator_main(options: EstimatorOptions) -> int:
         try:
             with (
                 _stop_on_signals("estimator") as stop,
-                DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds,
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+                ) as dds,
             ):
                 return _estimate(options, source, estimator, dds, stop)
         except BackendError as err:
@@ -598,7 +637,9 @@ def recognizer_main(options: RecognizerOptions) -> int:
     )  # fmt: skip
     with _stop_on_signals("recognizer") as stop:
         try:
-            with DdsTransport(domain_id=options.domain_id, namespace=options.namespace) as dds:
+            with DdsTransport(
+                domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+            ) as dds:
                 _recognize(options, stages, dds, stop)
         except BackendError as err:
             logger.error("recognizer: %s", err)
@@ -690,6 +731,8 @@ def _build_controller_robot(options: ControllerOptions) -> Robot:
             cmd_vel_topic=options.cmd_vel_topic,
             stamped=options.stamped,
             domain_id=options.domain_id,
+            discovery=options.discovery,
+            static_peers=options.static_peers,
         )
     return build_robot(options.robot, world=options.world)
 
@@ -834,7 +877,11 @@ def controller_main(options: ControllerOptions) -> int:
             if options.log is not None:
                 options.log.parent.mkdir(parents=True, exist_ok=True)
                 log = stack.enter_context(options.log.open("w", encoding="utf-8"))
-            dds = stack.enter_context(DdsTransport(domain_id=options.domain_id, namespace=options.namespace))
+            dds = stack.enter_context(
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
+                )
+            )
             run = _ControllerRun(options, stages.controller, robot, dds, log)
         except BaseException as err:
             robot.close(0.0)
@@ -916,7 +963,8 @@ class LaunchOptions:
     (``ros2``: the controller publishes on ``robot_namespace``/``cmd_vel_in`` and a guard
     relays it to ``cmd_vel`` with a ``watchdog``; ``sim`` or ``log``: no guard);
     ``stamped`` for TwistStamped. ``log`` is the controller's JSONL; ``reliable``,
-    ``namespace`` as for the nodes."""
+    ``namespace``, ``discovery`` and ``static_peers`` as for the nodes (given to all).
+    A guard that dies is started again (see :func:`launch_main`)."""
 
     source: str
     gestures: str = "marshalling"
@@ -937,14 +985,19 @@ class LaunchOptions:
     log: Path | None = None
     reliable: bool = False
     namespace: str = "/wigwag"
+    discovery: str | None = None
+    static_peers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # Each node checks its own options; building them here reports mistakes up front.
         self.node_options()
+        if self.discovery == "off":
+            raise ConfigError(_OFF_LAUNCH)
 
     def node_options(self) -> dict[str, Any]:
         """The options of each node, in start order (downstream first)."""
         nodes: dict[str, Any] = {}
+        scope: dict[str, Any] = {"discovery": self.discovery, "static_peers": self.static_peers}
         if self.robot == "ros2":
             nodes["guard"] = GuardOptions(
                 input="cmd_vel_in",
@@ -952,6 +1005,7 @@ class LaunchOptions:
                 watchdog=self.watchdog,
                 stamped=self.stamped,
                 namespace=self.robot_namespace,
+                **scope,
             )
         nodes["controller"] = ControllerOptions(
             gestures=self.gestures,
@@ -966,6 +1020,7 @@ class LaunchOptions:
             wait_robot=self.robot == "ros2",
             reliable=self.reliable,
             namespace=self.namespace,
+            **scope,
         )
         nodes["recognizer"] = RecognizerOptions(
             gestures=self.gestures,
@@ -978,6 +1033,7 @@ class LaunchOptions:
             dynamic=self.dynamic,
             labeller=self.labeller,
             still_labels=self.still_labels,
+            **scope,
         )
         nodes["estimator"] = EstimatorOptions(
             source=self.source,
@@ -989,8 +1045,12 @@ class LaunchOptions:
             reliable=self.reliable,
             wait_for=("recognizer",),
             namespace=self.namespace,
+            **scope,
         )
         return nodes
+
+
+_OFF_LAUNCH = "launch: with discovery off no node can find another, so the launched nodes could not talk"
 
 
 def _flag(name: str) -> str:
@@ -1039,19 +1099,23 @@ def launch_commands(
 def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None) -> int:
     """Start the split pipeline's nodes as child processes and wait until the controller
     has finished the stream; then stop the guard (its zero Twist is the last word).
-    SIGTERM or SIGINT stops every child (each stops cleanly; any still running after
-    10 s is killed) and returns 130. Returns the first failing child's exit code, else 0."""
+
+    A guard that exits while the controller runs (killed, crashed) is started again after
+    0.2 s, as ROS 2 launch's ``respawn=True``, at most 5 times; each start is logged, and
+    the new guard's first word is a zero Twist. SIGTERM or SIGINT stops every child (each
+    stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
+    first failing child's exit code (the guard's, once it may not start again), else 0.
+    Raises ConfigError when discovery is off, which would leave every node alone."""
+    if discovery_scope(range=options.discovery, static_peers=options.static_peers).range == "off":
+        raise ConfigError(_OFF_LAUNCH + " (ROS_AUTOMATIC_DISCOVERY_RANGE=OFF)")
     commands = launch_commands(options) if program is None else launch_commands(options, program=program)
     children: dict[str, subprocess.Popen[bytes]] = {}
     code = 0
     with _stop_on_signals("launch") as stop:
         try:
             for name, argv in commands.items():
-                logger.info("launch: %s", " ".join(argv))
-                children[name] = subprocess.Popen(
-                    argv, stdin=subprocess.DEVNULL, preexec_fn=_terminate_with_parent
-                )
-            code = _supervise(children, stop)
+                children[name] = _start(name, argv)
+            code = _supervise(children, commands, stop)
         finally:
             _stop_children(children)
     if stop.requested:
@@ -1066,13 +1130,36 @@ def _terminate_with_parent() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def _supervise(children: dict[str, subprocess.Popen[bytes]], stop: _StopRequest) -> int:
+def _start(name: str, argv: Sequence[str]) -> subprocess.Popen[bytes]:
+    logger.info("launch: %s", " ".join(argv))
+    return subprocess.Popen(argv, stdin=subprocess.DEVNULL, preexec_fn=_terminate_with_parent)
+
+
+def _supervise(
+    children: dict[str, subprocess.Popen[bytes]], commands: dict[str, list[str]], stop: _StopRequest
+) -> int:
     controller = children["controller"]
+    respawns = 0
     while not stop.requested:
-        for name, child in children.items():
+        for name, child in list(children.items()):
             code = child.poll()
-            if code is not None and (code != 0 or name == "guard"):
-                logger.error("launch: %s exited with code %s; stopping the others", name, code)
+            if code is None:
+                continue
+            if name == "guard" and controller.poll() is None and respawns < _GUARD_RESPAWNS:
+                respawns += 1
+                logger.error(
+                    "launch: the guard exited with code %s; starting it again in %g s (%d of %d)",
+                    code,
+                    _GUARD_RESPAWN_DELAY_S,
+                    respawns,
+                    _GUARD_RESPAWNS,
+                )
+                if stop.sleep(_GUARD_RESPAWN_DELAY_S):
+                    return 130
+                children[name] = _start(name, commands[name])
+            elif code != 0 or name == "guard":
+                again = f" after {respawns} restarts" if name == "guard" and respawns else ""
+                logger.error("launch: %s exited with code %s%s; stopping the others", name, code, again)
                 return code or 1
         if controller.poll() is not None:
             # The stream is over; the estimator and recognizer end by themselves.
