@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from collections import Counter
@@ -33,6 +34,7 @@ from wigwag.ros.bag import (
     recorded_labels,
     score_session,
 )
+from wigwag.ros.bagdir import reindex
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
@@ -342,35 +344,86 @@ def _foreign_bag(path: Path) -> None:
     ("damage", "message"),
     [
         ("missing", "no such file"),
-        ("no_metadata", "no metadata.yaml"),
-        ("garbage_metadata", "not a readable ROS 2 bag"),
-        ("truncated", "not a readable ROS 2 bag"),
-        ("random_mcap", "not a readable ROS 2 bag"),
+        ("empty_folder", "no metadata.yaml and no .mcap file"),
+        ("random_mcap", "not an MCAP file"),
         ("foreign", "not a wigwag recording"),
     ],
 )
-def test_a_corrupt_or_foreign_bag_is_a_clear_source_error(
-    recorded: Recorded, tmp_path: Path, damage: str, message: str
+def test_a_missing_foreign_or_non_mcap_bag_is_a_clear_source_error(
+    tmp_path: Path, damage: str, message: str
 ) -> None:
     bag = tmp_path / "bad.mcap"
     if damage == "foreign":
         _foreign_bag(bag)
     elif damage == "random_mcap":
         bag.write_bytes(np.random.default_rng(0).bytes(4096))
-    elif damage != "missing":
+    elif damage == "empty_folder":
         bag.mkdir()
-        inner = recorded.bag / "session.mcap.mcap"
-        data = inner.read_bytes()
-        (bag / "bad.mcap.mcap").write_bytes(data[: len(data) // 2] if damage == "truncated" else data)
-        metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap.mcap", "bad.mcap.mcap")
-        if damage == "garbage_metadata":
-            metadata = ": : [not yaml"
-        if damage != "no_metadata":
-            (bag / "metadata.yaml").write_text(metadata)
     for read in (read_session, BagSource):
         with pytest.raises(SourceError, match=message) as caught:
             read(bag)
         assert str(bag) in str(caught.value)
+
+
+def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
+    bag.mkdir()
+    data = (recorded.bag / "session.mcap.mcap").read_bytes()
+    if damage == "truncated":
+        data = data[: len(data) // 2]
+    (bag / "bad.mcap.mcap").write_bytes(data)
+    metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap.mcap", "bad.mcap.mcap")
+    if damage == "garbage_metadata":
+        metadata = ": : [not yaml"
+    if damage != "no_metadata":
+        (bag / "metadata.yaml").write_text(metadata)
+
+
+@pytest.mark.parametrize(
+    ("damage", "note", "whole"),
+    [
+        ("no_metadata", "was not closed (the recording was interrupted): no metadata.yaml", True),
+        ("garbage_metadata", "is damaged: metadata.yaml: not valid YAML", True),
+        ("truncated", "was not closed (the recording was interrupted): bad.mcap.mcap: byte", False),
+    ],
+)
+def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
+    recorded: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture, damage: str, note: str, whole: bool
+) -> None:
+    bag = tmp_path / "bad.mcap"
+    _damaged_copy(recorded, bag, damage)
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        session = read_session(bag)
+    frames = recorded.session.frames
+    assert [f.index for f in session.frames] == [f.index for f in frames[: len(session.frames)]]
+    assert (len(session.frames) == len(frames)) is whole and len(session.frames) > len(frames) // 3
+    (warning,) = [r.getMessage() for r in caplog.records]
+    assert warning.startswith(f"{bag} {note}")
+    assert f"Recovered {len(session.frames)} frames" in warning and "wigwag bag reindex" in warning
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        assert len(list(BagSource(bag))) == len(session.frames)
+    assert is_bag(bag)
+
+
+def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
+    recorded: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    bag = tmp_path / "bad.mcap"
+    _damaged_copy(recorded, bag, "truncated")
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        before = read_session(bag)
+    repair = reindex(bag)
+    assert repair.rewritten and repair.lost_bytes > 0 and repair.problems
+    assert {p.name for p in bag.iterdir()} == {"metadata.yaml", "bad.mcap.mcap"}
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        after = read_session(bag)
+    assert not caplog.records
+    assert [f.index for f in after.frames] == [f.index for f in before.frames]
+    assert after.commands == before.commands and after.topics == before.topics
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        assert reader.message_count == sum(count for _, count in after.topics.values())
+    again = reindex(bag)
+    assert not again.rewritten and not again.problems
 
 
 # --- Scoring against a recording ----------------------------------------------------------

@@ -65,7 +65,7 @@ import math
 import shutil
 import struct
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
 from types import TracebackType
@@ -76,6 +76,7 @@ import numpy as np
 
 from wigwag import __version__
 from wigwag.errors import ConfigError, SourceError, WigwagError
+from wigwag.ros.bagdir import Bag, BagWriter, is_bag, open_bag
 from wigwag.ros.names import resolve_topic
 from wigwag.ros.skeleton_msgs import skeleton_from_json, skeleton_json
 from wigwag.sources.base import SourceBase
@@ -95,8 +96,6 @@ from wigwag.types import (
 )
 
 if TYPE_CHECKING:
-    from rosbags.interfaces import Connection
-    from rosbags.rosbag2 import Reader, Writer
     from rosbags.typesys.store import Msg, Typestore
 
     from wigwag.learn.metrics import Evaluation
@@ -361,6 +360,11 @@ class BagRecorder:
     fails before its first frame leaves nothing behind. ``images`` adds the frames' images
     as JPEG (``jpeg_quality`` 1–100); ``start_ns`` offsets every timestamp; ``namespace``
     prefixes wigwag's own topics. Also a context manager; :meth:`close` is idempotent.
+
+    A recording is on disk up to about ``flush_seconds`` (and a frame) before any moment:
+    a process killed without :meth:`close` (SIGKILL, a crash, a power cut) leaves a bag
+    that :func:`read_session` and :class:`BagSource` read back, with a warning, and that
+    :func:`~wigwag.ros.bagdir.reindex` (``wigwag bag reindex``) makes whole again.
     """
 
     def __init__(
@@ -372,8 +376,12 @@ class BagRecorder:
         namespace: str = "/wigwag",
         start_ns: int = 0,
         overwrite: bool = False,
+        flush_seconds: float = 0.5,
     ) -> None:
         self.path = Path(path).expanduser()
+        if not 0 < flush_seconds <= 60:
+            raise ConfigError(f"flush_seconds must be above 0 and at most 60, got {flush_seconds}")
+        self.flush_seconds = flush_seconds
         if not 1 <= jpeg_quality <= 100:
             raise ConfigError(f"jpeg_quality must be 1 to 100, got {jpeg_quality}")
         if isinstance(start_ns, bool) or not isinstance(start_ns, int) or start_ns < 0:
@@ -384,8 +392,8 @@ class BagRecorder:
         self.start_ns = start_ns
         self.overwrite = overwrite
         self._check_target()
-        self._writer: Writer | None = None
-        self._connections: dict[tuple[str, str], Connection] = {}
+        self._writer: BagWriter | None = None
+        self._connections: dict[tuple[str, str], int] = {}
         self._messages = _Messages(_typestore())
         self._last_event: tuple[str, float] | None = None
         self._last_automaton: dict[str, Any] | None = None
@@ -408,28 +416,23 @@ class BagRecorder:
         elif self.path.suffix != ".mcap":
             raise WigwagError(f"{self.path} exists and is not a bag; not overwriting it")
 
-    def _open(self) -> Writer:
-        from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
-
+    def _open(self) -> BagWriter:
         self._check_target()
         try:
             if self.path.is_dir() and not self.path.is_symlink():
                 shutil.rmtree(self.path)
             elif self.path.exists() or self.path.is_symlink():
                 self.path.unlink()
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            writer = Writer(self.path, version=_BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
-            writer.open()
-        except (OSError, WriterError) as err:
+            return BagWriter(self.path, version=_BAG_VERSION, chunk_seconds=self.flush_seconds)
+        except OSError as err:
             raise WigwagError(f"{self.path}: cannot create the bag: {err}") from err
-        return writer
 
     def _write(self, topic: str, msgtype: str, stamp_ns: int, message: Msg) -> None:
         assert self._writer is not None
         key = (topic, msgtype)
         connection = self._connections.get(key)
         if connection is None:
-            connection = self._writer.add_connection(topic, msgtype, typestore=self._messages.store)
+            connection = self._writer.add_typed_connection(topic, msgtype, self._messages.store)
             self._connections[key] = connection
         self._writer.write(connection, stamp_ns, self._messages.serialize(message, msgtype))
 
@@ -440,8 +443,6 @@ class BagRecorder:
         """Write one frame's record (or the run's final record, with the exit commands)."""
         if self._closed:
             raise WigwagError(f"{self.path}: the recorder is closed")
-        from rosbags.rosbag2 import WriterError
-
         first = self._writer is None
         if self._writer is None:
             self._writer = self._open()
@@ -450,7 +451,7 @@ class BagRecorder:
             if first:
                 self._write_json("session", stamp_ns, self._header())
             self._write_record(record, stamp_ns)
-        except (OSError, WriterError, struct.error) as err:
+        except (OSError, struct.error) as err:
             raise WigwagError(f"{self.path}: cannot write the recording: {err}") from err
 
     def _header(self) -> dict[str, Any]:
@@ -586,12 +587,10 @@ class BagRecorder:
         self._closed = True
         if self._writer is None:
             return
-        from rosbags.rosbag2 import WriterError
-
         writer, self._writer = self._writer, None
         try:
             writer.close()
-        except (OSError, WriterError) as err:
+        except OSError as err:
             raise WigwagError(f"{self.path}: cannot finish the bag: {err}") from err
         logger.info("recorded %s", self.path)
 
@@ -648,31 +647,26 @@ class Session:
         return self.frames[-1].t - self.frames[0].t if self.frames else 0.0
 
 
-def is_bag(path: str | Path) -> bool:
-    """Whether ``path`` looks like a bag to read: a directory with ``metadata.yaml``, or an
-    ``.mcap`` file (for sources and commands choosing what to open; the content is not checked)."""
-    path = Path(path).expanduser()
-    if path.is_dir():
-        return (path / "metadata.yaml").is_file()
-    return path.suffix.lower() == ".mcap" and path.is_file()
+#: Every exception deserialising CDR or parsing JSON can raise on a damaged message (rosbags'
+#: SerdeError is an Exception subclass; deep JSON nesting raises RecursionError).
+_BAD_MESSAGE = (
+    ValueError, KeyError, TypeError, IndexError, AttributeError, OverflowError, RecursionError,
+    struct.error,
+)  # fmt: skip
 
 
-def _open_reader(path: Path) -> Reader:
-    from rosbags.rosbag2 import Reader, ReaderError
+def _where(bag: Bag) -> Path:
+    """The path errors about a bag's content name: its storage file, when it has one."""
+    return bag.files[0] if len(bag.files) == 1 else bag.path
 
-    if not path.exists():
-        raise SourceError(f"{path}: no such file or directory")
-    if path.is_dir() and not (path / "metadata.yaml").is_file():
-        raise SourceError(
-            f"{path}: not a ROS 2 bag directory: it has no metadata.yaml (an interrupted recording? "
-            "`ros2 bag reindex` rebuilds it; or open the .mcap file inside)"
-        )
+
+def _deserialize(raw: bytes, msgtype: str) -> Any:
+    from rosbags.serde import SerdeError
+
     try:
-        reader = Reader(path)
-        reader.open()
-    except (ReaderError, OSError, ValueError, KeyError, TypeError, IndexError, struct.error) as err:
-        raise SourceError(f"{path}: not a readable ROS 2 bag: {type(err).__name__}: {err}") from err
-    return reader
+        return _typestore().deserialize_cdr(raw, msgtype)
+    except SerdeError as err:
+        raise ValueError(f"not a {msgtype}: {err}") from err
 
 
 def _namespace(path: Path, topics: dict[str, tuple[str, int]], namespace: str | None) -> str:
@@ -708,42 +702,53 @@ def read_session(path: str | Path, *, namespace: str | None = None) -> Session:
     """Read a bag written by :class:`BagRecorder`: the directory or its ``.mcap`` file.
 
     ``namespace`` picks the recording when a bag holds several (default: the only one).
-    Raises :class:`~wigwag.errors.SourceError` naming the path for a missing, corrupt or
-    foreign bag, or a message that is not what the recorder writes.
+    A bag that was never closed (the recorder was killed), or is damaged, gives every
+    complete record it holds, and a warning saying what was wrong and how much was
+    recovered. Raises :class:`~wigwag.errors.SourceError` naming the file for a missing,
+    unreadable or foreign bag, or a message that is not what the recorder writes.
     """
-    from rosbags.rosbag2 import ReaderError
-
-    path = Path(path).expanduser()
-    reader = _open_reader(path)
-    try:
-        topics = {name: (info.msgtype or "", info.msgcount) for name, info in reader.topics.items()}
-        base = _namespace(path, topics, namespace).rstrip("/")
-        wanted = {
-            f"{base}/{name}"
-            for name in ("session", "skeletons", "gestures", "events", "automaton", "commands")
-        }
-        connections = [c for c in reader.connections if c.topic in wanted and c.msgtype == _STRING]
-        lines: dict[str, list[tuple[int, dict[str, Any]]]] = {name: [] for name in wanted}
-        store = _typestore()
-        current = "?"
-        stamp = 0
+    bag = open_bag(path)
+    where = _where(bag)
+    topics = bag.topics
+    base = _namespace(where, topics, namespace).rstrip("/")
+    wanted = {
+        f"{base}/{name}"
+        for name in ("session", "skeletons", "gestures", "events", "automaton", "commands")
+        if topics.get(f"{base}/{name}", ("", 0))[0] == _STRING
+    }
+    lines: dict[str, list[tuple[int, dict[str, Any]]]] = {
+        f"{base}/{name}": []
+        for name in ("session", "skeletons", "gestures", "events", "automaton", "commands")
+    }
+    for file, topic, stamp, raw in bag.messages(wanted):
         try:
-            for connection, stamp, raw in reader.messages(connections=connections):
-                current = connection.topic
-                message = store.deserialize_cdr(raw, _STRING)
-                value = json.loads(message.data)  # type: ignore[attr-defined]
-                if not isinstance(value, dict):
-                    raise ValueError(f"expected a JSON object, got {type(value).__name__}")
-                lines[current].append((stamp, value))
-        except ReaderError as err:  # a damaged storage file
-            raise SourceError(f"{path}: cannot read the bag: {err}") from err
-        except (ValueError, KeyError, TypeError, IndexError, AttributeError, struct.error) as err:
-            raise SourceError(f"{path}: bad message on {current} at {stamp} ns: {err}") from err
-        image_topic = f"{base}/image/compressed"
-        images = topics.get(image_topic, ("", 0))[1]
-    finally:
-        reader.close()
-    return _session(path, base, lines, images, topics)
+            value = json.loads(_deserialize(raw, _STRING).data)
+            if not isinstance(value, dict):
+                raise ValueError(f"expected a JSON object, got {type(value).__name__}")
+        except _BAD_MESSAGE as err:
+            raise SourceError(f"{file}: bad message on {topic} at {stamp} ns: {err}") from err
+        lines[topic].append((stamp, value))
+    images = topics.get(f"{base}/image/compressed", ("", 0))[1]
+    session = _session(where, base, lines, images, topics)
+    if bag.problems or not bag.closed:
+        logger.warning("%s", _recovery_note(bag, session))
+    return replace(session, path=bag.path)
+
+
+def _recovery_note(bag: Bag, session: Session) -> str:
+    """What was wrong with ``bag``, what was recovered, and what to do about it."""
+    state = "was not closed (the recording was interrupted)" if not bag.closed else "is damaged"
+    shown = "; ".join(bag.problems[:3]) + (
+        f"; and {len(bag.problems) - 3} more" if len(bag.problems) > 3 else ""
+    )
+    frames = session.frames
+    span = f" ({frames[0].t:.1f}–{frames[-1].t:.1f} s)" if frames else ""
+    lost = bag.size - bag.read
+    tail = f"; the last {lost} bytes could not be read" if lost else ""
+    return (
+        f"{bag.path} {state}: {shown}. Recovered {len(frames)} frames{span} and {bag.message_count} "
+        f"messages{tail}. `wigwag bag reindex {bag.path}` repairs it for other tools (ros2 bag, Foxglove)."
+    )
 
 
 def _parsed(
@@ -824,16 +829,18 @@ def _session(
 class BagSource(SourceBase):
     """A wigwag source replaying the skeletons of a recorded session (:func:`read_session`).
 
-    Frames carry the recorded skeletons (so the pass-through estimator applies) at the
-    recorded times, which replays a session to the same commands at the same times; with
-    ``fps`` they are re-timed to ``position / fps`` instead. ``fps`` (the attribute) is the
-    given rate, else the median recorded one. With ``images`` the recorded JPEG frames are
-    decoded into ``Frame.image`` (BGR); frames recorded without one have None.
+    ``path`` is the bag, or a :class:`Session` already read from one (so that a caller
+    that read it first does not read it twice). Frames carry the recorded skeletons (so
+    the pass-through estimator applies) at the recorded times, which replays a session to
+    the same commands at the same times; with ``fps`` they are re-timed to
+    ``position / fps`` instead. ``fps`` (the attribute) is the given rate, else the median
+    recorded one. With ``images`` the recorded JPEG frames are decoded into ``Frame.image``
+    (BGR); frames recorded without one have None.
     """
 
     def __init__(
         self,
-        path: str | Path,
+        path: str | Path | Session,
         *,
         fps: float | None = None,
         images: bool = False,
@@ -841,18 +848,18 @@ class BagSource(SourceBase):
     ) -> None:
         if fps is not None and not fps > 0:
             raise SourceError(f"{path}: fps must be positive, got {fps}")
-        self.session = read_session(path, namespace=namespace)
+        self.session = path if isinstance(path, Session) else read_session(path, namespace=namespace)
         self.name = str(self.session.path)
         self._rate = fps
         self.fps: float | None = fps or self._recorded_fps()
         self._next = 0
-        self._images: Iterator[tuple[int, bytes]] | None = None
-        self._pending: tuple[int, bytes] | None = None
-        self._reader: Reader | None = None
+        self._images: Iterator[tuple[Path, str, int, bytes]] | None = None
+        self._pending: tuple[Path, str, int, bytes] | None = None
         if images and self.session.images == 0:
             logger.info("%s: no images were recorded; frames carry skeletons only", self.name)
         elif images:
-            self._start_images()
+            topic = f"{self.session.namespace.rstrip('/')}/image/compressed"
+            self._images = open_bag(self.session.path).messages({topic})
 
     def _recorded_fps(self) -> float | None:
         times = np.array([f.t for f in self.session.frames])
@@ -860,33 +867,26 @@ class BagSource(SourceBase):
         steps = steps[steps > 0]
         return float(1.0 / np.median(steps)) if len(steps) else None
 
-    def _start_images(self) -> None:
-        self._reader = _open_reader(self.session.path)
-        topic = f"{self.session.namespace.rstrip('/')}/image/compressed"
-        connections = [c for c in self._reader.connections if c.topic == topic]
-        self._images = ((stamp, raw) for _, stamp, raw in self._reader.messages(connections=connections))
-
     def _image_at(self, stamp_ns: int) -> np.ndarray | None:
         """The recorded image stamped ``stamp_ns``: both streams run in time order, so merge."""
-        from rosbags.rosbag2 import ReaderError
-
         if self._images is None:
             return None
         try:
-            while self._pending is None or self._pending[0] < stamp_ns:
+            while self._pending is None or self._pending[2] < stamp_ns:
                 self._pending = next(self._images)
         except StopIteration:
             self._images = None
             return None
-        except (ReaderError, OSError, ValueError, struct.error) as err:  # a damaged storage file
-            raise SourceError(f"{self.name}: cannot read the images: {type(err).__name__}: {err}") from err
-        if self._pending[0] != stamp_ns:
+        file, _, stamp, raw = self._pending
+        if stamp != stamp_ns:
             return None
-        message = _typestore().deserialize_cdr(self._pending[1], _COMPRESSED_IMAGE)
-        data = np.asarray(message.data, dtype=np.uint8)  # type: ignore[attr-defined]
-        image = cv2.imdecode(data, cv2.IMREAD_COLOR)
+        try:
+            data = np.asarray(_deserialize(raw, _COMPRESSED_IMAGE).data, dtype=np.uint8)
+        except _BAD_MESSAGE as err:
+            raise SourceError(f"{file}: bad image at {stamp_ns} ns: {err}") from err
+        image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
         if image is None:
-            raise SourceError(f"{self.name}: the image at {stamp_ns} ns is not a decodable JPEG")
+            raise SourceError(f"{file}: the image at {stamp_ns} ns is not a decodable JPEG")
         return np.asarray(image)
 
     def read(self) -> Frame | None:
@@ -908,9 +908,6 @@ class BagSource(SourceBase):
     def close(self) -> None:
         self._next = len(self.session.frames)
         self._images = None
-        if self._reader is not None:
-            reader, self._reader = self._reader, None
-            reader.close()
 
 
 # --- Comparing commands -------------------------------------------------------------------

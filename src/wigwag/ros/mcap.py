@@ -1,0 +1,772 @@
+"""MCAP files written so that a killed recorder loses at most a moment, and read record by
+record, so that a file that was never finished, or is damaged, still gives what it holds.
+
+**Writing.** :class:`McapWriter` keeps the current chunk in memory and writes it out, with
+its message indexes, as soon as its first record is ``chunk_seconds`` old (0.5 s by
+default) or it holds ``chunk_bytes``; each chunk goes to the operating system at once
+(``flush``), which is all a process killed by SIGKILL needs: the kernel writes the page
+cache out whatever happens to the process. A background thread does the same for a
+recording that stalls (no frame for a while, so no write to close the chunk), and
+``fsync``s what was flushed, so that a power cut or kernel crash also loses only about a
+second; the fsync runs off the recording thread, so a slow disk never delays a frame.
+Chunks carry a CRC of their records. On :meth:`McapWriter.close` the summary (schemas,
+channels, chunk indexes, metadata index, statistics) and the footer follow, as
+in the spec (https://mcap.dev/spec). Schemas and channels are written outside the chunks,
+the moment they are added, so every later chunk can be read on its own.
+
+rosbags' own MCAP writer (rosbag2 ``Writer``) cannot do this: its chunk size is fixed at
+1 MiB, it never flushes on time, and it writes no CRCs; a session killed after 17 s had
+lost its last quarter.
+
+**Reading.** :func:`scan` walks the records from the start, checking every chunk's CRC and
+every record's length against the file, and stops where the file stops making sense: a
+record cut off by a kill, or a length that runs past the end. A chunk whose CRC or size
+does not match is skipped and reading goes on after it. What it found, and every problem
+on the way, is in the returned :class:`Scan`; :func:`messages` then yields the messages of
+the channels asked for, in the same walk. Neither raises for damaged content: only for a
+file that cannot be opened or is not MCAP at all (:class:`McapError`).
+"""
+
+from __future__ import annotations
+
+import logging
+import mmap
+import os
+import struct
+import threading
+import time
+import zlib
+from collections.abc import Callable, Collection, Iterator, Mapping
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+from types import TracebackType
+
+__all__ = [
+    "MAGIC",
+    "Channel",
+    "McapError",
+    "McapWriter",
+    "Message",
+    "Op",
+    "Scan",
+    "Schema",
+    "messages",
+    "scan",
+]
+
+logger = logging.getLogger(__name__)
+
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class Op(IntEnum):
+    """Record opcodes of the MCAP spec."""
+
+    HEADER = 0x01
+    FOOTER = 0x02
+    SCHEMA = 0x03
+    CHANNEL = 0x04
+    MESSAGE = 0x05
+    CHUNK = 0x06
+    MESSAGE_INDEX = 0x07
+    CHUNK_INDEX = 0x08
+    ATTACHMENT = 0x09
+    ATTACHMENT_INDEX = 0x0A
+    STATISTICS = 0x0B
+    METADATA = 0x0C
+    METADATA_INDEX = 0x0D
+    SUMMARY_OFFSET = 0x0E
+    DATA_END = 0x0F
+
+
+class McapError(Exception):
+    """A file that is not MCAP at all, or cannot be opened (the message names the file)."""
+
+
+@dataclass(frozen=True)
+class Schema:
+    id: int
+    name: str
+    encoding: str
+    data: bytes
+
+
+@dataclass(frozen=True)
+class Channel:
+    id: int
+    schema_id: int
+    topic: str
+    message_encoding: str
+    metadata: dict[str, str]
+
+
+@dataclass(frozen=True)
+class Message:
+    channel_id: int
+    log_time: int
+    publish_time: int
+    sequence: int
+    data: bytes
+
+
+# --- Encoding -----------------------------------------------------------------------------
+
+_U16 = struct.Struct("<H")
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")
+_RECORD_HEAD = struct.Struct("<BQ")
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log and publish time
+_CHUNK_HEAD = struct.Struct("<QQQI")  # start and end time, uncompressed size, CRC
+_STATISTICS_HEAD = struct.Struct("<QHIIIIQQ")
+_MAX_TIME = 2**64 - 1
+
+
+def _record(op: Op, body: bytes) -> bytes:
+    return _RECORD_HEAD.pack(op, len(body)) + body
+
+
+def _string(text: str) -> bytes:
+    data = text.encode()
+    return _U32.pack(len(data)) + data
+
+
+def _bytes(data: bytes) -> bytes:
+    return _U32.pack(len(data)) + data
+
+
+def _string_map(values: Mapping[str, str]) -> bytes:
+    body = b"".join(_string(k) + _string(v) for k, v in sorted(values.items()))
+    return _U32.pack(len(body)) + body
+
+
+def _schema_record(schema: Schema) -> bytes:
+    body = _U16.pack(schema.id) + _string(schema.name) + _string(schema.encoding) + _bytes(schema.data)
+    return _record(Op.SCHEMA, body)
+
+
+def _channel_record(channel: Channel) -> bytes:
+    body = (
+        _U16.pack(channel.id)
+        + _U16.pack(channel.schema_id)
+        + _string(channel.topic)
+        + _string(channel.message_encoding)
+        + _string_map(channel.metadata)
+    )
+    return _record(Op.CHANNEL, body)
+
+
+# --- Writing ------------------------------------------------------------------------------
+
+
+class McapWriter:
+    """Write an MCAP file that stays readable up to about ``chunk_seconds`` before a kill.
+
+    ``path`` must not exist. ``profile`` and ``library`` go into the header. ``clock`` (a
+    monotonic clock in seconds) only decides when chunks are written out, never what
+    they hold. ``background`` starts the thread that writes out a stale chunk and fsyncs
+    (see the module docstring); without it, chunks close only on :meth:`write`,
+    :meth:`flush` and :meth:`close`, and only close fsyncs. Raises OSError when the file
+    cannot be created or written; an error of the background thread is raised by the
+    next call. Not for use from several threads; a context manager.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        *,
+        profile: str = "ros2",
+        library: str = "wigwag",
+        chunk_seconds: float = 0.5,
+        chunk_bytes: int = 1 << 20,
+        background: bool = True,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if not chunk_seconds > 0 or chunk_bytes <= 0:
+            raise ValueError(
+                f"chunk_seconds and chunk_bytes must be positive, got {chunk_seconds}, {chunk_bytes}"
+            )
+        self.path = path
+        self.chunk_seconds = chunk_seconds
+        self.chunk_bytes = chunk_bytes
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._file = path.open("xb")
+        self._offset = 0
+        self._crc = 0  # of the data section so far, for DataEnd
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._counts: dict[int, int] = {}
+        self._start_time = _MAX_TIME
+        self._end_time = 0
+        self._chunk = bytearray()
+        self._chunk_messages: dict[int, list[tuple[int, int]]] = {}
+        self._chunk_times = (_MAX_TIME, 0)
+        self._chunk_opened: float | None = None
+        self._chunk_indexes: list[bytes] = []
+        self._unsynced = False
+        self._failure: OSError | None = None
+        self._closed = False
+        self._emit(MAGIC + _record(Op.HEADER, _string(profile) + _string(library)))
+        self._file.flush()
+        # The file and its directory entry on disk, so that even a power cut leaves a file.
+        os.fsync(self._file.fileno())
+        _fsync_directory(path.parent)
+        self._stopping = threading.Event()
+        self._thread: threading.Thread | None = None
+        if background:
+            self._thread = threading.Thread(target=self._background, name=f"mcap {path.name}", daemon=True)
+            self._thread.start()
+
+    def _emit(self, data: bytes | bytearray) -> None:
+        self._file.write(data)
+        self._crc = zlib.crc32(data, self._crc)
+        self._offset += len(data)
+
+    def _check(self) -> None:
+        if self._closed:
+            raise ValueError(f"{self.path}: the MCAP writer is closed")
+        if self._failure is not None:
+            failure, self._failure = self._failure, None
+            raise failure
+
+    def add_schema(self, name: str, encoding: str, data: bytes) -> int:
+        """Register a schema; returns its id. Written at once, outside any chunk."""
+        with self._lock:
+            self._check()
+            schema = Schema(len(self._schemas) + 1, name, encoding, data)
+            self._schemas.append(schema)
+            self._emit(_schema_record(schema))
+            return schema.id
+
+    def add_channel(
+        self, topic: str, *, schema_id: int, message_encoding: str, metadata: Mapping[str, str]
+    ) -> int:
+        """Register a channel; returns its id. Written at once, outside any chunk."""
+        with self._lock:
+            self._check()
+            if not 0 <= schema_id <= len(self._schemas):
+                raise ValueError(f"{self.path}: no schema {schema_id}")
+            channel = Channel(len(self._channels) + 1, schema_id, topic, message_encoding, dict(metadata))
+            self._channels.append(channel)
+            self._counts[channel.id] = 0
+            self._emit(_channel_record(channel))
+            return channel.id
+
+    def write(
+        self,
+        channel_id: int,
+        log_time: int,
+        data: bytes,
+        *,
+        publish_time: int | None = None,
+        sequence: int = 0,
+    ) -> None:
+        """Add one message to the current chunk, writing the chunk out when it is due."""
+        publish_time = log_time if publish_time is None else publish_time
+        record = _MESSAGE_HEAD.pack(Op.MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
+        with self._lock:
+            self._check()
+            if channel_id not in self._counts:
+                raise ValueError(f"{self.path}: no channel {channel_id}")
+            if self._chunk_opened is None:
+                self._chunk_opened = self._clock()
+            self._chunk_messages.setdefault(channel_id, []).append((log_time, len(self._chunk)))
+            self._chunk += record
+            self._chunk += data
+            start, end = self._chunk_times
+            self._chunk_times = (min(start, log_time), max(end, log_time))
+            self._counts[channel_id] += 1
+            self._start_time = min(self._start_time, log_time)
+            self._end_time = max(self._end_time, log_time)
+            if (
+                len(self._chunk) >= self.chunk_bytes
+                or self._clock() - self._chunk_opened >= self.chunk_seconds
+            ):
+                self._write_chunk()
+
+    def flush(self) -> None:
+        """Write the current chunk out now and hand everything to the operating system."""
+        with self._lock:
+            self._check()
+            self._write_chunk()
+
+    def flush_stale(self) -> bool:
+        """Write the current chunk out if its first record is ``chunk_seconds`` old; whether it was."""
+        with self._lock:
+            self._check()
+            if self._chunk_opened is None or self._clock() - self._chunk_opened < self.chunk_seconds:
+                return False
+            self._write_chunk()
+            return True
+
+    def _write_chunk(self) -> None:
+        """The chunk record and its message indexes, as one write, then flushed."""
+        if not self._chunk:
+            self._file.flush()
+            return
+        records = bytes(self._chunk)
+        start, end = self._chunk_times
+        body = _CHUNK_HEAD.pack(start, end, len(records), zlib.crc32(records))
+        body += _string("") + _U64.pack(len(records)) + records
+        chunk = _record(Op.CHUNK, body)
+        chunk_start = self._offset
+        indexes = bytearray()
+        offsets = bytearray()
+        for channel_id in sorted(self._chunk_messages):
+            entries = self._chunk_messages[channel_id]
+            offsets += _U16.pack(channel_id) + _U64.pack(chunk_start + len(chunk) + len(indexes))
+            packed = b"".join(_U64.pack(t) + _U64.pack(o) for t, o in entries)
+            indexes += _record(Op.MESSAGE_INDEX, _U16.pack(channel_id) + _bytes(packed))
+        self._emit(chunk + indexes)
+        self._chunk_indexes.append(
+            _U64.pack(start)
+            + _U64.pack(end)
+            + _U64.pack(chunk_start)
+            + _U64.pack(len(chunk))
+            + _bytes(bytes(offsets))
+            + _U64.pack(len(indexes))
+            + _string("")
+            + _U64.pack(len(records))
+            + _U64.pack(len(records))
+        )
+        self._chunk = bytearray()
+        self._chunk_messages = {}
+        self._chunk_times = (_MAX_TIME, 0)
+        self._chunk_opened = None
+        self._file.flush()
+        self._unsynced = True
+
+    def _background(self) -> None:
+        # Wakes often enough that a stalled recording's chunk is out within 1.5 chunk_seconds.
+        while not self._stopping.wait(self.chunk_seconds / 2):
+            try:
+                with self._lock:
+                    if self._closed:
+                        return
+                    if (
+                        self._chunk_opened is not None
+                        and self._clock() - self._chunk_opened >= self.chunk_seconds
+                    ):
+                        self._write_chunk()
+                    unsynced, self._unsynced = self._unsynced, False
+                if unsynced:
+                    # Outside the lock: the recording thread never waits for the disk.
+                    os.fsync(self._file.fileno())
+            except OSError as err:
+                logger.warning("%s: cannot write the recording out: %s", self.path, err)
+                self._failure = err
+                return
+
+    def _stop_background(self) -> None:
+        self._stopping.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join()
+        self._thread = None
+
+    def close(self, *, metadata: Mapping[str, Mapping[str, str]] | None = None) -> None:
+        """Write the last chunk, ``metadata`` (name → string map) records, the summary
+        and the footer; fsync and close. Idempotent."""
+        if self._closed:
+            return
+        self._stop_background()
+        with self._lock:
+            self._closed = True
+            try:
+                self._write_chunk()
+                self._finish(metadata or {})
+                self._file.flush()
+                os.fsync(self._file.fileno())
+            finally:
+                self._file.close()
+
+    def abort(self) -> None:
+        """Stop, flushing what was written but writing no summary (readers recover it)."""
+        if self._closed:
+            return
+        self._stop_background()
+        with self._lock:
+            self._closed = True
+            try:
+                self._write_chunk()
+            finally:
+                self._file.close()
+
+    def _finish(self, metadata: Mapping[str, Mapping[str, str]]) -> None:
+        metadata_indexes = []
+        for name, values in metadata.items():
+            record = _record(Op.METADATA, _string(name) + _string_map(values))
+            metadata_indexes.append(_U64.pack(self._offset) + _U64.pack(len(record)) + _string(name))
+            self._emit(record)
+        self._emit(_record(Op.DATA_END, _U32.pack(self._crc)))
+        summary_start = self._offset
+        groups: list[tuple[Op, bytes]] = [
+            (Op.SCHEMA, b"".join(_schema_record(s) for s in self._schemas)),
+            (Op.CHANNEL, b"".join(_channel_record(c) for c in self._channels)),
+            (Op.CHUNK_INDEX, b"".join(_record(Op.CHUNK_INDEX, c) for c in self._chunk_indexes)),
+            (Op.METADATA_INDEX, b"".join(_record(Op.METADATA_INDEX, m) for m in metadata_indexes)),
+        ]
+        counts = b"".join(_U16.pack(k) + _U64.pack(v) for k, v in sorted(self._counts.items()))
+        statistics = _STATISTICS_HEAD.pack(
+            sum(self._counts.values()),
+            len(self._schemas),
+            len(self._channels),
+            0,
+            len(metadata),
+            len(self._chunk_indexes),
+            self._start_time if any(self._counts.values()) else 0,
+            self._end_time,
+        ) + _bytes(counts)
+        groups.append((Op.STATISTICS, _record(Op.STATISTICS, statistics)))
+        summary = bytearray()
+        offsets = bytearray()
+        for op, data in groups:
+            if data:
+                offsets += _record(
+                    Op.SUMMARY_OFFSET,
+                    bytes([op]) + _U64.pack(summary_start + len(summary)) + _U64.pack(len(data)),
+                )
+                summary += data
+        summary_offset_start = summary_start + len(summary)
+        summary += offsets
+        footer_head = (
+            _RECORD_HEAD.pack(Op.FOOTER, 20) + _U64.pack(summary_start) + _U64.pack(summary_offset_start)
+        )
+        crc = zlib.crc32(footer_head, zlib.crc32(summary))
+        self._emit(bytes(summary) + footer_head + _U32.pack(crc) + MAGIC)
+
+    def __enter__(self) -> McapWriter:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+def _fsync_directory(path: Path) -> None:
+    try:
+        descriptor = os.open(path, os.O_RDONLY)
+    except OSError:
+        return  # not every platform opens directories; the file's own fsync still happened
+    try:
+        os.fsync(descriptor)
+    except OSError:
+        pass
+    finally:
+        os.close(descriptor)
+
+
+# --- Reading ------------------------------------------------------------------------------
+
+
+@dataclass
+class Scan:
+    """What a record-by-record read of one MCAP file found.
+
+    ``complete``: the file ends in a footer and the closing magic, so it was closed.
+    ``counts``: messages per channel id that :func:`messages` yields; ``orphans``: messages
+    whose channel was never defined (not yielded). ``problems``: each thing that was wrong,
+    with its byte offset; ``end``: where reading stopped; ``size``: the file's length.
+    """
+
+    path: Path
+    size: int
+    profile: str = ""
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    counts: dict[int, int] = field(default_factory=dict)
+    orphans: int = 0
+    start_time: int | None = None
+    end_time: int | None = None
+    complete: bool = False
+    end: int = 0
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.counts.values())
+
+
+def scan(path: Path) -> Scan:
+    """Read ``path`` record by record (see the module docstring). Raises McapError only for
+    a file that cannot be read or does not start as MCAP."""
+    result: Scan | None = None
+    for item in _walk(path):
+        if isinstance(item, Scan):
+            result = item
+    assert result is not None
+    return result
+
+
+def messages(path: Path, channel_ids: Collection[int]) -> Iterator[tuple[Channel, Message]]:
+    """The messages of ``channel_ids`` that :func:`scan` counts, in file order (each chunk's
+    sorted by log time), with their channel."""
+    wanted = set(channel_ids)
+    for item in _walk(path, wanted=wanted):
+        if isinstance(item, tuple):
+            yield item
+
+
+def _walk(path: Path, *, wanted: set[int] | None = None) -> Iterator[Scan | tuple[Channel, Message]]:
+    """One pass over the file: yields the wanted messages as found, then the Scan."""
+    try:
+        with path.open("rb") as file:
+            size = os.fstat(file.fileno()).st_size
+            if size < len(MAGIC) or file.read(len(MAGIC)) != MAGIC:
+                raise McapError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+            with mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                found = Scan(path, size)
+                yield from _Walker(data, found, wanted).run()
+    except OSError as err:
+        raise McapError(f"{path}: cannot read: {err}") from err
+    yield found
+
+
+class _Walker:
+    def __init__(self, data: mmap.mmap, found: Scan, wanted: set[int] | None) -> None:
+        self.data = data
+        self.found = found
+        self.wanted = wanted
+        self.header_end = len(MAGIC)
+
+    def problem(self, text: str) -> None:
+        self.found.problems.append(text)
+
+    def run(self) -> Iterator[tuple[Channel, Message]]:
+        data, found = self.data, self.found
+        size = len(data)
+        position = len(MAGIC)
+        first = True
+        while position < size:
+            if size - position < _RECORD_HEAD.size:
+                self.problem(f"byte {position}: the file ends inside a record header")
+                break
+            op, length = _RECORD_HEAD.unpack_from(data, position)
+            start = position + _RECORD_HEAD.size
+            if length > size - start:
+                self.problem(
+                    f"byte {position}: a record ({_op_name(op)}) of {length} bytes, "
+                    f"but only {size - start} remain: cut off"
+                )
+                break
+            end = start + length
+            if first and op != Op.HEADER:
+                self.problem(f"byte {position}: no header record")
+            first = False
+            if op == Op.FOOTER:
+                found.complete = data[end : end + len(MAGIC)] == MAGIC and end + len(MAGIC) == size
+                if not found.complete:
+                    self.problem(f"byte {position}: a footer not followed by the closing magic")
+                self.check_summary(data[start:end], position)
+                position = end + len(MAGIC)
+                break
+            if op == Op.DATA_END:
+                self.check_data(data[start:end], position)
+            elif op == Op.HEADER:
+                found.profile = _read_header(data[start:end])
+                self.header_end = end
+            elif op == Op.CHUNK:
+                yield from self.chunk(data[start:end], position)
+            else:
+                yield from self.record(op, data[start:end], position)
+            position = end
+        else:  # no footer, and no broken record either: the writer stopped between two
+            self.problem(f"no footer (the file ends at byte {position}: it was not closed)")
+        found.end = min(position, size)
+
+    def check_data(self, body: bytes, position: int) -> None:
+        """The data section's CRC, when the writer gave one: damage outside the chunks."""
+        (crc,) = _U32.unpack_from(body) if len(body) >= 4 else (0,)
+        if not crc:
+            return
+        with memoryview(self.data) as view:
+            whole = zlib.crc32(view[:position])
+            # Writers differ on whether the magic and header count; accept either.
+            after_header = zlib.crc32(view[self.header_end : position])
+        if crc not in (whole, after_header):
+            self.problem(
+                f"byte {position}: the data section's CRC does not match (damage outside the chunks)"
+            )
+
+    def check_summary(self, body: bytes, position: int) -> None:
+        """The summary's CRC, when the writer gave one: other tools read the indexes there."""
+        if len(body) < 20:
+            self.problem(f"byte {position}: a short footer")
+            return
+        summary_start, _, crc = struct.unpack_from("<QQI", body)
+        if not crc:
+            return
+        if summary_start and not len(MAGIC) <= summary_start <= position:
+            self.problem(f"byte {position}: the footer points outside the file")
+            return
+        computed = 0
+        if summary_start:
+            with memoryview(self.data) as view:
+                computed = zlib.crc32(view[summary_start:position])
+        computed = zlib.crc32(_RECORD_HEAD.pack(Op.FOOTER, 20) + body[:16], computed)
+        if computed != crc:
+            self.problem(f"byte {summary_start}: the summary's CRC does not match (its indexes are damaged)")
+
+    def record(self, op: int, body: bytes, position: int) -> Iterator[tuple[Channel, Message]]:
+        """A schema, channel or message record (anything else is skipped, as the spec says)."""
+        found = self.found
+        try:
+            if op == Op.SCHEMA:
+                schema = _read_schema(body)
+                if schema.id:  # id 0 is "no schema", never a record
+                    found.schemas[schema.id] = schema
+            elif op == Op.CHANNEL:
+                channel = _read_channel(body)
+                known = found.channels.setdefault(channel.id, channel)
+                if known != channel:  # the summary repeats the channels: the first one counts
+                    self.problem(f"byte {position}: channel {channel.id} redefined differently; ignored")
+            elif op == Op.MESSAGE:
+                message = _read_message(body)
+                sender = found.channels.get(message.channel_id)
+                if sender is None:
+                    found.orphans += 1
+                    return
+                found.counts[sender.id] = found.counts.get(sender.id, 0) + 1
+                t = message.log_time
+                found.start_time = t if found.start_time is None else min(found.start_time, t)
+                found.end_time = t if found.end_time is None else max(found.end_time, t)
+                if self.wanted is not None and sender.id in self.wanted:
+                    yield sender, message
+        except (struct.error, ValueError) as err:  # UnicodeDecodeError is a ValueError
+            self.problem(f"byte {position}: a bad {_op_name(op)} record ({err}); skipped")
+
+    def chunk(self, body: bytes, position: int) -> Iterator[tuple[Channel, Message]]:
+        try:
+            records = _read_chunk(body)
+        except (struct.error, ValueError) as err:
+            self.problem(f"byte {position}: a damaged chunk ({err}); skipped")
+            return
+        inner: list[tuple[int, bytes, int]] = []
+        at = 0
+        while at < len(records):
+            if len(records) - at < _RECORD_HEAD.size:
+                self.problem(f"byte {position}: a chunk ends inside a record; the rest of it skipped")
+                break
+            op, length = _RECORD_HEAD.unpack_from(records, at)
+            start = at + _RECORD_HEAD.size
+            if length > len(records) - start:
+                self.problem(f"byte {position}: a record inside a chunk runs past it; the rest skipped")
+                break
+            inner.append((op, records[start : start + length], at))
+            at = start + length
+        pending: list[tuple[int, int, tuple[Channel, Message]]] = []
+        for op, record, offset in inner:
+            for item in self.record(op, record, position):
+                pending.append((item[1].log_time, offset, item))
+        pending.sort(key=lambda p: (p[0], p[1]))
+        for _, _, item in pending:
+            yield item
+
+
+def _op_name(op: int) -> str:
+    try:
+        return Op(op).name.lower().replace("_", " ")
+    except ValueError:
+        return f"unknown (opcode {op:#04x})"
+
+
+class _Fields:
+    """Reads the fields of one record body, raising ValueError past its end."""
+
+    def __init__(self, body: bytes) -> None:
+        self.body = body
+        self.at = 0
+
+    def take(self, size: int) -> bytes:
+        if size > len(self.body) - self.at:
+            raise ValueError(f"a field of {size} bytes runs past the record")
+        value = self.body[self.at : self.at + size]
+        self.at += size
+        return value
+
+    def u16(self) -> int:
+        return int(_U16.unpack(self.take(2))[0])
+
+    def u32(self) -> int:
+        return int(_U32.unpack(self.take(4))[0])
+
+    def u64(self) -> int:
+        return int(_U64.unpack(self.take(8))[0])
+
+    def sized(self) -> bytes:
+        return self.take(self.u32())
+
+    def sized_u64(self) -> bytes:
+        return self.take(self.u64())
+
+    def string(self) -> str:
+        return self.sized().decode()
+
+    def string_map(self) -> dict[str, str]:
+        inner = _Fields(self.sized())
+        values = {}
+        while inner.at < len(inner.body):
+            key = inner.string()
+            values[key] = inner.string()
+        return values
+
+    def rest(self) -> bytes:
+        value = self.body[self.at :]
+        self.at = len(self.body)
+        return value
+
+
+def _read_header(body: bytes) -> str:
+    try:
+        return _Fields(body).string()
+    except ValueError:
+        return ""
+
+
+def _read_schema(body: bytes) -> Schema:
+    fields = _Fields(body)
+    return Schema(fields.u16(), fields.string(), fields.string(), fields.sized())
+
+
+def _read_channel(body: bytes) -> Channel:
+    fields = _Fields(body)
+    return Channel(fields.u16(), fields.u16(), fields.string(), fields.string(), fields.string_map())
+
+
+def _read_message(body: bytes) -> Message:
+    fields = _Fields(body)
+    channel, sequence, log_time, publish_time = fields.u16(), fields.u32(), fields.u64(), fields.u64()
+    return Message(channel, log_time, publish_time, sequence, fields.rest())
+
+
+def _read_chunk(body: bytes) -> bytes:
+    """The records of a chunk, checked against its size and CRC; ValueError when damaged."""
+    fields = _Fields(body)
+    fields.take(16)  # start and end time: the messages' own times are what counts
+    size, crc = fields.u64(), fields.u32()
+    compression = fields.string()
+    compressed = fields.sized_u64()
+    records = _decompress(compressed, compression, size)
+    if len(records) != size:
+        raise ValueError(f"{len(records)} bytes of records, {size} announced")
+    if crc and zlib.crc32(records) != crc:
+        raise ValueError("CRC mismatch")
+    return records
+
+
+def _decompress(data: bytes, compression: str, size: int) -> bytes:
+    if compression == "":
+        return data
+    # Other writers' chunks (ros2 bag compresses with zstd or lz4): rosbags has the codecs.
+    try:
+        from rosbags.rosbag2.storage_mcap import decompress
+    except ImportError as err:
+        raise ValueError(f"{compression} compression cannot be read here: {err}") from err
+    try:
+        return bytes(decompress(data, compression, size, 0))
+    except Exception as err:  # each codec has its own errors for corrupt input
+        raise ValueError(f"cannot decompress ({compression}): {err}") from err
