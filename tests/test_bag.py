@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
+import time
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -327,6 +329,28 @@ def test_a_recorder_refuses_to_overwrite_an_existing_bag_unless_told(tmp_path: P
     assert (folder / "todo.txt").exists()
 
 
+def test_an_open_recording_has_every_frame_older_than_flush_seconds_on_disk(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """What a reader finds while the recorder still runs is what a SIGKILL would leave."""
+    bag = tmp_path / "live.mcap"
+    recorder = BagRecorder(bag, flush_seconds=0.05)
+    for i in range(5):
+        recorder.write(StageRecord(i / 30, Frame(i / 30, i), (_pose(i),), None, (), None, ()))
+    # No further frame comes (a stalled camera): the recorder writes them out by itself.
+    deadline = time.monotonic() + 5
+    frames: list[int] = []
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        while len(frames) < 5 and time.monotonic() < deadline:
+            time.sleep(0.02)
+            with contextlib.suppress(SourceError):  # nothing on disk yet
+                frames = [f.index for f in read_session(bag).frames]
+    assert frames == [0, 1, 2, 3, 4]
+    assert "was not closed" in caplog.records[-1].getMessage()
+    recorder.close()
+    assert len(read_session(bag).frames) == 5
+
+
 def test_a_recorder_that_never_wrote_leaves_nothing(tmp_path: Path) -> None:
     with BagRecorder(tmp_path / "unused.mcap"):
         pass
@@ -365,6 +389,18 @@ def test_a_missing_foreign_or_non_mcap_bag_is_a_clear_source_error(
         assert str(bag) in str(caught.value)
 
 
+@pytest.fixture(scope="module")
+def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
+    """The demo again, its chunks written out every millisecond: a cut anywhere keeps most."""
+    folder = tmp_path_factory.mktemp("chunked")
+    bag, log = folder / "session.mcap", folder / "run.jsonl"
+    recorder = BagRecorder(bag, flush_seconds=0.001)
+    build_pipeline(
+        SyntheticOperator(), gestures="marshalling", robot="sim", log_path=log, taps=[recorder]
+    ).run()
+    return Recorded(bag, log, read_session(bag))
+
+
 def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     bag.mkdir()
     data = (recorded.bag / "session.mcap.mcap").read_bytes()
@@ -387,8 +423,9 @@ def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     ],
 )
 def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
-    recorded: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture, damage: str, note: str, whole: bool
+    chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture, damage: str, note: str, whole: bool
 ) -> None:
+    recorded = chunked
     bag = tmp_path / "bad.mcap"
     _damaged_copy(recorded, bag, damage)
     with caplog.at_level(logging.WARNING, logger="wigwag"):
@@ -405,10 +442,10 @@ def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
 
 
 def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
-    recorded: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture
+    chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     bag = tmp_path / "bad.mcap"
-    _damaged_copy(recorded, bag, "truncated")
+    _damaged_copy(chunked, bag, "truncated")
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         before = read_session(bag)
     repair = reindex(bag)

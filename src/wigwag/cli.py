@@ -52,6 +52,7 @@ from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.robots.sim import SimRobot, write_frames
+from wigwag.ros import bagdir
 from wigwag.ros.bag import (
     BagRecorder,
     BagSource,
@@ -383,7 +384,7 @@ def replay(
     with tempfile.TemporaryDirectory() as scratch:
         log_path = log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(
-            BagSource(bag), gestures=gestures, hands=hands, teleop=teleop, robot=robot,
+            BagSource(session), gestures=gestures, hands=hands, teleop=teleop, robot=robot,
             estimator="passthrough", log_path=log_path, automaton=automaton, world=world,
         )  # fmt: skip
         summary = _run_with_progress(pipeline.run, None)
@@ -804,6 +805,33 @@ def eval_(
             console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
         if report is not None:
             console.print(f"wrote {report}/report.html", highlight=False)
+    return 0
+
+
+bag_app = typer.Typer(no_args_is_help=True, help="Recorded sessions (ROS 2 bags): repair.")
+app.add_typer(bag_app, name="bag")
+
+
+def _bag_command(func: Callable[..., int]) -> Callable[..., int]:
+    return _command(func, on=bag_app)
+
+
+@_bag_command
+def reindex(
+    bag: Annotated[Path, typer.Argument(help="A bag folder (or .mcap file), e.g. one left by a killed run.")],
+) -> int:
+    """Repair a bag in place (one left by a killed run, say) so that every tool opens it.
+
+    Rewrites its MCAP complete (summary, footer) and its metadata.yaml, keeping every
+    complete record; a bag that needs nothing is left alone."""
+    repair = bagdir.reindex(bag)
+    if not repair.rewritten:
+        console.print(f"{bag} is complete ({repair.messages} messages); nothing to repair", highlight=False)
+        return 0
+    for problem in repair.problems:
+        console.print(f"  repaired: {problem}", highlight=False)
+    lost = f"; {repair.lost_bytes} unreadable bytes dropped" if repair.lost_bytes else ""
+    console.print(f"reindexed {bag}: {repair.messages} messages kept{lost}", highlight=False)
     return 0
 
 

@@ -43,6 +43,8 @@ logger = logging.getLogger(__name__)
 
 METADATA = "metadata.yaml"
 _ROS2_PROFILE = "ros2"
+# libyaml's loader when there is one: ten times faster, and it refuses deep nesting itself.
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _IDL_PREFIX = "=" * 80 + "\nIDL: "
 
 
@@ -105,8 +107,10 @@ class BagWriter:
         topic = self._topics[connection]
         self._mcap.write(connection, stamp_ns, data)
         topic.count += 1
-        topic.start = stamp_ns if topic.start is None else min(topic.start, stamp_ns)
-        topic.end = stamp_ns if topic.end is None else max(topic.end, stamp_ns)
+        if topic.start is None or stamp_ns < topic.start:
+            topic.start = stamp_ns
+        if topic.end is None or stamp_ns > topic.end:
+            topic.end = stamp_ns
 
     def close(self) -> None:
         """Finish the MCAP file (summary, footer) and write ``metadata.yaml``. Idempotent."""
@@ -366,7 +370,7 @@ def _storage_files(path: Path, problems: list[str]) -> tuple[list[Path], str]:
                     f"{METADATA}: lists missing files ({', '.join(missing)}); read the .mcap files"
                 )
                 listed = None
-    files = listed if listed is not None else found
+    files = list(dict.fromkeys(listed)) if listed is not None else found
     if not files:
         raise SourceError(f"{path}: not a ROS 2 bag: no metadata.yaml and no .mcap file inside")
     return files, "mcap"
@@ -376,7 +380,7 @@ def _read_metadata(path: Path) -> tuple[list[Path], str]:
     """The storage files and identifier ``metadata.yaml`` names; ValueError, saying why,
     for one that cannot be read or does not describe an uncompressed MCAP or sqlite3 bag."""
     try:
-        document = yaml.safe_load(path.read_bytes())
+        document = yaml.load(path.read_bytes(), Loader=_SAFE_LOADER)
     except OSError as err:
         raise ValueError(f"cannot be read ({err})") from err
     except (yaml.YAMLError, ValueError, RecursionError, TypeError, OverflowError) as err:

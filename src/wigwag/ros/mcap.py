@@ -199,7 +199,10 @@ class McapWriter:
         self._counts: dict[int, int] = {}
         self._start_time = _MAX_TIME
         self._end_time = 0
-        self._chunk = bytearray()
+        # The chunk's records as pieces, joined once when it is written (a growing
+        # bytearray would copy itself over and over).
+        self._chunk: list[bytes] = []
+        self._chunk_size = 0
         self._chunk_messages: dict[int, list[tuple[int, int]]] = {}
         self._chunk_times = (_MAX_TIME, 0)
         self._chunk_opened: float | None = None
@@ -271,16 +274,19 @@ class McapWriter:
                 raise ValueError(f"{self.path}: no channel {channel_id}")
             if self._chunk_opened is None:
                 self._chunk_opened = self._clock()
-            self._chunk_messages.setdefault(channel_id, []).append((log_time, len(self._chunk)))
-            self._chunk += record
-            self._chunk += data
+            self._chunk_messages.setdefault(channel_id, []).append((log_time, self._chunk_size))
+            self._chunk += (record, data)
+            self._chunk_size += len(record) + len(data)
             start, end = self._chunk_times
-            self._chunk_times = (min(start, log_time), max(end, log_time))
+            if log_time < start or log_time > end:
+                self._chunk_times = (min(start, log_time), max(end, log_time))
             self._counts[channel_id] += 1
-            self._start_time = min(self._start_time, log_time)
-            self._end_time = max(self._end_time, log_time)
+            if log_time < self._start_time:
+                self._start_time = log_time
+            if log_time > self._end_time:
+                self._end_time = log_time
             if (
-                len(self._chunk) >= self.chunk_bytes
+                self._chunk_size >= self.chunk_bytes
                 or self._clock() - self._chunk_opened >= self.chunk_seconds
             ):
                 self._write_chunk()
@@ -301,36 +307,40 @@ class McapWriter:
             return True
 
     def _write_chunk(self) -> None:
-        """The chunk record and its message indexes, as one write, then flushed."""
+        """The chunk record and its message indexes, as one write (so that an exception
+        from a signal handler never leaves half a chunk in the file), then flushed."""
         if not self._chunk:
             self._file.flush()
             return
-        records = bytes(self._chunk)
+        size = self._chunk_size
+        crc = 0
+        for piece in self._chunk:
+            crc = zlib.crc32(piece, crc)
         start, end = self._chunk_times
-        body = _CHUNK_HEAD.pack(start, end, len(records), zlib.crc32(records))
-        body += _string("") + _U64.pack(len(records)) + records
-        chunk = _record(Op.CHUNK, body)
+        head = _CHUNK_HEAD.pack(start, end, size, crc) + _string("") + _U64.pack(size)
+        chunk_length = _RECORD_HEAD.size + len(head) + size
         chunk_start = self._offset
         indexes = bytearray()
         offsets = bytearray()
         for channel_id in sorted(self._chunk_messages):
             entries = self._chunk_messages[channel_id]
-            offsets += _U16.pack(channel_id) + _U64.pack(chunk_start + len(chunk) + len(indexes))
+            offsets += _U16.pack(channel_id) + _U64.pack(chunk_start + chunk_length + len(indexes))
             packed = b"".join(_U64.pack(t) + _U64.pack(o) for t, o in entries)
             indexes += _record(Op.MESSAGE_INDEX, _U16.pack(channel_id) + _bytes(packed))
-        self._emit(chunk + indexes)
+        self._emit(b"".join([_RECORD_HEAD.pack(Op.CHUNK, len(head) + size), head, *self._chunk, indexes]))
         self._chunk_indexes.append(
             _U64.pack(start)
             + _U64.pack(end)
             + _U64.pack(chunk_start)
-            + _U64.pack(len(chunk))
+            + _U64.pack(chunk_length)
             + _bytes(bytes(offsets))
             + _U64.pack(len(indexes))
             + _string("")
-            + _U64.pack(len(records))
-            + _U64.pack(len(records))
+            + _U64.pack(size)
+            + _U64.pack(size)
         )
-        self._chunk = bytearray()
+        self._chunk = []
+        self._chunk_size = 0
         self._chunk_messages = {}
         self._chunk_times = (_MAX_TIME, 0)
         self._chunk_opened = None
