@@ -9,10 +9,18 @@ the same times.
 
 **The path.** ``path`` names the bag *directory*, as ``ros2 bag record -o`` does:
 ``BagRecorder("session.mcap")`` creates ``session.mcap/`` holding ``metadata.yaml`` and
-``session.mcap.mcap`` (rosbags names the storage file after the directory). ``ros2 bag
-info session.mcap`` and ``wigwag`` read the directory; Foxglove and MCAP tools open the
-``.mcap`` file inside, which is complete on its own (schemas included). The readers here
-accept either the directory or any rosbag2 ``.mcap`` file.
+``session.mcap.mcap`` (the storage file is named after the directory, as rosbags does).
+``ros2 bag info session.mcap`` and ``wigwag`` read the directory; Foxglove and MCAP tools
+open the ``.mcap`` file inside, which is complete on its own (schemas included). The
+readers here accept either the directory or any rosbag2 ``.mcap`` file.
+
+**A killed recording.** The recorder keeps no more than about half a second of the
+session in memory (:mod:`wigwag.ros.mcap`), so a run killed by SIGKILL, a crash or a power
+cut leaves a bag holding everything up to that moment, but no footer and no
+``metadata.yaml``. :func:`read_session` and :class:`BagSource` read such a bag (and a
+damaged one) record by record (:mod:`wigwag.ros.bagdir`), keep every complete record and
+log one warning saying what was wrong and how much was recovered; ``wigwag bag reindex``
+(:func:`~wigwag.ros.bagdir.reindex`) rewrites it complete for ``ros2 bag`` and Foxglove.
 
 **Topics** (``/wigwag`` is the ``namespace`` option; ``/cmd_vel`` and ``/goal_pose`` are
 the robot's own topics and stay absolute):
@@ -49,10 +57,11 @@ while ``time.time_ns()`` taken at the start of a live session gives stamps that 
 show as dates.
 
 Messages are built and serialised with the ROS 2 Humble type store of ``rosbags``, not with
-wigwag's Cyclone DDS types (which are byte-equal): rosbags is the bag library anyway and
-supplies the message definitions and type hashes the bag's schemas need from the same
-store that serialises, and recording or replaying then needs no Cyclone DDS C library. The
-metadata is rosbag2 version 8 (rosbags writes 8 or 9; 9 changed the QoS encoding, which
+wigwag's Cyclone DDS types (which are byte-equal): the type store supplies the message
+definitions and type hashes the bag's schemas need from the same store that serialises,
+and recording or replaying then needs no Cyclone DDS C library. The MCAP bytes are
+wigwag's own (:mod:`wigwag.ros.mcap`: rosbags' writer cannot bound what a kill loses); the
+metadata is rosbag2 version 8, as rosbags writes it (9 changed the QoS encoding, which
 older rosbag2 releases cannot parse). Humble's ``ros2 bag`` also opens a lone storage file,
 so pointing it at the ``.mcap`` inside sidesteps ``metadata.yaml`` altogether.
 """
@@ -344,9 +353,11 @@ def _positions(skeleton: Skeleton) -> np.ndarray:
 
 
 def _is_bag_directory(path: Path) -> bool:
-    """Only what a recorder writes (metadata and storage files), so overwrite removes no more."""
+    """Only what a recorder (or a reindex) writes: metadata, storage and partial files, so
+    that overwrite removes no more."""
     return all(
-        p.is_file() and (p.name == "metadata.yaml" or p.suffix in {".mcap", ".db3"}) for p in path.iterdir()
+        p.is_file() and (p.name == "metadata.yaml" or p.suffix in {".mcap", ".db3", ".partial"})
+        for p in path.iterdir()
     )
 
 

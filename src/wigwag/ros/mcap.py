@@ -7,12 +7,13 @@ default) or it holds ``chunk_bytes``; each chunk goes to the operating system at
 (``flush``), which is all a process killed by SIGKILL needs: the kernel writes the page
 cache out whatever happens to the process. A background thread does the same for a
 recording that stalls (no frame for a while, so no write to close the chunk), and
-``fsync``s what was flushed, so that a power cut or kernel crash also loses only about a
-second; the fsync runs off the recording thread, so a slow disk never delays a frame.
+``fsync``s what was flushed (at most every ``chunk_seconds / 2``), so that a power cut or
+kernel crash also loses only about a second; the fsync (a few milliseconds) runs off the
+recording thread, so a slow disk never delays a frame.
 Chunks carry a CRC of their records. On :meth:`McapWriter.close` the summary (schemas,
 channels, chunk indexes, metadata index, statistics) and the footer follow, as
 in the spec (https://mcap.dev/spec). Schemas and channels are written outside the chunks,
-the moment they are added, so every later chunk can be read on its own.
+ahead of the first chunk that uses them, so a chunk never depends on a damaged neighbour.
 
 rosbags' own MCAP writer (rosbag2 ``Writer``) cannot do this: its chunk size is fixed at
 1 MiB, it never flushes on time, and it writes no CRCs; a session killed after 17 s had
@@ -23,7 +24,7 @@ every record's length against the file, and stops where the file stops making se
 record cut off by a kill, or a length that runs past the end. A chunk whose CRC or size
 does not match is skipped and reading goes on after it. What it found, and every problem
 on the way, is in the returned :class:`Scan`; :func:`messages` then yields the messages of
-the channels asked for, in the same walk. Neither raises for damaged content: only for a
+the channels asked for, walking the file again the same way. Neither raises for damaged content: only for a
 file that cannot be opened or is not MCAP at all (:class:`McapError`).
 """
 
@@ -168,7 +169,8 @@ class McapWriter:
     (see the module docstring); without it, chunks close only on :meth:`write`,
     :meth:`flush` and :meth:`close`, and only close fsyncs. Raises OSError when the file
     cannot be created or written; an error of the background thread is raised by the
-    next call. Not for use from several threads; a context manager.
+    next call. Meant to be fed by one thread (the background one shares its lock); a
+    context manager.
     """
 
     def __init__(
@@ -199,12 +201,10 @@ class McapWriter:
         self._counts: dict[int, int] = {}
         self._start_time = _MAX_TIME
         self._end_time = 0
-        # The chunk's records as pieces, joined once when it is written (a growing
-        # bytearray would copy itself over and over).
-        self._chunk: list[bytes] = []
+        # The chunk's messages (channel, log time, record head, data), joined once when the
+        # chunk is written (a growing bytearray would copy itself over and over).
+        self._chunk: list[tuple[int, int, bytes, bytes]] = []
         self._chunk_size = 0
-        self._chunk_messages: dict[int, list[tuple[int, int]]] = {}
-        self._chunk_times = (_MAX_TIME, 0)
         self._chunk_opened: float | None = None
         self._chunk_indexes: list[bytes] = []
         self._unsynced = False
@@ -267,24 +267,17 @@ class McapWriter:
     ) -> None:
         """Add one message to the current chunk, writing the chunk out when it is due."""
         publish_time = log_time if publish_time is None else publish_time
-        record = _MESSAGE_HEAD.pack(Op.MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
+        head = _MESSAGE_HEAD.pack(Op.MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
         with self._lock:
             self._check()
             if channel_id not in self._counts:
                 raise ValueError(f"{self.path}: no channel {channel_id}")
             if self._chunk_opened is None:
                 self._chunk_opened = self._clock()
-            self._chunk_messages.setdefault(channel_id, []).append((log_time, self._chunk_size))
-            self._chunk += (record, data)
-            self._chunk_size += len(record) + len(data)
-            start, end = self._chunk_times
-            if log_time < start or log_time > end:
-                self._chunk_times = (min(start, log_time), max(end, log_time))
-            self._counts[channel_id] += 1
-            if log_time < self._start_time:
-                self._start_time = log_time
-            if log_time > self._end_time:
-                self._end_time = log_time
+            # One append is the whole change, so a KeyboardInterrupt between two lines here
+            # cannot leave the chunk half updated; indexes and counts are made from it later.
+            self._chunk.append((channel_id, log_time, head, data))
+            self._chunk_size += len(head) + len(data)
             if (
                 self._chunk_size >= self.chunk_bytes
                 or self._clock() - self._chunk_opened >= self.chunk_seconds
@@ -309,25 +302,35 @@ class McapWriter:
     def _write_chunk(self) -> None:
         """The chunk record and its message indexes, as one write (so that an exception
         from a signal handler never leaves half a chunk in the file), then flushed."""
-        if not self._chunk:
+        messages, self._chunk = self._chunk, []
+        self._chunk_size = 0
+        self._chunk_opened = None
+        if not messages:
             self._file.flush()
             return
-        size = self._chunk_size
-        crc = 0
-        for piece in self._chunk:
-            crc = zlib.crc32(piece, crc)
-        start, end = self._chunk_times
-        head = _CHUNK_HEAD.pack(start, end, size, crc) + _string("") + _U64.pack(size)
-        chunk_length = _RECORD_HEAD.size + len(head) + size
+        crc = size = 0
+        start, end = _MAX_TIME, 0
+        entries: dict[int, list[bytes]] = {}
+        for channel_id, log_time, head, data in messages:
+            entries.setdefault(channel_id, []).append(_U64.pack(log_time) + _U64.pack(size))
+            crc = zlib.crc32(data, zlib.crc32(head, crc))
+            size += len(head) + len(data)
+            start, end = min(start, log_time), max(end, log_time)
+        chunk_head = _CHUNK_HEAD.pack(start, end, size, crc) + _string("") + _U64.pack(size)
+        chunk_length = _RECORD_HEAD.size + len(chunk_head) + size
         chunk_start = self._offset
         indexes = bytearray()
         offsets = bytearray()
-        for channel_id in sorted(self._chunk_messages):
-            entries = self._chunk_messages[channel_id]
+        for channel_id in sorted(entries):
             offsets += _U16.pack(channel_id) + _U64.pack(chunk_start + chunk_length + len(indexes))
-            packed = b"".join(_U64.pack(t) + _U64.pack(o) for t, o in entries)
-            indexes += _record(Op.MESSAGE_INDEX, _U16.pack(channel_id) + _bytes(packed))
-        self._emit(b"".join([_RECORD_HEAD.pack(Op.CHUNK, len(head) + size), head, *self._chunk, indexes]))
+            indexes += _record(
+                Op.MESSAGE_INDEX, _U16.pack(channel_id) + _bytes(b"".join(entries[channel_id]))
+            )
+        pieces: list[bytes | bytearray] = [_RECORD_HEAD.pack(Op.CHUNK, len(chunk_head) + size), chunk_head]
+        for _, _, head, data in messages:
+            pieces += (head, data)
+        pieces.append(indexes)
+        self._emit(b"".join(pieces))
         self._chunk_indexes.append(
             _U64.pack(start)
             + _U64.pack(end)
@@ -339,17 +342,17 @@ class McapWriter:
             + _U64.pack(size)
             + _U64.pack(size)
         )
-        self._chunk = []
-        self._chunk_size = 0
-        self._chunk_messages = {}
-        self._chunk_times = (_MAX_TIME, 0)
-        self._chunk_opened = None
+        for channel_id, rows in entries.items():
+            self._counts[channel_id] += len(rows)
+        self._start_time = min(self._start_time, start)
+        self._end_time = max(self._end_time, end)
         self._file.flush()
         self._unsynced = True
 
     def _background(self) -> None:
-        # Wakes often enough that a stalled recording's chunk is out within 1.5 chunk_seconds.
-        while not self._stopping.wait(self.chunk_seconds / 2):
+        # Wakes often enough that a stalled recording's chunk is out within 1.5 chunk_seconds
+        # (but not more than a hundred times a second, whatever chunk_seconds is).
+        while not self._stopping.wait(max(self.chunk_seconds / 2, 0.01)):
             try:
                 with self._lock:
                     if self._closed:
