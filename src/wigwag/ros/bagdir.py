@@ -226,9 +226,9 @@ def _fsync_directory(path: Path) -> None:
 
 
 def is_bag(path: str | Path) -> bool:
-    """Whether ``path`` looks like a bag to read: a directory with ``metadata.yaml`` or an
-    ``.mcap`` file (an interrupted recording has no metadata yet), or an ``.mcap`` file.
-    For sources and commands choosing what to open; the content is not checked."""
+    """Whether ``path`` looks like a bag to read: a directory holding ``metadata.yaml`` or
+    an ``.mcap`` file (an interrupted recording has no metadata yet), or an ``.mcap`` file
+    itself. For sources and commands choosing what to open; the content is not checked."""
     path = Path(path).expanduser()
     if path.is_dir():
         return (path / METADATA).is_file() or any(p.is_file() for p in path.glob("*.mcap"))
