@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import math
 import os
@@ -369,6 +370,7 @@ def _foreign_bag(path: Path) -> None:
     [
         ("missing", "no such file"),
         ("empty_folder", "no metadata.yaml and no .mcap file"),
+        ("compressed", "compression_mode 'file' is not supported"),
         ("random_mcap", "not an MCAP file"),
         ("foreign", "not a wigwag recording"),
     ],
@@ -383,6 +385,11 @@ def test_a_missing_foreign_or_non_mcap_bag_is_a_clear_source_error(
         bag.write_bytes(np.random.default_rng(0).bytes(4096))
     elif damage == "empty_folder":
         bag.mkdir()
+    elif damage == "compressed":
+        bag.mkdir()
+        (bag / "bad.mcap.mcap.zstd").write_bytes(b"(zstd frames)")
+        information = {"storage_identifier": "mcap", "compression_mode": "file", "relative_file_paths": ["x"]}
+        (bag / "metadata.yaml").write_text(json.dumps({"rosbag2_bagfile_information": information}))
     for read in (read_session, BagSource):
         with pytest.raises(SourceError, match=message) as caught:
             read(bag)

@@ -372,7 +372,10 @@ def _storage_files(path: Path, problems: list[str]) -> tuple[list[Path], str]:
                 listed = None
     files = list(dict.fromkeys(listed)) if listed is not None else found
     if not files:
-        raise SourceError(f"{path}: not a ROS 2 bag: no metadata.yaml and no .mcap file inside")
+        reason = (
+            problems[-1] if problems and metadata.is_file() else "no metadata.yaml and no .mcap file inside"
+        )
+        raise SourceError(f"{path}: not a ROS 2 bag wigwag can read: {reason}")
     return files, "mcap"
 
 
