@@ -31,6 +31,17 @@ def test_factory_builds_each_estimator_by_name() -> None:
         estimator.close()
 
 
+def test_closing_an_estimator_twice_is_harmless_and_estimating_after_is_an_error() -> None:
+    # The pipeline closes its estimator when a run ends; a caller may close it again.
+    frame = Frame(t=0.0, index=0, image=np.zeros((64, 64, 3), np.uint8), source="blank")
+    for name in ("pose", "hands"):
+        estimator = create_estimator(name)
+        estimator.close()
+        estimator.close()
+        with pytest.raises(ValueError, match="after close"):
+            estimator.estimate(frame)
+
+
 def test_factory_rejects_an_unknown_name_with_a_hint() -> None:
     with pytest.raises(ConfigError, match="did you mean 'hands'"):
         create_estimator("hand")

@@ -76,6 +76,8 @@ class MediaPipePose:
         rgb = _rgb(frame)
         if rgb is None:
             return []
+        if self._pose is None:
+            raise ValueError("MediaPipe Pose: estimate() after close()")
         result = self._pose.process(rgb)
         if result.pose_landmarks is None:
             return []
@@ -90,7 +92,10 @@ class MediaPipePose:
         ]
 
     def close(self) -> None:
-        self._pose.close()
+        """Release the graph; later calls do nothing (MediaPipe raises on a second close)."""
+        if self._pose is not None:
+            pose, self._pose = self._pose, None
+            pose.close()
 
 
 class MediaPipeHands:
@@ -137,6 +142,8 @@ class MediaPipeHands:
         rgb = _rgb(frame)
         if rgb is None:
             return []
+        if self._hands is None:
+            raise ValueError("MediaPipe Hands: estimate() after close()")
         result = self._hands.process(rgb)
         if not result.multi_hand_landmarks:
             return []
@@ -159,4 +166,7 @@ class MediaPipeHands:
         return skeletons
 
     def close(self) -> None:
-        self._hands.close()
+        """Release the graph; later calls do nothing (MediaPipe raises on a second close)."""
+        if self._hands is not None:
+            hands, self._hands = self._hands, None
+            hands.close()
