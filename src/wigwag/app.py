@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel
 
-from wigwag.config import load_document, load_model, resolve_config, shipped_configs
+from wigwag.config import load_document, load_options, resolve_config, shipped_configs
 from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, load_automaton
 from wigwag.control.macros import MacroRecorder, validate_macro_file
 from wigwag.control.sequencer import Sequencer
@@ -26,8 +26,8 @@ from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
-from wigwag.robots import Robot, create_robot
-from wigwag.robots.world import World, WorldFile
+from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
+from wigwag.robots.world import WorldFile
 from wigwag.ros.bag import BagSource
 from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
@@ -38,15 +38,19 @@ from wigwag.viz import contact_sheet
 
 __all__ = [
     "CONFIG_KINDS",
+    "arm_recognizer",
     "automaton_complexity",
+    "automaton_controller",
     "build_pipeline",
     "build_robot",
     "check_file",
     "event_contact_sheet",
     "gesture_vocabulary",
     "load_gestures",
+    "load_robot_options",
     "load_teleop",
     "run_macro",
+    "teleop_stages",
 ]
 
 logger = logging.getLogger(__name__)
@@ -64,6 +68,30 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
         name_or_path = name if name in shipped_configs("teleop") else "default"
         logger.info("teleop profile: %s", name_or_path)
     return TeleopProfile.load(resolve_config("teleop", name_or_path))
+
+
+def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
+    """The arm-gesture stage ``wigwag run`` builds from a gesture set (name or path)."""
+    return ArmPoseRecognizer(load_gestures(gestures))
+
+
+def teleop_stages(
+    profile: TeleopProfile, *, filter_config: FilterConfig | None = None
+) -> tuple[StabilityFilter, TeleopController]:
+    """The filter and teleop controller ``wigwag run`` builds from a profile."""
+    return StabilityFilter(filter_config or profile.filter), TeleopController(profile)
+
+
+def automaton_controller(
+    automaton: str | Path,
+    *,
+    vocabulary: Sequence[str] | None = None,
+    recorder: MacroRecorder | None = None,
+) -> Sequencer:
+    """The automaton stage ``wigwag run --automaton`` builds (name or path); with a
+    ``recorder`` the automaton is a dry run, as ``wigwag macro record`` needs."""
+    machine = load_automaton(automaton, vocabulary=vocabulary)
+    return Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
 
 
 def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
@@ -112,8 +140,8 @@ def build_pipeline(
     if dynamic is not None and hands is None:
         raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
     if hands is None:
-        templates = load_gestures(gestures)
-        recognizer, classes = ArmPoseRecognizer(templates), templates.classes_
+        arms = arm_recognizer(gestures)
+        recognizer, classes = arms, arms.templates.classes_
         profile = load_teleop(teleop, gestures=gestures)
     elif dynamic is None:
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
@@ -131,16 +159,16 @@ def build_pipeline(
         recognizer, classes = both, both.classes()
         profile = load_teleop(teleop, gestures=hands)
     controller: TeleopController | Sequencer
+    stability, teleop_controller = teleop_stages(profile, filter_config=filter_config)
     if automaton is None:
         unmapped = sorted(set(classes) - set(profile.mappings))
         if unmapped:
             logger.warning(
                 "gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped)
             )
-        controller = TeleopController(profile)
+        controller = teleop_controller
     else:
-        machine = load_automaton(automaton)
-        controller = Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
+        controller = automaton_controller(automaton, recorder=recorder)
     robot_backend = build_robot(robot, world=world, options=robot_options)
     minimap = _minimap(robot_backend, controller)
     return Pipeline(
@@ -150,7 +178,7 @@ def build_pipeline(
         else create_estimator(estimator),
         tracker=OperatorTracker(),
         recognizer=recognizer,
-        stability=StabilityFilter(filter_config or profile.filter),
+        stability=stability,
         controller=controller,
         robot=robot_backend,
         sinks=sinks,
@@ -166,29 +194,52 @@ def build_robot(robot: str | Robot, *, world: str | Path | None = None, options:
 
     ``world`` (a shipped name or a file) goes to the simulator; ``options`` is a YAML
     mapping of the back end's keyword options (for ``ros2``: namespace, cmd_vel_topic,
-    stamped, goal_topic, odom_topic, waypoints, ...).
+    stamped, goal_topic, odom_topic, waypoints, ...), validated by
+    :func:`load_robot_options`. Raises ConfigError naming the options file when the back
+    end refuses them.
     """
     if not isinstance(robot, str):
         return robot
-    kwargs: dict[str, Any] = {}
-    if options is not None:
-        data, _ = load_document(options)
-        if not isinstance(data, dict):
-            raise ConfigError(f"{options}:1: robot options must be a mapping of option: value")
-        kwargs = {str(k): v for k, v in data.items()}
+    kwargs: dict[str, Any] = {} if options is None else load_robot_options(options, robot)
     if world is not None:
         if robot != "sim":
             raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
         kwargs["world"] = world
+    try:
+        if robot == "ros2":
+            # Imported only when asked for: it needs cyclonedds and opens DDS participants.
+            from wigwag.robots.ros2 import Ros2Robot
+
+            try:
+                return Ros2Robot(**kwargs)
+            except TypeError as err:
+                raise ConfigError(f"robot ros2: {err}") from err
+        return create_robot(robot, **kwargs)
+    except WigwagError as err:
+        if options is None or isinstance(err, ConfigError):
+            raise
+        # The options have the right types; the back end refused their values.
+        raise ConfigError(f"{options}: robot {robot} refused these options: {err}") from err
+
+
+def _any_options(**options: Any) -> None:
+    """Stands for a back end whose options wigwag cannot see: any mapping passes."""
+
+
+def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
+    """The options in a robot-options YAML (or JSON) mapping, checked against the back
+    end's constructor: each option's type, and unknown options (with a "did you mean"
+    hint). The world is not an option: it is ``--world``. ConfigError names file, line
+    and option."""
+    factory: Callable[..., object]
     if robot == "ros2":
-        # Imported only when asked for: it needs cyclonedds and opens DDS participants.
         from wigwag.robots.ros2 import Ros2Robot
 
-        try:
-            return Ros2Robot(**kwargs)
-        except TypeError as err:
-            raise ConfigError(f"robot ros2: {err}") from err
-    return create_robot(robot, **kwargs)
+        factory = Ros2Robot
+    else:
+        # A back end registered by a plug-in checks its own options.
+        factory = {"sim": SimRobot, "log": LogRobot}.get(robot, _any_options)
+    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",))
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:
@@ -265,18 +316,50 @@ CONFIG_KINDS: dict[str, type[BaseModel]] = {
 }
 
 
+def _check_gestures(path: Path, vocabulary: Sequence[str] | None) -> object:
+    return arm_recognizer(path)
+
+
+def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
+    return teleop_stages(load_teleop(path, gestures="marshalling"))
+
+
+def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
+    return HandGestureRecognizer.from_spec(path)
+
+
+def _check_automaton(path: Path, vocabulary: Sequence[str] | None) -> object:
+    return automaton_controller(path, vocabulary=vocabulary)
+
+
+def _check_world(path: Path, vocabulary: Sequence[str] | None) -> object:
+    return build_robot("sim", world=path)
+
+
+#: What ``wigwag run`` builds from a file of each kind, built by the same functions, so
+#: that ``check`` accepts exactly the files ``run`` accepts.
+_BUILDERS: dict[str, Callable[[Path, Sequence[str] | None], object]] = {
+    "gestures": _check_gestures,
+    "teleop": _check_teleop,
+    "finger_codes": _check_finger_codes,
+    "automata": _check_automaton,
+    "worlds": _check_world,
+}
+
+
 def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
     """Validate a configuration file, guessing its kind from its keys; returns the kind.
 
-    Automata get their graph checked too (unreachable states, a missing initial state and,
-    given the gestures a recognizer can answer, symbols nothing can produce); worlds their
-    map. Raises ConfigError naming file, line and field.
+    The file is built into what ``wigwag run`` makes of it (a gesture set into the arm
+    recognizer, a teleop profile into its filter and controller, a finger-code table into
+    the hand recognizer, an automaton into its sequencer, a world into the simulator), by
+    the same functions, so a file passes ``check`` exactly when ``run`` accepts it.
+    Automata get their graph checked (unreachable states, a missing initial state, macros
+    and, given the gestures a recognizer can answer, symbols nothing can produce). Raises
+    ConfigError naming file, line and field.
     """
     kind = _config_kind(path)
-    if kind == "automata":
-        load_automaton(path, vocabulary=vocabulary)
-    elif kind == "worlds":
-        World.load(path)
+    _BUILDERS[kind](path, vocabulary)
     return kind
 
 
@@ -298,34 +381,37 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
     return [str(c) for c in load_gestures(name_or_path).classes_]
 
 
-def automaton_complexity(path: Path) -> float:
-    """Seed 001's JSON complexity score (its appendix A.1) of an automaton file."""
+def automaton_complexity(path: Path) -> float | None:
+    """Seed 001's JSON complexity score (its appendix A.1) of an automaton file, or None
+    where the seed's score is undefined (a file holding a boolean, which its listing cannot
+    score)."""
     data, _ = load_document(path)
-    return json_complexity(data)
+    try:
+        return json_complexity(data)
+    except ValueError:
+        return None
 
 
 def _config_kind(path: Path) -> str:
-    data, lines = load_document(path)
+    """The kind of configuration a file holds, told by its top-level keys."""
+    data, _ = load_document(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: expected a mapping at the top level, got {type(data).__name__}")
     if "gestures" in data:
-        kind = "gestures"
-    elif "mappings" in data:
-        kind = "teleop"
-    elif "codes" in data:
-        kind = "finger_codes"
-    elif "transitions" in data or "initial_state" in data:
-        kind = "automata"
-    elif "rows" in data or "image" in data:
-        kind = "worlds"
-    else:
-        raise ConfigError(
-            f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
-            "a teleop profile has 'mappings', a finger-code table has 'codes', an automaton "
-            "has 'transitions', a world has 'rows' or 'image'"
-        )
-    load_model(CONFIG_KINDS[kind], path, data, lines)
-    return kind
+        return "gestures"
+    if "mappings" in data:
+        return "teleop"
+    if "codes" in data:
+        return "finger_codes"
+    if "transitions" in data or "initial_state" in data:
+        return "automata"
+    if "rows" in data or "image" in data:
+        return "worlds"
+    raise ConfigError(
+        f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
+        "a teleop profile has 'mappings', a finger-code table has 'codes', an automaton "
+        "has 'transitions', a world has 'rows' or 'image'"
+    )
 
 
 def event_contact_sheet(video: Path, log: Path, out: Path) -> int:

@@ -31,7 +31,7 @@ from wigwag.app import (
 )
 from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
-from wigwag.errors import WigwagError
+from wigwag.errors import MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
@@ -277,7 +277,8 @@ def check(
         ),
     ] = None,
 ) -> int:
-    """Validate configuration files; errors name file, line and field."""
+    """Validate configuration files; errors name file, line and field. Exit 1 when one is
+    invalid, 2 when one cannot be read as YAML or JSON at all."""
     if schema is not None:
         if schema not in CONFIG_KINDS:
             raise WigwagError(f"--schema must be one of {', '.join(CONFIG_KINDS)}, got {schema!r}")
@@ -285,19 +286,21 @@ def check(
         return 0
     if not files:
         raise WigwagError(f"give the files to check, or --schema {'|'.join(CONFIG_KINDS)}")
-    failed = 0
+    failed = malformed = 0
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in files:
         try:
             kind = check_file(path, vocabulary=vocabulary)
         except WigwagError as err:
             failed += 1
+            # A file that is no document at all (unreadable, not YAML) is bad input: 2.
+            malformed += isinstance(err, MalformedConfigError)
             errors.print(f"[red]✗[/red] {err}", highlight=False)
         else:
             score = automaton_complexity(path) if kind == "automata" else None
             extra = "" if score is None else f" (seed 001 JSON complexity {score:.2f})"
             console.print(f"[green]✓[/green] {path}: valid {kind} file{extra}", highlight=False)
-    return 1 if failed else 0
+    return 2 if malformed else 1 if failed else 0
 
 
 @_macro_command
@@ -737,7 +740,7 @@ def _train_sequences(
         recognizer=recognizer,
         split=split,
         spotting_window=spotting_window,
-        **load_recognizer_options(options),
+        **load_recognizer_options(options, recognizer),
     )
     summary = result.summary(dataset, split)
     path = result.model.save(out)

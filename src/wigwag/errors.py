@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["BackendError", "ConfigError", "SourceError", "WigwagError"]
+__all__ = ["BackendError", "ConfigError", "MalformedConfigError", "SourceError", "WigwagError"]
 
 
 class WigwagError(Exception):
@@ -11,6 +11,11 @@ class WigwagError(Exception):
 
 class ConfigError(WigwagError):
     """A configuration file is missing, malformed or invalid; the message names file and line."""
+
+
+class MalformedConfigError(ConfigError):
+    """A file cannot be read as a document at all: missing, not UTF-8, not valid YAML or
+    JSON, or beyond the loader's limits (size, nesting, expanded aliases)."""
 
 
 class SourceError(WigwagError):

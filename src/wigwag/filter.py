@@ -18,15 +18,21 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wigwag.types import NOTHING, Event, Gesture
 
-__all__ = ["FilterConfig", "StabilityFilter"]
+__all__ = ["MAX_WINDOW", "FilterConfig", "StabilityFilter"]
+
+#: Longest voting window, in frames (half a minute at 30 fps): the window is a deque the
+#: filter keeps and counts every frame, so its length must stay a number of frames.
+MAX_WINDOW = 1000
 
 
 class FilterConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     k: int = Field(default=4, ge=1, description="Frames out of the last n that must agree.")
-    n: int = Field(default=6, ge=1, description="Length of the voting window in frames.")
-    min_hold: float = Field(default=0.3, ge=0.0, description="Seconds a gesture must hold before it fires.")
+    n: int = Field(default=6, ge=1, le=MAX_WINDOW, description="Length of the voting window in frames.")
+    min_hold: float = Field(
+        default=0.3, ge=0.0, allow_inf_nan=False, description="Seconds a gesture must hold before it fires."
+    )
     min_score: float = Field(
         default=0.0, ge=0.0, le=1.0, description="Answers scored lower count as nothing."
     )

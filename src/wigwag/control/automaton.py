@@ -7,7 +7,7 @@ unchanged; the same keys in YAML load too, plus three optional extras of ours::
     initial_state: q0
     cooldown: 4.0                 # seconds between two accepted inputs (the seed's 4 s)
     always: {stop: stop, cancel: cancel}   # symbols that act in every state (the default)
-    macros: {tour: macros/tour.txt}        # macro files, relative to this file
+    macros: {tour: macros/tour.txt}        # macro files in this file's folder (or below)
     aliases: {Y: go_to}                    # a recognizer's gesture name → the symbol it means
     transitions:
       - {from: q0, to: q2, with: go_to, action: null}
@@ -71,7 +71,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from wigwag.config import LineMap, load_document, load_model, resolve_config
@@ -278,7 +277,8 @@ class AutomatonSpec(BaseModel):
         default_factory=_default_always, description="Symbols that act in every state; replaces the default."
     )
     macros: dict[str, str] = Field(
-        default_factory=dict, description="Macro name → macro file, relative to this file."
+        default_factory=dict,
+        description="Macro name → macro file, relative to this file and in its folder (or below).",
     )
     aliases: dict[str, str] = Field(
         default_factory=dict,
@@ -292,37 +292,8 @@ class AutomatonSpec(BaseModel):
         return spec
 
 
-def _json_lines(path: Path) -> LineMap:
-    """Where each key and item of a JSON file starts.
-
-    ``load_document`` gives no lines for JSON; JSON is YAML flow syntax, so YAML's composer
-    can find them. Best effort: a file YAML cannot compose gets no lines.
-    """
-    try:
-        root = yaml.compose(path.read_text(encoding="utf-8-sig"), Loader=yaml.SafeLoader)
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        return {}
-    lines: LineMap = {}
-
-    def walk(node: yaml.Node, loc: tuple[str | int, ...]) -> None:
-        lines.setdefault(loc, node.start_mark.line + 1)
-        if isinstance(node, yaml.MappingNode):
-            for key, value in node.value:
-                lines[(*loc, str(key.value))] = key.start_mark.line + 1
-                walk(value, (*loc, str(key.value)))
-        elif isinstance(node, yaml.SequenceNode):
-            for i, item in enumerate(node.value):
-                walk(item, (*loc, i))
-
-    if root is not None:
-        walk(root, ())
-    return lines
-
-
 def _load_spec(path: Path) -> tuple[AutomatonSpec, LineMap]:
     data, lines = load_document(path)
-    if not lines and path.suffix.lower() == ".json":
-        lines = _json_lines(path)
     return load_model(AutomatonSpec, path, data, lines), lines
 
 
@@ -1105,14 +1076,26 @@ class _Checker:
                 self.report(("always", key), message, "warning")
 
     def load_macros(self) -> None:
+        # An automaton file may name macros in its own folder (or below) only, so that a
+        # shared automaton cannot make wigwag read, and quote in errors, any other file.
+        # A spec built in Python has no file: its macro paths are the caller's own.
         for name, file in self.spec.macros.items():
             macro_path = Path(file)
-            if not macro_path.is_absolute():
-                if self.path is None:
+            if self.path is None:
+                if not macro_path.is_absolute():
                     message = f"macro file {file!r} is relative, but the automaton has no file"
                     self.report(("macros", name), message)
                     continue
+            else:
+                folder = self.path.parent.resolve()
                 macro_path = self.path.parent / macro_path
+                if not macro_path.resolve().is_relative_to(folder):
+                    message = (
+                        f"macro {name}: {file!r} is outside the automaton's folder {folder}; an "
+                        "automaton file may only name macro files in its folder or below it"
+                    )
+                    self.report(("macros", name), message)
+                    continue
             try:
                 found = read_macro_lines(macro_path)
             except ConfigError as err:

@@ -10,6 +10,7 @@ A macro file holds one symbol per line, as the seed's ``macro_test.txt``::
     drop_down
 
 Blank lines and ``#`` comments are skipped; symbols match the automaton case-insensitively.
+A macro file must be a regular file of UTF-8 text of at most :data:`MAX_MACRO_BYTES`.
 A macro is checked as a whole against an automaton (:func:`validate_macro`) before anything
 of it runs; :class:`MacroRecorder` collects the symbols an automaton accepted, for
 ``wigwag macro record``.
@@ -17,16 +18,19 @@ of it runs; :class:`MacroRecorder` collects the symbols an automaton accepted, f
 
 from __future__ import annotations
 
+import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from wigwag.config import read_config_text
 from wigwag.errors import ConfigError
 
 if TYPE_CHECKING:
     from wigwag.control.automaton import Automaton, AutomatonSpec, Machine, Step
 
 __all__ = [
+    "MAX_MACRO_BYTES",
     "MacroRecorder",
     "read_macro",
     "read_macro_lines",
@@ -36,15 +40,21 @@ __all__ = [
 ]
 
 
+#: Largest macro file read, in bytes; a macro of ten thousand symbols takes about 100 kB.
+MAX_MACRO_BYTES = 1024 * 1024
+
+
 def read_macro_lines(path: str | Path) -> list[tuple[int, str]]:
     """(line number, symbol) for every symbol of a macro file; ConfigError names file:line."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise ConfigError(f"Could not read macro {path}: not UTF-8 text ({err.reason})") from err
+        mode = path.stat().st_mode
     except OSError as err:
         raise ConfigError(f"Could not read macro {path}: {err.strerror or err}") from err
+    if not stat.S_ISREG(mode):
+        # A device (/dev/zero) or a pipe would never end, or never start.
+        raise ConfigError(f"Could not read macro {path}: not a regular file")
+    text = read_config_text(path, what="macro ", max_bytes=MAX_MACRO_BYTES)
     found: list[tuple[int, str]] = []
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()

@@ -9,14 +9,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from wigwag.config import load_options
 from wigwag.errors import ConfigError
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.sequences import SequenceDataset
 from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels
-from wigwag.recognizers.sequence import SequenceClassifier, create_sequence_recognizer
+from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier, create_sequence_recognizer
 from wigwag.types import NOTHING
 
 __all__ = [
@@ -28,17 +28,28 @@ __all__ = [
 ]
 
 
-def load_recognizer_options(path: Path | None) -> dict[str, Any]:
-    """A small YAML mapping of recognizer options (``n_states: 9``), or none."""
+def load_recognizer_options(path: Path | None, recognizer: str | None = None) -> dict[str, Any]:
+    """A small YAML (or JSON) mapping of recognizer options (``n_states: 9``), or none.
+
+    With ``recognizer`` (a registry name) the options are checked as training will use
+    them: against the recognizer's constructor (types, unknown options with a hint), then
+    by building it, so that a bad value is refused now, naming the file, not after the
+    dataset is read.
+    """
     if path is None:
         return {}
+    if recognizer is None or recognizer not in SEQUENCE_RECOGNIZERS:
+        return load_options(path, _any_options, name="recognizer options")
+    options = load_options(path, SEQUENCE_RECOGNIZERS[recognizer], name=f"{recognizer} options")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f"Could not load recognizer options from {path}: {err}") from err
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}:1: recognizer options must be a mapping of option: value")
-    return data
+        create_sequence_recognizer(recognizer, **options)
+    except (ConfigError, TypeError, ValueError) as err:
+        raise ConfigError(f"{path}: {err}") from err
+    return options
+
+
+def _any_options(**options: Any) -> None:
+    """Stands for a recognizer not named yet: any mapping passes."""
 
 
 def _stack(dataset: SequenceDataset, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -28,6 +28,12 @@ the map's lower-left corner, as in a ROS map YAML, which therefore loads unchang
 
 Maps drawn coarser than 0.1 m are refined when loaded (a 0.5 m character becomes 5x5
 cells): the robot's footprint and paths need cells smaller than the robot.
+
+A world is held in memory cell by cell, so its size is bounded in cells, checked before
+anything is allocated (an image's size is read from its header before it is decoded): at
+most :data:`MAX_WORLD_CELLS` cells once refined, the robot's radius at most
+:data:`MAX_RADIUS_CELLS` cells, the laser's range at most :data:`MAX_SENSOR_CELLS` cells
+(when the map is discovered), and every coordinate within :data:`MAX_COORDINATE` metres.
 """
 
 from __future__ import annotations
@@ -47,17 +53,40 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, model_validator
 
 from wigwag.config import LineMap, load_document, load_model, resolve_config
 from wigwag.errors import ConfigError
+from wigwag.image_files import header_size, read_image
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import inflate, solid_cells
 
-__all__ = ["MAX_CELL", "Parcel", "Waypoint", "World", "WorldFile", "load_world"]
+__all__ = [
+    "MAX_CELL",
+    "MAX_COORDINATE",
+    "MAX_RADIUS_CELLS",
+    "MAX_SENSOR_CELLS",
+    "MAX_WORLD_CELLS",
+    "Parcel",
+    "Waypoint",
+    "World",
+    "WorldFile",
+    "load_world",
+]
 
 logger = logging.getLogger(__name__)
 
 #: Coarsest cell the world works with, in metres; coarser maps are refined on loading.
 MAX_CELL = 0.1
+#: Most cells a world may have once refined (2000 x 2000: a 200 m square at 0.1 m). The
+#: simulator keeps several arrays of this size and plans paths over them.
+MAX_WORLD_CELLS = 4_000_000
+#: Most cells the robot's radius may span: the footprint kernel grows with its square.
+MAX_RADIUS_CELLS = 50
+#: Most cells the simulated laser may reach in a discovered map (``known: false``): each
+#: scan casts rays whose points grow with the square of this.
+MAX_SENSOR_CELLS = 250
+#: Largest coordinate (and origin) in metres, so that positions stay cells of the grid.
+MAX_COORDINATE = 1_000_000.0
 
-Coordinates = Annotated[list[FiniteFloat], Field(min_length=2, max_length=3)]
+Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Coordinates = Annotated[list[Coordinate], Field(min_length=2, max_length=3)]
 _NAME = re.compile(r"^\S+$")
 
 
@@ -67,7 +96,9 @@ class WorldFile(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     description: str | None = None
-    resolution: float = Field(gt=0.0, allow_inf_nan=False, description="Metres per character or pixel.")
+    resolution: float = Field(
+        gt=0.0, le=100.0, allow_inf_nan=False, description="Metres per character or pixel."
+    )
     rows: str | list[str] | None = Field(
         default=None, description="The map in characters, north row first: # wall, . free, ? unmapped, A-Z."
     )
@@ -217,14 +248,17 @@ class World:
         it in errors."""
         lines = lines or {}
         origin = (spec.origin[0], spec.origin[1])
+        factor = max(1, math.ceil(spec.resolution / MAX_CELL - 1e-9))
+        scale = _scale_problems(spec, spec.resolution / factor)
+        if scale:
+            raise ConfigError(_describe(path, lines, scale))
         letters: dict[str, tuple[int, int]] = {}
         if spec.rows is not None:
-            data, letters = _parse_rows(spec.rows, path, lines)
+            data, letters = _parse_rows(spec.rows, path, lines, factor=factor)
         else:
             assert spec.image is not None  # the model requires one of them
-            data = _read_image(path.parent / spec.image, spec, path, lines)
+            data = _read_image(path.parent / spec.image, spec, path, lines, factor=factor)
         coarse = OccupancyGrid(data, spec.resolution, origin)
-        factor = max(1, math.ceil(spec.resolution / MAX_CELL - 1e-9))
         fine = np.repeat(np.repeat(data, factor, axis=0), factor, axis=1)
         grid = OccupancyGrid(fine, spec.resolution / factor, origin)
 
@@ -450,8 +484,47 @@ def load_world(name_or_path: str | os.PathLike[str]) -> World:
 _CELLS = {"#": OCCUPIED, ".": FREE, "?": UNKNOWN, " ": UNKNOWN}
 
 
+def _scale_problems(spec: WorldFile, cell: float) -> list[tuple[tuple[str | int, ...], str]]:
+    """What makes the robot or its laser span too many cells of ``cell`` metres."""
+    problems: list[tuple[tuple[str | int, ...], str]] = []
+    radius_cells = spec.robot_radius / cell
+    if radius_cells > MAX_RADIUS_CELLS:
+        problems.append(
+            (
+                ("resolution",),
+                f"cells of {cell:g} m are too fine for a robot of radius {spec.robot_radius:g} m: it would "
+                f"span {radius_cells:.3g} cells, and at most {MAX_RADIUS_CELLS} are allowed",
+            )
+        )
+    sensor_cells = spec.sensor_range / cell
+    if not spec.known and sensor_cells > MAX_SENSOR_CELLS:
+        problems.append(
+            (
+                ("sensor_range",),
+                f"a laser of {spec.sensor_range:g} m would reach {sensor_cells:.3g} cells of {cell:g} m; "
+                f"at most {MAX_SENSOR_CELLS} are allowed in a map the robot discovers (known: false)",
+            )
+        )
+    return problems
+
+
+def _check_cells(
+    height: int, width: int, factor: int, path: Path, lines: LineMap, key: Literal["rows", "image"]
+) -> None:
+    """Refuse a map that would have more than MAX_WORLD_CELLS once refined, before it is made."""
+    cells = height * width * factor * factor
+    if cells > MAX_WORLD_CELLS:
+        refined = (
+            f" ({height * factor} x {width * factor} once refined to {MAX_CELL:g} m)" if factor > 1 else ""
+        )
+        raise ConfigError(
+            f"{path}:{lines.get((key,), 1)}: {key}: a map of {height} x {width}{refined} has {cells} cells; "
+            f"the limit is {MAX_WORLD_CELLS} (use a coarser resolution or a smaller map)"
+        )
+
+
 def _parse_rows(
-    rows: str | list[str], path: Path, lines: LineMap
+    rows: str | list[str], path: Path, lines: LineMap, *, factor: int = 1
 ) -> tuple[np.ndarray, dict[str, tuple[int, int]]]:
     """Cells (row 0 at the south edge) and the (row, col) of each letter."""
     if isinstance(rows, str):
@@ -469,6 +542,7 @@ def _parse_rows(
     width = max(len(t) for t in texts)
     if width == 0:
         raise ConfigError(f"{path}:{lines.get(('rows',), 1)}: rows: the map has no columns")
+    _check_cells(len(texts), width, factor, path, lines, "rows")
     data = np.full((len(texts), width), UNKNOWN, dtype=np.int8)
     letters: dict[str, tuple[int, int]] = {}
     problems: list[str] = []
@@ -493,10 +567,14 @@ def _parse_rows(
     return data, letters
 
 
-def _read_image(image: Path, spec: WorldFile, path: Path, lines: LineMap) -> np.ndarray:
-    pixels = cv2.imread(str(image), cv2.IMREAD_UNCHANGED)
-    if pixels is None:
-        raise ConfigError(f"{path}:{lines.get(('image',), 1)}: image: could not read {image}")
+def _read_image(image: Path, spec: WorldFile, path: Path, lines: LineMap, *, factor: int = 1) -> np.ndarray:
+    where = f"{path}:{lines.get(('image',), 1)}: image"
+    try:
+        width, height = header_size(image)
+        _check_cells(height, width, factor, path, lines, "image")
+        pixels = read_image(image, cv2.IMREAD_UNCHANGED, max_pixels=MAX_WORLD_CELLS)
+    except ValueError as err:
+        raise ConfigError(f"{where}: could not read {image}: {err}") from err
     if pixels.ndim == 3:
         # map_server averages the colour channels and ignores alpha in trinary mode.
         pixels = pixels[:, :, : min(3, pixels.shape[2])].mean(axis=2)

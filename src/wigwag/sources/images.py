@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 
 from wigwag.errors import SourceError
+from wigwag.image_files import MAX_IMAGE_PIXELS, header_size, read_image
 from wigwag.sources.base import SourceBase, fit_image
 from wigwag.types import Frame
 
@@ -22,8 +23,10 @@ logger = logging.getLogger(__name__)
 class ImageFolderSource(SourceBase):
     """The given image files in order; t = position / fps.
 
-    An image that cannot be decoded is skipped with a warning; its position still counts,
-    so t stays tied to the file it belongs to.
+    An image that cannot be decoded, or whose header declares more than
+    :data:`~wigwag.image_files.MAX_IMAGE_PIXELS` pixels (checked before decoding), is
+    skipped with a warning; its position still counts, so t stays tied to the file it
+    belongs to.
     """
 
     def __init__(
@@ -46,9 +49,10 @@ class ImageFolderSource(SourceBase):
             index = self._next
             path = self._paths[index]
             self._next += 1
-            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-            if image is None:
-                logger.warning("%s: cannot decode image, skipping it", path)
+            try:
+                image = read_image(path, cv2.IMREAD_COLOR)
+            except ValueError as err:
+                logger.warning("%s: %s; skipping it", path, err)
                 continue
             return Frame(
                 t=index / self._rate, index=index, image=fit_image(image, self._image_size), source=self.name
@@ -63,6 +67,8 @@ class GifSource(SourceBase):
     """Frames of an animated GIF; t is the sum of the durations of the frames before.
 
     A frame without a duration (or with 0, which browsers also replace) lasts 1 / fps.
+    A GIF whose header declares frames of more than
+    :data:`~wigwag.image_files.MAX_IMAGE_PIXELS` pixels is refused before any is decoded.
     """
 
     def __init__(self, path: Path, *, fps: float = 10.0, image_size: tuple[int, int] | None = None) -> None:
@@ -74,6 +80,15 @@ class GifSource(SourceBase):
         self._image_size = image_size
         self._index = 0
         self._t = 0.0
+        try:
+            width, height = header_size(path)
+        except ValueError as err:
+            raise SourceError(f"{path}: cannot open as a GIF: {err}") from err
+        if width * height > MAX_IMAGE_PIXELS:
+            raise SourceError(
+                f"{path}: GIF frames of {width} x {height} = {width * height} pixels are larger than "
+                f"the limit of {MAX_IMAGE_PIXELS} pixels"
+            )
         try:
             self._file: Any = iio.imopen(path, "r", plugin="pillow")
             self._frames: Iterator[np.ndarray] | None = iter(self._file.iter(mode="RGB"))
