@@ -461,6 +461,31 @@ def test_a_missing_macro_file_is_a_config_error(tmp_path: Path) -> None:
         _automaton(tmp_path, _MACRO_AUTOMATON)
 
 
+@pytest.mark.parametrize(
+    "where", ["../secret.txt", "/dev/zero", "{outside}/secret.txt", "macros/link.txt"], ids=str
+)
+def test_an_automaton_cannot_name_a_macro_outside_its_folder_nor_quote_one(
+    tmp_path: Path, where: str
+) -> None:
+    (tmp_path / "secret.txt").write_text("password123\n")
+    folder = tmp_path / "automaton"
+    (folder / "macros").mkdir(parents=True)
+    (folder / "macros" / "link.txt").symlink_to(tmp_path / "secret.txt")
+    text = _MACRO_AUTOMATON.replace("macros/fetch.txt", where.format(outside=tmp_path))
+    with pytest.raises(
+        ConfigError, match=r"automaton\.yaml:4: macros\.fetch: .*outside the automaton's folder"
+    ) as err:
+        _automaton(folder, text)
+    assert "password123" not in str(err.value)
+
+
+def test_a_macro_file_given_in_python_with_no_automaton_file_may_lie_anywhere(tmp_path: Path) -> None:
+    (tmp_path / "fetch.txt").write_text("go_to\nb\n")
+    data = yaml.safe_load(_MACRO_AUTOMATON.replace("macros/fetch.txt", str(tmp_path / "fetch.txt")))
+    automaton = Automaton.from_spec(AutomatonSpec.model_validate(data))
+    assert automaton.machine.macros == {"fetch": ("go_to", "b")}
+
+
 def test_a_macro_run_from_the_wrapper_is_validated_first(warehouse: Automaton) -> None:
     refused = warehouse.run_macro(["go_to", "b", "drop_down"], 0.0, name="bad")
     assert not refused.accepted

@@ -8,6 +8,7 @@ import pytest
 
 from wigwag.control.automaton import Automaton, AutomatonState, Step, load_automaton
 from wigwag.control.macros import (
+    MAX_MACRO_BYTES,
     MacroRecorder,
     read_macro,
     read_macro_lines,
@@ -70,6 +71,17 @@ def test_a_missing_or_binary_macro_file_is_a_config_error(tmp_path: Path) -> Non
     binary.write_bytes(b"\xff\xfe\x00go")
     with pytest.raises(ConfigError, match="not UTF-8"):
         read_macro(binary)
+
+
+def test_a_macro_that_is_no_regular_file_or_too_large_is_refused_unread(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"Could not read macro /dev/zero: not a regular file"):
+        read_macro("/dev/zero")
+    large = tmp_path / "large.txt"
+    large.write_text("go_to\n" * (MAX_MACRO_BYTES // 6 + 1))
+    with pytest.raises(
+        ConfigError, match=rf"large\.txt: macro file larger than the limit of {MAX_MACRO_BYTES}"
+    ):
+        read_macro(large)
 
 
 def test_a_written_macro_reads_back_to_the_same_symbols(tmp_path: Path) -> None:

@@ -4,6 +4,7 @@ import itertools
 import json
 import logging
 import re
+import zlib
 from pathlib import Path
 
 import cv2
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from wigwag.errors import SourceError
+from wigwag.image_files import MAX_IMAGE_PIXELS
 from wigwag.skeletons import BODY25, COCO18
 from wigwag.sources import GifSource, ImageFolderSource, OpenPoseSource, Source, VideoFileSource, open_source
 from wigwag.types import Frame
@@ -237,3 +239,49 @@ def test_openpose_malformed_json_raises_naming_the_file(tmp_path: Path) -> None:
         assert source.read() is not None
         with pytest.raises(SourceError, match=re.escape("clip_000000000001_keypoints.json")):
             source.read()
+
+
+def _png_declaring(width: int, height: int) -> bytes:
+    """A PNG header declaring width x height grey pixels, with almost no data."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return len(data).to_bytes(4, "big") + kind + data + zlib.crc32(kind + data).to_bytes(4, "big")
+
+    header = width.to_bytes(4, "big") + height.to_bytes(4, "big") + bytes([8, 0, 0, 0, 0])
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(b""))
+        + chunk(b"IEND", b"")
+    )
+
+
+def test_image_folder_skips_an_image_too_large_by_its_header_without_decoding_it(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cv2.imwrite(str(tmp_path / "a.png"), np.zeros((4, 4, 3), dtype=np.uint8))
+    (tmp_path / "b.png").write_bytes(_png_declaring(8000, 6000))
+    decode = cv2.imread
+
+    def only_small(name: str, *flags: int) -> object:
+        assert not name.endswith("b.png"), "the oversized image was decoded"
+        return decode(name, *flags)
+
+    monkeypatch.setattr(cv2, "imread", only_small)
+    with caplog.at_level(logging.WARNING):
+        frames = _read_all(tmp_path)
+    assert [f.index for f in frames] == [0]
+    assert (
+        f"b.png: image of 8000 x 6000 = 48000000 pixels is larger than the limit of {MAX_IMAGE_PIXELS}"
+        in (caplog.text)
+    )
+
+
+def test_a_gif_declaring_frames_beyond_the_limit_is_refused_before_decoding(tmp_path: Path) -> None:
+    path = tmp_path / "wave.gif"
+    iio.imwrite(path, [np.zeros((16, 20, 3), dtype=np.uint8)] * 2, duration=100, loop=0)
+    data = bytearray(path.read_bytes())
+    data[6:10] = (8000).to_bytes(2, "little") * 2  # the logical screen: 8000 x 8000
+    path.write_bytes(bytes(data))
+    with pytest.raises(SourceError, match=rf"wave\.gif: .*8000 x 8000 .*limit of {MAX_IMAGE_PIXELS}"):
+        open_source(str(path))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import zlib
 from pathlib import Path
 
 import cv2
@@ -12,7 +13,14 @@ import pytest
 from wigwag.config import shipped_configs
 from wigwag.errors import ConfigError
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
-from wigwag.robots.world import MAX_CELL, World, load_world
+from wigwag.robots.world import (
+    MAX_CELL,
+    MAX_RADIUS_CELLS,
+    MAX_SENSOR_CELLS,
+    MAX_WORLD_CELLS,
+    World,
+    load_world,
+)
 
 ROOMS = """\
 ##########
@@ -287,3 +295,78 @@ def test_the_example_in_the_module_documentation_loads(tmp_path: Path) -> None:
     assert set(world.waypoints) == {"A", "B", "D", "dock"}
     assert world.parcel_at("box") == "A"
     assert world.start == (1.25, 0.75, 0.0)
+
+
+# --- Limits ------------------------------------------------------------------------------
+
+
+def _png_declaring(width: int, height: int) -> bytes:
+    """A PNG header declaring width x height grey pixels, with almost no data."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return len(data).to_bytes(4, "big") + kind + data + zlib.crc32(kind + data).to_bytes(4, "big")
+
+    header = width.to_bytes(4, "big") + height.to_bytes(4, "big") + bytes([8, 0, 0, 0, 0])
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(b""))
+        + chunk(b"IEND", b"")
+    )
+
+
+def test_a_map_too_large_once_refined_is_refused_before_it_is_allocated(tmp_path: Path) -> None:
+    # Each 100 m character would become 1000 x 1000 cells of 0.1 m.
+    path = write(tmp_path, "resolution: 100\nrows: ['###', '#.#', '###']\n")
+    with pytest.raises(
+        ConfigError, match=rf"world\.yaml:2: rows: a map of 3 x 3 \(3000 x 3000 .*limit is {MAX_WORLD_CELLS}"
+    ):
+        World.load(path)
+
+
+def test_cells_too_fine_for_the_robot_or_its_laser_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=rf"world\.yaml:1: resolution: .*at most {MAX_RADIUS_CELLS}"):
+        World.load(write(tmp_path, "resolution: 1.0e-9\nrows: ['###', '#.#', '###']\n"))
+    path = write(
+        tmp_path, "resolution: 0.01\nrobot_radius: 0.05\nknown: false\nrows: ['####', '#..#', '####']\n"
+    )
+    with pytest.raises(ConfigError, match=rf"world\.yaml:\d+: sensor_range: .*at most {MAX_SENSOR_CELLS}"):
+        World.load(path)
+
+
+def test_a_coordinate_beyond_the_limit_is_refused(tmp_path: Path) -> None:
+    path = write(
+        tmp_path, f"resolution: 0.5\nrows: {ROOMS.splitlines()!r}\nwaypoints: {{far: [1.0e308, 1]}}\n"
+    )
+    with pytest.raises(ConfigError, match=r"world\.yaml:3: waypoints\.far\[0\]: .*less than or equal to"):
+        World.load(path)
+
+
+@pytest.mark.parametrize(
+    ("side", "declared"), [(3000, "3000 x 3000 = 9000000 pixels"), (60000, "3600000000 pixels")]
+)
+def test_a_world_image_too_large_is_refused_from_its_header_without_decoding_it(
+    side: int, declared: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "map.png").write_bytes(_png_declaring(side, side))
+    decoded: list[str] = []
+    monkeypatch.setattr(cv2, "imread", lambda name, *flags: decoded.append(name))
+    with pytest.raises(
+        ConfigError, match=rf"world\.yaml:2: image: .*{declared}.* limit of {MAX_WORLD_CELLS}"
+    ):
+        World.load(write(tmp_path, "resolution: 0.1\nimage: map.png\n"))
+    assert decoded == []
+
+
+def test_a_world_png_whose_chunk_runs_past_its_end_is_refused_before_decoding(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _, png = cv2.imencode(".png", np.full((12, 20), 254, np.uint8))
+    data = bytearray(png.tobytes())
+    data[33] ^= 0x80  # the IDAT chunk's length: OpenCV would allocate 2 GB for it
+    (tmp_path / "map.png").write_bytes(bytes(data))
+    decoded: list[str] = []
+    monkeypatch.setattr(cv2, "imread", lambda name, *flags: decoded.append(name))
+    with pytest.raises(ConfigError, match=r"world\.yaml:2: image: .*damaged PNG: its 'IDAT' chunk declares"):
+        World.load(write(tmp_path, "resolution: 0.1\nimage: map.png\n"))
+    assert decoded == []

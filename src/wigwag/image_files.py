@@ -11,6 +11,7 @@ its file before OpenCV sees it.
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -18,29 +19,39 @@ import cv2
 import numpy as np
 from PIL import Image
 
-__all__ = ["MAX_IMAGE_PIXELS", "header_size", "read_image"]
+__all__ = ["MAX_IMAGE_PIXELS", "checked_size", "read_image"]
 
 #: Largest image decoded, in pixels: an 8K frame (7680 x 4320) fits, with room to spare.
 MAX_IMAGE_PIXELS = 40_000_000
 
 
-def header_size(path: Path) -> tuple[int, int]:
+def checked_size(path: Path, *, max_pixels: int = MAX_IMAGE_PIXELS) -> tuple[int, int]:
     """(width, height) from the file's header, without decoding it.
 
-    Raises ValueError naming the problem when the header cannot be read.
+    Raises ValueError saying why when the header cannot be read or declares more than
+    ``max_pixels`` pixels (the message gives the size and the limit).
     """
     try:
         with warnings.catch_warnings():
-            # Pillow warns above its own, larger, limit; the caller decides.
+            # Pillow warns above its own, larger, limit; ours is checked below.
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             with Image.open(path) as image:
                 width, height = image.size
     except Image.DecompressionBombError as err:
-        raise ValueError(f"its header declares an image of more than {MAX_IMAGE_PIXELS} pixels") from err
+        found = re.search(r"\((\d+) pixels\)", str(err))
+        declared = f"{found.group(1)} pixels" if found else "more pixels than Pillow opens"
+        raise ValueError(
+            f"its header declares {declared}, more than the limit of {max_pixels} pixels"
+        ) from err
     except FileNotFoundError as err:
         raise ValueError("no such file") from err
     except Exception as err:  # Pillow raises many types for damaged or unknown headers
         raise ValueError(f"cannot read its image header ({type(err).__name__})") from err
+    if width * height > max_pixels:
+        raise ValueError(
+            f"image of {width} x {height} = {width * height} pixels is larger than the limit of "
+            f"{max_pixels} pixels"
+        )
     return int(width), int(height)
 
 
@@ -49,13 +60,8 @@ def read_image(
 ) -> np.ndarray:
     """Decode ``path`` with OpenCV (``flags`` as for ``cv2.imread``) when its header gives
     at most ``max_pixels``; raises ValueError saying why not (too large, with the limit;
-    unreadable header; undecodable data)."""
-    width, height = header_size(path)
-    if width * height > max_pixels:
-        raise ValueError(
-            f"image of {width} x {height} = {width * height} pixels is larger than the limit of "
-            f"{max_pixels} pixels"
-        )
+    unreadable header; a damaged PNG; undecodable data)."""
+    checked_size(path, max_pixels=max_pixels)
     _check_png_chunks(path)
     pixels = cv2.imread(str(path), flags)
     if pixels is None:

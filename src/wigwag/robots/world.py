@@ -53,7 +53,7 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, model_validator
 
 from wigwag.config import LineMap, load_document, load_model, resolve_config
 from wigwag.errors import ConfigError
-from wigwag.image_files import header_size, read_image
+from wigwag.image_files import read_image
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import inflate, solid_cells
 
@@ -508,18 +508,18 @@ def _scale_problems(spec: WorldFile, cell: float) -> list[tuple[tuple[str | int,
     return problems
 
 
-def _check_cells(
-    height: int, width: int, factor: int, path: Path, lines: LineMap, key: Literal["rows", "image"]
-) -> None:
-    """Refuse a map that would have more than MAX_WORLD_CELLS once refined, before it is made."""
+def _check_cells(height: int, width: int, factor: int, path: Path, lines: LineMap) -> None:
+    """Refuse a map drawn in rows that would have more than MAX_WORLD_CELLS once refined,
+    before it is made."""
     cells = height * width * factor * factor
     if cells > MAX_WORLD_CELLS:
         refined = (
             f" ({height * factor} x {width * factor} once refined to {MAX_CELL:g} m)" if factor > 1 else ""
         )
+        where = f"{path}:{lines.get(('rows',), 1)}: rows"
         raise ConfigError(
-            f"{path}:{lines.get((key,), 1)}: {key}: a map of {height} x {width}{refined} has {cells} cells; "
-            f"the limit is {MAX_WORLD_CELLS} (use a coarser resolution or a smaller map)"
+            f"{where}: a map of {height} x {width}{refined} has {cells} cells; the limit is "
+            f"{MAX_WORLD_CELLS} (use a coarser resolution or a smaller map)"
         )
 
 
@@ -542,7 +542,7 @@ def _parse_rows(
     width = max(len(t) for t in texts)
     if width == 0:
         raise ConfigError(f"{path}:{lines.get(('rows',), 1)}: rows: the map has no columns")
-    _check_cells(len(texts), width, factor, path, lines, "rows")
+    _check_cells(len(texts), width, factor, path, lines)
     data = np.full((len(texts), width), UNKNOWN, dtype=np.int8)
     letters: dict[str, tuple[int, int]] = {}
     problems: list[str] = []
@@ -570,11 +570,15 @@ def _parse_rows(
 def _read_image(image: Path, spec: WorldFile, path: Path, lines: LineMap, *, factor: int = 1) -> np.ndarray:
     where = f"{path}:{lines.get(('image',), 1)}: image"
     try:
-        width, height = header_size(image)
-        _check_cells(height, width, factor, path, lines, "image")
-        pixels = read_image(image, cv2.IMREAD_UNCHANGED, max_pixels=MAX_WORLD_CELLS)
+        pixels = read_image(image, cv2.IMREAD_UNCHANGED, max_pixels=MAX_WORLD_CELLS // (factor * factor))
     except ValueError as err:
-        raise ConfigError(f"{where}: could not read {image}: {err}") from err
+        refined = (
+            f" (each pixel of {spec.resolution:g} m becomes {factor} x {factor} cells, and a world may have "
+            f"at most {MAX_WORLD_CELLS} cells)"
+            if factor > 1
+            else ""
+        )
+        raise ConfigError(f"{where}: could not read {image}: {err}{refined}") from err
     if pixels.ndim == 3:
         # map_server averages the colour channels and ignores alpha in trinary mode.
         pixels = pixels[:, :, : min(3, pixels.shape[2])].mean(axis=2)

@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from wigwag.errors import SourceError
-from wigwag.image_files import MAX_IMAGE_PIXELS, header_size, read_image
+from wigwag.image_files import checked_size, read_image
 from wigwag.sources.base import SourceBase, fit_image
 from wigwag.types import Frame
 
@@ -81,14 +81,9 @@ class GifSource(SourceBase):
         self._index = 0
         self._t = 0.0
         try:
-            width, height = header_size(path)
+            checked_size(path)
         except ValueError as err:
             raise SourceError(f"{path}: cannot open as a GIF: {err}") from err
-        if width * height > MAX_IMAGE_PIXELS:
-            raise SourceError(
-                f"{path}: GIF frames of {width} x {height} = {width * height} pixels are larger than "
-                f"the limit of {MAX_IMAGE_PIXELS} pixels"
-            )
         try:
             self._file: Any = iio.imopen(path, "r", plugin="pillow")
             self._frames: Iterator[np.ndarray] | None = iter(self._file.iter(mode="RGB"))
