@@ -85,8 +85,8 @@ MAX_SENSOR_CELLS = 250
 #: Largest coordinate (and origin) in metres, so that positions stay cells of the grid.
 MAX_COORDINATE = 1_000_000.0
 
-Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
-Coordinates = Annotated[list[Coordinate], Field(min_length=2, max_length=3)]
+_Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Coordinates = Annotated[list[_Coordinate], Field(min_length=2, max_length=3)]
 _NAME = re.compile(r"^\S+$")
 
 
