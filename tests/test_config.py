@@ -265,6 +265,9 @@ def test_robot_options_are_checked_against_the_back_end_naming_file_line_and_a_h
     path = _write(tmp_path, "robot.yaml", "stamped: maybe\nnamespace: /r1\n")
     with pytest.raises(ConfigError, match=r"robot\.yaml:1: stamped: Input should be a valid boolean"):
         load_robot_options(path, "ros2")
+    path = _write(tmp_path, "robot.yaml", "x: 1.0e300\ny: 1.0\n")
+    with pytest.raises(ConfigError, match=r"robot\.yaml:1: x: Input should be less than or equal to"):
+        build_robot("sim", world="warehouse", options=path)
     assert build_robot("sim", options=_write(tmp_path, "robot.yaml", "max_linear: 0.3\n")).max_linear == 0.3
 
 

@@ -59,8 +59,8 @@ max_linear: 0.4
 max_angular: 1.2
 stop_decel: 2.0
 command_timeout: 0.5
-x: 1.0
-y: 1.5
+x: 2.0
+y: 2.0
 yaw: 0.0
 plan_through_unknown: false
 goal_tolerance: 0.1
@@ -164,7 +164,7 @@ def test_a_damaged_json_automaton_is_refused_cleanly_and_alike_by_check_and_run(
 @pytest.mark.parametrize(
     ("name", "data", "read"),
     [
-        ("sim.yaml", SIM_OPTIONS, lambda path: build_robot("sim", options=path)),
+        ("sim.yaml", SIM_OPTIONS, lambda path: build_robot("sim", world="warehouse", options=path)),
         ("ros2.yaml", ROS2_OPTIONS, lambda path: load_robot_options(path, "ros2")),
         ("hmm.yaml", HMM_OPTIONS, lambda path: load_recognizer_options(path, "hmm")),
     ],

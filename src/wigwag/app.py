@@ -6,11 +6,11 @@ import json
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import cv2
 import numpy as np
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from wigwag.config import load_document, load_options, resolve_config, shipped_configs
 from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, load_automaton
@@ -27,7 +27,7 @@ from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
-from wigwag.robots.world import WorldFile
+from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.ros.bag import BagSource
 from wigwag.sources import Source
 from wigwag.sources.openpose import OpenPoseSource
@@ -239,7 +239,12 @@ def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
     else:
         # A back end registered by a plug-in checks its own options.
         factory = {"sim": SimRobot, "log": LogRobot}.get(robot, _any_options)
-    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",))
+    # The simulator's start must be a position on a world's grid, as a world's own is.
+    types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
+    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+
+
+_StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:

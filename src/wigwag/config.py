@@ -21,7 +21,7 @@ import inspect
 import json
 import math
 import typing
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
@@ -454,11 +454,16 @@ def _option_type(annotation: Any) -> Any:
 
 
 def options_model(
-    factory: Callable[..., object], *, name: str, exclude: Collection[str] = ()
+    factory: Callable[..., object],
+    *,
+    name: str,
+    exclude: Collection[str] = (),
+    types: Mapping[str, Any] | None = None,
 ) -> type[BaseModel]:
     """A pydantic model of ``factory``'s keyword options, from its signature and type hints,
     so that an options file is validated (types, unknown keys with a hint) before the
-    factory runs. ``**kwargs`` in the signature lets unknown keys through."""
+    factory runs. ``**kwargs`` in the signature lets unknown keys through; ``types``
+    replaces the annotation of some options (to add bounds)."""
     target = factory.__init__ if isinstance(factory, type) else factory  # type: ignore[misc]
     try:
         hints = typing.get_type_hints(target)
@@ -473,14 +478,20 @@ def options_model(
         if parameter.kind is inspect.Parameter.VAR_POSITIONAL or parameter.name in exclude:
             continue
         default = ... if parameter.default is inspect.Parameter.empty else parameter.default
-        fields[parameter.name] = (_option_type(hints.get(parameter.name, Any)), default)
+        annotation = (types or {}).get(parameter.name, hints.get(parameter.name, Any))
+        fields[parameter.name] = (_option_type(annotation), default)
     config = ConfigDict(extra=extra, arbitrary_types_allowed=True)  # type: ignore[typeddict-item]
     model: type[BaseModel] = create_model(name, __config__=config, **fields)
     return model
 
 
 def load_options(
-    path: Path, factory: Callable[..., object], *, name: str, exclude: Collection[str] = ()
+    path: Path,
+    factory: Callable[..., object],
+    *,
+    name: str,
+    exclude: Collection[str] = (),
+    types: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The keyword options in a YAML (or JSON) mapping file, validated against ``factory``'s
     signature (see :func:`options_model`); only the options the file gives are returned,
@@ -490,7 +501,7 @@ def load_options(
         return {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: {name} must be a mapping of option: value, got {type(data).__name__}")
-    validated = load_model(options_model(factory, name=name, exclude=exclude), path, data, lines)
+    validated = load_model(options_model(factory, name=name, exclude=exclude, types=types), path, data, lines)
     fields = type(validated).model_fields
     given = {key: getattr(validated, key) for key in validated.model_fields_set if key in fields}
     return given | dict(validated.model_extra or {})
