@@ -267,7 +267,7 @@ class VectorQuantizer:
     restore it as plain arrays (e.g. in an ``.npz``), without pickle.
     """
 
-    def __init__(self, n_symbols: int = 12, random_state: int = 0) -> None:
+    def __init__(self, n_symbols: int = 12, random_state: int | None = 0) -> None:
         self.n_symbols = n_symbols
         self.random_state = random_state
 
@@ -296,12 +296,15 @@ class VectorQuantizer:
         return self.fit(X).transform(X)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"codebook": self.codebook_.copy(), "random_state": np.array(self.random_state)}
+        # -1 stands for None: np.array(None) is an object array, which a model file refuses.
+        seed = -1 if self.random_state is None else self.random_state
+        return {"codebook": self.codebook_.copy(), "random_state": np.array(seed, dtype=np.int64)}
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> VectorQuantizer:
         codebook = np.asarray(arrays["codebook"], dtype=float)
-        quantizer = cls(n_symbols=len(codebook), random_state=int(arrays["random_state"]))
+        seed = int(arrays["random_state"])
+        quantizer = cls(n_symbols=len(codebook), random_state=None if seed == -1 else seed)
         quantizer.codebook_ = codebook
         return quantizer
 

@@ -98,6 +98,12 @@ class _AsPointHistory:
         return self.model.predict_proba(np.concatenate(rows), lengths)
 
 
+def _named(model: SequenceModel) -> str:
+    """A model as an error message should name it: by its file when it was loaded from one."""
+    source = getattr(model, "source_", "")
+    return f"the model {source}" if source else "a model"
+
+
 def _joint_index(tip: str | int) -> int:
     """A hand landmark by MediaPipe name (``index_finger_tip``) or number (8)."""
     if isinstance(tip, bool):
@@ -196,11 +202,17 @@ class DynamicHandRecognizer:
             expected = getattr(model, "n_features_in_", None)
             if expected is not None and expected != 2 * len(self._tips):
                 raise ConfigError(
-                    f"dynamic hands: a model was trained on {expected} features per frame, but "
-                    f"{len(self._tips)} fingertips give {2 * len(self._tips)}"
+                    f"dynamic hands: {_named(model)} was trained on {expected} features per frame, "
+                    f"but {len(self._tips)} fingertips give {2 * len(self._tips)}"
                 )
         none_labels = [str(n) for m in models for n in getattr(m, "none_labels", ())]
         self.static_labels = tuple(dict.fromkeys([*static_labels, *none_labels, *_ALWAYS_STILL]))
+        naming = detector if labeller is None else labeller
+        if all(str(c) in self.static_labels for c in naming.classes_):
+            raise ConfigError(
+                f"dynamic hands: {_named(naming)} has no dynamic gesture to name: its classes "
+                f"{[str(c) for c in naming.classes_]} all mean a still hand"
+            )
         self.spotter_options: _SpotterOptions = {
             "windows": tuple(windows),
             "step": step,

@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from wigwag.errors import ConfigError
 from wigwag.types import NOTHING
 
 __all__ = ["Detection", "GestureSpotter", "match_detections"]
@@ -81,6 +82,13 @@ class GestureSpotter:
     ) -> None:
         self.model = model
         self.labeller = labeller or model
+        if all(str(c) in static_labels for c in self.labeller.classes_):
+            # _close names a performance by the labeller's best dynamic class: it needs one.
+            source = getattr(self.labeller, "source_", "") or "the labeller"
+            raise ConfigError(
+                f"spotting: {source} has no dynamic gesture to name: its classes "
+                f"{[str(c) for c in self.labeller.classes_]} are all still labels"
+            )
         self.windows = tuple(sorted(windows))
         self.step = step
         self.threshold = threshold

@@ -21,8 +21,17 @@ from typing import Any
 import numpy as np
 
 from wigwag.errors import ConfigError
-from wigwag.features.hand import feature_vector
-from wigwag.modelfile import read_model_file, write_model_file
+from wigwag.features.hand import FEATURE_SETS, feature_vector
+from wigwag.modelfile import (
+    ModelArrays,
+    read_model_file,
+    require_bool,
+    require_int,
+    require_names,
+    require_number,
+    require_seed,
+    write_model_file,
+)
 from wigwag.types import NOTHING
 
 __all__ = ["RECOGNIZERS", "StaticHandClassifier"]
@@ -32,6 +41,10 @@ logger = logging.getLogger(__name__)
 #: The kinds of classifier ``fit`` can train.
 RECOGNIZERS = ("mlp", "knn")
 _FORMAT = "wigwag.static_hand/1"
+#: Bounds on options read from a file: far above any trained model, low enough that a
+#: damaged value cannot ask for gigabytes.
+_MAX_UNITS = 100_000
+_MAX_MEMBERS = 1_000
 
 
 class StaticHandClassifier:
@@ -91,6 +104,32 @@ class StaticHandClassifier:
         self.mirror_left = mirror_left
         self.random_state = random_state
 
+    def validate(self) -> None:
+        """Raise ConfigError when an option that shapes the model or its answers is invalid.
+
+        Runs at the start of ``fit`` and on every load, where the options come from a file.
+        """
+        if self.recognizer not in RECOGNIZERS:
+            raise ConfigError(f"unknown recognizer {self.recognizer!r}; choose from {', '.join(RECOGNIZERS)}")
+        features = require_names(list(self.features), "features", min_count=1)
+        unknown = [name for name in features if name not in FEATURE_SETS]
+        if unknown:
+            raise ConfigError(f"unknown hand feature sets {unknown}; known: {', '.join(FEATURE_SETS)}")
+        for size in self.hidden:
+            require_int(size, "hidden layer size", low=1, high=_MAX_UNITS)
+        require_int(self.n_models, "n_models", low=0, high=_MAX_MEMBERS)
+        require_number(self.threshold, "threshold")  # above 1: never sure, which switches answers off
+        require_names(list(self.none_labels), "none_labels")
+        require_bool(self.mirror_left, "mirror_left")
+        # Training options: a loaded model does not use them, but fit must not trip on them.
+        require_number(self.alpha, "alpha", low=0.0)
+        require_number(self.noise, "noise", low=0.0)
+        require_int(self.copies, "copies", low=0, high=1_000)
+        require_int(self.max_iter, "max_iter", low=1, high=10**9)
+        require_bool(self.early_stopping, "early_stopping")
+        require_bool(self.undersample, "undersample")
+        require_seed(self.random_state, "random_state")
+
     # -- features ---------------------------------------------------------------------------
 
     def transform(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
@@ -114,8 +153,7 @@ class StaticHandClassifier:
         self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
     ) -> StaticHandClassifier:
         """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped."""
-        if self.recognizer not in RECOGNIZERS:
-            raise ConfigError(f"unknown recognizer {self.recognizer!r}; choose from {', '.join(RECOGNIZERS)}")
+        self.validate()
         x = self.transform(points, handedness)
         y = np.asarray(labels, dtype=object)
         if len(x) != len(y):
@@ -224,8 +262,14 @@ class StaticHandClassifier:
         best = proba.argmax(axis=1)
         score = proba.max(axis=1)
         names = self.classes_[best]
-        unsure = (score < self.threshold) | np.array([name in self.none_labels for name in names], dtype=bool)
-        return np.where(unsure, NOTHING, names).astype(object), score
+        # A row with NaN (an overflow in the net) is no answer, whatever its argmax says.
+        broken = ~np.isfinite(proba).all(axis=1)
+        unsure = (
+            (score < self.threshold)
+            | broken
+            | np.array([name in self.none_labels for name in names], dtype=bool)
+        )
+        return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         return self.predict_with_score(points, handedness)[0]
@@ -271,25 +315,44 @@ class StaticHandClassifier:
 
     @classmethod
     def load(cls, path: str | Path) -> StaticHandClassifier:
-        """Read a model written by :meth:`save`; never unpickles anything."""
-        meta, arrays = read_model_file(path, what="hand model")
-        if meta.get("format") != _FORMAT:
-            raise ConfigError(f"{path}: not a wigwag static hand model (format {meta.get('format')!r})")
-        model = cls(**meta["options"])
+        """Read a model written by :meth:`save`; never unpickles anything.
+
+        Every array is checked against the metadata (see :mod:`wigwag.modelfile`): a file
+        that loads can predict. Anything else is a ConfigError naming the file.
+        """
+        meta, raw = read_model_file(path, what="hand model")
+        if meta["format"] != _FORMAT:
+            raise ConfigError(f"{path}: not a wigwag static hand model (format {meta['format']!r})")
+        arrays = ModelArrays(path, raw)
+        options = meta.get("options")
+        if not isinstance(options, dict):
+            raise arrays.error("no options in the hand model's metadata")
+        try:
+            model = cls(**options)
+            model.validate()
+            classes = require_names(meta.get("classes"), "classes", min_count=2, unique=True)
+        except (TypeError, ConfigError) as err:
+            raise arrays.error(f"bad metadata in the hand model: {err}") from err
         model.meta_ = meta
-        model.classes_ = np.array(meta["classes"], dtype=object)
-        model.mean_, model.scale_ = arrays["mean"], arrays["scale"]
-        model.n_features_in_ = len(model.mean_)
+        model.classes_ = np.array(classes, dtype=object)
+        width = feature_vector(np.zeros((0, 21, 2)), model.features).shape[-1]
+        model.mean_ = arrays.floats("mean", (width,))
+        model.scale_ = arrays.floats("scale", (width,), positive=True)
+        model.n_features_in_ = width
         if model.recognizer == "knn":
-            model.templates_, model.template_labels_ = arrays["templates"], arrays["template_labels"]
+            model.templates_ = arrays.floats("templates", (None, width))
+            if not len(model.templates_):
+                raise arrays.error("a nearest-neighbour model without templates")
+            model.template_labels_ = arrays.ints(
+                "template_labels", (len(model.templates_),), low=0, high=len(classes) - 1
+            )
         else:
-            keys = [tuple(int(n) for n in name.split("_")[1:]) for name in arrays if name.startswith("coef_")]
-            members = 1 + max(m for m, _ in keys)
-            layers = 1 + max(i for _, i in keys)
-            model.coefs_ = [[arrays[f"coef_{m}_{i}"] for i in range(layers)] for m in range(members)]
-            model.intercepts_ = [
-                [arrays[f"intercept_{m}_{i}"] for i in range(layers)] for m in range(members)
-            ]
+            # scikit-learn's binary MLP has a single logistic output.
+            outputs = 1 if len(classes) == 2 else len(classes)
+            model.coefs_, model.intercepts_ = arrays.mlp(
+                inputs=width, hidden=model.hidden, outputs=outputs, members=max(1, model.n_models)
+            )
+        arrays.finish()
         return model
 
 

@@ -16,12 +16,25 @@ import numpy as np
 
 from wigwag import modelfile
 from wigwag.errors import ConfigError
+from wigwag.modelfile import ModelArrays, require_int, require_names, require_number
 from wigwag.types import NOTHING
 
 if TYPE_CHECKING:
     from typing import Self
 
-__all__ = ["SequenceClassifier", "read_model_file", "softmax", "split_sequences"]
+__all__ = [
+    "MAX_FEATURES",
+    "MAX_FRAMES",
+    "SequenceClassifier",
+    "read_model_file",
+    "softmax",
+    "split_sequences",
+]
+
+#: Bounds on sizes read from a model file: far above any trained model, low enough that a
+#: damaged value cannot make one prediction take minutes or gigabytes.
+MAX_FEATURES = 100_000
+MAX_FRAMES = 10_000
 
 
 def split_sequences(X: np.ndarray, lengths: Sequence[int]) -> list[np.ndarray]:
@@ -42,9 +55,16 @@ def split_sequences(X: np.ndarray, lengths: Sequence[int]) -> list[np.ndarray]:
 
 
 def softmax(scores: np.ndarray) -> np.ndarray:
-    """Row-wise softmax of (N, C) scores (log-likelihoods or negative scaled distances)."""
-    z = np.exp(scores - scores.max(axis=1, keepdims=True))
-    result: np.ndarray = z / z.sum(axis=1, keepdims=True)
+    """Row-wise softmax of (N, C) scores (log-likelihoods or negative scaled distances).
+
+    A row of -inf (a sequence impossible under every class) is uniform: no class is more
+    likely than another.
+    """
+    top = scores.max(axis=1, keepdims=True)
+    with np.errstate(invalid="ignore"):
+        z = np.exp(scores - np.where(np.isneginf(top), 0.0, top))
+    total = z.sum(axis=1, keepdims=True)
+    result: np.ndarray = np.where(total > 0, z / np.where(total > 0, total, 1.0), 1.0 / scores.shape[1])
     return result
 
 
@@ -71,6 +91,8 @@ class SequenceClassifier(ABC):
     # Learned by fit (or read by load).
     classes_: np.ndarray
     n_features_in_: int
+    #: The file a loaded model came from ("" for one fitted here), for error messages.
+    source_: str = ""
 
     # -- subclass hooks -----------------------------------------------------------------------
 
@@ -91,13 +113,19 @@ class SequenceClassifier(ABC):
         """The learned state as named arrays (names must not be ``meta``)."""
 
     @abstractmethod
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
-        """Set the learned state from :meth:`_arrays` output; ``classes_`` is already set."""
+    def _restore(self, arrays: ModelArrays) -> None:
+        """Set the learned state from :meth:`_arrays` output, checking every array's shape
+        and values against the options; ``classes_`` and ``n_features_in_`` are already set.
+        Raise ``arrays.error(...)`` for anything a prediction could trip on."""
 
     def validate(self) -> None:
-        """Raise ConfigError when an option is out of range; subclasses extend this."""
-        if not 0.0 <= self.threshold <= 1.0:
-            raise ConfigError(f"{self.name}: threshold must be within [0, 1], got {self.threshold}")
+        """Raise ConfigError when an option is out of range; subclasses extend this.
+
+        Runs at the start of ``fit`` and on every load, where the options come from a file,
+        so it also checks types and bounds values a damaged file could make absurd.
+        """
+        require_number(self.threshold, f"{self.name}: threshold", low=0.0, high=1.0)
+        require_names(list(self.none_labels), f"{self.name}: none_labels")
 
     # -- the scikit-learn contract --------------------------------------------------------------
 
@@ -129,8 +157,12 @@ class SequenceClassifier(ABC):
         best = proba.argmax(axis=1)
         score = proba.max(axis=1)
         names = self.classes_[best]
-        unsure = (score < self.threshold) | np.array([n in self.none_labels for n in names], dtype=bool)
-        return np.where(unsure, NOTHING, names).astype(object), score
+        # A row with NaN (an overflow in a net) is no answer, whatever its argmax says.
+        broken = ~np.isfinite(proba).all(axis=1)
+        unsure = (
+            (score < self.threshold) | broken | np.array([n in self.none_labels for n in names], dtype=bool)
+        )
+        return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict_with_score(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
@@ -166,13 +198,26 @@ class SequenceClassifier(ABC):
         return cls.from_saved(meta, arrays, source=str(path))
 
     @classmethod
-    def from_saved(cls, meta: dict[str, Any], arrays: dict[str, np.ndarray], *, source: str = "") -> Self:
-        """Rebuild a model from :func:`read_model_file` output."""
+    def from_saved(
+        cls, meta: dict[str, Any], arrays: dict[str, np.ndarray] | ModelArrays, *, source: str = ""
+    ) -> Self:
+        """Rebuild a model from :func:`read_model_file` output, checking the options and every
+        array against each other; ConfigError naming ``source`` for anything wrong."""
+        store = arrays if isinstance(arrays, ModelArrays) else ModelArrays(source, arrays)
+        options = meta.get("options")
+        if not isinstance(options, dict):
+            raise store.error(f"no options in the {cls.__name__} model's metadata")
         try:
-            model = cls(**meta["options"])
-            model.classes_ = np.array(meta["classes"], dtype=object)
-            model.n_features_in_ = int(meta["n_features_in"])
-            model._restore(arrays)
-        except (TypeError, KeyError, ValueError) as err:
-            raise ConfigError(f"{source}: broken {cls.__name__} model: {err!r}") from err
+            model = cls(**options)
+            model.validate()
+            classes = require_names(meta.get("classes"), "classes", min_count=2, unique=True)
+            model.n_features_in_ = require_int(
+                meta.get("n_features_in"), "n_features_in", low=1, high=MAX_FEATURES
+            )
+        except (TypeError, ValueError, ConfigError) as err:
+            raise store.error(f"cannot rebuild the {cls.__name__} model from its metadata: {err}") from err
+        model.classes_ = np.array(classes, dtype=object)
+        model.source_ = store.source
+        model._restore(store)
+        store.finish()
         return model

@@ -15,13 +15,16 @@ from typing import Any, ClassVar
 import numpy as np
 
 from wigwag.errors import ConfigError
-from wigwag.recognizers.sequence.base import SequenceClassifier, softmax
+from wigwag.modelfile import ModelArrays, require_bool, require_int
+from wigwag.recognizers.sequence.base import MAX_FRAMES, SequenceClassifier, softmax
 
 __all__ = ["NORMALIZATIONS", "DTWNearestNeighbor", "dtw_distance_matrix"]
 
 #: Normalisations ``DTWNearestNeighbor`` offers: per sequence (``zscore``) or per channel
 #: over the whole training set (``channels``).
 NORMALIZATIONS = ("none", "zscore", "channels")
+#: Most templates (training sequences) a saved model may hold: each costs a DTW per query.
+MAX_TEMPLATES = 100_000
 
 
 def dtw_distance_matrix(
@@ -109,10 +112,10 @@ class DTWNearestNeighbor(SequenceClassifier):
 
     def validate(self) -> None:
         super().validate()
-        if self.k < 1 or (self.window is not None and self.window < 0):
-            raise ConfigError(
-                f"dtw: need k >= 1 and window >= 0 or None, got k={self.k}, window={self.window}"
-            )
+        require_int(self.k, "dtw: k", low=1, high=MAX_TEMPLATES)
+        if self.window is not None:
+            require_int(self.window, "dtw: window", low=0, high=MAX_FRAMES)
+        require_bool(self.dependent, "dtw: dependent")
         if self.normalize not in NORMALIZATIONS:
             raise ConfigError(
                 f"dtw: normalize must be one of {', '.join(NORMALIZATIONS)}, got {self.normalize!r}"
@@ -183,11 +186,24 @@ class DTWNearestNeighbor(SequenceClassifier):
             "channel_scale": self.channel_scale_,
         }
 
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
-        self.templates_ = np.split(arrays["X"].astype(np.float64), np.cumsum(arrays["lengths"])[:-1])
-        self.template_labels_ = arrays["labels"]
-        self.scale_ = float(arrays["scale"])
-        # Models saved before channel scaling existed hold raw templates.
-        width = self.templates_[0].shape[1] if self.templates_ and self.templates_[0].ndim == 2 else 1
-        self.channel_mean_ = arrays.get("channel_mean", np.zeros(width))
-        self.channel_scale_ = arrays.get("channel_scale", np.ones(width))
+    def _restore(self, arrays: ModelArrays) -> None:
+        width, n_classes = self.n_features_in_, len(self.classes_)
+        frames = arrays.floats("X", (None, width))
+        lengths = arrays.ints("lengths", (None,), low=1, high=len(frames))
+        if not 1 <= len(lengths) <= MAX_TEMPLATES or lengths.sum() != len(frames):
+            raise arrays.error(
+                f"{len(lengths)} template lengths summing to {lengths.sum()} "
+                f"do not split {len(frames)} frames"
+            )
+        self.templates_ = np.split(frames, np.cumsum(lengths)[:-1])
+        self.template_labels_ = arrays.ints("labels", (len(lengths),), low=0, high=n_classes - 1)
+        # Every class needs a template: its score is the distance to its nearest one.
+        if len(np.unique(self.template_labels_)) != n_classes:
+            raise arrays.error(f"some of the {n_classes} classes have no template")
+        self.scale_ = float(arrays.floats("scale", (), positive=True))
+        # Models saved before channel scaling existed hold raw templates and neither array.
+        if "channel_mean" in arrays or "channel_scale" in arrays or self.normalize == "channels":
+            self.channel_mean_ = arrays.floats("channel_mean", (width,))
+            self.channel_scale_ = arrays.floats("channel_scale", (width,), positive=True)
+        else:
+            self.channel_mean_, self.channel_scale_ = np.zeros(width), np.ones(width)

@@ -19,10 +19,13 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import resample
-from wigwag.recognizers.sequence.base import SequenceClassifier, softmax
+from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
+from wigwag.recognizers.sequence.base import MAX_FEATURES, MAX_FRAMES, SequenceClassifier, softmax
 
 __all__ = ["HistoryLSTM", "HistoryMLP", "history"]
 
+#: Most ensemble members a saved model may hold.
+_MAX_MEMBERS = 1_000
 _NEEDS_TORCH = (
     "the LSTM needs the optional extra: pip install 'wigwag[lstm]' "
     "(on these machines: pip install torch==2.13.0)"
@@ -43,8 +46,7 @@ def history(sequences: list[np.ndarray], frames: int, *, rescale: bool = True) -
 
 
 def _check_common(model: HistoryMLP | HistoryLSTM) -> None:
-    if model.frames < 2:
-        raise ConfigError(f"{model.name}: frames must be at least 2, got {model.frames}")
+    require_int(model.frames, f"{model.name}: frames", low=2, high=MAX_FRAMES)
 
 
 class HistoryMLP(SequenceClassifier):
@@ -96,8 +98,14 @@ class HistoryMLP(SequenceClassifier):
     def validate(self) -> None:
         super().validate()
         _check_common(self)
-        if self.n_models < 1 or self.max_iter < 1 or any(h < 1 for h in self.hidden):
-            raise ConfigError("mlp: need n_models >= 1, max_iter >= 1 and positive hidden sizes")
+        for size in self.hidden:
+            require_int(size, "mlp: a hidden layer size", low=1, high=MAX_FEATURES)
+        require_int(self.n_models, "mlp: n_models", low=1, high=_MAX_MEMBERS)
+        require_int(self.max_iter, "mlp: max_iter", low=1, high=10**9)
+        require_bool(self.rescale, "mlp: rescale")
+        require_number(self.alpha, "mlp: alpha", low=0.0)
+        require_bool(self.early_stopping, "mlp: early_stopping")
+        require_seed(self.random_state, "mlp: random_state")
 
     def _options(self) -> dict[str, Any]:
         return {
@@ -165,13 +173,15 @@ class HistoryMLP(SequenceClassifier):
             arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
         return arrays
 
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
-        self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
-        layers = len(self.hidden) + 1
-        self.coefs_ = [[arrays[f"coef_{m}_{i}"] for i in range(layers)] for m in range(self.n_models)]
-        self.intercepts_ = [
-            [arrays[f"intercept_{m}_{i}"] for i in range(layers)] for m in range(self.n_models)
-        ]
+    def _restore(self, arrays: ModelArrays) -> None:
+        inputs = self.frames * self.n_features_in_  # the flattened history
+        self.mean_ = arrays.floats("mean", (inputs,))
+        self.scale_ = arrays.floats("scale", (inputs,), positive=True)
+        # scikit-learn's binary MLP has a single logistic output.
+        outputs = 1 if len(self.classes_) == 2 else len(self.classes_)
+        self.coefs_, self.intercepts_ = arrays.mlp(
+            inputs=inputs, hidden=self.hidden, outputs=outputs, members=self.n_models
+        )
 
 
 class HistoryLSTM(SequenceClassifier):
@@ -216,8 +226,11 @@ class HistoryLSTM(SequenceClassifier):
     def validate(self) -> None:
         super().validate()
         _check_common(self)
-        if self.hidden < 1 or self.epochs < 1 or self.lr <= 0:
-            raise ConfigError("lstm: need hidden >= 1, epochs >= 1 and lr > 0")
+        require_int(self.hidden, "lstm: hidden", low=1, high=MAX_FEATURES)
+        require_int(self.epochs, "lstm: epochs", low=1, high=10**9)
+        if require_number(self.lr, "lstm: lr") <= 0:
+            raise ConfigError("lstm: need lr > 0")
+        require_seed(self.random_state, "lstm: random_state")
 
     def _options(self) -> dict[str, Any]:
         return {
@@ -285,6 +298,18 @@ class HistoryLSTM(SequenceClassifier):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"mean": self.mean_, "scale": self.scale_} | {f"state.{k}": v for k, v in self.state_.items()}
 
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
-        self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
-        self.state_ = {k.removeprefix("state."): v for k, v in arrays.items() if k.startswith("state.")}
+    def _restore(self, arrays: ModelArrays) -> None:
+        d, h, c = self.n_features_in_, self.hidden, len(self.classes_)
+        self.mean_ = arrays.floats("mean", (d,))
+        self.scale_ = arrays.floats("scale", (d,), positive=True)
+        # The state_dict of _network(): torch refuses any other key or shape when loading it.
+        shapes = {
+            "lstm.weight_ih_l0": (4 * h, d),
+            "lstm.weight_hh_l0": (4 * h, h),
+            "lstm.bias_ih_l0": (4 * h,),
+            "lstm.bias_hh_l0": (4 * h,),
+            "head.weight": (c, h),
+            "head.bias": (c,),
+        }
+        state = arrays.under("state.")
+        self.state_ = {key: state.floats(key, shape).astype(np.float32) for key, shape in shapes.items()}

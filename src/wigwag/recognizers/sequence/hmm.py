@@ -23,7 +23,14 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import VectorQuantizer, discretise
-from wigwag.recognizers.sequence.base import SequenceClassifier, softmax, split_sequences
+from wigwag.modelfile import ModelArrays, require_int, require_number, require_seed
+from wigwag.recognizers.sequence.base import (
+    MAX_FEATURES,
+    MAX_FRAMES,
+    SequenceClassifier,
+    softmax,
+    split_sequences,
+)
 
 __all__ = ["EMISSIONS", "FusedHMMClassifier", "HMMSequenceClassifier", "banded_transmat"]
 
@@ -113,11 +120,18 @@ class HMMSequenceClassifier(SequenceClassifier):
             raise ConfigError(f"hmm: emission must be one of {', '.join(EMISSIONS)}, got {self.emission!r}")
         if self.covariance_type not in _COVARIANCES:
             raise ConfigError(f"hmm: covariance_type must be one of {', '.join(_COVARIANCES)}")
-        if not 1 <= self.n_states <= self.resample_to:
+        require_int(self.resample_to, "hmm: resample_to", low=1, high=MAX_FRAMES)
+        require_int(self.n_states, "hmm: n_states", low=1, high=MAX_FRAMES)
+        if not self.n_states <= self.resample_to:
             raise ConfigError(
                 f"hmm: need 1 <= n_states <= resample_to (a_ii = 1 - N/T), "
                 f"got {self.n_states} and {self.resample_to}"
             )
+        for name in ("n_symbols", "n_iter"):
+            require_int(getattr(self, name), f"hmm: {name}", low=1, high=MAX_FRAMES)
+        for name in ("epsilon", "tol", "min_covar", "emission_floor"):
+            require_number(getattr(self, name), f"hmm: {name}")
+        require_seed(self.random_state, "hmm: random_state")
         if self.n_symbols < 2 or self.n_iter < 1 or self.epsilon < 0 or self.emission_floor < 0:
             raise ConfigError("hmm: need n_symbols >= 2, n_iter >= 1, epsilon >= 0 and emission_floor >= 0")
 
@@ -243,15 +257,19 @@ class HMMSequenceClassifier(SequenceClassifier):
                 np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1),  # (K, C, N)
             )
         start, transmat, emission = self._stacked
-        alpha = start * emission[symbols[0]]
-        scale = alpha.sum(axis=1)
-        total = np.log(scale)
-        alpha = alpha / scale[:, None]
-        for symbol in symbols[1:]:
-            alpha = np.einsum("cn,cnm->cm", alpha, transmat) * emission[symbol]
+        # A class with zero emission probabilities (emission_floor=0) can find a sequence
+        # impossible: its scale is 0, its log-likelihood -inf, and dividing by that 0 would
+        # turn it into NaN.
+        with np.errstate(divide="ignore"):
+            alpha = start * emission[symbols[0]]
             scale = alpha.sum(axis=1)
-            total += np.log(scale)
-            alpha = alpha / scale[:, None]
+            total = np.log(scale)
+            alpha = alpha / np.where(scale > 0, scale, 1.0)[:, None]
+            for symbol in symbols[1:]:
+                alpha = np.einsum("cn,cnm->cm", alpha, transmat) * emission[symbol]
+                scale = alpha.sum(axis=1)
+                total += np.log(scale)
+                alpha = alpha / np.where(scale > 0, scale, 1.0)[:, None]
         result: np.ndarray = total
         return result
 
@@ -278,24 +296,40 @@ class HMMSequenceClassifier(SequenceClassifier):
             arrays |= {"mean": self.mean_, "scale": self.scale_}
         return arrays
 
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+    def _restore(self, arrays: ModelArrays) -> None:
+        n, d, k = self.n_states, self.n_features_in_, self.n_symbols
         self.models_ = []
         self._stacked = None
         for c in range(len(self.classes_)):
             model = self._new_model()
-            model.startprob_ = arrays[f"c{c}.startprob"]
-            model.transmat_ = arrays[f"c{c}.transmat"]
+            model.startprob_ = arrays.stochastic(f"c{c}.startprob", (n,))
+            model.transmat_ = arrays.stochastic(f"c{c}.transmat", (n, n))
             if self.emission == "discrete":
-                model.emissionprob_ = arrays[f"c{c}.emissionprob"]
+                model.emissionprob_ = arrays.stochastic(f"c{c}.emissionprob", (n, k))
             else:
-                model.means_ = arrays[f"c{c}.means"]
-                model.covars_ = arrays[f"c{c}.covars"]
+                model.means_ = arrays.floats(f"c{c}.means", (n, d))
+                model.covars_ = self._covariances(arrays, f"c{c}.covars")
             self.models_.append(model)
         if self.emission == "discrete":
-            codebook = {k.removeprefix("vq."): v for k, v in arrays.items() if k.startswith("vq.")}
-            self.quantizer_ = VectorQuantizer.from_arrays(codebook)
+            seed = int(arrays.ints("vq.random_state", (), low=-1, high=2**32 - 1))  # -1: None
+            self.quantizer_ = VectorQuantizer(n_symbols=k, random_state=None if seed == -1 else seed)
+            self.quantizer_.codebook_ = arrays.floats("vq.codebook", (k, d))
         else:
-            self.mean_, self.scale_ = arrays["mean"], arrays["scale"]
+            self.mean_ = arrays.floats("mean", (d,))
+            self.scale_ = arrays.floats("scale", (d,), positive=True)
+
+    def _covariances(self, arrays: ModelArrays, name: str) -> np.ndarray:
+        """Saved covariances as hmmlearn will check them: positive variances, or symmetric
+        positive-definite matrices."""
+        n, d = self.n_states, self.n_features_in_
+        if self.covariance_type == "diag":
+            return arrays.floats(name, (n, d), positive=True)
+        covars = arrays.floats(name, (n, d, d))
+        if not np.allclose(covars, covars.transpose(0, 2, 1)) or (np.linalg.eigvalsh(covars) <= 0).any():
+            raise arrays.error(
+                f"array {name!r} holds a covariance matrix that is not symmetric positive-definite"
+            )
+        return covars
 
 
 class FusedHMMClassifier(SequenceClassifier):
@@ -336,6 +370,9 @@ class FusedHMMClassifier(SequenceClassifier):
         super().validate()
         if len(self.feature_sets) < 1 or any(len(cols) < 1 for cols in self.feature_sets):
             raise ConfigError("fused_hmm: feature_sets must be one or more non-empty column lists")
+        for cols in self.feature_sets:
+            for col in cols:
+                require_int(col, "fused_hmm: a feature-set column", low=0, high=MAX_FEATURES - 1)
         try:
             self._member().validate()
         except TypeError as err:
@@ -373,13 +410,15 @@ class FusedHMMClassifier(SequenceClassifier):
     def _arrays(self) -> dict[str, np.ndarray]:
         return {f"m{g}.{k}": v for g, member in enumerate(self.members_) for k, v in member._arrays().items()}
 
-    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+    def _restore(self, arrays: ModelArrays) -> None:
+        beyond = [col for cols in self.feature_sets for col in cols if col >= self.n_features_in_]
+        if beyond:
+            raise arrays.error(f"feature set column {beyond[0]} is beyond the {self.n_features_in_} features")
         self.members_ = []
         for g, cols in enumerate(self.feature_sets):
             member = self._member()
             member.classes_, member.n_features_in_ = self.classes_, len(cols)
-            prefix = f"m{g}."
-            member._restore({k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)})
+            member._restore(arrays.under(f"m{g}."))
             self.members_.append(member)
 
 
