@@ -224,10 +224,15 @@ def test_openpose_image_size_is_guessed_as_the_smallest_common_resolution(
     assert "1280x720" in caplog.text
 
 
-def test_openpose_keypoint_count_other_than_25_or_18_raises_naming_the_file(tmp_path: Path) -> None:
-    folder = _write_openpose(tmp_path / "json", [[[(1.0, 1.0, 1.0)] * 15]])
-    with pytest.raises(SourceError, match=re.escape("clip_000000000000_keypoints.json")):
-        _read_all(folder, image_size=(640, 480))
+def test_openpose_person_with_a_keypoint_count_other_than_25_or_18_is_skipped_with_a_warning_naming_the_file(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    folder = _write_openpose(tmp_path / "json", [[[(1.0, 1.0, 1.0)] * 15, _body25(100, 50)]])
+    with caplog.at_level(logging.WARNING):
+        frames = _read_all(folder, image_size=(640, 480))
+    assert [s.layout for s in frames[0].skeletons or ()] == [BODY25]  # the other person is kept
+    assert "clip_000000000000_keypoints.json: person 0" in caplog.text
+    assert "45 values" in caplog.text
 
 
 def test_openpose_malformed_json_raises_naming_the_file(tmp_path: Path) -> None:
