@@ -34,20 +34,29 @@ def read_body_pose_csv(path: Path) -> KeypointDataset:
     """
     try:
         with path.open(newline="", encoding="utf-8-sig") as handle:
-            reader = csv.reader(handle)
-            header = next(reader)
-            rows = list(reader)
-    except (OSError, StopIteration) as err:
+            rows = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError, csv.Error) as err:  # csv.Error: NUL bytes, huge fields
         raise SourceError(f"Could not read the body-pose dataset {path}: {err}") from err
     expected = 2 + 2 * len(BODY25)
-    if len(header) != expected or header[:2] != ["label", "accuracy"]:
+    if not rows or len(rows[0]) != expected or rows[0][:2] != ["label", "accuracy"]:
         raise SourceError(f"{path}: expected columns label, accuracy, x0, y0 … x24, y24 ({expected} in all)")
-    try:
-        values = np.array([[float(v) for v in row[2:]] for row in rows], dtype=float)
-    except ValueError as err:
-        raise SourceError(f"{path}: a keypoint value is not a number: {err}") from err
-    points = values.reshape(len(rows), len(BODY25), 2)
+    labels: list[str] = []
+    values: list[list[float]] = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        if len(row) != expected or not row[0].strip():
+            raise SourceError(
+                f"{path}, line {line}: expected a label, an accuracy and {expected - 2} coordinates"
+            )
+        try:
+            values.append([float(v) for v in row[2:]])
+        except ValueError as err:
+            raise SourceError(f"{path}, line {line}: a keypoint value is not a number: {err}") from err
+        labels.append(row[0])
+    points = np.array(values, dtype=float).reshape(len(values), len(BODY25), 2)
     points[(points == 0.0).all(axis=-1)] = np.nan
     points[..., 1] *= -1.0
-    labels = np.array([row[0] for row in rows], dtype=object)
-    return KeypointDataset(labels=labels, points=points, layout=BODY25, source=str(path))
+    return KeypointDataset(
+        labels=np.array(labels, dtype=object), points=points, layout=BODY25, source=str(path)
+    )
