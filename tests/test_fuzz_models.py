@@ -30,14 +30,16 @@ import pytest
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.sequences import read_point_history_csv
-from wigwag.modelfile import MAX_MEMBER_BYTES, read_model_file
+from wigwag.modelfile import MAX_MEMBER_BYTES, ModelArrays, read_model_file
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.sequence import (
+    HistoryLSTM,
     HMMSequenceClassifier,
     SequenceClassifier,
     create_sequence_recognizer,
     load_sequence_model,
 )
+from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Skeleton
@@ -558,3 +560,48 @@ def test_a_loaded_sequence_model_knows_its_file_for_later_error_messages(kinds: 
     model: SequenceClassifier = load_sequence_model(kinds["dtw"].path)
     assert model.source_ == str(kinds["dtw"].path)
     assert issubclass(ConfigError, WigwagError)  # what the CLI catches
+
+
+def test_a_spotter_refuses_a_labeller_that_names_no_dynamic_gesture(
+    kinds: dict[str, Kind], tmp_path: Path
+) -> None:
+    X, y, lengths = _sequence_data()
+    still = HMMSequenceClassifier(**_HMM).fit(
+        X, ["static" if i % 2 else "none" for i in range(len(y))], lengths
+    )
+    loaded = load_sequence_model(still.save(tmp_path / "still_detector"))
+    with pytest.raises(ConfigError, match=r"still_detector\.npz.*no dynamic gesture"):
+        GestureSpotter(loaded)
+
+
+def _lstm_arrays(d: int, h: int, c: int) -> dict[str, np.ndarray]:
+    shapes = {
+        "state.lstm.weight_ih_l0": (4 * h, d),
+        "state.lstm.weight_hh_l0": (4 * h, h),
+        "state.lstm.bias_ih_l0": (4 * h,),
+        "state.lstm.bias_hh_l0": (4 * h,),
+        "state.head.weight": (c, h),
+        "state.head.bias": (c,),
+    }
+    return {"mean": np.zeros(d), "scale": np.ones(d)} | {
+        k: np.zeros(s, np.float32) for k, s in shapes.items()
+    }
+
+
+def test_lstm_state_tensors_are_checked_against_the_network_shape_even_without_torch() -> None:
+    def restored(arrays: dict[str, np.ndarray]) -> HistoryLSTM:
+        model = object.__new__(HistoryLSTM)  # the constructor needs torch; _restore does not
+        model.frames, model.hidden, model.n_features_in_ = 8, 4, 2
+        model.classes_ = np.array(["a", "b", "c"], dtype=object)
+        store = ModelArrays("lstm.npz", arrays)
+        model._restore(store)
+        store.finish()
+        return model
+
+    whole = _lstm_arrays(2, 4, 3)
+    assert set(restored(whole).state_) == {k.removeprefix("state.") for k in whole if k.startswith("state.")}
+    for wrong in (_lstm_arrays(3, 4, 3), _lstm_arrays(2, 5, 3), _lstm_arrays(2, 4, 2)):
+        with pytest.raises(ConfigError, match=r"lstm\.npz.*shape"):
+            restored(wrong)
+    with pytest.raises(ConfigError, match=r"lstm\.npz.*unexpected arrays 'state\.extra'"):
+        restored(_lstm_arrays(2, 4, 3) | {"state.extra": np.zeros(1)})
