@@ -353,14 +353,14 @@ class _Looped(SourceBase):
 
 def test_a_long_run_allocates_no_memory_per_frame(tmp_path: Path) -> None:
     pipeline = build_pipeline(
-        _Looped(frames=2500), gestures="marshalling", robot=SimRobot(trail_capacity=200),
+        _Looped(frames=1500), gestures="marshalling", robot=SimRobot(trail_capacity=200),
         estimator="passthrough",
         log_path=tmp_path / "log.jsonl",
     )  # fmt: skip
     traced: dict[int, int] = {}
 
     def note(frames: int) -> None:
-        if frames in (500, 2500):  # after a warm-up (caches, the trail's first halvings), at the end
+        if frames in (300, 1500):  # after a warm-up (caches, the trail's first halvings), at the end
             traced[frames] = tracemalloc.get_traced_memory()[0]
 
     tracemalloc.start()
@@ -368,9 +368,9 @@ def test_a_long_run_allocates_no_memory_per_frame(tmp_path: Path) -> None:
         pipeline.run(on_frame=note)
     finally:
         tracemalloc.stop()
-    growth = traced[2500] - traced[500]
-    # Before summaries were bounded this was about 0.5 KB a frame (1 MB here).
-    assert growth < 100_000, f"{growth / 2000:.0f} bytes per frame"
+    growth = traced[1500] - traced[300]
+    # Before summaries were bounded this was about 0.5 KB a frame (550 KB here).
+    assert growth < 60_000, f"{growth / 1200:.0f} bytes per frame"
 
 
 def test_a_trail_keeps_the_whole_path_at_a_coarser_step_in_bounded_memory() -> None:

@@ -140,6 +140,18 @@ def test_spot_refuses_a_recording_that_is_not_numbers(
     assert "bad.csv" in capsys.readouterr().err
 
 
+def test_spot_refuses_a_recording_with_other_features_than_the_model_naming_both(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rng = np.random.default_rng(4)
+    model = _models(rng)[0].save(tmp_path / "m.npz")  # trained on 2 values per frame
+    recording = tmp_path / "five.csv"
+    np.savetxt(recording, rng.normal(size=(60, 5)), delimiter=",")
+    assert spot(recording, model=model) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "five.csv: 5 values per frame" in err and "m.npz was trained on 2" in err
+
+
 def test_train_with_a_spotting_window_gives_a_detector_the_spotter_can_use(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

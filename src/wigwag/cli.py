@@ -669,9 +669,17 @@ def spot(
         sizes = [int(w) for w in windows.split(",") if w.strip()]
     except ValueError:
         raise WigwagError(f"--windows must be comma-separated frame counts, got {windows!r}") from None
+    detector = load_sequence_model(model)
+    named = None if labeller is None else load_sequence_model(labeller)
+    for path, loaded in ((model, detector), (labeller, named)):
+        wanted = getattr(loaded, "n_features_in_", None)
+        if path is not None and wanted is not None and wanted != frames.shape[1]:
+            raise WigwagError(
+                f"{recording}: {frames.shape[1]} values per frame, but {path} was trained on {wanted}"
+            )
     spotter = GestureSpotter(
-        load_sequence_model(model),
-        labeller=None if labeller is None else load_sequence_model(labeller),
+        detector,
+        labeller=named,
         windows=sizes,
         step=step,
         threshold=threshold,
