@@ -4,7 +4,6 @@ import itertools
 import json
 import logging
 import re
-import zlib
 from pathlib import Path
 
 import cv2
@@ -12,6 +11,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
+from tests.conftest import png_declaring
 from wigwag.errors import SourceError
 from wigwag.image_files import MAX_IMAGE_PIXELS
 from wigwag.skeletons import BODY25, COCO18
@@ -246,26 +246,11 @@ def test_openpose_malformed_json_raises_naming_the_file(tmp_path: Path) -> None:
             source.read()
 
 
-def _png_declaring(width: int, height: int) -> bytes:
-    """A PNG header declaring width x height grey pixels, with almost no data."""
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return len(data).to_bytes(4, "big") + kind + data + zlib.crc32(kind + data).to_bytes(4, "big")
-
-    header = width.to_bytes(4, "big") + height.to_bytes(4, "big") + bytes([8, 0, 0, 0, 0])
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(b""))
-        + chunk(b"IEND", b"")
-    )
-
-
 def test_image_folder_skips_an_image_too_large_by_its_header_without_decoding_it(
     tmp_path: Path, caplog: pytest.LogCaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     cv2.imwrite(str(tmp_path / "a.png"), np.zeros((4, 4, 3), dtype=np.uint8))
-    (tmp_path / "b.png").write_bytes(_png_declaring(8000, 6000))
+    (tmp_path / "b.png").write_bytes(png_declaring(8000, 6000))
     decode = cv2.imread
 
     def only_small(name: str, *flags: int) -> object:

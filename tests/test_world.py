@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-import zlib
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
+from tests.conftest import png_declaring
 from wigwag.config import shipped_configs
 from wigwag.errors import ConfigError
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
@@ -300,21 +300,6 @@ def test_the_example_in_the_module_documentation_loads(tmp_path: Path) -> None:
 # --- Limits ------------------------------------------------------------------------------
 
 
-def _png_declaring(width: int, height: int) -> bytes:
-    """A PNG header declaring width x height grey pixels, with almost no data."""
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return len(data).to_bytes(4, "big") + kind + data + zlib.crc32(kind + data).to_bytes(4, "big")
-
-    header = width.to_bytes(4, "big") + height.to_bytes(4, "big") + bytes([8, 0, 0, 0, 0])
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(b""))
-        + chunk(b"IEND", b"")
-    )
-
-
 def test_a_map_too_large_once_refined_is_refused_before_it_is_allocated(tmp_path: Path) -> None:
     # Each 100 m character would become 1000 x 1000 cells of 0.1 m.
     path = write(tmp_path, "resolution: 100\nrows: ['###', '#.#', '###']\n")
@@ -348,7 +333,7 @@ def test_a_coordinate_beyond_the_limit_is_refused(tmp_path: Path) -> None:
 def test_a_world_image_too_large_is_refused_from_its_header_without_decoding_it(
     side: int, declared: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    (tmp_path / "map.png").write_bytes(_png_declaring(side, side))
+    (tmp_path / "map.png").write_bytes(png_declaring(side, side))
     decoded: list[str] = []
     monkeypatch.setattr(cv2, "imread", lambda name, *flags: decoded.append(name))
     with pytest.raises(
