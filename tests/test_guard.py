@@ -402,7 +402,9 @@ def test_killing_the_controller_makes_the_guard_send_one_zero_within_the_watchdo
     assert controller.wait(timeout=TIMEOUT) == -signal.SIGKILL
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT], ids=["SIGTERM", "SIGHUP", "SIGINT"]
+)
 def test_stopping_the_guard_sends_zero_and_exits_0(
     sig: signal.Signals, spawn: Callable[..., subprocess.Popen[str]]
 ) -> None:

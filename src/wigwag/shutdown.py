@@ -13,6 +13,9 @@ pipeline's clean-up) a signal is only noted and raised when the block ends, and 
 second SIGTERM from an impatient supervisor cannot interrupt the stop the first one began.
 A process stuck in a C call (a camera blocking inside ``read``) runs the handler only
 when the call returns; the frame watchdog has stopped the robot by then.
+
+Loops that poll instead (the ROS 2 nodes, the guard) use :func:`stop_requested`: the same
+signals set a flag that the loop looks at, and the loop stops the robot itself.
 """
 
 from __future__ import annotations
@@ -20,12 +23,20 @@ from __future__ import annotations
 import logging
 import signal
 import threading
+import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ["HANDLED_SIGNALS", "TerminationRequest", "signals_deferred", "stop_on_signals"]
+__all__ = [
+    "HANDLED_SIGNALS",
+    "StopRequest",
+    "TerminationRequest",
+    "signals_deferred",
+    "stop_on_signals",
+    "stop_requested",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -99,3 +110,46 @@ def signals_deferred() -> Iterator[None]:
             signum, _state.pending = _state.pending, None
             _state.raised = True
             raise TerminationRequest(signum)
+
+
+class StopRequest:
+    """Set by one of the handled signals inside :func:`stop_requested`; a polling loop
+    looks at ``requested`` (``signum`` says which signal) at least every ``poll`` seconds."""
+
+    def __init__(self, *, poll: float = 0.05) -> None:
+        self.requested = False
+        self.signum: int | None = None
+        self._poll = poll
+
+    def sleep(self, seconds: float) -> bool:
+        """Sleep up to ``seconds``, waking early on a stop request; True when one came."""
+        deadline = time.monotonic() + seconds
+        while not self.requested and (left := deadline - time.monotonic()) > 0:
+            time.sleep(min(left, self._poll))
+        return self.requested
+
+
+@contextmanager
+def stop_requested(owner: str, signals: Sequence[signal.Signals] = HANDLED_SIGNALS) -> Iterator[StopRequest]:
+    """Turn ``signals`` into a :class:`StopRequest` flag while the block runs (main thread
+    only; elsewhere the caller handles signals, and a warning says so); the previous
+    handlers come back after. ``owner`` names the loop in the log."""
+    stop = StopRequest()
+
+    def request_stop(signum: int, frame: FrameType | None) -> None:
+        stop.requested = True
+        stop.signum = signum
+        logger.info("%s: %s received", owner, signal.Signals(signum).name)
+
+    previous: dict[signal.Signals, Any] = {}
+    try:
+        for sig in signals:
+            previous[sig] = signal.signal(sig, request_stop)
+    except ValueError:
+        names = ", ".join(sig.name for sig in signals)
+        logger.warning("%s: not in the main thread; %s are not handled here", owner, names)
+    try:
+        yield stop
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -14,7 +14,7 @@ SIGKILL therefore cannot leave the robot driving on its last command.
   (an upstream clock may differ), publishes a zero Twist as soon as it starts and
   whenever it ends.
 - :func:`guard_main` is what ``wigwag node guard --input cmd_vel_in --output cmd_vel
-  --watchdog 0.5`` calls: SIGTERM and SIGINT make it publish a zero Twist and return 0.
+  --watchdog 0.5`` calls: SIGTERM, SIGHUP and SIGINT make it publish a zero Twist and return 0.
 
 **A guard that starts says stop first.** It cannot know what the base is doing: it may
 be replacing a guard that was killed mid-command, whose last Twist the base still obeys.
@@ -30,8 +30,8 @@ loss, a crashed machine), nothing publishes a zero: ``cmd_vel`` simply goes quie
 the last relayed command the base's latest. The base's own command timeout is then the
 last line of defence and must be configured on every real base: ros2_control's
 diff_drive_controller ``cmd_vel_timeout`` (0.5 s by default), twist_mux's per-input
-``timeout``, a base driver's watchdog, or the simulator's ``command_timeout``. SIGTERM
-and SIGINT are handled (one zero, exit 0).
+``timeout``, a base driver's watchdog, or the simulator's ``command_timeout``. SIGTERM,
+SIGHUP and SIGINT are handled (one zero, exit 0).
 
 Importing this module needs the ``cyclonedds`` package.
 """
@@ -40,11 +40,9 @@ from __future__ import annotations
 
 import logging
 import math
-import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from types import FrameType
 
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
@@ -54,6 +52,7 @@ from wigwag.ros.names import resolve_topic
 from wigwag.ros.network import MAX_DOMAIN_ID, check_discovery, discovery_scope
 from wigwag.ros.qos import COMMANDS
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
+from wigwag.shutdown import stop_requested
 
 __all__ = ["GuardOptions", "TwistGuard", "guard_main", "is_zero", "run_guard"]
 
@@ -323,28 +322,13 @@ def _relay(
 
 
 def guard_main(options: GuardOptions) -> int:
-    """Run the guard until SIGTERM or SIGINT, then publish a zero Twist and return 0.
-    Returns 1 when DDS fails (logged). Signal handlers are installed only when called from
-    the main thread, and the previous ones are restored on return."""
-    stop = False
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        nonlocal stop
-        stop = True
-        logger.info("guard: %s received", signal.Signals(signum).name)
-
-    previous: dict[signal.Signals, object] = {}
-    try:
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            previous[sig] = signal.signal(sig, request_stop)
-    except ValueError:  # not the main thread: the caller handles signals
-        logger.warning("guard: not in the main thread; SIGTERM and SIGINT are not handled here")
-    try:
-        run_guard(options, should_stop=lambda: stop)
-    except BackendError as err:
-        logger.error("guard: %s", err)
-        return 1
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)  # type: ignore[arg-type]  # what signal.signal returned
+    """Run the guard until SIGTERM, SIGHUP or SIGINT, then publish a zero Twist and return
+    0. Returns 1 when DDS fails (logged). Signal handlers are installed only when called
+    from the main thread, and the previous ones are restored on return."""
+    with stop_requested("guard") as stop:
+        try:
+            run_guard(options, should_stop=lambda: stop.requested)
+        except BackendError as err:
+            logger.error("guard: %s", err)
+            return 1
     return 0

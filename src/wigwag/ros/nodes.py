@@ -65,8 +65,8 @@ once they are ready); the estimator reads no frame before the nodes in its ``wai
 are ready. ``launch`` chains them: estimator waits for the recognizer, which waits for the
 controller, which (ros2 robot) waits for the guard.
 
-**Stopping.** SIGTERM and SIGINT end every node cleanly with exit code 0; a controller
-always leaves the robot stopped (its robot's ``close`` sends a zero Twist), also when the
+**Stopping.** SIGTERM, SIGHUP and SIGINT end every node cleanly with exit code 0; a
+controller always leaves the robot stopped (its robot's ``close`` sends a zero Twist), also when the
 run fails. An estimator or recognizer stopped by a signal writes no end marker: the
 controller's watchdog stops the robot and it waits for input to come back. Under
 ``launch``, a guard that dies is started again, and a starting guard sends the base a
@@ -102,11 +102,10 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import ExitStack, contextmanager
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 from typing import IO, Any
 
 from wigwag.app import _default_estimator, build_pipeline, build_robot
@@ -140,6 +139,7 @@ from wigwag.ros.skeleton_msgs import (
     read_message,
 )
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
+from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, SourceBase, open_source
 from wigwag.types import Command, Frame, Skeleton, command_as_dict
 
@@ -372,43 +372,6 @@ class ControllerOptions:
 # --- Plumbing shared by the nodes ----------------------------------------------------------------
 
 
-class _StopRequest:
-    """Set by SIGTERM or SIGINT; the node loops look at it at least every 50 ms."""
-
-    def __init__(self) -> None:
-        self.requested = False
-
-    def sleep(self, seconds: float) -> bool:
-        """Sleep up to ``seconds``, waking early on a stop request; True when one came."""
-        deadline = time.monotonic() + seconds
-        while not self.requested and (left := deadline - time.monotonic()) > 0:
-            time.sleep(min(left, _MAX_WAIT_S))
-        return self.requested
-
-
-@contextmanager
-def _stop_on_signals(node: str) -> Iterator[_StopRequest]:
-    """SIGTERM and SIGINT set the request instead of killing the process (main thread
-    only; elsewhere the caller handles signals). The previous handlers come back after."""
-    stop = _StopRequest()
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        stop.requested = True
-        logger.info("%s: %s received", node, signal.Signals(signum).name)
-
-    previous: dict[signal.Signals, Any] = {}
-    try:
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            previous[sig] = signal.signal(sig, request_stop)
-    except ValueError:
-        logger.warning("%s: not in the main thread; SIGTERM and SIGINT are not handled here", node)
-    try:
-        yield stop
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
 class _Status:
     """This node's announcements on ``status`` and what the others announced."""
 
@@ -464,7 +427,7 @@ def _stream_qos(reliable: bool, default: QosProfile) -> QosProfile:
     return RELIABLE_STREAM if reliable else default
 
 
-def _linger(status: _Status, nodes: Sequence[str], stop: _StopRequest) -> None:
+def _linger(status: _Status, nodes: Sequence[str], stop: StopRequest) -> None:
     """Keep the writers alive until ``nodes`` announce their end (or a few seconds pass)."""
     deadline = time.monotonic() + _LINGER_S
     while any(status.state_of(n) != "end" for n in nodes) and time.monotonic() < deadline:
@@ -534,14 +497,14 @@ def _markers(skeletons: Sequence[Skeleton], t: float, frame_id: str) -> MarkerAr
 
 def estimator_main(options: EstimatorOptions) -> int:
     """Publish the source's frames until it ends (then the end marker), ``max_frames`` is
-    reached, or SIGTERM/SIGINT; returns 0. Returns 1 when DDS fails or the ``wait_for``
-    nodes are not ready in time (logged). A source that cannot be opened or read raises
+    reached, or a signal (SIGTERM, SIGHUP, SIGINT); returns 0. Returns 1 when DDS fails or
+    the ``wait_for`` nodes are not ready in time (logged). A source that cannot be opened or read raises
     its SourceError."""
     with open_source(options.source, fps=options.fps, image_size=options.image_size) as source:
         estimator = _estimator_for(options, source)
         try:
             with (
-                _stop_on_signals("estimator") as stop,
+                stop_requested("estimator") as stop,
                 DdsTransport(
                     domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
                 ) as dds,
@@ -555,7 +518,7 @@ def estimator_main(options: EstimatorOptions) -> int:
 
 
 def _estimate(
-    options: EstimatorOptions, source: Source, estimator: Estimator, dds: DdsTransport, stop: _StopRequest
+    options: EstimatorOptions, source: Source, estimator: Estimator, dds: DdsTransport, stop: StopRequest
 ) -> int:
     skeletons_pub: Publisher[String] = dds.publisher(
         SKELETONS_TOPIC, String, qos=_stream_qos(options.reliable, SENSOR_DATA)
@@ -601,7 +564,7 @@ def _estimate(
 
 
 def _wait_ready(
-    options: EstimatorOptions, skeletons_pub: Publisher[String], status: _Status, stop: _StopRequest
+    options: EstimatorOptions, skeletons_pub: Publisher[String], status: _Status, stop: StopRequest
 ) -> bool:
     deadline = time.monotonic() + options.wait_timeout
     while True:
@@ -629,13 +592,13 @@ def _wait_ready(
 
 def recognizer_main(options: RecognizerOptions) -> int:
     """Recognize every frame of ``skeletons`` into ``gestures`` and ``events`` until the
-    end marker (forwarded) or SIGTERM/SIGINT; returns 0, or 1 when DDS fails (logged).
-    Unknown gesture sets, models or profiles raise ConfigError before anything runs."""
+    end marker (forwarded) or a signal (SIGTERM, SIGHUP, SIGINT); returns 0, or 1 when
+    DDS fails (logged). Unknown gesture sets, models or profiles raise ConfigError before anything runs."""
     stages = _in_process_stages(
         gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored,
         dynamic=options.dynamic, labeller=options.labeller, still_labels=options.still_labels,
     )  # fmt: skip
-    with _stop_on_signals("recognizer") as stop:
+    with stop_requested("recognizer") as stop:
         try:
             with DdsTransport(
                 domain_id=options.domain_id, namespace=options.namespace, discovery=_scope(options)
@@ -647,7 +610,7 @@ def recognizer_main(options: RecognizerOptions) -> int:
     return 0
 
 
-def _recognize(options: RecognizerOptions, stages: Pipeline, dds: DdsTransport, stop: _StopRequest) -> None:
+def _recognize(options: RecognizerOptions, stages: Pipeline, dds: DdsTransport, stop: StopRequest) -> None:
     stream = _stream_qos(options.reliable, COMMANDS)
     skeletons_sub: Subscription[String] = dds.subscription(
         SKELETONS_TOPIC, String, qos=_stream_qos(options.reliable, SENSOR_DATA)
@@ -853,8 +816,8 @@ def _json_line(line: dict[str, Any]) -> str:
 
 
 def controller_main(options: ControllerOptions) -> int:
-    """Drive the robot from ``events`` until the end marker or SIGTERM/SIGINT; the robot
-    is always left stopped (the controller's last commands, then its close: a zero Twist
+    """Drive the robot from ``events`` until the end marker or a signal (SIGTERM, SIGHUP,
+    SIGINT); the robot is always left stopped (the controller's last commands, then its close: a zero Twist
     for ``ros2``). Returns 0, or 1 when DDS fails (logged). Bad configuration raises
     ConfigError or BackendError before anything moves."""
     robot = _build_controller_robot(options)
@@ -871,7 +834,7 @@ def controller_main(options: ControllerOptions) -> int:
         robot.close(0.0)
         raise
     with ExitStack() as stack:
-        stop = stack.enter_context(_stop_on_signals("controller"))
+        stop = stack.enter_context(stop_requested("controller"))
         log: IO[str] | None = None
         try:
             if options.log is not None:
@@ -904,7 +867,7 @@ def _robot_connected(robot: Robot) -> bool:
     return not callable(check) or bool(check(timeout=0.0, odometry=False))
 
 
-def _control(run: _ControllerRun, stop: _StopRequest) -> None:
+def _control(run: _ControllerRun, stop: StopRequest) -> None:
     options = run.options
     report = getattr(run.controller, "report", None)
     if report is not None:
@@ -1102,7 +1065,7 @@ def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None)
 
     A guard that exits while the controller runs (killed, crashed) is started again after
     0.2 s, as ROS 2 launch's ``respawn=True``, at most 5 times; each start is logged, and
-    the new guard's first word is a zero Twist. SIGTERM or SIGINT stops every child (each
+    the new guard's first word is a zero Twist. SIGTERM, SIGHUP or SIGINT stops every child (each
     stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
     first failing child's exit code (the guard's, once it may not start again), else 0.
     Raises ConfigError when discovery is off, which would leave every node alone."""
@@ -1111,7 +1074,7 @@ def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None)
     commands = launch_commands(options) if program is None else launch_commands(options, program=program)
     children: dict[str, subprocess.Popen[bytes]] = {}
     code = 0
-    with _stop_on_signals("launch") as stop:
+    with stop_requested("launch") as stop:
         try:
             for name, argv in commands.items():
                 children[name] = _start(name, argv)
@@ -1136,7 +1099,7 @@ def _start(name: str, argv: Sequence[str]) -> subprocess.Popen[bytes]:
 
 
 def _supervise(
-    children: dict[str, subprocess.Popen[bytes]], commands: dict[str, list[str]], stop: _StopRequest
+    children: dict[str, subprocess.Popen[bytes]], commands: dict[str, list[str]], stop: StopRequest
 ) -> int:
     controller = children["controller"]
     respawns = 0
