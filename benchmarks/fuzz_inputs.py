@@ -47,12 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     totals: dict[str, dict[str, int]] = defaultdict(lambda: {"accepted": 0, "refused": 0})
     for line in lines:
         entry = json.loads(line)
-        key = f"{entry['input']} ({entry['reader']})"
-        for outcome in ("accepted", "refused"):
-            totals[key][outcome] += int(entry.get(outcome, 0))
+        kind = entry["test"].removeprefix("test_fuzz_").removesuffix(".py")
+        totals[f"{kind}: {entry['input']}"][entry["outcome"]] += 1
     table = Table(title=f"fuzzing: {args.cases} cases per kind, {seconds:.0f} s, pytest exit {code}")
-    for column in ("input (reader)", "cases", "accepted", "refused"):
-        table.add_column(column, justify="left" if column.startswith("input") else "right")
+    for column in ("kind: input", "cases", "accepted", "refused"):
+        table.add_column(column, justify="left" if column.startswith("kind") else "right")
     for key, counts in sorted(totals.items()):
         table.add_row(key, str(sum(counts.values())), str(counts["accepted"]), str(counts["refused"]))
     cases = sum(sum(c.values()) for c in totals.values())

@@ -8,7 +8,7 @@ show as a traceback, or a hang) fails the test with the case that caused it.
 
 The number of cases per kind is ``WIGWAG_FUZZ_CASES`` (200 by default, as in CI);
 ``benchmarks/fuzz_inputs.py`` runs the same tests with thousands, and collects the
-outcomes each ``fuzz_file`` call appends to ``WIGWAG_FUZZ_REPORT`` (a JSON-lines file).
+outcome of every case from ``WIGWAG_FUZZ_REPORT`` (a JSON-lines file).
 """
 
 from __future__ import annotations
@@ -233,6 +233,7 @@ def check_case(call: Callable[[], object], *, path: Path, case: Case, seconds: f
             raise AssertionError(
                 f"{path.name}, case {case.name}: the error does not name the file: {err}"
             ) from err
+        _report(path, "refused")
         return "refused"
     except Exception as err:
         raise AssertionError(
@@ -241,7 +242,18 @@ def check_case(call: Callable[[], object], *, path: Path, case: Case, seconds: f
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+    _report(path, "accepted")
     return "accepted"
+
+
+def _report(path: Path, outcome: str) -> None:
+    """One line per case in ``WIGWAG_FUZZ_REPORT``, when set: the test, the input, the outcome."""
+    report = os.environ.get("WIGWAG_FUZZ_REPORT")
+    if not report:
+        return
+    test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[0].removeprefix("tests/")
+    with open(report, "a", encoding="utf-8") as out:
+        out.write(json.dumps({"test": test, "input": path.name, "outcome": outcome}) + "\n")
 
 
 def fuzz_file(
@@ -254,10 +266,4 @@ def fuzz_file(
     for case in cases:
         path.write_bytes(case.data)
         outcomes[check_case(lambda: read(path), path=path, case=case)] += 1
-    report = os.environ.get("WIGWAG_FUZZ_REPORT")
-    if report:
-        with open(report, "a", encoding="utf-8") as out:
-            out.write(
-                json.dumps({"input": name, "reader": getattr(read, "__name__", str(read)), **outcomes}) + "\n"
-            )
     return outcomes
