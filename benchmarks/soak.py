@@ -24,14 +24,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
 import psutil
 
 from wigwag.app import build_pipeline
-from wigwag.sources import Source, open_source
+from wigwag.sources import Source, SourceBase, open_source
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Frame
@@ -52,21 +51,19 @@ SCRIPT = (
 GROWTH_LIMIT = 0.05
 
 
-class LoopedSource:
+class LoopedSource(SourceBase):
     """Plays the source ``open_lap()`` makes again and again, each lap's times continuing
-    where the last ended (one frame period on), for ``frames`` frames in all."""
+    where the last ended (one frame period of ``fps`` on), for ``frames`` frames in all."""
 
-    live = False
-
-    def __init__(self, open_lap: Callable[[], Source], *, frames: int) -> None:
+    def __init__(self, open_lap: Callable[[], Source], *, frames: int, fps: float = FPS) -> None:
         self._open_lap = open_lap
         self._lap: Source | None = None
         self._remaining = frames
         self._offset = 0.0
-        self._last_t = -1.0 / FPS
+        self._last_t = -1.0 / fps
         self._index = 0
         self.name = "looped"
-        self.fps: float | None = FPS
+        self.fps: float | None = fps
 
     def read(self) -> Frame | None:
         if self._remaining <= 0:
@@ -74,7 +71,7 @@ class LoopedSource:
         for _ in range(2):  # a lap that ends opens the next
             if self._lap is None:
                 self._lap = self._open_lap()
-                self._offset = self._last_t + 1.0 / FPS
+                self._offset = self._last_t + 1.0 / (self.fps or FPS)
             frame = self._lap.read()
             if frame is not None:
                 break
@@ -93,18 +90,6 @@ class LoopedSource:
         if self._lap is not None:
             self._lap.close()
             self._lap = None
-
-    def __enter__(self) -> LoopedSource:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
-
-    def __iter__(self) -> Any:
-        while (frame := self.read()) is not None:
-            yield frame
 
 
 def write_marshaller(folder: Path) -> Path:

@@ -30,6 +30,7 @@ import pytest
 
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
+from benchmarks.soak import LoopedSource
 from wigwag.app import build_pipeline
 from wigwag.pipeline import StageTimes
 from wigwag.robots.base import RobotState, Trail
@@ -330,31 +331,10 @@ def test_a_paced_source_hands_out_frames_at_their_media_times() -> None:
 # --- Memory over long runs ----------------------------------------------------------------
 
 
-class _Looped(SourceBase):
-    """The synthetic marshaller played over and over, times running on."""
-
-    def __init__(self, frames: int) -> None:
-        self.name, self.fps = "looped", 15.0
-        self._remaining, self._index = frames, 0
-        self._lap = SyntheticOperator()
-
-    def read(self) -> Frame | None:
-        if self._remaining <= 0:
-            return None
-        frame = self._lap.read()
-        if frame is None:
-            self._lap = SyntheticOperator()
-            frame = self._lap.read()
-        assert frame is not None
-        self._remaining -= 1
-        self._index += 1
-        return Frame(t=self._index / self.fps, index=self._index, skeletons=frame.skeletons, source=self.name)
-
-
 def test_a_long_run_allocates_no_memory_per_frame(tmp_path: Path) -> None:
+    marshaller = LoopedSource(SyntheticOperator, frames=1500, fps=15.0)
     pipeline = build_pipeline(
-        _Looped(frames=1500), gestures="marshalling", robot=SimRobot(trail_capacity=200),
-        estimator="passthrough",
+        marshaller, gestures="marshalling", robot=SimRobot(trail_capacity=200), estimator="passthrough",
         log_path=tmp_path / "log.jsonl",
     )  # fmt: skip
     traced: dict[int, int] = {}

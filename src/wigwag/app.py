@@ -28,10 +28,7 @@ from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
-from wigwag.ros.bag import BagSource
-from wigwag.sources import PacedSource, Source
-from wigwag.sources.openpose import OpenPoseSource
-from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.sources import Source
 from wigwag.tracking import OperatorTracker
 from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
@@ -96,9 +93,7 @@ def automaton_controller(
 
 def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
     # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
-    if isinstance(source, PacedSource):
-        source = source.source
-    if isinstance(source, OpenPoseSource | SyntheticOperator | BagSource):
+    if source.keypoints:
         return create_estimator("passthrough")
     return create_estimator("hands", mirrored=mirrored) if hands else create_estimator("pose")
 

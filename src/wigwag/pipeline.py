@@ -89,7 +89,7 @@ _BIN_EDGES_S: tuple[float, ...] = tuple(10.0 ** (k / 100) for k in range(-600, 2
 
 @dataclass
 class StageTimes:
-    """Per-stage durations as running statistics: a count per log-spaced bin, and the sum.
+    """Per-stage durations as running statistics: a count per log-spaced bin.
 
     A run of a week costs the same memory as a run of a second.
     """
@@ -97,11 +97,9 @@ class StageTimes:
     counts: dict[str, list[int]] = field(
         default_factory=lambda: {stage: [0] * (len(_BIN_EDGES_S) + 1) for stage in STAGES}
     )
-    totals: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
 
     def add(self, stage: str, seconds: float) -> None:
         self.counts[stage][bisect.bisect_left(_BIN_EDGES_S, seconds)] += 1
-        self.totals[stage] += seconds
 
     def count(self, stage: str) -> int:
         return sum(self.counts[stage])
@@ -230,14 +228,7 @@ def exit_log_line(
     t: float, commands: Sequence[Command], automaton_state: str | None = None
 ) -> dict[str, Any]:
     """The last ``--log`` line of a run: the commands that left the robot stopped."""
-    line: dict[str, Any] = {
-        "t": t,
-        "frame": None,
-        "gestures": [],
-        "event": None,
-        "commands": [command_as_dict(c) for c in commands],
-        "reason": "exit",
-    }
+    line = _frameless_line(t, commands, "exit")
     if automaton_state is not None:
         line["automaton"] = {"state": automaton_state}
     return line
@@ -246,14 +237,18 @@ def exit_log_line(
 def stall_log_line(t: float, stalled_seconds: float, commands: Sequence[Command]) -> dict[str, Any]:
     """The ``--log`` line for a stall: ``stalled_seconds`` (wall time) after the frame at
     ``t`` no other frame had come, so the frame watchdog sent ``commands`` (a stop)."""
+    return {**_frameless_line(round(t, 4), commands, "stall"), "stalled_s": round(stalled_seconds, 3)}
+
+
+def _frameless_line(t: float, commands: Sequence[Command], reason: str) -> dict[str, Any]:
+    """A ``--log`` line that no frame produced: commands sent for ``reason``."""
     return {
-        "t": round(t, 4),
+        "t": t,
         "frame": None,
         "gestures": [],
         "event": None,
         "commands": [command_as_dict(c) for c in commands],
-        "reason": "stall",
-        "stalled_s": round(stalled_seconds, 3),
+        "reason": reason,
     }
 
 

@@ -849,6 +849,8 @@ class BagSource(SourceBase):
     (BGR); frames recorded without one have None.
     """
 
+    keypoints = True
+
     def __init__(
         self,
         path: str | Path | Session,

@@ -380,21 +380,15 @@ class McapWriter:
     def close(self, *, metadata: Mapping[str, Mapping[str, str]] | None = None) -> None:
         """Write the last chunk, ``metadata`` (name → string map) records, the summary
         and the footer; fsync and close. Idempotent."""
-        if self._closed:
-            return
-        self._stop_background()
-        with self._lock:
-            self._closed = True
-            try:
-                self._write_chunk()
-                self._finish(metadata or {})
-                self._file.flush()
-                os.fsync(self._file.fileno())
-            finally:
-                self._file.close()
+        self._end(summary=metadata or {})
 
     def abort(self) -> None:
         """Stop, flushing what was written but writing no summary (readers recover it)."""
+        self._end(summary=None)
+
+    def _end(self, *, summary: Mapping[str, Mapping[str, str]] | None) -> None:
+        """Write the last chunk, then (unless ``summary`` is None) the summary with those
+        metadata records and the footer, fsynced; close the file. Idempotent."""
         if self._closed:
             return
         self._stop_background()
@@ -402,6 +396,10 @@ class McapWriter:
             self._closed = True
             try:
                 self._write_chunk()
+                if summary is not None:
+                    self._finish(summary)
+                    self._file.flush()
+                    os.fsync(self._file.fileno())
             finally:
                 self._file.close()
 

@@ -45,13 +45,15 @@ class Source(Protocol):
 
     ``fps`` is the nominal frame rate, or None when the source has none (a GIF's frames
     carry their own durations). ``live`` says frames arrive in real time (a camera, a
-    paced file), which is when a stalled pipeline must stop a robot itself. Sources are
-    context managers and iterables of frames.
+    paced file), which is when a stalled pipeline must stop a robot itself; ``keypoints``
+    that frames carry skeletons already (OpenPose JSON, a bag, the synthetic operator), so
+    no pose model is needed. Sources are context managers and iterables of frames.
     """
 
     name: str
     fps: float | None
     live: bool
+    keypoints: bool
 
     def read(self) -> Frame | None: ...
 
@@ -72,6 +74,7 @@ class SourceBase:
     name: str
     fps: float | None
     live: bool = False
+    keypoints: bool = False
 
     def read(self) -> Frame | None:
         raise NotImplementedError
@@ -112,6 +115,7 @@ class PacedSource(SourceBase):
     ) -> None:
         self.name = source.name
         self.fps = source.fps
+        self.keypoints = source.keypoints
         #: The source being paced.
         self.source = source
         self._clock = clock

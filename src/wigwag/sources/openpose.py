@@ -158,10 +158,7 @@ def read_keypoints_file(path: Path) -> list[np.ndarray]:
     Unusable lists are skipped with a warning; raises :class:`SourceError` naming the file
     when it is not OpenPose JSON at all.
     """
-    frame = read_frame_file(path)
-    for problem in frame.problems:
-        logger.warning("%s", problem)
-    return frame.poses
+    return _read_warning(path).poses
 
 
 def read_hand_keypoints(path: Path) -> list[tuple[str, np.ndarray]]:
@@ -172,10 +169,15 @@ def read_hand_keypoints(path: Path) -> list[tuple[str, np.ndarray]]:
     Unusable lists are skipped with a warning; raises :class:`SourceError` naming the file
     when it is not OpenPose JSON at all.
     """
+    return _read_warning(path).hands
+
+
+def _read_warning(path: Path) -> FrameKeypoints:
+    """:func:`read_frame_file`, each of its problems logged as a warning."""
     frame = read_frame_file(path)
     for problem in frame.problems:
         logger.warning("%s", problem)
-    return frame.hands
+    return frame
 
 
 def guess_image_size(people: list[np.ndarray]) -> tuple[int, int]:
@@ -198,6 +200,8 @@ class OpenPoseSource(SourceBase):
     keypoint and logged. Undetected keypoints (confidence 0) are NaN; z is 0. Damaged
     files are handled as the module docstring says.
     """
+
+    keypoints = True
 
     def __init__(self, folder: Path, *, fps: float = 30.0, image_size: tuple[int, int] | None = None) -> None:
         self.name = str(folder)

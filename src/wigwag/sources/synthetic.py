@@ -81,6 +81,8 @@ class SyntheticOperator(SourceBase):
     time t (``None`` during transitions), for tests and summaries.
     """
 
+    keypoints = True
+
     def __init__(
         self,
         script: Sequence[ScriptStep] = DEMO_SCRIPT,
