@@ -400,9 +400,12 @@ class Pipeline:
         last_t = self._last_t
         with self._robot_lock:
             self._running = False
-            final = self.controller.close()
-            self._send(final, last_t)
-            self.robot.close(last_t)
+            try:
+                final = self.controller.close()
+                self._send(final, last_t)
+            finally:
+                # Even when the controller's stop fails to go out, the back end stops itself.
+                self.robot.close(last_t)
         self.estimator.close()
         summary.command_counts.update(command_as_dict(c)["type"] for c in final)
         report = getattr(self.controller, "report", None)
