@@ -13,6 +13,7 @@ import json
 import logging
 import os
 import tempfile
+import time
 from collections import deque
 from collections.abc import Callable, Sized
 from pathlib import Path
@@ -34,6 +35,7 @@ from wigwag.app import (
     gesture_vocabulary,
     run_macro,
 )
+from wigwag.config import load_options
 from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import MalformedConfigError, WigwagError
@@ -49,12 +51,19 @@ from wigwag.learn.sequence_training import (
     load_recognizer_options,
     train_sequences,
 )
-from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
+from wigwag.learn.sequences import (
+    SFINGE3D_DYNAMIC,
+    read_sequence_dataset,
+    read_sfinge3d_recordings,
+    read_sfinge3d_sequence,
+)
+from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.learn.training import evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import load_sequence_model
-from wigwag.recognizers.spotting import GestureSpotter
+from wigwag.recognizers.spotting import Detection, GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.ros import bagdir
@@ -663,8 +672,21 @@ def spot(
     threshold: Annotated[float, typer.Option(help="Least probability for a detection.")] = 0.6,
     json_output: Annotated[bool, typer.Option("--json", help="Print a JSON list of detections.")] = False,
 ) -> int:
-    """List the dynamic gestures performed in a long recording: name, start, end, score."""
+    """List the gestures performed in a long recording: name, start, end, score.
+
+    With a frame spotter (``train ... --recordings``) every gesture it knows, static ones
+    included; with a detector of motion (``--spotting-window``), the dynamic ones."""
     frames = read_recording(recording)
+    if is_frame_spotter(model):
+        if labeller is not None:
+            raise WigwagError(f"{model} is a frame spotter: it names gestures itself; drop --labeller")
+        frame_spotter = FrameSpotter.load(model)
+        if frame_spotter.n_features_in_ != frames.shape[1]:
+            raise WigwagError(
+                f"{recording}: {frames.shape[1]} values per frame, but {model} was trained on "
+                f"{frame_spotter.n_features_in_}"
+            )
+        return _print_detections(frame_spotter.spot(frames), recording, len(frames), json_output)
     try:
         sizes = [int(w) for w in windows.split(",") if w.strip()]
     except ValueError:
@@ -684,11 +706,14 @@ def spot(
         step=step,
         threshold=threshold,
     )
-    detections = spotter.spot(frames)
-    if json_output:
+    return _print_detections(spotter.spot(frames), recording, len(frames), json_output)
+
+
+def _print_detections(detections: list[Detection], recording: Path, frames: int, as_json: bool) -> int:
+    if as_json:
         console.print_json(json.dumps([d.as_dict() for d in detections]))
         return 0
-    table = Table(title=f"{len(detections)} gestures in {recording.name} ({len(frames)} frames)")
+    table = Table(title=f"{len(detections)} gestures in {recording.name} ({frames} frames)")
     for column in ("gesture", "start", "end", "score"):
         table.add_column(column, justify="left" if column == "gesture" else "right")
     for d in detections:
@@ -737,9 +762,18 @@ def train(
         int,
         typer.Option(help="Sequences: train a spotting detector on windows of this many frames (0: off)."),
     ] = 0,
+    recordings: Annotated[
+        Path | None,
+        typer.Option(
+            help="Continuous recordings with ground truth (SFINGE3D Sequences_dev): train a frame "
+            "spotter on them and on DATA's gestures."
+        ),
+    ] = None,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Train a gesture model (hand poses or sequences); report held-out accuracy."""
+    """Train a gesture model (hand poses, sequences or a spotter); report held-out accuracy."""
+    if recordings is not None:
+        return _train_spotter(data, recordings, out, options, split, json_summary)
     if is_sequence_dataset(data):
         return _train_sequences(data, out, labels, recognizer, options, split, json_summary, spotting_window)
     dataset = read_landmark_dataset(data, labels)
@@ -807,6 +841,58 @@ def _train_sequences(
     return 0
 
 
+def _train_spotter(
+    data: Path, recordings: Path, out: Path, options: Path | None, split: str, as_json: bool
+) -> int:
+    dictionary = read_sequence_dataset(data)
+    train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
+    spotter = FrameSpotter(
+        **({} if options is None else load_options(options, FrameSpotter, name="frame spotter options"))
+    )
+    spotter.validate()
+    streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
+    started = time.perf_counter()
+    with console.status(
+        f"training a frame spotter on {len(train_on)} recordings and {len(dictionary.labels)} gestures"
+    ):
+        spotter.fit(streams, labels)
+    seconds = time.perf_counter() - started
+    summary: dict[str, Any] = {
+        "classes": [str(c) for c in spotter.classes_],
+        "recordings_folder": str(recordings.resolve()),
+        "train_recordings": [r.name for r in train_on],
+        "test_recordings": [r.name for r in test_on],
+        "dictionary_gestures": len(dictionary.labels),
+        "fit_seconds": round(seconds, 2),
+    }
+    if test_on:
+        found = [spotter.spot(r.frames) for r in test_on]
+        summary["held_apart"] = score_recordings(found, test_on)
+    path = spotter.save(out, trained_on=summary)
+    if as_json:
+        console.print_json(json.dumps({**summary, "model": str(path)}))
+        return 0
+    console.print(
+        f"[bold]frame spotter[/bold]: {len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
+        f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s",
+        highlight=False,
+    )
+    if test_on:
+        _print_spotting(summary["held_apart"], title=f"{len(test_on)} held-apart recordings")
+    console.print(f"wrote {path}", highlight=False)
+    return 0
+
+
+def _print_spotting(score: dict[str, Any], *, title: str) -> None:
+    rate, false = score["detection_rate"], score["false_per_gesture"]
+    console.print(
+        f"{title}: {score['detected']} of {score['gestures']} gestures detected "
+        f"({0.0 if rate is None else rate:.3f}), {score['false_detections']} false detections "
+        f"({0.0 if false is None else false:.3f} per true gesture)",
+        highlight=False,
+    )
+
+
 @_command
 def eval_(
     data: Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")],
@@ -826,6 +912,8 @@ def eval_(
     recording recognised: agreement with that run, not accuracy against ground truth."""
     top1: float | None = None
     rows: Sized
+    if is_frame_spotter(model):
+        return _eval_spotter(data, model, json_output)
     if is_bag(data):
         session = read_session(data)
         recognizer = HandGestureRecognizer.from_spec(str(model))
@@ -852,6 +940,38 @@ def eval_(
             console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
         if report is not None:
             console.print(f"wrote {report}/report.html", highlight=False)
+    return 0
+
+
+def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
+    """Score a frame spotter on recordings by the SFINGE3D rule: all, static and dynamic."""
+    spotter = FrameSpotter.load(model)
+    recordings = read_sfinge3d_recordings(data)
+    trained_on = spotter.meta_.get("trained_on")
+    trained_on = trained_on if isinstance(trained_on, dict) else {}
+    same_folder = trained_on.get("recordings_folder") == str(data.resolve())
+    seen = [r.name for r in recordings if same_folder and r.name in trained_on.get("train_recordings", [])]
+    found = [spotter.spot(r.frames) for r in recordings]
+    dynamic = [g for g in spotter.classes_ if g in SFINGE3D_DYNAMIC]
+    static = [g for g in spotter.classes_ if g != spotter.none_label and g not in SFINGE3D_DYNAMIC]
+    scores: dict[str, Any] = {
+        "all": score_recordings(found, recordings),
+        "dynamic": score_recordings(found, recordings, only=dynamic),
+        "static": score_recordings(found, recordings, only=static),
+        "recordings": len(recordings),
+        "recordings_seen_in_training": seen,
+    }
+    if as_json:
+        console.print_json(json.dumps(scores))
+        return 0
+    for part in ("all", "dynamic", "static"):
+        _print_spotting(scores[part], title=f"{part} gestures")
+    if seen:
+        console.print(
+            f"[yellow]{len(seen)} of these recordings were used to train {model.name}[/yellow]: "
+            "their figures are not on unseen data",
+            highlight=False,
+        )
     return 0
 
 

@@ -23,11 +23,14 @@ from wigwag.learn.datasets import _label_id, _read_label_names, _read_rows, defa
 __all__ = [
     "POINT_HISTORY_FRAMES",
     "SFINGE3D_CLASSES",
+    "SFINGE3D_DYNAMIC",
     "SFINGE3D_JOINTS",
+    "LabelledRecording",
     "SequenceDataset",
     "read_point_history_csv",
     "read_sequence_dataset",
     "read_sfinge3d_dictionary",
+    "read_sfinge3d_recordings",
     "read_sfinge3d_sequence",
     "read_ts",
 ]
@@ -234,6 +237,9 @@ SFINGE3D_CLASSES = (
     "swipe_O",
 )
 
+#: SFINGE3D's classes that are motions; the first five are hand shapes held still.
+SFINGE3D_DYNAMIC = SFINGE3D_CLASSES[5:]
+
 #: SFINGE3D's 20 Leap-Motion joints in file order: palm, the thumb's three joints to its tip,
 #: then four joints (A, B, C, end = tip) for each other finger. Each has x, y, z, qx, qy, qz, qw.
 SFINGE3D_JOINTS = (
@@ -311,6 +317,76 @@ _HISTORY_POINTS = {
     1: ("index_finger_tip",),
     5: ("thumb_tip", "index_finger_tip", "middle_finger_tip", "ring_finger_tip", "pinky_tip"),
 }
+
+
+@dataclass(frozen=True, eq=False)
+class LabelledRecording:
+    """A continuous recording and its ground truth: (label, first frame, last frame) per
+    gesture, frames counted from 0 as rows of ``frames`` (T, D)."""
+
+    name: str
+    frames: np.ndarray
+    truth: list[tuple[str, int, int]]
+
+    def frame_labels(self, none_label: str = "none") -> np.ndarray:
+        """A name per frame: the gesture whose span holds it, else ``none_label``."""
+        labels = np.full(len(self.frames), none_label, dtype=object)
+        for label, first, last in self.truth:
+            labels[first : last + 1] = label
+        return labels
+
+
+#: SFINGE3D's ground-truth file for its continuous recordings.
+SFINGE3D_TRUTH = "sequencesGT.csv"
+
+
+def _sfinge3d_truth(path: Path, frames: dict[int, int]) -> dict[int, list[tuple[str, int, int]]]:
+    """``sequencesGT.csv``: per line the recording's number, its gesture count, then label
+    (1..13), first and last frame of each gesture."""
+    truth: dict[int, list[tuple[str, int, int]]] = {}
+    for line, text in enumerate(_read_lines(path, "SFINGE3D ground truth"), start=1):
+        values = [v.strip() for v in text.split(",") if v.strip()]
+        if not values:
+            continue
+        if not all(v.isdigit() for v in values):
+            raise SourceError(f"{path}, line {line}: expected whole numbers, got {text.strip()[:60]!r}")
+        number, count, *spans = (int(v) for v in values)
+        if len(spans) != 3 * count:
+            raise SourceError(
+                f"{path}, line {line}: {count} gestures need {3 * count} values, got {len(spans)}"
+            )
+        if number not in frames:
+            raise SourceError(f"{path}, line {line}: no recording {number}.txt beside it")
+        gestures = []
+        for label, first, last in zip(spans[::3], spans[1::3], spans[2::3], strict=True):
+            if not 1 <= label <= len(SFINGE3D_CLASSES):
+                raise SourceError(
+                    f"{path}, line {line}: gesture label {label} is not in 1..{len(SFINGE3D_CLASSES)}"
+                )
+            if not 0 <= first <= last < frames[number]:
+                raise SourceError(
+                    f"{path}, line {line}: frames {first}..{last} do not fit recording {number} "
+                    f"({frames[number]} frames)"
+                )
+            gestures.append((SFINGE3D_CLASSES[label - 1], first, last))
+        truth[number] = gestures
+    return truth
+
+
+def read_sfinge3d_recordings(folder: Path) -> list[LabelledRecording]:
+    """SFINGE3D's continuous recordings with their ground truth: ``<n>.txt`` and
+    ``sequencesGT.csv`` in ``folder`` (``Sequences_dev``, or the folder holding it).
+
+    Recordings without a ground-truth line are left out; they cannot be scored or learnt.
+    """
+    root = folder / "Sequences_dev" if (folder / "Sequences_dev").is_dir() else folder
+    truth_path = root / SFINGE3D_TRUTH
+    if not truth_path.is_file():
+        raise SourceError(f"{root}: no {SFINGE3D_TRUTH}; not a folder of SFINGE3D recordings?")
+    files = {int(f.stem): f for f in root.glob("*.txt") if f.stem.isdigit()}
+    recordings = {number: read_sfinge3d_sequence(path) for number, path in sorted(files.items())}
+    truth = _sfinge3d_truth(truth_path, {n: len(r) for n, r in recordings.items()})
+    return [LabelledRecording(f"{n}.txt", recordings[n], truth[n]) for n in sorted(truth)]
 
 
 def read_point_history_csv(
