@@ -281,9 +281,13 @@ class FrameSpotter:
     def spot(self, frames: np.ndarray) -> list[Detection]:
         """Every performance in a recording (T, D), in order."""
         self._check_width(frames)
+        return self.performances(self.frame_proba(frames))
+
+    def performances(self, proba: np.ndarray) -> list[Detection]:
+        """Steps 1 to 4 on a recording's frame probabilities (T, C), from :meth:`frame_proba`."""
         runs = self._performances()
         found = []
-        for index, row in enumerate(self.smoothed(self.frame_proba(frames))):
+        for index, row in enumerate(self.smoothed(proba)):
             if (done := runs.push(index, *self._gesture(row))) is not None:
                 found.append(done)
         if (last := runs.close()) is not None:

@@ -1,0 +1,211 @@
+"""The frame spotter: context features, runs to performances, streaming = batch, files, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wigwag.errors import ConfigError, SourceError
+from wigwag.features.context import context_width, leap_context_features, path_context_features
+from wigwag.learn.sequences import read_sfinge3d_recordings
+from wigwag.learn.spotting import held_apart_recordings, score_recordings
+from wigwag.recognizers.frame_spotting import FrameSpotter, _Performances, is_frame_spotter
+from wigwag.recognizers.spotting import Detection
+
+RNG = np.random.default_rng(7)
+
+
+def _quaternion(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    return np.concatenate([np.sin(angle / 2) * axis, [np.cos(angle / 2)]])
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    u, w = q[:3], q[3]
+    return v + 2.0 * (w * np.cross(u, v) + np.cross(u, np.cross(u, v)))
+
+
+def _leap_frames(length: int) -> np.ndarray:
+    """Leap rows of a hand whose palm drifts and whose joints sit at fixed palm-frame offsets."""
+    offsets = RNG.normal(0.0, 0.05, (19, 3))
+    rows = []
+    for t in range(length):
+        q = _quaternion(np.array([0.2, 1.0, 0.3]), 0.05 * t)
+        palm = np.array([0.3, 2.4, 0.3]) + 0.01 * t
+        joints = [np.concatenate([palm, q])]
+        joints += [np.concatenate([palm + _rotate(q, o), q]) for o in offsets]
+        rows.append(np.concatenate(joints))
+    return np.array(rows)
+
+
+def test_leap_context_features_have_the_declared_width_and_a_shape_free_of_the_turn() -> None:
+    frames = _leap_frames(40)
+    features = leap_context_features(frames, half_width=6, step=3)
+    assert features.shape == (40, context_width("leap", 140, half_width=6, step=3))
+    # The joints are fixed in the palm's frame while the palm turns: the shape part is constant.
+    np.testing.assert_allclose(features[:, :57], np.broadcast_to(features[:1, :57], (40, 57)), atol=1e-12)
+    with pytest.raises(ValueError, match="140"):
+        leap_context_features(np.zeros((5, 139)))
+
+
+def test_path_context_features_do_not_depend_on_where_the_path_is() -> None:
+    path = np.cumsum(RNG.normal(0.0, 0.01, (50, 2)), axis=0)
+    features = path_context_features(path, half_width=8, step=2)
+    assert features.shape == (50, context_width("path", 2, half_width=8, step=2))
+    np.testing.assert_allclose(
+        path_context_features(path + np.array([0.3, -0.2]), half_width=8, step=2), features, atol=1e-12
+    )
+    # The window's frames before the start are the first frame: no motion there.
+    assert np.all(features[0, :8] == 0.0)
+
+
+def test_runs_become_one_performance_each_across_short_gaps_only() -> None:
+    runs = _Performances(["none", "a", "b"], min_frames=4, merge_gap=2)
+    labels = [1, 1, None, None, 1, 1, None, None, None, 2, 2, 2, 2, 2, 1, 1]
+    found = [d for t, label in enumerate(labels) if (d := runs.push(t, label, 0.9)) is not None]
+    last = runs.close()
+    assert found == [Detection("a", 0, 5, pytest.approx(0.9)), Detection("b", 9, 13, pytest.approx(0.9))]
+    assert last is None  # two frames of "a": too short
+
+
+def _circle(length: int) -> np.ndarray:
+    angle = np.linspace(0.0, 2 * np.pi, length)
+    return 0.08 * np.column_stack([np.cos(angle) - 1.0, np.sin(angle)])
+
+
+def _wander(length: int) -> np.ndarray:
+    return np.cumsum(RNG.normal(0.0, 0.002, (length, 2)), axis=0)
+
+
+def _stream(parts: list[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    at = np.array([0.5, 0.5])
+    points, labels = [], []
+    for name, part in parts:
+        points.append(at + part - part[0])
+        labels += [name] * len(part)
+        at = points[-1][-1]
+    return np.concatenate(points), np.array(labels, dtype=object)
+
+
+@pytest.fixture(scope="module")
+def spotter() -> FrameSpotter:
+    streams, labels = [], []
+    for _ in range(6):
+        stream, names = _stream([("none", _wander(60)), ("circle", _circle(40)), ("none", _wander(60))])
+        streams.append(stream)
+        labels.append(names)
+    options = {"features": "path", "half_width": 8, "smooth": 5, "min_frames": 8, "hidden": (32,)}
+    return FrameSpotter(**options).fit(streams, labels)
+
+
+def test_a_circle_between_wandering_is_found_once_and_streaming_gives_the_same(spotter: FrameSpotter) -> None:
+    stream, _ = _stream([("none", _wander(80)), ("circle", _circle(40)), ("none", _wander(80))])
+    found = spotter.spot(stream)
+    assert [d.name for d in found] == ["circle"]
+    assert 80 - 20 <= found[0].start <= 80 + 39
+    streamed = [d for row in stream if (d := spotter.update(row)) is not None]
+    streamed += [d] if (d := spotter.finish()) is not None else []
+    assert [(d.name, d.start, d.end) for d in streamed] == [(d.name, d.start, d.end) for d in found]
+    assert [d.score for d in streamed] == pytest.approx([d.score for d in found])
+    assert score_recordings([found], [_Recording(stream, [("circle", 80, 119)])])["detection_rate"] == 1.0
+
+
+class _Recording:
+    def __init__(self, frames: np.ndarray, truth: list[tuple[str, int, int]]) -> None:
+        self.frames, self.truth, self.name = frames, truth, "r"
+
+
+def test_nan_frames_are_none_and_a_lost_hand_fires_nothing(spotter: FrameSpotter) -> None:
+    frames = np.full((100, 2), np.nan)
+    assert spotter.spot(frames) == []
+    assert (spotter.frame_proba(frames).argmax(axis=1) == list(spotter.classes_).index("none")).all()
+
+
+def test_a_saved_spotter_loads_without_pickle_and_predicts_the_same(
+    spotter: FrameSpotter, tmp_path: Path
+) -> None:
+    path = spotter.save(tmp_path / "spotter.npz")
+    assert is_frame_spotter(path)
+    loaded = FrameSpotter.load(path)
+    stream, _ = _stream([("none", _wander(50)), ("circle", _circle(40))])
+    np.testing.assert_allclose(loaded.frame_proba(stream), spotter.frame_proba(stream))
+    with pytest.raises(ValueError, match="frames of 2 values"):
+        loaded.spot(np.zeros((30, 3)))
+
+
+def test_damaged_spotter_files_are_config_errors(spotter: FrameSpotter, tmp_path: Path) -> None:
+    path = spotter.save(tmp_path / "spotter.npz")
+    arrays = dict(np.load(path, allow_pickle=False))
+    wrong = tmp_path / "wrong.npz"
+    np.savez(wrong, **{**arrays, "mean": arrays["mean"][:-1]})
+    with pytest.raises(ConfigError, match="mean"):
+        FrameSpotter.load(wrong)
+    garbage = tmp_path / "garbage.npz"
+    garbage.write_bytes(b"not a zip")
+    assert not is_frame_spotter(garbage)
+    with pytest.raises(ConfigError):
+        FrameSpotter.load(garbage)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"features": "leaps"}, "unknown features"),
+        ({"threshold": 1.5}, "threshold"),
+        ({"min_frames": 0}, "min_frames"),
+        ({"none_label": ""}, "none_label"),
+    ],
+)
+def test_bad_options_say_which(options: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        FrameSpotter(**options).validate()  # type: ignore[arg-type]
+
+
+def _recordings_folder(tmp_path: Path, truth: str, frames: int = 30) -> Path:
+    folder = tmp_path / "Sequences_dev"
+    folder.mkdir()
+    (folder / "1.txt").write_text("\n".join(",".join(["0.1"] * 140) for _ in range(frames)) + "\n")
+    (folder / "sequencesGT.csv").write_text(truth)
+    return folder
+
+
+def test_recordings_and_their_truth_are_read_as_frames_and_spans(tmp_path: Path) -> None:
+    folder = _recordings_folder(tmp_path, "1,2,3,2,10,10,15,29\n")
+    (recording,) = read_sfinge3d_recordings(tmp_path)
+    assert recording.frames.shape == (30, 140)
+    assert recording.truth == [("three", 2, 10), ("swipe_left", 15, 29)]
+    labels = recording.frame_labels()
+    assert labels[2] == "three" and labels[11] == "none" and labels[29] == "swipe_left"
+    assert read_sfinge3d_recordings(folder)[0].truth == recording.truth
+
+
+@pytest.mark.parametrize(
+    ("truth", "message"),
+    [
+        ("1,2,3,2,10\n", "2 gestures need 6 values"),
+        ("1,1,14,2,10\n", "label 14"),
+        ("1,1,3,2,30\n", "do not fit recording 1"),
+        ("2,1,3,2,10\n", "no recording 2.txt"),
+        ("1,1,three,2,10\n", "whole numbers"),
+    ],
+)
+def test_bad_ground_truth_names_file_and_line(tmp_path: Path, truth: str, message: str) -> None:
+    _recordings_folder(tmp_path, truth)
+    with pytest.raises(SourceError, match=rf"sequencesGT.csv, line 1: .*{message}"):
+        read_sfinge3d_recordings(tmp_path)
+
+
+def test_a_folder_without_truth_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(SourceError, match=r"no sequencesGT\.csv"):
+        read_sfinge3d_recordings(tmp_path)
+
+
+def test_the_blocked_split_of_recordings_holds_the_last_quarter_apart(tmp_path: Path) -> None:
+    recordings = list(range(10))
+    train, test = held_apart_recordings(recordings, "blocked")  # type: ignore[arg-type]
+    assert train == list(range(8)) and test == [8, 9]
+    assert held_apart_recordings(recordings, "all") == (recordings, [])  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="random"):
+        held_apart_recordings(recordings, "random")  # type: ignore[arg-type]
