@@ -22,7 +22,7 @@ from rich.progress import track
 from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
 from wigwag.features.sequence import leap_hand_features
-from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset
+from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset, read_sfinge3d_recordings
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.spotting import pause_stream, spotting_windows, still_jitter
 from wigwag.recognizers.sequence import create_sequence_recognizer
@@ -89,6 +89,21 @@ def sfinge3d() -> SequenceDataset:
     raw = read_sequence_dataset(SEQUENCES / "sfinge3d" / "Dictionary")
     features = [leap_hand_features(seq) for seq in raw.sequences()]
     return SequenceDataset.from_sequences(features, raw.labels, groups=raw.groups, source=raw.source)
+
+
+def sfinge3d_recorded_segments(
+    leap: SequenceDataset, *, only: tuple[str, ...] | None = None
+) -> dict[str, float]:
+    """Unseen recordings: every recognizer trained on the whole Dictionary names the true
+    gesture segments (ground-truth start to end) of the 24 continuous recordings in
+    ``Sequences_dev``, recorded apart from the Dictionary and cut from a flowing hand."""
+    recordings = read_sfinge3d_recordings(SEQUENCES / "sfinge3d" / "Sequences_dev")
+    segments = [
+        leap_hand_features(r.frames[first : last + 1]) for r in recordings for _, first, last in r.truth
+    ]
+    labels = [label for r in recordings for label, _, _ in r.truth]
+    test = SequenceDataset.from_sequences(segments, labels, source="Sequences_dev segments")
+    return {label: _accuracy(spec, leap, test) for label, spec in _chosen(only).items()}
 
 
 def gunpoint() -> dict[str, float]:
@@ -185,6 +200,7 @@ def main() -> int:
         "gunpoint": gunpoint(),
         "natops_5fold": cross_validate(read_sequence_dataset(SEQUENCES / "natops" / "NATOPS_TRAIN.ts")),
         "sfinge3d_grouped_5fold": cross_validate(leap, grouped=True),
+        "sfinge3d_recorded_segments": sfinge3d_recorded_segments(leap),
         "kazuhito_point_history_blocked": blocked(
             read_sequence_dataset(HISTORY / "kazuhito" / "point_history.csv")
         ),

@@ -1,11 +1,17 @@
-"""Training data for a spotting detector: streams of gestures with pauses, cut into windows.
+"""Training data and scores for spotting gestures in streams.
 
-A spotter asks its detector, every few frames, whether the last ``window`` frames show a
-gesture or a still hand. A model trained on whole, isolated gestures has never seen a
-window that holds the end of a gesture and the start of a pause, so it answers such
-windows badly. These functions build what the spotter will meet: the training gestures
-played back to back with pauses of a held hand (the gesture's last frame plus sensor-like
-jitter), cut into windows labelled by the gesture they mostly hold, or ``static``.
+Two kinds of spotter learn here. :class:`~wigwag.recognizers.spotting.GestureSpotter`'s
+detector asks, every few frames, whether the last ``window`` frames show a gesture or a
+still hand; a model trained on whole, isolated gestures has never seen a window that holds
+the end of a gesture and the start of a pause, so :func:`spotting_dataset` builds what it
+will meet: the training gestures played back to back with pauses of a held hand (the
+gesture's last frame plus sensor-like jitter), cut into windows labelled by the gesture
+they mostly hold, or ``static``.
+
+Real recordings have no still pauses: the hand wanders between gestures. The
+:class:`~wigwag.recognizers.frame_spotting.FrameSpotter` learns from them directly,
+a label per frame (:func:`spotter_training_streams`), and is scored on recordings held
+apart by the SFINGE3D rule (:func:`score_recordings`).
 """
 
 from __future__ import annotations
