@@ -32,6 +32,7 @@ from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.sequences import read_point_history_csv
 from wigwag.modelfile import MAX_MEMBER_BYTES, ModelArrays, read_model_file
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
+from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.sequence import (
     HistoryLSTM,
     HMMSequenceClassifier,
@@ -140,6 +141,21 @@ def kinds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Kind]:
             recognizer.recognize([hand], hand, i / 30.0)
 
     found["dynamic_hands"] = Kind(found["history_mlp"].path, use_dynamic)
+
+    path = np.cumsum(np.random.default_rng(0).normal(0.0, 0.01, (60, 2)), axis=0)
+    path_labels = ["none"] * 30 + ["circle"] * 30
+
+    def use_frame_spotter(file: Path) -> None:
+        spotter = FrameSpotter.load(file)
+        for detection in spotter.spot(path[:, : spotter.n_features_in_]):
+            assert detection.name in spotter.classes_
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        spotter = FrameSpotter(features="path", half_width=4, hidden=(8,), max_iter=20).fit(
+            [path], [path_labels]
+        )
+    found["frame_spotter"] = Kind(spotter.save(folder / "frame_spotter"), use_frame_spotter)
     return found
 
 
@@ -149,7 +165,7 @@ def _hand_at(x: float, y: float) -> Skeleton:
     return Skeleton(MP_HAND21, points, np.ones(21), handedness="right", image_size=(640, 480))
 
 
-KINDS = ["static_mlp", "static_knn", *_SEQUENCE_OPTIONS, "dynamic_hands"]
+KINDS = ["static_mlp", "static_knn", *_SEQUENCE_OPTIONS, "dynamic_hands", "frame_spotter"]
 
 # -- structural damage: an .npz rebuilt with one thing changed ---------------------------
 
