@@ -44,6 +44,7 @@ from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
 from wigwag.learn.metrics import Evaluation
+from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
 from wigwag.learn.report import write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
@@ -53,6 +54,7 @@ from wigwag.learn.sequence_training import (
 )
 from wigwag.learn.sequences import (
     SFINGE3D_DYNAMIC,
+    read_point_history_csv,
     read_sequence_dataset,
     read_sfinge3d_recordings,
     read_sfinge3d_sequence,
@@ -766,12 +768,20 @@ def train(
         Path | None,
         typer.Option(
             help="Continuous recordings with ground truth (SFINGE3D Sequences_dev): train a frame "
-            "spotter on them and on DATA's gestures."
+            "spotter on them and on DATA's gestures. With a point-history CSV: a spotter of "
+            "fingertip paths for run --dynamic, with the recordings' non-gesture motion between them."
         ),
     ] = None,
+    still_label: Annotated[
+        str,
+        typer.Option(help="With --recordings and a point-history CSV: its still classes (Stop)."),
+    ] = "",
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
     """Train a gesture model (hand poses, sequences or a spotter); report held-out accuracy."""
+    if recordings is not None and data.suffix.lower() == ".csv" and is_sequence_dataset(data):
+        still = [label.strip() for label in still_label.split(",") if label.strip()]
+        return _train_path_spotter(data, recordings, out, options, split, json_summary, still)
     if recordings is not None:
         return _train_spotter(data, recordings, out, options, split, json_summary)
     if is_sequence_dataset(data):
@@ -879,6 +889,77 @@ def _train_spotter(
     )
     if test_on:
         _print_spotting(summary["held_apart"], title=f"{len(test_on)} held-apart recordings")
+    console.print(f"wrote {path}", highlight=False)
+    return 0
+
+
+#: Point-history rows slide one frame at a time: every 4th row keeps the paths (the rest
+#: come back as chained continuations) and quarters the training time.
+_PATH_ROW_STEP = 4
+
+
+def _train_path_spotter(
+    data: Path,
+    recordings: Path,
+    out: Path,
+    options: Path | None,
+    split: str,
+    as_json: bool,
+    still_labels: list[str],
+) -> int:
+    """A frame spotter of fingertip paths: DATA's gestures between real non-gesture motion
+    (see :mod:`wigwag.learn.path_spotting`), scored on held-out rows and held-apart recordings."""
+    history = read_point_history_csv(data)
+    train_rows, test_rows = split_labels(history.labels, split)
+    train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
+    unknown = sorted(set(still_labels) - {str(n) for n in history.labels})
+    if unknown:
+        raise WigwagError(f"--still-label {', '.join(unknown)}: not a class of {data}")
+    # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
+    chosen: dict[str, Any] = {"features": "path", "min_frames": 8}
+    if options is not None:
+        chosen |= load_options(options, FrameSpotter, name="frame spotter options")
+    spotter = FrameSpotter(**chosen)
+    spotter.validate()
+    scale = sfinge3d_tip_scale(train_on, history.subset(train_rows), still_labels=still_labels)
+    motion = non_gesture_motion(train_on, scale=scale)
+    rng = np.random.default_rng(0 if spotter.random_state is None else spotter.random_state)
+    streams, labels = spotter_training_streams(
+        None, path_spotter_recordings(history, train_rows[::_PATH_ROW_STEP], motion, rng=rng),
+        none_label=spotter.none_label,
+    )  # fmt: skip
+    started = time.perf_counter()
+    with console.status(f"training a fingertip-path spotter on {len(streams)} streams"):
+        spotter.fit(streams, labels)
+    seconds = time.perf_counter() - started
+    dynamic = [str(c) for c in spotter.classes_ if c != spotter.none_label and c not in still_labels]
+    summary: dict[str, Any] = {
+        "classes": [str(c) for c in spotter.classes_],
+        "still_labels": still_labels,
+        "recordings_folder": str(recordings.resolve()),
+        "train_recordings": [r.name for r in train_on],
+        "test_recordings": [r.name for r in test_on],
+        "leap_to_image_scale": round(scale, 6),
+        "train_rows": len(train_rows),
+        "fit_seconds": round(seconds, 2),
+    }
+    if test_on and split != "all":
+        tests = path_spotter_recordings(
+            history, test_rows, non_gesture_motion(test_on, scale=scale),
+            rng=np.random.default_rng(1), chain=1, name="held-out stream",
+        )  # fmt: skip
+        summary["held_apart"] = score_recordings([spotter.spot(r.frames) for r in tests], tests, only=dynamic)
+    path = spotter.save(out, trained_on=summary)
+    if as_json:
+        console.print_json(json.dumps({**summary, "model": str(path)}))
+        return 0
+    console.print(
+        f"[bold]fingertip-path spotter[/bold]: {', '.join(dynamic)}; {len(train_rows)} rows between the "
+        f"non-gesture motion of {len(train_on)} recordings (scale {scale:.3g}); fit in {seconds:.1f} s",
+        highlight=False,
+    )
+    if "held_apart" in summary:
+        _print_spotting(summary["held_apart"], title="held-out rows between held-apart recordings' motion")
     console.print(f"wrote {path}", highlight=False)
     return 0
 

@@ -20,10 +20,19 @@ possible prediction". :class:`DynamicHandRecognizer` does that with a
   seed's definition a static gesture is one "in which the hand does not move", and the seed
   lets the static answer through only while the dynamic recognizer says *static*;
 - otherwise the static recognizer's gestures pass unchanged.
+
+The dynamic model may instead be a :class:`~wigwag.recognizers.frame_spotting.FrameSpotter`
+over fingertip paths (features ``path``, ``wigwag train point_history.csv --recordings
+Sequences_dev``): it names every frame a gesture or ``none`` from the path around it, so
+a hand that moves without meaning a gesture fires nothing, where the motion-or-stillness
+spotter above reports its motion as a gesture. It reports a performance ``latency`` frames
+(``half_width + smooth // 2 + merge_gap + 1``, 26 by default: 0.9 s at 30 fps) after its
+last frame, and sees one under way that much later too.
 """
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections import deque
 from collections.abc import Sequence
@@ -35,6 +44,7 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import history_features
 from wigwag.recognizers.base import Recognizer
+from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.recognizers.spotting import Detection, GestureSpotter
 from wigwag.skeletons import MP_HAND21
@@ -98,7 +108,27 @@ class _AsPointHistory:
         return self.model.predict_proba(np.concatenate(rows), lengths)
 
 
-def _named(model: SequenceModel) -> str:
+class _PathSpotting:
+    """A :class:`FrameSpotter` behind :class:`GestureSpotter`'s streaming surface, with the
+    still labels taken out: a run of them is neither reported nor a performance under way."""
+
+    def __init__(self, spotter: FrameSpotter, static_labels: Sequence[str]) -> None:
+        self.spotter = spotter
+        self.static_labels = tuple(static_labels)
+
+    @property
+    def performing(self) -> bool:
+        name = self.spotter.open_performance
+        return name is not None and name not in self.static_labels
+
+    def update(self, features: np.ndarray, index: int) -> Detection | None:
+        detection = self.spotter.update(features, index)
+        if detection is None or detection.name in self.static_labels:
+            return None
+        return detection
+
+
+def _named(model: SequenceModel | FrameSpotter) -> str:
     """A model as an error message should name it: by its file when it was loaded from one."""
     source = getattr(model, "source_", "")
     return f"the model {source}" if source else "a model"
@@ -126,7 +156,11 @@ class DynamicHandRecognizer:
     ``static`` (a :class:`HandGestureRecognizer`) classifies the hands of each frame;
     ``detector`` is a spotting detector (a sequence model with a still class, e.g. ``wigwag
     train point_history.csv --spotting-window 16``) and ``labeller`` optionally names whole
-    performances (default: the detector). ``fingertips`` are the landmarks the models were
+    performances (default: the detector). Or ``detector`` is a
+    :class:`~wigwag.recognizers.frame_spotting.FrameSpotter` with ``path`` features (no
+    labeller: it names the frames itself); then the options from ``windows`` to
+    ``still_floor`` do not apply, and a performance closes ``detector.latency`` frames after
+    its last frame. ``fingertips`` are the landmarks the models were
     trained on, by name or by MediaPipe's landmark number (Kazuhito00's file: the index tip,
     8; seed 001's five-finger file: 4, 8, 12, 16, 20), in the order of the training rows.
 
@@ -160,7 +194,7 @@ class DynamicHandRecognizer:
     def __init__(
         self,
         static: HandRecognizer,
-        detector: SequenceModel,
+        detector: SequenceModel | FrameSpotter,
         *,
         labeller: SequenceModel | None = None,
         fingertips: Sequence[int | str] = ("index_finger_tip",),
@@ -197,7 +231,15 @@ class DynamicHandRecognizer:
         self.flip_x = flip_x
         self.still_floor = still_floor
         self._tips = np.array([_joint_index(tip) for tip in self.fingertips])
-        models = [detector] if labeller is None else [detector, labeller]
+        if isinstance(detector, FrameSpotter):
+            if detector.features != "path":
+                raise ConfigError(
+                    f"dynamic hands: {_named(detector)} spots {detector.features!r} features; "
+                    "the live hand needs one trained on fingertip paths (features 'path')"
+                )
+            if labeller is not None:
+                raise ConfigError(f"dynamic hands: {_named(detector)} names frames itself; drop the labeller")
+        models: list[SequenceModel | FrameSpotter] = [detector] if labeller is None else [detector, labeller]
         for model in models:
             expected = getattr(model, "n_features_in_", None)
             if expected is not None and expected != 2 * len(self._tips):
@@ -206,6 +248,8 @@ class DynamicHandRecognizer:
                     f"but {len(self._tips)} fingertips give {2 * len(self._tips)}"
                 )
         none_labels = [str(n) for m in models for n in getattr(m, "none_labels", ())]
+        if isinstance(detector, FrameSpotter):
+            none_labels.append(detector.none_label)
         self.static_labels = tuple(dict.fromkeys([*static_labels, *none_labels, *_ALWAYS_STILL]))
         naming = detector if labeller is None else labeller
         if all(str(c) in self.static_labels for c in naming.classes_):
@@ -222,10 +266,18 @@ class DynamicHandRecognizer:
             "longest": longest,
             "still_factor": still_factor,
         }
-        self._detector = _AsPointHistory(detector, len(self._tips))
-        self._labeller = None if labeller is None else _AsPointHistory(labeller, len(self._tips))
         # The frame number and time of each row fed to the spotter, as far back as it looks.
-        self._fed: deque[tuple[int, float]] = deque(maxlen=max(longest, *windows) + 1)
+        self._fed: deque[tuple[int, float]]
+        self._path_spotter: FrameSpotter | None = None
+        if isinstance(detector, FrameSpotter):
+            # A copy of its own: the spotter keeps the stream's state, and the model may serve
+            # other recognizers.
+            self._path_spotter = copy.copy(detector)
+            self._fed = deque(maxlen=longest + detector.latency + 1)
+        else:
+            self._detector = _AsPointHistory(detector, len(self._tips))
+            self._labeller = None if labeller is None else _AsPointHistory(labeller, len(self._tips))
+            self._fed = deque(maxlen=max(longest, *windows) + 1)
         self.reset()
 
     @classmethod
@@ -240,12 +292,17 @@ class DynamicHandRecognizer:
         **options: Any,
     ) -> DynamicHandRecognizer:
         """Built from files: a static model (``.npz``) or finger-code table (name or YAML),
-        a detector and optionally a labeller (sequence ``.npz`` files); ``options`` as for
-        the constructor. ``describe`` and ``mirrored`` go to the static recognizer."""
+        a detector and optionally a labeller (sequence ``.npz`` files), or a frame spotter
+        (recognised by its file) alone; ``options`` as for the constructor. ``describe`` and
+        ``mirrored`` go to the static recognizer."""
         from wigwag.recognizers.sequence import load_sequence_model
 
         static = HandGestureRecognizer.from_spec(static_spec, describe=describe, mirrored=mirrored)
-        detector = load_sequence_model(detector_path)
+        detector: SequenceModel | FrameSpotter
+        if is_frame_spotter(detector_path):
+            detector = FrameSpotter.load(detector_path)
+        else:
+            detector = load_sequence_model(detector_path)
         labeller = None if labeller_path is None else load_sequence_model(labeller_path)
         return cls(static, detector, labeller=labeller, **options)
 
@@ -260,6 +317,13 @@ class DynamicHandRecognizer:
 
     def _restart(self) -> None:
         # A fresh spotter: its buffer must not join frames from either side of a gap.
+        self._spotter: GestureSpotter | _PathSpotting
+        if self._path_spotter is not None:
+            self._path_spotter.reset()
+            self._spotter = _PathSpotting(self._path_spotter, self.static_labels)
+            self._fed.clear()
+            self._index = 0
+            return
         self._spotter = GestureSpotter(
             self._detector,
             labeller=self._labeller,

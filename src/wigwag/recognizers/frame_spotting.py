@@ -314,6 +314,19 @@ class FrameSpotter:
         self._ranked = 0  # frames handed to the performances so far
         self._runs: _Performances | None = None
 
+    @property
+    def latency(self) -> int:
+        """Frames between a performance's last frame and :meth:`update` reporting it."""
+        return self.half_width + self.smooth // 2 + self.merge_gap + 1
+
+    @property
+    def open_performance(self) -> str | None:
+        """The gesture of the run of frames under way in the stream (reported once it
+        ends, if long enough), or None. It trails the newest frame by ``half_width +
+        smooth // 2`` frames."""
+        run = None if self._runs is None else self._runs.run
+        return None if run is None else str(self.classes_[run.label])
+
     def update(self, frame: np.ndarray, index: int | None = None) -> Detection | None:
         """Feed one frame (D,); returns a performance when one has just ended.
 
