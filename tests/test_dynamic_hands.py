@@ -298,8 +298,15 @@ def _write_recording(models: _Models, folder: Path, order: Sequence[str]) -> _Re
         truth.append((str(models.history.labels[row]), at, at + 15, row))
         tip, at = parts[-1][-1], at + 16
     tips = np.concatenate(parts)
-    # The real pose, translated so that its index fingertip is at the path's point.
-    shape = SCALE * models.poses.points[models.pose_row]
+    write_hand_on_path(folder, models.poses.points[models.pose_row], tips)
+    return _Recording(folder, tips, truth, pauses)
+
+
+def write_hand_on_path(folder: Path, pose: np.ndarray, tips: np.ndarray) -> None:
+    """OpenPose JSON frames (``SIZE``) of one real hand pose (a Takahashi row, scaled by
+    ``SCALE`` pixels) translated so that its index fingertip is at each point of ``tips``
+    (T, 2), image-normalised."""
+    shape = SCALE * pose
     tip_joint = MP_HAND21.index("index_finger_tip")
     folder.mkdir()
     for i, point in enumerate(tips * SIZE):
@@ -308,7 +315,6 @@ def _write_recording(models: _Models, folder: Path, order: Sequence[str]) -> _Re
                   "hand_right_keypoints_2d": pixels.ravel().tolist()}  # fmt: skip
         data = {"version": 1.3, "people": [person]}
         (folder / f"{i:06d}_keypoints.json").write_text(json.dumps(data), encoding="utf-8")
-    return _Recording(folder, tips, truth, pauses)
 
 
 @pytest.fixture(scope="module")

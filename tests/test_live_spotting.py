@@ -8,7 +8,6 @@ gesture covers, projected onto the image and scaled as in training.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,14 +28,13 @@ from wigwag.pipeline import Pipeline
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.robots import create_robot
-from wigwag.skeletons import MP_HAND21
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Gesture
 
 from .conftest import SHARED_DATA
 from .logcheck import assert_commands_follow_events, read_log
-from .test_dynamic_hands import FPS, SCALE, SIZE, _moves, _replay
+from .test_dynamic_hands import FPS, SIZE, _moves, _replay, write_hand_on_path
 
 KAZUHITO = SHARED_DATA / "hand_landmarks" / "kazuhito"
 SEQUENCES = SHARED_DATA / "sequences" / "sfinge3d" / "Sequences_dev"
@@ -148,15 +146,7 @@ def _write(trained: _Trained, folder: Path, parts: Sequence[tuple[str | None, np
     # Centred in the image, fingertip above the hand: the motion must stay in view.
     path += np.array([0.5, 0.4]) - (path.max(axis=0) + path.min(axis=0)) / 2
     assert path.min() > 0.05 and path[:, 0].max() < 0.95 and path[:, 1].max() < 0.7, "motion leaves the image"
-    shape = SCALE * trained.poses.points[trained.pose_row]
-    tip_joint = MP_HAND21.index("index_finger_tip")
-    folder.mkdir()
-    for i, point in enumerate(path * SIZE):
-        pixels = np.column_stack([shape + (point - shape[tip_joint]), np.ones(21)])
-        person = {"pose_keypoints_2d": [], "hand_left_keypoints_2d": [],
-                  "hand_right_keypoints_2d": pixels.ravel().tolist()}  # fmt: skip
-        data = {"version": 1.3, "people": [person]}
-        (folder / f"{i:06d}_keypoints.json").write_text(json.dumps(data), encoding="utf-8")
+    write_hand_on_path(folder, trained.poses.points[trained.pose_row], path)
     return _Recording(folder, path, truth, between)
 
 

@@ -878,17 +878,24 @@ def _train_spotter(
     if test_on:
         found = [spotter.spot(r.frames) for r in test_on]
         summary["held_apart"] = score_recordings(found, test_on)
+    headline = (
+        f"[bold]frame spotter[/bold]: {len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
+        f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s"
+    )
+    return _save_spotter(spotter, summary, out, as_json, headline, f"{len(test_on)} held-apart recordings")
+
+
+def _save_spotter(
+    spotter: FrameSpotter, summary: dict[str, Any], out: Path, as_json: bool, headline: str, held_apart: str
+) -> int:
+    """Write a trained spotter with its summary, and say what was trained and how it scored."""
     path = spotter.save(out, trained_on=summary)
     if as_json:
         console.print_json(json.dumps({**summary, "model": str(path)}))
         return 0
-    console.print(
-        f"[bold]frame spotter[/bold]: {len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
-        f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s",
-        highlight=False,
-    )
-    if test_on:
-        _print_spotting(summary["held_apart"], title=f"{len(test_on)} held-apart recordings")
+    console.print(headline, highlight=False)
+    if "held_apart" in summary:
+        _print_spotting(summary["held_apart"], title=held_apart)
     console.print(f"wrote {path}", highlight=False)
     return 0
 
@@ -949,19 +956,13 @@ def _train_path_spotter(
             rng=np.random.default_rng(1), chain=1, name="held-out stream",
         )  # fmt: skip
         summary["held_apart"] = score_recordings([spotter.spot(r.frames) for r in tests], tests, only=dynamic)
-    path = spotter.save(out, trained_on=summary)
-    if as_json:
-        console.print_json(json.dumps({**summary, "model": str(path)}))
-        return 0
-    console.print(
+    headline = (
         f"[bold]fingertip-path spotter[/bold]: {', '.join(dynamic)}; {len(train_rows)} rows between the "
-        f"non-gesture motion of {len(train_on)} recordings (scale {scale:.3g}); fit in {seconds:.1f} s",
-        highlight=False,
+        f"non-gesture motion of {len(train_on)} recordings (scale {scale:.3g}); fit in {seconds:.1f} s"
     )
-    if "held_apart" in summary:
-        _print_spotting(summary["held_apart"], title="held-out rows between held-apart recordings' motion")
-    console.print(f"wrote {path}", highlight=False)
-    return 0
+    return _save_spotter(
+        spotter, summary, out, as_json, headline, "held-out rows between held-apart recordings' motion"
+    )
 
 
 def _print_spotting(score: dict[str, Any], *, title: str) -> None:
