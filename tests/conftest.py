@@ -16,6 +16,10 @@ os.environ["CYCLONEDDS_URI"] = loopback_config()
 for _variable in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS", "ROS_LOCALHOST_ONLY"):
     os.environ.pop(_variable, None)
 
+# wigwag train uses the negatives library at its default location when one was built
+# there; tests that want negatives give --negatives, so a developer's library changes nothing.
+os.environ["WIGWAG_NEGATIVES"] = os.devnull + ".no-wigwag-negatives.npz"
+
 #: Real data shared between projects, outside the repository (see its SOURCES.md).
 SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 

@@ -42,6 +42,13 @@ from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
 from wigwag.learn.metrics import Evaluation
+from wigwag.learn.negatives import (
+    NegativeLibrary,
+    build_negatives,
+    default_library_path,
+    default_negative_sources,
+)
+from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.report import write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
@@ -733,6 +740,19 @@ def train(
     undersample: Annotated[
         bool, typer.Option("--undersample", help="Trim every class to the smallest.")
     ] = False,
+    negatives: Annotated[
+        Path | None,
+        typer.Option(
+            help="Negatives library (wigwag negatives build); default: the one it writes by default."
+        ),
+    ] = None,
+    no_negatives: Annotated[
+        bool, typer.Option("--no-negatives", help="Train without a none class of negatives.")
+    ] = False,
+    keep_out: Annotated[
+        list[str] | None,
+        typer.Option(help="A negative class to leave out, by label or source:label (repeatable)."),
+    ] = None,
     spotting_window: Annotated[
         int,
         typer.Option(help="Sequences: train a spotting detector on windows of this many frames (0: off)."),
@@ -743,6 +763,7 @@ def train(
     if is_sequence_dataset(data):
         return _train_sequences(data, out, labels, recognizer, options, split, json_summary, spotting_window)
     dataset = read_landmark_dataset(data, labels)
+    library, library_path = _negatives_library(negatives, no_negatives)
     result = train_model(
         dataset,
         split=split,
@@ -750,6 +771,9 @@ def train(
         features=[f.strip() for f in features.split(",") if f.strip()],
         threshold=threshold,
         undersample=undersample,
+        negatives=library,
+        keep_out=keep_out or (),
+        library_name=None if library_path is None else str(library_path),
     )
     summary = result.summary(dataset, split)
     path = result.model.save(out, trained_on=summary)
@@ -760,6 +784,7 @@ def train(
     console.print(
         f"[bold]{len(summary['classes'])} classes[/bold] (training rows: {counts})", highlight=False
     )
+    _print_negatives(result.negatives, library_path, no_negatives)
     console.print(f"split {split}: {summary['train_rows']} train / {summary['test_rows']} test rows; "
                   f"fit in {summary['fit_seconds']:.2f} s", highlight=False)  # fmt: skip
     if result.evaluation is not None and result.top1 is not None:
@@ -767,6 +792,42 @@ def train(
         console.print(f"top-1 accuracy without the open-set threshold: {result.top1.accuracy:.4f}")
     console.print(f"wrote {path}", highlight=False)
     return 0
+
+
+def _negatives_library(path: Path | None, off: bool) -> tuple[NegativeLibrary | None, Path | None]:
+    """The library ``train`` uses: none with --no-negatives, the given one, or the default
+    one when it has been built (its absence is no error: training works without it)."""
+    if off:
+        if path is not None:
+            raise WigwagError("--negatives and --no-negatives contradict each other")
+        return None, None
+    if path is not None:
+        return NegativeLibrary.load(path), path
+    default = default_library_path()
+    return (NegativeLibrary.load(default), default) if default.is_file() else (None, None)
+
+
+def _print_negatives(selection: Any, path: Path | None, off: bool) -> None:
+    if selection is None:
+        why = (
+            "--no-negatives" if off else f"no library at {default_library_path()}; see wigwag negatives build"
+        )
+        console.print(
+            f"negatives: none ({why}); unknown hand shapes rely on the threshold alone", highlight=False
+        )
+        return
+    console.print(
+        f"negatives: {len(selection.points)} rows of {len(selection.classes)} classes as 'none', "
+        f"from {path} ({selection.library_rows} rows)",
+        highlight=False,
+    )
+    if selection.dropped_sources:
+        console.print(f"  left out as the training data's own file: {', '.join(selection.dropped_sources)}")
+    if selection.dropped_own:
+        own = ", ".join(f"{name} (~{'/'.join(c)})" for name, c in selection.dropped_own.items())
+        console.print(f"  dropped as the model's own shapes: {own}", highlight=False)
+    if selection.kept_out:
+        console.print(f"  kept out by name: {', '.join(selection.kept_out)}", highlight=False)
 
 
 def _train_sequences(
@@ -810,7 +871,9 @@ def _train_sequences(
 @_command
 def eval_(
     data: Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")],
-    model: Annotated[Path, typer.Option(help="A model written by wigwag train (.npz).")],
+    model: Annotated[
+        Path | None, typer.Option(help="A model written by wigwag train (.npz); not with --open-set.")
+    ] = None,
     labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
     split: Annotated[
         str, typer.Option(help="blocked: score the test rows; random; all: every row.")
@@ -819,11 +882,33 @@ def eval_(
         Path | None, typer.Option(help="Folder for report.html, confusion.png, report.json.")
     ] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    open_set: Annotated[
+        bool,
+        typer.Option(
+            "--open-set",
+            help="Leave classes out of training in turn; report their false accepts and known accuracy.",
+        ),
+    ] = False,
+    group_size: Annotated[int, typer.Option(help="--open-set: classes left out per model.")] = 1,
+    negatives: Annotated[
+        Path | None, typer.Option(help="--open-set: negatives library (default: the default one).")
+    ] = None,
+    no_negatives: Annotated[
+        bool, typer.Option("--no-negatives", help="--open-set: train without negatives.")
+    ] = False,
 ) -> int:
     """Score a model on a dataset: per-class precision/recall, confusion, false accepts.
 
     On a recorded session (a bag) the model's gesture per frame is compared with the one the
-    recording recognised: agreement with that run, not accuracy against ground truth."""
+    recording recognised: agreement with that run, not accuracy against ground truth.
+    With --open-set no model is given: classes are left out of training in turn, and each
+    model (blocked split, negatives from other sources only) is scored on the left-out rows."""
+    if open_set:
+        if model is not None:
+            raise WigwagError("--open-set trains its own models; leave out --model")
+        return _eval_open_set(data, labels, group_size, negatives, no_negatives, json_output)
+    if model is None:
+        raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
     rows: Sized
     if is_bag(data):
@@ -852,6 +937,107 @@ def eval_(
             console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
         if report is not None:
             console.print(f"wrote {report}/report.html", highlight=False)
+    return 0
+
+
+def _eval_open_set(
+    data: Path, labels: Path | None, group_size: int, negatives: Path | None, off: bool, as_json: bool
+) -> int:
+    if group_size < 1:
+        raise WigwagError(f"--group-size must be at least 1, got {group_size}")
+    dataset = read_landmark_dataset(data, labels)
+    library, library_path = _negatives_library(negatives, off)
+    classes = len(set(dataset.labels.tolist()))
+    models = -(-classes // group_size) + 1  # the groups, and the closed-set model of every class
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=errors,
+        transient=True,
+        disable=not errors.is_terminal,
+    ) as progress:
+        task = progress.add_task("models", total=models)
+        started: list[str] = []
+
+        def step(description: str) -> None:
+            # Called as each model starts: the one before it is done.
+            progress.update(task, advance=1 if started else 0, description=description)
+            started.append(description)
+
+        result = open_set_protocol(dataset, library, group_size=group_size, progress=step)
+        progress.update(task, completed=models)
+    result["negatives_library"] = None if library_path is None else str(library_path)
+    if as_json:
+        console.print_json(json.dumps(result))
+        return 0
+    table = Table(title=f"{data.name}: classes left out {group_size} at a time")
+    for column in ("left out", "rows", "false accepts", "known accuracy", "shape of (code / confusion)"):
+        table.add_column(
+            column, justify="left" if column in ("left out", "shape of (code / confusion)") else "right"
+        )
+    for name, row in result["per_class"].items():
+        dup = row["shape_duplicate_of"]
+        shape = f"{','.join(dup['same_finger_code']) or '-'} / {','.join(dup['closed_set_confusion']) or '-'}"
+        table.add_row(
+            name, str(row["rows"]), f"{row['false_accept_rate']:.3f}", f"{row['known_accuracy']:.3f}", shape
+        )
+    console.print(table)
+    summary = result["summary"]
+    distinct = summary["false_accept_rate_distinct_by_code"]
+    console.print(
+        f"false accepts: {summary['false_accept_rate_all']:.3f} over every left-out row, "
+        + ("n/a" if distinct is None else f"{distinct:.3f}")
+        + " over classes whose finger code no kept class has; "
+        f"known-class accuracy {summary['known_accuracy_mean']:.3f} "
+        f"(min {summary['known_accuracy_min']:.3f})",
+        highlight=False,
+    )
+    if library is None:
+        console.print("no negatives library was used (see wigwag negatives build)", highlight=False)
+    return 0
+
+
+negatives_app = typer.Typer(
+    no_args_is_help=True, help="Negatives: hand shapes that are none of a model's gestures."
+)
+app.add_typer(negatives_app, name="negatives")
+
+
+@functools.partial(_command, on=negatives_app)
+def build(
+    out: Annotated[
+        Path | None, typer.Option(help="Library to write (.npz); default: where wigwag train looks.")
+    ] = None,
+    sources: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--from",
+            help="A landmark CSV or a folder of photo class folders (repeatable); "
+            "default: the hand datasets of ../shared/data.",
+        ),
+    ] = None,
+    json_output: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+) -> int:
+    """Build a negatives library: labelled hands from other datasets, for a 'none' class."""
+    paths = list(sources or default_negative_sources())
+    if not paths:
+        raise WigwagError("no shared data folder found (set WIGWAG_DATA); give the sources with --from")
+    library = build_negatives(paths)
+    path = library.save(out or default_library_path())
+    summary = {
+        "library": str(path),
+        "rows": len(library),
+        "sources": [s.as_dict() for s in library.sources],
+        "classes": len(set(library.class_names().tolist())),
+    }
+    if json_output:
+        console.print_json(json.dumps(summary))
+        return 0
+    for s_ in library.sources:
+        console.print(f"  {s_.name}: {s_.rows} hands ({s_.kind}, {s_.path})", highlight=False)
+    console.print(f"wrote {path}: {len(library)} hands of {summary['classes']} classes", highlight=False)
     return 0
 
 

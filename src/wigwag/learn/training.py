@@ -8,7 +8,9 @@ are consecutive video frames, and a random split puts near-copies on both sides.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,13 +18,31 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import LandmarkDataset
 from wigwag.learn.metrics import Evaluation, evaluate
+from wigwag.learn.negatives import (
+    DEFAULT_CAP,
+    NegativeLibrary,
+    NegativeSelection,
+    file_digest,
+    select_negatives,
+)
 from wigwag.learn.splits import blocked_split, random_split
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
-__all__ = ["SPLITS", "TrainResult", "evaluate_model", "split_labels", "split_rows", "train_model"]
+__all__ = [
+    "NEGATIVE_CLASS",
+    "SPLITS",
+    "TrainResult",
+    "evaluate_model",
+    "fit_with_negatives",
+    "split_labels",
+    "split_rows",
+    "train_model",
+]
 
 SPLITS = ("blocked", "random", "all")
+#: The label negatives train under: one of the classifier's default ``none_labels``.
+NEGATIVE_CLASS = "none"
 
 
 def split_labels(labels: np.ndarray, split: str) -> tuple[np.ndarray, np.ndarray]:
@@ -54,6 +74,7 @@ class TrainResult:
     evaluation: Evaluation | None
     top1: Evaluation | None
     fit_seconds: float
+    negatives: NegativeSelection | None = None
 
     def summary(self, dataset: LandmarkDataset, split: str) -> dict[str, Any]:
         counts = dict(zip(*np.unique(dataset.labels[self.train_rows], return_counts=True), strict=True))
@@ -69,24 +90,103 @@ class TrainResult:
             "accuracy": None if self.evaluation is None else self.evaluation.accuracy,
             "top1_accuracy": None if self.top1 is None else self.top1.accuracy,
             "fit_seconds": round(self.fit_seconds, 3),
+            "negatives": None if self.negatives is None else self.negatives.summary(),
         }
 
 
-def train_model(dataset: LandmarkDataset, *, split: str = "blocked", **options: Any) -> TrainResult:
+def train_model(
+    dataset: LandmarkDataset,
+    *,
+    split: str = "blocked",
+    negatives: NegativeLibrary | None = None,
+    keep_out: Sequence[str] = (),
+    exclude_sources: Sequence[str] = (),
+    negative_cap: int = DEFAULT_CAP,
+    negative_weight: float = 1.0,
+    library_name: str | None = None,
+    **options: Any,
+) -> TrainResult:
     """Fit a :class:`StaticHandClassifier` on the split's train rows, score its test rows.
 
-    With ``split="all"`` every row trains and no test score is given.
+    With ``split="all"`` every row trains and no test score is given. With ``negatives``,
+    the library's rows that are not from the dataset's own file (nor from a source whose
+    digest is in ``exclude_sources``), not kept out by name and not of one of the model's
+    own hand shapes train as the class ``none`` (see :func:`fit_with_negatives`).
     """
     train, test = split_rows(dataset, split)
     model = StaticHandClassifier(**options)
     started = time.perf_counter()
-    model.fit(dataset.points[train], dataset.labels[train], _handedness(dataset, train))
+    selection = None
+    if negatives is None:
+        model.fit(dataset.points[train], dataset.labels[train], _handedness(dataset, train))
+    else:
+        selection = select_negatives(
+            negatives,
+            dataset.points[train],
+            dataset.labels[train],
+            exclude_digests=[*exclude_sources, *_own_digest(dataset)],
+            exclude_paths=[dataset.source],
+            keep_out=keep_out,
+            none_labels=model.none_labels,
+            cap=negative_cap,
+            library_name=library_name,
+        )
+        fit_with_negatives(
+            model,
+            dataset.points[train],
+            dataset.labels[train],
+            _handedness(dataset, train),
+            selection,
+            weight=negative_weight,
+        )
     seconds = time.perf_counter() - started
     if split == "all":
-        return TrainResult(model, train, test, None, None, seconds)
+        return TrainResult(model, train, test, None, None, seconds, selection)
     evaluation = evaluate_model(model, dataset, rows=test)
     top1 = evaluate_model(model, dataset, rows=test, open_set=False)
-    return TrainResult(model, train, test, evaluation, top1, seconds)
+    return TrainResult(model, train, test, evaluation, top1, seconds, selection)
+
+
+def _own_digest(dataset: LandmarkDataset) -> list[str]:
+    path = Path(dataset.source)
+    return [file_digest(path)] if path.is_file() else []
+
+
+def fit_with_negatives(
+    model: StaticHandClassifier,
+    points: np.ndarray,
+    labels: Sequence[str] | np.ndarray,
+    handedness: Sequence[str | None] | None,
+    selection: NegativeSelection,
+    *,
+    weight: float = 1.0,
+) -> StaticHandClassifier:
+    """Fit ``model`` on the gestures plus ``selection``'s rows as the class ``none``.
+
+    Together the negatives weigh ``weight`` times an average gesture class (their rows
+    share that weight), so a large library cannot drown the gestures: what the model
+    learns is "these shapes are none", not "none is the likely answer".
+    """
+    y = np.asarray(labels, dtype=object)
+    if not len(selection.points):
+        model.fit(points, y.tolist(), handedness)
+        return model
+    gestures = [c for c in set(y.tolist()) if c not in model.none_labels]
+    per_class = len(y) / max(1, len(set(y.tolist())))
+    w = np.ones(len(y) + len(selection.points))
+    w[len(y) :] = weight * per_class / len(selection.points)
+    sides: list[str | None] = [None] * len(y) if handedness is None else list(handedness)
+    if NEGATIVE_CLASS not in model.none_labels:
+        raise ConfigError(f"negatives train as {NEGATIVE_CLASS!r}, which must be one of none_labels")
+    model.fit(
+        np.concatenate([np.asarray(points, dtype=float)[..., :2], selection.points]),
+        np.concatenate([y, np.full(len(selection.points), NEGATIVE_CLASS, dtype=object)]).tolist(),
+        [*sides, *selection.handedness],
+        sample_weight=w,
+    )
+    if not gestures:
+        raise ValueError("no gesture classes to train besides none")
+    return model
 
 
 def evaluate_model(

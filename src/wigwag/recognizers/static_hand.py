@@ -150,20 +150,34 @@ class StaticHandClassifier:
     # -- training ---------------------------------------------------------------------------
 
     def fit(
-        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+        self,
+        points: np.ndarray,
+        labels: Sequence[str],
+        handedness: Sequence[str | None] | None = None,
+        sample_weight: np.ndarray | None = None,
     ) -> StaticHandClassifier:
-        """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped."""
+        """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped.
+
+        ``sample_weight`` (N,) weighs rows in the MLP's loss (the negatives of an explicit
+        ``none`` class weigh as one class together, however many rows they have).
+        """
         self.validate()
         x = self.transform(points, handedness)
         y = np.asarray(labels, dtype=object)
         if len(x) != len(y):
             raise ValueError(f"{len(x)} samples but {len(y)} labels")
+        w = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if w is not None and w.shape != (len(y),):
+            raise ValueError(f"{len(y)} samples but sample_weight has shape {w.shape}")
         keep = np.isfinite(x).all(axis=1)
         if not keep.all():
             logger.warning("dropping %d of %d samples with missing landmarks", (~keep).sum(), len(x))
         x, y = x[keep], y[keep]
+        w = None if w is None else w[keep]
         rng = np.random.default_rng(self.random_state)
         if self.undersample:
+            if w is not None:
+                raise ValueError("undersample and sample_weight do not go together")
             x, y = _undersample(x, y, rng)
         self.classes_ = np.array(sorted(set(y.tolist())), dtype=object)
         if len(self.classes_) < 2:
@@ -180,6 +194,7 @@ class StaticHandClassifier:
         if self.noise > 0 and self.copies > 0:
             jitter = [z + rng.normal(0.0, self.noise, z.shape) for _ in range(self.copies)]
             z, y = np.vstack([z, *jitter]), np.concatenate([y] * (self.copies + 1))
+            w = None if w is None else np.concatenate([w] * (self.copies + 1))
         self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
         self._stack = None
         for member in range(max(1, self.n_models)):
@@ -190,7 +205,7 @@ class StaticHandClassifier:
                 max_iter=self.max_iter,
                 random_state=self.random_state + member,
             )
-            mlp.fit(z, y)
+            mlp.fit(z, y, sample_weight=w)
             if list(mlp.classes_) != list(self.classes_):
                 raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
             self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
