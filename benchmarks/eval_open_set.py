@@ -34,7 +34,7 @@ from wigwag.learn.negatives import (
     select_negatives,
 )
 from wigwag.learn.open_set import open_set_protocol
-from wigwag.learn.training import train_model
+from wigwag.learn.training import DEFAULT_NOVELTY, train_model
 from wigwag.types import NOTHING
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -52,7 +52,9 @@ def shared_library() -> NegativeLibrary:
 
 def kazuhito_in_distribution(library: NegativeLibrary) -> dict[str, Any]:
     """The default model with negatives on kazuhito's blocked split (in distribution)."""
-    result = train_model(read_landmark_dataset(DATASETS["kazuhito"]), negatives=library)
+    result = train_model(
+        read_landmark_dataset(DATASETS["kazuhito"]), negatives=library, novelty=DEFAULT_NOVELTY
+    )
     assert result.evaluation is not None and result.top1 is not None and result.negatives is not None
     return {
         "accuracy": result.evaluation.accuracy,
@@ -67,7 +69,9 @@ def cross_source(library: NegativeLibrary, target: str) -> dict[str, Any]:
     data = read_landmark_dataset(DATASETS[target])
     source = next(s for s in library.sources if Path(s.path).resolve() == DATASETS[target].resolve())
     kazuhito = read_landmark_dataset(DATASETS["kazuhito"])
-    model = train_model(kazuhito, split="all", negatives=library, exclude_sources=[source.digest]).model
+    model = train_model(
+        kazuhito, split="all", negatives=library, exclude_sources=[source.digest], novelty=DEFAULT_NOVELTY
+    ).model
     # Which target classes are Open / Close / Pointer shapes: the rule train drops negatives by.
     alone = library.subset(np.flatnonzero(library.source_index == library.sources.index(source)))
     shapes = select_negatives(alone, kazuhito.points, kazuhito.labels, cap=1).dropped_own

@@ -57,7 +57,7 @@ from wigwag.learn.sequence_training import (
     train_sequences,
 )
 from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
-from wigwag.learn.training import evaluate_model, split_labels, split_rows, train_model
+from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import load_sequence_model
@@ -753,6 +753,13 @@ def train(
         list[str] | None,
         typer.Option(help="A negative class to leave out, by label or source:label (repeatable)."),
     ] = None,
+    novelty: Annotated[
+        float,
+        typer.Option(
+            help="Nothing for a hand farther from its class than this share of the class's "
+            "held-out frames (0: off)."
+        ),
+    ] = DEFAULT_NOVELTY,
     spotting_window: Annotated[
         int,
         typer.Option(help="Sequences: train a spotting detector on windows of this many frames (0: off)."),
@@ -774,6 +781,7 @@ def train(
         negatives=library,
         keep_out=keep_out or (),
         library_name=None if library_path is None else str(library_path),
+        novelty=novelty or None,
     )
     summary = result.summary(dataset, split)
     path = result.model.save(out, trained_on=summary)
@@ -896,6 +904,7 @@ def eval_(
     no_negatives: Annotated[
         bool, typer.Option("--no-negatives", help="--open-set: train without negatives.")
     ] = False,
+    novelty: Annotated[float, typer.Option(help="--open-set: as for train (0: off).")] = DEFAULT_NOVELTY,
 ) -> int:
     """Score a model on a dataset: per-class precision/recall, confusion, false accepts.
 
@@ -906,7 +915,7 @@ def eval_(
     if open_set:
         if model is not None:
             raise WigwagError("--open-set trains its own models; leave out --model")
-        return _eval_open_set(data, labels, group_size, negatives, no_negatives, json_output)
+        return _eval_open_set(data, labels, group_size, negatives, no_negatives, novelty or None, json_output)
     if model is None:
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
@@ -941,7 +950,13 @@ def eval_(
 
 
 def _eval_open_set(
-    data: Path, labels: Path | None, group_size: int, negatives: Path | None, off: bool, as_json: bool
+    data: Path,
+    labels: Path | None,
+    group_size: int,
+    negatives: Path | None,
+    off: bool,
+    novelty: float | None,
+    as_json: bool,
 ) -> int:
     if group_size < 1:
         raise WigwagError(f"--group-size must be at least 1, got {group_size}")
@@ -966,7 +981,7 @@ def _eval_open_set(
             progress.update(task, advance=1 if started else 0, description=description)
             started.append(description)
 
-        result = open_set_protocol(dataset, library, group_size=group_size, progress=step)
+        result = open_set_protocol(dataset, library, group_size=group_size, progress=step, novelty=novelty)
         progress.update(task, completed=models)
     result["negatives_library"] = None if library_path is None else str(library_path)
     if as_json:

@@ -36,7 +36,7 @@ from wigwag.learn.negatives import (
     select_negatives,
 )
 from wigwag.learn.splits import blocked_split
-from wigwag.learn.training import fit_with_negatives
+from wigwag.learn.training import DEFAULT_NOVELTY, fit_with_negatives
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
@@ -121,12 +121,15 @@ def open_set_protocol(
 ) -> dict[str, Any]:
     """Run the leave-classes-out protocol on ``dataset`` (see the module docstring).
 
+    ``options`` go to every :class:`StaticHandClassifier`; as in ``wigwag train`` the
+    novelty check is on (``novelty=DEFAULT_NOVELTY``) unless they say otherwise.
     ``library`` rows from ``dataset``'s own file are never used. ``progress`` is called
     once per trained model with a description. Returns a JSON-ready dict: per left-out
     class its rows, false-accept rate, the answers it got and the model's known-class
     accuracy; per group the negatives used and dropped; and, with ``duplicates``, the
     shape-duplicate verdicts of :func:`shape_duplicates`.
     """
+    options.setdefault("novelty", DEFAULT_NOVELTY)
     split = _Split(*blocked_split(dataset.labels))
     classes = sorted(set(dataset.labels.tolist()))
     groups = leave_out_groups(classes, group_size)
@@ -185,6 +188,7 @@ def open_set_protocol(
         "dataset": dataset.source,
         "classes": len(classes),
         "group_size": group_size,
+        "novelty": options["novelty"],
         "groups": group_reports,
         "per_class": per_class,
     }

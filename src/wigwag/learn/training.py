@@ -30,6 +30,7 @@ from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
 __all__ = [
+    "DEFAULT_NOVELTY",
     "NEGATIVE_CLASS",
     "SPLITS",
     "TrainResult",
@@ -41,6 +42,9 @@ __all__ = [
 ]
 
 SPLITS = ("blocked", "random", "all")
+#: What ``wigwag train`` asks of the novelty check (see StaticHandClassifier): a hand
+#: farther from its class than 99% of the class's own held-out frames is ``nothing``.
+DEFAULT_NOVELTY = 0.99
 #: The label negatives train under: one of the classifier's default ``none_labels``.
 NEGATIVE_CLASS = "none"
 
@@ -163,9 +167,10 @@ def fit_with_negatives(
 ) -> StaticHandClassifier:
     """Fit ``model`` on the gestures plus ``selection``'s rows as the class ``none``.
 
-    Together the negatives weigh ``weight`` times an average gesture class (their rows
-    share that weight), so a large library cannot drown the gestures: what the model
-    learns is "these shapes are none", not "none is the likely answer".
+    Together the negatives weigh at most ``weight`` times an average gesture class (their
+    rows share that weight, none weighing more than a gesture row), so a large library
+    cannot drown the gestures: what the model learns is "these shapes are none", not "none
+    is the likely answer".
     """
     y = np.asarray(labels, dtype=object)
     if not len(selection.points):
@@ -174,7 +179,9 @@ def fit_with_negatives(
     gestures = [c for c in set(y.tolist()) if c not in model.none_labels]
     per_class = len(y) / max(1, len(set(y.tolist())))
     w = np.ones(len(y) + len(selection.points))
-    w[len(y) :] = weight * per_class / len(selection.points)
+    # Never above a gesture row's weight: a handful of negatives (40 photos) would
+    # otherwise each weigh as dozens of rows and carve a wide "none" around themselves.
+    w[len(y) :] = min(1.0, weight * per_class / len(selection.points))
     sides: list[str | None] = [None] * len(y) if handedness is None else list(handedness)
     if NEGATIVE_CLASS not in model.none_labels:
         raise ConfigError(f"negatives train as {NEGATIVE_CLASS!r}, which must be one of none_labels")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,7 @@ class StaticHandClassifier:
     templates_: np.ndarray
     template_labels_: np.ndarray
     meta_: dict[str, Any]
+    novelty_: _Novelty | None = None
     _stack: tuple[list[np.ndarray], list[np.ndarray]] | None = None
 
     def __init__(
@@ -88,6 +90,7 @@ class StaticHandClassifier:
         none_labels: Sequence[str] = ("none",),
         mirror_left: bool = True,
         random_state: int = 0,
+        novelty: float | None = None,
     ) -> None:
         self.recognizer = recognizer
         self.features = tuple(features)
@@ -103,6 +106,7 @@ class StaticHandClassifier:
         self.none_labels = tuple(none_labels)
         self.mirror_left = mirror_left
         self.random_state = random_state
+        self.novelty = novelty
 
     def validate(self) -> None:
         """Raise ConfigError when an option that shapes the model or its answers is invalid.
@@ -120,6 +124,8 @@ class StaticHandClassifier:
         require_int(self.n_models, "n_models", low=0, high=_MAX_MEMBERS)
         require_number(self.threshold, "threshold")  # above 1: never sure, which switches answers off
         require_names(list(self.none_labels), "none_labels")
+        if self.novelty is not None:
+            require_number(self.novelty, "novelty", low=0.5, high=1.0)
         require_bool(self.mirror_left, "mirror_left")
         # Training options: a loaded model does not use them, but fit must not trip on them.
         require_number(self.alpha, "alpha", low=0.0)
@@ -186,6 +192,7 @@ class StaticHandClassifier:
         self.scale_ = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
         z = (x - self.mean_) / self.scale_
         self.n_features_in_ = x.shape[1]
+        self.novelty_ = None if self.novelty is None else self._fit_novelty(z, y)
         if self.recognizer == "knn":
             self.templates_, self.template_labels_ = z, np.searchsorted(self.classes_, y)
             return self
@@ -212,6 +219,51 @@ class StaticHandClassifier:
             self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
             self.n_iter_ = max(self.n_iter_, int(mlp.n_iter_))
         return self
+
+    def _fit_novelty(self, z: np.ndarray, y: np.ndarray) -> _Novelty | None:
+        """Templates and per-class radii of the novelty check, from standardised rows ``z``.
+
+        The radius of a class is the ``novelty`` quantile of the distances from its rows'
+        last quarter (file order) to the nearest template of the class among its first
+        three quarters: how far the class's own unseen frames stray, measured the way the
+        blocked split measures it. Negatives (none rows) get no templates.
+        """
+        from wigwag.learn.splits import blocked_split
+
+        gesture = np.array([label not in self.none_labels for label in y.tolist()], dtype=bool)
+        index = np.searchsorted(self.classes_, y)
+        radius = np.full(len(self.classes_), np.inf)
+        templates, template_labels = [], []
+        for k in range(len(self.classes_)):
+            rows = np.flatnonzero(gesture & (index == k))
+            if not len(rows):
+                continue
+            first, last = blocked_split(np.zeros(len(rows)))
+            if len(first) and len(last):
+                seen = _spread(z[rows[first]], _MAX_TEMPLATES)
+                distance = _nearest(z[rows[last]], seen)
+                radius[k] = float(np.quantile(distance, float(self.novelty or 1.0)))
+            templates.append(_spread(z[rows], _MAX_TEMPLATES))
+            template_labels.append(np.full(len(templates[-1]), k))
+        if not templates:
+            return None
+        return _Novelty(np.vstack(templates), np.concatenate(template_labels), radius)
+
+    def novel(self, features: np.ndarray, names: np.ndarray) -> np.ndarray:
+        """(N,) True where a row named a class lies farther from that class's templates
+        than its radius; all False without a novelty check."""
+        novelty = self.novelty_
+        out = np.zeros(len(names), dtype=bool)
+        if novelty is None:
+            return out
+        z = (features - self.mean_) / self.scale_
+        for k, name in enumerate(self.classes_.tolist()):
+            rows = np.flatnonzero(names == name)
+            if not len(rows) or not np.isfinite(novelty.radius[k]):
+                continue
+            mine = novelty.templates[novelty.labels == k]
+            out[rows] = _nearest(z[rows], mine) > novelty.radius[k]
+        return out
 
     # -- prediction -------------------------------------------------------------------------
 
@@ -270,10 +322,15 @@ class StaticHandClassifier:
         self, points: np.ndarray, handedness: Sequence[str | None] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown or unsure poses) and the top probability."""
-        return self.decide(self.predict_proba(points, handedness))
+        features = self.transform(points, handedness)
+        return self.decide(self.proba_from_features(features), features)
 
-    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Names and top probabilities from class probabilities, with the open-set rule."""
+    def decide(self, proba: np.ndarray, features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Names and top probabilities from class probabilities, with the open-set rule.
+
+        With ``features`` (the rows the probabilities came from) and a novelty check, a
+        row far from every template of its top class is ``nothing`` as well.
+        """
         best = proba.argmax(axis=1)
         score = proba.max(axis=1)
         names = self.classes_[best]
@@ -284,6 +341,8 @@ class StaticHandClassifier:
             | broken
             | np.array([name in self.none_labels for name in names], dtype=bool)
         )
+        if features is not None and self.novelty_ is not None:
+            unsure |= self.novel(np.nan_to_num(features), names)
         return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
@@ -314,6 +373,7 @@ class StaticHandClassifier:
             "none_labels": list(self.none_labels),
             "mirror_left": self.mirror_left,
             "random_state": self.random_state,
+            "novelty": self.novelty,
         }
 
     def save(self, path: str | Path, **extra: Any) -> Path:
@@ -326,6 +386,13 @@ class StaticHandClassifier:
             for m, (coefs, intercepts) in enumerate(zip(self.coefs_, self.intercepts_, strict=True)):
                 arrays |= {f"coef_{m}_{i}": c for i, c in enumerate(coefs)}
                 arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
+        if self.novelty_ is not None:
+            arrays |= {
+                "novelty_templates": self.novelty_.templates,
+                "novelty_labels": self.novelty_.labels,
+                # inf (a class without held-out rows: never novel) is stored as -1
+                "novelty_radius": np.where(np.isfinite(self.novelty_.radius), self.novelty_.radius, -1.0),
+            }
         return write_model_file(path, meta, arrays)
 
     @classmethod
@@ -367,8 +434,41 @@ class StaticHandClassifier:
             model.coefs_, model.intercepts_ = arrays.mlp(
                 inputs=width, hidden=model.hidden, outputs=outputs, members=max(1, model.n_models)
             )
+        model.novelty_ = None
+        if model.novelty is not None:
+            templates = arrays.floats("novelty_templates", (None, width))
+            labels = arrays.ints("novelty_labels", (len(templates),), low=0, high=len(classes) - 1)
+            radius = arrays.floats("novelty_radius", (len(classes),))
+            model.novelty_ = _Novelty(templates, labels, np.where(radius < 0, np.inf, radius))
         arrays.finish()
         return model
+
+
+#: Templates kept per class for the novelty check, spread over its rows: a bound on the
+#: per-hand cost of the nearest-template distance.
+_MAX_TEMPLATES = 300
+
+
+@dataclass(frozen=True)
+class _Novelty:
+    templates: np.ndarray  # (T, F) standardised feature rows
+    labels: np.ndarray  # (T,) class index
+    radius: np.ndarray  # (classes,) inf: never novel
+
+
+def _spread(rows: np.ndarray, at_most: int) -> np.ndarray:
+    """At most ``at_most`` of ``rows``, evenly spread over their order."""
+    if len(rows) <= at_most:
+        return rows
+    picked: np.ndarray = rows[np.linspace(0, len(rows) - 1, at_most).round().astype(int)]
+    return picked
+
+
+def _nearest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(len(a),) Euclidean distance from each row of ``a`` to its nearest row of ``b``."""
+    squared = (a**2).sum(axis=1)[:, None] + (b**2).sum(axis=1)[None, :] - 2.0 * a @ b.T
+    result: np.ndarray = np.sqrt(np.maximum(squared.min(axis=1), 0.0))
+    return result
 
 
 def _undersample(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
