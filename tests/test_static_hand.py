@@ -131,3 +131,37 @@ def test_unknown_recognizers_and_single_class_data_are_refused(data: tuple[np.nd
         StaticHandClassifier(recognizer="forest").fit(points, labels)
     with pytest.raises(ValueError, match="two classes"):
         StaticHandClassifier().fit(points[:5], ["open"] * 5)
+
+
+def test_the_novelty_check_answers_nothing_far_from_every_class_and_survives_a_round_trip(
+    data: tuple[np.ndarray, np.ndarray], tmp_path: Path
+) -> None:
+    points, labels = data
+    model = StaticHandClassifier(n_models=1, novelty=0.99).fit(points, labels)
+    assert model.novelty_ is not None and np.isfinite(model.novelty_.radius).all()
+    # Fingers folded back past the wrist: no class is anywhere near.
+    strange = points[:5].copy()
+    strange[:, 5:] *= -1.5
+    assert model.predict(strange).tolist() == [NOTHING] * 5
+    plain = StaticHandClassifier(n_models=1).fit(points, labels)
+    assert np.array_equal(model.predict(points[:200]), plain.predict(points[:200]))  # its own hands pass
+    loaded = StaticHandClassifier.load(model.save(tmp_path / "m.npz"))
+    assert loaded.predict(strange).tolist() == [NOTHING] * 5
+    assert np.array_equal(loaded.predict(points[:200]), model.predict(points[:200]))
+
+
+def test_a_model_file_from_before_the_novelty_check_still_loads(
+    model: StaticHandClassifier, data: tuple[np.ndarray, np.ndarray], tmp_path: Path
+) -> None:
+    import json
+
+    path = model.save(tmp_path / "old.npz")
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = dict(archive)
+    meta = json.loads(arrays["meta"].tobytes())
+    del meta["options"]["novelty"]  # the options an older wigwag wrote
+    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    np.savez_compressed(path, **arrays)
+    old = StaticHandClassifier.load(path)
+    assert old.novelty is None and old.novelty_ is None
+    assert np.array_equal(old.predict(data[0][:50]), model.predict(data[0][:50]))

@@ -113,6 +113,7 @@ def open_set_protocol(
     library: NegativeLibrary | None,
     *,
     group_size: int = 1,
+    groups: Sequence[Sequence[str]] | None = None,
     negative_cap: int = DEFAULT_CAP,
     negative_weight: float = 1.0,
     progress: Callable[[str], None] | None = None,
@@ -121,6 +122,7 @@ def open_set_protocol(
 ) -> dict[str, Any]:
     """Run the leave-classes-out protocol on ``dataset`` (see the module docstring).
 
+    ``groups`` (lists of class names) replaces the round-robin groups of ``group_size``.
     ``options`` go to every :class:`StaticHandClassifier`; as in ``wigwag train`` the
     novelty check is on (``novelty=DEFAULT_NOVELTY``) unless they say otherwise.
     ``library`` rows from ``dataset``'s own file are never used. ``progress`` is called
@@ -132,11 +134,15 @@ def open_set_protocol(
     options.setdefault("novelty", DEFAULT_NOVELTY)
     split = _Split(*blocked_split(dataset.labels))
     classes = sorted(set(dataset.labels.tolist()))
-    groups = leave_out_groups(classes, group_size)
+    if groups is None:
+        groups = leave_out_groups(classes, group_size)
+    unknown = sorted({name for group in groups for name in group} - set(classes))
+    if unknown:
+        raise ValueError(f"{dataset.source} has no classes {unknown}")
     own = [file_digest(Path(dataset.source))] if Path(dataset.source).is_file() else []
     per_class: dict[str, dict[str, Any]] = {}
     group_reports: list[dict[str, Any]] = []
-    for group in groups:
+    for group in map(list, groups):
         if progress is not None:
             progress(f"leaving out {', '.join(group)}")
         train = split.train[~np.isin(dataset.labels[split.train], group)]
