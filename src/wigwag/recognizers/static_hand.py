@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -221,32 +221,39 @@ class StaticHandClassifier:
         return self
 
     def _fit_novelty(self, z: np.ndarray, y: np.ndarray) -> _Novelty | None:
-        """Templates and per-class radii of the novelty check, from standardised rows ``z``.
+        """Templates and the radius of the novelty check, from standardised rows ``z``.
 
-        The radius of a class is the ``novelty`` quantile of the distances from its rows'
-        last quarter (file order) to the nearest template of the class among its first
-        three quarters: how far the class's own unseen frames stray, measured the way the
-        blocked split measures it. Negatives (none rows) get no templates.
+        Each class's rows are split as the blocked split does (its last quarter in file
+        order against its first three quarters); the radius is the ``novelty`` quantile of
+        the distances from those held-out rows to the nearest template of their own class,
+        pooled over the classes: how far a class's own unseen frames stray. One radius for
+        every class, because a per-class quantile of a small class's few held-out rows
+        swings with the recording (0.16 to 1.85 across asl_jjocram's letters). Negatives
+        (none rows) get no templates.
         """
         from wigwag.learn.splits import blocked_split
 
         gesture = np.array([label not in self.none_labels for label in y.tolist()], dtype=bool)
         index = np.searchsorted(self.classes_, y)
-        radius = np.full(len(self.classes_), np.inf)
-        templates, template_labels = [], []
+        has_templates = np.zeros(len(self.classes_), dtype=bool)
+        templates, template_labels, held_out = [], [], []
         for k in range(len(self.classes_)):
             rows = np.flatnonzero(gesture & (index == k))
             if not len(rows):
                 continue
             first, last = blocked_split(np.zeros(len(rows)))
             if len(first) and len(last):
-                seen = _spread(z[rows[first]], _MAX_TEMPLATES)
-                distance = _nearest(z[rows[last]], seen)
-                radius[k] = float(np.quantile(distance, float(self.novelty or 1.0)))
+                held_out.append((k, _nearest(z[rows[last]], _spread(z[rows[first]], _MAX_TEMPLATES))))
             templates.append(_spread(z[rows], _MAX_TEMPLATES))
             template_labels.append(np.full(len(templates[-1]), k))
-        if not templates:
+            has_templates[k] = True
+        if not templates or not held_out:
             return None
+        pooled = float(np.quantile(np.concatenate([d for _, d in held_out]), _FLOOR_QUANTILE))
+        radius = np.full(len(self.classes_), np.inf)
+        for k, distances in held_out:
+            radius[k] = max(float(np.quantile(distances, float(self.novelty or 1.0))), pooled)
+        radius[~has_templates] = np.inf
         return _Novelty(np.vstack(templates), np.concatenate(template_labels), radius)
 
     def novel(self, features: np.ndarray, names: np.ndarray) -> np.ndarray:
@@ -257,12 +264,16 @@ class StaticHandClassifier:
         if novelty is None:
             return out
         z = (features - self.mean_) / self.scale_
-        for k, name in enumerate(self.classes_.tolist()):
-            rows = np.flatnonzero(names == name)
-            if not len(rows) or not np.isfinite(novelty.radius[k]):
+        if len(names) == 1:  # the live path: one hand, no grouping
+            k = int(np.searchsorted(self.classes_, names[0]))
+            far: np.ndarray = novelty.nearest(z, k) > novelty.radius[k]
+            return far
+        index = np.searchsorted(self.classes_, names)
+        for k in np.unique(index).tolist():
+            if not np.isfinite(novelty.radius[k]):
                 continue
-            mine = novelty.templates[novelty.labels == k]
-            out[rows] = _nearest(z[rows], mine) > novelty.radius[k]
+            rows = index == k
+            out[rows] = novelty.nearest(z[rows], k) > novelty.radius[k]
         return out
 
     # -- prediction -------------------------------------------------------------------------
@@ -342,7 +353,12 @@ class StaticHandClassifier:
             | np.array([name in self.none_labels for name in names], dtype=bool)
         )
         if features is not None and self.novelty_ is not None:
-            unsure |= self.novel(np.nan_to_num(features), names)
+            # Only rows still answered need the distance (a row with NaN is unsure already).
+            check = ~unsure
+            if check.all():
+                unsure = self.novel(features, names)
+            elif check.any():
+                unsure[check] = self.novel(features[check], names[check])
         return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
@@ -444,6 +460,9 @@ class StaticHandClassifier:
         return model
 
 
+#: No class's novelty radius is under this quantile of every class's held-out distances
+#: pooled: a small class's own quantile comes from a few rows of one stretch of recording.
+_FLOOR_QUANTILE = 0.95
 #: Templates kept per class for the novelty check, spread over its rows: a bound on the
 #: per-hand cost of the nearest-template distance.
 _MAX_TEMPLATES = 300
@@ -454,6 +473,26 @@ class _Novelty:
     templates: np.ndarray  # (T, F) standardised feature rows
     labels: np.ndarray  # (T,) class index
     radius: np.ndarray  # (classes,) inf: never novel
+    # Per class: its templates transposed and their squared norms (the live path checks one
+    # hand at a time, so nothing is recomputed per call).
+    by_class: list[tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        parts = []
+        for k in range(len(self.radius)):
+            mine = self.templates[self.labels == k]
+            parts.append((np.ascontiguousarray(mine.T), (mine**2).sum(axis=1)))
+        object.__setattr__(self, "by_class", parts)
+
+    def nearest(self, z: np.ndarray, k: int) -> np.ndarray:
+        """Distance from each row of ``z`` to the nearest template of class ``k``."""
+        transposed, norms = self.by_class[k]
+        if not len(norms):
+            return np.full(len(z), np.inf)
+        # |z - t|^2 = |z|^2 + (|t|^2 - 2 z.t): the minimum over t needs only the bracket.
+        closest = (norms - 2.0 * (z @ transposed)).min(axis=1)
+        result: np.ndarray = np.sqrt(np.maximum(np.einsum("ij,ij->i", z, z) + closest, 0.0))
+        return result
 
 
 def _spread(rows: np.ndarray, at_most: int) -> np.ndarray:
