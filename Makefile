@@ -46,6 +46,7 @@ fuzz: $(STAMP)
 evaluate: $(STAMP)
 	$(PY) benchmarks/eval_body_poses.py
 	$(PY) benchmarks/eval_hands.py
+	$(PY) benchmarks/eval_open_set.py
 	$(PY) benchmarks/eval_sequences.py
 
 clean:

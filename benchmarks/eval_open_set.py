@@ -4,8 +4,8 @@
 
 Prints the README's open-set figures:
 
-- in distribution: the default Kazuhito model trained with negatives (blocked split of its
-  own file), accuracy with the open-set threshold and top-1;
+- in distribution: ``wigwag train``'s default model (negatives, novelty check) on each
+  dataset's blocked split of its own file, accuracy with the open-set threshold and top-1;
 - unseen, left-out classes: ``wigwag eval --open-set`` on each dataset (one class left out
   at a time; negatives from the other sources only), per class and pooled;
 - unseen, other source: a Kazuhito model (all its rows, negatives built without the
@@ -50,11 +50,10 @@ def shared_library() -> NegativeLibrary:
     return build_negatives(default_negative_sources(DATA))
 
 
-def kazuhito_in_distribution(library: NegativeLibrary) -> dict[str, Any]:
-    """The default model with negatives on kazuhito's blocked split (in distribution)."""
-    result = train_model(
-        read_landmark_dataset(DATASETS["kazuhito"]), negatives=library, novelty=DEFAULT_NOVELTY
-    )
+def in_distribution(library: NegativeLibrary, name: str) -> dict[str, Any]:
+    """``wigwag train``'s default (negatives from the other sources, novelty check) on the
+    dataset's blocked split: accuracy with the open-set threshold, and top-1."""
+    result = train_model(read_landmark_dataset(DATASETS[name]), negatives=library, novelty=DEFAULT_NOVELTY)
     assert result.evaluation is not None and result.top1 is not None and result.negatives is not None
     return {
         "accuracy": result.evaluation.accuracy,
@@ -117,7 +116,7 @@ def main() -> int:
     library = shared_library()
     report: dict[str, Any] = {
         "library_rows": len(library),
-        "kazuhito_in_distribution": kazuhito_in_distribution(library),
+        "in_distribution": {name: in_distribution(library, name) for name in DATASETS},
     }
     names = args.only.split(",") if args.only else list(DATASETS)
     report["left_out"] = {}

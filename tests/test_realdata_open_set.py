@@ -97,11 +97,11 @@ def test_kazuhito_left_out_close_and_pointer_meet_the_goal(kazuhito_left_out: di
 
 
 def test_kazuhito_known_accuracy_with_negatives_stays_near_todays(kazuhito_known: float) -> None:
-    assert kazuhito_known >= 0.88  # measured 0.900; 0.946 without negatives and novelty check
+    assert kazuhito_known >= 0.88  # measured 0.906; 0.946 without negatives and novelty check
 
 
 @pytest.mark.xfail(
-    strict=True, reason="goal not met: measured 0.900 with negatives and novelty check, see README"
+    strict=True, reason="goal not met: measured 0.906 with negatives and novelty check, see README"
 )
 def test_kazuhito_known_accuracy_with_negatives_meets_the_goal(kazuhito_known: float) -> None:
     assert kazuhito_known >= GOAL_KNOWN_ACCURACY
