@@ -789,9 +789,9 @@ def train(
         console.print_json(json.dumps({**summary, "model": str(path)}))
         return 0
     counts = ", ".join(f"{k} {v}" for k, v in summary["train_counts"].items())
-    console.print(
-        f"[bold]{len(summary['classes'])} classes[/bold] (training rows: {counts})", highlight=False
-    )
+    gestures = [c for c in summary["classes"] if c not in result.model.none_labels]
+    extra = " and 'none'" if len(gestures) < len(summary["classes"]) else ""
+    console.print(f"[bold]{len(gestures)} classes[/bold]{extra} (training rows: {counts})", highlight=False)
     _print_negatives(result.negatives, library_path, no_negatives)
     console.print(f"split {split}: {summary['train_rows']} train / {summary['test_rows']} test rows; "
                   f"fit in {summary['fit_seconds']:.2f} s", highlight=False)  # fmt: skip
