@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,7 @@ class StaticHandClassifier:
     templates_: np.ndarray
     template_labels_: np.ndarray
     meta_: dict[str, Any]
+    novelty_: _Novelty | None = None
     _stack: tuple[list[np.ndarray], list[np.ndarray]] | None = None
 
     def __init__(
@@ -88,6 +90,7 @@ class StaticHandClassifier:
         none_labels: Sequence[str] = ("none",),
         mirror_left: bool = True,
         random_state: int = 0,
+        novelty: float | None = None,
     ) -> None:
         self.recognizer = recognizer
         self.features = tuple(features)
@@ -103,6 +106,7 @@ class StaticHandClassifier:
         self.none_labels = tuple(none_labels)
         self.mirror_left = mirror_left
         self.random_state = random_state
+        self.novelty = novelty
 
     def validate(self) -> None:
         """Raise ConfigError when an option that shapes the model or its answers is invalid.
@@ -120,6 +124,8 @@ class StaticHandClassifier:
         require_int(self.n_models, "n_models", low=0, high=_MAX_MEMBERS)
         require_number(self.threshold, "threshold")  # above 1: never sure, which switches answers off
         require_names(list(self.none_labels), "none_labels")
+        if self.novelty is not None:
+            require_number(self.novelty, "novelty", low=0.5, high=1.0)
         require_bool(self.mirror_left, "mirror_left")
         # Training options: a loaded model does not use them, but fit must not trip on them.
         require_number(self.alpha, "alpha", low=0.0)
@@ -150,20 +156,34 @@ class StaticHandClassifier:
     # -- training ---------------------------------------------------------------------------
 
     def fit(
-        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+        self,
+        points: np.ndarray,
+        labels: Sequence[str],
+        handedness: Sequence[str | None] | None = None,
+        sample_weight: np.ndarray | None = None,
     ) -> StaticHandClassifier:
-        """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped."""
+        """Learn from landmarks (N, 21, D) and label names; rows with NaN features are dropped.
+
+        ``sample_weight`` (N,) weighs rows in the MLP's loss (the negatives of an explicit
+        ``none`` class weigh as one class together, however many rows they have).
+        """
         self.validate()
         x = self.transform(points, handedness)
         y = np.asarray(labels, dtype=object)
         if len(x) != len(y):
             raise ValueError(f"{len(x)} samples but {len(y)} labels")
+        w = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if w is not None and w.shape != (len(y),):
+            raise ValueError(f"{len(y)} samples but sample_weight has shape {w.shape}")
         keep = np.isfinite(x).all(axis=1)
         if not keep.all():
             logger.warning("dropping %d of %d samples with missing landmarks", (~keep).sum(), len(x))
         x, y = x[keep], y[keep]
+        w = None if w is None else w[keep]
         rng = np.random.default_rng(self.random_state)
         if self.undersample:
+            if w is not None:
+                raise ValueError("undersample and sample_weight do not go together")
             x, y = _undersample(x, y, rng)
         self.classes_ = np.array(sorted(set(y.tolist())), dtype=object)
         if len(self.classes_) < 2:
@@ -172,6 +192,7 @@ class StaticHandClassifier:
         self.scale_ = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
         z = (x - self.mean_) / self.scale_
         self.n_features_in_ = x.shape[1]
+        self.novelty_ = None if self.novelty is None else self._fit_novelty(z, y)
         if self.recognizer == "knn":
             self.templates_, self.template_labels_ = z, np.searchsorted(self.classes_, y)
             return self
@@ -180,6 +201,7 @@ class StaticHandClassifier:
         if self.noise > 0 and self.copies > 0:
             jitter = [z + rng.normal(0.0, self.noise, z.shape) for _ in range(self.copies)]
             z, y = np.vstack([z, *jitter]), np.concatenate([y] * (self.copies + 1))
+            w = None if w is None else np.concatenate([w] * (self.copies + 1))
         self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
         self._stack = None
         for member in range(max(1, self.n_models)):
@@ -190,13 +212,69 @@ class StaticHandClassifier:
                 max_iter=self.max_iter,
                 random_state=self.random_state + member,
             )
-            mlp.fit(z, y)
+            mlp.fit(z, y, sample_weight=w)
             if list(mlp.classes_) != list(self.classes_):
                 raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
             self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
             self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
             self.n_iter_ = max(self.n_iter_, int(mlp.n_iter_))
         return self
+
+    def _fit_novelty(self, z: np.ndarray, y: np.ndarray) -> _Novelty | None:
+        """Templates and the radius of the novelty check, from standardised rows ``z``.
+
+        Each class's rows are split as the blocked split does (its last quarter in file
+        order against its first three quarters); the radius is the ``novelty`` quantile of
+        the distances from those held-out rows to the nearest template of their own class,
+        pooled over the classes: how far a class's own unseen frames stray. One radius for
+        every class, because a per-class quantile of a small class's few held-out rows
+        swings with the recording (0.16 to 1.85 across asl_jjocram's letters). Negatives
+        (none rows) get no templates.
+        """
+        from wigwag.learn.splits import blocked_split
+
+        gesture = np.array([label not in self.none_labels for label in y.tolist()], dtype=bool)
+        index = np.searchsorted(self.classes_, y)
+        has_templates = np.zeros(len(self.classes_), dtype=bool)
+        templates, template_labels, held_out = [], [], []
+        for k in range(len(self.classes_)):
+            rows = np.flatnonzero(gesture & (index == k))
+            if not len(rows):
+                continue
+            first, last = blocked_split(np.zeros(len(rows)))
+            if len(first) and len(last):
+                held_out.append((k, _nearest(z[rows[last]], _spread(z[rows[first]], _MAX_TEMPLATES))))
+            templates.append(_spread(z[rows], _MAX_TEMPLATES))
+            template_labels.append(np.full(len(templates[-1]), k))
+            has_templates[k] = True
+        if not templates or not held_out:
+            return None
+        pooled = float(np.quantile(np.concatenate([d for _, d in held_out]), _FLOOR_QUANTILE))
+        radius = np.full(len(self.classes_), np.inf)
+        for k, distances in held_out:
+            radius[k] = max(float(np.quantile(distances, float(self.novelty or 1.0))), pooled)
+        radius[~has_templates] = np.inf
+        return _Novelty(np.vstack(templates), np.concatenate(template_labels), radius)
+
+    def novel(self, features: np.ndarray, names: np.ndarray) -> np.ndarray:
+        """(N,) True where a row named a class lies farther from that class's templates
+        than its radius; all False without a novelty check."""
+        novelty = self.novelty_
+        out = np.zeros(len(names), dtype=bool)
+        if novelty is None:
+            return out
+        z = (features - self.mean_) / self.scale_
+        if len(names) == 1:  # the live path: one hand, no grouping
+            k = int(np.searchsorted(self.classes_, names[0]))
+            far: np.ndarray = novelty.nearest(z, k) > novelty.radius[k]
+            return far
+        index = np.searchsorted(self.classes_, names)
+        for k in np.unique(index).tolist():
+            if not np.isfinite(novelty.radius[k]):
+                continue
+            rows = index == k
+            out[rows] = novelty.nearest(z[rows], k) > novelty.radius[k]
+        return out
 
     # -- prediction -------------------------------------------------------------------------
 
@@ -255,10 +333,15 @@ class StaticHandClassifier:
         self, points: np.ndarray, handedness: Sequence[str | None] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown or unsure poses) and the top probability."""
-        return self.decide(self.predict_proba(points, handedness))
+        features = self.transform(points, handedness)
+        return self.decide(self.proba_from_features(features), features)
 
-    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Names and top probabilities from class probabilities, with the open-set rule."""
+    def decide(self, proba: np.ndarray, features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Names and top probabilities from class probabilities, with the open-set rule.
+
+        With ``features`` (the rows the probabilities came from) and a novelty check, a
+        row far from every template of its top class is ``nothing`` as well.
+        """
         best = proba.argmax(axis=1)
         score = proba.max(axis=1)
         names = self.classes_[best]
@@ -269,6 +352,13 @@ class StaticHandClassifier:
             | broken
             | np.array([name in self.none_labels for name in names], dtype=bool)
         )
+        if features is not None and self.novelty_ is not None:
+            # Only rows still answered need the distance (a row with NaN is unsure already).
+            check = ~unsure
+            if check.all():
+                unsure = self.novel(features, names)
+            elif check.any():
+                unsure[check] = self.novel(features[check], names[check])
         return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
@@ -299,6 +389,7 @@ class StaticHandClassifier:
             "none_labels": list(self.none_labels),
             "mirror_left": self.mirror_left,
             "random_state": self.random_state,
+            "novelty": self.novelty,
         }
 
     def save(self, path: str | Path, **extra: Any) -> Path:
@@ -311,6 +402,13 @@ class StaticHandClassifier:
             for m, (coefs, intercepts) in enumerate(zip(self.coefs_, self.intercepts_, strict=True)):
                 arrays |= {f"coef_{m}_{i}": c for i, c in enumerate(coefs)}
                 arrays |= {f"intercept_{m}_{i}": b for i, b in enumerate(intercepts)}
+        if self.novelty_ is not None:
+            arrays |= {
+                "novelty_templates": self.novelty_.templates,
+                "novelty_labels": self.novelty_.labels,
+                # inf (a class without held-out rows: never novel) is stored as -1
+                "novelty_radius": np.where(np.isfinite(self.novelty_.radius), self.novelty_.radius, -1.0),
+            }
         return write_model_file(path, meta, arrays)
 
     @classmethod
@@ -352,8 +450,64 @@ class StaticHandClassifier:
             model.coefs_, model.intercepts_ = arrays.mlp(
                 inputs=width, hidden=model.hidden, outputs=outputs, members=max(1, model.n_models)
             )
+        model.novelty_ = None
+        if model.novelty is not None:
+            templates = arrays.floats("novelty_templates", (None, width))
+            labels = arrays.ints("novelty_labels", (len(templates),), low=0, high=len(classes) - 1)
+            radius = arrays.floats("novelty_radius", (len(classes),))
+            model.novelty_ = _Novelty(templates, labels, np.where(radius < 0, np.inf, radius))
         arrays.finish()
         return model
+
+
+#: No class's novelty radius is under this quantile of every class's held-out distances
+#: pooled: a small class's own quantile comes from a few rows of one stretch of recording.
+_FLOOR_QUANTILE = 0.95
+#: Templates kept per class for the novelty check, spread over its rows: a bound on the
+#: per-hand cost of the nearest-template distance.
+_MAX_TEMPLATES = 300
+
+
+@dataclass(frozen=True)
+class _Novelty:
+    templates: np.ndarray  # (T, F) standardised feature rows
+    labels: np.ndarray  # (T,) class index
+    radius: np.ndarray  # (classes,) inf: never novel
+    # Per class: its templates transposed and their squared norms (the live path checks one
+    # hand at a time, so nothing is recomputed per call).
+    by_class: list[tuple[np.ndarray, np.ndarray]] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        parts = []
+        for k in range(len(self.radius)):
+            mine = self.templates[self.labels == k]
+            parts.append((np.ascontiguousarray(mine.T), (mine**2).sum(axis=1)))
+        object.__setattr__(self, "by_class", parts)
+
+    def nearest(self, z: np.ndarray, k: int) -> np.ndarray:
+        """Distance from each row of ``z`` to the nearest template of class ``k``."""
+        transposed, norms = self.by_class[k]
+        if not len(norms):
+            return np.full(len(z), np.inf)
+        # |z - t|^2 = |z|^2 + (|t|^2 - 2 z.t): the minimum over t needs only the bracket.
+        closest = (norms - 2.0 * (z @ transposed)).min(axis=1)
+        result: np.ndarray = np.sqrt(np.maximum(np.einsum("ij,ij->i", z, z) + closest, 0.0))
+        return result
+
+
+def _spread(rows: np.ndarray, at_most: int) -> np.ndarray:
+    """At most ``at_most`` of ``rows``, evenly spread over their order."""
+    if len(rows) <= at_most:
+        return rows
+    picked: np.ndarray = rows[np.linspace(0, len(rows) - 1, at_most).round().astype(int)]
+    return picked
+
+
+def _nearest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(len(a),) Euclidean distance from each row of ``a`` to its nearest row of ``b``."""
+    squared = (a**2).sum(axis=1)[:, None] + (b**2).sum(axis=1)[None, :] - 2.0 * a @ b.T
+    result: np.ndarray = np.sqrt(np.maximum(squared.min(axis=1), 0.0))
+    return result
 
 
 def _undersample(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
