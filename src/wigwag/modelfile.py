@@ -43,6 +43,7 @@ __all__ = [
     "MAX_TOTAL_BYTES",
     "MIN_POSITIVE",
     "ModelArrays",
+    "open_model_file",
     "read_model_file",
     "require_bool",
     "require_int",
@@ -202,6 +203,15 @@ def _read_meta(path: Path, raw: np.ndarray | None, what: str) -> dict[str, Any]:
     if not isinstance(meta.get("format"), str):
         raise ConfigError(f"{path}: no format tag in the model metadata")
     return meta
+
+
+def open_model_file(path: str | Path, *, format: str, what: str) -> tuple[dict[str, Any], ModelArrays]:
+    """The metadata and checked arrays of a file that must be of ``format`` (a ``what``,
+    as errors name it); ConfigError naming the file for any other file."""
+    meta, raw = read_model_file(path, what=what)
+    if meta["format"] != format:
+        raise ConfigError(f"{path}: not a wigwag {what} (format {meta['format']!r})")
+    return meta, ModelArrays(path, raw)
 
 
 # -- checks on what a model file holds ------------------------------------------------------

@@ -33,7 +33,7 @@ import numpy as np
 from wigwag.errors import ConfigError, SourceError, WigwagError
 from wigwag.features.hand import finger_states_from_angles
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
-from wigwag.modelfile import ModelArrays, read_model_file, require_names, write_model_file
+from wigwag.modelfile import open_model_file, require_names, write_model_file
 
 __all__ = [
     "DEFAULT_CAP",
@@ -142,10 +142,7 @@ class NegativeLibrary:
     @classmethod
     def load(cls, path: str | Path) -> NegativeLibrary:
         """Read a library written by :meth:`save`; a ConfigError naming the file otherwise."""
-        meta, raw = read_model_file(path, what="negatives library")
-        if meta["format"] != _FORMAT:
-            raise ConfigError(f"{path}: not a wigwag negatives library (format {meta['format']!r})")
-        arrays = ModelArrays(path, raw)
+        meta, arrays = open_model_file(path, format=_FORMAT, what="negatives library")
         try:
             names = require_names(meta.get("labels"), "labels", min_count=1, unique=True)
             sources = [_source_from_meta(item) for item in _require_list(meta.get("sources"), "sources")]

@@ -36,7 +36,7 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.features.context import CONTEXT_FEATURES, context_width
 from wigwag.modelfile import (
-    ModelArrays,
+    open_model_file,
     read_model_file,
     require_int,
     require_names,
@@ -427,10 +427,7 @@ class FrameSpotter:
     @classmethod
     def load(cls, path: str | Path) -> FrameSpotter:
         """Read a model written by :meth:`save`; never unpickles anything (ConfigError otherwise)."""
-        meta, raw = read_model_file(path, what="spotting model")
-        if meta["format"] != FORMAT:
-            raise ConfigError(f"{path}: not a wigwag frame spotter (format {meta['format']!r})")
-        arrays = ModelArrays(path, raw)
+        meta, arrays = open_model_file(path, format=FORMAT, what="frame spotter")
         options = meta.get("options")
         if not isinstance(options, dict):
             raise arrays.error("no options in the spotter's metadata")

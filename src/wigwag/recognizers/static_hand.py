@@ -24,8 +24,7 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.features.hand import FEATURE_SETS, feature_vector
 from wigwag.modelfile import (
-    ModelArrays,
-    read_model_file,
+    open_model_file,
     require_bool,
     require_int,
     require_names,
@@ -418,10 +417,7 @@ class StaticHandClassifier:
         Every array is checked against the metadata (see :mod:`wigwag.modelfile`): a file
         that loads can predict. Anything else is a ConfigError naming the file.
         """
-        meta, raw = read_model_file(path, what="hand model")
-        if meta["format"] != _FORMAT:
-            raise ConfigError(f"{path}: not a wigwag static hand model (format {meta['format']!r})")
-        arrays = ModelArrays(path, raw)
+        meta, arrays = open_model_file(path, format=_FORMAT, what="static hand model")
         options = meta.get("options")
         if not isinstance(options, dict):
             raise arrays.error("no options in the hand model's metadata")
