@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from wigwag.cli import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.features.context import context_width, leap_context_features, path_context_features
 from wigwag.learn.sequences import read_sfinge3d_recordings
@@ -209,3 +210,19 @@ def test_the_blocked_split_of_recordings_holds_the_last_quarter_apart(tmp_path: 
     assert held_apart_recordings(recordings, "all") == (recordings, [])  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="random"):
         held_apart_recordings(recordings, "random")  # type: ignore[arg-type]
+
+
+def test_train_refuses_bad_spotter_options_naming_the_file_before_reading_data(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    options = tmp_path / "spotter.yaml"
+    missing = tmp_path / "no such folder"
+    for text, said in (
+        ("threshold: 2\n", "threshold must be"),
+        ("thresold: 0.5\n", "did you mean 'threshold'"),
+    ):
+        options.write_text(text, encoding="utf-8")
+        assert train(missing, out=tmp_path / "s.npz", recordings=missing, options=options) == 2
+        error = " ".join(capsys.readouterr().err.split())
+        assert "spotter.yaml" in error and said in error and "sequencesGT" not in error
+    assert not (tmp_path / "s.npz").exists()

@@ -38,7 +38,7 @@ from wigwag.app import (
 from wigwag.config import load_options
 from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
-from wigwag.errors import MalformedConfigError, WigwagError
+from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
@@ -923,12 +923,9 @@ def _train_sequences(
 def _train_spotter(
     data: Path, recordings: Path, out: Path, options: Path | None, split: str, as_json: bool
 ) -> int:
+    spotter = _frame_spotter({}, options)  # a bad option is refused before the data is read
     dictionary = read_sequence_dataset(data)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
-    spotter = FrameSpotter(
-        **({} if options is None else load_options(options, FrameSpotter, name="frame spotter options"))
-    )
-    spotter.validate()
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
     started = time.perf_counter()
     with console.status(
@@ -952,6 +949,19 @@ def _train_spotter(
         f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s"
     )
     return _save_spotter(spotter, summary, out, as_json, headline, f"{len(test_on)} held-apart recordings")
+
+
+def _frame_spotter(defaults: dict[str, Any], options: Path | None) -> FrameSpotter:
+    """A frame spotter of ``defaults`` overridden by an options file; errors name the file."""
+    chosen = defaults | (
+        {} if options is None else load_options(options, FrameSpotter, name="frame spotter options")
+    )
+    spotter = FrameSpotter(**chosen)
+    try:
+        spotter.validate()
+    except ConfigError as err:
+        raise ConfigError(f"{options or 'frame spotter options'}: {err}") from err
+    return spotter
 
 
 def _save_spotter(
@@ -985,18 +995,14 @@ def _train_path_spotter(
 ) -> int:
     """A frame spotter of fingertip paths: DATA's gestures between real non-gesture motion
     (see :mod:`wigwag.learn.path_spotting`), scored on held-out rows and held-apart recordings."""
+    # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
+    spotter = _frame_spotter({"features": "path", "min_frames": 8}, options)
     history = read_point_history_csv(data)
     train_rows, test_rows = split_labels(history.labels, split)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
     unknown = sorted(set(still_labels) - {str(n) for n in history.labels})
     if unknown:
         raise WigwagError(f"--still-label {', '.join(unknown)}: not a class of {data}")
-    # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
-    chosen: dict[str, Any] = {"features": "path", "min_frames": 8}
-    if options is not None:
-        chosen |= load_options(options, FrameSpotter, name="frame spotter options")
-    spotter = FrameSpotter(**chosen)
-    spotter.validate()
     scale = sfinge3d_tip_scale(train_on, history.subset(train_rows), still_labels=still_labels)
     motion = non_gesture_motion(train_on, scale=scale)
     rng = np.random.default_rng(0 if spotter.random_state is None else spotter.random_state)
