@@ -310,7 +310,6 @@ class FrameSpotter:
     def reset(self) -> None:
         """Forget the stream (a new recording, or the hand was lost)."""
         self._seen = 0
-        self._first: np.ndarray | None = None
         # Raw frames: a window and one before it, for the speed at the window's first frame.
         self._raw: deque[np.ndarray] = deque(maxlen=2 * self.half_width + 2)
         self._proba: deque[np.ndarray] = deque(maxlen=2 * (self.smooth // 2) + 1)
@@ -339,8 +338,7 @@ class FrameSpotter:
         signature and not used.
         """
         row = np.asarray(frame, dtype=float).reshape(-1)
-        if self._first is None:
-            self._first = row
+        if self._runs is None:  # the first frame: the window before it holds that frame
             self._raw.extend([row] * self._raw.maxlen)  # type: ignore[operator]
             self._runs = self._performances()
         self._raw.append(row)
@@ -350,15 +348,15 @@ class FrameSpotter:
 
     def finish(self) -> Detection | None:
         """Close the stream: the last frames' windows repeat the last frame."""
-        if self._first is None:
+        if self._runs is None:
             return None
         found: Detection | None = None
         last = self._raw[-1]
         for centre in range(max(self._seen - self.half_width, 0), self._seen):
             self._raw.append(last)
             found = self._rank(centre) or found
-        found = self._flush() or found
-        if self._runs is not None and (ended := self._runs.close()) is not None:
+        found = self._drain(upto=self._seen - 1) or found
+        if (ended := self._runs.close()) is not None:
             found = ended
         self.reset()
         return found
@@ -371,9 +369,6 @@ class FrameSpotter:
         self._proba.append(self.proba_from_context(context)[0])
         self._proba_from = centre - len(self._proba) + 1
         return self._drain(upto=centre - self.smooth // 2)
-
-    def _flush(self) -> Detection | None:
-        return self._drain(upto=self._seen - 1)
 
     def _drain(self, *, upto: int) -> Detection | None:
         """Smoothed frames ``_ranked..upto`` to the performances (at most one ends per frame)."""
