@@ -107,7 +107,7 @@ def test_a_circle_between_wandering_is_found_once_and_streaming_gives_the_same(s
     assert [d.name for d in found] == ["circle"]
     assert 80 - 20 <= found[0].start <= 80 + 39
     streamed = [d for row in stream if (d := spotter.update(row)) is not None]
-    streamed += [d] if (d := spotter.finish()) is not None else []
+    streamed += spotter.finish()
     assert [(d.name, d.start, d.end) for d in streamed] == [(d.name, d.start, d.end) for d in found]
     assert [d.score for d in streamed] == pytest.approx([d.score for d in found])
     assert score_recordings([found], [_Recording(stream, [("circle", 80, 119)])])["detection_rate"] == 1.0
@@ -226,3 +226,31 @@ def test_train_refuses_bad_spotter_options_naming_the_file_before_reading_data(
         error = " ".join(capsys.readouterr().err.split())
         assert "spotter.yaml" in error and said in error and "sequencesGT" not in error
     assert not (tmp_path / "s.npz").exists()
+
+
+class _Scripted(FrameSpotter):
+    """A spotter whose frame probabilities are written in the frames: frame value k is
+    class k for sure (context is the frame itself), so runs can be placed exactly."""
+
+    def __init__(self) -> None:
+        super().__init__(features="path", half_width=15, smooth=5, min_frames=8, merge_gap=2)
+        self.classes_ = np.array(["a", "b", "none"], dtype=object)
+        self.n_features_in_ = 1
+
+    def context(self, frames: np.ndarray) -> np.ndarray:
+        return np.asarray(frames, dtype=float)
+
+    def proba_from_context(self, context: np.ndarray) -> np.ndarray:
+        return np.eye(3)[context[:, 0].astype(int)]
+
+
+def test_every_performance_that_ends_with_the_stream_is_reported_by_finish() -> None:
+    # none, then "a" and "b" back to back in the last frames: both end only when the
+    # stream does, inside the window the spotter still waits on.
+    frames = np.array([2] * 10 + [0] * 15 + [1] * 15, dtype=float)[:, None]
+    spotter = _Scripted()
+    batch = spotter.spot(frames)
+    assert [(d.name, d.start, d.end) for d in batch] == [("a", 10, 24), ("b", 25, 39)]
+    streamed = [d for row in frames if (d := spotter.update(row)) is not None]
+    assert streamed == []
+    assert spotter.finish() == batch

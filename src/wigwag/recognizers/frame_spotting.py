@@ -344,24 +344,27 @@ class FrameSpotter:
         self._raw.append(row)
         self._seen += 1
         centre = self._seen - 1 - self.half_width
-        return self._rank(centre) if centre >= 0 else None
+        # One new frame is smoothed per update, and a frame ends at most one performance.
+        ended = self._rank(centre) if centre >= 0 else []
+        return ended[0] if ended else None
 
-    def finish(self) -> Detection | None:
-        """Close the stream: the last frames' windows repeat the last frame."""
+    def finish(self) -> list[Detection]:
+        """Close the stream: the last frames' windows repeat the last frame. Returns every
+        performance that ends with it (more than one when gestures end close together)."""
         if self._runs is None:
-            return None
-        found: Detection | None = None
+            return []
+        found: list[Detection] = []
         last = self._raw[-1]
         for centre in range(max(self._seen - self.half_width, 0), self._seen):
             self._raw.append(last)
-            found = self._rank(centre) or found
-        found = self._drain(upto=self._seen - 1) or found
+            found += self._rank(centre)
+        found += self._drain(upto=self._seen - 1)
         if (ended := self._runs.close()) is not None:
-            found = ended
+            found.append(ended)
         self.reset()
         return found
 
-    def _rank(self, centre: int) -> Detection | None:
+    def _rank(self, centre: int) -> list[Detection]:
         """Frame ``centre``'s window is complete: its probabilities, then every frame whose
         smoothing window is complete goes to the performances."""
         window = np.asarray(self._raw)
@@ -370,9 +373,9 @@ class FrameSpotter:
         self._proba_from = centre - len(self._proba) + 1
         return self._drain(upto=centre - self.smooth // 2)
 
-    def _drain(self, *, upto: int) -> Detection | None:
-        """Smoothed frames ``_ranked..upto`` to the performances (at most one ends per frame)."""
-        found: Detection | None = None
+    def _drain(self, *, upto: int) -> list[Detection]:
+        """Smoothed frames ``_ranked..upto`` to the performances; those that ended."""
+        found: list[Detection] = []
         assert self._runs is not None
         half = self.smooth // 2
         newest = self._proba_from + len(self._proba) - 1
@@ -380,7 +383,8 @@ class FrameSpotter:
             low, high = max(self._ranked - half, 0), min(self._ranked + half, newest)
             rows = [self._proba[i - self._proba_from] for i in range(low, high + 1)]
             label, score = self._gesture(np.mean(rows, axis=0))
-            found = self._runs.push(self._ranked, label, score) or found
+            if (ended := self._runs.push(self._ranked, label, score)) is not None:
+                found.append(ended)
             self._ranked += 1
         return found
 
