@@ -41,6 +41,7 @@ __all__ = [
     "NegativeSelection",
     "NegativeSource",
     "build_negatives",
+    "common_codes",
     "default_library_path",
     "default_negative_sources",
     "file_digest",
@@ -358,7 +359,8 @@ def finger_code_strings(points: np.ndarray) -> np.ndarray:
     return codes
 
 
-def _common_codes(codes: np.ndarray) -> set[str]:
+def common_codes(codes: np.ndarray) -> set[str]:
+    """The finger codes held by at least ``COMMON_CODE_SHARE`` of ``codes`` (a class's shapes)."""
     counts = Counter(codes.tolist())
     counts.pop("?", None)
     total = sum(counts.values())
@@ -434,7 +436,7 @@ def select_negatives(
     wanted_out = set(keep_out)
     gesture_codes = finger_code_strings(points)
     shapes = {
-        str(c): sorted(_common_codes(gesture_codes[y == c]))
+        str(c): sorted(common_codes(gesture_codes[y == c]))
         for c in sorted(set(y.tolist()))
         if c not in none_labels
     }

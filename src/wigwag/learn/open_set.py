@@ -30,7 +30,7 @@ from wigwag.learn.negatives import (
     DEFAULT_CAP,
     OWN_SHAPE_SHARE,
     NegativeLibrary,
-    _common_codes,
+    common_codes,
     file_digest,
     finger_code_strings,
     select_negatives,
@@ -85,7 +85,7 @@ def shape_duplicates(
     split = _Split(*blocked_split(dataset.labels))
     codes = finger_code_strings(dataset.points)
     classes = sorted(set(dataset.labels.tolist()))
-    common = {c: _common_codes(codes[split.train][dataset.labels[split.train] == c]) for c in classes}
+    common = {c: common_codes(codes[split.train][dataset.labels[split.train] == c]) for c in classes}
     model = StaticHandClassifier(**(options or {})).fit(
         dataset.points[split.train], dataset.labels[split.train], _sides(dataset, split.train)
     )
