@@ -19,8 +19,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -31,12 +30,10 @@ from wigwag.learn.negatives import (
     OWN_SHAPE_SHARE,
     NegativeLibrary,
     common_codes,
-    file_digest,
     finger_code_strings,
-    select_negatives,
 )
 from wigwag.learn.splits import blocked_split
-from wigwag.learn.training import DEFAULT_NOVELTY, fit_with_negatives
+from wigwag.learn.training import DEFAULT_NOVELTY, train_model
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
@@ -65,6 +62,12 @@ def leave_out_groups(classes: Sequence[str], group_size: int) -> list[list[str]]
 class _Split:
     train: np.ndarray
     test: np.ndarray
+
+
+def _rows(dataset: LandmarkDataset, rows: np.ndarray) -> LandmarkDataset:
+    """The dataset's ``rows``, still naming its file (so its own rows stay out of negatives)."""
+    handedness = None if dataset.handedness is None else dataset.handedness[rows]
+    return replace(dataset, points=dataset.points[rows], labels=dataset.labels[rows], handedness=handedness)
 
 
 def _sides(dataset: LandmarkDataset, rows: np.ndarray) -> list[str | None] | None:
@@ -132,45 +135,29 @@ def open_set_protocol(
     shape-duplicate verdicts of :func:`shape_duplicates`.
     """
     options.setdefault("novelty", DEFAULT_NOVELTY)
-    split = _Split(*blocked_split(dataset.labels))
     classes = sorted(set(dataset.labels.tolist()))
     if groups is None:
         groups = leave_out_groups(classes, group_size)
     unknown = sorted({name for group in groups for name in group} - set(classes))
     if unknown:
         raise ValueError(f"{dataset.source} has no classes {unknown}")
-    own = [file_digest(Path(dataset.source))] if Path(dataset.source).is_file() else []
     per_class: dict[str, dict[str, Any]] = {}
     group_reports: list[dict[str, Any]] = []
     for group in map(list, groups):
         if progress is not None:
             progress(f"leaving out {', '.join(group)}")
-        train = split.train[~np.isin(dataset.labels[split.train], group)]
-        known = split.test[~np.isin(dataset.labels[split.test], group)]
-        model = StaticHandClassifier(**options)
-        selection = None
-        if library is not None:
-            selection = select_negatives(
-                library,
-                dataset.points[train],
-                dataset.labels[train],
-                exclude_digests=own,
-                exclude_paths=[dataset.source],
-                none_labels=model.none_labels,
-                cap=negative_cap,
-            )
-            fit_with_negatives(
-                model,
-                dataset.points[train],
-                dataset.labels[train],
-                _sides(dataset, train),
-                selection,
-                weight=negative_weight,
-            )
-        else:
-            model.fit(dataset.points[train], dataset.labels[train], _sides(dataset, train))
-        answers = model.predict(dataset.points[known], _sides(dataset, known))
-        known_accuracy = float(np.mean(answers == dataset.labels[known]))
+        # The kept classes' rows: their blocked split is the whole file's, restricted to them.
+        kept = np.flatnonzero(~np.isin(dataset.labels, group))
+        result = train_model(
+            _rows(dataset, kept),
+            negatives=library,
+            negative_cap=negative_cap,
+            negative_weight=negative_weight,
+            **options,
+        )
+        model, selection = result.model, result.negatives
+        assert result.evaluation is not None  # a blocked split always tests
+        known_accuracy, known = result.evaluation.accuracy, result.test_rows
         for name in group:
             rows = np.flatnonzero(dataset.labels == name)
             said = model.predict(dataset.points[rows], _sides(dataset, rows))
