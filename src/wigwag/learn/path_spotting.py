@@ -119,7 +119,7 @@ def chained_path(history: SequenceDataset, rows: Sequence[int], allowed: set[int
     first = rows[0]
     path = list(sequences[first])
     for row in rows[1:]:
-        if row not in allowed or history.labels[row] != history.labels[first] or row >= len(sequences):
+        if row not in allowed or history.labels[row] != history.labels[first]:
             break
         previous, current = sequences[row - 1], sequences[row]
         if not np.allclose(previous[1:] - previous[1], current[:-1], atol=1e-3):
