@@ -25,6 +25,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.negatives import (
@@ -35,6 +38,7 @@ from wigwag.learn.negatives import (
 )
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.training import DEFAULT_NOVELTY, train_model
+from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -104,16 +108,76 @@ def cross_source(library: NegativeLibrary, target: str) -> dict[str, Any]:
     }
 
 
+def draw_hand(ax: Axes, points: np.ndarray, title: str, colour: str) -> None:
+    """One hand's 21 landmarks as a skeleton, image y down, wrist at the origin."""
+    xy = points[:, :2] - points[0, :2]
+    for a, b in MP_HAND21.bones:
+        i, j = MP_HAND21.index(a), MP_HAND21.index(b)
+        ax.plot(xy[[i, j], 0], xy[[i, j], 1], "-", color=colour, lw=1.6)
+    ax.plot(xy[:, 0], xy[:, 1], "o", color=colour, ms=2.5)
+    ax.set_aspect("equal")
+    ax.invert_yaxis()
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=8)
+
+
+def rejected_open_figure(library: NegativeLibrary, path: Path, *, columns: int = 7) -> dict[str, Any]:
+    """Kazuhito's blocked-test Open frames that the default model answers ``nothing``, each
+    above the nearest negative it learnt (in the model's standardised features), and a row
+    of Open frames it trained on: the picture behind the known-class accuracy figure."""
+    data = read_landmark_dataset(DATASETS["kazuhito"])
+    result = train_model(data, negatives=library, novelty=DEFAULT_NOVELTY)
+    model, selection, test = result.model, result.negatives, result.test_rows
+    assert selection is not None
+    said = model.predict(data.points[test])
+    rejected = test[(data.labels[test] == "Open") & (said == NOTHING)]
+    trained = result.train_rows[data.labels[result.train_rows] == "Open"]
+    shown = rejected[np.linspace(0, len(rejected) - 1, min(columns, len(rejected))).round().astype(int)]
+
+    def standardised(points: np.ndarray) -> np.ndarray:
+        return (model.transform(points) - model.mean_) / model.scale_
+
+    negatives = standardised(selection.points)
+    fig = Figure(figsize=(1.7 * columns, 6.2), dpi=100)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, columns, squeeze=False)
+    for k, row in enumerate(shown):
+        nearest = int(((negatives - standardised(data.points[row : row + 1])) ** 2).sum(axis=1).argmin())
+        draw_hand(axes[0][k], data.points[row], f"test row {row}: nothing", "tab:red")
+        source, label = str(selection.row_classes[nearest]).rsplit(":", 1)
+        draw_hand(
+            axes[1][k], selection.points[nearest], f"nearest: {source.split('/')[0]} {label}", "tab:grey"
+        )
+    for k, row in enumerate(trained[np.linspace(0, len(trained) - 1, columns).round().astype(int)]):
+        draw_hand(axes[2][k], data.points[row], f"train row {row}: Open", "tab:green")
+    fig.suptitle(
+        f"kazuhito 'Open' test frames answered nothing ({len(rejected)} of "
+        f"{int((data.labels[test] == 'Open').sum())}), the negative nearest each, and Open frames trained on",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return {"figure": str(path), "open_test_rows_rejected": len(rejected), "shown": shown.tolist()}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("--only", help="comma-separated datasets for the leave-out protocol")
+    parser.add_argument(
+        "--figure", type=Path, help="draw kazuhito's rejected Open test frames here, and stop"
+    )
     args = parser.parse_args()
     if not HANDS.is_dir():
         print(f"skipped: {HANDS} absent (the shared data folder sits beside the repository)")
         return 0
     started = time.perf_counter()
     library = shared_library()
+    if args.figure is not None:
+        print(json.dumps(rejected_open_figure(library, args.figure), indent=2))
+        return 0
     report: dict[str, Any] = {
         "library_rows": len(library),
         "in_distribution": {name: in_distribution(library, name) for name in DATASETS},

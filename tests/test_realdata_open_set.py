@@ -77,31 +77,19 @@ def test_hand27_shapes_no_kept_class_has_are_rejected(library: NegativeLibrary) 
     assert report["groups"][0]["known_accuracy"] >= GOAL_KNOWN_ACCURACY
 
 
-def test_kazuhito_left_out_open_hands_are_rejected(kazuhito_left_out: dict[str, Any]) -> None:
-    assert kazuhito_left_out["per_class"]["Open"]["false_accept_rate"] <= GOAL_FALSE_ACCEPTS
-
-
-def test_kazuhito_left_out_close_and_pointer_stay_near_todays_false_accepts(
-    kazuhito_left_out: dict[str, Any],
-) -> None:
-    # Regression guard: measured 0.129 (Close) and 0.171 (Pointer); without negatives
-    # and novelty check (the old default) both are 1.0; novelty check alone 0.97 and 0.84.
-    for name in ("Close", "Pointer"):
-        assert kazuhito_left_out["per_class"][name]["false_accept_rate"] <= 0.22, name
-
-
-@pytest.mark.xfail(strict=True, reason="goal not met: measured 0.129 (Close) and 0.171 (Pointer), see README")
-def test_kazuhito_left_out_close_and_pointer_meet_the_goal(kazuhito_left_out: dict[str, Any]) -> None:
-    for name in ("Close", "Pointer"):
+def test_kazuhito_left_out_classes_are_rejected(kazuhito_left_out: dict[str, Any]) -> None:
+    # Measured 0.038 (Open), 0.080 (Close), 0.040 (Pointer); without negatives and novelty
+    # check (the old default) every one is 1.0, and 0.13 / 0.17 with the check at 0.99.
+    for name in ("Open", "Close", "Pointer"):
         assert kazuhito_left_out["per_class"][name]["false_accept_rate"] <= GOAL_FALSE_ACCEPTS, name
 
 
 def test_kazuhito_known_accuracy_with_negatives_stays_near_todays(kazuhito_known: float) -> None:
-    assert kazuhito_known >= 0.88  # measured 0.906; 0.946 without negatives and novelty check
+    assert kazuhito_known >= 0.88  # measured 0.897; 0.946 without negatives and novelty check
 
 
 @pytest.mark.xfail(
-    strict=True, reason="goal not met: measured 0.906 with negatives and novelty check, see README"
+    strict=True, reason="goal not met: measured 0.897 with negatives and novelty check, see README"
 )
 def test_kazuhito_known_accuracy_with_negatives_meets_the_goal(kazuhito_known: float) -> None:
     assert kazuhito_known >= GOAL_KNOWN_ACCURACY
