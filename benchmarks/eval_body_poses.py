@@ -3,7 +3,9 @@
 pose-classification-kit's BodyPose_Dataset.csv has 20 classes of recorded poses. None was
 made for our gestures, so each class is matched by its arm shape: a class whose arms make
 one of our gestures should be recognised as it; standing, seated and yoga poses should give
-"nothing". Prints a Markdown table (what the README shows) and optionally writes JSON.
+"nothing". Prints a Markdown table (what the README shows) and optionally writes JSON. Then templates
+learnt from the same file (``wigwag train BodyPose_Dataset.csv --gestures 'Traffic_*'``):
+learnt on each class's first 75% of rows, scored on the rest (in distribution: one file).
 
     .venv/bin/python benchmarks/eval_body_poses.py [--json out.json]
 """
@@ -20,6 +22,8 @@ import numpy as np
 
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.learn.splits import blocked_split
+from wigwag.learn.templates import TemplateTraining, train_templates
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.types import NOTHING
@@ -51,6 +55,15 @@ def predictions(path: Path = POSES_CSV) -> tuple[np.ndarray, dict[str, np.ndarra
     }
 
 
+def learnt_templates(path: Path = POSES_CSV) -> TemplateTraining:
+    """Templates for the six Traffic_* signals learnt on the blocked split's training rows,
+    every other class a none class; scored on the test rows."""
+    data = read_body_pose_csv(path)
+    angles = arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
+    train, test = blocked_split(data.labels)
+    return train_templates(angles, data.labels, train, test, gestures=["Traffic_*"])
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures here")
@@ -74,8 +87,21 @@ def main() -> int:
             report[label][name] = {"distribution": dict(counts), "expected": expected and expected[0],
                                    "accuracy": accuracy}  # fmt: skip
         print(f"| {label} | {rows.sum()} | " + " | ".join(cells) + " |")
+    learnt = learnt_templates()
+    print("\nLearnt templates (blocked split of the same file, in distribution):\n")
+    print("| dataset class | kind | templates | test rows | right | answers |")
+    print("|---|---|---:|---:|---:|---|")
+    modes = Counter(t.name for t in learnt.templates)
+    for name, row in learnt.per_class.items():
+        kind = "gesture" if name in learnt.gestures else "none"
+        answers = ", ".join(f"{k} {v / row['rows']:.2f}" for k, v in row["answers"].items())
+        print(
+            f"| {name} | {kind} | {modes.get(name, '')} | {row['rows']} | {row['accuracy']:.3f} | {answers} |"
+        )
+    gestures, nothing = learnt.gesture_accuracy, learnt.none_accuracy
+    print(f"\ngestures named right {gestures:.3f}, none classes nothing {nothing:.3f}")
     if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        args.json.write_text(json.dumps({"shipped": report, "learnt": learnt.summary()}, indent=2) + "\n")
     return 0
 
 

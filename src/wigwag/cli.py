@@ -14,7 +14,7 @@ import logging
 import os
 import tempfile
 import time
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable, Sized
 from pathlib import Path
 from typing import Annotated, Any
@@ -40,6 +40,7 @@ from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
@@ -67,6 +68,7 @@ from wigwag.learn.sequences import (
     read_sfinge3d_sequence,
 )
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
+from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
@@ -87,9 +89,10 @@ from wigwag.ros.bag import (
 )
 from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
 from wigwag.shutdown import TerminationRequest, stop_on_signals
-from wigwag.skeletons import MP_HAND21
+from wigwag.skeletons import BODY25, MP_HAND21, convert, joints
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.sources.base import parse_image_size
+from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
@@ -560,7 +563,11 @@ def record(
         Path, typer.Option(help="Dataset CSV to create or extend (names go in <stem>_label.csv).")
     ],
     kind: Annotated[
-        str, typer.Option(help="static (one pose per sample) or dynamic (the index tip's last frames).")
+        str,
+        typer.Option(
+            help="static (one hand pose per sample), dynamic (the index tip's last frames) or arm "
+            "(one body pose per sample, into a pose-kit body CSV that train learns templates from)."
+        ),
     ] = "static",
     history: Annotated[int, typer.Option(help="Frames per dynamic sample (seed 001 uses 16).")] = 16,
     max_samples: Annotated[int | None, typer.Option(help="Stop after this many samples.")] = None,
@@ -576,14 +583,18 @@ def record(
     """Learning mode: capture samples of one gesture and append them to a dataset.
 
     Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
-    history (the index fingertip over the last ``history`` frames, relative to the first).
+    history (the index fingertip over the last ``history`` frames, relative to the first);
+    arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
-    if kind not in ("static", "dynamic"):
-        raise WigwagError(f"--kind must be static or dynamic, got {kind!r}")
+    if kind not in ("static", "dynamic", "arm"):
+        raise WigwagError(f"--kind must be static, dynamic or arm, got {kind!r}")
     if side not in ("any", "left", "right") or every < 1 or history < 2:
         raise WigwagError("--side must be any, left or right, --every at least 1 and --history at least 2")
+    if kind == "arm" and (mirrored or side != "any"):
+        raise WigwagError("--mirrored and --side apply to hands; arm templates assume an unmirrored camera")
     tips: deque[np.ndarray] = deque(maxlen=history)
-    estimator = create_estimator("hands", mirrored=mirrored)
+    estimator = create_estimator("pose") if kind == "arm" else create_estimator("hands", mirrored=mirrored)
+    what = "person" if kind == "arm" else "hand"
     window = WindowSink() if show else None
     rows: list[np.ndarray] = []
     frames_seen = 0
@@ -592,7 +603,7 @@ def record(
             task = progress.add_task("samples", total=max_samples)
             for frame in frames:
                 frames_seen += 1
-                hand = _recording_hand(estimator.estimate(frame), side)
+                hand = _largest(estimator.estimate(frame), side)
                 sample = None if hand is None else _sample(hand, kind, tips)
                 if hand is None:
                     tips.clear()  # a gap breaks the motion
@@ -600,7 +611,7 @@ def record(
                     rows.append(sample)
                     progress.update(task, completed=len(rows), description=f"{label}: {len(rows)} samples")
                 if window is not None and frame.image is not None:
-                    status = f"recording {label}: {len(rows)} samples" + ("" if hand else " (no hand)")
+                    status = f"recording {label}: {len(rows)} samples" + ("" if hand else f" (no {what})")
                     info = OverlayInfo(skeleton=hand, banner="LEARNING MODE", status=status)
                     if window.write(draw_overlay(frame.image, info)) is False:
                         break
@@ -611,15 +622,25 @@ def record(
         if window is not None:
             window.close()
     if not rows:
-        raise WigwagError(f"no hand found in {frames_seen} frames of {source}; nothing was recorded")
-    label_id = append_labelled_rows(out, label, np.stack(rows))
-    message = f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {frames_seen} frames"
+        raise WigwagError(f"no {what} found in {frames_seen} frames of {source}; nothing was recorded")
+    if kind == "arm":
+        append_body_pose_rows(out, label, np.stack(rows))
+        message = f"recorded {len(rows)} poses of {label!r} from {frames_seen} frames"
+    else:
+        label_id = append_labelled_rows(out, label, np.stack(rows))
+        message = f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {frames_seen} frames"
     console.print(f"{message} into {out}", highlight=False)
     return 0
 
 
 def _sample(hand: Skeleton, kind: str, tips: deque[np.ndarray]) -> np.ndarray | None:
-    """One learning-mode sample, or None while a dynamic history is still filling."""
+    """One learning-mode sample, or None while a dynamic history is still filling (or, for
+    an arm sample, while no arm joint is seen)."""
+    if kind == "arm":
+        body = convert(hand, BODY25)
+        xy = body.points[:, :2] * body.pixel_scale()  # one scale on both axes, as angles need
+        arm = [BODY25.index(name) for name in ARM_JOINT_NAMES]
+        return xy if np.isfinite(xy[arm]).all(axis=1).any() else None
     if kind == "static":
         return takahashi_features(canonical_hand_points(hand))
     tips.append(hand.points[MP_HAND21.index("index_finger_tip"), :2])
@@ -653,8 +674,8 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _recording_hand(hands: list[Skeleton], side: str) -> Skeleton | None:
-    """The largest hand on the wanted side."""
+def _largest(hands: list[Skeleton], side: str) -> Skeleton | None:
+    """The largest hand on the wanted side (or the largest person: side "any")."""
     candidates = [h for h in hands if side == "any" or h.handedness == side]
 
     def area(hand: Skeleton) -> float:
@@ -803,9 +824,29 @@ def train(
         str,
         typer.Option(help="With --recordings and a point-history CSV: its still classes (Stop)."),
     ] = "",
+    gestures: Annotated[
+        str,
+        typer.Option(
+            help="Body poses: the classes to learn as gestures (comma-separated, Traffic_* patterns); "
+            "default: every class not in --none."
+        ),
+    ] = "",
+    none: Annotated[
+        str,
+        typer.Option(
+            help="Body poses: classes that are no signal (Stand,Seated,Yoga_*) and must give nothing; "
+            "default: every class not in --gestures."
+        ),
+    ] = "",
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Train a gesture model (hand poses, sequences or a spotter); report held-out accuracy."""
+    """Train a gesture model (hand poses, sequences or a spotter) or learn arm templates from
+    body poses (a pose-kit body CSV or OpenPose JSON class folders, --out set.yaml); report
+    held-out accuracy."""
+    if is_body_pose_csv(data) or is_pose_folder(data):
+        return _train_templates(data, out, options, split, gestures, none, json_summary)
+    if gestures or none:
+        raise WigwagError("--gestures and --none choose classes of body poses; DATA is not a body-pose file")
     if recordings is not None and data.suffix.lower() == ".csv" and is_sequence_dataset(data):
         still = [label.strip() for label in still_label.split(",") if label.strip()]
         return _train_path_spotter(data, recordings, out, options, split, json_summary, still)
@@ -833,9 +874,9 @@ def train(
         console.print_json(json.dumps({**summary, "model": str(path)}))
         return 0
     counts = ", ".join(f"{k} {v}" for k, v in summary["train_counts"].items())
-    gestures = [c for c in summary["classes"] if c not in result.model.none_labels]
-    extra = " and 'none'" if len(gestures) < len(summary["classes"]) else ""
-    console.print(f"[bold]{len(gestures)} classes[/bold]{extra} (training rows: {counts})", highlight=False)
+    known = [c for c in summary["classes"] if c not in result.model.none_labels]
+    extra = " and 'none'" if len(known) < len(summary["classes"]) else ""
+    console.print(f"[bold]{len(known)} classes[/bold]{extra} (training rows: {counts})", highlight=False)
     _print_negatives(result.negatives, library_path, no_negatives)
     console.print(f"split {split}: {summary['train_rows']} train / {summary['test_rows']} test rows; "
                   f"fit in {summary['fit_seconds']:.2f} s", highlight=False)  # fmt: skip
@@ -917,6 +958,71 @@ def _train_sequences(
     if result.evaluation is not None:
         _print_evaluation(result.evaluation, title=f"held-out sequences ({split} split)")
     console.print(f"wrote {path}", highlight=False)
+    return 0
+
+
+def _patterns(text: str) -> list[str]:
+    return [p.strip() for p in text.split(",") if p.strip()]
+
+
+def _train_templates(
+    data: Path, out: Path, options: Path | None, split: str, gestures: str, none: str, json_summary: bool
+) -> int:
+    """Seed 000 angle templates learnt from labelled body poses, written as gesture-set YAML."""
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise WigwagError(f"body poses train a gesture set: give --out a .yaml file, not {out.name}")
+    settings = TemplateOptions(
+        **(load_options(options, TemplateOptions, name="template options") if options else {})
+    )
+    dataset = read_body_poses(data)
+    angles = arm_angles_from_joints(joints(dataset.layout, dataset.points, ARM_JOINT_NAMES))
+    train_rows, test_rows = split_labels(dataset.labels, split)
+    result = train_templates(
+        angles,
+        dataset.labels,
+        train_rows,
+        test_rows if split != "all" else np.zeros(0, dtype=int),
+        gestures=_patterns(gestures),
+        none=_patterns(none),
+        options=settings,
+    )
+    header = [
+        f"Learnt by wigwag train from {data.name} ({split} split: {result.train_rows} training rows).",
+        f"Gestures: {', '.join(result.gestures)}.",
+        f"No signal (must give nothing): {', '.join(result.none_classes) or 'none given'}.",
+    ]
+    description = f"Arm templates learnt from {data.name}"
+    text = gesture_set_yaml(result.templates, description=description, header=header, margin=settings.margin)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    if json_summary:
+        console.print_json(json.dumps({**result.summary(), "split": split, "gesture_set": str(out)}))
+        return 0
+    modes = Counter(t.name for t in result.templates)
+    table = Table(title=f"held-out rows ({split} split)" if result.test_rows else "templates")
+    for column in ("class", "kind", "templates", "test rows", "right", "answers"):
+        table.add_column(column, justify="right" if column in ("templates", "test rows", "right") else "left")
+    for name, row in result.per_class.items():
+        right = "" if row["accuracy"] is None else f"{row['accuracy']:.3f}"
+        answers = ", ".join(f"{k} {v}" for k, v in row["answers"].items())
+        kind = "gesture" if name in result.gestures else "none"
+        table.add_row(name, kind, str(modes.get(name, "")), str(row["rows"]), right, answers)
+    if result.test_rows:
+        console.print(table)
+        console.print(
+            f"gestures named right: {result.gesture_accuracy:.3f} (mean over classes); "
+            + (f"none classes answered nothing: {result.none_accuracy:.3f}" if result.none_classes else ""),
+            highlight=False,
+        )
+    if result.dropped_rows:
+        console.print(
+            f"{result.dropped_rows} training rows miss an arm joint and were left out", highlight=False
+        )
+    console.print(
+        f"wrote {out}: {len(result.templates)} templates for {len(result.gestures)} gestures "
+        f"(check it with wigwag check {out}; use it with wigwag run --gestures {out})",
+        highlight=False,
+    )
     return 0
 
 

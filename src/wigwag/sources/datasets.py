@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,7 +13,19 @@ from wigwag.errors import SourceError
 from wigwag.skeletons import BODY25
 from wigwag.types import Layout
 
-__all__ = ["KeypointDataset", "read_body_pose_csv"]
+__all__ = [
+    "KeypointDataset",
+    "append_body_pose_rows",
+    "is_body_pose_csv",
+    "is_pose_folder",
+    "read_body_pose_csv",
+    "read_body_poses",
+    "read_openpose_pose_folder",
+]
+
+logger = logging.getLogger(__name__)
+
+_BODY_HEADER = ["label", "accuracy", *(f"{axis}{i}" for i in range(len(BODY25)) for axis in "xy")]
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,3 +73,95 @@ def read_body_pose_csv(path: Path) -> KeypointDataset:
     return KeypointDataset(
         labels=np.array(labels, dtype=object), points=points, layout=BODY25, source=str(path)
     )
+
+
+def is_body_pose_csv(path: Path) -> bool:
+    """Whether ``path`` starts with pose-classification-kit's body header (label, accuracy,
+    x0, y0 … x24, y24): how ``train`` tells body poses from hand landmarks."""
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            first = next(csv.reader(handle), [])
+    except (OSError, UnicodeDecodeError, csv.Error):
+        return False
+    return [cell.strip() for cell in first] == _BODY_HEADER
+
+
+def is_pose_folder(path: Path) -> bool:
+    """Whether ``path`` is a folder of class sub-folders holding OpenPose ``*_keypoints.json``."""
+    return path.is_dir() and any(sub.is_dir() and any(sub.glob("*_keypoints.json")) for sub in path.iterdir())
+
+
+def read_openpose_pose_folder(path: Path) -> KeypointDataset:
+    """Labelled body poses from OpenPose JSON: one sub-folder per class (its name is the
+    label), one ``*_keypoints.json`` per frame; of several people in a frame the one with the
+    most detected keypoints is taken (the operator is usually the nearest). Points are in
+    pixels, y down; undetected keypoints are NaN. Frames with nobody are left out."""
+    from wigwag.sources.openpose import read_keypoints_file  # a source module, not a dataset one
+
+    labels: list[str] = []
+    poses: list[np.ndarray] = []
+    empty = 0
+    for sub in sorted(p for p in path.iterdir() if p.is_dir()):
+        for frame in sorted(sub.glob("*_keypoints.json")):
+            people = [p for p in read_keypoints_file(frame) if len(p) == len(BODY25)]
+            if not people:
+                empty += 1
+                continue
+            best = max(people, key=lambda person: int((person[:, 2] > 0).sum()))
+            points = best[:, :2].copy()
+            points[best[:, 2] <= 0] = np.nan
+            poses.append(points)
+            labels.append(sub.name)
+    if empty:
+        logger.info("%s: %d frames without a BODY_25 person left out", path, empty)
+    if not poses:
+        raise SourceError(f"{path}: no BODY_25 pose in any <class>/*_keypoints.json")
+    return KeypointDataset(
+        labels=np.array(labels, dtype=object), points=np.stack(poses), layout=BODY25, source=str(path)
+    )
+
+
+def read_body_poses(path: Path) -> KeypointDataset:
+    """A pose-kit body CSV or an OpenPose JSON folder of class sub-folders."""
+    if is_pose_folder(path):
+        return read_openpose_pose_folder(path)
+    return read_body_pose_csv(path)
+
+
+def append_body_pose_rows(
+    path: Path, label: str, points: np.ndarray, scores: np.ndarray | None = None
+) -> int:
+    """Append BODY_25 poses (N, 25, 2; any isotropic unit, y down; NaN: undetected) to a
+    pose-kit body CSV, writing its header when the file is new. Returns the rows written.
+
+    Rows are centred on the mean of their detected keypoints (units kept: angles need only
+    one scale on both axes), y flipped to point up, and an undetected keypoint is (0, 0), as
+    pose-classification-kit writes them; ``accuracy``
+    is the mean score of the detected keypoints (0 without ``scores``).
+    """
+    if "," in label or not label.strip():
+        raise SourceError(f"a label must be a non-empty name without commas, got {label!r}")
+    points = np.asarray(points, dtype=float).reshape(-1, len(BODY25), 2)
+    if path.exists() and path.stat().st_size and not is_body_pose_csv(path):
+        raise SourceError(f"{path} exists and is not a pose-kit body CSV; choose another --out")
+    rows = []
+    for i, pose in enumerate(points):
+        detected = np.isfinite(pose).all(axis=1)
+        centre = pose[detected].mean(axis=0) if detected.any() else np.zeros(2)
+        values = (pose - centre) * np.array([1.0, -1.0])
+        # (0, 0) means "not detected" in this format: a seen joint must never land on it.
+        values[detected & (values == 0.0).all(axis=1)] = (1e-9, 0.0)
+        values[~detected] = 0.0
+        accuracy = float(np.mean(scores[i][detected])) if scores is not None and detected.any() else 0.0
+        rows.append([label, repr(accuracy), *(repr(float(v)) for v in values.reshape(-1))])
+    new = not path.exists() or not path.stat().st_size
+    path.parent.mkdir(parents=True, exist_ok=True)
+    needs_newline = not new and not path.read_bytes().endswith(b"\n")
+    with path.open("a", encoding="utf-8", newline="") as handle:
+        if needs_newline:
+            handle.write("\n")
+        writer = csv.writer(handle, lineterminator="\n")
+        if new:
+            writer.writerow(_BODY_HEADER)
+        writer.writerows(rows)
+    return len(rows)
