@@ -6,6 +6,8 @@ one of our gestures should be recognised as it; standing, seated and yoga poses 
 "nothing". Prints a Markdown table (what the README shows) and optionally writes JSON. Then templates
 learnt from the same file (``wigwag train BodyPose_Dataset.csv --gestures 'Traffic_*'``):
 learnt on each class's first 75% of rows, scored on the rest (in distribution: one file).
+Then the trained arm classifier (``--out model.npz``) on the same split, and on the 12
+non-signal classes it never saw when only Stand and Seated are taught as none (unseen).
 
     .venv/bin/python benchmarks/eval_body_poses.py [--json out.json]
 """
@@ -22,8 +24,10 @@ import numpy as np
 
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.learn.arms import train_arm_classifier
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.templates import TemplateTraining, train_templates
+from wigwag.learn.training import DEFAULT_NOVELTY
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.types import NOTHING
@@ -64,6 +68,33 @@ def learnt_templates(path: Path = POSES_CSV) -> TemplateTraining:
     return train_templates(angles, data.labels, train, test, gestures=["Traffic_*"])
 
 
+def arm_classifier(path: Path = POSES_CSV) -> dict[str, object]:
+    """The arm classifier's blocked-split scores, and its false accepts on unseen classes."""
+    data = read_body_pose_csv(path)
+    points = joints(data.layout, data.points, ARM_JOINT_NAMES)
+    train, test = blocked_split(data.labels)
+    report: dict[str, object] = {}
+    for novelty in (DEFAULT_NOVELTY, None):
+        seen = train_arm_classifier(points, data.labels, train, test, gestures=["Traffic_*"], novelty=novelty)
+        taught = np.array([c.startswith("Traffic_") or c in ("Stand", "Seated") for c in data.labels])
+        unseen_model = train_arm_classifier(
+            points, data.labels, train[taught[train]], np.zeros(0, dtype=int),
+            gestures=["Traffic_*"], none=["Stand", "Seated"], novelty=novelty,
+        ).model  # fmt: skip
+        assert unseen_model is not None
+        said = unseen_model.predict(points[~taught])
+        per_class = {
+            c: float(np.mean(said[data.labels[~taught] == c] != NOTHING))
+            for c in sorted(set(data.labels[~taught]))
+        }
+        report[f"novelty {novelty}"] = {
+            "in_distribution": seen.summary(),
+            "unseen_false_accepts": float(np.mean(said != NOTHING)),
+            "unseen_per_class": per_class,
+        }
+    return report
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, help="also write the figures here")
@@ -100,8 +131,18 @@ def main() -> int:
         )
     gestures, nothing = learnt.gesture_accuracy, learnt.none_accuracy
     print(f"\ngestures named right {gestures:.3f}, none classes nothing {nothing:.3f}")
+    classifier = arm_classifier()
+    print("\nArm classifier:\n")
+    print("| novelty check | signals named right (in distribution) | none classes nothing (in distribution) "
+          "| unseen non-signal classes: false accepts |")  # fmt: skip
+    print("|---|---:|---:|---:|")
+    for name, row in classifier.items():
+        seen = row["in_distribution"]  # type: ignore[index]
+        print(f"| {name} | {seen['gesture_accuracy']:.3f} | {seen['none_accuracy']:.3f} "
+              f"| {row['unseen_false_accepts']:.3f} |")  # type: ignore[index]  # fmt: skip
     if args.json:
-        args.json.write_text(json.dumps({"shipped": report, "learnt": learnt.summary()}, indent=2) + "\n")
+        everything = {"shipped": report, "learnt": learnt.summary(), "classifier": classifier}
+        args.json.write_text(json.dumps(everything, indent=2) + "\n")
     return 0
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wigwag.app import load_gestures
-from wigwag.cli import check, record, train
+from wigwag.cli import check, eval_, record, train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints, arm_joints_for_angles
 from wigwag.learn.splits import blocked_split
@@ -201,11 +201,12 @@ def test_train_on_body_poses_writes_a_gesture_set_from_csv_or_openpose_folders(
     assert (tmp_path / "from_csv.yaml").read_text() == (tmp_path / "from_json.yaml").read_text().replace(
         "openpose", "poses.csv"
     )
+
     def error() -> str:
         return " ".join(capsys.readouterr().err.split())  # the console wraps long lines
 
-    assert train(csv_path, out=tmp_path / "model.npz") == 2
-    assert "give --out a .yaml file" in error()
+    assert train(csv_path, out=tmp_path / "model.txt") == 2
+    assert "(--out set.yaml) or an arm classifier (--out model.npz), not model.txt" in error()
     assert train(tmp_path / "from_csv.yaml", out=tmp_path / "x.npz", gestures="forward") == 2
     assert "not a body-pose file" in error()
     assert train(csv_path, out=tmp_path / "y.yaml", gestures="Traffic_*") == 2
@@ -227,6 +228,10 @@ def test_templates_learnt_from_bodypose_name_held_out_signals_and_ignore_other_p
     assert summary["none_accuracy"] >= 0.95
     assert len(summary["gestures"]) == 6 and len(summary["none_classes"]) == 14
     assert check([out]) == 0
+    capsys.readouterr()
+    assert eval_(BODY_POSES, model=out, json_output=True) == 0  # the same test rows, scored by eval
+    scores = json.loads(capsys.readouterr().out)
+    assert scores["false_accept_rate"] == pytest.approx(1 - summary["none_accuracy"], abs=0.01)
 
 
 @pytest.mark.realdata

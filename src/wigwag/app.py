@@ -22,6 +22,7 @@ from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
+from wigwag.recognizers.arm_classifier import ArmPoseClassifier, is_arm_model
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
@@ -68,7 +69,12 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
 
 
 def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
-    """The arm-gesture stage ``wigwag run`` builds from a gesture set (name or path)."""
+    """The arm-gesture stage ``wigwag run`` builds from a gesture set (name or path) or a
+    trained arm classifier (``.npz``)."""
+    if str(gestures).endswith(".npz"):
+        if not is_arm_model(gestures):
+            raise ConfigError(f"{gestures}: not an arm pose model (wigwag train body poses --out model.npz)")
+        return ArmPoseRecognizer(ArmPoseClassifier.load(gestures))
     return ArmPoseRecognizer(load_gestures(gestures))
 
 
@@ -143,7 +149,7 @@ def build_pipeline(
         raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
     if hands is None:
         arms = arm_recognizer(gestures)
-        recognizer, classes = arms, arms.templates.classes_
+        recognizer, classes = arms, arms.classes_
         profile = load_teleop(teleop, gestures=gestures)
     elif dynamic is None:
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
@@ -377,6 +383,8 @@ def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
 def gesture_vocabulary(name_or_path: str) -> list[str]:
     """The gestures a recognizer can answer: an arm gesture set, a finger-code table or a
     trained hand or sequence model, by name or path."""
+    if name_or_path.endswith(".npz") and is_arm_model(name_or_path):
+        return arm_recognizer(name_or_path).classes_
     if name_or_path.endswith(".npz"):
         try:
             return HandGestureRecognizer.from_spec(name_or_path).classes()

@@ -27,6 +27,7 @@ from rich.table import Table
 
 from wigwag.app import (
     CONFIG_KINDS,
+    arm_recognizer,
     automaton_complexity,
     build_pipeline,
     build_robot,
@@ -43,8 +44,9 @@ from wigwag.estimators import create_estimator
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
+from wigwag.learn.arms import ArmScores, train_arm_classifier
 from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
-from wigwag.learn.metrics import Evaluation
+from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.negatives import (
     NegativeLibrary,
     build_negatives,
@@ -71,6 +73,7 @@ from wigwag.learn.spotting import held_apart_recordings, score_recordings, spott
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import load_sequence_model
@@ -844,7 +847,7 @@ def train(
     body poses (a pose-kit body CSV or OpenPose JSON class folders, --out set.yaml); report
     held-out accuracy."""
     if is_body_pose_csv(data) or is_pose_folder(data):
-        return _train_templates(data, out, options, split, gestures, none, json_summary)
+        return _train_arms(data, out, options, split, gestures, none, json_summary, novelty)
     if gestures or none:
         raise WigwagError("--gestures and --none choose classes of body poses; DATA is not a body-pose file")
     if recordings is not None and data.suffix.lower() == ".csv" and is_sequence_dataset(data):
@@ -965,65 +968,94 @@ def _patterns(text: str) -> list[str]:
     return [p.strip() for p in text.split(",") if p.strip()]
 
 
-def _train_templates(
-    data: Path, out: Path, options: Path | None, split: str, gestures: str, none: str, json_summary: bool
+def _train_arms(
+    data: Path,
+    out: Path,
+    options: Path | None,
+    split: str,
+    gestures: str,
+    none: str,
+    json_summary: bool,
+    novelty: float,
 ) -> int:
-    """Seed 000 angle templates learnt from labelled body poses, written as gesture-set YAML."""
-    if out.suffix.lower() not in (".yaml", ".yml"):
-        raise WigwagError(f"body poses train a gesture set: give --out a .yaml file, not {out.name}")
-    settings = TemplateOptions(
-        **(load_options(options, TemplateOptions, name="template options") if options else {})
-    )
+    """Arm gestures from labelled body poses: seed 000 templates (``--out set.yaml``) or a
+    trained arm classifier with an open set (``--out model.npz``)."""
+    suffix = out.suffix.lower()
+    if suffix not in (".yaml", ".yml", ".npz"):
+        raise WigwagError(
+            f"body poses train a gesture set (--out set.yaml) or an arm classifier (--out model.npz), "
+            f"not {out.name}"
+        )
     dataset = read_body_poses(data)
-    angles = arm_angles_from_joints(joints(dataset.layout, dataset.points, ARM_JOINT_NAMES))
+    points = joints(dataset.layout, dataset.points, ARM_JOINT_NAMES)
     train_rows, test_rows = split_labels(dataset.labels, split)
-    result = train_templates(
-        angles,
-        dataset.labels,
-        train_rows,
-        test_rows if split != "all" else np.zeros(0, dtype=int),
-        gestures=_patterns(gestures),
-        none=_patterns(none),
-        options=settings,
-    )
-    header = [
-        f"Learnt by wigwag train from {data.name} ({split} split: {result.train_rows} training rows).",
-        f"Gestures: {', '.join(result.gestures)}.",
-        f"No signal (must give nothing): {', '.join(result.none_classes) or 'none given'}.",
-    ]
-    description = f"Arm templates learnt from {data.name}"
-    text = gesture_set_yaml(result.templates, description=description, header=header, margin=settings.margin)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    if split == "all":
+        test_rows = np.zeros(0, dtype=int)
+    patterns = {"gestures": _patterns(gestures), "none": _patterns(none)}
+    result: ArmScores
+    if suffix == ".npz":
+        settings = load_options(options, ArmPoseClassifier, name="arm classifier options") if options else {}
+        settings.setdefault("novelty", novelty or None)
+        trained = train_arm_classifier(points, dataset.labels, train_rows, test_rows, **patterns, **settings)
+        assert trained.model is not None
+        trained.model.save(out, trained_on={**trained.summary(), "source": str(data), "split": split})
+        result, counts = trained, {}
+    else:
+        template_settings = TemplateOptions(
+            **(load_options(options, TemplateOptions, name="template options") if options else {})
+        )
+        learnt = train_templates(
+            arm_angles_from_joints(points), dataset.labels, train_rows, test_rows, **patterns,
+            options=template_settings,
+        )  # fmt: skip
+        header = [
+            f"Learnt by wigwag train from {data.name} ({split} split: {learnt.train_rows} training rows).",
+            f"Gestures: {', '.join(learnt.gestures)}.",
+            f"No signal (must give nothing): {', '.join(learnt.none_classes) or 'none given'}.",
+        ]
+        text = gesture_set_yaml(
+            learnt.templates,
+            description=f"Arm templates learnt from {data.name}",
+            header=header,
+            margin=template_settings.margin,
+        )
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text, encoding="utf-8")
+        result, counts = learnt, dict(Counter(t.name for t in learnt.templates))
     if json_summary:
-        console.print_json(json.dumps({**result.summary(), "split": split, "gesture_set": str(out)}))
+        console.print_json(json.dumps({**result.summary(), "split": split, "out": str(out)}))
         return 0
-    modes = Counter(t.name for t in result.templates)
-    table = Table(title=f"held-out rows ({split} split)" if result.test_rows else "templates")
-    for column in ("class", "kind", "templates", "test rows", "right", "answers"):
+    _print_arm_scores(result, split, counts)
+    if result.dropped_rows:
+        console.print(
+            f"{result.dropped_rows} training rows miss an arm joint and were left out", highlight=False
+        )
+    what = f"{sum(counts.values())} templates" if counts else "an arm classifier"
+    console.print(
+        f"wrote {out}: {what} for {len(result.gestures)} gestures (use it with wigwag run --gestures {out})",
+        highlight=False,
+    )
+    return 0
+
+
+def _print_arm_scores(result: ArmScores, split: str, templates: dict[str, int]) -> None:
+    if not result.test_rows:
+        return
+    table = Table(title=f"held-out rows ({split} split)")
+    columns = ("class", "kind", *(["templates"] if templates else []), "test rows", "right", "answers")
+    for column in columns:
         table.add_column(column, justify="right" if column in ("templates", "test rows", "right") else "left")
     for name, row in result.per_class.items():
         right = "" if row["accuracy"] is None else f"{row['accuracy']:.3f}"
         answers = ", ".join(f"{k} {v}" for k, v in row["answers"].items())
         kind = "gesture" if name in result.gestures else "none"
-        table.add_row(name, kind, str(modes.get(name, "")), str(row["rows"]), right, answers)
-    if result.test_rows:
-        console.print(table)
-        console.print(
-            f"gestures named right: {result.gesture_accuracy:.3f} (mean over classes); "
-            + (f"none classes answered nothing: {result.none_accuracy:.3f}" if result.none_classes else ""),
-            highlight=False,
-        )
-    if result.dropped_rows:
-        console.print(
-            f"{result.dropped_rows} training rows miss an arm joint and were left out", highlight=False
-        )
+        modes = [str(templates.get(name, ""))] if templates else []
+        table.add_row(name, kind, *modes, str(row["rows"]), right, answers)
+    console.print(table)
+    nothing = f"; none classes answered nothing: {result.none_accuracy:.3f}" if result.none_classes else ""
     console.print(
-        f"wrote {out}: {len(result.templates)} templates for {len(result.gestures)} gestures "
-        f"(check it with wigwag check {out}; use it with wigwag run --gestures {out})",
-        highlight=False,
+        f"gestures named right: {result.gesture_accuracy:.3f} (mean over classes){nothing}", highlight=False
     )
-    return 0
 
 
 def _train_spotter(
@@ -1200,9 +1232,16 @@ def eval_(
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
     rows: Sized
-    if is_frame_spotter(model):
+    if is_body_pose_csv(data) or is_pose_folder(data):
+        stage = arm_recognizer(model)
+        poses = read_body_poses(data)
+        _, rows = split_labels(poses.labels, split)
+        said = stage.predict(joints(poses.layout, poses.points[rows], ARM_JOINT_NAMES))
+        # Classes the model does not know (its none classes among them) must say nothing.
+        evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
+    elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
-    if is_bag(data):
+    elif is_bag(data):
         session = read_session(data)
         recognizer = HandGestureRecognizer.from_spec(str(model))
         evaluation = score_session(session, recognizer, known=recognizer.classes())

@@ -21,10 +21,15 @@ from wigwag.types import Skeleton
 
 __all__ = [
     "ARM_ANGLE_NAMES",
+    "ARM_FEATURE_SETS",
     "ARM_JOINT_NAMES",
+    "arm_angle_features",
     "arm_angles",
     "arm_angles_from_joints",
+    "arm_feature_vector",
     "arm_joints_for_angles",
+    "arm_points",
+    "arm_shape_features",
     "joint_angle",
 ]
 
@@ -79,8 +84,7 @@ def arm_angles(skeleton: Skeleton) -> np.ndarray:
     pixel-space ones; a layout without a neck gets the midpoint of the shoulders.
     A missing joint makes the angles that use it NaN.
     """
-    xy = joints(skeleton.layout, skeleton.points[:, :2], ARM_JOINT_NAMES) * skeleton.pixel_scale()
-    return arm_angles_from_joints(xy)
+    return arm_angles_from_joints(arm_points(skeleton))
 
 
 def _rotate(direction: np.ndarray, degrees: float) -> np.ndarray:
@@ -115,3 +119,51 @@ def arm_joints_for_angles(
         wrist = elbow + forearm * _rotate(to_shoulder, 270.0 - elbow_angle)
         result += [shoulder, elbow, wrist]
     return np.stack(result)
+
+
+def arm_points(skeleton: Skeleton) -> np.ndarray:
+    """The seven joints of :data:`ARM_JOINT_NAMES` (7, 2), pixel-proportional (one scale on
+    both axes), y down; what the arm classifier and the angles are computed from."""
+    xy: np.ndarray = joints(skeleton.layout, skeleton.points[:, :2], ARM_JOINT_NAMES) * skeleton.pixel_scale()
+    return xy
+
+
+def arm_angle_features(points: np.ndarray) -> np.ndarray:
+    """Sine and cosine of the four seed-000 angles (..., 8) from joints (..., 7, 2): the
+    angles without their jump from 359 to 0."""
+    radians = np.radians(arm_angles_from_joints(points))
+    return np.concatenate([np.sin(radians), np.cos(radians)], axis=-1)
+
+
+# Bones whose mean length is the body's unit: neck-shoulders, upper arms, forearms.
+_BONES = ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (5, 6))
+
+
+def arm_shape_features(points: np.ndarray) -> np.ndarray:
+    """The six arm joints relative to the neck (..., 12), over the mean length of the six
+    bones: where the elbows and wrists are, which the angles alone do not say once an arm is
+    foreshortened. The mean of six bones, not the shoulder width, is the unit, because a
+    person turned sideways has almost no shoulder width."""
+    xy = np.asarray(points, dtype=float)
+    lengths = np.stack([np.linalg.norm(xy[..., a, :] - xy[..., b, :], axis=-1) for a, b in _BONES], axis=-1)
+    with np.errstate(invalid="ignore"):
+        unit = lengths.mean(axis=-1)
+    unit = np.where(unit > 0, unit, np.nan)
+    relative: np.ndarray = (xy[..., 1:, :] - xy[..., :1, :]) / unit[..., None, None]
+    return relative.reshape(*xy.shape[:-2], 2 * (len(ARM_JOINT_NAMES) - 1))
+
+
+#: Named descriptors of arm joints (..., 7, 2) for :func:`arm_feature_vector`.
+ARM_FEATURE_SETS = {"angles": arm_angle_features, "arm_shape": arm_shape_features}
+
+
+def arm_feature_vector(points: np.ndarray, names: tuple[str, ...] | list[str]) -> np.ndarray:
+    """The named :data:`ARM_FEATURE_SETS` concatenated (..., F); NaN where a joint is missing."""
+    unknown = [name for name in names if name not in ARM_FEATURE_SETS]
+    if unknown or not names:
+        raise KeyError(f"unknown arm feature sets {unknown}; known: {', '.join(ARM_FEATURE_SETS)}")
+    points = np.asarray(points, dtype=float)
+    if points.shape[-2:] != (len(ARM_JOINT_NAMES), 2):
+        raise ValueError(f"arm joints must be (..., {len(ARM_JOINT_NAMES)}, 2), got {points.shape}")
+    features: np.ndarray = np.concatenate([ARM_FEATURE_SETS[name](points) for name in names], axis=-1)
+    return features

@@ -16,10 +16,8 @@ YAML that loads, checks and edits like any shipped set (:func:`gesture_set_yaml`
 
 from __future__ import annotations
 
-import fnmatch
 import json
 import logging
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,6 +26,7 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES
+from wigwag.learn.arms import ArmScores, choose_classes, score_per_class
 from wigwag.recognizers.angle_templates import (
     IGNORE_ABOVE,
     AngleTemplates,
@@ -35,7 +34,6 @@ from wigwag.recognizers.angle_templates import (
     GestureTemplate,
     JointTolerance,
 )
-from wigwag.types import NOTHING
 
 __all__ = [
     "LearntTemplate",
@@ -45,7 +43,6 @@ __all__ = [
     "circular_mean",
     "gesture_set_yaml",
     "learn_templates",
-    "match_labels",
     "to_recognizer",
     "train_templates",
 ]
@@ -135,11 +132,6 @@ def circular_deviation(angles: np.ndarray, centre: np.ndarray) -> np.ndarray:
     diff = np.abs(np.mod(np.asarray(angles, dtype=float) - centre, 360.0))
     result: np.ndarray = np.minimum(diff, 360.0 - diff)
     return result
-
-
-def match_labels(labels: Sequence[str], patterns: Sequence[str]) -> list[str]:
-    """The labels that match any of ``patterns`` (shell-style: ``Yoga_*``)."""
-    return [label for label in labels if any(fnmatch.fnmatchcase(label, p) for p in patterns)]
 
 
 def _tolerances(
@@ -322,45 +314,10 @@ def _check_round_trip(text: str, templates: Sequence[LearntTemplate]) -> None:
 
 
 @dataclass(frozen=True)
-class TemplateTraining:
-    """What :func:`train_templates` learnt and how it scored.
+class TemplateTraining(ArmScores):
+    """What :func:`train_templates` learnt, and how its templates scored the test rows."""
 
-    ``per_class`` maps each class to its test rows and the share answered right (a gesture
-    by its name, a none class by ``nothing``) and its two most common answers.
-    """
-
-    templates: list[LearntTemplate]
-    gestures: list[str]
-    none_classes: list[str]
-    train_rows: int
-    test_rows: int
-    dropped_rows: int
-    per_class: dict[str, dict[str, Any]]
-
-    @property
-    def gesture_accuracy(self) -> float | None:
-        return self._mean(self.gestures)
-
-    @property
-    def none_accuracy(self) -> float | None:
-        return self._mean(self.none_classes)
-
-    def _mean(self, names: Sequence[str]) -> float | None:
-        scored = [self.per_class[n]["accuracy"] for n in names if self.per_class.get(n, {}).get("rows")]
-        return float(np.mean(scored)) if scored else None
-
-    def summary(self) -> dict[str, Any]:
-        return {
-            "gestures": self.gestures,
-            "none_classes": self.none_classes,
-            "templates": len(self.templates),
-            "train_rows": self.train_rows,
-            "test_rows": self.test_rows,
-            "rows_without_all_angles": self.dropped_rows,
-            "gesture_accuracy": self.gesture_accuracy,
-            "none_accuracy": self.none_accuracy,
-            "per_class": self.per_class,
-        }
+    templates: list[LearntTemplate] = field(default_factory=list)
 
 
 def train_templates(
@@ -373,54 +330,21 @@ def train_templates(
     none: Sequence[str] = (),
     options: TemplateOptions | None = None,
 ) -> TemplateTraining:
-    """Learn templates on the ``train`` rows and score the ``test`` rows (row indices).
-
-    ``gestures`` and ``none`` are shell patterns over the class names. With only ``none``,
-    every other class is a gesture; with only ``gestures``, every other class is none;
-    with neither, every class is a gesture. A class in both is an error.
-    """
+    """Learn templates on the ``train`` rows and score the ``test`` rows (row indices);
+    ``gestures`` and ``none`` choose the classes as :func:`choose_classes` says."""
     y = np.asarray(labels, dtype=object)
-    classes = sorted(set(y.tolist()))
-    for patterns, what in ((gestures, "--gestures"), (none, "--none")):
-        unmatched = [p for p in patterns if not match_labels(classes, [p])]
-        if unmatched:
-            raise ConfigError(f"{what} {', '.join(unmatched)} names no class; classes: {', '.join(classes)}")
-    wanted = match_labels(classes, gestures) if gestures else None
-    nothing = (
-        match_labels(classes, none)
-        if none
-        else [c for c in classes if wanted is not None and c not in wanted]
-    )
-    chosen = wanted if wanted is not None else [c for c in classes if c not in nothing]
-    both = sorted(set(chosen) & set(nothing))
-    if both:
-        raise ConfigError(f"classes both gesture and none: {', '.join(both)}")
+    chosen, nothing = choose_classes(sorted(set(y.tolist())), gestures, none)
     used = np.isin(y, chosen + nothing)
-    train = train[used[train]]
-    test = test[used[test]]
+    train, test = train[used[train]], test[used[test]]
     x = np.asarray(angles, dtype=float)
     templates = learn_templates(x[train], y[train], none_labels=nothing, options=options)
-    said = (
-        np.array(to_recognizer(templates).classify_batch(x[test]), dtype=object)
-        if len(test)
-        else np.array([])
-    )
-    per_class: dict[str, dict[str, Any]] = {}
-    for name in chosen + nothing:
-        rows = y[test] == name
-        want = NOTHING if name in nothing else name
-        counts = Counter(said[rows].tolist())
-        per_class[name] = {
-            "rows": int(rows.sum()),
-            "accuracy": float(np.mean(said[rows] == want)) if rows.any() else None,
-            "answers": dict(counts.most_common(2)),
-        }
+    said = np.array(to_recognizer(templates).classify_batch(x[test]) if len(test) else [], dtype=object)
     return TemplateTraining(
-        templates=templates,
         gestures=chosen,
         none_classes=nothing,
         train_rows=len(train),
         test_rows=len(test),
         dropped_rows=int((~np.isfinite(x[train]).all(axis=1)).sum()),
-        per_class=per_class,
+        per_class=score_per_class(said, y[test], chosen, nothing),
+        templates=templates,
     )

@@ -1,29 +1,54 @@
-"""The arm-gesture stage: operator skeleton → seed 000 arm angles → angle templates."""
+"""The arm-gesture stage: operator skeleton → arm joints → angle templates or arm classifier."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles
+import numpy as np
+
+from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles_from_joints, arm_points
 from wigwag.recognizers.angle_templates import AngleTemplates
+from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.types import NOTHING, Gesture, Skeleton
 
 __all__ = ["ArmPoseRecognizer"]
 
 
 class ArmPoseRecognizer:
-    """Classifies one skeleton per frame; missing joints (NaN) can only give "nothing"."""
+    """Classifies one skeleton per frame; missing joints (NaN) can only give "nothing".
 
-    def __init__(self, templates: AngleTemplates) -> None:
-        self.templates = templates
-        self.name = templates.name
+    ``model`` is seed 000's templates (a gesture-set YAML) or a trained
+    :class:`ArmPoseClassifier` (``wigwag train poses.csv --out model.npz``).
+    """
+
+    def __init__(self, model: AngleTemplates | ArmPoseClassifier) -> None:
+        self.model = model
+        self.name = model.name if isinstance(model, AngleTemplates) else "arm_classifier"
+
+    @property
+    def classes_(self) -> list[str]:
+        """The gestures it can answer (never ``none``: that class answers ``nothing``)."""
+        if isinstance(self.model, AngleTemplates):
+            return self.model.classes_
+        return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
+
+    def predict(self, points: np.ndarray) -> np.ndarray:
+        """Names (``nothing`` included) for arm joints (N, 7, 2) in ARM_JOINT_NAMES order."""
+        if isinstance(self.model, AngleTemplates):
+            return self.model.predict(arm_angles_from_joints(points))
+        return self.model.predict(points)
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
         if operator is None:
             return []
-        angles = arm_angles(operator)
-        names, scores = self.templates.predict_with_score(angles)
+        points = arm_points(operator)
+        angles = arm_angles_from_joints(points)
+        if isinstance(self.model, AngleTemplates):
+            names, scores = self.model.predict_with_score(angles)
+        else:
+            named, scores = self.model.predict_with_score(points[None])
+            names = named.tolist()
         payload = {"angles": dict(zip(ARM_ANGLE_NAMES, (float(a) for a in angles), strict=True))}
         score = float(scores[0]) if names[0] != NOTHING else 0.0
         return [Gesture(name=names[0], score=score, t=t, recognizer=self.name, payload=payload)]

@@ -17,7 +17,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -41,6 +41,7 @@ logger = logging.getLogger(__name__)
 #: The kinds of classifier ``fit`` can train.
 RECOGNIZERS = ("mlp", "knn")
 _FORMAT = "wigwag.static_hand/1"
+_Model = TypeVar("_Model", bound="StaticHandClassifier")
 #: Bounds on options read from a file: far above any trained model, low enough that a
 #: damaged value cannot ask for gigabytes.
 _MAX_UNITS = 100_000
@@ -57,6 +58,14 @@ class StaticHandClassifier:
     ``n_models`` MLPs from different seeds are averaged: on consecutive-frame data a single
     net's held-out accuracy swings by a few points with its seed, and the average does not.
     """
+
+    #: What a model file of this class says it is; the joints (J, 2) it classifies; its
+    #: feature sets by name. A subclass for another body part changes these and
+    #: :meth:`_features`.
+    FORMAT = _FORMAT
+    WHAT = "static hand model"
+    JOINTS = 21
+    FEATURE_NAMES: tuple[str, ...] = tuple(FEATURE_SETS)
 
     # Learned by fit (or read by load).
     classes_: np.ndarray
@@ -115,9 +124,11 @@ class StaticHandClassifier:
         if self.recognizer not in RECOGNIZERS:
             raise ConfigError(f"unknown recognizer {self.recognizer!r}; choose from {', '.join(RECOGNIZERS)}")
         features = require_names(list(self.features), "features", min_count=1)
-        unknown = [name for name in features if name not in FEATURE_SETS]
+        unknown = [name for name in features if name not in self.FEATURE_NAMES]
         if unknown:
-            raise ConfigError(f"unknown hand feature sets {unknown}; known: {', '.join(FEATURE_SETS)}")
+            raise ConfigError(
+                f"unknown {self.WHAT} feature sets {unknown}; known: {', '.join(self.FEATURE_NAMES)}"
+            )
         for size in self.hidden:
             require_int(size, "hidden layer size", low=1, high=_MAX_UNITS)
         require_int(self.n_models, "n_models", low=0, high=_MAX_MEMBERS)
@@ -139,7 +150,9 @@ class StaticHandClassifier:
 
     def transform(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         """Feature rows (N, F) for landmarks (N, 21, D); rows with NaN stay NaN."""
-        points = np.asarray(points, dtype=float)
+        return self._features(np.asarray(points, dtype=float), handedness)
+
+    def _features(self, points: np.ndarray, handedness: Sequence[str | None] | None) -> np.ndarray:
         if handedness is None:
             return feature_vector(points, self.features, mirror_left=self.mirror_left)
         sides = np.asarray(handedness, dtype=object)
@@ -393,7 +406,7 @@ class StaticHandClassifier:
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
-        meta = {"format": _FORMAT, "options": self._options(), "classes": self.classes_.tolist(), **extra}
+        meta = {"format": self.FORMAT, "options": self._options(), "classes": self.classes_.tolist(), **extra}
         arrays: dict[str, np.ndarray] = {"mean": self.mean_, "scale": self.scale_}
         if self.recognizer == "knn":
             arrays |= {"templates": self.templates_, "template_labels": self.template_labels_}
@@ -411,25 +424,25 @@ class StaticHandClassifier:
         return write_model_file(path, meta, arrays)
 
     @classmethod
-    def load(cls, path: str | Path) -> StaticHandClassifier:
+    def load(cls: type[_Model], path: str | Path) -> _Model:
         """Read a model written by :meth:`save`; never unpickles anything.
 
         Every array is checked against the metadata (see :mod:`wigwag.modelfile`): a file
         that loads can predict. Anything else is a ConfigError naming the file.
         """
-        meta, arrays = open_model_file(path, format=_FORMAT, what="static hand model")
+        meta, arrays = open_model_file(path, format=cls.FORMAT, what=cls.WHAT)
         options = meta.get("options")
         if not isinstance(options, dict):
-            raise arrays.error("no options in the hand model's metadata")
+            raise arrays.error(f"no options in the {cls.WHAT}'s metadata")
         try:
             model = cls(**options)
             model.validate()
             classes = require_names(meta.get("classes"), "classes", min_count=2, unique=True)
         except (TypeError, ConfigError) as err:
-            raise arrays.error(f"bad metadata in the hand model: {err}") from err
+            raise arrays.error(f"bad metadata in the {cls.WHAT}: {err}") from err
         model.meta_ = meta
         model.classes_ = np.array(classes, dtype=object)
-        width = feature_vector(np.zeros((0, 21, 2)), model.features).shape[-1]
+        width = model.transform(np.zeros((0, cls.JOINTS, 2))).shape[-1]
         model.mean_ = arrays.floats("mean", (width,))
         model.scale_ = arrays.floats("scale", (width,), positive=True)
         model.n_features_in_ = width
