@@ -13,6 +13,14 @@ gestures:
     right_elbow: {angle: 0, error: 40}
     left_shoulder: {angle: 90, error: 35}
     left_elbow: {angle: 180, error: 40}
+  - gesture_name: forward
+    meaning: drive forward
+    # The beckon as marshallers really give it: upper arms 20-70 degrees below the
+    # horizontal, forearms up (from 35 degrees outward to 25 inward of vertical).
+    right_shoulder: {angle: 135, error: 25}
+    right_elbow: {angle: 330, error: 45}
+    left_shoulder: {angle: 45, error: 25}
+    left_elbow: {angle: 210, error: 45}
   - gesture_name: left
     meaning: turn left
     # Left arm straight out sideways, right forearm raised.
@@ -20,6 +28,14 @@ gestures:
     right_elbow: {angle: 0, error: 40}
     left_shoulder: {angle: 90, error: 30}
     left_elbow: {angle: 90, error: 30}
+  - gesture_name: left
+    meaning: turn left
+    # Looser, as people give it: the left arm out anywhere from 40 below to 40 above the
+    # horizontal and not quite straight; the right hand beckons low (as in forward).
+    right_shoulder: {angle: 135, error: 25}
+    right_elbow: {angle: 330, error: 45}
+    left_shoulder: {angle: 90, error: 40}
+    left_elbow: {angle: 90, error: 35}
   - gesture_name: right
     meaning: turn right
     # Right arm straight out sideways, left forearm raised.
@@ -27,6 +43,13 @@ gestures:
     right_elbow: {angle: 90, error: 30}
     left_shoulder: {angle: 90, error: 35}
     left_elbow: {angle: 180, error: 40}
+  - gesture_name: right
+    meaning: turn right
+    # The mirror of the looser left: the right arm out, the left hand beckoning low.
+    right_shoulder: {angle: 90, error: 40}
+    right_elbow: {angle: 90, error: 35}
+    left_shoulder: {angle: 45, error: 25}
+    left_elbow: {angle: 210, error: 45}
   - gesture_name: stop
     meaning: stop now
     # Forearms crossed on the chest (seed 000 moved it there: crossings above the head
@@ -43,6 +66,14 @@ gestures:
     right_elbow: {angle: 335, error: 30}
     left_shoulder: {angle: 150, error: 30}
     left_elbow: {angle: 205, error: 30}
+  - gesture_name: stop
+    meaning: stop now
+    # Forearms crossed high with the elbows bent, as marshallers cross their wands: upper
+    # arms 10-60 degrees above the horizontal, forearms 20-80 degrees past vertical inward.
+    right_shoulder: {angle: 55, error: 25}
+    right_elbow: {angle: 345, error: 45}
+    left_shoulder: {angle: 125, error: 25}
+    left_elbow: {angle: 195, error: 45}
   - gesture_name: slow_down
     meaning: back up slowly
     # Both arms straight, down and out at about 45 degrees, palms down.
