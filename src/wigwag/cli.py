@@ -41,7 +41,7 @@ from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
-from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.arms import ArmScores, train_arm_classifier
@@ -1005,7 +1005,8 @@ def _train_arms(
             **(load_options(options, TemplateOptions, name="template options") if options else {})
         )
         learnt = train_templates(
-            arm_angles_from_joints(points), dataset.labels, train_rows, test_rows, **patterns,
+            pose_arm_angles(dataset.layout, dataset.points, template_settings.angles),
+            dataset.labels, train_rows, test_rows, **patterns,
             options=template_settings,
         )  # fmt: skip
         header = [
@@ -1018,6 +1019,7 @@ def _train_arms(
             description=f"Arm templates learnt from {data.name}",
             header=header,
             margin=template_settings.margin,
+            angles=template_settings.angles,
         )
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
@@ -1236,7 +1238,7 @@ def eval_(
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
         _, rows = split_labels(poses.labels, split)
-        said = stage.predict(joints(poses.layout, poses.points[rows], ARM_JOINT_NAMES))
+        said = stage.predict(poses.layout, poses.points[rows])
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
     elif is_frame_spotter(model):

@@ -17,12 +17,14 @@ from __future__ import annotations
 import numpy as np
 
 from wigwag.skeletons import joints
-from wigwag.types import Skeleton
+from wigwag.types import Layout, Skeleton
 
 __all__ = [
+    "ANGLE_CONVENTIONS",
     "ARM_ANGLE_NAMES",
     "ARM_FEATURE_SETS",
     "ARM_JOINT_NAMES",
+    "BODY_FRAME_JOINT_NAMES",
     "arm_angle_features",
     "arm_angles",
     "arm_angles_from_joints",
@@ -30,7 +32,11 @@ __all__ = [
     "arm_joints_for_angles",
     "arm_points",
     "arm_shape_features",
+    "body_frame_arm_angles",
+    "body_frame_points",
     "joint_angle",
+    "pose_arm_angles",
+    "skeleton_arm_angles",
 ]
 
 #: Column order of every arm-angle array.
@@ -167,3 +173,94 @@ def arm_feature_vector(points: np.ndarray, names: tuple[str, ...] | list[str]) -
         raise ValueError(f"arm joints must be (..., {len(ARM_JOINT_NAMES)}, 2), got {points.shape}")
     features: np.ndarray = np.concatenate([ARM_FEATURE_SETS[name](points) for name in names], axis=-1)
     return features
+
+
+#: How arm angles are measured: ``image`` is seed 000's, in the camera image; ``body`` is
+#: the same four angles in the person's own frontal plane, the same whichever way the
+#: person faces the camera (see :func:`body_frame_points`).
+ANGLE_CONVENTIONS = ("image", "body")
+
+#: The joints the body frame needs: the arms' seven, then the hips (for "down").
+BODY_FRAME_JOINT_NAMES = (*ARM_JOINT_NAMES, "right_hip", "left_hip")
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit: np.ndarray = np.where(norm > 1e-9, v / norm, np.nan)
+    return unit
+
+
+def body_frame_points(points: np.ndarray) -> np.ndarray:
+    """The arm joints (..., 7, 2) in the person's frontal plane, from 3D joints (..., 9, 3)
+    in :data:`BODY_FRAME_JOINT_NAMES` order (y down, any metric or isotropic unit).
+
+    The frame's x axis runs from the right shoulder to the left one; its y axis is "down
+    the body", from the shoulders' midpoint to the hips' midpoint, made square to x; each
+    joint is projected onto that plane. For a person squarely facing the camera this is the
+    image itself, so the angles are seed 000's; turned away, side-on or filmed from above,
+    they stay what the person does. Without hips, "down" is the coordinate system's +y
+    (MediaPipe's world landmarks, like the image, have y pointing down).
+    """
+    xyz = np.asarray(points, dtype=float)
+    if xyz.shape[-2:] != (len(BODY_FRAME_JOINT_NAMES), 3):
+        raise ValueError(
+            f"body-frame joints must be (..., {len(BODY_FRAME_JOINT_NAMES)}, 3), got {xyz.shape}"
+        )
+    right_shoulder, left_shoulder = xyz[..., 1, :], xyz[..., 4, :]
+    across = _unit(left_shoulder - right_shoulder)
+    hips = 0.5 * (xyz[..., 7, :] + xyz[..., 8, :])
+    down = hips - 0.5 * (right_shoulder + left_shoulder)
+    gravity = np.broadcast_to(np.array([0.0, 1.0, 0.0]), down.shape)
+    down = np.where(np.isfinite(down).all(axis=-1, keepdims=True), down, gravity)
+    down = _unit(down - (down * across).sum(axis=-1, keepdims=True) * across)
+    arms = xyz[..., : len(ARM_JOINT_NAMES), :]
+    planar: np.ndarray = np.stack(
+        [(arms * across[..., None, :]).sum(axis=-1), (arms * down[..., None, :]).sum(axis=-1)], axis=-1
+    )
+    return planar
+
+
+def body_frame_arm_angles(points: np.ndarray) -> np.ndarray:
+    """Seed 000's four angles (..., 4) measured in the person's frontal plane, from 3D
+    joints (..., 9, 3) in :data:`BODY_FRAME_JOINT_NAMES` order (see :func:`body_frame_points`)."""
+    return arm_angles_from_joints(body_frame_points(points))
+
+
+def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
+    """The four angles of one skeleton in ``convention``: ``image`` (seed 000's) or ``body``.
+
+    ``body`` uses the skeleton's metric world landmarks when it has them (MediaPipe Pose);
+    otherwise its image points with z = 0, which still undoes a tilted or rolled camera but
+    not a person turned away from it.
+    """
+    if convention == "image":
+        return arm_angles(skeleton)
+    if convention != "body":
+        raise ValueError(
+            f"unknown angle convention {convention!r}; choose from {', '.join(ANGLE_CONVENTIONS)}"
+        )
+    if skeleton.world is not None:
+        xyz = joints(skeleton.layout, skeleton.world, BODY_FRAME_JOINT_NAMES)
+    else:
+        flat = (
+            joints(skeleton.layout, skeleton.points[:, :2], BODY_FRAME_JOINT_NAMES) * skeleton.pixel_scale()
+        )
+        xyz = np.concatenate([flat, np.zeros((*flat.shape[:-1], 1))], axis=-1)
+    return body_frame_arm_angles(xyz)
+
+
+def pose_arm_angles(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
+    """The four angles (N, 4) of rows of keypoints (N, J, 2|3) in ``layout`` (a dataset,
+    one scale on both axes): ``image`` from x, y; ``body`` from x, y and z when given,
+    z = 0 otherwise."""
+    points = np.asarray(points, dtype=float)
+    if convention == "image":
+        return arm_angles_from_joints(joints(layout, points[..., :2], ARM_JOINT_NAMES))
+    if convention != "body":
+        raise ValueError(
+            f"unknown angle convention {convention!r}; choose from {', '.join(ANGLE_CONVENTIONS)}"
+        )
+    if points.shape[-1] == 2:
+        points = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
+    return body_frame_arm_angles(joints(layout, points[..., :3], BODY_FRAME_JOINT_NAMES))

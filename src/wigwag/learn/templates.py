@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from wigwag.errors import ConfigError
-from wigwag.features.arm_angles import ARM_ANGLE_NAMES
+from wigwag.features.arm_angles import ANGLE_CONVENTIONS, ARM_ANGLE_NAMES
 from wigwag.learn.arms import ArmScores, choose_classes, score_per_class
 from wigwag.recognizers.angle_templates import (
     IGNORE_ABOVE,
@@ -80,6 +80,9 @@ class TemplateOptions:
     step: float = 0.05
     min_quantile: float = 0.6
     random_state: int = 0
+    #: ``image`` (seed 000's angles) or ``body`` (the person's frontal plane); the file
+    #: written says which, and ``run`` measures the same way.
+    angles: str = "image"
 
     def validate(self) -> None:
         checks = [
@@ -91,6 +94,7 @@ class TemplateOptions:
             (0.0 <= self.split_gain < 1.0, "split_gain must be in [0, 1)"),
             (0.0 <= self.none_accept <= 1.0, "none_accept must be in [0, 1]"),
             (self.step > 0, "step must be > 0"),
+            (self.angles in ANGLE_CONVENTIONS, f"angles must be one of {', '.join(ANGLE_CONVENTIONS)}"),
         ]
         for ok, message in checks:
             if not ok:
@@ -271,16 +275,19 @@ def gesture_set_yaml(
     description: str,
     header: Sequence[str] = (),
     margin: float = TemplateOptions.margin,
+    angles: str = "image",
 ) -> str:
     """The templates as a gesture-set YAML (seed 000's format), with comments a person reads.
 
     The text is checked to load back as the same set before it is returned.
     """
     lines = [f"# {line}" if line else "#" for line in header]
+    where = "in the person's frontal plane" if angles == "body" else "seed 000 convention"
     lines += [
-        "# Angles in degrees, seed 000 convention (wigwag/features/arm_angles.py); error is the",
+        f"# Angles in degrees, {where} (wigwag/features/arm_angles.py); error is the",
         "# tolerance, and above 180 ignores the joint. Edit freely, then run wigwag check.",
         f"description: {_quoted(description)}",
+        *([f"angles: {angles}"] if angles != "image" else []),
         "gestures:",
     ]
     for t in templates:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -71,6 +72,11 @@ class GestureSetFile(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     description: str | None = None
+    angles: Literal["image", "body"] = Field(
+        default="image",
+        description="image: seed 000's angles in the camera image; body: the same four angles in "
+        "the person's own frontal plane (3D world landmarks when the estimator gives them).",
+    )
     gestures: list[GestureTemplate] = Field(min_length=1)
 
 
@@ -91,12 +97,15 @@ class AngleTemplates:
         *,
         meanings: Sequence[str | None] | None = None,
         source: str | None = None,
+        convention: str = "image",
     ) -> None:
         self.names = list(names)
         self.angles = np.asarray(angles, dtype=float).reshape(len(self.names), len(ARM_ANGLE_NAMES))
         self.errors = np.asarray(errors, dtype=float).reshape(self.angles.shape)
         self.meanings = list(meanings) if meanings is not None else [None] * len(self.names)
         self.source = source
+        #: How the angles are measured (``image`` or ``body``, see features.arm_angles).
+        self.convention = convention
         self._checked = self.errors <= IGNORE_ABOVE
 
     @classmethod
@@ -108,6 +117,7 @@ class AngleTemplates:
             np.array([[j.error for j in row] for row in joints]),
             meanings=[g.meaning for g in model.gestures],
             source=source,
+            convention=model.angles,
         )
 
     @classmethod

@@ -6,10 +6,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wigwag.features.arm_angles import ARM_ANGLE_NAMES, arm_angles_from_joints, arm_points
+from wigwag.features.arm_angles import (
+    ARM_ANGLE_NAMES,
+    ARM_JOINT_NAMES,
+    arm_angles_from_joints,
+    arm_points,
+    pose_arm_angles,
+    skeleton_arm_angles,
+)
 from wigwag.recognizers.angle_templates import AngleTemplates
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
-from wigwag.types import NOTHING, Gesture, Skeleton
+from wigwag.skeletons import joints
+from wigwag.types import NOTHING, Gesture, Layout, Skeleton
 
 __all__ = ["ArmPoseRecognizer"]
 
@@ -32,21 +40,23 @@ class ArmPoseRecognizer:
             return self.model.classes_
         return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
 
-    def predict(self, points: np.ndarray) -> np.ndarray:
-        """Names (``nothing`` included) for arm joints (N, 7, 2) in ARM_JOINT_NAMES order."""
+    def predict(self, layout: Layout, points: np.ndarray) -> np.ndarray:
+        """Names (``nothing`` included) for rows of keypoints (N, J, 2|3) in ``layout``, one
+        scale on both axes (a dataset's rows)."""
         if isinstance(self.model, AngleTemplates):
-            return self.model.predict(arm_angles_from_joints(points))
-        return self.model.predict(points)
+            return self.model.predict(pose_arm_angles(layout, points, self.model.convention))
+        return self.model.predict(joints(layout, np.asarray(points)[..., :2], ARM_JOINT_NAMES))
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
         if operator is None:
             return []
         points = arm_points(operator)
-        angles = arm_angles_from_joints(points)
         if isinstance(self.model, AngleTemplates):
+            angles = skeleton_arm_angles(operator, self.model.convention)
             names, scores = self.model.predict_with_score(angles)
         else:
+            angles = arm_angles_from_joints(points)
             named, scores = self.model.predict_with_score(points[None])
             names = named.tolist()
         payload = {"angles": dict(zip(ARM_ANGLE_NAMES, (float(a) for a in angles), strict=True))}
