@@ -7,18 +7,26 @@ import numpy as np
 import pytest
 
 from wigwag.errors import ConfigError
+from wigwag.features.rocket import (
+    MINIROCKET_KERNELS,
+    MiniRocketParameters,
+    fit_minirocket,
+    minirocket_features,
+)
 from wigwag.recognizers.sequence import (
     SEQUENCE_RECOGNIZERS,
     DTWNearestNeighbor,
     FusedHMMClassifier,
     HistoryMLP,
     HMMSequenceClassifier,
+    MiniRocketClassifier,
     SequenceClassifier,
     create_sequence_recognizer,
     dtw_distance_matrix,
     load_sequence_model,
 )
 from wigwag.recognizers.sequence.base import softmax, split_sequences
+from wigwag.recognizers.sequence.rocket import ridge_loo
 from wigwag.types import NOTHING
 
 HAS_TORCH = importlib.util.find_spec("torch") is not None
@@ -55,6 +63,7 @@ def _fast(name: str) -> SequenceClassifier:
         "hmm": {"n_iter": 5},
         "fused_hmm": {"feature_sets": [[0], [1]], "n_iter": 5},
         "mlp": SMALL_SET_MLP,
+        "minirocket": {"n_features": 840},
     }
     return create_sequence_recognizer(name, **options.get(name, {}))
 
@@ -237,3 +246,102 @@ def test_dtw_channel_scaling_lets_a_small_unit_channel_count_and_survives_saving
     assert accuracy("channels") == 1.0
     assert accuracy("none") < 0.8
     assert accuracy("channels", tmp_path / "dtw.npz") == 1.0
+
+
+def _minirocket_by_definition(series: np.ndarray, params: MiniRocketParameters) -> np.ndarray:
+    """MiniRocket's PPV features computed straight from the definition, one sum at a time."""
+    length = series.shape[2]
+    rows = []
+    for x in series:
+        row = []
+        bias = 0
+        for d, dilation in enumerate(params.dilations):
+            padding = 4 * dilation
+            for k, twos in enumerate(MINIROCKET_KERNELS):
+                weights = np.full(9, -1.0)
+                weights[twos] = 2.0
+                chosen = np.flatnonzero(params.channel_masks[d * 84 + k])
+                conv = np.zeros(length)
+                for t in range(length):
+                    for j in range(9):
+                        i = t + (j - 4) * dilation
+                        if 0 <= i < length:
+                            conv[t] += weights[j] * x[chosen, i].sum()
+                counted = conv if (d + k) % 2 == 0 else conv[padding : length - padding]
+                for _ in range(params.features_per_dilation[d]):
+                    row.append(np.mean(counted > params.biases[bias]))
+                    bias += 1
+        rows.append(row)
+    return np.array(rows)
+
+
+def test_minirocket_features_equal_the_definition() -> None:
+    rng = np.random.default_rng(4)
+    series = rng.normal(size=(5, 3, 40)).cumsum(axis=2)
+    params = fit_minirocket(series, n_features=84 * 6, rng=np.random.default_rng(0))
+    assert params.dilations.tolist() == [1, 2, 3, 4]  # up to (40 - 1) / 8
+    assert params.n_features == 84 * 6 and params.features_per_dilation.sum() == 6
+    assert params.channel_masks.any(axis=1).all() and params.channel_masks.sum(axis=1).max() <= 3
+    np.testing.assert_allclose(minirocket_features(series, params), _minirocket_by_definition(series, params))
+
+
+def test_minirocket_biases_are_quantiles_so_features_are_proportions_that_vary() -> None:
+    rng = np.random.default_rng(5)
+    series = rng.normal(size=(20, 2, 30)).cumsum(axis=2)
+    params = fit_minirocket(series, rng=np.random.default_rng(1))
+    assert params.n_features == 9996  # 10 000 rounded down to a multiple of 84
+    features = minirocket_features(series, params)
+    assert features.min() >= 0.0 and features.max() <= 1.0
+    assert (features.std(axis=0) > 0).mean() > 0.8
+    with pytest.raises(ValueError, match="fitted for 2 x 30"):
+        minirocket_features(series[:, :, :20], params)
+
+
+def test_ridge_leave_one_out_predictions_are_refits_without_the_row() -> None:
+    from sklearn.linear_model import RidgeCV
+
+    rng = np.random.default_rng(6)
+    features = rng.normal(size=(30, 200))
+    targets = np.where(rng.normal(size=(30, 3)) + features[:, :3] > 0, 1.0, -1.0)
+    alphas = [0.1, 10.0, 1000.0]
+    alpha, coef, intercept, loo = ridge_loo(features, targets, alphas)
+    assert alpha == RidgeCV(alphas=alphas).fit(features, targets).alpha_
+    for i in (0, 17):
+        keep = np.arange(30) != i
+        _, coef_i, intercept_i, _ = ridge_loo(features[keep], targets[keep], [alpha])
+        np.testing.assert_allclose(loo[i], features[i] @ coef_i + intercept_i, atol=1e-8)
+    full = RidgeCV(alphas=[alpha]).fit(features, targets)
+    np.testing.assert_allclose(features @ coef + intercept, full.predict(features), atol=1e-8)
+
+
+def test_minirocket_saves_plain_arrays_and_refuses_bad_options(data: Data, tmp_path: Path) -> None:
+    (X, y, lengths), (Xt, _, lt) = data
+    model = create_sequence_recognizer("minirocket", n_features=840, n_models=2).fit(X, y, lengths)
+    path = model.save(tmp_path / "rocket")
+    with np.load(path, allow_pickle=False) as stored:  # no member needs pickle
+        assert {stored[name].dtype.kind for name in stored.files} <= {"b", "i", "u", "f"}
+    np.testing.assert_allclose(load_sequence_model(path).predict_proba(Xt, lt), model.predict_proba(Xt, lt))
+    for bad, match in (
+        ({"frames": 5}, "frames"),
+        ({"n_features": 10}, "n_features"),
+        ({"alphas": []}, "alphas"),
+        ({"alphas": [-1.0]}, "alpha"),
+        ({"n_models": 0}, "n_models"),
+        ({"random_state": None}, "random_state"),
+        ({"n_kernels": 84}, "n_features"),  # an unknown option lists the known ones
+    ):
+        with pytest.raises(ConfigError, match=match):
+            create_sequence_recognizer("minirocket", **bad)
+
+
+def test_minirocket_probabilities_rank_as_its_scores_and_are_sure_when_right(data: Data) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    model = MiniRocketClassifier(n_features=840).fit(X, y, lengths)
+    proba = model.predict_proba(Xt, lt)
+    best = model.classes_[proba.argmax(axis=1)]
+    np.testing.assert_array_equal(best, model.classes_[model.decision_function(Xt, lt).argmax(axis=1)])
+    right = best == np.array(yt, dtype=object)
+    assert right.mean() > 0.9
+    # The temperature comes from leave-one-out scores, which were right as often: sure answers.
+    assert proba.max(axis=1)[right].mean() > 0.8
+

@@ -1,4 +1,5 @@
-"""Whole-sequence (dynamic gesture) classifiers: HMMs, DTW nearest neighbours, history nets.
+"""Whole-sequence (dynamic gesture) classifiers: HMMs, DTW nearest neighbours, history nets,
+MiniRocket.
 
 All follow :class:`SequenceClassifier`: ``fit(X, y, lengths)`` on stacked frames, then
 ``predict_proba`` / ``predict`` / ``score``, ``save`` to one ``.npz`` and ``load``.
@@ -18,6 +19,7 @@ from wigwag.recognizers.sequence.base import SequenceClassifier, read_model_file
 from wigwag.recognizers.sequence.dtw import DTWNearestNeighbor, dtw_distance_matrix
 from wigwag.recognizers.sequence.history import HistoryLSTM, HistoryMLP
 from wigwag.recognizers.sequence.hmm import FusedHMMClassifier, HMMSequenceClassifier
+from wigwag.recognizers.sequence.rocket import MiniRocketClassifier
 
 __all__ = [
     "SEQUENCE_RECOGNIZERS",
@@ -26,6 +28,7 @@ __all__ = [
     "HMMSequenceClassifier",
     "HistoryLSTM",
     "HistoryMLP",
+    "MiniRocketClassifier",
     "SequenceClassifier",
     "create_sequence_recognizer",
     "dtw_distance_matrix",
@@ -35,7 +38,14 @@ __all__ = [
 #: Registry name → class.
 SEQUENCE_RECOGNIZERS: dict[str, type[SequenceClassifier]] = {
     cls.name: cls
-    for cls in (HMMSequenceClassifier, FusedHMMClassifier, DTWNearestNeighbor, HistoryMLP, HistoryLSTM)
+    for cls in (
+        HMMSequenceClassifier,
+        FusedHMMClassifier,
+        DTWNearestNeighbor,
+        HistoryMLP,
+        HistoryLSTM,
+        MiniRocketClassifier,
+    )
 }
 
 
