@@ -345,3 +345,14 @@ def test_minirocket_probabilities_rank_as_its_scores_and_are_sure_when_right(dat
     # The temperature comes from leave-one-out scores, which were right as often: sure answers.
     assert proba.max(axis=1)[right].mean() > 0.8
 
+
+def test_centred_hmm_ignores_where_the_motion_happens(data: Data) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    model = HMMSequenceClassifier(emission="gaussian", center=True, n_iter=5).fit(X, y, lengths)
+    offsets = np.repeat(np.random.default_rng(7).normal(0.0, 5.0, (len(lt), 2)), lt, axis=0)
+    np.testing.assert_array_equal(model.predict(Xt + offsets, lt), model.predict(Xt, lt))
+    assert model.score(Xt + offsets, yt, lt) > 0.9
+    plain = HMMSequenceClassifier(emission="gaussian", n_iter=5).fit(X, y, lengths)
+    assert plain.score(Xt + offsets, yt, lt) < 0.9
+    with pytest.raises(ConfigError, match="center"):
+        create_sequence_recognizer("hmm", center="yes")
