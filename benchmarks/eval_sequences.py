@@ -35,10 +35,12 @@ HISTORY = DATA / "hand_landmarks"
 RECOGNIZERS: dict[str, dict[str, Any]] = {
     "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
     "hmm (gaussian)": {"name": "hmm", "emission": "gaussian"},
+    "hmm (gaussian, centred)": {"name": "hmm", "emission": "gaussian", "center": True},
     "dtw (1-NN)": {"name": "dtw"},
     "dtw (1-NN, channels scaled)": {"name": "dtw", "normalize": "channels"},
     "mlp (history)": {"name": "mlp"},
     "mlp (history, sizes kept)": {"name": "mlp", "rescale": False},
+    "minirocket (random convolutions + ridge)": {"name": "minirocket"},
 }
 if importlib.util.find_spec("torch") is not None:  # the optional extra wigwag[lstm]
     RECOGNIZERS["lstm (history, optional extra)"] = {"name": "lstm"}
@@ -53,12 +55,12 @@ def _accuracy(spec: dict[str, Any], train: SequenceDataset, test: SequenceDatase
     return model.score(test.X, test.labels.tolist(), test.lengths.tolist())
 
 
-def _folds(data: SequenceDataset, grouped: bool) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+def _folds(data: SequenceDataset, grouped: bool, seed: int = 0) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     rows = np.arange(len(data.labels))
     if grouped:
         yield from StratifiedGroupKFold(5).split(rows, data.labels, data.groups)
     else:
-        yield from StratifiedKFold(5, shuffle=True, random_state=0).split(rows, data.labels)
+        yield from StratifiedKFold(5, shuffle=True, random_state=seed).split(rows, data.labels)
 
 
 def _chosen(only: tuple[str, ...] | None) -> dict[str, dict[str, Any]]:
@@ -66,10 +68,11 @@ def _chosen(only: tuple[str, ...] | None) -> dict[str, dict[str, Any]]:
 
 
 def cross_validate(
-    data: SequenceDataset, *, grouped: bool = False, only: tuple[str, ...] | None = None
+    data: SequenceDataset, *, grouped: bool = False, only: tuple[str, ...] | None = None, seed: int = 0
 ) -> dict[str, float]:
-    """5-fold accuracy of every recognizer, or of ``only`` (grouped by performer when asked)."""
-    folds = list(_folds(data, grouped))
+    """5-fold accuracy of every recognizer, or of ``only`` (grouped by performer when asked;
+    otherwise stratified, shuffled with ``seed``)."""
+    folds = list(_folds(data, grouped, seed))
     return {
         label: float(np.mean([_accuracy(spec, data.subset(a), data.subset(b)) for a, b in folds]))
         for label, spec in _chosen(only).items()
@@ -107,12 +110,58 @@ def sfinge3d_recorded_segments(
 
 
 def gunpoint() -> dict[str, float]:
+    """Test errors on GunPoint's separate TEST file; the published figures are 0.0933 for
+    1-NN DTW (full window) and 0.0067 (1 of 150) for MiniRocket on this split."""
     train = read_sequence_dataset(SEQUENCES / "ucr" / "GunPoint" / "GunPoint_TRAIN.ts")
     test = read_sequence_dataset(SEQUENCES / "ucr" / "GunPoint" / "GunPoint_TEST.ts")
     return {
         "dtw_full_window_error": 1.0 - _accuracy({"name": "dtw"}, train, test),
         "dtw_10pct_window_error": 1.0 - _accuracy({"name": "dtw", "window": 15}, train, test),
+        "minirocket_error": 1.0 - _accuracy({"name": "minirocket"}, train, test),
     }
+
+
+#: NATOPS' extra figures: other seeds of the folds and of MiniRocket's random kernels.
+NATOPS_SEEDS = {
+    "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
+    "hmm (seed 004, centred)": {"name": "hmm", "emission": "discrete", "center": True},
+    "hmm (gaussian, centred)": {"name": "hmm", "emission": "gaussian", "center": True},
+    "mlp (history)": {"name": "mlp"},
+    "minirocket, kernel seed 0": {"name": "minirocket"},
+    "minirocket, kernel seed 1": {"name": "minirocket", "random_state": 1},
+    "minirocket, kernel seed 2": {"name": "minirocket", "random_state": 2},
+}
+
+
+def natops_seeds(data: SequenceDataset, fold_seeds: tuple[int, ...] = (0, 1, 2, 3, 4)) -> dict[str, Any]:
+    """5-fold accuracy on NATOPS_TRAIN with each fold seed, and the mean and spread over them."""
+    runs = {}
+    for seed in fold_seeds:
+        folds = list(_folds(data, False, seed))
+        runs[seed] = {
+            label: float(np.mean([_accuracy(spec, data.subset(a), data.subset(b)) for a, b in folds]))
+            for label, spec in NATOPS_SEEDS.items()
+        }
+    return {
+        "per_fold_seed": runs,
+        "mean": {k: float(np.mean([r[k] for r in runs.values()])) for k in NATOPS_SEEDS},
+        "std": {k: float(np.std([r[k] for r in runs.values()])) for k in NATOPS_SEEDS},
+    }
+
+
+def fit_predict_seconds(data: SequenceDataset) -> dict[str, dict[str, float]]:
+    """Seconds to fit on 144 NATOPS sequences and to predict 36 (one fold), per recognizer."""
+    a, b = next(iter(_folds(data, False)))
+    train, test = data.subset(a), data.subset(b)
+    result = {}
+    for label, spec in RECOGNIZERS.items():
+        model = create_sequence_recognizer(spec["name"], **{k: v for k, v in spec.items() if k != "name"})
+        started = time.perf_counter()
+        model.fit(train.X, train.labels.tolist(), train.lengths.tolist())
+        fitted = time.perf_counter()
+        model.predict(test.X, test.lengths.tolist())
+        result[label] = {"fit_s": fitted - started, "predict_36_s": time.perf_counter() - fitted}
+    return result
 
 
 def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed: int = 0) -> dict[str, Any]:
@@ -196,9 +245,12 @@ def main() -> int:
         print(f"skipped: {SEQUENCES} absent (the shared data folder sits beside the repository)")
         return 0
     leap = sfinge3d()
+    natops = read_sequence_dataset(SEQUENCES / "natops" / "NATOPS_TRAIN.ts")
     report: dict[str, Any] = {
         "gunpoint": gunpoint(),
-        "natops_5fold": cross_validate(read_sequence_dataset(SEQUENCES / "natops" / "NATOPS_TRAIN.ts")),
+        "natops_5fold": cross_validate(natops),
+        "natops_5fold_seeds": natops_seeds(natops),
+        "natops_fit_predict_seconds": fit_predict_seconds(natops),
         "sfinge3d_grouped_5fold": cross_validate(leap, grouped=True),
         "sfinge3d_recorded_segments": sfinge3d_recorded_segments(leap),
         "kazuhito_point_history_blocked": blocked(

@@ -15,6 +15,7 @@ if not (SHARED_DATA / "sequences").is_dir():
     pytest.skip(f"real data not found at {SHARED_DATA} (tests read ../shared/data)", allow_module_level=True)
 
 DTW, MLP, MLP_SIZES = "dtw (1-NN)", "mlp (history)", "mlp (history, sizes kept)"
+MINIROCKET, CENTRED_HMM = "minirocket (random convolutions + ridge)", "hmm (gaussian, centred)"
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +28,9 @@ def test_gunpoint_1nn_dtw_is_no_worse_than_the_published_error() -> None:
     print(result)
     assert round(result["dtw_full_window_error"] * 150) <= 14  # the published 0.0933 is 14 of 150 series
     assert result["dtw_10pct_window_error"] <= result["dtw_full_window_error"]
+    # MiniRocket's published accuracy on this split is 0.9933 (1 of 150 wrong); ours, with
+    # its own random draws, gets the same, and is allowed one more.
+    assert round(result["minirocket_error"] * 150) <= 2
 
 
 def test_natops_5_fold_accuracy_of_seed_004s_hmm_dtw_and_the_best() -> None:
@@ -37,6 +41,10 @@ def test_natops_5_fold_accuracy_of_seed_004s_hmm_dtw_and_the_best() -> None:
     assert set(results) == set(evaluation.RECOGNIZERS)
     assert max(results.values()) >= 0.90
     assert min(results.values()) > 0.6  # every recognizer learns the signals
+    # Floors a little under what was measured (0.894 and 0.839 with these folds).
+    assert results[MINIROCKET] >= 0.87
+    assert results[CENTRED_HMM] >= 0.82
+    assert results[CENTRED_HMM] > results["hmm (gaussian)"] + 0.05  # centring is what helps
 
 
 def test_sfinge3d_grouped_5_fold_accuracy_of_the_best(sfinge3d: evaluation.SequenceDataset) -> None:

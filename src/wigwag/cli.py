@@ -754,7 +754,7 @@ def train(
     out: Annotated[Path, typer.Option(help="Where to write the model (.npz).")],
     labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
     recognizer: Annotated[
-        str, typer.Option(help="Static: mlp or knn. Sequences: hmm, dtw, mlp or lstm.")
+        str, typer.Option(help="Static: mlp or knn. Sequences: hmm, fused_hmm, dtw, mlp, lstm or minirocket.")
     ] = "mlp",
     options: Annotated[
         Path | None, typer.Option(help="YAML of recognizer options, e.g. n_states: 9.")
