@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wigwag.app import load_gestures
+from wigwag.app import arm_recognizer, load_gestures
 from wigwag.cli import train
 from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
@@ -126,3 +126,31 @@ def test_templates_can_be_learnt_in_the_body_convention(tmp_path: Path) -> None:
     assert learnt.convention == "body"
     assert circular_deviation(learnt.angles[0], CROSSED_HIGH).max() < 3.0
     assert pose_arm_angles(BODY25, body, "body").shape == (60, 4)
+
+
+def test_an_arm_classifier_in_the_body_frame_names_a_person_turned_side_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rng = np.random.default_rng(1)
+    rest = np.array([172.0, 95.0, 8.0, 85.0])
+    poses = tmp_path / "poses.csv"
+    for label, centre in (("stop", CROSSED_HIGH), ("rest", rest)):
+        body = np.full((80, len(BODY25), 2), np.nan)
+        for i in range(80):
+            joints9 = _body_3d(centre + rng.normal(0.0, 4.0, 4))
+            body[i, [BODY25.index(n) for n in BODY_FRAME_JOINT_NAMES]] = joints9[:, :2]
+        append_body_pose_rows(poses, label, body * 100.0)
+    models = {}
+    for angles in ("body", "image"):
+        (tmp_path / f"{angles}.yaml").write_text(f"angles: {angles}\nnovelty: 0.9\n")
+        models[angles] = tmp_path / f"{angles}.npz"
+        assert train(poses, out=models[angles], none="rest", options=tmp_path / f"{angles}.yaml") == 0
+    world = _turned(_body_3d(CROSSED_HIGH), 75.0, 10.0, 0.0)
+    image = np.column_stack([world[:, :2] / world[:, 2:] * 0.3 + 0.5, world[:, 2]])
+    operator = _mediapipe_skeleton(world, image)
+    said = {a: arm_recognizer(m).recognize([operator], operator, 0.0)[0].name for a, m in models.items()}
+    assert said == {"body": "stop", "image": NOTHING}
+    (tmp_path / "bad.yaml").write_text("angles: sideways\n")
+    capsys.readouterr()
+    assert train(poses, out=tmp_path / "bad.npz", none="rest", options=tmp_path / "bad.yaml") == 2
+    assert "angles must be one of image, body" in " ".join(capsys.readouterr().err.split())

@@ -41,7 +41,7 @@ from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
-from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles, pose_arm_points
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.arms import ArmScores, train_arm_classifier
@@ -92,7 +92,7 @@ from wigwag.ros.bag import (
 )
 from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
 from wigwag.shutdown import TerminationRequest, stop_on_signals
-from wigwag.skeletons import BODY25, MP_HAND21, convert, joints
+from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.sources.base import parse_image_size
 from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
@@ -987,7 +987,6 @@ def _train_arms(
             f"not {out.name}"
         )
     dataset = read_body_poses(data)
-    points = joints(dataset.layout, dataset.points, ARM_JOINT_NAMES)
     train_rows, test_rows = split_labels(dataset.labels, split)
     if split == "all":
         test_rows = np.zeros(0, dtype=int)
@@ -996,6 +995,8 @@ def _train_arms(
     if suffix == ".npz":
         settings = load_options(options, ArmPoseClassifier, name="arm classifier options") if options else {}
         settings.setdefault("novelty", novelty or None)
+        ArmPoseClassifier(**settings).validate()  # bad options are a clear error before any work
+        points = pose_arm_points(dataset.layout, dataset.points, str(settings.get("angles", "image")))
         trained = train_arm_classifier(points, dataset.labels, train_rows, test_rows, **patterns, **settings)
         assert trained.model is not None
         trained.model.save(out, trained_on={**trained.summary(), "source": str(data), "split": split})

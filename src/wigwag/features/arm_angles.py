@@ -36,7 +36,9 @@ __all__ = [
     "body_frame_points",
     "joint_angle",
     "pose_arm_angles",
+    "pose_arm_points",
     "skeleton_arm_angles",
+    "skeleton_arm_points",
 ]
 
 #: Column order of every arm-angle array.
@@ -227,19 +229,17 @@ def body_frame_arm_angles(points: np.ndarray) -> np.ndarray:
     return arm_angles_from_joints(body_frame_points(points))
 
 
-def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
-    """The four angles of one skeleton in ``convention``: ``image`` (seed 000's) or ``body``.
+def skeleton_arm_points(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
+    """The seven arm joints (7, 2) of one skeleton in ``convention``'s plane: ``image``
+    (pixel-proportional image points) or ``body`` (the person's frontal plane).
 
     ``body`` uses the skeleton's metric world landmarks when it has them (MediaPipe Pose);
     otherwise its image points with z = 0, which still undoes a tilted or rolled camera but
     not a person turned away from it.
     """
     if convention == "image":
-        return arm_angles(skeleton)
-    if convention != "body":
-        raise ValueError(
-            f"unknown angle convention {convention!r}; choose from {', '.join(ANGLE_CONVENTIONS)}"
-        )
+        return arm_points(skeleton)
+    _check_convention(convention)
     if skeleton.world is not None:
         xyz = joints(skeleton.layout, skeleton.world, BODY_FRAME_JOINT_NAMES)
     else:
@@ -247,20 +247,34 @@ def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.nda
             joints(skeleton.layout, skeleton.points[:, :2], BODY_FRAME_JOINT_NAMES) * skeleton.pixel_scale()
         )
         xyz = np.concatenate([flat, np.zeros((*flat.shape[:-1], 1))], axis=-1)
-    return body_frame_arm_angles(xyz)
+    return body_frame_points(xyz)
 
 
-def pose_arm_angles(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
-    """The four angles (N, 4) of rows of keypoints (N, J, 2|3) in ``layout`` (a dataset,
-    one scale on both axes): ``image`` from x, y; ``body`` from x, y and z when given,
-    z = 0 otherwise."""
-    points = np.asarray(points, dtype=float)
-    if convention == "image":
-        return arm_angles_from_joints(joints(layout, points[..., :2], ARM_JOINT_NAMES))
-    if convention != "body":
+def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
+    """The four angles of one skeleton in ``convention`` (see :func:`skeleton_arm_points`)."""
+    return arm_angles_from_joints(skeleton_arm_points(skeleton, convention))
+
+
+def _check_convention(convention: str) -> None:
+    if convention not in ANGLE_CONVENTIONS:
         raise ValueError(
             f"unknown angle convention {convention!r}; choose from {', '.join(ANGLE_CONVENTIONS)}"
         )
+
+
+def pose_arm_points(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
+    """The arm joints (N, 7, 2) of rows of keypoints (N, J, 2|3) in ``layout`` (a dataset,
+    one scale on both axes) in ``convention``'s plane: ``image`` from x, y; ``body`` from
+    x, y and z when given, z = 0 otherwise."""
+    points = np.asarray(points, dtype=float)
+    if convention == "image":
+        return joints(layout, points[..., :2], ARM_JOINT_NAMES)
+    _check_convention(convention)
     if points.shape[-1] == 2:
         points = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
-    return body_frame_arm_angles(joints(layout, points[..., :3], BODY_FRAME_JOINT_NAMES))
+    return body_frame_points(joints(layout, points[..., :3], BODY_FRAME_JOINT_NAMES))
+
+
+def pose_arm_angles(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
+    """The four angles (N, 4) of rows of keypoints in ``convention`` (see :func:`pose_arm_points`)."""
+    return arm_angles_from_joints(pose_arm_points(layout, points, convention))

@@ -1,7 +1,8 @@
 """A trained arm-pose classifier with an open set: the hand classifier's machinery on arms.
 
 Input is the seven arm joints of :data:`~wigwag.features.arm_angles.ARM_JOINT_NAMES`
-(N, 7, 2), one scale on both axes, y down. Features are the sine and cosine of seed 000's
+(N, 7, 2), one scale on both axes, y down: in the image, or (``angles="body"``) in the
+person's own frontal plane. Features are the sine and cosine of seed 000's
 four angles and the joints relative to the neck (:data:`ARM_FEATURE_SETS`); an MLP ensemble
 names the pose, and a pose classed as ``none`` (the non-signal poses it was trained with:
 standing, sitting, walking), under the threshold or far from its class (novelty check)
@@ -17,7 +18,12 @@ from typing import Any
 import numpy as np
 
 from wigwag.errors import ConfigError
-from wigwag.features.arm_angles import ARM_FEATURE_SETS, ARM_JOINT_NAMES, arm_feature_vector
+from wigwag.features.arm_angles import (
+    ANGLE_CONVENTIONS,
+    ARM_FEATURE_SETS,
+    ARM_JOINT_NAMES,
+    arm_feature_vector,
+)
 from wigwag.modelfile import read_model_file
 from wigwag.recognizers.static_hand import StaticHandClassifier
 
@@ -38,9 +44,22 @@ class ArmPoseClassifier(StaticHandClassifier):
     JOINTS = len(ARM_JOINT_NAMES)
     FEATURE_NAMES = tuple(ARM_FEATURE_SETS)
 
-    def __init__(self, *, features: Sequence[str] = ("angles", "arm_shape"), **options: Any) -> None:
+    def __init__(
+        self, *, features: Sequence[str] = ("angles", "arm_shape"), angles: str = "image", **options: Any
+    ) -> None:
         options.setdefault("mirror_left", False)
         super().__init__(features=features, **options)
+        #: The plane its arm joints are given in: ``image``, or ``body`` (the person's
+        #: frontal plane, from 3D world landmarks at run time; see features.arm_angles).
+        self.angles = angles
+
+    def validate(self) -> None:
+        super().validate()
+        if self.angles not in ANGLE_CONVENTIONS:
+            raise ConfigError(f"angles must be one of {', '.join(ANGLE_CONVENTIONS)}, got {self.angles!r}")
+
+    def _options(self) -> dict[str, Any]:
+        return {**super()._options(), "angles": self.angles}
 
     def _features(self, points: np.ndarray, handedness: Sequence[str | None] | None) -> np.ndarray:
         return arm_feature_vector(points[..., :2], list(self.features))

@@ -8,15 +8,14 @@ import numpy as np
 
 from wigwag.features.arm_angles import (
     ARM_ANGLE_NAMES,
-    ARM_JOINT_NAMES,
     arm_angles_from_joints,
-    arm_points,
     pose_arm_angles,
+    pose_arm_points,
     skeleton_arm_angles,
+    skeleton_arm_points,
 )
 from wigwag.recognizers.angle_templates import AngleTemplates
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
-from wigwag.skeletons import joints
 from wigwag.types import NOTHING, Gesture, Layout, Skeleton
 
 __all__ = ["ArmPoseRecognizer"]
@@ -45,17 +44,17 @@ class ArmPoseRecognizer:
         scale on both axes (a dataset's rows)."""
         if isinstance(self.model, AngleTemplates):
             return self.model.predict(pose_arm_angles(layout, points, self.model.convention))
-        return self.model.predict(joints(layout, np.asarray(points)[..., :2], ARM_JOINT_NAMES))
+        return self.model.predict(pose_arm_points(layout, points, self.model.angles))
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
         if operator is None:
             return []
-        points = arm_points(operator)
         if isinstance(self.model, AngleTemplates):
             angles = skeleton_arm_angles(operator, self.model.convention)
             names, scores = self.model.predict_with_score(angles)
         else:
+            points = skeleton_arm_points(operator, self.model.angles)
             angles = arm_angles_from_joints(points)
             named, scores = self.model.predict_with_score(points[None])
             names = named.tolist()
