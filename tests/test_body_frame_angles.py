@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,8 @@ from wigwag.features.arm_angles import (
 from wigwag.learn.templates import circular_deviation
 from wigwag.recognizers.arm_pose import ArmPoseRecognizer
 from wigwag.skeletons import BODY25, MP_POSE33
-from wigwag.sources.datasets import append_body_pose_rows
+from wigwag.sources import open_source
+from wigwag.sources.datasets import append_body_pose_rows, read_body_poses
 from wigwag.types import NOTHING, Skeleton
 
 FORWARD = np.array([90.0, 0.0, 90.0, 180.0])
@@ -154,3 +156,44 @@ def test_an_arm_classifier_in_the_body_frame_names_a_person_turned_side_on(
     capsys.readouterr()
     assert train(poses, out=tmp_path / "bad.npz", none="rest", options=tmp_path / "bad.yaml") == 2
     assert "angles must be one of image, body" in " ".join(capsys.readouterr().err.split())
+
+
+def _openpose_person(world: np.ndarray, *, with_3d: bool = True) -> dict[str, list[float]]:
+    """One BODY_25 person: the 2D list a camera at the origin would see, and the 3D list."""
+    pixels = np.full((len(BODY25), 3), 0.0)
+    xyz = np.full((len(BODY25), 4), 0.0)
+    for row, name in enumerate(BODY_FRAME_JOINT_NAMES):
+        j = BODY25.index(name)
+        pixels[j] = (*(world[row, :2] / world[row, 2] * 500.0 + 640.0), 0.9)
+        xyz[j] = (*world[row], 0.9)
+    person = {"pose_keypoints_2d": pixels.ravel().tolist()}
+    if with_3d:
+        person["pose_keypoints_3d"] = xyz.ravel().tolist()
+    return person
+
+
+def test_openpose_3d_keypoints_are_world_landmarks_that_body_angles_use(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    side_on = _turned(_body_3d(CROSSED_HIGH), 75.0, 10.0, 0.0)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    bad = _openpose_person(side_on)
+    bad["pose_keypoints_3d"] = bad["pose_keypoints_3d"][:-4]  # one keypoint short
+    for i, person in enumerate((_openpose_person(side_on), bad, _openpose_person(side_on, with_3d=False))):
+        (folder / f"{i:03d}_keypoints.json").write_text(json.dumps({"people": [person]}))
+    with open_source(str(folder), image_size=(1280, 720)) as frames:
+        skeletons = [frame.skeletons[0] for frame in frames]
+    assert skeletons[0].world is not None and skeletons[1].world is None and skeletons[2].world is None
+    assert "pose_keypoints_3d has 96 values, not 100" in caplog.text
+    assert circular_deviation(skeleton_arm_angles(skeletons[0], "body"), CROSSED_HIGH).max() < 1e-6
+    assert circular_deviation(skeleton_arm_angles(skeletons[0], "image"), CROSSED_HIGH).max() > 30.0
+    # A folder of class sub-folders with 3D in every frame is a dataset with world keypoints.
+    dataset = tmp_path / "dataset" / "stop"
+    dataset.mkdir(parents=True)
+    for i in range(3):
+        (dataset / f"{i:03d}_keypoints.json").write_text(json.dumps({"people": [_openpose_person(side_on)]}))
+    poses = read_body_poses(tmp_path / "dataset")
+    assert poses.world is not None and poses.world.shape == (3, len(BODY25), 3)
+    angles = pose_arm_angles(poses.layout, poses.points, "body", poses.world)
+    assert circular_deviation(angles, CROSSED_HIGH).max() < 1e-6

@@ -996,7 +996,8 @@ def _train_arms(
         settings = load_options(options, ArmPoseClassifier, name="arm classifier options") if options else {}
         settings.setdefault("novelty", novelty or None)
         ArmPoseClassifier(**settings).validate()  # bad options are a clear error before any work
-        points = pose_arm_points(dataset.layout, dataset.points, str(settings.get("angles", "image")))
+        convention = str(settings.get("angles", "image"))
+        points = pose_arm_points(dataset.layout, dataset.points, convention, dataset.world)
         trained = train_arm_classifier(points, dataset.labels, train_rows, test_rows, **patterns, **settings)
         assert trained.model is not None
         trained.model.save(out, trained_on={**trained.summary(), "source": str(data), "split": split})
@@ -1006,7 +1007,7 @@ def _train_arms(
             **(load_options(options, TemplateOptions, name="template options") if options else {})
         )
         learnt = train_templates(
-            pose_arm_angles(dataset.layout, dataset.points, template_settings.angles),
+            pose_arm_angles(dataset.layout, dataset.points, template_settings.angles, dataset.world),
             dataset.labels, train_rows, test_rows, **patterns,
             options=template_settings,
         )  # fmt: skip
@@ -1239,7 +1240,8 @@ def eval_(
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
         _, rows = split_labels(poses.labels, split)
-        said = stage.predict(poses.layout, poses.points[rows])
+        world = None if poses.world is None else poses.world[rows]
+        said = stage.predict(poses.layout, poses.points[rows], world)
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
     elif is_frame_spotter(model):

@@ -262,19 +262,24 @@ def _check_convention(convention: str) -> None:
         )
 
 
-def pose_arm_points(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
-    """The arm joints (N, 7, 2) of rows of keypoints (N, J, 2|3) in ``layout`` (a dataset,
-    one scale on both axes) in ``convention``'s plane: ``image`` from x, y; ``body`` from
-    x, y and z when given, z = 0 otherwise."""
-    points = np.asarray(points, dtype=float)
+def pose_arm_points(
+    layout: Layout, points: np.ndarray, convention: str = "image", world: np.ndarray | None = None
+) -> np.ndarray:
+    """The arm joints (N, 7, 2) of rows of image keypoints (N, J, 2) in ``layout`` (a
+    dataset, one scale on both axes) in ``convention``'s plane: ``image`` from them;
+    ``body`` from the rows' 3D ``world`` keypoints (N, J, 3) when given, else from the
+    image keypoints with z = 0."""
+    points = np.asarray(points, dtype=float)[..., :2]
     if convention == "image":
-        return joints(layout, points[..., :2], ARM_JOINT_NAMES)
+        return joints(layout, points, ARM_JOINT_NAMES)
     _check_convention(convention)
-    if points.shape[-1] == 2:
-        points = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
-    return body_frame_points(joints(layout, points[..., :3], BODY_FRAME_JOINT_NAMES))
+    if world is None:
+        world = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
+    return body_frame_points(joints(layout, np.asarray(world, dtype=float), BODY_FRAME_JOINT_NAMES))
 
 
-def pose_arm_angles(layout: Layout, points: np.ndarray, convention: str = "image") -> np.ndarray:
+def pose_arm_angles(
+    layout: Layout, points: np.ndarray, convention: str = "image", world: np.ndarray | None = None
+) -> np.ndarray:
     """The four angles (N, 4) of rows of keypoints in ``convention`` (see :func:`pose_arm_points`)."""
-    return arm_angles_from_joints(pose_arm_points(layout, points, convention))
+    return arm_angles_from_joints(pose_arm_points(layout, points, convention, world))

@@ -39,12 +39,12 @@ class ArmPoseRecognizer:
             return self.model.classes_
         return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
 
-    def predict(self, layout: Layout, points: np.ndarray) -> np.ndarray:
-        """Names (``nothing`` included) for rows of keypoints (N, J, 2|3) in ``layout``, one
-        scale on both axes (a dataset's rows)."""
+    def predict(self, layout: Layout, points: np.ndarray, world: np.ndarray | None = None) -> np.ndarray:
+        """Names (``nothing`` included) for rows of image keypoints (N, J, 2) in ``layout``,
+        one scale on both axes, and their 3D ``world`` keypoints when known (a dataset's rows)."""
         if isinstance(self.model, AngleTemplates):
-            return self.model.predict(pose_arm_angles(layout, points, self.model.convention))
-        return self.model.predict(pose_arm_points(layout, points, self.model.angles))
+            return self.model.predict(pose_arm_angles(layout, points, self.model.convention, world))
+        return self.model.predict(pose_arm_points(layout, points, self.model.angles, world))
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""

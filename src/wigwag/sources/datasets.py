@@ -30,12 +30,14 @@ _BODY_HEADER = ["label", "accuracy", *(f"{axis}{i}" for i in range(len(BODY25)) 
 
 @dataclass(frozen=True, eq=False)
 class KeypointDataset:
-    """Labelled keypoints: ``points`` (N, J, 2), isotropic units, y down; missing joints NaN."""
+    """Labelled keypoints: ``points`` (N, J, 2), isotropic units, y down; missing joints NaN;
+    ``world`` (N, J, 3) when the source also gives 3D keypoints (OpenPose's ``--3d``)."""
 
     labels: np.ndarray
     points: np.ndarray
     layout: Layout
     source: str
+    world: np.ndarray | None = None
 
 
 def read_body_pose_csv(path: Path) -> KeypointDataset:
@@ -95,29 +97,46 @@ def read_openpose_pose_folder(path: Path) -> KeypointDataset:
     """Labelled body poses from OpenPose JSON: one sub-folder per class (its name is the
     label), one ``*_keypoints.json`` per frame; of several people in a frame the one with the
     most detected keypoints is taken (the operator is usually the nearest). Points are in
-    pixels, y down; undetected keypoints are NaN. Frames with nobody are left out."""
-    from wigwag.sources.openpose import read_keypoints_file  # a source module, not a dataset one
+    pixels, y down; undetected keypoints are NaN. Frames with nobody are left out. When
+    every frame has ``pose_keypoints_3d``, they are the dataset's ``world`` (N, 25, 3)."""
+    from wigwag.sources.openpose import read_frame_file  # a source module, not a dataset one
 
     labels: list[str] = []
     poses: list[np.ndarray] = []
+    worlds: list[np.ndarray | None] = []
     empty = 0
     for sub in sorted(p for p in path.iterdir() if p.is_dir()):
-        for frame in sorted(sub.glob("*_keypoints.json")):
-            people = [p for p in read_keypoints_file(frame) if len(p) == len(BODY25)]
+        for frame_file in sorted(sub.glob("*_keypoints.json")):
+            frame = read_frame_file(frame_file)
+            for problem in frame.problems:
+                logger.warning("%s", problem)
+            people = [(p, w) for p, w in zip(frame.poses, frame.worlds, strict=True) if len(p) == len(BODY25)]
             if not people:
                 empty += 1
                 continue
-            best = max(people, key=lambda person: int((person[:, 2] > 0).sum()))
+            best, world = max(people, key=lambda person: int((person[0][:, 2] > 0).sum()))
             points = best[:, :2].copy()
             points[best[:, 2] <= 0] = np.nan
             poses.append(points)
+            worlds.append(world)
             labels.append(sub.name)
     if empty:
         logger.info("%s: %d frames without a BODY_25 person left out", path, empty)
     if not poses:
         raise SourceError(f"{path}: no BODY_25 pose in any <class>/*_keypoints.json")
+    world = None
+    if all(w is not None for w in worlds):
+        world = np.stack([w for w in worlds if w is not None])
+    elif any(w is not None for w in worlds):
+        logger.warning(
+            "%s: only some frames have pose_keypoints_3d; body-frame angles use the 2D points", path
+        )
     return KeypointDataset(
-        labels=np.array(labels, dtype=object), points=np.stack(poses), layout=BODY25, source=str(path)
+        labels=np.array(labels, dtype=object),
+        points=np.stack(poses),
+        layout=BODY25,
+        source=str(path),
+        world=world,
     )
 
 

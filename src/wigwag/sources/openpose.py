@@ -7,6 +7,9 @@ be told apart from what is good, and to stop with an error naming the file when 
 - **The file as a whole** is unreadable, not UTF-8, not JSON (a truncated write), not a
   JSON object, or has no ``people`` list: :class:`SourceError` naming the file. Nothing in
   it can be trusted, so the run stops there rather than guess.
+- **3D keypoints** (``pose_keypoints_3d``, OpenPose's ``--3d``: x, y, z, confidence) become
+  the pose's world landmarks, which body-frame arm angles use; a damaged 3D list is
+  skipped with a warning and the 2D pose kept.
 - **One keypoint list** of a person (``pose_keypoints_2d``, ``hand_left_keypoints_2d``,
   ``hand_right_keypoints_2d``) is not a flat list of numbers (a string, a nested list,
   ``true``...) or has the wrong length (a pose needs 75 values for BODY_25 or 54 for COCO,
@@ -61,6 +64,8 @@ MAX_WARNINGS = 10
 
 _LAYOUTS: dict[int, Layout] = {len(BODY25): BODY25, len(COCO18): COCO18}
 _POSE_KEY = "pose_keypoints_2d"
+#: OpenPose's ``--3d`` output: x, y, z and a confidence per keypoint, beside the 2D list.
+_POSE_3D_KEY = "pose_keypoints_3d"
 _HAND_KEYS = {"left": "hand_left_keypoints_2d", "right": "hand_right_keypoints_2d"}
 _HAND_VALUES = 3 * len(MP_HAND21)
 
@@ -68,9 +73,12 @@ _HAND_VALUES = 3 * len(MP_HAND21)
 @dataclass
 class FrameKeypoints:
     """What one frame file holds: each person's pose (J, 3) and each detected hand as
-    (side, (21, 3)), x and y in pixels then confidence; ``problems`` says what was skipped."""
+    (side, (21, 3)), x and y in pixels then confidence; ``worlds`` holds, for each pose,
+    its 3D keypoints (J, 3), NaN where missing, when the file has ``pose_keypoints_3d``
+    (else None); ``problems`` says what was skipped."""
 
     poses: list[np.ndarray] = field(default_factory=list)
+    worlds: list[np.ndarray | None] = field(default_factory=list)
     hands: list[tuple[str, np.ndarray]] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
@@ -107,6 +115,7 @@ def read_frame_file(path: Path) -> FrameKeypoints:
                 )
             else:
                 frame.poses.append(pose)
+                frame.worlds.append(_world(person.get(_POSE_3D_KEY), len(pose), path, i, frame.problems))
         for side, key in _HAND_KEYS.items():
             hand = _keypoints(person.get(key))
             if isinstance(hand, str):
@@ -143,6 +152,27 @@ def _keypoints(values: object) -> np.ndarray | str | None:
         unusable = ~np.isfinite(keypoints).all(axis=1) | (np.abs(keypoints[:, :2]) > MAX_PIXELS).any(axis=1)
     keypoints[unusable] = 0.0  # confidence 0: missing, as OpenPose writes an undetected joint
     return keypoints
+
+
+def _world(values: object, joints: int, path: Path, person: int, problems: list[str]) -> np.ndarray | None:
+    """A person's ``pose_keypoints_3d`` as (J, 3), NaN where missing; None when absent or
+    unusable (a problem is noted: the 2D pose is kept)."""
+    if values is None or values == []:
+        return None
+    if not isinstance(values, list) or not all(type(v) in (int, float) for v in values):
+        problems.append(f"{path}: person {person}: {_POSE_3D_KEY} is not a list of numbers; 3D skipped")
+        return None
+    if len(values) != 4 * joints:
+        problems.append(
+            f"{path}: person {person}: {_POSE_3D_KEY} has {len(values)} values, not {4 * joints}; 3D skipped"
+        )
+        return None
+    with np.errstate(over="ignore", invalid="ignore"):
+        flat = np.array([_to_float(v) for v in values], dtype=float).reshape(joints, 4)
+        missing = ~np.isfinite(flat).all(axis=1) | (flat[:, 3] <= 0)
+    xyz = flat[:, :3]
+    xyz[missing] = np.nan
+    return xyz
 
 
 def _to_float(value: float) -> float:
@@ -224,7 +254,9 @@ class OpenPoseSource(SourceBase):
                 return size
         return None  # nobody in any file: no keypoint will ever need normalising
 
-    def _skeleton(self, keypoints: np.ndarray, *, handedness: str | None = None) -> Skeleton:
+    def _skeleton(
+        self, keypoints: np.ndarray, *, handedness: str | None = None, world: np.ndarray | None = None
+    ) -> Skeleton:
         missing = keypoints[:, 2] <= 0
         points = np.zeros((len(keypoints), 3))
         # image_size is None only when no file has a detected keypoint, so all are NaN anyway.
@@ -236,6 +268,7 @@ class OpenPoseSource(SourceBase):
             scores=np.where(missing, 0.0, keypoints[:, 2]),
             handedness=handedness,
             image_size=self.image_size,
+            world=world,
         )
 
     def _report(self, problems: list[str]) -> None:
@@ -256,7 +289,8 @@ class OpenPoseSource(SourceBase):
         frame = read_frame_file(self._files[index])
         self._report(frame.problems)
         hands = [self._skeleton(k, handedness=side) for side, k in frame.hands]
-        skeletons = (*(self._skeleton(p) for p in frame.poses), *hands)
+        poses = (self._skeleton(p, world=w) for p, w in zip(frame.poses, frame.worlds, strict=True))
+        skeletons = (*poses, *hands)
         return Frame(t=index / self._rate, index=index, skeletons=skeletons, source=self.name)
 
     def close(self) -> None:
