@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wigwag.app import arm_recognizer, build_pipeline, gesture_vocabulary
-from wigwag.cli import eval_, train
+from wigwag.cli import check, eval_, train
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_feature_vector, arm_joints_for_angles
 from wigwag.learn.arms import train_arm_classifier
@@ -117,6 +117,10 @@ def test_train_writes_an_arm_model_that_run_drives_the_robot_with(
     assert eval_(poses, model=model, json_output=True) == 0
     scores = json.loads(capsys.readouterr().out)
     assert scores["false_accept_rate"] == 0.0 and scores["per_class"]["forward"]["recall"] >= 0.85
+    (tmp_path / "junk.npz").write_bytes(b"not a model")
+    assert check([model, tmp_path / "junk.npz"]) == 1
+    printed = " ".join(capsys.readouterr().out.split())
+    assert "valid arm pose model (1 gesture)" in printed
     # A smoke test through the whole pipeline: a stick figure showing the pose.
     script = [ScriptStep("rest", 1.0), ScriptStep("forward", 2.0), ScriptStep("rest", 1.0)]
     robot = LogRobot()

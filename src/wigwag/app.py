@@ -375,9 +375,38 @@ def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
     and, given the gestures a recognizer can answer, symbols nothing can produce). Raises
     ConfigError naming file, line and field.
     """
+    if path.suffix.lower() == ".npz":
+        return check_model_file(path)
     kind = _config_kind(path)
     _BUILDERS[kind](path, vocabulary)
     return kind
+
+
+def check_model_file(path: Path) -> str:
+    """Load a model written by ``wigwag train`` as ``run``, ``spot`` or ``eval`` would and
+    return what it is; a ConfigError naming the file when it is damaged or no wigwag model."""
+    from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
+    from wigwag.recognizers.sequence import load_sequence_model
+
+    if is_arm_model(path):
+        arms = arm_recognizer(path)
+        return f"arm pose model ({_gestures(len(arms.classes_))})"
+    if is_frame_spotter(path):
+        FrameSpotter.load(path)
+        return "frame spotter"
+    try:
+        hands = HandGestureRecognizer.from_spec(str(path))
+    except ConfigError as hand_error:
+        try:
+            sequences = load_sequence_model(path)
+        except ConfigError:
+            raise hand_error from None
+        return f"sequence model ({_gestures(len(sequences.classes_))})"
+    return f"static hand model ({_gestures(len(hands.classes()))})"
+
+
+def _gestures(count: int) -> str:
+    return f"{count} gesture{'' if count == 1 else 's'}"
 
 
 def gesture_vocabulary(name_or_path: str) -> list[str]:

@@ -338,8 +338,9 @@ def check(
         ),
     ] = None,
 ) -> int:
-    """Validate configuration files; errors name file, line and field. Exit 1 when one is
-    invalid, 2 when one cannot be read as YAML or JSON at all."""
+    """Validate configuration files (and trained .npz models, loaded as run loads them);
+    errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
+    as YAML or JSON at all."""
     if schema is not None:
         if schema not in CONFIG_KINDS:
             raise WigwagError(f"--schema must be one of {', '.join(CONFIG_KINDS)}, got {schema!r}")
@@ -360,7 +361,8 @@ def check(
         else:
             score = automaton_complexity(path) if kind == "automata" else None
             extra = "" if score is None else f" (seed 001 JSON complexity {score:.2f})"
-            console.print(f"[green]✓[/green] {path}: valid {kind} file{extra}", highlight=False)
+            what = kind if path.suffix.lower() == ".npz" else f"{kind} file"
+            console.print(f"[green]✓[/green] {path}: valid {what}{extra}", highlight=False)
     return 2 if malformed else 1 if failed else 0
 
 
