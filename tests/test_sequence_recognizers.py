@@ -356,3 +356,34 @@ def test_centred_hmm_ignores_where_the_motion_happens(data: Data) -> None:
     assert plain.score(Xt + offsets, yt, lt) < 0.9
     with pytest.raises(ConfigError, match="center"):
         create_sequence_recognizer("hmm", center="yes")
+
+
+@pytest.mark.parametrize("covariance_type", ["diag", "full", "spherical", "tied"])
+def test_gaussian_hmm_saves_every_covariance_type_as_plain_arrays(
+    covariance_type: str, data: Data, tmp_path: Path
+) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    model = HMMSequenceClassifier(emission="gaussian", covariance_type=covariance_type, n_iter=5)
+    model.fit(X, y, lengths)
+    assert model.score(Xt, yt, lt) > 0.9
+    path = model.save(tmp_path / covariance_type)
+    with np.load(path, allow_pickle=False) as stored:  # no member needs pickle
+        assert {stored[name].dtype.kind for name in stored.files} <= {"b", "i", "u", "f", "U"}
+        shape = {"diag": (9, 2), "full": (9, 2, 2), "spherical": (9,), "tied": (2, 2)}[covariance_type]
+        assert stored["c0.covars"].shape == shape
+    loaded = load_sequence_model(path)
+    np.testing.assert_allclose(loaded.log_likelihood(Xt, lt), model.log_likelihood(Xt, lt))
+
+
+def test_hmm_refuses_an_unknown_covariance_type_and_a_broken_tied_matrix(data: Data, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="covariance_type"):
+        create_sequence_recognizer("hmm", emission="gaussian", covariance_type="tide")
+    X, y, lengths = data[0]
+    model = HMMSequenceClassifier(emission="gaussian", covariance_type="tied", n_iter=2).fit(X, y, lengths)
+    path = model.save(tmp_path / "tied")
+    with np.load(path, allow_pickle=False) as stored:
+        arrays = {name: stored[name] for name in stored.files}
+    arrays["c0.covars"] = np.array([[1.0, 2.0], [2.0, 1.0]])  # symmetric, not positive-definite
+    np.savez(path, **arrays)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="positive-definite"):
+        load_sequence_model(path)
