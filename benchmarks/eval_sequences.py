@@ -31,11 +31,22 @@ from wigwag.recognizers.spotting import GestureSpotter, match_detections
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 SEQUENCES = DATA / "sequences"
 HISTORY = DATA / "hand_landmarks"
+#: Seed 004's model with centred frames and one full covariance per class, shared by its
+#: states, and 5 Baum-Welch iterations (as accurate as 20 or 50 there, 4 times faster to fit):
+#: chosen on NATOPS fold seeds 0 and 1 (see the README's "Dynamic gestures").
+TIED_HMM: dict[str, Any] = {
+    "name": "hmm",
+    "emission": "gaussian",
+    "center": True,
+    "covariance_type": "tied",
+    "n_iter": 5,
+}
 #: Seed 004's configuration, and the others at their defaults.
 RECOGNIZERS: dict[str, dict[str, Any]] = {
     "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
     "hmm (gaussian)": {"name": "hmm", "emission": "gaussian"},
     "hmm (gaussian, centred)": {"name": "hmm", "emission": "gaussian", "center": True},
+    "hmm (gaussian, centred, tied covariance)": TIED_HMM,
     "dtw (1-NN)": {"name": "dtw"},
     "dtw (1-NN, channels scaled)": {"name": "dtw", "normalize": "channels"},
     "mlp (history)": {"name": "mlp"},
@@ -126,6 +137,7 @@ NATOPS_SEEDS = {
     "hmm (seed 004: discrete, N=9, T=60, K=12)": {"name": "hmm", "emission": "discrete"},
     "hmm (seed 004, centred)": {"name": "hmm", "emission": "discrete", "center": True},
     "hmm (gaussian, centred)": {"name": "hmm", "emission": "gaussian", "center": True},
+    "hmm (gaussian, centred, tied covariance)": TIED_HMM,
     "mlp (history)": {"name": "mlp"},
     "minirocket, kernel seed 0": {"name": "minirocket"},
     "minirocket, kernel seed 1": {"name": "minirocket", "random_state": 1},

@@ -16,6 +16,7 @@ if not (SHARED_DATA / "sequences").is_dir():
 
 DTW, MLP, MLP_SIZES = "dtw (1-NN)", "mlp (history)", "mlp (history, sizes kept)"
 MINIROCKET, CENTRED_HMM = "minirocket (random convolutions + ridge)", "hmm (gaussian, centred)"
+TIED_HMM = "hmm (gaussian, centred, tied covariance)"
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +46,9 @@ def test_natops_5_fold_accuracy_of_seed_004s_hmm_dtw_and_the_best() -> None:
     assert results[MINIROCKET] >= 0.87
     assert results[CENTRED_HMM] >= 0.82
     assert results[CENTRED_HMM] > results["hmm (gaussian)"] + 0.05  # centring is what helps
+    # Seed 004's HMM with a covariance shared by each class's states: 0.911 with these folds
+    # (0.906-0.922 over fold seeds 0-4, mean 0.913), above the issue's 0.85.
+    assert results[TIED_HMM] >= 0.89
 
 
 def test_sfinge3d_grouped_5_fold_accuracy_of_the_best(sfinge3d: evaluation.SequenceDataset) -> None:
