@@ -52,6 +52,7 @@ RECOGNIZERS: dict[str, dict[str, Any]] = {
     "mlp (history)": {"name": "mlp"},
     "mlp (history, sizes kept)": {"name": "mlp", "rescale": False},
     "minirocket (random convolutions + ridge)": {"name": "minirocket"},
+    "ensemble (tied hmm + minirocket + mlp)": {"name": "ensemble"},
 }
 if importlib.util.find_spec("torch") is not None:  # the optional extra wigwag[lstm]
     RECOGNIZERS["lstm (history, optional extra)"] = {"name": "lstm"}
@@ -142,6 +143,7 @@ NATOPS_SEEDS = {
     "minirocket, kernel seed 0": {"name": "minirocket"},
     "minirocket, kernel seed 1": {"name": "minirocket", "random_state": 1},
     "minirocket, kernel seed 2": {"name": "minirocket", "random_state": 2},
+    "ensemble (tied hmm + minirocket + mlp)": {"name": "ensemble"},
 }
 
 

@@ -17,6 +17,7 @@ if not (SHARED_DATA / "sequences").is_dir():
 DTW, MLP, MLP_SIZES = "dtw (1-NN)", "mlp (history)", "mlp (history, sizes kept)"
 MINIROCKET, CENTRED_HMM = "minirocket (random convolutions + ridge)", "hmm (gaussian, centred)"
 TIED_HMM = "hmm (gaussian, centred, tied covariance)"
+ENSEMBLE = "ensemble (tied hmm + minirocket + mlp)"
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +50,9 @@ def test_natops_5_fold_accuracy_of_seed_004s_hmm_dtw_and_the_best() -> None:
     # Seed 004's HMM with a covariance shared by each class's states: 0.911 with these folds
     # (0.906-0.922 over fold seeds 0-4, mean 0.913), above the issue's 0.85.
     assert results[TIED_HMM] >= 0.89
+    # The three averaged: 0.956 with these folds (0.928-0.956 over fold seeds 0-4, mean
+    # 0.935), the issue's 0.93 on average over the fold seeds.
+    assert results[ENSEMBLE] >= 0.92
 
 
 def test_sfinge3d_grouped_5_fold_accuracy_of_the_best(sfinge3d: evaluation.SequenceDataset) -> None:

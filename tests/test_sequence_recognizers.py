@@ -387,3 +387,28 @@ def test_hmm_refuses_an_unknown_covariance_type_and_a_broken_tied_matrix(data: D
     np.savez(path, **arrays)  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="positive-definite"):
         load_sequence_model(path)
+
+
+def test_an_ensemble_averages_its_members_and_saves_them_all(data: Data, tmp_path: Path) -> None:
+    (X, y, lengths), (Xt, yt, lt) = data
+    members = [{"name": "dtw"}, {"name": "mlp"}, {"name": "minirocket", "n_features": 840}]
+    model = create_sequence_recognizer("ensemble", members=members).fit(X, y, lengths)
+    each = [
+        create_sequence_recognizer(m["name"], **{k: v for k, v in m.items() if k != "name"}) for m in members
+    ]
+    expected = np.mean([m.fit(X, y, lengths).predict_proba(Xt, lt) for m in each], axis=0)
+    np.testing.assert_allclose(model.predict_proba(Xt, lt), expected, atol=1e-9)
+    assert model.score(Xt, yt, lt) >= 0.9
+    path = model.save(tmp_path / "ensemble")
+    with np.load(path, allow_pickle=False) as stored:
+        assert {stored[name].dtype.kind for name in stored.files} <= {"b", "i", "u", "f"}
+    np.testing.assert_allclose(load_sequence_model(path).predict_proba(Xt, lt), expected, atol=1e-9)
+    for bad, match in (
+        ({"members": []}, "members"),
+        ({"members": [{"window": 3}]}, "member 1"),
+        ({"members": [{"name": "ensemble"}]}, "an ensemble"),
+        ({"members": [{"name": "dtw", "window": -2}]}, "member 1"),
+        ({"members": [{"name": "nope"}]}, "unknown sequence recognizer"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            create_sequence_recognizer("ensemble", **bad)

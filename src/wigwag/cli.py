@@ -780,7 +780,10 @@ def train(
     out: Annotated[Path, typer.Option(help="Where to write the model (.npz).")],
     labels: Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")] = None,
     recognizer: Annotated[
-        str, typer.Option(help="Static: mlp or knn. Sequences: hmm, fused_hmm, dtw, mlp, lstm or minirocket.")
+        str,
+        typer.Option(
+            help="Static: mlp or knn. Sequences: hmm, fused_hmm, dtw, mlp, lstm, minirocket or ensemble."
+        ),
     ] = "mlp",
     options: Annotated[
         Path | None, typer.Option(help="YAML of recognizer options, e.g. n_states: 9.")

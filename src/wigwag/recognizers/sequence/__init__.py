@@ -1,5 +1,5 @@
 """Whole-sequence (dynamic gesture) classifiers: HMMs, DTW nearest neighbours, history nets,
-MiniRocket.
+MiniRocket, and an ensemble of them.
 
 All follow :class:`SequenceClassifier`: ``fit(X, y, lengths)`` on stacked frames, then
 ``predict_proba`` / ``predict`` / ``score``, ``save`` to one ``.npz`` and ``load``.
@@ -17,6 +17,7 @@ from typing import Any
 from wigwag.errors import ConfigError
 from wigwag.recognizers.sequence.base import SequenceClassifier, read_model_file
 from wigwag.recognizers.sequence.dtw import DTWNearestNeighbor, dtw_distance_matrix
+from wigwag.recognizers.sequence.ensemble import EnsembleClassifier
 from wigwag.recognizers.sequence.history import HistoryLSTM, HistoryMLP
 from wigwag.recognizers.sequence.hmm import FusedHMMClassifier, HMMSequenceClassifier
 from wigwag.recognizers.sequence.rocket import MiniRocketClassifier
@@ -24,6 +25,7 @@ from wigwag.recognizers.sequence.rocket import MiniRocketClassifier
 __all__ = [
     "SEQUENCE_RECOGNIZERS",
     "DTWNearestNeighbor",
+    "EnsembleClassifier",
     "FusedHMMClassifier",
     "HMMSequenceClassifier",
     "HistoryLSTM",
@@ -45,6 +47,7 @@ SEQUENCE_RECOGNIZERS: dict[str, type[SequenceClassifier]] = {
         HistoryMLP,
         HistoryLSTM,
         MiniRocketClassifier,
+        EnsembleClassifier,
     )
 }
 
