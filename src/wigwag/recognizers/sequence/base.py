@@ -29,6 +29,7 @@ __all__ = [
     "read_model_file",
     "softmax",
     "split_sequences",
+    "stack_sequences",
 ]
 
 #: Bounds on sizes read from a model file: far above any trained model, low enough that a
@@ -52,6 +53,11 @@ def split_sequences(X: np.ndarray, lengths: Sequence[int]) -> list[np.ndarray]:
     if not np.isfinite(x).all():
         raise ValueError("X holds NaN or infinite values; fill or drop missing frames first")
     return np.split(x, np.cumsum(counts)[:-1])
+
+
+def stack_sequences(sequences: list[np.ndarray]) -> tuple[np.ndarray, list[int]]:
+    """Sequences back to stacked ``X`` and ``lengths`` (the inverse of :func:`split_sequences`)."""
+    return np.vstack(sequences), [len(seq) for seq in sequences]
 
 
 def softmax(scores: np.ndarray) -> np.ndarray:

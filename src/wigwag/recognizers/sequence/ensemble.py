@@ -16,7 +16,7 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays
-from wigwag.recognizers.sequence.base import SequenceClassifier
+from wigwag.recognizers.sequence.base import SequenceClassifier, stack_sequences
 
 __all__ = ["DEFAULT_MEMBERS", "EnsembleClassifier"]
 
@@ -28,10 +28,6 @@ DEFAULT_MEMBERS: tuple[dict[str, Any], ...] = (
     {"name": "mlp"},
 )
 _MAX_MEMBERS = 16
-
-
-def _stack(sequences: list[np.ndarray]) -> tuple[np.ndarray, list[int]]:
-    return np.vstack(sequences), [len(s) for s in sequences]
 
 
 class EnsembleClassifier(SequenceClassifier):
@@ -78,7 +74,7 @@ class EnsembleClassifier(SequenceClassifier):
         return {"members": self.members, "threshold": self.threshold, "none_labels": list(self.none_labels)}
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
-        X, lengths = _stack(sequences)
+        X, lengths = stack_sequences(sequences)
         self.members_ = [self._build(spec).fit(X, labels.tolist(), lengths) for spec in self.members]
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:

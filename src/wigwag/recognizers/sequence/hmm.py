@@ -40,6 +40,7 @@ from wigwag.recognizers.sequence.base import (
     SequenceClassifier,
     softmax,
     split_sequences,
+    stack_sequences,
 )
 
 __all__ = ["COVARIANCES", "EMISSIONS", "FusedHMMClassifier", "HMMSequenceClassifier", "banded_transmat"]
@@ -445,7 +446,7 @@ class FusedHMMClassifier(SequenceClassifier):
             raise ValueError(f"fused_hmm: a feature set names a column beyond {self.n_features_in_}")
         self.members_ = []
         for cols in self.feature_sets:
-            X, lengths = _stack([seq[:, cols] for seq in sequences])
+            X, lengths = stack_sequences([seq[:, cols] for seq in sequences])
             member = self._member()
             member.fit(X, labels.tolist(), lengths)
             self.members_.append(member)
@@ -480,8 +481,3 @@ def _slice_columns(columns: slice) -> list[int]:
     if columns.stop is None or columns.stop < 0 or (columns.start or 0) < 0:
         raise ConfigError(f"fused_hmm: a feature-set slice needs explicit non-negative bounds, got {columns}")
     return list(range(columns.stop))[columns]
-
-
-def _stack(sequences: list[np.ndarray]) -> tuple[np.ndarray, list[int]]:
-    """Sequences back to stacked ``X`` and ``lengths``."""
-    return np.vstack(sequences), [len(seq) for seq in sequences]
