@@ -166,7 +166,7 @@ def soak(
 
     with LoopedSource(open_lap, frames=frames) as source:
         pipeline = build_pipeline(
-            source, gestures="marshalling", robot="sim", log_path=work / "soak.jsonl", taps=taps,
+            source, gestures="marshalling", robot="sim", log=work / "soak.jsonl", taps=taps,
             estimator="passthrough",
         )  # fmt: skip
         result.rss_mb.append((0.0, process.memory_info().rss / 2**20))

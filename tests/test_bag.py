@@ -72,7 +72,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     folder = tmp_path_factory.mktemp("recorded")
     bag, log = folder / "session.mcap", folder / "run.jsonl"
     pipeline = build_pipeline(
-        SyntheticOperator(), gestures="marshalling", robot="sim", log_path=log, taps=[BagRecorder(bag)]
+        SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[BagRecorder(bag)]
     )
     pipeline.run()
     return Recorded(bag, log, read_session(bag))
@@ -126,7 +126,7 @@ def test_replaying_a_recording_gives_the_same_commands_at_the_same_times(
             gestures="marshalling",
             robot="sim",
             estimator="passthrough",
-            log_path=replay_log,
+            log=replay_log,
             taps=[BagRecorder(replay_bag)],
         )
         summary = pipeline.run()
@@ -403,7 +403,7 @@ def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     bag, log = folder / "session.mcap", folder / "run.jsonl"
     recorder = BagRecorder(bag, flush_seconds=0.001)
     build_pipeline(
-        SyntheticOperator(), gestures="marshalling", robot="sim", log_path=log, taps=[recorder]
+        SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[recorder]
     ).run()
     return Recorded(bag, log, read_session(bag))
 

@@ -282,7 +282,7 @@ def test_wigwag_run_with_the_path_spotter_gives_the_gestures_in_order(
     trained: _Trained, recording: _Recording, tmp_path: Path
 ) -> None:
     log = tmp_path / "run.jsonl"
-    code = run(str(recording.frames), hands=str(trained.static), dynamic=str(trained.spotter),
+    code = run(source=str(recording.frames), hands=str(trained.static), dynamic=str(trained.spotter),
                still_label="Stop", teleop=str(trained.profile), fps=FPS, image_size="640x480",
                log=log, robot="log")  # fmt: skip
     assert code == 0

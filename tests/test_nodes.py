@@ -316,7 +316,7 @@ def synthetic_folder(tmp_path: Path, script: tuple[ScriptStep, ...] | None = Non
 def in_process_log(tmp_path: Path, source: str, *, fps: float | None = None) -> list[dict[str, Any]]:
     log = tmp_path / "in_process.jsonl"
     with open_source(source, fps=fps) as frames:
-        build_pipeline(frames, gestures="marshalling", robot="log", log_path=log).run()
+        build_pipeline(frames, gestures="marshalling", robot="log", log=log).run()
     return read_lines(log)
 
 
@@ -623,5 +623,5 @@ def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:
     commands = launch_commands(options, program=("wigwag", "node"))
     recognizer = commands["recognizer"]
     assert recognizer[recognizer.index("--dynamic") + 1] == "d.npz"
-    assert recognizer[recognizer.index("--still-labels") + 1] == "Stop"
+    assert recognizer[recognizer.index("--still-label") + 1] == "Stop"
     assert "--dynamic" not in commands["controller"] and "--dynamic" not in commands["estimator"]

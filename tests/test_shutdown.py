@@ -216,7 +216,7 @@ def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_dead
     with DdsTransport(namespace=namespace) as robot_side:
         cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
         pipeline = build_pipeline(
-            source, gestures="marshalling", robot="ros2", robot_options=options, log_path=log,
+            source, gestures="marshalling", robot="ros2", robot_options=options, log=log,
             estimator="passthrough",
         )  # fmt: skip
         assert pipeline.watchdog == 0.5  # the marshalling profile's deadman timeout
@@ -335,7 +335,7 @@ def test_a_long_run_allocates_no_memory_per_frame(tmp_path: Path) -> None:
     marshaller = LoopedSource(SyntheticOperator, frames=1500, fps=15.0)
     pipeline = build_pipeline(
         marshaller, gestures="marshalling", robot=SimRobot(trail_capacity=200), estimator="passthrough",
-        log_path=tmp_path / "log.jsonl",
+        log=tmp_path / "log.jsonl",
     )  # fmt: skip
     traced: dict[int, int] = {}
 

@@ -122,7 +122,7 @@ def test_a_recording_of_real_asl_hands_runs_the_warehouse_and_replays_identicall
     frames, model = asl_recording
     first, second = tmp_path / "first.jsonl", tmp_path / "second.jsonl"
     for log in (first, second):
-        code = run(str(frames), hands=str(model), automaton="warehouse_asl", world="warehouse",
+        code = run(source=str(frames), hands=str(model), automaton="warehouse_asl", world="warehouse",
                    fps=FPS, log=log, json_summary=True)  # fmt: skip
         assert code == 0
     lines = [json.loads(line) for line in first.read_text().splitlines()]
@@ -178,7 +178,7 @@ def test_record_then_replay_gives_the_same_commands_and_eval_reads_the_bag(
     frames, model = asl_recording
     bag = tmp_path / "session.mcap"
     setup = {"hands": str(model), "automaton": "warehouse_asl", "world": "warehouse"}
-    assert run(str(frames), fps=FPS, record=bag, json_summary=True, **setup) == 0
+    assert run(source=str(frames), fps=FPS, record=bag, json_summary=True, **setup) == 0
     capsys.readouterr()
     # Recognition and control re-run on the recorded keypoints: the same commands, times too.
     assert replay(bag, robot="sim", check=True, json_summary=True, **setup) == 0

@@ -6,13 +6,13 @@ import json
 import logging
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, ValidationError
 
-from wigwag.config import load_document, load_options, resolve_config, shipped_configs
+from wigwag.config import load_document, load_options, options_model, resolve_config, shipped_configs
 from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, load_automaton
 from wigwag.control.macros import MacroRecorder, validate_macro_file
 from wigwag.control.sequencer import Sequencer
@@ -30,6 +30,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
+from wigwag.spec import PipelineSpec, RobotSpec
 from wigwag.tracking import OperatorTracker
 from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
@@ -41,7 +42,9 @@ __all__ = [
     "automaton_controller",
     "build_pipeline",
     "build_robot",
+    "build_robot_from_spec",
     "check_file",
+    "estimator_stage",
     "event_contact_sheet",
     "gesture_vocabulary",
     "load_gestures",
@@ -79,10 +82,18 @@ def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
 
 
 def teleop_stages(
-    profile: TeleopProfile, *, filter_config: FilterConfig | None = None
+    profile: TeleopProfile, *, filter_overrides: dict[str, Any] | None = None
 ) -> tuple[StabilityFilter, TeleopController]:
-    """The filter and teleop controller ``wigwag run`` builds from a profile."""
-    return StabilityFilter(filter_config or profile.filter), TeleopController(profile)
+    """The filter and teleop controller ``wigwag run`` builds from a profile, with some of
+    the profile's filter options replaced (a spec's ``filter`` section)."""
+    config = profile.filter
+    if filter_overrides:
+        try:
+            config = FilterConfig.model_validate(config.model_dump() | filter_overrides)
+        except ValidationError as err:
+            reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
+            raise ConfigError(f"filter: {reasons}") from None
+    return StabilityFilter(config), TeleopController(profile)
 
 
 def automaton_controller(
@@ -97,78 +108,44 @@ def automaton_controller(
     return Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
 
 
-def _default_estimator(source: Source, *, hands: bool, mirrored: bool) -> Estimator:
-    # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
-    if source.keypoints:
-        return create_estimator("passthrough")
-    return create_estimator("hands", mirrored=mirrored) if hands else create_estimator("pose")
-
-
 def build_pipeline(
     source: Source,
+    spec: PipelineSpec | None = None,
     *,
-    gestures: str | Path = "marshalling",
-    hands: str | Path | None = None,
-    teleop: str | Path | None = None,
-    robot: str | Robot = "sim",
-    estimator: str = "auto",
-    mirrored: bool = False,
-    filter_config: FilterConfig | None = None,
     sinks: Sequence[FrameSink] = (),
-    log_path: Path | None = None,
-    banner: str | None = None,
-    automaton: str | Path | None = None,
-    world: str | Path | None = None,
-    recorder: MacroRecorder | None = None,
     taps: Sequence[StageTap] = (),
-    robot_options: Path | None = None,
-    dynamic: str | Path | None = None,
-    labeller: str | Path | None = None,
-    still_labels: Sequence[str] = (),
-    watchdog: float | Literal["auto"] | None = "auto",
+    banner: str | None = None,
+    recorder: MacroRecorder | None = None,
+    robot: str | Robot | None = None,
+    **fields: Any,
 ) -> Pipeline:
-    """The teleop pipeline over ``source``, with every stage built from names.
+    """The pipeline over ``source`` that ``spec`` describes (see :mod:`wigwag.spec`), every
+    stage built from its names and paths.
 
-    Arm gestures (``gestures``) by default; with ``hands`` (a finger-code table or a trained
-    model) every hand is classified instead, through MediaPipe Hands. ``mirrored`` says the
-    camera image is flipped like a selfie preview, so that hands keep their true sides.
-    With ``automaton`` the gestures drive a gesture-sequence automaton instead of teleop
-    (its onsets are symbols; the teleop profile still gives the filter); ``world`` puts the
-    simulator in a map. ``recorder`` collects the accepted symbols on a dry-run automaton
-    (nothing waits for the robot), for ``wigwag macro record``. ``dynamic`` (a spotting
-    detector, with ``labeller`` naming whole performances) adds dynamic hand gestures,
-    which take priority over the static ones; ``still_labels`` are its classes that mean
-    "no motion" besides ``static`` and ``none``. ``watchdog`` is how long (wall seconds)
-    the loop may go without a frame before the robot is sent a stop; ``"auto"`` uses the
-    teleop profile's deadman timeout when the source is live or the robot moves in real
-    time (a ROS 2 robot), and none for a recording played into the simulator, whose
-    clock is the recording's.
+    ``fields`` change single spec fields by name (``build_pipeline(frames, gestures="x",
+    log=path)``); ``robot`` is a field too, or a ready robot back end. Not part of a spec
+    are the things a caller makes: ``sinks`` for the annotated frames, ``taps`` that see
+    every stage's output (a bag recorder), the overlay's ``banner``, and ``recorder``,
+    which collects the accepted symbols on a dry-run automaton (nothing waits for the
+    robot), for ``wigwag macro record``.
+
+    Arm gestures by default; with ``hands`` every hand is classified instead, through
+    MediaPipe Hands; ``dynamic`` adds dynamic hand gestures, which take priority over the
+    static ones. With ``automaton`` the gestures drive a gesture-sequence automaton instead
+    of teleop (its onsets are symbols; the teleop profile still gives the filter). The
+    frame watchdog (``controller.watchdog``, wall seconds without a frame before the robot
+    is sent a stop; 0: off) defaults to the teleop profile's deadman timeout when the source
+    is live or the robot moves in real time (a ROS 2 robot), and to none for a recording
+    played into the simulator, whose clock is the recording's.
     """
-    recognizer: Recognizer
-    if dynamic is not None and hands is None:
-        raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
-    if hands is None:
-        arms = arm_recognizer(gestures)
-        recognizer, classes = arms, arms.classes_
-        profile = load_teleop(teleop, gestures=gestures)
-    elif dynamic is None:
-        hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
-        recognizer, classes = hand_recognizer, hand_recognizer.classes()
-        profile = load_teleop(teleop, gestures=hands)
-    else:
-        both = DynamicHandRecognizer.from_specs(
-            hands,
-            dynamic,
-            labeller,
-            describe=bool(sinks),
-            mirrored=mirrored,
-            static_labels=tuple(still_labels),
-        )
-        recognizer, classes = both, both.classes()
-        profile = load_teleop(teleop, gestures=hands)
+    backend = robot if robot is not None and not isinstance(robot, str) else None
+    if isinstance(robot, str):
+        fields["robot"] = robot
+    spec = (spec or PipelineSpec()).replace(**fields) if fields else (spec or PipelineSpec())
+    recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
     controller: TeleopController | Sequencer
-    stability, teleop_controller = teleop_stages(profile, filter_config=filter_config)
-    if automaton is None:
+    stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    if spec.controller.automaton is None:
         unmapped = sorted(set(classes) - set(profile.mappings))
         if unmapped:
             logger.warning(
@@ -176,24 +153,29 @@ def build_pipeline(
             )
         controller = teleop_controller
     else:
-        controller = automaton_controller(automaton, recorder=recorder)
-    robot_backend = build_robot(robot, world=world, options=robot_options)
+        controller = automaton_controller(spec.controller.automaton, recorder=recorder)
+    robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
     minimap = _minimap(robot_backend, controller)
-    if watchdog == "auto":
+    watchdog: float | None
+    if spec.controller.watchdog is None:
         realtime = getattr(source, "live", False) or getattr(robot_backend, "realtime", False)
         watchdog = profile.deadman_timeout if realtime else None
+    else:
+        watchdog = spec.controller.watchdog or None
     return Pipeline(
         source=source,
-        estimator=_default_estimator(source, hands=hands is not None, mirrored=mirrored)
-        if estimator == "auto"
-        else create_estimator(estimator),
-        tracker=OperatorTracker(),
+        estimator=estimator_stage(spec, source),
+        tracker=OperatorTracker(
+            min_joint_score=spec.tracker.min_joint_score,
+            policy=spec.tracker.operator_policy,
+            lost_after=spec.tracker.lost_after,
+        ),
         recognizer=recognizer,
         stability=stability,
         controller=controller,
         robot=robot_backend,
         sinks=sinks,
-        log_path=log_path,
+        log_path=spec.sinks.log,
         banner=banner,
         minimap=minimap,
         taps=taps,
@@ -201,18 +183,71 @@ def build_pipeline(
     )
 
 
-def build_robot(robot: str | Robot, *, world: str | Path | None = None, options: Path | None = None) -> Robot:
+def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:
+    """The recognizer ``spec`` asks for, the gestures it can answer, and the teleop
+    profile (the spec's, else the one shipped for the gesture set)."""
+    options = spec.recognizer
+    teleop = spec.controller.teleop
+    if options.dynamic is not None and options.hands is None:
+        raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
+    if options.hands is None:
+        arms = arm_recognizer(options.gestures)
+        return arms, list(arms.classes_), load_teleop(teleop, gestures=options.gestures)
+    mirrored = spec.estimator.mirrored
+    profile = load_teleop(teleop, gestures=options.hands)
+    if options.dynamic is None:
+        hands = HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
+        return hands, list(hands.classes()), profile
+    both = DynamicHandRecognizer.from_specs(
+        options.hands,
+        options.dynamic,
+        options.labeller,
+        describe=describe,
+        mirrored=mirrored,
+        static_labels=options.still_labels,
+    )
+    return both, list(both.classes()), profile
+
+
+def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
+    """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
+    MediaPipe Hands for hand gestures, else MediaPipe Pose."""
+    if spec.estimator.estimator != "auto":
+        return create_estimator(spec.estimator.estimator)
+    # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
+    if source.keypoints:
+        return create_estimator("passthrough")
+    if spec.recognizer.hands is not None:
+        return create_estimator("hands", mirrored=spec.estimator.mirrored)
+    return create_estimator("pose")
+
+
+def build_robot_from_spec(spec: RobotSpec) -> Robot:
+    """The robot back end a spec's ``robot`` section describes: ``robot_options`` (a file)
+    and the inline ``options`` (which win), and the world for the simulator."""
+    inline = check_robot_options(dict(spec.options), spec.robot) if spec.options else None
+    return build_robot(spec.robot, world=spec.world, options=spec.robot_options, inline=inline)
+
+
+def build_robot(
+    robot: str | Robot,
+    *,
+    world: str | Path | None = None,
+    options: Path | None = None,
+    inline: dict[str, Any] | None = None,
+) -> Robot:
     """A robot back end by name: ``sim``, ``log`` or ``ros2`` (ROS 2 over DDS).
 
     ``world`` (a shipped name or a file) goes to the simulator; ``options`` is a YAML
     mapping of the back end's keyword options (for ``ros2``: namespace, cmd_vel_topic,
     stamped, goal_topic, odom_topic, waypoints, ...), validated by
-    :func:`load_robot_options`. Raises ConfigError naming the options file when the back
-    end refuses them.
+    :func:`load_robot_options`; ``inline`` options (a spec's) are added over the file's.
+    Raises ConfigError naming the options file when the back end refuses them.
     """
     if not isinstance(robot, str):
         return robot
     kwargs: dict[str, Any] = {} if options is None else load_robot_options(options, robot)
+    kwargs |= inline or {}
     if world is not None:
         if robot != "sim":
             raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
@@ -243,6 +278,29 @@ def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
     end's constructor: each option's type, and unknown options (with a "did you mean"
     hint). The world is not an option: it is ``--world``. ConfigError names file, line
     and option."""
+    factory, types = _robot_factory(robot)
+    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+
+
+def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
+    """Inline robot options (a spec's ``robot.options``), checked as a file's would be;
+    ConfigError names the option."""
+    factory, types = _robot_factory(robot)
+    model = options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    try:
+        validated = model.model_validate(options)
+    except ValidationError as err:
+        problems = [f"robot.options.{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in err.errors()]
+        raise ConfigError("; ".join(problems)) from None
+    given = {
+        key: getattr(validated, key)
+        for key in validated.model_fields_set
+        if key in type(validated).model_fields
+    }
+    return given | dict(validated.model_extra or {})
+
+
+def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:
     factory: Callable[..., object]
     if robot == "ros2":
         from wigwag.robots.ros2 import Ros2Robot
@@ -253,7 +311,7 @@ def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
         factory = {"sim": SimRobot, "log": LogRobot}.get(robot, _any_options)
     # The simulator's start must be a position on a world's grid, as a world's own is.
     types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
-    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    return factory, types
 
 
 _StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]

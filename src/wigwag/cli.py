@@ -31,11 +31,13 @@ from wigwag.app import (
     automaton_complexity,
     build_pipeline,
     build_robot,
+    build_robot_from_spec,
     check_file,
     event_contact_sheet,
     gesture_vocabulary,
     run_macro,
 )
+from wigwag.cli_flags import spec_command
 from wigwag.config import load_options
 from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
@@ -90,13 +92,13 @@ from wigwag.ros.bag import (
     read_session,
     score_session,
 )
-from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
+from wigwag.ros.cli_nodes import launch, node_app
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources import PacedSource, Source, open_source
-from wigwag.sources.base import parse_image_size
 from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
 from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.spec import PipelineSpec
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
@@ -199,112 +201,39 @@ def _progress(total: int | None) -> Progress:
 
 
 @_command
+@spec_command("run")
 def run(
-    source: Annotated[
-        str, typer.Option(help="Camera index (0), video file, image folder, GIF or OpenPose JSON folder.")
-    ],
-    gestures: Annotated[
-        str, typer.Option(help="Arm gesture set: a shipped name or a YAML path.")
-    ] = "marshalling",
-    hands: Annotated[
-        str | None,
-        typer.Option(help="Hand gestures instead: a finger-code table (seed002) or a model (.npz)."),
-    ] = None,
-    teleop: Annotated[
-        str | None, typer.Option(help="Teleop profile: name or path (default: the gesture set's own).")
-    ] = None,
-    dynamic: Dynamic = None,
-    labeller: Labeller = None,
-    still_label: Annotated[
-        str, typer.Option(help="With --dynamic: the detector's no-motion classes, comma-separated (Stop).")
-    ] = "",
-    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
-    robot_options: Annotated[
-        Path | None, typer.Option(help="YAML of the robot's options (ros2: namespace, topics, ...).")
-    ] = None,
-    automaton: Annotated[
-        str | None,
-        typer.Option(help="Drive a gesture-sequence automaton instead of teleop: name (warehouse) or file."),
-    ] = None,
-    world: Annotated[str | None, typer.Option(help="Simulator map: name (warehouse) or YAML.")] = None,
-    estimator: Annotated[str, typer.Option(help="auto, pose, hands or passthrough.")] = "auto",
-    mirrored: Annotated[
-        bool, typer.Option("--mirrored", help="The camera image is flipped like a selfie view.")
-    ] = False,
-    show: Annotated[
-        bool, typer.Option("--show", help="Show the annotated frames in a window (q quits).")
-    ] = False,
-    save: Annotated[Path | None, typer.Option(help="Write the annotated video here (.mp4).")] = None,
-    log: Annotated[Path | None, typer.Option(help="Write one JSON line per frame here.")] = None,
-    trajectory: Annotated[
-        Path | None, typer.Option(help="Write the robot's trajectory as PNG here (sim).")
-    ] = None,
-    fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
-    image_size: Annotated[
-        str | None, typer.Option(help="WIDTHxHEIGHT: the frames OpenPose saw; resizes images.")
-    ] = None,
-    max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
-    realtime: Annotated[
-        bool, typer.Option("--realtime", help="Play a file at its own speed, as a camera would.")
-    ] = False,
-    watchdog: Annotated[
-        float | None,
-        typer.Option(
-            help="Stop the robot after this many seconds without a frame (0: off; "
-            "default: the deadman timeout for live sources and ROS 2 robots)."
-        ),
-    ] = None,
-    record: Annotated[
-        Path | None,
-        typer.Option(help="Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."),
-    ] = None,
-    record_images: Annotated[
-        bool, typer.Option("--record-images", help="Also record the frames (CompressedImage, JPEG).")
-    ] = False,
+    *,
+    spec: PipelineSpec,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Recognise arm gestures in SOURCE and drive a robot with them."""
-    if watchdog is not None and (watchdog < 0 or not np.isfinite(watchdog)):
-        raise WigwagError(f"--watchdog must be 0 (off) or a positive number of seconds, got {watchdog}")
+    """Recognise gestures in SOURCE and drive a robot with them."""
+    source, sinks_spec = spec.source, spec.sinks
+    if source.source is None:
+        raise WigwagError("--source is required (or source.source in --config)")
     # Made first, so that an existing bag is refused before anything runs.
-    taps = [] if record is None else [BagRecorder(record, images=record_images)]
-    opened = open_source(source, fps=fps, image_size=parse_image_size(image_size))
-    paced: Source = PacedSource(opened) if realtime and not getattr(opened, "live", False) else opened
+    taps = (
+        [] if sinks_spec.record is None else [BagRecorder(sinks_spec.record, images=sinks_spec.record_images)]
+    )
+    opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
+    paced: Source = PacedSource(opened) if source.realtime and not getattr(opened, "live", False) else opened
     with paced as frames:
         sinks: list[FrameSink] = []
-        if save is not None:
-            sinks.append(VideoSink(save, fps=frames.fps or 25.0))
-        if show:
+        if sinks_spec.save is not None:
+            sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
+        if sinks_spec.show:
             sinks.append(WindowSink())
-        pipeline = build_pipeline(
-            frames,
-            gestures=gestures,
-            hands=hands,
-            mirrored=mirrored,
-            teleop=teleop,
-            robot=robot,
-            estimator=estimator,
-            sinks=sinks,
-            log_path=log,
-            automaton=automaton,
-            world=world,
-            robot_options=robot_options,
-            taps=taps,
-            dynamic=dynamic,
-            labeller=labeller,
-            still_labels=[label.strip() for label in still_label.split(",") if label.strip()],
-            watchdog="auto" if watchdog is None else (watchdog or None),
-        )
+        pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
         try:
-            summary = _run_with_progress(pipeline.run, max_frames)
+            summary = _run_with_progress(pipeline.run, source.max_frames)
         finally:
             for sink in sinks:
                 sink.close()
-        _write_trajectory(pipeline.robot, trajectory, summary)
+        _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
     if json_summary:
         console.print_json(json.dumps(summary.as_dict()))
     else:
-        _print_summary(summary, title=f"wigwag run: {source}")
+        _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
 
 
@@ -396,18 +325,22 @@ def macro_record(
 
 
 @_macro_command
+@spec_command("macro run")
 def macro_run(
     macro: Annotated[Path, typer.Argument(help="Macro file: one symbol per line (# comments).")],
-    automaton: Annotated[str, typer.Option(help="Automaton: name (warehouse) or file.")] = "warehouse",
-    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
-    robot_options: Annotated[Path | None, typer.Option(help="YAML of the robot's options.")] = None,
-    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML (sim).")] = "warehouse",
-    trajectory: Annotated[Path | None, typer.Option(help="Write the map and path here (PNG).")] = None,
+    *,
+    spec: PipelineSpec,
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
     """Check a macro against the automaton as a whole, then execute it on the robot."""
-    backend = build_robot(robot, world=world if robot == "sim" else None, options=robot_options)
-    result = run_macro(macro, automaton=automaton, robot=backend)
+    robot = spec.robot.robot
+    # The world is the simulator's; the other back ends drive robots in the real one.
+    backend = build_robot_from_spec(
+        spec.robot if robot == "sim" else spec.robot.model_copy(update={"world": None})
+    )
+    assert spec.controller.automaton is not None  # the command's default: warehouse
+    result = run_macro(macro, automaton=spec.controller.automaton, robot=backend)
+    trajectory = spec.sinks.trajectory
     render = getattr(backend, "render_trajectory_png", None)
     if trajectory is not None and callable(render):
         trajectory.parent.mkdir(parents=True, exist_ok=True)
@@ -429,15 +362,11 @@ def macro_run(
 
 
 @_command
+@spec_command("replay")
 def replay(
     bag: Annotated[Path, typer.Argument(help="A session recorded with wigwag run --record.")],
-    gestures: Annotated[str, typer.Option(help="Arm gesture set: name or YAML.")] = "marshalling",
-    hands: Annotated[str | None, typer.Option(help="Hand gestures: a code table or a model.")] = None,
-    teleop: Annotated[str | None, typer.Option(help="Teleop profile: name or path.")] = None,
-    automaton: Annotated[str | None, typer.Option(help="Automaton: name or file.")] = None,
-    world: Annotated[str | None, typer.Option(help="Simulator map: name or YAML.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "log",
-    log: Annotated[Path | None, typer.Option(help="Write one JSON line per frame here.")] = None,
+    *,
+    spec: PipelineSpec,
     check: Annotated[
         bool,
         typer.Option("--check", help="Compare the commands with the recorded ones; exit 1 on a difference."),
@@ -447,11 +376,8 @@ def replay(
     """Re-run recognition and control on a recorded session's keypoints."""
     session = read_session(bag)
     with tempfile.TemporaryDirectory() as scratch:
-        log_path = log or Path(scratch) / "replay.jsonl"
-        pipeline = build_pipeline(
-            BagSource(session), gestures=gestures, hands=hands, teleop=teleop, robot=robot,
-            estimator="passthrough", log_path=log_path, automaton=automaton, world=world,
-        )  # fmt: skip
+        log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
+        pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)
         summary = _run_with_progress(pipeline.run, None)
         replayed = commands_from_log(log_path)
     differences = compare_commands(session.commands, replayed)
@@ -526,10 +452,11 @@ def explore(
 
 
 @_command
+@spec_command("demo")
 def demo(
+    *,
+    spec: PipelineSpec,
     out: Annotated[Path, typer.Option(help="Folder for the video, trajectory and log.")] = Path("out/demo"),
-    robot: Annotated[str, typer.Option(help="Robot back end: sim, log or ros2.")] = "sim",
-    robot_options: Annotated[Path | None, typer.Option(help="YAML of the robot's options.")] = None,
 ) -> int:
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
@@ -538,13 +465,7 @@ def demo(
     operator = SyntheticOperator()
     video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
     pipeline = build_pipeline(
-        operator,
-        gestures="marshalling",
-        robot=robot,
-        robot_options=robot_options,
-        sinks=[video],
-        log_path=out / "commands.jsonl",
-        banner="SYNTHETIC OPERATOR - embedded demo",
+        operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
     )
     try:
         summary = _run_with_progress(pipeline.run, None)

@@ -161,7 +161,8 @@ def _pixels(skeleton: Skeleton, width: int, height: int) -> npt.NDArray[np.float
     xy = np.asarray(skeleton.points[:, :2], dtype=float) * (width, height)
     xy[~np.isfinite(xy).all(axis=1)] = np.nan
     limit = 4.0 * max(width, height)  # far-off points would overflow OpenCV's int coordinates
-    return np.clip(xy, -limit, limit)
+    clipped: npt.NDArray[np.float64] = np.clip(xy, -limit, limit)
+    return clipped
 
 
 def _point(p: npt.NDArray[np.float64]) -> tuple[int, int]:

@@ -108,7 +108,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from wigwag.app import _default_estimator, build_pipeline, build_robot
+from wigwag.app import build_pipeline, build_robot, estimator_stage
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.estimators import ESTIMATORS, Estimator, create_estimator
@@ -141,6 +141,7 @@ from wigwag.ros.skeleton_msgs import (
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, SourceBase, open_source
+from wigwag.spec import PipelineSpec, flags_of
 from wigwag.types import Command, Frame, Skeleton, command_as_dict
 
 __all__ = [
@@ -161,11 +162,15 @@ __all__ = [
     "LaunchOptions",
     "RecognizerOptions",
     "controller_main",
+    "controller_options",
     "estimator_main",
+    "estimator_options",
     "guard_main",
     "launch_commands",
     "launch_main",
+    "launch_options",
     "recognizer_main",
+    "recognizer_options",
 ]
 
 logger = logging.getLogger(__name__)
@@ -239,7 +244,8 @@ class EstimatorOptions:
 
     ``source``, ``fps`` and ``image_size`` as :func:`~wigwag.sources.open_source` takes
     them; ``estimator`` ``auto`` (as ``wigwag run``), ``pose``, ``hands`` or
-    ``passthrough``, with ``hands`` choosing MediaPipe Hands under ``auto`` and
+    ``passthrough``, with ``hands`` (the recognizer's hand model) choosing MediaPipe Hands
+    under ``auto`` and
     ``mirrored`` a selfie-view camera; ``max_frames`` stops early (None: the whole source);
     ``realtime`` paces a recorded source to its own frame times, as a camera would;
     ``frame_id`` the keypoints' header frame; ``markers`` publishes RViz markers;
@@ -253,7 +259,7 @@ class EstimatorOptions:
 
     source: str
     estimator: str = "auto"
-    hands: bool = False
+    hands: str | None = None
     mirrored: bool = False
     fps: float | None = None
     image_size: tuple[int, int] | None = None
@@ -369,6 +375,109 @@ class ControllerOptions:
         positive_option("controller", "drain", self.drain)
 
 
+def estimator_options(spec: PipelineSpec) -> EstimatorOptions:
+    """What ``wigwag node estimator`` takes from a pipeline spec."""
+    if spec.source.source is None:
+        raise ConfigError("estimator: --source is required (or source.source in --config)")
+    nodes = spec.nodes
+    return EstimatorOptions(
+        source=spec.source.source,
+        estimator=spec.estimator.estimator,
+        hands=spec.recognizer.hands,
+        mirrored=spec.estimator.mirrored,
+        fps=spec.source.fps,
+        image_size=spec.source.image_size,
+        max_frames=spec.source.max_frames,
+        realtime=spec.source.realtime,
+        frame_id=nodes.frame_id,
+        markers=nodes.markers,
+        reliable=nodes.reliable,
+        wait_for=nodes.wait_for,
+        wait_timeout=nodes.wait_timeout,
+        **_scope_of(spec),
+    )
+
+
+def recognizer_options(spec: PipelineSpec) -> RecognizerOptions:
+    """What ``wigwag node recognizer`` takes from a pipeline spec."""
+    recognizer = spec.recognizer
+    return RecognizerOptions(
+        gestures=recognizer.gestures,
+        hands=recognizer.hands,
+        teleop=spec.controller.teleop,
+        mirrored=spec.estimator.mirrored,
+        reliable=spec.nodes.reliable,
+        wait_for=spec.nodes.wait_for,
+        drain=spec.nodes.drain,
+        dynamic=recognizer.dynamic,
+        labeller=recognizer.labeller,
+        still_labels=recognizer.still_labels,
+        **_scope_of(spec),
+    )
+
+
+def controller_options(spec: PipelineSpec) -> ControllerOptions:
+    """What ``wigwag node controller`` takes from a pipeline spec."""
+    robot = spec.robot
+    return ControllerOptions(
+        gestures=spec.recognizer.gestures,
+        hands=spec.recognizer.hands,
+        teleop=spec.controller.teleop,
+        automaton=spec.controller.automaton,
+        world=robot.world,
+        robot=robot.robot,
+        robot_namespace=robot.robot_namespace,
+        cmd_vel_topic=robot.cmd_vel_topic,
+        stamped=robot.stamped,
+        log=spec.sinks.log,
+        input_timeout=spec.controller.input_timeout,
+        wait_robot=spec.nodes.wait_robot,
+        reliable=spec.nodes.reliable,
+        drain=spec.nodes.drain,
+        **_scope_of(spec),
+    )
+
+
+def launch_options(spec: PipelineSpec) -> LaunchOptions:
+    """What ``wigwag launch`` takes from a pipeline spec."""
+    recognizer, source = spec.recognizer, spec.source
+    if source.source is None:
+        raise ConfigError("launch: --source is required (or source.source in --config)")
+    return LaunchOptions(
+        source=source.source,
+        gestures=recognizer.gestures,
+        hands=recognizer.hands,
+        dynamic=recognizer.dynamic,
+        labeller=recognizer.labeller,
+        still_labels=recognizer.still_labels,
+        teleop=spec.controller.teleop,
+        automaton=spec.controller.automaton,
+        mirrored=spec.estimator.mirrored,
+        fps=source.fps,
+        max_frames=source.max_frames,
+        realtime=source.realtime,
+        robot=spec.robot.robot,
+        robot_namespace=spec.robot.robot_namespace,
+        stamped=spec.robot.stamped,
+        watchdog=spec.guard.guard_watchdog,
+        log=spec.sinks.log,
+        reliable=spec.nodes.reliable,
+        namespace=spec.nodes.namespace,
+        discovery=spec.nodes.discovery,
+        static_peers=spec.nodes.static_peers,
+    )
+
+
+def _scope_of(spec: PipelineSpec) -> dict[str, Any]:
+    nodes = spec.nodes
+    return {
+        "namespace": nodes.namespace,
+        "domain_id": nodes.domain_id,
+        "discovery": nodes.discovery,
+        "static_peers": nodes.static_peers,
+    }
+
+
 # --- Plumbing shared by the nodes ----------------------------------------------------------------
 
 
@@ -479,11 +588,10 @@ def _in_process_stages(
 
 
 def _estimator_for(options: EstimatorOptions, source: Source) -> Estimator:
-    if options.estimator == "auto":
-        return _default_estimator(source, hands=options.hands, mirrored=options.mirrored)
     if options.estimator == "hands":
         return create_estimator("hands", mirrored=options.mirrored)
-    return create_estimator(options.estimator)
+    spec = PipelineSpec.of(estimator=options.estimator, hands=options.hands, mirrored=options.mirrored)
+    return estimator_stage(spec, source)
 
 
 def _markers(skeletons: Sequence[Skeleton], t: float, frame_id: str) -> MarkerArray:
@@ -1000,7 +1108,7 @@ class LaunchOptions:
         )
         nodes["estimator"] = EstimatorOptions(
             source=self.source,
-            hands=self.hands is not None,
+            hands=self.hands,
             mirrored=self.mirrored,
             fps=self.fps,
             max_frames=self.max_frames,
@@ -1016,28 +1124,37 @@ class LaunchOptions:
 _OFF_LAUNCH = "launch: with discovery off no node can find another, so the launched nodes could not talk"
 
 
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
+def _flags(node: str) -> dict[str, str]:
+    """The node command's flag for each of its options (the pipeline spec's names)."""
+    flags = {flag.path[1]: flag.name for flag in flags_of(f"node {node}")}
+    if node == "guard":  # GuardOptions' own names for the spec's guard fields
+        renamed = {"input": "guard_input", "output": "guard_output", "watchdog": "guard_watchdog"}
+        flags |= {name: flags[field] for name, field in renamed.items()} | {
+            "namespace": flags["robot_namespace"]
+        }
+    return flags
 
 
-def _arguments(options: Any, defaults: Any) -> list[str]:
+def _arguments(node: str, options: Any, defaults: Any) -> list[str]:
     """Command-line flags for the options that differ from the defaults."""
     args: list[str] = []
+    flags = _flags(node)
     for field in dataclasses.fields(options):
         value, default = getattr(options, field.name), getattr(defaults, field.name, None)
+        flag = flags[field.name]
         if field.name == "source":
-            args += ["--source", str(value)]
+            args += [flag, str(value)]
         elif value == default and field.name != "namespace":
             continue  # the namespace is always spelled out: every node must agree on it
         elif field.name == "image_size":
-            args += ["--image-size", "{}x{}".format(*value)]
+            args += [flag, "{}x{}".format(*value)]
         elif isinstance(value, bool):
-            args.append(_flag(field.name) if value else "--no-" + field.name.replace("_", "-"))
+            args.append(flag if value else "--no-" + flag.removeprefix("--"))
         elif isinstance(value, tuple):
             for item in value:
-                args += [_flag(field.name), str(item)]
+                args += [flag, str(item)]
         elif value is not None:
-            args += [_flag(field.name), str(value)]
+            args += [flag, str(value)]
     return args
 
 
@@ -1054,7 +1171,7 @@ def launch_commands(
         "estimator": EstimatorOptions(source=options.source),
     }
     return {
-        name: [*program, name, *_arguments(node, defaults[name])]
+        name: [*program, name, *_arguments(name, node, defaults[name])]
         for name, node in options.node_options().items()
     }
 

@@ -1,0 +1,133 @@
+"""Command-line flags made from the pipeline spec, so that each option is declared once.
+
+:func:`spec_command` turns a command function that takes ``spec: PipelineSpec`` into a
+Typer command with one flag per spec field the command uses (:data:`wigwag.spec.COMMANDS`),
+plus ``--config FILE`` (a spec in YAML that the flags override) and ``--print-config``
+(print the spec the command line amounts to and exit).
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import types
+import typing
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from wigwag.spec import Flag, PipelineSpec, apply_flags, command_spec, flags_of, load_spec, spec_yaml
+
+__all__ = ["spec_command"]
+
+_Keyword = inspect.Parameter.KEYWORD_ONLY
+_Result = TypeVar("_Result")
+
+
+def _base_type(annotation: Any) -> Any:
+    """The plain type under Annotated / Optional (``Annotated[float, Field] | None`` → float)."""
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) is Annotated:
+        return _base_type(args[0])
+    if len(args) == 1 and typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return _base_type(args[0])
+    return annotation
+
+
+def _help(flag: Flag) -> str:
+    if flag.default in (None, False, (), ""):
+        return flag.help
+    default = ",".join(map(str, flag.default)) if isinstance(flag.default, tuple) else flag.default
+    return f"{flag.help} [default: {default}]"
+
+
+def _parameter(flag: Flag) -> inspect.Parameter | None:
+    """The Typer parameter for one flag, None when the field has no command-line form."""
+    name = flag.name.removeprefix("--").replace("-", "_")
+    base = _base_type(flag.annotation)
+    origin = typing.get_origin(base)
+    option: Any
+    if base is bool:
+        option = Annotated[bool | None, typer.Option(f"{flag.name}/--no-{flag.name[2:]}", help=_help(flag))]
+    elif origin is tuple and typing.get_args(base)[-1] is Ellipsis:
+        option = Annotated[list[str] | None, typer.Option(flag.name, help=_help(flag))]
+    elif origin is tuple:
+        option = Annotated[str | None, typer.Option(flag.name, help=_help(flag))]
+    elif base in (str, int, float, Path):
+        option = Annotated[base | None, typer.Option(flag.name, help=_help(flag), show_default=False)]
+    else:
+        return None
+    return inspect.Parameter(name, _Keyword, default=None, annotation=option)
+
+
+def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..., _Result]]:
+    """Decorate ``func(*, spec, **own) -> int`` into a command taking ``command``'s spec
+    flags, ``--config`` and ``--print-config`` besides its own parameters (with
+    ``--print-config`` it prints the spec and returns None)."""
+
+    def decorate(func: Callable[..., _Result]) -> Callable[..., _Result]:
+        own = inspect.signature(func)
+        hints = typing.get_type_hints(func, include_extras=True)
+        own_parameters = [
+            p.replace(annotation=hints.get(p.name, p.annotation))
+            for p in own.parameters.values()
+            if p.name != "spec"
+        ]
+        flag_parameters = [p for p in map(_parameter, flags_of(command)) if p is not None]
+        flag_names = {p.name for p in flag_parameters}
+        clash = flag_names & {p.name for p in own_parameters}
+        assert not clash, f"{command}: parameters declared twice: {clash}"
+        extra = [
+            inspect.Parameter(
+                "config",
+                _Keyword,
+                default=None,
+                annotation=Annotated[
+                    Path | None, typer.Option(help="A pipeline spec (YAML) that the other options override.")
+                ],
+            ),
+            inspect.Parameter(
+                "print_config",
+                _Keyword,
+                default=False,
+                annotation=Annotated[
+                    bool, typer.Option("--print-config", help="Print the spec this command line amounts to.")
+                ],
+            ),
+        ]
+        parameters = [
+            *[p for p in own_parameters if p.default is inspect.Parameter.empty],
+            *[p for p in own_parameters if p.default is not inspect.Parameter.empty],
+            *flag_parameters,
+            *extra,
+        ]
+
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            bound = inspect.Signature(parameters).bind(*args, **kwargs)
+            values = dict(bound.arguments)
+            config: Path | None = values.pop("config", None)
+            print_config: bool = values.pop("print_config", False)
+            given = {name: values.pop(name) for name in list(values) if name in flag_names}
+            spec = spec_from_command_line(command, config, given)
+            if print_config:
+                Console(soft_wrap=True).print(spec_yaml(spec), end="", highlight=False, markup=False)
+                return 0 if own.return_annotation in (int, "int") else None
+            return func(spec=spec, **values)
+
+        wrapper.__signature__ = inspect.Signature(parameters)  # type: ignore[attr-defined]
+        wrapper.__annotations__ = {p.name: p.annotation for p in parameters} | {"return": hints.get("return")}
+        del wrapper.__wrapped__  # Typer must read the generated signature, not func's
+        return wrapper
+
+    return decorate
+
+
+def spec_from_command_line(command: str, config: Path | None, given: dict[str, Any]) -> PipelineSpec:
+    """The spec of ``command``: the ``--config`` file's (else the command's defaults) with
+    the flags given written over it."""
+    base = command_spec(command, load_spec(config) if config is not None else None)
+    return apply_flags(base, command, given)

@@ -1,0 +1,175 @@
+"""The pipeline spec: one declaration per option, reachable from every command that takes it."""
+
+from __future__ import annotations
+
+import typing
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from wigwag.app import build_pipeline
+from wigwag.cli import app
+from wigwag.errors import ConfigError
+from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.spec import COMMANDS, Flag, PipelineSpec, flags_of, load_spec
+
+runner = CliRunner()
+
+#: How each command is typed: its words, and the arguments it needs besides flags.
+ARGV = {
+    "run": ["run"],
+    "replay": ["replay", "session.mcap"],
+    "demo": ["demo"],
+    "macro run": ["macro", "run", "tour.txt"],
+    "launch": ["launch"],
+    "node estimator": ["node", "estimator"],
+    "node recognizer": ["node", "recognizer"],
+    "node controller": ["node", "controller"],
+    "node guard": ["node", "guard"],
+}
+#: Values other than the default for fields whose strings are checked.
+CHOICES = {"estimator": "pose", "robot": "log", "operator_policy": "central"}
+
+
+def _printed(argv: list[str]) -> dict[str, Any]:
+    result = runner.invoke(app, [*argv, "--print-config"])
+    assert result.exit_code == 0, result.output
+    data = yaml.safe_load(result.stdout)
+    assert isinstance(data, dict)
+    return data
+
+
+def _other_value(flag: Flag) -> tuple[list[str], Any]:
+    """Command-line words that set ``flag`` to something other than its default, and the
+    value the spec should then hold (as YAML prints it)."""
+    name = flag.path[1]
+    if name in CHOICES:
+        value = CHOICES[name] if flag.default != CHOICES[name] else "sim"
+        return [flag.name, value], value
+    annotation = " ".join(str(a) for a in typing.get_args(flag.annotation)) + str(flag.annotation)
+    if isinstance(flag.default, bool):
+        word = f"--no-{flag.name[2:]}" if flag.default else flag.name
+        return [word], not flag.default
+    if "tuple[str, ...]" in annotation or "tuple[str,...]" in annotation:
+        return [flag.name, "alpha", flag.name, "beta"], ["alpha", "beta"]
+    if name == "image_size":
+        return [flag.name, "320x240"], [320, 240]
+    if "int" in annotation and "float" not in annotation and "str" not in annotation:
+        return [flag.name, "3"], 3
+    if "float" in annotation:
+        return [flag.name, "0.25"], 0.25
+    return [flag.name, "some/thing.yaml"], "some/thing.yaml"
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_every_spec_field_a_command_takes_is_one_of_its_flags_and_reaches_the_spec(command: str) -> None:
+    flags = [flag for flag in flags_of(command) if flag.path[1] != "options"]
+    assert flags
+    for flag in flags:
+        words, expected = _other_value(flag)
+        section, name = flag.path
+        printed = _printed([*ARGV[command], *words])
+        assert printed[section][name] == expected, (command, flag.name)
+
+
+def test_the_recognizer_options_are_flags_of_run_launch_and_the_nodes_that_recognize() -> None:
+    recognizer_fields = set(PipelineSpec.model_fields["recognizer"].annotation.model_fields)  # type: ignore[union-attr]
+    for command in ("run", "launch", "node recognizer"):
+        taken = {flag.path[1] for flag in flags_of(command)}
+        assert recognizer_fields <= taken, command
+
+
+def test_a_config_file_gives_the_spec_and_flags_override_it(tmp_path: Path) -> None:
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("source:\n  source: walk.mp4\n  fps: 12\nrecognizer:\n  gestures: cycling\n")
+
+    printed = _printed(["run", "--config", str(config), "--fps", "20"])
+
+    assert printed["source"] == {**printed["source"], "source": "walk.mp4", "fps": 20.0}
+    assert printed["recognizer"]["gestures"] == "cycling"
+    assert load_spec(config).source.fps == 12
+
+
+def test_a_config_file_with_an_unknown_key_names_its_line_and_the_key_it_meant(tmp_path: Path) -> None:
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("source:\n  source: walk.mp4\nrecognizer:\n  gesturs: cycling\n")
+
+    result = runner.invoke(app, ["run", "--config", str(config)])
+
+    assert result.exit_code == 2
+    message = " ".join(result.stderr.split())
+    assert "pipeline.yaml:4" in message and "did you mean 'gestures'" in message
+
+
+def test_a_bad_flag_value_is_an_error_naming_the_flag_and_sends_nothing() -> None:
+    for words, expected in [
+        (["--fps", "-1"], "--fps: Input should be greater than 0"),
+        (["--robot", "sym"], "unknown robot 'sym' (did you mean 'sim'?); known robots: log, ros2, sim"),
+        (["--image-size", "big"], "--image-size: must look like 1280x720"),
+    ]:
+        result = runner.invoke(app, ["run", "--source", "walk.mp4", *words])
+        assert result.exit_code == 2, words
+        assert expected in " ".join(result.stderr.split()), result.stderr
+
+
+def test_run_without_a_source_says_which_option_is_missing() -> None:
+    result = runner.invoke(app, ["run"])
+    assert result.exit_code == 2 and "--source is required" in result.stderr
+
+
+def test_still_labels_are_repeatable_and_comma_separated_alike() -> None:
+    repeated = _printed(["run", "--still-label", "Stop", "--still-label", "Wait"])
+    commas = _printed(["run", "--still-label", "Stop,Wait"])
+    assert repeated["recognizer"]["still_labels"] == commas["recognizer"]["still_labels"] == ["Stop", "Wait"]
+
+
+def test_the_commands_start_from_their_own_robot_defaults() -> None:
+    assert _printed(["run"])["robot"]["robot"] == "sim"
+    assert _printed(["replay", "session.mcap"])["robot"]["robot"] == "log"
+    assert _printed(["launch"])["robot"]["robot"] == "ros2"
+    assert _printed(["macro", "run", "tour.txt"])["controller"]["automaton"] == "warehouse"
+
+
+def test_printed_config_reads_back_as_the_same_spec(tmp_path: Path) -> None:
+    result = runner.invoke(
+        app, ["run", "--source", "0", "--hands", "seed002", "--filter-n", "8", "--print-config"]
+    )
+    config = tmp_path / "printed.yaml"
+    config.write_text(result.stdout)
+
+    again = runner.invoke(app, ["run", "--config", str(config), "--print-config"])
+
+    assert again.stdout == result.stdout
+    assert load_spec(config) == PipelineSpec.of(source="0", hands="seed002", n=8)
+
+
+def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> None:
+    spec = PipelineSpec.of(robot="log", operator_policy="central", lost_after=2.0, n=9, k=5)
+
+    pipeline = build_pipeline(SyntheticOperator(), spec)
+
+    assert pipeline.tracker.policy == "central" and pipeline.tracker.lost_after == 2.0
+    assert (pipeline.stability.config.n, pipeline.stability.config.k) == (9, 5)
+    assert pipeline.stability.config.min_hold == 0.3  # the marshalling profile's, untouched
+
+
+def test_a_filter_override_the_profile_cannot_take_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match=r"filter: .*cannot exceed the window n"):
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="log", k=6, n=2))
+
+
+def test_inline_robot_options_are_checked_like_an_options_file() -> None:
+    with pytest.raises(ConfigError, match=r"robot\.options\.trail_capacty"):
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacty": 5}))
+    pipeline = build_pipeline(
+        SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacity": 5})
+    )
+    assert pipeline.robot._trajectory.capacity == 5  # type: ignore[attr-defined]
+
+
+def test_an_unknown_field_name_in_code_gets_a_hint() -> None:
+    with pytest.raises(ConfigError, match="no pipeline option 'gesture' \\(did you mean 'gestures'\\?\\)"):
+        PipelineSpec.of(gesture="marshalling")
