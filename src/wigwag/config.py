@@ -24,7 +24,7 @@ import typing
 from collections.abc import Callable, Collection, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import yaml
 from pydantic import BaseModel, ConfigDict, TypeAdapter, ValidationError, create_model
@@ -38,6 +38,8 @@ __all__ = [
     "MAX_CONFIG_DEPTH",
     "MAX_CONFIG_VALUES",
     "LineMap",
+    "format_loc",
+    "line_of",
     "load_document",
     "load_model",
     "load_options",
@@ -160,7 +162,7 @@ class _Builder:
         self.open: set[int] = set()  # ids of the collections being built, for recursive aliases
 
     def fail(self, node: yaml.Node, loc: tuple[str | int, ...], message: str) -> MalformedConfigError:
-        field = _format_loc(loc)
+        field = format_loc(loc)
         where = "" if field == "(top level)" else f"{field}: "
         return MalformedConfigError(f"{self.path}:{_line(node)}: {where}{message}")
 
@@ -170,7 +172,7 @@ class _Builder:
             # Name the top-level entry being expanded: that is where the bomb is.
             top = loc[:1]
             line = self.lines.get(top, _line(node))
-            field = f"{_format_loc(top)}: " if top else ""
+            field = f"{format_loc(top)}: " if top else ""
             raise MalformedConfigError(
                 f"{self.path}:{line}: {field}more than {MAX_CONFIG_VALUES} values once its aliases are "
                 "expanded (a YAML alias bomb?); anchors and aliases may only repeat a small part"
@@ -405,18 +407,28 @@ def _model_in(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
-def _line_of(lines: LineMap, loc: tuple[str | int, ...]) -> int:
+@overload
+def line_of(lines: LineMap, loc: tuple[str | int, ...]) -> int: ...
+@overload
+def line_of(lines: LineMap, loc: tuple[str | int, ...], default: int | None) -> int | None: ...
+def line_of(lines: LineMap, loc: tuple[str | int, ...], default: int | None = 1) -> int | None:
+    """The line of the field at ``loc`` in a file read by :func:`load_document`.
+
+    A location with no line of its own gets the line of the nearest enclosing one that
+    has; when none has, ``default`` (line 1, or e.g. None to tell "no line" apart).
+    """
     for end in range(len(loc), -1, -1):
         if loc[:end] in lines:
             return lines[loc[:end]]
-    return 1
+    return default
 
 
-def _format_loc(loc: tuple[str | int, ...]) -> str:
+def format_loc(loc: tuple[str | int, ...], *, top: str = "(top level)") -> str:
+    """How a field's location reads in messages: ``transitions[2].with``; ``top`` for ``()``."""
     text = ""
     for part in loc:
         text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
-    return text or "(top level)"
+    return text or top
 
 
 def load_model(model: type[Model], path: Path, data: Any = None, lines: LineMap | None = None) -> Model:
@@ -438,7 +450,7 @@ def load_model(model: type[Model], path: Path, data: Any = None, lines: LineMap 
                 message = f"unknown key {loc[-1]!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
                 if known:
                     message += f"; allowed: {', '.join(known)}"
-            messages.append(f"{path}:{_line_of(lines, loc)}: {_format_loc(loc)}: {message}")
+            messages.append(f"{path}:{line_of(lines, loc)}: {format_loc(loc)}: {message}")
         if len(problems) > _MAX_REPORTED:
             messages.append(f"{path}: ... and {len(problems) - _MAX_REPORTED} more problems")
         raise ConfigError("\n".join(messages)) from err

@@ -51,7 +51,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, model_validator
 
-from wigwag.config import LineMap, load_document, load_model, resolve_config
+from wigwag.config import LineMap, format_loc, line_of, load_document, load_model, resolve_config
 from wigwag.errors import ConfigError
 from wigwag.image_files import read_image
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -168,7 +168,7 @@ class _PlacementError(Exception):
     problems: list[tuple[tuple[str | int, ...], str]] = field(default_factory=list)
 
     def __str__(self) -> str:
-        return "; ".join(f"{_format_loc(loc)}: {message}" for loc, message in self.problems)
+        return "; ".join(f"{format_loc(loc)}: {message}" for loc, message in self.problems)
 
 
 class World:
@@ -598,16 +598,8 @@ def _first_free(blocked: np.ndarray) -> tuple[int, int]:
     return int(free[0][0]), int(free[0][1])
 
 
-def _format_loc(loc: tuple[str | int, ...]) -> str:
-    text = ""
-    for part in loc:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
-    return text or "(top level)"
-
-
 def _describe(path: Path, lines: LineMap, problems: list[tuple[tuple[str | int, ...], str]]) -> str:
     messages = []
     for loc, message in problems:
-        line = next((lines[loc[:end]] for end in range(len(loc), -1, -1) if loc[:end] in lines), 1)
-        messages.append(f"{path}:{line}: {_format_loc(loc)}: {message}")
+        messages.append(f"{path}:{line_of(lines, loc)}: {format_loc(loc)}: {message}")
     return "\n".join(messages)
