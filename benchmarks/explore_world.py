@@ -41,10 +41,10 @@ from matplotlib.patches import Patch
 from scipy import ndimage
 
 import wigwag.robots.sim as sim_module
-from wigwag.control.explore_session import ExplorationResult, SessionFrame, reachable_free, run_exploration
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.robots.world import World
+from wigwag.scenarios.explore import ExplorationResult, SessionFrame, reachable_free, run_exploration
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = ("explore_rooms", "explore_office")

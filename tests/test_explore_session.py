@@ -16,7 +16,10 @@ import pytest
 
 from wigwag.cli import explore as explore_command
 from wigwag.control.explore import ExploreConfig, ExploreState, PointingDirection
-from wigwag.control.explore_session import (
+from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
+from wigwag.robots.sim import SimRobot
+from wigwag.robots.world import World
+from wigwag.scenarios.explore import (
     Direction,
     ExplorationResult,
     SessionFrame,
@@ -27,9 +30,6 @@ from wigwag.control.explore_session import (
     reachable_free,
     run_exploration,
 )
-from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
-from wigwag.robots.sim import SimRobot
-from wigwag.robots.world import World
 from wigwag.skeletons import MP_POSE33
 from wigwag.types import Cancel, NavigateTo, Skeleton, Stop
 

@@ -37,7 +37,6 @@ from wigwag.app import (
     run_macro,
 )
 from wigwag.config import load_options
-from wigwag.control.explore_session import SessionFrame, run_exploration
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.estimators import create_estimator
@@ -91,6 +90,7 @@ from wigwag.ros.bag import (
     score_session,
 )
 from wigwag.ros.cli_nodes import Dynamic, Labeller, launch, node_app
+from wigwag.scenarios.explore import SessionFrame, run_exploration
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources import PacedSource, Source, open_source
