@@ -20,9 +20,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
-from scipy import ndimage
 
 from wigwag.robots.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 
@@ -79,6 +77,8 @@ def inflate(solid: np.ndarray, radius: float, resolution: float) -> np.ndarray:
     gap_r = np.maximum(np.abs(offsets)[:, None] - 1, 0)
     gap_c = np.maximum(np.abs(offsets)[None, :] - 1, 0)
     kernel = (np.hypot(gap_r, gap_c) * resolution < radius - 1e-9).astype(np.uint8)
+    import cv2  # here, not at the top: importing the robots package stays light
+
     grown = cv2.dilate(
         np.asarray(solid, dtype=np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=(1,)
     )
@@ -109,6 +109,8 @@ def astar(blocked: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
     free[start] = True
     # Without corner cutting, 8-connected reachability is 4-connected reachability: a
     # cheap labelling answers "no path" without searching the whole component.
+    from scipy import ndimage  # here, not at the top: importing the robots package stays light
+
     labels, _ = ndimage.label(free)
     if labels[start] != labels[goal]:
         return None

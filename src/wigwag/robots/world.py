@@ -47,13 +47,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, model_validator
 
 from wigwag.config import LineMap, format_loc, line_of, load_document, load_model, resolve_config
 from wigwag.errors import ConfigError
-from wigwag.image_files import read_image
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import inflate, solid_cells
 
@@ -533,10 +531,10 @@ def _parse_rows(
             texts.pop()
         # A block scalar's text begins on the line after its key.
         first = lines.get(("rows",), 0) + 1
-        line_of = [first + i for i in range(len(texts))]
+        row_lines = [first + i for i in range(len(texts))]
     else:
         texts = list(rows)
-        line_of = [lines.get(("rows", i), lines.get(("rows",), 1)) for i in range(len(texts))]
+        row_lines = [lines.get(("rows", i), lines.get(("rows",), 1)) for i in range(len(texts))]
     if not texts:
         raise ConfigError(f"{path}:{lines.get(('rows',), 1)}: rows: the map has no rows")
     width = max(len(t) for t in texts)
@@ -555,11 +553,11 @@ def _parse_rows(
             elif "A" <= char <= "Z":
                 data[row, col] = FREE
                 if char in letters:
-                    problems.append(f"{path}:{line_of[i]}: rows[{i}]: waypoint {char} is marked twice")
+                    problems.append(f"{path}:{row_lines[i]}: rows[{i}]: waypoint {char} is marked twice")
                 letters[char] = (row, col)
             else:
                 problems.append(
-                    f"{path}:{line_of[i]}: rows[{i}]: unknown character {char!r} in column {col + 1}; "
+                    f"{path}:{row_lines[i]}: rows[{i}]: unknown character {char!r} in column {col + 1}; "
                     "use # (wall), . (free), ? or space (unmapped), A-Z (waypoint)"
                 )
     if problems:
@@ -568,6 +566,11 @@ def _parse_rows(
 
 
 def _read_image(image: Path, spec: WorldFile, path: Path, lines: LineMap, *, factor: int = 1) -> np.ndarray:
+    # OpenCV and Pillow load only for worlds drawn as images, not with the simulator.
+    import cv2
+
+    from wigwag.image_files import read_image
+
     where = f"{path}:{lines.get(('image',), 1)}: image"
     try:
         pixels = read_image(image, cv2.IMREAD_UNCHANGED, max_pixels=MAX_WORLD_CELLS // (factor * factor))
