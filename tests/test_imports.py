@@ -40,6 +40,17 @@ def test_importing_a_light_package_loads_no_heavy_library(module: str) -> None:
     assert sorted(loaded.intersection(HEAVY)) == []
 
 
+def test_simulating_a_robot_in_a_world_loads_no_plotting_library() -> None:
+    code = (
+        "import sys; from wigwag.robots import SimRobot; from wigwag.types import NavigateTo\n"
+        "robot = SimRobot(world='warehouse')\n"
+        "robot.execute(NavigateTo(waypoint='B'), 0.0); robot.update(1.0)\n"
+        "print('matplotlib' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert done.stdout.split() == ["False"]
+
+
 def _is_type_checking(test: ast.expr) -> bool:
     return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
         isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"

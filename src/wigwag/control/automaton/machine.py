@@ -183,7 +183,8 @@ class _Compiled:
 class Machine:
     """A validated automaton: its transitions, always symbols and loaded macros.
 
-    Building one validates the spec (see :func:`validate_automaton`) and raises ConfigError
+    Building one validates the spec (see
+    :func:`~wigwag.control.automaton.check.validate_automaton`) and raises ConfigError
     listing every error; warnings are logged. All methods are pure: they never change the
     machine and return new states.
     """

@@ -203,7 +203,8 @@ class AutomatonSpec(BaseModel):
 
     @classmethod
     def load(cls, path: str | Path) -> AutomatonSpec:
-        """Parse and type-check a file (no graph checks: see :func:`validate_automaton`)."""
+        """Parse and type-check a file; the graph is not checked (see
+        :func:`~wigwag.control.automaton.check.validate_automaton`)."""
         spec, _ = _load_spec(Path(path))
         return spec
 
