@@ -176,7 +176,7 @@ def run_case(source: str, *, fps: float | None, frames: int | None, reliable: bo
 
 
 def analyse(arrivals: dict[str, list[tuple[int, Any]]]) -> dict[str, Any]:
-    from wigwag.ros.convert import time_from_seconds
+    from wigwag.ros.codec import time_from_seconds
 
     def by_frame(name: str) -> dict[int, dict[str, Any]]:
         out: dict[int, dict[str, Any]] = {}

@@ -218,7 +218,7 @@ def test_every_message_deserialises_with_the_ros2_humble_type_store(recorded: Re
 
 def test_keypoints_are_the_pose_arrays_of_wigwag_ros_convert(recorded: Recorded) -> None:
     pytest.importorskip("cyclonedds", reason="cyclonedds (wigwag's own ROS 2 types) is not installed")
-    from wigwag.ros.convert import pose_array_from_skeleton
+    from wigwag.ros.codec import pose_array_from_skeleton
 
     frame = next(f for f in recorded.session.frames if f.skeletons)
     with AnyReader([recorded.bag], default_typestore=TYPESTORE) as reader:

@@ -38,7 +38,7 @@ pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is
 
 from wigwag.errors import ConfigError
 from wigwag.ros import QosProfile, loopback_config
-from wigwag.ros.convert import time_from_seconds
+from wigwag.ros.codec import time_from_seconds
 from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.nodes import LaunchOptions, launch_main

@@ -40,20 +40,7 @@ pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is
 from typer.testing import CliRunner
 
 from wigwag.app import build_pipeline
-from wigwag.errors import ConfigError
-from wigwag.ros import QosProfile, loopback_config
-from wigwag.ros.cli_nodes import standalone_app
-from wigwag.ros.guard import is_zero
-from wigwag.ros.messages import Twist, Vector3
-from wigwag.ros.nodes import (
-    ControllerOptions,
-    EstimatorOptions,
-    LaunchOptions,
-    RecognizerOptions,
-    launch_commands,
-    launch_main,
-)
-from wigwag.ros.skeleton_msgs import (
+from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
     FrameMessage,
@@ -66,6 +53,19 @@ from wigwag.ros.skeleton_msgs import (
     read_frame_message,
     skeleton_from_json,
     skeleton_json,
+)
+from wigwag.errors import ConfigError
+from wigwag.ros import QosProfile, loopback_config
+from wigwag.ros.cli_nodes import standalone_app
+from wigwag.ros.guard import is_zero
+from wigwag.ros.messages import Twist, Vector3
+from wigwag.ros.nodes import (
+    ControllerOptions,
+    EstimatorOptions,
+    LaunchOptions,
+    RecognizerOptions,
+    launch_commands,
+    launch_main,
 )
 from wigwag.ros.transport import DdsTransport
 from wigwag.skeletons import BODY25, MP_HAND21, MP_POSE33, convert

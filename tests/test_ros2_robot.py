@@ -45,7 +45,7 @@ from cyclonedds.domain import DomainParticipant
 from wigwag.errors import BackendError, ConfigError
 from wigwag.robots import Robot, base
 from wigwag.ros import COMMANDS, QosProfile, loopback_config
-from wigwag.ros.convert import quaternion_from_yaw, time_from_seconds, yaw_from_quaternion
+from wigwag.ros.codec import quaternion_from_yaw, time_from_seconds, yaw_from_quaternion
 from wigwag.ros.messages import (
     Header,
     Odometry,
@@ -163,7 +163,7 @@ ROBOT_SIDE = textwrap.dedent(
     import dataclasses, json, math, queue, sys, threading, time
 
     from wigwag.ros import COMMANDS, QosProfile
-    from wigwag.ros.convert import quaternion_from_yaw, time_from_seconds
+    from wigwag.ros.codec import quaternion_from_yaw, time_from_seconds
     from wigwag.ros.messages import (
         Header, Odometry, Point, Pose, PoseWithCovariance, Twist, TwistWithCovariance, Vector3,
         message_type,

@@ -33,7 +33,7 @@ from cyclonedds.domain import DomainParticipant
 
 from wigwag.errors import BackendError, ConfigError
 from wigwag.ros import COMMANDS, LATCHED, SENSOR_DATA, QosProfile, loopback_config
-from wigwag.ros.convert import (
+from wigwag.ros.codec import (
     marker_array_from_skeleton,
     points_from_pose_array,
     pose_array_from_skeleton,
@@ -87,7 +87,7 @@ CHILD = textwrap.dedent(
     import numpy as np
 
     from wigwag.ros import COMMANDS, SENSOR_DATA
-    from wigwag.ros.convert import pose_array_from_skeleton, twist_from_command
+    from wigwag.ros.codec import pose_array_from_skeleton, twist_from_command
     from wigwag.ros.messages import PoseArray, Twist
     from wigwag.ros.transport import DdsTransport
     from wigwag.skeletons import MP_HAND21

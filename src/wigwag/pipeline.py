@@ -33,6 +33,7 @@ from typing import IO, Any, Protocol
 
 import numpy as np
 
+from wigwag.codec.jsonl import exit_log_line, log_line, stall_log_line
 from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
@@ -53,9 +54,6 @@ __all__ = [
     "StageRecord",
     "StageTap",
     "StageTimes",
-    "exit_log_line",
-    "log_line",
-    "stall_log_line",
 ]
 
 logger = logging.getLogger(__name__)
@@ -188,68 +186,6 @@ class _StageClock:
         now = time.perf_counter()
         self.times.add(stage, now - self.last)
         self.last = now
-
-
-def _gesture_json(gesture: Gesture) -> dict[str, Any]:
-    return {"name": gesture.name, "score": round(gesture.score, 4), "recognizer": gesture.recognizer}
-
-
-def _event_json(event: Event | None) -> dict[str, Any] | None:
-    if event is None:
-        return None
-    return {"name": event.name, "since": round(event.since, 4), "score": round(event.score, 4)}
-
-
-def log_line(
-    t: float,
-    frame: int | None,
-    *,
-    operator: bool,
-    gestures: Sequence[Gesture],
-    event: Event | None,
-    commands: Sequence[Command],
-    automaton: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """One ``--log`` line: what a frame's stages produced, as JSON-ready values."""
-    line: dict[str, Any] = {
-        "t": round(t, 4),
-        "frame": frame,
-        "operator": operator,
-        "gestures": [_gesture_json(g) for g in gestures],
-        "event": _event_json(event),
-        "commands": [command_as_dict(c) for c in commands],
-    }
-    if automaton is not None:
-        line["automaton"] = automaton
-    return line
-
-
-def exit_log_line(
-    t: float, commands: Sequence[Command], automaton_state: str | None = None
-) -> dict[str, Any]:
-    """The last ``--log`` line of a run: the commands that left the robot stopped."""
-    line = _frameless_line(t, commands, "exit")
-    if automaton_state is not None:
-        line["automaton"] = {"state": automaton_state}
-    return line
-
-
-def stall_log_line(t: float, stalled_seconds: float, commands: Sequence[Command]) -> dict[str, Any]:
-    """The ``--log`` line for a stall: ``stalled_seconds`` (wall time) after the frame at
-    ``t`` no other frame had come, so the frame watchdog sent ``commands`` (a stop)."""
-    return {**_frameless_line(round(t, 4), commands, "stall"), "stalled_s": round(stalled_seconds, 3)}
-
-
-def _frameless_line(t: float, commands: Sequence[Command], reason: str) -> dict[str, Any]:
-    """A ``--log`` line that no frame produced: commands sent for ``reason``."""
-    return {
-        "t": t,
-        "frame": None,
-        "gestures": [],
-        "event": None,
-        "commands": [command_as_dict(c) for c in commands],
-        "reason": reason,
-    }
 
 
 def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[Skeleton, ...]:

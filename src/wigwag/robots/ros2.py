@@ -52,15 +52,19 @@ from cyclonedds.idl import IdlStruct
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.robots.base import RobotState, RobotTask, register_robot
-from wigwag.ros.convert import pose_stamped_from_navigate, time_from_seconds, yaw_from_quaternion
+from wigwag.ros.codec import (
+    pose_stamped_from_navigate,
+    time_from_seconds,
+    twist_from_command,
+    twist_stamped_from_command,
+    yaw_from_quaternion,
+)
 from wigwag.ros.messages import (
-    Header,
     Odometry,
     PoseStamped,
     Time,
     Twist,
     TwistStamped,
-    Vector3,
     message_type,
 )
 from wigwag.ros.names import resolve_topic
@@ -696,11 +700,11 @@ class Ros2Robot:
         self._send(0.0, 0.0, now)
 
     def _send(self, linear: float, angular: float, now: float) -> None:
-        twist = Twist(linear=Vector3(x=float(linear)), angular=Vector3(z=float(angular)))
+        command = Velocity(linear=float(linear), angular=float(angular))
         message: Twist | TwistStamped = (
-            TwistStamped(header=Header(stamp=_stamp(now), frame_id=self.base_frame), twist=twist)
+            twist_stamped_from_command(command, _stamp(now), frame_id=self.base_frame)
             if self.stamped
-            else twist
+            else twist_from_command(command)
         )
         self._pending = None
         self._cmd_vel.publish(message)

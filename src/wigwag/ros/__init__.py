@@ -6,7 +6,7 @@ plain CDR), so ROS 2 nodes on the same ``ROS_DOMAIN_ID`` see ordinary topics.
 
 - ``wigwag.ros.messages``: the message types (IDL structs matching ROS 2 Humble).
 - ``wigwag.ros.transport``: ``DdsTransport`` with publishers and subscriptions.
-- ``wigwag.ros.convert``: commands and skeletons to messages, and back.
+- ``wigwag.ros.codec``: commands and skeletons to messages, and back.
 
 Those three import ``cyclonedds``; this package and the names, QoS and network helpers
 re-exported here do not, so ``import wigwag.ros`` works without it.

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
-from wigwag.ros.convert import time_from_seconds
+from wigwag.ros.codec import time_from_seconds
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.names import resolve_topic
 from wigwag.ros.network import MAX_DOMAIN_ID, check_discovery, discovery_scope

@@ -17,7 +17,7 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
 - the guard: :func:`wigwag.ros.guard.guard_main`, re-exported here.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
-``robot_namespace``). JSON layouts are in :mod:`wigwag.ros.skeleton_msgs`.
+``robot_namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.
 
 ================== ============================== ================================ ============
 topic              type                           what                             QoS
@@ -96,7 +96,6 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
-import json
 import logging
 import signal
 import subprocess
@@ -109,14 +108,29 @@ from pathlib import Path
 from typing import IO, Any
 
 from wigwag.app import _default_estimator, build_pipeline, build_robot
+from wigwag.codec.jsonl import (
+    EndOfStream,
+    EventsMessage,
+    commands_message,
+    end_message,
+    events_message,
+    exit_log_line,
+    frame_message,
+    gestures_message,
+    log_line,
+    log_text,
+    read_events_message,
+    read_frame_message,
+    read_message,
+)
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.estimators import ESTIMATORS, Estimator, create_estimator
-from wigwag.pipeline import Controller, Pipeline, exit_log_line, log_line
+from wigwag.pipeline import Controller, Pipeline
 from wigwag.robots import LogRobot, Robot
-from wigwag.ros.convert import marker_array_from_skeleton, pose_array_from_skeleton
+from wigwag.ros.codec import marker_array_from_skeletons, pose_array_from_skeleton, string_from_json
 from wigwag.ros.guard import GuardOptions, guard_main
-from wigwag.ros.messages import Marker, MarkerArray, PoseArray, String
+from wigwag.ros.messages import MarkerArray, PoseArray, String
 from wigwag.ros.names import resolve_topic
 from wigwag.ros.network import (
     MAX_DOMAIN_ID,
@@ -126,22 +140,10 @@ from wigwag.ros.network import (
     domain_id_from_env,
 )
 from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
-from wigwag.ros.skeleton_msgs import (
-    EndOfStream,
-    EventsMessage,
-    encode,
-    end_message,
-    events_message,
-    frame_message,
-    gestures_message,
-    read_events_message,
-    read_frame_message,
-    read_message,
-)
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, SourceBase, open_source
-from wigwag.types import Command, Frame, Skeleton, command_as_dict
+from wigwag.types import Command, Frame
 
 __all__ = [
     "AUTOMATON_TOPIC",
@@ -383,7 +385,7 @@ class _Status:
 
     def announce(self, state: str, **fields: Any) -> None:
         message = {"node": self.node, "state": state, **fields, "sent_ns": time.monotonic_ns()}
-        self._pub.publish(String(data=encode(message)))
+        self._pub.publish(string_from_json(message))
         logger.info("%s: %s", self.node, state)
 
     def state_of(self, node: str) -> str | None:
@@ -416,7 +418,7 @@ def _take(sub: Subscription[String], node: str) -> list[tuple[int, dict[str, Any
 
 def _publish_json(pub: Publisher[String], message: dict[str, Any]) -> None:
     message["sent_ns"] = time.monotonic_ns()
-    pub.publish(String(data=encode(message)))
+    pub.publish(string_from_json(message))
 
 
 def _scope(options: EstimatorOptions | RecognizerOptions | ControllerOptions) -> DiscoveryScope:
@@ -486,15 +488,6 @@ def _estimator_for(options: EstimatorOptions, source: Source) -> Estimator:
     return create_estimator(options.estimator)
 
 
-def _markers(skeletons: Sequence[Skeleton], t: float, frame_id: str) -> MarkerArray:
-    markers: list[Marker] = []
-    for i, skeleton in enumerate(skeletons):
-        # Marker ids come from track ids; untracked people are told apart by their order.
-        tracked = skeleton if skeleton.track_id is not None else dataclasses.replace(skeleton, track_id=i)
-        markers += marker_array_from_skeleton(tracked, t, frame_id=frame_id).markers
-    return MarkerArray(markers=markers)
-
-
 def estimator_main(options: EstimatorOptions) -> int:
     """Publish the source's frames until it ends (then the end marker), ``max_frames`` is
     reached, or a signal (SIGTERM, SIGHUP, SIGINT); returns 0. Returns 1 when DDS fails or
@@ -551,7 +544,7 @@ def _estimate(
         for skeleton in skeletons:
             keypoints_pub.publish(pose_array_from_skeleton(skeleton, frame.t, frame_id=options.frame_id))
         if markers_pub is not None and skeletons:
-            markers_pub.publish(_markers(skeletons, frame.t, options.frame_id))
+            markers_pub.publish(marker_array_from_skeletons(skeletons, frame.t, frame_id=options.frame_id))
         frames, last_t = frames + 1, frame.t
     if stop.requested:
         logger.info("estimator: stopped after %d frames; no end marker", frames)
@@ -700,10 +693,6 @@ def _build_controller_robot(options: ControllerOptions) -> Robot:
     return build_robot(options.robot, world=options.world)
 
 
-def _round(value: float) -> float:
-    return round(value, 4)
-
-
 def _log_line(message: EventsMessage, commands: Sequence[Command], report: Any) -> dict[str, Any]:
     """The ``--log`` line :class:`~wigwag.pipeline.Pipeline` writes for this frame."""
     return log_line(
@@ -766,16 +755,10 @@ class _ControllerRun:
         commands = self.controller.step(None, t, operator_present=False)
         self.robot.update(t)
         self.send(commands, t)
-        line: dict[str, Any] = {
-            "t": _round(t),
-            "frame": None,
-            "operator": False,
-            "gestures": [],
-            "event": None,
-            "commands": [command_as_dict(c) for c in commands],
-            "reason": "stall",
-        }
-        self.write(line)
+        # The node's own stall line: a frameless log line without stalled_s (there is no
+        # frame watchdog here, only the silence of the events topic).
+        line = log_line(t, None, operator=False, gestures=(), event=None, commands=commands)
+        self.write({**line, "reason": "stall"})
         self.announce(None, t, commands, reason="stall")
 
     def close(self) -> None:
@@ -794,25 +777,19 @@ class _ControllerRun:
 
     def write(self, line: dict[str, Any]) -> None:
         if self.log is not None:
-            self.log.write(_json_line(line))
+            self.log.write(log_text(line))
             self.log.flush()
 
     def announce(self, index: int | None, t: float, commands: Sequence[Command], **fields: Any) -> None:
         if commands or "reason" in fields:
-            message = {"frame": index, "t": t, "commands": [command_as_dict(c) for c in commands], **fields}
-            _publish_json(self.commands, message)
+            _publish_json(self.commands, commands_message(index, t, commands, **fields))
 
     def publish_report(self, index: int | None, t: float | None, report: dict[str, Any]) -> None:
         # "Still in state s" every frame says nothing new; anything else is published.
         if self.automaton is None or report == self.last_report:
             return
         self.last_report = report
-        self.automaton.publish(String(data=encode({"frame": index, "t": t, **report})))
-
-
-def _json_line(line: dict[str, Any]) -> str:
-    # Pipeline writes with json.dumps defaults (NaN as NaN), and so does this.
-    return json.dumps(line) + "\n"
+        self.automaton.publish(string_from_json({"frame": index, "t": t, **report}))
 
 
 def controller_main(options: ControllerOptions) -> int:

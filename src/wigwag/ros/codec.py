@@ -1,7 +1,13 @@
-"""wigwag's commands and skeletons as ROS 2 messages, and back.
+"""wigwag's types as ROS 2 messages, and back: the one place they are built.
+
+The nodes (:mod:`wigwag.ros.nodes`), :class:`~wigwag.robots.ros2.Ros2Robot` and the
+recorder (:mod:`wigwag.ros.bag`, which stores these messages' CDR bytes) all build their
+messages here, so a Twist, a goal or a skeleton's markers are the same on every wire.
 
 Times are frame timestamps in seconds passed in by the caller (never the wall clock), so a
-recording replays to the same messages. Missing joints stay NaN on the wire, never 0.
+recording replays to the same messages; where a caller has an exact stamp (a recording's
+``start_ns`` plus the frame time), it passes a :class:`Time` instead
+(:func:`time_from_ns`). Missing joints stay NaN on the wire, never 0.
 
 Importing this module needs the ``cyclonedds`` package (through ``wigwag.ros.messages``).
 """
@@ -9,11 +15,16 @@ Importing this module needs the ``cyclonedds`` package (through ``wigwag.ros.mes
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
+from wigwag.codec.jsonl import decode, encode
 from wigwag.ros.messages import (
     ColorRGBA,
+    CompressedImage,
     Duration,
     Header,
     Marker,
@@ -23,37 +34,60 @@ from wigwag.ros.messages import (
     PoseArray,
     PoseStamped,
     Quaternion,
+    String,
     Time,
     Twist,
+    TwistStamped,
     Vector3,
 )
 from wigwag.types import NavigateTo, Skeleton, Stop, Velocity
 
 __all__ = [
+    "BONE_COLOR",
+    "JOINT_COLOR",
+    "compressed_image",
     "header",
+    "json_from_string",
     "marker_array_from_skeleton",
+    "marker_array_from_skeletons",
+    "navigate_from_pose_stamped",
     "points_from_pose_array",
     "pose_array_from_skeleton",
     "pose_stamped_from_navigate",
     "quaternion_from_yaw",
     "seconds_from_time",
+    "string_from_json",
+    "time_from_ns",
     "time_from_seconds",
     "twist_from_command",
+    "twist_stamped_from_command",
+    "velocity_from_twist",
     "yaw_from_quaternion",
 ]
 
 _INT32 = 2**31
+
+#: RViz colours (RGBA 0-1): joints orange, bones cyan.
+JOINT_COLOR = (1.0, 0.5, 0.0, 1.0)
+BONE_COLOR = (0.0, 0.75, 1.0, 1.0)
+
+
+def time_from_ns(total_ns: int) -> Time:
+    """A ``builtin_interfaces/Time`` for ``total_ns`` nanoseconds (exact)."""
+    sec, nanosec = divmod(int(total_ns), 1_000_000_000)
+    if not -_INT32 <= sec < _INT32:
+        raise ValueError(f"time {total_ns} ns does not fit builtin_interfaces/Time (int32 seconds)")
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def time_from_seconds(t: float) -> Time:
     """A ``builtin_interfaces/Time`` for ``t`` seconds, to the nearest nanosecond."""
     if not math.isfinite(t):
         raise ValueError(f"time must be finite, got {t}")
-    total_ns = round(t * 1e9)
-    sec, nanosec = divmod(total_ns, 1_000_000_000)
-    if not -_INT32 <= sec < _INT32:
-        raise ValueError(f"time {t} s does not fit builtin_interfaces/Time (int32 seconds)")
-    return Time(sec=sec, nanosec=nanosec)
+    try:
+        return time_from_ns(round(t * 1e9))
+    except ValueError:
+        raise ValueError(f"time {t} s does not fit builtin_interfaces/Time (int32 seconds)") from None
 
 
 def seconds_from_time(stamp: Time) -> float:
@@ -65,8 +99,10 @@ def _duration_from_seconds(t: float) -> Duration:
     return Duration(sec=stamp.sec, nanosec=stamp.nanosec)
 
 
-def header(t: float, frame_id: str) -> Header:
-    return Header(stamp=time_from_seconds(t), frame_id=frame_id)
+def header(t: float | Time, frame_id: str) -> Header:
+    """A header stamped ``t`` (seconds, or an exact :class:`Time`) in ``frame_id``."""
+    stamp = t if isinstance(t, Time) else time_from_seconds(t)
+    return Header(stamp=stamp, frame_id=frame_id)
 
 
 def quaternion_from_yaw(yaw: float) -> Quaternion:
@@ -77,6 +113,9 @@ def quaternion_from_yaw(yaw: float) -> Quaternion:
 def yaw_from_quaternion(q: Quaternion) -> float:
     """The heading (rotation about z) of ``q`` in (-pi, pi]; roll and pitch are ignored."""
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+# --- Commands ------------------------------------------------------------------------------
 
 
 def twist_from_command(command: Velocity | Stop) -> Twist:
@@ -90,9 +129,21 @@ def twist_from_command(command: Velocity | Stop) -> Twist:
     return Twist(linear=Vector3(x=float(command.linear)), angular=Vector3(z=float(command.angular)))
 
 
-def pose_stamped_from_navigate(command: NavigateTo, t: float, *, frame_id: str = "map") -> PoseStamped:
+def twist_stamped_from_command(command: Velocity | Stop, t: float | Time, *, frame_id: str) -> TwistStamped:
+    """:func:`twist_from_command` with a header (``t`` as in :func:`header`), for robots that
+    take ``geometry_msgs/TwistStamped`` on ``cmd_vel``."""
+    return TwistStamped(header=header(t, frame_id), twist=twist_from_command(command))
+
+
+def velocity_from_twist(message: Twist) -> Velocity:
+    """The command of a Twist: linear.x and angular.z (the rest is not wigwag's to set)."""
+    return Velocity(linear=float(message.linear.x), angular=float(message.angular.z))
+
+
+def pose_stamped_from_navigate(command: NavigateTo, t: float | Time, *, frame_id: str = "map") -> PoseStamped:
     """``goal_pose`` for a NavigateTo with coordinates (metres in ``frame_id``); no yaw means
-    heading 0. A waypoint name must be resolved to x, y by the caller first."""
+    heading 0. A waypoint name must be resolved to x, y by the caller first; no coordinates
+    or non-finite ones raise ValueError."""
     if command.x is None or command.y is None:
         what = f"waypoint {command.waypoint!r}" if command.waypoint is not None else "no coordinates"
         raise ValueError(f"NavigateTo with {what} needs x and y to become a PoseStamped")
@@ -103,6 +154,17 @@ def pose_stamped_from_navigate(command: NavigateTo, t: float, *, frame_id: str =
     return PoseStamped(header=header(t, frame_id), pose=pose)
 
 
+def navigate_from_pose_stamped(message: PoseStamped) -> NavigateTo:
+    """The NavigateTo of a goal: position x, y and the heading of its orientation."""
+    position = message.pose.position
+    return NavigateTo(
+        x=float(position.x), y=float(position.y), yaw=yaw_from_quaternion(message.pose.orientation)
+    )
+
+
+# --- Skeletons -----------------------------------------------------------------------------
+
+
 def _positions(skeleton: Skeleton, use_world: bool) -> np.ndarray:
     if use_world and skeleton.world is not None:
         return np.asarray(skeleton.world, dtype=float)
@@ -110,7 +172,7 @@ def _positions(skeleton: Skeleton, use_world: bool) -> np.ndarray:
 
 
 def pose_array_from_skeleton(
-    skeleton: Skeleton, t: float, *, frame_id: str = "camera", use_world: bool = True
+    skeleton: Skeleton, t: float | Time, *, frame_id: str = "camera", use_world: bool = True
 ) -> PoseArray:
     """One pose per joint, in layout order, orientation identity (as seed 002's
     ``/hand_joints``). Positions are the metric ``world`` points when the skeleton has them
@@ -130,15 +192,15 @@ def points_from_pose_array(message: PoseArray) -> np.ndarray:
 
 def marker_array_from_skeleton(
     skeleton: Skeleton,
-    t: float,
+    t: float | Time,
     *,
     frame_id: str = "camera",
     use_world: bool = True,
     ns: str = "wigwag",
     joint_size: float = 0.02,
     bone_width: float = 0.01,
-    joint_color: tuple[float, float, float, float] = (1.0, 0.5, 0.0, 1.0),
-    bone_color: tuple[float, float, float, float] = (0.0, 0.75, 1.0, 1.0),
+    joint_color: tuple[float, float, float, float] = JOINT_COLOR,
+    bone_color: tuple[float, float, float, float] = BONE_COLOR,
     lifetime: float = 0.5,
 ) -> MarkerArray:
     """RViz markers for a skeleton: a SPHERE_LIST of the present joints and a LINE_LIST of
@@ -182,3 +244,55 @@ def marker_array_from_skeleton(
         points=bone_points,
     )
     return MarkerArray(markers=[joints, bones])
+
+
+def marker_array_from_skeletons(
+    skeletons: Sequence[Skeleton],
+    t: float | Time,
+    *,
+    frame_id: str = "camera",
+    other_color: tuple[float, float, float, float] | None = None,
+    delete_all: bool = False,
+    lifetime: float = 0.5,
+) -> MarkerArray:
+    """The markers of several skeletons in one array (:func:`marker_array_from_skeleton`
+    each). Ids come from track ids; an untracked skeleton is told apart by its position in
+    ``skeletons``. With ``other_color`` every skeleton but the first (the operator) has its
+    joints in that colour; with ``delete_all`` the array starts with a DELETEALL marker,
+    so nobody from an earlier array lingers."""
+    markers: list[Marker] = []
+    if delete_all:
+        markers.append(
+            Marker(
+                header=header(t, frame_id),
+                ns="wigwag",
+                type=Marker.ARROW,
+                action=Marker.DELETEALL,
+                lifetime=_duration_from_seconds(lifetime),
+            )
+        )
+    for i, skeleton in enumerate(skeletons):
+        tracked = skeleton if skeleton.track_id is not None else replace(skeleton, track_id=i)
+        color = JOINT_COLOR if other_color is None or i == 0 else other_color
+        markers += marker_array_from_skeleton(
+            tracked, t, frame_id=frame_id, joint_color=color, lifetime=lifetime
+        ).markers
+    return MarkerArray(markers=markers)
+
+
+# --- Other messages ------------------------------------------------------------------------
+
+
+def compressed_image(jpeg: bytes, t: float | Time, *, frame_id: str = "camera") -> CompressedImage:
+    """A ``sensor_msgs/CompressedImage`` of JPEG bytes."""
+    return CompressedImage(header=header(t, frame_id), format="jpeg", data=list(jpeg))
+
+
+def string_from_json(message: Mapping[str, Any], *, strict: bool = True) -> String:
+    """A ``std_msgs/String`` carrying ``message`` as compact JSON (:func:`wigwag.codec.jsonl.encode`)."""
+    return String(data=encode(message, strict=strict))
+
+
+def json_from_string(message: String) -> dict[str, Any]:
+    """The JSON object a ``std_msgs/String`` carries; ValueError for anything else."""
+    return decode(message.data)
