@@ -75,6 +75,7 @@ from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
 from wigwag.types import Event, Gesture, Layout, Skeleton
 
 from .conftest import SHARED_DATA
+from .test_codec import assert_same_skeleton
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
 TIMEOUT = 10.0
@@ -110,18 +111,6 @@ def person(seed: int = 0) -> Skeleton:
     world = rng.normal(0, 0.3, (33, 3))
     world[17] = np.nan
     return Skeleton(MP_POSE33, points, scores, world=world, track_id=4, image_size=(1280, 720))
-
-
-def assert_same_skeleton(a: Skeleton, b: Skeleton) -> None:
-    assert a.layout == b.layout
-    np.testing.assert_array_equal(a.points, b.points)  # NaN where NaN, every other bit equal
-    np.testing.assert_array_equal(a.scores, b.scores)
-    if a.world is None:
-        assert b.world is None
-    else:
-        assert b.world is not None
-        np.testing.assert_array_equal(a.world, b.world)
-    assert (a.handedness, a.track_id, a.image_size) == (b.handedness, b.track_id, b.image_size)
 
 
 def test_skeletons_round_trip_bit_for_bit_with_null_for_missing_joints() -> None:
