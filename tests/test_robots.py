@@ -11,6 +11,7 @@ import numpy.typing as npt
 import pytest
 
 from wigwag.errors import BackendError
+from wigwag.registry import Registry
 from wigwag.robots import Robot, SimRobot, base, create_robot, register_robot, robot_names
 from wigwag.robots.log import LogRobot
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Velocity
@@ -31,7 +32,9 @@ def colour_at(img: npt.NDArray[np.uint8], row: int, col: int, bgr: tuple[int, in
 
 # --- Contract: every registered robot --------------------------------------------------
 
-every_robot = pytest.mark.parametrize("name", robot_names())
+# ros2 is listed (lazily) but runs this contract in test_ros2_robot.py, against a base on a
+# loopback network of its own: built here without options it would use the default network.
+every_robot = pytest.mark.parametrize("name", [name for name in robot_names() if name != "ros2"])
 
 
 def test_the_simulator_and_the_dry_run_robot_are_registered() -> None:
@@ -122,8 +125,8 @@ def test_robot_accepts_every_command_type(name: str) -> None:
 
 
 def test_create_robot_with_an_unknown_name_lists_the_known_ones() -> None:
-    # (ros2 joins the list once something has imported it.)
-    with pytest.raises(BackendError, match=r"'warp_drive'; known robots: log, (ros2, )?sim"):
+    # ros2 is listed without being imported.
+    with pytest.raises(BackendError, match=r"unknown robot 'warp_drive' \(known robots: log, ros2, sim\)"):
         create_robot("warp_drive")
 
 
@@ -142,7 +145,7 @@ def test_create_robot_passes_options_to_the_factory() -> None:
 
 
 def test_register_robot_refuses_a_second_factory_for_a_taken_name(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(base, "_FACTORIES", {})
+    monkeypatch.setattr(base, "ROBOTS", Registry("robot", error=BackendError))
     register_robot("dry")(LogRobot)
     register_robot("dry")(LogRobot)  # the same factory again is harmless
     with pytest.raises(ValueError, match="'dry' is already registered"):

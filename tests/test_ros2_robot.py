@@ -7,10 +7,10 @@ for what must cross a process boundary: the messages and their DDS type names, o
 navigation) or a second participant in this process (a faster observer for the rest).
 Every wait has a timeout, so a broken DDS fails rather than hangs.
 
-``wigwag.robots.ros2`` is imported inside fixtures, never at module level, and ``"ros2"``
-is registered only while these tests run: ``test_robots.py`` parametrises its contract over
-the names registered when it is collected (built there without options, a Ros2Robot would
-use the default network and domain) and checks the list of known names.
+``wigwag.robots.ros2`` is imported inside fixtures, never at module level. ``"ros2"`` is
+always listed (a lazy registry entry), but ``test_robots.py`` leaves it out of its contract
+(built there without options, a Ros2Robot would use the default network and domain): it
+runs here, each test on a copy of the registry that teardown throws away.
 """
 
 from __future__ import annotations
@@ -87,11 +87,11 @@ def loopback_dds() -> Iterator[None]:
 @pytest.fixture(autouse=True)
 def ros2_registered_here(monkeypatch: pytest.MonkeyPatch) -> None:
     """Register "ros2" in a copy of the registry that teardown throws away."""
-    factories = dict(base._FACTORIES)
-    monkeypatch.setattr(base, "_FACTORIES", factories)
+    robots = base.ROBOTS.copy()
+    monkeypatch.setattr(base, "ROBOTS", robots)
     from wigwag.robots.ros2 import Ros2Robot  # the first import registers into the copy
 
-    factories["ros2"] = Ros2Robot
+    robots.register("ros2", Ros2Robot)
 
 
 def unique_namespace() -> str:

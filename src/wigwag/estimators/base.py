@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import difflib
 import logging
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 from wigwag.errors import ConfigError
 from wigwag.estimators.mediapipe_solutions import MediaPipeHands, MediaPipePose
+from wigwag.registry import Registry
 from wigwag.types import Frame, Skeleton
 
 __all__ = ["ESTIMATORS", "Estimator", "PassThrough", "create_estimator"]
@@ -35,25 +35,20 @@ class PassThrough:
         """Nothing to release."""
 
 
-#: Factories by the name configurations use.
-ESTIMATORS: dict[str, Callable[..., Estimator]] = {
-    "pose": MediaPipePose,
-    "hands": MediaPipeHands,
-    "passthrough": PassThrough,
-}
+#: Factories by the name configurations use (``in`` and iteration work as on a dict).
+ESTIMATORS: Registry[Callable[..., Estimator]] = Registry("estimator")
+ESTIMATORS.register("pose", MediaPipePose)
+ESTIMATORS.register("hands", MediaPipeHands)
+ESTIMATORS.register("passthrough", PassThrough)
 
 
 def create_estimator(name: str, **options: Any) -> Estimator:
     """The estimator called ``name`` ("pose", "hands", "passthrough"), built with ``options``.
 
-    Raises :class:`~wigwag.errors.ConfigError` for an unknown name or option.
+    Raises :class:`~wigwag.errors.ConfigError` for an unknown name (with a did-you-mean
+    hint and the known names) or option.
     """
-    try:
-        factory = ESTIMATORS[name]
-    except KeyError:
-        close = difflib.get_close_matches(name, ESTIMATORS, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise ConfigError(f"unknown estimator {name!r} (known: {', '.join(ESTIMATORS)}){hint}") from None
+    factory = ESTIMATORS.get(name)
     try:
         return factory(**options)
     except TypeError as err:

@@ -8,9 +8,11 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 from wigwag.errors import BackendError
+from wigwag.registry import Registry
 from wigwag.types import Command, Task, TaskStatus
 
 __all__ = [
+    "ROBOTS",
     "Robot",
     "RobotState",
     "RobotTask",
@@ -167,20 +169,22 @@ class Robot(Protocol):
 RobotFactory = Callable[..., Robot]
 F = TypeVar("F", bound=RobotFactory)
 
-_FACTORIES: dict[str, RobotFactory] = {}
+#: The robot back ends by name. The built-in ones are lazy entries: listing them imports
+#: nothing, and ``ros2`` (which needs cyclonedds) is imported only when it is built.
+ROBOTS: Registry[RobotFactory] = Registry("robot", error=BackendError)
+ROBOTS.register("sim", "wigwag.robots.sim:SimRobot")
+ROBOTS.register("log", "wigwag.robots.log:LogRobot")
+ROBOTS.register("ros2", "wigwag.robots.ros2:Ros2Robot")
 
 
 def register_robot(name: str) -> Callable[[F], F]:
-    """Decorator registering a factory (usually the class) under ``name``.
+    """Decorator registering a factory (usually the class) under ``name`` in :data:`ROBOTS`.
 
     Raises ValueError when another factory already holds the name.
     """
 
     def decorate(factory: F) -> F:
-        known = _FACTORIES.get(name)
-        if known is not None and known is not factory:
-            raise ValueError(f"robot {name!r} is already registered by {known!r}")
-        _FACTORIES[name] = factory
+        ROBOTS.register(name, factory)
         return factory
 
     return decorate
@@ -189,12 +193,10 @@ def register_robot(name: str) -> Callable[[F], F]:
 def create_robot(name: str, **options: Any) -> Robot:
     """Build the robot registered as ``name`` with keyword ``options``.
 
-    Raises BackendError for an unknown name (listing the known ones) or options the back
-    end rejects.
+    Raises BackendError for an unknown name (with a did-you-mean hint and the known ones)
+    or options the back end rejects.
     """
-    factory = _FACTORIES.get(name)
-    if factory is None:
-        raise BackendError(f"Unknown robot {name!r}; known robots: {', '.join(robot_names())}")
+    factory = ROBOTS.get(name)
     try:
         return factory(**options)
     except (TypeError, ValueError) as err:
@@ -202,5 +204,5 @@ def create_robot(name: str, **options: Any) -> Robot:
 
 
 def robot_names() -> list[str]:
-    """The registered robot names, sorted."""
-    return sorted(_FACTORIES)
+    """The registered robot names, sorted (imports none of the back ends)."""
+    return ROBOTS.names()

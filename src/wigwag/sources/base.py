@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Protocol, TypeVar, runtime_checkable
@@ -18,14 +19,17 @@ import cv2
 import numpy as np
 
 from wigwag.errors import SourceError
+from wigwag.registry import Registry, load_target
 from wigwag.types import Frame
 
 __all__ = [
     "IMAGE_SUFFIXES",
+    "SOURCES",
     "VIDEO_SUFFIXES",
     "PacedSource",
     "Source",
     "SourceBase",
+    "SourceKind",
     "fit_image",
     "open_source",
     "parse_image_size",
@@ -157,55 +161,140 @@ def fit_image(image: np.ndarray, image_size: tuple[int, int] | None) -> np.ndarr
     return np.asarray(cv2.resize(image, tuple(image_size), interpolation=cv2.INTER_AREA))
 
 
+ImageSize = tuple[int, int] | None
+
+
+@dataclass(frozen=True)
+class SourceKind:
+    """One kind of input :func:`open_source` can tell apart.
+
+    ``accepts(spec, path)`` says whether the spec (as given, and as an expanded path) is
+    of this kind; ``open(spec, path, fps, image_size)`` opens it (``fps`` None when the
+    user gave none: the kind picks its default). ``needs_path``: the kind only applies to
+    a path that exists, so "no such file" is raised before it is asked.
+    """
+
+    accepts: Callable[[str, Path], bool]
+    open: Callable[[str, Path, float | None, ImageSize], Source]
+    needs_path: bool = True
+
+
+def _cls(target: str) -> Callable[..., Source]:
+    # The concrete sources build on SourceBase from this module: imported when opened.
+    factory: Callable[..., Source] = load_target(target)
+    return factory
+
+
+def _is_openpose_folder(spec: str, path: Path) -> bool:
+    return path.is_dir() and any(path.glob("*_keypoints.json"))
+
+
+def _is_bag(spec: str, path: Path) -> bool:
+    from wigwag.ros.bag import is_bag
+
+    return is_bag(path)
+
+
+def _open_image_folder(spec: str, path: Path, fps: float | None, image_size: ImageSize) -> Source:
+    images = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not images:
+        raise SourceError(
+            f"{path}: folder holds no images ({', '.join(sorted(IMAGE_SUFFIXES))}) "
+            "and no OpenPose *_keypoints.json files"
+        )
+    return _cls("wigwag.sources.images:ImageFolderSource")(
+        images, name=str(path), fps=fps or 10.0, image_size=image_size
+    )
+
+
+def _open_video(spec: str, path: Path, fps: float | None, image_size: ImageSize) -> Source:
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        logger.info("%s: unknown suffix %r, trying it as a video", path, suffix)
+    return _cls("wigwag.sources.video:VideoFileSource")(path, fps=fps, image_size=image_size)
+
+
+#: The kinds of input, asked in this order; the first that accepts a spec opens it, so a
+#: new kind of source is one entry here (before the catch-all ``video``).
+SOURCES: Registry[SourceKind] = Registry("source")
+SOURCES.register(
+    "camera",
+    SourceKind(
+        accepts=lambda spec, path: spec.strip().isdigit(),
+        open=lambda spec, path, fps, size: _cls("wigwag.sources.video:CameraSource")(
+            int(spec), fps=fps, image_size=size
+        ),
+        needs_path=False,
+    ),
+)
+SOURCES.register(
+    "bag",
+    SourceKind(
+        accepts=_is_bag,
+        open=lambda spec, path, fps, size: _cls("wigwag.ros.bag:BagSource")(path, fps=fps),
+    ),
+)
+SOURCES.register(
+    "openpose",
+    SourceKind(
+        accepts=_is_openpose_folder,
+        open=lambda spec, path, fps, size: _cls("wigwag.sources.openpose:OpenPoseSource")(
+            path, fps=fps or 30.0, image_size=size
+        ),
+    ),
+)
+SOURCES.register(
+    "image_folder", SourceKind(accepts=lambda spec, path: path.is_dir(), open=_open_image_folder)
+)
+SOURCES.register(
+    "gif",
+    SourceKind(
+        accepts=lambda spec, path: path.suffix.lower() == ".gif",
+        open=lambda spec, path, fps, size: _cls("wigwag.sources.images:GifSource")(
+            path, fps=fps or 10.0, image_size=size
+        ),
+    ),
+)
+SOURCES.register(
+    "image",
+    SourceKind(
+        accepts=lambda spec, path: path.suffix.lower() in IMAGE_SUFFIXES,
+        open=lambda spec, path, fps, size: _cls("wigwag.sources.images:ImageFolderSource")(
+            [path], name=str(path), fps=fps or 10.0, image_size=size
+        ),
+    ),
+)
+# Any other file is tried as a video (OpenCV reads more containers than VIDEO_SUFFIXES).
+SOURCES.register("video", SourceKind(accepts=lambda spec, path: True, open=_open_video))
+
+
 def open_source(spec: str, *, fps: float | None = None, image_size: tuple[int, int] | None = None) -> Source:
-    """Open the source ``spec`` names.
+    """Open the source ``spec`` names, the first of :data:`SOURCES` that accepts it:
 
     - an integer (``"0"``): that camera, through OpenCV; ``fps`` and ``image_size`` are
       requested from the driver and t is seconds since opening;
-    - a video file (``.mp4``, ``.avi``, ``.mov``, ``.mkv``, ``.webm``, …; other suffixes
-      are tried as video too): t = index / fps, ``fps`` overriding the container's rate;
-    - a ``.gif``: t from the GIF's frame durations (``fps``, default 10, where a frame has none);
+    - a wigwag session bag (``--record``: a rosbag2 folder, or its ``.mcap``): the recorded
+      skeletons at the recorded times (``fps`` re-times them);
     - a folder holding ``*_keypoints.json``: OpenPose ``--write_json`` output (frames
       carry skeletons, no image; ``image_size`` is the size the keypoints were measured
       in, guessed when not given; ``fps`` default 30);
     - a folder of images (or one image file): sorted by name, t = index / fps (default 10);
-    - a wigwag session bag (``--record``: a rosbag2 folder, or its ``.mcap``): the recorded
-      skeletons at the recorded times (``fps`` re-times them).
+    - a ``.gif``: t from the GIF's frame durations (``fps``, default 10, where a frame has none);
+    - a video file (``.mp4``, ``.avi``, ``.mov``, ``.mkv``, ``.webm``, …; other suffixes
+      are tried as video too): t = index / fps, ``fps`` overriding the container's rate.
 
     Images are BGR uint8, resized to ``image_size`` (width, height) when it is given.
     Raises :class:`~wigwag.errors.SourceError` naming the path when it cannot be opened.
     """
-    # Imported here because the concrete sources build on SourceBase from this module.
-    from wigwag.sources.images import GifSource, ImageFolderSource
-    from wigwag.sources.openpose import OpenPoseSource
-    from wigwag.sources.video import CameraSource, VideoFileSource
-
     if fps is not None and not fps > 0:
         raise SourceError(f"{spec}: fps must be positive, got {fps}")
-    if spec.strip().isdigit():
-        return CameraSource(int(spec), fps=fps, image_size=image_size)
     path = Path(spec).expanduser()
-    if not path.exists():
-        raise SourceError(f"{path}: no such file or directory")
-    from wigwag.ros.bag import BagSource, is_bag
-
-    if is_bag(path):
-        return BagSource(path, fps=fps)
-    if path.is_dir():
-        if any(path.glob("*_keypoints.json")):
-            return OpenPoseSource(path, fps=fps or 30.0, image_size=image_size)
-        images = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-        if not images:
-            raise SourceError(
-                f"{path}: folder holds no images ({', '.join(sorted(IMAGE_SUFFIXES))}) "
-                "and no OpenPose *_keypoints.json files"
-            )
-        return ImageFolderSource(images, name=str(path), fps=fps or 10.0, image_size=image_size)
-    suffix = path.suffix.lower()
-    if suffix == ".gif":
-        return GifSource(path, fps=fps or 10.0, image_size=image_size)
-    if suffix in IMAGE_SUFFIXES:
-        return ImageFolderSource([path], name=str(path), fps=fps or 10.0, image_size=image_size)
-    if suffix not in VIDEO_SUFFIXES:
-        logger.info("%s: unknown suffix %r, trying it as a video", path, suffix)
-    return VideoFileSource(path, fps=fps, image_size=image_size)
+    checked = False
+    for _, kind in SOURCES.items():
+        if kind.needs_path and not checked:
+            if not path.exists():
+                raise SourceError(f"{path}: no such file or directory")
+            checked = True
+        if kind.accepts(spec, path):
+            return kind.open(spec, path, fps, image_size)
+    raise SourceError(f"{path}: no source opens this")  # unreachable: video accepts anything
