@@ -127,10 +127,8 @@ def bench_latency(model: StaticHandClassifier, data: LandmarkDataset) -> dict[st
         "canonical_points_us": per_call_us(lambda: canonical_hand_points(skeleton)),
         "finger_code_label_us": per_call_us(lambda: finger_code(finger_states_from_angles(points))),
         "predict_proba_us": per_call_us(lambda: model.predict_proba(stacked)),
-        "predict_with_score_us": per_call_us(lambda: model.predict_with_score(stacked)),
-        "points_and_predict_with_score_us": per_call_us(
-            lambda: model.predict_with_score(canonical_hand_points(skeleton)[None])
-        ),
+        "decision_us": per_call_us(lambda: model.decision(stacked)),
+        "points_and_decision_us": per_call_us(lambda: model.decision(canonical_hand_points(skeleton)[None])),
         "features_us": per_call_us(
             lambda: feature_vector(stacked, model.features, mirror_left=model.mirror_left)
         ),
@@ -193,8 +191,8 @@ def main() -> int:
         "canonical_points_us": "  canonical_hand_points",
         "finger_code_label_us": "  finger_code(finger_states_from_angles) (overlay code)",
         "predict_proba_us": "  predict_proba(points[None])",
-        "predict_with_score_us": "  predict_with_score(points[None])",
-        "points_and_predict_with_score_us": "canonical_hand_points + predict_with_score",
+        "decision_us": "  decision(points[None])",
+        "points_and_decision_us": "canonical_hand_points + decision",
         "features_us": "  of which feature_vector('shape')",
         "mlp_forward_us": f"  of which scaling + {training['n_models']} MLP forward passes",
         "finger_codes_recognize_us": "HandGestureRecognizer(finger codes seed002).recognize, headless",

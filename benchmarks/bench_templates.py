@@ -24,7 +24,7 @@ from rich.table import Table
 
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES, ARM_JOINT_NAMES, arm_angles_from_joints
-from wigwag.recognizers import AngleTemplates, literal_figure20_classify
+from wigwag.recognizers import AngleTemplates, angle_row, literal_figure20_classify
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.types import NOTHING
@@ -54,15 +54,15 @@ def bench(templates: AngleTemplates, angles: np.ndarray) -> dict[str, Any]:
     def literal() -> list[str]:
         return [literal_figure20_classify(names, values, errors, row) for row in rows]
 
-    batch_s = median_seconds(lambda: templates.classify_batch(angles))
+    batch_s = median_seconds(lambda: templates.predict(angles))
     literal_s = median_seconds(literal)
     complete = ~np.isnan(angles).any(axis=1)
-    vectorised = np.array(templates.classify_batch(angles), dtype=object)[complete]
+    vectorised = templates.predict(angles)[complete]
     reference = np.array(literal(), dtype=object)[complete]
 
     named = dict(zip(ARM_ANGLE_NAMES, angles[complete][0].tolist(), strict=True))
     calls = 5_000
-    single = timeit.Timer(lambda: templates.classify(named)).repeat(repeat=REPEATS, number=calls)
+    single = timeit.Timer(lambda: templates.predict(angle_row(named))[0]).repeat(repeat=REPEATS, number=calls)
     return {
         "templates": len(names),
         "rows": len(angles),
@@ -99,11 +99,11 @@ def main() -> int:
         table.add_column(name, justify="right")
     rows = {
         "templates": lambda r: str(r["templates"]),
-        "classify_batch, classifications/s": lambda r: f"{r['batch_per_s']:,.0f}",
+        "predict, classifications/s": lambda r: f"{r['batch_per_s']:,.0f}",
         "Figure 20 loop, classifications/s": lambda r: f"{r['literal_per_s']:,.0f}",
         "speed-up": lambda r: f"{r['speed_up']:.1f}x",
         "Figure 20 loop, ns per row": lambda r: f"{r['literal_ns']:,.0f}",
-        "classify({...}), ns per call": lambda r: f"{r['classify_ns']:,.0f}",
+        "predict(angle_row({...})), ns per call": lambda r: f"{r['classify_ns']:,.0f}",
         "rows with all 4 angles": lambda r: str(r["complete_rows"]),
         "  of which a gesture (not nothing)": lambda r: str(r["matched_a_gesture"]),
         "  agreement": lambda r: f"{r['agree']} / {r['complete_rows']}",

@@ -55,7 +55,7 @@ def predictions(path: Path = POSES_CSV) -> tuple[np.ndarray, dict[str, np.ndarra
     data = read_body_pose_csv(path)
     angles = arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
     return data.labels, {
-        name: np.array(load_gestures(name).classify_batch(angles), dtype=object) for name in GESTURE_SETS
+        name: np.array(load_gestures(name).predict(angles).tolist(), dtype=object) for name in GESTURE_SETS
     }
 
 

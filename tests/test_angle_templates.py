@@ -11,7 +11,7 @@ from wigwag.app import load_gestures
 from wigwag.config import shipped_configs
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES
-from wigwag.recognizers import AngleTemplates, literal_figure20_classify
+from wigwag.recognizers import AngleTemplates, angle_row, literal_figure20_classify
 from wigwag.types import NOTHING
 
 TWO = """\
@@ -65,36 +65,41 @@ SEED_GOLDEN = [
 def test_seed_file_classifies_as_figure_20(seed_file: Path, angles: tuple[float, ...], expected: str) -> None:
     templates = AngleTemplates.load(seed_file)
     named = dict(zip(ARM_ANGLE_NAMES, angles, strict=True))
-    assert templates.classify(named) == expected
+    assert templates.predict(angle_row(named))[0] == expected
     assert literal_figure20_classify(templates.names, templates.angles, templates.errors, angles) == expected
 
 
 def test_angle_differences_wrap_around_360(two: AngleTemplates) -> None:
-    assert two.classify({"right_shoulder": 10.0, "right_elbow": 0.0}) == "up"
-    assert two.classify({"right_shoulder": 340.0, "right_elbow": 0.0}) == "up"
-    assert two.classify({"right_shoulder": 370.0, "right_elbow": 0.0}) == "up"
+    assert two.predict(angle_row({"right_shoulder": 10.0, "right_elbow": 0.0}))[0] == "up"
+    assert two.predict(angle_row({"right_shoulder": 340.0, "right_elbow": 0.0}))[0] == "up"
+    assert two.predict(angle_row({"right_shoulder": 370.0, "right_elbow": 0.0}))[0] == "up"
 
 
 def test_a_tolerance_above_180_ignores_the_joint_even_when_it_is_missing(two: AngleTemplates) -> None:
-    assert two.classify({"right_shoulder": 0.0}) == "up"
+    assert two.predict(angle_row({"right_shoulder": 0.0}))[0] == "up"
 
 
 def test_a_missing_checked_joint_gives_nothing(two: AngleTemplates) -> None:
-    assert two.classify({"right_shoulder": 90.0, "right_elbow": float("nan")}) == NOTHING
-    assert two.classify({}) == NOTHING
+    assert two.predict(angle_row({"right_shoulder": 90.0, "right_elbow": float("nan")}))[0] == NOTHING
+    assert two.predict(angle_row({}))[0] == NOTHING
 
 
 def test_unknown_joint_names_are_refused(two: AngleTemplates) -> None:
     with pytest.raises(KeyError, match="right_knee"):
-        two.classify({"right_knee": 10.0})
+        two.predict(angle_row({"right_knee": 10.0}))[0]
+
+
+def _named_decision(templates: AngleTemplates, angles: dict[str, float]) -> tuple[str, float]:
+    names, scores = templates.decision(angle_row(angles))
+    return str(names[0]), float(scores[0])
 
 
 def test_score_is_one_at_the_reference_and_falls_towards_the_tolerance(two: AngleTemplates) -> None:
-    assert two.classify_with_score({"right_shoulder": 90.0, "right_elbow": 90.0}) == ("out", 1.0)
-    name, score = two.classify_with_score({"right_shoulder": 100.0, "right_elbow": 90.0})
+    assert _named_decision(two, {"right_shoulder": 90.0, "right_elbow": 90.0}) == ("out", 1.0)
+    name, score = _named_decision(two, {"right_shoulder": 100.0, "right_elbow": 90.0})
     assert name == "out"
     assert score == pytest.approx(1 - (10 / 20) / 2)
-    assert two.classify_with_score({"right_shoulder": 180.0, "right_elbow": 90.0}) == (NOTHING, 0.0)
+    assert _named_decision(two, {"right_shoulder": 180.0, "right_elbow": 90.0}) == (NOTHING, 0.0)
 
 
 def test_vectorised_batch_agrees_with_the_literal_figure_20_loop_on_random_angles(
@@ -105,7 +110,7 @@ def test_vectorised_batch_agrees_with_the_literal_figure_20_loop_on_random_angle
     angles[:1000, 0] = rng.normal(90, 15, 1000) % 360
     angles[:1000, 1] = rng.normal(90, 15, 1000) % 360
     angles[1000:2000, 0] = rng.normal(0, 15, 1000) % 360
-    batch = two.classify_batch(angles)
+    batch = two.predict(angles).tolist()
     literal = [literal_figure20_classify(two.names, two.angles, two.errors, row) for row in angles]
     assert batch == literal
     assert {"out", "up", NOTHING} <= set(batch)

@@ -67,7 +67,8 @@ class _Fist:
 
     name = "stub"
 
-    def classes(self) -> list[str]:
+    @property
+    def classes_(self) -> list[str]:
         return ["fist"]
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
@@ -178,7 +179,7 @@ def test_a_recording_replays_to_the_same_answers_after_reset() -> None:
 
 
 def test_classes_are_the_static_ones_then_the_dynamic_ones_but_the_still_class() -> None:
-    assert _stub()[0].classes() == ["fist", "swipe"]
+    assert _stub()[0].classes_ == ["fist", "swipe"]
 
 
 def test_bad_options_are_config_errors_that_say_what_is_wrong() -> None:
@@ -451,12 +452,12 @@ def test_a_hand_with_nan_landmarks_gives_nothing(models: _Models) -> None:
 
 @pytest.mark.realdata
 def test_classes_are_the_poses_then_the_dynamic_gestures_but_stop(models: _Models) -> None:
-    poses = HandGestureRecognizer.from_spec(models.static).classes()
+    poses = HandGestureRecognizer.from_spec(models.static).classes_
     assert sorted(poses) == ["Close", "Open", "Pointer"]
-    assert _recognizer(models).classes() == [*poses, "Clockwise", "Counter Clockwise", "Move"]
+    assert _recognizer(models).classes_ == [*poses, "Clockwise", "Counter Clockwise", "Move"]
     # A finger-code table serves as the static side as well.
     with_codes = DynamicHandRecognizer.from_specs("seed002", models.detector, static_labels=("Stop",))
-    assert with_codes.classes()[-3:] == ["Clockwise", "Counter Clockwise", "Move"]
+    assert with_codes.classes_[-3:] == ["Clockwise", "Counter Clockwise", "Move"]
 
 
 @pytest.mark.realdata

@@ -113,11 +113,11 @@ def kinds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Kind]:
 
     def use_static(path: Path) -> None:
         model = StaticHandClassifier.load(path)
-        _check_answers(*model.predict_with_score(points[:4]), model.classes_)
+        _check_answers(*model.decision(points[:4]), model.classes_)
 
     def use_sequence(path: Path) -> None:
         model = load_sequence_model(path)
-        _check_answers(*model.predict_with_score(*query), model.classes_)
+        _check_answers(*model.decision(*query), model.classes_)
 
     found: dict[str, Kind] = {}
     with warnings.catch_warnings():

@@ -41,7 +41,7 @@ def test_the_dataset_has_its_published_counts(dataset: KeypointDataset) -> None:
 @pytest.mark.parametrize("gestures", ["marshalling", "cycling", "custom"])
 def test_every_row_gets_a_known_gesture_or_nothing(gestures: str, angles: np.ndarray) -> None:
     templates = load_gestures(gestures)
-    predicted = templates.classify_batch(angles)
+    predicted = templates.predict(angles).tolist()
     assert len(predicted) == len(angles)
     assert set(predicted) <= {*templates.classes_, NOTHING}
 
@@ -53,7 +53,7 @@ def test_dataset_classes_with_a_matching_shape_are_recognised(
     gestures, label = key
     expected, least = expectation
     rows = dataset.labels == label
-    predicted = np.array(load_gestures(gestures).classify_batch(angles[rows]), dtype=object)
+    predicted = np.array(load_gestures(gestures).predict(angles[rows]).tolist(), dtype=object)
     accuracy = float(np.mean(predicted == expected))
     print(f"{gestures}: {label} -> {expected}: {accuracy:.3f} ({Counter(predicted).most_common(3)})")
     assert accuracy >= least
@@ -64,5 +64,5 @@ def test_standing_seated_and_yoga_poses_give_nothing_in_marshalling(
     label: str, dataset: KeypointDataset, angles: np.ndarray
 ) -> None:
     rows = dataset.labels == label
-    predicted = np.array(load_gestures("marshalling").classify_batch(angles[rows]), dtype=object)
+    predicted = np.array(load_gestures("marshalling").predict(angles[rows]).tolist(), dtype=object)
     assert float(np.mean(predicted == NOTHING)) >= 0.95, Counter(predicted)

@@ -83,7 +83,7 @@ def test_an_unsure_answer_or_a_none_class_is_nothing(data: tuple[np.ndarray, np.
 def test_missing_landmarks_give_nothing_not_a_guess(model: StaticHandClassifier) -> None:
     points, _ = _hands(3, np.random.default_rng(2))
     points[1, 8] = np.nan
-    names, scores = model.predict_with_score(points)
+    names, scores = model.decision(points)
     assert names[1] == NOTHING and scores[1] == 0.0
     assert names[0] != NOTHING
 

@@ -8,6 +8,7 @@ import pytest
 from wigwag.app import load_gestures, load_teleop
 from wigwag.control.teleop import Motion, TeleopController, TeleopLimits, TeleopProfile
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES
+from wigwag.recognizers import angle_row
 from wigwag.types import Event, Stop, Velocity
 
 GOLDEN = [
@@ -48,7 +49,7 @@ def test_golden_table_from_angles_to_gesture_to_command(
     gestures: str, angles: tuple[float, ...], gesture: str, command: Velocity | Stop | None
 ) -> None:
     templates = load_gestures(gestures)
-    assert templates.classify(dict(zip(ARM_ANGLE_NAMES, angles, strict=True))) == gesture
+    assert templates.predict(angle_row(dict(zip(ARM_ANGLE_NAMES, angles, strict=True))))[0] == gesture
     controller = TeleopController(load_teleop(None, gestures=gestures))
     # Start moving so that a stop has something to stop.
     _run(controller, next(n for n, m in controller.profile.mappings.items() if m != "stop"), 0.0, 5)

@@ -78,7 +78,7 @@ def test_a_joint_that_varies_freely_is_ignored() -> None:
     (template,) = learn_templates(angles, ["left_arm_signal"] * 300)
     assert template.errors[1] == IGNORED_ERROR
     assert (template.errors[[0, 2, 3]] < 40).all()
-    names = to_recognizer([template]).classify_batch(np.array([[90.0, 123.0, 90.0, 180.0]]))
+    names = to_recognizer([template]).predict(np.array([[90.0, 123.0, 90.0, 180.0]])).tolist()
     assert names == ["left_arm_signal"]
 
 
@@ -127,7 +127,7 @@ def test_the_yaml_loads_as_a_gesture_set_that_classifies_like_the_learnt_one(tmp
     path.write_text(gesture_set_yaml(templates, description='arms "learnt"', header=["made by a test"]))
     loaded = load_gestures(path)
     probe = np.vstack([_around(FORWARD, 50, 10.0, rng), rng.uniform(0, 360, (50, 4))])
-    assert loaded.classify_batch(probe) == to_recognizer(templates).classify_batch(probe)
+    assert loaded.predict(probe).tolist() == to_recognizer(templates).predict(probe).tolist()
     assert path.read_text().startswith("# made by a test\n")
     assert check([path]) == 0
 
@@ -197,7 +197,7 @@ def test_train_on_body_poses_writes_a_gesture_set_from_csv_or_openpose_folders(
         assert summary["gesture_accuracy"] == 1.0 and summary["none_accuracy"] == 1.0
         gestures = load_gestures(out)
         assert gestures.classes_ == ["forward"]
-        assert gestures.classify_batch(np.array([FORWARD, ARMS_DOWN])) == ["forward", NOTHING]
+        assert gestures.predict(np.array([FORWARD, ARMS_DOWN])).tolist() == ["forward", NOTHING]
     assert (tmp_path / "from_csv.yaml").read_text() == (tmp_path / "from_json.yaml").read_text().replace(
         "openpose", "poses.csv"
     )

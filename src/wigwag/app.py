@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -20,13 +21,15 @@ from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
+from wigwag.modelfile import MODEL_FORMATS, ModelFormat, model_format
 from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
-from wigwag.recognizers.arm_classifier import ArmPoseClassifier, is_arm_model
+from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
+from wigwag.registry import Registry
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
@@ -36,6 +39,7 @@ from wigwag.viz import contact_sheet
 
 __all__ = [
     "CONFIG_KINDS",
+    "ConfigKind",
     "arm_recognizer",
     "automaton_complexity",
     "automaton_controller",
@@ -72,7 +76,7 @@ def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
     """The arm-gesture stage ``wigwag run`` builds from a gesture set (name or path) or a
     trained arm classifier (``.npz``)."""
     if str(gestures).endswith(".npz"):
-        if not is_arm_model(gestures):
+        if model_format(gestures) != ArmPoseClassifier.FORMAT:
             raise ConfigError(f"{gestures}: not an arm pose model (wigwag train body poses --out model.npz)")
         return ArmPoseRecognizer(ArmPoseClassifier.load(gestures))
     return ArmPoseRecognizer(load_gestures(gestures))
@@ -153,7 +157,7 @@ def build_pipeline(
         profile = load_teleop(teleop, gestures=gestures)
     elif dynamic is None:
         hand_recognizer = HandGestureRecognizer.from_spec(hands, describe=bool(sinks), mirrored=mirrored)
-        recognizer, classes = hand_recognizer, hand_recognizer.classes()
+        recognizer, classes = hand_recognizer, hand_recognizer.classes_
         profile = load_teleop(teleop, gestures=hands)
     else:
         both = DynamicHandRecognizer.from_specs(
@@ -164,7 +168,7 @@ def build_pipeline(
             mirrored=mirrored,
             static_labels=tuple(still_labels),
         )
-        recognizer, classes = both, both.classes()
+        recognizer, classes = both, both.classes_
         profile = load_teleop(teleop, gestures=hands)
     controller: TeleopController | Sequencer
     stability, teleop_controller = teleop_stages(profile, filter_config=filter_config)
@@ -323,16 +327,6 @@ def run_macro(
     }
 
 
-#: The configuration models ``wigwag check`` knows, by kind.
-CONFIG_KINDS: dict[str, type[BaseModel]] = {
-    "gestures": GestureSetFile,
-    "teleop": TeleopProfile,
-    "finger_codes": FingerCodeFile,
-    "automata": AutomatonSpec,
-    "worlds": WorldFile,
-}
-
-
 def _check_gestures(path: Path, vocabulary: Sequence[str] | None) -> object:
     return arm_recognizer(path)
 
@@ -353,15 +347,33 @@ def _check_world(path: Path, vocabulary: Sequence[str] | None) -> object:
     return build_robot("sim", world=path)
 
 
-#: What ``wigwag run`` builds from a file of each kind, built by the same functions, so
-#: that ``check`` accepts exactly the files ``run`` accepts.
-_BUILDERS: dict[str, Callable[[Path, Sequence[str] | None], object]] = {
-    "gestures": _check_gestures,
-    "teleop": _check_teleop,
-    "finger_codes": _check_finger_codes,
-    "automata": _check_automaton,
-    "worlds": _check_world,
-}
+@dataclass(frozen=True)
+class ConfigKind:
+    """One kind of configuration file ``wigwag check`` knows.
+
+    ``model`` validates it (and gives ``--schema``); a file is of this kind when its top
+    level has one of ``keys``; ``build`` makes of it what ``wigwag run`` makes (by the same
+    functions, so that ``check`` accepts exactly the files ``run`` accepts); ``label``
+    names the kind in messages ("a gesture set").
+    """
+
+    model: type[BaseModel]
+    keys: tuple[str, ...]
+    build: Callable[[Path, Sequence[str] | None], object]
+    label: str
+
+
+#: The configuration kinds, asked in this order when telling a file's kind by its keys.
+CONFIG_KINDS: Registry[ConfigKind] = Registry("configuration kind")
+CONFIG_KINDS.register("gestures", ConfigKind(GestureSetFile, ("gestures",), _check_gestures, "a gesture set"))
+CONFIG_KINDS.register("teleop", ConfigKind(TeleopProfile, ("mappings",), _check_teleop, "a teleop profile"))
+CONFIG_KINDS.register(
+    "finger_codes", ConfigKind(FingerCodeFile, ("codes",), _check_finger_codes, "a finger-code table")
+)
+CONFIG_KINDS.register(
+    "automata", ConfigKind(AutomatonSpec, ("transitions", "initial_state"), _check_automaton, "an automaton")
+)
+CONFIG_KINDS.register("worlds", ConfigKind(WorldFile, ("rows", "image"), _check_world, "a world"))
 
 
 def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
@@ -378,31 +390,31 @@ def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
     if path.suffix.lower() == ".npz":
         return check_model_file(path)
     kind = _config_kind(path)
-    _BUILDERS[kind](path, vocabulary)
+    CONFIG_KINDS.get(kind).build(path, vocabulary)
     return kind
 
 
 def check_model_file(path: Path) -> str:
     """Load a model written by ``wigwag train`` as ``run``, ``spot`` or ``eval`` would and
     return what it is; a ConfigError naming the file when it is damaged or no wigwag model."""
-    from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
-    from wigwag.recognizers.sequence import load_sequence_model
-
-    if is_arm_model(path):
-        arms = arm_recognizer(path)
-        return f"arm pose model ({_gestures(len(arms.classes_))})"
-    if is_frame_spotter(path):
-        FrameSpotter.load(path)
-        return "frame spotter"
-    try:
+    fmt = _model_format_of(path)
+    if fmt is None or fmt.kind == "static hand model":
+        # A file of no known format fails as the hand model ``run --hands`` would load.
         hands = HandGestureRecognizer.from_spec(str(path))
-    except ConfigError as hand_error:
-        try:
-            sequences = load_sequence_model(path)
-        except ConfigError:
-            raise hand_error from None
-        return f"sequence model ({_gestures(len(sequences.classes_))})"
-    return f"static hand model ({_gestures(len(hands.classes()))})"
+        return f"static hand model ({_gestures(len(hands.classes_))})"
+    if fmt.kind == "arm pose model":
+        return f"arm pose model ({_gestures(len(arm_recognizer(path).classes_))})"
+    model = fmt.load(path)
+    classes = getattr(model, "classes_", None)
+    if fmt.kind == "sequence model" and classes is not None:
+        return f"sequence model ({_gestures(len(classes))})"
+    return str(fmt.kind)
+
+
+def _model_format_of(path: str | Path) -> ModelFormat | None:
+    """The registered format of a model file; None when it is unreadable or of no known format."""
+    tag = model_format(path)
+    return MODEL_FORMATS.get(tag) if tag is not None and tag in MODEL_FORMATS else None
 
 
 def _gestures(count: int) -> str:
@@ -412,20 +424,22 @@ def _gestures(count: int) -> str:
 def gesture_vocabulary(name_or_path: str) -> list[str]:
     """The gestures a recognizer can answer: an arm gesture set, a finger-code table or a
     trained hand or sequence model, by name or path."""
-    if name_or_path.endswith(".npz") and is_arm_model(name_or_path):
-        return arm_recognizer(name_or_path).classes_
     if name_or_path.endswith(".npz"):
-        try:
-            return HandGestureRecognizer.from_spec(name_or_path).classes()
-        except WigwagError:
-            from wigwag.recognizers.sequence import load_sequence_model
+        fmt = _model_format_of(name_or_path)
+        kind = None if fmt is None else fmt.kind
+        if kind == "arm pose model":
+            return arm_recognizer(name_or_path).classes_
+        if kind == "static hand model":
+            return HandGestureRecognizer.from_spec(name_or_path).classes_
+        from wigwag.recognizers.sequence import load_sequence_model
 
-            return [str(c) for c in load_sequence_model(Path(name_or_path)).classes_]
+        # Anything else answers as a sequence model would (or fails naming the file).
+        return [str(c) for c in load_sequence_model(Path(name_or_path)).classes_]
     is_code_table = name_or_path in shipped_configs("finger_codes") or (
         Path(name_or_path).is_file() and _config_kind(Path(name_or_path)) == "finger_codes"
     )
     if is_code_table:
-        return HandGestureRecognizer.from_spec(name_or_path).classes()
+        return HandGestureRecognizer.from_spec(name_or_path).classes_
     return [str(c) for c in load_gestures(name_or_path).classes_]
 
 
@@ -441,25 +455,18 @@ def automaton_complexity(path: Path) -> float | None:
 
 
 def _config_kind(path: Path) -> str:
-    """The kind of configuration a file holds, told by its top-level keys."""
+    """The kind of configuration a file holds: the first of :data:`CONFIG_KINDS` whose
+    keys its top level has."""
     data, _ = load_document(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: expected a mapping at the top level, got {type(data).__name__}")
-    if "gestures" in data:
-        return "gestures"
-    if "mappings" in data:
-        return "teleop"
-    if "codes" in data:
-        return "finger_codes"
-    if "transitions" in data or "initial_state" in data:
-        return "automata"
-    if "rows" in data or "image" in data:
-        return "worlds"
-    raise ConfigError(
-        f"{path}:1: cannot tell what this file configures: a gesture set has 'gestures', "
-        "a teleop profile has 'mappings', a finger-code table has 'codes', an automaton "
-        "has 'transitions', a world has 'rows' or 'image'"
+    for name, kind in CONFIG_KINDS.items():
+        if any(key in data for key in kind.keys):
+            return name
+    told = ", ".join(
+        f"{kind.label} has {' or '.join(repr(key) for key in kind.keys)}" for _, kind in CONFIG_KINDS.items()
     )
+    raise ConfigError(f"{path}:1: cannot tell what this file configures: {told}")
 
 
 def event_contact_sheet(video: Path, log: Path, out: Path) -> int:

@@ -344,7 +344,7 @@ def check(
     if schema is not None:
         if schema not in CONFIG_KINDS:
             raise WigwagError(f"--schema must be one of {', '.join(CONFIG_KINDS)}, got {schema!r}")
-        console.print_json(json.dumps(CONFIG_KINDS[schema].model_json_schema()))
+        console.print_json(json.dumps(CONFIG_KINDS.get(schema).model.model_json_schema()))
         return 0
     if not files:
         raise WigwagError(f"give the files to check, or --schema {'|'.join(CONFIG_KINDS)}")
@@ -1254,7 +1254,7 @@ def eval_(
     elif is_bag(data):
         session = read_session(data)
         recognizer = HandGestureRecognizer.from_spec(str(model))
-        evaluation = score_session(session, recognizer, known=recognizer.classes())
+        evaluation = score_session(session, recognizer, known=recognizer.classes_)
         rows = range(len(session.frames))
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)

@@ -17,6 +17,9 @@ that names the file and says what is wrong:
 Each model class then takes its arrays through :class:`ModelArrays`, which checks every
 array's shape and dtype against the metadata (layer sizes chain, class counts match the
 outputs, values are finite) and refuses arrays left over, so a model that loads can predict.
+
+:data:`MODEL_FORMATS` maps every recognizer's format tag to what it is and its loader, and
+:func:`model_format` reads a file's tag: the one way to tell model files apart.
 """
 
 from __future__ import annotations
@@ -28,12 +31,14 @@ import re
 import struct
 import zipfile
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wigwag.errors import ConfigError
+from wigwag.registry import Registry, load_target
 
 __all__ = [
     "MAX_MAGNITUDE",
@@ -42,7 +47,10 @@ __all__ = [
     "MAX_META_BYTES",
     "MAX_TOTAL_BYTES",
     "MIN_POSITIVE",
+    "MODEL_FORMATS",
     "ModelArrays",
+    "ModelFormat",
+    "model_format",
     "open_model_file",
     "read_model_file",
     "require_bool",
@@ -212,6 +220,54 @@ def open_model_file(path: str | Path, *, format: str, what: str) -> tuple[dict[s
     if meta["format"] != format:
         raise ConfigError(f"{path}: not a wigwag {what} (format {meta['format']!r})")
     return meta, ModelArrays(path, raw)
+
+
+@dataclass(frozen=True)
+class ModelFormat:
+    """What a recognizer model file of one format tag is, and how to load it.
+
+    ``kind`` is what ``wigwag check`` calls it ("arm pose model", "sequence model", ...);
+    ``loader`` is a lazy ``"module:callable"`` taking the path (imported by :meth:`load`,
+    so listing formats imports no recognizer).
+    """
+
+    kind: str
+    loader: str
+
+    def load(self, path: str | Path) -> Any:
+        """The model in ``path``; ConfigError naming the file when it is damaged."""
+        return load_target(self.loader)(path)
+
+
+_SEQUENCE = ModelFormat("sequence model", "wigwag.recognizers.sequence:load_sequence_model")
+
+#: Recognizer model files by the format tag in their metadata (each class's ``FORMAT`` or
+#: ``format``; tests check the two agree). A new kind of model file is one entry here.
+MODEL_FORMATS: Registry[ModelFormat] = Registry("model format")
+MODEL_FORMATS.register(
+    "wigwag.static_hand/1",
+    ModelFormat("static hand model", "wigwag.recognizers.static_hand:StaticHandClassifier.load"),
+)
+MODEL_FORMATS.register(
+    "wigwag.arm_pose/1",
+    ModelFormat("arm pose model", "wigwag.recognizers.arm_classifier:ArmPoseClassifier.load"),
+)
+MODEL_FORMATS.register(
+    "wigwag.frame_spotter/1",
+    ModelFormat("frame spotter", "wigwag.recognizers.frame_spotting:FrameSpotter.load"),
+)
+for _tag in ("hmm", "fused_hmm", "dtw", "mlp", "lstm", "minirocket", "ensemble"):
+    MODEL_FORMATS.register(f"wigwag.sequence.{_tag}/1", _SEQUENCE)
+
+
+def model_format(path: str | Path) -> str | None:
+    """The format tag of the model file ``path``; None when it is no readable model file."""
+    try:
+        meta, _ = read_model_file(path)
+    except ConfigError:
+        return None
+    tag: str = meta["format"]
+    return tag
 
 
 # -- checks on what a model file holds ------------------------------------------------------

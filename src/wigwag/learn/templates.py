@@ -345,7 +345,7 @@ def train_templates(
     train, test = train[used[train]], test[used[test]]
     x = np.asarray(angles, dtype=float)
     templates = learn_templates(x[train], y[train], none_labels=nothing, options=options)
-    said = np.array(to_recognizer(templates).classify_batch(x[test]) if len(test) else [], dtype=object)
+    said = np.array(to_recognizer(templates).predict(x[test]) if len(test) else [], dtype=object)
     return TemplateTraining(
         gestures=chosen,
         none_classes=nothing,

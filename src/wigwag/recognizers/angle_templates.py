@@ -28,6 +28,7 @@ __all__ = [
     "GestureSetFile",
     "GestureTemplate",
     "JointTolerance",
+    "angle_row",
     "literal_figure20_classify",
 ]
 
@@ -83,8 +84,9 @@ class GestureSetFile(BaseModel):
 class AngleTemplates:
     """Seed 000's template classifier over the four arm angles, in ARM_ANGLE_NAMES order.
 
-    ``classify`` and ``classify_batch`` answer names; ``predict_with_score`` also gives a
-    score in [0, 1]: 1 when every checked joint is exact, 0 at the tolerance.
+    ``predict`` answers names for angles (N, 4); ``decision`` also gives a score in
+    [0, 1]: 1 when every checked joint is exact, 0 at the tolerance. :func:`angle_row`
+    turns one set of named angles into such a row.
     """
 
     name = "angle_templates"
@@ -131,7 +133,7 @@ class AngleTemplates:
         """Distinct gesture names, in file order."""
         return list(dict.fromkeys(self.names))
 
-    def predict_with_score(self, angles: np.ndarray) -> tuple[list[str], np.ndarray]:
+    def decision(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and scores for angles (N, 4); rows with NaN in a checked joint never match it."""
         x = np.mod(np.atleast_2d(np.asarray(angles, dtype=float)), 360.0)
         diff = np.abs(x[:, None, :] - self.angles[None, :, :])
@@ -150,31 +152,25 @@ class AngleTemplates:
         relative = np.where(checked, np.clip(relative, 0.0, 1.0), 0.0).sum(axis=2) / counts
         scores = np.where(found, 1.0 - relative[np.arange(len(x)), best], 0.0)
         names = [self.names[b] if ok else NOTHING for b, ok in zip(best, found, strict=True)]
-        return names, scores
-
-    def classify_batch(self, angles: np.ndarray) -> list[str]:
-        """Gesture names for angles (N, 4) in ARM_ANGLE_NAMES column order."""
-        return self.predict_with_score(angles)[0]
-
-    def classify(self, angles: Mapping[str, float]) -> str:
-        """The gesture for one set of named angles; a joint left out counts as missing."""
-        return self.classify_with_score(angles)[0]
-
-    def classify_with_score(self, angles: Mapping[str, float]) -> tuple[str, float]:
-        unknown = set(angles) - set(ARM_ANGLE_NAMES)
-        if unknown:
-            raise KeyError(f"unknown joints {sorted(unknown)}; expected {', '.join(ARM_ANGLE_NAMES)}")
-        row = np.array([angles.get(joint, np.nan) for joint in ARM_ANGLE_NAMES], dtype=float)
-        names, scores = self.predict_with_score(row)
-        return names[0], float(scores[0])
+        return np.array(names, dtype=object), scores
 
     def predict(self, angles: np.ndarray) -> np.ndarray:
-        """scikit-learn style: an array of names (``"nothing"`` included) for (N, 4)."""
-        return np.array(self.classify_batch(angles), dtype=object)
+        """Gesture names (``"nothing"`` included) for angles (N, 4) in ARM_ANGLE_NAMES order."""
+        return self.decision(angles)[0]
 
     def score(self, angles: np.ndarray, labels: Sequence[str]) -> float:
         """Mean accuracy against expected names."""
         return float(np.mean(self.predict(angles) == np.asarray(labels, dtype=object)))
+
+
+def angle_row(angles: Mapping[str, float]) -> np.ndarray:
+    """One set of named arm angles as a row (1, 4) in ARM_ANGLE_NAMES order, for
+    :meth:`AngleTemplates.predict`; a joint left out is missing (NaN). KeyError for a name
+    that is no arm angle."""
+    unknown = set(angles) - set(ARM_ANGLE_NAMES)
+    if unknown:
+        raise KeyError(f"unknown joints {sorted(unknown)}; expected {', '.join(ARM_ANGLE_NAMES)}")
+    return np.array([[angles.get(joint, np.nan) for joint in ARM_ANGLE_NAMES]], dtype=float)
 
 
 def literal_figure20_classify(

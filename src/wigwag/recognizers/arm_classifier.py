@@ -24,7 +24,7 @@ from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
     arm_feature_vector,
 )
-from wigwag.modelfile import read_model_file
+from wigwag.modelfile import model_format
 from wigwag.recognizers.static_hand import StaticHandClassifier
 
 __all__ = ["ArmPoseClassifier", "is_arm_model"]
@@ -67,8 +67,4 @@ class ArmPoseClassifier(StaticHandClassifier):
 
 def is_arm_model(path: str | Path) -> bool:
     """Whether ``path`` is a model file written by :meth:`ArmPoseClassifier.save`."""
-    try:
-        meta, _ = read_model_file(path)
-    except ConfigError:
-        return False
-    return bool(meta.get("format") == _FORMAT)
+    return model_format(path) == _FORMAT

@@ -42,9 +42,15 @@ class ArmPoseRecognizer:
     def predict(self, layout: Layout, points: np.ndarray, world: np.ndarray | None = None) -> np.ndarray:
         """Names (``nothing`` included) for rows of image keypoints (N, J, 2) in ``layout``,
         one scale on both axes, and their 3D ``world`` keypoints when known (a dataset's rows)."""
+        return self.decision(layout, points, world)[0]
+
+    def decision(
+        self, layout: Layout, points: np.ndarray, world: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Names and scores for the rows :meth:`predict` takes."""
         if isinstance(self.model, AngleTemplates):
-            return self.model.predict(pose_arm_angles(layout, points, self.model.convention, world))
-        return self.model.predict(pose_arm_points(layout, points, self.model.angles, world))
+            return self.model.decision(pose_arm_angles(layout, points, self.model.convention, world))
+        return self.model.decision(pose_arm_points(layout, points, self.model.angles, world))
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
@@ -52,12 +58,12 @@ class ArmPoseRecognizer:
             return []
         if isinstance(self.model, AngleTemplates):
             angles = skeleton_arm_angles(operator, self.model.convention)
-            names, scores = self.model.predict_with_score(angles)
+            named, scores = self.model.decision(angles)
         else:
             points = skeleton_arm_points(operator, self.model.angles)
             angles = arm_angles_from_joints(points)
-            named, scores = self.model.predict_with_score(points[None])
-            names = named.tolist()
+            named, scores = self.model.decision(points[None])
+        names = named.tolist()
         payload = {"angles": dict(zip(ARM_ANGLE_NAMES, (float(a) for a in angles), strict=True))}
         score = float(scores[0]) if names[0] != NOTHING else 0.0
         return [Gesture(name=names[0], score=score, t=t, recognizer=self.name, payload=payload)]

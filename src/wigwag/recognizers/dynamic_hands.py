@@ -74,7 +74,8 @@ class _SpotterOptions(TypedDict):
 class HandRecognizer(Recognizer, Protocol):
     """The static side: a recognizer that also lists its classes (a :class:`HandGestureRecognizer`)."""
 
-    def classes(self) -> list[str]: ...
+    @property
+    def classes_(self) -> list[str]: ...
 
 
 class SequenceModel(Protocol):
@@ -334,10 +335,11 @@ class DynamicHandRecognizer:
         self._fed.clear()
         self._index = 0
 
-    def classes(self) -> list[str]:
+    @property
+    def classes_(self) -> list[str]:
         """The static recognizer's classes, then the dynamic gestures the labeller can name."""
         names = [str(c) for c in (self.labeller or self.detector).classes_]
-        static = self.static.classes()
+        static = self.static.classes_
         dynamic = [n for n in names if n not in self.static_labels and n not in static]
         return static + dynamic
 

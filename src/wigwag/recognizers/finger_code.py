@@ -88,7 +88,7 @@ class FingerCodeFile(BaseModel):
 class FingerCodeRecognizer:
     """Finger code → gesture name for hand landmarks (..., 21, D) in isotropic units.
 
-    ``predict`` / ``predict_with_score`` take stacked hands (N, 21, D), as the other
+    ``predict`` / ``decision`` take stacked hands (N, 21, D), as the other
     recognizers do. The score is 1 for a clean code and lower when a finger is within
     :data:`BORDERLINE` of its threshold; "nothing" scores 0. ``mirrored`` says whether the
     images were flipped (selfie view), which decides the person's left and right.
@@ -150,17 +150,17 @@ class FingerCodeRecognizer:
         score = float(np.clip(np.abs(margins).min() / BORDERLINE, 0.0, 1.0))
         return gesture, score, margins, side
 
-    def predict_with_score(self, points: np.ndarray) -> tuple[list[str], np.ndarray]:
+    def decision(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and scores for hands (N, 21, D)."""
         hands = np.asarray(points, dtype=float)
         if hands.ndim == 2:
             hands = hands[None]
         results = [self._one(hand) for hand in hands]
-        return [r[0] for r in results], np.array([r[1] for r in results], dtype=float)
+        return np.array([r[0] for r in results], dtype=object), np.array([r[1] for r in results], dtype=float)
 
     def predict(self, points: np.ndarray) -> np.ndarray:
         """scikit-learn style: an array of names (``"nothing"`` included) for (N, 21, D)."""
-        return np.array(self.predict_with_score(points)[0], dtype=object)
+        return self.decision(points)[0]
 
     def classify_points(self, points: np.ndarray, handedness: str | None = None) -> tuple[str, float]:
         """Name and score for one hand (21, D).

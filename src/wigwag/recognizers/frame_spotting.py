@@ -36,8 +36,8 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.features.context import CONTEXT_FEATURES, context_width
 from wigwag.modelfile import (
+    model_format,
     open_model_file,
-    read_model_file,
     require_int,
     require_names,
     require_number,
@@ -45,6 +45,7 @@ from wigwag.modelfile import (
     write_model_file,
 )
 from wigwag.recognizers.spotting import Detection
+from wigwag.types import NOTHING
 
 __all__ = ["FORMAT", "FrameSpotter", "is_frame_spotter"]
 
@@ -59,11 +60,7 @@ _MAX_FRAMES = 10_000  # far above any window, smoothing or gap a gesture could n
 
 def is_frame_spotter(path: str | Path) -> bool:
     """Whether ``path`` is a model file written by :meth:`FrameSpotter.save`."""
-    try:
-        meta, _ = read_model_file(path)
-    except ConfigError:
-        return False
-    return bool(meta.get("format") == FORMAT)
+    return model_format(path) == FORMAT
 
 
 @dataclass
@@ -256,6 +253,24 @@ class FrameSpotter:
     def frame_proba(self, frames: np.ndarray) -> np.ndarray:
         """Each frame's class probabilities (T, len(classes_)), before smoothing."""
         return self.proba_from_context(self.context(frames))
+
+    def predict_proba(self, frames: np.ndarray) -> np.ndarray:
+        """Each frame's smoothed class probabilities (T, len(classes_)) of a recording (T, D):
+        what :meth:`decision` and the spotter decide from."""
+        self._check_width(frames)
+        return self.smoothed(self.frame_proba(frames))
+
+    def decision(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each frame's gesture (``nothing`` for the none class or under the threshold) and
+        its smoothed probability, for a recording (T, D). Frame by frame: :meth:`spot`
+        gives the performances."""
+        answers = [self._gesture(row) for row in self.predict_proba(frames)]
+        names = [NOTHING if label is None else str(self.classes_[label]) for label, _ in answers]
+        return np.array(names, dtype=object), np.array([score for _, score in answers], dtype=float)
+
+    def predict(self, frames: np.ndarray) -> np.ndarray:
+        """The names of :meth:`decision`."""
+        return self.decision(frames)[0]
 
     @property
     def _none_index(self) -> int:

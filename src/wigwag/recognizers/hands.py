@@ -71,11 +71,30 @@ class HandGestureRecognizer:
         table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
         return cls(table, describe=describe)
 
-    def classes(self) -> list[str]:
-        """The gesture names this recognizer can answer."""
+    @property
+    def classes_(self) -> list[str]:
+        """The gesture names this recognizer can answer (never a none label: those answer
+        ``nothing``)."""
         if isinstance(self.classifier, FingerCodeRecognizer):
             return list(self.classifier.classes_)
         return [str(c) for c in self.classifier.classes_ if c not in self.classifier.none_labels]
+
+    def decision(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Names (``nothing`` included) and scores for hands (N, 21, D), given as the
+        classifier takes them: :func:`canonical_hand_points` rows for a trained model, the
+        landmarks as measured (:func:`~wigwag.features.hand.hand_points`) for finger codes."""
+        return self.classifier.decision(points)
+
+    def predict(self, points: np.ndarray) -> np.ndarray:
+        """The names of :meth:`decision`."""
+        return self.decision(points)[0]
+
+    def predict_proba(self, points: np.ndarray) -> np.ndarray:
+        """Class probabilities (N, len(classifier.classes_)) of a trained model; finger
+        codes have none (TypeError)."""
+        if isinstance(self.classifier, FingerCodeRecognizer):
+            raise TypeError("a finger-code table gives no class probabilities")
+        return self.classifier.predict_proba(points)
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture per hand in ``skeletons``, all hands of the frame in one batch."""

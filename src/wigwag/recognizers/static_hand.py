@@ -341,7 +341,7 @@ class StaticHandClassifier:
         """Class probabilities (N, len(classes_)); rows with missing landmarks are all zero."""
         return self.proba_from_features(self.transform(points, handedness))
 
-    def predict_with_score(
+    def decision(
         self, points: np.ndarray, handedness: Sequence[str | None] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown or unsure poses) and the top probability."""
@@ -374,7 +374,7 @@ class StaticHandClassifier:
         return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
-        return self.predict_with_score(points, handedness)[0]
+        return self.decision(points, handedness)[0]
 
     def score(
         self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None

@@ -170,12 +170,12 @@ class SequenceClassifier(ABC):
         )
         return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
 
-    def predict_with_score(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    def decision(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
         return self.decide(self.predict_proba(X, lengths))
 
     def predict(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
-        return self.predict_with_score(X, lengths)[0]
+        return self.decision(X, lengths)[0]
 
     def score(self, X: np.ndarray, y: Sequence[str], lengths: Sequence[int]) -> float:
         """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
