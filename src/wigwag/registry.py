@@ -64,8 +64,10 @@ class Registry(Generic[T]):
         self.error = error
         self._entries: dict[str, T | str] = {}
 
-    def register(self, name: str, target: T | str) -> None:
-        """Add ``target`` (an object, or a lazy ``"module:Attribute"`` string) as ``name``.
+    def register(self, name: str, target: T | str, *, before: str | None = None) -> None:
+        """Add ``target`` (an object, or a lazy ``"module:Attribute"`` string) as ``name``,
+        last in order or just ahead of the entry ``before`` (for ordered lookups whose last
+        entry catches everything).
 
         Registering the same target again is harmless, and so is registering an object
         under the name whose lazy string points at it (a class decorated with its own
@@ -79,7 +81,14 @@ class Registry(Generic[T]):
                 # The object itself stands in for its lazy name from now on.
                 self._entries[name] = target
             return
-        self._entries[name] = target
+        if before is None or name in self._entries:
+            self._entries[name] = target
+            return
+        if before not in self._entries:
+            raise self.unknown(before)
+        entries = list(self._entries.items())
+        at = [key for key, _ in entries].index(before)
+        self._entries = dict([*entries[:at], (name, target), *entries[at:]])
 
     def copy(self) -> Registry[T]:
         """A registry of the same kind holding the same entries (for tests that register

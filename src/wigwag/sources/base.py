@@ -243,9 +243,7 @@ SOURCES.register(
         ),
     ),
 )
-SOURCES.register(
-    "image_folder", SourceKind(accepts=lambda spec, path: path.is_dir(), open=_open_image_folder)
-)
+SOURCES.register("images", SourceKind(accepts=lambda spec, path: path.is_dir(), open=_open_image_folder))
 SOURCES.register(
     "gif",
     SourceKind(
