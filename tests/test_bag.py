@@ -402,9 +402,7 @@ def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     folder = tmp_path_factory.mktemp("chunked")
     bag, log = folder / "session.mcap", folder / "run.jsonl"
     recorder = BagRecorder(bag, flush_seconds=0.001)
-    build_pipeline(
-        SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[recorder]
-    ).run()
+    build_pipeline(SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[recorder]).run()
     return Recorded(bag, log, read_session(bag))
 
 

@@ -107,7 +107,7 @@ def test_a_config_file_with_an_unknown_key_names_its_line_and_the_key_it_meant(t
 def test_a_bad_flag_value_is_an_error_naming_the_flag_and_sends_nothing() -> None:
     for words, expected in [
         (["--fps", "-1"], "--fps: Input should be greater than 0"),
-        (["--robot", "sym"], "unknown robot 'sym' (did you mean 'sim'?); known robots: log, ros2, sim"),
+        (["--robot", "sym"], "unknown robot 'sym' (did you mean 'sim'? known robots: log, ros2, sim)"),
         (["--image-size", "big"], "--image-size: must look like 1280x720"),
     ]:
         result = runner.invoke(app, ["run", "--source", "walk.mp4", *words])

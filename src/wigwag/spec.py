@@ -110,11 +110,8 @@ class EstimatorSpec(_Section):
     def _known_estimator(cls, value: str) -> str:
         from wigwag.estimators import ESTIMATORS
 
-        known = ("auto", *ESTIMATORS)
-        if value not in known:
-            close = difflib.get_close_matches(value, known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"unknown estimator {value!r}{hint}; known: {', '.join(known)}")
+        if value != "auto" and value not in ESTIMATORS:
+            raise ValueError(f"{ESTIMATORS.unknown(value)} (or auto)")
         return value
 
 
@@ -218,11 +215,10 @@ class RobotSpec(_Section):
     @field_validator("robot")
     @classmethod
     def _known_robot(cls, value: str) -> str:
-        known = ("log", "ros2", "sim")
-        if value not in known:
-            close = difflib.get_close_matches(value, known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"unknown robot {value!r}{hint}; known robots: {', '.join(known)}")
+        from wigwag.robots.base import ROBOTS
+
+        if value not in ROBOTS:
+            raise ValueError(str(ROBOTS.unknown(value)))
         return value
 
 
