@@ -41,8 +41,12 @@ from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.codec import time_from_seconds
 from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
-from wigwag.ros.nodes import LaunchOptions, launch_main
+from wigwag.ros.nodes import launch_main
 from wigwag.ros.transport import DdsTransport
+from wigwag.spec import command_spec
+
+#: What ``wigwag launch`` starts from: its own defaults (a ros2 robot behind a guard).
+LAUNCH = command_spec("launch")
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
 TIMEOUT = 10.0
@@ -473,7 +477,7 @@ def test_a_guard_killed_under_launch_is_replaced_and_its_replacement_stops_the_r
 ) -> None:
     monkeypatch.setenv("WIGWAG_TEST_PIDS", str(tmp_path))
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
-    options = LaunchOptions(source="unused.mp4", robot_namespace=namespace, watchdog=WATCHDOG)
+    options = LAUNCH.replace(source="unused.mp4", robot_namespace=namespace, guard_watchdog=WATCHDOG)
     codes: list[int] = []
     with DdsTransport() as dds, caplog.at_level(logging.INFO, logger="wigwag.ros.nodes"):
         cmd_vel = dds.subscription(f"{namespace}/cmd_vel", Twist, qos=QosProfile(depth=1000))

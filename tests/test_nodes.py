@@ -62,20 +62,24 @@ from wigwag.ros.messages import Twist, Vector3
 from wigwag.ros.nodes import (
     ControllerOptions,
     EstimatorOptions,
-    LaunchOptions,
     RecognizerOptions,
     launch_commands,
     launch_main,
+    node_specs,
 )
 from wigwag.ros.transport import DdsTransport
 from wigwag.skeletons import BODY25, MP_HAND21, MP_POSE33, convert
 from wigwag.sources import open_source
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
+from wigwag.spec import command_spec
 from wigwag.types import Event, Gesture, Layout, Skeleton
 
 from .conftest import SHARED_DATA
 from .test_codec import assert_same_skeleton
+
+#: What ``wigwag launch`` starts from: its own defaults (a ros2 robot behind a guard).
+LAUNCH = command_spec("launch")
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
 TIMEOUT = 10.0
@@ -190,9 +194,9 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: ControllerOptions(cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
         (lambda: ControllerOptions(robot="ros2", world="warehouse"), "simulator map"),
         (lambda: ControllerOptions(input_timeout=math.inf), "input_timeout"),
-        (lambda: LaunchOptions(source="0", watchdog=-1.0), "watchdog"),
-        (lambda: LaunchOptions(source="0", discovery="lan"), "discovery must be one of"),
-        (lambda: LaunchOptions(source="0", discovery="off"), "no node can find another"),
+        (lambda: node_specs(LAUNCH.replace(source="0", guard_watchdog=-1.0)), "watchdog"),
+        (lambda: node_specs(LAUNCH.replace(source="0", discovery="lan")), "discovery must be one of"),
+        (lambda: node_specs(LAUNCH.replace(source="0", discovery="off")), "no node can find another"),
         (lambda: ControllerOptions(discovery="Localhost"), "controller: .*did you mean 'localhost'"),
         (lambda: RecognizerOptions(static_peers=("a;b",)), "recognizer: static peer 'a;b'"),
     ],
@@ -205,7 +209,7 @@ def test_bad_node_options_raise_config_error_naming_the_option(
 
 
 def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
-    options = LaunchOptions(source="video.mp4", reliable=True, log=Path("out/run.jsonl"))
+    options = LAUNCH.replace(source="video.mp4", reliable=True, log=Path("out/run.jsonl"))
 
     commands = launch_commands(options, program=("wigwag", "node"))
 
@@ -218,11 +222,11 @@ def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
     assert commands["recognizer"][-4:] == ["--wait-for", "controller", "--namespace", "/wigwag"]
     assert commands["estimator"][3:5] == ["--source", "video.mp4"]
     assert "--wait-for" in commands["estimator"] and "recognizer" in commands["estimator"]
-    assert "guard" not in launch_commands(LaunchOptions(source="0", robot="sim"))
+    assert "guard" not in launch_commands(LAUNCH.replace(source="0", robot="sim"))
 
 
 def test_launch_gives_every_node_the_discovery_scope() -> None:
-    options = LaunchOptions(source="video.mp4", discovery="localhost", static_peers=("10.0.0.5", "robot"))
+    options = LAUNCH.replace(source="video.mp4", discovery="localhost", static_peers=("10.0.0.5", "robot"))
 
     commands = launch_commands(options, program=("wigwag", "node"))
 
@@ -241,7 +245,7 @@ def test_launch_refuses_to_start_nodes_that_could_not_discover_each_other(
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
 
     with pytest.raises(ConfigError, match="no node can find another"):
-        launch_main(LaunchOptions(source="video.mp4"), program=("/no/such/program",))
+        launch_main(LAUNCH.replace(source="video.mp4"), program=("/no/such/program",))
 
 
 def test_launch_dry_run_prints_the_commands_and_bad_input_exits_2() -> None:
@@ -608,7 +612,7 @@ def test_the_recognizer_node_refuses_dynamic_gestures_without_a_static_side() ->
 
 
 def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:
-    options = LaunchOptions(source="v.mp4", hands="a.npz", dynamic="d.npz", still_labels=("Stop",))
+    options = LAUNCH.replace(source="v.mp4", hands="a.npz", dynamic="d.npz", still_labels=("Stop",))
     commands = launch_commands(options, program=("wigwag", "node"))
     recognizer = commands["recognizer"]
     assert recognizer[recognizer.index("--dynamic") + 1] == "d.npz"

@@ -173,3 +173,40 @@ def test_inline_robot_options_are_checked_like_an_options_file() -> None:
 def test_an_unknown_field_name_in_code_gets_a_hint() -> None:
     with pytest.raises(ConfigError, match="no pipeline option 'gesture' \\(did you mean 'gestures'\\?\\)"):
         PipelineSpec.of(gesture="marshalling")
+
+
+def test_check_accepts_a_pipeline_spec_that_run_would_build(tmp_path: Path) -> None:
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("source:\n  source: walk.mp4\nrecognizer:\n  gestures: cycling\nrobot:\n  robot: log\n")
+
+    result = runner.invoke(app, ["check", str(config)])
+
+    assert result.exit_code == 0, result.output
+    assert "pipeline" in result.output
+
+
+def test_check_refuses_a_pipeline_spec_naming_a_gesture_set_that_does_not_exist(tmp_path: Path) -> None:
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("recognizer:\n  gestures: marshaling\n")
+
+    result = runner.invoke(app, ["check", str(config)])
+
+    assert result.exit_code == 1
+    message = " ".join(result.stderr.split())
+    assert "pipeline.yaml" in message and "did you mean 'marshalling'" in message
+
+
+def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) -> None:
+    bag = tmp_path / "session"
+    spec = PipelineSpec.of(robot="sim", gestures="marshalling", n=8, record=bag)
+    from wigwag.ros.bag import BagRecorder, read_session
+
+    recorder = BagRecorder(bag, spec=spec.model_dump(mode="json"))
+    build_pipeline(SyntheticOperator(), spec, taps=[recorder]).run()
+    recorder.close()
+
+    assert read_session(bag).header["spec"]["filter"]["n"] == 8
+    # Replayed with the recorded filter (n=8) the commands are the recording's; with the
+    # profile's own window (--filter-n 6) they move.
+    assert runner.invoke(app, ["replay", str(bag), "--check"]).exit_code == 0
+    assert runner.invoke(app, ["replay", str(bag), "--check", "--filter-n", "6"]).exit_code == 1

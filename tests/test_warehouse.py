@@ -180,12 +180,13 @@ def test_record_then_replay_gives_the_same_commands_and_eval_reads_the_bag(
     setup = {"hands": str(model), "automaton": "warehouse_asl", "world": "warehouse"}
     assert run(source=str(frames), fps=FPS, record=bag, json_summary=True, **setup) == 0
     capsys.readouterr()
-    # Recognition and control re-run on the recorded keypoints: the same commands, times too.
-    assert replay(bag, robot="sim", check=True, json_summary=True, **setup) == 0
+    # Recognition and control re-run on the recorded keypoints with the recorded spec (the
+    # model, the automaton, the simulator in its world): the same commands, times too.
+    assert replay(bag, check=True, json_summary=True) == 0
     replayed = json.loads(capsys.readouterr().out)
     assert replayed["differences"] == [] and replayed["replayed_commands"] == replayed["recorded_commands"]
     # The model agrees with the recording frame by frame (it is the model that recorded it).
     assert eval_(bag, model=model, json_output=True) == 0
     assert json.loads(capsys.readouterr().out)["accuracy"] == 1.0
     # A different automaton replays to different commands, and --check says so.
-    assert replay(bag, hands=str(model), check=True, json_summary=True) == 1
+    assert replay(bag, automaton="warehouse", check=True, json_summary=True) == 1

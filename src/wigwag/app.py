@@ -33,7 +33,7 @@ from wigwag.registry import Registry
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
-from wigwag.spec import PipelineSpec, RobotSpec
+from wigwag.spec import PipelineSpec, RobotSpec, load_spec
 from wigwag.tracking import OperatorTracker
 from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
@@ -405,6 +405,31 @@ def _check_world(path: Path, vocabulary: Sequence[str] | None) -> object:
     return build_robot("sim", world=path)
 
 
+def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
+    # The stages run builds from the spec; not the source (a camera would open) and not a
+    # ros2 robot (it would join DDS), whose options are checked instead.
+    spec = load_spec(path)
+    try:
+        return _pipeline_stages(spec, vocabulary)
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {err}") from err
+
+
+def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
+    recognizer, classes, profile = _recognizer_stage(spec, describe=False)
+    stages: list[object] = [recognizer, teleop_stages(profile, filter_overrides=spec.filter.overrides())]
+    if spec.controller.automaton is not None:
+        stages.append(automaton_controller(spec.controller.automaton, vocabulary=vocabulary or classes))
+    robot = spec.robot
+    if robot.robot == "ros2":
+        if robot.robot_options is not None:
+            load_robot_options(robot.robot_options, "ros2")
+        check_robot_options(dict(robot.options), "ros2")
+    else:
+        stages.append(build_robot_from_spec(robot))
+    return stages
+
+
 @dataclass(frozen=True)
 class ConfigKind:
     """One kind of configuration file ``wigwag check`` knows.
@@ -432,6 +457,10 @@ CONFIG_KINDS.register(
     "automata", ConfigKind(AutomatonSpec, ("transitions", "initial_state"), _check_automaton, "an automaton")
 )
 CONFIG_KINDS.register("worlds", ConfigKind(WorldFile, ("rows", "image"), _check_world, "a world"))
+CONFIG_KINDS.register(
+    "pipeline",
+    ConfigKind(PipelineSpec, tuple(PipelineSpec.model_fields), _check_pipeline, "a pipeline spec"),
+)
 
 
 def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:

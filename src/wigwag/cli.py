@@ -98,7 +98,7 @@ from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
 from wigwag.sources.synthetic import SyntheticOperator
-from wigwag.spec import PipelineSpec
+from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
@@ -212,9 +212,10 @@ def run(
     if source.source is None:
         raise WigwagError("--source is required (or source.source in --config)")
     # Made first, so that an existing bag is refused before anything runs.
-    taps = (
-        [] if sinks_spec.record is None else [BagRecorder(sinks_spec.record, images=sinks_spec.record_images)]
-    )
+    taps = []
+    if sinks_spec.record is not None:
+        recorded_spec = spec.model_dump(mode="json")
+        taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
     opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
     paced: Source = PacedSource(opened) if source.realtime and not getattr(opened, "live", False) else opened
     with paced as frames:
@@ -367,14 +368,20 @@ def replay(
     bag: Annotated[Path, typer.Argument(help="A session recorded with wigwag run --record.")],
     *,
     spec: PipelineSpec,
+    flags_given: dict[str, Any],
+    from_config: bool,
     check: Annotated[
         bool,
         typer.Option("--check", help="Compare the commands with the recorded ones; exit 1 on a difference."),
     ] = False,
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
-    """Re-run recognition and control on a recorded session's keypoints."""
+    """Re-run recognition and control on a recorded session's keypoints, with the pipeline
+    spec it was recorded with (unless --config gives another) and the options given."""
     session = read_session(bag)
+    recorded = session.header.get("spec")
+    if isinstance(recorded, dict) and not from_config:
+        spec = apply_flags(replay_spec(recorded, where=str(bag)), "replay", flags_given)
     with tempfile.TemporaryDirectory() as scratch:
         log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)

@@ -66,7 +66,10 @@ def _parameter(flag: Flag) -> inspect.Parameter | None:
 def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..., _Result]]:
     """Decorate ``func(*, spec, **own) -> int`` into a command taking ``command``'s spec
     flags, ``--config`` and ``--print-config`` besides its own parameters (with
-    ``--print-config`` it prints the spec and returns None)."""
+    ``--print-config`` it prints the spec and returns None). A ``func`` with a
+    ``flags_given`` parameter also gets the flags given (parameter name → value) and, as
+    ``from_config``, whether ``--config`` was, to write them over another spec (``replay``:
+    the recorded one)."""
 
     def decorate(func: Callable[..., _Result]) -> Callable[..., _Result]:
         own = inspect.signature(func)
@@ -74,8 +77,9 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         own_parameters = [
             p.replace(annotation=hints.get(p.name, p.annotation))
             for p in own.parameters.values()
-            if p.name != "spec"
+            if p.name not in ("spec", "flags_given", "from_config")
         ]
+        wants_flags = "flags_given" in own.parameters
         flag_parameters = [p for p in map(_parameter, flags_of(command)) if p is not None]
         flag_names = {p.name for p in flag_parameters}
         clash = flag_names & {p.name for p in own_parameters}
@@ -116,6 +120,9 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             if print_config:
                 Console(soft_wrap=True).print(spec_yaml(spec), end="", highlight=False, markup=False)
                 return 0 if own.return_annotation in (int, "int") else None
+            if wants_flags:
+                values["flags_given"] = {name: value for name, value in given.items() if value is not None}
+                values["from_config"] = config is not None
             return func(spec=spec, **values)
 
         wrapper.__signature__ = inspect.Signature(parameters)  # type: ignore[attr-defined]

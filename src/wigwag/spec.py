@@ -47,6 +47,7 @@ __all__ = [
     "command_spec",
     "flags_of",
     "load_spec",
+    "replay_spec",
     "spec_yaml",
 ]
 
@@ -335,23 +336,25 @@ COMMANDS: dict[str, CommandOptions] = {
         fields=("automaton", "robot", "robot_options", "world", "trajectory"),
         defaults={"automaton": "warehouse", "world": "warehouse"},
     ),
-    # The nodes take no tracker or filter options yet: the recognizer node builds them
-    # from the teleop profile alone.
     "launch": CommandOptions(
-        ("source", "estimator", "recognizer"),
+        ("source", "estimator", "tracker", "recognizer", "filter"),
         fields=(
             "teleop",
             "automaton",
+            "input_timeout",
             "robot",
+            "world",
+            "robot_options",
             "robot_namespace",
             "stamped",
             "guard_watchdog",
+            "max_rate",
+            "max_linear",
+            "max_angular",
             "log",
             "reliable",
-            *_NODE_WIRING[:1],
-            *_NODE_WIRING[2:],
+            *_NODE_WIRING,
         ),
-        without=("image_size",),
         defaults={"robot": "ros2"},
     ),
     "node estimator": CommandOptions(
@@ -359,7 +362,7 @@ COMMANDS: dict[str, CommandOptions] = {
         fields=("hands", "reliable", "frame_id", "markers", "wait_for", "wait_timeout", *_NODE_WIRING),
     ),
     "node recognizer": CommandOptions(
-        ("recognizer",),
+        ("tracker", "recognizer", "filter"),
         fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_NODE_WIRING),
     ),
     "node controller": CommandOptions(
@@ -438,6 +441,22 @@ def apply_flags(spec: PipelineSpec, command: str, given: Mapping[str, Any]) -> P
     except ConfigError as err:
         by_path = {flag.path: flag.name for flag in flags.values()}
         raise ConfigError(_flag_message(str(err), by_path)) from None
+
+
+def replay_spec(recorded: Mapping[str, Any], *, where: str) -> PipelineSpec:
+    """The spec ``replay`` runs for a session recorded with spec ``recorded`` (its JSON):
+    the same recognizers, filter, tracker and controller; no sinks; and the recorded robot
+    only when it was the simulator, else the log robot, so a replay never drives a real
+    robot unless ``--robot`` says so. A recorded spec this wigwag cannot read is a
+    ConfigError naming ``where`` (the bag)."""
+    try:
+        spec = PipelineSpec.model_validate(dict(recorded))
+    except ValidationError as err:
+        raise ConfigError(
+            f"{where}: the recorded pipeline spec is not one this wigwag reads: {err}"
+        ) from None
+    robot = spec.robot if spec.robot.robot == "sim" else command_spec("replay").robot
+    return spec.model_copy(update={"source": SourceSpec(), "sinks": SinksSpec(), "robot": robot})
 
 
 def load_spec(path: Path) -> PipelineSpec:

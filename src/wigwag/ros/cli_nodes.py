@@ -87,26 +87,10 @@ def controller(*, spec: PipelineSpec) -> None:
 @spec_command("node guard")
 def guard(*, spec: PipelineSpec) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
-    from wigwag.ros.guard import GuardOptions, guard_main
+    from wigwag.ros.guard import guard_main
+    from wigwag.ros.nodes import guard_options
 
-    guard, nodes = spec.guard, spec.nodes
-    _exit(
-        lambda: guard_main(
-            GuardOptions(
-                input=guard.guard_input,
-                output=guard.guard_output,
-                watchdog=guard.guard_watchdog,
-                max_rate=guard.max_rate,
-                max_linear=guard.max_linear,
-                max_angular=guard.max_angular,
-                stamped=spec.robot.stamped,
-                namespace=spec.robot.robot_namespace,
-                domain_id=nodes.domain_id,
-                discovery=nodes.discovery,
-                static_peers=nodes.static_peers,
-            )
-        )
-    )
+    _exit(lambda: guard_main(guard_options(spec)))
 
 
 @spec_command("launch")
@@ -118,15 +102,16 @@ def launch(
     ] = False,
 ) -> None:
     """Run the pipeline split into ROS 2 nodes (estimator, recognizer, controller, guard) on one source."""
-    from wigwag.ros.nodes import launch_commands, launch_main, launch_options
+    from wigwag.ros.nodes import launch_commands, launch_main
 
     def run() -> int:
-        options = launch_options(spec)
+        if spec.source.source is None:
+            raise WigwagError("launch: --source is required (or source.source in --config)")
         if dry_run:
-            for argv in launch_commands(options, program=("wigwag", "node")).values():
+            for argv in launch_commands(spec, program=("wigwag", "node")).values():
                 typer.echo(shlex.join(argv))
             return 0
-        return launch_main(options)
+        return launch_main(spec)
 
     _exit(run)
 

@@ -95,7 +95,6 @@ Importing this module needs the ``cyclonedds`` package.
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import logging
 import signal
 import subprocess
@@ -103,11 +102,11 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from wigwag.app import build_pipeline, build_robot, estimator_stage
+from wigwag.app import build_pipeline, build_robot, estimator_stage, load_robot_options
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -143,7 +142,7 @@ from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, SourceBase, open_source
-from wigwag.spec import PipelineSpec, flags_of
+from wigwag.spec import FilterSpec, PipelineSpec, TrackerSpec, command_spec, flags_of
 from wigwag.types import Command, Frame
 
 __all__ = [
@@ -161,16 +160,17 @@ __all__ = [
     "ControllerOptions",
     "EstimatorOptions",
     "GuardOptions",
-    "LaunchOptions",
     "RecognizerOptions",
     "controller_main",
     "controller_options",
     "estimator_main",
     "estimator_options",
     "guard_main",
+    "guard_options",
     "launch_commands",
     "launch_main",
-    "launch_options",
+    "node_arguments",
+    "node_specs",
     "recognizer_main",
     "recognizer_options",
 ]
@@ -318,6 +318,8 @@ class RecognizerOptions:
     still_labels: tuple[str, ...] = ()
     discovery: str | None = None
     static_peers: tuple[str, ...] = ()
+    tracker: TrackerSpec = field(default_factory=TrackerSpec)
+    filter: FilterSpec = field(default_factory=FilterSpec)
 
     def __post_init__(self) -> None:
         _common(
@@ -336,12 +338,14 @@ class ControllerOptions:
     ``gestures``, ``hands``, ``teleop`` (the profile, chosen as ``build_pipeline`` does),
     ``automaton`` (sequence an automaton instead of teleop) and ``world`` (the simulator's
     map); ``robot``: ``ros2`` (Twists on ``robot_namespace``/``cmd_vel_topic``,
-    TwistStamped with ``stamped``), ``sim`` or ``log``; ``log``: the ``--log`` JSONL file;
-    ``input_timeout``: seconds without ``events`` after which the robot is stopped as if
-    the operator were lost; ``wait_robot``: say ready only once the robot's ``cmd_vel``
-    has a subscriber (the guard); ``reliable``, ``drain``, ``namespace``, ``domain_id`` as
-    for the recognizer; ``discovery`` and ``static_peers`` as for the estimator (the ros2
-    robot shares them: one scope per domain and process).
+    TwistStamped with ``stamped``), ``sim`` or ``log``; ``robot_options``: the back end's
+    options file (as ``wigwag run --robot-options``; the topic options above win for
+    ros2); ``log``: the ``--log`` JSONL file; ``input_timeout``: seconds without
+    ``events`` after which the robot is stopped as if the operator were lost;
+    ``wait_robot``: say ready only once the robot's ``cmd_vel`` has a subscriber (the
+    guard); ``reliable``, ``drain``, ``namespace``, ``domain_id`` as for the recognizer;
+    ``discovery`` and ``static_peers`` as for the estimator (the ros2 robot shares them:
+    one scope per domain and process).
     """
 
     gestures: str = "marshalling"
@@ -354,6 +358,7 @@ class ControllerOptions:
     cmd_vel_topic: str = "cmd_vel_in"
     stamped: bool = False
     log: Path | None = None
+    robot_options: Path | None = None
     input_timeout: float = 0.5
     wait_robot: bool = False
     reliable: bool = False
@@ -414,6 +419,8 @@ def recognizer_options(spec: PipelineSpec) -> RecognizerOptions:
         dynamic=recognizer.dynamic,
         labeller=recognizer.labeller,
         still_labels=recognizer.still_labels,
+        tracker=spec.tracker,
+        filter=spec.filter,
         **_scope_of(spec),
     )
 
@@ -432,6 +439,7 @@ def controller_options(spec: PipelineSpec) -> ControllerOptions:
         cmd_vel_topic=robot.cmd_vel_topic,
         stamped=robot.stamped,
         log=spec.sinks.log,
+        robot_options=robot.robot_options,
         input_timeout=spec.controller.input_timeout,
         wait_robot=spec.nodes.wait_robot,
         reliable=spec.nodes.reliable,
@@ -440,33 +448,21 @@ def controller_options(spec: PipelineSpec) -> ControllerOptions:
     )
 
 
-def launch_options(spec: PipelineSpec) -> LaunchOptions:
-    """What ``wigwag launch`` takes from a pipeline spec."""
-    recognizer, source = spec.recognizer, spec.source
-    if source.source is None:
-        raise ConfigError("launch: --source is required (or source.source in --config)")
-    return LaunchOptions(
-        source=source.source,
-        gestures=recognizer.gestures,
-        hands=recognizer.hands,
-        dynamic=recognizer.dynamic,
-        labeller=recognizer.labeller,
-        still_labels=recognizer.still_labels,
-        teleop=spec.controller.teleop,
-        automaton=spec.controller.automaton,
-        mirrored=spec.estimator.mirrored,
-        fps=source.fps,
-        max_frames=source.max_frames,
-        realtime=source.realtime,
-        robot=spec.robot.robot,
-        robot_namespace=spec.robot.robot_namespace,
+def guard_options(spec: PipelineSpec) -> GuardOptions:
+    """What ``wigwag node guard`` takes from a pipeline spec."""
+    guard, nodes = spec.guard, spec.nodes
+    return GuardOptions(
+        input=guard.guard_input,
+        output=guard.guard_output,
+        watchdog=guard.guard_watchdog,
+        max_rate=guard.max_rate,
+        max_linear=guard.max_linear,
+        max_angular=guard.max_angular,
         stamped=spec.robot.stamped,
-        watchdog=spec.guard.guard_watchdog,
-        log=spec.sinks.log,
-        reliable=spec.nodes.reliable,
-        namespace=spec.nodes.namespace,
-        discovery=spec.nodes.discovery,
-        static_peers=spec.nodes.static_peers,
+        namespace=spec.robot.robot_namespace,
+        domain_id=nodes.domain_id,
+        discovery=nodes.discovery,
+        static_peers=nodes.static_peers,
     )
 
 
@@ -568,11 +564,15 @@ def _in_process_stages(
     dynamic: str | None = None,
     labeller: str | None = None,
     still_labels: tuple[str, ...] = (),
+    tracker: TrackerSpec | None = None,
+    filter: FilterSpec | None = None,
 ) -> Pipeline:
     """The stages exactly as :func:`wigwag.app.build_pipeline` configures them for ``wigwag
     run``, so a split run cannot drift from the in-process one."""
+    spec = PipelineSpec(tracker=tracker or TrackerSpec(), filter=filter or FilterSpec())
     return build_pipeline(
         _NoFrames(),
+        spec,
         gestures=gestures,
         hands=hands,
         teleop=teleop,
@@ -698,6 +698,7 @@ def recognizer_main(options: RecognizerOptions) -> int:
     stages = _in_process_stages(
         gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored,
         dynamic=options.dynamic, labeller=options.labeller, still_labels=options.still_labels,
+        tracker=options.tracker, filter=options.filter,
     )  # fmt: skip
     with stop_requested("recognizer") as stop:
         try:
@@ -790,15 +791,19 @@ def _build_controller_robot(options: ControllerOptions) -> Robot:
     if options.robot == "ros2":
         from wigwag.robots.ros2 import Ros2Robot
 
-        return Ros2Robot(
-            namespace=options.robot_namespace,
-            cmd_vel_topic=options.cmd_vel_topic,
-            stamped=options.stamped,
-            domain_id=options.domain_id,
-            discovery=options.discovery,
-            static_peers=options.static_peers,
-        )
-    return build_robot(options.robot, world=options.world)
+        given: dict[str, Any] = {}
+        if options.robot_options is not None:
+            given = load_robot_options(options.robot_options, "ros2")
+        given |= {
+            "namespace": options.robot_namespace,
+            "cmd_vel_topic": options.cmd_vel_topic,
+            "stamped": options.stamped,
+            "domain_id": options.domain_id,
+            "discovery": options.discovery,
+            "static_peers": options.static_peers,
+        }
+        return Ros2Robot(**given)
+    return build_robot(options.robot, world=options.world, options=options.robot_options)
 
 
 def _log_line(message: EventsMessage, commands: Sequence[Command], report: Any) -> dict[str, Any]:
@@ -1000,160 +1005,69 @@ def _control(run: _ControllerRun, stop: StopRequest) -> None:
 # --- Launch ----------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class LaunchOptions:
-    """What ``wigwag launch`` takes: one split pipeline over ``source``.
-
-    Estimator: ``source``, ``fps``, ``max_frames``, ``realtime``, ``mirrored``; ``hands``
-    (a finger-code table or model) also makes the estimator MediaPipe Hands. Recognizer
-    and controller: ``gestures``, ``hands``, ``teleop``, ``automaton``; the recognizer also
-    ``dynamic``, ``labeller``, ``still_labels``. Robot: ``robot``
-    (``ros2``: the controller publishes on ``robot_namespace``/``cmd_vel_in`` and a guard
-    relays it to ``cmd_vel`` with a ``watchdog``; ``sim`` or ``log``: no guard);
-    ``stamped`` for TwistStamped. ``log`` is the controller's JSONL; ``reliable``,
-    ``namespace``, ``discovery`` and ``static_peers`` as for the nodes (given to all).
-    A guard that dies is started again (see :func:`launch_main`)."""
-
-    source: str
-    gestures: str = "marshalling"
-    hands: str | None = None
-    dynamic: str | None = None
-    labeller: str | None = None
-    still_labels: tuple[str, ...] = ()
-    teleop: str | None = None
-    automaton: str | None = None
-    mirrored: bool = False
-    fps: float | None = None
-    max_frames: int | None = None
-    realtime: bool = False
-    robot: str = "ros2"
-    robot_namespace: str = "/"
-    stamped: bool = False
-    watchdog: float = 0.5
-    log: Path | None = None
-    reliable: bool = False
-    namespace: str = "/wigwag"
-    discovery: str | None = None
-    static_peers: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        # Each node checks its own options; building them here reports mistakes up front.
-        self.node_options()
-        if self.discovery == "off":
-            raise ConfigError(_OFF_LAUNCH)
-
-    def node_options(self) -> dict[str, Any]:
-        """The options of each node, in start order (downstream first)."""
-        nodes: dict[str, Any] = {}
-        scope: dict[str, Any] = {"discovery": self.discovery, "static_peers": self.static_peers}
-        if self.robot == "ros2":
-            nodes["guard"] = GuardOptions(
-                input="cmd_vel_in",
-                output="cmd_vel",
-                watchdog=self.watchdog,
-                stamped=self.stamped,
-                namespace=self.robot_namespace,
-                **scope,
-            )
-        nodes["controller"] = ControllerOptions(
-            gestures=self.gestures,
-            hands=self.hands,
-            teleop=self.teleop,
-            automaton=self.automaton,
-            robot=self.robot,
-            robot_namespace=self.robot_namespace,
-            cmd_vel_topic="cmd_vel_in",
-            stamped=self.stamped,
-            log=self.log,
-            wait_robot=self.robot == "ros2",
-            reliable=self.reliable,
-            namespace=self.namespace,
-            **scope,
-        )
-        nodes["recognizer"] = RecognizerOptions(
-            gestures=self.gestures,
-            hands=self.hands,
-            teleop=self.teleop,
-            mirrored=self.mirrored,
-            reliable=self.reliable,
-            wait_for=("controller",),
-            namespace=self.namespace,
-            dynamic=self.dynamic,
-            labeller=self.labeller,
-            still_labels=self.still_labels,
-            **scope,
-        )
-        nodes["estimator"] = EstimatorOptions(
-            source=self.source,
-            hands=self.hands,
-            mirrored=self.mirrored,
-            fps=self.fps,
-            max_frames=self.max_frames,
-            realtime=self.realtime,
-            reliable=self.reliable,
-            wait_for=("recognizer",),
-            namespace=self.namespace,
-            **scope,
-        )
-        return nodes
-
-
 _OFF_LAUNCH = "launch: with discovery off no node can find another, so the launched nodes could not talk"
 
 
-def _flags(node: str) -> dict[str, str]:
-    """The node command's flag for each of its options (the pipeline spec's names)."""
-    flags = {flag.path[1]: flag.name for flag in flags_of(f"node {node}")}
-    if node == "guard":  # GuardOptions' own names for the spec's guard fields
-        renamed = {"input": "guard_input", "output": "guard_output", "watchdog": "guard_watchdog"}
-        flags |= {name: flags[field] for name, field in renamed.items()} | {
-            "namespace": flags["robot_namespace"]
-        }
-    return flags
+def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
+    """The spec of each node ``wigwag launch`` starts for ``spec``, in start order
+    (downstream first): the same pipeline, each node told whom to wait for. A ros2 robot
+    gets a guard between the controller (on ``cmd_vel_in``) and the robot's ``cmd_vel``;
+    ``sim`` and ``log`` live in the controller. Each node's options are checked here, so
+    a mistake is reported before anything starts."""
+    ros2 = spec.robot.robot == "ros2"
+    nodes: dict[str, PipelineSpec] = {}
+    if ros2:
+        nodes["guard"] = spec.replace(guard_input="cmd_vel_in", guard_output="cmd_vel")
+    nodes["controller"] = spec.replace(cmd_vel_topic="cmd_vel_in", wait_robot=ros2, wait_for=())
+    nodes["recognizer"] = spec.replace(wait_for=("controller",), wait_robot=False)
+    nodes["estimator"] = spec.replace(wait_for=("recognizer",), wait_robot=False)
+    if ros2:
+        guard_options(nodes["guard"])
+    controller_options(nodes["controller"])
+    recognizer_options(nodes["recognizer"])
+    estimator_options(nodes["estimator"])
+    if spec.nodes.discovery == "off":
+        raise ConfigError(_OFF_LAUNCH)
+    return nodes
 
 
-def _arguments(node: str, options: Any, defaults: Any) -> list[str]:
-    """Command-line flags for the options that differ from the defaults."""
+def node_arguments(command: str, spec: PipelineSpec) -> list[str]:
+    """The flags that give ``command`` (``node controller``) the fields of ``spec`` that
+    differ from the command's defaults; the source and the namespace are always given."""
+    defaults = command_spec(command)
     args: list[str] = []
-    flags = _flags(node)
-    for field in dataclasses.fields(options):
-        value, default = getattr(options, field.name), getattr(defaults, field.name, None)
-        flag = flags[field.name]
-        if field.name == "source":
-            args += [flag, str(value)]
-        elif value == default and field.name != "namespace":
-            continue  # the namespace is always spelled out: every node must agree on it
-        elif field.name == "image_size":
-            args += [flag, "{}x{}".format(*value)]
-        elif isinstance(value, bool):
-            args.append(flag if value else "--no-" + flag.removeprefix("--"))
+    for flag in flags_of(command):
+        section, name = flag.path
+        value, default = getattr(getattr(spec, section), name), getattr(getattr(defaults, section), name)
+        if value == default and flag.name not in ("--source", "--namespace"):
+            continue  # every node must agree on the namespace, so it is spelled out
+        if name == "options" and value:
+            raise ConfigError(f"{command}: robot options go in a --robot-options file for the nodes")
+        if isinstance(value, bool):
+            args.append(flag.name if value else "--no-" + flag.name.removeprefix("--"))
+        elif name == "image_size" and value is not None:
+            args += [flag.name, "{}x{}".format(*value)]
         elif isinstance(value, tuple):
             for item in value:
-                args += [flag, str(item)]
+                args += [flag.name, str(item)]
         elif value is not None:
-            args += [flag, str(value)]
+            args += [flag.name, str(value)]
     return args
 
 
 def launch_commands(
-    options: LaunchOptions, *, program: Sequence[str] = (sys.executable, "-m", "wigwag.ros.cli_nodes")
+    spec: PipelineSpec, *, program: Sequence[str] = (sys.executable, "-m", "wigwag.ros.cli_nodes")
 ) -> dict[str, list[str]]:
     """The command line of each node, in start order (guard, controller, recognizer,
     estimator): ``program`` then the stage and its flags. With ``program=("wigwag",
     "node")`` these are the commands to type by hand."""
-    defaults = {
-        "guard": GuardOptions(),
-        "controller": ControllerOptions(),
-        "recognizer": RecognizerOptions(),
-        "estimator": EstimatorOptions(source=options.source),
-    }
     return {
-        name: [*program, name, *_arguments(name, node, defaults[name])]
-        for name, node in options.node_options().items()
+        name: [*program, name, *node_arguments(f"node {name}", node)]
+        for name, node in node_specs(spec).items()
     }
 
 
-def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None) -> int:
+def launch_main(spec: PipelineSpec, *, program: Sequence[str] | None = None) -> int:
     """Start the split pipeline's nodes as child processes and wait until the controller
     has finished the stream; then stop the guard (its zero Twist is the last word).
 
@@ -1163,9 +1077,10 @@ def launch_main(options: LaunchOptions, *, program: Sequence[str] | None = None)
     stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
     first failing child's exit code (the guard's, once it may not start again), else 0.
     Raises ConfigError when discovery is off, which would leave every node alone."""
-    if discovery_scope(range=options.discovery, static_peers=options.static_peers).range == "off":
+    nodes = spec.nodes
+    if discovery_scope(range=nodes.discovery, static_peers=nodes.static_peers).range == "off":
         raise ConfigError(_OFF_LAUNCH + " (ROS_AUTOMATIC_DISCOVERY_RANGE=OFF)")
-    commands = launch_commands(options) if program is None else launch_commands(options, program=program)
+    commands = launch_commands(spec) if program is None else launch_commands(spec, program=program)
     children: dict[str, subprocess.Popen[bytes]] = {}
     code = 0
     with stop_requested("launch") as stop:

@@ -10,7 +10,7 @@ import logging
 import math
 import shutil
 import struct
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Literal
@@ -117,7 +117,9 @@ class BagRecorder:
     ``.mcap`` file) is removed. Nothing is written until the first record, so a run that
     fails before its first frame leaves nothing behind. ``images`` adds the frames' images
     as JPEG (``jpeg_quality`` 1–100); ``start_ns`` offsets every timestamp; ``namespace``
-    prefixes wigwag's own topics. Also a context manager; :meth:`close` is idempotent.
+    prefixes wigwag's own topics; ``spec`` is the pipeline spec the session runs (JSON-ready,
+    :mod:`wigwag.spec`), kept in its ``session`` line so that ``wigwag replay`` re-runs
+    with what was recorded. Also a context manager; :meth:`close` is idempotent.
 
     A recording is on disk up to about ``flush_seconds`` (and a frame) before any moment:
     a process killed without :meth:`close` (SIGKILL, a crash, a power cut) leaves a bag
@@ -135,8 +137,10 @@ class BagRecorder:
         start_ns: int = 0,
         overwrite: bool = False,
         flush_seconds: float = 0.5,
+        spec: Mapping[str, Any] | None = None,
     ) -> None:
         self.path = Path(path).expanduser()
+        self.spec = dict(spec) if spec is not None else None
         if not 0 < flush_seconds <= 60:
             raise ConfigError(f"flush_seconds must be above 0 and at most 60, got {flush_seconds}")
         self.flush_seconds = flush_seconds
@@ -219,7 +223,7 @@ class BagRecorder:
             "namespace": self.namespace,
             "start_ns": self.start_ns,
             "images": self.images,
-        }
+        } | ({} if self.spec is None else {"spec": self.spec})
 
     def _write_record(self, record: StageRecord, stamp_ns: int) -> None:
         frame = record.frame
