@@ -144,15 +144,17 @@ def test_negatives_build_then_train_reports_the_negatives_and_the_model_records_
     built = runner.invoke(app, ["negatives", "build", "--out", str(lib), "--from", str(files["mine"]),
                                 "--from", str(files["others"])])  # fmt: skip
     assert built.exit_code == 0, built.output
-    assert "340 hands of 7 classes" in built.output
+    # The console wraps at 80 columns, where the temporary paths' lengths put the breaks.
+    assert "340 hands of 7 classes" in " ".join(built.output.split())
     model = tmp_path / "m.npz"
     trained = runner.invoke(app, ["train", str(files["mine"]), "--out", str(model), "--negatives", str(lib),
                                   "--keep-out", "pinky"])  # fmt: skip
     assert trained.exit_code == 0, trained.output
-    assert "negatives: 80 rows of 2 classes" in trained.output
-    assert "left out as the training data's own file" in trained.output
-    assert "dropped as the model's own shapes" in trained.output and "five" in trained.output
-    assert "kept out by name" in trained.output
+    said = " ".join(trained.output.split())
+    assert "negatives: 80 rows of 2 classes" in said
+    assert "left out as the training data's own file" in said
+    assert "dropped as the model's own shapes" in said and "five" in said
+    assert "kept out by name" in said
     meta = StaticHandClassifier.load(model).meta_["trained_on"]["negatives"]
     assert meta["rows"] == 80 and meta["library"] == str(lib)
     assert [name.split(":")[1] for name in meta["dropped_as_own_shape"]] == ["five"]
