@@ -3,7 +3,7 @@ Hands end to end on photos and videos recorded by others.
 
     .venv/bin/python benchmarks/eval_hands.py [--json out.json]
 
-Every figure of the README's hand section comes from here; tests/test_realdata_hands.py
+Every figure of the README's hand section comes from here; tests/learn/test_realdata_hands.py
 asserts the same numbers against their targets.
 """
 

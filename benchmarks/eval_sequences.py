@@ -3,7 +3,7 @@ spotting gestures in a stream.
 
     .venv/bin/python benchmarks/eval_sequences.py [--json out.json]
 
-tests/test_realdata_sequences.py asserts the same figures against their targets.
+tests/learn/test_realdata_sequences.py asserts the same figures against their targets.
 """
 
 from __future__ import annotations

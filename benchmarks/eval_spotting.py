@@ -19,7 +19,7 @@ Three protocols:
   then applied to the held-apart fold: nothing about the scored recordings is used;
 - ``leave-one-out``: each recording scored by a spotter trained on the other 23 (defaults).
 
-``--quick`` runs ``defaults`` only. tests/test_realdata_spotting.py asserts the goals
+``--quick`` runs ``defaults`` only. tests/learn/test_realdata_spotting.py asserts the goals
 (detection >= 0.80, <= 0.25 false detections per true gesture) on held-apart recordings.
 """
 

@@ -1,6 +1,6 @@
 """Fuzz every kind of input wigwag reads, with thousands of cases per kind.
 
-Runs the suite's fuzz tests (``tests/test_fuzz_*.py``: every config kind, OpenPose frames,
+Runs the suite's fuzz tests (``tests/**/test_fuzz_*.py``: every config kind, OpenPose frames,
 model files, bags) with ``WIGWAG_FUZZ_CASES`` cases per kind instead of CI's 200. Each case
 is a damaged copy of a valid input, which must be accepted or refused with a
 ``WigwagError`` naming the file, within a few seconds (see ``tests/fuzzing.py``). Prints
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-k", dest="select", help="Only the fuzz tests matching this pytest -k expression.")
     parser.add_argument("--json", type=Path, help="Write the outcomes here.")
     args = parser.parse_args(argv)
-    tests = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_fuzz_*.py"))
+    tests = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").rglob("test_fuzz_*.py"))
     with tempfile.TemporaryDirectory() as scratch:
         report = Path(scratch) / "outcomes.jsonl"
         env = {**os.environ, "WIGWAG_FUZZ_CASES": str(args.cases), "WIGWAG_FUZZ_REPORT": str(report)}

@@ -251,7 +251,7 @@ def _report(path: Path, outcome: str) -> None:
     report = os.environ.get("WIGWAG_FUZZ_REPORT")
     if not report:
         return
-    test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[0].removeprefix("tests/")
+    test = Path(os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[0]).name
     with open(report, "a", encoding="utf-8") as out:
         out.write(json.dumps({"test": test, "input": path.name, "outcome": outcome}) + "\n")
 

@@ -27,6 +27,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
+from tests.fuzzing import FUZZ_CASES, Case, byte_mutations, fuzz_file, yaml_mutations
+from tests.recognizers.sequence.test_recognizers import synthetic
+from tests.recognizers.test_static_hand import _hands
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.sequences import read_point_history_csv
@@ -44,11 +48,6 @@ from wigwag.recognizers.spotting import GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Skeleton
-
-from .conftest import SHARED_DATA
-from .fuzzing import FUZZ_CASES, Case, byte_mutations, fuzz_file, yaml_mutations
-from .test_sequence_recognizers import synthetic
-from .test_static_hand import _hands
 
 HAS_TORCH = importlib.util.find_spec("torch") is not None
 KAZUHITO = SHARED_DATA / "hand_landmarks" / "kazuhito"

@@ -9,6 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
+from tests.logcheck import assert_commands_follow_events, read_log
 from wigwag.app import build_pipeline, load_teleop
 from wigwag.cli import demo, run
 from wigwag.robots import LogRobot, SimRobot
@@ -16,9 +18,6 @@ from wigwag.sources import open_source
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
 from wigwag.types import Frame, Stop, Velocity
-
-from .conftest import SHARED_DATA
-from .logcheck import assert_commands_follow_events, read_log
 
 
 def test_demo_recognises_the_scripted_signals_and_drives_the_simulator(tmp_path: Path) -> None:

@@ -12,6 +12,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from tests.recognizers.sequence.test_recognizers import _fast, synthetic
+from tests.recognizers.test_arm_classifier import ARMS_DOWN, FORWARD, _arms
+from tests.recognizers.test_finger_code import synthetic_hand
+from tests.recognizers.test_frame_spotting import _circle, _stream, _wander
+from tests.recognizers.test_static_hand import _hands
 from wigwag.app import CONFIG_KINDS, _config_kind, check_model_file, gesture_vocabulary, load_gestures
 from wigwag.config import resolve_config
 from wigwag.errors import BackendError, ConfigError, SourceError
@@ -33,12 +38,6 @@ from wigwag.skeletons import BODY25
 from wigwag.sources import base as sources
 from wigwag.sources import open_source
 from wigwag.types import NOTHING
-
-from .test_arm_classifier import ARMS_DOWN, FORWARD, _arms
-from .test_finger_code import synthetic_hand
-from .test_frame_spotting import _circle, _stream, _wander
-from .test_sequence_recognizers import _fast, synthetic
-from .test_static_hand import _hands
 
 # --- the registry itself -----------------------------------------------------------------
 

@@ -31,6 +31,7 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from benchmarks.soak import LoopedSource
+from tests.ros.test_nodes import synthetic_folder
 from wigwag.app import build_pipeline
 from wigwag.pipeline import StageTimes
 from wigwag.robots.base import RobotState, Trail
@@ -46,8 +47,6 @@ from wigwag.sources.base import SourceBase
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.types import Frame
 from wigwag.watchdog import FrameWatchdog
-
-from .test_nodes import synthetic_folder
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
 #: A marshaller who signals forward for a long time after a second of rest.

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline, build_robot, run_macro
 from wigwag.cli import check, eval_, macro_run, replay, run
 from wigwag.errors import ConfigError
@@ -16,8 +17,6 @@ from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model
 from wigwag.robots.sim import SimRobot
 from wigwag.sources.openpose import OpenPoseSource
-
-from .conftest import SHARED_DATA
 
 SEED_RUN = ["go_to", "b", "pick_up", "d", "go_to", "c", "drop_down"]  # seed 001 4.3.4
 

@@ -8,13 +8,12 @@ import numpy as np
 import pytest
 
 from benchmarks.eval_body_poses import MATCHING, NEGATIVES
+from tests.conftest import SHARED_DATA
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import KeypointDataset, read_body_pose_csv
 from wigwag.types import NOTHING
-
-from .conftest import SHARED_DATA
 
 pytestmark = pytest.mark.realdata
 

@@ -13,12 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.fuzzing import FUZZ_CASES, byte_mutations, fuzz_file, yaml_mutations
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import append_labelled_rows, append_takahashi_rows, read_landmark_dataset
 from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
 from wigwag.sources.datasets import read_body_pose_csv
-
-from .fuzzing import FUZZ_CASES, byte_mutations, fuzz_file, yaml_mutations
 
 RNG = np.random.default_rng(0)
 

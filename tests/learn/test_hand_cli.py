@@ -8,12 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
+from tests.logcheck import assert_commands_follow_events, read_log
 from wigwag.app import load_teleop
 from wigwag.cli import eval_, record, run, train
 from wigwag.learn.datasets import append_takahashi_rows, read_landmark_dataset
-
-from .conftest import SHARED_DATA
-from .logcheck import assert_commands_follow_events, read_log
 
 KAZUHITO = SHARED_DATA / "hand_landmarks" / "kazuhito" / "keypoint.csv"
 VIDEOS = SHARED_DATA / "media" / "videos"

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from tests.recognizers.test_finger_code import synthetic_hand
 from wigwag.cli import app
 from wigwag.errors import ConfigError, SourceError, WigwagError
 from wigwag.learn.datasets import append_takahashi_rows, read_landmark_dataset
@@ -18,8 +19,6 @@ from wigwag.learn.open_set import leave_out_groups
 from wigwag.learn.training import train_model
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
-
-from .test_finger_code import synthetic_hand
 
 #: The user's gestures, and other people's hands: "five" is an open hand (the user's open),
 #: the rest are shapes the user never taught.

@@ -7,11 +7,10 @@ from typing import Any
 import pytest
 
 from benchmarks import eval_hands
+from tests.conftest import SHARED_DATA
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.training import train_model
 from wigwag.recognizers.hands import HandGestureRecognizer
-
-from .conftest import SHARED_DATA
 
 pytestmark = pytest.mark.realdata
 

@@ -14,12 +14,11 @@ from typing import Any
 
 import pytest
 
+from tests.conftest import SHARED_DATA
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, default_negative_sources
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.training import DEFAULT_NOVELTY, train_model
-
-from .conftest import SHARED_DATA
 
 pytestmark = pytest.mark.realdata
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import pytest
 
 from benchmarks import eval_sequences as evaluation
+from tests.conftest import SHARED_DATA
 from wigwag.learn.sequences import read_sequence_dataset
-
-from .conftest import SHARED_DATA
 
 pytestmark = pytest.mark.realdata
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
 from wigwag.app import load_gestures
 from wigwag.cli import check, eval_, record, train
 from wigwag.errors import ConfigError, SourceError
@@ -26,8 +27,6 @@ from wigwag.learn.templates import (
 from wigwag.skeletons import BODY25, joints
 from wigwag.sources.datasets import append_body_pose_rows, read_body_pose_csv, read_body_poses
 from wigwag.types import NOTHING
-
-from .conftest import SHARED_DATA
 
 BODY_POSES = SHARED_DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
 VIDEOS = SHARED_DATA / "media" / "videos"

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
 from wigwag.app import arm_recognizer, build_pipeline, gesture_vocabulary
 from wigwag.cli import check, eval_, train
 from wigwag.errors import ConfigError
@@ -23,8 +24,6 @@ from wigwag.sources import open_source
 from wigwag.sources.datasets import append_body_pose_rows, read_body_pose_csv
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.types import NOTHING, Skeleton, Stop, Velocity
-
-from .conftest import SHARED_DATA
 
 BODY_POSES = SHARED_DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
 STREET = SHARED_DATA / "media" / "videos" / "street_multi_person.avi"

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
 from wigwag.cli import run
 from wigwag.config import resolve_config
 from wigwag.control.teleop import TeleopController, TeleopProfile
@@ -33,8 +34,6 @@ from wigwag.skeletons import MP_HAND21
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.tracking import OperatorTracker
 from wigwag.types import NOTHING, Gesture, Skeleton
-
-from .conftest import SHARED_DATA
 
 FPS = 30.0
 SIZE = (640, 480)

@@ -15,6 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
+from tests.logcheck import assert_commands_follow_events, read_log
+from tests.recognizers.test_dynamic_hands import FPS, SIZE, _moves, _replay, write_hand_on_path
 from wigwag.cli import run, train
 from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.estimators import create_estimator
@@ -31,10 +34,6 @@ from wigwag.robots import create_robot
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Gesture
-
-from .conftest import SHARED_DATA
-from .logcheck import assert_commands_follow_events, read_log
-from .test_dynamic_hands import FPS, SIZE, _moves, _replay, write_hand_on_path
 
 KAZUHITO = SHARED_DATA / "hand_landmarks" / "kazuhito"
 SEQUENCES = SHARED_DATA / "sequences" / "sfinge3d" / "Sequences_dev"

@@ -304,7 +304,7 @@ def as_dict(message: Any) -> dict[str, Any]:
     return result
 
 
-# --- The contract of tests/test_robots.py ----------------------------------------------------
+# --- The contract of tests/robots/test_robots.py -------------------------------------------
 
 
 class PerfectBase:

@@ -613,7 +613,7 @@ def test_planning_through_unexplored_space_can_be_turned_off() -> None:
 
 # --- The robot contract, in a world -----------------------------------------------------
 
-#: The contract tests of tests/test_robots.py: those run for every registered robot's name.
+#: The contract tests of tests/robots/test_robots.py: those run for every registered robot's name.
 CONTRACT = [
     test
     for key, test in vars(contract).items()

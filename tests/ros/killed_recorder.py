@@ -1,4 +1,4 @@
-"""A live recording to be killed: ``python -m tests.killed_recorder BAG [--images] [--term-closes]``.
+"""A live recording to be killed: ``python -m tests.ros.killed_recorder BAG [--images] [--term-closes]``.
 
 Records the synthetic operator through the real :class:`~wigwag.ros.bag.BagRecorder`, paced
 to real time like a camera, and prints ``INDEX MONOTONIC`` on stdout after each frame has

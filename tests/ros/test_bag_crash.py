@@ -1,6 +1,6 @@
 """A recording killed at seeded random moments keeps every frame written a second before.
 
-Each case runs :mod:`tests.killed_recorder` (the real BagRecorder on a real-time source) in
+Each case runs :mod:`tests.ros.killed_recorder` (the real BagRecorder on a real-time source) in
 a child process, kills it, then reads the bag back. The cases run side by side, so the
 whole test takes about one child's start-up plus the longest delay.
 """
@@ -27,7 +27,7 @@ from rosbags.typesys import Stores, get_typestore
 from wigwag.errors import SourceError
 from wigwag.ros.bag import read_session
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: How long before a kill a frame must have been written to be guaranteed on disk.
 GUARANTEE_SECONDS = 1.0
 SEED = 10
@@ -49,7 +49,7 @@ class Killed:
 
 
 def _start(case: Killed) -> None:
-    argv = [sys.executable, "-m", "tests.killed_recorder", str(case.bag)]
+    argv = [sys.executable, "-m", "tests.ros.killed_recorder", str(case.bag)]
     argv += ["--images"] * case.images + ["--term-closes"] * case.term_closes
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
     with case.bag.with_suffix(".stderr").open("w") as stderr:

@@ -39,6 +39,8 @@ pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is
 
 from typer.testing import CliRunner
 
+from tests.codec.test_jsonl import assert_same_skeleton
+from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline
 from wigwag.codec.jsonl import (
     EndOfStream,
@@ -73,9 +75,6 @@ from wigwag.sources import open_source
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
 from wigwag.types import Event, Gesture, Layout, Skeleton
-
-from .conftest import SHARED_DATA
-from .test_codec import assert_same_skeleton
 
 DOMAIN_ID = random.SystemRandom().randint(1, 200)
 TIMEOUT = 10.0

@@ -23,6 +23,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from tests.conftest import SHARED_DATA
+from tests.fuzzing import FUZZ_CASES, Case, check_case, yaml_mutations
+from tests.recognizers.test_static_hand import _hands
 from wigwag.app import build_pipeline
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import read_pose_kit_hand_csv
@@ -32,10 +35,6 @@ from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.openpose import MAX_PIXELS, MAX_WARNINGS, OpenPoseSource, read_frame_file
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.types import Command, Velocity
-
-from .conftest import SHARED_DATA
-from .fuzzing import FUZZ_CASES, Case, check_case, yaml_mutations
-from .test_static_hand import _hands
 
 SIZE = (1280, 720)
 FPS = 15.0

@@ -8,7 +8,7 @@ Nav2's goal. When the action server is not up the goal goes on ``goal_pose`` ins
 the Task is judged by odometry as over DDS.
 
 UNTESTED: the machines this was written on have no ROS 2 install, so this module has
-never been imported for real; ``tests/test_ros2_robot.py`` skips its test where rclpy is
+never been imported for real; ``tests/robots/test_ros2.py`` skips its test where rclpy is
 missing. It follows rclpy's Humble API (``rclpy.create_node``, ``ActionClient``,
 ``send_goal_async`` / ``get_result_async``, ``spin_once(timeout_sec=0)``); treat the first
 run on a ROS 2 machine as its test. Messages are built from wigwag's IDL structs by

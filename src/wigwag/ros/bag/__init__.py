@@ -67,7 +67,7 @@ Messages are built by :mod:`wigwag.ros.codec`, the functions the nodes and
 :class:`~wigwag.robots.ros2.Ros2Robot` use (so marker ids are theirs: ``2 * track_id``, or
 twice the position, operator first, of an untracked skeleton), and stored as their Cyclone
 DDS CDR bytes, which are those of rosbags' ROS 2 Humble type store byte for byte
-(``tests/test_ros_messages.py``). That type store supplies the definitions and type hashes
+(``tests/ros/test_messages.py``). That type store supplies the definitions and type hashes
 of the bag's schemas and reads messages back, so reading and replaying a bag need no Cyclone
 DDS; recording does. The MCAP bytes are
 wigwag's own (:mod:`wigwag.ros.mcap`: rosbags' writer cannot bound what a kill loses); the

@@ -191,7 +191,7 @@ class BagRecorder:
         if connection is None:
             connection = self._writer.add_typed_connection(topic, msgtype, typestore())
             self._connections[key] = connection
-        # Cyclone DDS' CDR is what rosbag2 stores: byte for byte rosbags' (tests/test_ros_messages.py).
+        # Cyclone DDS' CDR is what rosbag2 stores: byte for byte rosbags' (tests/ros/test_messages.py).
         self._writer.write(connection, stamp_ns, message.serialize())
 
     def _write_json(self, name: str, stamp_ns: int, value: dict[str, Any]) -> None:
