@@ -39,6 +39,8 @@ pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is
 
 from typer.testing import CliRunner
 
+from tests.codec.test_jsonl import assert_same_skeleton
+from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline
 from wigwag.codec.jsonl import (
     EndOfStream,
@@ -74,9 +76,6 @@ from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
 from wigwag.spec import command_spec
 from wigwag.types import Event, Gesture, Layout, Skeleton
-
-from .conftest import SHARED_DATA
-from .test_codec import assert_same_skeleton
 
 #: What ``wigwag launch`` starts from: its own defaults (a ros2 robot behind a guard).
 LAUNCH = command_spec("launch")
