@@ -51,6 +51,25 @@ def test_simulating_a_robot_in_a_world_loads_no_plotting_library() -> None:
     assert done.stdout.split() == ["False"]
 
 
+def test_the_simulator_loads_on_first_use_of_sim_robot() -> None:
+    code = (
+        "import sys; import wigwag.robots as robots\n"
+        "print('wigwag.robots.sim' in sys.modules, 'pydantic' in sys.modules)\n"
+        "lazy = robots.SimRobot\n"
+        "from wigwag.robots import SimRobot\n"
+        "print(SimRobot is lazy, SimRobot.__module__, 'SimRobot' in dir(robots))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert done.stdout.split() == ["False", "False", "True", "wigwag.robots.sim", "True"]
+
+
+def test_a_name_the_robots_package_lacks_is_an_attribute_error() -> None:
+    import wigwag.robots
+
+    with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+        wigwag.robots.Nope  # noqa: B018
+
+
 def _is_type_checking(test: ast.expr) -> bool:
     return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
         isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
