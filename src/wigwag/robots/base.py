@@ -3,21 +3,24 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 from wigwag.errors import BackendError
 from wigwag.registry import Registry
-from wigwag.types import Command, Task, TaskStatus
+from wigwag.types import Command, NavigateTo, Task, TaskStatus
 
 __all__ = [
     "ROBOTS",
+    "Goal",
     "Robot",
     "RobotState",
     "RobotTask",
     "Trail",
     "create_robot",
+    "navigation_goal",
     "register_robot",
     "robot_names",
 ]
@@ -137,6 +140,38 @@ class RobotTask:
     def __repr__(self) -> str:
         reason = f", reason={self.reason!r}" if self.reason else ""
         return f"{type(self).__name__}({self.action!r}, {self._status.value}{reason})"
+
+
+#: A navigation goal: x and y in metres, and the yaw to arrive in (None: any heading).
+Goal = tuple[float, float, float | None]
+
+
+def navigation_goal(
+    command: NavigateTo, waypoints: Mapping[str, Goal], *, no_waypoints: str = "none"
+) -> tuple[Goal, str | None]:
+    """The goal ``command`` asks for, and why it cannot be driven to (None when it can).
+
+    A waypoint name resolves through ``waypoints`` (the command's yaw, when given, replaces
+    the waypoint's); otherwise the command needs both x and y. Every coordinate must be
+    finite. An unknown waypoint's message lists the known ones, or says ``no_waypoints``
+    when there are none; the goal is then ``(nan, nan, None)``, as it is for a command with
+    neither a waypoint nor both coordinates. Back ends fail the task with this message, so
+    every back end answers a bad goal alike.
+    """
+    if command.waypoint is not None:
+        waypoint = waypoints.get(command.waypoint)
+        if waypoint is None:
+            known = ", ".join(sorted(waypoints)) or no_waypoints
+            return (math.nan, math.nan, None), f"unknown waypoint {command.waypoint!r}; waypoints: {known}"
+        goal = (waypoint[0], waypoint[1], command.yaw if command.yaw is not None else waypoint[2])
+    elif command.x is None or command.y is None:
+        return (math.nan, math.nan, None), "a goal needs a waypoint, or both x and y"
+    else:
+        goal = (command.x, command.y, command.yaw)
+    values = [goal[0], goal[1]] + ([] if goal[2] is None else [goal[2]])
+    if not all(math.isfinite(v) for v in values):
+        return goal, f"the goal {values} is not finite"
+    return goal, None
 
 
 @runtime_checkable

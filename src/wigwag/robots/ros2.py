@@ -51,7 +51,7 @@ from cyclonedds.idl import IdlStruct
 
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
-from wigwag.robots.base import RobotState, RobotTask, register_robot
+from wigwag.robots.base import RobotState, RobotTask, navigation_goal, register_robot
 from wigwag.ros.codec import (
     pose_stamped_from_navigate,
     time_from_seconds,
@@ -719,24 +719,12 @@ class Ros2Robot:
         self._pending = None
         if self._moving:
             self._send_zero(now)  # the operator's last Velocity must not outlive the goal
-        if command.waypoint is not None:
-            waypoint = self.waypoints.get(command.waypoint)
-            if waypoint is None:
-                task = Ros2NavigationTask((math.nan, math.nan, None), command.waypoint, now)
-                known = ", ".join(sorted(self.waypoints)) or "none (set the waypoints option)"
-                task._finish(TaskStatus.FAILED, f"unknown waypoint {command.waypoint!r}; waypoints: {known}")
-                return task
-            x, y, yaw = waypoint[0], waypoint[1], command.yaw if command.yaw is not None else waypoint[2]
-        elif command.x is None or command.y is None:
-            task = Ros2NavigationTask((math.nan, math.nan, None), None, now)
-            task._finish(TaskStatus.FAILED, "a goal needs a waypoint, or both x and y")
-            return task
-        else:
-            x, y, yaw = command.x, command.y, command.yaw
-        values = [x, y] + ([] if yaw is None else [yaw])
-        if not all(math.isfinite(v) for v in values):
+        (x, y, yaw), problem = navigation_goal(
+            command, self.waypoints, no_waypoints="none (set the waypoints option)"
+        )
+        if problem:
             task = Ros2NavigationTask((x, y, yaw), command.waypoint, now)
-            task._finish(TaskStatus.FAILED, f"the goal {values} is not finite")
+            task._finish(TaskStatus.FAILED, problem)
             return task
         goal = pose_stamped_from_navigate(NavigateTo(x=x, y=y, yaw=yaw), 0.0, frame_id=self.map_frame)
         goal.header.stamp = _stamp(now)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from wigwag.robots.base import RobotState, RobotTask, Trail, register_robot
+from wigwag.robots.base import RobotState, RobotTask, Trail, navigation_goal, register_robot
 from wigwag.robots.grid import OCCUPIED, UNKNOWN
 from wigwag.robots.navigation import (
     FollowerSettings,
@@ -402,24 +402,11 @@ class SimRobot:
         self._end_navigation(TaskStatus.CANCELLED, "replaced by a new goal")
         # A new goal ends whatever motion it replaces, even when it cannot be planned.
         self._stop()
-        if command.waypoint is not None:
-            waypoint = world.waypoints.get(command.waypoint)
-            if waypoint is None:
-                task = NavigationTask((math.nan, math.nan, None), command.waypoint, now)
-                known = ", ".join(sorted(world.waypoints)) or "none"
-                task._finish(TaskStatus.FAILED, f"unknown waypoint {command.waypoint!r}; waypoints: {known}")
-                return self._remember(task)
-            goal = (waypoint.x, waypoint.y, command.yaw if command.yaw is not None else waypoint.yaw)
-        elif command.x is None or command.y is None:
-            task = NavigationTask((math.nan, math.nan, None), None, now)
-            task._finish(TaskStatus.FAILED, "a goal needs a waypoint, or both x and y")
-            return self._remember(task)
-        else:
-            goal = (command.x, command.y, command.yaw)
+        poses = {name: (w.x, w.y, w.yaw) for name, w in world.waypoints.items()}
+        goal, problem = navigation_goal(command, poses)
         task = NavigationTask(goal, command.waypoint, now)
-        values = [goal[0], goal[1]] + ([] if goal[2] is None else [goal[2]])
-        if not all(math.isfinite(v) for v in values):
-            task._finish(TaskStatus.FAILED, f"the goal {values} is not finite")
+        if problem:
+            task._finish(TaskStatus.FAILED, problem)
             return self._remember(task)
         problem = self._goal_problem(world, goal[0], goal[1])
         if problem:
