@@ -24,59 +24,41 @@ def _sane_fps(value: float) -> bool:
     return math.isfinite(value) and 0.0 < value <= 1000.0
 
 
-class VideoFileSource(SourceBase):
-    """Frames of a video file; t = index / fps.
+class _CaptureSource(SourceBase):
+    """What a video file and a camera share: an OpenCV capture read one frame at a time,
+    each fitted to ``image_size``, released on ``close`` or when a read fails.
 
-    ``fps`` overrides the container's rate (for files whose header is wrong). Opening
-    decodes the first frame, so an unreadable or truncated file fails here with a
-    :class:`SourceError`; a frame that fails to decode later ends the stream with a warning.
+    Subclasses open the capture and say how one image is grabbed (``_grab``, None to end
+    the stream, having logged why) and when a frame is (``_time``, called after the grab).
     """
 
     def __init__(
-        self, path: Path, *, fps: float | None = None, image_size: tuple[int, int] | None = None
+        self, name: str, capture: cv2.VideoCapture, image_size: tuple[int, int] | None, *, cannot_open: str
     ) -> None:
-        self.name = str(path)
+        """Keep ``capture``; release it and raise SourceError(``cannot_open``) when it did not open."""
+        self.name = name
         self._image_size = image_size
         self._index = 0
-        self._capture: cv2.VideoCapture | None = cv2.VideoCapture(str(path))
-        if not self._capture.isOpened():
+        self._capture: cv2.VideoCapture | None = capture
+        if not capture.isOpened():
             self.close()
-            raise SourceError(f"{path}: cannot open as a video (corrupt, truncated or unsupported format)")
-        ok, first = self._capture.read()
-        if not ok or first is None:
-            self.close()
-            raise SourceError(f"{path}: video opened but its first frame cannot be decoded")
-        self._pending: np.ndarray | None = first
-        container_fps = float(self._capture.get(cv2.CAP_PROP_FPS))
-        if fps is None and not _sane_fps(container_fps):
-            self.close()
-            raise SourceError(f"{path}: video reports no usable frame rate ({container_fps}); pass fps")
-        self._rate = fps or container_fps
-        self.fps: float | None = self._rate
-        self._frame_count = int(self._capture.get(cv2.CAP_PROP_FRAME_COUNT))
+            raise SourceError(cannot_open)
+
+    def _grab(self, capture: cv2.VideoCapture) -> np.ndarray | None:
+        raise NotImplementedError
+
+    def _time(self) -> float:
+        raise NotImplementedError
 
     def read(self) -> Frame | None:
         if self._capture is None:
             return None
-        image, self._pending = self._pending, None
+        image = self._grab(self._capture)
         if image is None:
-            try:
-                ok, image = self._capture.read()
-            except cv2.error as err:
-                ok, image = False, None
-                logger.debug("%s: %s", self.name, err)
-            if not ok or image is None:
-                if self._index < self._frame_count:
-                    logger.warning(
-                        "%s: frame %d of %d failed to decode; ending the stream",
-                        self.name,
-                        self._index,
-                        self._frame_count,
-                    )
-                self.close()
-                return None
+            self.close()
+            return None
         frame = Frame(
-            t=self._index / self._rate,
+            t=self._time(),
             index=self._index,
             image=fit_image(image, self._image_size),
             source=self.name,
@@ -90,7 +72,62 @@ class VideoFileSource(SourceBase):
             self._capture = None
 
 
-class CameraSource(SourceBase):
+class VideoFileSource(_CaptureSource):
+    """Frames of a video file; t = index / fps.
+
+    ``fps`` overrides the container's rate (for files whose header is wrong). Opening
+    decodes the first frame, so an unreadable or truncated file fails here with a
+    :class:`SourceError`; a frame that fails to decode later ends the stream with a warning.
+    """
+
+    def __init__(
+        self, path: Path, *, fps: float | None = None, image_size: tuple[int, int] | None = None
+    ) -> None:
+        capture = cv2.VideoCapture(str(path))
+        super().__init__(
+            str(path),
+            capture,
+            image_size,
+            cannot_open=f"{path}: cannot open as a video (corrupt, truncated or unsupported format)",
+        )
+        ok, first = capture.read()
+        if not ok or first is None:
+            self.close()
+            raise SourceError(f"{path}: video opened but its first frame cannot be decoded")
+        self._pending: np.ndarray | None = first
+        container_fps = float(capture.get(cv2.CAP_PROP_FPS))
+        if fps is None and not _sane_fps(container_fps):
+            self.close()
+            raise SourceError(f"{path}: video reports no usable frame rate ({container_fps}); pass fps")
+        self._rate = fps or container_fps
+        self.fps: float | None = self._rate
+        self._frame_count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+
+    def _grab(self, capture: cv2.VideoCapture) -> np.ndarray | None:
+        image, self._pending = self._pending, None
+        if image is not None:
+            return image
+        try:
+            ok, image = capture.read()
+        except cv2.error as err:
+            ok, image = False, None
+            logger.debug("%s: %s", self.name, err)
+        if not ok or image is None:
+            if self._index < self._frame_count:
+                logger.warning(
+                    "%s: frame %d of %d failed to decode; ending the stream",
+                    self.name,
+                    self._index,
+                    self._frame_count,
+                )
+            return None
+        return image
+
+    def _time(self) -> float:
+        return self._index / self._rate
+
+
+class CameraSource(_CaptureSource):
     """A live camera by OpenCV index; t = seconds since opening (time.monotonic).
 
     ``fps`` and ``image_size`` are requests to the driver; frames are resized to
@@ -103,41 +140,29 @@ class CameraSource(SourceBase):
     def __init__(
         self, index: int, *, fps: float | None = None, image_size: tuple[int, int] | None = None
     ) -> None:
-        self.name = f"camera:{index}"
-        self._image_size = image_size
-        self._index = 0
-        self._capture: cv2.VideoCapture | None = cv2.VideoCapture(index)
-        if not self._capture.isOpened():
-            self.close()
-            raise SourceError(f"camera {index}: cannot be opened (no such device, or it is busy)")
+        capture = cv2.VideoCapture(index)
+        super().__init__(
+            f"camera:{index}",
+            capture,
+            image_size,
+            cannot_open=f"camera {index}: cannot be opened (no such device, or it is busy)",
+        )
         if image_size is not None:
-            self._capture.set(cv2.CAP_PROP_FRAME_WIDTH, image_size[0])
-            self._capture.set(cv2.CAP_PROP_FRAME_HEIGHT, image_size[1])
+            capture.set(cv2.CAP_PROP_FRAME_WIDTH, image_size[0])
+            capture.set(cv2.CAP_PROP_FRAME_HEIGHT, image_size[1])
         if fps is not None:
-            self._capture.set(cv2.CAP_PROP_FPS, fps)
-        reported = float(self._capture.get(cv2.CAP_PROP_FPS))
+            capture.set(cv2.CAP_PROP_FPS, fps)
+        reported = float(capture.get(cv2.CAP_PROP_FPS))
         self.fps: float | None = reported if _sane_fps(reported) else fps
         # The one place wigwag reads the wall clock: a live camera has no media clock.
         self._t0 = time.monotonic()
 
-    def read(self) -> Frame | None:
-        if self._capture is None:
-            return None
-        ok, image = self._capture.read()
+    def _grab(self, capture: cv2.VideoCapture) -> np.ndarray | None:
+        ok, image = capture.read()
         if not ok or image is None:
             logger.warning("%s: grab failed after %d frames; ending the stream", self.name, self._index)
-            self.close()
             return None
-        frame = Frame(
-            t=time.monotonic() - self._t0,
-            index=self._index,
-            image=fit_image(image, self._image_size),
-            source=self.name,
-        )
-        self._index += 1
-        return frame
+        return image
 
-    def close(self) -> None:
-        if self._capture is not None:
-            self._capture.release()
-            self._capture = None
+    def _time(self) -> float:
+        return time.monotonic() - self._t0
