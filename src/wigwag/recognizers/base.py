@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from wigwag.types import Gesture, Skeleton
+from wigwag.types import NOTHING, Gesture, Skeleton
 
-__all__ = ["Classifier", "Recognizer"]
+__all__ = ["Classifier", "Recognizer", "open_set_decision", "open_set_truth"]
 
 
 class Recognizer(Protocol):
@@ -56,3 +56,41 @@ class Classifier(Protocol):
     def predict(self, X: Any, /, *args: Any, **kwargs: Any) -> np.ndarray: ...
 
     def decision(self, X: Any, /, *args: Any, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def open_set_decision(
+    proba: np.ndarray,
+    classes: np.ndarray,
+    *,
+    threshold: float,
+    none_labels: Collection[str],
+    novel: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Names and top probabilities from class probabilities (N, len(classes)), with the
+    open-set rule of the trained recognizers.
+
+    A row answers ``nothing`` when its top probability is under ``threshold``, when its top
+    class is one of ``none_labels``, when it holds a NaN (its score is then 0), or, with
+    ``novel``, when ``novel(rows, names)`` says so: it is called once, only when some rows
+    are still answered, with their boolean mask (N,) and their top names, and returns
+    whether each of them is far from what the model knows.
+    """
+    best = proba.argmax(axis=1)
+    score = proba.max(axis=1)
+    names = classes[best]
+    # A row with NaN (an overflow in a net) is no answer, whatever its argmax says.
+    broken = ~np.isfinite(proba).all(axis=1)
+    unsure = (score < threshold) | broken | np.array([n in none_labels for n in names], dtype=bool)
+    if novel is not None:
+        # Only rows still answered need the check (a row with NaN is unsure already).
+        check = ~unsure
+        if check.all():
+            unsure = novel(check, names)
+        elif check.any():
+            unsure[check] = novel(check, names[check])
+    return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
+
+
+def open_set_truth(labels: Sequence[str], none_labels: Collection[str]) -> np.ndarray:
+    """The answers a perfect open-set model gives for ``labels``: ``nothing`` for a none label."""
+    return np.array([NOTHING if label in none_labels else label for label in labels], dtype=object)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -32,7 +33,7 @@ from wigwag.modelfile import (
     require_seed,
     write_model_file,
 )
-from wigwag.types import NOTHING
+from wigwag.recognizers.base import open_set_decision, open_set_truth
 
 __all__ = ["RECOGNIZERS", "StaticHandClassifier"]
 
@@ -354,24 +355,14 @@ class StaticHandClassifier:
         With ``features`` (the rows the probabilities came from) and a novelty check, a
         row far from every template of its top class is ``nothing`` as well.
         """
-        best = proba.argmax(axis=1)
-        score = proba.max(axis=1)
-        names = self.classes_[best]
-        # A row with NaN (an overflow in the net) is no answer, whatever its argmax says.
-        broken = ~np.isfinite(proba).all(axis=1)
-        unsure = (
-            (score < self.threshold)
-            | broken
-            | np.array([name in self.none_labels for name in names], dtype=bool)
+        novel = None if features is None or self.novelty_ is None else partial(self._novel_rows, features)
+        return open_set_decision(
+            proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels, novel=novel
         )
-        if features is not None and self.novelty_ is not None:
-            # Only rows still answered need the distance (a row with NaN is unsure already).
-            check = ~unsure
-            if check.all():
-                unsure = self.novel(features, names)
-            elif check.any():
-                unsure[check] = self.novel(features[check], names[check])
-        return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
+
+    def _novel_rows(self, features: np.ndarray, rows: np.ndarray, names: np.ndarray) -> np.ndarray:
+        """:meth:`novel` for the rows of ``features`` that the mask ``rows`` keeps."""
+        return self.novel(features if rows.all() else features[rows], names)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         return self.decision(points, handedness)[0]
@@ -380,8 +371,7 @@ class StaticHandClassifier:
         self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
     ) -> float:
         """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
-        truth = np.array([NOTHING if label in self.none_labels else label for label in labels], dtype=object)
-        return float(np.mean(self.predict(points, handedness) == truth))
+        return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
 
     # -- persistence ------------------------------------------------------------------------
 

@@ -17,7 +17,7 @@ import numpy as np
 from wigwag import modelfile
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays, require_int, require_names, require_number
-from wigwag.types import NOTHING
+from wigwag.recognizers.base import open_set_decision, open_set_truth
 
 if TYPE_CHECKING:
     from typing import Self
@@ -160,15 +160,7 @@ class SequenceClassifier(ABC):
 
     def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and top probabilities from class probabilities, with the open-set rule."""
-        best = proba.argmax(axis=1)
-        score = proba.max(axis=1)
-        names = self.classes_[best]
-        # A row with NaN (an overflow in a net) is no answer, whatever its argmax says.
-        broken = ~np.isfinite(proba).all(axis=1)
-        unsure = (
-            (score < self.threshold) | broken | np.array([n in self.none_labels for n in names], dtype=bool)
-        )
-        return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
+        return open_set_decision(proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels)
 
     def decision(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
@@ -179,8 +171,7 @@ class SequenceClassifier(ABC):
 
     def score(self, X: np.ndarray, y: Sequence[str], lengths: Sequence[int]) -> float:
         """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
-        truth = np.array([NOTHING if label in self.none_labels else label for label in y], dtype=object)
-        return float(np.mean(self.predict(X, lengths) == truth))
+        return float(np.mean(self.predict(X, lengths) == open_set_truth(y, self.none_labels)))
 
     # -- persistence --------------------------------------------------------------------------
 
