@@ -64,19 +64,21 @@ _EPS = 1e-9
 _MAX_WAIT_S = 0.05
 
 
+def _components(twist: Twist) -> tuple[float, ...]:
+    """The six numbers of ``twist``: linear x, y, z, then angular x, y, z."""
+    return (
+        twist.linear.x,
+        twist.linear.y,
+        twist.linear.z,
+        twist.angular.x,
+        twist.angular.y,
+        twist.angular.z,
+    )
+
+
 def is_zero(twist: Twist) -> bool:
     """Whether every component of ``twist`` is zero."""
-    return all(
-        v == 0
-        for v in (
-            twist.linear.x,
-            twist.linear.y,
-            twist.linear.z,
-            twist.angular.x,
-            twist.angular.y,
-            twist.angular.z,
-        )
-    )
+    return all(v == 0 for v in _components(twist))
 
 
 def _clamp(vector: Vector3, bound: float | None) -> Vector3:
@@ -148,15 +150,7 @@ class TwistGuard:
         if not self._armed:
             logger.info("guard: input at t=%.3f", t)
         self._armed = True
-        values = (
-            twist.linear.x,
-            twist.linear.y,
-            twist.linear.z,
-            twist.angular.x,
-            twist.angular.y,
-            twist.angular.z,
-        )
-        if not all(math.isfinite(v) for v in values):
+        if not all(math.isfinite(v) for v in _components(twist)):
             logger.warning("guard: non-finite Twist at t=%.3f; relaying zero instead", t)
             return self._emit(Twist(), t)
         safe = Twist(
