@@ -31,9 +31,11 @@ from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
+from wigwag.robots.base import HasMinimap, Realtime
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec, load_spec
+from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
 from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
@@ -41,6 +43,7 @@ from wigwag.viz import contact_sheet
 __all__ = [
     "CONFIG_KINDS",
     "ConfigKind",
+    "actuation_from_spec",
     "arm_recognizer",
     "automaton_complexity",
     "automaton_controller",
@@ -54,6 +57,7 @@ __all__ = [
     "load_gestures",
     "load_robot_options",
     "load_teleop",
+    "perception_from_spec",
     "run_macro",
     "teleop_stages",
 ]
@@ -147,33 +151,19 @@ def build_pipeline(
         fields["robot"] = robot
     spec = (spec or PipelineSpec()).replace(**fields) if fields else (spec or PipelineSpec())
     recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
-    controller: TeleopController | Sequencer
-    stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
-    if spec.controller.automaton is None:
-        unmapped = sorted(set(classes) - set(profile.mappings))
-        if unmapped:
-            logger.warning(
-                "gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped)
-            )
-        controller = teleop_controller
-    else:
-        controller = automaton_controller(spec.controller.automaton, recorder=recorder)
+    stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
     robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
     minimap = _minimap(robot_backend, controller)
     watchdog: float | None
     if spec.controller.watchdog is None:
-        realtime = getattr(source, "live", False) or getattr(robot_backend, "realtime", False)
+        realtime = source.live or (isinstance(robot_backend, Realtime) and robot_backend.realtime)
         watchdog = profile.deadman_timeout if realtime else None
     else:
         watchdog = spec.controller.watchdog or None
     return Pipeline(
         source=source,
         estimator=estimator_stage(spec, source),
-        tracker=OperatorTracker(
-            min_joint_score=spec.tracker.min_joint_score,
-            policy=spec.tracker.operator_policy,
-            lost_after=spec.tracker.lost_after,
-        ),
+        tracker=_tracker_stage(spec),
         recognizer=recognizer,
         stability=stability,
         controller=controller,
@@ -185,6 +175,54 @@ def build_pipeline(
         taps=taps,
         watchdog=watchdog,
     )
+
+
+def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Perception:
+    """The estimator, operator tracker, recognizer and stability filter that
+    :func:`build_pipeline` builds for ``spec``, as one :class:`~wigwag.stages.Perception`
+    (the recognizer node's). Without a ``source`` the skeletons come estimated (from the
+    estimator node), so the estimator is the pass-through one. Unknown gesture sets,
+    models or profiles raise ConfigError."""
+    recognizer, _, profile = _recognizer_stage(spec, describe=False)
+    stability, _ = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    estimator = create_estimator("passthrough") if source is None else estimator_stage(spec, source)
+    return Perception(
+        estimator=estimator, tracker=_tracker_stage(spec), recognizer=recognizer, stability=stability
+    )
+
+
+def actuation_from_spec(
+    spec: PipelineSpec, robot: Robot, *, recorder: MacroRecorder | None = None
+) -> Actuation:
+    """The controller :func:`build_pipeline` builds for ``spec`` (teleop, or a sequencer
+    over the spec's automaton), driving ``robot``, as one :class:`~wigwag.stages.Actuation`
+    (the controller node's). The recognizer is built too, for the gestures it can answer:
+    a gesture with no teleop mapping is warned about as in-process."""
+    _, classes, profile = _recognizer_stage(spec, describe=False)
+    _, controller = _control_stages(spec, profile, classes, recorder=recorder)
+    return Actuation(controller=controller, robot=robot)
+
+
+def _tracker_stage(spec: PipelineSpec) -> OperatorTracker:
+    return OperatorTracker(
+        min_joint_score=spec.tracker.min_joint_score,
+        policy=spec.tracker.operator_policy,
+        lost_after=spec.tracker.lost_after,
+    )
+
+
+def _control_stages(
+    spec: PipelineSpec, profile: TeleopProfile, classes: Sequence[str], *, recorder: MacroRecorder | None
+) -> tuple[StabilityFilter, TeleopController | Sequencer]:
+    """The stability filter (the teleop profile's, with the spec's filter options) and the
+    controller: teleop, or a sequencer when the spec names an automaton."""
+    stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    if spec.controller.automaton is not None:
+        return stability, automaton_controller(spec.controller.automaton, recorder=recorder)
+    unmapped = sorted(set(classes) - set(profile.mappings))
+    if unmapped:
+        logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
+    return stability, teleop_controller
 
 
 def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:
@@ -322,9 +360,9 @@ _StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COOR
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:
-    draw = getattr(robot, "minimap", None)
-    if not callable(draw):
+    if not isinstance(robot, HasMinimap):
         return None
+    draw = robot.minimap
     if isinstance(controller, Sequencer):
         return lambda: np.asarray(draw(status_text=f"state {controller.state}"))
     return lambda: np.asarray(draw())
@@ -351,15 +389,17 @@ def run_macro(
     step = sequencer.automaton.run_macro(symbols, 0.0, name=macro.stem)
     if not step.accepted:
         raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
+    actuation = Actuation(controller=sequencer, robot=robot)
     log: list[dict[str, Any]] = []
     t = 0.0
     pending = list(step.commands)
     try:
         while t <= timeout:
+            # What the automaton asked for at the last step goes out one step later, after
+            # the robot has moved on to now: the macro's symbols wait for each Task to end.
             robot.update(t)
-            for command in pending:
-                sequencer.started(command, robot.execute(command, t))
-                log.append({"t": round(t, 3), "command": command_as_dict(command)})
+            actuation.send(pending, t)
+            log += [{"t": round(t, 3), "command": command_as_dict(command)} for command in pending]
             pending = sequencer.step(None, t)
             log += [{"t": round(t, 3), "result": r} for r in sequencer.report.results]
             state = sequencer.automaton.state
@@ -367,9 +407,7 @@ def run_macro(
                 break
             t += dt
     finally:
-        for command in sequencer.close():
-            robot.execute(command, t)
-        robot.close(t)
+        actuation.close(t)
     state = sequencer.automaton.state
     finished = state.macro is None and state.pending is None and t <= timeout
     results = [entry["result"] for entry in log if "result" in entry]

@@ -15,7 +15,8 @@ import os
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sized
+from collections.abc import Callable, Sequence, Sized
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -80,6 +81,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_point
 from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import Detection, GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.robots.base import RendersTrajectory
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.ros import bagdir
 from wigwag.ros.bag import (
@@ -99,6 +101,7 @@ from wigwag.sources import PacedSource, Source, open_source
 from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
+from wigwag.stages import Perception
 from wigwag.types import Skeleton
 from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
 
@@ -217,7 +220,7 @@ def run(
         recorded_spec = spec.model_dump(mode="json")
         taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
     opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
-    paced: Source = PacedSource(opened) if source.realtime and not getattr(opened, "live", False) else opened
+    paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
     with paced as frames:
         sinks: list[FrameSink] = []
         if sinks_spec.save is not None:
@@ -245,11 +248,10 @@ def _run_with_progress(run_pipeline: Callable[..., RunSummary], max_frames: int 
 
 
 def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> None:
-    render = getattr(robot, "render_trajectory_png", None)
-    if path is None or not callable(render):
+    if path is None or not isinstance(robot, RendersTrajectory):
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    render(path, title="robot trajectory", events=summary.events)
+    robot.render_trajectory_png(path, title="robot trajectory", events=summary.events)
 
 
 @_command
@@ -342,11 +344,13 @@ def macro_run(
     assert spec.controller.automaton is not None  # the command's default: warehouse
     result = run_macro(macro, automaton=spec.controller.automaton, robot=backend)
     trajectory = spec.sinks.trajectory
-    render = getattr(backend, "render_trajectory_png", None)
-    if trajectory is not None and callable(render):
+    if trajectory is not None and isinstance(backend, RendersTrajectory):
         trajectory.parent.mkdir(parents=True, exist_ok=True)
-        render(trajectory, title=f"macro {macro.name}: {' '.join(result['symbols'])}",
-               status_text=f"state {result['state']}")  # fmt: skip
+        backend.render_trajectory_png(
+            trajectory,
+            title=f"macro {macro.name}: {' '.join(result['symbols'])}",
+            status_text=f"state {result['state']}",
+        )
     if json_output:
         console.print_json(json.dumps(result))
     else:
@@ -525,45 +529,108 @@ def record(
         raise WigwagError("--side must be any, left or right, --every at least 1 and --history at least 2")
     if kind == "arm" and (mirrored or side != "any"):
         raise WigwagError("--mirrored and --side apply to hands; arm templates assume an unmirrored camera")
-    tips: deque[np.ndarray] = deque(maxlen=history)
     estimator = create_estimator("pose") if kind == "arm" else create_estimator("hands", mirrored=mirrored)
+    perception = Perception(estimator=estimator, tracker=_LargestOnSide(side))
     what = "person" if kind == "arm" else "hand"
     window = WindowSink() if show else None
-    rows: list[np.ndarray] = []
-    frames_seen = 0
+    samples = _Samples(label=label, kind=kind, history=history, every=every, what=what)
     try:
-        with open_source(source) as frames, _progress(max_samples) as progress:
-            task = progress.add_task("samples", total=max_samples)
-            for frame in frames:
-                frames_seen += 1
-                hand = _largest(estimator.estimate(frame), side)
-                sample = None if hand is None else _sample(hand, kind, tips)
-                if hand is None:
-                    tips.clear()  # a gap breaks the motion
-                if sample is not None and frames_seen % every == 0:
-                    rows.append(sample)
-                    progress.update(task, completed=len(rows), description=f"{label}: {len(rows)} samples")
-                if window is not None and frame.image is not None:
-                    status = f"recording {label}: {len(rows)} samples" + ("" if hand else f" (no {what})")
-                    info = OverlayInfo(skeleton=hand, banner="LEARNING MODE", status=status)
-                    if window.write(draw_overlay(frame.image, info)) is False:
-                        break
-                if max_samples is not None and len(rows) >= max_samples:
-                    break
+        with open_source(source) as frames:
+            _capture(frames, perception, samples, max_samples=max_samples, window=window)
     finally:
-        estimator.close()
+        perception.close()
         if window is not None:
             window.close()
-    if not rows:
-        raise WigwagError(f"no {what} found in {frames_seen} frames of {source}; nothing was recorded")
-    if kind == "arm":
-        append_body_pose_rows(out, label, np.stack(rows))
-        message = f"recorded {len(rows)} poses of {label!r} from {frames_seen} frames"
-    else:
-        label_id = append_labelled_rows(out, label, np.stack(rows))
-        message = f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {frames_seen} frames"
-    console.print(f"{message} into {out}", highlight=False)
+    if not samples.rows:
+        raise WigwagError(
+            f"no {what} found in {samples.frames_seen} frames of {source}; nothing was recorded"
+        )
+    console.print(f"{_write_samples(out, samples)} into {out}", highlight=False)
     return 0
+
+
+class _LargestOnSide:
+    """``record``'s operator: the largest hand on the wanted side (or the largest person)."""
+
+    def __init__(self, side: str) -> None:
+        self.side = side
+
+    def update(self, skeletons: Sequence[Skeleton], t: float) -> Skeleton | None:
+        return _largest(list(skeletons), self.side)
+
+
+@dataclass
+class _Samples:
+    """What ``record`` has captured so far, and how it samples (see :func:`_sample`)."""
+
+    label: str
+    kind: str
+    history: int
+    every: int
+    what: str
+    rows: list[np.ndarray] = field(default_factory=list)
+    frames_seen: int = 0
+    tips: deque[np.ndarray] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.tips = deque(maxlen=self.history)
+
+    def add(self, hand: Skeleton | None) -> bool:
+        """Take one frame's operator; True when it gave a sample that was kept."""
+        self.frames_seen += 1
+        sample = None if hand is None else _sample(hand, self.kind, self.tips)
+        if hand is None:
+            self.tips.clear()  # a gap breaks the motion
+        if sample is not None and self.frames_seen % self.every == 0:
+            self.rows.append(sample)
+            return True
+        return False
+
+
+def _capture(
+    frames: Source,
+    perception: Perception,
+    samples: _Samples,
+    *,
+    max_samples: int | None,
+    window: WindowSink | None,
+) -> None:
+    """Read frames into ``samples`` until the source ends, ``max_samples`` are kept or the
+    window is closed."""
+    with _progress(max_samples) as progress:
+        task = progress.add_task("samples", total=max_samples)
+        for frame in frames:
+            hand = perception.step(frame).operator
+            if samples.add(hand):
+                count = len(samples.rows)
+                progress.update(task, completed=count, description=f"{samples.label}: {count} samples")
+            if (
+                window is not None
+                and frame.image is not None
+                and not _show(window, frame.image, hand, samples)
+            ):
+                break
+            if max_samples is not None and len(samples.rows) >= max_samples:
+                break
+
+
+def _show(window: WindowSink, image: np.ndarray, hand: Skeleton | None, samples: _Samples) -> bool:
+    """Draw what is being recorded; False when the viewer closed the window."""
+    status = f"recording {samples.label}: {len(samples.rows)} samples" + (
+        "" if hand else f" (no {samples.what})"
+    )
+    info = OverlayInfo(skeleton=hand, banner="LEARNING MODE", status=status)
+    return window.write(draw_overlay(image, info)) is not False
+
+
+def _write_samples(out: Path, samples: _Samples) -> str:
+    """Append the samples to the dataset at ``out``; returns what was recorded, for the user."""
+    rows, label, seen = np.stack(samples.rows), samples.label, samples.frames_seen
+    if samples.kind == "arm":
+        append_body_pose_rows(out, label, rows)
+        return f"recorded {len(rows)} poses of {label!r} from {seen} frames"
+    label_id = append_labelled_rows(out, label, rows)
+    return f"recorded {len(rows)} samples of {label!r} (label id {label_id}) from {seen} frames"
 
 
 def _sample(hand: Skeleton, kind: str, tips: deque[np.ndarray]) -> np.ndarray | None:

@@ -38,8 +38,10 @@ from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
+from wigwag.robots.base import TravelsDistance
 from wigwag.shutdown import signals_deferred
 from wigwag.sources import Source
+from wigwag.stages import Actuation, Controller, Perception, StageClock
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Command, Event, Frame, Gesture, Skeleton, Stop, command_as_dict
 from wigwag.viz import OverlayInfo, blank_canvas, draw_overlay
@@ -175,19 +177,6 @@ class RunSummary:
         }
 
 
-class _StageClock:
-    """Times consecutive stages of one frame: each ``lap`` closes the stage just run."""
-
-    def __init__(self, times: StageTimes) -> None:
-        self.times = times
-        self.last = time.perf_counter()
-
-    def lap(self, stage: str) -> None:
-        now = time.perf_counter()
-        self.times.add(stage, now - self.last)
-        self.last = now
-
-
 def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[Skeleton, ...]:
     """Everyone but the operator (the tracker returns a masked copy, so match by position)."""
     if operator is None or not skeletons:
@@ -231,16 +220,14 @@ class StageTap(Protocol):
     def close(self) -> None: ...
 
 
-class Controller(Protocol):
-    """Events in, commands out: teleop, or a sequencer over an automaton."""
-
-    def step(self, event: Event | None, t: float, *, operator_present: bool = True) -> list[Command]: ...
-
-    def close(self) -> list[Command]: ...
-
-
 class Pipeline:
-    """One run of the arm-gesture teleoperation pipeline over one source."""
+    """One run of the arm-gesture teleoperation pipeline over one source.
+
+    The stages run as a :class:`~wigwag.stages.Perception` (``perception``: estimator to
+    event) and an :class:`~wigwag.stages.Actuation` (``actuation``: controller and robot);
+    the pipeline adds the source loop, the sinks and taps, the log, the frame watchdog
+    and the summary.
+    """
 
     def __init__(
         self,
@@ -272,6 +259,10 @@ class Pipeline:
         self.minimap = minimap
         self.taps = list(taps)
         self.watchdog = watchdog
+        self.perception = Perception(
+            estimator=estimator, tracker=tracker, recognizer=recognizer, stability=stability
+        )
+        self.actuation = Actuation(controller=controller, robot=robot)
         self._run_started = time.perf_counter()
         # The robot is driven from the loop and, during a stall, from the watchdog's thread.
         self._robot_lock = threading.Lock()
@@ -328,23 +319,18 @@ class Pipeline:
         summary.media_seconds = self._last_t
         state = self.robot.state
         summary.final_pose = (state.x, state.y, state.yaw)
-        distance = getattr(self.robot, "distance_travelled", None)
-        summary.distance = float(distance()) if callable(distance) else 0.0
+        robot = self.robot
+        summary.distance = float(robot.distance_travelled()) if isinstance(robot, TravelsDistance) else 0.0
         return summary
 
     def _finish(self, summary: RunSummary, log: IO[str] | None) -> None:
         last_t = self._last_t
         with self._robot_lock:
             self._running = False
-            try:
-                final = self.controller.close()
-                self._send(final, last_t)
-            finally:
-                # Even when the controller's stop fails to go out, the back end stops itself.
-                self.robot.close(last_t)
-        self.estimator.close()
+            done = self.actuation.close(last_t)
+        self.perception.close()
+        final, report = done.commands, done.report
         summary.command_counts.update(command_as_dict(c)["type"] for c in final)
-        report = getattr(self.controller, "report", None)
         automaton_state = None if report is None else str(report.state)
         if log is not None:
             log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
@@ -363,7 +349,7 @@ class Pipeline:
             # Stamped with the last frame's time: the robot's clock is the frames' clock, and
             # a recording's media time has not moved on during the stall.
             t = self._last_t
-            self.robot.execute(Stop(), t)
+            self.actuation.stop(t)
             self._stall = (t, seconds)
         logger.warning("no frame for %.2f s: the robot was sent a stop", seconds)
 
@@ -374,9 +360,7 @@ class Pipeline:
             stall, self._stall = self._stall, None
             if stall is None:
                 return
-            reset = getattr(self.controller, "reset", None)
-            if callable(reset):
-                reset()
+            self.actuation.restart()
         t, seconds = stall
         summary.stalls += 1
         summary.command_counts["stop"] += 1
@@ -385,31 +369,16 @@ class Pipeline:
         for tap in self.taps:
             tap.write(StageRecord(t, None, (), None, (), None, (Stop(),)))
 
-    def _send(self, commands: Sequence[Command], t: float) -> None:
-        started = getattr(self.controller, "started", None)
-        for command in commands:
-            task = self.robot.execute(command, t)
-            if callable(started):
-                started(command, task)  # a sequencer watches the Tasks of long actions
-
     def _step(self, frame: Frame, summary: RunSummary, log: IO[str] | None) -> bool:
         t = frame.t
-        clock = _StageClock(summary.stage_times)
-        skeletons = self.estimator.estimate(frame)
-        clock.lap("estimator")
-        operator = self.tracker.update(skeletons, t)
-        clock.lap("tracking")
-        gestures = self.recognizer.recognize(skeletons, operator, t)
-        clock.lap("recognizer")
-        event = self.stability.update(gestures, t)
-        clock.lap("filter")
+        clock = StageClock(summary.stage_times.add)
+        seen = self.perception.step(frame, clock=clock)
+        skeletons, operator, gestures, event = seen.skeletons, seen.operator, seen.gestures, seen.event
         with self._robot_lock:
-            commands = self.controller.step(event, t, operator_present=operator is not None)
-            clock.lap("controller")
+            # Before the robot moves: a stall stop from now on is stamped with this frame.
             self._last_t = max(self._last_t, t)
-            self.robot.update(t)
-            self._send(commands, t)
-        clock.lap("robot")
+            done = self.actuation.step(event, t, operator_present=operator is not None, clock=clock)
+        commands, report = done.commands, done.report
 
         if operator is not None:
             summary.operator_frames += 1
@@ -419,16 +388,14 @@ class Pipeline:
             summary.event_count += 1
         summary.command_counts.update(command_as_dict(c)["type"] for c in commands)
         if log is not None:
-            report = getattr(self.controller, "report", None)
             line = log_line(
                 t, frame.index, operator=operator is not None, gestures=gestures, event=event,
                 commands=commands, automaton=None if report is None else report.as_dict(),
             )  # fmt: skip
             log.write(json.dumps(line) + "\n")
         if self.taps:
-            report = getattr(self.controller, "report", None)
             record = StageRecord(
-                t, frame, tuple(skeletons), operator, tuple(gestures), event, tuple(commands),
+                t, frame, skeletons, operator, gestures, event, commands,
                 None if report is None else report.as_dict(),
             )  # fmt: skip
             for tap in self.taps:
@@ -443,7 +410,7 @@ class Pipeline:
         return all(result is not False for result in results)
 
     def _controller_notes(self) -> tuple[str, ...]:
-        report = getattr(self.controller, "report", None)
+        report = self.controller.report
         if report is None:
             return ()
         lines = [f"automaton: {report.state}"]

@@ -51,8 +51,9 @@ class SequencerReport:
 class Sequencer:
     """Automaton in, commands out, with the robot's Tasks watched in between.
 
-    Same surface as :class:`~wigwag.control.teleop.TeleopController` (``step``, ``close``),
-    plus :meth:`started`, which the pipeline calls with the Task a command returned.
+    Same surface as :class:`~wigwag.control.teleop.TeleopController` (the
+    :class:`~wigwag.stages.Controller` protocol: ``step``, ``close``, ``started``, ``reset``,
+    ``report``); :meth:`started` is where the Tasks of long actions come in.
     ``recorder`` (optional) collects accepted symbols, for ``wigwag macro record``.
     """
 
@@ -77,6 +78,10 @@ class Sequencer:
             return
         self._task = task
         self._task_label = self.automaton.state.pending.label
+
+    def reset(self) -> None:
+        """Nothing to reset after a stall stop: the automaton's state and any task it waits
+        for stand, so a navigation's result still reaches the automaton."""
 
     def step(self, event: Event | None, t: float, *, operator_present: bool = True) -> list[Command]:
         """Advance by one frame: report ended tasks, then feed the event (if any)."""
@@ -107,7 +112,7 @@ class Sequencer:
 
     def _resolve(self, task: Task, t: float) -> list[Command]:
         status = task.status
-        reason = str(getattr(task, "reason", "") or "")
+        reason = str(task.reason or "")
         result: dict[str, Any] = {"task": self._task_label, "status": status.value}
         if reason:
             result["reason"] = reason

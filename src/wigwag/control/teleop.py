@@ -29,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from wigwag.config import load_model
 from wigwag.filter import FilterConfig
-from wigwag.types import Command, Event, Stop, Velocity
+from wigwag.types import Command, Event, Stop, Task, Velocity
 
 __all__ = ["Motion", "TeleopController", "TeleopLimits", "TeleopProfile"]
 
@@ -88,7 +88,16 @@ class TeleopController:
         self._last_t: float | None = None
         self._last_valid_t = -math.inf
 
+    @property
+    def report(self) -> None:
+        """Teleop has no state worth reporting (an automaton's controller has)."""
+        return None
+
+    def started(self, command: Command, task: Task | None) -> None:
+        """Nothing to watch: teleop's commands are instant."""
+
     def reset(self) -> None:
+        """Start again from rest (the robot was stopped behind the controller's back)."""
         self.linear = self.angular = 0.0
         self.stopped = True
         self._last_t = None

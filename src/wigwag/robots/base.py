@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
 
 from wigwag.errors import BackendError
 from wigwag.registry import Registry
@@ -13,10 +18,15 @@ from wigwag.types import Command, Task, TaskStatus
 
 __all__ = [
     "ROBOTS",
+    "HasMinimap",
+    "Realtime",
+    "RendersTrajectory",
     "Robot",
     "RobotState",
     "RobotTask",
     "Trail",
+    "TravelsDistance",
+    "WaitsForConnection",
     "create_robot",
     "register_robot",
     "robot_names",
@@ -164,6 +174,56 @@ class Robot(Protocol):
 
     @property
     def state(self) -> RobotState: ...
+
+
+# Optional capabilities: what some back ends can do beyond the Robot contract. Callers
+# check for one with isinstance (they are runtime-checkable) before using it.
+
+
+@runtime_checkable
+class HasMinimap(Protocol):
+    """Draws a small top-down view of itself for the overlay (the simulator)."""
+
+    def minimap(
+        self, size_px: int = 200, *, span_m: float = 5.0, status_text: str | None = None
+    ) -> npt.NDArray[np.uint8]: ...
+
+
+@runtime_checkable
+class RendersTrajectory(Protocol):
+    """Writes a plot of the path it drove to a PNG file (the simulator)."""
+
+    def render_trajectory_png(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        title: str | None = None,
+        events: Sequence[tuple[float, str]] | None = None,
+        status_text: str | None = None,
+    ) -> Path: ...
+
+
+@runtime_checkable
+class TravelsDistance(Protocol):
+    """Knows the length of the path it drove, in metres (the simulator)."""
+
+    def distance_travelled(self) -> float: ...
+
+
+@runtime_checkable
+class WaitsForConnection(Protocol):
+    """Can tell whether the real robot listens (ROS 2): ``wait_for_connection`` waits at
+    most ``timeout`` seconds for a subscriber (and, with ``odometry``, for odometry)."""
+
+    def wait_for_connection(self, *, timeout: float, odometry: bool = True) -> bool: ...
+
+
+@runtime_checkable
+class Realtime(Protocol):
+    """A back end whose ``realtime`` says it moves in wall-clock time (a real robot), so a
+    stalled pipeline must stop it itself."""
+
+    realtime: bool
 
 
 RobotFactory = Callable[..., Robot]
