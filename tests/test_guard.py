@@ -37,11 +37,11 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from wigwag.errors import ConfigError
+from wigwag.nodes.launch import launch_main
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.codec import time_from_seconds
 from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
-from wigwag.ros.nodes import launch_main
 from wigwag.ros.transport import DdsTransport
 from wigwag.spec import command_spec
 
@@ -441,7 +441,7 @@ STAND_INS = textwrap.dedent(
     timer.daemon = True
     timer.start()
     if stage == "guard":
-        from wigwag.ros.cli_nodes import standalone_app
+        from wigwag.nodes.cli import standalone_app
 
         standalone_app(["guard", *flags])
     elif stage == "controller":
@@ -479,7 +479,7 @@ def test_a_guard_killed_under_launch_is_replaced_and_its_replacement_stops_the_r
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
     options = LAUNCH.replace(source="unused.mp4", robot_namespace=namespace, guard_watchdog=WATCHDOG)
     codes: list[int] = []
-    with DdsTransport() as dds, caplog.at_level(logging.INFO, logger="wigwag.ros.nodes"):
+    with DdsTransport() as dds, caplog.at_level(logging.INFO, logger="wigwag.nodes.launch"):
         cmd_vel = dds.subscription(f"{namespace}/cmd_vel", Twist, qos=QosProfile(depth=1000))
         # Not the main thread: launch_main leaves signals alone and is stopped through its
         # controller, as when a stream ends.

@@ -18,18 +18,9 @@ SRC = Path(wigwag.__file__).resolve().parent
 #: Libraries that take seconds to import and that a robot back end or a controller never needs.
 HEAVY = ("matplotlib", "mediapipe", "sklearn", "torch", "scipy", "cv2")
 
-#: Imports that close a cycle between packages today, as (importing file, imported package).
-#: They are all in ros/nodes.py, which runs pipeline stages as ROS 2 nodes and so needs the
-#: app, the pipeline and the robots while living in ``ros``, which robots/ros2.py needs for
-#: its transport. Delete these once nodes.py and cli_nodes.py move out of ``ros`` into a
-#: package of their own; do not add to them.
-ALLOWED_CYCLE_EDGES = frozenset(
-    {
-        ("ros/nodes.py", "app"),
-        ("ros/nodes.py", "pipeline"),
-        ("ros/nodes.py", "robots"),
-    }
-)
+#: Imports that close a cycle between packages, as (importing file, imported package). Empty
+#: since the split pipeline's nodes left ``ros`` for ``nodes``; do not add to it.
+ALLOWED_CYCLE_EDGES: frozenset[tuple[str, str]] = frozenset()
 
 
 @pytest.mark.parametrize("module", ["wigwag.robots", "wigwag.control"])

@@ -2,7 +2,7 @@
 
 Every DDS test runs on loopback (``CYCLONEDDS_URI = loopback_config()``, a random
 ``ROS_DOMAIN_ID``, a namespace of its own). The nodes are real processes started as
-``python -m wigwag.ros.cli_nodes <stage> ...`` (what ``wigwag node <stage>`` runs); this
+``python -m wigwag.nodes.cli <stage> ...`` (what ``wigwag node <stage>`` runs); this
 process subscribes the robot's ``cmd_vel`` and plays the robot. Each split run is compared
 with the in-process run of the same input (``build_pipeline(..., robot="log")``): the
 controller's ``--log`` must be the same file, line for line (same frames, events, command
@@ -55,18 +55,12 @@ from wigwag.codec.jsonl import (
     skeleton_json,
 )
 from wigwag.errors import ConfigError
+from wigwag.nodes.cli import standalone_app
+from wigwag.nodes.launch import launch_commands, launch_main, node_specs
+from wigwag.nodes.options import ControllerOptions, EstimatorOptions, RecognizerOptions
 from wigwag.ros import QosProfile, loopback_config
-from wigwag.ros.cli_nodes import standalone_app
 from wigwag.ros.guard import is_zero
 from wigwag.ros.messages import Twist, Vector3
-from wigwag.ros.nodes import (
-    ControllerOptions,
-    EstimatorOptions,
-    RecognizerOptions,
-    launch_commands,
-    launch_main,
-    node_specs,
-)
 from wigwag.ros.transport import DdsTransport
 from wigwag.skeletons import BODY25, MP_HAND21, MP_POSE33, convert
 from wigwag.sources import open_source
@@ -355,7 +349,7 @@ Spawn = Callable[..., Child]
 
 @pytest.fixture
 def spawn(tmp_path: Path) -> Iterator[Spawn]:
-    """Start ``python -m wigwag.ros.cli_nodes <args>``; every child still running is killed
+    """Start ``python -m wigwag.nodes.cli <args>``; every child still running is killed
     at teardown."""
     children: list[Child] = []
 
@@ -364,7 +358,7 @@ def spawn(tmp_path: Path) -> Iterator[Spawn]:
         stderr = tmp_path / f"{name}.stderr"
         with stderr.open("wb") as err:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "wigwag.ros.cli_nodes", *args],
+                [sys.executable, "-m", "wigwag.nodes.cli", *args],
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=err,
@@ -605,7 +599,7 @@ def test_an_operator_who_walks_off_is_stopped_by_the_split_pipeline_as_in_proces
 
 
 def test_the_recognizer_node_refuses_dynamic_gestures_without_a_static_side() -> None:
-    from wigwag.ros.nodes import recognizer_main
+    from wigwag.nodes.recognizer import recognizer_main
 
     with pytest.raises(ConfigError, match="dynamic gestures need --hands"):
         recognizer_main(RecognizerOptions(dynamic="detector.npz"))

@@ -74,6 +74,7 @@ from wigwag.learn.sequences import (
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
+from wigwag.nodes.cli import launch, node_app
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
@@ -93,7 +94,6 @@ from wigwag.ros.bag import (
     read_session,
     score_session,
 )
-from wigwag.ros.cli_nodes import launch, node_app
 from wigwag.scenarios.explore import SessionFrame, run_exploration
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.skeletons import BODY25, MP_HAND21, convert

@@ -6,7 +6,7 @@ Three wires carry the same types, each with its own conventions, all kept byte f
   written with ``json.dumps`` defaults: times, scores and ``since`` rounded to 4 digits, a
   NaN score stays ``NaN`` (the log is not strict JSON), a missing event is ``null``.
 - **The split pipeline's messages** (``std_msgs/String`` between the nodes of
-  :mod:`wigwag.ros.nodes`), strict JSON (:func:`encode`: a NaN is ``null``, never rounded,
+  :mod:`wigwag.nodes`), strict JSON (:func:`encode`: a NaN is ``null``, never rounded,
   so the next stage rebuilds exactly what the previous one had):
 
   - ``skeletons`` (one per frame, :func:`frame_message`): ``{"frame", "t", "source",

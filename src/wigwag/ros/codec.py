@@ -1,6 +1,6 @@
 """wigwag's types as ROS 2 messages, and back: the one place they are built.
 
-The nodes (:mod:`wigwag.ros.nodes`), :class:`~wigwag.robots.ros2.Ros2Robot` and the
+The nodes (:mod:`wigwag.nodes`), :class:`~wigwag.robots.ros2.Ros2Robot` and the
 recorder (:mod:`wigwag.ros.bag`, which stores these messages' CDR bytes) all build their
 messages here, so a Twist, a goal or a skeleton's markers are the same on every wire.
 

@@ -21,7 +21,7 @@ be replacing a guard that was killed mid-command, whose last Twist the base stil
 So its first message is a zero Twist, sent to every ``cmd_vel`` reader that matches
 before the first input arrives (a new writer reaches only readers already matched, and
 matching takes a moment). ``wigwag launch`` starts a guard that dies again (see
-:func:`wigwag.ros.nodes.launch_main`), so a killed guard leaves the base on its last
+:func:`wigwag.nodes.launch.launch_main`), so a killed guard leaves the base on its last
 command only while a new one starts (1 to 2 s measured on a loaded two-core machine),
 unless the base's own timeout stops it sooner.
 

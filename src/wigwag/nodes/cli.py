@@ -2,7 +2,7 @@
 
 Thin, as the rest of the CLI: each command's flags are the pipeline spec's fields
 (:mod:`wigwag.spec`; ``--config`` reads a spec, ``--print-config`` shows it); it builds the
-node's options from the spec (see :mod:`wigwag.ros.nodes`), calls the node function and
+node's options from the spec (see :mod:`wigwag.nodes`), calls the node function and
 exits with its code; a WigwagError (a bad option, a missing file, an unknown gesture set)
 is a message on stderr and exit code 2.
 
@@ -11,7 +11,7 @@ is a message on stderr and exit code 2.
 - :func:`launch`: the four as child processes for one source (``wigwag launch``);
   ``--dry-run`` prints the four equivalent commands instead.
 
-Until they are mounted, ``python -m wigwag.ros.cli_nodes <stage|launch> ...`` runs the
+Until they are mounted, ``python -m wigwag.nodes.cli <stage|launch> ...`` runs the
 same commands.
 """
 
@@ -39,7 +39,7 @@ node_app = typer.Typer(
     help="Run one pipeline stage as a ROS 2 node over DDS (no ROS install needed).",
 )
 
-#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.ros.cli_nodes``.
+#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.nodes.cli``.
 standalone_app = typer.Typer(
     add_completion=False, no_args_is_help=True, help="wigwag's split pipeline: ROS 2 nodes over DDS."
 )
@@ -63,7 +63,8 @@ def _exit(run: Callable[[], int]) -> None:
 @spec_command("node estimator")
 def estimator(*, spec: PipelineSpec) -> None:
     """Read a source, estimate keypoints, publish skeletons, keypoints and markers per frame."""
-    from wigwag.ros.nodes import estimator_main, estimator_options
+    from wigwag.nodes.estimator import estimator_main
+    from wigwag.nodes.options import estimator_options
 
     _exit(lambda: estimator_main(estimator_options(spec)))
 
@@ -71,7 +72,8 @@ def estimator(*, spec: PipelineSpec) -> None:
 @spec_command("node recognizer")
 def recognizer(*, spec: PipelineSpec) -> None:
     """Track the operator, recognize gestures, filter them: skeletons in, gestures and events out."""
-    from wigwag.ros.nodes import recognizer_main, recognizer_options
+    from wigwag.nodes.options import recognizer_options
+    from wigwag.nodes.recognizer import recognizer_main
 
     _exit(lambda: recognizer_main(recognizer_options(spec)))
 
@@ -79,7 +81,8 @@ def recognizer(*, spec: PipelineSpec) -> None:
 @spec_command("node controller")
 def controller(*, spec: PipelineSpec) -> None:
     """Turn events into robot commands (teleop or automaton) and drive the robot; always leaves it stopped."""
-    from wigwag.ros.nodes import controller_main, controller_options
+    from wigwag.nodes.controller import controller_main
+    from wigwag.nodes.options import controller_options
 
     _exit(lambda: controller_main(controller_options(spec)))
 
@@ -87,8 +90,8 @@ def controller(*, spec: PipelineSpec) -> None:
 @spec_command("node guard")
 def guard(*, spec: PipelineSpec) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
+    from wigwag.nodes.options import guard_options
     from wigwag.ros.guard import guard_main
-    from wigwag.ros.nodes import guard_options
 
     _exit(lambda: guard_main(guard_options(spec)))
 
@@ -102,7 +105,7 @@ def launch(
     ] = False,
 ) -> None:
     """Run the pipeline split into ROS 2 nodes (estimator, recognizer, controller, guard) on one source."""
-    from wigwag.ros.nodes import launch_commands, launch_main
+    from wigwag.nodes.launch import launch_commands, launch_main
 
     def run() -> int:
         if spec.source.source is None:
@@ -123,7 +126,7 @@ standalone_app.command("launch")(launch)
 
 
 def main() -> None:
-    """``python -m wigwag.ros.cli_nodes``: the node commands and ``launch``."""
+    """``python -m wigwag.nodes.cli``: the node commands and ``launch``."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     standalone_app()
 

@@ -1,0 +1,268 @@
+"""``wigwag node controller``: ``events`` in, commands to the robot; the robot is always
+left stopped."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from contextlib import ExitStack
+from typing import IO, Any
+
+from wigwag.app import (
+    actuation_from_spec,
+    build_robot,
+    load_robot_options,
+)
+from wigwag.codec.jsonl import (
+    EndOfStream,
+    EventsMessage,
+    commands_message,
+    exit_log_line,
+    log_line,
+    log_text,
+    read_events_message,
+)
+from wigwag.errors import BackendError
+from wigwag.nodes.options import (
+    ControllerOptions,
+)
+from wigwag.nodes.topics import (
+    AUTOMATON_TOPIC,
+    COMMANDS_TOPIC,
+    EVENTS_TOPIC,
+    MAX_WAIT_S,
+    Status,
+    discovery_of,
+    publish_json,
+    stream_qos,
+    take,
+)
+from wigwag.robots import Robot
+from wigwag.robots.base import WaitsForConnection
+from wigwag.ros.codec import string_from_json
+from wigwag.ros.messages import String
+from wigwag.ros.qos import COMMANDS, LATCHED
+from wigwag.ros.transport import DdsTransport, Publisher
+from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.spec import PipelineSpec
+from wigwag.stages import Actuated, Actuation, StageClock
+from wigwag.types import Command
+
+__all__ = ["controller_actuation", "controller_main"]
+
+logger = logging.getLogger(__name__)
+
+
+def _build_controller_robot(options: ControllerOptions) -> Robot:
+    if options.robot == "ros2":
+        from wigwag.robots.ros2 import Ros2Robot
+
+        given: dict[str, Any] = {}
+        if options.robot_options is not None:
+            given = load_robot_options(options.robot_options, "ros2")
+        given |= {
+            "namespace": options.robot_namespace,
+            "cmd_vel_topic": options.cmd_vel_topic,
+            "stamped": options.stamped,
+            "domain_id": options.domain_id,
+            "discovery": options.discovery,
+            "static_peers": options.static_peers,
+        }
+        return Ros2Robot(**given)
+    return build_robot(options.robot, world=options.world, options=options.robot_options)
+
+
+def _log_line(message: EventsMessage, done: Actuated) -> dict[str, Any]:
+    """The ``--log`` line :class:`~wigwag.pipeline.Pipeline` writes for this frame."""
+    report = done.report
+    return log_line(
+        message.t, message.index, operator=message.operator, gestures=message.gestures,
+        event=message.event, commands=done.commands, automaton=None if report is None else report.as_dict(),
+    )  # fmt: skip
+
+
+class _ControllerRun:
+    """One controller node's state: the controller and its robot (an Actuation), the log
+    and the topics."""
+
+    def __init__(
+        self,
+        options: ControllerOptions,
+        actuation: Actuation,
+        dds: DdsTransport,
+        log: IO[str] | None,
+    ) -> None:
+        self.options = options
+        self.actuation = actuation
+        self.controller = actuation.controller
+        self.robot = actuation.robot
+        self.log = log
+        self.events = dds.subscription(EVENTS_TOPIC, String, qos=stream_qos(options.reliable, COMMANDS))
+        self.commands: Publisher[String] = dds.publisher(COMMANDS_TOPIC, String, qos=COMMANDS)
+        self.automaton: Publisher[String] | None = (
+            dds.publisher(AUTOMATON_TOPIC, String, qos=LATCHED)
+            if self.controller.report is not None
+            else None
+        )
+        self.status = Status(dds, "controller")
+        self.t = 0.0  # the latest time given to the controller and the robot
+        self.last_report: dict[str, Any] | None = None
+
+    def step(self, message: EventsMessage, received_ns: int) -> None:
+        t = message.t
+        self.t = t
+        stamps: dict[str, int] = {}
+
+        def stamp(stage: str, seconds: float) -> None:
+            # The latency stamp of "controller": the commands are made, the robot is next.
+            stamps.setdefault(stage, time.monotonic_ns())
+
+        done = self.actuation.step(
+            message.event, t, operator_present=message.operator, clock=StageClock(stamp)
+        )
+        self.write(_log_line(message, done))
+        self.announce(
+            message.index, t, done.commands, received_ns=received_ns, execute_ns=stamps["controller"]
+        )
+        if done.report is not None:
+            self.publish_report(message.index, t, done.report.as_dict())
+
+    def stall(self, silence: float) -> None:
+        """No ``events`` for ``silence`` seconds: stop as if the operator were lost."""
+        t = self.t + silence
+        self.t = t
+        logger.warning("controller: no events for %.2f s; stopping the robot", silence)
+        commands = self.actuation.step(None, t, operator_present=False).commands
+        # The node's own stall line: a frameless log line without stalled_s (there is no
+        # frame watchdog here, only the silence of the events topic).
+        line = log_line(t, None, operator=False, gestures=(), event=None, commands=commands)
+        self.write({**line, "reason": "stall"})
+        self.announce(None, t, commands, reason="stall")
+
+    def close(self) -> None:
+        """What Pipeline does on its way out: the controller's last commands, then the robot's close."""
+        done = self.actuation.close(self.t)
+        final, report = done.commands, done.report
+        self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
+        try:
+            self.announce(None, self.t, final, reason="exit")
+        except BackendError as err:
+            logger.warning("controller: could not announce the exit on %s: %s", self.commands.topic, err)
+
+    def write(self, line: dict[str, Any]) -> None:
+        if self.log is not None:
+            self.log.write(log_text(line))
+            self.log.flush()
+
+    def announce(self, index: int | None, t: float, commands: Sequence[Command], **fields: Any) -> None:
+        if commands or "reason" in fields:
+            publish_json(self.commands, commands_message(index, t, commands, **fields))
+
+    def publish_report(self, index: int | None, t: float | None, report: dict[str, Any]) -> None:
+        # "Still in state s" every frame says nothing new; anything else is published.
+        if self.automaton is None or report == self.last_report:
+            return
+        self.last_report = report
+        self.automaton.publish(string_from_json({"frame": index, "t": t, **report}))
+
+
+def controller_main(options: ControllerOptions) -> int:
+    """Drive the robot from ``events`` until the end marker or a signal (SIGTERM, SIGHUP,
+    SIGINT); the robot is always left stopped (the controller's last commands, then its close: a zero Twist
+    for ``ros2``). Returns 0, or 1 when DDS fails (logged). Bad configuration raises
+    ConfigError or BackendError before anything moves."""
+    robot = _build_controller_robot(options)
+    try:
+        actuation = controller_actuation(options, robot)
+    except BaseException:
+        robot.close(0.0)
+        raise
+    with ExitStack() as stack:
+        stop = stack.enter_context(stop_requested("controller"))
+        log: IO[str] | None = None
+        try:
+            if options.log is not None:
+                options.log.parent.mkdir(parents=True, exist_ok=True)
+                log = stack.enter_context(options.log.open("w", encoding="utf-8"))
+            dds = stack.enter_context(
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+                )
+            )
+            run = _ControllerRun(options, actuation, dds, log)
+        except BaseException as err:
+            robot.close(0.0)
+            if isinstance(err, BackendError):
+                logger.error("controller: %s", err)
+                return 1
+            raise
+        try:
+            _control(run, stop)
+        except BackendError as err:
+            logger.error("controller: %s", err)
+            return 1
+        finally:
+            run.close()
+    return 0
+
+
+def controller_actuation(options: ControllerOptions, robot: Robot) -> Actuation:
+    """The controller exactly as :func:`wigwag.app.build_pipeline` configures it for
+    ``wigwag run`` (teleop, or a sequencer over ``automaton``), driving ``robot``."""
+    spec = PipelineSpec().replace(
+        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=False,
+        automaton=options.automaton,
+    )  # fmt: skip
+    return actuation_from_spec(spec, robot)
+
+
+def _robot_connected(robot: Robot) -> bool:
+    if not isinstance(robot, WaitsForConnection):
+        return True
+    return bool(robot.wait_for_connection(timeout=0.0, odometry=False))
+
+
+def _control(run: _ControllerRun, stop: StopRequest) -> None:
+    options = run.options
+    report = run.controller.report
+    if report is not None:
+        run.publish_report(None, None, report.as_dict())
+    ready = False
+    last_input: float | None = None  # arrival (monotonic) of the latest events; None: none yet
+    watching = False  # input came since the last stall stop
+    while not stop.requested:
+        if (
+            not ready
+            and run.events.publisher_count > 0
+            and (not options.wait_robot or _robot_connected(run.robot))
+        ):
+            run.status.announce("ready")
+            ready = True
+        timeout = MAX_WAIT_S
+        if watching and last_input is not None:
+            timeout = min(timeout, max(0.0, last_input + options.input_timeout - time.monotonic()))
+        run.events.wait(timeout=timeout)
+        for received_ns, data in take(run.events, "controller"):
+            try:
+                message = read_events_message(data)
+            except ValueError as err:
+                logger.warning("controller: skipping events: %s", err)
+                continue
+            if isinstance(message, EndOfStream):
+                logger.info("controller: end of stream after %d frames", message.frames)
+                run.status.announce("end", frames=message.frames, t=run.t)
+                return
+            last_input, watching = time.monotonic(), True
+            run.step(message, received_ns)
+        now = time.monotonic()
+        if watching and last_input is not None and now - last_input >= options.input_timeout:
+            run.stall(now - last_input)
+            watching = False
+        if (
+            run.status.state_of("recognizer") == "end"
+            and now - (last_input if last_input is not None else 0.0) >= options.drain
+        ):
+            logger.warning("controller: the recognizer ended but its end marker never came")
+            run.status.announce("end", t=run.t)
+            return

@@ -1,0 +1,145 @@
+"""``wigwag node estimator``: a source's frames, estimated, on ``skeletons``,
+``keypoints`` and ``keypoints_markers``."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from wigwag.app import (
+    estimator_stage,
+)
+from wigwag.codec.jsonl import (
+    end_message,
+    frame_message,
+)
+from wigwag.errors import BackendError
+from wigwag.estimators import Estimator, create_estimator
+from wigwag.nodes.options import (
+    EstimatorOptions,
+)
+from wigwag.nodes.topics import (
+    KEYPOINTS_TOPIC,
+    MARKERS_TOPIC,
+    SKELETONS_TOPIC,
+    STATUS_TOPIC,
+    Status,
+    discovery_of,
+    linger,
+    publish_json,
+    stream_qos,
+)
+from wigwag.ros.codec import marker_array_from_skeletons, pose_array_from_skeleton
+from wigwag.ros.messages import MarkerArray, PoseArray, String
+from wigwag.ros.names import resolve_topic
+from wigwag.ros.network import (
+    domain_id_from_env,
+)
+from wigwag.ros.qos import SENSOR_DATA
+from wigwag.ros.transport import DdsTransport, Publisher
+from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.sources import Source, open_source
+from wigwag.spec import PipelineSpec
+
+__all__ = ["estimator_main"]
+
+logger = logging.getLogger(__name__)
+
+
+def _estimator_for(options: EstimatorOptions, source: Source) -> Estimator:
+    if options.estimator == "hands":
+        return create_estimator("hands", mirrored=options.mirrored)
+    spec = PipelineSpec.of(estimator=options.estimator, hands=options.hands, mirrored=options.mirrored)
+    return estimator_stage(spec, source)
+
+
+def estimator_main(options: EstimatorOptions) -> int:
+    """Publish the source's frames until it ends (then the end marker), ``max_frames`` is
+    reached, or a signal (SIGTERM, SIGHUP, SIGINT); returns 0. Returns 1 when DDS fails or
+    the ``wait_for`` nodes are not ready in time (logged). A source that cannot be opened or read raises
+    its SourceError."""
+    with open_source(options.source, fps=options.fps, image_size=options.image_size) as source:
+        estimator = _estimator_for(options, source)
+        try:
+            with (
+                stop_requested("estimator") as stop,
+                DdsTransport(
+                    domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+                ) as dds,
+            ):
+                return _estimate(options, source, estimator, dds, stop)
+        except BackendError as err:
+            logger.error("estimator: %s", err)
+            return 1
+        finally:
+            estimator.close()
+
+
+def _estimate(
+    options: EstimatorOptions, source: Source, estimator: Estimator, dds: DdsTransport, stop: StopRequest
+) -> int:
+    skeletons_pub: Publisher[String] = dds.publisher(
+        SKELETONS_TOPIC, String, qos=stream_qos(options.reliable, SENSOR_DATA)
+    )
+    keypoints_pub: Publisher[PoseArray] = dds.publisher(KEYPOINTS_TOPIC, PoseArray, qos=SENSOR_DATA)
+    markers_pub: Publisher[MarkerArray] | None = (
+        dds.publisher(MARKERS_TOPIC, MarkerArray, qos=SENSOR_DATA) if options.markers else None
+    )
+    status = Status(dds, "estimator")
+    if options.wait_for and not _wait_ready(options, skeletons_pub, status, stop):
+        return 0 if stop.requested else 1
+    status.announce("ready")
+    logger.info("estimator: %s -> %s", source.name, skeletons_pub.topic)
+    frames, last_t = 0, 0.0
+    started: tuple[float, float] | None = None  # (monotonic, frame t) of the first frame
+    while not stop.requested and (options.max_frames is None or frames < options.max_frames):
+        frame = source.read()
+        if frame is None:
+            break
+        if options.realtime:
+            if started is None:
+                started = (time.monotonic(), frame.t)
+            if stop.sleep(started[0] + (frame.t - started[1]) - time.monotonic()):
+                break
+        read_ns = time.monotonic_ns()
+        skeletons = estimator.estimate(frame)
+        message = frame_message(frame.index, frame.t, skeletons, source=frame.source)
+        message["read_ns"] = read_ns
+        publish_json(skeletons_pub, message)
+        for skeleton in skeletons:
+            keypoints_pub.publish(pose_array_from_skeleton(skeleton, frame.t, frame_id=options.frame_id))
+        if markers_pub is not None and skeletons:
+            markers_pub.publish(marker_array_from_skeletons(skeletons, frame.t, frame_id=options.frame_id))
+        frames, last_t = frames + 1, frame.t
+    if stop.requested:
+        logger.info("estimator: stopped after %d frames; no end marker", frames)
+        return 0
+    publish_json(skeletons_pub, end_message(frames, last_t))
+    status.announce("end", frames=frames, t=last_t)
+    logger.info("estimator: end of %s after %d frames", source.name, frames)
+    linger(status, options.wait_for, stop)
+    return 0
+
+
+def _wait_ready(
+    options: EstimatorOptions, skeletons_pub: Publisher[String], status: Status, stop: StopRequest
+) -> bool:
+    deadline = time.monotonic() + options.wait_timeout
+    while True:
+        missing = [n for n in options.wait_for if status.state_of(n) != "ready"]
+        if not missing and skeletons_pub.subscriber_count > 0:
+            return True
+        if stop.requested:
+            return False
+        if time.monotonic() >= deadline:
+            logger.error(
+                "estimator: %s not ready on %s within %g s (are they running, on domain %d, "
+                "in namespace %s, with the same --reliable?)",
+                " and ".join(missing) or "no subscriber",
+                resolve_topic(STATUS_TOPIC, namespace=options.namespace),
+                options.wait_timeout,
+                domain_id_from_env() if options.domain_id is None else options.domain_id,
+                options.namespace,
+            )
+            return False
+        stop.sleep(0.02)

@@ -1,0 +1,140 @@
+"""``wigwag node recognizer``: ``skeletons`` in, the operator tracked, gestures recognized
+and filtered, ``gestures`` and ``events`` out."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from wigwag.app import perception_from_spec
+from wigwag.codec.jsonl import (
+    EndOfStream,
+    end_message,
+    events_message,
+    gestures_message,
+    read_frame_message,
+)
+from wigwag.errors import BackendError
+from wigwag.nodes.options import (
+    RecognizerOptions,
+)
+from wigwag.nodes.topics import (
+    EVENTS_TOPIC,
+    GESTURES_TOPIC,
+    MAX_WAIT_S,
+    SKELETONS_TOPIC,
+    Status,
+    discovery_of,
+    linger,
+    publish_json,
+    stream_qos,
+    take,
+)
+from wigwag.ros.messages import String
+from wigwag.ros.qos import COMMANDS, SENSOR_DATA
+from wigwag.ros.transport import DdsTransport, Publisher, Subscription
+from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.spec import PipelineSpec
+from wigwag.stages import Perception
+
+__all__ = ["recognizer_main", "recognizer_perception"]
+
+logger = logging.getLogger(__name__)
+
+
+def recognizer_main(options: RecognizerOptions) -> int:
+    """Recognize every frame of ``skeletons`` into ``gestures`` and ``events`` until the
+    end marker (forwarded) or a signal (SIGTERM, SIGHUP, SIGINT); returns 0, or 1 when
+    DDS fails (logged). Unknown gesture sets, models or profiles raise ConfigError before anything runs."""
+    stages = recognizer_perception(options)
+    with stop_requested("recognizer") as stop:
+        try:
+            with DdsTransport(
+                domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+            ) as dds:
+                _recognize(options, stages, dds, stop)
+        except BackendError as err:
+            logger.error("recognizer: %s", err)
+            return 1
+    return 0
+
+
+def recognizer_perception(options: RecognizerOptions) -> Perception:
+    """The tracker, recognizer and filter exactly as :func:`wigwag.app.build_pipeline`
+    configures them for ``wigwag run``, so a split run cannot drift from the in-process one."""
+    spec = PipelineSpec(tracker=options.tracker, filter=options.filter).replace(
+        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored,
+        dynamic=options.dynamic, labeller=options.labeller, still_labels=options.still_labels,
+    )  # fmt: skip
+    return perception_from_spec(spec)
+
+
+def _recognize(options: RecognizerOptions, stages: Perception, dds: DdsTransport, stop: StopRequest) -> None:
+    stream = stream_qos(options.reliable, COMMANDS)
+    skeletons_sub: Subscription[String] = dds.subscription(
+        SKELETONS_TOPIC, String, qos=stream_qos(options.reliable, SENSOR_DATA)
+    )
+    gestures_pub: Publisher[String] = dds.publisher(GESTURES_TOPIC, String, qos=stream)
+    events_pub: Publisher[String] = dds.publisher(EVENTS_TOPIC, String, qos=stream)
+    status = Status(dds, "recognizer")
+    ready = False
+    frames, last_t = 0, 0.0
+    last_input = time.monotonic()
+    end: EndOfStream | None = None
+    while not stop.requested and end is None:
+        if not ready and _recognizer_ready(options, skeletons_sub, events_pub, status):
+            status.announce("ready")
+            ready = True
+        skeletons_sub.wait(timeout=MAX_WAIT_S)
+        batch = take(skeletons_sub, "recognizer")
+        if batch:
+            last_input = time.monotonic()
+        for received_ns, data in batch:
+            try:
+                message = read_frame_message(data)
+            except ValueError as err:
+                logger.warning("recognizer: skipping a frame: %s", err)
+                continue
+            if isinstance(message, EndOfStream):
+                end = message
+                break
+            t = message.t
+            skeletons = list(message.skeletons)
+            seen = stages.recognize(skeletons, t)
+            operator, gestures, event = seen.operator, seen.gestures, seen.event
+            publish_json(gestures_pub, gestures_message(message.index, t, gestures))
+            line = events_message(
+                message.index, t, operator=operator is not None, gestures=gestures, event=event
+            )
+            line["received_ns"] = received_ns
+            publish_json(events_pub, line)
+            frames, last_t = frames + 1, t
+        if (
+            end is None
+            and status.state_of("estimator") == "end"
+            and time.monotonic() - last_input >= options.drain
+        ):
+            logger.warning("recognizer: the estimator ended but its end marker never came")
+            end = EndOfStream(frames=frames, t=last_t)
+    if end is None:
+        logger.info("recognizer: stopped after %d frames; no end marker", frames)
+        return
+    marker = end_message(frames, last_t)
+    publish_json(gestures_pub, dict(marker))
+    publish_json(events_pub, dict(marker))
+    status.announce("end", frames=frames, t=last_t)
+    logger.info("recognizer: end after %d frames", frames)
+    linger(status, options.wait_for, stop)
+
+
+def _recognizer_ready(
+    options: RecognizerOptions,
+    skeletons_sub: Subscription[String],
+    events_pub: Publisher[String],
+    status: Status,
+) -> bool:
+    if skeletons_sub.publisher_count == 0:
+        return False
+    if not options.wait_for:
+        return True
+    return events_pub.subscriber_count > 0 and all(status.state_of(n) == "ready" for n in options.wait_for)
