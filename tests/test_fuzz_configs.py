@@ -29,6 +29,7 @@ from wigwag.app import (
     CONFIG_KINDS,
     arm_recognizer,
     automaton_controller,
+    build_pipeline,
     build_robot,
     check_file,
     load_robot_options,
@@ -41,6 +42,8 @@ from wigwag.control.automaton import load_automaton
 from wigwag.control.macros import validate_macro_file
 from wigwag.learn.sequence_training import load_recognizer_options
 from wigwag.recognizers.hands import HandGestureRecognizer
+from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.spec import load_spec
 
 #: What ``wigwag run`` builds from a file of each kind (see ``build_pipeline``).
 RUN_LOADERS: dict[str, Callable[[Path], object]] = {
@@ -49,6 +52,7 @@ RUN_LOADERS: dict[str, Callable[[Path], object]] = {
     "finger_codes": HandGestureRecognizer.from_spec,
     "automata": automaton_controller,
     "worlds": lambda path: build_robot("sim", world=path),
+    "pipeline": lambda path: build_pipeline(SyntheticOperator(), load_spec(path)),
 }
 
 SHIPPED = [(kind, path) for kind in CONFIG_KINDS for path in shipped_configs(kind).values()]

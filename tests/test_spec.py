@@ -143,7 +143,7 @@ def test_printed_config_reads_back_as_the_same_spec(tmp_path: Path) -> None:
     again = runner.invoke(app, ["run", "--config", str(config), "--print-config"])
 
     assert again.stdout == result.stdout
-    assert load_spec(config) == PipelineSpec.of(source="0", hands="seed002", n=8)
+    assert load_spec(config).model_dump() == PipelineSpec.of(source="0", hands="seed002", n=8).model_dump()
 
 
 def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> None:
@@ -210,3 +210,22 @@ def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) ->
     # profile's own window (--filter-n 6) they move.
     assert runner.invoke(app, ["replay", str(bag), "--check"]).exit_code == 0
     assert runner.invoke(app, ["replay", str(bag), "--check", "--filter-n", "6"]).exit_code == 1
+
+
+def test_run_with_a_config_naming_a_missing_gesture_set_names_the_config_file(tmp_path: Path) -> None:
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("recognizer:\n  gestures: marshaling\n")
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    (frames / "000_keypoints.json").write_text('{"people": []}')
+
+    result = runner.invoke(app, ["run", "--config", str(config), "--source", str(frames)])
+
+    assert result.exit_code == 2
+    message = " ".join(result.stderr.split())
+    assert "pipeline.yaml" in message and "did you mean 'marshalling'" in message
+
+
+def test_a_shipped_pipeline_spec_is_found_by_name() -> None:
+    printed = _printed(["run", "--config", "camera_hands"])
+    assert printed["recognizer"]["hands"] == "seed002" and printed["estimator"]["mirrored"] is True

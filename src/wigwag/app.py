@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -150,9 +151,10 @@ def build_pipeline(
     if isinstance(robot, str):
         fields["robot"] = robot
     spec = (spec or PipelineSpec()).replace(**fields) if fields else (spec or PipelineSpec())
-    recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
-    stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
-    robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
+    with _said_with_origin(spec):
+        recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
+        stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
     minimap = _minimap(robot_backend, controller)
     watchdog: float | None
     if spec.controller.watchdog is None:
@@ -223,6 +225,17 @@ def _control_stages(
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
     return stability, teleop_controller
+
+
+@contextlib.contextmanager
+def _said_with_origin(spec: PipelineSpec) -> Iterator[None]:
+    """A ConfigError raised while building stages from a spec file names that file."""
+    try:
+        yield
+    except ConfigError as err:
+        if spec.origin is None or str(spec.origin) in str(err):
+            raise
+        raise ConfigError(f"{spec.origin}: {err}") from err
 
 
 def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:

@@ -19,6 +19,7 @@ from typing import Annotated, Any, TypeVar
 import typer
 from rich.console import Console
 
+from wigwag.config import resolve_config
 from wigwag.spec import Flag, PipelineSpec, apply_flags, command_spec, flags_of, load_spec, spec_yaml
 
 __all__ = ["spec_command"]
@@ -90,7 +91,11 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
                 _Keyword,
                 default=None,
                 annotation=Annotated[
-                    Path | None, typer.Option(help="A pipeline spec (YAML) that the other options override.")
+                    Path | None,
+                    typer.Option(
+                        help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
+                        "the other options override."
+                    ),
                 ],
             ),
             inspect.Parameter(
@@ -136,5 +141,6 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
 def spec_from_command_line(command: str, config: Path | None, given: dict[str, Any]) -> PipelineSpec:
     """The spec of ``command``: the ``--config`` file's (else the command's defaults) with
     the flags given written over it."""
-    base = command_spec(command, load_spec(config) if config is not None else None)
+    loaded = None if config is None else load_spec(resolve_config("pipeline", config))
+    base = command_spec(command, loaded)
     return apply_flags(base, command, given)

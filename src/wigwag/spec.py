@@ -23,7 +23,15 @@ from pathlib import Path, PurePath
 from typing import Annotated, Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from wigwag.config import load_model
 from wigwag.errors import ConfigError
@@ -286,6 +294,12 @@ class PipelineSpec(BaseModel):
     sinks: SinksSpec = SinksSpec()
     guard: GuardSpec = GuardSpec()
     nodes: NodesSpec = NodesSpec()
+    _origin: Path | None = PrivateAttr(default=None)
+
+    @property
+    def origin(self) -> Path | None:
+        """The file this spec was read from (:func:`load_spec`), if any."""
+        return self._origin
 
     @classmethod
     def of(cls, **fields: Any) -> PipelineSpec:
@@ -460,8 +474,12 @@ def replay_spec(recorded: Mapping[str, Any], *, where: str) -> PipelineSpec:
 
 
 def load_spec(path: Path) -> PipelineSpec:
-    """A pipeline spec from YAML or JSON; ConfigError names file, line and field."""
-    return load_model(PipelineSpec, path)
+    """A pipeline spec from YAML or JSON; ConfigError names file, line and field. The spec
+    remembers the file (:attr:`PipelineSpec.origin`), so that what its names refuse later
+    (a gesture set that does not exist) is said with the file too."""
+    spec = load_model(PipelineSpec, path)
+    spec._origin = path
+    return spec
 
 
 def spec_yaml(spec: PipelineSpec) -> str:
@@ -505,7 +523,9 @@ def _with_values(spec: PipelineSpec, values: Mapping[tuple[str, str], Any]) -> P
     for (section, name), value in values.items():
         data[section][name] = value
     try:
-        return PipelineSpec.model_validate(data)
+        changed = PipelineSpec.model_validate(data)
+        changed._origin = spec.origin
+        return changed
     except ValidationError as err:
         problems = []
         for problem in err.errors():

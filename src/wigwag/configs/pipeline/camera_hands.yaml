@@ -1,0 +1,11 @@
+# Hands instead of arms (wigwag run --config camera_hands): camera 0 seen as a selfie view
+# through MediaPipe Hands, seed 002's finger codes (thumbs-up drives, open hand stops),
+# the simulator.
+source:
+  source: "0"
+estimator:
+  mirrored: true
+recognizer:
+  hands: seed002
+robot:
+  robot: sim
