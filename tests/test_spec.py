@@ -31,7 +31,15 @@ ARGV = {
     "node guard": ["node", "guard"],
 }
 #: Values other than the default for fields whose strings are checked.
-CHOICES = {"estimator": "pose", "robot": "log", "operator_policy": "central"}
+CHOICES = {
+    "estimator": "pose",
+    "robot": "log",
+    "operator_policy": "central",
+    "namespace": "/elsewhere",
+    "robot_namespace": "/robot1",
+    "cmd_vel_topic": "cmd_vel_out",
+    "discovery": "localhost",
+}
 
 
 def _printed(argv: list[str]) -> dict[str, Any]:
@@ -113,6 +121,22 @@ def test_a_bad_flag_value_is_an_error_naming_the_flag_and_sends_nothing() -> Non
         result = runner.invoke(app, ["run", "--source", "walk.mp4", *words])
         assert result.exit_code == 2, words
         assert expected in " ".join(result.stderr.split()), result.stderr
+
+
+def test_a_bad_node_option_names_the_flag_on_the_command_line_and_the_line_in_a_config(
+    tmp_path: Path,
+) -> None:
+    for argv in (["node", "recognizer"], ["launch", "--source", "walk.mp4"]):
+        result = runner.invoke(app, [*argv, "--namespace", "wigwag"])
+        assert result.exit_code == 2, argv
+        assert "--namespace: invalid ROS namespace 'wigwag'" in " ".join(result.stderr.split())
+    config = tmp_path / "pipeline.yaml"
+    config.write_text("source:\n  source: walk.mp4\nnodes:\n  reliable: true\n  namespace: wigwag\n")
+
+    with pytest.raises(ConfigError, match=r"pipeline\.yaml:5: nodes\.namespace: .*invalid ROS namespace"):
+        load_spec(config)
+    result = runner.invoke(app, ["node", "estimator", "--config", str(config)])
+    assert result.exit_code == 2 and "pipeline.yaml:5" in " ".join(result.stderr.split())
 
 
 def test_run_without_a_source_says_which_option_is_missing() -> None:

@@ -222,6 +222,19 @@ class RobotSpec(_Section):
             raise ValueError(str(ROBOTS.unknown(value)))
         return value
 
+    @field_validator("robot_namespace")
+    @classmethod
+    def _valid_robot_namespace(cls, value: str) -> str:
+        _check_ros_name("x", namespace=value)
+        return value
+
+    @field_validator("cmd_vel_topic")
+    @classmethod
+    def _valid_cmd_vel_topic(cls, value: str) -> str:
+        # Whether a name is valid does not depend on the (separately checked) namespace.
+        _check_ros_name(value)
+        return value
+
 
 class SinksSpec(_Section):
     """Where a run's results go."""
@@ -269,6 +282,63 @@ class NodesSpec(_Section):
     wait_for: tuple[str, ...] = _field((), "Wait until this node downstream is ready; repeatable.")
     wait_timeout: _Seconds = _field(30.0, "Seconds to wait for --wait-for nodes.")
     wait_robot: bool = _field(False, "Say ready only once the robot's cmd_vel has a subscriber.")
+
+    @field_validator("namespace")
+    @classmethod
+    def _valid_namespace(cls, value: str) -> str:
+        _check_ros_name("x", namespace=value)
+        return value
+
+    @field_validator("domain_id")
+    @classmethod
+    def _domain_in_range(cls, value: int | None) -> int | None:
+        from wigwag.ros.network import MAX_DOMAIN_ID
+
+        if value is not None and not 0 <= value <= MAX_DOMAIN_ID:
+            raise ValueError(f"must be an integer 0..{MAX_DOMAIN_ID}, got {value!r}")
+        return value
+
+    @field_validator("discovery", mode="before")
+    @classmethod
+    def _known_discovery(cls, value: Any) -> Any:
+        # Before the type check, so that YAML's bare off (read as false) gets its hint.
+        _check_discovery(value, ())
+        return value
+
+    @field_validator("static_peers")
+    @classmethod
+    def _valid_static_peers(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        _check_discovery(None, value)
+        return value
+
+    @field_validator("frame_id")
+    @classmethod
+    def _frame_id_given(cls, value: str) -> str:
+        if not value:
+            raise ValueError("must not be empty")
+        return value
+
+
+def _check_ros_name(name: str, *, namespace: str = "/") -> None:
+    """ValueError (what a pydantic validator raises) unless ``name`` in ``namespace`` is a
+    valid ROS topic name; imported here so that loading a spec needs no ROS module."""
+    from wigwag.ros.names import resolve_topic
+
+    try:
+        resolve_topic(name, namespace=namespace)
+    except ConfigError as err:
+        raise ValueError(str(err)) from None
+
+
+def _check_discovery(range: Any, static_peers: Any) -> None:
+    """ValueError unless ``range`` and ``static_peers`` are what
+    :func:`wigwag.ros.network.check_discovery` accepts."""
+    from wigwag.ros.network import check_discovery
+
+    try:
+        check_discovery("nodes", range, static_peers)
+    except ConfigError as err:
+        raise ValueError(str(err).removeprefix("nodes: ")) from None
 
 
 class PipelineSpec(BaseModel):

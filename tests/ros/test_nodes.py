@@ -59,7 +59,7 @@ from wigwag.codec.jsonl import (
 from wigwag.errors import ConfigError
 from wigwag.nodes.cli import standalone_app
 from wigwag.nodes.launch import launch_commands, launch_main, node_specs
-from wigwag.nodes.options import ControllerOptions, EstimatorOptions, RecognizerOptions
+from wigwag.nodes.options import check_controller
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.guard import is_zero
 from wigwag.ros.messages import Twist, Vector3
@@ -68,7 +68,7 @@ from wigwag.skeletons import BODY25, MP_HAND21, MP_POSE33, convert
 from wigwag.sources import open_source
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
-from wigwag.spec import command_spec
+from wigwag.spec import PipelineSpec, command_spec
 from wigwag.types import Event, Gesture, Layout, Skeleton
 
 #: What ``wigwag launch`` starts from: its own defaults (a ros2 robot behind a guard).
@@ -177,21 +177,23 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
 @pytest.mark.parametrize(
     ("make", "message"),
     [
-        (lambda: EstimatorOptions(source="0", wait_for=("controler",)), "cannot wait for 'controler'"),
-        (lambda: EstimatorOptions(source="0", estimator="openpose"), "unknown estimator"),
-        (lambda: EstimatorOptions(source="0", fps=0.0), "fps must be a positive"),
-        (lambda: EstimatorOptions(source="0", namespace="wigwag"), "namespace"),
-        (lambda: RecognizerOptions(wait_for=("estimator",)), "nodes after it are: controller"),
-        (lambda: RecognizerOptions(domain_id=500), "domain_id"),
-        (lambda: ControllerOptions(robot="turtle"), "robot must be one of"),
-        (lambda: ControllerOptions(cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
-        (lambda: ControllerOptions(robot="ros2", world="warehouse"), "simulator map"),
-        (lambda: ControllerOptions(input_timeout=math.inf), "input_timeout"),
+        (lambda: _estimator(source="0", wait_for=("controler",)), "cannot wait for 'controler'"),
+        (lambda: _estimator(), "estimator: --source is required"),
+        (lambda: PipelineSpec.of(source="0", estimator="openpose"), "unknown estimator"),
+        (lambda: PipelineSpec.of(source="0", fps=0.0), "fps: Input should be greater than 0"),
+        (lambda: PipelineSpec.of(source="0", namespace="wigwag"), "namespace"),
+        (lambda: _recognizer(wait_for=("estimator",)), "nodes after it are: controller"),
+        (lambda: PipelineSpec.of(domain_id=500), "domain_id"),
+        (lambda: PipelineSpec.of(robot="turtle"), "unknown robot"),
+        (lambda: PipelineSpec.of(cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
+        (lambda: PipelineSpec.of(frame_id=""), "frame_id: must not be empty"),
+        (lambda: _controller(robot="ros2", world="warehouse"), "controller: world is a simulator map"),
+        (lambda: PipelineSpec.of(input_timeout=math.inf), "input_timeout"),
         (lambda: node_specs(LAUNCH.replace(source="0", guard_watchdog=-1.0)), "watchdog"),
         (lambda: node_specs(LAUNCH.replace(source="0", discovery="lan")), "discovery must be one of"),
         (lambda: node_specs(LAUNCH.replace(source="0", discovery="off")), "no node can find another"),
-        (lambda: ControllerOptions(discovery="Localhost"), "controller: .*did you mean 'localhost'"),
-        (lambda: RecognizerOptions(static_peers=("a;b",)), "recognizer: static peer 'a;b'"),
+        (lambda: PipelineSpec.of(discovery="Localhost"), "discovery: .*did you mean 'localhost'"),
+        (lambda: PipelineSpec.of(static_peers=("a;b",)), "static_peers: static peer 'a;b'"),
     ],
 )
 def test_bad_node_options_raise_config_error_naming_the_option(
@@ -199,6 +201,39 @@ def test_bad_node_options_raise_config_error_naming_the_option(
 ) -> None:
     with pytest.raises(ConfigError, match=message):
         make()
+
+
+def _estimator(**fields: Any) -> int:
+    from wigwag.nodes.estimator import estimator_main
+
+    return estimator_main(PipelineSpec.of(**fields))
+
+
+def _recognizer(**fields: Any) -> int:
+    from wigwag.nodes.recognizer import recognizer_main
+
+    return recognizer_main(PipelineSpec.of(**fields))
+
+
+def _controller(**fields: Any) -> int:
+    from wigwag.nodes.controller import controller_main
+
+    return controller_main(PipelineSpec.of(**fields))
+
+
+def test_the_controller_node_refuses_a_registered_robot_it_does_not_build(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from wigwag.robots import base
+
+    monkeypatch.setattr(base, "ROBOTS", base.ROBOTS.copy())
+    base.ROBOTS.register("lazy_dry_run", "wigwag.robots.log:LogRobot")
+    spec = PipelineSpec.of(robot="lazy_dry_run")  # wigwag run takes it
+
+    with pytest.raises(ConfigError, match="controller: robot must be one of ros2, sim, log"):
+        check_controller(spec)
+    with pytest.raises(ConfigError, match="controller: robot must be one of"):
+        node_specs(LAUNCH.replace(source="0", robot="lazy_dry_run"))
 
 
 def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
@@ -601,7 +636,7 @@ def test_the_recognizer_node_refuses_dynamic_gestures_without_a_static_side() ->
     from wigwag.nodes.recognizer import recognizer_main
 
     with pytest.raises(ConfigError, match="dynamic gestures need --hands"):
-        recognizer_main(RecognizerOptions(dynamic="detector.npz"))
+        recognizer_main(PipelineSpec.of(dynamic="detector.npz"))
 
 
 def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:

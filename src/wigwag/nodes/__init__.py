@@ -20,9 +20,10 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
 - the guard: :func:`wigwag.ros.guard.guard_main`. It stays in :mod:`wigwag.ros`: it is a
   relay of Twists with a watchdog and limits, wire-level, and needs none of the pipeline.
 - :mod:`wigwag.nodes.launch` starts them all (``wigwag launch``), :mod:`wigwag.nodes.options`
-  holds what each node takes and how it is read from a pipeline spec, :mod:`wigwag.nodes.topics`
-  the topic names, their QoS and the ``status`` handshake, and :mod:`wigwag.nodes.cli` the
-  ``wigwag node`` commands.
+  holds the checks that depend on the node (each node takes the pipeline spec itself,
+  :class:`wigwag.spec.PipelineSpec`, validated there) and the guard's options read from a
+  spec, :mod:`wigwag.nodes.topics` the topic names, their QoS and the ``status`` handshake,
+  and :mod:`wigwag.nodes.cli` the ``wigwag node`` commands.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
 ``robot_namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.

@@ -1,10 +1,10 @@
 """``wigwag node <stage>`` and ``wigwag launch``: the split pipeline from the command line.
 
 Thin, as the rest of the CLI: each command's flags are the pipeline spec's fields
-(:mod:`wigwag.spec`; ``--config`` reads a spec, ``--print-config`` shows it); it builds the
-node's options from the spec (see :mod:`wigwag.nodes`), calls the node function and
-exits with its code; a WigwagError (a bad option, a missing file, an unknown gesture set)
-is a message on stderr and exit code 2.
+(:mod:`wigwag.spec`; ``--config`` reads a spec, ``--print-config`` shows it); it calls
+the node function with the spec (the guard: with the spec's guard options; see
+:mod:`wigwag.nodes`) and exits with its code; a WigwagError (a bad option, a missing
+file, an unknown gesture set) is a message on stderr and exit code 2.
 
 - ``node_app``: ``estimator``, ``recognizer``, ``controller``, ``guard``; mounted as
   ``wigwag node``.
@@ -17,10 +17,11 @@ same commands.
 
 from __future__ import annotations
 
+import functools
 import logging
 import shlex
 from collections.abc import Callable
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -51,8 +52,7 @@ def _exit(run: Callable[[], int]) -> None:
     try:
         code = run()
     except WigwagError as err:
-        errors.print(f"[red]error:[/red] {err}", highlight=False, soft_wrap=True)
-        code = 2
+        code = _report(err)
     except KeyboardInterrupt:
         # Only before a node has its signal handlers (while it starts); a controller has
         # already sent its robot a stop on the way out.
@@ -60,33 +60,55 @@ def _exit(run: Callable[[], int]) -> None:
     raise typer.Exit(code)
 
 
+def _report(err: WigwagError) -> int:
+    errors.print(f"[red]error:[/red] {err}", highlight=False, soft_wrap=True)
+    return 2
+
+
+def _reported(command: Callable[..., None]) -> Callable[..., None]:
+    """``command`` (a :func:`spec_command`) with a WigwagError raised while its spec is
+    read (a bad flag value, a bad --config: the spec validates the nodes' options) reported
+    as :func:`_exit` reports the node's own: a message on stderr and exit code 2."""
+
+    # functools.wraps keeps the generated signature (``__signature__``) Typer reads.
+    @functools.wraps(command)
+    def reported(*args: Any, **kwargs: Any) -> None:
+        try:
+            command(*args, **kwargs)
+        except WigwagError as err:
+            raise typer.Exit(_report(err)) from None
+
+    return reported
+
+
+@_reported
 @spec_command("node estimator")
 def estimator(*, spec: PipelineSpec) -> None:
     """Read a source, estimate keypoints, publish skeletons, keypoints and markers per frame."""
     from wigwag.nodes.estimator import estimator_main
-    from wigwag.nodes.options import estimator_options
 
-    _exit(lambda: estimator_main(estimator_options(spec)))
+    _exit(lambda: estimator_main(spec))
 
 
+@_reported
 @spec_command("node recognizer")
 def recognizer(*, spec: PipelineSpec) -> None:
     """Track the operator, recognize gestures, filter them: skeletons in, gestures and events out."""
-    from wigwag.nodes.options import recognizer_options
     from wigwag.nodes.recognizer import recognizer_main
 
-    _exit(lambda: recognizer_main(recognizer_options(spec)))
+    _exit(lambda: recognizer_main(spec))
 
 
+@_reported
 @spec_command("node controller")
 def controller(*, spec: PipelineSpec) -> None:
     """Turn events into robot commands (teleop or automaton) and drive the robot; always leaves it stopped."""
     from wigwag.nodes.controller import controller_main
-    from wigwag.nodes.options import controller_options
 
-    _exit(lambda: controller_main(controller_options(spec)))
+    _exit(lambda: controller_main(spec))
 
 
+@_reported
 @spec_command("node guard")
 def guard(*, spec: PipelineSpec) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
@@ -96,6 +118,7 @@ def guard(*, spec: PipelineSpec) -> None:
     _exit(lambda: guard_main(guard_options(spec)))
 
 
+@_reported
 @spec_command("launch")
 def launch(
     *,

@@ -24,9 +24,7 @@ from wigwag.codec.jsonl import (
     read_events_message,
 )
 from wigwag.errors import BackendError
-from wigwag.nodes.options import (
-    ControllerOptions,
-)
+from wigwag.nodes.options import check_controller
 from wigwag.nodes.topics import (
     AUTOMATON_TOPIC,
     COMMANDS_TOPIC,
@@ -45,7 +43,7 @@ from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, LATCHED
 from wigwag.ros.transport import DdsTransport, Publisher
 from wigwag.shutdown import StopRequest, stop_requested
-from wigwag.spec import PipelineSpec
+from wigwag.spec import PipelineSpec, RecognizerSpec
 from wigwag.stages import Actuated, Actuation, StageClock
 from wigwag.types import Command
 
@@ -54,23 +52,24 @@ __all__ = ["controller_actuation", "controller_main"]
 logger = logging.getLogger(__name__)
 
 
-def _build_controller_robot(options: ControllerOptions) -> Robot:
-    if options.robot == "ros2":
+def _build_controller_robot(spec: PipelineSpec) -> Robot:
+    robot, nodes = spec.robot, spec.nodes
+    if robot.robot == "ros2":
         from wigwag.robots.ros2 import Ros2Robot
 
         given: dict[str, Any] = {}
-        if options.robot_options is not None:
-            given = load_robot_options(options.robot_options, "ros2")
+        if robot.robot_options is not None:
+            given = load_robot_options(robot.robot_options, "ros2")
         given |= {
-            "namespace": options.robot_namespace,
-            "cmd_vel_topic": options.cmd_vel_topic,
-            "stamped": options.stamped,
-            "domain_id": options.domain_id,
-            "discovery": options.discovery,
-            "static_peers": options.static_peers,
+            "namespace": robot.robot_namespace,
+            "cmd_vel_topic": robot.cmd_vel_topic,
+            "stamped": robot.stamped,
+            "domain_id": nodes.domain_id,
+            "discovery": nodes.discovery,
+            "static_peers": nodes.static_peers,
         }
         return Ros2Robot(**given)
-    return build_robot(options.robot, world=options.world, options=options.robot_options)
+    return build_robot(robot.robot, world=robot.world, options=robot.robot_options)
 
 
 def _log_line(message: EventsMessage, done: Actuated) -> dict[str, Any]:
@@ -88,17 +87,17 @@ class _ControllerRun:
 
     def __init__(
         self,
-        options: ControllerOptions,
+        spec: PipelineSpec,
         actuation: Actuation,
         dds: DdsTransport,
         log: IO[str] | None,
     ) -> None:
-        self.options = options
+        self.spec = spec
         self.actuation = actuation
         self.controller = actuation.controller
         self.robot = actuation.robot
         self.log = log
-        self.events = dds.subscription(EVENTS_TOPIC, String, qos=stream_qos(options.reliable, COMMANDS))
+        self.events = dds.subscription(EVENTS_TOPIC, String, qos=stream_qos(spec.nodes.reliable, COMMANDS))
         self.commands: Publisher[String] = dds.publisher(COMMANDS_TOPIC, String, qos=COMMANDS)
         self.automaton: Publisher[String] | None = (
             dds.publisher(AUTOMATON_TOPIC, String, qos=LATCHED)
@@ -167,14 +166,19 @@ class _ControllerRun:
         self.automaton.publish(string_from_json({"frame": index, "t": t, **report}))
 
 
-def controller_main(options: ControllerOptions) -> int:
+def controller_main(spec: PipelineSpec) -> int:
     """Drive the robot from ``events`` until the end marker or a signal (SIGTERM, SIGHUP,
     SIGINT); the robot is always left stopped (the controller's last commands, then its close: a zero Twist
-    for ``ros2``). Returns 0, or 1 when DDS fails (logged). Bad configuration raises
-    ConfigError or BackendError before anything moves."""
-    robot = _build_controller_robot(options)
+    for ``ros2``). Returns 0, or 1 when DDS fails (logged).
+
+    Reads the ``controller`` and ``robot`` sections, ``recognizer.gestures`` and ``hands``
+    (the teleop profile and the gestures to map), ``sinks.log`` and ``nodes``. Bad
+    configuration (a robot other than ros2, sim or log; a world for a robot other than
+    sim) raises ConfigError or BackendError before anything moves."""
+    check_controller(spec)
+    robot = _build_controller_robot(spec)
     try:
-        actuation = controller_actuation(options, robot)
+        actuation = controller_actuation(spec, robot)
     except BaseException:
         robot.close(0.0)
         raise
@@ -182,15 +186,16 @@ def controller_main(options: ControllerOptions) -> int:
         stop = stack.enter_context(stop_requested("controller"))
         log: IO[str] | None = None
         try:
-            if options.log is not None:
-                options.log.parent.mkdir(parents=True, exist_ok=True)
-                log = stack.enter_context(options.log.open("w", encoding="utf-8"))
+            path, nodes = spec.sinks.log, spec.nodes
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                log = stack.enter_context(path.open("w", encoding="utf-8"))
             dds = stack.enter_context(
                 DdsTransport(
-                    domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+                    domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
                 )
             )
-            run = _ControllerRun(options, actuation, dds, log)
+            run = _ControllerRun(spec, actuation, dds, log)
         except BaseException as err:
             robot.close(0.0)
             if isinstance(err, BackendError):
@@ -207,14 +212,19 @@ def controller_main(options: ControllerOptions) -> int:
     return 0
 
 
-def controller_actuation(options: ControllerOptions, robot: Robot) -> Actuation:
+def controller_actuation(spec: PipelineSpec, robot: Robot) -> Actuation:
     """The controller exactly as :func:`wigwag.app.build_pipeline` configures it for
-    ``wigwag run`` (teleop, or a sequencer over ``automaton``), driving ``robot``."""
-    spec = PipelineSpec().replace(
-        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=False,
-        automaton=options.automaton,
-    )  # fmt: skip
-    return actuation_from_spec(spec, robot)
+    ``wigwag run`` (teleop, or a sequencer over ``controller.automaton``), driving ``robot``.
+
+    Only ``recognizer.gestures`` and ``hands`` and the ``controller`` section count: the
+    dynamic gestures, the mirroring and the filter are the recognizer node's."""
+    # The controller loads the recognizer only for its gesture names; a dynamic model or
+    # filter overrides in a --config shared with the recognizer must not fail (or warn) here.
+    own = PipelineSpec(
+        recognizer=RecognizerSpec(gestures=spec.recognizer.gestures, hands=spec.recognizer.hands),
+        controller=spec.controller,
+    )
+    return actuation_from_spec(own, robot)
 
 
 def _robot_connected(robot: Robot) -> bool:
@@ -224,7 +234,7 @@ def _robot_connected(robot: Robot) -> bool:
 
 
 def _control(run: _ControllerRun, stop: StopRequest) -> None:
-    options = run.options
+    input_timeout, nodes = run.spec.controller.input_timeout, run.spec.nodes
     report = run.controller.report
     if report is not None:
         run.publish_report(None, None, report.as_dict())
@@ -235,13 +245,13 @@ def _control(run: _ControllerRun, stop: StopRequest) -> None:
         if (
             not ready
             and run.events.publisher_count > 0
-            and (not options.wait_robot or _robot_connected(run.robot))
+            and (not nodes.wait_robot or _robot_connected(run.robot))
         ):
             run.status.announce("ready")
             ready = True
         timeout = MAX_WAIT_S
         if watching and last_input is not None:
-            timeout = min(timeout, max(0.0, last_input + options.input_timeout - time.monotonic()))
+            timeout = min(timeout, max(0.0, last_input + input_timeout - time.monotonic()))
         run.events.wait(timeout=timeout)
         for received_ns, data in take(run.events, "controller"):
             try:
@@ -256,12 +266,12 @@ def _control(run: _ControllerRun, stop: StopRequest) -> None:
             last_input, watching = time.monotonic(), True
             run.step(message, received_ns)
         now = time.monotonic()
-        if watching and last_input is not None and now - last_input >= options.input_timeout:
+        if watching and last_input is not None and now - last_input >= input_timeout:
             run.stall(now - last_input)
             watching = False
         if (
             run.status.state_of("recognizer") == "end"
-            and now - (last_input if last_input is not None else 0.0) >= options.drain
+            and now - (last_input if last_input is not None else 0.0) >= nodes.drain
         ):
             logger.warning("controller: the recognizer ended but its end marker never came")
             run.status.announce("end", t=run.t)

@@ -15,9 +15,7 @@ from wigwag.codec.jsonl import (
 )
 from wigwag.errors import BackendError
 from wigwag.estimators import Estimator, create_estimator
-from wigwag.nodes.options import (
-    EstimatorOptions,
-)
+from wigwag.nodes.options import check_estimator
 from wigwag.nodes.topics import (
     KEYPOINTS_TOPIC,
     MARKERS_TOPIC,
@@ -39,35 +37,45 @@ from wigwag.ros.qos import SENSOR_DATA
 from wigwag.ros.transport import DdsTransport, Publisher
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, open_source
-from wigwag.spec import PipelineSpec
+from wigwag.spec import NodesSpec, PipelineSpec
 
 __all__ = ["estimator_main"]
 
 logger = logging.getLogger(__name__)
 
 
-def _estimator_for(options: EstimatorOptions, source: Source) -> Estimator:
-    if options.estimator == "hands":
-        return create_estimator("hands", mirrored=options.mirrored)
-    spec = PipelineSpec.of(estimator=options.estimator, hands=options.hands, mirrored=options.mirrored)
+def _estimator_for(spec: PipelineSpec, source: Source) -> Estimator:
+    mirrored = spec.estimator.mirrored
+    if spec.estimator.estimator == "hands":
+        # estimator_stage builds an explicit hands estimator unmirrored; this node honours
+        # mirrored, as it always has.
+        return create_estimator("hands", mirrored=mirrored)
     return estimator_stage(spec, source)
 
 
-def estimator_main(options: EstimatorOptions) -> int:
-    """Publish the source's frames until it ends (then the end marker), ``max_frames`` is
-    reached, or a signal (SIGTERM, SIGHUP, SIGINT); returns 0. Returns 1 when DDS fails or
-    the ``wait_for`` nodes are not ready in time (logged). A source that cannot be opened or read raises
-    its SourceError."""
-    with open_source(options.source, fps=options.fps, image_size=options.image_size) as source:
-        estimator = _estimator_for(options, source)
+def estimator_main(spec: PipelineSpec) -> int:
+    """Publish the frames of ``spec``'s source until it ends (then the end marker),
+    ``max_frames`` is reached, or a signal (SIGTERM, SIGHUP, SIGINT); returns 0. Returns 1
+    when DDS fails or the ``wait_for`` nodes are not ready in time (logged).
+
+    Reads the ``source`` and ``estimator`` sections, ``recognizer.hands`` (MediaPipe Hands
+    under ``auto``) and ``nodes``. ConfigError, before anything opens, when there is no
+    source or ``wait_for`` names a node that is not downstream; a source that cannot be
+    opened or read raises its SourceError."""
+    check_estimator(spec)
+    given = spec.source
+    assert given.source is not None  # check_estimator
+    nodes = spec.nodes
+    with open_source(given.source, fps=given.fps, image_size=given.image_size) as source:
+        estimator = _estimator_for(spec, source)
         try:
             with (
                 stop_requested("estimator") as stop,
                 DdsTransport(
-                    domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+                    domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
                 ) as dds,
             ):
-                return _estimate(options, source, estimator, dds, stop)
+                return _estimate(spec, source, estimator, dds, stop)
         except BackendError as err:
             logger.error("estimator: %s", err)
             return 1
@@ -76,27 +84,28 @@ def estimator_main(options: EstimatorOptions) -> int:
 
 
 def _estimate(
-    options: EstimatorOptions, source: Source, estimator: Estimator, dds: DdsTransport, stop: StopRequest
+    spec: PipelineSpec, source: Source, estimator: Estimator, dds: DdsTransport, stop: StopRequest
 ) -> int:
+    nodes, max_frames, realtime = spec.nodes, spec.source.max_frames, spec.source.realtime
     skeletons_pub: Publisher[String] = dds.publisher(
-        SKELETONS_TOPIC, String, qos=stream_qos(options.reliable, SENSOR_DATA)
+        SKELETONS_TOPIC, String, qos=stream_qos(nodes.reliable, SENSOR_DATA)
     )
     keypoints_pub: Publisher[PoseArray] = dds.publisher(KEYPOINTS_TOPIC, PoseArray, qos=SENSOR_DATA)
     markers_pub: Publisher[MarkerArray] | None = (
-        dds.publisher(MARKERS_TOPIC, MarkerArray, qos=SENSOR_DATA) if options.markers else None
+        dds.publisher(MARKERS_TOPIC, MarkerArray, qos=SENSOR_DATA) if nodes.markers else None
     )
     status = Status(dds, "estimator")
-    if options.wait_for and not _wait_ready(options, skeletons_pub, status, stop):
+    if nodes.wait_for and not _wait_ready(nodes, skeletons_pub, status, stop):
         return 0 if stop.requested else 1
     status.announce("ready")
     logger.info("estimator: %s -> %s", source.name, skeletons_pub.topic)
     frames, last_t = 0, 0.0
     started: tuple[float, float] | None = None  # (monotonic, frame t) of the first frame
-    while not stop.requested and (options.max_frames is None or frames < options.max_frames):
+    while not stop.requested and (max_frames is None or frames < max_frames):
         frame = source.read()
         if frame is None:
             break
-        if options.realtime:
+        if realtime:
             if started is None:
                 started = (time.monotonic(), frame.t)
             if stop.sleep(started[0] + (frame.t - started[1]) - time.monotonic()):
@@ -107,9 +116,9 @@ def _estimate(
         message["read_ns"] = read_ns
         publish_json(skeletons_pub, message)
         for skeleton in skeletons:
-            keypoints_pub.publish(pose_array_from_skeleton(skeleton, frame.t, frame_id=options.frame_id))
+            keypoints_pub.publish(pose_array_from_skeleton(skeleton, frame.t, frame_id=nodes.frame_id))
         if markers_pub is not None and skeletons:
-            markers_pub.publish(marker_array_from_skeletons(skeletons, frame.t, frame_id=options.frame_id))
+            markers_pub.publish(marker_array_from_skeletons(skeletons, frame.t, frame_id=nodes.frame_id))
         frames, last_t = frames + 1, frame.t
     if stop.requested:
         logger.info("estimator: stopped after %d frames; no end marker", frames)
@@ -117,16 +126,16 @@ def _estimate(
     publish_json(skeletons_pub, end_message(frames, last_t))
     status.announce("end", frames=frames, t=last_t)
     logger.info("estimator: end of %s after %d frames", source.name, frames)
-    linger(status, options.wait_for, stop)
+    linger(status, nodes.wait_for, stop)
     return 0
 
 
 def _wait_ready(
-    options: EstimatorOptions, skeletons_pub: Publisher[String], status: Status, stop: StopRequest
+    nodes: NodesSpec, skeletons_pub: Publisher[String], status: Status, stop: StopRequest
 ) -> bool:
-    deadline = time.monotonic() + options.wait_timeout
+    deadline = time.monotonic() + nodes.wait_timeout
     while True:
-        missing = [n for n in options.wait_for if status.state_of(n) != "ready"]
+        missing = [n for n in nodes.wait_for if status.state_of(n) != "ready"]
         if not missing and skeletons_pub.subscriber_count > 0:
             return True
         if stop.requested:
@@ -136,10 +145,10 @@ def _wait_ready(
                 "estimator: %s not ready on %s within %g s (are they running, on domain %d, "
                 "in namespace %s, with the same --reliable?)",
                 " and ".join(missing) or "no subscriber",
-                resolve_topic(STATUS_TOPIC, namespace=options.namespace),
-                options.wait_timeout,
-                domain_id_from_env() if options.domain_id is None else options.domain_id,
-                options.namespace,
+                resolve_topic(STATUS_TOPIC, namespace=nodes.namespace),
+                nodes.wait_timeout,
+                domain_id_from_env() if nodes.domain_id is None else nodes.domain_id,
+                nodes.namespace,
             )
             return False
         stop.sleep(0.02)

@@ -11,12 +11,7 @@ import sys
 from collections.abc import Sequence
 
 from wigwag.errors import ConfigError
-from wigwag.nodes.options import (
-    controller_options,
-    estimator_options,
-    guard_options,
-    recognizer_options,
-)
+from wigwag.nodes.options import check_controller, check_estimator, check_recognizer, guard_options
 from wigwag.nodes.topics import (
     LINGER_S,
 )
@@ -47,8 +42,8 @@ def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
     """The spec of each node ``wigwag launch`` starts for ``spec``, in start order
     (downstream first): the same pipeline, each node told whom to wait for. A ros2 robot
     gets a guard between the controller (on ``cmd_vel_in``) and the robot's ``cmd_vel``;
-    ``sim`` and ``log`` live in the controller. Each node's options are checked here, so
-    a mistake is reported before anything starts."""
+    ``sim`` and ``log`` live in the controller. Each node's own checks (those its main
+    function starts with) run here, so a mistake is reported before anything starts."""
     ros2 = spec.robot.robot == "ros2"
     nodes: dict[str, PipelineSpec] = {}
     if ros2:
@@ -58,9 +53,9 @@ def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
     nodes["estimator"] = spec.replace(wait_for=("recognizer",), wait_robot=False)
     if ros2:
         guard_options(nodes["guard"])
-    controller_options(nodes["controller"])
-    recognizer_options(nodes["recognizer"])
-    estimator_options(nodes["estimator"])
+    check_controller(nodes["controller"])
+    check_recognizer(nodes["recognizer"])
+    check_estimator(nodes["estimator"])
     if spec.nodes.discovery == "off":
         raise ConfigError(_OFF_LAUNCH)
     return nodes

@@ -15,9 +15,7 @@ from wigwag.codec.jsonl import (
     read_frame_message,
 )
 from wigwag.errors import BackendError
-from wigwag.nodes.options import (
-    RecognizerOptions,
-)
+from wigwag.nodes.options import check_recognizer
 from wigwag.nodes.topics import (
     EVENTS_TOPIC,
     GESTURES_TOPIC,
@@ -34,7 +32,7 @@ from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
-from wigwag.spec import PipelineSpec
+from wigwag.spec import NodesSpec, PipelineSpec
 from wigwag.stages import Perception
 
 __all__ = ["recognizer_main", "recognizer_perception"]
@@ -42,37 +40,39 @@ __all__ = ["recognizer_main", "recognizer_perception"]
 logger = logging.getLogger(__name__)
 
 
-def recognizer_main(options: RecognizerOptions) -> int:
+def recognizer_main(spec: PipelineSpec) -> int:
     """Recognize every frame of ``skeletons`` into ``gestures`` and ``events`` until the
     end marker (forwarded) or a signal (SIGTERM, SIGHUP, SIGINT); returns 0, or 1 when
-    DDS fails (logged). Unknown gesture sets, models or profiles raise ConfigError before anything runs."""
-    stages = recognizer_perception(options)
+    DDS fails (logged). Reads the sections :func:`recognizer_perception` reads, and
+    ``nodes``. A ``wait_for`` node that is not downstream, and unknown gesture sets, models
+    or profiles, raise ConfigError before anything runs."""
+    check_recognizer(spec)
+    stages = recognizer_perception(spec)
+    nodes = spec.nodes
     with stop_requested("recognizer") as stop:
         try:
             with DdsTransport(
-                domain_id=options.domain_id, namespace=options.namespace, discovery=discovery_of(options)
+                domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
             ) as dds:
-                _recognize(options, stages, dds, stop)
+                _recognize(nodes, stages, dds, stop)
         except BackendError as err:
             logger.error("recognizer: %s", err)
             return 1
     return 0
 
 
-def recognizer_perception(options: RecognizerOptions) -> Perception:
+def recognizer_perception(spec: PipelineSpec) -> Perception:
     """The tracker, recognizer and filter exactly as :func:`wigwag.app.build_pipeline`
-    configures them for ``wigwag run``, so a split run cannot drift from the in-process one."""
-    spec = PipelineSpec(tracker=options.tracker, filter=options.filter).replace(
-        gestures=options.gestures, hands=options.hands, teleop=options.teleop, mirrored=options.mirrored,
-        dynamic=options.dynamic, labeller=options.labeller, still_labels=options.still_labels,
-    )  # fmt: skip
+    configures them for ``wigwag run`` (from the ``tracker``, ``recognizer`` and ``filter``
+    sections, ``controller.teleop`` and ``estimator.mirrored``), so a split run cannot
+    drift from the in-process one."""
     return perception_from_spec(spec)
 
 
-def _recognize(options: RecognizerOptions, stages: Perception, dds: DdsTransport, stop: StopRequest) -> None:
-    stream = stream_qos(options.reliable, COMMANDS)
+def _recognize(nodes: NodesSpec, stages: Perception, dds: DdsTransport, stop: StopRequest) -> None:
+    stream = stream_qos(nodes.reliable, COMMANDS)
     skeletons_sub: Subscription[String] = dds.subscription(
-        SKELETONS_TOPIC, String, qos=stream_qos(options.reliable, SENSOR_DATA)
+        SKELETONS_TOPIC, String, qos=stream_qos(nodes.reliable, SENSOR_DATA)
     )
     gestures_pub: Publisher[String] = dds.publisher(GESTURES_TOPIC, String, qos=stream)
     events_pub: Publisher[String] = dds.publisher(EVENTS_TOPIC, String, qos=stream)
@@ -82,7 +82,7 @@ def _recognize(options: RecognizerOptions, stages: Perception, dds: DdsTransport
     last_input = time.monotonic()
     end: EndOfStream | None = None
     while not stop.requested and end is None:
-        if not ready and _recognizer_ready(options, skeletons_sub, events_pub, status):
+        if not ready and _recognizer_ready(nodes, skeletons_sub, events_pub, status):
             status.announce("ready")
             ready = True
         skeletons_sub.wait(timeout=MAX_WAIT_S)
@@ -112,7 +112,7 @@ def _recognize(options: RecognizerOptions, stages: Perception, dds: DdsTransport
         if (
             end is None
             and status.state_of("estimator") == "end"
-            and time.monotonic() - last_input >= options.drain
+            and time.monotonic() - last_input >= nodes.drain
         ):
             logger.warning("recognizer: the estimator ended but its end marker never came")
             end = EndOfStream(frames=frames, t=last_t)
@@ -124,17 +124,17 @@ def _recognize(options: RecognizerOptions, stages: Perception, dds: DdsTransport
     publish_json(events_pub, dict(marker))
     status.announce("end", frames=frames, t=last_t)
     logger.info("recognizer: end after %d frames", frames)
-    linger(status, options.wait_for, stop)
+    linger(status, nodes.wait_for, stop)
 
 
 def _recognizer_ready(
-    options: RecognizerOptions,
+    nodes: NodesSpec,
     skeletons_sub: Subscription[String],
     events_pub: Publisher[String],
     status: Status,
 ) -> bool:
     if skeletons_sub.publisher_count == 0:
         return False
-    if not options.wait_for:
+    if not nodes.wait_for:
         return True
-    return events_pub.subscriber_count > 0 and all(status.state_of(n) == "ready" for n in options.wait_for)
+    return events_pub.subscriber_count > 0 and all(status.state_of(n) == "ready" for n in nodes.wait_for)

@@ -14,11 +14,6 @@ from typing import Any
 from wigwag.codec.jsonl import (
     read_message,
 )
-from wigwag.nodes.options import (
-    ControllerOptions,
-    EstimatorOptions,
-    RecognizerOptions,
-)
 from wigwag.ros.codec import string_from_json
 from wigwag.ros.messages import String
 from wigwag.ros.network import (
@@ -28,6 +23,7 @@ from wigwag.ros.network import (
 from wigwag.ros.qos import LATCHED, QosProfile
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest
+from wigwag.spec import PipelineSpec
 
 __all__ = [
     "AUTOMATON_TOPIC",
@@ -122,8 +118,9 @@ def publish_json(pub: Publisher[String], message: dict[str, Any]) -> None:
     pub.publish(string_from_json(message))
 
 
-def discovery_of(options: EstimatorOptions | RecognizerOptions | ControllerOptions) -> DiscoveryScope:
-    return discovery_scope(range=options.discovery, static_peers=options.static_peers)
+def discovery_of(spec: PipelineSpec) -> DiscoveryScope:
+    """How far the node's DDS discovery reaches: ``spec.nodes``' own, else ROS 2's variables."""
+    return discovery_scope(range=spec.nodes.discovery, static_peers=spec.nodes.static_peers)
 
 
 def stream_qos(reliable: bool, default: QosProfile) -> QosProfile:
