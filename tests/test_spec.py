@@ -21,7 +21,7 @@ runner = CliRunner()
 #: How each command is typed: its words, and the arguments it needs besides flags.
 ARGV = {
     "run": ["run"],
-    "replay": ["replay", "session.mcap"],
+    "replay": ["replay", "{bag}"],
     "demo": ["demo"],
     "macro run": ["macro", "run", "tour.txt"],
     "launch": ["launch"],
@@ -40,6 +40,19 @@ CHOICES = {
     "cmd_vel_topic": "cmd_vel_out",
     "discovery": "localhost",
 }
+
+
+@pytest.fixture(scope="module")
+def unspecified_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A short session recorded without a spec (as older wigwag wrote them): replay starts
+    from its own defaults and the flags."""
+    from wigwag.ros.bag import BagRecorder
+    from wigwag.sources.synthetic import ScriptStep
+
+    bag = tmp_path_factory.mktemp("bag") / "session"
+    with BagRecorder(bag) as recorder:
+        build_pipeline(SyntheticOperator((ScriptStep("rest", 0.5),)), robot="log", taps=[recorder]).run()
+    return bag
 
 
 def _printed(argv: list[str]) -> dict[str, Any]:
@@ -73,13 +86,15 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
 
 
 @pytest.mark.parametrize("command", list(COMMANDS))
-def test_every_spec_field_a_command_takes_is_one_of_its_flags_and_reaches_the_spec(command: str) -> None:
+def test_every_spec_field_a_command_takes_is_one_of_its_flags_and_reaches_the_spec(
+    command: str, unspecified_bag: Path
+) -> None:
     flags = [flag for flag in flags_of(command) if flag.path[1] != "options"]
     assert flags
     for flag in flags:
         words, expected = _other_value(flag)
         section, name = flag.path
-        printed = _printed([*ARGV[command], *words])
+        printed = _printed([word.format(bag=unspecified_bag) for word in ARGV[command]] + words)
         assert printed[section][name] == expected, (command, flag.name)
 
 
@@ -150,9 +165,9 @@ def test_still_labels_are_repeatable_and_comma_separated_alike() -> None:
     assert repeated["recognizer"]["still_labels"] == commas["recognizer"]["still_labels"] == ["Stop", "Wait"]
 
 
-def test_the_commands_start_from_their_own_robot_defaults() -> None:
+def test_the_commands_start_from_their_own_robot_defaults(unspecified_bag: Path) -> None:
     assert _printed(["run"])["robot"]["robot"] == "sim"
-    assert _printed(["replay", "session.mcap"])["robot"]["robot"] == "log"
+    assert _printed(["replay", str(unspecified_bag)])["robot"]["robot"] == "log"
     assert _printed(["launch"])["robot"]["robot"] == "ros2"
     assert _printed(["macro", "run", "tour.txt"])["controller"]["automaton"] == "warehouse"
 
@@ -232,6 +247,8 @@ def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) ->
     assert read_session(bag).header["spec"]["filter"]["n"] == 8
     # Replayed with the recorded filter (n=8) the commands are the recording's; with the
     # profile's own window (--filter-n 6) they move.
+    printed = yaml.safe_load(runner.invoke(app, ["replay", str(bag), "--print-config"]).stdout)
+    assert printed["filter"]["n"] == 8 and printed["robot"]["robot"] == "sim"
     assert runner.invoke(app, ["replay", str(bag), "--check"]).exit_code == 0
     assert runner.invoke(app, ["replay", str(bag), "--check", "--filter-n", "6"]).exit_code == 1
 

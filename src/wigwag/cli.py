@@ -38,7 +38,7 @@ from wigwag.app import (
     gesture_vocabulary,
     run_macro,
 )
-from wigwag.cli_flags import spec_command
+from wigwag.cli_flags import print_spec, spec_command
 from wigwag.config import load_options
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
@@ -374,6 +374,7 @@ def replay(
     spec: PipelineSpec,
     flags_given: dict[str, Any],
     from_config: bool,
+    print_config: bool,
     check: Annotated[
         bool,
         typer.Option("--check", help="Compare the commands with the recorded ones; exit 1 on a difference."),
@@ -386,6 +387,9 @@ def replay(
     recorded = session.header.get("spec")
     if isinstance(recorded, dict) and not from_config:
         spec = apply_flags(replay_spec(recorded, where=str(bag)), "replay", flags_given)
+    if print_config:
+        print_spec(spec)
+        return 0
     with tempfile.TemporaryDirectory() as scratch:
         log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)

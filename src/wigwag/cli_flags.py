@@ -22,7 +22,7 @@ from rich.console import Console
 from wigwag.config import resolve_config
 from wigwag.spec import Flag, PipelineSpec, apply_flags, command_spec, flags_of, load_spec, spec_yaml
 
-__all__ = ["spec_command"]
+__all__ = ["print_spec", "spec_command"]
 
 _Keyword = inspect.Parameter.KEYWORD_ONLY
 _Result = TypeVar("_Result")
@@ -68,9 +68,9 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
     """Decorate ``func(*, spec, **own) -> int`` into a command taking ``command``'s spec
     flags, ``--config`` and ``--print-config`` besides its own parameters (with
     ``--print-config`` it prints the spec and returns None). A ``func`` with a
-    ``flags_given`` parameter also gets the flags given (parameter name → value) and, as
-    ``from_config``, whether ``--config`` was, to write them over another spec (``replay``:
-    the recorded one)."""
+    ``flags_given`` parameter also gets the flags given (parameter name → value), as
+    ``from_config`` whether ``--config`` was, and ``print_config``, to write them over
+    another spec (``replay``: the recorded one) and print that one."""
 
     def decorate(func: Callable[..., _Result]) -> Callable[..., _Result]:
         own = inspect.signature(func)
@@ -78,7 +78,7 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         own_parameters = [
             p.replace(annotation=hints.get(p.name, p.annotation))
             for p in own.parameters.values()
-            if p.name not in ("spec", "flags_given", "from_config")
+            if p.name not in ("spec", "flags_given", "from_config", "print_config")
         ]
         wants_flags = "flags_given" in own.parameters
         flag_parameters = [p for p in map(_parameter, flags_of(command)) if p is not None]
@@ -122,12 +122,14 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             print_config: bool = values.pop("print_config", False)
             given = {name: values.pop(name) for name in list(values) if name in flag_names}
             spec = spec_from_command_line(command, config, given)
-            if print_config:
-                Console(soft_wrap=True).print(spec_yaml(spec), end="", highlight=False, markup=False)
-                return 0 if own.return_annotation in (int, "int") else None
             if wants_flags:
+                # The command derives its own spec (replay: the recorded one), and prints that.
                 values["flags_given"] = {name: value for name, value in given.items() if value is not None}
                 values["from_config"] = config is not None
+                values["print_config"] = print_config
+            elif print_config:
+                print_spec(spec)
+                return 0 if own.return_annotation in (int, "int") else None
             return func(spec=spec, **values)
 
         wrapper.__signature__ = inspect.Signature(parameters)  # type: ignore[attr-defined]
@@ -136,6 +138,11 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         return wrapper
 
     return decorate
+
+
+def print_spec(spec: PipelineSpec) -> None:
+    """``--print-config``: the spec as the YAML ``--config`` reads, on standard output."""
+    Console(soft_wrap=True).print(spec_yaml(spec), end="", highlight=False, markup=False)
 
 
 def spec_from_command_line(command: str, config: Path | None, given: dict[str, Any]) -> PipelineSpec:
