@@ -148,7 +148,8 @@ def main() -> int:
     if args.messages < 1:
         parser.error("--messages must be at least 1")
     os.environ["CYCLONEDDS_URI"] = loopback_config()
-    os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 200))
+    # The user's domain when set; else one picked at random, away from other runs on this host.
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
     results: dict[str, Any] = {
         "qos": "reliable, volatile, keep last 10",
         "network": "loopback only",

@@ -243,7 +243,8 @@ def main() -> int:
     if args.frames < 1:
         parser.error("--frames must be at least 1")
     os.environ["CYCLONEDDS_URI"] = loopback_config()
-    os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 200))
+    # The user's domain when set; else one picked at random, away from other runs on this host.
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
     results: dict[str, Any] = {
         "qos": "reliable, keep last 1000"
         if args.reliable
