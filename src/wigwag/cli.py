@@ -1258,7 +1258,15 @@ def eval_(
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
         _, rows = split_labels(sequences.labels, split)
-        evaluation = evaluate_sequences(load_sequence_model(model), sequences, rows=rows)
+        sequence_model = load_sequence_model(model)
+        per_frame = sequences.sequences()[0].shape[1] if len(sequences.labels) else None
+        trained_on = getattr(sequence_model, "n_features_in_", None)
+        if per_frame is not None and trained_on is not None and per_frame != trained_on:
+            raise WigwagError(
+                f"{data}: {per_frame} value{'' if per_frame == 1 else 's'} per frame, but {model} "
+                f"was trained on {trained_on}"
+            )
+        evaluation = evaluate_sequences(sequence_model, sequences, rows=rows)
     else:
         classifier = StaticHandClassifier.load(model)
         dataset = read_landmark_dataset(data, labels)

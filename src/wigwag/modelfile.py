@@ -117,6 +117,11 @@ def read_model_file(path: str | Path, *, what: str = "model") -> tuple[dict[str,
         raise ConfigError(f"Could not read the {what} {path}: {err}") from err
     if size > MAX_TOTAL_BYTES:
         raise ConfigError(f"{path}: {size} bytes is too big for a {what} (at most {MAX_TOTAL_BYTES})")
+    if path.suffix.lower() in (".yaml", ".yml", ".json") and not zipfile.is_zipfile(path):
+        # A configuration where a trained model was asked for: say so, not "damaged".
+        raise ConfigError(
+            f"{path}: a configuration file, not a {what}; a {what} is the .npz that wigwag train writes"
+        )
     try:
         arrays = _read_members(path)
     except ConfigError as err:
