@@ -26,6 +26,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from wigwag import __version__
 from wigwag.app import (
     CONFIG_KINDS,
     arm_recognizer,
@@ -111,8 +112,29 @@ logger = logging.getLogger(__name__)
 console = Console()
 errors = Console(stderr=True)
 app = typer.Typer(
-    add_completion=False, no_args_is_help=True, help="Command a robot with hand and arm gestures."
+    add_completion=False,
+    no_args_is_help=True,
+    help="Command a robot with hand and arm gestures.",
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
+
+
+def _print_version(asked: bool) -> None:
+    if asked:
+        console.print(f"wigwag {__version__}", highlight=False)
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="Print wigwag's version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Command a robot with hand and arm gestures."""
 
 
 macro_app = typer.Typer(no_args_is_help=True, help="Record and run macros: gesture sequences in a text file.")
