@@ -59,7 +59,9 @@ __all__ = [
     "load_robot_options",
     "load_teleop",
     "perception_from_spec",
+    "robot_options_schema",
     "run_macro",
+    "shipped_named",
     "teleop_stages",
 ]
 
@@ -512,6 +514,24 @@ CONFIG_KINDS.register(
     "pipeline",
     ConfigKind(PipelineSpec, tuple(PipelineSpec.model_fields), _check_pipeline, "a pipeline spec"),
 )
+
+
+def shipped_named(name: str) -> list[tuple[str, Path]]:
+    """The shipped configurations called ``name`` (``marshalling`` is both a gesture set
+    and a teleop profile), as (kind, path); ``kind/name`` picks one kind."""
+    kind, _, bare = name.rpartition("/")
+    kinds = [kind.replace("-", "_")] if kind else list(CONFIG_KINDS)
+    for asked in kinds:
+        if asked not in CONFIG_KINDS:
+            raise CONFIG_KINDS.unknown(asked)
+    return [(k, shipped_configs(k)[bare]) for k in kinds if bare in shipped_configs(k)]
+
+
+def robot_options_schema(robot: str) -> dict[str, Any]:
+    """The JSON Schema of a robot back end's options (a ``--robot-options`` file)."""
+    factory, types = _robot_factory(robot)
+    model = options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    return model.model_json_schema()
 
 
 def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:

@@ -7,11 +7,13 @@ wigwag (one line; ``WIGWAG_DEBUG=1`` shows the traceback), 128 + N ended by sign
 
 from __future__ import annotations
 
+import difflib
 import functools
 import itertools
 import json
 import logging
 import os
+import sys
 import tempfile
 import time
 from collections import Counter, deque
@@ -37,13 +39,15 @@ from wigwag.app import (
     check_file,
     event_contact_sheet,
     gesture_vocabulary,
+    robot_options_schema,
     run_macro,
+    shipped_named,
 )
 from wigwag.cli_flags import print_spec, spec_command
-from wigwag.config import load_options
+from wigwag.config import load_options, shipped_configs
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
-from wigwag.estimators import create_estimator
+from wigwag.estimators import ESTIMATORS, create_estimator
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles, pose_arm_points
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
@@ -83,7 +87,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_point
 from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import Detection, GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
-from wigwag.robots.base import RendersTrajectory
+from wigwag.robots.base import ROBOTS, RendersTrajectory
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.ros import bagdir
 from wigwag.ros.bag import (
@@ -296,15 +300,13 @@ def check(
     errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
     as YAML or JSON at all."""
     if schema is not None:
-        if schema not in CONFIG_KINDS:
-            raise WigwagError(f"--schema must be one of {', '.join(CONFIG_KINDS)}, got {schema!r}")
-        console.print_json(json.dumps(CONFIG_KINDS.get(schema).model.model_json_schema()))
+        console.print_json(json.dumps(_schema(schema)))
         return 0
     if not files:
-        raise WigwagError(f"give the files to check, or --schema {'|'.join(CONFIG_KINDS)}")
+        raise WigwagError(f"give the files to check, or --schema {'|'.join(_schema_names())}")
     failed = malformed = 0
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
-    for path in files:
+    for path in _shipped_or_paths(files):
         try:
             kind = check_file(path, vocabulary=vocabulary)
         except WigwagError as err:
@@ -318,6 +320,80 @@ def check(
             what = kind if path.suffix.lower() == ".npz" else f"{kind} file"
             console.print(f"[green]✓[/green] {path}: valid {what}{extra}", highlight=False)
     return 2 if malformed else 1 if failed else 0
+
+
+def _schema_names() -> list[str]:
+    return [*CONFIG_KINDS, *(f"robot:{name}" for name in ROBOTS.names())]
+
+
+def _schema(name: str) -> dict[str, Any]:
+    """The JSON Schema ``check --schema`` prints: a config kind's, or a robot's options."""
+    if name.startswith("robot:"):
+        robot = name.removeprefix("robot:")
+        ROBOTS.get(robot)  # an unknown robot: the registry's error, with its names
+        return robot_options_schema(robot)
+    if name not in CONFIG_KINDS:
+        raise WigwagError(f"--schema must be one of {', '.join(_schema_names())}, got {name!r}")
+    return CONFIG_KINDS.get(name).model.model_json_schema()
+
+
+def _shipped_or_paths(files: list[Path]) -> list[Path]:
+    """Each file as given, or the shipped configurations of that name (``check marshalling``)."""
+    found: list[Path] = []
+    for path in files:
+        shipped = [] if path.exists() or path.suffix else shipped_named(str(path))
+        found += [p for _, p in shipped] or [path]
+    return found
+
+
+#: ``wigwag list`` kinds: the shipped configuration kinds, then the registries.
+_LISTED = ("gestures", "teleop", "finger-codes", "automata", "worlds", "pipeline", "robots", "estimators")
+
+
+@_command
+def list_(
+    kind: Annotated[
+        str | None, typer.Argument(help=f"What to list: {', '.join(_LISTED)} (default: all).")
+    ] = None,
+) -> int:
+    """List the shipped configurations by name (and the robot back ends and estimators);
+    `wigwag show NAME` prints one, to copy into a file of your own."""
+    if kind is not None and kind not in _LISTED:
+        close = difflib.get_close_matches(kind, _LISTED, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise WigwagError(f"cannot list {kind!r}{hint}; choose from {', '.join(_LISTED)}")
+    table = Table(show_header=True)
+    table.add_column("kind")
+    table.add_column("names")
+    for listed in [kind] if kind else _LISTED:
+        if listed == "robots":
+            names = ROBOTS.names()
+        elif listed == "estimators":
+            names = ["auto", *ESTIMATORS.names()]
+        else:
+            names = list(shipped_configs(listed.replace("-", "_")))
+        table.add_row(listed, ", ".join(names))
+    console.print(table)
+    return 0
+
+
+@_command
+def show(
+    name: Annotated[str, typer.Argument(help="A shipped configuration: marshalling, or teleop/marshalling.")],
+) -> int:
+    """Print a shipped configuration, e.g. `wigwag show gestures/marshalling > mine.yaml`."""
+    found = shipped_named(name)
+    if not found:
+        every = sorted({n for k in CONFIG_KINDS for n in shipped_configs(k)})
+        close = difflib.get_close_matches(name.rpartition("/")[2], every, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise WigwagError(f"no shipped configuration {name!r}{hint}; `wigwag list` shows them")
+    if len(found) > 1:
+        kinds = ", ".join(f"{kind}/{name}" for kind, _ in found)
+        raise WigwagError(f"{name!r} names {len(found)} shipped files; say which: {kinds}")
+    ((_, path),) = found
+    sys.stdout.write(path.read_text(encoding="utf-8"))
+    return 0
 
 
 @_macro_command
