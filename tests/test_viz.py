@@ -223,6 +223,7 @@ def test_video_sink_raises_a_wigwag_error_when_the_file_cannot_be_opened(tmp_pat
 def test_window_sink_returns_false_when_the_user_presses_q_or_esc(monkeypatch: pytest.MonkeyPatch) -> None:
     keys = iter([ord("a"), ord("q"), 27])
     shown: list[str] = []
+    monkeypatch.setattr(viz, "display_problem", lambda: None)  # as on a desktop
     monkeypatch.setattr(viz.cv2, "imshow", lambda name, image: shown.append(name))
     monkeypatch.setattr(viz.cv2, "waitKey", lambda delay: next(keys, -1))
     monkeypatch.setattr(viz.cv2, "getWindowProperty", lambda name, prop: 1.0)
@@ -230,6 +231,15 @@ def test_window_sink_returns_false_when_the_user_presses_q_or_esc(monkeypatch: p
     with WindowSink("test") as window:
         assert [window.write(blank_canvas(32, 24)) for _ in range(3)] == [True, False, False]
     assert shown == ["test"] * 3
+
+
+def test_window_sink_without_a_display_raises_before_opencv_can_abort(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(viz, "display_problem", lambda: "there is no display")
+    monkeypatch.setattr(viz.cv2, "imshow", lambda name, image: pytest.fail("imshow was called"))
+    with WindowSink("test") as window, pytest.raises(WigwagError, match="no display"):
+        window.write(blank_canvas(32, 24))
 
 
 def test_sample_overlay_png_round_trips(tmp_path: Path) -> None:

@@ -103,7 +103,7 @@ from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.stages import Perception
 from wigwag.types import Skeleton
-from wigwag.viz import OverlayInfo, VideoSink, WindowSink, draw_overlay
+from wigwag.viz import OverlayInfo, VideoSink, WindowSink, display_problem, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
@@ -214,6 +214,8 @@ def run(
     source, sinks_spec = spec.source, spec.sinks
     if source.source is None:
         raise WigwagError("--source is required (or source.source in --config)")
+    if sinks_spec.show:
+        _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
     # Made first, so that an existing bag is refused before anything runs.
     taps = []
     if sinks_spec.record is not None:
@@ -239,6 +241,14 @@ def run(
     else:
         _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
+
+
+def _need_display(instead: str) -> None:
+    """Refuse ``--show`` where no window can open, before anything runs: OpenCV's Qt back
+    end would abort the process at the first frame, losing the log and the samples."""
+    problem = display_problem()
+    if problem is not None:
+        raise WigwagError(f"--show cannot open a window: {problem}; {instead}")
 
 
 def _run_with_progress(run_pipeline: Callable[..., RunSummary], max_frames: int | None) -> RunSummary:
@@ -529,6 +539,8 @@ def record(
         raise WigwagError("--side must be any, left or right, --every at least 1 and --history at least 2")
     if kind == "arm" and (mirrored or side != "any"):
         raise WigwagError("--mirrored and --side apply to hands; arm templates assume an unmirrored camera")
+    if show:
+        _need_display("record without --show (the samples are recorded all the same)")
     estimator = create_estimator("pose") if kind == "arm" else create_estimator("hands", mirrored=mirrored)
     perception = Perception(estimator=estimator, tracker=_LargestOnSide(side))
     what = "person" if kind == "arm" else "hand"

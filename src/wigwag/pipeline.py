@@ -324,12 +324,24 @@ class Pipeline:
         return summary
 
     def _finish(self, summary: RunSummary, log: IO[str] | None) -> None:
+        """Stop the robot, then write the log's exit line and the taps' final record, and
+        release the estimator. The exit line is written even when closing the robot or the
+        controller fails (with the closing commands that did go out), and before the
+        estimator is released, whose failure must not cost the log its last line."""
         last_t = self._last_t
-        with self._robot_lock:
-            self._running = False
-            done = self.actuation.close(last_t)
-        self.perception.close()
-        final, report = done.commands, done.report
+        try:
+            with self._robot_lock:
+                self._running = False
+                self.actuation.close(last_t)
+        finally:
+            try:
+                self._write_exit(summary, log, last_t)
+            finally:
+                self.perception.close()
+
+    def _write_exit(self, summary: RunSummary, log: IO[str] | None, last_t: float) -> None:
+        final = self.actuation.closing
+        report = self.controller.report
         summary.command_counts.update(command_as_dict(c)["type"] for c in final)
         automaton_state = None if report is None else str(report.state)
         if log is not None:

@@ -188,6 +188,8 @@ class Actuation:
     def __init__(self, *, controller: Controller, robot: Robot) -> None:
         self.controller = controller
         self.robot = robot
+        #: The closing commands :meth:`close` sent, known even when the robot's close failed.
+        self.closing: tuple[Command, ...] = ()
 
     def step(
         self,
@@ -235,6 +237,7 @@ class Actuation:
         try:
             final = self.controller.close()
             self.send(final, t)
+            self.closing = tuple(final)
         finally:
             # Even when the controller's stop fails to go out, the back end stops itself.
             self.robot.close(t)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import logging
 import math
 import os
+import re
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +25,15 @@ import numpy.typing as npt
 from wigwag.errors import WigwagError
 from wigwag.types import Cancel, Command, Event, Gesture, NavigateTo, Skeleton, Stop, Velocity
 
-__all__ = ["OverlayInfo", "VideoSink", "WindowSink", "blank_canvas", "describe_command", "draw_overlay"]
+__all__ = [
+    "OverlayInfo",
+    "VideoSink",
+    "WindowSink",
+    "blank_canvas",
+    "describe_command",
+    "display_problem",
+    "draw_overlay",
+]
 
 log = logging.getLogger(__name__)
 
@@ -394,12 +404,43 @@ class VideoSink:
         self.close()
 
 
+# Qt platforms that need no display server (a window drawn off screen or over VNC).
+_HEADLESS_QT = frozenset({"offscreen", "minimal", "vnc", "eglfs", "linuxfb"})
+
+
+def _highgui_backend() -> str | None:
+    """The GUI back end OpenCV was built with (``QT5``, ``GTK3``, ``WIN32UI``, ...), None without one."""
+    found = re.search(r"^\s*GUI:\s*(\S+)", cv2.getBuildInformation(), re.MULTILINE)
+    backend = found.group(1) if found else None
+    return None if backend is None or backend.upper() == "NONE" else backend
+
+
+def display_problem() -> str | None:
+    """Why no window can be shown here, or None when one can.
+
+    A window needs an OpenCV built with a GUI back end (highgui) and, on Linux, a display
+    (``DISPLAY`` or ``WAYLAND_DISPLAY``, unless Qt is told to draw off screen). This must be
+    asked before the first ``imshow``: OpenCV's Qt back end does not raise when it finds no
+    display, it aborts the whole process (SIGABRT), so nothing after it runs, not even the
+    code that stops the robot and finishes the log.
+    """
+    if _highgui_backend() is None:
+        return "this OpenCV has no GUI back end (highgui), so it cannot open a window"
+    on_linux = sys.platform.startswith("linux")
+    if on_linux and os.environ.get("QT_QPA_PLATFORM", "").split(":")[0] in _HEADLESS_QT:
+        return None
+    if on_linux and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "there is no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    return None
+
+
 class WindowSink:
-    """Shows frames in a named OpenCV window (needs a display).
+    """Shows frames in a named OpenCV window (needs a display: see :func:`display_problem`).
 
     :meth:`write` returns False once the user presses ``q`` or Esc or closes the window: the
     caller should stop. Each write waits ``delay_ms`` for a key press. Raises
-    :class:`WigwagError` when no window can be shown.
+    :class:`WigwagError` when no window can be shown (before the first frame is drawn when
+    there is no display, rather than letting OpenCV abort the process).
     """
 
     def __init__(self, name: str = "wigwag", *, delay_ms: int = 1) -> None:
@@ -410,6 +451,10 @@ class WindowSink:
         self._shown = False
 
     def write(self, image: Image) -> bool:
+        if not self._shown:
+            problem = display_problem()
+            if problem is not None:
+                raise WigwagError(f"Could not show window {self.name!r}: {problem}")
         try:
             cv2.imshow(self.name, _as_bgr(image, "frame"))
             self._shown = True
