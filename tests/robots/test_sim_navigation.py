@@ -489,7 +489,7 @@ def test_dropping_with_nothing_carried_fails() -> None:
 @pytest.mark.parametrize(
     ("data", "reason"),
     [
-        ("pick_up Q", "no parcel 'Q'; parcels: D, K, M"),
+        ("pick_up Q", "no parcel 'Q'; parcels: A, D, K, M"),
         ({"data": "wave"}, "unknown arm command 'wave'"),
         ({"text": "pick_up D"}, "an arm command is a string"),
         (42, "an arm command is a string"),
