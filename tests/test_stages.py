@@ -182,9 +182,12 @@ def test_a_stall_stop_goes_to_the_robot_and_teleop_restarts_from_rest() -> None:
 def test_actuation_from_spec_drives_the_robot_it_is_given_with_the_spec_controller() -> None:
     robot = LogRobot()
     teleop = actuation_from_spec(PipelineSpec(), robot)
-    sequencer = actuation_from_spec(PipelineSpec().replace(automaton="warehouse"), robot)
+    # An automaton needs a robot that carries out its navigation: the simulator in a world.
+    warehouse = SimRobot(world="warehouse")
+    sequencer = actuation_from_spec(PipelineSpec().replace(automaton="warehouse"), warehouse)
 
     assert teleop.robot is robot and teleop.controller.report is None
+    assert sequencer.robot is warehouse
     assert sequencer.controller.report is not None and sequencer.controller.report.state
 
 

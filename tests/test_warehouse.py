@@ -187,5 +187,8 @@ def test_record_then_replay_gives_the_same_commands_and_eval_reads_the_bag(
     # The model agrees with the recording frame by frame (it is the model that recorded it).
     assert eval_(bag, model=model, json_output=True) == 0
     assert json.loads(capsys.readouterr().out)["accuracy"] == 1.0
-    # A different automaton replays to different commands, and --check says so.
-    assert replay(bag, automaton="warehouse", check=True, json_summary=True) == 1
+    # A different automaton replays to different commands, and --check says so. The seed's
+    # warehouse has no letter for stop, so it runs only when told to go without one.
+    assert replay(bag, automaton="warehouse", check=True, json_summary=True) == 2
+    assert "--no-stop-gesture" in capsys.readouterr().err
+    assert replay(bag, automaton="warehouse", stop_gesture=False, check=True, json_summary=True) == 1

@@ -15,7 +15,7 @@ import numpy as np
 from pydantic import BaseModel, Field, ValidationError
 
 from wigwag.config import load_document, load_options, options_model, resolve_config, shipped_configs
-from wigwag.control.automaton import Automaton, AutomatonSpec, json_complexity, load_automaton
+from wigwag.control.automaton import Automaton, AutomatonSpec, Machine, json_complexity, load_automaton
 from wigwag.control.macros import MacroRecorder, validate_macro_file
 from wigwag.control.sequencer import Sequencer
 from wigwag.control.teleop import TeleopController, TeleopProfile
@@ -32,7 +32,7 @@ from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
 from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
-from wigwag.robots.base import HasMinimap, Realtime
+from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec, load_spec
@@ -52,6 +52,7 @@ __all__ = [
     "build_robot",
     "build_robot_from_spec",
     "check_file",
+    "check_robot_carries_out",
     "estimator_stage",
     "event_contact_sheet",
     "gesture_vocabulary",
@@ -155,6 +156,12 @@ def build_pipeline(
         recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
         stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
         robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
+        try:
+            check_robot_carries_out(controller, robot_backend)
+        except ConfigError:
+            if backend is None:
+                robot_backend.close(0.0)  # ours: a ros2 robot has joined DDS
+            raise
     minimap = _minimap(robot_backend, controller)
     watchdog: float | None
     if spec.controller.watchdog is None:
@@ -201,7 +208,9 @@ def actuation_from_spec(
     (the controller node's). The recognizer is built too, for the gestures it can answer:
     a gesture with no teleop mapping is warned about as in-process."""
     _, classes, profile = _recognizer_stage(spec, describe=False)
-    _, controller = _control_stages(spec, profile, classes, recorder=recorder)
+    with _said_with_origin(spec):
+        _, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        check_robot_carries_out(controller, robot)
     return Actuation(controller=controller, robot=robot)
 
 
@@ -217,14 +226,78 @@ def _control_stages(
     spec: PipelineSpec, profile: TeleopProfile, classes: Sequence[str], *, recorder: MacroRecorder | None
 ) -> tuple[StabilityFilter, TeleopController | Sequencer]:
     """The stability filter (the teleop profile's, with the spec's filter options) and the
-    controller: teleop, or a sequencer when the spec names an automaton."""
+    controller: teleop, or a sequencer when the spec names an automaton.
+
+    Unless ``controller.stop_gesture`` is off, a controller that no gesture of the
+    recognizer (``classes``) can stop is refused with a ConfigError naming what is
+    missing: an automaton refuses every other input while a long action runs, so without
+    a stop gesture the operator could only wait. A dry run (``recorder``) moves nothing
+    and needs none."""
     stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    required = spec.controller.stop_gesture and recorder is None
     if spec.controller.automaton is not None:
-        return stability, automaton_controller(spec.controller.automaton, recorder=recorder)
+        sequencer = automaton_controller(spec.controller.automaton, recorder=recorder)
+        if required:
+            _require_automaton_stop(sequencer.automaton.machine, spec.controller.automaton, classes)
+        return stability, sequencer
     unmapped = sorted(set(classes) - set(profile.mappings))
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
+    if required and not any(profile.mappings.get(name) == "stop" for name in classes):
+        stops = [name for name, mapping in profile.mappings.items() if mapping == "stop"]
+        mapped = f"maps {', '.join(stops)} to stop" if stops else "maps no gesture to stop"
+        which = "" if spec.controller.teleop is None else f" {spec.controller.teleop}"
+        raise ConfigError(
+            f"no gesture of the recognizer stops the robot: the teleop profile{which} "
+            f"{mapped}, and the recognizer's "
+            f"gestures are {_listed(classes)}; map one of them to stop in the profile, or pass "
+            "--no-stop-gesture to run without a stop gesture"
+        )
     return stability, teleop_controller
+
+
+def _require_automaton_stop(machine: Machine, name: str, classes: Sequence[str]) -> None:
+    """ConfigError unless a gesture of ``classes`` is (or is an alias of) a stop or cancel symbol."""
+    if machine.stop_gestures(classes):
+        return
+    stops = ", ".join(machine.stop_symbols) or "none"
+    raise ConfigError(
+        f"automaton {name}: no gesture of the recognizer stops the robot: its stop symbols "
+        f"({stops}) are not among the recognizer's gestures ({_listed(classes)}); give one of them "
+        "an alias in the automaton (aliases: {S: stop}), or pass --no-stop-gesture to run without "
+        "a stop gesture"
+    )
+
+
+def _listed(names: Sequence[str], most: int = 12) -> str:
+    shown = ", ".join(names[:most]) or "none"
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def check_robot_carries_out(controller: TeleopController | Sequencer, robot: Robot) -> None:
+    """Refuse (ConfigError) an automaton whose actions ``robot`` would not carry out: the
+    simulator without a world, the log robot, a ros2 robot without waypoints for
+    navigation by name. Such a robot returns no Task, so the automaton would take every
+    action as done at once and accept every symbol while nothing moves. A dry run (macro
+    record) and a back end that cannot tell (:class:`~wigwag.robots.base.CarriesOut`) pass."""
+    if not isinstance(controller, Sequencer) or controller.automaton.dry_run:
+        return
+    if not isinstance(robot, CarriesOut):
+        return
+    machine = controller.automaton.machine
+    refused: dict[str, list[str]] = {}
+    for command in machine.commands():
+        reason = robot.cannot_execute(command)
+        kinds = refused.setdefault(reason, []) if reason is not None else None
+        if kinds is not None and type(command).__name__ not in kinds:
+            kinds.append(type(command).__name__)
+    if refused:
+        name = machine.path.stem if machine.path is not None else "the automaton"
+        why = "; ".join(
+            f"it sends {', '.join(kinds)}, which robot {robot.name} cannot carry out: {reason}"
+            for reason, kinds in refused.items()
+        )
+        raise ConfigError(f"automaton {name}: {why}")
 
 
 @contextlib.contextmanager
@@ -399,6 +472,11 @@ def run_macro(
     machine = load_automaton(automaton)
     symbols = validate_macro_file(machine, macro)
     sequencer = Sequencer(Automaton(machine))
+    try:
+        check_robot_carries_out(sequencer, robot)
+    except ConfigError:
+        robot.close(0.0)  # as after a run: the macro ends here
+        raise
     step = sequencer.automaton.run_macro(symbols, 0.0, name=macro.stem)
     if not step.accepted:
         raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
@@ -468,7 +546,9 @@ def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
     recognizer, classes, profile = _recognizer_stage(spec, describe=False)
-    stages: list[object] = [recognizer, teleop_stages(profile, filter_overrides=spec.filter.overrides())]
+    # As run builds them: with the stop-gesture rule and the robot's part of the check.
+    stability, controller = _control_stages(spec, profile, classes, recorder=None)
+    stages: list[object] = [recognizer, stability, controller]
     if spec.controller.automaton is not None:
         stages.append(automaton_controller(spec.controller.automaton, vocabulary=vocabulary or classes))
     robot = spec.robot
@@ -477,7 +557,9 @@ def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> li
             load_robot_options(robot.robot_options, "ros2")
         check_robot_options(dict(robot.options), "ros2")
     else:
-        stages.append(build_robot_from_spec(robot))
+        backend = build_robot_from_spec(robot)
+        check_robot_carries_out(controller, backend)
+        stages.append(backend)
     return stages
 
 

@@ -202,6 +202,11 @@ class ControllerSpec(_Section):
         "timeout for live sources and ROS 2 robots).",
     )
     input_timeout: _Seconds = _field(0.5, "Seconds without events before the robot is stopped (nodes).")
+    stop_gesture: bool = _field(
+        True,
+        "Refuse to start unless a gesture of the recognizer stops the robot (teleop: one the "
+        "profile maps to stop; an automaton: its stop or cancel symbol).",
+    )
 
 
 class RobotSpec(_Section):
@@ -356,6 +361,7 @@ COMMANDS: dict[str, CommandOptions] = {
             "teleop",
             "automaton",
             "input_timeout",
+            "stop_gesture",
             "robot",
             "world",
             "robot_options",

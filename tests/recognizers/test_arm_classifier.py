@@ -123,7 +123,10 @@ def test_train_writes_an_arm_model_that_run_drives_the_robot_with(
     # A smoke test through the whole pipeline: a stick figure showing the pose.
     script = [ScriptStep("rest", 1.0), ScriptStep("forward", 2.0), ScriptStep("rest", 1.0)]
     robot = LogRobot()
-    build_pipeline(SyntheticOperator(script), gestures=model, robot=robot).run()
+    # A model of one gesture has no stop gesture: it runs only when told to go without one.
+    with pytest.raises(ConfigError, match="--no-stop-gesture"):
+        build_pipeline(SyntheticOperator(script), gestures=model, robot=robot)
+    build_pipeline(SyntheticOperator(script), gestures=model, robot=robot, stop_gesture=False).run()
     assert any(isinstance(c, Velocity) and c.linear > 0 for _, c in robot.commands)
     assert isinstance(robot.commands[-1][1], Stop)
 
@@ -192,7 +195,10 @@ def test_a_street_where_nobody_signals_gets_no_signal_from_a_bodypose_model(
     profile.write_text(f"deadman_timeout: 0.5\nmappings:\n{names}\n")
     robot = LogRobot()
     with open_source(str(STREET)) as frames:
-        summary = build_pipeline(frames, gestures=model, teleop=profile, robot=robot).run()
+        # The profile has no stop either, so the run is told to go without one.
+        summary = build_pipeline(
+            frames, gestures=model, teleop=profile, robot=robot, stop_gesture=False
+        ).run()
     assert summary.operator_frames > 150
     assert not any(isinstance(c, Velocity) for _, c in robot.commands)
     assert isinstance(robot.commands[-1][1], Stop)

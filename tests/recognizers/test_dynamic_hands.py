@@ -489,8 +489,10 @@ def test_wigwag_run_with_dynamic_gestures_gives_the_same_events(
     models: _Models, recording: _Recording, tmp_path: Path
 ) -> None:
     log = tmp_path / "run.jsonl"
+    # No gesture of these models is one the default profile stops with.
     code = run(source=str(recording.frames), hands=str(models.static), dynamic=str(models.detector),
-               still_label="Stop", fps=FPS, image_size="640x480", log=log, robot="log")  # fmt: skip
+               still_label="Stop", fps=FPS, image_size="640x480", log=log, robot="log",
+               stop_gesture=False)  # fmt: skip
     assert code == 0
     onsets = [line["event"]["name"] for line in map(json.loads, log.read_text().splitlines())
               if line.get("event") and line["event"]["since"] == line["t"]]  # fmt: skip

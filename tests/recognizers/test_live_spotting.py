@@ -281,9 +281,10 @@ def test_wigwag_run_with_the_path_spotter_gives_the_gestures_in_order(
     trained: _Trained, recording: _Recording, tmp_path: Path
 ) -> None:
     log = tmp_path / "run.jsonl"
+    # The profile only turns: it has no stop gesture.
     code = run(source=str(recording.frames), hands=str(trained.static), dynamic=str(trained.spotter),
                still_label="Stop", teleop=str(trained.profile), fps=FPS, image_size="640x480",
-               log=log, robot="log")  # fmt: skip
+               log=log, robot="log", stop_gesture=False)  # fmt: skip
     assert code == 0
     onsets = [line["event"]["name"] for line in read_log(log)
               if line.get("event") and line["event"]["since"] == line["t"]]  # fmt: skip

@@ -19,6 +19,7 @@ from wigwag.types import Command, NavigateTo, Task, TaskStatus
 
 __all__ = [
     "ROBOTS",
+    "CarriesOut",
     "Goal",
     "HasMinimap",
     "Realtime",
@@ -213,6 +214,18 @@ class Robot(Protocol):
 
 # Optional capabilities: what some back ends can do beyond the Robot contract. Callers
 # check for one with isinstance (they are runtime-checkable) before using it.
+
+
+@runtime_checkable
+class CarriesOut(Protocol):
+    """Can tell before a run which commands it would not carry out (a dry run, a simulator
+    without a world): ``cannot_execute(command)`` is why not, with what to change, or None
+    when it can. A controller whose actions wait for their results (an automaton) is
+    refused at start on such a robot, rather than seeing every action succeed at once.
+    A waypoint or topic may hold ``$with`` (an automaton's placeholder): only whether the
+    robot can go to named waypoints at all is asked then."""
+
+    def cannot_execute(self, command: Command) -> str | None: ...
 
 
 @runtime_checkable

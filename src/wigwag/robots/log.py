@@ -7,7 +7,7 @@ import math
 from collections import Counter, deque
 
 from wigwag.robots.base import RobotState, register_robot
-from wigwag.types import Command, Stop, Task, Velocity
+from wigwag.types import Command, NavigateTo, Publish, Stop, Task, Velocity
 
 __all__ = ["LogRobot"]
 
@@ -35,6 +35,12 @@ class LogRobot:
     @property
     def state(self) -> RobotState:
         return RobotState(t=self._t, x=0.0, y=0.0, yaw=0.0, linear=self._linear, angular=self._angular)
+
+    def cannot_execute(self, command: Command) -> str | None:
+        """NavigateTo and Publish are only recorded: nothing drives or publishes."""
+        if isinstance(command, NavigateTo | Publish):
+            return "the log robot only records commands; use --robot sim --world warehouse, or --robot ros2"
+        return None
 
     def execute(self, command: Command, t: float) -> Task | None:
         """Record ``command``; ignored (not recorded) once the robot is closed. Returns None."""

@@ -544,6 +544,13 @@ class Ros2Robot:
 
     # --- What the pipeline sees ----------------------------------------------------------
 
+    def cannot_execute(self, command: Command) -> str | None:
+        """A NavigateTo by waypoint name needs the ``waypoints`` option; a Publish opens its
+        topic when sent, so every other command is carried out."""
+        if isinstance(command, NavigateTo) and command.waypoint is not None and not self.waypoints:
+            return "it knows no waypoints to go to by name; set its waypoints option (--robot-options FILE)"
+        return None
+
     @property
     def state(self) -> RobotState:
         """Pose and velocity of the latest odometry (the origin at rest before any); ``t``

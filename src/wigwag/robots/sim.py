@@ -209,6 +209,13 @@ class SimRobot:
         if self.world is not None:
             self.world.reveal(x, y)
 
+    def cannot_execute(self, command: Command) -> str | None:
+        """Without a world there is nowhere to drive to and no parcel: NavigateTo and
+        Publish are ignored."""
+        if self.world is None and isinstance(command, NavigateTo | Publish):
+            return "the simulator has no world; add --world warehouse (or another world)"
+        return None
+
     @property
     def state(self) -> RobotState:
         """The current state; ``t`` is 0.0 until the first update or command."""

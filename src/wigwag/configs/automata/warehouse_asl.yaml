@@ -5,12 +5,15 @@
 #   Y  (thumb and little finger out)  means  "go to"
 #   L  (thumb and index finger out)   means  "pick up"
 #   W  (three fingers spread)         means  "drop down"
+#   I  (little finger up)             means  "stop", at any moment
 #
-# so Y, B, L, D, Y, C, W is the seed's "go to B, pick up D, go to C, drop down". Those three
-# letters can therefore not name places; the warehouse world's places are A-H.
+# so Y, B, L, D, Y, C, W is the seed's "go to B, pick up D, go to C, drop down". Those four
+# letters can therefore not name places; the warehouse world's places are A-H. Without I
+# the letters would have no way to stop the robot during a drive (wigwag run refuses such
+# a pairing); I is one of the letters whose shape no other letter shares.
 # Everything else reads as in warehouse.yaml (see its comments).
 
-description: Seed 001's warehouse in static ASL letters - Y go to, L pick up, W drop down.
+description: Seed 001's warehouse in static ASL letters - Y go to, L pick up, W drop down, I stop.
 
 # Where every session starts.
 initial_state: q0
@@ -29,6 +32,7 @@ aliases:
   Y: go_to
   L: pick_up
   W: drop_down
+  I: stop
 
 transitions:
   # "pick up", then the parcel's letter: the arm picks that parcel up.

@@ -250,6 +250,28 @@ class Machine:
     def is_always(self, symbol: str) -> bool:
         return symbol.casefold() in self._always
 
+    def commands(self) -> list[Command]:
+        """One command per action of the file (transitions and ``always`` symbols) that
+        sends one, with ``$with`` left unreplaced: what a robot must be able to carry out
+        for this automaton to work (a NavigateTo by waypoint needs the robot to know
+        waypoints), asked before a run starts."""
+        actions = [t.action for t in self.spec.transitions if t.action is not None]
+        actions += list(self.spec.always.values())
+        sent = (_command(action, _WITH) for action in actions)
+        return [command for command in sent if command is not None]
+
+    @property
+    def stop_symbols(self) -> list[str]:
+        """The ``always`` symbols that stop the robot (their action is ``stop`` or ``cancel``)."""
+        return [key for key, action in self.spec.always.items() if action.type in ("stop", "cancel")]
+
+    def stop_gestures(self, vocabulary: Iterable[str]) -> list[str]:
+        """The gestures of ``vocabulary`` that stop the robot: those that are, or through
+        ``aliases`` stand for, one of :attr:`stop_symbols`. Empty when the operator has no
+        way to stop the robot during a long action, when every other input is refused."""
+        stops = {symbol.casefold() for symbol in self.stop_symbols}
+        return [g for g in vocabulary if self._aliases.get(g.casefold(), g).casefold() in stops]
+
     def _expects_text(self, state: str) -> str:
         expected = self.expects(state)
         if expected:
