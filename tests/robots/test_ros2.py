@@ -42,6 +42,7 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
 from cyclonedds.core import Policy
 from cyclonedds.domain import DomainParticipant
 
+from wigwag.app import automaton_controller, check_robot_carries_out
 from wigwag.errors import BackendError, ConfigError
 from wigwag.robots import Robot, base
 from wigwag.ros import COMMANDS, QosProfile, loopback_config
@@ -815,6 +816,16 @@ def test_a_waypoint_without_the_waypoints_option_fails_with_a_reason(
 
     assert task is not None and task.status is TaskStatus.FAILED
     assert "set the waypoints option" in task.reason  # type: ignore[attr-defined]
+
+
+def test_an_automaton_that_navigates_by_name_needs_the_waypoints_option(
+    make_robot: Callable[..., Ros2Robot],
+) -> None:
+    warehouse = automaton_controller("warehouse")
+    with pytest.raises(ConfigError, match="waypoints option"):
+        check_robot_carries_out(warehouse, make_robot())
+    check_robot_carries_out(warehouse, make_robot(waypoints={"B": [1.0, 2.0]}))
+    assert make_robot().cannot_execute(NavigateTo(x=1.0, y=2.0)) is None
 
 
 @pytest.mark.parametrize(
