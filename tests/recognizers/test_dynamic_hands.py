@@ -240,6 +240,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> _Models:
     # and quarters the training time. Sizes kept (no rescale): a still fingertip's jitter,
     # blown up to the size of a circle, would look like one.
     windows = spotting_dataset(history.subset(train[::4]), window=16)
+    # Two nets averaged: one alone put a Move at 0.497 on one machine's float kernels.
     detector = create_sequence_recognizer("mlp", rescale=False, n_models=2)
     detector.fit(windows.X, windows.labels.tolist(), windows.lengths.tolist())
     # The hand shape: the first held-out Pointer row (the pose Kazuhito draws paths with).
