@@ -87,7 +87,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_point
 from wigwag.recognizers.sequence import load_sequence_model
 from wigwag.recognizers.spotting import Detection, GestureSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
-from wigwag.robots.base import ROBOTS, RendersTrajectory
+from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.ros import bagdir
 from wigwag.ros.bag import (
@@ -196,8 +196,12 @@ def _macro_command(func: Callable[..., int]) -> Callable[..., int]:
 def _print_summary(summary: RunSummary, *, title: str) -> None:
     data = summary.as_dict()
     table = Table(title=title, show_header=False)
+    seconds = data["media_seconds"]
+    # The input's own rate (frame times run from 0 to the last frame's), then how fast
+    # wigwag got through it.
+    rate = f" at {(data['frames'] - 1) / seconds:.1f} fps" if seconds > 0 and data["frames"] > 1 else ""
     table.add_row(
-        "frames", f"{data['frames']} ({data['media_seconds']:.1f} s of input, {data['fps']:.1f} fps)"
+        "frames", f"{data['frames']} ({seconds:.1f} s of input{rate}; processed at {data['fps']:.1f} fps)"
     )
     table.add_row("operator seen", f"{data['operator_frames']} frames")
     table.add_row(
@@ -208,8 +212,11 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
         "commands sent", ", ".join(f"{k} {v}" for k, v in sorted(data["commands"].items())) or "none"
     )
     pose = data["final_pose"]
-    table.add_row("final pose", f"x={pose['x']:.2f} m  y={pose['y']:.2f} m  yaw={pose['yaw']:.2f} rad")
-    table.add_row("distance", f"{data['distance_m']:.2f} m")
+    if data["pose_known"]:
+        table.add_row("final pose", f"x={pose['x']:.2f} m  y={pose['y']:.2f} m  yaw={pose['yaw']:.2f} rad")
+        table.add_row("distance", f"{data['distance_m']:.2f} m")
+    else:
+        table.add_row("final pose", "not known: this robot reports no pose to wigwag")
     stages = data["stages_ms"]
     table.add_row(
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
@@ -597,7 +604,9 @@ def demo(
     _write_trajectory(pipeline.robot, out / "trajectory.png", summary)
     event_contact_sheet(out / "demo.mp4", out / "commands.jsonl", out / "events.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
-    _print_summary(summary, title="wigwag demo (synthetic operator, marshalling signals, simulator)")
+    robot = pipeline.robot
+    driven = robot.describe() if isinstance(robot, Described) else robot.name
+    _print_summary(summary, title=f"wigwag demo (synthetic operator, marshalling signals; {driven})")
     console.print(
         f"wrote {out}/: demo.mp4, events.png, trajectory.png, commands.jsonl, summary.json", highlight=False
     )

@@ -153,6 +153,8 @@ class RunSummary:
     command_counts: Counter[str] = field(default_factory=Counter)
     final_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
     distance: float = 0.0
+    #: Whether the robot knows where it went (the simulator); the log and ROS 2 robots do not.
+    pose_known: bool = True
     stage_times: StageTimes = field(default_factory=StageTimes)
 
     @property
@@ -173,6 +175,7 @@ class RunSummary:
             "commands": dict(self.command_counts),
             "final_pose": {"x": self.final_pose[0], "y": self.final_pose[1], "yaw": self.final_pose[2]},
             "distance_m": round(self.distance, 3),
+            "pose_known": self.pose_known,
             "stages_ms": self.stage_times.percentiles_ms(),
         }
 
@@ -321,6 +324,7 @@ class Pipeline:
         summary.final_pose = (state.x, state.y, state.yaw)
         robot = self.robot
         summary.distance = float(robot.distance_travelled()) if isinstance(robot, TravelsDistance) else 0.0
+        summary.pose_known = isinstance(robot, TravelsDistance)
         return summary
 
     def _finish(self, summary: RunSummary, log: IO[str] | None) -> None:

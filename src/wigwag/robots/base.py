@@ -20,6 +20,7 @@ from wigwag.types import Command, NavigateTo, Task, TaskStatus
 __all__ = [
     "ROBOTS",
     "CarriesOut",
+    "Described",
     "Goal",
     "HasMinimap",
     "Realtime",
@@ -272,6 +273,14 @@ class Realtime(Protocol):
     stalled pipeline must stop it itself."""
 
     realtime: bool
+
+
+@runtime_checkable
+class Described(Protocol):
+    """A back end that can say in a few words what it drives, for a run's summary
+    ("ROS 2 robot: Twists on /cmd_vel, DDS domain 0")."""
+
+    def describe(self) -> str: ...
 
 
 RobotFactory = Callable[..., Robot]

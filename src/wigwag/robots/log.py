@@ -23,6 +23,10 @@ class LogRobot:
     Stop, a non-finite Velocity, or close) as if the robot obeyed instantly.
     """
 
+    def describe(self) -> str:
+        """For a run's summary: this robot only logs."""
+        return "log robot (commands logged, nothing moves)"
+
     def __init__(self, *, history: int = 10_000) -> None:
         self.name = "log"
         # Bounded: a dry run of days must not grow without end.

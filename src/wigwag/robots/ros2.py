@@ -68,7 +68,13 @@ from wigwag.ros.messages import (
     message_type,
 )
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID, DiscoveryScope, check_discovery, discovery_scope
+from wigwag.ros.network import (
+    MAX_DOMAIN_ID,
+    DiscoveryScope,
+    check_discovery,
+    discovery_scope,
+    domain_id_from_env,
+)
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
@@ -398,6 +404,7 @@ class Ros2Robot:
         backend: str = "auto",
     ) -> None:
         self.name = "ros2"
+        self.domain_id = domain_id_from_env() if domain_id is None else domain_id
         #: A real robot keeps moving between frames, so a stalled pipeline must stop it.
         self.realtime = True
         check_discovery("ros2 robot", discovery, static_peers)
@@ -486,6 +493,10 @@ class Ros2Robot:
             self.topics["goal_topic"],
             self.topics["odom_topic"],
         )
+
+    def describe(self) -> str:
+        """For a run's summary: where the Twists go, on which DDS domain."""
+        return f"ROS 2 robot: Twists on {self.topics['cmd_vel_topic']}, DDS domain {self.domain_id}"
 
     @staticmethod
     def _check_waypoints(

@@ -209,6 +209,10 @@ class SimRobot:
         if self.world is not None:
             self.world.reveal(x, y)
 
+    def describe(self) -> str:
+        """For a run's summary: the simulator and its world."""
+        return "simulator, open floor" if self.world is None else f"simulator, world {self.world.name}"
+
     def cannot_execute(self, command: Command) -> str | None:
         """Without a world there is nowhere to drive to and no parcel: NavigateTo and
         Publish are ignored."""
