@@ -14,7 +14,14 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, Field, ValidationError
 
-from wigwag.config import load_document, load_options, options_model, resolve_config, shipped_configs
+from wigwag.config import (
+    given_options,
+    load_document,
+    load_options,
+    options_model,
+    resolve_config,
+    shipped_configs,
+)
 from wigwag.control.automaton import Automaton, AutomatonSpec, Machine, json_complexity, load_automaton
 from wigwag.control.macros import MacroRecorder, validate_macro_file
 from wigwag.control.sequencer import Sequencer
@@ -422,12 +429,7 @@ def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
     except ValidationError as err:
         problems = [f"robot.options.{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in err.errors()]
         raise ConfigError("; ".join(problems)) from None
-    given = {
-        key: getattr(validated, key)
-        for key in validated.model_fields_set
-        if key in type(validated).model_fields
-    }
-    return given | dict(validated.model_extra or {})
+    return given_options(validated)
 
 
 def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:

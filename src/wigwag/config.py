@@ -39,6 +39,7 @@ __all__ = [
     "MAX_CONFIG_VALUES",
     "LineMap",
     "format_loc",
+    "given_options",
     "line_of",
     "load_document",
     "load_model",
@@ -514,6 +515,12 @@ def load_options(
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: {name} must be a mapping of option: value, got {type(data).__name__}")
     validated = load_model(options_model(factory, name=name, exclude=exclude, types=types), path, data, lines)
+    return given_options(validated)
+
+
+def given_options(validated: BaseModel) -> dict[str, Any]:
+    """The options an :func:`options_model` instance was given (none of its defaults),
+    with any extra ones a ``**kwargs`` factory lets through."""
     fields = type(validated).model_fields
     given = {key: getattr(validated, key) for key in validated.model_fields_set if key in fields}
     return given | dict(validated.model_extra or {})
