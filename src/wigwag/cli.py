@@ -52,16 +52,18 @@ from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles, pose_ar
 from wigwag.features.hand import takahashi_features
 from wigwag.features.sequence import history_features
 from wigwag.learn.arms import ArmScores, train_arm_classifier
-from wigwag.learn.datasets import append_labelled_rows, read_landmark_dataset
+from wigwag.learn.datasets import LandmarkDataset, append_labelled_rows, read_landmark_dataset
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.negatives import (
     NegativeLibrary,
     build_negatives,
     default_library_path,
     default_negative_sources,
+    file_digest,
 )
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
+from wigwag.learn.photos import PhotoDataset, check_new_keypoint_files, is_photo_folder, read_photo_dataset
 from wigwag.learn.report import write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
@@ -71,6 +73,7 @@ from wigwag.learn.sequence_training import (
 )
 from wigwag.learn.sequences import (
     SFINGE3D_DYNAMIC,
+    is_sfinge3d_dictionary,
     read_point_history_csv,
     read_sequence_dataset,
     read_sfinge3d_recordings,
@@ -965,14 +968,34 @@ def train(
         ),
     ] = "",
     json_summary: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    save_keypoints: Annotated[
+        Path | None,
+        typer.Option(
+            help="Photo folders: also write the hands found as a new keypoint CSV, to re-train "
+            "without MediaPipe."
+        ),
+    ] = None,
 ) -> int:
     """Train a gesture model (hand poses, sequences or a spotter) or learn arm templates from
     body poses (a pose-kit body CSV or OpenPose JSON class folders, --out set.yaml); report
-    held-out accuracy."""
+    held-out accuracy. A folder of photos, one sub-folder per gesture (photos/open/1.jpg),
+    is run through MediaPipe Hands and trains a hand model as a keypoint CSV does."""
     if is_body_pose_csv(data) or is_pose_folder(data):
         return _train_arms(data, out, options, split, gestures, none, json_summary, novelty)
     if gestures or none:
         raise WigwagError("--gestures and --none choose classes of body poses; DATA is not a body-pose file")
+    static = _StaticOptions(
+        recognizer, features, split, threshold, undersample, negatives, no_negatives, keep_out or [], novelty,
+        json_summary,
+    )  # fmt: skip
+    if is_photo_folder(data) or (data.is_dir() and not is_sfinge3d_dictionary(data)):
+        if recordings is not None:
+            raise WigwagError(f"{data} is a photo folder; --recordings trains a spotter of sequences")
+        if labels is not None:
+            raise WigwagError(f"{data} is a photo folder: its folders name the labels; drop --labels")
+        return _train_photos(data, out, static, save_keypoints)
+    if save_keypoints is not None:
+        raise WigwagError("--save-keypoints keeps the hands found in photos; DATA is not a photo folder")
     if recordings is not None and data.suffix.lower() == ".csv" and is_sequence_dataset(data):
         still = [label.strip() for label in still_label.split(",") if label.strip()]
         return _train_path_spotter(data, recordings, out, options, split, json_summary, still)
@@ -980,30 +1003,74 @@ def train(
         return _train_spotter(data, recordings, out, options, split, json_summary)
     if is_sequence_dataset(data):
         return _train_sequences(data, out, labels, recognizer, options, split, json_summary, spotting_window)
-    dataset = read_landmark_dataset(data, labels)
-    library, library_path = _negatives_library(negatives, no_negatives)
+    return _train_static(read_landmark_dataset(data, labels), out, static)
+
+
+def _train_photos(data: Path, out: Path, static: _StaticOptions, save_keypoints: Path | None) -> int:
+    if save_keypoints is not None:
+        check_new_keypoint_files(save_keypoints)  # before MediaPipe runs, not after
+    with _progress(None) as progress:
+        task = progress.add_task("photos", total=None)
+        photos = read_photo_dataset(
+            data, on_progress=lambda done, total: progress.update(task, completed=done, total=total)
+        )
+    if not static.json_summary:
+        _print_photos(photos)
+    if save_keypoints is not None:
+        photos.save_keypoints(save_keypoints)
+        if not static.json_summary:
+            console.print(f"wrote the keypoints to {save_keypoints}", highlight=False)
+    return _train_static(photos.dataset, out, static, photos=photos)
+
+
+@dataclass(frozen=True)
+class _StaticOptions:
+    """``train``'s options for a static hand model (the same for a keypoint CSV and photos)."""
+
+    recognizer: str
+    features: str
+    split: str
+    threshold: float
+    undersample: bool
+    negatives: Path | None
+    no_negatives: bool
+    keep_out: list[str]
+    novelty: float
+    json_summary: bool
+
+
+def _train_static(
+    dataset: LandmarkDataset, out: Path, o: _StaticOptions, *, photos: PhotoDataset | None = None
+) -> int:
+    library, library_path = _negatives_library(o.negatives, o.no_negatives)
+    # A photo folder copied from a library source is that source: its rows must not be negatives.
+    own = [file_digest(Path(dataset.source))] if photos is not None and library is not None else []
     result = train_model(
         dataset,
-        split=split,
-        recognizer=recognizer,
-        features=[f.strip() for f in features.split(",") if f.strip()],
-        threshold=threshold,
-        undersample=undersample,
+        split=o.split,
+        recognizer=o.recognizer,
+        features=[f.strip() for f in o.features.split(",") if f.strip()],
+        threshold=o.threshold,
+        undersample=o.undersample,
         negatives=library,
-        keep_out=keep_out or (),
+        keep_out=o.keep_out,
+        exclude_sources=own,
         library_name=None if library_path is None else str(library_path),
-        novelty=novelty or None,
+        novelty=o.novelty or None,
     )
+    split = o.split
     summary = result.summary(dataset, split)
+    if photos is not None:
+        summary["photos"] = photos.summary()
     path = result.model.save(out, trained_on=summary)
-    if json_summary:
+    if o.json_summary:
         console.print_json(json.dumps({**summary, "model": str(path)}))
         return 0
     counts = ", ".join(f"{k} {v}" for k, v in summary["train_counts"].items())
     known = [c for c in summary["classes"] if c not in result.model.none_labels]
     extra = " and 'none'" if len(known) < len(summary["classes"]) else ""
     console.print(f"[bold]{len(known)} classes[/bold]{extra} (training rows: {counts})", highlight=False)
-    _print_negatives(result.negatives, library_path, no_negatives)
+    _print_negatives(result.negatives, library_path, o.no_negatives)
     console.print(f"split {split}: {summary['train_rows']} train / {summary['test_rows']} test rows; "
                   f"fit in {summary['fit_seconds']:.2f} s", highlight=False)  # fmt: skip
     if result.evaluation is not None and result.top1 is not None:
@@ -1011,6 +1078,28 @@ def train(
         console.print(f"top-1 accuracy without the open-set threshold: {result.top1.accuracy:.4f}")
     console.print(f"wrote {path}", highlight=False)
     return 0
+
+
+def _print_photos(photos: PhotoDataset, shown: int = 3) -> None:
+    table = Table(title=f"photos in {Path(photos.dataset.source).name}/")
+    for column in ("label", "photos", "hands found"):
+        table.add_column(column, justify="left" if column == "label" else "right")
+    for label, count in photos.photos.items():
+        table.add_row(label, str(count), str(photos.hands[label]))
+    console.print(table)
+    total = photos.total_photos
+    if not photos.no_hand:
+        console.print(f"a hand was found in each of the {total} photos", highlight=False)
+    else:
+        more = ", the first:" if len(photos.no_hand) > shown else ":"
+        console.print(f"no hand found in {len(photos.no_hand)} of {total} photos{more}", highlight=False)
+        for path in photos.no_hand[:shown]:
+            console.print(f"  {path}", highlight=False, soft_wrap=True)
+    if photos.unreadable:
+        more = ", the first:" if len(photos.unreadable) > shown else ":"
+        console.print(f"{len(photos.unreadable)} files could not be read{more}", highlight=False)
+        for path, why in photos.unreadable[:shown]:
+            console.print(f"  {path}: {why}", highlight=False, soft_wrap=True)
 
 
 def _negatives_library(path: Path | None, off: bool) -> tuple[NegativeLibrary | None, Path | None]:

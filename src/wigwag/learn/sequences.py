@@ -27,6 +27,7 @@ __all__ = [
     "SFINGE3D_JOINTS",
     "LabelledRecording",
     "SequenceDataset",
+    "is_sfinge3d_dictionary",
     "read_point_history_csv",
     "read_sequence_dataset",
     "read_sfinge3d_dictionary",
@@ -272,6 +273,13 @@ def read_sfinge3d_sequence(path: Path) -> np.ndarray:
     if not rows:
         raise SourceError(f"{path}: no frames")
     return np.array(rows, dtype=float)
+
+
+def is_sfinge3d_dictionary(folder: Path) -> bool:
+    """Whether ``folder`` looks like SFINGE3D's ``Dictionary`` (or the folder holding it):
+    a class folder ``1`` of ``<n>.txt`` files; how ``train`` tells it from a photo folder."""
+    root = folder / "Dictionary" if (folder / "Dictionary").is_dir() else folder
+    return (root / "1").is_dir() and any((root / "1").glob("*.txt"))
 
 
 def read_sfinge3d_dictionary(folder: Path) -> SequenceDataset:
