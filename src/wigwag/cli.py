@@ -64,6 +64,7 @@ from wigwag.learn.negatives import (
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
 from wigwag.learn.photos import PhotoDataset, check_new_keypoint_files, is_photo_folder, read_photo_dataset
+from wigwag.learn.recording import check_record_target, record_label_file
 from wigwag.learn.report import write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
@@ -621,7 +622,11 @@ def record(
     label: Annotated[str, typer.Option(help="Name of the gesture being shown.")],
     source: Annotated[str, typer.Option(help="Camera index, video file or image folder.")],
     out: Annotated[
-        Path, typer.Option(help="Dataset CSV to create or extend (names go in <stem>_label.csv).")
+        Path,
+        typer.Option(
+            help=f"Dataset CSV to create or extend (static and dynamic samples keep their label "
+            f"names in {record_label_file()}); it must hold samples of the same --kind."
+        ),
     ],
     kind: Annotated[
         str,
@@ -653,6 +658,7 @@ def record(
         raise WigwagError("--side must be any, left or right, --every at least 1 and --history at least 2")
     if kind == "arm" and (mirrored or side != "any"):
         raise WigwagError("--mirrored and --side apply to hands; arm templates assume an unmirrored camera")
+    check_record_target(out, kind, history=history)  # before the user performs, not after
     if show:
         _need_display("record without --show (the samples are recorded all the same)")
     estimator = create_estimator("pose") if kind == "arm" else create_estimator("hands", mirrored=mirrored)
@@ -890,6 +896,10 @@ def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
     console.print(f"accuracy {evaluation.accuracy:.4f} on {evaluation.n} rows; false accepts {far_text}")
 
 
+#: Every feature set a static hand model knows, for --features' help (made, so it cannot go stale).
+_HAND_FEATURES = ", ".join(StaticHandClassifier.FEATURE_NAMES)
+
+
 @_command
 def train(
     data: Annotated[
@@ -909,7 +919,10 @@ def train(
     options: Annotated[
         Path | None, typer.Option(help="YAML of recognizer options, e.g. n_states: 9.")
     ] = None,
-    features: Annotated[str, typer.Option(help="Comma-separated feature sets: shape, takahashi.")] = "shape",
+    features: Annotated[
+        str,
+        typer.Option(help=f"Hand poses: comma-separated feature sets ({_HAND_FEATURES})."),
+    ] = "shape",
     split: Annotated[
         str, typer.Option(help="blocked (default), random, or all (train on every row).")
     ] = "blocked",
