@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest bench soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs bench soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,7 +24,12 @@ typecheck: $(STAMP)
 pytest: $(STAMP)
 	$(VENV)/bin/pytest -q
 
-test: lint typecheck pytest
+# The documentation site, into site/; any warning (a broken link, a page missing from the nav,
+# a docstring griffe cannot read) fails the build. Material's end-of-life banner is silenced.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+
+test: lint typecheck pytest docs
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
@@ -50,4 +55,4 @@ evaluate: $(STAMP)
 	$(PY) benchmarks/eval_sequences.py
 
 clean:
-	rm -rf $(VENV) out build src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) out build site src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,108 @@
+# The documentation site: `make docs` builds it into site/ with `mkdocs build --strict`.
+site_name: wigwag
+site_description: Command a robot with hand and arm gestures.
+docs_dir: docs
+site_dir: site
+# The hook below is code, not a page.
+exclude_docs: |
+  hooks/
+strict: true
+
+theme:
+  name: material
+  features:
+    - content.code.copy
+    - navigation.sections
+
+hooks:
+  - docs/hooks/cli_reference.py
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: false
+            show_root_toc_entry: false
+            heading_level: 2
+            members_order: source
+            separate_signature: true
+            show_signature_annotations: true
+            signature_crossrefs: true
+            show_symbol_type_heading: true
+            filters: ["!^_"]
+
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    unrecognized_links: warn
+
+nav:
+  - Home: index.md
+  - Getting started:
+      - Set-up: setup.md
+      - The embedded demo: demo.md
+      - Camera, video or OpenPose: running.md
+  - Gestures:
+      - Defining gestures: gestures.md
+      - Hand gestures: hands.md
+      - Dynamic gestures: dynamic.md
+  - Robots:
+      - Sequences, automaton and macros: sequences.md
+      - Pointing to explore: pointing.md
+      - ROS 2 over DDS: ros2.md
+  - Reliability: reliability.md
+  - Measured: measured.md
+  - Known limits: limits.md
+  # ---- Pages from other branches go here at merge (each docs/*.md must be listed;
+  # ---- tests/test_docs.py fails otherwise), e.g.:
+  # ----   - Foxglove: foxglove.md
+  # ----   - Videos: video.md
+  # ----   - Training from photos: train_photos.md
+  # ----   - Robot options: robot_options.md
+  - Reference:
+      - Commands: cli.md
+      - From Python: python.md
+      - Architecture: architecture.md
+      - Layout: layout.md
+      - API:
+          - Data model: api/types.md
+          - Skeletons: api/skeletons.md
+          - Config: api/config.md
+          - Errors: api/errors.md
+          - Registry: api/registry.md
+          - Sources: api/sources.md
+          - Estimators: api/estimators.md
+          - Tracking: api/tracking.md
+          - Features: api/features.md
+          - Recognizers: api/recognizers.md
+          - Filter: api/filter.md
+          - Control: api/control.md
+          - Robots: api/robots.md
+          - Stages: api/stages.md
+          - Pipeline: api/pipeline.md
+          - Pipeline spec: api/spec.md
+          - App: api/app.md
+          - Learning: api/learn.md
+          - ROS 2: api/ros.md
+          - Nodes: api/nodes.md
+          - Codec: api/codec.md
+          - Scenarios: api/scenarios.md
+          - Visualisation: api/viz.md
