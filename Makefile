@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(VENV)/bin/wigwag demo --out out/demo
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks docs/hooks
 
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy

@@ -33,6 +33,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/hooks/rst_roles.py:SphinxRolesAsCode
             docstring_style: google
             show_source: false
             show_root_heading: false
