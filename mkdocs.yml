@@ -65,6 +65,7 @@ nav:
   - Gestures:
       - Defining gestures: gestures.md
       - Hand gestures: hands.md
+      - Training from photos: train_photos.md
       - Dynamic gestures: dynamic.md
   - Robots:
       - Sequences, automaton and macros: sequences.md
@@ -77,7 +78,6 @@ nav:
   # ---- tests/test_docs.py fails otherwise), e.g.:
   # ----   - Foxglove: foxglove.md
   # ----   - Videos: video.md
-  # ----   - Training from photos: train_photos.md
   # ----   - Robot options: robot_options.md
   - Reference:
       - Commands: cli.md
