@@ -38,7 +38,8 @@ from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
-from wigwag.robots.base import TravelsDistance
+from wigwag.robots.base import KnowsMap, TravelsDistance
+from wigwag.robots.grid import OccupancyGrid
 from wigwag.shutdown import signals_deferred
 from wigwag.sources import Source
 from wigwag.stages import Actuation, Controller, Perception, StageClock
@@ -202,6 +203,9 @@ class StageRecord:
     ``commands`` are those sent this frame; ``automaton`` the sequencer's report (state,
     accepted or refused input, ended tasks) when the controller is one, else None. On the
     final record of a run (``final``) the frame is None and the commands are the exit stop.
+    ``pose`` is the robot's (x, y, yaw) after the frame's commands when it reports one (the
+    simulator; a ROS 2 or log robot does not), ``world`` what it knows of its map (updated
+    in place) with a version that grows with every change, when it has one.
     """
 
     t: float
@@ -213,6 +217,8 @@ class StageRecord:
     commands: tuple[Command, ...]
     automaton: dict[str, Any] | None = None
     final: bool = False
+    pose: tuple[float, float, float] | None = None
+    world: tuple[OccupancyGrid, int] | None = None
 
 
 class StageTap(Protocol):
@@ -352,9 +358,21 @@ class Pipeline:
             log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
             log.flush()
         automaton = None if automaton_state is None else {"state": automaton_state}
+        if not self.taps:
+            return
+        seen = self._robot_seen()
         for tap in self.taps:
-            tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True))
+            tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True, *seen))
             tap.close()
+
+    def _robot_seen(self) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
+        """The robot's pose and map for a :class:`StageRecord`, where it has them."""
+        robot = self.robot
+        pose = None
+        if isinstance(robot, TravelsDistance):
+            state = robot.state
+            pose = (state.x, state.y, state.yaw)
+        return pose, robot.known_map() if isinstance(robot, KnowsMap) else None
 
     def _stalled(self, seconds: float) -> None:
         """The watchdog's callback (its own thread): no frame for ``seconds``, so stop the
@@ -382,8 +400,9 @@ class Pipeline:
         summary.command_counts["stop"] += 1
         if log is not None:
             log.write(json.dumps(stall_log_line(t, seconds, [Stop()])) + "\n")
+        seen = self._robot_seen() if self.taps else (None, None)
         for tap in self.taps:
-            tap.write(StageRecord(t, None, (), None, (), None, (Stop(),)))
+            tap.write(StageRecord(t, None, (), None, (), None, (Stop(),), None, False, *seen))
 
     def _step(self, frame: Frame, summary: RunSummary, log: IO[str] | None) -> bool:
         t = frame.t
@@ -412,7 +431,7 @@ class Pipeline:
         if self.taps:
             record = StageRecord(
                 t, frame, skeletons, operator, gestures, event, commands,
-                None if report is None else report.as_dict(),
+                None if report is None else report.as_dict(), False, *self._robot_seen(),
             )  # fmt: skip
             for tap in self.taps:
                 tap.write(record)

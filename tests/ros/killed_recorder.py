@@ -6,8 +6,9 @@ been handed to the recorder (the reporting tap runs after the recorder), so the 
 kills this process knows which frames were written when. The monotonic clock is the
 system's, shared with the parent.
 
-``--term-closes`` installs what ``wigwag run`` does on SIGTERM: the signal ends the run
-like Ctrl-C, so the pipeline's ``finally`` closes the recorder normally.
+``--term-closes`` installs what ``wigwag run`` does on SIGTERM
+(:func:`wigwag.shutdown.stop_on_signals`): the signal ends the run like Ctrl-C once the
+frame under way is done, so the pipeline's ``finally`` closes the recorder normally.
 """
 
 from __future__ import annotations
@@ -16,11 +17,11 @@ import signal
 import sys
 import time
 from pathlib import Path
-from types import FrameType
 
 from wigwag.app import build_pipeline
 from wigwag.pipeline import StageRecord
 from wigwag.ros.bag import BagRecorder
+from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Frame
 
@@ -59,17 +60,18 @@ class Report:
         sys.stdout.flush()
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    raise SystemExit(128 + signum)
-
-
 def main(argv: list[str]) -> int:
     bag = Path(argv[0])
-    if "--term-closes" in argv:
-        signal.signal(signal.SIGTERM, _terminate)
     recorder = BagRecorder(bag, images="--images" in argv)
     pipeline = build_pipeline(PacedOperator(), gestures="marshalling", robot="sim", taps=[recorder, Report()])
-    pipeline.run()
+    if "--term-closes" not in argv:
+        pipeline.run()
+        return 0
+    try:
+        with stop_on_signals([signal.SIGTERM]):
+            pipeline.run()
+    except TerminationRequest as request:
+        return request.exit_code
     return 0
 
 

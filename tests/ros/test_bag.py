@@ -188,10 +188,13 @@ def test_every_message_deserialises_with_the_ros2_humble_type_store(recorded: Re
         "/wigwag/skeletons": "std_msgs/msg/String",
         "/wigwag/keypoints": "geometry_msgs/msg/PoseArray",
         "/wigwag/markers": "visualization_msgs/msg/MarkerArray",
+        "/wigwag/image/annotations": "visualization_msgs/msg/ImageMarker",
         "/wigwag/gestures": "std_msgs/msg/String",
         "/wigwag/events": "std_msgs/msg/String",
         "/wigwag/commands": "std_msgs/msg/String",
         "/cmd_vel": "geometry_msgs/msg/Twist",
+        "/wigwag/robot/pose": "geometry_msgs/msg/PoseStamped",
+        "/wigwag/robot/path": "nav_msgs/msg/Path",
     }
     frames = recorded.session.frames
     assert counts["/wigwag/skeletons"] == counts["/wigwag/markers"] == len(frames)

@@ -8,7 +8,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, TypeVar, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -17,12 +17,16 @@ from wigwag.errors import BackendError
 from wigwag.registry import Registry
 from wigwag.types import Command, NavigateTo, Task, TaskStatus
 
+if TYPE_CHECKING:
+    from wigwag.robots.grid import OccupancyGrid
+
 __all__ = [
     "ROBOTS",
     "CarriesOut",
     "Described",
     "Goal",
     "HasMinimap",
+    "KnowsMap",
     "Realtime",
     "RendersTrajectory",
     "Robot",
@@ -236,6 +240,16 @@ class HasMinimap(Protocol):
     def minimap(
         self, size_px: int = 200, *, span_m: float = 5.0, status_text: str | None = None
     ) -> npt.NDArray[np.uint8]: ...
+
+
+@runtime_checkable
+class KnowsMap(Protocol):
+    """Knows a map of the world it drives in (the simulator in a world)."""
+
+    def known_map(self) -> tuple[OccupancyGrid, int] | None:
+        """What the robot knows of its world (updated in place as it explores) and a version
+        that grows with every change; None when it drives on open floor."""
+        ...
 
 
 @runtime_checkable

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from wigwag.robots.base import RobotState, RobotTask, Trail, navigation_goal, register_robot
-from wigwag.robots.grid import OCCUPIED, UNKNOWN
+from wigwag.robots.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import (
     FollowerSettings,
     FollowState,
@@ -253,6 +253,13 @@ class SimRobot:
     def carrying(self) -> str | None:
         """The name of the parcel on the robot, if any."""
         return self.world.carried if self.world is not None else None
+
+    def known_map(self) -> tuple[OccupancyGrid, int] | None:
+        """What the robot knows of its world (all of it unless the world says ``known:
+        false``), updated in place, and its version; None on open floor."""
+        if self.world is None:
+            return None
+        return self.world.known, self.world.known_version
 
     def distance_travelled(self) -> float:
         """Path length in metres since creation; reversing counts as distance too."""

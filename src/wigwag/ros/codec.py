@@ -27,8 +27,12 @@ from wigwag.ros.messages import (
     CompressedImage,
     Duration,
     Header,
+    ImageMarker,
+    MapMetaData,
     Marker,
     MarkerArray,
+    OccupancyGrid,
+    Path,
     Point,
     Pose,
     PoseArray,
@@ -47,13 +51,17 @@ __all__ = [
     "JOINT_COLOR",
     "compressed_image",
     "header",
+    "image_marker_from_skeletons",
     "json_from_string",
     "marker_array_from_skeleton",
     "marker_array_from_skeletons",
     "navigate_from_pose_stamped",
+    "occupancy_grid",
+    "path_from_poses",
     "points_from_pose_array",
     "pose_array_from_skeleton",
     "pose_stamped_from_navigate",
+    "pose_stamped_from_pose",
     "quaternion_from_yaw",
     "seconds_from_time",
     "string_from_json",
@@ -278,6 +286,92 @@ def marker_array_from_skeletons(
             tracked, t, frame_id=frame_id, joint_color=color, lifetime=lifetime
         ).markers
     return MarkerArray(markers=markers)
+
+
+def image_marker_from_skeletons(
+    skeletons: Sequence[Skeleton],
+    t: float | Time,
+    *,
+    size: tuple[int, int],
+    frame_id: str = "camera",
+    other_color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0),
+    width: float = 3.0,
+) -> ImageMarker:
+    """One ``visualization_msgs/ImageMarker`` LINE_LIST of every skeleton's bones in pixels
+    of an image of ``size`` (width, height), the first skeleton (the operator) in the joint
+    colour and the others in ``other_color``: what Foxglove's Image panel draws over the
+    camera image. One marker a frame, so an empty list of skeletons clears the drawing."""
+    w, h = size
+    points: list[Point] = []
+    colors: list[ColorRGBA] = []
+    for i, skeleton in enumerate(skeletons):
+        color = ColorRGBA(*(JOINT_COLOR if i == 0 else other_color))
+        xy = skeleton.points[:, :2]
+        for a, b in skeleton.layout.bones:
+            ends = xy[[skeleton.layout.index(a), skeleton.layout.index(b)]]
+            if not np.isfinite(ends).all():
+                continue
+            for x, y in ends:
+                points.append(Point(x=float(x) * w, y=float(y) * h, z=0.0))
+                colors.append(color)
+    return ImageMarker(
+        header=header(t, frame_id),
+        ns="wigwag",
+        id=0,
+        type=ImageMarker.LINE_LIST,
+        action=ImageMarker.ADD,
+        scale=width,
+        outline_color=ColorRGBA(*JOINT_COLOR),
+        points=points,
+        outline_colors=colors,
+    )
+
+
+# --- The robot and its world ---------------------------------------------------------------
+
+
+def pose_stamped_from_pose(
+    x: float, y: float, yaw: float, t: float | Time, *, frame_id: str = "map"
+) -> PoseStamped:
+    """A ``geometry_msgs/PoseStamped`` of a robot at (``x``, ``y``) metres heading ``yaw``."""
+    return PoseStamped(
+        header=header(t, frame_id),
+        pose=Pose(position=Point(x=float(x), y=float(y), z=0.0), orientation=quaternion_from_yaw(yaw)),
+    )
+
+
+def path_from_poses(
+    poses: Sequence[tuple[float, float, float]], t: float | Time, *, frame_id: str = "map"
+) -> Path:
+    """A ``nav_msgs/Path`` through (x, y, yaw) poses, each stamped ``t``."""
+    stamp = t if isinstance(t, Time) else time_from_seconds(t)
+    return Path(
+        header=header(stamp, frame_id),
+        poses=[pose_stamped_from_pose(x, y, yaw, stamp, frame_id=frame_id) for x, y, yaw in poses],
+    )
+
+
+def occupancy_grid(
+    cells: np.ndarray,
+    *,
+    resolution: float,
+    origin: tuple[float, float],
+    t: float | Time,
+    frame_id: str = "map",
+) -> OccupancyGrid:
+    """A ``nav_msgs/OccupancyGrid`` of ``cells`` (rows, cols) int8 (0 free, 100 occupied,
+    -1 unknown), row 0 at ``origin``'s y (south) as wigwag's grids and ROS 2 store them."""
+    rows, cols = cells.shape
+    stamp = t if isinstance(t, Time) else time_from_seconds(t)
+    info = MapMetaData(
+        map_load_time=stamp,
+        resolution=float(resolution),
+        width=cols,
+        height=rows,
+        origin=Pose(position=Point(x=float(origin[0]), y=float(origin[1]), z=0.0), orientation=Quaternion()),
+    )
+    data = np.asarray(cells, dtype=np.int8).reshape(-1).tolist()
+    return OccupancyGrid(header=header(stamp, frame_id), info=info, data=data)
 
 
 # --- Other messages ------------------------------------------------------------------------

@@ -44,12 +44,14 @@ __all__ = [
     "CompressedImage",
     "Duration",
     "Header",
+    "ImageMarker",
     "MapMetaData",
     "Marker",
     "MarkerArray",
     "MeshFile",
     "OccupancyGrid",
     "Odometry",
+    "Path",
     "Point",
     "Pose",
     "PoseArray",
@@ -257,7 +259,40 @@ class MarkerArray(IdlStruct, typename="visualization_msgs::msg::dds_::MarkerArra
     markers: sequence[Marker] = field(default_factory=list)
 
 
+@dataclass
+class ImageMarker(IdlStruct, typename="visualization_msgs::msg::dds_::ImageMarker_"):
+    """A 2D marker drawn on an image (Foxglove's Image panel shows them), in pixels."""
+
+    CIRCLE = 0
+    LINE_STRIP = 1
+    LINE_LIST = 2
+    POLYGON = 3
+    POINTS = 4
+    ADD = 0
+    REMOVE = 1
+
+    header: Header = field(default_factory=Header)
+    ns: str = ""
+    id: int32 = 0
+    type: int32 = 0
+    action: int32 = 0
+    position: Point = field(default_factory=Point)
+    scale: float32 = 0.0
+    outline_color: ColorRGBA = field(default_factory=ColorRGBA)
+    filled: uint8 = 0
+    fill_color: ColorRGBA = field(default_factory=ColorRGBA)
+    lifetime: Duration = field(default_factory=Duration)
+    points: sequence[Point] = field(default_factory=list)
+    outline_colors: sequence[ColorRGBA] = field(default_factory=list)
+
+
 # nav_msgs ----------------------------------------------------------------------------------
+
+
+@dataclass
+class Path(IdlStruct, typename="nav_msgs::msg::dds_::Path_"):
+    header: Header = field(default_factory=Header)
+    poses: sequence[PoseStamped] = field(default_factory=list)
 
 
 @dataclass
@@ -312,6 +347,8 @@ MESSAGE_TYPES: dict[str, type[IdlStruct]] = {
         MeshFile,
         Marker,
         MarkerArray,
+        ImageMarker,
+        Path,
         MapMetaData,
         OccupancyGrid,
         Odometry,

@@ -13,7 +13,10 @@ if TYPE_CHECKING:
 __all__ = [
     "COMPRESSED_IMAGE",
     "FORMAT",
+    "IMAGE_MARKER",
     "MARKER_ARRAY",
+    "OCCUPANCY_GRID",
+    "PATH",
     "POSE_ARRAY",
     "POSE_STAMPED",
     "STRING",
@@ -31,6 +34,9 @@ POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 POSE_ARRAY = "geometry_msgs/msg/PoseArray"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 COMPRESSED_IMAGE = "sensor_msgs/msg/CompressedImage"
+IMAGE_MARKER = "visualization_msgs/msg/ImageMarker"
+PATH = "nav_msgs/msg/Path"
+OCCUPANCY_GRID = "nav_msgs/msg/OccupancyGrid"
 
 
 @cache

@@ -7,49 +7,19 @@ as their CDR bytes; the bag's schemas come from rosbags' Humble type store."""
 from __future__ import annotations
 
 import logging
-import math
 import shutil
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Literal
 
-import cv2
-import numpy as np
-
 from wigwag import __version__
-from wigwag.codec.jsonl import (
-    automaton_line,
-    command_line,
-    event_change_line,
-    gestures_message,
-    recorded_frame_line,
-)
 from wigwag.errors import ConfigError, WigwagError
-from wigwag.ros.bag.schema import (
-    COMPRESSED_IMAGE,
-    FORMAT,
-    MARKER_ARRAY,
-    POSE_ARRAY,
-    POSE_STAMPED,
-    STRING,
-    TWIST,
-    typestore,
-)
+from wigwag.ros.bag.schema import FORMAT, typestore
 from wigwag.ros.bagdir import BagWriter
-from wigwag.ros.codec import (
-    compressed_image,
-    marker_array_from_skeletons,
-    pose_array_from_skeleton,
-    pose_stamped_from_navigate,
-    string_from_json,
-    time_from_ns,
-    twist_from_command,
-)
-from wigwag.ros.messages import String
 from wigwag.ros.names import resolve_topic
-from wigwag.types import Command, Event, Frame, NavigateTo, Publish, Skeleton, Stop, Velocity
+from wigwag.ros.session import SessionTopics
 
 if TYPE_CHECKING:
     from cyclonedds.idl import IdlStruct
@@ -62,41 +32,6 @@ logger = logging.getLogger(__name__)
 
 #: rosbag2 metadata version written (see :mod:`wigwag.ros.bag`).
 _BAG_VERSION: Literal[8] = 8
-
-_MAP_FRAME = "map"
-_CMD_VEL = "/cmd_vel"
-_GOAL_POSE = "/goal_pose"
-
-# Markers: the operator in the codec's orange, everyone else grey. They vanish after half a
-# second unless refreshed, and each array starts with DELETEALL, so nobody lingers.
-_OTHER_COLOR = (0.6, 0.6, 0.6, 1.0)
-
-
-def _canonical_type(name: str) -> str:
-    """``std_msgs.msg.String``, ``std_msgs/String``, ``std_msgs::msg::String`` → ``std_msgs/msg/String``."""
-    parts = [p for p in name.strip().replace("::", "/").replace(".", "/").split("/") if p]
-    if len(parts) == 2:
-        parts.insert(1, "msg")
-    return "/".join(parts)
-
-
-def _operator_index(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> int | None:
-    """Which of ``skeletons`` the tracker chose; it returns a masked copy, so match by position."""
-    if operator is None or not skeletons:
-        return None
-    for i, skeleton in enumerate(skeletons):
-        if skeleton is operator:
-            return i
-
-    def distance(skeleton: Skeleton) -> float:
-        if skeleton.layout != operator.layout:
-            return math.inf
-        gaps = np.abs(skeleton.points[:, :2] - operator.points[:, :2])
-        return float(np.nanmean(gaps)) if np.isfinite(gaps).any() else math.inf
-
-    distances = [distance(s) for s in skeletons]
-    best = int(np.argmin(distances))
-    return best if math.isfinite(distances[best]) else None
 
 
 def _is_bag_directory(path: Path) -> bool:
@@ -154,15 +89,12 @@ class BagRecorder:
         self.start_ns = start_ns
         self.overwrite = overwrite
         self._check_target()
+        self._topics = SessionTopics(
+            namespace=self.namespace, jpeg_quality=jpeg_quality, where=str(self.path)
+        )
         self._writer: BagWriter | None = None
         self._connections: dict[tuple[str, str], int] = {}
-        self._last_event: tuple[str, float] | None = None
-        self._last_automaton: dict[str, Any] | None = None
-        self._seq = 0
         self._closed = False
-
-    def _topic(self, name: str) -> str:
-        return f"{self.namespace.rstrip('/')}/{name}"
 
     def _check_target(self) -> None:
         if not (self.path.exists() or self.path.is_symlink()):
@@ -198,9 +130,6 @@ class BagRecorder:
         # Cyclone DDS' CDR is what rosbag2 stores: byte for byte rosbags' (tests/ros/test_messages.py).
         self._writer.write(connection, stamp_ns, message.serialize())
 
-    def _write_json(self, name: str, stamp_ns: int, value: dict[str, Any]) -> None:
-        self._write(self._topic(name), STRING, stamp_ns, string_from_json(value, strict=False))
-
     def write(self, record: StageRecord) -> None:
         """Write one frame's record (or the run's final record, with the exit commands)."""
         if self._closed:
@@ -211,7 +140,8 @@ class BagRecorder:
         try:
             stamp_ns = self.start_ns + round(record.t * 1e9)
             if first:
-                self._write_json("session", stamp_ns, self._header())
+                session = self._topics.session(self._header())
+                self._write(session.topic, session.msgtype, stamp_ns, session.message)
             self._write_record(record, stamp_ns)
         except (OSError, struct.error) as err:
             raise WigwagError(f"{self.path}: cannot write the recording: {err}") from err
@@ -226,113 +156,8 @@ class BagRecorder:
         } | ({} if self.spec is None else {"spec": self.spec})
 
     def _write_record(self, record: StageRecord, stamp_ns: int) -> None:
-        frame = record.frame
-        index = None if frame is None else frame.index
-        if frame is not None:
-            self._write_skeletons(record, frame, stamp_ns)
-            self._write_gestures(record, frame.index, stamp_ns)
-            if self.images and frame.image is not None:
-                self._write_image(frame.image, stamp_ns)
-            # Not on the final record: it is no frame, and its "no event" is not an ending.
-            self._write_event(record.event, record.t, frame.index, stamp_ns)
-        if record.automaton is not None:
-            self._write_automaton(record.automaton, record.t, index, stamp_ns)
-        for command in record.commands:
-            self._write_command(command, record, index, stamp_ns)
-
-    def _write_skeletons(self, record: StageRecord, frame: Frame, stamp_ns: int) -> None:
-        skeletons = record.skeletons
-        operator = _operator_index(skeletons, record.operator)
-        self._write_json(
-            "skeletons", stamp_ns, recorded_frame_line(record.t, frame.index, operator, skeletons)
-        )
-        order = list(range(len(skeletons)))
-        if operator is not None:
-            order.remove(operator)
-            order.insert(0, operator)
-        placed = [skeletons[i] for i in order]
-        stamp = time_from_ns(stamp_ns)
-        for skeleton in placed:
-            self._write(
-                self._topic("keypoints"), POSE_ARRAY, stamp_ns, pose_array_from_skeleton(skeleton, stamp)
-            )
-        markers = marker_array_from_skeletons(placed, stamp, other_color=_OTHER_COLOR, delete_all=True)
-        self._write(self._topic("markers"), MARKER_ARRAY, stamp_ns, markers)
-
-    def _write_gestures(self, record: StageRecord, index: int, stamp_ns: int) -> None:
-        self._write_json(
-            "gestures", stamp_ns, gestures_message(index, record.t, record.gestures, time_first=True)
-        )
-
-    def _write_event(self, event: Event | None, t: float, index: int, stamp_ns: int) -> None:
-        key = None if event is None else (event.name, event.since)
-        if key == self._last_event:
-            return
-        self._last_event = key
-        self._write_json("events", stamp_ns, event_change_line(t, index, event))
-
-    def _write_automaton(self, report: dict[str, Any], t: float, index: int | None, stamp_ns: int) -> None:
-        # "Still in state s" every frame says nothing new; anything else (an accepted or
-        # refused input, an ended task, a new state) is written.
-        last = self._last_automaton
-        if last is not None and report == {"state": last.get("state")}:
-            return
-        self._last_automaton = report
-        self._write_json("automaton", stamp_ns, automaton_line(t, index, report))
-
-    def _write_command(self, command: Command, record: StageRecord, index: int | None, stamp_ns: int) -> None:
-        line = command_line(record.t, index, self._seq, record.final, command)
-        self._seq += 1
-        self._write(self._topic("commands"), STRING, stamp_ns, string_from_json(line, strict=False))
-        if isinstance(command, Publish):
-            self._write_publish(command, stamp_ns)
-            return
-        # Velocity and Stop go on cmd_vel too, a goal with coordinates on goal_pose, a Cancel
-        # (or a goal by waypoint name) on the commands topic only.
-        message: IdlStruct
-        try:
-            if isinstance(command, Velocity | Stop):
-                topic, msgtype, message = _CMD_VEL, TWIST, twist_from_command(command)
-            elif isinstance(command, NavigateTo) and command.x is not None and command.y is not None:
-                goal = pose_stamped_from_navigate(command, time_from_ns(stamp_ns), frame_id=_MAP_FRAME)
-                topic, msgtype, message = _GOAL_POSE, POSE_STAMPED, goal
-            else:
-                return
-        except ValueError as err:
-            # The codec's guard: no NaN reaches a robot's topic, so none is recorded on one.
-            logger.warning("%s: %s; recorded on the commands topic only", self.path, err)
-            return
-        self._write(topic, msgtype, stamp_ns, message)
-
-    def _write_publish(self, command: Publish, stamp_ns: int) -> None:
-        if _canonical_type(command.type) != STRING:
-            logger.debug("%s: %s on %s recorded as JSON only", self.path, command.type, command.topic)
-            return
-        data = command.data
-        if isinstance(data, dict) and set(data) <= {"data"}:
-            data = data.get("data", "")
-        if data is None:
-            data = ""
-        if not isinstance(data, str):
-            logger.warning("%s: std_msgs/String data must be text, got %r; JSON only", self.path, data)
-            return
-        try:
-            topic = resolve_topic(command.topic, namespace="/")
-        except ConfigError as err:
-            logger.warning("%s: %s; recorded as JSON only", self.path, err)
-            return
-        self._write(topic, STRING, stamp_ns, String(data=data))
-
-    def _write_image(self, image: np.ndarray, stamp_ns: int) -> None:
-        try:
-            ok, jpeg = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
-        except cv2.error:
-            ok = False
-        if not ok:
-            logger.warning("%s: could not encode a %s image as JPEG; skipped", self.path, image.shape)
-            return
-        message = compressed_image(np.asarray(jpeg).reshape(-1).tobytes(), time_from_ns(stamp_ns))
-        self._write(self._topic("image/compressed"), COMPRESSED_IMAGE, stamp_ns, message)
+        for message in self._topics.messages(record, stamp_ns, images=self.images):
+            self._write(message.topic, message.msgtype, stamp_ns, message.message)
 
     def close(self) -> None:
         """Finish the bag (indexes and ``metadata.yaml``); a recorder never written creates nothing."""
