@@ -8,7 +8,7 @@ import logging
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import cv2
 import numpy as np
@@ -48,6 +48,9 @@ from wigwag.tracking import OperatorTracker
 from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
 
+if TYPE_CHECKING:
+    from wigwag.ros.foxglove import FoxgloveView
+
 __all__ = [
     "CONFIG_KINDS",
     "ConfigKind",
@@ -62,6 +65,7 @@ __all__ = [
     "check_robot_carries_out",
     "estimator_stage",
     "event_contact_sheet",
+    "foxglove_view",
     "gesture_vocabulary",
     "load_gestures",
     "load_robot_options",
@@ -193,6 +197,20 @@ def build_pipeline(
         taps=taps,
         watchdog=watchdog,
     )
+
+
+def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView | None:
+    """The live view ``sinks.foxglove`` asks for (a tap serving Foxglove on
+    ``sinks.foxglove_host``:``foxglove_port``), started now, or None. A port in use is a
+    WigwagError naming ``--foxglove-port``. The caller closes it (a pipeline closes its
+    taps at its end; close it yourself on a way out before the run)."""
+    sinks = spec.sinks
+    if not sinks.foxglove:
+        return None
+    # Imported here: the Foxglove SDK and the ROS messages only for runs that serve a view.
+    from wigwag.ros.foxglove import FoxgloveView
+
+    return FoxgloveView(host=sinks.foxglove_host, port=sinks.foxglove_port, name=name)
 
 
 def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Perception:

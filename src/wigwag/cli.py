@@ -38,6 +38,7 @@ from wigwag.app import (
     build_robot_from_spec,
     check_file,
     event_contact_sheet,
+    foxglove_view,
     gesture_vocabulary,
     robot_options_schema,
     run_macro,
@@ -80,7 +81,7 @@ from wigwag.learn.spotting import held_apart_recordings, score_recordings, spott
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.nodes.cli import launch, node_app
-from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
@@ -249,11 +250,15 @@ def run(
         raise WigwagError("--source is required (or source.source in --config)")
     if sinks_spec.show:
         _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
-    # Made first, so that an existing bag is refused before anything runs.
-    taps = []
+    # Made first, so that an existing bag or a port in use is refused before anything runs.
+    taps: list[StageTap] = []
     if sinks_spec.record is not None:
         recorded_spec = spec.model_dump(mode="json")
         taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
+    view = foxglove_view(spec)  # the pipeline closes it with its taps
+    if view is not None:
+        taps.append(view)
+        errors.print(f"Foxglove live view: {view.url}", highlight=False)
     opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
     paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
     with paced as frames:

@@ -260,6 +260,11 @@ class SinksSpec(_Section):
         None, "Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."
     )
     record_images: bool = _field(False, "Also record the frames (CompressedImage, JPEG).")
+    foxglove: bool = _field(False, "Serve a live view to Foxglove over a WebSocket.")
+    foxglove_host: str = _field("127.0.0.1", "Address the Foxglove view listens on (0.0.0.0: all).")
+    foxglove_port: Annotated[int, Field(ge=0, le=65535)] = _field(
+        8765, "Port of the Foxglove view (0: any free port)."
+    )
 
 
 class GuardSpec(_Section):

@@ -196,9 +196,12 @@ class SessionTopics:
         """The session line (the recording's header) as its message."""
         return self._json("session", header)
 
-    def messages(self, record: StageRecord, stamp_ns: int, *, images: bool = False) -> Iterator[RosMessage]:
+    def messages(
+        self, record: StageRecord, stamp_ns: int, *, images: bool = False, map_again: bool = False
+    ) -> Iterator[RosMessage]:
         """The messages of one record stamped ``stamp_ns``; with ``images`` the frame's image
-        too (encoding it as JPEG is the costly part, so a caller asks only when it is wanted)."""
+        too (encoding it as JPEG is the costly part, so a caller asks only when it is wanted);
+        ``map_again`` as :meth:`robot_messages`."""
         frame = record.frame
         index = None if frame is None else frame.index
         if frame is not None:
@@ -214,7 +217,17 @@ class SessionTopics:
             yield from self._automaton(record.automaton, record.t, index)
         for command in record.commands:
             yield from self._command(command, record, index, stamp_ns)
-        yield from self.robot_messages(record, stamp_ns)
+        yield from self.robot_messages(record, stamp_ns, map_again=map_again)
+
+    def skip(self, record: StageRecord) -> None:
+        """Follow a record without making its messages (nobody is watching): the robot's
+        path still grows and the commands are still counted, so a viewer that comes later
+        sees the whole path and the same sequence numbers as a recording; the map and the
+        last event and automaton report are sent again to it."""
+        self._seq += len(record.commands)
+        if record.pose is not None and all(math.isfinite(v) for v in record.pose):
+            self._path_grew |= self._extend_path(*record.pose)
+        self._last_event = self._last_automaton = self._map_version = None
 
     def robot_messages(
         self, record: StageRecord, stamp_ns: int, *, map_again: bool = False
