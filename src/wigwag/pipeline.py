@@ -57,6 +57,7 @@ __all__ = [
     "StageRecord",
     "StageTap",
     "StageTimes",
+    "robot_seen",
 ]
 
 logger = logging.getLogger(__name__)
@@ -221,6 +222,16 @@ class StageRecord:
     world: tuple[OccupancyGrid, int] | None = None
 
 
+def robot_seen(robot: Robot) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
+    """The robot's pose and known map for a :class:`StageRecord` (``pose``, ``world``),
+    where it has them."""
+    pose = None
+    if isinstance(robot, TravelsDistance):
+        state = robot.state
+        pose = (state.x, state.y, state.yaw)
+    return pose, robot.known_map() if isinstance(robot, KnowsMap) else None
+
+
 class StageTap(Protocol):
     """Receives a :class:`StageRecord` per frame (and one final record); closed at the end."""
 
@@ -366,13 +377,7 @@ class Pipeline:
             tap.close()
 
     def _robot_seen(self) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
-        """The robot's pose and map for a :class:`StageRecord`, where it has them."""
-        robot = self.robot
-        pose = None
-        if isinstance(robot, TravelsDistance):
-            state = robot.state
-            pose = (state.x, state.y, state.yaw)
-        return pose, robot.known_map() if isinstance(robot, KnowsMap) else None
+        return robot_seen(self.robot)
 
     def _stalled(self, seconds: float) -> None:
         """The watchdog's callback (its own thread): no frame for ``seconds``, so stop the

@@ -413,6 +413,7 @@ class CommandOptions:
 #: The spec sections (and fields) each command takes, with the defaults it starts from
 #: where they differ from the spec's own. A field a command takes is one of its flags.
 _NODE_WIRING = ("namespace", "domain_id", "discovery", "static_peers")
+_LIVE_VIEW = ("foxglove", "foxglove_host", "foxglove_port")
 COMMANDS: dict[str, CommandOptions] = {
     "run": CommandOptions(
         ("source", "estimator", "tracker", "recognizer", "filter", "controller", "robot", "sinks"),
@@ -458,7 +459,7 @@ COMMANDS: dict[str, CommandOptions] = {
     ),
     "node recognizer": CommandOptions(
         ("tracker", "recognizer", "filter"),
-        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_NODE_WIRING),
+        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_LIVE_VIEW, *_NODE_WIRING),
     ),
     "node controller": CommandOptions(
         ("controller",),
@@ -475,6 +476,7 @@ COMMANDS: dict[str, CommandOptions] = {
             "wait_robot",
             "reliable",
             "drain",
+            *_LIVE_VIEW,
             *_NODE_WIRING,
         ),
         without=("watchdog",),

@@ -646,3 +646,71 @@ def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:
     assert recognizer[recognizer.index("--dynamic") + 1] == "d.npz"
     assert recognizer[recognizer.index("--still-label") + 1] == "Stop"
     assert "--dynamic" not in commands["controller"] and "--dynamic" not in commands["estimator"]
+
+
+# --- The live view of a node -----------------------------------------------------------------
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn: Spawn) -> None:
+    sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
+    from wigwag.ros.bag.schema import deserialize
+    from wigwag.ros.messages import String
+
+    namespace, port = unique("wigwag_test"), _free_port()
+    controller = spawn(
+        "controller", "--namespace", namespace, "--robot", "sim", "--world", "warehouse",
+        "--foxglove", "--foxglove-port", str(port),
+    )  # fmt: skip
+    deadline = time.monotonic() + RUN_TIMEOUT
+    while True:
+        assert controller.proc.poll() is None, controller.errors()
+        assert time.monotonic() < deadline, controller.errors()
+        try:
+            ws = sync_client.connect(
+                f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=2
+            )
+            break
+        except OSError:
+            time.sleep(0.1)
+    wanted = {f"/wigwag/{name}" for name in ("commands", "robot/pose", "map")}
+    with ws, DdsTransport(namespace=namespace) as dds:
+        channels: dict[str, Any] = {}
+        while not wanted <= set(channels):
+            message = json.loads(ws.recv(timeout=TIMEOUT))
+            if message["op"] == "advertise":
+                channels |= {c["topic"]: c for c in message["channels"] if c["topic"] in wanted}
+        by_subscription = dict(enumerate(channels.values()))
+        subscriptions = [{"id": i, "channelId": c["id"]} for i, c in by_subscription.items()]
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+        events = dds.publisher("events", String, qos=QosProfile(depth=100))
+        got: dict[str, list[Any]] = {topic: [] for topic in wanted}
+        t = 0.0
+        while not all(got.values()):
+            assert time.monotonic() < deadline, (
+                f"got {[k for k, v in got.items() if v]}\n{controller.errors()}"
+            )
+            t += 0.1
+            event = Event("forward", t, since=0.1)
+            events.publish(
+                String(encode(events_message(round(t * 10), t, operator=True, gestures=[], event=event)))
+            )
+            try:
+                frame = ws.recv(timeout=0.1)
+            except TimeoutError:
+                continue
+            if isinstance(frame, bytes):
+                channel = by_subscription[int.from_bytes(frame[1:5], "little")]
+                got[channel["topic"]].append(deserialize(frame[13:], channel["schemaName"]))
+    controller.proc.send_signal(signal.SIGINT)
+    assert controller.proc.wait(timeout=TIMEOUT) == 0, controller.errors()
+    assert {json.loads(m.data)["type"] for m in got["/wigwag/commands"]} <= {"velocity", "stop"}
+    assert got["/wigwag/robot/pose"][-1].header.frame_id == "map"
+    assert got["/wigwag/map"][0].info.width > 0

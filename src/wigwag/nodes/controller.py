@@ -7,11 +7,13 @@ import logging
 import time
 from collections.abc import Sequence
 from contextlib import ExitStack
+from dataclasses import replace
 from typing import IO, Any
 
 from wigwag.app import (
     actuation_from_spec,
     build_robot,
+    foxglove_view,
     load_robot_options,
 )
 from wigwag.codec.jsonl import (
@@ -36,6 +38,7 @@ from wigwag.nodes.topics import (
     stream_qos,
     take,
 )
+from wigwag.pipeline import StageRecord, StageTap, robot_seen
 from wigwag.robots import Robot
 from wigwag.robots.base import WaitsForConnection
 from wigwag.ros.codec import string_from_json
@@ -91,8 +94,10 @@ class _ControllerRun:
         actuation: Actuation,
         dds: DdsTransport,
         log: IO[str] | None,
+        view: StageTap | None = None,
     ) -> None:
         self.spec = spec
+        self.view = view
         self.actuation = actuation
         self.controller = actuation.controller
         self.robot = actuation.robot
@@ -126,6 +131,14 @@ class _ControllerRun:
         )
         if done.report is not None:
             self.publish_report(message.index, t, done.report.as_dict())
+        report = None if done.report is None else done.report.as_dict()
+        self.show(StageRecord(t, None, (), None, (), message.event, tuple(done.commands), report))
+
+    def show(self, record: StageRecord) -> None:
+        """Send the live view (if any) this record, with the robot's pose and map."""
+        if self.view is not None:
+            pose, world = robot_seen(self.robot)
+            self.view.write(replace(record, pose=pose, world=world))
 
     def stall(self, silence: float) -> None:
         """No ``events`` for ``silence`` seconds: stop as if the operator were lost."""
@@ -138,12 +151,15 @@ class _ControllerRun:
         line = log_line(t, None, operator=False, gestures=(), event=None, commands=commands)
         self.write({**line, "reason": "stall"})
         self.announce(None, t, commands, reason="stall")
+        self.show(StageRecord(t, None, (), None, (), None, tuple(commands)))
 
     def close(self) -> None:
         """What Pipeline does on its way out: the controller's last commands, then the robot's close."""
         done = self.actuation.close(self.t)
         final, report = done.commands, done.report
         self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
+        automaton = None if report is None else {"state": str(report.state)}
+        self.show(StageRecord(self.t, None, (), None, (), None, tuple(final), automaton, True))
         try:
             self.announce(None, self.t, final, reason="exit")
         except BackendError as err:
@@ -174,15 +190,20 @@ def controller_main(spec: PipelineSpec) -> int:
     Reads the ``controller`` and ``robot`` sections, ``recognizer.gestures`` and ``hands``
     (the teleop profile and the gestures to map), ``sinks.log`` and ``nodes``. Bad
     configuration (a robot other than ros2, sim or log; a world for a robot other than
-    sim) raises ConfigError or BackendError before anything moves."""
+    sim) raises ConfigError or BackendError before anything moves. With ``sinks.foxglove``
+    it serves the events, the commands and the robot's pose, path and map to Foxglove
+    (:func:`wigwag.app.foxglove_view`)."""
     check_controller(spec)
     robot = _build_controller_robot(spec)
     try:
         actuation = controller_actuation(spec, robot)
+        view = foxglove_view(spec, name="wigwag controller")
     except BaseException:
         robot.close(0.0)
         raise
     with ExitStack() as stack:
+        if view is not None:
+            stack.callback(view.close)  # after run.close(), which sends it the exit record
         stop = stack.enter_context(stop_requested("controller"))
         log: IO[str] | None = None
         try:
@@ -195,7 +216,7 @@ def controller_main(spec: PipelineSpec) -> int:
                     domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
                 )
             )
-            run = _ControllerRun(spec, actuation, dds, log)
+            run = _ControllerRun(spec, actuation, dds, log, view)
         except BaseException as err:
             robot.close(0.0)
             if isinstance(err, BackendError):

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import logging
 import time
+from contextlib import ExitStack
 
-from wigwag.app import perception_from_spec
+from wigwag.app import foxglove_view, perception_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
     end_message,
@@ -28,12 +29,14 @@ from wigwag.nodes.topics import (
     stream_qos,
     take,
 )
+from wigwag.pipeline import StageRecord, StageTap
 from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.spec import NodesSpec, PipelineSpec
 from wigwag.stages import Perception
+from wigwag.types import Frame
 
 __all__ = ["recognizer_main", "recognizer_perception"]
 
@@ -45,16 +48,21 @@ def recognizer_main(spec: PipelineSpec) -> int:
     end marker (forwarded) or a signal (SIGTERM, SIGHUP, SIGINT); returns 0, or 1 when
     DDS fails (logged). Reads the sections :func:`recognizer_perception` reads, and
     ``nodes``. A ``wait_for`` node that is not downstream, and unknown gesture sets, models
-    or profiles, raise ConfigError before anything runs."""
+    or profiles, raise ConfigError before anything runs. With ``sinks.foxglove`` it serves
+    the skeletons, the operator, the gestures and the events to Foxglove
+    (:func:`wigwag.app.foxglove_view`)."""
     check_recognizer(spec)
     stages = recognizer_perception(spec)
     nodes = spec.nodes
-    with stop_requested("recognizer") as stop:
+    view = foxglove_view(spec, name="wigwag recognizer")
+    with stop_requested("recognizer") as stop, ExitStack() as stack:
+        if view is not None:
+            stack.callback(view.close)
         try:
             with DdsTransport(
                 domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
             ) as dds:
-                _recognize(nodes, stages, dds, stop)
+                _recognize(nodes, stages, dds, stop, view)
         except BackendError as err:
             logger.error("recognizer: %s", err)
             return 1
@@ -69,7 +77,9 @@ def recognizer_perception(spec: PipelineSpec) -> Perception:
     return perception_from_spec(spec)
 
 
-def _recognize(nodes: NodesSpec, stages: Perception, dds: DdsTransport, stop: StopRequest) -> None:
+def _recognize(
+    nodes: NodesSpec, stages: Perception, dds: DdsTransport, stop: StopRequest, view: StageTap | None
+) -> None:
     stream = stream_qos(nodes.reliable, COMMANDS)
     skeletons_sub: Subscription[String] = dds.subscription(
         SKELETONS_TOPIC, String, qos=stream_qos(nodes.reliable, SENSOR_DATA)
@@ -108,6 +118,9 @@ def _recognize(nodes: NodesSpec, stages: Perception, dds: DdsTransport, stop: St
             )
             line["received_ns"] = received_ns
             publish_json(events_pub, line)
+            if view is not None:
+                frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
+                view.write(StageRecord(t, frame, tuple(skeletons), operator, tuple(gestures), event, ()))
             frames, last_t = frames + 1, t
         if (
             end is None
