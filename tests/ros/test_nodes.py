@@ -714,3 +714,54 @@ def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn
     assert {json.loads(m.data)["type"] for m in got["/wigwag/commands"]} <= {"velocity", "stop"}
     assert got["/wigwag/robot/pose"][-1].header.frame_id == "map"
     assert got["/wigwag/map"][0].info.width > 0
+
+
+def test_the_recognizer_node_serves_the_skeletons_and_gestures_to_foxglove(spawn: Spawn) -> None:
+    sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
+    from wigwag.ros.bag.schema import deserialize
+    from wigwag.ros.messages import String
+
+    namespace, port = unique("wigwag_test"), _free_port()
+    recognizer = spawn("recognizer", "--namespace", namespace, "--foxglove", "--foxglove-port", str(port))
+    deadline = time.monotonic() + RUN_TIMEOUT
+    while True:
+        assert recognizer.proc.poll() is None, recognizer.errors()
+        assert time.monotonic() < deadline, recognizer.errors()
+        try:
+            ws = sync_client.connect(
+                f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=2
+            )
+            break
+        except OSError:
+            time.sleep(0.1)
+    wanted = {"/wigwag/skeletons", "/wigwag/keypoints", "/wigwag/gestures"}
+    operator = SyntheticOperator(fps=15.0)
+    with ws, DdsTransport(namespace=namespace) as dds:
+        channels: dict[str, Any] = {}
+        while not wanted <= set(channels):
+            message = json.loads(ws.recv(timeout=TIMEOUT))
+            if message["op"] == "advertise":
+                channels |= {c["topic"]: c for c in message["channels"] if c["topic"] in wanted}
+        by_subscription = dict(enumerate(channels.values()))
+        subscriptions = [{"id": i, "channelId": c["id"]} for i, c in by_subscription.items()]
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+        skeletons = dds.publisher("skeletons", String, qos=QosProfile(depth=100))
+        got: dict[str, list[Any]] = {topic: [] for topic in wanted}
+        while not all(got.values()):
+            assert time.monotonic() < deadline, (
+                f"got {[k for k, v in got.items() if v]}\n{recognizer.errors()}"
+            )
+            frame = operator.read()
+            assert frame is not None and frame.skeletons is not None
+            skeletons.publish(String(encode(frame_message(frame.index, frame.t, frame.skeletons))))
+            try:
+                data = ws.recv(timeout=0.05)
+            except TimeoutError:
+                continue
+            if isinstance(data, bytes):
+                channel = by_subscription[int.from_bytes(data[1:5], "little")]
+                got[channel["topic"]].append(deserialize(data[13:], channel["schemaName"]))
+    recognizer.proc.send_signal(signal.SIGINT)
+    assert recognizer.proc.wait(timeout=TIMEOUT) == 0, recognizer.errors()
+    assert len(got["/wigwag/keypoints"][0].poses) == 33
+    assert json.loads(got["/wigwag/skeletons"][0].data)["skeletons"]
