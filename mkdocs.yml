@@ -71,12 +71,12 @@ nav:
       - Sequences, automaton and macros: sequences.md
       - Pointing to explore: pointing.md
       - ROS 2 over DDS: ros2.md
+      - Live view in Foxglove: foxglove.md
   - Reliability: reliability.md
   - Measured: measured.md
   - Known limits: limits.md
   # ---- Pages from other branches go here at merge (each docs/*.md must be listed;
   # ---- tests/test_docs.py fails otherwise), e.g.:
-  # ----   - Foxglove: foxglove.md
   # ----   - Videos: video.md
   # ----   - Robot options: robot_options.md
   - Reference:

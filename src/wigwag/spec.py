@@ -260,6 +260,11 @@ class SinksSpec(_Section):
         None, "Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."
     )
     record_images: bool = _field(False, "Also record the frames (CompressedImage, JPEG).")
+    foxglove: bool = _field(False, "Serve a live view to Foxglove over a WebSocket.")
+    foxglove_host: str = _field("127.0.0.1", "Address the Foxglove view listens on (0.0.0.0: all).")
+    foxglove_port: Annotated[int, Field(ge=0, le=65535)] = _field(
+        8765, "Port of the Foxglove view (0: any free port)."
+    )
 
 
 class GuardSpec(_Section):
@@ -408,6 +413,7 @@ class CommandOptions:
 #: The spec sections (and fields) each command takes, with the defaults it starts from
 #: where they differ from the spec's own. A field a command takes is one of its flags.
 _NODE_WIRING = ("namespace", "domain_id", "discovery", "static_peers")
+_LIVE_VIEW = ("foxglove", "foxglove_host", "foxglove_port")
 COMMANDS: dict[str, CommandOptions] = {
     "run": CommandOptions(
         ("source", "estimator", "tracker", "recognizer", "filter", "controller", "robot", "sinks"),
@@ -453,7 +459,7 @@ COMMANDS: dict[str, CommandOptions] = {
     ),
     "node recognizer": CommandOptions(
         ("tracker", "recognizer", "filter"),
-        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_NODE_WIRING),
+        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_LIVE_VIEW, *_NODE_WIRING),
     ),
     "node controller": CommandOptions(
         ("controller",),
@@ -470,6 +476,7 @@ COMMANDS: dict[str, CommandOptions] = {
             "wait_robot",
             "reliable",
             "drain",
+            *_LIVE_VIEW,
             *_NODE_WIRING,
         ),
         without=("watchdog",),
