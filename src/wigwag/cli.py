@@ -25,7 +25,6 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from wigwag import __version__
@@ -44,6 +43,7 @@ from wigwag.app import (
     shipped_named,
 )
 from wigwag.cli_flags import print_spec, spec_command
+from wigwag.cli_progress import terminal_progress
 from wigwag.config import load_options, shipped_configs
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
@@ -81,6 +81,7 @@ from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_temp
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.nodes.cli import launch, node_app
 from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.progress import task as progress_task
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
@@ -156,8 +157,11 @@ def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Call
 
     @functools.wraps(func)
     def safe(*args: Any, **kwargs: Any) -> int:
+        # Progress goes to stderr on a terminal; JSON output is for programs: no bars.
+        quiet = bool(kwargs.get("json_summary") or kwargs.get("json_output"))
         try:
-            return func(*args, **kwargs)
+            with terminal_progress(errors, quiet=quiet):
+                return func(*args, **kwargs)
         except WigwagError as err:
             errors.print(f"[red]error:[/red] {err}", highlight=False)
             return 2
@@ -211,6 +215,16 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
     table.add_row(
         "commands sent", ", ".join(f"{k} {v}" for k, v in sorted(data["commands"].items())) or "none"
     )
+    automaton = data["automaton"]
+    if automaton is not None:
+        waiting = automaton["pending"]
+        table.add_row(
+            "automaton at the end",
+            automaton["state"] + (f", still waiting for {waiting}" if waiting else ""),
+        )
+        refusals = data["refusals"]
+        reasons = "; ".join(f"{r['count']}× {r['reason']}" for r in refusals["reasons"])
+        table.add_row("refused inputs", f"{refusals['count']}: {reasons}" if refusals["count"] else "none")
     pose = data["final_pose"]
     if data["pose_known"]:
         table.add_row("final pose", f"x={pose['x']:.2f} m  y={pose['y']:.2f} m  yaw={pose['yaw']:.2f} rad")
@@ -222,18 +236,6 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
     )
     console.print(table)
-
-
-def _progress(total: int | None) -> Progress:
-    return Progress(
-        TextColumn("[bold]frames"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-        disable=not console.is_terminal,
-    )
 
 
 @_command
@@ -264,7 +266,7 @@ def run(
             sinks.append(WindowSink())
         pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
         try:
-            summary = _run_with_progress(pipeline.run, source.max_frames)
+            summary = pipeline.run(max_frames=source.max_frames)
         finally:
             for sink in sinks:
                 sink.close()
@@ -282,12 +284,6 @@ def _need_display(instead: str) -> None:
     problem = display_problem()
     if problem is not None:
         raise WigwagError(f"--show cannot open a window: {problem}; {instead}")
-
-
-def _run_with_progress(run_pipeline: Callable[..., RunSummary], max_frames: int | None) -> RunSummary:
-    with _progress(max_frames) as progress:
-        task = progress.add_task("run", total=max_frames)
-        return run_pipeline(max_frames=max_frames, on_frame=lambda n: progress.update(task, completed=n))
 
 
 def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> None:
@@ -433,7 +429,7 @@ def macro_record(
             frames, gestures=gestures, hands=hands, mirrored=mirrored, robot="log",
             automaton=automaton, recorder=recorder,
         )  # fmt: skip
-        _run_with_progress(pipeline.run, max_frames)
+        pipeline.run(max_frames=max_frames)
     if not recorder.symbols:
         raise WigwagError(f"the automaton accepted no gesture in {source}; nothing written")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -508,7 +504,7 @@ def replay(
     with tempfile.TemporaryDirectory() as scratch:
         log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)
-        summary = _run_with_progress(pipeline.run, None)
+        summary = pipeline.run()
         replayed = commands_from_log(log_path)
     differences = compare_commands(session.commands, replayed)
     if json_summary:
@@ -598,7 +594,7 @@ def demo(
         operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
     )
     try:
-        summary = _run_with_progress(pipeline.run, None)
+        summary = pipeline.run()
     finally:
         video.close()
     _write_trajectory(pipeline.robot, out / "trajectory.png", summary)
@@ -720,13 +716,11 @@ def _capture(
 ) -> None:
     """Read frames into ``samples`` until the source ends, ``max_samples`` are kept or the
     window is closed."""
-    with _progress(max_samples) as progress:
-        task = progress.add_task("samples", total=max_samples)
+    with progress_task(f"{samples.label}: samples", total=max_samples) as bar:
         for frame in frames:
             hand = perception.step(frame).operator
             if samples.add(hand):
-                count = len(samples.rows)
-                progress.update(task, completed=count, description=f"{samples.label}: {count} samples")
+                bar.advance(frames=samples.frames_seen)
             if (
                 window is not None
                 and frame.image is not None
@@ -1193,10 +1187,7 @@ def _train_spotter(
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
     started = time.perf_counter()
-    with console.status(
-        f"training a frame spotter on {len(train_on)} recordings and {len(dictionary.labels)} gestures"
-    ):
-        spotter.fit(streams, labels)
+    spotter.fit(streams, labels)
     seconds = time.perf_counter() - started
     summary: dict[str, Any] = {
         "classes": [str(c) for c in spotter.classes_],
@@ -1276,8 +1267,7 @@ def _train_path_spotter(
         none_label=spotter.none_label,
     )  # fmt: skip
     started = time.perf_counter()
-    with console.status(f"training a fingertip-path spotter on {len(streams)} streams"):
-        spotter.fit(streams, labels)
+    spotter.fit(streams, labels)
     seconds = time.perf_counter() - started
     dynamic = [str(c) for c in spotter.classes_ if c != spotter.none_label and c not in still_labels]
     summary: dict[str, Any] = {
@@ -1453,25 +1443,16 @@ def _eval_open_set(
     library, library_path = _negatives_library(negatives, off)
     classes = len(set(dataset.labels.tolist()))
     models = -(-classes // group_size) + 1  # the groups, and the closed-set model of every class
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=errors,
-        transient=True,
-        disable=not errors.is_terminal,
-    ) as progress:
-        task = progress.add_task("models", total=models)
+    with progress_task("open-set models", total=models) as bar:
         started: list[str] = []
 
         def step(description: str) -> None:
             # Called as each model starts: the one before it is done.
-            progress.update(task, advance=1 if started else 0, description=description)
+            bar.advance(1 if started else 0, model=description)
             started.append(description)
 
         result = open_set_protocol(dataset, library, group_size=group_size, progress=step, novelty=novelty)
-        progress.update(task, completed=models)
+        bar.advance(1)
     result["negatives_library"] = None if library_path is None else str(library_path)
     if as_json:
         console.print_json(json.dumps(result))

@@ -22,6 +22,7 @@ import bisect
 import json
 import logging
 import math
+import re
 import threading
 import time
 from collections import Counter, deque
@@ -33,6 +34,7 @@ from typing import IO, Any, Protocol
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.codec.jsonl import exit_log_line, log_line, stall_log_line
 from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
@@ -137,6 +139,18 @@ class StageTimes:
 #: How many event onsets a summary lists (the latest); ``event_count`` counts them all.
 SUMMARY_EVENTS = 1000
 
+#: Media seconds the overlay keeps showing why the automaton refused an input: one frame
+#: is too short to read.
+REFUSAL_SHOWN_SECONDS = 2.0
+
+_DECIMAL = re.compile(r"\d+\.\d+")
+
+
+def refusal_kind(reason: str) -> str:
+    """A refusal's reason without its measured numbers ("cool-down: 1.2 s left" becomes
+    "cool-down: … s left"), so that the summary counts refusals of one kind together."""
+    return _DECIMAL.sub("…", reason)
+
 
 @dataclass
 class RunSummary:
@@ -156,6 +170,12 @@ class RunSummary:
     #: Whether the robot knows where it went (the simulator); the log and ROS 2 robots do not.
     pose_known: bool = True
     stage_times: StageTimes = field(default_factory=StageTimes)
+    #: Inputs the automaton refused, by kind of reason (see :func:`refusal_kind`).
+    refusals: Counter[str] = field(default_factory=Counter)
+    #: The automaton's state when the run ended (None without an automaton), and the
+    #: action it was still waiting for then (cancelled on the way out), if any.
+    automaton_state: str | None = None
+    automaton_pending: str | None = None
 
     @property
     def fps(self) -> float:
@@ -177,6 +197,13 @@ class RunSummary:
             "distance_m": round(self.distance, 3),
             "pose_known": self.pose_known,
             "stages_ms": self.stage_times.percentiles_ms(),
+            "refusals": {
+                "count": sum(self.refusals.values()),
+                "reasons": [{"reason": r, "count": n} for r, n in self.refusals.most_common()],
+            },
+            "automaton": None
+            if self.automaton_state is None
+            else {"state": self.automaton_state, "pending": self.automaton_pending},
         }
 
 
@@ -272,14 +299,34 @@ class Pipeline:
         self._last_t = 0.0
         self._running = False
         self._stall: tuple[float, float] | None = None  # (t of the stop, seconds without a frame)
+        self._refusal: tuple[float, str] | None = None  # (t, reason) of the latest refusal
 
     def run(
         self, *, max_frames: int | None = None, on_frame: Callable[[int], None] | None = None
     ) -> RunSummary:
+        """Run until the source ends or ``max_frames`` frames; ``on_frame`` is called with
+        the number of frames done after each one. The frames done (of the source's
+        ``frame_count`` when it has one), the rate and the events so far go to the
+        installed :mod:`wigwag.progress` reporter."""
+        with progress.task("frames", total=self._expected_frames(max_frames)) as bar:
+            return self._run(max_frames, on_frame, bar)
+
+    def _expected_frames(self, max_frames: int | None) -> int | None:
+        known = getattr(self.source, "frame_count", None)
+        known = known if isinstance(known, int) and known > 0 else None
+        if max_frames is None or known is None:
+            return known if max_frames is None else max_frames
+        return min(max_frames, known)
+
+    def _run(
+        self, max_frames: int | None, on_frame: Callable[[int], None] | None, bar: progress.ProgressReporter
+    ) -> RunSummary:
+        reporting = progress.is_reporting()
         summary = RunSummary()
         times = summary.stage_times
         wall_start = self._run_started = time.perf_counter()
         self._last_t = 0.0
+        self._refusal = None
         self._running = True
         with ExitStack() as stack:
             log: IO[str] | None = None
@@ -307,6 +354,10 @@ class Pipeline:
                         watchdog.frame_done()
                     if on_frame is not None:
                         on_frame(summary.frames)
+                    if reporting:
+                        elapsed = time.perf_counter() - wall_start
+                        fps = round(summary.frames / elapsed, 1) if elapsed > 0 else 0.0
+                        bar.advance(fps=fps, events=summary.event_count)
                     if not keep_going:
                         logger.info("stopped by the viewer at frame %d", frame.index)
                         break
@@ -348,6 +399,8 @@ class Pipeline:
         report = self.controller.report
         summary.command_counts.update(command_as_dict(c)["type"] for c in final)
         automaton_state = None if report is None else str(report.state)
+        summary.automaton_state = automaton_state
+        summary.automaton_pending = None if report is None else report.pending
         if log is not None:
             log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
             log.flush()
@@ -395,6 +448,9 @@ class Pipeline:
             self._last_t = max(self._last_t, t)
             done = self.actuation.step(event, t, operator_present=operator is not None, clock=clock)
         commands, report = done.commands, done.report
+        if report is not None and report.rejected:
+            summary.refusals[refusal_kind(report.rejected)] += 1
+            self._refusal = (t, report.rejected)
 
         if operator is not None:
             summary.operator_frames += 1
@@ -425,13 +481,14 @@ class Pipeline:
         clock.lap("sinks")
         return all(result is not False for result in results)
 
-    def _controller_notes(self) -> tuple[str, ...]:
+    def _controller_notes(self, t: float) -> tuple[str, ...]:
         report = self.controller.report
         if report is None:
             return ()
         lines = [f"automaton: {report.state}"]
-        if report.rejected:
-            lines.append(f"refused: {report.rejected}")
+        refusal = self._refusal
+        if refusal is not None and refusal[0] <= t < refusal[0] + REFUSAL_SHOWN_SECONDS:
+            lines.append(f"refused: {refusal[1]}")
         lines += [f"{r['task']}: {r['status']}" for r in report.results]
         return tuple(lines)
 
@@ -463,6 +520,9 @@ class Pipeline:
             minimap=self.minimap() if self.minimap is not None else None,
             banner=self.banner,
             status=None if operator is not None else "no operator",
-            notes=(*(g.payload["note"] for g in gestures if "note" in g.payload), *self._controller_notes()),
+            notes=(
+                *(g.payload["note"] for g in gestures if "note" in g.payload),
+                *self._controller_notes(frame.t),
+            ),
         )
         return draw_overlay(image, info)

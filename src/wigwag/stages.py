@@ -43,7 +43,8 @@ __all__ = [
 class ControllerReport(Protocol):
     """What a controller's last step did, for the log, the overlay and the automaton topic:
     the automaton's ``state``, why an input was ``rejected`` (or None), the tasks that
-    ended (``results``), and ``as_dict()`` for the log line."""
+    ended (``results``), the action it waits for (``pending``, its label, or None; for the
+    run summary, not the log line), and ``as_dict()`` for the log line."""
 
     @property
     def state(self) -> str: ...
@@ -53,6 +54,9 @@ class ControllerReport(Protocol):
 
     @property
     def results(self) -> list[dict[str, Any]]: ...
+
+    @property
+    def pending(self) -> str | None: ...
 
     def as_dict(self) -> dict[str, Any]: ...
 

@@ -34,6 +34,9 @@ class SequencerReport:
     rejected: str | None = None  # why an input was refused
     results: list[dict[str, Any]] = field(default_factory=list)  # tasks that ended
     notes: list[str] = field(default_factory=list)
+    #: The action the automaton waits for after the step (its label), or None. Not in
+    #: ``as_dict``: the log's lines stay as they were; the run summary reports it.
+    pending: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
         line: dict[str, Any] = {"state": self.state}
@@ -99,6 +102,8 @@ class Sequencer:
         if event is not None:
             commands += self._apply(self.automaton.feed(event, t))
         self.report.state = self.state
+        pending = self.automaton.state.pending
+        self.report.pending = None if pending is None else pending.label
         return commands
 
     def close(self) -> list[Command]:

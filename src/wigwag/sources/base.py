@@ -79,6 +79,9 @@ class SourceBase:
     fps: float | None
     live: bool = False
     keypoints: bool = False
+    #: How many frames the source will give, when it knows (a file, a folder, a bag);
+    #: None for a camera. For progress bars only: the source may end sooner.
+    frame_count: int | None = None
 
     def read(self) -> Frame | None:
         raise NotImplementedError
@@ -120,6 +123,7 @@ class PacedSource(SourceBase):
         self.name = source.name
         self.fps = source.fps
         self.keypoints = source.keypoints
+        self.frame_count = getattr(source, "frame_count", None)
         #: The source being paced.
         self.source = source
         self._clock = clock

@@ -41,6 +41,7 @@ class ImageFolderSource(SourceBase):
         self.fps: float | None = fps
         self._rate = fps
         self._paths = list(paths)
+        self.frame_count = len(self._paths)
         self._image_size = image_size
         self._next = 0
 

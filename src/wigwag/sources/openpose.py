@@ -238,6 +238,7 @@ class OpenPoseSource(SourceBase):
         self.fps: float | None = fps
         self._rate = fps
         self._files = sorted(folder.glob("*_keypoints.json"))
+        self.frame_count = len(self._files)
         if not self._files:
             raise SourceError(f"{folder}: no *_keypoints.json files")
         self._next = 0

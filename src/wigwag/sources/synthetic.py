@@ -107,6 +107,7 @@ class SyntheticOperator(SourceBase):
         self._index = 0
         starts = np.cumsum([0.0] + [transition + s.hold for s in self.script])
         self._starts, self.duration = starts[:-1], float(starts[-1])
+        self.frame_count = math.ceil(self.duration * fps)
 
     def _step_at(self, t: float) -> int:
         return int(np.searchsorted(self._starts, t, side="right") - 1)

@@ -102,6 +102,7 @@ class VideoFileSource(_CaptureSource):
         self._rate = fps or container_fps
         self.fps: float | None = self._rate
         self._frame_count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        self.frame_count = self._frame_count if self._frame_count > 0 else None
 
     def _grab(self, capture: cv2.VideoCapture) -> np.ndarray | None:
         image, self._pending = self._pending, None

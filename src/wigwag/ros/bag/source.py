@@ -47,6 +47,7 @@ class BagSource(SourceBase):
             raise SourceError(f"{path}: fps must be positive, got {fps}")
         self.session = path if isinstance(path, Session) else read_session(path, namespace=namespace)
         self.name = str(self.session.path)
+        self.frame_count = len(self.session.frames)
         self._rate = fps
         self.fps: float | None = fps or self._recorded_fps()
         self._next = 0
