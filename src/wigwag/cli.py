@@ -27,7 +27,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from wigwag import __version__
+from wigwag import __version__, progress
 from wigwag.app import (
     CONFIG_KINDS,
     arm_recognizer,
@@ -81,7 +81,6 @@ from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_temp
 from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
 from wigwag.nodes.cli import launch, node_app
 from wigwag.pipeline import FrameSink, RunSummary
-from wigwag.progress import task as progress_task
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
@@ -716,7 +715,7 @@ def _capture(
 ) -> None:
     """Read frames into ``samples`` until the source ends, ``max_samples`` are kept or the
     window is closed."""
-    with progress_task(f"{samples.label}: samples", total=max_samples) as bar:
+    with progress.task(f"{samples.label}: samples", total=max_samples) as bar:
         for frame in frames:
             hand = perception.step(frame).operator
             if samples.add(hand):
@@ -1198,7 +1197,7 @@ def _train_spotter(
         "fit_seconds": round(seconds, 2),
     }
     if test_on:
-        found = [spotter.spot(r.frames) for r in test_on]
+        found = [spotter.spot(r.frames) for r in progress.track(test_on, "held-apart recordings")]
         summary["held_apart"] = score_recordings(found, test_on)
     headline = (
         f"[bold]frame spotter[/bold]: {len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
@@ -1285,7 +1284,8 @@ def _train_path_spotter(
             history, test_rows, non_gesture_motion(test_on, scale=scale),
             rng=np.random.default_rng(1), chain=1, name="held-out stream",
         )  # fmt: skip
-        summary["held_apart"] = score_recordings([spotter.spot(r.frames) for r in tests], tests, only=dynamic)
+        spotted = [spotter.spot(r.frames) for r in progress.track(tests, "held-out streams")]
+        summary["held_apart"] = score_recordings(spotted, tests, only=dynamic)
     headline = (
         f"[bold]fingertip-path spotter[/bold]: {', '.join(dynamic)}; {len(train_rows)} rows between the "
         f"non-gesture motion of {len(train_on)} recordings (scale {scale:.3g}); fit in {seconds:.1f} s"
@@ -1404,7 +1404,7 @@ def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
     trained_on = trained_on if isinstance(trained_on, dict) else {}
     same_folder = trained_on.get("recordings_folder") == str(data.resolve())
     seen = [r.name for r in recordings if same_folder and r.name in trained_on.get("train_recordings", [])]
-    found = [spotter.spot(r.frames) for r in recordings]
+    found = [spotter.spot(r.frames) for r in progress.track(recordings, "recordings spotted")]
     dynamic = [g for g in spotter.classes_ if g in SFINGE3D_DYNAMIC]
     static = [g for g in spotter.classes_ if g != spotter.none_label and g not in SFINGE3D_DYNAMIC]
     scores: dict[str, Any] = {
@@ -1443,7 +1443,7 @@ def _eval_open_set(
     library, library_path = _negatives_library(negatives, off)
     classes = len(set(dataset.labels.tolist()))
     models = -(-classes // group_size) + 1  # the groups, and the closed-set model of every class
-    with progress_task("open-set models", total=models) as bar:
+    with progress.task("open-set models", total=models) as bar:
         started: list[str] = []
 
         def step(description: str) -> None:

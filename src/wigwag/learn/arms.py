@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.types import NOTHING
@@ -146,8 +147,11 @@ def train_arm_classifier(
     x = np.asarray(points, dtype=float)
     targets = np.where(np.isin(y, nothing), NONE_LABEL, y).astype(object)
     model = ArmPoseClassifier(**options)
-    model.fit(x[train], targets[train].tolist())
-    said = model.predict(x[test]) if len(test) else np.array([], dtype=object)
+    with progress.task("arm classifier: fit, then score", total=2) as bar:
+        model.fit(x[train], targets[train].tolist())
+        bar.advance()
+        said = model.predict(x[test]) if len(test) else np.array([], dtype=object)
+        bar.advance()
     return ArmModelTraining(
         gestures=chosen,
         none_classes=nothing,

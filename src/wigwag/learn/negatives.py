@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError, SourceError, WigwagError
 from wigwag.features.hand import finger_states_from_angles
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
@@ -317,7 +318,7 @@ def build_negatives(paths: Sequence[Path], *, photo_reader: PhotoReader | None =
     reader = read_photo_folder if photo_reader is None else photo_reader
     blocks: list[tuple[LandmarkDataset, np.ndarray]] = []
     sources: list[NegativeSource] = []
-    for path in paths:
+    for path in progress.track(paths, "negative sources"):
         if not path.exists():
             raise SourceError(f"{path}: no such file or folder")
         kind = "photos" if path.is_dir() else "landmarks"

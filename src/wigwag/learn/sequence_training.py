@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.config import load_options
 from wigwag.errors import ConfigError
 from wigwag.learn.metrics import Evaluation, evaluate
@@ -101,11 +102,15 @@ def train_sequences(
     if spotting_window > 0:
         fit_on = spotting_dataset(fit_on, window=spotting_window)
         test_on = spotting_dataset(test_on, window=spotting_window, shuffles=1, seed=1)
-    started = time.perf_counter()
-    model.fit(fit_on.X, fit_on.labels.tolist(), fit_on.lengths.tolist())
-    seconds = time.perf_counter() - started
-    every = np.arange(len(test_on.labels))
-    evaluation = None if split == "all" else evaluate_sequences(model, test_on, rows=every)
+    with progress.task(f"{recognizer}: fit, then score", total=1 if split == "all" else 2) as bar:
+        started = time.perf_counter()
+        model.fit(fit_on.X, fit_on.labels.tolist(), fit_on.lengths.tolist())
+        seconds = time.perf_counter() - started
+        bar.advance()
+        every = np.arange(len(test_on.labels))
+        evaluation = None if split == "all" else evaluate_sequences(model, test_on, rows=every)
+        if evaluation is not None:
+            bar.advance()
     return SequenceTrainResult(model, train, test, evaluation, seconds)
 
 

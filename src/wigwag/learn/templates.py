@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ANGLE_CONVENTIONS, ARM_ANGLE_NAMES
 from wigwag.learn.arms import ArmScores, choose_classes, score_per_class
@@ -225,7 +226,7 @@ def learn_templates(
     if not gestures:
         raise ConfigError("no gesture classes to learn: every class is a none class")
     learnt: list[LearntTemplate] = []
-    for name in gestures:
+    for name in progress.track(gestures, "gesture templates"):
         rows = x[whole & (y == name)]
         if not len(rows):
             raise ConfigError(f"gesture {name!r} has no row with all four arm angles")

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import LandmarkDataset
 from wigwag.learn.metrics import Evaluation, evaluate
@@ -120,6 +121,25 @@ def train_model(
     digest is in ``exclude_sources``), not kept out by name and not of one of the model's
     own hand shapes train as the class ``none`` (see :func:`fit_with_negatives`).
     """
+    with progress.task("hand model: fit, then score", total=1 if split == "all" else 2) as bar:
+        return _train_model(
+            dataset, split, negatives, keep_out, exclude_sources, negative_cap, negative_weight,
+            library_name, options, bar,
+        )  # fmt: skip
+
+
+def _train_model(
+    dataset: LandmarkDataset,
+    split: str,
+    negatives: NegativeLibrary | None,
+    keep_out: Sequence[str],
+    exclude_sources: Sequence[str],
+    negative_cap: int,
+    negative_weight: float,
+    library_name: str | None,
+    options: dict[str, Any],
+    bar: progress.ProgressReporter,
+) -> TrainResult:
     train, test = split_rows(dataset, split)
     model = StaticHandClassifier(**options)
     started = time.perf_counter()
@@ -147,10 +167,12 @@ def train_model(
             weight=negative_weight,
         )
     seconds = time.perf_counter() - started
+    bar.advance()
     if split == "all":
         return TrainResult(model, train, test, None, None, seconds, selection)
     evaluation = evaluate_model(model, dataset, rows=test)
     top1 = evaluate_model(model, dataset, rows=test, open_set=False)
+    bar.advance()
     return TrainResult(model, train, test, evaluation, top1, seconds, selection)
 
 

@@ -33,6 +33,7 @@ from typing import Any, Self
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.context import CONTEXT_FEATURES, context_width
 from wigwag.modelfile import (
@@ -44,6 +45,7 @@ from wigwag.modelfile import (
     require_seed,
     write_model_file,
 )
+from wigwag.recognizers.mlp import fit_mlp
 from wigwag.recognizers.spotting import Detection
 from wigwag.types import NOTHING
 
@@ -212,7 +214,7 @@ class FrameSpotter:
 
         self.coefs_, self.intercepts_ = [], []
         seed = 0 if self.random_state is None else self.random_state
-        for member in range(self.n_models):
+        for member in progress.track(range(self.n_models), "nets"):
             mlp = MLPClassifier(
                 hidden_layer_sizes=self.hidden,
                 alpha=self.alpha,
@@ -220,7 +222,7 @@ class FrameSpotter:
                 max_iter=self.max_iter,
                 random_state=seed + member,
             )
-            mlp.fit(z, y)
+            fit_mlp(mlp, z, y)
             # A class with no training frame (none, when every stream is a gesture) gets no
             # output: widen the last layer so the weights match classes_, never winning.
             coefs, intercepts = [np.asarray(c) for c in mlp.coefs_], [np.asarray(b) for b in mlp.intercepts_]

@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.types import NOTHING
 
@@ -205,7 +206,8 @@ class GestureSpotter:
 
     def spot(self, frames: np.ndarray) -> list[Detection]:
         """Every performance in a recording (T, D), in order."""
-        found = [d for i, row in enumerate(frames) if (d := self.update(row, i)) is not None]
+        rows = progress.track(frames, "frames spotted", total=len(frames))
+        found = [d for i, row in enumerate(rows) if (d := self.update(row, i)) is not None]
         last = self.finish()
         return found + ([last] if last is not None else [])
 

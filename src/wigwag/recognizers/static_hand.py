@@ -22,6 +22,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.hand import FEATURE_SETS, feature_vector
 from wigwag.modelfile import (
@@ -34,6 +35,7 @@ from wigwag.modelfile import (
     write_model_file,
 )
 from wigwag.recognizers.base import open_set_decision, open_set_truth
+from wigwag.recognizers.mlp import fit_mlp
 
 __all__ = ["RECOGNIZERS", "StaticHandClassifier"]
 
@@ -217,7 +219,7 @@ class StaticHandClassifier:
             w = None if w is None else np.concatenate([w] * (self.copies + 1))
         self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
         self._stack = None
-        for member in range(max(1, self.n_models)):
+        for member in progress.track(range(max(1, self.n_models)), "nets"):
             mlp = MLPClassifier(
                 hidden_layer_sizes=self.hidden,
                 alpha=self.alpha,
@@ -225,7 +227,7 @@ class StaticHandClassifier:
                 max_iter=self.max_iter,
                 random_state=self.random_state + member,
             )
-            mlp.fit(z, y, sample_weight=w)
+            fit_mlp(mlp, z, y, sample_weight=w)
             if list(mlp.classes_) != list(self.classes_):
                 raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
             self.coefs_.append([np.asarray(c) for c in mlp.coefs_])

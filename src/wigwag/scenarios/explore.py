@@ -56,6 +56,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from scipy import ndimage
 
+from wigwag import progress
 from wigwag.control.explore import (
     ExploreConfig,
     ExploreController,
@@ -814,10 +815,13 @@ def run_exploration(
             start, _End("no frontier left: the known map has no edge to explore", finished=True)
         )
     t = start
-    # Times are start + k dt, not sums of dt, so long runs do not drift.
-    for k in range(1, math.ceil(max_time / dt - 1e-9) + 1):
-        t = start + k * dt
-        ended = run.step(t)
-        if ended is not None:
-            return run.result(t, ended)
+    steps = math.ceil(max_time / dt - 1e-9)
+    with progress.task(f"simulated steps of {dt:g} s", total=steps) as bar:
+        # Times are start + k dt, not sums of dt, so long runs do not drift.
+        for k in range(1, steps + 1):
+            t = start + k * dt
+            ended = run.step(t)
+            bar.advance(known_pct=round(100 * run.coverage[-1][1]))  # sampled at the start
+            if ended is not None:
+                return run.result(t, ended)
     return run.result(t, _End(f"max_time: {max_time:g} simulated seconds passed"))

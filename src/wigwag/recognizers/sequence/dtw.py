@@ -14,6 +14,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays, require_bool, require_int
 from wigwag.recognizers.sequence.base import MAX_FRAMES, SequenceClassifier, softmax
@@ -36,6 +37,25 @@ def dtw_distance_matrix(
     j with |i − j| <= window; dtaidistance widens it by the length difference of the pair);
     ``None`` allows any warping. Computed by dtaidistance's C library, in parallel.
     """
+    if progress.is_reporting() and len(a) > _ROWS_PER_REPORT:
+        # In blocks of rows, to report progress; each distance is the same either way.
+        parts = []
+        with progress.task("DTW distances", total=len(a)) as bar:
+            for start in range(0, len(a), _ROWS_PER_REPORT):
+                block = a[start : start + _ROWS_PER_REPORT]
+                parts.append(_distance_matrix(block, b, window=window, dependent=dependent))
+                bar.advance(len(block))
+        return np.vstack(parts)
+    return _distance_matrix(a, b, window=window, dependent=dependent)
+
+
+#: Rows of the distance matrix computed between two progress reports.
+_ROWS_PER_REPORT = 64
+
+
+def _distance_matrix(
+    a: Sequence[np.ndarray], b: Sequence[np.ndarray], *, window: int | None, dependent: bool
+) -> np.ndarray:
     from dtaidistance import dtw, dtw_ndim
 
     seqs = [np.ascontiguousarray(s, dtype=np.float64) for s in [*a, *b]]

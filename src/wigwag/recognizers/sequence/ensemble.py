@@ -14,6 +14,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays
 from wigwag.recognizers.sequence.base import SequenceClassifier, stack_sequences
@@ -75,7 +76,10 @@ class EnsembleClassifier(SequenceClassifier):
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
         X, lengths = stack_sequences(sequences)
-        self.members_ = [self._build(spec).fit(X, labels.tolist(), lengths) for spec in self.members]
+        self.members_ = [
+            self._build(spec).fit(X, labels.tolist(), lengths)
+            for spec in progress.track(self.members, "ensemble members")
+        ]
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
         proba: np.ndarray = np.mean([member._proba(sequences) for member in self.members_], axis=0)

@@ -17,9 +17,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import resample
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
+from wigwag.recognizers.mlp import fit_mlp
 from wigwag.recognizers.sequence.base import MAX_FEATURES, MAX_FRAMES, SequenceClassifier, softmax
 
 __all__ = ["HistoryLSTM", "HistoryMLP", "history"]
@@ -131,7 +133,7 @@ class HistoryMLP(SequenceClassifier):
         self.scale_ = np.where(std > 1e-9, std, 1.0)
         z = (x - self.mean_) / self.scale_
         self.coefs_, self.intercepts_ = [], []
-        for member in range(self.n_models):
+        for member in progress.track(range(self.n_models), "nets"):
             mlp = MLPClassifier(
                 hidden_layer_sizes=self.hidden,
                 alpha=self.alpha,
@@ -142,7 +144,7 @@ class HistoryMLP(SequenceClassifier):
             with warnings.catch_warnings():
                 # Without early stopping max_iter is the stopping rule; not converging is expected.
                 warnings.simplefilter("ignore", ConvergenceWarning)
-                mlp.fit(z, labels)
+                fit_mlp(mlp, z, labels)
             if list(mlp.classes_) != list(self.classes_):
                 raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
             self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
@@ -278,11 +280,13 @@ class HistoryLSTM(SequenceClassifier):
         optimiser = torch.optim.Adam(net.parameters(), lr=self.lr)
         loss_fn = torch.nn.CrossEntropyLoss()
         net.train()
-        for _ in range(self.epochs):
-            optimiser.zero_grad()
-            loss = loss_fn(self._logits(net, x), y)
-            loss.backward()
-            optimiser.step()
+        with progress.task("epochs", total=self.epochs) as bar:
+            for _ in range(self.epochs):
+                optimiser.zero_grad()
+                loss = loss_fn(self._logits(net, x), y)
+                loss.backward()
+                optimiser.step()
+                bar.advance()
         self.state_ = {k: v.detach().cpu().numpy() for k, v in net.state_dict().items()}
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:

@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import VectorQuantizer, discretise
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
@@ -198,7 +199,7 @@ class HMMSequenceClassifier(SequenceClassifier):
         self.models_ = []
         self._stacked = None
         with _quiet_hmmlearn():
-            for name in self.classes_:
+            for name in progress.track(self.classes_, f"{self.name}: class models"):
                 mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
                 self.models_.append(self._train_one(mine))
 

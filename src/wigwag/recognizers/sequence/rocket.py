@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.rocket import (
     KERNEL_LENGTH,
@@ -161,7 +162,7 @@ class MiniRocketClassifier(SequenceClassifier):
         self.params_, self.coef_, self.intercept_, self.alpha_ = [], [], [], []
         loo_sum = np.zeros(targets.shape)
         assert self.random_state is not None  # validate refuses None
-        for m in range(self.n_models):
+        for m in progress.track(range(self.n_models), "minirocket models"):
             rng = np.random.default_rng(self.random_state + m)
             params = fit_minirocket(
                 series,
