@@ -55,9 +55,9 @@ class RichReporter:
         self._pushed = 0.0
 
     def start(self, task: str, total: int | None = None) -> None:
-        if not self._open:
-            self._progress.start()
         self._open.append(_Open(self._progress.add_task(task, total=total, info="")))
+        if len(self._open) == 1:
+            self._progress.start()  # after the task is added: its first drawing shows it
 
     def advance(self, n: int = 1, **fields: object) -> None:
         if not self._open:
