@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from wigwag import progress
 from wigwag.codec.jsonl import decode
 from wigwag.errors import SourceError
 from wigwag.ros.bag.reader import Session
@@ -109,7 +110,7 @@ def recognize_session(
 
     tracker = tracker or OperatorTracker()
     labels = []
-    for i, frame in enumerate(session.frames):
+    for i, frame in enumerate(progress.track(session.frames, "recorded frames")):
         operator = tracker.update(frame.skeletons, frame.t)
         labels.append(_top(recognizer.recognize(frame.skeletons, operator, frame.t)))
         if on_frame is not None:
