@@ -72,6 +72,7 @@ nav:
       - Pointing to explore: pointing.md
       - ROS 2 over DDS: ros2.md
       - Live view in Foxglove: foxglove.md
+  - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
   - Known limits: limits.md

@@ -1020,11 +1020,7 @@ def train(
 def _train_photos(data: Path, out: Path, static: _StaticOptions, save_keypoints: Path | None) -> int:
     if save_keypoints is not None:
         check_new_keypoint_files(save_keypoints)  # before MediaPipe runs, not after
-    with _progress(None) as progress:
-        task = progress.add_task("photos", total=None)
-        photos = read_photo_dataset(
-            data, on_progress=lambda done, total: progress.update(task, completed=done, total=total)
-        )
+    photos = read_photo_dataset(data)
     if not static.json_summary:
         _print_photos(photos)
     if save_keypoints is not None:

@@ -20,6 +20,7 @@ from wigwag.errors import SourceError
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.photos import is_photo_folder, read_photo_dataset
 from wigwag.learn.training import evaluate_model
+from wigwag.progress import RecordingReporter, reporting
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import Frame, Skeleton
@@ -82,16 +83,17 @@ def folder(tmp_path: Path) -> Path:
 def test_every_photo_of_each_label_folder_is_read_in_order_and_counted(
     folder: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    seen: list[tuple[int, int]] = []
+    progress = RecordingReporter()
     estimator = FakeHands()
-    with caplog.at_level(logging.WARNING):
-        result = read_photo_dataset(folder, estimator=estimator, on_progress=lambda d, t: seen.append((d, t)))
+    with caplog.at_level(logging.WARNING), reporting(progress):
+        result = read_photo_dataset(folder, estimator=estimator)
     assert result.dataset.label_names == ["fist", "open"]
     assert result.photos == {"fist": 14, "open": 12}
     assert result.hands == {"fist": 12, "open": 12}
     assert result.no_hand == [folder / "fist" / "blank.png"]
     assert [p for p, _ in result.unreadable] == [folder / "fist" / "broken.jpg"]
-    assert seen[0] == (0, 26) and seen[-1] == (26, 26) and len(seen) == 27
+    assert progress.totals["photos"] == [26] and progress.completed["photos"] == 26
+    assert not progress.open_tasks
     assert "empty" in caplog.text and "broken.jpg" in caplog.text
     assert not estimator.closed  # the caller's estimator is the caller's to close
     summary = result.summary()

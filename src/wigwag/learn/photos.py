@@ -12,7 +12,6 @@ which re-trains without MediaPipe.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ from wigwag.estimators.mediapipe_solutions import MediaPipeHands
 from wigwag.features.hand import takahashi_features
 from wigwag.image_files import read_image
 from wigwag.learn.datasets import LandmarkDataset, append_labelled_rows, default_label_path
+from wigwag.progress import task
 from wigwag.types import Frame, Skeleton
 
 __all__ = [
@@ -185,15 +185,14 @@ def read_photo_dataset(
     *,
     estimator: Estimator | None = None,
     mirrored: bool = False,
-    on_progress: Callable[[int, int], None] | None = None,
 ) -> PhotoDataset:
     """Run MediaPipe Hands (static-image mode) on every photo of ``folder``'s label folders.
 
     The largest hand of a photo is its row (one hand per photo is what the user should
     give). ``mirrored`` says the photos are selfie views (flipped), which decides which
     hands are left ones. ``estimator`` replaces MediaPipe (anything with ``estimate(frame)``
-    and ``close()``; it is not closed). ``on_progress(done, total)`` is called after each
-    photo, and once with (0, total) before the first. A photo that cannot be decoded is
+    and ``close()``; it is not closed). Progress goes to the installed reporter
+    (:mod:`wigwag.progress`), a step a photo. A photo that cannot be decoded is
     counted, logged as a warning and skipped; so is a photo without a hand (logged at info).
     Raises :class:`SourceError` for a folder of the wrong layout (see :func:`find_label_photos`).
     """
@@ -211,32 +210,30 @@ def read_photo_dataset(
     no_hand: list[Path] = []
     unreadable: list[tuple[Path, str]] = []
     done = 0
-    if on_progress is not None:
-        on_progress(0, total)
     try:
-        for entry in labels:
-            photos[entry.label] = len(entry.photos)
-            hands[entry.label] = 0
-            for path in entry.photos:
-                hand = None
-                try:
-                    image = read_image(path, cv2.IMREAD_COLOR)
-                except (ValueError, OSError) as err:
-                    logger.warning("%s: %s; skipping it", path, err)
-                    unreadable.append((path, str(err)))
-                else:
-                    frame = Frame(t=float(done), index=done, image=image, source=str(path))
-                    hand = _largest(list(estimator.estimate(frame)))
-                    if hand is None:
-                        logger.info("%s: no hand found", path)
-                        no_hand.append(path)
-                if hand is not None:
-                    rows.append(takahashi_features(canonical_hand_points(hand)).reshape(_JOINTS, 2))
-                    row_labels.append(entry.label)
-                    hands[entry.label] += 1
-                done += 1
-                if on_progress is not None:
-                    on_progress(done, total)
+        with task("photos", total=total) as bar:
+            for entry in labels:
+                photos[entry.label] = len(entry.photos)
+                hands[entry.label] = 0
+                for path in entry.photos:
+                    hand = None
+                    try:
+                        image = read_image(path, cv2.IMREAD_COLOR)
+                    except (ValueError, OSError) as err:
+                        logger.warning("%s: %s; skipping it", path, err)
+                        unreadable.append((path, str(err)))
+                    else:
+                        frame = Frame(t=float(done), index=done, image=image, source=str(path))
+                        hand = _largest(list(estimator.estimate(frame)))
+                        if hand is None:
+                            logger.info("%s: no hand found", path)
+                            no_hand.append(path)
+                    if hand is not None:
+                        rows.append(takahashi_features(canonical_hand_points(hand)).reshape(_JOINTS, 2))
+                        row_labels.append(entry.label)
+                        hands[entry.label] += 1
+                    done += 1
+                    bar.advance()
     finally:
         if own:
             estimator.close()
