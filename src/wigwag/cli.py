@@ -264,21 +264,28 @@ def run(
     if view is not None:
         taps.append(view)
         errors.print(f"Foxglove live view: {view.url}", highlight=False)
-    opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
-    paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
-    with paced as frames:
-        sinks: list[FrameSink] = []
-        if sinks_spec.save is not None:
-            sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
-        if sinks_spec.show:
-            sinks.append(WindowSink())
-        pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
-        try:
-            summary = pipeline.run(max_frames=source.max_frames)
-        finally:
-            for sink in sinks:
-                sink.close()
-        _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+    handed_over = False  # from then on the pipeline closes the taps, however it ends
+    try:
+        opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
+        paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
+        with paced as frames:
+            sinks: list[FrameSink] = []
+            if sinks_spec.save is not None:
+                sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
+            if sinks_spec.show:
+                sinks.append(WindowSink())
+            pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
+            handed_over = True
+            try:
+                summary = pipeline.run(max_frames=source.max_frames)
+            finally:
+                for sink in sinks:
+                    sink.close()
+            _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+    finally:
+        if not handed_over:  # the source or the pipeline failed to open: no bag or server left open
+            for tap in taps:
+                tap.close()
     if json_summary:
         console.print_json(json.dumps(summary.as_dict()))
     else:

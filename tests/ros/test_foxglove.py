@@ -250,3 +250,20 @@ def test_every_topic_the_layout_shows_is_served_live_and_recorded(tmp_path: Path
     recorded = set(read_session(bag).topics)
     # The goal only comes with a NavigateTo, which teleop does not send.
     assert shown - {"/goal_pose"} <= recorded, f"not recorded: {sorted(shown - recorded)}"
+
+
+def test_a_run_whose_source_fails_to_open_leaves_no_server_behind(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from wigwag.cli import app
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    missing = tmp_path / "missing.mp4"
+    result = CliRunner().invoke(
+        app, ["run", "--source", str(missing), "--foxglove", "--foxglove-port", str(port), "--robot", "log"]
+    )
+    assert result.exit_code == 2, result.output
+    with socket.socket() as again:  # the view's port is free again: its server was closed
+        again.bind(("127.0.0.1", port))
