@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -38,8 +38,8 @@ from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
-from wigwag.robots import LogRobot, Robot, SimRobot, create_robot
-from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
+from wigwag.robots import LogRobot, Robot, SimRobot, create_robot, robot_names
+from wigwag.robots.base import ROBOTS, CarriesOut, HasMinimap, Realtime
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec, load_spec
@@ -50,6 +50,7 @@ from wigwag.viz import contact_sheet
 
 __all__ = [
     "CONFIG_KINDS",
+    "ROBOT_OPTIONS",
     "ConfigKind",
     "actuation_from_spec",
     "arm_recognizer",
@@ -60,6 +61,7 @@ __all__ = [
     "build_robot_from_spec",
     "check_file",
     "check_robot_carries_out",
+    "check_robot_options_file",
     "estimator_stage",
     "event_contact_sheet",
     "gesture_vocabulary",
@@ -67,7 +69,10 @@ __all__ = [
     "load_robot_options",
     "load_teleop",
     "perception_from_spec",
+    "resolve_robot_options",
+    "robot_options_model",
     "robot_options_schema",
+    "robots_for_options",
     "run_macro",
     "shipped_named",
     "teleop_stages",
@@ -416,14 +421,31 @@ def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
     hint). The world is not an option: it is ``--world``. ConfigError names file, line
     and option."""
     factory, types = _robot_factory(robot)
+    path = resolve_robot_options(path)
     return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+
+
+def resolve_robot_options(path: Path) -> Path:
+    """A robot-options file as given, or the shipped one of that name (``ros2_warehouse``:
+    the ros2 robot with the warehouse world's waypoints A-H; ``wigwag list robot-options``)."""
+    if path.exists() or path.suffix:
+        return path
+    return shipped_configs(ROBOT_OPTIONS).get(str(path), path)
+
+
+def robot_options_model(robot: str) -> type[BaseModel]:
+    """The pydantic model a robot back end's options (a ``--robot-options`` file, or a
+    spec's ``robot.options``) are validated with: one field per keyword option of its
+    constructor, with its type and default; the world is not among them (it is ``--world``).
+    A back end registered by a plug-in that wigwag cannot see lets any option through."""
+    factory, types = _robot_factory(robot)
+    return options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
 
 
 def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
     """Inline robot options (a spec's ``robot.options``), checked as a file's would be;
     ConfigError names the option."""
-    factory, types = _robot_factory(robot)
-    model = options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    model = robot_options_model(robot)
     try:
         validated = model.model_validate(options)
     except ValidationError as err:
@@ -583,6 +605,10 @@ class ConfigKind:
     label: str
 
 
+#: The folder of the shipped robot options (``configs/robot_options``). Not one of
+#: :data:`CONFIG_KINDS`: the model that checks such a file depends on the robot it is for.
+ROBOT_OPTIONS = "robot_options"
+
 #: The configuration kinds, asked in this order when telling a file's kind by its keys.
 CONFIG_KINDS: Registry[ConfigKind] = Registry("configuration kind")
 CONFIG_KINDS.register("gestures", ConfigKind(GestureSetFile, ("gestures",), _check_gestures, "a gesture set"))
@@ -604,21 +630,19 @@ def shipped_named(name: str) -> list[tuple[str, Path]]:
     """The shipped configurations called ``name`` (``marshalling`` is both a gesture set
     and a teleop profile), as (kind, path); ``kind/name`` picks one kind."""
     kind, _, bare = name.rpartition("/")
-    kinds = [kind.replace("-", "_")] if kind else list(CONFIG_KINDS)
+    kinds = [kind.replace("-", "_")] if kind else [*CONFIG_KINDS, ROBOT_OPTIONS]
     for asked in kinds:
-        if asked not in CONFIG_KINDS:
+        if asked not in CONFIG_KINDS and asked != ROBOT_OPTIONS:
             raise CONFIG_KINDS.unknown(asked)
     return [(k, shipped_configs(k)[bare]) for k in kinds if bare in shipped_configs(k)]
 
 
 def robot_options_schema(robot: str) -> dict[str, Any]:
     """The JSON Schema of a robot back end's options (a ``--robot-options`` file)."""
-    factory, types = _robot_factory(robot)
-    model = options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
-    return model.model_json_schema()
+    return robot_options_model(robot).model_json_schema()
 
 
-def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
+def check_file(path: Path, *, vocabulary: Sequence[str] | None = None, robot: str | None = None) -> str:
     """Validate a configuration file, guessing its kind from its keys; returns the kind.
 
     The file is built into what ``wigwag run`` makes of it (a gesture set into the arm
@@ -628,12 +652,56 @@ def check_file(path: Path, *, vocabulary: Sequence[str] | None = None) -> str:
     Automata get their graph checked (unreachable states, a missing initial state, macros
     and, given the gestures a recognizer can answer, symbols nothing can produce). Raises
     ConfigError naming file, line and field.
+
+    A robot's options file (``--robot-options``) is told by its option names, or by
+    ``robot`` (a back end's name), which checks the file as that robot's options; see
+    :func:`check_robot_options_file`.
     """
     if path.suffix.lower() == ".npz":
         return check_model_file(path)
-    kind = _config_kind(path)
+    kind = ROBOT_OPTIONS if robot is not None else _config_kind(path)
+    if kind == ROBOT_OPTIONS:
+        return check_robot_options_file(path, robot)
     CONFIG_KINDS.get(kind).build(path, vocabulary)
     return kind
+
+
+def robots_for_options(keys: Collection[str]) -> list[str]:
+    """The robots (by name, sorted) that take every one of these options; back ends whose
+    options wigwag cannot see (plug-ins taking any option) are left out."""
+    return [name for name, known in _robot_option_names().items() if set(keys) <= known]
+
+
+def _robot_option_names() -> dict[str, set[str]]:
+    """Each robot's option names, for the robots whose options wigwag can see."""
+    models = {name: robot_options_model(name) for name in robot_names()}
+    return {name: set(m.model_fields) for name, m in models.items() if m.model_config.get("extra") != "allow"}
+
+
+def check_robot_options_file(path: Path, robot: str | None = None) -> str:
+    """Validate a robot-options file as ``run --robot ROBOT --robot-options FILE`` would:
+    each option's name (with a did-you-mean hint) and type, and for the simulator and the
+    log robot their values too, by building one (a ros2 robot is not built: it would join
+    DDS). Without ``robot`` the file is checked for every robot that has all its options,
+    or, when none has, for the one that has the most (whose error names the strays).
+    Returns what the file is: ``"ros2 robot options"``, ``"sim or ros2 robot options"``."""
+    path = resolve_robot_options(path)
+    if robot is not None:
+        ROBOTS.get(robot)  # an unknown robot: the registry's error, with its names
+        robots = [robot]
+    else:
+        data, _ = load_document(path, allow_empty=True)
+        keys = list(data) if isinstance(data, dict) else []
+        robots = robots_for_options(keys)
+        if not robots:
+            overlap = {name: len(set(keys) & known) for name, known in _robot_option_names().items()}
+            robots = [max(overlap, key=lambda name: overlap[name])]
+    for name in robots:
+        if name in ("sim", "log"):
+            build_robot(name, options=path).close(0.0)
+        else:
+            load_robot_options(path, name)
+    return f"{' or '.join(robots)} robot options"
 
 
 def check_model_file(path: Path) -> str:
@@ -705,10 +773,15 @@ def _config_kind(path: Path) -> str:
     for name, kind in CONFIG_KINDS.items():
         if any(key in data for key in kind.keys):
             return name
+    if any(key in known for known in _robot_option_names().values() for key in data):
+        return ROBOT_OPTIONS
     told = ", ".join(
         f"{kind.label} has {' or '.join(repr(key) for key in kind.keys)}" for _, kind in CONFIG_KINDS.items()
     )
-    raise ConfigError(f"{path}:1: cannot tell what this file configures: {told}")
+    raise ConfigError(
+        f"{path}:1: cannot tell what this file configures: {told}, a robot's options has the "
+        f"options of one (check --robot NAME checks it as robot NAME's options)"
+    )
 
 
 def event_contact_sheet(video: Path, log: Path, out: Path) -> int:

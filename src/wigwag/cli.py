@@ -312,6 +312,9 @@ def check(
             help="Automata: the recognizer's gestures (a set, code table or .npz) the symbols must be."
         ),
     ] = None,
+    robot: Annotated[
+        str | None, typer.Option(help="Check the files as this robot's --robot-options (sim, log, ros2).")
+    ] = None,
 ) -> int:
     """Validate configuration files (and trained .npz models, loaded as run loads them);
     errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
@@ -325,7 +328,7 @@ def check(
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in _shipped_or_paths(files):
         try:
-            kind = check_file(path, vocabulary=vocabulary)
+            kind = check_file(path, vocabulary=vocabulary, robot=robot)
         except WigwagError as err:
             failed += 1
             # A file that is no document at all (unreadable, not YAML) is bad input: 2.
@@ -364,7 +367,17 @@ def _shipped_or_paths(files: list[Path]) -> list[Path]:
 
 
 #: ``wigwag list`` kinds: the shipped configuration kinds, then the registries.
-_LISTED = ("gestures", "teleop", "finger-codes", "automata", "worlds", "pipeline", "robots", "estimators")
+_LISTED = (
+    "gestures",
+    "teleop",
+    "finger-codes",
+    "automata",
+    "worlds",
+    "pipeline",
+    "robot-options",
+    "robots",
+    "estimators",
+)
 
 
 @_command
