@@ -19,6 +19,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Sequence, Sized
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -62,7 +63,7 @@ from wigwag.learn.negatives import (
 )
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
-from wigwag.learn.report import write_report
+from wigwag.learn.report import Example, misclassified, report_meta, write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
     is_sequence_dataset,
@@ -78,7 +79,14 @@ from wigwag.learn.sequences import (
 )
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
-from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
+from wigwag.learn.training import (
+    DEFAULT_NOVELTY,
+    evaluate_model,
+    hand_examples,
+    split_labels,
+    split_rows,
+    train_model,
+)
 from wigwag.nodes.cli import launch, node_app
 from wigwag.pipeline import FrameSink, RunSummary
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
@@ -1372,14 +1380,16 @@ def eval_(
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
     rows: Sized
+    examples: Callable[[], list[Example]]
     if is_body_pose_csv(data) or is_pose_folder(data):
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
         _, rows = split_labels(poses.labels, split)
         world = None if poses.world is None else poses.world[rows]
-        said = stage.predict(poses.layout, poses.points[rows], world)
+        said, scores = stage.decision(poses.layout, poses.points[rows], world)
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
+        examples = functools.partial(misclassified, evaluation, rows, confidence=scores)
     elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
     elif is_bag(data):
@@ -1387,6 +1397,7 @@ def eval_(
         recognizer = HandGestureRecognizer.from_spec(str(model))
         evaluation = score_session(session, recognizer, known=recognizer.classes_)
         rows = range(len(session.frames))
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"frame {row}")
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
         _, rows = split_labels(sequences.labels, split)
@@ -1399,15 +1410,26 @@ def eval_(
                 f"was trained on {trained_on}"
             )
         evaluation = evaluate_sequences(sequence_model, sequences, rows=rows)
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"sequence {row}")
     else:
         classifier = StaticHandClassifier.load(model)
         dataset = read_landmark_dataset(data, labels)
         _, rows = split_rows(dataset, split)
         evaluation = evaluate_model(classifier, dataset, rows=rows)
         top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
+        examples = functools.partial(hand_examples, classifier, dataset, rows=rows, evaluation=evaluation)
     if report is not None:
-        meta = {"dataset": str(data), "model": str(model), "split": split, "rows": len(rows)}
-        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta)
+        command = f"wigwag eval {data} --model {model} --split {split}"
+        command += f" --labels {labels}" if labels is not None else ""
+        meta = report_meta(
+            command=f"{command} --report {report}",
+            dataset=data,
+            model=model,
+            split=split,
+            rows=len(rows),
+            when=datetime.now().astimezone(),
+        )
+        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta, examples=examples())
     if json_output:
         console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
     else:

@@ -39,6 +39,12 @@ def test_train_then_eval_on_the_blocked_split_prints_one_json_object(
     assert result["false_accept_rate"] is None  # every test row is a known gesture
     html = (tmp_path / "report" / "report.html").read_text()
     assert "data:image/png;base64," in html and (tmp_path / "report" / "confusion.png").stat().st_size > 5000
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert report["meta"]["model"] == str(model) and report["meta"]["split"] == "blocked"
+    wrong = report["misclassified"]
+    assert wrong and all(e["true"] != e["predicted"] for e in wrong)
+    assert all(e["where"].startswith("keypoint.csv:") for e in wrong)
+    assert 'alt="hand of row' in html
 
 
 @pytest.mark.realdata

@@ -41,7 +41,8 @@ class LandmarkDataset:
     (N,) object array of label names; ``handedness`` an (N,) object array of ``"left"`` /
     ``"right"``, or ``None`` when the format records none. ``label_names`` lists every name
     the file declares, in label-id order for id-based formats (so it may include names with
-    no rows), else sorted.
+    no rows), else sorted. ``lines`` is each row's line number in ``source`` (1-based), or
+    ``None`` for a dataset not read from a file.
     """
 
     points: np.ndarray
@@ -49,6 +50,7 @@ class LandmarkDataset:
     handedness: np.ndarray | None
     label_names: list[str]
     source: str
+    lines: np.ndarray | None = None
 
 
 def default_label_path(path: Path) -> Path:
@@ -123,9 +125,11 @@ def read_takahashi_csv(path: Path, labels: Path | None = None) -> LandmarkDatase
     names = _read_label_names(label_path, path)
     ids: list[int] = []
     values: list[list[float]] = []
+    lines: list[int] = []
     for line, row in enumerate(_read_rows(path, "Takahashi keypoint CSV"), start=1):
         if not row:
             continue
+        lines.append(line)
         if len(row) != 1 + 2 * _JOINTS or not row[0].strip().isdigit():
             raise SourceError(f"{path}, line {line}: expected a label id and {2 * _JOINTS} values")
         ids.append(_label_id(row[0], names, path, line, label_path))
@@ -136,6 +140,7 @@ def read_takahashi_csv(path: Path, labels: Path | None = None) -> LandmarkDatase
         handedness=None,
         label_names=names,
         source=str(path),
+        lines=np.array(lines, dtype=int),
     )
 
 
@@ -154,9 +159,11 @@ def read_pose_kit_hand_csv(path: Path) -> LandmarkDataset:
     labels: list[str] = []
     hands: list[str] = []
     values: list[list[float]] = []
+    lines: list[int] = []
     for line, row in enumerate(rows[1:], start=2):
         if not row:
             continue
+        lines.append(line)
         hand = row[1].strip().lower() if len(row) > 1 else ""
         if len(row) != len(_POSE_KIT_HEADER) or not row[0].strip() or hand not in ("left", "right"):
             expected = f"a label, left or right, an accuracy and {2 * _JOINTS} coordinates"
@@ -173,6 +180,7 @@ def read_pose_kit_hand_csv(path: Path) -> LandmarkDataset:
         handedness=np.array(hands, dtype=object),
         label_names=sorted(set(labels)),
         source=str(path),
+        lines=np.array(lines, dtype=int),
     )
 
 

@@ -8,7 +8,7 @@ naming any gesture is a false accept.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,6 +26,9 @@ class Evaluation:
     are open-set rows or ``nothing`` answers, to precision, recall and support (row count).
     ``confusion`` holds ``labels`` and a count ``matrix`` with rows = true, columns =
     predicted, in the same label order. ``false_accept_rate`` is ``None`` without open-set rows.
+    ``truth`` and ``answers`` are the scored rows' labels as the matrix counts them (unknown
+    truths and rejections pooled as ``nothing``), in the order given: what a report's
+    misclassified examples are picked from. They are not part of :meth:`as_dict`.
     """
 
     accuracy: float
@@ -34,6 +37,8 @@ class Evaluation:
     false_accept_rate: float | None
     open_set_rows: int
     n: int
+    truth: tuple[str, ...] = field(default=(), repr=False, compare=False)
+    answers: tuple[str, ...] = field(default=(), repr=False, compare=False)
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready copy: accuracy, per_class, confusion, false_accept_rate, n, open_set_rows."""
@@ -103,4 +108,6 @@ def evaluate(
         false_accept_rate=false_accepts / open_set_rows if open_set_rows else None,
         open_set_rows=open_set_rows,
         n=len(truth),
+        truth=tuple(truth),
+        answers=tuple(answers),
     )

@@ -25,6 +25,7 @@ from wigwag.learn.negatives import (
     file_digest,
     select_negatives,
 )
+from wigwag.learn.report import Example, misclassified
 from wigwag.learn.splits import blocked_split, random_split
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
@@ -36,6 +37,7 @@ __all__ = [
     "TrainResult",
     "evaluate_model",
     "fit_with_negatives",
+    "hand_examples",
     "split_labels",
     "split_rows",
     "train_model",
@@ -197,6 +199,21 @@ def fit_with_negatives(
     if not gestures:
         raise ValueError("no gesture classes to train besides none")
     return model
+
+
+def hand_examples(
+    model: StaticHandClassifier, dataset: LandmarkDataset, *, rows: np.ndarray, evaluation: Evaluation
+) -> list[Example]:
+    """The misclassified rows of ``evaluation`` (:func:`evaluate_model` of ``rows``) for a
+    report: each with its file and line, the model's top probability, and the hand."""
+    _, confidence = model.decision(dataset.points[rows], _handedness(dataset, rows))
+    name = Path(dataset.source).name
+    lines = dataset.lines
+
+    def where(row: int) -> str:
+        return f"{name}:{int(lines[row])}" if lines is not None else f"{name} row {row}"
+
+    return misclassified(evaluation, rows, where=where, confidence=confidence, hands=dataset.points[rows])
 
 
 def evaluate_model(
