@@ -8,6 +8,7 @@ matplotlib.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import unicodedata
@@ -21,7 +22,9 @@ import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
+from matplotlib.text import Text
 from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import Bbox
 
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 
@@ -29,10 +32,18 @@ if TYPE_CHECKING:
     from wigwag.robots.sim import SimRobot
     from wigwag.robots.world import World
 
-__all__ = ["map_image", "minimap", "render_trajectory_png"]
+__all__ = ["EVENT_LABEL", "label_box", "map_image", "minimap", "render_trajectory_png", "trajectory_figure"]
 
 #: How many seconds of trail the minimap shows.
 _TRAIL_S = 10.0
+
+
+#: The gid of the event labels on a trajectory figure (what tests look them up by).
+EVENT_LABEL = "event-label"
+#: Events whose points lie closer than this on the figure (pixels) share one label.
+_NEAR_PX = 14.0
+#: Pixels kept free around each label.
+_LABEL_PAD_PX = 3.0
 
 
 def render_trajectory_png(
@@ -44,6 +55,24 @@ def render_trajectory_png(
     status_text: str | None = None,
 ) -> Path:
     """Draw :meth:`SimRobot.render_trajectory_png` with matplotlib."""
+    fig = trajectory_figure(robot, title=title, events=events, status_text=status_text)
+    out = Path(path)
+    fig.savefig(out)
+    return out
+
+
+def trajectory_figure(
+    robot: SimRobot,
+    *,
+    title: str | None = None,
+    events: Sequence[tuple[float, str]] | None = None,
+    status_text: str | None = None,
+) -> Figure:
+    """The figure :func:`render_trajectory_png` saves. Event labels (annotations with gid
+    :data:`EVENT_LABEL`) do not overlap: events at nearly the same point share one label
+    (a repeated gesture as ``left ×3``), and each label is put at the first of a ring of
+    offsets around its point where it touches no label placed before and stays inside the
+    axes (or, when none is free, where it overlaps least)."""
     states = robot.trail.states() or [robot.state]
     ts = np.array([s.t for s in states])
     xs = np.array([s.x for s in states])
@@ -78,16 +107,9 @@ def render_trajectory_png(
     )  # fmt: skip
     ax.plot(xs[0], ys[0], "o", color="tab:green", ms=10, label=f"start ({ts[0]:.1f} s)")
     ax.plot(xs[-1], ys[-1], "s", color="tab:red", ms=10, label=f"end ({ts[-1]:.1f} s)")
-    for i, (event_t, label) in enumerate(events or ()):
-        ex, ey = float(np.interp(event_t, ts, xs)), float(np.interp(event_t, ts, ys))
+    points = [(t, float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys)), name) for t, name in events or ()]
+    for _, ex, ey, _ in points:
         ax.plot(ex, ey, "D", color="tab:orange", ms=6)
-        # Staggered offsets keep labels of nearby events from overlapping.
-        ax.annotate(
-            f"{label} ({event_t:.1f} s)", (ex, ey), xytext=(10, 10 + 14 * (i % 3)),
-            textcoords="offset points", fontsize=8,
-            arrowprops={"arrowstyle": "-", "color": "tab:orange", "lw": 0.8},
-            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "tab:orange", "alpha": 0.9},
-        )  # fmt: skip
     ax.set_xlim(limits[0], limits[1])
     ax.set_ylim(limits[2], limits[3])
     ax.set_aspect("equal")
@@ -103,9 +125,112 @@ def render_trajectory_png(
     ax.set_title(heading if not status else f"{heading}\n{status}", fontsize=10)
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
     fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out)
-    return out
+    # Labels are placed on the final layout, in pixels: nothing may move the axes after this.
+    _place_event_labels(fig, ax, points, np.column_stack([xs, ys]))
+    return fig
+
+
+def _event_groups(ax: Any, points: Sequence[tuple[float, float, float, str]]) -> list[list[int]]:
+    """Consecutive events whose points lie within :data:`_NEAR_PX` of their group's first."""
+    pixels = ax.transData.transform([(x, y) for _, x, y, _ in points]) if points else np.empty((0, 2))
+    groups: list[list[int]] = []
+    for i in range(len(points)):
+        if groups and float(np.hypot(*(pixels[i] - pixels[groups[-1][0]]))) < _NEAR_PX:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
+
+
+def _group_label(points: Sequence[tuple[float, float, float, str]], group: list[int]) -> str:
+    """One line per run of the same gesture: ``stop (18.5 s)``, ``left ×3 (6.7–9.2 s)``."""
+    lines: list[str] = []
+    runs = [list(run) for _, run in itertools.groupby(group, key=lambda i: points[i][3])]
+    for run in runs:
+        first, last = points[run[0]], points[run[-1]]
+        if len(run) == 1:
+            lines.append(f"{first[3]} ({first[0]:.1f} s)")
+        else:
+            lines.append(f"{first[3]} \u00d7{len(run)} ({first[0]:.1f}\u2013{last[0]:.1f} s)")
+    return "\n".join(lines)
+
+
+def _place_event_labels(
+    fig: Figure, ax: Any, points: Sequence[tuple[float, float, float, str]], path: np.ndarray
+) -> None:
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    frame = ax.get_window_extent(renderer)
+    placed: list[Bbox] = []
+    # What a label should not hide: the event markers, and (less) the path.
+    anchors = ax.transData.transform([(x, y) for _, x, y, _ in points]) if points else np.empty((0, 2))
+    trail = ax.transData.transform(path[:: max(1, len(path) // 400)])
+    # A ring of directions (up-right first, as labels read best there), farther out in turn.
+    directions = [(math.cos(a), math.sin(a)) for a in np.deg2rad([45, 135, -45, -135, 90, -90, 0, 180])]
+    offsets = [(r * dx, r * dy) for r in (12.0, 24.0, 38.0, 54.0, 72.0) for dx, dy in directions]
+    for group in _event_groups(ax, points):
+        _, ex, ey, _ = points[group[0]]
+        label = ax.annotate(
+            _group_label(points, group), (ex, ey), xytext=offsets[0], textcoords="offset points",
+            fontsize=8, multialignment="left",
+            arrowprops={"arrowstyle": "-", "color": "tab:orange", "lw": 0.8},
+            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "tab:orange", "alpha": 0.9}, zorder=5,
+        )  # fmt: skip
+        label.set_gid(EVENT_LABEL)
+        best: tuple[float, tuple[float, float]] | None = None
+        for dx, dy in offsets:
+            _aim(label, dx, dy)
+            box = label_box(label, renderer).padded(_LABEL_PAD_PX)
+            cost = (
+                sum(_overlap(box, other) for other in placed)
+                + _outside(box, frame)
+                + 200.0 * _covered(box, anchors)
+                + 20.0 * _covered(box, trail)
+            )
+            if best is None or cost < best[0]:
+                best = (cost, (dx, dy))
+            if cost == 0.0:
+                break
+        assert best is not None
+        _aim(label, *best[1])
+        placed.append(label_box(label, renderer).padded(_LABEL_PAD_PX))
+
+
+def _aim(label: Any, dx: float, dy: float) -> None:
+    """Put a label ``dx``, ``dy`` points from its point, aligned to grow away from it."""
+    label.xyann = (dx, dy)
+    label.set_horizontalalignment("left" if dx > 1 else "right" if dx < -1 else "center")
+    label.set_verticalalignment("bottom" if dy > 1 else "top" if dy < -1 else "center")
+
+
+def label_box(label: Any, renderer: Any) -> Bbox:
+    """The pixels an event label's text (with its box) covers; its connecting line is not counted."""
+    label.update_positions(renderer)
+    return Text.get_window_extent(label, renderer).padded(2.0)
+
+
+def _covered(box: Bbox, pixels: np.ndarray) -> int:
+    """How many of these pixel positions lie in ``box``."""
+    if not len(pixels):
+        return 0
+    inside = (
+        (pixels[:, 0] >= box.x0)
+        & (pixels[:, 0] <= box.x1)
+        & (pixels[:, 1] >= box.y0)
+        & (pixels[:, 1] <= box.y1)
+    )
+    return int(inside.sum())
+
+
+def _overlap(a: Bbox, b: Bbox) -> float:
+    width = min(a.x1, b.x1) - max(a.x0, b.x0)
+    height = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(width, 0.0) * max(height, 0.0)
+
+
+def _outside(box: Bbox, frame: Bbox) -> float:
+    inside = _overlap(box, frame)
+    # Leaving the axes is worse than touching a neighbour: weigh it double.
+    return 2.0 * (box.width * box.height - inside)
 
 
 def _draw_world(ax: Any, robot: SimRobot, world: World) -> None:
