@@ -10,10 +10,10 @@ The operator points, in the robot frame as the robot stands each time it asks, a
 script ``left, ahead, right, ahead`` repeated (``--script`` changes it); each world runs
 until no frontier is left or ``--max-time`` simulated seconds. The JSON summary goes to
 stdout (and to ``--json``). ``docs/explore.png`` shows, per world, the final map (known
-free white, known walls black, still unknown grey), the robot's path, every chosen goal
-numbered at its place with the operator's pointing ray drawn from where the robot stood
-when it asked (green arrow) and a thin line from there to the goal, and a second panel of
-coverage over simulated time. ``--gif`` writes an animation of the first world.
+free white, known walls black, still unknown grey), the robot's path, every pointing
+(the operator where its ray starts, the ray, the pointed target on it and a dotted line on
+to the goal it chose, numbered; a dashed ray for a pointing that chose none), and a second
+panel of coverage over simulated time. ``--gif`` writes an animation of the first world.
 
 A* planning time is measured here, by wrapping the simulator's ``plan_path`` with a
 timer; the session itself reads no clock.
@@ -45,6 +45,7 @@ from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.robots.world import World
 from wigwag.scenarios.explore import ExplorationResult, SessionFrame, reachable_free, run_exploration
+from wigwag.scenarios.explore_render import draw_pointings, pointing_marks
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = ("explore_rooms", "explore_office")
@@ -160,38 +161,10 @@ def draw_map(ax: Axes, robot: SimRobot, result: ExplorationResult, summary: dict
     ax.plot(path[:, 0], path[:, 1], color="tab:blue", lw=1.4, zorder=2)
     sx, sy, _ = world.start
     ax.plot(sx, sy, "o", color="tab:blue", mec="black", ms=9, zorder=5)
-    ray = 1.3
-    for request in result.requests:
-        if request.outcome == "goal" or request.v_map is None:
-            continue
-        rx, ry, _ = request.robot_pose
-        ax.annotate(
-            "",
-            xy=(rx + 0.8 * ray * request.v_map[0], ry + 0.8 * ray * request.v_map[1]),
-            xytext=(rx, ry),
-            arrowprops={
-                "arrowstyle": "-|>",
-                "color": "yellowgreen",
-                "lw": 1.2,
-                "ls": "--",
-                "mutation_scale": 10,
-            },
-            zorder=4,
-        )
+    pointing_legend = draw_pointings(ax, pointing_marks(result))
     for goal in result.goals:
-        rx, ry, _ = goal.robot_pose
         gx, gy = goal.goal
-        ok = goal.status == "succeeded"
-        colour = "tab:purple" if ok else "tab:red"
-        ax.plot([rx, gx], [ry, gy], ":", color=colour, lw=1.0, zorder=3)
-        ax.annotate(
-            "",
-            xy=(rx + ray * goal.v_map[0], ry + ray * goal.v_map[1]),
-            xytext=(rx, ry),
-            arrowprops={"arrowstyle": "-|>", "color": "tab:green", "lw": 2.0, "mutation_scale": 14},
-            zorder=4,
-        )
-        ax.plot(rx, ry, ".", color="tab:green", ms=6, zorder=4)
+        colour = "tab:purple" if goal.status == "succeeded" else "tab:red"
         ax.annotate(
             str(goal.number),
             (gx, gy),
@@ -201,7 +174,7 @@ def draw_map(ax: Axes, robot: SimRobot, result: ExplorationResult, summary: dict
             fontweight="bold",
             color="white",
             bbox={"boxstyle": "circle,pad=0.25", "fc": colour, "ec": "black", "lw": 0.6},
-            zorder=6,
+            zorder=7,
         )
     sealed, count = ndimage.label((world.grid.data == FREE) & ~reachable_free(world))
     for label in range(1, count + 1):
@@ -222,12 +195,9 @@ def draw_map(ax: Axes, robot: SimRobot, result: ExplorationResult, summary: dict
     handles = [
         Line2D([], [], color="tab:blue", lw=1.4, label="robot path"),
         Line2D([], [], marker="o", color="tab:blue", mec="black", ls="", label="start"),
-        Line2D([], [], color="tab:green", lw=2.0, marker=">", label="pointing that chose a goal"),
-        Line2D(
-            [], [], color="yellowgreen", lw=1.2, ls="--", marker=">", label="pointing with no goal that side"
-        ),
-        Line2D([], [], marker="o", color="tab:purple", ls=":", label="goal n, reached"),
-        Line2D([], [], marker="o", color="tab:red", ls=":", label="goal n, failed"),
+        *pointing_legend,
+        Line2D([], [], marker="o", color="tab:purple", ls="", label="goal n, reached"),
+        Line2D([], [], marker="o", color="tab:red", ls="", label="goal n, failed"),
         Patch(fc=COLOURS["free"], ec="0.5", label="known free"),
         Patch(fc=COLOURS["wall"], label="known wall"),
         Patch(fc=COLOURS["unknown"], label="unknown floor"),

@@ -585,8 +585,11 @@ def explore(
         raise WigwagError(f"explore: {err}") from err
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        robot.render_trajectory_png(out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known",
-                                    status_text=result.reason)  # fmt: skip
+        from wigwag.scenarios.explore_render import render_exploration_png  # loads matplotlib
+
+        render_exploration_png(
+            robot, result, out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known"
+        )
     if gif is not None and frames:
         write_frames(frames, gif, fps=10)
     summary = result.as_dict()
