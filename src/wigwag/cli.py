@@ -63,7 +63,7 @@ from wigwag.learn.negatives import (
 )
 from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
-from wigwag.learn.report import Example, misclassified, report_meta, write_report
+from wigwag.learn.report import Example, misclassified, report_meta, shown_classes, write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
     is_sequence_dataset,
@@ -903,8 +903,10 @@ def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
     table = Table(title=title)
     for column in ("class", "precision", "recall", "support"):
         table.add_column(column, justify="left" if column == "class" else "right")
-    for name, row in evaluation.per_class.items():
-        table.add_row(name, f"{row['precision']:.3f}", f"{row['recall']:.3f}", str(int(row["support"])))
+    for name in shown_classes(evaluation):  # not a class with no rows that nothing was given
+        row = evaluation.per_class[name]
+        recall = f"{row['recall']:.3f}" if row["support"] else "n/a"
+        table.add_row(name, f"{row['precision']:.3f}", recall, str(int(row["support"])))
     console.print(table)
     far = evaluation.false_accept_rate
     far_text = "n/a (no unknown rows)" if far is None else f"{far:.3f} of {evaluation.open_set_rows} rows"

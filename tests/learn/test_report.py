@@ -13,7 +13,7 @@ import pytest
 
 from wigwag import __version__
 from wigwag.learn.metrics import evaluate
-from wigwag.learn.report import hand_thumbnail, misclassified, report_meta, write_report
+from wigwag.learn.report import hand_thumbnail, misclassified, report_meta, shown_classes, write_report
 from wigwag.types import NOTHING
 
 
@@ -162,3 +162,9 @@ def test_a_hand_thumbnail_is_a_small_png_and_survives_missing_joints() -> None:
     data = hand_thumbnail(hand)
     assert data.startswith(b"\x89PNG") and int.from_bytes(data[16:20], "big") == 72
     assert hand_thumbnail(np.full((21, 2), np.nan)).startswith(b"\x89PNG")
+
+
+def test_shown_classes_leave_out_nothing_without_open_set_rows_but_keep_a_false_accepted_gesture() -> None:
+    evaluation = evaluate(["up", "up", "up"], ["up", "down", NOTHING], known=["up", "down", "wave"])
+    assert evaluation.per_class[NOTHING]["support"] == 0
+    assert shown_classes(evaluation) == ["up", "down"]

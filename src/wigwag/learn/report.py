@@ -22,7 +22,16 @@ from wigwag.learn.metrics import Evaluation
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING
 
-__all__ = ["Example", "confusion_png", "hand_thumbnail", "misclassified", "report_meta", "write_report"]
+__all__ = [
+    "Example",
+    "answer_counts",
+    "confusion_png",
+    "hand_thumbnail",
+    "misclassified",
+    "report_meta",
+    "shown_classes",
+    "write_report",
+]
 
 #: Misclassified rows a report shows of each (true, predicted) pair, and at most in all.
 PER_PAIR = 3
@@ -172,35 +181,51 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def _class_rows(evaluation: Evaluation) -> tuple[str, list[str]]:
-    """The per-class table's rows, and the classes left out of it.
-
-    A class with no rows to score has no recall; it is left out, unless it is a gesture that
-    was answered (wrongly, every time): then it is shown greyed, with its answers counted,
-    because those are false accepts. ``nothing`` without open-set rows is always left out:
-    its answers are misses, counted in the other classes' recall and the confusion's column.
-    """
+def answer_counts(evaluation: Evaluation) -> dict[str, int]:
+    """How often each class was answered (the confusion matrix's column sums)."""
     labels = list(evaluation.confusion["labels"])
     counts = np.asarray(evaluation.confusion["matrix"], dtype=int).reshape(len(labels), len(labels))
-    answered = dict(zip(labels, counts.sum(axis=0).tolist(), strict=True))
+    return dict(zip(labels, counts.sum(axis=0).tolist(), strict=True))
+
+
+def shown_classes(evaluation: Evaluation) -> list[str]:
+    """The classes a per-class table shows, in order.
+
+    A class with no rows to score has no recall; it is left out, unless it is a gesture that
+    was answered (wrongly, every time): those answers are false accepts, so it is shown
+    (greyed in the HTML). ``nothing`` without open-set rows is always left out: its answers
+    are misses, counted in the other classes' recall and in the confusion's column.
+    """
+    answered = answer_counts(evaluation)
+    return [
+        name
+        for name, scores in evaluation.per_class.items()
+        if scores["support"] or (answered.get(name, 0) and name != NOTHING)
+    ]
+
+
+def _class_rows(evaluation: Evaluation) -> tuple[str, list[str]]:
+    """The per-class table's rows, and the classes left out of it (see :func:`shown_classes`)."""
+    answered = answer_counts(evaluation)
+    shown = set(shown_classes(evaluation))
     rows: list[str] = []
     left_out: list[str] = []
     for name, scores in evaluation.per_class.items():
         support = int(scores["support"])
-        if support:
+        if name not in shown:
+            left_out.append(name)
+        elif support:
             rows.append(
                 f"<tr><td>{html.escape(name)}</td><td>{scores['precision']:.3f}</td>"
                 f"<td>{scores['recall']:.3f}</td><td>{support}</td></tr>"
             )
-        elif answered.get(name, 0) and name != NOTHING:
+        else:
             times = answered[name]
             rows.append(
                 f'<tr class="unscored"><td>{html.escape(name)}</td><td>{scores["precision"]:.3f}</td>'
                 f"<td>n/a</td><td>0</td><td>no rows of this class; answered {times} "
                 f"time{'' if times == 1 else 's'}, all wrong</td></tr>"
             )
-        else:
-            left_out.append(name)
     return "".join(rows), left_out
 
 
