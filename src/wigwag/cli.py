@@ -1394,7 +1394,9 @@ def eval_(
         said, scores = stage.decision(poses.layout, poses.points[rows], world)
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
-        examples = functools.partial(misclassified, evaluation, rows, confidence=scores)
+        examples = functools.partial(
+            misclassified, evaluation, rows, where=lambda row: f"{data.name} row {row}", confidence=scores
+        )
     elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
     elif is_bag(data):
