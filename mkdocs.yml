@@ -67,11 +67,13 @@ nav:
       - Hand gestures: hands.md
       - Training from photos: train_photos.md
       - Dynamic gestures: dynamic.md
+      - The evaluation report: evaluation_report.md
   - Robots:
       - Sequences, automaton and macros: sequences.md
       - Pointing to explore: pointing.md
       - ROS 2 over DDS: ros2.md
       - Live view in Foxglove: foxglove.md
+      - Robot options: robot_options.md
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
@@ -79,7 +81,6 @@ nav:
   # ---- Pages from other branches go here at merge (each docs/*.md must be listed;
   # ---- tests/test_docs.py fails otherwise), e.g.:
   # ----   - Videos: video.md
-  # ----   - Robot options: robot_options.md
   - Reference:
       - Commands: cli.md
       - From Python: python.md

@@ -19,6 +19,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Sequence, Sized
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -66,7 +67,7 @@ from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
 from wigwag.learn.photos import PhotoDataset, check_new_keypoint_files, is_photo_folder, read_photo_dataset
 from wigwag.learn.recording import check_record_target, record_label_file
-from wigwag.learn.report import write_report
+from wigwag.learn.report import Example, misclassified, report_meta, shown_classes, write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
     is_sequence_dataset,
@@ -83,7 +84,14 @@ from wigwag.learn.sequences import (
 )
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
-from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
+from wigwag.learn.training import (
+    DEFAULT_NOVELTY,
+    evaluate_model,
+    hand_examples,
+    split_labels,
+    split_rows,
+    train_model,
+)
 from wigwag.nodes.cli import launch, node_app
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
@@ -323,6 +331,9 @@ def check(
             help="Automata: the recognizer's gestures (a set, code table or .npz) the symbols must be."
         ),
     ] = None,
+    robot: Annotated[
+        str | None, typer.Option(help="Check the files as this robot's --robot-options (sim, log, ros2).")
+    ] = None,
 ) -> int:
     """Validate configuration files (and trained .npz models, loaded as run loads them);
     errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
@@ -336,7 +347,7 @@ def check(
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in _shipped_or_paths(files):
         try:
-            kind = check_file(path, vocabulary=vocabulary)
+            kind = check_file(path, vocabulary=vocabulary, robot=robot)
         except WigwagError as err:
             failed += 1
             # A file that is no document at all (unreadable, not YAML) is bad input: 2.
@@ -375,7 +386,17 @@ def _shipped_or_paths(files: list[Path]) -> list[Path]:
 
 
 #: ``wigwag list`` kinds: the shipped configuration kinds, then the registries.
-_LISTED = ("gestures", "teleop", "finger-codes", "automata", "worlds", "pipeline", "robots", "estimators")
+_LISTED = (
+    "gestures",
+    "teleop",
+    "finger-codes",
+    "automata",
+    "worlds",
+    "pipeline",
+    "robot-options",
+    "robots",
+    "estimators",
+)
 
 
 @_command
@@ -575,8 +596,11 @@ def explore(
         raise WigwagError(f"explore: {err}") from err
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        robot.render_trajectory_png(out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known",
-                                    status_text=result.reason)  # fmt: skip
+        from wigwag.scenarios.explore_render import render_exploration_png  # loads matplotlib
+
+        render_exploration_png(
+            robot, result, out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known"
+        )
     if gif is not None and frames:
         write_frames(frames, gif, fps=10)
     summary = result.as_dict()
@@ -893,8 +917,10 @@ def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
     table = Table(title=title)
     for column in ("class", "precision", "recall", "support"):
         table.add_column(column, justify="left" if column == "class" else "right")
-    for name, row in evaluation.per_class.items():
-        table.add_row(name, f"{row['precision']:.3f}", f"{row['recall']:.3f}", str(int(row["support"])))
+    for name in shown_classes(evaluation):  # not a class with no rows that nothing was given
+        row = evaluation.per_class[name]
+        recall = f"{row['recall']:.3f}" if row["support"] else "n/a"
+        table.add_row(name, f"{row['precision']:.3f}", recall, str(int(row["support"])))
     console.print(table)
     far = evaluation.false_accept_rate
     far_text = "n/a (no unknown rows)" if far is None else f"{far:.3f} of {evaluation.open_set_rows} rows"
@@ -1459,14 +1485,18 @@ def eval_(
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
     rows: Sized
+    examples: Callable[[], list[Example]]
     if is_body_pose_csv(data) or is_pose_folder(data):
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
         _, rows = split_labels(poses.labels, split)
         world = None if poses.world is None else poses.world[rows]
-        said = stage.predict(poses.layout, poses.points[rows], world)
+        said, scores = stage.decision(poses.layout, poses.points[rows], world)
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
+        examples = functools.partial(
+            misclassified, evaluation, rows, where=lambda row: f"{data.name} row {row}", confidence=scores
+        )
     elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
     elif is_bag(data):
@@ -1474,6 +1504,7 @@ def eval_(
         recognizer = HandGestureRecognizer.from_spec(str(model))
         evaluation = score_session(session, recognizer, known=recognizer.classes_)
         rows = range(len(session.frames))
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"frame {row}")
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
         _, rows = split_labels(sequences.labels, split)
@@ -1486,15 +1517,26 @@ def eval_(
                 f"was trained on {trained_on}"
             )
         evaluation = evaluate_sequences(sequence_model, sequences, rows=rows)
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"sequence {row}")
     else:
         classifier = StaticHandClassifier.load(model)
         dataset = read_landmark_dataset(data, labels)
         _, rows = split_rows(dataset, split)
         evaluation = evaluate_model(classifier, dataset, rows=rows)
         top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
+        examples = functools.partial(hand_examples, classifier, dataset, rows=rows, evaluation=evaluation)
     if report is not None:
-        meta = {"dataset": str(data), "model": str(model), "split": split, "rows": len(rows)}
-        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta)
+        command = f"wigwag eval {data} --model {model} --split {split}"
+        command += f" --labels {labels}" if labels is not None else ""
+        meta = report_meta(
+            command=f"{command} --report {report}",
+            dataset=data,
+            model=model,
+            split=split,
+            rows=len(rows),
+            when=datetime.now().astimezone(),
+        )
+        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta, examples=examples())
     if json_output:
         console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
     else:
