@@ -10,7 +10,7 @@ from wigwag import viz
 from wigwag.errors import WigwagError
 from wigwag.skeletons import MP_POSE33
 from wigwag.types import Command, Event, Gesture, NavigateTo, Publish, Skeleton, Stop, Velocity
-from wigwag.viz import OverlayInfo, VideoSink, WindowSink, blank_canvas, describe_command, draw_overlay
+from wigwag.viz import OverlayInfo, WindowSink, blank_canvas, describe_command, draw_overlay
 
 # A person facing the camera with the right arm raised sideways and the left arm down.
 _POSE = {
@@ -185,39 +185,6 @@ def test_banner_text_region_differs_from_background() -> None:
 )
 def test_commands_are_described_in_words(command: Command, text: str) -> None:
     assert describe_command(command) == text
-
-
-def test_video_sink_writes_a_readable_mp4_with_one_frame_per_write(tmp_path: Path) -> None:
-    path = tmp_path / "overlay.mp4"
-    with VideoSink(path, fps=10) as sink:
-        for i in range(6):
-            frame = np.full((240, 320, 3), 40 * i, dtype=np.uint8)
-            sink.write(frame if i != 3 else cv2.resize(frame, (640, 480)))
-    assert sink.frames_written == 6
-
-    capture = cv2.VideoCapture(str(path))
-    assert capture.isOpened()
-    frames = []
-    while True:
-        ok, frame = capture.read()
-        if not ok:
-            break
-        frames.append(frame)
-    capture.release()
-    assert len(frames) == 6
-    assert all(frame.shape == (240, 320, 3) for frame in frames)
-    assert abs(int(frames[5].mean()) - 200) < 10
-
-
-def test_video_sink_raises_a_wigwag_error_when_the_file_cannot_be_opened(tmp_path: Path) -> None:
-    with pytest.raises(WigwagError, match="missing"):
-        VideoSink(tmp_path / "missing" / "out.mp4")
-    folder = tmp_path / "a_folder.mp4"
-    folder.mkdir()
-    sink = VideoSink(folder)
-    with pytest.raises(WigwagError, match=r"a_folder\.mp4"):
-        sink.write(blank_canvas(64, 48))
-    sink.close()
 
 
 def test_window_sink_returns_false_when_the_user_presses_q_or_esc(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -7,6 +7,7 @@ wigwag (one line; ``WIGWAG_DEBUG=1`` shows the traceback), 128 + N ended by sign
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
 import itertools
@@ -17,7 +18,7 @@ import sys
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sequence, Sized
+from collections.abc import Callable, Iterator, Sequence, Sized
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -108,7 +109,8 @@ from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.stages import Perception
 from wigwag.types import Skeleton
-from wigwag.viz import OverlayInfo, VideoSink, WindowSink, display_problem, draw_overlay
+from wigwag.video import VideoSink, prepare_output
+from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
@@ -259,7 +261,8 @@ def run(
     with paced as frames:
         sinks: list[FrameSink] = []
         if sinks_spec.save is not None:
-            sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
+            with _naming("--save"):  # made before the first frame: an unwritable path fails now
+                sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
         if sinks_spec.show:
             sinks.append(WindowSink())
         pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
@@ -274,6 +277,15 @@ def run(
     else:
         _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
+
+
+@contextlib.contextmanager
+def _naming(flag: str) -> Iterator[None]:
+    """Prefix the WigwagError raised inside with the flag that gave the bad value."""
+    try:
+        yield
+    except WigwagError as err:
+        raise WigwagError(f"{flag}: {err}") from err
 
 
 def _need_display(instead: str) -> None:
@@ -552,6 +564,9 @@ def explore(
             steps.append(float(item))
         except ValueError:
             steps.append(item)
+    if gif is not None:
+        with _naming("--gif"):  # before the run, not after minutes of it
+            prepare_output(gif, what="animation")
     frames: list[np.ndarray] = []
 
     def keep(frame: SessionFrame) -> None:
@@ -567,7 +582,8 @@ def explore(
         robot.render_trajectory_png(out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known",
                                     status_text=result.reason)  # fmt: skip
     if gif is not None and frames:
-        write_frames(frames, gif, fps=10)
+        with _naming("--gif"):
+            write_frames(frames, gif, fps=10)
     summary = result.as_dict()
     if json_output:
         console.print_json(json.dumps(summary))
@@ -591,9 +607,9 @@ def demo(
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
     With ``--robot ros2`` it drives a ROS 2 robot instead."""
-    out.mkdir(parents=True, exist_ok=True)
     operator = SyntheticOperator()
-    video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
+    with _naming("--out"):  # also makes the folder, or says why it cannot
+        video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
     pipeline = build_pipeline(
         operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
     )

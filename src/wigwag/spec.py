@@ -253,7 +253,7 @@ class SinksSpec(_Section):
     """Where a run's results go."""
 
     show: bool = _field(False, "Show the annotated frames in a window (q quits).")
-    save: Path | None = _field(None, "Write the annotated video here (.mp4).")
+    save: Path | None = _field(None, "Write the annotated video here (.mp4, H.264).")
     log: Path | None = _field(None, "Write one JSON line per frame here.")
     trajectory: Path | None = _field(None, "Write the robot's trajectory as PNG here (sim).")
     record: Path | None = _field(

@@ -15,7 +15,6 @@ import re
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from types import TracebackType
 
 import cv2
@@ -24,6 +23,8 @@ import numpy.typing as npt
 
 from wigwag.errors import WigwagError
 from wigwag.types import Cancel, Command, Event, Gesture, NavigateTo, Skeleton, Stop, Velocity
+from wigwag.video import VideoSink  # lives with the video writing; named here with the other sinks
+from wigwag.video import as_bgr as _as_bgr
 
 __all__ = [
     "OverlayInfo",
@@ -151,19 +152,6 @@ def draw_overlay(image: Image, info: OverlayInfo) -> Image:
     if info.banner:
         _draw_banner(out, info.banner, style)  # again, so nothing covers it
     return out
-
-
-def _as_bgr(image: Image, what: str) -> Image:
-    """A new contiguous 3-channel uint8 copy of ``image``."""
-    if image.dtype != np.uint8 or image.size == 0:
-        raise ValueError(f"{what} must be a non-empty uint8 image, got {image.dtype} {image.shape}")
-    if image.ndim == 2:
-        return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), dtype=np.uint8)
-    if image.ndim == 3 and image.shape[2] == 4:
-        return np.asarray(cv2.cvtColor(image, cv2.COLOR_BGRA2BGR), dtype=np.uint8)
-    if image.ndim == 3 and image.shape[2] == 3:
-        return np.ascontiguousarray(image).copy()
-    raise ValueError(f"{what} must be (H, W), (H, W, 3) or (H, W, 4), got {image.shape}")
 
 
 def _pixels(skeleton: Skeleton, width: int, height: int) -> npt.NDArray[np.float64]:
@@ -345,63 +333,6 @@ def contact_sheet(
     thumbs += [np.full_like(thumbs[0], 32)] * (-len(thumbs) % columns)
     rows = [np.hstack(thumbs[i : i + columns]) for i in range(0, len(thumbs), columns)]
     return np.vstack(rows)
-
-
-class VideoSink:
-    """Writes BGR frames to a video file with OpenCV's ``mp4v`` codec (use an ``.mp4`` path).
-
-    The file opens on the first :meth:`write` and takes that frame's size; later frames of
-    another size are resized to it. Use as a context manager or call :meth:`close`, without
-    which the file may be unreadable. Raises :class:`WigwagError` when the file cannot be
-    opened (missing folder, no permission, no codec).
-    """
-
-    def __init__(self, path: str | os.PathLike[str], *, fps: float = 30.0) -> None:
-        if not (math.isfinite(fps) and fps > 0):
-            raise ValueError(f"fps must be a positive number, got {fps}")
-        self.path = Path(path)
-        if not self.path.parent.is_dir():
-            raise WigwagError(f"Could not write video {self.path}: folder {self.path.parent} does not exist")
-        self.fps = fps
-        self.frames_written = 0
-        self._writer: cv2.VideoWriter | None = None
-        self._size: tuple[int, int] | None = None
-        self._closed = False
-
-    def write(self, image: Image) -> None:
-        if self._closed:
-            raise WigwagError(f"video {self.path} is already closed")
-        frame = _as_bgr(image, "frame")
-        size = (frame.shape[1], frame.shape[0])
-        if self._writer is None:
-            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, size)
-            if not self._writer.isOpened():
-                self._writer = None
-                raise WigwagError(
-                    f"Could not open video {self.path} for writing ({size[0]}x{size[1]}, "
-                    f"mp4v, {self.fps} fps)"
-                )
-            self._size = size
-            log.debug("writing %s at %dx%d, %.1f fps", self.path, size[0], size[1], self.fps)
-        if size != self._size:
-            frame = np.asarray(cv2.resize(frame, self._size, interpolation=cv2.INTER_AREA), dtype=np.uint8)
-        self._writer.write(frame)
-        self.frames_written += 1
-
-    def close(self) -> None:
-        """Finish the file; calling it again does nothing."""
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
-        self._closed = True
-
-    def __enter__(self) -> VideoSink:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
 
 
 # Qt platforms that need no display server (a window drawn off screen or over VNC).

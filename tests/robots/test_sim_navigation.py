@@ -699,6 +699,18 @@ def test_frames_are_written_as_an_animated_gif(tmp_path: Path) -> None:
     assert iio.imread(out).shape[0] == 5
 
 
+def test_frames_are_written_as_an_h264_video_into_missing_folders(tmp_path: Path) -> None:
+    import av
+
+    robot = warehouse_robot()
+    frames = [robot.map_image(201) for _ in range(4)]  # an odd width, as map_image gives any
+    out = write_frames(frames, tmp_path / "new" / "drive.mp4", fps=5)
+    with av.open(str(out)) as container:
+        stream = container.streams.video[0]
+        assert (stream.codec_context.name, stream.average_rate) == ("h264", 5)
+        assert sum(1 for _ in container.decode(stream)) == 4
+
+
 # --- Helpers for the optimality check ---------------------------------------------------
 
 

@@ -682,33 +682,32 @@ def write_frames(
     frames: Iterable[npt.NDArray[np.uint8]], path: str | os.PathLike[str], *, fps: float = 10.0
 ) -> Path:
     """Write BGR frames (e.g. from :meth:`SimRobot.map_image`) as an animated GIF (``.gif``)
-    or an MP4 video (any other suffix, mp4v codec). Frames of other sizes are resized to
-    the first one. Returns the path."""
-    # OpenCV and imageio load only when frames are written, not with the simulator.
+    or an H.264 MP4 video (any other suffix, :class:`wigwag.video.VideoSink`). Frames of
+    other sizes are resized to the first one; missing folders are created. Returns the path;
+    raises :class:`~wigwag.errors.WigwagError` when it cannot be written."""
+    # OpenCV, PyAV and imageio load only when frames are written, not with the simulator.
     import cv2
     import imageio.v3 as iio
 
+    from wigwag.video import VideoSink, prepare_output
+
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps}")
-    out = Path(path)
     images = [np.asarray(f, dtype=np.uint8) for f in frames]
     if not images:
         raise ValueError("no frames to write")
+    out = Path(path)
+    if out.suffix.lower() != ".gif":
+        with VideoSink(out, fps=fps) as video:
+            for frame in images:
+                video.write(frame)
+        return out
+    prepare_output(out, what="animation")
     size = (images[0].shape[1], images[0].shape[0])
     images = [
         f if (f.shape[1], f.shape[0]) == size else np.asarray(cv2.resize(f, size), np.uint8) for f in images
     ]
-    if out.suffix.lower() == ".gif":
-        iio.imwrite(out, np.stack([f[:, :, ::-1] for f in images]), duration=1000.0 / fps, loop=0)
-        return out
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter.fourcc(*"mp4v"), fps, size)
-    if not writer.isOpened():
-        raise OSError(f"Could not open video {out} for writing ({size[0]}x{size[1]}, mp4v)")
-    try:
-        for frame in images:
-            writer.write(frame)
-    finally:
-        writer.release()
+    iio.imwrite(out, np.stack([f[:, :, ::-1] for f in images]), duration=1000.0 / fps, loop=0)
     return out
 
 
