@@ -251,6 +251,9 @@ def run(
         raise WigwagError("--source is required (or source.source in --config)")
     if sinks_spec.show:
         _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
+    if sinks_spec.save is not None:
+        with _naming("--save"):  # before the source opens: an unwritable path is refused at once
+            prepare_output(sinks_spec.save)
     # Made first, so that an existing bag is refused before anything runs.
     taps = []
     if sinks_spec.record is not None:
@@ -261,8 +264,7 @@ def run(
     with paced as frames:
         sinks: list[FrameSink] = []
         if sinks_spec.save is not None:
-            with _naming("--save"):  # made before the first frame: an unwritable path fails now
-                sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
+            sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
         if sinks_spec.show:
             sinks.append(WindowSink())
         pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)

@@ -33,10 +33,11 @@ log = logging.getLogger(__name__)
 
 Image = npt.NDArray[np.uint8]
 
-#: libx264's speed/size trade-off. ``veryfast`` keeps the encoder well below the cost of
-#: drawing the overlay (the demo writes no slower than with OpenCV's mp4v), at files a
-#: little larger than ``medium``'s.
-PRESET = "veryfast"
+#: libx264's speed/size trade-off. On the demo ``ultrafast`` costs about 1.5 ms of CPU a
+#: frame (OpenCV's mp4v 1.3, ``veryfast`` 4) and still gives a third smaller files than mp4v
+#: at a higher PSNR; ``veryfast`` files are a quarter of ``ultrafast``'s but would add a
+#: quarter to the demo's CPU time.
+PRESET = "ultrafast"
 #: Constant quality (lower is better, 23 is libx264's default): overlays and text stay sharp.
 CRF = 23
 
@@ -190,7 +191,10 @@ class VideoSink:
 
     def _encode(self, frame: Image) -> None:
         assert self._av is not None
-        picture = self._av.VideoFrame.from_ndarray(frame, format="bgr24")
+        # OpenCV's BGR -> I420 (BT.601, limited range, as swscale's default) costs a fifth of
+        # letting PyAV convert the frame with swscale, more than the encoding itself saves.
+        yuv = cv2.cvtColor(frame, cv2.COLOR_BGR2YUV_I420)
+        picture = self._av.VideoFrame.from_ndarray(yuv, format="yuv420p")
         picture.pts, picture.time_base = self.frames_written, self._time_base
         try:
             for packet in self._stream.encode(picture):
