@@ -62,6 +62,7 @@ nav:
       - Set-up: setup.md
       - The embedded demo: demo.md
       - Camera, video or OpenPose: running.md
+      - Saved videos: video.md
   - Gestures:
       - Defining gestures: gestures.md
       - Hand gestures: hands.md
@@ -78,9 +79,6 @@ nav:
   - Reliability: reliability.md
   - Measured: measured.md
   - Known limits: limits.md
-  # ---- Pages from other branches go here at merge (each docs/*.md must be listed;
-  # ---- tests/test_docs.py fails otherwise), e.g.:
-  # ----   - Videos: video.md
   - Reference:
       - Commands: cli.md
       - From Python: python.md
@@ -110,3 +108,5 @@ nav:
           - Codec: api/codec.md
           - Scenarios: api/scenarios.md
           - Visualisation: api/viz.md
+          - Video files: api/video.md
+          - Progress: api/progress.md

@@ -7,6 +7,7 @@ wigwag (one line; ``WIGWAG_DEBUG=1`` shows the traceback), 128 + N ended by sign
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
 import itertools
@@ -17,7 +18,7 @@ import sys
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sequence, Sized
+from collections.abc import Callable, Iterator, Sequence, Sized
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -121,7 +122,8 @@ from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.stages import Perception
 from wigwag.types import Skeleton
-from wigwag.viz import OverlayInfo, VideoSink, WindowSink, display_problem, draw_overlay
+from wigwag.video import VideoSink, prepare_output
+from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
@@ -263,6 +265,9 @@ def run(
         raise WigwagError("--source is required (or source.source in --config)")
     if sinks_spec.show:
         _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
+    if sinks_spec.save is not None:
+        with _naming("--save"):  # before the source opens: an unwritable path is refused at once
+            prepare_output(sinks_spec.save)
     # Made first, so that an existing bag or a port in use is refused before anything runs.
     taps: list[StageTap] = []
     if sinks_spec.record is not None:
@@ -299,6 +304,15 @@ def run(
     else:
         _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
+
+
+@contextlib.contextmanager
+def _naming(flag: str) -> Iterator[None]:
+    """Prefix the WigwagError raised inside with the flag that gave the bad value."""
+    try:
+        yield
+    except WigwagError as err:
+        raise WigwagError(f"{flag}: {err}") from err
 
 
 def _need_display(instead: str) -> None:
@@ -584,6 +598,9 @@ def explore(
             steps.append(float(item))
         except ValueError:
             steps.append(item)
+    if gif is not None:
+        with _naming("--gif"):  # before the run, not after minutes of it
+            prepare_output(gif, what="animation")
     frames: list[np.ndarray] = []
 
     def keep(frame: SessionFrame) -> None:
@@ -602,7 +619,8 @@ def explore(
             robot, result, out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known"
         )
     if gif is not None and frames:
-        write_frames(frames, gif, fps=10)
+        with _naming("--gif"):
+            write_frames(frames, gif, fps=10)
     summary = result.as_dict()
     if json_output:
         console.print_json(json.dumps(summary))
@@ -626,9 +644,9 @@ def demo(
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
     With ``--robot ros2`` it drives a ROS 2 robot instead."""
-    out.mkdir(parents=True, exist_ok=True)
     operator = SyntheticOperator()
-    video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
+    with _naming("--out"):  # also makes the folder, or says why it cannot
+        video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
     pipeline = build_pipeline(
         operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
     )
