@@ -16,7 +16,8 @@ from typer.testing import CliRunner
 
 from wigwag.cli import app, demo, explore, run
 from wigwag.errors import WigwagError
-from wigwag.video import VideoSink, prepare_output
+from wigwag.output_paths import prepare_output
+from wigwag.video import VideoSink
 
 runner = CliRunner()
 
@@ -210,6 +211,17 @@ def test_run_save_to_an_unwritable_path_exits_2_naming_save_before_any_frame(tmp
     assert "--save:" in said and "is a file, not a folder" in said
     assert "Traceback" not in result.output
     assert not log.exists()  # refused before the first frame
+
+
+@pytest.mark.parametrize("flag", ["--log", "--trajectory"])
+def test_run_log_or_trajectory_to_an_unwritable_path_exits_2_naming_the_flag(tmp_path: Path, flag: str) -> None:
+    (tmp_path / "taken").write_text("a file", encoding="utf-8")
+    source = _openpose_folder(tmp_path)
+    result = runner.invoke(app, ["run", "--source", str(source), flag, str(tmp_path / "taken" / "out")])
+    said = " ".join(result.stderr.split())
+    assert result.exit_code == 2, result.output
+    assert f"{flag}:" in said and "is a file, not a folder" in said
+    assert "Traceback" not in result.output
 
 
 def test_demo_out_that_is_a_file_exits_2_naming_out(

@@ -94,6 +94,7 @@ from wigwag.learn.training import (
     train_model,
 )
 from wigwag.nodes.cli import launch, node_app
+from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
@@ -122,7 +123,7 @@ from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.stages import Perception
 from wigwag.types import Skeleton
-from wigwag.video import VideoSink, prepare_output
+from wigwag.video import VideoSink
 from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
@@ -265,9 +266,7 @@ def run(
         raise WigwagError("--source is required (or source.source in --config)")
     if sinks_spec.show:
         _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
-    if sinks_spec.save is not None:
-        with _naming("--save"):  # before the source opens: an unwritable path is refused at once
-            prepare_output(sinks_spec.save)
+    _check_outputs(spec)
     # Made first, so that an existing bag or a port in use is refused before anything runs.
     taps: list[StageTap] = []
     if sinks_spec.record is not None:
@@ -313,6 +312,20 @@ def _naming(flag: str) -> Iterator[None]:
         yield
     except WigwagError as err:
         raise WigwagError(f"{flag}: {err}") from err
+
+
+def _check_outputs(spec: PipelineSpec) -> None:
+    """Refuse, before the source opens, a --save, --log or --trajectory path that cannot be
+    written (their missing folders are made): not after a run, and not as a traceback."""
+    sinks = spec.sinks
+    for flag, path, what in (
+        ("--save", sinks.save, "video"),
+        ("--log", sinks.log, "log"),
+        ("--trajectory", sinks.trajectory, "trajectory"),
+    ):
+        if path is not None:
+            with _naming(flag):
+                prepare_output(path, what=what)
 
 
 def _need_display(instead: str) -> None:
@@ -497,6 +510,7 @@ def macro_run(
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
     """Check a macro against the automaton as a whole, then execute it on the robot."""
+    _check_outputs(spec)
     robot = spec.robot.robot
     # The world is the simulator's; the other back ends drive robots in the real one.
     backend = build_robot_from_spec(
@@ -551,6 +565,7 @@ def replay(
     if print_config:
         print_spec(spec)
         return 0
+    _check_outputs(spec)
     with tempfile.TemporaryDirectory() as scratch:
         log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)

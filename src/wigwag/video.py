@@ -15,9 +15,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-import tempfile
 from fractions import Fraction
-from pathlib import Path
 from types import ModuleType, TracebackType
 from typing import Any
 
@@ -26,8 +24,9 @@ import numpy as np
 import numpy.typing as npt
 
 from wigwag.errors import WigwagError
+from wigwag.output_paths import prepare_output
 
-__all__ = ["VideoSink", "as_bgr", "prepare_output"]
+__all__ = ["VideoSink", "as_bgr"]
 
 log = logging.getLogger(__name__)
 
@@ -55,38 +54,6 @@ def as_bgr(image: Image, what: str) -> Image:
     if image.ndim == 3 and image.shape[2] == 3:
         return np.ascontiguousarray(image).copy()
     raise ValueError(f"{what} must be (H, W), (H, W, 3) or (H, W, 4), got {image.shape}")
-
-
-def prepare_output(path: str | os.PathLike[str], *, what: str = "video") -> Path:
-    """Make sure a file can be written at ``path``: create its missing parent folders and
-    check that the file can be created (or, if it exists, overwritten). Nothing is written
-    to ``path`` itself, so a run that fails later leaves an existing file alone.
-
-    Returns the path; raises :class:`WigwagError` naming ``what`` and the path when it cannot
-    be written (a file where a folder should be, a folder at ``path``, no permission)."""
-    out = Path(path)
-    problem: str | None = None
-    if out.is_dir():
-        problem = "it is a folder"
-    else:
-        blocking = next((p for p in out.parents if p.exists() and not p.is_dir()), None)
-        if blocking is not None:
-            problem = f"{blocking} is a file, not a folder"
-    if problem is None:
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            if out.exists():
-                if not os.access(out, os.W_OK):
-                    problem = "no permission to overwrite it"
-            else:
-                # Creating a file is the only reliable test (ACLs, read-only mounts).
-                with tempfile.NamedTemporaryFile(dir=out.parent, prefix=".wigwag-probe-"):
-                    pass
-        except OSError as err:
-            problem = err.strerror or str(err)
-    if problem is not None:
-        raise WigwagError(f"Could not write {what} {out}: {problem}")
-    return out
 
 
 def _pyav() -> ModuleType | None:
@@ -131,7 +98,7 @@ class VideoSink:
     ) -> None:
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be a positive number, got {fps}")
-        self.path = prepare_output(path)
+        self.path = prepare_output(path, what="video")
         if self.path.suffix.lower() not in {".mp4", ".m4v", ".mov"}:
             log.warning("%s: writing an MP4 file whatever the suffix; name it .mp4", self.path)
         self.fps = fps

@@ -696,7 +696,8 @@ def write_frames(
     import cv2
     import imageio.v3 as iio
 
-    from wigwag.video import VideoSink, prepare_output
+    from wigwag.output_paths import prepare_output
+    from wigwag.video import VideoSink
 
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps}")
