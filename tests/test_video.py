@@ -214,7 +214,9 @@ def test_run_save_to_an_unwritable_path_exits_2_naming_save_before_any_frame(tmp
 
 
 @pytest.mark.parametrize("flag", ["--log", "--trajectory"])
-def test_run_log_or_trajectory_to_an_unwritable_path_exits_2_naming_the_flag(tmp_path: Path, flag: str) -> None:
+def test_run_log_or_trajectory_to_an_unwritable_path_exits_2_naming_the_flag(
+    tmp_path: Path, flag: str
+) -> None:
     (tmp_path / "taken").write_text("a file", encoding="utf-8")
     source = _openpose_folder(tmp_path)
     result = runner.invoke(app, ["run", "--source", str(source), flag, str(tmp_path / "taken" / "out")])

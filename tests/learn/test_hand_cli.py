@@ -78,6 +78,17 @@ def test_train_refuses_an_unknown_split_with_a_clear_error(
     assert "unknown split 'shuffled'" in capsys.readouterr().err
 
 
+def test_train_on_one_gesture_is_a_clear_error_saying_to_record_another(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = tmp_path / "one.csv"
+    append_takahashi_rows(data, "open", np.random.default_rng(0).normal(size=(12, 42)))
+    assert train(data, out=tmp_path / "m.npz", no_negatives=True) == 2
+    said = " ".join(capsys.readouterr().err.split())
+    assert "at least two gestures" in said and "['open']" in said and "record another gesture" in said
+    assert not (tmp_path / "m.npz").exists()
+
+
 @pytest.mark.realdata
 def test_record_adds_a_gesture_to_a_dataset_and_appending_extends_it(tmp_path: Path) -> None:
     video = VIDEOS / "open_hand.mp4"

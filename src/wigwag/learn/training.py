@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from wigwag import progress
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, WigwagError
 from wigwag.learn.datasets import LandmarkDataset
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.negatives import (
@@ -143,6 +143,14 @@ def _train_model(
     bar: progress.ProgressReporter,
 ) -> TrainResult:
     train, test = split_rows(dataset, split)
+    learnt = sorted({str(label) for label in dataset.labels[train]})
+    if len(learnt) < 2 and negatives is None:
+        # A classifier tells gestures apart: with one, every hand would be that gesture.
+        raise WigwagError(
+            f"{dataset.source}: a hand model needs at least two gestures to tell apart, and its "
+            f"training rows hold {learnt or 'none'}; record another gesture (a 'none' class of "
+            "hands that are no gesture works too), or train with a negatives library"
+        )
     model = StaticHandClassifier(**options)
     started = time.perf_counter()
     selection = None
