@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterator, Sequence, Sized
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 import typer
@@ -48,83 +48,33 @@ from wigwag.app import (
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
 from wigwag.config import load_options, shipped_configs
-from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
-from wigwag.estimators import ESTIMATORS, create_estimator
-from wigwag.features.arm_angles import ARM_JOINT_NAMES, pose_arm_angles, pose_arm_points
-from wigwag.features.hand import takahashi_features
-from wigwag.features.sequence import history_features
-from wigwag.learn.arms import ArmScores, train_arm_classifier
-from wigwag.learn.datasets import LandmarkDataset, append_labelled_rows, read_landmark_dataset
-from wigwag.learn.metrics import Evaluation, evaluate
-from wigwag.learn.negatives import (
-    NegativeLibrary,
-    build_negatives,
-    default_library_path,
-    default_negative_sources,
-    file_digest,
-)
-from wigwag.learn.open_set import open_set_protocol
-from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
-from wigwag.learn.photos import PhotoDataset, check_new_keypoint_files, is_photo_folder, read_photo_dataset
 from wigwag.learn.recording import check_record_target, record_label_file
-from wigwag.learn.report import Example, misclassified, report_meta, shown_classes, write_report
-from wigwag.learn.sequence_training import (
-    evaluate_sequences,
-    is_sequence_dataset,
-    load_recognizer_options,
-    train_sequences,
-)
-from wigwag.learn.sequences import (
-    SFINGE3D_DYNAMIC,
-    is_sfinge3d_dictionary,
-    read_point_history_csv,
-    read_sequence_dataset,
-    read_sfinge3d_recordings,
-    read_sfinge3d_sequence,
-)
-from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
-from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
-from wigwag.learn.training import (
-    DEFAULT_NOVELTY,
-    evaluate_model,
-    hand_examples,
-    split_labels,
-    split_rows,
-    train_model,
-)
+from wigwag.learn.training import DEFAULT_NOVELTY
 from wigwag.nodes.cli import launch, node_app
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
-from wigwag.recognizers.arm_classifier import ArmPoseClassifier
-from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
-from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
-from wigwag.recognizers.sequence import load_sequence_model
-from wigwag.recognizers.spotting import Detection, GestureSpotter
-from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.recognizers.static_hand import StaticHandClassifier  # its feature names are in train's help
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
-from wigwag.robots.sim import SimRobot, write_frames
-from wigwag.ros import bagdir
-from wigwag.ros.bag import (
-    BagRecorder,
-    BagSource,
-    commands_from_log,
-    compare_commands,
-    is_bag,
-    read_session,
-    score_session,
-)
-from wigwag.scenarios.explore import SessionFrame, run_exploration
 from wigwag.shutdown import TerminationRequest, stop_on_signals
-from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources import PacedSource, Source, open_source
-from wigwag.sources.datasets import append_body_pose_rows, is_body_pose_csv, is_pose_folder, read_body_poses
-from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
-from wigwag.stages import Perception
 from wigwag.types import Skeleton
 from wigwag.video import VideoSink
 from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
+
+# Each command imports what only it needs inside its body, so that `wigwag --help` and
+# `wigwag run` do not pay for training, evaluation, spotting, exploration or bag writing
+# (scikit-learn, SciPy, matplotlib, Cyclone DDS): tests/test_imports.py checks it.
+if TYPE_CHECKING:
+    from wigwag.learn.arms import ArmScores
+    from wigwag.learn.datasets import LandmarkDataset
+    from wigwag.learn.metrics import Evaluation
+    from wigwag.learn.negatives import NegativeLibrary
+    from wigwag.learn.photos import PhotoDataset
+    from wigwag.recognizers.frame_spotting import FrameSpotter
+    from wigwag.recognizers.spotting import Detection
+    from wigwag.stages import Perception
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
@@ -270,6 +220,8 @@ def run(
     # Made first, so that an existing bag or a port in use is refused before anything runs.
     taps: list[StageTap] = []
     if sinks_spec.record is not None:
+        from wigwag.ros.bag import BagRecorder  # Cyclone DDS messages: only when recording
+
         recorded_spec = spec.model_dump(mode="json")
         taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
     view = foxglove_view(spec)  # the pipeline closes it with its taps
@@ -434,6 +386,8 @@ def list_(
 ) -> int:
     """List the shipped configurations by name (and the robot back ends and estimators);
     `wigwag show NAME` prints one, to copy into a file of your own."""
+    from wigwag.estimators import ESTIMATORS
+
     if kind is not None and kind not in _LISTED:
         close = difflib.get_close_matches(kind, _LISTED, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -486,6 +440,8 @@ def macro_record(
     max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
 ) -> int:
     """Save the gesture sequence the automaton accepts in SOURCE as a macro; nothing moves."""
+    from wigwag.control.macros import MacroRecorder
+
     recorder = MacroRecorder()
     with open_source(source, fps=fps) as frames:
         pipeline = build_pipeline(
@@ -558,6 +514,8 @@ def replay(
 ) -> int:
     """Re-run recognition and control on a recorded session's keypoints, with the pipeline
     spec it was recorded with (unless --config gives another) and the options given."""
+    from wigwag.ros.bag import BagSource, commands_from_log, compare_commands, read_session
+
     session = read_session(bag)
     recorded = session.header.get("spec")
     if isinstance(recorded, dict) and not from_config:
@@ -604,6 +562,9 @@ def explore(
 
     The robot asks, the operator points, the robot explores the frontier that pointing
     picks, until the map has no frontier left."""
+    from wigwag.robots.sim import SimRobot, write_frames
+    from wigwag.scenarios.explore import SessionFrame, run_exploration
+
     robot = build_robot("sim", world=world)
     if not isinstance(robot, SimRobot):
         raise WigwagError("explore runs in the simulator")
@@ -659,6 +620,8 @@ def demo(
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
     With ``--robot ros2`` it drives a ROS 2 robot instead."""
+    from wigwag.sources.synthetic import SyntheticOperator
+
     operator = SyntheticOperator()
     with _naming("--out"):  # also makes the folder, or says why it cannot
         video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
@@ -716,6 +679,9 @@ def record(
     history (the index fingertip over the last ``history`` frames, relative to the first);
     arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
+    from wigwag.estimators import create_estimator
+    from wigwag.stages import Perception
+
     if kind not in ("static", "dynamic", "arm"):
         raise WigwagError(f"--kind must be static, dynamic or arm, got {kind!r}")
     if side not in ("any", "left", "right") or every < 1 or history < 2:
@@ -819,6 +785,9 @@ def _show(window: WindowSink, image: np.ndarray, hand: Skeleton | None, samples:
 
 def _write_samples(out: Path, samples: _Samples) -> str:
     """Append the samples to the dataset at ``out``; returns what was recorded, for the user."""
+    from wigwag.learn.datasets import append_labelled_rows
+    from wigwag.sources.datasets import append_body_pose_rows
+
     rows, label, seen = np.stack(samples.rows), samples.label, samples.frames_seen
     if samples.kind == "arm":
         append_body_pose_rows(out, label, rows)
@@ -830,6 +799,12 @@ def _write_samples(out: Path, samples: _Samples) -> str:
 def _sample(hand: Skeleton, kind: str, tips: deque[np.ndarray]) -> np.ndarray | None:
     """One learning-mode sample, or None while a dynamic history is still filling (or, for
     an arm sample, while no arm joint is seen)."""
+    from wigwag.features.arm_angles import ARM_JOINT_NAMES
+    from wigwag.features.hand import takahashi_features
+    from wigwag.features.sequence import history_features
+    from wigwag.recognizers.hands import canonical_hand_points
+    from wigwag.skeletons import BODY25, MP_HAND21, convert
+
     if kind == "arm":
         body = convert(hand, BODY25)
         xy = body.points[:, :2] * body.pixel_scale()  # one scale on both axes, as angles need
@@ -846,6 +821,8 @@ def _sample(hand: Skeleton, kind: str, tips: deque[np.ndarray]) -> np.ndarray | 
 def read_recording(path: Path) -> np.ndarray:
     """Frames (T, D) of a recording: an SFINGE3D sequence file, or a CSV with one row of
     feature values per frame (a header line is skipped)."""
+    from wigwag.learn.sequences import read_sfinge3d_sequence
+
     if path.suffix.lower() == ".txt":
         return read_sfinge3d_sequence(path)
     try:
@@ -900,6 +877,10 @@ def spot(
 
     With a frame spotter (``train ... --recordings``) every gesture it knows, static ones
     included; with a detector of motion (``--spotting-window``), the dynamic ones."""
+    from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
+    from wigwag.recognizers.sequence import load_sequence_model
+    from wigwag.recognizers.spotting import GestureSpotter
+
     frames = read_recording(recording)
     if is_frame_spotter(model):
         if labeller is not None:
@@ -947,6 +928,8 @@ def _print_detections(detections: list[Detection], recording: Path, frames: int,
 
 
 def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
+    from wigwag.learn.report import shown_classes
+
     table = Table(title=title)
     for column in ("class", "precision", "recall", "support"):
         table.add_column(column, justify="left" if column == "class" else "right")
@@ -1057,6 +1040,12 @@ def train(
     body poses (a pose-kit body CSV or OpenPose JSON class folders, --out set.yaml); report
     held-out accuracy. A folder of photos, one sub-folder per gesture (photos/open/1.jpg),
     is run through MediaPipe Hands and trains a hand model as a keypoint CSV does."""
+    from wigwag.learn.datasets import read_landmark_dataset
+    from wigwag.learn.photos import is_photo_folder
+    from wigwag.learn.sequence_training import is_sequence_dataset
+    from wigwag.learn.sequences import is_sfinge3d_dictionary
+    from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder
+
     if is_body_pose_csv(data) or is_pose_folder(data):
         return _train_arms(data, out, options, split, gestures, none, json_summary, novelty)
     if gestures or none:
@@ -1084,6 +1073,8 @@ def train(
 
 
 def _train_photos(data: Path, out: Path, static: _StaticOptions, save_keypoints: Path | None) -> int:
+    from wigwag.learn.photos import check_new_keypoint_files, read_photo_dataset
+
     if save_keypoints is not None:
         check_new_keypoint_files(save_keypoints)  # before MediaPipe runs, not after
     photos = read_photo_dataset(data)
@@ -1115,6 +1106,9 @@ class _StaticOptions:
 def _train_static(
     dataset: LandmarkDataset, out: Path, o: _StaticOptions, *, photos: PhotoDataset | None = None
 ) -> int:
+    from wigwag.learn.negatives import file_digest
+    from wigwag.learn.training import train_model
+
     library, library_path = _negatives_library(o.negatives, o.no_negatives)
     # A photo folder copied from a library source is that source: its rows must not be negatives.
     own = [file_digest(Path(dataset.source))] if photos is not None and library is not None else []
@@ -1178,6 +1172,8 @@ def _print_photos(photos: PhotoDataset, shown: int = 3) -> None:
 def _negatives_library(path: Path | None, off: bool) -> tuple[NegativeLibrary | None, Path | None]:
     """The library ``train`` uses: none with --no-negatives, the given one, or the default
     one when it has been built (its absence is no error: training works without it)."""
+    from wigwag.learn.negatives import NegativeLibrary, default_library_path
+
     if off:
         if path is not None:
             raise WigwagError("--negatives and --no-negatives contradict each other")
@@ -1189,6 +1185,8 @@ def _negatives_library(path: Path | None, off: bool) -> tuple[NegativeLibrary | 
 
 
 def _print_negatives(selection: Any, path: Path | None, off: bool) -> None:
+    from wigwag.learn.negatives import default_library_path
+
     if selection is None:
         why = (
             "--no-negatives" if off else f"no library at {default_library_path()}; see wigwag negatives build"
@@ -1221,6 +1219,9 @@ def _train_sequences(
     as_json: bool,
     spotting_window: int = 0,
 ) -> int:
+    from wigwag.learn.sequence_training import load_recognizer_options, train_sequences
+    from wigwag.learn.sequences import read_sequence_dataset
+
     dataset = read_sequence_dataset(data, labels)
     result = train_sequences(
         dataset,
@@ -1265,6 +1266,13 @@ def _train_arms(
 ) -> int:
     """Arm gestures from labelled body poses: seed 000 templates (``--out set.yaml``) or a
     trained arm classifier with an open set (``--out model.npz``)."""
+    from wigwag.features.arm_angles import pose_arm_angles, pose_arm_points
+    from wigwag.learn.arms import train_arm_classifier
+    from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
+    from wigwag.learn.training import split_labels
+    from wigwag.recognizers.arm_classifier import ArmPoseClassifier
+    from wigwag.sources.datasets import read_body_poses
+
     suffix = out.suffix.lower()
     if suffix not in (".yaml", ".yml", ".npz"):
         raise WigwagError(
@@ -1350,6 +1358,9 @@ def _print_arm_scores(result: ArmScores, split: str, templates: dict[str, int]) 
 def _train_spotter(
     data: Path, recordings: Path, out: Path, options: Path | None, split: str, as_json: bool
 ) -> int:
+    from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_recordings
+    from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
+
     spotter = _frame_spotter({}, options)  # a bad option is refused before the data is read
     dictionary = read_sequence_dataset(data)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
@@ -1377,6 +1388,8 @@ def _train_spotter(
 
 def _frame_spotter(defaults: dict[str, Any], options: Path | None) -> FrameSpotter:
     """A frame spotter of ``defaults`` overridden by an options file; errors name the file."""
+    from wigwag.recognizers.frame_spotting import FrameSpotter
+
     chosen = defaults | (
         {} if options is None else load_options(options, FrameSpotter, name="frame spotter options")
     )
@@ -1419,6 +1432,11 @@ def _train_path_spotter(
 ) -> int:
     """A frame spotter of fingertip paths: DATA's gestures between real non-gesture motion
     (see :mod:`wigwag.learn.path_spotting`), scored on held-out rows and held-apart recordings."""
+    from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
+    from wigwag.learn.sequences import read_point_history_csv, read_sfinge3d_recordings
+    from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
+    from wigwag.learn.training import split_labels
+
     # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
     spotter = _frame_spotter({"features": "path", "min_frames": 8}, options)
     history = read_point_history_csv(data)
@@ -1510,6 +1528,18 @@ def eval_(
     recording recognised: agreement with that run, not accuracy against ground truth.
     With --open-set no model is given: classes are left out of training in turn, and each
     model (blocked split, negatives from other sources only) is scored on the left-out rows."""
+    from wigwag.learn.datasets import read_landmark_dataset
+    from wigwag.learn.metrics import evaluate
+    from wigwag.learn.report import Example, misclassified, report_meta, write_report
+    from wigwag.learn.sequence_training import evaluate_sequences, is_sequence_dataset
+    from wigwag.learn.sequences import read_sequence_dataset
+    from wigwag.learn.training import evaluate_model, hand_examples, split_labels, split_rows
+    from wigwag.recognizers.frame_spotting import is_frame_spotter
+    from wigwag.recognizers.hands import HandGestureRecognizer
+    from wigwag.recognizers.sequence import load_sequence_model
+    from wigwag.ros.bag import is_bag, read_session, score_session
+    from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder, read_body_poses
+
     if open_set:
         if model is not None:
             raise WigwagError("--open-set trains its own models; leave out --model")
@@ -1583,6 +1613,10 @@ def eval_(
 
 def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
     """Score a frame spotter on recordings by the SFINGE3D rule: all, static and dynamic."""
+    from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_recordings
+    from wigwag.learn.spotting import score_recordings
+    from wigwag.recognizers.frame_spotting import FrameSpotter
+
     spotter = FrameSpotter.load(model)
     recordings = read_sfinge3d_recordings(data)
     trained_on = spotter.meta_.get("trained_on")
@@ -1622,6 +1656,9 @@ def _eval_open_set(
     novelty: float | None,
     as_json: bool,
 ) -> int:
+    from wigwag.learn.datasets import read_landmark_dataset
+    from wigwag.learn.open_set import open_set_protocol
+
     if group_size < 1:
         raise WigwagError(f"--group-size must be at least 1, got {group_size}")
     dataset = read_landmark_dataset(data, labels)
@@ -1691,6 +1728,8 @@ def build(
     json_output: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> int:
     """Build a negatives library: labelled hands from other datasets, for a 'none' class."""
+    from wigwag.learn.negatives import build_negatives, default_library_path, default_negative_sources
+
     paths = list(sources or default_negative_sources())
     if not paths:
         raise WigwagError("no shared data folder found (set WIGWAG_DATA); give the sources with --from")
@@ -1727,6 +1766,8 @@ def reindex(
 
     Rewrites its MCAP complete (summary, footer) and its metadata.yaml, keeping every
     complete record; a bag that needs nothing is left alone."""
+    from wigwag.ros import bagdir
+
     repair = bagdir.reindex(bag)
     if not repair.rewritten:
         console.print(f"{bag} is complete ({repair.messages} messages); nothing to repair", highlight=False)

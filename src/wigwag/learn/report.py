@@ -14,8 +14,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from wigwag import __version__
 from wigwag.learn.metrics import Evaluation
@@ -53,6 +51,11 @@ def confusion_png(evaluation: Evaluation, path: Path, *, title: str) -> None:
     shares = np.divide(counts, totals, out=np.zeros_like(counts), where=totals > 0)
     side = max(4.0, 0.42 * len(labels) + 2.5)
     font = 9.0 if len(labels) <= 12 else 7.0
+    # matplotlib is imported here, not with the module: train and eval import this module
+    # for misclassified() and Example, and only a report draws.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(side + 1.2, side), layout="constrained")
     FigureCanvasAgg(figure)
     axes = figure.add_subplot()

@@ -14,7 +14,6 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 
 import numpy as np
-from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold, train_test_split
 
 __all__ = ["blocked_split", "grouped_kfold", "random_split", "stratified_kfold"]
 
@@ -48,6 +47,9 @@ def random_split(labels: Sequence[str] | np.ndarray, train_fraction: float = 0.7
     because near-identical neighbouring frames land in both train and test."""
     _check_fraction(train_fraction)
     y = np.asarray(labels, dtype=object)
+    # scikit-learn (and SciPy under it) takes a second to import: only the random splits need it.
+    from sklearn.model_selection import train_test_split
+
     train, test = train_test_split(
         np.arange(len(y)), train_size=train_fraction, random_state=seed, stratify=y
     )
@@ -58,6 +60,8 @@ def stratified_kfold(labels: Sequence[str] | np.ndarray, k: int = 5, seed: int =
     """``k`` shuffled stratified folds as (train, test); as optimistic as :func:`random_split`
     on frame data, so use it only for data whose rows are independent."""
     y = np.asarray(labels, dtype=object)
+    from sklearn.model_selection import StratifiedKFold
+
     folds = StratifiedKFold(n_splits=k, shuffle=True, random_state=seed)
     for train, test in folds.split(np.zeros(len(y)), y):
         yield np.sort(train), np.sort(test)
@@ -70,6 +74,8 @@ def grouped_kfold(
     groups allow. Give one group per recording (session, person, video) to estimate how a
     recognizer does on recordings it has not seen."""
     y = np.asarray(labels, dtype=object)
+    from sklearn.model_selection import StratifiedGroupKFold
+
     folds = StratifiedGroupKFold(n_splits=k)
     for train, test in folds.split(np.zeros(len(y)), y, groups=np.asarray(groups, dtype=object)):
         yield np.sort(train), np.sort(test)
