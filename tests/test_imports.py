@@ -18,6 +18,23 @@ SRC = Path(wigwag.__file__).resolve().parent
 #: Libraries that take seconds to import and that a robot back end or a controller never needs.
 HEAVY = ("matplotlib", "mediapipe", "sklearn", "torch", "scipy", "cv2")
 
+#: Libraries that ``wigwag --help`` and a ``wigwag run`` on a video with ``--robot log``
+#: never use, so must not load (MediaPipe loads only when the estimator is built). Each
+#: costs a second of start-up or tens of MiB of memory (issue 15).
+STARTUP_HEAVY = (
+    "sklearn",
+    "scipy",
+    "matplotlib",
+    "torch",
+    "hmmlearn",
+    "dtaidistance",
+    "numba",
+    "foxglove",
+    "av",
+    "mediapipe",
+    "cyclonedds",
+)
+
 #: Imports that close a cycle between packages, as (importing file, imported package). Empty
 #: since the split pipeline's nodes left ``ros`` for ``nodes``; do not add to it.
 ALLOWED_CYCLE_EDGES: frozenset[tuple[str, str]] = frozenset()
@@ -59,6 +76,54 @@ def test_a_name_the_robots_package_lacks_is_an_attribute_error() -> None:
 
     with pytest.raises(AttributeError, match="no attribute 'Nope'"):
         wigwag.robots.Nope  # noqa: B018
+
+
+def _heavy_loaded(code: str) -> list[str]:
+    """The STARTUP_HEAVY libraries loaded after running ``code`` in a fresh interpreter."""
+    probe = f"{code}\nimport json, sys; print(json.dumps(sorted(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True)
+    loaded = {name.partition(".")[0] for name in json.loads(done.stdout.splitlines()[-1])}
+    return sorted(loaded.intersection(STARTUP_HEAVY))
+
+
+# The CLI's commands: sys.exit is caught so that the probe can print what was imported.
+_CLI = (
+    "import sys\nfrom wigwag.cli import main\nsys.argv = ['wigwag', *{args!r}]\n"
+    "try:\n    main()\nexcept SystemExit as exit:\n    assert not exit.code, exit.code\n"
+)
+
+
+@pytest.mark.parametrize(
+    "code",
+    ["import wigwag.cli", _CLI.format(args=["--help"]), _CLI.format(args=["run", "--help"])],
+    ids=["import", "help", "run-help"],
+)
+def test_the_cli_loads_no_heavy_library_before_a_command_needs_one(code: str) -> None:
+    assert _heavy_loaded(code) == []
+
+
+@pytest.fixture(scope="module")
+def small_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    import cv2
+    import numpy as np
+
+    path = tmp_path_factory.mktemp("video") / "small.mp4"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), 25.0, (64, 48))
+    for value in range(0, 250, 50):
+        writer.write(np.full((48, 64, 3), value, np.uint8))
+    writer.release()
+    return path
+
+
+def test_a_run_on_a_video_to_the_log_robot_loads_no_heavy_library(small_video: Path) -> None:
+    # Everything a pose run builds and runs, except MediaPipe itself (the passthrough
+    # estimator stands in for it): source, pipeline, recognizer, filter, teleop, log robot.
+    args = ["run", "--source", str(small_video), "--estimator", "passthrough", "--robot", "log", "--json"]
+    assert _heavy_loaded(_CLI.format(args=args)) == []
+
+
+def test_the_probe_sees_a_heavy_library_when_one_is_imported() -> None:
+    assert _heavy_loaded("import scipy.ndimage") == ["scipy"]
 
 
 def _is_type_checking(test: ast.expr) -> bool:
