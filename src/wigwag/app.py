@@ -34,11 +34,10 @@ from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Recognizer
-from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
-from wigwag.robots import LogRobot, Robot, SimRobot, create_robot, robot_names
+from wigwag.robots import LogRobot, Robot, create_robot, robot_names
 from wigwag.robots.base import ROBOTS, CarriesOut, HasMinimap, Realtime
 from wigwag.robots.world import MAX_COORDINATE, WorldFile
 from wigwag.sources import Source
@@ -358,6 +357,9 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
     if options.dynamic is None:
         hands = HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
         return hands, list(hands.classes_), profile
+    # Imported here: the spotting recognizers behind it are needed only with --dynamic.
+    from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
+
     both = DynamicHandRecognizer.from_specs(
         options.hands,
         options.dynamic,
@@ -474,13 +476,19 @@ def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
 
 def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:
     factory: Callable[..., object]
+    # Each back end imported here, on first use: the simulator's world and planner, and
+    # Cyclone DDS, are not needed for the other robots.
     if robot == "ros2":
         from wigwag.robots.ros2 import Ros2Robot
 
         factory = Ros2Robot
+    elif robot == "sim":
+        from wigwag.robots.sim import SimRobot
+
+        factory = SimRobot
     else:
         # A back end registered by a plug-in checks its own options.
-        factory = {"sim": SimRobot, "log": LogRobot}.get(robot, _any_options)
+        factory = {"log": LogRobot}.get(robot, _any_options)
     # The simulator's start must be a position on a world's grid, as a world's own is.
     types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
     return factory, types

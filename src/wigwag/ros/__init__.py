@@ -14,9 +14,13 @@ re-exported here do not, so ``import wigwag.ros`` works without it.
 
 from __future__ import annotations
 
-from wigwag.ros.names import dds_topic_name, dds_type_name, resolve_topic, ros_type_name
-from wigwag.ros.network import domain_id_from_env, loopback_config
-from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from wigwag.ros.names import dds_topic_name, dds_type_name, resolve_topic, ros_type_name
+    from wigwag.ros.network import domain_id_from_env, loopback_config
+    from wigwag.ros.qos import COMMANDS, LATCHED, SENSOR_DATA, QosProfile
 
 __all__ = [
     "COMMANDS",
@@ -30,3 +34,33 @@ __all__ = [
     "resolve_topic",
     "ros_type_name",
 ]
+
+#: Names re-exported here, imported on first access (a spec that checks a topic name
+#: needs ``names`` alone), with the module holding each.
+_LAZY = {
+    "COMMANDS": "wigwag.ros.qos",
+    "LATCHED": "wigwag.ros.qos",
+    "SENSOR_DATA": "wigwag.ros.qos",
+    "QosProfile": "wigwag.ros.qos",
+    "dds_topic_name": "wigwag.ros.names",
+    "dds_type_name": "wigwag.ros.names",
+    "domain_id_from_env": "wigwag.ros.network",
+    "loopback_config": "wigwag.ros.network",
+    "resolve_topic": "wigwag.ros.names",
+    "ros_type_name": "wigwag.ros.names",
+}
+
+
+def __getattr__(name: str) -> Any:
+    # Only for names not set yet; an AttributeError lets ``from wigwag.ros import bagdir``
+    # fall back to importing the submodule.
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})

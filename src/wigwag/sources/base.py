@@ -194,6 +194,10 @@ def _is_openpose_folder(spec: str, path: Path) -> bool:
 
 
 def _is_bag(spec: str, path: Path) -> bool:
+    # A bag is a folder or an .mcap file: a video is told apart without importing the bag
+    # readers (a tenth of a second of every `wigwag run` on a video).
+    if not path.is_dir() and path.suffix.lower() != ".mcap":
+        return False
     from wigwag.ros.bag import is_bag
 
     return is_bag(path)
