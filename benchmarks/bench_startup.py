@@ -12,8 +12,15 @@ what counts:
 (c) ``wigwag --help``: the wall time of the command that only prints.
 
 Peak RSS and CPU come from ``os.wait4`` of each child (its own rusage, not the maximum
-over all children). Exits 1 in full mode when a ratio misses its goal (issue 15); exits 0
-with "skipped" when the shared data folder is absent::
+over all children). The children run as an installed wigwag does, with its bytecode
+compiled once (``pip install`` compiles it; the bare loop's libraries were compiled the
+same way): ``PYTHONDONTWRITEBYTECODE`` is dropped, the bytecode goes to a temporary
+``PYTHONPYCACHEPREFIX``, and each command runs once before the timed pairs.
+``--no-bytecode-cache`` keeps the environment as it is instead (in a checkout with
+``PYTHONDONTWRITEBYTECODE=1`` every run then compiles wigwag's sources, about a second).
+
+Exits 1 in full mode when a ratio misses its goal (issue 15); exits 0 with "skipped" when
+the shared data folder is absent::
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py            # 5 pairs
     PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py --pairs 7 --json
@@ -72,11 +79,11 @@ class Usage:
     peak_mib: float
 
 
-def measure(command: Sequence[str]) -> Usage:
+def measure(command: Sequence[str], env: dict[str, str] | None = None) -> Usage:
     """Run ``command`` to its end and return its own resource use; raises if it fails."""
     with tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=err)
+        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=err, env=env)
         # wait4 gives this child's rusage alone; RUSAGE_CHILDREN would give the maximum
         # RSS over every child so far.
         _, status, usage = os.wait4(child.pid, 0)
@@ -98,18 +105,33 @@ def bare(*args: str) -> list[str]:
     return [sys.executable, "-c", BARE_LOOP, *args]
 
 
-def pairs(first: list[str], second: list[str], count: int) -> list[tuple[Usage, Usage]]:
-    """``count`` interleaved runs of both commands, alternating which goes first."""
+def pairs(
+    first: list[str], second: list[str], count: int, env: dict[str, str] | None
+) -> list[tuple[Usage, Usage]]:
+    """``count`` interleaved runs of both commands, alternating which goes first, after one
+    untimed run of each (it compiles the bytecode and fills the file cache for both)."""
+    measure(first, env)
+    measure(second, env)
     runs = []
     for index in range(count):
         if index % 2 == 0:
-            a = measure(first)
-            b = measure(second)
+            a = measure(first, env)
+            b = measure(second, env)
         else:
-            b = measure(second)
-            a = measure(first)
+            b = measure(second, env)
+            a = measure(first, env)
         runs.append((a, b))
     return runs
+
+
+def child_environment(bytecode_cache: Path | None) -> dict[str, str]:
+    """The children's environment: this one, with bytecode cached under ``bytecode_cache``
+    (None: as it is)."""
+    env = dict(os.environ)
+    if bytecode_cache is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(bytecode_cache)
+    return env
 
 
 def _median_ratio(runs: list[tuple[Usage, Usage]], field: str) -> float:
@@ -123,15 +145,21 @@ def _medians(runs: list[tuple[Usage, Usage]], field: str) -> tuple[float, float]
     )
 
 
-def bench(video: Path, count: int) -> dict[str, Any]:
+def bench(video: Path, count: int, *, bytecode_cache: Path | None) -> dict[str, Any]:
     """The three measurements, as medians and median ratios of ``count`` pairs."""
+    env = child_environment(bytecode_cache)
     video_arg = str(video)
-    whole = pairs(wigwag("run", "--source", video_arg, "--robot", "log"), bare(video_arg), count)
+    whole = pairs(wigwag("run", "--source", video_arg, "--robot", "log"), bare(video_arg), count, env)
     one_frame = wigwag("run", "--source", video_arg, "--robot", "log", "--max-frames", "1")
-    first = pairs(one_frame, bare(video_arg, "1"), count)
+    first = pairs(one_frame, bare(video_arg, "1"), count, env)
     interpreter = [sys.executable, "-c", "pass"]
-    helps = pairs(wigwag("--help"), interpreter, count)
-    result: dict[str, Any] = {"video": video_arg, "pairs": count, "measures": {}}
+    helps = pairs(wigwag("--help"), interpreter, count, env)
+    result: dict[str, Any] = {
+        "video": video_arg,
+        "pairs": count,
+        "bytecode_cached": bytecode_cache is not None,
+        "measures": {},
+    }
     for name, runs, field, unit in (
         ("run_wall", whole, "wall", "s"),
         ("run_peak_rss", whole, "peak_mib", "MiB"),
@@ -169,7 +197,8 @@ def missed(result: dict[str, Any]) -> list[str]:
 
 
 def print_table(result: dict[str, Any]) -> None:
-    print(f"{result['video']}: medians of {result['pairs']} interleaved pairs of fresh processes")
+    cached = "bytecode cached" if result["bytecode_cached"] else "bytecode as the environment has it"
+    print(f"{result['video']}: medians of {result['pairs']} interleaved pairs of fresh processes ({cached})")
     print(f"{'measure':<24} {'wigwag':>10} {'baseline':>9} {'ratio':>6} {'goal':>6}  baseline is")
     for name, row in result["measures"].items():
         label, baseline = _LABELS[name]
@@ -187,6 +216,11 @@ def main() -> int:
     parser.add_argument("--pairs", type=int, default=5, help="interleaved pairs per measure (5-7)")
     parser.add_argument("--quick", action="store_true", help="one pair: checks that it runs, no goals")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument(
+        "--no-bytecode-cache",
+        action="store_true",
+        help="run the children in this environment as it is (PYTHONDONTWRITEBYTECODE included)",
+    )
     parser.add_argument("--video", type=Path, default=VIDEO, help="the video (default: thumbs_up.mp4)")
     args = parser.parse_args()
     if not args.video.is_file():
@@ -195,7 +229,8 @@ def main() -> int:
     count = 1 if args.quick else args.pairs
     if count < 1:
         parser.error("--pairs must be at least 1")
-    result = bench(args.video, count)
+    with tempfile.TemporaryDirectory(prefix="wigwag-bench-pyc-") as cache:
+        result = bench(args.video, count, bytecode_cache=None if args.no_bytecode_cache else Path(cache))
     result["missed"] = [] if args.quick else missed(result)
     if args.json:
         print(json.dumps(result, indent=2))
