@@ -163,6 +163,8 @@ def bench(video: Path, count: int, *, bytecode_cache: Path | None) -> dict[str, 
     for name, runs, field, unit in (
         ("run_wall", whole, "wall", "s"),
         ("run_peak_rss", whole, "peak_mib", "MiB"),
+        # CPU time is less sensitive than wall time to other programs' load.
+        ("run_cpu", whole, "cpu", "s"),
         ("first_frame_cpu", first, "cpu", "s"),
         ("first_frame_wall", first, "wall", "s"),
         ("help_wall", helps, "wall", "s"),
@@ -181,6 +183,7 @@ def bench(video: Path, count: int, *, bytecode_cache: Path | None) -> dict[str, 
 _LABELS = {
     "run_wall": ("whole run, wall", "bare loop"),
     "run_peak_rss": ("whole run, peak RSS", "bare loop"),
+    "run_cpu": ("whole run, CPU", "bare loop"),
     "first_frame_cpu": ("--max-frames 1, CPU", "bare loop, 1 frame"),
     "first_frame_wall": ("--max-frames 1, wall", "bare loop, 1 frame"),
     "help_wall": ("wigwag --help, wall", "python -c pass"),

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from PIL import Image
 
 __all__ = ["MAX_IMAGE_PIXELS", "checked_size", "read_image"]
 
@@ -31,6 +30,10 @@ def checked_size(path: Path, *, max_pixels: int = MAX_IMAGE_PIXELS) -> tuple[int
     Raises ValueError saying why when the header cannot be read or declares more than
     ``max_pixels`` pixels (the message gives the size and the limit).
     """
+    # Pillow is imported here, not with the module: a run on a video or a camera opens no
+    # image file and need not load it.
+    from PIL import Image
+
     try:
         with warnings.catch_warnings():
             # Pillow warns above its own, larger, limit; ours is checked below.

@@ -310,9 +310,13 @@ class NodesSpec(_Section):
     @field_validator("domain_id")
     @classmethod
     def _domain_in_range(cls, value: int | None) -> int | None:
+        if value is None:
+            return value
+        # Imported only for a given domain: ros.network's XML helpers load urllib, http
+        # and ssl, a few hundredths of a second of every run.
         from wigwag.ros.network import MAX_DOMAIN_ID
 
-        if value is not None and not 0 <= value <= MAX_DOMAIN_ID:
+        if not 0 <= value <= MAX_DOMAIN_ID:
             raise ValueError(f"must be an integer 0..{MAX_DOMAIN_ID}, got {value!r}")
         return value
 
@@ -351,6 +355,9 @@ def _check_ros_name(name: str, *, namespace: str = "/") -> None:
 def _check_discovery(range: Any, static_peers: Any) -> None:
     """ValueError unless ``range`` and ``static_peers`` are what
     :func:`wigwag.ros.network.check_discovery` accepts."""
+    if range is None and isinstance(static_peers, tuple | list) and not static_peers:
+        # Nothing to check (every run's defaults): ros.network need not be imported.
+        return
     from wigwag.ros.network import check_discovery
 
     try:
