@@ -33,6 +33,7 @@ test: lint typecheck pytest docs
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
+	$(PY) benchmarks/bench_startup.py
 	$(PY) benchmarks/bench_templates.py
 	$(PY) benchmarks/bench_hands.py
 	$(PY) benchmarks/bench_sequences.py

@@ -78,6 +78,7 @@ nav:
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
+  - Start-up and memory: performance_startup.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md
