@@ -4,6 +4,7 @@ without cycles."""
 from __future__ import annotations
 
 import ast
+import importlib
 import json
 import subprocess
 import sys
@@ -120,6 +121,21 @@ def test_a_run_on_a_video_to_the_log_robot_loads_no_heavy_library(small_video: P
     # estimator stands in for it): source, pipeline, recognizer, filter, teleop, log robot.
     args = ["run", "--source", str(small_video), "--estimator", "passthrough", "--robot", "log", "--json"]
     assert _heavy_loaded(_CLI.format(args=args)) == []
+
+
+def test_reading_a_dataset_loads_neither_scikit_learn_nor_matplotlib() -> None:
+    # wigwag record and the dataset readers go through wigwag.learn; the splits and the
+    # reports import their libraries when called.
+    code = "import wigwag.learn.datasets, wigwag.learn.report, wigwag.learn.splits, wigwag.learn.training"
+    assert _heavy_loaded(code) == []
+
+
+@pytest.mark.parametrize("package", ["wigwag.learn", "wigwag.ros"])
+def test_every_name_a_lazy_package_exports_resolves(package: str) -> None:
+    module = importlib.import_module(package)
+    missing = [name for name in module.__all__ if getattr(module, name, None) is None]
+    assert missing == []
+    assert set(module.__all__) <= set(dir(module))
 
 
 def test_the_probe_sees_a_heavy_library_when_one_is_imported() -> None:
