@@ -19,6 +19,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from wigwag import jit
 from wigwag.config import load_model
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES
 from wigwag.types import NOTHING
@@ -102,13 +103,17 @@ class AngleTemplates:
         convention: str = "image",
     ) -> None:
         self.names = list(names)
-        self.angles = np.asarray(angles, dtype=float).reshape(len(self.names), len(ARM_ANGLE_NAMES))
-        self.errors = np.asarray(errors, dtype=float).reshape(self.angles.shape)
+        self.angles = np.ascontiguousarray(
+            np.asarray(angles, dtype=float).reshape(len(self.names), len(ARM_ANGLE_NAMES))
+        )
+        self.errors = np.ascontiguousarray(np.asarray(errors, dtype=float).reshape(self.angles.shape))
         self.meanings = list(meanings) if meanings is not None else [None] * len(self.names)
         self.source = source
         #: How the angles are measured (``image`` or ``body``, see features.arm_angles).
         self.convention = convention
         self._checked = self.errors <= IGNORE_ABOVE
+        # Row -1 is what the kernel's "no template" index (-1) picks.
+        self._answers = np.array([*self.names, NOTHING], dtype=object)
 
     @classmethod
     def from_file_model(cls, model: GestureSetFile, *, source: str | None = None) -> AngleTemplates:
@@ -134,7 +139,24 @@ class AngleTemplates:
         return list(dict.fromkeys(self.names))
 
     def decision(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Names and scores for angles (N, 4); rows with NaN in a checked joint never match it."""
+        """Names and scores for angles (N, 4); rows with NaN in a checked joint never match it.
+
+        Compiled (:mod:`wigwag.jit`) unless the JIT is off; both paths give the same names
+        and bit-identical scores.
+        """
+        if jit.ENABLED:
+            x = np.ascontiguousarray(np.atleast_2d(np.asarray(angles, dtype=np.float64)))
+            best, scores = _TEMPLATE_RULE.compiled(x, self.angles, self.errors)
+            return self._answers[best], scores
+        return self._reference_decision(angles)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the template rule, before the first frame."""
+        if jit.ENABLED:
+            self.decision(np.zeros((1, len(ARM_ANGLE_NAMES))))
+
+    def _reference_decision(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The numpy form of the rule: the reference the compiled kernel is tested against."""
         x = np.mod(np.atleast_2d(np.asarray(angles, dtype=float)), 360.0)
         diff = np.abs(x[:, None, :] - self.angles[None, :, :])
         diff = np.where(diff > 180.0, 360.0 - diff, diff)
@@ -161,6 +183,67 @@ class AngleTemplates:
     def score(self, angles: np.ndarray, labels: Sequence[str]) -> float:
         """Mean accuracy against expected names."""
         return float(np.mean(self.predict(angles) == np.asarray(labels, dtype=object)))
+
+
+def _template_rule(x: np.ndarray, ref: np.ndarray, err: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rule of :meth:`AngleTemplates.decision` as loops, for numba: per row of ``x``
+    (N, J), the index of the winning template (-1: none) and its score.
+
+    It reproduces the numpy form's arithmetic step for step (the same sums in the same
+    order), so scores agree bit for bit; a row stops checking a template at its first
+    rejected joint, which is where the speed comes from with many templates.
+    """
+    n_rows, n_joints = x.shape
+    n_templates = ref.shape[0]
+    best = np.empty(n_rows, dtype=np.int64)
+    scores = np.zeros(n_rows, dtype=np.float64)
+    counts = np.zeros(n_templates, dtype=np.float64)
+    for k in range(n_templates):
+        for j in range(n_joints):
+            if err[k, j] <= IGNORE_ABOVE:
+                counts[k] += 1.0
+    for i in range(n_rows):
+        chosen = -1
+        lowest = np.inf
+        for k in range(n_templates):
+            total = 0.0
+            rejected = False
+            for j in range(n_joints):
+                if err[k, j] > IGNORE_ABOVE:
+                    continue
+                d = abs(x[i, j] % 360.0 - ref[k, j])
+                if d > 180.0:
+                    d = 360.0 - d
+                if not d <= err[k, j]:  # NaN compares False: rejected
+                    rejected = True
+                    break
+                total += d
+            if rejected:
+                continue
+            mean = total / counts[k]
+            if mean < lowest:  # the first of equal errors stays
+                lowest = mean
+                chosen = k
+        if chosen >= 0 and lowest < 180.0:
+            relative = 0.0
+            for j in range(n_joints):
+                if err[chosen, j] > IGNORE_ABOVE:
+                    continue
+                d = abs(x[i, j] % 360.0 - ref[chosen, j])
+                if d > 180.0:
+                    d = 360.0 - d
+                if err[chosen, j] > 0:
+                    relative += min(max(d / err[chosen, j], 0.0), 1.0)
+                elif d > 0:
+                    relative += 1.0
+            scores[i] = 1.0 - relative / counts[chosen]
+            best[i] = chosen
+        else:
+            best[i] = -1
+    return best, scores
+
+
+_TEMPLATE_RULE = jit.Kernel(_template_rule)
 
 
 def angle_row(angles: Mapping[str, float]) -> np.ndarray:

@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wigwag import jit
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import VectorQuantizer, discretise
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
@@ -96,6 +97,7 @@ class HMMSequenceClassifier(SequenceClassifier):
     scale_: np.ndarray
 
     _stacked: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # class models, stacked
+    _log_stacked: tuple[np.ndarray, np.ndarray] | None = None  # log start and transitions, stacked
 
     def __init__(
         self,
@@ -196,7 +198,7 @@ class HMMSequenceClassifier(SequenceClassifier):
             self.scale_ = np.where(std > 1e-9, std, 1.0)
         observations = self._observations(sequences)
         self.models_ = []
-        self._stacked = None
+        self._stacked = self._log_stacked = None
         with _quiet_hmmlearn():
             for name in self.classes_:
                 mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
@@ -276,7 +278,35 @@ class HMMSequenceClassifier(SequenceClassifier):
         observations = self._observations(sequences)
         if self.emission == "discrete":
             return np.array([self._discrete_forward(obs.ravel()) for obs in observations])
+        if jit.ENABLED:
+            return np.array([self._gaussian_forward(obs) for obs in observations])
         return np.array([[model.score(obs) for model in self.models_] for obs in observations])
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the forward pass, before the first sequence."""
+        if not jit.ENABLED or not hasattr(self, "models_"):
+            return
+        if self.emission == "discrete":
+            self._discrete_forward(np.zeros(2, dtype=np.int64))
+        else:
+            self._gaussian_forward(np.zeros((2, self.n_features_in_)))
+
+    def _gaussian_forward(self, frames: np.ndarray) -> np.ndarray:
+        """Log-space forward log-likelihood of one standardised sequence under every class,
+        compiled: hmmlearn's own emission log-densities, then the recursion of its
+        ``score`` (which it runs class by class with Python around each call)."""
+        framelogprob = np.stack([model._compute_log_likelihood(frames) for model in self.models_])
+        if self._log_stacked is None:
+            with np.errstate(divide="ignore"):  # zero transitions are -inf in log space
+                self._log_stacked = (
+                    np.log(np.stack([m.startprob_ for m in self.models_])),
+                    np.log(np.stack([m.transmat_ for m in self.models_])),
+                )
+        log_start, log_transmat = self._log_stacked
+        result: np.ndarray = _LOG_FORWARD.compiled(
+            np.ascontiguousarray(framelogprob), log_start, log_transmat
+        )
+        return result
 
     def _discrete_forward(self, symbols: np.ndarray) -> np.ndarray:
         """Scaled forward log-likelihood of one symbol sequence under every class at once.
@@ -289,9 +319,14 @@ class HMMSequenceClassifier(SequenceClassifier):
             self._stacked = (
                 np.stack([m.startprob_ for m in self.models_]),
                 np.stack([m.transmat_ for m in self.models_]),
-                np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1),  # (K, C, N)
-            )
+                np.ascontiguousarray(np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1)),
+            )  # start (C, N), transmat (C, N, N), emission (K, C, N)
         start, transmat, emission = self._stacked
+        if jit.ENABLED:
+            result_: np.ndarray = _SCALED_FORWARD.compiled(
+                start, transmat, emission, np.ascontiguousarray(symbols, dtype=np.int64)
+            )
+            return result_
         # A class with zero emission probabilities (emission_floor=0) can find a sequence
         # impossible: its scale is 0, its log-likelihood -inf, and dividing by that 0 would
         # turn it into NaN.
@@ -348,7 +383,7 @@ class HMMSequenceClassifier(SequenceClassifier):
     def _restore(self, arrays: ModelArrays) -> None:
         n, d, k = self.n_states, self.n_features_in_, self.n_symbols
         self.models_ = []
-        self._stacked = None
+        self._stacked = self._log_stacked = None
         for c in range(len(self.classes_)):
             model = self._new_model()
             model.startprob_ = arrays.stochastic(f"c{c}.startprob", (n,))
@@ -475,6 +510,80 @@ class FusedHMMClassifier(SequenceClassifier):
             member.classes_, member.n_features_in_ = self.classes_, len(cols)
             member._restore(arrays.under(f"m{g}."))
             self.members_.append(member)
+
+
+def _scaled_forward(
+    start: np.ndarray, transmat: np.ndarray, emission: np.ndarray, symbols: np.ndarray
+) -> np.ndarray:
+    """``_discrete_forward``'s recursion as loops, for numba: start (C, N), transmat
+    (C, N, N), emission (K, C, N), symbols (T,) → log-likelihoods (C,)."""
+    n_classes, n_states = start.shape
+    total = np.zeros(n_classes)
+    alpha = np.empty(n_states)
+    nxt = np.empty(n_states)
+    for c in range(n_classes):
+        scale = 0.0
+        for j in range(n_states):
+            alpha[j] = start[c, j] * emission[symbols[0], c, j]
+            scale += alpha[j]
+        total[c] = np.log(scale)
+        if scale > 0:
+            for j in range(n_states):
+                alpha[j] /= scale
+        for t in range(1, symbols.shape[0]):
+            s = symbols[t]
+            scale = 0.0
+            for m in range(n_states):
+                acc = 0.0
+                for j in range(n_states):
+                    acc += alpha[j] * transmat[c, j, m]
+                nxt[m] = acc * emission[s, c, m]
+                scale += nxt[m]
+            total[c] += np.log(scale)
+            divisor = scale if scale > 0 else 1.0
+            for m in range(n_states):
+                alpha[m] = nxt[m] / divisor
+    return total
+
+
+def _log_forward(framelogprob: np.ndarray, log_start: np.ndarray, log_transmat: np.ndarray) -> np.ndarray:
+    """hmmlearn's log-space forward pass as loops, for numba: frame log-densities (C, T, N),
+    log start (C, N), log transitions (C, N, N) → log-likelihoods (C,)."""
+    n_classes, n_frames, n_states = framelogprob.shape
+    total = np.empty(n_classes)
+    alpha = np.empty(n_states)
+    nxt = np.empty(n_states)
+    for c in range(n_classes):
+        for j in range(n_states):
+            alpha[j] = log_start[c, j] + framelogprob[c, 0, j]
+        for t in range(1, n_frames):
+            for m in range(n_states):
+                peak = -np.inf
+                for j in range(n_states):
+                    peak = max(peak, alpha[j] + log_transmat[c, j, m])
+                if peak == -np.inf:
+                    nxt[m] = -np.inf
+                else:
+                    acc = 0.0
+                    for j in range(n_states):
+                        acc += np.exp(alpha[j] + log_transmat[c, j, m] - peak)
+                    nxt[m] = peak + np.log(acc) + framelogprob[c, t, m]
+            alpha[:] = nxt
+        peak = -np.inf
+        for j in range(n_states):
+            peak = max(peak, alpha[j])
+        if peak == -np.inf:
+            total[c] = -np.inf
+        else:
+            acc = 0.0
+            for j in range(n_states):
+                acc += np.exp(alpha[j] - peak)
+            total[c] = peak + np.log(acc)
+    return total
+
+
+_SCALED_FORWARD = jit.Kernel(_scaled_forward)
+_LOG_FORWARD = jit.Kernel(_log_forward)
 
 
 def _slice_columns(columns: slice) -> list[int]:
