@@ -31,6 +31,17 @@ def test_importing_a_light_package_loads_no_heavy_library(module: str) -> None:
     assert sorted(loaded.intersection(HEAVY)) == []
 
 
+@pytest.mark.parametrize(
+    "module", ["wigwag.recognizers", "wigwag.robots", "wigwag.control", "wigwag.features", "wigwag.app"]
+)
+def test_importing_a_package_does_not_load_the_jit_compiler(module: str) -> None:
+    # numba takes about half a second to import: only a kernel's first use may load it.
+    code = f"import json, sys; import {module}; print(json.dumps(sorted(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    loaded = {name.partition(".")[0] for name in json.loads(done.stdout)}
+    assert sorted(loaded.intersection({"numba", "llvmlite"})) == []
+
+
 def test_simulating_a_robot_in_a_world_loads_no_plotting_library() -> None:
     code = (
         "import sys; from wigwag.robots import SimRobot; from wigwag.types import NavigateTo\n"

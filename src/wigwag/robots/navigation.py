@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wigwag import jit
 from wigwag.robots.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 
 __all__ = [
@@ -118,6 +119,25 @@ def astar(blocked: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
     width = cols + 2
     padded = np.zeros((rows + 2, width), dtype=bool)
     padded[1:-1, 1:-1] = free
+    if jit.ENABLED:
+        source, target = (start[0] + 1) * width + start[1] + 1, (goal[0] + 1) * width + goal[1] + 1
+        nodes = _ASTAR.compiled(padded.view(np.uint8).ravel(), width, source, target)
+        if len(nodes) == 0:
+            return None
+        r_all, c_all = np.divmod(nodes, width)
+        return list(zip((r_all - 1).tolist(), (c_all - 1).tolist(), strict=True))
+    return _reference_astar(padded, start, goal)
+
+
+def warm_up_planner() -> None:
+    """Compile (or load from the cache) A*, so the first plan is not slowed by it."""
+    if jit.ENABLED:
+        astar(np.zeros((3, 3), dtype=bool), (0, 0), (2, 2))
+
+
+def _reference_astar(padded: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
+    """A* in Python over the padded free-cell array: the reference for :func:`_astar_cells`."""
+    width = padded.shape[1]
     open_cells = padded.ravel().tolist()
     rr, cc = np.divmod(np.arange(padded.size), width)
     h_all = _octile(np.abs(rr - (goal[0] + 1)), np.abs(cc - (goal[1] + 1))).tolist()
@@ -161,6 +181,128 @@ def astar(blocked: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
         node = parent[node]
     path.reverse()
     return path
+
+
+def _astar_cells(open_cells: np.ndarray, width: int, source: int, target: int) -> np.ndarray:
+    """:func:`_reference_astar` as loops, for numba: over the flat padded grid
+    ``open_cells`` (uint8, 1 = free) of row length ``width``, the flat indices of the path
+    from ``source`` to ``target`` (both included), or an empty array.
+
+    Its binary heap orders entries by (f, h, cell), as the reference's ``heapq`` of
+    tuples does; that order is total, so both pop the same cells in the same order and
+    find the same path, ties included.
+    """
+    size = open_cells.shape[0]
+    goal_r, goal_c = target // width, target % width
+    # One byte per cell: 0 blocked, 1 free, 2 free and closed (expanded).
+    state = open_cells.copy()
+    g = np.full(size, np.int64(1) << 62, dtype=np.int64)
+    parent = np.full(size, -1, dtype=np.int64)
+    steps = np.empty(8, dtype=np.int64)
+    costs = np.empty(8, dtype=np.int64)
+    side_r = np.empty(8, dtype=np.int64)
+    side_c = np.empty(8, dtype=np.int64)
+    for k in range(8):
+        dr, dc, cost = _MOVES[k]
+        steps[k] = dr * width + dc
+        costs[k] = cost
+        side_r[k] = dr * width
+        side_c[k] = dc
+    # Rows (f, h, cell): an entry's three keys share a cache line.
+    heap = np.empty((1024, 3), dtype=np.int64)
+    dr0, dc0 = abs(source // width - goal_r), abs(source % width - goal_c)
+    h0 = _STRAIGHT * max(dr0, dc0) + (_DIAGONAL - _STRAIGHT) * min(dr0, dc0)
+    heap[0, 0], heap[0, 1], heap[0, 2] = h0, h0, source
+    length = 1
+    g[source] = 0
+    while length > 0:
+        node = heap[0, 2]
+        # Pop: move the last entry to the root and sift it down.
+        length -= 1
+        if length > 0:
+            f_x, h_x, n_x = heap[length, 0], heap[length, 1], heap[length, 2]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= length:
+                    break
+                right = child + 1
+                if right < length:
+                    f_l, f_r = heap[child, 0], heap[right, 0]
+                    if f_r < f_l or (
+                        f_r == f_l
+                        and (
+                            heap[right, 1] < heap[child, 1]
+                            or (heap[right, 1] == heap[child, 1] and heap[right, 2] < heap[child, 2])
+                        )
+                    ):
+                        child = right
+                f_c = heap[child, 0]
+                if f_c < f_x or (
+                    f_c == f_x and (heap[child, 1] < h_x or (heap[child, 1] == h_x and heap[child, 2] < n_x))
+                ):
+                    heap[i, 0], heap[i, 1], heap[i, 2] = f_c, heap[child, 1], heap[child, 2]
+                    i = child
+                else:
+                    break
+            heap[i, 0], heap[i, 1], heap[i, 2] = f_x, h_x, n_x
+        if state[node] == 2:
+            continue
+        if node == target:
+            break
+        state[node] = 2
+        g_node = g[node]
+        for k in range(8):
+            nxt = node + steps[k]
+            if state[nxt] != 1:
+                continue
+            if (
+                side_c[k] != 0
+                and side_r[k] != 0
+                and (state[node + side_r[k]] == 0 or state[node + side_c[k]] == 0)
+            ):
+                continue
+            g_next = g_node + costs[k]
+            if g_next < g[nxt]:
+                g[nxt] = g_next
+                parent[nxt] = node
+                dr, dc = abs(nxt // width - goal_r), abs(nxt % width - goal_c)
+                h = _STRAIGHT * max(dr, dc) + (_DIAGONAL - _STRAIGHT) * min(dr, dc)
+                if length == heap.shape[0]:
+                    grown = np.empty((2 * length, 3), dtype=np.int64)
+                    grown[:length] = heap
+                    heap = grown
+                # Push: sift the new entry up from the end.
+                f_x = g_next + h
+                i = length
+                length += 1
+                while i > 0:
+                    up = (i - 1) // 2
+                    f_u = heap[up, 0]
+                    if f_x < f_u or (
+                        f_x == f_u and (h < heap[up, 1] or (h == heap[up, 1] and nxt < heap[up, 2]))
+                    ):
+                        heap[i, 0], heap[i, 1], heap[i, 2] = f_u, heap[up, 1], heap[up, 2]
+                        i = up
+                    else:
+                        break
+                heap[i, 0], heap[i, 1], heap[i, 2] = f_x, h, nxt
+    if parent[target] < 0:
+        return np.empty(0, dtype=np.int64)
+    count = 1
+    node = target
+    while parent[node] >= 0:
+        node = parent[node]
+        count += 1
+    path = np.empty(count, dtype=np.int64)
+    node = target
+    for i in range(count - 1, -1, -1):
+        path[i] = node
+        node = parent[node]
+    return path
+
+
+_ASTAR = jit.Kernel(_astar_cells)
 
 
 def line_of_sight(blocked: np.ndarray, a: Cell, b: Cell, *, half_width: float = _SHORTCUT_HALF_WIDTH) -> bool:
