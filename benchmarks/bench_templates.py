@@ -1,10 +1,22 @@
-"""Throughput of the vectorised angle-template classifier against seed 000's Figure 20 loop.
+"""Speed of the angle-template rule: compiled (numba), numpy reference, and seed 000's loop.
 
-Angles come from every row of the BODY_25 pose dataset (pose-classification-kit). Both
-classifiers run in this process on the same rows, once with seed 000's own gestures.yaml
-and once with the shipped marshalling set; each timing is the median of 5 repeats. Exits 1
-if the two disagree on any row whose four angles are all known; exits 0 with "skipped"
-when the shared data folder is absent.
+Three measurements, each the median of interleaved repeats (the forms take turns, so load
+from other processes hits them alike):
+
+- real rows: every row of the BODY_25 pose dataset (pose-classification-kit) through
+  seed 000's own gestures.yaml and the shipped marshalling set: ``predict`` (compiled),
+  the numpy reference and the literal Figure 20 loop, which must all agree on every row
+  whose four angles are known (compiled and numpy on every row, scores bit for bit);
+- one frame: ``decision`` of one (1, 4) row, as the live recognizer calls it per frame;
+- many templates: random angles against 10, 100 and 1000 random templates; ``predict``
+  against the bare compiled kernel (no names) and the numpy reference.
+
+Goals (issue 15), checked in full mode only: one frame within 5 µs, and ``predict`` within
+2x of the bare kernel at 10 to 1000 templates. ``--quick`` uses fewer rows and 3 repeats
+and checks only that the forms agree. Exits 1 on a disagreement or (full mode) a missed
+goal; the real-row part is skipped when the shared data folder is absent::
+
+    .venv/bin/python benchmarks/bench_templates.py [--quick] [--json out.json]
 """
 
 from __future__ import annotations
@@ -13,7 +25,7 @@ import argparse
 import json
 import statistics
 import sys
-import timeit
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -22,9 +34,11 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from wigwag import jit
 from wigwag.app import load_gestures
-from wigwag.features.arm_angles import ARM_ANGLE_NAMES, ARM_JOINT_NAMES, arm_angles_from_joints
-from wigwag.recognizers import AngleTemplates, angle_row, literal_figure20_classify
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.recognizers import AngleTemplates, literal_figure20_classify
+from wigwag.recognizers.angle_templates import _TEMPLATE_RULE
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.types import NOTHING
@@ -32,9 +46,10 @@ from wigwag.types import NOTHING
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 POSES_CSV = DATA / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
 SEED_GESTURES = DATA / "body_poses" / "openpose_gesture_control" / "gestures.yaml"
-REPEATS = 5
+ONE_FRAME_GOAL_US = 5.0
+BATCH_GOAL_RATIO = 2.0
 
-console = Console()
+console = Console(width=100)
 
 
 def load_angles(path: Path) -> np.ndarray:
@@ -43,80 +58,174 @@ def load_angles(path: Path) -> np.ndarray:
     return arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
 
 
-def median_seconds(run: Callable[[], object]) -> float:
-    return statistics.median(timeit.repeat(run, number=1, repeat=REPEATS))
+def interleaved(runs: dict[str, Callable[[], object]], repeats: int, number: int = 1) -> dict[str, float]:
+    """Median seconds per call of each run over ``repeats`` turns of ``number`` calls."""
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            started = time.perf_counter()
+            for _ in range(number):
+                run()
+            times[name].append((time.perf_counter() - started) / number)
+    return {name: statistics.median(values) for name, values in times.items()}
 
 
-def bench(templates: AngleTemplates, angles: np.ndarray) -> dict[str, Any]:
+def reference(templates: AngleTemplates, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    with jit.disabled():
+        return templates.decision(angles)
+
+
+def real_rows(templates: AngleTemplates, angles: np.ndarray, repeats: int) -> dict[str, Any]:
     names, values, errors = templates.names, templates.angles.tolist(), templates.errors.tolist()
     rows = angles.tolist()
 
     def literal() -> list[str]:
         return [literal_figure20_classify(names, values, errors, row) for row in rows]
 
-    batch_s = median_seconds(lambda: templates.predict(angles))
-    literal_s = median_seconds(literal)
+    seconds = interleaved(
+        {
+            "compiled": lambda: templates.predict(angles),
+            "numpy": lambda: reference(templates, angles),
+            "literal": literal,
+        },
+        repeats,
+    )
+    compiled_names, compiled_scores = templates.decision(angles)
+    numpy_names, numpy_scores = reference(templates, angles)
     complete = ~np.isnan(angles).any(axis=1)
-    vectorised = templates.predict(angles)[complete]
-    reference = np.array(literal(), dtype=object)[complete]
-
-    named = dict(zip(ARM_ANGLE_NAMES, angles[complete][0].tolist(), strict=True))
-    calls = 5_000
-    single = timeit.Timer(lambda: templates.predict(angle_row(named))[0]).repeat(repeat=REPEATS, number=calls)
+    loop = np.array(literal(), dtype=object)
     return {
         "templates": len(names),
         "rows": len(angles),
-        "batch_per_s": len(angles) / batch_s,
-        "literal_per_s": len(angles) / literal_s,
-        "speed_up": literal_s / batch_s,
+        **{f"{name}_rows_per_s": len(angles) / s for name, s in seconds.items()},
+        "compiled_vs_numpy": seconds["numpy"] / seconds["compiled"],
+        "compiled_vs_literal": seconds["literal"] / seconds["compiled"],
         "complete_rows": int(complete.sum()),
-        "agree": int((vectorised == reference).sum()),
-        "matched_a_gesture": int((reference != NOTHING).sum()),
-        "classify_ns": statistics.median(single) / calls * 1e9,
-        "literal_ns": literal_s / len(angles) * 1e9,
+        "literal_agrees": int((compiled_names[complete] == loop[complete]).sum()),
+        "numpy_agrees": bool(
+            (compiled_names == numpy_names).all() and np.array_equal(compiled_scores, numpy_scores)
+        ),
+        "matched_a_gesture": int((loop[complete] != NOTHING).sum()),
+    }
+
+
+def one_frame(templates: AngleTemplates, repeats: int, calls: int) -> dict[str, float]:
+    row = np.array([[85.0, 95.0, 270.0, 180.0]])
+    seconds = interleaved(
+        {"compiled": lambda: templates.decision(row), "numpy": lambda: reference(templates, row)},
+        repeats,
+        calls,
+    )
+    return {"compiled_us": seconds["compiled"] * 1e6, "numpy_us": seconds["numpy"] * 1e6}
+
+
+def many_templates(count: int, rows: int, repeats: int) -> dict[str, Any]:
+    rng = np.random.default_rng(count)
+    errors = rng.choice([15.0, 30.0, 60.0, 360.0], (count, 4))
+    errors[:, 0] = 45.0
+    templates = AngleTemplates([f"g{i}" for i in range(count)], rng.uniform(0, 360, (count, 4)), errors)
+    angles = rng.uniform(0, 360, (rows, 4))
+    seconds = interleaved(
+        {
+            "predict": lambda: templates.predict(angles),
+            "kernel": lambda: _TEMPLATE_RULE.compiled(angles, templates.angles, templates.errors),
+            "numpy": lambda: reference(templates, angles),
+        },
+        repeats,
+    )
+    names, scores = templates.decision(angles)
+    numpy_names, numpy_scores = reference(templates, angles)
+    return {
+        "templates": count,
+        **{f"{name}_rows_per_s": rows / s for name, s in seconds.items()},
+        "predict_over_kernel": seconds["predict"] / seconds["kernel"],
+        "numpy_over_predict": seconds["numpy"] / seconds["predict"],
+        "agree": bool((names == numpy_names).all() and np.array_equal(scores, numpy_scores)),
     }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer rows, 3 repeats; no goal check")
     parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
     args = parser.parse_args()
-    missing = [str(p) for p in (POSES_CSV, SEED_GESTURES) if not p.exists()]
-    if missing:
-        console.print(f"skipped: {', '.join(missing)} absent", highlight=False)
-        return 0
+    if not jit.ENABLED:
+        console.print("WIGWAG_NO_JIT is set: nothing compiled to compare", highlight=False)
+        return 1
+    repeats = 3 if args.quick else 7
+    marshalling = load_gestures("marshalling")
+    started = time.perf_counter()
+    marshalling.warm_up()
+    results: dict[str, Any] = {"warm_up_s": time.perf_counter() - started}
+    agree = True
 
-    angles = load_angles(POSES_CSV)
-    sets = {
-        "seed 000 gestures.yaml": AngleTemplates.load(SEED_GESTURES),
-        "marshalling": load_gestures("marshalling"),
-    }
-    results = {name: bench(templates, angles) for name, templates in sets.items()}
+    if POSES_CSV.exists() and SEED_GESTURES.exists():
+        angles = load_angles(POSES_CSV)
+        if args.quick:
+            angles = angles[::10]
+        sets = {"seed 000 gestures.yaml": AngleTemplates.load(SEED_GESTURES), "marshalling": marshalling}
+        real = {name: real_rows(templates, angles, repeats) for name, templates in sets.items()}
+        results["real_rows"] = real
+        table = Table(title=f"angle templates on {len(angles)} BODY_25 rows (median of {repeats})")
+        table.add_column("")
+        for name in real:
+            table.add_column(name, justify="right")
+        cells = {
+            "templates": lambda r: str(r["templates"]),
+            "compiled predict, rows/s": lambda r: f"{r['compiled_rows_per_s']:,.0f}",
+            "numpy reference, rows/s": lambda r: f"{r['numpy_rows_per_s']:,.0f}",
+            "Figure 20 loop, rows/s": lambda r: f"{r['literal_rows_per_s']:,.0f}",
+            "compiled vs numpy": lambda r: f"{r['compiled_vs_numpy']:.1f}x",
+            "compiled vs Figure 20 loop": lambda r: f"{r['compiled_vs_literal']:.1f}x",
+            "rows with all 4 angles": lambda r: str(r["complete_rows"]),
+            "  of which a gesture (not nothing)": lambda r: str(r["matched_a_gesture"]),
+            "  agreement with the loop": lambda r: f"{r['literal_agrees']} / {r['complete_rows']}",
+            "compiled == numpy (names, scores)": lambda r: str(r["numpy_agrees"]),
+        }
+        for label, cell in cells.items():
+            table.add_row(label, *(cell(r) for r in real.values()))
+        console.print(table)
+        agree &= all(r["literal_agrees"] == r["complete_rows"] and r["numpy_agrees"] for r in real.values())
+    else:
+        console.print(f"real rows skipped: {POSES_CSV} or {SEED_GESTURES} absent", highlight=False)
 
-    table = Table(title=f"angle templates on {len(angles)} BODY_25 rows (median of {REPEATS})")
+    frame = one_frame(marshalling, repeats, 500 if args.quick else 5000)
+    results["one_frame"] = frame
+    counts = (10, 100, 1000)
+    many = [many_templates(count, 2000 if args.quick else 20000, repeats) for count in counts]
+    results["many_templates"] = many
+    table = Table(title=f"one frame and many templates (median of {repeats})")
     table.add_column("")
-    for name in results:
-        table.add_column(name, justify="right")
-    rows = {
-        "templates": lambda r: str(r["templates"]),
-        "predict, classifications/s": lambda r: f"{r['batch_per_s']:,.0f}",
-        "Figure 20 loop, classifications/s": lambda r: f"{r['literal_per_s']:,.0f}",
-        "speed-up": lambda r: f"{r['speed_up']:.1f}x",
-        "Figure 20 loop, ns per row": lambda r: f"{r['literal_ns']:,.0f}",
-        "predict(angle_row({...})), ns per call": lambda r: f"{r['classify_ns']:,.0f}",
-        "rows with all 4 angles": lambda r: str(r["complete_rows"]),
-        "  of which a gesture (not nothing)": lambda r: str(r["matched_a_gesture"]),
-        "  agreement": lambda r: f"{r['agree']} / {r['complete_rows']}",
-    }
-    for label, cell in rows.items():
-        table.add_row(label, *(cell(r) for r in results.values()))
+    table.add_column("one frame", justify="right")
+    for count in counts:
+        table.add_column(f"{count} templates", justify="right")
+    table.add_row("compiled decision, µs", f"{frame['compiled_us']:.2f}", "", "", "")
+    table.add_row("numpy reference, µs", f"{frame['numpy_us']:.1f}", "", "", "")
+    table.add_row("predict, rows/s", "", *(f"{m['predict_rows_per_s']:,.0f}" for m in many))
+    table.add_row("bare compiled kernel, rows/s", "", *(f"{m['kernel_rows_per_s']:,.0f}" for m in many))
+    table.add_row("numpy reference, rows/s", "", *(f"{m['numpy_rows_per_s']:,.0f}" for m in many))
+    table.add_row("predict time / kernel time", "", *(f"{m['predict_over_kernel']:.2f}" for m in many))
+    table.add_row("numpy time / predict time", "", *(f"{m['numpy_over_predict']:.1f}x" for m in many))
+    table.add_row("compiled == numpy", "", *(str(m["agree"]) for m in many))
     console.print(table)
-    disagree = {name: r["complete_rows"] - r["agree"] for name, r in results.items()}
-    verdict = "PASS" if not any(disagree.values()) else f"FAIL {disagree}"
-    console.print(f"vectorised and Figure 20 loop agree on every complete row: {verdict}", highlight=False)
+    agree &= all(m["agree"] for m in many)
+    console.print(
+        f"compiled, numpy and Figure 20 forms agree: {'PASS' if agree else 'FAIL'}", highlight=False
+    )
+    ok = agree
+    if not args.quick:
+        goals = {
+            f"one frame <= {ONE_FRAME_GOAL_US:g} µs": frame["compiled_us"] <= ONE_FRAME_GOAL_US,
+            f"predict within {BATCH_GOAL_RATIO:g}x of the kernel": all(
+                m["predict_over_kernel"] <= BATCH_GOAL_RATIO for m in many
+            ),
+        }
+        for goal, met in goals.items():
+            console.print(f"goal: {goal}: {'PASS' if met else 'FAIL'}", highlight=False)
+        ok &= all(goals.values())
     if args.json is not None:
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
-    return 1 if any(disagree.values()) else 0
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

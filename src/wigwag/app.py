@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, Field, ValidationError
 
+from wigwag import jit
 from wigwag.config import (
     given_options,
     load_document,
@@ -172,6 +173,8 @@ def build_pipeline(
                 robot_backend.close(0.0)  # ours: a ros2 robot has joined DDS
             raise
     minimap = _minimap(robot_backend, controller)
+    # Compile now, not on the first frames; teleop never plans a path, an automaton may.
+    jit.warm_up(recognizer, robot_backend if isinstance(controller, Sequencer) else None)
     watchdog: float | None
     if spec.controller.watchdog is None:
         realtime = source.live or (isinstance(robot_backend, Realtime) and robot_backend.realtime)
@@ -204,6 +207,7 @@ def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Pe
     recognizer, _, profile = _recognizer_stage(spec, describe=False)
     stability, _ = teleop_stages(profile, filter_overrides=spec.filter.overrides())
     estimator = create_estimator("passthrough") if source is None else estimator_stage(spec, source)
+    jit.warm_up(recognizer)
     return Perception(
         estimator=estimator, tracker=_tracker_stage(spec), recognizer=recognizer, stability=stability
     )
@@ -220,6 +224,7 @@ def actuation_from_spec(
     with _said_with_origin(spec):
         _, controller = _control_stages(spec, profile, classes, recorder=recorder)
         check_robot_carries_out(controller, robot)
+    jit.warm_up(robot if isinstance(controller, Sequencer) else None)
     return Actuation(controller=controller, robot=robot)
 
 
@@ -485,6 +490,7 @@ def run_macro(
     if not step.accepted:
         raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
     actuation = Actuation(controller=sequencer, robot=robot)
+    jit.warm_up(robot)
     log: list[dict[str, Any]] = []
     t = 0.0
     pending = list(step.commands)

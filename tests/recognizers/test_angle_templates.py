@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from wigwag import jit
 from wigwag.app import load_gestures
 from wigwag.config import shipped_configs
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_ANGLE_NAMES
 from wigwag.recognizers import AngleTemplates, angle_row, literal_figure20_classify
+from wigwag.recognizers.angle_templates import _TEMPLATE_RULE
 from wigwag.types import NOTHING
 
 TWO = """\
@@ -147,3 +150,70 @@ def test_a_gesture_ignoring_every_joint_is_a_config_error_with_its_line(tmp_path
     path.write_text("gestures:\n  - gesture_name: any\n    right_shoulder: {angle: 0, error: 200}\n")
     with pytest.raises(ConfigError, match=r"g\.yaml:2: gestures\[0\]: .*ignores every joint"):
         AngleTemplates.load(path)
+
+
+needs_jit = pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+
+
+def _both(templates: AngleTemplates, angles: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    compiled = templates.decision(angles)
+    with jit.disabled():
+        reference = templates.decision(angles)
+    return compiled, reference
+
+
+@needs_jit
+@pytest.mark.parametrize("count", [1, 10, 300])
+def test_the_compiled_rule_gives_the_numpy_rules_names_and_exact_scores(count: int) -> None:
+    rng = np.random.default_rng(count)
+    refs = rng.choice([0.0, 45.0, 90.0, 180.0, 270.0, 355.0], (count, 4)) + rng.uniform(-5, 5, (count, 4))
+    errors = rng.choice([0.0, 10.0, 30.0, 90.0, 180.0, 181.0, 360.0], (count, 4))
+    errors[:, 0] = np.minimum(errors[:, 0], 90.0)  # every template checks a joint
+    templates = AngleTemplates([f"g{i % 4}" for i in range(count)], np.mod(refs, 360.0), errors)
+    angles = rng.uniform(-720, 720, (4000, 4))
+    angles[:1500] = np.round(refs[rng.integers(count, size=1500)] + rng.normal(0, 8, (1500, 4)))
+    angles[:100] = np.mod(refs[rng.integers(count, size=100)], 360.0)  # exact: zero tolerances match
+    angles[rng.random(angles.shape) < 0.05] = np.nan
+    (names, scores), (ref_names, ref_scores) = _both(templates, angles)
+    assert names.tolist() == ref_names.tolist()
+    np.testing.assert_array_equal(scores, ref_scores)
+    assert (names != NOTHING).sum() > 100
+
+
+@needs_jit
+def test_equal_templates_tie_to_the_first_in_both_forms() -> None:
+    angles = np.array([[90.0, 90.0, 0.0, 0.0]] * 2)
+    errors = np.array([[20.0, 20.0, 360.0, 360.0]] * 2)
+    templates = AngleTemplates(["first", "second"], angles, errors)
+    (names, _), (ref_names, _) = _both(templates, np.array([[95.0, 85.0, 1.0, 2.0]]))
+    assert names.tolist() == ref_names.tolist() == ["first"]
+
+
+@needs_jit
+def test_after_warm_up_the_first_frame_runs_compiled_code() -> None:
+    templates = load_gestures("marshalling")
+    templates.warm_up()
+    assert _TEMPLATE_RULE.signatures
+    started = time.perf_counter()
+    templates.decision(np.array([[10.0, 20.0, 30.0, 40.0]]))
+    assert time.perf_counter() - started < 0.05  # compiling takes seconds
+
+
+@needs_jit
+@pytest.mark.realdata
+def test_the_compiled_rule_agrees_with_numpy_on_every_real_body25_row(
+    shared_data: Path, seed_file: Path
+) -> None:
+    from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+    from wigwag.skeletons import joints
+    from wigwag.sources.datasets import read_body_pose_csv
+
+    path = shared_data / "body_poses" / "body25_poses" / "BodyPose_Dataset.csv"
+    if not path.exists():
+        pytest.skip(f"real data not found at {path}")
+    data = read_body_pose_csv(path)
+    angles = arm_angles_from_joints(joints(data.layout, data.points, ARM_JOINT_NAMES))
+    for templates in (load_gestures("marshalling"), AngleTemplates.load(seed_file)):
+        (names, scores), (ref_names, ref_scores) = _both(templates, angles)
+        assert names.tolist() == ref_names.tolist()
+        np.testing.assert_array_equal(scores, ref_scores)

@@ -39,6 +39,11 @@ class ArmPoseRecognizer:
             return self.model.classes_
         return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
 
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the template rule before the first frame."""
+        if isinstance(self.model, AngleTemplates):
+            self.model.warm_up()
+
     def predict(self, layout: Layout, points: np.ndarray, world: np.ndarray | None = None) -> np.ndarray:
         """Names (``nothing`` included) for rows of image keypoints (N, J, 2) in ``layout``,
         one scale on both axes, and their 3D ``world`` keypoints when known (a dataset's rows)."""

@@ -41,6 +41,7 @@ from typing import Any, Protocol, TypedDict
 
 import numpy as np
 
+from wigwag import jit
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import history_features
 from wigwag.recognizers.base import Recognizer
@@ -372,6 +373,10 @@ class DynamicHandRecognizer:
         if self.flip_x:
             tips[:, 0] = 1.0 - tips[:, 0]
         return tips.ravel()
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the sequence models' kernels before the first frame."""
+        jit.warm_up(self.detector, self.labeller)
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """The dynamic gesture while one is held, nothing while one is performed, else the

@@ -23,6 +23,7 @@ from wigwag.robots.navigation import (
     line_of_sight,
     path_length,
     plan_path,
+    warm_up_planner,
 )
 from wigwag.robots.world import World
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
@@ -208,6 +209,11 @@ class SimRobot:
         self._seen_from = (x, y)
         if self.world is not None:
             self.world.reveal(x, y)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the A* planner, so the first NavigateTo is not
+        slowed by it; a no-op when the JIT is off."""
+        warm_up_planner()
 
     def describe(self) -> str:
         """For a run's summary: the simulator and its world."""

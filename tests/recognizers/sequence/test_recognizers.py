@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from wigwag import jit
 from wigwag.errors import ConfigError
 from wigwag.features.rocket import (
     MINIROCKET_KERNELS,
@@ -217,6 +218,27 @@ def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) ->
     ours = np.array([model._discrete_forward(obs.ravel()) for obs in observations])
     theirs = np.array([[hmm.score(obs) for hmm in model.models_] for obs in observations])
     np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"emission": "discrete"},
+        {"emission": "discrete", "emission_floor": 0.0},
+        {"emission": "gaussian"},
+        {"emission": "gaussian", "covariance_type": "tied", "center": True},
+    ],
+)
+def test_the_compiled_forward_pass_equals_the_reference(options: dict[str, object], data: Data) -> None:
+    (X, y, lengths), (Xt, _, lt) = data
+    model = create_sequence_recognizer("hmm", n_iter=5, **options).fit(X, y, lengths)
+    model.warm_up()
+    compiled = model.log_likelihood(Xt, lt)
+    with jit.disabled():
+        reference = model.log_likelihood(Xt, lt)  # numpy (discrete) or hmmlearn's score (gaussian)
+    np.testing.assert_allclose(compiled, reference, rtol=1e-10, atol=1e-8)
+    assert (compiled.argmax(axis=1) == reference.argmax(axis=1)).all()
 
 
 def test_dtw_channel_scaling_lets_a_small_unit_channel_count_and_survives_saving(tmp_path: Path) -> None:
