@@ -228,9 +228,13 @@ def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) ->
         {"emission": "discrete", "emission_floor": 0.0},
         {"emission": "gaussian"},
         {"emission": "gaussian", "covariance_type": "tied", "center": True},
+        {"emission": "gaussian", "covariance_type": "spherical"},
+        {"emission": "gaussian", "covariance_type": "full"},
     ],
 )
-def test_the_compiled_forward_pass_equals_the_reference(options: dict[str, object], data: Data) -> None:
+def test_the_compiled_forward_pass_equals_the_reference(
+    options: dict[str, object], data: Data, tmp_path: Path
+) -> None:
     (X, y, lengths), (Xt, _, lt) = data
     model = create_sequence_recognizer("hmm", n_iter=5, **options).fit(X, y, lengths)
     model.warm_up()
@@ -239,6 +243,8 @@ def test_the_compiled_forward_pass_equals_the_reference(options: dict[str, objec
         reference = model.log_likelihood(Xt, lt)  # numpy (discrete) or hmmlearn's score (gaussian)
     np.testing.assert_allclose(compiled, reference, rtol=1e-10, atol=1e-8)
     assert (compiled.argmax(axis=1) == reference.argmax(axis=1)).all()
+    loaded = load_sequence_model(model.save(tmp_path / "model"))
+    np.testing.assert_allclose(loaded.log_likelihood(Xt, lt), reference, rtol=1e-10, atol=1e-8)
 
 
 def test_dtw_channel_scaling_lets_a_small_unit_channel_count_and_survives_saving(tmp_path: Path) -> None:

@@ -98,6 +98,7 @@ class HMMSequenceClassifier(SequenceClassifier):
 
     _stacked: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # class models, stacked
     _log_stacked: tuple[np.ndarray, np.ndarray] | None = None  # log start and transitions, stacked
+    _gaussian: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # see _gaussian_terms
 
     def __init__(
         self,
@@ -198,7 +199,7 @@ class HMMSequenceClassifier(SequenceClassifier):
             self.scale_ = np.where(std > 1e-9, std, 1.0)
         observations = self._observations(sequences)
         self.models_ = []
-        self._stacked = self._log_stacked = None
+        self._stacked = self._log_stacked = self._gaussian = None
         with _quiet_hmmlearn():
             for name in self.classes_:
                 mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
@@ -293,9 +294,8 @@ class HMMSequenceClassifier(SequenceClassifier):
 
     def _gaussian_forward(self, frames: np.ndarray) -> np.ndarray:
         """Log-space forward log-likelihood of one standardised sequence under every class,
-        compiled: hmmlearn's own emission log-densities, then the recursion of its
-        ``score`` (which it runs class by class with Python around each call)."""
-        framelogprob = np.stack([model._compute_log_likelihood(frames) for model in self.models_])
+        compiled: the recursion of hmmlearn's ``score``, which it runs class by class with
+        Python around each call. The emission log-densities come from :meth:`_log_densities`."""
         if self._log_stacked is None:
             with np.errstate(divide="ignore"):  # zero transitions are -inf in log space
                 self._log_stacked = (
@@ -303,10 +303,57 @@ class HMMSequenceClassifier(SequenceClassifier):
                     np.log(np.stack([m.transmat_ for m in self.models_])),
                 )
         log_start, log_transmat = self._log_stacked
-        result: np.ndarray = _LOG_FORWARD.compiled(
-            np.ascontiguousarray(framelogprob), log_start, log_transmat
-        )
+        framelogprob = np.ascontiguousarray(self._log_densities(frames))
+        result: np.ndarray = _LOG_FORWARD.compiled(framelogprob, log_start, log_transmat)
         return result
+
+    def _log_densities(self, frames: np.ndarray) -> np.ndarray:
+        """Gaussian log-densities (C, T, N) of frames (T, D) under every class's states.
+
+        ``diag`` and ``spherical`` (a variance per state and channel), and ``tied`` (a
+        whitening matrix per class), are computed for all classes in a few numpy calls;
+        they dominated the forward pass when taken class by class from hmmlearn, which
+        ``full`` still does.
+        """
+        if self.covariance_type == "full":
+            return np.stack([model._compute_log_likelihood(frames) for model in self.models_])
+        if self._gaussian is None:
+            self._gaussian = self._gaussian_terms()
+        means, scale, const = self._gaussian
+        if self.covariance_type == "tied":
+            # scale (C, D, D) whitens: |W (x - mu)|^2 is the Mahalanobis distance.
+            white_x = np.einsum("cij,tj->cti", scale, frames)  # (C, T, D)
+            white_mu = np.einsum("cij,cnj->cni", scale, means)  # (C, N, D)
+            diff = white_x[:, :, None, :] - white_mu[:, None, :, :]
+            distance = np.einsum("ctnd,ctnd->ctn", diff, diff)
+        else:
+            # scale (C, N, D) holds 1 / variance.
+            diff = frames[None, :, None, :] - means[:, None, :, :]  # (C, T, N, D)
+            distance = np.einsum("ctnd,cnd->ctn", diff * diff, scale)
+        densities: np.ndarray = const[:, None, :] - 0.5 * distance
+        return densities
+
+    def _gaussian_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per class: means (C, N, D); 1 / variances (C, N, D) or the whitening matrix
+        (C, D, D) for ``tied``; and each state's constant term (C, N)."""
+        d = self.n_features_in_
+        means = np.stack([m.means_ for m in self.models_])
+        # hmmlearn's stored covariances, not its covars_ property, which a loaded model (never
+        # fitted in this process) cannot give until hmmlearn has checked it.
+        stored = [np.asarray(m._covars_, dtype=float) for m in self.models_]
+        base = d * np.log(2 * np.pi)
+        if self.covariance_type == "tied":
+            chol = np.linalg.cholesky(np.stack(stored))
+            whiten = np.linalg.inv(chol)
+            log_det = 2 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+            const = np.repeat((-0.5 * (base + log_det))[:, None], self.n_states, axis=1)
+            return means, whiten, const
+        # diag: (N, D); spherical: (N,), or (N, D) tiled after Baum-Welch.
+        variances = np.stack(
+            [np.broadcast_to(v[:, None] if v.ndim == 1 else v, (self.n_states, d)) for v in stored]
+        )
+        const = -0.5 * (base + np.log(variances).sum(axis=2))
+        return means, 1.0 / variances, const
 
     def _discrete_forward(self, symbols: np.ndarray) -> np.ndarray:
         """Scaled forward log-likelihood of one symbol sequence under every class at once.
@@ -383,7 +430,7 @@ class HMMSequenceClassifier(SequenceClassifier):
     def _restore(self, arrays: ModelArrays) -> None:
         n, d, k = self.n_states, self.n_features_in_, self.n_symbols
         self.models_ = []
-        self._stacked = self._log_stacked = None
+        self._stacked = self._log_stacked = self._gaussian = None
         for c in range(len(self.classes_)):
             model = self._new_model()
             model.startprob_ = arrays.stochastic(f"c{c}.startprob", (n,))
