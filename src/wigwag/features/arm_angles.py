@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wigwag import jit
 from wigwag.skeletons import joints
 from wigwag.types import Layout, Skeleton
 
@@ -76,13 +77,45 @@ def joint_angle(vertex: np.ndarray, first: np.ndarray, second: np.ndarray) -> np
 def arm_angles_from_joints(points: np.ndarray) -> np.ndarray:
     """Four arm angles (..., 4) from joints (..., 7, 2) in :data:`ARM_JOINT_NAMES` order.
 
-    Coordinates must share one scale on both axes (pixels, or any isotropic unit).
+    Coordinates must share one scale on both axes (pixels, or any isotropic unit). Compiled
+    (:mod:`wigwag.jit`) unless the JIT is off; both forms give bit-identical angles.
     """
     points = np.asarray(points, dtype=float)
+    if jit.ENABLED and points.shape[-2:] == (len(ARM_JOINT_NAMES), 2):
+        rows = np.ascontiguousarray(points.reshape(-1, len(ARM_JOINT_NAMES), 2))
+        angles: np.ndarray = _ARM_ANGLES.compiled(rows).reshape(*points.shape[:-2], len(_TRIPLES))
+        return angles
     return np.stack(
         [joint_angle(points[..., v, :], points[..., a, :], points[..., b, :]) for v, a, b in _TRIPLES],
         axis=-1,
     )
+
+
+def _arm_angles_kernel(points: np.ndarray) -> np.ndarray:
+    """:func:`joint_angle` for the four triples of rows of joints (N, 7, 2), as loops for
+    numba: the same operations in the same order, so the same bits."""
+    result = np.empty((points.shape[0], len(_TRIPLES)))
+    for i in range(points.shape[0]):
+        for k in range(len(_TRIPLES)):
+            v, a, b = _TRIPLES[k]
+            x1, y1 = points[i, a, 0] - points[i, v, 0], points[i, a, 1] - points[i, v, 1]
+            x2, y2 = points[i, b, 0] - points[i, v, 0], points[i, b, 1] - points[i, v, 1]
+            dot = x1 * x2 + y1 * y2
+            cross = x1 * y2 - y1 * x2
+            if np.hypot(x1, y1) == 0 or np.hypot(x2, y2) == 0:
+                result[i, k] = np.nan
+            else:
+                result[i, k] = (np.degrees(np.arctan2(dot, cross)) + 180.0) % 360.0
+    return result
+
+
+_ARM_ANGLES = jit.Kernel(_arm_angles_kernel)
+
+
+def warm_up_arm_angles() -> None:
+    """Compile (or load from the cache) the arm-angle kernel before the first frame."""
+    if jit.ENABLED:
+        arm_angles_from_joints(np.zeros((len(ARM_JOINT_NAMES), 2)))
 
 
 def arm_angles(skeleton: Skeleton) -> np.ndarray:

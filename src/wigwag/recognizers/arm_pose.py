@@ -13,6 +13,7 @@ from wigwag.features.arm_angles import (
     pose_arm_points,
     skeleton_arm_angles,
     skeleton_arm_points,
+    warm_up_arm_angles,
 )
 from wigwag.recognizers.angle_templates import AngleTemplates
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
@@ -40,7 +41,9 @@ class ArmPoseRecognizer:
         return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
 
     def warm_up(self) -> None:
-        """Compile (or load from the cache) the template rule before the first frame."""
+        """Compile (or load from the cache) the arm angles and the template rule before the
+        first frame."""
+        warm_up_arm_angles()
         if isinstance(self.model, AngleTemplates):
             self.model.warm_up()
 
