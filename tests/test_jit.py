@@ -77,3 +77,29 @@ def test_numba_caches_under_the_wigwag_default_and_a_user_setting_wins(tmp_path:
     }
     mine = _run(code, NUMBA_CACHE_DIR=str(tmp_path / "mine"))
     assert mine == {"env": str(tmp_path / "mine"), "numba": str(tmp_path / "mine")}
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> None:
+    code = (
+        "import json, time\n"
+        "from wigwag.app import build_pipeline\n"
+        "from wigwag.features.arm_angles import _ARM_ANGLES\n"
+        "from wigwag.recognizers.angle_templates import _TEMPLATE_RULE\n"
+        "from wigwag.robots.navigation import _ASTAR\n"
+        "from wigwag.sources.synthetic import SyntheticOperator\n"
+        "teleop = build_pipeline(SyntheticOperator(), gestures='marshalling', robot='sim')\n"
+        "after_teleop = {k: bool(v.signatures) for k, v in "
+        "{'angles': _ARM_ANGLES, 'templates': _TEMPLATE_RULE, 'astar': _ASTAR}.items()}\n"
+        "build_pipeline(SyntheticOperator(), automaton='warehouse', world='warehouse')\n"
+        "frame = next(f for f in teleop.source if f.skeletons)\n"
+        "started = time.perf_counter()\n"
+        "teleop.recognizer.recognize(frame.skeletons, frame.skeletons[0], 0.0)\n"
+        "print(json.dumps({'teleop': after_teleop, 'automaton_astar': bool(_ASTAR.signatures),\n"
+        "                  'first_frame_s': time.perf_counter() - started}))"
+    )
+    result = _run(code)
+    # Teleop never plans a path, so A* is left alone; an automaton may send NavigateTo.
+    assert result["teleop"] == {"angles": True, "templates": True, "astar": False}
+    assert result["automaton_astar"] is True
+    assert isinstance(result["first_frame_s"], float) and result["first_frame_s"] < 0.1  # compiling: seconds

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from wigwag import jit
 from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
     arm_angles,
@@ -117,3 +118,18 @@ def test_a_missing_wrist_makes_only_its_elbow_angle_nan() -> None:
     angles = arm_angles(_skeleton(body, BODY25, size))
     assert np.isnan(angles[1])
     assert not np.isnan(angles[[0, 2, 3]]).any()
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+def test_the_compiled_arm_angles_are_the_numpy_ones_bit_for_bit() -> None:
+    rng = np.random.default_rng(11)
+    points = rng.normal(0.0, 100.0, (5000, 7, 2))
+    points[::7, 3] = points[::7, 2]  # a zero-length forearm: NaN
+    points[::11] = np.round(points[::11] / 10)  # exact right angles and straight arms
+    points[rng.random(points.shape) < 0.02] = np.nan
+    compiled = arm_angles_from_joints(points)
+    with jit.disabled():
+        reference = arm_angles_from_joints(points)
+    np.testing.assert_array_equal(compiled, reference)
+    assert np.isnan(compiled).any() and compiled.shape == (5000, 4)
+    np.testing.assert_array_equal(arm_angles_from_joints(points[0]), reference[0])  # one frame (7, 2)

@@ -9,6 +9,7 @@ import pytest
 
 from benchmarks.eval_body_poses import MATCHING, NEGATIVES
 from tests.conftest import SHARED_DATA
+from wigwag import jit
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
 from wigwag.skeletons import joints
@@ -65,3 +66,12 @@ def test_standing_seated_and_yoga_poses_give_nothing_in_marshalling(
     rows = dataset.labels == label
     predicted = np.array(load_gestures("marshalling").predict(angles[rows]).tolist(), dtype=object)
     assert float(np.mean(predicted == NOTHING)) >= 0.95, Counter(predicted)
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+def test_compiled_arm_angles_equal_the_numpy_ones_on_every_row(
+    dataset: KeypointDataset, angles: np.ndarray
+) -> None:
+    with jit.disabled():
+        reference = arm_angles_from_joints(joints(dataset.layout, dataset.points, ARM_JOINT_NAMES))
+    np.testing.assert_array_equal(angles, reference)
