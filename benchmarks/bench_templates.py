@@ -209,9 +209,7 @@ def main() -> int:
     table.add_row("compiled == numpy", "", *(str(m["agree"]) for m in many))
     console.print(table)
     agree &= all(m["agree"] for m in many)
-    console.print(
-        f"compiled, numpy and Figure 20 forms agree: {'PASS' if agree else 'FAIL'}", highlight=False
-    )
+    console.print(f"compiled, numpy and Figure 20 loop agree: {'PASS' if agree else 'FAIL'}", highlight=False)
     ok = agree
     if not args.quick:
         goals = {

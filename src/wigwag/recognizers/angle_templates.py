@@ -145,7 +145,10 @@ class AngleTemplates:
         and bit-identical scores.
         """
         if jit.ENABLED:
-            x = np.ascontiguousarray(np.atleast_2d(np.asarray(angles, dtype=np.float64)))
+            x = angles
+            # The live path passes one (1, 4) float row per frame: skip the conversions then.
+            if not (type(x) is np.ndarray and x.ndim == 2 and x.dtype == np.float64 and x.flags.c_contiguous):
+                x = np.ascontiguousarray(np.atleast_2d(np.asarray(angles, dtype=np.float64)))
             best, scores = _TEMPLATE_RULE.compiled(x, self.angles, self.errors)
             return self._answers[best], scores
         return self._reference_decision(angles)
