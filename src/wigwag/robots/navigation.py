@@ -202,12 +202,14 @@ def _astar_cells(open_cells: np.ndarray, width: int, source: int, target: int) -
     costs = np.empty(8, dtype=np.int64)
     side_r = np.empty(8, dtype=np.int64)
     side_c = np.empty(8, dtype=np.int64)
+    move_r = np.empty(8, dtype=np.int64)
     for k in range(8):
         dr, dc, cost = _MOVES[k]
         steps[k] = dr * width + dc
         costs[k] = cost
         side_r[k] = dr * width
         side_c[k] = dc
+        move_r[k] = dr
     # Rows (f, h, cell): an entry's three keys share a cache line.
     heap = np.empty((1024, 3), dtype=np.int64)
     dr0, dc0 = abs(source // width - goal_r), abs(source % width - goal_c)
@@ -252,6 +254,9 @@ def _astar_cells(open_cells: np.ndarray, width: int, source: int, target: int) -
             break
         state[node] = 2
         g_node = g[node]
+        # One division per expanded cell; its neighbours' rows and columns are offsets.
+        node_r = node // width
+        node_c = node - node_r * width
         for k in range(8):
             nxt = node + steps[k]
             if state[nxt] != 1:
@@ -266,7 +271,7 @@ def _astar_cells(open_cells: np.ndarray, width: int, source: int, target: int) -
             if g_next < g[nxt]:
                 g[nxt] = g_next
                 parent[nxt] = node
-                dr, dc = abs(nxt // width - goal_r), abs(nxt % width - goal_c)
+                dr, dc = abs(node_r + move_r[k] - goal_r), abs(node_c + side_c[k] - goal_c)
                 h = _STRAIGHT * max(dr, dc) + (_DIAGONAL - _STRAIGHT) * min(dr, dc)
                 if length == heap.shape[0]:
                     grown = np.empty((2 * length, 3), dtype=np.int64)
