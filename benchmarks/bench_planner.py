@@ -72,14 +72,18 @@ def random_grids_agree(count: int, seed: int = 0) -> int:
 
 
 def interleaved_ms(runs: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
-    """Median wall time in ms of each run, the runs taking turns so load hits all alike."""
+    """Median wall time in ms of each run, the runs taking turns so load hits all alike;
+    also its median CPU time (``<name>_cpu``), which other processes' load disturbs less."""
     times: dict[str, list[float]] = {name: [] for name in runs}
+    cpu: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(repeats):
         for name, run in runs.items():
-            started = time.perf_counter()
+            started, started_cpu = time.perf_counter(), time.process_time()
             run()
             times[name].append((time.perf_counter() - started) * 1e3)
-    return {name: statistics.median(values) for name, values in times.items()}
+            cpu[name].append((time.process_time() - started_cpu) * 1e3)
+    medians = {name: statistics.median(values) for name, values in times.items()}
+    return medians | {f"{name}_cpu": statistics.median(values) for name, values in cpu.items()}
 
 
 def main() -> int:
@@ -110,6 +114,8 @@ def main() -> int:
         "path_cells": len(path or []),
         "compiled_ms": ms["compiled"],
         "python_ms": ms["python"],
+        "compiled_cpu_ms": ms["compiled_cpu"],
+        "python_cpu_ms": ms["python_cpu"],
         "speed_up": ms["python"] / ms["compiled"],
         "warm_up_s": warm_s,
         "same_path": same,
@@ -121,6 +127,8 @@ def main() -> int:
     table.add_row("path, cells", str(results["path_cells"]))
     table.add_row("compiled, ms", f"{ms['compiled']:.1f}")
     table.add_row("python (reference), ms", f"{ms['python']:.1f}")
+    table.add_row("compiled, CPU ms", f"{ms['compiled_cpu']:.1f}")
+    table.add_row("python (reference), CPU ms", f"{ms['python_cpu']:.1f}")
     table.add_row("python / compiled", f"{results['speed_up']:.1f}x")
     table.add_row("warm-up (compile or cache load), s", f"{warm_s:.2f}")
     table.add_row("same path as the reference", str(same))
