@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from wigwag import jit
+from wigwag.errors import WigwagError
 
 
 def test_the_cache_goes_to_the_users_numba_cache_dir_when_set(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -45,6 +46,13 @@ def test_warm_up_calls_the_stages_warm_up_and_skips_the_others() -> None:
     with jit.disabled():
         jit.warm_up(Stage())
     assert len(calls) <= 1
+
+
+def test_a_missing_numba_is_a_wigwag_error_naming_the_way_out(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(jit, "_numba", None)
+    monkeypatch.setitem(sys.modules, "numba", None)  # import numba now raises ImportError
+    with pytest.raises(WigwagError, match="WIGWAG_NO_JIT=1"):
+        jit.Kernel(lambda: 0).compiled  # noqa: B018
 
 
 def _run(code: str, **env: str) -> dict[str, object]:

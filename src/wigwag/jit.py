@@ -28,6 +28,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from wigwag.errors import WigwagError
+
 __all__ = ["ENABLED", "Kernel", "cache_dir", "disabled", "warm_up"]
 
 logger = logging.getLogger(__name__)
@@ -55,8 +57,13 @@ def _import_numba() -> Any:
         # numba reads NUMBA_CACHE_DIR once, when it is imported; a user's own value wins.
         os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
         started = time.perf_counter()
-        import numba
-
+        try:
+            import numba
+        except ImportError as err:
+            raise WigwagError(
+                f"wigwag's compiled kernels need numba, which did not import ({err}): "
+                "install it (pip install numba) or set WIGWAG_NO_JIT=1 to run the numpy code instead"
+            ) from err
         _numba = numba
         logger.debug("numba %s imported in %.2f s", numba.__version__, time.perf_counter() - started)
     return _numba
