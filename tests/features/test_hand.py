@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from wigwag import jit
 from wigwag.errors import SourceError
 from wigwag.features.hand import (
     FEATURE_SETS,
@@ -256,3 +257,18 @@ def test_malformed_text_raises_a_source_error_naming_the_file(tmp_path: Path, te
 def test_a_missing_file_raises_a_source_error(tmp_path: Path) -> None:
     with pytest.raises(SourceError, match=r"absent\.pbtxt"):
         read_landmarks_text(tmp_path / "absent.pbtxt")
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+def test_the_compiled_shape_features_are_the_numpy_ones_bit_for_bit() -> None:
+    rng = np.random.default_rng(4)
+    hands = rng.normal(0.5, 0.2, (5000, 21, 3))
+    hands[::9, 6] = hands[::9, 5]  # a zero-length segment: a straight joint, both forms
+    hands[::13] = np.round(hands[::13] * 10) / 10  # -0.0 products and exact collinear fingers
+    hands[::17, 9] = hands[::17, 0]  # palm size 0: the lengths are NaN
+    hands[rng.random(hands.shape) < 0.01] = np.nan
+    compiled = hand_shape_features(hands)
+    with jit.disabled():
+        reference = hand_shape_features(hands)
+    np.testing.assert_array_equal(compiled, reference)
+    np.testing.assert_array_equal(hand_shape_features(hands[1, :, :2]), reference[1])  # one hand (21, 2)

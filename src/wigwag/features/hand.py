@@ -22,6 +22,7 @@ from typing import Literal, Protocol
 
 import numpy as np
 
+from wigwag import jit
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import Skeleton
 
@@ -187,11 +188,50 @@ def hand_shape_features(
     for the :data:`FEATURE_SETS` signature; mirroring changes nothing here.
     """
     xy = _xy(points)
+    if jit.ENABLED:
+        rows = np.ascontiguousarray(xy.reshape(-1, len(MP_HAND21), 2))
+        shape: np.ndarray = _SHAPE_FEATURES.compiled(rows).reshape(*xy.shape[:-2], len(SHAPE_FEATURE_NAMES))
+        return shape
     # Every length in one gather: the live path classifies one hand at a time, where
     # numpy's per-call cost, not arithmetic, is the price.
     lengths = _norm(xy[..., _LENGTH_PAIRS[:, 0], :] - xy[..., _LENGTH_PAIRS[:, 1], :])
     bends = _bends(xy).reshape(*xy.shape[:-2], 3 * len(FINGERS))
     return np.concatenate([bends, _per_palm(lengths[..., :-1], lengths[..., -1:])], axis=-1)
+
+
+def _shape_kernel(xy: np.ndarray) -> np.ndarray:
+    """:func:`hand_shape_features`' numpy form as loops, for numba, over hands (N, 21, 2):
+    the same operations in the same order, so the same bits."""
+    n_bends = 3 * len(_CHAINS)
+    n_lengths = _LENGTH_PAIRS.shape[0] - 1
+    out = np.empty((xy.shape[0], n_bends + n_lengths))
+    for i in range(xy.shape[0]):
+        for f in range(len(_CHAINS)):
+            chain = _CHAINS[f]
+            for j in range(3):
+                ux = xy[i, chain[j + 1], 0] - xy[i, chain[j], 0]
+                uy = xy[i, chain[j + 1], 1] - xy[i, chain[j], 1]
+                vx = xy[i, chain[j + 2], 0] - xy[i, chain[j + 1], 0]
+                vy = xy[i, chain[j + 2], 1] - xy[i, chain[j + 1], 1]
+                # numpy's sum starts from +0.0, so a dot product of two -0.0 terms is +0.0 there.
+                out[i, 3 * f + j] = np.arctan2(abs(ux * vy - uy * vx), 0.0 + ux * vx + uy * vy)
+        dx = xy[i, _LENGTH_PAIRS[n_lengths, 0], 0] - xy[i, _LENGTH_PAIRS[n_lengths, 1], 0]
+        dy = xy[i, _LENGTH_PAIRS[n_lengths, 0], 1] - xy[i, _LENGTH_PAIRS[n_lengths, 1], 1]
+        palm = np.sqrt(dx * dx + dy * dy)
+        for m in range(n_lengths):
+            dx = xy[i, _LENGTH_PAIRS[m, 0], 0] - xy[i, _LENGTH_PAIRS[m, 1], 0]
+            dy = xy[i, _LENGTH_PAIRS[m, 0], 1] - xy[i, _LENGTH_PAIRS[m, 1], 1]
+            out[i, n_bends + m] = np.sqrt(dx * dx + dy * dy) / palm if palm > 0 else np.nan
+    return out
+
+
+_SHAPE_FEATURES = jit.Kernel(_shape_kernel)
+
+
+def warm_up_hand_features() -> None:
+    """Compile (or load from the cache) the hand-shape kernel before the first frame."""
+    if jit.ENABLED:
+        hand_shape_features(np.zeros((len(MP_HAND21), 2)))
 
 
 def palm_facing(points: np.ndarray, *, handedness: str | None = None, mirror_left: bool = True) -> np.ndarray:

@@ -376,7 +376,7 @@ class DynamicHandRecognizer:
 
     def warm_up(self) -> None:
         """Compile (or load from the cache) the sequence models' kernels before the first frame."""
-        jit.warm_up(self.detector, self.labeller)
+        jit.warm_up(self.static, self.detector, self.labeller)
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """The dynamic gesture while one is held, nothing while one is performed, else the
