@@ -5,10 +5,19 @@ reference). Distances are dtaidistance's: the square root of the summed squared 
 differences along the best warping path; multivariate sequences use dependent DTW (one
 path for all channels, ``dtw_ndim``) or, with ``dependent=False``, independent DTW (one
 path per channel; the per-channel squared distances are summed before the root).
+
+dtaidistance computes a distance matrix either on one thread or on all cores (OpenMP).
+Threads only pay off when the work is large and cores are idle: on a loaded machine the
+parallel call of one live query is twice as slow as the serial one. ``parallel="auto"``
+(:func:`choose_parallel`) therefore decides per call from the work (cells of the DTW
+tables) and the cores this process may use minus the load average; either answer gives the
+same distances.
 """
 
 from __future__ import annotations
 
+import logging
+import os
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -19,34 +28,116 @@ from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays, require_bool, require_int
 from wigwag.recognizers.sequence.base import MAX_FRAMES, SequenceClassifier, softmax
 
-__all__ = ["NORMALIZATIONS", "DTWNearestNeighbor", "dtw_distance_matrix"]
+__all__ = [
+    "NORMALIZATIONS",
+    "PARALLEL_CHOICES",
+    "DTWNearestNeighbor",
+    "choose_parallel",
+    "dtw_distance_matrix",
+]
+
+log = logging.getLogger(__name__)
 
 #: Normalisations ``DTWNearestNeighbor`` offers: per sequence (``zscore``) or per channel
 #: over the whole training set (``channels``).
 NORMALIZATIONS = ("none", "zscore", "channels")
 #: Most templates (training sequences) a saved model may hold: each costs a DTW per query.
 MAX_TEMPLATES = 100_000
+#: How a distance matrix is computed: decided per call, one thread, or all cores.
+PARALLEL_CHOICES = ("auto", "serial", "parallel")
+#: Fewest DTW table cells (pairs x length_a x length_b x channels) worth starting threads
+#: for: about 1 ms of serial work (one cell costs ~0.6 ns here), well above what starting
+#: and joining OpenMP threads costs on an idle machine. One live NATOPS query (180
+#: templates of 51x24) is 11 million cells.
+PARALLEL_MIN_CELLS = 2_000_000
+#: Idle cores (usable cores minus the 1-minute load average, which counts this process
+#: too) needed before threads are used: below that the threads only queue behind other
+#: processes, and OpenMP's spinning threads take CPU from them.
+PARALLEL_MIN_IDLE_CORES = 0.75
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _load() -> float:
+    try:
+        return os.getloadavg()[0]
+    except (AttributeError, OSError):  # not available on this system: assume busy
+        return float(_usable_cores())
+
+
+def choose_parallel(cells: float, *, cores: int | None = None, load: float | None = None) -> bool:
+    """True when a distance matrix of ``cells`` DTW table cells should use all cores.
+
+    Parallel needs at least two usable cores (``os.sched_getaffinity``), at least
+    ``PARALLEL_MIN_CELLS`` of work, and ``PARALLEL_MIN_IDLE_CORES`` idle cores by the
+    1-minute load average. ``cores`` and ``load`` override what the system reports (tests).
+    """
+    cores = _usable_cores() if cores is None else cores
+    if cores < 2 or cells < PARALLEL_MIN_CELLS:
+        return False
+    load = _load() if load is None else load
+    return cores - load >= PARALLEL_MIN_IDLE_CORES
+
+
+#: The last automatic choice, so that a change is logged once rather than every frame.
+_last_auto: bool | None = None
+
+
+def _resolve_parallel(parallel: str, a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> bool:
+    global _last_auto
+    if parallel != "auto":
+        return parallel == "parallel"
+    la = sum(len(s) for s in a)
+    lb = sum(len(s) for s in b)
+    width = 1 if not a or np.ndim(a[0]) == 1 else np.shape(a[0])[1]
+    cells = float(la) * float(lb) * width
+    chosen = choose_parallel(cells)
+    if chosen != _last_auto:
+        _last_auto = chosen
+        log.debug(
+            "DTW distances on %s: %.3g cells, %d usable cores, load %.2f",
+            "all cores" if chosen else "one thread",
+            cells,
+            _usable_cores(),
+            _load(),
+        )
+    return chosen
 
 
 def dtw_distance_matrix(
-    a: Sequence[np.ndarray], b: Sequence[np.ndarray], *, window: int | None = None, dependent: bool = True
+    a: Sequence[np.ndarray],
+    b: Sequence[np.ndarray],
+    *,
+    window: int | None = None,
+    dependent: bool = True,
+    parallel: str = "auto",
 ) -> np.ndarray:
     """DTW distances (len(a), len(b)) between two lists of (length, D) or (length,) sequences.
 
     ``window`` is the Sakoe-Chiba band half-width in frames (a frame i may match frames
     j with |i − j| <= window; dtaidistance widens it by the length difference of the pair);
-    ``None`` allows any warping. Computed by dtaidistance's C library, in parallel.
+    ``None`` allows any warping. Computed by dtaidistance's C library on one thread
+    (``parallel="serial"``), on all cores (``"parallel"``) or as :func:`choose_parallel`
+    decides for this work and the current load (``"auto"``); the distances are the same.
     """
+    if parallel not in PARALLEL_CHOICES:
+        raise ValueError(f"parallel must be one of {', '.join(PARALLEL_CHOICES)}, got {parallel!r}")
+    threads = _resolve_parallel(parallel, a, b)
     if progress.is_reporting() and len(a) > _ROWS_PER_REPORT:
         # In blocks of rows, to report progress; each distance is the same either way.
         parts = []
         with progress.task("DTW distances", total=len(a)) as bar:
             for start in range(0, len(a), _ROWS_PER_REPORT):
                 block = a[start : start + _ROWS_PER_REPORT]
-                parts.append(_distance_matrix(block, b, window=window, dependent=dependent))
+                parts.append(_distance_matrix(block, b, window=window, dependent=dependent, threads=threads))
                 bar.advance(len(block))
         return np.vstack(parts)
-    return _distance_matrix(a, b, window=window, dependent=dependent)
+    return _distance_matrix(a, b, window=window, dependent=dependent, threads=threads)
 
 
 #: Rows of the distance matrix computed between two progress reports.
@@ -54,7 +145,7 @@ _ROWS_PER_REPORT = 64
 
 
 def _distance_matrix(
-    a: Sequence[np.ndarray], b: Sequence[np.ndarray], *, window: int | None, dependent: bool
+    a: Sequence[np.ndarray], b: Sequence[np.ndarray], *, window: int | None, dependent: bool, threads: bool
 ) -> np.ndarray:
     from dtaidistance import dtw, dtw_ndim
 
@@ -64,7 +155,7 @@ def _distance_matrix(
     if n_a == 0 or len(b) == 0:
         return np.zeros((n_a, len(b)))
     # dtaidistance's window w allows |i - j| < w, so a half-width r is w = r + 1.
-    options: dict[str, Any] = {"block": ((0, n_a), (n_a, len(seqs)))}
+    options: dict[str, Any] = {"block": ((0, n_a), (n_a, len(seqs))), "parallel": threads}
     if window is not None:
         options["window"] = window + 1
     width = seqs[0].shape[1]
@@ -100,7 +191,8 @@ class DTWNearestNeighbor(SequenceClassifier):
     the median nearest-neighbour distance within the training set — so a query as far from
     everything as a typical neighbour is unsure, and the top class is the 1-NN answer. With
     ``k > 1``, the vote fractions among the k nearest, ties going to the class whose nearest
-    sequence is closer.
+    sequence is closer. ``parallel`` (``"auto"``, ``"serial"``, ``"parallel"``) only says
+    how the distances are computed (:func:`dtw_distance_matrix`); answers are the same.
     """
 
     name: ClassVar[str] = "dtw"
@@ -122,6 +214,7 @@ class DTWNearestNeighbor(SequenceClassifier):
         normalize: str = "none",
         threshold: float = 0.0,
         none_labels: Sequence[str] = ("none", "static"),
+        parallel: str = "auto",
     ) -> None:
         self.k = k
         self.window = window
@@ -129,6 +222,7 @@ class DTWNearestNeighbor(SequenceClassifier):
         self.normalize = normalize
         self.threshold = threshold
         self.none_labels = tuple(none_labels)
+        self.parallel = parallel
 
     def validate(self) -> None:
         super().validate()
@@ -140,6 +234,10 @@ class DTWNearestNeighbor(SequenceClassifier):
             raise ConfigError(
                 f"dtw: normalize must be one of {', '.join(NORMALIZATIONS)}, got {self.normalize!r}"
             )
+        if self.parallel not in PARALLEL_CHOICES:
+            raise ConfigError(
+                f"dtw: parallel must be one of {', '.join(PARALLEL_CHOICES)}, got {self.parallel!r}"
+            )
 
     def _options(self) -> dict[str, Any]:
         return {
@@ -149,6 +247,7 @@ class DTWNearestNeighbor(SequenceClassifier):
             "normalize": self.normalize,
             "threshold": self.threshold,
             "none_labels": list(self.none_labels),
+            "parallel": self.parallel,
         }
 
     def _prepared(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
@@ -161,7 +260,11 @@ class DTWNearestNeighbor(SequenceClassifier):
     def _distances(self, sequences: list[np.ndarray]) -> np.ndarray:
         """DTW distances (N, n_templates) from (length, D) sequences to the training sequences."""
         return dtw_distance_matrix(
-            self._prepared(sequences), self.templates_, window=self.window, dependent=self.dependent
+            self._prepared(sequences),
+            self.templates_,
+            window=self.window,
+            dependent=self.dependent,
+            parallel=self.parallel,
         )
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
@@ -175,7 +278,11 @@ class DTWNearestNeighbor(SequenceClassifier):
 
     def _set_scale(self) -> None:
         within = dtw_distance_matrix(
-            self.templates_, self.templates_, window=self.window, dependent=self.dependent
+            self.templates_,
+            self.templates_,
+            window=self.window,
+            dependent=self.dependent,
+            parallel=self.parallel,
         )
         np.fill_diagonal(within, np.inf)
         scale = float(np.median(within.min(axis=1)))
