@@ -187,7 +187,8 @@ def pose_array_from_skeleton(
     and ``use_world`` is set, else the image-normalised ``points`` (x right, y down, relative
     depth). Missing joints are NaN."""
     xyz = _positions(skeleton, use_world)
-    poses = [Pose(position=Point(x=float(x), y=float(y), z=float(z))) for x, y, z in xyz]
+    # tolist gives the same Python floats as float() of each element, in one call.
+    poses = [Pose(position=Point(x=x, y=y, z=z)) for x, y, z in xyz.tolist()]
     return PoseArray(header=header(t, frame_id), poses=poses)
 
 

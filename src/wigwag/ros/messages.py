@@ -12,6 +12,8 @@ Importing this module needs the ``cyclonedds`` package; nothing else in wigwag i
 # No ``from __future__ import annotations``: cyclonedds resolves string annotations by
 # looking names up in this module, which fails for builtins such as ``str``.
 import difflib
+import struct
+import sys
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -21,10 +23,12 @@ except ImportError as err:
     raise ImportError(f"{__name__} needs the cyclonedds package: pip install cyclonedds") from err
 
 from cyclonedds.idl import IdlStruct
+from cyclonedds.idl._support import Buffer, Endianness
 from cyclonedds.idl.types import float32, float64, int8, int32, uint8, uint32
 
 from wigwag.errors import ConfigError
 from wigwag.ros.names import ros_type_name
+from wigwag.ros.pose_cdr import pack_pose_array, unpack_pose_array
 
 if TYPE_CHECKING:
     # cyclonedds' own mypy plugin turns these into list types; without it mypy cannot read
@@ -150,8 +154,47 @@ class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
 
 @dataclass
 class PoseArray(IdlStruct, typename="geometry_msgs::msg::dds_::PoseArray_"):
+    """Serialises through :mod:`wigwag.ros.pose_cdr` (a skeleton a frame, so its cost
+    counts), to the same bytes as the generic serialiser, which
+    ``PoseArray.__idl__.serialize`` / ``.deserialize`` remain and which handles every
+    other case (a buffer, big endian, XCDR2, a malformed message and its error)."""
+
     header: Header = field(default_factory=Header)
     poses: sequence[Pose] = field(default_factory=list)
+
+    def serialize(
+        self,
+        buffer: Buffer | None = None,
+        endianness: Endianness | None = None,
+        use_version_2: bool | None = None,
+    ) -> bytes:
+        native_little = endianness is None and sys.byteorder == "little"
+        if buffer is None and not use_version_2 and (native_little or endianness == Endianness.Little):
+            try:
+                stamp = self.header.stamp
+                rows = [
+                    (p.position.x, p.position.y, p.position.z,
+                     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
+                    for p in self.poses
+                ]  # fmt: skip
+                return pack_pose_array(stamp.sec, stamp.nanosec, self.header.frame_id, rows)
+            except (AttributeError, TypeError, ValueError, OverflowError, struct.error):
+                pass  # the generic serialiser raises its own error for what it cannot write
+        return super().serialize(buffer=buffer, endianness=endianness, use_version_2=use_version_2)
+
+    @classmethod
+    def deserialize(
+        cls, data: bytes, has_header: bool = True, use_version_2: bool | None = None
+    ) -> "PoseArray":
+        parsed = unpack_pose_array(data) if has_header and not use_version_2 else None
+        if parsed is None:
+            return super().deserialize(data, has_header=has_header, use_version_2=use_version_2)
+        sec, nanosec, frame_id, block = parsed
+        poses = [
+            Pose(Point(px, py, pz), Quaternion(qx, qy, qz, qw))
+            for px, py, pz, qx, qy, qz, qw in block.tolist()
+        ]
+        return cls(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame_id), poses=poses)
 
 
 @dataclass
