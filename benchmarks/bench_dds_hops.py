@@ -8,15 +8,22 @@ and two plain relays give the added latency per hop (the difference of their med
 more network leg and one more process); a chain through the guard node
 (``wigwag.ros.guard``) shows what its decisions add to a plain relay. Every figure is the
 median and 95th percentile, in milliseconds, over ``--messages`` round trips after 20
-warm-up ones. DDS stays on loopback (``loopback_config()``) on a random domain. Prints
-JSON.
+warm-up ones. DDS stays on loopback (``loopback_config()``) on a random domain (or
+``ROS_DOMAIN_ID``). Prints JSON.
 
-    .venv/bin/python benchmarks/bench_dds_hops.py [--messages 300] [--json out.json]
+The PoseArray goes through wigwag's fast CDR (``wigwag.ros.pose_cdr``); the
+``pose_array_33_generic`` chains send the same message through a copy of the type without
+it (Cyclone's generic Python serialiser), for a before/after under the same load, and
+``cdr_us`` times each serialiser in this process (median microseconds per message).
+``--quick`` runs 60 round trips per chain and skips the guard: a few seconds.
+
+    .venv/bin/python benchmarks/bench_dds_hops.py [--messages 300 | --quick] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import random
@@ -24,6 +31,7 @@ import statistics
 import subprocess
 import sys
 import time
+import timeit
 import uuid
 from pathlib import Path
 from typing import Any
@@ -33,7 +41,8 @@ from wigwag.ros import COMMANDS, loopback_config
 WARMUP = 20
 #: How long one round trip may take before it counts as lost.
 LOST_AFTER_S = 1.0
-KINDS = ("twist", "pose_array_33")
+KINDS = ("twist", "pose_array_33", "pose_array_33_generic")
+QUICK_MESSAGES = 60
 
 GUARD_CHILD = (
     "import json, sys; from wigwag.ros.guard import GuardOptions, guard_main; "
@@ -41,13 +50,27 @@ GUARD_CHILD = (
 )
 
 
+@functools.cache
+def _generic_pose_array() -> Any:
+    """PoseArray under the same DDS type name, without the fast CDR: what Cyclone's Python
+    serialiser does for any struct."""
+    from cyclonedds.idl import make_idl_struct
+    from cyclonedds.idl.types import sequence
+
+    from wigwag.ros.messages import Header, Pose, PoseArray
+
+    return make_idl_struct(
+        "GenericPoseArray", PoseArray.__idl_typename__, {"header": Header, "poses": sequence[Pose]}
+    )
+
+
 def message(kind: str, seq: int) -> Any:
-    from wigwag.ros.messages import Header, Point, Pose, PoseArray, Time, Twist, Vector3
+    from wigwag.ros.messages import Header, Point, Pose, Time, Twist, Vector3
 
     if kind == "twist":
         return Twist(linear=Vector3(x=float(seq)), angular=Vector3(z=0.5))
     poses = [Pose(position=Point(x=0.01 * i, y=0.02 * i, z=-0.5)) for i in range(33)]
-    return PoseArray(header=Header(stamp=Time(sec=seq), frame_id="camera"), poses=poses)
+    return msg_type(kind)(header=Header(stamp=Time(sec=seq), frame_id="camera"), poses=poses)
 
 
 def sequence_number(kind: str, msg: Any) -> int:
@@ -57,6 +80,8 @@ def sequence_number(kind: str, msg: Any) -> int:
 def msg_type(kind: str) -> Any:
     from wigwag.ros.messages import PoseArray, Twist
 
+    if kind == "pose_array_33_generic":
+        return _generic_pose_array()
     return Twist if kind == "twist" else PoseArray
 
 
@@ -137,9 +162,35 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
     }
 
 
+def cdr_us() -> dict[str, dict[str, float]]:
+    """Median microseconds to serialise and to deserialise one PoseArray of 33 and 21 poses,
+    fast and generic, in this process."""
+    from wigwag.ros.messages import Header, Point, Pose, PoseArray, Time
+
+    figures: dict[str, dict[str, float]] = {}
+    for n in (33, 21):
+        poses = [Pose(position=Point(x=0.01 * i, y=0.02 * i, z=-0.5)) for i in range(n)]
+        fields = {"header": Header(stamp=Time(sec=1), frame_id="camera"), "poses": poses}
+        for name, cls in (("fast", PoseArray), ("generic", _generic_pose_array())):
+            msg = cls(**fields)
+            wire = msg.serialize()
+
+            def per_call(call: Any) -> float:
+                return round(statistics.median(timeit.repeat(call, number=50, repeat=7)) / 50 * 1e6, 1)
+
+            figures[f"{n}_{name}"] = {
+                "serialize": per_call(msg.serialize),
+                "deserialize": per_call(lambda c=cls, w=wire: c.deserialize(w)),
+            }
+    return figures
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--messages", type=int, default=300, help="round trips per chain (after warm-up)")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_MESSAGES} round trips per chain, no guard chain"
+    )
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("--relay", nargs=3, metavar=("KIND", "IN", "OUT"), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -147,6 +198,8 @@ def main() -> int:
         return relay(*args.relay)
     if args.messages < 1:
         parser.error("--messages must be at least 1")
+    if args.quick:
+        args.messages = QUICK_MESSAGES
     os.environ["CYCLONEDDS_URI"] = loopback_config()
     # The user's domain when set; else one picked at random, away from other runs on this host.
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
@@ -155,6 +208,8 @@ def main() -> int:
         "network": "loopback only",
         "messages": args.messages,
         "cpus": os.cpu_count(),
+        "load_1min_before": round(os.getloadavg()[0], 2),
+        "cdr_us": cdr_us(),
     }
     for kind in KINDS:
         one = chain(kind, ["relay"], args.messages)
@@ -162,9 +217,10 @@ def main() -> int:
         figures: dict[str, Any] = {"one_relay": one, "two_relays": two}
         if one["median_ms"] is not None and two["median_ms"] is not None:
             figures["added_per_hop_median_ms"] = round(two["median_ms"] - one["median_ms"], 3)
-        if kind == "twist":
+        if kind == "twist" and not args.quick:
             figures["one_guard"] = chain(kind, ["guard"], args.messages)
         results[kind] = figures
+    results["load_1min_after"] = round(os.getloadavg()[0], 2)
     text = json.dumps(results, indent=2)
     print(text)
     if args.json:
