@@ -7,7 +7,7 @@ keypoint topic carries it), with reliable keep-last-10 QoS (ROS 2's default). Ch
 and two plain relays give the added latency per hop (the difference of their medians: one
 more network leg and one more process); a chain through the guard node
 (``wigwag.ros.guard``) shows what its decisions add to a plain relay. Every figure is the
-median and 95th percentile, in milliseconds, over ``--messages`` round trips after 20
+minimum, median and 95th percentile, in milliseconds, over ``--messages`` round trips after 20
 warm-up ones. DDS stays on loopback (``loopback_config()``) on a random domain (or
 ``ROS_DOMAIN_ID``). Prints JSON.
 
@@ -155,6 +155,7 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
     ordered = sorted(latencies)
     return {
         "hops": hops,
+        "min_ms": round(ordered[0], 3) if ordered else None,
         "median_ms": round(statistics.median(ordered), 3) if ordered else None,
         "p95_ms": round(ordered[int(0.95 * (len(ordered) - 1))], 3) if ordered else None,
         "received": len(ordered),
@@ -217,6 +218,9 @@ def main() -> int:
         figures: dict[str, Any] = {"one_relay": one, "two_relays": two}
         if one["median_ms"] is not None and two["median_ms"] is not None:
             figures["added_per_hop_median_ms"] = round(two["median_ms"] - one["median_ms"], 3)
+            # The fastest round trips are the ones no other process delayed: on a loaded
+            # machine their difference is the steadier estimate of what a hop costs.
+            figures["added_per_hop_min_ms"] = round(two["min_ms"] - one["min_ms"], 3)
         if kind == "twist" and not args.quick:
             figures["one_guard"] = chain(kind, ["guard"], args.messages)
         results[kind] = figures
