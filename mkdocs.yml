@@ -78,6 +78,7 @@ nav:
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
+  - "Speed: DTW and DDS": performance_dds_dtw.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md
