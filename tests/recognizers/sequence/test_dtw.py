@@ -60,3 +60,19 @@ def test_an_unknown_parallel_choice_is_a_config_error() -> None:
     X, lengths = np.vstack(_sequences(4, 6)), [len(s) for s in _sequences(4, 6)]
     with pytest.raises(ConfigError, match="parallel must be one of auto, serial, parallel"):
         create_sequence_recognizer("dtw", parallel="threads").fit(X, ["a", "b", "a", "b"], lengths)
+
+
+def test_auto_on_an_idle_machine_uses_all_cores_and_gives_the_same_distances(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    import wigwag.recognizers.sequence.dtw as dtw
+
+    monkeypatch.setattr(dtw, "_usable_cores", lambda: 4)
+    monkeypatch.setattr(dtw, "_load", lambda: 0.2)
+    monkeypatch.setattr(dtw, "PARALLEL_MIN_CELLS", 1)
+    dtw._last_auto = None
+    a, b = _sequences(3, 7), _sequences(30, 8)
+    with caplog.at_level(logging.DEBUG, logger="wigwag.recognizers.sequence.dtw"):
+        auto = dtw_distance_matrix(a, b, parallel="auto")
+    assert any("DTW distances on all cores" in r.getMessage() for r in caplog.records)
+    np.testing.assert_array_equal(auto, dtw_distance_matrix(a, b, parallel="serial"))
