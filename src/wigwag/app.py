@@ -66,6 +66,7 @@ __all__ = [
     "load_gestures",
     "load_robot_options",
     "load_teleop",
+    "max_hands",
     "perception_from_spec",
     "robot_options_schema",
     "run_macro",
@@ -348,15 +349,37 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
 
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
-    MediaPipe Hands for hand gestures, else MediaPipe Pose."""
-    if spec.estimator.estimator != "auto":
-        return create_estimator(spec.estimator.estimator)
-    # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
-    if source.keypoints:
-        return create_estimator("passthrough")
-    if spec.recognizer.hands is not None:
-        return create_estimator("hands", mirrored=spec.estimator.mirrored)
-    return create_estimator("pose")
+    MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
+    :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic."""
+    name = spec.estimator.estimator
+    if name == "auto":
+        # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
+        images = "pose" if spec.recognizer.hands is None else "hands"
+        name = "passthrough" if source.keypoints else images
+    if name == "hands":
+        return create_estimator("hands", mirrored=spec.estimator.mirrored, max_num_hands=max_hands(spec))
+    return create_estimator(name)
+
+
+def max_hands(spec: PipelineSpec) -> int:
+    """How many hands MediaPipe Hands looks for in a run of ``spec``: ``estimator.max_hands``
+    when set, else 1.
+
+    Every recognizer wigwag ships or trains (finger codes, static models, dynamic
+    gestures) reads one hand at a time and the operator gives the gestures, so one hand is
+    enough. It is also twice as fast: while it tracks as many hands as it looks for,
+    MediaPipe skips palm detection, so with 2 and one hand in view it runs palm detection
+    on every frame. Set 2 where several hands in view should each be answered.
+    """
+    chosen = spec.estimator.max_hands
+    hands = 1 if chosen is None else chosen
+    logger.info(
+        "MediaPipe Hands looks for %d hand%s (%s)",
+        hands,
+        "" if hands == 1 else "s",
+        "default: the operator's" if chosen is None else "estimator.max_hands",
+    )
+    return hands
 
 
 def build_robot_from_spec(spec: RobotSpec) -> Robot:

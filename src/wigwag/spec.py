@@ -113,6 +113,9 @@ class EstimatorSpec(_Section):
 
     estimator: str = _field("auto", "auto, pose, hands or passthrough.")
     mirrored: bool = _field(False, "The camera image is flipped like a selfie view.")
+    max_hands: Annotated[int, Field(ge=1, le=4)] | None = _field(
+        None, "Hands MediaPipe Hands looks for (default 1, the operator's; 2 costs palm detection per frame)."
+    )
 
     @field_validator("estimator")
     @classmethod

@@ -107,6 +107,11 @@ class MediaPipeHands:
     ``mirrored=True`` (the image was flipped horizontally, as selfie previews do) they
     are kept. Hand landmarks have no per-point confidence, so every joint's score is the
     handedness score. world is metric (metres, origin at the hand's centre).
+
+    ``max_num_hands`` costs time beyond the hands in view: MediaPipe skips palm detection
+    only while it tracks that many hands, so 2 with one hand in view runs palm detection
+    on every frame (about twice the time of 1). ``wigwag run`` asks for 1 unless told
+    otherwise (:func:`wigwag.app.max_hands`).
     """
 
     def __init__(
@@ -123,7 +128,11 @@ class MediaPipeHands:
 
         if model_complexity not in (0, 1):
             raise ConfigError(f"hands model_complexity must be 0 or 1, got {model_complexity!r}")
-        self._mirrored = mirrored
+        if max_num_hands < 1:
+            raise ConfigError(f"hands max_num_hands must be at least 1, got {max_num_hands!r}")
+        self.mirrored = mirrored
+        #: How many hands each frame is searched for (MediaPipe lists at most this many).
+        self.max_num_hands = max_num_hands
         self._hands: Any = mp.solutions.hands.Hands(
             static_image_mode=static_image_mode,
             max_num_hands=max_num_hands,
@@ -134,7 +143,7 @@ class MediaPipeHands:
 
     def _handedness(self, label: str) -> str:
         side = label.lower()
-        if self._mirrored:
+        if self.mirrored:
             return side
         return "left" if side == "right" else "right"
 

@@ -14,7 +14,7 @@ from wigwag.codec.jsonl import (
     frame_message,
 )
 from wigwag.errors import BackendError
-from wigwag.estimators import Estimator, create_estimator
+from wigwag.estimators import Estimator
 from wigwag.nodes.options import check_estimator
 from wigwag.nodes.topics import (
     KEYPOINTS_TOPIC,
@@ -45,11 +45,7 @@ logger = logging.getLogger(__name__)
 
 
 def _estimator_for(spec: PipelineSpec, source: Source) -> Estimator:
-    mirrored = spec.estimator.mirrored
-    if spec.estimator.estimator == "hands":
-        # estimator_stage builds an explicit hands estimator unmirrored; this node honours
-        # mirrored, as it always has.
-        return create_estimator("hands", mirrored=mirrored)
+    # estimator_stage honours mirrored (and max_hands) for an explicit hands estimator too.
     return estimator_stage(spec, source)
 
 

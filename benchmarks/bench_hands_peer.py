@@ -1,0 +1,259 @@
+"""wigwag's hands path against a Kazuhito00-style loop, side by side in one run (issue 15).
+
+The peer is the main loop of Kazuhito00/hand-gesture-recognition-using-mediapipe's
+``app.py`` without drawing, display or key handling: ``cv2.VideoCapture`` → the copy it
+keeps for drawing (``copy.deepcopy``) → ``cvtColor(BGR2RGB)`` with ``flags.writeable``
+off → ``mp.solutions.hands.Hands(static_image_mode=False, max_num_hands=1,
+min_detection_confidence=0.7, min_tracking_confidence=0.5)`` → for each hand its landmark
+list in pixels (``calc_landmark_list``), ``pre_process_landmark`` (relative to the
+wrist, flattened, divided by the largest absolute value) and the keypoint classifier, a
+42-20-10-3 ReLU/softmax MLP. Theirs is a TFLite model trained on ``keypoint.csv``; here it
+is scikit-learn's ``MLPClassifier((20, 10))`` trained on that same file (from
+``../shared/data/hand_landmarks/kazuhito``), run as their ``KeyPointClassifier.__call__``
+runs it (one row, argmax of the output) by a numpy forward pass of the learned weights.
+The image is not mirrored on either side (their app flips the camera; a file is left as
+it is). Their point-history classifier (index fingertip, 16 frames) is left out, which
+only makes the peer faster.
+
+wigwag is ``wigwag run --source VIDEO --hands seed002 --robot log`` in process, built by
+``build_pipeline`` as ``wigwag run`` builds it (no sinks, so nothing draws).
+
+Both loops time their frame loop only (the MediaPipe graph, the model and the pipeline
+are built before the clock starts) and run in this process, interleaved A B A B … for
+each video, so a machine loaded by other work slows both alike: the ratio of each pair is
+what counts, and the table gives medians. Also timed: bare ``Hands.process`` per frame with
+``max_num_hands`` 1 and 2 on the same frames (decoded and converted beforehand).
+
+Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (the goal);
+``--quick`` (a few frames, one pair) only checks that everything runs. Exits 0 with
+"skipped" when the shared data folder is absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import logging
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from wigwag.app import build_pipeline
+from wigwag.sources import open_source
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+VIDEOS = {name: DATA / "media" / "videos" / f"{name}.mp4" for name in ("open_hand", "thumbs_up")}
+KEYPOINTS = DATA / "hand_landmarks" / "kazuhito" / "keypoint.csv"
+HANDS = "seed002"  # the shipped finger-code table: what `wigwag run --hands seed002` uses
+PAIRS = 6
+QUICK_FRAMES = 10
+BARE_REPEATS = 3
+GOAL = 1.0
+
+console = Console()
+
+
+class KeyPointClassifier:
+    """Kazuhito00's keypoint classifier shape (42-20-10-N, ReLU, softmax) trained on their
+    ``keypoint.csv``, called one row at a time as theirs is."""
+
+    def __init__(self, csv: Path) -> None:
+        from sklearn.neural_network import MLPClassifier
+
+        table = np.loadtxt(csv, delimiter=",", dtype=np.float32)
+        model = MLPClassifier(hidden_layer_sizes=(20, 10), max_iter=300, random_state=0)
+        model.fit(table[:, 1:], table[:, 0].astype(int))
+        self.weights = [w.astype(np.float32) for w in model.coefs_]
+        self.biases = [b.astype(np.float32) for b in model.intercepts_]
+
+    def __call__(self, landmark_list: list[float]) -> int:
+        x = np.array([landmark_list], dtype=np.float32)
+        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
+            x = np.maximum(x @ w + b, 0.0)
+        logits = x @ self.weights[-1] + self.biases[-1]
+        e = np.exp(logits - logits.max())
+        result = e / e.sum()
+        return int(np.argmax(np.squeeze(result)))
+
+
+def calc_landmark_list(image: np.ndarray, landmarks: Any) -> list[list[int]]:
+    """Their ``calc_landmark_list``: each landmark in whole pixels, clipped to the image."""
+    image_width, image_height = image.shape[1], image.shape[0]
+    landmark_point = []
+    for landmark in landmarks.landmark:
+        landmark_x = min(int(landmark.x * image_width), image_width - 1)
+        landmark_y = min(int(landmark.y * image_height), image_height - 1)
+        landmark_point.append([landmark_x, landmark_y])
+    return landmark_point
+
+
+def pre_process_landmark(landmark_list: list[list[int]]) -> list[float]:
+    """Their ``pre_process_landmark``: relative to the wrist, flattened, divided by max abs."""
+    temp_landmark_list = copy.deepcopy(landmark_list)
+    base_x, base_y = 0, 0
+    for index, landmark_point in enumerate(temp_landmark_list):
+        if index == 0:
+            base_x, base_y = landmark_point[0], landmark_point[1]
+        temp_landmark_list[index][0] = temp_landmark_list[index][0] - base_x
+        temp_landmark_list[index][1] = temp_landmark_list[index][1] - base_y
+    flat = [float(v) for point in temp_landmark_list for v in point]
+    max_value = max(map(abs, flat))
+    return [n / max_value for n in flat]
+
+
+def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) -> dict[str, Any]:
+    """The Kazuhito00-style loop over ``video``; frames per second of its frame loop."""
+    import mediapipe as mp
+
+    hands = mp.solutions.hands.Hands(
+        static_image_mode=False, max_num_hands=1, min_detection_confidence=0.7, min_tracking_confidence=0.5
+    )
+    cap = cv2.VideoCapture(str(video))
+    count = found = 0
+    signs: dict[int, int] = {}
+    started = time.perf_counter()
+    while frames is None or count < frames:
+        ret, image = cap.read()
+        if not ret:
+            break
+        count += 1
+        debug_image = copy.deepcopy(image)
+        image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        image.flags.writeable = False
+        results = hands.process(image)
+        image.flags.writeable = True
+        if results.multi_hand_landmarks is not None:
+            for hand_landmarks, _handedness in zip(
+                results.multi_hand_landmarks, results.multi_handedness, strict=True
+            ):
+                landmark_list = calc_landmark_list(debug_image, hand_landmarks)
+                hand_sign_id = classifier(pre_process_landmark(landmark_list))
+                signs[hand_sign_id] = signs.get(hand_sign_id, 0) + 1
+                found += 1
+    elapsed = time.perf_counter() - started
+    cap.release()
+    hands.close()
+    return {"frames": count, "hands": found, "seconds": elapsed, "fps": count / elapsed, "signs": signs}
+
+
+def run_wigwag(video: Path, frames: int | None) -> dict[str, Any]:
+    """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
+    second of its frame loop."""
+    with open_source(str(video)) as source:
+        pipeline = build_pipeline(source, hands=HANDS, robot="log")
+        started = time.perf_counter()
+        summary = pipeline.run(max_frames=frames)
+        elapsed = time.perf_counter() - started
+        pipeline.estimator.close()
+    figures = summary.as_dict()
+    return {
+        "frames": summary.frames,
+        "seconds": elapsed,
+        "fps": summary.frames / elapsed,
+        "commands": figures["commands"],
+        "estimator_p50_ms": figures["stages_ms"].get("estimator", {}).get("p50"),
+    }
+
+
+def bare_hands(video: Path, frames: int | None) -> dict[str, float]:
+    """Milliseconds per frame of bare ``Hands.process`` (wigwag's other options) with
+    ``max_num_hands`` 1 and 2, median of BARE_REPEATS passes over the same RGB frames."""
+    import mediapipe as mp
+
+    cap = cv2.VideoCapture(str(video))
+    images = []
+    while frames is None or len(images) < frames:
+        ret, image = cap.read()
+        if not ret:
+            break
+        images.append(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+    cap.release()
+    result: dict[str, list[float]] = {"max_num_hands_1_ms": [], "max_num_hands_2_ms": []}
+    for _ in range(1 if frames is not None and frames <= QUICK_FRAMES else BARE_REPEATS):
+        for most in (1, 2):
+            hands = mp.solutions.hands.Hands(static_image_mode=False, max_num_hands=most)
+            started = time.perf_counter()
+            for image in images:
+                hands.process(image)
+            result[f"max_num_hands_{most}_ms"].append((time.perf_counter() - started) / len(images) * 1e3)
+            hands.close()
+    return {key: statistics.median(values) for key, values in result.items()}
+
+
+def bench_video(
+    video: Path, classifier: KeyPointClassifier, pairs: int, frames: int | None
+) -> dict[str, Any]:
+    runs: list[dict[str, Any]] = []
+    for _ in range(pairs):
+        peer = run_peer(video, classifier, frames)
+        ours = run_wigwag(video, frames)
+        runs.append({"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"]})
+    return {
+        "frames": runs[0]["peer"]["frames"],
+        "peer_fps": statistics.median(r["peer"]["fps"] for r in runs),
+        "wigwag_fps": statistics.median(r["wigwag"]["fps"] for r in runs),
+        "ratio": statistics.median(r["ratio"] for r in runs),
+        "ratios": [r["ratio"] for r in runs],
+        "peer_hands": runs[0]["peer"]["hands"],
+        "wigwag_commands": runs[0]["wigwag"]["commands"],
+        "bare": bare_hands(video, frames),
+        "runs": runs,
+    }
+
+
+def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
+    table = Table(title=f"hands path, frames/s (median of {pairs} interleaved pairs)")
+    for column in ("", *results):
+        table.add_column(column, justify="right" if column else "left")
+    rows = {
+        "frames": lambda r: str(r["frames"]),
+        "Kazuhito00-style loop, fps": lambda r: f"{r['peer_fps']:.1f}",
+        f"wigwag run --hands {HANDS}, fps": lambda r: f"{r['wigwag_fps']:.1f}",
+        "ratio wigwag / peer (median of pairs)": lambda r: f"{r['ratio']:.2f}",
+        "  each pair": lambda r: " ".join(f"{x:.2f}" for x in r["ratios"]),
+        "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
+        "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
+        "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",
+    }
+    for label, cell in rows.items():
+        table.add_row(label, *(cell(r) for r in results.values()))
+    console.print(table)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=PAIRS, help="Interleaved peer/wigwag pairs per video.")
+    parser.add_argument("--quick", action="store_true", help=f"{QUICK_FRAMES} frames, one pair: does it run?")
+    parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
+    args = parser.parse_args()
+    missing = [str(path) for path in (*VIDEOS.values(), KEYPOINTS) if not path.exists()]
+    if missing:
+        console.print(f"skipped: {', '.join(missing)} absent", highlight=False)
+        return 0
+    logging.basicConfig(level=logging.WARNING)
+    pairs, frames = (1, QUICK_FRAMES) if args.quick else (args.pairs, None)
+    classifier = KeyPointClassifier(KEYPOINTS)
+    results = {name: bench_video(video, classifier, pairs, frames) for name, video in VIDEOS.items()}
+    print_table(results, pairs)
+    met = all(r["ratio"] >= GOAL for r in results.values())
+    if args.quick:
+        console.print("quick run: the ratio is not checked", highlight=False)
+    else:
+        verdict = "[green]PASS[/green]" if met else "[red]FAIL[/red]"
+        console.print(f"wigwag at least {GOAL:g}x the peer on every video: {verdict}")
+    if args.json is not None:
+        figures = {"quick": args.quick, "pairs": pairs, "goal": GOAL, "videos": results}
+        args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+    return 0 if args.quick or met else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

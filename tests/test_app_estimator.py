@@ -1,0 +1,86 @@
+"""How many hands ``wigwag run`` asks MediaPipe Hands for (app.estimator_stage, issue 15)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+from pathlib import Path
+from typing import cast
+
+import cv2
+import numpy as np
+import pytest
+
+from wigwag.app import estimator_stage
+from wigwag.errors import ConfigError
+from wigwag.estimators import MediaPipeHands
+from wigwag.sources import Source
+from wigwag.spec import PipelineSpec
+from wigwag.types import Frame
+
+
+class _Images:
+    """Stands for a source of images (not keypoints): all estimator_stage looks at."""
+
+    keypoints = False
+
+
+IMAGES = cast(Source, _Images())
+
+
+@pytest.fixture
+def built() -> Iterator[list[MediaPipeHands]]:
+    estimators: list[MediaPipeHands] = []
+    yield estimators
+    for estimator in estimators:
+        estimator.close()
+
+
+def _hands(spec: PipelineSpec, built: list[MediaPipeHands]) -> MediaPipeHands:
+    estimator = estimator_stage(spec, IMAGES)
+    assert isinstance(estimator, MediaPipeHands)
+    built.append(estimator)
+    return estimator
+
+
+def test_a_one_hand_gesture_set_looks_for_one_hand_and_says_so(
+    built: list[MediaPipeHands], caplog: pytest.LogCaptureFixture
+) -> None:
+    with caplog.at_level(logging.INFO, logger="wigwag.app"):
+        hands = _hands(PipelineSpec().replace(hands="seed002"), built)
+    assert hands.max_num_hands == 1
+    assert "looks for 1 hand (default" in caplog.text
+
+
+def test_max_hands_in_the_spec_asks_for_two_hands(built: list[MediaPipeHands]) -> None:
+    assert _hands(PipelineSpec().replace(hands="seed002", max_hands=2), built).max_num_hands == 2
+
+
+def test_an_explicit_hands_estimator_takes_max_hands_and_mirrored_too(built: list[MediaPipeHands]) -> None:
+    plain = _hands(PipelineSpec().replace(estimator="hands"), built)
+    assert plain.max_num_hands == 1
+    mirrored = _hands(PipelineSpec().replace(estimator="hands", mirrored=True, max_hands=2), built)
+    assert mirrored.max_num_hands == 2 and mirrored.mirrored
+
+
+def test_max_hands_below_one_is_refused() -> None:
+    with pytest.raises(ConfigError, match="max_hands"):
+        PipelineSpec().replace(max_hands=0)
+    with pytest.raises(ConfigError, match="at least 1"):
+        MediaPipeHands(max_num_hands=0)
+
+
+@pytest.mark.realdata
+def test_one_hand_is_listed_when_two_are_in_view_unless_two_are_asked_for(
+    shared_data: Path, built: list[MediaPipeHands]
+) -> None:
+    photo = cv2.imread(str(shared_data / "media" / "open_hand.jpg"))
+    assert photo is not None
+    # The photo beside its mirror image: a left and a right open hand.
+    frame = Frame(t=0.0, index=0, image=np.hstack([photo, cv2.flip(photo, 1)]))
+    found = {}
+    for most in (1, 2):
+        hands = MediaPipeHands(static_image_mode=True, max_num_hands=most)
+        built.append(hands)
+        found[most] = len(hands.estimate(frame))
+    assert found == {1: 1, 2: 2}
