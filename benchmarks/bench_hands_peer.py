@@ -21,7 +21,9 @@ wigwag is ``wigwag run --source VIDEO --hands seed002 --robot log`` in process, 
 Both loops time their frame loop only (the MediaPipe graph, the model and the pipeline
 are built before the clock starts) and run in this process, interleaved A B A B … for
 each video, so a machine loaded by other work slows both alike: the ratio of each pair is
-what counts, and the table gives medians. Also timed: bare ``Hands.process`` per frame with
+what counts, and the table gives medians. Beside frames per second (wall clock) it gives
+the CPU time per frame (``time.process_time``: every thread of the process, MediaPipe's
+included), which other work on the machine disturbs less. Also timed: bare ``Hands.process`` per frame with
 ``max_num_hands`` 1 and 2 on the same frames (decoded and converted beforehand).
 
 Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (the goal);
@@ -53,7 +55,7 @@ DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 VIDEOS = {name: DATA / "media" / "videos" / f"{name}.mp4" for name in ("open_hand", "thumbs_up")}
 KEYPOINTS = DATA / "hand_landmarks" / "kazuhito" / "keypoint.csv"
 HANDS = "seed002"  # the shipped finger-code table: what `wigwag run --hands seed002` uses
-PAIRS = 6
+PAIRS = 7
 QUICK_FRAMES = 10
 BARE_REPEATS = 3
 GOAL = 1.0
@@ -119,7 +121,7 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
     cap = cv2.VideoCapture(str(video))
     count = found = 0
     signs: dict[int, int] = {}
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     while frames is None or count < frames:
         ret, image = cap.read()
         if not ret:
@@ -138,10 +140,17 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
                 hand_sign_id = classifier(pre_process_landmark(landmark_list))
                 signs[hand_sign_id] = signs.get(hand_sign_id, 0) + 1
                 found += 1
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
     cap.release()
     hands.close()
-    return {"frames": count, "hands": found, "seconds": elapsed, "fps": count / elapsed, "signs": signs}
+    return {
+        "frames": count,
+        "hands": found,
+        "seconds": elapsed,
+        "fps": count / elapsed,
+        "cpu_ms_per_frame": cpu / count * 1e3,
+        "signs": signs,
+    }
 
 
 def run_wigwag(video: Path, frames: int | None) -> dict[str, Any]:
@@ -149,15 +158,16 @@ def run_wigwag(video: Path, frames: int | None) -> dict[str, Any]:
     second of its frame loop."""
     with open_source(str(video)) as source:
         pipeline = build_pipeline(source, hands=HANDS, robot="log")
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         summary = pipeline.run(max_frames=frames)
-        elapsed = time.perf_counter() - started
+        elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
         pipeline.estimator.close()
     figures = summary.as_dict()
     return {
         "frames": summary.frames,
         "seconds": elapsed,
         "fps": summary.frames / elapsed,
+        "cpu_ms_per_frame": cpu / summary.frames * 1e3,
         "commands": figures["commands"],
         "estimator_p50_ms": figures["stages_ms"].get("estimator", {}).get("p50"),
     }
@@ -195,13 +205,17 @@ def bench_video(
     for _ in range(pairs):
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
-        runs.append({"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"]})
+        cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
+        runs.append({"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"], "cpu_ratio": cpu_ratio})
     return {
         "frames": runs[0]["peer"]["frames"],
         "peer_fps": statistics.median(r["peer"]["fps"] for r in runs),
         "wigwag_fps": statistics.median(r["wigwag"]["fps"] for r in runs),
         "ratio": statistics.median(r["ratio"] for r in runs),
         "ratios": [r["ratio"] for r in runs],
+        "peer_cpu_ms": statistics.median(r["peer"]["cpu_ms_per_frame"] for r in runs),
+        "wigwag_cpu_ms": statistics.median(r["wigwag"]["cpu_ms_per_frame"] for r in runs),
+        "cpu_ratio": statistics.median(r["cpu_ratio"] for r in runs),
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "bare": bare_hands(video, frames),
@@ -219,6 +233,9 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         f"wigwag run --hands {HANDS}, fps": lambda r: f"{r['wigwag_fps']:.1f}",
         "ratio wigwag / peer (median of pairs)": lambda r: f"{r['ratio']:.2f}",
         "  each pair": lambda r: " ".join(f"{x:.2f}" for x in r["ratios"]),
+        "Kazuhito00-style loop, CPU ms/frame": lambda r: f"{r['peer_cpu_ms']:.1f}",
+        "wigwag, CPU ms/frame": lambda r: f"{r['wigwag_cpu_ms']:.1f}",
+        "CPU ratio peer / wigwag (median of pairs)": lambda r: f"{r['cpu_ratio']:.2f}",
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",

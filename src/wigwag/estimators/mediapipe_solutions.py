@@ -28,7 +28,11 @@ def _rgb(frame: Frame) -> np.ndarray | None:
     if frame.image is None:
         logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
         return None
-    return np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+    rgb = np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+    # A read-only array is handed to MediaPipe by reference; a writeable one is copied
+    # into its packet first (0.5 ms a frame at 1280x720). Nothing writes to it afterwards.
+    rgb.flags.writeable = False
+    return rgb
 
 
 def _xyz(landmarks: Any) -> np.ndarray:
