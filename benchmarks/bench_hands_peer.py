@@ -206,7 +206,9 @@ def bench_video(
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
-        runs.append({"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"], "cpu_ratio": cpu_ratio})
+        runs.append(
+            {"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"], "cpu_ratio": cpu_ratio}
+        )
     return {
         "frames": runs[0]["peer"]["frames"],
         "peer_fps": statistics.median(r["peer"]["fps"] for r in runs),
