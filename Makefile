@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) benchmarks/bench_templates.py
 	$(PY) benchmarks/bench_hands.py
+	$(PY) benchmarks/bench_hands_peer.py
 	$(PY) benchmarks/bench_sequences.py
 	$(PY) benchmarks/explore_world.py --out out/explore.png
 	$(PY) benchmarks/soak.py --minutes 60 --plot out/soak.png

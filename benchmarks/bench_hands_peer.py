@@ -21,10 +21,13 @@ wigwag is ``wigwag run --source VIDEO --hands seed002 --robot log`` in process, 
 Both loops time their frame loop only (the MediaPipe graph, the model and the pipeline
 are built before the clock starts) and run in this process, interleaved A B A B … for
 each video, so a machine loaded by other work slows both alike: the ratio of each pair is
-what counts, and the table gives medians. Beside frames per second (wall clock) it gives
-the CPU time per frame (``time.process_time``: every thread of the process, MediaPipe's
-included), which other work on the machine disturbs less. Also timed: bare ``Hands.process`` per frame with
-``max_num_hands`` 1 and 2 on the same frames (decoded and converted beforehand).
+what counts, and the table gives medians. A third run per pair is wigwag with the peer's
+palm-detection threshold (0.7; wigwag's is 0.5), the one MediaPipe option that differs,
+to show its share of the difference; the goal is judged on wigwag's defaults. Beside
+frames per second (wall clock) the table gives CPU time per frame (``time.process_time``:
+every thread of the process, MediaPipe's included), which other work on the machine
+disturbs less. Also timed: bare ``Hands.process`` per frame with ``max_num_hands`` 1 and
+2 on the same frames (decoded and converted beforehand).
 
 Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (the goal);
 ``--quick`` (a few frames, one pair) only checks that everything runs. Exits 0 with
@@ -49,6 +52,7 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.app import build_pipeline
+from wigwag.estimators import MediaPipeHands
 from wigwag.sources import open_source
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -60,7 +64,7 @@ QUICK_FRAMES = 10
 BARE_REPEATS = 3
 GOAL = 1.0
 
-console = Console()
+console = Console(width=120)  # the table is wider than a pipe's default 80 columns
 
 
 class KeyPointClassifier:
@@ -153,11 +157,16 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
     }
 
 
-def run_wigwag(video: Path, frames: int | None) -> dict[str, Any]:
+def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
-    second of its frame loop."""
+    second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
+    (0.7 instead of wigwag's 0.5), to tell that setting's share of the difference."""
     with open_source(str(video)) as source:
         pipeline = build_pipeline(source, hands=HANDS, robot="log")
+        if peer_threshold:
+            pipeline.estimator.close()
+            estimator = MediaPipeHands(max_num_hands=1, min_detection_confidence=0.7)
+            pipeline.estimator = pipeline.perception.estimator = estimator
         started, cpu = time.perf_counter(), time.process_time()
         summary = pipeline.run(max_frames=frames)
         elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
@@ -179,7 +188,7 @@ def bare_hands(video: Path, frames: int | None) -> dict[str, float]:
     import mediapipe as mp
 
     cap = cv2.VideoCapture(str(video))
-    images = []
+    images: list[np.ndarray] = []
     while frames is None or len(images) < frames:
         ret, image = cap.read()
         if not ret:
@@ -205,9 +214,18 @@ def bench_video(
     for _ in range(pairs):
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
+        matched = run_wigwag(video, frames, peer_threshold=True)
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
         runs.append(
-            {"peer": peer, "wigwag": ours, "ratio": ours["fps"] / peer["fps"], "cpu_ratio": cpu_ratio}
+            {
+                "peer": peer,
+                "wigwag": ours,
+                "wigwag_threshold_07": matched,
+                "ratio": ours["fps"] / peer["fps"],
+                "cpu_ratio": cpu_ratio,
+                "ratio_threshold_07": matched["fps"] / peer["fps"],
+                "cpu_ratio_threshold_07": peer["cpu_ms_per_frame"] / matched["cpu_ms_per_frame"],
+            }
         )
     return {
         "frames": runs[0]["peer"]["frames"],
@@ -218,6 +236,8 @@ def bench_video(
         "peer_cpu_ms": statistics.median(r["peer"]["cpu_ms_per_frame"] for r in runs),
         "wigwag_cpu_ms": statistics.median(r["wigwag"]["cpu_ms_per_frame"] for r in runs),
         "cpu_ratio": statistics.median(r["cpu_ratio"] for r in runs),
+        "ratio_threshold_07": statistics.median(r["ratio_threshold_07"] for r in runs),
+        "cpu_ratio_threshold_07": statistics.median(r["cpu_ratio_threshold_07"] for r in runs),
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "bare": bare_hands(video, frames),
@@ -238,6 +258,8 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         "Kazuhito00-style loop, CPU ms/frame": lambda r: f"{r['peer_cpu_ms']:.1f}",
         "wigwag, CPU ms/frame": lambda r: f"{r['wigwag_cpu_ms']:.1f}",
         "CPU ratio peer / wigwag (median of pairs)": lambda r: f"{r['cpu_ratio']:.2f}",
+        "wigwag with the peer's detection threshold 0.7: ratio": lambda r: f"{r['ratio_threshold_07']:.2f}",
+        "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",
