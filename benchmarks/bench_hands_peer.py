@@ -52,7 +52,6 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.app import build_pipeline
-from wigwag.estimators import MediaPipeHands
 from wigwag.sources import open_source
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
@@ -160,13 +159,11 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
 def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
     second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
-    (0.7 instead of wigwag's 0.5), to tell that setting's share of the difference."""
+    (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
+    share of the difference."""
     with open_source(str(video)) as source:
-        pipeline = build_pipeline(source, hands=HANDS, robot="log")
-        if peer_threshold:
-            pipeline.estimator.close()
-            estimator = MediaPipeHands(max_num_hands=1, min_detection_confidence=0.7)
-            pipeline.estimator = pipeline.perception.estimator = estimator
+        options = {"min_detection_confidence": 0.7} if peer_threshold else {}
+        pipeline = build_pipeline(source, hands=HANDS, robot="log", **options)
         started, cpu = time.perf_counter(), time.process_time()
         summary = pipeline.run(max_frames=frames)
         elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu

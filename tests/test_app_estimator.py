@@ -84,3 +84,20 @@ def test_one_hand_is_listed_when_two_are_in_view_unless_two_are_asked_for(
         built.append(hands)
         found[most] = len(hands.estimate(frame))
     assert found == {1: 1, 2: 2}
+
+
+def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
+    built: list[MediaPipeHands], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import mediapipe as mp
+
+    seen: dict[str, object] = {}
+    real = mp.solutions.hands.Hands
+
+    def hands(**options: object) -> object:
+        seen.update(options)
+        return real(**options)
+
+    monkeypatch.setattr(mp.solutions.hands, "Hands", hands)
+    _hands(PipelineSpec().replace(hands="seed002", min_detection_confidence=0.7), built)
+    assert seen["min_detection_confidence"] == 0.7 and seen["max_num_hands"] == 1

@@ -350,14 +350,23 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
     MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
-    :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic."""
+    :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic; both
+    MediaPipe models take ``estimator.min_detection_confidence``."""
     name = spec.estimator.estimator
     if name == "auto":
         # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
         images = "pose" if spec.recognizer.hands is None else "hands"
         name = "passthrough" if source.keypoints else images
+    detection = spec.estimator.min_detection_confidence
     if name == "hands":
-        return create_estimator("hands", mirrored=spec.estimator.mirrored, max_num_hands=max_hands(spec))
+        return create_estimator(
+            "hands",
+            mirrored=spec.estimator.mirrored,
+            max_num_hands=max_hands(spec),
+            min_detection_confidence=detection,
+        )
+    if name == "pose":
+        return create_estimator("pose", min_detection_confidence=detection)
     return create_estimator(name)
 
 
