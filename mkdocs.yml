@@ -73,6 +73,7 @@ nav:
       - ROS 2 over DDS: ros2.md
   - Reliability: reliability.md
   - Measured: measured.md
+  - Hands path speed: performance_hands.md
   - Known limits: limits.md
   # ---- Pages from other branches go here at merge (each docs/*.md must be listed;
   # ---- tests/test_docs.py fails otherwise), e.g.:
