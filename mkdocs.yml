@@ -78,7 +78,9 @@ nav:
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
-  - "Speed: DTW and DDS": performance_dds_dtw.md
+  - Speed:
+      - The hands path: performance_hands.md
+      - DTW and DDS: performance_dds_dtw.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md
