@@ -659,6 +659,18 @@ def _free_port() -> int:
         return int(probe.getsockname()[1])
 
 
+def _connect_foxglove(sync_client: Any, node: Any, port: int, deadline: float) -> Any:
+    """A WebSocket client of ``node``'s Foxglove view, once its server listens."""
+    while True:
+        assert node.proc.poll() is None, node.errors()
+        assert time.monotonic() < deadline, node.errors()
+        try:
+            url = f"ws://127.0.0.1:{port}"
+            return sync_client.connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=2)
+        except OSError:
+            time.sleep(0.1)
+
+
 def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
     from wigwag.ros.bag.schema import deserialize
@@ -670,16 +682,7 @@ def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn
         "--foxglove", "--foxglove-port", str(port),
     )  # fmt: skip
     deadline = time.monotonic() + RUN_TIMEOUT
-    while True:
-        assert controller.proc.poll() is None, controller.errors()
-        assert time.monotonic() < deadline, controller.errors()
-        try:
-            ws = sync_client.connect(
-                f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=2
-            )
-            break
-        except OSError:
-            time.sleep(0.1)
+    ws = _connect_foxglove(sync_client, controller, port, deadline)
     wanted = {f"/wigwag/{name}" for name in ("commands", "robot/pose", "map")}
     with ws, DdsTransport(namespace=namespace) as dds:
         channels: dict[str, Any] = {}
@@ -724,16 +727,7 @@ def test_the_recognizer_node_serves_the_skeletons_and_gestures_to_foxglove(spawn
     namespace, port = unique("wigwag_test"), _free_port()
     recognizer = spawn("recognizer", "--namespace", namespace, "--foxglove", "--foxglove-port", str(port))
     deadline = time.monotonic() + RUN_TIMEOUT
-    while True:
-        assert recognizer.proc.poll() is None, recognizer.errors()
-        assert time.monotonic() < deadline, recognizer.errors()
-        try:
-            ws = sync_client.connect(
-                f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=2
-            )
-            break
-        except OSError:
-            time.sleep(0.1)
+    ws = _connect_foxglove(sync_client, recognizer, port, deadline)
     wanted = {"/wigwag/skeletons", "/wigwag/keypoints", "/wigwag/gestures"}
     operator = SyntheticOperator(fps=15.0)
     with ws, DdsTransport(namespace=namespace) as dds:
