@@ -7,6 +7,7 @@ wigwag (one line; ``WIGWAG_DEBUG=1`` shows the traceback), 128 + N ended by sign
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
 import itertools
@@ -17,18 +18,18 @@ import sys
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sequence, Sized
+from collections.abc import Callable, Iterator, Sequence, Sized
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from wigwag import __version__
+from wigwag import __version__, progress
 from wigwag.app import (
     CONFIG_KINDS,
     arm_recognizer,
@@ -38,12 +39,14 @@ from wigwag.app import (
     build_robot_from_spec,
     check_file,
     event_contact_sheet,
+    foxglove_view,
     gesture_vocabulary,
     robot_options_schema,
     run_macro,
     shipped_named,
 )
 from wigwag.cli_flags import print_spec, spec_command
+from wigwag.cli_progress import terminal_progress
 from wigwag.config import load_options, shipped_configs
 from wigwag.control.macros import MacroRecorder
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
@@ -65,7 +68,7 @@ from wigwag.learn.open_set import open_set_protocol
 from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
 from wigwag.learn.photos import PhotoDataset, check_new_keypoint_files, is_photo_folder, read_photo_dataset
 from wigwag.learn.recording import check_record_target, record_label_file
-from wigwag.learn.report import write_report
+from wigwag.learn.report import Example, misclassified, report_meta, shown_classes, write_report
 from wigwag.learn.sequence_training import (
     evaluate_sequences,
     is_sequence_dataset,
@@ -82,9 +85,17 @@ from wigwag.learn.sequences import (
 )
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.learn.templates import TemplateOptions, gesture_set_yaml, train_templates
-from wigwag.learn.training import DEFAULT_NOVELTY, evaluate_model, split_labels, split_rows, train_model
+from wigwag.learn.training import (
+    DEFAULT_NOVELTY,
+    evaluate_model,
+    hand_examples,
+    split_labels,
+    split_rows,
+    train_model,
+)
 from wigwag.nodes.cli import launch, node_app
-from wigwag.pipeline import FrameSink, RunSummary
+from wigwag.output_paths import prepare_output
+from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
@@ -112,7 +123,8 @@ from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.stages import Perception
 from wigwag.types import Skeleton
-from wigwag.viz import OverlayInfo, VideoSink, WindowSink, display_problem, draw_overlay
+from wigwag.video import VideoSink
+from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
 
@@ -160,8 +172,11 @@ def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Call
 
     @functools.wraps(func)
     def safe(*args: Any, **kwargs: Any) -> int:
+        # Progress goes to stderr on a terminal; JSON output is for programs: no bars.
+        quiet = bool(kwargs.get("json_summary") or kwargs.get("json_output"))
         try:
-            return func(*args, **kwargs)
+            with terminal_progress(errors, quiet=quiet):
+                return func(*args, **kwargs)
         except WigwagError as err:
             errors.print(f"[red]error:[/red] {err}", highlight=False)
             return 2
@@ -215,6 +230,16 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
     table.add_row(
         "commands sent", ", ".join(f"{k} {v}" for k, v in sorted(data["commands"].items())) or "none"
     )
+    automaton = data["automaton"]
+    if automaton is not None:
+        waiting = automaton["pending"]
+        table.add_row(
+            "automaton at the end",
+            automaton["state"] + (f", still waiting for {waiting}" if waiting else ""),
+        )
+        refusals = data["refusals"]
+        reasons = "; ".join(f"{r['count']}× {r['reason']}" for r in refusals["reasons"])
+        table.add_row("refused inputs", f"{refusals['count']}: {reasons}" if refusals["count"] else "none")
     pose = data["final_pose"]
     if data["pose_known"]:
         table.add_row("final pose", f"x={pose['x']:.2f} m  y={pose['y']:.2f} m  yaw={pose['yaw']:.2f} rad")
@@ -226,18 +251,6 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
     )
     console.print(table)
-
-
-def _progress(total: int | None) -> Progress:
-    return Progress(
-        TextColumn("[bold]frames"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-        disable=not console.is_terminal,
-    )
 
 
 @_command
@@ -253,31 +266,66 @@ def run(
         raise WigwagError("--source is required (or source.source in --config)")
     if sinks_spec.show:
         _need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
-    # Made first, so that an existing bag is refused before anything runs.
-    taps = []
+    _check_outputs(spec)
+    # Made first, so that an existing bag or a port in use is refused before anything runs.
+    taps: list[StageTap] = []
     if sinks_spec.record is not None:
         recorded_spec = spec.model_dump(mode="json")
         taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
-    opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
-    paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
-    with paced as frames:
-        sinks: list[FrameSink] = []
-        if sinks_spec.save is not None:
-            sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
-        if sinks_spec.show:
-            sinks.append(WindowSink())
-        pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
-        try:
-            summary = _run_with_progress(pipeline.run, source.max_frames)
-        finally:
-            for sink in sinks:
-                sink.close()
-        _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+    view = foxglove_view(spec)  # the pipeline closes it with its taps
+    if view is not None:
+        taps.append(view)
+        errors.print(f"Foxglove live view: {view.url}", highlight=False)
+    handed_over = False  # from then on the pipeline closes the taps, however it ends
+    try:
+        opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
+        paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
+        with paced as frames:
+            sinks: list[FrameSink] = []
+            if sinks_spec.save is not None:
+                sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
+            if sinks_spec.show:
+                sinks.append(WindowSink())
+            pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
+            handed_over = True
+            try:
+                summary = pipeline.run(max_frames=source.max_frames)
+            finally:
+                for sink in sinks:
+                    sink.close()
+            _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+    finally:
+        if not handed_over:  # the source or the pipeline failed to open: no bag or server left open
+            for tap in taps:
+                tap.close()
     if json_summary:
         console.print_json(json.dumps(summary.as_dict()))
     else:
         _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
+
+
+@contextlib.contextmanager
+def _naming(flag: str) -> Iterator[None]:
+    """Prefix the WigwagError raised inside with the flag that gave the bad value."""
+    try:
+        yield
+    except WigwagError as err:
+        raise WigwagError(f"{flag}: {err}") from err
+
+
+def _check_outputs(spec: PipelineSpec) -> None:
+    """Refuse, before the source opens, a --save, --log or --trajectory path that cannot be
+    written (their missing folders are made): not after a run, and not as a traceback."""
+    sinks = spec.sinks
+    for flag, path, what in (
+        ("--save", sinks.save, "video"),
+        ("--log", sinks.log, "log"),
+        ("--trajectory", sinks.trajectory, "trajectory"),
+    ):
+        if path is not None:
+            with _naming(flag):
+                prepare_output(path, what=what)
 
 
 def _need_display(instead: str) -> None:
@@ -286,12 +334,6 @@ def _need_display(instead: str) -> None:
     problem = display_problem()
     if problem is not None:
         raise WigwagError(f"--show cannot open a window: {problem}; {instead}")
-
-
-def _run_with_progress(run_pipeline: Callable[..., RunSummary], max_frames: int | None) -> RunSummary:
-    with _progress(max_frames) as progress:
-        task = progress.add_task("run", total=max_frames)
-        return run_pipeline(max_frames=max_frames, on_frame=lambda n: progress.update(task, completed=n))
 
 
 def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> None:
@@ -316,6 +358,9 @@ def check(
             help="Automata: the recognizer's gestures (a set, code table or .npz) the symbols must be."
         ),
     ] = None,
+    robot: Annotated[
+        str | None, typer.Option(help="Check the files as this robot's --robot-options (sim, log, ros2).")
+    ] = None,
 ) -> int:
     """Validate configuration files (and trained .npz models, loaded as run loads them);
     errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
@@ -329,7 +374,7 @@ def check(
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in _shipped_or_paths(files):
         try:
-            kind = check_file(path, vocabulary=vocabulary)
+            kind = check_file(path, vocabulary=vocabulary, robot=robot)
         except WigwagError as err:
             failed += 1
             # A file that is no document at all (unreadable, not YAML) is bad input: 2.
@@ -368,7 +413,17 @@ def _shipped_or_paths(files: list[Path]) -> list[Path]:
 
 
 #: ``wigwag list`` kinds: the shipped configuration kinds, then the registries.
-_LISTED = ("gestures", "teleop", "finger-codes", "automata", "worlds", "pipeline", "robots", "estimators")
+_LISTED = (
+    "gestures",
+    "teleop",
+    "finger-codes",
+    "automata",
+    "worlds",
+    "pipeline",
+    "robot-options",
+    "robots",
+    "estimators",
+)
 
 
 @_command
@@ -437,7 +492,7 @@ def macro_record(
             frames, gestures=gestures, hands=hands, mirrored=mirrored, robot="log",
             automaton=automaton, recorder=recorder,
         )  # fmt: skip
-        _run_with_progress(pipeline.run, max_frames)
+        pipeline.run(max_frames=max_frames)
     if not recorder.symbols:
         raise WigwagError(f"the automaton accepted no gesture in {source}; nothing written")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -455,6 +510,7 @@ def macro_run(
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
     """Check a macro against the automaton as a whole, then execute it on the robot."""
+    _check_outputs(spec)
     robot = spec.robot.robot
     # The world is the simulator's; the other back ends drive robots in the real one.
     backend = build_robot_from_spec(
@@ -509,10 +565,11 @@ def replay(
     if print_config:
         print_spec(spec)
         return 0
+    _check_outputs(spec)
     with tempfile.TemporaryDirectory() as scratch:
         log_path = spec.sinks.log or Path(scratch) / "replay.jsonl"
         pipeline = build_pipeline(BagSource(session), spec, estimator="passthrough", log=log_path)
-        summary = _run_with_progress(pipeline.run, None)
+        summary = pipeline.run()
         replayed = commands_from_log(log_path)
     differences = compare_commands(session.commands, replayed)
     if json_summary:
@@ -556,6 +613,9 @@ def explore(
             steps.append(float(item))
         except ValueError:
             steps.append(item)
+    if gif is not None:
+        with _naming("--gif"):  # before the run, not after minutes of it
+            prepare_output(gif, what="animation")
     frames: list[np.ndarray] = []
 
     def keep(frame: SessionFrame) -> None:
@@ -568,10 +628,14 @@ def explore(
         raise WigwagError(f"explore: {err}") from err
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
-        robot.render_trajectory_png(out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known",
-                                    status_text=result.reason)  # fmt: skip
+        from wigwag.scenarios.explore_render import render_exploration_png  # loads matplotlib
+
+        render_exploration_png(
+            robot, result, out, title=f"explore {world}: {100 * result.final_coverage:.0f}% known"
+        )
     if gif is not None and frames:
-        write_frames(frames, gif, fps=10)
+        with _naming("--gif"):
+            write_frames(frames, gif, fps=10)
     summary = result.as_dict()
     if json_output:
         console.print_json(json.dumps(summary))
@@ -595,14 +659,14 @@ def demo(
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
     With ``--robot ros2`` it drives a ROS 2 robot instead."""
-    out.mkdir(parents=True, exist_ok=True)
     operator = SyntheticOperator()
-    video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
+    with _naming("--out"):  # also makes the folder, or says why it cannot
+        video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
     pipeline = build_pipeline(
         operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
     )
     try:
-        summary = _run_with_progress(pipeline.run, None)
+        summary = pipeline.run()
     finally:
         video.close()
     _write_trajectory(pipeline.robot, out / "trajectory.png", summary)
@@ -729,13 +793,11 @@ def _capture(
 ) -> None:
     """Read frames into ``samples`` until the source ends, ``max_samples`` are kept or the
     window is closed."""
-    with _progress(max_samples) as progress:
-        task = progress.add_task("samples", total=max_samples)
+    with progress.task(f"{samples.label}: samples", total=max_samples) as bar:
         for frame in frames:
             hand = perception.step(frame).operator
             if samples.add(hand):
-                count = len(samples.rows)
-                progress.update(task, completed=count, description=f"{samples.label}: {count} samples")
+                bar.advance(frames=samples.frames_seen)
             if (
                 window is not None
                 and frame.image is not None
@@ -888,8 +950,10 @@ def _print_evaluation(evaluation: Evaluation, *, title: str) -> None:
     table = Table(title=title)
     for column in ("class", "precision", "recall", "support"):
         table.add_column(column, justify="left" if column == "class" else "right")
-    for name, row in evaluation.per_class.items():
-        table.add_row(name, f"{row['precision']:.3f}", f"{row['recall']:.3f}", str(int(row["support"])))
+    for name in shown_classes(evaluation):  # not a class with no rows that nothing was given
+        row = evaluation.per_class[name]
+        recall = f"{row['recall']:.3f}" if row["support"] else "n/a"
+        table.add_row(name, f"{row['precision']:.3f}", recall, str(int(row["support"])))
     console.print(table)
     far = evaluation.false_accept_rate
     far_text = "n/a (no unknown rows)" if far is None else f"{far:.3f} of {evaluation.open_set_rows} rows"
@@ -1022,11 +1086,7 @@ def train(
 def _train_photos(data: Path, out: Path, static: _StaticOptions, save_keypoints: Path | None) -> int:
     if save_keypoints is not None:
         check_new_keypoint_files(save_keypoints)  # before MediaPipe runs, not after
-    with _progress(None) as progress:
-        task = progress.add_task("photos", total=None)
-        photos = read_photo_dataset(
-            data, on_progress=lambda done, total: progress.update(task, completed=done, total=total)
-        )
+    photos = read_photo_dataset(data)
     if not static.json_summary:
         _print_photos(photos)
     if save_keypoints is not None:
@@ -1295,10 +1355,7 @@ def _train_spotter(
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
     started = time.perf_counter()
-    with console.status(
-        f"training a frame spotter on {len(train_on)} recordings and {len(dictionary.labels)} gestures"
-    ):
-        spotter.fit(streams, labels)
+    spotter.fit(streams, labels)
     seconds = time.perf_counter() - started
     summary: dict[str, Any] = {
         "classes": [str(c) for c in spotter.classes_],
@@ -1309,7 +1366,7 @@ def _train_spotter(
         "fit_seconds": round(seconds, 2),
     }
     if test_on:
-        found = [spotter.spot(r.frames) for r in test_on]
+        found = [spotter.spot(r.frames) for r in progress.track(test_on, "held-apart recordings")]
         summary["held_apart"] = score_recordings(found, test_on)
     headline = (
         f"[bold]frame spotter[/bold]: {len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
@@ -1378,8 +1435,7 @@ def _train_path_spotter(
         none_label=spotter.none_label,
     )  # fmt: skip
     started = time.perf_counter()
-    with console.status(f"training a fingertip-path spotter on {len(streams)} streams"):
-        spotter.fit(streams, labels)
+    spotter.fit(streams, labels)
     seconds = time.perf_counter() - started
     dynamic = [str(c) for c in spotter.classes_ if c != spotter.none_label and c not in still_labels]
     summary: dict[str, Any] = {
@@ -1397,7 +1453,8 @@ def _train_path_spotter(
             history, test_rows, non_gesture_motion(test_on, scale=scale),
             rng=np.random.default_rng(1), chain=1, name="held-out stream",
         )  # fmt: skip
-        summary["held_apart"] = score_recordings([spotter.spot(r.frames) for r in tests], tests, only=dynamic)
+        spotted = [spotter.spot(r.frames) for r in progress.track(tests, "held-out streams")]
+        summary["held_apart"] = score_recordings(spotted, tests, only=dynamic)
     headline = (
         f"[bold]fingertip-path spotter[/bold]: {', '.join(dynamic)}; {len(train_rows)} rows between the "
         f"non-gesture motion of {len(train_on)} recordings (scale {scale:.3g}); fit in {seconds:.1f} s"
@@ -1461,14 +1518,18 @@ def eval_(
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
     top1: float | None = None
     rows: Sized
+    examples: Callable[[], list[Example]]
     if is_body_pose_csv(data) or is_pose_folder(data):
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
         _, rows = split_labels(poses.labels, split)
         world = None if poses.world is None else poses.world[rows]
-        said = stage.predict(poses.layout, poses.points[rows], world)
+        said, scores = stage.decision(poses.layout, poses.points[rows], world)
         # Classes the model does not know (its none classes among them) must say nothing.
         evaluation = evaluate(poses.labels[rows].tolist(), said.tolist(), known=stage.classes_)
+        examples = functools.partial(
+            misclassified, evaluation, rows, where=lambda row: f"{data.name} row {row}", confidence=scores
+        )
     elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
     elif is_bag(data):
@@ -1476,6 +1537,7 @@ def eval_(
         recognizer = HandGestureRecognizer.from_spec(str(model))
         evaluation = score_session(session, recognizer, known=recognizer.classes_)
         rows = range(len(session.frames))
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"frame {row}")
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
         _, rows = split_labels(sequences.labels, split)
@@ -1488,15 +1550,26 @@ def eval_(
                 f"was trained on {trained_on}"
             )
         evaluation = evaluate_sequences(sequence_model, sequences, rows=rows)
+        examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"sequence {row}")
     else:
         classifier = StaticHandClassifier.load(model)
         dataset = read_landmark_dataset(data, labels)
         _, rows = split_rows(dataset, split)
         evaluation = evaluate_model(classifier, dataset, rows=rows)
         top1 = evaluate_model(classifier, dataset, rows=rows, open_set=False).accuracy
+        examples = functools.partial(hand_examples, classifier, dataset, rows=rows, evaluation=evaluation)
     if report is not None:
-        meta = {"dataset": str(data), "model": str(model), "split": split, "rows": len(rows)}
-        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta)
+        command = f"wigwag eval {data} --model {model} --split {split}"
+        command += f" --labels {labels}" if labels is not None else ""
+        meta = report_meta(
+            command=f"{command} --report {report}",
+            dataset=data,
+            model=model,
+            split=split,
+            rows=len(rows),
+            when=datetime.now().astimezone(),
+        )
+        write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta, examples=examples())
     if json_output:
         console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
     else:
@@ -1516,7 +1589,7 @@ def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
     trained_on = trained_on if isinstance(trained_on, dict) else {}
     same_folder = trained_on.get("recordings_folder") == str(data.resolve())
     seen = [r.name for r in recordings if same_folder and r.name in trained_on.get("train_recordings", [])]
-    found = [spotter.spot(r.frames) for r in recordings]
+    found = [spotter.spot(r.frames) for r in progress.track(recordings, "recordings spotted")]
     dynamic = [g for g in spotter.classes_ if g in SFINGE3D_DYNAMIC]
     static = [g for g in spotter.classes_ if g != spotter.none_label and g not in SFINGE3D_DYNAMIC]
     scores: dict[str, Any] = {
@@ -1555,25 +1628,16 @@ def _eval_open_set(
     library, library_path = _negatives_library(negatives, off)
     classes = len(set(dataset.labels.tolist()))
     models = -(-classes // group_size) + 1  # the groups, and the closed-set model of every class
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=errors,
-        transient=True,
-        disable=not errors.is_terminal,
-    ) as progress:
-        task = progress.add_task("models", total=models)
+    with progress.task("open-set models", total=models) as bar:
         started: list[str] = []
 
         def step(description: str) -> None:
             # Called as each model starts: the one before it is done.
-            progress.update(task, advance=1 if started else 0, description=description)
+            bar.advance(1 if started else 0, model=description)
             started.append(description)
 
         result = open_set_protocol(dataset, library, group_size=group_size, progress=step, novelty=novelty)
-        progress.update(task, completed=models)
+        bar.advance(1)
     result["negatives_library"] = None if library_path is None else str(library_path)
     if as_json:
         console.print_json(json.dumps(result))

@@ -113,6 +113,12 @@ class EstimatorSpec(_Section):
 
     estimator: str = _field("auto", "auto, pose, hands or passthrough.")
     mirrored: bool = _field(False, "The camera image is flipped like a selfie view.")
+    max_hands: Annotated[int, Field(ge=1, le=4)] | None = _field(
+        None, "Hands MediaPipe Hands looks for (default 1, the operator's; 2 costs palm detection per frame)."
+    )
+    min_detection_confidence: Annotated[float, Field(ge=0, le=1)] = _field(
+        0.5, "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster)."
+    )
 
     @field_validator("estimator")
     @classmethod
@@ -253,13 +259,18 @@ class SinksSpec(_Section):
     """Where a run's results go."""
 
     show: bool = _field(False, "Show the annotated frames in a window (q quits).")
-    save: Path | None = _field(None, "Write the annotated video here (.mp4).")
+    save: Path | None = _field(None, "Write the annotated video here (.mp4, H.264).")
     log: Path | None = _field(None, "Write one JSON line per frame here.")
     trajectory: Path | None = _field(None, "Write the robot's trajectory as PNG here (sim).")
     record: Path | None = _field(
         None, "Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."
     )
     record_images: bool = _field(False, "Also record the frames (CompressedImage, JPEG).")
+    foxglove: bool = _field(False, "Serve a live view to Foxglove over a WebSocket.")
+    foxglove_host: str = _field("127.0.0.1", "Address the Foxglove view listens on (0.0.0.0: all).")
+    foxglove_port: Annotated[int, Field(ge=0, le=65535)] = _field(
+        8765, "Port of the Foxglove view (0: any free port)."
+    )
 
 
 class GuardSpec(_Section):
@@ -408,6 +419,7 @@ class CommandOptions:
 #: The spec sections (and fields) each command takes, with the defaults it starts from
 #: where they differ from the spec's own. A field a command takes is one of its flags.
 _NODE_WIRING = ("namespace", "domain_id", "discovery", "static_peers")
+_LIVE_VIEW = ("foxglove", "foxglove_host", "foxglove_port")
 COMMANDS: dict[str, CommandOptions] = {
     "run": CommandOptions(
         ("source", "estimator", "tracker", "recognizer", "filter", "controller", "robot", "sinks"),
@@ -453,7 +465,7 @@ COMMANDS: dict[str, CommandOptions] = {
     ),
     "node recognizer": CommandOptions(
         ("tracker", "recognizer", "filter"),
-        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_NODE_WIRING),
+        fields=("mirrored", "teleop", "reliable", "wait_for", "drain", *_LIVE_VIEW, *_NODE_WIRING),
     ),
     "node controller": CommandOptions(
         ("controller",),
@@ -470,6 +482,7 @@ COMMANDS: dict[str, CommandOptions] = {
             "wait_robot",
             "reliable",
             "drain",
+            *_LIVE_VIEW,
             *_NODE_WIRING,
         ),
         without=("watchdog",),

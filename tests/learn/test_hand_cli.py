@@ -39,6 +39,12 @@ def test_train_then_eval_on_the_blocked_split_prints_one_json_object(
     assert result["false_accept_rate"] is None  # every test row is a known gesture
     html = (tmp_path / "report" / "report.html").read_text()
     assert "data:image/png;base64," in html and (tmp_path / "report" / "confusion.png").stat().st_size > 5000
+    report = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert report["meta"]["model"] == str(model) and report["meta"]["split"] == "blocked"
+    wrong = report["misclassified"]
+    assert wrong and all(e["true"] != e["predicted"] for e in wrong)
+    assert all(e["where"].startswith("keypoint.csv:") for e in wrong)
+    assert 'alt="hand of row' in html
 
 
 @pytest.mark.realdata
@@ -70,6 +76,17 @@ def test_train_refuses_an_unknown_split_with_a_clear_error(
     append_takahashi_rows(data, "b", np.random.default_rng(1).normal(size=(8, 42)))
     assert train(data, out=tmp_path / "m.npz", split="shuffled") == 2
     assert "unknown split 'shuffled'" in capsys.readouterr().err
+
+
+def test_train_on_one_gesture_is_a_clear_error_saying_to_record_another(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = tmp_path / "one.csv"
+    append_takahashi_rows(data, "open", np.random.default_rng(0).normal(size=(12, 42)))
+    assert train(data, out=tmp_path / "m.npz", no_negatives=True) == 2
+    said = " ".join(capsys.readouterr().err.split())
+    assert "at least two gestures" in said and "['open']" in said and "record another gesture" in said
+    assert not (tmp_path / "m.npz").exists()
 
 
 @pytest.mark.realdata

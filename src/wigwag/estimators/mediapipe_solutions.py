@@ -28,7 +28,11 @@ def _rgb(frame: Frame) -> np.ndarray | None:
     if frame.image is None:
         logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
         return None
-    return np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+    rgb = np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+    # A read-only array is handed to MediaPipe by reference; a writeable one is copied
+    # into its packet first (0.5 ms a frame at 1280x720). Nothing writes to it afterwards.
+    rgb.flags.writeable = False
+    return rgb
 
 
 def _xyz(landmarks: Any) -> np.ndarray:
@@ -107,6 +111,11 @@ class MediaPipeHands:
     ``mirrored=True`` (the image was flipped horizontally, as selfie previews do) they
     are kept. Hand landmarks have no per-point confidence, so every joint's score is the
     handedness score. world is metric (metres, origin at the hand's centre).
+
+    ``max_num_hands`` costs time beyond the hands in view: MediaPipe skips palm detection
+    only while it tracks that many hands, so 2 with one hand in view runs palm detection
+    on every frame (about twice the time of 1). ``wigwag run`` asks for 1 unless told
+    otherwise (:func:`wigwag.app.max_hands`).
     """
 
     def __init__(
@@ -123,7 +132,11 @@ class MediaPipeHands:
 
         if model_complexity not in (0, 1):
             raise ConfigError(f"hands model_complexity must be 0 or 1, got {model_complexity!r}")
-        self._mirrored = mirrored
+        if max_num_hands < 1:
+            raise ConfigError(f"hands max_num_hands must be at least 1, got {max_num_hands!r}")
+        self.mirrored = mirrored
+        #: How many hands each frame is searched for (MediaPipe lists at most this many).
+        self.max_num_hands = max_num_hands
         self._hands: Any = mp.solutions.hands.Hands(
             static_image_mode=static_image_mode,
             max_num_hands=max_num_hands,
@@ -134,7 +147,7 @@ class MediaPipeHands:
 
     def _handedness(self, label: str) -> str:
         side = label.lower()
-        if self._mirrored:
+        if self.mirrored:
             return side
         return "left" if side == "right" else "right"
 

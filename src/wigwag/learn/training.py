@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from wigwag.errors import ConfigError
+from wigwag import progress
+from wigwag.errors import ConfigError, WigwagError
 from wigwag.learn.datasets import LandmarkDataset
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.negatives import (
@@ -25,6 +26,7 @@ from wigwag.learn.negatives import (
     file_digest,
     select_negatives,
 )
+from wigwag.learn.report import Example, misclassified
 from wigwag.learn.splits import blocked_split, random_split
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
@@ -36,6 +38,7 @@ __all__ = [
     "TrainResult",
     "evaluate_model",
     "fit_with_negatives",
+    "hand_examples",
     "split_labels",
     "split_rows",
     "train_model",
@@ -120,7 +123,34 @@ def train_model(
     digest is in ``exclude_sources``), not kept out by name and not of one of the model's
     own hand shapes train as the class ``none`` (see :func:`fit_with_negatives`).
     """
+    with progress.task("hand model: fit, then score", total=1 if split == "all" else 2) as bar:
+        return _train_model(
+            dataset, split, negatives, keep_out, exclude_sources, negative_cap, negative_weight,
+            library_name, options, bar,
+        )  # fmt: skip
+
+
+def _train_model(
+    dataset: LandmarkDataset,
+    split: str,
+    negatives: NegativeLibrary | None,
+    keep_out: Sequence[str],
+    exclude_sources: Sequence[str],
+    negative_cap: int,
+    negative_weight: float,
+    library_name: str | None,
+    options: dict[str, Any],
+    bar: progress.ProgressReporter,
+) -> TrainResult:
     train, test = split_rows(dataset, split)
+    learnt = sorted({str(label) for label in dataset.labels[train]})
+    if len(learnt) < 2 and negatives is None:
+        # A classifier tells gestures apart: with one, every hand would be that gesture.
+        raise WigwagError(
+            f"{dataset.source}: a hand model needs at least two gestures to tell apart, and its "
+            f"training rows hold {learnt or 'none'}; record another gesture (a 'none' class of "
+            "hands that are no gesture works too), or train with a negatives library"
+        )
     model = StaticHandClassifier(**options)
     started = time.perf_counter()
     selection = None
@@ -147,10 +177,12 @@ def train_model(
             weight=negative_weight,
         )
     seconds = time.perf_counter() - started
+    bar.advance()
     if split == "all":
         return TrainResult(model, train, test, None, None, seconds, selection)
     evaluation = evaluate_model(model, dataset, rows=test)
     top1 = evaluate_model(model, dataset, rows=test, open_set=False)
+    bar.advance()
     return TrainResult(model, train, test, evaluation, top1, seconds, selection)
 
 
@@ -197,6 +229,21 @@ def fit_with_negatives(
     if not gestures:
         raise ValueError("no gesture classes to train besides none")
     return model
+
+
+def hand_examples(
+    model: StaticHandClassifier, dataset: LandmarkDataset, *, rows: np.ndarray, evaluation: Evaluation
+) -> list[Example]:
+    """The misclassified rows of ``evaluation`` (:func:`evaluate_model` of ``rows``) for a
+    report: each with its file and line, the model's top probability, and the hand."""
+    _, confidence = model.decision(dataset.points[rows], _handedness(dataset, rows))
+    name = Path(dataset.source).name
+    lines = dataset.lines
+
+    def where(row: int) -> str:
+        return f"{name}:{int(lines[row])}" if lines is not None else f"{name} row {row}"
+
+    return misclassified(evaluation, rows, where=where, confidence=confidence, hands=dataset.points[rows])
 
 
 def evaluate_model(
