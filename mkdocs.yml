@@ -81,6 +81,7 @@ nav:
   - Speed:
       - The hands path: performance_hands.md
       - DTW and DDS: performance_dds_dtw.md
+      - Compiled kernels: performance_compiled.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md
