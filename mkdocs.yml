@@ -78,7 +78,11 @@ nav:
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
-  - Start-up and memory: performance_startup.md
+  - Speed:
+      - The hands path: performance_hands.md
+      - DTW and DDS: performance_dds_dtw.md
+      - Compiled kernels: performance_compiled.md
+      - Start-up and memory: performance_startup.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md

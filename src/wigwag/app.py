@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 from pydantic import BaseModel, Field, ValidationError
 
+from wigwag import jit
 from wigwag.config import (
     given_options,
     load_document,
@@ -71,6 +72,7 @@ __all__ = [
     "load_gestures",
     "load_robot_options",
     "load_teleop",
+    "max_hands",
     "perception_from_spec",
     "resolve_robot_options",
     "robot_options_model",
@@ -180,6 +182,8 @@ def build_pipeline(
                 robot_backend.close(0.0)  # ours: a ros2 robot has joined DDS
             raise
     minimap = _minimap(robot_backend, controller)
+    # Compile now, not on the first frames; teleop never plans a path, an automaton may.
+    jit.warm_up(recognizer, robot_backend if isinstance(controller, Sequencer) else None)
     watchdog: float | None
     if spec.controller.watchdog is None:
         realtime = source.live or (isinstance(robot_backend, Realtime) and robot_backend.realtime)
@@ -226,6 +230,7 @@ def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Pe
     recognizer, _, profile = _recognizer_stage(spec, describe=False)
     stability, _ = teleop_stages(profile, filter_overrides=spec.filter.overrides())
     estimator = create_estimator("passthrough") if source is None else estimator_stage(spec, source)
+    jit.warm_up(recognizer)
     return Perception(
         estimator=estimator, tracker=_tracker_stage(spec), recognizer=recognizer, stability=stability
     )
@@ -242,6 +247,7 @@ def actuation_from_spec(
     with _said_with_origin(spec):
         _, controller = _control_stages(spec, profile, classes, recorder=recorder)
         check_robot_carries_out(controller, robot)
+    jit.warm_up(robot if isinstance(controller, Sequencer) else None)
     return Actuation(controller=controller, robot=robot)
 
 
@@ -373,15 +379,46 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
 
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
-    MediaPipe Hands for hand gestures, else MediaPipe Pose."""
-    if spec.estimator.estimator != "auto":
-        return create_estimator(spec.estimator.estimator)
-    # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
-    if source.keypoints:
-        return create_estimator("passthrough")
-    if spec.recognizer.hands is not None:
-        return create_estimator("hands", mirrored=spec.estimator.mirrored)
-    return create_estimator("pose")
+    MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
+    :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic; both
+    MediaPipe models take ``estimator.min_detection_confidence``."""
+    name = spec.estimator.estimator
+    if name == "auto":
+        # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
+        images = "pose" if spec.recognizer.hands is None else "hands"
+        name = "passthrough" if source.keypoints else images
+    detection = spec.estimator.min_detection_confidence
+    if name == "hands":
+        return create_estimator(
+            "hands",
+            mirrored=spec.estimator.mirrored,
+            max_num_hands=max_hands(spec),
+            min_detection_confidence=detection,
+        )
+    if name == "pose":
+        return create_estimator("pose", min_detection_confidence=detection)
+    return create_estimator(name)
+
+
+def max_hands(spec: PipelineSpec) -> int:
+    """How many hands MediaPipe Hands looks for in a run of ``spec``: ``estimator.max_hands``
+    when set, else 1.
+
+    Every recognizer wigwag ships or trains (finger codes, static models, dynamic
+    gestures) reads one hand at a time and the operator gives the gestures, so one hand is
+    enough. It is also twice as fast: while it tracks as many hands as it looks for,
+    MediaPipe skips palm detection, so with 2 and one hand in view it runs palm detection
+    on every frame. Set 2 where several hands in view should each be answered.
+    """
+    chosen = spec.estimator.max_hands
+    hands = 1 if chosen is None else chosen
+    logger.info(
+        "MediaPipe Hands looks for %d hand%s (%s)",
+        hands,
+        "" if hands == 1 else "s",
+        "default: the operator's" if chosen is None else "estimator.max_hands",
+    )
+    return hands
 
 
 def build_robot_from_spec(spec: RobotSpec) -> Robot:
@@ -533,6 +570,7 @@ def run_macro(
     if not step.accepted:
         raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
     actuation = Actuation(controller=sequencer, robot=robot)
+    jit.warm_up(robot)
     log: list[dict[str, Any]] = []
     t = 0.0
     pending = list(step.commands)

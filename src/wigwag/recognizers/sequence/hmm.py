@@ -31,7 +31,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wigwag import progress
+from wigwag import jit, progress
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import VectorQuantizer, discretise
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
@@ -97,6 +97,8 @@ class HMMSequenceClassifier(SequenceClassifier):
     scale_: np.ndarray
 
     _stacked: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # class models, stacked
+    _log_stacked: tuple[np.ndarray, np.ndarray] | None = None  # log start and transitions, stacked
+    _gaussian: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # see _gaussian_terms
 
     def __init__(
         self,
@@ -197,7 +199,7 @@ class HMMSequenceClassifier(SequenceClassifier):
             self.scale_ = np.where(std > 1e-9, std, 1.0)
         observations = self._observations(sequences)
         self.models_ = []
-        self._stacked = None
+        self._stacked = self._log_stacked = self._gaussian = None
         with _quiet_hmmlearn():
             for name in progress.track(self.classes_, f"{self.name}: class models"):
                 mine = [obs for obs, label in zip(observations, labels, strict=True) if label == name]
@@ -277,7 +279,81 @@ class HMMSequenceClassifier(SequenceClassifier):
         observations = self._observations(sequences)
         if self.emission == "discrete":
             return np.array([self._discrete_forward(obs.ravel()) for obs in observations])
+        if jit.ENABLED:
+            return np.array([self._gaussian_forward(obs) for obs in observations])
         return np.array([[model.score(obs) for model in self.models_] for obs in observations])
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the forward pass, before the first sequence."""
+        if not jit.ENABLED or not hasattr(self, "models_"):
+            return
+        if self.emission == "discrete":
+            self._discrete_forward(np.zeros(2, dtype=np.int64))
+        else:
+            self._gaussian_forward(np.zeros((2, self.n_features_in_)))
+
+    def _gaussian_forward(self, frames: np.ndarray) -> np.ndarray:
+        """Log-space forward log-likelihood of one standardised sequence under every class,
+        compiled: the recursion of hmmlearn's ``score``, which it runs class by class with
+        Python around each call. The emission log-densities come from :meth:`_log_densities`."""
+        if self._log_stacked is None:
+            with np.errstate(divide="ignore"):  # zero transitions are -inf in log space
+                self._log_stacked = (
+                    np.log(np.stack([m.startprob_ for m in self.models_])),
+                    np.log(np.stack([m.transmat_ for m in self.models_])),
+                )
+        log_start, log_transmat = self._log_stacked
+        framelogprob = np.ascontiguousarray(self._log_densities(frames))
+        result: np.ndarray = _LOG_FORWARD.compiled(framelogprob, log_start, log_transmat)
+        return result
+
+    def _log_densities(self, frames: np.ndarray) -> np.ndarray:
+        """Gaussian log-densities (C, T, N) of frames (T, D) under every class's states.
+
+        ``diag`` and ``spherical`` (a variance per state and channel), and ``tied`` (a
+        whitening matrix per class), are computed for all classes in a few numpy calls;
+        they dominated the forward pass when taken class by class from hmmlearn, which
+        ``full`` still does.
+        """
+        if self.covariance_type == "full":
+            return np.stack([model._compute_log_likelihood(frames) for model in self.models_])
+        if self._gaussian is None:
+            self._gaussian = self._gaussian_terms()
+        means, scale, const = self._gaussian
+        if self.covariance_type == "tied":
+            # scale (C, D, D) whitens: |W (x - mu)|^2 is the Mahalanobis distance.
+            white_x = np.einsum("cij,tj->cti", scale, frames)  # (C, T, D)
+            white_mu = np.einsum("cij,cnj->cni", scale, means)  # (C, N, D)
+            diff = white_x[:, :, None, :] - white_mu[:, None, :, :]
+            distance = np.einsum("ctnd,ctnd->ctn", diff, diff)
+        else:
+            # scale (C, N, D) holds 1 / variance.
+            diff = frames[None, :, None, :] - means[:, None, :, :]  # (C, T, N, D)
+            distance = np.einsum("ctnd,cnd->ctn", diff * diff, scale)
+        densities: np.ndarray = const[:, None, :] - 0.5 * distance
+        return densities
+
+    def _gaussian_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per class: means (C, N, D); 1 / variances (C, N, D) or the whitening matrix
+        (C, D, D) for ``tied``; and each state's constant term (C, N)."""
+        d = self.n_features_in_
+        means = np.stack([m.means_ for m in self.models_])
+        # hmmlearn's stored covariances, not its covars_ property, which a loaded model (never
+        # fitted in this process) cannot give until hmmlearn has checked it.
+        stored = [np.asarray(m._covars_, dtype=float) for m in self.models_]
+        base = d * np.log(2 * np.pi)
+        if self.covariance_type == "tied":
+            chol = np.linalg.cholesky(np.stack(stored))
+            whiten = np.linalg.inv(chol)
+            log_det = 2 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+            const = np.repeat((-0.5 * (base + log_det))[:, None], self.n_states, axis=1)
+            return means, whiten, const
+        # diag: (N, D); spherical: (N,), or (N, D) tiled after Baum-Welch.
+        variances = np.stack(
+            [np.broadcast_to(v[:, None] if v.ndim == 1 else v, (self.n_states, d)) for v in stored]
+        )
+        const = -0.5 * (base + np.log(variances).sum(axis=2))
+        return means, 1.0 / variances, const
 
     def _discrete_forward(self, symbols: np.ndarray) -> np.ndarray:
         """Scaled forward log-likelihood of one symbol sequence under every class at once.
@@ -290,9 +366,14 @@ class HMMSequenceClassifier(SequenceClassifier):
             self._stacked = (
                 np.stack([m.startprob_ for m in self.models_]),
                 np.stack([m.transmat_ for m in self.models_]),
-                np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1),  # (K, C, N)
-            )
+                np.ascontiguousarray(np.stack([m.emissionprob_ for m in self.models_]).transpose(2, 0, 1)),
+            )  # start (C, N), transmat (C, N, N), emission (K, C, N)
         start, transmat, emission = self._stacked
+        if jit.ENABLED:
+            result_: np.ndarray = _SCALED_FORWARD.compiled(
+                start, transmat, emission, np.ascontiguousarray(symbols, dtype=np.int64)
+            )
+            return result_
         # A class with zero emission probabilities (emission_floor=0) can find a sequence
         # impossible: its scale is 0, its log-likelihood -inf, and dividing by that 0 would
         # turn it into NaN.
@@ -349,7 +430,7 @@ class HMMSequenceClassifier(SequenceClassifier):
     def _restore(self, arrays: ModelArrays) -> None:
         n, d, k = self.n_states, self.n_features_in_, self.n_symbols
         self.models_ = []
-        self._stacked = None
+        self._stacked = self._log_stacked = self._gaussian = None
         for c in range(len(self.classes_)):
             model = self._new_model()
             model.startprob_ = arrays.stochastic(f"c{c}.startprob", (n,))
@@ -476,6 +557,80 @@ class FusedHMMClassifier(SequenceClassifier):
             member.classes_, member.n_features_in_ = self.classes_, len(cols)
             member._restore(arrays.under(f"m{g}."))
             self.members_.append(member)
+
+
+def _scaled_forward(
+    start: np.ndarray, transmat: np.ndarray, emission: np.ndarray, symbols: np.ndarray
+) -> np.ndarray:
+    """``_discrete_forward``'s recursion as loops, for numba: start (C, N), transmat
+    (C, N, N), emission (K, C, N), symbols (T,) → log-likelihoods (C,)."""
+    n_classes, n_states = start.shape
+    total = np.zeros(n_classes)
+    alpha = np.empty(n_states)
+    nxt = np.empty(n_states)
+    for c in range(n_classes):
+        scale = 0.0
+        for j in range(n_states):
+            alpha[j] = start[c, j] * emission[symbols[0], c, j]
+            scale += alpha[j]
+        total[c] = np.log(scale)
+        if scale > 0:
+            for j in range(n_states):
+                alpha[j] /= scale
+        for t in range(1, symbols.shape[0]):
+            s = symbols[t]
+            scale = 0.0
+            for m in range(n_states):
+                acc = 0.0
+                for j in range(n_states):
+                    acc += alpha[j] * transmat[c, j, m]
+                nxt[m] = acc * emission[s, c, m]
+                scale += nxt[m]
+            total[c] += np.log(scale)
+            divisor = scale if scale > 0 else 1.0
+            for m in range(n_states):
+                alpha[m] = nxt[m] / divisor
+    return total
+
+
+def _log_forward(framelogprob: np.ndarray, log_start: np.ndarray, log_transmat: np.ndarray) -> np.ndarray:
+    """hmmlearn's log-space forward pass as loops, for numba: frame log-densities (C, T, N),
+    log start (C, N), log transitions (C, N, N) → log-likelihoods (C,)."""
+    n_classes, n_frames, n_states = framelogprob.shape
+    total = np.empty(n_classes)
+    alpha = np.empty(n_states)
+    nxt = np.empty(n_states)
+    for c in range(n_classes):
+        for j in range(n_states):
+            alpha[j] = log_start[c, j] + framelogprob[c, 0, j]
+        for t in range(1, n_frames):
+            for m in range(n_states):
+                peak = -np.inf
+                for j in range(n_states):
+                    peak = max(peak, alpha[j] + log_transmat[c, j, m])
+                if peak == -np.inf:
+                    nxt[m] = -np.inf
+                else:
+                    acc = 0.0
+                    for j in range(n_states):
+                        acc += np.exp(alpha[j] + log_transmat[c, j, m] - peak)
+                    nxt[m] = peak + np.log(acc) + framelogprob[c, t, m]
+            alpha[:] = nxt
+        peak = -np.inf
+        for j in range(n_states):
+            peak = max(peak, alpha[j])
+        if peak == -np.inf:
+            total[c] = -np.inf
+        else:
+            acc = 0.0
+            for j in range(n_states):
+                acc += np.exp(alpha[j] - peak)
+            total[c] = peak + np.log(acc)
+    return total
+
+
+_SCALED_FORWARD = jit.Kernel(_scaled_forward)
+_LOG_FORWARD = jit.Kernel(_log_forward)
 
 
 def _slice_columns(columns: slice) -> list[int]:
