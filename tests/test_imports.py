@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 import importlib
 import json
+import os
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -90,10 +91,14 @@ def test_a_name_the_robots_package_lacks_is_an_attribute_error() -> None:
         wigwag.robots.Nope  # noqa: B018
 
 
-def _heavy_loaded(code: str) -> list[str]:
-    """The STARTUP_HEAVY libraries loaded after running ``code`` in a fresh interpreter."""
+def _heavy_loaded(code: str, *, jit: bool = True) -> list[str]:
+    """The STARTUP_HEAVY libraries loaded after running ``code`` in a fresh interpreter
+    (``jit=False``: with wigwag's compiled kernels off, ``WIGWAG_NO_JIT=1``)."""
     probe = f"{code}\nimport json, sys; print(json.dumps(sorted(sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True)
+    env = {key: value for key, value in os.environ.items() if key != "WIGWAG_NO_JIT"}
+    if not jit:
+        env["WIGWAG_NO_JIT"] = "1"
+    done = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True, env=env)
     loaded = {name.partition(".")[0] for name in json.loads(done.stdout.splitlines()[-1])}
     return sorted(loaded.intersection(STARTUP_HEAVY))
 
@@ -131,7 +136,10 @@ def test_a_run_on_a_video_to_the_log_robot_loads_no_heavy_library(small_video: P
     # Everything a pose run builds and runs, except MediaPipe itself (the passthrough
     # estimator stands in for it): source, pipeline, recognizer, filter, teleop, log robot.
     args = ["run", "--source", str(small_video), "--estimator", "passthrough", "--robot", "log", "--json"]
-    assert _heavy_loaded(_CLI.format(args=args)) == []
+    assert _heavy_loaded(_CLI.format(args=args), jit=False) == []
+    # With the compiled kernels on, the arm recognizer uses numba (which imports SciPy),
+    # and nothing else heavy.
+    assert _heavy_loaded(_CLI.format(args=args), jit=True) in ([], ["numba", "scipy"])
 
 
 def test_reading_a_dataset_loads_neither_scikit_learn_nor_matplotlib() -> None:
