@@ -82,6 +82,7 @@ nav:
       - The hands path: performance_hands.md
       - DTW and DDS: performance_dds_dtw.md
       - Compiled kernels: performance_compiled.md
+      - Start-up and memory: performance_startup.md
   - Known limits: limits.md
   - Reference:
       - Commands: cli.md
