@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from wigwag import jit
@@ -87,18 +88,84 @@ def test_numba_caches_under_the_wigwag_default_and_a_user_setting_wins(tmp_path:
     assert mine == {"env": str(tmp_path / "mine"), "numba": str(tmp_path / "mine")}
 
 
+# A keypoint source of one MP_HAND21 hand per frame, for the hands path without MediaPipe.
+_HAND_FRAMES = """
+import json, sys
+import numpy as np
+from wigwag.skeletons import MP_HAND21
+from wigwag.sources.base import SourceBase
+from wigwag.types import Frame, Skeleton
+
+class HandFrames(SourceBase):
+    name, fps, keypoints = "hands", 15.0, True
+
+    def __init__(self, count):
+        self.rng, self.index, self.count = np.random.default_rng(0), 0, count
+
+    def read(self):
+        if self.index >= self.count:
+            return None
+        points = self.rng.normal(0.5, 0.1, (21, 3))
+        hand = Skeleton(MP_HAND21, points, np.ones(21), handedness="right", image_size=(640, 480))
+        self.index += 1
+        return Frame(t=self.index / 15.0, index=self.index, skeletons=(hand,))
+"""
+
+_LOADED = "print(json.dumps(sorted(m for m in ('numba', 'llvmlite') if m in sys.modules)))"
+
+
+def _loaded(code: str) -> list[str]:
+    environment = {k: v for k, v in os.environ.items() if k != "WIGWAG_NO_JIT"}
+    done = subprocess.run(
+        [sys.executable, "-c", code + "\n" + _LOADED], capture_output=True, text=True, env=environment
+    )
+    assert done.returncode == 0, done.stderr
+    loaded: list[str] = json.loads(done.stdout.splitlines()[-1])
+    return loaded
+
+
+@pytest.mark.parametrize("gestures", ["marshalling", "cycling"])
+def test_a_live_pose_run_with_templates_never_loads_numba(gestures: str) -> None:
+    code = (
+        "import json, sys\n"
+        "from wigwag.app import build_pipeline\n"
+        "from wigwag.sources.synthetic import SyntheticOperator\n"
+        f"pipeline = build_pipeline(SyntheticOperator(), gestures={gestures!r}, robot='log')\n"
+        "summary = pipeline.run(max_frames=30)\n"
+        "assert summary.frames == 30, summary"
+    )
+    assert _loaded(code) == []
+
+
+def test_a_live_hands_run_never_loads_numba(tmp_path: Path) -> None:
+    from wigwag.recognizers.static_hand import StaticHandClassifier
+
+    rng = np.random.default_rng(1)
+    points = rng.normal(0.5, 0.1, (60, 21, 2))
+    labels = ["stop", "forward"] * 30
+    model = StaticHandClassifier(features=("shape",), hidden=(4,), n_models=1).fit(points, labels)
+    path = model.save(tmp_path / "shape_model")
+    code = _HAND_FRAMES + (
+        "from wigwag.app import build_pipeline\n"
+        "from wigwag.recognizers.hands import HandGestureRecognizer\n"
+        f"summary = build_pipeline(HandFrames(30), hands={str(path)!r}, robot='log').run()\n"
+        "assert summary.frames == 30, summary\n"
+        "codes = HandGestureRecognizer.from_spec('seed002', describe=True)\n"
+        "for frame in HandFrames(20):\n"
+        "    assert codes.recognize(frame.skeletons, None, frame.t)[0].payload['code']\n"
+    )
+    assert _loaded(code) == []
+
+
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
 def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> None:
     code = (
-        "import json, time\n"
+        "import json, sys, time\n"
         "from wigwag.app import build_pipeline\n"
-        "from wigwag.features.arm_angles import _ARM_ANGLES\n"
-        "from wigwag.recognizers.angle_templates import _TEMPLATE_RULE\n"
         "from wigwag.robots.navigation import _ASTAR\n"
         "from wigwag.sources.synthetic import SyntheticOperator\n"
         "teleop = build_pipeline(SyntheticOperator(), gestures='marshalling', robot='sim')\n"
-        "after_teleop = {k: bool(v.signatures) for k, v in "
-        "{'angles': _ARM_ANGLES, 'templates': _TEMPLATE_RULE, 'astar': _ASTAR}.items()}\n"
+        "after_teleop = {'numba': 'numba' in sys.modules, 'astar': bool(_ASTAR.signatures)}\n"
         "build_pipeline(SyntheticOperator(), automaton='warehouse', world='warehouse')\n"
         "frame = next(f for f in teleop.source if f.skeletons)\n"
         "started = time.perf_counter()\n"
@@ -107,7 +174,8 @@ def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> No
         "                  'first_frame_s': time.perf_counter() - started}))"
     )
     result = _run(code)
-    # Teleop never plans a path, so A* is left alone; an automaton may send NavigateTo.
-    assert result["teleop"] == {"angles": True, "templates": True, "astar": False}
+    # Teleop's templates and angles are scalar Python: nothing to compile, numba not loaded.
+    # An automaton may send NavigateTo, so A* is compiled before its first frame.
+    assert result["teleop"] == {"numba": False, "astar": False}
     assert result["automaton_astar"] is True
-    assert isinstance(result["first_frame_s"], float) and result["first_frame_s"] < 0.1  # compiling: seconds
+    assert isinstance(result["first_frame_s"], float) and result["first_frame_s"] < 0.1

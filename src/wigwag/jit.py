@@ -13,9 +13,15 @@ each is the reference: it runs instead when the JIT is off, and tests check that
   cache goes to ``NUMBA_CACHE_DIR`` when the user set it, else to
   ``$XDG_CACHE_HOME/wigwag/numba`` (``~/.cache/wigwag/numba``): an installed package's own
   folder may not be writable.
-- Warm-up: stages that use a kernel have a ``warm_up()`` method that runs it once on a
-  tiny input; :func:`warm_up` calls them while a pipeline is built, so compiling (or
-  loading from the cache) never lands in the first frames of a live run.
+- Per-frame calls stay out of numba: the template rule, the arm angles and the hand-shape
+  features take a scalar path (the ``math`` module over Python floats) for fewer than
+  :data:`BATCH_ROWS` rows, so a live run of the pose or hands path never imports numba,
+  whose LLVM library alone adds about 110 MB to a process. Only batches (datasets,
+  evaluation) run those kernels compiled.
+- Warm-up: stages that use a kernel on a live run (the HMM forward pass, A*) have a
+  ``warm_up()`` method that runs it once on a tiny input; :func:`warm_up` calls them while
+  a pipeline is built, so compiling (or loading from the cache) never lands in the first
+  frames of a live run.
 """
 
 from __future__ import annotations
@@ -30,12 +36,18 @@ from typing import Any
 
 from wigwag.errors import WigwagError
 
-__all__ = ["ENABLED", "Kernel", "cache_dir", "disabled", "warm_up"]
+__all__ = ["BATCH_ROWS", "ENABLED", "Kernel", "cache_dir", "disabled", "warm_up"]
 
 logger = logging.getLogger(__name__)
 
 #: Whether kernels are compiled; callers read it on every call, so a test can flip it.
 ENABLED: bool = os.environ.get("WIGWAG_NO_JIT", "").strip().lower() in ("", "0", "false", "no")
+
+#: Calls with at least this many rows run a per-row kernel compiled (or, JIT off, as numpy);
+#: fewer rows take the scalar Python path. Numba wins from a few rows on once loaded, but
+#: loading it costs ~110 MB and half a second: worth it for a dataset, not for the one or
+#: two skeletons of a live frame (benchmarks/bench_templates.py measures the crossover).
+BATCH_ROWS: int = 32
 
 
 def cache_dir() -> Path:

@@ -8,6 +8,7 @@ import pytest
 from wigwag import jit
 from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
+    _scalar_arm_angles,
     arm_angles,
     arm_angles_from_joints,
     arm_joints_for_angles,
@@ -121,7 +122,7 @@ def test_a_missing_wrist_makes_only_its_elbow_angle_nan() -> None:
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
-def test_the_compiled_arm_angles_are_the_numpy_ones_bit_for_bit() -> None:
+def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_bit_for_bit() -> None:
     rng = np.random.default_rng(11)
     points = rng.normal(0.0, 100.0, (5000, 7, 2))
     points[::7, 3] = points[::7, 2]  # a zero-length forearm: NaN
@@ -131,5 +132,6 @@ def test_the_compiled_arm_angles_are_the_numpy_ones_bit_for_bit() -> None:
     with jit.disabled():
         reference = arm_angles_from_joints(points)
     np.testing.assert_array_equal(compiled, reference)
+    np.testing.assert_array_equal(np.array(_scalar_arm_angles(points.tolist())), reference)
     assert np.isnan(compiled).any() and compiled.shape == (5000, 4)
     np.testing.assert_array_equal(arm_angles_from_joints(points[0]), reference[0])  # one frame (7, 2)

@@ -13,6 +13,7 @@ from wigwag.errors import SourceError
 from wigwag.features.hand import (
     FEATURE_SETS,
     SHAPE_FEATURE_NAMES,
+    _scalar_shape,
     feature_vector,
     finger_code,
     finger_states,
@@ -260,7 +261,7 @@ def test_a_missing_file_raises_a_source_error(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
-def test_the_compiled_shape_features_are_the_numpy_ones_bit_for_bit() -> None:
+def test_the_compiled_and_scalar_shape_features_are_the_numpy_ones_bit_for_bit() -> None:
     rng = np.random.default_rng(4)
     hands = rng.normal(0.5, 0.2, (5000, 21, 3))
     hands[::9, 6] = hands[::9, 5]  # a zero-length segment: a straight joint, both forms
@@ -271,4 +272,5 @@ def test_the_compiled_shape_features_are_the_numpy_ones_bit_for_bit() -> None:
     with jit.disabled():
         reference = hand_shape_features(hands)
     np.testing.assert_array_equal(compiled, reference)
+    np.testing.assert_array_equal(np.array(_scalar_shape(hands[..., :2].tolist())), reference)
     np.testing.assert_array_equal(hand_shape_features(hands[1, :, :2]), reference[1])  # one hand (21, 2)

@@ -11,7 +11,7 @@ from benchmarks.eval_body_poses import MATCHING, NEGATIVES
 from tests.conftest import SHARED_DATA
 from wigwag import jit
 from wigwag.app import load_gestures
-from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints
+from wigwag.features.arm_angles import ARM_JOINT_NAMES, _scalar_arm_angles, arm_angles_from_joints
 from wigwag.skeletons import joints
 from wigwag.sources.datasets import KeypointDataset, read_body_pose_csv
 from wigwag.types import NOTHING
@@ -69,9 +69,11 @@ def test_standing_seated_and_yoga_poses_give_nothing_in_marshalling(
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
-def test_compiled_arm_angles_equal_the_numpy_ones_on_every_row(
+def test_compiled_and_scalar_arm_angles_equal_the_numpy_ones_on_every_row(
     dataset: KeypointDataset, angles: np.ndarray
 ) -> None:
+    arm = joints(dataset.layout, dataset.points, ARM_JOINT_NAMES)
     with jit.disabled():
-        reference = arm_angles_from_joints(joints(dataset.layout, dataset.points, ARM_JOINT_NAMES))
+        reference = arm_angles_from_joints(arm)
     np.testing.assert_array_equal(angles, reference)
+    np.testing.assert_array_equal(np.array(_scalar_arm_angles(arm.tolist())), reference)

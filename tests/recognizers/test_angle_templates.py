@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -156,9 +155,14 @@ needs_jit = pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: no
 
 
 def _both(templates: AngleTemplates, angles: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """(compiled, numpy) decisions of a batch, after checking the scalar path gives the
+    numpy answers too (names, and scores bit for bit)."""
     compiled = templates.decision(angles)
     with jit.disabled():
         reference = templates.decision(angles)
+    scalar_names, scalar_scores = templates._scalar_decision(np.asarray(angles, dtype=float).tolist())
+    assert scalar_names.tolist() == reference[0].tolist()
+    np.testing.assert_array_equal(scalar_scores, reference[1])
     return compiled, reference
 
 
@@ -189,14 +193,28 @@ def test_equal_templates_tie_to_the_first_in_both_forms() -> None:
     assert names.tolist() == ref_names.tolist() == ["first"]
 
 
-@needs_jit
-def test_after_warm_up_the_first_frame_runs_compiled_code() -> None:
+def test_one_frame_takes_the_scalar_path_with_the_numpy_answers() -> None:
     templates = load_gestures("marshalling")
-    templates.warm_up()
-    assert _TEMPLATE_RULE.signatures
-    started = time.perf_counter()
-    templates.decision(np.array([[10.0, 20.0, 30.0, 40.0]]))
-    assert time.perf_counter() - started < 0.05  # compiling takes seconds
+    rows = np.array(
+        [[90.0, 90.0, 90.0, 90.0], [175.0, 182.0, 5.0, np.nan], [np.nan] * 4, [-270.0, 450.0, 0, 0]]
+    )
+    reference = templates._reference_decision(rows)
+    for row, name, score in zip(rows, *reference, strict=True):
+        for frame in (row, row[None], row.tolist()):  # (4,), (1, 4), a list
+            names, scores = templates.decision(frame)  # type: ignore[arg-type]
+            assert names.tolist() == [name] and scores.tolist() == [score]
+    assert reference[0].tolist()[2] == NOTHING
+
+
+def test_a_row_short_of_the_batch_size_never_compiles(monkeypatch: pytest.MonkeyPatch) -> None:
+    templates = load_gestures("marshalling")
+
+    def refuse(*args: object) -> None:
+        raise AssertionError("the kernel ran for a live-sized call")
+
+    monkeypatch.setattr(_TEMPLATE_RULE, "_dispatcher", refuse)
+    names, _ = templates.decision(np.zeros((jit.BATCH_ROWS - 1, 4)))
+    assert len(names) == jit.BATCH_ROWS - 1
 
 
 @needs_jit

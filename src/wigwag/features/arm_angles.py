@@ -14,6 +14,8 @@ out is 0. The left arm mirrors this: left = (180 − right) mod 360.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from wigwag import jit
@@ -77,18 +79,49 @@ def joint_angle(vertex: np.ndarray, first: np.ndarray, second: np.ndarray) -> np
 def arm_angles_from_joints(points: np.ndarray) -> np.ndarray:
     """Four arm angles (..., 4) from joints (..., 7, 2) in :data:`ARM_JOINT_NAMES` order.
 
-    Coordinates must share one scale on both axes (pixels, or any isotropic unit). Compiled
-    (:mod:`wigwag.jit`) unless the JIT is off; both forms give bit-identical angles.
+    Coordinates must share one scale on both axes (pixels, or any isotropic unit). Fewer
+    than :data:`wigwag.jit.BATCH_ROWS` sets of joints (a live frame) take a scalar Python
+    path that never loads numba; batches run compiled (:mod:`wigwag.jit`), or as numpy when
+    the JIT is off. Every path gives bit-identical angles.
     """
     points = np.asarray(points, dtype=float)
-    if jit.ENABLED and points.shape[-2:] == (len(ARM_JOINT_NAMES), 2):
-        rows = np.ascontiguousarray(points.reshape(-1, len(ARM_JOINT_NAMES), 2))
-        angles: np.ndarray = _ARM_ANGLES.compiled(rows).reshape(*points.shape[:-2], len(_TRIPLES))
-        return angles
+    if points.shape[-2:] == (len(ARM_JOINT_NAMES), 2):
+        rows = points.reshape(-1, len(ARM_JOINT_NAMES), 2)
+        if len(rows) < jit.BATCH_ROWS:
+            return np.array(_scalar_arm_angles(rows.tolist())).reshape(*points.shape[:-2], len(_TRIPLES))
+        if jit.ENABLED:
+            angles: np.ndarray = _ARM_ANGLES.compiled(np.ascontiguousarray(rows))
+            return angles.reshape(*points.shape[:-2], len(_TRIPLES))
+    return _reference_arm_angles(points)
+
+
+def _reference_arm_angles(points: np.ndarray) -> np.ndarray:
+    """The numpy form, through :func:`joint_angle`: the reference the others are tested against."""
     return np.stack(
         [joint_angle(points[..., v, :], points[..., a, :], points[..., b, :]) for v, a, b in _TRIPLES],
         axis=-1,
     )
+
+
+def _scalar_arm_angles(rows: list[list[list[float]]]) -> list[list[float]]:
+    """:func:`joint_angle` for the four triples over Python floats, per set of joints (7, 2):
+    the kernel's operations in the same order, so the same bits, without numba."""
+    result = []
+    for row in rows:
+        angles = []
+        for v, a, b in _TRIPLES:
+            vx, vy = row[v]
+            x1, y1 = row[a][0] - vx, row[a][1] - vy
+            x2, y2 = row[b][0] - vx, row[b][1] - vy
+            # hypot(x, y) == 0 exactly when both are 0 (NaN is not 0): a zero-length ray.
+            if (x1 == 0.0 and y1 == 0.0) or (x2 == 0.0 and y2 == 0.0):
+                angles.append(math.nan)
+            else:
+                angles.append(
+                    (math.degrees(math.atan2(x1 * x2 + y1 * y2, x1 * y2 - y1 * x2)) + 180.0) % 360.0
+                )
+        result.append(angles)
+    return result
 
 
 def _arm_angles_kernel(points: np.ndarray) -> np.ndarray:
@@ -110,12 +143,6 @@ def _arm_angles_kernel(points: np.ndarray) -> np.ndarray:
 
 
 _ARM_ANGLES = jit.Kernel(_arm_angles_kernel)
-
-
-def warm_up_arm_angles() -> None:
-    """Compile (or load from the cache) the arm-angle kernel before the first frame."""
-    if jit.ENABLED:
-        arm_angles_from_joints(np.zeros((len(ARM_JOINT_NAMES), 2)))
 
 
 def arm_angles(skeleton: Skeleton) -> np.ndarray:

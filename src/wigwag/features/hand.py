@@ -188,10 +188,18 @@ def hand_shape_features(
     for the :data:`FEATURE_SETS` signature; mirroring changes nothing here.
     """
     xy = _xy(points)
+    rows = xy.reshape(-1, len(MP_HAND21), 2)
+    if len(rows) < jit.BATCH_ROWS:
+        return np.array(_scalar_shape(rows.tolist())).reshape(*xy.shape[:-2], len(SHAPE_FEATURE_NAMES))
     if jit.ENABLED:
-        rows = np.ascontiguousarray(xy.reshape(-1, len(MP_HAND21), 2))
-        shape: np.ndarray = _SHAPE_FEATURES.compiled(rows).reshape(*xy.shape[:-2], len(SHAPE_FEATURE_NAMES))
-        return shape
+        shape: np.ndarray = _SHAPE_FEATURES.compiled(np.ascontiguousarray(rows))
+        return shape.reshape(*xy.shape[:-2], len(SHAPE_FEATURE_NAMES))
+    return _reference_shape(xy)
+
+
+def _reference_shape(xy: np.ndarray) -> np.ndarray:
+    """The numpy form of :func:`hand_shape_features` over (..., 21, 2): the reference the
+    scalar and compiled forms are tested against."""
     # Every length in one gather: the live path classifies one hand at a time, where
     # numpy's per-call cost, not arithmetic, is the price.
     lengths = _norm(xy[..., _LENGTH_PAIRS[:, 0], :] - xy[..., _LENGTH_PAIRS[:, 1], :])
@@ -227,11 +235,35 @@ def _shape_kernel(xy: np.ndarray) -> np.ndarray:
 
 _SHAPE_FEATURES = jit.Kernel(_shape_kernel)
 
+# The scalar path's landmark indices as plain ints: (bend triples per finger), length pairs.
+_BEND_TRIPLES = tuple((chain[j], chain[j + 1], chain[j + 2]) for chain in _CHAINS for j in range(3))
+_SCALAR_PAIRS = tuple((int(a), int(b)) for a, b in _LENGTH_PAIRS[:-1])
+_PALM_PAIR = (int(_LENGTH_PAIRS[-1, 0]), int(_LENGTH_PAIRS[-1, 1]))
 
-def warm_up_hand_features() -> None:
-    """Compile (or load from the cache) the hand-shape kernel before the first frame."""
-    if jit.ENABLED:
-        hand_shape_features(np.zeros((len(MP_HAND21), 2)))
+
+def _scalar_shape(hands: list[list[list[float]]]) -> list[list[float]]:
+    """:func:`_shape_kernel` over Python floats, per hand (21, 2): the same operations in
+    the same order, so the same bits, without numba (a live frame's one or two hands)."""
+    result = []
+    for xy in hands:
+        row = []
+        for a, b, c in _BEND_TRIPLES:
+            ax, ay = xy[a]
+            bx, by = xy[b]
+            cx, cy = xy[c]
+            ux, uy = bx - ax, by - ay
+            vx, vy = cx - bx, cy - by
+            # numpy's sum starts from +0.0, so a dot product of two -0.0 terms is +0.0 there.
+            row.append(math.atan2(abs(ux * vy - uy * vx), 0.0 + ux * vx + uy * vy))
+        (ax, ay), (bx, by) = xy[_PALM_PAIR[0]], xy[_PALM_PAIR[1]]
+        dx, dy = ax - bx, ay - by
+        palm = math.sqrt(dx * dx + dy * dy)
+        for a, b in _SCALAR_PAIRS:
+            (ax, ay), (bx, by) = xy[a], xy[b]
+            dx, dy = ax - bx, ay - by
+            row.append(math.sqrt(dx * dx + dy * dy) / palm if palm > 0 else math.nan)
+        result.append(row)
+    return result
 
 
 def palm_facing(points: np.ndarray, *, handedness: str | None = None, mirror_left: bool = True) -> np.ndarray:

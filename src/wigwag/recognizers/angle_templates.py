@@ -12,6 +12,7 @@ the lowest mean error over its checked joints wins; if none is left the answer i
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal
@@ -114,6 +115,20 @@ class AngleTemplates:
         self._checked = self.errors <= IGNORE_ABOVE
         # Row -1 is what the kernel's "no template" index (-1) picks.
         self._answers = np.array([*self.names, NOTHING], dtype=object)
+        # The scalar path's templates: (index, checked joints as (column, angle, error),
+        # how many are checked), Python floats read once here rather than per frame.
+        self._plan = tuple(
+            (
+                k,
+                tuple(
+                    (j, float(self.angles[k, j]), float(self.errors[k, j]))
+                    for j in range(len(ARM_ANGLE_NAMES))
+                    if self._checked[k, j]
+                ),
+                float(self._checked[k].sum()),
+            )
+            for k in range(len(self.names))
+        )
 
     @classmethod
     def from_file_model(cls, model: GestureSetFile, *, source: str | None = None) -> AngleTemplates:
@@ -139,24 +154,75 @@ class AngleTemplates:
         return list(dict.fromkeys(self.names))
 
     def decision(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Names and scores for angles (N, 4); rows with NaN in a checked joint never match it.
+        """Names and scores for angles (N, 4) (or one row (4,)); rows with NaN in a checked
+        joint never match it.
 
-        Compiled (:mod:`wigwag.jit`) unless the JIT is off; both paths give the same names
-        and bit-identical scores.
+        Fewer than :data:`wigwag.jit.BATCH_ROWS` rows (a live frame) take a scalar Python
+        path that never loads numba; batches run compiled (:mod:`wigwag.jit`), or as numpy
+        when the JIT is off. Every path gives the same names and bit-identical scores.
         """
+        x = angles
+        # The live path passes one float row per frame: skip the conversions then.
+        if not (type(x) is np.ndarray and x.dtype == np.float64 and x.ndim in (1, 2)):
+            x = np.atleast_2d(np.asarray(angles, dtype=np.float64))
+        if x.ndim == 1:
+            return self._scalar_decision([x.tolist()])
+        if len(x) < jit.BATCH_ROWS:
+            return self._scalar_decision(x.tolist())
         if jit.ENABLED:
-            x = angles
-            # The live path passes one (1, 4) float row per frame: skip the conversions then.
-            if not (type(x) is np.ndarray and x.ndim == 2 and x.dtype == np.float64 and x.flags.c_contiguous):
-                x = np.ascontiguousarray(np.atleast_2d(np.asarray(angles, dtype=np.float64)))
-            best, scores = _TEMPLATE_RULE.compiled(x, self.angles, self.errors)
+            best, scores = _TEMPLATE_RULE.compiled(np.ascontiguousarray(x), self.angles, self.errors)
             return self._answers[best], scores
-        return self._reference_decision(angles)
+        return self._reference_decision(x)
+
+    def _scalar_decision(self, rows: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
+        """The rule over Python floats, row by row: the kernel's loop, without numba.
+
+        The same operations in the same order as :func:`_template_rule` (so bit-identical
+        scores), over templates prepared once as tuples: Python indexing a numpy array
+        per element costs more than the arithmetic.
+        """
+        names = []
+        scores = []
+        for row in rows:
+            x = [value % 360.0 for value in row]  # NaN stays NaN and rejects below
+            chosen = -1
+            lowest = math.inf
+            for k, checks, count in self._plan:
+                total = 0.0
+                for j, ref, err in checks:
+                    d = abs(x[j] - ref)
+                    if d > 180.0:
+                        d = 360.0 - d
+                    if not d <= err:  # NaN compares False: rejected
+                        break
+                    total += d
+                else:
+                    mean = total / count
+                    if mean < lowest:  # the first of equal errors stays
+                        lowest = mean
+                        chosen = k
+            if chosen >= 0 and lowest < 180.0:
+                _, checks, count = self._plan[chosen]
+                relative = 0.0
+                for j, ref, err in checks:
+                    d = abs(x[j] - ref)
+                    if d > 180.0:
+                        d = 360.0 - d
+                    if err > 0:
+                        r = d / err
+                        relative += r if r < 1.0 else 1.0  # d >= 0: no lower clip needed
+                    elif d > 0:
+                        relative += 1.0
+                names.append(self.names[chosen])
+                scores.append(1.0 - relative / count)
+            else:
+                names.append(NOTHING)
+                scores.append(0.0)
+        return np.array(names, dtype=object), np.array(scores, dtype=np.float64)
 
     def warm_up(self) -> None:
-        """Compile (or load from the cache) the template rule, before the first frame."""
-        if jit.ENABLED:
-            self.decision(np.zeros((1, len(ARM_ANGLE_NAMES))))
+        """Nothing to compile: a live run's one row per frame takes the scalar path, and
+        numba is loaded only when a batch first needs it."""
 
     def _reference_decision(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The numpy form of the rule: the reference the compiled kernel is tested against."""

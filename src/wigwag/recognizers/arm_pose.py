@@ -13,7 +13,6 @@ from wigwag.features.arm_angles import (
     pose_arm_points,
     skeleton_arm_angles,
     skeleton_arm_points,
-    warm_up_arm_angles,
 )
 from wigwag.recognizers.angle_templates import AngleTemplates
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
@@ -39,13 +38,6 @@ class ArmPoseRecognizer:
         if isinstance(self.model, AngleTemplates):
             return self.model.classes_
         return [str(c) for c in self.model.classes_ if c not in self.model.none_labels]
-
-    def warm_up(self) -> None:
-        """Compile (or load from the cache) the arm angles and the template rule before the
-        first frame."""
-        warm_up_arm_angles()
-        if isinstance(self.model, AngleTemplates):
-            self.model.warm_up()
 
     def predict(self, layout: Layout, points: np.ndarray, world: np.ndarray | None = None) -> np.ndarray:
         """Names (``nothing`` included) for rows of image keypoints (N, J, 2) in ``layout``,

@@ -19,7 +19,6 @@ from wigwag.features.hand import (
     hand_points,
     hand_shape_features,
     states_from_margins,
-    warm_up_hand_features,
 )
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
 from wigwag.recognizers.static_hand import StaticHandClassifier
@@ -96,10 +95,6 @@ class HandGestureRecognizer:
         if isinstance(self.classifier, FingerCodeRecognizer):
             raise TypeError("a finger-code table gives no class probabilities")
         return self.classifier.predict_proba(points)
-
-    def warm_up(self) -> None:
-        """Compile (or load from the cache) the hand-shape features before the first frame."""
-        warm_up_hand_features()
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
         """One gesture per hand in ``skeletons``, all hands of the frame in one batch."""
