@@ -6,8 +6,14 @@ gestures marshalling, no sinks) and reports its own ``getrusage(RUSAGE_SELF)`` a
 peak RSS and CPU time of the whole process, interpreter, MediaPipe's models and threads
 included. (``RUSAGE_CHILDREN`` in the parent would give the maximum over all cases so far.)
 
-Exits 1 if a case peaks above the RSS limit or the street video (nobody gestures) makes
-the robot move; exits 0 with "skipped" when the shared data folder is absent.
+A last case, ``bare_loop``, is the floor: cv2 reading thumbs_up.mp4 and MediaPipe Pose
+on every frame, nothing of wigwag. Issue 15's goals: wigwag's thumbs_up run peaks at most
+1.15x the bare loop's RSS, and every stage but the estimator (and the source) takes at
+most 1 % of the estimator's p50. A live pose run never loads numba (its per-frame
+templates and angles are scalar Python); the table says whether a case loaded it.
+
+Exits 1 if a case peaks above the RSS limit or the ratio, or the street video (nobody
+gestures) makes the robot move; exits 0 with "skipped" when the shared data folder is absent.
 """
 
 from __future__ import annotations
@@ -38,12 +44,40 @@ CASES = {
     "synthetic": ("synthetic", "passthrough"),
 }
 RSS_LIMIT_MB = 400.0
+RSS_RATIO_GOAL = 1.15
+SHARE_GOAL_PCT = 1.0
+BARE = "bare_loop"
 
 console = Console()
 
 
+def bare_worker(frames: int | None) -> None:
+    """cv2 + MediaPipe Pose on thumbs_up.mp4, nothing of wigwag: the RSS floor."""
+    import cv2
+    import mediapipe as mp
+
+    capture = cv2.VideoCapture(CASES["thumbs_up"][0])
+    pose = mp.solutions.pose.Pose(model_complexity=1)
+    count = 0
+    while frames is None or count < frames:
+        ok, image = capture.read()
+        if not ok:
+            break
+        pose.process(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
+        count += 1
+    pose.close()
+    capture.release()
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    print(
+        json.dumps({"frames": count, "peak_rss_mb": usage.ru_maxrss / 1024, "numba": "numba" in sys.modules})
+    )
+
+
 def worker(case: str, frames: int | None) -> None:
     """Run one case in this process and print its figures as one JSON object."""
+    if case == BARE:
+        bare_worker(frames)
+        return
     spec, estimator = CASES[case]
     with SyntheticOperator() if spec == "synthetic" else open_source(spec) as source:
         pipeline = build_pipeline(source, gestures="marshalling", robot="sim", estimator=estimator)
@@ -61,6 +95,7 @@ def worker(case: str, frames: int | None) -> None:
         media_s=summary.frames / (fps or 1.0),
         peak_rss_mb=usage.ru_maxrss / 1024,  # Linux reports KiB
         process_cpu_s=usage.ru_utime + usage.ru_stime,
+        numba="numba" in sys.modules,
     )
     print(json.dumps(result))
 
@@ -75,6 +110,13 @@ def measure(case: str, frames: int | None) -> dict[str, Any]:
     if child.returncode != 0:
         raise SystemExit(f"case {case}: worker exited {child.returncode}\n{child.stderr}")
     result: dict[str, Any] = json.loads(child.stdout)
+    if case == BARE:
+        return result
+    stages = result["stages_ms"]
+    estimator = stages.get("estimator", {}).get("p50", 0.0)
+    others = sum(v["p50"] for k, v in stages.items() if k not in ("estimator", "source"))
+    result["non_estimator_ms"] = others
+    result["non_estimator_pct"] = 100.0 * others / estimator if estimator else None
     cores = os.cpu_count() or 1
     cpu_pct = 100.0 * result["run_cpu_s"] / result["run_wall_s"]
     result.update(
@@ -109,6 +151,11 @@ def print_tables(results: dict[str, dict[str, Any]]) -> None:
         "real-time load % (1 core)": lambda r: f"{r['realtime_load_pct']:.0f}",
         "start-up s": lambda r: f"{r['process_wall_s'] - r['run_wall_s']:.2f}",
         "peak RSS MB": lambda r: f"{r['peak_rss_mb']:.0f}",
+        "numba loaded": lambda r: str(r["numba"]),
+        "stages but estimator, p50 ms": lambda r: f"{r['non_estimator_ms']:.3f}",
+        "  % of the estimator p50": lambda r: (
+            "-" if r["non_estimator_pct"] is None else f"{r['non_estimator_pct']:.2f}"
+        ),
         "velocity commands": lambda r: str(r["velocity_commands"]),
         "commands": lambda r: ", ".join(f"{k} {v}" for k, v in sorted(r["commands"].items())),
     }
@@ -127,7 +174,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=None, help="Stop each run after N frames.")
     parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
-    parser.add_argument("--worker", choices=CASES, help=argparse.SUPPRESS)
+    parser.add_argument("--worker", choices=[*CASES, BARE], help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         worker(args.worker, args.frames)
@@ -138,7 +185,27 @@ def main() -> int:
         return 0
 
     results = {case: measure(case, args.frames) for case in CASES}
+    bare = measure(BARE, args.frames)
     print_tables(results)
+    ratio = results["thumbs_up"]["peak_rss_mb"] / bare["peak_rss_mb"]
+    ratio_ok = ratio <= RSS_RATIO_GOAL
+    console.print(
+        f"peak RSS, thumbs_up: wigwag {results['thumbs_up']['peak_rss_mb']:.0f} MB, bare cv2 + MediaPipe "
+        f"Pose loop {bare['peak_rss_mb']:.0f} MB: {ratio:.3f}x (goal <= {RSS_RATIO_GOAL}x: "
+        f"{'PASS' if ratio_ok else 'FAIL'})",
+        highlight=False,
+    )
+    # Against MediaPipe Pose only: the synthetic case's estimator passes keypoints through.
+    shares = {
+        c: results[c]["non_estimator_pct"] for c, (_, estimator) in CASES.items() if estimator == "pose"
+    }
+    share_ok = all(v <= SHARE_GOAL_PCT for v in shares.values())
+    console.print(
+        "stages but the estimator, % of its p50: "
+        + ", ".join(f"{c} {v:.2f}" for c, v in shares.items())
+        + f" (goal <= {SHARE_GOAL_PCT:g} %: {'PASS' if share_ok else 'FAIL'})",
+        highlight=False,
+    )
     over = {case: r["peak_rss_mb"] for case, r in results.items() if r["peak_rss_mb"] > RSS_LIMIT_MB}
     street_moves = results["street"]["velocity_commands"]
     rss_verdict = "PASS" if not over else f"FAIL ({', '.join(over)})"
@@ -146,9 +213,15 @@ def main() -> int:
     moves_verdict = "PASS" if not street_moves else "FAIL"
     console.print(f"street video velocity commands: {street_moves} ({moves_verdict})", highlight=False)
     if args.json is not None:
-        figures = {"rss_limit_mb": RSS_LIMIT_MB, "rss_pass": not over, "cases": results}
+        figures = {
+            "rss_limit_mb": RSS_LIMIT_MB,
+            "rss_pass": not over,
+            "rss_ratio": ratio,
+            "bare_loop": bare,
+            "cases": results,
+        }
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
-    return 1 if over or street_moves else 0
+    return 1 if over or street_moves or not ratio_ok or not share_ok else 0
 
 
 if __name__ == "__main__":

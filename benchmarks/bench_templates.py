@@ -7,11 +7,14 @@ from other processes hits them alike):
   seed 000's own gestures.yaml and the shipped marshalling set: ``predict`` (compiled),
   the numpy reference and the literal Figure 20 loop, which must all agree on every row
   whose four angles are known (compiled and numpy on every row, scores bit for bit);
-- one frame: ``decision`` of one (1, 4) row, as the live recognizer calls it per frame;
+- one frame: ``decision`` of one (1, 4) row, as the live recognizer calls it per frame,
+  which takes the scalar Python path (no numba), against the compiled kernel called on
+  that row and the numpy reference; then the crossover: the scalar path against the
+  kernel call at 1 to 64 rows (``jit.BATCH_ROWS`` is where ``decision`` switches);
 - many templates: random angles against 10, 100 and 1000 random templates; ``predict``
   against the bare compiled kernel (no names) and the numpy reference.
 
-Goals (issue 15), checked in full mode only: one frame within 5 µs, and ``predict`` within
+Goals (issue 15), checked in full mode only: one frame within 5 µs (scalar path), and ``predict`` within
 2x of the bare kernel at 10 to 1000 templates. ``--quick`` uses fewer rows and 3 repeats
 and checks only that the forms agree. Exits 1 on a disagreement or (full mode) a missed
 goal; the real-row part is skipped when the shared data folder is absent::
@@ -109,14 +112,40 @@ def real_rows(templates: AngleTemplates, angles: np.ndarray, repeats: int) -> di
     }
 
 
-def one_frame(templates: AngleTemplates, repeats: int, calls: int) -> dict[str, float]:
+def one_frame(templates: AngleTemplates, repeats: int, calls: int) -> dict[str, Any]:
     row = np.array([[85.0, 95.0, 270.0, 180.0]])
     seconds = interleaved(
-        {"compiled": lambda: templates.decision(row), "numpy": lambda: reference(templates, row)},
+        {
+            "scalar": lambda: templates.decision(row),
+            "kernel": lambda: _TEMPLATE_RULE.compiled(row, templates.angles, templates.errors),
+            "numpy": lambda: reference(templates, row),
+        },
         repeats,
         calls,
     )
-    return {"compiled_us": seconds["compiled"] * 1e6, "numpy_us": seconds["numpy"] * 1e6}
+    rng = np.random.default_rng(0)
+    crossover = {}
+    for n in (1, 2, 8, 32, 64):
+        rows = rng.uniform(0, 360, (n, 4))
+        batch = interleaved(
+            {
+                "scalar": lambda rows=rows: templates._scalar_decision(rows.tolist()),
+                "kernel": lambda rows=rows: templates._answers[
+                    _TEMPLATE_RULE.compiled(rows, templates.angles, templates.errors)[0]
+                ],
+            },
+            repeats,
+            max(calls // n, 20),
+        )
+        crossover[n] = {f"{name}_us": s * 1e6 for name, s in batch.items()}
+    return {
+        **{f"{name}_us": s * 1e6 for name, s in seconds.items()},
+        "agree": bool(
+            templates.decision(row)[0].tolist() == reference(templates, row)[0].tolist()
+            and np.array_equal(templates.decision(row)[1], reference(templates, row)[1])
+        ),
+        "crossover": crossover,
+    }
 
 
 def many_templates(count: int, rows: int, repeats: int) -> dict[str, Any]:
@@ -155,8 +184,8 @@ def main() -> int:
     repeats = 3 if args.quick else 7
     marshalling = load_gestures("marshalling")
     started = time.perf_counter()
-    marshalling.warm_up()
-    results: dict[str, Any] = {"warm_up_s": time.perf_counter() - started}
+    _TEMPLATE_RULE.compiled(np.zeros((1, 4)), marshalling.angles, marshalling.errors)  # load numba first
+    results: dict[str, Any] = {"numba_load_s": time.perf_counter() - started}
     agree = True
 
     if POSES_CSV.exists() and SEED_GESTURES.exists():
@@ -199,7 +228,8 @@ def main() -> int:
     table.add_column("one frame", justify="right")
     for count in counts:
         table.add_column(f"{count} templates", justify="right")
-    table.add_row("compiled decision, µs", f"{frame['compiled_us']:.2f}", "", "", "")
+    table.add_row("decision (scalar Python), µs", f"{frame['scalar_us']:.2f}", "", "", "")
+    table.add_row("compiled kernel on the row, µs", f"{frame['kernel_us']:.2f}", "", "", "")
     table.add_row("numpy reference, µs", f"{frame['numpy_us']:.1f}", "", "", "")
     table.add_row("predict, rows/s", "", *(f"{m['predict_rows_per_s']:,.0f}" for m in many))
     table.add_row("bare compiled kernel, rows/s", "", *(f"{m['kernel_rows_per_s']:,.0f}" for m in many))
@@ -208,12 +238,24 @@ def main() -> int:
     table.add_row("numpy time / predict time", "", *(f"{m['numpy_over_predict']:.1f}x" for m in many))
     table.add_row("compiled == numpy", "", *(str(m["agree"]) for m in many))
     console.print(table)
-    agree &= all(m["agree"] for m in many)
-    console.print(f"compiled, numpy and Figure 20 loop agree: {'PASS' if agree else 'FAIL'}", highlight=False)
+    table = Table(
+        title=f"marshalling, scalar path against the kernel call, by rows (BATCH_ROWS = {jit.BATCH_ROWS})"
+    )
+    for column in ("rows", "scalar, µs", "kernel call, µs", "scalar / kernel"):
+        table.add_column(column, justify="right")
+    for n, c in frame["crossover"].items():
+        table.add_row(
+            str(n), f"{c['scalar_us']:.1f}", f"{c['kernel_us']:.1f}", f"{c['scalar_us'] / c['kernel_us']:.1f}"
+        )
+    console.print(table)
+    agree &= all(m["agree"] for m in many) and frame["agree"]
+    console.print(
+        f"scalar, compiled, numpy and Figure 20 loop agree: {'PASS' if agree else 'FAIL'}", highlight=False
+    )
     ok = agree
     if not args.quick:
         goals = {
-            f"one frame <= {ONE_FRAME_GOAL_US:g} µs": frame["compiled_us"] <= ONE_FRAME_GOAL_US,
+            f"one frame <= {ONE_FRAME_GOAL_US:g} µs (scalar path)": frame["scalar_us"] <= ONE_FRAME_GOAL_US,
             f"predict within {BATCH_GOAL_RATIO:g}x of the kernel": all(
                 m["predict_over_kernel"] <= BATCH_GOAL_RATIO for m in many
             ),
