@@ -118,7 +118,7 @@ def one_frame(templates: AngleTemplates, repeats: int, calls: int) -> dict[str, 
         {
             "scalar": lambda: templates.decision(row),
             "kernel": lambda: _TEMPLATE_RULE.compiled(row, templates.angles, templates.errors),
-            "numpy": lambda: reference(templates, row),
+            "numpy": lambda: templates._reference_decision(row),  # decision() of one row is scalar
         },
         repeats,
         calls,
@@ -141,8 +141,8 @@ def one_frame(templates: AngleTemplates, repeats: int, calls: int) -> dict[str, 
     return {
         **{f"{name}_us": s * 1e6 for name, s in seconds.items()},
         "agree": bool(
-            templates.decision(row)[0].tolist() == reference(templates, row)[0].tolist()
-            and np.array_equal(templates.decision(row)[1], reference(templates, row)[1])
+            templates.decision(row)[0].tolist() == templates._reference_decision(row)[0].tolist()
+            and np.array_equal(templates.decision(row)[1], templates._reference_decision(row)[1])
         ),
         "crossover": crossover,
     }
