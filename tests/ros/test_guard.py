@@ -418,12 +418,16 @@ def test_stopping_the_guard_sends_zero_and_exits_0(
 
         guard.send_signal(sig)
         stopped = time.monotonic()
+        # Read while the guard exits: the zero's arrival is timed, not the process's exit
+        # (Cyclone's teardown takes about 0.35 s of it).
+        got = arrivals(cmd_vel, 1.0)
         assert guard.wait(timeout=TIMEOUT) == 0, guard.stderr.read() if guard.stderr else ""
-        got = arrivals(cmd_vel, 0.5)
+        got += arrivals(cmd_vel, 0.2)
 
     assert got, "nothing came after the signal"
-    assert is_zero(got[-1][1])
-    assert got[-1][0] - stopped < 0.5
+    assert is_zero(got[-1][1]), "the last Twist the guard sent was not a zero"
+    first_zero = next(t for t, m in got if is_zero(m))
+    assert first_zero - stopped < 0.5
 
 
 # --- A launch whose guard is killed ---------------------------------------------------------
