@@ -671,6 +671,20 @@ def _connect_foxglove(sync_client: Any, node: Any, port: int, deadline: float) -
             time.sleep(0.1)
 
 
+def _subscribe_foxglove(ws: Any, wanted: set[str]) -> dict[int, dict[str, Any]]:
+    """Wait until the view has advertised every ``wanted`` topic, subscribe to them, and
+    return the advertised channels by subscription id."""
+    channels: dict[str, Any] = {}
+    while not wanted <= set(channels):
+        message = json.loads(ws.recv(timeout=TIMEOUT))
+        if message["op"] == "advertise":
+            channels |= {c["topic"]: c for c in message["channels"] if c["topic"] in wanted}
+    by_subscription = dict(enumerate(channels.values()))
+    subscriptions = [{"id": i, "channelId": c["id"]} for i, c in by_subscription.items()]
+    ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+    return by_subscription
+
+
 def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
     from wigwag.ros.bag.schema import deserialize
@@ -685,14 +699,7 @@ def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn
     ws = _connect_foxglove(sync_client, controller, port, deadline)
     wanted = {f"/wigwag/{name}" for name in ("commands", "robot/pose", "map")}
     with ws, DdsTransport(namespace=namespace) as dds:
-        channels: dict[str, Any] = {}
-        while not wanted <= set(channels):
-            message = json.loads(ws.recv(timeout=TIMEOUT))
-            if message["op"] == "advertise":
-                channels |= {c["topic"]: c for c in message["channels"] if c["topic"] in wanted}
-        by_subscription = dict(enumerate(channels.values()))
-        subscriptions = [{"id": i, "channelId": c["id"]} for i, c in by_subscription.items()]
-        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+        by_subscription = _subscribe_foxglove(ws, wanted)
         events = dds.publisher("events", String, qos=QosProfile(depth=100))
         got: dict[str, list[Any]] = {topic: [] for topic in wanted}
         t = 0.0
@@ -731,14 +738,7 @@ def test_the_recognizer_node_serves_the_skeletons_and_gestures_to_foxglove(spawn
     wanted = {"/wigwag/skeletons", "/wigwag/keypoints", "/wigwag/gestures"}
     operator = SyntheticOperator(fps=15.0)
     with ws, DdsTransport(namespace=namespace) as dds:
-        channels: dict[str, Any] = {}
-        while not wanted <= set(channels):
-            message = json.loads(ws.recv(timeout=TIMEOUT))
-            if message["op"] == "advertise":
-                channels |= {c["topic"]: c for c in message["channels"] if c["topic"] in wanted}
-        by_subscription = dict(enumerate(channels.values()))
-        subscriptions = [{"id": i, "channelId": c["id"]} for i, c in by_subscription.items()]
-        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+        by_subscription = _subscribe_foxglove(ws, wanted)
         skeletons = dds.publisher("skeletons", String, qos=QosProfile(depth=100))
         got: dict[str, list[Any]] = {topic: [] for topic in wanted}
         while not all(got.values()):

@@ -8,8 +8,9 @@ pay for scikit-learn and SciPy (the splits) or matplotlib (the reports).
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from wigwag.lazy_exports import lazy_exports
 
 if TYPE_CHECKING:
     from wigwag.learn.datasets import (
@@ -80,16 +81,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    # Only for names not set yet; an AttributeError lets ``from wigwag.learn import splits``
-    # fall back to importing the submodule.
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)

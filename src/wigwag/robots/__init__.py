@@ -8,9 +8,9 @@ importing this package does not pay for the simulator's world models (pydantic, 
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from wigwag.lazy_exports import lazy_exports
 from wigwag.robots.base import Robot, RobotState, create_robot, register_robot, robot_names
 from wigwag.robots.log import LogRobot
 
@@ -23,16 +23,4 @@ __all__ = ["LogRobot", "Robot", "RobotState", "SimRobot", "create_robot", "regis
 _LAZY = {"SimRobot": "wigwag.robots.sim"}
 
 
-def __getattr__(name: str) -> Any:
-    # Only for names not set yet; an AttributeError lets ``from wigwag.robots import world``
-    # fall back to importing the submodule.
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)

@@ -14,8 +14,9 @@ re-exported here do not, so ``import wigwag.ros`` works without it.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from wigwag.lazy_exports import lazy_exports
 
 if TYPE_CHECKING:
     from wigwag.ros.names import dds_topic_name, dds_type_name, resolve_topic, ros_type_name
@@ -51,16 +52,4 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    # Only for names not set yet; an AttributeError lets ``from wigwag.ros import bagdir``
-    # fall back to importing the submodule.
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)
