@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs bench soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,18 +29,16 @@ pytest: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
-test: lint typecheck pytest docs
+test: lint typecheck pytest docs bench-quick
 
+# Every benchmark, one after the other, then issue 15's table of goals into the README
+# (between its bench-table markers) and out/bench/table.md. About 25 minutes on 2 cores.
 bench: $(STAMP)
-	$(PY) benchmarks/bench_pipeline.py
-	$(PY) benchmarks/bench_startup.py
-	$(PY) benchmarks/bench_templates.py
-	$(PY) benchmarks/bench_hands.py
-	$(PY) benchmarks/bench_hands_peer.py
-	$(PY) benchmarks/bench_sequences.py
-	$(PY) benchmarks/bench_planner.py
-	$(PY) benchmarks/explore_world.py --out out/explore.png
-	$(PY) benchmarks/soak.py --minutes 60 --plot out/soak.png
+	$(PY) benchmarks/run_all.py --readme README.md
+
+# Each benchmark in its quick mode (a few seconds, no goal checked): a broken one fails CI.
+bench-quick: $(STAMP)
+	$(PY) benchmarks/run_all.py --quick --out out/bench-quick
 
 # Memory over an hour of input (the README's soak figure and docs/soak.png).
 soak: $(STAMP)

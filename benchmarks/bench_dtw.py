@@ -46,7 +46,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="repeats of 20 calls per choice")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--quick", action="store_true", help="one repeat of each choice; no target")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats = 1
     if not NATOPS.exists():
         print(f"skipped: {NATOPS} absent (the shared data folder sits beside the repository)")
         return 0
@@ -71,7 +74,7 @@ def main() -> int:
     print(text)
     if args.json:
         args.json.write_text(text + "\n")
-    return 0 if results["auto_ok"] else 1
+    return 0 if args.quick or results["auto_ok"] else 1
 
 
 if __name__ == "__main__":

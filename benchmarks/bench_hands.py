@@ -154,7 +154,11 @@ def verdict(ok: bool) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
+    parser.add_argument("--quick", action="store_true", help="one fit, one repeat: does it run? no target")
     args = parser.parse_args()
+    global TRAIN_REPEATS, REPEATS
+    if args.quick:
+        TRAIN_REPEATS, REPEATS = 1, 1
     if not HANDS_CSV.exists():
         console.print(f"skipped: {HANDS_CSV} absent", highlight=False)
         return 0
@@ -212,7 +216,7 @@ def main() -> int:
     if args.json is not None:
         results = {"training": training, "latency_us": latency, "batch": batch}
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
-    return 0 if train_ok and latency_ok else 1
+    return 0 if args.quick or (train_ok and latency_ok) else 1
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ demo as an OpenPose JSON folder, 15 fps, pass-through estimator: many commands) 
 marshalling gives it no motion, so only the first hop and the estimator are measured).
 QoS are the nodes' defaults (best-effort skeletons) unless ``--reliable``. Prints JSON.
 
-    .venv/bin/python benchmarks/bench_nodes.py [--frames 300] [--reliable] [--json out.json]
+    .venv/bin/python benchmarks/bench_nodes.py [--frames 300 | --quick] [--reliable] [--json out.json]
 """
 
 from __future__ import annotations
@@ -239,7 +239,10 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=300, help="frames of the synthetic case (15 fps)")
     parser.add_argument("--reliable", action="store_true", help="the nodes' --reliable QoS")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--quick", action="store_true", help="30 synthetic frames, no video: does it run?")
     args = parser.parse_args()
+    if args.quick:
+        args.frames = 30
     if args.frames < 1:
         parser.error("--frames must be at least 1")
     os.environ["CYCLONEDDS_URI"] = loopback_config()
@@ -256,7 +259,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = synthetic_folder(Path(tmp) / "synthetic", args.frames)
         results["synthetic"] = run_case(str(folder), fps=15.0, frames=args.frames, reliable=args.reliable)
-    if VIDEO.exists():
+    if args.quick:
+        results["thumbs_up"] = "skipped: --quick"
+    elif VIDEO.exists():
         results["thumbs_up"] = run_case(str(VIDEO), fps=None, frames=None, reliable=args.reliable)
     else:
         results["thumbs_up"] = f"skipped: {VIDEO} absent"

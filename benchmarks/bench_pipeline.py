@@ -6,11 +6,13 @@ gestures marshalling, no sinks) and reports its own ``getrusage(RUSAGE_SELF)`` a
 peak RSS and CPU time of the whole process, interpreter, MediaPipe's models and threads
 included. (``RUSAGE_CHILDREN`` in the parent would give the maximum over all cases so far.)
 
-A last case, ``bare_loop``, is the floor: cv2 reading thumbs_up.mp4 and MediaPipe Pose
+``open_hand`` is the hands path: open_hand.mp4 through MediaPipe Hands and seed 002's finger
+codes. A last case, ``bare_loop``, is the floor: cv2 reading thumbs_up.mp4 and MediaPipe Pose
 on every frame, nothing of wigwag. Issue 15's goals: wigwag's thumbs_up run peaks at most
 1.15x the bare loop's RSS, and every stage but the estimator (and the source) takes at
-most 1 % of the estimator's p50. A live pose run never loads numba (its per-frame
-templates and angles are scalar Python); the table says whether a case loaded it.
+most 1 % of the estimator's p50, on the pose path and on the hands path. A live run never
+loads numba (its per-frame templates, angles and finger codes are scalar Python); the
+table says whether a case loaded it.
 
 Exits 1 if a case peaks above the RSS limit or the ratio, or the street video (nobody
 gestures) makes the robot move; exits 0 with "skipped" when the shared data folder is absent.
@@ -41,8 +43,11 @@ VIDEOS = DATA / "media" / "videos"
 CASES = {
     "street": (str(VIDEOS / "street_multi_person.avi"), "pose"),
     "thumbs_up": (str(VIDEOS / "thumbs_up.mp4"), "pose"),
+    "open_hand": (str(VIDEOS / "open_hand.mp4"), "hands"),
     "synthetic": ("synthetic", "passthrough"),
 }
+#: The hands path's gesture set (finger codes, seed 002), as in ``bench_hands_peer.py``.
+HANDS = "seed002"
 RSS_LIMIT_MB = 400.0
 RSS_RATIO_GOAL = 1.15
 SHARE_GOAL_PCT = 1.0
@@ -80,7 +85,10 @@ def worker(case: str, frames: int | None) -> None:
         return
     spec, estimator = CASES[case]
     with SyntheticOperator() if spec == "synthetic" else open_source(spec) as source:
-        pipeline = build_pipeline(source, gestures="marshalling", robot="sim", estimator=estimator)
+        if estimator == "hands":
+            pipeline = build_pipeline(source, hands=HANDS, robot="sim")
+        else:
+            pipeline = build_pipeline(source, gestures="marshalling", robot="sim", estimator=estimator)
         cpu, wall = time.process_time(), time.perf_counter()
         summary = pipeline.run(max_frames=frames)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
@@ -197,7 +205,9 @@ def main() -> int:
     )
     # Against MediaPipe Pose only: the synthetic case's estimator passes keypoints through.
     shares = {
-        c: results[c]["non_estimator_pct"] for c, (_, estimator) in CASES.items() if estimator == "pose"
+        c: results[c]["non_estimator_pct"]
+        for c, (_, estimator) in CASES.items()
+        if estimator in ("pose", "hands")
     }
     share_ok = all(v <= SHARE_GOAL_PCT for v in shares.values())
     console.print(

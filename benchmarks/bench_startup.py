@@ -23,7 +23,7 @@ Exits 1 in full mode when a ratio misses its goal (issue 15); exits 0 with "skip
 the shared data folder is absent::
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py            # 5 pairs
-    PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py --pairs 7 --json
+    PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py --pairs 7 --json out.json
     PYTHONPATH=src .venv/bin/python benchmarks/bench_startup.py --quick    # 1 pair: it runs
 """
 
@@ -218,7 +218,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=5, help="interleaved pairs per measure (5-7)")
     parser.add_argument("--quick", action="store_true", help="one pair: checks that it runs, no goals")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument(
         "--no-bytecode-cache",
         action="store_true",
@@ -235,12 +235,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="wigwag-bench-pyc-") as cache:
         result = bench(args.video, count, bytecode_cache=None if args.no_bytecode_cache else Path(cache))
     result["missed"] = [] if args.quick else missed(result)
+    print_table(result)
+    if result["missed"]:
+        print("goals missed: " + ", ".join(result["missed"]))
     if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        print_table(result)
-        if result["missed"]:
-            print("goals missed: " + ", ".join(result["missed"]))
+        args.json.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     return 1 if result["missed"] else 0
 
 

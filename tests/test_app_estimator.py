@@ -99,5 +99,25 @@ def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
         return real(**options)
 
     monkeypatch.setattr(mp.solutions.hands, "Hands", hands)
-    _hands(PipelineSpec().replace(hands="seed002", min_detection_confidence=0.7), built)
-    assert seen["min_detection_confidence"] == 0.7 and seen["max_num_hands"] == 1
+    _hands(PipelineSpec().replace(hands="seed002", min_detection_confidence=0.4), built)
+    assert seen["min_detection_confidence"] == 0.4 and seen["max_num_hands"] == 1
+    _hands(PipelineSpec().replace(hands="seed002"), built)
+    assert seen["min_detection_confidence"] == 0.7  # the hands default, the peer's
+
+
+def test_the_pose_detection_threshold_defaults_to_mediapipes(monkeypatch: pytest.MonkeyPatch) -> None:
+    import mediapipe as mp
+
+    seen: dict[str, object] = {}
+    real = mp.solutions.pose.Pose
+
+    def pose(**options: object) -> object:
+        seen.update(options)
+        return real(**options)
+
+    monkeypatch.setattr(mp.solutions.pose, "Pose", pose)
+    for given, expected in ((None, 0.5), (0.8, 0.8)):
+        spec = PipelineSpec().replace(estimator="pose", min_detection_confidence=given)
+        estimator = estimator_stage(spec, IMAGES)
+        estimator.close()
+        assert seen["min_detection_confidence"] == expected

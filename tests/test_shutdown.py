@@ -377,6 +377,21 @@ def test_stage_percentiles_from_the_histogram_agree_with_numpy_within_three_perc
     assert "robot" not in times.percentiles_ms()
 
 
+def test_a_durations_bin_is_the_one_bisection_finds_at_and_between_every_edge() -> None:
+    import bisect
+
+    from wigwag.pipeline import _BIN_EDGES_S, _bin
+
+    edges = np.array(_BIN_EDGES_S)
+    values = [
+        *edges, *np.nextafter(edges, 0), *np.nextafter(edges, np.inf),
+        *np.random.default_rng(2).lognormal(np.log(1e-3), 3.0, 20_000),
+        0.0, -1.0, 1e-12, 1e9, float("inf"), float("nan"),
+    ]  # fmt: skip
+    for value in values:
+        assert _bin(float(value)) == bisect.bisect_left(_BIN_EDGES_S, float(value)), value
+
+
 def test_the_log_robot_keeps_the_latest_commands_and_counts_them_all() -> None:
     robot = LogRobot(history=10)
     from wigwag.types import Stop, Velocity

@@ -377,11 +377,20 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
     return both, list(both.classes_), profile
 
 
+#: MediaPipe Hands' threshold for finding a new hand in a run: MediaPipe's hand demo's and
+#: Kazuhito00's. Palm detection then runs on fewer frames where no hand is tracked, with
+#: the same answers on both hand videos of ../shared (docs/performance_hands.md).
+HANDS_DETECTION = 0.7
+#: MediaPipe Pose's threshold for finding a new person in a run (MediaPipe's default).
+POSE_DETECTION = 0.5
+
+
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
     MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
     :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic; both
-    MediaPipe models take ``estimator.min_detection_confidence``."""
+    MediaPipe models take ``estimator.min_detection_confidence``, by default
+    :data:`HANDS_DETECTION` and :data:`POSE_DETECTION`."""
     name = spec.estimator.estimator
     if name == "auto":
         # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
@@ -393,10 +402,12 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
             "hands",
             mirrored=spec.estimator.mirrored,
             max_num_hands=max_hands(spec),
-            min_detection_confidence=detection,
+            min_detection_confidence=HANDS_DETECTION if detection is None else detection,
         )
     if name == "pose":
-        return create_estimator("pose", min_detection_confidence=detection)
+        return create_estimator(
+            "pose", min_detection_confidence=POSE_DETECTION if detection is None else detection
+        )
     return create_estimator(name)
 
 

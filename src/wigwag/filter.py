@@ -11,7 +11,7 @@ so a controller can tell "still shown" from "gone".
 
 from __future__ import annotations
 
-from collections import Counter, deque
+from collections import deque
 from collections.abc import Sequence
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -56,7 +56,10 @@ class StabilityFilter:
 
     def __init__(self, config: FilterConfig | None = None) -> None:
         self.config = config or FilterConfig()
-        self._votes: deque[str] = deque(maxlen=self.config.n)
+        self._votes: deque[str] = deque()
+        # Votes per gesture in the window, nothing excluded, kept as votes come and go:
+        # cheaper per frame than counting the window again.
+        self._counts: dict[str, int] = {}
         self._candidate: str | None = None
         self._candidate_since = 0.0
         self._fired_at: float | None = None
@@ -64,6 +67,7 @@ class StabilityFilter:
 
     def reset(self) -> None:
         self._votes.clear()
+        self._counts.clear()
         self._candidate, self._fired_at = None, None
 
     def _vote(self, gestures: Sequence[Gesture]) -> str:
@@ -74,8 +78,24 @@ class StabilityFilter:
         self._scores[best.name] = best.score
         return best.name
 
+    def _add_vote(self, vote: str) -> None:
+        votes, counts = self._votes, self._counts
+        if len(votes) == self.config.n:
+            gone = votes.popleft()
+            if gone != NOTHING:
+                left = counts[gone] - 1
+                if left:
+                    counts[gone] = left
+                else:
+                    del counts[gone]
+        votes.append(vote)
+        if vote != NOTHING:
+            counts[vote] = counts.get(vote, 0) + 1
+
     def _winner(self) -> str | None:
-        counts = Counter(v for v in self._votes if v != NOTHING)
+        counts = self._counts
+        if not counts:
+            return None
         config = self.config
         passing = [
             name
@@ -93,7 +113,7 @@ class StabilityFilter:
 
     def update(self, gestures: Sequence[Gesture], t: float) -> Event | None:
         """The stable event at time ``t``, or None when no gesture is stable."""
-        self._votes.append(self._vote(gestures))
+        self._add_vote(self._vote(gestures))
         winner = self._winner()
         if winner != self._candidate:
             self._candidate, self._candidate_since, self._fired_at = winner, t, None

@@ -18,7 +18,6 @@ durations in a fixed histogram, counts) and the latest events only.
 
 from __future__ import annotations
 
-import bisect
 import json
 import logging
 import math
@@ -91,6 +90,22 @@ class FrameSink(Protocol):
 _BIN_EDGES_S: tuple[float, ...] = tuple(10.0 ** (k / 100) for k in range(-600, 201))
 
 
+def _bin(seconds: float) -> int:
+    """``bisect_left(_BIN_EDGES_S, seconds)``, from the logarithm: the bisection's ten
+    comparisons are a measurable part of a stage's cost, since every stage adds one."""
+    if not seconds > _BIN_EDGES_S[0]:  # NaN as well: it sorts first
+        return 0
+    if seconds > _BIN_EDGES_S[-1]:
+        return len(_BIN_EDGES_S)
+    index = min(max(math.ceil(100 * math.log10(seconds)) + 600, 1), len(_BIN_EDGES_S) - 1)
+    # The logarithm can round across an edge; the edges themselves decide.
+    if _BIN_EDGES_S[index] < seconds:
+        return index + 1
+    if _BIN_EDGES_S[index - 1] >= seconds:
+        return index - 1
+    return index
+
+
 @dataclass
 class StageTimes:
     """Per-stage durations as running statistics: a count per log-spaced bin.
@@ -103,7 +118,7 @@ class StageTimes:
     )
 
     def add(self, stage: str, seconds: float) -> None:
-        self.counts[stage][bisect.bisect_left(_BIN_EDGES_S, seconds)] += 1
+        self.counts[stage][_bin(seconds)] += 1
 
     def count(self, stage: str) -> int:
         return sum(self.counts[stage])

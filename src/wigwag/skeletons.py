@@ -7,6 +7,7 @@ but that can be derived (BODY_25's neck is the midpoint of the shoulders in Medi
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -195,6 +196,23 @@ def _row(layout: Layout, array: np.ndarray, name: str) -> np.ndarray:
             midpoint: np.ndarray = (array[..., layout.index(a), :] + array[..., layout.index(b), :]) / 2.0
             return midpoint
     return np.full(array.shape[:-2] + array.shape[-1:], np.nan)
+
+
+@functools.cache
+def joint_sources(layout: Layout, names: tuple[str, ...]) -> tuple[tuple[int, int] | None, ...]:
+    """Where each named joint comes from, as :func:`joints` finds it: the layout's rows
+    ``(i, i)`` for a joint it has, ``(a, b)`` for a midpoint it synthesises, None for NaN.
+    For per-frame code that reads a few joints from Python lists (cached per layout)."""
+    sources: list[tuple[int, int] | None] = []
+    for name in names:
+        if name in layout:
+            sources.append((layout.index(name), layout.index(name)))
+        elif name in SYNTHESISED and all(part in layout for part in SYNTHESISED[name]):
+            a, b = SYNTHESISED[name]
+            sources.append((layout.index(a), layout.index(b)))
+        else:
+            sources.append(None)
+    return tuple(sources)
 
 
 def joints(layout: Layout, points: np.ndarray, names: tuple[str, ...] | list[str]) -> np.ndarray:

@@ -116,8 +116,10 @@ class EstimatorSpec(_Section):
     max_hands: Annotated[int, Field(ge=1, le=4)] | None = _field(
         None, "Hands MediaPipe Hands looks for (default 1, the operator's; 2 costs palm detection per frame)."
     )
-    min_detection_confidence: Annotated[float, Field(ge=0, le=1)] = _field(
-        0.5, "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster)."
+    min_detection_confidence: Annotated[float, Field(ge=0, le=1)] | None = _field(
+        None,
+        "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
+        "default 0.7 for hands, 0.5 for a person).",
     )
 
     @field_validator("estimator")

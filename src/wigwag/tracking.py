@@ -9,8 +9,8 @@ Time comes from the frames (``t``), never the wall clock.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -27,6 +27,8 @@ POLICIES = ("largest", "central")
 _MAX_CENTRE_SHIFT = 0.5
 
 Box = tuple[float, float, float, float]
+#: A skeleton in view, its usable box, and its joints that score too low.
+_Candidate = tuple[Skeleton, Box, list[int]]
 
 
 def _iou(a: Box, b: Box) -> float:
@@ -39,8 +41,53 @@ def _iou(a: Box, b: Box) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def _centre(box: Box) -> np.ndarray:
-    return np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
+def _centre(box: Box) -> tuple[float, float]:
+    return (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+
+
+def _aspect(skeleton: Skeleton) -> tuple[float, float]:
+    """Factors that turn normalised x, y into pixel-proportional ones, the longer side 1."""
+    if skeleton.image_size is None:
+        return 1.0, 1.0
+    width, height = (float(v) for v in skeleton.image_size)
+    longer = max(width, height)
+    return width / longer, height / longer
+
+
+def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int]]:
+    """The pixel-proportional bounding box of the joints scoring at least
+    ``min_joint_score`` with x and y present (None with fewer than 2), and the joints
+    scoring below it.
+
+    Plain Python over lists, not numpy: right after the estimator the caches are cold, and
+    a few dozen numpy calls on 33 points then cost about 10x this loop (measured in
+    ``benchmarks/bench_pipeline.py``).
+    """
+    x_lo = y_lo = math.inf
+    x_hi = y_hi = -math.inf
+    usable = 0
+    low: list[int] = []
+    rows = zip(skeleton.points.tolist(), skeleton.scores.tolist(), strict=True)
+    for joint, ((x, y, _), score) in enumerate(rows):
+        # NaN scores compare False, so they count as low.
+        if not score >= min_joint_score:
+            low.append(joint)
+            continue
+        if x != x or y != y:  # NaN
+            continue
+        usable += 1
+        if x < x_lo:
+            x_lo = x
+        if x > x_hi:
+            x_hi = x
+        if y < y_lo:
+            y_lo = y
+        if y > y_hi:
+            y_hi = y
+    if usable < 2:
+        return None, low
+    sx, sy = _aspect(skeleton)
+    return (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy), low
 
 
 class OperatorTracker:
@@ -76,13 +123,15 @@ class OperatorTracker:
         nobody usable (at least 2 joints with x and y) is in view, or the current operator
         is briefly out of sight and nobody matches them.
         """
-        candidates = [
-            (s, box) for s in map(self._masked, skeletons) if (box := self._pixel_box(s)) is not None
-        ]
+        candidates: list[_Candidate] = []
+        for skeleton in skeletons:
+            box, low = _usable_box(skeleton, self.min_joint_score)
+            if box is not None:
+                candidates.append((skeleton, box, low))
         if self._box is not None:
             match = self._match(candidates, self._box)
             if match is not None:
-                return self._follow(*match, t)
+                return self._follow(match, t)
             if t - self._last_seen <= self.lost_after:
                 return None
             logger.info("operator %s lost for more than %.2f s", self.track_id_, self.lost_after)
@@ -94,58 +143,52 @@ class OperatorTracker:
         logger.info(
             "new operator %d (policy %s, %d candidates)", self.track_id_, self.policy, len(candidates)
         )
-        return self._follow(*self._choose(candidates), t)
+        return self._follow(self._choose(candidates), t)
 
-    def _follow(self, skeleton: Skeleton, box: Box, t: float) -> Skeleton:
-        self._box = box
+    def _follow(self, candidate: _Candidate, t: float) -> Skeleton:
+        skeleton, self._box, low = candidate
         self._last_seen = t
-        return dataclasses.replace(skeleton, track_id=self.track_id_)
-
-    def _masked(self, skeleton: Skeleton) -> Skeleton:
-        # NaN scores compare False, so they are dropped too.
-        low = ~(skeleton.scores >= self.min_joint_score)
-        if not low.any():
-            return skeleton
-        points = skeleton.points.copy()
-        points[low] = np.nan
-        world = None
-        if skeleton.world is not None:
-            world = skeleton.world.copy()
-            world[low] = np.nan
-        return dataclasses.replace(skeleton, points=points, world=world)
-
-    @staticmethod
-    def _pixel_box(skeleton: Skeleton) -> Box | None:
-        """Bounding box in pixel-proportional units (so "central" and overlap respect aspect)."""
-        valid = ~np.isnan(skeleton.points[:, :2]).any(axis=1)
-        if valid.sum() < 2:
-            return None
-        scale = skeleton.pixel_scale() / skeleton.pixel_scale().max()
-        xy = skeleton.points[valid, :2] * scale
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
-        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
-
-    @staticmethod
-    def _match(candidates: list[tuple[Skeleton, Box]], previous: Box) -> tuple[Skeleton, Box] | None:
-        reach = _MAX_CENTRE_SHIFT * max(
-            float(np.hypot(previous[2] - previous[0], previous[3] - previous[1])), 0.05
+        points, world = skeleton.points, skeleton.world
+        if low:
+            # np.where, not a copy and a fancy-indexed assignment: half the time here.
+            usable = (skeleton.scores >= self.min_joint_score)[:, None]
+            points = np.where(usable, points, np.nan)
+            if world is not None:
+                world = np.where(usable, world, np.nan)
+        return Skeleton(
+            layout=skeleton.layout,
+            points=points,
+            scores=skeleton.scores,
+            world=world,
+            handedness=skeleton.handedness,
+            track_id=self.track_id_,
+            image_size=skeleton.image_size,
         )
-        best: tuple[float, float, tuple[Skeleton, Box]] | None = None
+
+    @staticmethod
+    def _match(candidates: list[_Candidate], previous: Box) -> _Candidate | None:
+        reach = _MAX_CENTRE_SHIFT * max(
+            math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05
+        )
+        px, py = _centre(previous)
+        best: tuple[float, float, _Candidate] | None = None
         for candidate in candidates:
             overlap = _iou(candidate[1], previous)
-            distance = float(np.linalg.norm(_centre(candidate[1]) - _centre(previous)))
+            cx, cy = _centre(candidate[1])
+            distance = math.hypot(cx - px, cy - py)
             if overlap <= 0 and distance > reach:
                 continue
             if best is None or (overlap, -distance) > best[:2]:
                 best = (overlap, -distance, candidate)
         return None if best is None else best[2]
 
-    def _choose(self, candidates: list[tuple[Skeleton, Box]]) -> tuple[Skeleton, Box]:
+    def _choose(self, candidates: list[_Candidate]) -> _Candidate:
         if self.policy == "largest":
             return max(candidates, key=lambda c: (c[1][2] - c[1][0]) * (c[1][3] - c[1][1]))
 
-        def off_centre(c: tuple[Skeleton, Box]) -> float:
-            centre = c[0].pixel_scale() / c[0].pixel_scale().max() / 2
-            return float(np.linalg.norm(_centre(c[1]) - centre))
+        def off_centre(c: _Candidate) -> float:
+            sx, sy = _aspect(c[0])
+            cx, cy = _centre(c[1])
+            return math.hypot(cx - sx / 2, cy - sy / 2)
 
         return min(candidates, key=off_centre)

@@ -12,7 +12,9 @@ from wigwag.features.arm_angles import (
     arm_angles,
     arm_angles_from_joints,
     arm_joints_for_angles,
+    arm_points,
     joint_angle,
+    skeleton_arm_angles,
 )
 from wigwag.skeletons import BODY25, MP_POSE33
 from wigwag.types import Layout, Skeleton
@@ -135,3 +137,17 @@ def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_bit_for_bit() -> 
     np.testing.assert_array_equal(np.array(_scalar_arm_angles(points.tolist())), reference)
     assert np.isnan(compiled).any() and compiled.shape == (5000, 4)
     np.testing.assert_array_equal(arm_angles_from_joints(points[0]), reference[0])  # one frame (7, 2)
+
+
+@pytest.mark.parametrize("layout", [MP_POSE33, BODY25, Layout("no_arms", ("nose", "left_shoulder"))])
+def test_one_skeletons_image_angles_are_those_of_its_arm_points_bit_for_bit(layout: Layout) -> None:
+    # MP_POSE33 has no neck (the shoulders' midpoint stands in), BODY25 has one, and a
+    # layout without arms gives NaN: the per-frame Python path must agree on all three.
+    rng = np.random.default_rng(5)
+    for size in ((1280, 720), None):
+        for _ in range(200):
+            points = rng.random((len(layout), 3))
+            points[rng.random(len(layout)) < 0.1] = np.nan
+            skeleton = Skeleton(layout=layout, points=points, scores=np.ones(len(layout)), image_size=size)
+            expected = arm_angles_from_joints(arm_points(skeleton))
+            np.testing.assert_array_equal(skeleton_arm_angles(skeleton), expected)

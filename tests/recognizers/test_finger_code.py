@@ -196,3 +196,26 @@ def test_an_unknown_key_and_an_unknown_rule_are_rejected(tmp_path: Path) -> None
         FingerCodeRecognizer.load(_write(tmp_path, text))
     assert "codes.yaml:1: rule:" in str(err.value)
     assert "codes.yaml:5: codes[0].side: unknown key 'side' (did you mean 'sides'?)" in str(err.value)
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_one_hand_in_python_floats_answers_as_the_numpy_rule_bit_for_bit(
+    shared_data: Path, mirrored: bool
+) -> None:
+    # A live frame's hand (21, 3) takes the Python path; (21, 2) still takes numpy's.
+    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002"), mirrored=mirrored)
+    table = np.loadtxt(shared_data / "hand_landmarks/kazuhito/keypoint.csv", delimiter=",")[::5, 1:]
+    hands = np.concatenate([table.reshape(-1, 21, 2), np.zeros((len(table), 21, 1))], axis=-1)
+    rng = np.random.default_rng(3)
+    odd = hands[:300].copy()
+    odd[::3, rng.integers(0, 21)] = np.nan  # a missing landmark: nothing
+    odd[1::7, 6] = odd[1::7, 10]  # index and pinky PIP together: zero width
+    hands = np.concatenate([hands, odd, rng.random((300, 21, 3))])
+    answers = set()
+    for hand in hands:
+        name, score, margins, side = recognizer._one(hand)
+        expected = recognizer._one(hand[:, :2])
+        assert (name, score, side) == (expected[0], expected[1], expected[3])
+        np.testing.assert_array_equal(margins, expected[2])
+        answers.add(name)
+    assert NOTHING in answers and len(answers) >= 4  # the comparison covered real gestures

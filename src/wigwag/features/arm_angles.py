@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from wigwag import jit
-from wigwag.skeletons import joints
+from wigwag.skeletons import joint_sources, joints
 from wigwag.types import Layout, Skeleton
 
 __all__ = [
@@ -311,8 +311,29 @@ def skeleton_arm_points(skeleton: Skeleton, convention: str = "image") -> np.nda
 
 
 def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
-    """The four angles of one skeleton in ``convention`` (see :func:`skeleton_arm_points`)."""
-    return arm_angles_from_joints(skeleton_arm_points(skeleton, convention))
+    """The four angles of one skeleton in ``convention`` (see :func:`skeleton_arm_points`).
+
+    ``image`` angles (a live frame's) are computed over Python floats from the joints'
+    rows, bit-identical to :func:`arm_angles_from_joints` of :func:`arm_points`: right
+    after the estimator the caches are cold, and there a dozen numpy calls on seven joints
+    cost several times the arithmetic.
+    """
+    if convention != "image":
+        return arm_angles_from_joints(skeleton_arm_points(skeleton, convention))
+    rows = skeleton.points.tolist()
+    sx, sy = (1.0, 1.0) if skeleton.image_size is None else (float(v) for v in skeleton.image_size)
+    arm: list[list[float]] = []
+    for source in joint_sources(skeleton.layout, ARM_JOINT_NAMES):
+        if source is None:
+            arm.append([math.nan, math.nan])
+            continue
+        a, b = source
+        if a == b:
+            x, y = rows[a][0], rows[a][1]
+        else:
+            x, y = (rows[a][0] + rows[b][0]) / 2.0, (rows[a][1] + rows[b][1]) / 2.0
+        arm.append([x * sx, y * sy])
+    return np.array(_scalar_arm_angles([arm])[0])
 
 
 def _check_convention(convention: str) -> None:

@@ -341,6 +341,23 @@ def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "
     raise ValueError(f"unknown finger-state rule {rule!r}; known: seed002, angles")
 
 
+def seed002_margins_of_one(rows: list[list[float]]) -> list[float]:
+    """:func:`finger_margins` (``rule="seed002"``) of one hand given as Python rows
+    (21 of x, y[, z]), over Python floats: the same operations in the same order, so the
+    same bits. For a live frame, where a dozen numpy calls on 21 points cost several
+    times the arithmetic."""
+
+    def distance(a: int, b: int) -> float:
+        dx, dy = rows[a][0] - rows[b][0], rows[a][1] - rows[b][1]
+        return math.sqrt(dx * dx + dy * dy)
+
+    width = distance(_INDEX_PIP, _PINKY_PIP)
+    to_own_mcp = distance(_TIPS[0], _THUMB_MCP)
+    margins = [distance(_TIPS[0], _MIDDLE_PIP) / to_own_mcp - 1.0 if to_own_mcp > 0 else math.nan]
+    margins += [distance(tip, _WRIST) / width - 1.0 if width > 0 else math.nan for tip in _TIPS[1:]]
+    return margins
+
+
 def angle_margins_from_shape(shape: np.ndarray) -> np.ndarray:
     """The ``angles`` rule's margins (..., 5) from :func:`hand_shape_features` (..., 25).
 

@@ -23,8 +23,10 @@ from wigwag.features.hand import (
     finger_margins,
     hand_points,
     pointing_side,
+    seed002_margins_of_one,
     states_from_margins,
 )
+from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
 
 __all__ = ["BORDERLINE", "FingerCodeEntry", "FingerCodeFile", "FingerCodeRecognizer"]
@@ -32,6 +34,8 @@ __all__ = ["BORDERLINE", "FingerCodeEntry", "FingerCodeFile", "FingerCodeRecogni
 #: A finger whose margin (see :func:`~wigwag.features.hand.finger_margins`) is below this
 #: is borderline: the score falls linearly from 1 at this margin to 0 at the threshold.
 BORDERLINE = 0.2
+
+_INDEX_TIP = MP_HAND21.index("index_finger_tip")
 
 Rule = Literal["seed002", "angles"]
 
@@ -139,6 +143,8 @@ class FingerCodeRecognizer:
 
     def _one(self, points: np.ndarray) -> tuple[str, float, np.ndarray, str | None]:
         """(name, score, finger margins, pointing side) for one hand (21, D)."""
+        if self.rule == "seed002" and points.shape == (len(MP_HAND21), 3):
+            return self._one_scalar(points.tolist())
         margins = finger_margins(points, rule=self.rule)
         code = finger_code(states_from_margins(margins))
         side = pointing_side(points, mirrored=self.mirrored)
@@ -149,6 +155,27 @@ class FingerCodeRecognizer:
             gesture = f"{gesture}_{side}"
         score = float(np.clip(np.abs(margins).min() / BORDERLINE, 0.0, 1.0))
         return gesture, score, margins, side
+
+    def _one_scalar(self, rows: list[list[float]]) -> tuple[str, float, np.ndarray, str | None]:
+        """:meth:`_one` for the seed002 rule over Python floats (a live frame's hand): the
+        same answers, margins and scores, without a dozen numpy calls on 21 points."""
+        margins = seed002_margins_of_one(rows)
+        side = None
+        if not any(x != x or y != y for x, y, _ in rows):  # pointing_side: None if any is NaN
+            xs = [x for x, _, _ in rows]
+            tip = xs[_INDEX_TIP]
+            if tip == min(xs):
+                side = "left" if self.mirrored else "right"
+            elif tip == max(xs):
+                side = "right" if self.mirrored else "left"
+        code = None if any(m != m for m in margins) else "".join("1" if m > 0 else "0" for m in margins)
+        gesture = self.table.get(code) if code is not None else None
+        if gesture is None:
+            return NOTHING, 0.0, np.array(margins), side
+        if gesture in self.sided and side is not None:
+            gesture = f"{gesture}_{side}"
+        score = min(max(min(abs(m) for m in margins) / BORDERLINE, 0.0), 1.0)
+        return gesture, score, np.array(margins), side
 
     def decision(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and scores for hands (N, 21, D)."""

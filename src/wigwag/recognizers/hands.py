@@ -101,12 +101,17 @@ class HandGestureRecognizer:
         hands = [hand for hand in skeletons if hand.layout == MP_HAND21]
         if not hands:
             return []
-        points = np.stack([canonical_hand_points(hand) for hand in hands])
-        needs_shape = self.describe or (
-            isinstance(self.classifier, StaticHandClassifier)
-            and tuple(self.classifier.features) == ("shape",)
-        )
-        shape = hand_shape_features(points) if needs_shape else None  # once, for the code and the model
+        shape = None
+        points = None
+        # Finger codes read the landmarks as measured: canonical points and shape
+        # features are only the overlay's then.
+        if self.describe or not isinstance(self.classifier, FingerCodeRecognizer):
+            points = np.stack([canonical_hand_points(hand) for hand in hands])
+            needs_shape = self.describe or (
+                isinstance(self.classifier, StaticHandClassifier)
+                and tuple(self.classifier.features) == ("shape",)
+            )
+            shape = hand_shape_features(points) if needs_shape else None  # once, for the code and the model
         gestures = []
         for i, (hand, (name, score, top)) in enumerate(
             zip(hands, self._classify(hands, points, shape), strict=True)
@@ -122,15 +127,16 @@ class HandGestureRecognizer:
         return gestures
 
     def _classify(
-        self, hands: list[Skeleton], points: np.ndarray, shape: np.ndarray | None
+        self, hands: list[Skeleton], points: np.ndarray | None, shape: np.ndarray | None
     ) -> list[tuple[str, float, list[tuple[str, float]]]]:
-        """(name, score, top classes) per hand."""
+        """(name, score, top classes) per hand; ``points`` (canonical) are a trained model's."""
         if isinstance(self.classifier, FingerCodeRecognizer):
             results = []
             for hand in hands:
                 name, score = self.classifier.classify_points(hand_points(hand), handedness=hand.handedness)
                 results.append((name, score, [(name, score)]))
             return results
+        assert points is not None, "a trained model classifies canonical points"
         model = self.classifier
         features = (
             shape if shape is not None and tuple(model.features) == ("shape",) else model.transform(points)
