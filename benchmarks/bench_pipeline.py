@@ -15,7 +15,8 @@ loads numba (its per-frame templates, angles and finger codes are scalar Python)
 table says whether a case loaded it.
 
 Exits 1 if a case peaks above the RSS limit or the ratio, or the street video (nobody
-gestures) makes the robot move; exits 0 with "skipped" when the shared data folder is absent.
+gestures) makes the robot move; ``--quick`` (20 frames a case) checks only the last.
+Exits 0 with "skipped" when the shared data folder is absent.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ HANDS = "seed002"
 RSS_LIMIT_MB = 400.0
 RSS_RATIO_GOAL = 1.15
 SHARE_GOAL_PCT = 1.0
+QUICK_FRAMES = 20
 BARE = "bare_loop"
 
 console = Console()
@@ -182,8 +184,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=None, help="Stop each run after N frames.")
     parser.add_argument("--json", type=Path, default=None, help="Write every figure to this file.")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_FRAMES} frames a case; only the street video's check"
+    )
     parser.add_argument("--worker", choices=[*CASES, BARE], help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.quick:
+        args.frames = QUICK_FRAMES
     if args.worker:
         worker(args.worker, args.frames)
         return 0
@@ -231,6 +238,9 @@ def main() -> int:
             "cases": results,
         }
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+    if args.quick:
+        console.print("quick run: the goals are not checked", highlight=False)
+        return 1 if street_moves else 0
     return 1 if over or street_moves or not ratio_ok or not share_ok else 0
 
 

@@ -46,7 +46,7 @@ class Bench:
 
 
 BENCHES = (
-    Bench("pipeline", "bench_pipeline.py", quick=("--frames", "20")),
+    Bench("pipeline", "bench_pipeline.py"),
     Bench("startup", "bench_startup.py"),
     Bench("hands_peer", "bench_hands_peer.py"),
     Bench("hands", "bench_hands.py"),
@@ -103,10 +103,10 @@ def _pipeline_rows(r: dict[str, Any]) -> list[Row]:
         rows.append(
             Row(
                 f"stages but the estimator, p50, {path}",
-                f"{c['non_estimator_ms']:.3f} ms",
+                f"{c['non_estimator_ms']:.3f} ms = {c['non_estimator_pct']:.2f} %",
                 f"{estimator:.1f} ms (the estimator)",
-                c["non_estimator_pct"] / 100,
-                "≤ 1 %",
+                None,
+                "≤ 1 % of the estimator",
                 c["non_estimator_pct"] <= 1.0,
             )
         )
