@@ -50,11 +50,10 @@ from wigwag.cli_progress import terminal_progress
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
-from wigwag.learn.training import DEFAULT_NOVELTY
 from wigwag.nodes.cli import launch, node_app
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
-from wigwag.recognizers.static_hand import StaticHandClassifier  # its feature names are in train's help
+from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier  # in train's help
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source

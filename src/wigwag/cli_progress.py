@@ -10,11 +10,14 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
 from wigwag.progress import NO_PROGRESS, ProgressReporter, reporting
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 __all__ = ["RichReporter", "terminal_progress"]
 
@@ -41,6 +44,9 @@ class RichReporter:
     """
 
     def __init__(self, console: Console) -> None:
+        # Imported here: a run whose stderr is not a terminal never draws a bar.
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
         self._progress = Progress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),

@@ -28,7 +28,7 @@ from wigwag.learn.negatives import (
 )
 from wigwag.learn.report import Example, misclassified
 from wigwag.learn.splits import blocked_split, random_split
-from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier
 from wigwag.types import NOTHING
 
 __all__ = [
@@ -45,12 +45,6 @@ __all__ = [
 ]
 
 SPLITS = ("blocked", "random", "all")
-#: What ``wigwag train`` asks of the novelty check (see StaticHandClassifier): a hand
-#: farther from its class than 90% of the class's own held-out frames, and than 95% of every
-#: class's held-out frames pooled, is ``nothing``. 0.99 let kazuhito's left-out Close and
-#: Pointer through at 0.13 and 0.17; 0.9 gives 0.08 and 0.04 for 0.009 of known-class
-#: accuracy (benchmarks/eval_open_set.py); on kazuhito 0.8 and 0.7 change nothing more.
-DEFAULT_NOVELTY = 0.9
 #: The label negatives train under: one of the classifier's default ``none_labels``.
 NEGATIVE_CLASS = "none"
 

@@ -37,7 +37,7 @@ from wigwag.modelfile import (
 from wigwag.recognizers.base import open_set_decision, open_set_truth
 from wigwag.recognizers.mlp import fit_mlp
 
-__all__ = ["RECOGNIZERS", "StaticHandClassifier"]
+__all__ = ["DEFAULT_NOVELTY", "RECOGNIZERS", "StaticHandClassifier"]
 
 logger = logging.getLogger(__name__)
 
@@ -49,6 +49,13 @@ _Model = TypeVar("_Model", bound="StaticHandClassifier")
 #: damaged value cannot ask for gigabytes.
 _MAX_UNITS = 100_000
 _MAX_MEMBERS = 1_000
+
+#: What ``wigwag train`` asks of the novelty check (see StaticHandClassifier): a hand
+#: farther from its class than 90% of the class's own held-out frames, and than 95% of every
+#: class's held-out frames pooled, is ``nothing``. 0.99 let kazuhito's left-out Close and
+#: Pointer through at 0.13 and 0.17; 0.9 gives 0.08 and 0.04 for 0.009 of known-class
+#: accuracy (benchmarks/eval_open_set.py); on kazuhito 0.8 and 0.7 change nothing more.
+DEFAULT_NOVELTY = 0.9
 
 
 class StaticHandClassifier:
