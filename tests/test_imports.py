@@ -142,6 +142,25 @@ def test_a_run_on_a_video_to_the_log_robot_loads_no_heavy_library(small_video: P
     assert _heavy_loaded(_CLI.format(args=args), jit=True) in ([], ["numba", "scipy"])
 
 
+#: wigwag's own modules a teleop run never uses, whose import costs it start-up (issue 15).
+RUN_UNUSED = (
+    "wigwag.control.automaton",
+    "wigwag.control.sequencer",
+    "wigwag.robots.world",
+    "wigwag.learn.training",
+)
+
+
+def test_a_teleop_run_imports_neither_the_automaton_nor_the_world_nor_training(small_video: Path) -> None:
+    args = ["run", "--source", str(small_video), "--estimator", "passthrough", "--robot", "log", "--json"]
+    probe = f"{_CLI.format(args=args)}\nimport json, sys; print(json.dumps(sorted(sys.modules)))"
+    env = {**os.environ, "WIGWAG_NO_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True, env=env)
+    loaded = json.loads(done.stdout.splitlines()[-1])
+    assert [m for m in loaded if m.startswith(RUN_UNUSED)] == []
+    assert "rich.progress" not in loaded  # stderr is not a terminal: no bar is drawn
+
+
 def test_reading_a_dataset_loads_neither_scikit_learn_nor_matplotlib() -> None:
     # wigwag record and the dataset readers go through wigwag.learn; the splits and the
     # reports import their libraries when called.

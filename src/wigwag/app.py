@@ -23,9 +23,7 @@ from wigwag.config import (
     resolve_config,
     shipped_configs,
 )
-from wigwag.control.automaton import Automaton, AutomatonSpec, Machine, json_complexity, load_automaton
 from wigwag.control.macros import MacroRecorder, validate_macro_file
-from wigwag.control.sequencer import Sequencer
 from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
@@ -39,8 +37,7 @@ from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
 from wigwag.robots import LogRobot, Robot, create_robot, robot_names
-from wigwag.robots.base import ROBOTS, CarriesOut, HasMinimap, Realtime
-from wigwag.robots.world import MAX_COORDINATE, WorldFile
+from wigwag.robots.base import MAX_COORDINATE, ROBOTS, CarriesOut, HasMinimap, Realtime
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec, load_spec
 from wigwag.stages import Actuation, Perception
@@ -49,6 +46,8 @@ from wigwag.types import command_as_dict
 from wigwag.viz import contact_sheet
 
 if TYPE_CHECKING:
+    from wigwag.control.automaton import Machine
+    from wigwag.control.sequencer import Sequencer
     from wigwag.ros.foxglove import FoxgloveView
 
 __all__ = [
@@ -133,6 +132,9 @@ def automaton_controller(
 ) -> Sequencer:
     """The automaton stage ``wigwag run --automaton`` builds (name or path); with a
     ``recorder`` the automaton is a dry run, as ``wigwag macro record`` needs."""
+    from wigwag.control.automaton import Automaton, load_automaton
+    from wigwag.control.sequencer import Sequencer
+
     machine = load_automaton(automaton, vocabulary=vocabulary)
     return Sequencer(Automaton(machine, dry_run=recorder is not None), recorder=recorder)
 
@@ -183,7 +185,7 @@ def build_pipeline(
             raise
     minimap = _minimap(robot_backend, controller)
     # Compile now, not on the first frames; teleop never plans a path, an automaton may.
-    jit.warm_up(recognizer, robot_backend if isinstance(controller, Sequencer) else None)
+    jit.warm_up(recognizer, None if isinstance(controller, TeleopController) else robot_backend)
     watchdog: float | None
     if spec.controller.watchdog is None:
         realtime = source.live or (isinstance(robot_backend, Realtime) and robot_backend.realtime)
@@ -247,7 +249,7 @@ def actuation_from_spec(
     with _said_with_origin(spec):
         _, controller = _control_stages(spec, profile, classes, recorder=recorder)
         check_robot_carries_out(controller, robot)
-    jit.warm_up(robot if isinstance(controller, Sequencer) else None)
+    jit.warm_up(None if isinstance(controller, TeleopController) else robot)
     return Actuation(controller=controller, robot=robot)
 
 
@@ -317,7 +319,7 @@ def check_robot_carries_out(controller: TeleopController | Sequencer, robot: Rob
     navigation by name. Such a robot returns no Task, so the automaton would take every
     action as done at once and accept every symbol while nothing moves. A dry run (macro
     record) and a back end that cannot tell (:class:`~wigwag.robots.base.CarriesOut`) pass."""
-    if not isinstance(controller, Sequencer) or controller.automaton.dry_run:
+    if isinstance(controller, TeleopController) or controller.automaton.dry_run:
         return
     if not isinstance(robot, CarriesOut):
         return
@@ -549,7 +551,7 @@ def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable
     if not isinstance(robot, HasMinimap):
         return None
     draw = robot.minimap
-    if isinstance(controller, Sequencer):
+    if not isinstance(controller, TeleopController):
         return lambda: np.asarray(draw(status_text=f"state {controller.state}"))
     return lambda: np.asarray(draw())
 
@@ -569,6 +571,9 @@ def run_macro(
     the previous action's Task has ended. Returns the commands sent (with their times), the
     task results, the final automaton state, and whether every symbol was taken.
     """
+    from wigwag.control.automaton import Automaton, load_automaton
+    from wigwag.control.sequencer import Sequencer
+
     machine = load_automaton(automaton)
     symbols = validate_macro_file(machine, macro)
     sequencer = Sequencer(Automaton(machine))
@@ -668,16 +673,29 @@ def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> li
 class ConfigKind:
     """One kind of configuration file ``wigwag check`` knows.
 
-    ``model`` validates it (and gives ``--schema``); a file is of this kind when its top
-    level has one of ``keys``; ``build`` makes of it what ``wigwag run`` makes (by the same
-    functions, so that ``check`` accepts exactly the files ``run`` accepts); ``label``
-    names the kind in messages ("a gesture set").
+    ``model`` returns the pydantic model that validates it (and gives ``--schema``),
+    imported when asked: a run needs neither the automaton's nor the world's. A file is of
+    this kind when its top level has one of ``keys``; ``build`` makes of it what ``wigwag
+    run`` makes (by the same functions, so that ``check`` accepts exactly the files ``run``
+    accepts); ``label`` names the kind in messages ("a gesture set").
     """
 
-    model: type[BaseModel]
+    model: Callable[[], type[BaseModel]]
     keys: tuple[str, ...]
     build: Callable[[Path, Sequence[str] | None], object]
     label: str
+
+
+def _automaton_spec() -> type[BaseModel]:
+    from wigwag.control.automaton import AutomatonSpec
+
+    return AutomatonSpec
+
+
+def _world_file() -> type[BaseModel]:
+    from wigwag.robots.world import WorldFile
+
+    return WorldFile
 
 
 #: The folder of the shipped robot options (``configs/robot_options``). Not one of
@@ -686,18 +704,23 @@ ROBOT_OPTIONS = "robot_options"
 
 #: The configuration kinds, asked in this order when telling a file's kind by its keys.
 CONFIG_KINDS: Registry[ConfigKind] = Registry("configuration kind")
-CONFIG_KINDS.register("gestures", ConfigKind(GestureSetFile, ("gestures",), _check_gestures, "a gesture set"))
-CONFIG_KINDS.register("teleop", ConfigKind(TeleopProfile, ("mappings",), _check_teleop, "a teleop profile"))
 CONFIG_KINDS.register(
-    "finger_codes", ConfigKind(FingerCodeFile, ("codes",), _check_finger_codes, "a finger-code table")
+    "gestures", ConfigKind(lambda: GestureSetFile, ("gestures",), _check_gestures, "a gesture set")
 )
 CONFIG_KINDS.register(
-    "automata", ConfigKind(AutomatonSpec, ("transitions", "initial_state"), _check_automaton, "an automaton")
+    "teleop", ConfigKind(lambda: TeleopProfile, ("mappings",), _check_teleop, "a teleop profile")
 )
-CONFIG_KINDS.register("worlds", ConfigKind(WorldFile, ("rows", "image"), _check_world, "a world"))
+CONFIG_KINDS.register(
+    "finger_codes", ConfigKind(lambda: FingerCodeFile, ("codes",), _check_finger_codes, "a finger-code table")
+)
+CONFIG_KINDS.register(
+    "automata",
+    ConfigKind(_automaton_spec, ("transitions", "initial_state"), _check_automaton, "an automaton"),
+)
+CONFIG_KINDS.register("worlds", ConfigKind(_world_file, ("rows", "image"), _check_world, "a world"))
 CONFIG_KINDS.register(
     "pipeline",
-    ConfigKind(PipelineSpec, tuple(PipelineSpec.model_fields), _check_pipeline, "a pipeline spec"),
+    ConfigKind(lambda: PipelineSpec, tuple(PipelineSpec.model_fields), _check_pipeline, "a pipeline spec"),
 )
 
 
@@ -834,6 +857,8 @@ def automaton_complexity(path: Path) -> float | None:
     score)."""
     data, _ = load_document(path)
     try:
+        from wigwag.control.automaton import json_complexity
+
         return json_complexity(data)
     except ValueError:
         return None

@@ -351,7 +351,7 @@ def _schema(name: str) -> dict[str, Any]:
         return robot_options_schema(robot)
     if name not in CONFIG_KINDS:
         raise WigwagError(f"--schema must be one of {', '.join(_schema_names())}, got {name!r}")
-    return CONFIG_KINDS.get(name).model.model_json_schema()
+    return CONFIG_KINDS.get(name).model().model_json_schema()
 
 
 def _shipped_or_paths(files: list[Path]) -> list[Path]:

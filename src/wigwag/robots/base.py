@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from wigwag.robots.grid import OccupancyGrid
 
 __all__ = [
+    "MAX_COORDINATE",
     "ROBOTS",
     "CarriesOut",
     "Described",
@@ -44,6 +45,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: The statuses a task ends in.
+#: Largest coordinate (and origin) in metres, so that positions stay cells of the grid.
+MAX_COORDINATE = 1_000_000.0
 FINISHED = frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED})
 
 

@@ -52,6 +52,7 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, model_validator
 
 from wigwag.config import LineMap, format_loc, line_of, load_document, load_model, resolve_config
 from wigwag.errors import ConfigError
+from wigwag.robots.base import MAX_COORDINATE
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import inflate, solid_cells
 
@@ -80,8 +81,6 @@ MAX_RADIUS_CELLS = 50
 #: Most cells the simulated laser may reach in a discovered map (``known: false``): each
 #: scan casts rays whose points grow with the square of this.
 MAX_SENSOR_CELLS = 250
-#: Largest coordinate (and origin) in metres, so that positions stay cells of the grid.
-MAX_COORDINATE = 1_000_000.0
 
 _Coordinate = Annotated[FiniteFloat, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Coordinates = Annotated[list[_Coordinate], Field(min_length=2, max_length=3)]
