@@ -46,3 +46,23 @@ def png_declaring(width: int, height: int) -> bytes:
         + chunk(b"IDAT", zlib.compress(b""))
         + chunk(b"IEND", b"")
     )
+
+
+#: Test files that use DDS, signals, ports or wall-clock deadlines. Under pytest-xdist
+#: (``make test`` runs two workers) they all run on one worker, one after another, so
+#: that two of them never share a DDS domain or a port, and the rest share out the other.
+_ONE_WORKER = (
+    "ros/",
+    "robots/test_ros2",
+    "test_shutdown.py",
+    "test_stages.py",
+    "test_robot_options.py",
+    "test_run_safety.py",
+)
+_TESTS = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.path.relative_to(_TESTS).as_posix().startswith(_ONE_WORKER):
+            item.add_marker(pytest.mark.xdist_group("one_worker"))
