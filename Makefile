@@ -21,8 +21,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
+# Two workers (pytest-xdist); the DDS, signal and deadline tests share one (tests/conftest.py).
+# A short temporary folder: the CLI wraps messages at 80 columns, and the tests look for
+# the whole file names in them.
 pytest: $(STAMP)
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n 2 --dist loadgroup --basetemp="$$(mktemp -d /tmp/ww.XXXXXX)"
 
 # The documentation site, into site/; any warning (a broken link, a page missing from the nav,
 # a docstring griffe cannot read) fails the build. Material's end-of-life banner is silenced.

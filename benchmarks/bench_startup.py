@@ -45,6 +45,8 @@ from typing import Any
 VIDEO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media" / "videos" / "thumbs_up.mp4"
 
 #: What the ratios must stay under (wigwag / bare loop, medians of interleaved pairs).
+#: Frames of the "whole" run in --quick mode.
+QUICK_FRAMES = 20
 GOALS = {"run_wall": 1.10, "run_peak_rss": 1.15, "first_frame_cpu": 1.30}
 
 #: The loop wigwag wraps, as a user would write it: the options are wigwag's MediaPipe Pose
@@ -145,11 +147,21 @@ def _medians(runs: list[tuple[Usage, Usage]], field: str) -> tuple[float, float]
     )
 
 
-def bench(video: Path, count: int, *, bytecode_cache: Path | None) -> dict[str, Any]:
-    """The three measurements, as medians and median ratios of ``count`` pairs."""
+def bench(
+    video: Path, count: int, *, bytecode_cache: Path | None, whole_frames: int | None = None
+) -> dict[str, Any]:
+    """The three measurements, as medians and median ratios of ``count`` pairs; the "whole"
+    run stops after ``whole_frames`` frames when given (the quick mode's)."""
     env = child_environment(bytecode_cache)
     video_arg = str(video)
-    whole = pairs(wigwag("run", "--source", video_arg, "--robot", "log"), bare(video_arg), count, env)
+    limit = [] if whole_frames is None else ["--max-frames", str(whole_frames)]
+    bare_limit = [] if whole_frames is None else [str(whole_frames)]
+    whole = pairs(
+        wigwag("run", "--source", video_arg, "--robot", "log", *limit),
+        bare(video_arg, *bare_limit),
+        count,
+        env,
+    )
     one_frame = wigwag("run", "--source", video_arg, "--robot", "log", "--max-frames", "1")
     first = pairs(one_frame, bare(video_arg, "1"), count, env)
     interpreter = [sys.executable, "-c", "pass"]
@@ -217,7 +229,9 @@ def print_table(result: dict[str, Any]) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=5, help="interleaved pairs per measure (5-7)")
-    parser.add_argument("--quick", action="store_true", help="one pair: checks that it runs, no goals")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"one pair, {QUICK_FRAMES} frames: checks that it runs, no goals"
+    )
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument(
         "--no-bytecode-cache",
@@ -233,7 +247,12 @@ def main() -> int:
     if count < 1:
         parser.error("--pairs must be at least 1")
     with tempfile.TemporaryDirectory(prefix="wigwag-bench-pyc-") as cache:
-        result = bench(args.video, count, bytecode_cache=None if args.no_bytecode_cache else Path(cache))
+        result = bench(
+            args.video,
+            count,
+            bytecode_cache=None if args.no_bytecode_cache else Path(cache),
+            whole_frames=QUICK_FRAMES if args.quick else None,
+        )
     result["missed"] = [] if args.quick else missed(result)
     print_table(result)
     if result["missed"]:
