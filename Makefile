@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs bench soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,26 +21,27 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
+# Two workers (pytest-xdist); the DDS, signal and deadline tests share one (tests/conftest.py).
+# A short temporary folder: the CLI wraps messages at 80 columns, and the tests look for
+# the whole file names in them.
 pytest: $(STAMP)
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n 2 --dist loadgroup --basetemp="$$(mktemp -d /tmp/ww.XXXXXX)"
 
 # The documentation site, into site/; any warning (a broken link, a page missing from the nav,
 # a docstring griffe cannot read) fails the build. Material's end-of-life banner is silenced.
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
-test: lint typecheck pytest docs
+test: lint typecheck pytest docs bench-quick
 
+# Every benchmark, one after the other, then issue 15's table of goals into the README
+# (between its bench-table markers) and out/bench/table.md. About 25 minutes on 2 cores.
 bench: $(STAMP)
-	$(PY) benchmarks/bench_pipeline.py
-	$(PY) benchmarks/bench_startup.py
-	$(PY) benchmarks/bench_templates.py
-	$(PY) benchmarks/bench_hands.py
-	$(PY) benchmarks/bench_hands_peer.py
-	$(PY) benchmarks/bench_sequences.py
-	$(PY) benchmarks/bench_planner.py
-	$(PY) benchmarks/explore_world.py --out out/explore.png
-	$(PY) benchmarks/soak.py --minutes 60 --plot out/soak.png
+	$(PY) benchmarks/run_all.py --readme README.md
+
+# Each benchmark in its quick mode (a few seconds, no goal checked): a broken one fails CI.
+bench-quick: $(STAMP)
+	$(PY) benchmarks/run_all.py --quick --out out/bench-quick
 
 # Memory over an hour of input (the README's soak figure and docs/soak.png).
 soak: $(STAMP)
