@@ -79,6 +79,7 @@ nav:
   - Reliability: reliability.md
   - Measured: measured.md
   - Speed:
+      - Against its goals: performance.md
       - The hands path: performance_hands.md
       - DTW and DDS: performance_dds_dtw.md
       - Compiled kernels: performance_compiled.md

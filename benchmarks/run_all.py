@@ -1,13 +1,13 @@
 """Run every benchmark of ``make bench`` and write issue 15's performance table.
 
-    .venv/bin/python benchmarks/run_all.py [--quick] [--out out/bench] [--readme README.md]
+    .venv/bin/python benchmarks/run_all.py [--quick] [--out out/bench] [--readme README.md ...]
 
 Each benchmark runs as its own process, one after the other, with ``--json`` into
 ``--out``; its output streams through. Then the table of goals is made from those files:
 each figure beside its baseline measured in the same run (a ratio where the goal is one),
 with the machine, its load before and after, and the commit. It is written to
 ``<out>/table.md``, and with ``--readme`` between the ``<!-- bench-table -->`` markers
-of that file.
+of each file given.
 
 ``--quick`` runs each benchmark in its quick mode (a few seconds each; no goal is
 checked) so that a broken benchmark fails ``make test``; its table says "quick" and is
@@ -305,7 +305,9 @@ def main() -> int:
     parser.add_argument(
         "--out", type=Path, default=ROOT / "out" / "bench", help="folder for the JSON and table"
     )
-    parser.add_argument("--readme", type=Path, help="also put the table into this file (full mode only)")
+    parser.add_argument(
+        "--readme", type=Path, nargs="+", default=[], help="also put the table into these files (full mode only)"
+    )
     parser.add_argument("--only", nargs="+", choices=[b.name for b in BENCHES], help="run only these")
     args = parser.parse_args()
     if args.quick and args.readme:
@@ -337,9 +339,9 @@ def main() -> int:
     failed = {name: code for name, (code, _) in outcomes.items() if code != 0}
     for name, (code, seconds) in outcomes.items():
         print(f"{name:<12} exit {code}  {seconds:6.1f} s")
-    if args.readme:
-        write_readme(args.readme, text)
-        print(f"table written into {args.readme}")
+    for readme in args.readme:
+        write_readme(readme, text)
+        print(f"table written into {readme}")
     if failed:
         print("failed (or missed a goal): " + ", ".join(failed))
         return 1

@@ -219,3 +219,21 @@ def test_one_hand_in_python_floats_answers_as_the_numpy_rule_bit_for_bit(
         np.testing.assert_array_equal(margins, expected[2])
         answers.add(name)
     assert NOTHING in answers and len(answers) >= 4  # the comparison covered real gestures
+
+
+def test_a_skeletons_finger_code_in_python_floats_is_that_of_its_hand_points(shared_data: Path) -> None:
+    from wigwag.features.hand import hand_points, hand_rows
+
+    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002"))
+    table = np.loadtxt(shared_data / "hand_landmarks/kazuhito/keypoint.csv", delimiter=",")[::7, 1:]
+    rng = np.random.default_rng(4)
+    answers = set()
+    for row, size in zip(table, [(1280, 720), (640, 480), None] * len(table), strict=False):
+        points = np.concatenate([row.reshape(21, 2) * 0.4 + 0.3, rng.normal(0, 0.05, (21, 1))], axis=1)
+        points[rng.random(21) < 0.02] = np.nan
+        hand = Skeleton(layout=MP_HAND21, points=points, scores=np.ones(21), image_size=size)
+        np.testing.assert_array_equal(np.array(hand_rows(hand)), hand_points(hand))
+        answer = recognizer.classify_skeleton(hand)
+        assert answer == recognizer.classify_points(hand_points(hand)[:, :2])  # numpy's rule
+        answers.add(answer[0])
+    assert NOTHING in answers and len(answers) >= 4

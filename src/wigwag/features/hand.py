@@ -447,3 +447,12 @@ def hand_points(skeleton: Skeleton) -> np.ndarray:
     scale = skeleton.pixel_scale()
     result: np.ndarray = skeleton.points * np.array([scale[0], scale[1], scale[0]])
     return result
+
+
+def hand_rows(skeleton: Skeleton) -> list[list[float]]:
+    """:func:`hand_points` as Python rows (21 of x, y, z), computed over Python floats
+    (bit-identical): a live frame's finger code reads them without a numpy call."""
+    if skeleton.layout != MP_HAND21:
+        raise ValueError(f"hand_rows needs an {MP_HAND21.name} skeleton, got {skeleton.layout.name}")
+    sx, sy = (1.0, 1.0) if skeleton.image_size is None else (float(v) for v in skeleton.image_size)
+    return [[x * sx, y * sy, z * sx] for x, y, z in skeleton.points.tolist()]

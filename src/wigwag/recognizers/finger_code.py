@@ -22,6 +22,7 @@ from wigwag.features.hand import (
     finger_code,
     finger_margins,
     hand_points,
+    hand_rows,
     pointing_side,
     seed002_margins_of_one,
     states_from_margins,
@@ -159,6 +160,10 @@ class FingerCodeRecognizer:
     def _one_scalar(self, rows: list[list[float]]) -> tuple[str, float, np.ndarray, str | None]:
         """:meth:`_one` for the seed002 rule over Python floats (a live frame's hand): the
         same answers, margins and scores, without a dozen numpy calls on 21 points."""
+        gesture, score, margins, side = self._answer_rows(rows)
+        return gesture, score, np.array(margins), side
+
+    def _answer_rows(self, rows: list[list[float]]) -> tuple[str, float, list[float], str | None]:
         margins = seed002_margins_of_one(rows)
         side = None
         if not any(x != x or y != y for x, y, _ in rows):  # pointing_side: None if any is NaN
@@ -171,11 +176,11 @@ class FingerCodeRecognizer:
         code = None if any(m != m for m in margins) else "".join("1" if m > 0 else "0" for m in margins)
         gesture = self.table.get(code) if code is not None else None
         if gesture is None:
-            return NOTHING, 0.0, np.array(margins), side
+            return NOTHING, 0.0, margins, side
         if gesture in self.sided and side is not None:
             gesture = f"{gesture}_{side}"
         score = min(max(min(abs(m) for m in margins) / BORDERLINE, 0.0), 1.0)
-        return gesture, score, np.array(margins), side
+        return gesture, score, margins, side
 
     def decision(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and scores for hands (N, 21, D)."""
@@ -197,6 +202,14 @@ class FingerCodeRecognizer:
         """
         name, score, _, _ = self._one(np.asarray(points, dtype=float))
         return name, score
+
+    def classify_skeleton(self, skeleton: Skeleton) -> tuple[str, float]:
+        """:meth:`classify_points` of an MP_HAND21 skeleton's :func:`hand_points`; with the
+        seed002 rule over Python floats, without a numpy call (a live frame's hand)."""
+        if self.rule == "seed002":
+            name, score, _, _ = self._answer_rows(hand_rows(skeleton))
+            return name, score
+        return self.classify_points(hand_points(skeleton))
 
     def recognize(self, skeleton: Skeleton, t: float) -> list[Gesture]:
         """One gesture for an MP_HAND21 skeleton, payload ``code``, ``states`` and ``side``.

@@ -133,7 +133,7 @@ class HandGestureRecognizer:
         if isinstance(self.classifier, FingerCodeRecognizer):
             results = []
             for hand in hands:
-                name, score = self.classifier.classify_points(hand_points(hand), handedness=hand.handedness)
+                name, score = self.classifier.classify_skeleton(hand)
                 results.append((name, score, [(name, score)]))
             return results
         assert points is not None, "a trained model classifies canonical points"
