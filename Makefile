@@ -35,7 +35,8 @@ docs: $(STAMP)
 test: lint typecheck pytest docs bench-quick
 
 # Every benchmark, one after the other, then issue 15's table of goals into the README and
-# docs/performance.md (between their bench-table markers) and out/bench/table.md. About 25 minutes on 2 cores.
+# docs/performance.md (between their bench-table markers) and out/bench/table.md.
+# About 10 minutes on 2 cores.
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py --readme README.md docs/performance.md
 

@@ -222,16 +222,20 @@ def _planner_rows(r: dict[str, Any]) -> list[Row]:
 
 
 def _dds_rows(r: dict[str, Any]) -> list[Row]:
-    fast, generic = r["pose_array_33"], r["pose_array_33_generic"]
-    hop = fast.get("added_per_hop_median_ms")
+    hop = r["pose_array_33"].get("added_per_hop_median_ms")
+    cdr = r["cdr_us"]
+    fast = cdr["33_fast"]["serialize"] + cdr["33_fast"]["deserialize"]
+    generic = cdr["33_generic"]["serialize"] + cdr["33_generic"]["deserialize"]
     if hop is None:
-        return [Row("DDS hop, 33-point PoseArray", "no messages", "", None, "≤ 0.3 ms", False)]
+        return [Row("DDS hop added, 33-point PoseArray", "no messages", "", None, "≤ 0.3 ms", False)]
+    # The baseline is the CDR cost per message (encode + decode), steadier than the
+    # difference of two chains' medians that the hop is.
     return [
         Row(
             "DDS hop added, 33-point PoseArray, median",
-            f"{hop:.3f} ms",
-            f"{generic['added_per_hop_median_ms']:.3f} ms (generic CDR)",
-            None,
+            f"{hop:.3f} ms; CDR {fast:.0f} µs",
+            f"CDR {generic:.0f} µs (generic, encode + decode)",
+            fast / generic,
             "≤ 0.3 ms",
             hop <= 0.3,
         )
@@ -306,7 +310,11 @@ def main() -> int:
         "--out", type=Path, default=ROOT / "out" / "bench", help="folder for the JSON and table"
     )
     parser.add_argument(
-        "--readme", type=Path, nargs="+", default=[], help="also put the table into these files (full mode only)"
+        "--readme",
+        type=Path,
+        nargs="+",
+        default=[],
+        help="also put the table into these files (full mode only)",
     )
     parser.add_argument("--only", nargs="+", choices=[b.name for b in BENCHES], help="run only these")
     args = parser.parse_args()
