@@ -153,3 +153,45 @@ def test_hands_mirrored_option_flips_the_handedness_label(shared_data: Path) -> 
         labels.append(hands.estimate(frame)[0].handedness)
         hands.close()
     assert set(labels) == {"left", "right"}
+
+
+def _solution_process_points(solution: object, frames: list[Frame], field: str) -> list[np.ndarray | None]:
+    """The landmarks MediaPipe's own ``SolutionBase.process`` gives for each frame, as arrays."""
+    found: list[np.ndarray | None] = []
+    for frame in frames:
+        rgb = cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB)
+        rgb.flags.writeable = False
+        result = getattr(solution.process(rgb), field)  # type: ignore[attr-defined]
+        if result is None:
+            found.append(None)
+            continue
+        first = result[0] if isinstance(result, list) else result
+        found.append(np.array([(p.x, p.y, p.z) for p in first.landmark]))
+    return found
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize(
+    ("kind", "video", "field"),
+    [("pose", "thumbs_up.mp4", "pose_landmarks"), ("hands", "open_hand.mp4", "multi_hand_landmarks")],
+)
+def test_the_estimators_own_process_gives_what_mediapipes_process_gives(
+    shared_data: Path, kind: str, video: str, field: str
+) -> None:
+    """wigwag skips SolutionBase.process's per-call namedtuple class; the landmarks must be
+    MediaPipe's to the bit, frame after frame of a tracked video."""
+    with open_source(str(shared_data / "media" / "videos" / video)) as source:
+        frames = [frame for frame, _ in zip(source, range(40), strict=False)]
+    build = MediaPipePose if kind == "pose" else lambda: MediaPipeHands(max_num_hands=1)
+    estimator, reference = build(), build()
+    ours = [estimator.estimate(frame) for frame in frames]
+    theirs = _solution_process_points(reference._graph.solution, frames, field)
+    estimator.close()
+    reference.close()
+    assert sum(p is not None for p in theirs) >= 30
+    for skeletons, points in zip(ours, theirs, strict=True):
+        if points is None:
+            assert skeletons == []
+        else:
+            assert np.array_equal(skeletons[0].points, points)
+            assert skeletons[0].world is not None

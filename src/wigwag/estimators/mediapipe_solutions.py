@@ -35,6 +35,48 @@ def _rgb(frame: Frame) -> np.ndarray | None:
     return rgb
 
 
+class _Graph:
+    """One image in, the named outputs out: what ``SolutionBase.process`` does for a
+    one-image graph, without building a new ``collections.namedtuple`` class on every call
+    (that class is compiled with ``eval``: about 0.2 ms a frame, 1–2 % of the estimator).
+
+    The same packet (an SRGB image frame, by reference when the array is read-only), the
+    same simulated 30 fps timestamps and the same outputs, read from the solution's own
+    output callbacks; only the ``outputs`` asked for are converted. ``mediapipe`` is pinned
+    to 0.10.21, the last release with the Solutions API, so these members of
+    ``SolutionBase`` stay where they are; ``tests/estimators`` checks both give the same.
+    """
+
+    def __init__(self, solution: Any, outputs: tuple[str, ...]) -> None:
+        from mediapipe.python import packet_creator
+        from mediapipe.python._framework_bindings import image_frame
+
+        (self._input,) = solution._input_stream_type_info
+        types = solution._output_stream_type_info
+        self._outputs = tuple((name, types[name]) for name in outputs)
+        self._image_frame = packet_creator.create_image_frame
+        self._srgb = image_frame.ImageFormat.SRGB
+        self.solution = solution
+
+    def process(self, rgb: np.ndarray) -> dict[str, Any]:
+        """Each of the outputs asked for, None where the graph gave none this frame."""
+        solution = self.solution
+        if solution._graph is None:
+            raise ValueError("MediaPipe: process() after close()")
+        if rgb.ndim != 3 or rgb.shape[2] != 3:
+            raise ValueError("MediaPipe: the image must be three-channel RGB")
+        got = solution._graph_outputs
+        got.clear()
+        solution._simulated_timestamp += 33333
+        packet = self._image_frame(rgb, image_format=self._srgb).at(solution._simulated_timestamp)
+        solution._graph.add_packet_to_input_stream(stream=self._input, packet=packet)
+        solution._graph.wait_until_idle()
+        return {
+            name: solution._get_packet_content(kind, got[name]) if name in got else None
+            for name, kind in self._outputs
+        }
+
+
 def _xyz(landmarks: Any) -> np.ndarray:
     return np.array([(p.x, p.y, p.z) for p in landmarks.landmark], dtype=float)
 
@@ -75,6 +117,7 @@ class MediaPipePose:
             min_detection_confidence=min_detection_confidence,
             min_tracking_confidence=min_tracking_confidence,
         )
+        self._graph = _Graph(self._pose, ("pose_landmarks", "pose_world_landmarks"))
 
     def estimate(self, frame: Frame) -> list[Skeleton]:
         rgb = _rgb(frame)
@@ -82,15 +125,16 @@ class MediaPipePose:
             return []
         if self._pose is None:
             raise ValueError("MediaPipe Pose: estimate() after close()")
-        result = self._pose.process(rgb)
-        if result.pose_landmarks is None:
+        result = self._graph.process(rgb)
+        landmarks, world = result["pose_landmarks"], result["pose_world_landmarks"]
+        if landmarks is None:
             return []
         return [
             Skeleton(
                 layout=MP_POSE33,
-                points=_xyz(result.pose_landmarks),
-                scores=np.array([p.visibility for p in result.pose_landmarks.landmark], dtype=float),
-                world=None if result.pose_world_landmarks is None else _xyz(result.pose_world_landmarks),
+                points=_xyz(landmarks),
+                scores=np.array([p.visibility for p in landmarks.landmark], dtype=float),
+                world=None if world is None else _xyz(world),
                 image_size=frame.size,
             )
         ]
@@ -144,6 +188,9 @@ class MediaPipeHands:
             min_detection_confidence=min_detection_confidence,
             min_tracking_confidence=min_tracking_confidence,
         )
+        self._graph = _Graph(
+            self._hands, ("multi_hand_landmarks", "multi_hand_world_landmarks", "multi_handedness")
+        )
 
     def _handedness(self, label: str) -> str:
         side = label.lower()
@@ -157,14 +204,13 @@ class MediaPipeHands:
             return []
         if self._hands is None:
             raise ValueError("MediaPipe Hands: estimate() after close()")
-        result = self._hands.process(rgb)
-        if not result.multi_hand_landmarks:
+        result = self._graph.process(rgb)
+        hands = result["multi_hand_landmarks"]
+        if not hands:
             return []
-        worlds = result.multi_hand_world_landmarks or [None] * len(result.multi_hand_landmarks)
+        worlds = result["multi_hand_world_landmarks"] or [None] * len(hands)
         skeletons = []
-        for landmarks, world, handedness in zip(
-            result.multi_hand_landmarks, worlds, result.multi_handedness, strict=True
-        ):
+        for landmarks, world, handedness in zip(hands, worlds, result["multi_handedness"], strict=True):
             best = handedness.classification[0]
             skeletons.append(
                 Skeleton(
