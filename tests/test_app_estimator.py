@@ -86,19 +86,28 @@ def test_one_hand_is_listed_when_two_are_in_view_unless_two_are_asked_for(
     assert found == {1: 1, 2: 2}
 
 
-def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
-    built: list[MediaPipeHands], monkeypatch: pytest.MonkeyPatch
-) -> None:
+def _options_given(monkeypatch: pytest.MonkeyPatch, solution: str) -> dict[str, object]:
+    """The options each later ``mp.solutions.<solution>`` graph is built with (``hands``:
+    ``Hands``, ``pose``: ``Pose``), the latest build's winning."""
     import mediapipe as mp
 
+    module = getattr(mp.solutions, solution)
+    name = solution.capitalize()
     seen: dict[str, object] = {}
-    real = mp.solutions.hands.Hands
+    real = getattr(module, name)
 
-    def hands(**options: object) -> object:
+    def spy(**options: object) -> object:
         seen.update(options)
         return real(**options)
 
-    monkeypatch.setattr(mp.solutions.hands, "Hands", hands)
+    monkeypatch.setattr(module, name, spy)
+    return seen
+
+
+def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
+    built: list[MediaPipeHands], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen = _options_given(monkeypatch, "hands")
     _hands(PipelineSpec().replace(hands="seed002", min_detection_confidence=0.4), built)
     assert seen["min_detection_confidence"] == 0.4 and seen["max_num_hands"] == 1
     _hands(PipelineSpec().replace(hands="seed002"), built)
@@ -106,16 +115,7 @@ def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
 
 
 def test_the_pose_detection_threshold_defaults_to_mediapipes(monkeypatch: pytest.MonkeyPatch) -> None:
-    import mediapipe as mp
-
-    seen: dict[str, object] = {}
-    real = mp.solutions.pose.Pose
-
-    def pose(**options: object) -> object:
-        seen.update(options)
-        return real(**options)
-
-    monkeypatch.setattr(mp.solutions.pose, "Pose", pose)
+    seen = _options_given(monkeypatch, "pose")
     for given, expected in ((None, 0.5), (0.8, 0.8)):
         spec = PipelineSpec().replace(estimator="pose", min_detection_confidence=given)
         estimator = estimator_stage(spec, IMAGES)
