@@ -48,3 +48,13 @@ def test_eval_with_a_configuration_as_the_model_says_a_model_is_what_train_write
     assert result.exit_code == 2, result.output
     assert "a configuration file, not a sequence model" in _said(result)
     assert "damaged" not in _said(result) and "pickled" not in _said(result)
+
+
+def test_an_error_naming_a_long_path_keeps_it_on_one_line(tmp_path: Path) -> None:
+    """Errors are not broken at the console's 80 columns: the path stays whole, to copy or
+    to grep for in a log."""
+    missing = tmp_path / ("a_folder_with_a_long_name_" * 3) / "a_video_that_is_not_there.mp4"
+    result = runner.invoke(app, ["run", "--source", str(missing), "--robot", "log"])
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.stderr.splitlines() if str(missing) in line]
+    assert len(lines) == 1 and len(lines[0]) > 80, result.stderr

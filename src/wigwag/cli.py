@@ -79,7 +79,9 @@ __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", 
 
 logger = logging.getLogger(__name__)
 console = Console()
-errors = Console(stderr=True)
+# Messages are not broken at the console's width: a path in an error stays whole, to copy
+# or to grep for in a log (a terminal still wraps long lines for the eye).
+errors = Console(stderr=True, soft_wrap=True)
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
