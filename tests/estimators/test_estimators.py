@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -61,6 +62,58 @@ def test_importing_wigwag_estimators_does_not_import_mediapipe() -> None:
     code = "import sys, wigwag.estimators, wigwag.sources; print('mediapipe' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+_WHOLE_AFTERWARDS = """
+import json, sys
+from wigwag.estimators import MediaPipeHands, MediaPipePose
+hands, pose = MediaPipeHands(max_num_hands=1), MediaPipePose()
+before = sorted(m for m in ("matplotlib", "mediapipe.tasks", "mediapipe.python.solutions.face_mesh")
+                if m in sys.modules)
+import mediapipe as mp
+figures = {
+    "before": before,
+    "version": mp.__version__,
+    "tasks": mp.tasks.__name__,
+    "drawing": mp.solutions.drawing_utils.DrawingSpec.__name__,
+    "same_hands": mp.solutions.hands is sys.modules["mediapipe.python.solutions.hands"],
+    "matplotlib_after": "matplotlib" in sys.modules,
+}
+hands.close()
+pose.close()
+print(json.dumps(figures))
+"""
+
+
+def test_the_estimators_import_one_solution_and_mediapipe_stays_whole_for_others() -> None:
+    """Building MediaPipe Hands and Pose imports neither matplotlib nor the Tasks API nor
+    the other solutions; ``import mediapipe`` afterwards gets all of mediapipe, with the
+    same solution modules."""
+    done = subprocess.run([sys.executable, "-c", _WHOLE_AFTERWARDS], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    figures = json.loads(done.stdout.splitlines()[-1])
+    assert figures == {
+        "before": [],
+        "version": "0.10.21",
+        "tasks": "mediapipe.tasks.python",
+        "drawing": "DrawingSpec",
+        "same_hands": True,
+        "matplotlib_after": True,
+    }
+
+
+def test_the_estimators_work_when_mediapipe_was_imported_whole_first() -> None:
+    code = (
+        "import mediapipe as mp, numpy as np\n"
+        "from wigwag.estimators import MediaPipeHands\n"
+        "from wigwag.types import Frame\n"
+        "hands = MediaPipeHands(static_image_mode=True)\n"
+        "assert hands.estimate(Frame(t=0.0, index=0, image=np.zeros((48, 64, 3), np.uint8))) == []\n"
+        "assert type(hands._hands) is mp.solutions.hands.Hands\n"
+        "hands.close()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
 
 
 def test_a_frame_without_image_gives_no_skeletons(static_pose: MediaPipePose) -> None:

@@ -6,8 +6,13 @@ The models come from inside the ``mediapipe==0.10.21`` wheel; nothing is downloa
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import logging
+import sys
+import threading
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import cv2
@@ -22,6 +27,78 @@ __all__ = ["MediaPipeHands", "MediaPipePose"]
 logger = logging.getLogger(__name__)
 
 _POSE_MODELS = {0: "lite", 1: "full", 2: "heavy"}
+
+#: The packages whose ``__init__`` imports all of mediapipe: every solution, the Tasks API
+#: and, through ``drawing_utils``, matplotlib.pyplot; the outer one first, as a package
+#: is registered before its subpackages.
+_HEAVY_INITS = ("mediapipe", "mediapipe.python.solutions")
+_import_lock = threading.RLock()
+_importing_one_solution = threading.Event()
+
+
+def _finish_import(module: ModuleType) -> None:
+    """Run a package's own ``__init__`` in the module registered un-run, once."""
+    name = module.__name__
+    vars(module).pop("__getattr__", None)
+    if name == "mediapipe":
+        # Its __init__ takes the solutions package as it finds it; it must be whole first.
+        _finish_import_if_unrun(sys.modules.get("mediapipe.python.solutions"))
+    spec = module.__spec__
+    assert spec is not None and spec.loader is not None
+    logger.debug("%s: now importing it whole", name)
+    spec.loader.exec_module(module)
+
+
+def _finish_import_if_unrun(module: ModuleType | None) -> None:
+    if module is not None and "__getattr__" in vars(module):
+        _finish_import(module)
+
+
+def _unrun_package(name: str) -> ModuleType:
+    """``name``'s package registered in ``sys.modules`` without running its ``__init__``.
+
+    The first attribute it lacks (PEP 562) runs the ``__init__``, so code elsewhere that
+    imports the package whole gets all of it. While :func:`solution_module` imports its
+    one solution, a lacking attribute is just lacking: the import system is asking whether
+    a submodule is imported yet, and then imports it.
+    """
+    spec = importlib.util.find_spec(name)
+    assert spec is not None, name
+    module = importlib.util.module_from_spec(spec)
+
+    def finish(attribute: str) -> Any:
+        if _importing_one_solution.is_set():
+            raise AttributeError(f"module {name!r} has no attribute {attribute!r}")
+        with _import_lock:
+            _finish_import_if_unrun(module)
+        return object.__getattribute__(module, attribute)
+
+    module.__getattr__ = finish  # type: ignore[method-assign]
+    sys.modules[name] = module
+    return module
+
+
+def solution_module(name: str) -> ModuleType:
+    """``mediapipe.python.solutions.<name>`` (``hands``, ``pose``), imported without what
+    ``import mediapipe`` imports besides.
+
+    ``import mediapipe`` runs every solution's module, the Tasks API and matplotlib.pyplot
+    (for ``drawing_utils``): 0.85–0.95 s of CPU and 35 MB, against 0.28 s for the one
+    solution a run uses. So the two package ``__init__`` files that do it are registered
+    un-run, and run the first time anything asks them for what they lack: ``import
+    mediapipe as mp; mp.solutions.drawing_utils`` elsewhere in the process still works,
+    and ``mp.solutions.hands`` is this same module. When mediapipe is imported already,
+    this is a plain import.
+    """
+    with _import_lock:
+        for package in _HEAVY_INITS:
+            if package not in sys.modules:
+                _unrun_package(package)
+        _importing_one_solution.set()
+        try:
+            return importlib.import_module(f"mediapipe.python.solutions.{name}")
+        finally:
+            _importing_one_solution.clear()
 
 
 def _rgb(frame: Frame) -> np.ndarray | None:
@@ -77,6 +154,12 @@ class _Graph:
         }
 
 
+def _mediapipe_folder() -> Path:
+    spec = importlib.util.find_spec("mediapipe")
+    assert spec is not None and spec.origin is not None
+    return Path(spec.origin).parent
+
+
 def _xyz(landmarks: Any) -> np.ndarray:
     return np.array([(p.x, p.y, p.z) for p in landmarks.landmark], dtype=float)
 
@@ -100,18 +183,17 @@ class MediaPipePose:
         min_tracking_confidence: float = 0.5,
         static_image_mode: bool = False,
     ) -> None:
-        import mediapipe as mp
-
+        pose = solution_module("pose")
         if model_complexity not in _POSE_MODELS:
             raise ConfigError(f"pose model_complexity must be 0, 1 or 2, got {model_complexity!r}")
         model = f"pose_landmark_{_POSE_MODELS[model_complexity]}.tflite"
         # mediapipe would fetch a missing model from the network; refuse instead.
-        if not (Path(mp.__file__).parent / "modules" / "pose_landmark" / model).exists():
+        if not (_mediapipe_folder() / "modules" / "pose_landmark" / model).exists():
             raise ConfigError(
                 f"pose model_complexity={model_complexity} needs {model}, which the installed "
                 "mediapipe wheel does not ship (only model_complexity=1 does); wigwag never downloads models"
             )
-        self._pose: Any = mp.solutions.pose.Pose(
+        self._pose: Any = pose.Pose(
             static_image_mode=static_image_mode,
             model_complexity=model_complexity,
             min_detection_confidence=min_detection_confidence,
@@ -172,8 +254,7 @@ class MediaPipeHands:
         static_image_mode: bool = False,
         mirrored: bool = False,
     ) -> None:
-        import mediapipe as mp
-
+        hands = solution_module("hands")
         if model_complexity not in (0, 1):
             raise ConfigError(f"hands model_complexity must be 0 or 1, got {model_complexity!r}")
         if max_num_hands < 1:
@@ -181,7 +262,7 @@ class MediaPipeHands:
         self.mirrored = mirrored
         #: How many hands each frame is searched for (MediaPipe lists at most this many).
         self.max_num_hands = max_num_hands
-        self._hands: Any = mp.solutions.hands.Hands(
+        self._hands: Any = hands.Hands(
             static_image_mode=static_image_mode,
             max_num_hands=max_num_hands,
             model_complexity=model_complexity,
