@@ -36,22 +36,19 @@ _import_lock = threading.RLock()
 _importing_one_solution = threading.Event()
 
 
-def _finish_import(module: ModuleType) -> None:
-    """Run a package's own ``__init__`` in the module registered un-run, once."""
-    name = module.__name__
-    vars(module).pop("__getattr__", None)
-    if name == "mediapipe":
+def _finish_import(module: ModuleType | None) -> None:
+    """Run the ``__init__`` of a package registered un-run, once; None or a package
+    imported whole is left as it is."""
+    if module is None or "__getattr__" not in vars(module):
+        return
+    del module.__getattr__
+    if module.__name__ == "mediapipe":
         # Its __init__ takes the solutions package as it finds it; it must be whole first.
-        _finish_import_if_unrun(sys.modules.get("mediapipe.python.solutions"))
+        _finish_import(sys.modules.get("mediapipe.python.solutions"))
     spec = module.__spec__
     assert spec is not None and spec.loader is not None
-    logger.debug("%s: now importing it whole", name)
+    logger.debug("%s: now importing it whole", module.__name__)
     spec.loader.exec_module(module)
-
-
-def _finish_import_if_unrun(module: ModuleType | None) -> None:
-    if module is not None and "__getattr__" in vars(module):
-        _finish_import(module)
 
 
 def _unrun_package(name: str) -> ModuleType:
@@ -70,7 +67,7 @@ def _unrun_package(name: str) -> ModuleType:
         if _importing_one_solution.is_set():
             raise AttributeError(f"module {name!r} has no attribute {attribute!r}")
         with _import_lock:
-            _finish_import_if_unrun(module)
+            _finish_import(module)
         return object.__getattribute__(module, attribute)
 
     module.__getattr__ = finish  # type: ignore[method-assign]

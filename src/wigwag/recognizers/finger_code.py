@@ -145,7 +145,10 @@ class FingerCodeRecognizer:
     def _one(self, points: np.ndarray) -> tuple[str, float, np.ndarray, str | None]:
         """(name, score, finger margins, pointing side) for one hand (21, D)."""
         if self.rule == "seed002" and points.shape == (len(MP_HAND21), 3):
-            return self._one_scalar(points.tolist())
+            # Over Python floats (a live frame's hand): the same answers, margins and
+            # scores, without a dozen numpy calls on 21 points.
+            name, score, rows_margins, pointing = self._answer_rows(points.tolist())
+            return name, score, np.array(rows_margins), pointing
         margins = finger_margins(points, rule=self.rule)
         code = finger_code(states_from_margins(margins))
         side = pointing_side(points, mirrored=self.mirrored)
@@ -157,13 +160,8 @@ class FingerCodeRecognizer:
         score = float(np.clip(np.abs(margins).min() / BORDERLINE, 0.0, 1.0))
         return gesture, score, margins, side
 
-    def _one_scalar(self, rows: list[list[float]]) -> tuple[str, float, np.ndarray, str | None]:
-        """:meth:`_one` for the seed002 rule over Python floats (a live frame's hand): the
-        same answers, margins and scores, without a dozen numpy calls on 21 points."""
-        gesture, score, margins, side = self._answer_rows(rows)
-        return gesture, score, np.array(margins), side
-
     def _answer_rows(self, rows: list[list[float]]) -> tuple[str, float, list[float], str | None]:
+        """:meth:`_one` for the seed002 rule, over one hand's rows of Python floats."""
         margins = seed002_margins_of_one(rows)
         side = None
         if not any(x != x or y != y for x, y, _ in rows):  # pointing_side: None if any is NaN

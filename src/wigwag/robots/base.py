@@ -45,9 +45,9 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: The statuses a task ends in.
+FINISHED = frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED})
 #: Largest coordinate (and origin) in metres, so that positions stay cells of the grid.
 MAX_COORDINATE = 1_000_000.0
-FINISHED = frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.CANCELLED})
 
 
 @dataclass(frozen=True)
