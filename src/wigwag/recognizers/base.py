@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Collection, Sequence
 from typing import Any, Protocol, runtime_checkable
 
@@ -75,6 +76,8 @@ def open_set_decision(
     are still answered, with their boolean mask (N,) and their top names, and returns
     whether each of them is far from what the model knows.
     """
+    if len(proba) == 1:
+        return _one_row_decision(proba[0].tolist(), classes, threshold, none_labels, novel)
     best = proba.argmax(axis=1)
     score = proba.max(axis=1)
     names = classes[best]
@@ -89,6 +92,26 @@ def open_set_decision(
         elif check.any():
             unsure[check] = novel(check, names[check])
     return np.where(unsure, NOTHING, names).astype(object), np.where(broken, 0.0, score)
+
+
+def _one_row_decision(
+    row: list[float],
+    classes: np.ndarray,
+    threshold: float,
+    none_labels: Collection[str],
+    novel: Callable[[np.ndarray, np.ndarray], np.ndarray] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`open_set_decision` of one row (a live frame's hand) over Python floats: the
+    same answer without the dozen numpy calls of the batch form, each of which costs more
+    than the arithmetic on one row."""
+    if not all(math.isfinite(p) for p in row):
+        return np.array([NOTHING], dtype=object), np.zeros(1)
+    score = max(row)
+    name = classes[row.index(score)]  # the first of equal maxima, as argmax
+    unsure = score < threshold or name in none_labels
+    if not unsure and novel is not None:
+        unsure = bool(novel(np.ones(1, dtype=bool), np.array([name], dtype=object))[0])
+    return np.array([NOTHING if unsure else name], dtype=object), np.array([score])
 
 
 def open_set_truth(labels: Sequence[str], none_labels: Collection[str]) -> np.ndarray:

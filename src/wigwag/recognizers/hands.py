@@ -106,7 +106,9 @@ class HandGestureRecognizer:
         # Finger codes read the landmarks as measured: canonical points and shape
         # features are only the overlay's then.
         if self.describe or not isinstance(self.classifier, FingerCodeRecognizer):
-            points = np.stack([canonical_hand_points(hand) for hand in hands])
+            canonical = [canonical_hand_points(hand) for hand in hands]
+            # One hand (a live run tracks one by default) needs a view, not np.stack's copy.
+            points = canonical[0][None] if len(canonical) == 1 else np.stack(canonical)
             needs_shape = self.describe or (
                 isinstance(self.classifier, StaticHandClassifier)
                 and tuple(self.classifier.features) == ("shape",)
