@@ -47,6 +47,7 @@ class Bench:
 
 BENCHES = (
     Bench("pipeline", "bench_pipeline.py"),
+    Bench("stage_gap", "bench_stage_gap.py"),
     Bench("startup", "bench_startup.py"),
     Bench("hands_peer", "bench_hands_peer.py"),
     Bench("hands", "bench_hands.py"),
