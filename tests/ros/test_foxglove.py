@@ -216,6 +216,16 @@ def test_a_closed_view_refuses_connections_and_closing_again_is_harmless() -> No
         websockets_sync.connect(view.url, subprotocols=[SUBPROTOCOL], open_timeout=2)
 
 
+def test_a_closed_views_port_is_free_at_once_for_the_next_run() -> None:
+    # The server's own stop returns while its thread still listens in about half of the
+    # stops here: without close waiting for the port, twenty in a row would not all pass.
+    for _ in range(20):
+        view = FoxgloveView(port=0)
+        view.close()
+        with socket.socket() as again:
+            again.bind(("127.0.0.1", view.port))
+
+
 def _layout_topics(node: Any) -> Iterator[str]:
     """Every topic a layout's panels show: image and annotation topics, the 3D panels'
     topics, the message paths of the Raw Messages and Plot panels (``/topic.field``)."""

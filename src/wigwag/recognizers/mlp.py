@@ -8,8 +8,8 @@ shows no epochs; nothing else changes.
 
 The fit runs on one BLAS thread: its mini-batches (200 rows by default) are too small for a
 second thread to pay for waking it. The default hand classifier on 5,000 rows trains in
-9.5-10.0 s on one thread against 11.5-12.3 s on this machine's two
-(``benchmarks/bench_hands.py``); the weights agree to 1e-16.
+9.0-10.0 s on one thread against 11.5-12.3 s on this machine's two
+(``benchmarks/bench_hands.py``); the weights agreed to 1e-16 in a test fit.
 """
 
 from __future__ import annotations
