@@ -81,6 +81,28 @@ def test_joints_below_min_joint_score_become_nan_in_a_copy() -> None:
     assert not np.isnan(person.points).any()  # the input is untouched
 
 
+def test_each_frame_gets_its_own_low_joints_masked_as_they_come_and_go() -> None:
+    tracker = OperatorTracker(min_joint_score=0.3)
+    rng = np.random.default_rng(0)
+    # More sets of low joints than the tracker keeps masks for, some of them again.
+    sets = [sorted(rng.choice(_J, size=int(rng.integers(1, 8)), replace=False).tolist()) for _ in range(90)]
+    for frame, low in enumerate(sets + sets[:10]):
+        person = _person(0.5, 0.5, 0.3)
+        person.scores[low] = 0.1
+        world = np.arange(_J * 3, dtype=float).reshape(_J, 3)
+        person = Skeleton(
+            layout=MP_POSE33, points=person.points, scores=person.scores, world=world, image_size=(640, 480)
+        )
+        operator = tracker.update([person], t=frame / 30)
+        assert operator is not None and operator.world is not None
+        masked = np.isnan(operator.points).all(axis=1)
+        assert np.flatnonzero(masked).tolist() == low
+        assert np.flatnonzero(np.isnan(operator.world).all(axis=1)).tolist() == low
+        kept = ~masked
+        assert np.array_equal(operator.points[kept], person.points[kept])
+        assert np.array_equal(operator.world[kept], world[kept])
+
+
 def test_an_all_nan_skeleton_gives_none() -> None:
     person = _person(0.5, 0.5, 0.3)
     nan = Skeleton(layout=MP_POSE33, points=np.full((_J, 3), np.nan), scores=person.scores)

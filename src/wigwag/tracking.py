@@ -25,6 +25,8 @@ POLICIES = ("largest", "central")
 
 #: A candidate whose box centre is within this many previous-box diagonals still matches.
 _MAX_CENTRE_SHIFT = 0.5
+#: Masks of usable joints kept at most (one per set of low joints seen lately).
+_MAX_MASKS = 64
 
 Box = tuple[float, float, float, float]
 #: A skeleton in view, its usable box, and its joints that score too low.
@@ -47,9 +49,10 @@ def _centre(box: Box) -> tuple[float, float]:
 
 def _aspect(skeleton: Skeleton) -> tuple[float, float]:
     """Factors that turn normalised x, y into pixel-proportional ones, the longer side 1."""
-    if skeleton.image_size is None:
+    size = skeleton.image_size
+    if size is None:
         return 1.0, 1.0
-    width, height = (float(v) for v in skeleton.image_size)
+    width, height = float(size[0]), float(size[1])
     longer = max(width, height)
     return width / longer, height / longer
 
@@ -108,6 +111,7 @@ class OperatorTracker:
         self.policy = policy
         self.lost_after = lost_after
         self._next_id = 0  # never reset, so track ids stay unique for the tracker's life
+        self._masks: dict[tuple[int, ...], np.ndarray] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -151,7 +155,7 @@ class OperatorTracker:
         points, world = skeleton.points, skeleton.world
         if low:
             # np.where, not a copy and a fancy-indexed assignment: half the time here.
-            usable = (skeleton.scores >= self.min_joint_score)[:, None]
+            usable = self._usable_mask(len(points), low)
             points = np.where(usable, points, np.nan)
             if world is not None:
                 world = np.where(usable, world, np.nan)
@@ -164,6 +168,19 @@ class OperatorTracker:
             track_id=self.track_id_,
             image_size=skeleton.image_size,
         )
+
+    def _usable_mask(self, joints: int, low: list[int]) -> np.ndarray:
+        """(joints, 1) True but at ``low``: kept per set of low joints, which changes little
+        from frame to frame (building it is two numpy calls, cold after the estimator)."""
+        key = (joints, *low)
+        mask = self._masks.get(key)
+        if mask is None:
+            if len(self._masks) >= _MAX_MASKS:
+                self._masks.clear()
+            mask = np.ones((joints, 1), dtype=bool)
+            mask[low] = False
+            self._masks[key] = mask
+        return mask
 
     @staticmethod
     def _match(candidates: list[_Candidate], previous: Box) -> _Candidate | None:

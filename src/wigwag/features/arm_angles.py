@@ -37,6 +37,7 @@ __all__ = [
     "arm_shape_features",
     "body_frame_arm_angles",
     "body_frame_points",
+    "image_arm_angle_row",
     "joint_angle",
     "pose_arm_angles",
     "pose_arm_points",
@@ -313,15 +314,22 @@ def skeleton_arm_points(skeleton: Skeleton, convention: str = "image") -> np.nda
 def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.ndarray:
     """The four angles of one skeleton in ``convention`` (see :func:`skeleton_arm_points`).
 
-    ``image`` angles (a live frame's) are computed over Python floats from the joints'
-    rows, bit-identical to :func:`arm_angles_from_joints` of :func:`arm_points`: right
-    after the estimator the caches are cold, and there a dozen numpy calls on seven joints
-    cost several times the arithmetic.
+    ``image`` angles (a live frame's) are :func:`image_arm_angle_row`'s, bit-identical to
+    :func:`arm_angles_from_joints` of :func:`arm_points`.
     """
     if convention != "image":
         return arm_angles_from_joints(skeleton_arm_points(skeleton, convention))
+    return np.array(image_arm_angle_row(skeleton))
+
+
+def image_arm_angle_row(skeleton: Skeleton) -> list[float]:
+    """One skeleton's four ``image`` angles as Python floats, computed over the joints'
+    rows: right after the estimator the caches are cold, and there a dozen numpy calls on
+    seven joints cost several times the arithmetic. Bit-identical to
+    :func:`arm_angles_from_joints` of :func:`arm_points`."""
     rows = skeleton.points.tolist()
-    sx, sy = (1.0, 1.0) if skeleton.image_size is None else (float(v) for v in skeleton.image_size)
+    size = skeleton.image_size
+    sx, sy = (1.0, 1.0) if size is None else (float(size[0]), float(size[1]))
     arm: list[list[float]] = []
     for source in joint_sources(skeleton.layout, ARM_JOINT_NAMES):
         if source is None:
@@ -333,7 +341,7 @@ def skeleton_arm_angles(skeleton: Skeleton, convention: str = "image") -> np.nda
         else:
             x, y = (rows[a][0] + rows[b][0]) / 2.0, (rows[a][1] + rows[b][1]) / 2.0
         arm.append([x * sx, y * sy])
-    return np.array(_scalar_arm_angles([arm])[0])
+    return _scalar_arm_angles([arm])[0]
 
 
 def _check_convention(convention: str) -> None:

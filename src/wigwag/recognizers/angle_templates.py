@@ -175,50 +175,52 @@ class AngleTemplates:
         return self._reference_decision(x)
 
     def _scalar_decision(self, rows: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
-        """The rule over Python floats, row by row: the kernel's loop, without numba.
+        """:meth:`decide_row` row by row, as the arrays of :meth:`decision`."""
+        answers = [self.decide_row(row) for row in rows]
+        return (
+            np.array([name for name, _ in answers], dtype=object),
+            np.array([score for _, score in answers], dtype=np.float64),
+        )
+
+    def decide_row(self, row: list[float]) -> tuple[str, float]:
+        """Name and score for one row of four angles as Python floats (a live frame's), the
+        rule over Python floats: the kernel's loop, without numba or a numpy call.
 
         The same operations in the same order as :func:`_template_rule` (so bit-identical
         scores), over templates prepared once as tuples: Python indexing a numpy array
         per element costs more than the arithmetic.
         """
-        names = []
-        scores = []
-        for row in rows:
-            x = [value % 360.0 for value in row]  # NaN stays NaN and rejects below
-            chosen = -1
-            lowest = math.inf
-            for k, checks, count in self._plan:
-                total = 0.0
-                for j, ref, err in checks:
-                    d = abs(x[j] - ref)
-                    if d > 180.0:
-                        d = 360.0 - d
-                    if not d <= err:  # NaN compares False: rejected
-                        break
-                    total += d
-                else:
-                    mean = total / count
-                    if mean < lowest:  # the first of equal errors stays
-                        lowest = mean
-                        chosen = k
-            if chosen >= 0 and lowest < 180.0:
-                _, checks, count = self._plan[chosen]
-                relative = 0.0
-                for j, ref, err in checks:
-                    d = abs(x[j] - ref)
-                    if d > 180.0:
-                        d = 360.0 - d
-                    if err > 0:
-                        r = d / err
-                        relative += r if r < 1.0 else 1.0  # d >= 0: no lower clip needed
-                    elif d > 0:
-                        relative += 1.0
-                names.append(self.names[chosen])
-                scores.append(1.0 - relative / count)
+        x = [value % 360.0 for value in row]  # NaN stays NaN and rejects below
+        chosen = -1
+        lowest = math.inf
+        for k, checks, count in self._plan:
+            total = 0.0
+            for j, ref, err in checks:
+                d = abs(x[j] - ref)
+                if d > 180.0:
+                    d = 360.0 - d
+                if not d <= err:  # NaN compares False: rejected
+                    break
+                total += d
             else:
-                names.append(NOTHING)
-                scores.append(0.0)
-        return np.array(names, dtype=object), np.array(scores, dtype=np.float64)
+                mean = total / count
+                if mean < lowest:  # the first of equal errors stays
+                    lowest = mean
+                    chosen = k
+        if chosen < 0 or not lowest < 180.0:
+            return NOTHING, 0.0
+        _, checks, count = self._plan[chosen]
+        relative = 0.0
+        for j, ref, err in checks:
+            d = abs(x[j] - ref)
+            if d > 180.0:
+                d = 360.0 - d
+            if err > 0:
+                r = d / err
+                relative += r if r < 1.0 else 1.0  # d >= 0: no lower clip needed
+            elif d > 0:
+                relative += 1.0
+        return self.names[chosen], 1.0 - relative / count
 
     def warm_up(self) -> None:
         """Nothing to compile: a live run's one row per frame takes the scalar path, and

@@ -9,6 +9,7 @@ import numpy as np
 from wigwag.features.arm_angles import (
     ARM_ANGLE_NAMES,
     arm_angles_from_joints,
+    image_arm_angle_row,
     pose_arm_angles,
     pose_arm_points,
     skeleton_arm_angles,
@@ -56,6 +57,12 @@ class ArmPoseRecognizer:
         """One gesture for the operator (possibly ``nothing``), the four angles in its payload."""
         if operator is None:
             return []
+        if isinstance(self.model, AngleTemplates) and self.model.convention == "image":
+            # A live frame's path: Python floats from the joints to the answer.
+            row = image_arm_angle_row(operator)
+            name, score = self.model.decide_row(row)
+            payload = {"angles": dict(zip(ARM_ANGLE_NAMES, row, strict=True))}
+            return [Gesture(name=name, score=score, t=t, recognizer=self.name, payload=payload)]
         if isinstance(self.model, AngleTemplates):
             angles = skeleton_arm_angles(operator, self.model.convention)
             named, scores = self.model.decision(angles)
