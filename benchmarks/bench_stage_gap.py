@@ -28,7 +28,6 @@ import json
 import statistics
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +37,7 @@ from rich.table import Table
 
 from wigwag.app import HANDS_DETECTION, build_pipeline
 from wigwag.estimators import create_estimator
-from wigwag.sources import open_source
+from wigwag.sources import SourceBase, open_source
 from wigwag.types import Frame, Skeleton
 
 VIDEO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media" / "videos" / "open_hand.mp4"
@@ -55,13 +54,12 @@ STAGES = ("tracking", "recognizer", "filter", "controller", "robot")
 console = Console()
 
 
-class _KeptFrames:
+class _KeptFrames(SourceBase):
     """The kept skeletons as a keypoint source, at the video's times: before each frame it
     waits ``gap_s`` (busy, or asleep with ``asleep``), then gives its skeletons as fresh
     arrays, as an estimator makes them. Nothing is decoded and no model runs."""
 
     name = "kept skeletons"
-    live = False
     keypoints = True
 
     def __init__(self, kept: list[list[Skeleton]], fps: float, gap_s: float, *, asleep: bool) -> None:
@@ -91,19 +89,6 @@ class _KeptFrames:
             for skeleton in self.kept[index]
         )
         return Frame(t=index / (self.fps or 30.0), index=index, skeletons=fresh, source=self.name)
-
-    def close(self) -> None:
-        pass
-
-    def __enter__(self) -> _KeptFrames:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __iter__(self) -> Iterator[Frame]:
-        while (frame := self.read()) is not None:
-            yield frame
 
 
 def _stages_us(summary: Any) -> dict[str, float]:

@@ -49,10 +49,7 @@ def _centre(box: Box) -> tuple[float, float]:
 
 def _aspect(skeleton: Skeleton) -> tuple[float, float]:
     """Factors that turn normalised x, y into pixel-proportional ones, the longer side 1."""
-    size = skeleton.image_size
-    if size is None:
-        return 1.0, 1.0
-    width, height = float(size[0]), float(size[1])
+    width, height = skeleton.pixel_factors()
     longer = max(width, height)
     return width / longer, height / longer
 

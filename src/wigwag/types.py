@@ -89,9 +89,12 @@ class Skeleton:
 
     def pixel_scale(self) -> np.ndarray:
         """Factors that turn normalised x, y into pixel-proportional ones."""
-        if self.image_size is None:
-            return np.ones(2)
-        return np.asarray(self.image_size, dtype=float)
+        return np.array(self.pixel_factors())
+
+    def pixel_factors(self) -> tuple[float, float]:
+        """:meth:`pixel_scale` as Python floats, for a live frame's scalar paths."""
+        size = self.image_size
+        return (1.0, 1.0) if size is None else (float(size[0]), float(size[1]))
 
     def bbox(self) -> tuple[float, float, float, float] | None:
         """(x_min, y_min, x_max, y_max) of the present joints, or None when none are."""

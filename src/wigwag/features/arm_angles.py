@@ -328,8 +328,7 @@ def image_arm_angle_row(skeleton: Skeleton) -> list[float]:
     seven joints cost several times the arithmetic. Bit-identical to
     :func:`arm_angles_from_joints` of :func:`arm_points`."""
     rows = skeleton.points.tolist()
-    size = skeleton.image_size
-    sx, sy = (1.0, 1.0) if size is None else (float(size[0]), float(size[1]))
+    sx, sy = skeleton.pixel_factors()
     arm: list[list[float]] = []
     for source in joint_sources(skeleton.layout, ARM_JOINT_NAMES):
         if source is None:

@@ -454,5 +454,5 @@ def hand_rows(skeleton: Skeleton) -> list[list[float]]:
     (bit-identical): a live frame's finger code reads them without a numpy call."""
     if skeleton.layout != MP_HAND21:
         raise ValueError(f"hand_rows needs an {MP_HAND21.name} skeleton, got {skeleton.layout.name}")
-    sx, sy = (1.0, 1.0) if skeleton.image_size is None else (float(v) for v in skeleton.image_size)
+    sx, sy = skeleton.pixel_factors()
     return [[x * sx, y * sy, z * sx] for x, y, z in skeleton.points.tolist()]
