@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import pytest
+import typer.main
 from typer.testing import CliRunner
 
 from wigwag import __version__
@@ -70,3 +75,83 @@ def test_check_prints_the_schema_of_each_robots_options() -> None:
         "waypoints"
         in json.loads(runner.invoke(app, ["check", "--schema", "robot:ros2"]).stdout)["properties"]
     )
+
+
+# ------------------------------------------------------------------ help at a terminal's width
+
+
+def _command_paths() -> list[list[str]]:
+    """Every command's path of names, the program's own (empty) first."""
+
+    # typer bundles its own click: groups are told by what they hold, not by their class.
+    def walk(command: Any, path: list[str]) -> Iterator[list[str]]:
+        yield path
+        for name, sub in getattr(command, "commands", {}).items():
+            if not sub.hidden:
+                yield from walk(sub, [*path, name])
+
+    return list(walk(typer.main.get_command(app), []))
+
+
+def _help(path: list[str], columns: int, monkeypatch: pytest.MonkeyPatch) -> str:
+    # rich takes the width from the environment when the help's console is made.
+    monkeypatch.setenv("COLUMNS", str(columns))
+    result = runner.invoke(app, [*path, "-h"], env={"COLUMNS": str(columns), "NO_COLOR": "1"})
+    assert result.exit_code == 0, (path, result.output)
+    return result.stdout
+
+
+def test_at_80_columns_no_help_cuts_an_option_name_or_a_word_short(monkeypatch: pytest.MonkeyPatch) -> None:
+    paths = _command_paths()
+    assert len(paths) > 20  # every command and subcommand, not the program alone
+    cut = {}
+    for path in paths:
+        lines = [line.strip("│ ") for line in _help(path, 80, monkeypatch).splitlines() if "…" in line]
+        if lines:
+            cut[" ".join(path)] = lines
+    assert cut == {}
+
+
+def test_no_command_help_shows_rst_markup(monkeypatch: pytest.MonkeyPatch) -> None:
+    for path in _command_paths():
+        shown = _help(path, 80, monkeypatch)
+        assert "``" not in shown and "::" not in shown and ":func:" not in shown, (path, shown)
+
+
+def test_run_help_groups_its_options_into_panels_by_section(monkeypatch: pytest.MonkeyPatch) -> None:
+    shown = _help(["run"], 80, monkeypatch)
+    panels = re.findall(r"╭─ (.+?) ─", shown)
+    assert panels == [
+        "Options", "Source", "Estimator", "Tracker", "Recognizer", "Filter", "Controller", "Robot", "Outputs",
+    ]  # fmt: skip
+    estimator = shown.split("╭─ Estimator ─")[1].split("╰")[0]
+    assert "--min-detection-confidence" in estimator and "--fps" not in estimator
+    assert len(shown.splitlines()) < 120  # was 177, in a 19-character help column
+
+
+def test_each_paragraph_of_a_commands_help_is_one_line_on_a_wide_terminal(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A docstring's own line breaks do not show: on a terminal wide enough, the list of
+    commands has one line per command, and a command's description one per paragraph."""
+    listed = _help([], 400, monkeypatch).split("╭─ Commands ─")[1].split("╰")[0].splitlines()[1:]
+    continued = [line for line in listed if line.startswith("│  ")]  # no command name in front
+    assert len(listed) > 10 and continued == []
+    for path in (["spot"], ["eval"], ["record"], ["bag", "reindex"]):
+        description = _help(path, 400, monkeypatch).split("Usage:")[1].split("╭")[0]
+        lines = "\n".join(line.strip() for line in description.splitlines())
+        paragraphs = [p for p in lines.split("\n\n")[1:] if p.strip()]  # after the usage line
+        assert len(paragraphs) >= 2 and all("\n" not in p.strip() for p in paragraphs), (path, paragraphs)
+
+
+def test_a_switch_has_a_no_form_that_turns_it_off_and_giving_both_is_refused(
+    tmp_path: Path,
+) -> None:
+    on = tmp_path / "on.yaml"
+    on.write_text("source: {realtime: true}\nsinks: {show: false}\n")
+    printed = runner.invoke(app, ["run", "--config", str(on), "--no-realtime", "--print-config"])
+    assert printed.exit_code == 0, printed.output
+    assert "realtime: false" in printed.stdout
+    both = runner.invoke(app, ["run", "--source", "0", "--show", "--no-show", "--print-config"])
+    assert both.exit_code == 2
+    assert "--show and --no-show" in " ".join(both.stderr.split())

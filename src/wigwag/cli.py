@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import difflib
 import functools
+import inspect
 import itertools
 import json
 import logging
@@ -155,8 +156,16 @@ def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Call
         raise typer.Exit(safe(*args, **kwargs))
 
     name = func.__name__.rstrip("_")
-    (on or app).command(name.removeprefix("macro_") if on is macro_app else name)(entry)
+    command = name.removeprefix("macro_") if on is macro_app else name
+    (on or app).command(command, help=_help_text(func.__doc__))(entry)
     return safe
+
+
+def _help_text(doc: str | None) -> str:
+    """A command's docstring as its help, each paragraph on one line: typer's help keeps a
+    docstring's line breaks, which then fell mid-sentence in `wigwag -h` and `spot -h`."""
+    paragraphs = inspect.cleandoc(doc or "").split("\n\n")
+    return "\n\n".join(" ".join(paragraph.split()) for paragraph in paragraphs)
 
 
 def _macro_command(func: Callable[..., int]) -> Callable[..., int]:
@@ -620,7 +629,7 @@ def demo(
 ) -> int:
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
-    With ``--robot ros2`` it drives a ROS 2 robot instead."""
+    With --robot ros2 it drives a ROS 2 robot instead."""
     from wigwag.sources.synthetic import SyntheticOperator
 
     operator = SyntheticOperator()
@@ -677,7 +686,7 @@ def record(
     """Learning mode: capture samples of one gesture and append them to a dataset.
 
     Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
-    history (the index fingertip over the last ``history`` frames, relative to the first);
+    history (the index fingertip over the last --history frames, relative to the first);
     arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
     from wigwag.estimators import create_estimator
@@ -876,8 +885,8 @@ def spot(
 ) -> int:
     """List the gestures performed in a long recording: name, start, end, score.
 
-    With a frame spotter (``train ... --recordings``) every gesture it knows, static ones
-    included; with a detector of motion (``--spotting-window``), the dynamic ones."""
+    With a frame spotter (train ... --recordings) every gesture it knows, static ones
+    included; with a detector of motion (train --spotting-window), the dynamic ones."""
     from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
     from wigwag.recognizers.sequence import load_sequence_model
     from wigwag.recognizers.spotting import GestureSpotter

@@ -20,6 +20,7 @@ import typer
 from rich.console import Console
 
 from wigwag.config import resolve_config
+from wigwag.errors import WigwagError
 from wigwag.spec import Flag, PipelineSpec, apply_flags, command_spec, flags_of, load_spec, spec_yaml
 
 __all__ = ["print_spec", "spec_command"]
@@ -38,30 +39,78 @@ def _base_type(annotation: Any) -> Any:
     return annotation
 
 
+#: The help panel of each spec section's flags, where it is not the section's name.
+_PANELS = {"sinks": "Outputs", "nodes": "ROS 2 nodes"}
+
+
 def _help(flag: Flag) -> str:
+    if flag.default is True:
+        return f"{flag.help} [default: on; {_negative(flag)} turns it off]"
     if flag.default in (None, False, (), ""):
         return flag.help
     default = ",".join(map(str, flag.default)) if isinstance(flag.default, tuple) else flag.default
     return f"{flag.help} [default: {default}]"
 
 
-def _parameter(flag: Flag) -> inspect.Parameter | None:
-    """The Typer parameter for one flag, None when the field has no command-line form."""
-    name = flag.name.removeprefix("--").replace("-", "_")
+def _negative(flag: Flag) -> str:
+    return f"--no-{flag.name.removeprefix('--')}"
+
+
+def _parameter_name(flag: Flag) -> str:
+    return flag.name.removeprefix("--").replace("-", "_")
+
+
+def _parameters(flag: Flag) -> list[inspect.Parameter]:
+    """The Typer parameters for one flag, none when the field has no command-line form.
+
+    A switch is two options: ``--show`` in the help, and ``--no-show`` (to turn off what a
+    ``--config`` turns on) left out of it. As one ``--show/--no-show`` option its second
+    name takes a column of its own, and at 80 columns that column cut the long names
+    (``--min-detection-c…``) and left the help a 19-character strip.
+    """
+    name = _parameter_name(flag)
     base = _base_type(flag.annotation)
     origin = typing.get_origin(base)
+    panel = _PANELS.get(flag.path[0], flag.path[0].capitalize())
     option: Any
     if base is bool:
-        option = Annotated[bool | None, typer.Option(f"{flag.name}/--no-{flag.name[2:]}", help=_help(flag))]
-    elif origin is tuple and typing.get_args(base)[-1] is Ellipsis:
-        option = Annotated[list[str] | None, typer.Option(flag.name, help=_help(flag))]
+        # An empty metavar: a switch takes no value, so no "<bool>" beside it.
+        option = Annotated[
+            bool | None, typer.Option(flag.name, help=_help(flag), rich_help_panel=panel, metavar="")
+        ]
+        off = Annotated[bool, typer.Option(_negative(flag), hidden=True)]
+        return [
+            inspect.Parameter(name, _Keyword, default=None, annotation=option),
+            inspect.Parameter(_NEGATIVE + name, _Keyword, default=False, annotation=off),
+        ]
+    if origin is tuple and typing.get_args(base)[-1] is Ellipsis:
+        option = Annotated[list[str] | None, typer.Option(flag.name, help=_help(flag), rich_help_panel=panel)]
     elif origin is tuple:
-        option = Annotated[str | None, typer.Option(flag.name, help=_help(flag))]
+        option = Annotated[str | None, typer.Option(flag.name, help=_help(flag), rich_help_panel=panel)]
     elif base in (str, int, float, Path):
-        option = Annotated[base | None, typer.Option(flag.name, help=_help(flag), show_default=False)]
+        option = Annotated[
+            base | None, typer.Option(flag.name, help=_help(flag), show_default=False, rich_help_panel=panel)
+        ]
     else:
-        return None
-    return inspect.Parameter(name, _Keyword, default=None, annotation=option)
+        return []
+    return [inspect.Parameter(name, _Keyword, default=None, annotation=option)]
+
+
+#: The prefix of a switch's ``--no-`` parameter (``no_show`` is ``--no-show``).
+_NEGATIVE = "no_"
+
+
+def _switch_values(values: dict[str, Any], switches: set[str]) -> None:
+    """Fold each switch's ``--no-`` option into its own value (False), in place: both
+    given is refused, as a command line that says two things."""
+    for name in switches:
+        off = values.pop(_NEGATIVE + name, False)
+        if not off:
+            continue
+        flag = "--" + name.replace("_", "-")
+        if values.get(name):
+            raise WigwagError(f"{flag} and --no-{flag[2:]} say opposite things; give one of them")
+        values[name] = False
 
 
 def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..., _Result]]:
@@ -81,8 +130,9 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             if p.name not in ("spec", "flags_given", "from_config", "print_config")
         ]
         wants_flags = "flags_given" in own.parameters
-        flag_parameters = [p for p in map(_parameter, flags_of(command)) if p is not None]
-        flag_names = {p.name for p in flag_parameters}
+        flag_parameters = [p for flag in flags_of(command) for p in _parameters(flag)]
+        switches = {_parameter_name(f) for f in flags_of(command) if _base_type(f.annotation) is bool}
+        flag_names = {p.name for p in flag_parameters} - {_NEGATIVE + name for name in switches}
         clash = flag_names & {p.name for p in own_parameters}
         assert not clash, f"{command}: parameters declared twice: {clash}"
         extra = [
@@ -94,7 +144,8 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
                     Path | None,
                     typer.Option(
                         help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
-                        "the other options override."
+                        "the other options override; a switch --NAME also takes --no-NAME, to "
+                        "turn off what the spec turns on."
                     ),
                 ],
             ),
@@ -118,6 +169,7 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             bound = inspect.Signature(parameters).bind(*args, **kwargs)
             values = dict(bound.arguments)
+            _switch_values(values, switches)
             config: Path | None = values.pop("config", None)
             print_config: bool = values.pop("print_config", False)
             given = {name: values.pop(name) for name in list(values) if name in flag_names}
