@@ -14,8 +14,10 @@ from rich.console import Console
 
 import wigwag.cli
 import wigwag.pipeline
+from wigwag import progress
 from wigwag.app import build_pipeline
 from wigwag.cli import run
+from wigwag.cli_progress import RichReporter
 from wigwag.skeletons import BODY25, convert
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 
@@ -153,3 +155,36 @@ def test_the_overlay_shows_a_refusal_for_two_seconds_not_one_frame(
     # Shown from the refusal's frame on, for 2 s of frames (30 at 15 fps), then gone.
     assert len(first) == 30 and first[0] == pytest.approx(refused_at[0], abs=0.01)
     assert first[-1] == pytest.approx(refused_at[0] + 2.0 - 1 / 15, abs=0.01)
+
+
+# ------------------------------------------------------------------ nested bars
+
+
+@pytest.fixture
+def bars() -> RichReporter:
+    """The CLI's reporter, drawing on a terminal that writes into a buffer."""
+    return RichReporter(Console(file=io.StringIO(), force_terminal=True, width=100))
+
+
+def test_an_outer_bar_counts_each_inner_task_as_it_ends(bars: RichReporter) -> None:
+    """Training's nets (each with its epochs): the outer count is on the display as soon
+    as each inner task ends, not held back by the inner task's own pushes."""
+    with progress.reporting(bars), progress.task("nets", total=3) as outer:
+        for net in range(3):
+            with progress.task("epochs", total=40) as inner:
+                for _ in range(40):
+                    inner.advance(loss=0.5)
+            outer.advance()
+            assert bars.shown()["nets"] == (net + 1, 3)
+    assert bars.shown() == {}  # every bar gone with its task
+
+
+def test_an_outer_bar_shows_its_steps_while_its_next_inner_task_runs(bars: RichReporter) -> None:
+    """eval --open-set advances its models' bar as each model starts: what it says then
+    is on the display for the whole of the (long) inner task."""
+    with progress.reporting(bars), progress.task("open-set models", total=4) as outer:
+        outer.advance(0, model="leaving out Close")
+        outer.advance(1, model="leaving out Open")  # within 0.1 s of the first: held back
+        with progress.task("nets", total=3):
+            assert bars.shown()["open-set models"] == (1, 4)
+            assert bars.shown()["nets"] == (0, 3)

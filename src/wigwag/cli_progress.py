@@ -28,26 +28,40 @@ _PUSH_EVERY = 0.1
 
 @dataclass
 class _Open:
-    """A task being shown: its bar, the steps not yet pushed to it, the latest fields."""
+    """A task being shown: its bar, the steps not yet pushed to it, the latest fields, and
+    when it was last pushed (0: push at the next advance)."""
 
     bar: TaskID
     steps: int = 0
     fields: dict[str, object] = field(default_factory=dict)
+    pushed: float = 0.0
 
 
 class RichReporter:
     """Draws the open tasks as rich progress bars on ``console`` (transient: they vanish
     when done, leaving the command's own output alone).
 
-    ``advance`` only counts; the counts and fields reach the display at most every 0.1 s
-    and when a task ends, so a loop of thousands of frames a second is not slowed.
+    ``advance`` only counts; a task's counts and fields reach the display at most every
+    0.1 s and when it ends, so a loop of thousands of frames a second is not slowed. A task
+    whose inner task has just ended is pushed at its next advance, and its steps not yet
+    shown are pushed when an inner task starts: outer tasks advance once per inner task,
+    and one clock shared by all of them had kept an outer count at 0 while its inner
+    tasks pushed. Each bar's spinner and clock move while a long inner step reports nothing.
     """
 
     def __init__(self, console: Console) -> None:
         # Imported here: a run whose stderr is not a terminal never draws a bar.
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            SpinnerColumn,
+            TextColumn,
+            TimeElapsedColumn,
+        )
 
         self._progress = Progress(
+            SpinnerColumn(),
             TextColumn("[bold]{task.description}"),
             BarColumn(),
             MofNCompleteColumn(),
@@ -58,9 +72,10 @@ class RichReporter:
             refresh_per_second=4,
         )
         self._open: list[_Open] = []
-        self._pushed = 0.0
 
     def start(self, task: str, total: int | None = None) -> None:
+        if self._open:
+            self._push(self._open[-1])  # what the outer task has done shows while this one runs
         self._open.append(_Open(self._progress.add_task(task, total=total, info="")))
         if len(self._open) == 1:
             self._progress.start()  # after the task is added: its first drawing shows it
@@ -73,8 +88,8 @@ class RichReporter:
         if fields:
             entry.fields = fields
         now = time.perf_counter()
-        if now - self._pushed >= _PUSH_EVERY:
-            self._pushed = now
+        if now - entry.pushed >= _PUSH_EVERY:
+            entry.pushed = now
             self._push(entry)
 
     def done(self) -> None:
@@ -83,8 +98,18 @@ class RichReporter:
         entry = self._open.pop()
         self._push(entry)
         self._progress.remove_task(entry.bar)
-        if not self._open:
+        if self._open:
+            self._open[-1].pushed = 0.0  # the outer task's advance for this one shows at once
+        else:
             self._progress.stop()
+
+    def shown(self) -> dict[str, tuple[float, float | None]]:
+        """What the bars show now: each open task's steps done and total, by name."""
+        tasks = {task.id: task for task in self._progress.tasks}
+        return {
+            tasks[entry.bar].description: (tasks[entry.bar].completed, tasks[entry.bar].total)
+            for entry in self._open
+        }
 
     def close(self) -> None:
         """End every open task (a block that raised leaves some open)."""
