@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -60,6 +61,7 @@ def test_no_display_is_found_without_display_or_wayland_on_linux(monkeypatch: py
     assert problem is not None and "DISPLAY" in problem
     monkeypatch.setenv("DISPLAY", ":0")
     monkeypatch.setattr(viz, "_highgui_backend", lambda: "QT")
+    monkeypatch.setattr(viz, "x_display_problem", lambda display: None)  # an X server answers
     assert viz.display_problem() is None
 
 
@@ -77,6 +79,61 @@ def test_run_show_without_a_display_exits_2_naming_save_before_any_frame(tmp_pat
                    env=_headless_env())  # fmt: skip
     assert done.returncode == 2, done.stderr
     assert "--save" in done.stderr and "display" in done.stderr
+    assert not log.exists()  # refused before the run began
+
+
+#: A display number no X server of this machine uses (the tests skip if one does).
+UNSERVED = 987
+
+
+def _unserved_display() -> str:
+    if Path(f"/tmp/.X11-unix/X{UNSERVED}").exists():
+        pytest.skip(f"an X server has display :{UNSERVED} here")
+    return f":{UNSERVED}"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11 displays and abstract sockets: Linux")
+def test_a_display_with_no_x_server_is_unreachable_and_one_that_listens_is_not() -> None:
+    display = _unserved_display()
+    problem = viz.x_display_problem(display)
+    assert problem is not None and display in problem and f"/tmp/.X11-unix/X{UNSERVED}" in problem
+    # An X server's own socket (Linux's abstract name, as Xorg and Xvfb listen on): reachable.
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as server:
+        server.bind(f"\0/tmp/.X11-unix/X{UNSERVED}")
+        server.listen(1)
+        assert viz.x_display_problem(display) is None
+        assert viz.x_display_problem(f"unix{display}.0") is None
+    assert viz.x_display_problem(display) is not None  # gone with its server
+
+
+def test_a_tcp_display_is_reachable_only_while_something_listens_on_its_port() -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as server:
+        server.bind(("127.0.0.1", 0))
+        port = server.getsockname()[1]
+        if port <= 6000:
+            pytest.skip(f"the free port {port} is no X display's")
+        display = f"127.0.0.1:{port - 6000}"
+        server.listen(1)
+        assert viz.x_display_problem(display) is None
+    problem = viz.x_display_problem(display)
+    assert problem is not None and f"127.0.0.1 port {port}" in problem
+
+
+def test_a_display_name_of_a_form_the_probe_does_not_know_is_left_to_qt() -> None:
+    assert viz.x_display_problem("decnet::0") is None
+    assert viz.x_display_problem("wayland-0") is None
+
+
+@pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11 displays: Linux")
+def test_run_show_on_a_display_with_no_x_server_exits_2_instead_of_aborting(tmp_path: Path) -> None:
+    """Qt's xcb back end aborted the process (exit 134) at the first frame, the log cut
+    short without its stop line."""
+    log = tmp_path / "run.jsonl"
+    env = _headless_env() | {"DISPLAY": _unserved_display()}
+    done = _wigwag("run", "--source", str(VIDEO), "--show", "--max-frames", "20", "--log", str(log), env=env)
+    assert done.returncode == 2, done.stderr
+    assert f"no X server answers on display ':{UNSERVED}'" in done.stderr and "--save" in done.stderr
     assert not log.exists()  # refused before the run began
 
 

@@ -12,6 +12,7 @@ import logging
 import math
 import os
 import re
+import socket
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -348,19 +349,73 @@ def display_problem() -> str | None:
     """Why no window can be shown here, or None when one can.
 
     A window needs an OpenCV built with a GUI back end (highgui) and, on Linux, a display
-    (``DISPLAY`` or ``WAYLAND_DISPLAY``, unless Qt is told to draw off screen). This must be
-    asked before the first ``imshow``: OpenCV's Qt back end does not raise when it finds no
-    display, it aborts the whole process (SIGABRT), so nothing after it runs, not even the
-    code that stops the robot and finishes the log.
+    (``DISPLAY`` or ``WAYLAND_DISPLAY``, unless Qt is told to draw off screen) whose X
+    server answers. This must be asked before the first ``imshow``: OpenCV's Qt back end
+    does not raise when it cannot reach a display, it aborts the whole process (SIGABRT),
+    so nothing after it runs, not even the code that stops the robot and finishes the log.
     """
     if _highgui_backend() is None:
         return "this OpenCV has no GUI back end (highgui), so it cannot open a window"
-    on_linux = sys.platform.startswith("linux")
-    if on_linux and os.environ.get("QT_QPA_PLATFORM", "").split(":")[0] in _HEADLESS_QT:
+    if not sys.platform.startswith("linux"):
         return None
-    if on_linux and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
+    if platform in _HEADLESS_QT:
+        return None
+    display = os.environ.get("DISPLAY")
+    if not (display or os.environ.get("WAYLAND_DISPLAY")):
         return "there is no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    if display and platform in ("", "xcb"):
+        return x_display_problem(display)
     return None
+
+
+#: X11 displays: ``[protocol/][host]:number[.screen]``.
+_X_DISPLAY = re.compile(r"(?:(?P<protocol>[A-Za-z]+)/)?(?P<host>[^:/]*):(?P<number>\d+)(?:\.\d+)?")
+_X_SOCKETS = "/tmp/.X11-unix/X{}"
+_X_TCP_PORT = 6000
+#: Seconds to wait for an X server over TCP (an SSH-forwarded display is one).
+X_CONNECT_TIMEOUT = 2.0
+
+
+def x_display_problem(display: str, *, timeout: float = X_CONNECT_TIMEOUT) -> str | None:
+    """Why the X server ``display`` names cannot be reached, None when it answers a connection
+    (or when ``display`` is of a form this does not know: then Qt is left to try).
+
+    The same places as libxcb, which Qt's xcb back end uses, in the same order: for a local
+    display (``:0``, ``unix:0``) the socket ``/tmp/.X11-unix/X0`` (Linux's abstract name
+    first, then the file), then TCP port 6000 + N on this machine; for ``host:N``, TCP port
+    6000 + N on that host. A connection only shows that a server listens there: it is
+    closed at once, and a server that would then refuse wigwag (no X authority) is Qt's to
+    report. Connecting cannot abort this process, unlike letting Qt find out.
+    """
+    found = _X_DISPLAY.fullmatch(display)
+    if found is None:
+        return None
+    protocol, host, number = found["protocol"], found["host"], int(found["number"])
+    port = _X_TCP_PORT + number
+    if (protocol in (None, "unix")) and host in ("", "unix"):
+        path = _X_SOCKETS.format(number)
+        if any(_connects(socket.AF_UNIX, name, timeout) for name in ("\0" + path, path)):
+            return None
+        if protocol is None and host == "" and _connects(socket.AF_INET, ("localhost", port), timeout):
+            return None
+        return f"no X server answers on display {display!r} (DISPLAY; nothing listens on {path})"
+    if protocol not in (None, "tcp", "inet", "inet6"):
+        return None
+    if _connects(socket.AF_INET6 if protocol == "inet6" else socket.AF_INET, (host, port), timeout):
+        return None
+    return f"no X server answers on display {display!r} (DISPLAY; nothing listens on {host} port {port})"
+
+
+def _connects(family: int, address: str | tuple[str, int], timeout: float) -> bool:
+    try:
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            probe.settimeout(timeout)
+            probe.connect(address)
+    except OSError as err:  # refused, no such socket, unknown host, timed out
+        log.debug("display probe %r: %s", address, err)
+        return False
+    return True
 
 
 class WindowSink:
