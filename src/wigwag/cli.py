@@ -48,6 +48,7 @@ from wigwag.app import (
 )
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
+from wigwag.cli_stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
@@ -105,8 +106,19 @@ def _options(
             "--version", callback=_print_version, is_eager=True, help="Print wigwag's version and exit."
         ),
     ] = False,
+    verbose: Annotated[
+        bool,
+        typer.Option(
+            "--verbose",
+            "-v",
+            help="Show what MediaPipe, TensorFlow Lite and OpenCV print on their own, and wigwag's "
+            "info log (WIGWAG_DEBUG=1 shows them too, and tracebacks).",
+        ),
+    ] = False,
 ) -> None:
     """Command a robot with hand and arm gestures."""
+    if verbose:  # main has left stderr unfiltered already (_verbose)
+        logging.getLogger("wigwag").setLevel(logging.INFO)
 
 
 macro_app = typer.Typer(no_args_is_help=True, help="Record and run macros: gesture sequences in a text file.")
@@ -1789,9 +1801,34 @@ def reindex(
     return 0
 
 
+def _verbose(argv: Sequence[str]) -> bool:
+    """``--verbose`` (or ``-v``) before the command, or ``WIGWAG_DEBUG`` set. The program's
+    own options take no value, so they are the arguments before the first that is not one."""
+    own = itertools.takewhile(lambda argument: argument.startswith("-"), argv)
+    return bool(os.environ.get("WIGWAG_DEBUG")) or any(a in ("--verbose", "-v") for a in own)
+
+
+class _StderrNow(logging.Handler):
+    """Writes each message to ``sys.stderr`` as it is then: while progress bars are drawn,
+    rich's stand-in for it, which prints the message above the bars instead of into them
+    (a handler holding the stream it was made with wrote into the bar's line)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:
+            self.handleError(record)
+
+
 def main() -> None:
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    # SIGTERM and SIGHUP (systemd, docker stop, kill, a closed terminal) end a command as
-    # Ctrl-C does, through the code that stops the robot.
-    with stop_on_signals():
-        app()
+    # The libraries' own lines on stderr stay off the terminal unless asked for (decided
+    # before the command line is parsed, before anything loads them).
+    with native_chatter_filtered(enabled=not _verbose(sys.argv[1:])):
+        logging.basicConfig(
+            level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s", handlers=[_StderrNow()]
+        )
+        # SIGTERM and SIGHUP (systemd, docker stop, kill, a closed terminal) end a command as
+        # Ctrl-C does, through the code that stops the robot.
+        with stop_on_signals():
+            app()
