@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -135,6 +137,34 @@ def test_run_show_on_a_display_with_no_x_server_exits_2_instead_of_aborting(tmp_
     assert done.returncode == 2, done.stderr
     assert f"no X server answers on display ':{UNSERVED}'" in done.stderr and "--save" in done.stderr
     assert not log.exists()  # refused before the run began
+
+
+@pytest.fixture
+def xvfb() -> Iterator[str]:
+    """A virtual X server's display (``apt-get install xvfb``); skips without one."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
+    command = ["Xvfb", "-displayfd", "1", "-nolisten", "tcp", "-screen", "0", "640x480x24"]
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert server.stdout is not None
+        number = server.stdout.readline().strip()  # written once it accepts connections
+        if not number:
+            pytest.skip("Xvfb did not start")
+        yield f":{number}"
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+@pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
+def test_run_show_on_a_display_with_an_x_server_shows_the_run_to_its_end(xvfb: str, tmp_path: Path) -> None:
+    log = tmp_path / "run.jsonl"
+    env = _headless_env() | {"DISPLAY": xvfb}
+    done = _wigwag("run", "--source", str(VIDEO), "--show", "--max-frames", "10", "--log", str(log),
+                   "--robot", "log", env=env)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert _lines(log)[-1]["reason"] == "exit"
 
 
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
