@@ -155,3 +155,14 @@ def test_a_switch_has_a_no_form_that_turns_it_off_and_giving_both_is_refused(
     both = runner.invoke(app, ["run", "--source", "0", "--show", "--no-show", "--print-config"])
     assert both.exit_code == 2
     assert "--show and --no-show" in " ".join(both.stderr.split())
+
+
+def test_show_with_a_kind_it_does_not_know_lists_every_kind_it_ships_robot_options_too() -> None:
+    said = runner.invoke(app, ["show", "robots/sim"])
+    assert said.exit_code == 2
+    text = " ".join(said.stderr.split())
+    assert "did you mean 'robot_options'?" in text
+    kinds = "automata, finger_codes, gestures, pipeline, teleop, worlds, robot_options"
+    assert f"known configuration kinds: {kinds})" in text
+    shipped = runner.invoke(app, ["show", "robot-options/ros2_warehouse"])
+    assert shipped.exit_code == 0 and "waypoints" in shipped.stdout

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import difflib
 import json
 import logging
 from collections.abc import Callable, Collection, Iterator, Sequence
@@ -62,6 +63,7 @@ __all__ = [
     "build_robot",
     "build_robot_from_spec",
     "check_file",
+    "check_macro_file",
     "check_robot_carries_out",
     "check_robot_options_file",
     "estimator_stage",
@@ -728,10 +730,17 @@ def shipped_named(name: str) -> list[tuple[str, Path]]:
     """The shipped configurations called ``name`` (``marshalling`` is both a gesture set
     and a teleop profile), as (kind, path); ``kind/name`` picks one kind."""
     kind, _, bare = name.rpartition("/")
-    kinds = [kind.replace("-", "_")] if kind else [*CONFIG_KINDS, ROBOT_OPTIONS]
+    every = [*CONFIG_KINDS.names(), ROBOT_OPTIONS]
+    kinds = [kind.replace("-", "_")] if kind else every
     for asked in kinds:
-        if asked not in CONFIG_KINDS and asked != ROBOT_OPTIONS:
-            raise CONFIG_KINDS.unknown(asked)
+        if asked not in every:
+            # Robot options are shipped files too, though not in CONFIG_KINDS (each robot
+            # has a model of its own).
+            close = difflib.get_close_matches(asked, every, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise ConfigError(
+                f"unknown configuration kind {asked!r} ({hint}known configuration kinds: {', '.join(every)})"
+            )
     return [(k, shipped_configs(k)[bare]) for k in kinds if bare in shipped_configs(k)]
 
 
@@ -740,7 +749,13 @@ def robot_options_schema(robot: str) -> dict[str, Any]:
     return robot_options_model(robot).model_json_schema()
 
 
-def check_file(path: Path, *, vocabulary: Sequence[str] | None = None, robot: str | None = None) -> str:
+def check_file(
+    path: Path,
+    *,
+    vocabulary: Sequence[str] | None = None,
+    robot: str | None = None,
+    automaton: str | Path | None = None,
+) -> str:
     """Validate a configuration file, guessing its kind from its keys; returns the kind.
 
     The file is built into what ``wigwag run`` makes of it (a gesture set into the arm
@@ -753,10 +768,12 @@ def check_file(path: Path, *, vocabulary: Sequence[str] | None = None, robot: st
 
     A robot's options file (``--robot-options``) is told by its option names, or by
     ``robot`` (a back end's name), which checks the file as that robot's options; see
-    :func:`check_robot_options_file`.
+    :func:`check_robot_options_file`. A ``.txt`` file is a macro: see :func:`check_macro_file`.
     """
     if path.suffix.lower() == ".npz":
         return check_model_file(path)
+    if path.suffix.lower() == ".txt":
+        return check_macro_file(path, automaton)
     kind = ROBOT_OPTIONS if robot is not None else _config_kind(path)
     if kind == ROBOT_OPTIONS:
         return check_robot_options_file(path, robot)
@@ -800,6 +817,20 @@ def check_robot_options_file(path: Path, robot: str | None = None) -> str:
         else:
             load_robot_options(path, name)
     return f"{' or '.join(robots)} robot options"
+
+
+def check_macro_file(path: Path, automaton: str | Path | None = None) -> str:
+    """Validate a macro (a text file, one gesture symbol per line) as ``macro run`` reads
+    it and, given an ``automaton`` (a shipped name or a file), as that automaton would take
+    it, whole, from its initial state; returns what it is. A ConfigError names file:line."""
+    from wigwag.control.automaton import load_automaton
+    from wigwag.control.macros import read_macro_lines
+
+    if automaton is None:
+        count = len(read_macro_lines(path))
+        return f"macro of {count} symbols (--automaton checks it against one)"
+    count = len(validate_macro_file(load_automaton(automaton), path))
+    return f"macro of {count} symbols, taken whole by automaton {automaton}"
 
 
 def check_model_file(path: Path) -> str:

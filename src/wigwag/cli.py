@@ -335,10 +335,14 @@ def check(
     robot: Annotated[
         str | None, typer.Option(help="Check the files as this robot's --robot-options (sim, log, ros2).")
     ] = None,
+    automaton: Annotated[
+        str | None,
+        typer.Option(help="Macros (.txt): the automaton (name or file) that must take each one whole."),
+    ] = None,
 ) -> int:
-    """Validate configuration files (and trained .npz models, loaded as run loads them);
-    errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
-    as YAML or JSON at all."""
+    """Validate configuration files (and trained .npz models, loaded as run loads them, and
+    macros, .txt); errors name file, line and field. Exit 1 when one is invalid, 2 when one
+    cannot be read as YAML or JSON at all."""
     if schema is not None:
         console.print_json(json.dumps(_schema(schema)))
         return 0
@@ -348,7 +352,7 @@ def check(
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in _shipped_or_paths(files):
         try:
-            kind = check_file(path, vocabulary=vocabulary, robot=robot)
+            kind = check_file(path, vocabulary=vocabulary, robot=robot, automaton=automaton)
         except WigwagError as err:
             failed += 1
             # A file that is no document at all (unreadable, not YAML) is bad input: 2.
@@ -357,7 +361,7 @@ def check(
         else:
             score = automaton_complexity(path) if kind == "automata" else None
             extra = "" if score is None else f" (seed 001 JSON complexity {score:.2f})"
-            what = kind if path.suffix.lower() == ".npz" else f"{kind} file"
+            what = kind if path.suffix.lower() in (".npz", ".txt") else f"{kind} file"
             console.print(f"[green]✓[/green] {path}: valid {what}{extra}", highlight=False)
     return 2 if malformed else 1 if failed else 0
 

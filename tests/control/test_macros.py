@@ -223,3 +223,32 @@ def test_a_macro_run_while_recording_is_recorded_as_its_symbols(tmp_path: Path) 
     assert recorder.symbols == ["go_to", "B"]
     recorder.clear()
     assert recorder.symbols == []
+
+
+# ------------------------------------------------------------------ wigwag check on a macro
+
+
+def test_check_validates_the_seeds_macro_as_a_macro_and_against_an_automaton(
+    seed_controller: Path, tmp_path: Path
+) -> None:
+    from typer.testing import CliRunner
+
+    from wigwag.cli import app
+
+    runner = CliRunner()
+    seed = str(seed_controller / "macro_test.txt")
+    plain = runner.invoke(app, ["check", seed])
+    assert plain.exit_code == 0, plain.output
+    assert "valid macro of 5 symbols" in " ".join(plain.stdout.split())
+    taken = runner.invoke(app, ["check", seed, "--automaton", "warehouse"])
+    assert taken.exit_code == 0, taken.output
+    assert "taken whole by automaton warehouse" in " ".join(taken.stdout.split())
+    refused = tmp_path / "refused.txt"
+    refused.write_text("go_to\nnowhere\n", encoding="utf-8")
+    said = runner.invoke(app, ["check", str(refused), "--automaton", "warehouse"])
+    assert said.exit_code == 1
+    assert f"{refused}:2: 'nowhere' would be refused" in " ".join(said.stderr.split())
+    two = tmp_path / "two.txt"
+    two.write_text("pick_up\ngo_to B\n", encoding="utf-8")
+    said = runner.invoke(app, ["check", str(two)])
+    assert said.exit_code == 1 and f"{two}:2: one symbol per line" in " ".join(said.stderr.split())
