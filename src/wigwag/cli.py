@@ -321,7 +321,7 @@ def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> 
 def check(
     files: Annotated[
         list[Path] | None,
-        typer.Argument(help="Gesture sets, teleop profiles, finger-code tables, automata, worlds."),
+        typer.Argument(help="Gesture sets, teleop profiles, finger-code tables, automata, worlds, macros."),
     ] = None,
     schema: Annotated[
         str | None, typer.Option(help=f"Print the JSON Schema of one kind: {', '.join(CONFIG_KINDS)}.")
