@@ -340,8 +340,8 @@ def check(
         typer.Option(help="Macros (.txt): the automaton (name or file) that must take each one whole."),
     ] = None,
 ) -> int:
-    """Validate configuration files (and trained .npz models, loaded as run loads them, and
-    macros, .txt); errors name file, line and field. Exit 1 when one is invalid, 2 when one
+    """Validate configuration files, trained .npz models (loaded as run loads them) and
+    macros (.txt); errors name file, line and field. Exit 1 when one is invalid, 2 when one
     cannot be read as YAML or JSON at all."""
     if schema is not None:
         console.print_json(json.dumps(_schema(schema)))
