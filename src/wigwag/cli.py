@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import difflib
 import functools
+import inspect
 import itertools
 import json
 import logging
@@ -47,6 +48,7 @@ from wigwag.app import (
 )
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
+from wigwag.cli_stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
@@ -104,8 +106,19 @@ def _options(
             "--version", callback=_print_version, is_eager=True, help="Print wigwag's version and exit."
         ),
     ] = False,
+    verbose: Annotated[
+        bool,
+        typer.Option(
+            "--verbose",
+            "-v",
+            help="Show what MediaPipe, TensorFlow Lite and OpenCV print on their own, and wigwag's "
+            "info log (WIGWAG_DEBUG=1 shows them too, and tracebacks).",
+        ),
+    ] = False,
 ) -> None:
     """Command a robot with hand and arm gestures."""
+    if verbose:  # main has left stderr unfiltered already (_verbose)
+        logging.getLogger("wigwag").setLevel(logging.INFO)
 
 
 macro_app = typer.Typer(no_args_is_help=True, help="Record and run macros: gesture sequences in a text file.")
@@ -155,8 +168,16 @@ def _command(func: Callable[..., int], *, on: typer.Typer | None = None) -> Call
         raise typer.Exit(safe(*args, **kwargs))
 
     name = func.__name__.rstrip("_")
-    (on or app).command(name.removeprefix("macro_") if on is macro_app else name)(entry)
+    command = name.removeprefix("macro_") if on is macro_app else name
+    (on or app).command(command, help=_help_text(func.__doc__))(entry)
     return safe
+
+
+def _help_text(doc: str | None) -> str:
+    """A command's docstring as its help, each paragraph on one line: typer's help keeps a
+    docstring's line breaks, which then fell mid-sentence in `wigwag -h` and `spot -h`."""
+    paragraphs = inspect.cleandoc(doc or "").split("\n\n")
+    return "\n\n".join(" ".join(paragraph.split()) for paragraph in paragraphs)
 
 
 def _macro_command(func: Callable[..., int]) -> Callable[..., int]:
@@ -300,7 +321,7 @@ def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> 
 def check(
     files: Annotated[
         list[Path] | None,
-        typer.Argument(help="Gesture sets, teleop profiles, finger-code tables, automata, worlds."),
+        typer.Argument(help="Gesture sets, teleop profiles, finger-code tables, automata, worlds, macros."),
     ] = None,
     schema: Annotated[
         str | None, typer.Option(help=f"Print the JSON Schema of one kind: {', '.join(CONFIG_KINDS)}.")
@@ -314,10 +335,14 @@ def check(
     robot: Annotated[
         str | None, typer.Option(help="Check the files as this robot's --robot-options (sim, log, ros2).")
     ] = None,
+    automaton: Annotated[
+        str | None,
+        typer.Option(help="Macros (.txt): the automaton (name or file) that must take each one whole."),
+    ] = None,
 ) -> int:
-    """Validate configuration files (and trained .npz models, loaded as run loads them);
-    errors name file, line and field. Exit 1 when one is invalid, 2 when one cannot be read
-    as YAML or JSON at all."""
+    """Validate configuration files, trained .npz models (loaded as run loads them) and
+    macros (.txt); errors name file, line and field. Exit 1 when one is invalid, 2 when one
+    cannot be read as YAML or JSON at all."""
     if schema is not None:
         console.print_json(json.dumps(_schema(schema)))
         return 0
@@ -327,7 +352,7 @@ def check(
     vocabulary = None if gestures is None else gesture_vocabulary(gestures)
     for path in _shipped_or_paths(files):
         try:
-            kind = check_file(path, vocabulary=vocabulary, robot=robot)
+            kind = check_file(path, vocabulary=vocabulary, robot=robot, automaton=automaton)
         except WigwagError as err:
             failed += 1
             # A file that is no document at all (unreadable, not YAML) is bad input: 2.
@@ -336,7 +361,7 @@ def check(
         else:
             score = automaton_complexity(path) if kind == "automata" else None
             extra = "" if score is None else f" (seed 001 JSON complexity {score:.2f})"
-            what = kind if path.suffix.lower() == ".npz" else f"{kind} file"
+            what = kind if path.suffix.lower() in (".npz", ".txt") else f"{kind} file"
             console.print(f"[green]✓[/green] {path}: valid {what}{extra}", highlight=False)
     return 2 if malformed else 1 if failed else 0
 
@@ -620,7 +645,7 @@ def demo(
 ) -> int:
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
-    With ``--robot ros2`` it drives a ROS 2 robot instead."""
+    With --robot ros2 it drives a ROS 2 robot instead."""
     from wigwag.sources.synthetic import SyntheticOperator
 
     operator = SyntheticOperator()
@@ -677,7 +702,7 @@ def record(
     """Learning mode: capture samples of one gesture and append them to a dataset.
 
     Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
-    history (the index fingertip over the last ``history`` frames, relative to the first);
+    history (the index fingertip over the last --history frames, relative to the first);
     arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
     from wigwag.estimators import create_estimator
@@ -876,8 +901,8 @@ def spot(
 ) -> int:
     """List the gestures performed in a long recording: name, start, end, score.
 
-    With a frame spotter (``train ... --recordings``) every gesture it knows, static ones
-    included; with a detector of motion (``--spotting-window``), the dynamic ones."""
+    With a frame spotter (train ... --recordings) every gesture it knows, static ones
+    included; with a detector of motion (train --spotting-window), the dynamic ones."""
     from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
     from wigwag.recognizers.sequence import load_sequence_model
     from wigwag.recognizers.spotting import GestureSpotter
@@ -1780,9 +1805,34 @@ def reindex(
     return 0
 
 
+def _verbose(argv: Sequence[str]) -> bool:
+    """``--verbose`` (or ``-v``) before the command, or ``WIGWAG_DEBUG`` set. The program's
+    own options take no value, so they are the arguments before the first that is not one."""
+    own = itertools.takewhile(lambda argument: argument.startswith("-"), argv)
+    return bool(os.environ.get("WIGWAG_DEBUG")) or any(a in ("--verbose", "-v") for a in own)
+
+
+class _StderrNow(logging.Handler):
+    """Writes each message to ``sys.stderr`` as it is then: while progress bars are drawn,
+    rich's stand-in for it, which prints the message above the bars instead of into them
+    (a handler holding the stream it was made with wrote into the bar's line)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:
+            self.handleError(record)
+
+
 def main() -> None:
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    # SIGTERM and SIGHUP (systemd, docker stop, kill, a closed terminal) end a command as
-    # Ctrl-C does, through the code that stops the robot.
-    with stop_on_signals():
-        app()
+    # The libraries' own lines on stderr stay off the terminal unless asked for (decided
+    # before the command line is parsed, before anything loads them).
+    with native_chatter_filtered(enabled=not _verbose(sys.argv[1:])):
+        logging.basicConfig(
+            level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s", handlers=[_StderrNow()]
+        )
+        # SIGTERM and SIGHUP (systemd, docker stop, kill, a closed terminal) end a command as
+        # Ctrl-C does, through the code that stops the robot.
+        with stop_on_signals():
+            app()
