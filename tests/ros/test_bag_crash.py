@@ -153,3 +153,68 @@ def test_a_recording_killed_at_any_moment_keeps_every_frame_written_a_second_bef
         with caplog.at_level(logging.WARNING, logger="wigwag"):
             assert _indices(case.bag) == recovered, f"{name}: reindexing changed the frames"
         assert not caplog.records, f"{name}: a reindexed bag needs no recovery"
+
+
+Read = list[tuple[str, int, bytes]]
+
+
+def _storage(bag: Path) -> Path:
+    return bag if bag.is_file() else next(bag.glob("*.mcap"))
+
+
+def _read_with_mcap(path: Path) -> Read:
+    """Every message of ``path`` through the `mcap` package's seeking reader (``make_reader``
+    on a file: summary, then messages), its non-seeking reader and its raw stream with the
+    CRCs checked; each must read it without an error, and they must agree."""
+    from mcap.reader import NonSeekingReader, make_reader
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+
+    with path.open("rb") as file:
+        make_reader(file).get_summary()
+    with path.open("rb") as file:
+        seeking = sorted((c.topic, m.log_time, m.data) for _, c, m in make_reader(file).iter_messages())
+    with path.open("rb") as file:
+        streamed = sorted((c.topic, m.log_time, m.data) for _, c, m in NonSeekingReader(file).iter_messages())
+    with path.open("rb") as file:
+        raw = [r for r in StreamReader(file, validate_crcs=True).records if isinstance(r, Message)]
+    assert streamed == seeking and len(raw) == len(seeking), path
+    return seeking
+
+
+def test_a_recording_killed_at_random_moments_opens_in_the_mcap_library_with_every_message(
+    tmp_path: Path,
+) -> None:
+    pytest.importorskip("mcap", reason="the mcap package (the dev extra) is not installed")
+    from mcap.reader import make_reader
+
+    from wigwag.ros.bagdir import open_bag, reindex
+
+    rng = random.Random(SEED + 1)
+    cases = [
+        Killed(tmp_path / f"kill{i}{'.mcap' if i % 2 else ''}", signal.SIGKILL, False, i == 2, delay)
+        for i, delay in enumerate(sorted(rng.uniform(0.05, 3.0) for _ in range(6)))
+    ]
+    for case in cases:
+        _start(case)
+    _kill_all(cases)
+
+    for case in cases:
+        assert case.written is not None
+        name = f"{case.bag.name} (SIGKILL after {case.delay:.2f} s)"
+        if not case.bag.exists():
+            continue  # killed before its first frame reached the recorder
+        storage = _storage(case.bag)
+        bag = open_bag(case.bag)
+        ours = sorted((topic, stamp, data) for _, topic, stamp, data in bag.messages(set(bag.topics)))
+        assert _read_with_mcap(storage) == ours, name
+        due = {i for i, t in case.written.items() if t < case.killed_at - GUARANTEE_SECONDS}
+        assert due <= set(_indices(case.bag)), name
+        assert sum(topic == "/wigwag/skeletons" for topic, _, _ in ours) >= len(due), name
+
+        reindex(case.bag)
+        with _storage(case.bag).open("rb") as file:
+            summary = make_reader(file).get_summary()
+        assert summary is not None and summary.statistics is not None, name
+        assert summary.statistics.message_count == len(ours) and summary.chunk_indexes, name
+        assert _read_with_mcap(_storage(case.bag)) == ours, name

@@ -4,10 +4,12 @@ whatever a file still holds, however it was cut or damaged."""
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from wigwag.ros import mcap as mcap_module
 from wigwag.ros.mcap import McapError, McapWriter, messages, scan
 
 
@@ -140,3 +142,135 @@ def test_a_file_that_is_not_mcap_is_an_error_naming_it(tmp_path: Path, content: 
     path.write_bytes(content)
     with pytest.raises(McapError, match=r"junk\.mcap: not an MCAP file"):
         scan(path)
+
+
+# --- What the independent `mcap` library reads of a file cut at any moment ----------------
+
+Read = list[tuple[str, int, bytes]]
+
+
+def _read_with_mcap(path: Path) -> Read:
+    """The messages of ``path`` as the `mcap` package's readers give them: the seeking
+    reader (``make_reader`` on a file, as Foxglove's tools and most scripts use it) for
+    messages and summary, the non-seeking one in log-time order, and the raw stream with
+    every CRC checked. Each must read without an error, and they must agree."""
+    from mcap.reader import NonSeekingReader, make_reader
+    from mcap.records import Message as McapMessage
+    from mcap.stream_reader import StreamReader
+
+    with path.open("rb") as file:
+        seeking = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(file).iter_messages()]
+    with path.open("rb") as file:
+        make_reader(file).get_summary()
+    with path.open("rb") as file:
+        streamed = [(c.topic, m.log_time, m.data) for _, c, m in NonSeekingReader(file).iter_messages()]
+    with path.open("rb") as file:
+        raw = [r for r in StreamReader(file, validate_crcs=True).records if isinstance(r, McapMessage)]
+    assert streamed == seeking and len(raw) == len(seeking)
+    return seeking
+
+
+def _logged_writes(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, bytes]]:
+    """Every write the writer makes from now on, as (offset, bytes), in order (each still made)."""
+    made: list[tuple[int, bytes]] = []
+    real = mcap_module._write_at
+
+    def logged(descriptor: int, data: bytes, offset: int) -> None:
+        made.append((offset, bytes(data)))
+        real(descriptor, data, offset)
+
+    monkeypatch.setattr(mcap_module, "_write_at", logged)
+    return made
+
+
+def _cut_states(writes: list[tuple[int, bytes]], page: int = 4096) -> Iterator[tuple[int, bytes]]:
+    """The file as a SIGKILL could leave it during ``writes``: after any number of them,
+    and inside any one after any number of its pages (the kernel copies a write page by
+    page and checks for a kill between pages). Yields (writes completed, content)."""
+    content = bytearray()
+    for number, (offset, data) in enumerate(writes):
+        cuts = [offset + len(data)]
+        cuts[:0] = range((offset // page + 1) * page, offset + len(data), page)
+        for cut in cuts:
+            state = bytearray(content)
+            piece = data[: cut - offset]
+            state[len(state) : offset + len(piece)] = bytes(max(0, offset + len(piece) - len(state)))
+            state[offset : offset + len(piece)] = piece
+            yield number + (cut == offset + len(data)), bytes(state)
+        content[len(content) : offset + len(data)] = bytes(max(0, offset + len(data) - len(content)))
+        content[offset : offset + len(data)] = data
+
+
+def test_a_file_still_being_written_reads_in_the_mcap_library_as_a_killed_one_would(tmp_path: Path) -> None:
+    path = tmp_path / "open.mcap"
+    writer, channel = _writer(path)
+    assert _read_with_mcap(path) == []
+    writer.write(channel, 5, b"written out")
+    writer.flush()
+    writer.write(channel, 6, b"still in memory")
+    assert _read_with_mcap(path) == [("/chatter", 5, b"written out")]
+    writer.close()
+    assert _read_with_mcap(path) == [("/chatter", 5, b"written out"), ("/chatter", 6, b"still in memory")]
+
+
+def test_a_file_killed_inside_any_write_reads_in_the_mcap_library_with_every_message_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    made = _logged_writes(monkeypatch)
+    path = tmp_path / "live.mcap"
+    writer, first = _writer(path)
+    written: Read = []
+    committed = {len(made): 0}  # writes made → messages whole on disk once they are done
+    for chunk in range(7):
+        if chunk == 3:  # a topic that appears mid-recording
+            writer.add_channel("/late", schema_id=1, message_encoding="cdr", metadata={})
+        for i in range(3):
+            channel, topic = (2, "/late") if chunk >= 3 and i == 2 else (first, "/chatter")
+            data = bytes([chunk, i]) * (700 + 97 * chunk)  # chunks across page boundaries
+            writer.write(channel, 10 * chunk + i, data)
+            written.append((topic, 10 * chunk + i, data))
+        writer.flush()
+        committed[len(made)] = len(written)
+    writer.close()
+    assert len(made) > 7 * 3, "each chunk in three writes or more"
+
+    cut = tmp_path / "cut.mcap"
+    states = 0
+    for done, content in _cut_states(made):
+        cut.write_bytes(content)
+        whole = max(n for writes, n in committed.items() if writes <= done)
+        assert _read_with_mcap(cut) == written[:whole], (done, len(content))
+        states += 1
+    assert states > len(made), "some writes were cut inside"
+    from mcap.reader import make_reader
+
+    with path.open("rb") as file:
+        summary = make_reader(file).get_summary()
+    assert summary is not None and summary.statistics is not None
+    assert summary.statistics.message_count == len(written) and len(summary.chunk_indexes) == 7
+
+
+def test_a_chunk_cut_short_by_ctrl_c_is_written_whole_by_the_next_call(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real = mcap_module._write_at
+    calls = 0
+
+    def interrupted(descriptor: int, data: bytes, offset: int) -> None:
+        nonlocal calls
+        calls += 1
+        if calls == 2:  # the second write of the first chunk: its records
+            raise KeyboardInterrupt
+        real(descriptor, data, offset)
+
+    path = tmp_path / "x.mcap"
+    writer, channel = _writer(path)
+    monkeypatch.setattr(mcap_module, "_write_at", interrupted)
+    writer.write(channel, 0, b"before")
+    with pytest.raises(KeyboardInterrupt):
+        writer.flush()
+    writer.write(channel, 1, b"after")
+    writer.close()
+    assert _read_with_mcap(path) == [("/chatter", 0, b"before"), ("/chatter", 1, b"after")]
+    found = scan(path)
+    assert found.complete and not found.problems
