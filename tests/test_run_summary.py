@@ -45,3 +45,25 @@ def test_the_json_summary_says_whether_the_pose_is_known(tmp_path: Path) -> None
 def test_robots_describe_what_they_drive_for_the_summary() -> None:
     assert isinstance(SimRobot(), Described) and SimRobot().describe() == "simulator, open floor"
     assert isinstance(LogRobot(), Described) and "nothing moves" in LogRobot().describe()
+
+
+def test_a_record_path_ending_in_mcap_is_that_one_file_and_the_summary_says_where_it_went(
+    tmp_path: Path,
+) -> None:
+    folder = _frames(tmp_path, 4)
+    file, directory = tmp_path / "out.mcap", tmp_path / "session"
+    result = runner.invoke(app, ["run", "--source", str(folder), "--robot", "log", "--record", str(file)])
+    assert result.exit_code == 0, result.output
+    assert file.is_file() and sorted(p.name for p in tmp_path.iterdir()) == ["frames", "out.mcap"]
+    said = "".join(result.stdout.replace("│", " ").split())  # the table wraps the long path
+    assert f"wrote{file}(recording:oneMCAPfile," in said
+
+    result = runner.invoke(
+        app, ["run", "--source", str(folder), "--robot", "log", "--record", str(directory), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    wrote = json.loads(result.stdout)["wrote"]
+    assert sorted(p.name for p in directory.iterdir()) == ["metadata.yaml", "session.mcap"]
+    assert wrote["recording"] == str(directory)
+    assert wrote["recording_files"] == [str(directory / "session.mcap"), str(directory / "metadata.yaml")]
+    assert wrote["recording_messages"] > 4

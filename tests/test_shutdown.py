@@ -39,6 +39,7 @@ from wigwag.robots.log import LogRobot
 from wigwag.robots.sim import SimRobot
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.bag import read_session
+from wigwag.ros.bagdir import open_bag
 from wigwag.ros.messages import Twist
 from wigwag.ros.transport import DdsTransport
 from wigwag.shutdown import TerminationRequest, signals_deferred, stop_on_signals
@@ -120,8 +121,9 @@ def test_a_signal_while_driving_stops_the_robot_flushes_the_log_and_closes_the_b
     lines = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()]
     assert lines[-1]["reason"] == "exit" and lines[-1]["commands"] == [{"type": "stop"}]
     assert all(line["frame"] == i for i, line in enumerate(lines[:-1]))
-    # The bag was finished normally: its metadata is there, and it reads as a whole session.
-    assert (bag / "metadata.yaml").is_file()
+    # The bag was finished normally: one MCAP file with its summary, read as a whole session.
+    finished = open_bag(bag)
+    assert bag.is_file() and finished.closed and not finished.problems
     session = read_session(bag)
     assert len(session.frames) == len(lines) - 1
     assert session.commands[-1][-1] == {"type": "stop"}

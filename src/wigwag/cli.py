@@ -18,7 +18,7 @@ import sys
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterator, Sequence, Sized
+from collections.abc import Callable, Iterator, Mapping, Sequence, Sized
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -28,6 +28,7 @@ import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from wigwag import __version__, progress
 from wigwag.app import (
@@ -73,6 +74,7 @@ if TYPE_CHECKING:
     from wigwag.learn.photos import PhotoDataset
     from wigwag.recognizers.frame_spotting import FrameSpotter
     from wigwag.recognizers.spotting import Detection
+    from wigwag.ros.bag.writer import BagRecorder
     from wigwag.stages import Perception
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
@@ -163,7 +165,7 @@ def _macro_command(func: Callable[..., int]) -> Callable[..., int]:
     return _command(func, on=macro_app)
 
 
-def _print_summary(summary: RunSummary, *, title: str) -> None:
+def _print_summary(summary: RunSummary, *, title: str, wrote: str = "") -> None:
     data = summary.as_dict()
     table = Table(title=title, show_header=False)
     seconds = data["media_seconds"]
@@ -201,7 +203,40 @@ def _print_summary(summary: RunSummary, *, title: str) -> None:
     table.add_row(
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
     )
+    if wrote:
+        table.add_row("wrote", Text(wrote, overflow="fold"))  # a long path folds, never "…"
     console.print(table)
+
+
+def _outputs(spec: PipelineSpec, recorder: BagRecorder | None) -> dict[str, Any]:
+    """What a run wrote: what → path, and the recording's files and messages."""
+    sinks = spec.sinks
+    wrote: dict[str, Any] = {
+        what: str(path) for what, path in (("video", sinks.save), ("log", sinks.log)) if path is not None
+    }
+    if sinks.trajectory is not None and sinks.trajectory.is_file():
+        wrote["trajectory"] = str(sinks.trajectory)
+    if recorder is not None and recorder.files:
+        wrote["recording"] = str(recorder.path)
+        wrote["recording_files"] = [str(f) for f in recorder.files]
+        wrote["recording_messages"] = recorder.message_count
+    return wrote
+
+
+def _wrote_row(wrote: Mapping[str, Any], recorder: BagRecorder | None) -> str:
+    """The summary's line for :func:`_outputs`: the recording first, said as it was written."""
+    said = []
+    if recorder is not None and not recorder.files:
+        said.append(f"no recording: no frame came ({recorder.path} not written)")
+    elif recorder is not None:
+        messages = f"{recorder.message_count} messages"
+        if recorder.files == (recorder.path,):
+            said.append(f"{recorder.path} (recording: one MCAP file, {messages})")
+        else:
+            inside = " and ".join(f.name for f in recorder.files)
+            said.append(f"{recorder.path}{os.sep} (recording: a rosbag2 folder of {inside}, {messages})")
+    said += [f"{wrote[what]} ({what})" for what in ("video", "log", "trajectory") if what in wrote]
+    return "; ".join(said)
 
 
 @_command
@@ -220,11 +255,13 @@ def run(
     _check_outputs(spec)
     # Made first, so that an existing bag or a port in use is refused before anything runs.
     taps: list[StageTap] = []
+    recorder = None
     if sinks_spec.record is not None:
         from wigwag.ros.bag import BagRecorder  # Cyclone DDS messages: only when recording
 
         recorded_spec = spec.model_dump(mode="json")
-        taps.append(BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec))
+        recorder = BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec)
+        taps.append(recorder)
     view = foxglove_view(spec)  # the pipeline closes it with its taps
     if view is not None:
         taps.append(view)
@@ -251,10 +288,11 @@ def run(
         if not handed_over:  # the source or the pipeline failed to open: no bag or server left open
             for tap in taps:
                 tap.close()
+    wrote = _outputs(spec, recorder)
     if json_summary:
-        console.print_json(json.dumps(summary.as_dict()))
+        console.print_json(json.dumps({**summary.as_dict(), "wrote": wrote}))
     else:
-        _print_summary(summary, title=f"wigwag run: {source.source}")
+        _print_summary(summary, title=f"wigwag run: {source.source}", wrote=_wrote_row(wrote, recorder))
     return 0
 
 

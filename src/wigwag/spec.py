@@ -265,7 +265,7 @@ class SinksSpec(_Section):
     log: Path | None = _field(None, "Write one JSON line per frame here.")
     trajectory: Path | None = _field(None, "Write the robot's trajectory as PNG here (sim).")
     record: Path | None = _field(
-        None, "Record the session as a ROS 2 bag (MCAP) folder: keypoints, gestures, commands."
+        None, "Record the session as a ROS 2 bag: NAME.mcap is one MCAP file, another name a bag folder."
     )
     record_images: bool = _field(False, "Also record the frames (CompressedImage, JPEG).")
     foxglove: bool = _field(False, "Serve a live view to Foxglove over a WebSocket.")

@@ -19,7 +19,7 @@ import pytest
 pytest.importorskip("rosbags", reason="rosbags (the ROS 2 bag library) is not installed")
 
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline, load_gestures
@@ -308,11 +308,16 @@ def test_a_source_can_retime_a_recording(recorded: Recorded) -> None:
 # --- Paths and errors ---------------------------------------------------------------------
 
 
-def test_the_path_names_a_bag_directory_and_the_mcap_inside_reads_too(recorded: Recorded) -> None:
-    assert sorted(p.name for p in recorded.bag.iterdir()) == ["metadata.yaml", "session.mcap.mcap"]
-    assert is_bag(recorded.bag) and is_bag(recorded.bag / "session.mcap.mcap")
-    inner = read_session(recorded.bag / "session.mcap.mcap")
-    assert inner.commands == recorded.session.commands
+def test_a_path_ending_in_mcap_is_that_file_and_any_other_a_bag_folder(
+    recorded: Recorded, chunked: Recorded
+) -> None:
+    assert recorded.bag.is_file() and is_bag(recorded.bag)
+    with Reader(recorded.bag) as reader:  # the lone file, as rosbags and ros2 bag open it
+        assert reader.message_count == sum(count for _, count in recorded.session.topics.values())
+    assert sorted(p.name for p in chunked.bag.iterdir()) == ["metadata.yaml", "session.mcap"]
+    assert is_bag(chunked.bag) and is_bag(chunked.bag / "session.mcap")
+    inner = read_session(chunked.bag / "session.mcap")
+    assert inner.commands == chunked.session.commands == recorded.session.commands
 
 
 def test_a_recorder_refuses_to_overwrite_an_existing_bag_unless_told(tmp_path: Path) -> None:
@@ -403,7 +408,7 @@ def test_a_missing_foreign_or_non_mcap_bag_is_a_clear_source_error(
 def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     """The demo again, its chunks written out every millisecond: a cut anywhere keeps most."""
     folder = tmp_path_factory.mktemp("chunked")
-    bag, log = folder / "session.mcap", folder / "run.jsonl"
+    bag, log = folder / "session", folder / "run.jsonl"
     recorder = BagRecorder(bag, flush_seconds=0.001)
     build_pipeline(SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[recorder]).run()
     return Recorded(bag, log, read_session(bag))
@@ -411,11 +416,11 @@ def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
 
 def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     bag.mkdir()
-    data = (recorded.bag / "session.mcap.mcap").read_bytes()
+    data = (recorded.bag / "session.mcap").read_bytes()
     if damage == "truncated":
         data = data[: len(data) // 2]
-    (bag / "bad.mcap.mcap").write_bytes(data)
-    metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap.mcap", "bad.mcap.mcap")
+    (bag / "bad.mcap").write_bytes(data)
+    metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap", "bad.mcap")
     if damage == "garbage_metadata":
         metadata = ": : [not yaml"
     if damage != "no_metadata":
@@ -427,14 +432,14 @@ def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     [
         ("no_metadata", "was not closed (the recording was interrupted): no metadata.yaml", True),
         ("garbage_metadata", "is damaged: metadata.yaml: not valid YAML", True),
-        ("truncated", "was not closed (the recording was interrupted): bad.mcap.mcap: byte", False),
+        ("truncated", "was not closed (the recording was interrupted): bad.mcap: byte", False),
     ],
 )
 def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
     chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture, damage: str, note: str, whole: bool
 ) -> None:
     recorded = chunked
-    bag = tmp_path / "bad.mcap"
+    bag = tmp_path / "bad"
     _damaged_copy(recorded, bag, damage)
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         session = read_session(bag)
@@ -452,13 +457,13 @@ def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
 def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
     chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    bag = tmp_path / "bad.mcap"
+    bag = tmp_path / "bad"
     _damaged_copy(chunked, bag, "truncated")
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         before = read_session(bag)
     repair = reindex(bag)
     assert repair.rewritten and repair.lost_bytes > 0 and repair.problems
-    assert {p.name for p in bag.iterdir()} == {"metadata.yaml", "bad.mcap.mcap"}
+    assert {p.name for p in bag.iterdir()} == {"metadata.yaml", "bad.mcap"}
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         after = read_session(bag)

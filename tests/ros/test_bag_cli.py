@@ -25,11 +25,11 @@ def killed_once(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The synthetic demo recorded, then left as a kill mid-write leaves it: no
     metadata.yaml, and the .mcap cut inside a record (its chunks written out every
     millisecond, so that the cut leaves most of them, however fast the run)."""
-    bag = tmp_path_factory.mktemp("killed") / "session.mcap"
+    bag = tmp_path_factory.mktemp("killed") / "session"
     recorder = BagRecorder(bag, flush_seconds=0.001)
     build_pipeline(SyntheticOperator(), gestures="marshalling", robot="sim", taps=[recorder]).run()
     (bag / "metadata.yaml").unlink()
-    storage = bag / "session.mcap.mcap"
+    storage = bag / "session.mcap"
     data = storage.read_bytes()
     storage.write_bytes(data[: int(len(data) * 0.6)])
     return bag

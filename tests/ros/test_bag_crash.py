@@ -109,7 +109,7 @@ def test_a_recording_killed_at_any_moment_keeps_every_frame_written_a_second_bef
         (signal.SIGTERM, True, False),
     ]
     cases = [
-        Killed(tmp_path / f"kill{i}.mcap", sig, closes, images, rng.uniform(0.05, 3.0))
+        Killed(tmp_path / f"kill{i}", sig, closes, images, rng.uniform(0.05, 3.0))
         for i, (sig, closes, images) in enumerate(plans)
     ]
     for case in cases:
@@ -213,6 +213,8 @@ def test_a_recording_killed_at_random_moments_opens_in_the_mcap_library_with_eve
         assert sum(topic == "/wigwag/skeletons" for topic, _, _ in ours) >= len(due), name
 
         reindex(case.bag)
+        if case.bag.suffix == ".mcap":  # one file, its metadata inside: nothing beside it
+            assert sorted(p.name for p in tmp_path.glob(f"{case.bag.name}*")) == [case.bag.name], name
         with _storage(case.bag).open("rb") as file:
             summary = make_reader(file).get_summary()
         assert summary is not None and summary.statistics is not None, name

@@ -33,7 +33,7 @@ SCRIPT = (ScriptStep("rest", 0.8), ScriptStep("forward", 1.5), ScriptStep("absen
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    bag = tmp_path_factory.mktemp("fuzz") / "small.mcap"
+    bag = tmp_path_factory.mktemp("fuzz") / "small"
     source = SyntheticOperator(SCRIPT, fps=10, width=48, height=36)
     build_pipeline(source, gestures="marshalling", robot="sim", taps=[BagRecorder(bag, images=True)]).run()
     return bag
@@ -42,7 +42,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def legacy(recorded: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The same messages written by rosbags' MCAP writer, as wigwag did before."""
-    bag = tmp_path_factory.mktemp("legacy") / "small.mcap"
+    bag = tmp_path_factory.mktemp("legacy") / "small"
     store = get_typestore(Stores.ROS2_HUMBLE)
     with Reader(recorded) as reader, Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
         connections = {

@@ -13,8 +13,9 @@ summary and footer, and ``metadata.yaml``), like ``ros2 bag reindex``, so that F
 itself) are read through rosbags.
 
 :class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.ros.mcap.McapWriter`
-and, on :meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version 8, as rosbags writes
-it).
+(a path ending in ``.mcap`` is that file, with the rosbag2 metadata inside it), or a bag
+directory holding it and, on :meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version
+8, as rosbags writes it).
 """
 
 from __future__ import annotations
@@ -65,18 +66,25 @@ class _Topic:
 
 
 class BagWriter:
-    """Write a bag directory ``path`` (which must not exist) holding ``<name>.mcap``.
+    """Write a bag at ``path``, which must not exist: a path ending in ``.mcap`` gets that
+    one MCAP file (its rosbag2 metadata inside, as a metadata record), any other a bag
+    directory holding ``<name>.mcap`` and, on :meth:`close`, ``metadata.yaml``.
 
     ``chunk_seconds`` is how stale the unwritten tail may get (see
     :class:`~wigwag.ros.mcap.McapWriter`). Raises OSError when the bag cannot be
-    created or written. A context manager; :meth:`close` writes ``metadata.yaml``.
+    created or written. A context manager. ``files``: what it has written so far.
     """
 
     def __init__(self, path: Path, *, version: Literal[8] = 8, chunk_seconds: float = 0.5) -> None:
         self.path = path
         self.version = version
-        path.mkdir(parents=True)
-        self.storage = path / f"{path.name}.mcap"
+        self.directory = path.suffix.lower() != ".mcap"
+        if self.directory:
+            path.mkdir(parents=True)
+            self.storage = path / f"{path.name}.mcap"
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.storage = path
         self._mcap = McapWriter(self.storage, library=f"wigwag-{__version__}", chunk_seconds=chunk_seconds)
         self._schemas: dict[str, int] = {}
         self._topics: dict[int, _Topic] = {}
@@ -112,15 +120,27 @@ class BagWriter:
         if topic.end is None or stamp_ns > topic.end:
             topic.end = stamp_ns
 
+    @property
+    def message_count(self) -> int:
+        return sum(topic.count for topic in self._topics.values())
+
+    @property
+    def files(self) -> tuple[Path, ...]:
+        """The storage file, and ``metadata.yaml`` once a directory's bag is closed."""
+        metadata = self.path / METADATA
+        return (self.storage,) + ((metadata,) if self.directory and metadata.is_file() else ())
+
     def close(self) -> None:
-        """Finish the MCAP file (summary, footer) and write ``metadata.yaml``. Idempotent."""
+        """Finish the MCAP file (summary, footer) and, for a directory, write
+        ``metadata.yaml``. Idempotent."""
         if self._closed:
             return
         self._closed = True
         topics = list(self._topics.values())
         information = _information(self.version, [(self.storage.name, topics)])
         self._mcap.close(metadata={"rosbag2": {"serialized_metadata": _dump(information)}})
-        _write_metadata(self.path, information)
+        if self.directory:
+            _write_metadata(self.path, information)
 
     def abort(self) -> None:
         """Stop writing; the bag is left as a killed one would be (readers recover it)."""

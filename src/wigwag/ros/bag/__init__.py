@@ -14,19 +14,23 @@ wigwag source, so ``build_pipeline(BagSource(bag), estimator="passthrough", ...)
 recognition and control on exactly the recorded skeletons and gives the same commands at
 the same times.
 
-**The path.** ``path`` names the bag *directory*, as ``ros2 bag record -o`` does:
-``BagRecorder("session.mcap")`` creates ``session.mcap/`` holding ``metadata.yaml`` and
-``session.mcap.mcap`` (the storage file is named after the directory, as rosbags does).
-``ros2 bag info session.mcap`` and ``wigwag`` read the directory; Foxglove and MCAP tools
-open the ``.mcap`` file inside, which is complete on its own (schemas included). The
-readers here accept either the directory or any rosbag2 ``.mcap`` file.
+**The path.** A path ending in ``.mcap`` names the MCAP file itself:
+``BagRecorder("session.mcap")`` writes ``session.mcap``, complete on its own (schemas
+included, and the rosbag2 metadata as an MCAP metadata record), which Foxglove, MCAP tools,
+rosbags and ``ros2 bag`` open. Any other path names a bag *directory*, as
+``ros2 bag record -o`` does: ``BagRecorder("session")`` creates ``session/`` holding
+``session.mcap`` (the storage file is named after the directory, as rosbags does) and, when
+closed, ``metadata.yaml``. The readers here accept either form, and any rosbag2 ``.mcap``
+file (a directory made by an older wigwag for ``session.mcap`` holds
+``session.mcap.mcap``).
 
 **A killed recording.** The recorder keeps no more than about half a second of the
 session in memory (:mod:`wigwag.ros.mcap`), so a run killed by SIGKILL, a crash or a power
-cut leaves a bag holding everything up to that moment, but no footer and no
-``metadata.yaml``. :func:`read_session` and :class:`BagSource` read such a bag (and a
-damaged one) record by record (:mod:`wigwag.ros.bagdir`), keep every complete record and
-log one warning saying what was wrong and how much was recovered; ``wigwag bag reindex``
+cut leaves a bag holding everything up to that moment: a valid MCAP file, which other
+tools open as it is, without its summary (and a directory without ``metadata.yaml``).
+:func:`read_session` and :class:`BagSource` read such a bag (and a damaged one) record by
+record (:mod:`wigwag.ros.bagdir`), keep every complete record and log one warning saying
+what was wrong and how much was recovered; ``wigwag bag reindex``
 (:func:`~wigwag.ros.bagdir.reindex`) rewrites it complete for ``ros2 bag`` and Foxglove.
 
 **Topics** (``/wigwag`` is the ``namespace`` option; ``/cmd_vel`` and ``/goal_pose`` are

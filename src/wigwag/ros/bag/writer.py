@@ -46,10 +46,12 @@ def _is_bag_directory(path: Path) -> bool:
 class BagRecorder:
     """A pipeline tap (:class:`~wigwag.pipeline.StageTap`) writing a session as a ROS 2 bag.
 
-    ``path`` is the bag directory to create (see :mod:`wigwag.ros.bag`); an existing path is
-    refused with a :class:`~wigwag.errors.WigwagError` unless ``overwrite`` is set, and
-    even then only a previous bag (a directory of metadata and storage files, or an
-    ``.mcap`` file) is removed. Nothing is written until the first record, so a run that
+    ``path`` is the bag to create (see :mod:`wigwag.ros.bag`): an MCAP file when it ends in
+    ``.mcap``, else a bag directory. An existing path is refused with a
+    :class:`~wigwag.errors.WigwagError` unless ``overwrite`` is set, and even then only a
+    previous bag (a directory of metadata and storage files, or an ``.mcap`` file) is
+    removed. After :meth:`close`, :attr:`files` and :attr:`message_count` say what was
+    written. Nothing is written until the first record, so a run that
     fails before its first frame leaves nothing behind. ``images`` adds the frames' images
     as JPEG (``jpeg_quality`` 1–100); ``start_ns`` offsets every timestamp; ``namespace``
     prefixes wigwag's own topics; ``spec`` is the pipeline spec the session runs (JSON-ready,
@@ -95,6 +97,9 @@ class BagRecorder:
         self._writer: BagWriter | None = None
         self._connections: dict[tuple[str, str], int] = {}
         self._closed = False
+        #: What :meth:`close` left: the files (none when no record came) and the messages in them.
+        self.files: tuple[Path, ...] = ()
+        self.message_count = 0
 
     def _check_target(self) -> None:
         if not (self.path.exists() or self.path.is_symlink()):
@@ -171,6 +176,7 @@ class BagRecorder:
             writer.close()
         except OSError as err:
             raise WigwagError(f"{self.path}: cannot finish the bag: {err}") from err
+        self.files, self.message_count = writer.files, writer.message_count
         logger.info("recorded %s", self.path)
 
     def __enter__(self) -> BagRecorder:
