@@ -1588,6 +1588,7 @@ def eval_(
     top1: float | None = None
     rows: Sized
     examples: Callable[[], list[Example]]
+    scored = split
     if is_body_pose_csv(data) or is_pose_folder(data):
         stage = arm_recognizer(model)
         poses = read_body_poses(data)
@@ -1602,10 +1603,14 @@ def eval_(
     elif is_frame_spotter(model):
         return _eval_spotter(data, model, json_output)
     elif is_bag(data):
+        if split == "random":
+            raise WigwagError(f"{data}: --split random does not apply to a recording: every frame is scored")
         session = read_session(data)
         recognizer = HandGestureRecognizer.from_spec(str(model))
         evaluation = score_session(session, recognizer, known=recognizer.classes_)
         rows = range(len(session.frames))
+        # Against the recorded run, not a training set: no rows are held out.
+        scored = f"all {len(rows)} recorded frames"
         examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"frame {row}")
     elif is_sequence_dataset(data):
         sequences = read_sequence_dataset(data, labels)
@@ -1634,15 +1639,15 @@ def eval_(
             command=f"{command} --report {report}",
             dataset=data,
             model=model,
-            split=split,
+            split=scored,
             rows=len(rows),
             when=datetime.now().astimezone(),
         )
         write_report(evaluation, report, title=f"{model.name} on {data.name}", meta=meta, examples=examples())
     if json_output:
-        console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1}))
+        console.print_json(json.dumps({**evaluation.as_dict(), "top1_accuracy": top1, "split": scored}))
     else:
-        _print_evaluation(evaluation, title=f"{model.name} on {data.name} ({split})")
+        _print_evaluation(evaluation, title=f"{model.name} on {data.name} ({scored})")
         if top1 is not None:
             console.print(f"top-1 accuracy without the open-set threshold: {top1:.4f}")
         if report is not None:

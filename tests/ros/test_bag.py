@@ -26,6 +26,7 @@ from wigwag.app import build_pipeline, load_gestures
 from wigwag.errors import SourceError, WigwagError
 from wigwag.pipeline import StageRecord
 from wigwag.recognizers import ArmPoseRecognizer
+from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.ros.bag import (
     BagRecorder,
     BagSource,
@@ -479,7 +480,9 @@ def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
 # --- Scoring against a recording ----------------------------------------------------------
 
 
-def test_the_recording_recognizer_agrees_with_itself_on_every_frame(recorded: Recorded) -> None:
+def test_the_recording_recognizer_agrees_with_itself_on_every_frame(
+    recorded: Recorded, caplog: pytest.LogCaptureFixture
+) -> None:
     session = recorded.session
     labels = recorded_labels(session)
     stable = recorded_labels(session, stable=True)
@@ -487,5 +490,20 @@ def test_the_recording_recognizer_agrees_with_itself_on_every_frame(recorded: Re
     assert {"forward", "left", "right", "stop", "slow_down"} <= set(stable)
     assert stable[0] == NOTHING
     templates = load_gestures("marshalling")
-    evaluation = score_session(session, ArmPoseRecognizer(templates), known=templates.classes_)
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        evaluation = score_session(session, ArmPoseRecognizer(templates), known=templates.classes_)
     assert evaluation.accuracy == 1.0 and evaluation.n == len(session.frames)
+    assert not caplog.records, "the names are the model's: nothing to warn of"
+
+
+def test_a_model_of_other_gestures_scored_on_a_recording_is_warned_of_once(
+    recorded: Recorded, caplog: pytest.LogCaptureFixture
+) -> None:
+    hands = HandGestureRecognizer.from_spec("seed002")  # hand signs; of the arm signals only stop
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        score_session(recorded.session, hands, known=hands.classes_)
+    (warning,) = [r.getMessage() for r in caplog.records]
+    foreign, _, rest = warning.partition(" are not classes of the model (")
+    assert foreign.startswith(f"{recorded.bag}: the recording's gestures ")
+    assert "forward" in foreign and "slow_down" in foreign and "stop" not in foreign
+    assert rest.startswith("attention, ") and "scored as the open set" in rest

@@ -3,6 +3,7 @@ with one warning each, and ``wigwag bag reindex`` repairs it for other tools."""
 
 from __future__ import annotations
 
+import json
 import logging
 import shutil
 from pathlib import Path
@@ -53,11 +54,25 @@ def test_replay_and_eval_read_a_killed_recording_with_one_warning_each(
         assert replay(killed, json_summary=True) == 0
     (warning,) = _warnings(caplog)
     assert warning.startswith(f"{killed} was not closed") and "Recovered " in warning
+    capsys.readouterr()
     caplog.clear()
     with caplog.at_level(logging.WARNING):
         assert eval_(killed, model=Path("seed002"), json_output=True) == 0
-    assert len(_warnings(caplog)) == 1
-    assert "error" not in capsys.readouterr().err
+    recovered, names = _warnings(caplog)  # the recovery, and the model's other gestures
+    assert recovered.startswith(f"{killed} was not closed")
+    assert "are not classes of the model" in names and "forward" in names
+    out = capsys.readouterr()
+    assert "error" not in out.err and json.loads(out.out)["split"].startswith("all ")
+
+
+def test_eval_on_a_recording_says_every_frame_is_scored_and_refuses_a_random_split(
+    killed: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    frames = len(read_session(killed).frames)
+    assert eval_(killed, model=Path("seed002")) == 0
+    assert f"(all {frames} recorded frames)" in " ".join(capsys.readouterr().out.split())
+    assert eval_(killed, model=Path("seed002"), split="random") == 2
+    assert "--split random does not apply to a recording" in " ".join(capsys.readouterr().err.split())
 
 
 def test_bag_reindex_repairs_a_killed_recording_in_place(

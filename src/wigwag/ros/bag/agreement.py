@@ -4,6 +4,7 @@ gestures (:func:`recorded_labels`, :func:`recognize_session`, :func:`score_sessi
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -21,6 +22,8 @@ if TYPE_CHECKING:
     from wigwag.tracking import OperatorTracker
 
 __all__ = ["commands_from_log", "compare_commands", "recognize_session", "recorded_labels", "score_session"]
+
+logger = logging.getLogger(__name__)
 
 
 def commands_from_log(path: str | Path) -> list[tuple[float, dict[str, Any]]]:
@@ -135,5 +138,26 @@ def score_session(
     if not session.frames:
         raise SourceError(f"{session.path}: no recorded frames to score")
     truth = recorded_labels(session, stable=stable)
+    _warn_of_foreign_names(session, truth, known)
     predicted = recognize_session(session, recognizer, tracker=tracker)
     return evaluate(truth, predicted, known=known)
+
+
+def _warn_of_foreign_names(session: Session, truth: Sequence[str], known: Sequence[str]) -> None:
+    """One warning when the recording's gesture names are not the model's classes: a model
+    of other gestures (hand signs on an arm recording, say) scores only its silences."""
+    recorded = sorted(set(truth) - {NOTHING})
+    foreign = [name for name in recorded if name not in set(known)]
+    if not foreign:
+        return
+    frames = sum(label in foreign for label in truth)
+    classes = ", ".join(sorted(known)) or "none"
+    if len(foreign) == len(recorded):
+        said = f"none of the recording's gesture names ({', '.join(foreign)}) is a class of the model"
+    else:
+        said = f"the recording's gestures {', '.join(foreign)} are not classes of the model"
+    logger.warning(
+        "%s: %s (%s); their %d of %d frames are scored as the open set, where agreeing "
+        "means that the model said nothing",
+        session.path, said, classes, frames, len(truth),
+    )  # fmt: skip
