@@ -1,4 +1,5 @@
-"""A recording killed at seeded random moments keeps every frame written a second before.
+"""A recording killed at seeded random moments keeps every frame written a second before,
+and opens as it is in the independent `mcap` library.
 
 Each case runs :mod:`tests.ros.killed_recorder` (the real BagRecorder on a real-time source) in
 a child process, kills it, then reads the bag back. The cases run side by side, so the

@@ -26,10 +26,11 @@ in three writes at fixed offsets: a new open end past the end of the file, then 
 chunk between the two ends, and last 9 bytes over the old end's opcode and length, which
 make the old end one filler record (an application opcode, which readers skip). Until
 that last write, readers stop at the old end, so a kill at any moment leaves magic,
-header, whole records and a footer: the file opens in the `mcap` library, in Foxglove and
-in rosbags as it is, and gives every chunk written before the kill. Whatever a cut-short
-write leaves lies after that first footer, where no reader looks. The kernel copies a
-write into the page cache page by page and a SIGKILL can stop it only between two pages,
+header, whole records and a footer: the file opens as it is in the `mcap` libraries (the
+Python one, and the TypeScript one whose stream reader Foxglove falls back to for a file
+without a summary) and in rosbags, and gives every chunk written before the kill. Whatever a cut-short
+write leaves lies after that first footer, where no reader looks. Linux copies a write
+into the page cache page by page and a SIGKILL can stop it only between two pages,
 so each open end is placed (with a filler record before the chunk when needed) within one
 page, where it is written whole or not at all. A new file is written complete (magic,
 header, open end) under a temporary name and then linked to its own, so it never exists
@@ -43,8 +44,10 @@ rosbags' own MCAP writer (rosbag2 ``Writer``) cannot do this: its chunk size is 
 lost its last quarter.
 
 **Reading.** :func:`scan` walks the records from the start, checking every chunk's CRC and
-every record's length against the file, and stops where the file stops making sense: a
-record cut off by a kill, or a length that runs past the end. A chunk whose CRC or size
+every record's length against the file, and stops at the first footer, as every reader
+does, or where the file stops making sense: a record cut off, or a length that runs past
+the end. A file is complete when that footer ends it and a DataEnd record came before (an
+open end has none: the recording was not closed). A chunk whose CRC or size
 does not match is skipped and reading goes on after it. What it found, and every problem
 on the way, is in the returned :class:`Scan`; :func:`messages` then yields the messages of
 the channels asked for, walking the file again the same way. Neither raises for damaged content: only for a
