@@ -19,13 +19,14 @@ import pytest
 pytest.importorskip("rosbags", reason="rosbags (the ROS 2 bag library) is not installed")
 
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline, load_gestures
 from wigwag.errors import SourceError, WigwagError
 from wigwag.pipeline import StageRecord
 from wigwag.recognizers import ArmPoseRecognizer
+from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.ros.bag import (
     BagRecorder,
     BagSource,
@@ -308,11 +309,16 @@ def test_a_source_can_retime_a_recording(recorded: Recorded) -> None:
 # --- Paths and errors ---------------------------------------------------------------------
 
 
-def test_the_path_names_a_bag_directory_and_the_mcap_inside_reads_too(recorded: Recorded) -> None:
-    assert sorted(p.name for p in recorded.bag.iterdir()) == ["metadata.yaml", "session.mcap.mcap"]
-    assert is_bag(recorded.bag) and is_bag(recorded.bag / "session.mcap.mcap")
-    inner = read_session(recorded.bag / "session.mcap.mcap")
-    assert inner.commands == recorded.session.commands
+def test_a_path_ending_in_mcap_is_that_file_and_any_other_a_bag_folder(
+    recorded: Recorded, chunked: Recorded
+) -> None:
+    assert recorded.bag.is_file() and is_bag(recorded.bag)
+    with Reader(recorded.bag) as reader:  # the lone file, as rosbags and ros2 bag open it
+        assert reader.message_count == sum(count for _, count in recorded.session.topics.values())
+    assert sorted(p.name for p in chunked.bag.iterdir()) == ["metadata.yaml", "session.mcap"]
+    assert is_bag(chunked.bag) and is_bag(chunked.bag / "session.mcap")
+    inner = read_session(chunked.bag / "session.mcap")
+    assert inner.commands == chunked.session.commands == recorded.session.commands
 
 
 def test_a_recorder_refuses_to_overwrite_an_existing_bag_unless_told(tmp_path: Path) -> None:
@@ -403,7 +409,7 @@ def test_a_missing_foreign_or_non_mcap_bag_is_a_clear_source_error(
 def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     """The demo again, its chunks written out every millisecond: a cut anywhere keeps most."""
     folder = tmp_path_factory.mktemp("chunked")
-    bag, log = folder / "session.mcap", folder / "run.jsonl"
+    bag, log = folder / "session", folder / "run.jsonl"
     recorder = BagRecorder(bag, flush_seconds=0.001)
     build_pipeline(SyntheticOperator(), gestures="marshalling", robot="sim", log=log, taps=[recorder]).run()
     return Recorded(bag, log, read_session(bag))
@@ -411,11 +417,11 @@ def chunked(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
 
 def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     bag.mkdir()
-    data = (recorded.bag / "session.mcap.mcap").read_bytes()
+    data = (recorded.bag / "session.mcap").read_bytes()
     if damage == "truncated":
         data = data[: len(data) // 2]
-    (bag / "bad.mcap.mcap").write_bytes(data)
-    metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap.mcap", "bad.mcap.mcap")
+    (bag / "bad.mcap").write_bytes(data)
+    metadata = (recorded.bag / "metadata.yaml").read_text().replace("session.mcap", "bad.mcap")
     if damage == "garbage_metadata":
         metadata = ": : [not yaml"
     if damage != "no_metadata":
@@ -427,14 +433,14 @@ def _damaged_copy(recorded: Recorded, bag: Path, damage: str) -> None:
     [
         ("no_metadata", "was not closed (the recording was interrupted): no metadata.yaml", True),
         ("garbage_metadata", "is damaged: metadata.yaml: not valid YAML", True),
-        ("truncated", "was not closed (the recording was interrupted): bad.mcap.mcap: byte", False),
+        ("truncated", "was not closed (the recording was interrupted): bad.mcap: byte", False),
     ],
 )
 def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
     chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture, damage: str, note: str, whole: bool
 ) -> None:
     recorded = chunked
-    bag = tmp_path / "bad.mcap"
+    bag = tmp_path / "bad"
     _damaged_copy(recorded, bag, damage)
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         session = read_session(bag)
@@ -452,13 +458,13 @@ def test_an_unclosed_or_damaged_bag_gives_what_it_holds_with_a_warning(
 def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
     chunked: Recorded, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    bag = tmp_path / "bad.mcap"
+    bag = tmp_path / "bad"
     _damaged_copy(chunked, bag, "truncated")
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         before = read_session(bag)
     repair = reindex(bag)
     assert repair.rewritten and repair.lost_bytes > 0 and repair.problems
-    assert {p.name for p in bag.iterdir()} == {"metadata.yaml", "bad.mcap.mcap"}
+    assert {p.name for p in bag.iterdir()} == {"metadata.yaml", "bad.mcap"}
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="wigwag"):
         after = read_session(bag)
@@ -474,7 +480,9 @@ def test_reindexing_makes_a_killed_bag_whole_for_rosbags_and_quiet_for_wigwag(
 # --- Scoring against a recording ----------------------------------------------------------
 
 
-def test_the_recording_recognizer_agrees_with_itself_on_every_frame(recorded: Recorded) -> None:
+def test_the_recording_recognizer_agrees_with_itself_on_every_frame(
+    recorded: Recorded, caplog: pytest.LogCaptureFixture
+) -> None:
     session = recorded.session
     labels = recorded_labels(session)
     stable = recorded_labels(session, stable=True)
@@ -482,5 +490,20 @@ def test_the_recording_recognizer_agrees_with_itself_on_every_frame(recorded: Re
     assert {"forward", "left", "right", "stop", "slow_down"} <= set(stable)
     assert stable[0] == NOTHING
     templates = load_gestures("marshalling")
-    evaluation = score_session(session, ArmPoseRecognizer(templates), known=templates.classes_)
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        evaluation = score_session(session, ArmPoseRecognizer(templates), known=templates.classes_)
     assert evaluation.accuracy == 1.0 and evaluation.n == len(session.frames)
+    assert not caplog.records, "the names are the model's: nothing to warn of"
+
+
+def test_a_model_of_other_gestures_scored_on_a_recording_is_warned_of_once(
+    recorded: Recorded, caplog: pytest.LogCaptureFixture
+) -> None:
+    hands = HandGestureRecognizer.from_spec("seed002")  # hand signs; of the arm signals only stop
+    with caplog.at_level(logging.WARNING, logger="wigwag"):
+        score_session(recorded.session, hands, known=hands.classes_)
+    (warning,) = [r.getMessage() for r in caplog.records]
+    foreign, _, rest = warning.partition(" are not classes of the model (")
+    assert foreign.startswith(f"{recorded.bag}: the recording's gestures ")
+    assert "forward" in foreign and "slow_down" in foreign and "stop" not in foreign
+    assert rest.startswith("attention, ") and "scored as the open set" in rest
