@@ -111,7 +111,8 @@ def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
     _hands(PipelineSpec().replace(hands="seed002", min_detection_confidence=0.4), built)
     assert seen["min_detection_confidence"] == 0.4 and seen["max_num_hands"] == 1
     _hands(PipelineSpec().replace(hands="seed002"), built)
-    assert seen["min_detection_confidence"] == 0.7  # the hands default, the peer's
+    # MediaPipe's default: 0.7 (the peer's) missed hands in real photos (issue 23).
+    assert seen["min_detection_confidence"] == 0.5 and seen["static_image_mode"] is False
 
 
 def test_the_pose_detection_threshold_defaults_to_mediapipes(monkeypatch: pytest.MonkeyPatch) -> None:

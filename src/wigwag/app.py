@@ -379,10 +379,11 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
     return both, list(both.classes_), profile
 
 
-#: MediaPipe Hands' threshold for finding a new hand in a run: MediaPipe's hand demo's and
-#: Kazuhito00's. Palm detection then runs on fewer frames where no hand is tracked, with
-#: the same answers on both hand videos of ../shared (docs/performance_hands.md).
-HANDS_DETECTION = 0.7
+#: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,
+#: MediaPipe's hand demo's and Kazuhito00's, is faster where no hand is tracked but missed
+#: the hand in 3 of the 40 HaGRID photos of ../shared and in a frame of thumbs_up.mp4
+#: (benchmarks/eval_hand_detection.py, docs/hands.md).
+HANDS_DETECTION = 0.5
 #: MediaPipe Pose's threshold for finding a new person in a run (MediaPipe's default).
 POSE_DETECTION = 0.5
 
@@ -392,23 +393,30 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
     :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic; both
     MediaPipe models take ``estimator.min_detection_confidence``, by default
-    :data:`HANDS_DETECTION` and :data:`POSE_DETECTION`."""
+    :data:`HANDS_DETECTION` and :data:`POSE_DETECTION`. A source of still photos (its
+    ``stills``) is read in MediaPipe's static image mode, every photo on its own."""
     name = spec.estimator.estimator
     if name == "auto":
         # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
         images = "pose" if spec.recognizer.hands is None else "hands"
         name = "passthrough" if source.keypoints else images
     detection = spec.estimator.min_detection_confidence
+    # Tracking carries a hand or person from one frame to the next; across unrelated photos
+    # it lost the hand in every other HaGRID photo of a folder (benchmarks/eval_hand_detection.py).
+    still = bool(getattr(source, "stills", False))
     if name == "hands":
         return create_estimator(
             "hands",
             mirrored=spec.estimator.mirrored,
             max_num_hands=max_hands(spec),
             min_detection_confidence=HANDS_DETECTION if detection is None else detection,
+            static_image_mode=still,
         )
     if name == "pose":
         return create_estimator(
-            "pose", min_detection_confidence=POSE_DETECTION if detection is None else detection
+            "pose",
+            min_detection_confidence=POSE_DETECTION if detection is None else detection,
+            static_image_mode=still,
         )
     return create_estimator(name)
 

@@ -119,7 +119,7 @@ class EstimatorSpec(_Section):
     min_detection_confidence: Annotated[float, Field(ge=0, le=1)] | None = _field(
         None,
         "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
-        "default 0.7 for hands, 0.5 for a person).",
+        "default 0.5, MediaPipe's).",
     )
 
     @field_validator("estimator")

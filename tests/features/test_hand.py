@@ -14,8 +14,10 @@ from wigwag.features.hand import (
     FEATURE_SETS,
     SHAPE_FEATURE_NAMES,
     _scalar_shape,
+    angles_3d_margins_of_one,
     feature_vector,
     finger_code,
+    finger_margins,
     finger_states,
     finger_states_from_angles,
     hand_points,
@@ -23,6 +25,7 @@ from wigwag.features.hand import (
     palm_facing,
     palm_size,
     pointing_side,
+    states_from_margins,
     takahashi_features,
 )
 from wigwag.skeletons import MP_HAND21, MP_POSE33
@@ -187,12 +190,37 @@ def test_the_holistic_hands_are_open_by_both_rules(shared_data: Path) -> None:
         assert finger_code(finger_states_from_angles(hand_points(hand))) == "11111"
 
 
+@pytest.mark.parametrize("name", sorted(CODES))
+def test_the_3d_angle_rule_gives_the_angle_rules_code_on_mediapipes_expected_hands(
+    shared_data: Path, name: str
+) -> None:
+    points = hand_points(_hand(shared_data, name))
+    margins = finger_margins(points, rule="angles_3d")
+    assert finger_code(states_from_margins(margins)) == CODES[name][1]
+    # One hand in Python floats: the same margins, but for the order of the sums.
+    np.testing.assert_allclose(angles_3d_margins_of_one(points.tolist()), margins, rtol=1e-12, atol=1e-12)
+
+
+def test_the_3d_angle_rule_without_depth_is_the_angle_rule(shared_data: Path) -> None:
+    hands = _kazuhito_rows(shared_data, 200).reshape(-1, 21, 2)
+    np.testing.assert_allclose(
+        finger_margins(hands, rule="angles_3d"), finger_margins(hands, rule="angles"), rtol=1e-12, atol=1e-12
+    )
+    flat = np.concatenate([hands, np.zeros((*hands.shape[:2], 1))], axis=-1)
+    np.testing.assert_allclose(
+        finger_margins(flat, rule="angles_3d"), finger_margins(hands, rule="angles"), rtol=1e-12, atol=1e-12
+    )
+
+
 def test_finger_states_of_a_missing_finger_are_nan_and_give_no_code(shared_data: Path) -> None:
     points = hand_points(_hand(shared_data, "victory_landmarks.pbtxt"))
     points[MP_HAND21.index("middle_finger_tip")] = np.nan
-    for states in (finger_states(points), finger_states_from_angles(points)):
+    by_3d_angles = states_from_margins(finger_margins(points, rule="angles_3d"))
+    for states in (finger_states(points), finger_states_from_angles(points), by_3d_angles):
         assert np.isnan(states[2]) and not np.isnan(states[[0, 1, 3, 4]]).any()
         assert finger_code(states) is None
+    one = angles_3d_margins_of_one(points.tolist())
+    assert np.isnan(one[2]) and not np.isnan(np.array(one)[[0, 1, 3, 4]]).any()
 
 
 def test_the_rotated_pointing_hand_points_sideways_and_the_upright_one_does_not(shared_data: Path) -> None:

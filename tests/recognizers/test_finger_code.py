@@ -70,7 +70,7 @@ def test_the_synthetic_hands_have_the_codes_they_were_built_with() -> None:
 
 
 def test_the_seed002_table_loads_by_name_with_its_gestures(seed002: FingerCodeRecognizer) -> None:
-    assert seed002.rule == "seed002"
+    assert seed002.rule == "angles_3d"
     assert seed002.table == {
         "11111": "stop",
         "10000": "ok_go",
@@ -121,17 +121,18 @@ def test_predict_answers_a_batch_and_nan_landmarks_answer_nothing(seed002: Finge
     assert seed002.predict(hands).tolist() == ["stop", NOTHING, NOTHING, "peace"]
 
 
-def test_a_borderline_finger_lowers_the_score(shared_data: Path, seed002: FingerCodeRecognizer) -> None:
+def test_a_borderline_finger_lowers_the_score(shared_data: Path) -> None:
     # The seed rule finds the thumb-up's curled index tip only 5 % inside the hand width.
+    literal = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002_literal"))
     (hand,) = read_landmarks_text(shared_data / EXPECTED / "thumb_up_landmarks.pbtxt")
-    name, score = seed002.classify_points(hand.points)
+    name, score = literal.classify_points(hand.points)
     assert name == "ok_go"
     assert 0.0 < score < 0.5
 
 
-@pytest.mark.parametrize("rule", ["seed002", "angles"])
+@pytest.mark.parametrize("rule", ["seed002", "angles", "angles_3d"])
 def test_mediapipe_expected_hands_give_the_seed_gestures(
-    shared_data: Path, seed002: FingerCodeRecognizer, rule: Literal["seed002", "angles"]
+    shared_data: Path, seed002: FingerCodeRecognizer, rule: Literal["seed002", "angles", "angles_3d"]
 ) -> None:
     recognizer = FingerCodeRecognizer(seed002.table, rule=rule, sided=seed002.sided)
     golden = {
@@ -141,12 +142,51 @@ def test_mediapipe_expected_hands_give_the_seed_gestures(
         "pointing_up_landmarks.pbtxt": "attention",
         "pointing_up_rotated_landmarks.pbtxt": "attention_left",
         "expected_right_up_hand_rotated_landmarks.prototxt": "stop",
-        # 00000 by the angle rule is not in the table; the seed rule misreads it as 01100.
-        "fist_landmarks.pbtxt": NOTHING if rule == "angles" else "peace",
+        # 00000 by the angle rules is not in the table; the seed rule misreads it as 01100.
+        "fist_landmarks.pbtxt": "peace" if rule == "seed002" else NOTHING,
     }
     for name, gesture in golden.items():
         (hand,) = read_landmarks_text(shared_data / EXPECTED / name)
         assert recognizer.classify_points(hand.points, handedness=hand.handedness)[0] == gesture, name
+
+
+#: MediaPipe's expected landmarks on its real test photos → the code the hand shows.
+EXPECTED_CODES = {
+    "thumb_up_landmarks.pbtxt": "10000",
+    "thumb_up_rotated_landmarks.pbtxt": "10000",
+    "fist_landmarks.pbtxt": "00000",
+    "victory_landmarks.pbtxt": "01100",
+    "pointing_up_landmarks.pbtxt": "01000",
+    "pointing_up_rotated_landmarks.pbtxt": "01000",
+    "expected_right_up_hand_landmarks.prototxt": "11111",
+    "expected_left_down_hand_landmarks.prototxt": "11111",
+}
+
+
+@pytest.mark.parametrize("name", EXPECTED_CODES)
+def test_the_shipped_default_table_reads_mediapipes_expected_hands_right(
+    shared_data: Path, seed002: FingerCodeRecognizer, name: str
+) -> None:
+    (hand,) = read_landmarks_text(shared_data / EXPECTED / name)
+    (gesture,) = seed002.recognize(hand, 0.0)
+    assert gesture.payload["code"] == EXPECTED_CODES[name]
+
+
+def test_the_seeds_literal_rule_is_one_table_name_away_with_the_same_codes_and_teleop(
+    shared_data: Path, seed002: FingerCodeRecognizer
+) -> None:
+    from wigwag.control import TeleopProfile
+
+    literal = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002_literal"))
+    assert literal.rule == "seed002"
+    assert (literal.table, literal.sided) == (seed002.table, seed002.sided)
+    profiles = [TeleopProfile.load(resolve_config("teleop", n)) for n in ("seed002", "seed002_literal")]
+    assert profiles[0] == profiles[1]
+    # The seed's own answer on MediaPipe's fist: its curled index and middle tips lie past
+    # the hand width, so 01100, peace.
+    (fist,) = read_landmarks_text(shared_data / EXPECTED / "fist_landmarks.pbtxt")
+    (gesture,) = literal.recognize(fist, 0.0)
+    assert (gesture.name, gesture.payload["code"]) == ("peace", "01100")
 
 
 def test_recognize_gives_one_gesture_with_code_states_and_side(seed002: FingerCodeRecognizer) -> None:
@@ -198,33 +238,48 @@ def test_an_unknown_key_and_an_unknown_rule_are_rejected(tmp_path: Path) -> None
     assert "codes.yaml:5: codes[0].side: unknown key 'side' (did you mean 'sides'?)" in str(err.value)
 
 
+def _assert_same_answer(recognizer: FingerCodeRecognizer, got: tuple, expected: tuple) -> None:
+    """The seed rule's Python path gives numpy's bits; angles_3d's sums its three
+    coordinates in another order, so its margins may differ in the last bits."""
+    assert (got[0], got[3]) == (expected[0], expected[3])
+    if recognizer.rule == "seed002":
+        assert got[1] == expected[1]
+        np.testing.assert_array_equal(got[2], expected[2])
+    else:
+        assert got[1] == pytest.approx(expected[1], rel=1e-12, abs=1e-12)
+        np.testing.assert_allclose(got[2], expected[2], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("table", ["seed002", "seed002_literal"])
 @pytest.mark.parametrize("mirrored", [False, True])
-def test_one_hand_in_python_floats_answers_as_the_numpy_rule_bit_for_bit(
-    shared_data: Path, mirrored: bool
+def test_one_hand_in_python_floats_answers_as_the_numpy_rule(
+    shared_data: Path, mirrored: bool, table: str
 ) -> None:
-    # A live frame's hand (21, 3) takes the Python path; (21, 2) still takes numpy's.
-    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002"), mirrored=mirrored)
-    table = np.loadtxt(shared_data / "hand_landmarks/kazuhito/keypoint.csv", delimiter=",")[::5, 1:]
-    hands = np.concatenate([table.reshape(-1, 21, 2), np.zeros((len(table), 21, 1))], axis=-1)
+    # A live frame's hand (21, 3) takes the Python path; the numpy rule is its reference.
+    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", table), mirrored=mirrored)
+    rows = np.loadtxt(shared_data / "hand_landmarks/kazuhito/keypoint.csv", delimiter=",")[::5, 1:]
     rng = np.random.default_rng(3)
+    hands = np.concatenate([rows.reshape(-1, 21, 2), rng.normal(0, 0.05, (len(rows), 21, 1))], axis=-1)
     odd = hands[:300].copy()
     odd[::3, rng.integers(0, 21)] = np.nan  # a missing landmark: nothing
     odd[1::7, 6] = odd[1::7, 10]  # index and pinky PIP together: zero width
+    odd[2::7, 0] = odd[2::7, 9]  # the wrist on the middle MCP: no palm size
     hands = np.concatenate([hands, odd, rng.random((300, 21, 3))])
     answers = set()
     for hand in hands:
-        name, score, margins, side = recognizer._one(hand)
-        expected = recognizer._one(hand[:, :2])
-        assert (name, score, side) == (expected[0], expected[1], expected[3])
-        np.testing.assert_array_equal(margins, expected[2])
-        answers.add(name)
+        got = recognizer._one(hand)
+        _assert_same_answer(recognizer, got, recognizer._answer_numpy(hand))
+        answers.add(got[0])
     assert NOTHING in answers and len(answers) >= 4  # the comparison covered real gestures
 
 
-def test_a_skeletons_finger_code_in_python_floats_is_that_of_its_hand_points(shared_data: Path) -> None:
+@pytest.mark.parametrize("table", ["seed002", "seed002_literal"])
+def test_a_skeletons_finger_code_in_python_floats_is_that_of_its_hand_points(
+    shared_data: Path, table: str
+) -> None:
     from wigwag.features.hand import hand_points, hand_rows
 
-    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", "seed002"))
+    recognizer = FingerCodeRecognizer.load(resolve_config("finger_codes", table))
     table = np.loadtxt(shared_data / "hand_landmarks/kazuhito/keypoint.csv", delimiter=",")[::7, 1:]
     rng = np.random.default_rng(4)
     answers = set()
@@ -233,7 +288,9 @@ def test_a_skeletons_finger_code_in_python_floats_is_that_of_its_hand_points(sha
         points[rng.random(21) < 0.02] = np.nan
         hand = Skeleton(layout=MP_HAND21, points=points, scores=np.ones(21), image_size=size)
         np.testing.assert_array_equal(np.array(hand_rows(hand)), hand_points(hand))
-        answer = recognizer.classify_skeleton(hand)
-        assert answer == recognizer.classify_points(hand_points(hand)[:, :2])  # numpy's rule
-        answers.add(answer[0])
+        name, score = recognizer.classify_skeleton(hand)
+        expected = recognizer._answer_numpy(hand_points(hand))
+        assert name == expected[0]
+        assert score == pytest.approx(expected[1], rel=1e-12, abs=1e-12)
+        answers.add(name)
     assert NOTHING in answers and len(answers) >= 4

@@ -10,7 +10,8 @@ Two families:
 - descriptors for classifiers: seed 001's Takahashi vector and a scale- and
   rotation-free shape vector, combined by name through :data:`FEATURE_SETS`;
 - finger states for seed 002's finger codes ("10000" is thumb open, the rest closed),
-  by the seed's own distance rules or by joint bend angles.
+  by the seed's own distance rules or by joint bend angles, in the image plane or with
+  MediaPipe's relative depth (``angles_3d``).
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ __all__ = [
     "FINGERS",
     "SHAPE_FEATURE_NAMES",
     "FeatureSet",
+    "FingerRule",
     "angle_margins_from_shape",
+    "angles_3d_margins_of_one",
     "feature_vector",
     "finger_code",
     "finger_margins",
@@ -93,6 +96,10 @@ ANGLE_THRESHOLDS: dict[str, float] = {
     "thumb_bend": math.radians(60.0),
     "thumb_reach": 0.25,
 }
+
+
+#: The finger-state rules of :func:`finger_margins`.
+FingerRule = Literal["seed002", "angles", "angles_3d"]
 
 
 class FeatureSet(Protocol):
@@ -307,7 +314,7 @@ def feature_vector(
     return np.concatenate(parts, axis=-1)
 
 
-def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "seed002") -> np.ndarray:
+def finger_margins(points: np.ndarray, *, rule: FingerRule = "seed002") -> np.ndarray:
     """How clearly each finger is open (..., 5), thumb first: > 0 open, < 0 closed, NaN unknown.
 
     Margins are dimensionless, so that 0.2 means "20 % past the threshold" for every finger.
@@ -318,13 +325,22 @@ def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "
     tip is further from the middle finger's PIP than from its own MCP; margin = the ratio
     of those distances − 1. Distances alone make the rule rotation-free, but a fist seen
     from the front has its curled tips about a hand width from the wrist, so it often reads
-    as open fingers.
+    as open fingers, and a curled index of a thumbs-up as open (``11000``).
 
     ``angles``: a finger is open when nearly straight, its PIP + DIP bend below
     ``ANGLE_THRESHOLDS["finger_bend"]``; margin = 1 − bend / threshold. The thumb is open
     when its MCP + IP bend is below ``thumb_bend`` and its tip reaches ``thumb_reach`` palm
-    sizes from the index MCP; margin = the smaller of the two relative margins.
+    sizes from the index MCP; margin = the smaller of the two relative margins. In the
+    image plane (z ignored).
+
+    ``angles_3d``: the ``angles`` rule with the same limits, its bends, reach and palm size
+    measured in x, y and z (MediaPipe's relative depth, in x's units: what
+    :func:`hand_points` gives). A thumb held out towards the camera, whose tip the image
+    shows over the index MCP, is open by it and closed by ``angles``. Points without z
+    (..., 21, 2) get the ``angles`` answer.
     """
+    if rule == "angles_3d":
+        return _angle_margins_3d(_xyz(points))
     xy = _xy(points)
     if rule == "seed002":
         width = _distance(xy, _INDEX_PIP, _PINKY_PIP)[..., None]
@@ -338,7 +354,55 @@ def finger_margins(points: np.ndarray, *, rule: Literal["seed002", "angles"] = "
         return np.concatenate([thumb[..., None], fingers], axis=-1)
     if rule == "angles":
         return angle_margins_from_shape(hand_shape_features(xy))
-    raise ValueError(f"unknown finger-state rule {rule!r}; known: seed002, angles")
+    raise ValueError(f"unknown finger-state rule {rule!r}; known: seed002, angles, angles_3d")
+
+
+def _xyz(points: np.ndarray) -> np.ndarray:
+    xyz = np.asarray(points, dtype=float)
+    if xyz.ndim < 2 or xyz.shape[-2] != len(MP_HAND21) or xyz.shape[-1] not in (2, 3):
+        raise ValueError(f"hand landmarks must be (..., {len(MP_HAND21)}, 2 or 3), got {xyz.shape}")
+    return xyz
+
+
+def _angle_margins_3d(points: np.ndarray) -> np.ndarray:
+    """The ``angles_3d`` margins (..., 5) of landmarks (..., 21, 2 or 3)."""
+    chains = points[..., np.array(_CHAINS), :]  # (..., 5, 5, D)
+    segments = chains[..., 1:, :] - chains[..., :-1, :]
+    # The two outer joints of each chain: PIP and DIP of a finger, MCP and IP of the thumb.
+    u, v = segments[..., 1:3, :], segments[..., 2:4, :]
+    turn = _norm(np.cross(u, v)) if points.shape[-1] == 3 else np.abs(_cross(u, v))
+    bend = np.arctan2(turn, (u * v).sum(axis=-1)).sum(axis=-1)  # (..., 5)
+    margins: np.ndarray = 1.0 - bend / _BEND_LIMITS
+    palm = _norm(points[..., _MIDDLE_MCP, :] - points[..., _WRIST, :])
+    reach = _per_palm(_norm(points[..., _TIPS[0], :] - points[..., _INDEX_MCP, :]), palm)
+    margins[..., 0] = np.minimum(margins[..., 0], reach / ANGLE_THRESHOLDS["thumb_reach"] - 1.0)
+    return margins
+
+
+def angles_3d_margins_of_one(rows: list[list[float]]) -> list[float]:
+    """:func:`finger_margins` (``rule="angles_3d"``) of one hand given as Python rows
+    (21 of x, y, z), over Python floats: a live frame's finger code without a dozen numpy
+    calls on 21 points. Equal to the numpy rule up to rounding (the last bit or two)."""
+    margins = []
+    for finger, (_, a, b, c, d) in enumerate(_CHAINS):
+        bend = 0.0
+        for p, q, r in ((a, b, c), (b, c, d)):
+            ux, uy, uz = rows[q][0] - rows[p][0], rows[q][1] - rows[p][1], rows[q][2] - rows[p][2]
+            vx, vy, vz = rows[r][0] - rows[q][0], rows[r][1] - rows[q][1], rows[r][2] - rows[q][2]
+            cx, cy, cz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            bend += math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ux * vx + uy * vy + uz * vz)
+        margins.append(1.0 - bend / _BEND_LIMIT_LIST[finger])
+
+    def distance(i: int, j: int) -> float:
+        dx, dy, dz = rows[i][0] - rows[j][0], rows[i][1] - rows[j][1], rows[i][2] - rows[j][2]
+        return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+    palm = distance(_MIDDLE_MCP, _WRIST)
+    reach = distance(_TIPS[0], _INDEX_MCP) / palm if palm > 0 else math.nan
+    thumb = reach / ANGLE_THRESHOLDS["thumb_reach"] - 1.0
+    # min() would keep a margin over NaN; NaN, unknown, must win as np.minimum lets it.
+    margins[0] = math.nan if thumb != thumb or margins[0] != margins[0] else min(margins[0], thumb)
+    return margins
 
 
 def seed002_margins_of_one(rows: list[list[float]]) -> list[float]:
@@ -372,9 +436,8 @@ def angle_margins_from_shape(shape: np.ndarray) -> np.ndarray:
 
 
 # Per finger, the bend its two outer joints may add up to while it still counts as open.
-_BEND_LIMITS = np.array(
-    [ANGLE_THRESHOLDS["thumb_bend"]] + [ANGLE_THRESHOLDS["finger_bend"]] * (len(FINGERS) - 1)
-)
+_BEND_LIMIT_LIST = [ANGLE_THRESHOLDS["thumb_bend"]] + [ANGLE_THRESHOLDS["finger_bend"]] * (len(FINGERS) - 1)
+_BEND_LIMITS = np.array(_BEND_LIMIT_LIST)
 
 
 def states_from_margins(margins: np.ndarray) -> np.ndarray:

@@ -6,19 +6,27 @@ become ``<name>_left`` / ``<name>_right`` when the index fingertip is the hand's
 point sideways (seed 002's "Left" and "Right" variants of "Attention"), on the person's
 own side (see :func:`wigwag.features.hand.pointing_side`). Codes not in the table, and
 hands with a missing landmark, answer "nothing".
+
+Three rules decide open or closed (:func:`wigwag.features.hand.finger_margins`):
+``angles_3d`` (bend angles with MediaPipe's depth; the shipped ``seed002`` table's),
+``angles`` (the same in the image plane) and ``seed002`` (the seed's own distances; the
+shipped ``seed002_literal`` table's). On real photos and videos by others the seed's rule
+reads a thumbs-up's curled index as open and a fist as two fingers (docs/hands.md).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from wigwag.config import load_model
 from wigwag.features.hand import (
+    FingerRule,
+    angles_3d_margins_of_one,
     finger_code,
     finger_margins,
     hand_points,
@@ -38,7 +46,9 @@ BORDERLINE = 0.2
 
 _INDEX_TIP = MP_HAND21.index("index_finger_tip")
 
-Rule = Literal["seed002", "angles"]
+Rule = FingerRule
+#: The rules that read one live hand over Python floats (each with its numpy form as reference).
+_SCALAR_RULES = {"seed002": seed002_margins_of_one, "angles_3d": angles_3d_margins_of_one}
 
 
 class FingerCodeEntry(BaseModel):
@@ -75,7 +85,9 @@ class FingerCodeFile(BaseModel):
 
     description: str | None = None
     rule: Rule = Field(
-        default="seed002", description="Finger states by seed 002's distances or by bend angles."
+        default="angles_3d",
+        description="Finger states by seed 002's distances (seed002), or by bend angles in the "
+        "image (angles) or with MediaPipe's depth (angles_3d).",
     )
     codes: list[FingerCodeEntry] = Field(min_length=1)
 
@@ -105,7 +117,7 @@ class FingerCodeRecognizer:
         self,
         table: Mapping[str, str],
         *,
-        rule: Rule = "seed002",
+        rule: Rule = "angles_3d",
         sided: Sequence[str] = (),
         mirrored: bool = False,
         source: str | None = None,
@@ -144,11 +156,15 @@ class FingerCodeRecognizer:
 
     def _one(self, points: np.ndarray) -> tuple[str, float, np.ndarray, str | None]:
         """(name, score, finger margins, pointing side) for one hand (21, D)."""
-        if self.rule == "seed002" and points.shape == (len(MP_HAND21), 3):
+        if self.rule in _SCALAR_RULES and points.shape == (len(MP_HAND21), 3):
             # Over Python floats (a live frame's hand): the same answers, margins and
             # scores, without a dozen numpy calls on 21 points.
             name, score, rows_margins, pointing = self._answer_rows(points.tolist())
             return name, score, np.array(rows_margins), pointing
+        return self._answer_numpy(points)
+
+    def _answer_numpy(self, points: np.ndarray) -> tuple[str, float, np.ndarray, str | None]:
+        """:meth:`_one` by the numpy rules: the reference of :meth:`_answer_rows`."""
         margins = finger_margins(points, rule=self.rule)
         code = finger_code(states_from_margins(margins))
         side = pointing_side(points, mirrored=self.mirrored)
@@ -161,8 +177,8 @@ class FingerCodeRecognizer:
         return gesture, score, margins, side
 
     def _answer_rows(self, rows: list[list[float]]) -> tuple[str, float, list[float], str | None]:
-        """:meth:`_one` for the seed002 rule, over one hand's rows of Python floats."""
-        margins = seed002_margins_of_one(rows)
+        """:meth:`_one` for a rule of :data:`_SCALAR_RULES`, over one hand's rows of Python floats."""
+        margins = _SCALAR_RULES[self.rule](rows)
         side = None
         if not any(x != x or y != y for x, y, _ in rows):  # pointing_side: None if any is NaN
             xs = [x for x, _, _ in rows]
@@ -203,8 +219,8 @@ class FingerCodeRecognizer:
 
     def classify_skeleton(self, skeleton: Skeleton) -> tuple[str, float]:
         """:meth:`classify_points` of an MP_HAND21 skeleton's :func:`hand_points`; with the
-        seed002 rule over Python floats, without a numpy call (a live frame's hand)."""
-        if self.rule == "seed002":
+        seed002 and angles_3d rules over Python floats, without a numpy call (a live frame's hand)."""
+        if self.rule in _SCALAR_RULES:
             name, score, _, _ = self._answer_rows(hand_rows(skeleton))
             return name, score
         return self.classify_points(hand_points(skeleton))

@@ -79,6 +79,9 @@ class SourceBase:
     fps: float | None
     live: bool = False
     keypoints: bool = False
+    #: Frames are unrelated still photos (an image, a folder of them), so an estimator must
+    #: not track from one to the next; a source without this attribute is not.
+    stills: bool = False
     #: How many frames the source will give, when it knows (a file, a folder, a bag);
     #: None for a camera. For progress bars only: the source may end sooner.
     frame_count: int | None = None
@@ -123,6 +126,7 @@ class PacedSource(SourceBase):
         self.name = source.name
         self.fps = source.fps
         self.keypoints = source.keypoints
+        self.stills = bool(getattr(source, "stills", False))
         self.frame_count = getattr(source, "frame_count", None)
         #: The source being paced.
         self.source = source

@@ -26,8 +26,11 @@ class ImageFolderSource(SourceBase):
     An image that cannot be decoded, or whose header declares more than
     :data:`~wigwag.image_files.MAX_IMAGE_PIXELS` pixels (checked before decoding), is
     skipped with a warning; its position still counts, so t stays tied to the file it
-    belongs to.
+    belongs to. The images are taken as unrelated photos (``stills``): ``wigwag run``
+    reads each on its own, without tracking.
     """
+
+    stills = True
 
     def __init__(
         self,

@@ -2,13 +2,16 @@
 # finger in the order thumb, index, middle, ring, pinky; 1 is open, 0 closed, so "10000"
 # is a thumb up and "01100" two fingers. Quote every code: YAML reads an unquoted 01000 as
 # a number. Codes not listed (a fist, 00000, among them) answer "nothing".
-# rule: seed002 decides open/closed by the seed's distances (tip to wrist against the hand
-# width; the thumb by its own rule); angles by joint bend angles, sturdier on fists.
+# rule: angles_3d decides open/closed by joint bend angles with MediaPipe's depth (a finger
+# is open when nearly straight); angles by the same in the image plane; seed002 by the
+# seed's own distances (tip to wrist against the hand width; the thumb by its own rule),
+# which misreads a thumbs-up's curled index as open (11000, scroll) and a fist as 01100:
+# finger_codes/seed002_literal is this table with rule: seed002. Figures: docs/hands.md.
 # sides: true turns the gesture into <name>_left / <name>_right when the index fingertip
 # is the hand's extreme point sideways; left and right are the operator's own.
 description: >-
   Seed 002's static hand gestures from open/closed finger codes.
-rule: seed002
+rule: angles_3d
 codes:
   - code: "11111"
     gesture: stop

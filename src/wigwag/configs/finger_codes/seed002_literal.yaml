@@ -1,0 +1,33 @@
+# Seed 002's finger codes (Kapanzha et al., section 3.3) read by the seed's own rule as
+# written: the table of finger_codes/seed002 with rule: seed002 instead of angles_3d.
+# A finger (index..little) is open when its tip is further from the wrist than the hand
+# width (index PIP to little PIP); the thumb when its tip is further from the middle
+# finger's PIP than from its own MCP. On real photos and videos by others this reads a
+# thumbs-up's curled index as open (11000, scroll) and a fist as 01100 (peace); the
+# figures are in docs/hands.md. Codes not listed answer "nothing"; quote every code.
+description: >-
+  Seed 002's static hand gestures from open/closed finger codes, by the seed's own rule.
+rule: seed002
+codes:
+  - code: "11111"
+    gesture: stop
+    meaning: all fingers open
+  - code: "10000"
+    gesture: ok_go
+    meaning: thumb up ("Ok, go!")
+  - code: "11000"
+    gesture: scroll
+    meaning: thumb and index open
+  - code: "10001"
+    gesture: phone
+    meaning: thumb and little finger open
+  - code: "01000"
+    gesture: attention
+    meaning: index open; pointing sideways gives attention_left / attention_right (the seed's Left, Right)
+    sides: true
+  - code: "01100"
+    gesture: peace
+    meaning: index and middle open
+  - code: "01001"
+    gesture: rock
+    meaning: index and little finger open

@@ -1,0 +1,13 @@
+# The teleop profile of finger_codes/seed002_literal: the same as teleop/seed002, which
+# wigwag run picks by the finger-code table's name (tests check the two stay equal).
+description: >-
+  Seed 002's finger codes steer the robot: an open hand stops, a thumbs-up goes, the index
+  finger pointing sideways turns. The other codes (scroll, phone, peace, rock, attention)
+  are recognised but move nothing.
+deadman_timeout: 0.5
+limits: {max_linear: 0.5, max_angular: 1.2, max_linear_accel: 0.8, max_angular_accel: 2.5}
+mappings:
+  stop: stop
+  ok_go: {linear: 0.25}
+  attention_left: {angular: 0.7}    # index finger pointing to the operator's left
+  attention_right: {angular: -0.7}  # ... and to the right
