@@ -56,6 +56,7 @@ fuzz: $(STAMP)
 evaluate: $(STAMP)
 	$(PY) benchmarks/eval_body_poses.py
 	$(PY) benchmarks/eval_hands.py
+	$(PY) benchmarks/eval_finger_codes.py
 	$(PY) benchmarks/eval_open_set.py
 	$(PY) benchmarks/eval_sequences.py
 

@@ -21,8 +21,9 @@ wigwag is ``wigwag run --source VIDEO --hands seed002 --robot log`` in process, 
 Both loops time their frame loop only (the MediaPipe graph, the model and the pipeline
 are built before the clock starts) and run in this process, interleaved A B A B … for
 each video, so a machine loaded by other work slows both alike: the ratio of each pair is
-what counts, and the table gives medians. wigwag's hands default is the peer's
-palm-detection threshold, 0.7; a third run per pair is wigwag with its former 0.5, to
+what counts, and the table gives medians. wigwag's hands default is MediaPipe's
+palm-detection threshold, 0.5 (the peer's 0.7 missed hands in real photos: issue 23,
+benchmarks/eval_hand_detection.py); a third run per pair is wigwag with the peer's 0.7, to
 show that setting's share; the goal is judged on wigwag's defaults. Beside
 frames per second (wall clock) the table gives CPU time per frame (``time.process_time``:
 every thread of the process, MediaPipe's included), which other work on the machine
@@ -62,6 +63,7 @@ PAIRS = 7
 QUICK_FRAMES = 10
 BARE_REPEATS = 3
 GOAL = 1.0
+PEER_THRESHOLD = 0.7
 
 console = Console(width=120)  # the table is wider than a pipe's default 80 columns
 
@@ -156,13 +158,13 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
     }
 
 
-def run_wigwag(video: Path, frames: int | None, *, former_threshold: bool = False) -> dict[str, Any]:
+def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
-    second of its frame loop. ``former_threshold``: with wigwag's former palm-detection
-    threshold (``--min-detection-confidence 0.5`` instead of 0.7, the peer's), to tell that setting's
+    second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
+    (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
     share of the difference."""
     with open_source(str(video)) as source:
-        options = {"min_detection_confidence": 0.5} if former_threshold else {}
+        options = {"min_detection_confidence": PEER_THRESHOLD} if peer_threshold else {}
         pipeline = build_pipeline(source, hands=HANDS, robot="log", **options)
         started, cpu = time.perf_counter(), time.process_time()
         summary = pipeline.run(max_frames=frames)
@@ -212,17 +214,17 @@ def bench_video(
     for _ in range(pairs):
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
-        former = run_wigwag(video, frames, former_threshold=True)
+        at_peers = run_wigwag(video, frames, peer_threshold=True)
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
         runs.append(
             {
                 "peer": peer,
                 "wigwag": ours,
-                "wigwag_threshold_05": former,
+                "wigwag_threshold_07": at_peers,
                 "ratio": ours["fps"] / peer["fps"],
                 "cpu_ratio": cpu_ratio,
-                "ratio_threshold_05": former["fps"] / peer["fps"],
-                "cpu_ratio_threshold_05": peer["cpu_ms_per_frame"] / former["cpu_ms_per_frame"],
+                "ratio_threshold_07": at_peers["fps"] / peer["fps"],
+                "cpu_ratio_threshold_07": peer["cpu_ms_per_frame"] / at_peers["cpu_ms_per_frame"],
             }
         )
     return {
@@ -234,12 +236,12 @@ def bench_video(
         "peer_cpu_ms": statistics.median(r["peer"]["cpu_ms_per_frame"] for r in runs),
         "wigwag_cpu_ms": statistics.median(r["wigwag"]["cpu_ms_per_frame"] for r in runs),
         "cpu_ratio": statistics.median(r["cpu_ratio"] for r in runs),
-        "ratio_threshold_05": statistics.median(r["ratio_threshold_05"] for r in runs),
-        "cpu_ratio_threshold_05": statistics.median(r["cpu_ratio_threshold_05"] for r in runs),
+        "ratio_threshold_07": statistics.median(r["ratio_threshold_07"] for r in runs),
+        "cpu_ratio_threshold_07": statistics.median(r["cpu_ratio_threshold_07"] for r in runs),
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
-        "wigwag_answers_threshold_05": runs[0]["wigwag_threshold_05"]["gesture_frames"],
+        "wigwag_answers_threshold_07": runs[0]["wigwag_threshold_07"]["gesture_frames"],
         "bare": bare_hands(video, frames),
         "runs": runs,
     }
@@ -262,10 +264,10 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         "Kazuhito00-style loop, CPU ms/frame": lambda r: f"{r['peer_cpu_ms']:.1f}",
         "wigwag, CPU ms/frame": lambda r: f"{r['wigwag_cpu_ms']:.1f}",
         "CPU ratio peer / wigwag (median of pairs)": lambda r: f"{r['cpu_ratio']:.2f}",
-        "wigwag with its former detection threshold 0.5: ratio": lambda r: f"{r['ratio_threshold_05']:.2f}",
-        "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_05']:.2f}",
-        "frames per answer, 0.7": lambda r: _answers(r["wigwag_answers"]),
-        "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers_threshold_05"]),
+        "wigwag with the peer's detection threshold 0.7: ratio": lambda r: f"{r['ratio_threshold_07']:.2f}",
+        "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
+        "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers"]),
+        "frames per answer, 0.7": lambda r: _answers(r["wigwag_answers_threshold_07"]),
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",

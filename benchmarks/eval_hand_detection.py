@@ -163,10 +163,15 @@ def evaluate(quick: bool, repeats: int) -> dict[str, Any]:
         "default_detection": HANDS_DETECTION,
         "default_tracking": TRACKING,
         "sources": sources,
-        "hand_photos": {
-            label: sum(sources[name]["settings"][label]["found"] for name in HAND_PHOTOS)
-            for label in sources[HAND_PHOTOS[0]]["settings"]
-        },
+        "hand_photos": [
+            {
+                "setting": setting.label,
+                "detection": setting.detection,
+                "static": setting.static,
+                "found": sum(sources[name]["settings"][setting.label]["found"] for name in HAND_PHOTOS),
+            }
+            for setting in settings_for("photos")
+        ],
         "hand_photo_count": sum(sources[name]["frames"] for name in HAND_PHOTOS),
     }
 
@@ -205,8 +210,8 @@ def print_report(report: dict[str, Any]) -> None:
                 f"   missed: {shown or '-'}"
             )
     print(f"\nphotos holding a hand ({report['hand_photo_count']}): found")
-    for label, found in report["hand_photos"].items():
-        print(f"  {label:<38} {found}")
+    for row in report["hand_photos"]:
+        print(f"  {row['setting']:<38} {row['found']}")
 
 
 def main() -> int:

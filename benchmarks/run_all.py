@@ -51,6 +51,7 @@ BENCHES = (
     Bench("startup", "bench_startup.py"),
     Bench("hands_peer", "bench_hands_peer.py"),
     Bench("hands", "bench_hands.py"),
+    Bench("hand_detection", "eval_hand_detection.py"),
     Bench("templates", "bench_templates.py"),
     Bench("sequences", "bench_sequences.py"),
     Bench("dtw", "bench_dtw.py"),
@@ -153,6 +154,24 @@ def _hands_peer_rows(r: dict[str, Any]) -> list[Row]:
     return rows
 
 
+def _hand_detection_rows(r: dict[str, Any]) -> list[Row]:
+    # Photos as wigwag reads them: each on its own (static image mode).
+    found = {row["detection"]: row["found"] for row in r["hand_photos"] if row["static"]}
+    default = r["default_detection"]
+    other = next(d for d in found if d != default)
+    count = r["hand_photo_count"]
+    return [
+        Row(
+            "real photos holding a hand: hand found",
+            f"{found[default]} / {count} at {default:g}",
+            f"{found[other]} / {count} at {other:g}",
+            None,
+            f"≥ {other:g}'s on every source",
+            r["default_finds_most"],
+        )
+    ]
+
+
 def _templates_rows(r: dict[str, Any]) -> list[Row]:
     frame = r["one_frame"]
     rows = [
@@ -246,6 +265,7 @@ def _dds_rows(r: dict[str, Any]) -> list[Row]:
 #: Benchmark name -> the rows it gives the table (benchmarks without one only must run).
 ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "hands_peer": _hands_peer_rows,
+    "hand_detection": _hand_detection_rows,
     "startup": _startup_rows,
     "pipeline": _pipeline_rows,
     "templates": _templates_rows,

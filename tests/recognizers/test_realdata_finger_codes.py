@@ -78,3 +78,14 @@ def test_a_thumb_held_out_towards_the_camera_is_open_only_with_depth(
         for rule in ("angles", "angles_3d")
     }
     assert codes == {"angles": "01111", "angles_3d": "11111"}
+
+
+def test_the_overlay_shows_the_code_the_table_answered_from(
+    shared_data: Path, estimator: MediaPipeHands
+) -> None:
+    from wigwag.recognizers.hands import HandGestureRecognizer
+
+    hand = _hand(shared_data, "videos/open_hand.mp4#100", estimator)
+    (gesture,) = HandGestureRecognizer.from_spec("seed002", describe=True).recognize([hand], hand, 0.0)
+    assert (gesture.name, gesture.payload["code"]) == ("stop", "11111")
+    assert "11111" in str(gesture.payload["note"])

@@ -16,6 +16,7 @@ from wigwag.config import resolve_config
 from wigwag.features.hand import (
     angle_margins_from_shape,
     finger_code,
+    finger_margins,
     hand_points,
     hand_shape_features,
     states_from_margins,
@@ -121,12 +122,21 @@ class HandGestureRecognizer:
             side = hand.handedness or "?"
             payload: dict[str, object] = {"side": side}
             if self.describe and shape is not None:
-                code = finger_code(states_from_margins(angle_margins_from_shape(shape[i])))
+                code = self._overlay_code(hand, shape[i])
                 ranked = ", ".join(f"{n} {p:.2f}" for n, p in top)
                 payload |= {"code": code or "?????", "top": top, "note": f"{side} hand {code}: {ranked}"}
             score = score if name != NOTHING else 0.0
             gestures.append(Gesture(name=name, score=score, t=t, recognizer=self.name, payload=payload))
         return gestures
+
+    def _overlay_code(self, hand: Skeleton, shape: np.ndarray) -> str | None:
+        """The finger code the overlay shows: a finger-code table's by its own rule (so it
+        matches the answer), else the plane angle rule's from the shape features."""
+        if isinstance(self.classifier, FingerCodeRecognizer):
+            margins = finger_margins(hand_points(hand), rule=self.classifier.rule)
+        else:
+            margins = angle_margins_from_shape(shape)
+        return finger_code(states_from_margins(margins))
 
     def _classify(
         self, hands: list[Skeleton], points: np.ndarray | None, shape: np.ndarray | None
