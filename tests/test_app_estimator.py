@@ -122,3 +122,20 @@ def test_the_pose_detection_threshold_defaults_to_mediapipes(monkeypatch: pytest
         estimator = estimator_stage(spec, IMAGES)
         estimator.close()
         assert seen["min_detection_confidence"] == expected
+
+
+class _Photos(_Images):
+    """Stands for a source of unrelated still photos (an image folder)."""
+
+    stills = True
+
+
+@pytest.mark.parametrize("solution", ["hands", "pose"])
+def test_still_photos_are_read_one_by_one_and_video_frames_tracked(
+    monkeypatch: pytest.MonkeyPatch, solution: str
+) -> None:
+    seen = _options_given(monkeypatch, solution)
+    spec = PipelineSpec().replace(estimator=solution)
+    for source, static in ((cast(Source, _Photos()), True), (IMAGES, False)):
+        estimator_stage(spec, source).close()
+        assert seen["static_image_mode"] is static
