@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs bench bench-quick soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs cli-reference bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,11 @@ pytest: $(STAMP)
 # a docstring griffe cannot read) fails the build. Material's end-of-life banner is silenced.
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+
+# docs/cli.md's command reference, written anew from the program's --help (committed, so it
+# reads on GitHub; the tests and `make docs` fail when it no longer matches the program).
+cli-reference: $(STAMP)
+	$(PY) docs/hooks/cli_reference.py
 
 test: lint typecheck pytest docs bench-quick
 

@@ -13,9 +13,15 @@ theme:
   features:
     - content.code.copy
     - navigation.sections
+    # A section's first page, when it is an index.md (api/index.md), is the section's own page.
+    - navigation.indexes
 
 hooks:
   - docs/hooks/cli_reference.py
+
+# Long lines in code blocks wrap (drawings marked .no-wrap scroll instead).
+extra_css:
+  - stylesheets/extra.css
 
 markdown_extensions:
   - admonition
@@ -23,6 +29,9 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
+  # Each line of a code block in its own span, so a wrapped line can hang (extra.css).
+  - pymdownx.highlight:
+      line_spans: __span
   - pymdownx.superfences
 
 plugins:
@@ -91,6 +100,7 @@ nav:
       - Architecture: architecture.md
       - Layout: layout.md
       - API:
+          - api/index.md
           - Data model: api/types.md
           - Skeletons: api/skeletons.md
           - Config: api/config.md

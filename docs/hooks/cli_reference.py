@@ -1,19 +1,29 @@
-"""MkDocs hook: the CLI reference page (docs/cli.md) is written from the typer app at build time.
+"""The command reference (docs/cli.md), written from the typer app into the committed page.
 
-docs/cli.md holds a marker line; this hook replaces it with ``wigwag --help`` and the help
-of every command and subcommand, so the page cannot go stale. Run by ``mkdocs build``
-through ``hooks:`` in mkdocs.yml; ``tests/test_docs.py`` checks that every command appears.
+docs/cli.md holds the help of ``wigwag`` and of every command and subcommand between two
+marker lines, so the page reads on GitHub as on the site. ``make cli-reference`` (this file
+run as a script) rewrites that part from the program. As an MkDocs hook (``hooks:`` in
+mkdocs.yml) it warns when the committed page differs from what the program prints, which
+fails ``mkdocs build --strict``; ``tests/test_docs.py`` checks the same, so the page cannot
+drift from the program.
 """
 
 from __future__ import annotations
 
+import logging
 import os
+import sys
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
-MARKER = "<!-- wigwag-cli-reference -->"
-# Wide enough for the option tables, narrow enough for a page.
-WIDTH = "100"
+START = "<!-- wigwag-cli-reference:start -->"
+END = "<!-- wigwag-cli-reference:end -->"
+PAGE = Path(__file__).resolve().parents[1] / "cli.md"
+# What a terminal shows, and what fits the site's text column at desktop widths (about 80
+# characters of code at Material's sizes): a wider table runs past the column's right edge.
+WIDTH = "80"
+log = logging.getLogger("mkdocs.hooks.cli_reference")
 
 
 def commands() -> Iterator[tuple[list[str], Any]]:
@@ -64,12 +74,47 @@ def reference_markdown() -> str:
     for path, command in commands():
         name = " ".join(["wigwag", *path])
         summary = (command.short_help or command.help or "").strip().split("\n")[0]
-        parts.append(f"## `{name}`\n\n{summary}\n\n```text\n{help_text(path)}\n```\n")
+        # .no-wrap (docs/stylesheets/extra.css): the help's boxes keep their lines whole.
+        parts.append(f"## `{name}`\n\n{summary}\n\n```{{.text .no-wrap}}\n{help_text(path)}\n```\n")
     return "\n".join(parts)
 
 
+def split_page(page: str) -> tuple[str, str, str]:
+    """The page before the start marker, the generated part between the markers, and the rest."""
+    if START not in page or END not in page:
+        raise ValueError(f"{PAGE}: no {START} ... {END} lines to hold the command reference")
+    before, rest = page.split(START, 1)
+    generated, after = rest.split(END, 1)
+    return before, generated.strip("\n"), after
+
+
+def with_reference(page: str) -> str:
+    """``page`` with the part between its markers written anew from the program."""
+    before, _, after = split_page(page)
+    return f"{before}{START}\n\n{reference_markdown()}\n{END}{after}"
+
+
 def on_page_markdown(markdown: str, page: Any, **kwargs: Any) -> str:
-    """Fill the marker of docs/cli.md; other pages pass through."""
-    if MARKER not in markdown:
+    """Warn (a failure under ``--strict``) when docs/cli.md is not what the program prints."""
+    if START not in markdown:
         return markdown
-    return markdown.replace(MARKER, reference_markdown())
+    fresh = with_reference(markdown)
+    if fresh != markdown:
+        log.warning("docs/cli.md differs from what the program prints: run `make cli-reference`")
+    return fresh
+
+
+def main() -> int:
+    """Rewrite docs/cli.md's command reference from the program."""
+    page = PAGE.read_text(encoding="utf-8")
+    fresh = with_reference(page)
+    if fresh == page:
+        print(f"{PAGE} is up to date")
+    else:
+        PAGE.write_text(fresh, encoding="utf-8")
+        print(f"{PAGE} rewritten from the program")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -9,25 +9,26 @@ Three wires carry the same types, each with its own conventions, all kept byte f
   :mod:`wigwag.nodes`), strict JSON (:func:`encode`: a NaN is ``null``, never rounded,
   so the next stage rebuilds exactly what the previous one had):
 
-  - ``skeletons`` (one per frame, :func:`frame_message`): ``{"frame", "t", "source",
-    "skeletons": [...]}`` where each skeleton (:func:`skeleton_json`) is ``{"layout",
-    "points", "scores", "world", "handedness", "track_id", "image_size"}``; points, scores
-    and world are nested lists with ``null`` for NaN (a missing joint), and a layout wigwag
-    does not register also carries ``joints`` and ``bones``. Floats are written with
-    Python's shortest round-tripping repr, so the rebuilt arrays are bit-for-bit the
-    estimator's.
-  - ``gestures`` (one per frame, seed 000's ``found_pose``, :func:`gestures_message`):
-    ``{"frame", "t", "gestures": [{"name", "score", "recognizer"}]}``.
-  - ``events`` (one per frame, with or without an event, so a controller runs its deadman
-    and timeouts on frame time, :func:`events_message`): ``{"frame", "t", "operator",
-    "gestures", "event": {"name", "t", "since", "score"} | null}``.
-  - ``commands`` (:func:`commands_message`): ``{"frame", "t", "commands": [...], ...}``.
-  - the end of the stream, on the same topics (after the last frame, in order,
-    :func:`end_message`): ``{"end": true, "frames": n, "t": last_t}``.
+    - ``skeletons`` (one per frame, :func:`frame_message`): ``{"frame", "t", "source",
+      "skeletons": [...]}`` where each skeleton (:func:`skeleton_json`) is ``{"layout",
+      "points", "scores", "world", "handedness", "track_id", "image_size"}``; points, scores
+      and world are nested lists with ``null`` for NaN (a missing joint), and a layout wigwag
+      does not register also carries ``joints`` and ``bones``. Floats are written with
+      Python's shortest round-tripping repr, so the rebuilt arrays are bit-for-bit the
+      estimator's.
+    - ``gestures`` (one per frame, seed 000's ``found_pose``, :func:`gestures_message`):
+      ``{"frame", "t", "gestures": [{"name", "score", "recognizer"}]}``.
+    - ``events`` (one per frame, with or without an event, so a controller runs its deadman
+      and timeouts on frame time, :func:`events_message`): ``{"frame", "t", "operator",
+      "gestures", "event": {"name", "t", "since", "score"} | null}``.
+    - ``commands`` (:func:`commands_message`): ``{"frame", "t", "commands": [...], ...}``.
+    - the end of the stream, on the same topics (after the last frame, in order,
+      :func:`end_message`): ``{"end": true, "frames": n, "t": last_t}``.
 
-  ``t`` is the frame time in seconds, exact. Any message may also carry ``*_ns`` fields:
-  ``time.monotonic_ns()`` when a node read, took or sent it, for latency measurements on
-  one machine; readers ignore what they do not know.
+    ``t`` is the frame time in seconds, exact. Any message may also carry ``*_ns`` fields:
+    ``time.monotonic_ns()`` when a node read, took or sent it, for latency measurements on
+    one machine; readers ignore what they do not know.
+
 - **A recording's JSON topics** (:mod:`wigwag.ros.bag`), strict JSON through
   ``encode(..., strict=False)`` (NaN and infinities as ``null``, numpy scalars as numbers,
   anything else as its ``str``), each line starting with ``t`` then ``frame``:

@@ -139,8 +139,8 @@ def path_spotter_recordings(
     chain: int = 8,
     name: str = "stream",
 ) -> list[LabelledRecording]:
-    """Streams of ``history``'s ``rows`` (in random order, each chained with up to ``chain``
-    - 1 following rows, see :func:`chained_path`) with a piece of real non-gesture
+    """Streams of ``history``'s ``rows`` (in random order, each chained with up to
+    ``chain - 1`` following rows, see :func:`chained_path`) with a piece of real non-gesture
     ``motion`` of ``between`` (lowest, highest) frames before each and after the last.
 
     Every part continues from where the previous one ended; the truth names each row's

@@ -316,9 +316,10 @@ def _relay(
 
 
 def guard_main(options: GuardOptions) -> int:
-    """Run the guard until SIGTERM, SIGHUP or SIGINT, then publish a zero Twist and return
-    0. Returns 1 when DDS fails (logged). Signal handlers are installed only when called
-    from the main thread, and the previous ones are restored on return."""
+    """Run the guard until SIGTERM, SIGHUP or SIGINT, then publish a zero Twist and return 0.
+
+    Returns 1 when DDS fails (logged). Signal handlers are installed only when called from
+    the main thread, and the previous ones are restored on return."""
     with stop_requested("guard") as stop:
         try:
             run_guard(options, should_stop=lambda: stop.requested)
