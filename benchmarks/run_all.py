@@ -9,8 +9,8 @@ with the machine, its load before and after, and the commit. It is written to
 ``<out>/table.md``, and with ``--readme`` between the ``<!-- bench-table -->`` markers
 of each file given.
 
-``--quick`` runs each benchmark in its quick mode (a few seconds each; no goal is
-checked) so that a broken benchmark fails ``make test``; its table says "quick" and is
+``--quick`` runs each benchmark in its quick mode (1 to 11 s each, under a minute in all on
+2 cores; no goal is checked) so that a broken benchmark fails ``make test``; its table says "quick" and is
 never written into a README. Exits 1 if a benchmark fails (in full mode, also if one
 misses its goal: each exits 1 then), after running all of them.
 """
