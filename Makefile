@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs bench bench-quick soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs cli-reference bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,11 @@ pytest: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
 
+# docs/cli.md's command reference, written anew from the program's --help (committed, so it
+# reads on GitHub; the tests and `make docs` fail when it no longer matches the program).
+cli-reference: $(STAMP)
+	$(PY) docs/hooks/cli_reference.py
+
 test: lint typecheck pytest docs bench-quick
 
 # Every benchmark, one after the other, then issue 15's table of goals into the README and
@@ -40,7 +45,9 @@ test: lint typecheck pytest docs bench-quick
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py --readme README.md docs/performance.md
 
-# Each benchmark in its quick mode (a few seconds, no goal checked): a broken one fails CI.
+# Each benchmark in its quick mode (no goal checked): a broken one fails CI. 49 s in all, 1 to
+# 11 s each, measured once on the 2-core machine while other work held its load average at 3 to
+# 5 (a fresh checkout, so the kernels were compiled); a busier machine takes longer.
 bench-quick: $(STAMP)
 	$(PY) benchmarks/run_all.py --quick --out out/bench-quick
 
