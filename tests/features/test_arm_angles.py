@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.ulp import assert_equal_to_rounding
 from wigwag import jit
 from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
@@ -124,7 +125,7 @@ def test_a_missing_wrist_makes_only_its_elbow_angle_nan() -> None:
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
-def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_bit_for_bit() -> None:
+def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_to_rounding() -> None:
     rng = np.random.default_rng(11)
     points = rng.normal(0.0, 100.0, (5000, 7, 2))
     points[::7, 3] = points[::7, 2]  # a zero-length forearm: NaN
@@ -133,10 +134,10 @@ def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_bit_for_bit() -> 
     compiled = arm_angles_from_joints(points)
     with jit.disabled():
         reference = arm_angles_from_joints(points)
-    np.testing.assert_array_equal(compiled, reference)
-    np.testing.assert_array_equal(np.array(_scalar_arm_angles(points.tolist())), reference)
+    assert_equal_to_rounding(compiled, reference)
+    assert_equal_to_rounding(np.array(_scalar_arm_angles(points.tolist())), reference)
     assert np.isnan(compiled).any() and compiled.shape == (5000, 4)
-    np.testing.assert_array_equal(arm_angles_from_joints(points[0]), reference[0])  # one frame (7, 2)
+    assert_equal_to_rounding(arm_angles_from_joints(points[0]), reference[0])  # one frame (7, 2)
 
 
 @pytest.mark.parametrize("layout", [MP_POSE33, BODY25, Layout("no_arms", ("nose", "left_shoulder"))])

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.ulp import assert_equal_to_rounding
 from wigwag import jit
 from wigwag.errors import SourceError
 from wigwag.features.hand import (
@@ -289,7 +290,7 @@ def test_a_missing_file_raises_a_source_error(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
-def test_the_compiled_and_scalar_shape_features_are_the_numpy_ones_bit_for_bit() -> None:
+def test_the_compiled_and_scalar_shape_features_are_the_numpy_ones_to_rounding() -> None:
     rng = np.random.default_rng(4)
     hands = rng.normal(0.5, 0.2, (5000, 21, 3))
     hands[::9, 6] = hands[::9, 5]  # a zero-length segment: a straight joint, both forms
@@ -299,6 +300,6 @@ def test_the_compiled_and_scalar_shape_features_are_the_numpy_ones_bit_for_bit()
     compiled = hand_shape_features(hands)
     with jit.disabled():
         reference = hand_shape_features(hands)
-    np.testing.assert_array_equal(compiled, reference)
-    np.testing.assert_array_equal(np.array(_scalar_shape(hands[..., :2].tolist())), reference)
-    np.testing.assert_array_equal(hand_shape_features(hands[1, :, :2]), reference[1])  # one hand (21, 2)
+    assert_equal_to_rounding(compiled, reference)
+    assert_equal_to_rounding(np.array(_scalar_shape(hands[..., :2].tolist())), reference)
+    assert_equal_to_rounding(hand_shape_features(hands[1, :, :2]), reference[1])  # one hand (21, 2)

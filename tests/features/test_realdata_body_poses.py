@@ -9,6 +9,7 @@ import pytest
 
 from benchmarks.eval_body_poses import MATCHING, NEGATIVES
 from tests.conftest import SHARED_DATA
+from tests.ulp import assert_equal_to_rounding
 from wigwag import jit
 from wigwag.app import load_gestures
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, _scalar_arm_angles, arm_angles_from_joints
@@ -75,5 +76,5 @@ def test_compiled_and_scalar_arm_angles_equal_the_numpy_ones_on_every_row(
     arm = joints(dataset.layout, dataset.points, ARM_JOINT_NAMES)
     with jit.disabled():
         reference = arm_angles_from_joints(arm)
-    np.testing.assert_array_equal(angles, reference)
-    np.testing.assert_array_equal(np.array(_scalar_arm_angles(arm.tolist())), reference)
+    assert_equal_to_rounding(angles, reference)
+    assert_equal_to_rounding(np.array(_scalar_arm_angles(arm.tolist())), reference)

@@ -83,7 +83,10 @@ def arm_angles_from_joints(points: np.ndarray) -> np.ndarray:
     Coordinates must share one scale on both axes (pixels, or any isotropic unit). Fewer
     than :data:`wigwag.jit.BATCH_ROWS` sets of joints (a live frame) take a scalar Python
     path that never loads numba; batches run compiled (:mod:`wigwag.jit`), or as numpy when
-    the JIT is off. Every path gives bit-identical angles.
+    the JIT is off. The scalar and compiled paths give bit-identical angles (both call the
+    C library's atan2); numpy's form agrees to the bit too, except on a CPU with AVX-512,
+    where numpy's own arctan2 kernel rounds differently and the angles differ in the last
+    few bits.
     """
     points = np.asarray(points, dtype=float)
     if points.shape[-2:] == (len(ARM_JOINT_NAMES), 2):

@@ -216,7 +216,8 @@ def _reference_shape(xy: np.ndarray) -> np.ndarray:
 
 def _shape_kernel(xy: np.ndarray) -> np.ndarray:
     """:func:`hand_shape_features`' numpy form as loops, for numba, over hands (N, 21, 2):
-    the same operations in the same order, so the same bits."""
+    the same operations in the same order, so the same bits (but on a CPU with AVX-512,
+    where numpy's own arctan2 kernel rounds the bends differently in the last bit)."""
     n_bends = 3 * len(_CHAINS)
     n_lengths = _LENGTH_PAIRS.shape[0] - 1
     out = np.empty((xy.shape[0], n_bends + n_lengths))
