@@ -3,9 +3,11 @@ Foxglove's protocol) connects to a real run, subscribes, and decodes what arrive
 
 from __future__ import annotations
 
+import contextlib
 import json
 import socket
 import struct
+import threading
 import time
 from collections import defaultdict
 from collections.abc import Iterator
@@ -24,6 +26,7 @@ from wigwag.ros.bag import BagRecorder, read_session
 from wigwag.ros.bag.schema import deserialize
 from wigwag.ros.foxglove import FoxgloveView
 from wigwag.ros.session import SessionTopics
+from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec
 
@@ -162,6 +165,61 @@ def test_the_log_times_are_the_wall_clock_spaced_as_the_frames(received: Receive
     assert abs(time.time_ns() - first) < 60e9
     # The source is not paced: the frames' times, not the (faster) processing, set the spacing.
     assert (last - first) / 1e9 == pytest.approx((FRAMES - 1) / 15.0, abs=1e-6)
+
+
+class _EndMark:
+    """A tap ahead of the view: notes when the pipeline hands the taps its final record."""
+
+    def __init__(self) -> None:
+        self.reached = threading.Event()
+
+    def write(self, record: StageRecord) -> None:
+        if record.final:
+            self.reached.set()
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_client_that_fell_behind_still_gets_the_runs_last_messages(shared_data: Path) -> None:
+    # A viewer on a slow link: it takes nothing while the run goes on, so beyond what the
+    # sockets hold (about 4 MB here) the run's HD frames wait in the server's queue for it;
+    # it catches up from the end of the run on. Stopping the server at once discarded that
+    # queue, the exit stop with it.
+    end = _EndMark()
+    video = shared_data / "media" / "videos" / "thumbs_up.mp4"  # 195 frames, 62 KB as JPEG
+    with (
+        FoxgloveView(port=0) as view,
+        open_source(str(video)) as frames,
+        websockets_sync.connect(view.url, subprotocols=[SUBPROTOCOL], open_timeout=5, max_size=None) as ws,
+    ):
+        channels = _advertised(ws, set(SessionTopics().topics()))
+        subscriptions = [{"id": i, "channelId": c["id"]} for i, c in enumerate(channels.values())]
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+        _wait_until(lambda: set(view.subscribed()) == set(channels), "the subscriptions took")
+        topic_of = {s["id"]: topic for s, topic in zip(subscriptions, channels, strict=True)}
+        got: list[tuple[str, bytes]] = []
+
+        def catch_up() -> None:
+            end.reached.wait(timeout=60)
+            with contextlib.suppress(TimeoutError, ConnectionClosed):
+                while True:
+                    frame = ws.recv(timeout=5)
+                    if isinstance(frame, bytes):
+                        got.append((topic_of[struct.unpack_from("<BI", frame)[1]], frame))
+
+        reader = threading.Thread(target=catch_up)
+        reader.start()
+        pipeline = build_pipeline(frames, gestures="marshalling", estimator="passthrough", taps=[end, view])
+        pipeline.run()
+        reader.join()
+    messages = defaultdict(list)
+    for topic, frame in got:
+        messages[topic].append(deserialize(frame[13:], channels[topic]["schemaName"]))
+    # Nobody is in the video's frames, so the run's only command is its exit stop; the
+    # queue's oldest messages made way for newer ones, but the end of the run came through.
+    assert [json.loads(m.data)["type"] for m in messages["/wigwag/commands"]] == ["stop"]
+    assert [(t.linear.x, t.angular.z) for t in messages["/cmd_vel"]] == [(0.0, 0.0)]
 
 
 def test_nothing_is_serialised_while_nobody_subscribes() -> None:

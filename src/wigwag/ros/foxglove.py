@@ -41,6 +41,14 @@ DEFAULT_PORT = 8765
 #: returns while its own thread still listens (about 1 ms, measured under load in more than
 #: half of 300 stops), and a run started right after on the same port would be refused.
 PORT_RELEASE_S = 1.0
+#: How long :meth:`FoxgloveView.close` lets the server go on sending after the last message
+#: while a client is subscribed. The server's ``stop`` discards what it still holds for a
+#: client (its send queue is dropped, only the close frame goes out), and that is always
+#: the run's end: its exit stop and last pose. Under load its sending threads lagged the
+#: pipeline by enough that the tail was lost in 8 of 20 runs; the SDK tells nobody when a
+#: queue is empty, so the view waits this long (a client further behind than that still
+#: loses the tail).
+DRAIN_S = 0.5
 
 
 class _Listener(ServerListener):
@@ -109,6 +117,7 @@ class FoxgloveView:
         self.host = host
         self.port: int = self._server.port
         self._start_ns: int | None = None
+        self._last_sent: float | None = None  # monotonic time of the last message sent
         self._failed = False
         self._closed = False
         logger.info("Foxglove live view on ws://%s:%d", host, self.port)
@@ -164,12 +173,18 @@ class FoxgloveView:
         if channel.has_sinks():
             # Serialising is the cost; a message nobody subscribed to is never serialised.
             channel.log(message.message.serialize(), log_time=stamp_ns)
+            self._last_sent = time.monotonic()
 
     def close(self) -> None:
-        """Stop the server (clients see it close); its port is free again on return."""
+        """Stop the server (clients see it close); its port is free again on return.
+
+        While a client is subscribed, the server first gets up to :data:`DRAIN_S` seconds
+        from the last message to send what it still holds, so a viewer sees the run's end."""
         if self._closed:
             return
         self._closed = True
+        if self._last_sent is not None and self.subscribed():
+            time.sleep(max(0.0, self._last_sent + DRAIN_S - time.monotonic()))
         self._server.stop()
         for channel in self._channels.values():
             channel.close()
