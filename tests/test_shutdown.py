@@ -161,7 +161,8 @@ class _StallingSource(SourceBase):
     """The synthetic marshaller as a live camera (frames at their rate, t = seconds since
     the first), whose ``read`` blocks for ``stall`` seconds once ``at`` seconds have passed,
     as a camera whose driver hangs. The stall's wall-clock start and end are kept in
-    ``stall_began`` and ``stall_ended``."""
+    ``stall_began`` and ``stall_ended``, and when the frame before it was handed out in
+    ``last_frame_before``."""
 
     live = True
 
@@ -170,7 +171,8 @@ class _StallingSource(SourceBase):
         self.name, self.fps = "stalling camera", self._operator.fps
         self._at, self._stall = at, stall
         self._paced = PacedSource(self._operator)
-        self.stall_began = self.stall_ended = math.nan
+        self.stall_began = self.stall_ended = self.last_frame_before = math.nan
+        self._handed_out = math.nan
         self._t0: float | None = None
 
     def read(self) -> Frame | None:
@@ -178,12 +180,27 @@ class _StallingSource(SourceBase):
         if frame is None:
             return None
         if math.isnan(self.stall_began) and frame.t >= self._at:
+            self.last_frame_before = self._handed_out
             self.stall_began = time.monotonic()
             time.sleep(self._stall)
             self.stall_ended = time.monotonic()
         now = time.monotonic()
         self._t0 = now if self._t0 is None else self._t0
+        self._handed_out = now
         return Frame(t=now - self._t0, index=frame.index, skeletons=frame.skeletons, source=self.name)
+
+
+class _SlowDisk:
+    """A video sink on a disk that takes ``seconds`` to write each frame."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+
+    def write(self, image: np.ndarray) -> None:
+        time.sleep(self.seconds)
+
+    def close(self) -> None:
+        pass
 
 
 def _run_listening(pipeline: Any, cmd_vel: Any, frames: int) -> tuple[Any, list[tuple[float, Twist]]]:
@@ -240,6 +257,28 @@ def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_dead
     assert 0.5 <= stall_lines[0]["stalled_s"] < 0.9
 
 
+def test_a_stall_stops_the_ros2_robot_the_deadman_time_after_the_last_frame_came_not_later(
+    tmp_path: Path,
+) -> None:
+    # Each frame takes 0.15 s to write after the robot has its command: the deadman counts
+    # from when the last frame came, not from when the pipeline was done with it (that made
+    # the stop 0.15 s late here, and with polling up to 0.05 s more).
+    options, namespace = _robot_options(tmp_path)
+    source = _StallingSource(at=2.0, stall=1.5)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        pipeline = build_pipeline(
+            source, gestures="marshalling", robot="ros2", robot_options=options, estimator="passthrough",
+            sinks=[_SlowDisk(0.15)],
+        )  # fmt: skip
+        assert pipeline.watchdog == 0.5
+        summary, arrivals = _run_listening(pipeline, cmd_vel, round(3.0 * source.fps))
+    during = [at for at, _ in arrivals if source.stall_began < at < source.stall_ended]
+    assert summary.stalls == 1 and len(during) == 1, during
+    # (Cyclone delivers on loopback in about a millisecond; the rest is margin for load.)
+    assert 0.5 <= during[0] - source.last_frame_before < 0.6
+
+
 def test_a_stalled_camera_does_not_make_the_simulator_jump_ahead_on_its_last_velocity() -> None:
     source = _StallingSource(at=4.0, stall=1.5)
     robot = SimRobot()
@@ -277,7 +316,7 @@ def test_the_watchdog_fires_once_per_stall_and_again_only_after_frames_resume() 
     with FrameWatchdog(0.5, stalls.append, clock=clock) as watchdog:
         for now in (0.1, 0.2, 0.3):
             clock.now = now
-            watchdog.frame_done()
+            watchdog.frame_arrived()
             time.sleep(0.03)
         assert stalls == []
         clock.now = 0.85
@@ -285,7 +324,7 @@ def test_the_watchdog_fires_once_per_stall_and_again_only_after_frames_resume() 
         clock.now = 3.0  # still stalled: no second stop
         time.sleep(0.25)
         assert stalls == [pytest.approx(0.55)]
-        watchdog.frame_done()
+        watchdog.frame_arrived()
         clock.now = 3.6
         time.sleep(0.25)
     assert stalls == [pytest.approx(0.55), pytest.approx(0.6)]
@@ -301,7 +340,7 @@ def test_the_watchdog_survives_a_stop_that_fails() -> None:
         clock.now = 1.0
         time.sleep(0.2)
         assert watchdog.stalls == 1
-        watchdog.frame_done()
+        watchdog.frame_arrived()
         clock.now = 2.0
         time.sleep(0.2)
         assert watchdog.stalls == 2

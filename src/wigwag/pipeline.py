@@ -9,7 +9,7 @@ stopped.
 
 With ``watchdog`` seconds set (the CLI sets it for live sources and robots that move in
 real time), a :class:`~wigwag.watchdog.FrameWatchdog` sends the robot one stop when no frame
-has gone through the stages for that long, whatever the source or a stage is doing; the
+has arrived for that long, whatever the source or a stage is doing; the
 log gets a ``"reason": "stall"`` line and the controller starts again from rest.
 
 Memory stays flat however long a run lasts: the summary keeps running statistics (stage
@@ -374,6 +374,8 @@ class Pipeline:
                     started = time.perf_counter()
                     frame = self.source.read()
                     times.add("source", time.perf_counter() - started)
+                    if frame is not None and watchdog is not None:
+                        watchdog.frame_arrived()  # the deadman counts from a frame's arrival
                     self._after_stall(summary, log)
                     if frame is None:
                         break
@@ -382,8 +384,6 @@ class Pipeline:
                     with signals_deferred():
                         keep_going = self._step(frame, summary, log)
                     summary.frames += 1
-                    if watchdog is not None:
-                        watchdog.frame_done()
                     if on_frame is not None:
                         on_frame(summary.frames)
                     if reporting:

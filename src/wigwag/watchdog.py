@@ -4,9 +4,14 @@ Every decision in wigwag runs on frame time, so a loop that is stuck (a camera b
 inside ``read()``, a hung estimator, a full disk under the log) makes no decisions at all,
 and a real robot keeps its last velocity. :class:`FrameWatchdog` is the one exception to
 "time is an input": a thread that reads the monotonic clock and calls ``on_stall`` once when
-no frame has been processed for ``timeout`` seconds. It fires again only after frames have
-resumed (``frame_done``) and stalled once more, as the teleop deadman sends one zero and
-then nothing.
+no frame has arrived for ``timeout`` seconds, at that deadline rather than at the next
+look. It fires again only after frames have resumed (``frame_arrived``) and stalled once
+more, as the teleop deadman sends one zero and then nothing.
+
+The silence is counted from when the last frame arrived, not from when its stages were
+done: the deadman time is the robot's time without fresh input, and counting from the end
+of the frame's processing made every stop late by that processing (0.51-0.57 s for a
+0.5 s timeout, with the polling's lateness).
 
 The callback runs on the watchdog's thread; the pipeline serialises it with its own robot
 calls through a lock.
@@ -30,9 +35,10 @@ logger = logging.getLogger(__name__)
 
 class FrameWatchdog:
     """Calls ``on_stall(seconds_since_last_frame)`` once per stall of at least ``timeout``
-    seconds (wall time). ``start`` the thread, call ``frame_done`` after every frame, and
-    ``stop`` (or leave the ``with`` block) at the end; ``stop`` waits for a callback that is
-    running to finish. Injected ``clock`` is for tests."""
+    seconds (wall time). ``start`` the thread, call ``frame_arrived`` as each frame comes
+    from the source, and ``stop`` (or leave the ``with`` block) at the end; ``stop`` waits
+    for a callback that is running to finish. Injected ``clock`` is for tests (the thread
+    still sleeps in wall time, at most a fifth of the timeout or 50 ms at a time)."""
 
     def __init__(
         self,
@@ -56,8 +62,8 @@ class FrameWatchdog:
         self._thread.start()
         return self
 
-    def frame_done(self) -> None:
-        """A frame went through every stage: the next stall is measured from now."""
+    def frame_arrived(self) -> None:
+        """A frame came from the source: the next stall is measured from now."""
         self._last = self._clock()
         self._fired = False
 
@@ -67,9 +73,13 @@ class FrameWatchdog:
             self._thread.join()
 
     def _watch(self) -> None:
-        # Polling at a fraction of the timeout bounds the lateness of a stop to that fraction.
+        # Sleeping until the deadline (never longer than a fraction of the timeout, so that a
+        # frame's arrival is seen) makes the stop due at the deadline, not up to a poll later.
         period = min(0.05, self.timeout / 5)
-        while not self._stopping.wait(period):
+        while True:
+            due = self._last + self.timeout - self._clock()
+            if self._stopping.wait(period if self._fired else min(period, max(0.0, due))):
+                return
             silent = self._clock() - self._last
             if self._fired or silent < self.timeout:
                 continue
