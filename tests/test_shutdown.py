@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import psutil
 import pytest
 
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
@@ -152,6 +153,118 @@ def test_a_signal_in_the_clean_up_alone_is_raised_when_the_clean_up_ends() -> No
         order.append("not reached")
     assert order == ["clean-up done"]
     assert raised.value.signum == signal.SIGHUP
+
+
+# --- The guard beside a run -------------------------------------------------------------------
+
+
+def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subprocess.Popen[bytes]:
+    """``wigwag run`` on a ros2 robot, the OpenPose ``folder`` played as a camera would give it."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "wigwag", "run", "--source", str(folder), "--fps", "15", "--realtime",
+         "--robot", "ros2", "--robot-options", str(options), *flags],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr.open("wb"), env=dict(os.environ),
+        preexec_fn=_die_with_parent,
+    )  # fmt: skip
+
+
+def _arrivals(cmd_vel: Any, seconds: float) -> list[tuple[float, Twist]]:
+    """What reaches the robot in the next ``seconds``, with when it arrived."""
+    got: list[tuple[float, Twist]] = []
+    deadline = time.monotonic() + seconds
+    while (left := deadline - time.monotonic()) > 0:
+        got += [(time.monotonic(), t) for t in cmd_vel.receive(timeout=min(left, 0.02))]
+    return got
+
+
+def _gone(pid: int, timeout: float) -> bool:
+    """Whether process ``pid`` has exited, or does within ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+                return True
+        except psutil.NoSuchProcess:
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.05)
+
+
+def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_second(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        proc = _start_run(synthetic_folder(tmp_path, DRIVING), options, tmp_path / "run.stderr")
+        try:
+            twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
+            assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
+            children = psutil.Process(proc.pid).children()
+            assert _moving(twists[-1])
+            proc.kill()
+            killed = time.monotonic()
+            after = _arrivals(cmd_vel, 1.5)
+        finally:
+            proc.kill()
+            proc.wait()
+    zeros = [at for at, twist in after if not _moving(twist)]
+    assert zeros and zeros[0] - killed < 0.5, after
+    assert not _moving(after[-1][1])
+    (guard,) = children
+    assert _gone(guard.pid, timeout=5)  # its work done, the guard exits too
+
+
+def _stopped_then_moving(twists: list[Twist]) -> bool:
+    """Whether a zero Twist came, and a moving one after it."""
+    stop = next((i for i, twist in enumerate(twists) if not _moving(twist)), None)
+    return stop is not None and any(map(_moving, twists[stop + 1 :]))
+
+
+def test_a_guard_killed_beside_its_run_is_started_again_and_stops_the_robot_first(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        proc = _start_run(synthetic_folder(tmp_path, DRIVING), options, tmp_path / "run.stderr")
+        try:
+            twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
+            assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
+            (first,) = psutil.Process(proc.pid).children()
+            first.kill()
+            after = _receive_until(cmd_vel, _stopped_then_moving, timeout=30)
+            (second,) = psutil.Process(proc.pid).children()
+        finally:
+            proc.kill()
+            proc.wait()
+    # (What the killed guard had sent may still have been on its way before the zero.)
+    assert _stopped_then_moving(after), after
+    assert second.pid != first.pid
+    assert "the guard exited with code -9; started it again (1 of 5)" in (tmp_path / "run.stderr").read_text()
+
+
+def test_the_guard_ends_with_its_run_and_no_guard_runs_without_one(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    folder = synthetic_folder(tmp_path, (ScriptStep("rest", 1.0), ScriptStep("forward", 1.5)))
+    stderr = tmp_path / "run.stderr"
+    for flags in [(), ("--no-guard",)]:
+        with DdsTransport(namespace=namespace) as robot_side:
+            cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+            proc = _start_run(folder, options, stderr, *flags)
+            try:
+                twists = _receive_until(cmd_vel, lambda got: any(map(_moving, got)), timeout=60)
+                children = psutil.Process(proc.pid).children()
+                code = proc.wait(timeout=30)  # the input ends
+                twists += _receive_until(cmd_vel, lambda got: False, timeout=0.5)
+            finally:
+                proc.kill()
+                proc.wait()
+        assert code == 0, stderr.read_text()
+        assert any(map(_moving, twists)) and not _moving(twists[-1])
+        if flags:
+            assert children == []
+        else:
+            (guard,) = children
+            assert _gone(guard.pid, timeout=0), "the guard outlived its run"
+            assert "ROS 2 guard: a guard (pid" in stderr.read_text()
 
 
 # --- Stalls -------------------------------------------------------------------------------

@@ -41,6 +41,7 @@ from wigwag.app import (
     event_contact_sheet,
     foxglove_view,
     gesture_vocabulary,
+    guard_beside,
     robot_options_schema,
     run_macro,
     shipped_named,
@@ -73,6 +74,8 @@ if TYPE_CHECKING:
     from wigwag.learn.photos import PhotoDataset
     from wigwag.recognizers.frame_spotting import FrameSpotter
     from wigwag.recognizers.spotting import Detection
+    from wigwag.robots import Robot
+    from wigwag.ros.guard_process import GuardProcess
     from wigwag.stages import Perception
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
@@ -233,13 +236,14 @@ def run(
     try:
         opened = open_source(source.source, fps=source.fps, image_size=source.image_size)
         paced: Source = PacedSource(opened) if source.realtime and not opened.live else opened
-        with paced as frames:
+        with paced as frames, guard_beside(spec) as (driven, guard):
             sinks: list[FrameSink] = []
             if sinks_spec.save is not None:
                 sinks.append(VideoSink(sinks_spec.save, fps=frames.fps or 25.0))
             if sinks_spec.show:
                 sinks.append(WindowSink())
-            pipeline = build_pipeline(frames, spec, sinks=sinks, taps=taps)
+            pipeline = build_pipeline(frames, driven, sinks=sinks, taps=taps)
+            _wait_for_guard(guard, pipeline.robot)
             handed_over = True
             try:
                 summary = pipeline.run(max_frames=source.max_frames)
@@ -256,6 +260,19 @@ def run(
     else:
         _print_summary(summary, title=f"wigwag run: {source.source}")
     return 0
+
+
+def _wait_for_guard(guard: GuardProcess | None, robot: Robot) -> None:
+    """Wait until the guard beside the run hears the robot's Twists, and say so; a guard
+    that cannot start is an error before the first frame, and the robot is let go."""
+    if guard is None:
+        return
+    try:
+        guard.wait_relaying(robot)
+    except WigwagError:
+        robot.close(0.0)
+        raise
+    errors.print(f"ROS 2 guard: {guard.describe()}; it stops the robot if this run dies", highlight=False)
 
 
 @contextlib.contextmanager
@@ -289,11 +306,13 @@ def _need_display(instead: str) -> None:
         raise WigwagError(f"--show cannot open a window: {problem}; {instead}")
 
 
-def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> None:
+def _write_trajectory(robot: object, path: Path | None, summary: RunSummary) -> bool:
+    """Draw the robot's trajectory into ``path`` if it has one to draw; whether it did."""
     if path is None or not isinstance(robot, RendersTrajectory):
-        return
+        return False
     path.parent.mkdir(parents=True, exist_ok=True)
     robot.render_trajectory_png(path, title="robot trajectory", events=summary.events)
+    return True
 
 
 @_command
@@ -620,28 +639,37 @@ def demo(
 ) -> int:
     """The embedded default: a synthetic operator signals, wigwag drives the simulator.
 
-    With ``--robot ros2`` it drives a ROS 2 robot instead."""
+    With ``--robot ros2`` it drives a ROS 2 robot instead, at the operator's 15 frames a
+    second, through a guard (``--no-guard``: straight to its cmd_vel)."""
     from wigwag.sources.synthetic import SyntheticOperator
 
     operator = SyntheticOperator()
     with _naming("--out"):  # also makes the folder, or says why it cannot
         video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
-    pipeline = build_pipeline(
-        operator, spec, sinks=[video], log=out / "commands.jsonl", banner="SYNTHETIC OPERATOR - embedded demo"
-    )
-    try:
-        summary = pipeline.run()
-    finally:
-        video.close()
-    _write_trajectory(pipeline.robot, out / "trajectory.png", summary)
+    # The simulator's clock is the frames', so it takes them as fast as they come; a real
+    # robot obeys each Twist in wall time, so it gets them at the operator's pace.
+    frames: Source = PacedSource(operator) if spec.robot.robot == "ros2" else operator
+    with guard_beside(spec) as (driven_spec, guard):
+        pipeline = build_pipeline(
+            frames, driven_spec, sinks=[video], log=out / "commands.jsonl",
+            banner="SYNTHETIC OPERATOR - embedded demo",
+        )  # fmt: skip
+        _wait_for_guard(guard, pipeline.robot)
+        try:
+            summary = pipeline.run()
+        finally:
+            video.close()
+    written = ["demo.mp4", "events.png", "commands.jsonl", "summary.json"]
+    if _write_trajectory(pipeline.robot, out / "trajectory.png", summary):
+        written.insert(2, "trajectory.png")
     event_contact_sheet(out / "demo.mp4", out / "commands.jsonl", out / "events.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
     robot = pipeline.robot
     driven = robot.describe() if isinstance(robot, Described) else robot.name
+    if guard is not None:
+        driven = f"{driven}, relayed to {guard.output} by a guard"
     _print_summary(summary, title=f"wigwag demo (synthetic operator, marshalling signals; {driven})")
-    console.print(
-        f"wrote {out}/: demo.mp4, events.png, trajectory.png, commands.jsonl, summary.json", highlight=False
-    )
+    console.print(f"wrote {out}/: {', '.join(written)}", highlight=False)
     return 0
 
 

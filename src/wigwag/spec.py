@@ -233,6 +233,11 @@ class RobotSpec(_Section):
         "cmd_vel_in", "Where the node's ros2 robot sends Twists (a guard relays them)."
     )
     stamped: bool = _field(False, "TwistStamped instead of Twist.")
+    robot_guard: bool = _field(
+        True,
+        "ros2: send the Twists through a guard process that stops the robot if this run dies.",
+        flags={"*": "--guard"},
+    )
 
     @field_validator("robot")
     @classmethod
@@ -437,10 +442,10 @@ COMMANDS: dict[str, CommandOptions] = {
     "replay": CommandOptions(
         ("tracker", "recognizer", "filter", "controller", "robot"),
         fields=("log",),
-        without=("input_timeout", "options", "robot_namespace", "cmd_vel_topic", "stamped"),
+        without=("input_timeout", "options", "robot_namespace", "cmd_vel_topic", "stamped", "robot_guard"),
         defaults={"robot": "log"},
     ),
-    "demo": CommandOptions((), fields=("robot", "robot_options")),
+    "demo": CommandOptions((), fields=("robot", "robot_options", "robot_guard")),
     "macro run": CommandOptions(
         (),
         fields=("automaton", "robot", "robot_options", "world", "trajectory"),
