@@ -22,6 +22,7 @@ import json
 import math
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -373,9 +374,14 @@ class Child:
     name: str
     proc: subprocess.Popen[bytes]
     stderr: Path
+    stdout: Path
 
     def errors(self) -> str:
         return f"{self.name} stderr:\n{self.stderr.read_text(errors='replace')[-3000:]}"
+
+    def output(self) -> str:
+        """What it printed, lines unwrapped (the console wraps at 80 columns)."""
+        return " ".join(self.stdout.read_text(errors="replace").split())
 
 
 Spawn = Callable[..., Child]
@@ -389,17 +395,17 @@ def spawn(tmp_path: Path) -> Iterator[Spawn]:
 
     def start(*args: str) -> Child:
         name = f"{args[0]}_{len(children)}"
-        stderr = tmp_path / f"{name}.stderr"
-        with stderr.open("wb") as err:
+        stderr, stdout = tmp_path / f"{name}.stderr", tmp_path / f"{name}.stdout"
+        with stderr.open("wb") as err, stdout.open("wb") as out:
             proc = subprocess.Popen(
                 [sys.executable, "-m", "wigwag.nodes.cli", *args],
                 stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL,
+                stdout=out,
                 stderr=err,
                 env=dict(os.environ),
                 preexec_fn=_die_with_parent if sys.platform == "linux" else None,
             )
-        child = Child(name, proc, stderr)
+        child = Child(name, proc, stderr, stdout)
         children.append(child)
         return child
 
@@ -528,6 +534,13 @@ def test_launch_runs_the_split_pipeline_behind_the_guard_with_the_in_process_com
 
     assert launch.proc.returncode == 0, launch.errors()
     assert read_lines(log) == expected
+    # Its summary says what ran, how it ended and what it wrote, as run's does.
+    summary = launch.output()
+    assert "guard 0, controller 0, recognizer 0, estimator 0" in summary
+    assert "the controller finished the stream" in summary
+    frames = sum(line["frame"] is not None for line in expected)
+    assert re.search(rf"frames\W+{frames}\b", summary) and "forward@2.0s" in summary
+    assert f"wrote {log} ({len(expected)} lines; ends with the exit stop)" in summary
     # The guard relays every command as it comes, and adds a zero of its own after a
     # silence (its watchdog) and on exit: the moving Twists are the commands', in order.
     moving = [t for t in twists if not is_zero(t)]

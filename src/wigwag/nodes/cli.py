@@ -20,19 +20,25 @@ from __future__ import annotations
 import functools
 import logging
 import shlex
+import signal
 from collections.abc import Callable
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.table import Table
 
 from wigwag.cli_flags import spec_command
 from wigwag.errors import WigwagError
 from wigwag.spec import PipelineSpec
 
+if TYPE_CHECKING:
+    from wigwag.nodes.launch import LaunchResult
+
 __all__ = ["controller", "estimator", "guard", "launch", "main", "node_app", "recognizer", "standalone_app"]
 
 errors = Console(stderr=True)
+console = Console()
 
 node_app = typer.Typer(
     add_completion=False,
@@ -128,7 +134,7 @@ def launch(
     ] = False,
 ) -> None:
     """Run the pipeline split into ROS 2 nodes (estimator, recognizer, controller, guard) on one source."""
-    from wigwag.nodes.launch import launch_commands, launch_main
+    from wigwag.nodes.launch import launch_commands, launch_nodes
 
     def run() -> int:
         if spec.source.source is None:
@@ -137,9 +143,44 @@ def launch(
             for argv in launch_commands(spec, program=("wigwag", "node")).values():
                 typer.echo(shlex.join(argv))
             return 0
-        return launch_main(spec)
+        result = launch_nodes(spec)
+        _print_launch_summary(result, spec)
+        return result.code
 
     _exit(run)
+
+
+def _print_launch_summary(result: LaunchResult, spec: PipelineSpec) -> None:
+    """What ran, how it ended and what was written, as ``run``'s summary says it."""
+    from wigwag.nodes.launch import LogSummary
+
+    table = Table(title=f"wigwag launch: {spec.source.source}", show_header=False)
+    codes = ", ".join(f"{name} {_exit_code(code)}" for name, code in result.exit_codes.items())
+    table.add_row("nodes (exit code)", codes)
+    if "guard" in result.commands:
+        table.add_row("guard restarts", str(result.guard_restarts))
+    table.add_row("ended", f"{result.ended or 'starting the nodes failed'} after {result.seconds:.1f} s")
+    log = spec.sinks.log
+    if log is None or not log.is_file() or log.stat().st_mtime < result.started:
+        console.print(table)
+        why = "--log FILE keeps the controller's per-frame log" if log is None else f"no {log} was written"
+        console.print(f"wrote nothing ({why})", highlight=False, soft_wrap=True)
+        return
+    seen = LogSummary.read(log)
+    table.add_row("frames", str(seen.frames))
+    table.add_row("events", " → ".join(f"{name}@{t:.1f}s" for t, name in seen.events) or "none")
+    table.add_row("commands sent", ", ".join(f"{k} {v}" for k, v in sorted(seen.commands.items())) or "none")
+    console.print(table)
+    ending = (
+        "ends with the exit stop" if seen.exit_line else "has no exit line: the controller did not finish"
+    )
+    console.print(f"wrote {log} ({seen.lines} lines; {ending})", highlight=False, soft_wrap=True)
+
+
+def _exit_code(code: int | None) -> str:
+    if code is None:
+        return "still running"
+    return f"killed by {signal.Signals(-code).name}" if code < 0 else str(code)
 
 
 for _app in (node_app, standalone_app):

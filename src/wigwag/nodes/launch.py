@@ -4,11 +4,16 @@ from the pipeline spec."""
 from __future__ import annotations
 
 import ctypes
+import json
 import logging
 import signal
 import subprocess
 import sys
+import time
+from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
 
 from wigwag.errors import ConfigError
 from wigwag.nodes.options import check_controller, check_estimator, check_recognizer, guard_options
@@ -21,7 +26,15 @@ from wigwag.ros.network import (
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.spec import PipelineSpec, command_spec, flags_of
 
-__all__ = ["launch_commands", "launch_main", "node_arguments", "node_specs"]
+__all__ = [
+    "LaunchResult",
+    "LogSummary",
+    "launch_commands",
+    "launch_main",
+    "launch_nodes",
+    "node_arguments",
+    "node_specs",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -97,6 +110,55 @@ def launch_commands(
     }
 
 
+@dataclass
+class LaunchResult:
+    """How a launch went, for its summary: each node's command and exit code (in start
+    order), how many times the guard was started again, why it ended, when it started
+    (``time.time()``) and its wall time, and the exit code :func:`launch_main` returns."""
+
+    commands: dict[str, list[str]]
+    started: float = field(default_factory=time.time)
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+    guard_restarts: int = 0
+    ended: str = ""
+    seconds: float = 0.0
+    code: int = 0
+
+
+@dataclass(frozen=True)
+class LogSummary:
+    """What a controller's ``--log`` says of a run: frames, event onsets, commands by type,
+    and whether it ends with the exit line (the robot's final stop)."""
+
+    lines: int
+    frames: int
+    events: list[tuple[float, str]]
+    commands: Counter[str]
+    exit_line: bool
+
+    @classmethod
+    def read(cls, path: Path) -> LogSummary:
+        """The summary of the log at ``path``; lines that are not JSON are counted only."""
+        lines = frames = 0
+        events: list[tuple[float, str]] = []
+        commands: Counter[str] = Counter()
+        last: dict[str, object] = {}
+        with path.open(encoding="utf-8") as log:
+            for text in log:
+                lines += 1
+                try:
+                    last = json.loads(text)
+                except json.JSONDecodeError:
+                    last = {}
+                    continue
+                frames += last.get("frame") is not None
+                event, t = last.get("event"), last.get("t")
+                if isinstance(event, dict) and isinstance(t, int | float) and event.get("since") == t:
+                    events.append((float(t), str(event.get("name"))))
+                commands.update(str(c.get("type")) for c in last.get("commands") or [] if isinstance(c, dict))
+        return cls(lines, frames, events, commands, last.get("reason") == "exit")
+
+
 def launch_main(spec: PipelineSpec, *, program: Sequence[str] | None = None) -> int:
     """Start the split pipeline's nodes as child processes and wait until the controller
     has finished the stream; then stop the guard (its zero Twist is the last word).
@@ -107,22 +169,31 @@ def launch_main(spec: PipelineSpec, *, program: Sequence[str] | None = None) -> 
     stops cleanly; any still running after 10 s is killed) and returns 130. Returns the
     first failing child's exit code (the guard's, once it may not start again), else 0.
     Raises ConfigError when discovery is off, which would leave every node alone."""
+    return launch_nodes(spec, program=program).code
+
+
+def launch_nodes(spec: PipelineSpec, *, program: Sequence[str] | None = None) -> LaunchResult:
+    """:func:`launch_main`, returning what a summary says (its ``code`` is the exit code)."""
     nodes = spec.nodes
     if discovery_scope(range=nodes.discovery, static_peers=nodes.static_peers).range == "off":
         raise ConfigError(_OFF_LAUNCH + " (ROS_AUTOMATIC_DISCOVERY_RANGE=OFF)")
     commands = launch_commands(spec) if program is None else launch_commands(spec, program=program)
+    result = LaunchResult(commands)
     children: dict[str, subprocess.Popen[bytes]] = {}
-    code = 0
+    started = time.monotonic()
     with stop_requested("launch") as stop:
         try:
             for name, argv in commands.items():
                 children[name] = _start(name, argv)
-            code = _supervise(children, commands, stop)
+            result.code = _supervise(children, commands, stop, result)
         finally:
             _stop_children(children)
+            result.exit_codes = {name: child.returncode for name, child in children.items()}
+            result.seconds = time.monotonic() - started
     if stop.requested:
-        return 130
-    return code
+        result.code = 130
+        result.ended = "a signal stopped it"
+    return result
 
 
 def _terminate_with_parent() -> None:
@@ -138,11 +209,15 @@ def _start(name: str, argv: Sequence[str]) -> subprocess.Popen[bytes]:
 
 
 def _supervise(
-    children: dict[str, subprocess.Popen[bytes]], commands: dict[str, list[str]], stop: StopRequest
+    children: dict[str, subprocess.Popen[bytes]],
+    commands: dict[str, list[str]],
+    stop: StopRequest,
+    result: LaunchResult,
 ) -> int:
     controller = children["controller"]
     respawns = 0
     while not stop.requested:
+        result.guard_restarts = respawns
         for name, child in list(children.items()):
             code = child.poll()
             if code is None:
@@ -162,6 +237,8 @@ def _supervise(
             elif code != 0 or name == "guard":
                 again = f" after {respawns} restarts" if name == "guard" and respawns else ""
                 logger.error("launch: %s exited with code %s%s; stopping the others", name, code, again)
+                result.guard_restarts = respawns
+                result.ended = f"the {name} exited with code {code}{again}"
                 return code or 1
         if controller.poll() is not None:
             # The stream is over; the estimator and recognizer end by themselves.
@@ -171,6 +248,8 @@ def _supervise(
                     child.wait(timeout=LINGER_S)
                 except subprocess.TimeoutExpired:
                     logger.warning("launch: %s still running after the controller ended", name)
+            result.guard_restarts = respawns
+            result.ended = "the controller finished the stream"
             return next((c.returncode for c in children.values() if c.returncode not in (None, 0)), 0)
         stop.sleep(0.1)
     return 130
