@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import psutil
 import pytest
 
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
@@ -156,6 +157,118 @@ def test_a_signal_in_the_clean_up_alone_is_raised_when_the_clean_up_ends() -> No
     assert raised.value.signum == signal.SIGHUP
 
 
+# --- The guard beside a run -------------------------------------------------------------------
+
+
+def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subprocess.Popen[bytes]:
+    """``wigwag run`` on a ros2 robot, the OpenPose ``folder`` played as a camera would give it."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "wigwag", "run", "--source", str(folder), "--fps", "15", "--realtime",
+         "--robot", "ros2", "--robot-options", str(options), *flags],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr.open("wb"), env=dict(os.environ),
+        preexec_fn=_die_with_parent,
+    )  # fmt: skip
+
+
+def _arrivals(cmd_vel: Any, seconds: float) -> list[tuple[float, Twist]]:
+    """What reaches the robot in the next ``seconds``, with when it arrived."""
+    got: list[tuple[float, Twist]] = []
+    deadline = time.monotonic() + seconds
+    while (left := deadline - time.monotonic()) > 0:
+        got += [(time.monotonic(), t) for t in cmd_vel.receive(timeout=min(left, 0.02))]
+    return got
+
+
+def _gone(pid: int, timeout: float) -> bool:
+    """Whether process ``pid`` has exited, or does within ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+                return True
+        except psutil.NoSuchProcess:
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.05)
+
+
+def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_second(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        proc = _start_run(synthetic_folder(tmp_path, DRIVING), options, tmp_path / "run.stderr")
+        try:
+            twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
+            assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
+            children = psutil.Process(proc.pid).children()
+            assert _moving(twists[-1])
+            proc.kill()
+            killed = time.monotonic()
+            after = _arrivals(cmd_vel, 1.5)
+        finally:
+            proc.kill()
+            proc.wait()
+    zeros = [at for at, twist in after if not _moving(twist)]
+    assert zeros and zeros[0] - killed < 0.5, after
+    assert not _moving(after[-1][1])
+    (guard,) = children
+    assert _gone(guard.pid, timeout=5)  # its work done, the guard exits too
+
+
+def _stopped_then_moving(twists: list[Twist]) -> bool:
+    """Whether a zero Twist came, and a moving one after it."""
+    stop = next((i for i, twist in enumerate(twists) if not _moving(twist)), None)
+    return stop is not None and any(map(_moving, twists[stop + 1 :]))
+
+
+def test_a_guard_killed_beside_its_run_is_started_again_and_stops_the_robot_first(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        proc = _start_run(synthetic_folder(tmp_path, DRIVING), options, tmp_path / "run.stderr")
+        try:
+            twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
+            assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
+            (first,) = psutil.Process(proc.pid).children()
+            first.kill()
+            after = _receive_until(cmd_vel, _stopped_then_moving, timeout=30)
+            (second,) = psutil.Process(proc.pid).children()
+        finally:
+            proc.kill()
+            proc.wait()
+    # (What the killed guard had sent may still have been on its way before the zero.)
+    assert _stopped_then_moving(after), after
+    assert second.pid != first.pid
+    assert "the guard exited with code -9; started it again (1 of 5)" in (tmp_path / "run.stderr").read_text()
+
+
+def test_the_guard_ends_with_its_run_and_no_guard_runs_without_one(tmp_path: Path) -> None:
+    options, namespace = _robot_options(tmp_path)
+    folder = synthetic_folder(tmp_path, (ScriptStep("rest", 1.0), ScriptStep("forward", 1.5)))
+    stderr = tmp_path / "run.stderr"
+    for flags in [(), ("--no-guard",)]:
+        with DdsTransport(namespace=namespace) as robot_side:
+            cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+            proc = _start_run(folder, options, stderr, *flags)
+            try:
+                twists = _receive_until(cmd_vel, lambda got: any(map(_moving, got)), timeout=60)
+                children = psutil.Process(proc.pid).children()
+                code = proc.wait(timeout=30)  # the input ends
+                twists += _receive_until(cmd_vel, lambda got: False, timeout=0.5)
+            finally:
+                proc.kill()
+                proc.wait()
+        assert code == 0, stderr.read_text()
+        assert any(map(_moving, twists)) and not _moving(twists[-1])
+        if flags:
+            assert children == []
+        else:
+            (guard,) = children
+            assert _gone(guard.pid, timeout=0), "the guard outlived its run"
+            assert "ROS 2 guard: a guard (pid" in stderr.read_text()
+
+
 # --- Stalls -------------------------------------------------------------------------------
 
 
@@ -163,7 +276,8 @@ class _StallingSource(SourceBase):
     """The synthetic marshaller as a live camera (frames at their rate, t = seconds since
     the first), whose ``read`` blocks for ``stall`` seconds once ``at`` seconds have passed,
     as a camera whose driver hangs. The stall's wall-clock start and end are kept in
-    ``stall_began`` and ``stall_ended``."""
+    ``stall_began`` and ``stall_ended``, and when the frame before it was handed out in
+    ``last_frame_before``."""
 
     live = True
 
@@ -172,7 +286,8 @@ class _StallingSource(SourceBase):
         self.name, self.fps = "stalling camera", self._operator.fps
         self._at, self._stall = at, stall
         self._paced = PacedSource(self._operator)
-        self.stall_began = self.stall_ended = math.nan
+        self.stall_began = self.stall_ended = self.last_frame_before = math.nan
+        self._handed_out = math.nan
         self._t0: float | None = None
 
     def read(self) -> Frame | None:
@@ -180,12 +295,27 @@ class _StallingSource(SourceBase):
         if frame is None:
             return None
         if math.isnan(self.stall_began) and frame.t >= self._at:
+            self.last_frame_before = self._handed_out
             self.stall_began = time.monotonic()
             time.sleep(self._stall)
             self.stall_ended = time.monotonic()
         now = time.monotonic()
         self._t0 = now if self._t0 is None else self._t0
+        self._handed_out = now
         return Frame(t=now - self._t0, index=frame.index, skeletons=frame.skeletons, source=self.name)
+
+
+class _SlowDisk:
+    """A video sink on a disk that takes ``seconds`` to write each frame."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+
+    def write(self, image: np.ndarray) -> None:
+        time.sleep(self.seconds)
+
+    def close(self) -> None:
+        pass
 
 
 def _run_listening(pipeline: Any, cmd_vel: Any, frames: int) -> tuple[Any, list[tuple[float, Twist]]]:
@@ -242,6 +372,28 @@ def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_dead
     assert 0.5 <= stall_lines[0]["stalled_s"] < 0.9
 
 
+def test_a_stall_stops_the_ros2_robot_the_deadman_time_after_the_last_frame_came_not_later(
+    tmp_path: Path,
+) -> None:
+    # Each frame takes 0.15 s to write after the robot has its command: the deadman counts
+    # from when the last frame came, not from when the pipeline was done with it (that made
+    # the stop 0.15 s late here, and with polling up to 0.05 s more).
+    options, namespace = _robot_options(tmp_path)
+    source = _StallingSource(at=2.0, stall=1.5)
+    with DdsTransport(namespace=namespace) as robot_side:
+        cmd_vel = robot_side.subscription("cmd_vel", Twist, qos=QosProfile(depth=5000))
+        pipeline = build_pipeline(
+            source, gestures="marshalling", robot="ros2", robot_options=options, estimator="passthrough",
+            sinks=[_SlowDisk(0.15)],
+        )  # fmt: skip
+        assert pipeline.watchdog == 0.5
+        summary, arrivals = _run_listening(pipeline, cmd_vel, round(3.0 * source.fps))
+    during = [at for at, _ in arrivals if source.stall_began < at < source.stall_ended]
+    assert summary.stalls == 1 and len(during) == 1, during
+    # (Cyclone delivers on loopback in about a millisecond; the rest is margin for load.)
+    assert 0.5 <= during[0] - source.last_frame_before < 0.6
+
+
 def test_a_stalled_camera_does_not_make_the_simulator_jump_ahead_on_its_last_velocity() -> None:
     source = _StallingSource(at=4.0, stall=1.5)
     robot = SimRobot()
@@ -279,7 +431,7 @@ def test_the_watchdog_fires_once_per_stall_and_again_only_after_frames_resume() 
     with FrameWatchdog(0.5, stalls.append, clock=clock) as watchdog:
         for now in (0.1, 0.2, 0.3):
             clock.now = now
-            watchdog.frame_done()
+            watchdog.frame_arrived()
             time.sleep(0.03)
         assert stalls == []
         clock.now = 0.85
@@ -287,7 +439,7 @@ def test_the_watchdog_fires_once_per_stall_and_again_only_after_frames_resume() 
         clock.now = 3.0  # still stalled: no second stop
         time.sleep(0.25)
         assert stalls == [pytest.approx(0.55)]
-        watchdog.frame_done()
+        watchdog.frame_arrived()
         clock.now = 3.6
         time.sleep(0.25)
     assert stalls == [pytest.approx(0.55), pytest.approx(0.6)]
@@ -303,7 +455,7 @@ def test_the_watchdog_survives_a_stop_that_fails() -> None:
         clock.now = 1.0
         time.sleep(0.2)
         assert watchdog.stalls == 1
-        watchdog.frame_done()
+        watchdog.frame_arrived()
         clock.now = 2.0
         time.sleep(0.2)
         assert watchdog.stalls == 2
