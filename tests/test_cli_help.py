@@ -166,3 +166,24 @@ def test_show_with_a_kind_it_does_not_know_lists_every_kind_it_ships_robot_optio
     assert f"known configuration kinds: {kinds})" in text
     shipped = runner.invoke(app, ["show", "robot-options/ros2_warehouse"])
     assert shipped.exit_code == 0 and "waypoints" in shipped.stdout
+
+
+def test_every_bracketed_note_in_an_options_help_is_shown(monkeypatch: pytest.MonkeyPatch) -> None:
+    # rich reads "[default: 15]" and "[rad]" as markup and drops them unless escaped: every
+    # spec flag's default and explore's unit went missing from the help.
+    missing = {}
+    for path in _command_paths():
+        command: Any = typer.main.get_command(app)
+        for name in path:
+            command = command.commands[name]
+        shown = " ".join(_help(path, 200, monkeypatch).replace("│", " ").split())
+        notes = [
+            " ".join(note.split())
+            for parameter in command.params
+            for note in re.findall(r"\[[^\]]*\]", getattr(parameter, "help", None) or "")
+        ]
+        lost = [note.replace("\\[", "[") for note in notes if note.replace("\\[", "[") not in shown]
+        if lost:
+            missing[" ".join(path)] = lost
+    assert missing == {}
+    assert "[default: on; --no-guard turns it off]" in " ".join(_help(["run"], 200, monkeypatch).split())

@@ -18,6 +18,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from wigwag.config import resolve_config
 from wigwag.errors import WigwagError
@@ -44,12 +45,13 @@ _PANELS = {"sinks": "Outputs", "nodes": "ROS 2 nodes"}
 
 
 def _help(flag: Flag) -> str:
+    # The help is rich markup: "[default: 15]" unescaped is read as a style and dropped.
     if flag.default is True:
-        return f"{flag.help} [default: on; {_negative(flag)} turns it off]"
+        return escape(f"{flag.help} [default: on; {_negative(flag)} turns it off]")
     if flag.default in (None, False, (), ""):
-        return flag.help
+        return escape(flag.help)
     default = ",".join(map(str, flag.default)) if isinstance(flag.default, tuple) else flag.default
-    return f"{flag.help} [default: {default}]"
+    return escape(f"{flag.help} [default: {default}]")
 
 
 def _negative(flag: Flag) -> str:
