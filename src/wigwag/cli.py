@@ -634,7 +634,7 @@ def explore(
     ] = "explore_rooms",
     script: Annotated[
         str,
-        typer.Option(help="The operator's pointings, repeated: left, right, ahead, back or angles in radians."),
+        typer.Option(help="The operator's pointings, repeated: left, right, ahead, back or radians."),
     ] = "left,ahead,right,ahead",
     max_time: Annotated[float, typer.Option(help="Simulated seconds at most.")] = 900.0,
     out: Annotated[Path | None, typer.Option(help="Write the map with the robot's path here (PNG).")] = None,
