@@ -1,9 +1,11 @@
 """Fuzz every kind of input wigwag reads, with thousands of cases per kind.
 
 Runs the suite's fuzz tests (``tests/**/test_fuzz_*.py``: every config kind, OpenPose frames,
-model files, bags) with ``WIGWAG_FUZZ_CASES`` cases per kind instead of CI's 200. Each case
-is a damaged copy of a valid input, which must be accepted or refused with a
-``WigwagError`` naming the file, within a few seconds (see ``tests/fuzzing.py``). Prints
+model files, bags, datasets, GIFs) with ``WIGWAG_FUZZ_CASES`` cases per kind instead of
+CI's 200. Each case is a damaged copy of a valid input, which must be accepted or refused
+with a ``WigwagError`` naming the file, within a few seconds (see ``tests/fuzzing.py``);
+every reader also gets a FIFO, ``/dev/zero`` and a file one byte over its size limit,
+which it must refuse unread (they count as "refused" below). Prints
 the cases per input and how many were accepted and refused, and exits with pytest's code:
 0 when no case ended in a traceback or a hang.
 """

@@ -6,6 +6,10 @@ one of two ways, within a few seconds: the input is accepted, or a ``WigwagError
 raised whose message names the file. Anything else (another exception, which the CLI would
 show as a traceback, or a hang) fails the test with the case that caused it.
 
+Every reader also gets the files that are no input at all (:func:`fuzz_special_files`): a
+FIFO nobody writes to, ``/dev/zero``, and a file one byte over the kind's size limit. Each
+must be refused, naming the file, without being read.
+
 The number of cases per kind is ``WIGWAG_FUZZ_CASES`` (200 by default, as in CI);
 ``benchmarks/fuzz_inputs.py`` runs the same tests with thousands, and collects the
 outcome of every case from ``WIGWAG_FUZZ_REPORT`` (a JSON-lines file).
@@ -32,6 +36,7 @@ __all__ = [
     "byte_mutations",
     "check_case",
     "fuzz_file",
+    "fuzz_special_files",
     "yaml_mutations",
 ]
 
@@ -266,4 +271,48 @@ def fuzz_file(
     for case in cases:
         path.write_bytes(case.data)
         outcomes[check_case(lambda: read(path), path=path, case=case)] += 1
+    return outcomes
+
+
+def _fifo(path: Path, limit: int | None) -> None:
+    os.mkfifo(path)  # nothing writes to it: an open to read would wait for ever
+
+
+def _device(path: Path, limit: int | None) -> None:
+    path.symlink_to("/dev/zero")  # endless
+
+
+def _oversized(path: Path, limit: int | None) -> None:
+    assert limit is not None
+    with path.open("wb") as handle:
+        handle.truncate(limit + 1)  # sparse: one byte over the limit, and nothing to read
+
+
+#: The files that are no input: how each is made at a path (given the kind's size limit).
+SPECIAL_FILES: dict[str, Callable[[Path, int | None], None]] = {
+    "a FIFO": _fifo,
+    "/dev/zero": _device,
+    "one byte over the size limit": _oversized,
+}
+
+
+def fuzz_special_files(
+    read: Callable[[Path], object], *, folder: Path, name: str, limit: int | None
+) -> Counter[str]:
+    """``read`` on each of :data:`SPECIAL_FILES` made at ``folder/name`` (the oversized one
+    only given the kind's ``limit``): each must be refused with a WigwagError naming the
+    file, within the case time (see ``check_case``). Returns the outcomes."""
+    path = folder / name
+    outcomes: Counter[str] = Counter()
+    for label, make in SPECIAL_FILES.items():
+        if make is _oversized and limit is None:
+            continue
+        path.unlink(missing_ok=True)
+        make(path, limit)
+        case = Case(label, b"")
+        outcome = check_case(lambda: read(path), path=path, case=case)
+        if outcome != "refused":
+            raise AssertionError(f"{name}, case {label}: accepted, not refused")
+        outcomes[outcome] += 1
+    path.unlink(missing_ok=True)
     return outcomes

@@ -221,9 +221,17 @@ def test_a_json_file_gets_lines_in_its_errors(tmp_path: Path) -> None:
 
 
 def test_a_config_larger_than_the_limit_is_refused_without_reading_it_all(tmp_path: Path) -> None:
+    large = tmp_path / "large.yaml"
+    with large.open("wb") as handle:
+        handle.truncate(MAX_CONFIG_BYTES + 1)  # sparse: nothing to read, but too large all the same
     with pytest.raises(
-        MalformedConfigError, match=rf"zero: file larger than the limit of {MAX_CONFIG_BYTES}"
+        MalformedConfigError, match=rf"large\.yaml: file larger than the limit of {MAX_CONFIG_BYTES}"
     ):
+        load_document(large)
+
+
+def test_a_device_given_as_a_config_is_refused_unread() -> None:
+    with pytest.raises(MalformedConfigError, match="Could not read /dev/zero: not a regular file"):
         load_document(Path("/dev/zero"))
 
 

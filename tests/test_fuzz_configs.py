@@ -23,6 +23,7 @@ from tests.fuzzing import (
     byte_mutations,
     check_case,
     fuzz_file,
+    fuzz_special_files,
     yaml_mutations,
 )
 from wigwag.app import (
@@ -37,9 +38,9 @@ from wigwag.app import (
     teleop_stages,
 )
 from wigwag.cli import check
-from wigwag.config import shipped_configs
+from wigwag.config import MAX_CONFIG_BYTES, shipped_configs
 from wigwag.control.automaton import load_automaton
-from wigwag.control.macros import validate_macro_file
+from wigwag.control.macros import MAX_MACRO_BYTES, validate_macro_file
 from wigwag.learn.sequence_training import load_recognizer_options
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.sources.synthetic import SyntheticOperator
@@ -224,6 +225,31 @@ def test_a_damaged_world_image_is_refused_cleanly_by_check_and_run(tmp_path: Pat
         name="map.png",
     )
     assert run["refused"] > 0
+
+
+def _warehouse_macro(path: Path) -> list[str]:
+    return validate_macro_file(load_automaton("warehouse"), path)
+
+
+#: Every reader of a configuration file by what it reads, with a file name it would take.
+SPECIAL_READERS: dict[str, tuple[str, Callable[[Path], object], int]] = {
+    **{kind: (f"{kind}.yaml", read, MAX_CONFIG_BYTES) for kind, read in RUN_LOADERS.items()},
+    "check": ("teleop.yaml", check_file, MAX_CONFIG_BYTES),
+    "JSON automaton": ("warehouse.json", RUN_LOADERS["automata"], MAX_CONFIG_BYTES),
+    "sim robot options": ("sim.yaml", lambda path: build_robot("sim", options=path), MAX_CONFIG_BYTES),
+    "ros2 robot options": ("ros2.yaml", lambda path: load_robot_options(path, "ros2"), MAX_CONFIG_BYTES),
+    "hmm options": ("hmm.yaml", lambda path: load_recognizer_options(path, "hmm"), MAX_CONFIG_BYTES),
+    "macro": ("fetch.txt", _warehouse_macro, MAX_MACRO_BYTES),
+}
+
+
+@pytest.mark.parametrize("reader", SPECIAL_READERS)
+def test_a_fifo_a_device_or_an_oversized_file_as_a_config_is_refused_unread(
+    reader: str, tmp_path: Path
+) -> None:
+    name, read, limit = SPECIAL_READERS[reader]
+    outcomes = fuzz_special_files(read, folder=tmp_path, name=name, limit=limit)
+    assert outcomes["refused"] == 3
 
 
 # --------------------------------------------------------------------------- the CLI

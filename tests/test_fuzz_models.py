@@ -28,13 +28,13 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from tests.fuzzing import FUZZ_CASES, Case, byte_mutations, fuzz_file, yaml_mutations
+from tests.fuzzing import FUZZ_CASES, Case, byte_mutations, fuzz_file, fuzz_special_files, yaml_mutations
 from tests.recognizers.sequence.test_recognizers import synthetic
 from tests.recognizers.test_static_hand import _hands
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.sequences import read_point_history_csv
-from wigwag.modelfile import MAX_MEMBER_BYTES, ModelArrays, read_model_file
+from wigwag.modelfile import MAX_MEMBER_BYTES, MAX_TOTAL_BYTES, ModelArrays, read_model_file
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.sequence import (
@@ -339,6 +339,17 @@ def test_structurally_damaged_model_files_load_and_predict_or_are_refused_naming
     outcomes = _fuzz(kind, npz_mutations(kind.path.read_bytes(), seed=len(name)), tmp_path)
     assert sum(outcomes.values()) == FUZZ_CASES
     assert outcomes["refused"] > FUZZ_CASES // 2, outcomes
+
+
+@pytest.mark.parametrize("name", KINDS)
+def test_a_fifo_a_device_or_an_oversized_file_as_a_model_is_refused_unread(
+    name: str, kinds: dict[str, Kind], tmp_path: Path
+) -> None:
+    if name not in kinds:
+        pytest.skip("the LSTM needs torch")
+    kind = kinds[name]
+    outcomes = fuzz_special_files(kind.use, folder=tmp_path, name=kind.path.name, limit=MAX_TOTAL_BYTES)
+    assert outcomes["refused"] == 3
 
 
 # -- one sentence per defect the fuzzing found --------------------------------------------

@@ -59,6 +59,7 @@ from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton
+from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 from wigwag.video import VideoSink
 from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
@@ -826,13 +827,21 @@ def read_recording(path: Path) -> np.ndarray:
 
     if path.suffix.lower() == ".txt":
         return read_sfinge3d_sequence(path)
-    try:
-        rows = [line.split(",") for line in path.read_text(encoding="utf-8-sig").splitlines() if line.strip()]
-        if rows and not _is_number(rows[0][0]):
-            rows = rows[1:]
-        frames = np.array([[float(v) for v in row] for row in rows], dtype=float)
-    except (OSError, ValueError) as err:
-        raise WigwagError(f"Could not read the recording {path}: {err}") from err
+    text = read_user_text(path, what="recording", max_bytes=MAX_DATASET_BYTES)
+    lines = [(number, line.split(",")) for number, line in enumerate(text.splitlines(), 1) if line.strip()]
+    if lines and not _is_number(lines[0][1][0]):
+        lines = lines[1:]
+    rows: list[list[float]] = []
+    for number, cells in lines:
+        if rows and len(cells) != len(rows[0]):
+            raise WigwagError(
+                f"{path}:{number}: {len(cells)} values, where the first frame has {len(rows[0])}"
+            )
+        try:
+            rows.append([float(cell) for cell in cells])
+        except ValueError as err:
+            raise WigwagError(f"{path}:{number}: a value is not a number: {err}") from err
+    frames = np.array(rows, dtype=float)
     if frames.ndim != 2 or not len(frames):
         raise WigwagError(f"{path}: no frames (expected one row of numbers per frame)")
     return frames

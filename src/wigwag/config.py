@@ -32,6 +32,7 @@ from yaml.constructor import SafeConstructor
 from yaml.resolver import Resolver
 
 from wigwag.errors import ConfigError, MalformedConfigError
+from wigwag.user_files import read_user_text
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -241,22 +242,10 @@ class _Builder:
 
 
 def read_config_text(path: Path, *, what: str = "", max_bytes: int = MAX_CONFIG_BYTES) -> str:
-    """The UTF-8 text of a file of at most ``max_bytes``; ConfigError names the file (and
-    the line of the first byte that is not UTF-8). ``what`` ("macro ") goes in messages."""
-    try:
-        with path.open("rb") as handle:
-            raw = handle.read(max_bytes + 1)
-    except OSError as err:
-        raise MalformedConfigError(f"Could not read {what}{path}: {err.strerror or err}") from err
-    if len(raw) > max_bytes:
-        raise MalformedConfigError(f"{path}: {what}file larger than the limit of {max_bytes} bytes")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        line = raw[: err.start].count(b"\n") + 1
-        raise MalformedConfigError(
-            f"{path}:{line}: {what}file is not UTF-8 text (byte {err.start}: {err.reason}); save it as UTF-8"
-        ) from err
+    """The UTF-8 text of a regular file of at most ``max_bytes`` (see
+    :mod:`wigwag.user_files`); MalformedConfigError names the file (and the line of the
+    first byte that is not UTF-8). ``what`` ("macro") goes in messages."""
+    return read_user_text(path, what=what, max_bytes=max_bytes, error=MalformedConfigError)
 
 
 class _JsonValueError(ValueError):

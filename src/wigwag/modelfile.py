@@ -4,6 +4,8 @@ A model file comes from elsewhere (shared, downloaded, half copied), so reading 
 everything before a model is built from it, and every problem is a :class:`ConfigError`
 that names the file and says what is wrong:
 
+- the file: a regular file of at most :data:`MAX_TOTAL_BYTES`; a pipe, a device or a
+  larger file is refused unread, with a :class:`~wigwag.errors.MalformedConfigError`;
 - the container: a zip archive of at most :data:`MAX_MEMBERS` ``.npy`` members, stored or
   deflated, not encrypted, whose declared uncompressed sizes are at most
   :data:`MAX_MEMBER_BYTES` each and :data:`MAX_TOTAL_BYTES` together. A zip bomb is refused
@@ -33,12 +35,13 @@ import zipfile
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, MalformedConfigError
 from wigwag.registry import Registry, load_target
+from wigwag.user_files import check_user_file, open_user_file
 
 __all__ = [
     "MAX_MAGNITUDE",
@@ -111,32 +114,29 @@ def read_model_file(path: str | Path, *, what: str = "model") -> tuple[dict[str,
     anything but plain number arrays, or has no JSON metadata with a format tag.
     """
     path = Path(path)
-    try:
-        size = path.stat().st_size
-    except OSError as err:
-        raise ConfigError(f"Could not read the {what} {path}: {err}") from err
-    if size > MAX_TOTAL_BYTES:
-        raise ConfigError(f"{path}: {size} bytes is too big for a {what} (at most {MAX_TOTAL_BYTES})")
-    if path.suffix.lower() in (".yaml", ".yml", ".json") and not zipfile.is_zipfile(path):
-        # A configuration where a trained model was asked for: say so, not "damaged".
-        raise ConfigError(
-            f"{path}: a configuration file, not a {what}; a {what} is the .npz that wigwag train writes"
-        )
-    try:
-        arrays = _read_members(path)
-    except ConfigError as err:
-        raise ConfigError(f"{path}: not a usable {what}: {err}") from err
-    except _DAMAGED as err:
-        raise ConfigError(
-            f"{path}: not a usable {what} (a damaged .npz file): {type(err).__name__}: {err}"
-        ) from err
+    # A regular file of at most the size its members may have together: a pipe, a device or
+    # a file of gigabytes is refused before the zip reader seeks or reads in it.
+    with open_user_file(path, what=what, max_bytes=MAX_TOTAL_BYTES, error=MalformedConfigError) as handle:
+        if path.suffix.lower() in (".yaml", ".yml", ".json") and not zipfile.is_zipfile(handle):
+            # A configuration where a trained model was asked for: say so, not "damaged".
+            raise ConfigError(
+                f"{path}: a configuration file, not a {what}; a {what} is the .npz that wigwag train writes"
+            )
+        try:
+            arrays = _read_members(handle)
+        except ConfigError as err:
+            raise ConfigError(f"{path}: not a usable {what}: {err}") from err
+        except _DAMAGED as err:
+            raise ConfigError(
+                f"{path}: not a usable {what} (a damaged .npz file): {type(err).__name__}: {err}"
+            ) from err
     meta = _read_meta(path, arrays.pop("meta", None), what)
     return meta, arrays
 
 
-def _read_members(path: Path) -> dict[str, np.ndarray]:
+def _read_members(file: BinaryIO) -> dict[str, np.ndarray]:
     arrays: dict[str, np.ndarray] = {}
-    with zipfile.ZipFile(path) as archive:
+    with zipfile.ZipFile(file) as archive:
         infos = archive.infolist()
         if len(infos) > MAX_MEMBERS:
             raise ConfigError(f"{len(infos)} members, more than {MAX_MEMBERS}")
@@ -266,7 +266,12 @@ for _tag in ("hmm", "fused_hmm", "dtw", "mlp", "lstm", "minirocket", "ensemble")
 
 
 def model_format(path: str | Path) -> str | None:
-    """The format tag of the model file ``path``; None when it is no readable model file."""
+    """The format tag of the model file ``path``; None when it is no readable model file.
+
+    A path that exists but is no regular file, or is larger than any model, is a
+    ConfigError naming it: no reader could take it for anything else either."""
+    if Path(path).exists():
+        check_user_file(path, what="model", max_bytes=MAX_TOTAL_BYTES, error=MalformedConfigError)
     try:
         meta, _ = read_model_file(path)
     except ConfigError:

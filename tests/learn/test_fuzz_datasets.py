@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.fuzzing import FUZZ_CASES, byte_mutations, fuzz_file, yaml_mutations
+from tests.fuzzing import FUZZ_CASES, byte_mutations, fuzz_file, fuzz_special_files, yaml_mutations
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import append_labelled_rows, append_takahashi_rows, read_landmark_dataset
 from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_sequence
 from wigwag.sources.datasets import read_body_pose_csv
+from wigwag.user_files import MAX_DATASET_BYTES
 
 RNG = np.random.default_rng(0)
 
@@ -103,10 +104,20 @@ def test_damaged_dataset_files_are_read_or_refused_naming_the_file(name: str, tm
     assert outcomes["refused"] and sum(outcomes.values()) == FUZZ_CASES, outcomes
 
 
+@pytest.mark.parametrize("name", FORMATS)
+def test_a_fifo_a_device_or_an_oversized_file_as_a_dataset_is_refused_unread(
+    name: str, tmp_path: Path
+) -> None:
+    write, read = FORMATS[name]
+    path = write(tmp_path)
+    outcomes = fuzz_special_files(read, folder=tmp_path, name=path.name, limit=MAX_DATASET_BYTES)
+    assert outcomes["refused"] == 3
+
+
 @pytest.mark.parametrize(
     ("damage", "why"),
     [
-        (lambda text: text.encode("utf-8").replace(b"Stand", b"St\xffnd"), "Could not read"),
+        (lambda text: text.encode("utf-8").replace(b"Stand", b"St\xffnd"), "not UTF-8 text"),
         (lambda text: text.replace(",20.1,", ",20.1,1.0,", 1).encode(), "line 2"),  # a value too many
         (lambda text: (text + "\n\n").encode(), None),  # blank lines are nothing
     ],

@@ -22,7 +22,15 @@ pytest.importorskip("rosbags", reason="rosbags (the ROS 2 bag library) is not in
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from tests.fuzzing import FUZZ_CASES, Case, byte_mutations, check_case, fuzz_file, yaml_mutations
+from tests.fuzzing import (
+    FUZZ_CASES,
+    Case,
+    byte_mutations,
+    check_case,
+    fuzz_file,
+    fuzz_special_files,
+    yaml_mutations,
+)
 from wigwag.app import build_pipeline
 from wigwag.ros.bag import BagRecorder, BagSource, read_session
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
@@ -91,6 +99,12 @@ def test_a_damaged_mcap_is_recovered_or_refused_naming_it(
     case = Case("two thirds of the file, alone", data[: len(data) * 2 // 3])
     storage.write_bytes(case.data)
     check_case(lambda: _read_everything(storage), path=storage, case=case)
+
+
+def test_a_fifo_or_a_device_as_a_recording_is_refused_unread(tmp_path: Path) -> None:
+    # No size limit: a session with images runs to gigabytes, and is mapped, not read.
+    outcomes = fuzz_special_files(_read_everything, folder=tmp_path, name="session.mcap", limit=None)
+    assert outcomes["refused"] == 2
 
 
 def test_a_damaged_metadata_yaml_never_hides_the_recording(

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from tests.fuzzing import FUZZ_CASES, Case, check_case, yaml_mutations
+from tests.fuzzing import FUZZ_CASES, Case, check_case, fuzz_special_files, yaml_mutations
 from tests.recognizers.test_static_hand import _hands
 from wigwag.app import build_pipeline
 from wigwag.errors import SourceError
@@ -32,7 +32,7 @@ from wigwag.learn.datasets import read_pose_kit_hand_csv
 from wigwag.robots import LogRobot
 from wigwag.skeletons import BODY25, MP_HAND21, convert
 from wigwag.sources.datasets import read_body_pose_csv
-from wigwag.sources.openpose import MAX_PIXELS, MAX_WARNINGS, OpenPoseSource, read_frame_file
+from wigwag.sources.openpose import MAX_FRAME_BYTES, MAX_PIXELS, MAX_WARNINGS, OpenPoseSource, read_frame_file
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.types import Command, Velocity
 
@@ -324,6 +324,19 @@ def test_a_frame_file_that_is_not_openpose_json_is_a_source_error_naming_it(
 ) -> None:
     with pytest.raises(SourceError, match=r"clip_000000000000_keypoints\.json"):
         OpenPoseSource(_folder(tmp_path, data), fps=FPS)
+
+
+def test_a_fifo_a_device_or_an_oversized_frame_file_is_refused_unread(tmp_path: Path) -> None:
+    # A 112 MB frame took over 20 s to read, and a 3.8 GB one ran out of memory.
+    folder = tmp_path / "json"
+    folder.mkdir()
+    outcomes = fuzz_special_files(
+        lambda path: list(OpenPoseSource(path.parent, fps=FPS)),
+        folder=folder,
+        name="clip_000000000000_keypoints.json",
+        limit=MAX_FRAME_BYTES,
+    )
+    assert outcomes["refused"] == 3
 
 
 def test_confident_keypoints_at_nan_never_move_the_robot(frame: dict[str, Any], tmp_path: Path) -> None:

@@ -13,7 +13,7 @@ import pytest
 
 from tests.conftest import png_declaring
 from wigwag.errors import SourceError
-from wigwag.image_files import MAX_IMAGE_PIXELS
+from wigwag.image_files import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from wigwag.skeletons import BODY25, COCO18
 from wigwag.sources import GifSource, ImageFolderSource, OpenPoseSource, Source, VideoFileSource, open_source
 from wigwag.types import Frame
@@ -265,6 +265,19 @@ def test_image_folder_skips_an_image_too_large_by_its_header_without_decoding_it
         f"b.png: image of 8000 x 6000 = 48000000 pixels is larger than the limit of {MAX_IMAGE_PIXELS}"
         in (caplog.text)
     )
+
+
+def test_image_folder_skips_an_image_with_a_side_longer_than_mediapipe_takes(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    # Few pixels, but 32768 wide: MediaPipe's OpenCV aborts the process on a side of 32767.
+    cv2.imwrite(str(tmp_path / "a.png"), np.zeros((4, 4, 3), dtype=np.uint8))
+    cv2.imwrite(str(tmp_path / "b.png"), np.zeros((2, 32768, 3), dtype=np.uint8))
+    with caplog.at_level(logging.WARNING):
+        frames = _read_all(tmp_path)
+    assert [f.index for f in frames] == [0]
+    said = f"b.png: image of 32768 x 2 pixels has a side longer than the limit of {MAX_IMAGE_SIDE}"
+    assert said in caplog.text
 
 
 def test_a_gif_declaring_frames_beyond_the_limit_is_refused_before_decoding(tmp_path: Path) -> None:

@@ -18,7 +18,6 @@ of it runs; :class:`MacroRecorder` collects the symbols an automaton accepted, f
 
 from __future__ import annotations
 
-import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -46,15 +45,7 @@ MAX_MACRO_BYTES = 1024 * 1024
 
 def read_macro_lines(path: str | Path) -> list[tuple[int, str]]:
     """(line number, symbol) for every symbol of a macro file; ConfigError names file:line."""
-    path = Path(path)
-    try:
-        mode = path.stat().st_mode
-    except OSError as err:
-        raise ConfigError(f"Could not read macro {path}: {err.strerror or err}") from err
-    if not stat.S_ISREG(mode):
-        # A device (/dev/zero) or a pipe would never end, or never start.
-        raise ConfigError(f"Could not read macro {path}: not a regular file")
-    text = read_config_text(path, what="macro ", max_bytes=MAX_MACRO_BYTES)
+    text = read_config_text(Path(path), what="macro", max_bytes=MAX_MACRO_BYTES)
     found: list[tuple[int, str]] = []
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()

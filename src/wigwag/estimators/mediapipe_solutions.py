@@ -18,7 +18,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, SourceError
+from wigwag.image_files import check_image_shape
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.types import Frame, Skeleton
 
@@ -102,6 +103,12 @@ def _rgb(frame: Frame) -> np.ndarray | None:
     if frame.image is None:
         logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
         return None
+    height, width = frame.image.shape[:2]
+    try:
+        # MediaPipe's OpenCV aborts the process on a side of 32767 pixels or more.
+        check_image_shape(width, height)
+    except ValueError as err:
+        raise SourceError(f"{frame.source}: frame {frame.index}: {err}; MediaPipe cannot take it") from None
     rgb = np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
     # A read-only array is handed to MediaPipe by reference; a writeable one is copied
     # into its packet first (0.5 ms a frame at 1280x720). Nothing writes to it afterwards.

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from wigwag.errors import SourceError
+from wigwag.user_files import MAX_DATASET_BYTES, first_line, read_user_text
 
 __all__ = [
     "LandmarkDataset",
@@ -59,15 +60,15 @@ def default_label_path(path: Path) -> Path:
 
 
 def _read_rows(path: Path, what: str) -> list[list[str]]:
+    text = read_user_text(path, what=what, max_bytes=MAX_DATASET_BYTES, error=SourceError)
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            return list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        return list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as err:  # NUL bytes, huge fields
         raise SourceError(f"Could not read the {what} {path}: {err}") from err
 
 
 def _read_label_names(path: Path, data: Path) -> list[str]:
-    if not path.is_file():
+    if not path.exists():  # a pipe or a device is there, and refused as such by the reader
         raise SourceError(
             f"{data}: its label names were looked for in {path}, which does not exist; "
             "give the label file with --labels"
@@ -189,11 +190,7 @@ def read_landmark_dataset(path: Path, labels: Path | None = None) -> LandmarkDat
 
     ``labels`` is only used by (and only allowed for) Takahashi files.
     """
-    try:
-        with path.open(encoding="utf-8-sig") as handle:
-            first = handle.readline()
-    except (OSError, UnicodeDecodeError) as err:
-        raise SourceError(f"Could not read the landmark dataset {path}: {err}") from err
+    first = first_line(path, what="landmark dataset", max_bytes=MAX_DATASET_BYTES, error=SourceError)
     if first.startswith("label,"):
         if labels is not None:
             raise SourceError(f"{path} names its labels in each row; --labels does not apply to it")

@@ -9,11 +9,13 @@ history length) must be refused before anything is recorded, or the file is spoi
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import default_label_path
 from wigwag.sources.datasets import is_body_pose_csv
+from wigwag.user_files import check_user_file, open_user_file
 
 __all__ = ["check_record_target", "record_label_file"]
 
@@ -34,7 +36,8 @@ def _kind_of_width(values: int) -> str:
 
 def _first_row(path: Path) -> list[str]:
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
+        with open_user_file(path, what="dataset", error=SourceError) as raw:
+            handle = io.TextIOWrapper(raw, encoding="utf-8-sig", newline="")
             return next((row for row in csv.reader(handle) if row), [])
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise SourceError(f"Could not read {path} to append to it: {err}") from err
@@ -44,7 +47,10 @@ def check_record_target(path: Path, kind: str, *, history: int = 16) -> None:
     """Raise :class:`SourceError` when ``path`` exists with rows that samples of ``kind``
     ("static", "dynamic" with ``history`` frames, or "arm") cannot join; the message says
     what the file holds and what to do. A missing or empty file is fine."""
-    if not path.is_file() or path.stat().st_size == 0:
+    if not path.exists():
+        return
+    # Samples are never appended to a pipe or a device, which could block or swallow them.
+    if check_user_file(path, what="dataset", error=SourceError) == 0:
         return
     need = _STATIC_VALUES if kind == "static" else 2 * history
     wanted = "arm poses (pose-kit body rows)" if kind == "arm" else _kind_of_width(need)

@@ -12,13 +12,14 @@ import numpy as np
 
 from wigwag import progress
 from wigwag.config import load_options
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.sequences import SequenceDataset
 from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels
 from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier, create_sequence_recognizer
 from wigwag.types import NOTHING
+from wigwag.user_files import MAX_DATASET_BYTES, first_line
 
 __all__ = [
     "SequenceTrainResult",
@@ -137,9 +138,5 @@ def is_sequence_dataset(path: Path) -> bool:
     the label; Takahashi landmark rows have 42."""
     if path.is_dir() or path.suffix.lower() == ".ts":
         return True
-    try:
-        with path.open(encoding="utf-8-sig") as handle:
-            first = handle.readline()
-    except OSError as err:
-        raise ConfigError(f"Could not read {path}: {err.strerror or err}") from err
+    first = first_line(path, what="dataset", max_bytes=MAX_DATASET_BYTES, error=SourceError)
     return len(first.strip().split(",")) - 1 in (32, 160)

@@ -19,6 +19,7 @@ import numpy as np
 
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import _label_id, _read_label_names, _read_rows, default_label_path
+from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 
 __all__ = [
     "POINT_HISTORY_FRAMES",
@@ -129,10 +130,7 @@ class SequenceDataset:
 
 
 def _read_lines(path: Path, what: str) -> list[str]:
-    try:
-        return path.read_text(encoding="utf-8-sig", errors="replace").splitlines()
-    except OSError as err:
-        raise SourceError(f"Could not read the {what} {path}: {err}") from err
+    return read_user_text(path, what=what, max_bytes=MAX_DATASET_BYTES, error=SourceError).splitlines()
 
 
 def _floats(values: Sequence[str], path: Path, line: int) -> list[float]:

@@ -232,7 +232,9 @@ def is_bag(path: str | Path) -> bool:
     path = Path(path).expanduser()
     if path.is_dir():
         return (path / METADATA).is_file() or any(p.is_file() for p in path.glob("*.mcap"))
-    return path.suffix.lower() == ".mcap" and path.is_file()
+    # Any .mcap that exists, so that a pipe or a device of that name is refused by the bag
+    # reader, naming it, rather than tried as a video (which would wait on a pipe).
+    return path.suffix.lower() == ".mcap" and path.exists()
 
 
 @dataclass

@@ -43,6 +43,8 @@ from enum import IntEnum
 from pathlib import Path
 from types import TracebackType
 
+from wigwag.user_files import open_user_file
+
 __all__ = [
     "MAGIC",
     "Channel",
@@ -525,7 +527,9 @@ def messages(path: Path, channel_ids: Collection[int]) -> Iterator[tuple[Channel
 def _walk(path: Path, *, wanted: set[int] | None = None) -> Iterator[Scan | tuple[Channel, Message]]:
     """One pass over the file: yields the wanted messages as found, then the Scan."""
     try:
-        with path.open("rb") as file:
+        # A pipe or a device as a recording: refused, not waited on (no size limit: a
+        # session with images runs to gigabytes, and is mapped, not read).
+        with open_user_file(path, what="recording", error=McapError) as file:
             size = os.fstat(file.fileno()).st_size
             if size < len(MAGIC) or file.read(len(MAGIC)) != MAGIC:
                 raise McapError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,6 +13,7 @@ import numpy as np
 from wigwag.errors import SourceError
 from wigwag.skeletons import BODY25
 from wigwag.types import Layout
+from wigwag.user_files import MAX_DATASET_BYTES, first_line, read_user_text
 
 __all__ = [
     "KeypointDataset",
@@ -47,10 +49,10 @@ def read_body_pose_csv(path: Path) -> KeypointDataset:
     keypoint OpenPose did not detect is exactly (0, 0); here y is flipped to point down
     (the image convention every feature expects) and undetected points become NaN.
     """
+    text = read_user_text(path, what="body-pose dataset", max_bytes=MAX_DATASET_BYTES, error=SourceError)
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            rows = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as err:  # csv.Error: NUL bytes, huge fields
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as err:  # NUL bytes, huge fields
         raise SourceError(f"Could not read the body-pose dataset {path}: {err}") from err
     expected = 2 + 2 * len(BODY25)
     if not rows or len(rows[0]) != expected or rows[0][:2] != ["label", "accuracy"]:
@@ -80,10 +82,13 @@ def read_body_pose_csv(path: Path) -> KeypointDataset:
 def is_body_pose_csv(path: Path) -> bool:
     """Whether ``path`` starts with pose-classification-kit's body header (label, accuracy,
     x0, y0 … x24, y24): how ``train`` tells body poses from hand landmarks."""
+    if not path.exists() or path.is_dir():
+        return False
+    # A pipe or a device is refused here, naming it, rather than read.
+    line = first_line(path, what="dataset", max_bytes=MAX_DATASET_BYTES, error=SourceError)
     try:
-        with path.open(newline="", encoding="utf-8-sig") as handle:
-            first = next(csv.reader(handle), [])
-    except (OSError, UnicodeDecodeError, csv.Error):
+        first = next(csv.reader([line]), [])
+    except csv.Error:
         return False
     return [cell.strip() for cell in first] == _BODY_HEADER
 

@@ -22,9 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
+from wigwag.config import MAX_CONFIG_BYTES
 from wigwag.errors import SourceError
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.types import Layout, Skeleton
+from wigwag.user_files import read_user_text
 
 __all__ = ["read_landmarks_text"]
 
@@ -166,7 +168,9 @@ def read_landmarks_text(path: str | Path, *, mirrored: bool = False) -> list[Ske
     list is neither 21 nor 33 points long.
     """
     path = Path(path)
+    # MediaPipe's expected outputs are a few kB; a configuration's limit is ample.
+    text = read_user_text(path, what="MediaPipe landmarks", max_bytes=MAX_CONFIG_BYTES, error=SourceError)
     try:
-        return _skeletons(_parse(path.read_text(encoding="utf-8")), mirrored)
-    except (OSError, UnicodeDecodeError, ValueError) as err:
+        return _skeletons(_parse(text), mirrored)
+    except ValueError as err:
         raise SourceError(f"{path}: not a MediaPipe landmarks text file: {err}") from err

@@ -4,7 +4,8 @@ Frame files come from another program and may be damaged (a write cut short, a d
 error, a hand-edited file). The rule is to keep going through bad data when what is bad can
 be told apart from what is good, and to stop with an error naming the file when it cannot:
 
-- **The file as a whole** is unreadable, not UTF-8, not JSON (a truncated write), not a
+- **The file as a whole** is unreadable, no regular file (a pipe, a device), larger than
+  :data:`MAX_FRAME_BYTES`, not UTF-8, not JSON (a truncated write), not a
   JSON object, or has no ``people`` list: :class:`SourceError` naming the file. Nothing in
   it can be trusted, so the run stops there rather than guess.
 - **3D keypoints** (``pose_keypoints_3d``, OpenPose's ``--3d``: x, y, z, confidence) become
@@ -39,9 +40,11 @@ from wigwag.errors import SourceError
 from wigwag.skeletons import BODY25, COCO18, MP_HAND21
 from wigwag.sources.base import SourceBase
 from wigwag.types import Frame, Layout, Skeleton
+from wigwag.user_files import read_user_bytes
 
 __all__ = [
     "COMMON_RESOLUTIONS",
+    "MAX_FRAME_BYTES",
     "MAX_PIXELS",
     "MAX_WARNINGS",
     "FrameKeypoints",
@@ -59,6 +62,10 @@ COMMON_RESOLUTIONS: tuple[tuple[int, int], ...] = ((640, 480), (1280, 720), (192
 
 #: Coordinates beyond this many pixels (either way) are no image's: the joint is missing.
 MAX_PIXELS = 100_000.0
+#: Largest frame file read, in bytes. A person with 3D pose, both hands and face is about
+#: 4.7 kB of OpenPose JSON, so a crowd of 890 fits; reading a frame of this size took
+#: 0.2 s, where a 112 MB one took over 20 s.
+MAX_FRAME_BYTES = 4 * 1024 * 1024
 #: Skipped keypoint lists a source reports at WARNING before it turns to DEBUG.
 MAX_WARNINGS = 10
 
@@ -89,9 +96,10 @@ def read_frame_file(path: Path) -> FrameKeypoints:
 
     Raises :class:`SourceError` naming the file when it is not OpenPose JSON at all.
     """
+    raw = read_user_bytes(path, what="OpenPose frame", max_bytes=MAX_FRAME_BYTES, error=SourceError)
     try:
-        data = json.loads(path.read_bytes().decode("utf-8-sig"))
-    except (OSError, ValueError, RecursionError) as err:  # UnicodeDecodeError is a ValueError
+        data = json.loads(raw.decode("utf-8-sig"))
+    except (ValueError, RecursionError) as err:  # UnicodeDecodeError is a ValueError
         raise SourceError(f"{path}: not an OpenPose keypoints file: {type(err).__name__}: {err}") from err
     people = data.get("people") if isinstance(data, dict) else None
     if not isinstance(people, list):
