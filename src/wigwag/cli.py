@@ -906,6 +906,12 @@ def spot(
         sizes = [int(w) for w in windows.split(",") if w.strip()]
     except ValueError:
         raise WigwagError(f"--windows must be comma-separated frame counts, got {windows!r}") from None
+    lost = np.flatnonzero(~np.isfinite(frames).all(axis=1))
+    if len(lost):  # a frame spotter takes lost frames; a sequence model cannot
+        raise WigwagError(
+            f"{recording}: frame {lost[0] + 1} holds a missing or infinite value, which the sequence "
+            f"model {model.name} cannot take (a frame spotter, wigwag train ... --recordings, can)"
+        )
     detector = load_sequence_model(model)
     named = None if labeller is None else load_sequence_model(labeller)
     for path, loaded in ((model, detector), (labeller, named)):

@@ -14,6 +14,7 @@ from wigwag.learn.sequences import (
     read_sfinge3d_dictionary,
     read_sfinge3d_sequence,
     read_ts,
+    require_finite,
 )
 
 _TS_HEADER = "# a comment\n@problemName Tiny\n@univariate false\n@dimensions 2\n@classLabel true a b\n@data\n"
@@ -60,6 +61,20 @@ def test_read_ts_reads_multivariate_cases_and_missing_values(tmp_path: Path) -> 
     # The second case's trailing all-missing frames are padding.
     assert data.lengths.tolist() == [3, 1]
     np.testing.assert_array_equal(data.sequences()[0], [[1, 4], [2, 5], [3, 6]])
+
+
+def test_a_ts_file_says_which_line_each_series_came_from_and_a_subset_keeps_it(tmp_path: Path) -> None:
+    text = _TS_HEADER + "1,2:3,4:a\n# a comment between\n\n5,6:7,?:b\n9,9:9,9:a\n"
+    data = read_ts(_write(tmp_path / "t.ts", text))
+    assert data.lines is not None and data.lines.tolist() == [7, 10, 11]
+    picked = data.subset(np.array([2, 1]))
+    assert picked.where(1) == f"{tmp_path / 't.ts'}, line 10"
+    with pytest.raises(SourceError, match=r"t\.ts, line 10: a missing or infinite value \(frame 2 of that b"):
+        require_finite(picked)
+    require_finite(data.subset(np.array([0, 2])))  # every value there
+    made = SequenceDataset.from_sequences([np.array([[1.0], [np.nan]])], ["a"], source="made")
+    with pytest.raises(SourceError, match=r"made, sequence 1: a missing or infinite value"):
+        require_finite(made)
 
 
 def test_read_ts_keeps_a_frame_missing_in_one_channel_only(tmp_path: Path) -> None:

@@ -14,7 +14,7 @@ from wigwag import progress
 from wigwag.config import load_options
 from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.metrics import Evaluation, evaluate
-from wigwag.learn.sequences import SequenceDataset
+from wigwag.learn.sequences import SequenceDataset, require_finite
 from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels
 from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier, create_sequence_recognizer
@@ -96,13 +96,18 @@ def train_sequences(
     windows of that many frames cut from the train rows played as streams with pauses
     (plus a ``static`` class), and is scored on windows cut the same way from the test
     rows, so the figure says how well it tells motion, and which, from a still hand.
+
+    The dataset is the user's: a missing or infinite value, no sequence to train on, or
+    one gesture only are SourceErrors naming the file (and the line).
     """
+    require_finite(dataset)
     train, test = split_labels(dataset.labels, split)
     model = create_sequence_recognizer(recognizer, **options)
     fit_on, test_on = dataset.subset(train), dataset.subset(test)
     if spotting_window > 0:
         fit_on = spotting_dataset(fit_on, window=spotting_window)
         test_on = spotting_dataset(test_on, window=spotting_window, shuffles=1, seed=1)
+    _require_two_classes(dataset, fit_on, split)
     with progress.task(f"{recognizer}: fit, then score", total=1 if split == "all" else 2) as bar:
         started = time.perf_counter()
         model.fit(fit_on.X, fit_on.labels.tolist(), fit_on.lengths.tolist())
@@ -115,10 +120,29 @@ def train_sequences(
     return SequenceTrainResult(model, train, test, evaluation, seconds)
 
 
+def _require_two_classes(dataset: SequenceDataset, fit_on: SequenceDataset, split: str) -> None:
+    """SourceError naming the file unless the sequences to fit hold two classes or more."""
+    learnt = sorted({str(label) for label in fit_on.labels})
+    if not learnt:
+        raise SourceError(
+            f"{dataset.source}: the {split} split leaves no sequence to train on "
+            f"({len(dataset.labels)} in the file); record more, or train with --split all"
+        )
+    if len(learnt) < 2:
+        # A classifier tells gestures apart: with one, every sequence would be that gesture.
+        raise SourceError(
+            f"{dataset.source}: a sequence recognizer needs at least two gestures to tell apart, "
+            f"and its training sequences ({split} split) hold {learnt}; record another gesture "
+            "(a 'none' class of motion that is no gesture works too)"
+        )
+
+
 def evaluate_sequences(
     model: SequenceClassifier, dataset: SequenceDataset, *, rows: np.ndarray
 ) -> Evaluation:
-    """Score ``rows``; labels the model does not know count as correct only when it says nothing."""
+    """Score ``rows``; labels the model does not know count as correct only when it says
+    nothing. A missing or infinite value in them is a SourceError naming file and line."""
+    require_finite(dataset.subset(rows))
     X, lengths, labels = _stack(dataset, rows)
     predicted = model.predict(X, lengths.tolist()) if len(rows) else np.array([], dtype=object)
     none_labels = tuple(getattr(model, "none_labels", ("none", "static")))

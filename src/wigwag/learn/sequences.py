@@ -10,6 +10,7 @@ scikit-learn expect; labels are always names.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ __all__ = [
     "read_sfinge3d_recordings",
     "read_sfinge3d_sequence",
     "read_ts",
+    "require_finite",
 ]
 
 
@@ -47,7 +49,9 @@ class SequenceDataset:
     label names; ``groups`` (N,) group ids for grouped cross-validation (who or which
     session recorded the sequence), or ``None`` when the format records none.
     ``label_names`` lists every name the source declares (so it may include names with no
-    sequence); ``channels`` names the D columns when known.
+    sequence); ``channels`` names the D columns when known. ``lines`` is (N,) the line of
+    ``source`` each sequence was read from (1-based), or ``None`` where a sequence has no
+    one line (a folder of files, sequences made in Python).
     """
 
     X: np.ndarray
@@ -57,6 +61,7 @@ class SequenceDataset:
     label_names: list[str]
     channels: list[str] | None
     source: str
+    lines: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.lengths)
@@ -64,8 +69,8 @@ class SequenceDataset:
             raise ValueError(
                 f"X {self.X.shape} does not hold sum(lengths) = {int(np.sum(self.lengths))} frames"
             )
-        if len(self.labels) != n or (self.groups is not None and len(self.groups) != n):
-            raise ValueError(f"labels and groups must have one entry per sequence ({n})")
+        if len(self.labels) != n or any(a is not None and len(a) != n for a in (self.groups, self.lines)):
+            raise ValueError(f"labels, groups and lines must have one entry per sequence ({n})")
         if self.channels is not None and len(self.channels) != self.X.shape[1]:
             raise ValueError(f"{len(self.channels)} channel names for {self.X.shape[1]} columns")
 
@@ -87,7 +92,15 @@ class SequenceDataset:
             label_names=list(self.label_names),
             channels=None if self.channels is None else list(self.channels),
             source=self.source,
+            lines=None if self.lines is None else self.lines[index],
         )
+
+    def where(self, sequence: int) -> str:
+        """Where sequence ``sequence`` (0-based) is, for messages: ``"file, line 12"``, or
+        ``"file, sequence 3"`` when it has no line of its own."""
+        if self.lines is not None:
+            return f"{self.source}, line {int(self.lines[sequence])}"
+        return f"{self.source}, sequence {sequence + 1}"
 
     @classmethod
     def from_sequences(
@@ -99,6 +112,7 @@ class SequenceDataset:
         label_names: Sequence[str] | None = None,
         channels: Sequence[str] | None = None,
         source: str = "",
+        lines: Sequence[int] | None = None,
     ) -> SequenceDataset:
         """Stack sequences of shape (T, D) (or (T,) for D = 1) into a dataset.
 
@@ -126,18 +140,45 @@ class SequenceDataset:
             label_names=declared,
             channels=None if channels is None else list(channels),
             source=source,
+            lines=None if lines is None else np.asarray(lines, dtype=int),
         )
+
+
+def require_finite(dataset: SequenceDataset) -> None:
+    """Raise :class:`SourceError`, naming the file and the line (or the sequence), when a
+    sequence holds a missing (NaN) or infinite value: every sequence recognizer needs all
+    of them, and a ``.ts`` file may leave values out (``?``) inside a series."""
+    bad = np.flatnonzero(~np.isfinite(dataset.X).all(axis=1))
+    if not len(bad):
+        return
+    ends = np.cumsum(dataset.lengths)
+    sequence = int(np.searchsorted(ends, bad[0], side="right"))
+    frame = int(bad[0] - (ends[sequence] - dataset.lengths[sequence]))
+    raise SourceError(
+        f"{dataset.where(sequence)}: a missing or infinite value (frame {frame + 1} of that "
+        f"{dataset.labels[sequence]} sequence); wigwag's sequence recognizers need every value: "
+        "fill it in, or drop that sequence"
+    )
 
 
 def _read_lines(path: Path, what: str) -> list[str]:
     return read_user_text(path, what=what, max_bytes=MAX_DATASET_BYTES, error=SourceError).splitlines()
 
 
-def _floats(values: Sequence[str], path: Path, line: int) -> list[float]:
+def _floats(values: Sequence[str], path: Path, line: int, *, missing: bool = False) -> list[float]:
+    """The numbers of one line of ``path``. Where the format has missing values (``missing``:
+    a ``.ts`` file, a Leap recording that lost the hand), ``?`` and NaN are one (NaN); any
+    other value that is no finite number is a SourceError naming the file and the line: no
+    recognizer could use it."""
     try:
-        return [float("nan") if v.strip() == "?" else float(v) for v in values]
+        numbers = [math.nan if missing and v.strip() == "?" else float(v) for v in values]
     except ValueError as err:
         raise SourceError(f"{path}, line {line}: a value is not a number: {err}") from err
+    for text, number in zip(values, numbers, strict=True):
+        if not math.isfinite(number) and not (missing and math.isnan(number)):
+            hint = " (a missing value is written ?)" if missing else ""
+            raise SourceError(f"{path}, line {line}: {text.strip()!r} is not a finite number{hint}")
+    return numbers
 
 
 def _ts_header(path: Path, lines: list[str]) -> tuple[dict[str, list[str]], int]:
@@ -189,6 +230,7 @@ def read_ts(path: Path) -> SequenceDataset:
         dims = None  # taken from the first case
     seqs: list[np.ndarray] = []
     labels: list[str] = []
+    read_from: list[int] = []
     for number, text in enumerate(lines[data_at + 1 :], start=data_at + 2):
         stripped = text.strip()
         if not stripped or stripped.startswith("#"):
@@ -204,7 +246,7 @@ def read_ts(path: Path) -> SequenceDataset:
             raise SourceError(
                 f"{path}, line {number}: class label {label!r} is not declared in @classLabel {names}"
             )
-        values = [_floats(channel.split(","), path, number) for channel in channels]
+        values = [_floats(channel.split(","), path, number, missing=True) for channel in channels]
         if len({len(v) for v in values}) != 1:
             raise SourceError(
                 f"{path}, line {number}: channels have different lengths {[len(v) for v in values]}"
@@ -215,7 +257,10 @@ def read_ts(path: Path) -> SequenceDataset:
             raise SourceError(f"{path}, line {number}: every value is missing")
         seqs.append(frames[: present[-1] + 1])
         labels.append(label)
-    return SequenceDataset.from_sequences(seqs, labels, label_names=names, source=str(path))
+        read_from.append(number)
+    if not seqs:
+        raise SourceError(f"{path}: no series after @data")
+    return SequenceDataset.from_sequences(seqs, labels, label_names=names, source=str(path), lines=read_from)
 
 
 #: SFINGE3D's class folders 1..13, in order (folder ``k`` holds ``SFINGE3D_CLASSES[k - 1]``).
@@ -267,7 +312,7 @@ def read_sfinge3d_sequence(path: Path) -> np.ndarray:
             raise SourceError(
                 f"{path}, line {number}: expected {width} values (20 joints x 7), got {len(values)}"
             )
-        rows.append(_floats(values, path, number))
+        rows.append(_floats(values, path, number, missing=True))
     if not rows:
         raise SourceError(f"{path}: no frames")
     return np.array(rows, dtype=float)
@@ -300,7 +345,14 @@ def read_sfinge3d_dictionary(folder: Path) -> SequenceDataset:
             raise SourceError(f"{root}: no class folder {number} ({name}); not a SFINGE3D Dictionary?")
         files = [f for f in class_dir.glob("*.txt") if f.stem.isdigit()]
         for file in sorted(files, key=lambda f: int(f.stem)):
-            seqs.append(read_sfinge3d_sequence(file))
+            frames = read_sfinge3d_sequence(file)
+            lost = np.flatnonzero(~np.isfinite(frames).all(axis=1))
+            if len(lost):  # a recording may lose the hand; a gesture to learn from may not
+                raise SourceError(
+                    f"{file}: frame {lost[0] + 1} holds a missing value; wigwag's sequence "
+                    "recognizers need every value of a gesture to learn from"
+                )
+            seqs.append(frames)
             labels.append(name)
             groups.append((int(file.stem) - 1) // 3)
     return SequenceDataset.from_sequences(
@@ -424,6 +476,7 @@ def read_point_history_csv(
     names = _read_label_names(label_path, path)
     ids: list[int] = []
     values: list[list[float]] = []
+    read_from: list[int] = []
     for line, row in enumerate(_read_rows(path, "point-history CSV"), start=1):
         if not row:
             continue
@@ -435,6 +488,7 @@ def read_point_history_csv(
             )
         ids.append(_label_id(row[0], names, path, line, label_path))
         values.append(_floats(row[1:], path, line))
+        read_from.append(line)
     points = len(values[0]) // (2 * frames) if values else 1
     tips = _HISTORY_POINTS.get(points, tuple(f"point{k}" for k in range(points)))
     flat = np.array(values, dtype=float).reshape(len(values), frames, 2 * points)
@@ -446,6 +500,7 @@ def read_point_history_csv(
         label_names=names,
         channels=[f"{tip}_{axis}" for tip in tips for axis in "xy"],
         source=str(path),
+        lines=np.array(read_from, dtype=int),
     )
 
 
