@@ -28,13 +28,13 @@ from tests.fuzzing import (
 )
 from wigwag.app import (
     CONFIG_KINDS,
-    arm_recognizer,
     automaton_controller,
     build_pipeline,
     build_robot,
     check_file,
     load_robot_options,
     load_teleop,
+    runnable_stages,
     teleop_stages,
 )
 from wigwag.cli import check
@@ -42,15 +42,22 @@ from wigwag.config import MAX_CONFIG_BYTES, shipped_configs
 from wigwag.control.automaton import load_automaton
 from wigwag.control.macros import MAX_MACRO_BYTES, validate_macro_file
 from wigwag.learn.sequence_training import load_recognizer_options
-from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.sources.synthetic import SyntheticOperator
-from wigwag.spec import load_spec
+from wigwag.spec import PipelineSpec, load_spec
 
-#: What ``wigwag run`` builds from a file of each kind (see ``build_pipeline``).
+
+def _run_stages(**fields: str) -> object:
+    stages = runnable_stages(PipelineSpec.of(**fields))
+    stages.robot.close(0.0)
+    return stages
+
+
+#: What ``wigwag run`` builds from a file of each kind (see ``build_pipeline``), with the
+#: shipped defaults for the rest.
 RUN_LOADERS: dict[str, Callable[[Path], object]] = {
-    "gestures": arm_recognizer,
+    "gestures": lambda path: _run_stages(gestures=str(path)),
     "teleop": lambda path: teleop_stages(load_teleop(path, gestures="marshalling")),
-    "finger_codes": HandGestureRecognizer.from_spec,
+    "finger_codes": lambda path: _run_stages(hands=str(path)),
     "automata": automaton_controller,
     "worlds": lambda path: build_robot("sim", world=path),
     "pipeline": lambda path: build_pipeline(SyntheticOperator(), load_spec(path)),

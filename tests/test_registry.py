@@ -165,13 +165,15 @@ def test_every_model_format_tag_is_its_classs_own_and_loads(tmp_path: Path) -> N
         FRAME_SPOTTER_FORMAT: "frame spotter",
     } | {cls.format: "sequence model" for cls in SEQUENCE_RECOGNIZERS.values()}
     assert {tag: MODEL_FORMATS.get(tag).kind for tag in MODEL_FORMATS} == tags
-    model = StaticHandClassifier(n_models=1).fit(*_hands(90, np.random.default_rng(1)))
+    points, labels = _hands(90, np.random.default_rng(1))
+    # A fist that stops the robot in the default profile, so that run (and check) take it.
+    model = StaticHandClassifier(n_models=1).fit(points, np.where(labels == "fist", "stop", labels))
     path = model.save(tmp_path / "hands.npz")
     assert model_format(path) == StaticHandClassifier.FORMAT
     loaded = MODEL_FORMATS.get(StaticHandClassifier.FORMAT).load(path)
     assert isinstance(loaded, StaticHandClassifier)
     assert check_model_file(path) == "static hand model (3 gestures)"
-    assert gesture_vocabulary(str(path)) == ["fist", "open", "pointer"]
+    assert gesture_vocabulary(str(path)) == ["open", "pointer", "stop"]
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
     assert model_format(junk) is None

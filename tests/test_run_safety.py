@@ -286,6 +286,18 @@ def _codes_without_stop(tmp_path: Path) -> Path:
     return path
 
 
+def test_check_of_a_code_table_that_cannot_stop_the_robot_says_run_would_refuse_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    codes = _codes_without_stop(tmp_path)
+    with pytest.raises(ConfigError, match="no gesture of the recognizer stops the robot") as refused:
+        build_pipeline(_operator(), hands=str(codes))
+    assert check([codes]) == 1
+    said = " ".join(capsys.readouterr().err.split())
+    assert f"{codes}: wigwag run --hands {codes} would refuse it: {refused.value}" in said
+    assert f"the gestures of {codes} are go_to, B" in said
+
+
 def test_an_automaton_whose_stop_symbols_no_gesture_gives_is_refused(tmp_path: Path) -> None:
     hands = str(_codes_without_stop(tmp_path))
     with pytest.raises(ConfigError, match=r"stop, cancel.*--no-stop-gesture"):

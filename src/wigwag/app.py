@@ -54,6 +54,8 @@ __all__ = [
     "CONFIG_KINDS",
     "ROBOT_OPTIONS",
     "ConfigKind",
+    "RunRefusedError",
+    "RunnableStages",
     "actuation_from_spec",
     "arm_recognizer",
     "automaton_complexity",
@@ -78,8 +80,12 @@ __all__ = [
     "robot_options_schema",
     "robots_for_options",
     "run_macro",
+    "run_needs",
+    "runnable_stages",
     "shipped_named",
+    "teleop_choice",
     "teleop_stages",
+    "unmapped_gestures",
 ]
 
 logger = logging.getLogger(__name__)
@@ -90,13 +96,21 @@ def load_gestures(name_or_path: str | Path) -> AngleTemplates:
     return AngleTemplates.load(resolve_config("gestures", name_or_path))
 
 
+def teleop_choice(name_or_path: str | Path | None, *, gestures: str | Path) -> str | Path:
+    """The teleop profile :func:`load_teleop` loads: the one given, else the one shipped
+    under the gesture set's (or model's) name, else ``default``."""
+    if name_or_path is not None:
+        return name_or_path
+    name = Path(str(gestures)).stem if str(gestures).endswith(".npz") else str(gestures)
+    return name if name in shipped_configs("teleop") else "default"
+
+
 def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> TeleopProfile:
     """The teleop profile given, else the one shipped under the gesture set's name, else ``default``."""
+    chosen = teleop_choice(name_or_path, gestures=gestures)
     if name_or_path is None:
-        name = Path(str(gestures)).stem if str(gestures).endswith(".npz") else str(gestures)
-        name_or_path = name if name in shipped_configs("teleop") else "default"
-        logger.info("teleop profile: %s", name_or_path)
-    return TeleopProfile.load(resolve_config("teleop", name_or_path))
+        logger.info("teleop profile: %s", chosen)
+    return TeleopProfile.load(resolve_config("teleop", chosen))
 
 
 def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
@@ -173,31 +187,23 @@ def build_pipeline(
     if isinstance(robot, str):
         fields["robot"] = robot
     spec = (spec or PipelineSpec()).replace(**fields) if fields else (spec or PipelineSpec())
-    with _said_with_origin(spec):
-        recognizer, classes, profile = _recognizer_stage(spec, describe=bool(sinks))
-        stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
-        robot_backend = backend if backend is not None else build_robot_from_spec(spec.robot)
-        try:
-            check_robot_carries_out(controller, robot_backend)
-        except ConfigError:
-            if backend is None:
-                robot_backend.close(0.0)  # ours: a ros2 robot has joined DDS
-            raise
+    stages = runnable_stages(spec, robot=backend, recorder=recorder, describe=bool(sinks))
+    controller, robot_backend = stages.controller, stages.robot
     minimap = _minimap(robot_backend, controller)
     # Compile now, not on the first frames; teleop never plans a path, an automaton may.
-    jit.warm_up(recognizer, None if isinstance(controller, TeleopController) else robot_backend)
+    jit.warm_up(stages.recognizer, None if isinstance(controller, TeleopController) else robot_backend)
     watchdog: float | None
     if spec.controller.watchdog is None:
         realtime = source.live or (isinstance(robot_backend, Realtime) and robot_backend.realtime)
-        watchdog = profile.deadman_timeout if realtime else None
+        watchdog = stages.profile.deadman_timeout if realtime else None
     else:
         watchdog = spec.controller.watchdog or None
     return Pipeline(
         source=source,
         estimator=estimator_stage(spec, source),
         tracker=_tracker_stage(spec),
-        recognizer=recognizer,
-        stability=stability,
+        recognizer=stages.recognizer,
+        stability=stages.stability,
         controller=controller,
         robot=robot_backend,
         sinks=sinks,
@@ -207,6 +213,93 @@ def build_pipeline(
         taps=taps,
         watchdog=watchdog,
     )
+
+
+class RunRefusedError(ConfigError):
+    """Files that are valid each, but with which ``wigwag run`` refuses to start: no gesture
+    of the recognizer stops the robot, or the robot cannot carry out the automaton's actions.
+    The message says what to change; ``need`` names what is missing, in a few words ("a stop
+    gesture")."""
+
+    def __init__(self, message: str, *, need: str) -> None:
+        super().__init__(message)
+        self.need = need
+
+    def reworded(self, message: str) -> RunRefusedError:
+        """The same refusal with another message (one that names the file, say)."""
+        return RunRefusedError(message, need=self.need)
+
+
+@dataclass(frozen=True)
+class RunnableStages:
+    """The stages ``wigwag run`` builds from a spec before the first frame (see
+    :func:`runnable_stages`): the recognizer and the gestures it can answer, the teleop
+    profile, the stability filter, the controller and the robot back end."""
+
+    recognizer: Recognizer
+    classes: list[str]
+    profile: TeleopProfile
+    stability: StabilityFilter
+    controller: TeleopController | Sequencer
+    robot: Robot
+
+
+def runnable_stages(
+    spec: PipelineSpec,
+    *,
+    robot: Robot | None = None,
+    recorder: MacroRecorder | None = None,
+    describe: bool = False,
+) -> RunnableStages:
+    """Build the recognizer, filter, controller and robot of ``spec`` (a given ``robot``
+    instead of the spec's), refusing every set-up ``wigwag run`` refuses before its first
+    frame: a file that does not load (ConfigError naming it), no gesture of the recognizer
+    that stops the robot, an automaton whose actions the robot cannot carry out
+    (:class:`RunRefusedError`). ``run`` (through :func:`build_pipeline`), ``check`` (for gesture
+    sets, code tables, models and pipeline specs, with the shipped defaults) and ``train``
+    (saying what a new set still needs) all ask this one function, so that ``check`` passes
+    what ``run`` starts and nothing else. A robot built here is closed when it is refused;
+    the caller closes it otherwise."""
+    with _said_with_origin(spec):
+        recognizer, classes, profile = _recognizer_stage(spec, describe=describe)
+        stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        backend = robot if robot is not None else build_robot_from_spec(spec.robot)
+        try:
+            check_robot_carries_out(controller, backend)
+        except ConfigError:
+            if robot is None:
+                backend.close(0.0)  # ours: a ros2 robot has joined DDS
+            raise
+    return RunnableStages(recognizer, classes, profile, stability, controller, backend)
+
+
+def unmapped_gestures(classes: Sequence[str], profile: TeleopProfile) -> list[str]:
+    """The gestures of ``classes`` the teleop profile maps to nothing: the robot ignores them."""
+    return sorted(set(classes) - set(profile.mappings))
+
+
+def run_needs(spec: PipelineSpec) -> list[str]:
+    """What ``wigwag run`` with ``spec`` still lacks, in words, for ``train`` to say of the
+    set it wrote: a teleop mapping for gestures that have none (run warns, and the robot
+    ignores them), and the reason run refuses to start (:func:`runnable_stages`' refusal).
+    Empty when the set runs as it is and every gesture drives the robot."""
+    needs: list[str] = []
+    _, classes, profile = _recognizer_stage(spec, describe=False)
+    unmapped = unmapped_gestures(classes, profile)
+    if unmapped:
+        them = "it" if len(unmapped) == 1 else "them"
+        needs.append(
+            f"a teleop mapping for {_listed(unmapped)}: the teleop profile {_teleop_name(spec)} maps "
+            f"{them} to nothing, so the robot would ignore {them}; give a profile that maps {them} "
+            "with --teleop"
+        )
+    try:
+        stages = runnable_stages(spec)
+    except RunRefusedError as refused:
+        needs.append(f"{refused.need} (run refuses it as it is: {refused})")
+    else:
+        stages.robot.close(0.0)
+    return needs
 
 
 def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView | None:
@@ -277,34 +370,55 @@ def _control_stages(
     if spec.controller.automaton is not None:
         sequencer = automaton_controller(spec.controller.automaton, recorder=recorder)
         if required:
-            _require_automaton_stop(sequencer.automaton.machine, spec.controller.automaton, classes)
+            _require_automaton_stop(
+                sequencer.automaton.machine, spec.controller.automaton, classes, _gesture_source(spec)
+            )
         return stability, sequencer
-    unmapped = sorted(set(classes) - set(profile.mappings))
+    unmapped = unmapped_gestures(classes, profile)
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
     if required and not any(profile.mappings.get(name) == "stop" for name in classes):
         stops = [name for name, mapping in profile.mappings.items() if mapping == "stop"]
         mapped = f"maps {', '.join(stops)} to stop" if stops else "maps no gesture to stop"
-        which = "" if spec.controller.teleop is None else f" {spec.controller.teleop}"
-        raise ConfigError(
-            f"no gesture of the recognizer stops the robot: the teleop profile{which} "
-            f"{mapped}, and the recognizer's "
-            f"gestures are {_listed(classes)}; map one of them to stop in the profile, or pass "
-            "--no-stop-gesture to run without a stop gesture"
+        raise RunRefusedError(
+            f"no gesture of the recognizer stops the robot: the teleop profile {_teleop_name(spec)} "
+            f"{mapped}, and the gestures of {_gesture_source(spec)} "
+            f"are {_listed(classes)}; map one of them to stop in the profile, or pass "
+            "--no-stop-gesture to run without a stop gesture",
+            need="a gesture mapped to stop",
         )
     return stability, teleop_controller
 
 
-def _require_automaton_stop(machine: Machine, name: str, classes: Sequence[str]) -> None:
-    """ConfigError unless a gesture of ``classes`` is (or is an alias of) a stop or cancel symbol."""
+def _gesture_source(spec: PipelineSpec) -> str:
+    """What the recognizer of a run of ``spec`` is made from (a gesture set, a code table, a
+    model, and a dynamic model), as messages name it."""
+    options = spec.recognizer
+    if options.hands is None:
+        return str(options.gestures)
+    return str(options.hands) + ("" if options.dynamic is None else f" and {options.dynamic}")
+
+
+def _teleop_name(spec: PipelineSpec) -> str:
+    """The teleop profile a run of ``spec`` uses, as messages name it."""
+    options = spec.recognizer
+    chosen = teleop_choice(
+        spec.controller.teleop, gestures=options.gestures if options.hands is None else options.hands
+    )
+    return str(chosen)
+
+
+def _require_automaton_stop(machine: Machine, name: str, classes: Sequence[str], source: str) -> None:
+    """RunRefusedError unless a gesture of ``classes`` is (or is an alias of) a stop or cancel symbol."""
     if machine.stop_gestures(classes):
         return
     stops = ", ".join(machine.stop_symbols) or "none"
-    raise ConfigError(
+    raise RunRefusedError(
         f"automaton {name}: no gesture of the recognizer stops the robot: its stop symbols "
-        f"({stops}) are not among the recognizer's gestures ({_listed(classes)}); give one of them "
+        f"({stops}) are not among the gestures of {source} ({_listed(classes)}); give one of them "
         "an alias in the automaton (aliases: {S: stop}), or pass --no-stop-gesture to run without "
-        "a stop gesture"
+        "a stop gesture",
+        need="a gesture that is the automaton's stop or cancel symbol",
     )
 
 
@@ -314,7 +428,7 @@ def _listed(names: Sequence[str], most: int = 12) -> str:
 
 
 def check_robot_carries_out(controller: TeleopController | Sequencer, robot: Robot) -> None:
-    """Refuse (ConfigError) an automaton whose actions ``robot`` would not carry out: the
+    """Refuse (RunRefusedError) an automaton whose actions ``robot`` would not carry out: the
     simulator without a world, the log robot, a ros2 robot without waypoints for
     navigation by name. Such a robot returns no Task, so the automaton would take every
     action as done at once and accept every symbol while nothing moves. A dry run (macro
@@ -336,7 +450,7 @@ def check_robot_carries_out(controller: TeleopController | Sequencer, robot: Rob
             f"it sends {', '.join(kinds)}, which robot {robot.name} cannot carry out: {reason}"
             for reason, kinds in refused.items()
         )
-        raise ConfigError(f"automaton {name}: {why}")
+        raise RunRefusedError(f"automaton {name}: {why}", need=f"a robot that carries out {name}'s actions")
 
 
 @contextlib.contextmanager
@@ -347,7 +461,8 @@ def _said_with_origin(spec: PipelineSpec) -> Iterator[None]:
     except ConfigError as err:
         if spec.origin is None or str(spec.origin) in str(err):
             raise
-        raise ConfigError(f"{spec.origin}: {err}") from err
+        message = f"{spec.origin}: {err}"
+        raise (err.reworded(message) if isinstance(err, RunRefusedError) else ConfigError(message)) from err
 
 
 def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:
@@ -621,7 +736,7 @@ def run_macro(
 
 
 def _check_gestures(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return arm_recognizer(path)
+    return _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
 
 
 def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
@@ -629,7 +744,19 @@ def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 
 def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return HandGestureRecognizer.from_spec(path)
+    return _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
+
+
+def _check_runs(path: Path, flag: str, spec: PipelineSpec) -> object:
+    """What ``wigwag run FLAG path`` builds, with the shipped defaults for the rest (teleop
+    profile, filter, robot), refusing what run refuses: through :func:`runnable_stages`,
+    which run calls too. A refusal names the file and the command."""
+    try:
+        stages = runnable_stages(spec)
+    except RunRefusedError as refused:
+        raise refused.reworded(f"{path}: wigwag run {flag} {path} would refuse it: {refused}") from refused
+    stages.robot.close(0.0)
+    return stages
 
 
 def _check_automaton(path: Path, vocabulary: Sequence[str] | None) -> object:
@@ -651,21 +778,23 @@ def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 
 def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
-    recognizer, classes, profile = _recognizer_stage(spec, describe=False)
-    # As run builds them: with the stop-gesture rule and the robot's part of the check.
-    stability, controller = _control_stages(spec, profile, classes, recorder=None)
-    stages: list[object] = [recognizer, stability, controller]
-    if spec.controller.automaton is not None:
-        stages.append(automaton_controller(spec.controller.automaton, vocabulary=vocabulary or classes))
     robot = spec.robot
     if robot.robot == "ros2":
+        # Not built (it would join DDS): its options are checked, and the rest as run has it.
         if robot.robot_options is not None:
             load_robot_options(robot.robot_options, "ros2")
         check_robot_options(dict(robot.options), "ros2")
+        recognizer, classes, profile = _recognizer_stage(spec, describe=False)
+        stability, controller = _control_stages(spec, profile, classes, recorder=None)
+        stages: list[object] = [recognizer, stability, controller]
     else:
-        backend = build_robot_from_spec(robot)
-        check_robot_carries_out(controller, backend)
-        stages.append(backend)
+        # As run builds them, refusing what run refuses.
+        built = runnable_stages(spec)
+        built.robot.close(0.0)
+        classes = built.classes
+        stages = [built.recognizer, built.stability, built.controller, built.robot]
+    if spec.controller.automaton is not None:
+        stages.append(automaton_controller(spec.controller.automaton, vocabulary=vocabulary or classes))
     return stages
 
 
@@ -808,10 +937,13 @@ def check_model_file(path: Path) -> str:
     fmt = _model_format_of(path)
     if fmt is None or fmt.kind == "static hand model":
         # A file of no known format fails as the hand model ``run --hands`` would load.
-        hands = HandGestureRecognizer.from_spec(str(path))
-        return f"static hand model ({_gestures(len(hands.classes_))})"
+        stages = _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
+        assert isinstance(stages, RunnableStages)
+        return f"static hand model ({_gestures(len(stages.classes))})"
     if fmt.kind == "arm pose model":
-        return f"arm pose model ({_gestures(len(arm_recognizer(path).classes_))})"
+        stages = _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
+        assert isinstance(stages, RunnableStages)
+        return f"arm pose model ({_gestures(len(stages.classes))})"
     model = fmt.load(path)
     classes = getattr(model, "classes_", None)
     if fmt.kind == "sequence model" and classes is not None:

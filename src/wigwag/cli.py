@@ -43,6 +43,7 @@ from wigwag.app import (
     gesture_vocabulary,
     robot_options_schema,
     run_macro,
+    run_needs,
     shipped_named,
 )
 from wigwag.cli_flags import print_spec, spec_command
@@ -1335,8 +1336,12 @@ def _train_arms(
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
         result, counts = learnt, dict(Counter(t.name for t in learnt.templates))
+    # What run would refuse or ignore, asked of the function run asks (with its defaults).
+    needs = run_needs(PipelineSpec.of(gestures=str(out)))
     if json_summary:
-        console.print_json(json.dumps({**result.summary(), "split": split, "out": str(out)}))
+        console.print_json(
+            json.dumps({**result.summary(), "split": split, "out": str(out), "run_needs": needs})
+        )
         return 0
     _print_arm_scores(result, split, counts)
     if result.dropped_rows:
@@ -1348,6 +1353,11 @@ def _train_arms(
         f"wrote {out}: {what} for {len(result.gestures)} gestures (use it with wigwag run --gestures {out})",
         highlight=False,
     )
+    if needs:
+        # Not broken at the console's width, as errors are not: the paths stay whole.
+        console.print(f"to run it, wigwag run --gestures {out} still needs:", highlight=False, soft_wrap=True)
+        for need in needs:
+            console.print(f"  - {need}", highlight=False, soft_wrap=True)
     return 0
 
 

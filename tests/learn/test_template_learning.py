@@ -121,7 +121,7 @@ def test_a_gesture_whose_every_joint_varies_is_refused() -> None:
 def test_the_yaml_loads_as_a_gesture_set_that_classifies_like_the_learnt_one(tmp_path: Path) -> None:
     rng = np.random.default_rng(5)
     angles = np.vstack([_around(FORWARD, 200, 5.0, rng), _around(ARMS_DOWN, 200, 5.0, rng)])
-    templates = learn_templates(angles, ["forward"] * 200 + ["rest"] * 200)
+    templates = learn_templates(angles, ["forward"] * 200 + ["stop"] * 200)  # both in the default profile
     path = tmp_path / "mine.yaml"
     path.write_text(gesture_set_yaml(templates, description='arms "learnt"', header=["made by a test"]))
     loaded = load_gestures(path)
@@ -226,8 +226,9 @@ def test_templates_learnt_from_bodypose_name_held_out_signals_and_ignore_other_p
     assert summary["gesture_accuracy"] >= 0.90
     assert summary["none_accuracy"] >= 0.95
     assert len(summary["gestures"]) == 6 and len(summary["none_classes"]) == 14
-    assert check([out]) == 0
-    capsys.readouterr()
+    # No traffic signal is mapped to stop in the default profile: run would refuse the set.
+    assert summary["run_needs"] and check([out]) == 1
+    assert "no gesture of the recognizer stops the robot" in " ".join(capsys.readouterr().err.split())
     assert eval_(BODY_POSES, model=out, json_output=True) == 0  # the same test rows, scored by eval
     scores = json.loads(capsys.readouterr().out)
     assert scores["false_accept_rate"] == pytest.approx(1 - summary["none_accuracy"], abs=0.01)
@@ -246,3 +247,52 @@ def test_record_arm_appends_real_body_poses_that_train_reads(tmp_path: Path) -> 
     assert np.isfinite(angles).any(axis=1).all()
     assert record(label="walking", source=str(video), out=out, kind="arm", mirrored=True) == 2
     assert read_body_pose_csv(out).labels.tolist() == ["walking"] * 4
+
+
+@pytest.mark.realdata
+def test_check_of_a_learnt_set_reports_the_refusal_run_makes_and_train_says_what_it_needs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 23: record --kind arm, train --none standing, check said ✓ and run refused."""
+    if not BODY_POSES.exists():
+        pytest.skip(f"real data not found at {BODY_POSES}")
+    from typer.testing import CliRunner
+
+    from wigwag.cli import app
+
+    # What record --kind arm appends: real people's BODY_25 poses under the user's labels.
+    poses = read_body_pose_csv(BODY_POSES)
+    recorded = tmp_path / "mine.csv"
+    for label, shown in (("arms_up", "Traffic_AllStop"), ("standing", "Stand")):
+        append_body_pose_rows(recorded, label, poses.points[poses.labels == shown][:150] * 100.0)
+    my_set = tmp_path / "my_set.yaml"
+
+    assert train(recorded, out=my_set, none="standing") == 0
+    said = " ".join(capsys.readouterr().out.split())
+    assert f"to run it, wigwag run --gestures {my_set} still needs:" in said
+    assert "a teleop mapping for arms_up: the teleop profile default maps it to nothing" in said
+    assert "a gesture mapped to stop (run refuses it as it is: no gesture of the recognizer stops" in said
+
+    assert check([my_set]) == 1
+    checked = " ".join(capsys.readouterr().err.split())
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    person = poses.points[poses.labels == "Stand"][0] * np.array([100.0, 100.0]) + 400.0
+    frame = {"people": [{"pose_keypoints_2d": [v for x, y in np.nan_to_num(person) for v in (x, y, 0.9)]}]}
+    (frames / "000000000000_keypoints.json").write_text(json.dumps(frame))
+    ran = CliRunner().invoke(app, ["run", "--gestures", str(my_set), "--source", str(frames)])
+    assert ran.exit_code == 2, ran.output
+    refusal = " ".join(ran.stderr.split()).removeprefix("error: ")
+    assert refusal.startswith("no gesture of the recognizer stops the robot")
+    # check says what run says, naming the file and the command.
+    assert f"✗ {my_set}: wigwag run --gestures {my_set} would refuse it: {refusal}" in checked
+
+    # Given a profile that maps its gesture to stop, as a pipeline spec, it checks and runs.
+    profile = tmp_path / "mine_teleop.yaml"
+    profile.write_text("mappings:\n  arms_up: stop\n", encoding="utf-8")
+    spec = tmp_path / "mine.json"
+    fields = {"source": {"source": str(frames)}, "recognizer": {"gestures": str(my_set)}}
+    spec.write_text(json.dumps({**fields, "controller": {"teleop": str(profile)}}), encoding="utf-8")
+    assert check([spec]) == 0
+    ran = CliRunner().invoke(app, ["run", "--config", str(spec)])
+    assert ran.exit_code == 0, ran.output

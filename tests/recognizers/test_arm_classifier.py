@@ -118,8 +118,10 @@ def test_train_writes_an_arm_model_that_run_drives_the_robot_with(
     assert scores["false_accept_rate"] == 0.0 and scores["per_class"]["forward"]["recall"] >= 0.85
     (tmp_path / "junk.npz").write_bytes(b"not a model")
     assert check([model, tmp_path / "junk.npz"]) == 1
-    printed = " ".join(capsys.readouterr().out.split())
-    assert "valid arm pose model (1 gesture)" in printed
+    said = " ".join(capsys.readouterr().err.split())
+    # A model of one gesture has no stop gesture: check says run would refuse it, as run does.
+    assert "arms.npz would refuse it: no gesture of the recognizer stops the robot" in said
+    assert "junk.npz" in said
     # A smoke test through the whole pipeline: a stick figure showing the pose.
     script = [ScriptStep("rest", 1.0), ScriptStep("forward", 2.0), ScriptStep("rest", 1.0)]
     robot = LogRobot()
