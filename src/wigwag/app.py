@@ -218,8 +218,8 @@ def build_pipeline(
 class RunRefusedError(ConfigError):
     """Files that are valid each, but with which ``wigwag run`` refuses to start: no gesture
     of the recognizer stops the robot, or the robot cannot carry out the automaton's actions.
-    The message says what to change; ``need`` names what is missing, in a few words ("a stop
-    gesture")."""
+    The message says what to change; ``need`` names what is missing, in a few words ("a
+    gesture mapped to stop")."""
 
     def __init__(self, message: str, *, need: str) -> None:
         super().__init__(message)
@@ -747,7 +747,7 @@ def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
     return _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
 
 
-def _check_runs(path: Path, flag: str, spec: PipelineSpec) -> object:
+def _check_runs(path: Path, flag: str, spec: PipelineSpec) -> RunnableStages:
     """What ``wigwag run FLAG path`` builds, with the shipped defaults for the rest (teleop
     profile, filter, robot), refusing what run refuses: through :func:`runnable_stages`,
     which run calls too. A refusal names the file and the command."""
@@ -938,11 +938,9 @@ def check_model_file(path: Path) -> str:
     if fmt is None or fmt.kind == "static hand model":
         # A file of no known format fails as the hand model ``run --hands`` would load.
         stages = _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
-        assert isinstance(stages, RunnableStages)
         return f"static hand model ({_gestures(len(stages.classes))})"
     if fmt.kind == "arm pose model":
         stages = _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
-        assert isinstance(stages, RunnableStages)
         return f"arm pose model ({_gestures(len(stages.classes))})"
     model = fmt.load(path)
     classes = getattr(model, "classes_", None)
