@@ -46,6 +46,7 @@ from wigwag.app import (
     guard_beside,
     robot_options_schema,
     run_macro,
+    run_needs,
     shipped_named,
 )
 from wigwag.cli_flags import print_spec, spec_command
@@ -63,6 +64,7 @@ from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton
+from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 from wigwag.video import VideoSink
 from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 
@@ -917,13 +919,21 @@ def read_recording(path: Path) -> np.ndarray:
 
     if path.suffix.lower() == ".txt":
         return read_sfinge3d_sequence(path)
-    try:
-        rows = [line.split(",") for line in path.read_text(encoding="utf-8-sig").splitlines() if line.strip()]
-        if rows and not _is_number(rows[0][0]):
-            rows = rows[1:]
-        frames = np.array([[float(v) for v in row] for row in rows], dtype=float)
-    except (OSError, ValueError) as err:
-        raise WigwagError(f"Could not read the recording {path}: {err}") from err
+    text = read_user_text(path, what="recording", max_bytes=MAX_DATASET_BYTES)
+    lines = [(number, line.split(",")) for number, line in enumerate(text.splitlines(), 1) if line.strip()]
+    if lines and not _is_number(lines[0][1][0]):
+        lines = lines[1:]
+    rows: list[list[float]] = []
+    for number, cells in lines:
+        if rows and len(cells) != len(rows[0]):
+            raise WigwagError(
+                f"{path}:{number}: {len(cells)} values, where the first frame has {len(rows[0])}"
+            )
+        try:
+            rows.append([float(cell) for cell in cells])
+        except ValueError as err:
+            raise WigwagError(f"{path}:{number}: a value is not a number: {err}") from err
+    frames = np.array(rows, dtype=float)
     if frames.ndim != 2 or not len(frames):
         raise WigwagError(f"{path}: no frames (expected one row of numbers per frame)")
     return frames
@@ -988,6 +998,12 @@ def spot(
         sizes = [int(w) for w in windows.split(",") if w.strip()]
     except ValueError:
         raise WigwagError(f"--windows must be comma-separated frame counts, got {windows!r}") from None
+    lost = np.flatnonzero(~np.isfinite(frames).all(axis=1))
+    if len(lost):  # a frame spotter takes lost frames; a sequence model cannot
+        raise WigwagError(
+            f"{recording}: frame {lost[0] + 1} holds a missing or infinite value, which the sequence "
+            f"model {model.name} cannot take (a frame spotter, wigwag train ... --recordings, can)"
+        )
     detector = load_sequence_model(model)
     named = None if labeller is None else load_sequence_model(labeller)
     for path, loaded in ((model, detector), (labeller, named)):
@@ -1411,8 +1427,12 @@ def _train_arms(
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text, encoding="utf-8")
         result, counts = learnt, dict(Counter(t.name for t in learnt.templates))
+    # What run would refuse or ignore, asked of the function run asks (with its defaults).
+    needs = run_needs(PipelineSpec.of(gestures=str(out)))
     if json_summary:
-        console.print_json(json.dumps({**result.summary(), "split": split, "out": str(out)}))
+        console.print_json(
+            json.dumps({**result.summary(), "split": split, "out": str(out), "run_needs": needs})
+        )
         return 0
     _print_arm_scores(result, split, counts)
     if result.dropped_rows:
@@ -1424,6 +1444,11 @@ def _train_arms(
         f"wrote {out}: {what} for {len(result.gestures)} gestures (use it with wigwag run --gestures {out})",
         highlight=False,
     )
+    if needs:
+        # Not broken at the console's width, as errors are not: the paths stay whole.
+        console.print(f"to run it, wigwag run --gestures {out} still needs:", highlight=False, soft_wrap=True)
+        for need in needs:
+            console.print(f"  - {need}", highlight=False, soft_wrap=True)
     return 0
 
 
