@@ -170,6 +170,15 @@ def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subpro
     )  # fmt: skip
 
 
+def _guards(pid: int) -> list[psutil.Process]:
+    """The guard processes of run ``pid`` (its other child filters its stderr)."""
+    return [
+        child
+        for child in psutil.Process(pid).children()
+        if "wigwag.ros.guard_process" in child.cmdline()
+    ]
+
+
 def _arrivals(cmd_vel: Any, seconds: float) -> list[tuple[float, Twist]]:
     """What reaches the robot in the next ``seconds``, with when it arrived."""
     got: list[tuple[float, Twist]] = []
@@ -201,7 +210,7 @@ def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_se
         try:
             twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
             assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
-            children = psutil.Process(proc.pid).children()
+            children = _guards(proc.pid)
             assert _moving(twists[-1])
             proc.kill()
             killed = time.monotonic()
@@ -230,10 +239,10 @@ def test_a_guard_killed_beside_its_run_is_started_again_and_stops_the_robot_firs
         try:
             twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
             assert sum(map(_moving, twists)) >= 10, (tmp_path / "run.stderr").read_text()
-            (first,) = psutil.Process(proc.pid).children()
+            (first,) = _guards(proc.pid)
             first.kill()
             after = _receive_until(cmd_vel, _stopped_then_moving, timeout=30)
-            (second,) = psutil.Process(proc.pid).children()
+            (second,) = _guards(proc.pid)
         finally:
             proc.kill()
             proc.wait()
@@ -253,7 +262,7 @@ def test_the_guard_ends_with_its_run_and_no_guard_runs_without_one(tmp_path: Pat
             proc = _start_run(folder, options, stderr, *flags)
             try:
                 twists = _receive_until(cmd_vel, lambda got: any(map(_moving, got)), timeout=60)
-                children = psutil.Process(proc.pid).children()
+                children = _guards(proc.pid)
                 code = proc.wait(timeout=30)  # the input ends
                 twists += _receive_until(cmd_vel, lambda got: False, timeout=0.5)
             finally:
