@@ -8,6 +8,7 @@ from typing import Literal
 import numpy as np
 import pytest
 
+from benchmarks.eval_finger_codes import EXPECTED_CODES
 from wigwag.config import resolve_config
 from wigwag.errors import ConfigError
 from wigwag.features.hand import finger_code, finger_states, finger_states_from_angles
@@ -150,17 +151,6 @@ def test_mediapipe_expected_hands_give_the_seed_gestures(
         assert recognizer.classify_points(hand.points, handedness=hand.handedness)[0] == gesture, name
 
 
-#: MediaPipe's expected landmarks on its real test photos → the code the hand shows.
-EXPECTED_CODES = {
-    "thumb_up_landmarks.pbtxt": "10000",
-    "thumb_up_rotated_landmarks.pbtxt": "10000",
-    "fist_landmarks.pbtxt": "00000",
-    "victory_landmarks.pbtxt": "01100",
-    "pointing_up_landmarks.pbtxt": "01000",
-    "pointing_up_rotated_landmarks.pbtxt": "01000",
-    "expected_right_up_hand_landmarks.prototxt": "11111",
-    "expected_left_down_hand_landmarks.prototxt": "11111",
-}
 
 
 @pytest.mark.parametrize("name", EXPECTED_CODES)
