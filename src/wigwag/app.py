@@ -290,7 +290,15 @@ def run_needs(spec: PipelineSpec) -> list[str]:
     ignores them), and the reason run refuses to start (:func:`runnable_stages`' refusal).
     Empty when the set runs as it is and every gesture drives the robot."""
     needs: list[str] = []
-    _, classes, profile = _recognizer_stage(spec, describe=False)
+    refusal = None
+    try:
+        stages = runnable_stages(spec)
+    except RunRefusedError as refused:
+        refusal = refused
+        _, classes, profile = _recognizer_stage(spec, describe=False)
+    else:
+        stages.robot.close(0.0)
+        classes, profile = stages.classes, stages.profile
     unmapped = unmapped_gestures(classes, profile)
     if unmapped:
         them = "it" if len(unmapped) == 1 else "them"
@@ -299,12 +307,8 @@ def run_needs(spec: PipelineSpec) -> list[str]:
             f"{them} to nothing, so the robot would ignore {them}; give a profile that maps {them} "
             "with --teleop"
         )
-    try:
-        stages = runnable_stages(spec)
-    except RunRefusedError as refused:
-        needs.append(f"{refused.need} (run refuses it as it is: {refused})")
-    else:
-        stages.robot.close(0.0)
+    if refusal is not None:
+        needs.append(f"{refusal.need} (run refuses it as it is: {refusal})")
     return needs
 
 

@@ -719,8 +719,8 @@ def demo(
             frames, driven_spec, sinks=[video], log=out / "commands.jsonl",
             banner="SYNTHETIC OPERATOR - embedded demo",
         )  # fmt: skip
-        _wait_for_guard(guard, pipeline.robot)
         try:
+            _wait_for_guard(guard, pipeline.robot)
             summary = pipeline.run()
         finally:
             video.close()
