@@ -187,3 +187,17 @@ def test_every_bracketed_note_in_an_options_help_is_shown(monkeypatch: pytest.Mo
             missing[" ".join(path)] = lost
     assert missing == {}
     assert "[default: on; --no-guard turns it off]" in " ".join(_help(["run"], 200, monkeypatch).split())
+
+
+def test_check_of_a_shipped_set_uses_the_teleop_profile_run_picks_by_its_name(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    # run --hands seed002 drives with teleop/seed002, which maps ok_go; check built the
+    # table from its path and took the default profile, warning that ok_go drives nothing.
+    for name in ("finger_codes/seed002", "finger_codes/seed002_literal", "gestures/marshalling"):
+        caplog.clear()
+        with caplog.at_level("WARNING", logger="wigwag"):
+            result = runner.invoke(app, ["check", name])
+        assert result.exit_code == 0, result.output
+        unmapped = [r.getMessage() for r in caplog.records if "no teleop mapping" in r.getMessage()]
+        assert not any("ok_go" in message or "forward" in message for message in unmapped), (name, unmapped)

@@ -801,7 +801,7 @@ def run_macro(
 
 
 def _check_gestures(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
+    return _check_runs(path, "--gestures", PipelineSpec.of(gestures=_as_run_names(path, "gestures")))
 
 
 def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
@@ -809,7 +809,15 @@ def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 
 def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
+    return _check_runs(path, "--hands", PipelineSpec.of(hands=_as_run_names(path, "finger_codes")))
+
+
+def _as_run_names(path: Path, kind: str) -> str:
+    """A shipped file's name (``check seed002`` is given its path), else the path: run picks
+    the teleop profile by the name (teleop/seed002 for finger_codes/seed002), so check must
+    build it from the name to check what run builds."""
+    shipped = {file.resolve(): name for name, file in shipped_configs(kind).items()}
+    return shipped.get(path.resolve(), str(path))
 
 
 def _check_runs(path: Path, flag: str, spec: PipelineSpec) -> RunnableStages:
