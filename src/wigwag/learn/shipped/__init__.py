@@ -1,0 +1,1 @@
+"""The models wigwag ships, and how each is rebuilt from ``../shared/data`` (``make models``)."""
