@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs cli-reference bench bench-quick soak fuzz evaluate clean
+.PHONY: demo test lint typecheck pytest docs cli-reference models bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,12 @@ cli-reference: $(STAMP)
 	$(PY) docs/hooks/cli_reference.py
 
 test: lint typecheck pytest docs bench-quick
+
+# Every shipped model (src/wigwag/models: the hand models, the spotter, the arm classifier, the
+# negatives library) rebuilt from ../shared/data, each with its card, and docs/models.md from
+# the cards. Seeded: the rebuilt files answer as the committed ones (tests/learn/test_shipped_models.py).
+models: $(STAMP)
+	$(PY) -m wigwag.learn.shipped --docs docs/models.md
 
 # Every benchmark, one after the other, then issue 15's table of goals into the README and
 # docs/performance.md (between their bench-table markers) and out/bench/table.md.

@@ -30,6 +30,7 @@ from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.modelfile import MODEL_FORMATS, ModelFormat, model_format
+from wigwag.models import is_model, resolve_model
 from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
@@ -122,10 +123,11 @@ def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> Tel
 def arm_recognizer(gestures: str | Path) -> ArmPoseRecognizer:
     """The arm-gesture stage ``wigwag run`` builds from a gesture set (name or path) or a
     trained arm classifier (``.npz``)."""
-    if str(gestures).endswith(".npz"):
-        if model_format(gestures) != ArmPoseClassifier.FORMAT:
+    if is_model(gestures):
+        path = resolve_model(gestures)
+        if model_format(path) != ArmPoseClassifier.FORMAT:
             raise ConfigError(f"{gestures}: not an arm pose model (wigwag train body poses --out model.npz)")
-        return ArmPoseRecognizer(ArmPoseClassifier.load(gestures))
+        return ArmPoseRecognizer(ArmPoseClassifier.load(path))
     return ArmPoseRecognizer(load_gestures(gestures))
 
 
@@ -1064,7 +1066,8 @@ def _gestures(count: int) -> str:
 def gesture_vocabulary(name_or_path: str) -> list[str]:
     """The gestures a recognizer can answer: an arm gesture set, a finger-code table or a
     trained hand or sequence model, by name or path."""
-    if name_or_path.endswith(".npz"):
+    if is_model(name_or_path):
+        name_or_path = resolve_model(name_or_path)
         fmt = _model_format_of(name_or_path)
         kind = None if fmt is None else fmt.kind
         if kind == "arm pose model":

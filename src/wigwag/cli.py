@@ -55,6 +55,14 @@ from wigwag.cli_stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
+from wigwag.models import (
+    NEGATIVES_LIBRARY,
+    is_model,
+    model_card,
+    resolve_model,
+    shipped_models,
+    shipped_negatives,
+)
 from wigwag.nodes.cli import launch, node_app
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
@@ -445,7 +453,8 @@ def _shipped_or_paths(files: list[Path]) -> list[Path]:
     found: list[Path] = []
     for path in files:
         shipped = [] if path.exists() or path.suffix else shipped_named(str(path))
-        found += [p for _, p in shipped] or [path]
+        model = [] if path.exists() or not is_model(path) else [Path(resolve_model(path))]
+        found += [p for _, p in shipped] or model or [path]
     return found
 
 
@@ -458,8 +467,15 @@ _LISTED = (
     "worlds",
     "pipeline",
     "robot-options",
+    "models",
+    "negatives",
     "robots",
     "estimators",
+)
+#: What ``wigwag list`` says of the models wigwag cannot ship.
+_NOT_SHIPPED = (
+    "not shipped (their data has no licence file; train them yourself, docs/models.md): "
+    "ASL letters (asl_jjocram), SFINGE3D gestures and spotter"
 )
 
 
@@ -485,21 +501,41 @@ def list_(
             names = ROBOTS.names()
         elif listed == "estimators":
             names = ["auto", *ESTIMATORS.names()]
+        elif listed == "negatives":
+            names = [] if shipped_negatives() is None else [f"{NEGATIVES_LIBRARY} (train's default)"]
+        elif listed == "models":
+            cards = {name: model_card(path) for name, path in shipped_models().items()}
+            names = [f"{name} ({card.get('use', '').split(' ')[0]})" for name, card in cards.items()]
         else:
             names = list(shipped_configs(listed.replace("-", "_")))
         table.add_row(listed, ", ".join(names))
     console.print(table)
+    if kind in (None, "models"):
+        console.print(f"models: `wigwag show NAME` prints a model's card; {_NOT_SHIPPED}", highlight=False)
     return 0
 
 
 @_command
 def show(
-    name: Annotated[str, typer.Argument(help="A shipped configuration: marshalling, or teleop/marshalling.")],
+    name: Annotated[
+        str,
+        typer.Argument(help="A shipped configuration (marshalling, teleop/marshalling) or model (canned)."),
+    ],
 ) -> int:
-    """Print a shipped configuration, e.g. `wigwag show gestures/marshalling > mine.yaml`."""
-    found = shipped_named(name)
+    """Print a shipped configuration, e.g. `wigwag show gestures/marshalling > mine.yaml`, or
+    a shipped model's card (`wigwag show canned`)."""
+    bare = name.removeprefix("models/")
+    library = shipped_negatives()
+    models = shipped_models() | ({} if library is None else {NEGATIVES_LIBRARY: library})
+    if bare in models and (name.startswith("models/") or not shipped_named(name)):
+        from wigwag.learn.shipped import card_markdown
+
+        path = models[bare]
+        sys.stdout.write(card_markdown(model_card(path), size=path.stat().st_size))
+        return 0
+    found = shipped_named(name.removeprefix("models/"))
     if not found:
-        every = sorted({n for k in CONFIG_KINDS for n in shipped_configs(k)})
+        every = sorted({n for k in CONFIG_KINDS for n in shipped_configs(k)} | set(models))
         close = difflib.get_close_matches(name.rpartition("/")[2], every, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise WigwagError(f"no shipped configuration {name!r}{hint}; `wigwag list` shows them")
@@ -984,6 +1020,8 @@ def spot(
     from wigwag.recognizers.spotting import GestureSpotter
 
     frames = read_recording(recording)
+    model = Path(resolve_model(model))
+    labeller = None if labeller is None else Path(resolve_model(labeller))
     if is_frame_spotter(model):
         if labeller is not None:
             raise WigwagError(f"{model} is a frame spotter: it names gestures itself; drop --labeller")
@@ -1278,18 +1316,21 @@ def _print_photos(photos: PhotoDataset, shown: int = 3) -> None:
 
 
 def _negatives_library(path: Path | None, off: bool) -> tuple[NegativeLibrary | None, Path | None]:
-    """The library ``train`` uses: none with --no-negatives, the given one, or the default
-    one when it has been built (its absence is no error: training works without it)."""
-    from wigwag.learn.negatives import NegativeLibrary, default_library_path
+    """The library ``train`` uses: none with --no-negatives, the given one, or the default:
+    the user's own when built, else the shipped one (a checkout without either trains
+    without: no error)."""
+    from wigwag.learn.negatives import NegativeLibrary, default_library
 
     if off:
         if path is not None:
             raise WigwagError("--negatives and --no-negatives contradict each other")
         return None, None
+    if path is not None and str(path) == NEGATIVES_LIBRARY and not path.exists():
+        path = shipped_negatives() or path
     if path is not None:
         return NegativeLibrary.load(path), path
-    default = default_library_path()
-    return (NegativeLibrary.load(default), default) if default.is_file() else (None, None)
+    found = default_library()
+    return (None, None) if found is None else found
 
 
 def _print_negatives(selection: Any, path: Path | None, off: bool) -> None:
@@ -1303,9 +1344,11 @@ def _print_negatives(selection: Any, path: Path | None, off: bool) -> None:
             f"negatives: none ({why}); unknown hand shapes rely on the threshold alone", highlight=False
         )
         return
+    shipped = path is not None and path == shipped_negatives()
+    library = f"the shipped library ({default_library_path()} is not built)" if shipped else str(path)
     console.print(
         f"negatives: {len(selection.points)} rows of {len(selection.classes)} classes as 'none', "
-        f"from {path} ({selection.library_rows} rows)",
+        f"from {library} ({selection.library_rows} rows)",
         highlight=False,
     )
     if selection.dropped_sources:
@@ -1663,6 +1706,7 @@ def eval_(
         return _eval_open_set(data, labels, group_size, negatives, no_negatives, novelty or None, json_output)
     if model is None:
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
+    model = Path(resolve_model(model))
     top1: float | None = None
     rows: Sized
     examples: Callable[[], list[Example]]

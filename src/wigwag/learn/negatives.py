@@ -43,6 +43,8 @@ __all__ = [
     "NegativeSource",
     "build_negatives",
     "common_codes",
+    "compact_library",
+    "default_library",
     "default_library_path",
     "default_negative_sources",
     "file_digest",
@@ -226,10 +228,45 @@ def default_library_path() -> Path:
     return Path(base) / "wigwag" / "hand_negatives.npz"
 
 
-def load_default_library() -> NegativeLibrary | None:
-    """The library at :func:`default_library_path`, or None when there is none."""
+def default_library() -> tuple[NegativeLibrary, Path] | None:
+    """The library ``train`` uses by default, with its path: the user's own at
+    :func:`default_library_path` when it has been built, else the one wigwag ships
+    (``wigwag/models/hand_negatives.npz``); None in a checkout that has neither."""
+    from wigwag.models import shipped_negatives
+
     path = default_library_path()
-    return NegativeLibrary.load(path) if path.is_file() else None
+    if not path.is_file():
+        path = shipped_negatives() or path
+    return (NegativeLibrary.load(path), path) if path.is_file() else None
+
+
+def load_default_library() -> NegativeLibrary | None:
+    """The library of :func:`default_library`, or None when there is none."""
+    found = default_library()
+    return None if found is None else found[0]
+
+
+def compact_library(library: NegativeLibrary, per_class: int) -> NegativeLibrary:
+    """At most ``per_class`` rows of each negative class (source and label), spread evenly
+    over the class's rows in file order, so consecutive frames do not all survive together.
+
+    ``train`` takes at most :data:`DEFAULT_CAP` rows a class, spread the same way, so a
+    library compacted to a few times that teaches a model what the whole one does."""
+    classes = library.class_names()
+    keep: list[np.ndarray] = []
+    for name in dict.fromkeys(classes.tolist()):
+        rows = np.flatnonzero(classes == name)
+        if len(rows) > per_class:
+            rows = rows[np.linspace(0, len(rows) - 1, per_class).round().astype(int)]
+        keep.append(rows)
+    rows = np.sort(np.concatenate(keep))
+    counts = np.bincount(library.source_index[rows], minlength=len(library.sources))
+    sources = [
+        NegativeSource(s.name, s.path, s.digest, int(count), s.kind)
+        for s, count in zip(library.sources, counts, strict=True)
+    ]
+    kept = library.subset(rows)
+    return NegativeLibrary(kept.points, kept.handedness, kept.labels, kept.source_index, sources)
 
 
 def file_digest(path: Path) -> str:

@@ -44,6 +44,7 @@ import numpy as np
 from wigwag import jit
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import history_features
+from wigwag.models import resolve_model
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer
@@ -300,6 +301,8 @@ class DynamicHandRecognizer:
         from wigwag.recognizers.sequence import load_sequence_model
 
         static = HandGestureRecognizer.from_spec(static_spec, describe=describe, mirrored=mirrored)
+        detector_path = resolve_model(detector_path)
+        labeller_path = None if labeller_path is None else resolve_model(labeller_path)
         detector: SequenceModel | FrameSpotter
         if is_frame_spotter(detector_path):
             detector = FrameSpotter.load(detector_path)

@@ -21,6 +21,7 @@ from wigwag.features.hand import (
     hand_shape_features,
     states_from_margins,
 )
+from wigwag.models import is_model, resolve_model
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
@@ -67,8 +68,8 @@ class HandGestureRecognizer:
         ``mirrored`` says the camera image is flipped (a selfie view), which decides what
         "pointing left" means for the finger codes.
         """
-        if str(spec).endswith(".npz"):
-            return cls(StaticHandClassifier.load(spec), describe=describe)
+        if is_model(spec):
+            return cls(StaticHandClassifier.load(resolve_model(spec)), describe=describe)
         table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
         return cls(table, describe=describe)
 
