@@ -24,6 +24,7 @@ import numpy as np
 __all__ = [
     "NEGATIVES_LIBRARY",
     "is_model",
+    "models_folder",
     "model_card",
     "resolve_model",
     "shipped_models",
@@ -34,19 +35,20 @@ __all__ = [
 NEGATIVES_LIBRARY = "hand_negatives"
 
 
-def _folder() -> Path:
+def models_folder() -> Path:
+    """The folder of the shipped model files (inside the installed package)."""
     return Path(str(resources.files("wigwag") / "models"))
 
 
 def shipped_models() -> dict[str, Path]:
     """The shipped models by name (the negatives library not among them)."""
-    found = {path.stem: path for path in _folder().glob("*.npz") if path.stem != NEGATIVES_LIBRARY}
+    found = {path.stem: path for path in models_folder().glob("*.npz") if path.stem != NEGATIVES_LIBRARY}
     return dict(sorted(found.items()))
 
 
 def shipped_negatives() -> Path | None:
     """The shipped negatives library, or None in a checkout where ``make models`` has not run."""
-    path = _folder() / f"{NEGATIVES_LIBRARY}.npz"
+    path = models_folder() / f"{NEGATIVES_LIBRARY}.npz"
     return path if path.is_file() else None
 
 

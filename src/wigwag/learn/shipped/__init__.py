@@ -186,12 +186,12 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     from wigwag.learn.negatives import shared_data_root
-    from wigwag.models import _folder
+    from wigwag.models import models_folder
 
     parser = argparse.ArgumentParser(prog="python -m wigwag.learn.shipped", description=main.__doc__)
     parser.add_argument("names", nargs="*", help=f"models to rebuild (default: all: {', '.join(recipes())})")
     parser.add_argument(
-        "--out", type=Path, default=_folder(), help="folder to write into (default: the package's)"
+        "--out", type=Path, default=models_folder(), help="folder to write into (default: the package's)"
     )
     parser.add_argument(
         "--data", type=Path, default=None, help="the shared data folder (default: ../shared/data)"
