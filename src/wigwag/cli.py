@@ -1126,7 +1126,8 @@ def train(
     negatives: Annotated[
         Path | None,
         typer.Option(
-            help="Negatives library (wigwag negatives build); default: the one it writes by default."
+            help="Negatives library (wigwag negatives build); default: the one it writes by default, "
+            "else the shipped one (hand_negatives)."
         ),
     ] = None,
     no_negatives: Annotated[
@@ -1675,7 +1676,7 @@ def eval_(
     ] = False,
     group_size: Annotated[int, typer.Option(help="--open-set: classes left out per model.")] = 1,
     negatives: Annotated[
-        Path | None, typer.Option(help="--open-set: negatives library (default: the default one).")
+        Path | None, typer.Option(help="--open-set: negatives library (default: as for train).")
     ] = None,
     no_negatives: Annotated[
         bool, typer.Option("--no-negatives", help="--open-set: train without negatives.")

@@ -154,11 +154,15 @@ class TrackerSpec(_Section):
 class RecognizerSpec(_Section):
     """What gestures are recognized, and with what."""
 
-    gestures: str = _field("marshalling", "Arm gesture set: a shipped name, a YAML path or a model (.npz).")
-    hands: str | None = _field(
-        None, "Hand gestures instead: a finger-code table (seed002) or a model (.npz)."
+    gestures: str = _field(
+        "marshalling", "Arm gestures: a shipped set or model by name (marshalling, traffic), YAML or .npz."
     )
-    dynamic: str | None = _field(None, "With --hands: a spotting detector (.npz) for dynamic gestures.")
+    hands: str | None = _field(
+        None, "Hand gestures instead: a shipped model or code table by name (canned, seed002), YAML or .npz."
+    )
+    dynamic: str | None = _field(
+        None, "With --hands: a spotting detector for dynamic gestures, shipped (fingertip_paths) or a .npz."
+    )
     labeller: str | None = _field(None, "With --dynamic: a model naming whole performances (.npz).")
     still_labels: tuple[str, ...] = _field(
         (),

@@ -24,8 +24,8 @@ import numpy as np
 __all__ = [
     "NEGATIVES_LIBRARY",
     "is_model",
-    "models_folder",
     "model_card",
+    "models_folder",
     "resolve_model",
     "shipped_models",
     "shipped_negatives",
