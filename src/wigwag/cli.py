@@ -527,11 +527,15 @@ def show(
     bare = name.removeprefix("models/")
     library = shipped_negatives()
     models = shipped_models() | ({} if library is None else {NEGATIVES_LIBRARY: library})
-    if bare in models and (name.startswith("models/") or not shipped_named(name)):
+    if bare in models and "/" not in name.removeprefix("models/"):
         from wigwag.learn.shipped import card_markdown
 
         path = models[bare]
         sys.stdout.write(card_markdown(model_card(path), size=path.stat().st_size))
+        # A model's teleop profile carries its name: say how to see that too.
+        also = [f"{kind}/{bare}" for kind, _ in shipped_named(bare)]
+        if also:
+            sys.stdout.write(f"\nAlso shipped under this name: {', '.join(also)} (wigwag show {also[0]}).\n")
         return 0
     found = shipped_named(name.removeprefix("models/"))
     if not found:
