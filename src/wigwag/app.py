@@ -1037,7 +1037,15 @@ def check_macro_file(path: Path, automaton: str | Path | None = None) -> str:
 
 def check_model_file(path: Path) -> str:
     """Load a model written by ``wigwag train`` as ``run``, ``spot`` or ``eval`` would and
-    return what it is; a ConfigError naming the file when it is damaged or no wigwag model."""
+    return what it is; a ConfigError naming the file when it is damaged or no wigwag model.
+    A negatives library (``wigwag negatives build``, the shipped ``hand_negatives``) loads as
+    ``train --negatives`` loads it."""
+    from wigwag.learn.negatives import LIBRARY_FORMAT, NegativeLibrary
+
+    if model_format(path) == LIBRARY_FORMAT:
+        library = NegativeLibrary.load(path)
+        classes = len(set(library.class_names().tolist()))
+        return f"negatives library ({len(library)} hands of {classes} classes)"
     fmt = _model_format_of(path)
     if fmt is None or fmt.kind == "static hand model":
         # A file of no known format fails as the hand model ``run --hands`` would load.

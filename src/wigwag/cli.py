@@ -449,12 +449,20 @@ def _schema(name: str) -> dict[str, Any]:
 
 
 def _shipped_or_paths(files: list[Path]) -> list[Path]:
-    """Each file as given, or the shipped configurations of that name (``check marshalling``)."""
+    """Each file as given, or the shipped files of that name (``check marshalling``: the
+    gesture set and its teleop profile; ``check canned``: the model and its profile)."""
     found: list[Path] = []
+    library = shipped_negatives()
     for path in files:
-        shipped = [] if path.exists() or path.suffix else shipped_named(str(path))
-        model = [] if path.exists() or not is_model(path) else [Path(resolve_model(path))]
-        found += [p for _, p in shipped] or model or [path]
+        if path.exists() or path.suffix:
+            found.append(path)
+            continue
+        shipped = [p for _, p in shipped_named(str(path))]
+        if is_model(path):
+            shipped.append(Path(resolve_model(path)))
+        elif str(path) == NEGATIVES_LIBRARY and library is not None:
+            shipped.append(library)
+        found += shipped or [path]
     return found
 
 

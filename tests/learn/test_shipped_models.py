@@ -107,3 +107,10 @@ def test_a_rebuild_from_the_shared_data_answers_as_the_shipped_file(
     shipped = _shipped()[name]
     assert recipe.sample(root, rebuilt) == recipe.sample(root, shipped)
     assert model_card(rebuilt)["inputs"] == model_card(shipped)["inputs"], "the data changed since make models"
+
+
+@pytest.mark.parametrize("name", sorted(recipes()))
+def test_check_by_name_builds_each_shipped_model_as_run_would(name: str) -> None:
+    result = CliRunner().invoke(app, ["check", name])
+    assert result.exit_code == 0, result.output
+    assert f"models/{name}.npz: valid" in " ".join(result.output.split()).replace("/ ", "/")

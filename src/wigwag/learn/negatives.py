@@ -38,6 +38,7 @@ from wigwag.modelfile import open_model_file, require_names, write_model_file
 
 __all__ = [
     "DEFAULT_CAP",
+    "LIBRARY_FORMAT",
     "NegativeLibrary",
     "NegativeSelection",
     "NegativeSource",
@@ -57,6 +58,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _FORMAT = "wigwag.hand_negatives/1"
+#: The format tag of a negatives library file (not a recognizer: ``check`` tells them apart).
+LIBRARY_FORMAT = _FORMAT
 _SIDES = (None, "left", "right")  # stored as 0, 1, 2
 _JOINTS = 21
 #: Rows taken from each negative class, spread evenly over the class's file order: enough
