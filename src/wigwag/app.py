@@ -1044,8 +1044,8 @@ def check_model_file(path: Path) -> str:
 
     if model_format(path) == LIBRARY_FORMAT:
         library = NegativeLibrary.load(path)
-        classes = len(set(library.class_names().tolist()))
-        return f"negatives library ({len(library)} hands of {classes} classes)"
+        kinds = len(set(library.class_names().tolist()))
+        return f"negatives library ({len(library)} hands of {kinds} classes)"
     fmt = _model_format_of(path)
     if fmt is None or fmt.kind == "static hand model":
         # A file of no known format fails as the hand model ``run --hands`` would load.

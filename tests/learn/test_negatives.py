@@ -159,7 +159,9 @@ def test_negatives_build_then_train_reports_the_negatives_and_the_model_records_
     assert [name.split(":")[1] for name in meta["dropped_as_own_shape"]] == ["five"]
 
 
-def test_train_without_a_library_of_ones_own_takes_the_shipped_one(files: dict[str, Path], tmp_path: Path) -> None:
+def test_train_without_a_library_of_ones_own_takes_the_shipped_one(
+    files: dict[str, Path], tmp_path: Path
+) -> None:
     result = CliRunner().invoke(app, ["train", str(files["mine"]), "--out", str(tmp_path / "m.npz")])
     assert result.exit_code == 0, result.output
     assert "from the shipped library" in " ".join(result.output.split())

@@ -72,7 +72,7 @@ def test_all_shipped_models_together_stay_well_under_10_mb() -> None:
 
 def test_the_models_page_is_what_the_cards_say() -> None:
     page = (ROOT / "docs" / "models.md").read_text(encoding="utf-8")
-    assert page == models_page(models_folder()), "docs/models.md differs from the shipped cards: run `make models`"
+    assert page == models_page(models_folder()), "docs/models.md differs from the cards: run `make models`"
 
 
 def test_notice_attributes_every_source_a_shipped_model_trained_on() -> None:
@@ -106,7 +106,7 @@ def test_a_rebuild_from_the_shared_data_answers_as_the_shipped_file(
     rebuilt = build(recipe, root, tmp_path / f"{name}.npz", measure=False)
     shipped = _shipped()[name]
     assert recipe.sample(root, rebuilt) == recipe.sample(root, shipped)
-    assert model_card(rebuilt)["inputs"] == model_card(shipped)["inputs"], "the data changed since make models"
+    assert model_card(rebuilt)["inputs"] == model_card(shipped)["inputs"], "the data changed since a build"
 
 
 @pytest.mark.parametrize("name", sorted(recipes()))
