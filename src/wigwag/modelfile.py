@@ -254,6 +254,11 @@ MODEL_FORMATS.register(
     ModelFormat("static hand model", "wigwag.recognizers.static_hand:StaticHandClassifier.load"),
 )
 MODEL_FORMATS.register(
+    "wigwag.oriented_hand/1",
+    # A static hand model to everything that runs one (``--hands``, check, list).
+    ModelFormat("static hand model", "wigwag.recognizers.oriented_hand:OrientedHandClassifier.load"),
+)
+MODEL_FORMATS.register(
     "wigwag.arm_pose/1",
     ModelFormat("arm pose model", "wigwag.recognizers.arm_classifier:ArmPoseClassifier.load"),
 )

@@ -21,7 +21,9 @@ from wigwag.features.hand import (
     hand_shape_features,
     states_from_margins,
 )
+from wigwag.modelfile import model_format
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
+from wigwag.recognizers.oriented_hand import OrientedHandClassifier
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
@@ -46,7 +48,7 @@ class HandGestureRecognizer:
 
     def __init__(
         self,
-        classifier: StaticHandClassifier | FingerCodeRecognizer,
+        classifier: StaticHandClassifier | OrientedHandClassifier | FingerCodeRecognizer,
         *,
         top_k: int = 3,
         describe: bool = True,
@@ -68,6 +70,8 @@ class HandGestureRecognizer:
         "pointing left" means for the finger codes.
         """
         if str(spec).endswith(".npz"):
+            if model_format(spec) == OrientedHandClassifier.FORMAT:
+                return cls(OrientedHandClassifier.load(spec), describe=describe)
             return cls(StaticHandClassifier.load(spec), describe=describe)
         table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
         return cls(table, describe=describe)

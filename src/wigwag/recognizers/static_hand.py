@@ -26,6 +26,7 @@ from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.hand import FEATURE_SETS, feature_vector
 from wigwag.modelfile import (
+    ModelArrays,
     open_model_file,
     require_bool,
     require_int,
@@ -405,7 +406,13 @@ class StaticHandClassifier:
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
-        meta = {"format": self.FORMAT, "options": self._options(), "classes": self.classes_.tolist(), **extra}
+        meta, arrays = self.to_parts()
+        return write_model_file(path, meta | extra, arrays)
+
+    def to_parts(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The metadata and arrays :meth:`save` writes (for a model file that holds this
+        one inside it); :meth:`from_parts` reads them back."""
+        meta = {"format": self.FORMAT, "options": self._options(), "classes": self.classes_.tolist()}
         arrays: dict[str, np.ndarray] = {"mean": self.mean_, "scale": self.scale_}
         if self.recognizer == "knn":
             arrays |= {"templates": self.templates_, "template_labels": self.template_labels_}
@@ -420,7 +427,7 @@ class StaticHandClassifier:
                 # inf (a class without held-out rows: never novel) is stored as -1
                 "novelty_radius": np.where(np.isfinite(self.novelty_.radius), self.novelty_.radius, -1.0),
             }
-        return write_model_file(path, meta, arrays)
+        return meta, arrays
 
     @classmethod
     def load(cls: type[_Model], path: str | Path) -> _Model:
@@ -430,6 +437,16 @@ class StaticHandClassifier:
         that loads can predict. Anything else is a ConfigError naming the file.
         """
         meta, arrays = open_model_file(path, format=cls.FORMAT, what=cls.WHAT)
+        model = cls.from_parts(meta, arrays)
+        arrays.finish()
+        return model
+
+    @classmethod
+    def from_parts(cls: type[_Model], meta: dict[str, Any], arrays: ModelArrays) -> _Model:
+        """The model from :meth:`to_parts`' metadata and arrays, every array checked as
+        :meth:`load` checks it; the caller calls ``arrays.finish()``."""
+        if meta.get("format") != cls.FORMAT:
+            raise arrays.error(f"not a wigwag {cls.WHAT} (format {meta.get('format')!r})")
         options = meta.get("options")
         if not isinstance(options, dict):
             raise arrays.error(f"no options in the {cls.WHAT}'s metadata")
@@ -464,7 +481,6 @@ class StaticHandClassifier:
             labels = arrays.ints("novelty_labels", (len(templates),), low=0, high=len(classes) - 1)
             radius = arrays.floats("novelty_radius", (len(classes),))
             model.novelty_ = _Novelty(templates, labels, np.where(radius < 0, np.inf, radius))
-        arrays.finish()
         return model
 
 

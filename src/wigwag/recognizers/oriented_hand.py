@@ -1,0 +1,350 @@
+"""A static hand classifier whose shape classes are split by where a finger points in the image.
+
+The shape features of :class:`~wigwag.recognizers.static_hand.StaticHandClassifier` are
+free of rotation and mirroring, so a thumbs-up and a thumbs-down are one shape to them.
+:class:`OrientedHandClassifier` wraps such a model: each :class:`DirectionSplit` names one
+of its classes (``thumb``) and a finger vector (thumb MCP to thumb tip), and renames the
+class by that vector's direction in the image: ``thumb_up`` within ``tolerance`` degrees of
+straight up, ``thumb_down`` within it of straight down, and ``nothing`` otherwise (a thumb
+held sideways is neither). Up and down are the image's (y points down); mirroring a left
+hand onto a right one changes x only, so the split holds for either hand.
+
+It answers as the wrapped model does (``decision``, ``predict``, ``predict_proba``, the
+open-set rule with its threshold, none class and novelty check), over its own
+``classes_``, in which each split class is replaced by its direction names. Saved as one
+``.npz`` (the wrapped model's arrays and both metadata; no pickle).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.features.hand import finger_states_from_angles, palm_size
+from wigwag.modelfile import open_model_file, require_names, require_number, write_model_file
+from wigwag.recognizers.base import open_set_decision, open_set_truth
+from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.skeletons import MP_HAND21
+
+__all__ = ["DIRECTIONS", "DirectionSplit", "ExtremeRule", "OrientedHandClassifier"]
+
+#: The image directions a split can name, as unit vectors (x right, y down).
+DIRECTIONS: dict[str, tuple[float, float]] = {"up": (0.0, -1.0), "down": (0.0, 1.0)}
+_FORMAT = "wigwag.oriented_hand/1"
+#: Where a split class's probability goes when its finger points in no named direction.
+_NONE = "none"
+
+
+@dataclass(frozen=True)
+class DirectionSplit:
+    """Class ``shape`` of the wrapped model becomes ``names[direction]`` when the vector
+    from joint ``start`` to joint ``end`` (MP_HAND21 names) is within ``tolerance`` degrees
+    of that image direction, and no gesture otherwise."""
+
+    shape: str
+    start: str
+    end: str
+    names: dict[str, str]
+    tolerance: float = 45.0
+
+    def validate(self) -> None:
+        """Raise ConfigError for an unknown joint or direction, or a tolerance that lets
+        two directions overlap."""
+        for joint in (self.start, self.end):
+            if joint not in MP_HAND21:
+                raise ConfigError(f"split of {self.shape!r}: unknown hand joint {joint!r}")
+        if self.start == self.end:
+            raise ConfigError(f"split of {self.shape!r}: start and end are the same joint")
+        unknown = sorted(set(self.names) - set(DIRECTIONS))
+        if unknown or not self.names:
+            raise ConfigError(
+                f"split of {self.shape!r}: directions {unknown or '(none)'}; known: {', '.join(DIRECTIONS)}"
+            )
+        require_names(
+            list(self.names.values()), f"names of the split of {self.shape!r}", min_count=1, unique=True
+        )
+        # Up and down are 180 degrees apart: a wider cone would name one vector twice.
+        require_number(self.tolerance, f"tolerance of the split of {self.shape!r}", low=1.0, high=89.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "shape": self.shape,
+            "start": self.start,
+            "end": self.end,
+            "names": dict(self.names),
+            "tolerance": self.tolerance,
+        }
+
+    @classmethod
+    def from_dict(cls, item: object) -> DirectionSplit:
+        if not isinstance(item, dict) or not isinstance(item.get("names"), dict):
+            raise ConfigError(f"a direction split must be a mapping with names, got {item!r:.80}")
+        try:
+            split = cls(
+                shape=str(item["shape"]),
+                start=str(item["start"]),
+                end=str(item["end"]),
+                names={str(k): str(v) for k, v in item["names"].items()},
+                tolerance=float(item.get("tolerance", 45.0)),
+            )
+        except (KeyError, TypeError, ValueError) as err:
+            raise ConfigError(f"bad direction split {item!r:.80}: {err}") from err
+        split.validate()
+        return split
+
+    def direction_names(self, vectors: np.ndarray) -> np.ndarray:
+        """(N,) the name for each vector (N, 2), or "" where it points nowhere named (or is NaN)."""
+        length = np.sqrt((vectors**2).sum(axis=1))
+        out = np.full(len(vectors), "", dtype=object)
+        cos_limit = math.cos(math.radians(self.tolerance))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for direction, name in self.names.items():
+                cos = (vectors @ np.array(DIRECTIONS[direction])) / length
+                out[(length > 0) & (cos >= cos_limit)] = name
+        return out
+
+
+@dataclass(frozen=True)
+class ExtremeRule:
+    """A finger-state rule for a shape the training data holds only in some views: a hand
+    whose finger code (the angle rule, :func:`~wigwag.features.hand.finger_states_from_angles`)
+    is ``code`` and whose joint ``tip`` lies beyond every landmark of the other fingers and
+    the wrist, straight up or down in the image, by at least ``margin`` palm sizes, is
+    class ``shape`` whatever the trained model says.
+
+    Written for the thumbs-up seen from the front (knuckles to the camera): the palm is
+    foreshortened there, so no side view in the data resembles it, but its thumb is still
+    the one straight finger and the topmost point of the hand.
+    """
+
+    shape: str
+    code: str
+    tip: str
+    margin: float
+
+    def validate(self) -> None:
+        if self.tip not in MP_HAND21:
+            raise ConfigError(f"rule for {self.shape!r}: unknown hand joint {self.tip!r}")
+        if len(self.code) != 5 or set(self.code) - {"0", "1"}:
+            raise ConfigError(f"rule for {self.shape!r}: a finger code is five 0/1 digits, got {self.code!r}")
+        require_number(self.margin, f"margin of the rule for {self.shape!r}", low=0.0, high=100.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"shape": self.shape, "code": self.code, "tip": self.tip, "margin": self.margin}
+
+    @classmethod
+    def from_dict(cls, item: object) -> ExtremeRule:
+        if not isinstance(item, dict):
+            raise ConfigError(f"a finger rule must be a mapping, got {item!r:.80}")
+        try:
+            rule = cls(str(item["shape"]), str(item["code"]), str(item["tip"]), float(item["margin"]))
+        except (KeyError, TypeError, ValueError) as err:
+            raise ConfigError(f"bad finger rule {item!r:.80}: {err}") from err
+        rule.validate()
+        return rule
+
+    def fires(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) 1.0 where hands (N, 21, 2) meet the rule, else 0.0 (also for missing landmarks)."""
+        states = finger_states_from_angles(xy)
+        known = np.isfinite(states).all(axis=1)
+        codes = np.array(
+            [
+                "".join("1" if v > 0.5 else "0" for v in row) if ok else ""
+                for row, ok in zip(states.tolist(), known.tolist(), strict=True)
+            ],
+            dtype=object,
+        )
+        tip = MP_HAND21.index(self.tip)
+        finger = self.tip.rsplit("_", 1)[0]
+        others = [i for i, name in enumerate(MP_HAND21.joints) if not name.startswith(finger + "_")]
+        y = xy[..., 1]
+        palm = palm_size(xy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            up = (y[:, others].min(axis=1) - y[:, tip]) / palm
+            down = (y[:, tip] - y[:, others].max(axis=1)) / palm
+            out = (codes == self.code) & (np.maximum(up, down) >= self.margin)
+        return out.astype(float)
+
+
+class OrientedHandClassifier:
+    """A trained :class:`StaticHandClassifier` (``base``) with its :class:`DirectionSplit` s.
+
+    ``transform`` gives the base model's features followed by two columns (dx, dy) per
+    split, the finger vector in the units of the points (left hands mirrored when the base
+    model mirrors them); ``proba_from_features`` and ``decide`` take those rows, so the live
+    hand stage computes them once per hand.
+    """
+
+    FORMAT = _FORMAT
+    WHAT = "oriented hand model"
+
+    def __init__(
+        self,
+        base: StaticHandClassifier,
+        splits: Sequence[DirectionSplit],
+        rules: Sequence[ExtremeRule] = (),
+    ) -> None:
+        self.base = base
+        self.splits = tuple(splits)
+        self.rules = tuple(rules)
+        for item in (*self.splits, *self.rules):
+            item.validate()
+        base_classes = base.classes_.tolist()
+        missing = [s.shape for s in self.splits if s.shape not in base_classes]
+        if missing:
+            raise ConfigError(f"direction splits of classes the model does not have: {missing}")
+        unruled = [r.shape for r in self.rules if r.shape not in base_classes]
+        if unruled:
+            raise ConfigError(f"finger rules for classes the model does not have: {unruled}")
+        if len({s.shape for s in self.splits}) != len(self.splits):
+            raise ConfigError("two direction splits of one class")
+        columns: list[str] = []
+        # Where each base column's probability may go: a split class to its names or none.
+        for name in base_classes:
+            split = self._split_of(name)
+            columns += [name] if split is None else list(split.names.values())
+        none = next((n for n in base.none_labels if n in base_classes), None)
+        if none is None:
+            none = _NONE if _NONE in base.none_labels else base.none_labels[0] if base.none_labels else _NONE
+            columns.append(none)
+        if len(set(columns)) != len(columns):
+            raise ConfigError(f"direction names repeat a class of the model: {columns}")
+        self._none_column = columns.index(none)
+        self.classes_ = np.array(columns, dtype=object)
+        self.none_labels = tuple(dict.fromkeys([*base.none_labels, none]))
+        self.threshold = base.threshold
+        self.meta_: dict[str, Any] = {}
+        self._width = base.transform(np.zeros((0, 21, 2))).shape[-1]
+        self._joints = [(MP_HAND21.index(s.start), MP_HAND21.index(s.end)) for s in self.splits]
+        self._base_column = {name: i for i, name in enumerate(base_classes)}
+        self._column = {name: i for i, name in enumerate(columns)}
+        self._back = {name: name for name in base_classes} | {
+            new: s.shape for s in self.splits for new in s.names.values()
+        }
+
+    def _split_of(self, name: str) -> DirectionSplit | None:
+        return next((s for s in self.splits if s.shape == name), None)
+
+    @property
+    def features(self) -> tuple[str, ...]:
+        """The base model's feature sets plus ``direction`` (so no caller takes the plain
+        shape features for this model's rows)."""
+        return (*self.base.features, "direction")
+
+    # -- features ---------------------------------------------------------------------------
+
+    def transform(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        """Feature rows (N, F + 2 * splits + rules) for landmarks (N, 21, D): the base
+        model's, each split's finger vector, and 1.0 where each rule fires."""
+        xy = np.asarray(points, dtype=float)[..., :2]
+        base = self.base.transform(xy, handedness)
+        if handedness is not None and self.base.mirror_left:
+            flip = np.array([-1.0 if side == "left" else 1.0 for side in handedness])
+            xy = xy * np.stack([flip, np.ones(len(flip))], axis=1)[:, None, :]
+        vectors = [xy[:, end] - xy[:, start] for start, end in self._joints]
+        fired = [rule.fires(xy)[:, None] for rule in self.rules]
+        return np.concatenate([base, *vectors, *fired], axis=1)
+
+    # -- prediction -------------------------------------------------------------------------
+
+    def proba_from_features(self, features: np.ndarray) -> np.ndarray:
+        """Probabilities (N, len(classes_)) from :meth:`transform` rows: a split class's goes
+        to the name of its finger's direction, or to the none class."""
+        base = self.base.proba_from_features(features[:, : self._width])
+        for r, rule in enumerate(self.rules):
+            # A rule that fires makes its shape certain (a NaN row never fires).
+            fired = features[:, self._width + 2 * len(self.splits) + r] > 0.5
+            base[fired] = 0.0
+            base[fired, self._base_column[rule.shape]] = 1.0
+        proba = np.zeros((len(features), len(self.classes_)))
+        for name, j in self._base_column.items():
+            if self._split_of(name) is None:
+                proba[:, self._column[name]] += base[:, j]
+        for s, split in enumerate(self.splits):
+            vectors = features[:, self._width + 2 * s : self._width + 2 * s + 2]
+            where = split.direction_names(vectors)
+            p = base[:, self._base_column[split.shape]]
+            for name in split.names.values():
+                proba[:, self._column[name]] += np.where(where == name, p, 0.0)
+            proba[:, self._none_column] += np.where(where == "", p, 0.0)
+        return proba
+
+    def predict_proba(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        """Class probabilities (N, len(classes_)); rows with missing landmarks are all zero."""
+        return self.proba_from_features(self.transform(points, handedness))
+
+    def decide(self, proba: np.ndarray, features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Names and top probabilities, with the base model's open-set rule (its novelty
+        check measured on the shape of the split class)."""
+        novel = None
+        if features is not None and self.base.novelty_ is not None:
+            shape = features[:, : self._width]
+
+            def novel(rows: np.ndarray, names: np.ndarray) -> np.ndarray:
+                back = np.array([self._back[n] for n in names.tolist()], dtype=object)
+                return self.base.novel(shape if rows.all() else shape[rows], back)
+
+        return open_set_decision(
+            proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels, novel=novel
+        )
+
+    def decision(
+        self, points: np.ndarray, handedness: Sequence[str | None] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Names (``nothing`` for unknown, unsure or sideways poses) and the top probability."""
+        features = self.transform(points, handedness)
+        return self.decide(self.proba_from_features(features), features)
+
+    def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        return self.decision(points, handedness)[0]
+
+    def score(
+        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+    ) -> float:
+        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
+        return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
+
+    # -- persistence ------------------------------------------------------------------------
+
+    def save(self, path: str | Path, **extra: Any) -> Path:
+        """Write the model to one ``.npz``: the base model's arrays under ``base.``, its
+        metadata under ``base`` (no pickle)."""
+        base_meta, base_arrays = self.base.to_parts()
+        meta = {
+            "format": self.FORMAT,
+            "splits": [split.as_dict() for split in self.splits],
+            "rules": [rule.as_dict() for rule in self.rules],
+            "classes": self.classes_.tolist(),
+            "base": base_meta,
+            **extra,
+        }
+        return write_model_file(path, meta, {f"base.{k}": v for k, v in base_arrays.items()})
+
+    @classmethod
+    def load(cls, path: str | Path) -> OrientedHandClassifier:
+        """Read a model written by :meth:`save`; never unpickles anything. A damaged file is
+        a ConfigError naming it."""
+        meta, arrays = open_model_file(path, format=cls.FORMAT, what=cls.WHAT)
+        base_meta, splits, rules = meta.get("base"), meta.get("splits"), meta.get("rules", [])
+        if not isinstance(base_meta, dict) or not isinstance(splits, list) or not isinstance(rules, list):
+            raise arrays.error(f"no base model or splits in the {cls.WHAT}'s metadata")
+        base = StaticHandClassifier.from_parts(base_meta, arrays.under("base."))
+        try:
+            model = cls(
+                base,
+                [DirectionSplit.from_dict(item) for item in splits],
+                [ExtremeRule.from_dict(item) for item in rules],
+            )
+        except ConfigError as err:
+            raise arrays.error(f"bad {cls.WHAT}: {err}") from err
+        if meta.get("classes") != model.classes_.tolist():
+            raise arrays.error(f"the {cls.WHAT}'s classes do not match its base model and splits")
+        arrays.finish()
+        model.meta_ = meta
+        return model
