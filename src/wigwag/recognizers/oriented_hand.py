@@ -169,7 +169,8 @@ class ExtremeRule:
             up = (y[:, others].min(axis=1) - y[:, tip]) / palm
             down = (y[:, tip] - y[:, others].max(axis=1)) / palm
             out = (codes == self.code) & (np.maximum(up, down) >= self.margin)
-        return out.astype(float)
+        result: np.ndarray = out.astype(float)
+        return result
 
 
 class OrientedHandClassifier:
@@ -193,8 +194,10 @@ class OrientedHandClassifier:
         self.base = base
         self.splits = tuple(splits)
         self.rules = tuple(rules)
-        for item in (*self.splits, *self.rules):
-            item.validate()
+        for split in self.splits:
+            split.validate()
+        for rule in self.rules:
+            rule.validate()
         base_classes = base.classes_.tolist()
         missing = [s.shape for s in self.splits if s.shape not in base_classes]
         if missing:
@@ -207,8 +210,8 @@ class OrientedHandClassifier:
         columns: list[str] = []
         # Where each base column's probability may go: a split class to its names or none.
         for name in base_classes:
-            split = self._split_of(name)
-            columns += [name] if split is None else list(split.names.values())
+            named = self._split_of(name)
+            columns += [name] if named is None else list(named.names.values())
         none = next((n for n in base.none_labels if n in base_classes), None)
         if none is None:
             none = _NONE if _NONE in base.none_labels else base.none_labels[0] if base.none_labels else _NONE
@@ -286,9 +289,15 @@ class OrientedHandClassifier:
         if features is not None and self.base.novelty_ is not None:
             shape = features[:, : self._width]
 
+            # A hand a rule named is far from the data by design (the rules are for views
+            # the data lacks), so the novelty check leaves it alone.
+            ruled = features[:, self._width + 2 * len(self.splits) :].sum(axis=1) > 0
+
             def novel(rows: np.ndarray, names: np.ndarray) -> np.ndarray:
                 back = np.array([self._back[n] for n in names.tolist()], dtype=object)
-                return self.base.novel(shape if rows.all() else shape[rows], back)
+                far = self.base.novel(shape if rows.all() else shape[rows], back)
+                result: np.ndarray = far & ~(ruled if rows.all() else ruled[rows])
+                return result
 
         return open_set_decision(
             proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels, novel=novel

@@ -1,14 +1,14 @@
-"""The canned hand set (``--hands canned``): MediaPipe's canned gesture names, and two digits.
+"""The canned hand set (``--hands canned``): MediaPipe's canned gesture names, and a digit.
 
 MediaPipe's canned Gesture Recognizer answers ``closed_fist``, ``open_palm``,
 ``pointing_up``, ``thumb_down``, ``thumb_up``, ``victory`` and ``i_love_you``; this model
-answers the same names, plus ``three`` (thumb, index and middle finger) and ``four`` (four
-fingers, thumb folded), and ``nothing`` for every other hand. It is trained only on
+answers the same names, plus ``three`` (thumb, index and middle finger), and ``nothing``
+for every other hand. It is trained only on
 licensed data: pose-classification-kit's OpenPose hands (MIT) and Kazuhito Takahashi's
 MediaPipe keypoints (Apache-2.0).
 
 A shape model (:class:`~wigwag.recognizers.static_hand.StaticHandClassifier`, rotation-
-and mirror-free features) learns nine shapes; its ``thumb`` and ``pointing`` shapes are
+and mirror-free features) learns seven shapes and ``none``; its ``thumb`` and ``pointing`` shapes are
 split by where the finger points in the image (:class:`~wigwag.recognizers.oriented_hand.
 OrientedHandClassifier`): a thumb up or down, an index finger up. Every other class of the
 data trains as the explicit class ``none``.
@@ -16,7 +16,9 @@ data trains as the explicit class ``none``.
 Which source class is which name was decided from the shapes (finger codes by the angle
 rule, and the finger directions) of each class, in :data:`OPENPOSE_CLASSES` and
 :data:`KAZUHITO_CLASSES`. The digits of the data that are one of the named shapes (1 is
-pointing up, 2 victory, 5 an open palm) train as that name; 0 and 6-9 (a thumb touching a
+pointing up, 2 victory, 5 an open palm) train as that name, and so does 4 (four fingers,
+thumb folded) as an open palm: a relaxed open hand with its thumb bent in (open_hand.mp4)
+has that shape, and the open palm is the stop gesture; 0 and 6-9 (a thumb touching a
 fingertip: ring shapes) train as ``none``, as they are hard to tell from ``ok`` and from
 each other in the landmarks of others' hands.
 """
@@ -26,13 +28,13 @@ from __future__ import annotations
 import functools
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
+from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.recognizers.oriented_hand import DirectionSplit, ExtremeRule, OrientedHandClassifier
@@ -63,7 +65,6 @@ CANNED_NAMES = (
     "victory",
     "i_love_you",
     "three",
-    "four",
 )
 NONE = "none"
 
@@ -79,7 +80,7 @@ MEDIA = "media"
 #: alone, pointing up; Super (thumb up) and Dislike (thumb down) are one thumb shape; 2 is
 #: index and middle spread; Metal is thumb, index and pinky (11001), where Horns (index
 #: and pinky, thumb folded: rock) is none; 3 is thumb, index, middle; 4 four fingers with
-#: the thumb folded.
+#: the thumb folded, which trains as open_palm (see the module's docstring).
 OPENPOSE_CLASSES: dict[str, str] = {
     "Fight_Fist": "closed_fist",
     "Power_Fist": "closed_fist",
@@ -93,7 +94,7 @@ OPENPOSE_CLASSES: dict[str, str] = {
     "2": "victory",
     "Metal": "i_love_you",
     "3": "three",
-    "4": "four",
+    "4": "open_palm",
 }
 #: Kazuhito's classes: Open (five fingers), Close (a fist) and Pointer (the index alone,
 #: pointing anywhere: the direction split names only the frames pointing up).
@@ -114,14 +115,14 @@ RULES = (ExtremeRule("thumb", "10000", "thumb_tip", 0.4),)
 
 #: How asl_jjocram's letters (other people's hands, MediaPipe keypoints) are scored: a
 #: letter whose hand is one of the model's shapes must get that name (S a fist, B four
-#: fingers with the thumb folded, V index and middle spread, D the index up with the other
+#: fingers with the thumb folded (an open palm here), V index and middle spread, D the index up with the other
 #: fingers curled on the thumb); the near twins of a shape, where either answer is fair,
 #: are left out (A, E, M, N, T: fists with the thumb beside, under or between the
 #: fingers; U, R, H: index and middle together or crossed, up or sideways; K, P: index,
 #: middle and thumb, the thumb between them); every other letter must be ``nothing``.
 ASL_LETTERS: dict[str, str | None] = {
     "S": "closed_fist",
-    "B": "four",
+    "B": "open_palm",
     "V": "victory",
     "D": "pointing_up",
     **{letter: None for letter in "AEMNTURHKP"},
@@ -168,7 +169,10 @@ def licensed_rows(root: Path) -> Rows:
         ("openpose", read_landmark_dataset(root / OPENPOSE), OPENPOSE_CLASSES),
         ("kazuhito", read_landmark_dataset(root / KAZUHITO), KAZUHITO_CLASSES),
     ]
-    points, sides, labels, sources = [], [], [], []
+    points: list[np.ndarray] = []
+    sides: list[str | None] = []
+    labels: list[str] = []
+    sources: list[str] = []
     for name, data, mapping in parts:
         points.append(np.asarray(data.points, dtype=float)[..., :2])
         sides += [None] * len(data.labels) if data.handedness is None else data.handedness.tolist()
@@ -293,89 +297,123 @@ def media_hands(root: Path) -> dict[str, np.ndarray]:
 
 
 #: What each photo or video source should be named (None: every hand must be nothing).
-#: open_hand.jpg shows two thumbs up (the largest hand is scored), not an open hand.
+#: open_hand.jpg shows two thumbs up (MediaPipe's one hand is scored), not an open hand;
+#: hagrid four has no name here (four fingers are an open palm to this model, so it is
+#: reported as accepted). hagrid none is left out: HaGRID's none box is a person's other,
+#: idle hand, and in all ten photos the hand MediaPipe finds is the one making a gesture
+#: (six thumbs down, four index fingers up, by eye).
 MEDIA_LABELS: dict[str, str | None] = {
     "thumbs_up.mp4": "thumb_up",
     "open_hand.mp4": "open_palm",
     "open_hand.jpg": "thumb_up",
-    "hagrid four": "four",
+    "hagrid four": None,
     "hagrid call": None,
     "hagrid rock": None,
-    "hagrid none": None,
 }
 
 
-def _unseen(model: OrientedHandClassifier, root: Path) -> list[Figure]:
+@dataclass
+class _Tally:
+    """Gesture frames named right, and other shapes accepted, pooled over the sources."""
+
+    right: int = 0
+    gestures: int = 0
+    accepted: int = 0
+    others: int = 0
+
+
+def _expected(model: OrientedHandClassifier, root: Path, tally: _Tally) -> list[Figure]:
+    from wigwag.recognizers.hands import canonical_hand_points
     from wigwag.sources.mediapipe_text import read_landmarks_text
 
-    figures: list[Figure] = []
-    hits = total = 0
+    figures = []
     for file, label in EXPECTED_LABELS.items():
         (hand,) = read_landmarks_text(root / EXPECTED / file)
-        from wigwag.recognizers.hands import canonical_hand_points
-
         (name,) = model.predict(canonical_hand_points(hand)[None]).tolist()
-        hits += name == label
-        total += 1
-        figures.append(
-            Figure(
-                f"{file.removesuffix('_landmarks.pbtxt')} ({label}) named right",
-                float(name == label),
-                "unseen",
-                f"mediapipe_expected/{file}: answered {name}",
-            )
-        )
-    gesture_hits, gesture_total = hits, total
+        tally.right, tally.gestures = tally.right + (name == label), tally.gestures + 1
+        what = f"mediapipe_expected {file.removesuffix('_landmarks.pbtxt')}: {label} named right"
+        figures.append(Figure(what, float(name == label), "unseen", f"{EXPECTED}/{file}: answered {name}"))
+    return figures
+
+
+def _media(model: OrientedHandClassifier, root: Path, tally: _Tally) -> list[Figure]:
+    figures = []
     found = media_hands(root)
-    for source, label in MEDIA_LABELS.items():
-        points = found[source]
-        points = points[np.isfinite(points).all(axis=(1, 2))]
+    for source, want in MEDIA_LABELS.items():
+        points = found[source][np.isfinite(found[source]).all(axis=(1, 2))]
         names = model.predict(points) if len(points) else np.zeros(0, dtype=object)
-        data = f"media/{source} through MediaPipe Hands ({len(points)} frames with a hand)"
-        if label is None:
+        answers = ", ".join(f"{n} {c}" for n, c in Counter(names.tolist()).most_common())
+        data = f"media/{source} through MediaPipe Hands, {len(points)} frames with a hand: {answers}"
+        if want is None:
             accepted = int((names != NOTHING).sum())
+            tally.accepted, tally.others = tally.accepted + accepted, tally.others + len(names)
             figures.append(
                 Figure(f"{source}: other shapes accepted", _share(accepted, len(names)), "unseen", data)
             )
         else:
-            right = int((names == label).sum())
-            gesture_hits, gesture_total = gesture_hits + right, gesture_total + len(names)
-            figures.append(
-                Figure(f"{source}: {label} named right", _share(right, len(names)), "unseen", data)
-            )
-    figures.extend(_asl(model, root))
+            right = int((names == want).sum())
+            tally.right, tally.gestures = tally.right + right, tally.gestures + len(names)
+            figures.append(Figure(f"{source}: {want} named right", _share(right, len(names)), "unseen", data))
     return figures
 
 
-def _asl(model: OrientedHandClassifier, root: Path) -> list[Figure]:
+def _asl(model: OrientedHandClassifier, root: Path, tally: _Tally) -> list[Figure]:
     data = read_landmark_dataset(root / ASL)
     names = model.predict(np.asarray(data.points, dtype=float)[..., :2])
     letters = data.labels.astype(str)
     figures = []
-    shaped = [letter for letter, label in ASL_LETTERS.items() if label is not None]
-    for letter in shaped:
+    for letter, want in ASL_LETTERS.items():
+        if want is None:
+            continue
         mine = letters == letter
-        right = int((names[mine] == ASL_LETTERS[letter]).sum())
+        right = int((names[mine] == want).sum())
+        tally.right, tally.gestures = tally.right + right, tally.gestures + int(mine.sum())
         figures.append(
             Figure(
-                f"asl {letter}: {ASL_LETTERS[letter]} named right",
+                f"asl {letter}: {want} named right",
                 _share(right, int(mine.sum())),
                 "unseen",
-                f"asl_jjocram static/keypoint.csv letter {letter} ({int(mine.sum())} rows)",
+                f"{ASL} letter {letter} ({int(mine.sum())} rows)",
             )
         )
     others = ~np.isin(letters, list(ASL_LETTERS))
-    accepted = int((names[others] != NOTHING).sum())
-    kept = sorted(set(letters[others].tolist()))
+    accepted = names[others] != NOTHING
+    tally.accepted, tally.others = tally.accepted + int(accepted.sum()), tally.others + int(others.sum())
+    worst = Counter(letters[others][accepted].tolist()).most_common(4)
+    kept = "".join(sorted(set(letters[others].tolist())))
     figures.append(
         Figure(
             "asl letters of other shapes accepted",
-            _share(accepted, int(others.sum())),
+            _share(int(accepted.sum()), int(others.sum())),
             "unseen",
-            f"asl_jjocram static/keypoint.csv letters {''.join(kept)} ({int(others.sum())} rows)",
+            f"{ASL} letters {kept} ({int(others.sum())} rows); most accepted: "
+            + ", ".join(f"{letter} {count}" for letter, count in worst),
         )
     )
     return figures
+
+
+def _unseen(model: OrientedHandClassifier, root: Path) -> list[Figure]:
+    """MediaPipe's expected landmarks, the photos and videos, asl_jjocram's letters, and
+    the goals' two figures pooled over them."""
+    tally = _Tally()
+    figures = [*_expected(model, root, tally), *_media(model, root, tally), *_asl(model, root, tally)]
+    sources = f"mediapipe_expected, media photos and videos, {ASL}"
+    return [
+        Figure(
+            "gesture frames named right",
+            _share(tally.right, tally.gestures),
+            "unseen",
+            f"{sources}: {tally.gestures} hands of the canned shapes",
+        ),
+        Figure(
+            "other shapes accepted",
+            _share(tally.accepted, tally.others),
+            "unseen",
+            f"hagrid call, rock and four, {ASL} letters of other shapes: {tally.others} hands",
+        ),
+        *figures,
+    ]
 
 
 def evaluate_canned(root: Path, model_path: Path) -> list[Figure]:
@@ -402,7 +440,7 @@ RECIPE = Recipe(
     flag="--hands",
     summary=(
         "MediaPipe's canned hand gestures by name (closed_fist, open_palm, pointing_up, thumb_down, "
-        "thumb_up, victory, i_love_you) plus the digits three and four; nothing for any other hand"
+        "thumb_up, victory, i_love_you) plus the digit three; nothing for any other hand"
     ),
     inputs=(
         DataInput(OPENPOSE, "MIT", "PyPI pose-classification-kit 1.1.5"),
@@ -411,5 +449,13 @@ RECIPE = Recipe(
     train=train_canned,
     evaluate=evaluate_canned,
     sample=sample_canned,
-    notes=(),
+    notes=(
+        "thumb_up, thumb_down and pointing_up need the finger within 45 degrees of straight up "
+        "(down) in the image: a sideways thumb or index is nothing (MediaPipe's rotated test photos "
+        "are labelled with a rotation given to its recognizer; here they are nothing).",
+        "The thumbs-up seen from the front (knuckles to the camera) is in no licensed data; a "
+        "finger-state rule names it (thumb the only straight finger, 0.4 palm sizes beyond the rest).",
+        "Four fingers with the thumb folded (a digit four, ASL B) answer open_palm.",
+        "ASL L (thumb and index) and X (hooked index) are often answered pointing_up.",
+    ),
 )
