@@ -30,6 +30,7 @@ from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FORMAT as FRAME_SPOTTER_FORMAT
 from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.hands import HandGestureRecognizer
+from wigwag.recognizers.oriented_hand import DirectionSplit, OrientedHandClassifier
 from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.registry import Registry, load_target
@@ -161,6 +162,7 @@ def test_sources_are_sniffed_in_registry_order_and_a_new_kind_is_one_entry(
 def test_every_model_format_tag_is_its_classs_own_and_loads(tmp_path: Path) -> None:
     tags = {
         StaticHandClassifier.FORMAT: "static hand model",
+        OrientedHandClassifier.FORMAT: "static hand model",
         ArmPoseClassifier.FORMAT: "arm pose model",
         FRAME_SPOTTER_FORMAT: "frame spotter",
     } | {cls.format: "sequence model" for cls in SEQUENCE_RECOGNIZERS.values()}
@@ -174,6 +176,12 @@ def test_every_model_format_tag_is_its_classs_own_and_loads(tmp_path: Path) -> N
     assert isinstance(loaded, StaticHandClassifier)
     assert check_model_file(path) == "static hand model (3 gestures)"
     assert gesture_vocabulary(str(path)) == ["open", "pointer", "stop"]
+    split = DirectionSplit("pointer", "index_finger_mcp", "index_finger_tip", {"up": "pointer_up"})
+    oriented = OrientedHandClassifier(model, [split]).save(tmp_path / "oriented.npz")
+    assert model_format(oriented) == OrientedHandClassifier.FORMAT
+    assert isinstance(MODEL_FORMATS.get(OrientedHandClassifier.FORMAT).load(oriented), OrientedHandClassifier)
+    assert check_model_file(oriented) == "static hand model (3 gestures)"
+    assert gesture_vocabulary(str(oriented)) == ["open", "pointer_up", "stop"]
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
     assert model_format(junk) is None

@@ -41,29 +41,28 @@ def test_canned_figures_say_what_they_were_measured_on(figures: dict[str, Figure
     assert all(figure.kind in FIGURE_KINDS and figure.data for figure in figures.values())
 
 
+def test_canned_meets_the_unseen_goals(figures: dict[str, Figure]) -> None:
+    assert figures["gesture frames named right"].value >= 0.90
+    assert figures["other shapes accepted"].value <= 0.05
+
+
 def test_canned_names_mediapipes_upright_expected_hands(figures: dict[str, Figure]) -> None:
-    for name in (
-        "thumb_up (thumb_up)",
-        "fist (closed_fist)",
-        "victory (victory)",
-        "pointing_up (pointing_up)",
-    ):
-        assert figures[f"{name} named right"].value == 1.0, figures[f"{name} named right"]
+    for name in ("thumb_up: thumb_up", "fist: closed_fist", "victory: victory", "pointing_up: pointing_up"):
+        assert figures[f"mediapipe_expected {name} named right"].value == 1.0
 
 
 def test_canned_names_the_gestures_of_the_videos(figures: dict[str, Figure]) -> None:
     # thumbs_up.mp4 opens with a raised fist (its first 29 hand frames): 0.83 is all the rest.
     assert figures["thumbs_up.mp4: thumb_up named right"].value >= 0.8
-    assert figures["open_hand.mp4: open_palm named right"].value >= 0.7
+    assert figures["open_hand.mp4: open_palm named right"].value >= 0.7  # 0.75: below the goal
     assert figures["open_hand.jpg: thumb_up named right"].value == 1.0
 
 
 def test_canned_says_nothing_to_other_shapes(figures: dict[str, Figure]) -> None:
     assert figures["other shapes accepted as a gesture"].value <= 0.05  # held-out licensed rows
-    assert figures["hagrid call: other shapes accepted"].value <= 0.15  # 1 of 8 photos
-    assert figures["hagrid rock: other shapes accepted"].value <= 0.1  # 1 of 10
-    # ASL L and X read as pointing_up (see the recipe's notes): above the 0.05 goal.
-    assert figures["asl letters of other shapes accepted"].value <= 0.16
+    assert figures["hagrid call: other shapes accepted"].value == 0.0
+    assert figures["hagrid rock: other shapes accepted"].value == 0.0  # rock: the twin of i_love_you
+    assert figures["asl letters of other shapes accepted"].value <= 0.04
 
 
 def test_canned_training_is_deterministic(model_path: Path, tmp_path: Path) -> None:

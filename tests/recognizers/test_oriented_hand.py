@@ -78,11 +78,13 @@ def test_oriented_model_round_trips_through_its_file(model: OrientedHandClassifi
 
 def test_split_of_an_unknown_class_or_joint_is_refused(model: OrientedHandClassifier) -> None:
     with pytest.raises(ConfigError, match="does not have"):
-        OrientedHandClassifier(model.base, [DirectionSplit("palm", "wrist", "thumb_tip", {"up": "x"})])
+        OrientedHandClassifier(model.base, [DirectionSplit("palm", "thumb_mcp", "thumb_tip", {"up": "x"})])
     with pytest.raises(ConfigError, match="unknown hand joint"):
-        DirectionSplit("thumb", "wrist", "thumb_nail", {"up": "x"}).validate()
+        DirectionSplit("thumb", "thumb_mcp", "thumb_nail", {"up": "x"}).validate()
+    with pytest.raises(ConfigError, match="one finger"):
+        DirectionSplit("thumb", "thumb_tip", "thumb_mcp", {"up": "x"}).validate()
     with pytest.raises(ConfigError, match="tolerance"):
-        DirectionSplit("thumb", "wrist", "thumb_tip", {"up": "x"}, tolerance=120.0).validate()
+        DirectionSplit("thumb", "thumb_mcp", "thumb_tip", {"up": "x"}, tolerance=120.0).validate()
 
 
 def test_damaged_oriented_model_file_names_the_file(model: OrientedHandClassifier, tmp_path: Path) -> None:
@@ -92,3 +94,46 @@ def test_damaged_oriented_model_file_names_the_file(model: OrientedHandClassifie
     np.savez(tmp_path / "broken.npz", **arrays)
     with pytest.raises(ConfigError, match=r"broken\.npz"):
         OrientedHandClassifier.load(tmp_path / "broken.npz")
+
+
+def _index_hand(hooked: bool) -> np.ndarray:
+    """One hand (1, 21, 2) with the index finger pointing up, straight or hooked at its PIP."""
+    hand = _hands(1, 8, thumb=False)[0]
+    mcp = hand[MP_HAND21.index("index_finger_mcp")]
+    for j, name in enumerate(("index_finger_pip", "index_finger_dip", "index_finger_tip"), start=1):
+        step = (0.0, -0.4 * j) if not hooked or j == 1 else (0.3 * (j - 1), -0.4)
+        hand[MP_HAND21.index(name)] = mcp + np.array(step)
+    return hand[None]
+
+
+def test_split_with_max_bend_names_a_straight_finger_only() -> None:
+    split = DirectionSplit(
+        "pointing", "index_finger_mcp", "index_finger_tip", {"up": "pointing_up"}, max_bend=30.0
+    )
+    straight, hooked = _index_hand(False), _index_hand(True)
+    assert split.direction_names(split.columns(straight)).tolist() == ["pointing_up"]
+    assert split.direction_names(split.columns(hooked)).tolist() == [""]
+
+
+def test_split_limits_on_shape_features_withhold_the_name() -> None:
+    hand = _index_hand(False)
+    strict = DirectionSplit(
+        "pointing",
+        "index_finger_mcp",
+        "index_finger_tip",
+        {"up": "pointing_up"},
+        limits={"index_finger_tip_to_wrist": 0.1},
+    )
+    assert strict.direction_names(strict.columns(hand)).tolist() == [""]
+
+
+def test_codes_make_a_class_answered_with_another_finger_code_nothing(model: OrientedHandClassifier) -> None:
+    hands = _hands(3, 9, thumb=False)
+    (code,) = set(finger_code_strings(hands).tolist())
+    other = "11111" if code != "11111" else "00000"
+    assert (
+        OrientedHandClassifier(model.base, [THUMB], codes={"fist": [code]}).predict(hands).tolist()
+        == ["fist"] * 3
+    )
+    gated = OrientedHandClassifier(model.base, [THUMB], codes={"fist": [other]})
+    assert gated.predict(hands).tolist() == [NOTHING] * 3

@@ -18,15 +18,20 @@ open-set rule with its threshold, none class and novelty check), over its own
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wigwag.errors import ConfigError
-from wigwag.features.hand import finger_states_from_angles, palm_size
+from wigwag.features.hand import (
+    SHAPE_FEATURE_NAMES,
+    finger_states_from_angles,
+    hand_shape_features,
+    palm_size,
+)
 from wigwag.modelfile import open_model_file, require_names, require_number, write_model_file
 from wigwag.recognizers.base import open_set_decision, open_set_truth
 from wigwag.recognizers.static_hand import StaticHandClassifier
@@ -39,19 +44,28 @@ DIRECTIONS: dict[str, tuple[float, float]] = {"up": (0.0, -1.0), "down": (0.0, 1
 _FORMAT = "wigwag.oriented_hand/1"
 #: Where a split class's probability goes when its finger points in no named direction.
 _NONE = "none"
+#: Feature columns per split: the finger vector (dx, dy) and whether it may be named.
+_SPLIT_COLUMNS = 3
 
 
 @dataclass(frozen=True)
 class DirectionSplit:
     """Class ``shape`` of the wrapped model becomes ``names[direction]`` when the vector
     from joint ``start`` to joint ``end`` (MP_HAND21 names) is within ``tolerance`` degrees
-    of that image direction, and no gesture otherwise."""
+    of that image direction, and no gesture otherwise. With ``max_bend``, the finger must
+    also be straight: its bends (degrees, 0 straight) at the joints between ``start`` and
+    ``end`` may add up to at most that (a hooked finger points nowhere). ``limits`` are
+    upper bounds on :func:`~wigwag.features.hand.hand_shape_features` columns by name
+    (``{"thumb_tip_to_index_finger_mcp": 0.86}``: the thumb tucked) that the hand must meet
+    to get a name."""
 
     shape: str
     start: str
     end: str
     names: dict[str, str]
     tolerance: float = 45.0
+    max_bend: float | None = None
+    limits: dict[str, float] = field(default_factory=dict)
 
     def validate(self) -> None:
         """Raise ConfigError for an unknown joint or direction, or a tolerance that lets
@@ -71,6 +85,37 @@ class DirectionSplit:
         )
         # Up and down are 180 degrees apart: a wider cone would name one vector twice.
         require_number(self.tolerance, f"tolerance of the split of {self.shape!r}", low=1.0, high=89.0)
+        if self.max_bend is not None:
+            require_number(self.max_bend, f"max_bend of the split of {self.shape!r}", low=0.0, high=360.0)
+        unknown_features = sorted(set(self.limits) - set(SHAPE_FEATURE_NAMES))
+        if unknown_features:
+            raise ConfigError(f"split of {self.shape!r}: unknown shape features {unknown_features}")
+        for name, limit in self.limits.items():
+            require_number(limit, f"limit on {name} of the split of {self.shape!r}")
+        if self.chain() is None:
+            raise ConfigError(
+                f"split of {self.shape!r}: {self.start} and {self.end} are not joints of one finger, "
+                "base first"
+            )
+
+    def chain(self) -> list[int] | None:
+        """The landmarks from ``start`` to ``end`` along one finger; None when they are not
+        on one finger in that order."""
+        start, end = MP_HAND21.index(self.start), MP_HAND21.index(self.end)
+        finger = self.start.rsplit("_", 1)[0]
+        if start >= end or not self.end.startswith(finger + "_"):
+            return None
+        return list(range(start, end + 1))
+
+    def bend(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) the finger's summed bend (degrees) at the joints between start and end."""
+        chain = self.chain() or []
+        total = np.zeros(len(xy))
+        for a, b, c in zip(chain, chain[1:], chain[2:], strict=False):
+            u, v = xy[:, b] - xy[:, a], xy[:, c] - xy[:, b]
+            cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+            total += np.degrees(np.arctan2(np.abs(cross), (u * v).sum(axis=1)))
+        return total
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -79,6 +124,8 @@ class DirectionSplit:
             "end": self.end,
             "names": dict(self.names),
             "tolerance": self.tolerance,
+            "max_bend": self.max_bend,
+            "limits": dict(self.limits),
         }
 
     @classmethod
@@ -92,6 +139,8 @@ class DirectionSplit:
                 end=str(item["end"]),
                 names={str(k): str(v) for k, v in item["names"].items()},
                 tolerance=float(item.get("tolerance", 45.0)),
+                max_bend=None if item.get("max_bend") is None else float(item["max_bend"]),
+                limits={str(k): float(v) for k, v in dict(item.get("limits") or {}).items()},
             )
         except (KeyError, TypeError, ValueError) as err:
             raise ConfigError(f"bad direction split {item!r:.80}: {err}") from err
@@ -99,7 +148,10 @@ class DirectionSplit:
         return split
 
     def direction_names(self, vectors: np.ndarray) -> np.ndarray:
-        """(N,) the name for each vector (N, 2), or "" where it points nowhere named (or is NaN)."""
+        """(N,) the name for each row of (dx, dy, ok) (N, 3), :meth:`columns`' output, or
+        "" where the finger points nowhere named, is bent, breaks a limit, or is missing."""
+        bent = ~(vectors[:, 2] > 0.5)
+        vectors = vectors[:, :2]
         length = np.sqrt((vectors**2).sum(axis=1))
         out = np.full(len(vectors), "", dtype=object)
         cos_limit = math.cos(math.radians(self.tolerance))
@@ -107,7 +159,22 @@ class DirectionSplit:
             for direction, name in self.names.items():
                 cos = (vectors @ np.array(DIRECTIONS[direction])) / length
                 out[(length > 0) & (cos >= cos_limit)] = name
+        out[bent] = ""
         return out
+
+    def columns(self, xy: np.ndarray) -> np.ndarray:
+        """(N, 3) for hands (N, 21, 2): the finger vector (dx, dy) from start to end, and 1.0
+        where the finger is straight enough and the hand meets the limits (else 0.0)."""
+        start, end = MP_HAND21.index(self.start), MP_HAND21.index(self.end)
+        ok = np.ones(len(xy), dtype=bool)
+        with np.errstate(invalid="ignore"):
+            if self.max_bend is not None:
+                ok &= self.bend(xy) <= self.max_bend
+            if self.limits:
+                shape = hand_shape_features(xy)
+                for name, limit in self.limits.items():
+                    ok &= shape[:, SHAPE_FEATURE_NAMES.index(name)] <= limit
+        return np.concatenate([xy[:, end] - xy[:, start], ok.astype(float)[:, None]], axis=1)
 
 
 @dataclass(frozen=True)
@@ -176,10 +243,13 @@ class ExtremeRule:
 class OrientedHandClassifier:
     """A trained :class:`StaticHandClassifier` (``base``) with its :class:`DirectionSplit` s.
 
-    ``transform`` gives the base model's features followed by two columns (dx, dy) per
-    split, the finger vector in the units of the points (left hands mirrored when the base
-    model mirrors them); ``proba_from_features`` and ``decide`` take those rows, so the live
-    hand stage computes them once per hand.
+    ``transform`` gives the base model's features followed by three columns per split (the
+    finger vector dx, dy in the units of the points, left hands mirrored when the base
+    model mirrors them, and whether it may be named), one per rule (fired or not) and the
+    finger code; ``proba_from_features`` and ``decide`` take those rows, so the live hand
+    stage computes them once per hand. ``codes``, when given, holds the finger codes (angle
+    rule) each base class may be answered with: a class answered with another code is none
+    (a rule's shape excepted).
     """
 
     FORMAT = _FORMAT
@@ -190,10 +260,16 @@ class OrientedHandClassifier:
         base: StaticHandClassifier,
         splits: Sequence[DirectionSplit],
         rules: Sequence[ExtremeRule] = (),
+        codes: Mapping[str, Sequence[str]] | None = None,
     ) -> None:
         self.base = base
         self.splits = tuple(splits)
         self.rules = tuple(rules)
+        self.codes = {name: sorted(set(allowed)) for name, allowed in (codes or {}).items()}
+        for name, allowed in self.codes.items():
+            bad = [c for c in allowed if len(c) != 5 or set(c) - {"0", "1"}]
+            if bad or name not in base.classes_.tolist():
+                raise ConfigError(f"finger codes for {name!r}: not a class of the model, or bad codes {bad}")
         for split in self.splits:
             split.validate()
         for rule in self.rules:
@@ -219,12 +295,12 @@ class OrientedHandClassifier:
         if len(set(columns)) != len(columns):
             raise ConfigError(f"direction names repeat a class of the model: {columns}")
         self._none_column = columns.index(none)
+        self._none_name = none
         self.classes_ = np.array(columns, dtype=object)
         self.none_labels = tuple(dict.fromkeys([*base.none_labels, none]))
         self.threshold = base.threshold
         self.meta_: dict[str, Any] = {}
         self._width = base.transform(np.zeros((0, 21, 2))).shape[-1]
-        self._joints = [(MP_HAND21.index(s.start), MP_HAND21.index(s.end)) for s in self.splits]
         self._base_column = {name: i for i, name in enumerate(base_classes)}
         self._column = {name: i for i, name in enumerate(columns)}
         self._back = {name: name for name in base_classes} | {
@@ -243,16 +319,17 @@ class OrientedHandClassifier:
     # -- features ---------------------------------------------------------------------------
 
     def transform(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
-        """Feature rows (N, F + 2 * splits + rules) for landmarks (N, 21, D): the base
-        model's, each split's finger vector, and 1.0 where each rule fires."""
+        """Feature rows (N, F + 3 * splits + rules + 1) for landmarks (N, 21, D): the base
+        model's, each split's finger vector and whether it may be named, 1.0 where each rule
+        fires, and the finger code (angle rule) as a number (thumb the high bit; -1 unknown)."""
         xy = np.asarray(points, dtype=float)[..., :2]
         base = self.base.transform(xy, handedness)
         if handedness is not None and self.base.mirror_left:
             flip = np.array([-1.0 if side == "left" else 1.0 for side in handedness])
             xy = xy * np.stack([flip, np.ones(len(flip))], axis=1)[:, None, :]
-        vectors = [xy[:, end] - xy[:, start] for start, end in self._joints]
+        vectors = [split.columns(xy) for split in self.splits]
         fired = [rule.fires(xy)[:, None] for rule in self.rules]
-        return np.concatenate([base, *vectors, *fired], axis=1)
+        return np.concatenate([base, *vectors, *fired, _code_numbers(xy)[:, None]], axis=1)
 
     # -- prediction -------------------------------------------------------------------------
 
@@ -262,15 +339,28 @@ class OrientedHandClassifier:
         base = self.base.proba_from_features(features[:, : self._width])
         for r, rule in enumerate(self.rules):
             # A rule that fires makes its shape certain (a NaN row never fires).
-            fired = features[:, self._width + 2 * len(self.splits) + r] > 0.5
+            fired = features[:, self._width + _SPLIT_COLUMNS * len(self.splits) + r] > 0.5
             base[fired] = 0.0
             base[fired, self._base_column[rule.shape]] = 1.0
+        if self.codes:
+            # A shape answered with a finger code none of its own rows show is no shape the
+            # model knows: its probability goes to none. Rows a rule named keep theirs.
+            code = features[:, -1]
+            ruled = features[:, self._width + _SPLIT_COLUMNS * len(self.splits) : -1].sum(axis=1) > 0
+            none = self._base_column.get(self._none_name)
+            for name, allowed in self.codes.items():
+                j = self._base_column[name]
+                off = ~np.isin(code, [int(c, 2) for c in allowed]) & ~ruled
+                if none is not None:
+                    base[off, none] += base[off, j]
+                base[off, j] = 0.0
         proba = np.zeros((len(features), len(self.classes_)))
         for name, j in self._base_column.items():
             if self._split_of(name) is None:
                 proba[:, self._column[name]] += base[:, j]
         for s, split in enumerate(self.splits):
-            vectors = features[:, self._width + 2 * s : self._width + 2 * s + 2]
+            at = self._width + _SPLIT_COLUMNS * s
+            vectors = features[:, at : at + _SPLIT_COLUMNS]
             where = split.direction_names(vectors)
             p = base[:, self._base_column[split.shape]]
             for name in split.names.values():
@@ -291,7 +381,7 @@ class OrientedHandClassifier:
 
             # A hand a rule named is far from the data by design (the rules are for views
             # the data lacks), so the novelty check leaves it alone.
-            ruled = features[:, self._width + 2 * len(self.splits) :].sum(axis=1) > 0
+            ruled = features[:, self._width + _SPLIT_COLUMNS * len(self.splits) : -1].sum(axis=1) > 0
 
             def novel(rows: np.ndarray, names: np.ndarray) -> np.ndarray:
                 back = np.array([self._back[n] for n in names.tolist()], dtype=object)
@@ -329,6 +419,7 @@ class OrientedHandClassifier:
             "format": self.FORMAT,
             "splits": [split.as_dict() for split in self.splits],
             "rules": [rule.as_dict() for rule in self.rules],
+            "codes": self.codes,
             "classes": self.classes_.tolist(),
             "base": base_meta,
             **extra,
@@ -341,6 +432,9 @@ class OrientedHandClassifier:
         a ConfigError naming it."""
         meta, arrays = open_model_file(path, format=cls.FORMAT, what=cls.WHAT)
         base_meta, splits, rules = meta.get("base"), meta.get("splits"), meta.get("rules", [])
+        codes = meta.get("codes", {})
+        if not isinstance(codes, dict) or not all(isinstance(v, list) for v in codes.values()):
+            raise arrays.error(f"bad finger codes in the {cls.WHAT}'s metadata")
         if not isinstance(base_meta, dict) or not isinstance(splits, list) or not isinstance(rules, list):
             raise arrays.error(f"no base model or splits in the {cls.WHAT}'s metadata")
         base = StaticHandClassifier.from_parts(base_meta, arrays.under("base."))
@@ -349,6 +443,7 @@ class OrientedHandClassifier:
                 base,
                 [DirectionSplit.from_dict(item) for item in splits],
                 [ExtremeRule.from_dict(item) for item in rules],
+                {str(k): [str(c) for c in v] for k, v in codes.items()},
             )
         except ConfigError as err:
             raise arrays.error(f"bad {cls.WHAT}: {err}") from err
@@ -357,3 +452,13 @@ class OrientedHandClassifier:
         arrays.finish()
         model.meta_ = meta
         return model
+
+
+def _code_numbers(xy: np.ndarray) -> np.ndarray:
+    """(N,) each hand's finger code by the angle rule as a number ("10000" is 16), -1 when
+    a finger's state is unknown."""
+    states = finger_states_from_angles(xy)
+    known = np.isfinite(states).all(axis=1)
+    weights = 2 ** np.arange(states.shape[1] - 1, -1, -1)
+    numbers: np.ndarray = np.where(known, (np.nan_to_num(states) > 0.5) @ weights, -1).astype(float)
+    return numbers

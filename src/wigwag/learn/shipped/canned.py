@@ -34,7 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
+from wigwag.features.hand import SHAPE_FEATURE_NAMES, hand_shape_features
 from wigwag.learn.datasets import read_landmark_dataset
+from wigwag.learn.negatives import common_codes, finger_code_strings
 from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.recognizers.oriented_hand import DirectionSplit, ExtremeRule, OrientedHandClassifier
@@ -100,12 +102,29 @@ OPENPOSE_CLASSES: dict[str, str] = {
 #: pointing anywhere: the direction split names only the frames pointing up).
 KAZUHITO_CLASSES: dict[str, str] = {"Open": "open_palm", "Close": "closed_fist", "Pointer": "pointing"}
 
+#: Kazuhito's Pointer mixes the index alone with frames whose thumb sticks out too (an L,
+#: as OpenPose's Loser, which is none): its rows with the thumb tip farther than this from
+#: the index MCP, in palm sizes (95% of the digit 1's rows are nearer), are none, and a
+#: hand pointing up must have its thumb as near.
+POINTER_THUMB_REACH = 0.86
+
 #: Thumb MCP to tip names the thumb's direction, index MCP to tip the index finger's. 45
-#: degrees: a finger counts as up when nearer straight up than sideways.
+#: degrees: a finger counts as up when nearer straight up than sideways. The index must
+#: be straight, its PIP and DIP bends at most 30 degrees together (95% of the digit 1's
+#: rows are under 28.5): a hooked index (ASL X) points nowhere.
 SPLITS = (
     DirectionSplit("thumb", "thumb_mcp", "thumb_tip", {"up": "thumb_up", "down": "thumb_down"}, 45.0),
-    DirectionSplit("pointing", "index_finger_mcp", "index_finger_tip", {"up": "pointing_up"}, 45.0),
+    DirectionSplit(
+        "pointing",
+        "index_finger_mcp",
+        "index_finger_tip",
+        {"up": "pointing_up"},
+        45.0,
+        max_bend=30.0,
+        limits={"thumb_tip_to_index_finger_mcp": POINTER_THUMB_REACH},
+    ),
 )
+
 #: The thumbs-up and -down seen from the front: no licensed row shows one (OpenPose's
 #: Super and Dislike are side views), so a rule names it: the thumb the only straight
 #: finger and 0.4 palm sizes beyond the rest of the hand, up or down. 0.4 lies between
@@ -164,7 +183,8 @@ class Rows:
 
 
 def licensed_rows(root: Path) -> Rows:
-    """Every row of the two licensed files, labelled with the model's shape classes."""
+    """Every row of the two licensed files, labelled with the model's shape classes
+    (Kazuhito's Pointer rows that show an L as none, see :data:`POINTER_THUMB_REACH`)."""
     parts = [
         ("openpose", read_landmark_dataset(root / OPENPOSE), OPENPOSE_CLASSES),
         ("kazuhito", read_landmark_dataset(root / KAZUHITO), KAZUHITO_CLASSES),
@@ -178,9 +198,12 @@ def licensed_rows(root: Path) -> Rows:
         sides += [None] * len(data.labels) if data.handedness is None else data.handedness.tolist()
         labels += [mapping.get(str(label), NONE) for label in data.labels.tolist()]
         sources += [f"{name}:{label}" for label in data.labels.tolist()]
-    return Rows(
+    rows = Rows(
         np.concatenate(points), sides, np.array(labels, dtype=object), np.array(sources, dtype=object)
     )
+    reach = hand_shape_features(rows.points)[:, SHAPE_FEATURE_NAMES.index("thumb_tip_to_index_finger_mcp")]
+    rows.labels[(rows.source_labels == "kazuhito:Pointer") & ~(reach <= POINTER_THUMB_REACH)] = NONE
+    return rows
 
 
 def train_test_rows(rows: Rows) -> tuple[np.ndarray, np.ndarray]:
@@ -205,7 +228,12 @@ def fit_canned(rows: Rows, train: np.ndarray) -> OrientedHandClassifier:
         [rows.handedness[i] for i in train],
         sample_weight=_weights(rows.labels[train]),
     )
-    return OrientedHandClassifier(base, SPLITS, RULES)
+    codes = finger_code_strings(rows.points[train])
+    labels = rows.labels[train]
+    shapes = {
+        name: sorted(common_codes(codes[labels == name])) for name in set(labels.tolist()) if name != NONE
+    }
+    return OrientedHandClassifier(base, SPLITS, RULES, shapes)
 
 
 def train_canned(root: Path, out: Path) -> Path:
@@ -231,7 +259,6 @@ def _in_distribution(model: OrientedHandClassifier, rows: Rows) -> list[Figure]:
     _, test = train_test_rows(rows)
     names = model.predict(rows.points[test], [rows.handedness[i] for i in test])
     truth = rows.labels[test]
-    vectors = model.transform(rows.points[test], [rows.handedness[i] for i in test])
     figures = []
     data = "held-out last 25% of each class of openpose_hand27 and kazuhito (blocked split)"
     for shape in sorted(set(truth.tolist())):
@@ -245,10 +272,8 @@ def _in_distribution(model: OrientedHandClassifier, rows: Rows) -> list[Figure]:
             right = names[mine] == shape
         else:
             # The right name is the one of the finger's direction; nothing where it points
-            # no named way (Kazuhito's Pointer points anywhere).
-            s = SPLITS.index(split)
-            width = vectors.shape[1] - 2 * len(SPLITS) - len(RULES)
-            want = split.direction_names(vectors[mine][:, width + 2 * s : width + 2 * s + 2])
+            # no named way or is bent (Kazuhito's Pointer points anywhere).
+            want = split.direction_names(split.columns(rows.points[test][mine]))
             right = names[mine] == np.where(want == "", NOTHING, want)
         figures.append(
             Figure(f"{shape} named right", _share(int(right.sum()), int(mine.sum())), "in distribution", data)
