@@ -173,7 +173,9 @@ def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subpro
 def _guards(pid: int) -> list[psutil.Process]:
     """The guard processes of run ``pid`` (its other child filters its stderr)."""
     return [
-        child for child in psutil.Process(pid).children() if "wigwag.ros.guard_process" in child.cmdline()
+        child
+        for child in psutil.Process(pid).children()
+        if "wigwag.ros.guard_process" in child.cmdline()
     ]
 
 
