@@ -67,6 +67,7 @@ def test_canned_says_nothing_to_other_shapes(figures: dict[str, Figure]) -> None
 
 def test_canned_training_is_deterministic(model_path: Path, tmp_path: Path) -> None:
     again = canned.train_canned(SHARED_DATA, tmp_path / "again.npz")
+    assert again.read_bytes() == model_path.read_bytes()
     assert canned.sample_canned(SHARED_DATA, again) == canned.sample_canned(SHARED_DATA, model_path)
     assert 100 <= len(canned.sample_canned(SHARED_DATA, model_path)) <= 500
 

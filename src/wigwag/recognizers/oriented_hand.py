@@ -265,7 +265,8 @@ class OrientedHandClassifier:
         self.base = base
         self.splits = tuple(splits)
         self.rules = tuple(rules)
-        self.codes = {name: sorted(set(allowed)) for name, allowed in (codes or {}).items()}
+        # Sorted, so that a model file's bytes do not depend on the order the codes came in.
+        self.codes = {name: sorted(set(allowed)) for name, allowed in sorted((codes or {}).items())}
         for name, allowed in self.codes.items():
             bad = [c for c in allowed if len(c) != 5 or set(c) - {"0", "1"}]
             if bad or name not in base.classes_.tolist():

@@ -3,24 +3,26 @@
 MediaPipe's canned Gesture Recognizer answers ``closed_fist``, ``open_palm``,
 ``pointing_up``, ``thumb_down``, ``thumb_up``, ``victory`` and ``i_love_you``; this model
 answers the same names, plus ``three`` (thumb, index and middle finger), and ``nothing``
-for every other hand. It is trained only on
-licensed data: pose-classification-kit's OpenPose hands (MIT) and Kazuhito Takahashi's
-MediaPipe keypoints (Apache-2.0).
+for every other hand. It is trained only on licensed data: pose-classification-kit's
+OpenPose hands (MIT) and Kazuhito Takahashi's MediaPipe keypoints (Apache-2.0).
 
 A shape model (:class:`~wigwag.recognizers.static_hand.StaticHandClassifier`, rotation-
-and mirror-free features) learns seven shapes and ``none``; its ``thumb`` and ``pointing`` shapes are
-split by where the finger points in the image (:class:`~wigwag.recognizers.oriented_hand.
-OrientedHandClassifier`): a thumb up or down, an index finger up. Every other class of the
-data trains as the explicit class ``none``.
+and mirror-free features) learns seven shapes and ``none``;
+:class:`~wigwag.recognizers.oriented_hand.OrientedHandClassifier` around it splits its
+``thumb`` and ``pointing`` shapes by where the finger points in the image (a thumb up or
+down, a straight index up with the thumb tucked), names the thumbs-up seen from the front
+by a finger-state rule (:data:`RULES`: no licensed row shows that view), and answers a
+shape only with a finger code its own training rows show. Every other class of the data
+trains as the explicit class ``none``.
 
 Which source class is which name was decided from the shapes (finger codes by the angle
 rule, and the finger directions) of each class, in :data:`OPENPOSE_CLASSES` and
 :data:`KAZUHITO_CLASSES`. The digits of the data that are one of the named shapes (1 is
 pointing up, 2 victory, 5 an open palm) train as that name, and so does 4 (four fingers,
-thumb folded) as an open palm: a relaxed open hand with its thumb bent in (open_hand.mp4)
-has that shape, and the open palm is the stop gesture; 0 and 6-9 (a thumb touching a
-fingertip: ring shapes) train as ``none``, as they are hard to tell from ``ok`` and from
-each other in the landmarks of others' hands.
+thumb folded) as an open palm: as a class of its own it took a relaxed open hand with its
+thumb bent in (open_hand.mp4) for a four, and the open palm is the stop gesture. 3 is the
+one digit shipped as a name of its own; 0 and 6-9 (the thumb touching a fingertip) train
+as ``none`` (not tried as digits).
 """
 
 from __future__ import annotations
@@ -231,7 +233,9 @@ def fit_canned(rows: Rows, train: np.ndarray) -> OrientedHandClassifier:
     codes = finger_code_strings(rows.points[train])
     labels = rows.labels[train]
     shapes = {
-        name: sorted(common_codes(codes[labels == name])) for name in set(labels.tolist()) if name != NONE
+        name: sorted(common_codes(codes[labels == name]))
+        for name in sorted(set(labels.tolist()))
+        if name != NONE
     }
     return OrientedHandClassifier(base, SPLITS, RULES, shapes)
 
@@ -478,9 +482,15 @@ RECIPE = Recipe(
         "thumb_up, thumb_down and pointing_up need the finger within 45 degrees of straight up "
         "(down) in the image: a sideways thumb or index is nothing (MediaPipe's rotated test photos "
         "are labelled with a rotation given to its recognizer; here they are nothing).",
+        "pointing_up needs a straight index (PIP and DIP bends at most 30 degrees) and the thumb "
+        "tucked (its tip within 0.86 palm sizes of the index MCP): an L or a hooked index is nothing.",
         "The thumbs-up seen from the front (knuckles to the camera) is in no licensed data; a "
         "finger-state rule names it (thumb the only straight finger, 0.4 palm sizes beyond the rest).",
-        "Four fingers with the thumb folded (a digit four, ASL B) answer open_palm.",
-        "ASL L (thumb and index) and X (hooked index) are often answered pointing_up.",
+        "Each shape is answered only with a finger code (angle rule) that at least 10% of its own "
+        "training rows show; any other code is nothing.",
+        "Four fingers with the thumb folded (a digit four, ASL B, HaGRID's four) answer open_palm.",
+        "thumbs_up.mp4 opens with a fist being raised (its first 29 frames with a hand, answered "
+        "closed_fist) and open_hand.mp4 with a relaxed hand hanging down (its first 51, answered "
+        "nothing): the figures count them as misses.",
     ),
 )
