@@ -21,8 +21,10 @@ from wigwag.features.hand import (
     hand_shape_features,
     states_from_margins,
 )
+from wigwag.modelfile import model_format
 from wigwag.models import is_model, resolve_model
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
+from wigwag.recognizers.oriented_hand import OrientedHandClassifier
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
@@ -47,7 +49,7 @@ class HandGestureRecognizer:
 
     def __init__(
         self,
-        classifier: StaticHandClassifier | FingerCodeRecognizer,
+        classifier: StaticHandClassifier | OrientedHandClassifier | FingerCodeRecognizer,
         *,
         top_k: int = 3,
         describe: bool = True,
@@ -69,7 +71,10 @@ class HandGestureRecognizer:
         "pointing left" means for the finger codes.
         """
         if is_model(spec):
-            return cls(StaticHandClassifier.load(resolve_model(spec)), describe=describe)
+            path = resolve_model(spec)
+            if model_format(path) == OrientedHandClassifier.FORMAT:
+                return cls(OrientedHandClassifier.load(path), describe=describe)
+            return cls(StaticHandClassifier.load(path), describe=describe)
         table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
         return cls(table, describe=describe)
 
