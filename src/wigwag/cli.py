@@ -1709,6 +1709,7 @@ def eval_(
     from wigwag.learn.training import evaluate_model, hand_examples, split_labels, split_rows
     from wigwag.recognizers.frame_spotting import is_frame_spotter
     from wigwag.recognizers.hands import HandGestureRecognizer
+    from wigwag.recognizers.oriented_hand import OrientedHandClassifier
     from wigwag.recognizers.sequence import load_sequence_model
     from wigwag.ros.bag import is_bag, read_session, score_session
     from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder, read_body_poses
@@ -1761,7 +1762,10 @@ def eval_(
         evaluation = evaluate_sequences(sequence_model, sequences, rows=rows)
         examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"sequence {row}")
     else:
-        classifier = StaticHandClassifier.load(model)
+        # Either hand model format (a plain one, or the canned set's oriented one), as run loads it.
+        classifier = HandGestureRecognizer.from_spec(model).classifier
+        if not isinstance(classifier, StaticHandClassifier | OrientedHandClassifier):
+            raise WigwagError(f"{model}: not a hand model")
         dataset = read_landmark_dataset(data, labels)
         _, rows = split_rows(dataset, split)
         evaluation = evaluate_model(classifier, dataset, rows=rows)

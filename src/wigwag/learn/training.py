@@ -28,6 +28,7 @@ from wigwag.learn.negatives import (
 )
 from wigwag.learn.report import Example, misclassified
 from wigwag.learn.splits import blocked_split, random_split
+from wigwag.recognizers.oriented_hand import OrientedHandClassifier
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier
 from wigwag.types import NOTHING
 
@@ -226,7 +227,11 @@ def fit_with_negatives(
 
 
 def hand_examples(
-    model: StaticHandClassifier, dataset: LandmarkDataset, *, rows: np.ndarray, evaluation: Evaluation
+    model: StaticHandClassifier | OrientedHandClassifier,
+    dataset: LandmarkDataset,
+    *,
+    rows: np.ndarray,
+    evaluation: Evaluation,
 ) -> list[Example]:
     """The misclassified rows of ``evaluation`` (:func:`evaluate_model` of ``rows``) for a
     report: each with its file and line, the model's top probability, and the hand."""
@@ -241,7 +246,11 @@ def hand_examples(
 
 
 def evaluate_model(
-    model: StaticHandClassifier, dataset: LandmarkDataset, *, rows: np.ndarray, open_set: bool = True
+    model: StaticHandClassifier | OrientedHandClassifier,
+    dataset: LandmarkDataset,
+    *,
+    rows: np.ndarray,
+    open_set: bool = True,
 ) -> Evaluation:
     """Score ``rows``; labels the model does not know count as correct only when it says nothing.
 

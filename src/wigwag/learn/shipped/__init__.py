@@ -40,7 +40,7 @@ logger = logging.getLogger(__name__)
 
 #: The recipe modules, in the order ``make models`` builds them: the negatives library
 #: first, since the hand models train with it.
-_MODULES = ("negatives_library", "hand27")
+_MODULES = ("negatives_library", "hand27", "canned")
 #: The command that rebuilds every shipped model, as the cards give it.
 COMMAND = "make models"
 
