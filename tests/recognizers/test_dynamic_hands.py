@@ -26,6 +26,7 @@ from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
+from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import create_sequence_recognizer, load_sequence_model
 from wigwag.recognizers.spotting import Detection, match_detections
@@ -498,3 +499,27 @@ def test_wigwag_run_with_dynamic_gestures_gives_the_same_events(
     onsets = [line["event"]["name"] for line in map(json.loads, log.read_text().splitlines())
               if line.get("event") and line["event"]["since"] == line["t"]]  # fmt: skip
     assert [n for n in onsets if n != "Pointer"] == list(ORDER)
+
+
+def _path_spotter(tmp_path: Path, trained_on: dict[str, object]) -> FrameSpotter:
+    """A tiny path spotter (circle, still, none) saved with ``trained_on`` and loaded."""
+    rng = np.random.default_rng(0)
+    angle = np.linspace(0.0, 2 * np.pi, 30)
+    circle = 0.05 * np.column_stack([np.cos(angle), np.sin(angle)])
+    still = rng.normal(0.0, 0.0005, (30, 2))
+    wander = np.cumsum(rng.normal(0.0, 0.01, (30, 2)), axis=0)
+    stream = np.concatenate([wander, wander[-1] + circle - circle[0], still + circle[-1] + wander[-1]])
+    labels = np.array(["none"] * 30 + ["circle"] * 30 + ["still"] * 30, dtype=object)
+    spotter = FrameSpotter(features="path", half_width=4, smooth=3, min_frames=4, hidden=(8,), max_iter=20)
+    spotter.fit([stream] * 3, [labels] * 3)
+    return FrameSpotter.load(spotter.save(tmp_path / "spotter.npz", trained_on=trained_on))
+
+
+def test_a_path_spotter_s_recorded_still_labels_are_still_without_being_given(tmp_path: Path) -> None:
+    recognizer = DynamicHandRecognizer(_Fist(), _path_spotter(tmp_path, {"still_labels": ["still"]}))
+    assert "still" in recognizer.static_labels
+    assert recognizer.classes_ == ["fist", "circle"]
+    # A file that records none keeps the old behaviour: the still class is a gesture.
+    assert DynamicHandRecognizer(_Fist(), _path_spotter(tmp_path, {})).classes_ == ["fist", "circle", "still"]
+    with pytest.raises(ConfigError, match="not a list of names"):
+        DynamicHandRecognizer(_Fist(), _path_spotter(tmp_path, {"still_labels": "still"}))

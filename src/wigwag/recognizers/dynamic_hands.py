@@ -136,6 +136,20 @@ def _named(model: SequenceModel | FrameSpotter) -> str:
     return f"the model {source}" if source else "a model"
 
 
+def _recorded_still_labels(spotter: FrameSpotter) -> list[str]:
+    """The still classes a path spotter's file records (``wigwag train ... --still-label
+    Stop`` writes them under ``trained_on``), so that running it needs no ``--still-label``."""
+    trained_on = getattr(spotter, "meta_", {}).get("trained_on")
+    labels = trained_on.get("still_labels") if isinstance(trained_on, dict) else None
+    if labels is None:
+        return []
+    if not isinstance(labels, list) or not all(isinstance(label, str) for label in labels):
+        raise ConfigError(
+            f"dynamic hands: {_named(spotter)} records still_labels {labels!r}, not a list of names"
+        )
+    return [label for label in labels if label in {str(c) for c in spotter.classes_}]
+
+
 def _joint_index(tip: str | int) -> int:
     """A hand landmark by MediaPipe name (``index_finger_tip``) or number (8)."""
     if isinstance(tip, bool):
@@ -167,7 +181,8 @@ class DynamicHandRecognizer:
     8; seed 001's five-finger file: 4, 8, 12, 16, 20), in the order of the training rows.
 
     ``static_labels`` names the models' classes that mean "no dynamic gesture" (Kazuhito's
-    ``Stop``); ``static``, ``none``, ``nothing`` and the models' ``none_labels`` always do.
+    ``Stop``); ``static``, ``none``, ``nothing``, the models' ``none_labels`` and the still
+    labels a frame spotter's file records (``train --still-label``) always do.
     A detected gesture is the frame's only answer for ``hold_s`` seconds after its
     performance closes (the spotter closes it ``patience`` × ``step`` frames after the
     motion ends), and "nothing" is while a performance is open; both replace the static
@@ -251,7 +266,7 @@ class DynamicHandRecognizer:
                 )
         none_labels = [str(n) for m in models for n in getattr(m, "none_labels", ())]
         if isinstance(detector, FrameSpotter):
-            none_labels.append(detector.none_label)
+            none_labels += [detector.none_label, *_recorded_still_labels(detector)]
         self.static_labels = tuple(dict.fromkeys([*static_labels, *none_labels, *_ALWAYS_STILL]))
         naming = detector if labeller is None else labeller
         if all(str(c) in self.static_labels for c in naming.classes_):
