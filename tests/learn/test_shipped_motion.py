@@ -82,6 +82,9 @@ def test_traffic_names_the_signals_and_rejects_poses_it_never_saw(traffic_model:
     assert _figure(figures, "shipped classifier: Traffic_* signals named right") >= 0.92
     assert _figure(figures, "shipped classifier: the 14 non-signal classes answered nothing") >= 0.98
     assert _figure(figures, "false accepts") <= 0.03
+    if (root / traffic.STREET).is_file():
+        assert _figure(figures, "motion commands sent while nobody signals") == 0
+        assert _figure(figures, "frames of people walking answered as a signal") <= 0.02
     answers = traffic.sample(root, model)
     assert 100 <= len(answers) <= 500 and "nothing" in answers
 

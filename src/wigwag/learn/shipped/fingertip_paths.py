@@ -64,10 +64,14 @@ SEED = 0
 _ROW_STEP = 4
 #: Synthetic stretches of non-gesture motion generated for training.
 _STRETCHES = 600
-#: Kazuhito's gestures last 16 frames: a run of 12 frames (the Leap default) misses many.
 #: The most rows :func:`still_paths` chains into one path.
 _LONGEST_CHAIN = 2000
-_SPOTTER_OPTIONS = {"features": "path", "min_frames": 8, "random_state": SEED}
+#: A wandering hand's speed (image units a frame) and heading change (radians a frame):
+#: turning enough that 16 frames of it are neither a straight Move nor a circle.
+_WANDER_SPEED = (0.002, 0.012)
+_WANDER_TURN = (0.3, 0.7)
+#: The kinds of :func:`synthetic_motion`, with how often each is drawn.
+MOTION_KINDS = {"tremor": 0.2, "drift": 0.2, "wander": 0.25, "scribble": 0.15, "arc": 0.1, "glitch": 0.1}
 
 
 # -- non-gesture motion ------------------------------------------------------------------------
@@ -123,13 +127,6 @@ def _one_stretch(rng: np.random.Generator, kind: str, length: int) -> np.ndarray
     return np.asarray(path - path[0])
 
 
-#: A wandering hand's speed (image units a frame) and heading change (radians a frame).
-_WANDER_SPEED = (0.002, 0.012)
-_WANDER_TURN = (0.3, 0.7)
-#: The kinds of :func:`synthetic_motion`, with how often each is drawn.
-MOTION_KINDS = {"tremor": 0.2, "drift": 0.2, "wander": 0.25, "scribble": 0.15, "arc": 0.1, "glitch": 0.1}
-
-
 def synthetic_motion(
     rng: np.random.Generator, count: int = _STRETCHES, frames: tuple[int, int] = (60, 300)
 ) -> list[np.ndarray]:
@@ -138,8 +135,10 @@ def synthetic_motion(
     (heading random-walking, never steady enough to be a circle or a long straight Move),
     back-and-forth scribbles, part of an arc, and tracker jumps. Each with landmark noise.
 
-    Sizes and speeds are those of Kazuhito's own rows: ``Stop``'s extent (0.002-0.012),
-    ``Move``'s speeds (0.006-0.05 a frame, 10th to 90th percentile) and circles' radii."""
+    Sizes and speeds are set against Kazuhito's own rows: a tremor spreads about as far as
+    a ``Stop`` row (0.002-0.012), a wandering hand goes 0.002-0.012 a frame (a ``Move`` row's
+    median speed is 0.012) and arcs have the circles' radii (0.02-0.1) but turn at most 0.8 pi.
+    None of it is real motion: figures measured on it are synthetic."""
     kinds, weights = list(MOTION_KINDS), np.array(list(MOTION_KINDS.values()))
     stretches = []
     for _ in range(count):
@@ -181,7 +180,8 @@ def _dynamic(spotter: FrameSpotter) -> list[str]:
 
 def fit_spotter(history: SequenceDataset, rows: np.ndarray, motion: Sequence[np.ndarray]) -> FrameSpotter:
     """A path spotter of ``history``'s ``rows`` between ``motion``, as the CLI trains one."""
-    spotter = FrameSpotter(**_SPOTTER_OPTIONS)  # type: ignore[arg-type]
+    # Kazuhito's gestures last 16 frames: a run of 12 frames (the Leap default) misses many.
+    spotter = FrameSpotter(features="path", min_frames=8, random_state=SEED)
     rng = np.random.default_rng(SEED)
     recordings = path_spotter_recordings(history, rows[::_ROW_STEP], motion, rng=rng)
     streams, labels = spotter_training_streams(None, recordings, none_label=spotter.none_label)
@@ -394,9 +394,15 @@ def live_figures(root: Path, model: Path) -> list[Figure]:
     )
     return [
         Figure(
-            "dynamic gestures reported while the hand is held still", len(still), "unseen", data, "detections"
+            "dynamic gestures reported while the hand is held still",
+            float(len(still)),
+            "unseen",
+            data,
+            "detections",
         ),
-        Figure("dynamic gestures reported over the whole video", len(found), "unseen", data, "detections"),
+        Figure(
+            "dynamic gestures reported over the whole video", float(len(found)), "unseen", data, "detections"
+        ),
     ]
 
 
@@ -412,12 +418,16 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
     return figures
 
 
+#: The rows of :func:`sample_stream`: every 260th.
+_SAMPLE_STEP = 260
+
+
 def sample_stream(root: Path) -> np.ndarray:
-    """A fixed stream (T, 2) of real rows: the first row of every 40th run of each class,
-    joined end to end (about 330 frames)."""
+    """A fixed stream (T, 2) of real rows: every 260th row of the file (21 rows, of all four
+    classes), each continuing where the last ended: 336 frames."""
     history = _history(root)
     sequences = history.sequences()
-    parts = [sequences[i] for i in range(0, len(sequences), 260)]
+    parts = [sequences[i] for i in range(0, len(sequences), _SAMPLE_STEP)]
     stream = [parts[0]]
     for part in parts[1:]:
         stream.append(stream[-1][-1] + part - part[0])

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from wigwag.features.arm_angles import pose_arm_angles, pose_arm_points
-from wigwag.learn.arms import ArmScores, train_arm_classifier
+from wigwag.learn.arms import ArmScores, choose_classes, score_per_class, train_arm_classifier
 from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.templates import train_templates
@@ -107,8 +107,6 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
     data, points = _poses(root)
     classifier = ArmPoseClassifier.load(model)
     train_rows, test_rows = blocked_split(data.labels)
-    from wigwag.learn.arms import choose_classes, score_per_class
-
     gestures, none = choose_classes(sorted({str(c) for c in data.labels}), [SIGNALS])
     said = _answers(classifier, points[test_rows])
     per_class = score_per_class(said, data.labels[test_rows], gestures, none)
@@ -135,7 +133,41 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
             _unseen_data(data),
         )
     )
+    if (root / STREET).is_file():
+        figures += street_figures(root, model)
     return figures
+
+
+#: Several people walking in a street, nobody signalling (OpenPose's example video: a
+#: non-commercial research licence, so evaluation only).
+STREET = Path("media/videos/street_multi_person.avi")
+
+
+def street_figures(root: Path, model: Path) -> list[Figure]:
+    """``run --source street_multi_person.avi --gestures <model> --robot log``, with the
+    shipped profile: the frames answered as a signal, and the motion commands sent."""
+    from wigwag.app import build_pipeline
+    from wigwag.sources.base import open_source
+
+    source = open_source(str(root / STREET))
+    try:
+        summary = build_pipeline(source, gestures=str(model), teleop="traffic", robot="log").run()
+    finally:
+        source.close()
+    signals = sum(n for name, n in summary.gesture_frames.items() if name != NOTHING)
+    data = f"media/videos/street_multi_person.avi ({summary.frames} frames) through MediaPipe Pose"
+    return [
+        Figure(
+            "frames of people walking answered as a signal", signals / max(summary.frames, 1), "unseen", data
+        ),
+        Figure(
+            "motion commands sent while nobody signals",
+            float(summary.command_counts.get("velocity", 0)),
+            "unseen",
+            data,
+            "commands",
+        ),
+    ]
 
 
 def template_figures(root: Path) -> list[Figure]:
