@@ -63,10 +63,11 @@ def test_fingertip_paths_finds_the_held_out_gestures_and_fires_rarely_on_unseen_
     assert {f.kind for f in figures} <= set(FIGURE_KINDS)
     assert _figure(figures, "dynamic gestures detected (SFINGE3D rule)") >= 0.80
     assert _figure(figures, "false detections per true gesture, between the held-out Stop") <= 0.02
+    assert _figure(figures, "false detections per minute of generated") <= 0.5
     if (root / fingertip_paths.SFINGE3D).is_dir():
         assert _figure(figures, "dynamic gestures detected, between real") >= 0.70
         assert _figure(figures, "false detections per true gesture, between real") <= 0.05
-        assert _figure(figures, "false detections per minute") <= 1.0
+        assert _figure(figures, "false detections per minute of real") <= 1.0
     if (root / fingertip_paths.ASL_ONE_FINGER).is_file():
         assert _figure(figures, "detections of Clockwise, Counter Clockwise or Move per 'Static'") == 0.0
         assert _figure(figures, "detections of Clockwise, Counter Clockwise or Move per 'Z'") <= 0.2

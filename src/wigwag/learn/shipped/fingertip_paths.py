@@ -413,6 +413,17 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
     spotter = FrameSpotter.load(model)
     _, test = blocked_split(history.labels)
     figures = [*blocked_figures(root, spotter, history, test), *unseen_motion_figures(root, spotter)]
+    # Motion of the training kinds, but generated from a seed training never drew from.
+    false, minutes = _false_per_minute(spotter, synthetic_motion(np.random.default_rng(SEED + 2), 200))
+    figures.append(
+        Figure(
+            "false detections per minute of generated non-gesture motion",
+            false / minutes,
+            "synthetic",
+            f"synthetic_motion with seed {SEED + 2} (training used seed {SEED + 1}): {minutes:.1f} min",
+            "per minute",
+        )
+    )
     if (root / OPEN_HAND).is_file():
         figures += live_figures(root, model)
     return figures
