@@ -1082,6 +1082,11 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
             return arm_recognizer(name_or_path).classes_
         if kind == "static hand model":
             return HandGestureRecognizer.from_spec(name_or_path).classes_
+        if kind == "frame spotter":
+            from wigwag.recognizers.frame_spotting import FrameSpotter
+
+            spotter = FrameSpotter.load(name_or_path)
+            return [str(c) for c in spotter.classes_ if c != spotter.none_label]
         from wigwag.recognizers.sequence import load_sequence_model
 
         # Anything else answers as a sequence model would (or fails naming the file).

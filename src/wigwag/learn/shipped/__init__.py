@@ -40,7 +40,7 @@ logger = logging.getLogger(__name__)
 
 #: The recipe modules, in the order ``make models`` builds them: the negatives library
 #: first, since the hand models train with it.
-_MODULES = ("negatives_library", "hand27", "canned")
+_MODULES = ("negatives_library", "open_close_pointer", "canned", "hand27", "fingertip_paths", "traffic")
 #: The command that rebuilds every shipped model, as the cards give it.
 COMMAND = "make models"
 
@@ -118,7 +118,7 @@ def _with_card(path: Path, card: dict[str, Any], out: Path) -> Path:
 def _value(figure: dict[str, Any]) -> str:
     value = figure["value"]
     unit = figure.get("unit", "")
-    text = f"{value:.3f}" if isinstance(value, float) and not unit else f"{value:g}"
+    text = f"{value:.3f}" if isinstance(value, float) and not unit else f"{value:.3g}"
     return f"{text} {unit}".strip()
 
 
