@@ -55,10 +55,10 @@ def test_the_model_knows_open_close_pointer_and_none(model_file: Path) -> None:
 def test_known_gestures_are_named_right_with_the_open_set_on(figures: dict[str, Figure]) -> None:
     assert figures["top-1 accuracy without the open set"].value >= 0.95
     assert figures["known gesture answered nothing, open set on"].value <= 0.05
-    assert figures["known gesture named as another, open set on"].value <= 0.03  # measured 0.024
+    assert figures["known gesture named as another, open set on"].value <= 0.03  # measured 0.023
 
 
-@pytest.mark.xfail(strict=True, reason="goal not met: 0.024 of test rows named as another gesture")
+@pytest.mark.xfail(strict=True, reason="goal not met: 0.023 of test rows named as another gesture")
 def test_a_known_gesture_is_named_as_another_at_most_once_in_a_hundred(figures: dict[str, Figure]) -> None:
     assert figures["known gesture named as another, open set on"].value <= 0.01
 

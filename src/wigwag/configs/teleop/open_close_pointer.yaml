@@ -7,8 +7,11 @@ description: >-
   the robot half a second after the last Pointer.
 deadman_timeout: 0.5
 # The stop gestures fire on 2 frames of the window, with no hold, and win any tie, as the
-# gesture named stop does in the default filter.
-filter: {immediate: [Open, Close], priority: [Open, Close]}
+# gesture named stop does in the default filter. Answers under 0.8 count as nothing: a
+# relaxed, half-open hand rising into view (media/videos/open_hand.mp4) was named Pointer
+# at 0.51-0.93 for 1.3 s and drove the robot; 95% of Kazuhito's held-out Pointer frames
+# named right score 0.85 or more. A stop scored under 0.8 still stops, by the deadman.
+filter: {immediate: [Open, Close], priority: [Open, Close], min_score: 0.8}
 limits: {max_linear: 0.5, max_angular: 1.2, max_linear_accel: 0.8, max_angular_accel: 2.5}
 mappings:
   Open: stop
