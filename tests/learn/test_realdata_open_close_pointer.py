@@ -53,8 +53,10 @@ def test_the_model_knows_open_close_pointer_and_none(model_file: Path) -> None:
 
 
 def test_known_gestures_are_named_right_with_the_open_set_on(figures: dict[str, Figure]) -> None:
-    assert figures["top-1 accuracy without the open set"].value >= 0.95
-    assert figures["known gesture answered nothing, open set on"].value <= 0.05
+    assert figures["top-1 accuracy without the open set"].value >= 0.95  # measured 0.961
+    # measured 0.952: some test rows have none on top, which counts as a miss here
+    assert figures["top-1 accuracy with none one of the choices (wigwag eval's top-1)"].value >= 0.94
+    assert figures["known gesture answered nothing, open set on"].value <= 0.05  # measured 0.047
     assert figures["known gesture named as another, open set on"].value <= 0.03  # measured 0.023
 
 

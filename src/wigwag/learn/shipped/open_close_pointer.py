@@ -11,10 +11,10 @@ in-distribution figures are of the shipped file itself, measured on the last 25%
   whose rows train leaves out by digest), selected and weighed as ``wigwag train`` does;
 - the novelty check at ``wigwag train``'s default (0.9);
 - Gaussian jitter of 0.5 on 3 copies of the features and an ensemble of 5 nets, where
-  ``wigwag train``'s default is 0.1 on one copy and 3 nets: on this file that lifts the
-  top-1 figure from 0.940 to 0.961 and halves the test rows answered nothing (as a default
-  for every user it would not do: it took openpose_hand27's own figure down, see
-  docs/hands.md).
+  ``wigwag train``'s default is 0.1 on one copy and 3 nets. On Kazuhito's test rows that
+  takes top-1 from 0.940 to 0.961, the rows answered nothing from 0.063 to 0.047 and those
+  named as another gesture from 0.034 to 0.023; 5 nets rather than 3 keep top-1 at 0.955
+  to 0.962 over seeds 0-2 (3 nets: 0.948 to 0.963).
 
 Figures are in distribution (Kazuhito's last 25%) or unseen (classes left out; ASL
 letters; HaGRID photos and a video through MediaPipe Hands). openpose_hand27 trains as the
@@ -34,7 +34,7 @@ from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, select_negatives
 from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
 from wigwag.learn.splits import blocked_split
-from wigwag.learn.training import train_model
+from wigwag.learn.training import evaluate_model, train_model
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.types import NOTHING
 
@@ -105,6 +105,12 @@ def in_distribution(root: Path, model: StaticHandClassifier) -> list[Figure]:
         Figure(
             "top-1 accuracy without the open set",
             float(np.mean(top1(model, kazuhito.points[test]) == truth)),
+            "in distribution",
+            data,
+        ),
+        Figure(
+            "top-1 accuracy with none one of the choices (wigwag eval's top-1)",
+            evaluate_model(model, kazuhito, rows=test, open_set=False).accuracy,
             "in distribution",
             data,
         ),
@@ -286,8 +292,14 @@ RECIPE = Recipe(
     notes=(
         "Trained on the first 75% of each class of Kazuhito's keypoint.csv, so its "
         "in-distribution figures are of this very file, on the last 25%.",
-        "openpose_hand27's 5 and Stop train as Open, Fight_Fist as Close, 1 as Pointer; "
-        "its other classes train as none. No figure is measured on openpose_hand27.",
-        "One person recorded the gestures: expect a lower figure on other hands and cameras.",
+        "openpose_hand27's classes that are not Open, Close or Pointer shapes train as none; "
+        "no figure is measured on openpose_hand27.",
+        "One person recorded the gestures. 10 of the 26 test rows named as another gesture "
+        "show the finger code of the gesture named and not their own: frames between two "
+        "gestures, whose hand already has the other shape.",
+        "A relaxed hand doing no gesture is often a loose fist or half-open: HaGRID's none "
+        "photos are named Close, Pointer or Open. The teleop profile open_close_pointer "
+        "stops on Open and Close and ignores answers under 0.8.",
+        "ASL P (index and middle finger pointing down) is taken for Pointer.",
     ),
 )
