@@ -72,6 +72,7 @@ evaluate: $(STAMP)
 	$(PY) benchmarks/eval_finger_codes.py
 	$(PY) benchmarks/eval_open_set.py
 	$(PY) benchmarks/eval_sequences.py
+	$(PY) benchmarks/eval_shipped_models.py
 
 clean:
 	rm -rf $(VENV) out build site src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -123,6 +123,9 @@ RECIPE = Recipe(
     evaluate=evaluate,
     sample=sample,
     notes=(
+        "Learnt from OpenPose hands, seen mostly from the side and the back: on MediaPipe's sample "
+        "videos it names neither the front-view thumbs-up nor the open hand held out "
+        "(benchmarks/eval_shipped_models.py); use canned for those.",
         "Near twins (Ok and 9, Stop and Help, 5 and Vulcan_Salute) are told apart in distribution, "
         "but a hand of a twin it never saw is taken for the other (docs/hands.md).",
         "The shipped teleop profile hand27 maps Stop to stop, Super (thumb up) to forward and Dislike "
