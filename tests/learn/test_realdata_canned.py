@@ -11,6 +11,7 @@ import pytest
 from tests.conftest import SHARED_DATA
 from wigwag.learn.shipped import canned
 from wigwag.learn.shipped.recipe import FIGURE_KINDS, Figure
+from wigwag.models import resolve_model
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.recognizers.oriented_hand import OrientedHandClassifier
 
@@ -21,8 +22,9 @@ if not (SHARED_DATA / "hand_landmarks").is_dir():
 
 
 @pytest.fixture(scope="module")
-def model_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return canned.train_canned(SHARED_DATA, tmp_path_factory.mktemp("canned") / "canned.npz")
+def model_path() -> Path:
+    # The shipped file: tests/learn/test_shipped_models.py checks that a rebuild answers as it does.
+    return Path(resolve_model("canned"))
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +67,7 @@ def test_canned_says_nothing_to_other_shapes(figures: dict[str, Figure]) -> None
     assert figures["asl letters of other shapes accepted"].value <= 0.04
 
 
-def test_canned_training_is_deterministic(model_path: Path, tmp_path: Path) -> None:
-    again = canned.train_canned(SHARED_DATA, tmp_path / "again.npz")
-    assert again.read_bytes() == model_path.read_bytes()
-    assert canned.sample_canned(SHARED_DATA, again) == canned.sample_canned(SHARED_DATA, model_path)
+def test_canned_sample_is_a_few_hundred_rows(model_path: Path) -> None:
     assert 100 <= len(canned.sample_canned(SHARED_DATA, model_path)) <= 500
 
 

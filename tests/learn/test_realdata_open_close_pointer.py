@@ -15,6 +15,7 @@ from tests.conftest import SHARED_DATA
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.shipped import open_close_pointer as recipe
 from wigwag.learn.shipped.recipe import Figure
+from wigwag.models import resolve_model
 from wigwag.recognizers.static_hand import StaticHandClassifier
 
 pytestmark = pytest.mark.realdata
@@ -29,8 +30,9 @@ GOAL_FALSE_ACCEPTS = 0.10
 
 
 @pytest.fixture(scope="module")
-def model_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return recipe.train(SHARED_DATA, tmp_path_factory.mktemp("open_close_pointer") / "model.npz")
+def model_file() -> Path:
+    # The shipped file: tests/learn/test_shipped_models.py checks that a rebuild answers as it does.
+    return Path(resolve_model("open_close_pointer"))
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import pytest
 
 from wigwag.learn.shipped import fingertip_paths, traffic
 from wigwag.learn.shipped.recipe import FIGURE_KINDS, Figure
+from wigwag.models import resolve_model
 from wigwag.recognizers.frame_spotting import FrameSpotter
 
 pytestmark = pytest.mark.realdata
@@ -27,20 +28,21 @@ def _needs(root: Path, *paths: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def fingertip_model(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+def fingertip_model() -> tuple[Path, Path]:
     from tests.conftest import SHARED_DATA
 
     _needs(SHARED_DATA, fingertip_paths.KAZUHITO)
-    return SHARED_DATA, fingertip_paths.train(SHARED_DATA, tmp_path_factory.mktemp("fingertip") / "fp.npz")
+    # The shipped file: tests/learn/test_shipped_models.py checks that a rebuild answers as it does.
+    return SHARED_DATA, Path(resolve_model("fingertip_paths"))
 
 
 @pytest.fixture(scope="module")
-def traffic_model(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+def traffic_model() -> tuple[Path, Path]:
     from tests.conftest import SHARED_DATA
 
     _needs(SHARED_DATA, traffic.POSES)
-    # Named as shipped: run picks the teleop profile by the model's name.
-    return SHARED_DATA, traffic.train(SHARED_DATA, tmp_path_factory.mktemp("traffic") / "traffic.npz")
+    # The shipped file: tests/learn/test_shipped_models.py checks that a rebuild answers as it does.
+    return SHARED_DATA, Path(resolve_model("traffic"))
 
 
 def test_fingertip_paths_records_stop_as_its_still_label_and_names_only_real_classes(
@@ -49,7 +51,8 @@ def test_fingertip_paths_records_stop_as_its_still_label_and_names_only_real_cla
     root, model = fingertip_model
     spotter = FrameSpotter.load(model)
     assert spotter.meta_["trained_on"]["still_labels"] == ["Stop"]
-    assert "Sequences_dev" not in str(spotter.meta_)  # trained without SFINGE3D
+    # Trained without SFINGE3D (its card names it, as evaluation data only).
+    assert "Sequences_dev" not in str(spotter.meta_["trained_on"])
     answers = fingertip_paths.sample(root, model)
     assert 100 <= len(answers) <= 500
     assert set(answers) <= {"Clockwise", "Counter Clockwise", "Move", "Stop", "nothing"}
