@@ -39,7 +39,7 @@ import numpy as np
 from wigwag.features.hand import SHAPE_FEATURE_NAMES, hand_shape_features
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.negatives import common_codes, finger_code_strings
-from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
+from wigwag.learn.shipped.recipe import HAND27, KAZUHITO_KEYPOINTS, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.recognizers.oriented_hand import DirectionSplit, ExtremeRule, OrientedHandClassifier
 from wigwag.recognizers.static_hand import StaticHandClassifier
@@ -72,8 +72,8 @@ CANNED_NAMES = (
 )
 NONE = "none"
 
-OPENPOSE = "hand_landmarks/openpose_hand27/HandPose_Dataset.csv"
-KAZUHITO = "hand_landmarks/kazuhito/keypoint.csv"
+OPENPOSE = HAND27.path
+KAZUHITO = KAZUHITO_KEYPOINTS.path
 EXPECTED = "hand_landmarks/mediapipe_expected"
 ASL = "hand_landmarks/asl_jjocram/static/keypoint.csv"
 MEDIA = "media"
@@ -471,10 +471,7 @@ RECIPE = Recipe(
         "MediaPipe's canned hand gestures by name (closed_fist, open_palm, pointing_up, thumb_down, "
         "thumb_up, victory, i_love_you) plus the digit three; nothing for any other hand"
     ),
-    inputs=(
-        DataInput(OPENPOSE, "MIT", "PyPI pose-classification-kit 1.1.5"),
-        DataInput(KAZUHITO, "Apache-2.0", "Kazuhito00/hand-gesture-recognition-using-mediapipe @ 19311a6"),
-    ),
+    inputs=(HAND27, KAZUHITO_KEYPOINTS),
     train=train_canned,
     evaluate=evaluate_canned,
     sample=sample_canned,

@@ -34,7 +34,7 @@ from wigwag.learn.sequences import (
     read_point_history_csv,
     read_sfinge3d_recordings,
 )
-from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
+from wigwag.learn.shipped.recipe import KAZUHITO_POINT_HISTORY, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
 from wigwag.recognizers.frame_spotting import FrameSpotter
@@ -52,7 +52,7 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-KAZUHITO = Path("hand_landmarks/kazuhito/point_history.csv")
+KAZUHITO = Path(KAZUHITO_POINT_HISTORY.path)
 SFINGE3D = Path("sequences/sfinge3d/Sequences_dev")
 ASL_ONE_FINGER = Path("hand_landmarks/asl_jjocram/dynamic/point_history_one_finger.csv")
 
@@ -455,11 +455,7 @@ RECIPE = Recipe(
     flag="--dynamic",
     summary="Kazuhito00's dynamic fingertip gestures (Clockwise, Counter Clockwise, Move), "
     "spotted on a hand that also moves without meaning them",
-    inputs=(
-        DataInput(
-            str(KAZUHITO), "Apache-2.0", "Kazuhito00/hand-gesture-recognition-using-mediapipe @ 19311a6"
-        ),
-    ),
+    inputs=(KAZUHITO_POINT_HISTORY,),
     train=train,
     evaluate=evaluate,
     sample=sample,

@@ -15,8 +15,7 @@ import numpy as np
 
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, read_photo_folder
-from wigwag.learn.shipped.negatives_library import HAND27
-from wigwag.learn.shipped.recipe import Figure, Recipe
+from wigwag.learn.shipped.recipe import HAND27, Figure, Recipe
 from wigwag.learn.training import DEFAULT_NOVELTY, train_model
 from wigwag.models import shipped_negatives
 from wigwag.recognizers.static_hand import StaticHandClassifier

@@ -15,7 +15,7 @@ import numpy as np
 
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, compact_library
-from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
+from wigwag.learn.shipped.recipe import HAND27, KAZUHITO_KEYPOINTS, Figure, Recipe
 
 __all__ = ["PER_CLASS", "RECIPE"]
 
@@ -24,14 +24,6 @@ __all__ = ["PER_CLASS", "RECIPE"]
 #: people and angles, in a library of a few hundred kB.
 PER_CLASS = 200
 
-KAZUHITO = DataInput(
-    "hand_landmarks/kazuhito/keypoint.csv",
-    "Apache-2.0",
-    "Kazuhito00/hand-gesture-recognition-using-mediapipe @ 19311a6",
-)
-HAND27 = DataInput(
-    "hand_landmarks/openpose_hand27/HandPose_Dataset.csv", "MIT", "PyPI pose-classification-kit 1.1.5"
-)
 #: Unseen people for the figures: a dataset the library has nothing of (no licence file,
 #: so it may be measured on, never shipped).
 _ASL = "hand_landmarks/asl_jjocram/static/keypoint.csv"
@@ -39,11 +31,13 @@ _ASL = "hand_landmarks/asl_jjocram/static/keypoint.csv"
 
 def train(root: Path, out: Path) -> Path:
     """Build the library from the licensed hand datasets under ``root`` and write it."""
-    library = compact_library(build_negatives([root / KAZUHITO.path, root / HAND27.path]), PER_CLASS)
+    library = compact_library(
+        build_negatives([root / KAZUHITO_KEYPOINTS.path, root / HAND27.path]), PER_CLASS
+    )
     # The sources' paths as the shared data folder names them, not this machine's.
     renamed = [
         type(source)(source.name, rel.path, source.digest, source.rows, source.kind)
-        for source, rel in zip(library.sources, (KAZUHITO, HAND27), strict=True)
+        for source, rel in zip(library.sources, (KAZUHITO_KEYPOINTS, HAND27), strict=True)
     ]
     shipped = NegativeLibrary(
         library.points, library.handedness, library.labels, library.source_index, renamed
@@ -115,7 +109,7 @@ RECIPE = Recipe(
     name="hand_negatives",
     flag="--negatives",
     summary="Hands that are none of a user's gestures, learnt as 'none' by wigwag train by default.",
-    inputs=(KAZUHITO, HAND27),
+    inputs=(KAZUHITO_KEYPOINTS, HAND27),
     train=train,
     evaluate=evaluate,
     sample=sample,

@@ -32,7 +32,8 @@ import numpy as np
 
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, select_negatives
-from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
+from wigwag.learn.shipped.recipe import HAND27 as HAND27_INPUT
+from wigwag.learn.shipped.recipe import KAZUHITO_KEYPOINTS, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.training import evaluate_model, train_model
 from wigwag.recognizers.static_hand import StaticHandClassifier
@@ -42,8 +43,8 @@ __all__ = ["OPTIONS", "RECIPE", "evaluate", "sample", "train"]
 
 logger = logging.getLogger(__name__)
 
-KAZUHITO = "hand_landmarks/kazuhito/keypoint.csv"
-HAND27 = "hand_landmarks/openpose_hand27/HandPose_Dataset.csv"
+KAZUHITO = KAZUHITO_KEYPOINTS.path
+HAND27 = HAND27_INPUT.path
 ASL = "hand_landmarks/asl_jjocram/static/keypoint.csv"
 HAGRID = "media/hagrid_photos"
 OPEN_HAND_VIDEO = "media/videos/open_hand.mp4"
@@ -282,10 +283,7 @@ RECIPE = Recipe(
     name="open_close_pointer",
     flag="--hands",
     summary="Kazuhito's Open, Close and Pointer hand shapes; any other hand says nothing.",
-    inputs=(
-        DataInput(KAZUHITO, "Apache-2.0", "Kazuhito00/hand-gesture-recognition-using-mediapipe @ 19311a6"),
-        DataInput(HAND27, "MIT", "PyPI pose-classification-kit 1.1.5"),
-    ),
+    inputs=(KAZUHITO_KEYPOINTS, HAND27_INPUT),
     train=train,
     evaluate=evaluate,
     sample=sample,

@@ -16,7 +16,16 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-__all__ = ["FIGURE_KINDS", "DataInput", "Figure", "Recipe"]
+__all__ = [
+    "BODY25_POSES",
+    "FIGURE_KINDS",
+    "HAND27",
+    "KAZUHITO_KEYPOINTS",
+    "KAZUHITO_POINT_HISTORY",
+    "DataInput",
+    "Figure",
+    "Recipe",
+]
 
 #: What a figure was measured on, relative to what the model trained on: held-out rows of
 #: its own data; people, recordings, sources or classes it never saw; generated data.
@@ -72,3 +81,12 @@ class Recipe:
     evaluate: Callable[[Path, Path], list[Figure]]
     sample: Callable[[Path, Path], list[str]]
     notes: Sequence[str] = field(default=())
+
+
+_KAZUHITO = "Kazuhito00/hand-gesture-recognition-using-mediapipe @ 19311a6"
+_POSE_KIT = "PyPI pose-classification-kit 1.1.5"
+#: The licensed datasets of ``../shared/data`` that shipped models train on (SOURCES.md).
+KAZUHITO_KEYPOINTS = DataInput("hand_landmarks/kazuhito/keypoint.csv", "Apache-2.0", _KAZUHITO)
+KAZUHITO_POINT_HISTORY = DataInput("hand_landmarks/kazuhito/point_history.csv", "Apache-2.0", _KAZUHITO)
+HAND27 = DataInput("hand_landmarks/openpose_hand27/HandPose_Dataset.csv", "MIT", _POSE_KIT)
+BODY25_POSES = DataInput("body_poses/body25_poses/BodyPose_Dataset.csv", "MIT", _POSE_KIT)

@@ -22,7 +22,7 @@ import numpy as np
 
 from wigwag.features.arm_angles import pose_arm_angles, pose_arm_points
 from wigwag.learn.arms import ArmScores, choose_classes, score_per_class, train_arm_classifier
-from wigwag.learn.shipped.recipe import DataInput, Figure, Recipe
+from wigwag.learn.shipped.recipe import BODY25_POSES, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.templates import train_templates
 from wigwag.learn.training import DEFAULT_NOVELTY
@@ -34,7 +34,7 @@ __all__ = ["RECIPE", "SIGNALS", "TAUGHT_NONE", "evaluate", "sample", "template_f
 
 logger = logging.getLogger(__name__)
 
-POSES = Path("body_poses/body25_poses/BodyPose_Dataset.csv")
+POSES = Path(BODY25_POSES.path)
 #: The classes the model names; every other class of the file trains as ``none``.
 SIGNALS = "Traffic_*"
 #: For the unseen figure: the only none classes a sibling model is taught, so that the
@@ -214,7 +214,7 @@ RECIPE = Recipe(
     flag="--gestures",
     summary="six traffic-officer arm signals (Traffic_AllStop, _FrontStop, _BackStop, _BackFrontStop, "
     "_LeftTurn, _RightTurn); any other pose is nothing",
-    inputs=(DataInput(str(POSES), "MIT", "PyPI pose-classification-kit 1.1.5"),),
+    inputs=(BODY25_POSES,),
     train=train,
     evaluate=evaluate,
     sample=sample,
