@@ -95,7 +95,8 @@ def _card(recipe: Recipe, root: Path, model: Path, figures: list[Figure]) -> dic
             }
             for item in recipe.inputs
         ],
-        "command": f"{COMMAND} (one model: .venv/bin/python -m wigwag.learn.shipped {recipe.name})",
+        "command": COMMAND,
+        "command_alone": f".venv/bin/python -m wigwag.learn.shipped {recipe.name}",
         "built_by": f"wigwag {__version__}",
         "figures": [figure.as_dict() for figure in figures],
         "notes": list(recipe.notes),
@@ -136,7 +137,8 @@ def card_markdown(card: dict[str, Any], *, size: int | None = None, heading: str
         lines += [f"- **Recognises**: {named}; any other hand or pose: `nothing`."]
     if size is not None:
         lines += [f"- **Size**: {size / 1024:.0f} KiB."]
-    lines += [f"- **Rebuilt by**: `{card.get('command', '')}`, from `../shared/data`.", ""]
+    alone = f", or this one alone by `{card['command_alone']}`" if card.get("command_alone") else ""
+    lines += [f"- **Rebuilt by**: `{card.get('command', '')}`{alone}, from `../shared/data`.", ""]
     lines += ["| trained on | licence | from | SHA-256 |", "|---|---|---|---|"]
     lines += [
         f"| `{item['path']}` | {item['licence']} | {item['origin']} | `{item['sha256'][:16]}…` |"
