@@ -44,7 +44,6 @@ def figures(model_file: Path) -> dict[str, Figure]:
         *recipe.left_out(SHARED_DATA, library),
         *recipe.user_left_out(SHARED_DATA, library),
     ]
-    print({f.what: round(f.value, 4) for f in found})
     return {f.what: f for f in found}
 
 
