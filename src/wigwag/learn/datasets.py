@@ -53,6 +53,18 @@ class LandmarkDataset:
     source: str
     lines: np.ndarray | None = None
 
+    def subset(self, rows: np.ndarray) -> LandmarkDataset:
+        """The dataset's ``rows`` (indices or a mask), still naming its file, so that its
+        own rows stay out of a model's negatives."""
+        return LandmarkDataset(
+            points=self.points[rows],
+            labels=self.labels[rows],
+            handedness=None if self.handedness is None else self.handedness[rows],
+            label_names=self.label_names,
+            source=self.source,
+            lines=None if self.lines is None else self.lines[rows],
+        )
+
 
 def default_label_path(path: Path) -> Path:
     """Where a Takahashi CSV keeps its label names: ``keypoint.csv`` → ``keypoint_classifier_label.csv``."""

@@ -35,6 +35,7 @@ from wigwag.errors import ConfigError, SourceError, WigwagError
 from wigwag.features.hand import finger_states_from_angles
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
 from wigwag.modelfile import open_model_file, require_names, write_model_file
+from wigwag.models import shipped_negatives
 
 __all__ = [
     "DEFAULT_CAP",
@@ -235,8 +236,6 @@ def default_library() -> tuple[NegativeLibrary, Path] | None:
     """The library ``train`` uses by default, with its path: the user's own at
     :func:`default_library_path` when it has been built, else the one wigwag ships
     (``wigwag/models/hand_negatives.npz``); None in a checkout that has neither."""
-    from wigwag.models import shipped_negatives
-
     path = default_library_path()
     if not path.is_file():
         path = shipped_negatives() or path

@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -62,12 +62,6 @@ def leave_out_groups(classes: Sequence[str], group_size: int) -> list[list[str]]
 class _Split:
     train: np.ndarray
     test: np.ndarray
-
-
-def _rows(dataset: LandmarkDataset, rows: np.ndarray) -> LandmarkDataset:
-    """The dataset's ``rows``, still naming its file (so its own rows stay out of negatives)."""
-    handedness = None if dataset.handedness is None else dataset.handedness[rows]
-    return replace(dataset, points=dataset.points[rows], labels=dataset.labels[rows], handedness=handedness)
 
 
 def _sides(dataset: LandmarkDataset, rows: np.ndarray) -> list[str | None] | None:
@@ -149,7 +143,7 @@ def open_set_protocol(
         # The kept classes' rows: their blocked split is the whole file's, restricted to them.
         kept = np.flatnonzero(~np.isin(dataset.labels, group))
         result = train_model(
-            _rows(dataset, kept),
+            dataset.subset(kept),
             negatives=library,
             negative_cap=negative_cap,
             negative_weight=negative_weight,

@@ -11,6 +11,7 @@ rebuilds the named models (default: all) into ``DIR`` (default: the package's ow
 from __future__ import annotations
 
 import importlib
+import json
 import logging
 import os
 import tempfile
@@ -107,8 +108,6 @@ def _with_card(path: Path, card: dict[str, Any], out: Path) -> Path:
     """A copy of the model file ``path`` with ``card`` in its metadata."""
     with np.load(path, allow_pickle=False) as stored:
         arrays = {name: stored[name] for name in stored.files}
-    import json
-
     meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
     return write_model_file(out, {**meta, "card": card}, arrays)
 

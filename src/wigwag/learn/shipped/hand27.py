@@ -13,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
-from wigwag.learn.negatives import NegativeLibrary, read_photo_folder
+from wigwag.learn.datasets import read_landmark_dataset
+from wigwag.learn.negatives import read_photo_folder
+from wigwag.learn.shipped.negatives_library import shipped_library
 from wigwag.learn.shipped.recipe import HAND27, Figure, Recipe
 from wigwag.learn.training import DEFAULT_NOVELTY, train_model
-from wigwag.models import shipped_negatives
 from wigwag.recognizers.static_hand import StaticHandClassifier
 
 __all__ = ["RECIPE"]
@@ -29,32 +29,17 @@ DISTINCT = ("6", "7", "8", "Middle_Finger")
 HAGRID = {"call": ("Phone", "Shaka"), "four": ("4",), "rock": ("Horns", "Metal"), "none": ()}
 
 
-def _library(root: Path) -> NegativeLibrary:
-    shipped = shipped_negatives()
-    if shipped is None:
-        raise FileNotFoundError("the shipped negatives library is missing: make models builds it first")
-    return NegativeLibrary.load(shipped)
-
-
-def _without(data: LandmarkDataset, classes: tuple[str, ...]) -> LandmarkDataset:
-    rows = np.flatnonzero(~np.isin(data.labels, classes))
-    sides = None if data.handedness is None else data.handedness[rows]
-    lines = None if data.lines is None else data.lines[rows]
-    kept = [name for name in data.label_names if name not in classes]
-    return LandmarkDataset(data.points[rows], data.labels[rows], sides, kept, data.source, lines)
-
-
 def train(root: Path, out: Path) -> Path:
     """The shipped model: every row of the dataset, wigwag train's defaults."""
     data = read_landmark_dataset(root / HAND27.path)
-    result = train_model(data, split="all", negatives=_library(root), novelty=DEFAULT_NOVELTY)
+    result = train_model(data, split="all", negatives=shipped_library(), novelty=DEFAULT_NOVELTY)
     return result.model.save(out, trained_on=result.summary(data, "all"))
 
 
 def evaluate(root: Path, model: Path) -> list[Figure]:
     """In distribution (blocked split), classes left out, and HaGRID's photos (unseen people)."""
     data = read_landmark_dataset(root / HAND27.path)
-    library = _library(root)
+    library = shipped_library()
     split = train_model(data, negatives=library, novelty=DEFAULT_NOVELTY)
     assert split.evaluation is not None and split.top1 is not None
     figures = [
@@ -67,7 +52,9 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
             "openpose_hand27: each class's last quarter (blocked split)",
         ),
     ]  # fmt: skip
-    left = train_model(_without(data, DISTINCT), split="all", negatives=library, novelty=DEFAULT_NOVELTY)
+    left = train_model(
+        data.subset(~np.isin(data.labels, DISTINCT)), split="all", negatives=library, novelty=DEFAULT_NOVELTY
+    )
     offered = np.isin(data.labels, DISTINCT)
     sides = None if data.handedness is None else list(data.handedness[offered])
     accepted = float(np.mean(left.model.predict(data.points[offered], sides) != "nothing"))
@@ -96,7 +83,7 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
             f"{on}: {int(gesture.sum())} hands in the call, four and rock photos",
         ),
         Figure(
-            "HaGRID none photos (a hand making no gesture) taken for one of the 27",
+            "HaGRID none photos (a thumb down or an index up, the other hand idle) named one of the 27",
             round(float(np.mean(said[~gesture] != "nothing")), 3),
             "unseen",
             f"{on}: {int((~gesture).sum())} hands in the none photos",

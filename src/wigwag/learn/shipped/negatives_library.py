@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from wigwag.errors import WigwagError
 from wigwag.learn.datasets import LandmarkDataset, read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, compact_library
 from wigwag.learn.shipped.recipe import HAND27, KAZUHITO_KEYPOINTS, Figure, Recipe
+from wigwag.models import shipped_negatives
 
-__all__ = ["PER_CLASS", "RECIPE"]
+__all__ = ["PER_CLASS", "RECIPE", "shipped_library"]
 
 #: Rows kept of each negative class: four times what ``train`` takes of one
 #: (:data:`~wigwag.learn.negatives.DEFAULT_CAP`), so a class still offers its spread of
@@ -45,10 +47,17 @@ def train(root: Path, out: Path) -> Path:
     return shipped.save(out)
 
 
+def shipped_library() -> NegativeLibrary:
+    """The shipped library, as ``wigwag train`` takes it by default: the hand models that
+    ship train with it (``make models`` builds it first)."""
+    path = shipped_negatives()
+    if path is None:
+        raise WigwagError(f"no shipped negatives library: make models builds {RECIPE.name} first")
+    return NegativeLibrary.load(path)
+
+
 def _letters(data: LandmarkDataset, names: list[str]) -> LandmarkDataset:
-    rows = np.flatnonzero(np.isin(data.labels, names))
-    lines = None if data.lines is None else data.lines[rows]
-    return LandmarkDataset(data.points[rows], data.labels[rows], None, sorted(names), data.source, lines)
+    return data.subset(np.flatnonzero(np.isin(data.labels, names)))
 
 
 def evaluate(root: Path, model: Path) -> list[Figure]:

@@ -11,10 +11,11 @@ in-distribution figures are of the shipped file itself, measured on the last 25%
   whose rows train leaves out by digest), selected and weighed as ``wigwag train`` does;
 - the novelty check at ``wigwag train``'s default (0.9);
 - Gaussian jitter of 0.5 on 3 copies of the features and an ensemble of 5 nets, where
-  ``wigwag train``'s default is 0.1 on one copy and 3 nets. On Kazuhito's test rows that
-  takes top-1 from 0.940 to 0.961, the rows answered nothing from 0.063 to 0.047 and those
-  named as another gesture from 0.034 to 0.023; 5 nets rather than 3 keep top-1 at 0.955
-  to 0.962 over seeds 0-2 (3 nets: 0.948 to 0.963).
+  ``wigwag train``'s default is 0.1 on one copy and 3 nets. On Kazuhito's test rows, with
+  the shipped library, that gives top-1 0.962, 0.047 answered nothing and 0.025 named as
+  another gesture (the card); while this recipe was chosen, with the whole uncompacted
+  library, the defaults gave 0.940, 0.063 and 0.034, and 5 nets rather than 3 kept top-1
+  at 0.955 to 0.962 over seeds 0-2 (3 nets: 0.948 to 0.963).
 
 Figures are in distribution (Kazuhito's last 25%) or unseen (classes left out; ASL
 letters; HaGRID photos and a video through MediaPipe Hands). openpose_hand27 trains as the
@@ -32,6 +33,7 @@ import numpy as np
 
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.negatives import NegativeLibrary, build_negatives, select_negatives
+from wigwag.learn.shipped.negatives_library import shipped_library
 from wigwag.learn.shipped.recipe import HAND27 as HAND27_INPUT
 from wigwag.learn.shipped.recipe import KAZUHITO_KEYPOINTS, Figure, Recipe
 from wigwag.learn.splits import blocked_split
@@ -55,16 +57,10 @@ OPTIONS: dict[str, Any] = {"noise": 0.5, "copies": 3, "n_models": 5, "novelty": 
 SAMPLE_ROWS = 300
 
 
-def shipped_library(root: Path) -> NegativeLibrary:
-    """The negatives library the integrator ships (Kazuhito's file and openpose_hand27, the
-    licensed hand sources), built in memory from ``root``."""
-    return build_negatives([root / KAZUHITO, root / HAND27])
-
-
 def train(root: Path, out: Path) -> Path:
     """Write the model to ``out`` from the data under ``root`` (seeded: the same file twice)."""
     kazuhito = read_landmark_dataset(root / KAZUHITO)
-    library = shipped_library(root)
+    library = shipped_library()
     result = train_model(kazuhito, negatives=library, library_name="shipped", **OPTIONS)
     assert result.negatives is not None
     return result.model.save(
@@ -207,8 +203,9 @@ def photos_and_video(root: Path, model: StaticHandClassifier) -> list[Figure]:
     """HaGRID photos and ``open_hand.mp4`` (an open hand: Open), through MediaPipe Hands.
 
     The call, four and rock photos hold no shape of the model, so they must say nothing.
-    HaGRID's ``none`` photos are relaxed hands doing no gesture, which are often a loose
-    fist or a pointing hand: their figure is the share named, and the card says why."""
+    In HaGRID's ``none`` photos one hand is idle and the one MediaPipe finds makes a
+    gesture, a thumb down or an index up (labelled by eye in
+    ``benchmarks/labels/shipped_media.yaml``): their figure is the share named."""
     from wigwag.sources import open_source
 
     figures = []
@@ -220,7 +217,7 @@ def photos_and_video(root: Path, model: StaticHandClassifier) -> list[Figure]:
                 answers[folder.name] = _hand_answers(model, list(frames), still=True)
         groups = {
             "false accepts on HaGRID call, four and rock photos with a hand": ["call", "four", "rock"],
-            "HaGRID none photos (hands doing no gesture) with a hand named a gesture": ["none"],
+            "HaGRID none photos (a thumb down or an index up, the other hand idle) named a gesture": ["none"],
         }
         for what, names in groups.items():
             every = [a for name in names for a in answers.get(name, [])]
@@ -255,7 +252,7 @@ def photos_and_video(root: Path, model: StaticHandClassifier) -> list[Figure]:
 def evaluate(root: Path, model: Path) -> list[Figure]:
     """The card's figures of the model file ``model`` (loaded as a user would)."""
     loaded = StaticHandClassifier.load(model)
-    library = shipped_library(root)
+    library = shipped_library()
     return [
         *in_distribution(root, loaded),
         *left_out(root, library),
@@ -292,12 +289,12 @@ RECIPE = Recipe(
         "in-distribution figures are of this very file, on the last 25%.",
         "openpose_hand27's classes that are not Open, Close or Pointer shapes train as none; "
         "no figure is measured on openpose_hand27.",
-        "One person recorded the gestures. 10 of the 26 test rows named as another gesture "
-        "show the finger code of the gesture named and not their own: frames between two "
-        "gestures, whose hand already has the other shape.",
-        "A relaxed hand doing no gesture is often a loose fist or half-open: HaGRID's none "
-        "photos are named Close, Pointer or Open. The teleop profile open_close_pointer "
-        "stops on Open and Close and ignores answers under 0.8.",
+        "One person recorded the gestures. Several test rows named as another gesture show the "
+        "shape of the gesture named and not their own (Pointer rows with a closed fist, Close "
+        "rows with every finger straight): frames between two gestures.",
+        "HaGRID's none photos show a thumb down or an index up: the index up is named Pointer, "
+        "the thumb down Close. The teleop profile open_close_pointer stops on Open and Close "
+        "and ignores answers under 0.8.",
         "ASL P (index and middle finger pointing down) is taken for Pointer.",
     ),
 )

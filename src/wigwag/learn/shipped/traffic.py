@@ -133,6 +133,8 @@ def evaluate(root: Path, model: Path) -> list[Figure]:
             _unseen_data(data),
         )
     )
+    # The form not shipped, measured alike: why the classifier ships (module docstring).
+    figures += template_figures(root)
     if (root / STREET).is_file():
         figures += street_figures(root, model)
     return figures
