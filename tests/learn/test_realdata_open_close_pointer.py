@@ -40,9 +40,10 @@ def model_file() -> Path:
 def figures(model_file: Path) -> dict[str, Figure]:
     model = StaticHandClassifier.load(model_file)
     library = shipped_library()
+    training = recipe.training_library(SHARED_DATA)
     found = [
         *recipe.in_distribution(SHARED_DATA, model),
-        *recipe.left_out(SHARED_DATA, library),
+        *recipe.left_out(SHARED_DATA, training),
         *recipe.user_left_out(SHARED_DATA, library),
     ]
     return {f.what: f for f in found}
@@ -55,14 +56,14 @@ def test_the_model_knows_open_close_pointer_and_none(model_file: Path) -> None:
 
 
 def test_known_gestures_are_named_right_with_the_open_set_on(figures: dict[str, Figure]) -> None:
-    assert figures["top-1 accuracy without the open set"].value >= 0.95  # measured 0.962
+    assert figures["top-1 accuracy without the open set"].value >= 0.95  # measured 0.961
     # measured 0.952: some test rows have none on top, which counts as a miss here
     assert figures["top-1 accuracy with none one of the choices (wigwag eval's top-1)"].value >= 0.94
     assert figures["known gesture answered nothing, open set on"].value <= 0.05  # measured 0.047
-    assert figures["known gesture named as another, open set on"].value <= 0.03  # measured 0.025
+    assert figures["known gesture named as another, open set on"].value <= 0.03  # measured 0.023
 
 
-@pytest.mark.xfail(strict=True, reason="goal not met: 0.025 of test rows named as another gesture")
+@pytest.mark.xfail(strict=True, reason="goal not met: 0.023 of test rows named as another gesture")
 def test_a_known_gesture_is_named_as_another_at_most_once_in_a_hundred(figures: dict[str, Figure]) -> None:
     assert figures["known gesture named as another, open set on"].value <= 0.01
 

@@ -6,16 +6,16 @@ negatives library, OPTIONS being :data:`OPTIONS`: a
 each class of Kazuhito's ``keypoint.csv`` (the blocked split's train rows, so the card's
 in-distribution figures are of the shipped file itself, measured on the last 25%), with
 
-- the negatives the shipped library gives a Kazuhito model: openpose_hand27's classes not
-  of Kazuhito's shapes, as the class ``none`` (the library also holds ``keypoint.csv``,
-  whose rows train leaves out by digest), selected and weighed as ``wigwag train`` does;
+- the negatives a library of the two licensed hand sources gives a Kazuhito model (every
+  row of them, not the shipped library's compacted 200 a class: :func:`training_library`):
+  openpose_hand27's classes not of Kazuhito's shapes, as the class ``none`` (``keypoint.csv``'s
+  own rows train leaves out by digest), selected and weighed as ``wigwag train`` does;
 - the novelty check at ``wigwag train``'s default (0.9);
 - Gaussian jitter of 0.5 on 3 copies of the features and an ensemble of 5 nets, where
-  ``wigwag train``'s default is 0.1 on one copy and 3 nets. On Kazuhito's test rows, with
-  the shipped library, that gives top-1 0.962, 0.047 answered nothing and 0.025 named as
-  another gesture (the card); while this recipe was chosen, with the whole uncompacted
-  library, the defaults gave 0.940, 0.063 and 0.034, and 5 nets rather than 3 kept top-1
-  at 0.955 to 0.962 over seeds 0-2 (3 nets: 0.948 to 0.963).
+  ``wigwag train``'s default is 0.1 on one copy and 3 nets. On Kazuhito's test rows that
+  takes top-1 from 0.940 to 0.961, the rows answered nothing from 0.063 to 0.047 and those
+  named as another gesture from 0.034 to 0.023; 5 nets rather than 3 keep top-1 at 0.955
+  to 0.962 over seeds 0-2 (3 nets: 0.948 to 0.963).
 
 Figures are in distribution (Kazuhito's last 25%) or unseen (classes left out; ASL
 letters; HaGRID photos and a video through MediaPipe Hands). openpose_hand27 trains as the
@@ -57,10 +57,19 @@ OPTIONS: dict[str, Any] = {"noise": 0.5, "copies": 3, "n_models": 5, "novelty": 
 SAMPLE_ROWS = 300
 
 
+def training_library(root: Path) -> NegativeLibrary:
+    """The negatives this model trains with: every row of the two licensed hand sources,
+    not the shipped library's 200 a class. Trained with the shipped one, the model named a
+    relaxed hand rising into view (open_hand.mp4) Pointer above the profile's 0.8 for 1.1 s
+    and drove the robot, and 0.025 of Kazuhito's test rows as another gesture (0.023 with
+    this one); the choice was made with that video in view."""
+    return build_negatives([root / KAZUHITO, root / HAND27])
+
+
 def train(root: Path, out: Path) -> Path:
     """Write the model to ``out`` from the data under ``root`` (seeded: the same file twice)."""
     kazuhito = read_landmark_dataset(root / KAZUHITO)
-    library = shipped_library()
+    library = training_library(root)
     result = train_model(kazuhito, negatives=library, library_name="shipped", **OPTIONS)
     assert result.negatives is not None
     return result.model.save(
@@ -114,7 +123,9 @@ def in_distribution(root: Path, model: StaticHandClassifier) -> list[Figure]:
     ]
 
 
-def _left_out(root: Path, library: NegativeLibrary, options: dict[str, Any], how: str) -> list[Figure]:
+def _left_out(
+    root: Path, library: NegativeLibrary, options: dict[str, Any], how: str, negatives: str
+) -> list[Figure]:
     from wigwag.learn.open_set import open_set_protocol
 
     kazuhito = read_landmark_dataset(root / KAZUHITO)
@@ -124,7 +135,7 @@ def _left_out(root: Path, library: NegativeLibrary, options: dict[str, Any], how
             f"false accepts on a left-out {name}, {how}",
             float(row["false_accept_rate"]),
             "unseen",
-            f"{KAZUHITO}, every {name} row ({row['rows']}); negatives: the shipped library",
+            f"{KAZUHITO}, every {name} row ({row['rows']}); negatives: {negatives}",
         )
         for name, row in report["per_class"].items()
     ]
@@ -132,14 +143,20 @@ def _left_out(root: Path, library: NegativeLibrary, options: dict[str, Any], how
 
 def left_out(root: Path, library: NegativeLibrary) -> list[Figure]:
     """Each class left out of this recipe's training in turn (the other two train, with
-    the shipped library's negatives): the share of its rows not answered nothing."""
-    return _left_out(root, library, dict(OPTIONS), "this recipe trained on the other two")
+    ``library``'s negatives): the share of its rows not answered nothing."""
+    return _left_out(
+        root,
+        library,
+        dict(OPTIONS),
+        "this recipe trained on the other two",
+        "the two licensed sources, whole",
+    )
 
 
 def user_left_out(root: Path, library: NegativeLibrary) -> list[Figure]:
     """``wigwag eval keypoint.csv --open-set`` with the shipped library: what a user's model
     of the other two classes, trained by ``wigwag train``'s defaults, says to the third."""
-    return _left_out(root, library, {}, "wigwag train's default on the other two")
+    return _left_out(root, library, {}, "wigwag train's default on the other two", "the shipped library")
 
 
 def asl_letters(root: Path, model: StaticHandClassifier) -> list[Figure]:
@@ -252,11 +269,11 @@ def photos_and_video(root: Path, model: StaticHandClassifier) -> list[Figure]:
 def evaluate(root: Path, model: Path) -> list[Figure]:
     """The card's figures of the model file ``model`` (loaded as a user would)."""
     loaded = StaticHandClassifier.load(model)
-    library = shipped_library()
     return [
         *in_distribution(root, loaded),
-        *left_out(root, library),
-        *user_left_out(root, library),
+        *left_out(root, training_library(root)),
+        # What a user's model gets: the shipped library file, as wigwag train takes it.
+        *user_left_out(root, shipped_library()),
         *asl_letters(root, loaded),
         *photos_and_video(root, loaded),
     ]
@@ -292,6 +309,10 @@ RECIPE = Recipe(
         "One person recorded the gestures. Several test rows named as another gesture show the "
         "shape of the gesture named and not their own (Pointer rows with a closed fist, Close "
         "rows with every finger straight): frames between two gestures.",
+        "Its negatives are every row of its two licensed sources, not the shipped library's 200 a "
+        "class: trained with the shipped one, it named a relaxed hand rising into view in "
+        "open_hand.mp4 Pointer above 0.8 for 1.1 s and drove. That choice was made with the video "
+        "in view, so the video is no unseen test of it.",
         "HaGRID's none photos show a thumb down or an index up: the index up is named Pointer, "
         "the thumb down Close. The teleop profile open_close_pointer stops on Open and Close "
         "and ignores answers under 0.8.",
