@@ -26,7 +26,7 @@ from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset, read_
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.spotting import pause_stream, spotting_windows, still_jitter
 from wigwag.recognizers.sequence import create_sequence_recognizer
-from wigwag.recognizers.spotting import GestureSpotter, match_detections
+from wigwag.recognizers.spotting.detector import GestureSpotter, match_detections
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 SEQUENCES = DATA / "sequences"

@@ -47,8 +47,8 @@ from wigwag.learn.sequences import (
     read_sfinge3d_recordings,
 )
 from wigwag.learn.spotting import score_recordings, spotter_training_streams
-from wigwag.recognizers.frame_spotting import FrameSpotter
-from wigwag.recognizers.spotting import Detection
+from wigwag.recognizers.spotting.detector import Detection
+from wigwag.recognizers.spotting.frames import FrameSpotter
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 SFINGE3D = DATA / "sequences" / "sfinge3d"

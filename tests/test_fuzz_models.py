@@ -36,7 +36,6 @@ from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.sequences import read_point_history_csv
 from wigwag.modelfile import MAX_MEMBER_BYTES, MAX_TOTAL_BYTES, ModelArrays, read_model_file
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
-from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.sequence import (
     HistoryLSTM,
     HMMSequenceClassifier,
@@ -44,7 +43,8 @@ from wigwag.recognizers.sequence import (
     create_sequence_recognizer,
     load_sequence_model,
 )
-from wigwag.recognizers.spotting import GestureSpotter
+from wigwag.recognizers.spotting.detector import GestureSpotter
+from wigwag.recognizers.spotting.frames import FrameSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Skeleton

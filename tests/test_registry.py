@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from tests.recognizers.sequence.test_recognizers import _fast, synthetic
+from tests.recognizers.spotting.test_frames import _circle, _stream, _wander
 from tests.recognizers.test_arm_classifier import ARMS_DOWN, FORWARD, _arms
 from tests.recognizers.test_finger_code import synthetic_hand
-from tests.recognizers.test_frame_spotting import _circle, _stream, _wander
 from tests.recognizers.test_static_hand import _hands
 from wigwag.app import CONFIG_KINDS, _config_kind, check_model_file, gesture_vocabulary, load_gestures
 from wigwag.config import resolve_config
@@ -27,11 +27,11 @@ from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, FingerCodeReco
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Classifier
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
-from wigwag.recognizers.frame_spotting import FORMAT as FRAME_SPOTTER_FORMAT
-from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.recognizers.oriented_hand import DirectionSplit, OrientedHandClassifier
 from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier
+from wigwag.recognizers.spotting.frames import FORMAT as FRAME_SPOTTER_FORMAT
+from wigwag.recognizers.spotting.frames import FrameSpotter
 from wigwag.recognizers.static_hand import StaticHandClassifier
 from wigwag.registry import Registry, load_target
 from wigwag.robots import LogRobot, base, create_robot, robot_names

@@ -1083,7 +1083,7 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
         if kind == "static hand model":
             return HandGestureRecognizer.from_spec(name_or_path).classes_
         if kind == "frame spotter":
-            from wigwag.recognizers.frame_spotting import FrameSpotter
+            from wigwag.recognizers.spotting.frames import FrameSpotter
 
             spotter = FrameSpotter.load(name_or_path)
             return [str(c) for c in spotter.classes_ if c != spotter.none_label]

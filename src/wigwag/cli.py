@@ -85,8 +85,8 @@ if TYPE_CHECKING:
     from wigwag.learn.metrics import Evaluation
     from wigwag.learn.negatives import NegativeLibrary
     from wigwag.learn.photos import PhotoDataset
-    from wigwag.recognizers.frame_spotting import FrameSpotter
-    from wigwag.recognizers.spotting import Detection
+    from wigwag.recognizers.spotting.detector import Detection
+    from wigwag.recognizers.spotting.frames import FrameSpotter
     from wigwag.robots import Robot
     from wigwag.ros.bag.writer import BagRecorder
     from wigwag.ros.guard_process import GuardProcess
@@ -1027,9 +1027,9 @@ def spot(
 
     With a frame spotter (train ... --recordings) every gesture it knows, static ones
     included; with a detector of motion (train --spotting-window), the dynamic ones."""
-    from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
     from wigwag.recognizers.sequence import load_sequence_model
-    from wigwag.recognizers.spotting import GestureSpotter
+    from wigwag.recognizers.spotting.detector import GestureSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter, is_frame_spotter
 
     frames = read_recording(recording)
     model = Path(resolve_model(model))
@@ -1561,7 +1561,7 @@ def _train_spotter(
 
 def _frame_spotter(defaults: dict[str, Any], options: Path | None) -> FrameSpotter:
     """A frame spotter of ``defaults`` overridden by an options file; errors name the file."""
-    from wigwag.recognizers.frame_spotting import FrameSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter
 
     chosen = defaults | (
         {} if options is None else load_options(options, FrameSpotter, name="frame spotter options")
@@ -1707,10 +1707,10 @@ def eval_(
     from wigwag.learn.sequence_training import evaluate_sequences, is_sequence_dataset
     from wigwag.learn.sequences import read_sequence_dataset
     from wigwag.learn.training import evaluate_model, hand_examples, split_labels, split_rows
-    from wigwag.recognizers.frame_spotting import is_frame_spotter
     from wigwag.recognizers.hands import HandGestureRecognizer
     from wigwag.recognizers.oriented_hand import OrientedHandClassifier
     from wigwag.recognizers.sequence import load_sequence_model
+    from wigwag.recognizers.spotting.frames import is_frame_spotter
     from wigwag.ros.bag import is_bag, read_session, score_session
     from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder, read_body_poses
 
@@ -1798,7 +1798,7 @@ def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
     """Score a frame spotter on recordings by the SFINGE3D rule: all, static and dynamic."""
     from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_recordings
     from wigwag.learn.spotting import score_recordings
-    from wigwag.recognizers.frame_spotting import FrameSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter
 
     spotter = FrameSpotter.load(model)
     recordings = read_sfinge3d_recordings(data)

@@ -264,7 +264,7 @@ MODEL_FORMATS.register(
 )
 MODEL_FORMATS.register(
     "wigwag.frame_spotter/1",
-    ModelFormat("frame spotter", "wigwag.recognizers.frame_spotting:FrameSpotter.load"),
+    ModelFormat("frame spotter", "wigwag.recognizers.spotting.frames:FrameSpotter.load"),
 )
 for _tag in ("hmm", "fused_hmm", "dtw", "mlp", "lstm", "minirocket", "ensemble"):
     MODEL_FORMATS.register(f"wigwag.sequence.{_tag}/1", _SEQUENCE)

@@ -11,7 +11,7 @@ import pytest
 from wigwag.learn.shipped import fingertip_paths, traffic
 from wigwag.learn.shipped.recipe import FIGURE_KINDS, Figure
 from wigwag.models import resolve_model
-from wigwag.recognizers.frame_spotting import FrameSpotter
+from wigwag.recognizers.spotting.frames import FrameSpotter
 
 pytestmark = pytest.mark.realdata
 

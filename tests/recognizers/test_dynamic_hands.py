@@ -26,10 +26,10 @@ from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
-from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import create_sequence_recognizer, load_sequence_model
-from wigwag.recognizers.spotting import Detection, match_detections
+from wigwag.recognizers.spotting.detector import Detection, match_detections
+from wigwag.recognizers.spotting.frames import FrameSpotter
 from wigwag.robots import create_robot
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources.openpose import OpenPoseSource

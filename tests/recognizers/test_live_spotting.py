@@ -29,7 +29,7 @@ from wigwag.learn.spotting import held_apart_recordings
 from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
-from wigwag.recognizers.frame_spotting import FrameSpotter
+from wigwag.recognizers.spotting.frames import FrameSpotter
 from wigwag.robots import create_robot
 from wigwag.sources.openpose import OpenPoseSource
 from wigwag.tracking import OperatorTracker

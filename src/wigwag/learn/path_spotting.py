@@ -3,7 +3,7 @@ non-gesture motion.
 
 A live hand does not rest between gestures: it drifts, reaches, scratches, turns back. A
 spotter trained on gestures separated by a still fingertip fires on all of that. The
-:class:`~wigwag.recognizers.frame_spotting.FrameSpotter` of the live pipeline (features
+:class:`~wigwag.recognizers.spotting.frames.FrameSpotter` of the live pipeline (features
 ``path``) is therefore trained on streams in which point-history gestures (Kazuhito00's
 ``point_history.csv``: 16 frames of the index fingertip, image-normalised, relative to the
 first point) alternate with stretches of a real hand's non-gesture motion.

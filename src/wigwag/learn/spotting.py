@@ -1,6 +1,6 @@
 """Training data and scores for spotting gestures in streams.
 
-Two kinds of spotter learn here. :class:`~wigwag.recognizers.spotting.GestureSpotter`'s
+Two kinds of spotter learn here. :class:`~wigwag.recognizers.spotting.detector.GestureSpotter`'s
 detector asks, every few frames, whether the last ``window`` frames show a gesture or a
 still hand; a model trained on whole, isolated gestures has never seen a window that holds
 the end of a gesture and the start of a pause, so :func:`spotting_dataset` builds what it
@@ -9,7 +9,7 @@ gesture's last frame plus sensor-like jitter), cut into windows labelled by the 
 they mostly hold, or ``static``.
 
 Real recordings have no still pauses: the hand wanders between gestures. The
-:class:`~wigwag.recognizers.frame_spotting.FrameSpotter` learns from them directly,
+:class:`~wigwag.recognizers.spotting.frames.FrameSpotter` learns from them directly,
 a label per frame (:func:`spotter_training_streams`), and is scored on recordings held
 apart by the SFINGE3D rule (:func:`score_recordings`).
 """
@@ -23,7 +23,7 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.learn.sequences import LabelledRecording, SequenceDataset
-from wigwag.recognizers.spotting import Detection, match_detections
+from wigwag.recognizers.spotting.detector import Detection, match_detections
 
 __all__ = [
     "held_apart_recordings",
@@ -130,7 +130,7 @@ def spotting_dataset(
 def spotter_training_streams(
     dictionary: SequenceDataset | None, recordings: Sequence[LabelledRecording], *, none_label: str = "none"
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """A :class:`~wigwag.recognizers.frame_spotting.FrameSpotter`'s training data: the
+    """A :class:`~wigwag.recognizers.spotting.frames.FrameSpotter`'s training data: the
     recordings with a label per frame (their gestures, ``none_label`` between them), and
     every isolated gesture of ``dictionary`` as a stream all of whose frames carry its name.
 

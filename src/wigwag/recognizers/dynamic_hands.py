@@ -5,7 +5,7 @@ dynamic one on the recent history of its fingertips, and "the recognition of the
 hand gestures, except for *static*, is prioritized over static ones", because "users have
 to perform an action to activate them" whereas the static recognizer "will always return a
 possible prediction". :class:`DynamicHandRecognizer` does that with a
-:class:`~wigwag.recognizers.spotting.GestureSpotter` over the fingertips of one hand:
+:class:`~wigwag.recognizers.spotting.detector.GestureSpotter` over the fingertips of one hand:
 
 - it follows one hand (see :meth:`DynamicHandRecognizer.follow`) and gives the spotter
   that hand's fingertips each frame, as image-normalised x, y (width and height scaled to
@@ -21,7 +21,7 @@ possible prediction". :class:`DynamicHandRecognizer` does that with a
   lets the static answer through only while the dynamic recognizer says *static*;
 - otherwise the static recognizer's gestures pass unchanged.
 
-The dynamic model may instead be a :class:`~wigwag.recognizers.frame_spotting.FrameSpotter`
+The dynamic model may instead be a :class:`~wigwag.recognizers.spotting.frames.FrameSpotter`
 over fingertip paths (features ``path``, ``wigwag train point_history.csv --recordings
 Sequences_dev``): it names every frame a gesture or ``none`` from the path around it, so
 a hand that moves without meaning a gesture fires nothing, where the motion-or-stillness
@@ -46,9 +46,9 @@ from wigwag.errors import ConfigError
 from wigwag.features.sequence import history_features
 from wigwag.models import resolve_model
 from wigwag.recognizers.base import Recognizer
-from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
 from wigwag.recognizers.hands import HandGestureRecognizer
-from wigwag.recognizers.spotting import Detection, GestureSpotter
+from wigwag.recognizers.spotting.detector import Detection, GestureSpotter
+from wigwag.recognizers.spotting.frames import FrameSpotter, is_frame_spotter
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
 
@@ -174,7 +174,7 @@ class DynamicHandRecognizer:
     ``detector`` is a spotting detector (a sequence model with a still class, e.g. ``wigwag
     train point_history.csv --spotting-window 16``) and ``labeller`` optionally names whole
     performances (default: the detector). Or ``detector`` is a
-    :class:`~wigwag.recognizers.frame_spotting.FrameSpotter` with ``path`` features (no
+    :class:`~wigwag.recognizers.spotting.frames.FrameSpotter` with ``path`` features (no
     labeller: it names the frames itself); then the options from ``windows`` to
     ``still_floor`` do not apply, and a performance closes ``detector.latency`` frames after
     its last frame. ``fingertips`` are the landmarks the models were
@@ -195,7 +195,7 @@ class DynamicHandRecognizer:
     reverse: Kazuhito00's app flips the camera image, so its "Clockwise" is clockwise in
     the flipped image.
 
-    The remaining options go to the :class:`~wigwag.recognizers.spotting.GestureSpotter`,
+    The remaining options go to the :class:`~wigwag.recognizers.spotting.detector.GestureSpotter`,
     but for two. ``still_floor`` is the least still-hand speed (image fraction per frame)
     the spotter's still level may take: a fingertip tracked in whole pixels gives a median
     still speed of 0, and then any jitter holds a performance open. ``min_checks`` is 2, not

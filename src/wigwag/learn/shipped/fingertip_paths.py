@@ -1,7 +1,7 @@
 """The shipped ``--dynamic fingertip_paths``: Kazuhito00's four fingertip gestures, spotted
 on a hand that also moves without meaning them.
 
-A :class:`~wigwag.recognizers.frame_spotting.FrameSpotter` over index-fingertip paths (as
+A :class:`~wigwag.recognizers.spotting.frames.FrameSpotter` over index-fingertip paths (as
 ``wigwag train point_history.csv --recordings ... --still-label Stop`` builds), trained on
 ``hand_landmarks/kazuhito/point_history.csv`` (Apache-2.0) alone. What it must not fire
 on, non-gesture motion, is generated (:func:`synthetic_motion`): the only real recordings
@@ -37,8 +37,8 @@ from wigwag.learn.sequences import (
 from wigwag.learn.shipped.recipe import KAZUHITO_POINT_HISTORY, Figure, Recipe
 from wigwag.learn.splits import blocked_split
 from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
-from wigwag.recognizers.frame_spotting import FrameSpotter
-from wigwag.recognizers.spotting import Detection
+from wigwag.recognizers.spotting.detector import Detection
+from wigwag.recognizers.spotting.frames import FrameSpotter
 
 __all__ = [
     "RECIPE",

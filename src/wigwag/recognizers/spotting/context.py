@@ -1,6 +1,6 @@
 """What happens around each frame of a stream: per-frame features for spotting gestures.
 
-A frame-wise spotter (:class:`wigwag.recognizers.frame_spotting.FrameSpotter`) names every
+A frame-wise spotter (:class:`wigwag.recognizers.spotting.frames.FrameSpotter`) names every
 frame of a continuous recording: one of the gestures, or ``none`` (the hand moving or
 resting without meaning anything). One frame says little about a motion, so each frame's
 features describe a window centred on it, ``half_width`` frames either side, sampled every

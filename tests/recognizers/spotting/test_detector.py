@@ -13,7 +13,7 @@ from wigwag.cli import eval_, spot, train
 from wigwag.learn.sequences import SequenceDataset
 from wigwag.learn.spotting import pause_stream, spotting_windows
 from wigwag.recognizers.sequence import create_sequence_recognizer
-from wigwag.recognizers.spotting import Detection, GestureSpotter, match_detections
+from wigwag.recognizers.spotting.detector import Detection, GestureSpotter, match_detections
 
 
 def _gesture(kind: str, rng: np.random.Generator, length: int = 40) -> np.ndarray:

@@ -9,11 +9,11 @@ import pytest
 
 from wigwag.cli import train
 from wigwag.errors import ConfigError, SourceError
-from wigwag.features.context import context_width, leap_context_features, path_context_features
 from wigwag.learn.sequences import read_sfinge3d_recordings
 from wigwag.learn.spotting import held_apart_recordings, score_recordings
-from wigwag.recognizers.frame_spotting import FrameSpotter, _Performances, is_frame_spotter
-from wigwag.recognizers.spotting import Detection
+from wigwag.recognizers.spotting.context import context_width, leap_context_features, path_context_features
+from wigwag.recognizers.spotting.detector import Detection
+from wigwag.recognizers.spotting.frames import FrameSpotter, _Performances, is_frame_spotter
 
 RNG = np.random.default_rng(7)
 

@@ -4,7 +4,7 @@ A real recording is not gestures separated by still pauses: the hand wanders bet
 gestures, gestures flow into each other, and a static gesture (one, two, OK) is a shape
 held for a moment, not an absence of motion. :class:`FrameSpotter` therefore does not ask
 "motion or stillness?". It names every frame: one of the gestures, or ``none`` (anything
-else the hand does), from the frame's context (see :mod:`wigwag.features.context`), with a
+else the hand does), from the frame's context (see :mod:`wigwag.recognizers.spotting.context`), with a
 small MLP trained on frames of real recordings (their ground truth says which frames are
 gestures; all others are ``none``) and of isolated gesture examples. Then:
 
@@ -35,7 +35,6 @@ import numpy as np
 
 from wigwag import progress
 from wigwag.errors import ConfigError
-from wigwag.features.context import CONTEXT_FEATURES, context_width
 from wigwag.modelfile import (
     model_format,
     open_model_file,
@@ -46,7 +45,8 @@ from wigwag.modelfile import (
     write_model_file,
 )
 from wigwag.recognizers.mlp import fit_mlp
-from wigwag.recognizers.spotting import Detection
+from wigwag.recognizers.spotting.context import CONTEXT_FEATURES, context_width
+from wigwag.recognizers.spotting.detector import Detection
 from wigwag.types import NOTHING
 
 __all__ = ["FORMAT", "FrameSpotter", "is_frame_spotter"]
@@ -107,7 +107,7 @@ class FrameSpotter:
 
     ``__init__`` only stores options; ``fit`` learns ``classes_`` (the gestures and
     ``none_label``) and the network. ``features`` is a kind of
-    :data:`~wigwag.features.context.CONTEXT_FEATURES` with ``half_width`` and ``step``;
+    :data:`~wigwag.recognizers.spotting.context.CONTEXT_FEATURES` with ``half_width`` and ``step``;
     ``hidden``, ``alpha`` and ``n_models`` shape the MLP ensemble; ``every`` trains on every
     n-th frame (neighbouring frames are near-copies); ``smooth``, ``threshold``,
     ``min_frames`` and ``merge_gap`` are the steps of the module's description.
@@ -351,7 +351,7 @@ class FrameSpotter:
         """Feed one frame (D,); returns a performance when one has just ended.
 
         Frame numbers in detections count from the first frame since :meth:`reset`;
-        ``index`` is accepted for :class:`~wigwag.recognizers.spotting.GestureSpotter`'s
+        ``index`` is accepted for :class:`~wigwag.recognizers.spotting.detector.GestureSpotter`'s
         signature and not used.
         """
         row = np.asarray(frame, dtype=float).reshape(-1)
