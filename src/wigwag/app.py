@@ -109,7 +109,7 @@ def teleop_choice(name_or_path: str | Path | None, *, gestures: str | Path) -> s
     if name_or_path is not None:
         return name_or_path
     name = Path(str(gestures)).stem if str(gestures).endswith(".npz") else str(gestures)
-    return name if name in shipped_configs("teleop") else "default"
+    return name if name in shipped_configs("teleop", aliases=True) else "default"
 
 
 def load_teleop(name_or_path: str | Path | None, *, gestures: str | Path) -> TeleopProfile:
@@ -943,7 +943,8 @@ def shipped_named(name: str) -> list[tuple[str, Path]]:
             raise ConfigError(
                 f"unknown configuration kind {asked!r} ({hint}known configuration kinds: {', '.join(every)})"
             )
-    return [(k, shipped_configs(k)[bare]) for k in kinds if bare in shipped_configs(k)]
+    found = {k: shipped_configs(k, aliases=True) for k in kinds}
+    return [(k, found[k][bare]) for k in kinds if bare in found[k]]
 
 
 def robot_options_schema(robot: str) -> dict[str, Any]:
@@ -1091,7 +1092,7 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
 
         # Anything else answers as a sequence model would (or fails naming the file).
         return [str(c) for c in load_sequence_model(Path(name_or_path)).classes_]
-    is_code_table = name_or_path in shipped_configs("finger_codes") or (
+    is_code_table = name_or_path in shipped_configs("finger_codes", aliases=True) or (
         Path(name_or_path).is_file() and _config_kind(Path(name_or_path)) == "finger_codes"
     )
     if is_code_table:

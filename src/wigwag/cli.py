@@ -52,7 +52,7 @@ from wigwag.app import (
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
 from wigwag.cli_stderr import native_chatter_filtered
-from wigwag.config import load_options, shipped_configs
+from wigwag.config import load_options, shipped_aliases, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
 from wigwag.models import (
@@ -515,7 +515,9 @@ def list_(
             cards = {name: model_card(path) for name, path in shipped_models().items()}
             names = [f"{name} ({card.get('use', '').split(' ')[0]})" for name, card in cards.items()]
         else:
-            names = list(shipped_configs(listed.replace("-", "_")))
+            folder = listed.replace("-", "_")
+            also = {new: f" (also: {', '.join(old)})" for new, old in shipped_aliases(folder).items()}
+            names = [name + also.get(name, "") for name in shipped_configs(folder)]
         table.add_row(listed, ", ".join(names))
     console.print(table)
     if kind in (None, "models"):

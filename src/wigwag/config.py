@@ -49,6 +49,7 @@ __all__ = [
     "positive_option",
     "read_config_text",
     "resolve_config",
+    "shipped_aliases",
     "shipped_configs",
 ]
 
@@ -515,15 +516,37 @@ def given_options(validated: BaseModel) -> dict[str, Any]:
     return given | dict(validated.model_extra or {})
 
 
-def shipped_configs(kind: str) -> dict[str, Path]:
-    """Shipped configurations of one kind (``gestures``, ``teleop``), by name."""
+#: Former names of shipped configurations, still accepted wherever a shipped name is
+#: (``--hands seed002``, ``wigwag check seed002``, ``show``, pipeline configs): kind → {old: new}.
+#: The finger-code tables were named after the published system they come from (seed 002,
+#: see docs/seeds.md); their names now say what they hold.
+SHIPPED_ALIASES: dict[str, dict[str, str]] = {
+    "finger_codes": {"seed002": "finger_bits", "seed002_literal": "finger_bits_literal"},
+    "teleop": {"seed002": "finger_bits", "seed002_literal": "finger_bits_literal"},
+}
+
+
+def shipped_configs(kind: str, *, aliases: bool = False) -> dict[str, Path]:
+    """Shipped configurations of one kind (``gestures``, ``teleop``), by name; with
+    ``aliases`` their former names (:data:`SHIPPED_ALIASES`) too, after the current ones."""
     folder = resources.files("wigwag") / "configs" / kind
     found: dict[str, Path] = {}
     for entry in folder.iterdir():
         name = entry.name
         if name.endswith((".yaml", ".yml", ".json")):
             found[name.rsplit(".", 1)[0]] = Path(str(entry))
-    return dict(sorted(found.items()))
+    found = dict(sorted(found.items()))
+    if aliases:
+        found |= {old: found[new] for old, new in SHIPPED_ALIASES.get(kind, {}).items() if new in found}
+    return found
+
+
+def shipped_aliases(kind: str) -> dict[str, list[str]]:
+    """The former names of each shipped configuration of ``kind`` that has one."""
+    former: dict[str, list[str]] = {}
+    for old, new in SHIPPED_ALIASES.get(kind, {}).items():
+        former.setdefault(new, []).append(old)
+    return former
 
 
 def resolve_config(kind: str, name_or_path: str | Path) -> Path:
@@ -531,16 +554,17 @@ def resolve_config(kind: str, name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.suffix and path.exists():
         return path
-    shipped = shipped_configs(kind)
+    shipped = shipped_configs(kind, aliases=True)
     if str(name_or_path) in shipped:
         return shipped[str(name_or_path)]
     if path.exists():
         return path
-    close = difflib.get_close_matches(str(name_or_path), list(shipped), n=1)
+    current = list(shipped_configs(kind))
+    close = difflib.get_close_matches(str(name_or_path), current, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
     raise ConfigError(
         f"No {kind} configuration {str(name_or_path)!r}{hint}: not a file, and not one of the shipped "
-        f"{kind} sets: {', '.join(shipped) or 'none'}"
+        f"{kind} sets: {', '.join(current) or 'none'}"
     )
 
 
