@@ -95,6 +95,7 @@ nav:
       - Compiled kernels: performance_compiled.md
       - Start-up and memory: performance_startup.md
   - Known limits: limits.md
+  - The five published systems: seeds.md
   - Reference:
       - Commands: cli.md
       - From Python: python.md
