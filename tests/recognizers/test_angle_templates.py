@@ -203,7 +203,7 @@ def test_one_frame_takes_the_scalar_path_with_the_numpy_answers() -> None:
         for frame in (row, row[None], row.tolist()):  # (4,), (1, 4), a list
             names, scores = templates.decision(frame)  # type: ignore[arg-type]
             assert names.tolist() == [name] and scores.tolist() == [score]
-        assert templates.decide_row(row.tolist()) == (name, score)
+        assert templates.decision_of_row(row.tolist()) == (name, score)
     assert reference[0].tolist()[2] == NOTHING
 
 

@@ -175,14 +175,14 @@ class AngleTemplates:
         return self._reference_decision(x)
 
     def _scalar_decision(self, rows: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`decide_row` row by row, as the arrays of :meth:`decision`."""
-        answers = [self.decide_row(row) for row in rows]
+        """:meth:`decision_of_row` row by row, as the arrays of :meth:`decision`."""
+        answers = [self.decision_of_row(row) for row in rows]
         return (
             np.array([name for name, _ in answers], dtype=object),
             np.array([score for _, score in answers], dtype=np.float64),
         )
 
-    def decide_row(self, row: list[float]) -> tuple[str, float]:
+    def decision_of_row(self, row: list[float]) -> tuple[str, float]:
         """Name and score for one row of four angles as Python floats (a live frame's), the
         rule over Python floats: the kernel's loop, without numba or a numpy call.
 

@@ -60,7 +60,7 @@ class ArmPoseRecognizer:
         if isinstance(self.model, AngleTemplates) and self.model.convention == "image":
             # A live frame's path: Python floats from the joints to the answer.
             row = image_arm_angle_row(operator)
-            name, score = self.model.decide_row(row)
+            name, score = self.model.decision_of_row(row)
             payload = {"angles": dict(zip(ARM_ANGLE_NAMES, row, strict=True))}
             return [Gesture(name=name, score=score, t=t, recognizer=self.name, payload=payload)]
         if isinstance(self.model, AngleTemplates):

@@ -44,6 +44,16 @@ class Classifier(Protocol):
     - ``predict_proba(X, ...)``, where the recognizer has probabilities: (N, len(classes_))
       for trained models (whose ``classes_`` then includes their none labels).
 
+    One vocabulary for answers, scikit-learn's where it has a word:
+
+    - ``decision(X, ...)``: wigwag's answer per row, ``(names, scores)`` as above;
+    - ``decision_function(X, ...)``: scikit-learn's meaning, raw scores per class
+      (N, len(classes_)) before any open-set rule (a model with a linear read-out has one);
+    - ``decision_from_proba(proba, ...)``: the trained models' step from probabilities
+      (``predict_proba``'s) to ``decision``'s answer, through :func:`open_set_decision`;
+    - ``decision_of_row(row)``: ``decision`` of one row given as Python floats (a live
+      frame's), where the batch form's numpy calls would cost more than the arithmetic.
+
     ``X`` is what the recognizer classifies, in rows: arm angles (N, 4) for angle
     templates, hand landmarks (N, 21, D) for hand classifiers, stacked frames plus
     ``lengths`` for sequence models, a recording (T, D) for the frame spotter (one row per

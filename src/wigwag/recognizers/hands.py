@@ -160,7 +160,7 @@ class HandGestureRecognizer:
             shape if shape is not None and tuple(model.features) == ("shape",) else model.transform(points)
         )
         proba = model.proba_from_features(features)
-        names, scores = model.decide(proba, features)
+        names, scores = model.decision_from_proba(proba, features)
         classes = model.classes_.tolist()
         results = []
         for name, score, row in zip(names.tolist(), scores.tolist(), proba.tolist(), strict=True):

@@ -246,7 +246,7 @@ class OrientedHandClassifier:
     ``transform`` gives the base model's features followed by three columns per split (the
     finger vector dx, dy in the units of the points, left hands mirrored when the base
     model mirrors them, and whether it may be named), one per rule (fired or not) and the
-    finger code; ``proba_from_features`` and ``decide`` take those rows, so the live hand
+    finger code; ``proba_from_features`` and ``decision_from_proba`` take those rows, so the live hand
     stage computes them once per hand. ``codes``, when given, holds the finger codes (angle
     rule) each base class may be answered with: a class answered with another code is none
     (a rule's shape excepted).
@@ -373,7 +373,9 @@ class OrientedHandClassifier:
         """Class probabilities (N, len(classes_)); rows with missing landmarks are all zero."""
         return self.proba_from_features(self.transform(points, handedness))
 
-    def decide(self, proba: np.ndarray, features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def decision_from_proba(
+        self, proba: np.ndarray, features: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Names and top probabilities, with the base model's open-set rule (its novelty
         check measured on the shape of the split class)."""
         novel = None
@@ -399,7 +401,7 @@ class OrientedHandClassifier:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown, unsure or sideways poses) and the top probability."""
         features = self.transform(points, handedness)
-        return self.decide(self.proba_from_features(features), features)
+        return self.decision_from_proba(self.proba_from_features(features), features)
 
     def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
         return self.decision(points, handedness)[0]

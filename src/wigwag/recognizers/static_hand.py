@@ -357,9 +357,11 @@ class StaticHandClassifier:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unknown or unsure poses) and the top probability."""
         features = self.transform(points, handedness)
-        return self.decide(self.proba_from_features(features), features)
+        return self.decision_from_proba(self.proba_from_features(features), features)
 
-    def decide(self, proba: np.ndarray, features: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def decision_from_proba(
+        self, proba: np.ndarray, features: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Names and top probabilities from class probabilities, with the open-set rule.
 
         With ``features`` (the rows the probabilities came from) and a novelty check, a

@@ -158,13 +158,13 @@ class SequenceClassifier(ABC):
             )
         return self._proba(sequences)
 
-    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def decision_from_proba(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and top probabilities from class probabilities, with the open-set rule."""
         return open_set_decision(proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels)
 
     def decision(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
-        return self.decide(self.predict_proba(X, lengths))
+        return self.decision_from_proba(self.predict_proba(X, lengths))
 
     def predict(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
         return self.decision(X, lengths)[0]
