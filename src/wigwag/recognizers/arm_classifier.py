@@ -58,9 +58,6 @@ class ArmPoseClassifier(StaticHandClassifier):
         if self.angles not in ANGLE_CONVENTIONS:
             raise ConfigError(f"angles must be one of {', '.join(ANGLE_CONVENTIONS)}, got {self.angles!r}")
 
-    def _options(self) -> dict[str, Any]:
-        return {**super()._options(), "angles": self.angles}
-
     def _features(self, points: np.ndarray, handedness: Sequence[str | None] | None) -> np.ndarray:
         return arm_feature_vector(points[..., :2], list(self.features))
 

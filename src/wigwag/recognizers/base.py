@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 from collections.abc import Callable, Collection, Sequence
 from typing import Any, Protocol, runtime_checkable
@@ -10,7 +12,7 @@ import numpy as np
 
 from wigwag.types import NOTHING, Gesture, Skeleton
 
-__all__ = ["Classifier", "Recognizer", "open_set_decision", "open_set_truth"]
+__all__ = ["Classifier", "ConstructorOptions", "Recognizer", "open_set_decision", "open_set_truth"]
 
 
 class Recognizer(Protocol):
@@ -67,6 +69,37 @@ class Classifier(Protocol):
     def predict(self, X: Any, /, *args: Any, **kwargs: Any) -> np.ndarray: ...
 
     def decision(self, X: Any, /, *args: Any, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class ConstructorOptions:
+    """Gives a trained model ``_options()``: its constructor's keywords and their values,
+    which its model file saves so that ``cls(**options)`` rebuilds it.
+
+    The keywords are read from the ``__init__`` signatures (scikit-learn's ``get_params``
+    rule: ``__init__`` stores each keyword under its own name), base classes' first, each
+    once, in signature order: the order of the keys a saved file holds. Tuples are saved as
+    lists (JSON's arrays). A ``**kwargs`` is not saved: a class that keeps such keywords
+    adds them in its own ``_options``.
+    """
+
+    def _options(self) -> dict[str, Any]:
+        values = {name: getattr(self, name) for name in _constructor_keywords(type(self))}
+        return {name: list(value) if isinstance(value, tuple) else value for name, value in values.items()}
+
+
+@functools.cache
+def _constructor_keywords(cls: type) -> tuple[str, ...]:
+    """The named parameters of every ``__init__`` along ``cls``'s MRO, base classes' first."""
+    named = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    names: list[str] = []
+    for klass in reversed(cls.__mro__[:-1]):  # not object's
+        init = klass.__dict__.get("__init__")
+        if init is None:
+            continue
+        for parameter in list(inspect.signature(init).parameters.values())[1:]:
+            if parameter.kind in named and parameter.name not in names:
+                names.append(parameter.name)
+    return tuple(names)
 
 
 def open_set_decision(

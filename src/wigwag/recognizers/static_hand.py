@@ -35,7 +35,7 @@ from wigwag.modelfile import (
     require_seed,
     write_model_file,
 )
-from wigwag.recognizers.base import open_set_decision, open_set_truth
+from wigwag.recognizers.base import ConstructorOptions, open_set_decision, open_set_truth
 from wigwag.recognizers.mlp import fit_mlp
 
 __all__ = ["DEFAULT_NOVELTY", "RECOGNIZERS", "StaticHandClassifier"]
@@ -59,7 +59,7 @@ _MAX_MEMBERS = 1_000
 DEFAULT_NOVELTY = 0.9
 
 
-class StaticHandClassifier:
+class StaticHandClassifier(ConstructorOptions):
     """Hand pose → gesture name, with a probability and the answer ``nothing``.
 
     ``__init__`` only stores options; ``fit`` learns ``classes_`` and the weights.
@@ -386,25 +386,6 @@ class StaticHandClassifier:
         return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
 
     # -- persistence ------------------------------------------------------------------------
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "recognizer": self.recognizer,
-            "features": list(self.features),
-            "hidden": list(self.hidden),
-            "alpha": self.alpha,
-            "n_models": self.n_models,
-            "noise": self.noise,
-            "copies": self.copies,
-            "early_stopping": self.early_stopping,
-            "max_iter": self.max_iter,
-            "undersample": self.undersample,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "mirror_left": self.mirror_left,
-            "random_state": self.random_state,
-            "novelty": self.novelty,
-        }
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""

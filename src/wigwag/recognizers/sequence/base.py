@@ -17,7 +17,7 @@ import numpy as np
 from wigwag import modelfile
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays, require_int, require_names, require_number
-from wigwag.recognizers.base import open_set_decision, open_set_truth
+from wigwag.recognizers.base import ConstructorOptions, open_set_decision, open_set_truth
 
 if TYPE_CHECKING:
     from typing import Self
@@ -79,7 +79,7 @@ def read_model_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndar
     return modelfile.read_model_file(path, what="sequence model")
 
 
-class SequenceClassifier(ABC):
+class SequenceClassifier(ConstructorOptions, ABC):
     """A whole sequence → gesture name, with a probability and the answer ``nothing``.
 
     ``__init__`` only stores options; :meth:`validate` checks them (raising ConfigError) and
@@ -101,10 +101,6 @@ class SequenceClassifier(ABC):
     source_: str = ""
 
     # -- subclass hooks -----------------------------------------------------------------------
-
-    @abstractmethod
-    def _options(self) -> dict[str, Any]:
-        """The constructor keywords as JSON values; ``cls(**options)`` rebuilds the model."""
 
     @abstractmethod
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:

@@ -239,17 +239,6 @@ class DTWNearestNeighbor(SequenceClassifier):
                 f"dtw: parallel must be one of {', '.join(PARALLEL_CHOICES)}, got {self.parallel!r}"
             )
 
-    def _options(self) -> dict[str, Any]:
-        return {
-            "k": self.k,
-            "window": self.window,
-            "dependent": self.dependent,
-            "normalize": self.normalize,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "parallel": self.parallel,
-        }
-
     def _prepared(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
         if self.normalize == "zscore":
             return [_zscore(s) for s in sequences]

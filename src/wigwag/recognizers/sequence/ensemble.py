@@ -71,9 +71,6 @@ class EnsembleClassifier(SequenceClassifier):
             except ConfigError as err:
                 raise ConfigError(f"ensemble: member {i + 1}: {err}") from err
 
-    def _options(self) -> dict[str, Any]:
-        return {"members": self.members, "threshold": self.threshold, "none_labels": list(self.none_labels)}
-
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
         X, lengths = stack_sequences(sequences)
         self.members_ = [

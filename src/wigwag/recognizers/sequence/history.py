@@ -76,12 +76,12 @@ class HistoryMLP(SequenceClassifier):
         self,
         *,
         frames: int = 16,
+        rescale: bool = True,
         hidden: Sequence[int] = (64, 32),
         alpha: float = 1.0,
         early_stopping: bool = False,
         max_iter: int = 500,
         n_models: int = 1,
-        rescale: bool = True,
         threshold: float = 0.0,
         none_labels: Sequence[str] = ("none", "static"),
         random_state: int = 0,
@@ -108,20 +108,6 @@ class HistoryMLP(SequenceClassifier):
         require_number(self.alpha, "mlp: alpha", low=0.0)
         require_bool(self.early_stopping, "mlp: early_stopping")
         require_seed(self.random_state, "mlp: random_state")
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "frames": self.frames,
-            "rescale": self.rescale,
-            "hidden": list(self.hidden),
-            "alpha": self.alpha,
-            "early_stopping": self.early_stopping,
-            "max_iter": self.max_iter,
-            "n_models": self.n_models,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "random_state": self.random_state,
-        }
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
         from sklearn.exceptions import ConvergenceWarning
@@ -233,17 +219,6 @@ class HistoryLSTM(SequenceClassifier):
         if require_number(self.lr, "lstm: lr") <= 0:
             raise ConfigError("lstm: need lr > 0")
         require_seed(self.random_state, "lstm: random_state")
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "frames": self.frames,
-            "hidden": self.hidden,
-            "epochs": self.epochs,
-            "lr": self.lr,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "random_state": self.random_state,
-        }
 
     def _network(self) -> Any:
         import torch

@@ -155,24 +155,6 @@ class HMMSequenceClassifier(SequenceClassifier):
         if self.n_symbols < 2 or self.n_iter < 1 or self.epsilon < 0 or self.emission_floor < 0:
             raise ConfigError("hmm: need n_symbols >= 2, n_iter >= 1, epsilon >= 0 and emission_floor >= 0")
 
-    def _options(self) -> dict[str, Any]:
-        return {
-            "emission": self.emission,
-            "n_states": self.n_states,
-            "resample_to": self.resample_to,
-            "n_symbols": self.n_symbols,
-            "epsilon": self.epsilon,
-            "n_iter": self.n_iter,
-            "tol": self.tol,
-            "covariance_type": self.covariance_type,
-            "min_covar": self.min_covar,
-            "emission_floor": self.emission_floor,
-            "center": self.center,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "random_state": self.random_state,
-        }
-
     # -- observations -------------------------------------------------------------------------
 
     def _discretised(self, sequences: list[np.ndarray]) -> list[np.ndarray]:
@@ -516,12 +498,8 @@ class FusedHMMClassifier(SequenceClassifier):
             raise ConfigError(f"fused_hmm: bad HMM option: {err}") from err
 
     def _options(self) -> dict[str, Any]:
-        return {
-            "feature_sets": self.feature_sets,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            **self.hmm_options,
-        }
+        # The member HMMs' keywords (**hmm_options) are saved beside the fused model's own.
+        return {**super()._options(), **self.hmm_options}
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
         if max(max(cols) for cols in self.feature_sets) >= self.n_features_in_:

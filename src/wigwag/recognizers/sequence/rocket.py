@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
@@ -136,18 +136,6 @@ class MiniRocketClassifier(SequenceClassifier):
         require_seed(self.random_state, "minirocket: random_state")
         if self.random_state is None:
             raise ConfigError("minirocket: random_state must be a whole number, so a model can be rebuilt")
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "frames": self.frames,
-            "n_features": self.n_features,
-            "max_dilations_per_kernel": self.max_dilations_per_kernel,
-            "alphas": list(self.alphas),
-            "n_models": self.n_models,
-            "threshold": self.threshold,
-            "none_labels": list(self.none_labels),
-            "random_state": self.random_state,
-        }
 
     def _series(self, sequences: list[np.ndarray]) -> np.ndarray:
         """(N, D, length): every sequence resampled, channels first."""

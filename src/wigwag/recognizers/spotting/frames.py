@@ -44,6 +44,7 @@ from wigwag.modelfile import (
     require_seed,
     write_model_file,
 )
+from wigwag.recognizers.base import ConstructorOptions
 from wigwag.recognizers.mlp import fit_mlp
 from wigwag.recognizers.spotting.context import CONTEXT_FEATURES, context_width
 from wigwag.recognizers.spotting.detector import Detection
@@ -102,7 +103,7 @@ class _Performances:
         return Detection(self.classes[run.label], run.start, run.end, run.score_sum / run.frames)
 
 
-class FrameSpotter:
+class FrameSpotter(ConstructorOptions):
     """Continuous recording (T, D) → the gestures in it, by naming every frame.
 
     ``__init__`` only stores options; ``fit`` learns ``classes_`` (the gestures and
@@ -406,24 +407,6 @@ class FrameSpotter:
         return found
 
     # -- files -----------------------------------------------------------------------------------
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "features": self.features,
-            "half_width": self.half_width,
-            "step": self.step,
-            "hidden": list(self.hidden),
-            "alpha": self.alpha,
-            "n_models": self.n_models,
-            "every": self.every,
-            "max_iter": self.max_iter,
-            "smooth": self.smooth,
-            "threshold": self.threshold,
-            "min_frames": self.min_frames,
-            "merge_gap": self.merge_gap,
-            "none_label": self.none_label,
-            "random_state": self.random_state,
-        }
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
