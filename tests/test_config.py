@@ -17,7 +17,15 @@ from wigwag.app import (
     teleop_stages,
 )
 from wigwag.cli import check
-from wigwag.config import MAX_CONFIG_BYTES, MAX_CONFIG_VALUES, load_document, resolve_config, shipped_configs
+from wigwag.config import (
+    MAX_CONFIG_BYTES,
+    MAX_CONFIG_VALUES,
+    SHIPPED_ALIASES,
+    load_document,
+    resolve_config,
+    shipped_aliases,
+    shipped_configs,
+)
 from wigwag.control.teleop import TeleopProfile
 from wigwag.errors import ConfigError, MalformedConfigError
 from wigwag.filter import MAX_WINDOW
@@ -104,6 +112,23 @@ def test_shipped_configs_resolve_by_name_and_unknown_names_get_a_hint() -> None:
     assert resolve_config("gestures", "marshalling") == shipped_configs("gestures")["marshalling"]
     with pytest.raises(ConfigError, match="did you mean 'marshalling'"):
         resolve_config("gestures", "marshaling")
+
+
+def test_a_former_shipped_name_resolves_to_the_renamed_file_and_is_listed_only_as_an_alias() -> None:
+    for kind in ("finger_codes", "teleop"):
+        assert resolve_config(kind, "seed002") == shipped_configs(kind)["finger_bits"]
+        assert resolve_config(kind, "seed002_literal") == shipped_configs(kind)["finger_bits_literal"]
+        assert "seed002" not in shipped_configs(kind)
+        assert shipped_configs(kind, aliases=True)["seed002"] == shipped_configs(kind)["finger_bits"]
+        former = {"finger_bits": ["seed002"], "finger_bits_literal": ["seed002_literal"]}
+        assert shipped_aliases(kind) == former
+    assert shipped_aliases("gestures") == {}
+
+
+def test_every_alias_names_a_shipped_file() -> None:
+    for kind, aliases in SHIPPED_ALIASES.items():
+        assert set(aliases.values()) <= set(shipped_configs(kind)), kind
+        assert not set(aliases) & set(shipped_configs(kind)), kind
 
 
 def test_check_validates_every_shipped_file() -> None:

@@ -815,8 +815,8 @@ def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 
 def _as_run_names(path: Path, kind: str) -> str:
-    """A shipped file's name (``check seed002`` is given its path), else the path: run picks
-    the teleop profile by the name (teleop/seed002 for finger_codes/seed002), so check must
+    """A shipped file's name (``check finger_bits`` is given its path), else the path: run picks
+    the teleop profile by the name (teleop/finger_bits for finger_codes/finger_bits), so check must
     build it from the name to check what run builds."""
     shipped = {file.resolve(): name for name, file in shipped_configs(kind).items()}
     return shipped.get(path.resolve(), str(path))

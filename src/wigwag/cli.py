@@ -693,7 +693,7 @@ def explore(
     gif: Annotated[Path | None, typer.Option(help="Write an animation of the run here (.gif).")] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
-    """Seed 003's demo in the simulator: the operator points, the robot explores that way.
+    """Pointing to explore, in the simulator: the operator points, the robot explores that way.
 
     The robot asks, the operator points, the robot explores the frontier that pointing
     picks, until the map has no frontier left."""
@@ -819,8 +819,8 @@ def record(
 ) -> int:
     """Learning mode: capture samples of one gesture and append them to a dataset.
 
-    Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
-    history (the index fingertip over the last --history frames, relative to the first);
+    Static samples are Takahashi's 42 landmark values; dynamic ones are the point history
+    of seed 001 (the index fingertip over the last --history frames, relative to the first);
     arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
     from wigwag.estimators import create_estimator
@@ -1430,7 +1430,7 @@ def _train_arms(
     json_summary: bool,
     novelty: float,
 ) -> int:
-    """Arm gestures from labelled body poses: seed 000 templates (``--out set.yaml``) or a
+    """Arm gestures from labelled body poses: joint-angle templates (``--out set.yaml``) or a
     trained arm classifier with an open set (``--out model.npz``)."""
     from wigwag.features.arm_angles import pose_arm_angles, pose_arm_points
     from wigwag.learn.arms import train_arm_classifier

@@ -158,7 +158,8 @@ class RecognizerSpec(_Section):
         "marshalling", "Arm gestures: a shipped set or model by name (marshalling, traffic), YAML or .npz."
     )
     hands: str | None = _field(
-        None, "Hand gestures instead: a shipped model or code table by name (canned, seed002), YAML or .npz."
+        None,
+        "Hand gestures instead: a shipped model or code table by name (canned, finger_bits), YAML or .npz.",
     )
     dynamic: str | None = _field(
         None, "With --hands: a spotting detector for dynamic gestures, shipped (fingertip_paths) or a .npz."

@@ -8,9 +8,9 @@ own side (see :func:`wigwag.features.hand.pointing_side`). Codes not in the tabl
 hands with a missing landmark, answer "nothing".
 
 Three rules decide open or closed (:func:`wigwag.features.hand.finger_margins`):
-``angles_3d`` (bend angles with MediaPipe's depth; the shipped ``seed002`` table's),
+``angles_3d`` (bend angles with MediaPipe's depth; the shipped ``finger_bits`` table's),
 ``angles`` (the same in the image plane) and ``seed002`` (the seed's own distances; the
-shipped ``seed002_literal`` table's). On real photos and videos by others the seed's rule
+shipped ``finger_bits_literal`` table's). On real photos and videos by others the seed's rule
 reads a thumbs-up's curled index as open and a fist as two fingers (docs/hands.md).
 """
 

@@ -1,4 +1,4 @@
-# Seed 002's finger codes (Kapanzha et al., section 3.3). A code is five digits, one per
+# The five-bit finger codes of Kapanzha et al. (seed 002, section 3.3; docs/seeds.md). A code is five digits, one per
 # finger in the order thumb, index, middle, ring, pinky; 1 is open, 0 closed, so "10000"
 # is a thumb up and "01100" two fingers. Quote every code: YAML reads an unquoted 01000 as
 # a number. Codes not listed (a fist, 00000, among them) answer "nothing".
@@ -6,11 +6,11 @@
 # is open when nearly straight); angles by the same in the image plane; seed002 by the
 # seed's own distances (tip to wrist against the hand width; the thumb by its own rule),
 # which misreads a thumbs-up's curled index as open (11000, scroll) and a fist as 01100:
-# finger_codes/seed002_literal is this table with rule: seed002. Figures: docs/hands.md.
+# finger_codes/finger_bits_literal is this table with rule: seed002. Figures: docs/hands.md.
 # sides: true turns the gesture into <name>_left / <name>_right when the index fingertip
 # is the hand's extreme point sideways; left and right are the operator's own.
 description: >-
-  Seed 002's static hand gestures from open/closed finger codes.
+  Static hand gestures from five open/closed finger bits (Kapanzha et al.'s codes).
 rule: angles_3d
 codes:
   - code: "11111"

@@ -1,12 +1,13 @@
-# Seed 002's finger codes (Kapanzha et al., section 3.3) read by the seed's own rule as
-# written: the table of finger_codes/seed002 with rule: seed002 instead of angles_3d.
+# The five-bit finger codes of Kapanzha et al. (seed 002, section 3.3; docs/seeds.md) read
+# by the paper's own rule as written: the table of finger_codes/finger_bits with
+# rule: seed002 instead of angles_3d.
 # A finger (index..little) is open when its tip is further from the wrist than the hand
 # width (index PIP to little PIP); the thumb when its tip is further from the middle
 # finger's PIP than from its own MCP. On real photos and videos by others this reads a
 # thumbs-up's curled index as open (11000, scroll) and a fist as 01100 (peace); the
 # figures are in docs/hands.md. Codes not listed answer "nothing"; quote every code.
 description: >-
-  Seed 002's static hand gestures from open/closed finger codes, by the seed's own rule.
+  Static hand gestures from five open/closed finger bits, by Kapanzha et al.'s own rule.
 rule: seed002
 codes:
   - code: "11111"

@@ -6,6 +6,6 @@ source:
 estimator:
   mirrored: true
 recognizer:
-  hands: seed002
+  hands: finger_bits
 robot:
   robot: sim

@@ -1,5 +1,5 @@
 description: >-
-  Seed 002's finger codes steer the robot: an open hand stops, a thumbs-up goes, the index
+  The finger bits (finger_codes/finger_bits) steer the robot: an open hand stops, a thumbs-up goes, the index
   finger pointing sideways turns. The other codes (scroll, phone, peace, rock, attention)
   are recognised but move nothing.
 deadman_timeout: 0.5

@@ -1,7 +1,7 @@
-# The teleop profile of finger_codes/seed002_literal: the same as teleop/seed002, which
+# The teleop profile of finger_codes/finger_bits_literal: the same as teleop/finger_bits, which
 # wigwag run picks by the finger-code table's name (tests check the two stay equal).
 description: >-
-  Seed 002's finger codes steer the robot: an open hand stops, a thumbs-up goes, the index
+  The finger bits (finger_codes/finger_bits) steer the robot: an open hand stops, a thumbs-up goes, the index
   finger pointing sideways turns. The other codes (scroll, phone, peace, rock, attention)
   are recognised but move nothing.
 deadman_timeout: 0.5
