@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import inspect
 import math
 from collections.abc import Callable, Collection, Sequence
@@ -87,7 +86,6 @@ class ConstructorOptions:
         return {name: list(value) if isinstance(value, tuple) else value for name, value in values.items()}
 
 
-@functools.cache
 def _constructor_keywords(cls: type) -> tuple[str, ...]:
     """The named parameters of every ``__init__`` along ``cls``'s MRO, base classes' first."""
     named = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
