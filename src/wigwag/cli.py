@@ -52,7 +52,7 @@ from wigwag.app import (
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
 from wigwag.cli_stderr import native_chatter_filtered
-from wigwag.config import load_options, shipped_configs
+from wigwag.config import load_options, shipped_aliases, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
 from wigwag.models import (
@@ -85,8 +85,8 @@ if TYPE_CHECKING:
     from wigwag.learn.metrics import Evaluation
     from wigwag.learn.negatives import NegativeLibrary
     from wigwag.learn.photos import PhotoDataset
-    from wigwag.recognizers.frame_spotting import FrameSpotter
-    from wigwag.recognizers.spotting import Detection
+    from wigwag.recognizers.spotting.detector import Detection
+    from wigwag.recognizers.spotting.frames import FrameSpotter
     from wigwag.robots import Robot
     from wigwag.ros.bag.writer import BagRecorder
     from wigwag.ros.guard_process import GuardProcess
@@ -515,7 +515,9 @@ def list_(
             cards = {name: model_card(path) for name, path in shipped_models().items()}
             names = [f"{name} ({card.get('use', '').split(' ')[0]})" for name, card in cards.items()]
         else:
-            names = list(shipped_configs(listed.replace("-", "_")))
+            folder = listed.replace("-", "_")
+            also = {new: f" (also: {', '.join(old)})" for new, old in shipped_aliases(folder).items()}
+            names = [name + also.get(name, "") for name in shipped_configs(folder)]
         table.add_row(listed, ", ".join(names))
     console.print(table)
     if kind in (None, "models"):
@@ -691,7 +693,7 @@ def explore(
     gif: Annotated[Path | None, typer.Option(help="Write an animation of the run here (.gif).")] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the run as JSON.")] = False,
 ) -> int:
-    """Seed 003's demo in the simulator: the operator points, the robot explores that way.
+    """Pointing to explore, in the simulator: the operator points, the robot explores that way.
 
     The robot asks, the operator points, the robot explores the frontier that pointing
     picks, until the map has no frontier left."""
@@ -817,8 +819,8 @@ def record(
 ) -> int:
     """Learning mode: capture samples of one gesture and append them to a dataset.
 
-    Static samples are Takahashi's 42 landmark values; dynamic ones are seed 001's point
-    history (the index fingertip over the last --history frames, relative to the first);
+    Static samples are Takahashi's 42 landmark values; dynamic ones are the point history
+    of seed 001 (the index fingertip over the last --history frames, relative to the first);
     arm samples are the largest person's BODY_25 keypoints (MediaPipe Pose, converted).
     """
     from wigwag.estimators import create_estimator
@@ -1027,9 +1029,9 @@ def spot(
 
     With a frame spotter (train ... --recordings) every gesture it knows, static ones
     included; with a detector of motion (train --spotting-window), the dynamic ones."""
-    from wigwag.recognizers.frame_spotting import FrameSpotter, is_frame_spotter
     from wigwag.recognizers.sequence import load_sequence_model
-    from wigwag.recognizers.spotting import GestureSpotter
+    from wigwag.recognizers.spotting.detector import GestureSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter, is_frame_spotter
 
     frames = read_recording(recording)
     model = Path(resolve_model(model))
@@ -1428,7 +1430,7 @@ def _train_arms(
     json_summary: bool,
     novelty: float,
 ) -> int:
-    """Arm gestures from labelled body poses: seed 000 templates (``--out set.yaml``) or a
+    """Arm gestures from labelled body poses: joint-angle templates (``--out set.yaml``) or a
     trained arm classifier with an open set (``--out model.npz``)."""
     from wigwag.features.arm_angles import pose_arm_angles, pose_arm_points
     from wigwag.learn.arms import train_arm_classifier
@@ -1561,7 +1563,7 @@ def _train_spotter(
 
 def _frame_spotter(defaults: dict[str, Any], options: Path | None) -> FrameSpotter:
     """A frame spotter of ``defaults`` overridden by an options file; errors name the file."""
-    from wigwag.recognizers.frame_spotting import FrameSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter
 
     chosen = defaults | (
         {} if options is None else load_options(options, FrameSpotter, name="frame spotter options")
@@ -1707,10 +1709,10 @@ def eval_(
     from wigwag.learn.sequence_training import evaluate_sequences, is_sequence_dataset
     from wigwag.learn.sequences import read_sequence_dataset
     from wigwag.learn.training import evaluate_model, hand_examples, split_labels, split_rows
-    from wigwag.recognizers.frame_spotting import is_frame_spotter
     from wigwag.recognizers.hands import HandGestureRecognizer
     from wigwag.recognizers.oriented_hand import OrientedHandClassifier
     from wigwag.recognizers.sequence import load_sequence_model
+    from wigwag.recognizers.spotting.frames import is_frame_spotter
     from wigwag.ros.bag import is_bag, read_session, score_session
     from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder, read_body_poses
 
@@ -1798,7 +1800,7 @@ def _eval_spotter(data: Path, model: Path, as_json: bool) -> int:
     """Score a frame spotter on recordings by the SFINGE3D rule: all, static and dynamic."""
     from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_recordings
     from wigwag.learn.spotting import score_recordings
-    from wigwag.recognizers.frame_spotting import FrameSpotter
+    from wigwag.recognizers.spotting.frames import FrameSpotter
 
     spotter = FrameSpotter.load(model)
     recordings = read_sfinge3d_recordings(data)

@@ -17,7 +17,7 @@ import numpy as np
 from wigwag import modelfile
 from wigwag.errors import ConfigError
 from wigwag.modelfile import ModelArrays, require_int, require_names, require_number
-from wigwag.recognizers.base import open_set_decision, open_set_truth
+from wigwag.recognizers.base import ConstructorOptions, open_set_decision, open_set_truth
 
 if TYPE_CHECKING:
     from typing import Self
@@ -79,7 +79,7 @@ def read_model_file(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndar
     return modelfile.read_model_file(path, what="sequence model")
 
 
-class SequenceClassifier(ABC):
+class SequenceClassifier(ConstructorOptions, ABC):
     """A whole sequence → gesture name, with a probability and the answer ``nothing``.
 
     ``__init__`` only stores options; :meth:`validate` checks them (raising ConfigError) and
@@ -101,10 +101,6 @@ class SequenceClassifier(ABC):
     source_: str = ""
 
     # -- subclass hooks -----------------------------------------------------------------------
-
-    @abstractmethod
-    def _options(self) -> dict[str, Any]:
-        """The constructor keywords as JSON values; ``cls(**options)`` rebuilds the model."""
 
     @abstractmethod
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
@@ -158,13 +154,13 @@ class SequenceClassifier(ABC):
             )
         return self._proba(sequences)
 
-    def decide(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def decision_from_proba(self, proba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Names and top probabilities from class probabilities, with the open-set rule."""
         return open_set_decision(proba, self.classes_, threshold=self.threshold, none_labels=self.none_labels)
 
     def decision(self, X: np.ndarray, lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Names (``nothing`` for unsure or none-labelled sequences) and the top probability."""
-        return self.decide(self.predict_proba(X, lengths))
+        return self.decision_from_proba(self.predict_proba(X, lengths))
 
     def predict(self, X: np.ndarray, lengths: Sequence[int]) -> np.ndarray:
         return self.decision(X, lengths)[0]

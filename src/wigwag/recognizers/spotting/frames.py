@@ -4,7 +4,7 @@ A real recording is not gestures separated by still pauses: the hand wanders bet
 gestures, gestures flow into each other, and a static gesture (one, two, OK) is a shape
 held for a moment, not an absence of motion. :class:`FrameSpotter` therefore does not ask
 "motion or stillness?". It names every frame: one of the gestures, or ``none`` (anything
-else the hand does), from the frame's context (see :mod:`wigwag.features.context`), with a
+else the hand does), from the frame's context (see :mod:`wigwag.recognizers.spotting.context`), with a
 small MLP trained on frames of real recordings (their ground truth says which frames are
 gestures; all others are ``none``) and of isolated gesture examples. Then:
 
@@ -35,7 +35,6 @@ import numpy as np
 
 from wigwag import progress
 from wigwag.errors import ConfigError
-from wigwag.features.context import CONTEXT_FEATURES, context_width
 from wigwag.modelfile import (
     model_format,
     open_model_file,
@@ -45,8 +44,10 @@ from wigwag.modelfile import (
     require_seed,
     write_model_file,
 )
+from wigwag.recognizers.base import ConstructorOptions
 from wigwag.recognizers.mlp import fit_mlp
-from wigwag.recognizers.spotting import Detection
+from wigwag.recognizers.spotting.context import CONTEXT_FEATURES, context_width
+from wigwag.recognizers.spotting.detector import Detection
 from wigwag.types import NOTHING
 
 __all__ = ["FORMAT", "FrameSpotter", "is_frame_spotter"]
@@ -102,12 +103,12 @@ class _Performances:
         return Detection(self.classes[run.label], run.start, run.end, run.score_sum / run.frames)
 
 
-class FrameSpotter:
+class FrameSpotter(ConstructorOptions):
     """Continuous recording (T, D) → the gestures in it, by naming every frame.
 
     ``__init__`` only stores options; ``fit`` learns ``classes_`` (the gestures and
     ``none_label``) and the network. ``features`` is a kind of
-    :data:`~wigwag.features.context.CONTEXT_FEATURES` with ``half_width`` and ``step``;
+    :data:`~wigwag.recognizers.spotting.context.CONTEXT_FEATURES` with ``half_width`` and ``step``;
     ``hidden``, ``alpha`` and ``n_models`` shape the MLP ensemble; ``every`` trains on every
     n-th frame (neighbouring frames are near-copies); ``smooth``, ``threshold``,
     ``min_frames`` and ``merge_gap`` are the steps of the module's description.
@@ -351,7 +352,7 @@ class FrameSpotter:
         """Feed one frame (D,); returns a performance when one has just ended.
 
         Frame numbers in detections count from the first frame since :meth:`reset`;
-        ``index`` is accepted for :class:`~wigwag.recognizers.spotting.GestureSpotter`'s
+        ``index`` is accepted for :class:`~wigwag.recognizers.spotting.detector.GestureSpotter`'s
         signature and not used.
         """
         row = np.asarray(frame, dtype=float).reshape(-1)
@@ -406,24 +407,6 @@ class FrameSpotter:
         return found
 
     # -- files -----------------------------------------------------------------------------------
-
-    def _options(self) -> dict[str, Any]:
-        return {
-            "features": self.features,
-            "half_width": self.half_width,
-            "step": self.step,
-            "hidden": list(self.hidden),
-            "alpha": self.alpha,
-            "n_models": self.n_models,
-            "every": self.every,
-            "max_iter": self.max_iter,
-            "smooth": self.smooth,
-            "threshold": self.threshold,
-            "min_frames": self.min_frames,
-            "merge_gap": self.merge_gap,
-            "none_label": self.none_label,
-            "random_state": self.random_state,
-        }
 
     def save(self, path: str | Path, **extra: Any) -> Path:
         """Write the model to one ``.npz`` (arrays + JSON metadata; no pickle)."""
