@@ -6,7 +6,7 @@ and a 33-point ``geometry_msgs/PoseArray`` (one MediaPipe Pose skeleton, as wigw
 keypoint topic carries it), with reliable keep-last-10 QoS (ROS 2's default). Chains of one
 and two plain relays give the added latency per hop (the difference of their medians: one
 more network leg and one more process); a chain through the guard node
-(``wigwag.ros.guard``) shows what its decisions add to a plain relay. Every figure is the
+(``wigwag.nodes.guard``) shows what its decisions add to a plain relay. Every figure is the
 minimum, median and 95th percentile, in milliseconds, over ``--messages`` round trips after 20
 warm-up ones. DDS stays on loopback (``loopback_config()``) on a random domain (or
 ``ROS_DOMAIN_ID``). Prints JSON.
@@ -45,7 +45,7 @@ KINDS = ("twist", "pose_array_33", "pose_array_33_generic")
 QUICK_MESSAGES = 60
 
 GUARD_CHILD = (
-    "import json, sys; from wigwag.ros.guard import GuardOptions, guard_main; "
+    "import json, sys; from wigwag.nodes.guard import GuardOptions, guard_main; "
     "sys.exit(guard_main(GuardOptions(**json.loads(sys.argv[1]))))"
 )
 

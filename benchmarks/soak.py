@@ -153,7 +153,7 @@ def soak(
     result = SoakResult(frames=frames)
     taps = []
     if record:
-        from wigwag.ros.bag import BagRecorder
+        from wigwag.bags import BagRecorder
 
         taps.append(BagRecorder(work / "soak_bag"))
 

@@ -34,13 +34,13 @@ pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is
 from benchmarks.soak import LoopedSource
 from tests.ros.test_nodes import synthetic_folder
 from wigwag.app import build_pipeline
+from wigwag.bags import read_session
+from wigwag.bags.bagdir import open_bag
 from wigwag.pipeline import StageTimes
 from wigwag.robots.base import RobotState, Trail
 from wigwag.robots.log import LogRobot
 from wigwag.robots.sim import SimRobot
 from wigwag.ros import QosProfile, loopback_config
-from wigwag.ros.bag import read_session
-from wigwag.ros.bagdir import open_bag
 from wigwag.ros.messages import Twist
 from wigwag.ros.transport import DdsTransport
 from wigwag.shutdown import TerminationRequest, signals_deferred, stop_on_signals
@@ -173,9 +173,7 @@ def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subpro
 def _guards(pid: int) -> list[psutil.Process]:
     """The guard processes of run ``pid`` (its other child filters its stderr)."""
     return [
-        child
-        for child in psutil.Process(pid).children()
-        if "wigwag.ros.guard_process" in child.cmdline()
+        child for child in psutil.Process(pid).children() if "wigwag.nodes.guard_process" in child.cmdline()
     ]
 
 

@@ -46,7 +46,7 @@ CHOICES = {
 def unspecified_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A short session recorded without a spec (as older wigwag wrote them): replay starts
     from its own defaults and the flags."""
-    from wigwag.ros.bag import BagRecorder
+    from wigwag.bags import BagRecorder
     from wigwag.sources.synthetic import ScriptStep
 
     bag = tmp_path_factory.mktemp("bag") / "session"
@@ -238,7 +238,7 @@ def test_check_refuses_a_pipeline_spec_naming_a_gesture_set_that_does_not_exist(
 def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) -> None:
     bag = tmp_path / "session"
     spec = PipelineSpec.of(robot="sim", gestures="marshalling", n=8, record=bag)
-    from wigwag.ros.bag import BagRecorder, read_session
+    from wigwag.bags import BagRecorder, read_session
 
     recorder = BagRecorder(bag, spec=spec.model_dump(mode="json"))
     build_pipeline(SyntheticOperator(), spec, taps=[recorder]).run()

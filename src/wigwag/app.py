@@ -50,9 +50,9 @@ from wigwag.viz import contact_sheet
 if TYPE_CHECKING:
     from wigwag.control.automaton import Machine
     from wigwag.control.sequencer import Sequencer
-    from wigwag.ros.foxglove import FoxgloveView
-    from wigwag.ros.guard import GuardOptions
-    from wigwag.ros.guard_process import GuardProcess
+    from wigwag.foxglove import FoxgloveView
+    from wigwag.nodes.guard import GuardOptions
+    from wigwag.nodes.guard_process import GuardProcess
 
 __all__ = [
     "CONFIG_KINDS",
@@ -323,7 +323,7 @@ def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView |
     if not sinks.foxglove:
         return None
     # Imported here: the Foxglove SDK and the ROS messages only for runs that serve a view.
-    from wigwag.ros.foxglove import FoxgloveView
+    from wigwag.foxglove import FoxgloveView
 
     return FoxgloveView(host=sinks.foxglove_host, port=sinks.foxglove_port, name=name)
 
@@ -339,7 +339,7 @@ def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None
     robot = spec.robot
     if robot.robot != "ros2" or not robot.robot_guard:
         return spec, None
-    from wigwag.ros.guard import GuardOptions
+    from wigwag.nodes.guard import GuardOptions
 
     options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
     options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
@@ -363,13 +363,13 @@ def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None
 @contextlib.contextmanager
 def guard_beside(spec: PipelineSpec) -> Iterator[tuple[PipelineSpec, GuardProcess | None]]:
     """The guard :func:`guard_options` asks for, started in its own process for the block
-    (see :mod:`wigwag.ros.guard_process`) and stopped after it, with the spec to build the
+    (see :mod:`wigwag.nodes.guard_process`) and stopped after it, with the spec to build the
     pipeline from; ``(spec, None)`` when there is none."""
     driven, options = guard_options(spec)
     if options is None:
         yield spec, None
         return
-    from wigwag.ros.guard_process import GuardProcess
+    from wigwag.nodes.guard_process import GuardProcess
 
     with GuardProcess(options) as guard:
         yield driven, guard

@@ -80,16 +80,16 @@ from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
 # `wigwag run` do not pay for training, evaluation, spotting, exploration or bag writing
 # (scikit-learn, SciPy, matplotlib, Cyclone DDS): tests/test_imports.py checks it.
 if TYPE_CHECKING:
+    from wigwag.bags.writer import BagRecorder
     from wigwag.learn.arms import ArmScores
     from wigwag.learn.datasets import LandmarkDataset
     from wigwag.learn.metrics import Evaluation
     from wigwag.learn.negatives import NegativeLibrary
     from wigwag.learn.photos import PhotoDataset
+    from wigwag.nodes.guard_process import GuardProcess
     from wigwag.recognizers.frame_spotting import FrameSpotter
     from wigwag.recognizers.spotting import Detection
     from wigwag.robots import Robot
-    from wigwag.ros.bag.writer import BagRecorder
-    from wigwag.ros.guard_process import GuardProcess
     from wigwag.stages import Perception
 
 __all__ = ["app", "check", "demo", "eval_", "main", "read_recording", "record", "run", "spot", "train"]
@@ -291,7 +291,7 @@ def run(
     taps: list[StageTap] = []
     recorder = None
     if sinks_spec.record is not None:
-        from wigwag.ros.bag import BagRecorder  # Cyclone DDS messages: only when recording
+        from wigwag.bags import BagRecorder  # Cyclone DDS messages: only when recording
 
         recorded_spec = spec.model_dump(mode="json")
         recorder = BagRecorder(sinks_spec.record, images=sinks_spec.record_images, spec=recorded_spec)
@@ -647,7 +647,9 @@ def replay(
 ) -> int:
     """Re-run recognition and control on a recorded session's keypoints, with the pipeline
     spec it was recorded with (unless --config gives another) and the options given."""
-    from wigwag.ros.bag import BagSource, commands_from_log, compare_commands, read_session
+    from wigwag.bags import read_session
+    from wigwag.learn.agreement import commands_from_log, compare_commands
+    from wigwag.sources.bag import BagSource
 
     session = read_session(bag)
     recorded = session.header.get("spec")
@@ -1701,6 +1703,8 @@ def eval_(
     recording recognised: agreement with that run, not accuracy against ground truth.
     With --open-set no model is given: classes are left out of training in turn, and each
     model (blocked split, negatives from other sources only) is scored on the left-out rows."""
+    from wigwag.bags import is_bag, read_session
+    from wigwag.learn.agreement import score_session
     from wigwag.learn.datasets import read_landmark_dataset
     from wigwag.learn.metrics import evaluate
     from wigwag.learn.report import Example, misclassified, report_meta, write_report
@@ -1711,7 +1715,6 @@ def eval_(
     from wigwag.recognizers.hands import HandGestureRecognizer
     from wigwag.recognizers.oriented_hand import OrientedHandClassifier
     from wigwag.recognizers.sequence import load_sequence_model
-    from wigwag.ros.bag import is_bag, read_session, score_session
     from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder, read_body_poses
 
     if open_set:
@@ -1949,7 +1952,7 @@ def reindex(
 
     Rewrites its MCAP complete (summary, footer) and its metadata.yaml, keeping every
     complete record; a bag that needs nothing is left alone."""
-    from wigwag.ros import bagdir
+    from wigwag.bags import bagdir
 
     repair = bagdir.reindex(bag)
     if not repair.rewritten:

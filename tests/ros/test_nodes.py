@@ -59,10 +59,10 @@ from wigwag.codec.jsonl import (
 )
 from wigwag.errors import ConfigError
 from wigwag.nodes.cli import standalone_app
+from wigwag.nodes.guard import is_zero
 from wigwag.nodes.launch import launch_commands, launch_main, node_specs
 from wigwag.nodes.options import check_controller
 from wigwag.ros import QosProfile, loopback_config
-from wigwag.ros.guard import is_zero
 from wigwag.ros.messages import Twist, Vector3
 from wigwag.ros.transport import DdsTransport
 from wigwag.skeletons import BODY25, MP_HAND21, MP_POSE33, convert
@@ -700,7 +700,7 @@ def _subscribe_foxglove(ws: Any, wanted: set[str]) -> dict[int, dict[str, Any]]:
 
 def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
-    from wigwag.ros.bag.schema import deserialize
+    from wigwag.bags.schema import deserialize
     from wigwag.ros.messages import String
 
     namespace, port = unique("wigwag_test"), _free_port()
@@ -741,7 +741,7 @@ def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn
 
 def test_the_recognizer_node_serves_the_skeletons_and_gestures_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
-    from wigwag.ros.bag.schema import deserialize
+    from wigwag.bags.schema import deserialize
     from wigwag.ros.messages import String
 
     namespace, port = unique("wigwag_test"), _free_port()

@@ -29,7 +29,7 @@ Three wires carry the same types, each with its own conventions, all kept byte f
     ``time.monotonic_ns()`` when a node read, took or sent it, for latency measurements on
     one machine; readers ignore what they do not know.
 
-- **A recording's JSON topics** (:mod:`wigwag.ros.bag`), strict JSON through
+- **A recording's JSON topics** (:mod:`wigwag.bags`), strict JSON through
   ``encode(..., strict=False)`` (NaN and infinities as ``null``, numpy scalars as numbers,
   anything else as its ``str``), each line starting with ``t`` then ``frame``:
   :func:`recorded_frame_line`, ``gestures_message(..., time_first=True)``,

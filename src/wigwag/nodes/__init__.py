@@ -17,7 +17,7 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   :func:`wigwag.app.actuation_from_spec` (``ros2`` by default: :class:`Ros2Robot`
   publishing on ``cmd_vel_in``, for a guard in front; or ``sim``, ``log``), and the same
   ``--log`` JSONL lines :class:`~wigwag.pipeline.Pipeline` writes.
-- the guard: :func:`wigwag.ros.guard.guard_main`. It stays in :mod:`wigwag.ros`: it is a
+- the guard: :func:`wigwag.nodes.guard.guard_main`. It stays in :mod:`wigwag.ros`: it is a
   relay of Twists with a watchdog and limits, wire-level, and needs none of the pipeline.
 - :mod:`wigwag.nodes.launch` starts them all (``wigwag launch``), :mod:`wigwag.nodes.options`
   holds the checks that depend on the node (each node takes the pipeline spec itself,
@@ -79,7 +79,7 @@ controller always leaves the robot stopped (its robot's ``close`` sends a zero T
 run fails. An estimator or recognizer stopped by a signal writes no end marker: the
 controller's watchdog stops the robot and it waits for input to come back. Under
 ``launch``, a guard that dies is started again, and a starting guard sends the base a
-zero Twist first (see :mod:`wigwag.ros.guard` for what the base itself must do when no
+zero Twist first (see :mod:`wigwag.nodes.guard` for what the base itself must do when no
 guard is left).
 
 **Latency stamps.** Messages carry ``time.monotonic_ns()`` fields (``read_ns``,

@@ -118,8 +118,8 @@ def controller(*, spec: PipelineSpec) -> None:
 @spec_command("node guard")
 def guard(*, spec: PipelineSpec) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
+    from wigwag.nodes.guard import guard_main
     from wigwag.nodes.options import guard_options
-    from wigwag.ros.guard import guard_main
 
     _exit(lambda: guard_main(guard_options(spec)))
 

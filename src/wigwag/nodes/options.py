@@ -1,7 +1,7 @@
 """What is particular to each node in the pipeline spec: the checks that depend on which
 node reads the spec (``check_estimator`` and the others, run at the start of each node's
 main function and by ``launch`` before it starts anything), and the guard's
-:class:`~wigwag.ros.guard.GuardOptions` read from a spec (``guard_options``).
+:class:`~wigwag.nodes.guard.GuardOptions` read from a spec (``guard_options``).
 
 Every other option is a field of :class:`~wigwag.spec.PipelineSpec`, validated there; the
 nodes read the spec itself. A failed check raises ConfigError naming the node.
@@ -10,7 +10,7 @@ nodes read the spec itself. A failed check raises ConfigError naming the node.
 from __future__ import annotations
 
 from wigwag.errors import ConfigError
-from wigwag.ros.guard import GuardOptions
+from wigwag.nodes.guard import GuardOptions
 from wigwag.spec import PipelineSpec
 
 __all__ = [

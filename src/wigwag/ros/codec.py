@@ -1,7 +1,7 @@
 """wigwag's types as ROS 2 messages, and back: the one place they are built.
 
 The nodes (:mod:`wigwag.nodes`), :class:`~wigwag.robots.ros2.Ros2Robot` and the
-recorder (:mod:`wigwag.ros.bag`, which stores these messages' CDR bytes) all build their
+recorder (:mod:`wigwag.bags`, which stores these messages' CDR bytes) all build their
 messages here, so a Twist, a goal or a skeleton's markers are the same on every wire.
 
 Times are frame timestamps in seconds passed in by the caller (never the wall clock), so a

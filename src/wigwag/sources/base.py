@@ -202,7 +202,7 @@ def _is_bag(spec: str, path: Path) -> bool:
     # readers (a tenth of a second of every `wigwag run` on a video).
     if not path.is_dir() and path.suffix.lower() != ".mcap":
         return False
-    from wigwag.ros.bag import is_bag
+    from wigwag.bags import is_bag
 
     return is_bag(path)
 
@@ -243,7 +243,7 @@ SOURCES.register(
     "bag",
     SourceKind(
         accepts=_is_bag,
-        open=lambda spec, path, fps, size: _cls("wigwag.ros.bag:BagSource")(path, fps=fps),
+        open=lambda spec, path, fps, size: _cls("wigwag.sources.bag:BagSource")(path, fps=fps),
     ),
 )
 SOURCES.register(

@@ -4,7 +4,7 @@ opened whether or not they were closed, and repaired in place.
 A rosbag2 bag is a directory of storage files plus ``metadata.yaml``, which ``ros2 bag``
 needs and which is written only when the recording is closed. The ``.mcap`` file holds
 everything (schemas, channels, messages), so :func:`open_bag` reads the storage files
-themselves, record by record (:mod:`wigwag.ros.mcap`), and uses ``metadata.yaml`` only to
+themselves, record by record (:mod:`wigwag.bags.mcap`), and uses ``metadata.yaml`` only to
 find them: a bag killed before its close (no footer, no ``metadata.yaml``), or damaged,
 gives every complete record it still holds, and says what was wrong in
 :attr:`Bag.problems`. :func:`reindex` rewrites such a bag as a complete one (MCAP with
@@ -12,7 +12,7 @@ summary and footer, and ``metadata.yaml``), like ``ros2 bag reindex``, so that F
 ``ros2 bag`` and rosbags open it. Bags in sqlite3 storage (``.db3``: crash-safe by
 itself) are read through rosbags.
 
-:class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.ros.mcap.McapWriter`
+:class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.bags.mcap.McapWriter`
 (a path ending in ``.mcap`` is that file, with the rosbag2 metadata inside it), or a bag
 directory holding it and, on :meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version
 8, as rosbags writes it).
@@ -32,8 +32,8 @@ from typing import TYPE_CHECKING, Any, Literal
 import yaml
 
 from wigwag import __version__
+from wigwag.bags.mcap import McapError, McapWriter, Scan, messages, scan
 from wigwag.errors import SourceError, WigwagError
-from wigwag.ros.mcap import McapError, McapWriter, Scan, messages, scan
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -71,7 +71,7 @@ class BagWriter:
     directory holding ``<name>.mcap`` and, on :meth:`close`, ``metadata.yaml``.
 
     ``chunk_seconds`` is how stale the unwritten tail may get (see
-    :class:`~wigwag.ros.mcap.McapWriter`). Raises OSError when the bag cannot be
+    :class:`~wigwag.bags.mcap.McapWriter`). Raises OSError when the bag cannot be
     created or written. A context manager. ``files``: what it has written so far.
     """
 

@@ -1,6 +1,6 @@
-"""A live recording to be killed: ``python -m tests.ros.killed_recorder BAG [--images] [--term-closes]``.
+"""A live recording to be killed: ``python -m tests.bags.killed_recorder BAG [--images] [--term-closes]``.
 
-Records the synthetic operator through the real :class:`~wigwag.ros.bag.BagRecorder`, paced
+Records the synthetic operator through the real :class:`~wigwag.bags.BagRecorder`, paced
 to real time like a camera, and prints ``INDEX MONOTONIC`` on stdout after each frame has
 been handed to the recorder (the reporting tap runs after the recorder), so the test that
 kills this process knows which frames were written when. The monotonic clock is the
@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from wigwag.app import build_pipeline
+from wigwag.bags import BagRecorder
 from wigwag.pipeline import StageRecord
-from wigwag.ros.bag import BagRecorder
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import Frame

@@ -32,7 +32,8 @@ from tests.fuzzing import (
     yaml_mutations,
 )
 from wigwag.app import build_pipeline
-from wigwag.ros.bag import BagRecorder, BagSource, read_session
+from wigwag.bags import BagRecorder, read_session
+from wigwag.sources.bag import BagSource
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 
 #: Rest, then forward (velocity commands), then absent (a stop): every topic gets messages.

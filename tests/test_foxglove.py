@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from wigwag.app import build_pipeline
+from wigwag.bags import BagRecorder, read_session
+from wigwag.bags.schema import deserialize
+from wigwag.bags.topics import SessionTopics
 from wigwag.errors import WigwagError
+from wigwag.foxglove import FoxgloveView
 from wigwag.pipeline import StageRecord
-from wigwag.ros.bag import BagRecorder, read_session
-from wigwag.ros.bag.schema import deserialize
-from wigwag.ros.foxglove import FoxgloveView
-from wigwag.ros.session import SessionTopics
 from wigwag.sources import open_source
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec

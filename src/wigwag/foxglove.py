@@ -2,7 +2,7 @@
 
 Foxglove (the app, or app.foxglove.dev in a browser) connects to ``ws://HOST:PORT`` and
 subscribes to what its panels show. The view publishes the session's messages
-(:class:`~wigwag.ros.session.SessionTopics`): the same topics, the same ROS 2 types, the
+(:class:`~wigwag.bags.topics.SessionTopics`): the same topics, the same ROS 2 types, the
 same CDR bytes as a ``--record`` bag, so one layout (``docs/foxglove/wigwag_layout.json``)
 shows both.
 
@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING
 import foxglove
 from foxglove.websocket import ChannelView, Client, ServerListener
 
+from wigwag.bags.schema import typestore
+from wigwag.bags.topics import RosMessage, SessionTopics
 from wigwag.errors import WigwagError
-from wigwag.ros.bag.schema import typestore
-from wigwag.ros.session import RosMessage, SessionTopics
 
 if TYPE_CHECKING:
     from wigwag.pipeline import StageRecord

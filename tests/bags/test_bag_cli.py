@@ -16,8 +16,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline
+from wigwag.bags import BagRecorder, read_session
 from wigwag.cli import eval_, reindex, replay
-from wigwag.ros.bag import BagRecorder, read_session
 from wigwag.sources.synthetic import SyntheticOperator
 
 

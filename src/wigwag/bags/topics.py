@@ -2,10 +2,10 @@
 
 :class:`SessionTopics` turns each :class:`~wigwag.pipeline.StageRecord` into the messages
 of one frame, on wigwag's topics (under a namespace, ``/wigwag`` by default) and the
-robot's own (``/cmd_vel``, ``/goal_pose``). The bag recorder (:mod:`wigwag.ros.bag.writer`)
-writes them and the Foxglove live view (:mod:`wigwag.ros.foxglove`) publishes them, so a
+robot's own (``/cmd_vel``, ``/goal_pose``). The bag recorder (:mod:`wigwag.bags.writer`)
+writes them and the Foxglove live view (:mod:`wigwag.foxglove`) publishes them, so a
 bag opens in the live view's layout by construction. Messages come from
-:mod:`wigwag.ros.codec`; their types are the ROS 2 Humble ones (:mod:`wigwag.ros.bag.schema`).
+:mod:`wigwag.ros.codec`; their types are the ROS 2 Humble ones (:mod:`wigwag.bags.schema`).
 
 =============================  ==================================  ================================
 topic (``/wigwag/…``)          type                                what
@@ -40,15 +40,7 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
-from wigwag.codec.jsonl import (
-    automaton_line,
-    command_line,
-    event_change_line,
-    gestures_message,
-    recorded_frame_line,
-)
-from wigwag.errors import ConfigError
-from wigwag.ros.bag.schema import (
+from wigwag.bags.schema import (
     COMPRESSED_IMAGE,
     IMAGE_MARKER,
     MARKER_ARRAY,
@@ -59,6 +51,14 @@ from wigwag.ros.bag.schema import (
     STRING,
     TWIST,
 )
+from wigwag.codec.jsonl import (
+    automaton_line,
+    command_line,
+    event_change_line,
+    gestures_message,
+    recorded_frame_line,
+)
+from wigwag.errors import ConfigError
 from wigwag.ros.codec import (
     compressed_image,
     image_marker_from_skeletons,

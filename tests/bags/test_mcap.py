@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from wigwag.ros import mcap as mcap_module
-from wigwag.ros.mcap import McapError, McapWriter, messages, scan
+from wigwag.bags import mcap as mcap_module
+from wigwag.bags.mcap import McapError, McapWriter, messages, scan
 
 
 class FakeClock:

@@ -1,4 +1,4 @@
-"""The guard beside a run: a :mod:`wigwag.ros.guard` relay in a child process.
+"""The guard beside a run: a :mod:`wigwag.nodes.guard` relay in a child process.
 
 A run that drives a ROS 2 robot stops it on every way out it sees (the end of input, an
 error, SIGTERM, SIGHUP, Ctrl-C, a stall), but a process that is killed (SIGKILL, the
@@ -16,7 +16,7 @@ or a SIGHUP from the terminal reaches only the run, whose final zero the guard r
 before the run closes it. A guard that dies while the run goes on is started again (after
 0.2 s, at most 5 times, as ``launch`` does); a new guard's first word is a zero Twist.
 
-``python -m wigwag.ros.guard_process OPTIONS_JSON`` is the child's side.
+``python -m wigwag.nodes.guard_process OPTIONS_JSON`` is the child's side.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from types import TracebackType
 from typing import Protocol, runtime_checkable
 
 from wigwag.errors import BackendError
-from wigwag.ros.guard import GuardOptions, run_guard
+from wigwag.nodes.guard import GuardOptions, run_guard
 from wigwag.ros.names import resolve_topic
 from wigwag.shutdown import stop_requested
 
@@ -170,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     # The relay warns at every silence, which after a run's stop is every time the robot
     # rests; beside a run only its failures are news.
-    logging.getLogger("wigwag.ros.guard").setLevel(logging.ERROR)
+    logging.getLogger("wigwag.nodes.guard").setLevel(logging.ERROR)
     options = _options(args[0])
     run_gone = threading.Event()
 

@@ -1,10 +1,10 @@
 """Sessions recorded as ROS 2 bags (MCAP storage), read back and replayed.
 
-One module per concern: :mod:`~wigwag.ros.bag.writer` (:class:`BagRecorder`),
-:mod:`~wigwag.ros.bag.reader` (:func:`read_session`, :class:`Session`,
-:class:`RecordedFrame`), :mod:`~wigwag.ros.bag.source` (:class:`BagSource`) and
-:mod:`~wigwag.ros.bag.agreement` (comparing commands with a ``--log``, scoring a recognizer
-on a recording); :mod:`~wigwag.ros.bag.schema` holds what they share. All are importable
+One module per concern: :mod:`~wigwag.bags.writer` (:class:`BagRecorder`),
+:mod:`~wigwag.bags.reader` (:func:`read_session`, :class:`Session`,
+:class:`RecordedFrame`), :mod:`~wigwag.sources.bag` (:class:`BagSource`) and
+:mod:`~wigwag.learn.agreement` (comparing commands with a ``--log``, scoring a recognizer
+on a recording); :mod:`~wigwag.bags.schema` holds what they share. All are importable
 from here.
 
 :class:`BagRecorder` is a pipeline tap: it writes what every stage produced, frame by frame,
@@ -25,13 +25,13 @@ file (a directory made by an older wigwag for ``session.mcap`` holds
 ``session.mcap.mcap``).
 
 **A killed recording.** The recorder keeps no more than about half a second of the
-session in memory (:mod:`wigwag.ros.mcap`), so a run killed by SIGKILL, a crash or a power
+session in memory (:mod:`wigwag.bags.mcap`), so a run killed by SIGKILL, a crash or a power
 cut leaves a bag holding everything up to that moment: a valid MCAP file, which other
 tools open as it is, without its summary (and a directory without ``metadata.yaml``).
 :func:`read_session` and :class:`BagSource` read such a bag (and a damaged one) record by
-record (:mod:`wigwag.ros.bagdir`), keep every complete record and log one warning saying
+record (:mod:`wigwag.bags.bagdir`), keep every complete record and log one warning saying
 what was wrong and how much was recovered; ``wigwag bag reindex``
-(:func:`~wigwag.ros.bagdir.reindex`) rewrites it complete for ``ros2 bag`` and Foxglove.
+(:func:`~wigwag.bags.bagdir.reindex`) rewrites it complete for ``ros2 bag`` and Foxglove.
 
 **Topics** (``/wigwag`` is the ``namespace`` option; ``/cmd_vel`` and ``/goal_pose`` are
 the robot's own topics and stay absolute):
@@ -74,7 +74,7 @@ DDS CDR bytes, which are those of rosbags' ROS 2 Humble type store byte for byte
 (``tests/ros/test_messages.py``). That type store supplies the definitions and type hashes
 of the bag's schemas and reads messages back, so reading and replaying a bag need no Cyclone
 DDS; recording does. The MCAP bytes are
-wigwag's own (:mod:`wigwag.ros.mcap`: rosbags' writer cannot bound what a kill loses); the
+wigwag's own (:mod:`wigwag.bags.mcap`: rosbags' writer cannot bound what a kill loses); the
 metadata is rosbag2 version 8, as rosbags writes it (9 changed the QoS encoding, which
 older rosbag2 releases cannot parse). Humble's ``ros2 bag`` also opens a lone storage file,
 so pointing it at the ``.mcap`` inside sidesteps ``metadata.yaml`` altogether.
@@ -84,34 +84,20 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from wigwag.ros.bag.agreement import (
-    commands_from_log,
-    compare_commands,
-    recognize_session,
-    recorded_labels,
-    score_session,
-)
-from wigwag.ros.bag.reader import RecordedFrame, Session, read_session
-from wigwag.ros.bag.schema import FORMAT
-from wigwag.ros.bag.source import BagSource
-from wigwag.ros.bagdir import is_bag
+from wigwag.bags.bagdir import is_bag
+from wigwag.bags.reader import RecordedFrame, Session, read_session
+from wigwag.bags.schema import FORMAT
 
 if TYPE_CHECKING:
-    from wigwag.ros.bag.writer import BagRecorder
+    from wigwag.bags.writer import BagRecorder
 
 __all__ = [
     "FORMAT",
     "BagRecorder",
-    "BagSource",
     "RecordedFrame",
     "Session",
-    "commands_from_log",
-    "compare_commands",
     "is_bag",
     "read_session",
-    "recognize_session",
-    "recorded_labels",
-    "score_session",
 ]
 
 
@@ -119,7 +105,7 @@ def __getattr__(name: str) -> Any:
     # The recorder builds Cyclone DDS messages; imported on first use, so that reading and
     # replaying a bag (the sources registry imports BagSource) do not load Cyclone DDS.
     if name == "BagRecorder":
-        from wigwag.ros.bag.writer import BagRecorder
+        from wigwag.bags.writer import BagRecorder
 
         return BagRecorder
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -9,10 +9,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from wigwag.bags.bagdir import open_bag
+from wigwag.bags.reader import BAD_MESSAGE, Session, read_session
+from wigwag.bags.schema import COMPRESSED_IMAGE, deserialize
 from wigwag.errors import SourceError
-from wigwag.ros.bag.reader import BAD_MESSAGE, Session, read_session
-from wigwag.ros.bag.schema import COMPRESSED_IMAGE, deserialize
-from wigwag.ros.bagdir import open_bag
 from wigwag.sources.base import SourceBase
 from wigwag.types import Frame
 

@@ -1,7 +1,7 @@
 """A recording killed at seeded random moments keeps every frame written a second before,
 and opens as it is in the independent `mcap` library.
 
-Each case runs :mod:`tests.ros.killed_recorder` (the real BagRecorder on a real-time source) in
+Each case runs :mod:`tests.bags.killed_recorder` (the real BagRecorder on a real-time source) in
 a child process, kills it, then reads the bag back. The cases run side by side, so the
 whole test takes about one child's start-up plus the longest delay.
 """
@@ -25,8 +25,8 @@ pytest.importorskip("rosbags", reason="rosbags (the ROS 2 bag library) is not in
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from wigwag.bags import read_session
 from wigwag.errors import SourceError
-from wigwag.ros.bag import read_session
 
 ROOT = Path(__file__).resolve().parents[2]
 #: How long before a kill a frame must have been written to be guaranteed on disk.
@@ -50,7 +50,7 @@ class Killed:
 
 
 def _start(case: Killed) -> None:
-    argv = [sys.executable, "-m", "tests.ros.killed_recorder", str(case.bag)]
+    argv = [sys.executable, "-m", "tests.bags.killed_recorder", str(case.bag)]
     argv += ["--images"] * case.images + ["--term-closes"] * case.term_closes
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
     with case.bag.with_suffix(".stderr").open("w") as stderr:
@@ -142,7 +142,7 @@ def test_a_recording_killed_at_any_moment_keeps_every_frame_written_a_second_bef
         warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
         assert any("not closed" in w and f"{len(recovered)} frames" in w for w in warnings), (name, warnings)
 
-        from wigwag.ros.bagdir import reindex  # here, so that old code fails on reading first
+        from wigwag.bags.bagdir import reindex  # here, so that old code fails on reading first
 
         reindex(case.bag)
         assert {p.name for p in case.bag.iterdir()} == {"metadata.yaml", f"{case.bag.name}.mcap"}
@@ -189,7 +189,7 @@ def test_a_recording_killed_at_random_moments_opens_in_the_mcap_library_with_eve
     pytest.importorskip("mcap", reason="the mcap package (the dev extra) is not installed")
     from mcap.reader import make_reader
 
-    from wigwag.ros.bagdir import open_bag, reindex
+    from wigwag.bags.bagdir import open_bag, reindex
 
     rng = random.Random(SEED + 1)
     cases = [

@@ -15,11 +15,11 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Literal
 
 from wigwag import __version__
+from wigwag.bags.bagdir import BagWriter
+from wigwag.bags.schema import FORMAT, typestore
+from wigwag.bags.topics import SessionTopics
 from wigwag.errors import ConfigError, WigwagError
-from wigwag.ros.bag.schema import FORMAT, typestore
-from wigwag.ros.bagdir import BagWriter
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.session import SessionTopics
 
 if TYPE_CHECKING:
     from cyclonedds.idl import IdlStruct
@@ -30,7 +30,7 @@ __all__ = ["BagRecorder"]
 
 logger = logging.getLogger(__name__)
 
-#: rosbag2 metadata version written (see :mod:`wigwag.ros.bag`).
+#: rosbag2 metadata version written (see :mod:`wigwag.bags`).
 _BAG_VERSION: Literal[8] = 8
 
 
@@ -46,7 +46,7 @@ def _is_bag_directory(path: Path) -> bool:
 class BagRecorder:
     """A pipeline tap (:class:`~wigwag.pipeline.StageTap`) writing a session as a ROS 2 bag.
 
-    ``path`` is the bag to create (see :mod:`wigwag.ros.bag`): an MCAP file when it ends in
+    ``path`` is the bag to create (see :mod:`wigwag.bags`): an MCAP file when it ends in
     ``.mcap``, else a bag directory. An existing path is refused with a
     :class:`~wigwag.errors.WigwagError` unless ``overwrite`` is set, and even then only a
     previous bag (a directory of metadata and storage files, or an ``.mcap`` file) is
@@ -61,7 +61,7 @@ class BagRecorder:
     A recording is on disk up to about ``flush_seconds`` (and a frame) before any moment:
     a process killed without :meth:`close` (SIGKILL, a crash, a power cut) leaves a bag
     that :func:`read_session` and :class:`BagSource` read back, with a warning, and that
-    :func:`~wigwag.ros.bagdir.reindex` (``wigwag bag reindex``) makes whole again.
+    :func:`~wigwag.bags.bagdir.reindex` (``wigwag bag reindex``) makes whole again.
     """
 
     def __init__(

@@ -10,7 +10,7 @@ Killing the guard itself (SIGKILL) under ``wigwag launch`` gets a new guard star
 first word is a zero Twist: the last test runs a launch whose guard is the real one and
 whose other nodes are stand-ins, and kills that guard while commands flow. A guard that
 dies for good leaves ``cmd_vel`` silent; the robot's own command timeout is then the last
-line of defence (see ``wigwag.ros.guard``).
+line of defence (see ``wigwag.nodes.guard``).
 """
 
 from __future__ import annotations
@@ -37,10 +37,10 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from wigwag.errors import ConfigError
+from wigwag.nodes.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.nodes.launch import launch_main
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.codec import time_from_seconds
-from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.transport import DdsTransport
 from wigwag.spec import command_spec
@@ -317,7 +317,7 @@ GUARD = textwrap.dedent(
     """
     import json, logging, os, sys, threading
 
-    from wigwag.ros.guard import GuardOptions, guard_main
+    from wigwag.nodes.guard import GuardOptions, guard_main
 
     logging.basicConfig(level=logging.INFO, stream=sys.stderr)
     timer = threading.Timer(30.0, lambda: os._exit(3))

@@ -1,6 +1,6 @@
 """Reading a recorded session back: :func:`read_session` gives a :class:`Session` of
 :class:`RecordedFrame`, commands, gestures, events and the automaton's reports, from a bag
-directory or its ``.mcap`` file, complete or not (see :mod:`wigwag.ros.bag`)."""
+directory or its ``.mcap`` file, complete or not (see :mod:`wigwag.bags`)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, TypeVar
 
+from wigwag.bags.bagdir import Bag, open_bag
+from wigwag.bags.schema import FORMAT, STRING, deserialize
 from wigwag.codec.jsonl import COMMAND_LINE_KEYS, decode, gesture_from_json, skeleton_from_json
 from wigwag.errors import SourceError
-from wigwag.ros.bag.schema import FORMAT, STRING, deserialize
-from wigwag.ros.bagdir import Bag, open_bag
 from wigwag.ros.names import resolve_topic
 from wigwag.types import Gesture, Skeleton
 

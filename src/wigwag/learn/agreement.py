@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from wigwag import progress
+from wigwag.bags.reader import Session
 from wigwag.codec.jsonl import decode
 from wigwag.errors import SourceError
-from wigwag.ros.bag.reader import Session
 from wigwag.types import NOTHING, Gesture
 
 if TYPE_CHECKING:

@@ -23,24 +23,16 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline, load_gestures
+from wigwag.bags import BagRecorder, Session, is_bag, read_session
+from wigwag.bags.bagdir import reindex
 from wigwag.errors import SourceError, WigwagError
+from wigwag.learn.agreement import commands_from_log, compare_commands, recorded_labels, score_session
 from wigwag.pipeline import StageRecord
 from wigwag.recognizers import ArmPoseRecognizer
 from wigwag.recognizers.hands import HandGestureRecognizer
-from wigwag.ros.bag import (
-    BagRecorder,
-    BagSource,
-    Session,
-    commands_from_log,
-    compare_commands,
-    is_bag,
-    read_session,
-    recorded_labels,
-    score_session,
-)
-from wigwag.ros.bagdir import reindex
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.sources import open_source
+from wigwag.sources.bag import BagSource
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.types import (
     NOTHING,
