@@ -33,7 +33,7 @@ from wigwag.spec import PipelineSpec
 websockets_sync = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
 from websockets.exceptions import ConnectionClosed  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 LAYOUT = ROOT / "docs" / "foxglove" / "wigwag_layout.json"
 SUBPROTOCOL = "foxglove.sdk.v1"
 #: The binary opcode of a message frame: opcode u8, subscription id u32, log time u64, payload.
