@@ -12,7 +12,7 @@ summary and footer, and ``metadata.yaml``), like ``ros2 bag reindex``, so that F
 ``ros2 bag`` and rosbags open it. Bags in sqlite3 storage (``.db3``: crash-safe by
 itself) are read through rosbags.
 
-:class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.bags.mcap.McapWriter`
+:class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.bags.mcap_writer.McapWriter`
 (a path ending in ``.mcap`` is that file, with the rosbag2 metadata inside it), or a bag
 directory holding it and, on :meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version
 8, as rosbags writes it).
@@ -32,7 +32,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import yaml
 
 from wigwag import __version__
-from wigwag.bags.mcap import McapError, McapWriter, Scan, messages, scan
+from wigwag.bags.mcap import McapError
+from wigwag.bags.mcap_reader import Scan, messages, scan
+from wigwag.bags.mcap_writer import McapWriter
 from wigwag.errors import SourceError, WigwagError
 
 if TYPE_CHECKING:
@@ -71,7 +73,7 @@ class BagWriter:
     directory holding ``<name>.mcap`` and, on :meth:`close`, ``metadata.yaml``.
 
     ``chunk_seconds`` is how stale the unwritten tail may get (see
-    :class:`~wigwag.bags.mcap.McapWriter`). Raises OSError when the bag cannot be
+    :class:`~wigwag.bags.mcap_writer.McapWriter`). Raises OSError when the bag cannot be
     created or written. A context manager. ``files``: what it has written so far.
     """
 
