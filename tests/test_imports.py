@@ -277,5 +277,12 @@ def test_the_cycle_finder_sees_a_cycle_and_the_edge_parser_sees_known_imports() 
     assert _cycle({"a": {"b"}, "b": {"c"}}) is None
     edges = _package_edges()
     assert "robots/sim.py" in edges[("robots", "types")]
-    # Imports inside functions do not count: open_source imports ros's BagSource when asked.
-    assert ("sources", "ros") not in edges
+    # Imports inside functions do not count: open_source imports the bag's reader when asked.
+    assert ("sources", "bags") in edges  # sources/bag.py, the BagSource, imports it on top
+    assert "sources/base.py" not in edges[("sources", "bags")]
+
+
+def test_ros_is_the_wire_and_imports_nothing_built_on_it() -> None:
+    # Bags, the Foxglove view and the guard node are built on ros/, never the reverse.
+    imported = {target for (source, target) in _package_edges() if source == "ros"}
+    assert imported <= {"codec", "errors", "lazy_exports", "types"}, sorted(imported)

@@ -2,14 +2,18 @@
 
 One module per concern: :mod:`~wigwag.bags.writer` (:class:`BagRecorder`),
 :mod:`~wigwag.bags.reader` (:func:`read_session`, :class:`Session`,
-:class:`RecordedFrame`), :mod:`~wigwag.sources.bag` (:class:`BagSource`) and
-:mod:`~wigwag.learn.agreement` (comparing commands with a ``--log``, scoring a recognizer
-on a recording); :mod:`~wigwag.bags.schema` holds what they share. All are importable
-from here.
+:class:`RecordedFrame`), :mod:`~wigwag.bags.topics` (the messages of a session, which the
+Foxglove view sends too), :mod:`~wigwag.bags.bagdir` (the bag folder and its
+``metadata.yaml``) and the MCAP file (:mod:`~wigwag.bags.mcap`,
+:mod:`~wigwag.bags.mcap_writer`, :mod:`~wigwag.bags.mcap_reader`);
+:mod:`~wigwag.bags.schema` holds the ROS 2 types they share. The main names are importable
+from here. Replaying a bag is a source (:class:`~wigwag.sources.bag.BagSource`), and
+comparing a run with a recording (commands against a ``--log``, a recognizer against the
+recorded gestures) is evaluation (:mod:`wigwag.learn.agreement`).
 
 :class:`BagRecorder` is a pipeline tap: it writes what every stage produced, frame by frame,
 into a rosbag2 directory that ``ros2 bag info/play``, Foxglove and rosbags read as they are.
-:func:`read_session` reads one back, and :class:`BagSource` replays its keypoints as a
+:func:`read_session` reads one back, and :class:`~wigwag.sources.bag.BagSource` replays its keypoints as a
 wigwag source, so ``build_pipeline(BagSource(bag), estimator="passthrough", ...)`` re-runs
 recognition and control on exactly the recorded skeletons and gives the same commands at
 the same times.
@@ -25,10 +29,10 @@ file (a directory made by an older wigwag for ``session.mcap`` holds
 ``session.mcap.mcap``).
 
 **A killed recording.** The recorder keeps no more than about half a second of the
-session in memory (:mod:`wigwag.bags.mcap`), so a run killed by SIGKILL, a crash or a power
+session in memory (:mod:`wigwag.bags.mcap_writer`), so a run killed by SIGKILL, a crash or a power
 cut leaves a bag holding everything up to that moment: a valid MCAP file, which other
 tools open as it is, without its summary (and a directory without ``metadata.yaml``).
-:func:`read_session` and :class:`BagSource` read such a bag (and a damaged one) record by
+:func:`read_session` and ``BagSource`` read such a bag (and a damaged one) record by
 record (:mod:`wigwag.bags.bagdir`), keep every complete record and log one warning saying
 what was wrong and how much was recovered; ``wigwag bag reindex``
 (:func:`~wigwag.bags.bagdir.reindex`) rewrites it complete for ``ros2 bag`` and Foxglove.
@@ -74,7 +78,8 @@ DDS CDR bytes, which are those of rosbags' ROS 2 Humble type store byte for byte
 (``tests/ros/test_messages.py``). That type store supplies the definitions and type hashes
 of the bag's schemas and reads messages back, so reading and replaying a bag need no Cyclone
 DDS; recording does. The MCAP bytes are
-wigwag's own (:mod:`wigwag.bags.mcap`: rosbags' writer cannot bound what a kill loses); the
+wigwag's own (:mod:`wigwag.bags.mcap_writer`: neither rosbags' writer nor the `mcap`
+library's leaves a killed file that opens as it is; the figures are there); the
 metadata is rosbag2 version 8, as rosbags writes it (9 changed the QoS encoding, which
 older rosbag2 releases cannot parse). Humble's ``ros2 bag`` also opens a lone storage file,
 so pointing it at the ``.mcap`` inside sidesteps ``metadata.yaml`` altogether.

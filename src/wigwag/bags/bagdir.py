@@ -4,7 +4,7 @@ opened whether or not they were closed, and repaired in place.
 A rosbag2 bag is a directory of storage files plus ``metadata.yaml``, which ``ros2 bag``
 needs and which is written only when the recording is closed. The ``.mcap`` file holds
 everything (schemas, channels, messages), so :func:`open_bag` reads the storage files
-themselves, record by record (:mod:`wigwag.bags.mcap`), and uses ``metadata.yaml`` only to
+themselves, record by record (:mod:`wigwag.bags.mcap_reader`), and uses ``metadata.yaml`` only to
 find them: a bag killed before its close (no footer, no ``metadata.yaml``), or damaged,
 gives every complete record it still holds, and says what was wrong in
 :attr:`Bag.problems`. :func:`reindex` rewrites such a bag as a complete one (MCAP with
@@ -12,10 +12,10 @@ summary and footer, and ``metadata.yaml``), like ``ros2 bag reindex``, so that F
 ``ros2 bag`` and rosbags open it. Bags in sqlite3 storage (``.db3``: crash-safe by
 itself) are read through rosbags.
 
-:class:`BagWriter` writes a bag: one MCAP file through :class:`~wigwag.bags.mcap_writer.McapWriter`
-(a path ending in ``.mcap`` is that file, with the rosbag2 metadata inside it), or a bag
-directory holding it and, on :meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version
-8, as rosbags writes it).
+:class:`BagWriter` writes a bag: one MCAP file through
+:class:`~wigwag.bags.mcap_writer.McapWriter` (a path ending in ``.mcap`` is that file, with
+the rosbag2 metadata inside it), or a bag directory holding it and, on
+:meth:`BagWriter.close`, ``metadata.yaml`` (rosbag2 version 8, as rosbags writes it).
 """
 
 from __future__ import annotations

@@ -97,6 +97,24 @@ _SUPERSEDED_END = _FILLER_HEAD + _OPEN_END[RECORD_HEAD.size :]
 _PAGE = 4096
 
 
+def _chunk_index(
+    start: int, end: int, at: int, length: int, index_offsets: bytes, indexes_length: int, size: int
+) -> bytes:
+    """The body of a ChunkIndex record for an uncompressed chunk of ``size`` bytes of records,
+    ``length`` bytes long at offset ``at``, holding messages from ``start`` to ``end``."""
+    return (
+        U64.pack(start)
+        + U64.pack(end)
+        + U64.pack(at)
+        + U64.pack(length)
+        + encode_bytes(index_offsets)
+        + U64.pack(indexes_length)
+        + encode_string("")  # no compression
+        + U64.pack(size)  # compressed size
+        + U64.pack(size)  # uncompressed size
+    )
+
+
 def _filler(size: int) -> bytes:
     """A filler record of ``size`` bytes (0, or at least 9: a record head)."""
     if not size:
@@ -332,20 +350,9 @@ class McapWriter:
         counts = dict(self._counts)
         for channel_id, rows in entries.items():
             counts[channel_id] += len(rows)
-        chunk_index = (
-            U64.pack(start)
-            + U64.pack(end)
-            + U64.pack(chunk_start)
-            + U64.pack(len(chunk))
-            + encode_bytes(index_offsets)
-            + U64.pack(len(indexes))
-            + encode_string("")
-            + U64.pack(size)
-            + U64.pack(size)
-        )
         return replace(
             commit,
-            chunk_index=chunk_index,
+            chunk_index=_chunk_index(start, end, chunk_start, len(chunk), index_offsets, len(indexes), size),
             index_slot=len(self._chunk_indexes),
             counts=counts,
             start_time=min(self._start_time, start),

@@ -1,6 +1,10 @@
 """How far a run agrees with a recording: commands against a ``--log``
 (:func:`commands_from_log`, :func:`compare_commands`) and a recognizer against the recorded
-gestures (:func:`recorded_labels`, :func:`recognize_session`, :func:`score_session`)."""
+gestures (:func:`recorded_labels`, :func:`recognize_session`, :func:`score_session`).
+
+It lives in ``learn`` rather than ``bags``: it compares decisions (it runs a tracker and a
+recognizer over the recorded skeletons and scores them with :mod:`wigwag.learn.metrics`),
+while :mod:`wigwag.bags` only writes and reads the files, below every stage."""
 
 from __future__ import annotations
 

@@ -17,8 +17,11 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   :func:`wigwag.app.actuation_from_spec` (``ros2`` by default: :class:`Ros2Robot`
   publishing on ``cmd_vel_in``, for a guard in front; or ``sim``, ``log``), and the same
   ``--log`` JSONL lines :class:`~wigwag.pipeline.Pipeline` writes.
-- the guard: :func:`wigwag.nodes.guard.guard_main`. It stays in :mod:`wigwag.ros`: it is a
-  relay of Twists with a watchdog and limits, wire-level, and needs none of the pipeline.
+- the guard: :func:`wigwag.nodes.guard.guard_main`, a relay of Twists with a watchdog and
+  limits; :mod:`wigwag.nodes.guard_process` runs it beside a single ``wigwag run --robot
+  ros2``. Both import only :mod:`wigwag.ros` and the base modules (none of the pipeline,
+  nor the rest of this package), so the run path (:mod:`wigwag.app`) imports them when it
+  starts a guard.
 - :mod:`wigwag.nodes.launch` starts them all (``wigwag launch``), :mod:`wigwag.nodes.options`
   holds the checks that depend on the node (each node takes the pipeline spec itself,
   :class:`wigwag.spec.PipelineSpec`, validated there) and the guard's options read from a

@@ -249,6 +249,27 @@ def run_guard(
         _relay(guard, dds, options, msg_type, should_stop, clock)
 
 
+class _Output:
+    """The guard's cmd_vel: plain Twists, or TwistStamped with the last input's header."""
+
+    def __init__(self, pub: Publisher[Twist | TwistStamped], *, stamped: bool) -> None:
+        self.pub = pub
+        self.stamped = stamped
+        self.last_header = Header()
+
+    def publish(self, twist: Twist) -> None:
+        if not self.stamped:
+            self.pub.publish(twist)
+            return
+        # A relayed command keeps its sender's header (a held one is the latest input, so
+        # that header is its own); a zero, the watchdog's or the last one, is stamped now
+        # in ROS time, which is the system clock.
+        head = self.last_header
+        if is_zero(twist):
+            head = Header(stamp=time_from_seconds(time.time()), frame_id=self.last_header.frame_id)
+        self.pub.publish(TwistStamped(header=head, twist=twist))
+
+
 def _relay(
     guard: TwistGuard,
     dds: DdsTransport,
@@ -259,20 +280,8 @@ def _relay(
 ) -> None:
     sub: Subscription[Twist | TwistStamped] = dds.subscription(options.input, msg_type, qos=COMMANDS)
     pub: Publisher[Twist | TwistStamped] = dds.publisher(options.output, msg_type, qos=COMMANDS)
-    last_header = Header()
-
-    def publish(twist: Twist) -> None:
-        if msg_type is Twist:
-            pub.publish(twist)
-            return
-        # A relayed command keeps its sender's header (a held one is the latest input, so
-        # that header is its own); a zero, the watchdog's or the last one, is stamped now
-        # in ROS time, which is the system clock.
-        head = last_header
-        if is_zero(twist):
-            head = Header(stamp=time_from_seconds(time.time()), frame_id=last_header.frame_id)
-        pub.publish(TwistStamped(header=head, twist=twist))
-
+    output = _Output(pub, stamped=msg_type is TwistStamped)
+    publish = output.publish
     logger.info(
         "guard: %s -> %s, watchdog %.3f s, rate %s",
         sub.topic,
@@ -301,7 +310,7 @@ def _relay(
             for message in sub.take():
                 heard = True
                 if isinstance(message, TwistStamped):
-                    last_header, twist = message.header, message.twist
+                    output.last_header, twist = message.header, message.twist
                 else:
                     twist = message
                 out = guard.on_input(twist, clock())

@@ -9,7 +9,13 @@ plain CDR), so ROS 2 nodes on the same ``ROS_DOMAIN_ID`` see ordinary topics.
 - ``wigwag.ros.codec``: commands and skeletons to messages, and back.
 
 Those three import ``cyclonedds``; this package and the names, QoS and network helpers
-re-exported here do not, so ``import wigwag.ros`` works without it.
+re-exported here do not, so ``import wigwag.ros`` works without it. ``pose_cdr`` is the
+fast CDR of a skeleton's PoseArray and ``rclpy_backend`` the robot's link through rclpy.
+
+This package is the wire only and imports nothing of wigwag but JSON lines (``codec``) and
+the base modules: what is built on it lives with its concern, the recordings in
+:mod:`wigwag.bags`, the live view in :mod:`wigwag.foxglove` and the guard node in
+:mod:`wigwag.nodes.guard` (``tests/test_imports.py`` checks it).
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Replaying a recorded session as a wigwag source: :class:`BagSource`."""
+"""Replaying a recorded session as a wigwag source: :class:`BagSource`, the ``SOURCES``
+entry for a bag folder or ``.mcap`` file (the bag itself is read by :mod:`wigwag.bags`)."""
 
 from __future__ import annotations
 
