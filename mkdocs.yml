@@ -121,6 +121,8 @@ nav:
           - App: api/app.md
           - Learning: api/learn.md
           - ROS 2: api/ros.md
+          - Recordings: api/bags.md
+          - Live view: api/foxglove.md
           - Nodes: api/nodes.md
           - Codec: api/codec.md
           - Scenarios: api/scenarios.md

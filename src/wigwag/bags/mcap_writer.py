@@ -40,7 +40,13 @@ footer, which :func:`~wigwag.bags.mcap_reader.scan` reads all the same and ``wig
 
 rosbags' own MCAP writer (rosbag2 ``Writer``) cannot do this: its chunk size is fixed at
 1 MiB, it never flushes on time, and it writes no CRCs; a session killed after 17 s had
-lost its last quarter.
+lost its last quarter. Nor can the `mcap` library's ``Writer``: its ``flush()`` closes a
+chunk on time, but it writes the footer only in ``finish()``, so a killed file is a prefix
+without one. Measured (``benchmarks/bench_mcap.py``): cut at 300 random bytes, its
+``make_reader`` opened none of them (wigwag's files open at every moment), its stream
+reader gave every whole chunk but then raised; it wrote a session 0.66 to 0.95 times as
+fast as this writer (no images: 119,000 against 181,000 messages/s; with JPEG frames:
+83,000 against 88,000).
 """
 
 from __future__ import annotations
