@@ -1,4 +1,5 @@
-"""Replaying a recorded session as a wigwag source: :class:`BagSource`."""
+"""Replaying a recorded session as a wigwag source: :class:`BagSource`, the ``SOURCES``
+entry for a bag folder or ``.mcap`` file (the bag itself is read by :mod:`wigwag.bags`)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from wigwag.bags.bagdir import open_bag
+from wigwag.bags.reader import BAD_MESSAGE, Session, read_session
+from wigwag.bags.schema import COMPRESSED_IMAGE, deserialize
 from wigwag.errors import SourceError
-from wigwag.ros.bag.reader import BAD_MESSAGE, Session, read_session
-from wigwag.ros.bag.schema import COMPRESSED_IMAGE, deserialize
-from wigwag.ros.bagdir import open_bag
 from wigwag.sources.base import SourceBase
 from wigwag.types import Frame
 

@@ -1,5 +1,4 @@
-"""MCAP files written so that a killed recorder loses at most a moment, and read record by
-record, so that a file that was never finished, or is damaged, still gives what it holds.
+"""MCAP files written so that a killed recorder loses at most a moment.
 
 **Writing.** :class:`McapWriter` keeps the current chunk in memory and writes it out, with
 its message indexes, as soon as its first record is ``chunk_seconds`` old (0.5 s by
@@ -37,178 +36,96 @@ header, open end) under a temporary name and then linked to its own, so it never
 empty. A commit cut short by an exception (Ctrl-C's KeyboardInterrupt) is made again,
 whole, by the next call. After a power cut the disk may hold the 9 bytes without the
 chunk after them (the kernel writes pages out in any order): the file then ends without a
-footer, which :func:`scan` reads all the same and ``wigwag bag reindex`` closes.
+footer, which :func:`~wigwag.bags.mcap_reader.scan` reads all the same and ``wigwag bag reindex`` closes.
 
 rosbags' own MCAP writer (rosbag2 ``Writer``) cannot do this: its chunk size is fixed at
 1 MiB, it never flushes on time, and it writes no CRCs; a session killed after 17 s had
-lost its last quarter.
-
-**Reading.** :func:`scan` walks the records from the start, checking every chunk's CRC and
-every record's length against the file, and stops at the first footer, as every reader
-does, or where the file stops making sense: a record cut off, or a length that runs past
-the end. A file is complete when that footer ends it and a DataEnd record came before (an
-open end has none: the recording was not closed). A chunk whose CRC or size
-does not match is skipped and reading goes on after it. What it found, and every problem
-on the way, is in the returned :class:`Scan`; :func:`messages` then yields the messages of
-the channels asked for, walking the file again the same way. Neither raises for damaged content: only for a
-file that cannot be opened or is not MCAP at all (:class:`McapError`).
+lost its last quarter. Nor can the `mcap` library's ``Writer``: its ``flush()`` closes a
+chunk on time, but it writes the footer only in ``finish()``, so a killed file is a prefix
+without one. Measured (``benchmarks/bench_mcap.py``): cut at 300 random bytes, its
+``make_reader`` opened none of them (wigwag's files open at every moment), its stream
+reader gave every whole chunk but then raised; it wrote a session 0.66 to 0.95 times as
+fast as this writer (no images: 119,000 against 181,000 messages/s; with JPEG frames:
+83,000 against 88,000).
 """
 
 from __future__ import annotations
 
 import logging
-import mmap
 import os
 import secrets
-import struct
 import threading
 import time
 import zlib
-from collections.abc import Callable, Collection, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from enum import IntEnum
 from pathlib import Path
 from types import TracebackType
 
-from wigwag.user_files import open_user_file
+from wigwag.bags.mcap import (
+    CHUNK_HEAD,
+    MAGIC,
+    MAX_TIME,
+    MESSAGE_HEAD,
+    RECORD_HEAD,
+    STATISTICS_HEAD,
+    U16,
+    U32,
+    U64,
+    Channel,
+    Op,
+    Schema,
+    channel_record,
+    encode_bytes,
+    encode_record,
+    encode_string,
+    encode_string_map,
+    schema_record,
+)
 
-__all__ = [
-    "MAGIC",
-    "Channel",
-    "McapError",
-    "McapWriter",
-    "Message",
-    "Op",
-    "Scan",
-    "Schema",
-    "messages",
-    "scan",
-]
+__all__ = ["FILLER", "McapWriter"]
 
 logger = logging.getLogger(__name__)
-
-MAGIC = b"\x89MCAP0\r\n"
-
-
-class Op(IntEnum):
-    """Record opcodes of the MCAP spec."""
-
-    HEADER = 0x01
-    FOOTER = 0x02
-    SCHEMA = 0x03
-    CHANNEL = 0x04
-    MESSAGE = 0x05
-    CHUNK = 0x06
-    MESSAGE_INDEX = 0x07
-    CHUNK_INDEX = 0x08
-    ATTACHMENT = 0x09
-    ATTACHMENT_INDEX = 0x0A
-    STATISTICS = 0x0B
-    METADATA = 0x0C
-    METADATA_INDEX = 0x0D
-    SUMMARY_OFFSET = 0x0E
-    DATA_END = 0x0F
-
-
-class McapError(Exception):
-    """A file that is not MCAP at all, or cannot be opened (the message names the file)."""
-
-
-@dataclass(frozen=True)
-class Schema:
-    id: int
-    name: str
-    encoding: str
-    data: bytes
-
-
-@dataclass(frozen=True)
-class Channel:
-    id: int
-    schema_id: int
-    topic: str
-    message_encoding: str
-    metadata: dict[str, str]
-
-
-@dataclass(frozen=True)
-class Message:
-    channel_id: int
-    log_time: int
-    publish_time: int
-    sequence: int
-    data: bytes
-
-
-# --- Encoding -----------------------------------------------------------------------------
-
-_U16 = struct.Struct("<H")
-_U32 = struct.Struct("<I")
-_U64 = struct.Struct("<Q")
-_RECORD_HEAD = struct.Struct("<BQ")
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log and publish time
-_CHUNK_HEAD = struct.Struct("<QQQI")  # start and end time, uncompressed size, CRC
-_STATISTICS_HEAD = struct.Struct("<QHIIIIQQ")
-_MAX_TIME = 2**64 - 1
-
-
-def _record(op: Op, body: bytes) -> bytes:
-    return _RECORD_HEAD.pack(op, len(body)) + body
-
-
-def _string(text: str) -> bytes:
-    data = text.encode()
-    return _U32.pack(len(data)) + data
-
-
-def _bytes(data: bytes) -> bytes:
-    return _U32.pack(len(data)) + data
-
-
-def _string_map(values: Mapping[str, str]) -> bytes:
-    body = b"".join(_string(k) + _string(v) for k, v in sorted(values.items()))
-    return _U32.pack(len(body)) + body
-
-
-def _schema_record(schema: Schema) -> bytes:
-    body = _U16.pack(schema.id) + _string(schema.name) + _string(schema.encoding) + _bytes(schema.data)
-    return _record(Op.SCHEMA, body)
-
-
-def _channel_record(channel: Channel) -> bytes:
-    body = (
-        _U16.pack(channel.id)
-        + _U16.pack(channel.schema_id)
-        + _string(channel.topic)
-        + _string(channel.message_encoding)
-        + _string_map(channel.metadata)
-    )
-    return _record(Op.CHANNEL, body)
-
-
-# --- Writing ------------------------------------------------------------------------------
 
 #: The opcode of wigwag's filler records, which hold nothing: one of the opcodes that the spec
 #: leaves to applications (0x80 to 0xFF) and that every reader skips.
 FILLER = 0xF0
 #: What ends the file between two writes: a footer pointing at no summary, and the closing
 #: magic. Readers take the first footer as the end of the file.
-_OPEN_END = _record(Op.FOOTER, bytes(20)) + MAGIC
+_OPEN_END = encode_record(Op.FOOTER, bytes(20)) + MAGIC
 #: Written over an open end's opcode and length, these 9 bytes make the whole 37-byte end one
 #: filler record, so that the records written after it are read.
-_FILLER_HEAD = _RECORD_HEAD.pack(FILLER, len(_OPEN_END) - _RECORD_HEAD.size)
-_SUPERSEDED_END = _FILLER_HEAD + _OPEN_END[_RECORD_HEAD.size :]
+_FILLER_HEAD = RECORD_HEAD.pack(FILLER, len(_OPEN_END) - RECORD_HEAD.size)
+_SUPERSEDED_END = _FILLER_HEAD + _OPEN_END[RECORD_HEAD.size :]
 #: The kernel copies a write into the page cache page by page and a SIGKILL can stop it only
 #: between two pages, so bytes within one page are written whole or not at all; every page
 #: size is a multiple of 4096.
 _PAGE = 4096
 
 
+def _chunk_index(
+    start: int, end: int, at: int, length: int, index_offsets: bytes, indexes_length: int, size: int
+) -> bytes:
+    """The body of a ChunkIndex record for an uncompressed chunk of ``size`` bytes of records,
+    ``length`` bytes long at offset ``at``, holding messages from ``start`` to ``end``."""
+    return (
+        U64.pack(start)
+        + U64.pack(end)
+        + U64.pack(at)
+        + U64.pack(length)
+        + encode_bytes(index_offsets)
+        + U64.pack(indexes_length)
+        + encode_string("")  # no compression
+        + U64.pack(size)  # compressed size
+        + U64.pack(size)  # uncompressed size
+    )
+
+
 def _filler(size: int) -> bytes:
     """A filler record of ``size`` bytes (0, or at least 9: a record head)."""
     if not size:
         return b""
-    return _RECORD_HEAD.pack(FILLER, size - _RECORD_HEAD.size) + bytes(size - _RECORD_HEAD.size)
+    return RECORD_HEAD.pack(FILLER, size - RECORD_HEAD.size) + bytes(size - RECORD_HEAD.size)
 
 
 def _filler_before(start: int, size: int) -> int:
@@ -217,7 +134,7 @@ def _filler_before(start: int, size: int) -> int:
     end_in_page = (start + size) % _PAGE
     if end_in_page + len(_OPEN_END) <= _PAGE:
         return 0
-    return max(_RECORD_HEAD.size, _PAGE - end_in_page)
+    return max(RECORD_HEAD.size, _PAGE - end_in_page)
 
 
 def _write_at(descriptor: int, data: bytes, offset: int) -> None:
@@ -250,7 +167,7 @@ class _Commit:
     chunk_index: bytes | None = None
     index_slot: int = 0
     counts: Mapping[int, int] = field(default_factory=dict)
-    start_time: int = _MAX_TIME
+    start_time: int = MAX_TIME
     end_time: int = 0
 
 
@@ -287,7 +204,7 @@ class McapWriter:
         self.chunk_bytes = chunk_bytes
         self._clock = clock
         self._lock = threading.Lock()
-        start = MAGIC + _record(Op.HEADER, _string(profile) + _string(library))
+        start = MAGIC + encode_record(Op.HEADER, encode_string(profile) + encode_string(library))
         self._descriptor = _create(path, start + _OPEN_END)
         self._open_at = len(start)  # where the open end starts
         self._crc = zlib.crc32(start)  # of the data section so far, for DataEnd
@@ -295,7 +212,7 @@ class McapWriter:
         self._channels: list[Channel] = []
         self._loose: list[bytes] = []  # schema and channel records not yet written
         self._counts: dict[int, int] = {}
-        self._start_time = _MAX_TIME
+        self._start_time = MAX_TIME
         self._end_time = 0
         # The chunk's messages (channel, log time, record head, data), joined once when the
         # chunk is written (a growing bytearray would copy itself over and over).
@@ -327,7 +244,7 @@ class McapWriter:
             self._check()
             schema = Schema(len(self._schemas) + 1, name, encoding, data)
             self._schemas.append(schema)
-            self._loose.append(_schema_record(schema))
+            self._loose.append(schema_record(schema))
             return schema.id
 
     def add_channel(
@@ -341,7 +258,7 @@ class McapWriter:
             channel = Channel(len(self._channels) + 1, schema_id, topic, message_encoding, dict(metadata))
             self._channels.append(channel)
             self._counts[channel.id] = 0
-            self._loose.append(_channel_record(channel))
+            self._loose.append(channel_record(channel))
             return channel.id
 
     def write(
@@ -355,7 +272,7 @@ class McapWriter:
     ) -> None:
         """Add one message to the current chunk, writing the chunk out when it is due."""
         publish_time = log_time if publish_time is None else publish_time
-        head = _MESSAGE_HEAD.pack(Op.MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
+        head = MESSAGE_HEAD.pack(Op.MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
         with self._lock:
             self._check()
             if channel_id not in self._counts:
@@ -396,10 +313,10 @@ class McapWriter:
         """The new schema and channel records, then the chunk and its message indexes."""
         loose = b"".join(self._loose)
         crc = size = 0
-        start, end = _MAX_TIME, 0
+        start, end = MAX_TIME, 0
         entries: dict[int, list[bytes]] = {}
         for channel_id, log_time, head, data in self._chunk:
-            entries.setdefault(channel_id, []).append(_U64.pack(log_time) + _U64.pack(size))
+            entries.setdefault(channel_id, []).append(U64.pack(log_time) + U64.pack(size))
             crc = zlib.crc32(data, zlib.crc32(head, crc))
             size += len(head) + len(data)
             start, end = min(start, log_time), max(end, log_time)
@@ -407,15 +324,15 @@ class McapWriter:
         indexes = bytearray()
         offsets: list[tuple[int, int]] = []  # channel, its index's place after the chunk
         if self._chunk:
-            chunk_head = _CHUNK_HEAD.pack(start, end, size, crc) + _string("") + _U64.pack(size)
-            pieces = [_RECORD_HEAD.pack(Op.CHUNK, len(chunk_head) + size), chunk_head]
+            chunk_head = CHUNK_HEAD.pack(start, end, size, crc) + encode_string("") + U64.pack(size)
+            pieces = [RECORD_HEAD.pack(Op.CHUNK, len(chunk_head) + size), chunk_head]
             for _, _, head, data in self._chunk:
                 pieces += (head, data)
             chunk = b"".join(pieces)
             for channel_id in sorted(entries):
                 offsets.append((channel_id, len(indexes)))
-                indexes += _record(
-                    Op.MESSAGE_INDEX, _U16.pack(channel_id) + _bytes(b"".join(entries[channel_id]))
+                indexes += encode_record(
+                    Op.MESSAGE_INDEX, U16.pack(channel_id) + encode_bytes(b"".join(entries[channel_id]))
                 )
         records_at = self._open_at + len(_OPEN_END)
         filler = _filler(_filler_before(records_at, len(loose) + len(chunk) + len(indexes)))
@@ -433,26 +350,15 @@ class McapWriter:
             return commit
         chunk_start = records_at + len(filler) + len(loose)
         index_offsets = b"".join(
-            _U16.pack(channel_id) + _U64.pack(chunk_start + len(chunk) + offset)
+            U16.pack(channel_id) + U64.pack(chunk_start + len(chunk) + offset)
             for channel_id, offset in offsets
         )
         counts = dict(self._counts)
         for channel_id, rows in entries.items():
             counts[channel_id] += len(rows)
-        chunk_index = (
-            _U64.pack(start)
-            + _U64.pack(end)
-            + _U64.pack(chunk_start)
-            + _U64.pack(len(chunk))
-            + _bytes(index_offsets)
-            + _U64.pack(len(indexes))
-            + _string("")
-            + _U64.pack(size)
-            + _U64.pack(size)
-        )
         return replace(
             commit,
-            chunk_index=chunk_index,
+            chunk_index=_chunk_index(start, end, chunk_start, len(chunk), index_offsets, len(indexes), size),
             index_slot=len(self._chunk_indexes),
             counts=counts,
             start_time=min(self._start_time, start),
@@ -549,23 +455,24 @@ class McapWriter:
         channels, chunk indexes, metadata index, statistics) with its offsets, and the
         footer pointing at them."""
         records = [
-            _record(Op.METADATA, _string(name) + _string_map(values)) for name, values in metadata.items()
+            encode_record(Op.METADATA, encode_string(name) + encode_string_map(values))
+            for name, values in metadata.items()
         ]
 
         def indexes(at: int) -> list[bytes]:
             found = []
             for name, record in zip(metadata, records, strict=True):
-                found.append(_U64.pack(at) + _U64.pack(len(record)) + _string(name))
+                found.append(U64.pack(at) + U64.pack(len(record)) + encode_string(name))
                 at += len(record)
             return found
 
         records_at = self._open_at + len(_OPEN_END)
         # Offsets are of fixed width: the lengths do not depend on where things go.
-        size = sum(map(len, records)) + _RECORD_HEAD.size + 4 + len(self._summary(0, indexes(0))[0])
+        size = sum(map(len, records)) + RECORD_HEAD.size + 4 + len(self._summary(0, indexes(0))[0])
         filler = _filler(_filler_before(records_at, size))
         data = filler + b"".join(records)
         crc = zlib.crc32(data, zlib.crc32(_SUPERSEDED_END, self._crc))
-        data += _record(Op.DATA_END, _U32.pack(crc))
+        data += encode_record(Op.DATA_END, U32.pack(crc))
         summary, footer = self._summary(records_at + len(data), indexes(records_at + len(filler)))
         return _Commit(
             at=self._open_at,
@@ -581,13 +488,13 @@ class McapWriter:
         """The summary and its offsets, written at ``summary_start``, and the footer (with
         the closing magic) to follow them."""
         groups: list[tuple[Op, bytes]] = [
-            (Op.SCHEMA, b"".join(_schema_record(s) for s in self._schemas)),
-            (Op.CHANNEL, b"".join(_channel_record(c) for c in self._channels)),
-            (Op.CHUNK_INDEX, b"".join(_record(Op.CHUNK_INDEX, c) for c in self._chunk_indexes)),
-            (Op.METADATA_INDEX, b"".join(_record(Op.METADATA_INDEX, m) for m in metadata_indexes)),
+            (Op.SCHEMA, b"".join(schema_record(s) for s in self._schemas)),
+            (Op.CHANNEL, b"".join(channel_record(c) for c in self._channels)),
+            (Op.CHUNK_INDEX, b"".join(encode_record(Op.CHUNK_INDEX, c) for c in self._chunk_indexes)),
+            (Op.METADATA_INDEX, b"".join(encode_record(Op.METADATA_INDEX, m) for m in metadata_indexes)),
         ]
-        counts = b"".join(_U16.pack(k) + _U64.pack(v) for k, v in sorted(self._counts.items()))
-        statistics = _STATISTICS_HEAD.pack(
+        counts = b"".join(U16.pack(k) + U64.pack(v) for k, v in sorted(self._counts.items()))
+        statistics = STATISTICS_HEAD.pack(
             sum(self._counts.values()),
             len(self._schemas),
             len(self._channels),
@@ -596,24 +503,24 @@ class McapWriter:
             len(self._chunk_indexes),
             self._start_time if any(self._counts.values()) else 0,
             self._end_time,
-        ) + _bytes(counts)
-        groups.append((Op.STATISTICS, _record(Op.STATISTICS, statistics)))
+        ) + encode_bytes(counts)
+        groups.append((Op.STATISTICS, encode_record(Op.STATISTICS, statistics)))
         summary = bytearray()
         offsets = bytearray()
         for op, data in groups:
             if data:
-                offsets += _record(
+                offsets += encode_record(
                     Op.SUMMARY_OFFSET,
-                    bytes([op]) + _U64.pack(summary_start + len(summary)) + _U64.pack(len(data)),
+                    bytes([op]) + U64.pack(summary_start + len(summary)) + U64.pack(len(data)),
                 )
                 summary += data
         summary_offset_start = summary_start + len(summary)
         summary += offsets
         footer_head = (
-            _RECORD_HEAD.pack(Op.FOOTER, 20) + _U64.pack(summary_start) + _U64.pack(summary_offset_start)
+            RECORD_HEAD.pack(Op.FOOTER, 20) + U64.pack(summary_start) + U64.pack(summary_offset_start)
         )
         crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        return bytes(summary), footer_head + _U32.pack(crc) + MAGIC
+        return bytes(summary), footer_head + U32.pack(crc) + MAGIC
 
     def __enter__(self) -> McapWriter:
         return self
@@ -680,333 +587,3 @@ def _fsync_directory(path: Path) -> None:
         pass
     finally:
         os.close(descriptor)
-
-
-# --- Reading ------------------------------------------------------------------------------
-
-
-@dataclass
-class Scan:
-    """What a record-by-record read of one MCAP file found.
-
-    ``complete``: the file ends in a footer and the closing magic, so it was closed.
-    ``counts``: messages per channel id that :func:`messages` yields; ``orphans``: messages
-    whose channel was never defined (not yielded). ``problems``: each thing that was wrong,
-    with its byte offset; ``end``: where reading stopped; ``size``: the file's length.
-    """
-
-    path: Path
-    size: int
-    profile: str = ""
-    schemas: dict[int, Schema] = field(default_factory=dict)
-    channels: dict[int, Channel] = field(default_factory=dict)
-    counts: dict[int, int] = field(default_factory=dict)
-    orphans: int = 0
-    start_time: int | None = None
-    end_time: int | None = None
-    complete: bool = False
-    end: int = 0
-    problems: list[str] = field(default_factory=list)
-
-    @property
-    def message_count(self) -> int:
-        return sum(self.counts.values())
-
-
-def scan(path: Path) -> Scan:
-    """Read ``path`` record by record (see the module docstring). Raises McapError only for
-    a file that cannot be read or does not start as MCAP."""
-    result: Scan | None = None
-    for item in _walk(path):
-        if isinstance(item, Scan):
-            result = item
-    assert result is not None
-    return result
-
-
-def messages(path: Path, channel_ids: Collection[int]) -> Iterator[tuple[Channel, Message]]:
-    """The messages of ``channel_ids`` that :func:`scan` counts, in file order (each chunk's
-    sorted by log time), with their channel."""
-    wanted = set(channel_ids)
-    for item in _walk(path, wanted=wanted):
-        if isinstance(item, tuple):
-            yield item
-
-
-def _walk(path: Path, *, wanted: set[int] | None = None) -> Iterator[Scan | tuple[Channel, Message]]:
-    """One pass over the file: yields the wanted messages as found, then the Scan."""
-    try:
-        # A pipe or a device as a recording: refused, not waited on (no size limit: a
-        # session with images runs to gigabytes, and is mapped, not read).
-        with open_user_file(path, what="recording", error=McapError) as file:
-            size = os.fstat(file.fileno()).st_size
-            if size < len(MAGIC) or file.read(len(MAGIC)) != MAGIC:
-                raise McapError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
-            with mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as data:
-                found = Scan(path, size)
-                yield from _Walker(data, found, wanted).run()
-    except OSError as err:
-        raise McapError(f"{path}: cannot read: {err}") from err
-    yield found
-
-
-class _Walker:
-    def __init__(self, data: mmap.mmap, found: Scan, wanted: set[int] | None) -> None:
-        self.data = data
-        self.found = found
-        self.wanted = wanted
-        self.header_end = len(MAGIC)
-
-    def problem(self, text: str) -> None:
-        self.found.problems.append(text)
-
-    def run(self) -> Iterator[tuple[Channel, Message]]:
-        data, found = self.data, self.found
-        size = len(data)
-        position = len(MAGIC)
-        first = True
-        data_end = False
-        while position < size:
-            if size - position < _RECORD_HEAD.size:
-                self.problem(f"byte {position}: the file ends inside a record header")
-                break
-            op, length = _RECORD_HEAD.unpack_from(data, position)
-            start = position + _RECORD_HEAD.size
-            if length > size - start:
-                self.problem(
-                    f"byte {position}: a record ({_op_name(op)}) of {length} bytes, "
-                    f"but only {size - start} remain: cut off"
-                )
-                break
-            end = start + length
-            if first and op != Op.HEADER:
-                self.problem(f"byte {position}: no header record")
-            first = False
-            if op == Op.FOOTER:
-                self.footer(data[start:end], position)
-                position = min(end + len(MAGIC), size)
-                break
-            if op == Op.DATA_END:
-                data_end = True
-                self.check_data(data[start:end], position)
-            elif op == Op.HEADER:
-                found.profile = _read_header(data[start:end])
-                self.header_end = end
-            elif op == Op.CHUNK:
-                yield from self.chunk(data[start:end], position)
-            else:
-                yield from self.record(op, data[start:end], position)
-            position = end
-        else:  # no footer, and no broken record either: the writer stopped between two
-            self.problem(f"no footer (the file ends at byte {position}: it was not closed)")
-        found.end = position
-        if found.complete and not data_end:
-            # What McapWriter leaves after every chunk: readable as it is, but not closed.
-            found.complete = False
-            self.problem(f"no summary (the file ends at byte {position}: it was not closed)")
-
-    def footer(self, body: bytes, position: int) -> None:
-        """The first footer ends the file, as in every reader; what follows it is ignored."""
-        data, found = self.data, self.found
-        end = position + _RECORD_HEAD.size + len(body)
-        closing = bytes(data[end : end + len(MAGIC)])
-        found.complete = closing == MAGIC and end + len(MAGIC) == len(data)
-        if closing != MAGIC:
-            self.problem(f"byte {position}: a footer not followed by the closing magic")
-        elif not found.complete:
-            after = len(data) - end - len(MAGIC)
-            self.problem(f"byte {end + len(MAGIC)}: {after} bytes after the footer, ignored")
-        self.check_summary(body, position)
-
-    def check_data(self, body: bytes, position: int) -> None:
-        """The data section's CRC, when the writer gave one: damage outside the chunks."""
-        (crc,) = _U32.unpack_from(body) if len(body) >= 4 else (0,)
-        if not crc:
-            return
-        with memoryview(self.data) as view:
-            whole = zlib.crc32(view[:position])
-            # Writers differ on whether the magic and header count; accept either.
-            after_header = zlib.crc32(view[self.header_end : position])
-        if crc not in (whole, after_header):
-            self.problem(
-                f"byte {position}: the data section's CRC does not match (damage outside the chunks)"
-            )
-
-    def check_summary(self, body: bytes, position: int) -> None:
-        """The summary's CRC, when the writer gave one: other tools read the indexes there."""
-        if len(body) < 20:
-            self.problem(f"byte {position}: a short footer")
-            return
-        summary_start, _, crc = struct.unpack_from("<QQI", body)
-        if not crc:
-            return
-        if summary_start and not len(MAGIC) <= summary_start <= position:
-            self.problem(f"byte {position}: the footer points outside the file")
-            return
-        computed = 0
-        if summary_start:
-            with memoryview(self.data) as view:
-                computed = zlib.crc32(view[summary_start:position])
-        computed = zlib.crc32(_RECORD_HEAD.pack(Op.FOOTER, 20) + body[:16], computed)
-        if computed != crc:
-            self.problem(f"byte {summary_start}: the summary's CRC does not match (its indexes are damaged)")
-
-    def record(self, op: int, body: bytes, position: int) -> Iterator[tuple[Channel, Message]]:
-        """A schema, channel or message record (anything else is skipped, as the spec says)."""
-        found = self.found
-        try:
-            if op == Op.SCHEMA:
-                schema = _read_schema(body)
-                if schema.id:  # id 0 is "no schema", never a record
-                    found.schemas[schema.id] = schema
-            elif op == Op.CHANNEL:
-                channel = _read_channel(body)
-                known = found.channels.setdefault(channel.id, channel)
-                if known != channel:  # the summary repeats the channels: the first one counts
-                    self.problem(f"byte {position}: channel {channel.id} redefined differently; ignored")
-            elif op == Op.MESSAGE:
-                message = _read_message(body)
-                sender = found.channels.get(message.channel_id)
-                if sender is None:
-                    found.orphans += 1
-                    return
-                found.counts[sender.id] = found.counts.get(sender.id, 0) + 1
-                t = message.log_time
-                found.start_time = t if found.start_time is None else min(found.start_time, t)
-                found.end_time = t if found.end_time is None else max(found.end_time, t)
-                if self.wanted is not None and sender.id in self.wanted:
-                    yield sender, message
-        except (struct.error, ValueError) as err:  # UnicodeDecodeError is a ValueError
-            self.problem(f"byte {position}: a bad {_op_name(op)} record ({err}); skipped")
-
-    def chunk(self, body: bytes, position: int) -> Iterator[tuple[Channel, Message]]:
-        try:
-            records = _read_chunk(body)
-        except (struct.error, ValueError) as err:
-            self.problem(f"byte {position}: a damaged chunk ({err}); skipped")
-            return
-        inner: list[tuple[int, bytes, int]] = []
-        at = 0
-        while at < len(records):
-            if len(records) - at < _RECORD_HEAD.size:
-                self.problem(f"byte {position}: a chunk ends inside a record; the rest of it skipped")
-                break
-            op, length = _RECORD_HEAD.unpack_from(records, at)
-            start = at + _RECORD_HEAD.size
-            if length > len(records) - start:
-                self.problem(f"byte {position}: a record inside a chunk runs past it; the rest skipped")
-                break
-            inner.append((op, records[start : start + length], at))
-            at = start + length
-        pending: list[tuple[int, int, tuple[Channel, Message]]] = []
-        for op, record, offset in inner:
-            for item in self.record(op, record, position):
-                pending.append((item[1].log_time, offset, item))
-        pending.sort(key=lambda p: (p[0], p[1]))
-        for _, _, item in pending:
-            yield item
-
-
-def _op_name(op: int) -> str:
-    try:
-        return Op(op).name.lower().replace("_", " ")
-    except ValueError:
-        return f"unknown (opcode {op:#04x})"
-
-
-class _Fields:
-    """Reads the fields of one record body, raising ValueError past its end."""
-
-    def __init__(self, body: bytes) -> None:
-        self.body = body
-        self.at = 0
-
-    def take(self, size: int) -> bytes:
-        if size > len(self.body) - self.at:
-            raise ValueError(f"a field of {size} bytes runs past the record")
-        value = self.body[self.at : self.at + size]
-        self.at += size
-        return value
-
-    def u16(self) -> int:
-        return int(_U16.unpack(self.take(2))[0])
-
-    def u32(self) -> int:
-        return int(_U32.unpack(self.take(4))[0])
-
-    def u64(self) -> int:
-        return int(_U64.unpack(self.take(8))[0])
-
-    def sized(self) -> bytes:
-        return self.take(self.u32())
-
-    def sized_u64(self) -> bytes:
-        return self.take(self.u64())
-
-    def string(self) -> str:
-        return self.sized().decode()
-
-    def string_map(self) -> dict[str, str]:
-        inner = _Fields(self.sized())
-        values = {}
-        while inner.at < len(inner.body):
-            key = inner.string()
-            values[key] = inner.string()
-        return values
-
-    def rest(self) -> bytes:
-        value = self.body[self.at :]
-        self.at = len(self.body)
-        return value
-
-
-def _read_header(body: bytes) -> str:
-    try:
-        return _Fields(body).string()
-    except ValueError:
-        return ""
-
-
-def _read_schema(body: bytes) -> Schema:
-    fields = _Fields(body)
-    return Schema(fields.u16(), fields.string(), fields.string(), fields.sized())
-
-
-def _read_channel(body: bytes) -> Channel:
-    fields = _Fields(body)
-    return Channel(fields.u16(), fields.u16(), fields.string(), fields.string(), fields.string_map())
-
-
-def _read_message(body: bytes) -> Message:
-    fields = _Fields(body)
-    channel, sequence, log_time, publish_time = fields.u16(), fields.u32(), fields.u64(), fields.u64()
-    return Message(channel, log_time, publish_time, sequence, fields.rest())
-
-
-def _read_chunk(body: bytes) -> bytes:
-    """The records of a chunk, checked against its size and CRC; ValueError when damaged."""
-    fields = _Fields(body)
-    fields.take(16)  # start and end time: the messages' own times are what counts
-    size, crc = fields.u64(), fields.u32()
-    compression = fields.string()
-    compressed = fields.sized_u64()
-    records = _decompress(compressed, compression, size)
-    if len(records) != size:
-        raise ValueError(f"{len(records)} bytes of records, {size} announced")
-    if crc and zlib.crc32(records) != crc:
-        raise ValueError("CRC mismatch")
-    return records
-
-
-def _decompress(data: bytes, compression: str, size: int) -> bytes:
-    if compression == "":
-        return data
-    # Other writers' chunks (ros2 bag compresses with zstd or lz4): rosbags has the codecs.
-    try:
-        from rosbags.rosbag2.storage_mcap import decompress
-    except ImportError as err:
-        raise ValueError(f"{compression} compression cannot be read here: {err}") from err
-    try:
-        return bytes(decompress(data, compression, size, 0))
-    except Exception as err:  # each codec has its own errors for corrupt input
-        raise ValueError(f"cannot decompress ({compression}): {err}") from err
