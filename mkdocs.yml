@@ -119,6 +119,8 @@ nav:
           - Pipeline: api/pipeline.md
           - Pipeline spec: api/spec.md
           - App: api/app.md
+          - Checks: api/checks.md
+          - Macro runs: api/macro_run.md
           - Learning: api/learn.md
           - ROS 2: api/ros.md
           - Nodes: api/nodes.md

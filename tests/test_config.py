@@ -8,14 +8,8 @@ from pathlib import Path
 import pytest
 
 from tests.fuzzing import HOSTILE_YAML
-from wigwag.app import (
-    automaton_controller,
-    build_robot,
-    check_file,
-    load_robot_options,
-    load_teleop,
-    teleop_stages,
-)
+from wigwag.app import automaton_controller, load_teleop, teleop_stages
+from wigwag.checks import check_file
 from wigwag.cli import check
 from wigwag.config import MAX_CONFIG_BYTES, MAX_CONFIG_VALUES, load_document, resolve_config, shipped_configs
 from wigwag.control.teleop import TeleopProfile
@@ -23,6 +17,7 @@ from wigwag.errors import ConfigError, MalformedConfigError
 from wigwag.filter import MAX_WINDOW
 from wigwag.learn.sequence_training import load_recognizer_options
 from wigwag.recognizers import AngleTemplates
+from wigwag.robots.options import build_robot, load_robot_options
 
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:

@@ -26,22 +26,14 @@ from tests.fuzzing import (
     fuzz_special_files,
     yaml_mutations,
 )
-from wigwag.app import (
-    CONFIG_KINDS,
-    automaton_controller,
-    build_pipeline,
-    build_robot,
-    check_file,
-    load_robot_options,
-    load_teleop,
-    runnable_stages,
-    teleop_stages,
-)
+from wigwag.app import automaton_controller, build_pipeline, load_teleop, runnable_stages, teleop_stages
+from wigwag.checks import CONFIG_KINDS, check_file
 from wigwag.cli import check
 from wigwag.config import MAX_CONFIG_BYTES, shipped_configs
 from wigwag.control.automaton import load_automaton
 from wigwag.control.macros import MAX_MACRO_BYTES, validate_macro_file
 from wigwag.learn.sequence_training import load_recognizer_options
+from wigwag.robots.options import build_robot, load_robot_options
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec, load_spec
 

@@ -17,7 +17,8 @@ from tests.recognizers.test_arm_classifier import ARMS_DOWN, FORWARD, _arms
 from tests.recognizers.test_finger_code import synthetic_hand
 from tests.recognizers.test_frame_spotting import _circle, _stream, _wander
 from tests.recognizers.test_static_hand import _hands
-from wigwag.app import CONFIG_KINDS, _config_kind, check_model_file, gesture_vocabulary, load_gestures
+from wigwag.app import load_gestures
+from wigwag.checks import CONFIG_KINDS, _config_kind, check_model_file, gesture_vocabulary
 from wigwag.config import resolve_config
 from wigwag.errors import BackendError, ConfigError, SourceError
 from wigwag.estimators import ESTIMATORS, PassThrough, create_estimator

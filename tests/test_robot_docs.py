@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from wigwag import robot_docs
-from wigwag.app import robot_options_model
 from wigwag.robot_docs import GENERATED_BEGIN, GENERATED_END, robot_options_markdown, update_page
+from wigwag.robots.options import robot_options_model
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "robot_options.md"
 

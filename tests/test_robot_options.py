@@ -10,9 +10,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from wigwag.app import check_file, load_robot_options, resolve_robot_options, robots_for_options
+from wigwag.checks import check_file
 from wigwag.cli import check, demo, macro_run
 from wigwag.errors import ConfigError
+from wigwag.robots.options import load_robot_options, resolve_robot_options, robots_for_options
 
 
 def _yaml(tmp_path: Path, text: str, name: str = "robot.yaml") -> Path:

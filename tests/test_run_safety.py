@@ -19,11 +19,13 @@ import pytest
 
 from tests.conftest import SHARED_DATA
 from wigwag import viz
-from wigwag.app import actuation_from_spec, build_pipeline, build_robot, run_macro
+from wigwag.app import actuation_from_spec, build_pipeline
 from wigwag.cli import check, macro_run, run
 from wigwag.errors import ConfigError
 from wigwag.estimators import PassThrough
+from wigwag.macro_run import run_macro
 from wigwag.robots import LogRobot, SimRobot
+from wigwag.robots.options import build_robot
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.spec import PipelineSpec
 from wigwag.types import Frame

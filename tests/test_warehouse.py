@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from wigwag.app import build_pipeline, build_robot, run_macro
+from wigwag.app import build_pipeline
 from wigwag.cli import check, eval_, macro_run, replay, run
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model
+from wigwag.macro_run import run_macro
+from wigwag.robots.options import build_robot
 from wigwag.robots.sim import SimRobot
 from wigwag.sources.openpose import OpenPoseSource
 

@@ -33,28 +33,21 @@ from rich.text import Text
 
 from wigwag import __version__, progress
 from wigwag.app import (
-    CONFIG_KINDS,
     arm_recognizer,
-    automaton_complexity,
     build_pipeline,
-    build_robot,
     build_robot_from_spec,
-    check_file,
-    event_contact_sheet,
     foxglove_view,
-    gesture_vocabulary,
     guard_beside,
-    robot_options_schema,
-    run_macro,
     run_needs,
-    shipped_named,
 )
+from wigwag.checks import CONFIG_KINDS, automaton_complexity, check_file, gesture_vocabulary, shipped_named
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
 from wigwag.cli_stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
+from wigwag.macro_run import run_macro
 from wigwag.models import (
     NEGATIVES_LIBRARY,
     is_model,
@@ -68,13 +61,14 @@ from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier  # in train's help
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
+from wigwag.robots.options import build_robot, robot_options_schema
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton
 from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 from wigwag.video import VideoSink
-from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
+from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay, event_contact_sheet
 
 # Each command imports what only it needs inside its body, so that `wigwag --help` and
 # `wigwag run` do not pay for training, evaluation, spotting, exploration or bag writing

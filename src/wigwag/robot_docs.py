@@ -1,6 +1,6 @@
 """The robot options reference (``docs/robot_options.md``), made from the options models.
 
-Names, types and defaults come from :func:`wigwag.app.robot_options_model` (the model a
+Names, types and defaults come from :func:`wigwag.robots.options.robot_options_model` (the model a
 ``--robot-options`` file is checked with), so the page cannot list an option the robots
 lack or miss one they have: :func:`robot_options_markdown` raises when an option has no
 meaning written here, or a meaning is written for an option that is gone. The meanings are
@@ -16,8 +16,8 @@ from typing import Any
 
 from pydantic_core import PydanticUndefined
 
-from wigwag.app import robot_options_model
 from wigwag.robots.base import ROBOTS
+from wigwag.robots.options import robot_options_model
 
 __all__ = ["GENERATED_BEGIN", "GENERATED_END", "OPTION_MEANINGS", "robot_options_markdown", "update_page"]
 

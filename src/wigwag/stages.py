@@ -9,7 +9,7 @@ commands and the robot's ``close``, so the robot is always left stopped.
 The in-process :class:`~wigwag.pipeline.Pipeline` runs both per frame; the split pipeline's
 recognizer node runs a Perception and its controller node an Actuation
 (:mod:`wigwag.nodes`); ``wigwag macro run`` drives an Actuation in simulated time
-(:func:`wigwag.app.run_macro`) and ``wigwag record`` a Perception without recognizer.
+(:func:`wigwag.macro_run.run_macro`) and ``wigwag record`` a Perception without recognizer.
 Neither step reads a clock for its logic: times are the frames' ``t``. Build them from a
 pipeline spec with :func:`wigwag.app.perception_from_spec` and
 :func:`wigwag.app.actuation_from_spec`.

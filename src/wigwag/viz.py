@@ -8,6 +8,7 @@ Colours: the person's left side is blue, the right side orange, other people gre
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -16,6 +17,7 @@ import socket
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from types import TracebackType
 
 import cv2
@@ -33,6 +35,7 @@ __all__ = [
     "describe_command",
     "display_problem",
     "draw_overlay",
+    "event_contact_sheet",
 ]
 
 log = logging.getLogger(__name__)
@@ -465,3 +468,31 @@ class WindowSink:
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
         self.close()
+
+
+def event_contact_sheet(video: Path, log: Path, out: Path) -> int:
+    """A grid of the annotated frames where each event began, from a run's video and log.
+
+    Returns the number of events shown.
+    """
+    onsets: dict[int, str] = {}
+    for line in log.read_text(encoding="utf-8").splitlines():
+        record = json.loads(line)
+        event = record.get("event")
+        if event and event["since"] == record["t"] and record["frame"] is not None:
+            onsets[record["frame"]] = f"{record['t']:.1f} s  {event['name']}"
+    images: list[np.ndarray] = []
+    captions: list[str] = []
+    capture = cv2.VideoCapture(str(video))
+    index = 0
+    while onsets and index <= max(onsets):
+        ok, image = capture.read()
+        if not ok:
+            break
+        if index in onsets:
+            images.append(image)
+            captions.append(onsets[index])
+        index += 1
+    capture.release()
+    cv2.imwrite(str(out), contact_sheet(images, captions))
+    return len(images)

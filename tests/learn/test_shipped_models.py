@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from wigwag.app import gesture_vocabulary
+from wigwag.checks import gesture_vocabulary
 from wigwag.cli import app
 from wigwag.learn.shipped import FIGURE_KINDS, build, models_page, recipes
 from wigwag.models import (

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from wigwag.app import arm_recognizer, build_pipeline, gesture_vocabulary
+from wigwag.app import arm_recognizer, build_pipeline
+from wigwag.checks import gesture_vocabulary
 from wigwag.cli import check, eval_, train
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_feature_vector, arm_joints_for_angles

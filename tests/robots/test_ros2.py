@@ -499,7 +499,7 @@ def test_a_bad_discovery_option_is_a_config_error(options: dict[str, Any], messa
 def test_the_robot_options_yaml_chooses_localhost_discovery(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    from wigwag.app import build_robot
+    from wigwag.robots.options import build_robot
 
     domain = DOMAIN_ID + 1  # a domain of its own: this module's others use the environment's scope
     path = tmp_path / "robot.yaml"

@@ -10,12 +10,7 @@ from contextlib import ExitStack
 from dataclasses import replace
 from typing import IO, Any
 
-from wigwag.app import (
-    actuation_from_spec,
-    build_robot,
-    foxglove_view,
-    load_robot_options,
-)
+from wigwag.app import actuation_from_spec, foxglove_view
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -41,6 +36,7 @@ from wigwag.nodes.topics import (
 from wigwag.pipeline import StageRecord, StageTap, robot_seen
 from wigwag.robots import Robot
 from wigwag.robots.base import WaitsForConnection
+from wigwag.robots.options import build_robot, load_robot_options
 from wigwag.ros.codec import string_from_json
 from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, LATCHED

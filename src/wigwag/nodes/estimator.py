@@ -6,9 +6,7 @@ from __future__ import annotations
 import logging
 import time
 
-from wigwag.app import (
-    estimator_stage,
-)
+from wigwag.app import estimator_stage
 from wigwag.codec.jsonl import (
     end_message,
     frame_message,

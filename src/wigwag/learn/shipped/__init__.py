@@ -77,7 +77,7 @@ def build(recipe: Recipe, root: Path, out: Path, *, measure: bool = True) -> Pat
 
 
 def _card(recipe: Recipe, root: Path, model: Path, figures: list[Figure]) -> dict[str, Any]:
-    from wigwag.app import gesture_vocabulary
+    from wigwag.checks import gesture_vocabulary
 
     recognises: list[str] = []
     if recipe.flag != "--negatives":
