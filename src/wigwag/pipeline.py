@@ -239,7 +239,7 @@ def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[S
     return tuple(s for i, s in enumerate(skeletons) if i != closest)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class StageRecord:
     """What every stage produced for one frame, as taps (a bag recorder, a publisher) see it.
 
@@ -252,12 +252,12 @@ class StageRecord:
     """
 
     t: float
-    frame: Frame | None
-    skeletons: tuple[Skeleton, ...]
-    operator: Skeleton | None
-    gestures: tuple[Gesture, ...]
-    event: Event | None
-    commands: tuple[Command, ...]
+    frame: Frame | None = None
+    skeletons: tuple[Skeleton, ...] = ()
+    operator: Skeleton | None = None
+    gestures: tuple[Gesture, ...] = ()
+    event: Event | None = None
+    commands: tuple[Command, ...] = ()
     automaton: dict[str, Any] | None = None
     final: bool = False
     pose: tuple[float, float, float] | None = None
@@ -439,9 +439,13 @@ class Pipeline:
         automaton = None if automaton_state is None else {"state": automaton_state}
         if not self.taps:
             return
-        seen = self._robot_seen()
+        pose, world = self._robot_seen()
         for tap in self.taps:
-            tap.write(StageRecord(last_t, None, (), None, (), None, tuple(final), automaton, True, *seen))
+            tap.write(
+                StageRecord(
+                    t=last_t, commands=tuple(final), automaton=automaton, final=True, pose=pose, world=world
+                )
+            )
             tap.close()
 
     def _robot_seen(self) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
@@ -473,9 +477,9 @@ class Pipeline:
         summary.command_counts["stop"] += 1
         if log is not None:
             log.write(json.dumps(stall_log_line(t, seconds, [Stop()])) + "\n")
-        seen = self._robot_seen() if self.taps else (None, None)
+        pose, world = self._robot_seen() if self.taps else (None, None)
         for tap in self.taps:
-            tap.write(StageRecord(t, None, (), None, (), None, (Stop(),), None, False, *seen))
+            tap.write(StageRecord(t=t, commands=(Stop(),), pose=pose, world=world))
 
     def _step(self, frame: Frame, summary: RunSummary, log: IO[str] | None) -> bool:
         t = frame.t
@@ -505,9 +509,11 @@ class Pipeline:
             )  # fmt: skip
             log.write(json.dumps(line) + "\n")
         if self.taps:
+            pose, world = self._robot_seen()
             record = StageRecord(
-                t, frame, skeletons, operator, gestures, event, commands,
-                None if report is None else report.as_dict(), False, *self._robot_seen(),
+                t=t, frame=frame, skeletons=skeletons, operator=operator, gestures=gestures,
+                event=event, commands=commands, automaton=None if report is None else report.as_dict(),
+                pose=pose, world=world,
             )  # fmt: skip
             for tap in self.taps:
                 tap.write(record)

@@ -162,7 +162,7 @@ def test_every_skeleton_field_survives_the_round_trip(tmp_path: Path) -> None:
     natops = Layout("NATOPS8", tuple(f"j{i}" for i in range(8)), (("j0", "j1"),))
     custom = Skeleton(natops, np.full((8, 3), np.nan), np.zeros(8))
     frame = Frame(t=1 / 3, index=5, skeletons=(hand, custom))
-    bag = _records(tmp_path, [StageRecord(1 / 3, frame, (hand, custom), None, (), None, ())])
+    bag = _records(tmp_path, [StageRecord(t=1 / 3, frame=frame, skeletons=(hand, custom))])
 
     (recorded,) = read_session(bag).frames
     assert (recorded.t, recorded.index, recorded.operator) == (1 / 3, 5, None)
@@ -247,9 +247,14 @@ def test_commands_go_to_their_ros_topics_and_all_to_the_commands_topic(tmp_path:
     frame = Frame(t=0.5, index=3, skeletons=())
     records = [
         StageRecord(
-            0.5, frame, (), None, (Gesture("go_to", 0.9, 0.5, "templates"),), event, commands, report
+            t=0.5,
+            frame=frame,
+            gestures=(Gesture("go_to", 0.9, 0.5, "templates"),),
+            event=event,
+            commands=commands,
+            automaton=report,
         ),
-        StageRecord(0.5, None, (), None, (), None, (Stop(),), {"state": "q1"}, final=True),
+        StageRecord(t=0.5, commands=(Stop(),), automaton={"state": "q1"}, final=True),
     ]
     bag = _records(tmp_path, records, start_ns=1_700_000_000_000_000_000)
     by_topic: dict[str, list[object]] = {}
@@ -323,12 +328,12 @@ def test_a_path_ending_in_mcap_is_that_file_and_any_other_a_bag_folder(
 
 def test_a_recorder_refuses_to_overwrite_an_existing_bag_unless_told(tmp_path: Path) -> None:
     bag = tmp_path / "old.mcap"
-    _records(tmp_path / "a", [StageRecord(0.0, Frame(0.0, 0), (), None, (), None, (Velocity(1.0, 0.0),))])
+    _records(tmp_path / "a", [StageRecord(t=0.0, frame=Frame(0.0, 0), commands=(Velocity(1.0, 0.0),))])
     os.replace(tmp_path / "a" / "records.mcap", bag)
     with pytest.raises(WigwagError, match=r"old\.mcap exists already"):
         BagRecorder(bag)
     with BagRecorder(bag, overwrite=True) as recorder:
-        recorder.write(StageRecord(0.0, Frame(0.0, 0), (), None, (), None, (Stop(),)))
+        recorder.write(StageRecord(t=0.0, frame=Frame(0.0, 0), commands=(Stop(),)))
     assert read_session(bag).commands == ((0.0, {"type": "stop"}),)
 
     folder = tmp_path / "notes"
@@ -346,7 +351,7 @@ def test_an_open_recording_has_every_frame_older_than_flush_seconds_on_disk(
     bag = tmp_path / "live.mcap"
     recorder = BagRecorder(bag, flush_seconds=0.05)
     for i in range(5):
-        recorder.write(StageRecord(i / 30, Frame(i / 30, i), (_pose(i),), None, (), None, ()))
+        recorder.write(StageRecord(t=i / 30, frame=Frame(i / 30, i), skeletons=(_pose(i),)))
     # No further frame comes (a stalled camera): the recorder writes them out by itself.
     deadline = time.monotonic() + 5
     frames: list[int] = []

@@ -235,7 +235,7 @@ def test_a_newcomer_gets_the_map_again() -> None:
     with FoxgloveView(port=0) as view:
         pipeline = build_pipeline(SyntheticOperator(fps=15.0), robot="sim", world="warehouse", taps=[])
         pose, world = pipeline.robot.state, pipeline.robot.known_map()  # type: ignore[attr-defined]
-        record = StageRecord(0.0, None, (), None, (), None, (), pose=(pose.x, pose.y, pose.yaw), world=world)
+        record = StageRecord(t=0.0, pose=(pose.x, pose.y, pose.yaw), world=world)
         view.write(record)  # nobody is watching yet
         with websockets_sync.connect(view.url, subprotocols=[SUBPROTOCOL], open_timeout=5) as ws:
             channels = _advertised(ws, {"/wigwag/map"})
@@ -248,7 +248,7 @@ def test_a_newcomer_gets_the_map_again() -> None:
                 )
             )
             _wait_until(lambda: view.subscribed() == ["/wigwag/map"], "the subscription took")
-            view.write(StageRecord(0.1, None, (), None, (), None, (), pose=record.pose, world=world))
+            view.write(StageRecord(t=0.1, pose=record.pose, world=world))
             while isinstance(frame := ws.recv(timeout=5), str):
                 pass
         assert struct.unpack_from("<BI", frame) == (MESSAGE_DATA, 7)
@@ -269,7 +269,7 @@ def test_a_closed_view_refuses_connections_and_closing_again_is_harmless() -> No
     view = FoxgloveView(port=0)
     view.close()
     view.close()
-    view.write(StageRecord(0.0, None, (), None, (), None, ()))  # ignored, not raised
+    view.write(StageRecord(t=0.0))  # ignored, not raised
     with pytest.raises(OSError):
         websockets_sync.connect(view.url, subprotocols=[SUBPROTOCOL], open_timeout=2)
 

@@ -128,7 +128,7 @@ class _ControllerRun:
         if done.report is not None:
             self.publish_report(message.index, t, done.report.as_dict())
         report = None if done.report is None else done.report.as_dict()
-        self.show(StageRecord(t, None, (), None, (), message.event, tuple(done.commands), report))
+        self.show(StageRecord(t=t, event=message.event, commands=tuple(done.commands), automaton=report))
 
     def show(self, record: StageRecord) -> None:
         """Send the live view (if any) this record, with the robot's pose and map."""
@@ -147,7 +147,7 @@ class _ControllerRun:
         line = log_line(t, None, operator=False, gestures=(), event=None, commands=commands)
         self.write({**line, "reason": "stall"})
         self.announce(None, t, commands, reason="stall")
-        self.show(StageRecord(t, None, (), None, (), None, tuple(commands)))
+        self.show(StageRecord(t=t, commands=tuple(commands)))
 
     def close(self) -> None:
         """What Pipeline does on its way out: the controller's last commands, then the robot's close."""
@@ -155,7 +155,7 @@ class _ControllerRun:
         final, report = done.commands, done.report
         self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
         automaton = None if report is None else {"state": str(report.state)}
-        self.show(StageRecord(self.t, None, (), None, (), None, tuple(final), automaton, True))
+        self.show(StageRecord(t=self.t, commands=tuple(final), automaton=automaton, final=True))
         try:
             self.announce(None, self.t, final, reason="exit")
         except BackendError as err:

@@ -120,7 +120,16 @@ def _recognize(
             publish_json(events_pub, line)
             if view is not None:
                 frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
-                view.write(StageRecord(t, frame, tuple(skeletons), operator, tuple(gestures), event, ()))
+                view.write(
+                    StageRecord(
+                        t=t,
+                        frame=frame,
+                        skeletons=tuple(skeletons),
+                        operator=operator,
+                        gestures=tuple(gestures),
+                        event=event,
+                    )
+                )
             frames, last_t = frames + 1, t
         if (
             end is None
