@@ -169,7 +169,7 @@ def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False)
         started, cpu = time.perf_counter(), time.process_time()
         summary = pipeline.run(max_frames=frames)
         elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
-        pipeline.estimator.close()
+        pipeline.perception.estimator.close()
     figures = summary.as_dict()
     return {
         "frames": summary.frames,

@@ -94,7 +94,7 @@ def worker(case: str, frames: int | None) -> None:
         cpu, wall = time.process_time(), time.perf_counter()
         summary = pipeline.run(max_frames=frames)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-        pipeline.estimator.close()
+        pipeline.perception.estimator.close()
         fps = source.fps
     usage = resource.getrusage(resource.RUSAGE_SELF)
     result = summary.as_dict()

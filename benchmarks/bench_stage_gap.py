@@ -101,7 +101,7 @@ def live_run(frames: int | None) -> dict[str, float]:
     with open_source(str(VIDEO)) as source:
         pipeline = build_pipeline(source, hands=HANDS, robot="sim")
         summary = pipeline.run(max_frames=frames)
-        pipeline.estimator.close()
+        pipeline.perception.estimator.close()
     return _stages_us(summary)
 
 

@@ -41,12 +41,12 @@ def test_per_frame_recognition_matches_the_synthetic_script() -> None:
     hits = total = 0
     for frame in operator:
         truth = operator.truth(frame.t)
-        skeletons = pipeline.estimator.estimate(frame)
-        person = pipeline.tracker.update(skeletons, frame.t)
+        skeletons = pipeline.perception.estimator.estimate(frame)
+        person = pipeline.perception.tracker.update(skeletons, frame.t)
         if truth in (None, ABSENT, "rest") or person is None:
             continue
         total += 1
-        hits += pipeline.recognizer.recognize(skeletons, person, frame.t)[0].name == truth
+        hits += pipeline.perception.recognizer.recognize(skeletons, person, frame.t)[0].name == truth
     assert total > 250
     assert hits / total >= 0.85
 

@@ -187,7 +187,7 @@ class _EstimatorThatFailsToClose(PassThrough):
 def test_the_log_ends_with_the_stop_line_when_the_estimator_fails_to_close(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
     pipeline = build_pipeline(_operator(), gestures="marshalling", robot="log", log=log)
-    pipeline.estimator = pipeline.perception.estimator = _EstimatorThatFailsToClose()
+    pipeline.perception.estimator = _EstimatorThatFailsToClose()
     with pytest.raises(RuntimeError, match="would not close"):
         pipeline.run(max_frames=30)
     last = _lines(log)[-1]
@@ -292,7 +292,7 @@ def test_the_controller_node_refuses_an_automaton_its_robot_cannot_carry_out() -
 
 def test_an_automaton_in_the_warehouse_world_builds() -> None:
     pipeline = build_pipeline(_operator(), automaton="warehouse", world="warehouse")
-    assert isinstance(pipeline.robot, SimRobot) and pipeline.robot.world is not None
+    assert isinstance(pipeline.actuation.robot, SimRobot) and pipeline.actuation.robot.world is not None
 
 
 def test_an_automaton_of_velocities_only_runs_on_any_robot(tmp_path: Path) -> None:
@@ -302,7 +302,7 @@ def test_an_automaton_of_velocities_only_runs_on_any_robot(tmp_path: Path) -> No
         "  - {from: q0, to: q0, with: forward, action: {type: velocity, linear: 0.2}}\n",
         encoding="utf-8",
     )
-    assert build_pipeline(_operator(), automaton=str(path), robot="log").robot.name == "log"
+    assert build_pipeline(_operator(), automaton=str(path), robot="log").actuation.robot.name == "log"
 
 
 def test_macro_run_refuses_a_robot_that_cannot_navigate(tmp_path: Path) -> None:
@@ -394,7 +394,7 @@ def test_an_automaton_whose_stop_symbols_no_gesture_gives_is_refused(tmp_path: P
     pipeline = build_pipeline(
         _operator(), hands=hands, automaton="warehouse", world="warehouse", stop_gesture=False
     )
-    assert pipeline.controller.report is not None
+    assert pipeline.actuation.controller.report is not None
 
 
 def test_an_alias_to_stop_is_a_way_to_stop(tmp_path: Path) -> None:

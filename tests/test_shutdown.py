@@ -173,9 +173,7 @@ def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subpro
 def _guards(pid: int) -> list[psutil.Process]:
     """The guard processes of run ``pid`` (its other child filters its stderr)."""
     return [
-        child
-        for child in psutil.Process(pid).children()
-        if "wigwag.ros.guard_process" in child.cmdline()
+        child for child in psutil.Process(pid).children() if "wigwag.ros.guard_process" in child.cmdline()
     ]
 
 
@@ -359,7 +357,7 @@ def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_dead
             source, gestures="marshalling", robot="ros2", robot_options=options, log=log,
             estimator="passthrough",
         )  # fmt: skip
-        assert pipeline.watchdog == 0.5  # the marshalling profile's deadman timeout
+        assert pipeline.outputs.watchdog == 0.5  # the marshalling profile's deadman timeout
         summary, arrivals = _run_listening(pipeline, cmd_vel, round(7.0 * source.fps))
     # While read() was blocked the robot heard exactly one thing: a zero, about 0.5 s in.
     during = [(at, t) for at, t in arrivals if source.stall_began < at < source.stall_ended]
@@ -395,7 +393,7 @@ def test_a_stall_stops_the_ros2_robot_the_deadman_time_after_the_last_frame_came
             source, gestures="marshalling", robot="ros2", robot_options=options, estimator="passthrough",
             sinks=[_SlowDisk(0.15)],
         )  # fmt: skip
-        assert pipeline.watchdog == 0.5
+        assert pipeline.outputs.watchdog == 0.5
         summary, arrivals = _run_listening(pipeline, cmd_vel, round(3.0 * source.fps))
     during = [at for at, _ in arrivals if source.stall_began < at < source.stall_ended]
     assert summary.stalls == 1 and len(during) == 1, during
@@ -407,7 +405,7 @@ def test_a_stalled_camera_does_not_make_the_simulator_jump_ahead_on_its_last_vel
     source = _StallingSource(at=4.0, stall=1.5)
     robot = SimRobot()
     pipeline = build_pipeline(source, gestures="marshalling", robot=robot, estimator="passthrough")
-    assert pipeline.watchdog == 0.5  # a live source
+    assert pipeline.outputs.watchdog == 0.5  # a live source
     pipeline.run(max_frames=round(5.0 * source.fps))
     states = robot.trajectory
     # Over the 1.5 s gap the robot braked at once, rather than driving on until the
@@ -420,7 +418,7 @@ def test_a_stalled_camera_does_not_make_the_simulator_jump_ahead_on_its_last_vel
 
 def test_a_recording_played_into_the_simulator_has_no_watchdog() -> None:
     pipeline = build_pipeline(SyntheticOperator(), gestures="marshalling", robot="sim")
-    assert pipeline.watchdog is None
+    assert pipeline.outputs.watchdog is None
 
 
 # --- The watchdog alone ---------------------------------------------------------------------

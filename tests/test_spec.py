@@ -190,9 +190,9 @@ def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> Non
 
     pipeline = build_pipeline(SyntheticOperator(), spec)
 
-    assert pipeline.tracker.policy == "central" and pipeline.tracker.lost_after == 2.0
-    assert (pipeline.stability.config.n, pipeline.stability.config.k) == (9, 5)
-    assert pipeline.stability.config.min_hold == 0.3  # the marshalling profile's, untouched
+    assert pipeline.perception.tracker.policy == "central" and pipeline.perception.tracker.lost_after == 2.0
+    assert (pipeline.perception.stability.config.n, pipeline.perception.stability.config.k) == (9, 5)
+    assert pipeline.perception.stability.config.min_hold == 0.3  # the marshalling profile's, untouched
 
 
 def test_a_filter_override_the_profile_cannot_take_is_a_config_error() -> None:
@@ -206,7 +206,7 @@ def test_inline_robot_options_are_checked_like_an_options_file() -> None:
     pipeline = build_pipeline(
         SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacity": 5})
     )
-    assert pipeline.robot._trajectory.capacity == 5  # type: ignore[attr-defined]
+    assert pipeline.actuation.robot._trajectory.capacity == 5  # type: ignore[attr-defined]
 
 
 def test_an_unknown_field_name_in_code_gets_a_hint() -> None:

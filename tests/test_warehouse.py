@@ -154,7 +154,7 @@ def test_the_asl_recording_leaves_parcel_d_at_c(asl_recording: tuple[Path, Path]
         OpenPoseSource(frames, fps=FPS), hands=model, automaton="warehouse_asl", world="warehouse"
     )
     pipeline.run()
-    robot = pipeline.robot
+    robot = pipeline.actuation.robot
     assert isinstance(robot, SimRobot) and robot.world is not None
     assert robot.world.parcel_at("D") == "C"
 

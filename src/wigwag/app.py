@@ -24,7 +24,7 @@ from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.modelfile import model_format
 from wigwag.models import is_model, resolve_model
-from wigwag.pipeline import FrameSink, Pipeline, StageTap
+from wigwag.pipeline import FrameSink, Pipeline, RunOutputs, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Recognizer
@@ -182,21 +182,16 @@ def build_pipeline(
         watchdog = stages.profile.deadman_timeout if realtime else None
     else:
         watchdog = spec.controller.watchdog or None
-    return Pipeline(
-        source=source,
+    perception = Perception(
         estimator=estimator_stage(spec, source),
         tracker=_tracker_stage(spec),
         recognizer=stages.recognizer,
         stability=stages.stability,
-        controller=controller,
-        robot=robot_backend,
-        sinks=sinks,
-        log_path=spec.sinks.log,
-        banner=banner,
-        minimap=minimap,
-        taps=taps,
-        watchdog=watchdog,
     )
+    outputs = RunOutputs(
+        sinks=sinks, taps=taps, log_path=spec.sinks.log, banner=banner, minimap=minimap, watchdog=watchdog
+    )
+    return Pipeline(source, perception, Actuation(controller=controller, robot=robot_backend), outputs)
 
 
 class RunRefusedError(ConfigError):

@@ -305,14 +305,14 @@ def run(
             if sinks_spec.show:
                 sinks.append(WindowSink())
             pipeline = build_pipeline(frames, driven, sinks=sinks, taps=taps)
-            _wait_for_guard(guard, pipeline.robot)
+            _wait_for_guard(guard, pipeline.actuation.robot)
             handed_over = True
             try:
                 summary = pipeline.run(max_frames=source.max_frames)
             finally:
                 for sink in sinks:
                     sink.close()
-            _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+            _write_trajectory(pipeline.actuation.robot, sinks_spec.trajectory, summary)
     finally:
         if not handed_over:  # the source or the pipeline failed to open: no bag or server left open
             for tap in taps:
@@ -762,16 +762,16 @@ def demo(
             banner="SYNTHETIC OPERATOR - embedded demo",
         )  # fmt: skip
         try:
-            _wait_for_guard(guard, pipeline.robot)
+            _wait_for_guard(guard, pipeline.actuation.robot)
             summary = pipeline.run()
         finally:
             video.close()
     written = ["demo.mp4", "events.png", "commands.jsonl", "summary.json"]
-    if _write_trajectory(pipeline.robot, out / "trajectory.png", summary):
+    if _write_trajectory(pipeline.actuation.robot, out / "trajectory.png", summary):
         written.insert(2, "trajectory.png")
     event_contact_sheet(out / "demo.mp4", out / "commands.jsonl", out / "events.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
-    robot = pipeline.robot
+    robot = pipeline.actuation.robot
     driven = robot.describe() if isinstance(robot, Described) else robot.name
     if guard is not None:
         driven = f"{driven}, relayed to {guard.output} by a guard"

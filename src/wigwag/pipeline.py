@@ -35,16 +35,12 @@ import numpy as np
 
 from wigwag import progress
 from wigwag.codec.jsonl import exit_log_line, log_line, stall_log_line
-from wigwag.estimators import Estimator
-from wigwag.filter import StabilityFilter
-from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
 from wigwag.robots.base import KnowsMap, TravelsDistance
 from wigwag.robots.grid import OccupancyGrid
 from wigwag.shutdown import signals_deferred
 from wigwag.sources import Source
 from wigwag.stages import Actuation, Controller, Perception, StageClock
-from wigwag.tracking import OperatorTracker
 from wigwag.types import Command, Event, Frame, Gesture, Skeleton, Stop, command_as_dict
 from wigwag.viz import OverlayInfo, blank_canvas, draw_overlay
 from wigwag.watchdog import FrameWatchdog
@@ -54,6 +50,7 @@ __all__ = [
     "Controller",
     "FrameSink",
     "Pipeline",
+    "RunOutputs",
     "RunSummary",
     "StageRecord",
     "StageTap",
@@ -282,49 +279,42 @@ class StageTap(Protocol):
     def close(self) -> None: ...
 
 
+@dataclass(frozen=True, kw_only=True)
+class RunOutputs:
+    """What a :class:`Pipeline` does besides driving the robot: ``sinks`` for the annotated
+    frames (drawn with the overlay's ``banner`` and the robot's ``minimap``, when given),
+    ``taps`` that see every stage's :class:`StageRecord`, the JSON-lines log at
+    ``log_path``, and the frame ``watchdog``'s timeout (wall seconds without a frame before
+    the robot is sent a stop; None: no watchdog)."""
+
+    sinks: Sequence[FrameSink] = ()
+    taps: Sequence[StageTap] = ()
+    log_path: Path | None = None
+    banner: str | None = None
+    minimap: Callable[[], np.ndarray] | None = None
+    watchdog: float | None = None
+
+
 class Pipeline:
     """One run of the arm-gesture teleoperation pipeline over one source.
 
     The stages run as a :class:`~wigwag.stages.Perception` (``perception``: estimator to
     event) and an :class:`~wigwag.stages.Actuation` (``actuation``: controller and robot);
-    the pipeline adds the source loop, the sinks and taps, the log, the frame watchdog
-    and the summary.
+    the pipeline adds the source loop, the ``outputs`` (sinks, taps, the log), the frame
+    watchdog and the summary.
     """
 
     def __init__(
         self,
-        *,
         source: Source,
-        estimator: Estimator,
-        tracker: OperatorTracker,
-        recognizer: Recognizer,
-        stability: StabilityFilter,
-        controller: Controller,
-        robot: Robot,
-        sinks: Sequence[FrameSink] = (),
-        log_path: Path | None = None,
-        banner: str | None = None,
-        minimap: Callable[[], np.ndarray] | None = None,
-        taps: Sequence[StageTap] = (),
-        watchdog: float | None = None,
+        perception: Perception,
+        actuation: Actuation,
+        outputs: RunOutputs | None = None,
     ) -> None:
         self.source = source
-        self.estimator = estimator
-        self.tracker = tracker
-        self.recognizer = recognizer
-        self.stability = stability
-        self.controller = controller
-        self.robot = robot
-        self.sinks = list(sinks)
-        self.log_path = log_path
-        self.banner = banner
-        self.minimap = minimap
-        self.taps = list(taps)
-        self.watchdog = watchdog
-        self.perception = Perception(
-            estimator=estimator, tracker=tracker, recognizer=recognizer, stability=stability
-        )
-        self.actuation = Actuation(controller=controller, robot=robot)
+        self.perception = perception
+        self.actuation = actuation
+        self.outputs = RunOutputs() if outputs is None else outputs
         self._run_started = time.perf_counter()
         # The robot is driven from the loop and, during a stall, from the watchdog's thread.
         self._robot_lock = threading.Lock()
@@ -362,13 +352,13 @@ class Pipeline:
         self._running = True
         with ExitStack() as stack:
             log: IO[str] | None = None
-            if self.log_path is not None:
-                self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            if self.outputs.log_path is not None:
+                self.outputs.log_path.parent.mkdir(parents=True, exist_ok=True)
                 # Line-buffered: a run that is killed keeps every line up to its last frame.
-                log = stack.enter_context(self.log_path.open("w", encoding="utf-8", buffering=1))
+                log = stack.enter_context(self.outputs.log_path.open("w", encoding="utf-8", buffering=1))
             watchdog = None
-            if self.watchdog is not None:
-                watchdog = stack.enter_context(FrameWatchdog(self.watchdog, self._stalled))
+            if self.outputs.watchdog is not None:
+                watchdog = stack.enter_context(FrameWatchdog(self.outputs.watchdog, self._stalled))
             try:
                 while max_frames is None or summary.frames < max_frames:
                     started = time.perf_counter()
@@ -403,9 +393,9 @@ class Pipeline:
                     self._finish(summary, log)
         summary.wall_seconds = time.perf_counter() - wall_start
         summary.media_seconds = self._last_t
-        state = self.robot.state
+        state = self.actuation.robot.state
         summary.final_pose = (state.x, state.y, state.yaw)
-        robot = self.robot
+        robot = self.actuation.robot
         summary.distance = float(robot.distance_travelled()) if isinstance(robot, TravelsDistance) else 0.0
         summary.pose_known = isinstance(robot, TravelsDistance)
         return summary
@@ -428,7 +418,7 @@ class Pipeline:
 
     def _write_exit(self, summary: RunSummary, log: IO[str] | None, last_t: float) -> None:
         final = self.actuation.closing
-        report = self.controller.report
+        report = self.actuation.controller.report
         summary.command_counts.update(command_as_dict(c)["type"] for c in final)
         automaton_state = None if report is None else str(report.state)
         summary.automaton_state = automaton_state
@@ -437,10 +427,10 @@ class Pipeline:
             log.write(json.dumps(exit_log_line(last_t, final, automaton_state)) + "\n")
             log.flush()
         automaton = None if automaton_state is None else {"state": automaton_state}
-        if not self.taps:
+        if not self.outputs.taps:
             return
         pose, world = self._robot_seen()
-        for tap in self.taps:
+        for tap in self.outputs.taps:
             tap.write(
                 StageRecord(
                     t=last_t, commands=tuple(final), automaton=automaton, final=True, pose=pose, world=world
@@ -449,7 +439,7 @@ class Pipeline:
             tap.close()
 
     def _robot_seen(self) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
-        return robot_seen(self.robot)
+        return robot_seen(self.actuation.robot)
 
     def _stalled(self, seconds: float) -> None:
         """The watchdog's callback (its own thread): no frame for ``seconds``, so stop the
@@ -477,8 +467,8 @@ class Pipeline:
         summary.command_counts["stop"] += 1
         if log is not None:
             log.write(json.dumps(stall_log_line(t, seconds, [Stop()])) + "\n")
-        pose, world = self._robot_seen() if self.taps else (None, None)
-        for tap in self.taps:
+        pose, world = self._robot_seen() if self.outputs.taps else (None, None)
+        for tap in self.outputs.taps:
             tap.write(StageRecord(t=t, commands=(Stop(),), pose=pose, world=world))
 
     def _step(self, frame: Frame, summary: RunSummary, log: IO[str] | None) -> bool:
@@ -508,26 +498,26 @@ class Pipeline:
                 commands=commands, automaton=None if report is None else report.as_dict(),
             )  # fmt: skip
             log.write(json.dumps(line) + "\n")
-        if self.taps:
+        if self.outputs.taps:
             pose, world = self._robot_seen()
             record = StageRecord(
                 t=t, frame=frame, skeletons=skeletons, operator=operator, gestures=gestures,
                 event=event, commands=commands, automaton=None if report is None else report.as_dict(),
                 pose=pose, world=world,
             )  # fmt: skip
-            for tap in self.taps:
+            for tap in self.outputs.taps:
                 tap.write(record)
             clock.lap("taps")
-        if not self.sinks:
+        if not self.outputs.sinks:
             return True
         image = self._overlay(frame, skeletons, operator, gestures, event, commands, summary)
         clock.lap("overlay")
-        results = [sink.write(image) for sink in self.sinks]
+        results = [sink.write(image) for sink in self.outputs.sinks]
         clock.lap("sinks")
         return all(result is not False for result in results)
 
     def _controller_notes(self, t: float) -> tuple[str, ...]:
-        report = self.controller.report
+        report = self.actuation.controller.report
         if report is None:
             return ()
         lines = [f"automaton: {report.state}"]
@@ -562,8 +552,8 @@ class Pipeline:
             event=event,
             commands=tuple(commands),
             fps=summary.frames / elapsed if summary.frames and elapsed > 0 else None,
-            minimap=self.minimap() if self.minimap is not None else None,
-            banner=self.banner,
+            minimap=self.outputs.minimap() if self.outputs.minimap is not None else None,
+            banner=self.outputs.banner,
             status=None if operator is not None else "no operator",
             notes=(
                 *(g.payload["note"] for g in gestures if "note" in g.payload),

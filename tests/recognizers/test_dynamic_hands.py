@@ -23,7 +23,7 @@ from wigwag.learn.datasets import LandmarkDataset, read_takahashi_csv
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv
 from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels, train_model
-from wigwag.pipeline import Pipeline
+from wigwag.pipeline import Pipeline, RunOutputs
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter
@@ -33,6 +33,7 @@ from wigwag.recognizers.spotting import Detection, match_detections
 from wigwag.robots import create_robot
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources.openpose import OpenPoseSource
+from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
 from wigwag.types import NOTHING, Gesture, Skeleton
 
@@ -415,15 +416,18 @@ def test_each_dynamic_gesture_is_reported_once_in_order_and_the_pose_in_the_paus
 
 def _pipeline(recognizer: DynamicHandRecognizer, frames: Path, log: Path) -> Pipeline:
     """What app.build_pipeline builds for a hand recording, with the dynamic recognizer."""
-    return Pipeline(
-        source=OpenPoseSource(frames, fps=FPS, image_size=SIZE),
+    perception = Perception(
         estimator=create_estimator("passthrough"),
         tracker=OperatorTracker(),
         recognizer=recognizer,
         stability=StabilityFilter(FilterConfig()),
-        controller=TeleopController(TeleopProfile.load(resolve_config("teleop", "default"))),
-        robot=create_robot("log"),
-        log_path=log,
+    )
+    controller = TeleopController(TeleopProfile.load(resolve_config("teleop", "default")))
+    return Pipeline(
+        OpenPoseSource(frames, fps=FPS, image_size=SIZE),
+        perception,
+        Actuation(controller=controller, robot=create_robot("log")),
+        RunOutputs(log_path=log),
     )
 
 

@@ -27,11 +27,12 @@ from wigwag.learn.path_spotting import non_gesture_motion
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv, read_sfinge3d_recordings
 from wigwag.learn.spotting import held_apart_recordings
 from wigwag.learn.training import split_labels, train_model
-from wigwag.pipeline import Pipeline
+from wigwag.pipeline import Pipeline, RunOutputs
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter
 from wigwag.robots import create_robot
 from wigwag.sources.openpose import OpenPoseSource
+from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Gesture
 
@@ -237,15 +238,17 @@ def test_through_the_pipeline_only_the_gestures_move_the_robot(
 ) -> None:
     log = tmp_path / "run.jsonl"
     profile = TeleopProfile.load(trained.profile)
-    summary = Pipeline(
-        source=OpenPoseSource(recording.frames, fps=FPS, image_size=SIZE),
+    perception = Perception(
         estimator=create_estimator("passthrough"),
         tracker=OperatorTracker(),
         recognizer=_recognizer(trained),
         stability=StabilityFilter(FilterConfig()),
-        controller=TeleopController(profile),
-        robot=create_robot("log"),
-        log_path=log,
+    )
+    summary = Pipeline(
+        OpenPoseSource(recording.frames, fps=FPS, image_size=SIZE),
+        perception,
+        Actuation(controller=TeleopController(profile), robot=create_robot("log")),
+        RunOutputs(log_path=log),
     ).run()
     assert _in_order([name for _, name in summary.events if name != "Pointer"])
     lines = read_log(log)

@@ -20,8 +20,8 @@ def demo_run() -> tuple[SimRobot, list[tuple[float, str]]]:
     """The embedded demo's drive (wigwag demo without its video): events crowd at its end."""
     pipeline = build_pipeline(SyntheticOperator(), robot="sim")
     summary = pipeline.run()
-    assert isinstance(pipeline.robot, SimRobot)
-    return pipeline.robot, list(summary.events)
+    assert isinstance(pipeline.actuation.robot, SimRobot)
+    return pipeline.actuation.robot, list(summary.events)
 
 
 def _labels(figure: Any) -> list[Text]:

@@ -234,7 +234,7 @@ def test_nothing_is_serialised_while_nobody_subscribes() -> None:
 def test_a_newcomer_gets_the_map_again() -> None:
     with FoxgloveView(port=0) as view:
         pipeline = build_pipeline(SyntheticOperator(fps=15.0), robot="sim", world="warehouse", taps=[])
-        pose, world = pipeline.robot.state, pipeline.robot.known_map()  # type: ignore[attr-defined]
+        pose, world = pipeline.actuation.robot.state, pipeline.actuation.robot.known_map()  # type: ignore[attr-defined]
         record = StageRecord(t=0.0, pose=(pose.x, pose.y, pose.yaw), world=world)
         view.write(record)  # nobody is watching yet
         with websockets_sync.connect(view.url, subprotocols=[SUBPROTOCOL], open_timeout=5) as ws:
