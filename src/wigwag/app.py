@@ -40,6 +40,7 @@ from wigwag.tracking import OperatorTracker
 if TYPE_CHECKING:
     from wigwag.control.automaton import Machine
     from wigwag.control.sequencer import Sequencer
+    from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
     from wigwag.ros.foxglove import FoxgloveView
     from wigwag.ros.guard import GuardOptions
     from wigwag.ros.guard_process import GuardProcess
@@ -56,7 +57,9 @@ __all__ = [
     "build_pipeline",
     "build_robot_from_spec",
     "check_robot_carries_out",
+    "controller_stage",
     "estimator_stage",
+    "filter_stage",
     "foxglove_view",
     "guard_beside",
     "guard_options",
@@ -64,9 +67,12 @@ __all__ = [
     "load_teleop",
     "max_hands",
     "perception_from_spec",
+    "recognizer_stage",
+    "recognizer_vocabulary",
     "run_needs",
     "runnable_stages",
     "teleop_choice",
+    "teleop_profile",
     "teleop_stages",
     "unmapped_gestures",
 ]
@@ -112,14 +118,33 @@ def teleop_stages(
 ) -> tuple[StabilityFilter, TeleopController]:
     """The filter and teleop controller ``wigwag run`` builds from a profile, with some of
     the profile's filter options replaced (a spec's ``filter`` section)."""
-    config = profile.filter
-    if filter_overrides:
-        try:
-            config = FilterConfig.model_validate(config.model_dump() | filter_overrides)
-        except ValidationError as err:
-            reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
-            raise ConfigError(f"filter: {reasons}") from None
-    return StabilityFilter(config), TeleopController(profile)
+    return StabilityFilter(_filter_config(profile, filter_overrides)), TeleopController(profile)
+
+
+def teleop_profile(spec: PipelineSpec) -> TeleopProfile:
+    """The teleop profile of a run of ``spec``: ``controller.teleop``, else the one shipped
+    under the gesture set's (or model's) name, else ``default``."""
+    return TeleopProfile.load(resolve_config("teleop", _teleop_chosen(spec)))
+
+
+def filter_stage(spec: PipelineSpec, *, profile: TeleopProfile | None = None) -> StabilityFilter:
+    """The stability filter of a run of ``spec``: the filter the teleop profile recommends
+    (``profile``, else :func:`teleop_profile`'s), with the options set in ``spec.filter``
+    over it."""
+    chosen = teleop_profile(spec) if profile is None else profile
+    return StabilityFilter(_filter_config(chosen, spec.filter.overrides()))
+
+
+def _filter_config(profile: TeleopProfile, overrides: dict[str, Any] | None) -> FilterConfig:
+    """The profile's filter settings with ``overrides`` over them; ConfigError says why a
+    combination is refused."""
+    if not overrides:
+        return profile.filter
+    try:
+        return FilterConfig.model_validate(profile.filter.model_dump() | overrides)
+    except ValidationError as err:
+        reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
+        raise ConfigError(f"filter: {reasons}") from None
 
 
 def automaton_controller(
@@ -240,8 +265,11 @@ def runnable_stages(
     what ``run`` starts and nothing else. A robot built here is closed when it is refused;
     the caller closes it otherwise."""
     with _said_with_origin(spec):
-        recognizer, classes, profile = _recognizer_stage(spec, describe=describe)
-        stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        recognizer = recognizer_stage(spec, describe=describe)
+        classes = list(recognizer.classes_)
+        profile = teleop_profile(spec)
+        stability = filter_stage(spec, profile=profile)
+        controller = controller_stage(spec, classes=classes, recorder=recorder)
         backend = robot if robot is not None else build_robot_from_spec(spec.robot)
         try:
             check_robot_carries_out(controller, backend)
@@ -268,7 +296,7 @@ def run_needs(spec: PipelineSpec) -> list[str]:
         stages = runnable_stages(spec)
     except RunRefusedError as refused:
         refusal = refused
-        _, classes, profile = _recognizer_stage(spec, describe=False)
+        classes, profile = recognizer_vocabulary(spec), teleop_profile(spec)
     else:
         stages.robot.close(0.0)
         classes, profile = stages.classes, stages.profile
@@ -352,8 +380,8 @@ def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Pe
     (the recognizer node's). Without a ``source`` the skeletons come estimated (from the
     estimator node), so the estimator is the pass-through one. Unknown gesture sets,
     models or profiles raise ConfigError."""
-    recognizer, _, profile = _recognizer_stage(spec, describe=False)
-    stability, _ = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    recognizer = recognizer_stage(spec)
+    stability = filter_stage(spec)
     estimator = create_estimator("passthrough") if source is None else estimator_stage(spec, source)
     jit.warm_up(recognizer)
     return Perception(
@@ -366,11 +394,11 @@ def actuation_from_spec(
 ) -> Actuation:
     """The controller :func:`build_pipeline` builds for ``spec`` (teleop, or a sequencer
     over the spec's automaton), driving ``robot``, as one :class:`~wigwag.stages.Actuation`
-    (the controller node's). The recognizer is built too, for the gestures it can answer:
-    a gesture with no teleop mapping is warned about as in-process."""
-    _, classes, profile = _recognizer_stage(spec, describe=False)
+    (the controller node's). The gestures the recognizer can answer come from
+    :func:`recognizer_vocabulary`: a gesture with no teleop mapping is warned about, and a
+    missing stop gesture refused, as in-process."""
     with _said_with_origin(spec):
-        _, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        controller = controller_stage(spec, classes=recognizer_vocabulary(spec), recorder=recorder)
         check_robot_carries_out(controller, robot)
     jit.warm_up(None if isinstance(controller, TeleopController) else robot)
     return Actuation(controller=controller, robot=robot)
@@ -384,18 +412,17 @@ def _tracker_stage(spec: PipelineSpec) -> OperatorTracker:
     )
 
 
-def _control_stages(
-    spec: PipelineSpec, profile: TeleopProfile, classes: Sequence[str], *, recorder: MacroRecorder | None
-) -> tuple[StabilityFilter, TeleopController | Sequencer]:
-    """The stability filter (the teleop profile's, with the spec's filter options) and the
-    controller: teleop, or a sequencer when the spec names an automaton.
+def controller_stage(
+    spec: PipelineSpec, *, classes: Sequence[str], recorder: MacroRecorder | None = None
+) -> TeleopController | Sequencer:
+    """The controller of a run of ``spec``: teleop through :func:`teleop_profile`'s profile,
+    or a sequencer when the spec names an automaton.
 
     Unless ``controller.stop_gesture`` is off, a controller that no gesture of the
     recognizer (``classes``) can stop is refused with a ConfigError naming what is
     missing: an automaton refuses every other input while a long action runs, so without
     a stop gesture the operator could only wait. A dry run (``recorder``) moves nothing
     and needs none."""
-    stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
     required = spec.controller.stop_gesture and recorder is None
     if spec.controller.automaton is not None:
         sequencer = automaton_controller(spec.controller.automaton, recorder=recorder)
@@ -403,7 +430,10 @@ def _control_stages(
             _require_automaton_stop(
                 sequencer.automaton.machine, spec.controller.automaton, classes, _gesture_source(spec)
             )
-        return stability, sequencer
+        return sequencer
+    if spec.controller.teleop is None:
+        logger.info("teleop profile: %s", _teleop_name(spec))
+    profile = teleop_profile(spec)
     unmapped = unmapped_gestures(classes, profile)
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
@@ -417,7 +447,7 @@ def _control_stages(
             "--no-stop-gesture to run without a stop gesture",
             need="a gesture mapped to stop",
         )
-    return stability, teleop_controller
+    return TeleopController(profile)
 
 
 def _gesture_source(spec: PipelineSpec) -> str:
@@ -429,13 +459,16 @@ def _gesture_source(spec: PipelineSpec) -> str:
     return str(options.hands) + ("" if options.dynamic is None else f" and {options.dynamic}")
 
 
+def _teleop_chosen(spec: PipelineSpec) -> str | Path:
+    """The teleop profile a run of ``spec`` uses, by name or path (see :func:`teleop_choice`)."""
+    options = spec.recognizer
+    gestures = options.gestures if options.hands is None else options.hands
+    return teleop_choice(spec.controller.teleop, gestures=gestures)
+
+
 def _teleop_name(spec: PipelineSpec) -> str:
     """The teleop profile a run of ``spec`` uses, as messages name it."""
-    options = spec.recognizer
-    chosen = teleop_choice(
-        spec.controller.teleop, gestures=options.gestures if options.hands is None else options.hands
-    )
-    return str(chosen)
+    return str(_teleop_chosen(spec))
 
 
 def _require_automaton_stop(machine: Machine, name: str, classes: Sequence[str], source: str) -> None:
@@ -495,25 +528,24 @@ def _said_with_origin(spec: PipelineSpec) -> Iterator[None]:
         raise (err.reworded(message) if isinstance(err, RunRefusedError) else ConfigError(message)) from err
 
 
-def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:
-    """The recognizer ``spec`` asks for, the gestures it can answer, and the teleop
-    profile (the spec's, else the one shipped for the gesture set)."""
+def recognizer_stage(
+    spec: PipelineSpec, *, describe: bool = False
+) -> ArmPoseRecognizer | HandGestureRecognizer | DynamicHandRecognizer:
+    """The recognizer ``spec`` asks for: arm gestures (a gesture set or an arm model), or
+    hand gestures (a code table or a model), with dynamic ones beside them. ``describe``
+    adds what the overlay shows (finger codes, top classes) to its answers."""
     options = spec.recognizer
-    teleop = spec.controller.teleop
     if options.dynamic is not None and options.hands is None:
         raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
     if options.hands is None:
-        arms = arm_recognizer(options.gestures)
-        return arms, list(arms.classes_), load_teleop(teleop, gestures=options.gestures)
+        return arm_recognizer(options.gestures)
     mirrored = spec.estimator.mirrored
-    profile = load_teleop(teleop, gestures=options.hands)
     if options.dynamic is None:
-        hands = HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
-        return hands, list(hands.classes_), profile
+        return HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
     # Imported here: the spotting recognizers behind it are needed only with --dynamic.
     from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 
-    both = DynamicHandRecognizer.from_specs(
+    return DynamicHandRecognizer.from_specs(
         options.hands,
         options.dynamic,
         options.labeller,
@@ -521,7 +553,20 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
         mirrored=mirrored,
         static_labels=options.still_labels,
     )
-    return both, list(both.classes_), profile
+
+
+def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
+    """The gestures the recognizer of ``spec`` can answer, for the stages after it (the
+    controller node has no recognizer): the names of the gesture set or code table, or the
+    classes of the model, as loaded from the file. With dynamic gestures the recognizer is
+    built: which of the spotter's classes mean a still hand is its own rule."""
+    options = spec.recognizer
+    if options.dynamic is not None:
+        return list(recognizer_stage(spec).classes_)
+    if options.hands is None:
+        return list(arm_recognizer(options.gestures).classes_)
+    hands = HandGestureRecognizer.from_spec(options.hands, describe=False, mirrored=spec.estimator.mirrored)
+    return list(hands.classes_)
 
 
 #: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,

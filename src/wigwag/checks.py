@@ -13,12 +13,13 @@ from pydantic import BaseModel
 from wigwag.app import (
     RunnableStages,
     RunRefusedError,
-    _control_stages,
-    _recognizer_stage,
     arm_recognizer,
     automaton_controller,
+    controller_stage,
+    filter_stage,
     load_gestures,
     load_teleop,
+    recognizer_stage,
     runnable_stages,
     teleop_stages,
 )
@@ -117,8 +118,9 @@ def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> li
         if robot.robot_options is not None:
             load_robot_options(robot.robot_options, "ros2")
         check_robot_options(dict(robot.options), "ros2")
-        recognizer, classes, profile = _recognizer_stage(spec, describe=False)
-        stability, controller = _control_stages(spec, profile, classes, recorder=None)
+        recognizer = recognizer_stage(spec)
+        classes = list(recognizer.classes_)
+        stability, controller = filter_stage(spec), controller_stage(spec, classes=classes)
         stages: list[object] = [recognizer, stability, controller]
     else:
         # As run builds them, refusing what run refuses.
