@@ -121,6 +121,7 @@ nav:
           - App: api/app.md
           - Checks: api/checks.md
           - Macro runs: api/macro_run.md
+          - Beside a run: api/sidecars.md
           - Learning: api/learn.md
           - ROS 2: api/ros.md
           - Nodes: api/nodes.md

@@ -31,7 +31,7 @@ from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots import Robot
 from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
-from wigwag.robots.options import build_robot, check_robot_options, load_robot_options
+from wigwag.robots.options import build_robot, check_robot_options
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec
 from wigwag.stages import Actuation, Perception
@@ -41,9 +41,6 @@ if TYPE_CHECKING:
     from wigwag.control.automaton import Machine
     from wigwag.control.sequencer import Sequencer
     from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
-    from wigwag.ros.foxglove import FoxgloveView
-    from wigwag.ros.guard import GuardOptions
-    from wigwag.ros.guard_process import GuardProcess
 
 
 __all__ = [
@@ -60,9 +57,6 @@ __all__ = [
     "controller_stage",
     "estimator_stage",
     "filter_stage",
-    "foxglove_view",
-    "guard_beside",
-    "guard_options",
     "load_gestures",
     "load_teleop",
     "max_hands",
@@ -311,67 +305,6 @@ def run_needs(spec: PipelineSpec) -> list[str]:
     if refusal is not None:
         needs.append(f"{refusal.need} (run refuses it as it is: {refusal})")
     return needs
-
-
-def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView | None:
-    """The live view ``sinks.foxglove`` asks for (a tap serving Foxglove on
-    ``sinks.foxglove_host``:``foxglove_port``), started now, or None. A port in use is a
-    WigwagError naming ``--foxglove-port``. The caller closes it (a pipeline closes its
-    taps at its end; close it yourself on a way out before the run)."""
-    sinks = spec.sinks
-    if not sinks.foxglove:
-        return None
-    # Imported here: the Foxglove SDK and the ROS messages only for runs that serve a view.
-    from wigwag.ros.foxglove import FoxgloveView
-
-    return FoxgloveView(host=sinks.foxglove_host, port=sinks.foxglove_port, name=name)
-
-
-def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None]:
-    """For a ros2 robot with ``robot.robot_guard`` on (the default): the spec the run drives
-    it with, whose Twists go to ``<cmd_vel>_in``, and the options of the guard that relays
-    them to the robot's ``cmd_vel`` (its namespace, TwistStamped or not, DDS domain and
-    discovery, from the robot's options). The guard's watchdog is the run's frame watchdog
-    (``controller.watchdog``; 0.5 s when unset or off), and at least two intervals of the
-    robot's ``rate_limit``, so that a rate-limited stream does not look silent. Otherwise
-    ``spec`` itself and None."""
-    robot = spec.robot
-    if robot.robot != "ros2" or not robot.robot_guard:
-        return spec, None
-    from wigwag.ros.guard import GuardOptions
-
-    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
-    options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
-    cmd_vel = str(options.get("cmd_vel_topic", "cmd_vel"))
-    watchdog = spec.controller.watchdog or GuardOptions.watchdog
-    if options.get("rate_limit"):
-        watchdog = max(watchdog, 2.0 / float(options["rate_limit"]))
-    guard = GuardOptions(
-        input=cmd_vel + "_in",
-        output=cmd_vel,
-        watchdog=watchdog,
-        stamped=bool(options.get("stamped", False)),
-        namespace=str(options.get("namespace", "/")),
-        domain_id=options.get("domain_id"),
-        discovery=options.get("discovery"),
-        static_peers=tuple(options.get("static_peers", ())),
-    )
-    return spec.replace(options={**robot.options, "cmd_vel_topic": guard.input}), guard
-
-
-@contextlib.contextmanager
-def guard_beside(spec: PipelineSpec) -> Iterator[tuple[PipelineSpec, GuardProcess | None]]:
-    """The guard :func:`guard_options` asks for, started in its own process for the block
-    (see :mod:`wigwag.ros.guard_process`) and stopped after it, with the spec to build the
-    pipeline from; ``(spec, None)`` when there is none."""
-    driven, options = guard_options(spec)
-    if options is None:
-        yield spec, None
-        return
-    from wigwag.ros.guard_process import GuardProcess
-
-    with GuardProcess(options) as guard:
-        yield driven, guard
 
 
 def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Perception:

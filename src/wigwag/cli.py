@@ -36,8 +36,6 @@ from wigwag.app import (
     arm_recognizer,
     build_pipeline,
     build_robot_from_spec,
-    foxglove_view,
-    guard_beside,
     run_needs,
 )
 from wigwag.checks import CONFIG_KINDS, automaton_complexity, check_file, gesture_vocabulary, shipped_named
@@ -63,6 +61,7 @@ from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
 from wigwag.robots.options import build_robot, robot_options_schema
 from wigwag.shutdown import TerminationRequest, stop_on_signals
+from wigwag.sidecars import foxglove_view, guard_beside
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton

@@ -10,7 +10,7 @@ from contextlib import ExitStack
 from dataclasses import replace
 from typing import IO, Any
 
-from wigwag.app import actuation_from_spec, foxglove_view
+from wigwag.app import actuation_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -42,6 +42,7 @@ from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, LATCHED
 from wigwag.ros.transport import DdsTransport, Publisher
 from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.sidecars import foxglove_view
 from wigwag.spec import PipelineSpec, RecognizerSpec
 from wigwag.stages import Actuated, Actuation, StageClock
 from wigwag.types import Command
@@ -188,7 +189,7 @@ def controller_main(spec: PipelineSpec) -> int:
     configuration (a robot other than ros2, sim or log; a world for a robot other than
     sim) raises ConfigError or BackendError before anything moves. With ``sinks.foxglove``
     it serves the events, the commands and the robot's pose, path and map to Foxglove
-    (:func:`wigwag.app.foxglove_view`)."""
+    (:func:`wigwag.sidecars.foxglove_view`)."""
     check_controller(spec)
     robot = _build_controller_robot(spec)
     try:

@@ -7,7 +7,7 @@ import logging
 import time
 from contextlib import ExitStack
 
-from wigwag.app import foxglove_view, perception_from_spec
+from wigwag.app import perception_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
     end_message,
@@ -34,6 +34,7 @@ from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.sidecars import foxglove_view
 from wigwag.spec import NodesSpec, PipelineSpec
 from wigwag.stages import Perception
 from wigwag.types import Frame
@@ -50,7 +51,7 @@ def recognizer_main(spec: PipelineSpec) -> int:
     ``nodes``. A ``wait_for`` node that is not downstream, and unknown gesture sets, models
     or profiles, raise ConfigError before anything runs. With ``sinks.foxglove`` it serves
     the skeletons, the operator, the gestures and the events to Foxglove
-    (:func:`wigwag.app.foxglove_view`)."""
+    (:func:`wigwag.sidecars.foxglove_view`)."""
     check_recognizer(spec)
     stages = recognizer_perception(spec)
     nodes = spec.nodes
