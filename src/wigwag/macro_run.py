@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from wigwag import jit
 from wigwag.app import check_robot_carries_out
@@ -11,7 +11,10 @@ from wigwag.control.macros import validate_macro_file
 from wigwag.errors import ConfigError
 from wigwag.robots import Robot
 from wigwag.stages import Actuation
-from wigwag.types import command_as_dict
+from wigwag.types import Command, command_as_dict
+
+if TYPE_CHECKING:
+    from wigwag.control.sequencer import Sequencer
 
 __all__ = [
     "run_macro",
@@ -47,11 +50,32 @@ def run_macro(
     step = sequencer.automaton.run_macro(symbols, 0.0, name=macro.stem)
     if not step.accepted:
         raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
-    actuation = Actuation(controller=sequencer, robot=robot)
     jit.warm_up(robot)
+    log, t = _drive(sequencer, robot, list(step.commands), dt=dt, timeout=timeout)
+    state = sequencer.automaton.state
+    finished = state.macro is None and state.pending is None and t <= timeout
+    results = [entry["result"] for entry in log if "result" in entry]
+    failed = [r for r in results if r["status"] != "succeeded"]
+    return {
+        "macro": str(macro),
+        "symbols": symbols,
+        "completed": finished and not failed,
+        "state": state.current,
+        "seconds": round(t, 3),
+        "log": log,
+        "failed": failed,
+    }
+
+
+def _drive(
+    sequencer: Sequencer, robot: Robot, pending: list[Command], *, dt: float, timeout: float
+) -> tuple[list[dict[str, Any]], float]:
+    """Step ``sequencer`` on ``robot`` in simulated time, from the ``pending`` commands,
+    until its macro is done or ``timeout``: the log of commands and task results, and the
+    time reached. The robot is closed at the end."""
+    actuation = Actuation(controller=sequencer, robot=robot)
     log: list[dict[str, Any]] = []
     t = 0.0
-    pending = list(step.commands)
     try:
         while t <= timeout:
             # What the automaton asked for at the last step goes out one step later, after
@@ -67,16 +91,4 @@ def run_macro(
             t += dt
     finally:
         actuation.close(t)
-    state = sequencer.automaton.state
-    finished = state.macro is None and state.pending is None and t <= timeout
-    results = [entry["result"] for entry in log if "result" in entry]
-    failed = [r for r in results if r["status"] != "succeeded"]
-    return {
-        "macro": str(macro),
-        "symbols": symbols,
-        "completed": finished and not failed,
-        "state": state.current,
-        "seconds": round(t, 3),
-        "log": log,
-        "failed": failed,
-    }
+    return log, t
