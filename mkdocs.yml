@@ -120,6 +120,9 @@ nav:
           - Pipeline: api/pipeline.md
           - Pipeline spec: api/spec.md
           - App: api/app.md
+          - Checks: api/checks.md
+          - Macro runs: api/macro_run.md
+          - Beside a run: api/sidecars.md
           - Learning: api/learn.md
           - ROS 2: api/ros.md
           - Recordings: api/bags.md

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from wigwag.app import build_pipeline, build_robot, run_macro
+from wigwag.app import build_pipeline
 from wigwag.cli import check, eval_, macro_run, replay, run
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model
+from wigwag.macro_run import run_macro
+from wigwag.robots.options import build_robot
 from wigwag.robots.sim import SimRobot
 from wigwag.sources.openpose import OpenPoseSource
 
@@ -152,7 +154,7 @@ def test_the_asl_recording_leaves_parcel_d_at_c(asl_recording: tuple[Path, Path]
         OpenPoseSource(frames, fps=FPS), hands=model, automaton="warehouse_asl", world="warehouse"
     )
     pipeline.run()
-    robot = pipeline.robot
+    robot = pipeline.actuation.robot
     assert isinstance(robot, SimRobot) and robot.world is not None
     assert robot.world.parcel_at("D") == "C"
 

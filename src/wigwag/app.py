@@ -1,96 +1,72 @@
-"""Builds pipelines from the names and paths a user gives: the glue behind the CLI."""
+"""Builds a run's stages from a PipelineSpec (the names and paths a user gives): the glue behind the CLI."""
 
 from __future__ import annotations
 
 import contextlib
-import difflib
-import json
 import logging
-from collections.abc import Callable, Collection, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Any
 
-import cv2
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import ValidationError
 
 from wigwag import jit
 from wigwag.config import (
-    given_options,
-    load_document,
-    load_options,
-    options_model,
     resolve_config,
     shipped_configs,
 )
-from wigwag.control.macros import MacroRecorder, validate_macro_file
+from wigwag.control.macros import MacroRecorder
 from wigwag.control.teleop import TeleopController, TeleopProfile
-from wigwag.errors import ConfigError, WigwagError
+from wigwag.errors import ConfigError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
-from wigwag.modelfile import MODEL_FORMATS, ModelFormat, model_format
+from wigwag.modelfile import model_format
 from wigwag.models import is_model, resolve_model
-from wigwag.pipeline import FrameSink, Pipeline, StageTap
-from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
+from wigwag.pipeline import FrameSink, Pipeline, RunOutputs, StageTap
+from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Recognizer
-from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
-from wigwag.registry import Registry
-from wigwag.robots import LogRobot, Robot, create_robot, robot_names
-from wigwag.robots.base import MAX_COORDINATE, ROBOTS, CarriesOut, HasMinimap, Realtime
+from wigwag.robots import Robot
+from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
+from wigwag.robots.options import build_robot, check_robot_options
 from wigwag.sources import Source
-from wigwag.spec import PipelineSpec, RobotSpec, load_spec
+from wigwag.spec import PipelineSpec, RobotSpec
 from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
-from wigwag.types import command_as_dict
-from wigwag.viz import contact_sheet
 
 if TYPE_CHECKING:
     from wigwag.control.automaton import Machine
     from wigwag.control.sequencer import Sequencer
-    from wigwag.foxglove import FoxgloveView
-    from wigwag.nodes.guard import GuardOptions
-    from wigwag.nodes.guard_process import GuardProcess
+    from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
+
 
 __all__ = [
-    "CONFIG_KINDS",
-    "ROBOT_OPTIONS",
-    "ConfigKind",
+    "HANDS_DETECTION",
+    "POSE_DETECTION",
     "RunRefusedError",
     "RunnableStages",
     "actuation_from_spec",
     "arm_recognizer",
-    "automaton_complexity",
     "automaton_controller",
     "build_pipeline",
-    "build_robot",
     "build_robot_from_spec",
-    "check_file",
-    "check_macro_file",
     "check_robot_carries_out",
-    "check_robot_options_file",
+    "controller_stage",
     "estimator_stage",
-    "event_contact_sheet",
-    "foxglove_view",
-    "gesture_vocabulary",
-    "guard_beside",
-    "guard_options",
+    "filter_stage",
     "load_gestures",
-    "load_robot_options",
     "load_teleop",
     "max_hands",
     "perception_from_spec",
-    "resolve_robot_options",
-    "robot_options_model",
-    "robot_options_schema",
-    "robots_for_options",
-    "run_macro",
+    "recognizer_stage",
+    "recognizer_vocabulary",
     "run_needs",
     "runnable_stages",
-    "shipped_named",
     "teleop_choice",
+    "teleop_profile",
     "teleop_stages",
     "unmapped_gestures",
 ]
@@ -136,14 +112,33 @@ def teleop_stages(
 ) -> tuple[StabilityFilter, TeleopController]:
     """The filter and teleop controller ``wigwag run`` builds from a profile, with some of
     the profile's filter options replaced (a spec's ``filter`` section)."""
-    config = profile.filter
-    if filter_overrides:
-        try:
-            config = FilterConfig.model_validate(config.model_dump() | filter_overrides)
-        except ValidationError as err:
-            reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
-            raise ConfigError(f"filter: {reasons}") from None
-    return StabilityFilter(config), TeleopController(profile)
+    return StabilityFilter(_filter_config(profile, filter_overrides)), TeleopController(profile)
+
+
+def teleop_profile(spec: PipelineSpec) -> TeleopProfile:
+    """The teleop profile of a run of ``spec``: ``controller.teleop``, else the one shipped
+    under the gesture set's (or model's) name, else ``default``."""
+    return TeleopProfile.load(resolve_config("teleop", _teleop_chosen(spec)))
+
+
+def filter_stage(spec: PipelineSpec, *, profile: TeleopProfile | None = None) -> StabilityFilter:
+    """The stability filter of a run of ``spec``: the filter the teleop profile recommends
+    (``profile``, else :func:`teleop_profile`'s), with the options set in ``spec.filter``
+    over it."""
+    chosen = teleop_profile(spec) if profile is None else profile
+    return StabilityFilter(_filter_config(chosen, spec.filter.overrides()))
+
+
+def _filter_config(profile: TeleopProfile, overrides: dict[str, Any] | None) -> FilterConfig:
+    """The profile's filter settings with ``overrides`` over them; ConfigError says why a
+    combination is refused."""
+    if not overrides:
+        return profile.filter
+    try:
+        return FilterConfig.model_validate(profile.filter.model_dump() | overrides)
+    except ValidationError as err:
+        reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
+        raise ConfigError(f"filter: {reasons}") from None
 
 
 def automaton_controller(
@@ -206,21 +201,16 @@ def build_pipeline(
         watchdog = stages.profile.deadman_timeout if realtime else None
     else:
         watchdog = spec.controller.watchdog or None
-    return Pipeline(
-        source=source,
+    perception = Perception(
         estimator=estimator_stage(spec, source),
         tracker=_tracker_stage(spec),
         recognizer=stages.recognizer,
         stability=stages.stability,
-        controller=controller,
-        robot=robot_backend,
-        sinks=sinks,
-        log_path=spec.sinks.log,
-        banner=banner,
-        minimap=minimap,
-        taps=taps,
-        watchdog=watchdog,
     )
+    outputs = RunOutputs(
+        sinks=sinks, taps=taps, log_path=spec.sinks.log, banner=banner, minimap=minimap, watchdog=watchdog
+    )
+    return Pipeline(source, perception, Actuation(controller=controller, robot=robot_backend), outputs)
 
 
 class RunRefusedError(ConfigError):
@@ -269,8 +259,11 @@ def runnable_stages(
     what ``run`` starts and nothing else. A robot built here is closed when it is refused;
     the caller closes it otherwise."""
     with _said_with_origin(spec):
-        recognizer, classes, profile = _recognizer_stage(spec, describe=describe)
-        stability, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        recognizer = recognizer_stage(spec, describe=describe)
+        classes = list(recognizer.classes_)
+        profile = teleop_profile(spec)
+        stability = filter_stage(spec, profile=profile)
+        controller = controller_stage(spec, classes=classes, recorder=recorder)
         backend = robot if robot is not None else build_robot_from_spec(spec.robot)
         try:
             check_robot_carries_out(controller, backend)
@@ -297,7 +290,7 @@ def run_needs(spec: PipelineSpec) -> list[str]:
         stages = runnable_stages(spec)
     except RunRefusedError as refused:
         refusal = refused
-        _, classes, profile = _recognizer_stage(spec, describe=False)
+        classes, profile = recognizer_vocabulary(spec), teleop_profile(spec)
     else:
         stages.robot.close(0.0)
         classes, profile = stages.classes, stages.profile
@@ -314,75 +307,14 @@ def run_needs(spec: PipelineSpec) -> list[str]:
     return needs
 
 
-def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView | None:
-    """The live view ``sinks.foxglove`` asks for (a tap serving Foxglove on
-    ``sinks.foxglove_host``:``foxglove_port``), started now, or None. A port in use is a
-    WigwagError naming ``--foxglove-port``. The caller closes it (a pipeline closes its
-    taps at its end; close it yourself on a way out before the run)."""
-    sinks = spec.sinks
-    if not sinks.foxglove:
-        return None
-    # Imported here: the Foxglove SDK and the ROS messages only for runs that serve a view.
-    from wigwag.foxglove import FoxgloveView
-
-    return FoxgloveView(host=sinks.foxglove_host, port=sinks.foxglove_port, name=name)
-
-
-def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None]:
-    """For a ros2 robot with ``robot.robot_guard`` on (the default): the spec the run drives
-    it with, whose Twists go to ``<cmd_vel>_in``, and the options of the guard that relays
-    them to the robot's ``cmd_vel`` (its namespace, TwistStamped or not, DDS domain and
-    discovery, from the robot's options). The guard's watchdog is the run's frame watchdog
-    (``controller.watchdog``; 0.5 s when unset or off), and at least two intervals of the
-    robot's ``rate_limit``, so that a rate-limited stream does not look silent. Otherwise
-    ``spec`` itself and None."""
-    robot = spec.robot
-    if robot.robot != "ros2" or not robot.robot_guard:
-        return spec, None
-    from wigwag.nodes.guard import GuardOptions
-
-    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
-    options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
-    cmd_vel = str(options.get("cmd_vel_topic", "cmd_vel"))
-    watchdog = spec.controller.watchdog or GuardOptions.watchdog
-    if options.get("rate_limit"):
-        watchdog = max(watchdog, 2.0 / float(options["rate_limit"]))
-    guard = GuardOptions(
-        input=cmd_vel + "_in",
-        output=cmd_vel,
-        watchdog=watchdog,
-        stamped=bool(options.get("stamped", False)),
-        namespace=str(options.get("namespace", "/")),
-        domain_id=options.get("domain_id"),
-        discovery=options.get("discovery"),
-        static_peers=tuple(options.get("static_peers", ())),
-    )
-    return spec.replace(options={**robot.options, "cmd_vel_topic": guard.input}), guard
-
-
-@contextlib.contextmanager
-def guard_beside(spec: PipelineSpec) -> Iterator[tuple[PipelineSpec, GuardProcess | None]]:
-    """The guard :func:`guard_options` asks for, started in its own process for the block
-    (see :mod:`wigwag.nodes.guard_process`) and stopped after it, with the spec to build the
-    pipeline from; ``(spec, None)`` when there is none."""
-    driven, options = guard_options(spec)
-    if options is None:
-        yield spec, None
-        return
-    from wigwag.nodes.guard_process import GuardProcess
-
-    with GuardProcess(options) as guard:
-        yield driven, guard
-
-
 def perception_from_spec(spec: PipelineSpec, source: Source | None = None) -> Perception:
     """The estimator, operator tracker, recognizer and stability filter that
     :func:`build_pipeline` builds for ``spec``, as one :class:`~wigwag.stages.Perception`
     (the recognizer node's). Without a ``source`` the skeletons come estimated (from the
     estimator node), so the estimator is the pass-through one. Unknown gesture sets,
     models or profiles raise ConfigError."""
-    recognizer, _, profile = _recognizer_stage(spec, describe=False)
-    stability, _ = teleop_stages(profile, filter_overrides=spec.filter.overrides())
+    recognizer = recognizer_stage(spec)
+    stability = filter_stage(spec)
     estimator = create_estimator("passthrough") if source is None else estimator_stage(spec, source)
     jit.warm_up(recognizer)
     return Perception(
@@ -395,11 +327,11 @@ def actuation_from_spec(
 ) -> Actuation:
     """The controller :func:`build_pipeline` builds for ``spec`` (teleop, or a sequencer
     over the spec's automaton), driving ``robot``, as one :class:`~wigwag.stages.Actuation`
-    (the controller node's). The recognizer is built too, for the gestures it can answer:
-    a gesture with no teleop mapping is warned about as in-process."""
-    _, classes, profile = _recognizer_stage(spec, describe=False)
+    (the controller node's). The gestures the recognizer can answer come from
+    :func:`recognizer_vocabulary`: a gesture with no teleop mapping is warned about, and a
+    missing stop gesture refused, as in-process."""
     with _said_with_origin(spec):
-        _, controller = _control_stages(spec, profile, classes, recorder=recorder)
+        controller = controller_stage(spec, classes=recognizer_vocabulary(spec), recorder=recorder)
         check_robot_carries_out(controller, robot)
     jit.warm_up(None if isinstance(controller, TeleopController) else robot)
     return Actuation(controller=controller, robot=robot)
@@ -413,18 +345,17 @@ def _tracker_stage(spec: PipelineSpec) -> OperatorTracker:
     )
 
 
-def _control_stages(
-    spec: PipelineSpec, profile: TeleopProfile, classes: Sequence[str], *, recorder: MacroRecorder | None
-) -> tuple[StabilityFilter, TeleopController | Sequencer]:
-    """The stability filter (the teleop profile's, with the spec's filter options) and the
-    controller: teleop, or a sequencer when the spec names an automaton.
+def controller_stage(
+    spec: PipelineSpec, *, classes: Sequence[str], recorder: MacroRecorder | None = None
+) -> TeleopController | Sequencer:
+    """The controller of a run of ``spec``: teleop through :func:`teleop_profile`'s profile,
+    or a sequencer when the spec names an automaton.
 
     Unless ``controller.stop_gesture`` is off, a controller that no gesture of the
     recognizer (``classes``) can stop is refused with a ConfigError naming what is
     missing: an automaton refuses every other input while a long action runs, so without
     a stop gesture the operator could only wait. A dry run (``recorder``) moves nothing
     and needs none."""
-    stability, teleop_controller = teleop_stages(profile, filter_overrides=spec.filter.overrides())
     required = spec.controller.stop_gesture and recorder is None
     if spec.controller.automaton is not None:
         sequencer = automaton_controller(spec.controller.automaton, recorder=recorder)
@@ -432,7 +363,10 @@ def _control_stages(
             _require_automaton_stop(
                 sequencer.automaton.machine, spec.controller.automaton, classes, _gesture_source(spec)
             )
-        return stability, sequencer
+        return sequencer
+    if spec.controller.teleop is None:
+        logger.info("teleop profile: %s", _teleop_name(spec))
+    profile = teleop_profile(spec)
     unmapped = unmapped_gestures(classes, profile)
     if unmapped:
         logger.warning("gestures with no teleop mapping (the robot ignores them): %s", ", ".join(unmapped))
@@ -446,7 +380,7 @@ def _control_stages(
             "--no-stop-gesture to run without a stop gesture",
             need="a gesture mapped to stop",
         )
-    return stability, teleop_controller
+    return TeleopController(profile)
 
 
 def _gesture_source(spec: PipelineSpec) -> str:
@@ -458,13 +392,16 @@ def _gesture_source(spec: PipelineSpec) -> str:
     return str(options.hands) + ("" if options.dynamic is None else f" and {options.dynamic}")
 
 
+def _teleop_chosen(spec: PipelineSpec) -> str | Path:
+    """The teleop profile a run of ``spec`` uses, by name or path (see :func:`teleop_choice`)."""
+    options = spec.recognizer
+    gestures = options.gestures if options.hands is None else options.hands
+    return teleop_choice(spec.controller.teleop, gestures=gestures)
+
+
 def _teleop_name(spec: PipelineSpec) -> str:
     """The teleop profile a run of ``spec`` uses, as messages name it."""
-    options = spec.recognizer
-    chosen = teleop_choice(
-        spec.controller.teleop, gestures=options.gestures if options.hands is None else options.hands
-    )
-    return str(chosen)
+    return str(_teleop_chosen(spec))
 
 
 def _require_automaton_stop(machine: Machine, name: str, classes: Sequence[str], source: str) -> None:
@@ -524,25 +461,24 @@ def _said_with_origin(spec: PipelineSpec) -> Iterator[None]:
         raise (err.reworded(message) if isinstance(err, RunRefusedError) else ConfigError(message)) from err
 
 
-def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer, list[str], TeleopProfile]:
-    """The recognizer ``spec`` asks for, the gestures it can answer, and the teleop
-    profile (the spec's, else the one shipped for the gesture set)."""
+def recognizer_stage(
+    spec: PipelineSpec, *, describe: bool = False
+) -> ArmPoseRecognizer | HandGestureRecognizer | DynamicHandRecognizer:
+    """The recognizer ``spec`` asks for: arm gestures (a gesture set or an arm model), or
+    hand gestures (a code table or a model), with dynamic ones beside them. ``describe``
+    adds what the overlay shows (finger codes, top classes) to its answers."""
     options = spec.recognizer
-    teleop = spec.controller.teleop
     if options.dynamic is not None and options.hands is None:
         raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
     if options.hands is None:
-        arms = arm_recognizer(options.gestures)
-        return arms, list(arms.classes_), load_teleop(teleop, gestures=options.gestures)
+        return arm_recognizer(options.gestures)
     mirrored = spec.estimator.mirrored
-    profile = load_teleop(teleop, gestures=options.hands)
     if options.dynamic is None:
-        hands = HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
-        return hands, list(hands.classes_), profile
+        return HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
     # Imported here: the spotting recognizers behind it are needed only with --dynamic.
     from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 
-    both = DynamicHandRecognizer.from_specs(
+    return DynamicHandRecognizer.from_specs(
         options.hands,
         options.dynamic,
         options.labeller,
@@ -550,7 +486,20 @@ def _recognizer_stage(spec: PipelineSpec, *, describe: bool) -> tuple[Recognizer
         mirrored=mirrored,
         static_labels=options.still_labels,
     )
-    return both, list(both.classes_), profile
+
+
+def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
+    """The gestures the recognizer of ``spec`` can answer, for the stages after it (the
+    controller node has no recognizer): the names of the gesture set or code table, or the
+    classes of the model, as loaded from the file. With dynamic gestures the recognizer is
+    built: which of the spotter's classes mean a still hand is its own rule."""
+    options = spec.recognizer
+    if options.dynamic is not None:
+        return list(recognizer_stage(spec).classes_)
+    if options.hands is None:
+        return list(arm_recognizer(options.gestures).classes_)
+    hands = HandGestureRecognizer.from_spec(options.hands, describe=False, mirrored=spec.estimator.mirrored)
+    return list(hands.classes_)
 
 
 #: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,
@@ -623,112 +572,6 @@ def build_robot_from_spec(spec: RobotSpec) -> Robot:
     return build_robot(spec.robot, world=spec.world, options=spec.robot_options, inline=inline)
 
 
-def build_robot(
-    robot: str | Robot,
-    *,
-    world: str | Path | None = None,
-    options: Path | None = None,
-    inline: dict[str, Any] | None = None,
-) -> Robot:
-    """A robot back end by name: ``sim``, ``log`` or ``ros2`` (ROS 2 over DDS).
-
-    ``world`` (a shipped name or a file) goes to the simulator; ``options`` is a YAML
-    mapping of the back end's keyword options (for ``ros2``: namespace, cmd_vel_topic,
-    stamped, goal_topic, odom_topic, waypoints, ...), validated by
-    :func:`load_robot_options`; ``inline`` options (a spec's) are added over the file's.
-    Raises ConfigError naming the options file when the back end refuses them.
-    """
-    if not isinstance(robot, str):
-        return robot
-    kwargs: dict[str, Any] = {} if options is None else load_robot_options(options, robot)
-    kwargs |= inline or {}
-    if world is not None:
-        if robot != "sim":
-            raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
-        kwargs["world"] = world
-    try:
-        if robot == "ros2":
-            # Imported only when asked for: it needs cyclonedds and opens DDS participants.
-            from wigwag.robots.ros2 import Ros2Robot
-
-            try:
-                return Ros2Robot(**kwargs)
-            except TypeError as err:
-                raise ConfigError(f"robot ros2: {err}") from err
-        return create_robot(robot, **kwargs)
-    except WigwagError as err:
-        if options is None or isinstance(err, ConfigError):
-            raise
-        # The options have the right types; the back end refused their values.
-        raise ConfigError(f"{options}: robot {robot} refused these options: {err}") from err
-
-
-def _any_options(**options: Any) -> None:
-    """Stands for a back end whose options wigwag cannot see: any mapping passes."""
-
-
-def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
-    """The options in a robot-options YAML (or JSON) mapping, checked against the back
-    end's constructor: each option's type, and unknown options (with a "did you mean"
-    hint). The world is not an option: it is ``--world``. ConfigError names file, line
-    and option."""
-    factory, types = _robot_factory(robot)
-    path = resolve_robot_options(path)
-    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
-
-
-def resolve_robot_options(path: Path) -> Path:
-    """A robot-options file as given, or the shipped one of that name (``ros2_warehouse``:
-    the ros2 robot with the warehouse world's waypoints A-H; ``wigwag list robot-options``)."""
-    if path.exists() or path.suffix:
-        return path
-    return shipped_configs(ROBOT_OPTIONS).get(str(path), path)
-
-
-def robot_options_model(robot: str) -> type[BaseModel]:
-    """The pydantic model a robot back end's options (a ``--robot-options`` file, or a
-    spec's ``robot.options``) are validated with: one field per keyword option of its
-    constructor, with its type and default; the world is not among them (it is ``--world``).
-    A back end registered by a plug-in that wigwag cannot see lets any option through."""
-    factory, types = _robot_factory(robot)
-    return options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
-
-
-def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
-    """Inline robot options (a spec's ``robot.options``), checked as a file's would be;
-    ConfigError names the option."""
-    model = robot_options_model(robot)
-    try:
-        validated = model.model_validate(options)
-    except ValidationError as err:
-        problems = [f"robot.options.{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in err.errors()]
-        raise ConfigError("; ".join(problems)) from None
-    return given_options(validated)
-
-
-def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:
-    factory: Callable[..., object]
-    # Each back end imported here, on first use: the simulator's world and planner, and
-    # Cyclone DDS, are not needed for the other robots.
-    if robot == "ros2":
-        from wigwag.robots.ros2 import Ros2Robot
-
-        factory = Ros2Robot
-    elif robot == "sim":
-        from wigwag.robots.sim import SimRobot
-
-        factory = SimRobot
-    else:
-        # A back end registered by a plug-in checks its own options.
-        factory = {"log": LogRobot}.get(robot, _any_options)
-    # The simulator's start must be a position on a world's grid, as a world's own is.
-    types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
-    return factory, types
-
-
-_StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]
-
-
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:
     if not isinstance(robot, HasMinimap):
         return None
@@ -736,426 +579,3 @@ def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable
     if not isinstance(controller, TeleopController):
         return lambda: np.asarray(draw(status_text=f"state {controller.state}"))
     return lambda: np.asarray(draw())
-
-
-def run_macro(
-    macro: Path,
-    *,
-    automaton: str | Path,
-    robot: Robot,
-    dt: float = 0.1,
-    timeout: float = 600.0,
-) -> dict[str, Any]:
-    """Validate a macro file against the automaton, then execute it on ``robot``.
-
-    The whole macro is checked before anything moves (a ConfigError names the macro's
-    file:line and why); then its symbols are fed one by one in simulated time, each after
-    the previous action's Task has ended. Returns the commands sent (with their times), the
-    task results, the final automaton state, and whether every symbol was taken.
-    """
-    from wigwag.control.automaton import Automaton, load_automaton
-    from wigwag.control.sequencer import Sequencer
-
-    machine = load_automaton(automaton)
-    symbols = validate_macro_file(machine, macro)
-    sequencer = Sequencer(Automaton(machine))
-    try:
-        check_robot_carries_out(sequencer, robot)
-    except ConfigError:
-        robot.close(0.0)  # as after a run: the macro ends here
-        raise
-    step = sequencer.automaton.run_macro(symbols, 0.0, name=macro.stem)
-    if not step.accepted:
-        raise ConfigError(f"{macro}: the automaton refused the macro: {step.reason}")
-    actuation = Actuation(controller=sequencer, robot=robot)
-    jit.warm_up(robot)
-    log: list[dict[str, Any]] = []
-    t = 0.0
-    pending = list(step.commands)
-    try:
-        while t <= timeout:
-            # What the automaton asked for at the last step goes out one step later, after
-            # the robot has moved on to now: the macro's symbols wait for each Task to end.
-            robot.update(t)
-            actuation.send(pending, t)
-            log += [{"t": round(t, 3), "command": command_as_dict(command)} for command in pending]
-            pending = sequencer.step(None, t)
-            log += [{"t": round(t, 3), "result": r} for r in sequencer.report.results]
-            state = sequencer.automaton.state
-            if not pending and state.pending is None and state.macro is None:
-                break
-            t += dt
-    finally:
-        actuation.close(t)
-    state = sequencer.automaton.state
-    finished = state.macro is None and state.pending is None and t <= timeout
-    results = [entry["result"] for entry in log if "result" in entry]
-    failed = [r for r in results if r["status"] != "succeeded"]
-    return {
-        "macro": str(macro),
-        "symbols": symbols,
-        "completed": finished and not failed,
-        "state": state.current,
-        "seconds": round(t, 3),
-        "log": log,
-        "failed": failed,
-    }
-
-
-def _check_gestures(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return _check_runs(path, "--gestures", PipelineSpec.of(gestures=_as_run_names(path, "gestures")))
-
-
-def _check_teleop(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return teleop_stages(load_teleop(path, gestures="marshalling"))
-
-
-def _check_finger_codes(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return _check_runs(path, "--hands", PipelineSpec.of(hands=_as_run_names(path, "finger_codes")))
-
-
-def _as_run_names(path: Path, kind: str) -> str:
-    """A shipped file's name (``check finger_bits`` is given its path), else the path: run picks
-    the teleop profile by the name (teleop/finger_bits for finger_codes/finger_bits), so check must
-    build it from the name to check what run builds."""
-    shipped = {file.resolve(): name for name, file in shipped_configs(kind).items()}
-    return shipped.get(path.resolve(), str(path))
-
-
-def _check_runs(path: Path, flag: str, spec: PipelineSpec) -> RunnableStages:
-    """What ``wigwag run FLAG path`` builds, with the shipped defaults for the rest (teleop
-    profile, filter, robot), refusing what run refuses: through :func:`runnable_stages`,
-    which run calls too. A refusal names the file and the command."""
-    try:
-        stages = runnable_stages(spec)
-    except RunRefusedError as refused:
-        raise refused.reworded(f"{path}: wigwag run {flag} {path} would refuse it: {refused}") from refused
-    stages.robot.close(0.0)
-    return stages
-
-
-def _check_automaton(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return automaton_controller(path, vocabulary=vocabulary)
-
-
-def _check_world(path: Path, vocabulary: Sequence[str] | None) -> object:
-    return build_robot("sim", world=path)
-
-
-def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
-    # The stages run builds from the spec; not the source (a camera would open) and not a
-    # ros2 robot (it would join DDS), whose options are checked instead.
-    spec = load_spec(path)
-    try:
-        return _pipeline_stages(spec, vocabulary)
-    except ConfigError as err:
-        raise ConfigError(f"{path}: {err}") from err
-
-
-def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
-    robot = spec.robot
-    if robot.robot == "ros2":
-        # Not built (it would join DDS): its options are checked, and the rest as run has it.
-        if robot.robot_options is not None:
-            load_robot_options(robot.robot_options, "ros2")
-        check_robot_options(dict(robot.options), "ros2")
-        recognizer, classes, profile = _recognizer_stage(spec, describe=False)
-        stability, controller = _control_stages(spec, profile, classes, recorder=None)
-        stages: list[object] = [recognizer, stability, controller]
-    else:
-        # As run builds them, refusing what run refuses.
-        built = runnable_stages(spec)
-        built.robot.close(0.0)
-        classes = built.classes
-        stages = [built.recognizer, built.stability, built.controller, built.robot]
-    if spec.controller.automaton is not None:
-        stages.append(automaton_controller(spec.controller.automaton, vocabulary=vocabulary or classes))
-    return stages
-
-
-@dataclass(frozen=True)
-class ConfigKind:
-    """One kind of configuration file ``wigwag check`` knows.
-
-    ``model`` returns the pydantic model that validates it (and gives ``--schema``),
-    imported when asked: a run needs neither the automaton's nor the world's. A file is of
-    this kind when its top level has one of ``keys``; ``build`` makes of it what ``wigwag
-    run`` makes (by the same functions, so that ``check`` accepts exactly the files ``run``
-    accepts); ``label`` names the kind in messages ("a gesture set").
-    """
-
-    model: Callable[[], type[BaseModel]]
-    keys: tuple[str, ...]
-    build: Callable[[Path, Sequence[str] | None], object]
-    label: str
-
-
-def _automaton_spec() -> type[BaseModel]:
-    from wigwag.control.automaton import AutomatonSpec
-
-    return AutomatonSpec
-
-
-def _world_file() -> type[BaseModel]:
-    from wigwag.robots.world import WorldFile
-
-    return WorldFile
-
-
-#: The folder of the shipped robot options (``configs/robot_options``). Not one of
-#: :data:`CONFIG_KINDS`: the model that checks such a file depends on the robot it is for.
-ROBOT_OPTIONS = "robot_options"
-
-#: The configuration kinds, asked in this order when telling a file's kind by its keys.
-CONFIG_KINDS: Registry[ConfigKind] = Registry("configuration kind")
-CONFIG_KINDS.register(
-    "gestures", ConfigKind(lambda: GestureSetFile, ("gestures",), _check_gestures, "a gesture set")
-)
-CONFIG_KINDS.register(
-    "teleop", ConfigKind(lambda: TeleopProfile, ("mappings",), _check_teleop, "a teleop profile")
-)
-CONFIG_KINDS.register(
-    "finger_codes", ConfigKind(lambda: FingerCodeFile, ("codes",), _check_finger_codes, "a finger-code table")
-)
-CONFIG_KINDS.register(
-    "automata",
-    ConfigKind(_automaton_spec, ("transitions", "initial_state"), _check_automaton, "an automaton"),
-)
-CONFIG_KINDS.register("worlds", ConfigKind(_world_file, ("rows", "image"), _check_world, "a world"))
-CONFIG_KINDS.register(
-    "pipeline",
-    ConfigKind(lambda: PipelineSpec, tuple(PipelineSpec.model_fields), _check_pipeline, "a pipeline spec"),
-)
-
-
-def shipped_named(name: str) -> list[tuple[str, Path]]:
-    """The shipped configurations called ``name`` (``marshalling`` is both a gesture set
-    and a teleop profile), as (kind, path); ``kind/name`` picks one kind."""
-    kind, _, bare = name.rpartition("/")
-    every = [*CONFIG_KINDS.names(), ROBOT_OPTIONS]
-    kinds = [kind.replace("-", "_")] if kind else every
-    for asked in kinds:
-        if asked not in every:
-            # Robot options are shipped files too, though not in CONFIG_KINDS (each robot
-            # has a model of its own).
-            close = difflib.get_close_matches(asked, every, n=1)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise ConfigError(
-                f"unknown configuration kind {asked!r} ({hint}known configuration kinds: {', '.join(every)})"
-            )
-    found = {k: shipped_configs(k, aliases=True) for k in kinds}
-    return [(k, found[k][bare]) for k in kinds if bare in found[k]]
-
-
-def robot_options_schema(robot: str) -> dict[str, Any]:
-    """The JSON Schema of a robot back end's options (a ``--robot-options`` file)."""
-    return robot_options_model(robot).model_json_schema()
-
-
-def check_file(
-    path: Path,
-    *,
-    vocabulary: Sequence[str] | None = None,
-    robot: str | None = None,
-    automaton: str | Path | None = None,
-) -> str:
-    """Validate a configuration file, guessing its kind from its keys; returns the kind.
-
-    The file is built into what ``wigwag run`` makes of it (a gesture set into the arm
-    recognizer, a teleop profile into its filter and controller, a finger-code table into
-    the hand recognizer, an automaton into its sequencer, a world into the simulator), by
-    the same functions, so a file passes ``check`` exactly when ``run`` accepts it.
-    Automata get their graph checked (unreachable states, a missing initial state, macros
-    and, given the gestures a recognizer can answer, symbols nothing can produce). Raises
-    ConfigError naming file, line and field.
-
-    A robot's options file (``--robot-options``) is told by its option names, or by
-    ``robot`` (a back end's name), which checks the file as that robot's options; see
-    :func:`check_robot_options_file`. A ``.txt`` file is a macro: see :func:`check_macro_file`.
-    """
-    if path.suffix.lower() == ".npz":
-        return check_model_file(path)
-    if path.suffix.lower() == ".txt":
-        return check_macro_file(path, automaton)
-    kind = ROBOT_OPTIONS if robot is not None else _config_kind(path)
-    if kind == ROBOT_OPTIONS:
-        return check_robot_options_file(path, robot)
-    CONFIG_KINDS.get(kind).build(path, vocabulary)
-    return kind
-
-
-def robots_for_options(keys: Collection[str]) -> list[str]:
-    """The robots (by name, sorted) that take every one of these options; back ends whose
-    options wigwag cannot see (plug-ins taking any option) are left out."""
-    return [name for name, known in _robot_option_names().items() if set(keys) <= known]
-
-
-def _robot_option_names() -> dict[str, set[str]]:
-    """Each robot's option names, for the robots whose options wigwag can see."""
-    models = {name: robot_options_model(name) for name in robot_names()}
-    return {name: set(m.model_fields) for name, m in models.items() if m.model_config.get("extra") != "allow"}
-
-
-def check_robot_options_file(path: Path, robot: str | None = None) -> str:
-    """Validate a robot-options file as ``run --robot ROBOT --robot-options FILE`` would:
-    each option's name (with a did-you-mean hint) and type, and for the simulator and the
-    log robot their values too, by building one (a ros2 robot is not built: it would join
-    DDS). Without ``robot`` the file is checked for every robot that has all its options,
-    or, when none has, for the one that has the most (whose error names the strays).
-    Returns what the file is: ``"ros2 robot options"``, ``"sim or ros2 robot options"``."""
-    path = resolve_robot_options(path)
-    if robot is not None:
-        ROBOTS.get(robot)  # an unknown robot: the registry's error, with its names
-        robots = [robot]
-    else:
-        data, _ = load_document(path, allow_empty=True)
-        keys = list(data) if isinstance(data, dict) else []
-        robots = robots_for_options(keys)
-        if not robots:
-            overlap = {name: len(set(keys) & known) for name, known in _robot_option_names().items()}
-            robots = [max(overlap, key=lambda name: overlap[name])]
-    for name in robots:
-        if name in ("sim", "log"):
-            build_robot(name, options=path).close(0.0)
-        else:
-            load_robot_options(path, name)
-    return f"{' or '.join(robots)} robot options"
-
-
-def check_macro_file(path: Path, automaton: str | Path | None = None) -> str:
-    """Validate a macro (a text file, one gesture symbol per line) as ``macro run`` reads
-    it and, given an ``automaton`` (a shipped name or a file), as that automaton would take
-    it, whole, from its initial state; returns what it is. A ConfigError names file:line."""
-    from wigwag.control.automaton import load_automaton
-    from wigwag.control.macros import read_macro_lines
-
-    if automaton is None:
-        count = len(read_macro_lines(path))
-        return f"macro of {count} symbols (--automaton checks it against one)"
-    count = len(validate_macro_file(load_automaton(automaton), path))
-    return f"macro of {count} symbols, taken whole by automaton {automaton}"
-
-
-def check_model_file(path: Path) -> str:
-    """Load a model written by ``wigwag train`` as ``run``, ``spot`` or ``eval`` would and
-    return what it is; a ConfigError naming the file when it is damaged or no wigwag model.
-    A negatives library (``wigwag negatives build``, the shipped ``hand_negatives``) loads as
-    ``train --negatives`` loads it."""
-    from wigwag.learn.negatives import LIBRARY_FORMAT, NegativeLibrary
-
-    if model_format(path) == LIBRARY_FORMAT:
-        library = NegativeLibrary.load(path)
-        kinds = len(set(library.class_names().tolist()))
-        return f"negatives library ({len(library)} hands of {kinds} classes)"
-    fmt = _model_format_of(path)
-    if fmt is None or fmt.kind == "static hand model":
-        # A file of no known format fails as the hand model ``run --hands`` would load.
-        stages = _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
-        return f"static hand model ({_gestures(len(stages.classes))})"
-    if fmt.kind == "arm pose model":
-        stages = _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
-        return f"arm pose model ({_gestures(len(stages.classes))})"
-    model = fmt.load(path)
-    classes = getattr(model, "classes_", None)
-    if fmt.kind == "sequence model" and classes is not None:
-        return f"sequence model ({_gestures(len(classes))})"
-    return str(fmt.kind)
-
-
-def _model_format_of(path: str | Path) -> ModelFormat | None:
-    """The registered format of a model file; None when it is unreadable or of no known format."""
-    tag = model_format(path)
-    return MODEL_FORMATS.get(tag) if tag is not None and tag in MODEL_FORMATS else None
-
-
-def _gestures(count: int) -> str:
-    return f"{count} gesture{'' if count == 1 else 's'}"
-
-
-def gesture_vocabulary(name_or_path: str) -> list[str]:
-    """The gestures a recognizer can answer: an arm gesture set, a finger-code table or a
-    trained hand or sequence model, by name or path."""
-    if is_model(name_or_path):
-        name_or_path = resolve_model(name_or_path)
-        fmt = _model_format_of(name_or_path)
-        kind = None if fmt is None else fmt.kind
-        if kind == "arm pose model":
-            return arm_recognizer(name_or_path).classes_
-        if kind == "static hand model":
-            return HandGestureRecognizer.from_spec(name_or_path).classes_
-        if kind == "frame spotter":
-            from wigwag.recognizers.spotting.frames import FrameSpotter
-
-            spotter = FrameSpotter.load(name_or_path)
-            return [str(c) for c in spotter.classes_ if c != spotter.none_label]
-        from wigwag.recognizers.sequence import load_sequence_model
-
-        # Anything else answers as a sequence model would (or fails naming the file).
-        return [str(c) for c in load_sequence_model(Path(name_or_path)).classes_]
-    is_code_table = name_or_path in shipped_configs("finger_codes", aliases=True) or (
-        Path(name_or_path).is_file() and _config_kind(Path(name_or_path)) == "finger_codes"
-    )
-    if is_code_table:
-        return HandGestureRecognizer.from_spec(name_or_path).classes_
-    return [str(c) for c in load_gestures(name_or_path).classes_]
-
-
-def automaton_complexity(path: Path) -> float | None:
-    """Seed 001's JSON complexity score (its appendix A.1) of an automaton file, or None
-    where the seed's score is undefined (a file holding a boolean, which its listing cannot
-    score)."""
-    data, _ = load_document(path)
-    try:
-        from wigwag.control.automaton import json_complexity
-
-        return json_complexity(data)
-    except ValueError:
-        return None
-
-
-def _config_kind(path: Path) -> str:
-    """The kind of configuration a file holds: the first of :data:`CONFIG_KINDS` whose
-    keys its top level has."""
-    data, _ = load_document(path)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}:1: expected a mapping at the top level, got {type(data).__name__}")
-    for name, kind in CONFIG_KINDS.items():
-        if any(key in data for key in kind.keys):
-            return name
-    if any(key in known for known in _robot_option_names().values() for key in data):
-        return ROBOT_OPTIONS
-    told = ", ".join(
-        f"{kind.label} has {' or '.join(repr(key) for key in kind.keys)}" for _, kind in CONFIG_KINDS.items()
-    )
-    raise ConfigError(
-        f"{path}:1: cannot tell what this file configures: {told}, a robot's options has the "
-        f"options of one (check --robot NAME checks it as robot NAME's options)"
-    )
-
-
-def event_contact_sheet(video: Path, log: Path, out: Path) -> int:
-    """A grid of the annotated frames where each event began, from a run's video and log.
-
-    Returns the number of events shown.
-    """
-    onsets: dict[int, str] = {}
-    for line in log.read_text(encoding="utf-8").splitlines():
-        record = json.loads(line)
-        event = record.get("event")
-        if event and event["since"] == record["t"] and record["frame"] is not None:
-            onsets[record["frame"]] = f"{record['t']:.1f} s  {event['name']}"
-    images: list[np.ndarray] = []
-    captions: list[str] = []
-    capture = cv2.VideoCapture(str(video))
-    index = 0
-    while onsets and index <= max(onsets):
-        ok, image = capture.read()
-        if not ok:
-            break
-        if index in onsets:
-            images.append(image)
-            captions.append(onsets[index])
-        index += 1
-    capture.release()
-    cv2.imwrite(str(out), contact_sheet(images, captions))
-    return len(images)

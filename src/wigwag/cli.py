@@ -33,28 +33,19 @@ from rich.text import Text
 
 from wigwag import __version__, progress
 from wigwag.app import (
-    CONFIG_KINDS,
     arm_recognizer,
-    automaton_complexity,
     build_pipeline,
-    build_robot,
     build_robot_from_spec,
-    check_file,
-    event_contact_sheet,
-    foxglove_view,
-    gesture_vocabulary,
-    guard_beside,
-    robot_options_schema,
-    run_macro,
     run_needs,
-    shipped_named,
 )
+from wigwag.checks import CONFIG_KINDS, automaton_complexity, check_file, gesture_vocabulary, shipped_named
 from wigwag.cli_flags import print_spec, spec_command
 from wigwag.cli_progress import terminal_progress
 from wigwag.cli_stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_aliases, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
+from wigwag.macro_run import run_macro
 from wigwag.models import (
     NEGATIVES_LIBRARY,
     is_model,
@@ -68,13 +59,15 @@ from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier  # in train's help
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
+from wigwag.robots.options import build_robot, robot_options_schema
 from wigwag.shutdown import TerminationRequest, stop_on_signals
+from wigwag.sidecars import foxglove_view, guard_beside
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
 from wigwag.types import Skeleton
 from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 from wigwag.video import VideoSink
-from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay
+from wigwag.viz import OverlayInfo, WindowSink, display_problem, draw_overlay, event_contact_sheet
 
 # Each command imports what only it needs inside its body, so that `wigwag --help` and
 # `wigwag run` do not pay for training, evaluation, spotting, exploration or bag writing
@@ -311,14 +304,14 @@ def run(
             if sinks_spec.show:
                 sinks.append(WindowSink())
             pipeline = build_pipeline(frames, driven, sinks=sinks, taps=taps)
-            _wait_for_guard(guard, pipeline.robot)
+            _wait_for_guard(guard, pipeline.actuation.robot)
             handed_over = True
             try:
                 summary = pipeline.run(max_frames=source.max_frames)
             finally:
                 for sink in sinks:
                     sink.close()
-            _write_trajectory(pipeline.robot, sinks_spec.trajectory, summary)
+            _write_trajectory(pipeline.actuation.robot, sinks_spec.trajectory, summary)
     finally:
         if not handed_over:  # the source or the pipeline failed to open: no bag or server left open
             for tap in taps:
@@ -772,16 +765,16 @@ def demo(
             banner="SYNTHETIC OPERATOR - embedded demo",
         )  # fmt: skip
         try:
-            _wait_for_guard(guard, pipeline.robot)
+            _wait_for_guard(guard, pipeline.actuation.robot)
             summary = pipeline.run()
         finally:
             video.close()
     written = ["demo.mp4", "events.png", "commands.jsonl", "summary.json"]
-    if _write_trajectory(pipeline.robot, out / "trajectory.png", summary):
+    if _write_trajectory(pipeline.actuation.robot, out / "trajectory.png", summary):
         written.insert(2, "trajectory.png")
     event_contact_sheet(out / "demo.mp4", out / "commands.jsonl", out / "events.png")
     (out / "summary.json").write_text(json.dumps(summary.as_dict(), indent=2) + "\n", encoding="utf-8")
-    robot = pipeline.robot
+    robot = pipeline.actuation.robot
     driven = robot.describe() if isinstance(robot, Described) else robot.name
     if guard is not None:
         driven = f"{driven}, relayed to {guard.output} by a guard"

@@ -10,12 +10,7 @@ from contextlib import ExitStack
 from dataclasses import replace
 from typing import IO, Any
 
-from wigwag.app import (
-    actuation_from_spec,
-    build_robot,
-    foxglove_view,
-    load_robot_options,
-)
+from wigwag.app import actuation_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -41,11 +36,13 @@ from wigwag.nodes.topics import (
 from wigwag.pipeline import StageRecord, StageTap, robot_seen
 from wigwag.robots import Robot
 from wigwag.robots.base import WaitsForConnection
+from wigwag.robots.options import build_robot, load_robot_options
 from wigwag.ros.codec import string_from_json
 from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, LATCHED
 from wigwag.ros.transport import DdsTransport, Publisher
 from wigwag.shutdown import StopRequest, stop_requested
+from wigwag.sidecars import foxglove_view
 from wigwag.spec import PipelineSpec, RecognizerSpec
 from wigwag.stages import Actuated, Actuation, StageClock
 from wigwag.types import Command
@@ -132,7 +129,7 @@ class _ControllerRun:
         if done.report is not None:
             self.publish_report(message.index, t, done.report.as_dict())
         report = None if done.report is None else done.report.as_dict()
-        self.show(StageRecord(t, None, (), None, (), message.event, tuple(done.commands), report))
+        self.show(StageRecord(t=t, event=message.event, commands=tuple(done.commands), automaton=report))
 
     def show(self, record: StageRecord) -> None:
         """Send the live view (if any) this record, with the robot's pose and map."""
@@ -151,7 +148,7 @@ class _ControllerRun:
         line = log_line(t, None, operator=False, gestures=(), event=None, commands=commands)
         self.write({**line, "reason": "stall"})
         self.announce(None, t, commands, reason="stall")
-        self.show(StageRecord(t, None, (), None, (), None, tuple(commands)))
+        self.show(StageRecord(t=t, commands=tuple(commands)))
 
     def close(self) -> None:
         """What Pipeline does on its way out: the controller's last commands, then the robot's close."""
@@ -159,7 +156,7 @@ class _ControllerRun:
         final, report = done.commands, done.report
         self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
         automaton = None if report is None else {"state": str(report.state)}
-        self.show(StageRecord(self.t, None, (), None, (), None, tuple(final), automaton, True))
+        self.show(StageRecord(t=self.t, commands=tuple(final), automaton=automaton, final=True))
         try:
             self.announce(None, self.t, final, reason="exit")
         except BackendError as err:
@@ -192,7 +189,7 @@ def controller_main(spec: PipelineSpec) -> int:
     configuration (a robot other than ros2, sim or log; a world for a robot other than
     sim) raises ConfigError or BackendError before anything moves. With ``sinks.foxglove``
     it serves the events, the commands and the robot's pose, path and map to Foxglove
-    (:func:`wigwag.app.foxglove_view`)."""
+    (:func:`wigwag.sidecars.foxglove_view`)."""
     check_controller(spec)
     robot = _build_controller_robot(spec)
     try:
