@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
+from typing import Annotated
 
 import pytest
 
 from wigwag import robot_docs
-from wigwag.app import robot_options_model
 from wigwag.robot_docs import GENERATED_BEGIN, GENERATED_END, robot_options_markdown, update_page
+from wigwag.robots import LogRobot, base
+from wigwag.robots.base import Option
+from wigwag.robots.kinds import robot_option_meanings, robot_options_model
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "robot_options.md"
 
@@ -36,15 +40,26 @@ def test_the_table_gives_type_and_default() -> None:
     assert '| `namespace` | `str` | `"/"` |' in robot_options_markdown()
 
 
+class UnexplainedRobot(LogRobot):
+    """A back end whose second option says no meaning."""
+
+    def __init__(self, *, history: Annotated[int, Option("Commands kept.")] = 10, speed: float = 1.0) -> None:
+        super().__init__(history=history)
+
+
 def test_an_option_without_a_meaning_is_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    meanings = {robot: dict(options) for robot, options in robot_docs.OPTION_MEANINGS.items()}
-    del meanings["ros2"]["waypoints"]
-    meanings["sim"]["warp_speed"] = "gone"
-    monkeypatch.setattr(robot_docs, "OPTION_MEANINGS", meanings)
-    with pytest.raises(
-        ValueError, match=r"ros2\.waypoints: no meaning written.*sim\.warp_speed: no such option"
-    ):
+    monkeypatch.setattr(base, "ROBOTS", base.ROBOTS.copy())
+    base.ROBOTS.register("unexplained", UnexplainedRobot)
+    monkeypatch.setitem(robot_docs.ROBOT_SUMMARIES, "unexplained", "A robot that says too little.")
+    with pytest.raises(ValueError, match=r"out of date: unexplained\.speed: no meaning written$"):
         robot_options_markdown()
+
+
+def test_the_meanings_are_the_back_ends_own() -> None:
+    from wigwag.robots.sim import SimRobot
+
+    assert robot_option_meanings("sim")["max_linear"] == "Clamp on the forward speed (m/s)."
+    assert "Option('Clamp on the forward speed (m/s).')" in str(inspect.signature(SimRobot))
 
 
 def test_a_page_without_the_markers_is_refused(tmp_path: Path) -> None:

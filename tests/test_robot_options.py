@@ -6,13 +6,26 @@ from __future__ import annotations
 import json
 import random
 from pathlib import Path
+from typing import Annotated
 
 import pytest
 import yaml
 
-from wigwag.app import check_file, load_robot_options, resolve_robot_options, robots_for_options
+from wigwag.app import (
+    build_robot_from_spec,
+    check_file,
+    load_robot_options,
+    resolve_robot_options,
+    robot_options_schema,
+    robots_for_options,
+)
 from wigwag.cli import check, demo, macro_run
 from wigwag.errors import ConfigError
+from wigwag.robot_docs import robot_options_markdown
+from wigwag.robots import LogRobot, base
+from wigwag.robots.base import Capabilities, Option
+from wigwag.robots.kinds import robot_capabilities, robot_options_model
+from wigwag.spec import RobotSpec, load_spec
 
 
 def _yaml(tmp_path: Path, text: str, name: str = "robot.yaml") -> Path:
@@ -105,3 +118,89 @@ def test_a_macro_on_ros2_with_the_warehouse_waypoints_sends_the_goal_at_b(
     assert commands[0]["type"] == "navigate" and commands[0]["waypoint"] == "B"
     (failure,) = result["failed"]
     assert "unknown waypoint" not in failure["reason"] and "after it was sent" in failure["reason"]
+
+
+# --- a plug-in back end: one registration, and its options are checked ----------------------
+
+
+class TinyRobot(LogRobot):
+    """A plug-in back end: its options are its constructor's keyword options."""
+
+    capabilities = Capabilities(builds_offline=True)
+
+    def __init__(
+        self,
+        *,
+        speed: Annotated[float, Option("How fast it goes (m/s).", gt=0)] = 1.0,
+        history: Annotated[int, Option("Commands kept.")] = 10,
+    ) -> None:
+        super().__init__(history=history)
+        self.name = "tiny"
+        self.speed = speed
+
+
+class GlowingTinyRobot(TinyRobot):
+    """The plug-in with one option added: one annotated keyword, nothing else."""
+
+    def __init__(
+        self,
+        *,
+        speed: Annotated[float, Option("How fast it goes (m/s).", gt=0)] = 1.0,
+        history: Annotated[int, Option("Commands kept.")] = 10,
+        glow: Annotated[bool, Option("Lights up while it moves.")] = False,
+    ) -> None:
+        super().__init__(speed=speed, history=history)
+        self.glow = glow
+
+
+@pytest.fixture
+def tiny(monkeypatch: pytest.MonkeyPatch) -> str:
+    """Register the plug-ins, lazily as a plug-in would, in a registry teardown throws away."""
+    monkeypatch.setattr(base, "ROBOTS", base.ROBOTS.copy())
+    base.ROBOTS.register("tiny", f"{__name__}:TinyRobot")
+    base.ROBOTS.register("glowing", f"{__name__}:GlowingTinyRobot")
+    return "tiny"
+
+
+def test_a_plug_in_robots_wrong_option_is_refused_naming_file_and_line(
+    tmp_path: Path, tiny: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _yaml(tmp_path, "history: 5\nsped: 2.0\n")
+    with pytest.raises(ConfigError, match=r"robot\.yaml:2.*sped.*did you mean 'speed'"):
+        build_robot_from_spec(RobotSpec(robot=tiny, robot_options=path))
+    assert check([path], robot=tiny) == 1
+    assert "robot.yaml:2" in _joined(capsys.readouterr().err)
+    with pytest.raises(ConfigError, match=r"robot\.yaml:1.*speed.*greater than 0"):
+        load_robot_options(_yaml(tmp_path, "speed: -1\n"), tiny)
+
+
+def test_a_plug_in_robots_right_options_reach_the_class(tmp_path: Path, tiny: str) -> None:
+    path = _yaml(tmp_path, "speed: 2.5\n")
+    robot = build_robot_from_spec(RobotSpec(robot=tiny, robot_options=path, options={"history": 3}))
+    assert isinstance(robot, TinyRobot) and robot.speed == 2.5 and robot.commands.maxlen == 3
+    assert check_file(path, robot=tiny) == "tiny robot options"
+    assert robot_capabilities(tiny) == Capabilities(builds_offline=True)
+
+
+def test_an_added_option_appears_in_the_spec_the_schema_print_config_and_the_docs(
+    tmp_path: Path, tiny: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from typer.testing import CliRunner
+
+    from wigwag import robot_docs
+    from wigwag.cli import app
+
+    assert "glow" not in robot_options_model(tiny).model_fields
+    # The spec's inline options and a --robot-options file take it, and it reaches the class.
+    spec = _yaml(tmp_path, "robot:\n  robot: glowing\n  options:\n    glow: true\n", "spec.yaml")
+    robot = build_robot_from_spec(load_spec(spec).robot)
+    assert isinstance(robot, GlowingTinyRobot) and robot.glow and robot.speed == 1.0
+    assert load_robot_options(_yaml(tmp_path, "glow: true\n"), "glowing") == {"glow": True}
+    with pytest.raises(ConfigError, match=r"robot\.yaml:1.*glow.*boolean"):
+        load_robot_options(_yaml(tmp_path, "glow: maybe\n"), "glowing")
+    printed = CliRunner().invoke(app, ["run", "--config", str(spec), "--print-config"])
+    assert printed.exit_code == 0 and "glow: true" in printed.output
+    schema = robot_options_schema("glowing")["properties"]["glow"]
+    assert schema["type"] == "boolean" and schema["description"] == "Lights up while it moves."
+    monkeypatch.setitem(robot_docs.ROBOT_SUMMARIES, "glowing", "A plug-in that glows.")
+    assert "| `glow` | `bool` | `false` | Lights up while it moves. |" in robot_options_markdown()

@@ -9,18 +9,16 @@ import logging
 from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, ValidationError
 
 from wigwag import jit
 from wigwag.config import (
     given_options,
     load_document,
-    load_options,
-    options_model,
     resolve_config,
     shipped_configs,
 )
@@ -38,8 +36,9 @@ from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
-from wigwag.robots import LogRobot, Robot, create_robot, robot_names
-from wigwag.robots.base import MAX_COORDINATE, ROBOTS, CarriesOut, HasMinimap, Realtime
+from wigwag.robots import Robot, create_robot, robot_names
+from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
+from wigwag.robots.kinds import read_robot_options, robot_capabilities, robot_factory, robot_options_model
 from wigwag.sources import Source
 from wigwag.spec import PipelineSpec, RobotSpec, load_spec
 from wigwag.stages import Actuation, Perception
@@ -83,7 +82,6 @@ __all__ = [
     "max_hands",
     "perception_from_spec",
     "resolve_robot_options",
-    "robot_options_model",
     "robot_options_schema",
     "robots_for_options",
     "run_macro",
@@ -337,12 +335,12 @@ def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None
     robot's ``rate_limit``, so that a rate-limited stream does not look silent. Otherwise
     ``spec`` itself and None."""
     robot = spec.robot
-    if robot.robot != "ros2" or not robot.robot_guard:
+    if not robot_capabilities(robot.robot).speaks_ros or not robot.robot_guard:
         return spec, None
     from wigwag.ros.guard import GuardOptions
 
-    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
-    options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
+    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, robot.robot)
+    options |= check_robot_options(dict(robot.options), robot.robot) if robot.options else {}
     cmd_vel = str(options.get("cmd_vel_topic", "cmd_vel"))
     watchdog = spec.controller.watchdog or GuardOptions.watchdog
     if options.get("rate_limit"):
@@ -643,18 +641,10 @@ def build_robot(
     kwargs: dict[str, Any] = {} if options is None else load_robot_options(options, robot)
     kwargs |= inline or {}
     if world is not None:
-        if robot != "sim":
+        if not robot_capabilities(robot).has_world:
             raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
         kwargs["world"] = world
     try:
-        if robot == "ros2":
-            # Imported only when asked for: it needs cyclonedds and opens DDS participants.
-            from wigwag.robots.ros2 import Ros2Robot
-
-            try:
-                return Ros2Robot(**kwargs)
-            except TypeError as err:
-                raise ConfigError(f"robot ros2: {err}") from err
         return create_robot(robot, **kwargs)
     except WigwagError as err:
         if options is None or isinstance(err, ConfigError):
@@ -663,18 +653,12 @@ def build_robot(
         raise ConfigError(f"{options}: robot {robot} refused these options: {err}") from err
 
 
-def _any_options(**options: Any) -> None:
-    """Stands for a back end whose options wigwag cannot see: any mapping passes."""
-
-
 def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
     """The options in a robot-options YAML (or JSON) mapping, checked against the back
     end's constructor: each option's type, and unknown options (with a "did you mean"
     hint). The world is not an option: it is ``--world``. ConfigError names file, line
     and option."""
-    factory, types = _robot_factory(robot)
-    path = resolve_robot_options(path)
-    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    return read_robot_options(resolve_robot_options(path), robot)
 
 
 def resolve_robot_options(path: Path) -> Path:
@@ -683,15 +667,6 @@ def resolve_robot_options(path: Path) -> Path:
     if path.exists() or path.suffix:
         return path
     return shipped_configs(ROBOT_OPTIONS).get(str(path), path)
-
-
-def robot_options_model(robot: str) -> type[BaseModel]:
-    """The pydantic model a robot back end's options (a ``--robot-options`` file, or a
-    spec's ``robot.options``) are validated with: one field per keyword option of its
-    constructor, with its type and default; the world is not among them (it is ``--world``).
-    A back end registered by a plug-in that wigwag cannot see lets any option through."""
-    factory, types = _robot_factory(robot)
-    return options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
 
 
 def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
@@ -704,29 +679,6 @@ def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
         problems = [f"robot.options.{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in err.errors()]
         raise ConfigError("; ".join(problems)) from None
     return given_options(validated)
-
-
-def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:
-    factory: Callable[..., object]
-    # Each back end imported here, on first use: the simulator's world and planner, and
-    # Cyclone DDS, are not needed for the other robots.
-    if robot == "ros2":
-        from wigwag.robots.ros2 import Ros2Robot
-
-        factory = Ros2Robot
-    elif robot == "sim":
-        from wigwag.robots.sim import SimRobot
-
-        factory = SimRobot
-    else:
-        # A back end registered by a plug-in checks its own options.
-        factory = {"log": LogRobot}.get(robot, _any_options)
-    # The simulator's start must be a position on a world's grid, as a world's own is.
-    types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
-    return factory, types
-
-
-_StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:
@@ -854,11 +806,11 @@ def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
     robot = spec.robot
-    if robot.robot == "ros2":
-        # Not built (it would join DDS): its options are checked, and the rest as run has it.
+    if not robot_capabilities(robot.robot).builds_offline:
+        # Not built (it would connect: ros2 joins DDS): its options are checked, and the rest as run has it.
         if robot.robot_options is not None:
-            load_robot_options(robot.robot_options, "ros2")
-        check_robot_options(dict(robot.options), "ros2")
+            load_robot_options(robot.robot_options, robot.robot)
+        check_robot_options(dict(robot.options), robot.robot)
         recognizer, classes, profile = _recognizer_stage(spec, describe=False)
         stability, controller = _control_stages(spec, profile, classes, recorder=None)
         stages: list[object] = [recognizer, stability, controller]
@@ -1004,7 +956,7 @@ def check_robot_options_file(path: Path, robot: str | None = None) -> str:
     Returns what the file is: ``"ros2 robot options"``, ``"sim or ros2 robot options"``."""
     path = resolve_robot_options(path)
     if robot is not None:
-        ROBOTS.get(robot)  # an unknown robot: the registry's error, with its names
+        robot_factory(robot)  # an unknown robot: the registry's error, with its names
         robots = [robot]
     else:
         data, _ = load_document(path, allow_empty=True)
@@ -1014,7 +966,7 @@ def check_robot_options_file(path: Path, robot: str | None = None) -> str:
             overlap = {name: len(set(keys) & known) for name, known in _robot_option_names().items()}
             robots = [max(overlap, key=lambda name: overlap[name])]
     for name in robots:
-        if name in ("sim", "log"):
+        if robot_capabilities(name).builds_offline:
             build_robot(name, options=path).close(0.0)
         else:
             load_robot_options(path, name)

@@ -68,6 +68,7 @@ from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier  # in train's help
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
+from wigwag.robots.kinds import robot_capabilities
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source
 from wigwag.spec import PipelineSpec, apply_flags, replay_spec
@@ -603,7 +604,7 @@ def macro_run(
     robot = spec.robot.robot
     # The world is the simulator's; the other back ends drive robots in the real one.
     backend = build_robot_from_spec(
-        spec.robot if robot == "sim" else spec.robot.model_copy(update={"world": None})
+        spec.robot if robot_capabilities(robot).has_world else spec.robot.model_copy(update={"world": None})
     )
     assert spec.controller.automaton is not None  # the command's default: warehouse
     result = run_macro(macro, automaton=spec.controller.automaton, robot=backend)
@@ -761,7 +762,7 @@ def demo(
         video = VideoSink(out / "demo.mp4", fps=operator.fps or 15.0)
     # The simulator's clock is the frames', so it takes them as fast as they come; a real
     # robot obeys each Twist in wall time, so it gets them at the operator's pace.
-    frames: Source = PacedSource(operator) if spec.robot.robot == "ros2" else operator
+    frames: Source = PacedSource(operator) if robot_capabilities(spec.robot.robot).realtime else operator
     with guard_beside(spec) as (driven_spec, guard):
         pipeline = build_pipeline(
             frames, driven_spec, sinks=[video], log=out / "commands.jsonl",

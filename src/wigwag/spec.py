@@ -567,16 +567,18 @@ def apply_flags(spec: PipelineSpec, command: str, given: Mapping[str, Any]) -> P
 def replay_spec(recorded: Mapping[str, Any], *, where: str) -> PipelineSpec:
     """The spec ``replay`` runs for a session recorded with spec ``recorded`` (its JSON):
     the same recognizers, filter, tracker and controller; no sinks; and the recorded robot
-    only when it was the simulator, else the log robot, so a replay never drives a real
-    robot unless ``--robot`` says so. A recorded spec this wigwag cannot read is a
-    ConfigError naming ``where`` (the bag)."""
+    only when it is simulated (the simulator, the log robot), else the log robot, so a
+    replay never drives a real robot unless ``--robot`` says so. A recorded spec this
+    wigwag cannot read is a ConfigError naming ``where`` (the bag)."""
     try:
         spec = PipelineSpec.model_validate(dict(recorded))
     except ValidationError as err:
         raise ConfigError(
             f"{where}: the recorded pipeline spec is not one this wigwag reads: {err}"
         ) from None
-    robot = spec.robot if spec.robot.robot == "sim" else command_spec("replay").robot
+    from wigwag.robots.kinds import robot_capabilities
+
+    robot = spec.robot if robot_capabilities(spec.robot.robot).simulated else command_spec("replay").robot
     return spec.model_copy(update={"source": SourceSpec(), "sinks": SinksSpec(), "robot": robot})
 
 

@@ -222,19 +222,16 @@ def _controller(**fields: Any) -> int:
     return controller_main(PipelineSpec.of(**fields))
 
 
-def test_the_controller_node_refuses_a_registered_robot_it_does_not_build(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_the_controller_node_takes_a_registered_robot_as_run_does(monkeypatch: pytest.MonkeyPatch) -> None:
     from wigwag.robots import base
 
     monkeypatch.setattr(base, "ROBOTS", base.ROBOTS.copy())
     base.ROBOTS.register("lazy_dry_run", "wigwag.robots.log:LogRobot")
-    spec = PipelineSpec.of(robot="lazy_dry_run")  # wigwag run takes it
-
-    with pytest.raises(ConfigError, match="controller: robot must be one of ros2, sim, log"):
-        check_controller(spec)
-    with pytest.raises(ConfigError, match="controller: robot must be one of"):
-        node_specs(LAUNCH.replace(source="0", robot="lazy_dry_run"))
+    check_controller(PipelineSpec.of(robot="lazy_dry_run"))
+    nodes = node_specs(LAUNCH.replace(source="0", robot="lazy_dry_run"))
+    assert "guard" not in nodes  # it speaks no ROS: it lives in the controller
+    with pytest.raises(ConfigError, match="controller: world is a simulator map"):
+        check_controller(PipelineSpec.of(robot="lazy_dry_run", world="warehouse"))
 
 
 def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:

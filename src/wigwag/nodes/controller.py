@@ -41,6 +41,7 @@ from wigwag.nodes.topics import (
 from wigwag.pipeline import StageRecord, StageTap, robot_seen
 from wigwag.robots import Robot
 from wigwag.robots.base import WaitsForConnection
+from wigwag.robots.kinds import robot_capabilities, robot_factory
 from wigwag.ros.codec import string_from_json
 from wigwag.ros.messages import String
 from wigwag.ros.qos import COMMANDS, LATCHED
@@ -57,12 +58,10 @@ logger = logging.getLogger(__name__)
 
 def _build_controller_robot(spec: PipelineSpec) -> Robot:
     robot, nodes = spec.robot, spec.nodes
-    if robot.robot == "ros2":
-        from wigwag.robots.ros2 import Ros2Robot
-
+    if robot_capabilities(robot.robot).speaks_ros:
         given: dict[str, Any] = {}
         if robot.robot_options is not None:
-            given = load_robot_options(robot.robot_options, "ros2")
+            given = load_robot_options(robot.robot_options, robot.robot)
         given |= {
             "namespace": robot.robot_namespace,
             "cmd_vel_topic": robot.cmd_vel_topic,
@@ -71,7 +70,7 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
             "discovery": nodes.discovery,
             "static_peers": nodes.static_peers,
         }
-        return Ros2Robot(**given)
+        return robot_factory(robot.robot)(**given)
     return build_robot(robot.robot, world=robot.world, options=robot.robot_options)
 
 

@@ -20,6 +20,7 @@ from wigwag.nodes.options import check_controller, check_estimator, check_recogn
 from wigwag.nodes.topics import (
     LINGER_S,
 )
+from wigwag.robots.kinds import robot_capabilities
 from wigwag.ros.network import (
     discovery_scope,
 )
@@ -57,14 +58,14 @@ def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
     gets a guard between the controller (on ``cmd_vel_in``) and the robot's ``cmd_vel``;
     ``sim`` and ``log`` live in the controller. Each node's own checks (those its main
     function starts with) run here, so a mistake is reported before anything starts."""
-    ros2 = spec.robot.robot == "ros2"
+    speaks_ros = robot_capabilities(spec.robot.robot).speaks_ros
     nodes: dict[str, PipelineSpec] = {}
-    if ros2:
+    if speaks_ros:
         nodes["guard"] = spec.replace(guard_input="cmd_vel_in", guard_output="cmd_vel")
-    nodes["controller"] = spec.replace(cmd_vel_topic="cmd_vel_in", wait_robot=ros2, wait_for=())
+    nodes["controller"] = spec.replace(cmd_vel_topic="cmd_vel_in", wait_robot=speaks_ros, wait_for=())
     nodes["recognizer"] = spec.replace(wait_for=("controller",), wait_robot=False)
     nodes["estimator"] = spec.replace(wait_for=("recognizer",), wait_robot=False)
-    if ros2:
+    if speaks_ros:
         guard_options(nodes["guard"])
     check_controller(nodes["controller"])
     check_recognizer(nodes["recognizer"])

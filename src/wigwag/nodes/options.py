@@ -10,11 +10,11 @@ nodes read the spec itself. A failed check raises ConfigError naming the node.
 from __future__ import annotations
 
 from wigwag.errors import ConfigError
+from wigwag.robots.kinds import robot_capabilities
 from wigwag.ros.guard import GuardOptions
 from wigwag.spec import PipelineSpec
 
 __all__ = [
-    "CONTROLLER_ROBOTS",
     "NODES",
     "check_controller",
     "check_estimator",
@@ -24,9 +24,6 @@ __all__ = [
 
 #: The stages, in pipeline order; ``wait_for`` names come from here.
 NODES = ("estimator", "recognizer", "controller")
-
-#: The robot back ends the controller node builds (``wigwag run`` takes any registered one).
-CONTROLLER_ROBOTS = ("ros2", "sim", "log")
 
 
 def check_estimator(spec: PipelineSpec) -> None:
@@ -43,14 +40,10 @@ def check_recognizer(spec: PipelineSpec) -> None:
 
 
 def check_controller(spec: PipelineSpec) -> None:
-    """Raise ConfigError unless the robot is one the controller node builds, and the world
-    is given only to the simulator. (``wait_for`` is not the controller's: it ignores it.)"""
+    """Raise ConfigError unless the world is given only to a robot that drives in one (the
+    simulator). (``wait_for`` is not the controller's: it ignores it.)"""
     robot = spec.robot
-    if robot.robot not in CONTROLLER_ROBOTS:
-        raise ConfigError(
-            f"controller: robot must be one of {', '.join(CONTROLLER_ROBOTS)}, got {robot.robot!r}"
-        )
-    if robot.world is not None and robot.robot != "sim":
+    if robot.world is not None and not robot_capabilities(robot.robot).has_world:
         raise ConfigError(f"controller: world is a simulator map; robot {robot.robot!r} has none")
 
 

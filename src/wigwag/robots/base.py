@@ -23,11 +23,13 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_COORDINATE",
     "ROBOTS",
+    "Capabilities",
     "CarriesOut",
     "Described",
     "Goal",
     "HasMinimap",
     "KnowsMap",
+    "Option",
     "Realtime",
     "RendersTrajectory",
     "Robot",
@@ -300,11 +302,54 @@ class Described(Protocol):
     def describe(self) -> str: ...
 
 
+@dataclass(frozen=True)
+class Capabilities:
+    """What the rest of wigwag may ask of a back end by name, before building one.
+
+    A back end declares its own as the class attribute ``capabilities``, read through
+    :data:`ROBOTS` by :func:`wigwag.robots.kinds.robot_capabilities`; one that declares none
+    has none of them. Callers ask these, never the back end's name.
+    """
+
+    #: Drives in a simulator map (``--world``); other back ends refuse one.
+    has_world: bool = False
+    #: Moves only in memory, so a replay may drive it as the recording did (a replay of
+    #: any other robot drives the log robot unless ``--robot`` says otherwise).
+    simulated: bool = False
+    #: Building one opens no connection, so ``check`` builds one to check option values.
+    builds_offline: bool = False
+    #: Moves in wall-clock time, so a synthetic operator's frames are paced for it.
+    realtime: bool = False
+    #: A ROS 2 robot: takes the options namespace, cmd_vel_topic, stamped, domain_id,
+    #: discovery and static_peers, and obeys Twists on cmd_vel, so a guard process can stand
+    #: between the pipeline and it (``run``, ``launch``).
+    speaks_ros: bool = False
+
+
+class Option:
+    """What a back end's keyword option means, as its constructor's annotation declares it
+    (``max_linear: Annotated[float, Option("Clamp on the forward speed (m/s).")] = 0.5``),
+    with pydantic bounds (``ge=0``) checked before the robot is built. The meaning is the
+    option's description in the schema and its line in ``docs/robot_options.md``."""
+
+    __slots__ = ("bounds", "meaning")
+
+    def __init__(self, meaning: str, **bounds: Any) -> None:
+        self.meaning = meaning
+        self.bounds = bounds
+
+    def __repr__(self) -> str:
+        return f"Option({self.meaning!r})"
+
+
 RobotFactory = Callable[..., Robot]
 F = TypeVar("F", bound=RobotFactory)
 
 #: The robot back ends by name. The built-in ones are lazy entries: listing them imports
-#: nothing, and ``ros2`` (which needs cyclonedds) is imported only when it is built.
+#: nothing, and ``ros2`` (which needs cyclonedds) is imported only when it is used. One
+#: registration is all a plug-in needs: its options model comes from its constructor's
+#: keyword options and their :class:`Option` annotations, its :class:`Capabilities` from
+#: its class attribute ``capabilities`` (see :mod:`wigwag.robots.kinds`).
 ROBOTS: Registry[RobotFactory] = Registry("robot", error=BackendError)
 ROBOTS.register("sim", "wigwag.robots.sim:SimRobot")
 ROBOTS.register("log", "wigwag.robots.log:LogRobot")

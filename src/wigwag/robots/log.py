@@ -5,8 +5,9 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter, deque
+from typing import Annotated, ClassVar
 
-from wigwag.robots.base import RobotState, register_robot
+from wigwag.robots.base import Capabilities, Option, RobotState, register_robot
 from wigwag.types import Command, NavigateTo, Publish, Stop, Task, Velocity
 
 __all__ = ["LogRobot"]
@@ -27,7 +28,16 @@ class LogRobot:
         """For a run's summary: this robot only logs."""
         return "log robot (commands logged, nothing moves)"
 
-    def __init__(self, *, history: int = 10_000) -> None:
+    #: A dry run: nothing moves, nothing to connect to.
+    capabilities: ClassVar[Capabilities] = Capabilities(simulated=True, builds_offline=True)
+
+    def __init__(
+        self,
+        *,
+        history: Annotated[
+            int, Option("How many of the latest commands are kept in memory (all are logged).")
+        ] = 10_000,
+    ) -> None:
         self.name = "log"
         # Bounded: a dry run of days must not grow without end.
         self.commands: deque[tuple[float, Command]] = deque(maxlen=history)

@@ -45,13 +45,13 @@ import math
 import time
 import typing
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Protocol
+from typing import Annotated, Any, ClassVar, Protocol
 
 from cyclonedds.idl import IdlStruct
 
 from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
-from wigwag.robots.base import RobotState, RobotTask, navigation_goal, register_robot
+from wigwag.robots.base import Capabilities, Option, RobotState, RobotTask, navigation_goal, register_robot
 from wigwag.ros.codec import (
     pose_stamped_from_navigate,
     time_from_seconds,
@@ -379,29 +379,84 @@ class Ros2Robot:
     may still be braking: nothing is listening any more).
     """
 
+    #: A real robot over ROS 2: it moves in wall-clock time, and a guard can stand before it.
+    capabilities: ClassVar[Capabilities] = Capabilities(realtime=True, speaks_ros=True)
+
     def __init__(
         self,
         *,
-        namespace: str = "/",
-        cmd_vel_topic: str = "cmd_vel",
-        stamped: bool = False,
-        goal_topic: str = "goal_pose",
-        odom_topic: str = "odom",
-        map_frame: str = "map",
-        base_frame: str = "base_link",
-        max_linear: float = 0.5,
-        max_angular: float = 1.5,
-        rate_limit: float | None = None,
-        waypoints: Mapping[str, Sequence[float]] | None = None,
-        goal_tolerance: float = 0.25,
-        yaw_tolerance: float = 0.25,
-        goal_timeout: float | None = None,
-        publishers: Mapping[str, str] | None = None,
-        publish_wait: float = 1.0,
-        domain_id: int | None = None,
-        discovery: str | None = None,
-        static_peers: Sequence[str] = (),
-        backend: str = "auto",
+        namespace: Annotated[
+            str,
+            Option(
+                "ROS namespace of the robot's topics (`/robot1`); relative topics resolve in it, "
+                "absolute ones (`/led`) do not."
+            ),
+        ] = "/",
+        cmd_vel_topic: Annotated[str, Option("Where Twists go.")] = "cmd_vel",
+        stamped: Annotated[
+            bool, Option("TwistStamped (header: time and `base_frame`) instead of Twist.")
+        ] = False,
+        goal_topic: Annotated[
+            str, Option("Where navigation goals go (PoseStamped; Nav2's bt_navigator follows it).")
+        ] = "goal_pose",
+        odom_topic: Annotated[str, Option("Odometry the robot's state and arrival are read from.")] = "odom",
+        map_frame: Annotated[
+            str, Option("Frame id of the goals (and of the waypoints' coordinates).")
+        ] = "map",
+        base_frame: Annotated[str, Option("Frame id of a TwistStamped's header.")] = "base_link",
+        max_linear: Annotated[float, Option("Clamp on every Twist's linear components (m/s).")] = 0.5,
+        max_angular: Annotated[float, Option("Clamp on every Twist's angular components (rad/s).")] = 1.5,
+        rate_limit: Annotated[
+            float | None,
+            Option(
+                "At most this many Twists per second (null: every command); the latest held one "
+                "goes out when the interval has passed."
+            ),
+        ] = None,
+        waypoints: Annotated[
+            Mapping[str, Sequence[float]] | None,
+            Option(
+                "Names → `[x, y]` or `[x, y, yaw]` in `map_frame`: the goals an automaton's or "
+                "macro's `go_to B` means. Without them a goal by name fails."
+            ),
+        ] = None,
+        goal_tolerance: Annotated[
+            float, Option("Distance (m) of odometry from a goal that counts as arrived.")
+        ] = 0.25,
+        yaw_tolerance: Annotated[
+            float, Option("Heading error (rad) that counts as arrived for a goal with a yaw.")
+        ] = 0.25,
+        goal_timeout: Annotated[
+            float | None, Option("Seconds after which a goal not yet reached fails (null: never).")
+        ] = None,
+        publishers: Annotated[
+            Mapping[str, str] | None,
+            Option(
+                "Topics → message type names (`/control_arm: std_msgs/String`) opened at start, so "
+                "subscribers have discovered them before the first message."
+            ),
+        ] = None,
+        publish_wait: Annotated[
+            float,
+            Option(
+                "Seconds a message on a topic nobody subscribes to waits for a subscriber; then it "
+                "is sent anyway and the action fails, saying nobody listened."
+            ),
+        ] = 1.0,
+        domain_id: Annotated[int | None, Option("DDS domain (null: `ROS_DOMAIN_ID`, else 0).")] = None,
+        discovery: Annotated[
+            str | None,
+            Option(
+                "How far DDS discovery reaches: `localhost`, `subnet`, `'off'` (quoted) or "
+                "`system_default` (null: `ROS_AUTOMATIC_DISCOVERY_RANGE`)."
+            ),
+        ] = None,
+        static_peers: Annotated[
+            Sequence[str], Option("Addresses also to discover nodes on (default: `ROS_STATIC_PEERS`).")
+        ] = (),
+        backend: Annotated[
+            str, Option("`dds`, `rclpy`, or `auto` (rclpy when importable, else DDS).")
+        ] = "auto",
     ) -> None:
         self.name = "ros2"
         self.domain_id = domain_id_from_env() if domain_id is None else domain_id

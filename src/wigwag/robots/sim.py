@@ -9,12 +9,21 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from wigwag.robots.base import RobotState, RobotTask, Trail, navigation_goal, register_robot
+from wigwag.robots.base import (
+    MAX_COORDINATE,
+    Capabilities,
+    Option,
+    RobotState,
+    RobotTask,
+    Trail,
+    navigation_goal,
+    register_robot,
+)
 from wigwag.robots.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from wigwag.robots.navigation import (
     FollowerSettings,
@@ -88,6 +97,10 @@ class NavigationTask(SimTask):
         }
 
 
+#: The start must be a position on a world's grid, as a world's own start is.
+_ON_GRID: dict[str, Any] = {"ge": -MAX_COORDINATE, "le": MAX_COORDINATE, "allow_inf_nan": False}
+
+
 @register_robot("sim")
 class SimRobot:
     """A differential-drive base: x, y in metres, yaw in radians (0 = +x, counter-clockwise
@@ -123,25 +136,60 @@ class SimRobot:
     ``status_text`` is a free line (e.g. the automaton's state) the renderings show.
     """
 
+    #: A simulator: a map to drive in, nothing real moves, nothing to connect to.
+    capabilities: ClassVar[Capabilities] = Capabilities(has_world=True, simulated=True, builds_offline=True)
+
     def __init__(
         self,
         *,
         world: World | str | os.PathLike[str] | None = None,
-        max_linear: float = 0.5,
-        max_angular: float = 1.5,
-        max_linear_accel: float = 1.0,
-        max_angular_accel: float = 3.0,
-        stop_decel: float = 2.0,
-        stop_angular_decel: float = 6.0,
-        command_timeout: float = 1.0,
-        x: float | None = None,
-        y: float | None = None,
-        yaw: float | None = None,
-        arm_topic: str = "/control_arm",
-        plan_through_unknown: bool = True,
-        goal_tolerance: float = 0.05,
-        yaw_tolerance: float = 0.05,
-        trail_capacity: int = 20_000,
+        max_linear: Annotated[float, Option("Clamp on the forward speed (m/s).")] = 0.5,
+        max_angular: Annotated[float, Option("Clamp on the turn rate (rad/s).")] = 1.5,
+        max_linear_accel: Annotated[
+            float, Option("How fast the forward speed ramps toward the command (m/s²).")
+        ] = 1.0,
+        max_angular_accel: Annotated[
+            float, Option("How fast the turn rate ramps toward the command (rad/s²).")
+        ] = 3.0,
+        stop_decel: Annotated[
+            float, Option("Braking after a stop, a bad command or the command timeout (m/s²).")
+        ] = 2.0,
+        stop_angular_decel: Annotated[float, Option("Braking of the turn rate (rad/s²).")] = 6.0,
+        command_timeout: Annotated[
+            float,
+            Option(
+                "Seconds without a velocity command before the robot brakes, as a real base does "
+                "(not while it navigates by itself)."
+            ),
+        ] = 1.0,
+        x: Annotated[
+            float | None, Option("Start x (m); default: the world's start, else 0.", **_ON_GRID)
+        ] = None,
+        y: Annotated[
+            float | None, Option("Start y (m); default: the world's start, else 0.", **_ON_GRID)
+        ] = None,
+        yaw: Annotated[
+            float | None,
+            Option("Start heading (rad, 0 = +x, counter-clockwise); default: the world's start, else 0."),
+        ] = None,
+        arm_topic: Annotated[str, Option('Topic whose "pick_up D" / "drop_down" messages move parcels.')] = (
+            "/control_arm"
+        ),
+        plan_through_unknown: Annotated[
+            bool,
+            Option("Plan through unexplored cells as if free (exploration); false treats them as walls."),
+        ] = True,
+        goal_tolerance: Annotated[float, Option("Distance (m) to a goal that counts as arrived.")] = 0.05,
+        yaw_tolerance: Annotated[
+            float, Option("Heading error (rad) that counts as facing a goal's yaw.")
+        ] = 0.05,
+        trail_capacity: Annotated[
+            int,
+            Option(
+                "States of the trajectory kept in memory (older ones are thinned, never dropped: "
+                "a long run keeps its whole path, coarser)."
+            ),
+        ] = 20_000,
     ) -> None:
         limits = {
             "max_linear": max_linear,
