@@ -22,7 +22,7 @@ from wigwag.config import resolve_config
 from wigwag.errors import BackendError, ConfigError, SourceError
 from wigwag.estimators import ESTIMATORS, PassThrough, create_estimator
 from wigwag.features.arm_angles import ARM_JOINT_NAMES
-from wigwag.modelfile import MODEL_FORMATS, model_format
+from wigwag.modelfile import MODEL_FORMATS, ModelKind, model_format
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, FingerCodeRecognizer
 from wigwag.recognizers.arm_classifier import ArmPoseClassifier
 from wigwag.recognizers.base import Classifier
@@ -161,12 +161,21 @@ def test_sources_are_sniffed_in_registry_order_and_a_new_kind_is_one_entry(
 
 def test_every_model_format_tag_is_its_classs_own_and_loads(tmp_path: Path) -> None:
     tags = {
-        StaticHandClassifier.FORMAT: "static hand model",
-        OrientedHandClassifier.FORMAT: "static hand model",
-        ArmPoseClassifier.FORMAT: "arm pose model",
-        FRAME_SPOTTER_FORMAT: "frame spotter",
-    } | {cls.format: "sequence model" for cls in SEQUENCE_RECOGNIZERS.values()}
-    assert {tag: MODEL_FORMATS.get(tag).kind for tag in MODEL_FORMATS} == tags
+        StaticHandClassifier.FORMAT: (ModelKind.STATIC_HAND, "static hand model", "hands"),
+        OrientedHandClassifier.FORMAT: (ModelKind.STATIC_HAND, "static hand model", "hands"),
+        ArmPoseClassifier.FORMAT: (ModelKind.ARM_POSE, "arm pose model", "gestures"),
+        FRAME_SPOTTER_FORMAT: (ModelKind.FRAME_SPOTTER, "frame spotter", "dynamic"),
+    } | {
+        cls.format: (ModelKind.SEQUENCE, "sequence model", "dynamic") for cls in SEQUENCE_RECOGNIZERS.values()
+    }
+    formats = {tag: MODEL_FORMATS.get(tag) for tag in MODEL_FORMATS}
+    assert {tag: (f.kind, f.display, f.flag) for tag, f in formats.items()} == tags
+    assert {tag for tag, f in formats.items() if f.runs_alone} == {
+        StaticHandClassifier.FORMAT,
+        OrientedHandClassifier.FORMAT,
+        ArmPoseClassifier.FORMAT,
+    }
+    assert [tag for tag, f in formats.items() if f.spots_frames] == [FRAME_SPOTTER_FORMAT]
     points, labels = _hands(90, np.random.default_rng(1))
     # A fist that stops the robot in the default profile, so that run (and check) take it.
     model = StaticHandClassifier(n_models=1).fit(points, np.where(labels == "fist", "stop", labels))

@@ -27,7 +27,7 @@ from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator, create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
-from wigwag.modelfile import MODEL_FORMATS, ModelFormat, model_format
+from wigwag.modelfile import FALLBACK_FORMAT, MODEL_FORMATS, ModelFormat, ModelKind, model_format
 from wigwag.models import is_model, resolve_model
 from wigwag.pipeline import FrameSink, Pipeline, StageTap
 from wigwag.recognizers import AngleTemplates, ArmPoseRecognizer, GestureSetFile
@@ -998,19 +998,15 @@ def check_model_file(path: Path) -> str:
         library = NegativeLibrary.load(path)
         kinds = len(set(library.class_names().tolist()))
         return f"negatives library ({len(library)} hands of {kinds} classes)"
-    fmt = _model_format_of(path)
-    if fmt is None or fmt.kind == "static hand model":
-        # A file of no known format fails as the hand model ``run --hands`` would load.
-        stages = _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
-        return f"static hand model ({_gestures(len(stages.classes))})"
-    if fmt.kind == "arm pose model":
-        stages = _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
-        return f"arm pose model ({_gestures(len(stages.classes))})"
+    fmt = _model_format_of(path) or FALLBACK_FORMAT  # fails as ``run --hands`` would load it
+    if fmt.runs_alone:
+        stages = _check_runs(path, f"--{fmt.flag}", PipelineSpec.of(**{fmt.flag: str(path)}))
+        return f"{fmt.display} ({_gestures(len(stages.classes))})"
     model = fmt.load(path)
     classes = getattr(model, "classes_", None)
-    if fmt.kind == "sequence model" and classes is not None:
-        return f"sequence model ({_gestures(len(classes))})"
-    return str(fmt.kind)
+    if fmt.kind is ModelKind.SEQUENCE and classes is not None:
+        return f"{fmt.display} ({_gestures(len(classes))})"
+    return fmt.display
 
 
 def _model_format_of(path: str | Path) -> ModelFormat | None:
@@ -1030,11 +1026,11 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
         name_or_path = resolve_model(name_or_path)
         fmt = _model_format_of(name_or_path)
         kind = None if fmt is None else fmt.kind
-        if kind == "arm pose model":
+        if kind is ModelKind.ARM_POSE:
             return arm_recognizer(name_or_path).classes_
-        if kind == "static hand model":
+        if kind is ModelKind.STATIC_HAND:
             return HandGestureRecognizer.from_spec(name_or_path).classes_
-        if kind == "frame spotter":
+        if kind is ModelKind.FRAME_SPOTTER:
             from wigwag.recognizers.frame_spotting import FrameSpotter
 
             spotter = FrameSpotter.load(name_or_path)

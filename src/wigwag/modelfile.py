@@ -26,6 +26,7 @@ outputs, values are finite) and refuses arrays left over, so a model that loads 
 
 from __future__ import annotations
 
+import enum
 import io
 import json
 import math
@@ -44,6 +45,7 @@ from wigwag.registry import Registry, load_target
 from wigwag.user_files import check_user_file, open_user_file
 
 __all__ = [
+    "FALLBACK_FORMAT",
     "MAX_MAGNITUDE",
     "MAX_MEMBERS",
     "MAX_MEMBER_BYTES",
@@ -53,6 +55,7 @@ __all__ = [
     "MODEL_FORMATS",
     "ModelArrays",
     "ModelFormat",
+    "ModelKind",
     "model_format",
     "open_model_file",
     "read_model_file",
@@ -227,47 +230,96 @@ def open_model_file(path: str | Path, *, format: str, what: str) -> tuple[dict[s
     return meta, ModelArrays(path, raw)
 
 
+class ModelKind(str, enum.Enum):
+    """What a recognizer model file is, as a short identifier (its display text is the
+    format's :attr:`ModelFormat.display`). Dispatch on this, never on the display text."""
+
+    STATIC_HAND = "static_hand"
+    ARM_POSE = "arm_pose"
+    FRAME_SPOTTER = "frame_spotter"
+    SEQUENCE = "sequence"
+
+
 @dataclass(frozen=True)
 class ModelFormat:
     """What a recognizer model file of one format tag is, and how to load it.
 
-    ``kind`` is what ``wigwag check`` calls it ("arm pose model", "sequence model", ...);
+    ``kind`` is what it is (:class:`ModelKind`), ``display`` what ``wigwag check`` calls it
+    ("arm pose model", "sequence model", ...); ``flag`` is the recognizer field of the
+    pipeline spec that runs it (``hands`` for ``--hands``; a sequence model is also a
+    ``--labeller``); ``runs_alone`` says whether a run takes it with nothing else
+    (``--hands`` and ``--gestures`` do; ``--dynamic`` needs ``--hands``), so that ``check``
+    builds that run; ``spots_frames`` that it names frames itself (a frame spotter), so it
+    takes no labeller.
     ``loader`` is a lazy ``"module:callable"`` taking the path (imported by :meth:`load`,
     so listing formats imports no recognizer).
     """
 
-    kind: str
+    kind: ModelKind
     loader: str
+    display: str
+    flag: str
+    runs_alone: bool = False
+    spots_frames: bool = False
 
     def load(self, path: str | Path) -> Any:
         """The model in ``path``; ConfigError naming the file when it is damaged."""
         return load_target(self.loader)(path)
 
 
-_SEQUENCE = ModelFormat("sequence model", "wigwag.recognizers.sequence:load_sequence_model")
+_SEQUENCE = ModelFormat(
+    ModelKind.SEQUENCE, "wigwag.recognizers.sequence:load_sequence_model", "sequence model", "dynamic"
+)
 
 #: Recognizer model files by the format tag in their metadata (each class's ``FORMAT`` or
 #: ``format``; tests check the two agree). A new kind of model file is one entry here.
 MODEL_FORMATS: Registry[ModelFormat] = Registry("model format")
 MODEL_FORMATS.register(
     "wigwag.static_hand/1",
-    ModelFormat("static hand model", "wigwag.recognizers.static_hand:StaticHandClassifier.load"),
+    ModelFormat(
+        ModelKind.STATIC_HAND,
+        "wigwag.recognizers.static_hand:StaticHandClassifier.load",
+        "static hand model",
+        "hands",
+        runs_alone=True,
+    ),
 )
 MODEL_FORMATS.register(
     "wigwag.oriented_hand/1",
     # A static hand model to everything that runs one (``--hands``, check, list).
-    ModelFormat("static hand model", "wigwag.recognizers.oriented_hand:OrientedHandClassifier.load"),
+    ModelFormat(
+        ModelKind.STATIC_HAND,
+        "wigwag.recognizers.oriented_hand:OrientedHandClassifier.load",
+        "static hand model",
+        "hands",
+        runs_alone=True,
+    ),
 )
 MODEL_FORMATS.register(
     "wigwag.arm_pose/1",
-    ModelFormat("arm pose model", "wigwag.recognizers.arm_classifier:ArmPoseClassifier.load"),
+    ModelFormat(
+        ModelKind.ARM_POSE,
+        "wigwag.recognizers.arm_classifier:ArmPoseClassifier.load",
+        "arm pose model",
+        "gestures",
+        runs_alone=True,
+    ),
 )
 MODEL_FORMATS.register(
     "wigwag.frame_spotter/1",
-    ModelFormat("frame spotter", "wigwag.recognizers.frame_spotting:FrameSpotter.load"),
+    ModelFormat(
+        ModelKind.FRAME_SPOTTER,
+        "wigwag.recognizers.frame_spotting:FrameSpotter.load",
+        "frame spotter",
+        "dynamic",
+        spots_frames=True,
+    ),
 )
 for _tag in ("hmm", "fused_hmm", "dtw", "mlp", "lstm", "minirocket", "ensemble"):
     MODEL_FORMATS.register(f"wigwag.sequence.{_tag}/1", _SEQUENCE)
+
+#: The format a model file of no known format is taken for: it fails as ``--hands`` would load it.
+FALLBACK_FORMAT = MODEL_FORMATS.get("wigwag.static_hand/1")
 
 
 def model_format(path: str | Path) -> str | None:
