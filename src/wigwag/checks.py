@@ -30,13 +30,13 @@ from wigwag.config import (
 from wigwag.control.macros import validate_macro_file
 from wigwag.control.teleop import TeleopProfile
 from wigwag.errors import ConfigError
-from wigwag.modelfile import MODEL_FORMATS, ModelFormat, model_format
+from wigwag.modelfile import FALLBACK_FORMAT, MODEL_FORMATS, ModelFormat, ModelKind, model_format
 from wigwag.models import is_model, resolve_model
 from wigwag.recognizers import GestureSetFile
 from wigwag.recognizers.finger_code import FingerCodeFile
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.registry import Registry
-from wigwag.robots.base import ROBOTS
+from wigwag.robots.kinds import robot_capabilities, robot_factory
 from wigwag.robots.options import (
     ROBOT_OPTIONS,
     _robot_option_names,
@@ -113,11 +113,11 @@ def _check_pipeline(path: Path, vocabulary: Sequence[str] | None) -> object:
 
 def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> list[object]:
     robot = spec.robot
-    if robot.robot == "ros2":
-        # Not built (it would join DDS): its options are checked, and the rest as run has it.
+    if not robot_capabilities(robot.robot).builds_offline:
+        # Not built (it would connect: ros2 joins DDS): its options are checked, and the rest as run has it.
         if robot.robot_options is not None:
-            load_robot_options(robot.robot_options, "ros2")
-        check_robot_options(dict(robot.options), "ros2")
+            load_robot_options(robot.robot_options, robot.robot)
+        check_robot_options(dict(robot.options), robot.robot)
         recognizer = recognizer_stage(spec)
         classes = list(recognizer.classes_)
         stability, controller = filter_stage(spec), controller_stage(spec, classes=classes)
@@ -244,7 +244,7 @@ def check_robot_options_file(path: Path, robot: str | None = None) -> str:
     Returns what the file is: ``"ros2 robot options"``, ``"sim or ros2 robot options"``."""
     path = resolve_robot_options(path)
     if robot is not None:
-        ROBOTS.get(robot)  # an unknown robot: the registry's error, with its names
+        robot_factory(robot)  # an unknown robot: the registry's error, with its names
         robots = [robot]
     else:
         data, _ = load_document(path, allow_empty=True)
@@ -254,7 +254,7 @@ def check_robot_options_file(path: Path, robot: str | None = None) -> str:
             overlap = {name: len(set(keys) & known) for name, known in _robot_option_names().items()}
             robots = [max(overlap, key=lambda name: overlap[name])]
     for name in robots:
-        if name in ("sim", "log"):
+        if robot_capabilities(name).builds_offline:
             build_robot(name, options=path).close(0.0)
         else:
             load_robot_options(path, name)
@@ -286,19 +286,15 @@ def check_model_file(path: Path) -> str:
         library = NegativeLibrary.load(path)
         kinds = len(set(library.class_names().tolist()))
         return f"negatives library ({len(library)} hands of {kinds} classes)"
-    fmt = _model_format_of(path)
-    if fmt is None or fmt.kind == "static hand model":
-        # A file of no known format fails as the hand model ``run --hands`` would load.
-        stages = _check_runs(path, "--hands", PipelineSpec.of(hands=str(path)))
-        return f"static hand model ({_gestures(len(stages.classes))})"
-    if fmt.kind == "arm pose model":
-        stages = _check_runs(path, "--gestures", PipelineSpec.of(gestures=str(path)))
-        return f"arm pose model ({_gestures(len(stages.classes))})"
+    fmt = _model_format_of(path) or FALLBACK_FORMAT  # fails as ``run --hands`` would load it
+    if fmt.runs_alone:
+        stages = _check_runs(path, f"--{fmt.flag}", PipelineSpec.of(**{fmt.flag: str(path)}))
+        return f"{fmt.display} ({_gestures(len(stages.classes))})"
     model = fmt.load(path)
     classes = getattr(model, "classes_", None)
-    if fmt.kind == "sequence model" and classes is not None:
-        return f"sequence model ({_gestures(len(classes))})"
-    return str(fmt.kind)
+    if fmt.kind is ModelKind.SEQUENCE and classes is not None:
+        return f"{fmt.display} ({_gestures(len(classes))})"
+    return fmt.display
 
 
 def _model_format_of(path: str | Path) -> ModelFormat | None:
@@ -318,11 +314,11 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
         name_or_path = resolve_model(name_or_path)
         fmt = _model_format_of(name_or_path)
         kind = None if fmt is None else fmt.kind
-        if kind == "arm pose model":
+        if kind is ModelKind.ARM_POSE:
             return arm_recognizer(name_or_path).classes_
-        if kind == "static hand model":
+        if kind is ModelKind.STATIC_HAND:
             return HandGestureRecognizer.from_spec(name_or_path).classes_
-        if kind == "frame spotter":
+        if kind is ModelKind.FRAME_SPOTTER:
             from wigwag.recognizers.spotting.frames import FrameSpotter
 
             spotter = FrameSpotter.load(name_or_path)

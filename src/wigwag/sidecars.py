@@ -7,6 +7,7 @@ import contextlib
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
+from wigwag.robots.kinds import robot_capabilities
 from wigwag.robots.options import check_robot_options, load_robot_options
 from wigwag.spec import PipelineSpec
 
@@ -41,12 +42,12 @@ def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None
     robot's ``rate_limit``, so that a rate-limited stream does not look silent. Otherwise
     ``spec`` itself and None."""
     robot = spec.robot
-    if robot.robot != "ros2" or not robot.robot_guard:
+    if not robot_capabilities(robot.robot).speaks_ros or not robot.robot_guard:
         return spec, None
     from wigwag.nodes.guard import GuardOptions
 
-    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
-    options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
+    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, robot.robot)
+    options |= check_robot_options(dict(robot.options), robot.robot) if robot.options else {}
     cmd_vel = str(options.get("cmd_vel_topic", "cmd_vel"))
     watchdog = spec.controller.watchdog or GuardOptions.watchdog
     if options.get("rate_limit"):

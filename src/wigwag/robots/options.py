@@ -1,23 +1,19 @@
 """Robot back ends built by name, and their options: a ``--robot-options`` file or a spec's
-``robot.options``, checked against the back end's constructor."""
+``robot.options``, checked against the options model the back end declares
+(:mod:`wigwag.robots.kinds`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection
+from collections.abc import Collection
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import ValidationError
 
-from wigwag.config import (
-    given_options,
-    load_options,
-    options_model,
-    shipped_configs,
-)
+from wigwag.config import given_options, shipped_configs
 from wigwag.errors import ConfigError, WigwagError
-from wigwag.robots import LogRobot, Robot, create_robot, robot_names
-from wigwag.robots.base import MAX_COORDINATE
+from wigwag.robots import Robot, create_robot, robot_names
+from wigwag.robots.kinds import read_robot_options, robot_capabilities, robot_options_model
 
 __all__ = [
     "ROBOT_OPTIONS",
@@ -25,10 +21,13 @@ __all__ = [
     "check_robot_options",
     "load_robot_options",
     "resolve_robot_options",
-    "robot_options_model",
     "robot_options_schema",
     "robots_for_options",
 ]
+
+#: The folder of the shipped robot options (``configs/robot_options``). Not one of
+#: :data:`wigwag.checks.CONFIG_KINDS`: the model that checks such a file depends on the robot it is for.
+ROBOT_OPTIONS = "robot_options"
 
 
 def build_robot(
@@ -51,18 +50,10 @@ def build_robot(
     kwargs: dict[str, Any] = {} if options is None else load_robot_options(options, robot)
     kwargs |= inline or {}
     if world is not None:
-        if robot != "sim":
+        if not robot_capabilities(robot).has_world:
             raise ConfigError(f"--world is a simulator map; robot {robot!r} lives in the real world")
         kwargs["world"] = world
     try:
-        if robot == "ros2":
-            # Imported only when asked for: it needs cyclonedds and opens DDS participants.
-            from wigwag.robots.ros2 import Ros2Robot
-
-            try:
-                return Ros2Robot(**kwargs)
-            except TypeError as err:
-                raise ConfigError(f"robot ros2: {err}") from err
         return create_robot(robot, **kwargs)
     except WigwagError as err:
         if options is None or isinstance(err, ConfigError):
@@ -71,18 +62,12 @@ def build_robot(
         raise ConfigError(f"{options}: robot {robot} refused these options: {err}") from err
 
 
-def _any_options(**options: Any) -> None:
-    """Stands for a back end whose options wigwag cannot see: any mapping passes."""
-
-
 def load_robot_options(path: Path, robot: str) -> dict[str, Any]:
     """The options in a robot-options YAML (or JSON) mapping, checked against the back
     end's constructor: each option's type, and unknown options (with a "did you mean"
     hint). The world is not an option: it is ``--world``. ConfigError names file, line
     and option."""
-    factory, types = _robot_factory(robot)
-    path = resolve_robot_options(path)
-    return load_options(path, factory, name=f"robot {robot} options", exclude=("world",), types=types)
+    return read_robot_options(resolve_robot_options(path), robot)
 
 
 def resolve_robot_options(path: Path) -> Path:
@@ -91,15 +76,6 @@ def resolve_robot_options(path: Path) -> Path:
     if path.exists() or path.suffix:
         return path
     return shipped_configs(ROBOT_OPTIONS).get(str(path), path)
-
-
-def robot_options_model(robot: str) -> type[BaseModel]:
-    """The pydantic model a robot back end's options (a ``--robot-options`` file, or a
-    spec's ``robot.options``) are validated with: one field per keyword option of its
-    constructor, with its type and default; the world is not among them (it is ``--world``).
-    A back end registered by a plug-in that wigwag cannot see lets any option through."""
-    factory, types = _robot_factory(robot)
-    return options_model(factory, name=f"robot {robot} options", exclude=("world",), types=types)
 
 
 def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
@@ -112,34 +88,6 @@ def check_robot_options(options: dict[str, Any], robot: str) -> dict[str, Any]:
         problems = [f"robot.options.{'.'.join(map(str, p['loc']))}: {p['msg']}" for p in err.errors()]
         raise ConfigError("; ".join(problems)) from None
     return given_options(validated)
-
-
-def _robot_factory(robot: str) -> tuple[Callable[..., object], dict[str, Any] | None]:
-    factory: Callable[..., object]
-    # Each back end imported here, on first use: the simulator's world and planner, and
-    # Cyclone DDS, are not needed for the other robots.
-    if robot == "ros2":
-        from wigwag.robots.ros2 import Ros2Robot
-
-        factory = Ros2Robot
-    elif robot == "sim":
-        from wigwag.robots.sim import SimRobot
-
-        factory = SimRobot
-    else:
-        # A back end registered by a plug-in checks its own options.
-        factory = {"log": LogRobot}.get(robot, _any_options)
-    # The simulator's start must be a position on a world's grid, as a world's own is.
-    types = {"x": _StartCoordinate, "y": _StartCoordinate} if robot == "sim" else None
-    return factory, types
-
-
-_StartCoordinate = Annotated[float | None, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]
-
-
-#: The folder of the shipped robot options (``configs/robot_options``). Not one of
-#: :data:`CONFIG_KINDS`: the model that checks such a file depends on the robot it is for.
-ROBOT_OPTIONS = "robot_options"
 
 
 def robot_options_schema(robot: str) -> dict[str, Any]:
