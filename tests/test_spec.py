@@ -269,4 +269,4 @@ def test_run_with_a_config_naming_a_missing_gesture_set_names_the_config_file(tm
 
 def test_a_shipped_pipeline_spec_is_found_by_name() -> None:
     printed = _printed(["run", "--config", "camera_hands"])
-    assert printed["recognizer"]["hands"] == "seed002" and printed["estimator"]["mirrored"] is True
+    assert printed["recognizer"]["hands"] == "finger_bits" and printed["estimator"]["mirrored"] is True
