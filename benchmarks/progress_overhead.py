@@ -19,7 +19,7 @@ from rich.console import Console
 from golden_logs import synthetic_folder
 from wigwag import progress
 from wigwag.app import build_pipeline
-from wigwag.cli_progress import RichReporter
+from wigwag.cli.progress import RichReporter
 from wigwag.sources.openpose import OpenPoseSource
 
 

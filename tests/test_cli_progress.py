@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-import wigwag.cli
+import wigwag.cli.program
 import wigwag.pipeline
 from wigwag import progress
 from wigwag.app import build_pipeline
 from wigwag.cli import run
-from wigwag.cli_progress import RichReporter
+from wigwag.cli.progress import RichReporter
 from wigwag.skeletons import BODY25, convert
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 
@@ -70,7 +70,7 @@ def automaton(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def terminal(monkeypatch: pytest.MonkeyPatch) -> io.StringIO:
     """The CLI's stderr as a terminal that writes into a buffer."""
     buffer = io.StringIO()
-    monkeypatch.setattr(wigwag.cli, "errors", Console(file=buffer, force_terminal=True, width=100))
+    monkeypatch.setattr(wigwag.cli.program, "errors", Console(file=buffer, force_terminal=True, width=100))
     return buffer
 
 
@@ -96,7 +96,7 @@ def test_no_progress_when_stderr_is_not_a_terminal(
     frames: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     buffer = io.StringIO()
-    monkeypatch.setattr(wigwag.cli, "errors", Console(file=buffer))
+    monkeypatch.setattr(wigwag.cli.program, "errors", Console(file=buffer))
     assert run(source=str(frames), robot="log") == 0
     assert buffer.getvalue() == ""
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from wigwag.cli_stderr import CHATTER
+from wigwag.cli.stderr import CHATTER
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 #: What MediaPipe's run printed on every run before: TensorFlow Lite and absl lines.
@@ -62,7 +62,7 @@ def test_what_a_library_writes_before_it_aborts_the_process_still_gets_through()
     program = textwrap.dedent(
         """
         import os, sys
-        from wigwag.cli_stderr import native_chatter_filtered
+        from wigwag.cli.stderr import native_chatter_filtered
 
         with native_chatter_filtered():
             os.write(2, b"W0000 00:00:1798101830.959295    7121 calculator.cc:114] chatter\\n")

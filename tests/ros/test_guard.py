@@ -445,7 +445,7 @@ STAND_INS = textwrap.dedent(
     timer.daemon = True
     timer.start()
     if stage == "guard":
-        from wigwag.nodes.cli import standalone_app
+        from wigwag.cli.nodes import standalone_app
 
         standalone_app(["guard", *flags])
     elif stage == "controller":

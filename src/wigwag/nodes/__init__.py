@@ -23,7 +23,7 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   holds the checks that depend on the node (each node takes the pipeline spec itself,
   :class:`wigwag.spec.PipelineSpec`, validated there) and the guard's options read from a
   spec, :mod:`wigwag.nodes.topics` the topic names, their QoS and the ``status`` handshake,
-  and :mod:`wigwag.nodes.cli` the ``wigwag node`` commands.
+  and :mod:`wigwag.cli.nodes` the ``wigwag node`` commands.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
 ``robot_namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.

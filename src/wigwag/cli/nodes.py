@@ -11,7 +11,7 @@ file, an unknown gesture set) is a message on stderr and exit code 2.
 - :func:`launch`: the four as child processes for one source (``wigwag launch``);
   ``--dry-run`` prints the four equivalent commands instead.
 
-Until they are mounted, ``python -m wigwag.nodes.cli <stage|launch> ...`` runs the
+Until they are mounted, ``python -m wigwag.cli.nodes <stage|launch> ...`` runs the
 same commands.
 """
 
@@ -28,7 +28,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from wigwag.cli_flags import spec_command
+from wigwag.cli.flags import spec_command
 from wigwag.errors import WigwagError
 from wigwag.spec import PipelineSpec
 
@@ -46,7 +46,7 @@ node_app = typer.Typer(
     help="Run one pipeline stage as a ROS 2 node over DDS (no ROS install needed).",
 )
 
-#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.nodes.cli``.
+#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.cli.nodes``.
 standalone_app = typer.Typer(
     add_completion=False, no_args_is_help=True, help="wigwag's split pipeline: ROS 2 nodes over DDS."
 )
@@ -190,7 +190,7 @@ standalone_app.command("launch")(launch)
 
 
 def main() -> None:
-    """``python -m wigwag.nodes.cli``: the node commands and ``launch``."""
+    """``python -m wigwag.cli.nodes``: the node commands and ``launch``."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     standalone_app()
 

@@ -49,9 +49,9 @@ from wigwag.app import (
     run_needs,
     shipped_named,
 )
-from wigwag.cli_flags import print_spec, spec_command
-from wigwag.cli_progress import terminal_progress
-from wigwag.cli_stderr import native_chatter_filtered
+from wigwag.cli.flags import print_spec, spec_command
+from wigwag.cli.progress import terminal_progress
+from wigwag.cli.stderr import native_chatter_filtered
 from wigwag.config import load_options, shipped_configs
 from wigwag.errors import ConfigError, MalformedConfigError, WigwagError
 from wigwag.learn.recording import check_record_target, record_label_file
@@ -63,7 +63,7 @@ from wigwag.models import (
     shipped_models,
     shipped_negatives,
 )
-from wigwag.nodes.cli import launch, node_app
+from wigwag.cli.nodes import launch, node_app
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier  # in train's help
