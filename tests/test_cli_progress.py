@@ -16,8 +16,8 @@ import wigwag.cli.program
 import wigwag.pipeline
 from wigwag import progress
 from wigwag.app import build_pipeline
-from wigwag.cli import run
 from wigwag.cli.progress import RichReporter
+from wigwag.cli.run import run
 from wigwag.skeletons import BODY25, convert
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 

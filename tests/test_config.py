@@ -16,7 +16,7 @@ from wigwag.app import (
     load_teleop,
     teleop_stages,
 )
-from wigwag.cli import check
+from wigwag.cli.configs import check
 from wigwag.config import MAX_CONFIG_BYTES, MAX_CONFIG_VALUES, load_document, resolve_config, shipped_configs
 from wigwag.control.teleop import TeleopProfile
 from wigwag.errors import ConfigError, MalformedConfigError

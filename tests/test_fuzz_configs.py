@@ -37,7 +37,7 @@ from wigwag.app import (
     runnable_stages,
     teleop_stages,
 )
-from wigwag.cli import check
+from wigwag.cli.configs import check
 from wigwag.config import MAX_CONFIG_BYTES, shipped_configs
 from wigwag.control.automaton import load_automaton
 from wigwag.control.macros import MAX_MACRO_BYTES, validate_macro_file

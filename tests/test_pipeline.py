@@ -12,7 +12,7 @@ import pytest
 from tests.conftest import SHARED_DATA
 from tests.logcheck import assert_commands_follow_events, read_log
 from wigwag.app import build_pipeline, load_teleop
-from wigwag.cli import demo, run
+from wigwag.cli.run import demo, run
 from wigwag.robots import LogRobot, SimRobot
 from wigwag.sources import open_source
 from wigwag.sources.datasets import read_body_pose_csv

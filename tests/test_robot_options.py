@@ -11,7 +11,9 @@ import pytest
 import yaml
 
 from wigwag.app import check_file, load_robot_options, resolve_robot_options, robots_for_options
-from wigwag.cli import check, demo, macro_run
+from wigwag.cli.configs import check
+from wigwag.cli.macro import macro_run
+from wigwag.cli.run import demo
 from wigwag.errors import ConfigError
 
 
@@ -80,7 +82,7 @@ def test_the_shipped_ros2_warehouse_options_name_the_warehouse_places() -> None:
 
 
 def test_list_shows_the_shipped_robot_options(capsys: pytest.CaptureFixture[str]) -> None:
-    from wigwag.cli import list_
+    from wigwag.cli.configs import list_
 
     assert list_("robot-options") == 0
     assert "ros2_warehouse" in capsys.readouterr().out

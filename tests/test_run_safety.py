@@ -20,7 +20,9 @@ import pytest
 from tests.conftest import SHARED_DATA
 from wigwag import viz
 from wigwag.app import actuation_from_spec, build_pipeline, build_robot, run_macro
-from wigwag.cli import check, macro_run, run
+from wigwag.cli.configs import check
+from wigwag.cli.macro import macro_run
+from wigwag.cli.run import run
 from wigwag.errors import ConfigError
 from wigwag.estimators import PassThrough
 from wigwag.robots import LogRobot, SimRobot

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from wigwag.cli import app, demo, explore, run
+from wigwag.cli import app
+from wigwag.cli.run import demo, explore, run
 from wigwag.errors import WigwagError
 from wigwag.output_paths import prepare_output
 from wigwag.video import VideoSink

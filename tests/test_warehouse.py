@@ -11,7 +11,10 @@ import pytest
 
 from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline, build_robot, run_macro
-from wigwag.cli import check, eval_, macro_run, replay, run
+from wigwag.cli.configs import check
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.macro import macro_run
+from wigwag.cli.run import replay, run
 from wigwag.errors import ConfigError
 from wigwag.learn.datasets import read_takahashi_csv
 from wigwag.learn.training import train_model

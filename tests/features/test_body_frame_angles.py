@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wigwag.app import arm_recognizer, load_gestures
-from wigwag.cli import train
+from wigwag.cli.train import train
 from wigwag.features.arm_angles import (
     ARM_JOINT_NAMES,
     BODY_FRAME_JOINT_NAMES,

@@ -11,7 +11,10 @@ import pytest
 from tests.conftest import SHARED_DATA
 from tests.logcheck import assert_commands_follow_events, read_log
 from wigwag.app import load_teleop
-from wigwag.cli import eval_, record, run, train
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.record import record
+from wigwag.cli.run import run
+from wigwag.cli.train import train
 from wigwag.learn.datasets import append_takahashi_rows, read_landmark_dataset
 
 KAZUHITO = SHARED_DATA / "hand_landmarks" / "kazuhito" / "keypoint.csv"

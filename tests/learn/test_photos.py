@@ -15,7 +15,7 @@ import pytest
 import wigwag.learn.photos as photos_module
 from tests.conftest import SHARED_DATA
 from tests.recognizers.test_finger_code import synthetic_hand
-from wigwag.cli import train
+from wigwag.cli.train import train
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import read_landmark_dataset
 from wigwag.learn.photos import is_photo_folder, read_photo_dataset

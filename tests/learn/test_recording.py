@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from wigwag.cli import app, record
+from wigwag.cli import app
+from wigwag.cli.record import record
 from wigwag.errors import SourceError
 from wigwag.learn.datasets import append_labelled_rows, default_label_path
 from wigwag.learn.recording import check_record_target, record_label_file

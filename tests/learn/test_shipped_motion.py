@@ -98,7 +98,7 @@ def test_traffic_moves_no_robot_in_a_street_where_nobody_signals(
 ) -> None:
     from tests.logcheck import read_log
     from wigwag.app import teleop_choice
-    from wigwag.cli import run
+    from wigwag.cli.run import run
 
     root, model = traffic_model
     assert teleop_choice(None, gestures=str(model)) == "traffic"

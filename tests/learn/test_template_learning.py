@@ -10,7 +10,10 @@ import pytest
 
 from tests.conftest import SHARED_DATA
 from wigwag.app import load_gestures
-from wigwag.cli import check, eval_, record, train
+from wigwag.cli.configs import check
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.record import record
+from wigwag.cli.train import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_angles_from_joints, arm_joints_for_angles
 from wigwag.learn.splits import blocked_split

@@ -10,7 +10,9 @@ import pytest
 
 from tests.conftest import SHARED_DATA
 from wigwag.app import arm_recognizer, build_pipeline, gesture_vocabulary
-from wigwag.cli import check, eval_, train
+from wigwag.cli.configs import check
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.train import train
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ARM_JOINT_NAMES, arm_feature_vector, arm_joints_for_angles
 from wigwag.learn.arms import train_arm_classifier

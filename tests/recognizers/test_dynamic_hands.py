@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from wigwag.cli import run
+from wigwag.cli.run import run
 from wigwag.config import resolve_config
 from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.errors import ConfigError

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wigwag.cli import train
+from wigwag.cli.train import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.features.context import context_width, leap_context_features, path_context_features
 from wigwag.learn.sequences import read_sfinge3d_recordings

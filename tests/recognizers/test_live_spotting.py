@@ -18,7 +18,8 @@ import pytest
 from tests.conftest import SHARED_DATA
 from tests.logcheck import assert_commands_follow_events, read_log
 from tests.recognizers.test_dynamic_hands import FPS, SIZE, _moves, _replay, write_hand_on_path
-from wigwag.cli import run, train
+from wigwag.cli.run import run
+from wigwag.cli.train import train
 from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.estimators import create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
-from wigwag.cli import eval_, spot, train
+from wigwag.cli.evaluate import eval_, spot
+from wigwag.cli.train import train
 from wigwag.learn.sequences import SequenceDataset
 from wigwag.learn.spotting import pause_stream, spotting_windows
 from wigwag.recognizers.sequence import create_sequence_recognizer

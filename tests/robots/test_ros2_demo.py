@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from wigwag.cli import demo
+from wigwag.cli.run import demo
 from wigwag.ros.messages import Twist
 from wigwag.ros.network import loopback_config
 from wigwag.ros.qos import QosProfile

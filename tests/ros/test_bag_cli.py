@@ -16,7 +16,9 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline
-from wigwag.cli import eval_, reindex, replay
+from wigwag.cli.bag import reindex
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.run import replay
 from wigwag.ros.bag import BagRecorder, read_session
 from wigwag.sources.synthetic import SyntheticOperator
 

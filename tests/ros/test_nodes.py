@@ -43,6 +43,7 @@ from typer.testing import CliRunner
 from tests.codec.test_jsonl import assert_same_skeleton
 from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline
+from wigwag.cli.nodes import standalone_app
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -58,7 +59,6 @@ from wigwag.codec.jsonl import (
     skeleton_json,
 )
 from wigwag.errors import ConfigError
-from wigwag.cli.nodes import standalone_app
 from wigwag.nodes.launch import launch_commands, launch_main, node_specs
 from wigwag.nodes.options import check_controller
 from wigwag.ros import QosProfile, loopback_config

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from wigwag.cli import explore
+from wigwag.cli.run import explore
 from wigwag.robots.sim import SimRobot
 from wigwag.robots.sim_render import trajectory_figure
 from wigwag.scenarios.explore import ExplorationResult, run_exploration

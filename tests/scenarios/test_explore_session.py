@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from wigwag.cli import explore as explore_command
+from wigwag.cli.run import explore as explore_command
 from wigwag.control.explore import ExploreConfig, ExploreState, PointingDirection
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.sim import SimRobot

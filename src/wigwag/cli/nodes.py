@@ -29,6 +29,7 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.cli.flags import spec_command
+from wigwag.cli.program import app
 from wigwag.errors import WigwagError
 from wigwag.spec import PipelineSpec
 
@@ -197,3 +198,9 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# Mounted on the program: each stage as its own ROS 2 node, and a split pipeline started at
+# once (cyclonedds loads only when a node runs).
+app.add_typer(node_app, name="node")
+app.command("launch")(launch)
