@@ -76,10 +76,10 @@ def eval_(
         return _print_spotter_scores(scoring.score_spotter(data, model), model, json_output)
     score = scoring.score_model(data, model, split=split, labels=labels, arm_stage=arm_stage)
     if report is not None:
-        command_line = f"wigwag eval {data} --model {model} --split {split}"
-        command_line += f" --labels {labels}" if labels is not None else ""
-        command_line += f" --report {report}"
-        scoring.write_model_report(score, report, data=data, model=model, command=command_line)
+        # The report says how to make it again.
+        again = f"wigwag eval {data} --model {model} --split {split}"
+        again += (f" --labels {labels}" if labels is not None else "") + f" --report {report}"
+        scoring.write_model_report(score, report, data=data, model=model, command=again)
     if json_output:
         console.print_json(
             json.dumps({**score.evaluation.as_dict(), "top1_accuracy": score.top1, "split": score.scored})

@@ -262,12 +262,6 @@ def explore(
     robot = build_robot("sim", world=world)
     if not isinstance(robot, SimRobot):
         raise WigwagError("explore runs in the simulator")
-    steps: list[Any] = []
-    for item in (part.strip() for part in script.split(",")):
-        try:
-            steps.append(float(item))
-        except ValueError:
-            steps.append(item)
     if gif is not None:
         with naming("--gif"):  # before the run, not after minutes of it
             prepare_output(gif, what="animation")
@@ -278,7 +272,7 @@ def explore(
             frames.append(frame.robot.map_image(360))
 
     try:
-        result = run_exploration(robot, itertools.cycle(steps), max_time=max_time, on_frame=keep)
+        result = run_exploration(robot, itertools.cycle(_pointings(script)), max_time=max_time, on_frame=keep)
     except ValueError as err:
         raise WigwagError(f"explore: {err}") from err
     if out is not None:
@@ -345,3 +339,14 @@ def demo(
     _print_summary(summary, title=f"wigwag demo (synthetic operator, marshalling signals; {driven})")
     console.print(f"wrote {out}/: {', '.join(written)}", highlight=False)
     return 0
+
+
+def _pointings(script: str) -> list[Any]:
+    """``--script``'s pointings: a direction's name, or radians."""
+    steps: list[Any] = []
+    for item in (part.strip() for part in script.split(",")):
+        try:
+            steps.append(float(item))
+        except ValueError:
+            steps.append(item)
+    return steps

@@ -12,7 +12,7 @@ Each returns the figures; the CLI prints them.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sized
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -106,7 +106,7 @@ def _score_session(data: Path, model: Path, split: str) -> ModelScore:
     session = read_session(data)
     recognizer = HandGestureRecognizer.from_spec(str(model))
     evaluation = score_session(session, recognizer, known=recognizer.classes_)
-    rows: Sized = range(len(session.frames))
+    rows = range(len(session.frames))
     # Against the recorded run, not a training set: no rows are held out.
     scored = f"all {len(rows)} recorded frames"
     examples = functools.partial(misclassified, evaluation, rows, where=lambda row: f"frame {row}")
