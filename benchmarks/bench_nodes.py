@@ -1,7 +1,7 @@
 """Latency each hop of the split pipeline adds, measured on one machine over DDS on lo.
 
 Runs the three nodes of :mod:`wigwag.nodes` as processes (``python -m
-wigwag.cli.nodes``: estimator ``--realtime``, so frames come at their own rate as from
+wigwag.nodes``: estimator ``--realtime``, so frames come at their own rate as from
 a camera; recognizer; controller with a ``ros2`` robot publishing TwistStamped on
 ``cmd_vel``) while this process subscribes ``skeletons``, ``events``, ``commands`` and
 ``cmd_vel`` as extra readers and plays the robot. The nodes stamp their JSON messages with
@@ -54,7 +54,7 @@ from wigwag.ros import SENSOR_DATA, QosProfile, loopback_config
 
 ROOT = Path(__file__).resolve().parents[1]
 VIDEO = ROOT.parent / "shared" / "data" / "media" / "videos" / "thumbs_up.mp4"
-NODE = [sys.executable, "-m", "wigwag.cli.nodes"]
+NODE = [sys.executable, "-m", "wigwag.nodes"]
 START_TIMEOUT_S = 30.0
 
 

@@ -2,7 +2,7 @@
 
 Every DDS test runs on loopback (``CYCLONEDDS_URI = loopback_config()``, a random
 ``ROS_DOMAIN_ID``, a namespace of its own). The nodes are real processes started as
-``python -m wigwag.cli.nodes <stage> ...`` (what ``wigwag node <stage>`` runs); this
+``python -m wigwag.nodes <stage> ...`` (what ``wigwag node <stage>`` runs); this
 process subscribes the robot's ``cmd_vel`` and plays the robot. Each split run is compared
 with the in-process run of the same input (``build_pipeline(..., robot="log")``): the
 controller's ``--log`` must be the same file, line for line (same frames, events, command
@@ -389,7 +389,7 @@ Spawn = Callable[..., Child]
 
 @pytest.fixture
 def spawn(tmp_path: Path) -> Iterator[Spawn]:
-    """Start ``python -m wigwag.cli.nodes <args>``; every child still running is killed
+    """Start ``python -m wigwag.nodes <args>``; every child still running is killed
     at teardown."""
     children: list[Child] = []
 
@@ -398,7 +398,7 @@ def spawn(tmp_path: Path) -> Iterator[Spawn]:
         stderr, stdout = tmp_path / f"{name}.stderr", tmp_path / f"{name}.stdout"
         with stderr.open("wb") as err, stdout.open("wb") as out:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "wigwag.cli.nodes", *args],
+                [sys.executable, "-m", "wigwag.nodes", *args],
                 stdin=subprocess.DEVNULL,
                 stdout=out,
                 stderr=err,

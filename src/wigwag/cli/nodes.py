@@ -11,7 +11,7 @@ file, an unknown gesture set) is a message on stderr and exit code 2.
 - :func:`launch`: the four as child processes for one source (``wigwag launch``);
   ``--dry-run`` prints the four equivalent commands instead.
 
-Until they are mounted, ``python -m wigwag.cli.nodes <stage|launch> ...`` runs the
+Until they are mounted, ``python -m wigwag.nodes <stage|launch> ...`` runs the
 same commands.
 """
 
@@ -47,7 +47,7 @@ node_app = typer.Typer(
     help="Run one pipeline stage as a ROS 2 node over DDS (no ROS install needed).",
 )
 
-#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.cli.nodes``.
+#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.nodes``.
 standalone_app = typer.Typer(
     add_completion=False, no_args_is_help=True, help="wigwag's split pipeline: ROS 2 nodes over DDS."
 )
@@ -191,7 +191,7 @@ standalone_app.command("launch")(launch)
 
 
 def main() -> None:
-    """``python -m wigwag.cli.nodes``: the node commands and ``launch``."""
+    """``python -m wigwag.nodes``: the node commands and ``launch``."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     standalone_app()
 

@@ -99,7 +99,7 @@ def node_arguments(command: str, spec: PipelineSpec) -> list[str]:
 
 
 def launch_commands(
-    spec: PipelineSpec, *, program: Sequence[str] = (sys.executable, "-m", "wigwag.cli.nodes")
+    spec: PipelineSpec, *, program: Sequence[str] = (sys.executable, "-m", "wigwag.nodes")
 ) -> dict[str, list[str]]:
     """The command line of each node, in start order (guard, controller, recognizer,
     estimator): ``program`` then the stage and its flags. With ``program=("wigwag",
