@@ -10,7 +10,7 @@ import pytest
 from tests.fuzzing import HOSTILE_YAML
 from wigwag.app import automaton_controller, load_teleop, teleop_stages
 from wigwag.checks import check_file
-from wigwag.cli import check
+from wigwag.cli.configs import check
 from wigwag.config import (
     MAX_CONFIG_BYTES,
     MAX_CONFIG_VALUES,

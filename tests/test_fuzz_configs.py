@@ -28,7 +28,7 @@ from tests.fuzzing import (
 )
 from wigwag.app import automaton_controller, build_pipeline, load_teleop, runnable_stages, teleop_stages
 from wigwag.checks import CONFIG_KINDS, check_file
-from wigwag.cli import check
+from wigwag.cli.configs import check
 from wigwag.config import MAX_CONFIG_BYTES, shipped_configs
 from wigwag.control.automaton import load_automaton
 from wigwag.control.macros import MAX_MACRO_BYTES, validate_macro_file

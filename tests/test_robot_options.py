@@ -13,7 +13,9 @@ import yaml
 
 from wigwag.app import build_robot_from_spec
 from wigwag.checks import check_file
-from wigwag.cli import check, demo, macro_run
+from wigwag.cli.configs import check
+from wigwag.cli.macro import macro_run
+from wigwag.cli.run import demo
 from wigwag.errors import ConfigError
 from wigwag.robot_docs import robot_options_markdown
 from wigwag.robots import LogRobot, base
@@ -93,7 +95,7 @@ def test_the_shipped_ros2_warehouse_options_name_the_warehouse_places() -> None:
 
 
 def test_list_shows_the_shipped_robot_options(capsys: pytest.CaptureFixture[str]) -> None:
-    from wigwag.cli import list_
+    from wigwag.cli.configs import list_
 
     assert list_("robot-options") == 0
     assert "ros2_warehouse" in capsys.readouterr().out

@@ -17,7 +17,9 @@ from rosbags.typesys import Stores, get_typestore
 
 from wigwag.app import build_pipeline
 from wigwag.bags import BagRecorder, read_session
-from wigwag.cli import eval_, reindex, replay
+from wigwag.cli.bag import reindex
+from wigwag.cli.evaluate import eval_
+from wigwag.cli.run import replay
 from wigwag.sources.synthetic import SyntheticOperator
 
 

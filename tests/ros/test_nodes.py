@@ -2,7 +2,7 @@
 
 Every DDS test runs on loopback (``CYCLONEDDS_URI = loopback_config()``, a random
 ``ROS_DOMAIN_ID``, a namespace of its own). The nodes are real processes started as
-``python -m wigwag.nodes.cli <stage> ...`` (what ``wigwag node <stage>`` runs); this
+``python -m wigwag.nodes <stage> ...`` (what ``wigwag node <stage>`` runs); this
 process subscribes the robot's ``cmd_vel`` and plays the robot. Each split run is compared
 with the in-process run of the same input (``build_pipeline(..., robot="log")``): the
 controller's ``--log`` must be the same file, line for line (same frames, events, command
@@ -43,6 +43,7 @@ from typer.testing import CliRunner
 from tests.codec.test_jsonl import assert_same_skeleton
 from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline
+from wigwag.cli.nodes import standalone_app
 from wigwag.codec.jsonl import (
     EndOfStream,
     EventsMessage,
@@ -58,7 +59,6 @@ from wigwag.codec.jsonl import (
     skeleton_json,
 )
 from wigwag.errors import ConfigError
-from wigwag.nodes.cli import standalone_app
 from wigwag.nodes.guard import is_zero
 from wigwag.nodes.launch import launch_commands, launch_main, node_specs
 from wigwag.nodes.options import check_controller
@@ -386,7 +386,7 @@ Spawn = Callable[..., Child]
 
 @pytest.fixture
 def spawn(tmp_path: Path) -> Iterator[Spawn]:
-    """Start ``python -m wigwag.nodes.cli <args>``; every child still running is killed
+    """Start ``python -m wigwag.nodes <args>``; every child still running is killed
     at teardown."""
     children: list[Child] = []
 
@@ -395,7 +395,7 @@ def spawn(tmp_path: Path) -> Iterator[Spawn]:
         stderr, stdout = tmp_path / f"{name}.stderr", tmp_path / f"{name}.stdout"
         with stderr.open("wb") as err, stdout.open("wb") as out:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "wigwag.nodes.cli", *args],
+                [sys.executable, "-m", "wigwag.nodes", *args],
                 stdin=subprocess.DEVNULL,
                 stdout=out,
                 stderr=err,

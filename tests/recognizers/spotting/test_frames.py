@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wigwag.cli import train
+from wigwag.cli.train import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.sequences import read_sfinge3d_recordings
 from wigwag.learn.spotting import held_apart_recordings, score_recordings

@@ -11,7 +11,7 @@ file, an unknown gesture set) is a message on stderr and exit code 2.
 - :func:`launch`: the four as child processes for one source (``wigwag launch``);
   ``--dry-run`` prints the four equivalent commands instead.
 
-Until they are mounted, ``python -m wigwag.nodes.cli <stage|launch> ...`` runs the
+Until they are mounted, ``python -m wigwag.nodes <stage|launch> ...`` runs the
 same commands.
 """
 
@@ -28,7 +28,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from wigwag.cli_flags import spec_command
+from wigwag.cli.flags import spec_command
+from wigwag.cli.program import app
 from wigwag.errors import WigwagError
 from wigwag.spec import PipelineSpec
 
@@ -46,7 +47,7 @@ node_app = typer.Typer(
     help="Run one pipeline stage as a ROS 2 node over DDS (no ROS install needed).",
 )
 
-#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.nodes.cli``.
+#: ``node_app``'s commands plus ``launch``, for ``python -m wigwag.nodes``.
 standalone_app = typer.Typer(
     add_completion=False, no_args_is_help=True, help="wigwag's split pipeline: ROS 2 nodes over DDS."
 )
@@ -190,10 +191,16 @@ standalone_app.command("launch")(launch)
 
 
 def main() -> None:
-    """``python -m wigwag.nodes.cli``: the node commands and ``launch``."""
+    """``python -m wigwag.nodes``: the node commands and ``launch``."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     standalone_app()
 
 
 if __name__ == "__main__":
     main()
+
+
+# Mounted on the program: each stage as its own ROS 2 node, and a split pipeline started at
+# once (cyclonedds loads only when a node runs).
+app.add_typer(node_app, name="node")
+app.command("launch")(launch)
