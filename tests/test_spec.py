@@ -30,15 +30,17 @@ ARGV = {
     "node controller": ["node", "controller"],
     "node guard": ["node", "guard"],
 }
-#: Values other than the default for fields whose strings are checked.
+#: Values other than the default for flags whose strings are checked.
 CHOICES = {
-    "estimator": "pose",
-    "robot": "log",
-    "operator_policy": "central",
-    "namespace": "/elsewhere",
-    "robot_namespace": "/robot1",
-    "cmd_vel_topic": "cmd_vel_out",
-    "discovery": "localhost",
+    "--estimator": "pose",
+    "--robot": "log",
+    "--tracker-policy": "central",
+    "--namespace": "/elsewhere",
+    "--robot-namespace": "/robot1",
+    "--robot-cmd-vel-topic": "cmd_vel_out",
+    "--guard-input": "commands_in",
+    "--guard-output": "commands_out",
+    "--discovery": "localhost",
 }
 
 
@@ -67,8 +69,8 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
     """Command-line words that set ``flag`` to something other than its default, and the
     value the spec should then hold (as YAML prints it)."""
     name = flag.path[1]
-    if name in CHOICES:
-        value = CHOICES[name] if flag.default != CHOICES[name] else "sim"
+    if flag.name in CHOICES:
+        value = CHOICES[flag.name] if flag.default != CHOICES[flag.name] else "sim"
         return [flag.name, value], value
     annotation = " ".join(str(a) for a in typing.get_args(flag.annotation)) + str(flag.annotation)
     if isinstance(flag.default, bool):
@@ -182,11 +184,16 @@ def test_printed_config_reads_back_as_the_same_spec(tmp_path: Path) -> None:
     again = runner.invoke(app, ["run", "--config", str(config), "--print-config"])
 
     assert again.stdout == result.stdout
-    assert load_spec(config).model_dump() == PipelineSpec.of(source="0", hands="seed002", n=8).model_dump()
+    assert (
+        load_spec(config).model_dump()
+        == PipelineSpec.of(source="0", hands="seed002", filter_n=8).model_dump()
+    )
 
 
 def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> None:
-    spec = PipelineSpec.of(robot="log", operator_policy="central", lost_after=2.0, n=9, k=5)
+    spec = PipelineSpec.of(
+        robot="log", tracker_policy="central", tracker_lost_after=2.0, filter_n=9, filter_k=5
+    )
 
     pipeline = build_pipeline(SyntheticOperator(), spec)
 
@@ -197,14 +204,14 @@ def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> Non
 
 def test_a_filter_override_the_profile_cannot_take_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match=r"filter: .*cannot exceed the window n"):
-        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="log", k=6, n=2))
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="log", filter_k=6, filter_n=2))
 
 
 def test_inline_robot_options_are_checked_like_an_options_file() -> None:
     with pytest.raises(ConfigError, match=r"robot\.options\.trail_capacty"):
-        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacty": 5}))
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="sim", robot_options={"trail_capacty": 5}))
     pipeline = build_pipeline(
-        SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacity": 5})
+        SyntheticOperator(), PipelineSpec.of(robot="sim", robot_options={"trail_capacity": 5})
     )
     assert pipeline.robot._trajectory.capacity == 5  # type: ignore[attr-defined]
 
@@ -237,7 +244,7 @@ def test_check_refuses_a_pipeline_spec_naming_a_gesture_set_that_does_not_exist(
 
 def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) -> None:
     bag = tmp_path / "session"
-    spec = PipelineSpec.of(robot="sim", gestures="marshalling", n=8, record=bag)
+    spec = PipelineSpec.of(robot="sim", gestures="marshalling", filter_n=8, record=bag)
     from wigwag.ros.bag import BagRecorder, read_session
 
     recorder = BagRecorder(bag, spec=spec.model_dump(mode="json"))

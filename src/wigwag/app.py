@@ -51,7 +51,6 @@ if TYPE_CHECKING:
     from wigwag.control.automaton import Machine
     from wigwag.control.sequencer import Sequencer
     from wigwag.ros.foxglove import FoxgloveView
-    from wigwag.ros.guard import GuardOptions
     from wigwag.ros.guard_process import GuardProcess
 
 __all__ = [
@@ -328,36 +327,34 @@ def foxglove_view(spec: PipelineSpec, *, name: str = "wigwag") -> FoxgloveView |
     return FoxgloveView(host=sinks.foxglove_host, port=sinks.foxglove_port, name=name)
 
 
-def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, GuardOptions | None]:
-    """For a ros2 robot with ``robot.robot_guard`` on (the default): the spec the run drives
-    it with, whose Twists go to ``<cmd_vel>_in``, and the options of the guard that relays
-    them to the robot's ``cmd_vel`` (its namespace, TwistStamped or not, DDS domain and
-    discovery, from the robot's options). The guard's watchdog is the run's frame watchdog
-    (``controller.watchdog``; 0.5 s when unset or off), and at least two intervals of the
-    robot's ``rate_limit``, so that a rate-limited stream does not look silent. Otherwise
-    ``spec`` itself and None."""
+def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, PipelineSpec | None]:
+    """For a ros2 robot with ``robot.guard`` on (the default): the spec the run drives
+    it with, whose Twists go to ``<cmd_vel>_in``, and the spec of the guard that relays
+    them to the robot's ``cmd_vel`` (its guard section, and its namespace, TwistStamped or
+    not, DDS domain and discovery, from the robot's options). The guard's watchdog is the
+    run's frame watchdog (``controller.watchdog``; the guard's default when unset or off),
+    and at least two intervals of the robot's ``rate_limit``, so that a rate-limited
+    stream does not look silent. Otherwise ``spec`` itself and None."""
     robot = spec.robot
-    if robot.robot != "ros2" or not robot.robot_guard:
+    if robot.robot != "ros2" or not robot.guard:
         return spec, None
-    from wigwag.ros.guard import GuardOptions
-
-    options = {} if robot.robot_options is None else load_robot_options(robot.robot_options, "ros2")
+    options = {} if robot.options_file is None else load_robot_options(robot.options_file, "ros2")
     options |= check_robot_options(dict(robot.options), "ros2") if robot.options else {}
     cmd_vel = str(options.get("cmd_vel_topic", "cmd_vel"))
-    watchdog = spec.controller.watchdog or GuardOptions.watchdog
+    watchdog = spec.controller.watchdog or spec.guard.watchdog
     if options.get("rate_limit"):
         watchdog = max(watchdog, 2.0 / float(options["rate_limit"]))
-    guard = GuardOptions(
-        input=cmd_vel + "_in",
-        output=cmd_vel,
-        watchdog=watchdog,
-        stamped=bool(options.get("stamped", False)),
-        namespace=str(options.get("namespace", "/")),
+    guard = PipelineSpec.of(
+        guard_input=cmd_vel + "_in",
+        guard_output=cmd_vel,
+        guard_watchdog=watchdog,
+        robot_stamped=bool(options.get("stamped", False)),
+        robot_namespace=str(options.get("namespace", "/")),
         domain_id=options.get("domain_id"),
         discovery=options.get("discovery"),
         static_peers=tuple(options.get("static_peers", ())),
     )
-    return spec.replace(options={**robot.options, "cmd_vel_topic": guard.input}), guard
+    return spec.replace(robot_options={**robot.options, "cmd_vel_topic": guard.guard.input}), guard
 
 
 @contextlib.contextmanager
@@ -365,13 +362,13 @@ def guard_beside(spec: PipelineSpec) -> Iterator[tuple[PipelineSpec, GuardProces
     """The guard :func:`guard_options` asks for, started in its own process for the block
     (see :mod:`wigwag.ros.guard_process`) and stopped after it, with the spec to build the
     pipeline from; ``(spec, None)`` when there is none."""
-    driven, options = guard_options(spec)
-    if options is None:
+    driven, guarded = guard_options(spec)
+    if guarded is None:
         yield spec, None
         return
     from wigwag.ros.guard_process import GuardProcess
 
-    with GuardProcess(options) as guard:
+    with GuardProcess(guarded) as guard:
         yield driven, guard
 
 
@@ -406,11 +403,7 @@ def actuation_from_spec(
 
 
 def _tracker_stage(spec: PipelineSpec) -> OperatorTracker:
-    return OperatorTracker(
-        min_joint_score=spec.tracker.min_joint_score,
-        policy=spec.tracker.operator_policy,
-        lost_after=spec.tracker.lost_after,
-    )
+    return OperatorTracker(**spec.tracker.model_dump())
 
 
 def _control_stages(
@@ -617,10 +610,10 @@ def max_hands(spec: PipelineSpec) -> int:
 
 
 def build_robot_from_spec(spec: RobotSpec) -> Robot:
-    """The robot back end a spec's ``robot`` section describes: ``robot_options`` (a file)
+    """The robot back end a spec's ``robot`` section describes: ``options_file``
     and the inline ``options`` (which win), and the world for the simulator."""
     inline = check_robot_options(dict(spec.options), spec.robot) if spec.options else None
-    return build_robot(spec.robot, world=spec.world, options=spec.robot_options, inline=inline)
+    return build_robot(spec.robot, world=spec.world, options=spec.options_file, inline=inline)
 
 
 def build_robot(
@@ -856,8 +849,8 @@ def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> li
     robot = spec.robot
     if robot.robot == "ros2":
         # Not built (it would join DDS): its options are checked, and the rest as run has it.
-        if robot.robot_options is not None:
-            load_robot_options(robot.robot_options, "ros2")
+        if robot.options_file is not None:
+            load_robot_options(robot.options_file, "ros2")
         check_robot_options(dict(robot.options), "ros2")
         recognizer, classes, profile = _recognizer_stage(spec, describe=False)
         stability, controller = _control_stages(spec, profile, classes, recorder=None)

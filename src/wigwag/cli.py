@@ -70,7 +70,7 @@ from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier
 from wigwag.robots.base import ROBOTS, Described, RendersTrajectory
 from wigwag.shutdown import TerminationRequest, stop_on_signals
 from wigwag.sources import PacedSource, Source, open_source
-from wigwag.spec import PipelineSpec, apply_flags, replay_spec
+from wigwag.spec import PipelineSpec, apply_flags, field_help, replay_spec
 from wigwag.types import Skeleton
 from wigwag.user_files import MAX_DATASET_BYTES, read_user_text
 from wigwag.video import VideoSink
@@ -568,9 +568,9 @@ def macro_record(
     ] = None,
     gestures: Annotated[str, typer.Option(help="Arm gesture set (without --hands).")] = "marshalling",
     automaton: Annotated[str, typer.Option(help="The automaton the macro is for.")] = "warehouse",
-    mirrored: Annotated[bool, typer.Option("--mirrored", help="Selfie-view camera.")] = False,
-    fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
-    max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
+    mirrored: Annotated[bool, typer.Option("--mirrored", help=field_help("estimator", "mirrored"))] = False,
+    fps: Annotated[float | None, typer.Option(help=field_help("source", "fps"))] = None,
+    max_frames: Annotated[int | None, typer.Option(help=field_help("source", "max_frames"))] = None,
 ) -> int:
     """Save the gesture sequence the automaton accepts in SOURCE as a macro; nothing moves."""
     from wigwag.control.macros import MacroRecorder
@@ -810,9 +810,7 @@ def record(
         int, typer.Option(help="Keep every n-th frame (consecutive frames are near-copies).")
     ] = 1,
     side: Annotated[str, typer.Option(help="Which hand to record: any, left or right.")] = "any",
-    mirrored: Annotated[
-        bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")
-    ] = False,
+    mirrored: Annotated[bool, typer.Option("--mirrored", help=field_help("estimator", "mirrored"))] = False,
     show: Annotated[bool, typer.Option("--show", help="Show what is being recorded (q stops).")] = False,
 ) -> int:
     """Learning mode: capture samples of one gesture and append them to a dataset.

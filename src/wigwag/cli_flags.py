@@ -3,7 +3,8 @@
 :func:`spec_command` turns a command function that takes ``spec: PipelineSpec`` into a
 Typer command with one flag per spec field the command uses (:data:`wigwag.spec.COMMANDS`),
 plus ``--config FILE`` (a spec in YAML that the flags override) and ``--print-config``
-(print the spec the command line amounts to and exit).
+(print the spec the command line amounts to and exit). A flag's old spellings
+(:data:`wigwag.spec.RENAMED_FLAGS`) are hidden options that set the same field.
 """
 
 from __future__ import annotations
@@ -100,6 +101,44 @@ def _parameters(flag: Flag) -> list[inspect.Parameter]:
 
 #: The prefix of a switch's ``--no-`` parameter (``no_show`` is ``--no-show``).
 _NEGATIVE = "no_"
+#: The prefix of the parameter of a flag's old spelling (``old_0__robot_world``).
+_ALIAS = "old_"
+
+
+def _alias_parameters(flag: Flag) -> list[inspect.Parameter]:
+    """A hidden parameter per old spelling of ``flag`` (two for a switch: ``--guard`` and
+    ``--no-guard``), folded into the flag's own by :func:`_alias_values`."""
+    template = {p.name: p for p in _parameters(flag)}
+    name = _parameter_name(flag)
+    parameters = []
+    for index, alias in enumerate(flag.aliases):
+        spellings = [(name, alias)]
+        if _base_type(flag.annotation) is bool:
+            spellings.append((_NEGATIVE + name, f"--no-{alias.removeprefix('--')}"))
+        for target, spelling in spellings:
+            own = template[target]
+            base = typing.get_args(own.annotation)[0]
+            option = Annotated[base, typer.Option(spelling, hidden=True)]
+            parameters.append(own.replace(name=f"{_ALIAS}{index}__{target}", annotation=option))
+    return parameters
+
+
+def _alias_values(values: dict[str, Any]) -> None:
+    """Fold the values of old spellings into their flags' parameters, in place; a flag
+    given in both spellings is refused (a repeatable one collects both)."""
+    for key in [key for key in values if key.startswith(_ALIAS)]:
+        value = values.pop(key)
+        target = key.partition("__")[2]
+        if value is None or value is False:
+            continue
+        given = values.get(target)
+        if isinstance(given, list):
+            values[target] = [*given, *value]
+        elif given is None or given is False:
+            values[target] = value
+        else:
+            flag = "--" + target.removeprefix(_NEGATIVE).replace("_", "-")
+            raise WigwagError(f"{flag} is given twice (once in an old spelling); give it once")
 
 
 def _switch_values(values: dict[str, Any], switches: set[str]) -> None:
@@ -132,9 +171,11 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             if p.name not in ("spec", "flags_given", "from_config", "print_config")
         ]
         wants_flags = "flags_given" in own.parameters
-        flag_parameters = [p for flag in flags_of(command) for p in _parameters(flag)]
+        flag_parameters = [
+            p for flag in flags_of(command) for p in (*_parameters(flag), *_alias_parameters(flag))
+        ]
         switches = {_parameter_name(f) for f in flags_of(command) if _base_type(f.annotation) is bool}
-        flag_names = {p.name for p in flag_parameters} - {_NEGATIVE + name for name in switches}
+        flag_names = {_parameter_name(f) for f in flags_of(command) if _parameters(f)}
         clash = flag_names & {p.name for p in own_parameters}
         assert not clash, f"{command}: parameters declared twice: {clash}"
         extra = [
@@ -171,6 +212,7 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             bound = inspect.Signature(parameters).bind(*args, **kwargs)
             values = dict(bound.arguments)
+            _alias_values(values)
             _switch_values(values, switches)
             config: Path | None = values.pop("config", None)
             print_config: bool = values.pop("print_config", False)

@@ -14,10 +14,12 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from wigwag.types import Skeleton
+from wigwag.values import Seconds
 
-__all__ = ["POLICIES", "OperatorTracker"]
+__all__ = ["POLICIES", "OperatorTracker", "TrackerConfig"]
 
 logger = logging.getLogger(__name__)
 
@@ -90,20 +92,48 @@ def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None,
     return (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy), low
 
 
+class TrackerConfig(BaseModel):
+    """The tracker's options, declared once: :class:`OperatorTracker`'s keyword arguments
+    and the pipeline spec's ``tracker`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    policy: str = Field(
+        "largest",
+        description="Which person is the operator: largest or central.",
+    )
+    min_joint_score: float = Field(
+        0.3, ge=0, le=1, description="Joints scored lower than this count as missing."
+    )
+    lost_after: Seconds = Field(0.5, description="Seconds without the operator before the track is lost.")
+
+    @field_validator("policy")
+    @classmethod
+    def _known_policy(cls, value: str) -> str:
+        if value not in POLICIES:
+            raise ValueError(f"unknown operator policy {value!r}; known: {', '.join(POLICIES)}")
+        return value
+
+
+_DEFAULTS = TrackerConfig()
+
+
 class OperatorTracker:
     """Chooses and follows the operator; ``update`` once per frame.
 
-    Options (keyword-only): ``min_joint_score`` — joints scoring below it are NaN in the
-    returned copy; ``policy`` — how a new operator is chosen: "largest" bounding box or
-    "central" (box centre nearest the image centre); ``lost_after`` — seconds out of
-    sight before the operator is given up.
+    Options (keyword-only) are :class:`TrackerConfig`'s, and checked by it (a pydantic
+    ValidationError, which is a ValueError); ``OperatorTracker(**config.model_dump())``
+    builds one from a config.
     """
 
     def __init__(
-        self, *, min_joint_score: float = 0.3, policy: str = "largest", lost_after: float = 0.5
+        self,
+        *,
+        min_joint_score: float = _DEFAULTS.min_joint_score,
+        policy: str = _DEFAULTS.policy,
+        lost_after: float = _DEFAULTS.lost_after,
     ) -> None:
-        if policy not in POLICIES:
-            raise ValueError(f"unknown operator policy {policy!r}; choose from {', '.join(POLICIES)}")
+        TrackerConfig(min_joint_score=min_joint_score, policy=policy, lost_after=lost_after)
         self.min_joint_score = min_joint_score
         self.policy = policy
         self.lost_after = lost_after

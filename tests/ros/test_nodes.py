@@ -186,7 +186,7 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: _recognizer(wait_for=("estimator",)), "nodes after it are: controller"),
         (lambda: PipelineSpec.of(domain_id=500), "domain_id"),
         (lambda: PipelineSpec.of(robot="turtle"), "unknown robot"),
-        (lambda: PipelineSpec.of(cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
+        (lambda: PipelineSpec.of(robot_cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
         (lambda: PipelineSpec.of(frame_id=""), "frame_id: must not be empty"),
         (lambda: _controller(robot="ros2", world="warehouse"), "controller: world is a simulator map"),
         (lambda: PipelineSpec.of(input_timeout=math.inf), "input_timeout"),

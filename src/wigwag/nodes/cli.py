@@ -2,9 +2,9 @@
 
 Thin, as the rest of the CLI: each command's flags are the pipeline spec's fields
 (:mod:`wigwag.spec`; ``--config`` reads a spec, ``--print-config`` shows it); it calls
-the node function with the spec (the guard: with the spec's guard options; see
-:mod:`wigwag.nodes`) and exits with its code; a WigwagError (a bad option, a missing
-file, an unknown gesture set) is a message on stderr and exit code 2.
+the node function with the spec (see :mod:`wigwag.nodes`) and exits with its code; a
+WigwagError (a bad option, a missing file, an unknown gesture set) is a message on stderr
+and exit code 2.
 
 - ``node_app``: ``estimator``, ``recognizer``, ``controller``, ``guard``; mounted as
   ``wigwag node``.
@@ -118,10 +118,9 @@ def controller(*, spec: PipelineSpec) -> None:
 @spec_command("node guard")
 def guard(*, spec: PipelineSpec) -> None:
     """Relay Twists to the robot; one zero Twist when the input goes silent, and on exit."""
-    from wigwag.nodes.options import guard_options
     from wigwag.ros.guard import guard_main
 
-    _exit(lambda: guard_main(guard_options(spec)))
+    _exit(lambda: guard_main(spec))
 
 
 @_reported

@@ -61,10 +61,10 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
         from wigwag.robots.ros2 import Ros2Robot
 
         given: dict[str, Any] = {}
-        if robot.robot_options is not None:
-            given = load_robot_options(robot.robot_options, "ros2")
+        if robot.options_file is not None:
+            given = load_robot_options(robot.options_file, "ros2")
         given |= {
-            "namespace": robot.robot_namespace,
+            "namespace": robot.namespace,
             "cmd_vel_topic": robot.cmd_vel_topic,
             "stamped": robot.stamped,
             "domain_id": nodes.domain_id,
@@ -72,7 +72,7 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
             "static_peers": nodes.static_peers,
         }
         return Ros2Robot(**given)
-    return build_robot(robot.robot, world=robot.world, options=robot.robot_options)
+    return build_robot(robot.robot, world=robot.world, options=robot.options_file)
 
 
 def _log_line(message: EventsMessage, done: Actuated) -> dict[str, Any]:

@@ -16,10 +16,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wigwag.errors import ConfigError
-from wigwag.nodes.options import check_controller, check_estimator, check_recognizer, guard_options
+from wigwag.nodes.options import check_controller, check_estimator, check_recognizer
 from wigwag.nodes.topics import (
     LINGER_S,
 )
+from wigwag.ros.guard import check_guard
 from wigwag.ros.network import (
     discovery_scope,
 )
@@ -61,11 +62,11 @@ def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
     nodes: dict[str, PipelineSpec] = {}
     if ros2:
         nodes["guard"] = spec.replace(guard_input="cmd_vel_in", guard_output="cmd_vel")
-    nodes["controller"] = spec.replace(cmd_vel_topic="cmd_vel_in", wait_robot=ros2, wait_for=())
+    nodes["controller"] = spec.replace(robot_cmd_vel_topic="cmd_vel_in", wait_robot=ros2, wait_for=())
     nodes["recognizer"] = spec.replace(wait_for=("controller",), wait_robot=False)
     nodes["estimator"] = spec.replace(wait_for=("recognizer",), wait_robot=False)
     if ros2:
-        guard_options(nodes["guard"])
+        check_guard(nodes["guard"])
     check_controller(nodes["controller"])
     check_recognizer(nodes["recognizer"])
     check_estimator(nodes["estimator"])
@@ -85,7 +86,7 @@ def node_arguments(command: str, spec: PipelineSpec) -> list[str]:
         if value == default and flag.name not in ("--source", "--namespace"):
             continue  # every node must agree on the namespace, so it is spelled out
         if name == "options" and value:
-            raise ConfigError(f"{command}: robot options go in a --robot-options file for the nodes")
+            raise ConfigError(f"{command}: robot options go in a --robot-options-file file for the nodes")
         if isinstance(value, bool):
             args.append(flag.name if value else "--no-" + flag.name.removeprefix("--"))
         elif name == "image_size" and value is not None:

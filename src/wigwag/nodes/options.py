@@ -1,7 +1,7 @@
 """What is particular to each node in the pipeline spec: the checks that depend on which
 node reads the spec (``check_estimator`` and the others, run at the start of each node's
-main function and by ``launch`` before it starts anything), and the guard's
-:class:`~wigwag.ros.guard.GuardOptions` read from a spec (``guard_options``).
+main function and by ``launch`` before it starts anything; the guard's is
+:func:`wigwag.ros.guard.check_guard`).
 
 Every other option is a field of :class:`~wigwag.spec.PipelineSpec`, validated there; the
 nodes read the spec itself. A failed check raises ConfigError naming the node.
@@ -10,7 +10,6 @@ nodes read the spec itself. A failed check raises ConfigError naming the node.
 from __future__ import annotations
 
 from wigwag.errors import ConfigError
-from wigwag.ros.guard import GuardOptions
 from wigwag.spec import PipelineSpec
 
 __all__ = [
@@ -19,7 +18,6 @@ __all__ = [
     "check_controller",
     "check_estimator",
     "check_recognizer",
-    "guard_options",
 ]
 
 #: The stages, in pipeline order; ``wait_for`` names come from here.
@@ -52,25 +50,6 @@ def check_controller(spec: PipelineSpec) -> None:
         )
     if robot.world is not None and robot.robot != "sim":
         raise ConfigError(f"controller: world is a simulator map; robot {robot.robot!r} has none")
-
-
-def guard_options(spec: PipelineSpec) -> GuardOptions:
-    """What ``wigwag node guard`` takes from a pipeline spec. The guard keeps options of
-    its own because it is a wire-level relay that runs without the pipeline."""
-    guard, nodes = spec.guard, spec.nodes
-    return GuardOptions(
-        input=guard.guard_input,
-        output=guard.guard_output,
-        watchdog=guard.guard_watchdog,
-        max_rate=guard.max_rate,
-        max_linear=guard.max_linear,
-        max_angular=guard.max_angular,
-        stamped=spec.robot.stamped,
-        namespace=spec.robot.robot_namespace,
-        domain_id=nodes.domain_id,
-        discovery=nodes.discovery,
-        static_peers=nodes.static_peers,
-    )
 
 
 def _check_wait_for(node: str, spec: PipelineSpec) -> None:

@@ -69,7 +69,6 @@ from wigwag.ros.messages import (
 )
 from wigwag.ros.names import resolve_topic
 from wigwag.ros.network import (
-    MAX_DOMAIN_ID,
     DiscoveryScope,
     check_discovery,
     discovery_scope,
@@ -78,6 +77,7 @@ from wigwag.ros.network import (
 from wigwag.ros.qos import COMMANDS, SENSOR_DATA
 from wigwag.ros.transport import DdsTransport
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
+from wigwag.values import check_domain_id
 
 __all__ = [
     "BACKENDS",
@@ -416,14 +416,10 @@ class Ros2Robot:
             raise BackendError(
                 f"ros2 robot: unknown backend {backend!r}{hint} (one of {', '.join(BACKENDS)})"
             )
-        if domain_id is not None and (
-            isinstance(domain_id, bool)
-            or not isinstance(domain_id, int)
-            or not 0 <= domain_id <= MAX_DOMAIN_ID
-        ):
-            raise BackendError(
-                f"ros2 robot: domain_id must be an integer 0..{MAX_DOMAIN_ID}, got {domain_id!r}"
-            )
+        try:
+            domain_id = None if domain_id is None else check_domain_id(domain_id)
+        except ValueError as err:
+            raise BackendError(f"ros2 robot: domain_id {err}") from None
         topics = {"cmd_vel_topic": cmd_vel_topic, "goal_topic": goal_topic, "odom_topic": odom_topic}
         try:
             resolve_topic("x", namespace=namespace)

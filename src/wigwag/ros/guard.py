@@ -13,8 +13,14 @@ SIGKILL therefore cannot leave the robot driving on its last command.
   is where time enters), measures silence by when messages arrive, not by their stamps
   (an upstream clock may differ), publishes a zero Twist as soon as it starts and
   whenever it ends.
-- :func:`guard_main` is what ``wigwag node guard --input cmd_vel_in --output cmd_vel
-  --watchdog 0.5`` calls: SIGTERM, SIGHUP and SIGINT make it publish a zero Twist and return 0.
+- :func:`guard_main` is what ``wigwag node guard --guard-input cmd_vel_in --guard-output
+  cmd_vel --guard-watchdog 0.5`` calls: SIGTERM, SIGHUP and SIGINT make it publish a zero
+  Twist and return 0.
+
+The guard's options are one model, the pipeline spec's ``guard`` section
+(:class:`~wigwag.spec_sections.GuardSpec`), read with the spec's robot (namespace,
+TwistStamped or not) and nodes (DDS domain and discovery) sections, as every node reads
+the spec.
 
 **A guard that starts says stop first.** It cannot know what the base is doing: it may
 be replacing a guard that was killed mid-command, whose last Twist the base still obeys.
@@ -42,19 +48,19 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
-from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
 from wigwag.ros.codec import time_from_seconds
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import MAX_DOMAIN_ID, check_discovery, discovery_scope
+from wigwag.ros.network import discovery_scope
 from wigwag.ros.qos import COMMANDS
 from wigwag.ros.transport import DdsTransport, Publisher, Subscription
 from wigwag.shutdown import stop_requested
+from wigwag.spec import PipelineSpec
+from wigwag.spec_sections import GuardSpec
 
-__all__ = ["GuardOptions", "TwistGuard", "guard_main", "is_zero", "run_guard"]
+__all__ = ["TwistGuard", "check_guard", "guard_main", "is_zero", "run_guard"]
 
 logger = logging.getLogger(__name__)
 
@@ -88,8 +94,8 @@ def _clamp(vector: Vector3, bound: float | None) -> Vector3:
 
 
 class TwistGuard:
-    """The guard's decisions; each method gets the time in seconds and returns the Twist
-    to publish now, or None.
+    """The guard's decisions, by the spec's guard section (``options``, validated there);
+    each method gets the time in seconds and returns the Twist to publish now, or None.
 
     - ``on_input(twist, t)``: a message arrived. It comes back clamped (each component of
       ``linear`` to ±``max_linear``, of ``angular`` to ±``max_angular``); a non-finite one
@@ -104,22 +110,12 @@ class TwistGuard:
     Time that goes backwards is treated as the latest time seen.
     """
 
-    def __init__(
-        self,
-        *,
-        watchdog: float = 0.5,
-        max_rate: float | None = None,
-        max_linear: float | None = None,
-        max_angular: float | None = None,
-    ) -> None:
-        positive_option("guard", "watchdog", watchdog, optional=False)
-        positive_option("guard", "max_rate", max_rate, optional=True)
-        positive_option("guard", "max_linear", max_linear, optional=True)
-        positive_option("guard", "max_angular", max_angular, optional=True)
-        self.watchdog = float(watchdog)
-        self.max_rate = max_rate
-        self.max_linear = max_linear
-        self.max_angular = max_angular
+    def __init__(self, options: GuardSpec | None = None) -> None:
+        options = options or GuardSpec()
+        self.watchdog = options.watchdog
+        self.max_rate = options.max_rate
+        self.max_linear = options.max_linear
+        self.max_angular = options.max_angular
         self._now = -math.inf
         self._last_input = -math.inf
         self._armed = False  # input came since the last watchdog zero
@@ -180,79 +176,41 @@ class TwistGuard:
         return min(deadlines) if deadlines else None
 
 
-@dataclass(frozen=True)
-class GuardOptions:
-    """What ``wigwag node guard`` takes: topics (resolved in ``namespace``), the watchdog
-    in seconds, an optional rate limit in Hz and clamps in m/s and rad/s, TwistStamped
-    instead of Twist on both topics (``stamped``), and the DDS domain (default
-    ``ROS_DOMAIN_ID``) and its ``discovery`` and ``static_peers`` (default ROS 2's
-    variables; see :mod:`wigwag.ros.network`). Invalid values raise ConfigError naming the
-    option."""
-
-    input: str = "cmd_vel_in"
-    output: str = "cmd_vel"
-    watchdog: float = 0.5
-    max_rate: float | None = None
-    max_linear: float | None = None
-    max_angular: float | None = None
-    stamped: bool = False
-    namespace: str = "/"
-    domain_id: int | None = None
-    discovery: str | None = None
-    static_peers: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        check_discovery("guard", self.discovery, self.static_peers)
-        TwistGuard(
-            watchdog=self.watchdog,
-            max_rate=self.max_rate,
-            max_linear=self.max_linear,
-            max_angular=self.max_angular,
-        )
-        if not isinstance(self.stamped, bool):
-            raise ConfigError(f"guard: stamped must be true or false, got {self.stamped!r}")
-        if self.domain_id is not None and (
-            isinstance(self.domain_id, bool)
-            or not isinstance(self.domain_id, int)
-            or not 0 <= self.domain_id <= MAX_DOMAIN_ID
-        ):
-            raise ConfigError(
-                f"guard: domain_id must be an integer 0..{MAX_DOMAIN_ID}, got {self.domain_id!r}"
-            )
-        inp = resolve_topic(self.input, namespace=self.namespace)
-        out = resolve_topic(self.output, namespace=self.namespace)
-        if inp == out:
-            raise ConfigError(
-                f"guard: input and output are the same topic {inp}; the guard would hear itself"
-            )
+def check_guard(spec: PipelineSpec) -> None:
+    """Raise ConfigError unless the guard of ``spec`` relays between two topics: its
+    input and output, resolved in the robot's namespace, must differ."""
+    namespace = spec.robot.namespace
+    inp = resolve_topic(spec.guard.input, namespace=namespace)
+    out = resolve_topic(spec.guard.output, namespace=namespace)
+    if inp == out:
+        raise ConfigError(f"guard: input and output are the same topic {inp}; the guard would hear itself")
 
 
 def run_guard(
-    options: GuardOptions,
+    spec: PipelineSpec,
     *,
     should_stop: Callable[[], bool],
     clock: Callable[[], float] = time.monotonic,
 ) -> None:
-    """Relay ``options.input`` to ``options.output`` through a :class:`TwistGuard` until
-    ``should_stop()`` is true (checked at least every 50 ms), then publish a zero Twist.
-    The zero goes out however the loop ends, an exception included. Raises BackendError
-    when DDS fails."""
-    guard = TwistGuard(
-        watchdog=options.watchdog,
-        max_rate=options.max_rate,
-        max_linear=options.max_linear,
-        max_angular=options.max_angular,
-    )
-    msg_type: type[Twist] | type[TwistStamped] = TwistStamped if options.stamped else Twist
-    scope = discovery_scope(range=options.discovery, static_peers=options.static_peers)
-    with DdsTransport(domain_id=options.domain_id, namespace=options.namespace, discovery=scope) as dds:
-        _relay(guard, dds, options, msg_type, should_stop, clock)
+    """Relay ``spec.guard.input`` to its ``output`` (in the robot's namespace, TwistStamped
+    when the robot's are, on the nodes' DDS domain and discovery) through a
+    :class:`TwistGuard` until ``should_stop()`` is true (checked at least every 50 ms),
+    then publish a zero Twist. The zero goes out however the loop ends, an exception
+    included. Raises ConfigError for topics :func:`check_guard` refuses, BackendError when
+    DDS fails."""
+    check_guard(spec)
+    guard = TwistGuard(spec.guard)
+    msg_type: type[Twist] | type[TwistStamped] = TwistStamped if spec.robot.stamped else Twist
+    nodes = spec.nodes
+    scope = discovery_scope(range=nodes.discovery, static_peers=nodes.static_peers)
+    with DdsTransport(domain_id=nodes.domain_id, namespace=spec.robot.namespace, discovery=scope) as dds:
+        _relay(guard, dds, spec.guard, msg_type, should_stop, clock)
 
 
 def _relay(
     guard: TwistGuard,
     dds: DdsTransport,
-    options: GuardOptions,
+    options: GuardSpec,
     msg_type: type[Twist] | type[TwistStamped],
     should_stop: Callable[[], bool],
     clock: Callable[[], float],
@@ -315,14 +273,14 @@ def _relay(
         logger.info("guard: stopped; sent zero on %s", pub.topic)
 
 
-def guard_main(options: GuardOptions) -> int:
+def guard_main(spec: PipelineSpec) -> int:
     """Run the guard until SIGTERM, SIGHUP or SIGINT, then publish a zero Twist and return 0.
 
     Returns 1 when DDS fails (logged). Signal handlers are installed only when called from
     the main thread, and the previous ones are restored on return."""
     with stop_requested("guard") as stop:
         try:
-            run_guard(options, should_stop=lambda: stop.requested)
+            run_guard(spec, should_stop=lambda: stop.requested)
         except BackendError as err:
             logger.error("guard: %s", err)
             return 1

@@ -16,13 +16,12 @@ or a SIGHUP from the terminal reaches only the run, whose final zero the guard r
 before the run closes it. A guard that dies while the run goes on is started again (after
 0.2 s, at most 5 times, as ``launch`` does); a new guard's first word is a zero Twist.
 
-``python -m wigwag.ros.guard_process OPTIONS_JSON`` is the child's side.
+``python -m wigwag.ros.guard_process SPEC_JSON`` is the child's side: the pipeline spec
+whose guard, robot and nodes sections say what the guard relays (:func:`wigwag.ros.guard.run_guard`).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import logging
 import os
 import subprocess
@@ -34,9 +33,10 @@ from types import TracebackType
 from typing import Protocol, runtime_checkable
 
 from wigwag.errors import BackendError
-from wigwag.ros.guard import GuardOptions, run_guard
+from wigwag.ros.guard import check_guard, run_guard
 from wigwag.ros.names import resolve_topic
 from wigwag.shutdown import stop_requested
+from wigwag.spec import PipelineSpec
 
 __all__ = ["GuardProcess", "main"]
 
@@ -58,14 +58,15 @@ class _Connects(Protocol):
 
 
 class GuardProcess:
-    """A guard relaying ``options.input`` to ``options.output`` in a child process, started
+    """A guard relaying ``spec.guard.input`` to its ``output`` in a child process, started
     here; :meth:`close` (or leaving the ``with`` block) stops it with its zero Twist."""
 
-    def __init__(self, options: GuardOptions) -> None:
-        self.options = options
-        self.input = resolve_topic(options.input, namespace=options.namespace)
-        self.output = resolve_topic(options.output, namespace=options.namespace)
-        self._argv = [sys.executable, "-m", __name__, json.dumps(dataclasses.asdict(options))]
+    def __init__(self, spec: PipelineSpec) -> None:
+        check_guard(spec)
+        self.spec = spec
+        self.input = resolve_topic(spec.guard.input, namespace=spec.robot.namespace)
+        self.output = resolve_topic(spec.guard.output, namespace=spec.robot.namespace)
+        self._argv = [sys.executable, "-m", __name__, spec.model_dump_json()]
         self._lock = threading.Lock()
         self._closing = threading.Event()
         self.restarts = 0
@@ -157,12 +158,6 @@ class GuardProcess:
         self.close()
 
 
-def _options(text: str) -> GuardOptions:
-    data = json.loads(text)
-    data["static_peers"] = tuple(data.get("static_peers", ()))
-    return GuardOptions(**data)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """The child: relay until the run closes the pipe on stdin (or is gone) or a signal
     comes; then the zero Twist, and 0. Returns 1 when DDS fails."""
@@ -171,7 +166,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     # The relay warns at every silence, which after a run's stop is every time the robot
     # rests; beside a run only its failures are news.
     logging.getLogger("wigwag.ros.guard").setLevel(logging.ERROR)
-    options = _options(args[0])
+    spec = PipelineSpec.model_validate_json(args[0])
     run_gone = threading.Event()
 
     def watch_lifeline() -> None:
@@ -182,7 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     threading.Thread(target=watch_lifeline, name="wigwag-guard-lifeline", daemon=True).start()
     with stop_requested("guard") as stop:
         try:
-            run_guard(options, should_stop=lambda: stop.requested or run_gone.is_set())
+            run_guard(spec, should_stop=lambda: stop.requested or run_gone.is_set())
         except BackendError as err:
             logger.error("guard: %s", err)
             return 1

@@ -30,13 +30,13 @@ from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 from wigwag.errors import ConfigError
+from wigwag.values import MAX_DOMAIN_ID, check_domain_id
 
 __all__ = [
     "DISCOVERY_RANGES",
     "DISCOVERY_RANGE_ENV",
     "DOMAIN_ID_ENV",
     "LOCALHOST_ONLY_ENV",
-    "MAX_DOMAIN_ID",
     "STATIC_PEERS_ENV",
     "DiscoveryScope",
     "check_discovery",
@@ -57,9 +57,6 @@ LOCALHOST_ONLY_ENV = "ROS_LOCALHOST_ONLY"
 #: The values of ``ROS_AUTOMATIC_DISCOVERY_RANGE``, as wigwag's options spell them.
 DISCOVERY_RANGES = ("subnet", "localhost", "off", "system_default")
 
-#: The largest domain id whose RTPS ports (7400 + 250 * id + ...) still fit in 16 bits.
-MAX_DOMAIN_ID = 232
-
 #: rcl skips a static peer longer than this (its buffer is 256 bytes with the NUL).
 MAX_STATIC_PEER_LENGTH = 255
 
@@ -76,14 +73,11 @@ def domain_id_from_env(environ: Mapping[str, str] | None = None) -> int:
     if not raw:
         return 0
     try:
-        domain_id = int(raw)
+        return check_domain_id(int(raw))
     except ValueError:
         raise ConfigError(
-            f"{DOMAIN_ID_ENV}={raw!r} is not an integer domain id (0..{MAX_DOMAIN_ID})"
+            f"{DOMAIN_ID_ENV}={raw!r} is not a domain id (an integer 0..{MAX_DOMAIN_ID})"
         ) from None
-    if not 0 <= domain_id <= MAX_DOMAIN_ID:
-        raise ConfigError(f"{DOMAIN_ID_ENV}={domain_id} is outside 0..{MAX_DOMAIN_ID}")
-    return domain_id
 
 
 @dataclass(frozen=True)

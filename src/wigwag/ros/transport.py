@@ -58,7 +58,6 @@ from cyclonedds.util import duration
 from wigwag.errors import BackendError
 from wigwag.ros.names import dds_topic_name, resolve_topic, ros_type_name
 from wigwag.ros.network import (
-    MAX_DOMAIN_ID,
     DiscoveryScope,
     cyclone_config,
     discovery_scope,
@@ -66,6 +65,7 @@ from wigwag.ros.network import (
     lan_interface_up,
 )
 from wigwag.ros.qos import COMMANDS, QosProfile
+from wigwag.values import check_domain_id
 
 __all__ = ["DdsTransport", "Publisher", "Subscription", "dds_qos"]
 
@@ -304,9 +304,10 @@ class DdsTransport:
     def __init__(
         self, *, domain_id: int | None = None, namespace: str = "/", discovery: DiscoveryScope | None = None
     ) -> None:
-        self.domain_id = domain_id_from_env() if domain_id is None else domain_id
-        if not 0 <= self.domain_id <= MAX_DOMAIN_ID:
-            raise ValueError(f"domain_id must be 0..{MAX_DOMAIN_ID}, got {self.domain_id}")
+        try:
+            self.domain_id = domain_id_from_env() if domain_id is None else check_domain_id(domain_id)
+        except ValueError as err:
+            raise ValueError(f"domain_id {err}") from None
         resolve_topic("x", namespace=namespace)  # validates the namespace now, not at first use
         self.namespace = namespace
         self._closed = False
