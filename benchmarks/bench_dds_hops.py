@@ -45,8 +45,8 @@ KINDS = ("twist", "pose_array_33", "pose_array_33_generic")
 QUICK_MESSAGES = 60
 
 GUARD_CHILD = (
-    "import json, sys; from wigwag.ros.guard import GuardOptions, guard_main; "
-    "sys.exit(guard_main(GuardOptions(**json.loads(sys.argv[1]))))"
+    "import json, sys; from wigwag.ros.guard import guard_main; from wigwag.spec import PipelineSpec; "
+    "sys.exit(guard_main(PipelineSpec.of(**json.loads(sys.argv[1]))))"
 )
 
 
@@ -114,7 +114,7 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
     try:
         for i, hop in enumerate(hops):
             if hop == "guard":
-                options = {"input": topics[i], "output": topics[i + 1], "watchdog": 5.0}
+                options = {"guard_input": topics[i], "guard_output": topics[i + 1], "guard_watchdog": 5.0}
                 args = [sys.executable, "-c", GUARD_CHILD, json.dumps(options)]
             else:
                 args = [sys.executable, __file__, "--relay", kind, topics[i], topics[i + 1]]

@@ -21,6 +21,7 @@ import logging
 import math
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -40,10 +41,11 @@ from wigwag.errors import ConfigError
 from wigwag.nodes.launch import launch_main
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.codec import time_from_seconds
-from wigwag.ros.guard import GuardOptions, TwistGuard, is_zero, run_guard
+from wigwag.ros.guard import TwistGuard, check_guard, is_zero, run_guard
 from wigwag.ros.messages import Header, Twist, TwistStamped, Vector3
 from wigwag.ros.transport import DdsTransport
-from wigwag.spec import command_spec
+from wigwag.spec import PipelineSpec, apply_flags, command_spec
+from wigwag.spec_sections import GuardSpec
 
 #: What ``wigwag launch`` starts from: its own defaults (a ros2 robot behind a guard).
 LAUNCH = command_spec("launch")
@@ -183,14 +185,14 @@ TABLES: dict[str, tuple[dict[str, Any], list[Step]]] = {
 
 @pytest.mark.parametrize(("options", "steps"), list(TABLES.values()), ids=list(TABLES))
 def test_guard_decisions(options: dict[str, Any], steps: list[Step]) -> None:
-    guard = TwistGuard(**options)
+    guard = TwistGuard(GuardSpec(**options))
     for kind, t, given, expected in steps:
         out = guard.on_input(given, t) if kind == "in" and given is not None else guard.on_tick(t)
         assert out == expected, f"{kind} at t={t}"
 
 
 def test_next_deadline_is_the_watchdog_or_the_held_twist() -> None:
-    guard = TwistGuard(watchdog=0.5, max_rate=4.0)
+    guard = TwistGuard(GuardSpec(watchdog=0.5, max_rate=4.0))
     assert guard.next_deadline() is None
     guard.on_input(tw(0.1), 1.0)
     assert guard.next_deadline() == 1.5
@@ -205,24 +207,34 @@ def test_next_deadline_is_the_watchdog_or_the_held_twist() -> None:
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"watchdog": 0.0}, "watchdog must be a positive"),
-        ({"watchdog": math.nan}, "watchdog must be a positive"),
-        ({"max_rate": -5.0}, "max_rate must be a positive"),
-        ({"max_linear": math.inf}, "max_linear must be a positive"),
-        ({"stamped": "true"}, "stamped must be true or false"),
-        ({"input": "cmd_vel"}, "same topic /cmd_vel"),
-        ({"input": "/robot/cmd_vel", "output": "cmd_vel", "namespace": "/robot"}, "same topic"),
-        ({"output": "cmd-vel"}, "invalid ROS topic name"),
-        ({"domain_id": 300}, "domain_id must be an integer"),
+        ({"guard_watchdog": 0.0}, "--guard-watchdog: Input should be greater than 0"),
+        ({"guard_watchdog": math.nan}, "--guard-watchdog: Input should be a finite number"),
+        ({"guard_max_rate": -5.0}, "--guard-max-rate: Input should be greater than 0"),
+        ({"guard_max_linear": math.inf}, "--guard-max-linear: Input should be a finite number"),
+        ({"guard_output": "cmd-vel"}, "invalid ROS topic name"),
+        ({"domain_id": 300}, "--domain-id: must be an integer 0..232, got 300"),
+        ({"domain_id": True}, "--domain-id: must be an integer 0..232, got True"),
     ],
 )
-def test_bad_guard_options_raise_config_error(options: dict[str, Any], message: str) -> None:
-    with pytest.raises(ConfigError, match=message):
-        GuardOptions(**options)
+def test_bad_guard_options_are_refused_naming_the_flag(options: dict[str, Any], message: str) -> None:
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        apply_flags(PipelineSpec(), "node guard", options)
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"guard_input": "cmd_vel"},
+        {"guard_input": "/robot/cmd_vel", "guard_output": "cmd_vel", "robot_namespace": "/robot"},
+    ],
+)
+def test_a_guard_that_would_hear_itself_is_a_config_error(fields: dict[str, Any]) -> None:
+    with pytest.raises(ConfigError, match="same topic"):
+        check_guard(PipelineSpec.of(**fields))
 
 
 def test_guard_defaults_are_those_of_the_cli() -> None:
-    assert GuardOptions() == GuardOptions(input="cmd_vel_in", output="cmd_vel", watchdog=0.5)
+    assert GuardSpec() == GuardSpec(input="cmd_vel_in", output="cmd_vel", watchdog=0.5)
 
 
 # --- The loop on DDS, in this process ------------------------------------------------------------
@@ -230,13 +242,19 @@ def test_guard_defaults_are_those_of_the_cli() -> None:
 
 def test_run_guard_relays_twist_stamped_with_its_header_and_ends_with_a_zero() -> None:
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
-    options = GuardOptions(input=f"{namespace}/in", output=f"{namespace}/out", stamped=True, max_linear=0.5)
+    spec = PipelineSpec.of(
+        guard_input=f"{namespace}/in",
+        guard_output=f"{namespace}/out",
+        robot_stamped=True,
+        guard_max_linear=0.5,
+    )
+    options = spec.guard
     stop = threading.Event()
     errors: list[BaseException] = []
 
     def run() -> None:
         try:
-            run_guard(options, should_stop=stop.is_set)
+            run_guard(spec, should_stop=stop.is_set)
         except BaseException as err:  # reported below, not lost in the thread
             errors.append(err)
 
@@ -271,11 +289,12 @@ def test_run_guard_relays_twist_stamped_with_its_header_and_ends_with_a_zero() -
 
 def test_a_starting_guard_sends_the_robot_a_zero_before_any_input() -> None:
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
-    options = GuardOptions(input=f"{namespace}/in", output=f"{namespace}/out")
+    spec = PipelineSpec.of(guard_input=f"{namespace}/in", guard_output=f"{namespace}/out")
+    options = spec.guard
     stop = threading.Event()
     with DdsTransport() as dds:
         out = dds.subscription(options.output, Twist, qos=QosProfile(depth=100))
-        guard = threading.Thread(target=run_guard, args=(options,), kwargs={"should_stop": stop.is_set})
+        guard = threading.Thread(target=run_guard, args=(spec,), kwargs={"should_stop": stop.is_set})
         guard.start()
         try:
             first = out.take_one(timeout=TIMEOUT)  # no input was ever sent
@@ -317,13 +336,14 @@ GUARD = textwrap.dedent(
     """
     import json, logging, os, sys, threading
 
-    from wigwag.ros.guard import GuardOptions, guard_main
+    from wigwag.ros.guard import guard_main
+    from wigwag.spec import PipelineSpec
 
     logging.basicConfig(level=logging.INFO, stream=sys.stderr)
     timer = threading.Timer(30.0, lambda: os._exit(3))
     timer.daemon = True
     timer.start()
-    sys.exit(guard_main(GuardOptions(**json.loads(sys.argv[1]))))
+    sys.exit(guard_main(PipelineSpec.of(**json.loads(sys.argv[1]))))
     """
 )
 
@@ -358,11 +378,15 @@ def guard_chain(
     """Start the guard and the controller; return them and the robot's cmd_vel once
     relayed Twists arrive."""
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
-    options = {"input": f"{namespace}/cmd_vel_in", "output": f"{namespace}/cmd_vel", "watchdog": WATCHDOG}
-    cmd_vel = dds.subscription(options["output"], Twist, qos=QosProfile(depth=1000))
+    options = {
+        "guard_input": f"{namespace}/cmd_vel_in",
+        "guard_output": f"{namespace}/cmd_vel",
+        "guard_watchdog": WATCHDOG,
+    }
+    cmd_vel = dds.subscription(options["guard_output"], Twist, qos=QosProfile(depth=1000))
     guard = spawn(GUARD, json.dumps(options))
     assert cmd_vel.wait_for_publishers(timeout=TIMEOUT), "the guard never came up"
-    controller = spawn(CONTROLLER, options["input"])
+    controller = spawn(CONTROLLER, options["guard_input"])
     deadline = time.monotonic() + TIMEOUT
     relayed: list[Twist] = []
     while len(relayed) < 5:  # a quarter of a second of relayed commands

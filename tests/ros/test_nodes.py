@@ -243,7 +243,7 @@ def test_launch_is_the_four_node_commands_chained_by_wait_for() -> None:
     commands = launch_commands(options, program=("wigwag", "node"))
 
     assert list(commands) == ["guard", "controller", "recognizer", "estimator"]
-    assert commands["guard"] == ["wigwag", "node", "guard", "--namespace", "/"]
+    assert commands["guard"] == ["wigwag", "node", "guard"]
     assert commands["controller"] == [
         *("wigwag", "node", "controller", "--log", "out/run.jsonl", "--wait-robot", "--reliable"),
         *("--namespace", "/wigwag"),
