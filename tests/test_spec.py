@@ -277,3 +277,105 @@ def test_run_with_a_config_naming_a_missing_gesture_set_names_the_config_file(tm
 def test_a_shipped_pipeline_spec_is_found_by_name() -> None:
     printed = _printed(["run", "--config", "camera_hands"])
     assert printed["recognizer"]["hands"] == "seed002" and printed["estimator"]["mirrored"] is True
+
+
+#: A filter option added as a stage author adds one: one field in FilterConfig. Run in a
+#: child interpreter, so that the spec, the flags and the CLI are made from the extended
+#: config as they are made at import, and nothing of it stays in this process.
+_ADDED_FILTER_OPTION = """
+import json, sys
+from pydantic import Field
+import wigwag.filter
+
+class WithCooldown(wigwag.filter.FilterConfig):
+    cooldown: float = Field(default=0.0, ge=0, description="Seconds after an event before the next one.")
+
+wigwag.filter.FilterConfig = WithCooldown
+from typer.testing import CliRunner
+from wigwag.cli import app
+from wigwag.spec import PipelineSpec
+
+sys.path.insert(0, sys.argv[1])
+import cli_reference
+
+runner = CliRunner()
+print(json.dumps({
+    "help": runner.invoke(app, ["run", "--help"], env={"COLUMNS": "200"}).stdout,
+    "field": PipelineSpec.model_fields["filter"].annotation.model_fields["cooldown"].description,
+    "printed": runner.invoke(app, ["run", "--filter-cooldown", "1.5", "--print-config"]).stdout,
+    "refused": runner.invoke(app, ["run", "--filter-cooldown", "-1"]).stderr,
+    "schema": json.loads(runner.invoke(app, ["check", "--schema", "pipeline"]).stdout),
+    "docs": cli_reference.reference_markdown(),
+}))
+"""
+
+
+def test_a_filter_option_added_to_filter_config_is_a_flag_a_spec_key_a_schema_field_and_documented() -> None:
+    import json
+    import subprocess
+    import sys
+
+    hooks = Path(__file__).resolve().parents[1] / "docs" / "hooks"
+    done = subprocess.run(
+        [sys.executable, "-c", _ADDED_FILTER_OPTION, str(hooks)], check=True, capture_output=True, text=True
+    )
+    seen = json.loads(done.stdout)
+    help_line = "Seconds after an event before the next one."
+    assert "--filter-cooldown" in seen["help"] and help_line in seen["help"]
+    assert seen["field"] == help_line
+    assert yaml.safe_load(seen["printed"])["filter"]["cooldown"] == 1.5
+    assert "--filter-cooldown: Input should be greater than or equal to 0" in " ".join(
+        seen["refused"].split()
+    )
+    schema = seen["schema"]
+    assert schema["$defs"]["FilterSpec"]["properties"]["cooldown"]["description"] == help_line
+    assert "--filter-cooldown" in seen["docs"]
+
+
+def test_old_flags_and_spec_keys_still_set_the_renamed_fields(tmp_path: Path) -> None:
+    old = _printed(
+        ["run", "--world", "warehouse", "--no-guard", "--min-hold", "0.4", "--operator-policy", "central"]
+    )
+    new = _printed(
+        [
+            "run",
+            "--robot-world",
+            "warehouse",
+            "--no-robot-guard",
+            "--filter-min-hold",
+            "0.4",
+            "--tracker-policy",
+            "central",
+        ]
+    )
+    assert old == new
+    assert (old["robot"]["world"], old["robot"]["guard"], old["filter"]["min_hold"]) == (
+        "warehouse",
+        False,
+        0.4,
+    )
+    config = tmp_path / "old.yaml"
+    config.write_text(
+        "tracker:\n  operator_policy: central\nrobot:\n  robot_guard: false\nguard:\n  guard_watchdog: 2\n"
+    )
+    printed = _printed(["launch", "--config", str(config)])
+    assert (printed["tracker"]["policy"], printed["robot"]["guard"], printed["guard"]["watchdog"]) == (
+        "central",
+        False,
+        2,
+    )
+    assert "operator_policy" not in printed["tracker"] and "guard_watchdog" not in printed["guard"]
+
+
+def test_a_flag_given_in_both_spellings_is_refused() -> None:
+    result = runner.invoke(app, ["run", "--world", "a", "--robot-world", "b"])
+    assert result.exit_code == 2
+    assert "given twice" in result.stderr
+
+
+def test_a_flag_means_one_field_in_every_command() -> None:
+    meaning: dict[str, tuple[str, str]] = {}
+    for command in COMMANDS:
+        for flag in flags_of(command):
+            for name in (flag.name, *flag.aliases):
+                assert meaning.setdefault(name, flag.path) == flag.path, (command, name)
