@@ -117,8 +117,8 @@ def _alias_parameters(flag: Flag) -> list[inspect.Parameter]:
             spellings.append((_NEGATIVE + name, f"--no-{alias.removeprefix('--')}"))
         for target, spelling in spellings:
             own = template[target]
-            base = typing.get_args(own.annotation)[0]
-            option = Annotated[base, typer.Option(spelling, hidden=True)]
+            base: Any = typing.get_args(own.annotation)[0]
+            option: Any = Annotated[base, typer.Option(spelling, hidden=True)]
             parameters.append(own.replace(name=f"{_ALIAS}{index}__{target}", annotation=option))
     return parameters
 

@@ -24,6 +24,7 @@ it. Flags and keys of earlier wigwags are still read (:data:`RENAMED_FLAGS`,
 A spec is data: building it opens nothing and loads no model; :mod:`wigwag.app` builds the
 stages from it.
 """
+
 from __future__ import annotations
 
 import difflib

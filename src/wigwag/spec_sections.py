@@ -138,11 +138,11 @@ def _overrides_of(config: type[BaseModel], name: str, doc: str) -> type[_Overrid
     tuple, as every repeatable option of a spec is."""
     fields: dict[str, Any] = {}
     for field, info in config.model_fields.items():
-        annotation = info.annotation
+        annotation: Any = info.annotation
         if typing.get_origin(annotation) is list:
             annotation = tuple[(*typing.get_args(annotation), ...)]  # type: ignore[misc]
         if info.metadata:
-            annotation = Annotated[(annotation, *info.metadata)]  # type: ignore[valid-type]
+            annotation = Annotated[(annotation, *info.metadata)]
         fields[field] = (annotation | None, Field(None, description=info.description))
     return create_model(name, __base__=_Overrides, __doc__=doc, __module__=__name__, **fields)
 
