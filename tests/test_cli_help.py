@@ -126,7 +126,7 @@ def test_run_help_groups_its_options_into_panels_by_section(monkeypatch: pytest.
     ]  # fmt: skip
     estimator = shown.split("╭─ Estimator ─")[1].split("╰")[0]
     assert "--min-detection-confidence" in estimator and "--fps" not in estimator
-    assert len(shown.splitlines()) < 120  # was 177, in a 19-character help column
+    assert len(shown.splitlines()) < 130  # was 177, in a 19-character help column; 123 with all filter flags
 
 
 def test_each_paragraph_of_a_commands_help_is_one_line_on_a_wide_terminal(
@@ -186,7 +186,9 @@ def test_every_bracketed_note_in_an_options_help_is_shown(monkeypatch: pytest.Mo
         if lost:
             missing[" ".join(path)] = lost
     assert missing == {}
-    assert "[default: on; --no-guard turns it off]" in " ".join(_help(["run"], 200, monkeypatch).split())
+    assert "[default: on; --no-robot-guard turns it off]" in " ".join(
+        _help(["run"], 200, monkeypatch).split()
+    )
 
 
 def test_check_of_a_shipped_set_uses_the_teleop_profile_run_picks_by_its_name(

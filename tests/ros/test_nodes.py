@@ -188,7 +188,7 @@ def test_the_end_marker_reads_as_end_of_stream_on_every_topic() -> None:
         (lambda: PipelineSpec.of(robot="turtle"), "unknown robot"),
         (lambda: PipelineSpec.of(robot_cmd_vel_topic="cmd-vel"), "invalid ROS topic name"),
         (lambda: PipelineSpec.of(frame_id=""), "frame_id: must not be empty"),
-        (lambda: _controller(robot="ros2", world="warehouse"), "controller: world is a simulator map"),
+        (lambda: _controller(robot="ros2", robot_world="warehouse"), "controller: world is a simulator map"),
         (lambda: PipelineSpec.of(input_timeout=math.inf), "input_timeout"),
         (lambda: node_specs(LAUNCH.replace(source="0", guard_watchdog=-1.0)), "watchdog"),
         (lambda: node_specs(LAUNCH.replace(source="0", discovery="lan")), "discovery must be one of"),
@@ -657,7 +657,7 @@ def test_launch_passes_dynamic_gestures_to_the_recognizer_only() -> None:
     commands = launch_commands(options, program=("wigwag", "node"))
     recognizer = commands["recognizer"]
     assert recognizer[recognizer.index("--dynamic") + 1] == "d.npz"
-    assert recognizer[recognizer.index("--still-label") + 1] == "Stop"
+    assert recognizer[recognizer.index("--still-labels") + 1] == "Stop"
     assert "--dynamic" not in commands["controller"] and "--dynamic" not in commands["estimator"]
 
 
