@@ -379,3 +379,25 @@ def test_a_flag_means_one_field_in_every_command() -> None:
         for flag in flags_of(command):
             for name in (flag.name, *flag.aliases):
                 assert meaning.setdefault(name, flag.path) == flag.path, (command, name)
+
+
+def test_a_bag_recorded_with_the_earlier_spec_keys_still_replays_with_them() -> None:
+    from wigwag.spec import replay_spec
+
+    recorded = PipelineSpec.of(robot="sim", tracker_policy="central", robot_world="warehouse").model_dump(
+        mode="json"
+    )
+    recorded["tracker"]["operator_policy"] = recorded["tracker"].pop("policy")
+    recorded["robot"]["robot_guard"] = recorded["robot"].pop("guard")
+    recorded["guard"]["guard_watchdog"] = recorded["guard"].pop("watchdog")
+
+    spec = replay_spec(recorded, where="old.mcap")
+
+    assert (spec.tracker.policy, spec.robot.world, spec.guard.watchdog) == ("central", "warehouse", 0.5)
+
+
+def test_an_old_and_a_new_key_for_one_field_are_refused(tmp_path: Path) -> None:
+    config = tmp_path / "both.yaml"
+    config.write_text("guard:\n  watchdog: 1\n  guard_watchdog: 2\n")
+    with pytest.raises(ConfigError, match=r"guard\.guard_watchdog is the old name of guard\.watchdog"):
+        load_spec(config)

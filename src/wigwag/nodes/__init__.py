@@ -26,7 +26,7 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   and :mod:`wigwag.nodes.cli` the ``wigwag node`` commands.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
-``robot_namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.
+``robot.namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.
 
 ================== ============================== ================================ ============
 topic              type                           what                             QoS
