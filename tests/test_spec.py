@@ -209,9 +209,9 @@ def test_a_filter_override_the_profile_cannot_take_is_a_config_error() -> None:
 
 def test_inline_robot_options_are_checked_like_an_options_file() -> None:
     with pytest.raises(ConfigError, match=r"robot\.options\.trail_capacty"):
-        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="sim", robot_options={"trail_capacty": 5}))
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacty": 5}))
     pipeline = build_pipeline(
-        SyntheticOperator(), PipelineSpec.of(robot="sim", robot_options={"trail_capacity": 5})
+        SyntheticOperator(), PipelineSpec.of(robot="sim", options={"trail_capacity": 5})
     )
     assert pipeline.robot._trajectory.capacity == 5  # type: ignore[attr-defined]
 

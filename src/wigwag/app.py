@@ -354,7 +354,7 @@ def guard_options(spec: PipelineSpec) -> tuple[PipelineSpec, PipelineSpec | None
         discovery=options.get("discovery"),
         static_peers=tuple(options.get("static_peers", ())),
     )
-    return spec.replace(robot_options={**robot.options, "cmd_vel_topic": guard.guard.input}), guard
+    return spec.replace(options={**robot.options, "cmd_vel_topic": guard.guard.input}), guard
 
 
 @contextlib.contextmanager

@@ -101,34 +101,35 @@ def _parameters(flag: Flag) -> list[inspect.Parameter]:
 
 #: The prefix of a switch's ``--no-`` parameter (``no_show`` is ``--no-show``).
 _NEGATIVE = "no_"
-#: The prefix of the parameter of a flag's old spelling (``old_0__robot_world``).
-_ALIAS = "old_"
 
 
-def _alias_parameters(flag: Flag) -> list[inspect.Parameter]:
+def _alias_parameters(flag: Flag) -> list[tuple[str, inspect.Parameter]]:
     """A hidden parameter per old spelling of ``flag`` (two for a switch: ``--guard`` and
-    ``--no-guard``), folded into the flag's own by :func:`_alias_values`."""
+    ``--no-guard``), named as the old flag's was, so that a caller of the command function
+    may still pass it (``run(world="warehouse")``); by the name of the flag's own parameter
+    it is folded into (:func:`_alias_values`)."""
     template = {p.name: p for p in _parameters(flag)}
     name = _parameter_name(flag)
     parameters = []
-    for index, alias in enumerate(flag.aliases):
-        spellings = [(name, alias)]
+    for alias in flag.aliases:
+        old = alias.removeprefix("--").replace("-", "_")
+        spellings = [(name, old, alias)]
         if _base_type(flag.annotation) is bool:
-            spellings.append((_NEGATIVE + name, f"--no-{alias.removeprefix('--')}"))
-        for target, spelling in spellings:
+            spellings.append((_NEGATIVE + name, _NEGATIVE + old, f"--no-{alias.removeprefix('--')}"))
+        for target, parameter, spelling in spellings:
             own = template[target]
             base: Any = typing.get_args(own.annotation)[0]
             option: Any = Annotated[base, typer.Option(spelling, hidden=True)]
-            parameters.append(own.replace(name=f"{_ALIAS}{index}__{target}", annotation=option))
+            parameters.append((target, own.replace(name=parameter, annotation=option)))
     return parameters
 
 
-def _alias_values(values: dict[str, Any]) -> None:
-    """Fold the values of old spellings into their flags' parameters, in place; a flag
-    given in both spellings is refused (a repeatable one collects both)."""
-    for key in [key for key in values if key.startswith(_ALIAS)]:
-        value = values.pop(key)
-        target = key.partition("__")[2]
+def _alias_values(values: dict[str, Any], aliases: dict[str, str]) -> None:
+    """Fold the values of old spellings (``aliases``: parameter → the flag's own parameter)
+    into their flags' parameters, in place; a flag given in both spellings is refused (a
+    repeatable one collects both)."""
+    for key, target in aliases.items():
+        value = values.pop(key, None)
         if value is None or value is False:
             continue
         given = values.get(target)
@@ -171,12 +172,16 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             if p.name not in ("spec", "flags_given", "from_config", "print_config")
         ]
         wants_flags = "flags_given" in own.parameters
+        flags = flags_of(command)
+        old_spellings = [spelling for flag in flags for spelling in _alias_parameters(flag)]
+        aliases = {p.name: target for target, p in old_spellings}
         flag_parameters = [
-            p for flag in flags_of(command) for p in (*_parameters(flag), *_alias_parameters(flag))
+            *[p for flag in flags for p in _parameters(flag)],
+            *[p for _, p in old_spellings],
         ]
         switches = {_parameter_name(f) for f in flags_of(command) if _base_type(f.annotation) is bool}
         flag_names = {_parameter_name(f) for f in flags_of(command) if _parameters(f)}
-        clash = flag_names & {p.name for p in own_parameters}
+        clash = (flag_names | set(aliases)) & {p.name for p in own_parameters}
         assert not clash, f"{command}: parameters declared twice: {clash}"
         extra = [
             inspect.Parameter(
@@ -212,7 +217,7 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             bound = inspect.Signature(parameters).bind(*args, **kwargs)
             values = dict(bound.arguments)
-            _alias_values(values)
+            _alias_values(values, aliases)
             _switch_values(values, switches)
             config: Path | None = values.pop("config", None)
             print_config: bool = values.pop("print_config", False)

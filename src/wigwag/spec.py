@@ -120,8 +120,8 @@ class PipelineSpec(BaseModel):
     @classmethod
     def of(cls, **fields: Any) -> PipelineSpec:
         """A spec from option names (``PipelineSpec.of(gestures="x", robot_guard=False)``):
-        each field's flag without its dashes (:func:`flag_name`), ``robot_options`` for
-        the robot's inline options."""
+        each field's flag without its dashes (:func:`flag_name`), or an old flag's, or the
+        field's own name where it is unique across sections (``world``, ``options``)."""
         return _with_values(cls(), {_path_of(name): value for name, value in fields.items()})
 
     def replace(self, **fields: Any) -> PipelineSpec:
@@ -394,13 +394,22 @@ def _all_paths() -> Iterator[tuple[str, str]]:
             yield section, name
 
 
-#: Every field by its option name (its flag's parameter name); flags and old spellings
-#: must name one field each, in every command.
-_PATHS: dict[str, tuple[str, str]] = {_parameter(flag_name(*path)): path for path in _all_paths()}
-assert len(_PATHS) == sum(1 for _ in _all_paths()), "two spec fields would have one flag"
-assert not {_parameter(old) for old in RENAMED_FLAGS} & {
-    name for name, path in _PATHS.items() if _on_command_line(path)
-}, "an old flag spelling is another field's flag now"
+def _option_names() -> dict[str, tuple[str, str]]:
+    """Every field by the names :meth:`PipelineSpec.of` takes: its flag's parameter name,
+    an old flag's, and its own name where no other section has a field of that name
+    (``world``, ``k``; ``options``, which has no flag). A name must mean one field."""
+    paths = list(_all_paths())
+    names: dict[str, tuple[str, str]] = {}
+    field_counts = typing.Counter(name for _, name in paths)
+    candidates = [(_parameter(flag_name(*path)), path) for path in paths if _on_command_line(path)]
+    candidates += [(_parameter(old), path) for old, path in RENAMED_FLAGS.items()]
+    candidates += [(name, (section, name)) for section, name in paths if field_counts[name] == 1]
+    for name, path in candidates:
+        assert names.setdefault(name, path) == path, f"{name!r} would name two spec fields"
+    return names
+
+
+_PATHS = _option_names()
 
 
 def _path_of(name: str) -> tuple[str, str]:
