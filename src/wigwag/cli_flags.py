@@ -155,6 +155,32 @@ def _switch_values(values: dict[str, Any], switches: set[str]) -> None:
         values[name] = False
 
 
+#: ``--config`` and ``--print-config``, which every spec command takes besides its flags.
+_SPEC_PARAMETERS = [
+    inspect.Parameter(
+        "config",
+        _Keyword,
+        default=None,
+        annotation=Annotated[
+            Path | None,
+            typer.Option(
+                help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
+                "the other options override; a switch --NAME also takes --no-NAME, to "
+                "turn off what the spec turns on."
+            ),
+        ],
+    ),
+    inspect.Parameter(
+        "print_config",
+        _Keyword,
+        default=False,
+        annotation=Annotated[
+            bool, typer.Option("--print-config", help="Print the spec this command line amounts to.")
+        ],
+    ),
+]
+
+
 def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..., _Result]]:
     """Decorate ``func(*, spec, **own) -> int`` into a command taking ``command``'s spec
     flags, ``--config`` and ``--print-config`` besides its own parameters (with
@@ -175,42 +201,16 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
         flags = flags_of(command)
         old_spellings = [spelling for flag in flags for spelling in _alias_parameters(flag)]
         aliases = {p.name: target for target, p in old_spellings}
-        flag_parameters = [
-            *[p for flag in flags for p in _parameters(flag)],
-            *[p for _, p in old_spellings],
-        ]
-        switches = {_parameter_name(f) for f in flags_of(command) if _base_type(f.annotation) is bool}
-        flag_names = {_parameter_name(f) for f in flags_of(command) if _parameters(f)}
+        flag_parameters = [*(p for flag in flags for p in _parameters(flag)), *(p for _, p in old_spellings)]
+        switches = {_parameter_name(f) for f in flags if _base_type(f.annotation) is bool}
+        flag_names = {_parameter_name(f) for f in flags if _parameters(f)}
         clash = (flag_names | set(aliases)) & {p.name for p in own_parameters}
         assert not clash, f"{command}: parameters declared twice: {clash}"
-        extra = [
-            inspect.Parameter(
-                "config",
-                _Keyword,
-                default=None,
-                annotation=Annotated[
-                    Path | None,
-                    typer.Option(
-                        help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
-                        "the other options override; a switch --NAME also takes --no-NAME, to "
-                        "turn off what the spec turns on."
-                    ),
-                ],
-            ),
-            inspect.Parameter(
-                "print_config",
-                _Keyword,
-                default=False,
-                annotation=Annotated[
-                    bool, typer.Option("--print-config", help="Print the spec this command line amounts to.")
-                ],
-            ),
-        ]
         parameters = [
             *[p for p in own_parameters if p.default is inspect.Parameter.empty],
             *[p for p in own_parameters if p.default is not inspect.Parameter.empty],
             *flag_parameters,
-            *extra,
+            *_SPEC_PARAMETERS,
         ]
 
         @functools.wraps(func)
