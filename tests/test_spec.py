@@ -30,15 +30,17 @@ ARGV = {
     "node controller": ["node", "controller"],
     "node guard": ["node", "guard"],
 }
-#: Values other than the default for fields whose strings are checked.
+#: Values other than the default for flags whose strings are checked.
 CHOICES = {
-    "estimator": "pose",
-    "robot": "log",
-    "operator_policy": "central",
-    "namespace": "/elsewhere",
-    "robot_namespace": "/robot1",
-    "cmd_vel_topic": "cmd_vel_out",
-    "discovery": "localhost",
+    "--estimator": "pose",
+    "--robot": "log",
+    "--tracker-policy": "central",
+    "--namespace": "/elsewhere",
+    "--robot-namespace": "/robot1",
+    "--robot-cmd-vel-topic": "cmd_vel_out",
+    "--guard-input": "commands_in",
+    "--guard-output": "commands_out",
+    "--discovery": "localhost",
 }
 
 
@@ -67,8 +69,8 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
     """Command-line words that set ``flag`` to something other than its default, and the
     value the spec should then hold (as YAML prints it)."""
     name = flag.path[1]
-    if name in CHOICES:
-        value = CHOICES[name] if flag.default != CHOICES[name] else "sim"
+    if flag.name in CHOICES:
+        value = CHOICES[flag.name] if flag.default != CHOICES[flag.name] else "sim"
         return [flag.name, value], value
     annotation = " ".join(str(a) for a in typing.get_args(flag.annotation)) + str(flag.annotation)
     if isinstance(flag.default, bool):
@@ -182,11 +184,16 @@ def test_printed_config_reads_back_as_the_same_spec(tmp_path: Path) -> None:
     again = runner.invoke(app, ["run", "--config", str(config), "--print-config"])
 
     assert again.stdout == result.stdout
-    assert load_spec(config).model_dump() == PipelineSpec.of(source="0", hands="seed002", n=8).model_dump()
+    assert (
+        load_spec(config).model_dump()
+        == PipelineSpec.of(source="0", hands="seed002", filter_n=8).model_dump()
+    )
 
 
 def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> None:
-    spec = PipelineSpec.of(robot="log", operator_policy="central", lost_after=2.0, n=9, k=5)
+    spec = PipelineSpec.of(
+        robot="log", tracker_policy="central", tracker_lost_after=2.0, filter_n=9, filter_k=5
+    )
 
     pipeline = build_pipeline(SyntheticOperator(), spec)
 
@@ -197,7 +204,7 @@ def test_the_spec_sets_up_the_tracker_and_overrides_the_profiles_filter() -> Non
 
 def test_a_filter_override_the_profile_cannot_take_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match=r"filter: .*cannot exceed the window n"):
-        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="log", k=6, n=2))
+        build_pipeline(SyntheticOperator(), PipelineSpec.of(robot="log", filter_k=6, filter_n=2))
 
 
 def test_inline_robot_options_are_checked_like_an_options_file() -> None:
@@ -237,7 +244,7 @@ def test_check_refuses_a_pipeline_spec_naming_a_gesture_set_that_does_not_exist(
 
 def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) -> None:
     bag = tmp_path / "session"
-    spec = PipelineSpec.of(robot="sim", gestures="marshalling", n=8, record=bag)
+    spec = PipelineSpec.of(robot="sim", gestures="marshalling", filter_n=8, record=bag)
     from wigwag.bags import BagRecorder, read_session
 
     recorder = BagRecorder(bag, spec=spec.model_dump(mode="json"))
@@ -270,3 +277,127 @@ def test_run_with_a_config_naming_a_missing_gesture_set_names_the_config_file(tm
 def test_a_shipped_pipeline_spec_is_found_by_name() -> None:
     printed = _printed(["run", "--config", "camera_hands"])
     assert printed["recognizer"]["hands"] == "finger_bits" and printed["estimator"]["mirrored"] is True
+
+
+#: A filter option added as a stage author adds one: one field in FilterConfig. Run in a
+#: child interpreter, so that the spec, the flags and the CLI are made from the extended
+#: config as they are made at import, and nothing of it stays in this process.
+_ADDED_FILTER_OPTION = """
+import json, sys
+from pydantic import Field
+import wigwag.filter
+
+class WithCooldown(wigwag.filter.FilterConfig):
+    cooldown: float = Field(default=0.0, ge=0, description="Seconds after an event before the next one.")
+
+wigwag.filter.FilterConfig = WithCooldown
+from typer.testing import CliRunner
+from wigwag.cli import app
+from wigwag.spec import PipelineSpec
+
+sys.path.insert(0, sys.argv[1])
+import cli_reference
+
+runner = CliRunner()
+print(json.dumps({
+    "help": runner.invoke(app, ["run", "--help"], env={"COLUMNS": "200"}).stdout,
+    "field": PipelineSpec.model_fields["filter"].annotation.model_fields["cooldown"].description,
+    "printed": runner.invoke(app, ["run", "--filter-cooldown", "1.5", "--print-config"]).stdout,
+    "refused": runner.invoke(app, ["run", "--filter-cooldown", "-1"]).stderr,
+    "schema": json.loads(runner.invoke(app, ["check", "--schema", "pipeline"]).stdout),
+    "docs": cli_reference.reference_markdown(),
+}))
+"""
+
+
+def test_a_filter_option_added_to_filter_config_is_a_flag_a_spec_key_a_schema_field_and_documented() -> None:
+    import json
+    import subprocess
+    import sys
+
+    hooks = Path(__file__).resolve().parents[1] / "docs" / "hooks"
+    done = subprocess.run(
+        [sys.executable, "-c", _ADDED_FILTER_OPTION, str(hooks)], check=True, capture_output=True, text=True
+    )
+    seen = json.loads(done.stdout)
+    help_line = "Seconds after an event before the next one."
+    assert "--filter-cooldown" in seen["help"] and help_line in seen["help"]
+    assert seen["field"] == help_line
+    assert yaml.safe_load(seen["printed"])["filter"]["cooldown"] == 1.5
+    assert "--filter-cooldown: Input should be greater than or equal to 0" in " ".join(
+        seen["refused"].split()
+    )
+    schema = seen["schema"]
+    assert schema["$defs"]["FilterSpec"]["properties"]["cooldown"]["description"] == help_line
+    assert "--filter-cooldown" in seen["docs"]
+
+
+def test_old_flags_and_spec_keys_still_set_the_renamed_fields(tmp_path: Path) -> None:
+    old = _printed(
+        ["run", "--world", "warehouse", "--no-guard", "--min-hold", "0.4", "--operator-policy", "central"]
+    )
+    new = _printed(
+        [
+            "run",
+            "--robot-world",
+            "warehouse",
+            "--no-robot-guard",
+            "--filter-min-hold",
+            "0.4",
+            "--tracker-policy",
+            "central",
+        ]
+    )
+    assert old == new
+    assert (old["robot"]["world"], old["robot"]["guard"], old["filter"]["min_hold"]) == (
+        "warehouse",
+        False,
+        0.4,
+    )
+    config = tmp_path / "old.yaml"
+    config.write_text(
+        "tracker:\n  operator_policy: central\nrobot:\n  robot_guard: false\nguard:\n  guard_watchdog: 2\n"
+    )
+    printed = _printed(["launch", "--config", str(config)])
+    assert (printed["tracker"]["policy"], printed["robot"]["guard"], printed["guard"]["watchdog"]) == (
+        "central",
+        False,
+        2,
+    )
+    assert "operator_policy" not in printed["tracker"] and "guard_watchdog" not in printed["guard"]
+
+
+def test_a_flag_given_in_both_spellings_is_refused() -> None:
+    result = runner.invoke(app, ["run", "--world", "a", "--robot-world", "b"])
+    assert result.exit_code == 2
+    assert "given twice" in result.stderr
+
+
+def test_a_flag_means_one_field_in_every_command() -> None:
+    meaning: dict[str, tuple[str, str]] = {}
+    for command in COMMANDS:
+        for flag in flags_of(command):
+            for name in (flag.name, *flag.aliases):
+                assert meaning.setdefault(name, flag.path) == flag.path, (command, name)
+
+
+def test_a_bag_recorded_with_the_earlier_spec_keys_still_replays_with_them() -> None:
+    from wigwag.spec import replay_spec
+
+    recorded = PipelineSpec.of(robot="sim", tracker_policy="central", robot_world="warehouse").model_dump(
+        mode="json"
+    )
+    recorded["tracker"]["operator_policy"] = recorded["tracker"].pop("policy")
+    recorded["robot"]["robot_guard"] = recorded["robot"].pop("guard")
+    recorded["guard"]["guard_watchdog"] = recorded["guard"].pop("watchdog")
+
+    spec = replay_spec(recorded, where="old.mcap")
+
+    assert (spec.tracker.policy, spec.robot.world, spec.guard.watchdog) == ("central", "warehouse", 0.5)
+
+
+def test_an_old_and_a_new_key_for_one_field_are_refused(tmp_path: Path) -> None:
+    config = tmp_path / "both.yaml"
+    config.write_text("guard:\n  watchdog: 1\n  guard_watchdog: 2\n")
+    with pytest.raises(ConfigError, match=r"guard\.guard_watchdog is the old name of guard\.watchdog"):
+        load_spec(config)

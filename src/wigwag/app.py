@@ -338,11 +338,7 @@ def actuation_from_spec(
 
 
 def _tracker_stage(spec: PipelineSpec) -> OperatorTracker:
-    return OperatorTracker(
-        min_joint_score=spec.tracker.min_joint_score,
-        policy=spec.tracker.operator_policy,
-        lost_after=spec.tracker.lost_after,
-    )
+    return OperatorTracker(**spec.tracker.model_dump())
 
 
 def controller_stage(
@@ -566,10 +562,10 @@ def max_hands(spec: PipelineSpec) -> int:
 
 
 def build_robot_from_spec(spec: RobotSpec) -> Robot:
-    """The robot back end a spec's ``robot`` section describes: ``robot_options`` (a file)
+    """The robot back end a spec's ``robot`` section describes: ``options_file``
     and the inline ``options`` (which win), and the world for the simulator."""
     inline = check_robot_options(dict(spec.options), spec.robot) if spec.options else None
-    return build_robot(spec.robot, world=spec.world, options=spec.robot_options, inline=inline)
+    return build_robot(spec.robot, world=spec.world, options=spec.options_file, inline=inline)
 
 
 def _minimap(robot: Robot, controller: TeleopController | Sequencer) -> Callable[[], np.ndarray] | None:

@@ -115,8 +115,8 @@ def _pipeline_stages(spec: PipelineSpec, vocabulary: Sequence[str] | None) -> li
     robot = spec.robot
     if not robot_capabilities(robot.robot).builds_offline:
         # Not built (it would connect: ros2 joins DDS): its options are checked, and the rest as run has it.
-        if robot.robot_options is not None:
-            load_robot_options(robot.robot_options, robot.robot)
+        if robot.options_file is not None:
+            load_robot_options(robot.options_file, robot.robot)
         check_robot_options(dict(robot.options), robot.robot)
         recognizer = recognizer_stage(spec)
         classes = list(recognizer.classes_)

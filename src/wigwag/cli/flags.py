@@ -3,7 +3,8 @@
 :func:`spec_command` turns a command function that takes ``spec: PipelineSpec`` into a
 Typer command with one flag per spec field the command uses (:data:`wigwag.spec.COMMANDS`),
 plus ``--config FILE`` (a spec in YAML that the flags override) and ``--print-config``
-(print the spec the command line amounts to and exit).
+(print the spec the command line amounts to and exit). A flag's old spellings
+(:data:`wigwag.spec.RENAMED_FLAGS`) are hidden options that set the same field.
 """
 
 from __future__ import annotations
@@ -102,6 +103,45 @@ def _parameters(flag: Flag) -> list[inspect.Parameter]:
 _NEGATIVE = "no_"
 
 
+def _alias_parameters(flag: Flag) -> list[tuple[str, inspect.Parameter]]:
+    """A hidden parameter per old spelling of ``flag`` (two for a switch: ``--guard`` and
+    ``--no-guard``), named as the old flag's was, so that a caller of the command function
+    may still pass it (``run(world="warehouse")``); by the name of the flag's own parameter
+    it is folded into (:func:`_alias_values`)."""
+    template = {p.name: p for p in _parameters(flag)}
+    name = _parameter_name(flag)
+    parameters = []
+    for alias in flag.aliases:
+        old = alias.removeprefix("--").replace("-", "_")
+        spellings = [(name, old, alias)]
+        if _base_type(flag.annotation) is bool:
+            spellings.append((_NEGATIVE + name, _NEGATIVE + old, f"--no-{alias.removeprefix('--')}"))
+        for target, parameter, spelling in spellings:
+            own = template[target]
+            base: Any = typing.get_args(own.annotation)[0]
+            option: Any = Annotated[base, typer.Option(spelling, hidden=True)]
+            parameters.append((target, own.replace(name=parameter, annotation=option)))
+    return parameters
+
+
+def _alias_values(values: dict[str, Any], aliases: dict[str, str]) -> None:
+    """Fold the values of old spellings (``aliases``: parameter → the flag's own parameter)
+    into their flags' parameters, in place; a flag given in both spellings is refused (a
+    repeatable one collects both)."""
+    for key, target in aliases.items():
+        value = values.pop(key, None)
+        if value is None or value is False:
+            continue
+        given = values.get(target)
+        if isinstance(given, list):
+            values[target] = [*given, *value]
+        elif given is None or given is False:
+            values[target] = value
+        else:
+            flag = "--" + target.removeprefix(_NEGATIVE).replace("_", "-")
+            raise WigwagError(f"{flag} is given twice (once in an old spelling); give it once")
+
+
 def _switch_values(values: dict[str, Any], switches: set[str]) -> None:
     """Fold each switch's ``--no-`` option into its own value (False), in place: both
     given is refused, as a command line that says two things."""
@@ -113,6 +153,32 @@ def _switch_values(values: dict[str, Any], switches: set[str]) -> None:
         if values.get(name):
             raise WigwagError(f"{flag} and --no-{flag[2:]} say opposite things; give one of them")
         values[name] = False
+
+
+#: ``--config`` and ``--print-config``, which every spec command takes besides its flags.
+_SPEC_PARAMETERS = [
+    inspect.Parameter(
+        "config",
+        _Keyword,
+        default=None,
+        annotation=Annotated[
+            Path | None,
+            typer.Option(
+                help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
+                "the other options override; a switch --NAME also takes --no-NAME, to "
+                "turn off what the spec turns on."
+            ),
+        ],
+    ),
+    inspect.Parameter(
+        "print_config",
+        _Keyword,
+        default=False,
+        annotation=Annotated[
+            bool, typer.Option("--print-config", help="Print the spec this command line amounts to.")
+        ],
+    ),
+]
 
 
 def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..., _Result]]:
@@ -132,45 +198,26 @@ def spec_command(command: str) -> Callable[[Callable[..., _Result]], Callable[..
             if p.name not in ("spec", "flags_given", "from_config", "print_config")
         ]
         wants_flags = "flags_given" in own.parameters
-        flag_parameters = [p for flag in flags_of(command) for p in _parameters(flag)]
-        switches = {_parameter_name(f) for f in flags_of(command) if _base_type(f.annotation) is bool}
-        flag_names = {p.name for p in flag_parameters} - {_NEGATIVE + name for name in switches}
-        clash = flag_names & {p.name for p in own_parameters}
+        flags = flags_of(command)
+        old_spellings = [spelling for flag in flags for spelling in _alias_parameters(flag)]
+        aliases = {p.name: target for target, p in old_spellings}
+        flag_parameters = [*(p for flag in flags for p in _parameters(flag)), *(p for _, p in old_spellings)]
+        switches = {_parameter_name(f) for f in flags if _base_type(f.annotation) is bool}
+        flag_names = {_parameter_name(f) for f in flags if _parameters(f)}
+        clash = (flag_names | set(aliases)) & {p.name for p in own_parameters}
         assert not clash, f"{command}: parameters declared twice: {clash}"
-        extra = [
-            inspect.Parameter(
-                "config",
-                _Keyword,
-                default=None,
-                annotation=Annotated[
-                    Path | None,
-                    typer.Option(
-                        help="A pipeline spec (YAML, or a shipped name: camera_marshalling) that "
-                        "the other options override; a switch --NAME also takes --no-NAME, to "
-                        "turn off what the spec turns on."
-                    ),
-                ],
-            ),
-            inspect.Parameter(
-                "print_config",
-                _Keyword,
-                default=False,
-                annotation=Annotated[
-                    bool, typer.Option("--print-config", help="Print the spec this command line amounts to.")
-                ],
-            ),
-        ]
         parameters = [
             *[p for p in own_parameters if p.default is inspect.Parameter.empty],
             *[p for p in own_parameters if p.default is not inspect.Parameter.empty],
             *flag_parameters,
-            *extra,
+            *_SPEC_PARAMETERS,
         ]
 
         @functools.wraps(func)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             bound = inspect.Signature(parameters).bind(*args, **kwargs)
             values = dict(bound.arguments)
+            _alias_values(values, aliases)
             _switch_values(values, switches)
             config: Path | None = values.pop("config", None)
             print_config: bool = values.pop("print_config", False)

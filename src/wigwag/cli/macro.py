@@ -19,7 +19,7 @@ from wigwag.macro_run import run_macro
 from wigwag.robots.base import RendersTrajectory
 from wigwag.robots.kinds import robot_capabilities
 from wigwag.sources import open_source
-from wigwag.spec import PipelineSpec
+from wigwag.spec import PipelineSpec, field_help
 
 __all__ = ["macro_app", "macro_record", "macro_run"]
 
@@ -41,8 +41,8 @@ def macro_record(
     gestures: Annotated[str, typer.Option(help="Arm gesture set (without --hands).")] = "marshalling",
     automaton: Annotated[str, typer.Option(help="The automaton the macro is for.")] = "warehouse",
     mirrored: Mirrored = False,
-    fps: Annotated[float | None, typer.Option(help="Frame rate for image and JSON folders.")] = None,
-    max_frames: Annotated[int | None, typer.Option(help="Stop after this many frames.")] = None,
+    fps: Annotated[float | None, typer.Option(help=field_help("source", "fps"))] = None,
+    max_frames: Annotated[int | None, typer.Option(help=field_help("source", "max_frames"))] = None,
 ) -> int:
     """Save the gesture sequence the automaton accepts in SOURCE as a macro; nothing moves."""
     from wigwag.control.macros import MacroRecorder

@@ -13,6 +13,7 @@ from typing import Annotated
 import typer
 
 from wigwag.recognizers.static_hand import DEFAULT_NOVELTY, StaticHandClassifier
+from wigwag.spec import field_help
 
 __all__ = [
     "DEFAULT_NOVELTY",
@@ -30,7 +31,7 @@ __all__ = [
 #: ``--json``: for programs, so it also turns the progress bars off (see ``command``).
 JsonSummary = Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")]
 
-Mirrored = Annotated[bool, typer.Option("--mirrored", help="The camera image is mirrored (selfie view).")]
+Mirrored = Annotated[bool, typer.Option("--mirrored", help=field_help("estimator", "mirrored"))]
 
 Labels = Annotated[Path | None, typer.Option(help="Label-name file for id-labelled CSVs.")]
 

@@ -57,10 +57,10 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
     robot, nodes = spec.robot, spec.nodes
     if robot_capabilities(robot.robot).speaks_ros:
         given: dict[str, Any] = {}
-        if robot.robot_options is not None:
-            given = load_robot_options(robot.robot_options, robot.robot)
+        if robot.options_file is not None:
+            given = load_robot_options(robot.options_file, robot.robot)
         given |= {
-            "namespace": robot.robot_namespace,
+            "namespace": robot.namespace,
             "cmd_vel_topic": robot.cmd_vel_topic,
             "stamped": robot.stamped,
             "domain_id": nodes.domain_id,
@@ -68,7 +68,7 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
             "static_peers": nodes.static_peers,
         }
         return robot_factory(robot.robot)(**given)
-    return build_robot(robot.robot, world=robot.world, options=robot.robot_options)
+    return build_robot(robot.robot, world=robot.world, options=robot.options_file)
 
 
 def _log_line(message: EventsMessage, done: Actuated) -> dict[str, Any]:

@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wigwag.errors import ConfigError
-from wigwag.nodes.options import check_controller, check_estimator, check_recognizer, guard_options
+from wigwag.nodes.guard import check_guard
+from wigwag.nodes.options import check_controller, check_estimator, check_recognizer
 from wigwag.nodes.topics import (
     LINGER_S,
 )
@@ -62,11 +63,11 @@ def node_specs(spec: PipelineSpec) -> dict[str, PipelineSpec]:
     nodes: dict[str, PipelineSpec] = {}
     if speaks_ros:
         nodes["guard"] = spec.replace(guard_input="cmd_vel_in", guard_output="cmd_vel")
-    nodes["controller"] = spec.replace(cmd_vel_topic="cmd_vel_in", wait_robot=speaks_ros, wait_for=())
+    nodes["controller"] = spec.replace(robot_cmd_vel_topic="cmd_vel_in", wait_robot=speaks_ros, wait_for=())
     nodes["recognizer"] = spec.replace(wait_for=("controller",), wait_robot=False)
     nodes["estimator"] = spec.replace(wait_for=("recognizer",), wait_robot=False)
     if speaks_ros:
-        guard_options(nodes["guard"])
+        check_guard(nodes["guard"])
     check_controller(nodes["controller"])
     check_recognizer(nodes["recognizer"])
     check_estimator(nodes["estimator"])
@@ -86,7 +87,7 @@ def node_arguments(command: str, spec: PipelineSpec) -> list[str]:
         if value == default and flag.name not in ("--source", "--namespace"):
             continue  # every node must agree on the namespace, so it is spelled out
         if name == "options" and value:
-            raise ConfigError(f"{command}: robot options go in a --robot-options file for the nodes")
+            raise ConfigError(f"{command}: robot options go in a --robot-options-file file for the nodes")
         if isinstance(value, bool):
             args.append(flag.name if value else "--no-" + flag.name.removeprefix("--"))
         elif name == "image_size" and value is not None:
