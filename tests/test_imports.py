@@ -283,6 +283,7 @@ def test_the_cycle_finder_sees_a_cycle_and_the_edge_parser_sees_known_imports() 
 
 
 def test_ros_is_the_wire_and_imports_nothing_built_on_it() -> None:
-    # Bags, the Foxglove view and the guard node are built on ros/, never the reverse.
+    # Bags, the Foxglove view and the guard node are built on ros/, never the reverse; the
+    # value types (a domain id checked once) are data, below every stage.
     imported = {target for (source, target) in _package_edges() if source == "ros"}
-    assert imported <= {"codec", "errors", "lazy_exports", "types"}, sorted(imported)
+    assert imported <= {"codec", "errors", "lazy_exports", "types", "values"}, sorted(imported)

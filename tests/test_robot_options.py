@@ -169,7 +169,7 @@ def test_a_plug_in_robots_wrong_option_is_refused_naming_file_and_line(
 ) -> None:
     path = _yaml(tmp_path, "history: 5\nsped: 2.0\n")
     with pytest.raises(ConfigError, match=r"robot\.yaml:2.*sped.*did you mean 'speed'"):
-        build_robot_from_spec(RobotSpec(robot=tiny, robot_options=path))
+        build_robot_from_spec(RobotSpec(robot=tiny, options_file=path))
     assert check([path], robot=tiny) == 1
     assert "robot.yaml:2" in _joined(capsys.readouterr().err)
     with pytest.raises(ConfigError, match=r"robot\.yaml:1.*speed.*greater than 0"):
@@ -178,7 +178,7 @@ def test_a_plug_in_robots_wrong_option_is_refused_naming_file_and_line(
 
 def test_a_plug_in_robots_right_options_reach_the_class(tmp_path: Path, tiny: str) -> None:
     path = _yaml(tmp_path, "speed: 2.5\n")
-    robot = build_robot_from_spec(RobotSpec(robot=tiny, robot_options=path, options={"history": 3}))
+    robot = build_robot_from_spec(RobotSpec(robot=tiny, options_file=path, options={"history": 3}))
     assert isinstance(robot, TinyRobot) and robot.speed == 2.5 and robot.commands.maxlen == 3
     assert check_file(path, robot=tiny) == "tiny robot options"
     assert robot_capabilities(tiny) == Capabilities(builds_offline=True)
