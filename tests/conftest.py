@@ -1,11 +1,15 @@
 from __future__ import annotations
 
 import os
+import sys
 import zlib
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
+from wigwag import jit
 from wigwag.ros.network import loopback_config
 
 # Every DDS participant a test creates, in this process or its children, stays on the
@@ -66,3 +70,123 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if item.path.relative_to(_TESTS).as_posix().startswith(_ONE_WORKER):
             item.add_marker(pytest.mark.xdist_group("one_worker"))
+        _add_tier_markers(item)
+
+
+# --- Test tiers -------------------------------------------------------------------------
+# pyproject declares the markers (with --strict-markers, so a misspelt one fails) and says
+# what each means; `make test-fast` deselects realdata, slow, jit, dds and subprocess, and
+# `make test` runs everything. Two markers are added here, and three are checked while the
+# tests run, so that a test cannot slip into the fast tier by forgetting its marker.
+
+#: Tests about the compiled kernels; they have nothing to check when WIGWAG_NO_JIT is set.
+_NO_JIT = pytest.mark.skip(reason="WIGWAG_NO_JIT is set: nothing is compiled")
+
+
+def _add_tier_markers(item: pytest.Item) -> None:
+    # A fixture that reads ../shared/data makes its test a realdata one, however indirectly
+    # it is requested (fixturenames holds the whole closure).
+    if "shared_data" in getattr(item, "fixturenames", ()) and item.get_closest_marker("realdata") is None:
+        item.add_marker(pytest.mark.realdata)
+    if item.get_closest_marker("jit") is not None and not jit.ENABLED:
+        item.add_marker(_NO_JIT)
+
+
+#: The real data's folder as given and as the file system names it (it may be a symbolic link).
+_SHARED_PREFIXES = tuple({str(SHARED_DATA) + os.sep, os.path.realpath(SHARED_DATA) + os.sep})
+#: Audit events whose first argument is a path that is read or listed.
+_PATH_EVENTS = frozenset(
+    {"open", "os.listdir", "os.scandir", "glob.glob", "shutil.copyfile", "shutil.copytree"}
+)
+
+
+class _TierWatch:
+    """What the running test did that needs a marker: filled by an audit hook (which cannot be
+    removed, so it does nothing between tests) and by a wrapper on cyclonedds."""
+
+    def __init__(self) -> None:
+        self.running = False
+        self.found: dict[str, str] = {}
+
+    def saw(self, marker: str, what: str) -> None:
+        if self.running:
+            self.found.setdefault(marker, what)
+
+
+_WATCH = _TierWatch()
+
+
+def _shared_path(value: object) -> str | None:
+    if isinstance(value, bytes):
+        value = os.fsdecode(value)
+    if not isinstance(value, str | os.PathLike):
+        return None
+    path = os.path.abspath(os.fspath(value))
+    return path if (path + os.sep).startswith(_SHARED_PREFIXES) else None
+
+
+def _audit(event: str, args: tuple[Any, ...]) -> None:
+    if not _WATCH.running:
+        return
+    if event in _PATH_EVENTS:
+        path = _shared_path(args[0]) if args else None
+        if path is not None:
+            _WATCH.saw("realdata", f"read {path}")
+    elif event == "subprocess.Popen":
+        command = args[1] if isinstance(args[1], list | tuple) else [args[1]]
+        _WATCH.saw("subprocess", f"started {' '.join(map(str, command))[:200]}")
+        for argument in command:
+            path = _shared_path(argument)
+            if path is not None:
+                _WATCH.saw("realdata", f"gave {path} to a child process")
+
+
+sys.addaudithook(_audit)
+
+
+def _recording(kind: type, original: Callable[..., None]) -> Callable[..., None]:
+    def recorded(self: object, *args: Any, **kwargs: Any) -> None:
+        _WATCH.saw("dds", f"made a cyclonedds {kind.__name__}")
+        original(self, *args, **kwargs)
+
+    return recorded
+
+
+def _watch_dds() -> None:
+    """Record every cyclonedds Domain or DomainParticipant made (once cyclonedds is imported,
+    which collection does for the tests that use it)."""
+    domain = sys.modules.get("cyclonedds.domain")
+    if domain is None or getattr(domain, "_wigwag_tier_watch", False):
+        return
+    for kind in (domain.Domain, domain.DomainParticipant):
+        kind.__init__ = _recording(kind, kind.__init__)
+    domain._wigwag_tier_watch = True
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item: pytest.Item) -> Iterator[object]:
+    _watch_dds()
+    _WATCH.found = {}
+    _WATCH.running = True
+    try:
+        return (yield)
+    finally:
+        _WATCH.running = False
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[pytest.TestReport]:
+    report: pytest.TestReport = yield
+    if call.when == "teardown":
+        return report
+    missing = {
+        marker: what for marker, what in _WATCH.found.items() if item.get_closest_marker(marker) is None
+    }
+    if missing and report.passed:
+        report.outcome = "failed"
+        report.longrepr = "\n".join(
+            f"the test {what} but is not marked {marker}: add @pytest.mark.{marker} "
+            "(or to the module's pytestmark); tests/conftest.py says why"
+            for marker, what in sorted(missing.items())
+        )
+    return report

@@ -157,7 +157,7 @@ def test_a_live_hands_run_never_loads_numba(tmp_path: Path) -> None:
     assert _loaded(code) == []
 
 
-@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.jit
 def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> None:
     code = (
         "import json, sys, time\n"

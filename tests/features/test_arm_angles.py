@@ -124,7 +124,7 @@ def test_a_missing_wrist_makes_only_its_elbow_angle_nan() -> None:
     assert not np.isnan(angles[[0, 2, 3]]).any()
 
 
-@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.jit
 def test_the_compiled_and_scalar_arm_angles_are_the_numpy_ones_to_rounding() -> None:
     rng = np.random.default_rng(11)
     points = rng.normal(0.0, 100.0, (5000, 7, 2))

@@ -289,7 +289,7 @@ def test_a_missing_file_raises_a_source_error(tmp_path: Path) -> None:
         read_landmarks_text(tmp_path / "absent.pbtxt")
 
 
-@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.jit
 def test_the_compiled_and_scalar_shape_features_are_the_numpy_ones_to_rounding() -> None:
     rng = np.random.default_rng(4)
     hands = rng.normal(0.5, 0.2, (5000, 21, 3))

@@ -69,7 +69,7 @@ def test_standing_seated_and_yoga_poses_give_nothing_in_marshalling(
     assert float(np.mean(predicted == NOTHING)) >= 0.95, Counter(predicted)
 
 
-@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.jit
 def test_compiled_and_scalar_arm_angles_equal_the_numpy_ones_on_every_row(
     dataset: KeypointDataset, angles: np.ndarray
 ) -> None:

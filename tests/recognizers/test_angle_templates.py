@@ -151,7 +151,7 @@ def test_a_gesture_ignoring_every_joint_is_a_config_error_with_its_line(tmp_path
         AngleTemplates.load(path)
 
 
-needs_jit = pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+needs_jit = pytest.mark.jit
 
 
 def _both(templates: AngleTemplates, angles: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:

@@ -13,7 +13,7 @@ from wigwag import jit
 from wigwag.robots import SimRobot
 from wigwag.robots.navigation import _ASTAR, Cell, astar
 
-pytestmark = pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+pytestmark = pytest.mark.jit
 
 
 def _reference(blocked: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:

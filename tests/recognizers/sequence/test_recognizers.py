@@ -220,7 +220,7 @@ def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) ->
     np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.skipif(not jit.ENABLED, reason="WIGWAG_NO_JIT is set: nothing is compiled")
+@pytest.mark.jit
 @pytest.mark.parametrize(
     "options",
     [
