@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest docs cli-reference models bench bench-quick soak fuzz evaluate clean
+.PHONY: demo test test-fast lint typecheck pytest docs cli-reference models bench bench-quick soak fuzz evaluate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,15 @@ cli-reference: $(STAMP)
 	$(PY) docs/hooks/cli_reference.py
 
 test: lint typecheck pytest docs bench-quick
+
+# The fast tier, pytest only (no lint, types, docs or benchmarks): every test but those marked
+# realdata, slow, jit, dds or subprocess (pyproject.toml says what each means), with the
+# compiled kernels off (WIGWAG_NO_JIT=1: their numpy references run, so nothing compiles even
+# on a fresh clone; `make test` runs the compiled ones). FAST_FIGURE
+# `make test` stays the whole gate and runs every test.
+test-fast: $(STAMP)
+	WIGWAG_NO_JIT=1 $(VENV)/bin/pytest -q -n 2 --dist loadgroup -p no:cacheprovider \
+		-m "not (realdata or slow or jit or dds or subprocess)" --basetemp="$$(mktemp -d /tmp/ww.XXXXXX)"
 
 # Every shipped model (src/wigwag/models: the hand models, the spotter, the arm classifier, the
 # negatives library) rebuilt from ../shared/data, each with its card, and docs/models.md from

@@ -158,6 +158,7 @@ def _json_automata(shared: Path) -> list[tuple[str, bytes]]:
     return found
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("which", [0, 1], ids=["shipped as JSON", "seed 001 JSON"])
 def test_a_damaged_json_automaton_is_refused_cleanly_and_alike_by_check_and_run(
     which: int, tmp_path: Path

@@ -316,6 +316,7 @@ def _fuzz(kind: Kind, cases: Iterator[Case], folder: Path) -> Counter[str]:
     return fuzz_file(cases, kind.use, folder=folder, name=kind.path.name)
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("name", KINDS)
 def test_byte_damaged_model_files_load_and_predict_or_are_refused_naming_the_file(
     name: str, kinds: dict[str, Kind], tmp_path: Path
@@ -329,6 +330,7 @@ def test_byte_damaged_model_files_load_and_predict_or_are_refused_naming_the_fil
     assert outcomes["refused"] > FUZZ_CASES // 2, outcomes
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("name", KINDS)
 def test_structurally_damaged_model_files_load_and_predict_or_are_refused_naming_the_file(
     name: str, kinds: dict[str, Kind], tmp_path: Path
@@ -341,6 +343,7 @@ def test_structurally_damaged_model_files_load_and_predict_or_are_refused_naming
     assert outcomes["refused"] > FUZZ_CASES // 2, outcomes
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("name", KINDS)
 def test_a_fifo_a_device_or_an_oversized_file_as_a_model_is_refused_unread(
     name: str, kinds: dict[str, Kind], tmp_path: Path
@@ -368,6 +371,7 @@ def _damaged(
     return path
 
 
+@pytest.mark.realdata
 def test_a_truncated_model_file_is_a_config_error_naming_the_file(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -379,6 +383,7 @@ def test_a_truncated_model_file_is_a_config_error_naming_the_file(
         load_sequence_model(path)
 
 
+@pytest.mark.realdata
 def test_a_bit_flip_inside_a_compressed_array_is_a_config_error_naming_the_file(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -390,6 +395,7 @@ def test_a_bit_flip_inside_a_compressed_array_is_a_config_error_naming_the_file(
         load_sequence_model(path)
 
 
+@pytest.mark.realdata
 def test_missing_metadata_fields_are_a_config_error_not_a_key_error(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -399,6 +405,7 @@ def test_missing_metadata_fields_are_a_config_error_not_a_key_error(
             kinds[name].use(path)
 
 
+@pytest.mark.realdata
 def test_weights_that_do_not_chain_are_refused_at_load_not_at_the_first_prediction(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -411,6 +418,7 @@ def test_weights_that_do_not_chain_are_refused_at_load_not_at_the_first_predicti
             load(path)
 
 
+@pytest.mark.realdata
 def test_a_class_list_that_does_not_match_the_outputs_is_refused_at_load(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -423,6 +431,7 @@ def test_a_class_list_that_does_not_match_the_outputs_is_refused_at_load(
             kinds[name].use(path)
 
 
+@pytest.mark.realdata
 def test_scaler_and_template_sizes_must_match_the_features(kinds: dict[str, Kind], tmp_path: Path) -> None:
     widened = {
         "static_knn": "mean",
@@ -441,6 +450,7 @@ def test_scaler_and_template_sizes_must_match_the_features(kinds: dict[str, Kind
             kinds[name].use(path)
 
 
+@pytest.mark.realdata
 def test_hmm_matrices_must_be_square_and_stochastic(kinds: dict[str, Kind], tmp_path: Path) -> None:
     edits: dict[str, Callable[[dict[str, np.ndarray], dict[str, Any]], None]] = {  # by what breaks
         "square": lambda arrays, meta: arrays.update({"c0.transmat": arrays["c0.transmat"][:, :-1]}),
@@ -461,6 +471,7 @@ def test_hmm_matrices_must_be_square_and_stochastic(kinds: dict[str, Kind], tmp_
         load_sequence_model(full)
 
 
+@pytest.mark.realdata
 def test_dtw_templates_must_be_consistent(kinds: dict[str, Kind], tmp_path: Path) -> None:
     edits: list[Callable[[dict[str, np.ndarray], dict[str, Any]], None]] = [
         lambda arrays, meta: arrays.update({"lengths": arrays["lengths"] + 1}),  # they no longer sum to X
@@ -476,6 +487,7 @@ def test_dtw_templates_must_be_consistent(kinds: dict[str, Kind], tmp_path: Path
             kinds["dtw"].use(path)
 
 
+@pytest.mark.realdata
 def test_nan_weights_and_absurd_option_values_are_refused(kinds: dict[str, Kind], tmp_path: Path) -> None:
     def nan_weight(arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         arrays["coef_1_0"] = np.full_like(arrays["coef_1_0"], np.nan)
@@ -504,6 +516,7 @@ class _RunsCode:
         return (Path.touch, (self.marker,))
 
 
+@pytest.mark.realdata
 def test_a_model_file_holding_pickled_objects_is_refused_and_runs_no_code(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -548,6 +561,7 @@ def _pack_meta(meta: dict[str, Any]) -> bytes:
     return out.getvalue()
 
 
+@pytest.mark.realdata
 def test_a_float32_copy_of_a_model_still_loads_and_predicts_the_same(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -563,6 +577,7 @@ def test_a_float32_copy_of_a_model_still_loads_and_predicts_the_same(
     np.testing.assert_allclose(copy.predict_proba(points), original.predict_proba(points), atol=1e-4)
 
 
+@pytest.mark.realdata
 def test_a_labeller_with_only_still_classes_is_refused_naming_its_file(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:
@@ -575,6 +590,7 @@ def test_a_labeller_with_only_still_classes_is_refused_naming_its_file(
         DynamicHandRecognizer.from_specs(kinds["static_mlp"].path, kinds["history_mlp"].path, labeller)
 
 
+@pytest.mark.realdata
 def test_a_detector_trained_on_other_fingertips_is_refused_naming_its_file(kinds: dict[str, Kind]) -> None:
     with pytest.raises(ConfigError, match=r"history_mlp\.npz.*2 features per frame, but 2 fingertips give 4"):
         DynamicHandRecognizer.from_specs(
@@ -582,12 +598,14 @@ def test_a_detector_trained_on_other_fingertips_is_refused_naming_its_file(kinds
         )
 
 
+@pytest.mark.realdata
 def test_a_loaded_sequence_model_knows_its_file_for_later_error_messages(kinds: dict[str, Kind]) -> None:
     model: SequenceClassifier = load_sequence_model(kinds["dtw"].path)
     assert model.source_ == str(kinds["dtw"].path)
     assert issubclass(ConfigError, WigwagError)  # what the CLI catches
 
 
+@pytest.mark.realdata
 def test_a_spotter_refuses_a_labeller_that_names_no_dynamic_gesture(
     kinds: dict[str, Kind], tmp_path: Path
 ) -> None:

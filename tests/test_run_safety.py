@@ -74,6 +74,7 @@ def test_an_opencv_without_highgui_has_no_window_either(monkeypatch: pytest.Monk
     assert problem is not None and "OpenCV" in problem
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_run_show_without_a_display_exits_2_naming_save_before_any_frame(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
@@ -126,6 +127,7 @@ def test_a_display_name_of_a_form_the_probe_does_not_know_is_left_to_qt() -> Non
     assert viz.x_display_problem("wayland-0") is None
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11 displays: Linux")
 def test_run_show_on_a_display_with_no_x_server_exits_2_instead_of_aborting(tmp_path: Path) -> None:
@@ -157,6 +159,7 @@ def xvfb() -> Iterator[str]:
         server.wait(timeout=30)
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_run_show_on_a_display_with_an_x_server_shows_the_run_to_its_end(xvfb: str, tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
@@ -167,6 +170,7 @@ def test_run_show_on_a_display_with_an_x_server_shows_the_run_to_its_end(xvfb: s
     assert _lines(log)[-1]["reason"] == "exit"
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_record_show_without_a_display_exits_2_before_any_frame(tmp_path: Path) -> None:
     out = tmp_path / "samples.csv"
@@ -251,6 +255,7 @@ def test_the_log_ends_with_the_stop_line_when_the_source_fails_mid_run(tmp_path:
     assert len(lines) == 12 + 1 and lines[-1]["reason"] == "exit"
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_a_run_killed_mid_way_leaves_the_stop_line_last_in_its_log(tmp_path: Path) -> None:
     log = tmp_path / "run.jsonl"
@@ -330,6 +335,7 @@ def _openpose_folder(tmp_path: Path) -> Path:
 # ---------------------------------------------- 3: the seed's macro on the shipped warehouse
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not SEED_CONTROLLER.exists(), reason=f"seed 001 files not found at {SEED_CONTROLLER}")
 def test_the_seeds_own_macro_runs_on_the_default_world(capsys: pytest.CaptureFixture[str]) -> None:
     macro, automaton = SEED_CONTROLLER / "macro_test.txt", SEED_CONTROLLER / "automata_descriptor.json"

@@ -123,6 +123,7 @@ def _read_all(path: Path) -> None:
             assert max(width, height) <= MAX_IMAGE_SIDE, f"frame {frame.index} is {width} x {height}"
 
 
+@pytest.mark.realdata
 def test_the_frame_scan_finds_every_frame_of_a_clip_and_one_beyond_its_screen(tmp_path: Path) -> None:
     path = tmp_path / "clip.gif"
     path.write_bytes(_clip())
@@ -131,6 +132,7 @@ def test_the_frame_scan_finds_every_frame_of_a_clip_and_one_beyond_its_screen(tm
     assert list(gif_frame_rectangles(path)) == [(64, 36), (300, 20)]
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("kind", ["bytes", "size fields"])
 def test_a_damaged_gif_is_read_within_the_limits_or_refused_naming_it(kind: str, tmp_path: Path) -> None:
     data = _clip()

@@ -195,6 +195,7 @@ def _cases(kind: str, frame: dict[str, Any]) -> Iterator[Case]:
     return openpose_mutations(frame, seed=7)
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("kind", ["bytes", "structure"])
 def test_damaged_frames_are_read_with_bad_parts_missing_or_refused_naming_the_file(
     kind: str, frame: dict[str, Any], tmp_path: Path
@@ -221,6 +222,7 @@ def _detected(data: bytes, path: Path) -> bool:
     return any((p[:, 2] > 0).any() for p in [*found.poses, *(hand for _, hand in found.hands)])
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("kind", ["bytes", "structure"])
 def test_a_pipeline_over_damaged_frames_ends_cleanly_and_never_moves_on_missing_input(
     kind: str, frame: dict[str, Any], tmp_path: Path
@@ -257,6 +259,7 @@ def _coordinates(values: list[float], value: Any) -> list[Any]:
     return [value if i % 3 < 2 else c for i, c in enumerate(values)]
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf"), "__1e999__", 10**400])
 def test_non_finite_coordinates_in_the_first_frame_become_missing_joints(
     value: Any, frame: dict[str, Any], tmp_path: Path
@@ -271,6 +274,7 @@ def test_non_finite_coordinates_in_the_first_frame_become_missing_joints(
     assert np.isfinite(first.points[1, :2]).all()
 
 
+@pytest.mark.realdata
 def test_a_people_entry_that_is_not_an_object_is_skipped_with_a_warning_naming_the_file(
     frame: dict[str, Any], tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
@@ -286,6 +290,7 @@ def test_a_people_entry_that_is_not_an_object_is_skipped_with_a_warning_naming_t
     assert "person 2 is a JSON str" in caplog.text
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize(
     ("value", "why"),
     [
@@ -339,6 +344,7 @@ def test_a_fifo_a_device_or_an_oversized_frame_file_is_refused_unread(tmp_path: 
     assert outcomes["refused"] == 3
 
 
+@pytest.mark.realdata
 def test_confident_keypoints_at_nan_never_move_the_robot(frame: dict[str, Any], tmp_path: Path) -> None:
     assert _moves(_commands(_folder(tmp_path / "good", *[_encode(frame)] * FRAMES), gestures="marshalling"))
     for value in (float("nan"), float("inf"), "__1e999__"):
@@ -348,6 +354,7 @@ def test_confident_keypoints_at_nan_never_move_the_robot(frame: dict[str, Any], 
         assert not _moves(_commands(folder, gestures="marshalling")), value
 
 
+@pytest.mark.realdata
 def test_a_hand_at_nan_is_no_hand_gesture(frame: dict[str, Any], tmp_path: Path) -> None:
     person = frame["people"][0]
     good = _folder(tmp_path / "good", *[_encode(frame)] * FRAMES)
@@ -362,6 +369,7 @@ def test_a_hand_at_nan_is_no_hand_gesture(frame: dict[str, Any], tmp_path: Path)
     assert not _moves(_commands(folder, hands="seed002"))
 
 
+@pytest.mark.realdata
 def test_a_folder_of_damaged_frames_warns_a_bounded_number_of_times(
     frame: dict[str, Any], tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
