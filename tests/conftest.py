@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import copy
 import os
 import sys
 import zlib
@@ -83,10 +84,15 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 _NO_JIT = pytest.mark.skip(reason="WIGWAG_NO_JIT is set: nothing is compiled")
 
 
+#: The fixtures that read ../shared/data (defined below).
+_REAL_DATA_FIXTURES = ("shared_data", "kazuhito_blocked")
+
+
 def _add_tier_markers(item: pytest.Item) -> None:
     # A fixture that reads ../shared/data makes its test a realdata one, however indirectly
     # it is requested (fixturenames holds the whole closure).
-    if "shared_data" in getattr(item, "fixturenames", ()) and item.get_closest_marker("realdata") is None:
+    fixtures = getattr(item, "fixturenames", ())
+    if any(name in fixtures for name in _REAL_DATA_FIXTURES) and item.get_closest_marker("realdata") is None:
         item.add_marker(pytest.mark.realdata)
     if item.get_closest_marker("jit") is not None and not jit.ENABLED:
         item.add_marker(_NO_JIT)
@@ -94,6 +100,12 @@ def _add_tier_markers(item: pytest.Item) -> None:
 
 #: The real data's folder as given and as the file system names it (it may be a symbolic link).
 _SHARED_PREFIXES = tuple({str(SHARED_DATA) + os.sep, os.path.realpath(SHARED_DATA) + os.sep})
+#: Commands libraries run once per process to learn about the machine (loky counts cores
+#: with lscpu, ctypes.util finds libraries with ldconfig): whichever test comes first would
+#: get the blame, and none of them is what the subprocess marker is about.
+_MACHINE_PROBES = frozenset(
+    {"lscpu", "ldconfig", "ldconfig.real", "gcc", "cc", "ld", "objdump", "uname", "nproc"}
+)
 #: Audit events whose first argument is a path that is read or listed.
 _PATH_EVENTS = frozenset(
     {"open", "os.listdir", "os.scandir", "glob.glob", "shutil.copyfile", "shutil.copytree"}
@@ -134,6 +146,8 @@ def _audit(event: str, args: tuple[Any, ...]) -> None:
             _WATCH.saw("realdata", f"read {path}")
     elif event == "subprocess.Popen":
         command = args[1] if isinstance(args[1], list | tuple) else [args[1]]
+        if os.path.basename(os.fsdecode(command[0])) in _MACHINE_PROBES:
+            return
         _WATCH.saw("subprocess", f"started {' '.join(map(str, command))[:200]}")
         for argument in command:
             path = _shared_path(argument)
@@ -190,3 +204,27 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
             for marker, what in sorted(missing.items())
         )
     return report
+
+
+# --- Models trained once per session ----------------------------------------------------
+# Several test files train the same model on the same rows; each pytest worker trains it
+# once here. Tests get a deep copy per module, so one that changes its model changes no other.
+
+
+@pytest.fixture(scope="session")
+def _kazuhito_blocked_once() -> Any:
+    from wigwag.learn.datasets import read_takahashi_csv
+    from wigwag.learn.training import train_model
+
+    path = SHARED_DATA / "hand_landmarks" / "kazuhito" / "keypoint.csv"
+    if not path.is_file():
+        pytest.skip(f"real data not found at {path}")
+    return train_model(read_takahashi_csv(path), split="blocked")
+
+
+@pytest.fixture(scope="module")
+def kazuhito_blocked(_kazuhito_blocked_once: Any) -> Any:
+    """``train_model(read_takahashi_csv(kazuhito/keypoint.csv), split="blocked")``: the hand
+    model of Kazuhito00's keypoints, its ``test_rows`` those of that file; trained once per
+    worker, a copy per test module."""
+    return copy.deepcopy(_kazuhito_blocked_once)

@@ -101,6 +101,7 @@ def _help(path: list[str], columns: int, monkeypatch: pytest.MonkeyPatch) -> str
     return result.stdout
 
 
+@pytest.mark.slow
 def test_at_80_columns_no_help_cuts_an_option_name_or_a_word_short(monkeypatch: pytest.MonkeyPatch) -> None:
     paths = _command_paths()
     assert len(paths) > 20  # every command and subcommand, not the program alone
@@ -112,6 +113,7 @@ def test_at_80_columns_no_help_cuts_an_option_name_or_a_word_short(monkeypatch: 
     assert cut == {}
 
 
+@pytest.mark.slow
 def test_no_command_help_shows_rst_markup(monkeypatch: pytest.MonkeyPatch) -> None:
     for path in _command_paths():
         shown = _help(path, 80, monkeypatch)
@@ -168,6 +170,7 @@ def test_show_with_a_kind_it_does_not_know_lists_every_kind_it_ships_robot_optio
     assert shipped.exit_code == 0 and "waypoints" in shipped.stdout
 
 
+@pytest.mark.slow
 def test_every_bracketed_note_in_an_options_help_is_shown(monkeypatch: pytest.MonkeyPatch) -> None:
     # rich reads "[default: 15]" and "[rad]" as markup and drops them unless escaped: every
     # spec flag's default and explore's unit went missing from the help.

@@ -74,6 +74,7 @@ def terminal(monkeypatch: pytest.MonkeyPatch) -> io.StringIO:
     return buffer
 
 
+@pytest.mark.slow
 def test_run_on_a_terminal_shows_frames_done_of_the_total_on_stderr(
     frames: Path, terminal: io.StringIO, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -84,6 +85,7 @@ def test_run_on_a_terminal_shows_frames_done_of_the_total_on_stderr(
     assert "━" not in capsys.readouterr().out  # no bar among the summary on stdout
 
 
+@pytest.mark.slow
 def test_run_with_json_prints_no_progress_even_on_a_terminal(
     frames: Path, terminal: io.StringIO, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -136,6 +138,7 @@ class _Discard:
         pass
 
 
+@pytest.mark.slow
 def test_the_overlay_shows_a_refusal_for_two_seconds_not_one_frame(
     automaton: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -34,6 +34,7 @@ def _wigwag(*args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]
     return subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.subprocess
 def test_a_hands_run_on_a_video_prints_no_line_of_mediapipes_own(shared_data: Path) -> None:
     video = shared_data / "media" / "videos" / "thumbs_up.mp4"
     args = ("run", "--source", str(video), "--hands", "seed002", "--max-frames", "20", "--robot", "log")
@@ -46,6 +47,7 @@ def test_a_hands_run_on_a_video_prints_no_line_of_mediapipes_own(shared_data: Pa
         assert all(line in verbose.stderr for line in MEDIAPIPE_LINES), verbose.stderr
 
 
+@pytest.mark.subprocess
 def test_a_camera_that_is_not_there_gets_wigwags_error_alone() -> None:
     quiet = _wigwag("run", "--source", "7", env=_env())
     assert quiet.returncode == 2
@@ -57,6 +59,7 @@ def test_a_camera_that_is_not_there_gets_wigwags_error_alone() -> None:
     assert "[ WARN" in verbose.stderr or "[ERROR" in verbose.stderr  # OpenCV's own, when asked for
 
 
+@pytest.mark.subprocess
 @pytest.mark.skipif(os.name != "posix", reason="the filter is for POSIX descriptors")
 def test_what_a_library_writes_before_it_aborts_the_process_still_gets_through() -> None:
     program = textwrap.dedent(

@@ -202,6 +202,7 @@ def test_every_list_renders_as_a_list_on_the_site(path: Path) -> None:
     assert not problems, f"{path.relative_to(ROOT)}: " + "; ".join(problems)
 
 
+@pytest.mark.slow
 def test_every_list_in_a_docstring_renders_as_a_list_on_the_api_pages() -> None:
     # mkdocstrings renders docstrings with the same Markdown as the pages.
     problems = []
@@ -276,6 +277,7 @@ def _cli_reference() -> ModuleType:
     return module
 
 
+@pytest.mark.slow
 def test_the_committed_command_reference_is_what_the_program_prints() -> None:
     hook = _cli_reference()
     page = (DOCS / "cli.md").read_text(encoding="utf-8")
@@ -295,6 +297,7 @@ def test_the_command_reference_has_a_section_for_every_command() -> None:
         assert f"## `{' '.join(['wigwag', name]).strip()}`" in committed, name
 
 
+@pytest.mark.slow
 def test_the_docs_build_warns_when_the_command_reference_is_stale(caplog: pytest.LogCaptureFixture) -> None:
     hook = _cli_reference()
     page = (DOCS / "cli.md").read_text(encoding="utf-8")

@@ -139,6 +139,7 @@ def _fuzz_check_and_run(cases: Iterable[Case], kind: str, *, folder: Path, name:
     return outcomes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("kind", "path"), SHIPPED, ids=[f"{k}/{p.name}" for k, p in SHIPPED])
 def test_a_damaged_shipped_config_is_refused_cleanly_and_alike_by_check_and_run(
     kind: str, path: Path, tmp_path: Path
@@ -195,6 +196,7 @@ def test_a_damaged_options_file_is_refused_cleanly(
         check_case(lambda: check_file(path), path=path, case=case)
 
 
+@pytest.mark.slow
 def test_a_damaged_macro_file_is_refused_cleanly_when_run_and_when_an_automaton_names_it(
     tmp_path: Path,
 ) -> None:

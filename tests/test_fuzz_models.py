@@ -536,6 +536,7 @@ def test_a_model_file_holding_pickled_objects_is_refused_and_runs_no_code(
         assert not marker.exists()
 
 
+@pytest.mark.slow
 def test_a_zip_bomb_member_is_refused_before_it_is_inflated(tmp_path: Path) -> None:
     path = tmp_path / "bomb.npz"
     size = MAX_MEMBER_BYTES + 2**20

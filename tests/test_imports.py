@@ -42,6 +42,7 @@ STARTUP_HEAVY = (
 ALLOWED_CYCLE_EDGES: frozenset[tuple[str, str]] = frozenset()
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("module", ["wigwag.robots", "wigwag.control"])
 def test_importing_a_light_package_loads_no_heavy_library(module: str) -> None:
     code = f"import json, sys; import {module}; print(json.dumps(sorted(sys.modules)))"
@@ -50,6 +51,7 @@ def test_importing_a_light_package_loads_no_heavy_library(module: str) -> None:
     assert sorted(loaded.intersection(HEAVY)) == []
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "module", ["wigwag.recognizers", "wigwag.robots", "wigwag.control", "wigwag.features", "wigwag.app"]
 )
@@ -61,6 +63,7 @@ def test_importing_a_package_does_not_load_the_jit_compiler(module: str) -> None
     assert sorted(loaded.intersection({"numba", "llvmlite"})) == []
 
 
+@pytest.mark.subprocess
 def test_simulating_a_robot_in_a_world_loads_no_plotting_library() -> None:
     code = (
         "import sys; from wigwag.robots import SimRobot; from wigwag.types import NavigateTo\n"
@@ -72,6 +75,7 @@ def test_simulating_a_robot_in_a_world_loads_no_plotting_library() -> None:
     assert done.stdout.split() == ["False"]
 
 
+@pytest.mark.subprocess
 def test_the_simulator_loads_on_first_use_of_sim_robot() -> None:
     code = (
         "import sys; import wigwag.robots as robots\n"
@@ -110,6 +114,7 @@ _CLI = (
 )
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "code",
     ["import wigwag.cli", _CLI.format(args=["--help"]), _CLI.format(args=["run", "--help"])],
@@ -132,6 +137,7 @@ def small_video(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+@pytest.mark.subprocess
 def test_a_run_on_a_video_to_the_log_robot_loads_no_heavy_library(small_video: Path) -> None:
     # Everything a pose run builds and runs, except MediaPipe itself (the passthrough
     # estimator stands in for it): source, pipeline, recognizer, filter, teleop, log robot.
@@ -151,6 +157,7 @@ RUN_UNUSED = (
 )
 
 
+@pytest.mark.subprocess
 def test_a_teleop_run_imports_neither_the_automaton_nor_the_world_nor_training(small_video: Path) -> None:
     args = ["run", "--source", str(small_video), "--estimator", "passthrough", "--robot", "log", "--json"]
     probe = f"{_CLI.format(args=args)}\nimport json, sys; print(json.dumps(sorted(sys.modules)))"
@@ -161,6 +168,7 @@ def test_a_teleop_run_imports_neither_the_automaton_nor_the_world_nor_training(s
     assert "rich.progress" not in loaded  # stderr is not a terminal: no bar is drawn
 
 
+@pytest.mark.subprocess
 def test_reading_a_dataset_loads_neither_scikit_learn_nor_matplotlib() -> None:
     # wigwag record and the dataset readers go through wigwag.learn; the splits and the
     # reports import their libraries when called.
@@ -176,6 +184,7 @@ def test_every_name_a_lazy_package_exports_resolves(package: str) -> None:
     assert set(module.__all__) <= set(dir(module))
 
 
+@pytest.mark.subprocess
 def test_the_probe_sees_a_heavy_library_when_one_is_imported() -> None:
     assert _heavy_loaded("import scipy.ndimage") == ["scipy"]
 
@@ -263,6 +272,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
+@pytest.mark.slow
 def test_wigwag_packages_import_each_other_without_cycles() -> None:
     graph: dict[str, set[str]] = {}
     for (source, imported), files in _package_edges().items():
@@ -272,6 +282,7 @@ def test_wigwag_packages_import_each_other_without_cycles() -> None:
     assert cycle is None, "packages import each other in a cycle: " + " -> ".join(cycle or [])
 
 
+@pytest.mark.slow
 def test_the_cycle_finder_sees_a_cycle_and_the_edge_parser_sees_known_imports() -> None:
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": {"c"}}) is None

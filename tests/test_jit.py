@@ -65,6 +65,7 @@ def _run(code: str, **env: str) -> dict[str, object]:
     return result
 
 
+@pytest.mark.subprocess
 def test_no_jit_runs_the_reference_path_without_importing_numba() -> None:
     code = (
         "import json, sys, numpy as np; from wigwag import jit; from wigwag.app import load_gestures\n"
@@ -74,6 +75,7 @@ def test_no_jit_runs_the_reference_path_without_importing_numba() -> None:
     assert _run(code, WIGWAG_NO_JIT="1") == {"enabled": False, "numba": False}
 
 
+@pytest.mark.subprocess
 def test_numba_caches_under_the_wigwag_default_and_a_user_setting_wins(tmp_path: Path) -> None:
     code = (
         "import json, os; from wigwag import jit; jit._import_numba()\n"
@@ -124,6 +126,7 @@ def _loaded(code: str) -> list[str]:
     return loaded
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("gestures", ["marshalling", "cycling"])
 def test_a_live_pose_run_with_templates_never_loads_numba(gestures: str) -> None:
     code = (
@@ -137,6 +140,7 @@ def test_a_live_pose_run_with_templates_never_loads_numba(gestures: str) -> None
     assert _loaded(code) == []
 
 
+@pytest.mark.subprocess
 def test_a_live_hands_run_never_loads_numba(tmp_path: Path) -> None:
     from wigwag.recognizers.static_hand import StaticHandClassifier
 
@@ -157,6 +161,7 @@ def test_a_live_hands_run_never_loads_numba(tmp_path: Path) -> None:
     assert _loaded(code) == []
 
 
+@pytest.mark.subprocess
 @pytest.mark.jit
 def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> None:
     code = (

@@ -20,6 +20,7 @@ from wigwag.sources.synthetic import ABSENT, ScriptStep, SyntheticOperator
 from wigwag.types import Frame, Stop, Velocity
 
 
+@pytest.mark.slow
 def test_demo_recognises_the_scripted_signals_and_drives_the_simulator(tmp_path: Path) -> None:
     assert demo(out=tmp_path, robot="sim") == 0
     for name in ("demo.mp4", "events.png", "trajectory.png", "commands.jsonl", "summary.json"):
@@ -35,6 +36,7 @@ def test_demo_recognises_the_scripted_signals_and_drives_the_simulator(tmp_path:
     assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == summary["frames"]
 
 
+@pytest.mark.slow
 def test_per_frame_recognition_matches_the_synthetic_script() -> None:
     operator = SyntheticOperator()
     pipeline = build_pipeline(SyntheticOperator(), gestures="marshalling", robot="log")

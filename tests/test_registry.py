@@ -93,6 +93,7 @@ def test_an_entry_can_go_ahead_of_a_catch_all() -> None:
 # --- robots ---------------------------------------------------------------------------------
 
 
+@pytest.mark.subprocess
 def test_listing_robots_imports_neither_ros2_nor_cyclonedds() -> None:
     code = (
         "import sys, wigwag.robots as r; names = r.robot_names(); "
@@ -280,6 +281,7 @@ CASES: dict[str, Callable[[], tuple[Any, tuple[Any, ...]]]] = {
 }
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("case", list(CASES))
 def test_every_recognizer_has_classes_predict_and_decision_that_agree(case: str) -> None:
     recognizer, args = CASES[case]()

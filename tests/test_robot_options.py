@@ -92,6 +92,7 @@ def dds_loopback(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
 
 
+@pytest.mark.dds
 def test_a_macro_on_ros2_with_the_warehouse_waypoints_sends_the_goal_at_b(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], dds_loopback: None
 ) -> None:

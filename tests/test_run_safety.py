@@ -74,6 +74,7 @@ def test_an_opencv_without_highgui_has_no_window_either(monkeypatch: pytest.Monk
     assert problem is not None and "OpenCV" in problem
 
 
+@pytest.mark.subprocess
 @pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_run_show_without_a_display_exits_2_naming_save_before_any_frame(tmp_path: Path) -> None:
@@ -127,6 +128,7 @@ def test_a_display_name_of_a_form_the_probe_does_not_know_is_left_to_qt() -> Non
     assert viz.x_display_problem("wayland-0") is None
 
 
+@pytest.mark.subprocess
 @pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11 displays: Linux")
@@ -159,6 +161,7 @@ def xvfb() -> Iterator[str]:
         server.wait(timeout=30)
 
 
+@pytest.mark.subprocess
 @pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_run_show_on_a_display_with_an_x_server_shows_the_run_to_its_end(xvfb: str, tmp_path: Path) -> None:
@@ -170,6 +173,7 @@ def test_run_show_on_a_display_with_an_x_server_shows_the_run_to_its_end(xvfb: s
     assert _lines(log)[-1]["reason"] == "exit"
 
 
+@pytest.mark.subprocess
 @pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_record_show_without_a_display_exits_2_before_any_frame(tmp_path: Path) -> None:
@@ -255,6 +259,7 @@ def test_the_log_ends_with_the_stop_line_when_the_source_fails_mid_run(tmp_path:
     assert len(lines) == 12 + 1 and lines[-1]["reason"] == "exit"
 
 
+@pytest.mark.subprocess
 @pytest.mark.realdata
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
 def test_a_run_killed_mid_way_leaves_the_stop_line_last_in_its_log(tmp_path: Path) -> None:
@@ -293,6 +298,7 @@ def test_the_controller_node_refuses_an_automaton_its_robot_cannot_carry_out() -
         actuation_from_spec(spec, SimRobot())
 
 
+@pytest.mark.slow
 def test_an_automaton_in_the_warehouse_world_builds() -> None:
     pipeline = build_pipeline(_operator(), automaton="warehouse", world="warehouse")
     assert isinstance(pipeline.robot, SimRobot) and pipeline.robot.world is not None

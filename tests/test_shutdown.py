@@ -89,6 +89,8 @@ def _receive_until(cmd_vel: Any, done: Any, timeout: float) -> list[Twist]:
 # --- Signals ------------------------------------------------------------------------------
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_while_driving_stops_the_robot_flushes_the_log_and_closes_the_bag(
     tmp_path: Path, signum: signal.Signals
@@ -202,6 +204,8 @@ def _gone(pid: int, timeout: float) -> bool:
         time.sleep(0.05)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_second(tmp_path: Path) -> None:
     options, namespace = _robot_options(tmp_path)
     with DdsTransport(namespace=namespace) as robot_side:
@@ -231,6 +235,8 @@ def _stopped_then_moving(twists: list[Twist]) -> bool:
     return stop is not None and any(map(_moving, twists[stop + 1 :]))
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_a_guard_killed_beside_its_run_is_started_again_and_stops_the_robot_first(tmp_path: Path) -> None:
     options, namespace = _robot_options(tmp_path)
     with DdsTransport(namespace=namespace) as robot_side:
@@ -252,6 +258,8 @@ def test_a_guard_killed_beside_its_run_is_started_again_and_stops_the_robot_firs
     assert "the guard exited with code -9; started it again (1 of 5)" in (tmp_path / "run.stderr").read_text()
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_the_guard_ends_with_its_run_and_no_guard_runs_without_one(tmp_path: Path) -> None:
     options, namespace = _robot_options(tmp_path)
     folder = synthetic_folder(tmp_path, (ScriptStep("rest", 1.0), ScriptStep("forward", 1.5)))
@@ -347,6 +355,7 @@ def _run_listening(pipeline: Any, cmd_vel: Any, frames: int) -> tuple[Any, list[
     return summary, arrivals
 
 
+@pytest.mark.dds
 def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_deadman_time(
     tmp_path: Path,
 ) -> None:
@@ -381,6 +390,7 @@ def test_a_camera_that_blocks_in_read_gets_the_ros2_robot_a_stop_within_the_dead
     assert 0.5 <= stall_lines[0]["stalled_s"] < 0.9
 
 
+@pytest.mark.dds
 def test_a_stall_stops_the_ros2_robot_the_deadman_time_after_the_last_frame_came_not_later(
     tmp_path: Path,
 ) -> None:
@@ -403,6 +413,7 @@ def test_a_stall_stops_the_ros2_robot_the_deadman_time_after_the_last_frame_came
     assert 0.5 <= during[0] - source.last_frame_before < 0.6
 
 
+@pytest.mark.slow
 def test_a_stalled_camera_does_not_make_the_simulator_jump_ahead_on_its_last_velocity() -> None:
     source = _StallingSource(at=4.0, stall=1.5)
     robot = SimRobot()
@@ -493,6 +504,7 @@ def test_a_paced_source_hands_out_frames_at_their_media_times() -> None:
 # --- Memory over long runs ----------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_long_run_allocates_no_memory_per_frame(tmp_path: Path) -> None:
     marshaller = LoopedSource(SyntheticOperator, frames=1500, fps=15.0)
     pipeline = build_pipeline(

@@ -85,6 +85,7 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
     return [flag.name, "some/thing.yaml"], "some/thing.yaml"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", list(COMMANDS))
 def test_every_spec_field_a_command_takes_is_one_of_its_flags_and_reaches_the_spec(
     command: str, unspecified_bag: Path
@@ -235,6 +236,7 @@ def test_check_refuses_a_pipeline_spec_naming_a_gesture_set_that_does_not_exist(
     assert "pipeline.yaml" in message and "did you mean 'marshalling'" in message
 
 
+@pytest.mark.slow
 def test_a_recorded_session_keeps_its_spec_and_replay_uses_it(tmp_path: Path) -> None:
     bag = tmp_path / "session"
     spec = PipelineSpec.of(robot="sim", gestures="marshalling", n=8, record=bag)

@@ -77,6 +77,7 @@ def _names(gestures: Any) -> list[tuple[str, float]]:
     return [(g.name, round(g.score, 9)) for g in gestures]
 
 
+@pytest.mark.slow
 def test_perception_on_synthetic_frames_sees_what_the_pipeline_run_saw(tmp_path: Path) -> None:
     taps = _Taps()
     build_pipeline(SyntheticOperator(), taps=[taps], robot="log", log=tmp_path / "run.jsonl").run()
@@ -96,6 +97,7 @@ def test_perception_on_synthetic_frames_sees_what_the_pipeline_run_saw(tmp_path:
     assert any(s.event is not None and s.event.is_onset for s in seen)
 
 
+@pytest.mark.slow
 def test_perception_recognizes_skeletons_estimated_elsewhere_as_from_frames() -> None:
     source = SyntheticOperator()
     frames = list(source)
@@ -108,6 +110,7 @@ def test_perception_recognizes_skeletons_estimated_elsewhere_as_from_frames() ->
         assert (_names(a.gestures), a.event) == (_names(b.gestures), b.event)
 
 
+@pytest.mark.slow
 def test_perception_without_recognizer_gives_the_operator_and_no_gestures() -> None:
     source = SyntheticOperator()
     spec = PipelineSpec()
@@ -216,6 +219,7 @@ def loopback_dds() -> Iterator[None]:
         yield
 
 
+@pytest.mark.dds
 def test_the_ros2_robot_moves_in_real_time_and_can_wait_for_its_base(loopback_dds: None) -> None:
     from wigwag.robots.ros2 import Ros2Robot
 

@@ -115,6 +115,7 @@ def _openpose_folder(folder: Path) -> Path:
     return folder
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(("kind", "special"), CASES)
 def test_a_special_or_oversized_file_is_refused_with_exit_2_naming_it(
     kind: str, special: str, tmp_path: Path

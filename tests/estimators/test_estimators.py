@@ -58,6 +58,7 @@ def test_pose_models_missing_from_the_wheel_are_refused_not_downloaded() -> None
         MediaPipePose(model_complexity=2)
 
 
+@pytest.mark.subprocess
 def test_importing_wigwag_estimators_does_not_import_mediapipe() -> None:
     code = "import sys, wigwag.estimators, wigwag.sources; print('mediapipe' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
@@ -85,6 +86,7 @@ print(json.dumps(figures))
 """
 
 
+@pytest.mark.subprocess
 def test_the_estimators_import_one_solution_and_mediapipe_stays_whole_for_others() -> None:
     """Building MediaPipe Hands and Pose imports neither matplotlib nor the Tasks API nor
     the other solutions; ``import mediapipe`` afterwards gets all of mediapipe, with the
@@ -102,6 +104,7 @@ def test_the_estimators_import_one_solution_and_mediapipe_stays_whole_for_others
     }
 
 
+@pytest.mark.subprocess
 def test_the_estimators_work_when_mediapipe_was_imported_whole_first() -> None:
     code = (
         "import mediapipe as mp, numpy as np\n"

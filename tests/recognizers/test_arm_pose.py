@@ -14,6 +14,7 @@ from wigwag.tracking import OperatorTracker
 from wigwag.types import NOTHING
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gestures", ["marshalling", "cycling"])
 def test_a_live_frame_gets_the_answer_and_angles_of_the_batch_path(gestures: str) -> None:
     templates = load_gestures(gestures)

@@ -22,7 +22,7 @@ from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.learn.datasets import LandmarkDataset, read_takahashi_csv
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv
 from wigwag.learn.spotting import spotting_dataset
-from wigwag.learn.training import split_labels, train_model
+from wigwag.learn.training import TrainResult, split_labels
 from wigwag.pipeline import Pipeline
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
@@ -226,14 +226,14 @@ class _Models:
 
 
 @pytest.fixture(scope="module")
-def models(tmp_path_factory: pytest.TempPathFactory) -> _Models:
+def models(tmp_path_factory: pytest.TempPathFactory, kazuhito_blocked: TrainResult) -> _Models:
     """A static model of kazuhito's keypoint.csv and a spotting detector of his
     point_history.csv, each trained on its blocked split's train rows."""
     if not (KAZUHITO / "point_history.csv").exists():
         pytest.skip(f"real data not found at {KAZUHITO}")
     folder = tmp_path_factory.mktemp("kazuhito")
     poses = read_takahashi_csv(KAZUHITO / "keypoint.csv")
-    trained = train_model(poses, split="blocked")
+    trained = kazuhito_blocked  # train_model(poses, split="blocked"), trained once: tests/conftest.py
     static = trained.model.save(folder / "static.npz")
     history = read_point_history_csv(KAZUHITO / "point_history.csv")
     train, test = split_labels(history.labels, "blocked")

@@ -26,7 +26,7 @@ from wigwag.learn.datasets import LandmarkDataset, read_takahashi_csv
 from wigwag.learn.path_spotting import non_gesture_motion
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv, read_sfinge3d_recordings
 from wigwag.learn.spotting import held_apart_recordings
-from wigwag.learn.training import split_labels, train_model
+from wigwag.learn.training import TrainResult, split_labels
 from wigwag.pipeline import Pipeline
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 from wigwag.recognizers.frame_spotting import FrameSpotter
@@ -67,7 +67,7 @@ class _Trained:
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory: pytest.TempPathFactory) -> _Trained:
+def trained(tmp_path_factory: pytest.TempPathFactory, kazuhito_blocked: TrainResult) -> _Trained:
     """A static model of keypoint.csv's blocked train rows, and a path spotter trained by
     ``wigwag train point_history.csv --recordings Sequences_dev --still-label Stop``: the
     blocked split's train rows between the motion of recordings 1-18."""
@@ -76,7 +76,7 @@ def trained(tmp_path_factory: pytest.TempPathFactory) -> _Trained:
             pytest.skip(f"real data not found at {path}")
     folder = tmp_path_factory.mktemp("live_spotting")
     poses = read_takahashi_csv(KAZUHITO / "keypoint.csv")
-    static_model = train_model(poses, split="blocked")
+    static_model = kazuhito_blocked  # train_model(poses, split="blocked"), trained once: tests/conftest.py
     static = static_model.model.save(folder / "static.npz")
     options = folder / "spotter.yaml"
     options.write_text("every: 4\n", encoding="utf-8")  # every 4th frame: half the fit time

@@ -48,6 +48,7 @@ def _models(rng: np.random.Generator):  # type: ignore[no-untyped-def]
     return detector, labeller
 
 
+@pytest.mark.slow
 def test_a_stream_with_pauses_gives_each_gesture_once_in_order_and_nothing_in_the_pauses() -> None:
     rng = np.random.default_rng(0)
     detector, labeller = _models(rng)
@@ -79,6 +80,7 @@ def test_spotting_windows_are_labelled_by_the_gesture_they_mostly_hold() -> None
     assert labels[-1] == "static"
 
 
+@pytest.mark.slow
 def test_stillness_alone_fires_nothing() -> None:
     rng = np.random.default_rng(1)
     detector, labeller = _models(rng)
@@ -113,6 +115,7 @@ def test_train_on_a_ts_file_and_eval_a_separate_test_file(
     assert round((1 - result["accuracy"]) * 150) <= 14
 
 
+@pytest.mark.slow
 def test_spot_lists_the_gestures_of_a_recording_as_json(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -129,6 +132,7 @@ def test_spot_lists_the_gestures_of_a_recording_as_json(
     assert 20 <= found[0]["start"] <= 60 and found[0]["end"] > found[0]["start"]
 
 
+@pytest.mark.slow
 def test_spot_refuses_a_recording_that_is_not_numbers(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -139,6 +143,7 @@ def test_spot_refuses_a_recording_that_is_not_numbers(
     assert "bad.csv" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_spot_refuses_a_recording_with_other_features_than_the_model_naming_both(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -151,6 +156,7 @@ def test_spot_refuses_a_recording_with_other_features_than_the_model_naming_both
     assert "five.csv: 5 values per frame" in err and "m.npz was trained on 2" in err
 
 
+@pytest.mark.slow
 def test_train_with_a_spotting_window_gives_a_detector_the_spotter_can_use(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -464,6 +464,7 @@ def test_every_contract_test_runs_against_ros2_or_is_excused() -> None:
     assert not covered & set(NOT_APPLICABLE)
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize("stamped", [False, True], ids=["Twist", "TwistStamped"])
 @pytest.mark.parametrize(("case", "kwargs", "synced"), CONTRACT)
 def test_ros2_robot_keeps_the_robot_contract(
@@ -496,6 +497,7 @@ def test_a_bad_discovery_option_is_a_config_error(options: dict[str, Any], messa
         Ros2Robot(namespace=unique_namespace(), **{"backend": "dds", **options})
 
 
+@pytest.mark.dds
 def test_the_robot_options_yaml_chooses_localhost_discovery(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
@@ -514,6 +516,7 @@ def test_the_robot_options_yaml_chooses_localhost_discovery(
         robot.close(0.0)
 
 
+@pytest.mark.dds
 def test_ros2_robot_is_registered_and_built_by_name(make_robot: Callable[..., Ros2Robot]) -> None:
     from wigwag.robots.ros2 import Ros2Robot
 
@@ -556,6 +559,7 @@ def test_bad_options_raise_backend_error_naming_the_option(options: dict[str, An
         base.create_robot("ros2", **options)
 
 
+@pytest.mark.dds
 @pytest.mark.skipif(
     __import__("importlib").util.find_spec("rclpy") is not None, reason="rclpy is importable here"
 )
@@ -576,6 +580,8 @@ def test_rclpy_link_sends_goals_to_navigate_to_pose(make_robot: Callable[..., Ro
 # --- Across a process boundary -------------------------------------------------------------
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.parametrize("stamped", [False, True], ids=["Twist", "TwistStamped"])
 def test_a_separate_process_receives_twists_goals_and_strings_under_ros2_names(
     stamped: bool, make_robot: Callable[..., Ros2Robot]
@@ -627,6 +633,8 @@ def test_a_separate_process_receives_twists_goals_and_strings_under_ros2_names(
     assert endpoints[f"rt{namespace}/goal_pose"].type_name == "geometry_msgs::msg::dds_::PoseStamped_"
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_odometry_from_a_separate_process_becomes_the_robot_state(
     make_robot: Callable[..., Ros2Robot],
 ) -> None:
@@ -644,6 +652,8 @@ def test_odometry_from_a_separate_process_becomes_the_robot_state(
     assert state.yaw == pytest.approx(0.7, abs=1e-12)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_navigation_succeeds_when_odometry_from_a_separate_process_reaches_the_goal(
     make_robot: Callable[..., Ros2Robot],
 ) -> None:
@@ -679,6 +689,7 @@ def cmd_vel_of(observer: DdsTransport, namespace: str, msg_type: type[Any] = Twi
     return observer.subscription(f"{namespace}/cmd_vel", msg_type, qos=QosProfile(depth=100))
 
 
+@pytest.mark.dds
 def test_stop_sends_exactly_one_zero_twist_at_once(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -695,6 +706,7 @@ def test_stop_sends_exactly_one_zero_twist_at_once(
     assert received(sub, 2) == [twist(0.2, 0.1), Twist()]
 
 
+@pytest.mark.dds
 def test_velocities_are_clamped_and_non_finite_ones_become_zero(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -710,6 +722,7 @@ def test_velocities_are_clamped_and_non_finite_ones_become_zero(
     assert received(sub, 4) == [twist(0.4, -1.0), twist(-0.1, 0.5), Twist(), Twist()]
 
 
+@pytest.mark.dds
 def test_rate_limit_holds_fast_velocities_and_sends_the_latest_when_due(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -730,6 +743,7 @@ def test_rate_limit_holds_fast_velocities_and_sends_the_latest_when_due(
     assert [m.linear.x for m in received(sub, 3)] == [0.1, 0.3, 0.5]
 
 
+@pytest.mark.dds
 def test_close_sends_a_zero_twist_and_ignores_later_motion(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -753,6 +767,7 @@ def test_close_sends_a_zero_twist_and_ignores_later_motion(
     assert dataclasses.replace(robot.state, t=closed.t) == closed  # the clock alone moves on
 
 
+@pytest.mark.dds
 def test_namespaces_prefix_every_relative_topic(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -787,6 +802,7 @@ def test_namespaces_prefix_every_relative_topic(
 # --- Navigation ------------------------------------------------------------------------------
 
 
+@pytest.mark.dds
 def test_waypoint_names_resolve_through_the_waypoints_option(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -809,6 +825,7 @@ def test_waypoint_names_resolve_through_the_waypoints_option(
     assert z.reason == "unknown waypoint 'Z'; waypoints: A, B"  # type: ignore[attr-defined]
 
 
+@pytest.mark.dds
 def test_a_waypoint_without_the_waypoints_option_fails_with_a_reason(
     make_robot: Callable[..., Ros2Robot],
 ) -> None:
@@ -818,6 +835,7 @@ def test_a_waypoint_without_the_waypoints_option_fails_with_a_reason(
     assert "set the waypoints option" in task.reason  # type: ignore[attr-defined]
 
 
+@pytest.mark.dds
 def test_an_automaton_that_navigates_by_name_needs_the_waypoints_option(
     make_robot: Callable[..., Ros2Robot],
 ) -> None:
@@ -828,6 +846,7 @@ def test_an_automaton_that_navigates_by_name_needs_the_waypoints_option(
     assert make_robot().cannot_execute(NavigateTo(x=1.0, y=2.0)) is None
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize(
     ("how", "reason"),
     [
@@ -862,6 +881,7 @@ def test_cancelling_a_navigation_sends_one_zero_twist(
     assert received(sub, 1) == [twist(0.0, 0.3) if how == "velocity" else Twist()]
 
 
+@pytest.mark.dds
 def test_a_navigation_fails_after_the_goal_timeout(make_robot: Callable[..., Ros2Robot]) -> None:
     robot = make_robot(goal_timeout=30.0)
     task = robot.execute(NavigateTo(x=5.0, y=0.0), 10.0)
@@ -874,6 +894,7 @@ def test_a_navigation_fails_after_the_goal_timeout(make_robot: Callable[..., Ros
     assert task.reason == "not at the goal 30 s after it was sent"  # type: ignore[attr-defined]
 
 
+@pytest.mark.dds
 def test_a_new_goal_stops_the_operators_drive_first(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -892,6 +913,7 @@ def test_a_new_goal_stops_the_operators_drive_first(
 # --- Publish -------------------------------------------------------------------------------
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize("type_name", ["std_msgs/msg/String", "std_msgs/String", "std_msgs.msg.String"])
 @pytest.mark.parametrize("data", ["pick_up D", {"data": "pick_up D"}], ids=["plain", "fields"])
 def test_publish_accepts_every_spelling_of_a_string(
@@ -909,6 +931,7 @@ def test_publish_accepts_every_spelling_of_a_string(
     assert received(sub, 1) == [String("pick_up D")]
 
 
+@pytest.mark.dds
 def test_publish_builds_nested_messages_from_fields(
     observer: DdsTransport, make_robot: Callable[..., Ros2Robot]
 ) -> None:
@@ -933,6 +956,7 @@ def test_publish_builds_nested_messages_from_fields(
     ]
 
 
+@pytest.mark.dds
 @pytest.mark.parametrize(
     ("publish", "reason"),
     [
@@ -954,6 +978,7 @@ def test_publish_that_cannot_be_sent_fails_with_a_reason(
     assert reason in task.reason  # type: ignore[attr-defined]
 
 
+@pytest.mark.dds
 def test_publish_nobody_listens_to_waits_then_fails_saying_so(make_robot: Callable[..., Ros2Robot]) -> None:
     robot = make_robot(publish_wait=1.0)
     task = robot.execute(Publish("nobody_here", "std_msgs/String", "hello"), 0.0)
@@ -966,6 +991,7 @@ def test_publish_nobody_listens_to_waits_then_fails_saying_so(make_robot: Callab
     assert "nobody subscribed" in task.reason  # type: ignore[attr-defined]
 
 
+@pytest.mark.dds
 def test_a_publish_still_waiting_fails_when_the_robot_closes(make_robot: Callable[..., Ros2Robot]) -> None:
     robot = make_robot()
     task = robot.execute(Publish("nobody_here", "std_msgs/String", "hello"), 0.0)

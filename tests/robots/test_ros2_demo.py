@@ -19,6 +19,8 @@ from wigwag.ros.network import loopback_config
 from wigwag.ros.qos import QosProfile
 from wigwag.ros.transport import DdsTransport
 
+pytestmark = [pytest.mark.dds, pytest.mark.subprocess]
+
 
 @pytest.fixture(autouse=True)
 def loopback_dds(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:

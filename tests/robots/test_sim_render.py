@@ -36,6 +36,7 @@ def _boxes(figure: Any) -> list[Any]:
     return [Text.get_window_extent(label, renderer) for label in _labels(figure)]
 
 
+@pytest.mark.slow
 def test_the_demo_trajectorys_labels_do_not_overlap(
     demo_run: tuple[SimRobot, list[tuple[float, str]]],
 ) -> None:

@@ -138,6 +138,7 @@ def test_replaying_a_recording_gives_the_same_commands_at_the_same_times(
     assert replayed.commands == recorded.session.commands
 
 
+@pytest.mark.subprocess
 def test_recorded_skeletons_are_the_source_skeletons_nan_joints_included(recorded: Recorded) -> None:
     frames = recorded.session.frames
     source = list(SyntheticOperator())
@@ -309,6 +310,7 @@ def test_a_source_can_retime_a_recording(recorded: Recorded) -> None:
 # --- Paths and errors ---------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_path_ending_in_mcap_is_that_file_and_any_other_a_bag_folder(
     recorded: Recorded, chunked: Recorded
 ) -> None:

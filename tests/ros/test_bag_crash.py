@@ -28,6 +28,7 @@ from rosbags.typesys import Stores, get_typestore
 from wigwag.errors import SourceError
 from wigwag.ros.bag import read_session
 
+pytestmark = pytest.mark.subprocess
 ROOT = Path(__file__).resolve().parents[2]
 #: How long before a kill a frame must have been written to be guaranteed on disk.
 GUARANTEE_SECONDS = 1.0

@@ -84,6 +84,7 @@ def _copy(bag: Path, folder: Path) -> Path:
     return target
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("writer", ["wigwag", "rosbags"])
 def test_a_damaged_mcap_is_recovered_or_refused_naming_it(
     request: pytest.FixtureRequest, tmp_path: Path, quiet: None, writer: str
@@ -107,6 +108,7 @@ def test_a_fifo_or_a_device_as_a_recording_is_refused_unread(tmp_path: Path) -> 
     assert outcomes["refused"] == 2
 
 
+@pytest.mark.slow
 def test_a_damaged_metadata_yaml_never_hides_the_recording(
     recorded: Path, tmp_path: Path, quiet: None
 ) -> None:

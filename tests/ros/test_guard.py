@@ -228,6 +228,7 @@ def test_guard_defaults_are_those_of_the_cli() -> None:
 # --- The loop on DDS, in this process ------------------------------------------------------------
 
 
+@pytest.mark.dds
 def test_run_guard_relays_twist_stamped_with_its_header_and_ends_with_a_zero() -> None:
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
     options = GuardOptions(input=f"{namespace}/in", output=f"{namespace}/out", stamped=True, max_linear=0.5)
@@ -269,6 +270,7 @@ def test_run_guard_relays_twist_stamped_with_its_header_and_ends_with_a_zero() -
     assert abs(last.header.stamp.sec - time.time()) < 60  # ROS time: the system clock
 
 
+@pytest.mark.dds
 def test_a_starting_guard_sends_the_robot_a_zero_before_any_input() -> None:
     namespace = f"/wigwag_test_{uuid.uuid4().hex[:8]}"
     options = GuardOptions(input=f"{namespace}/in", output=f"{namespace}/out")
@@ -383,6 +385,8 @@ def arrivals(cmd_vel: Any, duration: float) -> list[tuple[float, Twist]]:
     return got
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_killing_the_controller_makes_the_guard_send_one_zero_within_the_watchdog(
     spawn: Callable[..., subprocess.Popen[str]],
 ) -> None:
@@ -406,6 +410,8 @@ def test_killing_the_controller_makes_the_guard_send_one_zero_within_the_watchdo
     assert controller.wait(timeout=TIMEOUT) == -signal.SIGKILL
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT], ids=["SIGTERM", "SIGHUP", "SIGINT"]
 )
@@ -476,6 +482,8 @@ def pid_of(directory: Path, stage: str, *, not_in: frozenset[int] = frozenset())
     raise AssertionError(f"no {stage} started")
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_a_guard_killed_under_launch_is_replaced_and_its_replacement_stops_the_robot_first(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
 ) -> None:

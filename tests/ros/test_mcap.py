@@ -122,6 +122,7 @@ def test_a_chunk_with_a_bad_crc_is_skipped_and_reading_goes_on(tmp_path: Path) -
     assert any("CRC mismatch" in problem for problem in scan(path).problems)
 
 
+@pytest.mark.slow
 def test_a_file_cut_at_any_byte_gives_every_chunk_before_the_cut(tmp_path: Path) -> None:
     whole = tmp_path / "whole.mcap"
     _three_chunks(whole)

@@ -374,6 +374,7 @@ def probe_in_namespace(env: dict[str, str], nodes: dict[str, str]) -> dict[str, 
     return report
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "env",
     [{"ROS_LOCALHOST_ONLY": "1"}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}],
@@ -395,6 +396,7 @@ def test_localhost_sends_only_on_loopback_and_reaches_jazzy_and_humble_nodes_the
     assert ports & set(range(7410, 7476))
 
 
+@pytest.mark.subprocess
 def test_the_default_joins_the_multicast_group_on_the_lan_and_binds_every_address() -> None:
     # What "subnet" exposes, measured: the negative control for the test above.
     report = probe_in_namespace({}, {})

@@ -470,6 +470,8 @@ def split_run(spawn: Spawn, tmp_path: Path, source: str, *extra: str) -> SplitRu
 # --- The evidence ------------------------------------------------------------------------------
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.realdata
 def test_three_nodes_on_a_real_video_log_the_commands_of_the_in_process_run(
     spawn: Spawn, tmp_path: Path
@@ -488,6 +490,8 @@ def test_three_nodes_on_a_real_video_log_the_commands_of_the_in_process_run(
     assert split.twists == twists_of(expected)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.realdata
 def test_three_nodes_on_real_openpose_poses_reproduce_every_command_and_twist(
     spawn: Spawn, tmp_path: Path
@@ -504,6 +508,8 @@ def test_three_nodes_on_real_openpose_poses_reproduce_every_command_and_twist(
     assert any(not is_zero(t) for t in split.twists)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_launch_runs_the_split_pipeline_behind_the_guard_with_the_in_process_commands(
     spawn: Spawn, tmp_path: Path
 ) -> None:
@@ -549,6 +555,8 @@ def test_launch_runs_the_split_pipeline_behind_the_guard_with_the_in_process_com
     assert is_zero(twists[-1])
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_killing_the_recognizer_mid_run_gets_the_robot_a_zero_twist_from_the_controller(
     spawn: Spawn, tmp_path: Path
 ) -> None:
@@ -599,6 +607,8 @@ def test_killing_the_recognizer_mid_run_gets_the_robot_a_zero_twist_from_the_con
     assert after_exit and all(is_zero(t) for t in after_exit)  # close: the robot's zero
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_interrupting_the_controller_while_driving_stops_the_robot_and_exits_0(
     spawn: Spawn, tmp_path: Path
 ) -> None:
@@ -630,6 +640,8 @@ def test_interrupting_the_controller_while_driving_stops_the_robot_and_exits_0(
     assert rest and is_zero(rest[-1]), f"the last Twist was not zero: {rest[-3:]}"
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_an_operator_who_walks_off_is_stopped_by_the_split_pipeline_as_in_process(
     spawn: Spawn, tmp_path: Path
 ) -> None:
@@ -698,6 +710,8 @@ def _subscribe_foxglove(ws: Any, wanted: set[str]) -> dict[int, dict[str, Any]]:
     return by_subscription
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
     from wigwag.ros.bag.schema import deserialize
@@ -739,6 +753,8 @@ def test_the_controller_node_serves_its_commands_and_the_robot_to_foxglove(spawn
     assert got["/wigwag/map"][0].info.width > 0
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_the_recognizer_node_serves_the_skeletons_and_gestures_to_foxglove(spawn: Spawn) -> None:
     sync_client = pytest.importorskip("websockets.sync.client", reason="the test client needs websockets")
     from wigwag.ros.bag.schema import deserialize

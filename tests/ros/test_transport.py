@@ -225,11 +225,13 @@ def test_loopback_config_keeps_dds_on_lo_without_multicast() -> None:
     assert "<ParticipantIndex>auto</ParticipantIndex>" in config
 
 
+@pytest.mark.dds
 def test_transport_reads_domain_from_environment() -> None:
     with DdsTransport() as dds:
         assert dds.domain_id == DOMAIN_ID
 
 
+@pytest.mark.dds
 def test_transports_of_one_process_share_a_domain_only_with_one_scope(
     caplog: pytest.LogCaptureFixture,
 ) -> None:
@@ -346,6 +348,7 @@ def test_markers_of_different_tracks_do_not_share_ids() -> None:
 # --- DDS in one process --------------------------------------------------------------------
 
 
+@pytest.mark.dds
 def test_latched_topic_reaches_a_subscriber_that_joins_later() -> None:
     topic = unique_topic("state")
     with DdsTransport() as pub_side, DdsTransport() as sub_side:
@@ -359,6 +362,7 @@ def test_latched_topic_reaches_a_subscriber_that_joins_later() -> None:
         assert late.receive(timeout=0.2) == []
 
 
+@pytest.mark.dds
 def test_namespace_resolves_relative_topics() -> None:
     topic = unique_topic("ns")
     with DdsTransport(namespace=topic) as robot, DdsTransport() as observer:
@@ -372,6 +376,7 @@ def test_namespace_resolves_relative_topics() -> None:
         assert sub.take_one(timeout=TIMEOUT) == twist_from_command(Velocity(0.25, 0.5))
 
 
+@pytest.mark.dds
 def test_best_effort_reader_hears_a_reliable_writer_but_not_the_reverse() -> None:
     with DdsTransport() as dds:
         ok_topic, bad_topic = unique_topic("ok"), unique_topic("bad")
@@ -384,6 +389,7 @@ def test_best_effort_reader_hears_a_reliable_writer_but_not_the_reverse() -> Non
         assert not best_effort_writer.wait_for_subscribers(timeout=0.3)
 
 
+@pytest.mark.dds
 def test_take_is_empty_and_take_one_times_out_when_nothing_was_sent() -> None:
     with DdsTransport() as dds:
         sub = dds.subscription(unique_topic("silent"), Twist)
@@ -395,6 +401,7 @@ def test_take_is_empty_and_take_one_times_out_when_nothing_was_sent() -> None:
         assert time.monotonic() - started < 2.0
 
 
+@pytest.mark.dds
 def test_closed_transport_refuses_to_publish() -> None:
     dds = DdsTransport()
     pub = dds.publisher(unique_topic("closed"), Twist)
@@ -405,6 +412,7 @@ def test_closed_transport_refuses_to_publish() -> None:
         pub.publish(Twist())
 
 
+@pytest.mark.dds
 def test_one_topic_carries_one_type() -> None:
     topic = unique_topic("typed")
     with DdsTransport() as dds:
@@ -416,6 +424,8 @@ def test_one_topic_carries_one_type() -> None:
 # --- DDS between processes -----------------------------------------------------------------
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_twist_from_another_process_arrives_under_ros2_wire_names() -> None:
     topic = unique_topic("cmd_vel")
     with DdsTransport() as dds:
@@ -436,6 +446,8 @@ def test_twist_from_another_process_arrives_under_ros2_wire_names() -> None:
     assert endpoint.qos[Policy.History] == Policy.History.KeepLast(10)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 @pytest.mark.parametrize("world", [False, True])
 def test_skeleton_pose_array_from_another_process_arrives_as_points(world: bool) -> None:
     topic = unique_topic("hand_joints")
@@ -454,6 +466,8 @@ def test_skeleton_pose_array_from_another_process_arrives_as_points(world: bool)
     assert (received.header.stamp.sec, received.header.stamp.nanosec) == (4, 500_000_000)
 
 
+@pytest.mark.dds
+@pytest.mark.subprocess
 def test_a_hundred_reliable_commands_from_another_process_arrive_complete_and_in_order() -> None:
     count = 100
     topic = unique_topic("cmd_vel")

@@ -105,6 +105,7 @@ def test_the_run_stops_at_max_time_and_says_so() -> None:
 # --- the seed's goal rule on the robot's map ---------------------------------------------
 
 
+@pytest.mark.slow
 def test_every_goal_lies_in_the_half_plane_the_operator_pointed_to() -> None:
     _, result = explore("explore_office", max_time=600.0)
     assert result.goals
@@ -183,6 +184,7 @@ def test_an_unknown_direction_name_is_rejected_with_a_hint() -> None:
         run_exploration(SimRobot(world="explore_rooms"), "left")
 
 
+@pytest.mark.slow
 def test_every_pointing_request_says_what_became_of_it() -> None:
     _, result = explore("explore_rooms", max_time=600.0)
     outcomes = [request.outcome for request in result.requests]
@@ -205,6 +207,7 @@ def test_every_pointing_request_says_what_became_of_it() -> None:
 # --- replay, results, frames -------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_replaying_the_same_script_gives_the_same_goals_and_trajectory() -> None:
     _, first = explore("explore_rooms", max_time=80.0)
     _, second = explore("explore_rooms", max_time=80.0)
@@ -308,6 +311,7 @@ def test_the_session_fed_from_a_skeleton_explores_to_the_robots_left() -> None:
     assert result.goals[0].in_robot_frame() == pytest.approx(first_goal_in_robot_frame("left"))
 
 
+@pytest.mark.slow
 def test_the_explore_command_maps_the_rooms_and_refuses_an_unknown_pointing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

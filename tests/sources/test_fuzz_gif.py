@@ -152,6 +152,7 @@ def test_a_fifo_a_device_or_an_oversized_file_as_a_gif_is_refused_unread(tmp_pat
     assert outcomes["refused"] == 3
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "shape",
     [((32768, 2), [(32768, 2)]), ((64, 36), [(64, 36), (32768, 36)])],

@@ -91,6 +91,7 @@ def _learns_three_shapes_and_round_trips(name: str, data: Data, tmp_path: Path) 
     assert type(model).load(tmp_path / "model.npz").classes_.tolist() == sorted(SHAPES)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [*(name for name in SEQUENCE_RECOGNIZERS if name != "lstm"), "hmm-gaussian"])
 def test_recognizer_learns_three_shapes_and_round_trips(name: str, data: Data, tmp_path: Path) -> None:
     _learns_three_shapes_and_round_trips(name, data, tmp_path)
@@ -107,6 +108,7 @@ def test_hmm_keeps_left_right_band_through_training(emission: str, data: Data) -
         np.testing.assert_allclose(hmm.transmat_.sum(axis=1), 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("emission", ["discrete", "gaussian"])
 def test_hmm_log_likelihood_is_finite_on_odd_sequences(emission: str, data: Data) -> None:
     X, y, lengths = data[0]
@@ -123,6 +125,7 @@ def test_hmm_log_likelihood_is_finite_on_odd_sequences(emission: str, data: Data
     assert np.isfinite(model.predict_proba(np.vstack(odd), [len(s) for s in odd])).all()
 
 
+@pytest.mark.slow
 def test_fused_hmm_takes_the_more_confident_feature_set(
     data: Data,
 ) -> None:
@@ -211,6 +214,7 @@ def test_lstm_learns_three_shapes_and_round_trips(data: Data, tmp_path: Path) ->
     _learns_three_shapes_and_round_trips("lstm", data, tmp_path)
 
 
+@pytest.mark.slow
 def test_the_stacked_discrete_forward_pass_equals_hmmlearns_score(data: Data) -> None:
     X, y, lengths = data[0]
     model = create_sequence_recognizer("hmm", emission="discrete", n_iter=5).fit(X, y, lengths)
@@ -303,6 +307,7 @@ def _minirocket_by_definition(series: np.ndarray, params: MiniRocketParameters) 
     return np.array(rows)
 
 
+@pytest.mark.slow
 def test_minirocket_features_equal_the_definition() -> None:
     rng = np.random.default_rng(4)
     series = rng.normal(size=(5, 3, 40)).cumsum(axis=2)
@@ -386,6 +391,7 @@ def test_centred_hmm_ignores_where_the_motion_happens(data: Data) -> None:
         create_sequence_recognizer("hmm", center="yes")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("covariance_type", ["diag", "full", "spherical", "tied"])
 def test_gaussian_hmm_saves_every_covariance_type_as_plain_arrays(
     covariance_type: str, data: Data, tmp_path: Path
@@ -403,6 +409,7 @@ def test_gaussian_hmm_saves_every_covariance_type_as_plain_arrays(
     np.testing.assert_allclose(loaded.log_likelihood(Xt, lt), model.log_likelihood(Xt, lt))
 
 
+@pytest.mark.slow
 def test_hmm_refuses_an_unknown_covariance_type_and_a_broken_tied_matrix(data: Data, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="covariance_type"):
         create_sequence_recognizer("hmm", emission="gaussian", covariance_type="tide")
@@ -417,6 +424,7 @@ def test_hmm_refuses_an_unknown_covariance_type_and_a_broken_tied_matrix(data: D
         load_sequence_model(path)
 
 
+@pytest.mark.slow
 def test_an_ensemble_averages_its_members_and_saves_them_all(data: Data, tmp_path: Path) -> None:
     (X, y, lengths), (Xt, yt, lt) = data
     members = [{"name": "dtw"}, {"name": "mlp"}, {"name": "minirocket", "n_features": 840}]
