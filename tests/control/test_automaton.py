@@ -126,7 +126,7 @@ def test_a_spec_dumped_to_yaml_loads_back_equal(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- the warehouse sequence
 
 
-@pytest.mark.parametrize("source", ["seed json", "shipped yaml"])
+@pytest.mark.parametrize("source", [pytest.param("seed json", marks=pytest.mark.realdata), "shipped yaml"])
 def test_the_seed_warehouse_sequence_yields_its_four_commands_and_ends_in_q0(
     source: str, request: pytest.FixtureRequest
 ) -> None:
