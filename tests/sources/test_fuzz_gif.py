@@ -123,6 +123,7 @@ def _read_all(path: Path) -> None:
             assert max(width, height) <= MAX_IMAGE_SIDE, f"frame {frame.index} is {width} x {height}"
 
 
+@pytest.mark.realdata
 def test_the_frame_scan_finds_every_frame_of_a_clip_and_one_beyond_its_screen(tmp_path: Path) -> None:
     path = tmp_path / "clip.gif"
     path.write_bytes(_clip())
@@ -131,6 +132,7 @@ def test_the_frame_scan_finds_every_frame_of_a_clip_and_one_beyond_its_screen(tm
     assert list(gif_frame_rectangles(path)) == [(64, 36), (300, 20)]
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("kind", ["bytes", "size fields"])
 def test_a_damaged_gif_is_read_within_the_limits_or_refused_naming_it(kind: str, tmp_path: Path) -> None:
     data = _clip()
@@ -150,6 +152,7 @@ def test_a_fifo_a_device_or_an_oversized_file_as_a_gif_is_refused_unread(tmp_pat
     assert outcomes["refused"] == 3
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "shape",
     [((32768, 2), [(32768, 2)]), ((64, 36), [(64, 36), (32768, 36)])],
