@@ -24,7 +24,7 @@ from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 from wigwag.features.sequence import leap_hand_features
 from wigwag.learn.sequences import SequenceDataset, read_sequence_dataset, read_sfinge3d_recordings
 from wigwag.learn.splits import blocked_split
-from wigwag.learn.spotting import pause_stream, spotting_windows, still_jitter
+from wigwag.learn.spotting.detector import pause_stream, spotting_windows, still_jitter
 from wigwag.recognizers.sequence import create_sequence_recognizer
 from wigwag.recognizers.spotting.detector import GestureSpotter, match_detections
 
@@ -183,7 +183,7 @@ def stream(data: SequenceDataset, *, test_group: int = 11, pause: int = 30, seed
 
     The detector (an MLP over 16-frame windows, motion sizes kept) learns from the other
     groups' dynamic gestures played as streams with 0.75-3 s pauses of a held hand, cut
-    into windows (:mod:`wigwag.learn.spotting`); the labeller (1-NN DTW, channels scaled)
+    into windows (:mod:`wigwag.learn.spotting.detector`); the labeller (1-NN DTW, channels scaled)
     learns their whole gestures and names each performance. The test stream is the test group's dynamic
     gestures in a shuffled order, each followed by ``pause`` frames (20 fps) of the hand
     held still.

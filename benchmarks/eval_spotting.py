@@ -46,7 +46,7 @@ from wigwag.learn.sequences import (
     read_sfinge3d_dictionary,
     read_sfinge3d_recordings,
 )
-from wigwag.learn.spotting import score_recordings, spotter_training_streams
+from wigwag.learn.spotting.frames import score_recordings, spotter_training_streams
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter
 

@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from tests.conftest import SHARED_DATA
 from wigwag.cli import app
 from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_dictionary, read_sfinge3d_recordings
-from wigwag.learn.spotting import score_recordings, spotter_training_streams
+from wigwag.learn.spotting.frames import score_recordings, spotter_training_streams
 from wigwag.recognizers.spotting.frames import FrameSpotter
 
 SFINGE3D = SHARED_DATA / "sequences" / "sfinge3d"

@@ -21,7 +21,7 @@ from wigwag.features.sequence import history_features
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.learn.datasets import LandmarkDataset, read_takahashi_csv
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv
-from wigwag.learn.spotting import spotting_dataset
+from wigwag.learn.spotting.detector import spotting_dataset
 from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline, RunOutputs
 from wigwag.recognizers.base import Recognizer

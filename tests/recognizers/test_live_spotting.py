@@ -24,9 +24,9 @@ from wigwag.control.teleop import TeleopController, TeleopProfile
 from wigwag.estimators import create_estimator
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.learn.datasets import LandmarkDataset, read_takahashi_csv
-from wigwag.learn.path_spotting import non_gesture_motion
 from wigwag.learn.sequences import SequenceDataset, read_point_history_csv, read_sfinge3d_recordings
-from wigwag.learn.spotting import held_apart_recordings
+from wigwag.learn.spotting.frames import held_apart_recordings
+from wigwag.learn.spotting.paths import non_gesture_motion
 from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline, RunOutputs
 from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer

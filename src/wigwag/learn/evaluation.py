@@ -177,7 +177,7 @@ def score_spotter(data: Path, model: Path) -> dict[str, Any]:
     """Score a frame spotter on the recordings of ``data`` by the SFINGE3D rule: all,
     static and dynamic gestures, and which recordings it was trained on."""
     from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_recordings
-    from wigwag.learn.spotting import score_recordings
+    from wigwag.learn.spotting.frames import score_recordings
     from wigwag.recognizers.spotting.frames import FrameSpotter
 
     spotter = FrameSpotter.load(model)

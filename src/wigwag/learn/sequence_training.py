@@ -15,7 +15,7 @@ from wigwag.config import load_options
 from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.metrics import Evaluation, evaluate
 from wigwag.learn.sequences import SequenceDataset, require_finite
-from wigwag.learn.spotting import spotting_dataset
+from wigwag.learn.spotting.detector import spotting_dataset
 from wigwag.learn.training import split_labels
 from wigwag.recognizers.sequence import SEQUENCE_RECOGNIZERS, SequenceClassifier, create_sequence_recognizer
 from wigwag.types import NOTHING

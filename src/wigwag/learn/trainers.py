@@ -374,7 +374,7 @@ def train_frame_spotter(
     """A frame spotter of the gestures of ``data`` (an SFINGE3D dictionary) and of
     ``recordings`` (continuous recordings with ground truth), scored on held-apart ones."""
     from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_recordings
-    from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
+    from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings, spotter_training_streams
 
     spotter = _frame_spotter({}, options.options)  # a bad option is refused before the data is read
     dictionary = read_sequence_dataset(data)
@@ -414,10 +414,10 @@ def train_path_spotter(
 ) -> SpotterTrained:
     """A frame spotter of fingertip paths (for ``run --dynamic``): the gestures of ``data``
     (a point-history CSV) between the recordings' real non-gesture motion (see
-    :mod:`wigwag.learn.path_spotting`), scored on held-out rows and held-apart recordings."""
-    from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
+    :mod:`wigwag.learn.spotting.paths`), scored on held-out rows and held-apart recordings."""
     from wigwag.learn.sequences import read_point_history_csv, read_sfinge3d_recordings
-    from wigwag.learn.spotting import held_apart_recordings, spotter_training_streams
+    from wigwag.learn.spotting.frames import held_apart_recordings, spotter_training_streams
+    from wigwag.learn.spotting.paths import non_gesture_motion, path_spotter_recordings, sfinge3d_tip_scale
     from wigwag.learn.training import split_labels
 
     split, still_labels = options.split, list(options.still_labels)
@@ -470,8 +470,8 @@ def _score_path_spotter(
     only: list[str],
 ) -> dict[str, Any]:
     """The held-out rows between the held-apart recordings' motion, spotted and scored."""
-    from wigwag.learn.path_spotting import non_gesture_motion, path_spotter_recordings
-    from wigwag.learn.spotting import score_recordings
+    from wigwag.learn.spotting.frames import score_recordings
+    from wigwag.learn.spotting.paths import non_gesture_motion, path_spotter_recordings
 
     tests = path_spotter_recordings(
         history, rows, non_gesture_motion(recordings, scale=scale),

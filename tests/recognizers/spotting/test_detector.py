@@ -12,7 +12,7 @@ from tests.conftest import SHARED_DATA
 from wigwag.cli.evaluate import eval_, spot
 from wigwag.cli.train import train
 from wigwag.learn.sequences import SequenceDataset
-from wigwag.learn.spotting import pause_stream, spotting_windows
+from wigwag.learn.spotting.detector import pause_stream, spotting_windows
 from wigwag.recognizers.sequence import create_sequence_recognizer
 from wigwag.recognizers.spotting.detector import Detection, GestureSpotter, match_detections
 

@@ -10,7 +10,7 @@ import pytest
 from wigwag.cli.train import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.sequences import read_sfinge3d_recordings
-from wigwag.learn.spotting import held_apart_recordings, score_recordings
+from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings
 from wigwag.recognizers.spotting.context import context_width, leap_context_features, path_context_features
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter, _Performances, is_frame_spotter

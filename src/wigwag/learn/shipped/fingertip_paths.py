@@ -21,13 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-from wigwag.learn.path_spotting import (
-    LIVE_FPS,
-    chained_path,
-    non_gesture_motion,
-    path_spotter_recordings,
-    sfinge3d_tip_scale,
-)
 from wigwag.learn.sequences import (
     LabelledRecording,
     SequenceDataset,
@@ -36,7 +29,14 @@ from wigwag.learn.sequences import (
 )
 from wigwag.learn.shipped.recipe import KAZUHITO_POINT_HISTORY, Figure, Recipe
 from wigwag.learn.splits import blocked_split
-from wigwag.learn.spotting import held_apart_recordings, score_recordings, spotter_training_streams
+from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings, spotter_training_streams
+from wigwag.learn.spotting.paths import (
+    LIVE_FPS,
+    chained_path,
+    non_gesture_motion,
+    path_spotter_recordings,
+    sfinge3d_tip_scale,
+)
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter
 
@@ -151,7 +151,7 @@ def still_paths(
     history: SequenceDataset, rows: Sequence[int] | np.ndarray, labels: Sequence[str]
 ) -> list[np.ndarray]:
     """The ``rows`` of classes ``labels`` chained into the longest real paths they make
-    (see :func:`~wigwag.learn.path_spotting.chained_path`), each starting at (0, 0)."""
+    (see :func:`~wigwag.learn.spotting.paths.chained_path`), each starting at (0, 0)."""
     allowed = {int(r) for r in rows if history.labels[int(r)] in labels}
     ordered, paths, i = sorted(allowed), [], 0
     while i < len(ordered):

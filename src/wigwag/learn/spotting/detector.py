@@ -1,39 +1,23 @@
-"""Training data and scores for spotting gestures in streams.
+"""Training windows for the spotting detector: isolated gestures played back to back.
 
-Two kinds of spotter learn here. :class:`~wigwag.recognizers.spotting.detector.GestureSpotter`'s
-detector asks, every few frames, whether the last ``window`` frames show a gesture or a
-still hand; a model trained on whole, isolated gestures has never seen a window that holds
-the end of a gesture and the start of a pause, so :func:`spotting_dataset` builds what it
-will meet: the training gestures played back to back with pauses of a held hand (the
-gesture's last frame plus sensor-like jitter), cut into windows labelled by the gesture
-they mostly hold, or ``static``.
-
-Real recordings have no still pauses: the hand wanders between gestures. The
-:class:`~wigwag.recognizers.spotting.frames.FrameSpotter` learns from them directly,
-a label per frame (:func:`spotter_training_streams`), and is scored on recordings held
-apart by the SFINGE3D rule (:func:`score_recordings`).
+:class:`~wigwag.recognizers.spotting.detector.GestureSpotter`'s detector asks, every few
+frames, whether the last ``window`` frames show a gesture or a still hand. A model trained on
+whole, isolated gestures has never seen a window that holds the end of a gesture and the
+start of a pause, so :func:`spotting_dataset` builds what it will meet: the training
+gestures played back to back with pauses of a held hand (the gesture's last frame plus
+sensor-like jitter), cut into windows labelled by the gesture they mostly hold, or
+``static``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
-from wigwag.errors import ConfigError
-from wigwag.learn.sequences import LabelledRecording, SequenceDataset
-from wigwag.recognizers.spotting.detector import Detection, match_detections
+from wigwag.learn.sequences import SequenceDataset
 
-__all__ = [
-    "held_apart_recordings",
-    "pause_stream",
-    "score_recordings",
-    "spotter_training_streams",
-    "spotting_dataset",
-    "spotting_windows",
-    "still_jitter",
-]
+__all__ = ["pause_stream", "spotting_dataset", "spotting_windows", "still_jitter"]
 
 
 def still_jitter(sequences: Sequence[np.ndarray], fraction: float = 0.05) -> float:
@@ -122,67 +106,3 @@ def spotting_dataset(
     return SequenceDataset.from_sequences(
         [w for part in parts for w in part.sequences()], [str(v) for part in parts for v in part.labels]
     )
-
-
-# -- frame-wise spotting in real recordings ------------------------------------------------------
-
-
-def spotter_training_streams(
-    dictionary: SequenceDataset | None, recordings: Sequence[LabelledRecording], *, none_label: str = "none"
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """A :class:`~wigwag.recognizers.spotting.frames.FrameSpotter`'s training data: the
-    recordings with a label per frame (their gestures, ``none_label`` between them), and
-    every isolated gesture of ``dictionary`` as a stream all of whose frames carry its name.
-
-    The recordings teach what a hand does between gestures; the dictionary, many more
-    performances of each gesture than the recordings hold."""
-    streams = [r.frames for r in recordings]
-    labels = [r.frame_labels(none_label) for r in recordings]
-    if dictionary is not None:
-        for sequence, name in zip(dictionary.sequences(), dictionary.labels, strict=True):
-            streams.append(sequence)
-            labels.append(np.full(len(sequence), str(name), dtype=object))
-    return streams, labels
-
-
-def held_apart_recordings(
-    recordings: Sequence[LabelledRecording], split: str
-) -> tuple[list[LabelledRecording], list[LabelledRecording]]:
-    """Train and test recordings: ``blocked`` holds the last quarter apart (at least one),
-    ``all`` trains on every recording and tests on none."""
-    if split == "all":
-        return list(recordings), []
-    if split != "blocked":
-        raise ConfigError(f"recordings split {split!r}: use blocked (the last quarter held apart) or all")
-    if len(recordings) < 2:
-        raise ConfigError("a blocked split of recordings needs at least two recordings")
-    cut = len(recordings) - max(1, len(recordings) // 4)
-    return list(recordings[:cut]), list(recordings[cut:])
-
-
-def score_recordings(
-    detections: Sequence[Sequence[Detection]],
-    recordings: Sequence[LabelledRecording],
-    *,
-    only: Collection[str] | None = None,
-) -> dict[str, Any]:
-    """The SFINGE3D rule over many recordings (see :func:`match_detections`): detection
-    rate (true gestures found) and false detections per true gesture. ``only`` keeps the
-    detections and gestures of those names (say, the dynamic ones)."""
-    found = total = wrong = 0
-    for spotted, recording in zip(detections, recordings, strict=True):
-        kept = [d for d in spotted if only is None or d.name in only]
-        truth = [t for t in recording.truth if only is None or t[0] in only]
-        match = match_detections(kept, truth)
-        found, total, wrong = (
-            found + match["correct"],
-            total + len(truth),
-            wrong + len(kept) - match["correct"],
-        )
-    return {
-        "gestures": total,
-        "detected": found,
-        "false_detections": wrong,
-        "detection_rate": found / total if total else None,
-        "false_per_gesture": wrong / total if total else None,
-    }

@@ -5,6 +5,6 @@
 - :mod:`.frames`: :class:`~.frames.FrameSpotter`, which names every frame from its context.
 - :mod:`.context`: the per-frame context features the frame spotter reads.
 
-Their training data is made in :mod:`wigwag.learn.spotting` and
-:mod:`wigwag.learn.path_spotting` (``learn`` sits above ``recognizers``).
+Their training data is made in :mod:`wigwag.learn.spotting`, a package whose modules
+mirror these (``learn`` sits above ``recognizers``).
 """

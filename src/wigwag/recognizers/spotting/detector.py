@@ -63,7 +63,7 @@ class GestureSpotter:
     better without a still lead-in. Until the spotter has seen stillness, neither applies.
     ``min_still_speed`` is a floor under that level.
     A detector trained on windows cut from streams (see
-    :func:`wigwag.learn.spotting.spotting_windows`) matches what the spotter asks it.
+    :func:`wigwag.learn.spotting.detector.spotting_windows`) matches what the spotter asks it.
     """
 
     def __init__(
