@@ -1,4 +1,4 @@
-# The warehouse robot of seed 001 (section 4.1.2 and appendix B.1), in wigwag's YAML form.
+# The warehouse robot of Ferrati's thesis (seed 001, docs/seeds.md; section 4.1.2 and appendix B.1), in wigwag's YAML form.
 #
 # How to read this file
 # ---------------------
@@ -24,7 +24,7 @@
 # takes the next gesture. If the task fails, the robot goes back one step (for example it
 # waits for a letter again) so that you can try another.
 
-description: Seed 001's warehouse - go to a lettered place, pick up and drop down parcels.
+description: A warehouse robot - go to a lettered place, pick up and drop down parcels.
 
 # Where every session starts.
 initial_state: q0

@@ -1,4 +1,4 @@
-# Seed 001's warehouse spelled with static ASL letters only: the same automaton as
+# The warehouse automaton spelled with static ASL letters only: the same automaton as
 # warehouse.yaml, for a hand classifier that knows the sign-language alphabet and no
 # dynamic gestures. Three letters stand for the commands:
 #
@@ -13,7 +13,7 @@
 # a pairing); I is one of the letters whose shape no other letter shares.
 # Everything else reads as in warehouse.yaml (see its comments).
 
-description: Seed 001's warehouse in static ASL letters - Y go to, L pick up, W drop down, I stop.
+description: The warehouse automaton in static ASL letters - Y go to, L pick up, W drop down, I stop.
 
 # Where every session starts.
 initial_state: q0

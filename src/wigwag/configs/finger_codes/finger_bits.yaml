@@ -4,7 +4,7 @@
 # a number. Codes not listed (a fist, 00000, among them) answer "nothing".
 # rule: angles_3d decides open/closed by joint bend angles with MediaPipe's depth (a finger
 # is open when nearly straight); angles by the same in the image plane; seed002 by the
-# seed's own distances (tip to wrist against the hand width; the thumb by its own rule),
+# paper's own distances (tip to wrist against the hand width; the thumb by its own rule),
 # which misreads a thumbs-up's curled index as open (11000, scroll) and a fist as 01100:
 # finger_codes/finger_bits_literal is this table with rule: seed002. Figures: docs/hands.md.
 # sides: true turns the gesture into <name>_left / <name>_right when the index fingertip

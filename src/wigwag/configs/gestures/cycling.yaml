@@ -1,10 +1,10 @@
-# Angles in degrees, seed 000 convention (see wigwag/features/arm_angles.py), the person
+# Angles in degrees, the angle templates' convention (see wigwag/features/arm_angles.py), the person
 # facing the camera. Right arm: down 180, straight out sideways 90, straight up 0; a straight
 # elbow is 90, a forearm raised from an arm held out is 0 (pointing down: 180). The left arm
 # mirrors it: down 0, out 90, up 180; forearm raised 180, pointing down 0.
 # error is the tolerance; above 180 ignores the joint. Left and right are the operator's own.
 description: >-
-  Cyclist hand signals (seed 000 table 3). The arm not signalling hangs down.
+  Cyclist hand signals (table 3 of the joint-angle thesis, seed 000, docs/seeds.md). The arm not signalling hangs down.
 gestures:
   - gesture_name: left
     meaning: turn left

@@ -1,10 +1,10 @@
-# Angles in degrees, seed 000 convention (see wigwag/features/arm_angles.py), the person
+# Angles in degrees, the angle templates' convention (see wigwag/features/arm_angles.py), the person
 # facing the camera. Right arm: down 180, straight out sideways 90, straight up 0; a straight
 # elbow is 90, a forearm raised from an arm held out is 0 (pointing down: 180). The left arm
 # mirrors it: down 0, out 90, up 180; forearm raised 180, pointing down 0.
 # error is the tolerance; above 180 ignores the joint. Left and right are the operator's own.
 description: >-
-  Aircraft marshalling signals, as static poses (seed 000 table 2).
+  Aircraft marshalling signals, as static poses (table 2 of the joint-angle thesis, seed 000, docs/seeds.md).
 gestures:
   - gesture_name: forward
     meaning: drive forward
@@ -52,7 +52,7 @@ gestures:
     left_elbow: {angle: 210, error: 45}
   - gesture_name: stop
     meaning: stop now
-    # Forearms crossed on the chest (seed 000 moved it there: crossings above the head
+    # Forearms crossed on the chest (the thesis moved it there: crossings above the head
     # are hard for pose estimators).
     right_shoulder: {angle: 170, error: 30}
     right_elbow: {angle: 210, error: 40}

@@ -1,5 +1,5 @@
 # A whole pipeline (wigwag run --config camera_marshalling): camera 0 through MediaPipe
-# Pose, seed 000's arm signals, the simulator. Any flag given with --config overrides
+# Pose, the marshalling arm signals, the simulator. Any flag given with --config overrides
 # one field; --print-config shows every field with its default.
 source:
   source: "0"

@@ -1,5 +1,5 @@
 description: >-
-  Used when the gesture set has no profile of its own (seed 000's gestures.yaml, say):
+  Used when the gesture set has no profile of its own (the joint-angle thesis' own gestures.yaml, say):
   the common gesture names, each with a conservative speed.
 deadman_timeout: 0.5
 limits: {max_linear: 0.5, max_angular: 1.2, max_linear_accel: 0.8, max_angular_accel: 2.5}

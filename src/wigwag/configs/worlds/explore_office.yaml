@@ -1,5 +1,6 @@
-# An office floor for exploration (seed 003): a long corridor with offices off both sides,
-# doors 1 m wide, a dead end and a loop around the meeting room. Nothing is known at start.
+# An office floor for pointing to explore (seed 003, docs/seeds.md): a long corridor with
+# offices off both sides, doors 1 m wide, a dead end and a loop around the meeting room.
+# Nothing is known at start.
 description: Office floor, 20 m x 12 m - corridor, offices, a meeting room loop
 resolution: 0.5
 rows: |

@@ -1,4 +1,4 @@
-# Four rooms around a hall, for exploring from an unknown map (seed 003, section IV): the
+# Four rooms around a hall, for exploring from an unknown map (seed 003, section IV; docs/seeds.md): the
 # robot starts in the hall knowing nothing and its 360-degree laser reveals what it sees.
 description: Four rooms and a hall, 16 m x 12 m, discovered by the robot's laser
 resolution: 0.5
