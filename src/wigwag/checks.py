@@ -336,9 +336,9 @@ def gesture_vocabulary(name_or_path: str) -> list[str]:
 
 
 def automaton_complexity(path: Path) -> float | None:
-    """Seed 001's JSON complexity score (its appendix A.1) of an automaton file, or None
-    where the seed's score is undefined (a file holding a boolean, which its listing cannot
-    score)."""
+    """The JSON complexity score (seed 001's appendix A.1, docs/seeds.md) of an automaton
+    file, or None where the seed's score is undefined (a file holding a boolean, which its
+    listing cannot score)."""
     data, _ = load_document(path)
     try:
         from wigwag.control.automaton import json_complexity

@@ -32,7 +32,7 @@ def record(
             "(one body pose per sample, into a pose-kit body CSV that train learns templates from)."
         ),
     ] = "static",
-    history: Annotated[int, typer.Option(help="Frames per dynamic sample (seed 001 uses 16).")] = 16,
+    history: Annotated[int, typer.Option(help="Frames per dynamic sample (point-history CSVs use 16).")] = 16,
     max_samples: Annotated[int | None, typer.Option(help="Stop after this many samples.")] = None,
     every: Annotated[
         int, typer.Option(help="Keep every n-th frame (consecutive frames are near-copies).")

@@ -16,8 +16,9 @@ Three wires carry the same types, each with its own conventions, all kept byte f
       does not register also carries ``joints`` and ``bones``. Floats are written with
       Python's shortest round-tripping repr, so the rebuilt arrays are bit-for-bit the
       estimator's.
-    - ``gestures`` (one per frame, seed 000's ``found_pose``, :func:`gestures_message`):
-      ``{"frame", "t", "gestures": [{"name", "score", "recognizer"}]}``.
+    - ``gestures`` (one per frame, the joint-angle thesis' ``found_pose``,
+      :func:`gestures_message`): ``{"frame", "t", "gestures": [{"name", "score",
+      "recognizer"}]}``.
     - ``events`` (one per frame, with or without an event, so a controller runs its deadman
       and timeouts on frame time, :func:`events_message`): ``{"frame", "t", "operator",
       "gestures", "event": {"name", "t", "since", "score"} | null}``.
@@ -432,8 +433,9 @@ def read_frame_message(data: dict[str, Any]) -> FrameMessage | EndOfStream:
 def gestures_message(
     index: int, t: float, gestures: Sequence[Gesture], *, time_first: bool = False
 ) -> dict[str, Any]:
-    """The ``gestures`` message of one frame (seed 000's ``found_pose``, with scores). A
-    recording's lines put ``t`` before ``frame`` (``time_first``); the nodes' the other way."""
+    """The ``gestures`` message of one frame (``found_pose`` of seed 000, docs/seeds.md,
+    with scores). A recording's lines put ``t`` before ``frame`` (``time_first``); the
+    nodes' the other way."""
     listed = [gesture_json(g) for g in gestures]
     if time_first:
         return {"t": t, "frame": index, "gestures": listed}

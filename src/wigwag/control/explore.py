@@ -1,5 +1,5 @@
-"""Pointing to explore (seed 003, sections IV and V): frontier goals on an occupancy grid,
-the goal a pointing gesture chooses, and the interaction loop around it.
+"""Pointing to explore (seed 003, docs/seeds.md, sections IV and V): frontier goals on an
+occupancy grid, the goal a pointing gesture chooses, and the interaction loop around it.
 
 - :func:`frontier_cells` / :func:`frontier_goals`: free cells next to unknown ones, grouped
   into clusters; each cluster gives one reachable goal (its centroid snapped onto the
@@ -196,7 +196,8 @@ def pointing_line_terms(
     operator_xy: np.ndarray | Sequence[float],
     robot_xy: np.ndarray | Sequence[float] = (0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Seed 003's equations 1–3 for goals ``points`` (N, 2): (λ_G, d_Gv, d_λR), each (N,).
+    """The pointing paper's equations 1–3 for goals ``points`` (N, 2): (λ_G, d_Gv, d_λR),
+    each (N,).
 
     With G a goal, H the operator and R the robot::
 
@@ -256,7 +257,7 @@ def choose_goal(
     robot_scale: float = 2.0,
     half_plane: Literal["robot", "operator"] = "robot",
 ) -> GoalChoice:
-    """The exploration goal a pointing gesture asks for, by seed 003's section IV.
+    """The exploration goal a pointing gesture asks for, by the pointing paper's section IV.
 
     All positions in one frame; ``v`` is the pointing direction (any length, not zero),
     ``operator_xy`` the pointing human H, ``robot_xy`` the robot R.
@@ -439,7 +440,8 @@ def _usable(pointing: PointingDirection) -> bool:
 
 
 class ExploreController:
-    """Seed 003's demo loop: find an operator, read where they point, explore that way.
+    """The pointing-to-explore loop: find an operator, read where they point, explore that
+    way.
 
     Call :meth:`step` once per frame with that frame's :class:`ExploreInputs` and time; it
     returns the commands to send and the state after the step, and never reads a clock.

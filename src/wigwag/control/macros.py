@@ -1,4 +1,5 @@
-"""Macros (seed 001's macro mode): a saved sequence of gesture symbols, replayed later.
+"""Macros (the macro mode of seed 001, docs/seeds.md): a saved sequence of gesture symbols,
+replayed later.
 
 A macro file holds one symbol per line, as the seed's ``macro_test.txt``::
 

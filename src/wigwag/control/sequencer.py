@@ -1,4 +1,5 @@
-"""The controller that drives a robot through a gesture-sequence automaton (seed 001).
+"""The controller that drives a robot through a gesture-sequence automaton (seed 001,
+docs/seeds.md).
 
 Where teleoperation maps each held gesture to a velocity, the sequencer feeds gesture
 onsets to an :class:`~wigwag.control.automaton.Automaton`, sends the commands its

@@ -1,11 +1,12 @@
-"""The four arm joint angles of seed 000, in its code's convention.
+"""The four arm joint angles of the angle templates, in the convention of their source's
+code (seed 000, docs/seeds.md).
 
 For a joint J with neighbours A and B, ``v1 = A - J`` and ``v2 = B - J`` in pixel
 coordinates (x right, y down), and
 
     angle = degrees(atan2(v1 · v2, v1 × v2)) + 180,   v1 × v2 = v1x·v2y − v1y·v2x
 
-which lies in [0, 360). Seed 000's gestures.yaml values assume exactly this (its thesis'
+which lies in [0, 360). The thesis' gestures.yaml values assume exactly this (its thesis'
 equation 1 swaps the arguments). Shoulder: A = neck, B = elbow. Elbow: A = shoulder,
 B = wrist. For the right arm of a person facing the camera: arm down 180, straight out
 sideways 90, straight up 0; a straight elbow is 90 and a forearm raised from an arm held
@@ -150,7 +151,7 @@ _ARM_ANGLES = jit.Kernel(_arm_angles_kernel)
 
 
 def arm_angles(skeleton: Skeleton) -> np.ndarray:
-    """Seed 000's four arm angles of one skeleton, in :data:`ARM_ANGLE_NAMES` order.
+    """The four arm angles of one skeleton, in :data:`ARM_ANGLE_NAMES` order.
 
     Normalised coordinates are scaled back by the image size so that angles are the
     pixel-space ones; a layout without a neck gets the midpoint of the shoulders.
@@ -241,9 +242,9 @@ def arm_feature_vector(points: np.ndarray, names: tuple[str, ...] | list[str]) -
     return features
 
 
-#: How arm angles are measured: ``image`` is seed 000's, in the camera image; ``body`` is
-#: the same four angles in the person's own frontal plane, the same whichever way the
-#: person faces the camera (see :func:`body_frame_points`).
+#: How arm angles are measured: ``image`` is the templates' own, in the camera image;
+#: ``body`` is the same four angles in the person's own frontal plane, the same whichever
+#: way the person faces the camera (see :func:`body_frame_points`).
 ANGLE_CONVENTIONS = ("image", "body")
 
 #: The joints the body frame needs: the arms' seven, then the hips (for "down").
@@ -264,9 +265,9 @@ def body_frame_points(points: np.ndarray) -> np.ndarray:
     The frame's x axis runs from the right shoulder to the left one; its y axis is "down
     the body", from the shoulders' midpoint to the hips' midpoint, made square to x; each
     joint is projected onto that plane. For a person squarely facing the camera this is the
-    image itself, so the angles are seed 000's; turned away, side-on or filmed from above,
-    they stay what the person does. Without hips, "down" is the coordinate system's +y
-    (MediaPipe's world landmarks, like the image, have y pointing down).
+    image itself, so the angles are the image convention's; turned away, side-on or filmed
+    from above, they stay what the person does. Without hips, "down" is the coordinate
+    system's +y (MediaPipe's world landmarks, like the image, have y pointing down).
     """
     xyz = np.asarray(points, dtype=float)
     if xyz.shape[-2:] != (len(BODY_FRAME_JOINT_NAMES), 3):
@@ -288,7 +289,7 @@ def body_frame_points(points: np.ndarray) -> np.ndarray:
 
 
 def body_frame_arm_angles(points: np.ndarray) -> np.ndarray:
-    """Seed 000's four angles (..., 4) measured in the person's frontal plane, from 3D
+    """The four arm angles (..., 4) measured in the person's frontal plane, from 3D
     joints (..., 9, 3) in :data:`BODY_FRAME_JOINT_NAMES` order (see :func:`body_frame_points`)."""
     return arm_angles_from_joints(body_frame_points(points))
 

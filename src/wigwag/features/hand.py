@@ -7,9 +7,9 @@ skeleton); y points down, as in images. A NaN landmark makes the values that use
 
 Two families:
 
-- descriptors for classifiers: seed 001's Takahashi vector and a scale- and
+- descriptors for classifiers: Kazuhito Takahashi's 42-value vector and a scale- and
   rotation-free shape vector, combined by name through :data:`FEATURE_SETS`;
-- finger states for seed 002's finger codes ("10000" is thumb open, the rest closed),
+- finger states for the finger codes ("10000" is thumb open, the rest closed),
   by the seed's own distance rules or by joint bend angles, in the image plane or with
   MediaPipe's relative depth (``angles_3d``).
 """
@@ -163,7 +163,7 @@ def _per_palm(length: np.ndarray, palm: np.ndarray) -> np.ndarray:
 
 
 def takahashi_features(points: np.ndarray) -> np.ndarray:
-    """Seed 001's (Kazuhito Takahashi's) 42 values (..., 42): x0, y0, x1, y1, ... of each
+    """Kazuhito Takahashi's 42 values (..., 42): x0, y0, x1, y1, ... of each
     landmark relative to the wrist, divided by the largest absolute value of the row.
 
     Rows of Takahashi's ``keypoint.csv`` reshaped to (21, 2) come back unchanged. A row
@@ -320,13 +320,14 @@ def finger_margins(points: np.ndarray, *, rule: FingerRule = "seed002") -> np.nd
 
     Margins are dimensionless, so that 0.2 means "20 % past the threshold" for every finger.
 
-    ``seed002`` (its section 3.3): a finger (index..pinky) is open when its tip is further
-    from the wrist than the hand width, the index PIP to pinky PIP distance (the seed's
-    "middle-base" joints); margin = tip distance / width − 1. The thumb is open when its
-    tip is further from the middle finger's PIP than from its own MCP; margin = the ratio
-    of those distances − 1. Distances alone make the rule rotation-free, but a fist seen
-    from the front has its curled tips about a hand width from the wrist, so it often reads
-    as open fingers, and a curled index of a thumbs-up as open (``11000``).
+    ``seed002`` (the finger-code paper's section 3.3; seed 002, docs/seeds.md): a finger
+    (index..pinky) is open when its tip is further from the wrist than the hand width, the
+    index PIP to pinky PIP distance (the seed's "middle-base" joints); margin = tip distance
+    / width − 1. The thumb is open when its tip is further from the middle finger's PIP than
+    from its own MCP; margin = the ratio of those distances − 1. Distances alone make the
+    rule rotation-free, but a fist seen from the front has its curled tips about a hand
+    width from the wrist, so it often reads as open fingers, and a curled index of a
+    thumbs-up as open (``11000``).
 
     ``angles``: a finger is open when nearly straight, its PIP + DIP bend below
     ``ANGLE_THRESHOLDS["finger_bend"]``; margin = 1 − bend / threshold. The thumb is open
@@ -447,7 +448,8 @@ def states_from_margins(margins: np.ndarray) -> np.ndarray:
 
 
 def finger_states(points: np.ndarray) -> np.ndarray:
-    """Seed 002's finger states (..., 5), thumb first: 1.0 open, 0.0 closed, NaN unknown.
+    """The finger-code paper's finger states (..., 5), thumb first: 1.0 open, 0.0 closed,
+    NaN unknown.
 
     See :func:`finger_margins` (``rule="seed002"``) for the rules and where they fail.
     """
@@ -464,7 +466,8 @@ def finger_states_from_angles(points: np.ndarray) -> np.ndarray:
 
 
 def finger_code(states: np.ndarray) -> str | None:
-    """One hand's states (5,) as seed 002's bit string, thumb first ("10000": thumb only).
+    """One hand's states (5,) as a finger-code bit string, thumb first ("10000": thumb
+    only).
 
     None when any state is unknown (NaN): a partial code would name the wrong gesture.
     """
@@ -479,12 +482,12 @@ def finger_code(states: np.ndarray) -> str | None:
 def pointing_side(points: np.ndarray, *, mirrored: bool = False) -> Literal["left", "right"] | None:
     """Which way one hand (21, D) points when its index tip is its extreme point sideways.
 
-    Seed 002 calls the hand "Left" when the index tip has the smallest x of all 21
-    landmarks and "Right" when it has the largest. The answer is the person's own side
+    The finger-code paper calls the hand "Left" when the index tip has the smallest x of all
+    21 landmarks and "Right" when it has the largest. The answer is the person's own side
     (the operator facing the camera): in a plain camera image the person's left is the
-    image's right, so the smallest x means "right"; with ``mirrored`` (a selfie view
-    flipped horizontally, as seed 002's MediaPipe demo shows it) it means "left". None
-    when the index tip is not the extreme point or any landmark is missing.
+    image's right, so the smallest x means "right"; with ``mirrored`` (a selfie view flipped
+    horizontally, as the paper's MediaPipe demo shows it) it means "left". None when the
+    index tip is not the extreme point or any landmark is missing.
     """
     xy = _xy(points)
     if xy.shape != (len(MP_HAND21), 2):

@@ -1,5 +1,5 @@
-"""Pointing (seed 003, section III.C): is the operator pointing, where, and what that means
-on the robot's floor.
+"""Pointing (seed 003, docs/seeds.md, section III.C): is the operator pointing, where, and
+what that means on the robot's floor.
 
 Three steps, each a pure function:
 

@@ -1,12 +1,12 @@
 """Features of gesture sequences: arrays (T, ...) in, arrays out.
 
-- :func:`history_features`: seed 001's (Kazuhito00's) point-history vector, so a live
-  window of fingertips matches the ``point_history.csv`` files models are trained on;
-- :func:`arm_sequence_features` and :func:`natops_features`: seed 004's arm angles and
-  joint-orientation quaternions per frame, from 3D keypoints;
-- :func:`drop_near_duplicates`, :func:`resample`, :func:`discretise`: seed 004's
+- :func:`history_features`: Kazuhito00's point-history vector (seed 001, docs/seeds.md), so
+  a live window of fingertips matches the ``point_history.csv`` files models are trained on;
+- :func:`arm_sequence_features` and :func:`natops_features`: the HMM paper's arm angles
+  (seed 004, docs/seeds.md) and joint-orientation quaternions per frame, from 3D keypoints;
+- :func:`drop_near_duplicates`, :func:`resample`, :func:`discretise`: the HMM paper's
   discretisation to a fixed number of frames;
-- :class:`VectorQuantizer`: seed 004's k-means symbols for discrete HMMs.
+- :class:`VectorQuantizer`: k-means symbols for discrete HMMs.
 
 Quaternions are (w, x, y, z) (the seed's a + bi + cj + dk), unit, with w >= 0. Angles are in
 degrees. NaN joints make the values that use them NaN, never an exception.
@@ -88,7 +88,7 @@ _NATOPS_FORWARD = np.array([0.0, 0.0, -1.0])
 
 
 def history_features(points: np.ndarray, *, image_size: tuple[int, int] | None = None) -> np.ndarray:
-    """Seed 001's point-history rows (T, 2K) from a window of fingertips (T, K, 2) (or (T, 2)).
+    """Point-history rows (T, 2K) from a window of fingertips (T, K, 2) (or (T, 2)).
 
     Frame 0 is the oldest. Every point is taken relative to frame 0's first point and, when
     ``image_size`` (width, height) is given, ``points`` are pixels and are divided by it;
@@ -144,7 +144,8 @@ def _in_frame(vectors: np.ndarray, frame: np.ndarray) -> np.ndarray:
 
 
 def arm_sequence_features(world: np.ndarray, layout: Layout) -> np.ndarray:
-    """Seed 004's per-frame arm features (..., 22) from 3D keypoints (..., J, 3) of ``layout``.
+    """The HMM paper's per-frame arm features (..., 22) from 3D keypoints (..., J, 3) of
+    ``layout``.
 
     Any layout with both shoulders, elbows, wrists and hips works (MediaPipe's 33-point pose
     world landmarks, BODY_25 with depth, Kinect); coordinates must be right-handed and in one
@@ -215,7 +216,7 @@ def natops_features(X: np.ndarray) -> np.ndarray:
 
 
 def drop_near_duplicates(seq: np.ndarray, epsilon: float) -> np.ndarray:
-    """Seed 004's discretisation step 1: drop each frame within ``epsilon`` of the last kept one.
+    """Discretisation step 1: drop each frame within ``epsilon`` of the last kept one.
 
     Distance is Euclidean over all D features of (T, D) (or (T,)); the first frame is always
     kept, and a frame is dropped when its distance is <= ``epsilon``, as in the seed. Frames
@@ -235,10 +236,10 @@ def drop_near_duplicates(seq: np.ndarray, epsilon: float) -> np.ndarray:
 def resample(seq: np.ndarray, T: int) -> np.ndarray:
     """``seq`` (N, D) (or (N,)) linearly interpolated to exactly ``T`` frames, endpoints kept.
 
-    Seed 004's steps 2-4 step through the points by d' = N'/T points, i.e. over the frame
-    index, not over distance travelled; so does this, at T evenly spaced positions from the
-    first frame to the last. After :func:`drop_near_duplicates` the index is close to arc
-    length anyway, since frames that did not move are gone.
+    The HMM paper's steps 2-4 step through the points by d' = N'/T points, i.e. over the
+    frame index, not over distance travelled; so does this, at T evenly spaced positions
+    from the first frame to the last. After :func:`drop_near_duplicates` the index is close
+    to arc length anyway, since frames that did not move are gone.
     """
     frames = np.asarray(seq, dtype=float)
     frames = frames[:, None] if frames.ndim == 1 else frames
@@ -253,12 +254,14 @@ def resample(seq: np.ndarray, T: int) -> np.ndarray:
 
 
 def discretise(seq: np.ndarray, *, epsilon: float, T: int) -> np.ndarray:
-    """Seed 004's whole discretisation: :func:`drop_near_duplicates`, then :func:`resample` to T."""
+    """The whole discretisation: :func:`drop_near_duplicates`, then :func:`resample` to
+    T."""
     return resample(drop_near_duplicates(seq, epsilon), T)
 
 
 class VectorQuantizer:
-    """Seed 004's vector quantisation: a k-means codebook mapping feature frames to symbols.
+    """Vector quantisation for discrete HMMs: a k-means codebook mapping feature frames to
+    symbols.
 
     ``fit(X)`` learns ``codebook_`` (n_symbols, D) from frames (N, D) with scikit-learn's
     KMeans (fixed ``random_state``, so the same data gives the same codebook);

@@ -3,9 +3,9 @@
 Three published formats are read: the UEA/UCR archive's ``.ts`` files (sktime format:
 NATOPS, GunPoint, PickupGestureWiimoteZ, ...), the SFINGE3D Leap-Motion dictionary (one
 text file per segmented gesture) and the Takahashi-style ``point_history.csv`` of
-fingertip trajectories (Kazuhito00's project and seed 001's jjocram/hand-gesture). Frames
-of all sequences are stacked into one ``X`` with their ``lengths``, as hmmlearn and
-scikit-learn expect; labels are always names.
+fingertip trajectories (Kazuhito00's project and jjocram/hand-gesture, seed 001 in
+docs/seeds.md). Frames of all sequences are stacked into one ``X`` with their ``lengths``,
+as hmmlearn and scikit-learn expect; labels are always names.
 """
 
 from __future__ import annotations
@@ -456,19 +456,20 @@ def read_point_history_csv(
     points in landmark order (x, y each). Every coordinate is relative to the first point of
     frame 0 (so each row starts with 0, 0) and divided by the image width or height, with
     y down. Kazuhito00's file tracks the index fingertip (K = 1, D = 2), and so, presumably,
-    does seed 001's ``point_history_one_finger.csv`` (its code derives from Kazuhito's; the
-    file does not say); seed 001's five-finger file tracks the tips of thumb, index, middle,
+    does jjocram's ``point_history_one_finger.csv`` (its code derives from Kazuhito's; the
+    file does not say); its five-finger file tracks the tips of thumb, index, middle,
     ring and pinky (landmarks 4, 8, 12, 16, 20; K = 5, D = 10). Each row becomes one
     sequence of ``frames`` frames, channels ``"<tip>_x"``, ``"<tip>_y"``.
 
-    Seed 001's thesis says "relative to the wrist", but its files are as above: the first
+    Ferrati's thesis says "relative to the wrist", but its files are as above: the first
     pair is (0, 0) on every row, and in the five-finger file a point moves 0.014 per frame on
     average when read frame-major against 0.066 when read finger-major.
 
     Names come from ``labels``, by default ``<stem>_classifier_label.csv``, else the
-    folder's ``point_history_classifier_label.csv`` (which seed 001's one-finger file shares);
-    BOM, CRLF and quoted names are accepted. Raises :class:`SourceError` naming file and
-    line when the label file is missing, a row is malformed or a label id has no name.
+    folder's ``point_history_classifier_label.csv`` (which jjocram's one-finger file
+    shares); BOM, CRLF and quoted names are accepted. Raises :class:`SourceError` naming
+    file and line when the label file is missing, a row is malformed or a label id has no
+    name.
     """
     label_path = labels if labels is not None else default_label_path(path)
     if labels is None and not label_path.is_file() and (path.parent / _SHARED_LABELS).is_file():

@@ -1,10 +1,11 @@
-"""Seed 000's angle templates learnt from labelled body poses instead of written by hand.
+"""Angle templates (seed 000, docs/seeds.md) learnt from labelled body poses instead of
+written by hand.
 
 Per gesture class, the rows' four arm angles are grouped into modes (two ways of showing
 one signal become two templates of the same name), and per mode and joint the template
 holds the circular mean of the angles and a tolerance that covers a quantile of the rows'
 deviations from it, plus a margin. A joint whose tolerance would pass ``free_above``
-varies freely in that gesture and is ignored (error 360, seed 000's "above 180").
+varies freely in that gesture and is ignored (error 360, the thesis' "above 180").
 
 Classes named as ``none`` (standing, sitting, yoga: what people do when they are not
 signalling) are the open set: a template that accepts more than ``none_accept`` of their
@@ -81,8 +82,8 @@ class TemplateOptions:
     step: float = 0.05
     min_quantile: float = 0.6
     random_state: int = 0
-    #: ``image`` (seed 000's angles) or ``body`` (the person's frontal plane); the file
-    #: written says which, and ``run`` measures the same way.
+    #: ``image`` (the templates' own angles) or ``body`` (the person's frontal plane); the
+    #: file written says which, and ``run`` measures the same way.
     angles: str = "image"
 
     def validate(self) -> None:
@@ -192,7 +193,8 @@ def _modes(angles: np.ndarray, options: TemplateOptions) -> np.ndarray:
 
 
 def _accepts(centre: np.ndarray, errors: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(N,) which rows one template matches (seed 000's rule; NaN in a checked joint: no)."""
+    """(N,) which rows one template matches (the template rule; NaN in a checked joint:
+    no)."""
     checked = errors <= IGNORE_ABOVE
     within = circular_deviation(angles, centre) <= errors
     result: np.ndarray = (within | ~checked).all(axis=1)
@@ -278,7 +280,7 @@ def gesture_set_yaml(
     margin: float = TemplateOptions.margin,
     angles: str = "image",
 ) -> str:
-    """The templates as a gesture-set YAML (seed 000's format), with comments a person reads.
+    """The templates as a gesture-set YAML, with comments a person reads.
 
     The text is checked to load back as the same set before it is returned.
     """

@@ -1,10 +1,11 @@
-"""Joint-angle templates from YAML: seed 000's classifier (its Figure 20), vectorised.
+"""Joint-angle templates from YAML: the classifier of seed 000 (docs/seeds.md, its Figure
+20), vectorised.
 
 Each template gives, per arm joint, a reference angle and a tolerance. A measured angle
 further from its reference than the tolerance (differences wrap around 360) rejects the
 template; a tolerance above 180 ignores the joint; among the templates left, the one with
 the lowest mean error over its checked joints wins; if none is left the answer is
-"nothing". Seed 000's own ``gestures.yaml`` loads unchanged; our files may add a
+"nothing". The thesis' own ``gestures.yaml`` loads unchanged; our files may add a
 ``description`` per set and a ``meaning`` per gesture. Several templates may share a name
 (two ways of showing the same signal).
 """
@@ -36,7 +37,7 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Tolerances above this ignore the joint (seed 000: "anything bigger than 180").
+#: Tolerances above this ignore the joint (the thesis: "anything bigger than 180").
 IGNORE_ABOVE = 180.0
 
 
@@ -70,21 +71,21 @@ class GestureTemplate(BaseModel):
 
 
 class GestureSetFile(BaseModel):
-    """A gesture-set file: seed 000's format plus optional descriptions."""
+    """A gesture-set file: the thesis' format plus optional descriptions."""
 
     model_config = ConfigDict(extra="forbid")
 
     description: str | None = None
     angles: Literal["image", "body"] = Field(
         default="image",
-        description="image: seed 000's angles in the camera image; body: the same four angles in "
+        description="image: the templates' own angles in the camera image; body: the same four angles in "
         "the person's own frontal plane (3D world landmarks when the estimator gives them).",
     )
     gestures: list[GestureTemplate] = Field(min_length=1)
 
 
 class AngleTemplates:
-    """Seed 000's template classifier over the four arm angles, in ARM_ANGLE_NAMES order.
+    """The template classifier over the four arm angles, in ARM_ANGLE_NAMES order.
 
     ``predict`` answers names for angles (N, 4); ``decision`` also gives a score in
     [0, 1]: 1 when every checked joint is exact, 0 at the tolerance. :func:`angle_row`
@@ -144,7 +145,7 @@ class AngleTemplates:
 
     @classmethod
     def load(cls, path: str | Path) -> AngleTemplates:
-        """Load a gesture-set YAML (seed 000's format); raises ConfigError naming file:line."""
+        """Load a gesture-set YAML; raises ConfigError naming file:line."""
         path = Path(path)
         return cls.from_file_model(load_model(GestureSetFile, path), source=str(path))
 
@@ -236,7 +237,7 @@ class AngleTemplates:
         counts = self._checked.sum(axis=1)
         mean_error = np.where(checked, diff, 0.0).sum(axis=2) / counts
         mean_error = np.where(rejected, np.inf, mean_error)
-        # Seed 000 starts its best error at 180 and keeps the first of equal errors.
+        # The thesis starts its best error at 180 and keeps the first of equal errors.
         best = np.argmin(mean_error, axis=1)
         best_error = mean_error[np.arange(len(x)), best]
         found = best_error < 180.0
@@ -333,7 +334,7 @@ def literal_figure20_classify(
     gesture_errors: Sequence[Sequence[float]],
     angle_values: Sequence[float],
 ) -> str:
-    """Seed 000's Figure 20 transcribed literally in pure Python: the benchmark's baseline.
+    """The thesis' Figure 20 transcribed literally in pure Python: the benchmark's baseline.
 
     Kept as the reference the vectorised classifier is tested against.
     """

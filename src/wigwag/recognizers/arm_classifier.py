@@ -2,7 +2,7 @@
 
 Input is the seven arm joints of :data:`~wigwag.features.arm_angles.ARM_JOINT_NAMES`
 (N, 7, 2), one scale on both axes, y down: in the image, or (``angles="body"``) in the
-person's own frontal plane. Features are the sine and cosine of seed 000's
+person's own frontal plane. Features are the sine and cosine of the templates'
 four angles and the joints relative to the neck (:data:`ARM_FEATURE_SETS`); an MLP ensemble
 names the pose, and a pose classed as ``none`` (the non-signal poses it was trained with:
 standing, sitting, walking), under the threshold or far from its class (novelty check)

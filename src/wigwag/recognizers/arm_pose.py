@@ -25,7 +25,7 @@ __all__ = ["ArmPoseRecognizer"]
 class ArmPoseRecognizer:
     """Classifies one skeleton per frame; missing joints (NaN) can only give "nothing".
 
-    ``model`` is seed 000's templates (a gesture-set YAML) or a trained
+    ``model`` is angle templates (a gesture-set YAML) or a trained
     :class:`ArmPoseClassifier` (``wigwag train poses.csv --out model.npz``).
     """
 

@@ -1,6 +1,7 @@
-"""Dynamic hand gestures in the live pipeline, over the static ones (seed 001, 3.3.2).
+"""Dynamic hand gestures in the live pipeline, over the static ones (seed 001,
+docs/seeds.md, 3.3.2).
 
-Seed 001 runs two recognizers on every frame: a static one on the hand's landmarks and a
+Its source runs two recognizers on every frame: a static one on the hand's landmarks and a
 dynamic one on the recent history of its fingertips, and "the recognition of the dynamic
 hand gestures, except for *static*, is prioritized over static ones", because "users have
 to perform an action to activate them" whereas the static recognizer "will always return a
@@ -168,7 +169,7 @@ def _joint_index(tip: str | int) -> int:
 
 
 class DynamicHandRecognizer:
-    """Seed 001's static and dynamic hand gestures from one stream, dynamic ones first.
+    """Static and dynamic hand gestures from one stream, dynamic ones first.
 
     ``static`` (a :class:`HandGestureRecognizer`) classifies the hands of each frame;
     ``detector`` is a spotting detector (a sequence model with a still class, e.g. ``wigwag
@@ -179,7 +180,8 @@ class DynamicHandRecognizer:
     ``still_floor`` do not apply, and a performance closes ``detector.latency`` frames after
     its last frame. ``fingertips`` are the landmarks the models were
     trained on, by name or by MediaPipe's landmark number (Kazuhito00's file: the index tip,
-    8; seed 001's five-finger file: 4, 8, 12, 16, 20), in the order of the training rows.
+    8; the five-finger point-history file: 4, 8, 12, 16, 20), in the order of the training
+    rows.
 
     ``static_labels`` names the models' classes that mean "no dynamic gesture" (Kazuhito's
     ``Stop``); ``static``, ``none``, ``nothing``, the models' ``none_labels`` and the still

@@ -1,15 +1,16 @@
-"""Seed 002's finger-code recognizer: which fingers are open, looked up in a YAML table.
+"""The finger-code recognizer (seed 002, docs/seeds.md): which fingers are open, looked up
+in a YAML table.
 
 A hand's five finger states, thumb first, make a code such as ``"10000"`` (thumb open,
 the rest closed); the table names the gesture for each code. Gestures marked ``sides``
 become ``<name>_left`` / ``<name>_right`` when the index fingertip is the hand's extreme
-point sideways (seed 002's "Left" and "Right" variants of "Attention"), on the person's
+point sideways (the paper's "Left" and "Right" variants of "Attention"), on the person's
 own side (see :func:`wigwag.features.hand.pointing_side`). Codes not in the table, and
 hands with a missing landmark, answer "nothing".
 
 Three rules decide open or closed (:func:`wigwag.features.hand.finger_margins`):
 ``angles_3d`` (bend angles with MediaPipe's depth; the shipped ``finger_bits`` table's),
-``angles`` (the same in the image plane) and ``seed002`` (the seed's own distances; the
+``angles`` (the same in the image plane) and ``seed002`` (the paper's own distances; the
 shipped ``finger_bits_literal`` table's). On real photos and videos by others the seed's rule
 reads a thumbs-up's curled index as open and a fist as two fingers (docs/hands.md).
 """
@@ -86,7 +87,7 @@ class FingerCodeFile(BaseModel):
     description: str | None = None
     rule: Rule = Field(
         default="angles_3d",
-        description="Finger states by seed 002's distances (seed002), or by bend angles in the "
+        description="Finger states by the finger-code paper's distances (seed002), or by bend angles in the "
         "image (angles) or with MediaPipe's depth (angles_3d).",
     )
     codes: list[FingerCodeEntry] = Field(min_length=1)

@@ -1,8 +1,8 @@
 """The hand-gesture stage: every hand in view, classified on its own, with its side.
 
-The classifier is either a finger-code table (seed 002) or a trained static model (seed
-001). Each hand gives one gesture whose payload holds its side, its finger code, the top
-classes with their probabilities, and a one-line note for the overlay.
+The classifier is either a finger-code table or a trained static model. Each
+hand gives one gesture whose payload holds its side, its finger code, the top classes with
+their probabilities, and a one-line note for the overlay.
 """
 
 from __future__ import annotations

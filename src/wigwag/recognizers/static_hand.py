@@ -1,4 +1,5 @@
-"""A trainable static hand-gesture classifier (seed 001's "static gestures"), scikit-learn style.
+"""A trainable static hand-gesture classifier (the "static gestures" of seed 001,
+docs/seeds.md), scikit-learn style.
 
 Landmarks (N, 21, 2|3) go through a configurable feature pipeline (``takahashi``,
 ``shape`` or both, from :mod:`wigwag.features.hand`), are standardised, and are
@@ -65,7 +66,7 @@ class StaticHandClassifier(ConstructorOptions):
     ``__init__`` only stores options; ``fit`` learns ``classes_`` and the weights.
     ``hidden``, ``alpha`` (L2), ``noise`` (std of Gaussian jitter added to copies of the
     training features, a dropout-like regulariser) and ``early_stopping`` shape the MLP;
-    ``undersample`` trims every class to the smallest one's count, as seed 001 offers.
+    ``undersample`` trims every class to the smallest one's count, as its source offers.
     ``n_models`` MLPs from different seeds are averaged: on consecutive-frame data a single
     net's held-out accuracy swings by a few points with its seed, and the average does not.
     """

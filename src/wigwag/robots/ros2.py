@@ -262,7 +262,8 @@ class _PendingPublish:
 
 
 def _ros_type_name(name: str) -> str:
-    """``std_msgs.msg.String`` (seed 001's spelling) → ``std_msgs/msg/String``."""
+    """``std_msgs.msg.String`` (the spelling of seed 001's automata) →
+    ``std_msgs/msg/String``."""
     name = name.strip()
     if "/" not in name and "." in name:
         name = name.replace(".", "/")
@@ -360,7 +361,7 @@ class Ros2Robot:
     - ``goal_tolerance`` (m), ``yaw_tolerance`` (rad): when odometry counts as arrived;
       ``goal_timeout`` (s, None: never): when a navigation not yet arrived FAILS.
     - ``publishers``: topics → type names to open at start, so that subscribers have
-      discovered them before the first Publish (seed 001's ``/control_arm``).
+      discovered them before the first Publish (the warehouse automaton's ``/control_arm``).
     - ``publish_wait``: seconds a Publish on a topic nobody subscribes to yet waits (PENDING)
       for a subscriber; then it is written anyway and FAILS, saying nobody listened.
     - ``domain_id``: DDS domain (default ``ROS_DOMAIN_ID``, else 0).

@@ -182,7 +182,7 @@ def _positions(skeleton: Skeleton, use_world: bool) -> np.ndarray:
 def pose_array_from_skeleton(
     skeleton: Skeleton, t: float | Time, *, frame_id: str = "camera", use_world: bool = True
 ) -> PoseArray:
-    """One pose per joint, in layout order, orientation identity (as seed 002's
+    """One pose per joint, in layout order, orientation identity (as the finger-code paper's
     ``/hand_joints``). Positions are the metric ``world`` points when the skeleton has them
     and ``use_world`` is set, else the image-normalised ``points`` (x right, y down, relative
     depth). Missing joints are NaN."""

@@ -1,5 +1,5 @@
-"""Seed 003's demo run in the simulator: an operator points, the robot explores that way,
-arrives, asks again, until no frontier is left.
+"""Pointing to explore in the simulator (seed 003, docs/seeds.md): an operator points, the
+robot explores that way, arrives, asks again, until no frontier is left.
 
 :func:`run_exploration` drives an :class:`~wigwag.control.explore.ExploreController` and a
 :class:`~wigwag.robots.sim.SimRobot` in a world the robot does not know
@@ -301,8 +301,8 @@ class GoalRecord:
     ``robot_pose`` (x, y, yaw) where the robot was when it chose this goal (a later leg
     along the same line, with ``max_legs`` > 1, is chosen from where the last one ended);
     ``goal`` (x, y), map frame; ``lam``, ``d_line``, ``d_robot`` and
-    ``weight`` its terms in seed 003's equations 1–3; ``candidates`` the frontier goals
-    there were and ``in_half_plane`` how many lay on the pointed side; ``reason`` the
+    ``weight`` its terms in the pointing paper's equations 1–3; ``candidates`` the frontier
+    goals there were and ``in_half_plane`` how many lay on the pointed side; ``reason`` the
     controller's sentence. ``status`` is the navigation's end (``active`` while it runs),
     ``ended`` when, ``outcome`` why it failed (else "").
     """
@@ -780,9 +780,9 @@ def run_exploration(
     max_requests: int | None = None,
     on_frame: Callable[[SessionFrame], None] | None = None,
 ) -> ExplorationResult:
-    """Run seed 003's demo on ``robot`` (a SimRobot in a world) until no frontier is left,
-    the operator's script runs out, ``max_requests`` pointing requests were made, or
-    ``max_time`` simulated seconds have passed; see the module docstring.
+    """Run the pointing-to-explore demo on ``robot`` (a SimRobot in a world) until no
+    frontier is left, the operator's script runs out, ``max_requests`` pointing requests
+    were made, or ``max_time`` simulated seconds have passed; see the module docstring.
 
     ``config`` tunes the controller (timeouts, frontier size, goal weights), ``session``
     the simulated operator. Time starts at the robot's clock and advances by ``dt`` per

@@ -1,7 +1,8 @@
-"""Gesture-sequence automaton (seed 001): sequences of gestures in, robot commands out.
+"""Gesture-sequence automaton (seed 001, docs/seeds.md): sequences of gestures in, robot
+commands out.
 
 A finite-state automaton checks that the operator's gestures form a meaningful sequence
-("go to", then a letter) before anything is sent to the robot. Seed 001's JSON loads
+("go to", then a letter) before anything is sent to the robot. Its source's JSON loads
 unchanged; the same keys in YAML load too, plus three optional extras of ours::
 
     initial_state: q0
@@ -29,14 +30,14 @@ Actions: ``null`` / ``none``; ``set_navigation_goal`` (``coordinate``: a waypoin
 The package: :mod:`~wigwag.control.automaton.spec` (the file's schema and the syntax of
 symbols), :mod:`~wigwag.control.automaton.machine` (the pure core and the wrapper),
 :mod:`~wigwag.control.automaton.check` (the checks a file passes before it runs) and
-:mod:`~wigwag.control.automaton.complexity` (seed 001's complexity score).
+:mod:`~wigwag.control.automaton.complexity` (the JSON complexity score).
 
 The core is pure: :meth:`Machine.step` and :meth:`Machine.resolve` take a frozen
 :class:`AutomatonState` and a time, and return a :class:`Step` with the next state and the
 commands to send. No clock is read, so a recorded symbol stream replays to the same
 commands. :class:`Automaton` is the thin stateful wrapper the pipeline holds.
 
-Semantics (seed 001 section 3.3.3, made precise):
+Semantics (the thesis' section 3.3.3, made precise):
 
 - **Waiting.** ``set_navigation_goal`` and ``send_message`` wait for their result: the robot
   returns a Task and the caller reports its final status with ``resolve`` (report

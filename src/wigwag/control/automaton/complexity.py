@@ -1,4 +1,5 @@
-"""Seed 001's JSON complexity score, the measure its appendix uses to compare automata."""
+"""The JSON complexity score of an automaton, the measure Ferrati's thesis uses to compare
+automata (seed 001, docs/seeds.md)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ __all__ = ["json_complexity"]
 
 
 def json_complexity(value: Any, d: float = 1.05) -> float:
-    """Seed 001's JSON complexity score (appendix A.1), computed as its JavaScript does.
+    """The JSON complexity score (the thesis' appendix A.1), computed as its JavaScript
+    does.
 
     Strings, numbers and null score 1; an array scores 1 + the mean score of its items;
     an object scores what the array of its values scores; every level multiplies by the

@@ -1,5 +1,5 @@
-"""The automaton file format (seed 001): the typed schema, its parser, and the syntax of
-the symbols a transition fires ``with`` (names, and ranges such as ``A-Z``).
+"""The automaton file format (seed 001, docs/seeds.md): the typed schema, its parser, and
+the syntax of the symbols a transition fires ``with`` (names, and ranges such as ``A-Z``).
 
 :mod:`wigwag.control.automaton` describes the keys and what they mean;
 :func:`~wigwag.control.automaton.load_automaton` loads a file into a validated machine.
@@ -179,7 +179,8 @@ def _default_always() -> dict[str, ActionSpec]:
 
 
 class AutomatonSpec(BaseModel):
-    """An automaton file: seed 001's keys plus our optional ``cooldown``, ``always``, ``macros``."""
+    """An automaton file: the original format's keys plus our optional ``cooldown``,
+    ``always``, ``macros``."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 

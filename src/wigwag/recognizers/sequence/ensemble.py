@@ -1,10 +1,10 @@
 """Several sequence recognizers' probabilities averaged: models that err on different
 sequences outvote each other's mistakes.
 
-The default is seed 004's HMM (centred frames, one tied covariance per class), MiniRocket
-and the history MLP. On NATOPS (5-fold on TRAIN, fold seeds 0-4) the three alone score
-0.913, 0.873 and 0.881 on average, and their average 0.935. The HMM's probabilities are
-nearly one-hot, so it decides unless the other two agree against it.
+The default is the left-right HMM (centred frames, one tied covariance per class),
+MiniRocket and the history MLP. On NATOPS (5-fold on TRAIN, fold seeds 0-4) the three alone
+score 0.913, 0.873 and 0.881 on average, and their average 0.935. The HMM's probabilities
+are nearly one-hot, so it decides unless the other two agree against it.
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
-"""Seed 001's history classifiers: a network over a short, normalised history of frames.
+"""History classifiers (seed 001, docs/seeds.md): a network over a short, normalised history
+of frames.
 
 Every sequence is resampled to ``frames`` frames, made relative to its first frame and
-divided by its largest absolute value (seed 001: "coordinates relative to the zeroth
+divided by its largest absolute value (the thesis: "coordinates relative to the zeroth
 landmark and normalized"), so position and size of the motion drop out and only its shape
-is left. :class:`HistoryMLP` (seed 001's best) flattens that history into one vector for a
+is left. :class:`HistoryMLP` (the thesis' best) flattens that history into one vector for a
 feed-forward net; :class:`HistoryLSTM` reads it frame by frame (optional extra
 ``wigwag[lstm]``, torch).
 """

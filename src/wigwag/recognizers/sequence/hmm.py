@@ -1,12 +1,13 @@
-"""Seed 004's dynamic-gesture recognizer: one left-right banded HMM per class.
+"""The dynamic-gesture recognizer of seed 004 (docs/seeds.md): one left-right banded HMM per
+class.
 
-Every sequence is first discretised to ``resample_to`` frames (seed 004: drop frames closer
+Every sequence is first discretised to ``resample_to`` frames (the paper: drop frames closer
 than ``epsilon`` to the previous one, then resample to T = 60). Each class gets an HMM with
 ``n_states`` states whose only transitions are i → i and i → i+1, started in the first
 state with a_ii = 1 − N/T, and trained by Baum-Welch (hmmlearn). A sequence goes to the
 class whose HMM gives it the highest forward log-likelihood.
 
-``emission="discrete"`` is seed 004's model: frames are vector-quantised into
+``emission="discrete"`` is the paper's model: frames are vector-quantised into
 ``n_symbols`` (K = 12) symbols by k-means over every training frame, and emissions start
 uniform. ``emission="gaussian"`` keeps the frames and fits Gaussian emissions (features
 standardised over the training frames; states initialised from N equal time segments).
@@ -54,7 +55,8 @@ COVARIANCES = ("diag", "full", "spherical", "tied")
 
 
 def banded_transmat(n_states: int, T: int) -> np.ndarray:
-    """Seed 004's left-right banded transition matrix: a_ii = 1 − N/T, a_i,i+1 = N/T, last state absorbing."""
+    """The left-right banded transition matrix: a_ii = 1 − N/T, a_i,i+1 = N/T, last state
+    absorbing."""
     stay = 1.0 - n_states / T
     transmat: np.ndarray = np.diag(np.full(n_states, stay)) + np.diag(np.full(n_states - 1, 1.0 - stay), k=1)
     transmat[-1, -1] = 1.0
@@ -452,7 +454,8 @@ class HMMSequenceClassifier(SequenceClassifier):
 
 
 class FusedHMMClassifier(SequenceClassifier):
-    """Seed 004's third experiment: one HMM set per feature set, the more confident one decides.
+    """The HMM paper's third experiment: one HMM set per feature set, the more confident one
+    decides.
 
     ``feature_sets`` lists column groups of X (lists of column indices; slices are turned
     into lists at construction). Each group trains its own :class:`HMMSequenceClassifier`
@@ -460,7 +463,7 @@ class FusedHMMClassifier(SequenceClassifier):
     of its log-likelihoods over the groups, and the class with the highest score wins: the
     answer of whichever (group, class) HMM explains the sequence best. Log-likelihoods are
     only comparable across groups when the emission models are alike — discrete emissions
-    with the same ``n_symbols`` and ``resample_to``, as in seed 004 — so that is what this
+    with the same ``n_symbols`` and ``resample_to``, as in the paper — so that is what this
     is for. ``predict_proba`` is the softmax of the fused scores.
     """
 
