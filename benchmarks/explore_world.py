@@ -44,7 +44,9 @@ import wigwag.robots.sim as sim_module
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.sim import SimRobot, write_frames
 from wigwag.robots.world import World
-from wigwag.scenarios.explore import ExplorationResult, SessionFrame, reachable_free, run_exploration
+from wigwag.scenarios.explore import run_exploration
+from wigwag.scenarios.explore_map import reachable_free
+from wigwag.scenarios.explore_records import ExplorationResult, SessionFrame
 from wigwag.scenarios.explore_render import draw_pointings, pointing_marks
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,7 +13,8 @@ from matplotlib.figure import Figure
 from wigwag.cli.run import explore
 from wigwag.robots.sim import SimRobot
 from wigwag.robots.sim_render import trajectory_figure
-from wigwag.scenarios.explore import ExplorationResult, run_exploration
+from wigwag.scenarios.explore import run_exploration
+from wigwag.scenarios.explore_records import ExplorationResult
 from wigwag.scenarios.explore_render import (
     POINTING_GID,
     draw_pointings,

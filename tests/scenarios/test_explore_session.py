@@ -19,16 +19,14 @@ from wigwag.control.explore import ExploreConfig, ExploreState, PointingDirectio
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 from wigwag.robots.sim import SimRobot
 from wigwag.robots.world import World
-from wigwag.scenarios.explore import (
+from wigwag.scenarios.explore import run_exploration
+from wigwag.scenarios.explore_map import exploration_view, reachable_free
+from wigwag.scenarios.explore_records import ExplorationResult, SessionFrame
+from wigwag.scenarios.operator import (
     Direction,
-    ExplorationResult,
-    SessionFrame,
     as_pointing,
-    exploration_view,
     operator_pointing_at_largest_unexplored,
     pointing_from_skeleton,
-    reachable_free,
-    run_exploration,
 )
 from wigwag.skeletons import MP_POSE33
 from wigwag.types import Cancel, NavigateTo, Skeleton, Stop

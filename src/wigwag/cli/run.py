@@ -262,7 +262,8 @@ def explore(
     The robot asks, the operator points, the robot explores the frontier that pointing
     picks, until the map has no frontier left."""
     from wigwag.robots.sim import SimRobot, write_frames
-    from wigwag.scenarios.explore import SessionFrame, run_exploration
+    from wigwag.scenarios.explore import run_exploration
+    from wigwag.scenarios.explore_records import SessionFrame
 
     robot = build_robot("sim", world=world)
     if not isinstance(robot, SimRobot):

@@ -18,7 +18,7 @@ from matplotlib.lines import Line2D
 from wigwag.control.explore import robot_point_to_map
 from wigwag.robots.sim import SimRobot
 from wigwag.robots.sim_render import trajectory_figure
-from wigwag.scenarios.explore import ExplorationResult
+from wigwag.scenarios.explore_records import ExplorationResult
 
 __all__ = ["POINTING_GID", "PointingMark", "draw_pointings", "pointing_marks", "render_exploration_png"]
 
