@@ -38,7 +38,8 @@ from wigwag import jit
 from wigwag.learn.sequences import read_sequence_dataset
 from wigwag.recognizers.sequence import create_sequence_recognizer
 from wigwag.recognizers.sequence.base import split_sequences
-from wigwag.recognizers.sequence.hmm import _SCALED_FORWARD, HMMSequenceClassifier
+from wigwag.recognizers.sequence.hmm import HMMSequenceClassifier
+from wigwag.recognizers.sequence.hmm_forward import SCALED_FORWARD
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 NATOPS = DATA / "sequences" / "natops" / "NATOPS_TRAIN.ts"
@@ -75,7 +76,7 @@ def forward_forms(model: HMMSequenceClassifier, sequence: np.ndarray) -> dict[st
             "compiled": lambda: model._discrete_forward(symbols),
             "numpy": lambda: reference(lambda: model._discrete_forward(symbols)),
             "hmmlearn": lambda: [m.score(symbols[:, None]) for m in model.models_],
-            "kernel": lambda: _SCALED_FORWARD.compiled(start, transmat, emission, symbols),
+            "kernel": lambda: SCALED_FORWARD.compiled(start, transmat, emission, symbols),
         }
     )
     compiled = model._discrete_forward(symbols)

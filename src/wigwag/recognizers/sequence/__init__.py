@@ -18,8 +18,9 @@ from wigwag.errors import ConfigError
 from wigwag.recognizers.sequence.base import SequenceClassifier, read_model_file
 from wigwag.recognizers.sequence.dtw import DTWNearestNeighbor, dtw_distance_matrix
 from wigwag.recognizers.sequence.ensemble import EnsembleClassifier
+from wigwag.recognizers.sequence.fused_hmm import FusedHMMClassifier
 from wigwag.recognizers.sequence.history import HistoryLSTM, HistoryMLP
-from wigwag.recognizers.sequence.hmm import FusedHMMClassifier, HMMSequenceClassifier
+from wigwag.recognizers.sequence.hmm import HMMSequenceClassifier
 from wigwag.recognizers.sequence.rocket import MiniRocketClassifier
 
 __all__ = [

@@ -36,15 +36,14 @@ from wigwag.errors import ConfigError
 from wigwag.features.sequence import VectorQuantizer, discretise
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
 from wigwag.recognizers.sequence.base import (
-    MAX_FEATURES,
     MAX_FRAMES,
     SequenceClassifier,
     softmax,
     split_sequences,
-    stack_sequences,
 )
+from wigwag.recognizers.sequence.hmm_forward import LOG_FORWARD, SCALED_FORWARD
 
-__all__ = ["COVARIANCES", "EMISSIONS", "FusedHMMClassifier", "HMMSequenceClassifier", "banded_transmat"]
+__all__ = ["COVARIANCES", "EMISSIONS", "HMMSequenceClassifier", "banded_transmat"]
 
 #: The emission models ``HMMSequenceClassifier`` offers.
 EMISSIONS = ("discrete", "gaussian")
@@ -286,7 +285,7 @@ class HMMSequenceClassifier(SequenceClassifier):
                 )
         log_start, log_transmat = self._log_stacked
         framelogprob = np.ascontiguousarray(self._log_densities(frames))
-        result: np.ndarray = _LOG_FORWARD.compiled(framelogprob, log_start, log_transmat)
+        result: np.ndarray = LOG_FORWARD.compiled(framelogprob, log_start, log_transmat)
         return result
 
     def _log_densities(self, frames: np.ndarray) -> np.ndarray:
@@ -352,7 +351,7 @@ class HMMSequenceClassifier(SequenceClassifier):
             )  # start (C, N), transmat (C, N, N), emission (K, C, N)
         start, transmat, emission = self._stacked
         if jit.ENABLED:
-            result_: np.ndarray = _SCALED_FORWARD.compiled(
+            result_: np.ndarray = SCALED_FORWARD.compiled(
                 start, transmat, emission, np.ascontiguousarray(symbols, dtype=np.int64)
             )
             return result_
@@ -449,169 +448,3 @@ class HMMSequenceClassifier(SequenceClassifier):
                 f"array {name!r} holds a covariance matrix that is not symmetric positive-definite"
             )
         return covars
-
-
-class FusedHMMClassifier(SequenceClassifier):
-    """Seed 004's third experiment: one HMM set per feature set, the more confident one decides.
-
-    ``feature_sets`` lists column groups of X (lists of column indices; slices are turned
-    into lists at construction). Each group trains its own :class:`HMMSequenceClassifier`
-    (every other keyword goes to each). For a sequence, each class's score is the maximum
-    of its log-likelihoods over the groups, and the class with the highest score wins: the
-    answer of whichever (group, class) HMM explains the sequence best. Log-likelihoods are
-    only comparable across groups when the emission models are alike — discrete emissions
-    with the same ``n_symbols`` and ``resample_to``, as in seed 004 — so that is what this
-    is for. ``predict_proba`` is the softmax of the fused scores.
-    """
-
-    name: ClassVar[str] = "fused_hmm"
-    format: ClassVar[str] = "wigwag.sequence.fused_hmm/1"
-
-    members_: list[HMMSequenceClassifier]
-
-    def __init__(
-        self,
-        *,
-        feature_sets: Sequence[Sequence[int] | slice],
-        threshold: float = 0.0,
-        none_labels: Sequence[str] = ("none", "static"),
-        **hmm_options: Any,
-    ) -> None:
-        self.feature_sets = [list(s) if not isinstance(s, slice) else _slice_columns(s) for s in feature_sets]
-        self.threshold = threshold
-        self.none_labels = tuple(none_labels)
-        self.hmm_options = hmm_options
-
-    def _member(self) -> HMMSequenceClassifier:
-        return HMMSequenceClassifier(threshold=0.0, none_labels=self.none_labels, **self.hmm_options)
-
-    def validate(self) -> None:
-        super().validate()
-        if len(self.feature_sets) < 1 or any(len(cols) < 1 for cols in self.feature_sets):
-            raise ConfigError("fused_hmm: feature_sets must be one or more non-empty column lists")
-        for cols in self.feature_sets:
-            for col in cols:
-                require_int(col, "fused_hmm: a feature-set column", low=0, high=MAX_FEATURES - 1)
-        try:
-            self._member().validate()
-        except TypeError as err:
-            raise ConfigError(f"fused_hmm: bad HMM option: {err}") from err
-
-    def _options(self) -> dict[str, Any]:
-        # The member HMMs' keywords (**hmm_options) are saved beside the fused model's own.
-        return {**super()._options(), **self.hmm_options}
-
-    def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
-        if max(max(cols) for cols in self.feature_sets) >= self.n_features_in_:
-            raise ValueError(f"fused_hmm: a feature set names a column beyond {self.n_features_in_}")
-        self.members_ = []
-        for cols in self.feature_sets:
-            X, lengths = stack_sequences([seq[:, cols] for seq in sequences])
-            member = self._member()
-            member.fit(X, labels.tolist(), lengths)
-            self.members_.append(member)
-
-    def _log_likelihood(self, sequences: list[np.ndarray]) -> np.ndarray:
-        per_set = [
-            member._log_likelihood([seq[:, cols] for seq in sequences])
-            for member, cols in zip(self.members_, self.feature_sets, strict=True)
-        ]
-        result: np.ndarray = np.max(per_set, axis=0)
-        return result
-
-    def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
-        return softmax(self._log_likelihood(sequences))
-
-    def _arrays(self) -> dict[str, np.ndarray]:
-        return {f"m{g}.{k}": v for g, member in enumerate(self.members_) for k, v in member._arrays().items()}
-
-    def _restore(self, arrays: ModelArrays) -> None:
-        beyond = [col for cols in self.feature_sets for col in cols if col >= self.n_features_in_]
-        if beyond:
-            raise arrays.error(f"feature set column {beyond[0]} is beyond the {self.n_features_in_} features")
-        self.members_ = []
-        for g, cols in enumerate(self.feature_sets):
-            member = self._member()
-            member.classes_, member.n_features_in_ = self.classes_, len(cols)
-            member._restore(arrays.under(f"m{g}."))
-            self.members_.append(member)
-
-
-def _scaled_forward(
-    start: np.ndarray, transmat: np.ndarray, emission: np.ndarray, symbols: np.ndarray
-) -> np.ndarray:
-    """``_discrete_forward``'s recursion as loops, for numba: start (C, N), transmat
-    (C, N, N), emission (K, C, N), symbols (T,) → log-likelihoods (C,)."""
-    n_classes, n_states = start.shape
-    total = np.zeros(n_classes)
-    alpha = np.empty(n_states)
-    nxt = np.empty(n_states)
-    for c in range(n_classes):
-        scale = 0.0
-        for j in range(n_states):
-            alpha[j] = start[c, j] * emission[symbols[0], c, j]
-            scale += alpha[j]
-        total[c] = np.log(scale)
-        if scale > 0:
-            for j in range(n_states):
-                alpha[j] /= scale
-        for t in range(1, symbols.shape[0]):
-            s = symbols[t]
-            scale = 0.0
-            for m in range(n_states):
-                acc = 0.0
-                for j in range(n_states):
-                    acc += alpha[j] * transmat[c, j, m]
-                nxt[m] = acc * emission[s, c, m]
-                scale += nxt[m]
-            total[c] += np.log(scale)
-            divisor = scale if scale > 0 else 1.0
-            for m in range(n_states):
-                alpha[m] = nxt[m] / divisor
-    return total
-
-
-def _log_forward(framelogprob: np.ndarray, log_start: np.ndarray, log_transmat: np.ndarray) -> np.ndarray:
-    """hmmlearn's log-space forward pass as loops, for numba: frame log-densities (C, T, N),
-    log start (C, N), log transitions (C, N, N) → log-likelihoods (C,)."""
-    n_classes, n_frames, n_states = framelogprob.shape
-    total = np.empty(n_classes)
-    alpha = np.empty(n_states)
-    nxt = np.empty(n_states)
-    for c in range(n_classes):
-        for j in range(n_states):
-            alpha[j] = log_start[c, j] + framelogprob[c, 0, j]
-        for t in range(1, n_frames):
-            for m in range(n_states):
-                peak = -np.inf
-                for j in range(n_states):
-                    peak = max(peak, alpha[j] + log_transmat[c, j, m])
-                if peak == -np.inf:
-                    nxt[m] = -np.inf
-                else:
-                    acc = 0.0
-                    for j in range(n_states):
-                        acc += np.exp(alpha[j] + log_transmat[c, j, m] - peak)
-                    nxt[m] = peak + np.log(acc) + framelogprob[c, t, m]
-            alpha[:] = nxt
-        peak = -np.inf
-        for j in range(n_states):
-            peak = max(peak, alpha[j])
-        if peak == -np.inf:
-            total[c] = -np.inf
-        else:
-            acc = 0.0
-            for j in range(n_states):
-                acc += np.exp(alpha[j] - peak)
-            total[c] = peak + np.log(acc)
-    return total
-
-
-_SCALED_FORWARD = jit.Kernel(_scaled_forward)
-_LOG_FORWARD = jit.Kernel(_log_forward)
-
-
-def _slice_columns(columns: slice) -> list[int]:
-    if columns.stop is None or columns.stop < 0 or (columns.start or 0) < 0:
-        raise ConfigError(f"fused_hmm: a feature-set slice needs explicit non-negative bounds, got {columns}")
-    return list(range(columns.stop))[columns]
