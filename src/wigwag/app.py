@@ -33,7 +33,7 @@ from wigwag.robots import Robot
 from wigwag.robots.base import CarriesOut, HasMinimap, Realtime
 from wigwag.robots.options import build_robot, check_robot_options
 from wigwag.sources import Source
-from wigwag.spec import PipelineSpec, RobotSpec
+from wigwag.spec import PipelineSpec, RecognizerSpec, RobotSpec
 from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
 
@@ -464,8 +464,7 @@ def recognizer_stage(
     hand gestures (a code table or a model), with dynamic ones beside them. ``describe``
     adds what the overlay shows (finger codes, top classes) to its answers."""
     options = spec.recognizer
-    if options.dynamic is not None and options.hands is None:
-        raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
+    _require_static_side(options)
     if options.hands is None:
         return arm_recognizer(options.gestures)
     mirrored = spec.estimator.mirrored
@@ -484,18 +483,28 @@ def recognizer_stage(
     )
 
 
+def _require_static_side(options: RecognizerSpec) -> None:
+    if options.dynamic is not None and options.hands is None:
+        raise ConfigError("dynamic gestures need --hands (the static side: a code table or a model)")
+
+
 def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
     """The gestures the recognizer of ``spec`` can answer, for the stages after it (the
     controller node has no recognizer): the names of the gesture set or code table, or the
-    classes of the model, as loaded from the file. With dynamic gestures the recognizer is
-    built: which of the spotter's classes mean a still hand is its own rule."""
+    classes of the model, as loaded from the file. With dynamic gestures, the static
+    side's names and then those the dynamic models' metadata names, by the recognizer's own
+    rule (:func:`~wigwag.recognizers.dynamic_hands.dynamic_vocabulary`), without building it."""
     options = spec.recognizer
-    if options.dynamic is not None:
-        return list(recognizer_stage(spec).classes_)
+    _require_static_side(options)
     if options.hands is None:
         return list(arm_recognizer(options.gestures).classes_)
     hands = HandGestureRecognizer.from_spec(options.hands, describe=False, mirrored=spec.estimator.mirrored)
-    return list(hands.classes_)
+    if options.dynamic is None:
+        return list(hands.classes_)
+    # Imported here: the spotting recognizers behind it are needed only with --dynamic.
+    from wigwag.recognizers.dynamic_hands import dynamic_vocabulary
+
+    return dynamic_vocabulary(hands.classes_, options.dynamic, options.still_labels, options.labeller)
 
 
 #: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
+from wigwag.app import recognizer_stage, recognizer_vocabulary
 from wigwag.cli.run import run
 from wigwag.config import resolve_config
 from wigwag.control.teleop import TeleopController, TeleopProfile
@@ -25,7 +26,7 @@ from wigwag.learn.spotting import spotting_dataset
 from wigwag.learn.training import split_labels, train_model
 from wigwag.pipeline import Pipeline, RunOutputs
 from wigwag.recognizers.base import Recognizer
-from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
+from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer, SpottingClasses, dynamic_vocabulary
 from wigwag.recognizers.hands import HandGestureRecognizer, canonical_hand_points
 from wigwag.recognizers.sequence import create_sequence_recognizer, load_sequence_model
 from wigwag.recognizers.spotting.detector import Detection, match_detections
@@ -33,6 +34,7 @@ from wigwag.recognizers.spotting.frames import FrameSpotter
 from wigwag.robots import create_robot
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources.openpose import OpenPoseSource
+from wigwag.spec import PipelineSpec, RecognizerSpec
 from wigwag.stages import Actuation, Perception
 from wigwag.tracking import OperatorTracker
 from wigwag.types import NOTHING, Gesture, Skeleton
@@ -527,3 +529,29 @@ def test_a_path_spotter_s_recorded_still_labels_are_still_without_being_given(tm
     assert DynamicHandRecognizer(_Fist(), _path_spotter(tmp_path, {})).classes_ == ["fist", "circle", "still"]
     with pytest.raises(ConfigError, match="not a list of names"):
         DynamicHandRecognizer(_Fist(), _path_spotter(tmp_path, {"still_labels": "still"}))
+
+
+def test_the_vocabulary_read_from_the_shipped_files_is_the_recognizer_s_classes() -> None:
+    recognizer = DynamicHandRecognizer.from_specs("open_close_pointer", "fingertip_paths")
+    static = HandGestureRecognizer.from_spec("open_close_pointer", describe=False).classes_
+    assert dynamic_vocabulary(static, "fingertip_paths") == recognizer.classes_
+    spec = PipelineSpec(recognizer=RecognizerSpec(hands="open_close_pointer", dynamic="fingertip_paths"))
+    assert recognizer_vocabulary(spec) == recognizer_stage(spec).classes_ == recognizer.classes_
+
+
+@pytest.mark.parametrize(
+    ("trained_on", "given"), [({"still_labels": ["still"]}, ()), ({}, ()), ({}, ("still",))]
+)
+def test_the_vocabulary_of_a_spotter_trained_here_is_the_recognizer_s_classes(
+    tmp_path: Path, trained_on: dict[str, object], given: tuple[str, ...]
+) -> None:
+    spotter = _path_spotter(tmp_path, trained_on)
+    recognizer = DynamicHandRecognizer(_Fist(), spotter, static_labels=given)
+    assert dynamic_vocabulary(["fist"], tmp_path / "spotter.npz", given) == recognizer.classes_
+    assert SpottingClasses.read(tmp_path / "spotter.npz") == SpottingClasses.of_model(spotter)
+
+
+def test_a_vocabulary_with_no_dynamic_gesture_is_a_config_error_as_the_recognizer_s() -> None:
+    all_still = SpottingClasses(("static", "none"), ())
+    with pytest.raises(ConfigError, match="no dynamic gesture to name"):
+        dynamic_vocabulary(["fist"], all_still)

@@ -36,6 +36,7 @@ import copy
 import logging
 from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, TypedDict
 
@@ -44,15 +45,24 @@ import numpy as np
 from wigwag import jit
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import history_features
+from wigwag.modelfile import read_model_file, require_names
 from wigwag.models import resolve_model
 from wigwag.recognizers.base import Recognizer
 from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.recognizers.spotting.detector import Detection, GestureSpotter
+from wigwag.recognizers.spotting.frames import FORMAT as FRAME_SPOTTER_FORMAT
 from wigwag.recognizers.spotting.frames import FrameSpotter, is_frame_spotter
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
 
-__all__ = ["DynamicHandRecognizer", "HandRecognizer", "SequenceModel"]
+__all__ = [
+    "DynamicHandRecognizer",
+    "HandRecognizer",
+    "SequenceModel",
+    "SpottingClasses",
+    "dynamic_vocabulary",
+    "still_labels",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -133,22 +143,102 @@ class _PathSpotting:
 
 def _named(model: SequenceModel | FrameSpotter) -> str:
     """A model as an error message should name it: by its file when it was loaded from one."""
-    source = getattr(model, "source_", "")
+    return _named_source(getattr(model, "source_", ""))
+
+
+def _named_source(source: str) -> str:
     return f"the model {source}" if source else "a model"
 
 
-def _recorded_still_labels(spotter: FrameSpotter) -> list[str]:
+def _recorded_still_labels(meta: dict[str, Any], classes: Sequence[str], source: str) -> list[str]:
     """The still classes a path spotter's file records (``wigwag train ... --still-label
     Stop`` writes them under ``trained_on``), so that running it needs no ``--still-label``."""
-    trained_on = getattr(spotter, "meta_", {}).get("trained_on")
+    trained_on = meta.get("trained_on")
     labels = trained_on.get("still_labels") if isinstance(trained_on, dict) else None
     if labels is None:
         return []
     if not isinstance(labels, list) or not all(isinstance(label, str) for label in labels):
         raise ConfigError(
-            f"dynamic hands: {_named(spotter)} records still_labels {labels!r}, not a list of names"
+            f"dynamic hands: {_named_source(source)} records still_labels {labels!r}, not a list of names"
         )
-    return [label for label in labels if label in {str(c) for c in spotter.classes_}]
+    return [label for label in labels if label in set(classes)]
+
+
+@dataclass(frozen=True)
+class SpottingClasses:
+    """What the gesture names of a :class:`DynamicHandRecognizer` need of its spotter or
+    labeller: the model's classes and those it says mean a still hand (a sequence model's
+    ``none_labels``; a frame spotter's ``none_label`` and the still labels its file
+    records), with ``source``, its file (for messages; "" for a model fitted here)."""
+
+    classes: tuple[str, ...]
+    still: tuple[str, ...]
+    source: str = ""
+
+    @classmethod
+    def of_model(cls, model: SequenceModel | FrameSpotter) -> SpottingClasses:
+        """Those of a built model."""
+        classes = tuple(str(c) for c in model.classes_)
+        source = getattr(model, "source_", "")
+        still = [str(n) for n in getattr(model, "none_labels", ())]
+        if isinstance(model, FrameSpotter):
+            meta = getattr(model, "meta_", {})
+            still += [model.none_label, *_recorded_still_labels(meta, classes, source)]
+        return cls(classes, tuple(still), source)
+
+    @classmethod
+    def read(cls, path: str | Path) -> SpottingClasses:
+        """Those a model file's metadata names, without building the model."""
+        path = resolve_model(path)
+        meta, _ = read_model_file(path, what="spotting model")
+        try:
+            classes = tuple(require_names(meta.get("classes"), "classes", min_count=2, unique=True))
+        except ConfigError as err:
+            raise ConfigError(f"{path}: bad metadata in the model: {err}") from err
+        options = meta.get("options")
+        options = options if isinstance(options, dict) else {}
+        source = str(path)
+        if meta["format"] == FRAME_SPOTTER_FORMAT:
+            recorded = _recorded_still_labels(meta, classes, source)
+            return cls(classes, (str(options.get("none_label", "none")), *recorded), source)
+        return cls(classes, tuple(str(n) for n in options.get("none_labels", ())), source)
+
+
+def still_labels(
+    given: Sequence[str], spotter: SpottingClasses, labeller: SpottingClasses | None = None
+) -> tuple[str, ...]:
+    """The classes that mean "no dynamic gesture": ``given`` (``--still-label``), those the
+    models say mean a still hand, and ``static``, ``none`` and ``nothing``."""
+    models = [spotter] if labeller is None else [spotter, labeller]
+    return tuple(dict.fromkeys([*given, *(n for model in models for n in model.still), *_ALWAYS_STILL]))
+
+
+def _spotting_classes(model: SpottingClasses | str | Path) -> SpottingClasses:
+    return model if isinstance(model, SpottingClasses) else SpottingClasses.read(model)
+
+
+def dynamic_vocabulary(
+    static: Sequence[str],
+    spotter: SpottingClasses | str | Path,
+    still: Sequence[str] = (),
+    labeller: SpottingClasses | str | Path | None = None,
+) -> list[str]:
+    """The gestures a :class:`DynamicHandRecognizer` answers: the ``static`` recognizer's
+    classes, then the dynamic gestures the labeller (else the spotter) names, those not
+    among :func:`still_labels` of ``still``. ``spotter`` and ``labeller`` are model files
+    (only their metadata is read) or their :class:`SpottingClasses`. ConfigError when the
+    naming model has no dynamic gesture."""
+    spotting = _spotting_classes(spotter)
+    labelling = None if labeller is None else _spotting_classes(labeller)
+    stills = still_labels(still, spotting, labelling)
+    naming = spotting if labelling is None else labelling
+    if all(name in stills for name in naming.classes):
+        raise ConfigError(
+            f"dynamic hands: {_named_source(naming.source)} has no dynamic gesture to name: its classes "
+            f"{list(naming.classes)} all mean a still hand"
+        )
+    static = list(static)
+    return static + [name for name in naming.classes if name not in stills and name not in static]
 
 
 def _joint_index(tip: str | int) -> int:
@@ -165,6 +255,40 @@ def _joint_index(tip: str | int) -> int:
         raise ConfigError(
             f"dynamic hands: unknown fingertip {tip!r}; hand landmarks: {', '.join(MP_HAND21.joints)}"
         ) from None
+
+
+def _check_options(
+    fingertips: Sequence[int | str], *, side: str | None, hold_s: float, max_gap: int, still_floor: float
+) -> None:
+    if not fingertips:
+        raise ConfigError("dynamic hands: fingertips must name at least one landmark")
+    if side not in (None, "left", "right"):
+        raise ConfigError(f"dynamic hands: side must be 'left' or 'right', got {side!r}")
+    if hold_s < 0 or max_gap < 0 or still_floor < 0:
+        raise ConfigError(
+            "dynamic hands: need hold_s >= 0, max_gap >= 0 and still_floor >= 0, "
+            f"got {hold_s}, {max_gap}, {still_floor}"
+        )
+
+
+def _check_models(detector: SequenceModel | FrameSpotter, labeller: SequenceModel | None, tips: int) -> None:
+    """ConfigError unless the models can spot ``tips`` fingertips' paths together."""
+    if isinstance(detector, FrameSpotter):
+        if detector.features != "path":
+            raise ConfigError(
+                f"dynamic hands: {_named(detector)} spots {detector.features!r} features; "
+                "the live hand needs one trained on fingertip paths (features 'path')"
+            )
+        if labeller is not None:
+            raise ConfigError(f"dynamic hands: {_named(detector)} names frames itself; drop the labeller")
+    models: list[SequenceModel | FrameSpotter] = [detector] if labeller is None else [detector, labeller]
+    for model in models:
+        expected = getattr(model, "n_features_in_", None)
+        if expected is not None and expected != 2 * tips:
+            raise ConfigError(
+                f"dynamic hands: {_named(model)} was trained on {expected} features per frame, "
+                f"but {tips} fingertips give {2 * tips}"
+            )
 
 
 class DynamicHandRecognizer:
@@ -230,15 +354,7 @@ class DynamicHandRecognizer:
         still_factor: float = 2.0,
         still_floor: float = 0.002,
     ) -> None:
-        if not fingertips:
-            raise ConfigError("dynamic hands: fingertips must name at least one landmark")
-        if side not in (None, "left", "right"):
-            raise ConfigError(f"dynamic hands: side must be 'left' or 'right', got {side!r}")
-        if hold_s < 0 or max_gap < 0 or still_floor < 0:
-            raise ConfigError(
-                "dynamic hands: need hold_s >= 0, max_gap >= 0 and still_floor >= 0, "
-                f"got {hold_s}, {max_gap}, {still_floor}"
-            )
+        _check_options(fingertips, side=side, hold_s=hold_s, max_gap=max_gap, still_floor=still_floor)
         self.static = static
         self.detector = detector
         self.labeller = labeller
@@ -249,32 +365,12 @@ class DynamicHandRecognizer:
         self.flip_x = flip_x
         self.still_floor = still_floor
         self._tips = np.array([_joint_index(tip) for tip in self.fingertips])
-        if isinstance(detector, FrameSpotter):
-            if detector.features != "path":
-                raise ConfigError(
-                    f"dynamic hands: {_named(detector)} spots {detector.features!r} features; "
-                    "the live hand needs one trained on fingertip paths (features 'path')"
-                )
-            if labeller is not None:
-                raise ConfigError(f"dynamic hands: {_named(detector)} names frames itself; drop the labeller")
-        models: list[SequenceModel | FrameSpotter] = [detector] if labeller is None else [detector, labeller]
-        for model in models:
-            expected = getattr(model, "n_features_in_", None)
-            if expected is not None and expected != 2 * len(self._tips):
-                raise ConfigError(
-                    f"dynamic hands: {_named(model)} was trained on {expected} features per frame, "
-                    f"but {len(self._tips)} fingertips give {2 * len(self._tips)}"
-                )
-        none_labels = [str(n) for m in models for n in getattr(m, "none_labels", ())]
-        if isinstance(detector, FrameSpotter):
-            none_labels += [detector.none_label, *_recorded_still_labels(detector)]
-        self.static_labels = tuple(dict.fromkeys([*static_labels, *none_labels, *_ALWAYS_STILL]))
-        naming = detector if labeller is None else labeller
-        if all(str(c) in self.static_labels for c in naming.classes_):
-            raise ConfigError(
-                f"dynamic hands: {_named(naming)} has no dynamic gesture to name: its classes "
-                f"{[str(c) for c in naming.classes_]} all mean a still hand"
-            )
+        _check_models(detector, labeller, len(self._tips))
+        self._spotting = SpottingClasses.of_model(detector)
+        self._labelling = None if labeller is None else SpottingClasses.of_model(labeller)
+        self._given_still = tuple(static_labels)
+        self.static_labels = still_labels(self._given_still, self._spotting, self._labelling)
+        dynamic_vocabulary(static.classes_, self._spotting, self._given_still, self._labelling)
         self.spotter_options: _SpotterOptions = {
             "windows": tuple(windows),
             "step": step,
@@ -357,10 +453,7 @@ class DynamicHandRecognizer:
     @property
     def classes_(self) -> list[str]:
         """The static recognizer's classes, then the dynamic gestures the labeller can name."""
-        names = [str(c) for c in (self.labeller or self.detector).classes_]
-        static = self.static.classes_
-        dynamic = [n for n in names if n not in self.static_labels and n not in static]
-        return static + dynamic
+        return dynamic_vocabulary(self.static.classes_, self._spotting, self._given_still, self._labelling)
 
     @property
     def performing(self) -> bool:
