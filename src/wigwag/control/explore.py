@@ -296,9 +296,16 @@ def choose_goal(
         GoalScore(goal, bool(ok), float(la), float(dl), float(dr), float(w))
         for goal, ok, la, dl, dr, w in zip(goals, inside, lam, d_line, d_robot, weights, strict=True)
     )
+    return _best_goal(goals, scores, weights, half_plane)
+
+
+def _best_goal(
+    goals: Sequence[FrontierGoal], scores: tuple[GoalScore, ...], weights: np.ndarray, half_plane: str
+) -> GoalChoice:
+    """The heaviest goal, or none and why, once every goal is scored."""
     if not goals:
         return GoalChoice(None, None, scores, "no frontier goals: nothing left to explore on this map")
-    if not inside.any():
+    if not any(score.in_half_plane for score in scores):
         side = "the robot" if half_plane == "robot" else "the operator"
         return GoalChoice(
             None, None, scores, f"none of the {len(goals)} frontier goals lies on the pointed side of {side}"

@@ -28,7 +28,7 @@ from wigwag.nodes.topics import (
     EVENTS_TOPIC,
     MAX_WAIT_S,
     Status,
-    discovery_of,
+    node_transport,
     publish_json,
     stream_qos,
     take,
@@ -203,15 +203,11 @@ def controller_main(spec: PipelineSpec) -> int:
         stop = stack.enter_context(stop_requested("controller"))
         log: IO[str] | None = None
         try:
-            path, nodes = spec.sinks.log, spec.nodes
+            path = spec.sinks.log
             if path is not None:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 log = stack.enter_context(path.open("w", encoding="utf-8"))
-            dds = stack.enter_context(
-                DdsTransport(
-                    domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
-                )
-            )
+            dds = stack.enter_context(node_transport(spec))
             run = _ControllerRun(spec, actuation, dds, log, view)
         except BaseException as err:
             robot.close(0.0)

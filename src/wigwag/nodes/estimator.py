@@ -20,8 +20,8 @@ from wigwag.nodes.topics import (
     SKELETONS_TOPIC,
     STATUS_TOPIC,
     Status,
-    discovery_of,
     linger,
+    node_transport,
     publish_json,
     stream_qos,
 )
@@ -59,15 +59,12 @@ def estimator_main(spec: PipelineSpec) -> int:
     check_estimator(spec)
     given = spec.source
     assert given.source is not None  # check_estimator
-    nodes = spec.nodes
     with open_source(given.source, fps=given.fps, image_size=given.image_size) as source:
         estimator = _estimator_for(spec, source)
         try:
             with (
                 stop_requested("estimator") as stop,
-                DdsTransport(
-                    domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
-                ) as dds,
+                node_transport(spec) as dds,
             ):
                 return _estimate(spec, source, estimator, dds, stop)
         except BackendError as err:

@@ -10,6 +10,7 @@ from contextlib import ExitStack
 from wigwag.app import perception_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
+    FrameMessage,
     end_message,
     events_message,
     gestures_message,
@@ -23,8 +24,8 @@ from wigwag.nodes.topics import (
     MAX_WAIT_S,
     SKELETONS_TOPIC,
     Status,
-    discovery_of,
     linger,
+    node_transport,
     publish_json,
     stream_qos,
     take,
@@ -60,9 +61,7 @@ def recognizer_main(spec: PipelineSpec) -> int:
         if view is not None:
             stack.callback(view.close)
         try:
-            with DdsTransport(
-                domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery_of(spec)
-            ) as dds:
+            with node_transport(spec) as dds:
                 _recognize(nodes, stages, dds, stop, view)
         except BackendError as err:
             logger.error("recognizer: %s", err)
@@ -109,29 +108,8 @@ def _recognize(
             if isinstance(message, EndOfStream):
                 end = message
                 break
-            t = message.t
-            skeletons = list(message.skeletons)
-            seen = stages.recognize(skeletons, t)
-            operator, gestures, event = seen.operator, seen.gestures, seen.event
-            publish_json(gestures_pub, gestures_message(message.index, t, gestures))
-            line = events_message(
-                message.index, t, operator=operator is not None, gestures=gestures, event=event
-            )
-            line["received_ns"] = received_ns
-            publish_json(events_pub, line)
-            if view is not None:
-                frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
-                view.write(
-                    StageRecord(
-                        t=t,
-                        frame=frame,
-                        skeletons=tuple(skeletons),
-                        operator=operator,
-                        gestures=tuple(gestures),
-                        event=event,
-                    )
-                )
-            frames, last_t = frames + 1, t
+            _recognize_frame(stages, message, received_ns, gestures_pub, events_pub, view)
+            frames, last_t = frames + 1, message.t
         if (
             end is None
             and status.state_of("estimator") == "end"
@@ -148,6 +126,37 @@ def _recognize(
     status.announce("end", frames=frames, t=last_t)
     logger.info("recognizer: end after %d frames", frames)
     linger(status, nodes.wait_for, stop)
+
+
+def _recognize_frame(
+    stages: Perception,
+    message: FrameMessage,
+    received_ns: int,
+    gestures_pub: Publisher[String],
+    events_pub: Publisher[String],
+    view: StageTap | None,
+) -> None:
+    """One frame's skeletons recognized, published on ``gestures`` and ``events`` and shown."""
+    t = message.t
+    skeletons = list(message.skeletons)
+    seen = stages.recognize(skeletons, t)
+    operator, gestures, event = seen.operator, seen.gestures, seen.event
+    publish_json(gestures_pub, gestures_message(message.index, t, gestures))
+    line = events_message(message.index, t, operator=operator is not None, gestures=gestures, event=event)
+    line["received_ns"] = received_ns
+    publish_json(events_pub, line)
+    if view is not None:
+        frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
+        view.write(
+            StageRecord(
+                t=t,
+                frame=frame,
+                skeletons=tuple(skeletons),
+                operator=operator,
+                gestures=tuple(gestures),
+                event=event,
+            )
+        )
 
 
 def _recognizer_ready(

@@ -17,7 +17,6 @@ from wigwag.codec.jsonl import (
 from wigwag.ros.codec import string_from_json
 from wigwag.ros.messages import String
 from wigwag.ros.network import (
-    DiscoveryScope,
     discovery_scope,
 )
 from wigwag.ros.qos import LATCHED, QosProfile
@@ -38,8 +37,8 @@ __all__ = [
     "SKELETONS_TOPIC",
     "STATUS_TOPIC",
     "Status",
-    "discovery_of",
     "linger",
+    "node_transport",
     "publish_json",
     "stream_qos",
     "take",
@@ -118,9 +117,12 @@ def publish_json(pub: Publisher[String], message: dict[str, Any]) -> None:
     pub.publish(string_from_json(message))
 
 
-def discovery_of(spec: PipelineSpec) -> DiscoveryScope:
-    """How far the node's DDS discovery reaches: ``spec.nodes``' own, else ROS 2's variables."""
-    return discovery_scope(range=spec.nodes.discovery, static_peers=spec.nodes.static_peers)
+def node_transport(spec: PipelineSpec) -> DdsTransport:
+    """A node's DDS transport (to enter): ``spec.nodes``' domain and namespace, its
+    discovery reaching as far as ``spec.nodes`` says, else as ROS 2's variables say."""
+    nodes = spec.nodes
+    discovery = discovery_scope(range=nodes.discovery, static_peers=nodes.static_peers)
+    return DdsTransport(domain_id=nodes.domain_id, namespace=nodes.namespace, discovery=discovery)
 
 
 def stream_qos(reliable: bool, default: QosProfile) -> QosProfile:
