@@ -213,21 +213,7 @@ def read_ts(path: Path) -> SequenceDataset:
     """
     lines = _read_lines(path, ".ts file")
     header, data_at = _ts_header(path, lines)
-    if header.get("timestamps", ["false"])[0].lower() == "true":
-        raise SourceError(f"{path}: time-stamped .ts files are not supported")
-    class_label = header.get("classlabel", ["false"])
-    if class_label[0].lower() != "true" or len(class_label) < 2:
-        raise SourceError(f"{path}: no '@classLabel true <names>' line; only labelled series are read")
-    names = class_label[1:]
-    if "dimensions" in header:
-        dims_text = header["dimensions"][0] if header["dimensions"] else ""
-        if not dims_text.isdigit() or int(dims_text) < 1:
-            raise SourceError(f"{path}: @dimensions {dims_text!r} is not a positive integer")
-        dims: int | None = int(dims_text)
-    elif header.get("univariate", [""])[0].lower() == "true":
-        dims = 1
-    else:
-        dims = None  # taken from the first case
+    names, dims = _ts_classes_and_dimensions(path, header)
     seqs: list[np.ndarray] = []
     labels: list[str] = []
     read_from: list[int] = []
@@ -261,6 +247,26 @@ def read_ts(path: Path) -> SequenceDataset:
     if not seqs:
         raise SourceError(f"{path}: no series after @data")
     return SequenceDataset.from_sequences(seqs, labels, label_names=names, source=str(path), lines=read_from)
+
+
+def _ts_classes_and_dimensions(path: Path, header: dict[str, list[str]]) -> tuple[list[str], int | None]:
+    """A ``.ts`` header's declared class names and channel count (None: the first case's)."""
+    if header.get("timestamps", ["false"])[0].lower() == "true":
+        raise SourceError(f"{path}: time-stamped .ts files are not supported")
+    class_label = header.get("classlabel", ["false"])
+    if class_label[0].lower() != "true" or len(class_label) < 2:
+        raise SourceError(f"{path}: no '@classLabel true <names>' line; only labelled series are read")
+    names = class_label[1:]
+    if "dimensions" in header:
+        dims_text = header["dimensions"][0] if header["dimensions"] else ""
+        if not dims_text.isdigit() or int(dims_text) < 1:
+            raise SourceError(f"{path}: @dimensions {dims_text!r} is not a positive integer")
+        dims: int | None = int(dims_text)
+    elif header.get("univariate", [""])[0].lower() == "true":
+        dims = 1
+    else:
+        dims = None  # taken from the first case
+    return names, dims
 
 
 #: SFINGE3D's class folders 1..13, in order (folder ``k`` holds ``SFINGE3D_CLASSES[k - 1]``).
