@@ -26,7 +26,6 @@ import re
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePath
-from types import TracebackType
 from typing import TYPE_CHECKING, Any, Literal
 
 import yaml
@@ -34,7 +33,7 @@ import yaml
 from wigwag import __version__
 from wigwag.bags.mcap import McapError
 from wigwag.bags.mcap_reader import Scan, messages, scan
-from wigwag.bags.mcap_writer import McapWriter
+from wigwag.bags.mcap_writer import ClosesOnExit, McapWriter, fsync_directory
 from wigwag.errors import SourceError, WigwagError
 
 if TYPE_CHECKING:
@@ -67,7 +66,7 @@ class _Topic:
     end: int | None = None
 
 
-class BagWriter:
+class BagWriter(ClosesOnExit):
     """Write a bag at ``path``, which must not exist: a path ending in ``.mcap`` gets that
     one MCAP file (its rosbag2 metadata inside, as a metadata record), any other a bag
     directory holding ``<name>.mcap`` and, on :meth:`close`, ``metadata.yaml``.
@@ -149,17 +148,6 @@ class BagWriter:
         self._closed = True
         self._mcap.abort()
 
-    def __enter__(self) -> BagWriter:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
-
 
 def _information(version: int, files: list[tuple[str, list[_Topic]]]) -> dict[str, Any]:
     """The ``rosbag2_bagfile_information`` of ``metadata.yaml``, as rosbags writes it."""
@@ -228,20 +216,7 @@ def _write_metadata(path: Path, information: dict[str, Any]) -> None:
         file.flush()
         os.fsync(file.fileno())
     partial.replace(target)
-    _fsync_directory(path)
-
-
-def _fsync_directory(path: Path) -> None:
-    try:
-        descriptor = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(descriptor)
-    except OSError:
-        pass
-    finally:
-        os.close(descriptor)
+    fsync_directory(path)
 
 
 # --- Reading ------------------------------------------------------------------------------
@@ -509,7 +484,7 @@ def _rewrite(storage: _Storage) -> list[_Topic]:
         partial.unlink(missing_ok=True)
         raise
     partial.replace(storage.path)
-    _fsync_directory(storage.path.parent)
+    fsync_directory(storage.path.parent)
     return topics
 
 

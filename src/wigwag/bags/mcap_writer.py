@@ -57,10 +57,12 @@ import secrets
 import threading
 import time
 import zlib
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import TracebackType
+from typing import TYPE_CHECKING
 
 from wigwag.bags.mcap import (
     CHUNK_HEAD,
@@ -83,7 +85,10 @@ from wigwag.bags.mcap import (
     schema_record,
 )
 
-__all__ = ["FILLER", "McapWriter"]
+if TYPE_CHECKING:
+    from typing import Self
+
+__all__ = ["FILLER", "ClosesOnExit", "McapWriter", "fsync_directory"]
 
 logger = logging.getLogger(__name__)
 
@@ -171,7 +176,30 @@ class _Commit:
     end_time: int = 0
 
 
-class McapWriter:
+class ClosesOnExit(ABC):
+    """A writer as a context manager: a clean exit closes it, an exception aborts it, so
+    that what an error interrupted is left as a killed writer leaves it (readable as far
+    as it got, never finished as if it were complete)."""
+
+    @abstractmethod
+    def close(self) -> None: ...
+
+    @abstractmethod
+    def abort(self) -> None: ...
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+class McapWriter(ClosesOnExit):
     """Write an MCAP file that stays readable up to about ``chunk_seconds`` before a kill.
 
     ``path`` must not exist. ``profile`` and ``library`` go into the header. ``clock`` (a
@@ -522,17 +550,6 @@ class McapWriter:
         crc = zlib.crc32(footer_head, zlib.crc32(summary))
         return bytes(summary), footer_head + U32.pack(crc) + MAGIC
 
-    def __enter__(self) -> McapWriter:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
-
 
 def _create(path: Path, start: bytes) -> int:
     """A new file ``path`` holding ``start`` (magic, header, open end), as a descriptor
@@ -560,7 +577,7 @@ def _create(path: Path, start: bytes) -> int:
         except BaseException:
             os.close(descriptor)
             raise
-    _fsync_directory(path.parent)
+    fsync_directory(path.parent)
     return descriptor
 
 
@@ -576,7 +593,8 @@ def _link(source: Path, target: Path) -> bool:
     return True
 
 
-def _fsync_directory(path: Path) -> None:
+def fsync_directory(path: Path) -> None:
+    """fsync a directory, so that a file just created or renamed in it survives a power cut."""
     try:
         descriptor = os.open(path, os.O_RDONLY)
     except OSError:
