@@ -19,7 +19,9 @@ from wigwag.types import NOTHING
 __all__ = [
     "ArmModelTraining",
     "ArmScores",
+    "ClassRows",
     "choose_classes",
+    "choose_rows",
     "match_labels",
     "score_per_class",
     "train_arm_classifier",
@@ -64,6 +66,44 @@ def choose_classes(
     if not chosen:
         raise ConfigError("no gesture classes to learn: every class is a none class")
     return chosen, nothing
+
+
+@dataclass(frozen=True)
+class ClassRows:
+    """The rows of a train/test split that belong to the classes chosen to learn."""
+
+    labels: np.ndarray  # every row's label, as objects
+    gestures: list[str]
+    none_classes: list[str]
+    train: np.ndarray  # row indices
+    test: np.ndarray
+
+    def scores(self, said: np.ndarray, *, dropped_rows: int) -> dict[str, Any]:
+        """The fields of :class:`ArmScores` for ``said``, the answers on the test rows."""
+        return {
+            "gestures": self.gestures,
+            "none_classes": self.none_classes,
+            "train_rows": len(self.train),
+            "test_rows": len(self.test),
+            "dropped_rows": dropped_rows,
+            "per_class": score_per_class(said, self.labels[self.test], self.gestures, self.none_classes),
+        }
+
+
+def choose_rows(
+    labels: Sequence[str] | np.ndarray,
+    train: np.ndarray,
+    test: np.ndarray,
+    *,
+    gestures: Sequence[str] = (),
+    none: Sequence[str] = (),
+) -> ClassRows:
+    """The classes :func:`choose_classes` picks from ``labels`` by the patterns ``gestures``
+    and ``none``, and the ``train`` and ``test`` rows (indices) of those classes."""
+    y = np.asarray(labels, dtype=object)
+    chosen, nothing = choose_classes(sorted(set(y.tolist())), gestures, none)
+    used = np.isin(y, chosen + nothing)
+    return ClassRows(y, chosen, nothing, train[used[train]], test[used[test]])
 
 
 def score_per_class(
@@ -140,24 +180,14 @@ def train_arm_classifier(
 ) -> ArmModelTraining:
     """Fit an :class:`ArmPoseClassifier` on the ``train`` rows of arm joints (N, 7, 2), the
     none classes together as its explicit ``none``, and score the ``test`` rows."""
-    y = np.asarray(labels, dtype=object)
-    chosen, nothing = choose_classes(sorted(set(y.tolist())), gestures, none)
-    used = np.isin(y, chosen + nothing)
-    train, test = train[used[train]], test[used[test]]
+    rows = choose_rows(labels, train, test, gestures=gestures, none=none)
     x = np.asarray(points, dtype=float)
-    targets = np.where(np.isin(y, nothing), NONE_LABEL, y).astype(object)
+    targets = np.where(np.isin(rows.labels, rows.none_classes), NONE_LABEL, rows.labels).astype(object)
     model = ArmPoseClassifier(**options)
     with progress.task("arm classifier: fit, then score", total=2) as bar:
-        model.fit(x[train], targets[train].tolist())
+        model.fit(x[rows.train], targets[rows.train].tolist())
         bar.advance()
-        said = model.predict(x[test]) if len(test) else np.array([], dtype=object)
+        said = model.predict(x[rows.test]) if len(rows.test) else np.array([], dtype=object)
         bar.advance()
-    return ArmModelTraining(
-        gestures=chosen,
-        none_classes=nothing,
-        train_rows=len(train),
-        test_rows=len(test),
-        dropped_rows=int((~np.isfinite(x[train]).all(axis=(1, 2))).sum()),
-        per_class=score_per_class(said, y[test], chosen, nothing),
-        model=model,
-    )
+    dropped = int((~np.isfinite(x[rows.train]).all(axis=(1, 2))).sum())
+    return ArmModelTraining(**rows.scores(said, dropped_rows=dropped), model=model)

@@ -27,7 +27,7 @@ import numpy as np
 from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.arm_angles import ANGLE_CONVENTIONS, ARM_ANGLE_NAMES
-from wigwag.learn.arms import ArmScores, choose_classes, score_per_class
+from wigwag.learn.arms import ArmScores, choose_rows
 from wigwag.recognizers.angle_templates import (
     IGNORE_ABOVE,
     AngleTemplates,
@@ -340,19 +340,11 @@ def train_templates(
 ) -> TemplateTraining:
     """Learn templates on the ``train`` rows and score the ``test`` rows (row indices);
     ``gestures`` and ``none`` choose the classes as :func:`choose_classes` says."""
-    y = np.asarray(labels, dtype=object)
-    chosen, nothing = choose_classes(sorted(set(y.tolist())), gestures, none)
-    used = np.isin(y, chosen + nothing)
-    train, test = train[used[train]], test[used[test]]
+    rows = choose_rows(labels, train, test, gestures=gestures, none=none)
     x = np.asarray(angles, dtype=float)
-    templates = learn_templates(x[train], y[train], none_labels=nothing, options=options)
-    said = np.array(to_recognizer(templates).predict(x[test]) if len(test) else [], dtype=object)
-    return TemplateTraining(
-        gestures=chosen,
-        none_classes=nothing,
-        train_rows=len(train),
-        test_rows=len(test),
-        dropped_rows=int((~np.isfinite(x[train]).all(axis=1)).sum()),
-        per_class=score_per_class(said, y[test], chosen, nothing),
-        templates=templates,
+    templates = learn_templates(
+        x[rows.train], rows.labels[rows.train], none_labels=rows.none_classes, options=options
     )
+    said = np.array(to_recognizer(templates).predict(x[rows.test]) if len(rows.test) else [], dtype=object)
+    dropped = int((~np.isfinite(x[rows.train]).all(axis=1)).sum())
+    return TemplateTraining(**rows.scores(said, dropped_rows=dropped), templates=templates)
