@@ -273,6 +273,9 @@ def _template_rule(x: np.ndarray, ref: np.ndarray, err: np.ndarray) -> tuple[np.
         for j in range(n_joints):
             if err[k, j] <= IGNORE_ABOVE:
                 counts[k] += 1.0
+    # Per joint, the angular distance to the template being checked, and to the best so far.
+    distance = np.zeros(n_joints, dtype=np.float64)
+    chosen_distance = np.zeros(n_joints, dtype=np.float64)
     for i in range(n_rows):
         chosen = -1
         lowest = np.inf
@@ -288,6 +291,7 @@ def _template_rule(x: np.ndarray, ref: np.ndarray, err: np.ndarray) -> tuple[np.
                 if not d <= err[k, j]:  # NaN compares False: rejected
                     rejected = True
                     break
+                distance[j] = d
                 total += d
             if rejected:
                 continue
@@ -295,14 +299,13 @@ def _template_rule(x: np.ndarray, ref: np.ndarray, err: np.ndarray) -> tuple[np.
             if mean < lowest:  # the first of equal errors stays
                 lowest = mean
                 chosen = k
+                chosen_distance[:] = distance
         if chosen >= 0 and lowest < 180.0:
             relative = 0.0
             for j in range(n_joints):
                 if err[chosen, j] > IGNORE_ABOVE:
                     continue
-                d = abs(x[i, j] % 360.0 - ref[chosen, j])
-                if d > 180.0:
-                    d = 360.0 - d
+                d = chosen_distance[j]
                 if err[chosen, j] > 0:
                     relative += min(max(d / err[chosen, j], 0.0), 1.0)
                 elif d > 0:
