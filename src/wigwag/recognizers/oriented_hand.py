@@ -33,8 +33,8 @@ from wigwag.features.hand import (
     palm_size,
 )
 from wigwag.modelfile import open_model_file, require_names, require_number, write_model_file
-from wigwag.recognizers.base import open_set_decision, open_set_truth
-from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.recognizers.base import open_set_decision
+from wigwag.recognizers.static_hand import HandAnswers, StaticHandClassifier
 from wigwag.skeletons import MP_HAND21
 
 __all__ = ["DIRECTIONS", "DirectionSplit", "ExtremeRule", "OrientedHandClassifier"]
@@ -240,7 +240,7 @@ class ExtremeRule:
         return result
 
 
-class OrientedHandClassifier:
+class OrientedHandClassifier(HandAnswers):
     """A trained :class:`StaticHandClassifier` (``base``) with its :class:`DirectionSplit` s.
 
     ``transform`` gives the base model's features followed by three columns per split (the
@@ -402,15 +402,6 @@ class OrientedHandClassifier:
         """Names (``nothing`` for unknown, unsure or sideways poses) and the top probability."""
         features = self.transform(points, handedness)
         return self.decision_from_proba(self.proba_from_features(features), features)
-
-    def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
-        return self.decision(points, handedness)[0]
-
-    def score(
-        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
-    ) -> float:
-        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
-        return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
 
     # -- persistence ------------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ forward pass over the saved weights, so loading needs no scikit-learn object at 
 from __future__ import annotations
 
 import logging
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -22,7 +23,6 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.hand import FEATURE_SETS, feature_vector
 from wigwag.modelfile import (
@@ -36,9 +36,9 @@ from wigwag.modelfile import (
     write_model_file,
 )
 from wigwag.recognizers.base import ConstructorOptions, open_set_decision, open_set_truth
-from wigwag.recognizers.mlp import fit_mlp
+from wigwag.recognizers.mlp import fit_mlp_ensemble, net_weights, standardisation
 
-__all__ = ["DEFAULT_NOVELTY", "RECOGNIZERS", "StaticHandClassifier"]
+__all__ = ["DEFAULT_NOVELTY", "RECOGNIZERS", "HandAnswers", "StaticHandClassifier"]
 
 logger = logging.getLogger(__name__)
 
@@ -59,7 +59,28 @@ _MAX_MEMBERS = 1_000
 DEFAULT_NOVELTY = 0.9
 
 
-class StaticHandClassifier(ConstructorOptions):
+class HandAnswers(ABC):
+    """``predict`` and ``score`` of a hand classifier, from its ``decision`` over landmarks
+    (N, 21, D) and their handedness."""
+
+    none_labels: tuple[str, ...]
+
+    @abstractmethod
+    def decision(
+        self, points: np.ndarray, handedness: Sequence[str | None] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
+        return self.decision(points, handedness)[0]
+
+    def score(
+        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
+    ) -> float:
+        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
+        return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
+
+
+class StaticHandClassifier(HandAnswers, ConstructorOptions):
     """Hand pose → gesture name, with a probability and the answer ``nothing``.
 
     ``__init__`` only stores options; ``fit`` learns ``classes_`` and the weights.
@@ -211,36 +232,31 @@ class StaticHandClassifier(ConstructorOptions):
         self.classes_ = np.array(sorted(set(y.tolist())), dtype=object)
         if len(self.classes_) < 2:
             raise ValueError(f"need at least two classes to train, got {self.classes_.tolist()}")
-        self.mean_ = x.mean(axis=0)
-        self.scale_ = np.where(x.std(axis=0) > 1e-9, x.std(axis=0), 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         z = (x - self.mean_) / self.scale_
         self.n_features_in_ = x.shape[1]
         self.novelty_ = None if self.novelty is None else self._fit_novelty(z, y)
         if self.recognizer == "knn":
             self.templates_, self.template_labels_ = z, np.searchsorted(self.classes_, y)
             return self
-        from sklearn.neural_network import MLPClassifier
-
         if self.noise > 0 and self.copies > 0:
             jitter = [z + rng.normal(0.0, self.noise, z.shape) for _ in range(self.copies)]
             z, y = np.vstack([z, *jitter]), np.concatenate([y] * (self.copies + 1))
             w = None if w is None else np.concatenate([w] * (self.copies + 1))
-        self.coefs_, self.intercepts_, self.n_iter_ = [], [], 0
         self._stack = None
-        for member in progress.track(range(max(1, self.n_models)), "nets"):
-            mlp = MLPClassifier(
-                hidden_layer_sizes=self.hidden,
-                alpha=self.alpha,
-                early_stopping=self.early_stopping,
-                max_iter=self.max_iter,
-                random_state=self.random_state + member,
-            )
-            fit_mlp(mlp, z, y, sample_weight=w)
-            if list(mlp.classes_) != list(self.classes_):
-                raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
-            self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
-            self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
-            self.n_iter_ = max(self.n_iter_, int(mlp.n_iter_))
+        nets = fit_mlp_ensemble(
+            z,
+            y,
+            members=max(1, self.n_models),
+            seed=self.random_state,
+            sample_weight=w,
+            hidden_layer_sizes=self.hidden,
+            alpha=self.alpha,
+            early_stopping=self.early_stopping,
+            max_iter=self.max_iter,
+        )
+        self.coefs_, self.intercepts_ = net_weights(nets, self.classes_)
+        self.n_iter_ = max(int(mlp.n_iter_) for mlp in nets)
         return self
 
     def _fit_novelty(self, z: np.ndarray, y: np.ndarray) -> _Novelty | None:
@@ -375,15 +391,6 @@ class StaticHandClassifier(ConstructorOptions):
     def _novel_rows(self, features: np.ndarray, rows: np.ndarray, names: np.ndarray) -> np.ndarray:
         """:meth:`novel` for the rows of ``features`` that the mask ``rows`` keeps."""
         return self.novel(features if rows.all() else features[rows], names)
-
-    def predict(self, points: np.ndarray, handedness: Sequence[str | None] | None = None) -> np.ndarray:
-        return self.decision(points, handedness)[0]
-
-    def score(
-        self, points: np.ndarray, labels: Sequence[str], handedness: Sequence[str | None] | None = None
-    ) -> float:
-        """Mean accuracy; a none label counts as correct when the answer is ``nothing``."""
-        return float(np.mean(self.predict(points, handedness) == open_set_truth(labels, self.none_labels)))
 
     # -- persistence ------------------------------------------------------------------------
 

@@ -21,7 +21,7 @@ from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.features.sequence import resample
 from wigwag.modelfile import ModelArrays, require_bool, require_int, require_number, require_seed
-from wigwag.recognizers.mlp import fit_mlp
+from wigwag.recognizers.mlp import fit_mlp_ensemble, net_weights, standardisation
 from wigwag.recognizers.sequence.base import MAX_FEATURES, MAX_FRAMES, SequenceClassifier, softmax
 
 __all__ = ["HistoryLSTM", "HistoryMLP", "history"]
@@ -111,30 +111,24 @@ class HistoryMLP(SequenceClassifier):
 
     def _fit(self, sequences: list[np.ndarray], labels: np.ndarray) -> None:
         from sklearn.exceptions import ConvergenceWarning
-        from sklearn.neural_network import MLPClassifier
 
         x = history(sequences, self.frames, rescale=self.rescale).reshape(len(sequences), -1)
-        self.mean_ = x.mean(axis=0)
-        std = x.std(axis=0)
-        self.scale_ = np.where(std > 1e-9, std, 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         z = (x - self.mean_) / self.scale_
-        self.coefs_, self.intercepts_ = [], []
-        for member in progress.track(range(self.n_models), "nets"):
-            mlp = MLPClassifier(
+        with warnings.catch_warnings():
+            # Without early stopping max_iter is the stopping rule; not converging is expected.
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            nets = fit_mlp_ensemble(
+                z,
+                labels,
+                members=self.n_models,
+                seed=self.random_state,
                 hidden_layer_sizes=self.hidden,
                 alpha=self.alpha,
                 early_stopping=self.early_stopping,
                 max_iter=self.max_iter,
-                random_state=self.random_state + member,
             )
-            with warnings.catch_warnings():
-                # Without early stopping max_iter is the stopping rule; not converging is expected.
-                warnings.simplefilter("ignore", ConvergenceWarning)
-                fit_mlp(mlp, z, labels)
-            if list(mlp.classes_) != list(self.classes_):
-                raise AssertionError("class order mismatch")  # both are sorted; guards the weight layout
-            self.coefs_.append([np.asarray(c) for c in mlp.coefs_])
-            self.intercepts_.append([np.asarray(b) for b in mlp.intercepts_])
+        self.coefs_, self.intercepts_ = net_weights(nets, self.classes_)
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
         z = (

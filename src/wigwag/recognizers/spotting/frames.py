@@ -33,7 +33,6 @@ from typing import Any, Self
 
 import numpy as np
 
-from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.modelfile import (
     model_format,
@@ -45,7 +44,7 @@ from wigwag.modelfile import (
     write_model_file,
 )
 from wigwag.recognizers.base import ConstructorOptions
-from wigwag.recognizers.mlp import fit_mlp
+from wigwag.recognizers.mlp import fit_mlp_ensemble, standardisation
 from wigwag.recognizers.spotting.context import CONTEXT_FEATURES, context_width
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.types import NOTHING
@@ -207,23 +206,20 @@ class FrameSpotter(ConstructorOptions):
         self.classes_ = np.array(sorted(set(y.tolist()) | {self.none_label}), dtype=object)
         if len(self.classes_) < 2:
             raise ValueError("need at least one gesture besides none to train a spotter")
-        self.mean_ = x.mean(axis=0)
-        spread = x.std(axis=0)
-        self.scale_ = np.where(spread > 1e-9, spread, 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         z = (x - self.mean_) / self.scale_
-        from sklearn.neural_network import MLPClassifier
-
+        nets = fit_mlp_ensemble(
+            z,
+            y,
+            members=self.n_models,
+            seed=0 if self.random_state is None else self.random_state,
+            hidden_layer_sizes=self.hidden,
+            alpha=self.alpha,
+            early_stopping=True,
+            max_iter=self.max_iter,
+        )
         self.coefs_, self.intercepts_ = [], []
-        seed = 0 if self.random_state is None else self.random_state
-        for member in progress.track(range(self.n_models), "nets"):
-            mlp = MLPClassifier(
-                hidden_layer_sizes=self.hidden,
-                alpha=self.alpha,
-                early_stopping=True,
-                max_iter=self.max_iter,
-                random_state=seed + member,
-            )
-            fit_mlp(mlp, z, y)
+        for mlp in nets:
             # A class with no training frame (none, when every stream is a gesture) gets no
             # output: widen the last layer so the weights match classes_, never winning.
             coefs, intercepts = [np.asarray(c) for c in mlp.coefs_], [np.asarray(b) for b in mlp.intercepts_]
