@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from wigwag.bags import mcap_writer
+from wigwag.bags import durable
 from wigwag.bags.mcap import McapError
 from wigwag.bags.mcap_reader import messages, scan
 from wigwag.bags.mcap_writer import McapWriter
@@ -175,13 +175,13 @@ def _read_with_mcap(path: Path) -> Read:
 def _logged_writes(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, bytes]]:
     """Every write the writer makes from now on, as (offset, bytes), in order (each still made)."""
     made: list[tuple[int, bytes]] = []
-    real = mcap_writer._write_at
+    real = durable.write_at
 
     def logged(descriptor: int, data: bytes, offset: int) -> None:
         made.append((offset, bytes(data)))
         real(descriptor, data, offset)
 
-    monkeypatch.setattr(mcap_writer, "_write_at", logged)
+    monkeypatch.setattr(durable, "write_at", logged)
     return made
 
 
@@ -255,7 +255,7 @@ def test_a_file_killed_inside_any_write_reads_in_the_mcap_library_with_every_mes
 def test_a_chunk_cut_short_by_ctrl_c_is_written_whole_by_the_next_call(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    real = mcap_writer._write_at
+    real = durable.write_at
     calls = 0
 
     def interrupted(descriptor: int, data: bytes, offset: int) -> None:
@@ -267,7 +267,7 @@ def test_a_chunk_cut_short_by_ctrl_c_is_written_whole_by_the_next_call(
 
     path = tmp_path / "x.mcap"
     writer, channel = _writer(path)
-    monkeypatch.setattr(mcap_writer, "_write_at", interrupted)
+    monkeypatch.setattr(durable, "write_at", interrupted)
     writer.write(channel, 0, b"before")
     with pytest.raises(KeyboardInterrupt):
         writer.flush()

@@ -31,9 +31,10 @@ from typing import TYPE_CHECKING, Any, Literal
 import yaml
 
 from wigwag import __version__
+from wigwag.bags.durable import fsync_directory
 from wigwag.bags.mcap import McapError
 from wigwag.bags.mcap_reader import Scan, messages, scan
-from wigwag.bags.mcap_writer import ClosesOnExit, McapWriter, fsync_directory
+from wigwag.bags.mcap_writer import ClosesOnExit, McapWriter
 from wigwag.errors import SourceError, WigwagError
 
 if TYPE_CHECKING:

@@ -53,7 +53,6 @@ from __future__ import annotations
 
 import logging
 import os
-import secrets
 import threading
 import time
 import zlib
@@ -64,6 +63,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING
 
+from wigwag.bags import durable
 from wigwag.bags.mcap import (
     CHUNK_HEAD,
     MAGIC,
@@ -88,7 +88,7 @@ from wigwag.bags.mcap import (
 if TYPE_CHECKING:
     from typing import Self
 
-__all__ = ["FILLER", "ClosesOnExit", "McapWriter", "fsync_directory"]
+__all__ = ["FILLER", "ClosesOnExit", "McapWriter"]
 
 logger = logging.getLogger(__name__)
 
@@ -140,19 +140,6 @@ def _filler_before(start: int, size: int) -> int:
     if end_in_page + len(_OPEN_END) <= _PAGE:
         return 0
     return max(RECORD_HEAD.size, _PAGE - end_in_page)
-
-
-def _write_at(descriptor: int, data: bytes, offset: int) -> None:
-    """All of ``data`` at ``offset`` (a short write is continued, as for a full disk)."""
-    view = memoryview(data)
-    while view:
-        if hasattr(os, "pwrite"):
-            written = os.pwrite(descriptor, view, offset)
-        else:  # Windows: only the recording thread and the lock-holding background one write
-            os.lseek(descriptor, offset, os.SEEK_SET)
-            written = os.write(descriptor, view)
-        view = view[written:]
-        offset += written
 
 
 @dataclass(frozen=True)
@@ -233,7 +220,7 @@ class McapWriter(ClosesOnExit):
         self._clock = clock
         self._lock = threading.Lock()
         start = MAGIC + encode_record(Op.HEADER, encode_string(profile) + encode_string(library))
-        self._descriptor = _create(path, start + _OPEN_END)
+        self._descriptor = durable.create_exclusive(path, start + _OPEN_END)
         self._open_at = len(start)  # where the open end starts
         self._crc = zlib.crc32(start)  # of the data section so far, for DataEnd
         self._schemas: list[Schema] = []
@@ -403,11 +390,11 @@ class McapWriter(ClosesOnExit):
             return
         records_at = commit.at + len(_OPEN_END)
         end_at = records_at + len(commit.body)
-        _write_at(self._descriptor, _OPEN_END, end_at)
-        _write_at(self._descriptor, commit.body, records_at)
+        durable.write_at(self._descriptor, _OPEN_END, end_at)
+        durable.write_at(self._descriptor, commit.body, records_at)
         if commit.end != _OPEN_END:
-            _write_at(self._descriptor, commit.end, end_at)
-        _write_at(self._descriptor, _FILLER_HEAD, commit.at)
+            durable.write_at(self._descriptor, commit.end, end_at)
+        durable.write_at(self._descriptor, _FILLER_HEAD, commit.at)
         # Each an assignment of the commit's values, so that making it twice does no harm.
         self._open_at = end_at
         self._crc = commit.crc
@@ -549,59 +536,3 @@ class McapWriter(ClosesOnExit):
         )
         crc = zlib.crc32(footer_head, zlib.crc32(summary))
         return bytes(summary), footer_head + U32.pack(crc) + MAGIC
-
-
-def _create(path: Path, start: bytes) -> int:
-    """A new file ``path`` holding ``start`` (magic, header, open end), as a descriptor
-    open for writing. Written under a temporary name and then linked to ``path``, so that
-    ``path`` never exists empty or half written; FileExistsError when it exists."""
-    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0) | getattr(os, "O_CLOEXEC", 0)
-    partial = path.with_name(f".{path.name}.{secrets.token_hex(4)}.partial")
-    descriptor = os.open(partial, flags, 0o666)
-    try:
-        _write_at(descriptor, start, 0)
-        # The file and its directory entry on disk, so that even a power cut leaves a file.
-        os.fsync(descriptor)
-        linked = _link(partial, path)
-    except BaseException:
-        os.close(descriptor)
-        raise
-    finally:
-        partial.unlink(missing_ok=True)
-    if not linked:  # a file system without hard links: a plain exclusive create
-        os.close(descriptor)
-        descriptor = os.open(path, flags, 0o666)
-        try:
-            _write_at(descriptor, start, 0)
-            os.fsync(descriptor)
-        except BaseException:
-            os.close(descriptor)
-            raise
-    fsync_directory(path.parent)
-    return descriptor
-
-
-def _link(source: Path, target: Path) -> bool:
-    """Whether ``target`` was made a second name of ``source``; False where the file system
-    has no hard links. FileExistsError when ``target`` exists."""
-    try:
-        os.link(source, target)
-    except FileExistsError:
-        raise
-    except OSError:
-        return False
-    return True
-
-
-def fsync_directory(path: Path) -> None:
-    """fsync a directory, so that a file just created or renamed in it survives a power cut."""
-    try:
-        descriptor = os.open(path, os.O_RDONLY)
-    except OSError:
-        return  # not every platform opens directories; the file's own fsync still happened
-    try:
-        os.fsync(descriptor)
-    except OSError:
-        pass
-    finally:
-        os.close(descriptor)
