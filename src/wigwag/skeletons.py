@@ -31,6 +31,11 @@ def _chain(*names: str) -> tuple[tuple[str, str], ...]:
     return tuple(itertools.pairwise(names))
 
 
+def _right_then_left(*parts: str) -> tuple[str, ...]:
+    """The joints ``parts`` of the right side, then the same of the left: OpenPose's order."""
+    return tuple(f"{side}_{part}" for side in ("right", "left") for part in parts)
+
+
 _ARMS_AND_TORSO = (
     _chain("left_wrist", "left_elbow", "left_shoulder", "right_shoulder", "right_elbow", "right_wrist")
     + _chain("left_shoulder", "left_hip", "right_hip", "right_shoulder")
@@ -88,29 +93,12 @@ BODY25 = Layout(
     joints=(
         "nose",
         "neck",
-        "right_shoulder",
-        "right_elbow",
-        "right_wrist",
-        "left_shoulder",
-        "left_elbow",
-        "left_wrist",
+        *_right_then_left("shoulder", "elbow", "wrist"),
         "mid_hip",
-        "right_hip",
-        "right_knee",
-        "right_ankle",
-        "left_hip",
-        "left_knee",
-        "left_ankle",
-        "right_eye",
-        "left_eye",
-        "right_ear",
-        "left_ear",
-        "left_big_toe",
-        "left_small_toe",
-        "left_heel",
-        "right_big_toe",
-        "right_small_toe",
-        "right_heel",
+        *_right_then_left("hip", "knee", "ankle"),
+        *_right_then_left("eye"),
+        *_right_then_left("ear"),
+        *(f"{side}_{part}" for side in ("left", "right") for part in ("big_toe", "small_toe", "heel")),
     ),
     bones=_chain(
         "left_wrist", "left_elbow", "left_shoulder", "neck", "right_shoulder", "right_elbow", "right_wrist"
@@ -127,22 +115,10 @@ COCO18 = Layout(
     joints=(
         "nose",
         "neck",
-        "right_shoulder",
-        "right_elbow",
-        "right_wrist",
-        "left_shoulder",
-        "left_elbow",
-        "left_wrist",
-        "right_hip",
-        "right_knee",
-        "right_ankle",
-        "left_hip",
-        "left_knee",
-        "left_ankle",
-        "right_eye",
-        "left_eye",
-        "right_ear",
-        "left_ear",
+        *_right_then_left("shoulder", "elbow", "wrist"),
+        *_right_then_left("hip", "knee", "ankle"),
+        *_right_then_left("eye"),
+        *_right_then_left("ear"),
     ),
     bones=_chain(
         "left_wrist", "left_elbow", "left_shoulder", "neck", "right_shoulder", "right_elbow", "right_wrist"

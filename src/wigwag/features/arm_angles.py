@@ -51,12 +51,7 @@ ARM_ANGLE_NAMES = ("right_shoulder", "right_elbow", "left_shoulder", "left_elbow
 #: The seven joints the four angles need, in the row order of :func:`arm_angles_from_joints`.
 ARM_JOINT_NAMES = (
     "neck",
-    "right_shoulder",
-    "right_elbow",
-    "right_wrist",
-    "left_shoulder",
-    "left_elbow",
-    "left_wrist",
+    *(f"{side}_{joint}" for side in ("right", "left") for joint in ("shoulder", "elbow", "wrist")),
 )
 
 # (vertex, first neighbour, second neighbour) as rows of ARM_JOINT_NAMES, per angle.
