@@ -18,7 +18,7 @@ from typing import Any
 from pydantic_core import PydanticUndefined
 
 from wigwag.robots.base import robot_names
-from wigwag.robots.kinds import robot_factory, robot_options_model
+from wigwag.robots.kinds import robot_options_declaration, robot_options_model
 
 __all__ = ["GENERATED_BEGIN", "GENERATED_END", "ROBOT_SUMMARIES", "robot_options_markdown", "update_page"]
 
@@ -38,7 +38,7 @@ ROBOT_SUMMARIES = {
 
 def _type_text(robot: str, name: str, annotation: Any) -> str:
     # The constructor's own spelling ("float | None") reads better than pydantic's repr.
-    parameter = inspect.signature(robot_factory(robot)).parameters.get(name)
+    parameter = inspect.signature(robot_options_declaration(robot)).parameters.get(name)
     text = parameter.annotation if parameter is not None and isinstance(parameter.annotation, str) else None
     text = _unannotated(text) if text else getattr(annotation, "__name__", str(annotation))
     # A "|" would end the Markdown table's cell, even inside backticks.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -40,6 +41,7 @@ __all__ = [
     "WaitsForConnection",
     "create_robot",
     "navigation_goal",
+    "options_with",
     "register_robot",
     "robot_names",
 ]
@@ -340,6 +342,23 @@ class Option:
 
     def __repr__(self) -> str:
         return f"Option({self.meaning!r})"
+
+
+OptionsT = TypeVar("OptionsT")
+
+
+def options_with(
+    options_type: type[OptionsT], options: OptionsT | None, overrides: Mapping[str, Any]
+) -> OptionsT:
+    """A back end's options (a frozen dataclass of ``options_type`` whose fields carry
+    :class:`Option` annotations): ``options`` (the defaults when None) with the keyword
+    ``overrides`` in place of theirs. An unknown keyword raises TypeError naming it."""
+    if options is None:
+        return options_type(**overrides)
+    if not isinstance(options, options_type):
+        raise TypeError(f"options must be {options_type.__name__}, got {type(options).__name__}")
+    replaced: OptionsT = dataclasses.replace(options, **overrides)  # type: ignore[type-var]
+    return replaced
 
 
 RobotFactory = Callable[..., Robot]

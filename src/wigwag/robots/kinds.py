@@ -4,13 +4,15 @@ its options model.
 Everything outside ``robots/`` asks these, never a back end's name, so a plug-in registered
 with ``ROBOTS.register("name", "module:Class")`` gets what the built-in ones get: its
 options checked (types, bounds, unknown keys with a hint, file:line) from its constructor's
-keyword options, and its :class:`~wigwag.robots.base.Capabilities` from its class.
+keyword options (or from the options dataclass its class names as ``options_type``), and its
+:class:`~wigwag.robots.base.Capabilities` from its class.
 """
 
 from __future__ import annotations
 
 import functools
 import typing
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -25,6 +27,7 @@ __all__ = [
     "robot_capabilities",
     "robot_factory",
     "robot_option_meanings",
+    "robot_options_declaration",
     "robot_options_model",
 ]
 
@@ -47,23 +50,40 @@ def robot_capabilities(name: str) -> Capabilities:
 
 def robot_options_model(name: str) -> type[BaseModel]:
     """The pydantic model a back end's options (a ``--robot-options`` file, a spec's
-    ``robot.options``) are validated with: one field per keyword option of its constructor,
-    with its type, default, and the meaning and bounds of its :class:`Option` annotation;
-    the world is not among them (it is ``--world``). A factory taking ``**options`` lets
-    unknown options through."""
+    ``robot.options``) are validated with: one field per keyword option of its constructor
+    (per field of its ``options_type`` when its class declares one), with its type,
+    default, and the meaning and bounds of its :class:`Option` annotation; the world is not
+    among them (it is ``--world``). A factory taking ``**options`` (and declaring no
+    ``options_type``) lets unknown options through."""
     return _options_model(robot_factory(name), name)
+
+
+def robot_options_declaration(name: str) -> Callable[..., object]:
+    """What declares the options of the back end ``name``, with their annotations as
+    written: the dataclass its class names as ``options_type``
+    (:class:`~wigwag.robots.ros2_options.Ros2Options` for ``ros2``), else its factory."""
+    return _declaring(robot_factory(name))
 
 
 @functools.cache
 def _options_model(factory: RobotFactory, name: str) -> type[BaseModel]:
-    return options_model(factory, name=_model_name(name), exclude=_NOT_OPTIONS, types=_declared(factory))
+    declaring = _declaring(factory)
+    return options_model(declaring, name=_model_name(name), exclude=_NOT_OPTIONS, types=_declared(declaring))
+
+
+def _declaring(factory: RobotFactory) -> Callable[..., object]:
+    """What declares a back end's options: the dataclass its class names as
+    ``options_type`` (``Ros2Robot``'s :class:`~wigwag.robots.ros2_options.Ros2Options`),
+    else the factory's own keyword options."""
+    declared = getattr(factory, "options_type", None)
+    return declared if isinstance(declared, type) else factory
 
 
 def _model_name(name: str) -> str:
     return f"robot {name} options"
 
 
-def _declared(factory: RobotFactory) -> dict[str, Any]:
+def _declared(factory: Callable[..., object]) -> dict[str, Any]:
     """The options whose annotation carries an :class:`Option`, as pydantic annotations
     with its description and bounds."""
     target = factory.__init__ if isinstance(factory, type) else factory  # type: ignore[misc]
@@ -92,5 +112,7 @@ def read_robot_options(path: Path, name: str) -> dict[str, Any]:
     """The options a YAML (or JSON) mapping file gives the back end ``name``, checked as
     :func:`robot_options_model` checks them; only those the file gives, none for an empty
     file. ConfigError names file, line and option."""
-    factory = robot_factory(name)
-    return load_options(path, factory, name=_model_name(name), exclude=_NOT_OPTIONS, types=_declared(factory))
+    declaring = _declaring(robot_factory(name))
+    return load_options(
+        path, declaring, name=_model_name(name), exclude=_NOT_OPTIONS, types=_declared(declaring)
+    )

@@ -13,9 +13,11 @@
 - ``Publish`` → any message type of :mod:`wigwag.ros.messages` on any topic.
 - ``state`` ← ``nav_msgs/Odometry`` on ``odom``: pose and twist of the latest message.
 
-Two links carry this, chosen once at start (``backend``): plain DDS through Cyclone DDS
-(no ROS install; ``wigwag.ros.transport``), or rclpy with Nav2's ``navigate_to_pose``
-action when a sourced ROS 2 is importable (:mod:`wigwag.ros.rclpy_backend`).
+Two links carry this (:mod:`wigwag.ros.link`), chosen once at start (``backend``): plain
+DDS through Cyclone DDS (no ROS install; ``wigwag.ros.transport``), or rclpy with Nav2's
+``navigate_to_pose`` action when a sourced ROS 2 is importable
+(:mod:`wigwag.ros.rclpy_backend`). The options are declared in
+:mod:`wigwag.robots.ros2_options`, the Tasks in :mod:`wigwag.robots.ros2_tasks`.
 
 Over the DDS link a navigation's outcome is an approximation: the ``goal_pose`` topic
 gives no result, so the Task SUCCEEDS when odometry comes within ``goal_tolerance`` (and
@@ -38,20 +40,27 @@ reject the message as too old.
 
 from __future__ import annotations
 
-import difflib
-import importlib.util
 import logging
 import math
 import time
-import typing
-from collections.abc import Callable, Mapping, Sequence
-from typing import Annotated, Any, ClassVar, Protocol
+from typing import Any, ClassVar
 
 from cyclonedds.idl import IdlStruct
 
-from wigwag.config import positive_option
 from wigwag.errors import BackendError, ConfigError
-from wigwag.robots.base import Capabilities, Option, RobotState, RobotTask, navigation_goal, register_robot
+from wigwag.robots.base import Capabilities, RobotState, navigation_goal, options_with, register_robot
+from wigwag.robots.ros2_options import (
+    Ros2Options,
+    check_backend,
+    check_domain,
+    check_frames,
+    check_publishers,
+    check_waypoints,
+    optional_positive,
+    positive,
+    resolved_topics,
+)
+from wigwag.robots.ros2_tasks import PendingPublish, Ros2NavigationTask, Ros2Task, message_from_data
 from wigwag.ros.codec import (
     pose_stamped_from_navigate,
     time_from_seconds,
@@ -59,280 +68,18 @@ from wigwag.ros.codec import (
     twist_stamped_from_command,
     yaw_from_quaternion,
 )
-from wigwag.ros.messages import (
-    Odometry,
-    PoseStamped,
-    Time,
-    Twist,
-    TwistStamped,
-    message_type,
-)
+from wigwag.ros.link import LinkTopics, RobotLink, TopicWriter, open_link, uses_rclpy
+from wigwag.ros.messages import Odometry, Time, Twist, TwistStamped
 from wigwag.ros.names import resolve_topic
-from wigwag.ros.network import (
-    DiscoveryScope,
-    check_discovery,
-    discovery_scope,
-    domain_id_from_env,
-)
-from wigwag.ros.qos import COMMANDS, SENSOR_DATA
-from wigwag.ros.transport import DdsTransport
+from wigwag.ros.network import DiscoveryScope, check_discovery, discovery_scope, domain_id_from_env
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
-from wigwag.values import check_domain_id
 
-__all__ = [
-    "BACKENDS",
-    "GoalHandle",
-    "RobotLink",
-    "Ros2NavigationTask",
-    "Ros2Robot",
-    "Ros2Task",
-    "TopicWriter",
-    "message_from_data",
-    "rclpy_available",
-]
+__all__ = ["Ros2Robot"]
 
 logger = logging.getLogger(__name__)
 
-#: The values of ``Ros2Robot(backend=...)``: rclpy when importable ("auto"), or forced.
-BACKENDS = ("auto", "dds", "rclpy")
-
 #: Slack when comparing caller times, so 1/rate steps of a frame clock are not missed.
 _EPS = 1e-9
-
-
-# --- Links: how messages reach the robot ----------------------------------------------------
-
-
-class TopicWriter(Protocol):
-    """One topic's writer, as a link gives it."""
-
-    @property
-    def subscriber_count(self) -> int: ...
-
-    def publish(self, message: Any) -> None: ...
-
-
-class GoalHandle(Protocol):
-    """A navigation goal as the link knows it: ``result`` is None while running or unknown."""
-
-    @property
-    def result(self) -> tuple[TaskStatus, str] | None: ...
-
-    def cancel(self) -> None: ...
-
-
-class RobotLink(Protocol):
-    """What ``Ros2Robot`` needs from a middleware: writers, odometry, goals."""
-
-    kind: str
-
-    def writer(self, topic: str, msg_type: type[IdlStruct]) -> TopicWriter: ...
-
-    def take_odometry(self) -> list[Odometry]: ...
-
-    @property
-    def odometry_publisher_count(self) -> int: ...
-
-    def navigate(self, goal: PoseStamped) -> GoalHandle: ...
-
-    def poll(self) -> None: ...
-
-    def close(self) -> None: ...
-
-
-class _TopicGoal:
-    """A goal sent on ``goal_pose``: the topic reports nothing back, and cannot cancel."""
-
-    result: tuple[TaskStatus, str] | None = None
-
-    def cancel(self) -> None:
-        pass
-
-
-class _DdsLink:
-    """ROS 2 topics over Cyclone DDS (``wigwag.ros.transport``), no ROS install needed."""
-
-    kind = "dds"
-
-    def __init__(
-        self,
-        *,
-        namespace: str,
-        domain_id: int | None,
-        goal_topic: str,
-        odom_topic: str,
-        discovery: DiscoveryScope | None = None,
-    ) -> None:
-        self._dds = DdsTransport(domain_id=domain_id, namespace=namespace, discovery=discovery)
-        try:
-            # Made now, so discovery is done by the time the first goal goes out.
-            self._goal = self._dds.publisher(goal_topic, PoseStamped, qos=COMMANDS)
-            # Best effort hears reliable and best-effort odometry publishers alike.
-            self._odom = self._dds.subscription(odom_topic, Odometry, qos=SENSOR_DATA)
-        except BaseException:
-            self._dds.close()
-            raise
-
-    def writer(self, topic: str, msg_type: type[IdlStruct]) -> TopicWriter:
-        return self._dds.publisher(topic, msg_type, qos=COMMANDS)
-
-    def take_odometry(self) -> list[Odometry]:
-        return self._odom.take()
-
-    @property
-    def odometry_publisher_count(self) -> int:
-        return self._odom.publisher_count
-
-    def navigate(self, goal: PoseStamped) -> GoalHandle:
-        if self._goal.subscriber_count == 0:
-            logger.warning("ros2: nobody subscribes to %s; the goal may be lost", self._goal.topic)
-        self._goal.publish(goal)
-        return _TopicGoal()
-
-    def poll(self) -> None:
-        pass
-
-    def close(self) -> None:
-        self._dds.close()
-
-
-def rclpy_available() -> bool:
-    """Whether ``rclpy`` (a sourced ROS 2) can be imported."""
-    return importlib.util.find_spec("rclpy") is not None
-
-
-# --- Tasks -------------------------------------------------------------------------------
-
-
-class Ros2Task(RobotTask):
-    """The handle of one action sent over ROS 2."""
-
-    backend = "ros2"
-
-
-class Ros2NavigationTask(Ros2Task):
-    """A goal sent to the robot's navigation. ``feedback`` holds ``goal``,
-    ``distance_remaining`` (metres, straight line from the latest odometry; NaN before
-    any), ``navigation_time`` (caller seconds) and ``judged_by`` (``"odometry"`` or
-    ``"action"``). Cancelling it sends a zero Twist."""
-
-    def __init__(
-        self,
-        goal: tuple[float, float, float | None],
-        waypoint: str | None,
-        started: float,
-        handle: GoalHandle | None = None,
-        on_cancel: Callable[[Ros2NavigationTask], None] | None = None,
-    ) -> None:
-        self.target = waypoint if waypoint is not None else f"({goal[0]:.2f}, {goal[1]:.2f})"
-        super().__init__(f"navigate to {self.target}", status=TaskStatus.ACTIVE)
-        self.goal = goal
-        self.waypoint = waypoint
-        self.started = started
-        self.handle = handle
-        self._on_cancel = on_cancel
-        x, y, yaw = goal
-        self._feedback = {
-            "goal": {"x": x, "y": y, "yaw": yaw, "waypoint": waypoint},
-            "distance_remaining": math.nan,
-            "navigation_time": 0.0,
-            "judged_by": "odometry",
-        }
-
-    def cancel(self) -> None:
-        if self.done:
-            return
-        self._finish(TaskStatus.CANCELLED, "cancelled")
-        if self.handle is not None:
-            self.handle.cancel()
-        if self._on_cancel is not None:
-            self._on_cancel(self)
-
-
-class _PendingPublish:
-    def __init__(self, task: Ros2Task, writer: TopicWriter, topic: str, message: IdlStruct, since: float):
-        self.task = task
-        self.writer = writer
-        self.topic = topic
-        self.message = message
-        self.since = since
-
-
-# --- Messages from data ------------------------------------------------------------------
-
-
-def _ros_type_name(name: str) -> str:
-    """``std_msgs.msg.String`` (seed 001's spelling) → ``std_msgs/msg/String``."""
-    name = name.strip()
-    if "/" not in name and "." in name:
-        name = name.replace(".", "/")
-    return name
-
-
-def _struct_type(hint: Any) -> type[IdlStruct] | None:
-    return hint if isinstance(hint, type) and issubclass(hint, IdlStruct) else None
-
-
-def _sequence_struct(hint: Any) -> type[IdlStruct] | None:
-    """The element type of a sequence (or array) of structs, else None."""
-    if typing.get_origin(hint) is not typing.Annotated:
-        return None
-    args = typing.get_args(typing.get_args(hint)[0])
-    return _struct_type(args[0]) if args else None
-
-
-def _build(msg_type: type[IdlStruct], data: Any, path: str) -> IdlStruct:
-    hints = typing.get_type_hints(msg_type, include_extras=True)
-    if data is None:
-        return msg_type()
-    if isinstance(data, str):
-        if set(hints) == {"data"} and hints["data"] is str:
-            return msg_type(**{"data": data})
-        raise ValueError(f"{path} takes a mapping of its fields ({', '.join(hints)}), not {data!r}")
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{path} takes a mapping of its fields ({', '.join(hints)}), not {data!r}")
-    values: dict[str, Any] = {}
-    for key, value in data.items():
-        if key not in hints:
-            close = difflib.get_close_matches(str(key), hints, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"{path} has no field {key!r}{hint} (fields: {', '.join(hints)})")
-        struct, element = _struct_type(hints[key]), _sequence_struct(hints[key])
-        if struct is not None:
-            values[key] = _build(struct, value, f"{path}.{key}")
-        elif element is not None and isinstance(value, Sequence) and not isinstance(value, str):
-            values[key] = [_build(element, item, f"{path}.{key}[{i}]") for i, item in enumerate(value)]
-        else:
-            values[key] = value
-    return msg_type(**values)
-
-
-def message_from_data(type_name: str, data: Any) -> IdlStruct:
-    """A message of ``type_name`` (``"std_msgs/msg/String"``, ``"std_msgs/String"`` or
-    ``"std_msgs.msg.String"``) from ``data``: a mapping of fields (nested mappings for
-    nested messages, lists of mappings for sequences of them), a plain string for a type
-    whose only field is ``data`` (``std_msgs/String``), or None for the defaults.
-
-    Raises ConfigError for an unknown type and ValueError, naming the field, for data
-    that does not fit (an unknown field, or a value of the wrong kind)."""
-    msg_type = message_type(_ros_type_name(type_name))
-    message = _build(msg_type, data, _ros_type_name(type_name))
-    try:
-        message.serialize()  # the only complete check of every field's type and range
-    except Exception as err:  # cyclonedds raises struct.error, TypeError, ... per field
-        raise ValueError(f"{type_name} cannot hold {data!r}: {err}") from err
-    return message
-
-
-# --- The robot ---------------------------------------------------------------------------
-
-
-def _positive(name: str, value: Any) -> float:
-    return float(positive_option("ros2 robot", name, value, error=BackendError) or 0.0)
-
-
-def _optional_positive(name: str, value: Any) -> float | None:
-    return positive_option("ros2 robot", name, value, optional=True, error=BackendError)
 
 
 def _limit(value: float, bound: float) -> float:
@@ -343,7 +90,8 @@ def _limit(value: float, bound: float) -> float:
 class Ros2Robot:
     """A ROS 2 robot on the network: see the module docstring for what goes where.
 
-    Options (keyword-only; a bad one raises BackendError naming it):
+    Options (a :class:`~wigwag.robots.ros2_options.Ros2Options`, or its fields as keywords;
+    a bad one raises BackendError naming it):
 
     - ``namespace``: ROS namespace of the robot's topics (``"/robot1"``); relative topic
       names below, and in Publish commands, resolve in it; absolute ones (``"/led"``) do not.
@@ -381,228 +129,91 @@ class Ros2Robot:
 
     #: A real robot over ROS 2: it moves in wall-clock time, and a guard can stand before it.
     capabilities: ClassVar[Capabilities] = Capabilities(realtime=True, speaks_ros=True)
+    #: Its options, with their meanings (read by :mod:`wigwag.robots.kinds`).
+    options_type: ClassVar[type[Ros2Options]] = Ros2Options
 
-    def __init__(
-        self,
-        *,
-        namespace: Annotated[
-            str,
-            Option(
-                "ROS namespace of the robot's topics (`/robot1`); relative topics resolve in it, "
-                "absolute ones (`/led`) do not."
-            ),
-        ] = "/",
-        cmd_vel_topic: Annotated[str, Option("Where Twists go.")] = "cmd_vel",
-        stamped: Annotated[
-            bool, Option("TwistStamped (header: time and `base_frame`) instead of Twist.")
-        ] = False,
-        goal_topic: Annotated[
-            str, Option("Where navigation goals go (PoseStamped; Nav2's bt_navigator follows it).")
-        ] = "goal_pose",
-        odom_topic: Annotated[str, Option("Odometry the robot's state and arrival are read from.")] = "odom",
-        map_frame: Annotated[
-            str, Option("Frame id of the goals (and of the waypoints' coordinates).")
-        ] = "map",
-        base_frame: Annotated[str, Option("Frame id of a TwistStamped's header.")] = "base_link",
-        max_linear: Annotated[float, Option("Clamp on every Twist's linear components (m/s).")] = 0.5,
-        max_angular: Annotated[float, Option("Clamp on every Twist's angular components (rad/s).")] = 1.5,
-        rate_limit: Annotated[
-            float | None,
-            Option(
-                "At most this many Twists per second (null: every command); the latest held one "
-                "goes out when the interval has passed."
-            ),
-        ] = None,
-        waypoints: Annotated[
-            Mapping[str, Sequence[float]] | None,
-            Option(
-                "Names → `[x, y]` or `[x, y, yaw]` in `map_frame`: the goals an automaton's or "
-                "macro's `go_to B` means. Without them a goal by name fails."
-            ),
-        ] = None,
-        goal_tolerance: Annotated[
-            float, Option("Distance (m) of odometry from a goal that counts as arrived.")
-        ] = 0.25,
-        yaw_tolerance: Annotated[
-            float, Option("Heading error (rad) that counts as arrived for a goal with a yaw.")
-        ] = 0.25,
-        goal_timeout: Annotated[
-            float | None, Option("Seconds after which a goal not yet reached fails (null: never).")
-        ] = None,
-        publishers: Annotated[
-            Mapping[str, str] | None,
-            Option(
-                "Topics → message type names (`/control_arm: std_msgs/String`) opened at start, so "
-                "subscribers have discovered them before the first message."
-            ),
-        ] = None,
-        publish_wait: Annotated[
-            float,
-            Option(
-                "Seconds a message on a topic nobody subscribes to waits for a subscriber; then it "
-                "is sent anyway and the action fails, saying nobody listened."
-            ),
-        ] = 1.0,
-        domain_id: Annotated[int | None, Option("DDS domain (null: `ROS_DOMAIN_ID`, else 0).")] = None,
-        discovery: Annotated[
-            str | None,
-            Option(
-                "How far DDS discovery reaches: `localhost`, `subnet`, `'off'` (quoted) or "
-                "`system_default` (null: `ROS_AUTOMATIC_DISCOVERY_RANGE`)."
-            ),
-        ] = None,
-        static_peers: Annotated[
-            Sequence[str], Option("Addresses also to discover nodes on (default: `ROS_STATIC_PEERS`).")
-        ] = (),
-        backend: Annotated[
-            str, Option("`dds`, `rclpy`, or `auto` (rclpy when importable, else DDS).")
-        ] = "auto",
-    ) -> None:
+    def __init__(self, options: Ros2Options | None = None, /, **overrides: Any) -> None:
+        """Options as a :class:`Ros2Options`, or as its keywords (``Ros2Robot(stamped=True)``),
+        which replace the given ones."""
+        options = options_with(Ros2Options, options, overrides)
         self.name = "ros2"
-        self.domain_id = domain_id_from_env() if domain_id is None else domain_id
+        self.domain_id = domain_id_from_env() if options.domain_id is None else options.domain_id
         #: A real robot keeps moving between frames, so a stalled pipeline must stop it.
         self.realtime = True
-        check_discovery("ros2 robot", discovery, static_peers)
-        if not isinstance(stamped, bool):
-            raise BackendError(f"ros2 robot: stamped must be true or false, got {stamped!r}")
-        if backend not in BACKENDS:
-            close = difflib.get_close_matches(str(backend), BACKENDS, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise BackendError(
-                f"ros2 robot: unknown backend {backend!r}{hint} (one of {', '.join(BACKENDS)})"
-            )
-        try:
-            domain_id = None if domain_id is None else check_domain_id(domain_id)
-        except ValueError as err:
-            raise BackendError(f"ros2 robot: domain_id {err}") from None
-        topics = {"cmd_vel_topic": cmd_vel_topic, "goal_topic": goal_topic, "odom_topic": odom_topic}
-        try:
-            resolve_topic("x", namespace=namespace)
-            self.topics = {key: resolve_topic(value, namespace=namespace) for key, value in topics.items()}
-        except ConfigError as err:
-            raise BackendError(f"ros2 robot: {err}") from err
-        for key, frame in {"map_frame": map_frame, "base_frame": base_frame}.items():
-            if not isinstance(frame, str) or not frame:
-                raise BackendError(f"ros2 robot: {key} must be a non-empty frame id, got {frame!r}")
-        self.max_linear = _positive("max_linear", max_linear)
-        self.max_angular = _positive("max_angular", max_angular)
-        self.rate_limit = _optional_positive("rate_limit", rate_limit)
-        self.goal_tolerance = _positive("goal_tolerance", goal_tolerance)
-        self.yaw_tolerance = _positive("yaw_tolerance", yaw_tolerance)
-        self.goal_timeout = _optional_positive("goal_timeout", goal_timeout)
-        self.publish_wait = _positive("publish_wait", publish_wait)
-        self.waypoints = self._check_waypoints(waypoints)
-        self.namespace = namespace
-        self.stamped = stamped
-        self.map_frame = map_frame
-        self.base_frame = base_frame
-        if publishers is not None and not isinstance(publishers, Mapping):
-            raise BackendError(f"ros2 robot: publishers must map topics to type names, got {publishers!r}")
-        opened: dict[str, IdlStruct] = {}
-        for topic, type_name in (publishers or {}).items():
-            try:
-                opened[topic] = message_from_data(type_name, None)
-                if resolve_topic(topic, namespace=namespace) == self.topics["cmd_vel_topic"]:
-                    raise ConfigError("that is cmd_vel, which only Velocity commands drive")
-            except ConfigError as err:
-                raise BackendError(f"ros2 robot: publishers[{topic!r}]: {err}") from err
-
-        scope = None
-        if discovery is not None or static_peers:
-            if backend == "rclpy" or (backend == "auto" and rclpy_available()):
-                raise ConfigError(
-                    "ros2 robot: discovery and static_peers are for the dds backend; rclpy reads "
-                    "ROS_AUTOMATIC_DISCOVERY_RANGE and ROS_STATIC_PEERS itself"
-                )
-            scope = discovery_scope(range=discovery, static_peers=static_peers)
-        self._link = self._open_link(backend, namespace, domain_id, goal_topic, odom_topic, scope)
+        check_discovery("ros2 robot", options.discovery, options.static_peers)
+        check_backend(options)
+        domain_id = check_domain(options.domain_id)
+        self.topics = resolved_topics(options)
+        check_frames(options)
+        self._store(options)
+        opened = check_publishers(options.publishers, options.namespace, self.topics["cmd_vel_topic"])
+        topics = LinkTopics(options.namespace, domain_id, options.goal_topic, options.odom_topic)
+        self._link = self._open_link(options.backend, topics, self._discovery_scope(options))
         self.backend = self._link.kind
         try:
-            self._cmd_vel = self._link.writer(cmd_vel_topic, TwistStamped if stamped else Twist)
+            self._cmd_vel = self._link.writer(options.cmd_vel_topic, TwistStamped if self.stamped else Twist)
             self._writers: dict[str, tuple[type[IdlStruct], TopicWriter]] = {}
             for topic, example in opened.items():
                 self._writer(topic, type(example))
         except (BackendError, ConfigError) as err:
             self._link.close()
             raise BackendError(f"ros2 robot: {err}") from err
+        self._start_state()
+        logger.info(
+            "ros2: %s link, cmd_vel %s (%s), goals %s, odometry %s",
+            self.backend,
+            self.topics["cmd_vel_topic"],
+            "TwistStamped" if self.stamped else "Twist",
+            self.topics["goal_topic"],
+            self.topics["odom_topic"],
+        )
 
+    def _store(self, options: Ros2Options) -> None:
+        """Keep the options the robot reads as it runs, checked."""
+        self.max_linear = positive("max_linear", options.max_linear)
+        self.max_angular = positive("max_angular", options.max_angular)
+        self.rate_limit = optional_positive("rate_limit", options.rate_limit)
+        self.goal_tolerance = positive("goal_tolerance", options.goal_tolerance)
+        self.yaw_tolerance = positive("yaw_tolerance", options.yaw_tolerance)
+        self.goal_timeout = optional_positive("goal_timeout", options.goal_timeout)
+        self.publish_wait = positive("publish_wait", options.publish_wait)
+        self.waypoints = check_waypoints(options.waypoints)
+        self.namespace = options.namespace
+        self.stamped = options.stamped
+        self.map_frame = options.map_frame
+        self.base_frame = options.base_frame
+
+    @staticmethod
+    def _discovery_scope(options: Ros2Options) -> DiscoveryScope | None:
+        """How far the DDS link discovers; None leaves it to the environment."""
+        if options.discovery is None and not options.static_peers:
+            return None
+        if uses_rclpy(options.backend):
+            raise ConfigError(
+                "ros2 robot: discovery and static_peers are for the dds backend; rclpy reads "
+                "ROS_AUTOMATIC_DISCOVERY_RANGE and ROS_STATIC_PEERS itself"
+            )
+        return discovery_scope(range=options.discovery, static_peers=options.static_peers)
+
+    def _start_state(self) -> None:
         self._t: float | None = None
         self._closed = False
         self._odometry: Odometry | None = None
         self._warned_frame = False
         self._nav: Ros2NavigationTask | None = None
-        self._publishes: list[_PendingPublish] = []
+        self._publishes: list[PendingPublish] = []
         self._pending: tuple[float, float] | None = None  # a Velocity held by the rate limit
         self._last_sent_t = -math.inf
         self._last_cmd_vel: Twist | TwistStamped | None = None
         self._moving = False  # whether the last Twist sent was not zero
-        logger.info(
-            "ros2: %s link, cmd_vel %s (%s), goals %s, odometry %s",
-            self.backend,
-            self.topics["cmd_vel_topic"],
-            "TwistStamped" if stamped else "Twist",
-            self.topics["goal_topic"],
-            self.topics["odom_topic"],
-        )
 
     def describe(self) -> str:
         """For a run's summary: where the Twists go, on which DDS domain."""
         return f"ROS 2 robot: Twists on {self.topics['cmd_vel_topic']}, DDS domain {self.domain_id}"
 
     @staticmethod
-    def _check_waypoints(
-        waypoints: Mapping[str, Sequence[float]] | None,
-    ) -> dict[str, tuple[float, float, float | None]]:
-        checked: dict[str, tuple[float, float, float | None]] = {}
-        if waypoints is None:
-            return checked
-        if not isinstance(waypoints, Mapping):
-            raise BackendError(f"ros2 robot: waypoints must map names to (x, y[, yaw]), got {waypoints!r}")
-        for name, pose in waypoints.items():
-            values = list(pose) if isinstance(pose, Sequence) and not isinstance(pose, str) else None
-            if (
-                values is None
-                or len(values) not in (2, 3)
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-                or not all(math.isfinite(v) for v in values)
-            ):
-                raise BackendError(
-                    f"ros2 robot: waypoints[{name!r}] must be finite (x, y[, yaw]), got {pose!r}"
-                )
-            checked[str(name)] = (
-                float(values[0]),
-                float(values[1]),
-                float(values[2]) if len(values) == 3 else None,
-            )
-        return checked
-
-    @staticmethod
-    def _open_link(
-        backend: str,
-        namespace: str,
-        domain_id: int | None,
-        goal_topic: str,
-        odom_topic: str,
-        discovery: DiscoveryScope | None,
-    ) -> RobotLink:
-        if backend == "rclpy" or (backend == "auto" and rclpy_available()):
-            if not rclpy_available():
-                raise BackendError(
-                    "ros2 robot: backend 'rclpy' needs a sourced ROS 2 (rclpy is not importable)"
-                )
-            from wigwag.ros.rclpy_backend import RclpyLink
-
-            link: RobotLink = RclpyLink(
-                namespace=namespace, domain_id=domain_id, goal_topic=goal_topic, odom_topic=odom_topic
-            )
-            return link
-        return _DdsLink(
-            namespace=namespace,
-            domain_id=domain_id,
-            goal_topic=goal_topic,
-            odom_topic=odom_topic,
-            discovery=discovery,
-        )
+    def _open_link(backend: str, topics: LinkTopics, discovery: DiscoveryScope | None) -> RobotLink:
+        return open_link(backend, topics, discovery)  # a method, so tests can put a fake link in
 
     # --- What the pipeline sees ----------------------------------------------------------
 
@@ -885,14 +496,14 @@ class Ros2Robot:
         except (ConfigError, BackendError, ValueError) as err:
             task._finish(TaskStatus.FAILED, str(err))
             return task
-        pending = _PendingPublish(task, writer, name, message, now)
+        pending = PendingPublish(task, writer, name, message, now)
         if writer.subscriber_count > 0:
             self._write(pending)
         else:
             self._publishes.append(pending)
         return task
 
-    def _write(self, pending: _PendingPublish) -> None:
+    def _write(self, pending: PendingPublish) -> None:
         try:
             pending.writer.publish(pending.message)
         except BackendError as err:
@@ -907,7 +518,7 @@ class Ros2Robot:
             )
 
     def _settle_publishes(self, now: float) -> None:
-        waiting: list[_PendingPublish] = []
+        waiting: list[PendingPublish] = []
         for pending in self._publishes:
             if pending.task.done:
                 continue  # cancelled by the caller

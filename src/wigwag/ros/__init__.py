@@ -10,7 +10,8 @@ plain CDR), so ROS 2 nodes on the same ``ROS_DOMAIN_ID`` see ordinary topics.
 
 Those three import ``cyclonedds``; this package and the names, QoS and network helpers
 re-exported here do not, so ``import wigwag.ros`` works without it. ``pose_cdr`` is the
-fast CDR of a skeleton's PoseArray and ``rclpy_backend`` the robot's link through rclpy.
+fast CDR of a skeleton's PoseArray; ``link`` is how the ROS 2 robot reaches its base (over
+DDS), and ``rclpy_backend`` its link through rclpy.
 
 This package is the wire only and imports nothing of wigwag but JSON lines (``codec``) and
 the base modules: what is built on it lives with its concern, the recordings in

@@ -31,6 +31,7 @@ except ImportError as err:
 
 from cyclonedds.idl import IdlStruct
 
+from wigwag.ros.link import LinkTopics, TopicGoal
 from wigwag.ros.messages import Odometry, PoseStamped
 from wigwag.ros.names import ros_type_name
 from wigwag.types import TaskStatus
@@ -129,13 +130,6 @@ class _ActionGoal:
             self._handle.cancel_goal_async()
 
 
-class _TopicGoal:
-    result: tuple[TaskStatus, str] | None = None
-
-    def cancel(self) -> None:
-        pass
-
-
 class RclpyLink:
     """One rclpy node for one robot. Callbacks run only in ``poll()`` (``spin_once`` with
     no wait), which ``Ros2Robot.update`` calls every frame: nothing runs in a thread."""
@@ -143,24 +137,17 @@ class RclpyLink:
     kind = "rclpy"
 
     def __init__(
-        self,
-        *,
-        namespace: str,
-        domain_id: int | None,
-        goal_topic: str,
-        odom_topic: str,
-        action_name: str = "navigate_to_pose",
-        node_name: str = "wigwag_robot",
+        self, topics: LinkTopics, *, action_name: str = "navigate_to_pose", node_name: str = "wigwag_robot"
     ) -> None:
         self._owns_context = not rclpy.ok()
         if self._owns_context:
-            rclpy.init() if domain_id is None else rclpy.init(domain_id=domain_id)
-        self._node = rclpy.create_node(node_name, namespace=namespace)
+            rclpy.init() if topics.domain_id is None else rclpy.init(domain_id=topics.domain_id)
+        self._node = rclpy.create_node(node_name, namespace=topics.namespace)
         self._odometry: list[Any] = []
         self._odom = self._node.create_subscription(
-            _rclpy_class(Odometry), odom_topic, self._odometry.append, qos_profile_sensor_data
+            _rclpy_class(Odometry), topics.odom_topic, self._odometry.append, qos_profile_sensor_data
         )
-        self._goal = self._node.create_publisher(_rclpy_class(PoseStamped), goal_topic, 10)
+        self._goal = self._node.create_publisher(_rclpy_class(PoseStamped), topics.goal_topic, 10)
         nav2_actions = importlib.import_module("nav2_msgs.action")
         self._action_type = nav2_actions.NavigateToPose
         self._action = ActionClient(self._node, self._action_type, action_name)
@@ -176,11 +163,11 @@ class RclpyLink:
     def odometry_publisher_count(self) -> int:
         return int(self._node.count_publishers(self._odom.topic_name))
 
-    def navigate(self, goal: PoseStamped) -> _ActionGoal | _TopicGoal:
+    def navigate(self, goal: PoseStamped) -> _ActionGoal | TopicGoal:
         if not self._action.server_is_ready():
             logger.warning("ros2/rclpy: navigate_to_pose is not available; sending the goal on goal_pose")
             self._goal.publish(to_rclpy(goal))
-            return _TopicGoal()
+            return TopicGoal()
         request = self._action_type.Goal()
         request.pose = to_rclpy(goal)
         return _ActionGoal(self._action.send_goal_async(request))
