@@ -42,7 +42,8 @@ from scipy import ndimage
 
 import wigwag.robots.sim as sim_module
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
-from wigwag.robots.sim import SimRobot, write_frames
+from wigwag.robots.sim import SimRobot
+from wigwag.robots.sim_render import write_frames
 from wigwag.robots.world import World
 from wigwag.scenarios.explore import ExplorationResult, SessionFrame, reachable_free, run_exploration
 from wigwag.scenarios.explore_render import draw_pointings, pointing_marks

@@ -59,7 +59,8 @@ def test_the_meanings_are_the_back_ends_own() -> None:
     from wigwag.robots.sim import SimRobot
 
     assert robot_option_meanings("sim")["max_linear"] == "Clamp on the forward speed (m/s)."
-    assert "Option('Clamp on the forward speed (m/s).')" in str(inspect.signature(SimRobot))
+    # The simulator declares its options in its options dataclass, which its class names.
+    assert "Option('Clamp on the forward speed (m/s).')" in str(inspect.signature(SimRobot.options_type))
 
 
 def test_a_page_without_the_markers_is_refused(tmp_path: Path) -> None:

@@ -1,7 +1,7 @@
 """Writing video files that play anywhere: H.264 in MP4, through PyAV.
 
 :class:`VideoSink` is the one video writer of wigwag: ``run --save``, the demo's
-``demo.mp4`` and the simulator's animations (:func:`wigwag.robots.sim.write_frames`) all
+``demo.mp4`` and the simulator's animations (:func:`wigwag.robots.sim_render.write_frames`) all
 write through it. It encodes H.264 (``libx264``, pixel format ``yuv420p``) into an MP4 whose
 index (``moov``) comes first, so browsers, phones, chat apps and slide software play the
 file, and a browser starts playing it before it has the whole file. OpenCV's own writer

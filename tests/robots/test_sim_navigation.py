@@ -30,7 +30,8 @@ from wigwag.robots.navigation import (
     plan_path,
     simplify,
 )
-from wigwag.robots.sim import NavigationTask, SimTask, write_frames
+from wigwag.robots.sim_render import write_frames
+from wigwag.robots.sim_tasks import NavigationTask, SimTask
 from wigwag.robots.world import World, load_world
 from wigwag.types import Cancel, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
 

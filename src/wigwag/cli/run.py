@@ -261,7 +261,8 @@ def explore(
 
     The robot asks, the operator points, the robot explores the frontier that pointing
     picks, until the map has no frontier left."""
-    from wigwag.robots.sim import SimRobot, write_frames
+    from wigwag.robots.sim import SimRobot
+    from wigwag.robots.sim_render import write_frames
     from wigwag.scenarios.explore import SessionFrame, run_exploration
 
     robot = build_robot("sim", world=world)

@@ -7,24 +7,15 @@ import itertools
 import logging
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
-from wigwag.robots.base import (
-    MAX_COORDINATE,
-    Capabilities,
-    Option,
-    RobotState,
-    RobotTask,
-    Trail,
-    navigation_goal,
-    register_robot,
-)
-from wigwag.robots.grid import OCCUPIED, UNKNOWN, OccupancyGrid
+from wigwag.robots.base import Capabilities, RobotState, Trail, navigation_goal, options_with, register_robot
+from wigwag.robots.grid import OccupancyGrid
 from wigwag.robots.navigation import (
     FollowerSettings,
     FollowState,
@@ -34,10 +25,12 @@ from wigwag.robots.navigation import (
     plan_path,
     warm_up_planner,
 )
+from wigwag.robots.sim_options import SimOptions
+from wigwag.robots.sim_tasks import NavigationTask, SimTask, goal_problem, nearest_free, run_arm
 from wigwag.robots.world import World
 from wigwag.types import Cancel, Command, NavigateTo, Publish, Stop, Task, TaskStatus, Velocity
 
-__all__ = ["NavigationTask", "SimRobot", "SimTask", "write_frames"]
+__all__ = ["SimRobot"]
 
 logger = logging.getLogger(__name__)
 
@@ -47,58 +40,6 @@ _SUBSTEP = 0.01
 _MAX_BUMPS = 3
 #: A heading error (rad) above which a replanned path starts by turning on the spot.
 _REPLAN_TURN = 0.1
-
-
-class SimTask(RobotTask):
-    """The handle of a simulated action; ``cancel()`` takes effect at the next update."""
-
-    backend = "sim"
-
-
-class NavigationTask(SimTask):
-    """A drive to ``goal`` (x, y, yaw or None), named ``waypoint`` when it is one.
-
-    ``feedback`` holds ``distance_remaining`` (metres along the path), ``goal``,
-    ``navigation_time`` (simulated seconds) and ``replans``; ``path`` is the polyline being
-    followed (empty when planning failed).
-    """
-
-    def __init__(self, goal: tuple[float, float, float | None], waypoint: str | None, started: float) -> None:
-        #: The waypoint's name, or the goal's coordinates as text.
-        self.target = waypoint if waypoint is not None else f"({goal[0]:.2f}, {goal[1]:.2f})"
-        super().__init__(f"navigate to {self.target}", status=TaskStatus.ACTIVE)
-        self.goal = goal
-        self.waypoint = waypoint
-        self.started = started
-        self.path: list[tuple[float, float]] = []
-        self.replans = 0
-        self.follow = FollowState()
-        self.checked_version = -1
-        self.bumps = 0
-        self._feedback = {"distance_remaining": math.nan, "goal": self._goal_dict()}
-
-    def _goal_dict(self) -> dict[str, Any]:
-        x, y, yaw = self.goal
-        return {"x": x, "y": y, "yaw": yaw, "waypoint": self.waypoint}
-
-    def _report(self, x: float, y: float, t: float) -> None:
-        if self.path and not self.done:
-            index = min(self.follow.index, len(self.path) - 1)
-            remaining = math.dist((x, y), self.path[index]) + path_length(self.path[index:])
-        elif self._status is TaskStatus.SUCCEEDED:
-            remaining = 0.0
-        else:
-            remaining = self._feedback["distance_remaining"]
-        self._feedback = {
-            "distance_remaining": remaining,
-            "goal": self._goal_dict(),
-            "navigation_time": t - self.started,
-            "replans": self.replans,
-        }
-
-
-#: The start must be a position on a world's grid, as a world's own start is.
-_ON_GRID: dict[str, Any] = {"ge": -MAX_COORDINATE, "le": MAX_COORDINATE, "allow_inf_nan": False}
 
 
 @register_robot("sim")
@@ -139,102 +80,31 @@ class SimRobot:
     #: A simulator: a map to drive in, nothing real moves, nothing to connect to.
     capabilities: ClassVar[Capabilities] = Capabilities(has_world=True, simulated=True, builds_offline=True)
 
+    #: Its options, with their meanings (read by :mod:`wigwag.robots.kinds`).
+    options_type: ClassVar[type[SimOptions]] = SimOptions
+
     def __init__(
         self,
+        options: SimOptions | None = None,
+        /,
         *,
         world: World | str | os.PathLike[str] | None = None,
-        max_linear: Annotated[float, Option("Clamp on the forward speed (m/s).")] = 0.5,
-        max_angular: Annotated[float, Option("Clamp on the turn rate (rad/s).")] = 1.5,
-        max_linear_accel: Annotated[
-            float, Option("How fast the forward speed ramps toward the command (m/s²).")
-        ] = 1.0,
-        max_angular_accel: Annotated[
-            float, Option("How fast the turn rate ramps toward the command (rad/s²).")
-        ] = 3.0,
-        stop_decel: Annotated[
-            float, Option("Braking after a stop, a bad command or the command timeout (m/s²).")
-        ] = 2.0,
-        stop_angular_decel: Annotated[float, Option("Braking of the turn rate (rad/s²).")] = 6.0,
-        command_timeout: Annotated[
-            float,
-            Option(
-                "Seconds without a velocity command before the robot brakes, as a real base does "
-                "(not while it navigates by itself)."
-            ),
-        ] = 1.0,
-        x: Annotated[
-            float | None, Option("Start x (m); default: the world's start, else 0.", **_ON_GRID)
-        ] = None,
-        y: Annotated[
-            float | None, Option("Start y (m); default: the world's start, else 0.", **_ON_GRID)
-        ] = None,
-        yaw: Annotated[
-            float | None,
-            Option("Start heading (rad, 0 = +x, counter-clockwise); default: the world's start, else 0."),
-        ] = None,
-        arm_topic: Annotated[str, Option('Topic whose "pick_up D" / "drop_down" messages move parcels.')] = (
-            "/control_arm"
-        ),
-        plan_through_unknown: Annotated[
-            bool,
-            Option("Plan through unexplored cells as if free (exploration); false treats them as walls."),
-        ] = True,
-        goal_tolerance: Annotated[float, Option("Distance (m) to a goal that counts as arrived.")] = 0.05,
-        yaw_tolerance: Annotated[
-            float, Option("Heading error (rad) that counts as facing a goal's yaw.")
-        ] = 0.05,
-        trail_capacity: Annotated[
-            int,
-            Option(
-                "States of the trajectory kept in memory (older ones are thinned, never dropped: "
-                "a long run keeps its whole path, coarser)."
-            ),
-        ] = 20_000,
+        **overrides: Any,
     ) -> None:
-        limits = {
-            "max_linear": max_linear,
-            "max_angular": max_angular,
-            "max_linear_accel": max_linear_accel,
-            "max_angular_accel": max_angular_accel,
-            "stop_decel": stop_decel,
-            "stop_angular_decel": stop_angular_decel,
-            "command_timeout": command_timeout,
-            "goal_tolerance": goal_tolerance,
-            "yaw_tolerance": yaw_tolerance,
-        }
-        for key, value in limits.items():
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{key} must be a positive finite number, got {value!r}")
-        for key, given in {"x": x, "y": y, "yaw": yaw}.items():
-            if given is not None and not math.isfinite(given):
-                raise ValueError(f"{key} must be finite, got {given!r}")
+        """Options as a :class:`~wigwag.robots.sim_options.SimOptions`, or as its keywords
+        (``SimRobot(max_linear=1.0)``), which replace the given ones."""
+        options = options_with(SimOptions, options, overrides)
         self.world: World | None = world if isinstance(world, World) or world is None else World.load(world)
         start = self.world.start if self.world is not None else (0.0, 0.0, 0.0)
-        x = start[0] if x is None else x
-        y = start[1] if y is None else y
-        yaw = start[2] if yaw is None else yaw
+        x = start[0] if options.x is None else options.x
+        y = start[1] if options.y is None else options.y
+        yaw = start[2] if options.yaw is None else options.yaw
         if self.world is not None and self.world.collides(x, y):
             raise ValueError(
                 f"the robot at ({x:g}, {y:g}) would be inside a wall of world {self.world.name!r}"
             )
         self.name = "sim"
-        self.max_linear = max_linear
-        self.max_angular = max_angular
-        self.max_linear_accel = max_linear_accel
-        self.max_angular_accel = max_angular_accel
-        self.stop_decel = stop_decel
-        self.stop_angular_decel = stop_angular_decel
-        self.command_timeout = command_timeout
-        self.arm_topic = arm_topic
-        self.plan_through_unknown = plan_through_unknown
-        self.follower = FollowerSettings(
-            max_linear=max_linear,
-            max_angular=max_angular,
-            max_linear_accel=max_linear_accel,
-            max_angular_accel=max_angular_accel,
-            goal_tolerance=goal_tolerance,
-            yaw_tolerance=yaw_tolerance,
-        )
+        self._store(options)
         self.status_text: str | None = None
         #: Every Publish executed, with its time.
         self.published: list[tuple[float, Publish]] = []
@@ -247,7 +117,7 @@ class SimRobot:
         self._last_velocity_t = -math.inf
         self._distance = 0.0
         self._closed = False
-        self._trajectory = Trail(trail_capacity)
+        self._trajectory = Trail(options.trail_capacity)
         self._nav: NavigationTask | None = None
         self._last_nav: NavigationTask | None = None
         self._waiting: list[SimTask] = []  # arm actions waiting for the navigation to end
@@ -257,6 +127,26 @@ class SimRobot:
         self._seen_from = (x, y)
         if self.world is not None:
             self.world.reveal(x, y)
+
+    def _store(self, options: SimOptions) -> None:
+        """Keep the options the simulation reads as it runs."""
+        self.max_linear = options.max_linear
+        self.max_angular = options.max_angular
+        self.max_linear_accel = options.max_linear_accel
+        self.max_angular_accel = options.max_angular_accel
+        self.stop_decel = options.stop_decel
+        self.stop_angular_decel = options.stop_angular_decel
+        self.command_timeout = options.command_timeout
+        self.arm_topic = options.arm_topic
+        self.plan_through_unknown = options.plan_through_unknown
+        self.follower = FollowerSettings(
+            max_linear=options.max_linear,
+            max_angular=options.max_angular,
+            max_linear_accel=options.max_linear_accel,
+            max_angular_accel=options.max_angular_accel,
+            goal_tolerance=options.goal_tolerance,
+            yaw_tolerance=options.yaw_tolerance,
+        )
 
     def warm_up(self) -> None:
         """Compile (or load from the cache) the A* planner, so the first NavigateTo is not
@@ -500,19 +390,7 @@ class SimRobot:
 
     def _goal_problem(self, world: World, x: float, y: float) -> str:
         """Why the robot cannot stand at (x, y) as far as it knows, or ""."""
-        where = f"({x:.2f}, {y:.2f})"
-        x0, x1, y0, y1 = world.extent
-        if not (x0 <= x < x1 and y0 <= y < y1):
-            return f"the goal {where} is outside the map (x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m)"
-        value = world.known.value_at(x, y)
-        if value == OCCUPIED:
-            return f"the goal {where} is inside a wall"
-        if value == UNKNOWN and not self.plan_through_unknown:
-            return f"the goal {where} is unexplored and plan_through_unknown is off"
-        row, col = world.grid.to_cell(x, y)
-        if world.blocked(unknown_is_free=self.plan_through_unknown)[row, col]:
-            return f"the goal {where} is too close to a wall for the robot (radius {world.robot_radius:g} m)"
-        return ""
+        return goal_problem(world, x, y, plan_through_unknown=self.plan_through_unknown)
 
     def _plan(self, task: NavigationTask, world: World) -> bool:
         """Plan from the current pose to the task's goal; on failure, fail the task."""
@@ -523,7 +401,7 @@ class SimRobot:
         if not world.grid.contains(row, col) or blocked[row, col]:
             # Closer to a wall than planned paths go (a revealed wall, a teleop drive): head
             # first for the nearest cell the planner accepts.
-            escape = _nearest_free(
+            escape = nearest_free(
                 blocked, row, col, math.ceil(2 * world.robot_radius / world.grid.resolution) + 2
             )
             if escape is not None:
@@ -641,48 +519,7 @@ class SimRobot:
         return task
 
     def _run_arm(self, task: SimTask, world: World) -> None:
-        words = self._arm.pop(task)
-        verb = words[0].lower().replace("-", "_")
-        carried = world.carried
-        here = (self._x, self._y)
-        if verb == "pick_up" and len(words) == 2:
-            name = words[1]
-            parcel = world.parcels.get(name)
-            if parcel is None:
-                known = ", ".join(sorted(world.parcels)) or "none"
-                task._finish(TaskStatus.FAILED, f"no parcel {name!r}; parcels: {known}")
-            elif carried is not None:
-                task._finish(TaskStatus.FAILED, f"already carrying {carried}")
-            else:
-                distance = math.dist(here, (parcel.x, parcel.y))
-                at = world.parcel_at(name)
-                where = at if at is not None else f"({parcel.x:.2f}, {parcel.y:.2f})"
-                if distance > world.reach:
-                    task._finish(TaskStatus.FAILED, f"parcel {name} is {distance:.1f} m away at {where}")
-                else:
-                    parcel.carried = True
-                    parcel.x, parcel.y = here
-                    task._feedback = {"parcel": name, "from": at}
-                    task._finish(TaskStatus.SUCCEEDED)
-                    logger.info("sim: picked up parcel %s at %s", name, where)
-        elif verb == "drop_down" and len(words) <= 2:
-            if carried is None:
-                task._finish(TaskStatus.FAILED, "not carrying a parcel")
-            elif len(words) == 2 and words[1] != carried:
-                task._finish(TaskStatus.FAILED, f"carrying {carried}, not {words[1]}")
-            else:
-                parcel = world.parcels[carried]
-                parcel.carried = False
-                parcel.x, parcel.y = here
-                at = world.parcel_at(carried)
-                task._feedback = {"parcel": carried, "at": at, "x": here[0], "y": here[1]}
-                task._finish(TaskStatus.SUCCEEDED)
-                logger.info("sim: dropped parcel %s at %s", carried, at or f"({here[0]:.2f}, {here[1]:.2f})")
-        else:
-            task._finish(
-                TaskStatus.FAILED,
-                f"unknown arm command {' '.join(words)!r}; expected 'pick_up <parcel>' or 'drop_down'",
-            )
+        run_arm(task, self._arm.pop(task), world, (self._x, self._y))
 
     # --- Rendering ---------------------------------------------------------------------
 
@@ -739,50 +576,5 @@ class SimRobot:
         return sim_render.map_image(self, width_px, status_text=status_text)
 
 
-def write_frames(
-    frames: Iterable[npt.NDArray[np.uint8]], path: str | os.PathLike[str], *, fps: float = 10.0
-) -> Path:
-    """Write BGR frames (e.g. from :meth:`SimRobot.map_image`) as an animated GIF (``.gif``)
-    or an H.264 MP4 video (any other suffix, :class:`wigwag.video.VideoSink`). Frames of
-    other sizes are resized to the first one; missing folders are created. Returns the path;
-    raises :class:`~wigwag.errors.WigwagError` when it cannot be written."""
-    # OpenCV, PyAV and imageio load only when frames are written, not with the simulator.
-    import cv2
-    import imageio.v3 as iio
-
-    from wigwag.output_paths import prepare_output
-    from wigwag.video import VideoSink
-
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number, got {fps}")
-    images = [np.asarray(f, dtype=np.uint8) for f in frames]
-    if not images:
-        raise ValueError("no frames to write")
-    out = Path(path)
-    if out.suffix.lower() != ".gif":
-        with VideoSink(out, fps=fps) as video:
-            for frame in images:
-                video.write(frame)
-        return out
-    prepare_output(out, what="animation")
-    size = (images[0].shape[1], images[0].shape[0])
-    images = [
-        f if (f.shape[1], f.shape[0]) == size else np.asarray(cv2.resize(f, size), np.uint8) for f in images
-    ]
-    iio.imwrite(out, np.stack([f[:, :, ::-1] for f in images]), duration=1000.0 / fps, loop=0)
-    return out
-
-
 def _limit(value: float, bound: float) -> float:
     return min(max(value, -bound), bound)
-
-
-def _nearest_free(blocked: np.ndarray, row: int, col: int, radius: int) -> tuple[int, int] | None:
-    rows, cols = blocked.shape
-    r0, r1 = max(0, row - radius), min(rows, row + radius + 1)
-    c0, c1 = max(0, col - radius), min(cols, col + radius + 1)
-    free = np.argwhere(~blocked[r0:r1, c0:c1])
-    if free.size == 0:
-        return None
-    best = free[np.argmin(np.hypot(free[:, 0] + r0 - row, free[:, 1] + c0 - col))]
-    return int(best[0] + r0), int(best[1] + c0)

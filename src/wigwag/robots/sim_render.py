@@ -3,7 +3,7 @@ whole-map frames (BGR arrays, OpenCV) a video or an overlay shows.
 
 :class:`~wigwag.robots.sim.SimRobot`'s ``render_trajectory_png``, ``minimap`` and
 ``map_image`` call these and import this module only then, so that simulating never loads
-matplotlib.
+matplotlib. :func:`write_frames` makes an animation (GIF or MP4) of such frames.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import itertools
 import math
 import os
 import unicodedata
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,7 +32,15 @@ if TYPE_CHECKING:
     from wigwag.robots.sim import SimRobot
     from wigwag.robots.world import World
 
-__all__ = ["EVENT_LABEL", "label_box", "map_image", "minimap", "render_trajectory_png", "trajectory_figure"]
+__all__ = [
+    "EVENT_LABEL",
+    "label_box",
+    "map_image",
+    "minimap",
+    "render_trajectory_png",
+    "trajectory_figure",
+    "write_frames",
+]
 
 #: How many seconds of trail the minimap shows.
 _TRAIL_S = 10.0
@@ -448,3 +456,37 @@ def _ascii(text: str) -> str:
     text = text.replace("\u2014", "-").replace("\u2013", "-").replace("\u2192", "->")
     text = "".join(c for c in unicodedata.normalize("NFKD", text) if not unicodedata.combining(c))
     return text.encode("ascii", "replace").decode("ascii")
+
+
+def write_frames(
+    frames: Iterable[npt.NDArray[np.uint8]], path: str | os.PathLike[str], *, fps: float = 10.0
+) -> Path:
+    """Write BGR frames (e.g. from :meth:`SimRobot.map_image`) as an animated GIF (``.gif``)
+    or an H.264 MP4 video (any other suffix, :class:`wigwag.video.VideoSink`). Frames of
+    other sizes are resized to the first one; missing folders are created. Returns the path;
+    raises :class:`~wigwag.errors.WigwagError` when it cannot be written."""
+    # OpenCV, PyAV and imageio load only when frames are written, not with the simulator.
+    import cv2
+    import imageio.v3 as iio
+
+    from wigwag.output_paths import prepare_output
+    from wigwag.video import VideoSink
+
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps}")
+    images = [np.asarray(f, dtype=np.uint8) for f in frames]
+    if not images:
+        raise ValueError("no frames to write")
+    out = Path(path)
+    if out.suffix.lower() != ".gif":
+        with VideoSink(out, fps=fps) as video:
+            for frame in images:
+                video.write(frame)
+        return out
+    prepare_output(out, what="animation")
+    size = (images[0].shape[1], images[0].shape[0])
+    images = [
+        f if (f.shape[1], f.shape[0]) == size else np.asarray(cv2.resize(f, size), np.uint8) for f in images
+    ]
+    iio.imwrite(out, np.stack([f[:, :, ::-1] for f in images]), duration=1000.0 / fps, loop=0)
+    return out

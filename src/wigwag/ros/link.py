@@ -35,7 +35,8 @@ __all__ = [
     "uses_rclpy",
 ]
 
-logger = logging.getLogger(__name__)
+# The robot's own logger: its warnings read as they did before the link had a module.
+logger = logging.getLogger("wigwag.robots.ros2")
 
 #: The values of ``Ros2Robot(backend=...)``: rclpy when importable ("auto"), or forced.
 BACKENDS = ("auto", "dds", "rclpy")

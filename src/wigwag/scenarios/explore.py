@@ -80,7 +80,8 @@ from wigwag.features.pointing import (
     pointing_in_robot_frame,
 )
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
-from wigwag.robots.sim import NavigationTask, SimRobot
+from wigwag.robots.sim import SimRobot
+from wigwag.robots.sim_tasks import NavigationTask
 from wigwag.robots.world import World
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import Command, NavigateTo, Skeleton, TaskStatus, command_as_dict
