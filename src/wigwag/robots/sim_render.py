@@ -12,7 +12,7 @@ import itertools
 import math
 import os
 import unicodedata
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +29,7 @@ from matplotlib.transforms import Bbox
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
 
 if TYPE_CHECKING:
+    from wigwag.robots.base import RobotState
     from wigwag.robots.sim import SimRobot
     from wigwag.robots.world import World
 
@@ -87,15 +88,7 @@ def trajectory_figure(
     ys = np.array([s.y for s in states])
     yaws = np.array([s.yaw for s in states])
     world = robot.world
-    if world is None:
-        # A view of at least 2 m keeps whole-metre grid lines visible for short drives.
-        half = max(float(np.ptp(xs)), float(np.ptp(ys)), 2.0) / 2 * 1.15
-        cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
-        limits = (cx - half, cx + half, cy - half, cy + half)
-    else:
-        limits = world.extent
-        half = max(limits[1] - limits[0], limits[3] - limits[2]) / 2
-
+    limits, half = _view(xs, ys, world)
     width_m, height_m = limits[1] - limits[0], limits[3] - limits[2]
     tall = 7.0 if world is None else max(3.5, min(10.0, 7 * height_m / width_m + 0.8))
     fig = Figure(figsize=(7, tall), dpi=110)
@@ -103,11 +96,42 @@ def trajectory_figure(
     ax = fig.add_subplot()
     if world is not None:
         _draw_world(ax, robot, world)
+    _draw_path(ax, ts, xs, ys, yaws, arrow=0.07 * half if world is None else 0.03 * half)
+    points = [(t, float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys)), name) for t, name in events or ()]
+    for _, ex, ey, _ in points:
+        ax.plot(ex, ey, "D", color="tab:orange", ms=6)
+    _metre_axes(ax, limits)
+    heading = title or f"{robot.name}: {robot.distance_travelled():.2f} m in {ts[-1] - ts[0]:.1f} s"
+    status = status_text if status_text is not None else robot.status_text
+    ax.set_title(heading if not status else f"{heading}\n{status}", fontsize=10)
+    ax.legend(loc="best", fontsize=7, framealpha=0.85)
+    fig.tight_layout()
+    # Labels are placed on the final layout, in pixels: nothing may move the axes after this.
+    _place_event_labels(fig, ax, points, np.column_stack([xs, ys]))
+    return fig
+
+
+def _view(
+    xs: np.ndarray, ys: np.ndarray, world: World | None
+) -> tuple[tuple[float, float, float, float], float]:
+    """The plot's limits (x0, x1, y0, y1) and half its larger side: the world, or the path."""
+    if world is None:
+        # A view of at least 2 m keeps whole-metre grid lines visible for short drives.
+        half = max(float(np.ptp(xs)), float(np.ptp(ys)), 2.0) / 2 * 1.15
+        cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
+        return (cx - half, cx + half, cy - half, cy + half), half
+    limits = world.extent
+    return limits, max(limits[1] - limits[0], limits[3] - limits[2]) / 2
+
+
+def _draw_path(
+    ax: Any, ts: np.ndarray, xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, *, arrow: float
+) -> None:
+    """The path, heading arrows ``arrow`` metres long, its start and its end."""
     ax.plot(xs, ys, color="tab:blue", lw=2, label="path")
     # Every second, or sparser on long drives so the arrows never hide the path.
     every = max(1, math.ceil((ts[-1] - ts[0]) / 25))
     marks = np.unique(np.searchsorted(ts, np.arange(ts[0], ts[-1] + 1e-9, every)).clip(0, len(ts) - 1))
-    arrow = 0.07 * half if world is None else 0.03 * half
     ax.quiver(
         xs[marks], ys[marks], np.cos(yaws[marks]) * arrow, np.sin(yaws[marks]) * arrow,
         angles="xy", scale_units="xy", scale=1.0, color="0.2", width=0.005, zorder=3,
@@ -115,9 +139,10 @@ def trajectory_figure(
     )  # fmt: skip
     ax.plot(xs[0], ys[0], "o", color="tab:green", ms=10, label=f"start ({ts[0]:.1f} s)")
     ax.plot(xs[-1], ys[-1], "s", color="tab:red", ms=10, label=f"end ({ts[-1]:.1f} s)")
-    points = [(t, float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys)), name) for t, name in events or ()]
-    for _, ex, ey, _ in points:
-        ax.plot(ex, ey, "D", color="tab:orange", ms=6)
+
+
+def _metre_axes(ax: Any, limits: tuple[float, float, float, float]) -> None:
+    """Equal axes over ``limits`` with a grid in whole metres."""
     ax.set_xlim(limits[0], limits[1])
     ax.set_ylim(limits[2], limits[3])
     ax.set_aspect("equal")
@@ -128,14 +153,6 @@ def trajectory_figure(
     ax.grid(True, which="minor", alpha=0.15)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    heading = title or f"{robot.name}: {robot.distance_travelled():.2f} m in {ts[-1] - ts[0]:.1f} s"
-    status = status_text if status_text is not None else robot.status_text
-    ax.set_title(heading if not status else f"{heading}\n{status}", fontsize=10)
-    ax.legend(loc="best", fontsize=7, framealpha=0.85)
-    fig.tight_layout()
-    # Labels are placed on the final layout, in pixels: nothing may move the axes after this.
-    _place_event_labels(fig, ax, points, np.column_stack([xs, ys]))
-    return fig
 
 
 def _event_groups(ax: Any, points: Sequence[tuple[float, float, float, str]]) -> list[list[int]]:
@@ -299,17 +316,7 @@ def minimap(
 
     font_scale = size_px / 600
     if world is not None:
-        shown = robot.planned_path()
-        if shown:
-            cv2.polylines(img, [np.array([pixel(*p) for p in shown], np.int32)], False, (80, 220, 80), 1,
-                          cv2.LINE_AA, shift)  # fmt: skip
-        for w in world.waypoints.values():
-            u, v = (c >> shift for c in pixel(w.x, w.y))
-            if 0 <= u < size_px and 0 <= v < size_px:
-                _text(img, w.name, (u - 4, v + 4), font_scale * 1.2, (255, 120, 220))
-        for p in world.parcels.values():
-            if not p.carried:
-                _parcel(img, pixel(p.x, p.y), max(3, size_px // 40), shift)
+        _minimap_world(img, robot, world, pixel, shift, font_scale)
 
     now = pose.t
     trail = [pixel(p.x, p.y) for p in robot.trail.since(now - _TRAIL_S)]
@@ -319,25 +326,61 @@ def minimap(
         cv2.circle(img, pixel(start.x, start.y), 4 << shift, (80, 200, 80), -1, cv2.LINE_AA, shift)
 
     body = max(6.0, size_px / 16) / scale  # robot drawn at a fixed pixel size, in metres
+    _minimap_robot(img, pose, body, pixel, shift, carrying=world is not None and world.carried is not None)
+    status = status_text if status_text is not None else robot.status_text
+    _minimap_captions(img, pose, status, scale, font_scale)
+    return img
+
+
+_Pixel = Callable[[float, float], tuple[int, int]]
+
+
+def _minimap_world(
+    img: npt.NDArray[np.uint8], robot: SimRobot, world: World, pixel: _Pixel, shift: int, font_scale: float
+) -> None:
+    """The planned path, the waypoints' letters and the parcels on the ground."""
+    size_px = img.shape[0]
+    shown = robot.planned_path()
+    if shown:
+        cv2.polylines(img, [np.array([pixel(*p) for p in shown], np.int32)], False, (80, 220, 80), 1,
+                      cv2.LINE_AA, shift)  # fmt: skip
+    for w in world.waypoints.values():
+        u, v = (c >> shift for c in pixel(w.x, w.y))
+        if 0 <= u < size_px and 0 <= v < size_px:
+            _text(img, w.name, (u - 4, v + 4), font_scale * 1.2, (255, 120, 220))
+    for p in world.parcels.values():
+        if not p.carried:
+            _parcel(img, pixel(p.x, p.y), max(3, size_px // 40), shift)
+
+
+def _minimap_robot(
+    img: npt.NDArray[np.uint8], pose: RobotState, body: float, pixel: _Pixel, shift: int, *, carrying: bool
+) -> None:
+    """The robot as a triangle ``body`` metres long along its heading, with the parcel it carries."""
+    size_px = img.shape[0]
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
     corners = [(body, 0.0), (-0.6 * body, 0.55 * body), (-0.6 * body, -0.55 * body)]
     points = [pixel(pose.x + c * a - s * b, pose.y + s * a + c * b) for a, b in corners]
     triangle = np.array(points, np.int32)
     cv2.fillPoly(img, [triangle], (0, 165, 255), cv2.LINE_AA, shift)
     cv2.polylines(img, [triangle], True, (255, 255, 255), 1, cv2.LINE_AA, shift)
-    if world is not None and world.carried is not None:
+    if carrying:
         _parcel(img, pixel(pose.x - c * 0.3 * body, pose.y - s * 0.3 * body), max(2, size_px // 60), shift)
 
+
+def _minimap_captions(
+    img: npt.NDArray[np.uint8], pose: RobotState, status: str | None, scale: float, font_scale: float
+) -> None:
+    """The velocities, the status line, a one-metre bar and the frame."""
+    size_px = img.shape[0]
     text = f"{pose.linear:+.2f} m/s {pose.angular:+.2f} rad/s"
     _text(img, text, (4, round(size_px * 0.07)), font_scale, (230, 230, 230))
-    status = status_text if status_text is not None else robot.status_text
     if status:
         _text(img, status, (4, round(size_px * 0.14)), font_scale, (80, 220, 255))
     bar_y = size_px - 8
     cv2.line(img, (8, bar_y), (8 + round(scale), bar_y), (230, 230, 230), 2)
     _text(img, "1 m", (12 + round(scale), bar_y + 4), font_scale, (230, 230, 230))
     cv2.rectangle(img, (0, 0), (size_px - 1, size_px - 1), (150, 150, 150), 1)
-    return img
 
 
 def map_image(
