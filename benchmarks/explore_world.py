@@ -42,7 +42,8 @@ from scipy import ndimage
 
 import wigwag.robots.sim as sim_module
 from wigwag.robots.grid import FREE, OCCUPIED, UNKNOWN
-from wigwag.robots.sim import SimRobot, write_frames
+from wigwag.robots.sim import SimRobot
+from wigwag.robots.sim_render import write_frames
 from wigwag.robots.world import World
 from wigwag.scenarios.explore import run_exploration
 from wigwag.scenarios.explore_map import reachable_free

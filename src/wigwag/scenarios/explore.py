@@ -69,7 +69,8 @@ from wigwag.control.explore import (
     robot_vector_to_map,
 )
 from wigwag.robots.grid import FREE, OccupancyGrid
-from wigwag.robots.sim import NavigationTask, SimRobot
+from wigwag.robots.sim import SimRobot
+from wigwag.robots.sim_tasks import NavigationTask
 from wigwag.robots.world import World
 from wigwag.scenarios.explore_map import exploration_view, reachable_free
 from wigwag.scenarios.explore_records import (
