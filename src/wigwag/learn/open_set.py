@@ -130,47 +130,22 @@ def open_set_protocol(
     """
     options.setdefault("novelty", DEFAULT_NOVELTY)
     classes = sorted(set(dataset.labels.tolist()))
-    if groups is None:
-        groups = leave_out_groups(classes, group_size)
-    unknown = sorted({name for group in groups for name in group} - set(classes))
-    if unknown:
-        raise ValueError(f"{dataset.source} has no classes {unknown}")
+    groups = _checked_groups(dataset, classes, groups, group_size)
     per_class: dict[str, dict[str, Any]] = {}
     group_reports: list[dict[str, Any]] = []
     for group in map(list, groups):
         if progress is not None:
             progress(f"leaving out {', '.join(group)}")
-        # The kept classes' rows: their blocked split is the whole file's, restricted to them.
-        kept = np.flatnonzero(~np.isin(dataset.labels, group))
-        result = train_model(
-            dataset.subset(kept),
-            negatives=library,
+        left_out, group_report = _score_left_out(
+            dataset,
+            group,
+            library,
             negative_cap=negative_cap,
             negative_weight=negative_weight,
-            **options,
+            options=options,
         )
-        model, selection = result.model, result.negatives
-        assert result.evaluation is not None  # a blocked split always tests
-        known_accuracy, known = result.evaluation.accuracy, result.test_rows
-        for name in group:
-            rows = np.flatnonzero(dataset.labels == name)
-            said = model.predict(dataset.points[rows], _sides(dataset, rows))
-            counts = Counter(said.tolist())
-            per_class[name] = {
-                "rows": len(rows),
-                "false_accept_rate": float(np.mean(said != NOTHING)),
-                "answers": dict(counts.most_common(4)),
-                "known_accuracy": known_accuracy,
-                "group": group,
-            }
-        group_reports.append(
-            {
-                "left_out": group,
-                "known_accuracy": known_accuracy,
-                "known_rows": len(known),
-                "negatives": None if selection is None else selection.summary(),
-            }
-        )
+        per_class.update(left_out)
+        group_reports.append(group_report)
     report: dict[str, Any] = {
         "dataset": dataset.source,
         "classes": len(classes),
@@ -187,6 +162,66 @@ def open_set_protocol(
             per_class[name]["shape_duplicate_of"] = verdict
         report["summary"] = _summary(per_class, group_reports)
     return report
+
+
+def _checked_groups(
+    dataset: LandmarkDataset,
+    classes: list[str],
+    groups: Sequence[Sequence[str]] | None,
+    group_size: int,
+) -> Sequence[Sequence[str]]:
+    """The caller's groups, or round-robin ones of ``group_size``; a ValueError naming the
+    dataset when a group names a class it does not have."""
+    if groups is None:
+        groups = leave_out_groups(classes, group_size)
+    unknown = sorted({name for group in groups for name in group} - set(classes))
+    if unknown:
+        raise ValueError(f"{dataset.source} has no classes {unknown}")
+    return groups
+
+
+def _score_left_out(
+    dataset: LandmarkDataset,
+    group: list[str],
+    library: NegativeLibrary | None,
+    *,
+    negative_cap: int,
+    negative_weight: float,
+    options: dict[str, Any],
+) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+    """Train on every class but ``group`` and score the group's rows: per left-out class its
+    entry of the report's ``per_class``, and the group's entry of its ``groups``."""
+    # The kept classes' rows: their blocked split is the whole file's, restricted to them.
+    kept = np.flatnonzero(~np.isin(dataset.labels, group))
+    result = train_model(
+        dataset.subset(kept),
+        negatives=library,
+        negative_cap=negative_cap,
+        negative_weight=negative_weight,
+        **options,
+    )
+    model, selection = result.model, result.negatives
+    assert result.evaluation is not None  # a blocked split always tests
+    known_accuracy, known = result.evaluation.accuracy, result.test_rows
+    per_class: dict[str, dict[str, Any]] = {}
+    for name in group:
+        rows = np.flatnonzero(dataset.labels == name)
+        said = model.predict(dataset.points[rows], _sides(dataset, rows))
+        counts = Counter(said.tolist())
+        per_class[name] = {
+            "rows": len(rows),
+            "false_accept_rate": float(np.mean(said != NOTHING)),
+            "answers": dict(counts.most_common(4)),
+            "known_accuracy": known_accuracy,
+            "group": group,
+        }
+    group_report = {
+        "left_out": group,
+        "known_accuracy": known_accuracy,
+        "known_rows": len(known),
+        "negatives": None if selection is None else selection.summary(),
+    }
+    return per_class, group_report
 
 
 def _summary(per_class: dict[str, dict[str, Any]], groups: list[dict[str, Any]]) -> dict[str, Any]:
