@@ -465,41 +465,16 @@ def select_negatives(
     """
     if cap < 1:
         raise ConfigError(f"the cap on rows per negative class must be at least 1, got {cap}")
-    y = np.asarray(labels, dtype=object)
-    digests = set(exclude_digests)
-    paths = {_resolved(p) for p in exclude_paths}
-    dropped_sources = [s.name for s in library.sources if s.digest in digests or _resolved(s.path) in paths]
+    dropped_sources = _own_sources(library, exclude_digests, exclude_paths)
     usable = np.array(
         [library.sources[i].name not in dropped_sources for i in library.source_index], dtype=bool
     )
     names = library.class_names()
     wanted_out = set(keep_out)
-    gesture_codes = finger_code_strings(points)
-    shapes = {
-        str(c): sorted(common_codes(gesture_codes[y == c]))
-        for c in sorted(set(y.tolist()))
-        if c not in none_labels
-    }
-    library_codes = finger_code_strings(library.points)
-    chosen: list[np.ndarray] = []
-    classes: list[str] = []
-    dropped_own: dict[str, list[str]] = {}
-    kept_out: list[str] = []
-    for name in dict.fromkeys(names[usable].tolist()):
-        rows = np.flatnonzero(usable & (names == name))
-        label = str(library.labels[rows[0]])
-        if name in wanted_out or label in wanted_out:
-            kept_out.append(name)
-            continue
-        codes = library_codes[rows]
-        own = [c for c, common in shapes.items() if np.isin(codes, list(common)).mean() >= OWN_SHAPE_SHARE]
-        if own:
-            dropped_own[name] = own
-            continue
-        take = rows[np.unique(np.linspace(0, len(rows) - 1, min(cap, len(rows))).round().astype(int))]
-        chosen.append(take)
-        classes.append(name)
-    rows = np.concatenate(chosen) if chosen else np.zeros(0, dtype=int)
+    shapes = _model_shapes(points, np.asarray(labels, dtype=object), none_labels)
+    rows, classes, dropped_own, kept_out = _sort_negative_classes(
+        library, names, usable, wanted_out=wanted_out, shapes=shapes, cap=cap
+    )
     unknown = wanted_out - {n for n in names.tolist()} - set(library.labels.tolist())
     if unknown:
         logger.warning("--keep-out names no class of the library: %s", ", ".join(sorted(unknown)))
@@ -516,6 +491,73 @@ def select_negatives(
         library=library_name,
         shapes=shapes,
     )
+
+
+def _own_sources(
+    library: NegativeLibrary, exclude_digests: Sequence[str], exclude_paths: Sequence[str | Path]
+) -> list[str]:
+    """The names of the library's sources that are the training data's own file, by digest
+    or by resolved path."""
+    digests = set(exclude_digests)
+    paths = {_resolved(p) for p in exclude_paths}
+    return [s.name for s in library.sources if s.digest in digests or _resolved(s.path) in paths]
+
+
+def _model_shapes(points: np.ndarray, labels: np.ndarray, none_labels: Sequence[str]) -> dict[str, list[str]]:
+    """Per model class (``none_labels`` aside) its shapes: the finger codes common among its rows."""
+    gesture_codes = finger_code_strings(points)
+    return {
+        str(c): sorted(common_codes(gesture_codes[labels == c]))
+        for c in sorted(set(labels.tolist()))
+        if c not in none_labels
+    }
+
+
+def _sort_negative_classes(
+    library: NegativeLibrary,
+    names: np.ndarray,
+    usable: np.ndarray,
+    *,
+    wanted_out: set[str],
+    shapes: dict[str, list[str]],
+    cap: int,
+) -> tuple[np.ndarray, list[str], dict[str, list[str]], list[str]]:
+    """Each negative class of the ``usable`` rows kept out by name, dropped as one of the
+    model's ``shapes``, or taken (at most ``cap`` rows): the rows taken, the classes taken,
+    the dropped ones with the model classes they resemble, and the ones kept out."""
+    library_codes = finger_code_strings(library.points)
+    chosen: list[np.ndarray] = []
+    classes: list[str] = []
+    dropped_own: dict[str, list[str]] = {}
+    kept_out: list[str] = []
+    for name in dict.fromkeys(names[usable].tolist()):
+        rows = np.flatnonzero(usable & (names == name))
+        label = str(library.labels[rows[0]])
+        if name in wanted_out or label in wanted_out:
+            kept_out.append(name)
+            continue
+        own = _own_shapes_of(library_codes[rows], shapes)
+        if own:
+            dropped_own[name] = own
+            continue
+        chosen.append(_spread_rows(rows, cap))
+        classes.append(name)
+    taken = np.concatenate(chosen) if chosen else np.zeros(0, dtype=int)
+    return taken, classes, dropped_own, kept_out
+
+
+def _own_shapes_of(codes: np.ndarray, shapes: dict[str, list[str]]) -> list[str]:
+    """The model classes whose shape a negative class with these finger codes has: one of
+    the class's shapes shows in at least :data:`OWN_SHAPE_SHARE` of the codes."""
+    return [c for c, common in shapes.items() if np.isin(codes, list(common)).mean() >= OWN_SHAPE_SHARE]
+
+
+def _spread_rows(rows: np.ndarray, cap: int) -> np.ndarray:
+    """At most ``cap`` of ``rows``, evenly spread over their order."""
+    taken: np.ndarray = rows[
+        np.unique(np.linspace(0, len(rows) - 1, min(cap, len(rows))).round().astype(int))
+    ]
+    return taken
 
 
 def _resolved(path: str | Path) -> str:
