@@ -180,6 +180,39 @@ def _largest(hands: list[Skeleton]) -> Skeleton | None:
     return max(hands, key=area, default=None)
 
 
+def _photo_hand(
+    path: Path,
+    estimator: Estimator,
+    index: int,
+    *,
+    no_hand: list[Path],
+    unreadable: list[tuple[Path, str]],
+) -> Skeleton | None:
+    """The largest hand of the photo at ``path`` (the ``index``-th read), or None: then the
+    photo is added to ``unreadable`` with the reason, or to ``no_hand``, and logged."""
+    try:
+        image = read_image(path, cv2.IMREAD_COLOR)
+    except (ValueError, OSError) as err:
+        logger.warning("%s: %s; skipping it", path, err)
+        unreadable.append((path, str(err)))
+        return None
+    frame = Frame(t=float(index), index=index, image=image, source=str(path))
+    hand = _largest(list(estimator.estimate(frame)))
+    if hand is None:
+        logger.info("%s: no hand found", path)
+        no_hand.append(path)
+    return hand
+
+
+def _warn_handless_labels(photos: dict[str, int], hands: dict[str, int]) -> None:
+    """Warn of each label none of whose photos gave a hand: it is not learnt."""
+    for label, count in hands.items():
+        if not count:
+            logger.warning(
+                "%s: no hand found in any of its %d photos; it is not learnt", label, photos[label]
+            )
+
+
 def read_photo_dataset(
     folder: Path,
     *,
@@ -216,18 +249,7 @@ def read_photo_dataset(
                 photos[entry.label] = len(entry.photos)
                 hands[entry.label] = 0
                 for path in entry.photos:
-                    hand = None
-                    try:
-                        image = read_image(path, cv2.IMREAD_COLOR)
-                    except (ValueError, OSError) as err:
-                        logger.warning("%s: %s; skipping it", path, err)
-                        unreadable.append((path, str(err)))
-                    else:
-                        frame = Frame(t=float(done), index=done, image=image, source=str(path))
-                        hand = _largest(list(estimator.estimate(frame)))
-                        if hand is None:
-                            logger.info("%s: no hand found", path)
-                            no_hand.append(path)
+                    hand = _photo_hand(path, estimator, done, no_hand=no_hand, unreadable=unreadable)
                     if hand is not None:
                         rows.append(takahashi_features(canonical_hand_points(hand)).reshape(_JOINTS, 2))
                         row_labels.append(entry.label)
@@ -237,11 +259,7 @@ def read_photo_dataset(
     finally:
         if own:
             estimator.close()
-    for label, count in hands.items():
-        if not count:
-            logger.warning(
-                "%s: no hand found in any of its %d photos; it is not learnt", label, photos[label]
-            )
+    _warn_handless_labels(photos, hands)
     dataset = LandmarkDataset(
         points=np.array(rows, dtype=float).reshape(-1, _JOINTS, 2),
         labels=np.array(row_labels, dtype=object),
