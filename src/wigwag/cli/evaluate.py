@@ -26,26 +26,34 @@ if TYPE_CHECKING:
 __all__ = ["eval_", "print_evaluation", "print_spotting", "spot"]
 
 
+# eval's own options (the shared ones are in wigwag.cli.options).
+EvalData = Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")]
+EvalModel = Annotated[
+    Path | None, typer.Option(help="A model written by wigwag train (.npz); not with --open-set.")
+]
+ReportFolder = Annotated[
+    Path | None, typer.Option(help="Folder for report.html, confusion.png, report.json.")
+]
+OpenSet = Annotated[
+    bool,
+    typer.Option(
+        "--open-set",
+        help="Leave classes out of training in turn; report their false accepts and known accuracy.",
+    ),
+]
+GroupSize = Annotated[int, typer.Option(help="--open-set: classes left out per model.")]
+
+
 @command
 def eval_(
-    data: Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")],
-    model: Annotated[
-        Path | None, typer.Option(help="A model written by wigwag train (.npz); not with --open-set.")
-    ] = None,
+    data: EvalData,
+    model: EvalModel = None,
     labels: Labels = None,
     split: Split = "blocked",
-    report: Annotated[
-        Path | None, typer.Option(help="Folder for report.html, confusion.png, report.json.")
-    ] = None,
+    report: ReportFolder = None,
     json_output: JsonSummary = False,
-    open_set: Annotated[
-        bool,
-        typer.Option(
-            "--open-set",
-            help="Leave classes out of training in turn; report their false accepts and known accuracy.",
-        ),
-    ] = False,
-    group_size: Annotated[int, typer.Option(help="--open-set: classes left out per model.")] = 1,
+    open_set: OpenSet = False,
+    group_size: GroupSize = 1,
     negatives: Negatives = None,
     no_negatives: NoNegatives = False,
     novelty: Novelty = DEFAULT_NOVELTY,
@@ -57,8 +65,6 @@ def eval_(
     With --open-set no model is given: classes are left out of training in turn, and each
     model (blocked split, negatives from other sources only) is scored on the left-out rows."""
     from wigwag.learn import evaluation as scoring
-    from wigwag.recognizers.spotting.frames import is_frame_spotter
-    from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder
 
     if open_set:
         if model is not None:
@@ -70,17 +76,28 @@ def eval_(
         return _print_open_set(found, data, group_size, json_output)
     if model is None:
         raise WigwagError("give --model (a model written by wigwag train), or --open-set")
-    model = Path(resolve_model(model))
+    return _score_model(data, Path(resolve_model(model)), labels, split, report, json_output)
+
+
+def _score_model(
+    data: Path, model: Path, labels: Path | None, split: str, report: Path | None, as_json: bool
+) -> int:
+    """``eval --model``: score ``model`` on ``data`` (an arm model on body poses, a frame
+    spotter on recordings, any other model on its dataset), print, and write the report."""
+    from wigwag.learn import evaluation as scoring
+    from wigwag.recognizers.spotting.frames import is_frame_spotter
+    from wigwag.sources.datasets import is_body_pose_csv, is_pose_folder
+
     arm_stage = arm_recognizer(model) if is_body_pose_csv(data) or is_pose_folder(data) else None
     if arm_stage is None and is_frame_spotter(model):
-        return _print_spotter_scores(scoring.score_spotter(data, model), model, json_output)
+        return _print_spotter_scores(scoring.score_spotter(data, model), model, as_json)
     score = scoring.score_model(data, model, split=split, labels=labels, arm_stage=arm_stage)
     if report is not None:
         # The report says how to make it again.
         again = f"wigwag eval {data} --model {model} --split {split}"
         again += (f" --labels {labels}" if labels is not None else "") + f" --report {report}"
         scoring.write_model_report(score, report, data=data, model=model, command=again)
-    if json_output:
+    if as_json:
         console.print_json(
             json.dumps({**score.evaluation.as_dict(), "top1_accuracy": score.top1, "split": score.scored})
         )
