@@ -27,33 +27,33 @@ __all__ = ["eval_", "print_evaluation", "print_spotting", "spot"]
 
 
 # eval's own options (the shared ones are in wigwag.cli.options).
-EvalData = Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")]
-EvalModel = Annotated[
+_EvalData = Annotated[Path, typer.Argument(help="Landmark or sequence dataset, or a recorded session (bag).")]
+_EvalModel = Annotated[
     Path | None, typer.Option(help="A model written by wigwag train (.npz); not with --open-set.")
 ]
-ReportFolder = Annotated[
+_ReportFolder = Annotated[
     Path | None, typer.Option(help="Folder for report.html, confusion.png, report.json.")
 ]
-OpenSet = Annotated[
+_OpenSet = Annotated[
     bool,
     typer.Option(
         "--open-set",
         help="Leave classes out of training in turn; report their false accepts and known accuracy.",
     ),
 ]
-GroupSize = Annotated[int, typer.Option(help="--open-set: classes left out per model.")]
+_GroupSize = Annotated[int, typer.Option(help="--open-set: classes left out per model.")]
 
 
 @command
 def eval_(
-    data: EvalData,
-    model: EvalModel = None,
+    data: _EvalData,
+    model: _EvalModel = None,
     labels: Labels = None,
     split: Split = "blocked",
-    report: ReportFolder = None,
+    report: _ReportFolder = None,
     json_output: JsonSummary = False,
-    open_set: OpenSet = False,
-    group_size: GroupSize = 1,
+    open_set: _OpenSet = False,
+    group_size: _GroupSize = 1,
     negatives: Negatives = None,
     no_negatives: NoNegatives = False,
     novelty: Novelty = DEFAULT_NOVELTY,
