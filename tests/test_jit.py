@@ -174,7 +174,7 @@ def test_building_a_pipeline_compiles_its_kernels_before_the_first_frame() -> No
         "build_pipeline(SyntheticOperator(), automaton='warehouse', world='warehouse')\n"
         "frame = next(f for f in teleop.source if f.skeletons)\n"
         "started = time.perf_counter()\n"
-        "teleop.recognizer.recognize(frame.skeletons, frame.skeletons[0], 0.0)\n"
+        "teleop.perception.recognizer.recognize(frame.skeletons, frame.skeletons[0], 0.0)\n"
         "print(json.dumps({'teleop': after_teleop, 'automaton_astar': bool(_ASTAR.signatures),\n"
         "                  'first_frame_s': time.perf_counter() - started}))"
     )

@@ -312,6 +312,7 @@ print(json.dumps({
 """
 
 
+@pytest.mark.subprocess
 def test_a_filter_option_added_to_filter_config_is_a_flag_a_spec_key_a_schema_field_and_documented() -> None:
     import json
     import subprocess

@@ -10,6 +10,9 @@ import pytest
 
 from benchmarks.eval_shipped_models import CASES, HAND_SOURCES, pooled, run_case
 
+# Each case is `wigwag run` in its own process, as a user starts it.
+pytestmark = [pytest.mark.subprocess, pytest.mark.slow]
+
 
 @pytest.mark.realdata
 def test_the_canned_set_names_unseen_gestures_and_rejects_other_shapes(shared_data: Path) -> None:
