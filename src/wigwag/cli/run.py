@@ -245,7 +245,6 @@ def replay(
 
 @command
 def explore(
-    # Spelled as run's --robot-world (the spec's robot.world); --world as before.
     world: Annotated[
         str, typer.Option("--robot-world", "--world", help="An unknown world: name (explore_rooms) or YAML.")
     ] = "explore_rooms",
