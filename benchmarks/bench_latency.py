@@ -1,0 +1,359 @@
+"""Gesture onset to robot command: how long each stage of wigwag adds, per kind of gesture.
+
+    .venv/bin/python benchmarks/bench_latency.py [--quick] [--json out.json | --json -]
+
+For every gesture instance with a known onset, the frames (and milliseconds at the
+source's own rate) from the onset to: the first frame the recognizer names the gesture
+(``recognized``), the filter's first event of it (``event``), the controller's command
+(``command``) and the robot's receipt of that command (``robot``: the simulator's
+``execute``, a subclass that notes the frame time of every command it is given). Kinds:
+
+- ``stop``: open_hand.mp4 (real), the open palm shown, through the canned hand set and the
+  finger bits, whose profiles map it to ``stop``. Teleop sends a stop only to a moving
+  robot, and the video starts with no hand, so the robot is put in motion first: until the
+  filter gives the stop gesture's event, the controller is fed its profile's forward event
+  with the operator present, and the deadman is off (else it, not the gesture, would stop
+  the robot 0.5 s after the last forward). The stop measured is the gesture's own.
+- ``static``: thumbs_up.mp4 (real), the thumb up through the canned set, to the first
+  motion command.
+- ``arm``: the demo's scripted stick figure (synthetic), each pose of its script through
+  the marshalling templates, to the first command its teleop mapping gives.
+- ``dynamic``: SFINGE3D ``Sequences_dev`` (real), a frame spotter trained as ``train
+  --recordings`` does on the first 18 recordings and the Dictionary, fed the 6 held-apart
+  recordings live (``update``, as ``run --dynamic`` does); each gesture found by the
+  dataset's rule (label right, start in [start - 20, end]), reported ``k`` frames after
+  its last frame. ``spot`` and ``update`` give the same detections.
+
+Onsets: ``benchmarks/labels/onsets.yaml`` (videos), ``sequencesGT.csv`` (dynamic), the
+script (arm). Milliseconds are the media clock's delay plus the run's p50 time to process
+one frame (every stage but the source), i.e. what a live camera at that rate would see.
+The goals (issue 26): stop ≤ 150 ms p50, ≤ 250 ms p95 at 30 fps; static ≤ 300 / 500 ms;
+dynamic ≤ 10 frames after the end. Exits 1 when a goal is missed (not with ``--quick``:
+the videos' first 80 frames, a 4-recording spotter on one recording). Exits 0 with
+"skipped" when the shared data is absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from wigwag.app import build_pipeline
+from wigwag.pipeline import Pipeline, StageRecord
+from wigwag.robots.base import Task
+from wigwag.robots.sim import SimRobot
+from wigwag.sources import open_source
+from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.types import Command, Event, Stop, Velocity
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+MEDIA = DATA / "media"
+SFINGE3D = DATA / "sequences" / "sfinge3d"
+ONSETS = ROOT / "benchmarks" / "labels" / "onsets.yaml"
+STAGES = ("recognized", "event", "command", "robot")
+GOALS = {"stop_ms_p50": 150.0, "stop_ms_p95": 250.0, "static_ms_p50": 300.0, "static_ms_p95": 500.0}
+DYNAMIC_GOAL_FRAMES = 10.0
+QUICK_FRAMES = 80
+#: A hand set's profile: the event that puts the robot in motion before a stop is measured.
+FORWARD = {"canned": "thumb_up", "finger_bits": "ok_go"}
+#: The marshalling script's poses and what the robot must be sent for each.
+ARM_MAPPING_OF = {
+    "forward": "motion",
+    "left": "motion",
+    "right": "motion",
+    "slow_down": "motion",
+    "stop": "stop",
+}
+
+
+class ReceiptRobot(SimRobot):
+    """The simulator, noting the frame time at which it is given each command."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.receipts: list[tuple[float, Command]] = []
+
+    def execute(self, command: Command, t: float) -> Task | None:
+        self.receipts.append((t, command))
+        return super().execute(command, t)
+
+
+@dataclass
+class Trace:
+    """Every frame's time, gestures' top name, event name and commands, as a tap sees them."""
+
+    truth: SyntheticOperator | None = None
+    rows: list[tuple[int, float, str | None, str | None, tuple[Command, ...], str | None]] = field(
+        default_factory=list
+    )
+
+    def write(self, record: StageRecord) -> None:
+        if record.frame is None:
+            return
+        top = max(record.gestures, key=lambda g: g.score).name if record.gestures else None
+        pose = None if self.truth is None else self.truth.truth(record.t)
+        event = None if record.event is None else record.event.name
+        self.rows.append((record.frame.index, record.t, top, event, record.commands, pose))
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class PrimedController:
+    """The teleop controller with the robot kept moving until the stop gesture's event:
+    before it, every frame is its profile's forward event with the operator present."""
+
+    def __init__(self, inner: Any, forward: str, stop: str, onset_t: float) -> None:
+        self.inner, self.forward, self.stop, self.released = inner, forward, stop, False
+        self.onset_t = onset_t
+        inner.profile = inner.profile.model_copy(update={"deadman_timeout": 1e9})
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def step(self, event: Event | None, t: float, *, operator_present: bool = True) -> list[Command]:
+        shown = t >= self.onset_t and event is not None and event.name == self.stop
+        self.released = self.released or shown
+        if not self.released:
+            event, operator_present = Event(name=self.forward, t=t, since=0.0, score=1.0), True
+        return list(self.inner.step(event, t, operator_present=operator_present))
+
+
+def _is(command: Command, want: str) -> bool:
+    if want == "stop":
+        return isinstance(command, Stop) or (
+            isinstance(command, Velocity) and command.linear == 0.0 and command.angular == 0.0
+        )
+    return isinstance(command, Velocity) and (command.linear != 0.0 or command.angular != 0.0)
+
+
+def _first(rows: list[Any], start: int, test: Any) -> int | None:
+    return next((row[0] for row in rows if row[0] >= start and test(row)), None)
+
+
+def delays(
+    trace: Trace, receipts: list[tuple[float, Command]], *, onset: int, gesture: str, want: str
+) -> dict[str, int | None]:
+    """Frames from ``onset`` to each stage's first answer of ``gesture`` (None: never)."""
+    rows = trace.rows
+    found = {
+        "recognized": _first(rows, onset, lambda r: r[2] == gesture),
+        "event": _first(rows, onset, lambda r: r[3] == gesture),
+    }
+    after = found["event"] if found["event"] is not None else onset
+    found["command"] = _first(rows, after, lambda r: any(_is(c, want) for c in r[4]))
+    # A receipt is the command of the frame whose controller sent it (not the exit stop).
+    sent = {id(c): i for i, _t, _g, _e, commands, _p in rows for c in commands}
+    at_robot = [sent[id(c)] for _t, c in receipts if id(c) in sent and sent[id(c)] >= after and _is(c, want)]
+    found["robot"] = min(at_robot) if at_robot else None
+    return {stage: None if f is None else f - onset for stage, f in found.items()}
+
+
+def _frame_ms(pipeline_summary: Any) -> float:
+    stages = pipeline_summary.stage_times.percentiles_ms()
+    return sum(v["p50"] for k, v in stages.items() if k != "source")
+
+
+def run_video(
+    name: str, hands: str, label: dict[str, Any], frames: int | None, *, prime: bool
+) -> dict[str, Any]:
+    """One video instance through ``hands``: its delays per stage, in frames and ms."""
+    gesture = label["gesture"][hands]
+    want = "stop" if label["kind"] == "stop" else "motion"
+    robot, trace = ReceiptRobot(), Trace()
+    with open_source(str(MEDIA / name)) as source:
+        pipeline: Pipeline = build_pipeline(source, hands=hands, robot=robot, taps=[trace])
+        if prime:
+            onset_t = label["onset"] / (source.fps or 30.0)
+            primed = PrimedController(pipeline.actuation.controller, FORWARD[hands], gesture, onset_t)
+            pipeline.actuation.controller = primed
+        summary = pipeline.run(max_frames=frames)
+        pipeline.perception.estimator.close()
+        fps = source.fps or 30.0
+    found = delays(trace, robot.receipts, onset=label["onset"], gesture=gesture, want=want)
+    return _instance(f"{name} ({hands})", found, fps, _frame_ms(summary), synthetic=False)
+
+
+def _instance(
+    name: str, found: dict[str, int | None], fps: float, frame_ms: float, *, synthetic: bool
+) -> dict[str, Any]:
+    return {
+        "instance": name,
+        "synthetic": synthetic,
+        "fps": fps,
+        "frame_ms": round(frame_ms, 2),
+        "frames": found,
+        "ms": {k: None if v is None else round(1000.0 * v / fps + frame_ms, 1) for k, v in found.items()},
+    }
+
+
+def run_arm(frames: int | None) -> list[dict[str, Any]]:
+    """Each pose change of the demo's synthetic operator through the marshalling templates."""
+    robot = ReceiptRobot()
+    with SyntheticOperator() as source:
+        trace = Trace(truth=source)
+        pipeline = build_pipeline(
+            source, gestures="marshalling", robot=robot, estimator="passthrough", taps=[trace]
+        )
+        summary = pipeline.run(max_frames=frames)
+        fps = source.fps
+    frame_ms, out, previous = _frame_ms(summary), [], None
+    for index, _t, _top, _event, _commands, pose in trace.rows:
+        if pose is not None and pose != previous and pose in ARM_MAPPING_OF:
+            found = delays(trace, robot.receipts, onset=index, gesture=pose, want=ARM_MAPPING_OF[pose])
+            out.append(_instance(f"synthetic {pose} at frame {index}", found, fps, frame_ms, synthetic=True))
+        if pose is not None:
+            previous = pose
+    return out
+
+
+def run_dynamic(quick: bool) -> list[dict[str, Any]]:
+    """Frames after each held-apart gesture's end at which the live spotter reports it."""
+    from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_dictionary, read_sfinge3d_recordings
+    from wigwag.learn.spotting.frames import held_apart_recordings, spotter_training_streams
+    from wigwag.recognizers.spotting.frames import FrameSpotter
+
+    recordings = read_sfinge3d_recordings(SFINGE3D)
+    train, test = held_apart_recordings(recordings, "blocked")
+    dictionary = None if quick else read_sfinge3d_dictionary(SFINGE3D)
+    if quick:
+        train, test = train[:4], test[:1]
+    spotter = FrameSpotter()
+    spotter.fit(*spotter_training_streams(dictionary, train, none_label=spotter.none_label))
+    out = []
+    for recording in test:
+        spotter.reset()
+        reported: list[tuple[int, Any]] = []
+        for index, row in enumerate(recording.frames):
+            if (found := spotter.update(row)) is not None:
+                reported.append((index, found))
+        reported += [(len(recording.frames) - 1 + spotter.latency, d) for d in spotter.finish()]
+        used: set[int] = set()
+        for name, start, end in recording.truth:
+            match = next(
+                (
+                    (i, at)
+                    for i, (at, d) in enumerate(reported)
+                    if i not in used and d.name == name and start - 20 <= d.start <= end
+                ),
+                None,
+            )
+            if match is not None:
+                used.add(match[0])
+            out.append(
+                {
+                    "instance": f"{recording.name} {name} {start}-{end}",
+                    "dynamic": name in SFINGE3D_DYNAMIC,
+                    "frames_after_end": None if match is None else match[1] - end,
+                }
+            )
+    return out
+
+
+def _pct(values: list[float], q: float) -> float | None:
+    return round(float(np.percentile(values, q)), 1) if values else None
+
+
+def summarize(kind: str, instances: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per-stage p50 / p95 in frames and ms over ``instances``, and how many never got there."""
+    result: dict[str, Any] = {}
+    for stage in STAGES:
+        frames = [i["frames"][stage] for i in instances if i["frames"][stage] is not None]
+        ms = [i["ms"][stage] for i in instances if i["ms"][stage] is not None]
+        result[f"{kind}_{stage}_frames_p50"] = _pct(frames, 50)
+        result[f"{kind}_{stage}_frames_p95"] = _pct(frames, 95)
+        result[f"{kind}_{stage}_ms_p50"] = _pct(ms, 50)
+        result[f"{kind}_{stage}_ms_p95"] = _pct(ms, 95)
+    robot_ms = [i["ms"]["robot"] for i in instances if i["ms"]["robot"] is not None]
+    result[f"{kind}_ms_p50"], result[f"{kind}_ms_p95"] = _pct(robot_ms, 50), _pct(robot_ms, 95)
+    result[f"{kind}_instances"] = len(instances)
+    result[f"{kind}_missed"] = len(instances) - len(robot_ms)
+    return result
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_FRAMES} frames a video, a small spotter; no goal"
+    )
+    parser.add_argument(
+        "--json", default=None, help="write the figures to this file as one object ('-': stdout)"
+    )
+    args = parser.parse_args()
+    needed = [
+        MEDIA / "videos" / "open_hand.mp4",
+        MEDIA / "videos" / "thumbs_up.mp4",
+        SFINGE3D / "Sequences_dev",
+    ]
+    if missing := [str(p) for p in needed if not p.exists()]:
+        print(f"skipped: {', '.join(missing)} absent")
+        return 0
+    started, load = time.perf_counter(), os.getloadavg()[0]
+    frames = QUICK_FRAMES if args.quick else None
+    labels = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))
+    by_kind: dict[str, list[dict[str, Any]]] = {"stop": [], "static": []}
+    for name, label in labels.items():
+        for hands in label["gesture"]:
+            by_kind[label["kind"]].append(
+                run_video(name, hands, label, frames, prime=label["kind"] == "stop")
+            )
+    by_kind["arm"] = run_arm(None if not args.quick else 150)
+    dynamic = run_dynamic(args.quick)
+    result: dict[str, Any] = {}
+    for kind, instances in by_kind.items():
+        result.update(summarize(kind, instances))
+    after = [d["frames_after_end"] for d in dynamic if d["dynamic"] and d["frames_after_end"] is not None]
+    every = [d["frames_after_end"] for d in dynamic if d["frames_after_end"] is not None]
+    result.update(
+        dynamic_frames_after_end_p50=_pct(after, 50),
+        dynamic_frames_after_end_p95=_pct(after, 95),
+        dynamic_found=f"{len(after)} / {sum(d['dynamic'] for d in dynamic)}",
+        all_spotted_frames_after_end_p50=_pct(every, 50),
+        all_spotted_found=f"{len(every)} / {len(dynamic)}",
+        arm_synthetic=True,
+        quick=args.quick,
+        load_average_1min_before=round(load, 2),
+        load_average_1min_after=round(os.getloadavg()[0], 2),
+        cores=os.cpu_count(),
+        seconds=round(time.perf_counter() - started, 1),
+        instances={**by_kind, "dynamic": dynamic},
+    )
+    missed = [] if args.quick else _missed(result)
+    text = json.dumps(result, indent=1)
+    if args.json == "-":
+        print(text)
+    else:
+        brief = {k: v for k, v in result.items() if k != "instances"}
+        print(json.dumps(brief, indent=1))
+        if args.json:
+            Path(args.json).write_text(text + "\n", encoding="utf-8")
+    for goal in missed:
+        print(f"goal missed: {goal}", file=sys.stderr)
+    return 1 if missed else 0
+
+
+def _missed(result: dict[str, Any]) -> list[str]:
+    missed = [
+        f"{key} {result[key]} > {goal:g} ms"
+        for key, goal in GOALS.items()
+        if result[key] is None or result[key] > goal
+    ]
+    dynamic = result["dynamic_frames_after_end_p50"]
+    if dynamic is None or dynamic > DYNAMIC_GOAL_FRAMES:
+        missed.append(f"dynamic_frames_after_end_p50 {dynamic} > {DYNAMIC_GOAL_FRAMES:g}")
+    return missed
+
+
+if __name__ == "__main__":
+    sys.exit(main())
