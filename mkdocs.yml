@@ -90,6 +90,7 @@ nav:
   - Measured: measured.md
   - Speed:
       - Against its goals: performance.md
+      - Gesture to command latency: latency.md
       - The hands path: performance_hands.md
       - DTW and DDS: performance_dds_dtw.md
       - Compiled kernels: performance_compiled.md

@@ -17,7 +17,8 @@ source's own rate) from the onset to: the first frame the recognizer names the g
 - ``static``: thumbs_up.mp4 (real), the thumb up through the canned set, to the first
   motion command.
 - ``arm``: the demo's scripted stick figure (synthetic), each pose of its script through
-  the marshalling templates, to the first command its teleop mapping gives.
+  the marshalling templates, to the first command its teleop mapping gives (motion poses
+  only: the script's stop poses follow a transition in which the deadman already stopped it).
 - ``dynamic``: SFINGE3D ``Sequences_dev`` (real), a frame spotter trained as ``train
   --recordings`` does on the first 18 recordings and the Dictionary, fed the 6 held-apart
   recordings live (``update``, as ``run --dynamic`` does); each gesture found by the
@@ -37,7 +38,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -67,14 +67,9 @@ DYNAMIC_GOAL_FRAMES = 10.0
 QUICK_FRAMES = 80
 #: A hand set's profile: the event that puts the robot in motion before a stop is measured.
 FORWARD = {"canned": "thumb_up", "finger_bits": "ok_go"}
-#: The marshalling script's poses and what the robot must be sent for each.
-ARM_MAPPING_OF = {
-    "forward": "motion",
-    "left": "motion",
-    "right": "motion",
-    "slow_down": "motion",
-    "stop": "stop",
-}
+#: The marshalling script's motion poses. Its stop poses are left out: the script reaches
+#: them through a transition the deadman already stops the robot in, so no stop follows.
+ARM_MAPPING_OF = {"forward": "motion", "left": "motion", "right": "motion", "slow_down": "motion"}
 
 
 class ReceiptRobot(SimRobot):

@@ -58,6 +58,7 @@ BENCHES = (
     Bench("planner", "bench_planner.py"),
     Bench("dds_hops", "bench_dds_hops.py"),
     Bench("nodes", "bench_nodes.py"),
+    Bench("latency", "bench_latency.py"),
 )
 
 
@@ -262,6 +263,33 @@ def _dds_rows(r: dict[str, Any]) -> list[Row]:
     ]
 
 
+def _latency_rows(r: dict[str, Any]) -> list[Row]:
+    rows = []
+    for kind, what, p50, p95 in (
+        ("stop", "stop, open_hand.mp4 (real): palm shown → stop at the robot", 150.0, 250.0),
+        ("static", "static hand, thumbs_up.mp4 (real): thumb up → first motion", 300.0, 500.0),
+    ):
+        got50, got95 = r[f"{kind}_ms_p50"], r[f"{kind}_ms_p95"]
+        met = (
+            None
+            if r.get("quick")
+            else got50 is not None and got95 is not None and got50 <= p50 and got95 <= p95
+        )
+        rows.append(Row(what, f"{got50} / {got95} ms (p50 / p95)", "", None, f"≤ {p50:g} / {p95:g} ms", met))
+    after = r["dynamic_frames_after_end_p50"]
+    rows.append(
+        Row(
+            "dynamic, Sequences_dev held apart (real): frames after the end, p50",
+            f"{after} ({r['dynamic_found']} found)",
+            "",
+            None,
+            "≤ 10 frames",
+            None if r.get("quick") else after is not None and after <= 10.0,
+        )
+    )
+    return rows
+
+
 #: Benchmark name -> the rows it gives the table (benchmarks without one only must run).
 ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "hands_peer": _hands_peer_rows,
@@ -273,6 +301,7 @@ ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "dtw": _dtw_rows,
     "planner": _planner_rows,
     "dds_hops": _dds_rows,
+    "latency": _latency_rows,
 }
 
 
