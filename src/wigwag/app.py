@@ -210,7 +210,8 @@ def build_pipeline(
     outputs = RunOutputs(
         sinks=sinks, taps=taps, log_path=spec.sinks.log, banner=banner, minimap=minimap, watchdog=watchdog
     )
-    return Pipeline(source, perception, Actuation(controller=controller, robot=robot_backend), outputs)
+    actuation = Actuation(controller=controller, robot=robot_backend)
+    return Pipeline(source, perception, actuation, outputs, prefetch=spec.source.prefetch)
 
 
 class RunRefusedError(ConfigError):

@@ -25,8 +25,8 @@ import re
 import threading
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sequence
-from contextlib import ExitStack
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Protocol
@@ -40,6 +40,7 @@ from wigwag.robots.base import KnowsMap, TravelsDistance
 from wigwag.robots.grid import OccupancyGrid
 from wigwag.shutdown import signals_deferred
 from wigwag.sources import Source
+from wigwag.sources.prefetch import ReadAhead
 from wigwag.stages import Actuation, Controller, Perception, StageClock
 from wigwag.types import Command, Event, Frame, Gesture, Skeleton, Stop, command_as_dict
 from wigwag.viz import OverlayInfo, blank_canvas, draw_overlay
@@ -301,7 +302,10 @@ class Pipeline:
     The stages run as a :class:`~wigwag.stages.Perception` (``perception``: estimator to
     event) and an :class:`~wigwag.stages.Actuation` (``actuation``: controller and robot);
     the pipeline adds the source loop, the ``outputs`` (sinks, taps, the log), the frame
-    watchdog and the summary.
+    watchdog and the summary. With ``prefetch`` frames (1 or 2) the source is read on a
+    thread of its own while the stages run (:class:`~wigwag.sources.prefetch.ReadAhead`:
+    a file's frames all, in order; a camera's newest only), ended with each run; 0 reads
+    it between frames.
     """
 
     def __init__(
@@ -310,8 +314,12 @@ class Pipeline:
         perception: Perception,
         actuation: Actuation,
         outputs: RunOutputs | None = None,
+        *,
+        prefetch: int = 0,
     ) -> None:
         self.source = source
+        newest_only = bool(getattr(source, "newest_only", False))
+        self._read_ahead = ReadAhead(source, prefetch, newest_only=newest_only) if prefetch else None
         self.perception = perception
         self.actuation = actuation
         self.outputs = RunOutputs() if outputs is None else outputs
@@ -359,13 +367,13 @@ class Pipeline:
             watchdog = None
             if self.outputs.watchdog is not None:
                 watchdog = stack.enter_context(FrameWatchdog(self.outputs.watchdog, self._stalled))
+            # The deadman counts from a frame's arrival (from the source, not the read-ahead).
+            read = stack.enter_context(self._reading(None if watchdog is None else watchdog.frame_arrived))
             try:
                 while max_frames is None or summary.frames < max_frames:
                     started = time.perf_counter()
-                    frame = self.source.read()
+                    frame = read()
                     times.add("source", time.perf_counter() - started)
-                    if frame is not None and watchdog is not None:
-                        watchdog.frame_arrived()  # the deadman counts from a frame's arrival
                     self._after_stall(summary, log)
                     if frame is None:
                         break
@@ -399,6 +407,23 @@ class Pipeline:
         summary.distance = float(robot.distance_travelled()) if isinstance(robot, TravelsDistance) else 0.0
         summary.pose_known = isinstance(robot, TravelsDistance)
         return summary
+
+    @contextmanager
+    def _reading(self, arrived: Callable[[], None] | None) -> Iterator[Callable[[], Frame | None]]:
+        """The source's ``read``, or the read-ahead's while its thread runs; ``arrived``
+        is called as each frame comes from the source."""
+        if self._read_ahead is not None:
+            with self._read_ahead.running(arrived=arrived) as ahead:
+                yield ahead.read
+            return
+
+        def read() -> Frame | None:
+            frame = self.source.read()
+            if frame is not None and arrived is not None:
+                arrived()
+            return frame
+
+        yield read
 
     def _finish(self, summary: RunSummary, log: IO[str] | None) -> None:
         """Stop the robot, then write the log's exit line and the taps' final record, and

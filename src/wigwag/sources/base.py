@@ -85,6 +85,9 @@ class SourceBase:
     #: How many frames the source will give, when it knows (a file, a folder, a bag);
     #: None for a camera. For progress bars only: the source may end sooner.
     frame_count: int | None = None
+    #: A device that keeps producing frames whether or not they are read (a camera): a
+    #: reader ahead of the pipeline keeps only the newest (:mod:`wigwag.sources.prefetch`).
+    newest_only: bool = False
 
     def read(self) -> Frame | None:
         raise NotImplementedError

@@ -137,6 +137,7 @@ class CameraSource(_CaptureSource):
     """
 
     live = True
+    newest_only = True
 
     def __init__(
         self, index: int, *, fps: float | None = None, image_size: tuple[int, int] | None = None
