@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 
 from wigwag.app import estimator_stage
 from wigwag.codec.jsonl import (
@@ -35,7 +36,9 @@ from wigwag.ros.qos import SENSOR_DATA
 from wigwag.ros.transport import DdsTransport, Publisher
 from wigwag.shutdown import StopRequest, stop_requested
 from wigwag.sources import Source, open_source
+from wigwag.sources.prefetch import read_ahead
 from wigwag.spec import NodesSpec, PipelineSpec
+from wigwag.types import Frame
 
 __all__ = ["estimator_main"]
 
@@ -65,8 +68,9 @@ def estimator_main(spec: PipelineSpec) -> int:
             with (
                 stop_requested("estimator") as stop,
                 node_transport(spec) as dds,
+                read_ahead(source, given.prefetch) as read,
             ):
-                return _estimate(spec, source, estimator, dds, stop)
+                return _estimate(spec, source, read, estimator, dds, stop)
         except BackendError as err:
             logger.error("estimator: %s", err)
             return 1
@@ -75,7 +79,12 @@ def estimator_main(spec: PipelineSpec) -> int:
 
 
 def _estimate(
-    spec: PipelineSpec, source: Source, estimator: Estimator, dds: DdsTransport, stop: StopRequest
+    spec: PipelineSpec,
+    source: Source,
+    read: Callable[[], Frame | None],
+    estimator: Estimator,
+    dds: DdsTransport,
+    stop: StopRequest,
 ) -> int:
     nodes, max_frames, realtime = spec.nodes, spec.source.max_frames, spec.source.realtime
     skeletons_pub: Publisher[String] = dds.publisher(
@@ -93,7 +102,7 @@ def _estimate(
     frames, last_t = 0, 0.0
     started: tuple[float, float] | None = None  # (monotonic, frame t) of the first frame
     while not stop.requested and (max_frames is None or frames < max_frames):
-        frame = source.read()
+        frame = read()
         if frame is None:
             break
         if realtime:

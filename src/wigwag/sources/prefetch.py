@@ -27,7 +27,7 @@ from contextlib import contextmanager
 from wigwag.sources.base import Source
 from wigwag.types import Frame
 
-__all__ = ["ReadAhead"]
+__all__ = ["ReadAhead", "read_ahead"]
 
 logger = logging.getLogger(__name__)
 
@@ -122,3 +122,15 @@ class ReadAhead:
                 self._items.append(item)
                 self._ended = not isinstance(item, Frame)
                 self._changed.notify_all()
+
+
+@contextmanager
+def read_ahead(source: Source, prefetch: int) -> Iterator[Callable[[], Frame | None]]:
+    """``source``'s ``read`` for one pass over it: read ahead on a thread of its own with
+    ``prefetch`` frames (1 or 2; ended on the way out), the source's own with 0."""
+    if not prefetch:
+        yield source.read
+        return
+    ahead = ReadAhead(source, prefetch, newest_only=bool(getattr(source, "newest_only", False)))
+    with ahead.running():
+        yield ahead.read
