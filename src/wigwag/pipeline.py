@@ -413,7 +413,9 @@ class Pipeline:
         """The source's ``read``, or the read-ahead's while its thread runs; ``arrived``
         is called as each frame comes from the source."""
         if self._read_ahead is not None:
-            with self._read_ahead.running(arrived=arrived) as ahead:
+            # An estimator's work on one frame alone (MediaPipe's RGB image) goes ahead too.
+            prepare = getattr(self.perception.estimator, "prepare", None)
+            with self._read_ahead.running(arrived=arrived, prepare=prepare) as ahead:
                 yield ahead.read
             return
 

@@ -11,6 +11,7 @@ import importlib.util
 import logging
 import sys
 import threading
+from collections import deque
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -116,6 +117,35 @@ def _rgb(frame: Frame) -> np.ndarray | None:
     return rgb
 
 
+class _RgbAhead:
+    """Frames' RGB images converted on a read-ahead's thread (``put``, the estimator's
+    ``prepare``) while the previous frame is estimated, taken by ``estimate`` (``take``).
+
+    The frames come in the order they were put, some skipped (a camera's dropped ones), so
+    ``take`` drops what was put before the frame it is given. Bounded: a few images.
+    """
+
+    def __init__(self) -> None:
+        self._ready: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=4)
+
+    def put(self, frame: Frame) -> None:
+        try:
+            rgb = _rgb(frame)
+        except SourceError:
+            return  # estimate converts it again and raises, where a serial run does
+        if frame.image is not None and rgb is not None:
+            self._ready.append((frame.image, rgb))
+
+    def take(self, frame: Frame) -> np.ndarray | None:
+        """The frame's RGB image converted ahead, or None (never put: convert it now)."""
+        ready = self._ready
+        while ready and any(image is frame.image for image, _ in ready):
+            image, rgb = ready.popleft()
+            if image is frame.image:
+                return rgb
+        return None
+
+
 class _Graph:
     """One image in, the named outputs out: what ``SolutionBase.process`` does for a
     one-image graph, without building a new ``collections.namedtuple`` class on every call
@@ -204,9 +234,15 @@ class MediaPipePose:
             min_tracking_confidence=min_tracking_confidence,
         )
         self._graph = _Graph(self._pose, ("pose_landmarks", "pose_world_landmarks"))
+        self._ahead = _RgbAhead()
+
+    def prepare(self, frame: Frame) -> None:
+        """Convert ``frame``'s image for MediaPipe now, on a read-ahead's thread."""
+        self._ahead.put(frame)
 
     def estimate(self, frame: Frame) -> list[Skeleton]:
-        rgb = _rgb(frame)
+        rgb = self._ahead.take(frame)
+        rgb = _rgb(frame) if rgb is None else rgb
         if rgb is None:
             return []
         if self._pose is None:
@@ -276,6 +312,11 @@ class MediaPipeHands:
         self._graph = _Graph(
             self._hands, ("multi_hand_landmarks", "multi_hand_world_landmarks", "multi_handedness")
         )
+        self._ahead = _RgbAhead()
+
+    def prepare(self, frame: Frame) -> None:
+        """Convert ``frame``'s image for MediaPipe now, on a read-ahead's thread."""
+        self._ahead.put(frame)
 
     def _handedness(self, label: str) -> str:
         side = label.lower()
@@ -284,7 +325,8 @@ class MediaPipeHands:
         return "left" if side == "right" else "right"
 
     def estimate(self, frame: Frame) -> list[Skeleton]:
-        rgb = _rgb(frame)
+        rgb = self._ahead.take(frame)
+        rgb = _rgb(frame) if rgb is None else rgb
         if rgb is None:
             return []
         if self._hands is None:

@@ -58,17 +58,25 @@ class ReadAhead:
         self._changed = threading.Condition()
         self._ended = False  # the source returned None or raised: nothing more to read
         self._arrived: Callable[[], None] | None = None
+        self._prepare: Callable[[Frame], None] | None = None
 
     @contextmanager
-    def running(self, *, arrived: Callable[[], None] | None = None) -> Iterator[ReadAhead]:
+    def running(
+        self,
+        *,
+        arrived: Callable[[], None] | None = None,
+        prepare: Callable[[Frame], None] | None = None,
+    ) -> Iterator[ReadAhead]:
         """The reader thread, started on entry and ended (joined) on the way out.
 
         ``arrived`` (a frame watchdog's) is called as each frame comes from the source, on
         the reader's thread, so a frame that waits for the pipeline is not counted as a
         stall; with ``newest_only`` it is called as :meth:`read` hands a frame out, since a
         camera's grabs go on while the pipeline hangs, which a watchdog must still see.
+        ``prepare`` (an estimator's) is called on the reader's thread with each frame read,
+        before it is handed out: work on one frame that needs no earlier one.
         """
-        self._arrived = arrived
+        self._arrived, self._prepare = arrived, prepare
         stop = threading.Event()
         thread = threading.Thread(target=self._fill, args=(stop,), name="wigwag-read-ahead", daemon=True)
         thread.start()
@@ -112,6 +120,8 @@ class ReadAhead:
             item: Frame | BaseException | None
             try:
                 item = self.source.read()
+                if item is not None and self._prepare is not None:
+                    self._prepare(item)
             except BaseException as err:  # handed to the caller, whose read raises it
                 item = err
             if not self.newest_only and isinstance(item, Frame) and self._arrived is not None:
