@@ -160,3 +160,17 @@ def test_the_end_of_the_source_is_none_after_its_last_frame() -> None:
             frames.append(frame.index)
         assert frames == list(range(len(frames))) and frames
         assert ahead.read() is None
+
+
+def test_mediapipes_rgb_made_ahead_is_the_serial_one_and_a_dropped_frames_is_skipped() -> None:
+    from wigwag.estimators.mediapipe_solutions import _rgb, _RgbAhead
+
+    rng = np.random.default_rng(0)
+    frames = [Frame(t=i / 30, index=i, image=rng.integers(0, 255, (4, 6, 3), np.uint8)) for i in range(3)]
+    ahead = _RgbAhead()
+    for frame in frames:
+        ahead.put(frame)
+    taken = ahead.take(frames[1])  # frame 0 was dropped, as a camera's are
+    assert taken is not None and np.array_equal(taken, _rgb(frames[1]))  # type: ignore[arg-type]
+    assert ahead.take(frames[0]) is None  # gone, and frame 2 is still there
+    assert np.array_equal(ahead.take(frames[2]), _rgb(frames[2]))  # type: ignore[arg-type]
