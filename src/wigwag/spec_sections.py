@@ -58,10 +58,10 @@ class SourceSpec(_Section):
     )
     max_frames: Annotated[int, Field(ge=1)] | None = _field(None, "Stop after this many frames.")
     realtime: bool = _field(False, "Play a file at its own speed, as a camera would.")
-    prefetch: Annotated[int, Field(ge=0, le=2)] = _field(
+    prefetch: Annotated[int, Field(ge=0, le=4)] = _field(
         1,
         "Frames decoded ahead on a thread of their own while the current one is estimated "
-        "(0: one after the other; a camera keeps only its newest frame).",
+        "(0: one after the other; more than 1 rarely helps; a camera keeps only its newest frame).",
     )
 
     @field_validator("image_size", mode="before")
