@@ -33,7 +33,7 @@ def test_the_finger_bits_stop_reaches_the_robot_within_the_goal(shared_data: Pat
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 26 item 2: the canned open_palm is not on the filter's immediate path (16 frames today)",
+    reason="issue 26: the canned model names the rising open palm 5 frames after its onset (6 frames in all)",
 )
 def test_the_canned_open_palm_stop_reaches_the_robot_within_the_goal(shared_data: Path) -> None:
     delay, goal = _stop_frames("canned")

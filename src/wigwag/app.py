@@ -130,15 +130,28 @@ def filter_stage(spec: PipelineSpec, *, profile: TeleopProfile | None = None) ->
 
 
 def _filter_config(profile: TeleopProfile, overrides: dict[str, Any] | None) -> FilterConfig:
-    """The profile's filter settings with ``overrides`` over them; ConfigError says why a
-    combination is refused."""
-    if not overrides:
-        return profile.filter
+    """The profile's filter settings with ``overrides`` over them, and every gesture the
+    profile maps to stop on the filter's fast path; ConfigError says why a combination is
+    refused."""
+    settings = profile.filter.model_dump() | _stops_first(profile) | (overrides or {})
     try:
-        return FilterConfig.model_validate(profile.filter.model_dump() | overrides)
+        return FilterConfig.model_validate(settings)
     except ValidationError as err:
         reasons = "; ".join(problem["msg"].removeprefix("Value error, ") for problem in err.errors())
         raise ConfigError(f"filter: {reasons}") from None
+
+
+def _stops_first(profile: TeleopProfile) -> dict[str, list[str]]:
+    """The filter's ``immediate`` and ``priority`` lists with the gestures the profile maps to
+    stop added (canned's open_palm): a false stop is harmless, a late one is not. A list the
+    profile's filter sets itself is kept as written."""
+    stops = [gesture for gesture, motion in profile.mappings.items() if motion == "stop"]
+    chosen = profile.filter
+    return {
+        name: [*getattr(chosen, name), *(s for s in stops if s not in getattr(chosen, name))]
+        for name in ("immediate", "priority")
+        if name not in chosen.model_fields_set
+    }
 
 
 def automaton_controller(
