@@ -38,9 +38,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import random
 import sys
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,9 +54,16 @@ import yaml
 from wigwag.app import build_pipeline
 from wigwag.pipeline import Pipeline, StageRecord
 from wigwag.robots.base import Task
+from wigwag.robots.ros2 import Ros2Robot
 from wigwag.robots.sim import SimRobot
+from wigwag.ros.messages import Twist, TwistStamped
+from wigwag.ros.network import loopback_config
+from wigwag.ros.receipts import Receipt, match_receipts
+from wigwag.sidecars import guard_beside
 from wigwag.sources import open_source
+from wigwag.sources.base import PacedSource
 from wigwag.sources.synthetic import SyntheticOperator
+from wigwag.spec import PipelineSpec
 from wigwag.types import Command, Event, Stop, Velocity
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -277,6 +287,258 @@ def summarize(kind: str, instances: list[dict[str, Any]]) -> dict[str, Any]:
     return result
 
 
+# --- On the wire (--dds) -----------------------------------------------------------------
+
+#: The issue's goals, for the command's arrival on the wire (``--dds``).
+WIRE_GOALS = {
+    "stop_wire_ms_p50": 150.0,
+    "stop_wire_ms_p95": 250.0,
+    "static_wire_ms_p50": 300.0,
+    "static_wire_ms_p95": 500.0,
+}
+
+
+class _StampingWriter:
+    """A Twist writer that notes, on the machine's monotonic clock, when each Twist is
+    handed to DDS, with the two components a base obeys."""
+
+    def __init__(self, inner: Any, sent: list[tuple[float, float, float]]) -> None:
+        self.inner, self.sent = inner, sent
+
+    @property
+    def subscriber_count(self) -> int:
+        return int(self.inner.subscriber_count)
+
+    def publish(self, message: Any) -> None:
+        twist = message.twist if isinstance(message, TwistStamped) else message
+        self.sent.append((time.monotonic(), twist.linear.x, twist.angular.z))
+        self.inner.publish(message)
+
+
+class _StampingLink:
+    """The robot's DDS link, its Twist writers stamping what they send."""
+
+    def __init__(self, inner: Any, sent: list[tuple[float, float, float]]) -> None:
+        self.inner, self.sent = inner, sent
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def writer(self, topic: str, msg_type: Any) -> Any:
+        writer = self.inner.writer(topic, msg_type)
+        return _StampingWriter(writer, self.sent) if msg_type in (Twist, TwistStamped) else writer
+
+
+class WireRobot(Ros2Robot):
+    """The ROS 2 robot back end, noting each command it is given (with its frame time, as
+    :class:`ReceiptRobot` does), which of its Twists each command sent (``twists_of``, by
+    the command's id) and when each Twist went to DDS (``sent``: monotonic time, linear,
+    angular). Otherwise the robot ``wigwag run --robot ros2`` drives."""
+
+    def __init__(self, **options: Any) -> None:
+        self.sent: list[tuple[float, float, float]] = []
+        self.receipts: list[tuple[float, Command]] = []
+        self.twists_of: dict[int, range] = {}
+        super().__init__(**options)
+
+    def _open_link(self, backend: str, topics: Any, discovery: Any) -> Any:  # type: ignore[override]
+        return _StampingLink(Ros2Robot._open_link(backend, topics, discovery), self.sent)
+
+    def execute(self, command: Command, t: float) -> Task | None:
+        before = len(self.sent)
+        task = super().execute(command, t)
+        self.receipts.append((t, command))
+        self.twists_of[id(command)] = range(before, len(self.sent))
+        return task
+
+
+class DuePacedSource(PacedSource):
+    """A recording played at its own rate (``wigwag run --realtime``), noting when each
+    frame was due (``due``, by index): the monotonic time the first frame was handed out
+    plus the frame's media time since the first's; what a camera at that rate would keep."""
+
+    def __init__(self, source: Any) -> None:
+        self._first_wall: float | None = None
+        self._first_media: float | None = None
+        self.due: dict[int, float] = {}
+        super().__init__(source, clock=self._reading)
+
+    def _reading(self) -> float:
+        now = time.monotonic()
+        self._first_wall = now if self._first_wall is None else self._first_wall
+        return now
+
+    def read(self) -> Any:
+        frame = super().read()
+        if frame is not None and self._first_wall is not None:
+            self._first_media = frame.t if self._first_media is None else self._first_media
+            self.due[frame.index] = self._first_wall + frame.t - self._first_media
+        return frame
+
+
+def _measured(robot: WireRobot, trace: Trace, after: int, want: str) -> Command | None:
+    """The command ``delays`` times at the robot: the first ``want`` one of a frame from
+    ``after`` on (the exit stop excluded)."""
+    sent = {id(c): i for i, _t, _g, _e, commands, _p in trace.rows for c in commands}
+    return next((c for _t, c in robot.receipts if sent.get(id(c), -1) >= after and _is(c, want)), None)
+
+
+def _ms(seconds: float | None) -> float | None:
+    return None if seconds is None else round(1000.0 * seconds, 2)
+
+
+def _exit_twist(robot: WireRobot, trace: Trace) -> int | None:
+    """Index in ``robot.sent`` of the first Twist sent after the last frame's commands: the
+    exit stop at the end of input."""
+    frame_commands = {id(c) for row in trace.rows for c in row[4]}
+    last = max((robot.twists_of[i].stop for i in frame_commands if i in robot.twists_of), default=0)
+    return last if last < len(robot.sent) else None
+
+
+def wire_figures(
+    robot: WireRobot, trace: Trace, arrivals: dict[str, list[Receipt]], due: dict[int, float], **instance: Any
+) -> dict[str, Any]:
+    """An instance's delays on the wire: the onset frame's due time to the measured Twist's
+    publication and its arrival in the other process, on ``cmd_vel_in`` (the robot's own
+    write, one leg) and on ``cmd_vel`` (through the guard); every Twist's hop; the exit
+    stop's arrival. ``instance``: onset, fps, want, found (the frames of :func:`delays`)."""
+    onset, fps, found = instance["onset"], instance["fps"], instance["found"]
+    at_guard = match_receipts(robot.sent, arrivals["cmd_vel_in"])
+    at_base = match_receipts(robot.sent, arrivals["cmd_vel"])
+    after = onset + (found["event"] if found["event"] is not None else 0)
+    command = _measured(robot, trace, after, instance["want"])
+    index = robot.twists_of[id(command)][0] if command is not None and robot.twists_of[id(command)] else None
+    start = due.get(onset)
+    figures: dict[str, Any] = {"publish_ms": None, "wire_ms": None, "hop_ms": None, "first_leg_ms": None}
+    if index is not None and start is not None:
+        published, base, guard = robot.sent[index][0], at_base[index], at_guard[index]
+        figures["publish_ms"] = _ms(published - start)
+        figures["wire_ms"] = _ms(None if base is None else base.at - start)
+        figures["hop_ms"] = _ms(None if base is None else base.at - published)
+        figures["first_leg_ms"] = _ms(None if guard is None else guard.at - published)
+    wire_frames = None if figures["wire_ms"] is None else math.floor(figures["wire_ms"] * fps / 1000.0)
+    # The last frame the pipeline took (the read-ahead may have read one more).
+    exit_index, last_due = _exit_twist(robot, trace), due.get(trace.rows[-1][0]) if trace.rows else None
+    exit_arrival = None if exit_index is None else at_base[exit_index]
+    return {
+        **figures,
+        "frames": {**found, "wire": wire_frames},
+        "exit": {
+            "arrived": exit_arrival is not None,
+            "zero": exit_arrival is not None and exit_arrival.zero,
+            "ms_after_last_frame_due": None
+            if exit_arrival is None or last_due is None
+            else _ms(exit_arrival.at - last_due),
+        },
+        "twists_sent": len(robot.sent),
+        "twists_lost": sum(a is None for a in at_base),
+        "hops_ms": [_ms(a.at - s[0]) for s, a in zip(robot.sent, at_base, strict=True) if a is not None],
+        "first_leg_hops_ms": [
+            _ms(a.at - s[0]) for s, a in zip(robot.sent, at_guard, strict=True) if a is not None
+        ],
+    }
+
+
+def run_wire(
+    name: str, hands: str, label: dict[str, Any], frames: int | None, *, prime: bool
+) -> dict[str, Any]:
+    """One video instance as ``wigwag run --robot ros2 --realtime`` drives it: played at its
+    own rate into the ROS 2 robot over DDS (``CYCLONEDDS_URI`` and ``ROS_DOMAIN_ID`` as the
+    environment has them), its Twists going to ``cmd_vel_in`` and a guard in a process of
+    its own relaying them to ``cmd_vel``, while another process (``TwistReceipts``) reads
+    both topics and stamps each Twist's arrival. Primed as :func:`run_video` does."""
+    from wigwag.ros.names import resolve_topic
+    from wigwag.ros.receipts import TwistReceipts
+
+    gesture = label["gesture"][hands]
+    want = "stop" if label["kind"] == "stop" else "motion"
+    namespace = f"/wigwag_latency_{uuid.uuid4().hex[:8]}"
+    spec = PipelineSpec.of(robot="ros2", options={"namespace": namespace, "backend": "dds"}, hands=hands)
+    trace = Trace()
+    with TwistReceipts(("cmd_vel_in", "cmd_vel"), namespace=namespace) as listener:
+        before, child, after = listener.clock_bracket()
+        with guard_beside(spec) as (driven, guard):
+            robot = WireRobot(**driven.robot.options)
+            try:
+                if guard is not None:
+                    guard.wait_relaying(robot)
+                if not listener.wait_for_publishers(timeout=20.0):
+                    raise RuntimeError(f"nothing published on {namespace}/cmd_vel(_in) within 20 s")
+            except BaseException:
+                robot.close(0.0)
+                raise
+            with DuePacedSource(open_source(str(MEDIA / name))) as source:
+                pipeline = build_pipeline(source, driven, robot=robot, taps=[trace])
+                fps = source.fps or 30.0
+                if prime:
+                    onset_t = label["onset"] / fps
+                    primed = PrimedController(pipeline.actuation.controller, FORWARD[hands], gesture, onset_t)
+                    pipeline.actuation.controller = primed
+                summary = pipeline.run(max_frames=frames)
+                pipeline.perception.estimator.close()
+            arrived = listener.stop()
+    topics = {key: resolve_topic(key, namespace=namespace) for key in ("cmd_vel_in", "cmd_vel")}
+    arrivals = {key: [r for r in arrived if r.topic == topic] for key, topic in topics.items()}
+    found = delays(trace, robot.receipts, onset=label["onset"], gesture=gesture, want=want)
+    figures = wire_figures(
+        robot, trace, arrivals, source.due, onset=label["onset"], fps=fps, want=want, found=found
+    )
+    return {
+        "instance": f"{name} ({hands}), on the wire",
+        "synthetic": False,
+        "fps": fps,
+        "frame_ms": round(_frame_ms(summary), 2),
+        **figures,
+        "clock": {"shared": before <= child <= after, "bracket_ms": _ms(after - before)},
+    }
+
+
+def summarize_wire(by_kind: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    """p50 / p95 of onset → wire per kind, and of every Twist's hop over all instances."""
+    result: dict[str, Any] = {}
+    for kind, instances in by_kind.items():
+        for figure in ("wire_ms", "publish_ms"):
+            values = [i[figure] for i in instances if i[figure] is not None]
+            name = figure.removesuffix("_ms")
+            result[f"{kind}_{name}_ms_p50"], result[f"{kind}_{name}_ms_p95"] = (
+                _pct(values, 50),
+                _pct(values, 95),
+            )
+        frames = [i["frames"]["wire"] for i in instances if i["frames"]["wire"] is not None]
+        result[f"{kind}_wire_frames_p50"], result[f"{kind}_wire_frames_p95"] = (
+            _pct(frames, 50),
+            _pct(frames, 95),
+        )
+        result[f"{kind}_wire_missed"] = sum(i["wire_ms"] is None for i in instances)
+    every = [i for instances in by_kind.values() for i in instances]
+    hops = [h for i in every for h in i["hops_ms"]]
+    legs = [h for i in every for h in i["first_leg_hops_ms"]]
+    result.update(
+        wire_hop_ms_p50=_pct(hops, 50),
+        wire_hop_ms_p95=_pct(hops, 95),
+        wire_first_leg_ms_p50=_pct(legs, 50),
+        wire_first_leg_ms_p95=_pct(legs, 95),
+        wire_twists=f"{len(hops)} / {sum(i['twists_sent'] for i in every)} arrived",
+        wire_exit_stops=f"{sum(i['exit']['zero'] for i in every)} / {len(every)} arrived",
+        wire_clock_shared=all(i["clock"]["shared"] for i in every),
+        wire="rt/cmd_vel over DDS on loopback (lo, no multicast), through the run's guard process, "
+        "read in another process; the source at its own rate",
+    )
+    return result
+
+
+def run_wire_kinds(labels: dict[str, Any], frames: int | None) -> dict[str, list[dict[str, Any]]]:
+    """Every stop and static instance of ``labels`` on the wire, on loopback DDS (a random
+    domain unless ``ROS_DOMAIN_ID`` is set)."""
+    os.environ["CYCLONEDDS_URI"] = loopback_config()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
+    by_kind: dict[str, list[dict[str, Any]]] = {"stop": [], "static": []}
+    for name, label in labels.items():
+        for hands in label["gesture"]:
+            by_kind[label["kind"]].append(run_wire(name, hands, label, frames, prime=label["kind"] == "stop"))
+    return by_kind
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -284,6 +546,12 @@ def main() -> int:
     )
     parser.add_argument(
         "--json", default=None, help="write the figures to this file as one object ('-': stdout)"
+    )
+    parser.add_argument(
+        "--dds",
+        action="store_true",
+        help="also play the videos at their own rate into the ROS 2 robot over loopback DDS and "
+        "time each Twist's arrival on rt/cmd_vel in another process",
     )
     args = parser.parse_args()
     needed = [
@@ -305,9 +573,12 @@ def main() -> int:
             )
     by_kind["arm"] = run_arm(None if not args.quick else 150)
     dynamic = run_dynamic(args.quick)
+    wire = run_wire_kinds(labels, frames) if args.dds else {}
     result: dict[str, Any] = {}
     for kind, instances in by_kind.items():
         result.update(summarize(kind, instances))
+    if wire:
+        result.update(summarize_wire(wire))
     after = [d["frames_after_end"] for d in dynamic if d["dynamic"] and d["frames_after_end"] is not None]
     every = [d["frames_after_end"] for d in dynamic if d["frames_after_end"] is not None]
     result.update(
@@ -322,7 +593,8 @@ def main() -> int:
         load_average_1min_after=round(os.getloadavg()[0], 2),
         cores=os.cpu_count(),
         seconds=round(time.perf_counter() - started, 1),
-        instances={**by_kind, "dynamic": dynamic},
+        dds=args.dds,
+        instances={**by_kind, "dynamic": dynamic, **{f"{k}_wire": v for k, v in wire.items()}},
     )
     missed = [] if args.quick else _missed(result)
     text = json.dumps(result, indent=1)
@@ -339,9 +611,10 @@ def main() -> int:
 
 
 def _missed(result: dict[str, Any]) -> list[str]:
+    goals = {**GOALS, **(WIRE_GOALS if result["dds"] else {})}
     missed = [
         f"{key} {result[key]} > {goal:g} ms"
-        for key, goal in GOALS.items()
+        for key, goal in goals.items()
         if result[key] is None or result[key] > goal
     ]
     dynamic = result["dynamic_frames_after_end_p50"]
