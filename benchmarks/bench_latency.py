@@ -1,6 +1,6 @@
 """Gesture onset to robot command: how long each stage of wigwag adds, per kind of gesture.
 
-    .venv/bin/python benchmarks/bench_latency.py [--quick] [--json out.json | --json -]
+    .venv/bin/python benchmarks/bench_latency.py [--quick] [--dds] [--json out.json | --json -]
 
 For every gesture instance with a known onset, the frames (and milliseconds at the
 source's own rate) from the onset to: the first frame the recognizer names the gesture
@@ -24,6 +24,19 @@ source's own rate) from the onset to: the first frame the recognizer names the g
   recordings live (``update``, as ``run --dynamic`` does); each gesture found by the
   dataset's rule (label right, start in [start - 20, end]), reported ``k`` frames after
   its last frame. ``spot`` and ``update`` give the same detections.
+
+With ``--dds``, the stop and static instances also run as ``wigwag run --robot ros2
+--realtime`` drives a robot: each video played at its own rate (``PacedSource``) into the
+ROS 2 back end over Cyclone DDS on loopback (``loopback_config()``: ``lo``, no multicast; a
+random domain unless ``ROS_DOMAIN_ID`` is set), its Twists going to ``cmd_vel_in`` and the
+run's guard, in a process of its own, relaying them to ``rt/cmd_vel``. Another process
+(:class:`wigwag.ros.receipts.TwistReceipts`) reads both topics and stamps each arrival on
+``CLOCK_MONOTONIC``, the clock this process stamps each publication and each frame's due
+time with (one clock for the whole machine on Linux; checked every run). Per instance and
+p50 / p95: the onset frame's due time → the Twist's arrival on ``rt/cmd_vel``
+(``stop_wire_ms_*``, ``static_wire_ms_*``: wall clock, every stage and the wire included),
+and every Twist's own delay, published → arrived (``wire_hop_ms_*``; ``wire_first_leg_ms_*``
+without the guard). The goals then apply to the wire's figures too. About 30 s more.
 
 Onsets: ``benchmarks/labels/onsets.yaml`` (videos), ``sequencesGT.csv`` (dynamic), the
 script (arm). Milliseconds are the media clock's delay plus the run's p50 time to process
@@ -579,6 +592,12 @@ def main() -> int:
         result.update(summarize(kind, instances))
     if wire:
         result.update(summarize_wire(wire))
+        result["wire_by_instance"] = {
+            i["instance"]: {k: i[k] for k in ("wire_ms", "publish_ms", "hop_ms")}
+            | {"frames": i["frames"]["wire"]}
+            for instances in wire.values()
+            for i in instances
+        }
     after = [d["frames_after_end"] for d in dynamic if d["dynamic"] and d["frames_after_end"] is not None]
     every = [d["frames_after_end"] for d in dynamic if d["frames_after_end"] is not None]
     result.update(

@@ -58,7 +58,9 @@ BENCHES = (
     Bench("planner", "bench_planner.py"),
     Bench("dds_hops", "bench_dds_hops.py"),
     Bench("nodes", "bench_nodes.py"),
-    Bench("latency", "bench_latency.py"),
+    # The full run also times the command on the wire (DDS, the videos at their own rate:
+    # about 30 s more); the quick one stays without DDS.
+    Bench("latency", "bench_latency.py", full=("--dds",)),
 )
 
 
@@ -276,6 +278,7 @@ def _latency_rows(r: dict[str, Any]) -> list[Row]:
             else got50 is not None and got95 is not None and got50 <= p50 and got95 <= p95
         )
         rows.append(Row(what, f"{got50} / {got95} ms (p50 / p95)", "", None, f"≤ {p50:g} / {p95:g} ms", met))
+    rows += _wire_rows(r)
     after = r["dynamic_frames_after_end_p50"]
     rows.append(
         Row(
@@ -285,6 +288,41 @@ def _latency_rows(r: dict[str, Any]) -> list[Row]:
             None,
             "≤ 10 frames",
             None if r.get("quick") else after is not None and after <= 10.0,
+        )
+    )
+    return rows
+
+
+def _wire_rows(r: dict[str, Any]) -> list[Row]:
+    """bench_latency --dds: onset to the Twist's arrival on rt/cmd_vel in another process."""
+    if not r.get("dds"):
+        return []
+    rows = []
+    for kind, what, p50, p95 in (
+        (
+            "stop",
+            "stop, open_hand.mp4 (real, at its own rate): palm shown → zero Twist on rt/cmd_vel",
+            150.0,
+            250.0,
+        ),
+        (
+            "static",
+            "static hand, thumbs_up.mp4 (real, at its own rate): thumb up → Twist on rt/cmd_vel",
+            300.0,
+            500.0,
+        ),
+    ):
+        got50, got95 = r[f"{kind}_wire_ms_p50"], r[f"{kind}_wire_ms_p95"]
+        met = got50 is not None and got95 is not None and got50 <= p50 and got95 <= p95
+        rows.append(Row(what, f"{got50} / {got95} ms (p50 / p95)", "", None, f"≤ {p50:g} / {p95:g} ms", met))
+    rows.append(
+        Row(
+            "the wire's own delay: Twist published → read in another process (through the guard)",
+            f"{r['wire_hop_ms_p50']} / {r['wire_hop_ms_p95']} ms (p50 / p95; {r['wire_twists']})",
+            "",
+            None,
+            "",
+            None,
         )
     )
     return rows

@@ -11,7 +11,9 @@ plain CDR), so ROS 2 nodes on the same ``ROS_DOMAIN_ID`` see ordinary topics.
 Those three import ``cyclonedds``; this package and the names, QoS and network helpers
 re-exported here do not, so ``import wigwag.ros`` works without it. ``pose_cdr`` is the
 fast CDR of a skeleton's PoseArray; ``link`` is how the ROS 2 robot reaches its base (over
-DDS), and ``rclpy_backend`` its link through rclpy.
+DDS), and ``rclpy_backend`` its link through rclpy. ``receipts`` reads Twists in a child
+process and stamps each arrival on the machine's monotonic clock (the command's delay on
+the wire, as ``benchmarks/bench_latency.py --dds`` measures it).
 
 This package is the wire only and imports nothing of wigwag but JSON lines (``codec``) and
 the base modules: what is built on it lives with its concern, the recordings in
