@@ -27,7 +27,7 @@ FRAMES = 60
 @pytest.fixture(scope="module")
 def on_the_wire() -> Iterator[dict[str, Any]]:
     if not (MEDIA / VIDEO).is_file():
-        pytest.skip(f"real data not found at {MEDIA / VIDEO} (tests read ../shared/data beside the repository)")
+        pytest.skip(f"real data not found at {MEDIA / VIDEO} (tests read ../shared/data beside the repo)")
     label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[VIDEO]
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("ROS_DOMAIN_ID", str(random.randint(1, 200)))
