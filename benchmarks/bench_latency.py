@@ -409,17 +409,24 @@ def _exit_twist(robot: WireRobot, trace: Trace) -> int | None:
 
 
 def wire_figures(
-    robot: WireRobot, trace: Trace, arrivals: dict[str, list[Receipt]], due: dict[int, float], **instance: Any
+    robot: WireRobot,
+    trace: Trace,
+    arrivals: dict[str, list[Receipt]],
+    due: dict[int, float],
+    *,
+    onset: int,
+    fps: float,
+    want: str,
+    found: dict[str, int | None],
 ) -> dict[str, Any]:
     """An instance's delays on the wire: the onset frame's due time to the measured Twist's
     publication and its arrival in the other process, on ``cmd_vel_in`` (the robot's own
     write, one leg) and on ``cmd_vel`` (through the guard); every Twist's hop; the exit
-    stop's arrival. ``instance``: onset, fps, want, found (the frames of :func:`delays`)."""
-    onset, fps, found = instance["onset"], instance["fps"], instance["found"]
+    stop's arrival. ``found``: the instance's frames from :func:`delays`."""
     at_guard = match_receipts(robot.sent, arrivals["cmd_vel_in"])
     at_base = match_receipts(robot.sent, arrivals["cmd_vel"])
     after = onset + (found["event"] if found["event"] is not None else 0)
-    command = _measured(robot, trace, after, instance["want"])
+    command = _measured(robot, trace, after, want)
     index = robot.twists_of[id(command)][0] if command is not None and robot.twists_of[id(command)] else None
     start = due.get(onset)
     figures: dict[str, Any] = {"publish_ms": None, "wire_ms": None, "hop_ms": None, "first_leg_ms": None}
