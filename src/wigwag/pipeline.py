@@ -35,6 +35,7 @@ import numpy as np
 
 from wigwag import progress
 from wigwag.codec.jsonl import exit_log_line, log_line, stall_log_line
+from wigwag.latency import DelayTracker, LabelledOnset, RunDelays
 from wigwag.robots import Robot
 from wigwag.robots.base import KnowsMap, TravelsDistance
 from wigwag.robots.grid import OccupancyGrid
@@ -69,6 +70,7 @@ STAGES = (
     "filter",
     "controller",
     "robot",
+    "latency",
     "taps",
     "overlay",
     "sinks",
@@ -191,6 +193,7 @@ class RunSummary:
     #: action it was still waiting for then (cancelled on the way out), if any.
     automaton_state: str | None = None
     automaton_pending: str | None = None
+    latency: RunDelays = field(default_factory=RunDelays)
 
     @property
     def fps(self) -> float:
@@ -219,6 +222,7 @@ class RunSummary:
             "automaton": None
             if self.automaton_state is None
             else {"state": self.automaton_state, "pending": self.automaton_pending},
+            "latency": self.latency.as_dict(),
         }
 
 
@@ -246,7 +250,8 @@ class StageRecord:
     final record of a run (``final``) the frame is None and the commands are the exit stop.
     ``pose`` is the robot's (x, y, yaw) after the frame's commands when it reports one (the
     simulator; a ROS 2 or log robot does not), ``world`` what it knows of its map (updated
-    in place) with a version that grows with every change, when it has one.
+    in place) with a version that grows with every change, when it has one. ``latency``
+    is the delay of an event that began on this frame (its log line's ``latency``), or None.
     """
 
     t: float
@@ -260,6 +265,7 @@ class StageRecord:
     final: bool = False
     pose: tuple[float, float, float] | None = None
     world: tuple[OccupancyGrid, int] | None = None
+    latency: dict[str, Any] | None = None
 
 
 def robot_seen(robot: Robot) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
@@ -285,8 +291,8 @@ class RunOutputs:
     """What a :class:`Pipeline` does besides driving the robot: ``sinks`` for the annotated
     frames (drawn with the overlay's ``banner`` and the robot's ``minimap``, when given),
     ``taps`` that see every stage's :class:`StageRecord`, the JSON-lines log at
-    ``log_path``, and the frame ``watchdog``'s timeout (wall seconds without a frame before
-    the robot is sent a stop; None: no watchdog)."""
+    ``log_path``, the frame ``watchdog``'s timeout (wall seconds without a frame before
+    the robot is sent a stop; None: no watchdog), and the source's labelled ``onsets``."""
 
     sinks: Sequence[FrameSink] = ()
     taps: Sequence[StageTap] = ()
@@ -294,6 +300,7 @@ class RunOutputs:
     banner: str | None = None
     minimap: Callable[[], np.ndarray] | None = None
     watchdog: float | None = None
+    onsets: Sequence[LabelledOnset] = ()
 
 
 class Pipeline:
@@ -358,6 +365,7 @@ class Pipeline:
         self._last_t = 0.0
         self._refusal = None
         self._running = True
+        self._delays = DelayTracker.for_run(self.perception, self.actuation, self.outputs, summary.latency)
         with ExitStack() as stack:
             log: IO[str] | None = None
             if self.outputs.log_path is not None:
@@ -508,6 +516,7 @@ class Pipeline:
             self._last_t = max(self._last_t, t)
             done = self.actuation.step(event, t, operator_present=operator is not None, clock=clock)
         commands, report = done.commands, done.report
+        latency = self._delays.observe(frame, seen, done, clock)  # an event's delay, when one began
         if report is not None and report.rejected:
             summary.refusals[refusal_kind(report.rejected)] += 1
             self._refusal = (t, report.rejected)
@@ -522,7 +531,7 @@ class Pipeline:
         if log is not None:
             line = log_line(
                 t, frame.index, operator=operator is not None, gestures=gestures, event=event,
-                commands=commands, automaton=None if report is None else report.as_dict(),
+                commands=commands, automaton=None if report is None else report.as_dict(), latency=latency,
             )  # fmt: skip
             log.write(json.dumps(line) + "\n")
         if self.outputs.taps:
@@ -530,7 +539,7 @@ class Pipeline:
             record = StageRecord(
                 t=t, frame=frame, skeletons=skeletons, operator=operator, gestures=gestures,
                 event=event, commands=commands, automaton=None if report is None else report.as_dict(),
-                pose=pose, world=world,
+                pose=pose, world=world, latency=latency,
             )  # fmt: skip
             for tap in self.outputs.taps:
                 tap.write(record)

@@ -90,11 +90,12 @@ class Tracker(Protocol):
 
 class StageClock:
     """Times consecutive stages of one frame: each ``lap`` closes the stage just run and
-    hands its duration in seconds to ``record``."""
+    hands its duration in seconds to ``record``; ``started`` is when the clock was made,
+    ``last`` when the latest lap closed."""
 
     def __init__(self, record: Callable[[str, float], None]) -> None:
         self.record = record
-        self.last = time.perf_counter()
+        self.started = self.last = time.perf_counter()
 
     def lap(self, stage: str) -> None:
         now = time.perf_counter()

@@ -185,6 +185,7 @@ def test_every_message_deserialises_with_the_ros2_humble_type_store(recorded: Re
         "/wigwag/image/annotations": "visualization_msgs/msg/ImageMarker",
         "/wigwag/gestures": "std_msgs/msg/String",
         "/wigwag/events": "std_msgs/msg/String",
+        "/wigwag/latency": "std_msgs/msg/String",
         "/wigwag/commands": "std_msgs/msg/String",
         "/cmd_vel": "geometry_msgs/msg/Twist",
         "/wigwag/robot/pose": "geometry_msgs/msg/PoseStamped",

@@ -20,6 +20,7 @@ topic (``/wigwag/…``)          type                                what
 ``events``                     std_msgs/String (JSON)              the filtered event, on change
 ``automaton``                  std_msgs/String (JSON)              the automaton's reports
 ``commands``                   std_msgs/String (JSON)              every command sent
+``latency``                    std_msgs/String (JSON)              each event's delay, as it begins
 ``robot/pose``                 geometry_msgs/PoseStamped           the robot (frame ``map``)
 ``robot/path``                 nav_msgs/Path                       where it drove
 ``map``                        nav_msgs/OccupancyGrid              what it knows of its world
@@ -101,6 +102,7 @@ WIGWAG_TOPICS: dict[str, str] = {
     "events": STRING,
     "automaton": STRING,
     "commands": STRING,
+    "latency": STRING,
     "robot/pose": POSE_STAMPED,
     "robot/path": PATH,
     "map": OCCUPANCY_GRID,
@@ -213,6 +215,10 @@ class SessionTopics:
                 yield from self._image(frame.image, stamp_ns)
             # Not on the final record: it is no frame, and its "no event" is not an ending.
             yield from self._event(record.event, record.t, frame.index)
+            if record.latency is not None and record.event is not None:
+                # The event's delay, recognizer to wire (wigwag.latency), on the frame it began.
+                delay = {"t": record.t, "frame": frame.index, "event": record.event.name, **record.latency}
+                yield self._json("latency", delay)
         if record.automaton is not None:
             yield from self._automaton(record.automaton, record.t, index)
         for command in record.commands:

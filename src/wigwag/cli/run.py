@@ -8,6 +8,7 @@ import json
 import os
 import tempfile
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -16,11 +17,12 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from wigwag.app import build_pipeline
+from wigwag.app import build_pipeline, recognizer_vocabulary
 from wigwag.cli.flags import print_spec, spec_command
 from wigwag.cli.options import JsonSummary
 from wigwag.cli.program import check_outputs, command, console, errors, naming, need_display
 from wigwag.errors import WigwagError
+from wigwag.latency import LabelledOnset, load_onsets
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.robots.base import Described, RendersTrajectory
@@ -38,6 +40,14 @@ if TYPE_CHECKING:
     from wigwag.robots import Robot
 
 __all__ = ["demo", "explore", "replay", "run"]
+
+Onsets = Annotated[
+    Path | None,
+    typer.Option(
+        help="Labelled gesture onsets (YAML, as benchmarks/labels/onsets.yaml): each event of a "
+        "labelled gesture gets its delay from the onset, in the log and the summary."
+    ),
+]
 
 
 def _print_summary(summary: RunSummary, *, title: str, wrote: str = "") -> None:
@@ -78,9 +88,51 @@ def _print_summary(summary: RunSummary, *, title: str, wrote: str = "") -> None:
     table.add_row(
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
     )
+    for label, said in _latency_rows(data["latency"]):
+        table.add_row(label, said)
     if wrote:
         table.add_row("wrote", Text(wrote, overflow="fold"))  # a long path folds, never "…"
     console.print(table)
+
+
+def _latency_rows(latency: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The summary's rows for the events' delays (:meth:`wigwag.latency.RunDelays.as_dict`)."""
+    if not latency["events"]:
+        return [("recognizer → wire", "no event")]
+    wire = latency["recognizer_to_wire"]
+    without = latency["without_command"]
+    said = f"{latency['commanded']} of {latency['events']} events sent a command"
+    if wire["ms_p50"] is not None:
+        said = (
+            f"p50/p95 {wire['ms_p50']:.0f}/{wire['ms_p95']:.0f} ms, "
+            f"{wire['frames_p50']:g}/{wire['frames_p95']:g} frames ({said})"
+        )
+    if without:
+        reasons = sorted({e["no_command"] for e in latency["per_event"] if "no_command" in e})
+        said += f"; {without} without: {'; '.join(reasons)}"
+    rows = [("recognizer → wire", said)]
+    onset = latency["onset_to_command"]
+    if onset is not None:
+        told = (
+            f"{onset['matched']} of {onset['labelled']} labelled onsets gave an event, "
+            f"{onset['commanded']} a command"
+        )
+        if onset["ms_p50"] is not None:
+            told = (
+                f"p50/p95 {onset['ms_p50']:.0f}/{onset['ms_p95']:.0f} ms, "
+                f"{onset['frames_p50']:g}/{onset['frames_p95']:g} frames ({told})"
+            )
+        rows.append(("onset → command", told))
+    return rows
+
+
+def _labelled_onsets(path: Path | None, spec: PipelineSpec) -> tuple[LabelledOnset, ...]:
+    """``--onsets``' labels of the run's source, checked against its recognizer's gestures."""
+    if path is None or spec.source.source is None:
+        return ()
+    recognizer = spec.recognizer
+    named = recognizer.hands if recognizer.hands is not None else recognizer.gestures
+    return load_onsets(path, spec.source.source, gesture_set=named, classes=recognizer_vocabulary(spec))
 
 
 def _outputs(spec: PipelineSpec, recorder: BagRecorder | None) -> dict[str, Any]:
@@ -120,6 +172,7 @@ def run(
     *,
     spec: PipelineSpec,
     json_summary: JsonSummary = False,
+    onsets: Onsets = None,
 ) -> int:
     """Recognise gestures in SOURCE and drive a robot with them."""
     source, sinks_spec = spec.source, spec.sinks
@@ -128,6 +181,7 @@ def run(
     if sinks_spec.show:
         need_display("run without --show, and write the annotated video with --save run.mp4 to watch it")
     check_outputs(spec)
+    labelled = _labelled_onsets(onsets, spec)
     # Made first, so that an existing bag or a port in use is refused before anything runs.
     taps: list[StageTap] = []
     recorder = None
@@ -152,6 +206,7 @@ def run(
             if sinks_spec.show:
                 sinks.append(WindowSink())
             pipeline = build_pipeline(frames, driven, sinks=sinks, taps=taps)
+            pipeline.outputs = replace(pipeline.outputs, onsets=labelled)
             _wait_for_guard(guard, pipeline.actuation.robot)
             handed_over = True
             try:

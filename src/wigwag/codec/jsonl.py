@@ -314,8 +314,10 @@ def log_line(
     event: Event | None,
     commands: Sequence[Command],
     automaton: dict[str, Any] | None = None,
+    latency: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """One ``--log`` line: what a frame's stages produced, as JSON-ready values."""
+    """One ``--log`` line: what a frame's stages produced, as JSON-ready values; on the
+    frame an event begins, its ``latency`` (:meth:`wigwag.latency.EventDelay.as_dict`)."""
     line: dict[str, Any] = {
         "t": round(t, LOG_DIGITS),
         "frame": frame,
@@ -326,6 +328,8 @@ def log_line(
     }
     if automaton is not None:
         line["automaton"] = automaton
+    if latency is not None:
+        line["latency"] = latency
     return line
 
 

@@ -1,0 +1,447 @@
+"""Each event's delay: from the recognizer to the wire always, from its onset where one is labelled.
+
+The **recognizer-to-wire** delay of a filter event runs from the first frame of the run of
+frames in which the recognizer named the event's gesture to the moment the robot's
+``execute`` returned for the command the controller sent for it. The recognizer *names* a
+gesture when it is its top answer, as the filter's vote takes it (scored at least the
+filter's ``min_score``); a run ends once the gesture has been absent for more than the
+filter's window of ``n`` frames, since by then none of its votes is left in the window.
+The delay is given in frames, and in milliseconds: the media time between the two frames
+plus the wall time the command's frame took, from its arrival from the source to the
+robot's ``execute`` returning (what a live camera at the source's rate would see).
+
+wigwag's controllers answer an event on the frame it begins (teleop maps it at once, the
+automaton takes onsets only), so the event's command is what the controller sent on that
+frame. An event that gives no command says why: its gesture maps to nothing, the automaton
+refused it, or there was nothing to send (a stop to a robot already at rest).
+
+With labelled onsets (``wigwag run --onsets FILE``: the format of
+``benchmarks/labels/onsets.yaml``, frame numbers per video), the event of a labelled
+gesture that follows its onset also gets the delay from that onset to each stage:
+recognized (the first frame at or after the onset naming it), event, command, and the
+milliseconds to the wire, as ``benchmarks/bench_latency.py`` counts them.
+
+The tracker is a pipeline's bookkeeping (:class:`~wigwag.pipeline.Pipeline` calls
+:meth:`DelayTracker.observe` once per frame): a few dictionary updates a frame, and a
+run's summary keeps only the latest :data:`LATEST_DELAYS` events' delays.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, NonNegativeInt, RootModel
+
+from wigwag.config import line_of, load_document, load_model
+from wigwag.control.teleop import TeleopController
+from wigwag.errors import ConfigError
+from wigwag.filter import FilterConfig
+from wigwag.stages import Actuated, Actuation, Perceived, Perception, StageClock
+from wigwag.types import NOTHING, Event, Frame, Gesture
+
+if TYPE_CHECKING:
+    from wigwag.pipeline import RunOutputs
+
+__all__ = [
+    "LATEST_DELAYS",
+    "DelayTracker",
+    "EventDelay",
+    "LabelledOnset",
+    "OnsetDelay",
+    "OnsetLabel",
+    "RunDelays",
+    "load_onsets",
+]
+
+#: How many events' delays a run's summary keeps (the latest) and takes its percentiles over.
+LATEST_DELAYS = 1000
+
+
+# --- Labelled onsets -----------------------------------------------------------------------
+
+
+class OnsetLabel(BaseModel):
+    """One video's entry in an onsets file: the frame(s) where the gesture's shape is fully
+    shown, and the name each gesture set gives it (or one name for all)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["stop", "static", "arm", "dynamic"] | None = Field(
+        default=None, description="What kind of gesture it is (bench_latency's kinds)."
+    )
+    onset: NonNegativeInt | list[NonNegativeInt] = Field(
+        description="The onset's frame number (0 is the first frame), or several."
+    )
+    gesture: str | dict[str, str] = Field(
+        description="The gesture's name, or its name in each gesture set (set name: gesture)."
+    )
+
+    def frames(self) -> list[int]:
+        return sorted(self.onset) if isinstance(self.onset, list) else [self.onset]
+
+
+class _OnsetsFile(RootModel[dict[str, OnsetLabel]]):
+    """An onsets file: video path (as the end of the source's path) → its label."""
+
+
+@dataclass(frozen=True)
+class LabelledOnset:
+    """An onset of the run's source: its frame and the names the run's recognizer may give it."""
+
+    frame: int
+    gestures: frozenset[str]
+
+
+def load_onsets(
+    path: Path, source: str, *, gesture_set: str | None = None, classes: Sequence[str] | None = None
+) -> tuple[LabelledOnset, ...]:
+    """The labelled onsets of ``source`` in the onsets file at ``path``.
+
+    The entry is the one whose key is the end of the source's path (``videos/a.mp4`` for
+    ``/data/media/videos/a.mp4``). A label that names the gesture per set gives the name of
+    ``gesture_set`` (the run's ``--hands`` or ``--gestures``), or every name it lists when
+    it has none for that set. Raises ConfigError naming file, line and field for a bad file,
+    no entry for the source, or (given the recognizer's ``classes``) a gesture it cannot
+    answer."""
+    data, lines = load_document(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}:1: an onsets file maps video paths to labels, got {type(data).__name__}")
+    _refuse_unknown_keys(path, data, lines)
+    labels = load_model(_OnsetsFile, path, data, lines).root
+    key = _entry_for(source, labels)
+    if key is None:
+        known = ", ".join(labels) or "none"
+        raise ConfigError(f"{path}:1: no entry is the end of the source's path {source} (entries: {known})")
+    label = labels[key]
+    names = _names(label, gesture_set)
+    if classes is not None and (unknown := sorted(names - set(classes))):
+        line = line_of(lines, (key, "gesture"))
+        raise ConfigError(
+            f"{path}:{line}: {key}.gesture: {', '.join(unknown)} is not a gesture of this run's "
+            f"recognizer (its gestures: {', '.join(sorted(classes))})"
+        )
+    return tuple(LabelledOnset(frame, names) for frame in label.frames())
+
+
+def _refuse_unknown_keys(path: Path, data: Mapping[str, Any], lines: Mapping[Any, int]) -> None:
+    """An unknown key of an entry, with a did-you-mean hint (the validation of a mapping of
+    labels gives none)."""
+    allowed = list(OnsetLabel.model_fields)
+    for key, entry in data.items():
+        for name in entry if isinstance(entry, dict) else ():
+            if name not in allowed:
+                close = difflib.get_close_matches(str(name), allowed, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ConfigError(
+                    f"{path}:{line_of(dict(lines), (key, name))}: {key}.{name}: unknown key "
+                    f"{name!r}{hint}; allowed: {', '.join(allowed)}"
+                )
+
+
+def _entry_for(source: str, labels: Mapping[str, OnsetLabel]) -> str | None:
+    parts = Path(source).expanduser().resolve().parts
+    for key in labels:
+        wanted = Path(key).parts
+        if wanted and parts[-len(wanted) :] == wanted:
+            return key
+    return None
+
+
+def _names(label: OnsetLabel, gesture_set: str | None) -> frozenset[str]:
+    if isinstance(label.gesture, str):
+        return frozenset([label.gesture])
+    if gesture_set is not None:
+        for name in (gesture_set, Path(gesture_set).stem):
+            if name in label.gesture:
+                return frozenset([label.gesture[name]])
+    return frozenset(label.gesture.values())
+
+
+# --- Delays --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class OnsetDelay:
+    """From a labelled onset (``frame``) to each stage, in frames (None: never), and to the
+    wire in milliseconds (None without a command)."""
+
+    frame: int
+    recognized: int | None
+    event: int
+    command: int | None
+    ms: float | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "frame": self.frame,
+            "recognized": self.recognized,
+            "event": self.event,
+            "command": self.command,
+            "ms": None if self.ms is None else round(self.ms, 2),
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class EventDelay:
+    """One event's delay (see the module): its ``gesture``, ``frame`` and time ``t``; the
+    first frame of the recognizer's run of it (None when the recognizer never named it:
+    ``frames`` and ``media_ms`` are None then); ``frames`` and ``media_ms`` from there to
+    this frame; ``processing_ms``, this frame's wall time from its arrival to the robot's
+    ``execute`` returning; ``no_command``, why no command went out (None: one did); the
+    delay from a labelled ``onset``, when one matched."""
+
+    gesture: str
+    frame: int
+    t: float
+    recognized_frame: int | None
+    frames: int | None
+    media_ms: float | None
+    processing_ms: float
+    no_command: str | None = None
+    onset: OnsetDelay | None = None
+
+    @property
+    def commanded(self) -> bool:
+        return self.no_command is None
+
+    @property
+    def ms(self) -> float | None:
+        """Recognizer to wire in milliseconds: None without a command or a recognized frame."""
+        if not self.commanded or self.media_ms is None:
+            return None
+        return self.media_ms + self.processing_ms
+
+    def as_dict(self) -> dict[str, Any]:
+        """The ``latency`` object of the event's log line (the line names the event)."""
+        ms = self.ms
+        line: dict[str, Any] = {
+            "recognized_frame": self.recognized_frame,
+            "frames": self.frames,
+            "media_ms": None if self.media_ms is None else round(self.media_ms, 2),
+            "processing_ms": round(self.processing_ms, 2),
+            "ms": None if ms is None else round(ms, 2),
+            "commanded": self.commanded,
+        }
+        if self.no_command is not None:
+            line["no_command"] = self.no_command
+        if self.onset is not None:
+            line["onset"] = self.onset.as_dict()
+        return line
+
+
+def _percentiles(values: Sequence[float], unit: str) -> dict[str, float | None]:
+    if not values:
+        return {f"{unit}_p50": None, f"{unit}_p95": None}
+    p50, p95 = np.percentile(np.asarray(values, dtype=float), [50, 95])
+    return {f"{unit}_p50": round(float(p50), 2), f"{unit}_p95": round(float(p95), 2)}
+
+
+@dataclass
+class RunDelays:
+    """A run's event delays for its summary: counts over every event, the latest
+    :data:`LATEST_DELAYS` delays, and the labelled onsets given and matched."""
+
+    latest: deque[EventDelay] = field(default_factory=lambda: deque(maxlen=LATEST_DELAYS))
+    events: int = 0
+    commanded: int = 0
+    labelled_onsets: int = 0
+    matched_onsets: int = 0
+
+    def add(self, delay: EventDelay) -> None:
+        self.latest.append(delay)
+        self.events += 1
+        self.commanded += delay.commanded
+        self.matched_onsets += delay.onset is not None
+
+    def as_dict(self) -> dict[str, Any]:
+        """``recognizer_to_wire`` and ``onset_to_command`` p50 / p95 (frames, ms) over the
+        latest events that sent a command (``onset_to_command`` None without labels), the
+        counts, and each kept event's delay."""
+        wired = [d for d in self.latest if d.ms is not None and d.frames is not None]
+        onsets = [d.onset for d in self.latest if d.onset is not None and d.onset.ms is not None]
+        onset_to_command = None
+        if self.labelled_onsets:
+            onset_to_command = {
+                "labelled": self.labelled_onsets,
+                "matched": self.matched_onsets,
+                "commanded": len(onsets),
+                **_percentiles([o.command for o in onsets if o.command is not None], "frames"),
+                **_percentiles([o.ms for o in onsets if o.ms is not None], "ms"),
+            }
+        return {
+            "events": self.events,
+            "commanded": self.commanded,
+            "without_command": self.events - self.commanded,
+            "recognizer_to_wire": {
+                **_percentiles([d.frames for d in wired if d.frames is not None], "frames"),
+                **_percentiles([d.ms for d in wired if d.ms is not None], "ms"),
+            },
+            "onset_to_command": onset_to_command,
+            "per_event": [
+                {"t": round(d.t, 3), "frame": d.frame, "event": d.gesture, **d.as_dict()} for d in self.latest
+            ],
+        }
+
+
+# --- The tracker ---------------------------------------------------------------------------
+
+
+@dataclass(slots=True)
+class _Run:
+    """A gesture's current run: its first frame (index, time) and the tracker's count of
+    the frame that last named it."""
+
+    frame: int
+    t: float
+    last_seen: int
+
+
+@dataclass(slots=True)
+class _OnsetWatch:
+    label: LabelledOnset
+    t: float | None = None  # the time of the onset's frame, once it came
+    recognized: int | None = None  # frames from the onset to the first naming at or after it
+
+
+def _named(gestures: Sequence[Gesture], min_score: float) -> str | None:
+    """The gesture the filter's vote takes from a frame's answers (its top valid answer)."""
+    best: Gesture | None = None
+    for gesture in gestures:
+        if (
+            gesture.name != NOTHING
+            and gesture.score >= min_score
+            and (best is None or gesture.score > best.score)
+        ):
+            best = gesture
+    return None if best is None else best.name
+
+
+class DelayTracker:
+    """Follows one run frame by frame and gives each event's :class:`EventDelay`, added to
+    ``into``. ``window`` and ``min_score`` are the filter's ``n`` and ``min_score``;
+    ``controller`` is asked why an event sent nothing; ``onsets`` are the source's labels."""
+
+    def __init__(
+        self,
+        *,
+        window: int,
+        min_score: float = 0.0,
+        controller: object = None,
+        onsets: Sequence[LabelledOnset] = (),
+        into: RunDelays | None = None,
+    ) -> None:
+        self._window = window
+        self._min_score = min_score
+        self._controller = controller
+        self._into = RunDelays() if into is None else into
+        self._into.labelled_onsets = len(onsets)
+        self._watching = [_OnsetWatch(label) for label in sorted(onsets, key=lambda o: o.frame)]
+        self._runs: dict[str, _Run] = {}
+        self._count = 0
+
+    @classmethod
+    def for_run(
+        cls, perception: Perception, actuation: Actuation, outputs: RunOutputs, into: RunDelays
+    ) -> DelayTracker:
+        """The tracker of a pipeline's run: its filter's window, its controller and the
+        onsets of its ``outputs``."""
+        config = perception.stability.config if perception.stability is not None else FilterConfig()
+        controller = actuation.controller
+        onsets = outputs.onsets
+        return cls(
+            window=config.n, min_score=config.min_score, controller=controller, onsets=onsets, into=into
+        )
+
+    @property
+    def delays(self) -> RunDelays:
+        return self._into
+
+    def observe(
+        self, frame: Frame, seen: Perceived, done: Actuated, clock: StageClock
+    ) -> dict[str, Any] | None:
+        """Follow one frame, just after the robot was sent its commands (the ``clock``'s
+        last lap is the robot's). When an event begins on it, its :class:`EventDelay` is
+        added to the run's delays and its log object returned (None otherwise). The
+        bookkeeping is timed as the clock's ``latency`` stage."""
+        processing = clock.last - clock.started
+        self._count += 1
+        name = _named(seen.gestures, self._min_score)
+        if name is not None:
+            run = self._runs.get(name)
+            if run is None or self._count - run.last_seen > self._window:
+                self._runs[name] = _Run(frame.index, frame.t, self._count)
+            else:
+                run.last_seen = self._count
+        if self._watching:
+            self._watch(frame, name)
+        event, logged = seen.event, None
+        if event is not None and event.is_onset:
+            delay = self._delay(event, frame, done, processing * 1e3)
+            self._into.add(delay)
+            logged = delay.as_dict()
+        clock.lap("latency")
+        return logged
+
+    def _watch(self, frame: Frame, name: str | None) -> None:
+        for watch in self._watching:
+            if frame.index < watch.label.frame:
+                break  # sorted by frame: none later has come either
+            if watch.t is None:
+                watch.t = frame.t
+            if watch.recognized is None and name in watch.label.gestures:
+                watch.recognized = frame.index - watch.label.frame
+
+    def _delay(self, event: Event, frame: Frame, done: Actuated, processing_ms: float) -> EventDelay:
+        run = self._runs.get(event.name)
+        no_command = self._unanswered(event, done)
+        onset = self._onset(event, frame, processing_ms if no_command is None else None)
+        return EventDelay(
+            gesture=event.name,
+            frame=frame.index,
+            t=frame.t,
+            recognized_frame=None if run is None else run.frame,
+            frames=None if run is None else frame.index - run.frame,
+            media_ms=None if run is None else (frame.t - run.t) * 1e3,
+            processing_ms=processing_ms,
+            no_command=no_command,
+            onset=onset,
+        )
+
+    def _unanswered(self, event: Event, done: Actuated) -> str | None:
+        """Why the controller sent no command for ``event`` on its frame (None: it did)."""
+        controller, report = self._controller, done.report
+        if isinstance(controller, TeleopController) and event.name not in controller.profile.mappings:
+            return "the teleop profile maps this gesture to nothing"
+        # A sequencer's report says which input its automaton took (None: none was).
+        if report is not None and getattr(report, "accepted", "") is None:
+            return f"refused: {report.rejected}" if report.rejected else "the automaton did not take it"
+        if not done.commands:
+            if isinstance(controller, TeleopController):
+                return "nothing to send: the robot was already stopped"
+            return "the controller sent nothing for it"
+        return None
+
+    def _onset(self, event: Event, frame: Frame, processing_ms: float | None) -> OnsetDelay | None:
+        """The delay from the latest labelled onset of the event's gesture at or before its
+        frame; the earlier onsets of that gesture with no event are given up."""
+        mine = [w for w in self._watching if w.label.frame <= frame.index and event.name in w.label.gestures]
+        if not mine:
+            return None
+        watch = mine[-1]
+        given_up = {id(w) for w in mine}
+        self._watching = [w for w in self._watching if id(w) not in given_up]
+        frames = frame.index - watch.label.frame
+        start = frame.t if watch.t is None else watch.t
+        return OnsetDelay(
+            frame=watch.label.frame,
+            recognized=watch.recognized,
+            event=frames,
+            command=None if processing_ms is None else frames,
+            ms=None if processing_ms is None else (frame.t - start) * 1e3 + processing_ms,
+        )
