@@ -14,6 +14,11 @@ Writes each log into ``--out`` and prints its SHA-256; with ``--compare DIR`` (a
 
     .venv/bin/python benchmarks/golden_logs.py --out out/golden_before
     .venv/bin/python benchmarks/golden_logs.py --out out/golden_after --compare out/golden_before
+
+The wall-clock fields of an event's ``latency`` object (``processing_ms``, ``ms``,
+``onset.ms``: measured, so never the same twice) are compared and hashed as null; the rest
+of every line byte for byte. ``--ignore KEY`` (repeatable) leaves a key of the JSON lines
+out of the comparison: ``--ignore latency`` compares with logs written before the key was.
 """
 
 from __future__ import annotations
@@ -121,22 +126,47 @@ def golden_logs(out: Path) -> dict[str, Path]:
     return logs
 
 
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+#: The wall-clock fields of a log line's ``latency`` object (wigwag.latency.EventDelay).
+WALL_CLOCK_LATENCY = ("processing_ms", "ms")
+
+
+def comparable(path: Path, ignore: tuple[str, ...] = ()) -> bytes:
+    """A log's bytes as compared: JSON lines with the latency's wall-clock fields as null and
+    the ``ignore`` keys left out, written back as wigwag writes them; other files as they are."""
+    if path.suffix != ".jsonl":
+        return path.read_bytes()
+    lines = []
+    for text in path.read_text(encoding="utf-8").splitlines():
+        line = json.loads(text)
+        latency = line.get("latency")
+        if isinstance(latency, dict):
+            latency.update(dict.fromkeys(WALL_CLOCK_LATENCY))
+            if isinstance(latency.get("onset"), dict):
+                latency["onset"]["ms"] = None
+        lines.append(json.dumps({k: v for k, v in line.items() if k not in ignore}) + "\n")
+    return "".join(lines).encode("utf-8")
+
+
+def sha256(path: Path, ignore: tuple[str, ...] = ()) -> str:
+    return hashlib.sha256(comparable(path, ignore)).hexdigest()
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True, help="folder for the logs")
     parser.add_argument("--compare", type=Path, help="an earlier --out to compare with")
+    parser.add_argument(
+        "--ignore", action="append", default=[], metavar="KEY", help="leave this key of the lines out"
+    )
     args = parser.parse_args()
+    ignore = tuple(args.ignore)
     logs = golden_logs(args.out)
     differ = []
     for name, path in logs.items():
-        line = f"{name:16s} {sha256(path)}  {path.stat().st_size:8d} bytes"
+        line = f"{name:16s} {sha256(path, ignore)}  {path.stat().st_size:8d} bytes"
         if args.compare is not None:
             before = args.compare / path.relative_to(args.out)
-            same = before.exists() and before.read_bytes() == path.read_bytes()
+            same = before.exists() and comparable(before, ignore) == comparable(path, ignore)
             line += "  same" if same else "  DIFFERS"
             if not same:
                 differ.append(name)

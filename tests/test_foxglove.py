@@ -147,6 +147,17 @@ def test_a_client_gets_the_events_commands_and_twists(received: Received) -> Non
     assert twists[-1].linear.x == 0.0  # the exit stop
 
 
+def test_a_client_gets_each_events_delay_on_the_frame_it_began(received: Received) -> None:
+    got = received.messages
+    delays = [json.loads(m.data) for m in got["/wigwag/latency"]]
+    began = [e for e in (json.loads(m.data) for m in got["/wigwag/events"]) if e.get("name") is not None]
+    assert [(d["frame"], d["event"]) for d in delays] == [(e["frame"], e["name"]) for e in began]
+    (forward,) = [d for d in delays if d["event"] == "forward"]
+    # The default filter at 15 fps: 4 votes then 0.3 s of hold, 8 frames; the ramp starts at once.
+    assert (forward["frames"], forward["commanded"]) == (8, True)
+    assert forward["ms"] == pytest.approx(forward["media_ms"] + forward["processing_ms"], abs=0.02)
+
+
 def test_a_client_gets_the_robot_its_path_and_the_map(received: Received) -> None:
     got = received.messages
     poses = got["/wigwag/robot/pose"]
