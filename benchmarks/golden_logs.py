@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wigwag.latency import without_wall_clock
 from wigwag.skeletons import BODY25, convert
 from wigwag.sources.datasets import read_body_pose_csv
 from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
@@ -126,10 +127,6 @@ def golden_logs(out: Path) -> dict[str, Path]:
     return logs
 
 
-#: The wall-clock fields of a log line's ``latency`` object (wigwag.latency.EventDelay).
-WALL_CLOCK_LATENCY = ("processing_ms", "ms")
-
-
 def comparable(path: Path, ignore: tuple[str, ...] = ()) -> bytes:
     """A log's bytes as compared: JSON lines with the latency's wall-clock fields as null and
     the ``ignore`` keys left out, written back as wigwag writes them; other files as they are."""
@@ -137,12 +134,7 @@ def comparable(path: Path, ignore: tuple[str, ...] = ()) -> bytes:
         return path.read_bytes()
     lines = []
     for text in path.read_text(encoding="utf-8").splitlines():
-        line = json.loads(text)
-        latency = line.get("latency")
-        if isinstance(latency, dict):
-            latency.update(dict.fromkeys(WALL_CLOCK_LATENCY))
-            if isinstance(latency.get("onset"), dict):
-                latency["onset"]["ms"] = None
+        line = without_wall_clock(json.loads(text))
         lines.append(json.dumps({k: v for k, v in line.items() if k not in ignore}) + "\n")
     return "".join(lines).encode("utf-8")
 

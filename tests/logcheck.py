@@ -8,10 +8,17 @@ from pathlib import Path
 from typing import Any
 
 from wigwag.control.teleop import Motion, TeleopProfile
+from wigwag.latency import without_wall_clock
 
 
 def read_log(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def replayable_log(path: Path) -> list[dict[str, Any]]:
+    """A log's lines as two runs of one recording must give them: all but the wall time
+    measured in an event's latency (``wigwag.latency.WALL_CLOCK_FIELDS``)."""
+    return [without_wall_clock(line) for line in read_log(path)]
 
 
 def _same_direction(value: float, target: float, previous: float) -> bool:

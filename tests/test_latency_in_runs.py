@@ -318,3 +318,16 @@ def test_the_run_log_agrees_with_bench_latency_on_thumbs_up(shared_data: Path, t
     # benchmark adds the run's p50 frame time.
     media = 1000.0 * onset["command"] / fps
     assert onset["ms"] == pytest.approx(media + logged["processing_ms"], abs=0.02)
+
+
+def test_two_runs_of_one_recording_log_the_same_but_for_the_wall_time(tmp_path: Path) -> None:
+    from tests.logcheck import replayable_log
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    _run(FORWARD, tmp_path / "a")
+    _run(FORWARD, tmp_path / "b")
+    first, second = replayable_log(tmp_path / "a" / "run.jsonl"), replayable_log(tmp_path / "b" / "run.jsonl")
+    assert first == second
+    (latency,) = [line["latency"] for line in first if "latency" in line]
+    assert (latency["processing_ms"], latency["ms"]) == (None, None) and latency["frames"] == 8

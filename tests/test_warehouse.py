@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
+from tests.logcheck import replayable_log
 from wigwag.app import build_pipeline
 from wigwag.cli.configs import check
 from wigwag.cli.evaluate import eval_
@@ -146,8 +147,8 @@ def test_a_recording_of_real_asl_hands_runs_the_warehouse_and_replays_identicall
     # Every refusal is logged with its reason, and nothing is sent for it.
     refused = [line for line in lines if "rejected" in line.get("automaton", {})]
     assert all(not line["commands"] for line in refused)
-    # The same recording replays to the same log, line for line.
-    assert first.read_text() == second.read_text()
+    # The same recording replays to the same log, line for line (but the wall time measured).
+    assert replayable_log(first) == replayable_log(second)
 
 
 @pytest.mark.realdata

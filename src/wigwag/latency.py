@@ -57,10 +57,27 @@ __all__ = [
     "OnsetLabel",
     "RunDelays",
     "load_onsets",
+    "without_wall_clock",
 ]
 
 #: How many events' delays a run's summary keeps (the latest) and takes its percentiles over.
 LATEST_DELAYS = 1000
+#: The fields of a log line's ``latency`` (and of its ``onset``) measured on the wall clock:
+#: never the same twice, where everything else of a log replays byte for byte.
+WALL_CLOCK_FIELDS = ("processing_ms", "ms")
+
+
+def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``--log`` line with its latency's wall-clock fields as None: what two runs of one
+    recording must agree on."""
+    copy = dict(line)
+    latency = copy.get("latency")
+    if isinstance(latency, dict):
+        latency = {**latency, **dict.fromkeys(f for f in WALL_CLOCK_FIELDS if f in latency)}
+        if isinstance(latency.get("onset"), dict):
+            latency["onset"] = {**latency["onset"], "ms": None}
+        copy["latency"] = latency
+    return copy
 
 
 # --- Labelled onsets -----------------------------------------------------------------------

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
+from tests.logcheck import replayable_log
 from wigwag.app import recognizer_stage, recognizer_vocabulary
 from wigwag.cli.run import run
 from wigwag.config import resolve_config
@@ -444,7 +445,7 @@ def test_through_the_pipeline_each_dynamic_gesture_is_one_event_and_a_replay_is_
     assert [n for n in names if n != "Pointer"] == list(ORDER)
     # The pose is an event before, between and after the gestures.
     assert names == ["Pointer", *(n for gesture in ORDER for n in (gesture, "Pointer"))]
-    assert first.read_text() == second.read_text()
+    assert replayable_log(first) == replayable_log(second)  # but the wall time measured
 
 
 @pytest.mark.realdata

@@ -336,7 +336,8 @@ def in_process_log(tmp_path: Path, source: str, *, fps: float | None = None) -> 
     log = tmp_path / "in_process.jsonl"
     with open_source(source, fps=fps) as frames:
         build_pipeline(frames, gestures="marshalling", robot="log", log=log).run()
-    return read_lines(log)
+    # The split pipeline's controller writes no event latency (an in-process run's, wigwag.latency).
+    return [{k: v for k, v in line.items() if k != "latency"} for line in read_lines(log)]
 
 
 def read_lines(path: Path) -> list[dict[str, Any]]:
