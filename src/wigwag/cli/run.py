@@ -43,10 +43,8 @@ __all__ = ["demo", "explore", "replay", "run"]
 
 Onsets = Annotated[
     Path | None,
-    typer.Option(
-        help="Labelled gesture onsets (YAML, as benchmarks/labels/onsets.yaml): each event of a "
-        "labelled gesture gets its delay from the onset, in the log and the summary."
-    ),
+    # One line of help: the whole format is in docs/latency.md (benchmarks/labels/onsets.yaml's).
+    typer.Option(help="Time events from labelled onsets (YAML)."),
 ]
 
 
