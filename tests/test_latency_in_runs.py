@@ -217,6 +217,8 @@ def test_the_repositorys_onsets_file_loads_for_its_videos() -> None:
         ),
         ("videos/a.mp4:\n  kind: wave\n  onset: 3\n  gesture: x\n", r"onsets\.yaml:2: videos/a\.mp4\.kind"),
         ("- 53\n", r"onsets\.yaml:1: an onsets file maps video paths to labels, got list"),
+        ("videos/a.mp4:\n  onset: []\n  gesture: {}\n", r"onsets\.yaml:2: videos/a\.mp4\.onset"),
+        ("videos/a.mp4:\n  onset: 3\n  gesture: {}\n", r"onsets\.yaml:3: videos/a\.mp4\.gesture"),
         ("videos/a.mp4:\n  onset: 53\n  gesture: [thumb_up\n", r"onsets\.yaml:\d+: invalid YAML"),
     ],
 )

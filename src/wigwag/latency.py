@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, NonNegativeInt, RootModel
+from pydantic import BaseModel, ConfigDict, Field, RootModel, field_validator
 
 from wigwag.config import line_of, load_document, load_model
 from wigwag.control.teleop import TeleopController
@@ -92,12 +92,28 @@ class OnsetLabel(BaseModel):
     kind: Literal["stop", "static", "arm", "dynamic"] | None = Field(
         default=None, description="What kind of gesture it is (bench_latency's kinds)."
     )
-    onset: NonNegativeInt | list[NonNegativeInt] = Field(
-        description="The onset's frame number (0 is the first frame), or several."
-    )
+    onset: int | list[int] = Field(description="The onset's frame number (0 is the first frame), or several.")
     gesture: str | dict[str, str] = Field(
         description="The gesture's name, or its name in each gesture set (set name: gesture)."
     )
+
+    @field_validator("onset")
+    @classmethod
+    def _frames_exist(cls, value: int | list[int]) -> int | list[int]:
+        frames = value if isinstance(value, list) else [value]
+        if not frames:
+            raise ValueError("give at least one frame number")
+        if bad := [f for f in frames if f < 0]:
+            raise ValueError(f"frame numbers start at 0, got {bad[0]}")
+        return value
+
+    @field_validator("gesture")
+    @classmethod
+    def _names_given(cls, value: str | dict[str, str]) -> str | dict[str, str]:
+        names = list(value.values()) if isinstance(value, dict) else [value]
+        if not names or not all(names):
+            raise ValueError("name the gesture (a name, or set: name pairs)")
+        return value
 
     def frames(self) -> list[int]:
         return sorted(self.onset) if isinstance(self.onset, list) else [self.onset]
