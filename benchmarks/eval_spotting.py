@@ -7,7 +7,9 @@ non-gesture hand motion between them) are cut into 4 folds by recording (recordi
 fold i mod 4). Each fold is scored by a frame spotter trained on the other 18 recordings
 and the whole Dictionary (468 isolated gestures), by the dataset's rule: a detection is
 correct when its label matches and its start lies in [gt_start - 20, gt_end]; everything
-else is a false detection. Reported for all 13 gestures, the 8 dynamic and the 5 static.
+else is a false detection. Reported for all 13 gestures, the 8 dynamic and the 5 static,
+and again by the stricter SHREC 2022 rule (label right, the detection covers at least half
+of the gesture and is at most twice its length), under ``shrec2022``.
 
 Three protocols:
 
@@ -71,11 +73,16 @@ def fit(dictionary: SequenceDataset, recordings: Sequence[LabelledRecording], **
 
 
 def scores(found: Sequence[Sequence[Detection]], recordings: Sequence[LabelledRecording]) -> dict[str, Any]:
-    return {
-        "all": score_recordings(found, recordings),
-        "dynamic": score_recordings(found, recordings, only=SFINGE3D_DYNAMIC),
-        "static": score_recordings(found, recordings, only=STATIC),
-    }
+    """All, dynamic and static gestures by the SFINGE3D rule, and under ``shrec2022`` by
+    the SHREC 2022 rule."""
+    parts: dict[str, Any] = {"all": None, "dynamic": SFINGE3D_DYNAMIC, "static": STATIC}
+
+    def by(rule: str) -> dict[str, Any]:
+        return {
+            part: score_recordings(found, recordings, only=only, rule=rule) for part, only in parts.items()
+        }
+
+    return {**by("sfinge3d"), "shrec2022": by("shrec2022")}
 
 
 def _objective(score: dict[str, Any]) -> float:
@@ -184,11 +191,13 @@ def main() -> int:
     for protocol in ("defaults", "nested", "leave_one_out"):
         if protocol in results:
             row = results[protocol]
-            text = "  ".join(
-                f"{part} {row[part]['detection_rate']:.3f} / {row[part]['false_per_gesture']:.3f}"
-                for part in ("all", "dynamic", "static")
-            )
-            print(f"{protocol:>14}: detection / false per gesture: {text}  ({row['seconds']} s)")
+            for rule, scored in (("SFINGE3D", row), ("SHREC 2022", row["shrec2022"])):
+                text = "  ".join(
+                    f"{part} {scored[part]['detection_rate']:.3f} / {scored[part]['false_per_gesture']:.3f}"
+                    for part in ("all", "dynamic", "static")
+                )
+                where = f"{protocol:>14}, {rule:>10} rule"
+                print(f"{where}: detection / false per gesture: {text}  ({row['seconds']} s)")
     print(json.dumps(results, indent=1))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1), encoding="utf-8")

@@ -89,6 +89,10 @@ def test_the_cli_trains_on_recordings_reports_the_held_apart_ones_and_spots_as_j
     # The eval knows which recordings trained the model, so their figures are flagged.
     assert report["recordings_seen_in_training"] == [f"{n}.txt" for n in range(1, 19)]
     assert report["dynamic"]["gestures"] + report["static"]["gestures"] == report["all"]["gestures"]
+    # Both rules are reported; the SHREC 2022 rule also wants the boundaries right.
+    strict = report["shrec2022"]
+    assert strict["all"]["rule"] == "shrec2022" and strict["all"]["gestures"] == report["all"]["gestures"]
+    assert summary["held_apart_shrec2022"]["gestures"] == held_apart["gestures"]
 
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # 5 iterations: a tiny model

@@ -115,7 +115,9 @@ def _print_spotter_scores(scores: dict[str, Any], model: Path, as_json: bool) ->
         console.print_json(json.dumps(scores))
         return 0
     for part in ("all", "dynamic", "static"):
-        print_spotting(scores[part], title=f"{part} gestures")
+        print_spotting(scores[part], title=f"{part} gestures, SFINGE3D rule")
+    for part in ("all", "dynamic", "static"):
+        print_spotting(scores["shrec2022"][part], title=f"{part} gestures, SHREC 2022 rule")
     seen = scores["recordings_seen_in_training"]
     if seen:
         console.print(

@@ -321,5 +321,9 @@ def _print_spotter(trained: SpotterTrained, as_json: bool) -> int:
     console.print(f"[bold]{trained.what}[/bold]: {trained.description}", highlight=False)
     if "held_apart" in trained.summary:
         print_spotting(trained.summary["held_apart"], title=trained.held_apart)
+    if "held_apart_shrec2022" in trained.summary:
+        print_spotting(
+            trained.summary["held_apart_shrec2022"], title=f"{trained.held_apart}, SHREC 2022 rule"
+        )
     console.print(f"wrote {trained.path}", highlight=False)
     return 0

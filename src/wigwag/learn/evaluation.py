@@ -2,7 +2,7 @@
 
 - :func:`score_model`: a trained model on a dataset of its kind (hand landmarks,
   sequences, body poses) or on a recorded session (agreement with that run);
-- :func:`score_spotter`: a frame spotter on continuous recordings, by the SFINGE3D rule;
+- :func:`score_spotter`: a frame spotter on continuous recordings, by the SFINGE3D and SHREC 2022 rules;
 - :func:`score_open_set`: the open-set protocol (classes left out of training in turn);
 - :func:`write_model_report`: a scored model's HTML report.
 
@@ -174,10 +174,11 @@ def write_model_report(score: ModelScore, folder: Path, *, data: Path, model: Pa
 
 
 def score_spotter(data: Path, model: Path) -> dict[str, Any]:
-    """Score a frame spotter on the recordings of ``data`` by the SFINGE3D rule: all,
-    static and dynamic gestures, and which recordings it was trained on."""
+    """Score a frame spotter on the recordings of ``data``: all, static and dynamic
+    gestures by the SFINGE3D rule (at the top level, as before) and by the SHREC 2022 rule
+    (under ``shrec2022``), and which recordings it was trained on."""
     from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_recordings
-    from wigwag.learn.spotting.frames import score_recordings
+    from wigwag.learn.spotting.frames import SCORING_RULES, score_recordings
     from wigwag.recognizers.spotting.frames import FrameSpotter
 
     spotter = FrameSpotter.load(model)
@@ -189,10 +190,16 @@ def score_spotter(data: Path, model: Path) -> dict[str, Any]:
     found = [spotter.spot(r.frames) for r in progress.track(recordings, "recordings spotted")]
     dynamic = [g for g in spotter.classes_ if g in SFINGE3D_DYNAMIC]
     static = [g for g in spotter.classes_ if g != spotter.none_label and g not in SFINGE3D_DYNAMIC]
+    parts = {"all": None, "dynamic": dynamic, "static": static}
+    by_rule = {
+        rule: {
+            part: score_recordings(found, recordings, only=only, rule=rule) for part, only in parts.items()
+        }
+        for rule in SCORING_RULES
+    }
     return {
-        "all": score_recordings(found, recordings),
-        "dynamic": score_recordings(found, recordings, only=dynamic),
-        "static": score_recordings(found, recordings, only=static),
+        **by_rule["sfinge3d"],
+        "shrec2022": by_rule["shrec2022"],
         "recordings": len(recordings),
         "recordings_seen_in_training": seen,
     }

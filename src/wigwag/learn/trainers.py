@@ -394,6 +394,7 @@ def train_frame_spotter(
     if test_on:
         found = [spotter.spot(r.frames) for r in progress.track(test_on, "held-apart recordings")]
         summary["held_apart"] = score_recordings(found, test_on)
+        summary["held_apart_shrec2022"] = score_recordings(found, test_on, rule="shrec2022")
     description = (
         f"{len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
         f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s"

@@ -14,7 +14,12 @@ from wigwag.cli.train import train
 from wigwag.learn.sequences import SequenceDataset
 from wigwag.learn.spotting.detector import pause_stream, spotting_windows
 from wigwag.recognizers.sequence import create_sequence_recognizer
-from wigwag.recognizers.spotting.detector import Detection, GestureSpotter, match_detections
+from wigwag.recognizers.spotting.detector import (
+    Detection,
+    GestureSpotter,
+    match_detections,
+    match_detections_shrec2022,
+)
 
 
 def _gesture(kind: str, rng: np.random.Generator, length: int = 40) -> np.ndarray:
@@ -174,3 +179,44 @@ def test_train_with_a_spotting_window_gives_a_detector_the_spotter_can_use(
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert "static" in summary["classes"] and summary["accuracy"] > 0.8
+
+
+def test_a_detection_cut_short_passes_the_sfinge3d_rule_and_fails_the_shrec2022_rule() -> None:
+    truth = [("swipe", 100, 139)]  # 40 frames
+    cut_short = [Detection("swipe", 100, 118, 0.9)]  # 19 frames: under half of it
+    assert match_detections(cut_short, truth)["correct"] == 1
+    assert match_detections_shrec2022(cut_short, truth)["correct"] == 0
+    half = [Detection("swipe", 100, 119, 0.9)]  # exactly half: counts
+    assert match_detections_shrec2022(half, truth)["correct"] == 1
+
+
+def test_a_detection_running_long_fails_the_shrec2022_rule() -> None:
+    truth = [("swipe", 100, 139)]  # 40 frames
+    twice = [Detection("swipe", 90, 169, 0.9)]  # 80 frames, covers it all: at the limit
+    too_long = [Detection("swipe", 90, 170, 0.9)]  # 81 frames
+    assert match_detections_shrec2022(twice, truth)["correct"] == 1
+    assert match_detections(too_long, truth)["correct"] == 1
+    assert match_detections_shrec2022(too_long, truth)["correct"] == 0
+
+
+def test_a_detection_starting_late_in_the_gesture_fails_the_shrec2022_rule_only() -> None:
+    """The SFINGE3D rule takes any start up to the gesture's end; SHREC 2022 wants half covered."""
+    truth = [("swipe", 100, 139)]
+    late = [Detection("swipe", 125, 160, 0.9)]
+    assert match_detections(late, truth)["correct"] == 1
+    assert match_detections_shrec2022(late, truth)["correct"] == 0
+
+
+def test_the_shrec2022_rule_wants_the_label_and_matches_each_gesture_once() -> None:
+    truth = [("swipe", 100, 139)]
+    wrong = [Detection("circle", 100, 139, 0.9)]
+    assert match_detections_shrec2022(wrong, truth)["correct"] == 0
+    twice = match_detections_shrec2022([Detection("swipe", 100, 139, 0.9)] * 2, truth)
+    assert twice["correct"] == 1 and twice["precision"] == 0.5
+
+
+def test_a_detection_starting_over_20_frames_early_passes_the_shrec2022_rule_only() -> None:
+    truth = [("swipe", 100, 139)]
+    early = [Detection("swipe", 70, 139, 0.9)]  # 30 frames early, 70 long, covers it all
+    assert match_detections(early, truth)["correct"] == 0
+    assert match_detections_shrec2022(early, truth)["correct"] == 1

@@ -254,3 +254,14 @@ def test_every_performance_that_ends_with_the_stream_is_reported_by_finish() -> 
     streamed = [d for row in frames if (d := spotter.update(row)) is not None]
     assert streamed == []
     assert spotter.finish() == batch
+
+
+def test_score_recordings_takes_the_shrec2022_rule_and_refuses_an_unknown_one() -> None:
+    recording = _Recording(np.zeros((200, 2)), [("circle", 80, 119)])
+    short = [[Detection("circle", 80, 95, 0.9)]]  # 16 of 40 frames: the start fits, the length does not
+    assert score_recordings(short, [recording])["detection_rate"] == 1.0
+    strict = score_recordings(short, [recording], rule="shrec2022")
+    assert strict["detection_rate"] == 0.0 and strict["false_per_gesture"] == 1.0
+    assert strict["rule"] == "shrec2022"
+    with pytest.raises(ConfigError, match="shrec2022"):
+        score_recordings(short, [recording], rule="shrec")

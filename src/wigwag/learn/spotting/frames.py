@@ -3,7 +3,7 @@
 Real recordings have no still pauses: the hand wanders between gestures. The
 :class:`~wigwag.recognizers.spotting.frames.FrameSpotter` learns from them directly, a label
 per frame (:func:`spotter_training_streams`), and is scored on recordings held apart
-(:func:`held_apart_recordings`) by the SFINGE3D rule (:func:`score_recordings`).
+(:func:`held_apart_recordings`) by the SFINGE3D or the SHREC 2022 rule (:func:`score_recordings`).
 """
 
 from __future__ import annotations
@@ -15,9 +15,12 @@ import numpy as np
 
 from wigwag.errors import ConfigError
 from wigwag.learn.sequences import LabelledRecording, SequenceDataset
-from wigwag.recognizers.spotting.detector import Detection, match_detections
+from wigwag.recognizers.spotting.detector import MATCHING_RULES, Detection
 
-__all__ = ["held_apart_recordings", "score_recordings", "spotter_training_streams"]
+__all__ = ["SCORING_RULES", "held_apart_recordings", "score_recordings", "spotter_training_streams"]
+
+#: The rules :func:`score_recordings` knows, the dataset's own first.
+SCORING_RULES = tuple(MATCHING_RULES)
 
 
 def spotter_training_streams(
@@ -58,10 +61,17 @@ def score_recordings(
     recordings: Sequence[LabelledRecording],
     *,
     only: Collection[str] | None = None,
+    rule: str = "sfinge3d",
 ) -> dict[str, Any]:
-    """The SFINGE3D rule over many recordings (see :func:`match_detections`): detection
-    rate (true gestures found) and false detections per true gesture. ``only`` keeps the
-    detections and gestures of those names (say, the dynamic ones)."""
+    """Detection rate (true gestures found) and false detections per true gesture over many
+    recordings, by ``rule``: ``sfinge3d`` (label right, start in [start - 20, end]; see
+    :func:`~wigwag.recognizers.spotting.detector.match_detections`) or ``shrec2022`` (label
+    right, covers half the gesture, at most twice its length; see
+    :func:`~wigwag.recognizers.spotting.detector.match_detections_shrec2022`). ``only``
+    keeps the detections and gestures of those names (say, the dynamic ones)."""
+    if rule not in MATCHING_RULES:
+        raise ConfigError(f"scoring rule {rule!r}: use one of {', '.join(MATCHING_RULES)}")
+    match_detections = MATCHING_RULES[rule]
     found = total = wrong = 0
     for spotted, recording in zip(detections, recordings, strict=True):
         kept = [d for d in spotted if only is None or d.name in only]
@@ -73,6 +83,7 @@ def score_recordings(
             wrong + len(kept) - match["correct"],
         )
     return {
+        "rule": rule,
         "gestures": total,
         "detected": found,
         "false_detections": wrong,

@@ -10,7 +10,7 @@ windows see motion, one performance is open; when they have seen stillness for
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -20,7 +20,7 @@ from wigwag import progress
 from wigwag.errors import ConfigError
 from wigwag.types import NOTHING
 
-__all__ = ["Detection", "GestureSpotter", "match_detections"]
+__all__ = ["MATCHING_RULES", "Detection", "GestureSpotter", "match_detections", "match_detections_shrec2022"]
 
 
 class _SequenceModel(Protocol):
@@ -223,13 +223,45 @@ def match_detections(
     """Score as the SFINGE3D authors do: a detection is correct when its label matches a true
     gesture's and its start lies in that gesture's window, extended ``early`` frames before.
 
-    Each true gesture can be matched once. Returns counts, precision, recall and the pairs.
+    Each true gesture can be matched once. Returns counts, precision and recall.
     """
+
+    def fits(detection: Detection, start: int, end: int) -> bool:
+        return start - early <= detection.start <= end
+
+    return _match(detections, truth, fits)
+
+
+def match_detections_shrec2022(
+    detections: Sequence[Detection], truth: Sequence[tuple[str, int, int]]
+) -> dict[str, Any]:
+    """Score by the SHREC 2022 online-gesture track's rule, stricter about boundaries: a
+    detection is correct when its label matches a true gesture's, it covers at least half
+    of that gesture's frames and it is at most twice as long as the gesture.
+
+    Lengths count frames, both ends included. Each true gesture can be matched once.
+    Returns what :func:`match_detections` returns.
+    """
+
+    def fits(detection: Detection, start: int, end: int) -> bool:
+        length = end - start + 1
+        overlap = min(end, detection.end) - max(start, detection.start) + 1
+        return 2 * overlap >= length and detection.end - detection.start + 1 <= 2 * length
+
+    return _match(detections, truth, fits)
+
+
+def _match(
+    detections: Sequence[Detection],
+    truth: Sequence[tuple[str, int, int]],
+    fits: Callable[[Detection, int, int], bool],
+) -> dict[str, Any]:
+    """Each detection, in order, takes the first unmatched true gesture of its label it fits."""
     used: set[int] = set()
     correct = 0
     for detection in detections:
         for i, (label, start, end) in enumerate(truth):
-            if i not in used and label == detection.name and start - early <= detection.start <= end:
+            if i not in used and label == detection.name and fits(detection, start, end):
                 used.add(i)
                 correct += 1
                 break
@@ -240,3 +272,10 @@ def match_detections(
         "precision": correct / len(detections) if detections else 1.0,
         "recall": correct / len(truth) if truth else 1.0,
     }
+
+
+#: Scoring rule name → matcher: ``sfinge3d`` (the dataset's own) and ``shrec2022``.
+MATCHING_RULES: dict[str, Callable[[Sequence[Detection], Sequence[tuple[str, int, int]]], dict[str, Any]]] = {
+    "sfinge3d": match_detections,
+    "shrec2022": match_detections_shrec2022,
+}
