@@ -20,10 +20,11 @@ source's own rate) from the onset to: the first frame the recognizer names the g
   the marshalling templates, to the first command its teleop mapping gives (motion poses
   only: the script's stop poses follow a transition in which the deadman already stopped it).
 - ``dynamic``: SFINGE3D ``Sequences_dev`` (real), a frame spotter trained as ``train
-  --recordings`` does on the first 18 recordings and the Dictionary, fed the 6 held-apart
-  recordings live (``update``, as ``run --dynamic`` does); each gesture found by the
-  dataset's rule (label right, start in [start - 20, end]), reported ``k`` frames after
-  its last frame. ``spot`` and ``update`` give the same detections.
+  --recordings`` does on the first 18 recordings and the Dictionary (online: ``confirm``
+  12), fed the 6 held-apart recordings live (``update``, as ``run --dynamic`` does); each
+  gesture found by the dataset's rule (label right, start in [start - 20, end]), reported
+  ``k`` frames after its last frame (negative: before it ends). ``spot`` and ``update``
+  give the same names and starts; an online report's end is the frame that confirmed it.
 
 Onsets: ``benchmarks/labels/onsets.yaml`` (videos), ``sequencesGT.csv`` (dynamic), the
 script (arm). Milliseconds are the media clock's delay plus the run's p50 time to process
@@ -213,9 +214,19 @@ def run_arm(frames: int | None) -> list[dict[str, Any]]:
     return out
 
 
-def run_dynamic(quick: bool) -> list[dict[str, Any]]:
-    """Frames after each held-apart gesture's end at which the live spotter reports it."""
-    from wigwag.learn.sequences import SFINGE3D_DYNAMIC, read_sfinge3d_dictionary, read_sfinge3d_recordings
+#: The online spotter's ``confirm``, as ``wigwag train --recordings`` writes it.
+DYNAMIC_CONFIRM = 12
+
+
+def run_dynamic(quick: bool, *, confirm: int = DYNAMIC_CONFIRM) -> list[dict[str, Any]]:
+    """Frames after each held-apart gesture's end at which the live (online) spotter reports it."""
+    spotter, test = dynamic_spotter(quick, confirm=confirm)
+    return dynamic_instances(spotter, test)[0]
+
+
+def dynamic_spotter(quick: bool, *, confirm: int = DYNAMIC_CONFIRM) -> tuple[Any, list[Any]]:
+    """A frame spotter trained as ``train --recordings`` does, and the recordings held apart."""
+    from wigwag.learn.sequences import read_sfinge3d_dictionary, read_sfinge3d_recordings
     from wigwag.learn.spotting.frames import held_apart_recordings, spotter_training_streams
     from wigwag.recognizers.spotting.frames import FrameSpotter
 
@@ -224,16 +235,21 @@ def run_dynamic(quick: bool) -> list[dict[str, Any]]:
     dictionary = None if quick else read_sfinge3d_dictionary(SFINGE3D)
     if quick:
         train, test = train[:4], test[:1]
-    spotter = FrameSpotter()
+    spotter = FrameSpotter(confirm=confirm)
     spotter.fit(*spotter_training_streams(dictionary, train, none_label=spotter.none_label))
-    out = []
-    for recording in test:
-        spotter.reset()
-        reported: list[tuple[int, Any]] = []
-        for index, row in enumerate(recording.frames):
-            if (found := spotter.update(row)) is not None:
-                reported.append((index, found))
-        reported += [(len(recording.frames) - 1 + spotter.latency, d) for d in spotter.finish()]
+    return spotter, test
+
+
+def dynamic_instances(spotter: Any, recordings: list[Any]) -> tuple[list[dict[str, Any]], list[list[Any]]]:
+    """Per true gesture of ``recordings``, the frames after its end at which ``spotter``, fed
+    live, reported it (SFINGE3D's rule: label right, start in [start - 20, end]); and per
+    recording, the detections reported live."""
+    from wigwag.learn.sequences import SFINGE3D_DYNAMIC
+
+    out, spotted = [], []
+    for recording in recordings:
+        reported = live_reports(spotter, recording.frames)
+        spotted.append([d for _, d in reported])
         used: set[int] = set()
         for name, start, end in recording.truth:
             match = next(
@@ -253,7 +269,17 @@ def run_dynamic(quick: bool) -> list[dict[str, Any]]:
                     "frames_after_end": None if match is None else match[1] - end,
                 }
             )
-    return out
+    return out, spotted
+
+
+def live_reports(spotter: Any, frames: np.ndarray) -> list[tuple[int, Any]]:
+    """(frame index at which ``update`` reported it, detection) for one recording fed live;
+    those ``finish`` gives are counted at the last frame plus the spotter's latency."""
+    spotter.reset()
+    reported = [
+        (index, found) for index, row in enumerate(frames) if (found := spotter.update(row)) is not None
+    ]
+    return reported + [(len(frames) - 1 + spotter.latency, d) for d in spotter.finish()]
 
 
 def _pct(values: list[float], q: float) -> float | None:
@@ -313,6 +339,8 @@ def main() -> int:
     result.update(
         dynamic_frames_after_end_p50=_pct(after, 50),
         dynamic_frames_after_end_p95=_pct(after, 95),
+        dynamic_reported_before_end=sum(a < 0 for a in after),
+        dynamic_confirm=DYNAMIC_CONFIRM,
         dynamic_found=f"{len(after)} / {sum(d['dynamic'] for d in dynamic)}",
         all_spotted_frames_after_end_p50=_pct(every, 50),
         all_spotted_found=f"{len(every)} / {len(dynamic)}",

@@ -376,7 +376,10 @@ def train_frame_spotter(
     from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_recordings
     from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings, spotter_training_streams
 
-    spotter = _frame_spotter({}, options.options)  # a bad option is refused before the data is read
+    # Online (confirm): a performance is reported the frame its run is long enough to keep,
+    # not when it ends; what spot lists is unchanged (docs/latency.md, online spotting).
+    # A bad option is refused before the data is read.
+    spotter = _frame_spotter({"confirm": 12}, options.options)
     dictionary = read_sequence_dataset(data)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), options.split)
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
@@ -423,7 +426,7 @@ def train_path_spotter(
 
     split, still_labels = options.split, list(options.still_labels)
     # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
-    spotter = _frame_spotter({"features": "path", "min_frames": 8}, options.options)
+    spotter = _frame_spotter({"features": "path", "min_frames": 8, "confirm": 8}, options.options)
     history = read_point_history_csv(data)
     train_rows, test_rows = split_labels(history.labels, split)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ from wigwag.cli.train import train
 from wigwag.errors import ConfigError, SourceError
 from wigwag.learn.sequences import read_sfinge3d_recordings
 from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings
+from wigwag.modelfile import write_model_file
 from wigwag.recognizers.spotting.context import context_width, leap_context_features, path_context_features
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter, _Performances, is_frame_spotter
@@ -65,10 +68,28 @@ def test_path_context_features_do_not_depend_on_where_the_path_is() -> None:
 def test_runs_become_one_performance_each_across_short_gaps_only() -> None:
     runs = _Performances(["none", "a", "b"], min_frames=4, merge_gap=2)
     labels = [1, 1, None, None, 1, 1, None, None, None, 2, 2, 2, 2, 2, 1, 1]
-    found = [d for t, label in enumerate(labels) if (d := runs.push(t, label, 0.9)) is not None]
+    found = [r.detection for t, label in enumerate(labels) for r in runs.push(t, label, 0.9)]
     last = runs.close()
     assert found == [Detection("a", 0, 5, pytest.approx(0.9)), Detection("b", 9, 13, pytest.approx(0.9))]
-    assert last is None  # two frames of "a": too short
+    assert last == []  # two frames of "a": too short
+
+
+def test_with_confirm_a_run_is_reported_once_while_under_way_and_listed_whole_when_it_ends() -> None:
+    runs = _Performances(["none", "a", "b"], min_frames=4, merge_gap=2, confirm=5, confirm_score=0.8)
+    labels = [1, 1, None, None, 1, 1, 1, None, None, None, 2, 2, 2, 2, 2, 2, None, None, None]
+    scores = [0.9] * 10 + [0.6, 0.6, 0.8, 0.95, 0.95, 0.95] + [0.9] * 3
+    reports = [
+        (t, r)
+        for t, (label, p) in enumerate(zip(labels, scores, strict=True))
+        for r in runs.push(t, label, p)
+    ]
+    early = [(t, r.detection.name, r.detection.end) for t, r in reports if r.live]
+    # "a": its 5th frame is frame 6 (the gap is bridged); "b"'s first 5 frames average 0.78 <
+    # 0.8, so it waits for its 6th (mean 0.81); neither is reported again when it ends.
+    assert early == [(6, "a", 6), (15, "b", 15)]
+    whole = [r.detection for _, r in reports if r.ended]
+    assert [(d.name, d.start, d.end) for d in whole] == [("a", 0, 6), ("b", 10, 15)]
+    assert not any(r.ended and r.live for _, r in reports)
 
 
 def _circle(length: int) -> np.ndarray:
@@ -111,6 +132,56 @@ def test_a_circle_between_wandering_is_found_once_and_streaming_gives_the_same(s
     assert [(d.name, d.start, d.end) for d in streamed] == [(d.name, d.start, d.end) for d in found]
     assert [d.score for d in streamed] == pytest.approx([d.score for d in found])
     assert score_recordings([found], [_Recording(stream, [("circle", 80, 119)])])["detection_rate"] == 1.0
+
+
+def test_online_the_circle_is_reported_before_its_end_with_the_name_and_start_spot_gives(
+    spotter: FrameSpotter,
+) -> None:
+    """With confirm, ``update`` reports the run the frame it is long enough to keep; ``spot``
+    still lists the whole performance. What differs is the end (the frame so far) and the
+    score (the mean so far)."""
+    online = copy.copy(spotter)
+    online.confirm = online.min_frames
+    online.reset()
+    stream, _ = _stream([("none", _wander(80)), ("circle", _circle(40)), ("none", _wander(80))])
+    whole = online.spot(stream)
+    assert [(d.name, d.start, d.end) for d in whole] == [
+        (d.name, d.start, d.end) for d in spotter.spot(stream)
+    ]
+    reported = [(i, d) for i, row in enumerate(stream) if (d := online.update(row)) is not None]
+    assert online.finish() == []  # the circle is not reported again when it ends
+    assert [(d.name, d.start) for _, d in reported] == [(d.name, d.start) for d in whole]
+    at, early = reported[0]
+    assert early.end == early.start + online.min_frames - 1 < whole[0].end
+    # Reported when the early end's window and smoothing are complete: before the circle ends.
+    assert at == early.end + online.half_width + online.smooth // 2
+    assert at < 80 + 39
+
+
+def test_a_model_file_without_the_online_options_loads_as_it_did(
+    spotter: FrameSpotter, tmp_path: Path
+) -> None:
+    """Files written before ``confirm`` existed report a performance when it ends."""
+    path = spotter.save(tmp_path / "spotter.npz")
+    arrays = dict(np.load(path, allow_pickle=False))
+    meta = json.loads(arrays.pop("meta").tobytes())
+    for name in ("confirm", "confirm_score"):
+        del meta["options"][name]
+    old = write_model_file(tmp_path / "old.npz", meta, arrays)
+    loaded = FrameSpotter.load(old)
+    assert loaded.confirm == 0
+    stream, _ = _stream([("none", _wander(80)), ("circle", _circle(40)), ("none", _wander(80))])
+    reported = [d for row in stream if (d := loaded.update(row)) is not None] + loaded.finish()
+    assert [(d.name, d.start, d.end) for d in reported] == [
+        (d.name, d.start, d.end) for d in spotter.spot(stream)
+    ]
+
+
+def test_confirm_round_trips_through_the_model_file(spotter: FrameSpotter, tmp_path: Path) -> None:
+    online = copy.copy(spotter)
+    online.confirm, online.confirm_score = 10, 0.7
+    loaded = FrameSpotter.load(online.save(tmp_path / "online.npz"))
+    assert (loaded.confirm, loaded.confirm_score) == (10, 0.7)
 
 
 class _Recording:
@@ -157,6 +228,8 @@ def test_damaged_spotter_files_are_config_errors(spotter: FrameSpotter, tmp_path
         ({"threshold": 1.5}, "threshold"),
         ({"min_frames": 0}, "min_frames"),
         ({"none_label": ""}, "none_label"),
+        ({"confirm": -1}, "confirm"),
+        ({"confirm_score": 1.5}, "confirm_score"),
     ],
 )
 def test_bad_options_say_which(options: dict[str, object], message: str) -> None:

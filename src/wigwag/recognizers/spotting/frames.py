@@ -14,12 +14,20 @@ gestures; all others are ``none``) and of isolated gesture examples. Then:
 3. a run of frames of one gesture is one performance; gaps of up to ``merge_gap`` frames
    of ``none`` inside it are bridged; a run shorter than ``min_frames`` is noise;
 4. each performance is reported once, when it has ended: name, first and last frame,
-   and its mean probability.
+   and its mean probability. Online (``confirm`` > 0), :meth:`FrameSpotter.update`
+   reports it earlier, the first frame its run has ``confirm`` frames (and at least
+   ``min_frames``, so it is one that would be kept when it ends) with a mean probability
+   of at least ``confirm_score``; its end is then that frame, its score the mean so far,
+   and it is not reported again when it ends.
 
 The same steps run in :meth:`FrameSpotter.spot` (a whole recording) and
-:meth:`FrameSpotter.update` (one frame at a time, live); both give the same detections.
+:meth:`FrameSpotter.update` (one frame at a time, live); both give the same detections,
+but for the end and score of an online report: ``spot`` always lists whole performances.
 Live, a performance is reported ``half_width + smooth // 2 + merge_gap + 1`` frames after
 its last frame: the context needs the frames after it, and a short gap may still close.
+Online, a run is reported ``half_width + smooth // 2`` frames after the frame that
+confirms it, often before the gesture ends. Model files written before ``confirm`` existed
+load with it off.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Self
+from typing import Any, NamedTuple, Self
 
 import numpy as np
 
@@ -72,33 +80,73 @@ class _Run:
     end: int
     score_sum: float
     frames: int
+    confirmed: bool = False  # reported while under way (online): not reported again when it ends
+
+
+class _Report(NamedTuple):
+    """A performance the runs give: ``ended`` when it is over (its whole extent, what
+    :meth:`FrameSpotter.spot` lists), ``live`` when :meth:`FrameSpotter.update` reports it
+    (an early report while under way, whose end is the frame so far, or an end not
+    reported early)."""
+
+    detection: Detection
+    ended: bool
+    live: bool
 
 
 class _Performances:
-    """Step 3 and 4 of the spotter: runs of one gesture's frames, each reported once."""
+    """Step 3 and 4 of the spotter: runs of one gesture's frames, each reported once; with
+    ``confirm``, once it has lasted that long with a mean probability of ``confirm_score``."""
 
-    def __init__(self, classes: Sequence[str], *, min_frames: int, merge_gap: int) -> None:
+    def __init__(
+        self,
+        classes: Sequence[str],
+        *,
+        min_frames: int,
+        merge_gap: int,
+        confirm: int = 0,
+        confirm_score: float = 0.0,
+    ) -> None:
         self.classes = list(classes)
         self.min_frames = min_frames
         self.merge_gap = merge_gap
+        self.confirm = confirm
+        self.confirm_score = confirm_score
         self.run: _Run | None = None
 
-    def push(self, index: int, label: int | None, score: float) -> Detection | None:
-        """One frame's gesture (``None``: not a gesture frame); a performance that has just ended."""
+    def push(self, index: int, label: int | None, score: float) -> list[_Report]:
+        """One frame's gesture (``None``: not a gesture frame); the performances it ends or confirms."""
         run = self.run
         if label is None:
-            return self.close() if run is not None and index - run.end > self.merge_gap else None
+            return self.close() if run is not None and index - run.end > self.merge_gap else []
         if run is not None and label == run.label and index - run.end - 1 <= self.merge_gap:
             run.end, run.score_sum, run.frames = index, run.score_sum + score, run.frames + 1
-            return None
+            return self._confirmed(run)
         ended = self.close()
         self.run = _Run(label, index, index, score, 1)
-        return ended
+        return ended + self._confirmed(self.run)
 
-    def close(self) -> Detection | None:
+    def _confirmed(self, run: _Run) -> list[_Report]:
+        """The run as an early report, the first frame it is certain: long enough to be kept
+        when it ends (so ``spot`` lists it too) and to be trusted, and probable enough."""
+        if (
+            not self.confirm
+            or run.confirmed
+            or run.frames < self.confirm
+            or run.end - run.start + 1 < self.min_frames
+            or run.score_sum / run.frames < self.confirm_score
+        ):
+            return []
+        run.confirmed = True
+        return [_Report(self._detection(run), ended=False, live=True)]
+
+    def close(self) -> list[_Report]:
         run, self.run = self.run, None
         if run is None or run.end - run.start + 1 < self.min_frames:
-            return None
+            return []
+        return [_Report(self._detection(run), ended=True, live=not run.confirmed)]
+
+    def _detection(self, run: _Run) -> Detection:
         return Detection(self.classes[run.label], run.start, run.end, run.score_sum / run.frames)
 
 
@@ -110,7 +158,8 @@ class FrameSpotter(ConstructorOptions):
     :data:`~wigwag.recognizers.spotting.context.CONTEXT_FEATURES` with ``half_width`` and ``step``;
     ``hidden``, ``alpha`` and ``n_models`` shape the MLP ensemble; ``every`` trains on every
     n-th frame (neighbouring frames are near-copies); ``smooth``, ``threshold``,
-    ``min_frames`` and ``merge_gap`` are the steps of the module's description.
+    ``min_frames`` and ``merge_gap`` are the steps of the module's description;
+    ``confirm`` (frames, 0: off) and ``confirm_score`` make :meth:`update` online.
     """
 
     format = FORMAT
@@ -141,6 +190,8 @@ class FrameSpotter(ConstructorOptions):
         merge_gap: int = 6,
         none_label: str = "none",
         random_state: int | None = 0,
+        confirm: int = 0,
+        confirm_score: float = 0.0,
     ) -> None:
         self.features = features
         self.half_width = half_width
@@ -156,6 +207,8 @@ class FrameSpotter(ConstructorOptions):
         self.merge_gap = merge_gap
         self.none_label = none_label
         self.random_state = random_state
+        self.confirm = confirm
+        self.confirm_score = confirm_score
         self.reset()
 
     def validate(self) -> None:
@@ -167,6 +220,8 @@ class FrameSpotter(ConstructorOptions):
         for name in ("half_width", "step", "every", "max_iter", "smooth", "min_frames"):
             require_int(getattr(self, name), f"frame spotter: {name}", low=1, high=_MAX_FRAMES)
         require_int(self.merge_gap, "frame spotter: merge_gap", low=0, high=_MAX_FRAMES)
+        require_int(self.confirm, "frame spotter: confirm", low=0, high=_MAX_FRAMES)
+        require_number(self.confirm_score, "frame spotter: confirm_score", low=0.0, high=1.0)
         require_int(self.n_models, "frame spotter: n_models", low=1, high=_MAX_MEMBERS)
         for units in self.hidden:
             require_int(units, "frame spotter: hidden layer size", low=1, high=_MAX_UNITS)
@@ -300,17 +355,19 @@ class FrameSpotter(ConstructorOptions):
     def performances(self, proba: np.ndarray) -> list[Detection]:
         """Steps 1 to 4 on a recording's frame probabilities (T, C), from :meth:`frame_proba`."""
         runs = self._performances()
-        found = []
+        reports = []
         for index, row in enumerate(self.smoothed(proba)):
-            if (done := runs.push(index, *self._gesture(row))) is not None:
-                found.append(done)
-        if (last := runs.close()) is not None:
-            found.append(last)
-        return found
+            reports += runs.push(index, *self._gesture(row))
+        reports += runs.close()
+        return [r.detection for r in reports if r.ended]
 
     def _performances(self) -> _Performances:
         return _Performances(
-            [str(c) for c in self.classes_], min_frames=self.min_frames, merge_gap=self.merge_gap
+            [str(c) for c in self.classes_],
+            min_frames=self.min_frames,
+            merge_gap=self.merge_gap,
+            confirm=self.confirm,
+            confirm_score=self.confirm_score,
         )
 
     def _check_width(self, frames: np.ndarray) -> None:
@@ -330,10 +387,13 @@ class FrameSpotter(ConstructorOptions):
         self._proba_from = 0  # frame index of self._proba[0]
         self._ranked = 0  # frames handed to the performances so far
         self._runs: _Performances | None = None
+        self._pending: list[Detection] = []  # reports an update has not returned yet
 
     @property
     def latency(self) -> int:
-        """Frames between a performance's last frame and :meth:`update` reporting it."""
+        """Frames between a performance's last frame and :meth:`update` reporting it when
+        it ends (not online: an online report comes ``half_width + smooth // 2`` frames
+        after the frame that confirms it)."""
         return self.half_width + self.smooth // 2 + self.merge_gap + 1
 
     @property
@@ -358,23 +418,23 @@ class FrameSpotter(ConstructorOptions):
         self._raw.append(row)
         self._seen += 1
         centre = self._seen - 1 - self.half_width
-        # One new frame is smoothed per update, and a frame ends at most one performance.
-        ended = self._rank(centre) if centre >= 0 else []
-        return ended[0] if ended else None
+        # One new frame is smoothed per update. It may end one performance and confirm the
+        # next (confirm 1): the second waits for the next update, never lost.
+        self._pending += self._rank(centre) if centre >= 0 else []
+        return self._pending.pop(0) if self._pending else None
 
     def finish(self) -> list[Detection]:
         """Close the stream: the last frames' windows repeat the last frame. Returns every
         performance that ends with it (more than one when gestures end close together)."""
         if self._runs is None:
             return []
-        found: list[Detection] = []
+        found, self._pending = self._pending, []
         last = self._raw[-1]
         for centre in range(max(self._seen - self.half_width, 0), self._seen):
             self._raw.append(last)
             found += self._rank(centre)
         found += self._drain(upto=self._seen - 1)
-        if (ended := self._runs.close()) is not None:
-            found.append(ended)
+        found += [r.detection for r in self._runs.close() if r.live]
         self.reset()
         return found
 
@@ -397,8 +457,7 @@ class FrameSpotter(ConstructorOptions):
             low, high = max(self._ranked - half, 0), min(self._ranked + half, newest)
             rows = [self._proba[i - self._proba_from] for i in range(low, high + 1)]
             label, score = self._gesture(np.mean(rows, axis=0))
-            if (ended := self._runs.push(self._ranked, label, score)) is not None:
-                found.append(ended)
+            found += [r.detection for r in self._runs.push(self._ranked, label, score) if r.live]
             self._ranked += 1
         return found
 
