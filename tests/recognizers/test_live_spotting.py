@@ -206,7 +206,9 @@ def test_each_gesture_is_reported_once_in_order_and_nothing_fires_in_the_motion_
     recognizer = _recognizer(trained)
     answers, seconds = _replay(recognizer, recording.frames)
     onsets = _onsets(answers)
-    latency = FrameSpotter.load(trained.spotter).latency
+    spotter = FrameSpotter.load(trained.spotter)
+    # Online (train writes confirm): reported once the run is long enough, its end that frame.
+    latency = spotter.confirm_latency if spotter.confirm else spotter.latency
     print(
         {
             "detections": [(g.name, g.payload["start"], g.payload["end"], i) for i, g in onsets],
@@ -224,7 +226,8 @@ def test_each_gesture_is_reported_once_in_order_and_nothing_fires_in_the_motion_
     for (reported, gesture), (_, first, last) in zip(onsets, matched, strict=True):
         assert first - MARGIN <= gesture.payload["start"] <= last
         assert last - MARGIN <= gesture.payload["end"] <= last + MARGIN
-        # Reported the spotter's latency after the performance's last frame, held 0.6 s.
+        # Reported the spotter's latency after the performance's (online: the report's) last
+        # frame, held 0.6 s.
         assert reported == gesture.payload["end"] + latency
         held = [i for i, frame in enumerate(answers) if frame and frame[0].payload is gesture.payload]
         assert len(held) == round(0.6 * FPS)

@@ -154,7 +154,7 @@ def test_online_the_circle_is_reported_before_its_end_with_the_name_and_start_sp
     at, early = reported[0]
     assert early.end == early.start + online.min_frames - 1 < whole[0].end
     # Reported when the early end's window and smoothing are complete: before the circle ends.
-    assert at == early.end + online.half_width + online.smooth // 2
+    assert at == early.end + online.confirm_latency == early.end + online.half_width + online.smooth // 2
     assert at < 80 + 39
 
 

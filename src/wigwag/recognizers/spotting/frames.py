@@ -397,6 +397,11 @@ class FrameSpotter(ConstructorOptions):
         return self.half_width + self.smooth // 2 + self.merge_gap + 1
 
     @property
+    def confirm_latency(self) -> int:
+        """Frames between the frame that confirms a run (online) and :meth:`update` reporting it."""
+        return self.half_width + self.smooth // 2
+
+    @property
     def open_performance(self) -> str | None:
         """The gesture of the run of frames under way in the stream (reported once it
         ends, if long enough), or None. It trails the newest frame by ``half_width +
