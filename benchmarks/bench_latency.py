@@ -20,11 +20,12 @@ source's own rate) from the onset to: the first frame the recognizer names the g
   the marshalling templates, to the first command its teleop mapping gives (motion poses
   only: the script's stop poses follow a transition in which the deadman already stopped it).
 - ``dynamic``: SFINGE3D ``Sequences_dev`` (real), a frame spotter trained as ``train
-  --recordings`` does on the first 18 recordings and the Dictionary (online: ``confirm``
-  12), fed the 6 held-apart recordings live (``update``, as ``run --dynamic`` does); each
-  gesture found by the dataset's rule (label right, start in [start - 20, end]), reported
-  ``k`` frames after its last frame (negative: before it ends). ``spot`` and ``update``
-  give the same names and starts; an online report's end is the frame that confirmed it.
+  --recordings`` does on the first 18 recordings and the Dictionary (online, its options
+  ``TRAINED_SPOTTER_OPTIONS``), fed the 6 held-apart recordings live (``update``, as
+  ``run --dynamic`` does); each gesture found by the dataset's rule (label right, start in
+  [start - 20, end]), reported ``k`` frames after its last frame (negative: before it
+  ends). ``spot`` and ``update`` give the same names and starts; an online report's end
+  is the frame that confirmed it.
 
 Onsets: ``benchmarks/labels/onsets.yaml`` (videos), ``sequencesGT.csv`` (dynamic), the
 script (arm). Milliseconds are the media clock's delay plus the run's p50 time to process
@@ -50,6 +51,7 @@ import numpy as np
 import yaml
 
 from wigwag.app import build_pipeline
+from wigwag.learn.spotting.frames import TRAINED_SPOTTER_OPTIONS
 from wigwag.pipeline import Pipeline, StageRecord
 from wigwag.robots.base import Task
 from wigwag.robots.sim import SimRobot
@@ -214,18 +216,15 @@ def run_arm(frames: int | None) -> list[dict[str, Any]]:
     return out
 
 
-#: The online spotter's ``confirm``, as ``wigwag train --recordings`` writes it.
-DYNAMIC_CONFIRM = 12
-
-
-def run_dynamic(quick: bool, *, confirm: int = DYNAMIC_CONFIRM) -> list[dict[str, Any]]:
+def run_dynamic(quick: bool, *, online: bool = True) -> list[dict[str, Any]]:
     """Frames after each held-apart gesture's end at which the live (online) spotter reports it."""
-    spotter, test = dynamic_spotter(quick, confirm=confirm)
+    spotter, test = dynamic_spotter(quick, online=online)
     return dynamic_instances(spotter, test)[0]
 
 
-def dynamic_spotter(quick: bool, *, confirm: int = DYNAMIC_CONFIRM) -> tuple[Any, list[Any]]:
-    """A frame spotter trained as ``train --recordings`` does, and the recordings held apart."""
+def dynamic_spotter(quick: bool, *, online: bool = True) -> tuple[Any, list[Any]]:
+    """A frame spotter trained as ``train --recordings`` does (``online`` False: with the
+    constructor's defaults, as before online spotting), and the recordings held apart."""
     from wigwag.learn.sequences import read_sfinge3d_dictionary, read_sfinge3d_recordings
     from wigwag.learn.spotting.frames import held_apart_recordings, spotter_training_streams
     from wigwag.recognizers.spotting.frames import FrameSpotter
@@ -235,7 +234,7 @@ def dynamic_spotter(quick: bool, *, confirm: int = DYNAMIC_CONFIRM) -> tuple[Any
     dictionary = None if quick else read_sfinge3d_dictionary(SFINGE3D)
     if quick:
         train, test = train[:4], test[:1]
-    spotter = FrameSpotter(confirm=confirm)
+    spotter = FrameSpotter(**(TRAINED_SPOTTER_OPTIONS if online else {}))
     spotter.fit(*spotter_training_streams(dictionary, train, none_label=spotter.none_label))
     return spotter, test
 
@@ -340,7 +339,7 @@ def main() -> int:
         dynamic_frames_after_end_p50=_pct(after, 50),
         dynamic_frames_after_end_p95=_pct(after, 95),
         dynamic_reported_before_end=sum(a < 0 for a in after),
-        dynamic_confirm=DYNAMIC_CONFIRM,
+        dynamic_spotter_options=TRAINED_SPOTTER_OPTIONS,
         dynamic_found=f"{len(after)} / {sum(d['dynamic'] for d in dynamic)}",
         all_spotted_frames_after_end_p50=_pct(every, 50),
         all_spotted_found=f"{len(every)} / {len(dynamic)}",

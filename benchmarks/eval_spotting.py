@@ -13,9 +13,11 @@ of the gesture and is at most twice its length), under ``shrec2022``.
 
 Three protocols:
 
-- ``defaults``: the spotter's default options, as ``wigwag train --recordings`` uses them.
-  Those defaults (context half-width, smoothing, threshold, shortest run) were chosen while
-  looking at this same 4-fold protocol, so the figure is optimistic by that choice;
+- ``defaults``: the spotter's options as ``wigwag train --recordings`` sets them
+  (``TRAINED_SPOTTER_OPTIONS``: online, merge_gap 10, extend_end 8, the last two chosen
+  by leave-3-out over recordings 1-18, which 3 of the 4 folds score). The constructor's
+  defaults (context half-width, smoothing, threshold, shortest run) were chosen while
+  looking at this same 4-fold protocol: the figure is optimistic by those choices;
 - ``nested``: the post-processing options (threshold, shortest run, gap bridging) are
   chosen inside each training fold, by a 3-fold cross-validation over its 18 recordings,
   then applied to the held-apart fold: nothing about the scored recordings is used;
@@ -48,7 +50,7 @@ from wigwag.learn.sequences import (
     read_sfinge3d_dictionary,
     read_sfinge3d_recordings,
 )
-from wigwag.learn.spotting.frames import score_recordings, spotter_training_streams
+from wigwag.learn.spotting.frames import TRAINED_SPOTTER_OPTIONS, score_recordings, spotter_training_streams
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter
 
@@ -68,7 +70,8 @@ def folds(recordings: Sequence[LabelledRecording], k: int) -> list[tuple[list[in
 
 
 def fit(dictionary: SequenceDataset, recordings: Sequence[LabelledRecording], **options: Any) -> FrameSpotter:
-    spotter = FrameSpotter(**options)
+    """A spotter with ``wigwag train --recordings``'s options (``options`` on top)."""
+    spotter = FrameSpotter(**{**TRAINED_SPOTTER_OPTIONS, **options})
     return spotter.fit(*spotter_training_streams(dictionary, recordings, none_label=spotter.none_label))
 
 

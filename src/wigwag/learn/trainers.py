@@ -374,12 +374,16 @@ def train_frame_spotter(
     """A frame spotter of the gestures of ``data`` (an SFINGE3D dictionary) and of
     ``recordings`` (continuous recordings with ground truth), scored on held-apart ones."""
     from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_recordings
-    from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings, spotter_training_streams
+    from wigwag.learn.spotting.frames import (
+        TRAINED_SPOTTER_OPTIONS,
+        held_apart_recordings,
+        score_recordings,
+        spotter_training_streams,
+    )
 
-    # Online (confirm): a performance is reported the frame its run is long enough to keep,
-    # not when it ends; what spot lists is unchanged (docs/latency.md, online spotting).
-    # A bad option is refused before the data is read.
-    spotter = _frame_spotter({"confirm": 12}, options.options)
+    # Online, with boundaries tuned on recordings (see TRAINED_SPOTTER_OPTIONS). A bad
+    # option is refused before the data is read.
+    spotter = _frame_spotter(dict(TRAINED_SPOTTER_OPTIONS), options.options)
     dictionary = read_sequence_dataset(data)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), options.split)
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)

@@ -69,7 +69,7 @@ def test_runs_become_one_performance_each_across_short_gaps_only() -> None:
     runs = _Performances(["none", "a", "b"], min_frames=4, merge_gap=2)
     labels = [1, 1, None, None, 1, 1, None, None, None, 2, 2, 2, 2, 2, 1, 1]
     found = [r.detection for t, label in enumerate(labels) for r in runs.push(t, label, 0.9)]
-    last = runs.close()
+    last = runs.close(len(labels) - 1)
     assert found == [Detection("a", 0, 5, pytest.approx(0.9)), Detection("b", 9, 13, pytest.approx(0.9))]
     assert last == []  # two frames of "a": too short
 

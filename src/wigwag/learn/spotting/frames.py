@@ -17,7 +17,22 @@ from wigwag.errors import ConfigError
 from wigwag.learn.sequences import LabelledRecording, SequenceDataset
 from wigwag.recognizers.spotting.detector import MATCHING_RULES, Detection
 
-__all__ = ["SCORING_RULES", "held_apart_recordings", "score_recordings", "spotter_training_streams"]
+__all__ = [
+    "SCORING_RULES",
+    "TRAINED_SPOTTER_OPTIONS",
+    "held_apart_recordings",
+    "score_recordings",
+    "spotter_training_streams",
+]
+
+#: What ``wigwag train --recordings`` sets on top of the frame spotter's constructor
+#: defaults (which model files written before these options existed load with):
+#: ``confirm``, report a performance live the frame its run is long enough to keep
+#: (``min_frames``), not when it ends; ``merge_gap`` and ``extend_end``, bridge a gesture
+#: split by a short lapse and add back the tail the frame labels cut short. The last two
+#: were chosen by leave-3-recordings-out cross-validation over Sequences_dev 1-18 (the
+#: SHREC 2022 rule's detection minus false, all and dynamic gestures); never on 19-24.
+TRAINED_SPOTTER_OPTIONS: dict[str, int] = {"confirm": 12, "merge_gap": 10, "extend_end": 8}
 
 #: The rules :func:`score_recordings` knows, the dataset's own first.
 SCORING_RULES = tuple(MATCHING_RULES)

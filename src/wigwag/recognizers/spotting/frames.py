@@ -106,23 +106,25 @@ class _Performances:
         merge_gap: int,
         confirm: int = 0,
         confirm_score: float = 0.0,
+        extend_end: int = 0,
     ) -> None:
         self.classes = list(classes)
         self.min_frames = min_frames
         self.merge_gap = merge_gap
         self.confirm = confirm
         self.confirm_score = confirm_score
+        self.extend_end = extend_end
         self.run: _Run | None = None
 
     def push(self, index: int, label: int | None, score: float) -> list[_Report]:
         """One frame's gesture (``None``: not a gesture frame); the performances it ends or confirms."""
         run = self.run
         if label is None:
-            return self.close() if run is not None and index - run.end > self.merge_gap else []
+            return self.close(index) if run is not None and index - run.end > self.merge_gap else []
         if run is not None and label == run.label and index - run.end - 1 <= self.merge_gap:
             run.end, run.score_sum, run.frames = index, run.score_sum + score, run.frames + 1
             return self._confirmed(run)
-        ended = self.close()
+        ended = self.close(index - 1)
         self.run = _Run(label, index, index, score, 1)
         return ended + self._confirmed(self.run)
 
@@ -140,14 +142,19 @@ class _Performances:
         run.confirmed = True
         return [_Report(self._detection(run), ended=False, live=True)]
 
-    def close(self) -> list[_Report]:
+    def close(self, upto: int) -> list[_Report]:
+        """The run under way ends; ``upto`` is the newest frame seen, which ``extend_end``
+        does not pass."""
         run, self.run = self.run, None
         if run is None or run.end - run.start + 1 < self.min_frames:
             return []
-        return [_Report(self._detection(run), ended=True, live=not run.confirmed)]
+        whole = self._detection(run, end=max(min(run.end + self.extend_end, upto), run.end))
+        return [_Report(whole, ended=True, live=not run.confirmed)]
 
-    def _detection(self, run: _Run) -> Detection:
-        return Detection(self.classes[run.label], run.start, run.end, run.score_sum / run.frames)
+    def _detection(self, run: _Run, *, end: int | None = None) -> Detection:
+        return Detection(
+            self.classes[run.label], run.start, run.end if end is None else end, run.score_sum / run.frames
+        )
 
 
 class FrameSpotter(ConstructorOptions):
@@ -192,6 +199,7 @@ class FrameSpotter(ConstructorOptions):
         random_state: int | None = 0,
         confirm: int = 0,
         confirm_score: float = 0.0,
+        extend_end: int = 0,
     ) -> None:
         self.features = features
         self.half_width = half_width
@@ -209,6 +217,7 @@ class FrameSpotter(ConstructorOptions):
         self.random_state = random_state
         self.confirm = confirm
         self.confirm_score = confirm_score
+        self.extend_end = extend_end
         self.reset()
 
     def validate(self) -> None:
@@ -221,6 +230,7 @@ class FrameSpotter(ConstructorOptions):
             require_int(getattr(self, name), f"frame spotter: {name}", low=1, high=_MAX_FRAMES)
         require_int(self.merge_gap, "frame spotter: merge_gap", low=0, high=_MAX_FRAMES)
         require_int(self.confirm, "frame spotter: confirm", low=0, high=_MAX_FRAMES)
+        require_int(self.extend_end, "frame spotter: extend_end", low=0, high=_MAX_FRAMES)
         require_number(self.confirm_score, "frame spotter: confirm_score", low=0.0, high=1.0)
         require_int(self.n_models, "frame spotter: n_models", low=1, high=_MAX_MEMBERS)
         for units in self.hidden:
@@ -358,7 +368,7 @@ class FrameSpotter(ConstructorOptions):
         reports = []
         for index, row in enumerate(self.smoothed(proba)):
             reports += runs.push(index, *self._gesture(row))
-        reports += runs.close()
+        reports += runs.close(len(proba) - 1)
         return [r.detection for r in reports if r.ended]
 
     def _performances(self) -> _Performances:
@@ -368,6 +378,7 @@ class FrameSpotter(ConstructorOptions):
             merge_gap=self.merge_gap,
             confirm=self.confirm,
             confirm_score=self.confirm_score,
+            extend_end=self.extend_end,
         )
 
     def _check_width(self, frames: np.ndarray) -> None:
@@ -439,7 +450,7 @@ class FrameSpotter(ConstructorOptions):
             self._raw.append(last)
             found += self._rank(centre)
         found += self._drain(upto=self._seen - 1)
-        found += [r.detection for r in self._runs.close() if r.live]
+        found += [r.detection for r in self._runs.close(self._seen - 1) if r.live]
         self.reset()
         return found
 
