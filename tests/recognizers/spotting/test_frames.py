@@ -92,6 +92,16 @@ def test_with_confirm_a_run_is_reported_once_while_under_way_and_listed_whole_wh
     assert not any(r.ended and r.live for _, r in reports)
 
 
+def test_extend_end_adds_frames_to_an_ended_run_but_not_past_the_newest_frame_or_into_the_next() -> None:
+    runs = _Performances(["none", "a", "b"], min_frames=3, merge_gap=1, extend_end=4)
+    labels = [1, 1, 1, None, None, None, None, None, None, 1, 1, 1, 2, 2, 2]
+    found = [r.detection for t, label in enumerate(labels) for r in runs.push(t, label, 0.9)]
+    found += [r.detection for r in runs.close(len(labels) - 1)]
+    # "a" 0-2 ends at frame 4 (the gap of 1 is over): 2 + 4 = 6 is not seen yet, so 4;
+    # "a" 9-11 is followed by "b" at 12: 11; "b" 12-14 ends with the stream: 14.
+    assert [(d.name, d.start, d.end) for d in found] == [("a", 0, 4), ("a", 9, 11), ("b", 12, 14)]
+
+
 def _circle(length: int) -> np.ndarray:
     angle = np.linspace(0.0, 2 * np.pi, length)
     return 0.08 * np.column_stack([np.cos(angle) - 1.0, np.sin(angle)])
@@ -161,15 +171,16 @@ def test_online_the_circle_is_reported_before_its_end_with_the_name_and_start_sp
 def test_a_model_file_without_the_online_options_loads_as_it_did(
     spotter: FrameSpotter, tmp_path: Path
 ) -> None:
-    """Files written before ``confirm`` existed report a performance when it ends."""
+    """Files written before ``confirm`` and ``extend_end`` existed report a performance when
+    it ends, with the ends it had."""
     path = spotter.save(tmp_path / "spotter.npz")
     arrays = dict(np.load(path, allow_pickle=False))
     meta = json.loads(arrays.pop("meta").tobytes())
-    for name in ("confirm", "confirm_score"):
+    for name in ("confirm", "confirm_score", "extend_end"):
         del meta["options"][name]
     old = write_model_file(tmp_path / "old.npz", meta, arrays)
     loaded = FrameSpotter.load(old)
-    assert loaded.confirm == 0
+    assert (loaded.confirm, loaded.extend_end) == (0, 0)
     stream, _ = _stream([("none", _wander(80)), ("circle", _circle(40)), ("none", _wander(80))])
     reported = [d for row in stream if (d := loaded.update(row)) is not None] + loaded.finish()
     assert [(d.name, d.start, d.end) for d in reported] == [
@@ -230,6 +241,7 @@ def test_damaged_spotter_files_are_config_errors(spotter: FrameSpotter, tmp_path
         ({"none_label": ""}, "none_label"),
         ({"confirm": -1}, "confirm"),
         ({"confirm_score": 1.5}, "confirm_score"),
+        ({"extend_end": -2}, "extend_end"),
     ],
 )
 def test_bad_options_say_which(options: dict[str, object], message: str) -> None:
