@@ -181,7 +181,8 @@ def _dynamic(spotter: FrameSpotter) -> list[str]:
 def fit_spotter(history: SequenceDataset, rows: np.ndarray, motion: Sequence[np.ndarray]) -> FrameSpotter:
     """A path spotter of ``history``'s ``rows`` between ``motion``, as the CLI trains one."""
     # Kazuhito's gestures last 16 frames: a run of 12 frames (the Leap default) misses many.
-    spotter = FrameSpotter(features="path", min_frames=8, random_state=SEED)
+    # Online as the CLI writes it: a run is reported live once it is long enough to keep.
+    spotter = FrameSpotter(features="path", min_frames=8, confirm=8, random_state=SEED)
     rng = np.random.default_rng(SEED)
     recordings = path_spotter_recordings(history, rows[::_ROW_STEP], motion, rng=rng)
     streams, labels = spotter_training_streams(None, recordings, none_label=spotter.none_label)
@@ -466,6 +467,7 @@ RECIPE = Recipe(
         "tracker jumps): real non-gesture recordings in the shared data have no licence.",
         "Clockwise and Counter Clockwise are named as in Kazuhito's mirrored (selfie) preview: "
         "an unmirrored camera sees a user's clockwise circle as Counter Clockwise.",
-        "A gesture is reported about 0.9 s (26 frames at 30 fps) after it ends.",
+        "Online: a gesture is reported 19 frames after the 8th frame of its run, about 0.4 s "
+        "(12 frames at 30 fps) after a 16-frame gesture ends.",
     ),
 )
