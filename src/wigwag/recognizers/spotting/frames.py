@@ -12,7 +12,8 @@ gestures; all others are ``none``) and of isolated gesture examples. Then:
 2. a frame is a gesture frame when its most probable class is a gesture with at least
    ``threshold``;
 3. a run of frames of one gesture is one performance; gaps of up to ``merge_gap`` frames
-   of ``none`` inside it are bridged; a run shorter than ``min_frames`` is noise;
+   of ``none`` inside it are bridged; a run shorter than ``min_frames`` is noise; an
+   ended run's end is moved ``extend_end`` frames later (default 0);
 4. each performance is reported once, when it has ended: name, first and last frame,
    and its mean probability. Online (``confirm`` > 0), :meth:`FrameSpotter.update`
    reports it earlier, the first frame its run has ``confirm`` frames (and at least
@@ -26,8 +27,8 @@ but for the end and score of an online report: ``spot`` always lists whole perfo
 Live, a performance is reported ``half_width + smooth // 2 + merge_gap + 1`` frames after
 its last frame: the context needs the frames after it, and a short gap may still close.
 Online, a run is reported ``half_width + smooth // 2`` frames after the frame that
-confirms it, often before the gesture ends. Model files written before ``confirm`` existed
-load with it off.
+confirms it, often before the gesture ends. Model files written before ``confirm`` and
+``extend_end`` existed load with them off.
 """
 
 from __future__ import annotations
@@ -166,7 +167,9 @@ class FrameSpotter(ConstructorOptions):
     ``hidden``, ``alpha`` and ``n_models`` shape the MLP ensemble; ``every`` trains on every
     n-th frame (neighbouring frames are near-copies); ``smooth``, ``threshold``,
     ``min_frames`` and ``merge_gap`` are the steps of the module's description;
-    ``confirm`` (frames, 0: off) and ``confirm_score`` make :meth:`update` online.
+    ``confirm`` (frames, 0: off) and ``confirm_score`` make :meth:`update` online;
+    ``extend_end`` moves an ended performance's end that many frames later (never past the
+    newest frame or into the next run), since frame labels cut gestures' ends short.
     """
 
     format = FORMAT
