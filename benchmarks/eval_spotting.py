@@ -7,13 +7,17 @@ non-gesture hand motion between them) are cut into 4 folds by recording (recordi
 fold i mod 4). Each fold is scored by a frame spotter trained on the other 18 recordings
 and the whole Dictionary (468 isolated gestures), by the dataset's rule: a detection is
 correct when its label matches and its start lies in [gt_start - 20, gt_end]; everything
-else is a false detection. Reported for all 13 gestures, the 8 dynamic and the 5 static.
+else is a false detection. Reported for all 13 gestures, the 8 dynamic and the 5 static,
+and again by the stricter SHREC 2022 rule (label right, the detection covers at least half
+of the gesture and is at most twice its length), under ``shrec2022``.
 
 Three protocols:
 
-- ``defaults``: the spotter's default options, as ``wigwag train --recordings`` uses them.
-  Those defaults (context half-width, smoothing, threshold, shortest run) were chosen while
-  looking at this same 4-fold protocol, so the figure is optimistic by that choice;
+- ``defaults``: the spotter's options as ``wigwag train --recordings`` sets them
+  (``TRAINED_SPOTTER_OPTIONS``: online, merge_gap 10, extend_end 8, the last two chosen
+  by leave-3-out over recordings 1-18, which 3 of the 4 folds score). The constructor's
+  defaults (context half-width, smoothing, threshold, shortest run) were chosen while
+  looking at this same 4-fold protocol: the figure is optimistic by those choices;
 - ``nested``: the post-processing options (threshold, shortest run, gap bridging) are
   chosen inside each training fold, by a 3-fold cross-validation over its 18 recordings,
   then applied to the held-apart fold: nothing about the scored recordings is used;
@@ -46,7 +50,7 @@ from wigwag.learn.sequences import (
     read_sfinge3d_dictionary,
     read_sfinge3d_recordings,
 )
-from wigwag.learn.spotting.frames import score_recordings, spotter_training_streams
+from wigwag.learn.spotting.frames import TRAINED_SPOTTER_OPTIONS, score_recordings, spotter_training_streams
 from wigwag.recognizers.spotting.detector import Detection
 from wigwag.recognizers.spotting.frames import FrameSpotter
 
@@ -66,16 +70,22 @@ def folds(recordings: Sequence[LabelledRecording], k: int) -> list[tuple[list[in
 
 
 def fit(dictionary: SequenceDataset, recordings: Sequence[LabelledRecording], **options: Any) -> FrameSpotter:
-    spotter = FrameSpotter(**options)
+    """A spotter with ``wigwag train --recordings``'s options (``options`` on top)."""
+    spotter = FrameSpotter(**{**TRAINED_SPOTTER_OPTIONS, **options})
     return spotter.fit(*spotter_training_streams(dictionary, recordings, none_label=spotter.none_label))
 
 
 def scores(found: Sequence[Sequence[Detection]], recordings: Sequence[LabelledRecording]) -> dict[str, Any]:
-    return {
-        "all": score_recordings(found, recordings),
-        "dynamic": score_recordings(found, recordings, only=SFINGE3D_DYNAMIC),
-        "static": score_recordings(found, recordings, only=STATIC),
-    }
+    """All, dynamic and static gestures by the SFINGE3D rule, and under ``shrec2022`` by
+    the SHREC 2022 rule."""
+    parts: dict[str, Any] = {"all": None, "dynamic": SFINGE3D_DYNAMIC, "static": STATIC}
+
+    def by(rule: str) -> dict[str, Any]:
+        return {
+            part: score_recordings(found, recordings, only=only, rule=rule) for part, only in parts.items()
+        }
+
+    return {**by("sfinge3d"), "shrec2022": by("shrec2022")}
 
 
 def _objective(score: dict[str, Any]) -> float:
@@ -184,11 +194,13 @@ def main() -> int:
     for protocol in ("defaults", "nested", "leave_one_out"):
         if protocol in results:
             row = results[protocol]
-            text = "  ".join(
-                f"{part} {row[part]['detection_rate']:.3f} / {row[part]['false_per_gesture']:.3f}"
-                for part in ("all", "dynamic", "static")
-            )
-            print(f"{protocol:>14}: detection / false per gesture: {text}  ({row['seconds']} s)")
+            for rule, scored in (("SFINGE3D", row), ("SHREC 2022", row["shrec2022"])):
+                text = "  ".join(
+                    f"{part} {scored[part]['detection_rate']:.3f} / {scored[part]['false_per_gesture']:.3f}"
+                    for part in ("all", "dynamic", "static")
+                )
+                where = f"{protocol:>14}, {rule:>10} rule"
+                print(f"{where}: detection / false per gesture: {text}  ({row['seconds']} s)")
     print(json.dumps(results, indent=1))
     if args.json:
         args.json.write_text(json.dumps(results, indent=1), encoding="utf-8")

@@ -374,9 +374,16 @@ def train_frame_spotter(
     """A frame spotter of the gestures of ``data`` (an SFINGE3D dictionary) and of
     ``recordings`` (continuous recordings with ground truth), scored on held-apart ones."""
     from wigwag.learn.sequences import read_sequence_dataset, read_sfinge3d_recordings
-    from wigwag.learn.spotting.frames import held_apart_recordings, score_recordings, spotter_training_streams
+    from wigwag.learn.spotting.frames import (
+        TRAINED_SPOTTER_OPTIONS,
+        held_apart_recordings,
+        score_recordings,
+        spotter_training_streams,
+    )
 
-    spotter = _frame_spotter({}, options.options)  # a bad option is refused before the data is read
+    # Online, with boundaries tuned on recordings (see TRAINED_SPOTTER_OPTIONS). A bad
+    # option is refused before the data is read.
+    spotter = _frame_spotter(dict(TRAINED_SPOTTER_OPTIONS), options.options)
     dictionary = read_sequence_dataset(data)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), options.split)
     streams, labels = spotter_training_streams(dictionary, train_on, none_label=spotter.none_label)
@@ -394,6 +401,7 @@ def train_frame_spotter(
     if test_on:
         found = [spotter.spot(r.frames) for r in progress.track(test_on, "held-apart recordings")]
         summary["held_apart"] = score_recordings(found, test_on)
+        summary["held_apart_shrec2022"] = score_recordings(found, test_on, rule="shrec2022")
     description = (
         f"{len(spotter.classes_) - 1} gestures and {spotter.none_label}, "
         f"{len(train_on)} recordings + {len(dictionary.labels)} isolated gestures; fit in {seconds:.1f} s"
@@ -422,7 +430,7 @@ def train_path_spotter(
 
     split, still_labels = options.split, list(options.still_labels)
     # Kazuhito's gestures last 16 frames: a run of 12 (the Leap default) misses many.
-    spotter = _frame_spotter({"features": "path", "min_frames": 8}, options.options)
+    spotter = _frame_spotter({"features": "path", "min_frames": 8, "confirm": 8}, options.options)
     history = read_point_history_csv(data)
     train_rows, test_rows = split_labels(history.labels, split)
     train_on, test_on = held_apart_recordings(read_sfinge3d_recordings(recordings), split)
