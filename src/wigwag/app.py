@@ -531,12 +531,11 @@ POSE_DETECTION = 0.5
 
 
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
-    """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source,
-    MediaPipe Hands for hand gestures, else MediaPipe Pose. Hands looks for
-    :func:`max_hands` hands and honours ``estimator.mirrored``, chosen or automatic; both
-    MediaPipe models take ``estimator.min_detection_confidence``, by default
-    :data:`HANDS_DETECTION` and :data:`POSE_DETECTION`. A source of still photos (its
-    ``stills``) is read in MediaPipe's static image mode, every photo on its own."""
+    """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source, MediaPipe
+    Hands for hand gestures, else MediaPipe Pose. Hands looks for :func:`max_hands` hands, honours
+    ``estimator.mirrored`` and runs in ``estimator.workers`` processes, chosen or automatic; both
+    MediaPipe models take ``estimator.min_detection_confidence``, by default :data:`HANDS_DETECTION`
+    and :data:`POSE_DETECTION`. Still photos (a source's ``stills``) are read in static image mode."""
     name = spec.estimator.estimator
     if name == "auto":
         # Keypoint sources need no model; images go through MediaPipe Pose or Hands.
@@ -549,6 +548,7 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     if name == "hands":
         return create_estimator(
             "hands",
+            workers=spec.estimator.workers,
             mirrored=spec.estimator.mirrored,
             max_num_hands=max_hands(spec),
             min_detection_confidence=HANDS_DETECTION if detection is None else detection,

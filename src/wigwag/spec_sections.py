@@ -90,6 +90,11 @@ class EstimatorSpec(_Section):
         "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
         "default 0.5, MediaPipe's).",
     )
+    workers: Annotated[int, Field(ge=1, le=8)] = _field(
+        1,
+        "MediaPipe Hands graphs, each in a process of its own, taking frames in turn "
+        "(1: one, in this process; 2 uses two cores; hands only).",
+    )
 
     @field_validator("estimator")
     @classmethod
@@ -99,6 +104,12 @@ class EstimatorSpec(_Section):
         if value != "auto" and value not in ESTIMATORS:
             raise ValueError(f"{ESTIMATORS.unknown(value)} (or auto)")
         return value
+
+    @model_validator(mode="after")
+    def _workers_for_hands(self) -> EstimatorSpec:
+        if self.workers > 1 and self.estimator in ("pose", "passthrough"):
+            raise ValueError(f"workers applies to the hands estimator only, not {self.estimator}")
+        return self
 
 
 class RecognizerSpec(_Section):

@@ -4,5 +4,14 @@ from __future__ import annotations
 
 from wigwag.estimators.base import ESTIMATORS, Estimator, PassThrough, create_estimator
 from wigwag.estimators.mediapipe_solutions import MediaPipeHands, MediaPipePose
+from wigwag.estimators.parallel_hands import ParallelHands
 
-__all__ = ["ESTIMATORS", "Estimator", "MediaPipeHands", "MediaPipePose", "PassThrough", "create_estimator"]
+__all__ = [
+    "ESTIMATORS",
+    "Estimator",
+    "MediaPipeHands",
+    "MediaPipePose",
+    "ParallelHands",
+    "PassThrough",
+    "create_estimator",
+]

@@ -7,7 +7,8 @@ from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 from wigwag.errors import ConfigError
-from wigwag.estimators.mediapipe_solutions import MediaPipeHands, MediaPipePose
+from wigwag.estimators.mediapipe_solutions import MediaPipePose
+from wigwag.estimators.parallel_hands import hands_estimator
 from wigwag.registry import Registry
 from wigwag.types import Frame, Skeleton
 
@@ -38,7 +39,7 @@ class PassThrough:
 #: Factories by the name configurations use (``in`` and iteration work as on a dict).
 ESTIMATORS: Registry[Callable[..., Estimator]] = Registry("estimator")
 ESTIMATORS.register("pose", MediaPipePose)
-ESTIMATORS.register("hands", MediaPipeHands)
+ESTIMATORS.register("hands", hands_estimator)
 ESTIMATORS.register("passthrough", PassThrough)
 
 

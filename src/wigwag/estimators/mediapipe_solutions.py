@@ -100,17 +100,39 @@ def solution_module(name: str) -> ModuleType:
             _importing_one_solution.clear()
 
 
-def _rgb(frame: Frame) -> np.ndarray | None:
-    if frame.image is None:
+def checked_image(frame: Frame) -> np.ndarray | None:
+    """``frame``'s BGR image as MediaPipe can take it, or None (no skeletons) when it has
+    none or one MediaPipe cannot read: empty, not 8-bit (a float image, NaN or not), or
+    neither grey nor of 3 or 4 channels. Raises :class:`SourceError` for one too large (MediaPipe's OpenCV
+    would abort the process)."""
+    image = frame.image
+    if image is None:
         logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
         return None
-    height, width = frame.image.shape[:2]
+    channels_ok = image.ndim == 2 or (image.ndim == 3 and image.shape[2] in (3, 4))
+    if image.size == 0 or image.dtype != np.uint8 or not channels_ok:
+        logger.warning(
+            "%s frame %d: MediaPipe takes a non-empty 8-bit grey, BGR or BGRA image, not %s %s; no skeletons",
+            frame.source,
+            frame.index,
+            image.dtype,
+            image.shape,
+        )
+        return None
+    height, width = image.shape[:2]
     try:
         # MediaPipe's OpenCV aborts the process on a side of 32767 pixels or more.
         check_image_shape(width, height)
     except ValueError as err:
         raise SourceError(f"{frame.source}: frame {frame.index}: {err}; MediaPipe cannot take it") from None
-    rgb = np.asarray(cv2.cvtColor(frame.image, cv2.COLOR_BGR2RGB))
+    return image
+
+
+def _rgb(frame: Frame) -> np.ndarray | None:
+    image = checked_image(frame)
+    if image is None:
+        return None
+    rgb = np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
     # A read-only array is handed to MediaPipe by reference; a writeable one is copied
     # into its packet first (0.5 ms a frame at 1280x720). Nothing writes to it afterwards.
     rgb.flags.writeable = False
