@@ -62,8 +62,9 @@ HANDS = "seed002"  # the shipped finger-code table: what `wigwag run --hands see
 PAIRS = 7
 QUICK_FRAMES = 10
 BARE_REPEATS = 3
-GOAL = 1.0
+GOAL = 1.25  # issue 26: the hands path at least 1.25x the peer, p95 latency no worse
 PEER_THRESHOLD = 0.7
+WORKERS = 2  # the parallel row: --workers 2, one MediaPipe graph per core
 
 console = Console(width=120)  # the table is wider than a pipe's default 80 columns
 
@@ -127,8 +128,10 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
     count = found = 0
     signs: dict[int, int] = {}
     started, cpu = time.perf_counter(), time.process_time()
+    latencies: list[float] = []
     while frames is None or count < frames:
         ret, image = cap.read()
+        decoded = time.perf_counter()
         if not ret:
             break
         count += 1
@@ -145,6 +148,7 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
                 hand_sign_id = classifier(pre_process_landmark(landmark_list))
                 signs[hand_sign_id] = signs.get(hand_sign_id, 0) + 1
                 found += 1
+        latencies.append(time.perf_counter() - decoded)
     elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
     cap.release()
     hands.close()
@@ -154,20 +158,49 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
         "seconds": elapsed,
         "fps": count / elapsed,
         "cpu_ms_per_frame": cpu / count * 1e3,
+        "latency_ms_p50": _percentile_ms(latencies, 50),
+        "latency_ms_p95": _percentile_ms(latencies, 95),
         "signs": signs,
     }
 
 
-def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False) -> dict[str, Any]:
+def _percentile_ms(seconds: list[float], q: float) -> float:
+    return float(np.percentile(seconds, q)) * 1e3
+
+
+def run_wigwag(
+    video: Path, frames: int | None, *, peer_threshold: bool = False, workers: int = 1
+) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
     second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
     (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
-    share of the difference."""
+    share of the difference; ``workers``: ``--workers`` (MediaPipe graphs in processes).
+
+    A frame's latency is from the moment the decoder hands it out (on the read-ahead's
+    thread) to the end of the pipeline's step for it, so it includes the wait in the
+    read-ahead's queue; the peer's is from ``cap.read()`` returning to its classifier's
+    answer."""
     with open_source(str(video)) as source:
-        options = {"min_detection_confidence": PEER_THRESHOLD} if peer_threshold else {}
+        decoded: list[float] = []
+        read = source.read
+
+        def timed_read() -> Any:
+            frame = read()
+            decoded.append(time.perf_counter())
+            return frame
+
+        source.read = timed_read  # type: ignore[method-assign]
+        options: dict[str, Any] = {"workers": workers}
+        if peer_threshold:
+            options["min_detection_confidence"] = PEER_THRESHOLD
         pipeline = build_pipeline(source, hands=HANDS, robot="log", **options)
+        latencies: list[float] = []
+
+        def done(count: int) -> None:
+            latencies.append(time.perf_counter() - decoded[count - 1])
+
         started, cpu = time.perf_counter(), time.process_time()
-        summary = pipeline.run(max_frames=frames)
+        summary = pipeline.run(max_frames=frames, on_frame=done)
         elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
         pipeline.perception.estimator.close()
     figures = summary.as_dict()
@@ -175,10 +208,50 @@ def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False)
         "frames": summary.frames,
         "seconds": elapsed,
         "fps": summary.frames / elapsed,
+        # With workers, MediaPipe's time is in their processes, not in this one's.
         "cpu_ms_per_frame": cpu / summary.frames * 1e3,
+        "latency_ms_p50": _percentile_ms(latencies, 50),
+        "latency_ms_p95": _percentile_ms(latencies, 95),
         "commands": figures["commands"],
         "gesture_frames": figures["gesture_frames"],
         "estimator_p50_ms": figures["stages_ms"].get("estimator", {}).get("p50"),
+    }
+
+
+def agreement(video: Path, workers: int) -> dict[str, Any]:
+    """How far ``workers`` graphs taking frames in turn are from one graph on ``video``:
+    frames with a hand for each, and the mean distance (pixels) between their 21
+    landmarks on frames where both found one (median and p95 over those frames)."""
+    from wigwag.estimators import MediaPipeHands, ParallelHands
+
+    with open_source(str(video)) as source:
+        all_frames = list(iter(source.read, None))
+    serial = MediaPipeHands(max_num_hands=1)
+    ones = [serial.estimate(frame) for frame in all_frames]
+    serial.close()
+    parallel = ParallelHands(workers=workers, max_num_hands=1)
+    try:
+        turns = []
+        for number, frame in enumerate(all_frames):
+            # What the read-ahead does: the next frame goes to its graph before this one is asked for.
+            for ahead in all_frames[number : number + 2]:
+                parallel.prepare(ahead)
+            turns.append(parallel.estimate(frame))
+    finally:
+        parallel.close()
+    distances = [
+        float(np.linalg.norm((a[0].points[:, :2] - b[0].points[:, :2]) * a[0].image_size, axis=1).mean())
+        for a, b in zip(ones, turns, strict=True)
+        if a and b and a[0].image_size is not None
+    ]
+    return {
+        "frames": len(all_frames),
+        "serial_hands": sum(map(bool, ones)),
+        "parallel_hands": sum(map(bool, turns)),
+        "both": len(distances),
+        "distance_px_p50": float(np.median(distances)) if distances else float("nan"),
+        "distance_px_p95": float(np.percentile(distances, 95)) if distances else float("nan"),
+        "distance_px_mean": float(np.mean(distances)) if distances else float("nan"),
     }
 
 
@@ -215,13 +288,16 @@ def bench_video(
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
         at_peers = run_wigwag(video, frames, peer_threshold=True)
+        parallel = run_wigwag(video, frames, workers=WORKERS)
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
         runs.append(
             {
                 "peer": peer,
                 "wigwag": ours,
                 "wigwag_threshold_07": at_peers,
+                "wigwag_workers": parallel,
                 "ratio": ours["fps"] / peer["fps"],
+                "ratio_workers": parallel["fps"] / peer["fps"],
                 "cpu_ratio": cpu_ratio,
                 "ratio_threshold_07": at_peers["fps"] / peer["fps"],
                 "cpu_ratio_threshold_07": peer["cpu_ms_per_frame"] / at_peers["cpu_ms_per_frame"],
@@ -238,17 +314,39 @@ def bench_video(
         "cpu_ratio": statistics.median(r["cpu_ratio"] for r in runs),
         "ratio_threshold_07": statistics.median(r["ratio_threshold_07"] for r in runs),
         "cpu_ratio_threshold_07": statistics.median(r["cpu_ratio_threshold_07"] for r in runs),
+        "wigwag_workers_fps": statistics.median(r["wigwag_workers"]["fps"] for r in runs),
+        "ratio_workers": statistics.median(r["ratio_workers"] for r in runs),
+        "ratios_workers": [r["ratio_workers"] for r in runs],
+        **{
+            f"{kind}_latency_ms_{q}": statistics.median(r[kind][f"latency_ms_{q}"] for r in runs)
+            for kind in ("peer", "wigwag", "wigwag_workers")
+            for q in ("p50", "p95")
+        },
+        "wigwag_answers_workers": runs[0]["wigwag_workers"]["gesture_frames"],
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
         "wigwag_answers_threshold_07": runs[0]["wigwag_threshold_07"]["gesture_frames"],
         "bare": bare_hands(video, frames),
+        "agreement": agreement(video, WORKERS),
         "runs": runs,
     }
 
 
 def _answers(frames: dict[str, int]) -> str:
     return " ".join(f"{name} {count}" for name, count in sorted(frames.items(), key=lambda item: -item[1]))
+
+
+def _latency(result: dict[str, Any], kind: str) -> str:
+    return f"{result[f'{kind}_latency_ms_p50']:.1f} / {result[f'{kind}_latency_ms_p95']:.1f}"
+
+
+def goal_met(result: dict[str, Any]) -> bool:
+    """The goal on one video (issue 26): ``--workers`` (the best shipped option) at least
+    GOAL times the peer's frames per second, with a p95 per-frame latency no worse than
+    today's (wigwag's default, one graph)."""
+    faster = result["ratio_workers"] >= GOAL
+    return bool(faster and result["wigwag_workers_latency_ms_p95"] <= result["wigwag_latency_ms_p95"])
 
 
 def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
@@ -264,6 +362,19 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         "Kazuhito00-style loop, CPU ms/frame": lambda r: f"{r['peer_cpu_ms']:.1f}",
         "wigwag, CPU ms/frame": lambda r: f"{r['wigwag_cpu_ms']:.1f}",
         "CPU ratio peer / wigwag (median of pairs)": lambda r: f"{r['cpu_ratio']:.2f}",
+        f"wigwag --workers {WORKERS}, fps": lambda r: f"{r['wigwag_workers_fps']:.1f}",
+        f"ratio wigwag --workers {WORKERS} / peer": lambda r: f"{r['ratio_workers']:.2f}",
+        "  each pair ": lambda r: " ".join(f"{x:.2f}" for x in r["ratios_workers"]),
+        "per-frame latency p50 / p95 ms, peer": lambda r: _latency(r, "peer"),
+        "  wigwag": lambda r: _latency(r, "wigwag"),
+        f"  wigwag --workers {WORKERS}": lambda r: _latency(r, "wigwag_workers"),
+        f"frames with a hand, 1 graph / {WORKERS}": lambda r: (
+            f"{r['agreement']['serial_hands']} / {r['agreement']['parallel_hands']}"
+        ),
+        f"landmarks {WORKERS} graphs vs 1, px p50 / p95": lambda r: (
+            f"{r['agreement']['distance_px_p50']:.1f} / {r['agreement']['distance_px_p95']:.1f}"
+        ),
+        f"frames per answer, --workers {WORKERS}": lambda r: _answers(r["wigwag_answers_workers"]),
         "wigwag with the peer's detection threshold 0.7: ratio": lambda r: f"{r['ratio_threshold_07']:.2f}",
         "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
         "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers"]),
@@ -292,12 +403,15 @@ def main() -> int:
     classifier = KeyPointClassifier(KEYPOINTS)
     results = {name: bench_video(video, classifier, pairs, frames) for name, video in VIDEOS.items()}
     print_table(results, pairs)
-    met = all(r["ratio"] >= GOAL for r in results.values())
+    met = all(goal_met(r) for r in results.values())
     if args.quick:
         console.print("quick run: the ratio is not checked", highlight=False)
     else:
         verdict = "[green]PASS[/green]" if met else "[red]FAIL[/red]"
-        console.print(f"wigwag at least {GOAL:g}x the peer on every video: {verdict}")
+        console.print(
+            f"wigwag --workers {WORKERS} at least {GOAL:g}x the peer, p95 latency no worse than "
+            f"one graph's, on every video: {verdict}"
+        )
     if args.json is not None:
         figures = {"quick": args.quick, "pairs": pairs, "goal": GOAL, "videos": results}
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
