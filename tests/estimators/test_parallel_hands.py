@@ -28,7 +28,7 @@ from wigwag.spec import PipelineSpec
 from wigwag.types import Frame, Skeleton
 
 VIDEOS = SHARED_DATA / "media" / "videos"
-PHOTO = VIDEOS / "open_hand.jpg"
+PHOTO = SHARED_DATA / "media" / "open_hand.jpg"
 
 # Every test here starts worker processes (spawn), and most take seconds to.
 pytestmark = [pytest.mark.subprocess, pytest.mark.slow]

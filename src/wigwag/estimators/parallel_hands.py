@@ -139,18 +139,24 @@ class _Worker:
             self.memories.append(self.memory)
         np.ndarray(image.shape, dtype=np.uint8, buffer=self.memory.buf)[...] = image
         frame = job.frame
-        self.connection.send((self.memory.name, image.shape, frame.t, frame.index, frame.source))
+        try:
+            self.connection.send((self.memory.name, image.shape, frame.t, frame.index, frame.source))
+        except OSError as err:
+            raise self.died(err) from None
         job.image, job.worker, self.job = None, self, job
+
+    def died(self, why: object) -> BackendError:
+        return BackendError(
+            f"MediaPipe Hands worker {self.number} (pid {self.process.pid}) died: {why} "
+            f"(exit code {self.process.exitcode})"
+        )
 
     def receive(self, timeout: float) -> tuple[str, Any]:
         """The worker's next answer; :class:`BackendError` when it died or hung."""
         deadline = time.monotonic() + timeout
         while not self.connection.poll(_POLL_S):
             if not self.process.is_alive():
-                raise BackendError(
-                    f"MediaPipe Hands worker {self.number} (pid {self.process.pid}) died "
-                    f"with exit code {self.process.exitcode}"
-                )
+                raise self.died("it ended")
             if time.monotonic() > deadline:
                 raise BackendError(
                     f"MediaPipe Hands worker {self.number} (pid {self.process.pid}) gave no answer "
@@ -159,9 +165,7 @@ class _Worker:
         try:
             answer: tuple[str, Any] = self.connection.recv()
         except (EOFError, OSError) as err:
-            raise BackendError(
-                f"MediaPipe Hands worker {self.number} (pid {self.process.pid}) died: {err}"
-            ) from None
+            raise self.died(err or "its pipe closed") from None
         return answer
 
 
@@ -267,7 +271,8 @@ class ParallelHands:
             if self._closed or self._find(frame) is not None:
                 return
             self._queue(_Job(frame, image))
-            self._send_ready()
+            with contextlib.suppress(BackendError):  # a dead worker: estimate raises it
+                self._send_ready()
 
     def _find(self, frame: Frame) -> _Job | None:
         return next((job for job in self._jobs if job.frame is frame), None)
