@@ -216,7 +216,7 @@ def _descendants(pid: int) -> list[psutil.Process]:
 
 @pytest.mark.realdata
 @pytest.mark.skipif(not (VIDEOS / "open_hand.mp4").exists(), reason=f"real video not found in {VIDEOS}")
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=lambda s: s.name)
 def test_a_run_ended_by_a_signal_leaves_no_worker_behind(tmp_path: Path, signum: signal.Signals) -> None:
     stderr = tmp_path / "run.stderr"
     proc = subprocess.Popen(
