@@ -30,7 +30,17 @@ every thread of the process, MediaPipe's included), which other work on the mach
 disturbs less. Also timed: bare ``Hands.process`` per frame with ``max_num_hands`` 1 and
 2 on the same frames (decoded and converted beforehand).
 
-Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (the goal);
+A fourth run per pair is wigwag with ``--workers 2``: two MediaPipe graphs in worker
+processes taking frames in turn (:class:`wigwag.estimators.ParallelHands`), issue 26's
+try at 1.25x the peer. Each run also gives its per-frame latency, p50 and p95: for the
+peer from ``cap.read()`` returning to its classifier's answer, for wigwag from the decoder
+handing the frame out (on the read-ahead's thread) to the end of its pipeline step, wait in
+the read-ahead's queue included. And once per video, the landmarks of two graphs taking
+frames in turn against one graph's: frames with a hand for each, and the distance in
+pixels (the mean over the 21 points, median and p95 over the frames).
+
+Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (issue 15's goal),
+or if ``--workers 2`` is below 1.25x the peer or its p95 latency above one graph's (issue 26's);
 ``--quick`` (a few frames, one pair) only checks that everything runs. Exits 0 with
 "skipped" when the shared data folder is absent.
 """
@@ -62,7 +72,8 @@ HANDS = "seed002"  # the shipped finger-code table: what `wigwag run --hands see
 PAIRS = 7
 QUICK_FRAMES = 10
 BARE_REPEATS = 3
-GOAL = 1.25  # issue 26: the hands path at least 1.25x the peer, p95 latency no worse
+GOAL = 1.0  # issue 15: wigwag's defaults level with the peer
+GOAL_WORKERS = 1.25  # issue 26: the best shipped option 1.25x the peer, p95 latency no worse
 PEER_THRESHOLD = 0.7
 WORKERS = 2  # the parallel row: --workers 2, one MediaPipe graph per core
 
@@ -342,10 +353,10 @@ def _latency(result: dict[str, Any], kind: str) -> str:
 
 
 def goal_met(result: dict[str, Any]) -> bool:
-    """The goal on one video (issue 26): ``--workers`` (the best shipped option) at least
-    GOAL times the peer's frames per second, with a p95 per-frame latency no worse than
-    today's (wigwag's default, one graph)."""
-    faster = result["ratio_workers"] >= GOAL
+    """Issue 26's goal on one video: ``--workers`` (the best shipped option) at least
+    GOAL_WORKERS times the peer's frames per second, with a p95 per-frame latency no worse
+    than one graph's (wigwag's default)."""
+    faster = result["ratio_workers"] >= GOAL_WORKERS
     return bool(faster and result["wigwag_workers_latency_ms_p95"] <= result["wigwag_latency_ms_p95"])
 
 
@@ -403,19 +414,28 @@ def main() -> int:
     classifier = KeyPointClassifier(KEYPOINTS)
     results = {name: bench_video(video, classifier, pairs, frames) for name, video in VIDEOS.items()}
     print_table(results, pairs)
+    level = all(r["ratio"] >= GOAL for r in results.values())
     met = all(goal_met(r) for r in results.values())
     if args.quick:
-        console.print("quick run: the ratio is not checked", highlight=False)
+        console.print("quick run: the ratios are not checked", highlight=False)
     else:
-        verdict = "[green]PASS[/green]" if met else "[red]FAIL[/red]"
-        console.print(
-            f"wigwag --workers {WORKERS} at least {GOAL:g}x the peer, p95 latency no worse than "
-            f"one graph's, on every video: {verdict}"
-        )
+        for ok, goal in (
+            (level, f"wigwag at least {GOAL:g}x the peer"),
+            (met, f"wigwag --workers {WORKERS} at least {GOAL_WORKERS:g}x the peer, p95 latency no worse"),
+        ):
+            verdict = "[green]PASS[/green]" if ok else "[red]FAIL[/red]"
+            console.print(f"{goal}, on every video: {verdict}")
     if args.json is not None:
-        figures = {"quick": args.quick, "pairs": pairs, "goal": GOAL, "videos": results}
+        figures = {
+            "quick": args.quick,
+            "pairs": pairs,
+            "goal": GOAL,
+            "goal_workers": GOAL_WORKERS,
+            "workers": WORKERS,
+            "videos": results,
+        }
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
-    return 0 if args.quick or met else 1
+    return 0 if args.quick or (level and met) else 1
 
 
 if __name__ == "__main__":

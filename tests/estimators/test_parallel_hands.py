@@ -57,7 +57,7 @@ def two_workers() -> Iterator[ParallelHands]:
 
 def _frames(path: Path, count: int) -> list[Frame]:
     with open_source(str(path)) as source:
-        frames = []
+        frames: list[Frame] = []
         while len(frames) < count and (frame := source.read()) is not None:
             frames.append(frame)
     return frames

@@ -91,7 +91,7 @@ def _serve(connection: Connection, options: dict[str, Any]) -> None:
             name, shape, t, index, source = request
             if name not in memories:
                 memories[name] = SharedMemory(name=name)
-            image = np.ndarray(shape, dtype=np.uint8, buffer=memories[name].buf)
+            image: np.ndarray = np.ndarray(shape, dtype=np.uint8, buffer=memories[name].buf)
             try:
                 found = hands.estimate(Frame(t=t, index=index, image=image, source=source))
                 answer: tuple[str, Any] = (
