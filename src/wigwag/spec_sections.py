@@ -90,11 +90,9 @@ class EstimatorSpec(_Section):
         "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
         "default 0.5, MediaPipe's).",
     )
-    workers: Annotated[int, Field(ge=1, le=8)] = _field(
-        1,
-        "MediaPipe Hands graphs, each in a process of its own, taking frames in turn "
-        "(1: one, in this process; 2 uses two cores; hands only).",
-    )
+    # Short: `run --help` is kept short (tests/test_cli_help.py); docs/latency.md says what
+    # two graphs cost in landmarks.
+    workers: Annotated[int, Field(ge=1, le=8)] = _field(1, "Processes running Hands graphs in turn.")
 
     @field_validator("estimator")
     @classmethod
