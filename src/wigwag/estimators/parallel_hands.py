@@ -101,7 +101,10 @@ def _serve(connection: Connection, options: dict[str, Any]) -> None:
             except Exception as err:
                 answer = ("error", f"{type(err).__name__}: {err}")
             del image  # a view of the memory, which cannot close while one exists
-            connection.send(answer)
+            try:
+                connection.send(answer)
+            except OSError:
+                return  # the parent is gone
     finally:
         hands.close()
         for memory in memories.values():
