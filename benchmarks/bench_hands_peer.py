@@ -37,7 +37,9 @@ peer from ``cap.read()`` returning to its classifier's answer, for wigwag from t
 handing the frame out (on the read-ahead's thread) to the end of its pipeline step, wait in
 the read-ahead's queue included. And once per video, the landmarks of two graphs taking
 frames in turn against one graph's: frames with a hand for each, and the distance in
-pixels (the mean over the 21 points, median and p95 over the frames).
+pixels (the mean over the 21 points, median and p95 over the frames). And once per
+video the peer's loop stage by stage (decode, copy, cvtColor, ``Hands.process`` and the
+latter's CPU time over wall time: how many cores MediaPipe's graph keeps busy).
 
 Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (issue 15's goal),
 or if ``--workers 2`` is below 1.25x the peer or its p95 latency above one graph's (issue 26's);
@@ -291,6 +293,43 @@ def bare_hands(video: Path, frames: int | None) -> dict[str, float]:
     return {key: statistics.median(values) for key, values in result.items()}
 
 
+def peer_stages(video: Path, frames: int | None) -> dict[str, float]:
+    """The peer's loop once more, each stage timed: ms per frame of decode, the drawing
+    copy, ``cvtColor`` and ``Hands.process``, and ``Hands.process``'s CPU time over its wall
+    time (1.0: MediaPipe's graph keeps one core busy, no more)."""
+    import mediapipe as mp
+
+    hands = mp.solutions.hands.Hands(
+        static_image_mode=False, max_num_hands=1, min_detection_confidence=0.7, min_tracking_confidence=0.5
+    )
+    cap = cv2.VideoCapture(str(video))
+    wall = dict.fromkeys(("decode", "copy", "cvtColor", "process"), 0.0)
+    process_cpu, count = 0.0, 0
+    while frames is None or count < frames:
+        started = time.perf_counter()
+        ret, image = cap.read()
+        wall["decode"] += time.perf_counter() - started
+        if not ret:
+            break
+        count += 1
+        started = time.perf_counter()
+        copy.deepcopy(image)
+        wall["copy"] += time.perf_counter() - started
+        started = time.perf_counter()
+        rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        rgb.flags.writeable = False
+        wall["cvtColor"] += time.perf_counter() - started
+        started, cpu = time.perf_counter(), time.process_time()
+        hands.process(rgb)
+        wall["process"] += time.perf_counter() - started
+        process_cpu += time.process_time() - cpu
+    cap.release()
+    hands.close()
+    figures = {f"{stage}_ms": seconds / count * 1e3 for stage, seconds in wall.items()}
+    figures["process_cpu_per_wall"] = process_cpu / wall["process"]
+    return figures
+
+
 def bench_video(
     video: Path, classifier: KeyPointClassifier, pairs: int, frames: int | None
 ) -> dict[str, Any]:
@@ -339,6 +378,7 @@ def bench_video(
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
         "wigwag_answers_threshold_07": runs[0]["wigwag_threshold_07"]["gesture_frames"],
         "bare": bare_hands(video, frames),
+        "peer_stages": peer_stages(video, frames),
         "agreement": agreement(video, WORKERS),
         "runs": runs,
     }
@@ -390,6 +430,10 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
         "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers"]),
         "frames per answer, 0.7": lambda r: _answers(r["wigwag_answers_threshold_07"]),
+        "peer's stages, ms/frame: decode, copy, cvtColor, process": lambda r: " ".join(
+            f"{r['peer_stages'][f'{stage}_ms']:.2f}" for stage in ("decode", "copy", "cvtColor", "process")
+        ),
+        "  Hands.process CPU / wall": lambda r: f"{r['peer_stages']['process_cpu_per_wall']:.2f}",
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",
