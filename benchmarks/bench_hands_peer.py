@@ -35,11 +35,13 @@ processes taking frames in turn (:class:`wigwag.estimators.ParallelHands`), issu
 try at 1.25x the peer. Each run also gives its per-frame latency, p50 and p95: for the
 peer from ``cap.read()`` returning to its classifier's answer, for wigwag from the decoder
 handing the frame out (on the read-ahead's thread) to the end of its pipeline step, wait in
-the read-ahead's queue included. And once per video, the landmarks of two graphs taking
-frames in turn against one graph's: frames with a hand for each, and the distance in
-pixels (the mean over the 21 points, median and p95 over the frames). And once per
-video the peer's loop stage by stage (decode, copy, cvtColor, ``Hands.process`` and the
-latter's CPU time over wall time: how many cores MediaPipe's graph keeps busy).
+the read-ahead's queue included. Once more per video, one graph and ``--workers 2`` each
+play the video at its own frame rate (as a camera gives it), for their latency only. Once
+per video, the landmarks of two graphs taking frames in turn are compared with one graph's:
+frames with a hand for each, and the distance in pixels (the mean over the 21 points,
+median and p95 over the frames). And once per video the peer's loop is timed stage by stage
+(decode, copy, cvtColor, ``Hands.process`` and the latter's CPU time over wall time: how
+many cores MediaPipe's graph keeps busy).
 
 Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (issue 15's goal),
 or if ``--workers 2`` is below 1.25x the peer or its p95 latency above one graph's (issue 26's);
@@ -65,7 +67,7 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.app import build_pipeline
-from wigwag.sources import open_source
+from wigwag.sources import PacedSource, open_source
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 VIDEOS = {name: DATA / "media" / "videos" / f"{name}.mp4" for name in ("open_hand", "thumbs_up")}
@@ -182,18 +184,20 @@ def _percentile_ms(seconds: list[float], q: float) -> float:
 
 
 def run_wigwag(
-    video: Path, frames: int | None, *, peer_threshold: bool = False, workers: int = 1
+    video: Path, frames: int | None, *, peer_threshold: bool = False, workers: int = 1, paced: bool = False
 ) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
     second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
     (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
-    share of the difference; ``workers``: ``--workers`` (MediaPipe graphs in processes).
+    share of the difference; ``workers``: ``--workers`` (MediaPipe graphs in processes);
+    ``paced``: the video played at its own frame rate, as a camera gives it (``--realtime``).
 
     A frame's latency is from the moment the decoder hands it out (on the read-ahead's
     thread) to the end of the pipeline's step for it, so it includes the wait in the
     read-ahead's queue; the peer's is from ``cap.read()`` returning to its classifier's
     answer."""
-    with open_source(str(video)) as source:
+    with open_source(str(video)) as opened:
+        source = PacedSource(opened) if paced else opened
         decoded: list[float] = []
         read = source.read
 
@@ -330,6 +334,17 @@ def peer_stages(video: Path, frames: int | None) -> dict[str, float]:
     return figures
 
 
+def paced_latency(video: Path, frames: int | None) -> dict[str, list[float]]:
+    """Per-frame latency p50 and p95 (ms) of one graph and of ``--workers``, the video
+    played at its own frame rate: what an operator in front of a camera gets, where
+    neither has frames waiting. One run each, interleaved."""
+    figures: dict[str, list[float]] = {}
+    for workers in (1, WORKERS):
+        run = run_wigwag(video, frames, workers=workers, paced=True)
+        figures[str(workers)] = [run["latency_ms_p50"], run["latency_ms_p95"]]
+    return figures
+
+
 def bench_video(
     video: Path, classifier: KeyPointClassifier, pairs: int, frames: int | None
 ) -> dict[str, Any]:
@@ -377,6 +392,7 @@ def bench_video(
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
         "wigwag_answers_threshold_07": runs[0]["wigwag_threshold_07"]["gesture_frames"],
+        "paced_latency_ms": paced_latency(video, frames),
         "bare": bare_hands(video, frames),
         "peer_stages": peer_stages(video, frames),
         "agreement": agreement(video, WORKERS),
@@ -434,6 +450,10 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
             f"{r['peer_stages'][f'{stage}_ms']:.2f}" for stage in ("decode", "copy", "cvtColor", "process")
         ),
         "  Hands.process CPU / wall": lambda r: f"{r['peer_stages']['process_cpu_per_wall']:.2f}",
+        "at the video's own rate: latency p50 / p95 ms, 1 graph": lambda r: "{:.1f} / {:.1f}".format(
+            *r["paced_latency_ms"]["1"]
+        ),
+        f"  --workers {WORKERS}": lambda r: "{:.1f} / {:.1f}".format(*r["paced_latency_ms"][str(WORKERS)]),
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",
