@@ -90,8 +90,8 @@ class EstimatorSpec(_Section):
         "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
         "default 0.5, MediaPipe's).",
     )
-    # Short: `run --help` is kept short (tests/test_cli_help.py); docs/latency.md says what
-    # two graphs cost in landmarks.
+    # Kept short, as `run --help` has a line budget (tests/test_cli_help.py); docs/latency.md
+    # says what two graphs cost in landmarks and why 1 stays the default.
     workers: Annotated[int, Field(ge=1, le=8)] = _field(1, "Processes running Hands graphs in turn.")
 
     @field_validator("estimator")
