@@ -30,7 +30,21 @@ every thread of the process, MediaPipe's included), which other work on the mach
 disturbs less. Also timed: bare ``Hands.process`` per frame with ``max_num_hands`` 1 and
 2 on the same frames (decoded and converted beforehand).
 
-Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (the goal);
+A fourth run per pair is wigwag with ``--workers 2``: two MediaPipe graphs in worker
+processes taking frames in turn (:class:`wigwag.estimators.ParallelHands`), issue 26's
+try at 1.25x the peer. Each run also gives its per-frame latency, p50 and p95: for the
+peer from ``cap.read()`` returning to its classifier's answer, for wigwag from the decoder
+handing the frame out (on the read-ahead's thread) to the end of its pipeline step, wait in
+the read-ahead's queue included. Once more per video, one graph and ``--workers 2`` each
+play the video at its own frame rate (as a camera gives it), for their latency only. Once
+per video, the landmarks of two graphs taking frames in turn are compared with one graph's:
+frames with a hand for each, and the distance in pixels (the mean over the 21 points,
+median and p95 over the frames). And once per video the peer's loop is timed stage by stage
+(decode, copy, cvtColor, ``Hands.process`` and the latter's CPU time over wall time: how
+many cores MediaPipe's graph keeps busy).
+
+Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (issue 15's goal),
+or if ``--workers 2`` is below 1.25x the peer or its p95 latency above one graph's (issue 26's);
 ``--quick`` (a few frames, one pair) only checks that everything runs. Exits 0 with
 "skipped" when the shared data folder is absent.
 """
@@ -53,7 +67,7 @@ from rich.console import Console
 from rich.table import Table
 
 from wigwag.app import build_pipeline
-from wigwag.sources import open_source
+from wigwag.sources import PacedSource, open_source
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 VIDEOS = {name: DATA / "media" / "videos" / f"{name}.mp4" for name in ("open_hand", "thumbs_up")}
@@ -62,8 +76,10 @@ HANDS = "seed002"  # the shipped finger-code table: what `wigwag run --hands see
 PAIRS = 7
 QUICK_FRAMES = 10
 BARE_REPEATS = 3
-GOAL = 1.0
+GOAL = 1.0  # issue 15: wigwag's defaults level with the peer
+GOAL_WORKERS = 1.25  # issue 26: the best shipped option 1.25x the peer, p95 latency no worse
 PEER_THRESHOLD = 0.7
+WORKERS = 2  # the parallel row: --workers 2, one MediaPipe graph per core
 
 console = Console(width=120)  # the table is wider than a pipe's default 80 columns
 
@@ -127,8 +143,10 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
     count = found = 0
     signs: dict[int, int] = {}
     started, cpu = time.perf_counter(), time.process_time()
+    latencies: list[float] = []
     while frames is None or count < frames:
         ret, image = cap.read()
+        decoded = time.perf_counter()
         if not ret:
             break
         count += 1
@@ -145,6 +163,7 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
                 hand_sign_id = classifier(pre_process_landmark(landmark_list))
                 signs[hand_sign_id] = signs.get(hand_sign_id, 0) + 1
                 found += 1
+        latencies.append(time.perf_counter() - decoded)
     elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
     cap.release()
     hands.close()
@@ -154,20 +173,51 @@ def run_peer(video: Path, classifier: KeyPointClassifier, frames: int | None) ->
         "seconds": elapsed,
         "fps": count / elapsed,
         "cpu_ms_per_frame": cpu / count * 1e3,
+        "latency_ms_p50": _percentile_ms(latencies, 50),
+        "latency_ms_p95": _percentile_ms(latencies, 95),
         "signs": signs,
     }
 
 
-def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False) -> dict[str, Any]:
+def _percentile_ms(seconds: list[float], q: float) -> float:
+    return float(np.percentile(seconds, q)) * 1e3
+
+
+def run_wigwag(
+    video: Path, frames: int | None, *, peer_threshold: bool = False, workers: int = 1, paced: bool = False
+) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
     second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
     (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
-    share of the difference."""
-    with open_source(str(video)) as source:
-        options = {"min_detection_confidence": PEER_THRESHOLD} if peer_threshold else {}
+    share of the difference; ``workers``: ``--workers`` (MediaPipe graphs in processes);
+    ``paced``: the video played at its own frame rate, as a camera gives it (``--realtime``).
+
+    A frame's latency is from the moment the decoder hands it out (on the read-ahead's
+    thread) to the end of the pipeline's step for it, so it includes the wait in the
+    read-ahead's queue; the peer's is from ``cap.read()`` returning to its classifier's
+    answer."""
+    with open_source(str(video)) as opened:
+        source = PacedSource(opened) if paced else opened
+        decoded: list[float] = []
+        read = source.read
+
+        def timed_read() -> Any:
+            frame = read()
+            decoded.append(time.perf_counter())
+            return frame
+
+        source.read = timed_read  # type: ignore[method-assign]
+        options: dict[str, Any] = {"workers": workers}
+        if peer_threshold:
+            options["min_detection_confidence"] = PEER_THRESHOLD
         pipeline = build_pipeline(source, hands=HANDS, robot="log", **options)
+        latencies: list[float] = []
+
+        def done(count: int) -> None:
+            latencies.append(time.perf_counter() - decoded[count - 1])
+
         started, cpu = time.perf_counter(), time.process_time()
-        summary = pipeline.run(max_frames=frames)
+        summary = pipeline.run(max_frames=frames, on_frame=done)
         elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu
         pipeline.perception.estimator.close()
     figures = summary.as_dict()
@@ -175,10 +225,50 @@ def run_wigwag(video: Path, frames: int | None, *, peer_threshold: bool = False)
         "frames": summary.frames,
         "seconds": elapsed,
         "fps": summary.frames / elapsed,
+        # With workers, MediaPipe's time is in their processes, not in this one's.
         "cpu_ms_per_frame": cpu / summary.frames * 1e3,
+        "latency_ms_p50": _percentile_ms(latencies, 50),
+        "latency_ms_p95": _percentile_ms(latencies, 95),
         "commands": figures["commands"],
         "gesture_frames": figures["gesture_frames"],
         "estimator_p50_ms": figures["stages_ms"].get("estimator", {}).get("p50"),
+    }
+
+
+def agreement(video: Path, workers: int) -> dict[str, Any]:
+    """How far ``workers`` graphs taking frames in turn are from one graph on ``video``:
+    frames with a hand for each, and the mean distance (pixels) between their 21
+    landmarks on frames where both found one (median and p95 over those frames)."""
+    from wigwag.estimators import MediaPipeHands, ParallelHands
+
+    with open_source(str(video)) as source:
+        all_frames = list(iter(source.read, None))
+    serial = MediaPipeHands(max_num_hands=1)
+    ones = [serial.estimate(frame) for frame in all_frames]
+    serial.close()
+    parallel = ParallelHands(workers=workers, max_num_hands=1)
+    try:
+        turns = []
+        for number, frame in enumerate(all_frames):
+            # What the read-ahead does: the next frame goes to its graph before this one is asked for.
+            for ahead in all_frames[number : number + 2]:
+                parallel.prepare(ahead)
+            turns.append(parallel.estimate(frame))
+    finally:
+        parallel.close()
+    distances = [
+        float(np.linalg.norm((a[0].points[:, :2] - b[0].points[:, :2]) * a[0].image_size, axis=1).mean())
+        for a, b in zip(ones, turns, strict=True)
+        if a and b and a[0].image_size is not None
+    ]
+    return {
+        "frames": len(all_frames),
+        "serial_hands": sum(map(bool, ones)),
+        "parallel_hands": sum(map(bool, turns)),
+        "both": len(distances),
+        "distance_px_p50": float(np.median(distances)) if distances else float("nan"),
+        "distance_px_p95": float(np.percentile(distances, 95)) if distances else float("nan"),
+        "distance_px_mean": float(np.mean(distances)) if distances else float("nan"),
     }
 
 
@@ -207,6 +297,54 @@ def bare_hands(video: Path, frames: int | None) -> dict[str, float]:
     return {key: statistics.median(values) for key, values in result.items()}
 
 
+def peer_stages(video: Path, frames: int | None) -> dict[str, float]:
+    """The peer's loop once more, each stage timed: ms per frame of decode, the drawing
+    copy, ``cvtColor`` and ``Hands.process``, and ``Hands.process``'s CPU time over its wall
+    time (1.0: MediaPipe's graph keeps one core busy, no more)."""
+    import mediapipe as mp
+
+    hands = mp.solutions.hands.Hands(
+        static_image_mode=False, max_num_hands=1, min_detection_confidence=0.7, min_tracking_confidence=0.5
+    )
+    cap = cv2.VideoCapture(str(video))
+    wall = dict.fromkeys(("decode", "copy", "cvtColor", "process"), 0.0)
+    process_cpu, count = 0.0, 0
+    while frames is None or count < frames:
+        started = time.perf_counter()
+        ret, image = cap.read()
+        wall["decode"] += time.perf_counter() - started
+        if not ret:
+            break
+        count += 1
+        started = time.perf_counter()
+        copy.deepcopy(image)
+        wall["copy"] += time.perf_counter() - started
+        started = time.perf_counter()
+        rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        rgb.flags.writeable = False
+        wall["cvtColor"] += time.perf_counter() - started
+        started, cpu = time.perf_counter(), time.process_time()
+        hands.process(rgb)
+        wall["process"] += time.perf_counter() - started
+        process_cpu += time.process_time() - cpu
+    cap.release()
+    hands.close()
+    figures = {f"{stage}_ms": seconds / count * 1e3 for stage, seconds in wall.items()}
+    figures["process_cpu_per_wall"] = process_cpu / wall["process"]
+    return figures
+
+
+def paced_latency(video: Path, frames: int | None) -> dict[str, list[float]]:
+    """Per-frame latency p50 and p95 (ms) of one graph and of ``--workers``, the video
+    played at its own frame rate: what an operator in front of a camera gets, where
+    neither has frames waiting. One run each, interleaved."""
+    figures: dict[str, list[float]] = {}
+    for workers in (1, WORKERS):
+        run = run_wigwag(video, frames, workers=workers, paced=True)
+        figures[str(workers)] = [run["latency_ms_p50"], run["latency_ms_p95"]]
+    return figures
+
+
 def bench_video(
     video: Path, classifier: KeyPointClassifier, pairs: int, frames: int | None
 ) -> dict[str, Any]:
@@ -215,13 +353,16 @@ def bench_video(
         peer = run_peer(video, classifier, frames)
         ours = run_wigwag(video, frames)
         at_peers = run_wigwag(video, frames, peer_threshold=True)
+        parallel = run_wigwag(video, frames, workers=WORKERS)
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
         runs.append(
             {
                 "peer": peer,
                 "wigwag": ours,
                 "wigwag_threshold_07": at_peers,
+                "wigwag_workers": parallel,
                 "ratio": ours["fps"] / peer["fps"],
+                "ratio_workers": parallel["fps"] / peer["fps"],
                 "cpu_ratio": cpu_ratio,
                 "ratio_threshold_07": at_peers["fps"] / peer["fps"],
                 "cpu_ratio_threshold_07": peer["cpu_ms_per_frame"] / at_peers["cpu_ms_per_frame"],
@@ -238,17 +379,41 @@ def bench_video(
         "cpu_ratio": statistics.median(r["cpu_ratio"] for r in runs),
         "ratio_threshold_07": statistics.median(r["ratio_threshold_07"] for r in runs),
         "cpu_ratio_threshold_07": statistics.median(r["cpu_ratio_threshold_07"] for r in runs),
+        "wigwag_workers_fps": statistics.median(r["wigwag_workers"]["fps"] for r in runs),
+        "ratio_workers": statistics.median(r["ratio_workers"] for r in runs),
+        "ratios_workers": [r["ratio_workers"] for r in runs],
+        **{
+            f"{kind}_latency_ms_{q}": statistics.median(r[kind][f"latency_ms_{q}"] for r in runs)
+            for kind in ("peer", "wigwag", "wigwag_workers")
+            for q in ("p50", "p95")
+        },
+        "wigwag_answers_workers": runs[0]["wigwag_workers"]["gesture_frames"],
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
         "wigwag_answers_threshold_07": runs[0]["wigwag_threshold_07"]["gesture_frames"],
+        "paced_latency_ms": paced_latency(video, frames),
         "bare": bare_hands(video, frames),
+        "peer_stages": peer_stages(video, frames),
+        "agreement": agreement(video, WORKERS),
         "runs": runs,
     }
 
 
 def _answers(frames: dict[str, int]) -> str:
     return " ".join(f"{name} {count}" for name, count in sorted(frames.items(), key=lambda item: -item[1]))
+
+
+def _latency(result: dict[str, Any], kind: str) -> str:
+    return f"{result[f'{kind}_latency_ms_p50']:.1f} / {result[f'{kind}_latency_ms_p95']:.1f}"
+
+
+def goal_met(result: dict[str, Any]) -> bool:
+    """Issue 26's goal on one video: ``--workers`` (the best shipped option) at least
+    GOAL_WORKERS times the peer's frames per second, with a p95 per-frame latency no worse
+    than one graph's (wigwag's default)."""
+    faster = result["ratio_workers"] >= GOAL_WORKERS
+    return bool(faster and result["wigwag_workers_latency_ms_p95"] <= result["wigwag_latency_ms_p95"])
 
 
 def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
@@ -264,10 +429,31 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
         "Kazuhito00-style loop, CPU ms/frame": lambda r: f"{r['peer_cpu_ms']:.1f}",
         "wigwag, CPU ms/frame": lambda r: f"{r['wigwag_cpu_ms']:.1f}",
         "CPU ratio peer / wigwag (median of pairs)": lambda r: f"{r['cpu_ratio']:.2f}",
+        f"wigwag --workers {WORKERS}, fps": lambda r: f"{r['wigwag_workers_fps']:.1f}",
+        f"ratio wigwag --workers {WORKERS} / peer": lambda r: f"{r['ratio_workers']:.2f}",
+        "  each pair ": lambda r: " ".join(f"{x:.2f}" for x in r["ratios_workers"]),
+        "per-frame latency p50 / p95 ms, peer": lambda r: _latency(r, "peer"),
+        "  wigwag": lambda r: _latency(r, "wigwag"),
+        f"  wigwag --workers {WORKERS}": lambda r: _latency(r, "wigwag_workers"),
+        f"frames with a hand, 1 graph / {WORKERS}": lambda r: (
+            f"{r['agreement']['serial_hands']} / {r['agreement']['parallel_hands']}"
+        ),
+        f"landmarks {WORKERS} graphs vs 1, px p50 / p95": lambda r: (
+            f"{r['agreement']['distance_px_p50']:.1f} / {r['agreement']['distance_px_p95']:.1f}"
+        ),
+        f"frames per answer, --workers {WORKERS}": lambda r: _answers(r["wigwag_answers_workers"]),
         "wigwag with the peer's detection threshold 0.7: ratio": lambda r: f"{r['ratio_threshold_07']:.2f}",
         "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
         "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers"]),
         "frames per answer, 0.7": lambda r: _answers(r["wigwag_answers_threshold_07"]),
+        "peer's stages, ms/frame: decode, copy, cvtColor, process": lambda r: " ".join(
+            f"{r['peer_stages'][f'{stage}_ms']:.2f}" for stage in ("decode", "copy", "cvtColor", "process")
+        ),
+        "  Hands.process CPU / wall": lambda r: f"{r['peer_stages']['process_cpu_per_wall']:.2f}",
+        "at the video's own rate: latency p50 / p95 ms, 1 graph": lambda r: "{:.1f} / {:.1f}".format(
+            *r["paced_latency_ms"]["1"]
+        ),
+        f"  --workers {WORKERS}": lambda r: "{:.1f} / {:.1f}".format(*r["paced_latency_ms"][str(WORKERS)]),
         "bare Hands, max_num_hands 1, ms/frame": lambda r: f"{r['bare']['max_num_hands_1_ms']:.1f}",
         "bare Hands, max_num_hands 2, ms/frame": lambda r: f"{r['bare']['max_num_hands_2_ms']:.1f}",
         "  2 / 1": lambda r: f"{r['bare']['max_num_hands_2_ms'] / r['bare']['max_num_hands_1_ms']:.2f}",
@@ -292,16 +478,28 @@ def main() -> int:
     classifier = KeyPointClassifier(KEYPOINTS)
     results = {name: bench_video(video, classifier, pairs, frames) for name, video in VIDEOS.items()}
     print_table(results, pairs)
-    met = all(r["ratio"] >= GOAL for r in results.values())
+    level = all(r["ratio"] >= GOAL for r in results.values())
+    met = all(goal_met(r) for r in results.values())
     if args.quick:
-        console.print("quick run: the ratio is not checked", highlight=False)
+        console.print("quick run: the ratios are not checked", highlight=False)
     else:
-        verdict = "[green]PASS[/green]" if met else "[red]FAIL[/red]"
-        console.print(f"wigwag at least {GOAL:g}x the peer on every video: {verdict}")
+        for ok, goal in (
+            (level, f"wigwag at least {GOAL:g}x the peer"),
+            (met, f"wigwag --workers {WORKERS} at least {GOAL_WORKERS:g}x the peer, p95 latency no worse"),
+        ):
+            verdict = "[green]PASS[/green]" if ok else "[red]FAIL[/red]"
+            console.print(f"{goal}, on every video: {verdict}")
     if args.json is not None:
-        figures = {"quick": args.quick, "pairs": pairs, "goal": GOAL, "videos": results}
+        figures = {
+            "quick": args.quick,
+            "pairs": pairs,
+            "goal": GOAL,
+            "goal_workers": GOAL_WORKERS,
+            "workers": WORKERS,
+            "videos": results,
+        }
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
-    return 0 if args.quick or met else 1
+    return 0 if args.quick or (level and met) else 1
 
 
 if __name__ == "__main__":
