@@ -235,7 +235,14 @@ class ParallelHands:
         except BaseException:
             self.close()
             raise
-        logger.info("MediaPipe Hands runs in %d worker processes, taking frames in turn", workers)
+        # Said at warning level: each graph tracks from the frame it saw last, N frames back,
+        # and on a fast hand that gives other answers than one graph (docs/latency.md).
+        logger.warning(
+            "MediaPipe Hands runs in %d worker processes, taking frames in turn; each tracks "
+            "every %dth frame, so a fast hand can be fitted worse than with one graph",
+            workers,
+            workers,
+        )
 
     @staticmethod
     def _check(options: dict[str, Any]) -> None:
