@@ -128,7 +128,7 @@ def test_run_help_groups_its_options_into_panels_by_section(monkeypatch: pytest.
     ]  # fmt: skip
     estimator = shown.split("╭─ Estimator ─")[1].split("╰")[0]
     assert "--min-detection-confidence" in estimator and "--fps" not in estimator
-    # was 177, in a 19-character help column; 123 with all filter flags; 130 with --workers
+    # was 177, in a 19-character help column; 123 with all filter flags; 130 with --onsets and --workers
     assert len(shown.splitlines()) <= 130
 
 

@@ -90,9 +90,9 @@ class EstimatorSpec(_Section):
         "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
         "default 0.5, MediaPipe's).",
     )
-    # Kept short, as `run --help` has a line budget (tests/test_cli_help.py); docs/latency.md
+    # Kept to one line, as `run --help` has a line budget (tests/test_cli_help.py); docs/latency.md
     # says what two graphs cost in landmarks and why 1 stays the default.
-    workers: Annotated[int, Field(ge=1, le=8)] = _field(1, "Processes running Hands graphs in turn.")
+    workers: Annotated[int, Field(ge=1, le=8)] = _field(1, "Hands processes.")
 
     @field_validator("estimator")
     @classmethod

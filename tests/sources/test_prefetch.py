@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
+from tests.logcheck import replayable_log
 from wigwag.app import build_pipeline
 from wigwag.robots import LogRobot
 from wigwag.sources import Source, SourceBase, open_source
@@ -53,12 +54,14 @@ class _Counting(SourceBase):
 def _run_log(
     source: Source, tmp_path: Path, prefetch: int, *, max_frames: int | None = None, **fields: object
 ) -> bytes:
+    """The run's log, its lines as JSON text, without the wall time of event latencies (which
+    differs from run to run whatever the read-ahead)."""
     log = tmp_path / f"prefetch_{prefetch}.jsonl"
     build_pipeline(source, robot="log", log=log, prefetch=prefetch, **fields).run(max_frames=max_frames)
-    return log.read_bytes()
+    return "".join(json.dumps(line) + "\n" for line in replayable_log(log)).encode()
 
 
-def test_the_synthetic_operator_logs_the_same_bytes_with_prefetch_off_one_and_two(tmp_path: Path) -> None:
+def test_the_synthetic_operator_logs_the_same_with_prefetch_off_one_and_two(tmp_path: Path) -> None:
     logs = {n: _run_log(SyntheticOperator(SCRIPT), tmp_path, n, gestures="marshalling") for n in (0, 1, 2)}
     assert logs[0] == logs[1] == logs[2]
     assert b'"velocity"' in logs[0]  # the script drives: the logs compared say something
@@ -68,7 +71,7 @@ def test_the_synthetic_operator_logs_the_same_bytes_with_prefetch_off_one_and_tw
 @pytest.mark.realdata
 @pytest.mark.slow
 @pytest.mark.skipif(not VIDEO.exists(), reason=f"real video not found at {VIDEO}")
-def test_a_video_through_mediapipe_logs_the_same_bytes_with_prefetch_on_and_off(tmp_path: Path) -> None:
+def test_a_video_through_mediapipe_logs_the_same_with_prefetch_on_and_off(tmp_path: Path) -> None:
     logs = {}
     for prefetch in (0, 1):
         with open_source(str(VIDEO)) as source:
