@@ -32,6 +32,7 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from benchmarks.soak import LoopedSource
+from tests.processes import process_gone
 from tests.ros.test_nodes import synthetic_folder
 from wigwag.app import build_pipeline
 from wigwag.bags import read_session
@@ -188,20 +189,6 @@ def _arrivals(cmd_vel: Any, seconds: float) -> list[tuple[float, Twist]]:
     return got
 
 
-def _gone(pid: int, timeout: float) -> bool:
-    """Whether process ``pid`` has exited, or does within ``timeout`` seconds."""
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
-                return True
-        except psutil.NoSuchProcess:
-            return True
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(0.05)
-
-
 @pytest.mark.dds
 @pytest.mark.subprocess
 def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_second(tmp_path: Path) -> None:
@@ -224,7 +211,7 @@ def test_a_run_killed_with_sigkill_has_its_guard_stop_the_robot_within_half_a_se
     assert zeros and zeros[0] - killed < 0.5, after
     assert not _moving(after[-1][1])
     (guard,) = children
-    assert _gone(guard.pid, timeout=5)  # its work done, the guard exits too
+    assert process_gone(guard.pid, timeout=5)  # its work done, the guard exits too
 
 
 def _stopped_then_moving(twists: list[Twist]) -> bool:
@@ -280,7 +267,7 @@ def test_the_guard_ends_with_its_run_and_no_guard_runs_without_one(tmp_path: Pat
             assert children == []
         else:
             (guard,) = children
-            assert _gone(guard.pid, timeout=0), "the guard outlived its run"
+            assert process_gone(guard.pid, timeout=0), "the guard outlived its run"
             assert "ROS 2 guard: a guard (pid" in stderr.read_text()
 
 

@@ -19,6 +19,7 @@ import psutil
 import pytest
 
 from tests.conftest import SHARED_DATA
+from tests.processes import process_gone
 from wigwag.app import build_pipeline
 from wigwag.errors import BackendError, ConfigError
 from wigwag.estimators import MediaPipeHands, ParallelHands, create_estimator
@@ -32,20 +33,6 @@ PHOTO = SHARED_DATA / "media" / "open_hand.jpg"
 
 # Every test here starts worker processes (spawn), and most take seconds to.
 pytestmark = [pytest.mark.subprocess, pytest.mark.slow]
-
-
-def _gone(pid: int, timeout: float = 10.0) -> bool:
-    """Whether process ``pid`` has exited (or is a zombie), or does within ``timeout`` seconds."""
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
-                return True
-        except psutil.NoSuchProcess:
-            return True
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(0.05)
 
 
 @pytest.fixture
@@ -103,7 +90,7 @@ def test_closing_ends_every_worker_and_a_second_close_is_harmless(two_workers: P
     pids = two_workers.pids
     assert all(psutil.pid_exists(pid) for pid in pids)
     two_workers.close()
-    assert all(_gone(pid) for pid in pids)
+    assert all(process_gone(pid) for pid in pids)
     two_workers.close()
     with pytest.raises(ValueError, match="after close"):
         two_workers.estimate(Frame(t=0.0, index=0, image=np.zeros((8, 8, 3), np.uint8)))
@@ -136,12 +123,12 @@ def test_a_worker_that_dies_gives_a_clear_error_and_close_still_ends_the_other(
 ) -> None:
     first, second = two_workers.pids
     os.kill(first, signal.SIGKILL)
-    assert _gone(first)
+    assert process_gone(first)
     frame = Frame(t=0.0, index=0, image=np.zeros((64, 64, 3), np.uint8), source="blank")
     with pytest.raises(BackendError, match=rf"worker 0 \(pid {first}\) died"):
         two_workers.estimate(frame)
     two_workers.close()
-    assert _gone(second)
+    assert process_gone(second)
 
 
 @pytest.mark.realdata
@@ -201,7 +188,7 @@ def test_a_run_whose_worker_dies_stops_the_robot_and_ends_the_other_worker(tmp_p
 
         with pytest.raises(BackendError, match="died"):
             pipeline.run(on_frame=kill_at_ten)
-    assert all(_gone(pid) for pid in pids)
+    assert all(process_gone(pid) for pid in pids)
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     assert lines[-1]["reason"] == "exit" and 10 <= len(lines) - 1 <= 12
     assert type(robot.commands[-1][1]).__name__ == "Stop"
@@ -243,6 +230,6 @@ def test_a_run_ended_by_a_signal_leaves_no_worker_behind(tmp_path: Path, signum:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert all(_gone(p.pid) for p in everyone), [p.pid for p in everyone if not _gone(p.pid, 0)]
+    assert all(process_gone(p.pid) for p in everyone), [p.pid for p in everyone if not process_gone(p.pid, 0)]
     if signum != signal.SIGKILL:
         assert "Traceback" not in stderr.read_text(), stderr.read_text()
