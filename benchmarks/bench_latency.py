@@ -14,8 +14,11 @@ source's own rate) from the onset to: the first frame the recognizer names the g
   filter gives the stop gesture's event, the controller is fed its profile's forward event
   with the operator present, and the deadman is off (else it, not the gesture, would stop
   the robot 0.5 s after the last forward). The stop measured is the gesture's own.
-- ``static``: thumbs_up.mp4 (real), the thumb up through the canned set, to the first
-  motion command.
+- ``static``: thumbs_up.mp4 (real video), the thumb up through the canned set, to the first
+  motion command; and the HaGRID-style photos of ``hagrid_photos/none`` (real photos,
+  held): ``lead`` frames with no hand, then the photo held for ``frames`` frames at 25 fps
+  (:class:`HeldPhoto`), onset the first photo frame, through every hand set whose profile
+  maps the photo's shape to motion.
 - ``arm``: the demo's scripted stick figure (synthetic), each pose of its script through
   the marshalling templates, to the first command its teleop mapping gives (motion poses
   only: the script's stop poses follow a transition in which the deadman already stopped it).
@@ -52,9 +55,11 @@ from wigwag.app import build_pipeline
 from wigwag.pipeline import Pipeline, StageRecord
 from wigwag.robots.base import Task
 from wigwag.robots.sim import SimRobot
+from wigwag.image_files import read_image
 from wigwag.sources import open_source
+from wigwag.sources.base import Source, SourceBase
 from wigwag.sources.synthetic import SyntheticOperator
-from wigwag.types import Command, Event, Stop, Velocity
+from wigwag.types import Command, Event, Frame, Stop, Velocity
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
@@ -70,6 +75,39 @@ FORWARD = {"canned": "thumb_up", "finger_bits": "ok_go"}
 #: The marshalling script's motion poses. Its stop poses are left out: the script reaches
 #: them through a transition the deadman already stops the robot in, so no stop follows.
 ARM_MAPPING_OF = {"forward": "motion", "left": "motion", "right": "motion", "slow_down": "motion"}
+
+
+#: The rate a held photo plays at: the shared videos'.
+HELD_FPS = 25.0
+
+
+class HeldPhoto(SourceBase):
+    """A photo made into a clip: ``lead`` black frames (no hand), then the photo for
+    ``frames`` frames, at :data:`HELD_FPS`. Tracked as a video is (not ``stills``), as a
+    camera would see a hand appear and stay."""
+
+    def __init__(self, path: Path, *, lead: int, frames: int) -> None:
+        self.name, self.fps = str(path), HELD_FPS
+        self._photo = read_image(path)
+        self._lead, self.frame_count, self._next = lead, lead + frames, 0
+
+    def read(self) -> Frame | None:
+        index = self._next
+        if index >= (self.frame_count or 0):
+            return None
+        self._next += 1
+        image = self._photo if index >= self._lead else np.zeros_like(self._photo)
+        return Frame(t=index / HELD_FPS, index=index, image=image, source=self.name)
+
+    def close(self) -> None:
+        self._next = self.frame_count or 0
+
+
+def open_instance(name: str, label: dict[str, Any]) -> Source:
+    """The source of a labelled instance: the video, or the photo made into held frames."""
+    if "held" in label:
+        return HeldPhoto(MEDIA / name, lead=label["onset"], frames=label["held"])
+    return open_source(str(MEDIA / name))
 
 
 class ReceiptRobot(SimRobot):
@@ -167,7 +205,7 @@ def run_video(
     gesture = label["gesture"][hands]
     want = "stop" if label["kind"] == "stop" else "motion"
     robot, trace = ReceiptRobot(), Trace()
-    with open_source(str(MEDIA / name)) as source:
+    with open_instance(name, label) as source:
         pipeline: Pipeline = build_pipeline(source, hands=hands, robot=robot, taps=[trace])
         if prime:
             onset_t = label["onset"] / (source.fps or 30.0)
@@ -177,7 +215,8 @@ def run_video(
         pipeline.perception.estimator.close()
         fps = source.fps or 30.0
     found = delays(trace, robot.receipts, onset=label["onset"], gesture=gesture, want=want)
-    return _instance(f"{name} ({hands})", found, fps, _frame_ms(summary), synthetic=False)
+    data = "real photo, held" if "held" in label else "real video"
+    return _instance(f"{name} ({hands})", found, fps, _frame_ms(summary), synthetic=False) | {"data": data}
 
 
 def _instance(
