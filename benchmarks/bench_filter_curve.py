@@ -23,15 +23,22 @@ For every setting:
   signals, so every event is false) through every shipped hand set and arm gesture set,
   and motion commands before a static onset; per minute of video.
 
-SFINGE3D ``Sequences_dev``'s non-gesture motion is not in the curve: its recordings are
-20 Leap Motion joints (palm, no wrist, a three-joint thumb), which no static hand set
-reads (they take MediaPipe's 21 landmarks), and ``non_gesture_motion`` gives only the
-index fingertip's path, which only the dynamic spotters read.
+- **the same on SFINGE3D ``Sequences_dev``'s non-gesture motion** (real Leap Motion
+  recordings 1-24, 20 fps): the stretches between the ground truth's gestures (10 frames
+  cut next to each, as ``learn.spotting.paths.non_gesture_motion`` cuts them; at least 20
+  frames long), through every hand set. No static hand set reads SFINGE3D's 20 Leap
+  joints, and ``non_gesture_motion`` gives only the index fingertip's path (what the
+  dynamic spotters read), so the joints are made into MediaPipe's 21 landmarks here
+  (:func:`leap_hand`: the finger joints as they are, the wrist and the thumb's CMC
+  estimated), seen from the front as ``sfinge3d_fingertip`` sees them. A check that this
+  is a hand the sets read: inside the ground truth's gestures the canned set names
+  SFINGE3D's "four" and "expand" open_palm, "two" victory and "one" (the thumb, Italian
+  style) thumb_up most often.
 
 The chosen setting is the one with the shortest static delay (p50, then p95) whose false
 events, false motion commands and missed instances are each no more than today's default
 (``k=4, n=6, min_hold=0.3``). ``--quick``: a few settings, the street video through one
-hand set and one arm set. Exits 0 with "skipped" when the shared data is absent.
+hand set and one arm set, one SFINGE3D recording through one hand set. Exits 0 with "skipped" when the shared data is absent.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
 import os
 import sys
 import time
@@ -57,20 +65,50 @@ from benchmarks.bench_latency import MEDIA, ONSETS, open_instance  # noqa: E402
 from wigwag.app import build_pipeline, teleop_choice, teleop_stages  # noqa: E402
 from wigwag.config import resolve_config  # noqa: E402
 from wigwag.control.teleop import TeleopProfile  # noqa: E402
+from wigwag.learn.sequences import SFINGE3D_JOINTS, LabelledRecording, read_sfinge3d_recordings  # noqa: E402
 from wigwag.pipeline import StageRecord  # noqa: E402
+from wigwag.recognizers.hands import HandGestureRecognizer  # noqa: E402
 from wigwag.robots.sim import SimRobot  # noqa: E402
 from wigwag.sources import open_source  # noqa: E402
-from wigwag.types import Command, Gesture, Velocity  # noqa: E402
+from wigwag.skeletons import MP_HAND21  # noqa: E402
+from wigwag.types import Command, Gesture, Skeleton, Velocity  # noqa: E402
 
 STREET = "videos/street_multi_person.avi"
+SFINGE3D = MEDIA.parent / "sequences" / "sfinge3d"
+#: SFINGE3D's rate, and the frames cut next to each gesture and the shortest stretch kept
+#: (``non_gesture_motion``'s margin and minimum).
+LEAP_FPS, LEAP_MARGIN, LEAP_MIN_FRAMES = 20.0, 10, 20
+#: The rates SFINGE3D's stretches are replayed at: as recorded, and a webcam's (as
+#: ``non_gesture_motion`` resamples them). A window counted in frames is shorter in time
+#: at 30 fps, so a setting must pass at both.
+LEAP_RATES = (LEAP_FPS, 30.0)
+#: Leap millimetres per image unit: a hand (~180 mm) a third of the image's height.
+LEAP_MM_PER_IMAGE = 500.0
+#: A SFINGE3D finger's joints, base to tip (MediaPipe's MCP, PIP, DIP, tip).
+FINGER_JOINTS = ("a", "b", "c", "end")
 #: Every shipped set a street passer-by could trigger: hand sets, then arm gesture sets.
 HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
 ARM_SETS = ("marshalling", "traffic", "cycling", "custom")
+#: Where false events are counted: the street video, SFINGE3D at each of LEAP_RATES.
+SOURCES = ("street", "sfinge3d_20fps", "sfinge3d_30fps")
 #: Today's default: what every setting's false commands are held against.
-BASELINE = {"k": 4, "n": 6, "min_hold": 0.3}
-WINDOWS = (2, 3, 4, 5, 6, 8)
-HOLDS = (0.0, 0.04, 0.08, 0.12, 0.16, 0.2, 0.3)
-QUICK_SETTINGS = (BASELINE, {"k": 3, "n": 5, "min_hold": 0.0}, {"k": 2, "n": 3, "min_hold": 0.08})
+#: ``today`` marks it. (The shipped profiles may since carry the chosen setting: the
+#: point ``shipped`` replays them as they are, with no override.)
+BASELINE = {"today": True, "k": 4, "n": 6, "min_hold": 0.3, "min_score": 0.0}
+SHIPPED = {"shipped": True}
+#: Floors a profile set for its own recognizer before the curve: a setting never lowers them.
+OWN_FLOORS = {"open_close_pointer": 0.8}
+WINDOWS = (3, 4, 5, 6, 8, 10, 12)
+HOLDS = (0.0, 0.04, 0.08, 0.12, 0.2, 0.3)
+#: min_score: answers scored lower count as nothing, which costs no delay where the
+#: recognizer is sure of the gesture shown.
+SCORES = (0.0, 0.6, 0.8, 0.9)
+QUICK_SETTINGS = (
+    BASELINE,
+    SHIPPED,
+    {"k": 3, "n": 5, "min_hold": 0.0, "min_score": 0.0},
+    {"k": 3, "n": 3, "min_hold": 0.08, "min_score": 0.8},
+)
 #: Static instances in quick mode: the video and two photos.
 QUICK_STATICS = 3
 #: Milliseconds a delay of one frame is at the static instances' rate (25 fps).
@@ -82,20 +120,27 @@ class Stream:
     """One run's frames as the filter sees them: (t, gestures, operator present) each."""
 
     name: str
+    set_name: str  # the hand or arm gesture set
     profile: TeleopProfile
     fps: float
     data: str
     onset: int | None = None  # None: no one signals, every event is false
+    kind: str = "static"  # or "stop": a stop's event delay must not grow
     gesture: str | None = None
     steps: list[tuple[float, tuple[Gesture, ...], bool]] = field(default_factory=list)
-    #: The frames on which the pipeline itself sent a motion command (the replay's check).
-    motion_frames: list[int] = field(default_factory=list)
+    #: The frames on which the pipeline itself sent a motion command (the replay's check);
+    #: None where the frames were not a pipeline's (SFINGE3D's, recognized here).
+    motion_frames: list[int] | None = field(default_factory=list)
+    #: Streams whose false events are added up together (a source through one set).
+    group: str = ""
+    #: What the false events are reported under: street, sfinge3d_20fps, sfinge3d_30fps.
+    source: str = "street"
 
     def write(self, record: StageRecord) -> None:
         if record.frame is None:
             return
         self.steps.append((record.t, record.gestures, record.operator is not None))
-        if any(_moves(c) for c in record.commands):
+        if self.motion_frames is not None and any(_moves(c) for c in record.commands):
             self.motion_frames.append(len(self.steps) - 1)
 
     def close(self) -> None:
@@ -117,11 +162,13 @@ def record(name: str, label: dict[str, Any] | None, *, hands: str | None, gestur
     with open_instance(name, label) if label else open_source(str(MEDIA / name)) as source:
         stream = Stream(
             name=f"{name} ({chosen})",
+            set_name=chosen,
             profile=_profile(chosen),
             fps=source.fps or 30.0,
             data="real photo, held" if label and "held" in label else "real video",
             onset=None if label is None else label["onset"],
             gesture=None if label is None or hands is None else label["gesture"][hands],
+            kind="static" if label is None else label["kind"],
         )
         kwargs: dict[str, Any] = {"hands": hands} if hands else {"gestures": gestures}
         pipeline = build_pipeline(source, robot=SimRobot(), taps=[stream], **kwargs)
@@ -136,19 +183,32 @@ class Replayed:
 
     events: list[tuple[int, str]]
     motion_frames: list[int]
+    #: Each frame's event (None: no stable gesture), onsets and repeats alike.
+    held: list[str | None]
+
+
+def overrides(stream: Stream, setting: dict[str, Any] | None) -> dict[str, Any] | None:
+    """What ``setting`` sets in the filter of ``stream``'s profile: k, n, min_hold, and
+    min_score, never under the set's :data:`OWN_FLOORS`. None (or :data:`SHIPPED`): the
+    profile's filter as shipped."""
+    if setting is None or setting.get("shipped"):
+        return None
+    chosen = {key: setting[key] for key in ("k", "n", "min_hold")}
+    return chosen | {"min_score": max(OWN_FLOORS.get(stream.set_name, 0.0), setting["min_score"])}
 
 
 def replay(stream: Stream, setting: dict[str, Any] | None) -> Replayed:
     """The filter and controller of ``stream``'s profile with ``setting`` over its filter."""
-    stability, controller = teleop_stages(stream.profile, filter_overrides=setting)
-    events, motion = [], []
+    stability, controller = teleop_stages(stream.profile, filter_overrides=overrides(stream, setting))
+    events, motion, held = [], [], []
     for index, (t, gestures, present) in enumerate(stream.steps):
         event = stability.update(gestures, t)
+        held.append(None if event is None else event.name)
         if event is not None and event.is_onset:
             events.append((index, event.name))
         if any(_moves(c) for c in controller.step(event, t, operator_present=present)):
             motion.append(index)
-    return Replayed(events, motion)
+    return Replayed(events, motion, held)
 
 
 def static_delay(stream: Stream, done: Replayed) -> int | None:
@@ -165,8 +225,22 @@ def _pct(values: Sequence[float], q: float) -> float | None:
     return round(float(np.percentile(values, q)), 1) if values else None
 
 
-def score(setting: dict[str, Any], statics: list[Stream], negatives: list[Stream]) -> dict[str, Any]:
-    """One point of the curve: the static delay and the false events and commands."""
+def _stop_delays(setting: dict[str, Any], stops: list[Stream]) -> dict[str, Any]:
+    """Frames from each stop onset to the filter's event of the stop gesture: what a floor
+    on the score could cost the fast path (the stop then reaches the robot on that frame)."""
+    delays, missed = [], 0
+    for stream in stops:
+        assert stream.onset is not None
+        held = replay(stream, setting).held
+        found = next((i for i in range(stream.onset, len(held)) if held[i] == stream.gesture), None)
+        if found is None:
+            missed += 1
+        else:
+            delays.append(found - stream.onset)
+    return {"stop_event_frames_max": max(delays, default=None), "stop_missed": missed}
+
+
+def _static_delays(setting: dict[str, Any], statics: list[Stream]) -> dict[str, Any]:
     delays, missed, early = [], 0, 0
     for stream in statics:
         done = replay(stream, setting)
@@ -177,17 +251,8 @@ def score(setting: dict[str, Any], statics: list[Stream], negatives: list[Stream
             missed += 1
         else:
             delays.append(found)
-    events = motion = 0
-    minutes = sum(len(s.steps) / s.fps for s in negatives) / 60.0
-    per_set: dict[str, int] = {}
-    for stream in negatives:
-        done = replay(stream, setting)
-        events, motion = events + len(done.events), motion + len(done.motion_frames)
-        if done.events:
-            per_set[stream.name] = len(done.events)
     ms = [1000.0 * d / STATIC_FPS for d in delays]
     return {
-        **setting,
         "static_frames_p50": _pct(delays, 50),
         "static_frames_p95": _pct(delays, 95),
         "static_ms_p50": _pct(ms, 50),
@@ -195,39 +260,72 @@ def score(setting: dict[str, Any], statics: list[Stream], negatives: list[Stream
         "static_found": len(delays),
         "static_missed": missed,
         "early_motion_commands": early,
-        "false_events": events,
-        "false_motion_commands": motion,
-        "false_events_per_min": round(events / minutes, 2) if minutes else None,
-        "false_motion_commands_per_min": round(motion / minutes, 2) if minutes else None,
-        "false_events_by_stream": per_set,
     }
 
 
+def _false(setting: dict[str, Any], negatives: list[Stream], source: str) -> dict[str, Any]:
+    """False events and motion commands of ``source``'s streams (``street``, ``sfinge3d``)."""
+    events = motion = 0
+    minutes = sum(len(s.steps) / s.fps for s in negatives) / 60.0
+    by_group: dict[str, int] = {}
+    for stream in negatives:
+        done = replay(stream, setting)
+        events, motion = events + len(done.events), motion + len(done.motion_frames)
+        if done.events:
+            group = stream.group or stream.name
+            by_group[group] = by_group.get(group, 0) + len(done.events)
+    return {
+        f"{source}_false_events": events,
+        f"{source}_false_motion_commands": motion,
+        f"{source}_false_events_per_min": round(events / minutes, 2) if minutes else None,
+        f"{source}_false_motion_commands_per_min": round(motion / minutes, 2) if minutes else None,
+        f"{source}_false_events_by_set": by_group,
+    }
+
+
+def score(setting: dict[str, Any], statics: list[Stream], negatives: list[Stream]) -> dict[str, Any]:
+    """One point of the curve: the static delay and the false events and commands."""
+    point = {**setting, **_static_delays(setting, [s for s in statics if s.kind == "static"])}
+    point |= _stop_delays(setting, [s for s in statics if s.kind == "stop"])
+    for source in SOURCES:
+        point |= _false(setting, [s for s in negatives if s.source == source], source)
+    point["false_events"] = sum(point[f"{source}_false_events"] for source in SOURCES)
+    point["false_motion_commands"] = sum(point[f"{source}_false_motion_commands"] for source in SOURCES)
+    return point
+
+
 def settings(quick: bool) -> Iterator[dict[str, Any]]:
-    """Every k of n in :data:`WINDOWS` with every hold in :data:`HOLDS` (a few in quick)."""
+    """Every k of n (k at least half of n: fewer only adds false events) in :data:`WINDOWS`,
+    with every hold in :data:`HOLDS` and floor in :data:`SCORES`; today's default too."""
     if quick:
         yield from QUICK_SETTINGS
         return
-    for n, hold in itertools.product(WINDOWS, HOLDS):
-        for k in range(1, n + 1):
-            yield {"k": k, "n": n, "min_hold": hold}
+    yield BASELINE
+    yield SHIPPED
+    for n, hold, floor in itertools.product(WINDOWS, HOLDS, SCORES):
+        for k in range(math.ceil(n / 2), n + 1):
+            setting = {"k": k, "n": n, "min_hold": hold, "min_score": floor}
+            yield setting
 
 
 def choose(points: list[dict[str, Any]]) -> dict[str, Any]:
     """The shortest static delay with no more false events, false or early motion commands
     and misses than today's default; the default itself when none is shorter."""
-    base = next(p for p in points if all(p[key] == value for key, value in BASELINE.items()))
-    limits = ("false_events", "false_motion_commands", "early_motion_commands", "static_missed")
-    allowed = [p for p in points if all(p[key] <= base[key] for key in limits)]
+    base = next(p for p in points if p.get("today"))
+    limits = [f"{source}_false_{what}" for source in SOURCES for what in ("events", "motion_commands")]
+    limits += ["early_motion_commands", "static_missed", "stop_missed", "stop_event_frames_max"]
+    allowed = [p for p in points if not p.get("shipped") and all(p[key] <= base[key] for key in limits)]
     return min(
         allowed,
-        key=lambda p: (p["static_frames_p50"], p["static_frames_p95"], p["false_events"], -p["k"], -p["min_hold"]),
+        key=lambda p: (p["static_frames_p50"], p["static_frames_p95"], p["false_events"], p["false_motion_commands"]),
     )
 
 
 def check_replay(streams: Sequence[Stream]) -> None:
     """The shipped default, replayed, must send the pipeline's own motion commands."""
     for stream in streams:
+        if stream.motion_frames is None:
+            continue
         replayed = replay(stream, None).motion_frames
         if replayed != stream.motion_frames:
             raise SystemExit(
@@ -244,36 +342,107 @@ def plot(points: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> No
     fig = Figure(figsize=(7.5, 4.5), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    found = [p for p in points if p["static_ms_p50"] is not None]
+    found = [p for p in points if p["static_ms_p50"] is not None and not p.get("shipped")]
     ax.scatter(
         [p["static_ms_p50"] for p in found],
-        [p["false_events_per_min"] for p in found],
+        [p["sfinge3d_30fps_false_events_per_min"] for p in found],
         c=[p["min_hold"] for p in found],
         cmap="viridis",
         s=[12 + 6 * p["k"] for p in found],
         alpha=0.7,
     )
-    base = next(p for p in points if all(p[key] == value for key, value in BASELINE.items()))
+    base = next(p for p in points if p.get("today"))
     for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
-        label = f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s"
+        label = f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, min_score {point['min_score']:g}"
         ax.scatter(
-            [point["static_ms_p50"]], [point["false_events_per_min"]],
+            [point["static_ms_p50"]], [point["sfinge3d_30fps_false_events_per_min"]],
             marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
         )  # fmt: skip
     ax.axvline(300.0, color="grey", linestyle="--", linewidth=1)
     ax.text(305.0, ax.get_ylim()[1] * 0.9, "goal 300 ms", color="grey")
     ax.set_xlabel("static hand: onset → first motion command, p50 (ms at 25 fps; real)")
-    ax.set_ylabel("false events per minute (street video, real)")
+    ax.set_ylabel("false events / min, SFINGE3D non-gesture\n(real, resampled to 30 fps)")
     ax.set_title("The filter's delay and what it buys (colour: min_hold; size: k)")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
 
 
+def _joint(frames: np.ndarray, name: str) -> np.ndarray:
+    column = SFINGE3D_JOINTS.index(name) * 7  # x, y, z, then a quaternion
+    return np.asarray(frames[:, column : column + 3])
+
+
+def leap_hand(frames: np.ndarray) -> np.ndarray:
+    """SFINGE3D rows (T, 140) → MediaPipe's 21 hand landmarks (T, 21, 3), normalised to
+    the image as a camera in front of the hand would see it: x as the Leap's, y down.
+
+    The four fingers' joints are MediaPipe's MCP, PIP, DIP and tip; the thumb's three its
+    MCP, IP and tip. The Leap gives no wrist: it is put as far behind the palm's centre
+    as the middle finger's MCP is ahead of it, and the thumb's CMC halfway from it to the
+    thumb's MCP. Depth is relative to the wrist, negative toward the camera."""
+    joint = {name: _joint(frames, name) for name in SFINGE3D_JOINTS}
+    wrist = 2.0 * joint["palm"] - joint["middle_a"]
+    points = [wrist, (wrist + joint["thumb_a"]) / 2.0, joint["thumb_a"], joint["thumb_b"], joint["thumb_end"]]
+    points += [joint[f"{finger}_{j}"] for finger in ("index", "middle", "ring", "pinky") for j in FINGER_JOINTS]
+    stacked = np.stack(points, axis=1) * np.array([1.0, -1.0, -1.0]) / LEAP_MM_PER_IMAGE
+    stacked[..., 2] -= stacked[:, :1, 2]
+    return stacked + np.array([0.5, 0.8, 0.0])
+
+
+def non_gesture_stretches(recording: LabelledRecording) -> list[tuple[int, int]]:
+    """(first, end) frame ranges no gesture of the ground truth covers, as
+    ``non_gesture_motion`` cuts them."""
+    covered = np.zeros(len(recording.frames), dtype=bool)
+    for _name, first, last in recording.truth:
+        covered[max(first - LEAP_MARGIN, 0) : last + LEAP_MARGIN + 1] = True
+    edges = np.flatnonzero(np.diff(np.concatenate([[1], covered.astype(int), [1]])))
+    pairs = zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True)
+    return [(start, end) for start, end in pairs if end - start >= LEAP_MIN_FRAMES]
+
+
+def _resampled(landmarks: np.ndarray, fps: float) -> np.ndarray:
+    """(T, 21, 3) landmarks at the Leap's rate → at ``fps``, linearly interpolated (a NaN
+    frame spoils its neighbours, as a lost hand would)."""
+    if fps == LEAP_FPS:
+        return landmarks
+    times = np.arange(0.0, len(landmarks) - 1 + 1e-9, LEAP_FPS / fps)
+    low = np.floor(times).astype(int)
+    high = np.minimum(low + 1, len(landmarks) - 1)
+    weight = (times - low)[:, None, None]
+    return np.asarray(landmarks[low] * (1.0 - weight) + landmarks[high] * weight)
+
+
+def sfinge3d_streams(hands: str, recordings: Sequence[LabelledRecording], fps: float) -> list[Stream]:
+    """Every non-gesture stretch of ``recordings`` as ``hands`` sees it at ``fps``, one
+    stream each."""
+    recognizer = HandGestureRecognizer.from_spec(hands, describe=False)
+    profile, streams, rate = _profile(hands), [], f"{fps:g} fps"
+    for recording in recordings:
+        landmarks = leap_hand(recording.frames)
+        for start, end in non_gesture_stretches(recording):
+            data = "real Leap Motion joints as landmarks" + ("" if fps == LEAP_FPS else ", resampled")
+            stream = Stream(
+                f"SFINGE3D {recording.name} {start}-{end - 1} ({hands})", hands, profile, fps, data,
+                motion_frames=None, group=f"SFINGE3D non-gesture at {rate} ({hands})", source=f"sfinge3d_{fps:g}fps",
+            )  # fmt: skip
+            for offset, points in enumerate(_resampled(landmarks[start:end], fps)):
+                t = offset / fps
+                if not np.isfinite(points).all():
+                    stream.steps.append((t, (), False))
+                    continue
+                hand = Skeleton(
+                    layout=MP_HAND21, points=points, scores=np.ones(len(MP_HAND21)), handedness="right"
+                )
+                stream.steps.append((t, tuple(recognizer.recognize([hand], hand, t)), True))
+            streams.append(stream)
+    return streams
+
+
 def collect(quick: bool) -> tuple[list[Stream], list[Stream]]:
     """The static instances and the street video's runs, each through the real pipeline."""
     labels = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))
-    chosen = [(n, label) for n, label in labels.items() if label["kind"] == "static"]
+    chosen = [(n, label) for n, label in labels.items() if label["kind"] in ("static", "stop")]
     statics = [
         record(name, label, hands=hands, gestures=None)
         for name, label in (chosen[:QUICK_STATICS] if quick else chosen)
@@ -282,7 +451,21 @@ def collect(quick: bool) -> tuple[list[Stream], list[Stream]]:
     hand_sets, arm_sets = (HAND_SETS[:1], ARM_SETS[1:2]) if quick else (HAND_SETS, ARM_SETS)
     negatives = [record(STREET, None, hands=h, gestures=None) for h in hand_sets]
     negatives += [record(STREET, None, hands=None, gestures=g) for g in arm_sets]
+    recordings = read_sfinge3d_recordings(SFINGE3D)[: 1 if quick else None]
+    for hands, fps in itertools.product(hand_sets, LEAP_RATES):
+        negatives += sfinge3d_streams(hands, recordings, fps)
     return statics, negatives
+
+
+def _described(streams: list[Stream]) -> dict[str, str]:
+    """Each group of streams (a source through one set): its data and minutes."""
+    seconds: dict[str, float] = {}
+    data: dict[str, str] = {}
+    for stream in streams:
+        group = stream.group or stream.name
+        seconds[group] = seconds.get(group, 0.0) + len(stream.steps) / stream.fps
+        data[group] = stream.data
+    return {group: f"{data[group]}, {seconds[group] / 60.0:.2f} min" for group in seconds}
 
 
 def main() -> int:
@@ -302,12 +485,13 @@ def main() -> int:
     chosen = choose(points)
     if args.plot is not None:
         plot(points, chosen, args.plot)
-    base = next(p for p in points if all(p[key] == value for key, value in BASELINE.items()))
+    base = next(p for p in points if p.get("today"))
     result = {
         "baseline": base,
         "chosen": chosen,
+        "shipped": next(p for p in points if p.get("shipped")),
         "static_instances": [f"{s.name}: {s.data}" for s in statics],
-        "negative_streams": [f"{s.name}: {s.data}, {len(s.steps) / s.fps:.1f} s" for s in negatives],
+        "negative_streams": _described(negatives),
         "quick": args.quick,
         "load_average_1min_before": round(load, 2),
         "load_average_1min_after": round(os.getloadavg()[0], 2),

@@ -1,0 +1,47 @@
+"""A static hand command's delay on a fixed real recording, and the street video that must
+stay silent, with the shipped filter settings: thumbs_up.mp4's thumb (onset labelled in
+benchmarks/labels/onsets.yaml) to the first motion command at the robot, in frames,
+against issue 26's goal of 300 ms turned into frames at the video's own rate."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from benchmarks.bench_latency import ONSETS, run_video
+from wigwag.app import build_pipeline
+from wigwag.robots import LogRobot
+from wigwag.sources import open_source
+from wigwag.types import Velocity
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+STATIC_GOAL_S = 0.300
+VIDEO = "videos/thumbs_up.mp4"
+#: Enough frames for the onset (53) and a slow filter's confirmation after it.
+FRAMES = 90
+#: Every shipped hand set: each has a teleop profile of its own, with its own filter.
+HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
+
+
+def test_the_canned_thumb_up_moves_the_robot_within_the_goal(shared_data: Path) -> None:
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[VIDEO]
+    found = run_video(VIDEO, "canned", label, FRAMES, prime=False)
+    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
+    assert goal == 7
+    assert delay is not None and delay <= goal, f"first motion {delay} frames after the thumb, goal {goal}"
+
+
+@pytest.mark.parametrize("hands", HAND_SETS)
+def test_a_street_where_nobody_signals_gets_no_motion_command_from_a_hand_set(
+    shared_data: Path, hands: str
+) -> None:
+    robot = LogRobot()
+    with open_source(str(shared_data / "media" / "videos" / "street_multi_person.avi")) as frames:
+        summary = build_pipeline(frames, hands=hands, robot=robot).run()
+    assert summary.frames == 205
+    moving = [c for _, c in robot.commands if isinstance(c, Velocity) and (c.linear or c.angular)]
+    assert not moving, f"{hands}: {len(moving)} motion commands on the street"
