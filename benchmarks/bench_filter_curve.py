@@ -6,39 +6,43 @@
 Each recording is run once through the real pipeline (MediaPipe, the hand or arm gesture
 set, its teleop profile, the simulator) and every frame's time, gestures and operator
 presence are kept. The filter and the teleop controller, the only stages a filter setting
-changes, are then replayed on those frames for each setting of the votes (``k`` of ``n``)
-and the hold (``min_hold``), built as ``wigwag run`` builds them (``app.teleop_stages``:
-the profile's filter, stops on the fast path, the setting over it). The replay of the
-shipped default must give the pipeline's own motion commands frame for frame, or the
-benchmark fails: the curve is the pipeline's, not a model of it.
+changes, are then replayed on those frames for each setting of the votes (``k`` of ``n``),
+the hold (``min_hold``) and the score floor (``min_score``), built as ``wigwag run``
+builds them (``app.teleop_stages``: the profile's filter, stops on the fast path, the
+setting over it). The replay of the shipped profiles must give the pipeline's own motion
+commands frame for frame, or the benchmark fails: the curve is the pipeline's.
 
 For every setting:
 
-- **static delay**: frames (and ms at the source's rate) from each labelled static onset
+- **static delay**: frames (and ms at 25 fps) from each labelled static onset
   (``benchmarks/labels/onsets.yaml``: thumbs_up.mp4, real video; ten HaGRID-style photos,
   real photos held) to the first motion command after the filter's event of the labelled
-  gesture, counting the recognizer (as ``bench_latency``'s ``command`` stage): p50 / p95,
-  and the instances never commanded (recognizer misses: no setting helps them);
-- **false events and false motion commands** on the street video (real, 50 fps: nobody
-  signals, so every event is false) through every shipped hand set and arm gesture set,
-  and motion commands before a static onset; per minute of video.
-
-- **the same on SFINGE3D ``Sequences_dev``'s non-gesture motion** (real Leap Motion
-  recordings 1-24, 20 fps): the stretches between the ground truth's gestures (10 frames
-  cut next to each, as ``learn.spotting.paths.non_gesture_motion`` cuts them; at least 20
-  frames long), through every hand set. No static hand set reads SFINGE3D's 20 Leap
-  joints, and ``non_gesture_motion`` gives only the index fingertip's path (what the
-  dynamic spotters read), so the joints are made into MediaPipe's 21 landmarks here
-  (:func:`leap_hand`: the finger joints as they are, the wrist and the thumb's CMC
-  estimated), seen from the front as ``sfinge3d_fingertip`` sees them. A check that this
-  is a hand the sets read: inside the ground truth's gestures the canned set names
-  SFINGE3D's "four" and "expand" open_palm, "two" victory and "one" (the thumb, Italian
-  style) thumb_up most often.
+  gesture, counting the recognizer (``bench_latency``'s ``command`` stage): p50 / p95, and
+  the instances never commanded (recognizer misses: no setting helps them);
+- **the stop's event** on open_hand.mp4 (real): the most frames any stop instance takes,
+  which a score floor could lengthen;
+- **false events and false motion commands** (frames with a motion command) where nobody
+  signals: the street video (real, 50 fps) through every shipped hand set and arm set; and
+  SFINGE3D ``Sequences_dev``'s non-gesture motion (real Leap Motion recordings 1-24) through
+  every hand set, at 20 fps as recorded and resampled to a webcam's 30 fps (a window
+  counted in frames is shorter in time there). Its stretches are the frames between the
+  ground truth's gestures, 10 frames cut next to each and at least 20 long, as
+  ``learn.spotting.paths.non_gesture_motion`` cuts them. No static hand set reads
+  SFINGE3D's 20 Leap joints, and ``non_gesture_motion`` keeps only the index fingertip's
+  path, so :func:`leap_hand` makes the joints into MediaPipe's 21 landmarks (the wrist and
+  the thumb's CMC estimated), seen from the front as ``sfinge3d_fingertip`` sees them.
+  That the sets read this as a hand: inside the ground truth's gestures the canned set
+  names SFINGE3D's "four" open_palm on 141 of its 166 frames and "one" (the thumb up,
+  Italian style) thumb_up on 271 of 433; the finger bits name "two" peace on 382 of 583.
 
 The chosen setting is the one with the shortest static delay (p50, then p95) whose false
-events, false motion commands and missed instances are each no more than today's default
-(``k=4, n=6, min_hold=0.3``). ``--quick``: a few settings, the street video through one
-hand set and one arm set, one SFINGE3D recording through one hand set. Exits 0 with "skipped" when the shared data is absent.
+events and false motion commands (each source apart), early motion commands, misses and
+longest stop are each no more than today's default (``k=4, n=6, min_hold=0.3``, no floor;
+open_close_pointer keeps its own floor of 0.8 in every setting). Exits 1 when the shipped
+profiles miss the static goal (300 / 500 ms), send a motion command on the street or give
+more false events than today's default (not with ``--quick``: three settings, the street
+through one hand set and one arm set, one SFINGE3D recording). Exits 0 with "skipped"
+when the shared data is absent.
 """
 
 from __future__ import annotations
@@ -61,17 +65,17 @@ import yaml
 # Run as a script, the repo root is not on the path: benchmarks.bench_latency needs it.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks.bench_latency import MEDIA, ONSETS, open_instance  # noqa: E402
-from wigwag.app import build_pipeline, teleop_choice, teleop_stages  # noqa: E402
-from wigwag.config import resolve_config  # noqa: E402
-from wigwag.control.teleop import TeleopProfile  # noqa: E402
-from wigwag.learn.sequences import SFINGE3D_JOINTS, LabelledRecording, read_sfinge3d_recordings  # noqa: E402
-from wigwag.pipeline import StageRecord  # noqa: E402
-from wigwag.recognizers.hands import HandGestureRecognizer  # noqa: E402
-from wigwag.robots.sim import SimRobot  # noqa: E402
-from wigwag.sources import open_source  # noqa: E402
-from wigwag.skeletons import MP_HAND21  # noqa: E402
-from wigwag.types import Command, Gesture, Skeleton, Velocity  # noqa: E402
+from benchmarks.bench_latency import MEDIA, ONSETS, open_instance
+from wigwag.app import build_pipeline, teleop_choice, teleop_stages
+from wigwag.config import resolve_config
+from wigwag.control.teleop import TeleopProfile
+from wigwag.learn.sequences import SFINGE3D_JOINTS, LabelledRecording, read_sfinge3d_recordings
+from wigwag.pipeline import StageRecord
+from wigwag.recognizers.hands import HandGestureRecognizer
+from wigwag.robots.sim import SimRobot
+from wigwag.skeletons import MP_HAND21
+from wigwag.sources import open_source
+from wigwag.types import Command, Gesture, Skeleton, Velocity
 
 STREET = "videos/street_multi_person.avi"
 SFINGE3D = MEDIA.parent / "sequences" / "sfinge3d"
@@ -84,7 +88,8 @@ LEAP_FPS, LEAP_MARGIN, LEAP_MIN_FRAMES = 20.0, 10, 20
 LEAP_RATES = (LEAP_FPS, 30.0)
 #: Leap millimetres per image unit: a hand (~180 mm) a third of the image's height.
 LEAP_MM_PER_IMAGE = 500.0
-#: A SFINGE3D finger's joints, base to tip (MediaPipe's MCP, PIP, DIP, tip).
+#: SFINGE3D's four fingers, and each one's joints base to tip (MediaPipe's MCP, PIP, DIP, tip).
+FINGERS = ("index", "middle", "ring", "pinky")
 FINGER_JOINTS = ("a", "b", "c", "end")
 #: Every shipped set a street passer-by could trigger: hand sets, then arm gesture sets.
 HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
@@ -111,6 +116,8 @@ QUICK_SETTINGS = (
 )
 #: Static instances in quick mode: the video and two photos.
 QUICK_STATICS = 3
+#: Issue 26's goal for a static command: p50, p95.
+STATIC_GOAL_MS = (300.0, 500.0)
 #: Milliseconds a delay of one frame is at the static instances' rate (25 fps).
 STATIC_FPS = 25.0
 
@@ -317,7 +324,12 @@ def choose(points: list[dict[str, Any]]) -> dict[str, Any]:
     allowed = [p for p in points if not p.get("shipped") and all(p[key] <= base[key] for key in limits)]
     return min(
         allowed,
-        key=lambda p: (p["static_frames_p50"], p["static_frames_p95"], p["false_events"], p["false_motion_commands"]),
+        key=lambda p: (
+            p["static_frames_p50"],
+            p["static_frames_p95"],
+            p["false_events"],
+            p["false_motion_commands"],
+        ),
     )
 
 
@@ -353,7 +365,10 @@ def plot(points: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> No
     )
     base = next(p for p in points if p.get("today"))
     for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
-        label = f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, min_score {point['min_score']:g}"
+        label = (
+            f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, "
+            f"min_score {point['min_score']:g}"
+        )
         ax.scatter(
             [point["static_ms_p50"]], [point["sfinge3d_30fps_false_events_per_min"]],
             marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
@@ -384,10 +399,10 @@ def leap_hand(frames: np.ndarray) -> np.ndarray:
     joint = {name: _joint(frames, name) for name in SFINGE3D_JOINTS}
     wrist = 2.0 * joint["palm"] - joint["middle_a"]
     points = [wrist, (wrist + joint["thumb_a"]) / 2.0, joint["thumb_a"], joint["thumb_b"], joint["thumb_end"]]
-    points += [joint[f"{finger}_{j}"] for finger in ("index", "middle", "ring", "pinky") for j in FINGER_JOINTS]
+    points += [joint[f"{finger}_{j}"] for finger in FINGERS for j in FINGER_JOINTS]
     stacked = np.stack(points, axis=1) * np.array([1.0, -1.0, -1.0]) / LEAP_MM_PER_IMAGE
     stacked[..., 2] -= stacked[:, :1, 2]
-    return stacked + np.array([0.5, 0.8, 0.0])
+    return np.asarray(stacked + np.array([0.5, 0.8, 0.0]))
 
 
 def non_gesture_stretches(recording: LabelledRecording) -> list[tuple[int, int]]:
@@ -424,7 +439,8 @@ def sfinge3d_streams(hands: str, recordings: Sequence[LabelledRecording], fps: f
             data = "real Leap Motion joints as landmarks" + ("" if fps == LEAP_FPS else ", resampled")
             stream = Stream(
                 f"SFINGE3D {recording.name} {start}-{end - 1} ({hands})", hands, profile, fps, data,
-                motion_frames=None, group=f"SFINGE3D non-gesture at {rate} ({hands})", source=f"sfinge3d_{fps:g}fps",
+                motion_frames=None, group=f"SFINGE3D non-gesture at {rate} ({hands})",
+                source=f"sfinge3d_{fps:g}fps",
             )  # fmt: skip
             for offset, points in enumerate(_resampled(landmarks[start:end], fps)):
                 t = offset / fps
@@ -506,7 +522,24 @@ def main() -> int:
         print(json.dumps({k: v for k, v in result.items() if k != "points"}, indent=1))
         if args.json:
             Path(args.json).write_text(text + "\n", encoding="utf-8")
-    return 0
+    missed = [] if args.quick else _missed(result["shipped"], base)
+    for goal in missed:
+        print(f"goal missed: {goal}", file=sys.stderr)
+    return 1 if missed else 0
+
+
+def _missed(shipped: dict[str, Any], base: dict[str, Any]) -> list[str]:
+    """What the shipped filters do worse than the goal or than today's default."""
+    missed = [f"street: {shipped['street_false_motion_commands']} motion commands"]
+    missed = missed if shipped["street_false_motion_commands"] else []
+    for key, goal in (("static_ms_p50", STATIC_GOAL_MS[0]), ("static_ms_p95", STATIC_GOAL_MS[1])):
+        if shipped[key] is None or shipped[key] > goal:
+            missed.append(f"{key} {shipped[key]} > {goal:g} ms")
+    for source in SOURCES:
+        key = f"{source}_false_events"
+        if shipped[key] > base[key]:
+            missed.append(f"{key} {shipped[key]}, more than 4 of 6 and 0.3 s's {base[key]}")
+    return missed
 
 
 if __name__ == "__main__":

@@ -15,10 +15,11 @@ source's own rate) from the onset to: the first frame the recognizer names the g
   with the operator present, and the deadman is off (else it, not the gesture, would stop
   the robot 0.5 s after the last forward). The stop measured is the gesture's own.
 - ``static``: thumbs_up.mp4 (real video), the thumb up through the canned set, to the first
-  motion command; and the HaGRID-style photos of ``hagrid_photos/none`` (real photos,
-  held): ``lead`` frames with no hand, then the photo held for ``frames`` frames at 25 fps
-  (:class:`HeldPhoto`), onset the first photo frame, through every hand set whose profile
-  maps the photo's shape to motion.
+  motion command; and ten HaGRID-style photos of ``hagrid_photos/none`` (real photos,
+  held, not video): ``onset`` black frames with no hand, then the photo held for ``held``
+  frames at 25 fps (:class:`HeldPhoto`), through every hand set whose profile maps the
+  photo's shape to motion (canned, hand27, open_close_pointer). An instance whose gesture
+  never becomes an event has no command either (another gesture's command is not its).
 - ``arm``: the demo's scripted stick figure (synthetic), each pose of its script through
   the marshalling templates, to the first command its teleop mapping gives (motion poses
   only: the script's stop poses follow a transition in which the deadman already stopped it).
@@ -52,10 +53,10 @@ import numpy as np
 import yaml
 
 from wigwag.app import build_pipeline
+from wigwag.image_files import read_image
 from wigwag.pipeline import Pipeline, StageRecord
 from wigwag.robots.base import Task
 from wigwag.robots.sim import SimRobot
-from wigwag.image_files import read_image
 from wigwag.sources import open_source
 from wigwag.sources.base import Source, SourceBase
 from wigwag.sources.synthetic import SyntheticOperator
@@ -184,7 +185,14 @@ def delays(
         "recognized": _first(rows, onset, lambda r: r[2] == gesture),
         "event": _first(rows, onset, lambda r: r[3] == gesture),
     }
-    after = found["event"] if found["event"] is not None else onset
+    after = found["event"]
+    if after is None:
+        # No event of the gesture: a command then is another gesture's (hand27 naming a
+        # thumb down Super), not this one's.
+        return {stage: None if f is None else f - onset for stage, f in found.items()} | {
+            "command": None,
+            "robot": None,
+        }
     found["command"] = _first(rows, after, lambda r: any(_is(c, want) for c in r[4]))
     # A receipt is the command of the frame whose controller sent it (not the exit stop).
     sent = {id(c): i for i, _t, _g, _e, commands, _p in rows for c in commands}

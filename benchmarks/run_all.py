@@ -59,6 +59,7 @@ BENCHES = (
     Bench("dds_hops", "bench_dds_hops.py"),
     Bench("nodes", "bench_nodes.py"),
     Bench("latency", "bench_latency.py"),
+    Bench("filter_curve", "bench_filter_curve.py"),
 )
 
 
@@ -290,6 +291,24 @@ def _latency_rows(r: dict[str, Any]) -> list[Row]:
     return rows
 
 
+def _filter_curve_rows(r: dict[str, Any]) -> list[Row]:
+    shipped, base = r["shipped"], r["baseline"]
+    quiet = shipped["false_events"] <= base["false_events"] and shipped["street_false_motion_commands"] == 0
+    delay = shipped["static_ms_p50"], shipped["static_ms_p95"]
+    met = None if r.get("quick") else quiet and delay[0] <= 300.0 and delay[1] <= 500.0
+    return [
+        Row(
+            "static hand through the shipped hand sets' filter (real): onset → first motion; false events",
+            f"{delay[0]} / {delay[1]} ms; {shipped['false_events']} false",
+            f"{base['static_ms_p50']} / {base['static_ms_p95']} ms; {base['false_events']} false "
+            "(4 of 6, 0.3 s)",
+            None,
+            "≤ 300 / 500 ms, no more false events, 0 street motion",
+            met,
+        )
+    ]
+
+
 #: Benchmark name -> the rows it gives the table (benchmarks without one only must run).
 ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "hands_peer": _hands_peer_rows,
@@ -302,6 +321,7 @@ ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "planner": _planner_rows,
     "dds_hops": _dds_rows,
     "latency": _latency_rows,
+    "filter_curve": _filter_curve_rows,
 }
 
 
