@@ -347,39 +347,44 @@ def check_replay(streams: Sequence[Stream]) -> None:
 
 
 def plot(points: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> None:
-    """Static delay p50 against false events per minute, today's default and the choice marked."""
+    """Static delay p50 against false events per minute on SFINGE3D's non-gesture motion at
+    each rate, today's default and the choice marked; settings that miss more static
+    instances than today (a floor too high) in grey."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7.5, 4.5), dpi=110)
+    fig = Figure(figsize=(11.0, 4.8), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    found = [p for p in points if p["static_ms_p50"] is not None and not p.get("shipped")]
-    ax.scatter(
-        [p["static_ms_p50"] for p in found],
-        [p["sfinge3d_30fps_false_events_per_min"] for p in found],
-        c=[p["min_hold"] for p in found],
-        cmap="viridis",
-        s=[12 + 6 * p["k"] for p in found],
-        alpha=0.7,
-    )
     base = next(p for p in points if p.get("today"))
-    for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
-        label = (
-            f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, "
-            f"min_score {point['min_score']:g}"
-        )
-        ax.scatter(
-            [point["static_ms_p50"]], [point["sfinge3d_30fps_false_events_per_min"]],
-            marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
+    found = [p for p in points if p["static_ms_p50"] is not None and not p.get("shipped")]
+    kept = [p for p in found if p["static_missed"] <= base["static_missed"]]
+    lost = [p for p in found if p["static_missed"] > base["static_missed"]]
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, source in zip(axes, SOURCES[1:], strict=True):
+        y = f"{source}_false_events_per_min"
+        ax.scatter([p["static_ms_p50"] for p in lost], [p[y] for p in lost], color="lightgrey", s=14)
+        shown = ax.scatter(
+            [p["static_ms_p50"] for p in kept], [p[y] for p in kept],
+            c=[p["min_score"] for p in kept], cmap="viridis", s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
         )  # fmt: skip
-    ax.axvline(300.0, color="grey", linestyle="--", linewidth=1)
-    ax.text(305.0, ax.get_ylim()[1] * 0.9, "goal 300 ms", color="grey")
-    ax.set_xlabel("static hand: onset → first motion command, p50 (ms at 25 fps; real)")
-    ax.set_ylabel("false events / min, SFINGE3D non-gesture\n(real, resampled to 30 fps)")
-    ax.set_title("The filter's delay and what it buys (colour: min_hold; size: k)")
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+        for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
+            label = (
+                f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, "
+                f"min_score {point['min_score']:g}"
+            )
+            ax.scatter(
+                [point["static_ms_p50"]], [point[y]],
+                marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
+            )  # fmt: skip
+        ax.axvline(300.0, color="grey", linestyle="--", linewidth=1)
+        ax.set_xlabel("static hand: onset → first motion command, p50\n(ms at 25 fps; real video and photos)")
+        rate = source.removeprefix("sfinge3d_").replace("fps", " fps")
+        resampled = "" if rate == "20 fps" else ", resampled"
+        ax.set_title(f"SFINGE3D between gestures, {rate} (real{resampled})", fontsize=10)
+    axes[0].set_ylabel("false events per minute (4 hand sets)")
+    axes[0].legend(loc="upper right", fontsize=8)
+    fig.colorbar(shown, ax=axes, label="min_score (size: k; grey: misses more instances)")
+    fig.suptitle("The filter's delay and what it buys (dashed: the 300 ms goal)")
     fig.savefig(path)
 
 
