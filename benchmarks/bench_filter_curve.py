@@ -271,22 +271,25 @@ def _static_delays(setting: dict[str, Any], statics: list[Stream]) -> dict[str, 
 
 
 def _false(setting: dict[str, Any], negatives: list[Stream], source: str) -> dict[str, Any]:
-    """False events and motion commands of ``source``'s streams (``street``, ``sfinge3d``)."""
+    """False events and motion commands of ``source``'s streams (:data:`SOURCES`), in all
+    and by set."""
     events = motion = 0
     minutes = sum(len(s.steps) / s.fps for s in negatives) / 60.0
     by_group: dict[str, int] = {}
+    motion_by_group: dict[str, int] = {}
     for stream in negatives:
         done = replay(stream, setting)
         events, motion = events + len(done.events), motion + len(done.motion_frames)
-        if done.events:
-            group = stream.group or stream.name
-            by_group[group] = by_group.get(group, 0) + len(done.events)
+        group = stream.group or stream.name
+        by_group[group] = by_group.get(group, 0) + len(done.events)
+        motion_by_group[group] = motion_by_group.get(group, 0) + len(done.motion_frames)
     return {
         f"{source}_false_events": events,
         f"{source}_false_motion_commands": motion,
         f"{source}_false_events_per_min": round(events / minutes, 2) if minutes else None,
         f"{source}_false_motion_commands_per_min": round(motion / minutes, 2) if minutes else None,
         f"{source}_false_events_by_set": by_group,
+        f"{source}_false_motion_commands_by_set": motion_by_group,
     }
 
 
@@ -511,6 +514,7 @@ def main() -> int:
         "baseline": base,
         "chosen": chosen,
         "shipped": next(p for p in points if p.get("shipped")),
+        "shipped_worse_sets": _worse_sets(next(p for p in points if p.get("shipped")), base),
         "static_instances": [f"{s.name}: {s.data}" for s in statics],
         "negative_streams": _described(negatives),
         "quick": args.quick,
@@ -531,6 +535,19 @@ def main() -> int:
     for goal in missed:
         print(f"goal missed: {goal}", file=sys.stderr)
     return 1 if missed else 0
+
+
+def _worse_sets(shipped: dict[str, Any], base: dict[str, Any]) -> dict[str, str]:
+    """The sets (per source) with more false events or motion commands shipped than with
+    today's default: the choice holds each source's totals to today's, not each set's."""
+    worse: dict[str, str] = {}
+    for source, what in itertools.product(SOURCES, ("events", "motion_commands")):
+        before = base[f"{source}_false_{what}_by_set"]
+        for group, count in shipped[f"{source}_false_{what}_by_set"].items():
+            if count > before.get(group, 0):
+                text = f"{count} false {what.replace('_', ' ')}, {before.get(group, 0)} with 4 of 6 and 0.3 s"
+                worse[group] = "; ".join(filter(None, (worse.get(group), text)))
+    return worse
 
 
 def _missed(shipped: dict[str, Any], base: dict[str, Any]) -> list[str]:
