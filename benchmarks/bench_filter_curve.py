@@ -101,7 +101,9 @@ SOURCES = ("street", "sfinge3d_20fps", "sfinge3d_30fps")
 #: point ``shipped`` replays them as they are, with no override.)
 BASELINE = {"today": True, "k": 4, "n": 6, "min_hold": 0.3, "min_score": 0.0}
 SHIPPED = {"shipped": True}
-#: Floors a profile set for its own recognizer before the curve: a setting never lowers them.
+#: Floors a profile set for its own recognizer before the curve, kept in every setting: a
+#: stop scored under it waits for the deadman (open_close_pointer's Open on open_hand.mp4
+#: scores 0.5-0.7), a cost the curve cannot see, so a setting neither raises nor lowers it.
 OWN_FLOORS = {"open_close_pointer": 0.8}
 WINDOWS = (3, 4, 5, 6, 8, 10, 12)
 HOLDS = (0.0, 0.04, 0.08, 0.12, 0.2, 0.3)
@@ -163,6 +165,11 @@ def _profile(gestures: str) -> TeleopProfile:
     return TeleopProfile.load(resolve_config("teleop", teleop_choice(None, gestures=gestures)))
 
 
+def _gestures(label: dict[str, Any]) -> dict[str, str]:
+    """The instance's gesture in each set the curve runs it through."""
+    return {**label["gesture"], **label.get("curve_gesture", {})}
+
+
 def record(name: str, label: dict[str, Any] | None, *, hands: str | None, gestures: str | None) -> Stream:
     """Run ``name`` once through the pipeline and keep what the filter was given."""
     chosen = hands or gestures or "marshalling"
@@ -174,7 +181,7 @@ def record(name: str, label: dict[str, Any] | None, *, hands: str | None, gestur
             fps=source.fps or 30.0,
             data="real photo, held" if label and "held" in label else "real video",
             onset=None if label is None else label["onset"],
-            gesture=None if label is None or hands is None else label["gesture"][hands],
+            gesture=None if label is None or hands is None else _gestures(label)[hands],
             kind="static" if label is None else label["kind"],
         )
         kwargs: dict[str, Any] = {"hands": hands} if hands else {"gestures": gestures}
@@ -196,12 +203,12 @@ class Replayed:
 
 def overrides(stream: Stream, setting: dict[str, Any] | None) -> dict[str, Any] | None:
     """What ``setting`` sets in the filter of ``stream``'s profile: k, n, min_hold, and
-    min_score, never under the set's :data:`OWN_FLOORS`. None (or :data:`SHIPPED`): the
+    min_score, but a set's :data:`OWN_FLOORS` as they are. None (or :data:`SHIPPED`): the
     profile's filter as shipped."""
     if setting is None or setting.get("shipped"):
         return None
     chosen = {key: setting[key] for key in ("k", "n", "min_hold")}
-    return chosen | {"min_score": max(OWN_FLOORS.get(stream.set_name, 0.0), setting["min_score"])}
+    return chosen | {"min_score": OWN_FLOORS.get(stream.set_name, setting["min_score"])}
 
 
 def replay(stream: Stream, setting: dict[str, Any] | None) -> Replayed:
@@ -319,21 +326,27 @@ def settings(quick: bool) -> Iterator[dict[str, Any]]:
 
 
 def choose(points: list[dict[str, Any]]) -> dict[str, Any]:
-    """The shortest static delay with no more false events, false or early motion commands
-    and misses than today's default; the default itself when none is shorter."""
+    """The shortest static delay with no more false events, false or early motion commands,
+    misses and stop frames than today's default; today's itself when none is shorter, or
+    when the set has no static instance (nothing to shorten)."""
     base = next(p for p in points if p.get("today"))
+    if base["static_frames_p50"] is None:
+        return base
     limits = [f"{source}_false_{what}" for source in SOURCES for what in ("events", "motion_commands")]
     limits += ["early_motion_commands", "static_missed", "stop_missed", "stop_event_frames_max"]
-    allowed = [p for p in points if not p.get("shipped") and all(p[key] <= base[key] for key in limits)]
-    return min(
-        allowed,
-        key=lambda p: (
-            p["static_frames_p50"],
-            p["static_frames_p95"],
-            p["false_events"],
-            p["false_motion_commands"],
-        ),
-    )
+    limits = [key for key in limits if base[key] is not None]
+    allowed = [
+        p
+        for p in points
+        if not p.get("shipped")
+        and p["static_frames_p50"] is not None
+        and all(p[key] is not None and p[key] <= base[key] for key in limits)
+    ]
+
+    def rank(p: dict[str, Any]) -> tuple[float, float, int, int]:
+        return (p["static_frames_p50"], p["static_frames_p95"], p["false_events"], p["false_motion_commands"])
+
+    return min(allowed, key=rank)
 
 
 def check_replay(streams: Sequence[Stream]) -> None:
@@ -349,30 +362,33 @@ def check_replay(streams: Sequence[Stream]) -> None:
             )
 
 
-def plot(points: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> None:
-    """Static delay p50 against false events per minute on SFINGE3D's non-gesture motion at
-    each rate, today's default and the choice marked; settings that miss more static
-    instances than today (a floor too high) in grey."""
+def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
+    """Per hand set with static instances: the static delay p50 against false events per
+    minute on SFINGE3D's non-gesture motion at 30 fps, today's default and the choice
+    marked; settings that miss more static instances than today (a floor too high) grey."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11.0, 4.8), dpi=100, layout="constrained")
+    shown_sets = [
+        name for name, found in by_set.items() if found["baseline"]["static_frames_p50"] is not None
+    ]
+    fig = Figure(figsize=(4.2 * len(shown_sets) + 1.5, 4.6), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    base = next(p for p in points if p.get("today"))
-    found = [p for p in points if p["static_ms_p50"] is not None and not p.get("shipped")]
-    kept = [p for p in found if p["static_missed"] <= base["static_missed"]]
-    lost = [p for p in found if p["static_missed"] > base["static_missed"]]
-    axes = fig.subplots(1, 2, sharey=True)
-    for ax, source in zip(axes, SOURCES[1:], strict=True):
-        y = f"{source}_false_events_per_min"
+    axes = fig.subplots(1, len(shown_sets), squeeze=False)[0]
+    y = "sfinge3d_30fps_false_events_per_min"
+    for ax, name in zip(axes, shown_sets, strict=True):
+        points, base, chosen = by_set[name]["points"], by_set[name]["baseline"], by_set[name]["chosen"]
+        found = [p for p in points if p["static_ms_p50"] is not None and not p.get("shipped")]
+        kept = [p for p in found if p["static_missed"] <= base["static_missed"]]
+        lost = [p for p in found if p["static_missed"] > base["static_missed"]]
         ax.scatter([p["static_ms_p50"] for p in lost], [p[y] for p in lost], color="lightgrey", s=14)
         shown = ax.scatter(
-            [p["static_ms_p50"] for p in kept], [p[y] for p in kept],
-            c=[p["min_score"] for p in kept], cmap="viridis", s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
+            [p["static_ms_p50"] for p in kept], [p[y] for p in kept], c=[p["min_score"] for p in kept],
+            cmap="viridis", vmin=0.0, vmax=0.9, s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
         )  # fmt: skip
         for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
             label = (
-                f"{text}: {point['k']} of {point['n']}, hold {point['min_hold']:g} s, "
+                f"{text}: {point['k']} of {point['n']}, {point['min_hold']:g} s, "
                 f"min_score {point['min_score']:g}"
             )
             ax.scatter(
@@ -380,14 +396,13 @@ def plot(points: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> No
                 marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
             )  # fmt: skip
         ax.axvline(300.0, color="grey", linestyle="--", linewidth=1)
-        ax.set_xlabel("static hand: onset → first motion command, p50\n(ms at 25 fps; real video and photos)")
-        rate = source.removeprefix("sfinge3d_").replace("fps", " fps")
-        resampled = "" if rate == "20 fps" else ", resampled"
-        ax.set_title(f"SFINGE3D between gestures, {rate} (real{resampled})", fontsize=10)
-    axes[0].set_ylabel("false events per minute (4 hand sets)")
-    axes[0].legend(loc="upper right", fontsize=8)
-    fig.colorbar(shown, ax=axes, label="min_score (size: k; grey: misses more instances)")
-    fig.suptitle("The filter's delay and what it buys (dashed: the 300 ms goal)")
+        instances = base["static_found"] + base["static_missed"]
+        ax.set_title(f"{name} ({instances} static instances)", fontsize=10)
+        ax.set_xlabel("static: onset → first motion, p50 (ms, 25 fps)")
+        ax.legend(loc="upper right", fontsize=7)
+    axes[0].set_ylabel("false events / min, SFINGE3D between\ngestures (real, resampled to 30 fps)")
+    fig.colorbar(shown, ax=list(axes), label="min_score (size: k; grey: misses more instances)")
+    fig.suptitle("The filter's delay and what it buys, per hand set (dashed: the 300 ms goal)")
     fig.savefig(path)
 
 
@@ -470,7 +485,7 @@ def collect(quick: bool) -> tuple[list[Stream], list[Stream]]:
     statics = [
         record(name, label, hands=hands, gestures=None)
         for name, label in (chosen[:QUICK_STATICS] if quick else chosen)
-        for hands in label["gesture"]
+        for hands in _gestures(label)
     ]
     hand_sets, arm_sets = (HAND_SETS[:1], ARM_SETS[1:2]) if quick else (HAND_SETS, ARM_SETS)
     negatives = [record(STREET, None, hands=h, gestures=None) for h in hand_sets]
@@ -505,16 +520,18 @@ def main() -> int:
     started, load = time.perf_counter(), os.getloadavg()[0]
     statics, negatives = collect(args.quick)
     check_replay([*statics, *negatives])
-    points = [score(setting, statics, negatives) for setting in settings(args.quick)]
-    chosen = choose(points)
+    overall = {
+        name: score(setting, statics, negatives)
+        for name, setting in (("baseline", BASELINE), ("shipped", SHIPPED))
+    }
+    by_set = {name: curve(name, statics, negatives, args.quick) for name in HAND_SETS}
     if args.plot is not None:
-        plot(points, chosen, args.plot)
-    base = next(p for p in points if p.get("today"))
+        plot(by_set, args.plot)
     result = {
-        "baseline": base,
-        "chosen": chosen,
-        "shipped": next(p for p in points if p.get("shipped")),
-        "shipped_worse_sets": _worse_sets(next(p for p in points if p.get("shipped")), base),
+        **overall,
+        "chosen_by_set": {name: found["chosen"] for name, found in by_set.items()},
+        "shipped_by_set": {name: found["shipped"] for name, found in by_set.items()},
+        "baseline_by_set": {name: found["baseline"] for name, found in by_set.items()},
         "static_instances": [f"{s.name}: {s.data}" for s in statics],
         "negative_streams": _described(negatives),
         "quick": args.quick,
@@ -522,45 +539,52 @@ def main() -> int:
         "load_average_1min_after": round(os.getloadavg()[0], 2),
         "cores": os.cpu_count(),
         "seconds": round(time.perf_counter() - started, 1),
-        "points": points,
+        "points_by_set": {name: found["points"] for name, found in by_set.items()},
     }
     text = json.dumps(result, indent=1)
     if args.json == "-":
         print(text)
     else:
-        print(json.dumps({k: v for k, v in result.items() if k != "points"}, indent=1))
+        print(json.dumps({k: v for k, v in result.items() if k != "points_by_set"}, indent=1))
         if args.json:
             Path(args.json).write_text(text + "\n", encoding="utf-8")
-    missed = [] if args.quick else _missed(result["shipped"], base)
+    missed = [] if args.quick else _missed(overall["shipped"], by_set)
     for goal in missed:
         print(f"goal missed: {goal}", file=sys.stderr)
     return 1 if missed else 0
 
 
-def _worse_sets(shipped: dict[str, Any], base: dict[str, Any]) -> dict[str, str]:
-    """The sets (per source) with more false events or motion commands shipped than with
-    today's default: the choice holds each source's totals to today's, not each set's."""
-    worse: dict[str, str] = {}
-    for source, what in itertools.product(SOURCES, ("events", "motion_commands")):
-        before = base[f"{source}_false_{what}_by_set"]
-        for group, count in shipped[f"{source}_false_{what}_by_set"].items():
-            if count > before.get(group, 0):
-                text = f"{count} false {what.replace('_', ' ')}, {before.get(group, 0)} with 4 of 6 and 0.3 s"
-                worse[group] = "; ".join(filter(None, (worse.get(group), text)))
-    return worse
+def curve(name: str, statics: list[Stream], negatives: list[Stream], quick: bool) -> dict[str, Any]:
+    """One hand set's curve: every setting on its static instances and its own false
+    events, today's default, the choice and the shipped profile. A set with no static
+    instance (finger_bits) gets today's and the shipped profile's points only."""
+    mine = [s for s in statics if s.set_name == name]
+    theirs = [s for s in negatives if s.set_name == name]
+    chosen = settings(quick) if any(s.kind == "static" for s in mine) else iter((BASELINE, SHIPPED))
+    points = [score(setting, mine, theirs) for setting in chosen]
+    return {
+        "points": points,
+        "baseline": next(p for p in points if p.get("today")),
+        "shipped": next(p for p in points if p.get("shipped")),
+        "chosen": choose(points),
+    }
 
 
-def _missed(shipped: dict[str, Any], base: dict[str, Any]) -> list[str]:
-    """What the shipped filters do worse than the goal or than today's default."""
-    missed = [f"street: {shipped['street_false_motion_commands']} motion commands"]
-    missed = missed if shipped["street_false_motion_commands"] else []
+def _missed(shipped: dict[str, Any], by_set: dict[str, dict[str, Any]]) -> list[str]:
+    """Where the shipped profiles miss the static goal, move the robot on the street, or
+    give a hand set more false events or motion commands than today's default."""
+    missed = []
+    if shipped["street_false_motion_commands"]:
+        missed.append(f"street: {shipped['street_false_motion_commands']} motion commands")
     for key, goal in (("static_ms_p50", STATIC_GOAL_MS[0]), ("static_ms_p95", STATIC_GOAL_MS[1])):
         if shipped[key] is None or shipped[key] > goal:
             missed.append(f"{key} {shipped[key]} > {goal:g} ms")
-    for source in SOURCES:
-        key = f"{source}_false_events"
-        if shipped[key] > base[key]:
-            missed.append(f"{key} {shipped[key]}, more than 4 of 6 and 0.3 s's {base[key]}")
+    for name, found in by_set.items():
+        for source, what in itertools.product(SOURCES, ("events", "motion_commands")):
+            key = f"{source}_false_{what}"
+            now, before = found["shipped"][key], found["baseline"][key]
+            if now > before:
+                missed.append(f"{name}: {key} {now}, more than 4 of 6 and 0.3 s's {before}")
     return missed
 
 

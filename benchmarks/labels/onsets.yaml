@@ -10,6 +10,9 @@ videos/open_hand.mp4:
   kind: stop
   onset: 46
   gesture: {canned: open_palm, finger_bits: stop}
+  # Sets only benchmarks/bench_filter_curve.py runs here (bench_latency's stop row keeps
+  # the two above): open_close_pointer names the held palm Open from frame 46.
+  curve_gesture: {open_close_pointer: Open}
 videos/thumbs_up.mp4:
   # A fist rises into view (frames 22-52); the thumb is up from frame 53
   # (shipped_media.yaml: thumb_up from 53).

@@ -5,12 +5,13 @@ description: >-
   slowly, the index pointing up creeps forward. A closed fist, victory, i_love_you and
   three are recognised but move nothing; with no gesture the deadman stops the robot.
 deadman_timeout: 0.5
-# The filter chosen from its curve (benchmarks/bench_filter_curve.py, docs/latency.md):
-# 6 of the last 6 frames agree for 0.04 s, and answers under 0.6 count as nothing. A static
-# command reaches the robot 6 frames after the hand shows it (p50 over 17 real instances,
-# 25 fps) instead of 11 with the default 4 of 6 and 0.3 s, with no more false events on
-# SFINGE3D's non-gesture motion and none on the street. Stops keep their fast path.
-filter: {k: 6, n: 6, min_hold: 0.04, min_score: 0.6}
+# The filter chosen for this set from its curve (benchmarks/bench_filter_curve.py,
+# docs/latency.md): 10 of the last 10 frames for 0.04 s, answers under 0.6 counting as
+# nothing. A thumb up or down, or an index up, moves the robot 10 frames after it is shown
+# (p50, 11 real instances at 25 fps) instead of 11 with the default 4 of 6 and 0.3 s, with
+# fewer false events between SFINGE3D's gestures and no more false motion. No setting
+# reaches 7 frames (the 300 ms goal) without more false motion. Stops keep their fast path.
+filter: {k: 10, n: 10, min_hold: 0.04, min_score: 0.6}
 limits: {max_linear: 0.5, max_angular: 1.2, max_linear_accel: 0.8, max_angular_accel: 2.5}
 mappings:
   open_palm: stop
