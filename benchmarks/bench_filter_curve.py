@@ -35,13 +35,15 @@ For every setting:
   names SFINGE3D's "four" open_palm on 141 of its 166 frames and "one" (the thumb up,
   Italian style) thumb_up on 271 of 433; the finger bits name "two" peace on 382 of 583.
 
-The chosen setting is the one with the shortest static delay (p50, then p95) whose false
-events and false motion commands (each source apart), early motion commands, misses and
-longest stop are each no more than today's default (``k=4, n=6, min_hold=0.3``, no floor;
-open_close_pointer keeps its own floor of 0.8 in every setting). Exits 1 when the shipped
-profiles miss the static goal (300 / 500 ms), send a motion command on the street or give
-more false events than today's default (not with ``--quick``: three settings, the street
-through one hand set and one arm set, one SFINGE3D recording). Exits 0 with "skipped"
+Each hand set gets its own curve and its own choice (its profile carries it): the setting
+with the shortest static delay (p50, then p95) on that set's instances whose false events
+and false motion commands (each source apart), early motion commands, misses and longest
+stop are each no more than that set's with today's default (``k=4, n=6, min_hold=0.3``,
+no floor). open_close_pointer keeps its own floor of 0.8 in every setting. A set without a
+static instance (finger_bits) keeps today's. Exits 1 when the shipped profiles miss the
+static goal (300 / 500 ms), send a motion command on the street or give a set more false
+events or motion commands than today's default (not with ``--quick``: three settings, the
+street through one hand set and one arm set, one SFINGE3D recording). Exits 0 with "skipped"
 when the shared data is absent.
 """
 
@@ -387,10 +389,8 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
             cmap="viridis", vmin=0.0, vmax=0.9, s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
         )  # fmt: skip
         for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
-            label = (
-                f"{text}: {point['k']} of {point['n']}, {point['min_hold']:g} s, "
-                f"min_score {point['min_score']:g}"
-            )
+            floor = OWN_FLOORS.get(name, point["min_score"])
+            label = f"{text}: {point['k']} of {point['n']}, {point['min_hold']:g} s, min_score {floor:g}"
             ax.scatter(
                 [point["static_ms_p50"]], [point[y]],
                 marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
