@@ -42,8 +42,8 @@ stop are each no more than that set's with today's default (``k=4, n=6, min_hold
 no floor). open_close_pointer keeps its own floor of 0.8 in every setting. A set without a
 static instance (finger_bits) keeps today's. Exits 1 when the shipped profiles miss the
 static goal (300 / 500 ms), send a motion command on the street or give a set more false
-events or motion commands than today's default (not with ``--quick``: three settings, the
-street through one hand set and one arm set, one SFINGE3D recording). Exits 0 with "skipped"
+events or motion commands than today's default (not with ``--quick``: three settings, thumbs_up.mp4,
+the street through one hand set and one arm set, one SFINGE3D recording). Exits 0 with "skipped"
 when the shared data is absent.
 """
 
@@ -118,8 +118,10 @@ QUICK_SETTINGS = (
     {"k": 3, "n": 5, "min_hold": 0.0, "min_score": 0.0},
     {"k": 3, "n": 3, "min_hold": 0.08, "min_score": 0.8},
 )
-#: Static instances in quick mode: the video and two photos.
-QUICK_STATICS = 3
+#: Frames a recording gives in quick mode: thumbs_up.mp4's onset (53) and a slow filter after it.
+QUICK_FRAMES = 80
+#: The one static instance of quick mode.
+QUICK_STATIC = "videos/thumbs_up.mp4"
 #: Issue 26's goal for a static command: p50, p95.
 STATIC_GOAL_MS = (300.0, 500.0)
 #: Milliseconds a delay of one frame is at the static instances' rate (25 fps).
@@ -172,7 +174,14 @@ def _gestures(label: dict[str, Any]) -> dict[str, str]:
     return {**label["gesture"], **label.get("curve_gesture", {})}
 
 
-def record(name: str, label: dict[str, Any] | None, *, hands: str | None, gestures: str | None) -> Stream:
+def record(
+    name: str,
+    label: dict[str, Any] | None,
+    *,
+    hands: str | None,
+    gestures: str | None,
+    frames: int | None = None,
+) -> Stream:
     """Run ``name`` once through the pipeline and keep what the filter was given."""
     chosen = hands or gestures or "marshalling"
     with open_instance(name, label) if label else open_source(str(MEDIA / name)) as source:
@@ -188,7 +197,7 @@ def record(name: str, label: dict[str, Any] | None, *, hands: str | None, gestur
         )
         kwargs: dict[str, Any] = {"hands": hands} if hands else {"gestures": gestures}
         pipeline = build_pipeline(source, robot=SimRobot(), taps=[stream], **kwargs)
-        pipeline.run()
+        pipeline.run(max_frames=frames)
         pipeline.perception.estimator.close()
     return stream
 
@@ -481,15 +490,17 @@ def sfinge3d_streams(hands: str, recordings: Sequence[LabelledRecording], fps: f
 def collect(quick: bool) -> tuple[list[Stream], list[Stream]]:
     """The static instances and the street video's runs, each through the real pipeline."""
     labels = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))
+    frames = QUICK_FRAMES if quick else None
     chosen = [(n, label) for n, label in labels.items() if label["kind"] in ("static", "stop")]
     statics = [
-        record(name, label, hands=hands, gestures=None)
-        for name, label in (chosen[:QUICK_STATICS] if quick else chosen)
+        record(name, label, hands=hands, gestures=None, frames=frames)
+        for name, label in chosen
+        if not quick or name == QUICK_STATIC
         for hands in _gestures(label)
     ]
     hand_sets, arm_sets = (HAND_SETS[:1], ARM_SETS[1:2]) if quick else (HAND_SETS, ARM_SETS)
-    negatives = [record(STREET, None, hands=h, gestures=None) for h in hand_sets]
-    negatives += [record(STREET, None, hands=None, gestures=g) for g in arm_sets]
+    negatives = [record(STREET, None, hands=h, gestures=None, frames=frames) for h in hand_sets]
+    negatives += [record(STREET, None, hands=None, gestures=g, frames=frames) for g in arm_sets]
     recordings = read_sfinge3d_recordings(SFINGE3D)[: 1 if quick else None]
     for hands, fps in itertools.product(hand_sets, LEAP_RATES):
         negatives += sfinge3d_streams(hands, recordings, fps)
