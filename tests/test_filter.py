@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import pytest
+from pydantic import ValidationError
+
 from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.types import NOTHING, Event, Gesture
 
@@ -52,3 +55,60 @@ def test_a_gesture_that_goes_away_stops_firing_and_a_new_one_starts_its_own_hold
     names = [e.name if e else None for e in events]
     # forward is a candidate from t=0.1 (2 of 3 votes) and fires at 0.3; left from 0.8, fires at 1.0.
     assert names == [None, None, None, "forward", "forward", None, None, None, None, None, "left"]
+
+
+def _feed_scored(filt: StabilityFilter, frames: list[tuple[str, float]]) -> list[Event | None]:
+    events = []
+    for i, (name, score) in enumerate(frames):
+        t = i / FPS
+        events.append(filt.update([Gesture(name, score, t, "test")], t))
+    return events
+
+
+SURE = FilterConfig(k=4, n=6, min_hold=0.3, sure_frames=3, sure_score=0.9)
+
+
+def test_the_fast_path_fires_after_sure_frames_confident_frames() -> None:
+    events = _feed_scored(StabilityFilter(SURE), [("forward", 0.95)] * 5)
+    assert [e is not None for e in events] == [False, False, True, True, True]
+    first = events[2]
+    assert first is not None and first.is_onset and first.name == "forward"
+    # The slow path alone would wait for 4 votes and then 0.3 s: nothing by the fifth frame.
+    assert all(
+        e is None
+        for e in _feed_scored(StabilityFilter(FilterConfig(k=4, n=6, min_hold=0.3)), [("forward", 0.95)] * 5)
+    )
+
+
+def test_one_unsure_frame_among_them_sends_the_gesture_to_the_slow_path() -> None:
+    frames = [("forward", 0.95), ("forward", 0.95), ("forward", 0.7), ("forward", 0.95), ("forward", 0.95)]
+    frames += [("forward", 0.7)] * 4
+    names = [e.name if e else None for e in _feed_scored(StabilityFilter(SURE), frames)]
+    # Never three sure frames in a row: the vote passes on the fourth frame (t=0.3) and the
+    # hold ends 0.3 s later, on the seventh.
+    assert names == [None, None, None, None, None, None, "forward", "forward", "forward"]
+
+
+def test_a_fast_event_holds_through_a_less_sure_frame_while_the_vote_keeps_it() -> None:
+    frames = [("forward", 0.95)] * 4 + [("forward", 0.6)] + [("forward", 0.95)]
+    events = _feed_scored(StabilityFilter(SURE), frames)
+    assert [e.name if e else None for e in events] == [None, None, "forward", "forward", "forward", "forward"]
+    assert all(e.since == 0.2 for e in events[2:] if e)
+
+
+def test_a_sure_gesture_does_not_beat_a_stop_voted_in_the_window() -> None:
+    frames = [("stop", 0.5), ("stop", 0.5), ("forward", 0.99), ("forward", 0.99), ("forward", 0.99)]
+    names = [e.name if e else None for e in _feed_scored(StabilityFilter(SURE), frames)]
+    assert names == [None, "stop", "stop", "stop", "stop"]
+
+
+def test_nan_or_missing_scores_give_nothing_on_either_path() -> None:
+    for bad in (float("nan"), None):
+        filt = StabilityFilter(FilterConfig(k=1, n=2, min_hold=0.0, sure_frames=1, sure_score=0.5))
+        assert all(e is None for e in _feed_scored(filt, [("forward", bad)] * 5))  # type: ignore[list-item]
+
+
+def test_the_fast_path_is_off_by_default_and_needs_a_score() -> None:
+    assert FilterConfig().sure_frames == 0 and FilterConfig().sure_score is None
+    with pytest.raises(ValidationError, match="needs sure_score"):
+        FilterConfig(sure_frames=2)

@@ -7,10 +7,17 @@ votes and no hold time, because stopping late is the failure that hurts people. 
 several gestures pass, the one earlier in ``priority`` wins, then the most frequent. While
 an event holds, the filter repeats it every frame (``Event.since`` tells when it began),
 so a controller can tell "still shown" from "gone".
+
+A fast path, off by default, confirms a gesture sooner when the recognizer is sure: once
+the last ``sure_frames`` frames all name the same gesture with a score of at least
+``sure_score``, it is an event at once, without the window's votes or the hold. Less certain
+frames still go through the vote and the hold, so a recognizer that is unsure of what it
+sees while a hand moves costs the slow path's delay and not false events.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 
@@ -42,12 +49,29 @@ class FilterConfig(BaseModel):
     )
     immediate_k: int = Field(default=2, ge=1, description="Votes an immediate gesture needs in the window.")
     priority: list[str] = Field(default_factory=lambda: ["stop"], description="Tie-break order, first wins.")
+    sure_frames: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_WINDOW,
+        description="Fast path: this many frames in a row of one gesture scored >= sure_score "
+        "make it an event without the votes or the hold (0: off).",
+    )
+    sure_score: float | None = Field(
+        default=None,
+        ge=0.0,
+        le=1.0,
+        description="The score every frame of the fast path needs (needed when sure_frames is set).",
+    )
 
     @model_validator(mode="after")
     def _k_fits_window(self) -> FilterConfig:
         for name in ("k", "immediate_k"):
             if getattr(self, name) > self.n:
                 raise ValueError(f"{name} ({getattr(self, name)}) cannot exceed the window n ({self.n})")
+        if self.sure_frames and self.sure_score is None:
+            raise ValueError(
+                f"sure_frames ({self.sure_frames}) needs sure_score, the score each frame must reach"
+            )
         return self
 
 
@@ -64,19 +88,49 @@ class StabilityFilter:
         self._candidate_since = 0.0
         self._fired_at: float | None = None
         self._scores: dict[str, float] = {}
+        # The fast path's run: the gesture the last frames named with a sure score, and how
+        # many frames in a row they did.
+        self._sure_name: str | None = None
+        self._sure_run = 0
 
     def reset(self) -> None:
         self._votes.clear()
         self._counts.clear()
         self._candidate, self._fired_at = None, None
+        self._sure_name, self._sure_run = None, 0
 
     def _vote(self, gestures: Sequence[Gesture]) -> str:
-        valid = [g for g in gestures if g.name != NOTHING and g.score >= self.config.min_score]
+        # A score that is not a finite number (NaN, None from a foreign recognizer) is no
+        # answer at all: it must neither vote nor compare.
+        valid = [
+            g
+            for g in gestures
+            if g.name != NOTHING
+            and isinstance(g.score, int | float)
+            and math.isfinite(g.score)
+            and g.score >= self.config.min_score
+        ]
         if not valid:
+            self._count_sure(None, 0.0)
             return NOTHING
         best = max(valid, key=lambda g: g.score)
         self._scores[best.name] = best.score
+        self._count_sure(best.name, best.score)
         return best.name
+
+    def _count_sure(self, name: str | None, score: float) -> None:
+        sure_score = self.config.sure_score
+        if name is None or sure_score is None or score < sure_score:
+            self._sure_name, self._sure_run = None, 0
+        elif name == self._sure_name:
+            self._sure_run += 1
+        else:
+            self._sure_name, self._sure_run = name, 1
+
+    def _sure(self) -> str | None:
+        """The gesture the fast path confirms on this frame, or None."""
+        frames = self.config.sure_frames
+        return self._sure_name if frames and self._sure_run >= frames else None
 
     def _add_vote(self, vote: str) -> None:
         votes, counts = self._votes, self._counts
@@ -104,23 +158,30 @@ class StabilityFilter:
         ]
         if not passing:
             return None
+        return min(passing, key=lambda name: (self._priority(name), -counts[name]))
+
+    def _priority(self, name: str) -> int:
         order = self.config.priority
-
-        def rank(name: str) -> tuple[int, int]:
-            return (order.index(name) if name in order else len(order), -counts[name])
-
-        return min(passing, key=rank)
+        return order.index(name) if name in order else len(order)
 
     def update(self, gestures: Sequence[Gesture], t: float) -> Event | None:
         """The stable event at time ``t``, or None when no gesture is stable."""
         self._add_vote(self._vote(gestures))
-        winner = self._winner()
+        winner, sure = self._winner(), self._sure()
+        # A sure gesture wins over the window's, unless the window's comes first in priority
+        # (a stop voted in the window still beats a sure forward).
+        fast = sure is not None and (winner is None or self._priority(sure) <= self._priority(winner))
+        if fast:
+            winner = sure
         if winner != self._candidate:
             self._candidate, self._candidate_since, self._fired_at = winner, t, None
         if winner is None:
             return None
         held = t - self._candidate_since
-        if winner not in self.config.immediate and held < self.config.min_hold:
+        # Once fired, an event holds while its gesture keeps winning: the hold is only for
+        # its start, so a fast-path event does not drop when a frame is less sure.
+        waiting = self._fired_at is None and not fast and winner not in self.config.immediate
+        if waiting and held < self.config.min_hold:
             return None
         if self._fired_at is None:
             self._fired_at = t
