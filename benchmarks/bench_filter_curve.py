@@ -112,11 +112,23 @@ HOLDS = (0.0, 0.04, 0.08, 0.12, 0.2, 0.3)
 #: min_score: answers scored lower count as nothing, which costs no delay where the
 #: recognizer is sure of the gesture shown.
 SCORES = (0.0, 0.6, 0.8, 0.9)
+#: The fast path (sure_frames frames in a row scored >= sure_score skip the votes and the
+#: hold), tried over SLOW_PATHS: the slow path is what the less certain frames still get.
+SURE_FRAMES = (2, 3, 4, 5, 6, 7, 8)
+SURE_SCORES = (0.8, 0.9, 0.95, 0.99, 0.999)
+SLOW_PATHS = (
+    {"k": 4, "n": 6, "min_hold": 0.3, "min_score": 0.0},
+    {"k": 10, "n": 10, "min_hold": 0.04, "min_score": 0.6},
+    {"k": 3, "n": 3, "min_hold": 0.2, "min_score": 0.0},
+    {"k": 6, "n": 6, "min_hold": 0.12, "min_score": 0.6},
+    {"k": 12, "n": 12, "min_hold": 0.3, "min_score": 0.8},
+)
 QUICK_SETTINGS = (
     BASELINE,
     SHIPPED,
     {"k": 3, "n": 5, "min_hold": 0.0, "min_score": 0.0},
     {"k": 3, "n": 3, "min_hold": 0.08, "min_score": 0.8},
+    {"k": 4, "n": 6, "min_hold": 0.3, "min_score": 0.0, "sure_frames": 3, "sure_score": 0.9},
 )
 #: Frames a recording gives in quick mode: thumbs_up.mp4's onset (53) and a slow filter after it.
 QUICK_FRAMES = 80
@@ -213,12 +225,15 @@ class Replayed:
 
 
 def overrides(stream: Stream, setting: dict[str, Any] | None) -> dict[str, Any] | None:
-    """What ``setting`` sets in the filter of ``stream``'s profile: k, n, min_hold, and
-    min_score, but a set's :data:`OWN_FLOORS` as they are. None (or :data:`SHIPPED`): the
+    """What ``setting`` sets in the filter of ``stream``'s profile: k, n, min_hold, the fast
+    path (sure_frames, sure_score: off when unset) and min_score, but a set's
+    :data:`OWN_FLOORS` as they are. None (or :data:`SHIPPED`): the
     profile's filter as shipped."""
     if setting is None or setting.get("shipped"):
         return None
     chosen = {key: setting[key] for key in ("k", "n", "min_hold")}
+    # A setting without the fast path turns off a profile's own (open_close_pointer's).
+    chosen |= {"sure_frames": setting.get("sure_frames", 0), "sure_score": setting.get("sure_score")}
     return chosen | {"min_score": OWN_FLOORS.get(stream.set_name, setting["min_score"])}
 
 
@@ -324,7 +339,9 @@ def score(setting: dict[str, Any], statics: list[Stream], negatives: list[Stream
 
 def settings(quick: bool) -> Iterator[dict[str, Any]]:
     """Every k of n (k at least half of n: fewer only adds false events) in :data:`WINDOWS`,
-    with every hold in :data:`HOLDS` and floor in :data:`SCORES`; today's default too."""
+    with every hold in :data:`HOLDS` and floor in :data:`SCORES`; today's default too; and
+    the fast path, every :data:`SURE_FRAMES` and :data:`SURE_SCORES`, over each of
+    :data:`SLOW_PATHS`."""
     if quick:
         yield from QUICK_SETTINGS
         return
@@ -334,6 +351,8 @@ def settings(quick: bool) -> Iterator[dict[str, Any]]:
         for k in range(math.ceil(n / 2), n + 1):
             setting = {"k": k, "n": n, "min_hold": hold, "min_score": floor}
             yield setting
+    for slow, frames, sure in itertools.product(SLOW_PATHS, SURE_FRAMES, SURE_SCORES):
+        yield slow | {"sure_frames": frames, "sure_score": sure}
 
 
 def choose(points: list[dict[str, Any]]) -> dict[str, Any]:

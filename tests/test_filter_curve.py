@@ -68,9 +68,15 @@ def test_a_setting_keeps_the_floor_a_profile_set_for_its_own_recognizer() -> Non
         return Stream(name, name, _profile(name), 25.0, "real video")
 
     setting = {"k": 6, "n": 6, "min_hold": 0.04, "min_score": 0.6}
-    assert overrides(stream("open_close_pointer"), setting) == setting | {"min_score": 0.8}
-    assert overrides(stream("canned"), setting) == setting
+    off = {"sure_frames": 0, "sure_score": None}
+    assert overrides(stream("open_close_pointer"), setting) == setting | off | {"min_score": 0.8}
+    assert overrides(stream("canned"), setting) == setting | off
     assert overrides(stream("canned"), {"shipped": True}) is None
+    # The fast path's options reach the filter too, and the floor stays under them; a
+    # setting without them turns a profile's own off (open_close_pointer ships one).
+    sure = setting | {"sure_frames": 4, "sure_score": 0.99}
+    assert overrides(stream("open_close_pointer"), sure) == sure | {"min_score": 0.8}
+    assert overrides(stream("canned"), sure) == sure
 
 
 @pytest.mark.realdata

@@ -41,7 +41,8 @@ def _thumb_frames() -> tuple[int | None, int]:
     strict=True,
     reason="issue 26: the canned set's filter (10 of 10 frames, 0.04 s, min_score 0.6, chosen from "
     "bench_filter_curve.py) moves the robot 10 frames after the thumb; no setting reaches 7 frames "
-    "without more false motion between SFINGE3D's gestures",
+    "without more false motion between SFINGE3D's gestures, the fast path either (8 frames at "
+    ">= 0.99 reaches 7 but adds 6 false motion frames at 30 fps)",
 )
 def test_the_canned_thumb_up_moves_the_robot_within_the_goal(shared_data: Path) -> None:
     delay, goal = _thumb_frames()
