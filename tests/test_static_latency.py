@@ -3,7 +3,8 @@ stay silent, with the shipped filter settings: thumbs_up.mp4's thumb (onset labe
 benchmarks/labels/onsets.yaml) to the first motion command at the robot, in frames,
 against issue 26's goal of 300 ms turned into frames at the video's own rate (a strict
 xfail while the goal is not met: it turns into a failure the day it is), and no frame
-later than the shipped filter's measured 10."""
+later than the shipped filter's measured 10. open_close_pointer's Pointer, on the filter's
+fast path, does reach the goal: on a real photo held still (not video)."""
 
 from __future__ import annotations
 
@@ -27,6 +28,8 @@ VIDEO = "videos/thumbs_up.mp4"
 FRAMES = 90
 #: What the shipped canned filter measured (bench_filter_curve.py); the default took 11.
 MEASURED_FRAMES = 10
+#: A real photo of an index up (HaGRID-style, held still as a 25 fps clip; not video).
+POINTER_PHOTO = "hagrid_photos/none/00b85ea4-8c5d-4302-b847-0a5de1d7dab2.jpg"
 #: Every shipped hand set: each has a teleop profile of its own, with its own filter.
 HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
 
@@ -53,6 +56,16 @@ def test_the_canned_thumb_up_moves_the_robot_no_later_than_measured(shared_data:
     delay, goal = _thumb_frames()
     assert goal == 7, "floor(300 ms x 25 fps)"
     assert delay is not None and delay <= MEASURED_FRAMES, f"first motion {delay} frames after the thumb"
+
+
+def test_a_sure_pointer_moves_the_robot_within_the_goal_on_the_fast_path(shared_data: Path) -> None:
+    # open_close_pointer's profile confirms a Pointer scored >= 0.999 on 5 frames in a row;
+    # without that fast path its 12 of 12 frames and 0.3 s take 19 frames.
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[POINTER_PHOTO]
+    found = run_video(POINTER_PHOTO, "open_close_pointer", label, label["onset"] + 30, prime=False)
+    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
+    assert goal == 7, "floor(300 ms x 25 fps)"
+    assert delay is not None and delay <= goal, f"first motion {delay} frames after the Pointer, goal {goal}"
 
 
 @pytest.mark.parametrize("hands", HAND_SETS)
