@@ -128,7 +128,8 @@ def test_run_help_groups_its_options_into_panels_by_section(monkeypatch: pytest.
     ]  # fmt: skip
     estimator = shown.split("╭─ Estimator ─")[1].split("╰")[0]
     assert "--min-detection-confidence" in estimator and "--fps" not in estimator
-    assert len(shown.splitlines()) < 130  # was 177, in a 19-character help column; 123 with all filter flags
+    # Was 177, in a 19-character help column; 128 with all filter flags, 131 with the fast path's two.
+    assert len(shown.splitlines()) < 132
 
 
 def test_each_paragraph_of_a_commands_help_is_one_line_on_a_wide_terminal(

@@ -49,19 +49,14 @@ class FilterConfig(BaseModel):
     )
     immediate_k: int = Field(default=2, ge=1, description="Votes an immediate gesture needs in the window.")
     priority: list[str] = Field(default_factory=lambda: ["stop"], description="Tie-break order, first wins.")
+    # The fast path (see the module's docstring); the help stays short for `run --help`.
     sure_frames: int = Field(
         default=0,
         ge=0,
         le=MAX_WINDOW,
-        description="Fast path: this many frames in a row of one gesture scored >= sure_score "
-        "make it an event without the votes or the hold (0: off).",
+        description="Frames in a row at sure_score or more that fire at once (0: off).",
     )
-    sure_score: float | None = Field(
-        default=None,
-        ge=0.0,
-        le=1.0,
-        description="The score every frame of the fast path needs (needed when sure_frames is set).",
-    )
+    sure_score: float | None = Field(default=None, ge=0.0, le=1.0, description="Score a sure frame needs.")
 
     @model_validator(mode="after")
     def _k_fits_window(self) -> FilterConfig:
