@@ -395,7 +395,8 @@ def check_replay(streams: Sequence[Stream]) -> None:
 def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
     """Per hand set with static instances: the static delay p50 against false events per
     minute on SFINGE3D's non-gesture motion at 30 fps, today's default and the choice
-    marked; settings that miss more static instances than today (a floor too high) grey."""
+    marked; settings that miss more static instances than today (a floor too high) grey,
+    the fast path's ringed."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -415,10 +416,19 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
         shown = ax.scatter(
             [p["static_ms_p50"] for p in kept], [p[y] for p in kept], c=[p["min_score"] for p in kept],
             cmap="viridis", vmin=0.0, vmax=0.9, s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
+            marker="o",
+        )  # fmt: skip
+        # The fast path's settings, drawn over the others with a ring so they can be told apart.
+        sure = [p for p in kept if p.get("sure_frames")]
+        ax.scatter(
+            [p["static_ms_p50"] for p in sure], [p[y] for p in sure], facecolors="none",
+            edgecolors="black", linewidths=0.6, s=[10 + 5 * p["k"] for p in sure],
         )  # fmt: skip
         for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
             floor = OWN_FLOORS.get(name, point["min_score"])
             label = f"{text}: {point['k']} of {point['n']}, {point['min_hold']:g} s, min_score {floor:g}"
+            if point.get("sure_frames"):
+                label += f",\nfast path {point['sure_frames']} frames >= {point['sure_score']:g}"
             ax.scatter(
                 [point["static_ms_p50"]], [point[y]],
                 marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
@@ -429,7 +439,9 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
         ax.set_xlabel("static: onset → first motion, p50 (ms, 25 fps)")
         ax.legend(loc="upper right", fontsize=7)
     axes[0].set_ylabel("false events / min, SFINGE3D between\ngestures (real, resampled to 30 fps)")
-    fig.colorbar(shown, ax=list(axes), label="min_score (size: k; grey: misses more instances)")
+    fig.colorbar(
+        shown, ax=list(axes), label="min_score (size: k; ringed: fast path; grey: misses more instances)"
+    )
     fig.suptitle("The filter's delay and what it buys, per hand set (dashed: the 300 ms goal)")
     fig.savefig(path)
 

@@ -71,7 +71,8 @@ class FilterConfig(BaseModel):
 
 
 class StabilityFilter:
-    """k-of-n voting with a minimum hold time. ``update`` once per frame, in time order."""
+    """k-of-n voting with a minimum hold time, and the fast path for sure frames. ``update``
+    once per frame, in time order."""
 
     def __init__(self, config: FilterConfig | None = None) -> None:
         self.config = config or FilterConfig()
