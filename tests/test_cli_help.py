@@ -128,8 +128,9 @@ def test_run_help_groups_its_options_into_panels_by_section(monkeypatch: pytest.
     ]  # fmt: skip
     estimator = shown.split("╭─ Estimator ─")[1].split("╰")[0]
     assert "--min-detection-confidence" in estimator and "--fps" not in estimator
-    # was 177, in a 19-character help column; 123 with all filter flags; 130 with --onsets and --workers
-    assert len(shown.splitlines()) <= 130
+    # Was 177, in a 19-character help column; 123 with all filter flags; 133 with --onsets, --workers
+    # and the filter's fast path (two flags).
+    assert len(shown.splitlines()) <= 133
 
 
 def test_each_paragraph_of_a_commands_help_is_one_line_on_a_wide_terminal(

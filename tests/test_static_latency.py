@@ -1,0 +1,80 @@
+"""A static hand command's delay on a fixed real recording, and the street video that must
+stay silent, with the shipped filter settings: thumbs_up.mp4's thumb (onset labelled in
+benchmarks/labels/onsets.yaml) to the first motion command at the robot, in frames,
+against issue 26's goal of 300 ms turned into frames at the video's own rate (a strict
+xfail while the goal is not met: it turns into a failure the day it is), and no frame
+later than the shipped filter's measured 10. open_close_pointer's Pointer, on the filter's
+fast path, does reach the goal: on a real photo held still (not video)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from benchmarks.bench_latency import ONSETS, run_video
+from wigwag.app import build_pipeline
+from wigwag.robots import LogRobot
+from wigwag.sources import open_source
+from wigwag.types import Velocity
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+STATIC_GOAL_S = 0.300
+VIDEO = "videos/thumbs_up.mp4"
+#: Enough frames for the onset (53) and a slow filter's confirmation after it.
+FRAMES = 90
+#: What the shipped canned filter measured (bench_filter_curve.py); the default took 11.
+MEASURED_FRAMES = 10
+#: A real photo of an index up (HaGRID-style, held still as a 25 fps clip; not video).
+POINTER_PHOTO = "hagrid_photos/none/00b85ea4-8c5d-4302-b847-0a5de1d7dab2.jpg"
+#: Every shipped hand set: each has a teleop profile of its own, with its own filter.
+HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
+
+
+def _thumb_frames() -> tuple[int | None, int]:
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[VIDEO]
+    found = run_video(VIDEO, "canned", label, FRAMES, prime=False)
+    return found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 26: the canned set's filter (10 of 10 frames, 0.04 s, min_score 0.6, chosen from "
+    "bench_filter_curve.py) moves the robot 10 frames after the thumb; no setting reaches 7 frames "
+    "without more false motion between SFINGE3D's gestures, the fast path either (8 frames at "
+    ">= 0.99 reaches 7 but adds 6 false motion frames at 30 fps)",
+)
+def test_the_canned_thumb_up_moves_the_robot_within_the_goal(shared_data: Path) -> None:
+    delay, goal = _thumb_frames()
+    assert delay is not None and delay <= goal, f"first motion {delay} frames after the thumb, goal {goal}"
+
+
+def test_the_canned_thumb_up_moves_the_robot_no_later_than_measured(shared_data: Path) -> None:
+    delay, goal = _thumb_frames()
+    assert goal == 7, "floor(300 ms x 25 fps)"
+    assert delay is not None and delay <= MEASURED_FRAMES, f"first motion {delay} frames after the thumb"
+
+
+def test_a_sure_pointer_moves_the_robot_within_the_goal_on_the_fast_path(shared_data: Path) -> None:
+    # open_close_pointer's profile confirms a Pointer scored >= 0.999 on 5 frames in a row;
+    # without that fast path its 12 of 12 frames and 0.3 s take 19 frames.
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[POINTER_PHOTO]
+    found = run_video(POINTER_PHOTO, "open_close_pointer", label, label["onset"] + 30, prime=False)
+    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
+    assert goal == 7, "floor(300 ms x 25 fps)"
+    assert delay is not None and delay <= goal, f"first motion {delay} frames after the Pointer, goal {goal}"
+
+
+@pytest.mark.parametrize("hands", HAND_SETS)
+def test_a_street_where_nobody_signals_gets_no_motion_command_from_a_hand_set(
+    shared_data: Path, hands: str
+) -> None:
+    robot = LogRobot()
+    with open_source(str(shared_data / "media" / "videos" / "street_multi_person.avi")) as frames:
+        summary = build_pipeline(frames, hands=hands, robot=robot).run()
+    assert summary.frames == 205
+    moving = [c for _, c in robot.commands if isinstance(c, Velocity) and (c.linear or c.angular)]
+    assert not moving, f"{hands}: {len(moving)} motion commands on the street"
