@@ -200,7 +200,7 @@ def test_the_repositorys_onsets_file_loads_for_its_videos() -> None:
     assert found == (LabelledOnset(46, frozenset({"stop"})),)
     # A set the label does not name: every name it gives.
     found = load_onsets(path, "videos/open_hand.mp4", gesture_set="marshalling")
-    assert found == (LabelledOnset(46, frozenset({"open_palm", "stop"})),)
+    assert found == (LabelledOnset(46, frozenset({"open_palm", "stop", "Open"})),)  # curve_gesture's too
 
 
 @pytest.mark.parametrize(

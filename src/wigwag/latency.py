@@ -96,6 +96,17 @@ class OnsetLabel(BaseModel):
     gesture: str | dict[str, str] = Field(
         description="The gesture's name, or its name in each gesture set (set name: gesture)."
     )
+    curve_gesture: dict[str, str] = Field(
+        default_factory=dict,
+        description="Its name in gesture sets only bench_filter_curve.py measures here; a run "
+        "takes them as it takes gesture's.",
+    )
+    held: int | None = Field(
+        default=None,
+        ge=1,
+        description="For a photo: the frames it is held for in the clip the benchmarks make of it "
+        "(a run of a video has no use for it).",
+    )
 
     @field_validator("onset")
     @classmethod
@@ -189,11 +200,12 @@ def _entry_for(source: str, labels: Mapping[str, OnsetLabel]) -> str | None:
 def _names(label: OnsetLabel, gesture_set: str | None) -> frozenset[str]:
     if isinstance(label.gesture, str):
         return frozenset([label.gesture])
+    per_set = {**label.curve_gesture, **label.gesture}
     if gesture_set is not None:
         for name in (gesture_set, Path(gesture_set).stem):
-            if name in label.gesture:
-                return frozenset([label.gesture[name]])
-    return frozenset(label.gesture.values())
+            if name in per_set:
+                return frozenset([per_set[name]])
+    return frozenset(per_set.values())
 
 
 # --- Delays --------------------------------------------------------------------------------
