@@ -558,7 +558,7 @@ def run_wire(
             except BaseException:
                 robot.close(0.0)
                 raise
-            with DuePacedSource(open_source(str(MEDIA / name))) as source:
+            with DuePacedSource(open_instance(name, label)) as source:
                 pipeline = build_pipeline(source, driven, robot=robot, taps=[trace])
                 fps = source.fps or 30.0
                 if prime:
