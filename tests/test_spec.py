@@ -80,6 +80,8 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
         return [flag.name, "alpha", flag.name, "beta"], ["alpha", "beta"]
     if name == "image_size":
         return [flag.name, "320x240"], [320, 240]
+    if name == "workers":  # more than one needs MediaPipe Hands, which `auto` picks only with hands
+        return [flag.name, "3", "--estimator", "hands"], 3
     if "int" in annotation and "float" not in annotation and "str" not in annotation:
         return [flag.name, "3"], 3
     if "float" in annotation:
@@ -404,3 +406,18 @@ def test_an_old_and_a_new_key_for_one_field_are_refused(tmp_path: Path) -> None:
     config.write_text("guard:\n  watchdog: 1\n  guard_watchdog: 2\n")
     with pytest.raises(ConfigError, match=r"guard\.guard_watchdog is the old name of guard\.watchdog"):
         load_spec(config)
+
+
+def test_workers_without_hands_are_refused_where_auto_would_pick_pose(tmp_path: Path) -> None:
+    # `auto` runs Pose on images unless hands are recognized, and Pose is one graph: the
+    # workers would be ignored without a word.
+    with pytest.raises(ConfigError, match=r"^estimator.workers 2 applies to MediaPipe Hands only"):
+        PipelineSpec.of(workers=2)
+    assert PipelineSpec.of(workers=2, hands="canned").estimator.workers == 2
+    assert PipelineSpec.of(workers=2, estimator="hands").estimator.workers == 2
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text("estimator:\n  workers: 2\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as raised:
+        load_spec(spec_file)
+    assert str(raised.value).startswith(f"{spec_file}:1: estimator.workers 2 applies")
+    assert "Value error" not in str(raised.value)

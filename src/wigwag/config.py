@@ -434,14 +434,15 @@ def load_model(model: type[Model], path: Path, data: Any = None, lines: LineMap 
         problems = err.errors()
         for problem in problems[:_MAX_REPORTED]:
             loc = tuple(p for p in problem["loc"] if isinstance(p, str | int))
-            message = problem["msg"]
+            message = problem["msg"].removeprefix("Value error, ")  # pydantic's wording, not the user's
             if problem["type"] == "extra_forbidden" and loc:
                 known = _field_names(model, loc[:-1])
                 close = difflib.get_close_matches(str(loc[-1]), known, n=1)
                 message = f"unknown key {loc[-1]!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
                 if known:
                     message += f"; allowed: {', '.join(known)}"
-            messages.append(f"{path}:{line_of(lines, loc)}: {format_loc(loc)}: {message}")
+            where = f"{format_loc(loc)}: " if loc else ""  # a whole-model check names its fields
+            messages.append(f"{path}:{line_of(lines, loc)}: {where}{message}")
         if len(problems) > _MAX_REPORTED:
             messages.append(f"{path}: ... and {len(problems) - _MAX_REPORTED} more problems")
         raise ConfigError("\n".join(messages)) from err

@@ -112,6 +112,18 @@ class PipelineSpec(BaseModel):
                 data[section] = {(new if key == old else key): value for key, value in fields.items()}
         return data
 
+    @model_validator(mode="after")
+    def _workers_need_hands(self) -> PipelineSpec:
+        # `auto` picks Pose for images unless hands are recognized; Pose runs in one graph, so
+        # more workers would be ignored without a word (a keypoint source needs none anyway).
+        estimator = self.estimator
+        if estimator.workers > 1 and estimator.estimator == "auto" and self.recognizer.hands is None:
+            raise ValueError(
+                f"estimator.workers {estimator.workers} applies to MediaPipe Hands only: "
+                "give hands (--hands) or estimator: hands"
+            )
+        return self
+
     @property
     def origin(self) -> Path | None:
         """The file this spec was read from (:func:`load_spec`), if any."""
@@ -435,7 +447,8 @@ def _with_values(spec: PipelineSpec, values: Mapping[tuple[str, str], Any]) -> P
         problems = []
         for problem in err.errors():
             loc = ".".join(str(part) for part in problem["loc"][:2])
-            problems.append(f"{loc}: {problem['msg'].removeprefix('Value error, ')}")
+            message = problem["msg"].removeprefix("Value error, ")
+            problems.append(f"{loc}: {message}" if loc else message)  # a whole-spec check names its fields
         raise ConfigError("; ".join(problems)) from None
 
 
