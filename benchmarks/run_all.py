@@ -155,6 +155,20 @@ def _hands_peer_rows(r: dict[str, Any]) -> list[Row]:
                 v["ratio"] >= r["goal"],
             )
         )
+    for video, v in r["videos"].items():
+        if "ratio_workers" not in v:
+            continue
+        # Issue 26's goal, on an option that is not the default: two graphs change answers.
+        rows.append(
+            Row(
+                f"hands path, {video}.mp4, frames/s with --workers {r['workers']} (not the default)",
+                f"{v['wigwag_workers_fps']:.1f}",
+                f"{v['peer_fps']:.1f} (Kazuhito00-style loop)",
+                v["ratio_workers"],
+                f"≥ {r['goal_workers']:g}",
+                v["ratio_workers"] >= r["goal_workers"],
+            )
+        )
     return rows
 
 
@@ -270,7 +284,12 @@ def _latency_rows(r: dict[str, Any]) -> list[Row]:
     rows = []
     for kind, what, p50, p95 in (
         ("stop", "stop, open_hand.mp4 (real): palm shown → stop at the robot", 150.0, 250.0),
-        ("static", "static hand, thumbs_up.mp4 (real): thumb up → first motion", 300.0, 500.0),
+        (
+            "static",
+            "static hand, thumbs_up.mp4 and 10 held HaGRID photos (real), 21 instances: onset → first motion",
+            300.0,
+            500.0,
+        ),
     ):
         got50, got95 = r[f"{kind}_ms_p50"], r[f"{kind}_ms_p95"]
         met = (
@@ -308,7 +327,7 @@ def _wire_rows(r: dict[str, Any]) -> list[Row]:
         ),
         (
             "static",
-            "static hand, thumbs_up.mp4 (real, at its own rate): thumb up → Twist on rt/cmd_vel",
+            "static hand, the same 21 instances (real, at their own rate): onset → Twist on rt/cmd_vel",
             300.0,
             500.0,
         ),
