@@ -32,7 +32,9 @@ disturbs less. Also timed: bare ``Hands.process`` per frame with ``max_num_hands
 
 A fourth run per pair is wigwag with ``--workers 2``: two MediaPipe graphs in worker
 processes taking frames in turn (:class:`wigwag.estimators.ParallelHands`), issue 26's
-try at 1.25x the peer. Each run also gives its per-frame latency, p50 and p95: for the
+first try at 1.25x the peer; a fifth is wigwag with ``--hands-model lite``, MediaPipe's
+lite landmark model (its second try), whose landmarks are compared with the full model's
+once per video as the two graphs' are. Each run also gives its per-frame latency, p50 and p95: for the
 peer from ``cap.read()`` returning to its classifier's answer, for wigwag from the decoder
 handing the frame out (on the read-ahead's thread) to the end of its pipeline step, wait in
 the read-ahead's queue included. Once more per video, one graph and ``--workers 2`` each
@@ -44,7 +46,8 @@ median and p95 over the frames). And once per video the peer's loop is timed sta
 many cores MediaPipe's graph keeps busy).
 
 Exits 1 in full mode if a video's median ratio wigwag/peer is below 1.0 (issue 15's goal),
-or if ``--workers 2`` is below 1.25x the peer or its p95 latency above one graph's (issue 26's);
+or if neither ``--workers 2`` nor ``--hands-model lite`` reaches 1.25x the peer with a p95
+latency no worse than one full graph's on every video (issue 26's);
 ``--quick`` (a few frames, one pair) only checks that everything runs. Exits 0 with
 "skipped" when the shared data folder is absent.
 """
@@ -184,12 +187,19 @@ def _percentile_ms(seconds: list[float], q: float) -> float:
 
 
 def run_wigwag(
-    video: Path, frames: int | None, *, peer_threshold: bool = False, workers: int = 1, paced: bool = False
+    video: Path,
+    frames: int | None,
+    *,
+    peer_threshold: bool = False,
+    workers: int = 1,
+    hands_model: str = "full",
+    paced: bool = False,
 ) -> dict[str, Any]:
     """``wigwag run --source VIDEO --hands seed002 --robot log`` in process; frames per
     second of its frame loop. ``peer_threshold``: with the peer's palm-detection threshold
     (``--min-detection-confidence 0.7`` instead of wigwag's 0.5), to tell that setting's
     share of the difference; ``workers``: ``--workers`` (MediaPipe graphs in processes);
+    ``hands_model``: ``--hands-model`` (MediaPipe's full or lite landmark model);
     ``paced``: the video played at its own frame rate, as a camera gives it (``--realtime``).
 
     A frame's latency is from the moment the decoder hands it out (on the read-ahead's
@@ -207,7 +217,7 @@ def run_wigwag(
             return frame
 
         source.read = timed_read  # type: ignore[method-assign]
-        options: dict[str, Any] = {"workers": workers}
+        options: dict[str, Any] = {"workers": workers, "hands_model": hands_model}
         if peer_threshold:
             options["min_detection_confidence"] = PEER_THRESHOLD
         pipeline = build_pipeline(source, hands=HANDS, robot="log", **options)
@@ -256,13 +266,33 @@ def agreement(video: Path, workers: int) -> dict[str, Any]:
             turns.append(parallel.estimate(frame))
     finally:
         parallel.close()
+    return _compared(ones, turns)
+
+
+def lite_agreement(video: Path) -> dict[str, Any]:
+    """How far MediaPipe's lite landmark model is from the full one on ``video``, each one
+    graph tracking every frame: as :func:`agreement` says it."""
+    from wigwag.estimators import MediaPipeHands
+
+    with open_source(str(video)) as source:
+        all_frames = list(iter(source.read, None))
+    found = []
+    for complexity in (1, 0):
+        graph = MediaPipeHands(max_num_hands=1, model_complexity=complexity)
+        found.append([graph.estimate(frame) for frame in all_frames])
+        graph.close()
+    return _compared(*found)
+
+
+def _compared(ones: list[list[Any]], turns: list[list[Any]]) -> dict[str, Any]:
+    """Frames with a hand in each of two runs, and their landmarks' mean distance (px)."""
     distances = [
         float(np.linalg.norm((a[0].points[:, :2] - b[0].points[:, :2]) * a[0].image_size, axis=1).mean())
         for a, b in zip(ones, turns, strict=True)
         if a and b and a[0].image_size is not None
     ]
     return {
-        "frames": len(all_frames),
+        "frames": len(ones),
         "serial_hands": sum(map(bool, ones)),
         "parallel_hands": sum(map(bool, turns)),
         "both": len(distances),
@@ -354,6 +384,7 @@ def bench_video(
         ours = run_wigwag(video, frames)
         at_peers = run_wigwag(video, frames, peer_threshold=True)
         parallel = run_wigwag(video, frames, workers=WORKERS)
+        lite = run_wigwag(video, frames, hands_model="lite")
         cpu_ratio = peer["cpu_ms_per_frame"] / ours["cpu_ms_per_frame"]
         runs.append(
             {
@@ -361,8 +392,10 @@ def bench_video(
                 "wigwag": ours,
                 "wigwag_threshold_07": at_peers,
                 "wigwag_workers": parallel,
+                "wigwag_lite": lite,
                 "ratio": ours["fps"] / peer["fps"],
                 "ratio_workers": parallel["fps"] / peer["fps"],
+                "ratio_lite": lite["fps"] / peer["fps"],
                 "cpu_ratio": cpu_ratio,
                 "ratio_threshold_07": at_peers["fps"] / peer["fps"],
                 "cpu_ratio_threshold_07": peer["cpu_ms_per_frame"] / at_peers["cpu_ms_per_frame"],
@@ -382,12 +415,16 @@ def bench_video(
         "wigwag_workers_fps": statistics.median(r["wigwag_workers"]["fps"] for r in runs),
         "ratio_workers": statistics.median(r["ratio_workers"] for r in runs),
         "ratios_workers": [r["ratio_workers"] for r in runs],
+        "wigwag_lite_fps": statistics.median(r["wigwag_lite"]["fps"] for r in runs),
+        "ratio_lite": statistics.median(r["ratio_lite"] for r in runs),
+        "ratios_lite": [r["ratio_lite"] for r in runs],
         **{
             f"{kind}_latency_ms_{q}": statistics.median(r[kind][f"latency_ms_{q}"] for r in runs)
-            for kind in ("peer", "wigwag", "wigwag_workers")
+            for kind in ("peer", "wigwag", "wigwag_workers", "wigwag_lite")
             for q in ("p50", "p95")
         },
         "wigwag_answers_workers": runs[0]["wigwag_workers"]["gesture_frames"],
+        "wigwag_answers_lite": runs[0]["wigwag_lite"]["gesture_frames"],
         "peer_hands": runs[0]["peer"]["hands"],
         "wigwag_commands": runs[0]["wigwag"]["commands"],
         "wigwag_answers": runs[0]["wigwag"]["gesture_frames"],
@@ -396,6 +433,7 @@ def bench_video(
         "bare": bare_hands(video, frames),
         "peer_stages": peer_stages(video, frames),
         "agreement": agreement(video, WORKERS),
+        "agreement_lite": lite_agreement(video),
         "runs": runs,
     }
 
@@ -408,12 +446,12 @@ def _latency(result: dict[str, Any], kind: str) -> str:
     return f"{result[f'{kind}_latency_ms_p50']:.1f} / {result[f'{kind}_latency_ms_p95']:.1f}"
 
 
-def goal_met(result: dict[str, Any]) -> bool:
-    """Issue 26's goal on one video: ``--workers`` (the best shipped option) at least
+def goal_met(result: dict[str, Any], kind: str) -> bool:
+    """Issue 26's goal on one video for option ``kind`` (``workers``, ``lite``): at least
     GOAL_WORKERS times the peer's frames per second, with a p95 per-frame latency no worse
-    than one graph's (wigwag's default)."""
-    faster = result["ratio_workers"] >= GOAL_WORKERS
-    return bool(faster and result["wigwag_workers_latency_ms_p95"] <= result["wigwag_latency_ms_p95"])
+    than one full graph's (wigwag's default)."""
+    faster = result[f"ratio_{kind}"] >= GOAL_WORKERS
+    return bool(faster and result[f"wigwag_{kind}_latency_ms_p95"] <= result["wigwag_latency_ms_p95"])
 
 
 def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
@@ -442,6 +480,17 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
             f"{r['agreement']['distance_px_p50']:.1f} / {r['agreement']['distance_px_p95']:.1f}"
         ),
         f"frames per answer, --workers {WORKERS}": lambda r: _answers(r["wigwag_answers_workers"]),
+        "wigwag --hands-model lite, fps": lambda r: f"{r['wigwag_lite_fps']:.1f}",
+        "ratio wigwag --hands-model lite / peer": lambda r: f"{r['ratio_lite']:.2f}",
+        "  each pair  ": lambda r: " ".join(f"{x:.2f}" for x in r["ratios_lite"]),
+        "  latency p50 / p95 ms": lambda r: _latency(r, "wigwag_lite"),
+        "  frames with a hand, full / lite": lambda r: (
+            f"{r['agreement_lite']['serial_hands']} / {r['agreement_lite']['parallel_hands']}"
+        ),
+        "  landmarks lite vs full, px p50 / p95": lambda r: (
+            f"{r['agreement_lite']['distance_px_p50']:.1f} / {r['agreement_lite']['distance_px_p95']:.1f}"
+        ),
+        "  frames per answer": lambda r: _answers(r["wigwag_answers_lite"]),
         "wigwag with the peer's detection threshold 0.7: ratio": lambda r: f"{r['ratio_threshold_07']:.2f}",
         "  CPU ratio": lambda r: f"{r['cpu_ratio_threshold_07']:.2f}",
         "frames per answer, 0.5": lambda r: _answers(r["wigwag_answers"]),
@@ -479,13 +528,14 @@ def main() -> int:
     results = {name: bench_video(video, classifier, pairs, frames) for name, video in VIDEOS.items()}
     print_table(results, pairs)
     level = all(r["ratio"] >= GOAL for r in results.values())
-    met = all(goal_met(r) for r in results.values())
+    met = {kind: all(goal_met(r, kind) for r in results.values()) for kind in ("workers", "lite")}
     if args.quick:
         console.print("quick run: the ratios are not checked", highlight=False)
     else:
         for ok, goal in (
             (level, f"wigwag at least {GOAL:g}x the peer"),
-            (met, f"wigwag --workers {WORKERS} at least {GOAL_WORKERS:g}x the peer, p95 latency no worse"),
+            (met["workers"], f"wigwag --workers {WORKERS} at least {GOAL_WORKERS:g}x the peer, p95 no worse"),
+            (met["lite"], f"wigwag --hands-model lite at least {GOAL_WORKERS:g}x the peer, p95 no worse"),
         ):
             verdict = "[green]PASS[/green]" if ok else "[red]FAIL[/red]"
             console.print(f"{goal}, on every video: {verdict}")
@@ -499,7 +549,7 @@ def main() -> int:
             "videos": results,
         }
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
-    return 0 if args.quick or (level and met) else 1
+    return 0 if args.quick or (level and any(met.values())) else 1
 
 
 if __name__ == "__main__":

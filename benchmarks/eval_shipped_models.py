@@ -3,6 +3,7 @@ folder with nothing but the installed package, on real photos and videos of peop
 models never trained on.
 
     .venv/bin/python benchmarks/eval_shipped_models.py [--quick] [--json out.json] [--markdown out.md]
+        [--hands-model lite]
 
 Each case runs ``wigwag run --source S <model flags> --robot log --log L`` in a fresh
 temporary folder (no ``../shared`` beside it, ``WIGWAG_DATA`` unset: the model comes from
@@ -118,13 +119,13 @@ def frame_labels(source: str, frames: int) -> list[str | None]:
     return labels
 
 
-def run_case(case: Case, quick: bool) -> dict[str, Any]:
-    """Run one case in a bare temporary folder and score its log."""
+def run_case(case: Case, quick: bool, estimator: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Run one case in a bare temporary folder, with ``estimator``'s flags, and score its log."""
     source = MEDIA / case.source
     with tempfile.TemporaryDirectory(prefix="wigwag-user-") as folder:
         log = Path(folder) / "run.jsonl"
         command = [str(WIGWAG), "run", "--source", str(source), *case.flags]
-        command += ["--robot", "log", "--log", str(log)]
+        command += [*estimator, "--robot", "log", "--log", str(log)]
         if source.is_dir():
             command += ["--fps", "1"]
         if quick:
@@ -231,6 +232,7 @@ def main() -> int:
     parser.add_argument("--json", type=Path, help="write every figure here")
     parser.add_argument("--markdown", type=Path, help="write the table here")
     parser.add_argument("--only", nargs="*", default=None, help="models to run (default: all)")
+    parser.add_argument("--hands-model", default="full", help="MediaPipe Hands' landmark model: full or lite")
     args = parser.parse_args()
     if not MEDIA.is_dir():
         print(f"skipped: {MEDIA} absent")
@@ -240,7 +242,9 @@ def main() -> int:
         cases = [c for c in cases if c.model == "canned"][:2] + [c for c in cases if not c.hands]
     results = []
     for case in cases:
-        result = run_case(case, args.quick)
+        # The street's case runs MediaPipe Pose, which the option is refused with.
+        estimator = ("--hands-model", args.hands_model) if "--hands" in case.flags else ()
+        result = run_case(case, args.quick, estimator)
         results.append(result)
         print(json.dumps(result), flush=True)
     table = markdown(results)

@@ -82,6 +82,8 @@ def _other_value(flag: Flag) -> tuple[list[str], Any]:
         return [flag.name, "320x240"], [320, 240]
     if name == "workers":  # more than one needs MediaPipe Hands, which `auto` picks only with hands
         return [flag.name, "3", "--estimator", "hands"], 3
+    if name == "hands_model":  # so does the lite model
+        return [flag.name, "lite", "--estimator", "hands"], "lite"
     if "int" in annotation and "float" not in annotation and "str" not in annotation:
         return [flag.name, "3"], 3
     if "float" in annotation:
@@ -421,3 +423,17 @@ def test_workers_without_hands_are_refused_where_auto_would_pick_pose(tmp_path: 
         load_spec(spec_file)
     assert str(raised.value).startswith(f"{spec_file}:1: estimator.workers 2 applies")
     assert "Value error" not in str(raised.value)
+
+
+def test_the_hands_model_is_checked_and_refused_where_pose_would_run(tmp_path: Path) -> None:
+    assert PipelineSpec().estimator.model_complexity == 1
+    assert PipelineSpec.of(hands_model="lite", hands="canned").estimator.model_complexity == 0
+    with pytest.raises(ConfigError, match=r"^estimator.hands_model lite applies to MediaPipe Hands only"):
+        PipelineSpec.of(hands_model="lite")
+    with pytest.raises(ConfigError, match="hands_model applies to the hands estimator only, not pose"):
+        PipelineSpec.of(hands_model="lite", estimator="pose")
+    spec_file = tmp_path / "spec.yaml"
+    spec_file.write_text("recognizer:\n  hands: canned\nestimator:\n  hands_model: heavy\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as raised:
+        load_spec(spec_file)
+    assert str(raised.value).startswith(f"{spec_file}:4: estimator.hands_model: must be full or lite")

@@ -521,10 +521,9 @@ def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
     return dynamic_vocabulary(hands.classes_, options.dynamic, options.still_labels, options.labeller)
 
 
-#: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,
-#: MediaPipe's hand demo's and Kazuhito00's, is faster where no hand is tracked but missed
-#: the hand in 3 of the 40 HaGRID photos of ../shared and in a frame of thumbs_up.mp4
-#: (benchmarks/eval_hand_detection.py, docs/hands.md).
+#: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7, MediaPipe's
+#: hand demo's and Kazuhito00's, is faster where no hand is tracked but missed the hand in 3 of the
+#: 40 HaGRID photos of ../shared and in a frame of thumbs_up.mp4 (eval_hand_detection.py, docs/hands.md).
 HANDS_DETECTION = 0.5
 #: MediaPipe Pose's threshold for finding a new person in a run (MediaPipe's default).
 POSE_DETECTION = 0.5
@@ -533,7 +532,7 @@ POSE_DETECTION = 0.5
 def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
     """The keypoint estimator ``spec`` asks for; ``auto``: none for a keypoint source, MediaPipe
     Hands for hand gestures, else MediaPipe Pose. Hands looks for :func:`max_hands` hands, honours
-    ``estimator.mirrored`` and runs in ``estimator.workers`` processes, chosen or automatic; both
+    ``estimator.mirrored``, runs ``estimator.hands_model`` in ``estimator.workers`` processes; both
     MediaPipe models take ``estimator.min_detection_confidence``, by default :data:`HANDS_DETECTION`
     and :data:`POSE_DETECTION`. Still photos (a source's ``stills``) are read in static image mode."""
     name = spec.estimator.estimator
@@ -549,6 +548,7 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
         return create_estimator(
             "hands",
             workers=spec.estimator.workers,
+            model_complexity=spec.estimator.model_complexity,
             mirrored=spec.estimator.mirrored,
             max_num_hands=max_hands(spec),
             min_detection_confidence=HANDS_DETECTION if detection is None else detection,

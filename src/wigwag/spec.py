@@ -113,15 +113,21 @@ class PipelineSpec(BaseModel):
         return data
 
     @model_validator(mode="after")
-    def _workers_need_hands(self) -> PipelineSpec:
-        # `auto` picks Pose for images unless hands are recognized; Pose runs in one graph, so
-        # more workers would be ignored without a word (a keypoint source needs none anyway).
+    def _hands_options_need_hands(self) -> PipelineSpec:
+        # `auto` picks Pose for images unless hands are recognized; Pose runs in one graph of
+        # its own model, so these would be ignored without a word (a keypoint source needs none).
         estimator = self.estimator
-        if estimator.workers > 1 and estimator.estimator == "auto" and self.recognizer.hands is None:
-            raise ValueError(
-                f"estimator.workers {estimator.workers} applies to MediaPipe Hands only: "
-                "give hands (--hands) or estimator: hands"
-            )
+        if estimator.estimator != "auto" or self.recognizer.hands is not None:
+            return self
+        for name, value, default in (
+            ("workers", estimator.workers, 1),
+            ("hands_model", estimator.hands_model, "full"),
+        ):
+            if value != default:
+                raise ValueError(
+                    f"estimator.{name} {value} applies to MediaPipe Hands only: "
+                    "give hands (--hands) or estimator: hands"
+                )
         return self
 
     @property

@@ -60,8 +60,8 @@ class SourceSpec(_Section):
     realtime: bool = _field(False, "Play a file at its own speed, as a camera would.")
     prefetch: Annotated[int, Field(ge=0, le=4)] = _field(
         1,
-        "Frames decoded ahead on a thread of their own while the current one is estimated "
-        "(0: one after the other; more than 1 rarely helps; a camera keeps only its newest frame).",
+        "Frames decoded ahead on their own thread (0: none; more than 1 rarely helps; a camera "
+        "keeps only its newest frame).",
     )
 
     @field_validator("image_size", mode="before")
@@ -75,6 +75,10 @@ class SourceSpec(_Section):
                 raise ValueError(f"must look like 1280x720, got {value!r}") from None
             return (width, height)
         return value
+
+
+#: MediaPipe Hands' landmark models by name: its ``model_complexity``. The wheel ships both.
+HANDS_MODELS = {"full": 1, "lite": 0}
 
 
 class EstimatorSpec(_Section):
@@ -93,6 +97,8 @@ class EstimatorSpec(_Section):
     # Kept to one line, as `run --help` has a line budget (tests/test_cli_help.py); docs/latency.md
     # says what two graphs cost in landmarks and why 1 stays the default.
     workers: Annotated[int, Field(ge=1, le=8)] = _field(1, "Hands processes.")
+    # docs/latency.md (Throughput: the lite landmark model) has its speed and what it costs.
+    hands_model: str = _field("full", "Hands' landmark model: full, or lite (faster).")
 
     @field_validator("estimator")
     @classmethod
@@ -103,10 +109,25 @@ class EstimatorSpec(_Section):
             raise ValueError(f"{ESTIMATORS.unknown(value)} (or auto)")
         return value
 
+    @property
+    def model_complexity(self) -> int:
+        """MediaPipe Hands' ``model_complexity`` for :attr:`hands_model`."""
+        return HANDS_MODELS[self.hands_model]
+
+    @field_validator("hands_model")
+    @classmethod
+    def _known_hands_model(cls, value: str) -> str:
+        if value not in HANDS_MODELS:
+            raise ValueError(f"must be {' or '.join(HANDS_MODELS)}, got {value!r}")
+        return value
+
     @model_validator(mode="after")
     def _workers_for_hands(self) -> EstimatorSpec:
-        if self.workers > 1 and self.estimator in ("pose", "passthrough"):
-            raise ValueError(f"workers applies to the hands estimator only, not {self.estimator}")
+        if self.estimator in ("pose", "passthrough"):
+            if self.workers > 1:
+                raise ValueError(f"workers applies to the hands estimator only, not {self.estimator}")
+            if self.hands_model != "full":
+                raise ValueError(f"hands_model applies to the hands estimator only, not {self.estimator}")
         return self
 
 
