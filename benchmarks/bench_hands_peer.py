@@ -61,6 +61,7 @@ import logging
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -458,7 +459,7 @@ def print_table(results: dict[str, dict[str, Any]], pairs: int) -> None:
     table = Table(title=f"hands path, frames/s (median of {pairs} interleaved pairs)")
     for column in ("", *results):
         table.add_column(column, justify="right" if column else "left")
-    rows = {
+    rows: dict[str, Callable[[dict[str, Any]], str]] = {
         "frames": lambda r: str(r["frames"]),
         "Kazuhito00-style loop, fps": lambda r: f"{r['peer_fps']:.1f}",
         f"wigwag run --hands {HANDS}, fps": lambda r: f"{r['wigwag_fps']:.1f}",

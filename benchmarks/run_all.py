@@ -169,6 +169,20 @@ def _hands_peer_rows(r: dict[str, Any]) -> list[Row]:
                 v["ratio_workers"] >= r["goal_workers"],
             )
         )
+    for video, v in r["videos"].items():
+        if "ratio_lite" not in v:
+            continue
+        # Issue 26's goal again: the lite landmark model names fewer thumbs right (docs/latency.md).
+        rows.append(
+            Row(
+                f"hands path, {video}.mp4, frames/s with --hands-model lite (not the default)",
+                f"{v['wigwag_lite_fps']:.1f}",
+                f"{v['peer_fps']:.1f} (Kazuhito00-style loop)",
+                v["ratio_lite"],
+                f"≥ {r['goal_workers']:g}",
+                v["ratio_lite"] >= r["goal_workers"],
+            )
+        )
     return rows
 
 

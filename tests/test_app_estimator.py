@@ -115,6 +115,36 @@ def test_the_detection_threshold_in_the_spec_reaches_mediapipe_hands(
     assert seen["min_detection_confidence"] == 0.5 and seen["static_image_mode"] is False
 
 
+def test_the_hands_model_in_the_spec_reaches_mediapipe_hands(
+    built: list[MediaPipeHands], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen = _options_given(monkeypatch, "hands")
+    _hands(PipelineSpec().replace(hands="seed002"), built)
+    assert seen["model_complexity"] == 1
+    _hands(PipelineSpec().replace(hands="seed002", hands_model="lite"), built)
+    assert seen["model_complexity"] == 0
+
+
+@pytest.mark.realdata
+def test_the_lite_model_fits_the_same_hand_a_little_differently(shared_data: Path) -> None:
+    # Through estimator_stage, as `run --hands-model` builds it: the same hand, other landmarks.
+    video = cv2.VideoCapture(str(shared_data / "media" / "videos" / "open_hand.mp4"))
+    video.set(cv2.CAP_PROP_POS_FRAMES, 120)  # the open hand held still
+    ok, photo = video.read()
+    video.release()
+    assert ok
+    points = {}
+    for model in ("full", "lite"):
+        spec = PipelineSpec().replace(hands="seed002", hands_model=model)
+        hands = estimator_stage(spec, IMAGES)
+        found = hands.estimate(Frame(t=0.0, index=0, image=photo))
+        hands.close()
+        assert len(found) == 1
+        points[model] = found[0].points[:, :2] * found[0].image_size
+    shift = np.linalg.norm(points["full"] - points["lite"], axis=1)
+    assert 0.5 < float(np.median(shift)) < 15  # pixels, on a 640x360 frame
+
+
 def test_the_pose_detection_threshold_defaults_to_mediapipes(monkeypatch: pytest.MonkeyPatch) -> None:
     seen = _options_given(monkeypatch, "pose")
     for given, expected in ((None, 0.5), (0.8, 0.8)):
