@@ -1,0 +1,480 @@
+"""People found on the COCO photos and the street video against a count made by eye
+(issue 27): recall of people whose upper body is visible, and false people per frame.
+
+    .venv/bin/python benchmarks/eval_people.py [--quick] [--json out.json]
+        [--estimator pose|people] [--max-people N] [--check]
+
+The labels are ``benchmarks/labels/people.yaml``: for each of the 20 photos of
+``../shared/data/media/coco_people`` and every 20th frame of
+``videos/street_multi_person.avi``, each person whose head, shoulders and an upper arm show,
+with a rough box, flagged ``partial`` (cut by the frame or mostly hidden) and, from the
+box, tiny (under a tenth of the image high); its header says how they were made. All of
+it is real footage taken by others, none of it used to build or tune an estimator: unseen.
+
+The estimator is built as ``wigwag run`` builds it (:func:`wigwag.app.estimator_stage`
+from a :class:`~wigwag.spec.PipelineSpec`): ``--estimator pose`` is today's MediaPipe Pose
+(one person a frame); ``--estimator people`` asks the spec for ``--max-people`` people
+(``estimator.max_people``), which needs a wigwag that has that field. The photos are read
+as ``wigwag run`` reads a folder (each on its own, no tracking); the video is run through
+every frame in order (tracked, as a video is) and scored on the labelled frames.
+
+A found person is the box of its keypoints that MediaPipe deems visible
+(:func:`keypoint_box`). It matches a labelled person when that box's centre lies inside
+the label's box or the two boxes overlap with IoU >= 0.3; matching is one to one, greedy
+by IoU (:func:`match_people`). A found person matching no label is a false person, unless
+its centre lies in a ``crowd`` region of the labels (a distant crowd not counted one by
+one), where it is not counted. Reported, for the photos and the street sample apart and
+together, and per image: recall of the main people (neither partial nor tiny), recall
+with partial and tiny people too, each kind's, and false people per frame, beside
+issue 27's goal (recall >= 0.90, <= 0.05 false people per frame); and the median
+milliseconds ``estimate`` took per frame, with the load average.
+
+``--quick`` scores the first four photos and the video up to frame 40 (does it run?).
+``--check`` exits 1 when a goal is missed (today's one-person Pose misses it by design).
+Exits 0 with "skipped" when the shared data folder is absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import statistics
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wigwag.app import estimator_stage
+from wigwag.config import load_model
+from wigwag.errors import ConfigError
+from wigwag.estimators import Estimator
+from wigwag.sources import ImageFolderSource, Source, open_source
+from wigwag.spec import PipelineSpec
+from wigwag.spec_sections import EstimatorSpec
+from wigwag.types import Frame, Skeleton
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+MEDIA = DATA / "media"
+LABELS = Path(__file__).resolve().parent / "labels" / "people.yaml"
+
+#: A labelled person under this fraction of the image high is tiny (reported apart).
+TINY_HEIGHT = 0.10
+#: Boxes overlapping at least this much match (besides a found centre inside a label).
+MATCH_IOU = 0.3
+#: MediaPipe's visibility above which a keypoint is drawn (its own drawing utilities' 0.5).
+VISIBLE = 0.5
+#: Issue 27's goals.
+GOAL_RECALL = 0.90
+GOAL_FALSE_PER_FRAME = 0.05
+#: ``--estimator people`` without ``--max-people``.
+DEFAULT_PEOPLE = 6
+QUICK_PHOTOS = 4
+QUICK_LAST_FRAME = 40
+
+Box = tuple[float, float, float, float]
+Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
+BoxField = tuple[Fraction, Fraction, Fraction, Fraction]
+
+
+def _check_box(box: BoxField) -> BoxField:
+    x0, y0, x1, y1 = box
+    if not (x0 < x1 and y0 < y1):
+        raise ValueError(f"a box is [x0, y0, x1, y1] with x0 < x1 and y0 < y1, got {list(box)}")
+    return box
+
+
+class LabelledPerson(BaseModel):
+    """One person counted by eye: a rough box as fractions of the image, y down."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    box: BoxField
+    partial: bool = False
+    what: str = ""
+    doubt: str | None = None
+
+    @model_validator(mode="after")
+    def _box_ordered(self) -> LabelledPerson:
+        _check_box(self.box)
+        return self
+
+    @property
+    def tiny(self) -> bool:
+        return self.box[3] - self.box[1] < TINY_HEIGHT
+
+    @property
+    def kind(self) -> str:
+        """``partial``, ``tiny`` (a partial tiny person is partial) or ``main``."""
+        return "partial" if self.partial else "tiny" if self.tiny else "main"
+
+
+class LabelledImage(BaseModel):
+    """The people of one photo or video frame, and the crowd regions not counted."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    people: list[LabelledPerson] = []
+    crowd: list[BoxField] = []
+    doubt: str | None = None
+
+    @model_validator(mode="after")
+    def _crowd_ordered(self) -> LabelledImage:
+        for box in self.crowd:
+            _check_box(box)
+        return self
+
+
+class LabelledVideo(BaseModel):
+    """A video's labelled frames, every ``every``-th from 0."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    every: Annotated[int, Field(ge=1)]
+    frames: dict[Annotated[int, Field(ge=0)], LabelledImage]
+
+    @model_validator(mode="after")
+    def _frames_on_the_step(self) -> LabelledVideo:
+        off = [index for index in self.frames if index % self.every]
+        if off:
+            raise ValueError(f"frames {off} are not multiples of every ({self.every})")
+        return self
+
+
+class PeopleLabels(BaseModel):
+    """``benchmarks/labels/people.yaml``: photos and videos by path under ``../shared/data/media``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    photos: dict[str, LabelledImage]
+    videos: dict[str, LabelledVideo]
+
+
+def load_labels(path: Path = LABELS) -> PeopleLabels:
+    """The labels file, validated; :class:`~wigwag.errors.ConfigError` names file:line: field."""
+    return load_model(PeopleLabels, path)
+
+
+def box_iou(a: Box, b: Box) -> float:
+    """Intersection over union of two boxes (0 when either is empty)."""
+    width = min(a[2], b[2]) - max(a[0], b[0])
+    height = min(a[3], b[3]) - max(a[1], b[1])
+    if width <= 0 or height <= 0:
+        return 0.0
+    inter = width * height
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
+
+
+def box_centre(box: Box) -> tuple[float, float]:
+    return (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+
+
+def contains(box: Box, point: tuple[float, float]) -> bool:
+    return box[0] <= point[0] <= box[2] and box[1] <= point[1] <= box[3]
+
+
+def keypoint_box(skeleton: Skeleton, *, visible: float = VISIBLE) -> Box | None:
+    """The box of a skeleton's keypoints scored at least ``visible`` (all finite ones when
+    fewer than two are), clipped to the image; None when no keypoint is finite.
+
+    MediaPipe places every one of its 33 points, also those outside the picture (the legs
+    of a person cut at the waist), with a low visibility: those would stretch the box
+    beyond the person that shows."""
+    xy = np.asarray(skeleton.points, dtype=float)[:, :2]
+    finite = np.isfinite(xy).all(axis=1)
+    if not finite.any():
+        return None
+    scores = np.asarray(skeleton.scores, dtype=float)
+    seen = finite & (np.nan_to_num(scores, nan=0.0) >= visible)
+    chosen = xy[seen] if seen.sum() >= 2 else xy[finite]
+    low = np.clip(chosen.min(axis=0), 0.0, 1.0)
+    high = np.clip(chosen.max(axis=0), 0.0, 1.0)
+    return float(low[0]), float(low[1]), float(high[0]), float(high[1])
+
+
+@dataclass(frozen=True)
+class Match:
+    """How found people and labels paired up in one image (indices into each list)."""
+
+    pairs: tuple[tuple[int, int], ...]  # (found, label)
+    missed: tuple[int, ...]  # labels no found person matched
+    false: tuple[int, ...]  # found people matching no label, outside every crowd region
+    in_crowd: tuple[int, ...]  # found people matching no label, centred in a crowd region
+
+
+def match_people(found: Sequence[Box | None], labels: Sequence[Box], crowd: Sequence[Box] = ()) -> Match:
+    """Pair found people with labelled ones, one to one, greedily by IoU (ties: the nearer
+    centres first). A pair may form when the found box's centre lies inside the label's box
+    or their IoU is at least :data:`MATCH_IOU`. A found person without a box (no finite
+    keypoint) matches nothing and is false."""
+    candidates = []
+    for f, found_box in enumerate(found):
+        if found_box is None:
+            continue
+        centre = box_centre(found_box)
+        for lab, label_box in enumerate(labels):
+            overlap = box_iou(found_box, label_box)
+            if overlap >= MATCH_IOU or contains(label_box, centre):
+                distance = float(np.hypot(*np.subtract(centre, box_centre(label_box))))
+                candidates.append((-overlap, distance, f, lab))
+    pairs: list[tuple[int, int]] = []
+    used_found: set[int] = set()
+    used_labels: set[int] = set()
+    for _, _, f, lab in sorted(candidates):
+        if f not in used_found and lab not in used_labels:
+            pairs.append((f, lab))
+            used_found.add(f)
+            used_labels.add(lab)
+    unmatched = [f for f in range(len(found)) if f not in used_found]
+    crowded = [
+        f
+        for f in unmatched
+        if (box := found[f]) is not None and any(contains(region, box_centre(box)) for region in crowd)
+    ]
+    return Match(
+        pairs=tuple(sorted(pairs)),
+        missed=tuple(lab for lab in range(len(labels)) if lab not in used_labels),
+        false=tuple(f for f in unmatched if f not in crowded),
+        in_crowd=tuple(crowded),
+    )
+
+
+KINDS = ("main", "partial", "tiny")
+
+
+@dataclass
+class ImageScore:
+    """One scored photo or frame: labels and matches per kind, false and crowd people."""
+
+    name: str
+    frame: int | None
+    found: int
+    labels: dict[str, int]
+    matched: dict[str, int]
+    false: int
+    in_crowd: int
+    #: The ``what`` of each labelled person found, and the boxes of the false people.
+    found_people: list[str] = field(default_factory=list)
+    false_boxes: list[list[float]] = field(default_factory=list)
+
+
+def score_image(
+    name: str, frame: int | None, skeletons: Sequence[Skeleton], labelled: LabelledImage
+) -> ImageScore:
+    """Match ``skeletons`` against ``labelled`` and count per kind."""
+    found = [keypoint_box(skeleton) for skeleton in skeletons]
+    people = labelled.people
+    match = match_people(found, [person.box for person in people], labelled.crowd)
+    labels = {kind: sum(person.kind == kind for person in people) for kind in KINDS}
+    matched = {kind: sum(people[lab].kind == kind for _, lab in match.pairs) for kind in KINDS}
+    return ImageScore(
+        name,
+        frame,
+        len(found),
+        labels,
+        matched,
+        len(match.false),
+        len(match.in_crowd),
+        found_people=[people[lab].what or f"person {lab}" for _, lab in match.pairs],
+        false_boxes=[[round(v, 3) for v in box] for f in match.false if (box := found[f]) is not None],
+    )
+
+
+def _ratio(numerator: int, denominator: int) -> float | None:
+    return numerator / denominator if denominator else None
+
+
+def summarize(scores: Sequence[ImageScore]) -> dict[str, Any]:
+    """Recall per kind and overall, false people per frame, for a set of scored images."""
+    labels = {kind: sum(score.labels[kind] for score in scores) for kind in KINDS}
+    matched = {kind: sum(score.matched[kind] for score in scores) for kind in KINDS}
+    false = sum(score.false for score in scores)
+    summary: dict[str, Any] = {
+        "frames": len(scores),
+        "labels": labels,
+        "matched": matched,
+        "recall_main": _ratio(matched["main"], labels["main"]),
+        "recall_all": _ratio(sum(matched.values()), sum(labels.values())),
+        **{f"recall_{kind}": _ratio(matched[kind], labels[kind]) for kind in ("partial", "tiny")},
+        "found": sum(score.found for score in scores),
+        "false": false,
+        "in_crowd": sum(score.in_crowd for score in scores),
+        "false_per_frame": _ratio(false, len(scores)),
+    }
+    recall, per_frame = summary["recall_main"], summary["false_per_frame"]
+    summary["goal_met"] = (
+        recall is not None
+        and recall >= GOAL_RECALL
+        and per_frame is not None
+        and per_frame <= GOAL_FALSE_PER_FRAME
+    )
+    return summary
+
+
+def pipeline_spec(estimator: str, max_people: int) -> PipelineSpec:
+    """The spec ``wigwag run`` would hold: MediaPipe Pose, for ``max_people`` people when
+    above 1 (the spec's ``estimator.max_people``; ConfigError when this wigwag lacks it)."""
+    if estimator not in ("pose", "people"):
+        raise ConfigError(f"--estimator must be pose or people, got {estimator!r}")
+    people = max_people if estimator == "people" else 1
+    if people > 1 and "max_people" not in EstimatorSpec.model_fields:
+        raise ConfigError(
+            "this wigwag has no estimator.max_people (issue 27's multi-person estimator): "
+            "only --estimator pose (one person a frame) can run here"
+        )
+    section: dict[str, Any] = {"estimator": "pose"}
+    if people > 1:
+        section["max_people"] = people
+    return PipelineSpec.model_validate({"estimator": section})
+
+
+@dataclass
+class Timing:
+    """Milliseconds ``estimate`` took, per frame."""
+
+    ms: list[float] = field(default_factory=list)
+
+    def median(self) -> float | None:
+        return statistics.median(self.ms) if self.ms else None
+
+
+def _estimate(estimator: Estimator, frame: Frame, timing: Timing) -> list[Skeleton]:
+    started = time.perf_counter()
+    skeletons = estimator.estimate(frame)
+    timing.ms.append((time.perf_counter() - started) * 1e3)
+    return skeletons
+
+
+def _run(spec: PipelineSpec, source: Source, timing: Timing) -> Iterator[tuple[Frame, list[Skeleton]]]:
+    estimator = estimator_stage(spec, source)
+    try:
+        for frame in source:
+            yield frame, _estimate(estimator, frame, timing)
+    finally:
+        estimator.close()
+
+
+def score_photos(spec: PipelineSpec, labels: PeopleLabels, quick: bool, timing: Timing) -> list[ImageScore]:
+    """Each labelled photo, read as ``wigwag run`` reads a folder of them (stills)."""
+    names = list(labels.photos)[:QUICK_PHOTOS] if quick else list(labels.photos)
+    scores = []
+    with ImageFolderSource([MEDIA / name for name in names], name="coco_people") as source:
+        for frame, skeletons in _run(spec, source, timing):
+            name = names[frame.index]
+            scores.append(score_image(name, None, skeletons, labels.photos[name]))
+    return scores
+
+
+def score_video(
+    spec: PipelineSpec, name: str, video: LabelledVideo, quick: bool, timing: Timing
+) -> list[ImageScore]:
+    """Every frame of the video in order (tracked, as ``wigwag run`` reads a video), scored
+    on the labelled ones."""
+    last = min(max(video.frames), QUICK_LAST_FRAME) if quick else max(video.frames)
+    scores = []
+    with open_source(str(MEDIA / name)) as source:
+        for frame, skeletons in _run(spec, source, timing):
+            if frame.index in video.frames:
+                scores.append(score_image(name, frame.index, skeletons, video.frames[frame.index]))
+            if frame.index >= last:
+                break
+    missing = sorted(set(index for index in video.frames if index <= last) - {s.frame for s in scores})
+    if missing:
+        raise ConfigError(f"{name}: labelled frames {missing} were not read (the video ends sooner)")
+    return scores
+
+
+def evaluate(estimator: str, max_people: int, quick: bool) -> dict[str, Any]:
+    """Run the estimator over the labelled photos and frames and score them."""
+    spec = pipeline_spec(estimator, max_people)
+    labels = load_labels()
+    photo_time, video_time = Timing(), Timing()
+    load_before = os.getloadavg()
+    photos = score_photos(spec, labels, quick, photo_time)
+    street = [
+        score
+        for name, video in labels.videos.items()
+        for score in score_video(spec, name, video, quick, video_time)
+    ]
+    return {
+        "estimator": estimator,
+        "max_people": spec.estimator.model_dump().get("max_people", 1),
+        "quick": quick,
+        "summary": {
+            "coco": summarize(photos),
+            "street": summarize(street),
+            "all": summarize(photos + street),
+        },
+        "ms_per_frame": {"coco": photo_time.median(), "street": video_time.median()},
+        "load_average": {"before": load_before[0], "after": os.getloadavg()[0]},
+        "images": [asdict(score) for score in photos + street],
+        "goal": {"recall_main": GOAL_RECALL, "false_per_frame": GOAL_FALSE_PER_FRAME},
+    }
+
+
+def _fmt(value: float | None) -> str:
+    return "  -  " if value is None else f"{value:5.3f}"
+
+
+def print_report(report: dict[str, Any]) -> None:
+    print(
+        f"\npeople found by estimator {report['estimator']!r} (max_people {report['max_people']}) "
+        "against benchmarks/labels/people.yaml (real, unseen)"
+    )
+    print(f"{'image':<44} found   main partial   tiny  false  crowd")
+    for image in report["images"]:
+        name = image["name"] if image["frame"] is None else f"{Path(image['name']).name} #{image['frame']}"
+        cells = " ".join(f"{image['matched'][kind]:>3}/{image['labels'][kind]:<3}" for kind in KINDS)
+        print(f"{name:<44} {image['found']:>5}  {cells}  {image['false']:>5}  {image['in_crowd']:>5}")
+    print(f"\n{'':<8} frames  recall main      with partial+tiny  partial  tiny   false/frame  goal met")
+    for part, s in report["summary"].items():
+        main = f"({s['matched']['main']}/{s['labels']['main']})"
+        every = f"({sum(s['matched'].values())}/{sum(s['labels'].values())})"
+        recalls = f"{_fmt(s['recall_main'])} {main:<10} {_fmt(s['recall_all'])} {every:<11}"
+        kinds = f"{_fmt(s['recall_partial'])}    {_fmt(s['recall_tiny'])}"
+        false = f"{_fmt(s['false_per_frame'])} ({s['false']:>2})"
+        print(f"{part:<8} {s['frames']:>6}  {recalls} {kinds}  {false}   {'yes' if s['goal_met'] else 'no'}")
+    times, load = report["ms_per_frame"], report["load_average"]
+    print(
+        f"\nestimate() median ms/frame: photos {_fmt(times['coco'])}, street {_fmt(times['street'])} "
+        f"(load average {load['before']:.2f} before, {load['after']:.2f} after); goal: recall >= "
+        f"{GOAL_RECALL}, false people per frame <= {GOAL_FALSE_PER_FRAME}"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="four photos and frames 0-40: does it run?")
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--estimator", default="pose", help="pose (one person, today's) or people")
+    parser.add_argument(
+        "--max-people", type=int, default=DEFAULT_PEOPLE, help="people for --estimator people"
+    )
+    parser.add_argument("--check", action="store_true", help="exit 1 when a goal is missed")
+    args = parser.parse_args(argv)
+    if not MEDIA.is_dir():
+        print(f"skipped: {MEDIA} absent (the shared data folder sits beside the repository)")
+        return 0
+    logging.basicConfig(level=logging.WARNING)
+    try:
+        report = evaluate(args.estimator, args.max_people, args.quick)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print_report(report)
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    if args.quick or not args.check:
+        return 0
+    return 0 if all(part["goal_met"] for part in report["summary"].values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
