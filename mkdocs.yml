@@ -88,6 +88,7 @@ nav:
   - What a run reports: run_summary.md
   - Reliability: reliability.md
   - Measured: measured.md
+  - People counted by eye: people_labels.md
   - Speed:
       - Against its goals: performance.md
       - Gesture to command latency: latency.md

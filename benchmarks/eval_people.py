@@ -247,6 +247,15 @@ def match_people(found: Sequence[Box | None], labels: Sequence[Box], crowd: Sequ
 
 
 KINDS = ("main", "partial", "tiny")
+#: Main people by box height (a fraction of the image's): far, middle, near.
+HEIGHT_BANDS = ((0.10, 0.20), (0.20, 0.40), (0.40, 1.00))
+
+
+def height_band(box: Box) -> str:
+    """The name of the :data:`HEIGHT_BANDS` band ``box``'s height falls in."""
+    height = box[3] - box[1]
+    low, high = next(((lo, hi) for lo, hi in HEIGHT_BANDS if height < hi), HEIGHT_BANDS[-1])
+    return f"{low:.2f}-{high:.2f}"
 
 
 @dataclass
@@ -260,6 +269,8 @@ class ImageScore:
     matched: dict[str, int]
     false: int
     in_crowd: int
+    #: Main people per :func:`height_band`: [found, labelled].
+    main_by_height: dict[str, list[int]] = field(default_factory=dict)
     #: The ``what`` of each labelled person found, and the boxes of the false people.
     found_people: list[str] = field(default_factory=list)
     false_boxes: list[list[float]] = field(default_factory=list)
@@ -274,6 +285,13 @@ def score_image(
     match = match_people(found, [person.box for person in people], labelled.crowd)
     labels = {kind: sum(person.kind == kind for person in people) for kind in KINDS}
     matched = {kind: sum(people[lab].kind == kind for _, lab in match.pairs) for kind in KINDS}
+    found_labels = {lab for _, lab in match.pairs}
+    bands: dict[str, list[int]] = {}
+    for lab, person in enumerate(people):
+        if person.kind == "main":
+            band = bands.setdefault(height_band(person.box), [0, 0])
+            band[0] += lab in found_labels
+            band[1] += 1
     return ImageScore(
         name,
         frame,
@@ -282,6 +300,7 @@ def score_image(
         matched,
         len(match.false),
         len(match.in_crowd),
+        main_by_height=bands,
         found_people=[people[lab].what or f"person {lab}" for _, lab in match.pairs],
         false_boxes=[[round(v, 3) for v in box] for f in match.false if (box := found[f]) is not None],
     )
@@ -291,8 +310,15 @@ def _ratio(numerator: int, denominator: int) -> float | None:
     return numerator / denominator if denominator else None
 
 
-def summarize(scores: Sequence[ImageScore]) -> dict[str, Any]:
-    """Recall per kind and overall, false people per frame, for a set of scored images."""
+def _band_sums(scores: Sequence[ImageScore], band: str) -> tuple[int, int]:
+    found = sum(score.main_by_height.get(band, [0, 0])[0] for score in scores)
+    return found, sum(score.main_by_height.get(band, [0, 0])[1] for score in scores)
+
+
+def summarize(scores: Sequence[ImageScore], max_people: int | None = None) -> dict[str, Any]:
+    """Recall per kind and overall, false people per frame, for a set of scored images; the
+    main recall per height band; with ``max_people``, the most main recall an estimator
+    giving that many people a frame could reach."""
     labels = {kind: sum(score.labels[kind] for score in scores) for kind in KINDS}
     matched = {kind: sum(score.matched[kind] for score in scores) for kind in KINDS}
     false = sum(score.false for score in scores)
@@ -307,7 +333,14 @@ def summarize(scores: Sequence[ImageScore]) -> dict[str, Any]:
         "false": false,
         "in_crowd": sum(score.in_crowd for score in scores),
         "false_per_frame": _ratio(false, len(scores)),
+        "recall_main_by_height": {
+            f"{low:.2f}-{high:.2f}": _ratio(*_band_sums(scores, f"{low:.2f}-{high:.2f}"))
+            for low, high in HEIGHT_BANDS
+        },
     }
+    if max_people is not None:
+        reachable = sum(min(max_people, score.labels["main"]) for score in scores)
+        summary["recall_main_bound"] = _ratio(reachable, labels["main"])
     recall, per_frame = summary["recall_main"], summary["false_per_frame"]
     summary["goal_met"] = (
         recall is not None
@@ -395,6 +428,7 @@ def evaluate(estimator: str, max_people: int, quick: bool) -> dict[str, Any]:
     """Run the estimator over the labelled photos and frames and score them."""
     spec = pipeline_spec(estimator, max_people)
     labels = load_labels()
+    people = int(spec.estimator.model_dump().get("max_people", 1))
     photo_time, video_time = Timing(), Timing()
     load_before = os.getloadavg()
     photos = score_photos(spec, labels, quick, photo_time)
@@ -405,12 +439,12 @@ def evaluate(estimator: str, max_people: int, quick: bool) -> dict[str, Any]:
     ]
     return {
         "estimator": estimator,
-        "max_people": spec.estimator.model_dump().get("max_people", 1),
+        "max_people": people,
         "quick": quick,
         "summary": {
-            "coco": summarize(photos),
-            "street": summarize(street),
-            "all": summarize(photos + street),
+            "coco": summarize(photos, people),
+            "street": summarize(street, people),
+            "all": summarize(photos + street, people),
         },
         "ms_per_frame": {"coco": photo_time.median(), "street": video_time.median()},
         "load_average": {"before": load_before[0], "after": os.getloadavg()[0]},
@@ -441,6 +475,10 @@ def print_report(report: dict[str, Any]) -> None:
         kinds = f"{_fmt(s['recall_partial'])}    {_fmt(s['recall_tiny'])}"
         false = f"{_fmt(s['false_per_frame'])} ({s['false']:>2})"
         print(f"{part:<8} {s['frames']:>6}  {recalls} {kinds}  {false}   {'yes' if s['goal_met'] else 'no'}")
+    print(f"\nmain recall by box height (far to near); the most {report['max_people']} a frame could reach")
+    for part, s in report["summary"].items():
+        bands = "  ".join(f"{band} {_fmt(recall)}" for band, recall in s["recall_main_by_height"].items())
+        print(f"{part:<8} {bands}   bound {_fmt(s.get('recall_main_bound'))}")
     times, load = report["ms_per_frame"], report["load_average"]
     print(
         f"\nestimate() median ms/frame: photos {_fmt(times['coco'])}, street {_fmt(times['street'])} "

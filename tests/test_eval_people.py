@@ -60,6 +60,13 @@ def test_each_label_takes_one_found_person_and_the_closer_overlap_wins() -> None
     assert match.missed == ()
 
 
+def test_one_found_person_over_two_labelled_people_matches_one_of_them() -> None:
+    hugging, hugged = (0.40, 0.1, 0.56, 0.9), (0.44, 0.15, 0.50, 0.85)
+    match = match_people([(0.41, 0.1, 0.55, 0.9)], [hugging, hugged])
+    assert match.pairs == ((0, 0),)
+    assert match.missed == (1,)
+
+
 def test_two_labels_two_found_people_pair_by_overlap_not_by_order() -> None:
     left, right = (0.1, 0.1, 0.3, 0.9), (0.6, 0.1, 0.8, 0.9)
     match = match_people([(0.6, 0.12, 0.79, 0.88), (0.1, 0.1, 0.31, 0.9)], [left, right])
@@ -225,3 +232,19 @@ def test_the_labels_name_every_coco_photo_and_every_sampled_street_frame(shared_
     assert frame_count == 205
     assert sorted(video.frames) == list(range(0, frame_count, video.every))
     assert all(labelled.people for labelled in video.frames.values())
+
+
+def test_main_recall_by_height_and_the_bound_a_people_limit_sets() -> None:
+    labelled = LabelledImage(
+        people=[
+            LabelledPerson(box=(0.1, 0.1, 0.3, 0.9)),  # near: 0.8 high
+            LabelledPerson(box=(0.5, 0.1, 0.55, 0.25)),  # far: 0.15 high
+            LabelledPerson(box=(0.7, 0.1, 0.75, 0.25)),
+        ]
+    )
+    crowded = score_image("a.jpg", None, [_skeleton((0.1, 0.1, 0.3, 0.9))], labelled)
+    alone = score_image("b.jpg", None, [], LabelledImage(people=[LabelledPerson(box=(0.2, 0.2, 0.4, 0.5))]))
+    summary = summarize([crowded, alone], max_people=2)
+    assert summary["recall_main_by_height"] == {"0.10-0.20": 0.0, "0.20-0.40": 0.0, "0.40-1.00": 1.0}
+    assert summary["recall_main_bound"] == pytest.approx(3 / 4)  # 2 of 3 in a.jpg, 1 of 1 in b.jpg
+    assert "recall_main_bound" not in summarize([crowded])
