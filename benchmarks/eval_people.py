@@ -2,7 +2,7 @@
 (issue 27): recall of people whose upper body is visible, and false people per frame.
 
     .venv/bin/python benchmarks/eval_people.py [--quick] [--json out.json]
-        [--estimator pose|people] [--max-people N] [--check]
+        [--estimator pose|people] [--max-people N] [--check] [--overlays DIR]
 
 The labels are ``benchmarks/labels/people.yaml``: for each of the 20 photos of
 ``../shared/data/media/coco_people`` and every 20th frame of
@@ -29,6 +29,8 @@ with partial and tiny people too, each kind's, and false people per frame, besid
 issue 27's goal (recall >= 0.90, <= 0.05 false people per frame); and the median
 milliseconds ``estimate`` took per frame, with the load average.
 
+``--overlays DIR`` draws each scored image there: the labels thin (green main, red
+partial, magenta tiny, grey crowd), the found people thick and blue.
 ``--quick`` scores the first four photos and the video up to frame 40 (does it run?).
 ``--check`` exits 1 when a goal is missed (today's one-person Pose misses it by design).
 Exits 0 with "skipped" when the shared data folder is absent.
@@ -48,6 +50,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
+import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -394,7 +397,41 @@ def _run(spec: PipelineSpec, source: Source, timing: Timing) -> Iterator[tuple[F
         estimator.close()
 
 
-def score_photos(spec: PipelineSpec, labels: PeopleLabels, quick: bool, timing: Timing) -> list[ImageScore]:
+#: Overlay colours (BGR): main, partial and tiny labels, crowd regions, found people.
+_COLOURS = {
+    "main": (0, 200, 0),
+    "partial": (0, 0, 255),
+    "tiny": (255, 0, 255),
+    "crowd": (160, 160, 160),
+    "found": (255, 128, 0),
+}
+
+
+def save_overlay(path: Path, frame: Frame, skeletons: Sequence[Skeleton], labelled: LabelledImage) -> None:
+    """The image with the labelled boxes (thin) and the found people's boxes (thick) over it,
+    to see by eye what was matched and missed."""
+    if frame.image is None:
+        return
+    image = frame.image.copy()
+    height, width = image.shape[:2]
+
+    def rectangle(box: Box, colour: tuple[int, int, int], thickness: int) -> None:
+        corners = (int(box[0] * width), int(box[1] * height)), (int(box[2] * width), int(box[3] * height))
+        cv2.rectangle(image, *corners, colour, thickness)
+
+    for region in labelled.crowd:
+        rectangle(region, _COLOURS["crowd"], 1)
+    for person in labelled.people:
+        rectangle(person.box, _COLOURS[person.kind], 1)
+    for box in filter(None, (keypoint_box(skeleton) for skeleton in skeletons)):
+        rectangle(box, _COLOURS["found"], 3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), image)
+
+
+def score_photos(
+    spec: PipelineSpec, labels: PeopleLabels, quick: bool, timing: Timing, overlays: Path | None = None
+) -> list[ImageScore]:
     """Each labelled photo, read as ``wigwag run`` reads a folder of them (stills)."""
     names = list(labels.photos)[:QUICK_PHOTOS] if quick else list(labels.photos)
     scores = []
@@ -402,11 +439,18 @@ def score_photos(spec: PipelineSpec, labels: PeopleLabels, quick: bool, timing: 
         for frame, skeletons in _run(spec, source, timing):
             name = names[frame.index]
             scores.append(score_image(name, None, skeletons, labels.photos[name]))
+            if overlays is not None:
+                save_overlay(overlays / f"{Path(name).stem}.png", frame, skeletons, labels.photos[name])
     return scores
 
 
 def score_video(
-    spec: PipelineSpec, name: str, video: LabelledVideo, quick: bool, timing: Timing
+    spec: PipelineSpec,
+    name: str,
+    video: LabelledVideo,
+    quick: bool,
+    timing: Timing,
+    overlays: Path | None = None,
 ) -> list[ImageScore]:
     """Every frame of the video in order (tracked, as ``wigwag run`` reads a video), scored
     on the labelled ones."""
@@ -415,7 +459,12 @@ def score_video(
     with open_source(str(MEDIA / name)) as source:
         for frame, skeletons in _run(spec, source, timing):
             if frame.index in video.frames:
-                scores.append(score_image(name, frame.index, skeletons, video.frames[frame.index]))
+                labelled = video.frames[frame.index]
+                scores.append(score_image(name, frame.index, skeletons, labelled))
+                if overlays is not None:
+                    save_overlay(
+                        overlays / f"{Path(name).stem}_{frame.index:04d}.png", frame, skeletons, labelled
+                    )
             if frame.index >= last:
                 break
     missing = sorted(set(index for index in video.frames if index <= last) - {s.frame for s in scores})
@@ -424,18 +473,19 @@ def score_video(
     return scores
 
 
-def evaluate(estimator: str, max_people: int, quick: bool) -> dict[str, Any]:
-    """Run the estimator over the labelled photos and frames and score them."""
+def evaluate(estimator: str, max_people: int, quick: bool, overlays: Path | None = None) -> dict[str, Any]:
+    """Run the estimator over the labelled photos and frames and score them (and draw each
+    into ``overlays``, when given)."""
     spec = pipeline_spec(estimator, max_people)
     labels = load_labels()
     people = int(spec.estimator.model_dump().get("max_people", 1))
     photo_time, video_time = Timing(), Timing()
     load_before = os.getloadavg()
-    photos = score_photos(spec, labels, quick, photo_time)
+    photos = score_photos(spec, labels, quick, photo_time, overlays)
     street = [
         score
         for name, video in labels.videos.items()
-        for score in score_video(spec, name, video, quick, video_time)
+        for score in score_video(spec, name, video, quick, video_time, overlays)
     ]
     return {
         "estimator": estimator,
@@ -496,13 +546,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--max-people", type=int, default=DEFAULT_PEOPLE, help="people for --estimator people"
     )
     parser.add_argument("--check", action="store_true", help="exit 1 when a goal is missed")
+    parser.add_argument("--overlays", type=Path, help="draw labels and found people on each image here")
     args = parser.parse_args(argv)
     if not MEDIA.is_dir():
         print(f"skipped: {MEDIA} absent (the shared data folder sits beside the repository)")
         return 0
     logging.basicConfig(level=logging.WARNING)
     try:
-        report = evaluate(args.estimator, args.max_people, args.quick)
+        report = evaluate(args.estimator, args.max_people, args.quick, args.overlays)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -248,3 +248,18 @@ def test_main_recall_by_height_and_the_bound_a_people_limit_sets() -> None:
     assert summary["recall_main_by_height"] == {"0.10-0.20": 0.0, "0.20-0.40": 0.0, "0.40-1.00": 1.0}
     assert summary["recall_main_bound"] == pytest.approx(3 / 4)  # 2 of 3 in a.jpg, 1 of 1 in b.jpg
     assert "recall_main_bound" not in summarize([crowded])
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_todays_pose_finds_one_labelled_person_at_most_and_no_false_one(shared_data: Path) -> None:
+    # Real skeletons through the whole scorer: the boxes from MediaPipe's normalised points
+    # land on the people counted by eye (a box in pixels, or labels off by a frame, would not).
+    from benchmarks.eval_people import evaluate
+
+    report = evaluate("pose", 1, quick=True)
+    assert all(image["found"] <= 1 for image in report["images"])
+    for part in ("coco", "street"):
+        summary = report["summary"][part]
+        assert summary["false"] == 0
+        assert summary["matched"]["main"] == summary["found"] > 0
