@@ -56,7 +56,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wigwag.app import estimator_stage
 from wigwag.config import load_model
-from wigwag.errors import ConfigError
+from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator
 from wigwag.sources import ImageFolderSource, Source, open_source
 from wigwag.spec import PipelineSpec
@@ -434,6 +434,9 @@ def score_photos(
 ) -> list[ImageScore]:
     """Each labelled photo, read as ``wigwag run`` reads a folder of them (stills)."""
     names = list(labels.photos)[:QUICK_PHOTOS] if quick else list(labels.photos)
+    absent = [name for name in names if not (MEDIA / name).is_file()]
+    if absent:
+        raise ConfigError(f"{LABELS}: labelled photos not in {MEDIA}: {', '.join(absent)}")
     scores = []
     with ImageFolderSource([MEDIA / name for name in names], name="coco_people") as source:
         for frame, skeletons in _run(spec, source, timing):
@@ -441,6 +444,9 @@ def score_photos(
             scores.append(score_image(name, None, skeletons, labels.photos[name]))
             if overlays is not None:
                 save_overlay(overlays / f"{Path(name).stem}.png", frame, skeletons, labels.photos[name])
+    unread = sorted(set(names) - {score.name for score in scores})
+    if unread:
+        raise ConfigError(f"labelled photos that could not be read: {', '.join(unread)}")
     return scores
 
 
@@ -554,7 +560,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING)
     try:
         report = evaluate(args.estimator, args.max_people, args.quick, args.overlays)
-    except ConfigError as err:
+    except WigwagError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print_report(report)

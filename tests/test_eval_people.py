@@ -263,3 +263,16 @@ def test_todays_pose_finds_one_labelled_person_at_most_and_no_false_one(shared_d
         summary = report["summary"][part]
         assert summary["false"] == 0
         assert summary["matched"]["main"] == summary["found"] > 0
+
+
+def test_a_labelled_photo_that_is_not_there_is_an_error_naming_it(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    labels = tmp_path / "people.yaml"
+    labels.write_text("photos:\n  gone.jpg: {people: []}\nvideos: {}\n", encoding="utf-8")
+    (tmp_path / "media").mkdir()
+    monkeypatch.setattr("benchmarks.eval_people.MEDIA", tmp_path / "media")
+    monkeypatch.setattr("benchmarks.eval_people.LABELS", labels)
+    monkeypatch.setattr("benchmarks.eval_people.load_labels", lambda: load_labels(labels))
+    assert main([]) == 2
+    assert "gone.jpg" in capsys.readouterr().err
