@@ -35,7 +35,13 @@ For every setting:
   names SFINGE3D's "four" open_palm on 141 of its 166 frames and "one" (the thumb up,
   Italian style) thumb_up on 271 of 433; the finger bits name "two" peace on 382 of 583.
 
-Each hand set gets its own curve and its own choice (its profile carries it): the setting
+Every frame also keeps the operator's speed (:class:`wigwag.stillness.OperatorSpeed`, hand
+sizes per second, NaN when unknown), measured as the pipeline measures it for a filter
+whose fast path asks for a still hand (``sure_max_speed``), so the fast path is also tried
+with each of :data:`SURE_MAX_SPEEDS`. The held photos are still by construction, which
+favours that condition; thumbs_up.mp4 is the one real video of a static onset.
+
+Each hand set gets its own curve and its own choice (a profile may carry it): the setting
 with the shortest static delay (p50, then p95) on that set's instances whose false events
 and false motion commands (each source apart), early motion commands, misses and longest
 stop are each no more than that set's with today's default (``k=4, n=6, min_hold=0.3``,
@@ -77,6 +83,7 @@ from wigwag.recognizers.hands import HandGestureRecognizer
 from wigwag.robots.sim import SimRobot
 from wigwag.skeletons import MP_HAND21
 from wigwag.sources import open_source
+from wigwag.stillness import OperatorSpeed
 from wigwag.types import Command, Gesture, Skeleton, Velocity
 
 STREET = "videos/street_multi_person.avi"
@@ -123,6 +130,10 @@ SLOW_PATHS = (
     {"k": 6, "n": 6, "min_hold": 0.12, "min_score": 0.6},
     {"k": 12, "n": 12, "min_hold": 0.3, "min_score": 0.8},
 )
+#: The stillness gate over the fast path (``sure_max_speed``, hand sizes per second): a
+#: frame is sure only while the operator's hand moves at most this fast. Tried with every
+#: fast path above.
+SURE_MAX_SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0)
 QUICK_SETTINGS = (
     BASELINE,
     SHIPPED,
@@ -142,7 +153,8 @@ STATIC_FPS = 25.0
 
 @dataclass
 class Stream:
-    """One run's frames as the filter sees them: (t, gestures, operator present) each."""
+    """One run's frames as the filter sees them: (t, gestures, operator present, the
+    operator's speed in hand sizes per second, NaN when unknown) each."""
 
     name: str
     set_name: str  # the hand or arm gesture set
@@ -152,7 +164,7 @@ class Stream:
     onset: int | None = None  # None: no one signals, every event is false
     kind: str = "static"  # or "stop": a stop's event delay must not grow
     gesture: str | None = None
-    steps: list[tuple[float, tuple[Gesture, ...], bool]] = field(default_factory=list)
+    steps: list[tuple[float, tuple[Gesture, ...], bool, float]] = field(default_factory=list)
     #: The frames on which the pipeline itself sent a motion command (the replay's check);
     #: None where the frames were not a pipeline's (SFINGE3D's, recognized here).
     motion_frames: list[int] | None = field(default_factory=list)
@@ -160,11 +172,14 @@ class Stream:
     group: str = ""
     #: What the false events are reported under: street, sfinge3d_20fps, sfinge3d_30fps.
     source: str = "street"
+    #: Measures each frame's speed as the pipeline's Perception does for a filter that asks.
+    speed: OperatorSpeed = field(default_factory=OperatorSpeed)
 
     def write(self, record: StageRecord) -> None:
         if record.frame is None:
             return
-        self.steps.append((record.t, record.gestures, record.operator is not None))
+        speed = self.speed.update(record.operator, record.t)
+        self.steps.append((record.t, record.gestures, record.operator is not None, speed))
         if self.motion_frames is not None and any(_moves(c) for c in record.commands):
             self.motion_frames.append(len(self.steps) - 1)
 
@@ -226,14 +241,15 @@ class Replayed:
 
 def overrides(stream: Stream, setting: dict[str, Any] | None) -> dict[str, Any] | None:
     """What ``setting`` sets in the filter of ``stream``'s profile: k, n, min_hold, the fast
-    path (sure_frames, sure_score: off when unset) and min_score, but a set's
+    path (sure_frames, sure_score, sure_max_speed: off when unset) and min_score, but a set's
     :data:`OWN_FLOORS` as they are. None (or :data:`SHIPPED`): the
     profile's filter as shipped."""
     if setting is None or setting.get("shipped"):
         return None
     chosen = {key: setting[key] for key in ("k", "n", "min_hold")}
     # A setting without the fast path turns off a profile's own (open_close_pointer's).
-    chosen |= {"sure_frames": setting.get("sure_frames", 0), "sure_score": setting.get("sure_score")}
+    chosen |= {key: setting.get(key) for key in ("sure_score", "sure_max_speed")}
+    chosen["sure_frames"] = setting.get("sure_frames", 0)
     return chosen | {"min_score": OWN_FLOORS.get(stream.set_name, setting["min_score"])}
 
 
@@ -241,8 +257,8 @@ def replay(stream: Stream, setting: dict[str, Any] | None) -> Replayed:
     """The filter and controller of ``stream``'s profile with ``setting`` over its filter."""
     stability, controller = teleop_stages(stream.profile, filter_overrides=overrides(stream, setting))
     events, motion, held = [], [], []
-    for index, (t, gestures, present) in enumerate(stream.steps):
-        event = stability.update(gestures, t)
+    for index, (t, gestures, present, speed) in enumerate(stream.steps):
+        event = stability.update(gestures, t, speed=speed)
         held.append(None if event is None else event.name)
         if event is not None and event.is_onset:
             events.append((index, event.name))
@@ -353,6 +369,8 @@ def settings(quick: bool) -> Iterator[dict[str, Any]]:
             yield setting
     for slow, frames, sure in itertools.product(SLOW_PATHS, SURE_FRAMES, SURE_SCORES):
         yield slow | {"sure_frames": frames, "sure_score": sure}
+        for speed in SURE_MAX_SPEEDS:
+            yield slow | {"sure_frames": frames, "sure_score": sure, "sure_max_speed": speed}
 
 
 def choose(points: list[dict[str, Any]]) -> dict[str, Any]:
@@ -373,8 +391,17 @@ def choose(points: list[dict[str, Any]]) -> dict[str, Any]:
         and all(p[key] is not None and p[key] <= base[key] for key in limits)
     ]
 
-    def rank(p: dict[str, Any]) -> tuple[float, float, int, int]:
-        return (p["static_frames_p50"], p["static_frames_p95"], p["false_events"], p["false_motion_commands"])
+    def rank(p: dict[str, Any]) -> tuple[float, float, int, int, float, float]:
+        # Between equal figures: no fast path, else the stricter one (a higher score, a
+        # stiller hand), which the figures cannot tell apart but unseen hands may.
+        strict = (-(p.get("sure_score") or 2.0), p.get("sure_max_speed") or math.inf)
+        return (
+            p["static_frames_p50"],
+            p["static_frames_p95"],
+            p["false_events"],
+            p["false_motion_commands"],
+            *strict,
+        )
 
     return min(allowed, key=rank)
 
@@ -395,8 +422,9 @@ def check_replay(streams: Sequence[Stream]) -> None:
 def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
     """Per hand set with static instances: the static delay p50 against false events per
     minute on SFINGE3D's non-gesture motion at 30 fps, today's default and the choice
-    marked; settings that miss more static instances than today (a floor too high) grey,
-    the fast path's ringed."""
+    marked, and the shipped profile where it differs from the choice; settings that miss
+    more static instances than today (a floor too high) grey, the fast path's ringed
+    (magenta: for a still hand only)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -418,20 +446,31 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
             cmap="viridis", vmin=0.0, vmax=0.9, s=[10 + 5 * p["k"] for p in kept], alpha=0.75,
             marker="o",
         )  # fmt: skip
-        # The fast path's settings, drawn over the others with a ring so they can be told apart.
-        sure = [p for p in kept if p.get("sure_frames")]
-        ax.scatter(
-            [p["static_ms_p50"] for p in sure], [p[y] for p in sure], facecolors="none",
-            edgecolors="black", linewidths=0.6, s=[10 + 5 * p["k"] for p in sure],
-        )  # fmt: skip
+        # The fast path's settings, drawn over the others with a ring so they can be told
+        # apart: black without the stillness condition, magenta with it.
+        for still, ring in ((False, "black"), (True, "magenta")):
+            sure = [p for p in kept if p.get("sure_frames") and bool(p.get("sure_max_speed")) == still]
+            ax.scatter(
+                [p["static_ms_p50"] for p in sure], [p[y] for p in sure], facecolors="none",
+                edgecolors=ring, linewidths=0.6, s=[10 + 5 * p["k"] for p in sure],
+            )  # fmt: skip
         for point, text, colour in ((base, "today", "tab:red"), (chosen, "chosen", "tab:orange")):
             floor = OWN_FLOORS.get(name, point["min_score"])
             label = f"{text}: {point['k']} of {point['n']}, {point['min_hold']:g} s, min_score {floor:g}"
             if point.get("sure_frames"):
                 label += f",\nfast path {point['sure_frames']} frames >= {point['sure_score']:g}"
+            if point.get("sure_max_speed"):
+                label += f", hand <= {point['sure_max_speed']:g} palms/s"
             ax.scatter(
                 [point["static_ms_p50"]], [point[y]],
                 marker="*", s=260, color=colour, edgecolor="black", label=label, zorder=3,
+            )  # fmt: skip
+        shipped = by_set[name]["shipped"]
+        if (shipped["static_ms_p50"], shipped[y]) != (chosen["static_ms_p50"], chosen[y]):
+            # A profile may ship another setting than the curve's choice (docs/latency.md says why).
+            ax.scatter(
+                [shipped["static_ms_p50"]], [shipped[y]], marker="D", s=70, color="tab:blue",
+                edgecolor="black", label="shipped: the profile's filter", zorder=3,
             )  # fmt: skip
         ax.axvline(300.0, color="grey", linestyle="--", linewidth=1)
         instances = base["static_found"] + base["static_missed"]
@@ -440,7 +479,9 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
         ax.legend(loc="upper right", fontsize=7)
     axes[0].set_ylabel("false events / min, SFINGE3D between\ngestures (real, resampled to 30 fps)")
     fig.colorbar(
-        shown, ax=list(axes), label="min_score (size: k; ringed: fast path; grey: misses more instances)"
+        shown,
+        ax=list(axes),
+        label="min_score (size: k; ring: fast path, magenta for a still hand; grey: more misses)",
     )
     fig.suptitle("The filter's delay and what it buys, per hand set (dashed: the 300 ms goal)")
     fig.savefig(path)
@@ -508,12 +549,13 @@ def sfinge3d_streams(hands: str, recordings: Sequence[LabelledRecording], fps: f
             for offset, points in enumerate(_resampled(landmarks[start:end], fps)):
                 t = offset / fps
                 if not np.isfinite(points).all():
-                    stream.steps.append((t, (), False))
+                    stream.steps.append((t, (), False, stream.speed.update(None, t)))
                     continue
                 hand = Skeleton(
                     layout=MP_HAND21, points=points, scores=np.ones(len(MP_HAND21)), handedness="right"
                 )
-                stream.steps.append((t, tuple(recognizer.recognize([hand], hand, t)), True))
+                gestures = tuple(recognizer.recognize([hand], hand, t))
+                stream.steps.append((t, gestures, True, stream.speed.update(hand, t)))
             streams.append(stream)
     return streams
 

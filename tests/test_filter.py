@@ -112,3 +112,61 @@ def test_the_fast_path_is_off_by_default_and_needs_a_score() -> None:
     assert FilterConfig().sure_frames == 0 and FilterConfig().sure_score is None
     with pytest.raises(ValidationError, match="needs sure_score"):
         FilterConfig(sure_frames=2)
+
+
+STILL = FilterConfig(k=4, n=6, min_hold=0.3, sure_frames=3, sure_score=0.9, sure_max_speed=0.5)
+
+
+def _feed_moving(filt: StabilityFilter, speeds: list[float | None]) -> list[str | None]:
+    """A sure forward on every frame, the operator moving at ``speeds``."""
+    names = []
+    for i, speed in enumerate(speeds):
+        t = i / FPS
+        event = filt.update([Gesture("forward", 0.95, t, "test")], t, speed=speed)
+        names.append(None if event is None else event.name)
+    return names
+
+
+def test_without_a_speed_limit_the_speed_changes_nothing() -> None:
+    assert FilterConfig().sure_max_speed is None and not StabilityFilter().wants_speed
+    for speed in (None, float("nan"), 0.0, 50.0):
+        assert _feed_moving(StabilityFilter(SURE), [speed] * 5) == [
+            None,
+            None,
+            "forward",
+            "forward",
+            "forward",
+        ]
+
+
+def test_a_still_hand_passes_the_fast_path() -> None:
+    assert StabilityFilter(STILL).wants_speed
+    assert _feed_moving(StabilityFilter(STILL), [0.1, 0.5, 0.2, 0.3, 0.1]) == [
+        None,
+        None,
+        "forward",
+        "forward",
+        "forward",
+    ]
+
+
+def test_a_moving_hand_blocks_the_fast_path_and_waits_for_the_votes() -> None:
+    # Sure on every frame, but moving faster than 0.5 hand sizes per second on the third:
+    # no three still frames in a row until the sixth, before the vote (the fourth frame)
+    # and its 0.3 s hold (the seventh) would fire it. Unblocked, it fires on the third.
+    speeds = [0.1, 0.1, 2.0, 0.1, 0.1, 0.1, 0.1]
+    assert _feed_moving(StabilityFilter(STILL), speeds) == [None] * 5 + ["forward"] * 2
+    # Moving all along: only the slow path, 4 votes then 0.3 s.
+    moving = _feed_moving(StabilityFilter(STILL), [2.0] * 8)
+    assert moving == [None] * 6 + ["forward"] * 2
+
+
+def test_an_unknown_speed_is_not_still() -> None:
+    for unknown in (None, float("nan")):
+        assert _feed_moving(StabilityFilter(STILL), [unknown] * 8) == [None] * 6 + ["forward"] * 2
+
+
+def test_a_speed_limit_must_be_a_positive_number() -> None:
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValidationError):
+            FilterConfig(sure_frames=3, sure_score=0.9, sure_max_speed=bad)

@@ -19,9 +19,11 @@ from benchmarks.bench_filter_curve import (
     leap_hand,
     non_gesture_stretches,
     overrides,
+    replay,
 )
 from wigwag.learn.sequences import SFINGE3D_JOINTS, read_sfinge3d_recordings
 from wigwag.skeletons import MP_HAND21
+from wigwag.types import Gesture
 
 
 def _point(delay: float, false_events: int, **setting: Any) -> dict[str, Any]:
@@ -68,15 +70,32 @@ def test_a_setting_keeps_the_floor_a_profile_set_for_its_own_recognizer() -> Non
         return Stream(name, name, _profile(name), 25.0, "real video")
 
     setting = {"k": 6, "n": 6, "min_hold": 0.04, "min_score": 0.6}
-    off = {"sure_frames": 0, "sure_score": None}
+    off = {"sure_frames": 0, "sure_score": None, "sure_max_speed": None}
     assert overrides(stream("open_close_pointer"), setting) == setting | off | {"min_score": 0.8}
     assert overrides(stream("canned"), setting) == setting | off
     assert overrides(stream("canned"), {"shipped": True}) is None
     # The fast path's options reach the filter too, and the floor stays under them; a
     # setting without them turns a profile's own off (open_close_pointer ships one).
     sure = setting | {"sure_frames": 4, "sure_score": 0.99}
-    assert overrides(stream("open_close_pointer"), sure) == sure | {"min_score": 0.8}
-    assert overrides(stream("canned"), sure) == sure
+    assert overrides(stream("open_close_pointer"), sure) == sure | {"min_score": 0.8, "sure_max_speed": None}
+    assert overrides(stream("canned"), sure) == sure | {"sure_max_speed": None}
+    still = sure | {"sure_max_speed": 0.5}
+    assert overrides(stream("canned"), still) == still
+
+
+def test_the_replay_gives_the_filter_each_frame_s_speed() -> None:
+    # A thumb up scored 1.0 on every frame at 25 fps, the hand still or moving: the
+    # stillness gate lets the fast path fire on its fifth frame only for the still hand.
+    setting = {"k": 10, "n": 10, "min_hold": 0.04, "min_score": 0.6}
+    setting |= {"sure_frames": 5, "sure_score": 0.99, "sure_max_speed": 0.5}
+    onsets = {}
+    for speed in (0.1, 3.0):
+        stream = Stream("thumb", "canned", _profile("canned"), 25.0, "made up")
+        stream.steps = [
+            (i / 25.0, (Gesture("thumb_up", 1.0, i / 25.0, "test"),), True, speed) for i in range(20)
+        ]
+        onsets[speed] = replay(stream, setting).events
+    assert onsets == {0.1: [(4, "thumb_up")], 3.0: [(10, "thumb_up")]}
 
 
 @pytest.mark.realdata

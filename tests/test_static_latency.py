@@ -3,8 +3,9 @@ stay silent, with the shipped filter settings: thumbs_up.mp4's thumb (onset labe
 benchmarks/labels/onsets.yaml) to the first motion command at the robot, in frames,
 against issue 26's goal of 300 ms turned into frames at the video's own rate (a strict
 xfail while the goal is not met: it turns into a failure the day it is), and no frame
-later than the shipped filter's measured 10. open_close_pointer's Pointer, on the filter's
-fast path, does reach the goal: on a real photo held still (not video)."""
+later than the shipped filter's measured 10. open_close_pointer's Pointer and canned's thumb
+down, on the filter's fast path, do reach the goal: on real photos held still (not video),
+which canned's fast path takes only because the hand is still."""
 
 from __future__ import annotations
 
@@ -30,6 +31,11 @@ FRAMES = 90
 MEASURED_FRAMES = 10
 #: A real photo of an index up (HaGRID-style, held still as a 25 fps clip; not video).
 POINTER_PHOTO = "hagrid_photos/none/00b85ea4-8c5d-4302-b847-0a5de1d7dab2.jpg"
+#: A real photo of a thumb down, held still as a 25 fps clip (not video): canned's fast path,
+#: which asks for a still hand, takes it.
+THUMB_DOWN_PHOTO = "hagrid_photos/none/0a038096-c14f-46ac-9155-980161ebc440.jpg"
+#: What canned's fast path measured on it (bench_filter_curve.py); its slow path takes 10.
+MEASURED_HELD_FRAMES = 5
 #: Every shipped hand set: each has a teleop profile of its own, with its own filter.
 HAND_SETS = ("canned", "finger_bits", "hand27", "open_close_pointer")
 
@@ -42,10 +48,11 @@ def _thumb_frames() -> tuple[int | None, int]:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 26: the canned set's filter (10 of 10 frames, 0.04 s, min_score 0.6, chosen from "
-    "bench_filter_curve.py) moves the robot 10 frames after the thumb; no setting reaches 7 frames "
-    "without more false motion between SFINGE3D's gestures, the fast path either (8 frames at "
-    ">= 0.99 reaches 7 but adds 6 false motion frames at 30 fps)",
+    reason="issue 26: the canned set's slow path (10 of 10 frames, 0.04 s, min_score 0.6, chosen from "
+    "bench_filter_curve.py) moves the robot 10 frames after the thumb; its fast path asks for a "
+    "hand still to 0.5 palm lengths per second, and this hand is still rising into the shape "
+    "(5-33 palms per second over the 12 frames after the onset); without that condition a fast "
+    "path that reaches 7 frames adds false motion between SFINGE3D's gestures",
 )
 def test_the_canned_thumb_up_moves_the_robot_within_the_goal(shared_data: Path) -> None:
     delay, goal = _thumb_frames()
@@ -66,6 +73,17 @@ def test_a_sure_pointer_moves_the_robot_within_the_goal_on_the_fast_path(shared_
     delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
     assert goal == 7, "floor(300 ms x 25 fps)"
     assert delay is not None and delay <= goal, f"first motion {delay} frames after the Pointer, goal {goal}"
+
+
+def test_a_thumb_held_still_moves_the_robot_within_the_goal_on_canned_s_fast_path(shared_data: Path) -> None:
+    # The photo is still by construction, so the stillness condition lets the fast path
+    # (5 frames scored >= 0.99) fire; without it, or with the hand's speed unknown, the
+    # slow path takes 10 frames, which fails this.
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[THUMB_DOWN_PHOTO]
+    found = run_video(THUMB_DOWN_PHOTO, "canned", label, label["onset"] + 30, prime=False)
+    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
+    assert goal == 7, "floor(300 ms x 25 fps)"
+    assert delay is not None and delay <= MEASURED_HELD_FRAMES <= goal, f"first motion {delay} frames after"
 
 
 @pytest.mark.parametrize("hands", HAND_SETS)

@@ -13,6 +13,13 @@ the last ``sure_frames`` frames all name the same gesture with a score of at lea
 ``sure_score``, it is an event at once, without the window's votes or the hold. Less certain
 frames still go through the vote and the hold, so a recognizer that is unsure of what it
 sees while a hand moves costs the slow path's delay and not false events.
+
+The fast path can also ask for a still operator (``sure_max_speed``, off by default): a
+static gesture is a hand held still, and a recognizer can be as sure of a hand on its way
+somewhere. A frame is then sure only when the caller's ``speed`` for it (the operator's,
+:func:`wigwag.features.stillness.skeleton_speed`, in hand sizes or shoulder widths per
+second) is at most ``sure_max_speed``; an unknown speed (None, NaN: no skeleton reached the
+filter, the operator just appeared) is not still, and the gesture goes through the votes.
 """
 
 from __future__ import annotations
@@ -57,6 +64,12 @@ class FilterConfig(BaseModel):
         description="Frames in a row at sure_score or more that fire at once (0: off).",
     )
     sure_score: float | None = Field(default=None, ge=0.0, le=1.0, description="Score a sure frame needs.")
+    sure_max_speed: float | None = Field(
+        default=None,
+        gt=0.0,
+        allow_inf_nan=False,
+        description="Hand sizes per second the operator may move on a sure frame (unset: any).",
+    )
 
     @model_validator(mode="after")
     def _k_fits_window(self) -> FilterConfig:
@@ -95,7 +108,20 @@ class StabilityFilter:
         self._candidate, self._fired_at = None, None
         self._sure_name, self._sure_run = None, 0
 
-    def _vote(self, gestures: Sequence[Gesture]) -> str:
+    @property
+    def wants_speed(self) -> bool:
+        """Whether :meth:`update` reads ``speed`` (``sure_max_speed`` is set): without it a
+        caller need not measure the operator's."""
+        return self.config.sure_max_speed is not None
+
+    def _still(self, speed: float | None) -> bool:
+        limit = self.config.sure_max_speed
+        if limit is None:
+            return True
+        # NaN compares False: an unknown speed is not still.
+        return isinstance(speed, int | float) and speed <= limit
+
+    def _vote(self, gestures: Sequence[Gesture], still: bool) -> str:
         # A score that is not a finite number (NaN, None from a foreign recognizer) is no
         # answer at all: it must neither vote nor compare.
         valid = [
@@ -111,7 +137,7 @@ class StabilityFilter:
             return NOTHING
         best = max(valid, key=lambda g: g.score)
         self._scores[best.name] = best.score
-        self._count_sure(best.name, best.score)
+        self._count_sure(best.name if still else None, best.score)
         return best.name
 
     def _count_sure(self, name: str | None, score: float) -> None:
@@ -160,9 +186,11 @@ class StabilityFilter:
         order = self.config.priority
         return order.index(name) if name in order else len(order)
 
-    def update(self, gestures: Sequence[Gesture], t: float) -> Event | None:
-        """The stable event at time ``t``, or None when no gesture is stable."""
-        self._add_vote(self._vote(gestures))
+    def update(self, gestures: Sequence[Gesture], t: float, *, speed: float | None = None) -> Event | None:
+        """The stable event at time ``t``, or None when no gesture is stable. ``speed`` is
+        the operator's on this frame (see the module's docstring), read only with
+        ``sure_max_speed``."""
+        self._add_vote(self._vote(gestures, self._still(speed)))
         winner, sure = self._winner(), self._sure()
         # A sure gesture wins over the window's, unless the window's comes first in priority
         # (a stop voted in the window still beats a sure forward).

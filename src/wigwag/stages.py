@@ -26,6 +26,7 @@ from wigwag.estimators import Estimator
 from wigwag.filter import StabilityFilter
 from wigwag.recognizers.base import Recognizer
 from wigwag.robots import Robot
+from wigwag.stillness import OperatorSpeed
 from wigwag.types import Command, Event, Frame, Gesture, Skeleton, Stop, Task
 
 __all__ = [
@@ -139,6 +140,8 @@ class Perception:
         self.tracker = tracker
         self.recognizer = recognizer
         self.stability = stability
+        # Measured only for a filter that reads it (its fast path asks for a still hand).
+        self._speed = OperatorSpeed() if stability is not None and stability.wants_speed else None
 
     def step(self, frame: Frame, *, clock: StageClock | None = None) -> Perceived:
         """Estimate the frame's skeletons, then :meth:`recognize` them at the frame's time.
@@ -165,7 +168,8 @@ class Perception:
             lap("recognizer")
         event = None
         if self.stability is not None:
-            event = self.stability.update(gestures, t)
+            speed = None if self._speed is None else self._speed.update(operator, t)
+            event = self.stability.update(gestures, t, speed=speed)
             lap("filter")
         return Perceived(tuple(skeletons), operator, tuple(gestures), event)
 
