@@ -481,7 +481,7 @@ def plot(by_set: dict[str, dict[str, Any]], path: Path) -> None:
     fig.colorbar(
         shown,
         ax=list(axes),
-        label="min_score (size: k; ring: fast path, magenta for a still hand; grey: more misses)",
+        label="min_score (size: k; ring: fast path, magenta: still; grey: misses)",
     )
     fig.suptitle("The filter's delay and what it buys, per hand set (dashed: the 300 ms goal)")
     fig.savefig(path)

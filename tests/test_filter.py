@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import pytest
 from pydantic import ValidationError
 
@@ -117,7 +119,7 @@ def test_the_fast_path_is_off_by_default_and_needs_a_score() -> None:
 STILL = FilterConfig(k=4, n=6, min_hold=0.3, sure_frames=3, sure_score=0.9, sure_max_speed=0.5)
 
 
-def _feed_moving(filt: StabilityFilter, speeds: list[float | None]) -> list[str | None]:
+def _feed_moving(filt: StabilityFilter, speeds: Sequence[float | None]) -> list[str | None]:
     """A sure forward on every frame, the operator moving at ``speeds``."""
     names = []
     for i, speed in enumerate(speeds):

@@ -7,14 +7,17 @@ from __future__ import annotations
 import random
 import uuid
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from wigwag.app import actuation_from_spec, automaton_controller, build_pipeline, perception_from_spec
 from wigwag.config import resolve_config
 from wigwag.control.teleop import TeleopController, TeleopProfile
+from wigwag.filter import FilterConfig, StabilityFilter
 from wigwag.pipeline import StageRecord
 from wigwag.robots import LogRobot, Robot, SimRobot
 from wigwag.robots.base import (
@@ -29,7 +32,7 @@ from wigwag.ros import loopback_config
 from wigwag.sources.synthetic import SyntheticOperator
 from wigwag.spec import PipelineSpec
 from wigwag.stages import Actuation, Perception
-from wigwag.types import Cancel, Command, Event, NavigateTo, Stop, Task, Velocity
+from wigwag.types import Cancel, Command, Event, Gesture, NavigateTo, Stop, Task, Velocity
 
 
 class _Taps:
@@ -231,3 +234,37 @@ def test_the_ros2_robot_moves_in_real_time_and_can_wait_for_its_base(loopback_dd
         assert not isinstance(robot, TravelsDistance)
     finally:
         robot.close(0.0)
+
+
+class _SureForward:
+    """A recognizer sure of ``forward`` on every frame, whatever the operator does."""
+
+    name = "sure_forward"
+
+    def recognize(self, skeletons: Any, operator: Any, t: float) -> list[Gesture]:
+        return [Gesture("forward", 1.0, t, self.name)]
+
+
+def test_perception_gives_a_still_operator_s_speed_to_a_filter_that_asks_for_it() -> None:
+    # The synthetic operator's first body, shown still or sliding sideways (several
+    # shoulder widths per second): a filter whose fast path asks for a still operator fires
+    # on the fourth frame for the still body (the first frame's speed is unknown), and on
+    # the ninth (4 votes, then 0.3 s at 15 fps) for the sliding one; one that does not ask
+    # fires on the third for both.
+    (body,) = next(iter(SyntheticOperator())).skeletons or ()
+    gated = FilterConfig(k=4, n=6, min_hold=0.3, sure_frames=3, sure_score=0.9, sure_max_speed=0.5)
+    fired = {}
+    for config in (gated, gated.model_copy(update={"sure_max_speed": None})):
+        for step in (0.0, 0.05):
+            perception = Perception(
+                estimator=perception_from_spec(PipelineSpec()).estimator,
+                tracker=perception_from_spec(PipelineSpec()).tracker,
+                recognizer=_SureForward(),
+                stability=StabilityFilter(config),
+            )
+            events = []
+            for i in range(10):
+                moved = replace(body, points=body.points + np.array([step * i, 0.0, 0.0]))
+                events.append(perception.recognize([moved], i / 15.0).event is not None)
+            fired[(config.sure_max_speed, step)] = events.index(True)
+    assert fired == {(0.5, 0.0): 3, (0.5, 0.05): 8, (None, 0.0): 2, (None, 0.05): 2}
