@@ -36,6 +36,7 @@ from wigwag.features.sequence import (
     resample,
     rotation_between,
 )
+from wigwag.features.stillness import keypoint_speed, skeleton_size, skeleton_speed
 
 __all__ = [
     "ARM_ANGLE_NAMES",
@@ -61,11 +62,14 @@ __all__ = [
     "hand_shape_features",
     "history_features",
     "joint_angle",
+    "keypoint_speed",
     "natops_features",
     "palm_facing",
     "palm_size",
     "pointing_side",
     "resample",
     "rotation_between",
+    "skeleton_size",
+    "skeleton_speed",
     "takahashi_features",
 ]
