@@ -53,10 +53,14 @@ __all__ = [
     "DelayTracker",
     "EventDelay",
     "LabelledOnset",
+    "NamingRun",
+    "NamingRuns",
     "OnsetDelay",
     "OnsetLabel",
     "RunDelays",
     "load_onsets",
+    "summary_rows",
+    "unanswered",
     "without_wall_clock",
 ]
 
@@ -239,7 +243,9 @@ class EventDelay:
     ``frames`` and ``media_ms`` are None then); ``frames`` and ``media_ms`` from there to
     this frame; ``processing_ms``, this frame's wall time from its arrival to the robot's
     ``execute`` returning; ``no_command``, why no command went out (None: one did); the
-    delay from a labelled ``onset``, when one matched."""
+    delay from a labelled ``onset``, when one matched; ``stamped_ms``, in the split
+    pipeline, the ``time.monotonic_ns()`` difference from the reading of the run's first
+    frame to ``execute`` returning (it is then ``ms``)."""
 
     gesture: str
     frame: int
@@ -250,6 +256,7 @@ class EventDelay:
     processing_ms: float
     no_command: str | None = None
     onset: OnsetDelay | None = None
+    stamped_ms: float | None = None
 
     @property
     def commanded(self) -> bool:
@@ -260,7 +267,26 @@ class EventDelay:
         """Recognizer to wire in milliseconds: None without a command or a recognized frame."""
         if not self.commanded or self.media_ms is None:
             return None
+        if self.stamped_ms is not None:
+            return self.stamped_ms
         return self.media_ms + self.processing_ms
+
+    @classmethod
+    def from_log(cls, line: Mapping[str, Any]) -> EventDelay | None:
+        """The delay a ``--log`` line's ``latency`` gives (its ``onset`` is not rebuilt);
+        None for a line without one. Raises ValueError for a malformed one."""
+        latency, event = line.get("latency"), line.get("event")
+        if not isinstance(latency, dict) or not isinstance(event, dict):
+            return None
+        try:
+            return cls(
+                gesture=str(event["name"]), frame=int(line["frame"]), t=float(line["t"]),
+                recognized_frame=latency["recognized_frame"], frames=latency["frames"],
+                media_ms=latency["media_ms"], processing_ms=float(latency["processing_ms"]),
+                no_command=latency.get("no_command"), stamped_ms=latency["ms"],
+            )  # fmt: skip
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"a log line's latency needs the fields EventDelay writes: {err!r}") from err
 
     def as_dict(self) -> dict[str, Any]:
         """The ``latency`` object of the event's log line (the line names the event)."""
@@ -334,17 +360,89 @@ class RunDelays:
         }
 
 
+def summary_rows(latency: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The summary's rows (label, text) for a run's event delays (:meth:`RunDelays.as_dict`):
+    ``wigwag run``'s, the controller node's and ``wigwag launch``'s."""
+    if not latency["events"]:
+        return [("recognizer → wire", "no event")]
+    wire = latency["recognizer_to_wire"]
+    without = latency["without_command"]
+    said = f"{latency['commanded']} of {latency['events']} events sent a command"
+    if wire["ms_p50"] is not None:
+        said = (
+            f"p50/p95 {wire['ms_p50']:.0f}/{wire['ms_p95']:.0f} ms, "
+            f"{wire['frames_p50']:g}/{wire['frames_p95']:g} frames ({said})"
+        )
+    if without:
+        reasons = sorted({e["no_command"] for e in latency["per_event"] if "no_command" in e})
+        said += f"; {without} without: {'; '.join(reasons)}"
+    rows = [("recognizer → wire", said)]
+    onset = latency["onset_to_command"]
+    if onset is not None:
+        told = (
+            f"{onset['matched']} of {onset['labelled']} labelled onsets gave an event, "
+            f"{onset['commanded']} a command"
+        )
+        if onset["ms_p50"] is not None:
+            told = (
+                f"p50/p95 {onset['ms_p50']:.0f}/{onset['ms_p95']:.0f} ms, "
+                f"{onset['frames_p50']:g}/{onset['frames_p95']:g} frames ({told})"
+            )
+        rows.append(("onset → command", told))
+    return rows
+
+
 # --- The tracker ---------------------------------------------------------------------------
 
 
 @dataclass(slots=True)
-class _Run:
-    """A gesture's current run: its first frame (index, time) and the tracker's count of
-    the frame that last named it."""
+class NamingRun:
+    """A gesture's current run of naming frames: its first frame (index, time, and the
+    ``time.monotonic_ns()`` stamp the frame was read at, when one was given) and the count
+    of the frame that last named it."""
 
     frame: int
     t: float
     last_seen: int
+    stamp_ns: int | None = None
+
+
+class NamingRuns:
+    """The current run of frames in which the recognizer names each gesture (see the
+    module): ``window`` and ``min_score`` are the filter's ``n`` and ``min_score``. The
+    in-process :class:`DelayTracker` and the split pipeline's recognizer node both follow
+    a run with it."""
+
+    def __init__(self, *, window: int, min_score: float = 0.0) -> None:
+        self._window = window
+        self._min_score = min_score
+        self._runs: dict[str, NamingRun] = {}
+        self._count = 0
+
+    @classmethod
+    def for_perception(cls, perception: Perception) -> NamingRuns:
+        """The runs as ``perception``'s filter votes (the filter's defaults without one)."""
+        config = perception.stability.config if perception.stability is not None else FilterConfig()
+        return cls(window=config.n, min_score=config.min_score)
+
+    def observe(
+        self, gestures: Sequence[Gesture], index: int, t: float, stamp_ns: int | None = None
+    ) -> str | None:
+        """Follow one frame's answers (frame ``index`` at ``t``, read at ``stamp_ns``);
+        returns the gesture they name (None: none)."""
+        self._count += 1
+        name = _named(gestures, self._min_score)
+        if name is not None:
+            run = self._runs.get(name)
+            if run is None or self._count - run.last_seen > self._window:
+                self._runs[name] = NamingRun(index, t, self._count, stamp_ns)
+            else:
+                run.last_seen = self._count
+        return name
+
+    def first(self, gesture: str) -> NamingRun | None:
+        """The current run of ``gesture`` (None: the recognizer never named it)."""
+        return self._runs.get(gesture)
 
 
 @dataclass(slots=True)
@@ -367,28 +465,39 @@ def _named(gestures: Sequence[Gesture], min_score: float) -> str | None:
     return None if best is None else best.name
 
 
+def unanswered(controller: object, event: Event, done: Actuated) -> str | None:
+    """Why ``controller`` sent no command for ``event`` on its frame (None: it did)."""
+    report = done.report
+    if isinstance(controller, TeleopController) and event.name not in controller.profile.mappings:
+        return "the teleop profile maps this gesture to nothing"
+    # A sequencer's report says which input its automaton took (None: none was).
+    if report is not None and getattr(report, "accepted", "") is None:
+        return f"refused: {report.rejected}" if report.rejected else "the automaton did not take it"
+    if not done.commands:
+        if isinstance(controller, TeleopController):
+            return "nothing to send: the robot was already stopped"
+        return "the controller sent nothing for it"
+    return None
+
+
 class DelayTracker:
     """Follows one run frame by frame and gives each event's :class:`EventDelay`, added to
-    ``into``. ``window`` and ``min_score`` are the filter's ``n`` and ``min_score``;
+    ``into``. ``runs`` follows the recognizer's naming as the filter votes;
     ``controller`` is asked why an event sent nothing; ``onsets`` are the source's labels."""
 
     def __init__(
         self,
         *,
-        window: int,
-        min_score: float = 0.0,
+        runs: NamingRuns,
         controller: object = None,
         onsets: Sequence[LabelledOnset] = (),
         into: RunDelays | None = None,
     ) -> None:
-        self._window = window
-        self._min_score = min_score
+        self._runs = runs
         self._controller = controller
         self._into = RunDelays() if into is None else into
         self._into.labelled_onsets = len(onsets)
         self._watching = [_OnsetWatch(label) for label in sorted(onsets, key=lambda o: o.frame)]
-        self._runs: dict[str, _Run] = {}
-        self._count = 0
 
     @classmethod
     def for_run(
@@ -396,12 +505,8 @@ class DelayTracker:
     ) -> DelayTracker:
         """The tracker of a pipeline's run: its filter's window, its controller and the
         onsets of its ``outputs``."""
-        config = perception.stability.config if perception.stability is not None else FilterConfig()
-        controller = actuation.controller
-        onsets = outputs.onsets
-        return cls(
-            window=config.n, min_score=config.min_score, controller=controller, onsets=onsets, into=into
-        )
+        runs = NamingRuns.for_perception(perception)
+        return cls(runs=runs, controller=actuation.controller, onsets=outputs.onsets, into=into)
 
     @property
     def delays(self) -> RunDelays:
@@ -415,14 +520,7 @@ class DelayTracker:
         added to the run's delays and its log object returned (None otherwise). The
         bookkeeping is timed as the clock's ``latency`` stage."""
         processing = clock.last - clock.started
-        self._count += 1
-        name = _named(seen.gestures, self._min_score)
-        if name is not None:
-            run = self._runs.get(name)
-            if run is None or self._count - run.last_seen > self._window:
-                self._runs[name] = _Run(frame.index, frame.t, self._count)
-            else:
-                run.last_seen = self._count
+        name = self._runs.observe(seen.gestures, frame.index, frame.t)
         if self._watching:
             self._watch(frame, name)
         event, logged = seen.event, None
@@ -443,8 +541,8 @@ class DelayTracker:
                 watch.recognized = frame.index - watch.label.frame
 
     def _delay(self, event: Event, frame: Frame, done: Actuated, processing_ms: float) -> EventDelay:
-        run = self._runs.get(event.name)
-        no_command = self._unanswered(event, done)
+        run = self._runs.first(event.name)
+        no_command = unanswered(self._controller, event, done)
         onset = self._onset(event, frame, processing_ms if no_command is None else None)
         return EventDelay(
             gesture=event.name,
@@ -457,20 +555,6 @@ class DelayTracker:
             no_command=no_command,
             onset=onset,
         )
-
-    def _unanswered(self, event: Event, done: Actuated) -> str | None:
-        """Why the controller sent no command for ``event`` on its frame (None: it did)."""
-        controller, report = self._controller, done.report
-        if isinstance(controller, TeleopController) and event.name not in controller.profile.mappings:
-            return "the teleop profile maps this gesture to nothing"
-        # A sequencer's report says which input its automaton took (None: none was).
-        if report is not None and getattr(report, "accepted", "") is None:
-            return f"refused: {report.rejected}" if report.rejected else "the automaton did not take it"
-        if not done.commands:
-            if isinstance(controller, TeleopController):
-                return "nothing to send: the robot was already stopped"
-            return "the controller sent nothing for it"
-        return None
 
     def _onset(self, event: Event, frame: Frame, processing_ms: float | None) -> OnsetDelay | None:
         """The delay from the latest labelled onset of the event's gesture at or before its

@@ -152,6 +152,7 @@ def launch(
 
 def _print_launch_summary(result: LaunchResult, spec: PipelineSpec) -> None:
     """What ran, how it ended and what was written, as ``run``'s summary says it."""
+    from wigwag.latency import summary_rows
     from wigwag.nodes.launch import LogSummary
 
     table = Table(title=f"wigwag launch: {spec.source.source}", show_header=False)
@@ -170,6 +171,8 @@ def _print_launch_summary(result: LaunchResult, spec: PipelineSpec) -> None:
     table.add_row("frames", str(seen.frames))
     table.add_row("events", " → ".join(f"{name}@{t:.1f}s" for t, name in seen.events) or "none")
     table.add_row("commands sent", ", ".join(f"{k} {v}" for k, v in sorted(seen.commands.items())) or "none")
+    for label, said in summary_rows(seen.delays.as_dict()):
+        table.add_row(label, said)
     console.print(table)
     ending = (
         "ends with the exit stop" if seen.exit_line else "has no exit line: the controller did not finish"

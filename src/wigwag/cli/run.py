@@ -22,7 +22,7 @@ from wigwag.cli.flags import print_spec, spec_command
 from wigwag.cli.options import JsonSummary
 from wigwag.cli.program import check_outputs, command, console, errors, naming, need_display
 from wigwag.errors import WigwagError
-from wigwag.latency import LabelledOnset, load_onsets
+from wigwag.latency import LabelledOnset, load_onsets, summary_rows
 from wigwag.output_paths import prepare_output
 from wigwag.pipeline import FrameSink, RunSummary, StageTap
 from wigwag.robots.base import Described, RendersTrajectory
@@ -86,42 +86,11 @@ def _print_summary(summary: RunSummary, *, title: str, wrote: str = "") -> None:
     table.add_row(
         "stage p50/p95 ms", "  ".join(f"{k} {v['p50']:.2f}/{v['p95']:.2f}" for k, v in stages.items())
     )
-    for label, said in _latency_rows(data["latency"]):
+    for label, said in summary_rows(data["latency"]):
         table.add_row(label, said)
     if wrote:
         table.add_row("wrote", Text(wrote, overflow="fold"))  # a long path folds, never "…"
     console.print(table)
-
-
-def _latency_rows(latency: Mapping[str, Any]) -> list[tuple[str, str]]:
-    """The summary's rows for the events' delays (:meth:`wigwag.latency.RunDelays.as_dict`)."""
-    if not latency["events"]:
-        return [("recognizer → wire", "no event")]
-    wire = latency["recognizer_to_wire"]
-    without = latency["without_command"]
-    said = f"{latency['commanded']} of {latency['events']} events sent a command"
-    if wire["ms_p50"] is not None:
-        said = (
-            f"p50/p95 {wire['ms_p50']:.0f}/{wire['ms_p95']:.0f} ms, "
-            f"{wire['frames_p50']:g}/{wire['frames_p95']:g} frames ({said})"
-        )
-    if without:
-        reasons = sorted({e["no_command"] for e in latency["per_event"] if "no_command" in e})
-        said += f"; {without} without: {'; '.join(reasons)}"
-    rows = [("recognizer → wire", said)]
-    onset = latency["onset_to_command"]
-    if onset is not None:
-        told = (
-            f"{onset['matched']} of {onset['labelled']} labelled onsets gave an event, "
-            f"{onset['commanded']} a command"
-        )
-        if onset["ms_p50"] is not None:
-            told = (
-                f"p50/p95 {onset['ms_p50']:.0f}/{onset['ms_p95']:.0f} ms, "
-                f"{onset['frames_p50']:g}/{onset['frames_p95']:g} frames ({told})"
-            )
-        rows.append(("onset → command", told))
-    return rows
 
 
 def _labelled_onsets(path: Path | None, spec: PipelineSpec) -> tuple[LabelledOnset, ...]:

@@ -21,7 +21,10 @@ Three wires carry the same types, each with its own conventions, all kept byte f
       "recognizer"}]}``.
     - ``events`` (one per frame, with or without an event, so a controller runs its deadman
       and timeouts on frame time, :func:`events_message`): ``{"frame", "t", "operator",
-      "gestures", "event": {"name", "t", "since", "score"} | null}``.
+      "gestures", "event": {"name", "t", "since", "score"} | null}``; the event on the
+      frame it begins also has ``"named": {"frame", "t", "read_ns"}``, the first frame of
+      the run in which the recognizer named its gesture (:class:`NamedFrame`), and the
+      message the frame's ``read_ns`` (both absent from older recognizers: no latency then).
     - ``commands`` (:func:`commands_message`): ``{"frame", "t", "commands": [...], ...}``.
     - the end of the stream, on the same topics (after the last frame, in order,
       :func:`end_message`): ``{"end": true, "frames": n, "t": last_t}``.
@@ -71,6 +74,7 @@ __all__ = [
     "EndOfStream",
     "EventsMessage",
     "FrameMessage",
+    "NamedFrame",
     "automaton_line",
     "command_from_dict",
     "command_line",
@@ -447,27 +451,77 @@ def gestures_message(
 
 
 @dataclass(frozen=True)
+class NamedFrame:
+    """The first frame of the run in which the recognizer named an event's gesture: its
+    index, time, and ``time.monotonic_ns()`` when the estimator read it (None: unstamped)."""
+
+    index: int
+    t: float
+    read_ns: int | None = None
+
+
+@dataclass(frozen=True)
 class EventsMessage:
-    """What the ``events`` topic says about one frame: all a controller needs to step."""
+    """What the ``events`` topic says about one frame: all a controller needs to step, and
+    for its event's latency the ``named`` frame and this frame's ``read_ns`` (None: not sent)."""
 
     index: int
     t: float
     operator: bool
     gestures: tuple[Gesture, ...]
     event: Event | None
+    named: NamedFrame | None = None
+    read_ns: int | None = None
 
 
 def events_message(
-    index: int, t: float, *, operator: bool, gestures: Sequence[Gesture], event: Event | None
+    index: int,
+    t: float,
+    *,
+    operator: bool,
+    gestures: Sequence[Gesture],
+    event: Event | None,
+    named: NamedFrame | None = None,
+    read_ns: int | None = None,
 ) -> dict[str, Any]:
-    """The ``events`` message of one frame; ``event`` None when no gesture is stable."""
-    return {
+    """The ``events`` message of one frame; ``event`` None when no gesture is stable;
+    ``named`` goes with an event, ``read_ns`` (the estimator's stamp) when given."""
+    said = event_json(event)
+    if named is not None and said is not None:
+        said["named"] = {"frame": int(named.index), "t": float(named.t), "read_ns": named.read_ns}
+    message = {
         "frame": int(index),
         "t": float(t),
         "operator": bool(operator),
         "gestures": [gesture_json(g) for g in gestures],
-        "event": event_json(event),
+        "event": said,
     }
+    if read_ns is not None:
+        message["read_ns"] = int(read_ns)
+    return message
+
+
+def _stamp(value: Any, what: str) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{what}: a time.monotonic_ns() stamp is a whole number >= 0, got {value!r}")
+    return value
+
+
+def _named_frame(event: Any) -> NamedFrame | None:
+    named = event.get("named") if isinstance(event, dict) else None
+    if named is None:
+        return None
+    if (
+        not isinstance(named, dict)
+        or isinstance(named.get("frame"), bool)
+        or not isinstance(named.get("frame"), int)
+    ):
+        raise ValueError(f"an event's named frame is {{frame, t, read_ns}}, got {named!r}")
+    return NamedFrame(
+        named["frame"], _time(named, "named frame"), _stamp(named.get("read_ns"), "named.read_ns")
+    )
 
 
 def read_events_message(data: dict[str, Any]) -> EventsMessage | EndOfStream:
@@ -483,6 +537,8 @@ def read_events_message(data: dict[str, Any]) -> EventsMessage | EndOfStream:
             operator=bool(data["operator"]),
             gestures=tuple(gesture_from_json(g, t) for g in data["gestures"]),
             event=event_from_json(data["event"]),
+            named=_named_frame(data["event"]),
+            read_ns=_stamp(data.get("read_ns"), "events read_ns"),
         )
     except (KeyError, TypeError) as err:
         raise ValueError(f"an events message needs frame, operator, gestures and event: {err}") from err

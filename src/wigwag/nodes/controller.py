@@ -1,5 +1,15 @@
 """``wigwag node controller``: ``events`` in, commands to the robot; the robot is always
-left stopped."""
+left stopped.
+
+Its ``--log`` line for the frame where an event begins has the ``latency`` object
+``wigwag run`` writes (:meth:`wigwag.latency.EventDelay.as_dict`), from what the recognizer
+node sends with the event (:class:`~wigwag.codec.jsonl.NamedFrame`): ``frames`` and
+``media_ms`` from the first frame of the run in which the recognizer named the gesture;
+``processing_ms`` from the estimator's reading of the event's frame, and ``ms`` from its
+reading of that first frame, to the robot's ``execute`` returning here. Those two are
+``time.monotonic_ns()`` differences across processes: CLOCK_MONOTONIC is one clock for a
+whole machine, so they hold when the estimator and this node share a host, and mean
+nothing when they do not (nothing in the messages says which)."""
 
 from __future__ import annotations
 
@@ -21,6 +31,7 @@ from wigwag.codec.jsonl import (
     read_events_message,
 )
 from wigwag.errors import BackendError
+from wigwag.latency import EventDelay, RunDelays, summary_rows, unanswered
 from wigwag.nodes.options import check_controller
 from wigwag.nodes.topics import (
     AUTOMATON_TOPIC,
@@ -48,7 +59,7 @@ from wigwag.spec import PipelineSpec, RecognizerSpec
 from wigwag.stages import Actuated, Actuation, StageClock
 from wigwag.types import Command
 
-__all__ = ["controller_actuation", "controller_main"]
+__all__ = ["controller_actuation", "controller_main", "event_delay"]
 
 logger = logging.getLogger(__name__)
 
@@ -71,13 +82,37 @@ def _build_controller_robot(spec: PipelineSpec) -> Robot:
     return build_robot(robot.robot, world=robot.world, options=robot.options_file)
 
 
-def _log_line(message: EventsMessage, done: Actuated) -> dict[str, Any]:
+def _log_line(message: EventsMessage, done: Actuated, latency: dict[str, Any] | None) -> dict[str, Any]:
     """The ``--log`` line :class:`~wigwag.pipeline.Pipeline` writes for this frame."""
     report = done.report
     return log_line(
         message.t, message.index, operator=message.operator, gestures=message.gestures,
         event=message.event, commands=done.commands, automaton=None if report is None else report.as_dict(),
+        latency=latency,
     )  # fmt: skip
+
+
+def event_delay(
+    message: EventsMessage, done: Actuated, executed_ns: int, controller: object
+) -> EventDelay | None:
+    """The delay of the event that begins on ``message``'s frame (see the module), the
+    robot's ``execute`` having returned at ``executed_ns``; None when no event begins or
+    the message has no ``read_ns`` (an older recognizer's)."""
+    event, named = message.event, message.named
+    if event is None or not event.is_onset or message.read_ns is None:
+        return None
+    stamped = None if named is None or named.read_ns is None else (executed_ns - named.read_ns) / 1e6
+    return EventDelay(
+        gesture=event.name,
+        frame=message.index,
+        t=message.t,
+        recognized_frame=None if named is None else named.index,
+        frames=None if named is None else message.index - named.index,
+        media_ms=None if named is None else (message.t - named.t) * 1e3,
+        processing_ms=(executed_ns - message.read_ns) / 1e6,
+        no_command=unanswered(controller, event, done),
+        stamped_ms=stamped,
+    )
 
 
 class _ControllerRun:
@@ -108,6 +143,7 @@ class _ControllerRun:
         self.status = Status(dds, "controller")
         self.t = 0.0  # the latest time given to the controller and the robot
         self.last_report: dict[str, Any] | None = None
+        self.delays = RunDelays()
 
     def step(self, message: EventsMessage, received_ns: int) -> None:
         t = message.t
@@ -115,13 +151,17 @@ class _ControllerRun:
         stamps: dict[str, int] = {}
 
         def stamp(stage: str, seconds: float) -> None:
-            # The latency stamp of "controller": the commands are made, the robot is next.
+            # The latency stamps: "controller", the commands are made and the robot is
+            # next; "robot", its execute returned.
             stamps.setdefault(stage, time.monotonic_ns())
 
         done = self.actuation.step(
             message.event, t, operator_present=message.operator, clock=StageClock(stamp)
         )
-        self.write(_log_line(message, done))
+        delay = event_delay(message, done, stamps["robot"], self.controller)
+        if delay is not None:
+            self.delays.add(delay)
+        self.write(_log_line(message, done, None if delay is None else delay.as_dict()))
         self.announce(
             message.index, t, done.commands, received_ns=received_ns, execute_ns=stamps["controller"]
         )
@@ -153,6 +193,8 @@ class _ControllerRun:
         """What Pipeline does on its way out: the controller's last commands, then the robot's close."""
         done = self.actuation.close(self.t)
         final, report = done.commands, done.report
+        for label, said in summary_rows(self.delays.as_dict()):
+            logger.info("controller: %s: %s", label, said)
         self.write(exit_log_line(self.t, final, None if report is None else str(report.state)))
         automaton = None if report is None else {"state": str(report.state)}
         self.show(StageRecord(t=self.t, commands=tuple(final), automaton=automaton, final=True))

@@ -3,6 +3,7 @@ from the pipeline spec."""
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import json
 import logging
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wigwag.errors import ConfigError
+from wigwag.latency import EventDelay, RunDelays
 from wigwag.nodes.guard import check_guard
 from wigwag.nodes.options import check_controller, check_estimator, check_recognizer
 from wigwag.nodes.topics import (
@@ -130,13 +132,14 @@ class LaunchResult:
 @dataclass(frozen=True)
 class LogSummary:
     """What a controller's ``--log`` says of a run: frames, event onsets, commands by type,
-    and whether it ends with the exit line (the robot's final stop)."""
+    whether it ends with the exit line (the robot's final stop), and the events' delays."""
 
     lines: int
     frames: int
     events: list[tuple[float, str]]
     commands: Counter[str]
     exit_line: bool
+    delays: RunDelays = field(default_factory=RunDelays)
 
     @classmethod
     def read(cls, path: Path) -> LogSummary:
@@ -144,6 +147,7 @@ class LogSummary:
         lines = frames = 0
         events: list[tuple[float, str]] = []
         commands: Counter[str] = Counter()
+        delays = RunDelays()
         last: dict[str, object] = {}
         with path.open(encoding="utf-8") as log:
             for text in log:
@@ -158,7 +162,10 @@ class LogSummary:
                 if isinstance(event, dict) and isinstance(t, int | float) and event.get("since") == t:
                     events.append((float(t), str(event.get("name"))))
                 commands.update(str(c.get("type")) for c in last.get("commands") or [] if isinstance(c, dict))
-        return cls(lines, frames, events, commands, last.get("reason") == "exit")
+                with contextlib.suppress(ValueError):  # a latency that is not one is not counted
+                    if (delay := EventDelay.from_log(last)) is not None:
+                        delays.add(delay)
+        return cls(lines, frames, events, commands, last.get("reason") == "exit", delays)
 
 
 def launch_main(spec: PipelineSpec, *, program: Sequence[str] | None = None) -> int:

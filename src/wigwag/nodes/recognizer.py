@@ -1,22 +1,32 @@
 """``wigwag node recognizer``: ``skeletons`` in, the operator tracked, gestures recognized
-and filtered, ``gestures`` and ``events`` out."""
+and filtered, ``gestures`` and ``events`` out.
+
+For each event's latency (:mod:`wigwag.latency`) the node follows the run of frames in
+which the recognizer names each gesture, as ``wigwag run`` does
+(:class:`~wigwag.latency.NamingRuns`), and sends with the event, on the frame it begins,
+the first frame of its run and the estimator's ``read_ns`` stamp of that frame
+(:class:`~wigwag.codec.jsonl.NamedFrame`); every ``events`` message forwards its frame's
+``read_ns``. The controller node turns them into the event's delay."""
 
 from __future__ import annotations
 
 import logging
 import time
 from contextlib import ExitStack
+from typing import Any, NamedTuple
 
 from wigwag.app import perception_from_spec
 from wigwag.codec.jsonl import (
     EndOfStream,
     FrameMessage,
+    NamedFrame,
     end_message,
     events_message,
     gestures_message,
     read_frame_message,
 )
 from wigwag.errors import BackendError
+from wigwag.latency import NamingRuns
 from wigwag.nodes.options import check_recognizer
 from wigwag.nodes.topics import (
     EVENTS_TOPIC,
@@ -87,6 +97,7 @@ def _recognize(
     gestures_pub: Publisher[String] = dds.publisher(GESTURES_TOPIC, String, qos=stream)
     events_pub: Publisher[String] = dds.publisher(EVENTS_TOPIC, String, qos=stream)
     status = Status(dds, "recognizer")
+    runs = NamingRuns.for_perception(stages)
     ready = False
     frames, last_t = 0, 0.0
     last_input = time.monotonic()
@@ -108,7 +119,8 @@ def _recognize(
             if isinstance(message, EndOfStream):
                 end = message
                 break
-            _recognize_frame(stages, message, received_ns, gestures_pub, events_pub, view)
+            stamps = _Stamps(received_ns, _read_stamp(data))
+            _recognize_frame(stages, runs, message, stamps, (gestures_pub, events_pub), view)
             frames, last_t = frames + 1, message.t
         if (
             end is None
@@ -128,22 +140,44 @@ def _recognize(
     linger(status, nodes.wait_for, stop)
 
 
+class _Stamps(NamedTuple):
+    """A frame's ``time.monotonic_ns()`` stamps: taken here, and read by the estimator (None:
+    its message had none)."""
+
+    received_ns: int
+    read_ns: int | None
+
+
+def _read_stamp(data: dict[str, Any]) -> int | None:
+    """The estimator's ``read_ns`` of a ``skeletons`` message; None when missing or not a stamp."""
+    value = data.get("read_ns")
+    return value if isinstance(value, int) and not isinstance(value, bool) and value >= 0 else None
+
+
 def _recognize_frame(
     stages: Perception,
+    runs: NamingRuns,
     message: FrameMessage,
-    received_ns: int,
-    gestures_pub: Publisher[String],
-    events_pub: Publisher[String],
+    stamps: _Stamps,
+    publishers: tuple[Publisher[String], Publisher[String]],
     view: StageTap | None,
 ) -> None:
-    """One frame's skeletons recognized, published on ``gestures`` and ``events`` and shown."""
-    t = message.t
+    """One frame's skeletons recognized, published on ``gestures`` and ``events`` (with the
+    event's named frame on its first frame) and shown."""
+    t, (gestures_pub, events_pub) = message.t, publishers
     skeletons = list(message.skeletons)
     seen = stages.recognize(skeletons, t)
     operator, gestures, event = seen.operator, seen.gestures, seen.event
+    runs.observe(gestures, message.index, t, stamps.read_ns)
+    named = None
+    if event is not None and event.is_onset and (run := runs.first(event.name)) is not None:
+        named = NamedFrame(run.frame, run.t, run.stamp_ns)
     publish_json(gestures_pub, gestures_message(message.index, t, gestures))
-    line = events_message(message.index, t, operator=operator is not None, gestures=gestures, event=event)
-    line["received_ns"] = received_ns
+    line = events_message(
+        message.index, t, operator=operator is not None, gestures=gestures, event=event,
+        named=named, read_ns=stamps.read_ns,
+    )  # fmt: skip
+    line["received_ns"] = stamps.received_ns
     publish_json(events_pub, line)
     if view is not None:
         frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
