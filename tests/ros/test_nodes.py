@@ -59,6 +59,7 @@ from wigwag.codec.jsonl import (
     skeleton_json,
 )
 from wigwag.errors import ConfigError
+from wigwag.latency import without_wall_clock
 from wigwag.nodes.guard import is_zero
 from wigwag.nodes.launch import launch_commands, launch_main, node_specs
 from wigwag.nodes.options import check_controller
@@ -336,8 +337,9 @@ def in_process_log(tmp_path: Path, source: str, *, fps: float | None = None) -> 
     log = tmp_path / "in_process.jsonl"
     with open_source(source, fps=fps) as frames:
         build_pipeline(frames, gestures="marshalling", robot="log", log=log).run()
-    # The split pipeline's controller writes no event latency (an in-process run's, wigwag.latency).
-    return [{k: v for k, v in line.items() if k != "latency"} for line in read_lines(log)]
+    # The split controller logs each event's latency as the in-process run does: the same
+    # frames and media time; its wall-clock fields differ from run to run.
+    return [without_wall_clock(line) for line in read_lines(log)]
 
 
 def read_lines(path: Path) -> list[dict[str, Any]]:
@@ -462,7 +464,7 @@ def split_run(spawn: Spawn, tmp_path: Path, source: str, *extra: str) -> SplitRu
     assert controller.proc.returncode == 0, controller.errors()
     for child in (recognizer, estimator):
         assert child.proc.wait(timeout=TIMEOUT) == 0, child.errors()
-    return SplitRun(read_lines(log), twists)
+    return SplitRun([without_wall_clock(line) for line in read_lines(log)], twists)
 
 
 # --- The evidence ------------------------------------------------------------------------------
@@ -537,7 +539,7 @@ def test_launch_runs_the_split_pipeline_behind_the_guard_with_the_in_process_com
         twists = receive_until_exit(cmd_vel, launch, RUN_TIMEOUT)
 
     assert launch.proc.returncode == 0, launch.errors()
-    assert read_lines(log) == expected
+    assert [without_wall_clock(line) for line in read_lines(log)] == expected
     # Its summary says what ran, how it ended and what it wrote, as run's does.
     summary = launch.output()
     assert "guard 0, controller 0, recognizer 0, estimator 0" in summary
