@@ -272,6 +272,23 @@ class EventDelay:
         return self.media_ms + self.processing_ms
 
     @classmethod
+    def since(
+        cls, event: Event, frame: int, t: float, first: tuple[int, float] | None, **rest: Any
+    ) -> EventDelay:
+        """The delay of ``event``, beginning on ``frame`` at ``t``, from the ``first`` frame
+        (index, time) of the recognizer's run of it (None: it never named it); ``rest`` are
+        the other fields (``processing_ms``, ``no_command``, ...)."""
+        return cls(
+            gesture=event.name,
+            frame=frame,
+            t=t,
+            recognized_frame=None if first is None else first[0],
+            frames=None if first is None else frame - first[0],
+            media_ms=None if first is None else (t - first[1]) * 1e3,
+            **rest,
+        )
+
+    @classmethod
     def from_log(cls, line: Mapping[str, Any]) -> EventDelay | None:
         """The delay a ``--log`` line's ``latency`` gives (its ``onset`` is not rebuilt);
         None for a line without one. Raises ValueError for a malformed one."""
@@ -544,13 +561,12 @@ class DelayTracker:
         run = self._runs.first(event.name)
         no_command = unanswered(self._controller, event, done)
         onset = self._onset(event, frame, processing_ms if no_command is None else None)
-        return EventDelay(
-            gesture=event.name,
-            frame=frame.index,
-            t=frame.t,
-            recognized_frame=None if run is None else run.frame,
-            frames=None if run is None else frame.index - run.frame,
-            media_ms=None if run is None else (frame.t - run.t) * 1e3,
+        first = None if run is None else (run.frame, run.t)
+        return EventDelay.since(
+            event,
+            frame.index,
+            frame.t,
+            first,
             processing_ms=processing_ms,
             no_command=no_command,
             onset=onset,

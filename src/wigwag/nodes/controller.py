@@ -102,17 +102,11 @@ def event_delay(
     if event is None or not event.is_onset or message.read_ns is None:
         return None
     stamped = None if named is None or named.read_ns is None else (executed_ns - named.read_ns) / 1e6
-    return EventDelay(
-        gesture=event.name,
-        frame=message.index,
-        t=message.t,
-        recognized_frame=None if named is None else named.index,
-        frames=None if named is None else message.index - named.index,
-        media_ms=None if named is None else (message.t - named.t) * 1e3,
-        processing_ms=(executed_ns - message.read_ns) / 1e6,
-        no_command=unanswered(controller, event, done),
+    return EventDelay.since(
+        event, message.index, message.t, None if named is None else (named.index, named.t),
+        processing_ms=(executed_ns - message.read_ns) / 1e6, no_command=unanswered(controller, event, done),
         stamped_ms=stamped,
-    )
+    )  # fmt: skip
 
 
 class _ControllerRun:
