@@ -87,7 +87,8 @@ guard is left).
 
 **Latency stamps.** Messages carry ``time.monotonic_ns()`` fields (``read_ns``,
 ``received_ns``, ``execute_ns``, ``sent_ns``); on one machine they give each hop's latency
-(``benchmarks/bench_nodes.py``).
+(``benchmarks/bench_nodes.py``), and the controller's ``--log`` each event's latency as
+``wigwag run`` writes it (:mod:`wigwag.nodes.controller`).
 
 ``wigwag launch --source video.mp4`` is these four commands, started downstream first
 (``--dry-run`` prints them; the defaults say the rest: the guard relays ``/cmd_vel_in`` to
