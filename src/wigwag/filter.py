@@ -42,14 +42,12 @@ MAX_WINDOW = 1000
 class FilterConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    k: int = Field(default=4, ge=1, description="Frames out of the last n that must agree.")
-    n: int = Field(default=6, ge=1, le=MAX_WINDOW, description="Length of the voting window in frames.")
+    k: int = Field(default=4, ge=1, description="Votes it needs in the window.")
+    n: int = Field(default=6, ge=1, le=MAX_WINDOW, description="The voting window, in frames.")
     min_hold: float = Field(
-        default=0.3, ge=0.0, allow_inf_nan=False, description="Seconds a gesture must hold before it fires."
+        default=0.3, ge=0.0, allow_inf_nan=False, description="Seconds held before it fires."
     )
-    min_score: float = Field(
-        default=0.0, ge=0.0, le=1.0, description="Answers scored lower count as nothing."
-    )
+    min_score: float = Field(default=0.0, ge=0.0, le=1.0, description="Lower scores count as nothing.")
     immediate: list[str] = Field(
         default_factory=lambda: ["stop"],
         description="Gestures that skip min_hold and need only immediate_k votes.",
@@ -68,7 +66,7 @@ class FilterConfig(BaseModel):
         default=None,
         gt=0.0,
         allow_inf_nan=False,
-        description="Hand sizes per second the operator may move on a sure frame (unset: any).",
+        description="A sure frame's top speed, sizes/s.",
     )
 
     @model_validator(mode="after")
