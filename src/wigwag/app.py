@@ -483,7 +483,7 @@ def recognizer_stage(
         return arm_recognizer(options.gestures)
     mirrored = spec.estimator.mirrored
     if options.dynamic is None:
-        return HandGestureRecognizer.from_spec(options.hands, describe=describe, mirrored=mirrored)
+        return HandGestureRecognizer.for_estimator(options.hands, spec.estimator, describe=describe)
     # Imported here: the spotting recognizers behind it are needed only with --dynamic.
     from wigwag.recognizers.dynamic_hands import DynamicHandRecognizer
 
@@ -512,7 +512,7 @@ def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
     _require_static_side(options)
     if options.hands is None:
         return list(arm_recognizer(options.gestures).classes_)
-    hands = HandGestureRecognizer.from_spec(options.hands, describe=False, mirrored=spec.estimator.mirrored)
+    hands = HandGestureRecognizer.for_estimator(options.hands, spec.estimator, describe=False)
     if options.dynamic is None:
         return list(hands.classes_)
     # Imported here: the spotting recognizers behind it are needed only with --dynamic.

@@ -43,6 +43,8 @@ __all__ = [
     "finger_states_from_angles",
     "hand_points",
     "hand_shape_features",
+    "hands_apart",
+    "palm_centre",
     "palm_facing",
     "palm_size",
     "pointing_side",
@@ -154,6 +156,25 @@ def _bends(xy: np.ndarray) -> np.ndarray:
 def palm_size(points: np.ndarray) -> np.ndarray:
     """Wrist to middle-finger MCP distance (...,), the unit of every scale-free length here."""
     return _distance(_xy(points), _WRIST, _MIDDLE_MCP)
+
+
+#: The palm's corners: the wrist and the four finger MCPs.
+_PALM_CORNERS = np.array([_WRIST, _INDEX_MCP, _MIDDLE_MCP, MP_HAND21.index("ring_finger_mcp"), _PINKY_MCP])
+
+
+def palm_centre(points: np.ndarray) -> np.ndarray:
+    """The mean (..., 2) of the wrist and the four finger MCPs: where a hand is, steadier
+    than the wrist alone as the fingers move; NaN when one of them is missing."""
+    centre: np.ndarray = _xy(points)[..., _PALM_CORNERS, :].mean(axis=-2)
+    return centre
+
+
+def hands_apart(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """How far apart two hands (..., 21, D) are, in hand sizes: the distance between their
+    :func:`palm_centre` over the mean of their :func:`palm_size` (NaN when either is
+    missing or a palm has no size). Scale-free, so the same at any distance from the camera."""
+    gap = _norm(palm_centre(first) - palm_centre(second))
+    return _per_palm(gap, (palm_size(first) + palm_size(second)) / 2)
 
 
 def _per_palm(length: np.ndarray, palm: np.ndarray) -> np.ndarray:

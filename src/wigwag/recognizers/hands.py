@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -44,6 +45,16 @@ def canonical_hand_points(skeleton: Skeleton, *, mirror_left: bool = True) -> np
     return points
 
 
+class HandEstimatorOptions(Protocol):
+    """What the hand recognizer needs to know of the estimator (a spec's ``estimator``)."""
+
+    @property
+    def mirrored(self) -> bool: ...
+
+    @property
+    def max_hands(self) -> int | None: ...
+
+
 class HandGestureRecognizer:
     """Classifies each MP_HAND21 skeleton of a frame with a finger-code table or a trained model."""
 
@@ -62,21 +73,33 @@ class HandGestureRecognizer:
         self.name = "finger_code" if isinstance(classifier, FingerCodeRecognizer) else "static_hand"
 
     @classmethod
+    def for_estimator(
+        cls, spec: str | Path, estimator: HandEstimatorOptions, *, describe: bool = True
+    ) -> HandGestureRecognizer:
+        """:meth:`from_spec` for a run whose estimator has these options: ``max_hands`` None
+        is 1, as MediaPipe Hands is given (:func:`wigwag.app.max_hands`)."""
+        hands = 1 if estimator.max_hands is None else estimator.max_hands
+        return cls.from_spec(spec, describe=describe, mirrored=estimator.mirrored, max_hands=hands)
+
+    @classmethod
     def from_spec(
-        cls, spec: str | Path, *, describe: bool = True, mirrored: bool = False
+        cls, spec: str | Path, *, describe: bool = True, mirrored: bool = False, max_hands: int = 1
     ) -> HandGestureRecognizer:
         """A trained model (``.npz``) or a finger-code table (shipped name or YAML path).
 
         ``mirrored`` says the camera image is flipped (a selfie view), which decides what
-        "pointing left" means for the finger codes.
+        "pointing left" means for the finger codes. ``max_hands``, how many hands the
+        estimator looks for, turns a table's per-hand and two-hand gestures on at 2.
         """
         if is_model(spec):
             path = resolve_model(spec)
             if model_format(path) == OrientedHandClassifier.FORMAT:
                 return cls(OrientedHandClassifier.load(path), describe=describe)
             return cls(StaticHandClassifier.load(path), describe=describe)
-        table = FingerCodeRecognizer.load(resolve_config("finger_codes", spec), mirrored=mirrored)
-        return cls(table, describe=describe)
+        table = resolve_config("finger_codes", spec)
+        return cls(
+            FingerCodeRecognizer.load(table, mirrored=mirrored, max_hands=max_hands), describe=describe
+        )
 
     @property
     def classes_(self) -> list[str]:
@@ -133,7 +156,10 @@ class HandGestureRecognizer:
                 payload |= {"code": code or "?????", "top": top, "note": f"{side} hand {code}: {ranked}"}
             score = score if name != NOTHING else 0.0
             gestures.append(Gesture(name=name, score=score, t=t, recognizer=self.name, payload=payload))
-        return gestures
+        table = self.classifier
+        if not isinstance(table, FingerCodeRecognizer) or table.two_hands is None or len(hands) < 2:
+            return gestures
+        return table.two_hands.merge(gestures, hands, operator, table.reading, t)
 
     def _overlay_code(self, hand: Skeleton, shape: np.ndarray) -> str | None:
         """The finger code the overlay shows: a finger-code table's by its own rule (so it

@@ -9,6 +9,9 @@
 # finger_codes/finger_bits_literal is this table with rule: seed002. Figures: docs/hands.md.
 # sides: true turns the gesture into <name>_left / <name>_right when the index fingertip
 # is the hand's extreme point sideways; left and right are the operator's own.
+# hand: left makes an entry the left hand's only, answered left:<name>; two_hands holds
+# gestures made with both of the operator's hands (docs/two_hands.md). Both are on only
+# when MediaPipe looks for two hands (--max-hands 2): a default run answers as before.
 description: >-
   Static hand gestures from five open/closed finger bits (Kapanzha et al.'s codes).
 rule: angles_3d
@@ -35,3 +38,18 @@ codes:
   - code: "01001"
     gesture: rock
     meaning: index and little finger open
+  - code: "00000"
+    gesture: fist
+    hand: left
+    meaning: a left fist, answered left:fist (a right fist stays nothing)
+two_hands:
+  gestures:
+    - gesture: both_thumbs_up
+      left: ok_go
+      right: ok_go
+      meaning: a thumbs-up with each hand
+    - gesture: wider
+      left: peace
+      right: peace
+      apart: {min: 5}
+      meaning: two peace signs more than 5 hand sizes apart

@@ -6,6 +6,7 @@
 # finger's PIP than from its own MCP. On real photos and videos by others this reads a
 # thumbs-up's curled index as open (11000, scroll) and a fist as 01100 (peace); the
 # figures are in docs/hands.md. Codes not listed answer "nothing"; quote every code.
+# The per-hand entry and two_hands are finger_bits', on only with --max-hands 2.
 description: >-
   Static hand gestures from five open/closed finger bits, by Kapanzha et al.'s own rule.
 rule: seed002
@@ -32,3 +33,18 @@ codes:
   - code: "01001"
     gesture: rock
     meaning: index and little finger open
+  - code: "00000"
+    gesture: fist
+    hand: left
+    meaning: a left fist, answered left:fist (a right fist stays nothing)
+two_hands:
+  gestures:
+    - gesture: both_thumbs_up
+      left: ok_go
+      right: ok_go
+      meaning: a thumbs-up with each hand
+    - gesture: wider
+      left: peace
+      right: peace
+      apart: {min: 5}
+      meaning: two peace signs more than 5 hand sizes apart
