@@ -76,6 +76,7 @@ nav:
   - Gestures:
       - Defining gestures: gestures.md
       - Hand gestures: hands.md
+      - Which hand, and both hands: two_hands.md
       - Training from photos: train_photos.md
       - Dynamic gestures: dynamic.md
       - The evaluation report: evaluation_report.md

@@ -260,6 +260,49 @@ def test_nan_landmarks_in_one_of_the_pair_give_no_pair_and_no_crash() -> None:
     assert [g.name for g in gestures] == [NOTHING, "ok_go"]
 
 
+def _openpose_hands(folder: Path, frames: list[dict[str, str]]) -> Path:
+    """One OpenPose JSON file a frame, holding the made-up hands ``{side: code}`` (pixels of
+    a 640x480 image, palms 40 px, the right hand on the image's left as a person facing
+    the camera holds it, the left 5 hand sizes to its right)."""
+    import json
+
+    folder.mkdir()
+    wrists = {"right": (250.0, 300.0), "left": (450.0, 300.0)}
+    for index, hands in enumerate(frames):
+        person: dict[str, list[float]] = {"pose_keypoints_2d": []}
+        for side, code in hands.items():
+            flat = synthetic_hand(code) * 40.0 * np.array([-1.0 if side == "left" else 1.0, 1.0])
+            rows = np.column_stack([flat + wrists[side], np.full(len(MP_HAND21), 0.9)])
+            person[f"hand_{side}_keypoints_2d"] = [round(float(v), 3) for v in rows.ravel()]
+        (folder / f"frame_{index:06d}_keypoints.json").write_text(json.dumps({"people": [person]}))
+    return folder
+
+
+def test_wigwag_run_with_two_hands_sends_the_pairs_and_the_left_hands_commands(tmp_path: Path) -> None:
+    from wigwag.cli.run import run
+
+    script = [{"right": "10000", "left": "10000"}] * 40 + [{"left": "00000"}] * 40 + [{"right": "10000"}] * 40
+    folder = _openpose_hands(tmp_path / "hands", script)
+    log = tmp_path / "run.jsonl"
+    common = {
+        "source": str(folder),
+        "hands": "finger_bits",
+        "robot": "log",
+        "image_size": "640x480",
+        "fps": 25.0,
+    }
+    assert run(**common, max_hands=2, log=log) == 0
+    lines = read_log(log)[:-1]
+    events = [line["event"]["name"] for line in lines if line["event"]]  # type: ignore[index]
+    assert list(dict.fromkeys(events)) == ["both_thumbs_up", "left:fist", "ok_go"]
+    linear = [c["linear"] for line in lines for c in line["commands"] if c["type"] == "velocity"]  # type: ignore[attr-defined]
+    assert max(linear) == pytest.approx(0.4) and min(linear) == pytest.approx(-0.15)
+    # Looking for one hand (the default), the same frames answer as before: ok_go, nothing, ok_go.
+    assert run(**common, log=tmp_path / "one.jsonl") == 0
+    events = [line["event"]["name"] for line in read_log(tmp_path / "one.jsonl")[:-1] if line["event"]]  # type: ignore[index]
+    assert set(events) == {"ok_go"}
+
+
 # --- MediaPipe on the shared photos and videos ----------------------------------------------
 
 
