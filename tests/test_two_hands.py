@@ -135,6 +135,15 @@ def test_one_hand_looked_for_keeps_todays_answers_and_two_turn_the_new_ones_on()
     ] * 3
 
 
+def test_the_run_and_the_controller_node_see_the_same_vocabulary_as_max_hands_says() -> None:
+    from wigwag.app import recognizer_stage, recognizer_vocabulary
+    from wigwag.spec import PipelineSpec
+
+    for max_hands, classes in [(None, FINGER_BITS_CLASSES), (2, finger_bits().classes_)]:
+        spec = PipelineSpec.of(hands="finger_bits", max_hands=max_hands)
+        assert recognizer_vocabulary(spec) == recognizer_stage(spec).classes_ == classes
+
+
 def test_a_sided_entry_wins_over_the_either_hand_one_of_its_code(tmp_path: Path) -> None:
     either = CODES.replace(
         '  - code: "00000"\n    gesture: grab\n    hand: right\n', '  - code: "00000"\n    gesture: grab\n'
@@ -243,6 +252,7 @@ def test_the_hand_stage_answers_the_pair_in_place_of_its_hands_and_leaves_the_by
         "right": "10000",
         "apart": pytest.approx(5.45, abs=0.05),
         "side": "both",
+        "note": "both hands 10000 10000, 5.4 hand sizes apart: both_thumbs_up",
     }
     # One hand in view, or the estimator looking for one: no pair.
     assert [g.name for g in recognizer.recognize([right], operator, 0.0)] == ["ok_go"]
@@ -295,6 +305,9 @@ def test_wigwag_run_with_two_hands_sends_the_pairs_and_the_left_hands_commands(t
     lines = read_log(log)[:-1]
     events = [line["event"]["name"] for line in lines if line["event"]]  # type: ignore[index]
     assert list(dict.fromkeys(events)) == ["both_thumbs_up", "left:fist", "ok_go"]
+    # The log names each hand answer's side: both for the pair, the hand's own otherwise.
+    shown = {(g["name"], g.get("hand")) for line in lines for g in line["gestures"]}  # type: ignore[attr-defined]
+    assert shown == {("both_thumbs_up", "both"), ("left:fist", "left"), ("ok_go", "right")}
     linear = [c["linear"] for line in lines for c in line["commands"] if c["type"] == "velocity"]  # type: ignore[attr-defined]
     assert max(linear) == pytest.approx(0.4) and min(linear) == pytest.approx(-0.15)
     # Looking for one hand (the default), the same frames answer as before: ok_go, nothing, ok_go.

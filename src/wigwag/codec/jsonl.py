@@ -232,13 +232,19 @@ def skeleton_from_json(data: dict[str, Any]) -> Skeleton:
 
 # --- Gestures, events and commands ---------------------------------------------------------
 
+#: The sides a hand gesture's payload names (``side``), which the ``--log`` shows.
+_HANDS = ("left", "right", "both")
+
 
 def gesture_json(gesture: Gesture, *, digits: int | None = None) -> dict[str, Any]:
     """A gesture's name, score and recognizer; the payload (angles, notes for the overlay)
     stays in the recognizer's process. The score is exact, null when not finite (the
-    messages and recordings), or with ``digits`` (the ``--log``) rounded, NaN kept."""
+    messages and recordings), or with ``digits`` (the ``--log``) rounded, NaN kept; the
+    ``--log`` adds a hand gesture's ``hand`` (left, right, or both for a two-hand one)."""
     score = finite(gesture.score) if digits is None else round(gesture.score, digits)
-    return {"name": gesture.name, "score": score, "recognizer": gesture.recognizer}
+    listed = {"name": gesture.name, "score": score, "recognizer": gesture.recognizer}
+    hand = gesture.payload.get("side") if digits is not None else None
+    return listed | {"hand": hand} if hand in _HANDS else listed
 
 
 def gesture_from_json(data: dict[str, Any], t: float) -> Gesture:

@@ -216,7 +216,14 @@ class TwoHands:
         name, score, apart = two_hand_answer(self.pairs, left, right)
         if name == NOTHING:
             return gestures
-        payload = {"left": left.code, "right": right.code, "apart": round(apart, 2), "side": "both"}
+        note = f"both hands {left.code} {right.code}, {apart:.1f} hand sizes apart: {name}"  # the overlay's
+        payload = {
+            "left": left.code,
+            "right": right.code,
+            "apart": round(apart, 2),
+            "side": "both",
+            "note": note,
+        }
         answer = Gesture(name=name, score=score, t=t, recognizer="two_hands", payload=payload)
         kept = [g for i, g in enumerate(gestures) if i not in pair]
         return [answer, *kept]
