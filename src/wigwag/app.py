@@ -521,10 +521,9 @@ def recognizer_vocabulary(spec: PipelineSpec) -> list[str]:
     return dynamic_vocabulary(hands.classes_, options.dynamic, options.still_labels, options.labeller)
 
 
-#: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7,
-#: MediaPipe's hand demo's and Kazuhito00's, is faster where no hand is tracked but missed
-#: the hand in 3 of the 40 HaGRID photos of ../shared and in a frame of thumbs_up.mp4
-#: (benchmarks/eval_hand_detection.py, docs/hands.md).
+#: MediaPipe Hands' threshold for finding a new hand in a run (MediaPipe's default). 0.7, MediaPipe's hand
+#: demo's and Kazuhito00's, is faster where no hand is tracked but missed the hand in 3 of the 40 HaGRID
+#: photos of ../shared and in a frame of thumbs_up.mp4 (benchmarks/eval_hand_detection.py, docs/hands.md).
 HANDS_DETECTION = 0.5
 #: MediaPipe Pose's threshold for finding a new person in a run (MediaPipe's default).
 POSE_DETECTION = 0.5
@@ -559,6 +558,7 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
             "pose",
             min_detection_confidence=POSE_DETECTION if detection is None else detection,
             static_image_mode=still,
+            max_people=spec.estimator.max_people,
         )
     return create_estimator(name)
 

@@ -400,8 +400,7 @@ class Pipeline:
                         logger.info("stopped by the viewer at frame %d", frame.index)
                         break
             finally:
-                # Whatever ended the loop, the robot is left stopped; a signal arriving
-                # now waits until it is.
+                # Whatever ended the loop, the robot is left stopped; a signal arriving now waits until it is.
                 with signals_deferred():
                     if watchdog is not None:
                         watchdog.stop()
@@ -531,7 +530,8 @@ class Pipeline:
         if log is not None:
             line = log_line(
                 t, frame.index, operator=operator is not None, gestures=gestures, event=event,
-                commands=commands, automaton=None if report is None else report.as_dict(), latency=latency,
+                commands=commands, automaton=None if report is None else report.as_dict(),
+                latency=latency, skeletons=skeletons,
             )  # fmt: skip
             log.write(json.dumps(line) + "\n")
         if self.outputs.taps:

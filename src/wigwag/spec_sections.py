@@ -85,10 +85,10 @@ class EstimatorSpec(_Section):
     max_hands: Annotated[int, Field(ge=1, le=4)] | None = _field(
         None, "Hands MediaPipe Hands looks for (default 1, the operator's; 2 costs palm detection per frame)."
     )
+    max_people: Annotated[int, Field(ge=1, le=8)] = _field(1, "People Pose finds.")
     min_detection_confidence: Annotated[float, Field(ge=0, le=1)] | None = _field(
         None,
-        "MediaPipe's detection threshold for a new hand or person (higher: fewer, surer, faster; "
-        "default 0.5, MediaPipe's).",
+        "MediaPipe's threshold for a new hand or person (higher: fewer, surer, faster; default 0.5).",
     )
     # Kept to one line, as `run --help` has a line budget (tests/test_cli_help.py); docs/latency.md
     # says what two graphs cost in landmarks and why 1 stays the default.
@@ -107,6 +107,8 @@ class EstimatorSpec(_Section):
     def _workers_for_hands(self) -> EstimatorSpec:
         if self.workers > 1 and self.estimator in ("pose", "passthrough"):
             raise ValueError(f"workers applies to the hands estimator only, not {self.estimator}")
+        if self.max_people > 1 and self.estimator in ("hands", "passthrough"):
+            raise ValueError(f"max_people applies to the pose estimator only, not {self.estimator}")
         return self
 
 

@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from wigwag.skeletons import LAYOUTS
+from wigwag.skeletons import LAYOUTS, MP_HAND21
 from wigwag.types import (
     Cancel,
     Command,
@@ -315,9 +315,12 @@ def log_line(
     commands: Sequence[Command],
     automaton: dict[str, Any] | None = None,
     latency: dict[str, Any] | None = None,
+    skeletons: Sequence[Skeleton] | None = None,
 ) -> dict[str, Any]:
     """One ``--log`` line: what a frame's stages produced, as JSON-ready values; on the
-    frame an event begins, its ``latency`` (:meth:`wigwag.latency.EventDelay.as_dict`)."""
+    frame an event begins, its ``latency`` (:meth:`wigwag.latency.EventDelay.as_dict`).
+    Given the estimator's ``skeletons``, ``people`` is how many of them are bodies (not
+    hands): the people found in the frame."""
     line: dict[str, Any] = {
         "t": round(t, LOG_DIGITS),
         "frame": frame,
@@ -330,6 +333,8 @@ def log_line(
         line["automaton"] = automaton
     if latency is not None:
         line["latency"] = latency
+    if skeletons is not None:
+        line["people"] = sum(1 for skeleton in skeletons if skeleton.layout is not MP_HAND21)
     return line
 
 

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 from wigwag.errors import ConfigError
-from wigwag.estimators.mediapipe_solutions import MediaPipePose
+from wigwag.estimators.multi_pose import pose_estimator
 from wigwag.estimators.parallel_hands import hands_estimator
 from wigwag.registry import Registry
 from wigwag.types import Frame, Skeleton
@@ -38,7 +38,8 @@ class PassThrough:
 
 #: Factories by the name configurations use (``in`` and iteration work as on a dict).
 ESTIMATORS: Registry[Callable[..., Estimator]] = Registry("estimator")
-ESTIMATORS.register("pose", MediaPipePose)
+# MediaPipe Pose for one person; several (max_people) through MultiPose.
+ESTIMATORS.register("pose", pose_estimator)
 ESTIMATORS.register("hands", hands_estimator)
 ESTIMATORS.register("passthrough", PassThrough)
 

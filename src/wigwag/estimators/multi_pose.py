@@ -1,0 +1,514 @@
+"""Several people per frame: MediaPipe's own pose models, run per person through ai-edge-litert.
+
+MediaPipe Pose (:class:`~wigwag.estimators.mediapipe_solutions.MediaPipePose`) follows one
+person. :class:`MultiPose` runs the two models that graph runs, taken from inside the
+``mediapipe==0.10.21`` wheel (nothing is downloaded), through the ``ai-edge-litert`` TFLite
+runtime, with the graph's pre- and post-processing (``pose_detection_cpu``,
+``pose_detection_to_roi``, ``pose_landmark_by_roi_cpu``, ``pose_landmarks_to_roi``):
+
+- the detector (224x224, letterboxed) on the whole frame gives boxes and four keypoints per
+  anchor; after weighted non-maximum suppression, each person's region of interest (ROI) is
+  a square rotated so the body stands upright, centred on the hips;
+- the landmark model (256x256) on each ROI's warped crop gives 39 points (33 of the layout
+  and two that place the next frame's ROI), a pose flag and metric world points;
+- in a video, each person's next ROI comes from their landmarks, as MediaPipe tracks one
+  person; the detector runs again every ``detect_every`` frames, or when a person is lost,
+  to find newcomers (a detection overlapping a tracked person is that person).
+
+Cost: the landmark model per person is most of it. The person with the largest ROI (the
+nearest, usually the operator) is updated every frame; the others every ``others_every``
+frames, staggered, carrying their last skeleton between: only the operator commands the
+robot, and the tracker needs the others' positions, not their every frame.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from wigwag.errors import ConfigError
+from wigwag.estimators.mediapipe_solutions import MediaPipePose, _RgbAhead, checked_image
+from wigwag.skeletons import MP_POSE33
+from wigwag.types import Frame, Skeleton
+
+__all__ = [
+    "MAX_PEOPLE",
+    "MultiPose",
+    "PersonRoi",
+    "pose_estimator",
+    "refine_from_heatmap",
+    "ssd_anchors",
+    "weighted_nms",
+]
+
+logger = logging.getLogger(__name__)
+
+#: The most people ``max_people`` may ask for (each costs a landmark-model run).
+MAX_PEOPLE = 8
+
+_DETECTOR_SIZE = 224
+_LANDMARK_SIZE = 256
+_LANDMARKS = 39  # 33 of MP_POSE33, then the two that place the next ROI, then four unused
+_HIP_CENTRE, _BODY_SCALE = 33, 34
+# pose_detection_to_roi enlarges a detection's square by 1.25; pose_landmarks_to_roi a
+# tracked person's by 1.5 (the margins the landmark model was trained with).
+_DETECTION_MARGIN = 1.25
+_TRACKING_MARGIN = 1.5
+_NMS_IOU = 0.3
+_HEATMAP_KERNEL = 7
+_HEATMAP_MIN_CONFIDENCE = 0.5
+# A detection whose ROI overlaps a tracked person's this much is that person.
+# Two ROIs centred (on the hips) closer than this part of their size are one person's:
+# people side by side, even hugging, stand further apart than that.
+_SAME_PLACE = 0.15
+# Two tracks whose points lie this close (median, part of the ROI) have come onto one person.
+_SAME_POSE = 0.05
+
+
+def _model_path(folder: str, name: str) -> Path:
+    spec = importlib.util.find_spec("mediapipe")
+    if spec is None or spec.origin is None:
+        raise ConfigError("--max-people above 1 needs the mediapipe package, which is not installed")
+    path = Path(spec.origin).parent / "modules" / folder / name
+    if not path.exists():
+        raise ConfigError(f"--max-people above 1 needs {path}, which the installed mediapipe wheel lacks")
+    return path
+
+
+def _interpreter(path: Path) -> Any:
+    try:
+        from ai_edge_litert.interpreter import Interpreter
+    except ImportError as err:
+        raise ConfigError(
+            "--max-people above 1 needs the ai-edge-litert package (a dependency of wigwag): "
+            f"reinstall wigwag ({err})"
+        ) from err
+    # One thread: the machine's other core reads and decodes frames (sources/prefetch.py).
+    interpreter = Interpreter(model_path=str(path), num_threads=1)
+    interpreter.allocate_tensors()
+    return interpreter
+
+
+def _sigmoid(values: np.ndarray) -> np.ndarray:
+    return np.asarray(1.0 / (1.0 + np.exp(-values)))
+
+
+def ssd_anchors() -> np.ndarray:
+    """The detector's 2254 anchor centres (x, y), normalised, in its output order.
+
+    ``SsdAnchorsCalculator`` with pose_detection_cpu's options: five layers of strides 8,
+    16, 32, 32, 32 on a 224x224 input, two anchors a cell per layer (aspect ratio 1 and its
+    interpolated scale), layers of one stride merged; fixed anchor size, so every anchor is
+    1x1 and only the centres matter.
+    """
+    strides = (8, 16, 32, 32, 32)
+    centres: list[np.ndarray] = []
+    layer = 0
+    while layer < len(strides):
+        stride, per_cell = strides[layer], 0
+        while layer < len(strides) and strides[layer] == stride:
+            per_cell += 2
+            layer += 1
+        cells = math.ceil(_DETECTOR_SIZE / stride)
+        grid = (np.arange(cells) + 0.5) / cells
+        ys, xs = np.meshgrid(grid, grid, indexing="ij")
+        cell_centres = np.stack([xs.ravel(), ys.ravel()], axis=1)
+        centres.append(np.repeat(cell_centres, per_cell, axis=0))
+    return np.concatenate(centres)
+
+
+@dataclass(frozen=True)
+class PersonRoi:
+    """A person's square region in pixels: centre, side and rotation (radians, clockwise
+    in the image, 0 when the body stands upright)."""
+
+    x: float
+    y: float
+    size: float
+    rotation: float
+
+    @classmethod
+    def from_alignment(cls, centre: np.ndarray, scale_point: np.ndarray, margin: float) -> PersonRoi:
+        """MediaPipe's ``AlignmentPointsRectsCalculator`` then ``RectTransformationCalculator``:
+        centred on ``centre``, side twice its distance to ``scale_point`` times ``margin``,
+        turned so that ``scale_point`` is straight above ``centre``."""
+        dx, dy = float(scale_point[0] - centre[0]), float(scale_point[1] - centre[1])
+        angle = math.pi / 2 - math.atan2(-dy, dx)
+        rotation = angle - 2 * math.pi * math.floor((angle + math.pi) / (2 * math.pi))
+        size = 2.0 * math.hypot(dx, dy) * margin
+        return cls(float(centre[0]), float(centre[1]), size, rotation)
+
+    def corners(self) -> np.ndarray:
+        """The crop's top-left, top-right and bottom-left corners in the image (pixels)."""
+        cos, sin = math.cos(self.rotation), math.sin(self.rotation)
+        across, down = np.array([cos, sin]), np.array([-sin, cos])
+        centre, half = np.array([self.x, self.y]), self.size / 2
+        top_left = centre - half * across - half * down
+        return np.array([top_left, top_left + self.size * across, top_left + self.size * down])
+
+    def iou(self, other: PersonRoi) -> float:
+        """Overlap of the two squares, as if upright (their rotations are near alike)."""
+        inter_w = min(self.x + self.size / 2, other.x + other.size / 2) - max(
+            self.x - self.size / 2, other.x - other.size / 2
+        )
+        inter_h = min(self.y + self.size / 2, other.y + other.size / 2) - max(
+            self.y - self.size / 2, other.y - other.size / 2
+        )
+        if inter_w <= 0 or inter_h <= 0:
+            return 0.0
+        inter = inter_w * inter_h
+        return inter / (self.size**2 + other.size**2 - inter)
+
+    def same_place(self, other: PersonRoi) -> bool:
+        """Centred so close, for their size, that they are one person's."""
+        return math.hypot(self.x - other.x, self.y - other.y) < _SAME_PLACE * max(self.size, other.size)
+
+    def usable(self, width: int, height: int) -> bool:
+        """Finite, of at least a few pixels, at most twice the image, centred in it."""
+        values = (self.x, self.y, self.size, self.rotation)
+        if not all(math.isfinite(v) for v in values) or not 8 <= self.size <= 2 * max(width, height):
+            return False
+        return 0 <= self.x < width and 0 <= self.y < height
+
+
+def detector_views(width: int, height: int) -> list[tuple[int, int, int]]:
+    """Where the detector looks, as (left, top, side) squares, side 0 for the whole frame:
+    the whole frame, then, for a frame wider (or taller) than square, squares of its short
+    side spread across it. Letterboxed to 224x224, a whole 1280x720 frame makes a person
+    250 pixels tall 45 pixels high, too small for the detector (made for people near the
+    camera); a 720x720 square makes them 78."""
+    views = [(0, 0, 0)]
+    side = min(width, height)
+    count = math.ceil(max(width, height) / side) if side > 0 else 0
+    if count > 1:
+        for step in np.linspace(0, max(width, height) - side, count).astype(int):
+            views.append((int(step), 0, side) if width > height else (0, int(step), side))
+    return views
+
+
+def _iou(boxes: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """IoU of each (x0, y0, x1, y1) row of ``boxes`` with ``box``."""
+    inter_w = np.clip(np.minimum(boxes[:, 2], box[2]) - np.maximum(boxes[:, 0], box[0]), 0, None)
+    inter_h = np.clip(np.minimum(boxes[:, 3], box[3]) - np.maximum(boxes[:, 1], box[1]), 0, None)
+    inter = inter_w * inter_h
+    areas = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+    area = (box[2] - box[0]) * (box[3] - box[1])
+    return np.asarray(inter / np.maximum(areas + area - inter, 1e-9))
+
+
+def weighted_nms(boxes: np.ndarray, keypoints: np.ndarray, scores: np.ndarray) -> list[np.ndarray]:
+    """MediaPipe's ``WEIGHTED`` non-maximum suppression (IoU above 0.3 is one person): each
+    kept person's keypoints (4, 2) are the score-weighted mean of their overlapping
+    candidates', best-scoring person first."""
+    order = np.argsort(-scores)
+    remaining = order
+    people: list[np.ndarray] = []
+    while remaining.size:
+        best = remaining[0]
+        overlapping = _iou(boxes[remaining], boxes[best]) > _NMS_IOU
+        members = remaining[overlapping]
+        weights = scores[members][:, None, None]
+        people.append(np.asarray((keypoints[members] * weights).sum(axis=0) / weights.sum()))
+        remaining = remaining[~overlapping]
+    return people
+
+
+@dataclass
+class _Person:
+    """One tracked person: where to look next, and what they looked like last."""
+
+    roi: PersonRoi
+    skeleton: Skeleton | None = None
+
+
+class MultiPose:
+    """Up to ``max_people`` 33-point poses per frame, in ``MP_POSE33``, as MediaPipePose gives
+    them: normalised (x, y, z), scores the visibility, world in metres about the hips.
+
+    ``static_image_mode=True`` (unrelated photos) runs the detector on every image and
+    tracks nothing. In a video the detector runs every ``detect_every`` frames and whenever
+    nobody is tracked; the largest person is updated every frame, the others every
+    ``others_every`` frames (between, their last skeleton is given again). Landmarks are not
+    smoothed across frames as MediaPipe Pose's video mode does.
+    """
+
+    def __init__(
+        self,
+        *,
+        max_people: int = 2,
+        min_detection_confidence: float = 0.5,
+        min_tracking_confidence: float = 0.5,
+        static_image_mode: bool = False,
+        detect_every: int = 10,
+        others_every: int = 2,
+    ) -> None:
+        if not 1 <= max_people <= MAX_PEOPLE:
+            raise ConfigError(f"max_people must be 1..{MAX_PEOPLE}, got {max_people!r}")
+        if detect_every < 1 or others_every < 1:
+            raise ConfigError(
+                f"detect_every and others_every must be >= 1, got {detect_every}, {others_every}"
+            )
+        self.max_people = max_people
+        self.min_detection_confidence = min_detection_confidence
+        self.min_tracking_confidence = min_tracking_confidence
+        self.static_image_mode = static_image_mode
+        self.detect_every = detect_every
+        self.others_every = others_every
+        self._detector: Any = _interpreter(_model_path("pose_detection", "pose_detection.tflite"))
+        self._landmarker: Any = _interpreter(_model_path("pose_landmark", "pose_landmark_full.tflite"))
+        self._anchors = ssd_anchors()
+        self._outputs = self._landmark_outputs()
+        self._people: list[_Person] = []
+        self._frames = 0
+        self._detections = 0
+        self._lost = False
+        self._ahead = _RgbAhead()
+
+    def _landmark_outputs(self) -> dict[str, int]:
+        """The landmark model's output tensor indices by what they hold, told by shape."""
+        by_shape = {tuple(d["shape"]): d["index"] for d in self._landmarker.get_output_details()}
+        wanted = {
+            "landmarks": (1, _LANDMARKS * 5),
+            "flag": (1, 1),
+            "heatmap": (1, 64, 64, _LANDMARKS),
+            "world": (1, _LANDMARKS * 3),
+        }
+        missing = [name for name, shape in wanted.items() if shape not in by_shape]
+        if missing:
+            raise ConfigError(
+                f"pose_landmark_full.tflite lacks the outputs {missing}; shapes {list(by_shape)}"
+            )
+        return {name: by_shape[shape] for name, shape in wanted.items()}
+
+    def prepare(self, frame: Frame) -> None:
+        """Convert ``frame``'s image to RGB now, on a read-ahead's thread."""
+        self._ahead.put(frame)
+
+    def estimate(self, frame: Frame) -> list[Skeleton]:
+        if self._detector is None:
+            raise ValueError("MultiPose: estimate() after close()")
+        rgb = self._ahead.take(frame)
+        rgb = _to_rgb(frame) if rgb is None else rgb
+        if rgb is None:
+            self._people = []
+            return []
+        height, width = rgb.shape[:2]
+        count = self._frames
+        self._frames += 1
+        if self.static_image_mode:
+            self._people = []
+        views = self._views_due(count, width, height)
+        if views:
+            self._add_newcomers(self.detect(rgb, views))
+        self._lost = self._update(rgb, count, frame.size)
+        skeletons = [p.skeleton for p in self._people if p.skeleton is not None]
+        return skeletons[: self.max_people]
+
+    def _views_due(self, count: int, width: int, height: int) -> list[tuple[int, int, int]]:
+        """Where the detector looks this frame: every view for a photo or after a person was
+        lost (to find them again at once); else one view in turn, on every frame while
+        nobody is tracked and every ``detect_every`` frames while somebody is, so that its
+        cost is steady rather than a burst."""
+        views = detector_views(width, height)
+        if self.static_image_mode or self._lost:
+            return views
+        if self._people and count % self.detect_every != 0:
+            return []
+        self._detections += 1
+        return [views[(self._detections - 1) % len(views)]]
+
+    def detect(self, rgb: np.ndarray, views: list[tuple[int, int, int]] | None = None) -> list[PersonRoi]:
+        """People's ROIs (pixels) in an RGB image, best detection first, from the detector on
+        each of ``views`` (default :func:`detector_views`); one person seen in two views is
+        given once."""
+        rois: list[PersonRoi] = []
+        for left, top, side in detector_views(*rgb.shape[1::-1]) if views is None else views:
+            part = rgb if side == 0 else rgb[top : top + side, left : left + side]
+            for roi in self._detect_in(part):
+                moved = PersonRoi(roi.x + left, roi.y + top, roi.size, roi.rotation)
+                if moved.usable(*rgb.shape[1::-1]) and not any(moved.same_place(o) for o in rois):
+                    rois.append(moved)
+        return rois
+
+    def _detect_in(self, rgb: np.ndarray) -> list[PersonRoi]:
+        """The detector on one (letterboxed) image: ROIs in its pixels."""
+        height, width = rgb.shape[:2]
+        scale = _DETECTOR_SIZE / max(width, height)
+        pad_x, pad_y = (_DETECTOR_SIZE - width * scale) / 2, (_DETECTOR_SIZE - height * scale) / 2
+        letterbox = np.array([[scale, 0, pad_x], [0, scale, pad_y]])
+        square = cv2.warpAffine(
+            rgb, letterbox, (_DETECTOR_SIZE, _DETECTOR_SIZE), flags=cv2.INTER_LINEAR, borderValue=(0, 0, 0)
+        )
+        detector = self._detector
+        detector.set_tensor(detector.get_input_details()[0]["index"], (square / np.float32(127.5) - 1)[None])
+        detector.invoke()
+        outputs = {tuple(d["shape"]): d["index"] for d in detector.get_output_details()}
+        raw = detector.get_tensor(outputs[(1, len(self._anchors), 12)])[0]
+        logits = detector.get_tensor(outputs[(1, len(self._anchors), 1)])[0, :, 0]
+        scores = _sigmoid(np.clip(logits, -100.0, 100.0))
+        keep = scores >= self.min_detection_confidence
+        if not keep.any():
+            return []
+        raw, scores, anchors = raw[keep], scores[keep], self._anchors[keep]
+        centres = raw[:, :2] / _DETECTOR_SIZE + anchors
+        half = raw[:, 2:4] / _DETECTOR_SIZE / 2
+        boxes = np.concatenate([centres - half, centres + half], axis=1)
+        keypoints = raw[:, 4:12].reshape(-1, 4, 2) / _DETECTOR_SIZE + anchors[:, None, :]
+        # From the letterboxed square back to the image's pixels.
+        return [
+            PersonRoi.from_alignment(pixels[0], pixels[1], _DETECTION_MARGIN)
+            for pixels in (
+                (points * _DETECTOR_SIZE - [pad_x, pad_y]) / scale
+                for points in weighted_nms(boxes, keypoints, scores)
+            )
+        ]
+
+    def _add_newcomers(self, rois: list[PersonRoi]) -> None:
+        """Track each detected person no tracked person overlaps, while there is room."""
+        for roi in rois:
+            if len(self._people) >= self.max_people:
+                break
+            if not any(roi.same_place(person.roi) for person in self._people):
+                self._people.append(_Person(roi))
+
+    def _update(self, rgb: np.ndarray, count: int, size: tuple[int, int] | None) -> bool:
+        """Run the landmark model for the people due this frame; drop the lost and the
+        duplicates (two tracks that came onto one person). True when somebody was lost."""
+        height, width = rgb.shape[:2]
+        self._people.sort(key=lambda person: -person.roi.size)
+        kept: list[_Person] = []
+        lost = False
+        for rank, person in enumerate(self._people):
+            due = person.skeleton is None or rank == 0 or (count + rank) % self.others_every == 0
+            if due:
+                found = self.landmarks(rgb, person.roi, size)
+                if found is None or not found[1].usable(width, height):
+                    lost = lost or person.skeleton is not None
+                    continue
+                person.skeleton, person.roi = found
+            if not any(_same_pose(person, other) for other in kept):
+                kept.append(person)
+        self._people = kept
+        return lost
+
+    def landmarks(
+        self, rgb: np.ndarray, roi: PersonRoi, size: tuple[int, int] | None
+    ) -> tuple[Skeleton, PersonRoi] | None:
+        """The person in ``roi``: their skeleton and the ROI their landmarks give for the next
+        frame, or None when the model says no person is there."""
+        height, width = rgb.shape[:2]
+        target = np.array([[0, 0], [_LANDMARK_SIZE, 0], [0, _LANDMARK_SIZE]], dtype=np.float32)
+        warp = cv2.getAffineTransform(roi.corners().astype(np.float32), target)
+        crop = cv2.warpAffine(
+            rgb,
+            warp,
+            (_LANDMARK_SIZE, _LANDMARK_SIZE),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        model = self._landmarker
+        model.set_tensor(model.get_input_details()[0]["index"], (crop.astype(np.float32) / 255.0)[None])
+        model.invoke()
+        flag = float(model.get_tensor(self._outputs["flag"]).ravel()[0])
+        if not math.isfinite(flag) or flag < self.min_tracking_confidence:
+            return None
+        raw = model.get_tensor(self._outputs["landmarks"]).reshape(_LANDMARKS, 5)
+        in_crop = raw[:, :3] / _LANDMARK_SIZE
+        in_crop[:, :2] = refine_from_heatmap(in_crop[:, :2], model.get_tensor(self._outputs["heatmap"])[0])
+        pixels = _project(in_crop, roi)
+        if not np.isfinite(pixels).all():
+            return None
+        points = pixels / [width, height, width]
+        world = _rotate(model.get_tensor(self._outputs["world"]).reshape(_LANDMARKS, 3), roi.rotation)
+        skeleton = Skeleton(
+            layout=MP_POSE33,
+            points=points[: len(MP_POSE33)].astype(float),
+            scores=_sigmoid(raw[: len(MP_POSE33), 3].astype(float)),
+            world=world[: len(MP_POSE33)].astype(float),
+            image_size=size,
+        )
+        next_roi = PersonRoi.from_alignment(
+            pixels[_HIP_CENTRE, :2], pixels[_BODY_SCALE, :2], _TRACKING_MARGIN
+        )
+        return skeleton, next_roi
+
+    def close(self) -> None:
+        """Release both models; later calls do nothing."""
+        self._detector = self._landmarker = None
+        self._people = []
+
+
+def _same_pose(one: _Person, other: _Person) -> bool:
+    """Whether two tracks have come onto one person: their points (in pixels) lie on each other."""
+    if one.skeleton is None or other.skeleton is None or one.skeleton.image_size is None:
+        return one.roi.same_place(other.roi)
+    scale = one.skeleton.pixel_scale()
+    apart = np.linalg.norm((one.skeleton.points[:, :2] - other.skeleton.points[:, :2]) * scale, axis=1)
+    return bool(np.median(apart) < _SAME_POSE * max(one.roi.size, other.roi.size))
+
+
+def _to_rgb(frame: Frame) -> np.ndarray | None:
+    image = checked_image(frame)
+    if image is None:
+        return None
+    if image.ndim == 2:
+        return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2RGB))
+    code = cv2.COLOR_BGRA2RGB if image.shape[2] == 4 else cv2.COLOR_BGR2RGB
+    return np.asarray(cv2.cvtColor(image, code))
+
+
+def refine_from_heatmap(points: np.ndarray, heatmap: np.ndarray) -> np.ndarray:
+    """``RefineLandmarksFromHeatmapCalculator`` (kernel 7): each point (x, y, normalised to
+    the crop) moved to the confidence-weighted centre of its 7x7 heatmap window, where the
+    window's best confidence is at least 0.5; others are kept."""
+    rows, cols, _ = heatmap.shape
+    refined = points.copy()
+    offset = (_HEATMAP_KERNEL - 1) // 2
+    for index, (x, y) in enumerate(points):
+        if not (math.isfinite(x) and math.isfinite(y)):
+            continue
+        col, row = int(x * cols), int(y * rows)
+        if not (0 <= col < cols and 0 <= row < rows):
+            continue
+        top, left = max(0, row - offset), max(0, col - offset)
+        window = _sigmoid(heatmap[top : row + offset + 1, left : col + offset + 1, index])
+        total = float(window.sum())
+        if window.max() < _HEATMAP_MIN_CONFIDENCE or total <= 0:
+            continue
+        row_at, col_at = np.mgrid[top : top + window.shape[0], left : left + window.shape[1]]
+        refined[index] = ((col_at * window).sum() / total / cols, (row_at * window).sum() / total / rows)
+    return refined
+
+
+def _rotate(points: np.ndarray, angle: float) -> np.ndarray:
+    cos, sin = math.cos(angle), math.sin(angle)
+    turned = points.astype(float)
+    turned[:, 0] = cos * points[:, 0] - sin * points[:, 1]
+    turned[:, 1] = sin * points[:, 0] + cos * points[:, 1]
+    return turned
+
+
+def _project(in_crop: np.ndarray, roi: PersonRoi) -> np.ndarray:
+    """``LandmarkProjectionCalculator``: points normalised to the crop into image pixels
+    (z in pixels too, scaled as x)."""
+    centred = in_crop.astype(float) - [0.5, 0.5, 0.0]
+    turned = _rotate(centred, roi.rotation) * roi.size
+    return np.asarray(turned + np.array([roi.x, roi.y, 0.0]))
+
+
+def pose_estimator(*, max_people: int = 1, **options: Any) -> MediaPipePose | MultiPose:
+    """MediaPipe Pose for one person (``max_people`` 1: the Solutions graph, as before), else
+    :class:`MultiPose` for up to ``max_people``; ``options`` go to either (``model_complexity``
+    to MediaPipe Pose only)."""
+    if max_people == 1:
+        return MediaPipePose(**options)
+    if options.pop("model_complexity", 1) != 1:
+        raise ConfigError("max_people above 1 runs pose_landmark_full.tflite: model_complexity 1 only")
+    return MultiPose(max_people=max_people, **options)
