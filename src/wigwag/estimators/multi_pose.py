@@ -57,10 +57,11 @@ _DETECTOR_SIZE = 224
 _LANDMARK_SIZE = 256
 _LANDMARKS = 39  # 33 of MP_POSE33, then the two that place the next ROI, then four unused
 _HIP_CENTRE, _BODY_SCALE = 33, 34
-# pose_detection_to_roi enlarges a detection's square by 1.25; pose_landmarks_to_roi a
-# tracked person's by 1.5 (the margins the landmark model was trained with).
-_DETECTION_MARGIN = 1.25
-_TRACKING_MARGIN = 1.5
+# pose_detection_to_roi and pose_landmarks_to_roi enlarge a person's square by 1.25, the
+# margin the landmark model was trained with. (A pose_landmarks_to_roi.pbtxt on GitHub says
+# 1.5; the graph compiled into the 0.10.21 wheel holds 1.25 twice beside its name and no 1.5,
+# and with 1.5 a tracked close-up grew 10-20 % a frame until lost.)
+_MARGIN = 1.25
 _NMS_IOU = 0.3
 _HEATMAP_KERNEL = 7
 _HEATMAP_MIN_CONFIDENCE = 0.5
@@ -70,6 +71,8 @@ _HEATMAP_MIN_CONFIDENCE = 0.5
 _SAME_PLACE = 0.15
 # Two tracks whose points lie this close (median, part of the ROI) have come onto one person.
 _SAME_POSE = 0.05
+# Another person becomes the first (updated every frame) when their ROI is this much larger.
+_NEW_FIRST = 1.2
 
 
 def _model_path(folder: str, name: str) -> Path:
@@ -97,7 +100,7 @@ def _interpreter(path: Path) -> Any:
 
 
 def _sigmoid(values: np.ndarray) -> np.ndarray:
-    return np.asarray(1.0 / (1.0 + np.exp(-values)))
+    return np.asarray(1.0 / (1.0 + np.exp(-np.clip(values, -80.0, 80.0))))
 
 
 def ssd_anchors() -> np.ndarray:
@@ -171,11 +174,13 @@ class PersonRoi:
         return math.hypot(self.x - other.x, self.y - other.y) < _SAME_PLACE * max(self.size, other.size)
 
     def usable(self, width: int, height: int) -> bool:
-        """Finite, of at least a few pixels, at most twice the image, centred in it."""
+        """Finite, of at least a few pixels, at most eight times the image, and over it (a
+        person near the camera has their hips, the centre, far below the frame)."""
         values = (self.x, self.y, self.size, self.rotation)
-        if not all(math.isfinite(v) for v in values) or not 8 <= self.size <= 2 * max(width, height):
+        if not all(math.isfinite(v) for v in values) or not 8 <= self.size <= 8 * max(width, height):
             return False
-        return 0 <= self.x < width and 0 <= self.y < height
+        half = self.size / 2
+        return -half < self.x < width + half and -half < self.y < height + half
 
 
 def detector_views(width: int, height: int) -> list[tuple[int, int, int]]:
@@ -363,7 +368,7 @@ class MultiPose:
         keypoints = raw[:, 4:12].reshape(-1, 4, 2) / _DETECTOR_SIZE + anchors[:, None, :]
         # From the letterboxed square back to the image's pixels.
         return [
-            PersonRoi.from_alignment(pixels[0], pixels[1], _DETECTION_MARGIN)
+            PersonRoi.from_alignment(pixels[0], pixels[1], _MARGIN)
             for pixels in (
                 (points * _DETECTOR_SIZE - [pad_x, pad_y]) / scale
                 for points in weighted_nms(boxes, keypoints, scores)
@@ -382,7 +387,7 @@ class MultiPose:
         """Run the landmark model for the people due this frame; drop the lost and the
         duplicates (two tracks that came onto one person). True when somebody was lost."""
         height, width = rgb.shape[:2]
-        self._people.sort(key=lambda person: -person.roi.size)
+        self._people = _largest_first(self._people)
         kept: list[_Person] = []
         lost = False
         for rank, person in enumerate(self._people):
@@ -434,15 +439,24 @@ class MultiPose:
             world=world[: len(MP_POSE33)].astype(float),
             image_size=size,
         )
-        next_roi = PersonRoi.from_alignment(
-            pixels[_HIP_CENTRE, :2], pixels[_BODY_SCALE, :2], _TRACKING_MARGIN
-        )
+        next_roi = PersonRoi.from_alignment(pixels[_HIP_CENTRE, :2], pixels[_BODY_SCALE, :2], _MARGIN)
         return skeleton, next_roi
 
     def close(self) -> None:
         """Release both models; later calls do nothing."""
         self._detector = self._landmarker = None
         self._people = []
+
+
+def _largest_first(people: list[_Person]) -> list[_Person]:
+    """``people`` by ROI size, largest first, except that the first stays first until
+    another is clearly larger: two people of about one size would otherwise take turns at
+    being updated every frame."""
+    ordered = sorted(people, key=lambda person: -person.roi.size)
+    if people and ordered[0] is not people[0] and ordered[0].roi.size < _NEW_FIRST * people[0].roi.size:
+        ordered.remove(people[0])
+        ordered.insert(0, people[0])
+    return ordered
 
 
 def _same_pose(one: _Person, other: _Person) -> bool:
