@@ -97,7 +97,7 @@ def test_max_people_1_keeps_mediapipe_pose_and_more_builds_multipose() -> None:
 
 
 def test_max_people_out_of_range_or_on_another_estimator_is_a_config_error() -> None:
-    with pytest.raises(ConfigError, match="max_people must be 1..8"):
+    with pytest.raises(ConfigError, match=r"max_people must be 1\.\.8"):
         MultiPose(max_people=9)
     with pytest.raises(ValidationError, match="less than or equal to 8"):
         EstimatorSpec(max_people=9)
