@@ -6,18 +6,18 @@ tracked), timing ``estimate`` alone (the tracker, recognizer and filter add abou
 every configuration alike):
 
 - **synthetic tiling** (exact counts): the one boy of the COCO photo ``000000000474``
-  (real, unseen) in N of the six cells of a 3x2 grid (999x1000 pixels, the other cells
-  black), the same image every frame, for N = 1..6. The baseline is MediaPipe Pose
-  (``max_people`` 1, the Solutions graph) on the grid with one cell filled. MultiPose runs
-  with its defaults (the first person every frame, the others every ``others_every``
-  frames, the detector every 10 frames on one view), with ``others_every`` 2 and with 1
-  (everyone every frame);
+  (333x500, real, unseen) N times side by side (N x 333 wide), the same image every
+  frame, for N = 1..6. The baseline is MediaPipe Pose (``max_people`` 1, the Solutions
+  graph) on the photo alone. MultiPose runs with ``others_every`` 1 (everyone every
+  frame), 2 (its default) and 3, the detector every 10 frames on one view;
+  ``people_found_mean`` says how many it found (the detector misses some in the wider rows);
 - **real**: ``street_multi_person.avi`` (1280x720, 205 frames, unseen), MediaPipe Pose against
   MultiPose with ``max_people`` 6; each frame's time is grouped by how many people it found.
 
 The configurations are interleaved (``--repeats`` rounds of each), so load on the machine
-falls on all alike; each figure is the median and mean milliseconds per frame over every
-timed frame (the first 30 of each run left out: the detector finding everyone), and the mean's ratio
+falls on all alike; each figure is the median and mean wall milliseconds per frame and the
+mean CPU milliseconds (of all the process's threads: steadier than wall time on a loaded
+machine) over every timed frame (the first 30 of each run left out), and the means' ratios
 to the baseline's, beside issue 27's goal (<= 1.6x with 3 people in view). Prints JSON (also
 to ``--json``) with the load average. ``--quick``: N in 1 and 3, 15 timed frames, one round.
 
@@ -35,6 +35,7 @@ import sys
 import time
 from collections import defaultdict
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,6 @@ VIDEOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media
 GOAL_RATIO = 1.6
 SKIP = 30
 PHOTO = VIDEOS.parent / "coco_people" / "COCO_val2014_000000000474.jpg"
-GRID = (2, 3)  # rows, columns
 
 
 def read_frames(path: Path, count: int) -> list[np.ndarray]:
@@ -63,89 +63,89 @@ def read_frames(path: Path, count: int) -> list[np.ndarray]:
     return frames
 
 
-def time_run(make: Callable[[], Estimator], images: list[np.ndarray]) -> tuple[list[float], list[int]]:
-    """Milliseconds per frame and people found per frame, after the first SKIP frames."""
+@dataclass
+class Timed:
+    """Per timed frame: wall and CPU milliseconds (all of this process's threads) and people found."""
+
+    wall: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
+    found: list[int] = field(default_factory=list)
+
+    def add(self, other: Timed) -> None:
+        self.wall += other.wall
+        self.cpu += other.cpu
+        self.found += other.found
+
+    def summary(self, baseline: Timed | None = None) -> dict[str, Any]:
+        row: dict[str, Any] = {
+            "frames": len(self.wall),
+            "wall_median_ms": round(statistics.median(self.wall), 2),
+            "wall_mean_ms": round(statistics.fmean(self.wall), 2),
+            "cpu_mean_ms": round(statistics.fmean(self.cpu), 2),
+            "people_found_mean": round(statistics.fmean(self.found), 2),
+        }
+        if baseline is not None:
+            row["wall_mean_ratio"] = round(statistics.fmean(self.wall) / statistics.fmean(baseline.wall), 2)
+            row["cpu_mean_ratio"] = round(statistics.fmean(self.cpu) / statistics.fmean(baseline.cpu), 2)
+        return row
+
+
+def time_run(make: Callable[[], Estimator], images: list[np.ndarray]) -> Timed:
+    """Each frame's times and people found, after the first SKIP frames."""
     estimator = make()
-    times, found = [], []
+    timed = Timed()
     try:
         for index, image in enumerate(images):
             frame = Frame(t=index / 30, index=index, image=image, source="bench")
-            started = time.perf_counter()
+            wall, cpu = time.perf_counter(), time.process_time()
             people = estimator.estimate(frame)
-            elapsed = (time.perf_counter() - started) * 1000
             if index >= SKIP:
-                times.append(elapsed)
-                found.append(len(people))
+                timed.wall.append((time.perf_counter() - wall) * 1000)
+                timed.cpu.append((time.process_time() - cpu) * 1000)
+                timed.found.append(len(people))
     finally:
         estimator.close()
-    return times, found
+    return timed
 
 
-def summary(times: list[float], baseline_mean: float | None = None) -> dict[str, Any]:
-    mean = statistics.fmean(times)
-    row: dict[str, Any] = {
-        "frames": len(times),
-        "median_ms": round(statistics.median(times), 2),
-        "mean_ms": round(mean, 2),
-    }
-    if baseline_mean:
-        row["mean_ratio"] = round(mean / baseline_mean, 2)
-    return row
-
-
-def grid(person: np.ndarray, count: int) -> np.ndarray:
-    """``count`` copies of ``person`` in the first cells of a GRID of its size, others black."""
-    rows, cols = GRID
-    height, width = person.shape[:2]
-    canvas = np.zeros((rows * height, cols * width, 3), np.uint8)
-    for cell in range(count):
-        row, col = divmod(cell, cols)
-        canvas[row * height : (row + 1) * height, col * width : (col + 1) * width] = person
-    return canvas
+def row_of(person: np.ndarray, count: int) -> np.ndarray:
+    """``count`` copies of ``person`` side by side."""
+    return np.ascontiguousarray(np.hstack([person] * count))
 
 
 def tiling_curve(counts: list[int], frames: int, repeats: int, others: tuple[int, ...]) -> dict[str, Any]:
     """The synthetic tiling: baseline and each N, interleaved."""
     person = cv2.imread(str(PHOTO))
     configs: dict[str, tuple[Callable[[], Estimator], list[np.ndarray]]] = {
-        "baseline": (MediaPipePose, [grid(person, 1)] * frames)
+        "baseline": (MediaPipePose, [row_of(person, 1)] * frames)
     }
     for n in counts:
         for every in others:
             make = functools.partial(MultiPose, max_people=max(n, 2), others_every=every)
-            configs[f"{n}_people_others_every_{every}"] = (make, [grid(person, n)] * frames)
-    times: dict[str, list[float]] = defaultdict(list)
-    found: dict[str, list[int]] = defaultdict(list)
+            configs[f"{n}_people_others_every_{every}"] = (make, [row_of(person, n)] * frames)
+    timed: dict[str, Timed] = defaultdict(Timed)
     for _ in range(repeats):
         for name, (make_one, images) in configs.items():
-            run_times, run_found = time_run(make_one, images)
-            times[name] += run_times
-            found[name] += run_found
-    base = statistics.fmean(times["baseline"])
-    rows: dict[str, Any] = {"baseline_mediapipe_pose_1_person": summary(times["baseline"])}
-    for name in configs:
-        if name != "baseline":
-            rows[name] = {
-                **summary(times[name], base),
-                "people_found_mean": round(statistics.fmean(found[name]), 2),
-            }
+            timed[name].add(time_run(make_one, images))
+    base = timed["baseline"]
+    rows: dict[str, Any] = {"baseline_mediapipe_pose_1_person": base.summary()}
+    rows.update({name: timed[name].summary(base) for name in configs if name != "baseline"})
     return rows
 
 
 def street(frames: int, repeats: int) -> dict[str, Any]:
     """The real street video: MediaPipe Pose against MultiPose, by people found."""
     images = read_frames(VIDEOS / "street_multi_person.avi", frames)
-    base_times: list[float] = []
-    by_people: dict[int, list[float]] = defaultdict(list)
+    base = Timed()
+    by_people: dict[int, Timed] = defaultdict(Timed)
     for _ in range(repeats):
-        base_times += time_run(MediaPipePose, images)[0]
-        run_times, run_found = time_run(lambda: MultiPose(max_people=6), images)
-        for elapsed, people in zip(run_times, run_found, strict=True):
-            by_people[people].append(elapsed)
-    base = statistics.fmean(base_times)
+        base.add(time_run(MediaPipePose, images))
+        run = time_run(functools.partial(MultiPose, max_people=6), images)
+        for wall, cpu, people in zip(run.wall, run.cpu, run.found, strict=True):
+            by_people[people].add(Timed([wall], [cpu], [people]))
     return {
-        "baseline_mediapipe_pose": summary(base_times),
-        "multipose_by_people_found": {str(k): summary(v, base) for k, v in sorted(by_people.items())},
+        "baseline_mediapipe_pose": base.summary(),
+        "multipose_by_people_found": {str(k): v.summary(base) for k, v in sorted(by_people.items())},
     }
 
 
@@ -171,7 +171,10 @@ def main(argv: list[str] | None = None) -> int:
     }
     three = result["synthetic_tiling"].get("3_people_others_every_2")
     if three is not None:
-        result["goal_met_with_3_people"] = three["mean_ratio"] <= GOAL_RATIO
+        result["goal_met_with_3_people"] = {
+            "wall": three["wall_mean_ratio"] <= GOAL_RATIO,
+            "cpu": three["cpu_mean_ratio"] <= GOAL_RATIO,
+        }
     text = json.dumps(result, indent=2)
     print(text)
     if args.json is not None:

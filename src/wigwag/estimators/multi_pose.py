@@ -273,7 +273,7 @@ class MultiPose:
         self._people: list[_Person] = []
         self._frames = 0
         self._detections = 0
-        self._lost = False
+        self._lost = True  # the first frame of a video is searched all over, as a photo is
         self._ahead = _RgbAhead()
 
     def _landmark_outputs(self) -> dict[str, int]:
@@ -317,10 +317,10 @@ class MultiPose:
         return skeletons[: self.max_people]
 
     def _views_due(self, count: int, width: int, height: int) -> list[tuple[int, int, int]]:
-        """Where the detector looks this frame: every view for a photo or after a person was
-        lost (to find them again at once); else one view in turn, on every frame while
-        nobody is tracked and every ``detect_every`` frames while somebody is, so that its
-        cost is steady rather than a burst."""
+        """Where the detector looks this frame: every view for a photo, the first frame of a
+        video and after a person was lost (to find them again at once); else one view in
+        turn, on every frame while nobody is tracked and every ``detect_every`` frames while
+        somebody is, so that its cost is steady rather than a burst."""
         views = detector_views(width, height)
         if self.static_image_mode or self._lost:
             return views
