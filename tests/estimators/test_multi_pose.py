@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from tests.logcheck import read_log
+from wigwag.cli.run import run
 from wigwag.codec.jsonl import log_line
 from wigwag.errors import ConfigError
 from wigwag.estimators import MediaPipePose, MultiPose, create_estimator
@@ -193,3 +195,20 @@ def test_in_a_video_the_others_are_updated_every_second_frame(
     assert found == [3] * 7, found
     # Six frames after the first: the largest every frame, the other two every second one.
     assert len(runs) == 6 + 2 * 3
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_the_street_video_with_four_people_logs_them_and_sends_no_motion(
+    shared_data: Path, tmp_path: Path
+) -> None:
+    video = shared_data / "media" / "videos" / "street_multi_person.avi"
+    log = tmp_path / "street.jsonl"
+    assert run(source=str(video), gestures="traffic", max_people=4, robot="log", log=log) == 0
+    lines = read_log(log)
+    frames, last = lines[:-1], lines[-1]
+    assert len(frames) == 205 and all(0 <= line["people"] <= 4 for line in frames)
+    # Measured: 1 person at first, 4 from about frame 130; nobody there signals.
+    assert max(line["people"] for line in frames) >= 3
+    assert all(command["type"] == "stop" for line in lines for command in line["commands"])
+    assert last["commands"] == [{"type": "stop"}]
