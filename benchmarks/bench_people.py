@@ -8,9 +8,11 @@ every configuration alike):
 - **synthetic tiling** (exact counts): the one boy of the COCO photo ``000000000474``
   (333x500, real, unseen) N times side by side (N x 333 wide), the same image every
   frame, for N = 1..6. The baseline is MediaPipe Pose (``max_people`` 1, the Solutions
-  graph) on the photo alone. MultiPose runs with ``others_every`` 1 (everyone every
-  frame), 2 (its default) and 3, the detector every 10 frames on one view;
-  ``people_found_mean`` says how many it found (the detector misses some in the wider rows);
+  graph) on the photo alone. MultiPose runs with its defaults (the first person every
+  frame, the others sharing half a landmark run a frame: one other every second frame, two
+  each every fourth), with each other person every second frame, and with everyone every
+  frame; the detector every 10 frames on one view. ``people_found_mean`` says how many it
+  found (the detector misses some in the wider rows);
 - **real**: ``street_multi_person.avi`` (1280x720, 205 frames, unseen), MediaPipe Pose against
   MultiPose with ``max_people`` 6; each frame's time is grouped by how many people it found.
 
@@ -48,6 +50,13 @@ from wigwag.types import Frame
 VIDEOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media" / "videos"
 GOAL_RATIO = 1.6
 SKIP = 30
+#: MultiPose's defaults (the others share half a landmark run a frame), each other person every
+#: second frame, and everyone every frame.
+VARIANTS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "others_every_2": {"others_budget": 100.0},
+    "everyone_every_frame": {"others_every": 1, "others_budget": 100.0},
+}
 PHOTO = VIDEOS.parent / "coco_people" / "COCO_val2014_000000000474.jpg"
 
 
@@ -113,16 +122,18 @@ def row_of(person: np.ndarray, count: int) -> np.ndarray:
     return np.ascontiguousarray(np.hstack([person] * count))
 
 
-def tiling_curve(counts: list[int], frames: int, repeats: int, others: tuple[int, ...]) -> dict[str, Any]:
+def tiling_curve(
+    counts: list[int], frames: int, repeats: int, variants: dict[str, dict[str, Any]]
+) -> dict[str, Any]:
     """The synthetic tiling: baseline and each N, interleaved."""
     person = cv2.imread(str(PHOTO))
     configs: dict[str, tuple[Callable[[], Estimator], list[np.ndarray]]] = {
         "baseline": (MediaPipePose, [row_of(person, 1)] * frames)
     }
     for n in counts:
-        for every in others:
-            make = functools.partial(MultiPose, max_people=max(n, 2), others_every=every)
-            configs[f"{n}_people_others_every_{every}"] = (make, [row_of(person, n)] * frames)
+        for name, options in variants.items():
+            make = functools.partial(MultiPose, max_people=max(n, 2), **options)
+            configs[f"{n}_people_{name}"] = (make, [row_of(person, n)] * frames)
     timed: dict[str, Timed] = defaultdict(Timed)
     for _ in range(repeats):
         for name, (make_one, images) in configs.items():
@@ -161,15 +172,15 @@ def main(argv: list[str] | None = None) -> int:
     counts, frames, repeats = (
         ([1, 3], SKIP + 15, 1) if args.quick else ([1, 2, 3, 4, 5, 6], SKIP + 60, args.repeats)
     )
-    others = (2,) if args.quick else (1, 2, 3)
+    variants = {"default": {}} if args.quick else VARIANTS
     result: dict[str, Any] = {
         "load_average_before": [round(x, 2) for x in os.getloadavg()],
-        "synthetic_tiling": tiling_curve(counts, frames, repeats, others),
+        "synthetic_tiling": tiling_curve(counts, frames, repeats, variants),
         "real_street_video": street(frames if args.quick else 205, repeats),
         "goal": f"<= {GOAL_RATIO}x the one-person estimator's mean frame time with 3 people in view",
         "load_average_after": [round(x, 2) for x in os.getloadavg()],
     }
-    three = result["synthetic_tiling"].get("3_people_others_every_2")
+    three = result["synthetic_tiling"].get("3_people_default")
     if three is not None:
         result["goal_met_with_3_people"] = {
             "wall": three["wall_mean_ratio"] <= GOAL_RATIO,

@@ -172,29 +172,39 @@ def test_a_street_video_frame_has_at_least_three_people(shared_data: Path, photo
     assert min(np.linalg.norm(a - b) for i, a in enumerate(hips) for b in hips[i + 1 :]) > 0.05
 
 
+def test_the_others_share_half_a_landmark_run_a_frame_and_wait_at_least_two_frames() -> None:
+    estimator = MultiPose(max_people=6)
+    try:
+        assert [estimator.others_interval(n) for n in (0, 1, 2, 3, 5)] == [2, 2, 4, 6, 10]
+        estimator.others_budget = 1.0
+        assert [estimator.others_interval(n) for n in (1, 2, 3)] == [2, 2, 3]
+    finally:
+        estimator.close()
+
+
 @pytest.mark.realdata
-def test_in_a_video_the_others_are_updated_every_second_frame(
+def test_in_a_video_the_first_is_updated_every_frame_and_the_others_in_turn(
     shared_data: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Synthetic: one real frame of one person, tiled three times across.
     person = _video_frame(shared_data, "thumbs_up.mp4", 30).image
     assert person is not None
     tiled = np.ascontiguousarray(np.hstack([person[:, 280:1000]] * 3))
-    estimator = MultiPose(max_people=4, others_every=2, detect_every=10)
+    estimator = MultiPose(max_people=4, detect_every=10)
     runs: list[int] = []
     landmarks = estimator.landmarks
     monkeypatch.setattr(estimator, "landmarks", lambda *a: runs.append(1) or landmarks(*a))
     found = []
     try:
-        for index in range(7):
+        for index in range(9):
             found.append(len(estimator.estimate(Frame(t=index / 30, index=index, image=tiled))))
             if index == 0:
                 runs.clear()  # the first frame also finds them
     finally:
         estimator.close()
-    assert found == [3] * 7, found
-    # Six frames after the first: the largest every frame, the other two every second one.
-    assert len(runs) == 6 + 2 * 3
+    assert found == [3] * 9, found
+    # Eight frames after the first: the largest on each, the two others every fourth frame.
+    assert len(runs) == 8 + 2 * 2
 
 
 @pytest.mark.realdata

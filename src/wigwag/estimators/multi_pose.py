@@ -16,9 +16,12 @@ runtime, with the graph's pre- and post-processing (``pose_detection_cpu``,
   to find newcomers (a detection overlapping a tracked person is that person).
 
 Cost: the landmark model per person is most of it. The person with the largest ROI (the
-nearest, usually the operator) is updated every frame; the others every ``others_every``
-frames, staggered, carrying their last skeleton between: only the operator commands the
-robot, and the tracker needs the others' positions, not their every frame.
+nearest, usually the operator) is updated every frame; the others share ``others_budget``
+landmark runs a frame (0.5: one other every second frame, two each every fourth, five each
+every tenth), staggered, and at most every ``others_every`` frames, carrying their last
+skeleton between: only the operator commands the robot, and the tracker needs the others'
+positions, not their every frame. So the cost stays about 1.5 times one person's however
+many are in view.
 """
 
 from __future__ import annotations
@@ -71,6 +74,7 @@ _HEATMAP_MIN_CONFIDENCE = 0.5
 _SAME_PLACE = 0.15
 # Two tracks whose points lie this close (median, part of the ROI) have come onto one person.
 _SAME_POSE = 0.05
+_SEEN = 0.5  # the visibility above which MediaPipe's own drawing shows a point
 # Another person becomes the first (updated every frame) when their ROI is this much larger.
 _NEW_FIRST = 1.2
 
@@ -239,9 +243,9 @@ class MultiPose:
 
     ``static_image_mode=True`` (unrelated photos) runs the detector on every image and
     tracks nothing. In a video the detector runs every ``detect_every`` frames and whenever
-    nobody is tracked; the largest person is updated every frame, the others every
-    ``others_every`` frames (between, their last skeleton is given again). Landmarks are not
-    smoothed across frames as MediaPipe Pose's video mode does.
+    nobody is tracked; the largest person is updated every frame, each of the others every
+    :meth:`others_interval` frames (between, their last skeleton is given again). Landmarks
+    are not smoothed across frames as MediaPipe Pose's video mode does.
     """
 
     def __init__(
@@ -253,6 +257,7 @@ class MultiPose:
         static_image_mode: bool = False,
         detect_every: int = 10,
         others_every: int = 2,
+        others_budget: float = 0.5,
     ) -> None:
         if not 1 <= max_people <= MAX_PEOPLE:
             raise ConfigError(f"max_people must be 1..{MAX_PEOPLE}, got {max_people!r}")
@@ -260,6 +265,9 @@ class MultiPose:
             raise ConfigError(
                 f"detect_every and others_every must be >= 1, got {detect_every}, {others_every}"
             )
+        if not others_budget > 0:
+            raise ConfigError(f"others_budget must be above 0, got {others_budget!r}")
+        self.others_budget = others_budget
         self.max_people = max_people
         self.min_detection_confidence = min_detection_confidence
         self.min_tracking_confidence = min_tracking_confidence
@@ -388,10 +396,11 @@ class MultiPose:
         duplicates (two tracks that came onto one person). True when somebody was lost."""
         height, width = rgb.shape[:2]
         self._people = _largest_first(self._people)
+        interval = self.others_interval(len(self._people) - 1)
         kept: list[_Person] = []
         lost = False
         for rank, person in enumerate(self._people):
-            due = person.skeleton is None or rank == 0 or (count + rank) % self.others_every == 0
+            due = person.skeleton is None or rank == 0 or (count + rank) % interval == 0
             if due:
                 found = self.landmarks(rgb, person.roi, size)
                 if found is None or not found[1].usable(width, height):
@@ -402,6 +411,12 @@ class MultiPose:
                 kept.append(person)
         self._people = kept
         return lost
+
+    def others_interval(self, others: int) -> int:
+        """Every how many frames each of ``others`` people beside the first is updated: at
+        least ``others_every``, and so that together they take ``others_budget`` landmark
+        runs a frame."""
+        return max(self.others_every, math.ceil(others / self.others_budget - 1e-9))
 
     def landmarks(
         self, rgb: np.ndarray, roi: PersonRoi, size: tuple[int, int] | None
@@ -460,11 +475,16 @@ def _largest_first(people: list[_Person]) -> list[_Person]:
 
 
 def _same_pose(one: _Person, other: _Person) -> bool:
-    """Whether two tracks have come onto one person: their points (in pixels) lie on each other."""
+    """Whether two tracks are one person's: the points both see (visibility above 0.5; all
+    points when fewer than three are) lie on each other, in pixels. A crop of part of a
+    person gives a second skeleton whose seen points are the first's."""
     if one.skeleton is None or other.skeleton is None or one.skeleton.image_size is None:
         return one.roi.same_place(other.roi)
     scale = one.skeleton.pixel_scale()
     apart = np.linalg.norm((one.skeleton.points[:, :2] - other.skeleton.points[:, :2]) * scale, axis=1)
+    both = (one.skeleton.scores > _SEEN) & (other.skeleton.scores > _SEEN)
+    if both.sum() >= 3:
+        apart = apart[both]
     return bool(np.median(apart) < _SAME_POSE * max(one.roi.size, other.roi.size))
 
 
