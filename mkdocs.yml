@@ -71,6 +71,7 @@ nav:
       - Set-up: setup.md
       - The embedded demo: demo.md
       - Camera, video or OpenPose: running.md
+      - Several people in view: people.md
       - Shipped models: models.md
       - Saved videos: video.md
   - Gestures:
