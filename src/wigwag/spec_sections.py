@@ -107,6 +107,10 @@ class EstimatorSpec(_Section):
     def _workers_for_hands(self) -> EstimatorSpec:
         if self.workers > 1 and self.estimator in ("pose", "passthrough"):
             raise ValueError(f"workers applies to the hands estimator only, not {self.estimator}")
+        return self
+
+    @model_validator(mode="after")
+    def _max_people_for_pose(self) -> EstimatorSpec:
         if self.max_people > 1 and self.estimator in ("hands", "passthrough"):
             raise ValueError(f"max_people applies to the pose estimator only, not {self.estimator}")
         return self
