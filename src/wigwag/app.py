@@ -541,8 +541,7 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
         images = "pose" if spec.recognizer.hands is None else "hands"
         name = "passthrough" if source.keypoints else images
     detection = spec.estimator.min_detection_confidence
-    # Tracking carries a hand or person from one frame to the next; across unrelated photos
-    # it lost the hand in every other HaGRID photo of a folder (benchmarks/eval_hand_detection.py).
+    # Tracking across unrelated photos lost the hand in every other HaGRID photo (eval_hand_detection.py).
     still = bool(getattr(source, "stills", False))
     if name == "hands":
         return create_estimator(
@@ -559,6 +558,7 @@ def estimator_stage(spec: PipelineSpec, source: Source) -> Estimator:
             "pose",
             min_detection_confidence=POSE_DETECTION if detection is None else detection,
             static_image_mode=still,
+            max_people=spec.estimator.max_people,
         )
     return create_estimator(name)
 

@@ -1,0 +1,197 @@
+"""What each extra person costs with ``--max-people``: the estimator's time per frame for 1 to 6
+people in view, against today's one-person MediaPipe Pose on the same footage.
+
+Two kinds of footage, each run through the estimator frame by frame in order (a video, so
+tracked), timing ``estimate`` alone (the tracker, recognizer and filter add about 0.3 ms to
+every configuration alike):
+
+- **synthetic tiling** (exact counts): the one boy of the COCO photo ``000000000474``
+  (333x500, real, unseen) N times side by side (N x 333 wide), the same image every
+  frame, for N = 1..6. The baseline is MediaPipe Pose (``max_people`` 1, the Solutions
+  graph) on the photo alone. MultiPose runs with its defaults (the first person every
+  frame, the others sharing half a landmark run a frame: one other every second frame, two
+  each every fourth), with each other person every second frame, and with everyone every
+  frame; the detector every 10 frames on one view. ``people_found_mean`` says how many it
+  found (the detector misses some in the wider rows);
+- **real**: ``street_multi_person.avi`` (1280x720, 205 frames, unseen), MediaPipe Pose against
+  MultiPose with ``max_people`` 6; each frame's time is grouped by how many people it found.
+
+The configurations are interleaved (``--repeats`` rounds of each), so load on the machine
+falls on all alike; each figure is the median and mean wall milliseconds per frame and the
+mean CPU milliseconds (of all the process's threads: steadier than wall time on a loaded
+machine) over every timed frame (the first 30 of each run left out), and the means' ratios
+to the baseline's, beside issue 27's goal (<= 1.6x with 3 people in view). Prints JSON (also
+to ``--json``) with the load average. ``--quick``: N in 1 and 3, 15 timed frames, one round.
+
+    .venv/bin/python benchmarks/bench_people.py [--quick] [--repeats 3] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import os
+import statistics
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from wigwag.estimators import Estimator, MediaPipePose, MultiPose
+from wigwag.types import Frame
+
+VIDEOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media" / "videos"
+GOAL_RATIO = 1.6
+SKIP = 30
+#: MultiPose's defaults (the others share half a landmark run a frame), each other person every
+#: second frame, and everyone every frame.
+VARIANTS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "others_every_2": {"others_budget": 100.0},
+    "everyone_every_frame": {"others_every": 1, "others_budget": 100.0},
+}
+PHOTO = VIDEOS.parent / "coco_people" / "COCO_val2014_000000000474.jpg"
+
+
+def read_frames(path: Path, count: int) -> list[np.ndarray]:
+    capture = cv2.VideoCapture(str(path))
+    frames = []
+    while len(frames) < count:
+        ok, image = capture.read()
+        if not ok:
+            break
+        frames.append(image)
+    capture.release()
+    return frames
+
+
+@dataclass
+class Timed:
+    """Per timed frame: wall and CPU milliseconds (all of this process's threads) and people found."""
+
+    wall: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
+    found: list[int] = field(default_factory=list)
+
+    def add(self, other: Timed) -> None:
+        self.wall += other.wall
+        self.cpu += other.cpu
+        self.found += other.found
+
+    def summary(self, baseline: Timed | None = None) -> dict[str, Any]:
+        row: dict[str, Any] = {
+            "frames": len(self.wall),
+            "wall_median_ms": round(statistics.median(self.wall), 2),
+            "wall_mean_ms": round(statistics.fmean(self.wall), 2),
+            "cpu_mean_ms": round(statistics.fmean(self.cpu), 2),
+            "people_found_mean": round(statistics.fmean(self.found), 2),
+        }
+        if baseline is not None:
+            row["wall_mean_ratio"] = round(statistics.fmean(self.wall) / statistics.fmean(baseline.wall), 2)
+            row["cpu_mean_ratio"] = round(statistics.fmean(self.cpu) / statistics.fmean(baseline.cpu), 2)
+        return row
+
+
+def time_run(make: Callable[[], Estimator], images: list[np.ndarray]) -> Timed:
+    """Each frame's times and people found, after the first SKIP frames."""
+    estimator = make()
+    timed = Timed()
+    try:
+        for index, image in enumerate(images):
+            frame = Frame(t=index / 30, index=index, image=image, source="bench")
+            wall, cpu = time.perf_counter(), time.process_time()
+            people = estimator.estimate(frame)
+            if index >= SKIP:
+                timed.wall.append((time.perf_counter() - wall) * 1000)
+                timed.cpu.append((time.process_time() - cpu) * 1000)
+                timed.found.append(len(people))
+    finally:
+        estimator.close()
+    return timed
+
+
+def row_of(person: np.ndarray, count: int) -> np.ndarray:
+    """``count`` copies of ``person`` side by side."""
+    return np.ascontiguousarray(np.hstack([person] * count))
+
+
+def tiling_curve(
+    counts: list[int], frames: int, repeats: int, variants: dict[str, dict[str, Any]]
+) -> dict[str, Any]:
+    """The synthetic tiling: baseline and each N, interleaved."""
+    person = cv2.imread(str(PHOTO))
+    configs: dict[str, tuple[Callable[[], Estimator], list[np.ndarray]]] = {
+        "baseline": (MediaPipePose, [row_of(person, 1)] * frames)
+    }
+    for n in counts:
+        for name, options in variants.items():
+            make = functools.partial(MultiPose, max_people=max(n, 2), **options)
+            configs[f"{n}_people_{name}"] = (make, [row_of(person, n)] * frames)
+    timed: dict[str, Timed] = defaultdict(Timed)
+    for _ in range(repeats):
+        for name, (make_one, images) in configs.items():
+            timed[name].add(time_run(make_one, images))
+    base = timed["baseline"]
+    rows: dict[str, Any] = {"baseline_mediapipe_pose_1_person": base.summary()}
+    rows.update({name: timed[name].summary(base) for name in configs if name != "baseline"})
+    return rows
+
+
+def street(frames: int, repeats: int) -> dict[str, Any]:
+    """The real street video: MediaPipe Pose against MultiPose, by people found."""
+    images = read_frames(VIDEOS / "street_multi_person.avi", frames)
+    base = Timed()
+    by_people: dict[int, Timed] = defaultdict(Timed)
+    for _ in range(repeats):
+        base.add(time_run(MediaPipePose, images))
+        run = time_run(functools.partial(MultiPose, max_people=6), images)
+        for wall, cpu, people in zip(run.wall, run.cpu, run.found, strict=True):
+            by_people[people].add(Timed([wall], [cpu], [people]))
+    return {
+        "baseline_mediapipe_pose": base.summary(),
+        "multipose_by_people_found": {str(k): v.summary(base) for k, v in sorted(by_people.items())},
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="N in 1 and 3, 15 timed frames, one round")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds of every configuration")
+    parser.add_argument("--json", type=Path, help="also write the result here")
+    args = parser.parse_args(argv)
+    if not (VIDEOS.is_dir() and PHOTO.is_file()):
+        print(json.dumps({"skipped": f"no shared data at {VIDEOS}"}))
+        return 0
+    counts, frames, repeats = (
+        ([1, 3], SKIP + 15, 1) if args.quick else ([1, 2, 3, 4, 5, 6], SKIP + 60, args.repeats)
+    )
+    variants = {"default": {}} if args.quick else VARIANTS
+    result: dict[str, Any] = {
+        "load_average_before": [round(x, 2) for x in os.getloadavg()],
+        "synthetic_tiling": tiling_curve(counts, frames, repeats, variants),
+        "real_street_video": street(frames if args.quick else 205, repeats),
+        "goal": f"<= {GOAL_RATIO}x the one-person estimator's mean frame time with 3 people in view",
+        "load_average_after": [round(x, 2) for x in os.getloadavg()],
+    }
+    three = result["synthetic_tiling"].get("3_people_default")
+    if three is not None:
+        result["goal_met_with_3_people"] = {
+            "wall": three["wall_mean_ratio"] <= GOAL_RATIO,
+            "cpu": three["cpu_mean_ratio"] <= GOAL_RATIO,
+        }
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.json is not None:
+        args.json.write_text(text + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
