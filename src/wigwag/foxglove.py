@@ -4,7 +4,10 @@ Foxglove (the app, or app.foxglove.dev in a browser) connects to ``ws://HOST:POR
 subscribes to what its panels show. The view publishes the session's messages
 (:class:`~wigwag.bags.topics.SessionTopics`): the same topics, the same ROS 2 types, the
 same CDR bytes as a ``--record`` bag, so one layout (``docs/foxglove/wigwag_layout.json``)
-shows both.
+shows both. Besides those, the view sends the tracker's decisions about the operator
+(``tracker.events`` or ``tracker.handover`` on: who was chosen, each loss, re-acquisition
+and hand-over) on ``<namespace>/operator`` as std_msgs/String JSON, one message per event,
+for a Raw Messages or Log panel; a bag does not record them (the log has them).
 
 It never slows or breaks the run: a message goes out only on a channel somebody has
 subscribed to (the frame's JPEG is encoded only then, and with nobody subscribed at all a
@@ -15,6 +18,7 @@ pipeline.
 
 from __future__ import annotations
 
+import json
 import logging
 import socket
 import threading
@@ -25,9 +29,10 @@ from typing import TYPE_CHECKING
 import foxglove
 from foxglove.websocket import ChannelView, Client, ServerListener
 
-from wigwag.bags.schema import typestore
+from wigwag.bags.schema import STRING, typestore
 from wigwag.bags.topics import RosMessage, SessionTopics
 from wigwag.errors import WigwagError
+from wigwag.ros.messages import String
 
 if TYPE_CHECKING:
     from wigwag.pipeline import StageRecord
@@ -105,6 +110,8 @@ class FoxgloveView:
         for topic, msgtype in self._topics.topics().items():
             self._channel(topic, msgtype)
         self._image_topic = self._topics.topic("image/compressed")
+        self._operator_topic = self._topics.topic("operator")
+        self._channel(self._operator_topic, STRING)
         self._listener = _Listener({self._topics.topic("map"), self._topics.topic("robot/path")})
         try:
             self._server = foxglove.start_server(
@@ -167,6 +174,15 @@ class FoxgloveView:
         images = self._channels[self._image_topic].has_sinks()
         for message in self._topics.messages(record, stamp_ns, images=images, map_again=again):
             self._send(message, stamp_ns)
+        for event in record.operator_events:
+            self._send(self._operator_message(record, event), stamp_ns)
+
+    def _operator_message(self, record: StageRecord, event: dict[str, object]) -> RosMessage:
+        """One of the tracker's events (``{"event", "track"}``) as the ``operator`` topic's
+        JSON, with the frame's time and index."""
+        index = None if record.frame is None else record.frame.index
+        data = json.dumps({"t": record.t, "frame": index, **event})
+        return RosMessage(self._operator_topic, STRING, String(data=data))
 
     def _send(self, message: RosMessage, stamp_ns: int) -> None:
         channel = self._channel(message.topic, message.msgtype)

@@ -245,13 +245,13 @@ def _others(skeletons: Sequence[Skeleton], operator: Skeleton | None) -> tuple[S
 class StageRecord:
     """What every stage produced for one frame, as taps (a bag recorder, a publisher) see it.
 
-    ``commands`` are those sent this frame; ``automaton`` the sequencer's report (state,
-    accepted or refused input, ended tasks) when the controller is one, else None. On the
-    final record of a run (``final``) the frame is None and the commands are the exit stop.
-    ``pose`` is the robot's (x, y, yaw) after the frame's commands when it reports one (the
-    simulator; a ROS 2 or log robot does not), ``world`` what it knows of its map (updated
-    in place) with a version that grows with every change, when it has one. ``latency``
-    is the delay of an event that began on this frame (its log line's ``latency``), or None.
+    ``commands`` are those sent this frame; ``automaton`` the sequencer's report (state, accepted or refused
+    input, ended tasks) when the controller is one, else None. On the final record of a run (``final``) the
+    frame is None and the commands are the exit stop. ``pose`` is the robot's (x, y, yaw) after the frame's
+    commands when it reports one (the simulator; a ROS 2 or log robot does not), ``world`` what it knows of
+    its map (updated in place) with a version that grows with every change, when it has one. ``latency`` is
+    the delay of an event that began on this frame (its log line's ``latency``), or None; ``operator_events``
+    the tracker's events (its log line's, see :class:`~wigwag.stages.Perceived`).
     """
 
     t: float
@@ -266,6 +266,7 @@ class StageRecord:
     pose: tuple[float, float, float] | None = None
     world: tuple[OccupancyGrid, int] | None = None
     latency: dict[str, Any] | None = None
+    operator_events: tuple[dict[str, Any], ...] = ()
 
 
 def robot_seen(robot: Robot) -> tuple[tuple[float, float, float] | None, tuple[OccupancyGrid, int] | None]:
@@ -400,8 +401,7 @@ class Pipeline:
                         logger.info("stopped by the viewer at frame %d", frame.index)
                         break
             finally:
-                # Whatever ended the loop, the robot is left stopped; a signal arriving
-                # now waits until it is.
+                # Whatever ended the loop, the robot is left stopped; a signal arriving now waits until it is.
                 with signals_deferred():
                     if watchdog is not None:
                         watchdog.stop()
@@ -533,13 +533,13 @@ class Pipeline:
                 t, frame.index, operator=operator is not None, gestures=gestures, event=event,
                 commands=commands, automaton=None if report is None else report.as_dict(), latency=latency,
             )  # fmt: skip
-            log.write(json.dumps(line) + "\n")
+            log.write(json.dumps(line | seen.log_fields()) + "\n")
         if self.outputs.taps:
             pose, world = self._robot_seen()
             record = StageRecord(
                 t=t, frame=frame, skeletons=skeletons, operator=operator, gestures=gestures,
                 event=event, commands=commands, automaton=None if report is None else report.as_dict(),
-                pose=pose, world=world, latency=latency,
+                pose=pose, world=world, latency=latency, operator_events=seen.operator_events,
             )  # fmt: skip
             for tap in self.outputs.taps:
                 tap.write(record)

@@ -117,6 +117,14 @@ class Perceived:
     operator: Skeleton | None
     gestures: tuple[Gesture, ...]
     event: Event | None
+    #: What the tracker decided about the operator on this frame, where it reports it
+    #: (:attr:`~wigwag.tracking.OperatorTracker.reported_events`): ``{"event", "track"}``.
+    operator_events: tuple[dict[str, Any], ...] = ()
+
+    def log_fields(self) -> dict[str, Any]:
+        """What the frame's log line gains from perception: ``operator_events`` on a frame
+        with some, else nothing (a default run's log stays as it was)."""
+        return {"operator_events": list(self.operator_events)} if self.operator_events else {}
 
 
 class Perception:
@@ -167,7 +175,9 @@ class Perception:
         if self.stability is not None:
             event = self.stability.update(gestures, t)
             lap("filter")
-        return Perceived(tuple(skeletons), operator, tuple(gestures), event)
+        reported = getattr(self.tracker, "reported_events", ())  # OperatorTracker's, not record's
+        events = tuple(e.as_dict() for e in reported)
+        return Perceived(tuple(skeletons), operator, tuple(gestures), event, events)
 
     def close(self) -> None:
         """Release the estimator's model."""

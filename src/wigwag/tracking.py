@@ -1,10 +1,19 @@
 """Pick one operator among the people (or hands) in view, and keep them.
 
 The operator is sticky: once chosen, the tracker follows the skeleton whose bounding box
-matches the previous one (overlap, else a nearby centre), and a bigger or more central
-newcomer does not take over while the operator is still visible. Only after the operator
-has been out of sight for ``lost_after`` seconds is a new one chosen, with a new track id.
-Time comes from the frames (``t``), never the wall clock.
+matches the operator's box moved on by its recent velocity (overlap, else a nearby centre)
+*and* whose body is the operator's: a person's shoulder width and torso length, in the
+image, change little from one frame to the next, so a bystander crossing in front of the
+operator (nearer the camera, so bigger; or walking side on, so narrower) does not match
+even where their box covers the operator's. While nobody matches, the operator is hidden
+and the tracker answers None (the robot is stopped by the lost operator); the operator
+seen again within ``lost_after`` seconds keeps their track id. Only after the operator has
+been out of sight for longer is a new one chosen, with a new track id: by ``policy``, or,
+with ``handover`` set, only when somebody makes the hand-over gesture
+(:mod:`wigwag.handover`). A bigger or more central newcomer never takes over while the
+operator is in view, and neither does a bystander's hand-over gesture: it claims only a
+free robot. Each update's choices are :attr:`OperatorTracker.events_`. Time comes from the
+frames (``t``), never the wall clock.
 """
 
 from __future__ import annotations
@@ -12,14 +21,17 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from wigwag.handover import HANDOVER_GESTURES, HandoverHold, handover_test
 from wigwag.types import Skeleton
 from wigwag.values import Seconds
 
-__all__ = ["POLICIES", "OperatorTracker", "TrackerConfig"]
+__all__ = ["POLICIES", "OperatorEvent", "OperatorTracker", "TrackerConfig"]
 
 logger = logging.getLogger(__name__)
 
@@ -29,6 +41,23 @@ POLICIES = ("largest", "central")
 _MAX_CENTRE_SHIFT = 0.5
 #: Masks of usable joints kept at most (one per set of low joints seen lately).
 _MAX_MASKS = 64
+#: A candidate's shoulder width or torso length may differ from the operator's by at most
+#: this factor. Walking towards the camera at 1.5 m/s from 3 m changes a person's size by
+#: about 2 % between frames at 25 fps; a bystander nearer the camera is 1.5x and more.
+_MAX_SCALE_CHANGE = 1.35
+#: The ratio shoulder width / torso length may change by at most this factor: a person
+#: facing the camera against one walking side on (about half as wide for the same torso).
+_MAX_SHAPE_CHANGE = 1.45
+#: A candidate none of whose sizes can be compared with the operator's (shoulders out of
+#: view) must overlap the operator's predicted box at least this much (IoU); the operator's
+#: own box overlaps its last one by 0.9 and more from frame to frame on real video.
+_MIN_UNMEASURED_IOU = 0.5
+#: How much of each matched frame's size goes into the operator's remembered size.
+_SIZE_WEIGHT = 0.2
+#: The box's velocity (per second) weighs each new frame's motion by this much.
+_VELOCITY_WEIGHT = 0.5
+#: Frames further apart than this do not give a velocity (a gap, not motion).
+_MAX_VELOCITY_GAP_S = 0.2
 
 Box = tuple[float, float, float, float]
 #: A skeleton in view, its usable box, and its joints that score too low.
@@ -54,6 +83,101 @@ def _aspect(skeleton: Skeleton) -> tuple[float, float]:
     width, height = skeleton.pixel_factors()
     longer = max(width, height)
     return width / longer, height / longer
+
+
+def _distance(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+@dataclass(frozen=True)
+class _Body:
+    """A person's size in the image (pixel-proportional, the longer side 1): shoulder
+    width, neck (the nose to the shoulders' midpoint) and torso (the shoulders' midpoint to
+    the hips'), each None where not seen; and the diagonal of their usable box, which
+    stands in when none of those can be compared."""
+
+    shoulders: float | None
+    neck: float | None
+    torso: float | None
+    diagonal: float
+
+    def sizes(self) -> tuple[float | None, float | None, float | None]:
+        return self.shoulders, self.neck, self.torso
+
+    def matches(self, other: _Body, overlap: float) -> bool:
+        """Whether ``other``, whose box overlaps this body's predicted one by ``overlap``
+        (IoU), can be this body a frame or a few later: every size both have within
+        :data:`_MAX_SCALE_CHANGE`, and the ratios of shoulder width to neck and torso
+        within :data:`_MAX_SHAPE_CHANGE`. Where they share no size (a shoulder out of
+        view), the box must overlap by :data:`_MIN_UNMEASURED_IOU` and its diagonal be
+        within :data:`_MAX_SCALE_CHANGE`."""
+        compared = False
+        for mine, theirs in zip(self.sizes(), other.sizes(), strict=True):
+            if mine and theirs:
+                compared = True
+                if max(mine / theirs, theirs / mine) > _MAX_SCALE_CHANGE:
+                    return False
+        if not compared:
+            mine, theirs = self.diagonal, other.diagonal
+            if overlap < _MIN_UNMEASURED_IOU or not (mine > 0 and theirs > 0):
+                return False
+            return max(mine / theirs, theirs / mine) <= _MAX_SCALE_CHANGE
+        for length in ("neck", "torso"):
+            if _shape_changed(self.shoulders, getattr(self, length), other.shoulders, getattr(other, length)):
+                return False
+        return True
+
+    def blend(self, other: _Body) -> _Body:
+        """This body moved a little towards ``other``, the newest frame's."""
+
+        def mix(mine: float | None, theirs: float | None) -> float | None:
+            if mine is None or theirs is None:
+                return theirs if mine is None else mine
+            return mine + _SIZE_WEIGHT * (theirs - mine)
+
+        shoulders, neck, torso = (mix(a, b) for a, b in zip(self.sizes(), other.sizes(), strict=True))
+        return _Body(shoulders, neck, torso, other.diagonal)
+
+
+def _shape_changed(
+    width: float | None, length: float | None, width2: float | None, length2: float | None
+) -> bool:
+    if not (width and length and width2 and length2):
+        return False
+    shape, seen = width / length, width2 / length2
+    return max(shape / seen, seen / shape) > _MAX_SHAPE_CHANGE
+
+
+def _body(skeleton: Skeleton, box: Box, min_joint_score: float) -> _Body:
+    """The skeleton's :class:`_Body` (``box``: its usable box); only the diagonal for a
+    layout without shoulders (a hand)."""
+    layout = skeleton.layout
+    sx, sy = _aspect(skeleton)
+
+    def point(name: str) -> tuple[float, float] | None:
+        if name not in layout:
+            return None
+        index = layout.index(name)
+        x, y = float(skeleton.points[index, 0]), float(skeleton.points[index, 1])
+        if not float(skeleton.scores[index]) >= min_joint_score or x != x or y != y:
+            return None
+        return x * sx, y * sy
+
+    def midpoint(left: str, right: str) -> tuple[tuple[float, float], float] | None:
+        a, b = point(left), point(right)
+        if a is None or b is None:
+            return None
+        return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2), _distance(a, b)
+
+    shoulders, hips, nose = (
+        midpoint("left_shoulder", "right_shoulder"),
+        midpoint("left_hip", "right_hip"),
+        point("nose"),
+    )
+    neck = None if shoulders is None or nose is None else _distance(nose, shoulders[0])
+    torso = None if shoulders is None or hips is None else _distance(shoulders[0], hips[0])
+    width = None if shoulders is None else shoulders[1]
+    return _Body(width or None, neck or None, torso or None, math.hypot(box[2] - box[0], box[3] - box[1]))
 
 
 def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int]]:
@@ -100,12 +224,17 @@ class TrackerConfig(BaseModel):
 
     policy: str = Field(
         "largest",
-        description="Which person is the operator: largest or central.",
+        description="Operator: largest or central.",
     )
     min_joint_score: float = Field(
-        0.3, ge=0, le=1, description="Joints scored lower than this count as missing."
+        0.3, ge=0, le=1, description="Usable joint score."
     )
-    lost_after: Seconds = Field(0.5, description="Seconds without the operator before the track is lost.")
+    lost_after: Seconds = Field(0.5, description="Seconds till lost.")
+    handover: str = Field(
+        "off", description="raised_hand or off."
+    )
+    handover_hold: Seconds = Field(1.0, description="Seconds to hold it.")
+    events: bool = Field(False, description="Log the operator's changes.")
 
     @field_validator("policy")
     @classmethod
@@ -114,8 +243,71 @@ class TrackerConfig(BaseModel):
             raise ValueError(f"unknown operator policy {value!r}; known: {', '.join(POLICIES)}")
         return value
 
+    @field_validator("handover")
+    @classmethod
+    def _known_handover(cls, value: str) -> str:
+        if value not in HANDOVER_GESTURES:
+            raise ValueError(f"unknown hand-over gesture {value!r}; known: {', '.join(HANDOVER_GESTURES)}")
+        return value
+
 
 _DEFAULTS = TrackerConfig()
+
+
+@dataclass(frozen=True)
+class OperatorEvent:
+    """What the tracker decided on a frame about the operator (``track``, a track id):
+
+    - ``chosen``: a new operator, picked by the policy;
+    - ``handover``: a new operator, who made the hand-over gesture;
+    - ``hidden``: the operator is out of sight (or matches nobody), the track kept;
+    - ``reacquired``: the hidden operator is seen again, the same track;
+    - ``lost``: the operator was out of sight for longer than ``lost_after``.
+    """
+
+    event: str
+    track: int
+    t: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"event": self.event, "track": self.track}
+
+
+@dataclass
+class _Track:
+    """The operator being followed: their last box, its velocity per second, their body
+    (sizes averaged over the frames seen), when they were last seen, and whether hidden."""
+
+    box: Box
+    body: _Body
+    last_seen: float
+    velocity: tuple[float, float] = (0.0, 0.0)
+    hidden: bool = False
+
+    def predicted(self, t: float) -> Box:
+        """The box moved on by its velocity to ``t`` (by at most its own diagonal)."""
+        box = self.box
+        dt = t - self.last_seen
+        dx, dy = self.velocity[0] * dt, self.velocity[1] * dt
+        most = math.hypot(box[2] - box[0], box[3] - box[1])
+        shift = math.hypot(dx, dy)
+        if shift > most > 0:
+            dx, dy = dx * most / shift, dy * most / shift
+        return (box[0] + dx, box[1] + dy, box[2] + dx, box[3] + dy)
+
+    def moved_to(self, box: Box, body: _Body, t: float) -> None:
+        dt = t - self.last_seen
+        if 0 < dt <= _MAX_VELOCITY_GAP_S and not self.hidden:
+            (nx, ny), (ox, oy) = _centre(box), _centre(self.box)
+            vx, vy = (nx - ox) / dt, (ny - oy) / dt
+            w = _VELOCITY_WEIGHT
+            self.velocity = (
+                self.velocity[0] + w * (vx - self.velocity[0]),
+                self.velocity[1] + w * (vy - self.velocity[1]),
+            )
+        elif self.hidden:
+            self.velocity = (0.0, 0.0)  # a hidden person may have stopped: do not run on
+        self.box, self.body, self.last_seen, self.hidden = box, self.body.blend(body), t, False
 
 
 class OperatorTracker:
@@ -123,7 +315,10 @@ class OperatorTracker:
 
     Options (keyword-only) are :class:`TrackerConfig`'s, and checked by it (a pydantic
     ValidationError, which is a ValueError); ``OperatorTracker(**config.model_dump())``
-    builds one from a config.
+    builds one from a config. After each ``update``, ``events_`` holds what it decided
+    (:class:`OperatorEvent`, usually none); :attr:`reported_events` is what the run's log
+    and live view show (nothing unless ``events`` or ``handover`` is on, so that a default
+    run's log stays as it was).
     """
 
     def __init__(
@@ -132,53 +327,123 @@ class OperatorTracker:
         min_joint_score: float = _DEFAULTS.min_joint_score,
         policy: str = _DEFAULTS.policy,
         lost_after: float = _DEFAULTS.lost_after,
+        handover: str = _DEFAULTS.handover,
+        handover_hold: float = _DEFAULTS.handover_hold,
+        events: bool = _DEFAULTS.events,
     ) -> None:
-        TrackerConfig(min_joint_score=min_joint_score, policy=policy, lost_after=lost_after)
+        TrackerConfig(
+            min_joint_score=min_joint_score,
+            policy=policy,
+            lost_after=lost_after,
+            handover=handover,
+            handover_hold=handover_hold,
+            events=events,
+        )
         self.min_joint_score = min_joint_score
         self.policy = policy
         self.lost_after = lost_after
+        self.handover = handover
+        self.handover_hold = handover_hold
+        self.events = events
+        self._gesture = handover_test(handover)
+        self._hold: HandoverHold[Box] = HandoverHold(handover_hold, _same_place)
         self._next_id = 0  # never reset, so track ids stay unique for the tracker's life
         self._masks: dict[tuple[int, ...], np.ndarray] = {}
+        self.events_: list[OperatorEvent] = []
+        #: The other people in view lately (bystanders), each followed by its box alone.
+        self._others: list[_Track] = []
         self.reset()
 
     def reset(self) -> None:
         """Forget the operator; the next usable skeleton starts a new track."""
         self.track_id_: int | None = None
-        self._box: Box | None = None
-        self._last_seen = -np.inf
+        self._track: _Track | None = None
+        self._others = []
+        self._hold.reset()
+
+    @property
+    def reported_events(self) -> list[OperatorEvent]:
+        """The last update's events where the log and the live view show them (``events``
+        or ``handover`` on), else none."""
+        return self.events_ if self.events or self._gesture is not None else []
 
     def update(self, skeletons: Sequence[Skeleton], t: float) -> Skeleton | None:
         """The operator among ``skeletons`` at time ``t``, or None when not visible.
 
         The returned copy has low-score joints set to NaN and ``track_id`` set. None means
-        nobody usable (at least 2 joints with x and y) is in view, or the current operator
-        is briefly out of sight and nobody matches them.
+        nobody usable (at least 2 joints with x and y) is in view, the current operator is
+        briefly out of sight and nobody matches them, or (with ``handover``) nobody has
+        claimed the free robot yet.
         """
+        self.events_ = []
         candidates: list[_Candidate] = []
         for skeleton in skeletons:
             box, low = _usable_box(skeleton, self.min_joint_score)
             if box is not None:
                 candidates.append((skeleton, box, low))
-        if self._box is not None:
-            match = self._match(candidates, self._box)
+        chosen = self._operator(candidates, t)
+        self._follow_others([c[1] for c in candidates if c is not chosen], t)
+        return None if chosen is None else self._follow(chosen, t)
+
+    def _operator(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
+        """The operator's candidate this frame (None: not in view, or nobody yet), noting
+        the events on the way."""
+        track = self._track
+        if track is not None and self.track_id_ is not None:
+            match = self._match(candidates, track, t)
             if match is not None:
-                return self._follow(match, t)
-            if t - self._last_seen <= self.lost_after:
+                if track.hidden:
+                    self._event("reacquired", t)
+                return match
+            if t - track.last_seen <= self.lost_after:
+                if not track.hidden:
+                    track.hidden = True
+                    self._event("hidden", t)
                 return None
             logger.info("operator %s lost for more than %.2f s", self.track_id_, self.lost_after)
-            self._box = None
+            self._event("lost", t)
+            self._track = None
         if not candidates:
+            self._hold.update(None, t)
+            return None
+        chosen = self._choose(candidates) if self._gesture is None else self._claim(candidates, t)
+        if chosen is None:
             return None
         self.track_id_ = self._next_id
         self._next_id += 1
+        how = "chosen" if self._gesture is None else "handover"
         logger.info(
-            "new operator %d (policy %s, %d candidates)", self.track_id_, self.policy, len(candidates)
+            "new operator %d (%s, policy %s, %d candidates)",
+            self.track_id_,
+            how,
+            self.policy,
+            len(candidates),
         )
-        return self._follow(self._choose(candidates), t)
+        self._event(how, t)
+        return chosen
+
+    def _event(self, name: str, t: float) -> None:
+        assert self.track_id_ is not None
+        self.events_.append(OperatorEvent(name, self.track_id_, t))
+
+    def _claim(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
+        """The person who has now held the hand-over gesture for ``handover_hold`` seconds
+        (the largest of those making it on a frame), else None."""
+        assert self._gesture is not None
+        gesture = self._gesture
+        claiming = [c for c in candidates if gesture(c[0], self.min_joint_score)]
+        claimant = max(claiming, key=lambda c: _area(c[1]), default=None)
+        if self._hold.update(None if claimant is None else claimant[1], t):
+            return claimant
+        return None
 
     def _follow(self, candidate: _Candidate, t: float) -> Skeleton:
-        skeleton, self._box, low = candidate
-        self._last_seen = t
+        skeleton, box, low = candidate
+        body = _body(skeleton, box, self.min_joint_score)
+        if self._track is None:
+            self._track = _Track(box=box, body=body, last_seen=t)
+        else:
+            self._track.moved_to(box, body, t)
         points, world = skeleton.points, skeleton.world
         if low:
             # np.where, not a copy and a fancy-indexed assignment: half the time here.
@@ -209,26 +474,65 @@ class OperatorTracker:
             self._masks[key] = mask
         return mask
 
-    @staticmethod
-    def _match(candidates: list[_Candidate], previous: Box) -> _Candidate | None:
-        reach = _MAX_CENTRE_SHIFT * max(
-            math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05
-        )
-        px, py = _centre(previous)
+    def _match(self, candidates: list[_Candidate], track: _Track, t: float) -> _Candidate | None:
+        """The candidate in the operator's place: overlapping their last box or the one
+        predicted from its velocity, else with a centre near either.
+
+        With somebody else in view (now, or beside the operator lately), it must also have
+        the operator's body and not continue a bystander's path better (see
+        :meth:`_continues_bystander`). With one person in view and nobody beside them,
+        that person is the operator, as ever: a single estimate whose proportions jump (a
+        fast turn, a joint misplaced) must not stop the robot.
+        """
+        last, predicted = track.box, track.predicted(t)
+        reach = _MAX_CENTRE_SHIFT * max(math.hypot(last[2] - last[0], last[3] - last[1]), 0.05)
+        others = len(candidates) > 1 or bool(self._others)
         best: tuple[float, float, _Candidate] | None = None
         for candidate in candidates:
-            overlap = _iou(candidate[1], previous)
-            cx, cy = _centre(candidate[1])
-            distance = math.hypot(cx - px, cy - py)
+            box = candidate[1]
+            overlap = max(_iou(box, last), _iou(box, predicted))
+            distance = min(
+                _distance(_centre(box), _centre(last)), _distance(_centre(box), _centre(predicted))
+            )
             if overlap <= 0 and distance > reach:
                 continue
-            if best is None or (overlap, -distance) > best[:2]:
-                best = (overlap, -distance, candidate)
+            if best is not None and (overlap, -distance) <= best[:2]:
+                continue
+            if others and self._continues_bystander(box, overlap, t):
+                continue  # the bystander who was beside the operator, now in their place
+            if others and not track.body.matches(_body(candidate[0], box, self.min_joint_score), overlap):
+                continue  # in the operator's place, but somebody else's size or shape
+            best = (overlap, -distance, candidate)
         return None if best is None else best[2]
+
+    def _continues_bystander(self, box: Box, overlap: float, t: float) -> bool:
+        """Whether ``box`` overlaps a bystander's box of the last frame more than it
+        overlaps the operator's predicted one (``overlap``): a person who walks in front of
+        the operator was in view beside them the frame before."""
+        return any(_iou(box, other.predicted(t)) > overlap for other in self._others)
+
+    def _follow_others(self, boxes: list[Box], t: float) -> None:
+        """Follow the bystanders: each box continues the one it overlaps most (greedy, by
+        the bystanders' predicted boxes), or starts one; a bystander unseen for longer than
+        :data:`_MAX_VELOCITY_GAP_S` is dropped."""
+        if not boxes and not self._others:
+            return
+        free = [other for other in self._others if t - other.last_seen <= _MAX_VELOCITY_GAP_S]
+        followed: list[_Track] = []
+        for box in boxes:
+            scored = [(_iou(box, other.predicted(t)), i) for i, other in enumerate(free)]
+            overlap, index = max(scored, default=(0.0, -1))
+            if overlap > 0:
+                other = free.pop(index)
+                other.moved_to(box, other.body, t)
+            else:
+                other = _Track(box=box, body=_Body(None, None, None, 0.0), last_seen=t)
+            followed.append(other)
+        self._others = followed + [other for other in free if other.last_seen < t]
 
     def _choose(self, candidates: list[_Candidate]) -> _Candidate:
         if self.policy == "largest":
-            return max(candidates, key=lambda c: (c[1][2] - c[1][0]) * (c[1][3] - c[1][1]))
+            return max(candidates, key=lambda c: _area(c[1]))
 
         def off_centre(c: _Candidate) -> float:
             sx, sy = _aspect(c[0])
@@ -236,3 +540,14 @@ class OperatorTracker:
             return math.hypot(cx - sx / 2, cy - sy / 2)
 
         return min(candidates, key=off_centre)
+
+
+def _area(box: Box) -> float:
+    return (box[2] - box[0]) * (box[3] - box[1])
+
+
+def _same_place(previous: Box, box: Box) -> bool:
+    """Whether two frames' boxes can be one person's (overlap, or a nearby centre): who
+    holds the hand-over gesture from frame to frame."""
+    reach = _MAX_CENTRE_SHIFT * max(math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05)
+    return _iou(previous, box) > 0 or _distance(_centre(previous), _centre(box)) <= reach
