@@ -27,7 +27,11 @@ __all__ = ["HANDOVER_GESTURES", "HandoverHold", "handover_test", "raised_hand"]
 HANDOVER_GESTURES = ("off", "raised_hand")
 #: Joints whose highest point is the top of the head, in the layouts that have them.
 _HEAD = ("nose", "left_eye", "right_eye", "left_ear", "right_ear")
-_WRISTS = ("left_wrist", "right_wrist")
+#: How far above its shoulder a raised arm's elbow is, in shoulder-to-nose heights. On
+#: the real BODY_25 poses (pose-classification-kit) a raised arm's elbow is a median 0.9
+#: and 1.2 of that height above the shoulder (right, left arm raised), and the marshalling
+#: forearms-up signals' at most 0.34 (Traffic_AllStop's 95th percentile).
+ELBOW_RISE = 0.5
 #: A raised hand may drop out of view for this long (a wrist the estimator misses on a
 #: frame or two) without the hold starting again.
 MAX_GAP_S = 0.2
@@ -49,18 +53,32 @@ def _usable_y(skeleton: Skeleton, joint: str, min_joint_score: float) -> float |
 
 
 def raised_hand(skeleton: Skeleton, min_joint_score: float = 0.3) -> bool:
-    """Whether a wrist is above the top of the head (the highest of the nose, eyes and
-    ears), both scoring at least ``min_joint_score``.
+    """Whether an arm is raised: its wrist above the top of the head (the highest of the
+    nose, eyes and ears) and its elbow above its shoulder by at least
+    :data:`ELBOW_RISE` of the height from that shoulder to the nose, each joint scoring at
+    least ``min_joint_score``.
 
-    False where the skeleton has no head or no wrist it can trust (a hand's layout, a
-    person whose head is out of view, NaN joints): no evidence is no claim.
+    The elbow is what tells a hand raised to ask from the marshalling signals made with
+    the forearms up and the upper arms level (``forward``: both wrists above the head too):
+    those must drive the robot, not claim it. False where the skeleton has no head or no
+    arm it can trust (a hand's layout, a head out of view, NaN joints): no evidence, no
+    claim.
     """
     head = [y for joint in _HEAD if (y := _usable_y(skeleton, joint, min_joint_score)) is not None]
-    if not head:
+    nose = _usable_y(skeleton, "nose", min_joint_score)
+    if not head or nose is None:
         return False
     top = min(head)
-    wrists = [y for joint in _WRISTS if (y := _usable_y(skeleton, joint, min_joint_score)) is not None]
-    return any(y < top for y in wrists)
+    for side in ("left", "right"):
+        wrist, elbow, shoulder = (
+            _usable_y(skeleton, f"{side}_{joint}", min_joint_score)
+            for joint in ("wrist", "elbow", "shoulder")
+        )
+        if wrist is None or elbow is None or shoulder is None or not shoulder > nose:
+            continue
+        if wrist < top and shoulder - elbow >= ELBOW_RISE * (shoulder - nose):
+            return True
+    return False
 
 
 def handover_test(name: str) -> Callable[[Skeleton, float], bool] | None:

@@ -226,13 +226,9 @@ class TrackerConfig(BaseModel):
         "largest",
         description="Operator: largest or central.",
     )
-    min_joint_score: float = Field(
-        0.3, ge=0, le=1, description="Usable joint score."
-    )
+    min_joint_score: float = Field(0.3, ge=0, le=1, description="Usable joint score.")
     lost_after: Seconds = Field(0.5, description="Seconds till lost.")
-    handover: str = Field(
-        "off", description="raised_hand or off."
-    )
+    handover: str = Field("off", description="raised_hand or off.")
     handover_hold: Seconds = Field(1.0, description="Seconds to hold it.")
     events: bool = Field(False, description="Log the operator's changes.")
 
@@ -382,7 +378,9 @@ class OperatorTracker:
             if box is not None:
                 candidates.append((skeleton, box, low))
         chosen = self._operator(candidates, t)
-        self._follow_others([c[1] for c in candidates if c is not chosen], t)
+        self._follow_others(
+            [c[1] for c in candidates if c is not chosen], None if chosen is None else chosen[1], t
+        )
         return None if chosen is None else self._follow(chosen, t)
 
     def _operator(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
@@ -511,13 +509,18 @@ class OperatorTracker:
         the operator was in view beside them the frame before."""
         return any(_iou(box, other.predicted(t)) > overlap for other in self._others)
 
-    def _follow_others(self, boxes: list[Box], t: float) -> None:
+    def _follow_others(self, boxes: list[Box], operator: Box | None, t: float) -> None:
         """Follow the bystanders: each box continues the one it overlaps most (greedy, by
         the bystanders' predicted boxes), or starts one; a bystander unseen for longer than
-        :data:`_MAX_VELOCITY_GAP_S` is dropped."""
+        :data:`_MAX_VELOCITY_GAP_S` is dropped, and so is the one the box of a new
+        ``operator`` continues (a bystander who has just become the operator)."""
         if not boxes and not self._others:
             return
         free = [other for other in self._others if t - other.last_seen <= _MAX_VELOCITY_GAP_S]
+        if operator is not None and free:
+            overlap, index = max((_iou(operator, other.predicted(t)), i) for i, other in enumerate(free))
+            if overlap > 0:
+                free.pop(index)
         followed: list[_Track] = []
         for box in boxes:
             scored = [(_iou(box, other.predicted(t)), i) for i, other in enumerate(free)]
