@@ -61,7 +61,7 @@ _MAX_VELOCITY_GAP_S = 0.2
 
 Box = tuple[float, float, float, float]
 #: A skeleton in view, its usable box, and its joints that score too low.
-_Candidate = tuple[Skeleton, Box, list[int]]
+_Candidate = tuple[Skeleton, Box, list[int], "_Body"]
 
 
 def _iou(a: Box, b: Box) -> float:
@@ -148,42 +148,42 @@ def _shape_changed(
     return max(shape / seen, seen / shape) > _MAX_SHAPE_CHANGE
 
 
-def _body(skeleton: Skeleton, box: Box, min_joint_score: float) -> _Body:
-    """The skeleton's :class:`_Body` (``box``: its usable box); only the diagonal for a
-    layout without shoulders (a hand)."""
+#: The joints a body's sizes are measured between, in the order :func:`_body` reads them.
+_BODY_JOINTS = ("nose", "left_shoulder", "right_shoulder", "left_hip", "right_hip")
+#: Per layout (by name), the slot in :data:`_BODY_JOINTS` of each joint index it has.
+_BODY_SLOTS: dict[str, dict[int, int]] = {}
+
+
+def _body_slots(skeleton: Skeleton) -> dict[int, int]:
     layout = skeleton.layout
-    sx, sy = _aspect(skeleton)
-
-    def point(name: str) -> tuple[float, float] | None:
-        if name not in layout:
-            return None
-        index = layout.index(name)
-        x, y = float(skeleton.points[index, 0]), float(skeleton.points[index, 1])
-        if not float(skeleton.scores[index]) >= min_joint_score or x != x or y != y:
-            return None
-        return x * sx, y * sy
-
-    def midpoint(left: str, right: str) -> tuple[tuple[float, float], float] | None:
-        a, b = point(left), point(right)
-        if a is None or b is None:
-            return None
-        return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2), _distance(a, b)
-
-    shoulders, hips, nose = (
-        midpoint("left_shoulder", "right_shoulder"),
-        midpoint("left_hip", "right_hip"),
-        point("nose"),
-    )
-    neck = None if shoulders is None or nose is None else _distance(nose, shoulders[0])
-    torso = None if shoulders is None or hips is None else _distance(shoulders[0], hips[0])
-    width = None if shoulders is None else shoulders[1]
-    return _Body(width or None, neck or None, torso or None, math.hypot(box[2] - box[0], box[3] - box[1]))
+    slots = _BODY_SLOTS.get(layout.name)
+    if slots is None:
+        slots = {layout.index(j): slot for slot, j in enumerate(_BODY_JOINTS) if j in layout}
+        _BODY_SLOTS[layout.name] = slots
+    return slots
 
 
-def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int]]:
+def _body(parts: list[tuple[float, float] | None], box: Box) -> _Body:
+    """The :class:`_Body` of the usable :data:`_BODY_JOINTS` ``parts`` (pixel-proportional,
+    None where not usable) and the usable ``box``; only the diagonal for a layout without
+    shoulders (a hand)."""
+    nose, left_shoulder, right_shoulder, left_hip, right_hip = parts
+    width = neck = torso = None
+    if left_shoulder is not None and right_shoulder is not None:
+        width = _distance(left_shoulder, right_shoulder) or None
+        middle = ((left_shoulder[0] + right_shoulder[0]) / 2, (left_shoulder[1] + right_shoulder[1]) / 2)
+        if nose is not None:
+            neck = _distance(nose, middle) or None
+        if left_hip is not None and right_hip is not None:
+            hips = ((left_hip[0] + right_hip[0]) / 2, (left_hip[1] + right_hip[1]) / 2)
+            torso = _distance(middle, hips) or None
+    return _Body(width, neck, torso, math.hypot(box[2] - box[0], box[3] - box[1]))
+
+
+def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int], _Body | None]:
     """The pixel-proportional bounding box of the joints scoring at least
-    ``min_joint_score`` with x and y present (None with fewer than 2), and the joints
-    scoring below it.
+    ``min_joint_score`` with x and y present (None with fewer than 2), the joints scoring
+    below it, and the body those usable joints measure (None without a box).
 
     Plain Python over lists, not numpy: right after the estimator the caches are cold, and
     a few dozen numpy calls on 33 points then cost about 10x this loop (measured in
@@ -193,8 +193,8 @@ def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None,
     x_hi = y_hi = -math.inf
     usable = 0
     low: list[int] = []
-    rows = zip(skeleton.points.tolist(), skeleton.scores.tolist(), strict=True)
-    for joint, ((x, y, _), score) in enumerate(rows):
+    points, scores = skeleton.points.tolist(), skeleton.scores.tolist()
+    for joint, ((x, y, _), score) in enumerate(zip(points, scores, strict=True)):
         # NaN scores compare False, so they count as low.
         if not score >= min_joint_score:
             low.append(joint)
@@ -211,9 +211,15 @@ def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None,
         if y > y_hi:
             y_hi = y
     if usable < 2:
-        return None, low
+        return None, low, None
     sx, sy = _aspect(skeleton)
-    return (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy), low
+    box = (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy)
+    parts: list[tuple[float, float] | None] = [None] * len(_BODY_JOINTS)
+    for joint, slot in _body_slots(skeleton).items():
+        (x, y, _), score = points[joint], scores[joint]
+        if score >= min_joint_score and x == x and y == y:  # not NaN
+            parts[slot] = (x * sx, y * sy)
+    return box, low, _body(parts, box)
 
 
 class TrackerConfig(BaseModel):
@@ -374,9 +380,9 @@ class OperatorTracker:
         self.events_ = []
         candidates: list[_Candidate] = []
         for skeleton in skeletons:
-            box, low = _usable_box(skeleton, self.min_joint_score)
-            if box is not None:
-                candidates.append((skeleton, box, low))
+            box, low, body = _usable_box(skeleton, self.min_joint_score)
+            if box is not None and body is not None:
+                candidates.append((skeleton, box, low, body))
         chosen = self._operator(candidates, t)
         self._follow_others(
             [c[1] for c in candidates if c is not chosen], None if chosen is None else chosen[1], t
@@ -436,8 +442,7 @@ class OperatorTracker:
         return None
 
     def _follow(self, candidate: _Candidate, t: float) -> Skeleton:
-        skeleton, box, low = candidate
-        body = _body(skeleton, box, self.min_joint_score)
+        skeleton, box, low, body = candidate
         if self._track is None:
             self._track = _Track(box=box, body=body, last_seen=t)
         else:
@@ -482,9 +487,16 @@ class OperatorTracker:
         that person is the operator, as ever: a single estimate whose proportions jump (a
         fast turn, a joint misplaced) must not stop the robot.
         """
-        last, predicted = track.box, track.predicted(t)
+        last = track.box
         reach = _MAX_CENTRE_SHIFT * max(math.hypot(last[2] - last[0], last[3] - last[1]), 0.05)
         others = len(candidates) > 1 or bool(self._others)
+        if not others and candidates:
+            # Alone in view: the first test alone decides, as before velocities (and fast:
+            # this is every frame of a one-person run).
+            box = candidates[0][1]
+            if _iou(box, last) > 0 or _distance(_centre(box), _centre(last)) <= reach:
+                return candidates[0]
+        predicted = track.predicted(t)
         best: tuple[float, float, _Candidate] | None = None
         for candidate in candidates:
             box = candidate[1]
@@ -498,7 +510,7 @@ class OperatorTracker:
                 continue
             if others and self._continues_bystander(box, overlap, t):
                 continue  # the bystander who was beside the operator, now in their place
-            if others and not track.body.matches(_body(candidate[0], box, self.min_joint_score), overlap):
+            if others and not track.body.matches(candidate[3], overlap):
                 continue  # in the operator's place, but somebody else's size or shape
             best = (overlap, -distance, candidate)
         return None if best is None else best[2]
