@@ -78,6 +78,7 @@ nav:
       - Hand gestures: hands.md
       - Training from photos: train_photos.md
       - Dynamic gestures: dynamic.md
+      - The operator among bystanders: operator.md
       - The evaluation report: evaluation_report.md
   - Robots:
       - Sequences, automaton and macros: sequences.md

@@ -35,6 +35,7 @@ CHOICES = {
     "--estimator": "pose",
     "--robot": "log",
     "--tracker-policy": "central",
+    "--tracker-handover": "raised_hand",
     "--namespace": "/elsewhere",
     "--robot-namespace": "/robot1",
     "--robot-cmd-vel-topic": "cmd_vel_out",

@@ -49,8 +49,10 @@ _MAX_SCALE_CHANGE = 1.35
 #: facing the camera against one walking side on (about half as wide for the same torso).
 _MAX_SHAPE_CHANGE = 1.45
 #: A candidate none of whose sizes can be compared with the operator's (shoulders out of
-#: view) must overlap the operator's predicted box at least this much (IoU); the operator's
-#: own box overlaps its last one by 0.9 and more from frame to frame on real video.
+#: view) must overlap the operator's predicted box at least this much (IoU). On
+#: thumbs_up.mp4 (MediaPipe Pose, real) the operator's box overlaps the last frame's by a
+#: median 0.99 and a 5th percentile 0.83 (0.36 at worst, an arm raised in one frame, when
+#: the shoulders are in view and compared instead).
 _MIN_UNMEASURED_IOU = 0.5
 #: How much of each matched frame's size goes into the operator's remembered size.
 _SIZE_WEIGHT = 0.2
