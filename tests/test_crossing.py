@@ -22,12 +22,13 @@ import pytest
 
 from tests.conftest import SHARED_DATA
 from wigwag.app import build_pipeline
+from wigwag.bodies import usable_box
 from wigwag.handover import raised_hand
 from wigwag.robots.log import LogRobot
 from wigwag.skeletons import BODY25, MP_POSE33, convert
 from wigwag.sources.base import SourceBase
 from wigwag.sources.datasets import read_body_pose_csv
-from wigwag.tracking import OperatorTracker, _usable_box
+from wigwag.tracking import OperatorTracker
 from wigwag.types import Frame, Skeleton, Velocity
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
@@ -136,7 +137,7 @@ def _operators(
 
 
 def _box(skeleton: Skeleton) -> tuple[float, float, float, float] | None:
-    return _usable_box(skeleton, 0.3)[0]
+    return usable_box(skeleton, 0.3)[0]
 
 
 def _covered(operator: Skeleton, bystander: Skeleton) -> float:

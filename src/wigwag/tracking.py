@@ -27,6 +27,17 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from wigwag.bodies import (
+    MAX_VELOCITY_GAP_S,
+    Body,
+    Box,
+    Track,
+    box_centre,
+    box_iou,
+    pixel_aspect,
+    point_distance,
+    usable_box,
+)
 from wigwag.handover import HANDOVER_GESTURES, HandoverHold, handover_test
 from wigwag.types import Skeleton
 from wigwag.values import Seconds
@@ -41,187 +52,9 @@ POLICIES = ("largest", "central")
 _MAX_CENTRE_SHIFT = 0.5
 #: Masks of usable joints kept at most (one per set of low joints seen lately).
 _MAX_MASKS = 64
-#: A candidate's shoulder width or torso length may differ from the operator's by at most
-#: this factor. Walking towards the camera at 1.5 m/s from 3 m changes a person's size by
-#: about 2 % between frames at 25 fps; a bystander nearer the camera is 1.5x and more.
-_MAX_SCALE_CHANGE = 1.35
-#: The ratio shoulder width / torso length may change by at most this factor: a person
-#: facing the camera against one walking side on (about half as wide for the same torso).
-_MAX_SHAPE_CHANGE = 1.45
-#: A candidate none of whose sizes can be compared with the operator's (shoulders out of
-#: view) must overlap the operator's predicted box at least this much (IoU). On
-#: thumbs_up.mp4 (MediaPipe Pose, real) the operator's box overlaps the last frame's by a
-#: median 0.99 and a 5th percentile 0.83 (0.36 at worst, an arm raised in one frame, when
-#: the shoulders are in view and compared instead).
-_MIN_UNMEASURED_IOU = 0.5
-#: How much of each matched frame's size goes into the operator's remembered size.
-_SIZE_WEIGHT = 0.2
-#: The box's velocity (per second) weighs each new frame's motion by this much.
-_VELOCITY_WEIGHT = 0.5
-#: Frames further apart than this do not give a velocity (a gap, not motion).
-_MAX_VELOCITY_GAP_S = 0.2
 
-Box = tuple[float, float, float, float]
-#: A skeleton in view, its usable box, and its joints that score too low.
-_Candidate = tuple[Skeleton, Box, list[int], "_Body"]
-
-
-def _iou(a: Box, b: Box) -> float:
-    w = min(a[2], b[2]) - max(a[0], b[0])
-    h = min(a[3], b[3]) - max(a[1], b[1])
-    if w <= 0 or h <= 0:
-        return 0.0
-    inter = w * h
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
-
-
-def _centre(box: Box) -> tuple[float, float]:
-    return (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
-
-
-def _aspect(skeleton: Skeleton) -> tuple[float, float]:
-    """Factors that turn normalised x, y into pixel-proportional ones, the longer side 1."""
-    width, height = skeleton.pixel_factors()
-    longer = max(width, height)
-    return width / longer, height / longer
-
-
-def _distance(a: tuple[float, float], b: tuple[float, float]) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
-
-
-@dataclass(frozen=True)
-class _Body:
-    """A person's size in the image (pixel-proportional, the longer side 1): shoulder
-    width, neck (the nose to the shoulders' midpoint) and torso (the shoulders' midpoint to
-    the hips'), each None where not seen; and the diagonal of their usable box, which
-    stands in when none of those can be compared."""
-
-    shoulders: float | None
-    neck: float | None
-    torso: float | None
-    diagonal: float
-
-    def sizes(self) -> tuple[float | None, float | None, float | None]:
-        return self.shoulders, self.neck, self.torso
-
-    def matches(self, other: _Body, overlap: float) -> bool:
-        """Whether ``other``, whose box overlaps this body's predicted one by ``overlap``
-        (IoU), can be this body a frame or a few later: every size both have within
-        :data:`_MAX_SCALE_CHANGE`, and the ratios of shoulder width to neck and torso
-        within :data:`_MAX_SHAPE_CHANGE`. Where they share no size (a shoulder out of
-        view), the box must overlap by :data:`_MIN_UNMEASURED_IOU` and its diagonal be
-        within :data:`_MAX_SCALE_CHANGE`."""
-        compared = False
-        for mine, theirs in zip(self.sizes(), other.sizes(), strict=True):
-            if mine and theirs:
-                compared = True
-                if max(mine / theirs, theirs / mine) > _MAX_SCALE_CHANGE:
-                    return False
-        if not compared:
-            mine, theirs = self.diagonal, other.diagonal
-            if overlap < _MIN_UNMEASURED_IOU or not (mine > 0 and theirs > 0):
-                return False
-            return max(mine / theirs, theirs / mine) <= _MAX_SCALE_CHANGE
-        for length in ("neck", "torso"):
-            if _shape_changed(self.shoulders, getattr(self, length), other.shoulders, getattr(other, length)):
-                return False
-        return True
-
-    def blend(self, other: _Body) -> _Body:
-        """This body moved a little towards ``other``, the newest frame's."""
-
-        def mix(mine: float | None, theirs: float | None) -> float | None:
-            if mine is None or theirs is None:
-                return theirs if mine is None else mine
-            return mine + _SIZE_WEIGHT * (theirs - mine)
-
-        shoulders, neck, torso = (mix(a, b) for a, b in zip(self.sizes(), other.sizes(), strict=True))
-        return _Body(shoulders, neck, torso, other.diagonal)
-
-
-def _shape_changed(
-    width: float | None, length: float | None, width2: float | None, length2: float | None
-) -> bool:
-    if not (width and length and width2 and length2):
-        return False
-    shape, seen = width / length, width2 / length2
-    return max(shape / seen, seen / shape) > _MAX_SHAPE_CHANGE
-
-
-#: The joints a body's sizes are measured between, in the order :func:`_body` reads them.
-_BODY_JOINTS = ("nose", "left_shoulder", "right_shoulder", "left_hip", "right_hip")
-#: Per layout (by name), the slot in :data:`_BODY_JOINTS` of each joint index it has.
-_BODY_SLOTS: dict[str, dict[int, int]] = {}
-
-
-def _body_slots(skeleton: Skeleton) -> dict[int, int]:
-    layout = skeleton.layout
-    slots = _BODY_SLOTS.get(layout.name)
-    if slots is None:
-        slots = {layout.index(j): slot for slot, j in enumerate(_BODY_JOINTS) if j in layout}
-        _BODY_SLOTS[layout.name] = slots
-    return slots
-
-
-def _body(parts: list[tuple[float, float] | None], box: Box) -> _Body:
-    """The :class:`_Body` of the usable :data:`_BODY_JOINTS` ``parts`` (pixel-proportional,
-    None where not usable) and the usable ``box``; only the diagonal for a layout without
-    shoulders (a hand)."""
-    nose, left_shoulder, right_shoulder, left_hip, right_hip = parts
-    width = neck = torso = None
-    if left_shoulder is not None and right_shoulder is not None:
-        width = _distance(left_shoulder, right_shoulder) or None
-        middle = ((left_shoulder[0] + right_shoulder[0]) / 2, (left_shoulder[1] + right_shoulder[1]) / 2)
-        if nose is not None:
-            neck = _distance(nose, middle) or None
-        if left_hip is not None and right_hip is not None:
-            hips = ((left_hip[0] + right_hip[0]) / 2, (left_hip[1] + right_hip[1]) / 2)
-            torso = _distance(middle, hips) or None
-    return _Body(width, neck, torso, math.hypot(box[2] - box[0], box[3] - box[1]))
-
-
-def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int], _Body | None]:
-    """The pixel-proportional bounding box of the joints scoring at least
-    ``min_joint_score`` with x and y present (None with fewer than 2), the joints scoring
-    below it, and the body those usable joints measure (None without a box).
-
-    Plain Python over lists, not numpy: right after the estimator the caches are cold, and
-    a few dozen numpy calls on 33 points then cost about 10x this loop (measured in
-    ``benchmarks/bench_pipeline.py``).
-    """
-    x_lo = y_lo = math.inf
-    x_hi = y_hi = -math.inf
-    usable = 0
-    low: list[int] = []
-    points, scores = skeleton.points.tolist(), skeleton.scores.tolist()
-    for joint, ((x, y, _), score) in enumerate(zip(points, scores, strict=True)):
-        # NaN scores compare False, so they count as low.
-        if not score >= min_joint_score:
-            low.append(joint)
-            continue
-        if x != x or y != y:  # NaN
-            continue
-        usable += 1
-        if x < x_lo:
-            x_lo = x
-        if x > x_hi:
-            x_hi = x
-        if y < y_lo:
-            y_lo = y
-        if y > y_hi:
-            y_hi = y
-    if usable < 2:
-        return None, low, None
-    sx, sy = _aspect(skeleton)
-    box = (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy)
-    parts: list[tuple[float, float] | None] = [None] * len(_BODY_JOINTS)
-    for joint, slot in _body_slots(skeleton).items():
-        (x, y, _), score = points[joint], scores[joint]
-        if score >= min_joint_score and x == x and y == y:  # not NaN
-            parts[slot] = (x * sx, y * sy)
-    return box, low, _body(parts, box)
+#: A skeleton in view, its usable box, its joints that score too low, and its body.
+_Candidate = tuple[Skeleton, Box, list[int], Body]
 
 
 class TrackerConfig(BaseModel):
@@ -277,43 +110,6 @@ class OperatorEvent:
         return {"event": self.event, "track": self.track}
 
 
-@dataclass
-class _Track:
-    """The operator being followed: their last box, its velocity per second, their body
-    (sizes averaged over the frames seen), when they were last seen, and whether hidden."""
-
-    box: Box
-    body: _Body
-    last_seen: float
-    velocity: tuple[float, float] = (0.0, 0.0)
-    hidden: bool = False
-
-    def predicted(self, t: float) -> Box:
-        """The box moved on by its velocity to ``t`` (by at most its own diagonal)."""
-        box = self.box
-        dt = t - self.last_seen
-        dx, dy = self.velocity[0] * dt, self.velocity[1] * dt
-        most = math.hypot(box[2] - box[0], box[3] - box[1])
-        shift = math.hypot(dx, dy)
-        if shift > most > 0:
-            dx, dy = dx * most / shift, dy * most / shift
-        return (box[0] + dx, box[1] + dy, box[2] + dx, box[3] + dy)
-
-    def moved_to(self, box: Box, body: _Body, t: float) -> None:
-        dt = t - self.last_seen
-        if 0 < dt <= _MAX_VELOCITY_GAP_S and not self.hidden:
-            (nx, ny), (ox, oy) = _centre(box), _centre(self.box)
-            vx, vy = (nx - ox) / dt, (ny - oy) / dt
-            w = _VELOCITY_WEIGHT
-            self.velocity = (
-                self.velocity[0] + w * (vx - self.velocity[0]),
-                self.velocity[1] + w * (vy - self.velocity[1]),
-            )
-        elif self.hidden:
-            self.velocity = (0.0, 0.0)  # a hidden person may have stopped: do not run on
-        self.box, self.body, self.last_seen, self.hidden = box, self.body.blend(body), t, False
-
-
 class OperatorTracker:
     """Chooses and follows the operator; ``update`` once per frame.
 
@@ -355,13 +151,13 @@ class OperatorTracker:
         self._masks: dict[tuple[int, ...], np.ndarray] = {}
         self.events_: list[OperatorEvent] = []
         #: The other people in view lately (bystanders), each followed by its box alone.
-        self._others: list[_Track] = []
+        self._others: list[Track] = []
         self.reset()
 
     def reset(self) -> None:
         """Forget the operator; the next usable skeleton starts a new track."""
         self.track_id_: int | None = None
-        self._track: _Track | None = None
+        self._track: Track | None = None
         self._others = []
         self._hold.reset()
 
@@ -382,7 +178,7 @@ class OperatorTracker:
         self.events_ = []
         candidates: list[_Candidate] = []
         for skeleton in skeletons:
-            box, low, body = _usable_box(skeleton, self.min_joint_score)
+            box, low, body = usable_box(skeleton, self.min_joint_score)
             if box is not None and body is not None:
                 candidates.append((skeleton, box, low, body))
         chosen = self._operator(candidates, t)
@@ -446,7 +242,7 @@ class OperatorTracker:
     def _follow(self, candidate: _Candidate, t: float) -> Skeleton:
         skeleton, box, low, body = candidate
         if self._track is None:
-            self._track = _Track(box=box, body=body, last_seen=t)
+            self._track = Track(box=box, body=body, last_seen=t)
         else:
             self._track.moved_to(box, body, t)
         points, world = skeleton.points, skeleton.world
@@ -479,7 +275,7 @@ class OperatorTracker:
             self._masks[key] = mask
         return mask
 
-    def _match(self, candidates: list[_Candidate], track: _Track, t: float) -> _Candidate | None:
+    def _match(self, candidates: list[_Candidate], track: Track, t: float) -> _Candidate | None:
         """The candidate in the operator's place: overlapping their last box or the one
         predicted from its velocity, else with a centre near either.
 
@@ -496,15 +292,16 @@ class OperatorTracker:
             # Alone in view: the first test alone decides, as before velocities (and fast:
             # this is every frame of a one-person run).
             box = candidates[0][1]
-            if _iou(box, last) > 0 or _distance(_centre(box), _centre(last)) <= reach:
+            if box_iou(box, last) > 0 or point_distance(box_centre(box), box_centre(last)) <= reach:
                 return candidates[0]
         predicted = track.predicted(t)
         best: tuple[float, float, _Candidate] | None = None
         for candidate in candidates:
             box = candidate[1]
-            overlap = max(_iou(box, last), _iou(box, predicted))
+            overlap = max(box_iou(box, last), box_iou(box, predicted))
             distance = min(
-                _distance(_centre(box), _centre(last)), _distance(_centre(box), _centre(predicted))
+                point_distance(box_centre(box), box_centre(last)),
+                point_distance(box_centre(box), box_centre(predicted)),
             )
             if overlap <= 0 and distance > reach:
                 continue
@@ -521,29 +318,29 @@ class OperatorTracker:
         """Whether ``box`` overlaps a bystander's box of the last frame more than it
         overlaps the operator's predicted one (``overlap``): a person who walks in front of
         the operator was in view beside them the frame before."""
-        return any(_iou(box, other.predicted(t)) > overlap for other in self._others)
+        return any(box_iou(box, other.predicted(t)) > overlap for other in self._others)
 
     def _follow_others(self, boxes: list[Box], operator: Box | None, t: float) -> None:
         """Follow the bystanders: each box continues the one it overlaps most (greedy, by
         the bystanders' predicted boxes), or starts one; a bystander unseen for longer than
-        :data:`_MAX_VELOCITY_GAP_S` is dropped, and so is the one the box of a new
+        :data:`MAX_VELOCITY_GAP_S` is dropped, and so is the one the box of a new
         ``operator`` continues (a bystander who has just become the operator)."""
         if not boxes and not self._others:
             return
-        free = [other for other in self._others if t - other.last_seen <= _MAX_VELOCITY_GAP_S]
+        free = [other for other in self._others if t - other.last_seen <= MAX_VELOCITY_GAP_S]
         if operator is not None and free:
-            overlap, index = max((_iou(operator, other.predicted(t)), i) for i, other in enumerate(free))
+            overlap, index = max((box_iou(operator, other.predicted(t)), i) for i, other in enumerate(free))
             if overlap > 0:
                 free.pop(index)
-        followed: list[_Track] = []
+        followed: list[Track] = []
         for box in boxes:
-            scored = [(_iou(box, other.predicted(t)), i) for i, other in enumerate(free)]
+            scored = [(box_iou(box, other.predicted(t)), i) for i, other in enumerate(free)]
             overlap, index = max(scored, default=(0.0, -1))
             if overlap > 0:
                 other = free.pop(index)
                 other.moved_to(box, other.body, t)
             else:
-                other = _Track(box=box, body=_Body(None, None, None, 0.0), last_seen=t)
+                other = Track(box=box, body=Body(None, None, None, 0.0), last_seen=t)
             followed.append(other)
         self._others = followed + [other for other in free if other.last_seen < t]
 
@@ -552,8 +349,8 @@ class OperatorTracker:
             return max(candidates, key=lambda c: _area(c[1]))
 
         def off_centre(c: _Candidate) -> float:
-            sx, sy = _aspect(c[0])
-            cx, cy = _centre(c[1])
+            sx, sy = pixel_aspect(c[0])
+            cx, cy = box_centre(c[1])
             return math.hypot(cx - sx / 2, cy - sy / 2)
 
         return min(candidates, key=off_centre)
@@ -567,4 +364,4 @@ def _same_place(previous: Box, box: Box) -> bool:
     """Whether two frames' boxes can be one person's (overlap, or a nearby centre): who
     holds the hand-over gesture from frame to frame."""
     reach = _MAX_CENTRE_SHIFT * max(math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05)
-    return _iou(previous, box) > 0 or _distance(_centre(previous), _centre(box)) <= reach
+    return box_iou(previous, box) > 0 or point_distance(box_centre(previous), box_centre(box)) <= reach
