@@ -453,3 +453,24 @@ def test_the_run_log_has_the_operator_events_only_with_a_hand_over_gesture(
     ]
     operator_frames = [line["t"] for line in logs["handover"] if line.get("operator")]
     assert operator_frames[0] == 1.0 and not any(3.0 <= t < 5.0 for t in operator_frames)
+
+
+def test_the_robot_stops_while_the_walker_hides_a_driving_operator_and_drives_on_after(
+    pose_streams: dict[str, list[Skeleton | None]], body_poses: dict[str, list[Skeleton]]
+) -> None:
+    # The operator holds marshalling's forward (one real Traffic_AllStop row, 8 s); a real
+    # walker 1.6x their size crosses in front from 3.2 s.
+    forward = body_poses["Traffic_AllStop"][0]
+    operators: list[Skeleton | None] = [_person_at(forward, (0.5 * W, 0.6 * H), 90.0)] * int(8 * FPS)
+    walker = [s for s in pose_streams["walker"] if s is not None]
+    scene = _crossing(operators, walker, size=1.6, start=80)
+    hidden = [f.t for f in scene if f.hidden]
+    assert hidden and hidden[-1] - hidden[0] < 0.5
+    robot = LogRobot()
+    build_pipeline(Scene(scene), gestures="marshalling", robot=robot).run()
+    moving = [(t, isinstance(c, Velocity) and c.linear > 0) for t, c in robot.commands]
+    assert any(m for t, m in moving if t < hidden[0])  # driving before the crossing
+    # The first hidden frame stops the robot; nothing moves it while the operator is hidden.
+    assert [isinstance(c, Velocity) for t, c in robot.commands if t == hidden[0]] == [False]
+    assert not any(m for t, m in moving if hidden[0] <= t <= hidden[-1])
+    assert any(m for t, m in moving if t > hidden[-1] + 0.5)  # the same operator drives on
