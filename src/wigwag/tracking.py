@@ -1,19 +1,21 @@
 """Pick one operator among the people (or hands) in view, and keep them.
 
-The operator is sticky: once chosen, the tracker follows the skeleton whose bounding box
-matches the operator's box moved on by its recent velocity (overlap, else a nearby centre)
-*and* whose body is the operator's: a person's shoulder width and torso length, in the
-image, change little from one frame to the next, so a bystander crossing in front of the
-operator (nearer the camera, so bigger; or walking side on, so narrower) does not match
-even where their box covers the operator's. While nobody matches, the operator is hidden
-and the tracker answers None (the robot is stopped by the lost operator); the operator
-seen again within ``lost_after`` seconds keeps their track id. Only after the operator has
-been out of sight for longer is a new one chosen, with a new track id: by ``policy``, or,
-with ``handover`` set, only when somebody makes the hand-over gesture
-(:mod:`wigwag.handover`). A bigger or more central newcomer never takes over while the
-operator is in view, and neither does a bystander's hand-over gesture: it claims only a
-free robot. Each update's choices are :attr:`OperatorTracker.events_`. Time comes from the
-frames (``t``), never the wall clock.
+The operator is sticky: once chosen, the tracker follows the skeleton whose box matches
+the operator's last box, or that box moved on by its recent velocity (overlap, else a
+nearby centre). With somebody else in view it must also have the operator's body (shoulder
+width, neck and torso in the image change little from one frame to the next:
+:mod:`wigwag.bodies`) and must not continue a bystander's path better, so a bystander
+crossing in front of the operator (nearer the camera, so bigger; or walking side on, so
+narrower) does not match even where their box covers the operator's. While nobody
+matches, the operator is hidden and the tracker answers None (the controller then stops
+the robot, as for a lost operator); the operator seen again within ``lost_after`` seconds
+keeps their track id. Only after the operator has been out of sight for longer is a new
+one chosen, with a new track id: by ``policy``, or, with ``handover`` set, only when
+somebody makes the hand-over gesture (:mod:`wigwag.handover`). A bigger or more central
+newcomer never takes over while the operator is in view, and neither does a bystander's
+hand-over gesture: it claims only a free robot. Each update's decisions are
+:attr:`OperatorTracker.events_`. Time comes from the frames (``t``), never the wall clock.
+See docs/operator.md.
 """
 
 from __future__ import annotations
@@ -67,10 +69,17 @@ class TrackerConfig(BaseModel):
         "largest",
         description="Operator: largest or central.",
     )
+    # The descriptions are --help's, one line each (tests/test_cli_help.py's budget).
+    #: Joints scored lower than this count as missing.
     min_joint_score: float = Field(0.3, ge=0, le=1, description="Usable joint score.")
+    #: Seconds the operator may be out of sight (hidden) and still keep their track.
     lost_after: Seconds = Field(0.5, description="Seconds till lost.")
+    #: The gesture that claims a free robot (:data:`wigwag.handover.HANDOVER_GESTURES`);
+    #: ``off``: the policy chooses, as before.
     handover: str = Field("off", description="raised_hand or off.")
+    #: Seconds the hand-over gesture is held before it claims.
     handover_hold: Seconds = Field(1.0, description="Seconds to hold it.")
+    #: The tracker's events in the log and the live view (on with ``handover`` too).
     events: bool = Field(False, description="Log the operator's changes.")
 
     @field_validator("policy")
@@ -182,9 +191,9 @@ class OperatorTracker:
             if box is not None and body is not None:
                 candidates.append((skeleton, box, low, body))
         chosen = self._operator(candidates, t)
-        self._follow_others(
-            [c[1] for c in candidates if c is not chosen], None if chosen is None else chosen[1], t
-        )
+        others = [c[1] for c in candidates if c is not chosen]
+        new = chosen is not None and any(e.event in ("chosen", "handover") for e in self.events_)
+        self._follow_others(others, chosen[1] if new and chosen is not None else None, t)
         return None if chosen is None else self._follow(chosen, t)
 
     def _operator(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
