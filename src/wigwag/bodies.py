@@ -29,12 +29,14 @@ __all__ = [
     "usable_box",
 ]
 
-#: A candidate's shoulder width or torso length may differ from the operator's by at most
-#: this factor. Walking towards the camera at 1.5 m/s from 3 m changes a person's size by
-#: about 2 % between frames at 25 fps; a bystander nearer the camera is 1.5x and more.
+#: Each size a candidate shares with the operator (shoulder width, neck, torso) may differ
+#: from the operator's by at most this factor. Walking towards the camera at 1.5 m/s from
+#: 3 m changes a person's size by about 2 % between frames at 25 fps; a bystander nearer
+#: the camera is 1.5x and more.
 MAX_SCALE_CHANGE = 1.35
-#: The ratio shoulder width / torso length may change by at most this factor: a person
-#: facing the camera against one walking side on (about half as wide for the same torso).
+#: The ratios of shoulder width to neck and to torso may change by at most this factor: a
+#: person facing the camera against one walking side on (about half as wide for the same
+#: torso).
 MAX_SHAPE_CHANGE = 1.45
 #: A candidate none of whose sizes can be compared with the operator's (shoulders out of
 #: view) must overlap the operator's predicted box at least this much (IoU). On
@@ -212,8 +214,9 @@ def usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, 
 
 @dataclass
 class Track:
-    """The operator being followed: their last box, its velocity per second, their body
-    (sizes averaged over the frames seen), when they were last seen, and whether hidden."""
+    """A person followed from frame to frame (the operator; a bystander by their box alone):
+    their last box, its velocity per second, their body (sizes averaged over the frames
+    seen), when they were last seen, and whether they are hidden."""
 
     box: Box
     body: Body
@@ -233,6 +236,8 @@ class Track:
         return (box[0] + dx, box[1] + dy, box[2] + dx, box[3] + dy)
 
     def moved_to(self, box: Box, body: Body, t: float) -> None:
+        """Seen at ``t`` with ``box`` and ``body``: the velocity from the last box (not
+        across a gap, nor after being hidden), the body blended in."""
         dt = t - self.last_seen
         if 0 < dt <= MAX_VELOCITY_GAP_S and not self.hidden:
             (nx, ny), (ox, oy) = box_centre(box), box_centre(self.box)
