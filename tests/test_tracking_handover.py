@@ -8,12 +8,16 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from wigwag.app import build_pipeline
 from wigwag.errors import ConfigError
 from wigwag.handover import MAX_GAP_S, HandoverHold, handover_test, raised_hand
+from wigwag.robots.log import LogRobot
 from wigwag.skeletons import MP_HAND21, MP_POSE33
+from wigwag.sources.base import SourceBase
+from wigwag.sources.synthetic import ScriptStep, SyntheticOperator
 from wigwag.spec import PipelineSpec
 from wigwag.tracking import OperatorTracker, TrackerConfig
-from wigwag.types import Skeleton
+from wigwag.types import Frame, Skeleton, Velocity
 
 W, H = 640, 480
 
@@ -203,3 +207,41 @@ def test_somebody_of_another_size_in_the_operators_place_is_not_them() -> None:
     same_size = _figure(324, 262, 41)  # the operator, back a little to the right
     got = tracker.update([same_size, third], 6 / 25)
     assert got is not None and got.track_id == 0
+
+
+class _TwoPeople(SourceBase):
+    """The synthetic operator at rest, and beside them (from 1 s, 1.5x their size, partly
+    in front) a synthetic bystander signalling marshalling's ``forward``; ``who`` says
+    which of the two are in the frames."""
+
+    name, fps, keypoints = "two people", 15.0, True
+
+    def __init__(self, who: tuple[str, ...]) -> None:
+        self.operator = SyntheticOperator([ScriptStep("rest", 5.0)], fps=15.0, dropout=0.0)
+        self.bystander = SyntheticOperator([ScriptStep("forward", 5.0)], fps=15.0, dropout=0.0, seed=1)
+        self.who = who
+
+    def read(self) -> Frame | None:
+        mine, theirs = self.operator.read(), self.bystander.read()
+        if mine is None or theirs is None:
+            return None
+        people = []
+        if "operator" in self.who:
+            people += list(mine.skeletons or ())
+        if "bystander" in self.who and theirs.t >= 1.0:
+            for skeleton in theirs.skeletons or ():
+                points = skeleton.points.copy()
+                points[:, :2] = (points[:, :2] - 0.5) * 1.5 + (0.75, 0.55)  # nearer, to the right
+                people.append(Skeleton(MP_POSE33, points, skeleton.scores, image_size=(W, H)))
+        return Frame(t=mine.t, index=mine.index, skeletons=tuple(people), source=self.name)
+
+
+def _velocities(who: tuple[str, ...]) -> int:
+    robot = LogRobot()
+    build_pipeline(_TwoPeople(who), gestures="marshalling", robot=robot).run()
+    return sum(isinstance(command, Velocity) for _, command in robot.commands)
+
+
+def test_a_bystanders_forward_signal_beside_the_operator_sends_no_command() -> None:
+    assert _velocities(("bystander",)) > 0  # alone, the bystander's signal drives the robot
+    assert _velocities(("operator", "bystander")) == 0  # beside the operator, nothing
