@@ -1,10 +1,21 @@
 """Pick one operator among the people (or hands) in view, and keep them.
 
-The operator is sticky: once chosen, the tracker follows the skeleton whose bounding box
-matches the previous one (overlap, else a nearby centre), and a bigger or more central
-newcomer does not take over while the operator is still visible. Only after the operator
-has been out of sight for ``lost_after`` seconds is a new one chosen, with a new track id.
-Time comes from the frames (``t``), never the wall clock.
+The operator is sticky: once chosen, the tracker follows the skeleton whose box matches
+the operator's last box, or that box moved on by its recent velocity (overlap, else a
+nearby centre). With somebody else in view it must also have the operator's body (shoulder
+width, neck and torso in the image change little from one frame to the next:
+:mod:`wigwag.bodies`) and must not continue a bystander's path better, so a bystander
+crossing in front of the operator (nearer the camera, so bigger; or walking side on, so
+narrower) does not match even where their box covers the operator's. While nobody
+matches, the operator is hidden and the tracker answers None (the controller then stops
+the robot, as for a lost operator); the operator seen again within ``lost_after`` seconds
+keeps their track id. Only after the operator has been out of sight for longer is a new
+one chosen, with a new track id: by ``policy``, or, with ``handover`` set, only when
+somebody makes the hand-over gesture (:mod:`wigwag.handover`). A bigger or more central
+newcomer never takes over while the operator is in view, and neither does a bystander's
+hand-over gesture: it claims only a free robot. Each update's decisions are
+:attr:`OperatorTracker.events_`. Time comes from the frames (``t``), never the wall clock.
+See docs/operator.md.
 """
 
 from __future__ import annotations
@@ -12,14 +23,28 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from wigwag.bodies import (
+    MAX_VELOCITY_GAP_S,
+    Body,
+    Box,
+    Track,
+    box_centre,
+    box_iou,
+    pixel_aspect,
+    point_distance,
+    usable_box,
+)
+from wigwag.handover import HANDOVER_GESTURES, HandoverHold, handover_test
 from wigwag.types import Skeleton
 from wigwag.values import Seconds
 
-__all__ = ["POLICIES", "OperatorTracker", "TrackerConfig"]
+__all__ = ["POLICIES", "OperatorEvent", "OperatorTracker", "TrackerConfig"]
 
 logger = logging.getLogger(__name__)
 
@@ -30,66 +55,8 @@ _MAX_CENTRE_SHIFT = 0.5
 #: Masks of usable joints kept at most (one per set of low joints seen lately).
 _MAX_MASKS = 64
 
-Box = tuple[float, float, float, float]
-#: A skeleton in view, its usable box, and its joints that score too low.
-_Candidate = tuple[Skeleton, Box, list[int]]
-
-
-def _iou(a: Box, b: Box) -> float:
-    w = min(a[2], b[2]) - max(a[0], b[0])
-    h = min(a[3], b[3]) - max(a[1], b[1])
-    if w <= 0 or h <= 0:
-        return 0.0
-    inter = w * h
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
-
-
-def _centre(box: Box) -> tuple[float, float]:
-    return (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
-
-
-def _aspect(skeleton: Skeleton) -> tuple[float, float]:
-    """Factors that turn normalised x, y into pixel-proportional ones, the longer side 1."""
-    width, height = skeleton.pixel_factors()
-    longer = max(width, height)
-    return width / longer, height / longer
-
-
-def _usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, list[int]]:
-    """The pixel-proportional bounding box of the joints scoring at least
-    ``min_joint_score`` with x and y present (None with fewer than 2), and the joints
-    scoring below it.
-
-    Plain Python over lists, not numpy: right after the estimator the caches are cold, and
-    a few dozen numpy calls on 33 points then cost about 10x this loop (measured in
-    ``benchmarks/bench_pipeline.py``).
-    """
-    x_lo = y_lo = math.inf
-    x_hi = y_hi = -math.inf
-    usable = 0
-    low: list[int] = []
-    rows = zip(skeleton.points.tolist(), skeleton.scores.tolist(), strict=True)
-    for joint, ((x, y, _), score) in enumerate(rows):
-        # NaN scores compare False, so they count as low.
-        if not score >= min_joint_score:
-            low.append(joint)
-            continue
-        if x != x or y != y:  # NaN
-            continue
-        usable += 1
-        if x < x_lo:
-            x_lo = x
-        if x > x_hi:
-            x_hi = x
-        if y < y_lo:
-            y_lo = y
-        if y > y_hi:
-            y_hi = y
-    if usable < 2:
-        return None, low
-    sx, sy = _aspect(skeleton)
-    return (x_lo * sx, y_lo * sy, x_hi * sx, y_hi * sy), low
+#: A skeleton in view, its usable box, its joints that score too low, and its body.
+_Candidate = tuple[Skeleton, Box, list[int], Body]
 
 
 class TrackerConfig(BaseModel):
@@ -100,12 +67,20 @@ class TrackerConfig(BaseModel):
 
     policy: str = Field(
         "largest",
-        description="Which person is the operator: largest or central.",
+        description="Operator: largest or central.",
     )
-    min_joint_score: float = Field(
-        0.3, ge=0, le=1, description="Joints scored lower than this count as missing."
-    )
-    lost_after: Seconds = Field(0.5, description="Seconds without the operator before the track is lost.")
+    # The descriptions are --help's, one line each (tests/test_cli_help.py's budget).
+    #: Joints scored lower than this count as missing.
+    min_joint_score: float = Field(0.3, ge=0, le=1, description="Usable joint score.")
+    #: Seconds the operator may be out of sight (hidden) and still keep their track.
+    lost_after: Seconds = Field(0.5, description="Seconds till lost.")
+    #: The gesture that claims a free robot (:data:`wigwag.handover.HANDOVER_GESTURES`);
+    #: ``off``: the policy chooses, as before.
+    handover: str = Field("off", description="raised_hand or off.")
+    #: Seconds the hand-over gesture is held before it claims.
+    handover_hold: Seconds = Field(1.0, description="Seconds to hold it.")
+    #: The tracker's events in the log and the live view (on with ``handover`` too).
+    events: bool = Field(False, description="Log the operator's changes.")
 
     @field_validator("policy")
     @classmethod
@@ -114,8 +89,34 @@ class TrackerConfig(BaseModel):
             raise ValueError(f"unknown operator policy {value!r}; known: {', '.join(POLICIES)}")
         return value
 
+    @field_validator("handover")
+    @classmethod
+    def _known_handover(cls, value: str) -> str:
+        if value not in HANDOVER_GESTURES:
+            raise ValueError(f"unknown hand-over gesture {value!r}; known: {', '.join(HANDOVER_GESTURES)}")
+        return value
+
 
 _DEFAULTS = TrackerConfig()
+
+
+@dataclass(frozen=True)
+class OperatorEvent:
+    """What the tracker decided on a frame about the operator (``track``, a track id):
+
+    - ``chosen``: a new operator, picked by the policy;
+    - ``handover``: a new operator, who made the hand-over gesture;
+    - ``hidden``: the operator is out of sight (or matches nobody), the track kept;
+    - ``reacquired``: the hidden operator is seen again, the same track;
+    - ``lost``: the operator was out of sight for longer than ``lost_after``.
+    """
+
+    event: str
+    track: int
+    t: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"event": self.event, "track": self.track}
 
 
 class OperatorTracker:
@@ -123,7 +124,10 @@ class OperatorTracker:
 
     Options (keyword-only) are :class:`TrackerConfig`'s, and checked by it (a pydantic
     ValidationError, which is a ValueError); ``OperatorTracker(**config.model_dump())``
-    builds one from a config.
+    builds one from a config. After each ``update``, ``events_`` holds what it decided
+    (:class:`OperatorEvent`, usually none); :attr:`reported_events` is what the run's log
+    and live view show (nothing unless ``events`` or ``handover`` is on, so that a default
+    run's log stays as it was).
     """
 
     def __init__(
@@ -132,53 +136,124 @@ class OperatorTracker:
         min_joint_score: float = _DEFAULTS.min_joint_score,
         policy: str = _DEFAULTS.policy,
         lost_after: float = _DEFAULTS.lost_after,
+        handover: str = _DEFAULTS.handover,
+        handover_hold: float = _DEFAULTS.handover_hold,
+        events: bool = _DEFAULTS.events,
     ) -> None:
-        TrackerConfig(min_joint_score=min_joint_score, policy=policy, lost_after=lost_after)
+        TrackerConfig(
+            min_joint_score=min_joint_score,
+            policy=policy,
+            lost_after=lost_after,
+            handover=handover,
+            handover_hold=handover_hold,
+            events=events,
+        )
         self.min_joint_score = min_joint_score
         self.policy = policy
         self.lost_after = lost_after
+        self.handover = handover
+        self.handover_hold = handover_hold
+        self.events = events
+        self._gesture = handover_test(handover)
+        self._hold: HandoverHold[Box] = HandoverHold(handover_hold, _same_place)
         self._next_id = 0  # never reset, so track ids stay unique for the tracker's life
         self._masks: dict[tuple[int, ...], np.ndarray] = {}
+        self.events_: list[OperatorEvent] = []
+        #: The other people in view lately (bystanders), each followed by its box alone.
+        self._others: list[Track] = []
         self.reset()
 
     def reset(self) -> None:
         """Forget the operator; the next usable skeleton starts a new track."""
         self.track_id_: int | None = None
-        self._box: Box | None = None
-        self._last_seen = -np.inf
+        self._track: Track | None = None
+        self._others = []
+        self._hold.reset()
+
+    @property
+    def reported_events(self) -> list[OperatorEvent]:
+        """The last update's events where the log and the live view show them (``events``
+        or ``handover`` on), else none."""
+        return self.events_ if self.events or self._gesture is not None else []
 
     def update(self, skeletons: Sequence[Skeleton], t: float) -> Skeleton | None:
         """The operator among ``skeletons`` at time ``t``, or None when not visible.
 
         The returned copy has low-score joints set to NaN and ``track_id`` set. None means
-        nobody usable (at least 2 joints with x and y) is in view, or the current operator
-        is briefly out of sight and nobody matches them.
+        nobody usable (at least 2 joints with x and y) is in view, the current operator is
+        briefly out of sight and nobody matches them, or (with ``handover``) nobody has
+        claimed the free robot yet.
         """
+        self.events_ = []
         candidates: list[_Candidate] = []
         for skeleton in skeletons:
-            box, low = _usable_box(skeleton, self.min_joint_score)
-            if box is not None:
-                candidates.append((skeleton, box, low))
-        if self._box is not None:
-            match = self._match(candidates, self._box)
+            box, low, body = usable_box(skeleton, self.min_joint_score)
+            if box is not None and body is not None:
+                candidates.append((skeleton, box, low, body))
+        chosen = self._operator(candidates, t)
+        others = [c[1] for c in candidates if c is not chosen]
+        new = chosen is not None and any(e.event in ("chosen", "handover") for e in self.events_)
+        self._follow_others(others, chosen[1] if new and chosen is not None else None, t)
+        return None if chosen is None else self._follow(chosen, t)
+
+    def _operator(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
+        """The operator's candidate this frame (None: not in view, or nobody yet), noting
+        the events on the way."""
+        track = self._track
+        if track is not None and self.track_id_ is not None:
+            match = self._match(candidates, track, t)
             if match is not None:
-                return self._follow(match, t)
-            if t - self._last_seen <= self.lost_after:
+                if track.hidden:
+                    self._event("reacquired", t)
+                return match
+            if t - track.last_seen <= self.lost_after:
+                if not track.hidden:
+                    track.hidden = True
+                    self._event("hidden", t)
                 return None
             logger.info("operator %s lost for more than %.2f s", self.track_id_, self.lost_after)
-            self._box = None
+            self._event("lost", t)
+            self._track = None
         if not candidates:
+            self._hold.update(None, t)
+            return None
+        chosen = self._choose(candidates) if self._gesture is None else self._claim(candidates, t)
+        if chosen is None:
             return None
         self.track_id_ = self._next_id
         self._next_id += 1
+        how = "chosen" if self._gesture is None else "handover"
         logger.info(
-            "new operator %d (policy %s, %d candidates)", self.track_id_, self.policy, len(candidates)
+            "new operator %d (%s, policy %s, %d candidates)",
+            self.track_id_,
+            how,
+            self.policy,
+            len(candidates),
         )
-        return self._follow(self._choose(candidates), t)
+        self._event(how, t)
+        return chosen
+
+    def _event(self, name: str, t: float) -> None:
+        assert self.track_id_ is not None
+        self.events_.append(OperatorEvent(name, self.track_id_, t))
+
+    def _claim(self, candidates: list[_Candidate], t: float) -> _Candidate | None:
+        """The person who has now held the hand-over gesture for ``handover_hold`` seconds
+        (the largest of those making it on a frame), else None."""
+        assert self._gesture is not None
+        gesture = self._gesture
+        claiming = [c for c in candidates if gesture(c[0], self.min_joint_score)]
+        claimant = max(claiming, key=lambda c: _area(c[1]), default=None)
+        if self._hold.update(None if claimant is None else claimant[1], t):
+            return claimant
+        return None
 
     def _follow(self, candidate: _Candidate, t: float) -> Skeleton:
-        skeleton, self._box, low = candidate
-        self._last_seen = t
+        skeleton, box, low, body = candidate
+        if self._track is None:
+            self._track = Track(box=box, body=body, last_seen=t)
+        else:
+            self._track.moved_to(box, body, t)
         points, world = skeleton.points, skeleton.world
         if low:
             # np.where, not a copy and a fancy-indexed assignment: half the time here.
@@ -209,30 +284,93 @@ class OperatorTracker:
             self._masks[key] = mask
         return mask
 
-    @staticmethod
-    def _match(candidates: list[_Candidate], previous: Box) -> _Candidate | None:
-        reach = _MAX_CENTRE_SHIFT * max(
-            math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05
-        )
-        px, py = _centre(previous)
+    def _match(self, candidates: list[_Candidate], track: Track, t: float) -> _Candidate | None:
+        """The candidate in the operator's place: overlapping their last box or the one
+        predicted from its velocity, else with a centre near either.
+
+        With somebody else in view (now, or beside the operator lately), it must also have
+        the operator's body and not continue a bystander's path better (see
+        :meth:`_continues_bystander`). With one person in view and nobody beside them,
+        that person is the operator, as ever: a single estimate whose proportions jump (a
+        fast turn, a joint misplaced) must not stop the robot.
+        """
+        last = track.box
+        reach = _MAX_CENTRE_SHIFT * max(math.hypot(last[2] - last[0], last[3] - last[1]), 0.05)
+        others = len(candidates) > 1 or bool(self._others)
+        if not others and candidates:
+            # Alone in view: the first test alone decides, as before velocities (and fast:
+            # this is every frame of a one-person run).
+            box = candidates[0][1]
+            if box_iou(box, last) > 0 or point_distance(box_centre(box), box_centre(last)) <= reach:
+                return candidates[0]
+        predicted = track.predicted(t)
         best: tuple[float, float, _Candidate] | None = None
         for candidate in candidates:
-            overlap = _iou(candidate[1], previous)
-            cx, cy = _centre(candidate[1])
-            distance = math.hypot(cx - px, cy - py)
+            box = candidate[1]
+            overlap = max(box_iou(box, last), box_iou(box, predicted))
+            distance = min(
+                point_distance(box_centre(box), box_centre(last)),
+                point_distance(box_centre(box), box_centre(predicted)),
+            )
             if overlap <= 0 and distance > reach:
                 continue
-            if best is None or (overlap, -distance) > best[:2]:
-                best = (overlap, -distance, candidate)
+            if best is not None and (overlap, -distance) <= best[:2]:
+                continue
+            if others and self._continues_bystander(box, overlap, t):
+                continue  # the bystander who was beside the operator, now in their place
+            if others and not track.body.matches(candidate[3], overlap):
+                continue  # in the operator's place, but somebody else's size or shape
+            best = (overlap, -distance, candidate)
         return None if best is None else best[2]
+
+    def _continues_bystander(self, box: Box, overlap: float, t: float) -> bool:
+        """Whether ``box`` overlaps a bystander's box of the last frame more than it
+        overlaps the operator's predicted one (``overlap``): a person who walks in front of
+        the operator was in view beside them the frame before."""
+        return any(box_iou(box, other.predicted(t)) > overlap for other in self._others)
+
+    def _follow_others(self, boxes: list[Box], operator: Box | None, t: float) -> None:
+        """Follow the bystanders: each box continues the one it overlaps most (greedy, by
+        the bystanders' predicted boxes), or starts one; a bystander unseen for longer than
+        :data:`MAX_VELOCITY_GAP_S` is dropped, and so is the one the box of a new
+        ``operator`` continues (a bystander who has just become the operator)."""
+        if not boxes and not self._others:
+            return
+        free = [other for other in self._others if t - other.last_seen <= MAX_VELOCITY_GAP_S]
+        if operator is not None and free:
+            overlap, index = max((box_iou(operator, other.predicted(t)), i) for i, other in enumerate(free))
+            if overlap > 0:
+                free.pop(index)
+        followed: list[Track] = []
+        for box in boxes:
+            scored = [(box_iou(box, other.predicted(t)), i) for i, other in enumerate(free)]
+            overlap, index = max(scored, default=(0.0, -1))
+            if overlap > 0:
+                other = free.pop(index)
+                other.moved_to(box, other.body, t)
+            else:
+                other = Track(box=box, body=Body(None, None, None, 0.0), last_seen=t)
+            followed.append(other)
+        self._others = followed + [other for other in free if other.last_seen < t]
 
     def _choose(self, candidates: list[_Candidate]) -> _Candidate:
         if self.policy == "largest":
-            return max(candidates, key=lambda c: (c[1][2] - c[1][0]) * (c[1][3] - c[1][1]))
+            return max(candidates, key=lambda c: _area(c[1]))
 
         def off_centre(c: _Candidate) -> float:
-            sx, sy = _aspect(c[0])
-            cx, cy = _centre(c[1])
+            sx, sy = pixel_aspect(c[0])
+            cx, cy = box_centre(c[1])
             return math.hypot(cx - sx / 2, cy - sy / 2)
 
         return min(candidates, key=off_centre)
+
+
+def _area(box: Box) -> float:
+    return (box[2] - box[0]) * (box[3] - box[1])
+
+
+def _same_place(previous: Box, box: Box) -> bool:
+    """Whether two frames' boxes can be one person's (overlap, or a nearby centre): who
+    holds the hand-over gesture from frame to frame."""
+    reach = _MAX_CENTRE_SHIFT * max(math.hypot(previous[2] - previous[0], previous[3] - previous[1]), 0.05)
+    return box_iou(previous, box) > 0 or point_distance(box_centre(previous), box_centre(box)) <= reach
