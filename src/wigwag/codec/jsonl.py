@@ -243,21 +243,25 @@ _HANDS = ("left", "right", "both")
 def gesture_json(gesture: Gesture, *, digits: int | None = None) -> dict[str, Any]:
     """A gesture's name, score and recognizer; the payload (angles, notes for the overlay)
     stays in the recognizer's process. The score is exact, null when not finite (the
-    messages and recordings), or with ``digits`` (the ``--log``) rounded, NaN kept; the
-    ``--log`` adds a hand gesture's ``hand`` (left, right, or both for a two-hand one)."""
+    messages and recordings), or with ``digits`` (the ``--log``) rounded, NaN kept. A hand
+    gesture adds its ``hand`` (left, right, or both for a two-hand one), so the split
+    pipeline's log names it as ``wigwag run``'s does."""
     score = finite(gesture.score) if digits is None else round(gesture.score, digits)
     listed = {"name": gesture.name, "score": score, "recognizer": gesture.recognizer}
-    hand = gesture.payload.get("side") if digits is not None else None
+    hand = gesture.payload.get("side")
     return listed | {"hand": hand} if hand in _HANDS else listed
 
 
 def gesture_from_json(data: dict[str, Any], t: float) -> Gesture:
-    """The gesture :func:`gesture_json` wrote, at frame time ``t`` (a null score is NaN)."""
+    """The gesture :func:`gesture_json` wrote, at frame time ``t`` (a null score is NaN); its
+    ``hand``, when it names one, back in the payload's ``side``."""
+    hand = data.get("hand")
     return Gesture(
         name=str(data["name"]),
         score=_score(data.get("score")),
         t=t,
         recognizer=str(data.get("recognizer", "")),
+        payload={"side": hand} if hand in _HANDS else {},
     )
 
 
@@ -326,11 +330,12 @@ def log_line(
     automaton: dict[str, Any] | None = None,
     latency: dict[str, Any] | None = None,
     skeletons: Sequence[Skeleton] | None = None,
+    people: int | None = None,
 ) -> dict[str, Any]:
     """One ``--log`` line: what a frame's stages produced, as JSON-ready values; on the
     frame an event begins, its ``latency`` (:meth:`wigwag.latency.EventDelay.as_dict`).
-    Given the estimator's ``skeletons``, ``people`` is how many of them are bodies (not
-    hands): the people found in the frame."""
+    ``people`` is the people found in the frame: :func:`people_in` the estimator's
+    ``skeletons`` when given (in process), else as counted upstream (the split pipeline)."""
     line: dict[str, Any] = {
         "t": round(t, LOG_DIGITS),
         "frame": frame,
@@ -344,8 +349,15 @@ def log_line(
     if latency is not None:
         line["latency"] = latency
     if skeletons is not None:
-        line["people"] = sum(1 for skeleton in skeletons if skeleton.layout is not MP_HAND21)
+        people = people_in(skeletons)
+    if people is not None:
+        line["people"] = people
     return line
+
+
+def people_in(skeletons: Sequence[Skeleton]) -> int:
+    """How many of an estimator's skeletons are bodies (not hands): the people in a frame."""
+    return sum(1 for skeleton in skeletons if skeleton.layout is not MP_HAND21)
 
 
 def exit_log_line(
@@ -483,6 +495,7 @@ class EventsMessage:
     event: Event | None
     named: NamedFrame | None = None
     read_ns: int | None = None
+    people: int | None = None
 
 
 def events_message(
@@ -494,9 +507,11 @@ def events_message(
     event: Event | None,
     named: NamedFrame | None = None,
     read_ns: int | None = None,
+    people: int | None = None,
 ) -> dict[str, Any]:
     """The ``events`` message of one frame; ``event`` None when no gesture is stable;
-    ``named`` goes with an event, ``read_ns`` (the estimator's stamp) when given."""
+    ``named`` goes with an event, ``read_ns`` (the estimator's stamp) and ``people`` (the
+    frame's, for the controller's log) when given."""
     said = event_json(event)
     if named is not None and said is not None:
         said["named"] = {"frame": int(named.index), "t": float(named.t), "read_ns": named.read_ns}
@@ -509,14 +524,24 @@ def events_message(
     }
     if read_ns is not None:
         message["read_ns"] = int(read_ns)
+    if people is not None:
+        message["people"] = int(people)
     return message
 
 
+def _count(value: Any, what: str) -> int | None:
+    return _whole(value, what, "a count")
+
+
 def _stamp(value: Any, what: str) -> int | None:
+    return _whole(value, what, "a time.monotonic_ns() stamp")
+
+
+def _whole(value: Any, what: str, meaning: str) -> int | None:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"{what}: a time.monotonic_ns() stamp is a whole number >= 0, got {value!r}")
+        raise ValueError(f"{what}: {meaning} is a whole number >= 0, got {value!r}")
     return value
 
 
@@ -550,6 +575,7 @@ def read_events_message(data: dict[str, Any]) -> EventsMessage | EndOfStream:
             event=event_from_json(data["event"]),
             named=_named_frame(data["event"]),
             read_ns=_stamp(data.get("read_ns"), "events read_ns"),
+            people=_count(data.get("people"), "events people"),
         )
     except (KeyError, TypeError) as err:
         raise ValueError(f"an events message needs frame, operator, gestures and event: {err}") from err

@@ -88,7 +88,7 @@ def _log_line(message: EventsMessage, done: Actuated, latency: dict[str, Any] | 
     return log_line(
         message.t, message.index, operator=message.operator, gestures=message.gestures,
         event=message.event, commands=done.commands, automaton=None if report is None else report.as_dict(),
-        latency=latency,
+        latency=latency, people=message.people,
     )  # fmt: skip
 
 

@@ -23,6 +23,7 @@ from wigwag.codec.jsonl import (
     end_message,
     events_message,
     gestures_message,
+    people_in,
     read_frame_message,
 )
 from wigwag.errors import BackendError
@@ -175,7 +176,7 @@ def _recognize_frame(
     publish_json(gestures_pub, gestures_message(message.index, t, gestures))
     line = events_message(
         message.index, t, operator=operator is not None, gestures=gestures, event=event,
-        named=named, read_ns=stamps.read_ns,
+        named=named, read_ns=stamps.read_ns, people=people_in(skeletons),
     )  # fmt: skip
     line["received_ns"] = stamps.received_ns
     publish_json(events_pub, line)
