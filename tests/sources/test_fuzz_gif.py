@@ -11,6 +11,7 @@ made small) when it is there, else three plain frames.
 from __future__ import annotations
 
 import io
+import logging
 import random
 import struct
 import subprocess
@@ -25,7 +26,6 @@ from PIL import Image
 
 from tests.conftest import SHARED_DATA
 from tests.fuzzing import FUZZ_CASES, Case, byte_mutations, fuzz_file, fuzz_special_files
-from wigwag.errors import SourceError
 from wigwag.estimators import create_estimator
 from wigwag.image_files import MAX_IMAGE_FILE_BYTES, MAX_IMAGE_SIDE, gif_frame_rectangles
 from wigwag.sources import GifSource
@@ -173,13 +173,19 @@ def test_a_gif_wider_than_opencv_takes_is_refused_before_mediapipe_aborts_the_pr
     assert "wide.gif" in said and f"longer than the limit of {MAX_IMAGE_SIDE} pixels" in said, said
 
 
-def test_a_frame_with_a_side_past_the_limit_never_reaches_mediapipe() -> None:
-    # A video or camera frame may be that wide too; MediaPipe would abort at 32767.
+def test_a_frame_with_a_side_past_the_limit_never_reaches_mediapipe_and_is_skipped(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    # A video or camera frame may be that wide too; MediaPipe would abort at 32767. The
+    # frame is skipped with a warning and the run goes on (it ended the run before).
     estimator = create_estimator("pose")
     wide = Frame(t=0.0, index=7, image=np.zeros((2, MAX_IMAGE_SIDE + 1, 3), np.uint8), source="wide.mp4")
     try:
-        with pytest.raises(SourceError, match=rf"wide\.mp4: frame 7: .*limit of {MAX_IMAGE_SIDE} pixels"):
-            estimator.estimate(wide)
+        with caplog.at_level(logging.WARNING):
+            assert estimator.estimate(wide) == []
+        said = caplog.text
+        assert "wide.mp4 frame 7:" in said and f"limit of {MAX_IMAGE_SIDE} pixels" in said, said
+        assert "skipping it" in said
         assert estimator.estimate(Frame(t=0.1, index=8, image=np.zeros((36, 64, 3), np.uint8))) == []
     finally:
         estimator.close()

@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from wigwag.errors import ConfigError, SourceError
+from wigwag.errors import ConfigError
 from wigwag.image_files import check_image_shape
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.types import Frame, Skeleton
@@ -100,36 +100,40 @@ def solution_module(name: str) -> ModuleType:
             _importing_one_solution.clear()
 
 
-def checked_image(frame: Frame) -> np.ndarray | None:
-    """``frame``'s BGR image as MediaPipe can take it, or None (no skeletons) when it has
-    none or one MediaPipe cannot read: empty, not 8-bit (a float image, NaN or not), or
-    neither grey nor of 3 or 4 channels. Raises :class:`SourceError` for one too large (MediaPipe's OpenCV
-    would abort the process)."""
-    image = frame.image
-    if image is None:
-        logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
-        return None
+def image_problem(image: np.ndarray) -> str | None:
+    """Why MediaPipe cannot take ``image`` (empty, not 8-bit, neither grey nor of 3 or 4
+    channels, or past the image limits, on which MediaPipe's OpenCV aborts the process),
+    or None when it can."""
     channels_ok = image.ndim == 2 or (image.ndim == 3 and image.shape[2] in (3, 4))
     if image.size == 0 or image.dtype != np.uint8 or not channels_ok:
-        logger.warning(
-            "%s frame %d: MediaPipe takes a non-empty 8-bit grey, BGR or BGRA image, not %s %s; no skeletons",
-            frame.source,
-            frame.index,
-            image.dtype,
-            image.shape,
-        )
-        return None
+        return f"MediaPipe takes a non-empty 8-bit grey, BGR or BGRA image, not {image.dtype} {image.shape}"
     height, width = image.shape[:2]
     try:
         # MediaPipe's OpenCV aborts the process on a side of 32767 pixels or more.
         check_image_shape(width, height)
     except ValueError as err:
-        raise SourceError(f"{frame.source}: frame {frame.index}: {err}; MediaPipe cannot take it") from None
+        return f"{err}; MediaPipe cannot take it"
+    return None
+
+
+def checked_image(frame: Frame, *, quiet: bool = False) -> np.ndarray | None:
+    """``frame``'s BGR image as MediaPipe can take it, or None (no skeletons) when it has
+    none or one MediaPipe cannot take (:func:`image_problem`): such a frame is skipped
+    with a warning (none when ``quiet``: a read-ahead looks first) and the run goes on."""
+    image = frame.image
+    if image is None:
+        logger.debug("%s frame %d has no image; no skeletons", frame.source, frame.index)
+        return None
+    problem = image_problem(image)
+    if problem is not None:
+        if not quiet:
+            logger.warning("%s frame %d: %s; skipping it (no skeletons)", frame.source, frame.index, problem)
+        return None
     return image
 
 
-def _rgb(frame: Frame) -> np.ndarray | None:
-    image = checked_image(frame)
+def _rgb(frame: Frame, *, quiet: bool = False) -> np.ndarray | None:
+    image = checked_image(frame, quiet=quiet)
     if image is None:
         return None
     rgb = np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
@@ -151,10 +155,7 @@ class _RgbAhead:
         self._ready: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=4)
 
     def put(self, frame: Frame) -> None:
-        try:
-            rgb = _rgb(frame)
-        except SourceError:
-            return  # estimate converts it again and raises, where a serial run does
+        rgb = _rgb(frame, quiet=True)  # estimate warns of a frame skipped, where a serial run does
         if frame.image is not None and rgb is not None:
             self._ready.append((frame.image, rgb))
 

@@ -270,11 +270,8 @@ class ParallelHands:
     def prepare(self, frame: Frame) -> None:
         """Queue ``frame`` for the workers now (a read-ahead's thread calls this, in frame
         order); it is sent as soon as the worker whose turn it is is free. Never raises for
-        a bad frame: ``estimate`` does, where a serial run would."""
-        try:
-            image = checked_image(frame)
-        except Exception:
-            return
+        a bad frame: ``estimate`` warns of it, where a serial run would."""
+        image = checked_image(frame, quiet=True)  # estimate warns of a frame skipped
         if image is None:
             return
         with self._lock:
