@@ -72,6 +72,7 @@ __all__ = [
     "apply_flags",
     "command_spec",
     "field_help",
+    "flag_fields",
     "flag_name",
     "flags_of",
     "load_spec",
@@ -355,6 +356,13 @@ def apply_flags(spec: PipelineSpec, command: str, given: Mapping[str, Any]) -> P
     except ConfigError as err:
         by_path = {flag.path: flag.name for flag in flags.values()}
         raise ConfigError(_flag_message(str(err), by_path)) from None
+
+
+def flag_fields(command: str, given: Mapping[str, Any]) -> set[tuple[str, str]]:
+    """The spec fields, (section, field), that the flags the user gave to ``command`` set
+    (``given`` as for :func:`apply_flags`)."""
+    flags = {_parameter(flag.name): flag for flag in flags_of(command)}
+    return {flags[name].path for name, value in given.items() if value is not None and name in flags}
 
 
 def replay_spec(recorded: Mapping[str, Any], *, where: str) -> PipelineSpec:

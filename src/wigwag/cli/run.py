@@ -30,7 +30,7 @@ from wigwag.robots.kinds import robot_capabilities
 from wigwag.robots.options import build_robot
 from wigwag.sidecars import foxglove_view, guard_beside
 from wigwag.sources import PacedSource, Source, open_source
-from wigwag.spec import PipelineSpec, apply_flags, replay_spec
+from wigwag.spec import PipelineSpec, apply_flags, flag_fields, replay_spec
 from wigwag.video import VideoSink
 from wigwag.viz import WindowSink, event_contact_sheet
 
@@ -266,12 +266,16 @@ def replay(
     spec it was recorded with (unless --config gives another) and the options given."""
     from wigwag.bags import read_session
     from wigwag.learn.agreement import commands_from_log, compare_commands
+    from wigwag.recorded_files import confine_recorded_files
     from wigwag.sources.bag import BagSource
 
     session = read_session(bag)
     recorded = session.header.get("spec")
     if isinstance(recorded, dict) and not from_config:
-        spec = apply_flags(replay_spec(recorded, where=str(bag)), "replay", flags_given)
+        # What the bag names is confined to its folder; what the user names is theirs.
+        given = flag_fields("replay", flags_given)
+        confined = confine_recorded_files(replay_spec(recorded, where=str(bag)), bag, given=given)
+        spec = apply_flags(confined, "replay", flags_given)
     if print_config:
         print_spec(spec)
         return 0
