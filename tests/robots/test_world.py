@@ -183,6 +183,32 @@ def test_a_missing_png_is_reported_with_the_image_line(tmp_path: Path) -> None:
         World.load(write(tmp_path, "resolution: 0.05\nimage: nowhere.png\n"))
 
 
+@pytest.mark.parametrize("image", ["ABSOLUTE", "../outside/map.png", "link.png"])
+def test_a_world_image_outside_the_world_folder_is_refused_unread(tmp_path: Path, image: str) -> None:
+    # A shared world, as an automaton's macros, may name only files in its own folder or
+    # below it (issue 29, item 2): before, an absolute path or a symlink out was read.
+    outside = tmp_path / "outside" / "map.png"
+    outside.parent.mkdir()
+    assert cv2.imwrite(str(outside), np.full((40, 40), 255, dtype=np.uint8))
+    folder = tmp_path / "world"
+    folder.mkdir()
+    (folder / "link.png").symlink_to(outside)
+    named = str(outside) if image == "ABSOLUTE" else image
+    path = write(folder, f"resolution: 0.1\nimage: {named}\n")
+    with pytest.raises(
+        ConfigError, match=r"world\.yaml:2: image: .* is outside the world's folder"
+    ) as raised:
+        World.load(path)
+    assert "may only name a map image in its folder or below it" in str(raised.value)
+
+
+def test_a_world_image_in_a_folder_below_the_world_is_read(tmp_path: Path) -> None:
+    (tmp_path / "maps").mkdir()
+    assert cv2.imwrite(str(tmp_path / "maps" / "map.png"), np.full((40, 40), 255, dtype=np.uint8))
+    world = World.load(write(tmp_path, "resolution: 0.1\nimage: maps/map.png\nstart: [2.0, 2.0]\n"))
+    assert world.grid.value_at(2.0, 2.0) == FREE
+
+
 # --- Shipped worlds --------------------------------------------------------------------
 
 

@@ -64,7 +64,10 @@ class WorldFile(BaseModel):
     rows: str | list[str] | None = Field(
         default=None, description="The map in characters, north row first: # wall, . free, ? unmapped, A-Z."
     )
-    image: str | None = Field(default=None, description="A PNG map, relative to this file (ROS map_server).")
+    image: str | None = Field(
+        default=None,
+        description="A PNG map, relative to this file and in its folder (or below) (ROS map_server).",
+    )
     origin: Coordinates = Field(
         default_factory=lambda: [0.0, 0.0], description="x, y[, yaw] of the lower-left corner."
     )
@@ -303,6 +306,14 @@ def _read_image(image: Path, spec: WorldFile, path: Path, lines: LineMap, *, fac
     from wigwag.image_files import read_image
 
     where = f"{path}:{lines.get(('image',), 1)}: image"
+    # As an automaton's macros: a shared world file cannot make wigwag read (and quote in
+    # an error) any file but an image in its own folder or below it.
+    folder = path.parent.resolve()
+    if not image.resolve().is_relative_to(folder):
+        raise ConfigError(
+            f"{where}: {spec.image!r} is outside the world's folder {folder}; a world file may only "
+            "name a map image in its folder or below it"
+        )
     try:
         pixels = read_image(image, cv2.IMREAD_UNCHANGED, max_pixels=MAX_WORLD_CELLS // (factor * factor))
     except ValueError as err:
