@@ -115,7 +115,7 @@ def test_nan_cells_in_a_point_history_csv_are_refused_at_train_and_eval_naming_t
     ):
         result = runner.invoke(app, command)
         assert result.exit_code == 2, result.output
-        assert "point_history.csv, line 7: 'nan' is not a finite number" in _said(result)
+        assert "point_history.csv, line 7: value 9 is not a finite number" in _said(result)
 
 
 @pytest.mark.realdata
@@ -142,7 +142,7 @@ def test_training_a_sequence_recognizer_on_one_class_says_it_needs_two(
             "1,2:3,4:a\n1,?,3:4,5,6:b\n" * 4,
             "tiny.ts, line 9: a missing or infinite value (frame 2 of that b sequence)",
         ),
-        ("1,2:3,4:a\n1e999,2:3,4:b\n" * 4, "tiny.ts, line 9: '1e999' is not a finite number"),
+        ("1,2:3,4:a\n1e999,2:3,4:b\n" * 4, "tiny.ts, line 9: value 1 is not a finite number"),
     ],
     ids=["no series", "one series", "one class", "a missing value inside", "an infinite value"],
 )

@@ -60,7 +60,7 @@ def test_blank_lines_and_comments_are_skipped_and_lines_are_kept(tmp_path: Path)
 def test_two_symbols_on_one_line_are_an_error_naming_file_and_line(tmp_path: Path) -> None:
     path = tmp_path / "m.txt"
     path.write_text("go_to\ngo_to B\n")
-    with pytest.raises(ConfigError, match=rf"^{path}:2: one symbol per line, got 'go_to B'$"):
+    with pytest.raises(ConfigError, match=rf"^{path}:2: one symbol per line, got 2 words$"):
         read_macro(path)
 
 
@@ -143,14 +143,16 @@ def test_a_macro_the_automaton_would_refuse_names_the_file_line_and_reason(tmp_p
     with pytest.raises(ConfigError) as err:
         validate_macro_file(load_automaton("warehouse"), path)
     assert str(err.value) == (
-        f"{path}:6: 'pick_up' would be refused: no transition from q4 with 'pick_up' (expects A-Z)"
+        f"{path}:6: this symbol would be refused: no transition from q4 with this symbol (expects A-Z)"
     )
 
 
 def test_a_macro_is_checked_from_the_given_state_or_where_the_automaton_is() -> None:
     machine = load_automaton("warehouse")
     validate_macro(machine, ["b"], start_state="q2")
-    with pytest.raises(ConfigError, match=r"^macro symbol 1: 'b' would be refused: no transition from q0"):
+    with pytest.raises(
+        ConfigError, match=r"^macro symbol 1: this symbol would be refused: no transition from q0"
+    ):
         validate_macro(machine, ["b"])
     automaton = Automaton(machine)
     automaton.feed("go_to", 0.0)
@@ -163,7 +165,9 @@ def test_a_macro_is_checked_from_the_given_state_or_where_the_automaton_is() -> 
 def test_cancel_inside_a_macro_must_be_its_last_symbol() -> None:
     machine = load_automaton("warehouse")
     validate_macro(machine, ["go_to", "stop", "b", "cancel"])
-    with pytest.raises(ConfigError, match=r"macro symbol 2: 'cancel' would be refused: cancel ends a macro"):
+    with pytest.raises(
+        ConfigError, match=r"macro symbol 2: this symbol would be refused: cancel ends a macro"
+    ):
         validate_macro(machine, ["go_to", "cancel", "b"])
 
 
@@ -247,7 +251,7 @@ def test_check_validates_the_seeds_macro_as_a_macro_and_against_an_automaton(
     refused.write_text("go_to\nnowhere\n", encoding="utf-8")
     said = runner.invoke(app, ["check", str(refused), "--automaton", "warehouse"])
     assert said.exit_code == 1
-    assert f"{refused}:2: 'nowhere' would be refused" in " ".join(said.stderr.split())
+    assert f"{refused}:2: this symbol would be refused" in " ".join(said.stderr.split())
     two = tmp_path / "two.txt"
     two.write_text("pick_up\ngo_to B\n", encoding="utf-8")
     said = runner.invoke(app, ["check", str(two)])

@@ -87,8 +87,8 @@ def test_read_ts_keeps_a_frame_missing_in_one_channel_only(tmp_path: Path) -> No
     ("line", "message"),
     [
         ("1,2:a\n", "line 7: 1 channels"),
-        ("1,2:3,4:c\n", "line 7: class label 'c'"),
-        ("1,x:3,4:a\n", "line 7: a value is not a number"),
+        ("1,2:3,4:c\n", "line 7: its class label is not one @classLabel declares"),
+        ("1,x:3,4:a\n", "line 7: value 2 is not a number"),
         ("1,2:3:a\n", "line 7: channels have different lengths"),
     ],
 )
@@ -122,7 +122,7 @@ def test_read_point_history_csv_splits_rows_into_frames(tmp_path: Path) -> None:
         ("0," + ",".join(["0"] * 31) + "\n", "line 1: expected a label id"),
         ("0," + ",".join(["0"] * 32) + "\n0," + ",".join(["0"] * 64) + "\n", "line 2: expected a label id"),
         ("5," + ",".join(["0"] * 32) + "\n", "line 1: label id 5 has no name"),
-        ("0," + ",".join(["0"] * 31) + ",x\n", "line 1: a value is not a number"),
+        ("0," + ",".join(["0"] * 31) + ",x\n", "line 1: value 32 is not a number"),
     ],
 )
 def test_read_point_history_csv_names_the_line_of_a_malformed_row(

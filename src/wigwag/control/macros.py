@@ -52,8 +52,9 @@ def read_macro_lines(path: str | Path) -> list[tuple[int, str]]:
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
-        if len(line.split()) > 1:
-            raise ConfigError(f"{path}:{number}: one symbol per line, got {line!r}")
+        if len(words := line.split()) > 1:
+            # The line's text is not quoted: a file given as a macro may be any file.
+            raise ConfigError(f"{path}:{number}: one symbol per line, got {len(words)} words")
         found.append((number, line))
     return found
 
@@ -112,7 +113,9 @@ def validate_macro(
     index, reason = found
     line = lines[index] if lines is not None else index + 1
     where = f"{path}:{line}" if path is not None else f"macro symbol {index + 1}"
-    raise ConfigError(f"{where}: {symbols[index]!r} would be refused: {reason}")
+    # The symbol is not quoted (nor in the reason): a file given as a macro may be any file.
+    reason = reason.replace(repr(symbols[index]), "this symbol")
+    raise ConfigError(f"{where}: this symbol would be refused: {reason}")
 
 
 def validate_macro_file(

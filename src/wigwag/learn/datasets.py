@@ -92,10 +92,10 @@ def _read_label_names(path: Path, data: Path) -> list[str]:
     for line, row in enumerate(rows, start=1):
         name = row[0].strip() if len(row) == 1 else ""
         if not name:
-            raise SourceError(f"{path}, line {line}: expected one label name, got {row!r}")
+            raise SourceError(f"{path}, line {line}: expected one label name, got {len(row)} fields")
         if name in names:
             raise SourceError(
-                f"{path}, line {line}: label name {name!r} is already on line {names.index(name) + 1}"
+                f"{path}, line {line}: its label name is already on line {names.index(name) + 1}"
             )
         names.append(name)
     return names
@@ -112,10 +112,14 @@ def _label_id(text: str, names: list[str], path: Path, line: int, label_path: Pa
 
 
 def _parse_values(values: list[str], path: Path, line: int) -> list[float]:
-    try:
-        return [float(v) for v in values]
-    except ValueError as err:
-        raise SourceError(f"{path}, line {line}: a coordinate is not a number: {err}") from err
+    numbers: list[float] = []
+    for column, value in enumerate(values, start=1):
+        try:
+            numbers.append(float(value))
+        except ValueError:
+            # Python's message quotes the value: a dataset's text is not repeated in errors.
+            raise SourceError(f"{path}, line {line}: coordinate {column} is not a number") from None
+    return numbers
 
 
 def _as_points(values: list[list[float]]) -> np.ndarray:

@@ -170,14 +170,18 @@ def _floats(values: Sequence[str], path: Path, line: int, *, missing: bool = Fal
     a ``.ts`` file, a Leap recording that lost the hand), ``?`` and NaN are one (NaN); any
     other value that is no finite number is a SourceError naming the file and the line: no
     recognizer could use it."""
-    try:
-        numbers = [math.nan if missing and v.strip() == "?" else float(v) for v in values]
-    except ValueError as err:
-        raise SourceError(f"{path}, line {line}: a value is not a number: {err}") from err
-    for text, number in zip(values, numbers, strict=True):
+    # The values are not quoted in errors (Python's message would): a dataset's text is not
+    # repeated; the line and the value's place in it say where.
+    numbers: list[float] = []
+    hint = " (a missing value is written ?)" if missing else ""
+    for place, text in enumerate(values, start=1):
+        try:
+            number = math.nan if missing and text.strip() == "?" else float(text)
+        except ValueError:
+            raise SourceError(f"{path}, line {line}: value {place} is not a number{hint}") from None
         if not math.isfinite(number) and not (missing and math.isnan(number)):
-            hint = " (a missing value is written ?)" if missing else ""
-            raise SourceError(f"{path}, line {line}: {text.strip()!r} is not a finite number{hint}")
+            raise SourceError(f"{path}, line {line}: value {place} is not a finite number{hint}")
+        numbers.append(number)
     return numbers
 
 
@@ -229,9 +233,7 @@ def read_ts(path: Path) -> SequenceDataset:
             )
         label = label.strip()
         if label not in names:
-            raise SourceError(
-                f"{path}, line {number}: class label {label!r} is not declared in @classLabel {names}"
-            )
+            raise SourceError(f"{path}, line {number}: its class label is not one @classLabel declares")
         values = [_floats(channel.split(","), path, number, missing=True) for channel in channels]
         if len({len(v) for v in values}) != 1:
             raise SourceError(
@@ -260,7 +262,7 @@ def _ts_classes_and_dimensions(path: Path, header: dict[str, list[str]]) -> tupl
     if "dimensions" in header:
         dims_text = header["dimensions"][0] if header["dimensions"] else ""
         if not dims_text.isdigit() or int(dims_text) < 1:
-            raise SourceError(f"{path}: @dimensions {dims_text!r} is not a positive integer")
+            raise SourceError(f"{path}: @dimensions is not followed by a positive integer")
         dims: int | None = int(dims_text)
     elif header.get("univariate", [""])[0].lower() == "true":
         dims = 1
@@ -413,7 +415,7 @@ def _sfinge3d_truth(path: Path, frames: dict[int, int]) -> dict[int, list[tuple[
         if not values:
             continue
         if not all(v.isdigit() for v in values):
-            raise SourceError(f"{path}, line {line}: expected whole numbers, got {text.strip()[:60]!r}")
+            raise SourceError(f"{path}, line {line}: expected whole numbers separated by commas")
         number, count, *spans = (int(v) for v in values)
         if len(spans) != 3 * count:
             raise SourceError(

@@ -65,7 +65,7 @@ def _parse(text: str) -> _Message:
         if match is None:
             rest = text[pos:].lstrip()
             line = text.count("\n", 0, len(text) - len(rest)) + 1
-            raise ValueError(f"line {line}: cannot parse {rest.splitlines()[0]!r}")
+            raise ValueError(f"line {line}: cannot parse it as protobuf text")  # its text is not quoted
         pos = match.end()
         if match["end"] is not None:
             break
