@@ -293,6 +293,26 @@ PROBE = textwrap.dedent(
                 counts[name.strip()] = int(data.split()[9])
         return counts
 
+    def drops(port):
+        with open("/proc/net/udp") as f:
+            for line in f.readlines()[1:]:
+                fields = line.split()
+                if int(fields[1].split(":")[1], 16) == port:
+                    return int(fields[-1])
+        return 0
+
+    def spoofed_drops(source, destination, port):
+        import socket, struct
+        before = drops(port)
+        payload = b"RTPS\x02\x01\x01\x10" + bytes(12)
+        udp = struct.pack("!HHHH", 40000, port, 8 + len(payload), 0) + payload
+        ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 1, 0, 64, 17, 0,
+                         socket.inet_aton(source), socket.inet_aton(destination))
+        with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
+            raw.sendto(ip + udp, (destination, 0))
+        time.sleep(0.2)
+        return drops(port) - before
+
     def groups():
         found, device = [], None
         with open("/proc/net/igmp") as f:
@@ -319,10 +339,15 @@ PROBE = textwrap.dedent(
             time.sleep(0.05)
         sockets = sorted({(c.laddr.ip, c.laddr.port)
                           for c in psutil.Process().net_connections(kind="udp")})
+        wildcard = [port for ip, port in sockets if ip == "0.0.0.0"]
+        # A datagram to each port that listens on every address from each source, crafted
+        # (raw IP, root in the namespace): which the socket drops, counted by the kernel.
+        dropped = {source: sum(spoofed_drops(source, "192.168.77.3", port) for port in wildcard)
+                   for source in ("192.168.77.9", "127.0.0.1", "192.168.77.3")}
         joined = groups()
     heard = {name: c.communicate(timeout=30)[0].strip() == "wigwag" for name, c in zip(nodes, children)}
     after = tx_packets()
-    print(json.dumps({"heard": heard, "sockets": sockets, "groups": joined,
+    print(json.dumps({"heard": heard, "sockets": sockets, "dropped": dropped, "groups": joined,
                       "sent": {name: after[name] - before.get(name, 0) for name in after}}))
     """
 )
@@ -394,6 +419,10 @@ def test_localhost_sends_only_on_loopback_and_reaches_jazzy_and_humble_nodes_the
     ports = {port for _, port in report["sockets"]}
     assert not ports & {7400, 7401}
     assert ports & set(range(7410, 7476))
+    # Cyclone binds its receive ports to every address (as ss -ulpn shows, 0.0.0.0:7410);
+    # a filter drops what another host sends them, and keeps what this machine sends
+    # (issue 29, item 5). Before, the datagram from 192.168.77.9 was taken too.
+    assert report["dropped"] == {"192.168.77.9": 2, "127.0.0.1": 0, "192.168.77.3": 0}, report["dropped"]
 
 
 @pytest.mark.subprocess
@@ -404,4 +433,5 @@ def test_the_default_joins_the_multicast_group_on_the_lan_and_binds_every_addres
     lan = {device for device, group in report["groups"] if group == "239.255.0.1"}
     assert lan and lan <= {"v0", "v1"}
     assert ("0.0.0.0", 7400) in {tuple(s) for s in report["sockets"]}
+    assert report["dropped"] == {"192.168.77.9": 0, "127.0.0.1": 0, "192.168.77.3": 0}  # no filter
     assert report["sent"]["v0"] + report["sent"]["v1"] > 0

@@ -56,6 +56,7 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 from wigwag.errors import BackendError
+from wigwag.ros.loopback import local_senders_only
 from wigwag.ros.names import dds_topic_name, resolve_topic, ros_type_name
 from wigwag.ros.network import (
     DiscoveryScope,
@@ -111,8 +112,13 @@ def _create_domain(domain_id: int, scope: DiscoveryScope) -> Domain | None:
     lan = scope.range == "localhost" and not user_uri and lan_interface_up()
     config = cyclone_config(scope, user_uri=user_uri, pid=os.getpid(), lan=lan)
     where = f"DDS domain {domain_id}: {scope.describe()}" + (" + CYCLONEDDS_URI" if user_uri else "")
+    # This machine only: Cyclone binds its receive sockets to every address whatever the
+    # interfaces, so they are filtered to take packets from this machine only (not with
+    # static peers, nor with the user's own URI).
+    local = scope.range == "off" or (scope.range == "localhost" and not scope.static_peers)
     try:
-        domain = Domain(domain_id, config)
+        with local_senders_only(where, enabled=local and not user_uri):
+            domain = Domain(domain_id, config)
     except DDSException as err:
         if err.code == _PRECONDITION_NOT_MET:
             log.warning(
