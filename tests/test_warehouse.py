@@ -4,6 +4,7 @@ the simulator delivers the parcel."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -180,8 +181,10 @@ def test_check_knows_which_symbols_the_asl_model_can_give(
 def test_record_then_replay_gives_the_same_commands_and_eval_reads_the_bag(
     asl_recording: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    frames, model = asl_recording
+    frames, trained = asl_recording
     bag = tmp_path / "session.mcap"
+    # The model lies beside the bag: replay reads what a bag names from its folder only.
+    model = Path(shutil.copy(trained, tmp_path / "asl.npz"))
     setup = {"hands": str(model), "automaton": "warehouse_asl", "world": "warehouse"}
     assert run(source=str(frames), fps=FPS, record=bag, json_summary=True, **setup) == 0
     capsys.readouterr()
