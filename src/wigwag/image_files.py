@@ -31,6 +31,7 @@ from typing import BinaryIO
 import cv2
 import numpy as np
 
+from wigwag.image_limits import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from wigwag.user_files import file_problem
 
 __all__ = [
@@ -43,11 +44,6 @@ __all__ = [
     "read_image",
 ]
 
-#: Largest image decoded, in pixels: an 8K frame (7680 x 4320) fits, with room to spare.
-MAX_IMAGE_PIXELS = 40_000_000
-#: Longest side of an image decoded, in pixels: twice an 8K frame's width, and half the
-#: 32767 at which OpenCV's ``remap`` inside MediaPipe aborts the process.
-MAX_IMAGE_SIDE = 16_384
 #: Largest image or GIF file opened, in bytes (an 8K PNG stored uncompressed is 100 MB).
 MAX_IMAGE_FILE_BYTES = 1024**3
 
@@ -160,7 +156,10 @@ def read_image(
     unreadable header; a damaged PNG; undecodable data)."""
     checked_size(path, max_pixels=max_pixels)
     _check_png_chunks(path)
-    pixels = cv2.imread(str(path), flags)
+    try:
+        pixels = cv2.imread(str(path), flags)
+    except cv2.error:  # OpenCV's own limits (wigwag.image_limits), past Pillow's reading
+        raise ValueError("OpenCV's decoder finds it larger than the image limits") from None
     if pixels is None:
         raise ValueError("cannot decode the image")
     return np.asarray(pixels)

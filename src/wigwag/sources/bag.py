@@ -83,7 +83,10 @@ class BagSource(SourceBase):
             data = np.asarray(deserialize(raw, COMPRESSED_IMAGE).data, dtype=np.uint8)
         except BAD_MESSAGE as err:
             raise SourceError(f"{file}: bad image at {stamp_ns} ns: {err}") from err
-        image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+        try:
+            image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+        except cv2.error:  # past OpenCV's decoding limits (wigwag.image_limits)
+            raise SourceError(f"{file}: the image at {stamp_ns} ns is larger than the image limits") from None
         if image is None:
             raise SourceError(f"{file}: the image at {stamp_ns} ns is not a decodable JPEG")
         return np.asarray(image)
