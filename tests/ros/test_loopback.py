@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from wigwag.ros.loopback import local_senders_filter, local_senders_only, own_addresses
+from wigwag.ros.loopback import MAX_OWN_ADDRESSES, local_senders_filter, local_senders_only, own_addresses
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="socket filters: Linux")
 
@@ -23,6 +23,10 @@ def test_the_filter_keeps_loopback_and_each_own_address_and_drops_the_rest() -> 
     checks = [(i, ins) for i, ins in enumerate(program) if ins[0] == 0x15]
     assert [ins[3] for _, ins in checks] == [0x7F000000, 0xC0A80105, 0x0A000002]
     assert all(i + 1 + ins[1] == keep and ins[2] == 0 for i, ins in checks)
+    longest = local_senders_filter([f"10.0.{i // 250}.{i % 250 + 1}" for i in range(MAX_OWN_ADDRESSES)])
+    assert max(ins[1] for ins in longest) <= 255
+    with pytest.raises(ValueError, match="at most 250"):
+        local_senders_filter([f"10.1.{i // 250}.{i % 250 + 1}" for i in range(MAX_OWN_ADDRESSES + 1)])
 
 
 def test_a_udp_socket_opened_inside_takes_the_filter_and_still_hears_this_machine() -> None:

@@ -34,7 +34,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["local_senders_filter", "local_senders_only", "own_addresses"]
+__all__ = ["MAX_OWN_ADDRESSES", "local_senders_filter", "local_senders_only", "own_addresses"]
 
 logger = logging.getLogger(__name__)
 
@@ -45,6 +45,8 @@ _SO_ATTACH_FILTER = getattr(socket, "SO_ATTACH_FILTER", 26)
 _SKF_NET_OFF = -0x100000
 _LD_W_ABS, _ALU_AND_K, _JEQ_K, _RET_K = 0x20, 0x54, 0x15, 0x06
 _KEEP, _DROP = 0xFFFFFFFF, 0
+#: Most addresses of this machine a filter lets through (a classic BPF jump is 8 bits).
+MAX_OWN_ADDRESSES = 250
 
 
 def own_addresses() -> list[str]:
@@ -64,6 +66,8 @@ def local_senders_filter(addresses: Iterable[str]) -> list[tuple[int, int, int, 
     """A classic BPF program, as (code, jt, jf, k) instructions, that keeps an IPv4 packet
     whose source is in 127.0.0.0/8 or is one of ``addresses``, and drops any other."""
     own = [int(ipaddress.IPv4Address(a)) for a in addresses]
+    if len(own) > MAX_OWN_ADDRESSES:  # a jump spans at most 255 instructions
+        raise ValueError(f"{len(own)} addresses; a filter holds at most {MAX_OWN_ADDRESSES}")
     source = (_LD_W_ABS, 0, 0, (_SKF_NET_OFF + 12) & 0xFFFFFFFF)
     program = [source, (_ALU_AND_K, 0, 0, 0xFF000000)]
     # Each jump skips to the final "keep" when it matches: count what lies between.
@@ -132,7 +136,11 @@ def local_senders_only(where: str, *, enabled: bool = True) -> Iterator[None]:
     if not sys.platform.startswith("linux"):
         logger.warning("%s: its receive sockets take packets from every host (no socket filter here)", where)
         return
-    program = local_senders_filter(own_addresses())
+    try:
+        program = local_senders_filter(own_addresses())
+    except ValueError as err:
+        logger.warning("%s: its receive sockets take packets from every host (no filter: %s)", where, err)
+        return
     ports: list[int] = []
     for fd, inode in _socket_fds().items():
         if before.get(fd) == inode:
