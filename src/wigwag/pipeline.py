@@ -34,7 +34,7 @@ from typing import IO, Any, Protocol
 import numpy as np
 
 from wigwag import progress
-from wigwag.codec.jsonl import exit_log_line, log_line, stall_log_line
+from wigwag.codec.log_lines import exit_log_line, log_line, stall_log_line
 from wigwag.latency import DelayTracker, LabelledOnset, RunDelays
 from wigwag.robots import Robot
 from wigwag.robots.base import KnowsMap, TravelsDistance

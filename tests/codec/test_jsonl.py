@@ -24,20 +24,17 @@ from wigwag.codec.jsonl import (
     event_from_json,
     event_json,
     events_message,
-    exit_log_line,
     frame_message,
     gesture_from_json,
     gesture_json,
     gestures_message,
-    log_line,
-    log_text,
     read_events_message,
     read_frame_message,
     recorded_frame_line,
     skeleton_from_json,
     skeleton_json,
-    stall_log_line,
 )
+from wigwag.codec.log_lines import exit_log_line, log_line, log_text, stall_log_line
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import (
     Cancel,

@@ -11,7 +11,7 @@ from pydantic import ValidationError
 
 from tests.logcheck import read_log
 from wigwag.cli.run import run
-from wigwag.codec.jsonl import log_line
+from wigwag.codec.log_lines import log_line
 from wigwag.errors import ConfigError
 from wigwag.estimators import MediaPipePose, MultiPose, create_estimator
 from wigwag.estimators.multi_pose import (

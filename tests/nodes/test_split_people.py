@@ -9,15 +9,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from wigwag.codec.jsonl import (
-    EventsMessage,
-    decode,
-    encode,
-    events_message,
-    log_line,
-    people_in,
-    read_events_message,
-)
+from wigwag.codec.jsonl import EventsMessage, decode, encode, events_message, read_events_message
+from wigwag.codec.log_lines import log_line, people_in
 from wigwag.skeletons import MP_HAND21, MP_POSE33
 from wigwag.types import Skeleton
 

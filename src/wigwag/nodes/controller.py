@@ -21,15 +21,8 @@ from dataclasses import replace
 from typing import IO, Any
 
 from wigwag.app import actuation_from_spec
-from wigwag.codec.jsonl import (
-    EndOfStream,
-    EventsMessage,
-    commands_message,
-    exit_log_line,
-    log_line,
-    log_text,
-    read_events_message,
-)
+from wigwag.codec.jsonl import EndOfStream, EventsMessage, commands_message, read_events_message
+from wigwag.codec.log_lines import exit_log_line, log_line, log_text
 from wigwag.errors import BackendError
 from wigwag.latency import EventDelay, RunDelays, summary_rows, unanswered
 from wigwag.nodes.options import check_controller

@@ -23,9 +23,9 @@ from wigwag.codec.jsonl import (
     end_message,
     events_message,
     gestures_message,
-    people_in,
     read_frame_message,
 )
+from wigwag.codec.log_lines import people_in
 from wigwag.errors import BackendError
 from wigwag.latency import NamingRuns
 from wigwag.nodes.options import check_recognizer
