@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import ctypes
+import signal
 import time
 
 import psutil
+
+
+def die_with_parent() -> None:
+    """A ``preexec_fn`` for a test's child: it is killed when the test's process dies
+    (PR_SET_PDEATHSIG), so no child outlives the test."""
+    ctypes.CDLL(None).prctl(1, signal.SIGKILL)
 
 
 def process_gone(pid: int, timeout: float = 10.0) -> bool:

@@ -3,12 +3,10 @@ a warning, the run goes on, and a ROS 2 robot's last Twist is a zero."""
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -25,6 +23,7 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from tests.conftest import SHARED_DATA
+from tests.processes import die_with_parent
 from wigwag.image_files import MAX_IMAGE_SIDE
 from wigwag.ros import QosProfile, loopback_config
 from wigwag.ros.messages import Twist
@@ -42,10 +41,6 @@ def loopback_dds() -> Iterator[None]:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
-
-
-def _die_with_parent() -> None:
-    ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG: no child outlives the test
 
 
 def _photo_folder(tmp_path: Path) -> Path:
@@ -88,7 +83,7 @@ def _run_on_ros2(tmp_path: Path, source: Path) -> tuple[int, list[Twist], str, l
             [sys.executable, "-m", "wigwag", "run", "--source", str(source), "--robot", "ros2",
              "--robot-options", str(options), "--log", str(log)],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=dict(os.environ),
-            preexec_fn=_die_with_parent,
+            preexec_fn=die_with_parent,
         )  # fmt: skip
         twists: list[Twist] = []
         try:

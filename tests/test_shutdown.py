@@ -8,7 +8,6 @@ inside ``read()``, as a camera with a dying driver does.
 
 from __future__ import annotations
 
-import ctypes
 import itertools
 import json
 import math
@@ -32,7 +31,7 @@ import pytest
 pytest.importorskip("cyclonedds", reason="cyclonedds (Cyclone DDS for Python) is not installed")
 
 from benchmarks.soak import LoopedSource
-from tests.processes import process_gone
+from tests.processes import die_with_parent, process_gone
 from tests.ros.test_nodes import synthetic_folder
 from wigwag.app import build_pipeline
 from wigwag.bags import read_session
@@ -62,10 +61,6 @@ def loopback_dds() -> Iterator[None]:
         mp.setenv("CYCLONEDDS_URI", loopback_config())
         mp.setenv("ROS_DOMAIN_ID", str(DOMAIN_ID))
         yield
-
-
-def _die_with_parent() -> None:
-    ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG: no child outlives the test
 
 
 def _robot_options(tmp_path: Path) -> tuple[Path, str]:
@@ -106,7 +101,7 @@ def test_a_signal_while_driving_stops_the_robot_flushes_the_log_and_closes_the_b
              "--realtime", "--robot", "ros2", "--robot-options", str(options), "--log", str(log),
              "--record", str(bag)],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=dict(os.environ),
-            preexec_fn=_die_with_parent,
+            preexec_fn=die_with_parent,
         )  # fmt: skip
         try:
             twists = _receive_until(cmd_vel, lambda got: sum(map(_moving, got)) >= 10, timeout=60)
@@ -169,7 +164,7 @@ def _start_run(folder: Path, options: Path, stderr: Path, *flags: str) -> subpro
         [sys.executable, "-m", "wigwag", "run", "--source", str(folder), "--fps", "15", "--realtime",
          "--robot", "ros2", "--robot-options", str(options), *flags],
         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr.open("wb"), env=dict(os.environ),
-        preexec_fn=_die_with_parent,
+        preexec_fn=die_with_parent,
     )  # fmt: skip
 
 
