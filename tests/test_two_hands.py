@@ -236,17 +236,15 @@ def test_the_operators_other_hand_is_the_nearest_of_the_other_side_within_reach(
     assert operator_hands([unsided, near_left], unsided) is None
 
 
-def test_the_hand_stage_answers_the_pair_in_place_of_its_hands_and_leaves_the_bystander() -> None:
+def test_the_hand_stage_answers_the_pair_in_place_of_its_hands_and_not_the_bystander() -> None:
     recognizer = HandGestureRecognizer(finger_bits(), describe=False)
     left, right = hand("10000", "left", at=(0.6, 0.5)), hand("10000", "right", at=(0.3, 0.5), size=0.06)
     bystander = hand("11111", "left", at=(0.95, 0.1), size=0.02)
     hands = [bystander, left, right]
     operator = OperatorTracker().update(hands, 0.0)  # the largest hand: the right one
     gestures = recognizer.recognize(hands, operator, 0.0)
-    assert [(g.name, g.recognizer) for g in gestures] == [
-        ("both_thumbs_up", "two_hands"),
-        ("stop", "finger_code"),
-    ]
+    # The bystander's open hand is not answered: only the operator's hands are.
+    assert [(g.name, g.recognizer) for g in gestures] == [("both_thumbs_up", "two_hands")]
     assert gestures[0].payload == {
         "left": "10000",
         "right": "10000",
@@ -257,7 +255,21 @@ def test_the_hand_stage_answers_the_pair_in_place_of_its_hands_and_leaves_the_by
     # One hand in view, or the estimator looking for one: no pair.
     assert [g.name for g in recognizer.recognize([right], operator, 0.0)] == ["ok_go"]
     one = HandGestureRecognizer(finger_bits(max_hands=1), describe=False)
-    assert [g.name for g in one.recognize(hands, operator, 0.0)] == ["stop", "ok_go", "ok_go"]
+    # A table without pairs still answers both of the operator's hands, and not the bystander's.
+    assert [g.name for g in one.recognize(hands, operator, 0.0)] == ["ok_go", "ok_go"]
+    # Without an operator every hand is answered, as before (no operator: the robot does not move).
+    assert [g.name for g in one.recognize(hands, None, 0.0)] == ["stop", "ok_go", "ok_go"]
+
+
+def test_a_bystanders_thumbs_up_beside_the_operator_is_never_answered() -> None:
+    recognizer = HandGestureRecognizer(finger_bits(), describe=False)
+    operator_hand = hand("00000", "right", at=(0.3, 0.5), size=0.06)  # a right fist: nothing
+    bystander = hand("10000", "right", at=(0.8, 0.5), size=0.05)  # a thumbs-up: ok_go drives
+    operator = OperatorTracker().update([operator_hand, bystander], 0.0)
+    assert operator is not None and operator.handedness == "right"
+    gestures = recognizer.recognize([bystander, operator_hand], operator, 0.0)
+    assert "ok_go" not in [g.name for g in gestures]
+    assert len(gestures) == 1  # the operator's fist
 
 
 def test_nan_landmarks_in_one_of_the_pair_give_no_pair_and_no_crash() -> None:

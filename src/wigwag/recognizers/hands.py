@@ -27,6 +27,7 @@ from wigwag.models import is_model, resolve_model
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
 from wigwag.recognizers.oriented_hand import OrientedHandClassifier
 from wigwag.recognizers.static_hand import StaticHandClassifier
+from wigwag.recognizers.two_hands import DEFAULT_REACH, operators_hands
 from wigwag.skeletons import MP_HAND21
 from wigwag.types import NOTHING, Gesture, Skeleton
 
@@ -127,8 +128,16 @@ class HandGestureRecognizer:
         return self.classifier.predict_proba(points)
 
     def recognize(self, skeletons: Sequence[Skeleton], operator: Skeleton | None, t: float) -> list[Gesture]:
-        """One gesture per hand in ``skeletons``, all hands of the frame in one batch."""
+        """One gesture per hand of the operator's in ``skeletons``, in one batch. With more
+        than one hand in view and an operator, only the operator's are answered (the
+        tracker's and its other one): a bystander's hand never moves the robot, as a
+        bystander's body never reaches the arm recognizers."""
         hands = [hand for hand in skeletons if hand.layout == MP_HAND21]
+        if operator is not None and len(hands) > 1:
+            table = self.classifier
+            pairs = table.two_hands if isinstance(table, FingerCodeRecognizer) else None
+            reach = DEFAULT_REACH if pairs is None else pairs.reach
+            hands = [hands[i] for i in operators_hands(hands, operator, reach=reach)]
         if not hands:
             return []
         shape = None

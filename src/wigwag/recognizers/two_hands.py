@@ -34,6 +34,7 @@ __all__ = [
     "TwoHands",
     "TwoHandsSection",
     "operator_hands",
+    "operators_hands",
     "shape_problems",
     "two_hand_answer",
 ]
@@ -174,6 +175,19 @@ def operator_hands(
     if other is None:
         return None
     return (own, other[1]) if operator.handedness == "left" else (other[1], own)
+
+
+def operators_hands(
+    hands: Sequence[Skeleton], operator: Skeleton, *, reach: float = DEFAULT_REACH
+) -> list[int]:
+    """Indices in ``hands`` of the operator's hands, in order: the tracker's own and, when
+    :func:`operator_hands` finds it, its other one; empty when the tracker's hand is not
+    among ``hands`` (its palm unseen)."""
+    pair = operator_hands(hands, operator, reach=reach)
+    if pair is not None:
+        return sorted(pair)
+    own = _same_hand(hands, operator)
+    return [] if own is None else [own]
 
 
 @dataclass(frozen=True)
