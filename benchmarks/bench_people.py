@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import itertools
 import json
 import os
 import statistics
@@ -45,6 +46,7 @@ import cv2
 import numpy as np
 
 from wigwag.estimators import Estimator, MediaPipePose, MultiPose
+from wigwag.sources import open_source
 from wigwag.types import Frame
 
 VIDEOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "media" / "videos"
@@ -61,15 +63,10 @@ PHOTO = VIDEOS.parent / "coco_people" / "COCO_val2014_000000000474.jpg"
 
 
 def read_frames(path: Path, count: int) -> list[np.ndarray]:
-    capture = cv2.VideoCapture(str(path))
-    frames = []
-    while len(frames) < count:
-        ok, image = capture.read()
-        if not ok:
-            break
-        frames.append(image)
-    capture.release()
-    return frames
+    """The first ``count`` images of a video, read as ``wigwag run`` reads it."""
+    with open_source(str(path)) as source:
+        frames = itertools.islice(iter(source.read, None), count)
+        return [frame.image for frame in frames if frame.image is not None]
 
 
 @dataclass

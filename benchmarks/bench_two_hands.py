@@ -35,6 +35,7 @@ from wigwag.config import resolve_config
 from wigwag.estimators.mediapipe_solutions import MediaPipeHands
 from wigwag.recognizers.finger_code import FingerCodeRecognizer
 from wigwag.recognizers.hands import HandGestureRecognizer
+from wigwag.sources import open_source
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Frame
 
@@ -43,15 +44,9 @@ VIDEOS = ("open_hand.mp4", "thumbs_up.mp4", "street_multi_person.avi")
 
 
 def _frames(video: Path) -> list[np.ndarray]:
-    capture = cv2.VideoCapture(str(video))
-    frames = []
-    while True:
-        ok, image = capture.read()
-        if not ok:
-            break
-        frames.append(image)
-    capture.release()
-    return frames
+    """Every image of a video, read as ``wigwag run`` reads it."""
+    with open_source(str(video)) as source:
+        return [frame.image for frame in iter(source.read, None) if frame.image is not None]
 
 
 def answers(images: list[np.ndarray], *, still: bool, fps: float = 25.0) -> dict[str, object]:

@@ -55,6 +55,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wigwag.app import estimator_stage
+from wigwag.bodies import box_centre, box_iou
 from wigwag.config import load_model
 from wigwag.errors import ConfigError, WigwagError
 from wigwag.estimators import Estimator
@@ -162,21 +163,6 @@ class PeopleLabels(BaseModel):
 def load_labels(path: Path = LABELS) -> PeopleLabels:
     """The labels file, validated; :class:`~wigwag.errors.ConfigError` names file:line: field."""
     return load_model(PeopleLabels, path)
-
-
-def box_iou(a: Box, b: Box) -> float:
-    """Intersection over union of two boxes (0 when either is empty)."""
-    width = min(a[2], b[2]) - max(a[0], b[0])
-    height = min(a[3], b[3]) - max(a[1], b[1])
-    if width <= 0 or height <= 0:
-        return 0.0
-    inter = width * height
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
-
-
-def box_centre(box: Box) -> tuple[float, float]:
-    return (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
 
 
 def contains(box: Box, point: tuple[float, float]) -> bool:

@@ -155,34 +155,23 @@ def _hands_peer_rows(r: dict[str, Any]) -> list[Row]:
                 v["ratio"] >= r["goal"],
             )
         )
-    for video, v in r["videos"].items():
-        if "ratio_workers" not in v:
-            continue
-        # Issue 26's goal, on an option that is not the default: two graphs change answers.
-        rows.append(
-            Row(
-                f"hands path, {video}.mp4, frames/s with --workers {r['workers']} (not the default)",
-                f"{v['wigwag_workers_fps']:.1f}",
-                f"{v['peer_fps']:.1f} (Kazuhito00-style loop)",
-                v["ratio_workers"],
-                f"≥ {r['goal_workers']:g}",
-                v["ratio_workers"] >= r["goal_workers"],
+    # Issue 26's goal, on options that are not the default: two graphs change answers, and
+    # the lite landmark model names fewer thumbs right (docs/latency.md).
+    options = {"workers": f"--workers {r.get('workers')}", "lite": "--hands-model lite"}
+    for kind, flags in options.items():
+        for video, v in r["videos"].items():
+            if f"ratio_{kind}" not in v:
+                continue
+            rows.append(
+                Row(
+                    f"hands path, {video}.mp4, frames/s with {flags} (not the default)",
+                    f"{v[f'wigwag_{kind}_fps']:.1f}",
+                    f"{v['peer_fps']:.1f} (Kazuhito00-style loop)",
+                    v[f"ratio_{kind}"],
+                    f"≥ {r['goal_workers']:g}",
+                    v[f"ratio_{kind}"] >= r["goal_workers"],
+                )
             )
-        )
-    for video, v in r["videos"].items():
-        if "ratio_lite" not in v:
-            continue
-        # Issue 26's goal again: the lite landmark model names fewer thumbs right (docs/latency.md).
-        rows.append(
-            Row(
-                f"hands path, {video}.mp4, frames/s with --hands-model lite (not the default)",
-                f"{v['wigwag_lite_fps']:.1f}",
-                f"{v['peer_fps']:.1f} (Kazuhito00-style loop)",
-                v["ratio_lite"],
-                f"≥ {r['goal_workers']:g}",
-                v["ratio_lite"] >= r["goal_workers"],
-            )
-        )
     return rows
 
 

@@ -65,13 +65,20 @@ def test_the_canned_thumb_up_moves_the_robot_no_later_than_measured(shared_data:
     assert delay is not None and delay <= MEASURED_FRAMES, f"first motion {delay} frames after the thumb"
 
 
+def _held_photo_frames(photo: str, hands: str) -> tuple[int | None, int]:
+    """Frames from a held photo's labelled onset to the first motion command through
+    ``hands``, and the goal in frames (floor(300 ms x 25 fps) = 7)."""
+    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[photo]
+    found = run_video(photo, hands, label, label["onset"] + 30, prime=False)
+    goal = math.floor(STATIC_GOAL_S * found["fps"])
+    assert goal == 7, "floor(300 ms x 25 fps)"
+    return found["frames"]["robot"], goal
+
+
 def test_a_sure_pointer_moves_the_robot_within_the_goal_on_the_fast_path(shared_data: Path) -> None:
     # open_close_pointer's profile confirms a Pointer scored >= 0.999 on 5 frames in a row;
     # without that fast path its 12 of 12 frames and 0.3 s take 19 frames.
-    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[POINTER_PHOTO]
-    found = run_video(POINTER_PHOTO, "open_close_pointer", label, label["onset"] + 30, prime=False)
-    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
-    assert goal == 7, "floor(300 ms x 25 fps)"
+    delay, goal = _held_photo_frames(POINTER_PHOTO, "open_close_pointer")
     assert delay is not None and delay <= goal, f"first motion {delay} frames after the Pointer, goal {goal}"
 
 
@@ -79,10 +86,7 @@ def test_a_thumb_held_still_moves_the_robot_within_the_goal_on_canned_s_fast_pat
     # The photo is still by construction, so the stillness condition lets the fast path
     # (5 frames scored >= 0.99) fire; without it, or with the hand's speed unknown, the
     # slow path takes 10 frames, which fails this.
-    label = yaml.safe_load(ONSETS.read_text(encoding="utf-8"))[THUMB_DOWN_PHOTO]
-    found = run_video(THUMB_DOWN_PHOTO, "canned", label, label["onset"] + 30, prime=False)
-    delay, goal = found["frames"]["robot"], math.floor(STATIC_GOAL_S * found["fps"])
-    assert goal == 7, "floor(300 ms x 25 fps)"
+    delay, goal = _held_photo_frames(THUMB_DOWN_PHOTO, "canned")
     assert delay is not None and delay <= MEASURED_HELD_FRAMES <= goal, f"first motion {delay} frames after"
 
 
