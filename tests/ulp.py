@@ -17,6 +17,7 @@ import numpy as np
 
 __all__ = ["assert_equal_to_rounding"]
 
+
 def _numpy_atan2_is_the_c_librarys() -> bool:
     y, x = np.random.default_rng(0).normal(size=(2, 2000))
     return bool((np.arctan2(y, x) == np.array([math.atan2(a, b) for a, b in zip(y, x, strict=True)])).all())

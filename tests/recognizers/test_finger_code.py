@@ -151,8 +151,6 @@ def test_mediapipe_expected_hands_give_the_seed_gestures(
         assert recognizer.classify_points(hand.points, handedness=hand.handedness)[0] == gesture, name
 
 
-
-
 @pytest.mark.parametrize("name", EXPECTED_CODES)
 def test_the_shipped_default_table_reads_mediapipes_expected_hands_right(
     shared_data: Path, seed002: FingerCodeRecognizer, name: str
