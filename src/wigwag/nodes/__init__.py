@@ -29,7 +29,8 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   and :mod:`wigwag.cli.nodes` the ``wigwag node`` commands.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
-``robot.namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.
+``robot.namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`, ``operator``'s in
+:mod:`wigwag.codec.operator_topic`.
 
 ================== ============================== ================================ ============
 topic              type                           what                             QoS
@@ -43,6 +44,8 @@ events             std_msgs/String                JSON per frame: stable event o
 commands           std_msgs/String                JSON per frame with commands     commands
 automaton_state    std_msgs/String                JSON when the sequencer reports  latched
 status             std_msgs/String                JSON: a node is ready, or ended  latched
+operator           std_msgs/String                JSON per frame: the tracker's    reliable,
+                                                  operator, back to the estimator  keep last 1
 cmd_vel_in         geometry_msgs/Twist            the controller's robot           commands
 ================== ============================== ================================ ============
 

@@ -1,5 +1,11 @@
 """``wigwag node estimator``: a source's frames, estimated, on ``skeletons``,
-``keypoints`` and ``keypoints_markers``."""
+``keypoints`` and ``keypoints_markers``.
+
+An estimator that can follow the tracker's operator (MultiPose, ``max_people`` above 1) is
+told the newest the recognizer sent on ``operator`` before each frame
+(:class:`~wigwag.nodes.follow.OperatorListener`), and that frame's ``skeletons`` message
+says whose: ``followed_frame``, the frame after which the tracker kept that operator
+(absent until one came, and for the other estimators, which do not subscribe)."""
 
 from __future__ import annotations
 
@@ -14,6 +20,7 @@ from wigwag.codec.jsonl import (
 )
 from wigwag.errors import BackendError
 from wigwag.estimators import Estimator
+from wigwag.nodes.follow import OperatorListener
 from wigwag.nodes.options import check_estimator
 from wigwag.nodes.topics import (
     KEYPOINTS_TOPIC,
@@ -95,6 +102,8 @@ def _estimate(
         dds.publisher(MARKERS_TOPIC, MarkerArray, qos=SENSOR_DATA) if nodes.markers else None
     )
     status = Status(dds, "estimator")
+    # Before the handshake, so the recognizer's writer has matched it by the first frame.
+    listener = OperatorListener.for_estimator(dds, estimator)
     if nodes.wait_for and not _wait_ready(nodes, skeletons_pub, status, stop):
         return 0 if stop.requested else 1
     status.announce("ready")
@@ -111,9 +120,14 @@ def _estimate(
             if stop.sleep(started[0] + (frame.t - started[1]) - time.monotonic()):
                 break
         read_ns = time.monotonic_ns()
+        followed = None if listener is None else listener.apply()
         skeletons = estimator.estimate(frame)
+        if listener is not None:
+            listener.saw(frame.index, skeletons)
         message = frame_message(frame.index, frame.t, skeletons, source=frame.source)
         message["read_ns"] = read_ns
+        if followed is not None:
+            message["followed_frame"] = followed  # whose operator it followed, for the record
         publish_json(skeletons_pub, message)
         for skeleton in skeletons:
             keypoints_pub.publish(pose_array_from_skeleton(skeleton, frame.t, frame_id=nodes.frame_id))

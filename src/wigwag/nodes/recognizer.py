@@ -6,7 +6,11 @@ which the recognizer names each gesture, as ``wigwag run`` does
 (:class:`~wigwag.latency.NamingRuns`), and sends with the event, on the frame it begins,
 the first frame of its run and the estimator's ``read_ns`` stamp of that frame
 (:class:`~wigwag.codec.jsonl.NamedFrame`); every ``events`` message forwards its frame's
-``read_ns``. The controller node turns them into the event's delay."""
+``read_ns``. The controller node turns them into the event's delay.
+
+After each frame's ``events`` it sends the tracker's operator on ``operator`` while an
+estimator node listens (:class:`~wigwag.nodes.follow.OperatorTeller`), so a multi-person
+estimator updates the operator on every frame, as in-process."""
 
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ from wigwag.codec.jsonl import (
 from wigwag.codec.log_lines import people_in
 from wigwag.errors import BackendError
 from wigwag.latency import NamingRuns
+from wigwag.nodes.follow import OperatorTeller
 from wigwag.nodes.options import check_recognizer
 from wigwag.nodes.topics import (
     EVENTS_TOPIC,
@@ -98,6 +103,7 @@ def _recognize(
     gestures_pub: Publisher[String] = dds.publisher(GESTURES_TOPIC, String, qos=stream)
     events_pub: Publisher[String] = dds.publisher(EVENTS_TOPIC, String, qos=stream)
     status = Status(dds, "recognizer")
+    teller = OperatorTeller(dds)
     runs = NamingRuns.for_perception(stages)
     ready = False
     frames, last_t = 0, 0.0
@@ -121,7 +127,7 @@ def _recognize(
                 end = message
                 break
             stamps = _Stamps(received_ns, _read_stamp(data))
-            _recognize_frame(stages, runs, message, stamps, (gestures_pub, events_pub), view)
+            _recognize_frame(stages, runs, message, stamps, (gestures_pub, events_pub), view, teller)
             frames, last_t = frames + 1, message.t
         if (
             end is None
@@ -162,9 +168,11 @@ def _recognize_frame(
     stamps: _Stamps,
     publishers: tuple[Publisher[String], Publisher[String]],
     view: StageTap | None,
+    teller: OperatorTeller | None = None,
 ) -> None:
     """One frame's skeletons recognized, published on ``gestures`` and ``events`` (with the
-    event's named frame on its first frame) and shown."""
+    event's named frame on its first frame), the operator told to the estimator node, and
+    shown."""
     t, (gestures_pub, events_pub) = message.t, publishers
     skeletons = list(message.skeletons)
     seen = stages.recognize(skeletons, t)
@@ -181,6 +189,8 @@ def _recognize_frame(
     )  # fmt: skip
     line["received_ns"] = stamps.received_ns
     publish_json(events_pub, line)
+    if teller is not None:  # after the events: the commands' path comes first
+        teller.tell(message.index, t, operator)
     if view is not None:
         frame = Frame(t, message.index, None, tuple(skeletons), "recognizer")
         view.write(

@@ -33,6 +33,7 @@ __all__ = [
     "LINGER_S",
     "MARKERS_TOPIC",
     "MAX_WAIT_S",
+    "OPERATOR_TOPIC",
     "RELIABLE_STREAM",
     "SKELETONS_TOPIC",
     "STATUS_TOPIC",
@@ -54,6 +55,8 @@ EVENTS_TOPIC = "events"
 COMMANDS_TOPIC = "commands"
 AUTOMATON_TOPIC = "automaton_state"
 STATUS_TOPIC = "status"
+#: The recognizer's operator, back to the estimator (:mod:`wigwag.nodes.follow`).
+OPERATOR_TOPIC = "operator"
 
 #: ``skeletons`` and ``events`` with ``reliable``: every frame arrives while the reader
 #: keeps up within 1000 frames (keep last on both ends, so a deep history is what holds).
