@@ -160,7 +160,12 @@ def test_the_listener_carries_the_newest_operator_to_the_estimators_newest_frame
 
 @pytest.mark.dds
 def test_an_estimator_that_cannot_follow_gets_no_listener_and_nothing_is_sent() -> None:
-    assert not can_follow(object()) and can_follow(_Following())
+    from wigwag.estimators.mediapipe_solutions import MediaPipeHands, MediaPipePose
+    from wigwag.estimators.multi_pose import MultiPose
+
+    # Checked on the classes: MediaPipe Pose (max_people 1), Hands and pass-through.
+    assert not any(can_follow(kind) for kind in (MediaPipePose, MediaPipeHands, object))
+    assert can_follow(MultiPose) and can_follow(_Following())
     with DdsTransport(namespace=unique("wigwag_test")) as dds:
         assert OperatorListener.for_estimator(dds, object()) is None
         teller = OperatorTeller(dds)
