@@ -13,9 +13,9 @@ estimator before each frame:
   whose estimator cannot follow anyone (MediaPipe Pose, Hands, keypoints) sends nothing.
 - :class:`OperatorListener` (estimator node, only for an estimator with ``follow``):
   before each frame, the newest message taken, decoded and passed on. It does not wait:
-  the operator of frame N reaches the estimator while it estimates N+1 (a file read as fast
-  as it goes) or before (a camera, ``--realtime``), so the tracker's choice is in force from
-  frame N+2 or N+1 (in-process: N+1). By then the estimator has moved on: MultiPose looks
+  the operator of frame N comes back a few milliseconds after the estimator sent N, before
+  it starts on N+1 or while it estimates it, so the tracker's choice is in force from frame
+  N+1 (as in-process) or N+2. By then the estimator has moved on: MultiPose looks
   for the operator among its last frame's skeletons (within
   :data:`~wigwag.estimators.follow.FOLLOW_DISTANCE`), and an unsmoothed close-up moves
   further than that in two frames. So the listener keeps the estimator's last frames
