@@ -8,7 +8,9 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
 - :func:`~wigwag.nodes.estimator.estimator_main`: opens a source
   (:func:`wigwag.sources.open_source`), runs the estimator (``auto`` as ``wigwag run``
   does: MediaPipe Pose for images, Hands with ``hands``, pass-through for keypoint
-  sources) and publishes every frame.
+  sources) and publishes every frame; a multi-person estimator (``max_people`` above 1) is
+  told before each frame whom the recognizer's tracker keeps as the operator
+  (:mod:`wigwag.nodes.follow`).
 - :func:`~wigwag.nodes.recognizer.recognizer_main`: operator tracker, recognizer and
   stability filter, a :class:`~wigwag.stages.Perception` built by
   :func:`wigwag.app.perception_from_spec`, so they are configured exactly as in-process.
