@@ -8,7 +8,9 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
 - :func:`~wigwag.nodes.estimator.estimator_main`: opens a source
   (:func:`wigwag.sources.open_source`), runs the estimator (``auto`` as ``wigwag run``
   does: MediaPipe Pose for images, Hands with ``hands``, pass-through for keypoint
-  sources) and publishes every frame.
+  sources) and publishes every frame; a multi-person estimator (``max_people`` above 1) is
+  told before each frame whom the recognizer's tracker keeps as the operator
+  (:mod:`wigwag.nodes.follow`).
 - :func:`~wigwag.nodes.recognizer.recognizer_main`: operator tracker, recognizer and
   stability filter, a :class:`~wigwag.stages.Perception` built by
   :func:`wigwag.app.perception_from_spec`, so they are configured exactly as in-process.
@@ -29,7 +31,8 @@ processes that talk ROS 2 over Cyclone DDS (no ROS install needed)::
   and :mod:`wigwag.cli.nodes` the ``wigwag node`` commands.
 
 **Topics** (relative ones in ``namespace``, ``/wigwag`` by default; the robot's under
-``robot.namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`.
+``robot.namespace``). JSON layouts are in :mod:`wigwag.codec.jsonl`, ``operator``'s in
+:mod:`wigwag.codec.operator_topic`.
 
 ================== ============================== ================================ ============
 topic              type                           what                             QoS
@@ -43,6 +46,8 @@ events             std_msgs/String                JSON per frame: stable event o
 commands           std_msgs/String                JSON per frame with commands     commands
 automaton_state    std_msgs/String                JSON when the sequencer reports  latched
 status             std_msgs/String                JSON: a node is ready, or ended  latched
+operator           std_msgs/String                JSON per frame: the tracker's    reliable,
+                                                  operator, back to the estimator  keep last 1
 cmd_vel_in         geometry_msgs/Twist            the controller's robot           commands
 ================== ============================== ================================ ============
 
