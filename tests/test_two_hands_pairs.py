@@ -123,6 +123,18 @@ def test_a_users_file_renames_a_hand_and_bounds_the_pair_by_its_placement(tmp_pa
     assert [g.name for g in recognizer.recognize([fist, right], operator, 0.0)] == ["left:brake", "thumb_up"]
 
 
+def test_an_open_palm_beside_a_surer_thumb_up_gets_the_frames_vote_and_stops() -> None:
+    # With two hands answered in a frame, the filter votes for one: a stop must not lose
+    # that vote to a surer answer of the other hand (tests/test_two_hands_clip.py on real pixels).
+    from wigwag.app import filter_stage
+    from wigwag.types import Gesture
+
+    stability = filter_stage(PipelineSpec.of(hands="canned", two_hands="canned", max_hands=2))
+    frame = [Gesture("thumb_up", 1.0, 0.0, "static_hand"), Gesture("open_palm", 0.9, 0.0, "static_hand")]
+    events = [stability.update(frame, i / 25) for i in range(12)]
+    assert {event.name for event in events if event} == {"open_palm"}
+
+
 # --- what a load refuses ------------------------------------------------------------------
 
 

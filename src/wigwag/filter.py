@@ -142,7 +142,10 @@ class StabilityFilter:
         if not valid:
             self._count_sure(None, 0.0)
             return NOTHING
-        best = max(valid, key=lambda g: g.score)
+        # A stop in the frame gets its vote whatever else scores higher: with two hands in
+        # view, an open palm beside a surer thumb up must still stop the robot.
+        immediate = self.config.immediate
+        best = max(valid, key=lambda g: (g.name in immediate, g.score))
         self._scores[best.name] = best.score
         self._count_sure(best.name if still else None, best.score)
         return best.name
