@@ -11,19 +11,22 @@ horizontal mirror, which shows a real-looking left hand and the other half of th
 figures are **composited real**: real hand pixels, arranged by this script; the second hand
 is the first one's mirror image, not a second real hand. The clips (each 1280x720, 25 fps):
 
-- ``both_then_one``: frames 60-119 with both halves moving (two thumbs up), then frames
-  120-179 with the mirror half frozen on frame 0, in which no hand is in view (one thumb up).
-- ``one_thumb``: frames 60-179 with the mirror half frozen on frame 0 throughout.
-- ``mirror_only``: frames 60-179 with the real half frozen on frame 0: the mirrored (left)
+- ``both_then_one``: frames 20-119 with both halves moving (two fists rise, and their thumbs
+  go up at frame 53), then frames 120-194 with the mirror half held on frame 0, in which no
+  hand is in view (one thumb up).
+- ``one_thumb``: frames 20-194 with the mirror half held on frame 0 throughout.
+- ``mirror_only``: frames 20-194 with the real half held on frame 0: the mirrored (left)
   hand alone.
 - ``palm_and_thumb``: the real thumbs-up half beside the mirror of ``open_hand.mp4``'s left
   640x720 (scaled from 640x360 to 1280x720): a real open palm in the left hand's place,
-  frames 60-179 of each. An open palm stops the robot whatever the other hand does.
+  frames 20-194 of each. An open palm stops the robot whatever the other hand does.
 
 Each clip runs through ``wigwag run``'s own pipeline (:func:`wigwag.app.build_pipeline`,
 ``--robot log``) with and without ``--mirrored``. For each run: frames with 0, 1 and 2 hands;
-per gesture the frames answered (per-hand answers name their side: ``right thumb_up``); the
-events with their onset (ms from the clip's first frame), and the velocities sent. None of
+per gesture the frames answered (each answer with the side the log gives it: ``right
+thumb_up``, ``both both_thumbs_up``); each run of events with its onset (ms from the clip's
+first frame) and its delay (ms from the first frame answering that gesture); the velocities
+and stops sent. None of
 this footage was used to write the pairs file or to train canned. Built into a temporary
 folder; nothing from the shared data folder is kept. Exits 0 with "skipped" when the shared
 data folder is absent.
@@ -186,11 +189,7 @@ def summarise(log: Path) -> dict[str, object]:
     for line in frames:
         for gesture in line["gestures"]:
             answered[f"{gesture.get('hand', '?')} {gesture['name']}"] += 1
-    events = [
-        {"name": line["event"]["name"], "onset_ms": round(line["t"] * 1000)}
-        for line in frames
-        if line.get("event")
-    ]
+    runs = _event_runs(frames)
     velocities = Counter(
         (command["linear"], command["angular"])
         for line in frames
@@ -202,7 +201,7 @@ def summarise(log: Path) -> dict[str, object]:
         "frames": len(frames),
         "hands_per_frame": dict(sorted(Counter(_hands(line) for line in frames).items())),
         "answered": dict(answered.most_common()),
-        "events": _runs(events),
+        "events": runs,
         "velocities": {
             f"{linear:+.2f} m/s {angular:+.2f} rad/s": n for (linear, angular), n in velocities.items()
         },
@@ -215,15 +214,27 @@ def _hands(line: dict[str, Any]) -> int:
     return sum(2 if gesture.get("hand") == "both" else 1 for gesture in line["gestures"])
 
 
-def _runs(events: list[dict[str, object]]) -> list[dict[str, object]]:
-    """Events grouped into runs of one name: the first onset and how many in a row."""
-    grouped: list[dict[str, object]] = []
-    for event in events:
-        if grouped and grouped[-1]["name"] == event["name"]:
-            grouped[-1]["count"] = int(str(grouped[-1]["count"])) + 1
-        else:
-            grouped.append({"name": event["name"], "onset_ms": event["onset_ms"], "count": 1})
-    return grouped
+def _event_runs(frames: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The log's events as runs of consecutive frames with one event: its name, onset (ms
+    from the first frame), length in frames, and delay: ms from the first frame of the
+    unbroken streak of frames answering that gesture up to the onset."""
+    runs: list[dict[str, Any]] = []
+    streaks: dict[str, float] = {}  # gesture -> when its current streak of answers began
+    previous = None
+    for line in frames:
+        shown = {gesture["name"] for gesture in line["gestures"]}
+        streaks = {name: streaks.get(name, line["t"]) for name in shown}
+        name = line["event"]["name"] if line.get("event") else None
+        if name is not None and name == previous:
+            runs[-1]["frames"] += 1
+        elif name is not None:
+            onset = line["t"]
+            delay = onset - streaks.get(name, onset)
+            runs.append(
+                {"name": name, "onset_ms": round(onset * 1000), "delay_ms": round(delay * 1000), "frames": 1}
+            )
+        previous = name
+    return runs
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,7 +1,9 @@
 """Temporal filter: noisy per-frame gestures in, stable events out.
 
 A gesture becomes an event only when it is the top answer in at least ``k`` of the last
-``n`` frames and has stayed so for ``min_hold`` seconds. Answers below ``min_score`` count
+``n`` frames and has stayed so for ``min_hold`` seconds. A frame's top answer is its best
+scored one, but an ``immediate`` one before any other (two hands in view: an open palm
+beside a surer thumb up). Answers below ``min_score`` count
 as "nothing". Gestures in ``immediate`` (``stop`` by default) need only ``immediate_k``
 votes and no hold time, because stopping late is the failure that hurts people. When
 several gestures pass, one no longer shown (no vote in the last ``k`` frames) gives way to
