@@ -379,3 +379,68 @@ def test_the_shared_photos_with_two_hands_in_view_give_no_pair_with_canneds_pair
     # HaGRID's call, four, none and rock photos (SOURCES.md); in 5 of them MediaPipe finds a
     # left and a right hand within reach, so the pair rule reads them, and finds no pair.
     assert (photos, pairs_looked_at) == (40, 5)
+
+
+@pytest.mark.realdata
+def test_one_real_persons_two_open_palms_are_the_operators_pair_and_each_stops() -> None:
+    # MediaPipe Holistic's expected output on a real full-height photo of one man (its
+    # testdata): both his hands, sides from the pose's wrists. The photo's size is not in the
+    # file; the pair and the answers hold for a portrait, a landscape and a square frame.
+    import dataclasses
+
+    from wigwag.app import filter_stage
+    from wigwag.recognizers.two_hands import operator_hands
+    from wigwag.sources.mediapipe_text import read_landmarks_text
+
+    path = (
+        PHOTO.parent.parent
+        / "hand_landmarks"
+        / "mediapipe_expected"
+        / "male_full_height_hands_result_cpu.pbtxt"
+    )
+    _needs(path)
+    hands = [s for s in read_landmarks_text(path) if s.layout == MP_HAND21]
+    assert [h.handedness for h in hands] == ["left", "right"]
+    recognizer = canned()
+    for size in ((1080, 1920), (1920, 1080), (1000, 1000)):
+        sized = [dataclasses.replace(h, image_size=size) for h in hands]
+        operator = OperatorTracker().update(sized, 0.0)
+        pair = operator_hands(sized, operator)
+        assert pair is not None  # the other hand is within reach: 5.2-5.5 hand sizes away
+        answers = recognizer.recognize(sized, operator, 0.0)
+        # No pair may use the stop shape, so each open palm keeps its own answer, and stops.
+        assert [(g.name, g.payload["side"]) for g in answers] == [
+            ("open_palm", "left"),
+            ("open_palm", "right"),
+        ]
+    stability = filter_stage(PipelineSpec.of(hands="canned", two_hands="canned", max_hands=2))
+    events = [stability.update(answers, i / 25) for i in range(5)]
+    assert {e.name for e in events if e} == {"open_palm"} and events[-1] is not None
+
+
+@pytest.mark.realdata
+def test_mediapipes_real_victory_landmarks_answer_the_shipped_per_hand_turns() -> None:
+    # MediaPipe's expected landmarks on its real victory photo (unseen by canned and by the
+    # pairs file): the hand it labels "Right" is the person's left in a plain camera image,
+    # so the shipped pairs answer left:victory, and the photo's mirror image right:victory.
+    import dataclasses
+
+    from wigwag.sources.mediapipe_text import read_landmarks_text
+
+    path = PHOTO.parent.parent / "hand_landmarks" / "mediapipe_expected" / "victory_landmarks.pbtxt"
+    _needs(path)
+    (victory,) = read_landmarks_text(path)
+    points = victory.points.copy()
+    points[:, 0] = 1.0 - points[:, 0]
+    mirror = dataclasses.replace(victory, points=points, handedness="right")
+    profile = TeleopProfile.load(resolve_config("teleop", "canned"))
+    recognizer = canned()
+    turns = []
+    for hand_seen in (victory, mirror):
+        (answer,) = recognizer.recognize([hand_seen], OperatorTracker().update([hand_seen], 0.0), 0.0)
+        turns.append((answer.name, profile.mappings[answer.name]))
+    assert victory.handedness == "left"
+    assert turns == [("left:victory", Motion(angular=0.5)), ("right:victory", Motion(angular=-0.5))]
+    # Without the pairs file the same hand is plain victory, which moves nothing.
+    (plain,) = canned(None).recognize([victory], None, 0.0)
+    assert plain.name == "victory" and "victory" not in profile.mappings
