@@ -89,6 +89,7 @@ _MODULE_BUILDS = {
     "learn/test_realdata_sequences.py": "sfinge3d",
     "recognizers/test_arm_classifier.py": "bodypose",
     "test_fuzz_models.py": "kinds",
+    "test_two_hands_clip.py": "videos",
     "test_warehouse.py": "asl_recording",
 }
 
