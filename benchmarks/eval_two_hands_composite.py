@@ -71,10 +71,8 @@ def clip_plan(clip: str, *, split: int = SPLIT, last: int = LAST) -> list[tuple[
     for a name not in :data:`CLIP_NAMES`."""
     empty: Half = ("thumbs", EMPTY_FRAME, EMPTY_FRAME + 1)
     plans: dict[str, list[tuple[Half, Half]]] = {
-        "both_then_one": [
-            (("thumbs", FIRST, split), ("thumbs", FIRST, split)),
-            (("thumbs", split, last), empty),
-        ],
+        "both_then_one": [(("thumbs", FIRST, split), ("thumbs", FIRST, split))]
+        + ([(("thumbs", split, last), empty)] if split < last else []),
         "one_thumb": [(("thumbs", FIRST, last), empty)],
         "mirror_only": [(empty, ("thumbs", FIRST, last))],
         "palm_and_thumb": [(("thumbs", FIRST, last), ("palm", FIRST, last))],

@@ -18,9 +18,9 @@ from tests.logcheck import read_log
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 
-#: The test's clips are shorter than the benchmark's: both thumbs from frame 20 to 90 (the
-#: thumbs are up from frame 53), then the real hand alone to frame 125.
-SPLIT, LAST = 90, 125
+#: The test's clips are shorter than the benchmark's: both hands from frame 20 to 100 (the
+#: thumbs are up from frame 53), then the real hand alone to frame 130.
+SPLIT, LAST = 100, 130
 SPLIT_T = (SPLIT - FIRST) / 25.0
 #: The one-hand answers either hand may give on its way up: each with its side.
 SIDED = {(name, side) for name in ("closed_fist", "thumb_up") for side in ("left", "right")}
@@ -65,20 +65,20 @@ def test_two_real_thumbs_go_forward_faster_and_one_thumb_answers_as_before(
     lines = _run(both_then_one, tmp_path / "run.jsonl")
     both = [line for line in lines if line["t"] < SPLIT_T]
     one = [line for line in lines if line["t"] >= SPLIT_T]
-    # Both hands rise as fists, each with its own side, then make the pair: in 30 or more of
-    # the 37 frames from frame 53, when both thumbs are up (a hand MediaPipe misses for a
+    # Both hands rise as fists, each with its own side, then make the pair: in 40 or more of
+    # the 47 frames from frame 53, when both thumbs are up (a hand MediaPipe misses for a
     # frame leaves the other's one-hand answer).
     assert {("closed_fist", "right"), ("closed_fist", "left"), ("both_thumbs_up", "both")} <= _answers(both)
     assert _answers(both) <= {*SIDED, ("both_thumbs_up", "both")}
     pairs = [line for line in both if [g["name"] for g in line["gestures"]] == ["both_thumbs_up"]]
-    assert len(pairs) >= 30
+    assert len(pairs) >= 40
     assert _events(both) == ["closed_fist", "both_thumbs_up"]
     assert max(_linear(both)) == pytest.approx(0.4)
     assert "both_thumbs_up" not in {g["name"] for line in one for g in line["gestures"]}
     # The mirrored hand gone: the real right hand's plain one-hand answer, at canned's speed.
     assert _answers(one) == {("thumb_up", "right")}
     assert _events(one)[-1] == "thumb_up"
-    assert _linear(one)[-1] == pytest.approx(0.25)
+    assert _linear(one)[-1] == pytest.approx(0.25)  # 10 frames to the event, then 5 to slow down
     assert not [c for line in lines for c in line["commands"] if c["type"] == "velocity" and c["angular"]]
 
 
@@ -94,18 +94,16 @@ def test_mirrored_swaps_every_side_and_keeps_the_pair(both_then_one: Path, tmp_p
 
 
 def test_a_per_hand_entry_names_one_of_two_real_hands_in_the_same_frames(
-    both_then_one: Path, tmp_path: Path
+    videos: dict[str, list[np.ndarray]], tmp_path: Path
 ) -> None:
     # A user's pairs file: the left hand's thumb up is its own answer; the right's stays plain.
     pairs = tmp_path / "left_thumb.yaml"
     pairs.write_text("hands:\n  - {shape: thumb_up, hand: left}\n")
-    lines = _run(both_then_one, tmp_path / "per_hand.jsonl", two_hands=str(pairs))
-    both = [line for line in lines if line["t"] < SPLIT_T]
-    named = [{(g["name"], g["hand"]) for g in line["gestures"]} for line in both]
-    assert sum(found == {("left:thumb_up", "left"), ("thumb_up", "right")} for found in named) >= 30
-    assert "left:thumb_up" in _events(both)
-    one = [line for line in lines if line["t"] >= SPLIT_T + 0.1]
-    assert _answers(one) == {("thumb_up", "right")}
+    clip = build_clip("both_then_one", tmp_path / "both.mp4", videos=videos, split=SPLIT, last=SPLIT)
+    lines = _run(clip, tmp_path / "per_hand.jsonl", frames=SPLIT - FIRST, two_hands=str(pairs))
+    named = [{(g["name"], g["hand"]) for g in line["gestures"]} for line in lines]
+    assert sum(found == {("left:thumb_up", "left"), ("thumb_up", "right")} for found in named) >= 40
+    assert "left:thumb_up" in _events(lines)
 
 
 def test_an_open_palm_beside_a_surer_thumb_up_stops_the_robot(
