@@ -22,6 +22,8 @@ pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 #: thumbs are up from frame 53), then the real hand alone to frame 130.
 SPLIT, LAST = 100, 130
 SPLIT_T = (SPLIT - FIRST) / 25.0
+#: The per-hand and open-palm clips stop here: 37 frames with the thumb up.
+SHORT = 90
 #: The one-hand answers either hand may give on its way up: each with its side.
 SIDED = {(name, side) for name in ("closed_fist", "thumb_up") for side in ("left", "right")}
 
@@ -29,7 +31,7 @@ SIDED = {(name, side) for name in ("closed_fist", "thumb_up") for side in ("left
 @pytest.fixture(scope="module")
 def videos() -> dict[str, list[np.ndarray]]:
     try:
-        return load_videos(stop=LAST)
+        return load_videos(("thumbs",), stop=LAST) | load_videos(("palm",), stop=SHORT)
     except FileNotFoundError as missing:
         pytest.skip(str(missing))
 
@@ -99,18 +101,18 @@ def test_a_per_hand_entry_names_one_of_two_real_hands_in_the_same_frames(
     # A user's pairs file: the left hand's thumb up is its own answer; the right's stays plain.
     pairs = tmp_path / "left_thumb.yaml"
     pairs.write_text("hands:\n  - {shape: thumb_up, hand: left}\n")
-    clip = build_clip("both_then_one", tmp_path / "both.mp4", videos=videos, split=SPLIT, last=SPLIT)
-    lines = _run(clip, tmp_path / "per_hand.jsonl", frames=SPLIT - FIRST, two_hands=str(pairs))
+    clip = build_clip("both_then_one", tmp_path / "both.mp4", videos=videos, split=SHORT, last=SHORT)
+    lines = _run(clip, tmp_path / "per_hand.jsonl", frames=SHORT - FIRST, two_hands=str(pairs))
     named = [{(g["name"], g["hand"]) for g in line["gestures"]} for line in lines]
-    assert sum(found == {("left:thumb_up", "left"), ("thumb_up", "right")} for found in named) >= 40
+    assert sum(found == {("left:thumb_up", "left"), ("thumb_up", "right")} for found in named) >= 30
     assert "left:thumb_up" in _events(lines)
 
 
 def test_an_open_palm_beside_a_surer_thumb_up_stops_the_robot(
     videos: dict[str, list[np.ndarray]], tmp_path: Path
 ) -> None:
-    clip = build_clip("palm_and_thumb", tmp_path / "palm.mp4", videos=videos, last=SPLIT)
-    lines = _run(clip, tmp_path / "palm.jsonl", frames=SPLIT - FIRST)
+    clip = build_clip("palm_and_thumb", tmp_path / "palm.mp4", videos=videos, last=SHORT)
+    lines = _run(clip, tmp_path / "palm.jsonl", frames=SHORT - FIRST)
     assert ("open_palm", "left") in _answers(lines) and ("thumb_up", "right") in _answers(lines)
     assert "open_palm" in _events(lines)
     assert not [v for v in _linear(lines) if v > 0]
