@@ -25,11 +25,11 @@ Each clip runs through ``wigwag run``'s own pipeline (:func:`wigwag.app.build_pi
 ``--robot log``) with and without ``--mirrored``. For each run: frames with 0, 1 and 2 hands;
 per gesture the frames answered (each answer with the side the log gives it: ``right
 thumb_up``, ``both both_thumbs_up``); each run of events with its onset (ms from the clip's
-first frame) and its delay (ms from the first frame answering that gesture); the velocities
-and stops sent. None of
-this footage was used to write the pairs file or to train canned. Built into a temporary
-folder; nothing from the shared data folder is kept. Exits 0 with "skipped" when the shared
-data folder is absent.
+first frame) and its delay (ms from the first frame of the unbroken streak of frames
+answering that gesture); the velocities and stops sent. None of this footage was used to
+write the pairs file or to train canned. Built into a temporary folder (``--keep`` writes the
+clips and logs to a folder of yours, outside the repository); nothing from the shared data
+folder is kept. Exits 0 with "skipped" when the shared data folder is absent.
 """
 
 from __future__ import annotations
@@ -246,7 +246,11 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as missing:
         print(f"skipped: {missing}")
         return 0
-    results: dict[str, object] = {"load_average": [round(x, 2) for x in os.getloadavg()]}
+    results: dict[str, object] = {
+        "data": "composited real: real hand pixels, the second hand a mirror image",
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+    }
+    print(results["data"])
     with tempfile.TemporaryDirectory() as scratch:
         folder = args.keep or Path(scratch)
         folder.mkdir(parents=True, exist_ok=True)
