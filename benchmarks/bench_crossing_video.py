@@ -44,6 +44,8 @@ VIDEOS = Path(__file__).resolve().parents[2] / "shared" / "data" / "media" / "vi
 OPERATOR_VIDEO = VIDEOS / "thumbs_up.mp4"
 WALKER_VIDEO = VIDEOS / "street_multi_person.avi"
 FPS = 25.0
+#: A clip ends 0.8 s after the crossing: the operator must be answered on its last 5 frames.
+BACK_FRAMES = 5
 #: MediaPipe Pose's landmarks of the shoulders (the legacy solution's indices).
 _NOSE, _LEFT_SHOULDER, _RIGHT_SHOULDER = 0, 11, 12
 
@@ -255,6 +257,12 @@ class Verdict:
     crossing: list[int]
 
     @property
+    def kept(self) -> bool:
+        """The operator kept: never the walker nor a new track, and the operator again on
+        each of the last :data:`BACK_FRAMES` frames (held through the cover, then back)."""
+        return self.wrong == 0 and self.who[-BACK_FRAMES:] == ["operator"] * BACK_FRAMES
+
+    @property
     def wrong(self) -> int:
         """Frames where the walker was answered as the operator, or a track other than the
         first one was."""
@@ -358,6 +366,51 @@ def tracker_cost(clip: Clip, repeats: int = 7) -> dict[str, float]:
     }
 
 
+def search_cost(clip: Clip) -> dict[str, float]:
+    """What MultiPose's search for a missing operator (estimators/operator_search.py) costs
+    on ``clip``, run as ``wigwag run`` runs it (the tracker with the cue tells MultiPose its
+    operator after each frame): milliseconds of the search's own call on the frames it
+    searched, microseconds on the others, beside the whole estimate's per frame."""
+    import statistics
+    import time
+
+    from wigwag.estimators.multi_pose import MultiPose
+    from wigwag.sources.base import open_source
+    from wigwag.tracking import OperatorTracker
+
+    estimator = MultiPose(max_people=3)
+    search = estimator._search
+    timed: list[tuple[bool, float]] = []
+    original = search.run
+
+    def run(*args: Any) -> None:
+        before, started = search.searches, time.perf_counter()
+        original(*args)
+        timed.append((search.searches > before, time.perf_counter() - started))
+
+    search.run = run  # type: ignore[method-assign]
+    tracker = OperatorTracker(lost_after=1.0)
+    estimates = []
+    with open_source(str(clip.path)) as source:
+        for frame in source:
+            started = time.perf_counter()
+            skeletons = estimator.estimate(frame)
+            estimates.append(time.perf_counter() - started)
+            tracker.see(frame.image)
+            estimator.follow(tracker.update(skeletons, frame.t))
+    estimator.close()
+    searched = [d for yes, d in timed if yes]
+    idle = [d for yes, d in timed if not yes]
+    return {
+        "frames": len(timed),
+        "frames_searched": len(searched),
+        "search_ms_p50": round(statistics.median(searched) * 1e3, 2) if searched else 0.0,
+        "search_ms_mean": round(statistics.fmean(searched) * 1e3, 2) if searched else 0.0,
+        "idle_us_p50": round(statistics.median(idle) * 1e6, 2) if idle else 0.0,
+        "estimate_ms_p50": round(statistics.median(estimates) * 1e3, 2),
+    }
+
+
 def _similarities(clip: Clip, seen: list[tuple[Any, list[Any], float]]) -> dict[str, list[float]]:
     """How like the tracker's remembered look each person's is, on the frames with a
     remembered look, by who they are (the composition's truth): 5th, 50th, 95th percentile."""
@@ -408,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=960)
     parser.add_argument("--lost-after", type=float, default=1.0, help="the tracker's lost_after")
     parser.add_argument(
-        "--cost", action="store_true", help="time the tracker with and without the cue instead"
+        "--cost", action="store_true", help="time the tracker (cue on, off) and the search instead"
     )
     parser.add_argument("--keep", type=Path, help="keep the clips in this folder (do not commit them)")
     args = parser.parse_args(argv)
@@ -421,6 +474,9 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory() as folder:
             clip = build_clip(Path(folder) / "crossing.mp4", size=1.0, width=args.width, cutouts=cutouts)
             print(json.dumps(tracker_cost(clip)))
+            lost = build_clip(Path(folder) / "lost.mp4", size=1.0, width=args.width, frames=70, pause_s=0.4,
+                              crossing_s=1.2, cutouts=cutouts)  # fmt: skip
+            print(json.dumps({"search": "0.4 s beside, 1.2 s crossing", **search_cost(lost)}))
         return 0
     totals = {False: [0, 0, 0], True: [0, 0, 0]}  # walker frames, wrong frames, runs kept
     with tempfile.TemporaryDirectory() as folder:
@@ -435,7 +491,7 @@ def main(argv: list[str] | None = None) -> int:
                 log = where / f"crossing_{pause}_{crossing}_{size}_{appearance}.jsonl"
                 verdict = run_clip(clip, log, appearance=appearance, lost_after=args.lost_after)
                 walker = sum(w == "walker" for w in verdict.who)
-                kept = verdict.wrong == 0
+                kept = verdict.kept
                 total = totals[appearance]
                 total[0], total[1], total[2] = total[0] + walker, total[1] + verdict.wrong, total[2] + kept
                 print(json.dumps({

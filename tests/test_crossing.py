@@ -28,6 +28,7 @@ from wigwag.robots.log import LogRobot
 from wigwag.skeletons import BODY25, MP_POSE33, convert
 from wigwag.sources.base import SourceBase
 from wigwag.sources.datasets import read_body_pose_csv
+from wigwag import tracking
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Frame, Skeleton, Velocity
 
@@ -232,27 +233,32 @@ def test_the_operator_is_kept_in_every_frame_a_real_walker_crosses_in_front(
             assert got is None, f"t={frame.t}: the walker was taken for the hidden operator"
         else:
             assert _who(got, frame) == "operator" and got is not None and got.track_id == 0, frame.t
-    # Hidden and seen again (more than once where the walker's box flickers), never lost.
+    # Hidden, covered (the walker's box over theirs) and seen again (more than once where
+    # the walker's box flickers), never lost.
     assert events[0] == "chosen 0" and events[-1] == "reacquired 0", events
-    assert set(events[1:]) == {"hidden 0", "reacquired 0"}, events
+    assert set(events[1:]) == {"hidden 0", "covered 0", "reacquired 0"}, events
 
 
-def test_a_walker_who_hides_the_operator_for_longer_than_lost_after_takes_over_unless_it_is_longer(
-    pose_streams: dict[str, list[Skeleton | None]],
+def test_a_walker_who_hides_the_operator_for_longer_than_lost_after_is_not_given_their_robot(
+    pose_streams: dict[str, list[Skeleton | None]], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # 2.5x the operator's size: hidden for 14 frames (0.56 s), longer than lost_after.
+    # 2.5x the operator's size: hidden for 14 frames (0.56 s), longer than lost_after (0.5).
     walker = [s for s in pose_streams["walker"] if s is not None]
     scene = _crossing(_operators(pose_streams), walker, size=2.5)
     assert sum(frame.hidden for frame in scene) * (1 / FPS) > 0.5
-    answers = [(_who(got, frame), happened) for frame, got, happened in _track(scene)]
-    # The policy (no hand-over gesture set) gives the lost operator's robot to the largest
-    # person in view: the walker. A limit, and what tracker.handover is for.
-    events = [e for _, happened in answers for e in happened]
-    assert events[:3] == ["chosen 0", "hidden 0", "lost 0"] and "chosen 1" in events
-    assert "walker" in {who for who, _ in answers}
-    # A lost_after longer than the occlusion keeps the operator through it.
-    kept = [(_who(got, frame), frame.hidden) for frame, got, _ in _track(scene, lost_after=1.0)]
-    assert all(who == (None if hidden else "operator") for who, hidden in kept)
+    # Covered by the walker, the operator is held past lost_after (tracking.COVER_HOLD_S)
+    # and given back their track when they are seen again with their build.
+    answers = [(_who(got, frame), frame.hidden, happened) for frame, got, happened in _track(scene)]
+    assert all(who == (None if hidden else "operator") for who, hidden, _ in answers)
+    events = [e for _, _, happened in answers for e in happened]
+    assert events == ["chosen 0", "hidden 0", "covered 0", "kept 0", "reacquired 0"], events
+    # Without the hold (as before it), the operator is lost and the policy (no hand-over
+    # gesture set) gives the robot to the largest person in view: the walker.
+    monkeypatch.setattr(tracking, "COVER_HOLD_S", 0.0)
+    answers = [(_who(got, frame), frame.hidden, happened) for frame, got, happened in _track(scene)]
+    events = [e for _, _, happened in answers for e in happened]
+    assert events[:4] == ["chosen 0", "hidden 0", "covered 0", "lost 0"] and "chosen 1" in events
+    assert "walker" in {who for who, _, _ in answers}
 
 
 # --- A bystander's gestures ------------------------------------------------------------

@@ -137,7 +137,7 @@ def test_a_bigger_bystander_crossing_in_front_is_never_taken_for_the_operator() 
             assert got is None, t
         else:
             assert got is not None and got.track_id == 0 and got.points[0, 0] == operator.points[0, 0], t
-    assert seen == ["chosen 0", "hidden 0", "reacquired 0"]
+    assert seen == ["chosen 0", "hidden 0", "covered 0", "reacquired 0"]
 
 
 def test_one_person_in_view_stays_the_operator_however_their_proportions_jump() -> None:

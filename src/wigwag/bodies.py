@@ -216,13 +216,17 @@ def usable_box(skeleton: Skeleton, min_joint_score: float) -> tuple[Box | None, 
 class Track:
     """A person followed from frame to frame (the operator; a bystander by their box alone):
     their last box, its velocity per second, their body (sizes averaged over the frames
-    seen), when they were last seen, and whether they are hidden."""
+    seen), when they were last seen, whether they are hidden, and whether somebody else
+    covers them while hidden (the tracker then holds them for longer: tracking.py)."""
 
     box: Box
     body: Body
     last_seen: float
     velocity: tuple[float, float] = (0.0, 0.0)
     hidden: bool = False
+    covered: bool = False
+    #: Held past ``lost_after`` because covered: who comes back must be them for certain.
+    held: bool = False
 
     def predicted(self, t: float) -> Box:
         """The box moved on by its velocity to ``t`` (by at most its own diagonal)."""
@@ -250,3 +254,4 @@ class Track:
         elif self.hidden:
             self.velocity = (0.0, 0.0)  # a hidden person may have stopped: do not run on
         self.box, self.body, self.last_seen, self.hidden = box, self.body.blend(body), t, False
+        self.covered = self.held = False

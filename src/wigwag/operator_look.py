@@ -67,13 +67,21 @@ class OperatorLook:
         self._seen[id(skeleton)] = (skeleton, look)
         return look
 
-    def matches(self, image: np.ndarray, skeleton: Skeleton) -> bool:
+    def matches(self, image: np.ndarray, skeleton: Skeleton, *, sure: bool = False) -> bool:
         """Whether ``skeleton`` can be the operator by their look: True without a
-        remembered look or without one of theirs (no evidence either way)."""
+        remembered look, or without one of theirs (no evidence either way) unless ``sure``
+        (an operator given back after a long cover: their look must be measured)."""
         if self.look is None:
             return True
         theirs = self.of(image, skeleton)
-        return theirs is None or look_similarity(self.look, theirs) >= MIN_LOOK_SIMILARITY
+        if theirs is None:
+            return not sure
+        return look_similarity(self.look, theirs) >= MIN_LOOK_SIMILARITY
+
+    def like(self, image: np.ndarray, skeleton: Skeleton) -> bool:
+        """Whether ``skeleton``'s look, measured, is like the remembered one (False where
+        either is missing: no evidence)."""
+        return self.look is not None and self.matches(image, skeleton, sure=True)
 
     def learn(self, image: np.ndarray, operator: Skeleton, box: Box, others: list[Box]) -> None:
         """Move the remembered look towards ``operator``'s on this frame, unless somebody

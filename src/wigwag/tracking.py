@@ -12,8 +12,10 @@ somebody else in view, it must also look like the operator: their torso's colour
 so a bystander of the operator's size in other clothes does not match either. While nobody
 matches, the operator is hidden and the tracker answers None (the controller then stops
 the robot, as for a lost operator); the operator seen again within ``lost_after`` seconds
-keeps their track id. Only after the operator has been out of sight for longer is a new
-one chosen, with a new track id: by ``policy``, or, with ``handover`` set, only when
+keeps their track id; one covered by somebody in front of them (that person's box over
+their last one) is held for up to :data:`COVER_HOLD_S`, and given the role back only when
+their body and (on video) their look match again. Only after the operator has been out of
+sight for longer is a new one chosen, with a new track id: by ``policy``, or, with ``handover`` set, only when
 somebody makes the hand-over gesture (:mod:`wigwag.handover`). A bigger or more central
 newcomer never takes over while the operator is in view, and neither does a bystander's
 hand-over gesture: it claims only a free robot. Each update's decisions are
@@ -48,7 +50,7 @@ from wigwag.operator_look import OperatorLook
 from wigwag.types import Skeleton
 from wigwag.values import Seconds
 
-__all__ = ["POLICIES", "OperatorEvent", "OperatorTracker", "TrackerConfig"]
+__all__ = ["COVER_HOLD_S", "COVER_PART", "POLICIES", "OperatorEvent", "OperatorTracker", "TrackerConfig"]
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +58,16 @@ POLICIES = ("largest", "central")
 
 #: A candidate whose box centre is within this many previous-box diagonals still matches.
 _MAX_CENTRE_SHIFT = 0.5
+#: Seconds a covered operator (somebody else's box over their last one while they are hidden)
+#: is held, hidden, before they are lost, when that is longer than ``lost_after``. A person
+#: walking past in front at 1 m/s covers an operator's upper body for about 0.5-1 s; then
+#: MultiPose needs a frame or a few to find the operator again (it searches their last
+#: place every frame for SEARCH_S, estimators/operator_search.py). 3 s holds through a
+#: slow passer-by or two one after the other, and bounds how long a stopped robot waits
+#: for an operator who left behind the passer-by before somebody else may take it.
+COVER_HOLD_S = 3.0
+#: A hidden operator is covered when another person's box covers this part of their last box.
+COVER_PART = 0.25
 #: Masks of usable joints kept at most (one per set of low joints seen lately).
 _MAX_MASKS = 64
 
@@ -115,6 +127,8 @@ class OperatorEvent:
     - ``chosen``: a new operator, picked by the policy;
     - ``handover``: a new operator, who made the hand-over gesture;
     - ``hidden``: the operator is out of sight (or matches nobody), the track kept;
+    - ``covered``: the hidden operator is covered by somebody in front of them;
+    - ``kept``: the covered operator is held past ``lost_after`` (up to :data:`COVER_HOLD_S`);
     - ``reacquired``: the hidden operator is seen again, the same track;
     - ``lost``: the operator was out of sight for longer than ``lost_after``.
     """
@@ -215,7 +229,9 @@ class OperatorTracker:
             if box is not None and body is not None:
                 candidates.append((skeleton, box, low, body))
         image, self._image = self._image, None
-        crowded = len(candidates) > 1 or bool(self._others)
+        # A covered operator is only held with somebody else seen (never in a one-person run).
+        covered = self._track is not None and self._track.covered
+        crowded = len(candidates) > 1 or bool(self._others) or covered
         self._frame_image = image if self._look is not None and crowded else None
         if self._frame_image is not None:
             assert self._look is not None
@@ -250,6 +266,12 @@ class OperatorTracker:
                 if not track.hidden:
                     track.hidden = True
                     self._event("hidden", t)
+                self._note_cover(track, candidates, t)
+                return None
+            if track.covered and t - track.last_seen <= COVER_HOLD_S:
+                if not track.held:
+                    track.held = True
+                    self._event("kept", t)
                 return None
             logger.info("operator %s lost for more than %.2f s", self.track_id_, self.lost_after)
             self._event("lost", t)
@@ -272,6 +294,17 @@ class OperatorTracker:
         )
         self._event(how, t)
         return chosen
+
+    def _note_cover(self, track: Track, candidates: list[_Candidate], t: float) -> None:
+        """Whether somebody in view (none of ``candidates`` is the operator now) or a
+        bystander followed lately covers :data:`COVER_PART` of the hidden operator's last
+        box: covered by them, not walked away (event ``covered``, once)."""
+        if track.covered:
+            return
+        boxes = [c[1] for c in candidates] + [other.predicted(t) for other in self._others]
+        if any(_covers(box, track.box) >= COVER_PART for box in boxes):
+            track.covered = True
+            self._event("covered", t)
 
     def _event(self, name: str, t: float) -> None:
         assert self.track_id_ is not None
@@ -333,10 +366,13 @@ class OperatorTracker:
         :meth:`_continues_bystander`). With one person in view and nobody beside them,
         that person is the operator, as ever: a single estimate whose proportions jump (a
         fast turn, a joint misplaced) must not stop the robot.
+
+        A covered operator held past ``lost_after`` is matched as if somebody else were in
+        view, and on video must look like the operator for certain (a look measured).
         """
         last = track.box
         reach = _MAX_CENTRE_SHIFT * max(math.hypot(last[2] - last[0], last[3] - last[1]), 0.05)
-        others = len(candidates) > 1 or bool(self._others)
+        others = len(candidates) > 1 or bool(self._others) or track.held
         if not others and candidates:
             # Alone in view: the first test alone decides, as before velocities (and fast:
             # this is every frame of a one-person run).
@@ -356,18 +392,27 @@ class OperatorTracker:
                 continue
             if best is not None and (overlap, -distance) <= best[:2]:
                 continue
-            if others and self._continues_bystander(box, overlap, t):
+            if others and self._continues_bystander(box, overlap, t) and not self._returns(candidate, track):
                 continue  # the bystander who was beside the operator, now in their place
             if others and not track.body.matches(candidate[3], overlap):
                 continue  # in the operator's place, but somebody else's size or shape
-            if self._frame_image is not None and not self._look_matches(candidate[0]):
+            if self._frame_image is not None and not self._look_matches(candidate[0], track.held):
                 continue  # the operator's size, but somebody else's clothes
             best = (overlap, -distance, candidate)
         return None if best is None else best[2]
 
-    def _look_matches(self, skeleton: Skeleton) -> bool:
+    def _returns(self, candidate: _Candidate, track: Track) -> bool:
+        """Whether a candidate on a bystander's path is the hidden operator coming back all
+        the same: on video, with their body and, measured, their look. MultiPose follows a
+        person by their last region, which slides from a walker who passed in front of the
+        operator back onto the operator: one box path, two people."""
+        if not track.hidden or self._frame_image is None or self._look is None:
+            return False
+        return track.body.matches(candidate[3], 0.0) and self._look.like(self._frame_image, candidate[0])
+
+    def _look_matches(self, skeleton: Skeleton, sure: bool) -> bool:
         assert self._look is not None and self._frame_image is not None
-        return self._look.matches(self._frame_image, skeleton)
+        return self._look.matches(self._frame_image, skeleton, sure=sure)
 
     def _continues_bystander(self, box: Box, overlap: float, t: float) -> bool:
         """Whether ``box`` overlaps a bystander's box of the last frame more than it
@@ -413,6 +458,14 @@ class OperatorTracker:
 
 def _area(box: Box) -> float:
     return (box[2] - box[0]) * (box[3] - box[1])
+
+
+def _covers(box: Box, covered: Box) -> float:
+    """The part of ``covered``'s area that ``box`` overlaps (0 to 1)."""
+    w = min(box[2], covered[2]) - max(box[0], covered[0])
+    h = min(box[3], covered[3]) - max(box[1], covered[1])
+    area = _area(covered)
+    return w * h / area if w > 0 and h > 0 and area > 0 else 0.0
 
 
 def _same_place(previous: Box, box: Box) -> bool:

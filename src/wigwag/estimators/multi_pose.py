@@ -39,6 +39,7 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.estimators.follow import followed_index
 from wigwag.estimators.mediapipe_solutions import MediaPipePose, _RgbAhead, checked_image
+from wigwag.estimators.operator_search import OperatorSearch
 from wigwag.estimators.people_scan import SCAN_CONFIDENCE, SCAN_FRACTIONS, is_part_of, tile_views
 from wigwag.skeletons import MP_POSE33
 from wigwag.types import Frame, Skeleton
@@ -71,7 +72,6 @@ _MARGIN = 1.25
 _NMS_IOU = 0.3
 _HEATMAP_KERNEL = 7
 _HEATMAP_MIN_CONFIDENCE = 0.5
-# A detection whose ROI overlaps a tracked person's this much is that person.
 # Two ROIs centred (on the hips) closer than this part of their size are one person's:
 # people side by side, even hugging, stand further apart than that.
 _SAME_PLACE = 0.15
@@ -286,6 +286,7 @@ class MultiPose:
         self.scan_confidence = max(scan_confidence, min_detection_confidence)
         self._scanned = 0
         self._operator: Skeleton | None = None
+        self._search = OperatorSearch()  # where the operator was, while they are missing
         self._detector: Any = _interpreter(_model_path("pose_detection", "pose_detection.tflite"))
         self._landmarker: Any = _interpreter(_model_path("pose_landmark", "pose_landmark_full.tflite"))
         self._anchors = ssd_anchors()
@@ -307,9 +308,7 @@ class MultiPose:
         }
         missing = [name for name, shape in wanted.items() if shape not in by_shape]
         if missing:
-            raise ConfigError(
-                f"pose_landmark_full.tflite lacks the outputs {missing}; shapes {list(by_shape)}"
-            )
+            raise ConfigError(f"pose_landmark_full.tflite lacks outputs {missing}; shapes {list(by_shape)}")
         return {name: by_shape[shape] for name, shape in wanted.items()}
 
     def prepare(self, frame: Frame) -> None:
@@ -332,6 +331,7 @@ class MultiPose:
         views = self._views_due(count, width, height)
         if views:
             self._add_newcomers(rgb, self.detect(rgb, views), count, frame.size)
+        self._search.run(self, rgb, frame, count)
         self._lost = self._update(rgb, count, frame.size)
         skeletons = [p.skeleton for p in self._people if p.skeleton is not None]
         return skeletons[: self.max_people]
@@ -498,9 +498,9 @@ class MultiPose:
         return skeleton, next_roi
 
     def follow(self, operator: Skeleton | None) -> None:
-        """From the next frame on, update ``operator`` (the tracker's, a copy of one of the
-        skeletons given last) on every frame, as the first; None: the largest again."""
+        """Update the tracker's ``operator`` first from the next frame (None: search, operator_search.py)."""
         self._operator = operator
+        self._search.told(operator, self._people)
 
     def close(self) -> None:
         """Release both models; later calls do nothing."""
