@@ -18,12 +18,17 @@ def _events(tracker: OperatorTracker) -> list[str]:
     return [f"{e.event} {e.track}" for e in tracker.events_]
 
 
-def _stand_in_front(for_s: float, *, back: Callable[[], Skeleton] | None = None) -> list[list[Skeleton]]:
+def _stand_in_front(
+    for_s: float, *, back: Callable[[], Skeleton] | None = None, leaves: bool = False, arm: str = "down"
+) -> list[list[Skeleton]]:
     """The operator (shoulders at 320, 260 px); a bystander 1.6x their size walks from the
     left (x 100, from the second frame) into their place in 0.4 s, stands there (covering them) for ``for_s``
     seconds, then walks off to the right (x 560) in 0.4 s and stays. Where the bystander's
     shoulders are within 40 px of the operator's, the operator is unseen. ``back``: who
-    stands in the operator's place after the bystander has gone (default the operator)."""
+    stands in the operator's place after the bystander has gone (default the operator);
+    ``leaves``: the bystander is out of view once they step off, and nobody is in view for
+    the next 0.4 s (then ``back`` alone); ``arm``: the bystander's right arm while they
+    stand in front (``up``: the hand-over gesture)."""
     operator = _figure(320, 260, 40)
     frames: list[list[Skeleton]] = []
     steps_in, stand = int(0.4 * FPS), int(for_s * FPS)
@@ -36,18 +41,23 @@ def _stand_in_front(for_s: float, *, back: Callable[[], Skeleton] | None = None)
             x = 320
         else:
             x = min(560.0, 320 + 240 * (i - 10 - steps_in - stand + 1) / steps_in)
-        bystander = _figure(x, 280, 64)
+        standing = 10 + steps_in <= i < 10 + steps_in + stand
+        bystander = _figure(x, 280, 64, arm=arm if standing else "down")
         if i == 0:
             frames.append([operator])  # alone at first: the policy (largest) chooses them
         elif abs(x - 320) < 40:
             frames.append([bystander])
         else:
             gone = i >= 10 + steps_in + stand
-            frames.append([bystander, back() if gone and back is not None else operator])
+            person = back() if gone and back is not None else operator
+            if gone and leaves:
+                frames.append([person] if i >= 10 + steps_in + stand + 10 else [])
+            else:
+                frames.append([bystander, person])
     return frames
 
 
-def _run(frames: list[list[Skeleton]], **options: float) -> tuple[list[int | None], list[str]]:
+def _run(frames: list[list[Skeleton]], **options: object) -> tuple[list[int | None], list[str]]:
     tracker = OperatorTracker(**options)  # type: ignore[arg-type]
     tracks: list[int | None] = []
     events: list[str] = []
@@ -94,8 +104,23 @@ def test_an_operator_who_walks_away_uncovered_is_lost_after_lost_after_as_before
 
 def test_a_held_operator_is_given_back_only_to_a_skeleton_of_their_build() -> None:
     # After a long cover, a narrower person (shoulders 1.0 necks apart, not 1.6) stands in
-    # the operator's place, alone in view but for the bystander walking off: not them.
-    frames = _stand_in_front(1.2, back=lambda: _figure(320, 260, 40, width=1.0))
-    tracks, events = _run(frames)
-    assert "reacquired 0" not in events and all(t is None for t in tracks[10 + 10 + 1 :])
-    assert events[:4] == ["chosen 0", "hidden 0", "covered 0", "kept 0"]
+    # the operator's place, with the bystander walking off, or alone 0.4 s after they are
+    # gone (nobody else in view: the tracker would otherwise skip the body checks).
+    narrower = lambda: _figure(320, 260, 40, width=1.0)  # noqa: E731
+    for leaves in (False, True):
+        tracks, events = _run(_stand_in_front(1.2, back=narrower, leaves=leaves))
+        assert "reacquired 0" not in events and all(t is None for t in tracks[10 + 10 + 1 :]), leaves
+        assert events[:4] == ["chosen 0", "hidden 0", "covered 0", "kept 0"], leaves
+    # The operator, alone once the bystander has gone, is given back their track.
+    tracks, events = _run(_stand_in_front(1.2, leaves=True))
+    assert events == ["chosen 0", "hidden 0", "covered 0", "kept 0", "reacquired 0"] and tracks[-1] == 0
+
+
+def test_with_a_hand_over_gesture_the_covering_bystanders_raised_hand_claims_nothing() -> None:
+    # The operator claims the robot with a raised hand held for 1.0 s, lowers it; then the
+    # bystander stands in front of them for 1.6 s with their own hand raised.
+    claim = [[_figure(320, 260, 40, arm="up")] for _ in range(30)]
+    cover = _stand_in_front(1.6, arm="up")[1:]
+    tracks, events = _run(claim + cover, handover="raised_hand")
+    assert events == ["handover 0", "hidden 0", "covered 0", "kept 0", "reacquired 0"], events
+    assert set(tracks) == {None, 0} and tracks[-1] == 0
