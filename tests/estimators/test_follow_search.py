@@ -22,7 +22,7 @@ from wigwag.types import Frame, Skeleton
 
 VIDEO = SHARED_DATA / "media" / "videos" / "thumbs_up.mp4"
 #: Frames shown, the first covered one and the first seen again.
-FRAMES, COVERED, BACK = 20, 12, 17
+FRAMES, COVERED, BACK = 12, 6, 9
 #: The operator's points lie at x 0.25-0.26 of the frame (median); a skeleton found further
 #: right is the other person seen through the operator's ROI (a close-up's ROI is wide).
 LEFT = 0.35

@@ -12,10 +12,12 @@ is missing, for up to :data:`SEARCH_S` after they were last followed, each frame
 landmark model on that ROI itself and runs the detector on one square view around it
 (:data:`SEARCH_VIEW` times its side, clipped to the frame); what they find goes through
 MultiPose's own check for newcomers (the landmark model twice, not a tracked person or a
-part of one). So the operator comes back on the frame they reappear. The cost is that one
-detector run, and the landmark runs of what it finds, on the frames an operator is
-missing only; nothing while the operator is followed, nor in a run without a tracker's
-operator (one person: ``--max-people 1`` never builds a MultiPose).
+part of one). So the operator comes back on the frame they reappear. A frame where a
+tracked person's ROI is in the operator's last place (the person in front of them) is not
+searched: whatever is found there is that person. The cost is that one detector run, and
+the landmark runs of what it finds, on the frames an operator is missing only; nothing
+while the operator is followed, nor in a run without a tracker's operator (one person:
+``--max-people 1`` never builds a MultiPose).
 """
 
 from __future__ import annotations
@@ -81,9 +83,13 @@ class OperatorSearch:
         roi = self._roi
         if self._followed or roi is None or pose.static_image_mode or frame.t - self._seen_at > SEARCH_S:
             return
+        if any(roi.same_place(person.roi) for person in pose._people):
+            # Somebody tracked stands there (the person in front, or a region that slid
+            # onto them): a detection there would be theirs, and their region slides back
+            # onto the operator as they reappear. Nothing to search for.
+            return
         height, width = rgb.shape[:2]
         view = search_view(roi, width, height)
         found = [] if view is None else pose.detect(rgb, [view])
         self.searches += 1
-        # The last ROI itself first: where the operator stands still, it is them at once.
         pose._add_newcomers(rgb, [roi, *found], count, frame.size)
