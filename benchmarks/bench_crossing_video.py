@@ -411,6 +411,54 @@ def search_cost(clip: Clip) -> dict[str, float]:
     }
 
 
+def search_cost_blanked(frames: int = 60, blanked: tuple[int, int] = (20, 45)) -> dict[str, float]:
+    """The search's cost where it searches: two copies of thumbs_up.mp4 side by side (the
+    right one mirrored; tests/estimators/test_follow_search.py's scene), the left person the
+    operator, blanked (black) on frames ``blanked[0]`` to ``blanked[1]`` - 1, MultiPose told
+    the left person while seen and None while blanked, as the tracker would. The frames
+    searched, the estimate's median milliseconds on the blanked frames (compare a run with
+    ``operator_search.SEARCH_S`` 0) and the frame the operator is found again."""
+    import statistics
+    import time
+
+    from wigwag.estimators.multi_pose import MultiPose
+    from wigwag.types import Frame
+
+    capture = cv2.VideoCapture(str(OPERATOR_VIDEO))
+    estimator = MultiPose(max_people=3)
+    search, timed, back = estimator._search, [], None
+    searched = 0
+    try:
+        for index in range(frames):
+            ok, image = capture.read()
+            if not ok:
+                break
+            small = cv2.resize(image, (640, 360), interpolation=cv2.INTER_AREA)
+            pair = np.zeros((360, 1280, 3), dtype=np.uint8)
+            covered = blanked[0] <= index < blanked[1]
+            if not covered:
+                pair[:, :640] = small
+            pair[:, 640:] = small[:, ::-1]
+            before, started = search.searches, time.perf_counter()
+            skeletons = estimator.estimate(Frame(t=index / FPS, index=index, image=pair))
+            searched += search.searches > before
+            if covered:
+                timed.append(time.perf_counter() - started)
+            left = next((s for s in skeletons if np.nanmedian(s.points[:, 0]) < 0.35), None)
+            if back is None and left is not None and index >= blanked[1]:
+                back = index
+            estimator.follow(None if covered else left)
+    finally:
+        capture.release()
+        estimator.close()
+    return {
+        "blanked_frames": blanked[1] - blanked[0],
+        "frames_searched": searched,
+        "estimate_ms_p50_blanked": round(statistics.median(timed) * 1e3, 2) if timed else 0.0,
+        "operator_back_at_frame": -1 if back is None else back,
+    }
+
+
 def _similarities(clip: Clip, seen: list[tuple[Any, list[Any], float]]) -> dict[str, list[float]]:
     """How like the tracker's remembered look each person's is, on the frames with a
     remembered look, by who they are (the composition's truth): 5th, 50th, 95th percentile."""
@@ -477,6 +525,7 @@ def main(argv: list[str] | None = None) -> int:
             lost = build_clip(Path(folder) / "lost.mp4", size=1.0, width=args.width, frames=70, pause_s=0.4,
                               crossing_s=1.2, cutouts=cutouts)  # fmt: skip
             print(json.dumps({"search": "0.4 s beside, 1.2 s crossing", **search_cost(lost)}))
+            print(json.dumps({"search": "blanked side by side", **search_cost_blanked()}))
         return 0
     totals = {False: [0, 0, 0], True: [0, 0, 0]}  # walker frames, wrong frames, runs kept
     with tempfile.TemporaryDirectory() as folder:

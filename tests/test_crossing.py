@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHARED_DATA
+from wigwag import tracking
 from wigwag.app import build_pipeline
 from wigwag.bodies import usable_box
 from wigwag.handover import raised_hand
@@ -28,7 +29,6 @@ from wigwag.robots.log import LogRobot
 from wigwag.skeletons import BODY25, MP_POSE33, convert
 from wigwag.sources.base import SourceBase
 from wigwag.sources.datasets import read_body_pose_csv
-from wigwag import tracking
 from wigwag.tracking import OperatorTracker
 from wigwag.types import Frame, Skeleton, Velocity
 

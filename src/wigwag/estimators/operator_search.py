@@ -8,16 +8,20 @@ too long (the tracker gives up on them after ``lost_after``, and the robot waits
 
 :class:`OperatorSearch` remembers where the tracker's operator was (their person's ROI on
 the last frame the tracker followed them, :meth:`OperatorSearch.told`). While the operator
-is missing, for up to :data:`SEARCH_S` after they were last followed, each frame tries the
-landmark model on that ROI itself and runs the detector on one square view around it
-(:data:`SEARCH_VIEW` times its side, clipped to the frame); what they find goes through
-MultiPose's own check for newcomers (the landmark model twice, not a tracked person or a
-part of one). So the operator comes back on the frame they reappear. A frame where a
-tracked person's ROI is in the operator's last place (the person in front of them) is not
-searched: whatever is found there is that person. The cost is that one detector run, and
-the landmark runs of what it finds, on the frames an operator is missing only; nothing
-while the operator is followed, nor in a run without a tracker's operator (one person:
-``--max-people 1`` never builds a MultiPose).
+is missing, for up to :data:`SEARCH_S` after they were last followed, each frame runs the
+detector on one square view around that ROI (:data:`SEARCH_VIEW` times its side, clipped
+to the frame); what it finds goes through MultiPose's own check for newcomers (the
+landmark model twice, not a tracked person or a part of one). So the operator comes back
+on the frame they reappear. The landmark model is not tried on the last ROI itself every
+frame: a close-up's ROI is several times the person's height and takes in whoever stands
+near, so it found parts of other people and cost two landmark runs a frame, where the
+detector on the view costs about two thirds of one and finds the operator on the same
+frame (tests/estimators/test_follow_search.py). A frame where a tracked person's ROI is in
+the operator's last place (the person in front of them) is not searched: whatever is found
+there is that person. The cost is that one detector run, and the landmark runs of what it
+finds, on the frames an operator is missing only; nothing while the operator is followed,
+nor in a run without a tracker's operator (one person: ``--max-people 1`` never builds a
+MultiPose).
 """
 
 from __future__ import annotations
@@ -92,4 +96,4 @@ class OperatorSearch:
         view = search_view(roi, width, height)
         found = [] if view is None else pose.detect(rgb, [view])
         self.searches += 1
-        pose._add_newcomers(rgb, [roi, *found], count, frame.size)
+        pose._add_newcomers(rgb, found, count, frame.size)
