@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -32,6 +33,7 @@ __all__ = [
     "NORMALIZATIONS",
     "PARALLEL_CHOICES",
     "DTWNearestNeighbor",
+    "NearestTemplates",
     "choose_parallel",
     "dtw_distance_matrix",
 ]
@@ -172,10 +174,85 @@ def _distance_matrix(
     return result
 
 
+#: Relative margin of the live search's pruning: a template is skipped only when its lower
+#: bound is above the best distance by more than rounding could explain, and a DTW is
+#: abandoned only past the best distance times (1 + margin), so every distance kept is
+#: computed in full, the same bits as in the distance matrix.
+_PRUNE_MARGIN = 1e-9
+
+
+class NearestTemplates:
+    """The exact DTW distance from one query to each class's nearest template, with less
+    work than the full row of the distance matrix: what one live window of a 1-NN model needs.
+
+    Per class, templates are visited in the order of LB_Kim (every warping path starts at
+    the first frames and ends at the last ones, so their squared distances bound the DTW
+    from below). A template whose bound is above the class's best distance so far cannot be
+    nearer, nor can any after it. The others run through dtaidistance's C DTW on this
+    thread, abandoned (``max_dist``) once every path is past the best so far; one that is
+    not abandoned is computed in full, the same bits as in the matrix. Only templates that
+    cannot be a class's nearest are skipped or abandoned, so each class's minimum (and the
+    softmax over them) is the one the full distance matrix gives.
+
+    LB_Keogh against each template's per-channel range was tried too: on NATOPS (unbounded
+    warping, so the envelope is a template's whole range) it skipped 19 of 132 templates and
+    cost more than they did (benchmarks/bench_dtw.py).
+    """
+
+    def __init__(self, templates: Sequence[np.ndarray], labels: np.ndarray, n_classes: int) -> None:
+        self.templates = [
+            np.ascontiguousarray(np.reshape(t, (len(t), -1)), dtype=np.float64) for t in templates
+        ]
+        self.first = np.stack([t[0] for t in self.templates])
+        self.last = np.stack([t[-1] for t in self.templates])
+        self.lengths = np.array([len(t) for t in self.templates])
+        self.by_class = [np.flatnonzero(labels == c) for c in range(n_classes)]
+
+    def squared_lower_bounds(self, query: np.ndarray) -> np.ndarray:
+        """(n_templates,) LB_Kim: lower bounds on each template's squared DTW distance."""
+        bounds: np.ndarray = ((query[0] - self.first) ** 2).sum(axis=1)
+        # A one-frame sequence's first frame is its last: its only cell is counted once.
+        ends = (len(query) > 1) & (self.lengths > 1)
+        return bounds + np.where(ends, ((query[-1] - self.last) ** 2).sum(axis=1), 0.0)
+
+    def nearest(self, query: np.ndarray, *, window: int | None) -> np.ndarray:
+        """(n_classes,): the DTW distance from ``query`` (length, D) to each class's nearest template."""
+        query = np.ascontiguousarray(query, dtype=np.float64)
+        bounds = self.squared_lower_bounds(query)
+        distance = _one_pair_dtw(query.shape[1] == 1, window)
+        best = np.full(len(self.by_class), np.inf)
+        for c, members in enumerate(self.by_class):
+            for t in members[np.argsort(bounds[members], kind="stable")]:
+                if bounds[t] * (1.0 - _PRUNE_MARGIN) > best[c] ** 2:
+                    break  # this bound and every later one exceed the best distance
+                # dtaidistance reads max_dist 0 as no limit.
+                limit = best[c] * (1.0 + _PRUNE_MARGIN) if 0.0 < best[c] < np.inf else 0.0
+                best[c] = min(best[c], distance(query, self.templates[t], float(limit)))
+        return best
+
+
+def _one_pair_dtw(flat: bool, window: int | None) -> Callable[[np.ndarray, np.ndarray, float], float]:
+    """dtaidistance's C DTW of one pair (1-D for one channel, as the matrix uses), called
+    straight: its ``distance_fast`` wrappers re-check their arguments on every call, which
+    costs a third of a 51 x 51 x 24 DTW."""
+    from dtaidistance import dtw_cc
+
+    options: dict[str, Any] = {} if window is None else {"window": window + 1}
+    if flat:
+        return lambda a, b, most: float(dtw_cc.distance(a[:, 0], b[:, 0], max_dist=most, **options))
+    return lambda a, b, most: float(dtw_cc.distance_ndim(a, b, max_dist=most, **options))
+
+
 def _zscore(seq: np.ndarray) -> np.ndarray:
     std = seq.std(axis=0)
     result: np.ndarray = (seq - seq.mean(axis=0)) / np.where(std > 1e-12, std, 1.0)
     return result
+
+
+@dataclass(frozen=True)
+class _CachedIndex:
+    search: NearestTemplates
+    templates: list[np.ndarray]  # the templates_ list it was built from
 
 
 class DTWNearestNeighbor(SequenceClassifier):
@@ -204,6 +281,7 @@ class DTWNearestNeighbor(SequenceClassifier):
     channel_scale_: np.ndarray
     template_labels_: np.ndarray  # index into classes_
     scale_: float
+    _index: _CachedIndex | None = None  # the live search's, for these templates_
 
     def __init__(
         self,
@@ -277,7 +355,24 @@ class DTWNearestNeighbor(SequenceClassifier):
         scale = float(np.median(within.min(axis=1)))
         self.scale_ = scale if scale > 1e-12 else 1.0
 
+    def _nearest_templates(self) -> NearestTemplates:
+        """The search index of the templates, built on first use (again after a fit or load)."""
+        index = self._index
+        if index is None or index.templates is not self.templates_:
+            index = _CachedIndex(
+                NearestTemplates(self.templates_, self.template_labels_, len(self.classes_)),
+                self.templates_,
+            )
+            self._index = index
+        return index.search
+
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
+        if len(sequences) == 1 and self.k == 1 and (self.dependent or self.n_features_in_ == 1):
+            # One live window: each class's nearest distance by the pruned search, exactly.
+            query = self._prepared(sequences)[0]
+            nearest = self._nearest_templates().nearest(query, window=self.window)
+            one: np.ndarray = softmax(-nearest[None, :] / self.scale_)
+            return one
         d = self._distances(sequences)
         n_classes = len(self.classes_)
         # Every class has at least one template: classes_ come from the training labels.

@@ -21,6 +21,7 @@ from wigwag.errors import ConfigError
 from wigwag.features.rocket import (
     KERNEL_LENGTH,
     MiniRocketParameters,
+    OneSeriesFeatures,
     fit_minirocket,
     minirocket_features,
 )
@@ -100,6 +101,7 @@ class MiniRocketClassifier(SequenceClassifier):
     intercept_: list[np.ndarray]  # per model, (n_classes,)
     alpha_: list[float]
     temperature_: float
+    _transforms: list[OneSeriesFeatures] | None = None  # per model, for one window (_one_series)
 
     def __init__(
         self,
@@ -178,10 +180,26 @@ class MiniRocketClassifier(SequenceClassifier):
     def _scores(self, sequences: list[np.ndarray]) -> np.ndarray:
         series = self._series(sequences)
         total = np.zeros((len(sequences), len(self.classes_)))
-        for params, coef, intercept in zip(self.params_, self.coef_, self.intercept_, strict=True):
-            total += minirocket_features(series, params) @ coef + intercept
+        one = len(sequences) == 1  # a live window: the one-series path, the same features
+        for m, (params, coef, intercept) in enumerate(
+            zip(self.params_, self.coef_, self.intercept_, strict=True)
+        ):
+            if one:
+                # A vector times a matrix: OpenBLAS runs it on this thread, whereas a
+                # (1, F) matrix product may wait for its second thread on a busy machine.
+                total[0] += self._one_series(m)(series[0])[0] @ coef + intercept
+            else:
+                total += minirocket_features(series, params) @ coef + intercept
         result: np.ndarray = total / len(self.params_)
         return result
+
+    def _one_series(self, m: int) -> OneSeriesFeatures:
+        """Model m's one-series transform, built on first use from its parameters."""
+        cached = self._transforms
+        # Rebuilt after a fit or a load replaced the parameters.
+        if cached is None or [id(t.params) for t in cached] != [id(p) for p in self.params_]:
+            cached = self._transforms = [OneSeriesFeatures(params) for params in self.params_]
+        return cached[m]
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
         return softmax(self.temperature_ * self._scores(sequences))
