@@ -103,45 +103,93 @@ def replay(stage: ArmMotionRecognizer, sequence: np.ndarray) -> str:
 
 def stream_cost(stage: ArmMotionRecognizer, sequences: list[np.ndarray]) -> dict[str, float]:
     """The stage's cost a frame (ms) on the sequences played one after the other as one
-    continuous stream: the median and mean frame, the median frame that classified a window,
-    and the median cost a frame of a classification spread over its ``step`` frames."""
-    stage.reset()
+    continuous stream (:func:`stream_costs` with this stage alone)."""
+    return stream_costs({"": stage}, sequences)[""]
+
+
+def stream_costs(
+    stages: dict[str, ArmMotionRecognizer], sequences: list[np.ndarray]
+) -> dict[str, dict[str, float]]:
+    """Each stage's cost a frame (ms) on the sequences played one after the other as one
+    continuous stream, the stages fed each frame in turn (their order alternating), so that
+    the shared machine's load falls on all of them alike. Per stage: the median and mean
+    frame, the median frame that classified a window, and the median cost a frame of a
+    classification spread over its ``step`` frames; each in wall time (``_ms``) and in the
+    CPU time of this process (``_cpu_ms``, ``time.process_time``: what the stage costs
+    the machine, whatever else runs on it)."""
     skeletons = [natops_skeleton(frame) for frame in np.vstack(sequences)]
-    costs, classified = [], []
+    names = list(stages)
+    walls: dict[str, list[float]] = {name: [] for name in names}
+    cpus: dict[str, list[float]] = {name: [] for name in names}
+    for stage in stages.values():
+        stage.reset()
     for index, skeleton in enumerate(skeletons):
-        started = time.perf_counter()
-        stage.recognize([skeleton], skeleton, index / FPS)
-        costs.append(1000 * (time.perf_counter() - started))
-        if index >= stage.window - 1 and (index - stage.window + 1) % stage.step == 0:
-            classified.append(costs[-1])
-    # A classifying frame and the step - 1 after it: the cost a frame with the classification
-    # spread over its step (a median over blocks, robust to the shared machine's stalls).
+        for name in names if index % 2 == 0 else names[::-1]:
+            wall, cpu = time.perf_counter(), time.process_time()
+            stages[name].recognize([skeleton], skeleton, index / FPS)
+            cpus[name].append(1000 * (time.process_time() - cpu))
+            walls[name].append(1000 * (time.perf_counter() - wall))
+    return {name: _cost_figures(stages[name], walls[name], cpus[name]) for name in names}
+
+
+def _cost_figures(stage: ArmMotionRecognizer, walls: list[float], cpus: list[float]) -> dict[str, float]:
     first = stage.window - 1
-    blocks = [
-        statistics.fmean(costs[i : i + stage.step])
-        for i in range(first, len(costs) - stage.step + 1, stage.step)
-    ]
-    return {
-        "frame_ms_median": statistics.median(costs),
-        "frame_ms_mean": statistics.fmean(costs),
-        "classify_ms_median": statistics.median(classified),
-        "spread_ms_median": statistics.median(blocks),
-    }
+    classified = range(first, len(walls), stage.step)
+    figures = {}
+    for unit, costs in (("ms", walls), ("cpu_ms", cpus)):
+        # A classifying frame and the step - 1 after it: the cost a frame with the
+        # classification spread over its step (a median over blocks, robust to stalls).
+        blocks = [
+            statistics.fmean(costs[i : i + stage.step])
+            for i in range(first, len(costs) - stage.step + 1, stage.step)
+        ]
+        figures |= {
+            f"frame_{unit}_median": statistics.median(costs),
+            f"frame_{unit}_mean": statistics.fmean(costs),
+            f"classify_{unit}_median": statistics.median(costs[i] for i in classified),
+            f"spread_{unit}_median": statistics.median(blocks),
+        }
+    return figures
+
+
+def _batch_path(model: SequenceClassifier) -> SequenceClassifier:
+    """A copy of ``model`` whose live windows take the batch path (the cost before the
+    one-window paths), members included; the same fitted arrays."""
+    import copy
+
+    reference = copy.copy(model)
+    members = [copy.copy(member) for member in getattr(model, "members_", ())]
+    for part in [reference, *members]:
+        if hasattr(part, "single_window_path"):
+            part.single_window_path = False
+    if members:
+        reference.members_ = members  # type: ignore[attr-defined]
+    return reference
 
 
 def agreement(model: SequenceClassifier, sequences: list[np.ndarray], step: int) -> dict[str, Any]:
-    """eval's and the live stage's labels of ``sequences`` under one fitted model, and the cost."""
-    X = np.vstack(sequences)
-    offline = [str(n) for n in model.predict(X, [len(s) for s in sequences])]
-    stage = ArmMotionRecognizer(model, features="natops_points", window=len(sequences[0]), step=step)
+    """eval's and the live stage's labels of ``sequences`` under one fitted model, how far
+    the live path's probabilities are from eval's, and the cost a frame of the live stage
+    (``fast``) and of the same stage on the batch path (``batch``), interleaved."""
+    X, lengths = np.vstack(sequences), [len(s) for s in sequences]
+    offline = [str(n) for n in model.predict(X, lengths)]
+    window = len(sequences[0])
+    stage = ArmMotionRecognizer(model, features="natops_points", window=window, step=step)
     stage.warm_up()
     live = [replay(stage, sequence) for sequence in sequences]
     same = sum(a == b for a, b in zip(offline, live, strict=True))
+    # Each sequence alone is what a live window asks the model; eval asks for all at once.
+    alone = np.vstack([model.predict_proba(s, [len(s)]) for s in sequences])
+    gap = float(np.abs(alone - model.predict_proba(X, lengths)).max())
+    reference = ArmMotionRecognizer(_batch_path(model), features="natops_points", window=window, step=step)
+    costs = stream_costs({"fast": stage, "batch": reference}, sequences)
     return {
         "offline": offline,
         "live": live,
         "agreement": same / len(sequences),
-        **stream_cost(stage, sequences),
+        "proba_max_abs_diff": gap,
+        **{f"{k}": v for k, v in costs["fast"].items()},
+        **{f"batch_{k}": v for k, v in costs["batch"].items()},
     }
 
 
@@ -163,12 +211,13 @@ def evaluate(names: list[str]) -> dict[str, Any]:
         options = dict(MODELS[name])
         model = create_sequence_recognizer(options.pop("name"), **options)
         model.fit(train_part.X, train_part.labels.tolist(), train_part.lengths.tolist())
-        row: dict[str, Any] = {}
+        row: dict[str, Any] = {"load_before": os.getloadavg()[0]}
         for step in (1, default_step(model)):
             found = agreement(model, tested, step)
             row[f"step{step}"] = {k: v for k, v in found.items() if k not in ("offline", "live")}
         row["accuracy_eval"] = float(np.mean([a == b for a, b in zip(found["offline"], truth, strict=True)]))
         row["accuracy_live"] = float(np.mean([a == b for a, b in zip(found["live"], truth, strict=True)]))
+        row["load_after"] = os.getloadavg()[0]
         results["models"][name] = row
         print(name, json.dumps(row))
     return results

@@ -261,7 +261,8 @@ class OneSeriesFeatures:
             per_tap = sums[:, taps][None]  # (1, 84, 9, L)
             conv = _weighted_taps(per_tap, MINIROCKET_KERNELS)[0]
             columns.append(self._proportions(conv, biases, d, int(params.dilations[d])))
-        return np.concatenate(columns)[None]
+        features: np.ndarray = np.concatenate(columns)[None]
+        return features
 
     @staticmethod
     def _proportions(conv: np.ndarray, biases: np.ndarray, d: int, dilation: int) -> np.ndarray:

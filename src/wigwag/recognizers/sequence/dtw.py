@@ -210,10 +210,11 @@ class NearestTemplates:
 
     def squared_lower_bounds(self, query: np.ndarray) -> np.ndarray:
         """(n_templates,) LB_Kim: lower bounds on each template's squared DTW distance."""
-        bounds: np.ndarray = ((query[0] - self.first) ** 2).sum(axis=1)
+        first = ((query[0] - self.first) ** 2).sum(axis=1)
         # A one-frame sequence's first frame is its last: its only cell is counted once.
         ends = (len(query) > 1) & (self.lengths > 1)
-        return bounds + np.where(ends, ((query[-1] - self.last) ** 2).sum(axis=1), 0.0)
+        bounds: np.ndarray = first + np.where(ends, ((query[-1] - self.last) ** 2).sum(axis=1), 0.0)
+        return bounds
 
     def nearest(self, query: np.ndarray, *, window: int | None) -> np.ndarray:
         """(n_classes,): the DTW distance from ``query`` (length, D) to each class's nearest template."""
@@ -282,6 +283,9 @@ class DTWNearestNeighbor(SequenceClassifier):
     template_labels_: np.ndarray  # index into classes_
     scale_: float
     _index: _CachedIndex | None = None  # the live search's, for these templates_
+    #: One window (a live query) takes the one-query path, which gives the batch path's
+    #: answer; a test or benchmark sets it False on a model to check or time the batch path.
+    single_window_path: bool = True
 
     def __init__(
         self,
@@ -367,7 +371,12 @@ class DTWNearestNeighbor(SequenceClassifier):
         return index.search
 
     def _proba(self, sequences: list[np.ndarray]) -> np.ndarray:
-        if len(sequences) == 1 and self.k == 1 and (self.dependent or self.n_features_in_ == 1):
+        if (
+            self.single_window_path
+            and len(sequences) == 1
+            and self.k == 1
+            and (self.dependent or self.n_features_in_ == 1)
+        ):
             # One live window: each class's nearest distance by the pruned search, exactly.
             query = self._prepared(sequences)[0]
             nearest = self._nearest_templates().nearest(query, window=self.window)

@@ -102,6 +102,9 @@ class MiniRocketClassifier(SequenceClassifier):
     alpha_: list[float]
     temperature_: float
     _transforms: list[OneSeriesFeatures] | None = None  # per model, for one window (_one_series)
+    #: One window (a live query) takes the one-query path, which gives the batch path's
+    #: answer; a test or benchmark sets it False on a model to check or time the batch path.
+    single_window_path: bool = True
 
     def __init__(
         self,
@@ -180,7 +183,7 @@ class MiniRocketClassifier(SequenceClassifier):
     def _scores(self, sequences: list[np.ndarray]) -> np.ndarray:
         series = self._series(sequences)
         total = np.zeros((len(sequences), len(self.classes_)))
-        one = len(sequences) == 1  # a live window: the one-series path, the same features
+        one = self.single_window_path and len(sequences) == 1  # a live window: the same features
         for m, (params, coef, intercept) in enumerate(
             zip(self.params_, self.coef_, self.intercept_, strict=True)
         ):
