@@ -1,7 +1,10 @@
-"""1-NN DTW per live query on one thread, on all cores, and as ``parallel="auto"`` chooses.
+"""1-NN DTW per live query: the one-window search (``NearestTemplates``: each class's
+nearest template, pruned, on one thread), and the full row of the distance matrix on one
+thread, on all cores, and as ``parallel="auto"`` chooses.
 
 One 51x24 NATOPS sequence against all 180 training templates (what docs/dynamic.md quotes),
-``DTWNearestNeighbor.predict_proba`` as a live system calls it. Each figure is the median
+``DTWNearestNeighbor.predict_proba`` as a live system calls it (``one_window``; the matrix
+rows with ``single_window_path`` off), the answers checked equal. Each figure is the median
 over ``--repeats`` repeats of 20 calls, in milliseconds per query: wall time, and the CPU
 time this process used (which shows OpenMP threads spinning when cores are busy). The
 1-minute load average and the usable cores are printed alongside: on a loaded machine the
@@ -62,13 +65,23 @@ def main() -> int:
         "usable_cores": len(os.sched_getaffinity(0)),
         "load_1min_before": round(os.getloadavg()[0], 2),
     }
-    for choice in ("serial", "parallel", "auto", "serial"):
-        serial.parallel = choice  # the option only changes how distances are computed
+    fast = serial.predict_proba(one.X, lengths)
+    serial.single_window_path = False
+    if not (serial.predict_proba(one.X, lengths) == fast).all():
+        print("the one-window search and the distance matrix disagree")
+        return 1
+    for choice in ("one_window", "serial", "parallel", "auto", "one_window", "serial"):
+        # The parallel option only changes how the matrix is computed; the search is serial.
+        serial.single_window_path = choice == "one_window"
+        serial.parallel = "serial" if choice == "one_window" else choice
         wall, cpu = per_query_ms(serial, one.X, lengths, args.repeats)
         key = choice if choice not in results else f"{choice}_again"
         results[key] = {"wall_ms": round(wall, 3), "cpu_ms": round(cpu, 3)}
     results["load_1min_after"] = round(os.getloadavg()[0], 2)
     results["parallel_over_serial"] = round(results["parallel"]["wall_ms"] / results["serial"]["wall_ms"], 2)
+    results["one_window_over_serial_cpu"] = round(
+        results["one_window"]["cpu_ms"] / results["serial"]["cpu_ms"], 2
+    )
     results["auto_ok"] = results["auto"]["wall_ms"] < TARGET_MS
     text = json.dumps(results, indent=2)
     print(text)

@@ -210,37 +210,36 @@ def _proportions(conv: np.ndarray, biases: np.ndarray, d: int, dilation: int) ->
 class OneSeriesFeatures:
     """:func:`minirocket_features` of one series at a time, for a live window: the same
     features, bit for bit (``tests/recognizers/sequence/test_fast_paths.py`` checks it on
-    NATOPS), at a tenth of the cost.
+    NATOPS), at a fraction of the cost.
 
     The batch path sums each kernel's channels under each of its 9 taps (an einsum over
-    (N, C, 9, L) shifted copies). Here the channel sums of each kernel are formed once per
-    dilation on the zero-padded series, adding its channels one at a time in increasing
-    order as the einsum does, and the taps are columns of those sums, read through index
-    arrays built once from the parameters. The rest (the weighted taps, the proportions) is
-    the batch path's own code.
+    (N, C, 9, L) shifted copies), one dilation at a time. Here every (dilation, kernel)
+    pair's channel sum is formed once on the zero-padded series, adding its channels one at
+    a time in increasing order as the einsum does, and the taps are read from those sums
+    through index arrays built once from the parameters, for all pairs at once; the
+    weighted taps are the batch path's own code. The positive values are counted in
+    integers (exact, as the batch path's float sums of 0 and 1 are), a dilation at a time.
     """
 
     def __init__(self, params: MiniRocketParameters) -> None:
         self.params = params
-        length, zero_row = params.length, params.n_channels
+        length, n_pairs = params.length, len(params.channel_masks)
+        dilations = np.repeat(params.dilations.astype(np.int64), _N_KERNELS)  # per pair
         self._margin = (KERNEL_LENGTH - 1) * int(params.dilations.max()) // 2
-        self._plans: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        start = 0
-        for d, (dilation, count) in enumerate(
-            zip(params.dilations, params.features_per_dilation, strict=True)
-        ):
-            masks = params.channel_masks[d * _N_KERNELS : (d + 1) * _N_KERNELS]
-            width = int(masks.sum(axis=1).max())
-            # Each kernel's channels in increasing order, then the zero row to fill the width.
-            channels = np.full((_N_KERNELS, width), zero_row, dtype=np.int64)
-            for k, row in enumerate(masks):
-                chosen = np.flatnonzero(row)
-                channels[k, : len(chosen)] = chosen
-            offsets = (np.arange(KERNEL_LENGTH) - KERNEL_LENGTH // 2) * int(dilation)
-            taps = self._margin + offsets[:, None] + np.arange(length)[None, :]  # (9, L)
-            biases = params.biases[start : start + _N_KERNELS * count].reshape(_N_KERNELS, count)
-            start += _N_KERNELS * count
-            self._plans.append((channels, taps, biases))
+        padded_length = length + 2 * self._margin
+        # Each pair's channels in increasing order, then the zero row to fill the width.
+        width = int(params.channel_masks.sum(axis=1).max())
+        self._channels = np.full((n_pairs, width), params.n_channels, dtype=np.int64)
+        for pair, row in enumerate(params.channel_masks):
+            chosen = np.flatnonzero(row)
+            self._channels[pair, : len(chosen)] = chosen
+        offsets = (np.arange(KERNEL_LENGTH) - KERNEL_LENGTH // 2)[None, :, None] * dilations[:, None, None]
+        taps = self._margin + offsets + np.arange(length)[None, None, :]  # (pairs, 9, L)
+        self._taps = taps + (np.arange(n_pairs) * padded_length)[:, None, None]  # into the flat sums
+        self._kernels = np.tile(MINIROCKET_KERNELS, (len(params.dilations), 1))
+        ends = np.cumsum(_N_KERNELS * params.features_per_dilation)
+        biases = np.split(params.biases, ends[:-1])
+        self._biases = [b.reshape(_N_KERNELS, -1) for b in biases]  # per dilation, (84, count)
 
     def __call__(self, series: np.ndarray) -> np.ndarray:
         """The features (1, n_features) of ``series`` (C, L) with the fitted C and L."""
@@ -253,22 +252,23 @@ class OneSeriesFeatures:
             )
         padded = np.zeros((params.n_channels + 1, params.length + 2 * self._margin))
         padded[:-1, self._margin : self._margin + params.length] = x
-        columns = []
-        for d, (channels, taps, biases) in enumerate(self._plans):
-            sums = padded[channels[:, 0]]
-            for j in range(1, channels.shape[1]):
-                sums += padded[channels[:, j]]
-            per_tap = sums[:, taps][None]  # (1, 84, 9, L)
-            conv = _weighted_taps(per_tap, MINIROCKET_KERNELS)[0]
-            columns.append(self._proportions(conv, biases, d, int(params.dilations[d])))
+        sums = padded[self._channels[:, 0]]
+        for j in range(1, self._channels.shape[1]):
+            sums += padded[self._channels[:, j]]
+        per_tap = sums.ravel()[self._taps][None]  # (1, pairs, 9, L)
+        conv = _weighted_taps(per_tap, self._kernels)[0]  # (pairs, L)
+        columns = [
+            self._proportions(conv[d * _N_KERNELS : (d + 1) * _N_KERNELS], biases, d, int(dilation))
+            for d, (dilation, biases) in enumerate(zip(params.dilations, self._biases, strict=True))
+        ]
         features: np.ndarray = np.concatenate(columns)[None]
         return features
 
     @staticmethod
     def _proportions(conv: np.ndarray, biases: np.ndarray, d: int, dilation: int) -> np.ndarray:
-        """:func:`_proportions` of one series' (84, L) convolutions, flattened: each kernel's
-        positive values counted in integers (exact, as the batch path's float sums of 0 and
-        1 are) and only over the span the kernel's parity asks for."""
+        """:func:`_proportions` of one dilation's (84, L) convolutions, flattened: each
+        kernel's positive values counted in integers (exact, as the batch path's float sums
+        of 0 and 1 are) and only over the span the kernel's parity asks for."""
         length = conv.shape[1]
         padding = (KERNEL_LENGTH - 1) * dilation // 2
         out = np.empty(biases.shape)
@@ -276,5 +276,14 @@ class OneSeriesFeatures:
         for first, (lo, hi) in ((d % 2, (0, length)), (1 - d % 2, (padding, length - padding))):
             rows = slice(first, None, 2)
             positive = conv[rows, None, lo:hi] > biases[rows, :, None]
-            out[rows] = np.count_nonzero(positive, axis=2) / (hi - lo)
+            out[rows] = _count_true(positive) / (hi - lo)
         return out.reshape(-1)
+
+
+def _count_true(flags: np.ndarray) -> np.ndarray:
+    """The True values along the last axis of a bool array, as integers."""
+    if flags.shape[-1] <= np.iinfo(np.int8).max:
+        # A bool is one byte of 0 or 1: summed as int8 in place, without a cast (a third faster).
+        counted: np.ndarray = flags.view(np.int8).sum(axis=-1, dtype=np.int8)
+        return counted
+    return np.count_nonzero(flags, axis=-1)

@@ -135,3 +135,14 @@ def test_dtw_with_k_above_one_keeps_the_matrix_and_its_votes() -> None:
     model = _fit("dtw", train, labels, k=3, parallel="serial")
     alone, batch = _one_by_one_and_batch(model, queries)
     np.testing.assert_array_equal(alone, batch)
+
+
+@pytest.mark.parametrize("length", [9, 40, 140], ids=["shortest", "short", "long"])
+def test_minirocket_one_series_features_equal_the_batch_for_any_length(length: int) -> None:
+    rng = np.random.default_rng(length)
+    series = rng.normal(size=(6, 4, length)).cumsum(axis=2)
+    params = fit_minirocket(series[:4], n_features=84 * 12, rng=np.random.default_rng(1))
+    one = OneSeriesFeatures(params)
+    np.testing.assert_array_equal(np.vstack([one(x) for x in series]), minirocket_features(series, params))
+    with pytest.raises(ValueError, match="fitted for 4 x"):
+        one(series[0, :3])
