@@ -285,5 +285,6 @@ def _count_true(flags: np.ndarray) -> np.ndarray:
     if flags.shape[-1] <= np.iinfo(np.int8).max:
         # A bool is one byte of 0 or 1: summed as int8 in place, without a cast (a third faster).
         counted: np.ndarray = flags.view(np.int8).sum(axis=-1, dtype=np.int8)
-        return counted
-    return np.count_nonzero(flags, axis=-1)
+    else:
+        counted = np.asarray(np.count_nonzero(flags, axis=-1))
+    return counted
