@@ -194,9 +194,10 @@ class NearestTemplates:
     cannot be a class's nearest are skipped or abandoned, so each class's minimum (and the
     softmax over them) is the one the full distance matrix gives.
 
-    LB_Keogh against each template's per-channel range was tried too: on NATOPS (unbounded
-    warping, so the envelope is a template's whole range) it skipped 19 of 132 templates and
-    cost more than they did (benchmarks/bench_dtw.py).
+    On NATOPS LB_Kim skips almost no template: the saving is the abandoning. LB_Keogh
+    against each template's per-channel range was tried too (unbounded warping, so the
+    envelope is a template's whole range): it skipped 19 of 132 templates a query, on 48
+    held-out NATOPS queries, and cost more than their DTWs did, so it is not used.
     """
 
     def __init__(self, templates: Sequence[np.ndarray], labels: np.ndarray, n_classes: int) -> None:
