@@ -14,10 +14,14 @@ model and each test sequence:
   world = those points), one :meth:`ArmMotionRecognizer.recognize` call a frame, and the
   stage's answer at the last frame (its window, the training length, is then the sequence).
 
-Agreement is the share of sequences where the two are equal; accuracy is against the truth.
-The cost is the stage's time per frame on the test sequences played as one continuous
-stream (:func:`stream_cost`), with ``step`` 1 (a window classified every frame) and the
-default (:func:`~wigwag.recognizers.arm_motion.default_step`).
+Agreement is the share of sequences where the two are equal; accuracy is against the truth;
+``proba_max_abs_diff`` is how far each sequence's probabilities alone (what a live window
+asks) are from those of eval's one call on all of them. The cost is the stage's time per
+frame, wall and CPU (``time.process_time``), on the test sequences played as one continuous
+stream (:func:`stream_costs`), with ``step`` 1 (a window classified every frame) and the
+default (:func:`~wigwag.recognizers.arm_motion.default_step`), beside the same stage on the
+batch path (``batch_*``: DTW's distance matrix, MiniRocket's batch features), the two fed
+each frame in turn.
 
 ``--seed004``: seed 004's fused HMMs on the synthetic figure's world points
 (:func:`seed004_synthetic_row`, SYNTHETIC). ``--street``: a model trained on the synthetic
