@@ -70,9 +70,9 @@ logger = logging.getLogger(__name__)
 
 #: Frames between two classifications by model kind, so the stage costs at most about 1 ms
 #: a frame (benchmarks/eval_arm_motion_live.py, docs/arm_motion.md): an HMM window of 51
-#: NATOPS frames costs 0.5 ms (discrete) to 1.1 ms (Gaussian, tied), a DTW, MiniRocket or
-#: ensemble one 2.4 to 2.6 ms of CPU (4.4 to 6.7 ms of wall time) on their one-window
-#: paths, under a load of 9 to 12 on two cores.
+#: NATOPS frames costs 0.3 to 0.5 ms (discrete) and 1.1 ms (Gaussian, tied), a DTW,
+#: MiniRocket or ensemble one 2.4 to 3.5 ms of CPU (2.6 to 6.7 ms of wall time) on their
+#: one-window paths, under a load of 5 to 12 on two cores.
 STEPS = {"hmm": 3, "fused_hmm": 3}
 #: The step of every other kind (DTW, MiniRocket, the ensemble, the MLP).
 SLOW_STEP = 15
