@@ -16,11 +16,21 @@ and lies inside a kept skeleton's seen points, is that person's again.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import cv2
 import numpy as np
 
 from wigwag.types import Skeleton
 
-__all__ = ["SCAN_CONFIDENCE", "SCAN_FRACTIONS", "is_part_of", "seen_box", "tile_views"]
+__all__ = [
+    "SCAN_CONFIDENCE",
+    "SCAN_FRACTIONS",
+    "TileSweep",
+    "is_part_of",
+    "seen_box",
+    "tile_views",
+]
 
 #: The tiles' sides, as parts of the frame's short side.
 SCAN_FRACTIONS = (1 / 2, 1 / 3)
@@ -41,6 +51,15 @@ SAME_TORSO = 0.15
 #: than :data:`SMALLER` of that one's, is a part of it.
 INSIDE = 0.8
 SMALLER = 0.7
+#: A tile's look is kept at this part of its side (a 240-pixel tile as 30x30) to tell whether
+#: its pixels changed since the detector last looked at it.
+THUMBNAIL = 1 / 8
+#: A thumbnail pixel changed when it moved by more than this many levels (of 255) in any
+#: colour; a tile changed when more than :data:`CHANGED_SHARE` of its thumbnail pixels did.
+CHANGED_LEVEL = 16
+CHANGED_SHARE = 0.01
+#: A tile lying this much inside a tracked person's seen points can only show that person.
+COVERED = 0.9
 
 
 def tile_views(
@@ -97,3 +116,89 @@ def is_part_of(new: Skeleton, new_size: float, kept: Skeleton, kept_size: float)
     height = min(inner[3], outer[3]) - max(inner[1], outer[1])
     area = (inner[2] - inner[0]) * (inner[3] - inner[1])
     return bool(width > 0 and height > 0 and width * height > INSIDE * max(area, 1e-9))
+
+
+Box = tuple[float, float, float, float]
+
+
+class TileSweep:
+    """Which tiles (:func:`tile_views` of ``fractions``) the detector looks at: all of them on
+    a video's first frame, then the next in turn each time :meth:`next_due` is asked, unless
+    the detector would only see again what it saw last time there:
+
+    - the tile's pixels have not changed since it last looked (a thumbnail compared, tens of
+      microseconds): a newcomer has to move into view, and the detector gives the same
+      answer on the same pixels;
+    - the tile lies inside a tracked person's seen points (:data:`COVERED`): it can only show
+      a part of that person, which :func:`is_part_of` would reject after two landmark runs.
+
+    A skipped turn costs nothing; the sweep goes on at its pace, so a changed tile is looked
+    at as soon as before. :meth:`forget` (a person was lost) makes every tile due again.
+    """
+
+    def __init__(self, fractions: tuple[float, ...] = SCAN_FRACTIONS) -> None:
+        self.fractions = tuple(fractions)
+        self.tiles: list[tuple[int, int, int]] = []
+        self.skipped_unchanged = self.skipped_covered = 0
+        self._size = (0, 0)
+        self._turn = 0
+        self._looks: dict[int, np.ndarray] = {}
+
+    def all_tiles(self, rgb: np.ndarray, *, remember: bool = True) -> list[tuple[int, int, int]]:
+        """Every tile of ``rgb``, remembered as looked at now unless not ``remember``."""
+        self._fit(rgb)
+        if remember:
+            self._looks = {index: self._look(rgb, index) for index in range(len(self.tiles))}
+        return list(self.tiles)
+
+    def next_due(self, rgb: np.ndarray, tracked: Sequence[Skeleton]) -> list[tuple[int, int, int]]:
+        """The next tile in turn, or none when it shows nothing new: its pixels unchanged, or
+        it lies inside one of the ``tracked`` people's seen points."""
+        self._fit(rgb)
+        if not self.tiles:
+            return []
+        index = self._turn % len(self.tiles)
+        self._turn += 1
+        left, top, side = self.tiles[index]
+        scale = np.array(rgb.shape[1::-1], dtype=float)
+        tile = (left, top, left + side, top + side)
+        if any(_inside(tile, seen_box(skeleton, scale)) >= COVERED for skeleton in tracked):
+            self.skipped_covered += 1
+            return []
+        look, last = self._look(rgb, index), self._looks.get(index)
+        if last is not None and not _changed(look, last):
+            self.skipped_unchanged += 1
+            return []
+        self._looks[index] = look
+        return [self.tiles[index]]
+
+    def forget(self) -> None:
+        """Look at every tile again in its turn, changed or not."""
+        self._looks.clear()
+
+    def _fit(self, rgb: np.ndarray) -> None:
+        height, width = rgb.shape[:2]
+        if (width, height) != self._size:
+            self._size, self.tiles = (width, height), tile_views(width, height, self.fractions)
+            self._looks.clear()
+
+    def _look(self, rgb: np.ndarray, index: int) -> np.ndarray:
+        left, top, side = self.tiles[index]
+        small = max(1, round(side * THUMBNAIL))
+        part = rgb[top : top + side, left : left + side]
+        return np.asarray(cv2.resize(part, (small, small), interpolation=cv2.INTER_AREA), dtype=np.int16)
+
+
+def _changed(look: np.ndarray, last: np.ndarray) -> bool:
+    if look.shape != last.shape:
+        return True
+    moved = np.abs(look - last) > CHANGED_LEVEL
+    return bool((moved.any(axis=-1) if moved.ndim == 3 else moved).mean() > CHANGED_SHARE)
+
+
+def _inside(box: Box, outer: Box) -> float:
+    """The part of ``box``'s area that lies inside ``outer``."""
+    width = min(box[2], outer[2]) - max(box[0], outer[0])
+    height = min(box[3], outer[3]) - max(box[1], outer[1])
+    area = (box[2] - box[0]) * (box[3] - box[1])
+    return max(width, 0.0) * max(height, 0.0) / max(area, 1e-9)
