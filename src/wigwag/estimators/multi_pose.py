@@ -39,7 +39,7 @@ import numpy as np
 from wigwag.errors import ConfigError
 from wigwag.estimators.follow import followed_index
 from wigwag.estimators.mediapipe_solutions import MediaPipePose, _RgbAhead, checked_image
-from wigwag.estimators.people_scan import SCAN_CONFIDENCE, SCAN_FRACTIONS, is_part_of, tile_views
+from wigwag.estimators.people_scan import SCAN_CONFIDENCE, SCAN_FRACTIONS, TileSweep, is_part_of
 from wigwag.skeletons import MP_POSE33
 from wigwag.types import Frame, Skeleton
 
@@ -284,7 +284,7 @@ class MultiPose:
         self.others_every = others_every
         self.scan, self.scan_every = tuple(scan), scan_every
         self.scan_confidence = max(scan_confidence, min_detection_confidence)
-        self._scanned = 0
+        self._sweep = TileSweep(self.scan)
         self._operator: Skeleton | None = None
         self._detector: Any = _interpreter(_model_path("pose_detection", "pose_detection.tflite"))
         self._landmarker: Any = _interpreter(_model_path("pose_landmark", "pose_landmark_full.tflite"))
@@ -324,34 +324,34 @@ class MultiPose:
         if rgb is None:
             self._people = []
             return []
-        height, width = rgb.shape[:2]
         count = self._frames
         self._frames += 1
         if self.static_image_mode:
             self._people = []
-        views = self._views_due(count, width, height)
+        views = self._views_due(rgb, count)
         if views:
             self._add_newcomers(rgb, self.detect(rgb, views), count, frame.size)
         self._lost = self._update(rgb, count, frame.size)
         skeletons = [p.skeleton for p in self._people if p.skeleton is not None]
         return skeletons[: self.max_people]
 
-    def _views_due(self, count: int, width: int, height: int) -> list[tuple[int, int, int]]:
+    def _views_due(self, rgb: np.ndarray, count: int) -> list[tuple[int, int, int]]:
         """Where the detector looks this frame: every view and tile for a photo and the first
         frame of a video; every view after a person was lost (to find them again at once);
         else one view in turn, on every frame while nobody is tracked and every
-        ``detect_every`` frames while somebody is, and one tile in turn every
-        ``scan_every`` frames, so that its cost is steady rather than a burst."""
-        views, tiles = detector_views(width, height), tile_views(width, height, self.scan)
+        ``detect_every`` frames while somebody is, and every ``scan_every`` frames the next
+        tile in turn unless it shows nothing new (:class:`TileSweep`): a steady cost."""
+        views = detector_views(*rgb.shape[1::-1])
         if self.static_image_mode or count == 0:
-            return views + tiles
+            return views + self._sweep.all_tiles(rgb, remember=not self.static_image_mode)
         due = views if self._lost else []
+        if self._lost:
+            self._sweep.forget()
         if not due and (not self._people or count % self.detect_every == 0):
             self._detections += 1
             due = [views[(self._detections - 1) % len(views)]]
-        if tiles and count % self.scan_every == 0:
-            self._scanned += 1
-            due.append(tiles[(self._scanned - 1) % len(tiles)])
+        if count % self.scan_every == 0:
+            due += self._sweep.next_due(rgb, [p.skeleton for p in self._people if p.skeleton is not None])
         return due
 
     def detect(self, rgb: np.ndarray, views: list[tuple[int, int, int]] | None = None) -> list[PersonRoi]:
@@ -553,20 +553,22 @@ def refine_from_heatmap(points: np.ndarray, heatmap: np.ndarray) -> np.ndarray:
     window's best confidence is at least 0.5; others are kept."""
     rows, cols, _ = heatmap.shape
     refined = points.copy()
-    offset = (_HEATMAP_KERNEL - 1) // 2
-    for index, (x, y) in enumerate(points):
-        if not (math.isfinite(x) and math.isfinite(y)):
-            continue
-        col, row = int(x * cols), int(y * rows)
-        if not (0 <= col < cols and 0 <= row < rows):
-            continue
-        top, left = max(0, row - offset), max(0, col - offset)
-        window = _sigmoid(heatmap[top : row + offset + 1, left : col + offset + 1, index])
-        total = float(window.sum())
-        if window.max() < _HEATMAP_MIN_CONFIDENCE or total <= 0:
-            continue
-        row_at, col_at = np.mgrid[top : top + window.shape[0], left : left + window.shape[1]]
-        refined[index] = ((col_at * window).sum() / total / cols, (row_at * window).sum() / total / rows)
+    finite = np.isfinite(points).all(axis=1)
+    # One 7x7 window per point, gathered at once (a loop over 39 points took 0.45 ms a run).
+    at = np.where(finite[:, None], points, -1.0) * [cols, rows]
+    col, row = np.trunc(at).astype(int).T
+    inside = finite & (col >= 0) & (col < cols) & (row >= 0) & (row < rows)
+    steps = np.arange(_HEATMAP_KERNEL) - (_HEATMAP_KERNEL - 1) // 2
+    row_at, col_at = row[:, None, None] + steps[None, :, None], col[:, None, None] + steps[None, None, :]
+    valid = (row_at >= 0) & (row_at < rows) & (col_at >= 0) & (col_at < cols)
+    landmark = np.arange(len(points))[:, None, None]
+    values = heatmap[np.clip(row_at, 0, rows - 1), np.clip(col_at, 0, cols - 1), landmark]
+    window = np.where(valid, _sigmoid(values.astype(float)), 0.0)
+    total = window.sum(axis=(1, 2))
+    sure = inside & (window.max(axis=(1, 2)) >= _HEATMAP_MIN_CONFIDENCE) & (total > 0)
+    total = np.where(sure, total, 1.0)
+    refined[sure, 0] = ((col_at * window).sum(axis=(1, 2)) / total / cols)[sure]
+    refined[sure, 1] = ((row_at * window).sum(axis=(1, 2)) / total / rows)[sure]
     return refined
 
 
