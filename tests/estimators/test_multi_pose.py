@@ -173,10 +173,10 @@ def test_a_street_video_frame_has_at_least_three_people(shared_data: Path, photo
     assert min(np.linalg.norm(a - b) for i, a in enumerate(hips) for b in hips[i + 1 :]) > 0.05
 
 
-def test_the_others_share_half_a_landmark_run_a_frame_and_wait_at_least_two_frames() -> None:
+def test_the_others_share_a_third_of_a_landmark_run_a_frame_and_wait_at_least_two_frames() -> None:
     estimator = MultiPose(max_people=6)
     try:
-        assert [estimator.others_interval(n) for n in (0, 1, 2, 3, 5)] == [2, 2, 4, 6, 10]
+        assert [estimator.others_interval(n) for n in (0, 1, 2, 3, 5)] == [2, 3, 6, 9, 15]
         estimator.others_budget = 1.0
         assert [estimator.others_interval(n) for n in (1, 2, 3)] == [2, 2, 3]
     finally:
@@ -204,8 +204,8 @@ def test_in_a_video_the_first_is_updated_every_frame_and_the_others_in_turn(
     finally:
         estimator.close()
     assert found == [3] * 9, found
-    # Eight frames after the first: the largest on each, the two others every fourth frame.
-    assert len(runs) == 8 + 2 * 2
+    # Eight frames after the first: the largest on each, the two others every sixth frame.
+    assert len(runs) == 8 + 2 * 1
 
 
 @pytest.mark.realdata

@@ -17,11 +17,9 @@ runtime, with the graph's pre- and post-processing (``pose_detection_cpu``,
 
 Cost: the landmark model per person is most of it. The tracker's operator (:meth:`follow`;
 else the largest, the nearest) is updated every frame; the others share ``others_budget``
-landmark runs a frame (0.5: one other every second frame, two each every fourth, five each
-every tenth), staggered, and at most every ``others_every`` frames, carrying their last
-skeleton between: only the operator commands the robot, and the tracker needs the others'
-positions, not their every frame. So the cost stays about 1.5 times one person's however
-many are in view.
+landmark runs a frame (a third: one other every third frame, two each every sixth),
+staggered, at most every ``others_every`` frames, their last skeleton carried between: only
+the operator commands, and the tracker needs the others' positions, not their every frame.
 """
 
 from __future__ import annotations
@@ -261,7 +259,7 @@ class MultiPose:
         static_image_mode: bool = False,
         detect_every: int = 10,
         others_every: int = 2,
-        others_budget: float = 0.5,
+        others_budget: float = 1 / 3,
         scan: tuple[float, ...] = SCAN_FRACTIONS,
         scan_every: int = 2,
         scan_confidence: float = SCAN_CONFIDENCE,
