@@ -4,10 +4,12 @@ the turns it skips because the tile can show nothing new (issue 27, cost)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from wigwag.estimators import MultiPose
 from wigwag.estimators.people_scan import TileSweep, tile_views
 from wigwag.skeletons import MP_POSE33
-from wigwag.types import Skeleton
+from wigwag.types import Frame, Skeleton
 
 WIDTH, HEIGHT = 640, 360
 
@@ -101,3 +103,29 @@ def test_a_new_frame_size_gives_its_own_tiles() -> None:
 def _overlaps(tile: tuple[int, int, int], square: tuple[int, int, int]) -> bool:
     (left, top, side), (x, y, size) = tile, square
     return left < x + size and x < left + side and top < y + size and y < top + side
+
+
+def test_multipose_looks_at_no_tile_of_a_still_video_after_its_first_frame(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Synthetic: a still noise frame (nobody in it), given ten times as a video.
+    estimator = MultiPose(max_people=2)
+    tiles: list[int] = []
+    detect_in = estimator._detect_in
+
+    def counted(rgb: np.ndarray, threshold: float) -> object:
+        tiles.append(int(threshold == estimator.scan_confidence))
+        return detect_in(rgb, threshold)
+
+    monkeypatch.setattr(estimator, "_detect_in", counted)
+    still = _frame(0)
+    try:
+        for index in range(10):
+            assert estimator.estimate(Frame(t=index / 30, index=index, image=still)) == []
+            if index == 0:
+                assert sum(tiles) == len(tile_views(WIDTH, HEIGHT))
+                tiles.clear()
+    finally:
+        estimator.close()
+    # The views still run on every frame while nobody is tracked; every tile's turn passed.
+    assert len(tiles) == 9 and sum(tiles) == 0
