@@ -219,7 +219,7 @@ def test_the_street_video_with_four_people_logs_them_and_sends_no_motion(
     lines = read_log(log)
     frames, last = lines[:-1], lines[-1]
     assert len(frames) == 205 and all(0 <= line["people"] <= 4 for line in frames)
-    # Measured: 1 person from frame 0, 2 from frame 20, 3 from frame 50; nobody there signals.
+    # Measured: 1 person from frame 0, 2 from 2, 3 from 20, 4 from 150; nobody there signals.
     assert max(line["people"] for line in frames) >= 3
     assert all(command["type"] == "stop" for line in lines for command in line["commands"])
     assert last["commands"] == [{"type": "stop"}]
