@@ -16,16 +16,18 @@ from wigwag.features.arm_angles import (
     arm_angles,
     arm_angles_from_joints,
     arm_joints_for_angles,
+    body_arm_angle_row,
     body_frame_arm_angles,
     pose_arm_angles,
     skeleton_arm_angles,
+    skeleton_arm_points,
 )
 from wigwag.learn.templates import circular_deviation
 from wigwag.recognizers.arm_pose import ArmPoseRecognizer
-from wigwag.skeletons import BODY25, MP_POSE33
+from wigwag.skeletons import BODY25, COCO18, MP_POSE33
 from wigwag.sources import open_source
 from wigwag.sources.datasets import append_body_pose_rows, read_body_poses
-from wigwag.types import NOTHING, Skeleton
+from wigwag.types import NOTHING, Layout, Skeleton
 
 FORWARD = np.array([90.0, 0.0, 90.0, 180.0])
 CROSSED_HIGH = np.array([55.0, 345.0, 125.0, 195.0])
@@ -197,3 +199,25 @@ def test_openpose_3d_keypoints_are_world_landmarks_that_body_angles_use(
     assert poses.world is not None and poses.world.shape == (3, len(BODY25), 3)
     angles = pose_arm_angles(poses.layout, poses.points, "body", poses.world)
     assert circular_deviation(angles, CROSSED_HIGH).max() < 1e-6
+
+
+@pytest.mark.parametrize("layout", [MP_POSE33, BODY25, COCO18], ids=lambda layout: layout.name)
+def test_a_live_frames_body_angles_are_the_numpy_forms_to_the_bit(layout: Layout) -> None:
+    # The per-frame scalar path (body_arm_angle_row) against the numpy reference, on world
+    # points, on image points alone (with and without an image size), and with joints lost.
+    rng = np.random.default_rng(7)
+    compared = 0
+    for trial in range(150):
+        points = rng.uniform(0.2, 0.8, (len(layout), 3))
+        world = rng.normal(0.0, 0.3, (len(layout), 3)) if trial % 3 else None
+        if trial % 5 == 0:
+            points[rng.integers(0, len(layout), 2)] = np.nan
+            if world is not None:
+                world[rng.integers(0, len(layout), 2)] = np.nan
+        size = None if trial % 7 == 0 else (640, 480)
+        skeleton = Skeleton(layout, points, np.ones(len(layout)), image_size=size, world=world)
+        reference = arm_angles_from_joints(skeleton_arm_points(skeleton, "body"))
+        assert np.array_equal(np.array(body_arm_angle_row(skeleton)), reference, equal_nan=True)
+        assert np.array_equal(skeleton_arm_angles(skeleton, "body"), reference, equal_nan=True)
+        compared += int(np.isfinite(reference).any())
+    assert compared > 50  # most draws give real angles, not only NaN
