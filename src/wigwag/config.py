@@ -90,7 +90,7 @@ class _LimitedComposer(yaml.composer.Composer):
         self._depth = 0
         self._nodes = 0
 
-    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: yaml.Node | int | None) -> yaml.Node:
         self._nodes += 1
         if self._nodes > MAX_CONFIG_VALUES:
             raise self._refuse(f"more than {MAX_CONFIG_VALUES} values")
