@@ -51,6 +51,8 @@ _Model = TypeVar("_Model", bound="StaticHandClassifier")
 #: damaged value cannot ask for gigabytes.
 _MAX_UNITS = 100_000
 _MAX_MEMBERS = 1_000
+#: Values (rows x templates x features) of one block of the 1-NN distances: 32 MB of floats.
+_KNN_BLOCK = 2**22
 
 #: What ``wigwag train`` asks of the novelty check (see StaticHandClassifier): a hand
 #: farther from its class than 90% of the class's own held-out frames, and than 95% of every
@@ -321,9 +323,8 @@ class StaticHandClassifier(HandAnswers, ConstructorOptions):
     def _proba_from_features(self, x: np.ndarray) -> np.ndarray:
         if self.recognizer == "knn":
             z = (x - self.mean_) / self.scale_
-            d = ((z[:, None, :] - self.templates_[None, :, :]) ** 2).sum(axis=2)
             proba = np.zeros((len(z), len(self.classes_)))
-            proba[np.arange(len(z)), self.template_labels_[np.argmin(d, axis=1)]] = 1.0
+            proba[np.arange(len(z)), self.template_labels_[_closest_template(z, self.templates_)]] = 1.0
             return proba
         # All ensemble members at once: weights stacked (members, in, out), one matmul a
         # layer, the standardisation folded into the first layer.
@@ -516,6 +517,19 @@ def _spread(rows: np.ndarray, at_most: int) -> np.ndarray:
         return rows
     picked: np.ndarray = rows[np.linspace(0, len(rows) - 1, at_most).round().astype(int)]
     return picked
+
+
+def _closest_template(z: np.ndarray, templates: np.ndarray) -> np.ndarray:
+    """(len(z),) index of each row's nearest template by squared distance, a block of rows at
+    a time: all rows at once held a (rows, templates, features) array, 7.9 GB and 20 s for
+    openpose_hand27's blocked split, where blocks of _KNN_BLOCK values take 2 s with the
+    same sums."""
+    rows = max(1, _KNN_BLOCK // max(1, templates.size))
+    closest = np.empty(len(z), dtype=np.intp)
+    for start in range(0, len(z), rows):
+        d = ((z[start : start + rows, None, :] - templates[None, :, :]) ** 2).sum(axis=2)
+        closest[start : start + rows] = np.argmin(d, axis=1)
+    return closest
 
 
 def _nearest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
