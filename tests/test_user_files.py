@@ -11,6 +11,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -31,8 +32,8 @@ from wigwag.user_files import (
     read_user_text,
 )
 
-#: Longest a refusal may take. Each case is a fresh process (about a second of imports);
-#: a reader that waits on the pipe or reads the device never ends within it.
+#: Longest a refusal may take. Each case is a process of its own; a reader that waits on the
+#: pipe or reads the device never ends within it.
 SECONDS = 60.0
 
 
@@ -115,26 +116,107 @@ def _openpose_folder(folder: Path) -> Path:
     return folder
 
 
+#: ``python -m wigwag ARGV`` for each case, one process each, all forked from one process
+#: that has imported what ``python -m wigwag`` imports before it calls ``main()``: each case
+#: starts where a fresh ``python -m wigwag`` would, without its second of imports (40 cases
+#: took 37 s as 40 fresh processes). Reads ``[{"argv", "cwd"}]`` as JSON on stdin; writes
+#: each case's exit code (null: killed after SECONDS) as JSON on stdout, its stderr to
+#: ``cwd/stderr.txt``.
+_FORKED_COMMANDS = f"""
+import json, logging, os, sys, time, traceback
+from wigwag.cli import main
+
+def run(argv):
+    sys.argv = ["wigwag", *argv]
+    try:
+        main()
+    except SystemExit as stop:  # as the interpreter turns it into an exit code
+        if stop.code is None or isinstance(stop.code, int):
+            return stop.code or 0
+        print(stop.code, file=sys.stderr)
+        return 1
+    except BaseException:
+        traceback.print_exc()
+        return 1
+    return 0
+
+codes = []
+for case in json.load(sys.stdin):
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            os.chdir(case["cwd"])
+            os.dup2(os.open("stderr.txt", os.O_WRONLY | os.O_CREAT | os.O_TRUNC), 2)
+            os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
+            code = run(case["argv"])
+            logging.shutdown()
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + {SECONDS}
+    while (done := os.waitpid(pid, os.WNOHANG))[0] == 0 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    if done[0] == 0:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+        codes.append(None)
+    else:
+        codes.append(os.waitstatus_to_exitcode(done[1]))
+print(json.dumps(codes))
+"""
+
+
+@dataclass(frozen=True)
+class _Refusal:
+    command: list[str]
+    code: int | None
+    stderr: str
+
+
+@pytest.fixture(scope="module")
+def refusals(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], _Refusal]:
+    """Each case of CASES given to its command: a folder of its own as the working directory,
+    with the special file and a valid one-frame OpenPose source."""
+    cases: list[dict[str, Any]] = []
+    commands = []
+    for param in CASES:
+        kind, special = param.values
+        folder = tmp_path_factory.mktemp("case")
+        frames = _openpose_folder(folder / "frames")
+        given = KINDS[str(kind)]
+        (folder / "given").mkdir()
+        path = folder / "given" / given.name
+        SPECIAL[str(special)](path, given)
+        argv = given.argv(path, frames)
+        cases.append({"argv": argv, "cwd": str(folder)})
+        commands.append(["python", "-m", "wigwag", *argv])
+    done = subprocess.run(
+        [sys.executable, "-c", _FORKED_COMMANDS],
+        input=json.dumps(cases), capture_output=True, text=True, timeout=SECONDS * len(cases) + 60,
+        env=os.environ | {"OPENBLAS_NUM_THREADS": "1"},  # a fork copies no BLAS thread pool
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    codes = json.loads(done.stdout)
+    return {
+        (str(param.values[0]), str(param.values[1])): _Refusal(
+            command, code, (Path(case["cwd"]) / "stderr.txt").read_text(encoding="utf-8", errors="replace")
+        )
+        for param, case, command, code in zip(CASES, cases, commands, codes, strict=True)
+    }
+
+
 @pytest.mark.subprocess
 @pytest.mark.parametrize(("kind", "special"), CASES)
 def test_a_special_or_oversized_file_is_refused_with_exit_2_naming_it(
-    kind: str, special: str, tmp_path: Path
+    kind: str, special: str, refusals: dict[tuple[str, str], _Refusal]
 ) -> None:
-    frames = _openpose_folder(tmp_path / "frames")
-    given = KINDS[kind]
-    folder = tmp_path / "given"
-    folder.mkdir()
-    path = folder / given.name
-    SPECIAL[special](path, given)
-    command = [sys.executable, "-m", "wigwag", *given.argv(path, frames)]
-
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=SECONDS, cwd=tmp_path)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"{' '.join(command[3:])}: still running after {SECONDS} s")
-
-    said = " ".join(done.stderr.split())
-    assert done.returncode == 2, done.stderr
+    given, refusal = KINDS[kind], refusals[kind, special]
+    if refusal.code is None:
+        pytest.fail(f"{' '.join(refusal.command[3:])}: still running after {SECONDS} s")
+    said = " ".join(refusal.stderr.split())
+    assert refusal.code == 2, refusal.stderr
     assert given.name in said and REASON[special](given) in said, said
 
 
