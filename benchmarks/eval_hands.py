@@ -14,6 +14,7 @@ import json
 import sys
 import time
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -110,25 +111,42 @@ def hagrid_photos(model: StaticHandClassifier) -> dict[str, Any]:
 
 def video_rate(video: Path, spec: str | Path | HandGestureRecognizer, expected: str) -> dict[str, Any]:
     """Share of frames with a hand in which ``expected`` is the answer of the best hand."""
-    recognizer = (
+    (rate,) = video_rates(video, [(spec, expected)])
+    return rate
+
+
+def video_rates(
+    video: Path, asked: Sequence[tuple[str | Path | HandGestureRecognizer, str]]
+) -> list[dict[str, Any]]:
+    """:func:`video_rate` of each (recognizer, expected answer) in ``asked``, on one pass of
+    MediaPipe Hands over the video: each recognizer gets the hands of every frame, as it
+    would on a pass of its own."""
+    recognizers = [
         HandGestureRecognizer.from_spec(spec) if not isinstance(spec, HandGestureRecognizer) else spec
-    )
+        for spec, _ in asked
+    ]
     estimator = MediaPipeHands()
-    hand_frames = hits = frames_total = 0
-    answers: Counter[str] = Counter()
+    frames_total = 0
+    hand_frames, hits = [0] * len(asked), [0] * len(asked)
+    answers: list[Counter[str]] = [Counter() for _ in asked]
     with open_source(str(video)) as frames:
         for frame in frames:
             frames_total += 1
-            gestures = recognizer.recognize(estimator.estimate(frame), None, frame.t)
-            if not gestures:
-                continue
-            hand_frames += 1
-            best = max(gestures, key=lambda g: g.score)
-            answers[best.name] += 1
-            hits += best.name == expected
+            hands = estimator.estimate(frame)
+            for k, (recognizer, (_, expected)) in enumerate(zip(recognizers, asked, strict=True)):
+                gestures = recognizer.recognize(hands, None, frame.t)
+                if not gestures:
+                    continue
+                hand_frames[k] += 1
+                best = max(gestures, key=lambda g: g.score)
+                answers[k][best.name] += 1
+                hits[k] += best.name == expected
     estimator.close()
-    return {"frames": frames_total, "hand_frames": hand_frames, "expected": expected,
-            "rate": hits / hand_frames if hand_frames else 0.0, "answers": dict(answers)}  # fmt: skip
+    return [
+        {"frames": frames_total, "hand_frames": hand_frames[k], "expected": expected,
+         "rate": hits[k] / hand_frames[k] if hand_frames[k] else 0.0, "answers": dict(answers[k])}
+        for k, (_, expected) in enumerate(asked)
+    ]  # fmt: skip
 
 
 def main() -> int:

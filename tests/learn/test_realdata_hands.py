@@ -74,6 +74,10 @@ def test_the_thumbs_up_video_is_a_thumbs_up_in_most_frames_with_a_hand() -> None
 
 def test_the_open_hand_video_is_an_open_hand_by_finger_code_and_by_a_trained_model() -> None:
     video = SHARED_DATA / "media" / "videos" / "open_hand.mp4"
-    assert eval_hands.video_rate(video, "seed002", "stop")["rate"] >= 0.75
     kazuhito = train_model(read_landmark_dataset(eval_hands.DATASETS["kazuhito"]), split="all").model
-    assert eval_hands.video_rate(video, HandGestureRecognizer(kazuhito), "Open")["rate"] >= 0.65
+    # One pass of MediaPipe Hands for both (eval_hands.main runs one each: the same hands).
+    codes, trained = eval_hands.video_rates(
+        video, [("seed002", "stop"), (HandGestureRecognizer(kazuhito), "Open")]
+    )
+    assert codes["rate"] >= 0.75
+    assert trained["rate"] >= 0.65
