@@ -80,17 +80,21 @@ _TESTS = Path(__file__).resolve().parent
 #: Fixtures that take seconds to build (a model trained on real data, a file's figures).
 #: Under pytest-xdist each worker that runs a test using one builds its own copy, so their
 #: users share a worker: a session fixture's users one group for all, a module fixture's
-#: users a group per file. (A --durations run saw test_dynamic_hands' 55 s set-up twice.)
-_SESSION_BUILDS = ("kazuhito_blocked",)
+#: users a group per file. (A --durations run saw test_dynamic_hands' 55 s set-up twice;
+#: one of 2026-12-25 saw test_crossing's 7 s MediaPipe streams built twice and test_bag's
+#: 2.5 s recording four times, its users' tests interleaved with other files' on a worker.)
+_SESSION_BUILDS = ("kazuhito_blocked", "pose_streams")
 _MODULE_BUILDS = {
-    "learn/test_realdata_canned.py": "figures",
-    "learn/test_realdata_open_close_pointer.py": "figures",
-    "learn/test_realdata_open_set.py": "library",
-    "learn/test_realdata_sequences.py": "sfinge3d",
-    "recognizers/test_arm_classifier.py": "bodypose",
-    "test_fuzz_models.py": "kinds",
-    "test_two_hands_clip.py": "videos",
-    "test_warehouse.py": "asl_recording",
+    "bags/test_bag.py": ("recorded", "chunked"),
+    "learn/test_realdata_canned.py": ("figures",),
+    "learn/test_realdata_open_close_pointer.py": ("figures",),
+    "learn/test_realdata_open_set.py": ("library",),
+    "learn/test_realdata_sequences.py": ("sfinge3d",),
+    "recognizers/test_arm_classifier.py": ("bodypose",),
+    "test_foxglove.py": ("received",),
+    "test_fuzz_models.py": ("kinds",),
+    "test_two_hands_clip.py": ("videos",),
+    "test_warehouse.py": ("asl_recording",),
 }
 
 
@@ -100,7 +104,7 @@ def _build_group(item: pytest.Item, path: str) -> str | None:
     for fixture in _SESSION_BUILDS:
         if fixture in fixtures:
             return fixture
-    return path if _MODULE_BUILDS.get(path) in fixtures else None
+    return path if any(name in fixtures for name in _MODULE_BUILDS.get(path, ())) else None
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
