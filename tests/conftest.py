@@ -94,6 +94,7 @@ _MODULE_BUILDS = {
     "test_foxglove.py": ("received",),
     "test_fuzz_models.py": ("kinds",),
     "test_two_hands_clip.py": ("videos",),
+    "test_user_files.py": ("refusals",),
     "test_warehouse.py": ("asl_recording",),
 }
 
