@@ -42,9 +42,9 @@ test: lint typecheck pytest docs bench-quick
 # The fast tier, pytest only (no lint, types, docs or benchmarks): every test but those marked
 # realdata, slow, jit, dds or subprocess (pyproject.toml says what each means), with the
 # compiled kernels off (WIGWAG_NO_JIT=1: their numpy references run, so nothing compiles even
-# on a fresh clone; `make test` runs the compiled ones). 1,771 tests in
-# 39 to 49 s, median 45 s of three runs, on this project's 2-core machine on 2026-12-24 while
-# other work held its load average at 2 to 4 (the full pytest run: 2,399 tests, 8 to 27 min).
+# on a fresh clone; `make test` runs the compiled ones). 2,298 tests in
+# 52 to 76 s, median 57 s of three runs, on this project's 2-core machine on 2026-12-25 at a
+# load average of 1.4 to 2.2 (the full pytest run: 3,014 tests, 9 min 49 s on a fresh clone).
 # `make test` stays the whole gate and runs every test.
 test-fast: $(STAMP)
 	WIGWAG_NO_JIT=1 $(VENV)/bin/pytest -q -n 2 --dist loadgroup -p no:cacheprovider \
