@@ -4,9 +4,12 @@ Sends one message at a time (the next once the previous has come back) from this
 through a chain of relay processes and back to this process, for a ``geometry_msgs/Twist``
 and a 33-point ``geometry_msgs/PoseArray`` (one MediaPipe Pose skeleton, as wigwag's
 keypoint topic carries it), with reliable keep-last-10 QoS (ROS 2's default). Chains of one
-and two plain relays give the added latency per hop (the difference of their medians: one
-more network leg and one more process); a chain through the guard node
-(``wigwag.nodes.guard``) shows what its decisions add to a plain relay. Every figure is the
+and two plain relays give the added latency per hop: one more network leg and one more
+process. The chains are open at once and take a message each in turn, so the added latency
+is the median of the rounds' differences, both taken in the same moments (two chains run
+one after the other met different loads: the difference of their medians moved by
+milliseconds). A chain through the guard node (``wigwag.nodes.guard``) shows what its
+decisions add to a plain relay. Every figure is the
 minimum, median and 95th percentile, in milliseconds, over ``--messages`` round trips after 20
 warm-up ones. DDS stays on loopback (``loopback_config()``) on a random domain (or
 ``ROS_DOMAIN_ID``). Prints JSON.
@@ -23,6 +26,7 @@ it (Cyclone's generic Python serialiser), for a before/after under the same load
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import json
 import os
@@ -33,6 +37,7 @@ import sys
 import time
 import timeit
 import uuid
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -104,10 +109,11 @@ def relay(kind: str, source: str, target: str) -> int:
     return 0
 
 
-def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
-    """Round trips through ``hops`` ("relay" or "guard") child processes."""
-    from wigwag.ros.transport import DdsTransport
-
+@contextlib.contextmanager
+def open_chain(dds: Any, kind: str, hops: list[str]) -> Iterator[Callable[[int], float | None]]:
+    """Start ``hops`` ("relay" or "guard") child processes in a chain from this process back
+    to it; yields a function that sends message ``seq`` and gives its round trip in ms
+    (None: lost)."""
     base = f"/wigwag_bench_{uuid.uuid4().hex[:8]}"
     topics = [f"{base}/t{i}" for i in range(len(hops) + 1)]
     children: list[subprocess.Popen[str]] = []
@@ -121,26 +127,21 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
             children.append(
                 subprocess.Popen(args, stdin=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
             )
-        with DdsTransport() as dds:
-            pub = dds.publisher(topics[0], msg_type(kind), qos=COMMANDS)
-            sub = dds.subscription(topics[-1], msg_type(kind), qos=COMMANDS)
-            if not (pub.wait_for_subscribers(timeout=10.0) and sub.wait_for_publishers(timeout=10.0)):
-                raise RuntimeError(f"the {'-'.join(hops)} chain did not connect within 10 s")
-            latencies: list[float] = []
-            lost = 0
-            for seq in range(1, WARMUP + messages + 1):
-                sent = time.perf_counter()
-                pub.publish(message(kind, seq))
-                arrived = None
-                while arrived is None and time.perf_counter() - sent < LOST_AFTER_S:
-                    for item in sub.receive(timeout=LOST_AFTER_S):
-                        if sequence_number(kind, item) == seq:
-                            arrived = time.perf_counter()
-                if arrived is None:
-                    lost += seq > WARMUP
-                elif seq > WARMUP:
-                    latencies.append((arrived - sent) * 1e3)
-                time.sleep(0.002)
+        pub = dds.publisher(topics[0], msg_type(kind), qos=COMMANDS)
+        sub = dds.subscription(topics[-1], msg_type(kind), qos=COMMANDS)
+        if not (pub.wait_for_subscribers(timeout=10.0) and sub.wait_for_publishers(timeout=10.0)):
+            raise RuntimeError(f"the {'-'.join(hops)} chain did not connect within 10 s")
+
+        def round_trip(seq: int) -> float | None:
+            sent = time.perf_counter()
+            pub.publish(message(kind, seq))
+            while time.perf_counter() - sent < LOST_AFTER_S:
+                for item in sub.receive(timeout=LOST_AFTER_S):
+                    if sequence_number(kind, item) == seq:
+                        return (time.perf_counter() - sent) * 1e3
+            return None
+
+        yield round_trip
     finally:
         for child in children:
             if child.stdin is not None:
@@ -152,6 +153,9 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
             except subprocess.TimeoutExpired:
                 child.kill()
                 child.wait()
+
+
+def _stats(hops: list[str], latencies: list[float], lost: int) -> dict[str, Any]:
     ordered = sorted(latencies)
     return {
         "hops": hops,
@@ -161,6 +165,43 @@ def chain(kind: str, hops: list[str], messages: int) -> dict[str, Any]:
         "received": len(ordered),
         "lost": lost,
     }
+
+
+def chains(kind: str, named: dict[str, list[str]], messages: int) -> dict[str, Any]:
+    """Round trips through each chain of ``named``, all open at once and taken in turn (one
+    message through each, the order turning every round), so that whatever else loads the
+    machine meets every chain alike. Also the per-round differences of each chain from the
+    first, whose median is steadier than the difference of two medians."""
+    from wigwag.ros.transport import DdsTransport
+
+    names = list(named)
+    latencies: dict[str, list[float]] = {name: [] for name in names}
+    lost = dict.fromkeys(names, 0)
+    differences: dict[str, list[float]] = {name: [] for name in names[1:]}
+    with DdsTransport() as dds, contextlib.ExitStack() as stack:
+        trips = {name: stack.enter_context(open_chain(dds, kind, named[name])) for name in names}
+        for seq in range(1, WARMUP + messages + 1):
+            order = names if seq % 2 else names[::-1]
+            took: dict[str, float | None] = {}
+            for name in order:
+                took[name] = trips[name](seq)
+                time.sleep(0.002)
+            if seq <= WARMUP:
+                continue
+            for name, ms in took.items():
+                if ms is None:
+                    lost[name] += 1
+                else:
+                    latencies[name].append(ms)
+            first = took[names[0]]
+            for name in names[1:]:
+                other = took[name]
+                if first is not None and other is not None:
+                    differences[name].append(other - first)
+    figures: dict[str, Any] = {name: _stats(named[name], latencies[name], lost[name]) for name in names}
+    for name, diffs in differences.items():
+        figures[f"{name}_minus_{names[0]}_median_ms"] = round(statistics.median(diffs), 3) if diffs else None
+    return figures
 
 
 def cdr_us() -> dict[str, dict[str, float]]:
@@ -213,16 +254,16 @@ def main() -> int:
         "cdr_us": cdr_us(),
     }
     for kind in KINDS:
-        one = chain(kind, ["relay"], args.messages)
-        two = chain(kind, ["relay", "relay"], args.messages)
-        figures: dict[str, Any] = {"one_relay": one, "two_relays": two}
-        if one["median_ms"] is not None and two["median_ms"] is not None:
-            figures["added_per_hop_median_ms"] = round(two["median_ms"] - one["median_ms"], 3)
-            # The fastest round trips are the ones no other process delayed: on a loaded
-            # machine their difference is the steadier estimate of what a hop costs.
-            figures["added_per_hop_min_ms"] = round(two["min_ms"] - one["min_ms"], 3)
+        named = {"one_relay": ["relay"], "two_relays": ["relay", "relay"]}
         if kind == "twist" and not args.quick:
-            figures["one_guard"] = chain(kind, ["guard"], args.messages)
+            named["one_guard"] = ["guard"]
+        figures = chains(kind, named, args.messages)
+        one, two = figures["one_relay"], figures["two_relays"]
+        # The median of the per-round differences: both chains ran in the same moments.
+        figures["added_per_hop_median_ms"] = figures.pop("two_relays_minus_one_relay_median_ms")
+        if one["min_ms"] is not None and two["min_ms"] is not None:
+            # The fastest round trips are the ones no other process delayed.
+            figures["added_per_hop_min_ms"] = round(two["min_ms"] - one["min_ms"], 3)
         results[kind] = figures
     results["load_1min_after"] = round(os.getloadavg()[0], 2)
     text = json.dumps(results, indent=2)
