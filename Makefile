@@ -62,9 +62,9 @@ models: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py --readme README.md docs/performance.md
 
-# Each benchmark in its quick mode (no goal checked): a broken one fails CI. 49 s in all, 1 to
-# 11 s each, measured once on the 2-core machine while other work held its load average at 3 to
-# 5 (a fresh checkout, so the kernels were compiled); a busier machine takes longer.
+# Each benchmark in its quick mode (no goal checked): a broken one fails CI. 120 s in all, 1.6
+# to 26 s each, measured in a fresh clone's .ci/run on the otherwise idle 2-core machine on
+# 2026-12-25 (the kernels compiled); a busier machine takes longer.
 bench-quick: $(STAMP)
 	$(PY) benchmarks/run_all.py --quick --out out/bench-quick
 
