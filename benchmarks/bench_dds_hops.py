@@ -175,31 +175,23 @@ def chains(kind: str, named: dict[str, list[str]], messages: int) -> dict[str, A
     from wigwag.ros.transport import DdsTransport
 
     names = list(named)
-    latencies: dict[str, list[float]] = {name: [] for name in names}
-    lost = dict.fromkeys(names, 0)
-    differences: dict[str, list[float]] = {name: [] for name in names[1:]}
+    # Each chain's round trip of each counted round (None: lost), rounds in step.
+    rounds: dict[str, list[float | None]] = {name: [] for name in names}
     with DdsTransport() as dds, contextlib.ExitStack() as stack:
         trips = {name: stack.enter_context(open_chain(dds, kind, named[name])) for name in names}
         for seq in range(1, WARMUP + messages + 1):
-            order = names if seq % 2 else names[::-1]
-            took: dict[str, float | None] = {}
-            for name in order:
-                took[name] = trips[name](seq)
+            for name in names if seq % 2 else names[::-1]:
+                took = trips[name](seq)
+                if seq > WARMUP:
+                    rounds[name].append(took)
                 time.sleep(0.002)
-            if seq <= WARMUP:
-                continue
-            for name, ms in took.items():
-                if ms is None:
-                    lost[name] += 1
-                else:
-                    latencies[name].append(ms)
-            first = took[names[0]]
-            for name in names[1:]:
-                other = took[name]
-                if first is not None and other is not None:
-                    differences[name].append(other - first)
-    figures: dict[str, Any] = {name: _stats(named[name], latencies[name], lost[name]) for name in names}
-    for name, diffs in differences.items():
+    figures: dict[str, Any] = {
+        name: _stats(named[name], [ms for ms in rounds[name] if ms is not None], rounds[name].count(None))
+        for name in names
+    }
+    for name in names[1:]:
+        pairs = zip(rounds[names[0]], rounds[name], strict=True)
+        diffs = [b - a for a, b in pairs if a is not None and b is not None]
         figures[f"{name}_minus_{names[0]}_median_ms"] = round(statistics.median(diffs), 3) if diffs else None
     return figures
 
